@@ -1,0 +1,27 @@
+"""Choice criteria over a family: a registry of named functions (Family -> index or None)."""
+from __future__ import annotations
+
+from typing import Callable
+
+CRITERIA: dict[str, Callable] = {}
+
+
+def criterion(name: str):
+    def register(fn):
+        CRITERIA[name] = fn
+        return fn
+    return register
+
+
+@criterion("energy")
+def min_energy(family) -> int | None:
+    """The minimum of the discrete fairing energy (87)/(89) over feasible members (end of 7.2)."""
+    ok = [(s.energy, i) for i, s in enumerate(family.solutions) if s.status == "ok"]
+    return min(ok)[1] if ok else None
+
+
+def choose(family, name: str = "energy") -> int | None:
+    from .errors import DLACError
+    if name not in CRITERIA:
+        raise DLACError(f"unknown choice criterion {name!r}; known: {', '.join(sorted(CRITERIA))}")
+    return CRITERIA[name](family)

@@ -1,0 +1,116 @@
+"""Solve G1 Hermite problems with dLACs and print the family (table or JSON).
+
+One problem from flags (--alpha, --N, --theta0, --theta1, --start, --end) or every problem of
+a scene (--scene FILE).  Angles in degrees unless --radians.  A problem without a feasible
+dLAC is an error (exit 2) when given by flags; in a scene it is reported in its entry.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from ..errors import DLACError
+
+
+def add_arguments(p):
+    p.add_argument("--scene", metavar="FILE", help="TOML scene with one or many problems")
+    p.add_argument("--alpha", type=str, help="slope alpha of the dLAC (a = alpha - 1); a fraction like -2/3 is fine")
+    p.add_argument("--N", type=int, help="N: N + 2 vertices, N + 1 segments")
+    p.add_argument("--theta0", type=float, help="tangent direction at the start")
+    p.add_argument("--theta1", type=float, help="tangent direction at the end")
+    p.add_argument("--start", default="0,0", metavar="X,Y", help="start point (default 0,0)")
+    p.add_argument("--end", default="1,0", metavar="X,Y", help="end point (default 1,0)")
+    p.add_argument("--radians", action="store_true", help="angles are in radians")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--all-n", action="store_true",
+                   help="S-shaped: also solve every n in 1..N-1 outside Lemma 7.1's range, flagged")
+    p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`)")
+
+
+def parse_point(text: str, flag: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        x, y = (float(v) for v in parts)
+    except ValueError:
+        raise DLACError(f"{flag} must be X,Y (two numbers), got {text!r}") from None
+    return x, y
+
+
+def parse_alpha(text: str) -> float:
+    from fractions import Fraction
+    try:
+        return float(Fraction(text.strip()))
+    except (ValueError, ZeroDivisionError):
+        try:
+            return float(text)
+        except ValueError:
+            raise DLACError(f"--alpha must be a number, got {text!r}") from None
+
+
+def problems_from_args(args):
+    from ..problem import G1Problem
+    from ..scene import load_scene
+    if args.scene:
+        given = [f for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is not None]
+        if given:
+            raise DLACError(f"--scene cannot be combined with --{given[0]}")
+        scene = load_scene(args.scene)
+        return scene.problems, True
+    missing = [f"--{f}" for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is None]
+    if missing:
+        raise DLACError(f"missing {', '.join(missing)} (or give --scene FILE)")
+    to_rad = (lambda v: v) if args.radians else math.radians
+    x0, y0 = parse_point(args.start, "--start")
+    x1, y1 = parse_point(args.end, "--end")
+    return [G1Problem(x0, y0, to_rad(args.theta0), x1, y1, to_rad(args.theta1),
+                      parse_alpha(args.alpha), args.N)], False
+
+
+def format_table(fam) -> str:
+    pb = fam.problem
+    head = (f"{pb.name + ': ' if pb.name else ''}{fam.shape}-shaped dLAC, alpha = {pb.alpha:.6g}, "
+            f"N = {pb.N}, l = {fam.frame.ell:.6g}")
+    lines = [head]
+    if fam.shape == "S":
+        lo, hi = fam.n_range
+        lines.append(f"  Lemma 7.1 (85): {lo:.3f} <= n <= {hi:.3f};  (86) N >= {fam.bound_86:.3f}")
+        lines.append(f"  {'':1}{'#':>3} {'n':>4} {'delta':>14} {'z':>12} {'kappa(deg)':>11} "
+                     f"{'energy (89)':>14} {'energy (87)':>14}  status")
+        for i, s in enumerate(fam.solutions):
+            mark = "*" if i == fam.choice else " "
+            lines.append(f"  {mark}{i:>3} {s.n:>4} {s.delta:>14.8g} {s.z:>12.6g} "
+                         f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
+    else:
+        lines.append(f"  {'':1}{'#':>3} {'beta':>14} {'q0':>12} {'kappa(deg)':>11} "
+                     f"{'energy':>14} {'energy (87)':>14}  status")
+        for i, s in enumerate(fam.solutions):
+            mark = "*" if i == fam.choice else " "
+            lines.append(f"  {mark}{i:>3} {s.beta:>14.8g} {s.q[0]:>12.6g} {math.degrees(s.kappa):>11.5f} "
+                         f"{s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
+    counts = fam.status_counts()
+    rej = {k: v for k, v in counts.items() if k != "ok"}
+    if rej:
+        lines.append("  rejected: " + ", ".join(f"{v} {k}" for k, v in sorted(rej.items())))
+    for note in fam.notes:
+        lines.append(f"  note: {note}")
+    if fam.choice is not None:
+        lines.append(f"  * chosen: minimum {fam.criterion}")
+    else:
+        lines.append(f"  {fam.reason()}")
+    return "\n".join(lines)
+
+
+def run(args):
+    from ..solve import solve_problems
+    problems, from_scene = problems_from_args(args)
+    families = solve_problems(problems, backend=args.backend, all_n=args.all_n)
+    if not from_scene and families[0].choice is None:
+        raise DLACError(families[0].reason())
+    if args.json:
+        out = [f.to_dict() for f in families]
+        json.dump(out if from_scene else out[0], sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print("\n\n".join(format_table(f) for f in families))
+    return 0

@@ -1,0 +1,98 @@
+"""Typed results: one Solution per dLAC, a Family per G1 problem."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .problem import Frame, G1Problem
+
+
+@dataclass(frozen=True)
+class Solution:
+    shape: str                      # "C" or "S"
+    status: str                     # "ok", or the violated constraint for flagged S members
+    n: int | None                   # inflection edge (S)
+    delta: float | None             # (78), S
+    z: float | None                 # (78)-(79), S, paper frame with l = |end - start|
+    beta: float | None              # q_N / q_0, C
+    kappa: float                    # turning angle, > 0 (82) or theta2/N
+    energy: float                   # closed form: (89) for S, its C analogue for C
+    energy_direct: float            # direct sum (87) with lambda from (92)
+    lam: float                      # lambda of (88)
+    q: np.ndarray                   # segment lengths q_0..q_N
+    u: np.ndarray                   # u_k = q_{k+1}/q_k, k = 0..N-1
+    curvature: np.ndarray           # signed (2/q_k) tan(kappa/2) (Remark 5.1), 0 on the inflection edge
+    turning: np.ndarray             # signed turning angle at vertices 1..N, world orientation
+    riccati_residual: np.ndarray    # (91)/(53) residual at k = 1..N-1 (target 2(1+d)/d at k = n)
+    endpoint_error: float           # |gamma_{N+1} - end|
+    vertices: np.ndarray            # (N + 2, 2), world frame
+
+    def to_dict(self) -> dict:
+        return {
+            "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta,
+            "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
+            "status": self.status, "vertices": self.vertices.tolist(),
+        }
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """A candidate that gave no curve: n (S) or a root (C) and the named reason."""
+    status: str
+    n: int | None = None
+    delta: float | None = None
+
+
+@dataclass
+class Family:
+    problem: G1Problem
+    frame: Frame
+    solutions: list[Solution]
+    rejected: list[Rejected]
+    choice: int | None = None
+    criterion: str = "energy"
+    n_range: tuple[float, float] | None = None      # Lemma 7.1 (85), S
+    bound_86: float | None = None                    # (86), S
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def shape(self) -> str:
+        return self.frame.shape
+
+    @property
+    def chosen(self) -> Solution | None:
+        return None if self.choice is None else self.solutions[self.choice]
+
+    def status_counts(self) -> dict[str, int]:
+        counts: dict[str, int] = {}
+        for s in self.solutions:
+            counts[s.status] = counts.get(s.status, 0) + 1
+        for r in self.rejected:
+            counts[r.status] = counts.get(r.status, 0) + 1
+        return counts
+
+    def reason(self) -> str | None:
+        """Why the family has no feasible member (None when it has one)."""
+        if any(s.status == "ok" for s in self.solutions):
+            return None
+        counts = ", ".join(f"{v} {k}" for k, v in sorted(self.status_counts().items()))
+        pb = self.problem
+        if self.shape == "S":
+            lo, hi = self.n_range
+            msg = (f"no feasible S-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g}: "
+                   f"Lemma 7.1 (85) allows {lo:.3f} <= n <= {hi:.3f}")
+            if self.bound_86 is not None and pb.N < self.bound_86:
+                msg += f"; (86) needs N >= {self.bound_86:.2f}"
+            return msg + (f" (candidates: {counts})" if counts else "")
+        return f"no C-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g} ({counts or 'no root of (72)'})"
+
+    def to_dict(self) -> dict:
+        return {
+            "shape": self.shape, "alpha": self.problem.alpha, "N": self.problem.N,
+            "name": self.problem.name or None,
+            "solutions": [s.to_dict() for s in self.solutions],
+            "choice": self.choice,
+            "rejected": [{"n": r.n, "delta": r.delta, "status": r.status} for r in self.rejected],
+            "reason": self.reason(),
+        }

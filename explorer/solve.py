@@ -1,0 +1,68 @@
+"""solve(): G1 problems -> families of C- or S-shaped dLAC, chosen member marked."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kernels import get_backend
+
+from . import cshape, sshape
+from .choose import choose
+from .errors import DLACError
+from .family import Family, Rejected
+from .problem import G1Problem
+
+
+def solve_problems(problems: list[G1Problem], *, backend="numpy", all_n: bool = False,
+                   criterion: str = "energy") -> list[Family]:
+    """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order."""
+    be = get_backend(backend) if isinstance(backend, str) else backend
+    frames = [pb.frame() for pb in problems]
+    families: list[Family | None] = [None] * len(problems)
+
+    s_idx = [i for i, fr in enumerate(frames) if fr.shape == "S"]
+    if s_idx:
+        fr_s, pb_s = [frames[i] for i in s_idx], [problems[i] for i in s_idx]
+        cands = sshape.build_candidates(fr_s, pb_s)
+        roots, nroots = sshape.find_roots(cands, be, all_n)
+        rows_of = np.split(np.arange(len(cands)), np.cumsum([pb.N - 1 for pb in pb_s])[:-1])
+        for local, i in enumerate(s_idx):
+            fr, pb = frames[i], problems[i]
+            sols, rej = sshape.assemble(fr, pb, cands, roots, nroots, rows_of[local])
+            fam = Family(pb, fr, sols, rej, n_range=sshape.lemma71_range(fr.theta0, fr.theta1, pb.N),
+                         bound_86=sshape.bound86(fr.theta0, fr.theta1))
+            families[i] = fam
+
+    c_idx = [i for i, fr in enumerate(frames) if fr.shape == "C"]
+    if c_idx:
+        fr_c, pb_c = [frames[i] for i in c_idx], [problems[i] for i in c_idx]
+        s_roots, count = cshape.find_roots(fr_c, pb_c, be)
+        for local, i in enumerate(c_idx):
+            fr, pb = frames[i], problems[i]
+            sols, rej = [], []
+            for s in s_roots[local][np.isfinite(s_roots[local])]:
+                r = cshape.solution(fr, pb, float(s))
+                (rej if isinstance(r, Rejected) else sols).append(r)
+            if not count[local]:
+                rej.append(Rejected("no_root"))
+            fam = Family(pb, fr, sols, rej)
+            if count[local] != 1:
+                fam.notes.append(f"(72) has {count[local]} roots beta in (0, inf), not exactly one")
+            families[i] = fam
+
+    for fam in families:
+        fam.criterion = criterion
+        fam.choice = choose(fam, criterion)
+    return families
+
+
+def solve(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1: float, *,
+          alpha: float, N: int, backend="numpy", all_n: bool = False,
+          criterion: str = "energy") -> Family:
+    """G1 Hermite interpolation by a dLAC (angles in radians; argument order as pyclothoids'
+    Clothoid.G1Hermite).  Raises DLACError for bad input; an empty family is not an error
+    (Family.reason() says why)."""
+    pb = G1Problem(float(x0), float(y0), float(theta0), float(x1), float(y1), float(theta1),
+                   float(alpha), N)
+    return solve_problems([pb], backend=backend, all_n=all_n, criterion=criterion)[0]

@@ -1,0 +1,478 @@
+"""numpy reference of every kernel operation (float64, vectorised over candidates).
+
+Equation numbers refer to Inoguchi et al., "Log-Aesthetic Curves: Similarity Geometry,
+Integrable Discretization and Variational Principles", Sections 5-7.
+
+S-shaped dLAC (Sec. 7.2).  A *candidate* is one (problem, alpha, n): the inflection edge n,
+the segment count N + 1, the inflection-edge direction theta_I = theta0 - n*kappa, the turning
+angle kappa (82) and p = 1/a, a = alpha - 1.  Segment k has length q_k = z (j_k + delta)^p with
+j_k = |k - n| (78) and direction theta_I + j_k*kappa, so that (80) and (79) divided by z read
+
+    f(delta) = sum_k (j_k + delta)^p sin(theta_I + j_k kappa) = 0,
+    g(delta) = sum_k (j_k + delta)^p cos(theta_I + j_k kappa) = l / z.
+
+All sums are returned *scaled* by rho^-p with rho = delta (p < 0) or 1 + delta (p > 0), which
+keeps every term in (0, 1] near the ends of (0, inf) and leaves signs and Newton steps unchanged.
+
+C-shaped dLAC (Sec. 7.1).  (q_k)^a is linear in k (74); with q_N = beta q_0 and
+s = a log(beta) the segment ratios are w_k = q_k/q_0 = ((N - k + k e^s)/N)^(1/a), and (72)
+reads F(s) = sum_k w_k sin(theta0 - k kappa) = 0.  F is scaled by max_k w_k.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+# Status codes shared by every backend (kernels return the integer, explorer the name).
+STATUS_NAMES = (
+    "ok",                 # 0
+    "no_root",            # 1  (80) has no root delta in (0, inf)
+    "z_nonpositive",      # 2  (79) gives z <= 0
+    "violates_83",        # 3  theta_I < -pi/2
+    "violates_84",        # 4  theta_I > 0
+    "kappa_nonpositive",  # 5  (82) gives kappa <= 0
+    "n_equals_N_over_2",  # 6  (82) undefined
+    "non_finite",         # 7  overflow in float64 for this alpha and N
+    "q0_nonpositive",     # 8  C-shaped: (71) gives q_0 <= 0
+)
+STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
+
+ANGLE_TOL = 1e-12          # tolerance on (83) and (84), radians
+T_LIMIT = 690.0            # |log delta| beyond this is outside float64
+REFINE_TOL = 1e-14         # stop when the Newton/bisection step in log(delta) is below this
+REFINE_MAXITER = 200
+
+
+# --------------------------------------------------------------------------------------------
+# S-shaped: candidates and constraints
+# --------------------------------------------------------------------------------------------
+
+def s_candidates(theta0, theta1, N, n):
+    """kappa (82) and theta_I for each (theta0, theta_N, N, n); the status of the constraints.
+
+    Returns (kappa, theta_i, status) with status one of ok, violates_83, violates_84,
+    kappa_nonpositive, n_equals_N_over_2 (the first that applies, in that order reversed).
+    """
+    theta0, theta1 = np.asarray(theta0, float), np.asarray(theta1, float)
+    N, n = np.asarray(N, np.int64), np.asarray(n, np.int64)
+    denom = (N - 2 * n).astype(float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.where(denom != 0, (theta1 - theta0) / np.where(denom != 0, denom, 1.0), 0.0)
+    theta_i = theta0 - n * kappa
+    status = np.full(np.broadcast(theta0, N, n).shape, STATUS["ok"], np.int32)
+    status[theta_i > ANGLE_TOL] = STATUS["violates_84"]
+    status[theta_i < -np.pi / 2 - ANGLE_TOL] = STATUS["violates_83"]
+    status[kappa <= 0] = STATUS["kappa_nonpositive"]
+    status[denom == 0] = STATUS["n_equals_N_over_2"]
+    return kappa, theta_i, status
+
+
+def _term_index(k, n):
+    return np.abs(k - n)
+
+
+def _log_rho(delta, p):
+    return np.where(p < 0, np.log(delta), np.log1p(delta))
+
+
+def s_residual(delta, n, N, theta_i, kappa, p):
+    """Scaled (80), (79) and d(80)/d(log delta) at delta.
+
+    delta: shape (C,) or (C, M); n, N, theta_i, kappa, p: shape (C,).
+    Returns (f, g, dfdt), each shaped like delta and multiplied by rho^-p (see module doc).
+    """
+    delta = np.asarray(delta, float)
+    d = delta.reshape(len(n), -1)
+    n_, N_ = np.asarray(n)[:, None], np.asarray(N)[:, None]
+    ti, ka, p_ = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p))
+    log_rho = _log_rho(d, p_)
+    f = np.zeros_like(d)
+    g = np.zeros_like(d)
+    dfdt = np.zeros_like(d)
+    for k in range(int(np.max(N)) + 1):
+        j = _term_index(k, n_)
+        active = k <= N_
+        w = np.exp(p_ * (np.log(j + d) - log_rho))       # ((j + delta)/rho)^p
+        s = np.where(active, np.sin(ti + j * ka), 0.0)
+        c = np.where(active, np.cos(ti + j * ka), 0.0)
+        f += w * s
+        g += w * c
+        dfdt += (p_ * d / (j + d)) * w * s
+    return f.reshape(delta.shape), g.reshape(delta.shape), dfdt.reshape(delta.shape)
+
+
+def s_energy(delta, n, N):
+    """Closed form (89) of the discrete fairing energy (87)."""
+    return 2.0 * N + 2.0 * (2.0 / delta - 1.0 / (n + delta) - 1.0 / (N - n + delta))
+
+
+def s_tail_bounds(n, N, theta_i, kappa, p):
+    """log(delta) interval [t_lo, t_hi] outside which (80) provably has no root.
+
+    Near 0 and near infinity the scaled (80) tends to a limit L; a bound B(delta) on its
+    distance to L holds on the whole tail, so |L| > B(delta_lo) certifies that no sign change
+    lies in (0, delta_lo) (likewise beyond delta_hi).  Returns (t_lo, t_hi, certified).
+    """
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    theta_i, kappa, p = (np.asarray(v, float) for v in (theta_i, kappa, p))
+    C = len(n)
+    kmax = int(np.max(N)) + 1
+    k = np.arange(kmax)[None, :]
+    active = k <= N[:, None]
+    j = np.abs(k - n[:, None]).astype(float)
+    sin_phi = np.where(active, np.sin(theta_i[:, None] + j * kappa[:, None]), 0.0)
+    nz = active & (j > 0)
+    jn = np.where(nz, j, 1.0)
+    pa = np.abs(p)[:, None]
+    certified = np.ones(C, bool)
+
+    # delta -> 0
+    t_lo = np.empty(C)
+    neg = p < 0
+    # p < 0: scaled f -> sin(theta_I); |f - L| <= delta^|p| * sum_{j>0} j^-|p|
+    H = np.sum(np.where(nz, jn ** -pa, 0.0), axis=1)
+    L0 = np.abs(np.sin(theta_i))
+    with np.errstate(divide="ignore"):
+        t_a = (np.log(L0 / (2.0 * H))) / np.abs(p)
+    # theta_I == 0 or p > 0: unscaled f -> f(0+) = sum_{j>0} j^p sin(phi_j);
+    # |f(delta) - f(0+)| <= delta^p |sin theta_I| [p > 0] + delta * |p| * sum_j max(j, j+1)^(p-1)
+    F0 = np.abs(np.sum(np.where(nz, jn ** p[:, None] * sin_phi, 0.0), axis=1))
+    P1 = np.abs(p) * np.sum(np.where(nz, np.maximum(jn ** (p[:, None] - 1), (jn + 1) ** (p[:, None] - 1)), 0.0), axis=1)
+    with np.errstate(divide="ignore"):
+        t_b = np.minimum(0.0, np.log(F0 / (4.0 * P1)))
+        t_c = np.where(neg, 0.0, np.log(F0 / 4.0) / np.where(neg, 1.0, p))  # delta^p <= F0/4
+    t_b = np.minimum(t_b, t_c)
+    use_a = neg & (t_a > -T_LIMIT)
+    t_lo = np.where(use_a, t_a, t_b)
+    bad_lo = ~np.isfinite(t_lo) | (t_lo < -T_LIMIT)
+    certified &= ~bad_lo
+    t_lo = np.where(bad_lo, -T_LIMIT, np.minimum(t_lo, 0.0))
+
+    # delta -> inf: scaled f -> S0 = sum_k sin(phi_k); |(1+x)^p - 1| <= |p| x max(1, 2^(p-1)), x <= 1
+    S0 = np.abs(np.sum(sin_phi, axis=1))
+    J = np.sum(np.where(active, j, 0.0), axis=1)
+    jmax = np.max(np.where(active, j, 0.0), axis=1)
+    cfac = np.maximum(1.0, 2.0 ** (p - 1.0))
+    with np.errstate(divide="ignore"):
+        t_hi = np.log(np.maximum(np.maximum(jmax, 1.0), 2.0 * np.abs(p) * cfac * J / S0))
+    bad_hi = ~np.isfinite(t_hi) | (t_hi > T_LIMIT)
+    certified &= ~bad_hi
+    t_hi = np.where(bad_hi, T_LIMIT, t_hi)
+    return t_lo, t_hi, certified
+
+
+def _scaled_dfdt_total(f, dfdt, delta, p):
+    """d/dt of the scaled f (the scale rho^-p depends on t too)."""
+    dlogw = np.where(p < 0, -p, -p * delta / (1.0 + delta))
+    return dfdt + f * dlogw
+
+
+def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
+    """Bracket every sign change of (80) on a log-delta grid over [t_lo, t_hi].
+
+    Besides sign changes between grid points, every local minimum of |f| is searched
+    (bisection on the derivative) for a hidden pair of roots.  Returns (lo, hi, count):
+    brackets in log(delta) of shape (C, max_roots) and the number found per candidate.
+    """
+    C = len(n)
+    u = np.linspace(0.0, 1.0, grid)[None, :]
+    t = t_lo[:, None] + (t_hi - t_lo)[:, None] * u
+    delta = np.exp(t)
+    f, _, dfdt = s_residual(delta, n, N, theta_i, kappa, p)
+    sg = np.sign(f)
+    lo_list = [[] for _ in range(C)]
+    hi_list = [[] for _ in range(C)]
+    ci, mi = np.nonzero(sg[:, :-1] * sg[:, 1:] <= 0)
+    for c, m in zip(ci, mi):
+        if sg[c, m] == 0 and m > 0:
+            continue                                          # exact zero counted once
+        lo_list[c].append(t[c, m])
+        hi_list[c].append(t[c, m + 1] if sg[c, m] != 0 else t[c, m])
+    # hidden pairs: local minima of |f| between points of one sign
+    a = np.abs(f)
+    inner = (sg[:, :-2] == sg[:, 1:-1]) & (sg[:, 1:-1] == sg[:, 2:]) & (sg[:, 1:-1] != 0)
+    inner &= (a[:, 1:-1] <= a[:, :-2]) & (a[:, 1:-1] <= a[:, 2:])
+    ci, mi = np.nonzero(inner)
+    if len(ci):
+        mi = mi + 1
+        sel = (n[ci], N[ci], theta_i[ci], kappa[ci], p[ci])
+        ta, tb = t[ci, mi - 1], t[ci, mi + 1]
+        s0 = sg[ci, mi]
+        for _ in range(60):                                 # bisection on d|f|/dt
+            tm = 0.5 * (ta + tb)
+            dm = np.exp(tm)
+            fm, _, dm_dt = s_residual(dm, *sel)
+            slope = _scaled_dfdt_total(fm, dm_dt, dm, sel[4]) * s0
+            ta = np.where(slope < 0, tm, ta)
+            tb = np.where(slope < 0, tb, tm)
+        tm = 0.5 * (ta + tb)
+        fm, _, _ = s_residual(np.exp(tm), *sel)
+        for c, m, tmin, fmin, sign in zip(ci, mi, tm, fm, s0):
+            if fmin * sign <= 0:
+                lo_list[c] += [t[c, m - 1], tmin]
+                hi_list[c] += [tmin, t[c, m + 1]]
+    lo = np.full((C, max_roots), np.nan)
+    hi = np.full((C, max_roots), np.nan)
+    count = np.zeros(C, np.int32)
+    for c in range(C):
+        order = np.argsort(lo_list[c])[:max_roots]
+        r = len(order)
+        lo[c, :r] = np.asarray(lo_list[c])[order]
+        hi[c, :r] = np.asarray(hi_list[c])[order]
+        count[c] = r
+    return lo, hi, count
+
+
+def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
+    """Refine bracketed roots of (80): safeguarded Newton/bisection in log(delta).
+
+    lo, hi: brackets in log(delta), shape (C, R) (NaN = no bracket).  Returns delta (C, R).
+    """
+    C, R = lo.shape
+    rep = lambda v: np.repeat(np.asarray(v), R)
+    args = (rep(n), rep(N), rep(theta_i), rep(kappa), rep(p))
+    a, b = lo.ravel().copy(), hi.ravel().copy()
+    valid = np.isfinite(a) & np.isfinite(b)
+    a, b = np.where(valid, a, 0.0), np.where(valid, b, 0.0)
+    fa, _, _ = s_residual(np.exp(a), *args)
+    x = 0.5 * (a + b)
+    done = ~valid | (a == b)
+    x = np.where(a == b, a, x)
+    for _ in range(REFINE_MAXITER):
+        if done.all():
+            break
+        f, _, dfdt = s_residual(np.exp(x), *args)
+        same = np.sign(f) == np.sign(fa)
+        a = np.where(same & ~done, x, a)
+        fa = np.where(same & ~done, f, fa)
+        b = np.where(~same & ~done, x, b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = x - f / dfdt
+        bad = ~np.isfinite(xn) | (xn <= np.minimum(a, b)) | (xn >= np.maximum(a, b))
+        xn = np.where(bad, 0.5 * (a + b), xn)
+        xn = np.where(f == 0, x, xn)                  # an exact root stays where it is
+        step = np.abs(xn - x)
+        x = np.where(done, x, xn)
+        done |= (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(b - a) < REFINE_TOL)
+    return np.where(valid, np.exp(x), np.nan).reshape(C, R)
+
+
+def s_evaluate(delta, n, N, theta_i, kappa, p, ell, status):
+    """Evaluate candidates at delta: residual of (80), z from (79), energy (89), status.
+
+    status: the constraint status from s_candidates; a candidate whose constraints hold but
+    whose z is not positive gets z_nonpositive.  Returns (residual80, z, energy, status).
+    Shapes follow delta, (C,) or (C, M).
+    """
+    delta = np.asarray(delta, float)
+    f, g, _ = s_residual(delta, n, N, theta_i, kappa, p)
+    shape = (-1,) + (1,) * (delta.ndim - 1)
+    p_, n_, N_ = (np.asarray(v).reshape(shape) for v in (p, n, N))
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        log_rho = _log_rho(delta, p_)
+        z = np.asarray(ell, float).reshape(shape) * np.exp(-p_ * log_rho) / g   # l/g, g unscaled
+        energy = s_energy(delta, n_, N_)
+    st = np.broadcast_to(np.asarray(status).reshape(shape), delta.shape).copy()
+    st[(st == STATUS["ok"]) & ~(z > 0)] = STATUS["z_nonpositive"]
+    st[(st == STATUS["ok"]) & ~(np.isfinite(z) & np.isfinite(energy))] = STATUS["non_finite"]
+    return f, z, energy, st
+
+
+def s_segment_lengths(delta, z, n, N, p):
+    """q_k = z (|k - n| + delta)^p (78), k = 0..N; padded with NaN beyond each N."""
+    k = np.arange(int(np.max(N)) + 1)[None, :]
+    n_, N_ = np.asarray(n)[:, None], np.asarray(N)[:, None]
+    q = np.asarray(z, float)[:, None] * (np.abs(k - n_) + np.asarray(delta, float)[:, None]) ** np.asarray(p, float)[:, None]
+    return np.where(k <= N_, q, np.nan)
+
+
+def energy_direct_from_q(q, a):
+    """Direct sum (87) with lambda = (d^2/(q_0 q_N))^a from (92); d = |q_{k+1}^a - q_k^a|."""
+    Q = q ** a                                   # q_k^a, linear in k on each side (90)
+    u_a = Q[1:] / Q[:-1]                         # (u_k)^a
+    d = np.abs(Q[1] - Q[0])
+    lam = d * d / (Q[0] * Q[-1])
+    return float(np.sum(u_a + 1.0 / u_a + lam * Q[0] * Q[-1] / (Q[:-1] * Q[1:]))), float(lam)
+
+
+def riccati_residual_from_q(q, a, n=None):
+    """(91): (u_k)^a + 1/(u_{k-1})^a - 2 for k = 1..N-1 (at k = n the target is 2(1+d)/d)."""
+    Q = q ** a
+    u_a = Q[1:] / Q[:-1]
+    lhs = u_a[1:] + 1.0 / u_a[:-1]
+    target = np.full(lhs.shape, 2.0)
+    if n is not None:
+        delta = Q[n] / abs(Q[n + 1] - Q[n])       # q_n^a = z^a delta and |q_{n+1}^a - q_n^a| = z^a
+        target[n - 1] = 2.0 * (1.0 + delta) / delta
+    return lhs - target
+
+
+def s_energy_direct(delta, z, n, N, p):
+    """Per solution: the direct energy (87) and max |(91) residual| over k != n."""
+    q = s_segment_lengths(delta, z, n, N, p)
+    out_e, out_r = np.empty(len(delta)), np.empty(len(delta))
+    for i in range(len(delta)):
+        qi = q[i, : int(N[i]) + 1]
+        a = 1.0 / p[i]
+        out_e[i], _ = energy_direct_from_q(qi, a)
+        r = riccati_residual_from_q(qi, a, int(n[i]))
+        r[int(n[i]) - 1] = 0.0
+        out_r[i] = np.max(np.abs(r)) if len(r) else 0.0
+    return out_e, out_r
+
+
+def s_choose(problem, energy, status, num_problems):
+    """Index of the minimum-energy ok solution of each problem (-1 where none)."""
+    problem = np.asarray(problem, np.int64)
+    e = np.where(np.asarray(status) == STATUS["ok"], np.asarray(energy, float), np.inf)
+    choice = np.full(num_problems, -1, np.int64)
+    if len(e) == 0:
+        return choice
+    order = np.lexsort((np.arange(len(e)), e, problem))      # ties: lowest index
+    first = np.ones(len(order), bool)
+    first[1:] = problem[order][1:] != problem[order][:-1]
+    best = order[first]
+    ok = np.isfinite(e[best])
+    choice[problem[best][ok]] = best[ok]
+    return choice
+
+
+# --------------------------------------------------------------------------------------------
+# C-shaped
+# --------------------------------------------------------------------------------------------
+
+def _c_log_w(s, N, a):
+    """log w_k = (1/a) log((N - k + k e^s)/N), k = 0..max N; -inf padding beyond N."""
+    k = np.arange(int(np.max(N)) + 1)
+    shape = s.shape + (len(k),)
+    Nb = np.asarray(N).reshape(s.shape[:1] + (1,) * (s.ndim - 1) + (1,))
+    ab = np.asarray(a, float).reshape(Nb.shape)
+    kb = k.reshape((1,) * s.ndim + (-1,))
+    with np.errstate(divide="ignore"):
+        lg = np.logaddexp(np.log(np.maximum(Nb - kb, 0).astype(float)), np.log(kb.astype(float)) + s[..., None])
+    logw = (lg - np.log(Nb.astype(float))) / ab
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sig = np.nan_to_num(np.exp(np.log(kb.astype(float)) + s[..., None] - lg))   # k e^s / (N - k + k e^s)
+    active = np.broadcast_to(kb <= Nb, shape)
+    return np.where(active, logw, -np.inf), sig, active
+
+
+def c_residual(s, N, theta0, kappa, a):
+    """Scaled (72), (71) and d(72)/ds at s = a log(beta).
+
+    s: (B,) or (B, M); N, theta0 (normalised, > 0), kappa (> 0), a: (B,).  Segment k points
+    at theta0 - k kappa (71)(72).  Returns (F, G, dFds) scaled by 1/max_k w_k.
+    """
+    s = np.asarray(s, float)
+    s2 = s.reshape(len(N), -1)
+    logw, sig, active = _c_log_w(s2, N, a)
+    lmax = np.max(logw, axis=-1, keepdims=True)
+    w = np.exp(logw - lmax)
+    k = np.arange(logw.shape[-1])
+    phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
+    sin_phi = np.where(active[:, 0, :], np.sin(phi), 0.0)[:, None, :]
+    cos_phi = np.where(active[:, 0, :], np.cos(phi), 0.0)[:, None, :]
+    F = np.sum(w * sin_phi, axis=-1)
+    G = np.sum(w * cos_phi, axis=-1)
+    dF = np.sum(w * sig * sin_phi, axis=-1) / np.asarray(a, float)[:, None]
+    return F.reshape(s.shape), G.reshape(s.shape), dF.reshape(s.shape)
+
+
+def c_span(N, a):
+    """Half-width S of the s-interval beyond which (72) has reached its limits to ~e^-36."""
+    return np.maximum(1.0, np.abs(np.asarray(a, float))) * (36.0 + np.log(np.asarray(N, float)))
+
+
+def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
+    """Bracket every sign change of (72) in s over [-S, S] (hidden pairs included)."""
+    B = len(N)
+    S = c_span(N, a)
+    M = int(np.ceil(2 * np.max(S) / grid_step)) + 1
+    s = -S[:, None] + 2 * S[:, None] * np.linspace(0.0, 1.0, M)[None, :]
+    F, _, dF = c_residual(s, N, theta0, kappa, a)
+    sg = np.sign(F)
+    lo_list = [[] for _ in range(B)]
+    hi_list = [[] for _ in range(B)]
+    for c, m in zip(*np.nonzero(sg[:, :-1] * sg[:, 1:] <= 0)):
+        if sg[c, m] == 0 and m > 0:
+            continue
+        lo_list[c].append(s[c, m])
+        hi_list[c].append(s[c, m + 1] if sg[c, m] != 0 else s[c, m])
+    absF = np.abs(F)
+    inner = (sg[:, :-2] == sg[:, 1:-1]) & (sg[:, 1:-1] == sg[:, 2:]) & (sg[:, 1:-1] != 0)
+    inner &= (absF[:, 1:-1] <= absF[:, :-2]) & (absF[:, 1:-1] <= absF[:, 2:])
+    for c, m in zip(*np.nonzero(inner)):
+        m += 1
+        sa, sb, sign = s[c, m - 1], s[c, m + 1], sg[c, m]
+        one = lambda v: np.asarray([v])
+        for _ in range(60):
+            sm = 0.5 * (sa + sb)
+            Fm, _, dFm = c_residual(one(sm), N[c:c + 1], theta0[c:c + 1], kappa[c:c + 1], a[c:c + 1])
+            # derivative of the scaled F: dF - F * d(lmax)/ds; lmax = max(0, s/a)
+            dl = (1.0 / a[c]) if sm / a[c] > 0 else 0.0
+            if (dFm[0] - Fm[0] * dl) * sign < 0:
+                sa = sm
+            else:
+                sb = sm
+        sm = 0.5 * (sa + sb)
+        Fm, _, _ = c_residual(one(sm), N[c:c + 1], theta0[c:c + 1], kappa[c:c + 1], a[c:c + 1])
+        if Fm[0] * sign <= 0:
+            lo_list[c] += [s[c, m - 1], sm]
+            hi_list[c] += [sm, s[c, m + 1]]
+    lo = np.full((B, max_roots), np.nan)
+    hi = np.full((B, max_roots), np.nan)
+    count = np.zeros(B, np.int32)
+    for c in range(B):
+        order = np.argsort(lo_list[c])[:max_roots]
+        lo[c, :len(order)] = np.asarray(lo_list[c])[order]
+        hi[c, :len(order)] = np.asarray(hi_list[c])[order]
+        count[c] = len(order)
+    return lo, hi, count
+
+
+def c_refine_roots(N, theta0, kappa, a, lo, hi):
+    """Refine bracketed roots of (72) in s: safeguarded Newton/bisection.  Returns s (B, R)."""
+    B, R = lo.shape
+    rep = lambda v: np.repeat(np.asarray(v), R)
+    args = (rep(N), rep(theta0), rep(kappa), rep(a))
+    x0, x1 = lo.ravel().copy(), hi.ravel().copy()
+    valid = np.isfinite(x0) & np.isfinite(x1)
+    x0, x1 = np.where(valid, x0, 0.0), np.where(valid, x1, 0.0)
+    f0, _, _ = c_residual(x0, *args)
+    x = np.where(x0 == x1, x0, 0.5 * (x0 + x1))
+    done = ~valid | (x0 == x1)
+    for _ in range(REFINE_MAXITER):
+        if done.all():
+            break
+        f, _, df = c_residual(x, *args)
+        same = np.sign(f) == np.sign(f0)
+        x0 = np.where(same & ~done, x, x0)
+        f0 = np.where(same & ~done, f, f0)
+        x1 = np.where(~same & ~done, x, x1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xn = x - f / df
+        bad = ~np.isfinite(xn) | (xn <= np.minimum(x0, x1)) | (xn >= np.maximum(x0, x1))
+        xn = np.where(bad, 0.5 * (x0 + x1), xn)
+        xn = np.where(f == 0, x, xn)
+        step = np.abs(xn - x)
+        x = np.where(done, x, xn)
+        done |= (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(x1 - x0) < REFINE_TOL)
+    return np.where(valid, x, np.nan).reshape(B, R)
+
+
+def c_segment_lengths(s, ell, N, theta0, kappa, a):
+    """q_k (74) with q_0 from (71); returns (q (B, maxN+1), q0 (B,))."""
+    s = np.asarray(s, float)
+    logw, _, active = _c_log_w(s[:, None], N, a)
+    logw = logw[:, 0, :]
+    k = np.arange(logw.shape[-1])
+    phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
+    w = np.exp(logw)
+    G = np.sum(np.where(active[:, 0, :], w * np.cos(phi), 0.0), axis=-1)
+    q0 = np.asarray(ell, float) / G
+    return np.where(active[:, 0, :], q0[:, None] * w, np.nan), q0
+
+
+def c_energy(s, N):
+    """Closed form of (87) for the C-shaped dLAC, derived as Prop. 7.2 with (q_k)^a linear (74):
+    2N + 2 (beta^a - 1)^2 / (N beta^a) = 2N + (8/N) sinh^2(s/2), s = a log(beta)."""
+    return 2.0 * N + 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
