@@ -472,6 +472,33 @@ def c_segment_lengths(s, ell, N, theta0, kappa, a):
     return np.where(active[:, 0, :], q0[:, None] * w, np.nan), q0
 
 
+def c_evaluate(s, ell, N, theta0, kappa, a):
+    """Per root s of (72): beta = q_N/q_0, q_0 (71), energy (closed form, c_energy), the direct
+    energy (87), max |(91) residual| over k = 1..N-1 and the status (ok, q0_nonpositive,
+    non_finite).  All inputs and outputs have shape (B,); energy_direct and the residual are
+    NaN where the status is not ok."""
+    s, a = np.asarray(s, float), np.asarray(a, float)
+    N = np.asarray(N, np.int64)
+    B = len(s)
+    q, q0 = c_segment_lengths(s, ell, N, theta0, kappa, a) if B else (np.zeros((0, 1)), np.zeros(0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        beta = np.where(np.abs(s / a) < 700, np.exp(np.clip(s / a, -700, 700)), np.inf)
+    energy = c_energy(s, N)
+    e_dir, res = np.full(B, np.nan), np.full(B, np.nan)
+    status = np.full(B, STATUS["ok"], np.int32)
+    for i in range(B):
+        qi = q[i, : int(N[i]) + 1]
+        if not q0[i] > 0:
+            status[i] = STATUS["q0_nonpositive"]
+        elif not (np.all(np.isfinite(qi)) and np.all(qi > 0) and np.isfinite(beta[i])):
+            status[i] = STATUS["non_finite"]
+        else:
+            e_dir[i], _ = energy_direct_from_q(qi, a[i])
+            r = riccati_residual_from_q(qi, a[i])
+            res[i] = np.max(np.abs(r)) if len(r) else 0.0
+    return beta, q0, energy, e_dir, res, status
+
+
 def c_energy(s, N):
     """Closed form of (87) for the C-shaped dLAC, derived as Prop. 7.2 with (q_k)^a linear (74):
     2N + 2 (beta^a - 1)^2 / (N beta^a) = 2N + (8/N) sinh^2(s/2), s = a log(beta)."""

@@ -1,0 +1,218 @@
+"""Host side shared by the device backends: the operations of kernels.reference, written once.
+
+A device backend (Warp, OpenCL) supplies five primitives -- `_put` (numpy -> device), `_empty`,
+`_launch(kernel_name, dim, args)`, `_get` (device -> numpy) and `_choose` -- and inherits every
+operation with the reference's name and signature: numpy arrays in, numpy arrays out (in the
+backend's float type).  Kernel names and argument orders are the same in every backend.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import reference as ref
+
+T_LIMIT = {np.float64: ref.T_LIMIT, np.float32: 80.0}         # |log delta| inside the float range
+REFINE_TOL = {np.float64: ref.REFINE_TOL, np.float32: 1e-6}
+
+
+class KernelBackend:
+    """Base of the device backends; subclasses set name, device_name, fp64, real."""
+
+    name = "?"
+    device_name = "?"
+    fp64 = True
+    real = np.float64
+    chunk_candidates = 1 << 16          # candidates per sweep launch (memory: see explorer.sweep)
+
+    @property
+    def float_type(self) -> str:
+        return np.dtype(self.real).name
+
+    def __repr__(self):
+        return f"<{type(self).__name__} {self.name} ({self.device_name}, {self.float_type})>"
+
+    # ---- conversions -----------------------------------------------------------------------
+    def _r(self, v, shape=None):
+        a = np.ascontiguousarray(np.asarray(v, dtype=self.real))
+        return a if shape is None else a.reshape(shape)
+
+    @staticmethod
+    def _i(v):
+        return np.ascontiguousarray(np.asarray(v, dtype=np.int32))
+
+    def _scalar(self, v):
+        return self.real(v)
+
+    # ---- angle tables ----------------------------------------------------------------------
+    def _s_table(self, n, N, theta_i, kappa):
+        """sin/cos(theta_I + j kappa), j = 0..J-1 per candidate, J = max(n, N - n) + 1."""
+        J = int(np.max(np.maximum(n, N - n))) + 1
+        C = len(n)
+        sin_t, cos_t = self._empty(C * J, self.real), self._empty(C * J, self.real)
+        self._launch("s_angle_table", C * J, [self._put(self._r(theta_i)), self._put(self._r(kappa)),
+                                              np.int32(J), sin_t, cos_t])
+        return sin_t, cos_t, J
+
+    def _c_table(self, N, theta0, kappa):
+        """sin/cos(theta0 - k kappa), k = 0..max N per problem."""
+        J = int(np.max(N)) + 1
+        B = len(N)
+        sin_t, cos_t = self._empty(B * J, self.real), self._empty(B * J, self.real)
+        self._launch("c_angle_table", B * J, [self._put(self._r(theta0)), self._put(self._r(kappa)),
+                                              np.int32(J), sin_t, cos_t])
+        return sin_t, cos_t, J
+
+    def _outs(self, size, *dtypes):
+        return [self._empty(size, dt) for dt in dtypes]
+
+    # ---- S-shaped --------------------------------------------------------------------------
+    def s_residual(self, delta, n, N, theta_i, kappa, p):
+        delta = np.asarray(delta)
+        n, N, C = self._i(n), self._i(N), len(n)
+        d = self._r(delta, (C, -1))
+        M = d.shape[1] if C else 0
+        if C * M == 0:
+            z = np.zeros(delta.shape, self.real)
+            return z, z.copy(), z.copy()
+        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
+        f, g, df = self._outs(C * M, self.real, self.real, self.real)
+        self._launch("s_residual", C * M, [self._put(d), self._put(n), self._put(N), self._put(self._r(p)),
+                                           sin_t, cos_t, np.int32(J), np.int32(M), f, g, df])
+        return tuple(self._get(h, C * M).reshape(delta.shape) for h in (f, g, df))
+
+    def s_tail_bounds(self, n, N, theta_i, kappa, p):
+        n, N, C = self._i(n), self._i(N), len(n)
+        if C == 0:
+            e = np.zeros(0, self.real)
+            return e, e.copy(), np.zeros(0, bool)
+        lo, hi, cert = self._outs(C, self.real, self.real, np.int32)
+        self._launch("s_tail_bounds", C, [self._put(n), self._put(N), self._put(self._r(theta_i)),
+                                          self._put(self._r(kappa)), self._put(self._r(p)),
+                                          self._scalar(T_LIMIT[self.real]), lo, hi, cert])
+        return self._get(lo, C), self._get(hi, C), self._get(cert, C).astype(bool)
+
+    def s_bracket_roots(self, n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
+        n, N, C = self._i(n), self._i(N), len(n)
+        R = int(max_roots)
+        if C == 0:
+            e = np.full((0, R), np.nan, self.real)
+            return e, e.copy(), np.zeros(0, np.int32)
+        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
+        lo = self._put(np.full(C * R, np.nan, self.real))
+        hi = self._put(np.full(C * R, np.nan, self.real))
+        count = self._empty(C, np.int32)
+        self._launch("s_bracket_roots", C, [self._put(n), self._put(N), self._put(self._r(p)),
+                                            self._put(self._r(t_lo)), self._put(self._r(t_hi)), sin_t,
+                                            np.int32(J), np.int32(grid), np.int32(R), lo, hi, count])
+        return self._get(lo, C * R).reshape(C, R), self._get(hi, C * R).reshape(C, R), self._get(count, C)
+
+    def s_refine_roots(self, n, N, theta_i, kappa, p, lo, hi):
+        n, N = self._i(n), self._i(N)
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        C, R = lo.shape
+        if C * R == 0:
+            return np.full((C, R), np.nan, self.real)
+        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
+        out = self._empty(C * R, self.real)
+        self._launch("s_refine_roots", C * R, [self._put(n), self._put(N), self._put(self._r(p)), sin_t,
+                                               np.int32(J), np.int32(R), self._scalar(REFINE_TOL[self.real]),
+                                               np.int32(ref.REFINE_MAXITER), self._put(self._r(lo).ravel()),
+                                               self._put(self._r(hi).ravel()), out])
+        return self._get(out, C * R).reshape(C, R)
+
+    def s_evaluate(self, delta, n, N, theta_i, kappa, p, ell, status):
+        delta = np.asarray(delta)
+        n, N, C = self._i(n), self._i(N), len(n)
+        d = self._r(delta, (C, -1))
+        M = d.shape[1] if C else 0
+        if C * M == 0:
+            z = np.zeros(delta.shape, self.real)
+            return z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)
+        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
+        f, z, e, st = self._outs(C * M, self.real, self.real, self.real, np.int32)
+        self._launch("s_evaluate", C * M, [self._put(d), self._put(n), self._put(N), self._put(self._r(p)),
+                                           self._put(self._r(ell)), self._put(self._i(status)), sin_t, cos_t,
+                                           np.int32(J), np.int32(M), f, z, e, st])
+        return tuple(self._get(h, C * M).reshape(delta.shape) for h in (f, z, e, st))
+
+    def s_energy_direct(self, delta, z, n, N, p):
+        n, N, S = self._i(n), self._i(N), len(n)
+        if S == 0:
+            return np.zeros(0, self.real), np.zeros(0, self.real)
+        e, r = self._outs(S, self.real, self.real)
+        self._launch("s_energy_direct", S, [self._put(self._r(delta)), self._put(self._r(z)), self._put(n),
+                                            self._put(N), self._put(self._r(p)), e, r])
+        return self._get(e, S), self._get(r, S)
+
+    def s_choose(self, problem, energy, status, num_problems):
+        problem = np.asarray(problem, np.int64)
+        if len(problem) == 0 or num_problems == 0:
+            return np.full(num_problems, -1, np.int64)
+        if num_problems >= 2**31 or len(problem) >= 2**31:
+            raise ValueError("s_choose: more than 2^31 problems or solutions in one call")
+        choice = self._choose(self._i(problem), self._r(energy), self._i(status), int(num_problems))
+        return np.where(choice == np.iinfo(np.int32).max, -1, choice).astype(np.int64)
+
+    # ---- C-shaped --------------------------------------------------------------------------
+    def c_residual(self, s, N, theta0, kappa, a):
+        s = np.asarray(s)
+        N, B = self._i(N), len(N)
+        x = self._r(s, (B, -1))
+        M = x.shape[1] if B else 0
+        if B * M == 0:
+            z = np.zeros(s.shape, self.real)
+            return z, z.copy(), z.copy()
+        sin_t, cos_t, J = self._c_table(N, theta0, kappa)
+        F, G, dF = self._outs(B * M, self.real, self.real, self.real)
+        self._launch("c_residual", B * M, [self._put(x), self._put(N), self._put(self._r(a)), sin_t, cos_t,
+                                           np.int32(J), np.int32(M), F, G, dF])
+        return tuple(self._get(h, B * M).reshape(s.shape) for h in (F, G, dF))
+
+    def c_bracket_roots(self, N, theta0, kappa, a, grid_step=0.25, max_roots=8):
+        N, B = self._i(N), len(N)
+        R = int(max_roots)
+        if B == 0:
+            e = np.full((0, R), np.nan, self.real)
+            return e, e.copy(), np.zeros(0, np.int32)
+        S = ref.c_span(N, a)
+        M = int(np.ceil(2 * np.max(S) / grid_step)) + 1        # one grid size per batch, as the reference
+        sin_t, cos_t, J = self._c_table(N, theta0, kappa)
+        lo = self._put(np.full(B * R, np.nan, self.real))
+        hi = self._put(np.full(B * R, np.nan, self.real))
+        count = self._empty(B, np.int32)
+        self._launch("c_bracket_roots", B, [self._put(N), self._put(self._r(a)), self._put(self._r(S)), sin_t,
+                                            cos_t, np.int32(J), np.int32(M), np.int32(R), lo, hi, count])
+        return self._get(lo, B * R).reshape(B, R), self._get(hi, B * R).reshape(B, R), self._get(count, B)
+
+    def c_refine_roots(self, N, theta0, kappa, a, lo, hi):
+        N = self._i(N)
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        B, R = lo.shape
+        if B * R == 0:
+            return np.full((B, R), np.nan, self.real)
+        sin_t, cos_t, J = self._c_table(N, theta0, kappa)
+        out = self._empty(B * R, self.real)
+        self._launch("c_refine_roots", B * R, [self._put(N), self._put(self._r(a)), sin_t, cos_t, np.int32(J),
+                                               np.int32(R), self._scalar(REFINE_TOL[self.real]),
+                                               np.int32(ref.REFINE_MAXITER), self._put(self._r(lo).ravel()),
+                                               self._put(self._r(hi).ravel()), out])
+        return self._get(out, B * R).reshape(B, R)
+
+    def c_evaluate(self, s, ell, N, theta0, kappa, a):
+        N, B = self._i(N), len(N)
+        if B == 0:
+            e = np.zeros(0, self.real)
+            return e, e.copy(), e.copy(), e.copy(), e.copy(), np.zeros(0, np.int32)
+        sin_t, cos_t, J = self._c_table(N, theta0, kappa)
+        outs = self._outs(B, self.real, self.real, self.real, self.real, self.real, np.int32)
+        self._launch("c_evaluate", B, [self._put(self._r(s)), self._put(self._r(ell)), self._put(N),
+                                       self._put(self._r(a)), sin_t, cos_t, np.int32(J), *outs])
+        return tuple(self._get(h, B) for h in outs)
+
+    # ---- closed forms and host-side helpers, shared with the reference ---------------------
+    s_candidates = staticmethod(ref.s_candidates)
+    s_energy = staticmethod(ref.s_energy)
+    s_segment_lengths = staticmethod(ref.s_segment_lengths)
+    c_span = staticmethod(ref.c_span)
+    c_segment_lengths = staticmethod(ref.c_segment_lengths)
+    c_energy = staticmethod(ref.c_energy)

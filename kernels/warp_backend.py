@@ -1,0 +1,118 @@
+"""Warp backend: the kernel operations on `warp:cpu` or `warp:cuda:N` (kernels/warp_kernels.py).
+
+Warp is imported when a backend is made, never when `kernels` is imported.  Kernels are
+compiled once per device and float type (Warp's kernel cache keeps them across runs).
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+
+import numpy as np
+
+from .base import KernelBackend
+
+_wp = None
+_kernels = None
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Warp's native start-up prints driver notices on fd 2; keep them out of the CLI output."""
+    try:
+        fd = os.dup(2)
+    except OSError:
+        yield
+        return
+    with tempfile.TemporaryFile() as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(fd, 2)
+            os.close(fd)
+
+
+def load_warp():
+    """Import and initialise Warp once (quietly); returns the module."""
+    global _wp, _kernels
+    if _wp is None:
+        import warp as wp
+        wp.config.log_level = wp.LOG_WARNING
+        with _quiet_stderr():
+            wp.init()
+        from . import warp_kernels
+        wp.set_module_options({"enable_backward": False}, module=warp_kernels)
+        _wp, _kernels = wp, warp_kernels
+    return _wp
+
+
+def warp_devices() -> list[tuple[str, str]]:
+    """(backend id, device name) of every Warp device here: warp:cpu, warp:cuda:N."""
+    wp = load_warp()
+    out = []
+    for d in wp.get_devices():
+        name = d.name if d.is_cuda else _cpu_name()
+        out.append((f"warp:{d.alias}", name))
+    return out
+
+
+def _cpu_name() -> str:
+    with contextlib.suppress(OSError):
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    import platform
+    return platform.processor() or "CPU"
+
+
+class WarpBackend(KernelBackend):
+    def __init__(self, device: str = "cpu", float32: bool = False):
+        wp = load_warp()
+        self.wp = wp
+        self.device = wp.get_device(device)
+        self.name = f"warp:{self.device.alias}"
+        self.device_name = self.device.name if self.device.is_cuda else _cpu_name()
+        self.fp64 = True
+        self.real = np.float32 if float32 else np.float64
+        self._wreal = wp.float32 if float32 else wp.float64
+        self.chunk_candidates = 1 << 18 if self.device.is_cuda else 1 << 14
+
+    # ---- primitives ------------------------------------------------------------------------
+    def _wtype(self, dtype):
+        dtype = np.dtype(dtype)
+        return {np.dtype(np.float64): self.wp.float64, np.dtype(np.float32): self.wp.float32,
+                np.dtype(np.int32): self.wp.int32}[dtype]
+
+    def _put(self, a):
+        a = np.ascontiguousarray(a)
+        return self.wp.array(a, dtype=self._wtype(a.dtype), device=self.device)
+
+    def _empty(self, size, dtype):
+        return self.wp.empty(max(int(size), 1), dtype=self._wtype(dtype), device=self.device)
+
+    def _arg(self, v):
+        if isinstance(v, np.floating):
+            return self._wreal(float(v))
+        if isinstance(v, np.integer):
+            return int(v)
+        return v
+
+    def _launch(self, name, dim, args):
+        if dim == 0:
+            return
+        self.wp.launch(kernel=getattr(_kernels, name), dim=int(dim), inputs=[self._arg(v) for v in args],
+                       device=self.device)
+
+    def _get(self, h, size):
+        return h.numpy()[: int(size)].copy()
+
+    def _choose(self, problem, energy, status, P):
+        best = self._put(np.full(P, np.inf, self.real))
+        choice = self._put(np.full(P, np.iinfo(np.int32).max, np.int32))
+        args = [self._put(problem), self._put(energy), self._put(status), best]
+        self._launch("choose_min", len(problem), args)
+        self._launch("choose_index", len(problem), args + [choice])
+        return self._get(choice, P)

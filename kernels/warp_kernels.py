@@ -1,0 +1,691 @@
+"""Warp kernels: one @wp.kernel per operation of kernels.reference, generic over float32/float64.
+
+Every kernel mirrors the numpy reference of the same name term by term (same formulas, same
+order of the sums over k), so that float64 results agree to rounding.  Index arrays are int32;
+real arrays and real scalars take the backend's float type (typing.Any, resolved at launch).
+Segment angles do not depend on delta: `s_angle_table` / `c_angle_table` tabulate sin and cos
+once per candidate (row-major, `row * J + j`), and the sums read the table.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import warp as wp
+
+LOGE2 = 0.693147180559945309417232121458176568
+
+
+# ---------------------------------------------------------------------------------------------
+# scalar helpers
+# ---------------------------------------------------------------------------------------------
+
+@wp.func
+def log1p_(x: Any):
+    """log(1 + x) accurate for small x (Goldberg's correction)."""
+    one = type(x)(1.0)
+    u = one + x
+    r = x
+    if u != one:
+        r = wp.log(u) * x / (u - one)
+    return r
+
+
+@wp.func
+def sign_(f: Any):
+    """numpy.sign: -1, 0, +1, NaN for NaN."""
+    r = f * type(f)(0.0)
+    if f > type(f)(0.0):
+        r = type(f)(1.0)
+    if f < type(f)(0.0):
+        r = type(f)(-1.0)
+    return r
+
+
+@wp.func
+def logaddexp_(x: Any, y: Any):
+    """numpy.logaddexp for finite x, y."""
+    r = x + type(x)(LOGE2)
+    if x != y:
+        tmp = x - y
+        if tmp > type(x)(0.0):
+            r = x + log1p_(wp.exp(-tmp))
+        else:
+            r = y + log1p_(wp.exp(tmp))
+    return r
+
+
+@wp.func
+def grid_point(lo: Any, hi: Any, m: int, num: int):
+    """lo + (hi - lo) * numpy.linspace(0, 1, num)[m]."""
+    u = type(lo)(1.0)
+    if m < num - 1:
+        u = type(lo)(m) * (type(lo)(1.0) / type(lo)(num - 1))
+    return lo + (hi - lo) * u
+
+
+@wp.func
+def insert_bracket(lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), base: int, cnt: int,
+                   R: int, a: Any, b: Any):
+    """Insert [a, b] into the row sorted by lo (ties keep the order found); keep the R lowest."""
+    i = cnt
+    while i > 0:
+        if lo[base + i - 1] <= a:
+            break
+        if i < R:
+            lo[base + i] = lo[base + i - 1]
+            hi[base + i] = hi[base + i - 1]
+        i -= 1
+    if i < R:
+        lo[base + i] = a
+        hi[base + i] = b
+    return wp.min(cnt + 1, R)
+
+
+# ---------------------------------------------------------------------------------------------
+# S-shaped: sums (80), (79) at delta, scaled by rho^-p (module doc of kernels.reference)
+# ---------------------------------------------------------------------------------------------
+
+@wp.func
+def s_log_rho(d: Any, p: Any):
+    r = log1p_(d)
+    if p < type(p)(0.0):
+        r = wp.log(d)
+    return r
+
+
+@wp.func
+def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
+    """Scaled (80) at delta = d."""
+    log_rho = s_log_rho(d, p)
+    f = type(d)(0.0)
+    for k in range(N + 1):
+        j = wp.abs(k - n)
+        w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho))
+        f += w * sin_tab[base + j]
+    return f
+
+
+@wp.func
+def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
+    """Scaled (80) and its derivative in log(delta) (times the same scale)."""
+    log_rho = s_log_rho(d, p)
+    f = type(d)(0.0)
+    df = type(d)(0.0)
+    for k in range(N + 1):
+        j = wp.abs(k - n)
+        jd = type(d)(j) + d
+        w = wp.exp(p * (wp.log(jd) - log_rho))
+        s = sin_tab[base + j]
+        f += w * s
+        df += (p * d / jd) * w * s
+    return f, df
+
+
+@wp.func
+def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
+             cos_tab: wp.array(dtype=Any), base: int):
+    """Scaled (80), (79) and d(80)/d(log delta)."""
+    log_rho = s_log_rho(d, p)
+    f = type(d)(0.0)
+    g = type(d)(0.0)
+    df = type(d)(0.0)
+    for k in range(N + 1):
+        j = wp.abs(k - n)
+        jd = type(d)(j) + d
+        w = wp.exp(p * (wp.log(jd) - log_rho))
+        s = sin_tab[base + j]
+        f += w * s
+        g += w * cos_tab[base + j]
+        df += (p * d / jd) * w * s
+    return f, g, df
+
+
+@wp.func
+def s_scaled_slope(f: Any, df: Any, d: Any, p: Any):
+    """d/dt of the scaled (80): the scale rho^-p depends on t too."""
+    dlogw = -p * d / (type(d)(1.0) + d)
+    if p < type(p)(0.0):
+        dlogw = -p
+    return df + f * dlogw
+
+
+@wp.func
+def s_energy_(d: Any, n: int, N: int):
+    """(89)."""
+    two = type(d)(2.0)
+    one = type(d)(1.0)
+    return two * type(d)(N) + two * (two / d - one / (type(d)(n) + d) - one / (type(d)(N - n) + d))
+
+
+@wp.kernel
+def s_angle_table(theta_i: wp.array(dtype=Any), kappa: wp.array(dtype=Any), J: int,
+                  sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any)):
+    i = wp.tid()
+    c = i // J
+    j = i - c * J
+    phi = theta_i[c] + type(kappa[c])(j) * kappa[c]
+    sin_tab[i] = wp.sin(phi)
+    cos_tab[i] = wp.cos(phi)
+
+
+@wp.kernel
+def s_residual(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
+               p: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+               J: int, M: int, f: wp.array(dtype=Any), g: wp.array(dtype=Any),
+               dfdt: wp.array(dtype=Any)):
+    i = wp.tid()
+    c = i // M
+    fi, gi, di = s_f_g_df(delta[i], n[c], N[c], p[c], sin_tab, cos_tab, c * J)
+    f[i] = fi
+    g[i] = gi
+    dfdt[i] = di
+
+
+@wp.kernel
+def s_tail_bounds(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
+                  theta_i: wp.array(dtype=Any), kappa: wp.array(dtype=Any), p: wp.array(dtype=Any),
+                  t_limit: Any, t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
+                  certified: wp.array(dtype=wp.int32)):
+    c = wp.tid()
+    pc = p[c]
+    zero = type(pc)(0.0)
+    one = type(pc)(1.0)
+    pa = wp.abs(pc)
+    H = zero
+    F0 = zero
+    P1 = zero
+    S0 = zero
+    Jsum = zero
+    jmax = zero
+    for k in range(N[c] + 1):
+        j = wp.abs(k - n[c])
+        jr = type(pc)(j)
+        s = wp.sin(theta_i[c] + jr * kappa[c])
+        S0 += s
+        Jsum += jr
+        jmax = wp.max(jmax, jr)
+        if j > 0:
+            H += wp.pow(jr, -pa)
+            F0 += wp.pow(jr, pc) * s
+            P1 += wp.max(wp.pow(jr, pc - one), wp.pow(jr + one, pc - one))
+    F0 = wp.abs(F0)
+    P1 = pa * P1
+    S0 = wp.abs(S0)
+    ok = int(1)
+    # delta -> 0
+    neg = pc < zero
+    t_a = wp.log(wp.abs(wp.sin(theta_i[c])) / (type(pc)(2.0) * H)) / pa
+    t_b = wp.min(zero, wp.log(F0 / (type(pc)(4.0) * P1)))
+    t_c = zero
+    if not neg:
+        t_c = wp.log(F0 / type(pc)(4.0)) / pc
+    t_b = wp.min(t_b, t_c)
+    lo = t_b
+    if neg and t_a > -t_limit:
+        lo = t_a
+    if (not wp.isfinite(lo)) or lo < -t_limit:
+        ok = 0
+        lo = -t_limit
+    else:
+        lo = wp.min(lo, zero)
+    # delta -> inf
+    cfac = wp.max(one, wp.pow(type(pc)(2.0), pc - one))
+    hi = t_limit
+    bad_hi = int(1)
+    if S0 > zero:
+        hi = wp.log(wp.max(wp.max(jmax, one), type(pc)(2.0) * pa * cfac * Jsum / S0))
+        if wp.isfinite(hi) and hi <= t_limit:
+            bad_hi = 0
+    if bad_hi == 1:
+        ok = 0
+        hi = t_limit
+    t_lo[c] = lo
+    t_hi[c] = hi
+    certified[c] = ok
+
+
+@wp.func
+def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
+                 sin_tab: wp.array(dtype=Any), base: int):
+    """Bisection on d|f|/dt between two grid points (60 steps): (t_min, f(t_min))."""
+    for it in range(60):
+        tm = type(ta)(0.5) * (ta + tb)
+        dm = wp.exp(tm)
+        fm, dfm = s_f_df(dm, n, N, p, sin_tab, base)
+        if s_scaled_slope(fm, dfm, dm, p) * sgn < type(ta)(0.0):
+            ta = tm
+        else:
+            tb = tm
+    tm = type(ta)(0.5) * (ta + tb)
+    return tm, s_f(wp.exp(tm), n, N, p, sin_tab, base)
+
+
+@wp.kernel
+def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
+                    t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
+                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int,
+                    lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
+    c = wp.tid()
+    nc = n[c]
+    Nc = N[c]
+    pc = p[c]
+    tab = c * J
+    row = c * R
+    zero = type(pc)(0.0)
+    cnt = int(0)
+    t1 = zero
+    f1 = zero
+    s1 = zero
+    t2 = zero
+    f2 = zero
+    s2 = zero
+    for m in range(grid):
+        t = grid_point(t_lo[c], t_hi[c], m, grid)
+        f = s_f(wp.exp(t), nc, Nc, pc, sin_tab, tab)
+        s = sign_(f)
+        if m >= 1:
+            if s1 * s <= zero:                       # sign change between m-1 and m
+                if not (s1 == zero and m > 1):       # an exact zero is counted once
+                    b = t
+                    if s1 == zero:
+                        b = t1
+                    cnt = insert_bracket(lo, hi, row, cnt, R, t1, b)
+        if m >= 2:                                   # hidden pair around m-1
+            if s2 == s1 and s1 == s and s1 != zero and wp.abs(f1) <= wp.abs(f2) and wp.abs(f1) <= wp.abs(f):
+                tmin, fmin = s_hidden_min(t2, t, s1, nc, Nc, pc, sin_tab, tab)
+                if fmin * s1 <= zero:
+                    cnt = insert_bracket(lo, hi, row, cnt, R, t2, tmin)
+                    cnt = insert_bracket(lo, hi, row, cnt, R, tmin, t)
+        t2 = t1
+        f2 = f1
+        s2 = s1
+        t1 = t
+        f1 = f
+        s1 = s
+    count[c] = cnt
+
+
+@wp.kernel
+def s_refine_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
+                   sin_tab: wp.array(dtype=Any), J: int, R: int, tol: Any, maxiter: int,
+                   lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), delta: wp.array(dtype=Any)):
+    i = wp.tid()
+    c = i // R
+    a = lo[i]
+    b = hi[i]
+    if not (wp.isfinite(a) and wp.isfinite(b)):
+        delta[i] = a * type(a)(wp.nan)
+        return
+    nc = n[c]
+    Nc = N[c]
+    pc = p[c]
+    tab = c * J
+    one = type(a)(1.0)
+    fa = s_f(wp.exp(a), nc, Nc, pc, sin_tab, tab)
+    x = type(a)(0.5) * (a + b)
+    done = int(0)
+    if a == b:
+        x = a
+        done = 1
+    it = int(0)
+    while done == 0 and it < maxiter:
+        f, df = s_f_df(wp.exp(x), nc, Nc, pc, sin_tab, tab)
+        if sign_(f) == sign_(fa):
+            a = x
+            fa = f
+        else:
+            b = x
+        xn = type(a)(0.5) * (a + b)
+        if df != type(a)(0.0):
+            xt = x - f / df
+            if wp.isfinite(xt) and xt > wp.min(a, b) and xt < wp.max(a, b):
+                xn = xt
+        if f == type(a)(0.0):
+            xn = x
+        step = wp.abs(xn - x)
+        x = xn
+        if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
+            done = 1
+        it += 1
+    delta[i] = wp.exp(x)
+
+
+@wp.kernel
+def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
+               p: wp.array(dtype=Any), ell: wp.array(dtype=Any), status: wp.array(dtype=wp.int32),
+               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, M: int,
+               f: wp.array(dtype=Any), z: wp.array(dtype=Any), energy: wp.array(dtype=Any),
+               status_out: wp.array(dtype=wp.int32)):
+    i = wp.tid()
+    c = i // M
+    d = delta[i]
+    pc = p[c]
+    fi, gi, di = s_f_g_df(d, n[c], N[c], pc, sin_tab, cos_tab, c * J)
+    zi = ell[c] * wp.exp(-pc * s_log_rho(d, pc)) / gi         # l / g with g unscaled
+    e = s_energy_(d, n[c], N[c])
+    st = status[c]
+    if st == 0 and not (zi > type(d)(0.0)):
+        st = 2                                                 # z_nonpositive
+    if st == 0 and not (wp.isfinite(zi) and wp.isfinite(e)):
+        st = 7                                                 # non_finite
+    f[i] = fi
+    z[i] = zi
+    energy[i] = e
+    status_out[i] = st
+
+
+@wp.func
+def riccati_(Qm: Any, Q: Any, Qp: Any):
+    """(91) left side at one interior vertex: (u_k)^a + 1/(u_{k-1})^a."""
+    return Qp / Q + type(Q)(1.0) / (Q / Qm)
+
+
+@wp.kernel
+def s_energy_direct(delta: wp.array(dtype=Any), z: wp.array(dtype=Any), n: wp.array(dtype=wp.int32),
+                    N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
+                    energy: wp.array(dtype=Any), residual: wp.array(dtype=Any)):
+    i = wp.tid()
+    d = delta[i]
+    pc = p[i]
+    a = type(d)(1.0) / pc
+    nc = n[i]
+    Nc = N[i]
+    one = type(d)(1.0)
+    # Q_k = q_k^a with q_k = z (|k - n| + delta)^p (78)
+    Q0 = wp.pow(z[i] * wp.pow(type(d)(nc) + d, pc), a)
+    QN = wp.pow(z[i] * wp.pow(type(d)(Nc - nc) + d, pc), a)
+    Q1 = wp.pow(z[i] * wp.pow(type(d)(wp.abs(1 - nc)) + d, pc), a)
+    dd = wp.abs(Q1 - Q0)
+    lam = dd * dd / (Q0 * QN)                                   # (92)
+    e = type(d)(0.0)
+    r = type(d)(0.0)
+    Qprev = Q0
+    Qprev2 = Q0
+    for k in range(1, Nc + 1):
+        Q = wp.pow(z[i] * wp.pow(type(d)(wp.abs(k - nc)) + d, pc), a)
+        ua = Q / Qprev
+        e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)        # (87)
+        if k >= 2 and k - 1 != nc:
+            r = wp.max(r, wp.abs(riccati_(Qprev2, Qprev, Q) - type(d)(2.0)))
+        Qprev2 = Qprev
+        Qprev = Q
+    energy[i] = e
+    residual[i] = r
+
+
+@wp.kernel
+def choose_min(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
+               status: wp.array(dtype=wp.int32), best: wp.array(dtype=Any)):
+    i = wp.tid()
+    if status[i] == 0:
+        wp.atomic_min(best, problem[i], energy[i])
+
+
+@wp.kernel
+def choose_index(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
+                 status: wp.array(dtype=wp.int32), best: wp.array(dtype=Any),
+                 choice: wp.array(dtype=wp.int32)):
+    i = wp.tid()
+    e = energy[i]
+    if status[i] == 0 and wp.isfinite(e) and e == best[problem[i]]:
+        wp.atomic_min(choice, problem[i], i)
+
+
+# ---------------------------------------------------------------------------------------------
+# C-shaped (Sec. 7.1): w_k = ((N - k + k e^s)/N)^(1/a), F(s) = sum_k w_k sin(theta0 - k kappa)
+# ---------------------------------------------------------------------------------------------
+
+@wp.kernel
+def c_angle_table(theta0: wp.array(dtype=Any), kappa: wp.array(dtype=Any), J: int,
+                  sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any)):
+    i = wp.tid()
+    b = i // J
+    k = i - b * J
+    phi = theta0[b] - type(kappa[b])(k) * kappa[b]
+    sin_tab[i] = wp.sin(phi)
+    cos_tab[i] = wp.cos(phi)
+
+
+@wp.func
+def c_log_w(s: Any, k: int, N: int, a: Any, log_N: Any):
+    """log w_k and k e^s / (N - k + k e^s) (reference._c_log_w)."""
+    lg = log_N
+    sig = type(s)(0.0)
+    if k == N:
+        lg = wp.log(type(s)(k)) + s
+        sig = wp.exp(wp.log(type(s)(k)) + s - lg)
+    elif k > 0:
+        lk = wp.log(type(s)(k)) + s
+        lg = logaddexp_(wp.log(type(s)(N - k)), lk)
+        sig = wp.exp(lk - lg)
+    return (lg - log_N) / a, sig
+
+
+@wp.func
+def c_log_w_max(s: Any, N: int, a: Any, log_N: Any):
+    lmax = type(s)(-wp.inf)
+    for k in range(N + 1):
+        lw, sig = c_log_w(s, k, N, a, log_N)
+        lmax = wp.max(lmax, lw)
+    return lmax
+
+
+@wp.func
+def c_f(s: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any), base: int):
+    """Scaled (72) at s."""
+    log_N = wp.log(type(s)(N))
+    lmax = c_log_w_max(s, N, a, log_N)
+    F = type(s)(0.0)
+    for k in range(N + 1):
+        lw, sig = c_log_w(s, k, N, a, log_N)
+        F += wp.exp(lw - lmax) * sin_tab[base + k]
+    return F
+
+
+@wp.func
+def c_f_g_df(s: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+             base: int):
+    """Scaled (72), (71) and d(72)/ds."""
+    log_N = wp.log(type(s)(N))
+    lmax = c_log_w_max(s, N, a, log_N)
+    F = type(s)(0.0)
+    G = type(s)(0.0)
+    dF = type(s)(0.0)
+    for k in range(N + 1):
+        lw, sig = c_log_w(s, k, N, a, log_N)
+        w = wp.exp(lw - lmax)
+        sn = sin_tab[base + k]
+        F += w * sn
+        G += w * cos_tab[base + k]
+        dF += w * sig * sn
+    return F, G, dF / a
+
+
+@wp.kernel
+def c_residual(s: wp.array(dtype=Any), N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any),
+               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, M: int,
+               F: wp.array(dtype=Any), G: wp.array(dtype=Any), dF: wp.array(dtype=Any)):
+    i = wp.tid()
+    b = i // M
+    Fi, Gi, dFi = c_f_g_df(s[i], N[b], a[b], sin_tab, cos_tab, b * J)
+    F[i] = Fi
+    G[i] = Gi
+    dF[i] = dFi
+
+
+@wp.func
+def c_hidden_min(sa: Any, sb: Any, sgn: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any),
+                 cos_tab: wp.array(dtype=Any), base: int):
+    """Bisection on d|F|/ds between two grid points (60 steps): (s_min, F(s_min))."""
+    zero = type(sa)(0.0)
+    for it in range(60):
+        sm = type(sa)(0.5) * (sa + sb)
+        Fm, Gm, dFm = c_f_g_df(sm, N, a, sin_tab, cos_tab, base)
+        dl = zero
+        if sm / a > zero:
+            dl = type(sa)(1.0) / a                  # d(lmax)/ds, lmax = max(0, s/a)
+        if (dFm - Fm * dl) * sgn < zero:
+            sa = sm
+        else:
+            sb = sm
+    sm = type(sa)(0.5) * (sa + sb)
+    return sm, c_f(sm, N, a, sin_tab, base)
+
+
+@wp.kernel
+def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.array(dtype=Any),
+                    sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, grid: int,
+                    R: int, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+                    count: wp.array(dtype=wp.int32)):
+    b = wp.tid()
+    Nb = N[b]
+    ab = a[b]
+    tab = b * J
+    row = b * R
+    zero = type(ab)(0.0)
+    cnt = int(0)
+    x1 = zero
+    f1 = zero
+    s1 = zero
+    x2 = zero
+    f2 = zero
+    s2 = zero
+    for m in range(grid):
+        x = grid_point(-S[b], S[b], m, grid)
+        f = c_f(x, Nb, ab, sin_tab, tab)
+        s = sign_(f)
+        if m >= 1:
+            if s1 * s <= zero:
+                if not (s1 == zero and m > 1):
+                    e = x
+                    if s1 == zero:
+                        e = x1
+                    cnt = insert_bracket(lo, hi, row, cnt, R, x1, e)
+        if m >= 2:
+            if s2 == s1 and s1 == s and s1 != zero and wp.abs(f1) <= wp.abs(f2) and wp.abs(f1) <= wp.abs(f):
+                smin, fmin = c_hidden_min(x2, x, s1, Nb, ab, sin_tab, cos_tab, tab)
+                if fmin * s1 <= zero:
+                    cnt = insert_bracket(lo, hi, row, cnt, R, x2, smin)
+                    cnt = insert_bracket(lo, hi, row, cnt, R, smin, x)
+        x2 = x1
+        f2 = f1
+        s2 = s1
+        x1 = x
+        f1 = f
+        s1 = s
+    count[b] = cnt
+
+
+@wp.kernel
+def c_refine_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any),
+                   cos_tab: wp.array(dtype=Any), J: int, R: int, tol: Any, maxiter: int,
+                   lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), s_out: wp.array(dtype=Any)):
+    i = wp.tid()
+    b = i // R
+    x0 = lo[i]
+    x1 = hi[i]
+    if not (wp.isfinite(x0) and wp.isfinite(x1)):
+        s_out[i] = x0 * type(x0)(wp.nan)
+        return
+    Nb = N[b]
+    ab = a[b]
+    tab = b * J
+    one = type(x0)(1.0)
+    zero = type(x0)(0.0)
+    f0 = c_f(x0, Nb, ab, sin_tab, tab)
+    x = type(x0)(0.5) * (x0 + x1)
+    done = int(0)
+    if x0 == x1:
+        x = x0
+        done = 1
+    it = int(0)
+    while done == 0 and it < maxiter:
+        f, g, df = c_f_g_df(x, Nb, ab, sin_tab, cos_tab, tab)
+        if sign_(f) == sign_(f0):
+            x0 = x
+            f0 = f
+        else:
+            x1 = x
+        xn = type(x0)(0.5) * (x0 + x1)
+        if df != zero:
+            xt = x - f / df
+            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1):
+                xn = xt
+        if f == zero:
+            xn = x
+        step = wp.abs(xn - x)
+        x = xn
+        if f == zero or step < tol * wp.max(one, wp.abs(x)) or wp.abs(x1 - x0) < tol:
+            done = 1
+        it += 1
+    s_out[i] = x
+
+
+@wp.kernel
+def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
+               a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+               J: int, beta: wp.array(dtype=Any), q0: wp.array(dtype=Any),
+               energy: wp.array(dtype=Any), energy_direct: wp.array(dtype=Any),
+               residual: wp.array(dtype=Any), status: wp.array(dtype=wp.int32)):
+    i = wp.tid()
+    si = s[i]
+    Nb = N[i]
+    ab = a[i]
+    tab = i * J
+    zero = type(si)(0.0)
+    one = type(si)(1.0)
+    nan = type(si)(wp.nan)
+    log_N = wp.log(type(si)(Nb))
+    G = zero                                       # (71) with unscaled w_k
+    for k in range(Nb + 1):
+        lw, sig = c_log_w(si, k, Nb, ab, log_N)
+        G += wp.exp(lw) * cos_tab[tab + k]
+    q0i = ell[i] / G
+    r = si / ab
+    b = type(si)(wp.inf)
+    if wp.abs(r) < type(si)(700.0):
+        b = wp.exp(r)
+    sh = wp.sinh(type(si)(0.5) * si)
+    energy[i] = type(si)(2.0) * type(si)(Nb) + type(si)(8.0) / type(si)(Nb) * sh * sh
+    beta[i] = b
+    q0[i] = q0i
+    st = int(0)
+    if not (q0i > zero):
+        st = 8                                     # q0_nonpositive
+    else:
+        ok = wp.isfinite(b)
+        for k in range(Nb + 1):
+            lw, sig = c_log_w(si, k, Nb, ab, log_N)
+            q = q0i * wp.exp(lw)
+            if not (wp.isfinite(q) and q > zero):
+                ok = False
+        if not ok:
+            st = 7                                 # non_finite
+    status[i] = st
+    e = nan
+    res = nan
+    if st == 0:
+        # (87) with lambda from (92), and max |(91) residual| (target 2)
+        lw0, sg0 = c_log_w(si, 0, Nb, ab, log_N)
+        lwN, sgN = c_log_w(si, Nb, Nb, ab, log_N)
+        lw1, sg1 = c_log_w(si, 1, Nb, ab, log_N)
+        Q0 = wp.pow(q0i * wp.exp(lw0), ab)
+        QN = wp.pow(q0i * wp.exp(lwN), ab)
+        Q1 = wp.pow(q0i * wp.exp(lw1), ab)
+        dd = wp.abs(Q1 - Q0)
+        lam = dd * dd / (Q0 * QN)
+        e = zero
+        res = zero
+        Qprev = Q0
+        Qprev2 = Q0
+        for k in range(1, Nb + 1):
+            lw, sig = c_log_w(si, k, Nb, ab, log_N)
+            Q = wp.pow(q0i * wp.exp(lw), ab)
+            ua = Q / Qprev
+            e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)
+            if k >= 2:
+                res = wp.max(res, wp.abs(riccati_(Qprev2, Qprev, Q) - type(si)(2.0)))
+            Qprev2 = Qprev
+            Qprev = Q
+    energy_direct[i] = e
+    residual[i] = res
