@@ -13,6 +13,7 @@ from . import reference as ref
 
 T_LIMIT = {np.float64: ref.T_LIMIT, np.float32: 80.0}         # |log delta| inside the float range
 REFINE_TOL = {np.float64: ref.REFINE_TOL, np.float32: 1e-6}
+DIP_TOL = {np.float64: ref.DIP_TOL, np.float32: 1e-5}         # rounding noise of the sums
 
 
 class KernelBackend:
@@ -76,7 +77,7 @@ class KernelBackend:
             return z, z.copy(), z.copy()
         sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
         f, g, df = self._outs(C * M, self.real, self.real, self.real)
-        self._launch("s_residual", C * M, [self._put(d), self._put(n), self._put(N), self._put(self._r(p)),
+        self._launch("s_residual", C * M, [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)),
                                            sin_t, cos_t, np.int32(J), np.int32(M), f, g, df])
         return tuple(self._get(h, C * M).reshape(delta.shape) for h in (f, g, df))
 
@@ -103,7 +104,8 @@ class KernelBackend:
         count = self._empty(C, np.int32)
         self._launch("s_bracket_roots", C, [self._put(n), self._put(N), self._put(self._r(p)),
                                             self._put(self._r(t_lo)), self._put(self._r(t_hi)), sin_t,
-                                            np.int32(J), np.int32(grid), np.int32(R), lo, hi, count])
+                                            np.int32(J), np.int32(grid), np.int32(R),
+                                            self._scalar(DIP_TOL[self.real]), lo, hi, count])
         return self._get(lo, C * R).reshape(C, R), self._get(hi, C * R).reshape(C, R), self._get(count, C)
 
     def s_refine_roots(self, n, N, theta_i, kappa, p, lo, hi):
@@ -130,7 +132,7 @@ class KernelBackend:
             return z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)
         sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
         f, z, e, st = self._outs(C * M, self.real, self.real, self.real, np.int32)
-        self._launch("s_evaluate", C * M, [self._put(d), self._put(n), self._put(N), self._put(self._r(p)),
+        self._launch("s_evaluate", C * M, [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)),
                                            self._put(self._r(ell)), self._put(self._i(status)), sin_t, cos_t,
                                            np.int32(J), np.int32(M), f, z, e, st])
         return tuple(self._get(h, C * M).reshape(delta.shape) for h in (f, z, e, st))
@@ -164,7 +166,7 @@ class KernelBackend:
             return z, z.copy(), z.copy()
         sin_t, cos_t, J = self._c_table(N, theta0, kappa)
         F, G, dF = self._outs(B * M, self.real, self.real, self.real)
-        self._launch("c_residual", B * M, [self._put(x), self._put(N), self._put(self._r(a)), sin_t, cos_t,
+        self._launch("c_residual", B * M, [self._put(x.ravel()), self._put(N), self._put(self._r(a)), sin_t, cos_t,
                                            np.int32(J), np.int32(M), F, G, dF])
         return tuple(self._get(h, B * M).reshape(s.shape) for h in (F, G, dF))
 
@@ -181,7 +183,8 @@ class KernelBackend:
         hi = self._put(np.full(B * R, np.nan, self.real))
         count = self._empty(B, np.int32)
         self._launch("c_bracket_roots", B, [self._put(N), self._put(self._r(a)), self._put(self._r(S)), sin_t,
-                                            cos_t, np.int32(J), np.int32(M), np.int32(R), lo, hi, count])
+                                            cos_t, np.int32(J), np.int32(M), np.int32(R),
+                                            self._scalar(DIP_TOL[self.real]), lo, hi, count])
         return self._get(lo, B * R).reshape(B, R), self._get(hi, B * R).reshape(B, R), self._get(count, B)
 
     def c_refine_roots(self, N, theta0, kappa, a, lo, hi):

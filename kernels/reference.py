@@ -40,6 +40,7 @@ ANGLE_TOL = 1e-12          # tolerance on (83) and (84), radians
 T_LIMIT = 690.0            # |log delta| beyond this is outside float64
 REFINE_TOL = 1e-14         # stop when the Newton/bisection step in log(delta) is below this
 REFINE_MAXITER = 200
+DIP_TOL = 1e-12            # a local minimum of |f| on the grid must dip by this much (relative)
 
 
 # --------------------------------------------------------------------------------------------
@@ -160,6 +161,16 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     return t_lo, t_hi, certified
 
 
+def _dips(sg, a):
+    """Interior grid points m where |f| has a local minimum between three points of one sign.
+
+    The minimum must dip below both neighbours by more than DIP_TOL * |f_m|: flat stretches
+    (where the sums have reached their limits and differ only by rounding) hide no root pair.
+    """
+    inner = (sg[:, :-2] == sg[:, 1:-1]) & (sg[:, 1:-1] == sg[:, 2:]) & (sg[:, 1:-1] != 0)
+    return inner & (np.minimum(a[:, :-2], a[:, 2:]) - a[:, 1:-1] > DIP_TOL * a[:, 1:-1])
+
+
 def _scaled_dfdt_total(f, dfdt, delta, p):
     """d/dt of the scaled f (the scale rho^-p depends on t too)."""
     dlogw = np.where(p < 0, -p, -p * delta / (1.0 + delta))
@@ -169,8 +180,8 @@ def _scaled_dfdt_total(f, dfdt, delta, p):
 def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
     """Bracket every sign change of (80) on a log-delta grid over [t_lo, t_hi].
 
-    Besides sign changes between grid points, every local minimum of |f| is searched
-    (bisection on the derivative) for a hidden pair of roots.  Returns (lo, hi, count):
+    Besides sign changes between grid points, every local minimum of |f| (see _dips) is
+    searched (bisection on the derivative) for a hidden pair of roots.  Returns (lo, hi, count):
     brackets in log(delta) of shape (C, max_roots) and the number found per candidate.
     """
     C = len(n)
@@ -188,9 +199,7 @@ def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
         lo_list[c].append(t[c, m])
         hi_list[c].append(t[c, m + 1] if sg[c, m] != 0 else t[c, m])
     # hidden pairs: local minima of |f| between points of one sign
-    a = np.abs(f)
-    inner = (sg[:, :-2] == sg[:, 1:-1]) & (sg[:, 1:-1] == sg[:, 2:]) & (sg[:, 1:-1] != 0)
-    inner &= (a[:, 1:-1] <= a[:, :-2]) & (a[:, 1:-1] <= a[:, 2:])
+    inner = _dips(sg, np.abs(f))
     ci, mi = np.nonzero(inner)
     if len(ci):
         mi = mi + 1
@@ -397,9 +406,7 @@ def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
             continue
         lo_list[c].append(s[c, m])
         hi_list[c].append(s[c, m + 1] if sg[c, m] != 0 else s[c, m])
-    absF = np.abs(F)
-    inner = (sg[:, :-2] == sg[:, 1:-1]) & (sg[:, 1:-1] == sg[:, 2:]) & (sg[:, 1:-1] != 0)
-    inner &= (absF[:, 1:-1] <= absF[:, :-2]) & (absF[:, 1:-1] <= absF[:, 2:])
+    inner = _dips(sg, np.abs(F))
     for c, m in zip(*np.nonzero(inner)):
         m += 1
         sa, sb, sign = s[c, m - 1], s[c, m + 1], sg[c, m]

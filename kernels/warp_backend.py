@@ -44,6 +44,8 @@ def load_warp():
             wp.init()
         from . import warp_kernels
         wp.set_module_options({"enable_backward": False}, module=warp_kernels)
+        for real in (wp.float64, wp.float32):           # one module, one cache entry, both types
+            warp_kernels.register_overloads(real)
         _wp, _kernels = wp, warp_kernels
     return _wp
 
@@ -79,6 +81,7 @@ class WarpBackend(KernelBackend):
         self.real = np.float32 if float32 else np.float64
         self._wreal = wp.float32 if float32 else wp.float64
         self.chunk_candidates = 1 << 18 if self.device.is_cuda else 1 << 14
+        wp.load_module(_kernels, device=self.device)
 
     # ---- primitives ------------------------------------------------------------------------
     def _wtype(self, dtype):

@@ -263,7 +263,7 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
 @wp.kernel
 def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
                     t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
-                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int,
+                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int, dip_tol: Any,
                     lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
     c = wp.tid()
     nc = n[c]
@@ -291,7 +291,7 @@ def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p:
                         b = t1
                     cnt = insert_bracket(lo, hi, row, cnt, R, t1, b)
         if m >= 2:                                   # hidden pair around m-1
-            if s2 == s1 and s1 == s and s1 != zero and wp.abs(f1) <= wp.abs(f2) and wp.abs(f1) <= wp.abs(f):
+            if s2 == s1 and s1 == s and s1 != zero and wp.min(wp.abs(f2), wp.abs(f)) - wp.abs(f1) > dip_tol * wp.abs(f1):
                 tmin, fmin = s_hidden_min(t2, t, s1, nc, Nc, pc, sin_tab, tab)
                 if fmin * s1 <= zero:
                     cnt = insert_bracket(lo, hi, row, cnt, R, t2, tmin)
@@ -375,6 +375,15 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
 
 
 @wp.func
+def max_nan(r: Any, x: Any):
+    """numpy.maximum: NaN wins."""
+    out = wp.max(r, x)
+    if wp.isnan(r) or wp.isnan(x):
+        out = r + x
+    return out
+
+
+@wp.func
 def riccati_(Qm: Any, Q: Any, Qp: Any):
     """(91) left side at one interior vertex: (u_k)^a + 1/(u_{k-1})^a."""
     return Qp / Q + type(Q)(1.0) / (Q / Qm)
@@ -406,7 +415,7 @@ def s_energy_direct(delta: wp.array(dtype=Any), z: wp.array(dtype=Any), n: wp.ar
         ua = Q / Qprev
         e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)        # (87)
         if k >= 2 and k - 1 != nc:
-            r = wp.max(r, wp.abs(riccati_(Qprev2, Qprev, Q) - type(d)(2.0)))
+            r = max_nan(r, wp.abs(riccati_(Qprev2, Qprev, Q) - type(d)(2.0)))
         Qprev2 = Qprev
         Qprev = Q
     energy[i] = e
@@ -535,7 +544,7 @@ def c_hidden_min(sa: Any, sb: Any, sgn: Any, N: int, a: Any, sin_tab: wp.array(d
 @wp.kernel
 def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.array(dtype=Any),
                     sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, grid: int,
-                    R: int, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+                    R: int, dip_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
                     count: wp.array(dtype=wp.int32)):
     b = wp.tid()
     Nb = N[b]
@@ -562,7 +571,7 @@ def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.a
                         e = x1
                     cnt = insert_bracket(lo, hi, row, cnt, R, x1, e)
         if m >= 2:
-            if s2 == s1 and s1 == s and s1 != zero and wp.abs(f1) <= wp.abs(f2) and wp.abs(f1) <= wp.abs(f):
+            if s2 == s1 and s1 == s and s1 != zero and wp.min(wp.abs(f2), wp.abs(f)) - wp.abs(f1) > dip_tol * wp.abs(f1):
                 smin, fmin = c_hidden_min(x2, x, s1, Nb, ab, sin_tab, cos_tab, tab)
                 if fmin * s1 <= zero:
                     cnt = insert_bracket(lo, hi, row, cnt, R, x2, smin)
@@ -684,8 +693,29 @@ def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dty
             ua = Q / Qprev
             e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)
             if k >= 2:
-                res = wp.max(res, wp.abs(riccati_(Qprev2, Qprev, Q) - type(si)(2.0)))
+                res = max_nan(res, wp.abs(riccati_(Qprev2, Qprev, Q) - type(si)(2.0)))
             Qprev2 = Qprev
             Qprev = Q
     energy_direct[i] = e
     residual[i] = res
+
+
+KERNELS = ("s_angle_table", "s_residual", "s_tail_bounds", "s_bracket_roots", "s_refine_roots",
+           "s_evaluate", "s_energy_direct", "choose_min", "choose_index", "c_angle_table", "c_residual",
+           "c_bracket_roots", "c_refine_roots", "c_evaluate")
+
+
+def register_overloads(real) -> None:
+    """Instantiate every generic kernel for one float type before the module is built, so that
+    the module (and Warp's kernel cache entry) does not depend on the order of first launches."""
+    for name in KERNELS:
+        k = globals()[name]
+        types = {}
+        for arg in k.adj.args:
+            t = arg.type
+            if wp.types.is_array(t) and t.dtype is Any:
+                t = wp.array(dtype=real)
+            elif t is Any:
+                t = real
+            types[arg.label] = t
+        wp.overload(k, types)

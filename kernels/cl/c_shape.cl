@@ -1,0 +1,194 @@
+/* C-shaped dLAC (Sec. 7.1): w_k = ((N - k + k e^s)/N)^(1/a), F(s) = sum_k w_k sin(theta0 - k kappa). */
+#include "dlac.h"
+
+__kernel void c_angle_table(__global const real *theta0, __global const real *kappa, int J,
+                            __global real *sin_t, __global real *cos_t) {
+    size_t i = get_global_id(0);
+    size_t b = i / J;
+    int k = (int)(i - b * J);
+    real phi = theta0[b] - (real)k * kappa[b];
+    sin_t[i] = sin(phi);
+    cos_t[i] = cos(phi);
+}
+
+/* log w_k; writes k e^s / (N - k + k e^s) (reference._c_log_w) */
+inline real c_log_w(real s, int k, int N, real a, real log_N, real *sig) {
+    real lg = log_N;
+    *sig = R(0);
+    if (k == N) {
+        lg = log((real)k) + s;
+        *sig = exp(log((real)k) + s - lg);
+    } else if (k > 0) {
+        real lk = log((real)k) + s;
+        lg = logaddexp_(log((real)(N - k)), lk);
+        *sig = exp(lk - lg);
+    }
+    return (lg - log_N) / a;
+}
+
+inline real c_log_w_max(real s, int N, real a, real log_N) {
+    real lmax = -INFINITY, sig;
+    for (int k = 0; k <= N; ++k) lmax = fmax(lmax, c_log_w(s, k, N, a, log_N, &sig));
+    return lmax;
+}
+
+/* scaled (72) */
+inline real c_f(real s, int N, real a, __global const real *sin_t) {
+    real log_N = log((real)N), lmax = c_log_w_max(s, N, a, log_N), F = R(0), sig;
+    for (int k = 0; k <= N; ++k) F += exp(c_log_w(s, k, N, a, log_N, &sig) - lmax) * sin_t[k];
+    return F;
+}
+
+/* scaled (72), (71) and d(72)/ds */
+inline real c_f_g_df(real s, int N, real a, __global const real *sin_t, __global const real *cos_t,
+                     real *G_out, real *dF_out) {
+    real log_N = log((real)N), lmax = c_log_w_max(s, N, a, log_N);
+    real F = R(0), G = R(0), dF = R(0), sig;
+    for (int k = 0; k <= N; ++k) {
+        real w = exp(c_log_w(s, k, N, a, log_N, &sig) - lmax);
+        real sn = sin_t[k];
+        F += w * sn;
+        G += w * cos_t[k];
+        dF += w * sig * sn;
+    }
+    *G_out = G;
+    *dF_out = dF / a;
+    return F;
+}
+
+__kernel void c_residual(__global const real *s, __global const int *N, __global const real *a,
+                         __global const real *sin_tab, __global const real *cos_tab, int J, int M,
+                         __global real *F, __global real *G, __global real *dF) {
+    size_t i = get_global_id(0);
+    size_t b = i / M;
+    real Gi, dFi;
+    F[i] = c_f_g_df(s[i], N[b], a[b], sin_tab + b * J, cos_tab + b * J, &Gi, &dFi);
+    G[i] = Gi;
+    dF[i] = dFi;
+}
+
+/* bisection on d|F|/ds between two grid points (60 steps); returns s_min, writes F(s_min) */
+inline real c_hidden_min(real sa, real sb, real sgn, int N, real a, __global const real *sin_t,
+                         __global const real *cos_t, real *Fmin) {
+    for (int it = 0; it < 60; ++it) {
+        real sm = R(0.5) * (sa + sb), Gm, dFm;
+        real Fm = c_f_g_df(sm, N, a, sin_t, cos_t, &Gm, &dFm);
+        real dl = sm / a > R(0) ? R(1) / a : R(0);          /* d(lmax)/ds, lmax = fmax(0, s/a) */
+        if ((dFm - Fm * dl) * sgn < R(0)) sa = sm; else sb = sm;
+    }
+    real sm = R(0.5) * (sa + sb);
+    *Fmin = c_f(sm, N, a, sin_t);
+    return sm;
+}
+
+__kernel void c_bracket_roots(__global const int *N, __global const real *a, __global const real *S,
+                              __global const real *sin_tab, __global const real *cos_tab, int J, int grid,
+                              int Rmax, real dip_tol, __global real *lo, __global real *hi, __global int *count) {
+    size_t b = get_global_id(0);
+    int Nb = N[b];
+    real ab = a[b];
+    __global const real *sin_t = sin_tab + b * J, *cos_t = cos_tab + b * J;
+    __global real *lo_b = lo + b * Rmax, *hi_b = hi + b * Rmax;
+    int cnt = 0;
+    real x1 = R(0), f1 = R(0), s1 = R(0), x2 = R(0), f2 = R(0), s2 = R(0);
+    for (int m = 0; m < grid; ++m) {
+        real x = grid_point(-S[b], S[b], m, grid);
+        real f = c_f(x, Nb, ab, sin_t);
+        real s = sign_(f);
+        if (m >= 1 && s1 * s <= R(0) && !(s1 == R(0) && m > 1))
+            cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, x1, s1 == R(0) ? x1 : x);
+        if (m >= 2 && s2 == s1 && s1 == s && s1 != R(0) &&
+            fmin(fabs(f2), fabs(f)) - fabs(f1) > dip_tol * fabs(f1)) {
+            real fmin;
+            real smin = c_hidden_min(x2, x, s1, Nb, ab, sin_t, cos_t, &fmin);
+            if (fmin * s1 <= R(0)) {
+                cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, x2, smin);
+                cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, smin, x);
+            }
+        }
+        x2 = x1; f2 = f1; s2 = s1;
+        x1 = x; f1 = f; s1 = s;
+    }
+    count[b] = cnt;
+}
+
+__kernel void c_refine_roots(__global const int *N, __global const real *a, __global const real *sin_tab,
+                             __global const real *cos_tab, int J, int Rmax, real tol, int maxiter,
+                             __global const real *lo, __global const real *hi, __global real *s_out) {
+    size_t i = get_global_id(0);
+    size_t b = i / Rmax;
+    real x0 = lo[i], x1 = hi[i];
+    if (!(isfinite(x0) && isfinite(x1))) { s_out[i] = NAN; return; }
+    int Nb = N[b];
+    real ab = a[b];
+    __global const real *sin_t = sin_tab + b * J, *cos_t = cos_tab + b * J;
+    real f0 = c_f(x0, Nb, ab, sin_t);
+    real x = R(0.5) * (x0 + x1);
+    int done = 0;
+    if (x0 == x1) { x = x0; done = 1; }
+    for (int it = 0; !done && it < maxiter; ++it) {
+        real g, df;
+        real f = c_f_g_df(x, Nb, ab, sin_t, cos_t, &g, &df);
+        if (sign_(f) == sign_(f0)) { x0 = x; f0 = f; } else x1 = x;
+        real xn = R(0.5) * (x0 + x1);
+        if (df != R(0)) {
+            real xt = x - f / df;
+            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1)) xn = xt;
+        }
+        if (f == R(0)) xn = x;
+        real step = fabs(xn - x);
+        x = xn;
+        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(x1 - x0) < tol;
+    }
+    s_out[i] = x;
+}
+
+__kernel void c_evaluate(__global const real *s, __global const real *ell, __global const int *N,
+                         __global const real *a, __global const real *sin_tab, __global const real *cos_tab,
+                         int J, __global real *beta, __global real *q0, __global real *energy,
+                         __global real *energy_direct, __global real *residual, __global int *status) {
+    size_t i = get_global_id(0);
+    real si = s[i], ab = a[i], sig;
+    int Nb = N[i];
+    __global const real *cos_t = cos_tab + i * J;
+    real log_N = log((real)Nb), G = R(0);
+    for (int k = 0; k <= Nb; ++k) G += exp(c_log_w(si, k, Nb, ab, log_N, &sig)) * cos_t[k];   /* (71) */
+    real q0i = ell[i] / G;
+    real r = si / ab;
+    real b = fabs(r) < R(700) ? exp(r) : INFINITY;
+    real sh = sinh(R(0.5) * si);
+    energy[i] = R(2) * (real)Nb + R(8) / (real)Nb * sh * sh;
+    beta[i] = b;
+    q0[i] = q0i;
+    int st = 0;
+    if (!(q0i > R(0))) st = 8;                                   /* q0_nonpositive */
+    else {
+        int ok = isfinite(b);
+        for (int k = 0; k <= Nb; ++k) {
+            real q = q0i * exp(c_log_w(si, k, Nb, ab, log_N, &sig));
+            if (!(isfinite(q) && q > R(0))) ok = 0;
+        }
+        if (!ok) st = 7;                                         /* non_finite */
+    }
+    status[i] = st;
+    real e = NAN, res = NAN;
+    if (st == 0) {                                               /* (87) with lambda (92); (91) */
+        real Q0 = pow(q0i * exp(c_log_w(si, 0, Nb, ab, log_N, &sig)), ab);
+        real QN = pow(q0i * exp(c_log_w(si, Nb, Nb, ab, log_N, &sig)), ab);
+        real Q1 = pow(q0i * exp(c_log_w(si, 1, Nb, ab, log_N, &sig)), ab);
+        real dd = fabs(Q1 - Q0), lam = dd * dd / (Q0 * QN);
+        real Qprev = Q0, Qprev2 = Q0;
+        e = R(0);
+        res = R(0);
+        for (int k = 1; k <= Nb; ++k) {
+            real Q = pow(q0i * exp(c_log_w(si, k, Nb, ab, log_N, &sig)), ab);
+            real ua = Q / Qprev;
+            e += ua + R(1) / ua + lam * Q0 * QN / (Qprev * Q);
+            if (k >= 2) res = max_nan(res, fabs(riccati_(Qprev2, Qprev, Q) - R(2)));
+            Qprev2 = Qprev;
+            Qprev = Q;
+        }
+    }
+    energy_direct[i] = e;
+    residual[i] = res;
+}

@@ -1,0 +1,60 @@
+/* Shared helpers of the dLAC OpenCL kernels (passed with -I).
+ *
+ * Built with -DDLAC_FP64 for float64 (needs cl_khr_fp64), otherwise float32 with
+ * -cl-single-precision-constant.  Every kernel mirrors the numpy reference of the same name
+ * in kernels/reference.py term by term; see kernels/warp_kernels.py for the same in Warp.
+ */
+#ifndef DLAC_H
+#define DLAC_H
+
+#ifdef DLAC_FP64
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+typedef double real;
+#else
+typedef float real;
+#endif
+
+/* Keep a*b + c as two roundings, as numpy computes it. */
+#pragma OPENCL FP_CONTRACT OFF
+
+#define R(x) ((real)(x))
+#define LOGE2 R(0.693147180559945309417232121458176568)
+
+/* numpy.sign: -1, 0, +1, NaN for NaN */
+inline real sign_(real f) {
+    return f > R(0) ? R(1) : (f < R(0) ? R(-1) : f * R(0));
+}
+
+/* numpy.logaddexp for finite arguments */
+inline real logaddexp_(real x, real y) {
+    if (x == y) return x + LOGE2;
+    real tmp = x - y;
+    return tmp > R(0) ? x + log1p(exp(-tmp)) : y + log1p(exp(tmp));
+}
+
+/* lo + (hi - lo) * numpy.linspace(0, 1, num)[m] */
+inline real grid_point(real lo, real hi, int m, int num) {
+    real u = m < num - 1 ? (real)m * (R(1) / (real)(num - 1)) : R(1);
+    return lo + (hi - lo) * u;
+}
+
+/* Insert [a, b] into a row sorted by lo (ties keep the order found); keep the R lowest. */
+inline int insert_bracket(__global real *lo, __global real *hi, int cnt, int Rmax, real a, real b) {
+    int i = cnt;
+    while (i > 0 && lo[i - 1] > a) {
+        if (i < Rmax) { lo[i] = lo[i - 1]; hi[i] = hi[i - 1]; }
+        --i;
+    }
+    if (i < Rmax) { lo[i] = a; hi[i] = b; }
+    return min(cnt + 1, Rmax);
+}
+
+/* numpy.maximum: NaN wins */
+inline real max_nan(real r, real x) { return (isnan(r) || isnan(x)) ? r + x : fmax(r, x); }
+
+/* (91) left side at one interior vertex: (u_k)^a + 1/(u_{k-1})^a */
+inline real riccati_(real Qm, real Q, real Qp) {
+    return Qp / Q + R(1) / (Q / Qm);
+}
+
+#endif

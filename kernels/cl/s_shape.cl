@@ -1,0 +1,244 @@
+/* S-shaped dLAC (Sec. 7.2): (80), (79) scaled by rho^-p, tail bounds, brackets, roots, z, (87). */
+#include "dlac.h"
+
+inline real s_log_rho(real d, real p) { return p < R(0) ? log(d) : log1p(d); }
+
+/* scaled (80) at delta = d */
+inline real s_f(real d, int n, int N, real p, __global const real *sin_t) {
+    real log_rho = s_log_rho(d, p), f = R(0);
+    for (int k = 0; k <= N; ++k) {
+        int j = abs(k - n);
+        f += exp(p * (log((real)j + d) - log_rho)) * sin_t[j];
+    }
+    return f;
+}
+
+/* scaled (80) and d(80)/d(log delta); returns f, writes df */
+inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, real *df) {
+    real log_rho = s_log_rho(d, p), f = R(0), g = R(0);
+    for (int k = 0; k <= N; ++k) {
+        int j = abs(k - n);
+        real jd = (real)j + d;
+        real w = exp(p * (log(jd) - log_rho));
+        real s = sin_t[j];
+        f += w * s;
+        g += (p * d / jd) * w * s;
+    }
+    *df = g;
+    return f;
+}
+
+/* scaled (80), (79) and d(80)/d(log delta) */
+inline real s_f_g_df(real d, int n, int N, real p, __global const real *sin_t,
+                     __global const real *cos_t, real *g_out, real *df) {
+    real log_rho = s_log_rho(d, p), f = R(0), g = R(0), dd = R(0);
+    for (int k = 0; k <= N; ++k) {
+        int j = abs(k - n);
+        real jd = (real)j + d;
+        real w = exp(p * (log(jd) - log_rho));
+        real s = sin_t[j];
+        f += w * s;
+        g += w * cos_t[j];
+        dd += (p * d / jd) * w * s;
+    }
+    *g_out = g;
+    *df = dd;
+    return f;
+}
+
+/* d/dt of the scaled (80): the scale rho^-p depends on t too */
+inline real s_scaled_slope(real f, real df, real d, real p) {
+    real dlogw = p < R(0) ? -p : -p * d / (R(1) + d);
+    return df + f * dlogw;
+}
+
+/* (89) */
+inline real s_energy_(real d, int n, int N) {
+    return R(2) * (real)N + R(2) * (R(2) / d - R(1) / ((real)n + d) - R(1) / ((real)(N - n) + d));
+}
+
+__kernel void s_angle_table(__global const real *theta_i, __global const real *kappa, int J,
+                            __global real *sin_t, __global real *cos_t) {
+    size_t i = get_global_id(0);
+    size_t c = i / J;
+    int j = (int)(i - c * J);
+    real phi = theta_i[c] + (real)j * kappa[c];
+    sin_t[i] = sin(phi);
+    cos_t[i] = cos(phi);
+}
+
+__kernel void s_residual(__global const real *delta, __global const int *n, __global const int *N,
+                         __global const real *p, __global const real *sin_t, __global const real *cos_t,
+                         int J, int M, __global real *f, __global real *g, __global real *dfdt) {
+    size_t i = get_global_id(0);
+    size_t c = i / M;
+    real gi, di;
+    f[i] = s_f_g_df(delta[i], n[c], N[c], p[c], sin_t + c * J, cos_t + c * J, &gi, &di);
+    g[i] = gi;
+    dfdt[i] = di;
+}
+
+__kernel void s_tail_bounds(__global const int *n, __global const int *N, __global const real *theta_i,
+                            __global const real *kappa, __global const real *p, real t_limit,
+                            __global real *t_lo, __global real *t_hi, __global int *certified) {
+    size_t c = get_global_id(0);
+    real pc = p[c], pa = fabs(pc);
+    real H = R(0), F0 = R(0), P1 = R(0), S0 = R(0), Js = R(0), jmax = R(0);
+    for (int k = 0; k <= N[c]; ++k) {
+        int j = abs(k - n[c]);
+        real jr = (real)j;
+        real s = sin(theta_i[c] + jr * kappa[c]);
+        S0 += s;
+        Js += jr;
+        jmax = fmax(jmax, jr);
+        if (j > 0) {
+            H += pow(jr, -pa);
+            F0 += pow(jr, pc) * s;
+            P1 += fmax(pow(jr, pc - R(1)), pow(jr + R(1), pc - R(1)));
+        }
+    }
+    F0 = fabs(F0);
+    P1 = pa * P1;
+    S0 = fabs(S0);
+    int ok = 1;
+    /* delta -> 0 */
+    int neg = pc < R(0);
+    real t_a = log(fabs(sin(theta_i[c])) / (R(2) * H)) / pa;
+    real t_b = fmin(R(0), log(F0 / (R(4) * P1)));
+    real t_c = neg ? R(0) : log(F0 / R(4)) / pc;
+    t_b = fmin(t_b, t_c);
+    real lo = (neg && t_a > -t_limit) ? t_a : t_b;
+    if (!isfinite(lo) || lo < -t_limit) { ok = 0; lo = -t_limit; }
+    else lo = fmin(lo, R(0));
+    /* delta -> inf */
+    real cfac = fmax(R(1), pow(R(2), pc - R(1)));
+    real hi = t_limit;
+    int bad_hi = 1;
+    if (S0 > R(0)) {
+        hi = log(fmax(fmax(jmax, R(1)), R(2) * pa * cfac * Js / S0));
+        bad_hi = !(isfinite(hi) && hi <= t_limit);
+    }
+    if (bad_hi) { ok = 0; hi = t_limit; }
+    t_lo[c] = lo;
+    t_hi[c] = hi;
+    certified[c] = ok;
+}
+
+/* bisection on d|f|/dt between two grid points (60 steps); returns t_min, writes f(t_min) */
+inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __global const real *sin_t,
+                         real *fmin) {
+    for (int it = 0; it < 60; ++it) {
+        real tm = R(0.5) * (ta + tb), dm = exp(tm), dfm;
+        real fm = s_f_df(dm, n, N, p, sin_t, &dfm);
+        if (s_scaled_slope(fm, dfm, dm, p) * sgn < R(0)) ta = tm; else tb = tm;
+    }
+    real tm = R(0.5) * (ta + tb);
+    *fmin = s_f(exp(tm), n, N, p, sin_t);
+    return tm;
+}
+
+__kernel void s_bracket_roots(__global const int *n, __global const int *N, __global const real *p,
+                              __global const real *t_lo, __global const real *t_hi,
+                              __global const real *sin_tab, int J, int grid, int Rmax, real dip_tol,
+                              __global real *lo, __global real *hi, __global int *count) {
+    size_t c = get_global_id(0);
+    int nc = n[c], Nc = N[c];
+    real pc = p[c];
+    __global const real *sin_t = sin_tab + c * J;
+    __global real *lo_c = lo + c * Rmax, *hi_c = hi + c * Rmax;
+    int cnt = 0;
+    real t1 = R(0), f1 = R(0), s1 = R(0), t2 = R(0), f2 = R(0), s2 = R(0);
+    for (int m = 0; m < grid; ++m) {
+        real t = grid_point(t_lo[c], t_hi[c], m, grid);
+        real f = s_f(exp(t), nc, Nc, pc, sin_t);
+        real s = sign_(f);
+        if (m >= 1 && s1 * s <= R(0) && !(s1 == R(0) && m > 1))     /* exact zero counted once */
+            cnt = insert_bracket(lo_c, hi_c, cnt, Rmax, t1, s1 == R(0) ? t1 : t);
+        if (m >= 2 && s2 == s1 && s1 == s && s1 != R(0) &&
+            fmin(fabs(f2), fabs(f)) - fabs(f1) > dip_tol * fabs(f1)) {
+            real fmin;                                                 /* hidden pair around m-1 */
+            real tmin = s_hidden_min(t2, t, s1, nc, Nc, pc, sin_t, &fmin);
+            if (fmin * s1 <= R(0)) {
+                cnt = insert_bracket(lo_c, hi_c, cnt, Rmax, t2, tmin);
+                cnt = insert_bracket(lo_c, hi_c, cnt, Rmax, tmin, t);
+            }
+        }
+        t2 = t1; f2 = f1; s2 = s1;
+        t1 = t; f1 = f; s1 = s;
+    }
+    count[c] = cnt;
+}
+
+__kernel void s_refine_roots(__global const int *n, __global const int *N, __global const real *p,
+                             __global const real *sin_tab, int J, int Rmax, real tol, int maxiter,
+                             __global const real *lo, __global const real *hi, __global real *delta) {
+    size_t i = get_global_id(0);
+    size_t c = i / Rmax;
+    real a = lo[i], b = hi[i];
+    if (!(isfinite(a) && isfinite(b))) { delta[i] = NAN; return; }
+    int nc = n[c], Nc = N[c];
+    real pc = p[c];
+    __global const real *sin_t = sin_tab + c * J;
+    real fa = s_f(exp(a), nc, Nc, pc, sin_t);
+    real x = R(0.5) * (a + b);
+    int done = 0;
+    if (a == b) { x = a; done = 1; }
+    for (int it = 0; !done && it < maxiter; ++it) {
+        real df;
+        real f = s_f_df(exp(x), nc, Nc, pc, sin_t, &df);
+        if (sign_(f) == sign_(fa)) { a = x; fa = f; } else b = x;
+        real xn = R(0.5) * (a + b);
+        if (df != R(0)) {
+            real xt = x - f / df;
+            if (isfinite(xt) && xt > fmin(a, b) && xt < fmax(a, b)) xn = xt;
+        }
+        if (f == R(0)) xn = x;
+        real step = fabs(xn - x);
+        x = xn;
+        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
+    }
+    delta[i] = exp(x);
+}
+
+__kernel void s_evaluate(__global const real *delta, __global const int *n, __global const int *N,
+                         __global const real *p, __global const real *ell, __global const int *status,
+                         __global const real *sin_tab, __global const real *cos_tab, int J, int M,
+                         __global real *f, __global real *z, __global real *energy, __global int *status_out) {
+    size_t i = get_global_id(0);
+    size_t c = i / M;
+    real d = delta[i], pc = p[c], g, df;
+    f[i] = s_f_g_df(d, n[c], N[c], pc, sin_tab + c * J, cos_tab + c * J, &g, &df);
+    real zi = ell[c] * exp(-pc * s_log_rho(d, pc)) / g;          /* l / g with g unscaled */
+    real e = s_energy_(d, n[c], N[c]);
+    int st = status[c];
+    if (st == 0 && !(zi > R(0))) st = 2;                            /* z_nonpositive */
+    if (st == 0 && !(isfinite(zi) && isfinite(e))) st = 7;          /* non_finite */
+    z[i] = zi;
+    energy[i] = e;
+    status_out[i] = st;
+}
+
+/* q_k^a with q_k = z (|k - n| + delta)^p (78) */
+inline real s_Q(real z, int j, real d, real p, real a) { return pow(z * pow((real)j + d, p), a); }
+
+__kernel void s_energy_direct(__global const real *delta, __global const real *z, __global const int *n,
+                              __global const int *N, __global const real *p,
+                              __global real *energy, __global real *residual) {
+    size_t i = get_global_id(0);
+    real d = delta[i], pc = p[i], a = R(1) / pc, zi = z[i];
+    int nc = n[i], Nc = N[i];
+    real Q0 = s_Q(zi, nc, d, pc, a), QN = s_Q(zi, Nc - nc, d, pc, a), Q1 = s_Q(zi, abs(1 - nc), d, pc, a);
+    real dd = fabs(Q1 - Q0);
+    real lam = dd * dd / (Q0 * QN);                                  /* (92) */
+    real e = R(0), r = R(0), Qprev = Q0, Qprev2 = Q0;
+    for (int k = 1; k <= Nc; ++k) {
+        real Q = s_Q(zi, abs(k - nc), d, pc, a);
+        real ua = Q / Qprev;
+        e += ua + R(1) / ua + lam * Q0 * QN / (Qprev * Q);          /* (87) */
+        if (k >= 2 && k - 1 != nc) r = max_nan(r, fabs(riccati_(Qprev2, Qprev, Q) - R(2)));
+        Qprev2 = Qprev;
+        Qprev = Q;
+    }
+    energy[i] = e;
+    residual[i] = r;
+}

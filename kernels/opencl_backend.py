@@ -1,0 +1,173 @@
+"""OpenCL backend: the kernel operations on any OpenCL device (PoCL on a CPU, a GPU driver...).
+
+Backend ids are `opencl:<platform>:<device>`: <platform> is a short name of the OpenCL
+platform (`pocl`, `nvidia`, `amd`, `intel`, `apple`, `rusticl`, `clover`, else the first word
+of its name in lower case; a second platform of the same name gets a number: `intel2`) and
+<device> the device's index within that platform, as the driver enumerates it.
+
+Sources are package files (kernels/cl/*.cl, helpers in kernels/cl/dlac.h passed with -I),
+built once per device and float type and reused.  float64 needs cl_khr_fp64; the device
+reduction of s_choose needs cl_khr_int64_extended_atomics (without it s_choose runs on the
+host, and `notes` says so).
+"""
+from __future__ import annotations
+
+import importlib.resources
+import re
+
+import numpy as np
+
+from . import BackendError
+from . import reference as ref
+from .base import KernelBackend
+
+SOURCES = ("s_shape.cl", "c_shape.cl", "choose.cl")
+KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
+                   ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
+                   ("clover", "clover"))
+
+_cl = None
+_contexts: dict = {}       # cl.Device -> (Context, CommandQueue)
+_programs: dict = {}       # (cl.Device, float type) -> {kernel name: Program}
+
+
+def load_opencl():
+    global _cl
+    if _cl is None:
+        import pyopencl
+        _cl = pyopencl
+    return _cl
+
+
+def platform_slug(name: str) -> str:
+    low = name.lower()
+    for key, slug in KNOWN_PLATFORMS:
+        if key in low:
+            return slug
+    words = re.findall(r"[a-z0-9]+", low)
+    return words[0] if words else "platform"
+
+
+def opencl_devices() -> list[tuple[str, object]]:
+    """(backend id, pyopencl Device) of every OpenCL device here; [] without OpenCL."""
+    try:
+        cl = load_opencl()
+        platforms = cl.get_platforms()
+    except Exception:  # noqa: BLE001 - no ICD loader, no platform: simply no OpenCL device
+        return []
+    out, seen = [], {}
+    for plat in platforms:
+        slug = platform_slug(plat.name)
+        seen[slug] = seen.get(slug, 0) + 1
+        if seen[slug] > 1:
+            slug = f"{slug}{seen[slug]}"
+        try:
+            devices = plat.get_devices()
+        except Exception:  # noqa: BLE001 - a platform without devices
+            continue
+        out.extend((f"opencl:{slug}:{i}", d) for i, d in enumerate(devices))
+    return out
+
+
+def has_fp64(device) -> bool:
+    return "cl_khr_fp64" in device.extensions.split()
+
+
+def is_gpu(device) -> bool:
+    return bool(device.type & load_opencl().device_type.GPU)
+
+
+def _program_sources() -> tuple[str, dict[str, str]]:
+    root = importlib.resources.files("kernels") / "cl"
+    return str(root), {name: (root / name).read_text() for name in SOURCES}
+
+
+def _build(device, float32: bool) -> dict:
+    """Programs for this device and float type, built once per process."""
+    cl = load_opencl()
+    key = (device.int_ptr, float32)
+    if key not in _programs:
+        ctx, _ = _context(device)
+        inc, sources = _program_sources()
+        opts = ["-I", inc] + (["-cl-single-precision-constant"] if float32 else ["-DDLAC_FP64"])
+        built = {}
+        for name, src in sources.items():
+            if name == "choose.cl" and "cl_khr_int64_extended_atomics" not in device.extensions.split():
+                continue
+            built[name] = cl.Program(ctx, src).build(options=opts)
+        _programs[key] = built
+    return _programs[key]
+
+
+def _context(device):
+    cl = load_opencl()
+    key = device.int_ptr
+    if key not in _contexts:
+        ctx = cl.Context([device])
+        _contexts[key] = (ctx, cl.CommandQueue(ctx))
+    return _contexts[key]
+
+
+class _Buf:
+    __slots__ = ("buf", "dtype")
+
+    def __init__(self, buf, dtype):
+        self.buf, self.dtype = buf, np.dtype(dtype)
+
+
+class OpenCLBackend(KernelBackend):
+    def __init__(self, name: str, device, float32: bool = False):
+        cl = load_opencl()
+        self.cl = cl
+        self.name = name
+        self.device = device
+        self.device_name = device.name.strip()
+        self.fp64 = has_fp64(device)
+        if not float32 and not self.fp64:
+            raise BackendError(f"{name} ({self.device_name}) does not support float64 (no cl_khr_fp64); "
+                               f"use float32 (--float32) or another backend")
+        self.real = np.float32 if float32 else np.float64
+        self.ctx, self.queue = _context(device)
+        programs = _build(device, float32)
+        self._kernels = {k.function_name: k for prg in programs.values() for k in prg.all_kernels()}
+        self.notes = []
+        if "choose_min" not in self._kernels:
+            self.notes.append("no cl_khr_int64_extended_atomics: s_choose reduces on the host")
+        self.chunk_candidates = 1 << 18 if is_gpu(device) else 1 << 14
+
+    # ---- primitives ------------------------------------------------------------------------
+    def _put(self, a):
+        a = np.ascontiguousarray(a)
+        mf = self.cl.mem_flags
+        if a.size == 0:
+            return self._empty(0, a.dtype)
+        return _Buf(self.cl.Buffer(self.ctx, mf.READ_WRITE | mf.COPY_HOST_PTR, hostbuf=a), a.dtype)
+
+    def _empty(self, size, dtype):
+        dtype = np.dtype(dtype)
+        return _Buf(self.cl.Buffer(self.ctx, self.cl.mem_flags.READ_WRITE, size=max(int(size), 1) * dtype.itemsize),
+                    dtype)
+
+    def _launch(self, name, dim, args):
+        if dim == 0:
+            return
+        k = self._kernels[name]
+        k.set_args(*[a.buf if isinstance(a, _Buf) else a for a in args])
+        self.cl.enqueue_nd_range_kernel(self.queue, k, (int(dim),), None)
+
+    def _get(self, h, size):
+        out = np.empty(int(size), h.dtype)
+        if out.size:
+            self.cl.enqueue_copy(self.queue, out, h.buf, is_blocking=True)
+        return out
+
+    def _choose(self, problem, energy, status, P):
+        if "choose_min" not in self._kernels:
+            c = ref.s_choose(problem, energy, status, P)
+            return np.where(c < 0, np.iinfo(np.int32).max, c)
+        best = self._put(np.full(P, np.iinfo(np.uint64).max, np.uint64))
+        choice = self._put(np.full(P, np.iinfo(np.int32).max, np.int32))
+        args = [self._put(problem), self._put(energy), self._put(status), best]
+        self._launch("choose_min", len(problem), args)
+        self._launch("choose_index", len(problem), args + [choice])
+        return self._get(choice, P)

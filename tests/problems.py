@@ -1,0 +1,25 @@
+"""Seeded random batches of G1 problems for the backend tests."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from explorer.problem import G1Problem
+
+ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
+NS = (4, 9, 17, 39, 60)
+
+
+def random_problems(count: int, seed: int = 20240611) -> list[G1Problem]:
+    """C and S mixed (about half each): random chord, tangents, alpha and N."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(count):
+        x0, y0 = rng.uniform(-2, 2, 2)
+        ang, length = rng.uniform(-math.pi, math.pi), rng.uniform(0.2, 5.0)
+        t0, t1 = rng.uniform(0.05, 1.45, 2) * rng.choice([-1.0, 1.0], 2)
+        out.append(G1Problem(float(x0), float(y0), float(ang + t0),
+                             float(x0 + length * math.cos(ang)), float(y0 + length * math.sin(ang)),
+                             float(ang + t1), float(rng.choice(ALPHAS)), int(rng.choice(NS)), f"r{i}"))
+    return out

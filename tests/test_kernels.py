@@ -1,0 +1,172 @@
+"""Every kernel operation of every backend against the numpy reference (float64), on a seeded
+random batch of 1000 G1 problems (C and S mixed, several alpha and N), plus invariants that the
+reference must satisfy too (roots are roots, closed forms hold)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer import cshape, sshape
+from kernels import reference as ref
+from kernels.reference import STATUS
+
+from problems import random_problems
+
+RTOL = 1e-9
+
+
+def close(a, b, rtol=RTOL, atol=0.0):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape
+    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
+    ok = ~np.isnan(a)
+    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
+
+
+@pytest.fixture(scope="module")
+def batch():
+    pbs = random_problems(1000)
+    frames = [p.frame() for p in pbs]
+    s = [(f, p) for f, p in zip(frames, pbs) if f.shape == "S"]
+    c = [(f, p) for f, p in zip(frames, pbs) if f.shape == "C"]
+    cands = sshape.build_candidates([f for f, _ in s], [p for _, p in s])
+    ok = np.nonzero(cands.status == STATUS["ok"])[0]
+    flagged = np.nonzero(np.isin(cands.status, (STATUS["violates_83"], STATUS["violates_84"])))[0][:400]
+    cands = cands.take(np.concatenate([ok, flagged]))
+    C = dict(N=np.array([p.N for _, p in c]), a=np.array([p.a for _, p in c]),
+             theta0=np.array([f.theta0 for f, _ in c]), ell=np.array([f.ell for f, _ in c]),
+             kappa=np.array([cshape.c_kappa(f, p.N) for f, p in c]))
+    assert len(s) > 300 and len(c) > 300 and len(cands) > 1500
+    return cands, C
+
+
+_runs: dict = {}
+
+
+def cached(fn):
+    """Each backend runs each batch once per session."""
+    def wrapper(be, data):
+        key = (fn.__name__, be.name, be.float_type)
+        if key not in _runs:
+            _runs[key] = fn(be, data)
+        return _runs[key]
+    return wrapper
+
+
+@cached
+def run_s(be, cands):
+    args = (cands.n, cands.N, cands.theta_i, cands.kappa, cands.p)
+    out = {}
+    out["t_lo"], out["t_hi"], out["certified"] = be.s_tail_bounds(*args)
+    out["lo"], out["hi"], out["count"] = be.s_bracket_roots(*args, out["t_lo"], out["t_hi"])
+    out["delta"] = d = be.s_refine_roots(*args, out["lo"], out["hi"])
+    ci, ri = np.nonzero(np.isfinite(d))
+    sel = cands.take(ci)
+    out["roots"] = (ci, d[ci, ri])
+    out["f"], out["z"], out["energy"], out["status"] = be.s_evaluate(
+        d[ci, ri], sel.n, sel.N, sel.theta_i, sel.kappa, sel.p, sel.ell, sel.status)
+    good = out["status"] == STATUS["ok"]
+    out["good"] = good
+    out["energy_direct"], out["residual91"] = be.s_energy_direct(
+        d[ci, ri][good], out["z"][good], sel.n[good], sel.N[good], sel.p[good])
+    out["choice"] = be.s_choose(ci, out["energy"], out["status"], len(cands))
+    grid = np.stack([np.full(len(cands), 1e-3), np.ones(len(cands)), np.full(len(cands), 40.0)], axis=1)
+    out["fgd"] = be.s_residual(grid, *args)
+    return out
+
+
+@cached
+def run_c(be, C):
+    args = (C["N"], C["theta0"], C["kappa"], C["a"])
+    out = {}
+    out["lo"], out["hi"], out["count"] = be.c_bracket_roots(*args)
+    out["s"] = s = be.c_refine_roots(*args, out["lo"], out["hi"])
+    bi, ri = np.nonzero(np.isfinite(s))
+    out["roots"] = (bi, s[bi, ri])
+    out["eval"] = be.c_evaluate(s[bi, ri], C["ell"][bi], C["N"][bi], C["theta0"][bi], C["kappa"][bi], C["a"][bi])
+    grid = np.stack([np.full(len(C["N"]), -3.0), np.zeros(len(C["N"])), np.full(len(C["N"]), 2.5)], axis=1)
+    out["FGd"] = be.c_residual(grid, *args)
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference_s(batch, numpy_backend):
+    return run_s(numpy_backend, batch[0])
+
+
+@pytest.fixture(scope="module")
+def reference_c(batch, numpy_backend):
+    return run_c(numpy_backend, batch[1])
+
+
+def test_s_operations_match_reference(backend, batch, reference_s):
+    cands = batch[0]
+    r, o = reference_s, run_s(backend, cands)
+    close(r["t_lo"], o["t_lo"], 1e-12, 1e-12)
+    close(r["t_hi"], o["t_hi"], 1e-12, 1e-12)
+    assert np.array_equal(r["certified"], o["certified"])
+    assert np.array_equal(r["count"], o["count"])
+    close(r["lo"], o["lo"], 1e-12, 1e-12)
+    close(r["hi"], o["hi"], 1e-12, 1e-12)
+    close(r["delta"], o["delta"])
+    assert np.array_equal(r["roots"][0], o["roots"][0])
+    assert np.array_equal(r["status"], o["status"])
+    close(r["z"], o["z"])
+    close(r["energy"], o["energy"])
+    close(r["f"], o["f"], 0.0, 1e-12)
+    close(r["energy_direct"], o["energy_direct"])
+    close(r["residual91"], o["residual91"], 0.0, 1e-9)
+    assert np.array_equal(r["choice"], o["choice"])
+    for a, b in zip(r["fgd"], o["fgd"]):
+        close(a, b, 1e-11, 1e-13)
+
+
+def test_s_invariants(backend, batch):
+    """Roots are roots of (80), the closed form (89) equals the direct sum (87), (91) holds."""
+    cands = batch[0]
+    o = run_s(backend, cands)
+    assert o["count"].sum() > 500 and o["good"].sum() > 500
+    assert np.max(np.abs(o["f"])) < 1e-10
+    good = o["good"]
+    np.testing.assert_allclose(o["energy_direct"], o["energy"][good], rtol=1e-8)
+    assert np.max(o["residual91"]) < 1e-7
+    ci = o["roots"][0]
+    for c in np.unique(ci[good])[:200]:                      # choice = the minimum-energy ok root
+        rows = np.nonzero((ci == c) & good)[0]
+        assert o["choice"][c] == rows[np.argmin(o["energy"][rows])]
+
+
+def test_c_operations_match_reference(backend, batch, reference_c):
+    r, o = reference_c, run_c(backend, batch[1])
+    assert np.array_equal(r["count"], o["count"])
+    close(r["lo"], o["lo"], 1e-12, 1e-12)
+    close(r["hi"], o["hi"], 1e-12, 1e-12)
+    close(r["s"], o["s"], RTOL, 1e-12)
+    names = ("beta", "q0", "energy", "energy_direct", "residual91")
+    for name, a, b in zip(names, r["eval"][:5], o["eval"][:5]):
+        close(a, b, RTOL, 1e-9 if name == "residual91" else 0.0)
+    assert np.array_equal(r["eval"][5], o["eval"][5])
+    for a, b in zip(r["FGd"], o["FGd"]):
+        close(a, b, 1e-11, 1e-13)
+
+
+def test_c_invariants(backend, batch):
+    o = run_c(backend, batch[1])
+    bi, s = o["roots"]
+    assert len(np.unique(bi)) > 300
+    F, _, _ = backend.c_residual(s[:, None], batch[1]["N"][bi], batch[1]["theta0"][bi],
+                                 batch[1]["kappa"][bi], batch[1]["a"][bi])
+    assert np.max(np.abs(F)) < 1e-10
+    beta, q0, energy, e_dir, res, status = o["eval"]
+    ok = status == STATUS["ok"]
+    assert ok.sum() > 300
+    np.testing.assert_allclose(e_dir[ok], energy[ok], rtol=1e-8)
+    assert np.max(res[ok]) < 1e-7
+
+
+def test_s_choose_ties_and_empty(backend):
+    problem = np.array([0, 0, 1, 1, 1, 3])
+    energy = np.array([5.0, 5.0, 7.0, 6.0, 6.0, 1.0])
+    status = np.array([0, 0, 0, 2, 0, 3])
+    assert backend.s_choose(problem, energy, status, 4).tolist() == [0, 4, -1, -1]
+    assert backend.s_choose(problem[:0], energy[:0], status[:0], 2).tolist() == [-1, -1]
