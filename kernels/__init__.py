@@ -42,6 +42,11 @@ class NumpyBackend:
     def __repr__(self):
         return "<NumpyBackend numpy (float64)>"
 
+# float32 against float64 (relative), measured on Fig. 11 and on a seeded batch of 1000 random G1
+# problems (tests/test_families.py): same n, statuses and choice in every family there; largest
+# errors delta 5.6e-4, z 1.1e-3, energy 1.8e-5 (99th percentile about 1e-5 for all three).
+FLOAT32_TOLERANCE = {"delta": 2e-3, "z": 2e-3, "energy": 1e-4}
+
 AUTO_ORDER = "CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy"
 
 
