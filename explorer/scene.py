@@ -14,8 +14,14 @@
     [sweep]                       # optional: cartesian product, applied to every problem
     theta1 = { start = 5, stop = 55, num = 11 }    # or a list of values
     alpha = [-1.0, -0.5]
+    [candidates]                  # optional: the raw grid of `dlac sweep --candidates`
+    delta = { start = 1e-3, stop = 1e3, num = 61 }   # spaced geometrically; or a list (> 0)
+    n = "all"                     # every n in 1..N-1, or "lemma": those inside (85) only
 
-Every key is checked; an error names the key and the file.
+A [sweep] spans the cartesian product of its axes for every [[problem]] (or, without any,
+for [defaults] alone): problems are numbered entry by entry, the last axis varying fastest.
+Without [candidates] the raw grid is DEFAULT_CANDIDATES.  Every key is checked; an error
+names the key and the file.
 """
 from __future__ import annotations
 
@@ -35,6 +41,8 @@ from .problem import G1Problem
 TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render"}
 PROBLEM_KEYS = {"name", "alpha", "N", "start", "end", "theta0", "theta1"}
 SWEEP_KEYS = {"alpha", "N", "theta0", "theta1"}
+CANDIDATE_KEYS = {"delta", "n"}
+DEFAULT_CANDIDATES = {"delta": list(np.geomspace(1e-3, 1e3, 61)), "n": "all"}
 
 
 @dataclass
@@ -45,6 +53,7 @@ class Scene:
     sha256: str
     sweep_axes: dict[str, list] = field(default_factory=dict)
     raw: dict = field(default_factory=dict)
+    candidates: dict = field(default_factory=lambda: dict(DEFAULT_CANDIDATES))
 
 
 def _number(v, key, where):
@@ -80,6 +89,35 @@ def _values(v, key, where):
             raise DLACError(f"{where}: sweep '{key}.num' must be a positive integer, got {num!r}")
         return list(np.linspace(_number(v["start"], key, where), _number(v["stop"], key, where), num))
     raise DLACError(f"{where}: sweep '{key}' must be a list or {{start, stop, num}}, got {v!r}")
+
+
+def _candidates(v, where) -> dict:
+    if not isinstance(v, dict):
+        raise DLACError(f"{where}: 'candidates' must be a table")
+    bad = set(v) - CANDIDATE_KEYS
+    if bad:
+        raise DLACError(f"{where}: unknown candidates key '{sorted(bad)[0]}' (known: {', '.join(sorted(CANDIDATE_KEYS))})")
+    out = dict(DEFAULT_CANDIDATES)
+    if "delta" in v:
+        d = v["delta"]
+        if isinstance(d, dict):
+            _values(d, "delta", where)                       # checks the keys and num
+            lo, hi = _number(d["start"], "delta", where), _number(d["stop"], "delta", where)
+            if not (lo > 0 and hi > 0):
+                raise DLACError(f"{where}: candidates 'delta' start and stop must be > 0")
+            vals = list(np.geomspace(lo, hi, d["num"]))
+        elif isinstance(d, list) and d:
+            vals = [_number(x, "delta", where) for x in d]
+        else:
+            raise DLACError(f"{where}: candidates 'delta' must be a non-empty list or {{start, stop, num}}")
+        if not all(math.isfinite(x) and x > 0 for x in vals):
+            raise DLACError(f"{where}: candidates 'delta' values must be finite and > 0")
+        out["delta"] = vals
+    if "n" in v:
+        if v["n"] not in ("all", "lemma"):
+            raise DLACError(f"{where}: candidates 'n' must be \"all\" or \"lemma\", got {v['n']!r}")
+        out["n"] = v["n"]
+    return out
 
 
 def _problem(d: dict, to_rad, where: str) -> G1Problem:
@@ -151,4 +189,5 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "") -> Scene:
     if not problems:
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
-    return Scene(where, str(title), problems, sha256, axes, doc)
+    cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
+    return Scene(where, str(title), problems, sha256, axes, doc, cands)

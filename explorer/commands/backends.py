@@ -1,0 +1,32 @@
+"""List the kernel backends and devices usable here (name, device, kind, float64 support).
+
+`auto` takes the first of: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy (with float64
+where asked for); the list marks it.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+
+def add_arguments(p):
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def run(args):
+    from kernels import AUTO_ORDER, auto_choice, backend_infos
+    infos = backend_infos()
+    auto = auto_choice()
+    if args.json:
+        json.dump({"backends": [dict(name=b.name, device=b.device_name, kind=b.kind, fp64=b.fp64, family=b.family)
+                                for b in infos], "auto": auto}, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    w = max(len(b.name) for b in infos)
+    d = max(len(b.device_name) for b in infos)
+    print(f"  {'backend':<{w}}  {'device':<{d}}  kind  float64")
+    for b in infos:
+        mark = "*" if b.name == auto else " "
+        print(f"{mark} {b.name:<{w}}  {b.device_name:<{d}}  {b.kind:<4}  {'yes' if b.fp64 else 'no'}")
+    print(f"* auto ({AUTO_ORDER})")
+    return 0

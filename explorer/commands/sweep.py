@@ -1,0 +1,59 @@
+"""Sweep every G1 problem of a scene on a kernel backend and write the families as Parquet.
+
+The scene's [sweep] spans theta0 x theta1 x alpha x N; every problem is solved on the backend
+(chunked: memory stays bounded), the minimum-energy dLAC of each problem is marked `chosen`.
+PATH gets the family table; with --candidates the raw grid of the scene's [candidates] (or the
+default delta grid) goes to PATH minus .parquet plus .candidates.parquet.  Both files are
+written atomically and carry provenance metadata (explorer/sweepfile.py).
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+from ..errors import DLACError
+
+
+def add_arguments(p):
+    p.add_argument("scene", metavar="SCENE", help="TOML scene (see explorer/scene.py)")
+    p.add_argument("--out", required=True, metavar="PATH", help="Parquet file for the family table")
+    p.add_argument("--backend", default="auto", help="kernel backend (see `dlac backends`; default auto)")
+    p.add_argument("--candidates", action="store_true", help="also write the raw candidate grid")
+    p.add_argument("--float32", action="store_true", help="compute in float32 (see kernels.FLOAT32_TOLERANCE)")
+    p.add_argument("--all-n", action="store_true", help="S-shaped: also solve n outside Lemma 7.1, flagged")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+
+
+def run(args):
+    from kernels import BackendError, get_backend
+
+    from ..progress import Progress
+    from ..scene import load_scene
+    from ..sweep import total_segments
+    from ..sweepfile import candidates_path, check_writable, write_sweep
+
+    scene = load_scene(args.scene)
+    check_writable(args.out)
+    if args.candidates:
+        check_writable(candidates_path(args.out))
+    try:
+        backend = get_backend(args.backend, float32=args.float32)
+    except BackendError as e:
+        raise DLACError(str(e)) from None
+    if args.backend.strip() == "auto" and not args.quiet:
+        print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
+    bar = Progress(total_segments(scene.problems), enabled=not args.quiet)
+    t0 = time.monotonic()
+    try:
+        summary = write_sweep(scene.problems, backend, args.out,
+                              candidates=scene.candidates if args.candidates else None, all_n=args.all_n,
+                              scene_path=str(args.scene), scene_sha256=scene.sha256,
+                              progress=lambda done, total: bar.update(done))
+    finally:
+        bar.close()
+    if not args.quiet:
+        extra = f", {summary['candidate_rows']} candidate rows -> {summary['candidates']}" if summary["candidates"] else ""
+        print(f"wrote {summary['family']}: {summary['rows']} rows ({summary['ok']} ok), {len(scene.problems)} problems, "
+              f"{summary['chosen']} with a chosen dLAC{extra}; {backend.name} ({backend.device_name}), "
+              f"{backend.float_type}, {time.monotonic() - t0:.2f} s")
+    return 0

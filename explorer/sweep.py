@@ -1,0 +1,324 @@
+"""Sweeps: many G1 problems -> the family of every problem as pyarrow Tables, in bounded chunks.
+
+    sweep_chunk(problems, backend, *, problem_ids=None, all_n=False, limits=Limits()) -> Table
+    candidates_chunk(problems, backend, delta, *, problem_ids=None, n="all", limits=Limits()) -> Table
+    plan_chunks(problems, limits, candidates=None) -> list[range]
+    sweep(problems, backend, ...) -> iterator of (family Table, candidates Table | None, chunk range)
+
+`sweep_chunk` is the unit of work: whole problems in, one Table out, with the minimum-energy
+choice made per problem by the backend's s_choose.  Inside, the candidates (problem, n) go to
+the kernels in slices of at most `limits.slice_segments` candidate-segments (a candidate of N
+contributes N + 1 segments, the terms of (79)/(80)), so its memory is bounded whatever the
+problems.  C-shaped problems are solved per (N, alpha) group, as the bracketing grid of (72)
+depends on the batch's span (reference.c_bracket_roots): a problem's rows are the same whatever
+chunk it lands in.
+
+Family table (FAMILY_SCHEMA): one row per root, S rows for every candidate n inside Lemma 7.1
+(all n with all_n), C rows for every root of (72); `status` names why a row is not feasible,
+`chosen` marks the minimum-energy ok row of each problem.  Angles in radians, world frame as
+in the scene; delta, z, kappa as in the paper's frame (the similarity map has no scaling).
+Candidates table (CANDIDATE_SCHEMA): the raw grid, S candidates x delta values evaluated by
+s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energy (89), status.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterator
+
+import numpy as np
+import pyarrow as pa
+
+from kernels.reference import STATUS, STATUS_NAMES
+
+from . import cshape, sshape
+from .problem import G1Problem
+
+STATUS_TYPE = pa.dictionary(pa.int8(), pa.string())
+SHAPE_TYPE = pa.dictionary(pa.int8(), pa.string())
+
+FAMILY_SCHEMA = pa.schema([
+    ("problem", pa.int64()), ("name", pa.string()), ("shape", SHAPE_TYPE),
+    ("alpha", pa.float64()), ("N", pa.int32()), ("theta0", pa.float64()), ("theta1", pa.float64()),
+    ("x0", pa.float64()), ("y0", pa.float64()), ("x1", pa.float64()), ("y1", pa.float64()),
+    ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("beta", pa.float64()),
+    ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
+    ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
+    ("status", STATUS_TYPE), ("chosen", pa.bool_()),
+])
+
+CANDIDATE_SCHEMA = pa.schema([
+    ("problem", pa.int64()), ("alpha", pa.float64()), ("N", pa.int32()), ("theta0", pa.float64()),
+    ("theta1", pa.float64()), ("n", pa.int32()), ("kappa", pa.float64()), ("theta_i", pa.float64()),
+    ("delta", pa.float64()), ("residual_80", pa.float64()), ("z", pa.float64()),
+    ("energy", pa.float64()), ("status", STATUS_TYPE),
+])
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Work per chunk (whole problems) and per kernel call (a slice of candidates)."""
+    chunk_segments: int = 1 << 24       # candidate-segments per chunk
+    chunk_candidates: int = 1 << 18     # candidates per chunk
+    chunk_rows: int = 1 << 21           # raw-grid rows per chunk (--candidates)
+    slice_segments: int = 1 << 22       # candidate-segments per kernel call (padded to max N)
+    slice_candidates: int | None = None  # candidates per kernel call (None: the backend's choice)
+
+
+def _segments(pb: G1Problem) -> int:
+    return (pb.N - 1) * (pb.N + 1)
+
+
+def plan_chunks(problems: list[G1Problem], limits: Limits = Limits(),
+                grid_size: int | None = None) -> list[range]:
+    """Consecutive ranges of whole problems within the limits (a problem too big alone is a chunk)."""
+    out, start, seg, cand, rows = [], 0, 0, 0, 0
+    for i, pb in enumerate(problems):
+        s, c = _segments(pb), pb.N - 1
+        r = c * grid_size if grid_size else 0
+        if i > start and (seg + s > limits.chunk_segments or cand + c > limits.chunk_candidates
+                          or rows + r > limits.chunk_rows):
+            out.append(range(start, i))
+            start, seg, cand, rows = i, 0, 0, 0
+        seg, cand, rows = seg + s, cand + c, rows + r
+    if start < len(problems):
+        out.append(range(start, len(problems)))
+    return out
+
+
+def _slices(N: np.ndarray, max_segments: int, max_count: int) -> Iterator[slice]:
+    """Consecutive slices with len <= max_count and len * max(N + 1) <= max_segments."""
+    start, width = 0, 0
+    for i, Ni in enumerate(N):
+        w = max(width, int(Ni) + 1)
+        if i > start and ((i + 1 - start) * w > max_segments or i - start >= max_count):
+            yield slice(start, i)
+            start, w = i, int(Ni) + 1
+        width = w
+    if start < len(N):
+        yield slice(start, len(N))
+
+
+def _slice_count(backend, limits: Limits) -> int:
+    return limits.slice_candidates or getattr(backend, "chunk_candidates", 1 << 14)
+
+
+def _f64(v):
+    return np.asarray(v, dtype=np.float64)
+
+
+# ---------------------------------------------------------------------------------------------
+# S-shaped roots
+# ---------------------------------------------------------------------------------------------
+
+def _s_rows(frames, problems, backend, all_n: bool, limits: Limits) -> dict:
+    """Every root of (80) of the S problems; `problem` indexes `problems`."""
+    cands = sshape.build_candidates(frames, problems)
+    solvable = cands.status == STATUS["ok"]
+    if all_n:
+        solvable |= np.isin(cands.status, (STATUS["violates_83"], STATUS["violates_84"]))
+    c = cands.take(np.nonzero(solvable)[0])
+    parts = []
+    for sl in _slices(c.N, limits.slice_segments, _slice_count(backend, limits)):
+        cs = c.take(np.arange(sl.start, sl.stop))
+        args = (cs.n, cs.N, cs.theta_i, cs.kappa, cs.p)
+        t_lo, t_hi, _ = backend.s_tail_bounds(*args)
+        lo, hi, _ = backend.s_bracket_roots(*args, t_lo, t_hi)
+        delta = backend.s_refine_roots(*args, lo, hi)
+        ci, ri = np.nonzero(np.isfinite(delta))
+        d = delta[ci, ri]
+        r = cs.take(ci)
+        res, z, energy, status = backend.s_evaluate(d, r.n, r.N, r.theta_i, r.kappa, r.p, r.ell, r.status)
+        e_dir, res91 = np.full(len(d), np.nan), np.full(len(d), np.nan)
+        ok = status == STATUS["ok"]
+        if ok.any():
+            e_dir[ok], res91[ok] = backend.s_energy_direct(d[ok], z[ok], r.n[ok], r.N[ok], r.p[ok])
+        with np.errstate(over="ignore", invalid="ignore"):
+            q0 = _f64(z) * (r.n + _f64(d)) ** r.p                            # (78), k = 0
+        parts.append(dict(problem=r.problem, order=(sl.start + ci) * lo.shape[1] + ri, n=r.n, delta=d, z=z, q0=q0,
+                          kappa=r.kappa, energy=energy, energy_direct=e_dir, residual_91=res91,
+                          residual_80=res, status=status))
+    return _concat(parts)
+
+
+# ---------------------------------------------------------------------------------------------
+# C-shaped roots, per (N, alpha) group
+# ---------------------------------------------------------------------------------------------
+
+def _c_rows(frames, problems, backend, limits: Limits) -> dict:
+    N = np.array([pb.N for pb in problems], np.int64)
+    a = np.array([pb.a for pb in problems])
+    theta0 = np.array([fr.theta0 for fr in frames])
+    ell = np.array([fr.ell for fr in frames])
+    kappa = np.array([cshape.c_kappa(fr, pb.N) for fr, pb in zip(frames, problems)])
+    parts = []
+    groups: dict = {}
+    for i, key in enumerate(zip(N.tolist(), a.tolist())):
+        groups.setdefault(key, []).append(i)
+    for idx in groups.values():
+        idx = np.asarray(idx)
+        for sl in _slices(N[idx], limits.slice_segments, _slice_count(backend, limits)):
+            g = idx[sl]
+            args = (N[g], theta0[g], kappa[g], a[g])
+            lo, hi, _ = backend.c_bracket_roots(*args)
+            s = backend.c_refine_roots(*args, lo, hi)
+            bi, ri = np.nonzero(np.isfinite(s))
+            b = g[bi]
+            beta, q0, energy, e_dir, res91, status = backend.c_evaluate(
+                s[bi, ri], ell[b], N[b], theta0[b], kappa[b], a[b])
+            parts.append(dict(problem=b, order=ri, beta=beta, q0=q0, kappa=kappa[b], energy=energy,
+                              energy_direct=e_dir, residual_91=res91, status=status))
+    return _concat(parts)
+
+
+def _concat(parts: list[dict]) -> dict:
+    if not parts:
+        return {}
+    return {k: np.concatenate([_as(p[k]) for p in parts]) for k in parts[0]}
+
+
+def _as(v):
+    v = np.asarray(v)
+    return v.astype(np.float64) if v.dtype.kind == "f" else v
+
+
+# ---------------------------------------------------------------------------------------------
+# chunks
+# ---------------------------------------------------------------------------------------------
+
+def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: bool = False,
+                limits: Limits = Limits()) -> pa.Table:
+    """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
+    (default 0..len-1).  backend: a backend object (kernels.get_backend)."""
+    ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
+    if len(ids) != len(problems):
+        raise ValueError("problem_ids and problems differ in length")
+    frames = [pb.frame() for pb in problems]
+    s_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "S"], np.int64)
+    c_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "C"], np.int64)
+    S = _s_rows([frames[i] for i in s_idx], [problems[i] for i in s_idx], backend, all_n, limits) if len(s_idx) else {}
+    C = _c_rows([frames[i] for i in c_idx], [problems[i] for i in c_idx], backend, limits) if len(c_idx) else {}
+    ns, nc = len(S.get("problem", ())), len(C.get("problem", ()))
+    local = np.concatenate([s_idx[S["problem"]] if ns else np.zeros(0, np.int64),
+                            c_idx[C["problem"]] if nc else np.zeros(0, np.int64)])
+    order = np.concatenate([S["order"] if ns else np.zeros(0, np.int64), C["order"] if nc else np.zeros(0, np.int64)])
+    perm = np.lexsort((order, local))
+
+    def col(key, fill=np.nan, dtype=np.float64):
+        parts = [np.asarray(D[key], dtype) if key in D else np.full(m, fill, dtype) for D, m in ((S, ns), (C, nc))]
+        return np.concatenate(parts)[perm]
+
+    local = local[perm]
+    status = col("status", 0, np.int32)
+    energy = col("energy")
+    choice = backend.s_choose(local, energy, status, len(problems))
+    chosen = np.zeros(len(local), bool)
+    chosen[choice[choice >= 0]] = True
+    pb_col = lambda f: np.array([f(problems[i]) for i in local])  # noqa: E731
+    shape_code = np.concatenate([np.zeros(ns, np.int8), np.ones(nc, np.int8)])[perm]
+    is_s = shape_code == 0
+    n = col("n", 0, np.int64)
+    fields = {
+        "problem": pa.array(ids[local], pa.int64()),
+        "name": pa.array(pb_col(lambda p: p.name) if len(local) else [], pa.string()),
+        "shape": pa.DictionaryArray.from_arrays(pa.array(shape_code, pa.int8()), pa.array(["S", "C"])),
+        "alpha": pa.array(pb_col(lambda p: p.alpha) if len(local) else [], pa.float64()),
+        "N": pa.array(pb_col(lambda p: p.N) if len(local) else [], pa.int32()),
+        "theta0": pa.array(pb_col(lambda p: p.theta0) if len(local) else [], pa.float64()),
+        "theta1": pa.array(pb_col(lambda p: p.theta1) if len(local) else [], pa.float64()),
+        "x0": pa.array(pb_col(lambda p: p.x0) if len(local) else [], pa.float64()),
+        "y0": pa.array(pb_col(lambda p: p.y0) if len(local) else [], pa.float64()),
+        "x1": pa.array(pb_col(lambda p: p.x1) if len(local) else [], pa.float64()),
+        "y1": pa.array(pb_col(lambda p: p.y1) if len(local) else [], pa.float64()),
+        "n": pa.array(n.astype(np.int32), pa.int32(), mask=~is_s),
+        "delta": pa.array(col("delta"), pa.float64(), mask=~is_s),
+        "z": pa.array(col("z"), pa.float64(), mask=~is_s),
+        "beta": pa.array(col("beta"), pa.float64(), mask=is_s),
+        "q0": pa.array(col("q0"), pa.float64()),
+        "kappa": pa.array(col("kappa"), pa.float64()),
+        "energy": pa.array(energy, pa.float64()),
+        "energy_direct": pa.array(col("energy_direct"), pa.float64()),
+        "residual_91": pa.array(col("residual_91"), pa.float64()),
+        "residual_80": pa.array(col("residual_80"), pa.float64(), mask=~is_s),
+        "status": pa.DictionaryArray.from_arrays(pa.array(status.astype(np.int8), pa.int8()),
+                                                 pa.array(list(STATUS_NAMES))),
+        "chosen": pa.array(chosen, pa.bool_()),
+    }
+    return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
+
+
+def candidates_chunk(problems: list[G1Problem], backend, delta, *, problem_ids=None, n: str = "all",
+                     limits: Limits = Limits()) -> pa.Table:
+    """The raw grid (CANDIDATE_SCHEMA): every S candidate (problem, n) at every delta value.
+    n = "all": every n in 1..N-1; "lemma": those inside (85) only.  C problems have no rows."""
+    ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
+    delta = np.asarray(delta, np.float64)
+    frames = [pb.frame() for pb in problems]
+    s_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "S"], np.int64)
+    if len(s_idx) == 0 or len(delta) == 0:
+        return CANDIDATE_SCHEMA.empty_table()
+    c = sshape.build_candidates([frames[i] for i in s_idx], [problems[i] for i in s_idx])
+    if n == "lemma":
+        c = c.take(np.nonzero(c.status == STATUS["ok"])[0])
+    M = len(delta)
+    cols: dict[str, list] = {k: [] for k in ("res", "z", "energy", "status")}
+    per_call = max(1, _slice_count(backend, limits) * 384 // M)      # as many points as a bracketing call
+    for sl in _slices(c.N, limits.slice_segments * 384 // M, per_call):
+        cs = c.take(np.arange(sl.start, sl.stop))
+        grid = np.broadcast_to(delta, (len(cs), M))
+        res, z, energy, status = backend.s_evaluate(grid, cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+        for k, v in zip(cols, (res, z, energy, status)):
+            cols[k].append(np.asarray(v).ravel())
+    rep = lambda v: np.repeat(np.asarray(v), M)  # noqa: E731
+    local = s_idx[c.problem]
+    pbs = [problems[i] for i in local]
+    fields = {
+        "problem": pa.array(rep(ids[local]), pa.int64()),
+        "alpha": pa.array(rep([p.alpha for p in pbs]), pa.float64()),
+        "N": pa.array(rep(c.N).astype(np.int32), pa.int32()),
+        "theta0": pa.array(rep([p.theta0 for p in pbs]), pa.float64()),
+        "theta1": pa.array(rep([p.theta1 for p in pbs]), pa.float64()),
+        "n": pa.array(rep(c.n).astype(np.int32), pa.int32()),
+        "kappa": pa.array(rep(c.kappa), pa.float64()),
+        "theta_i": pa.array(rep(c.theta_i), pa.float64()),
+        "delta": pa.array(np.tile(delta, len(c)), pa.float64()),
+        "residual_80": pa.array(np.concatenate(cols["res"]).astype(np.float64), pa.float64()),
+        "z": pa.array(np.concatenate(cols["z"]).astype(np.float64), pa.float64()),
+        "energy": pa.array(np.concatenate(cols["energy"]).astype(np.float64), pa.float64()),
+        "status": pa.DictionaryArray.from_arrays(
+            pa.array(np.concatenate(cols["status"]).astype(np.int8), pa.int8()), pa.array(list(STATUS_NAMES))),
+    }
+    return pa.Table.from_pydict(fields, schema=CANDIDATE_SCHEMA)
+
+
+def total_segments(problems: list[G1Problem]) -> int:
+    """Candidate-segments of a sweep: sum over problems of (N - 1) candidates x (N + 1) terms."""
+    return int(sum(_segments(pb) for pb in problems))
+
+
+def sweep(problems: list[G1Problem], backend, *, all_n: bool = False, candidates: dict | None = None,
+          limits: Limits = Limits(), progress=None) -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
+    """Chunk by chunk: (family table, candidates table or None, the chunk's problem range).
+    candidates: {"delta": [...], "n": "all" | "lemma"} for the raw grid (scene.candidates);
+    progress(done_segments, total_segments) is called after every chunk."""
+    grid = len(candidates["delta"]) if candidates else None
+    chunks = plan_chunks(problems, limits, grid)
+    total, done = total_segments(problems), 0
+    for rg in chunks:
+        part = problems[rg.start:rg.stop]
+        ids = np.arange(rg.start, rg.stop)
+        fam = sweep_chunk(part, backend, problem_ids=ids, all_n=all_n, limits=limits)
+        cand = (candidates_chunk(part, backend, candidates["delta"], problem_ids=ids,
+                                 n=candidates.get("n", "all"), limits=limits) if candidates else None)
+        done += sum(_segments(pb) for pb in part)
+        if progress:
+            progress(done, total)
+        yield fam, cand, rg
+
+
+def describe(table: pa.Table) -> str:
+    """One line: rows, ok rows, problems with a choice."""
+    st = table.column("status").combine_chunks()
+    ok = int(np.sum(np.asarray(st.indices) == STATUS["ok"])) if len(table) else 0
+    chosen = int(np.sum(table.column("chosen").to_numpy(zero_copy_only=False))) if len(table) else 0
+    return f"{len(table)} rows, {ok} ok, {chosen} problems with a chosen dLAC"
+
