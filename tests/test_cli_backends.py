@@ -1,0 +1,146 @@
+"""`dlac sweep`, `dlac backends`, `dlac solve --backend`: outputs, one-line errors (exit 2),
+no partial files."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+import explorer.sweepfile
+from explorer.cli import main
+from explorer.sweepfile import read_metadata
+from kernels import BackendError, available_backends, get_backend
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def one_line_error(code, err):
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("dlac: error: "), err
+    return lines[0]
+
+
+@pytest.mark.parametrize("name", ["nonsense", "warp:cuda:17", "opencl:nosuchplatform:0", "opencl:pocl:99", "warp:gpu"])
+def test_bad_backend_is_one_line(capsys, tmp_path, name):
+    out = tmp_path / "x.parquet"
+    line = one_line_error(*run(capsys, "sweep", "scenes/figure11.toml", "--backend", name, "--out", str(out))[::2])
+    assert "available: numpy" in line and name in line
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+    line = one_line_error(*run(capsys, "solve", "--scene", "scenes/figure11.toml", "--backend", name)[::2])
+    assert "available: numpy" in line
+
+
+def test_get_backend_errors_name_the_available():
+    with pytest.raises(BackendError, match="available: numpy"):
+        get_backend("warp:cuda:17")
+    with pytest.raises(BackendError, match="float64 only"):
+        get_backend("numpy", float32=True)
+
+
+def test_numpy_float32_is_one_line(capsys, tmp_path):
+    line = one_line_error(*run(capsys, "sweep", "scenes/figure11.toml", "--backend", "numpy", "--float32",
+                               "--out", str(tmp_path / "x.parquet"))[::2])
+    assert "float64 only" in line
+
+
+def test_missing_scene(capsys, tmp_path):
+    out = tmp_path / "x.parquet"
+    line = one_line_error(*run(capsys, "sweep", str(tmp_path / "nope.toml"), "--out", str(out))[::2])
+    assert "nope.toml" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("where", ["missing_folder", "folder"])
+def test_unwritable_out(capsys, tmp_path, where):
+    out = tmp_path / "no" / "x.parquet" if where == "missing_folder" else tmp_path
+    line = one_line_error(*run(capsys, "sweep", "scenes/figure11.toml", "--backend", "numpy", "--out", str(out))[::2])
+    assert "cannot write" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failure_mid_sweep_leaves_nothing(tmp_path, monkeypatch):
+    """An error after the first chunk was written: no family file, no candidates file, no temp."""
+    from explorer.scene import load_scene
+    from explorer.sweep import Limits
+    real, seen = explorer.sweepfile.sweep, []
+
+    def failing(*a, **k):
+        for i, item in enumerate(real(*a, **k)):
+            if i == 1:
+                seen.extend(p.name for p in tmp_path.iterdir())        # the first chunk is on disk
+                raise explorer.sweepfile.DLACError("simulated failure")
+            yield item
+
+    monkeypatch.setattr(explorer.sweepfile, "sweep", failing)
+    out = tmp_path / "x.parquet"
+    with pytest.raises(explorer.sweepfile.DLACError, match="simulated"):
+        explorer.sweepfile.write_sweep(load_scene("scenes/sweep_small.toml").problems, get_backend("numpy"), out,
+                                       candidates={"delta": [1.0], "n": "all"}, limits=Limits(chunk_segments=5000))
+    assert len(seen) == 2 and all(name.endswith(".parquet.tmp") for name in seen)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sweep_cli_writes_and_reports(capsys, tmp_path, backend):
+    out = tmp_path / "fam.parquet"
+    code, stdout, err = run(capsys, "sweep", "scenes/figure11.toml", "--backend", backend.name,
+                            "--out", str(out), "--candidates")
+    assert code == 0 and err == ""
+    assert stdout.startswith(f"wrote {out}: 12 rows (12 ok), 3 problems, 3 with a chosen dLAC")
+    assert read_metadata(out)["dlac.backend"] == backend.name
+    assert pq.read_table(tmp_path / "fam.candidates.parquet").num_rows > 0
+
+
+def test_sweep_quiet_and_auto(capsys, tmp_path):
+    out = tmp_path / "fam.parquet"
+    code, stdout, err = run(capsys, "sweep", "scenes/figure11.toml", "--out", str(out))
+    assert code == 0
+    picked = read_metadata(out)["dlac.backend"]
+    assert picked in available_backends()
+    assert err.strip() == f"dlac: backend auto -> {picked} ({get_backend(picked).device_name})"
+    code, stdout, err = run(capsys, "sweep", "scenes/figure11.toml", "--out", str(out), "--quiet")
+    assert code == 0 and stdout == "" and err == ""
+
+
+def test_backends_lists_everything(capsys):
+    code, out, err = run(capsys, "backends")
+    assert code == 0
+    for name in available_backends():
+        assert name in out
+    assert "auto (CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy)" in out
+    code, out, err = run(capsys, "backends", "--json")
+    doc = json.loads(out)
+    assert [b["name"] for b in doc["backends"]] == available_backends()
+    assert doc["auto"] in available_backends()
+    assert all(isinstance(b["fp64"], bool) for b in doc["backends"])
+
+
+def test_solve_on_the_kernels(capsys, backend):
+    code, out, err = run(capsys, "solve", "--scene", "scenes/figure11.toml", "--json", "--backend", backend.name)
+    assert code == 0
+    code, ref, err = run(capsys, "solve", "--scene", "scenes/figure11.toml", "--json", "--backend", "numpy")
+    got, want = json.loads(out), json.loads(ref)
+    assert [len(f["solutions"]) for f in got] == [len(f["solutions"]) for f in want] == [7, 3, 2]
+    for fg, fw in zip(got, want):
+        assert fg["choice"] == fw["choice"]
+        for sg, sw in zip(fg["solutions"], fw["solutions"]):
+            assert sg["n"] == sw["n"] and sg["status"] == sw["status"]
+            np.testing.assert_allclose([sg["delta"], sg["z"], sg["energy"]], [sw["delta"], sw["z"], sw["energy"]],
+                                       rtol=1e-9)
+            np.testing.assert_allclose(sg["vertices"], sw["vertices"], rtol=1e-9, atol=1e-12)
+
+
+def test_numpy_solve_imports_no_device_library():
+    import subprocess
+    import sys
+    code = ("import sys; from explorer.cli import main; "
+            "rc = main(['solve', '--alpha', '-2/3', '--N', '39', '--theta0', '60', '--theta1', '30']); "
+            "assert rc == 0; assert 'warp' not in sys.modules and 'pyopencl' not in sys.modules, 'imported'")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr

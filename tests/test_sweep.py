@@ -1,0 +1,176 @@
+"""Sweep tables on every backend: agreement with the numpy reference, with solve(), chunking
+invariance, Parquet round trip with metadata, bounded chunk plans."""
+from __future__ import annotations
+
+import datetime
+import io
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from explorer.progress import Progress
+from explorer.scene import load_scene
+from explorer.solve import solve_problems
+from explorer.sweep import FAMILY_SCHEMA, Limits, plan_chunks, sweep, sweep_chunk, total_segments
+from explorer.sweepfile import META_KEYS, candidates_path, read_metadata, write_sweep
+from kernels import get_backend
+
+from problems import random_problems
+
+EXACT = ("problem", "name", "shape", "alpha", "N", "theta0", "theta1", "n", "status", "chosen")
+FLOATS = ("delta", "z", "beta", "q0", "kappa", "energy", "energy_direct")
+
+
+def as_np(table, col):
+    c = table.column(col)
+    if pa.types.is_dictionary(c.type):
+        c = c.cast(pa.string())
+    return np.asarray(c.to_pylist(), dtype=object if pa.types.is_string(c.type) else None)
+
+
+def assert_tables_agree(ref, got, rtol=1e-9):
+    assert ref.num_rows == got.num_rows
+    assert got.schema.equals(FAMILY_SCHEMA, check_metadata=False)
+    for col in EXACT:
+        assert as_np(ref, col).tolist() == as_np(got, col).tolist(), col
+    for col in FLOATS:
+        a = np.array(ref.column(col).to_pylist(), dtype=float)
+        b = np.array(got.column(col).to_pylist(), dtype=float)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), col
+        np.testing.assert_allclose(b[~np.isnan(a)], a[~np.isnan(a)], rtol=rtol, err_msg=col)
+    for col, atol in (("residual_91", 1e-9), ("residual_80", 1e-12)):
+        a = np.array(ref.column(col).to_pylist(), dtype=float)
+        b = np.array(got.column(col).to_pylist(), dtype=float)
+        np.testing.assert_allclose(b, a, atol=atol, rtol=0, err_msg=col)
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    return {name: load_scene(f"scenes/{name}.toml") for name in ("figure11", "figure8", "sweep_small")}
+
+
+@pytest.fixture(scope="module")
+def random_batch():
+    return random_problems(1000)
+
+
+_ref: dict = {}
+
+
+def reference_table(key, problems):
+    if key not in _ref:
+        _ref[key] = sweep_chunk(problems, get_backend("numpy"))
+    return _ref[key]
+
+
+def test_figure11_table(backend, scenes):
+    t = sweep_chunk(scenes["figure11"].problems, backend)
+    ok = as_np(t, "status") == "ok"
+    assert np.bincount(as_np(t, "problem")[ok].astype(int)).tolist() == [7, 3, 2]
+    assert as_np(t, "chosen").sum() == 3
+    assert_tables_agree(reference_table("fig11", scenes["figure11"].problems), t)
+
+
+def test_random_batch_table(backend, random_batch):
+    t = sweep_chunk(random_batch, backend)
+    assert set(as_np(t, "shape")) == {"C", "S"} and t.num_rows > 1000
+    assert_tables_agree(reference_table("random", random_batch), t)
+
+
+@pytest.mark.parametrize("name", ["figure11", "figure8", "sweep_small"])
+def test_table_agrees_with_solve(backend, scenes, name):
+    """The sweep's rows are the families of solve_problems: members, statuses and choice."""
+    problems = scenes[name].problems
+    t = sweep_chunk(problems, backend)
+    fams = solve_problems(problems, backend=backend)
+    prob, status, chosen = as_np(t, "problem"), as_np(t, "status"), as_np(t, "chosen")
+    energy = np.array(t.column("energy").to_pylist())
+    for i, fam in enumerate(fams):
+        rows = np.nonzero(prob == i)[0]
+        sols = [s for s in fam.solutions if s.status == "ok"]
+        ok_rows = rows[status[rows] == "ok"]
+        assert len(ok_rows) == len(sols), (name, i)
+        np.testing.assert_allclose(energy[ok_rows], [s.energy for s in sols], rtol=1e-12)
+        if fam.choice is None:
+            assert not chosen[rows].any()
+        else:
+            assert energy[rows[chosen[rows]]][0] == pytest.approx(fam.chosen.energy, rel=1e-12)
+
+
+def test_chunked_equals_unchunked(backend, scenes):
+    problems = scenes["sweep_small"].problems
+    whole = sweep_chunk(problems, backend)
+    tiny = Limits(chunk_segments=3000, chunk_candidates=50, slice_segments=400, slice_candidates=7)
+    parts = list(sweep(problems, backend, limits=tiny))
+    assert len(parts) > 5
+    assert [rg.start for _, _, rg in parts] == sorted(rg.start for _, _, rg in parts)
+    chunked = pa.concat_tables([f for f, _, _ in parts])
+    assert_tables_agree(whole, chunked, rtol=1e-12)
+
+
+def test_parquet_round_trip(backend, scenes, tmp_path):
+    scene = scenes["sweep_small"]
+    out = tmp_path / "fam.parquet"
+    summary = write_sweep(scene.problems, backend, out, candidates=scene.candidates,
+                          scene_path="scenes/sweep_small.toml", scene_sha256=scene.sha256,
+                          limits=Limits(chunk_segments=20000))
+    assert summary["chunks"] > 1
+    fam = pq.read_table(out)
+    assert_tables_agree(sweep_chunk(scene.problems, backend), fam, rtol=0)
+    cands = pq.read_table(candidates_path(out))
+    assert cands.num_rows == summary["candidate_rows"] > 0
+    assert set(np.unique(as_np(cands, "delta").astype(float))) == set(scene.candidates["delta"])
+    for path, table in ((out, "family"), (candidates_path(out), "candidates")):
+        md = read_metadata(path)
+        assert set(META_KEYS) <= set(md)
+        assert md["dlac.table"] == table
+        assert md["dlac.backend"] == backend.name and md["dlac.device"] == backend.device_name
+        assert md["dlac.float"] == "float64" and md["dlac.scene_sha256"] == scene.sha256
+        assert md["dlac.problems"] == str(len(scene.problems))
+        assert datetime.datetime.fromisoformat(md["dlac.created"]).tzinfo is not None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fam.candidates.parquet", "fam.parquet"]
+
+
+def test_float32_sweep_metadata_and_tolerance(backend32, scenes, tmp_path):
+    scene = scenes["sweep_small"]
+    out = tmp_path / "f32.parquet"
+    write_sweep(scene.problems, backend32, out)
+    assert read_metadata(out)["dlac.float"] == "float32"
+    t, ref = pq.read_table(out), reference_table("small", scene.problems)
+    assert as_np(t, "status").tolist() == as_np(ref, "status").tolist()
+    assert as_np(t, "chosen").tolist() == as_np(ref, "chosen").tolist()
+    np.testing.assert_allclose(t.column("energy").to_pylist(), ref.column("energy").to_pylist(), rtol=1e-4)
+
+
+def test_chunk_plan_bounds_a_billion_segments():
+    """A sweep of 1e9 candidate-segments is planned in chunks within every limit."""
+    from explorer.problem import G1Problem
+    import math
+    pb = G1Problem(0, 0, math.radians(60), 1, 0, math.radians(20), -0.5, 300)
+    problems = [pb] * 11112
+    assert total_segments(problems) >= 1e9
+    lim = Limits()
+    chunks = plan_chunks(problems, lim, grid_size=61)
+    assert sum(len(c) for c in chunks) == len(problems)
+    for c in chunks:
+        part = problems[c.start:c.stop]
+        assert total_segments(part) <= lim.chunk_segments
+        assert sum(p.N - 1 for p in part) <= lim.chunk_candidates
+        assert sum(p.N - 1 for p in part) * 61 <= lim.chunk_rows
+
+
+def test_progress_bar_after_delay():
+    s = io.StringIO()
+    bar = Progress(100, stream=s, delay=0.0)
+    for done in (10, 50, 100):
+        bar.update(done)
+    bar.close()
+    lines = s.getvalue().splitlines()
+    assert len(lines) == 3 and lines[-1].startswith("sweep 100.0%")
+    quiet = io.StringIO()
+    bar = Progress(100, stream=quiet, delay=3600.0)
+    bar.update(100)
+    bar.close()
+    assert quiet.getvalue() == ""
