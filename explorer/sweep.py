@@ -7,7 +7,7 @@
 
 `sweep_chunk` is the unit of work: whole problems in, one Table out, with the minimum-energy
 choice made per problem by the backend's s_choose.  Inside, the candidates (problem, n) go to
-the kernels in slices of at most `limits.slice_segments` candidate-segments (a candidate of N
+the kernels in slices of at most `Limits.slice_segments` candidate-segments (a candidate of N
 contributes N + 1 segments, the terms of (79)/(80)), so its memory is bounded whatever the
 problems.  C-shaped problems are solved per (N, alpha) group, as the bracketing grid of (72)
 depends on the batch's span (reference.c_bracket_roots): a problem's rows are the same whatever
@@ -56,12 +56,17 @@ CANDIDATE_SCHEMA = pa.schema([
 
 @dataclass(frozen=True)
 class Limits:
-    """Work per chunk (whole problems) and per kernel call (a slice of candidates)."""
-    chunk_segments: int = 1 << 24       # candidate-segments per chunk
+    """Work per chunk (whole problems) and per kernel call (a slice of candidates).
+
+    Host memory is bounded by the chunk limits (candidates and rows: about 100 bytes each) and,
+    for the numpy backend, by the slice limits (its temporaries are (C, 384) and (C, N + 1)
+    arrays); a device backend holds a slice's angle tables (16 bytes per segment) on the device.
+    None: the backend's own slice_candidates / slice_segments (kernels.base.KernelBackend)."""
+    chunk_segments: int = 1 << 25       # candidate-segments per chunk
     chunk_candidates: int = 1 << 18     # candidates per chunk
     chunk_rows: int = 1 << 21           # raw-grid rows per chunk (--candidates)
-    slice_segments: int = 1 << 22       # candidate-segments per kernel call (padded to max N)
-    slice_candidates: int | None = None  # candidates per kernel call (None: the backend's choice)
+    slice_segments: int | None = None   # candidate-segments per kernel call (padded to max N)
+    slice_candidates: int | None = None  # candidates per kernel call
 
 
 def _segments(pb: G1Problem) -> int:
@@ -99,7 +104,11 @@ def _slices(N: np.ndarray, max_segments: int, max_count: int) -> Iterator[slice]
 
 
 def _slice_count(backend, limits: Limits) -> int:
-    return limits.slice_candidates or getattr(backend, "chunk_candidates", 1 << 14)
+    return limits.slice_candidates or getattr(backend, "slice_candidates", 1 << 14)
+
+
+def _slice_segments(backend, limits: Limits) -> int:
+    return limits.slice_segments or getattr(backend, "slice_segments", 1 << 22)
 
 
 def _f64(v):
@@ -110,15 +119,18 @@ def _f64(v):
 # S-shaped roots
 # ---------------------------------------------------------------------------------------------
 
-def _s_rows(frames, problems, backend, all_n: bool, limits: Limits) -> dict:
-    """Every root of (80) of the S problems; `problem` indexes `problems`."""
+def _s_candidates(frames, problems, all_n: bool):
     cands = sshape.build_candidates(frames, problems)
     solvable = cands.status == STATUS["ok"]
     if all_n:
         solvable |= np.isin(cands.status, (STATUS["violates_83"], STATUS["violates_84"]))
-    c = cands.take(np.nonzero(solvable)[0])
+    return cands.take(np.nonzero(solvable)[0])
+
+
+def _s_rows(c, backend, limits: Limits, tick) -> dict:
+    """Every root of (80) of the solvable S candidates c; `problem` indexes the S problems."""
     parts = []
-    for sl in _slices(c.N, limits.slice_segments, _slice_count(backend, limits)):
+    for sl in _slices(c.N, _slice_segments(backend, limits), _slice_count(backend, limits)):
         cs = c.take(np.arange(sl.start, sl.stop))
         args = (cs.n, cs.N, cs.theta_i, cs.kappa, cs.p)
         t_lo, t_hi, _ = backend.s_tail_bounds(*args)
@@ -137,6 +149,7 @@ def _s_rows(frames, problems, backend, all_n: bool, limits: Limits) -> dict:
         parts.append(dict(problem=r.problem, order=(sl.start + ci) * lo.shape[1] + ri, n=r.n, delta=d, z=z, q0=q0,
                           kappa=r.kappa, energy=energy, energy_direct=e_dir, residual_91=res91,
                           residual_80=res, status=status))
+        tick(int(np.sum(cs.N + 1)))
     return _concat(parts)
 
 
@@ -144,7 +157,7 @@ def _s_rows(frames, problems, backend, all_n: bool, limits: Limits) -> dict:
 # C-shaped roots, per (N, alpha) group
 # ---------------------------------------------------------------------------------------------
 
-def _c_rows(frames, problems, backend, limits: Limits) -> dict:
+def _c_rows(frames, problems, backend, limits: Limits, tick) -> dict:
     N = np.array([pb.N for pb in problems], np.int64)
     a = np.array([pb.a for pb in problems])
     theta0 = np.array([fr.theta0 for fr in frames])
@@ -156,7 +169,7 @@ def _c_rows(frames, problems, backend, limits: Limits) -> dict:
         groups.setdefault(key, []).append(i)
     for idx in groups.values():
         idx = np.asarray(idx)
-        for sl in _slices(N[idx], limits.slice_segments, _slice_count(backend, limits)):
+        for sl in _slices(N[idx], _slice_segments(backend, limits), _slice_count(backend, limits)):
             g = idx[sl]
             args = (N[g], theta0[g], kappa[g], a[g])
             lo, hi, _ = backend.c_bracket_roots(*args)
@@ -167,6 +180,7 @@ def _c_rows(frames, problems, backend, limits: Limits) -> dict:
                 s[bi, ri], ell[b], N[b], theta0[b], kappa[b], a[b])
             parts.append(dict(problem=b, order=ri, beta=beta, q0=q0, kappa=kappa[b], energy=energy,
                               energy_direct=e_dir, residual_91=res91, status=status))
+            tick(int(np.sum(N[g] + 1)))
     return _concat(parts)
 
 
@@ -186,17 +200,26 @@ def _as(v):
 # ---------------------------------------------------------------------------------------------
 
 def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: bool = False,
-                limits: Limits = Limits()) -> pa.Table:
+                limits: Limits = Limits(), progress=None) -> pa.Table:
     """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
-    (default 0..len-1).  backend: a backend object (kernels.get_backend)."""
+    (default 0..len-1).  backend: a backend object (kernels.get_backend).
+    progress(fraction) is called after every kernel slice with the share of the chunk done."""
     ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")
     frames = [pb.frame() for pb in problems]
     s_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "S"], np.int64)
     c_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "C"], np.int64)
-    S = _s_rows([frames[i] for i in s_idx], [problems[i] for i in s_idx], backend, all_n, limits) if len(s_idx) else {}
-    C = _c_rows([frames[i] for i in c_idx], [problems[i] for i in c_idx], backend, limits) if len(c_idx) else {}
+    cands = _s_candidates([frames[i] for i in s_idx], [problems[i] for i in s_idx], all_n) if len(s_idx) else None
+    work = [0, (int(np.sum(cands.N + 1)) if cands is not None else 0) + sum(problems[i].N + 1 for i in c_idx)]
+
+    def tick(w):
+        work[0] += w
+        if progress:
+            progress(work[0] / max(work[1], 1))
+
+    S = _s_rows(cands, backend, limits, tick) if cands is not None else {}
+    C = _c_rows([frames[i] for i in c_idx], [problems[i] for i in c_idx], backend, limits, tick) if len(c_idx) else {}
     ns, nc = len(S.get("problem", ())), len(C.get("problem", ()))
     local = np.concatenate([s_idx[S["problem"]] if ns else np.zeros(0, np.int64),
                             c_idx[C["problem"]] if nc else np.zeros(0, np.int64)])
@@ -262,7 +285,7 @@ def candidates_chunk(problems: list[G1Problem], backend, delta, *, problem_ids=N
     M = len(delta)
     cols: dict[str, list] = {k: [] for k in ("res", "z", "energy", "status")}
     per_call = max(1, _slice_count(backend, limits) * 384 // M)      # as many points as a bracketing call
-    for sl in _slices(c.N, limits.slice_segments * 384 // M, per_call):
+    for sl in _slices(c.N, _slice_segments(backend, limits) * 384 // M, per_call):
         cs = c.take(np.arange(sl.start, sl.stop))
         grid = np.broadcast_to(delta, (len(cs), M))
         res, z, energy, status = backend.s_evaluate(grid, cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
@@ -306,10 +329,12 @@ def sweep(problems: list[G1Problem], backend, *, all_n: bool = False, candidates
     for rg in chunks:
         part = problems[rg.start:rg.stop]
         ids = np.arange(rg.start, rg.stop)
-        fam = sweep_chunk(part, backend, problem_ids=ids, all_n=all_n, limits=limits)
+        size = sum(_segments(pb) for pb in part)
+        within = (lambda frac, d=done, sz=size: progress(d + frac * sz, total)) if progress else None
+        fam = sweep_chunk(part, backend, problem_ids=ids, all_n=all_n, limits=limits, progress=within)
         cand = (candidates_chunk(part, backend, candidates["delta"], problem_ids=ids,
                                  n=candidates.get("n", "all"), limits=limits) if candidates else None)
-        done += sum(_segments(pb) for pb in part)
+        done += size
         if progress:
             progress(done, total)
         yield fam, cand, rg

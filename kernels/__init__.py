@@ -34,7 +34,8 @@ class NumpyBackend:
     fp64 = True
     float_type = "float64"
     real = reference.np.float64
-    chunk_candidates = 1 << 12          # candidates per call in a sweep: (C, 384) temporaries
+    slice_candidates = 1 << 12          # candidates per call in a sweep: (C, 384) temporaries
+    slice_segments = 1 << 22            # (C, N + 1) temporaries
 
     def __getattr__(self, op):
         return getattr(reference, op)

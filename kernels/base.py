@@ -23,7 +23,10 @@ class KernelBackend:
     device_name = "?"
     fp64 = True
     real = np.float64
-    chunk_candidates = 1 << 16          # candidates per sweep launch (memory: see explorer.sweep)
+    # work per kernel call in a sweep (explorer.sweep.Limits): candidates, and candidate-segments
+    # (each candidate of N has N + 1 terms; the angle tables take 16 bytes per segment in float64)
+    slice_candidates = 1 << 14
+    slice_segments = 1 << 22
 
     @property
     def float_type(self) -> str:

@@ -133,7 +133,8 @@ class OpenCLBackend(KernelBackend):
         self.notes = []
         if "choose_min" not in self._kernels:
             self.notes.append("no cl_khr_int64_extended_atomics: s_choose reduces on the host")
-        self.chunk_candidates = 1 << 18 if is_gpu(device) else 1 << 14
+        if is_gpu(device):                          # enough work-items to fill a GPU
+            self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
 
     # ---- primitives ------------------------------------------------------------------------
     def _put(self, a):

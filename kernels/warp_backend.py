@@ -80,7 +80,8 @@ class WarpBackend(KernelBackend):
         self.fp64 = True
         self.real = np.float32 if float32 else np.float64
         self._wreal = wp.float32 if float32 else wp.float64
-        self.chunk_candidates = 1 << 18 if self.device.is_cuda else 1 << 14
+        if self.device.is_cuda:                     # enough work-items to fill a GPU
+            self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
         wp.load_module(_kernels, device=self.device)
 
     # ---- primitives ------------------------------------------------------------------------
