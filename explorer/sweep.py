@@ -132,23 +132,16 @@ def _s_rows(c, backend, limits: Limits, tick) -> dict:
     parts = []
     for sl in _slices(c.N, _slice_segments(backend, limits), _slice_count(backend, limits)):
         cs = c.take(np.arange(sl.start, sl.stop))
-        args = (cs.n, cs.N, cs.theta_i, cs.kappa, cs.p)
-        t_lo, t_hi, _ = backend.s_tail_bounds(*args)
-        lo, hi, _ = backend.s_bracket_roots(*args, t_lo, t_hi)
-        delta = backend.s_refine_roots(*args, lo, hi)
+        count, delta, res, z, energy, status, e_dir, res91 = backend.s_solve(      # fused on the device
+            cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
         ci, ri = np.nonzero(np.isfinite(delta))
-        d = delta[ci, ri]
+        d = _f64(delta[ci, ri])
         r = cs.take(ci)
-        res, z, energy, status = backend.s_evaluate(d, r.n, r.N, r.theta_i, r.kappa, r.p, r.ell, r.status)
-        e_dir, res91 = np.full(len(d), np.nan), np.full(len(d), np.nan)
-        ok = status == STATUS["ok"]
-        if ok.any():
-            e_dir[ok], res91[ok] = backend.s_energy_direct(d[ok], z[ok], r.n[ok], r.N[ok], r.p[ok])
         with np.errstate(over="ignore", invalid="ignore"):
-            q0 = _f64(z) * (r.n + _f64(d)) ** r.p                            # (78), k = 0
-        parts.append(dict(problem=r.problem, order=(sl.start + ci) * lo.shape[1] + ri, n=r.n, delta=d, z=z, q0=q0,
-                          kappa=r.kappa, energy=energy, energy_direct=e_dir, residual_91=res91,
-                          residual_80=res, status=status))
+            q0 = _f64(z[ci, ri]) * (r.n + d) ** r.p                            # (78), k = 0
+        parts.append(dict(problem=r.problem, order=(sl.start + ci) * delta.shape[1] + ri, n=r.n, delta=d,
+                          z=z[ci, ri], q0=q0, kappa=r.kappa, energy=energy[ci, ri], energy_direct=e_dir[ci, ri],
+                          residual_91=res91[ci, ri], residual_80=res[ci, ri], status=status[ci, ri]))
         tick(int(np.sum(cs.N + 1)))
     return _concat(parts)
 

@@ -149,6 +149,29 @@ class KernelBackend:
                                             self._put(N), self._put(self._r(p)), e, r])
         return self._get(e, S), self._get(r, S)
 
+    def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
+        """Fused: tail bounds, brackets, roots, evaluation, direct energy; one work-item per candidate."""
+        n, N, C = self._i(n), self._i(N), len(n)
+        R = int(max_roots)
+        if C == 0:
+            e = np.full((0, R), np.nan, self.real)
+            return (np.zeros(0, np.int32), e, e.copy(), e.copy(), e.copy(), np.zeros((0, R), np.int32),
+                    e.copy(), e.copy())
+        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
+        nan = np.full(C * R, np.nan, self.real)
+        lo, hi, delta, res80, z, energy, e_dir, res91 = (self._put(nan) for _ in range(8))
+        st = self._put(np.full(C * R, -1, np.int32))
+        count = self._empty(C, np.int32)
+        self._launch("s_solve", C, [self._put(n), self._put(N), self._put(self._r(theta_i)), self._put(self._r(kappa)),
+                                    self._put(self._r(p)), self._put(self._r(ell)), self._put(self._i(status)),
+                                    sin_t, cos_t, np.int32(J), np.int32(grid), np.int32(R),
+                                    self._scalar(T_LIMIT[self.real]), self._scalar(DIP_TOL[self.real]),
+                                    self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
+                                    lo, hi, count, delta, res80, z, energy, st, e_dir, res91])
+        rows = lambda h: self._get(h, C * R).reshape(C, R)  # noqa: E731
+        return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
+                rows(res91))
+
     def s_choose(self, problem, energy, status, num_problems):
         problem = np.asarray(problem, np.int64)
         if len(problem) == 0 or num_problems == 0:

@@ -286,6 +286,39 @@ def s_evaluate(delta, n, N, theta_i, kappa, p, ell, status):
     return f, z, energy, st
 
 
+def s_solve(n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
+    """The whole S pipeline per candidate (fused in the device backends): s_tail_bounds ->
+    s_bracket_roots -> s_refine_roots -> s_evaluate, and s_energy_direct for the ok roots.
+
+    Returns (count (C,), delta, residual80, z, energy, status, energy_direct, residual91), the
+    last seven (C, max_roots) with roots in bracket order; unused slots are NaN (status -1);
+    energy_direct and residual91 are NaN unless the root's status is ok.
+    """
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    theta_i, kappa, p, ell = (np.asarray(v, float) for v in (theta_i, kappa, p, ell))
+    C, R = len(n), int(max_roots)
+    out = [np.full((C, R), np.nan) for _ in range(6)]
+    st_out = np.full((C, R), -1, np.int32)
+    if C == 0:
+        return np.zeros(0, np.int32), out[0], out[1], out[2], out[3], st_out, out[4], out[5]
+    args = (n, N, theta_i, kappa, p)
+    t_lo, t_hi, _ = s_tail_bounds(*args)
+    lo, hi, count = s_bracket_roots(*args, t_lo, t_hi, grid=grid, max_roots=R)
+    delta = s_refine_roots(*args, lo, hi)
+    ci, ri = np.nonzero(np.isfinite(delta))
+    d = delta[ci, ri]
+    f, z, e, st = s_evaluate(d, n[ci], N[ci], theta_i[ci], kappa[ci], p[ci], ell[ci], np.asarray(status)[ci])
+    for arr, v in zip(out[:4], (d, f, z, e)):
+        arr[ci, ri] = v
+    st_out[ci, ri] = st
+    ok = st == STATUS["ok"]
+    if ok.any():
+        e_dir, r91 = s_energy_direct(d[ok], z[ok], n[ci][ok], N[ci][ok], p[ci][ok])
+        out[4][ci[ok], ri[ok]] = e_dir
+        out[5][ci[ok], ri[ok]] = r91
+    return count, out[0], out[1], out[2], out[3], st_out, out[4], out[5]
+
+
 def s_segment_lengths(delta, z, n, N, p):
     """q_k = z (|k - n| + delta)^p (78), k = 0..N; padded with NaN beyond each N."""
     k = np.arange(int(np.max(N)) + 1)[None, :]

@@ -181,44 +181,40 @@ def s_residual(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
     dfdt[i] = di
 
 
-@wp.kernel
-def s_tail_bounds(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
-                  theta_i: wp.array(dtype=Any), kappa: wp.array(dtype=Any), p: wp.array(dtype=Any),
-                  t_limit: Any, t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
-                  certified: wp.array(dtype=wp.int32)):
-    c = wp.tid()
-    pc = p[c]
-    zero = type(pc)(0.0)
-    one = type(pc)(1.0)
-    pa = wp.abs(pc)
+@wp.func
+def s_tail(n: int, N: int, theta_i: Any, kappa: Any, p: Any, t_limit: Any):
+    """reference.s_tail_bounds for one candidate: (t_lo, t_hi, certified)."""
+    zero = type(p)(0.0)
+    one = type(p)(1.0)
+    pa = wp.abs(p)
     H = zero
     F0 = zero
     P1 = zero
     S0 = zero
     Jsum = zero
     jmax = zero
-    for k in range(N[c] + 1):
-        j = wp.abs(k - n[c])
-        jr = type(pc)(j)
-        s = wp.sin(theta_i[c] + jr * kappa[c])
+    for k in range(N + 1):
+        j = wp.abs(k - n)
+        jr = type(p)(j)
+        s = wp.sin(theta_i + jr * kappa)
         S0 += s
         Jsum += jr
         jmax = wp.max(jmax, jr)
         if j > 0:
             H += wp.pow(jr, -pa)
-            F0 += wp.pow(jr, pc) * s
-            P1 += wp.max(wp.pow(jr, pc - one), wp.pow(jr + one, pc - one))
+            F0 += wp.pow(jr, p) * s
+            P1 += wp.max(wp.pow(jr, p - one), wp.pow(jr + one, p - one))
     F0 = wp.abs(F0)
     P1 = pa * P1
     S0 = wp.abs(S0)
     ok = int(1)
     # delta -> 0
-    neg = pc < zero
-    t_a = wp.log(wp.abs(wp.sin(theta_i[c])) / (type(pc)(2.0) * H)) / pa
-    t_b = wp.min(zero, wp.log(F0 / (type(pc)(4.0) * P1)))
+    neg = p < zero
+    t_a = wp.log(wp.abs(wp.sin(theta_i)) / (type(p)(2.0) * H)) / pa
+    t_b = wp.min(zero, wp.log(F0 / (type(p)(4.0) * P1)))
     t_c = zero
     if not neg:
-        t_c = wp.log(F0 / type(pc)(4.0)) / pc
+        t_c = wp.log(F0 / type(p)(4.0)) / p
     t_b = wp.min(t_b, t_c)
     lo = t_b
     if neg and t_a > -t_limit:
@@ -229,16 +225,26 @@ def s_tail_bounds(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
     else:
         lo = wp.min(lo, zero)
     # delta -> inf
-    cfac = wp.max(one, wp.pow(type(pc)(2.0), pc - one))
+    cfac = wp.max(one, wp.pow(type(p)(2.0), p - one))
     hi = t_limit
     bad_hi = int(1)
     if S0 > zero:
-        hi = wp.log(wp.max(wp.max(jmax, one), type(pc)(2.0) * pa * cfac * Jsum / S0))
+        hi = wp.log(wp.max(wp.max(jmax, one), type(p)(2.0) * pa * cfac * Jsum / S0))
         if wp.isfinite(hi) and hi <= t_limit:
             bad_hi = 0
     if bad_hi == 1:
         ok = 0
         hi = t_limit
+    return lo, hi, ok
+
+
+@wp.kernel
+def s_tail_bounds(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
+                  theta_i: wp.array(dtype=Any), kappa: wp.array(dtype=Any), p: wp.array(dtype=Any),
+                  t_limit: Any, t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
+                  certified: wp.array(dtype=wp.int32)):
+    c = wp.tid()
+    lo, hi, ok = s_tail(n[c], N[c], theta_i[c], kappa[c], p[c], t_limit)
     t_lo[c] = lo
     t_hi[c] = hi
     certified[c] = ok
@@ -260,18 +266,11 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
     return tm, s_f(wp.exp(tm), n, N, p, sin_tab, base)
 
 
-@wp.kernel
-def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
-                    t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
-                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int, dip_tol: Any,
-                    lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
-    c = wp.tid()
-    nc = n[c]
-    Nc = N[c]
-    pc = p[c]
-    tab = c * J
-    row = c * R
-    zero = type(pc)(0.0)
+@wp.func
+def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype=Any), tab: int,
+           grid: int, R: int, dip_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), row: int):
+    """reference.s_bracket_roots for one candidate: brackets into lo/hi[row:row+R]; the count."""
+    zero = type(p)(0.0)
     cnt = int(0)
     t1 = zero
     f1 = zero
@@ -280,8 +279,8 @@ def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p:
     f2 = zero
     s2 = zero
     for m in range(grid):
-        t = grid_point(t_lo[c], t_hi[c], m, grid)
-        f = s_f(wp.exp(t), nc, Nc, pc, sin_tab, tab)
+        t = grid_point(t_lo, t_hi, m, grid)
+        f = s_f(wp.exp(t), n, N, p, sin_tab, tab)
         s = sign_(f)
         if m >= 1:
             if s1 * s <= zero:                       # sign change between m-1 and m
@@ -290,9 +289,9 @@ def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p:
                     if s1 == zero:
                         b = t1
                     cnt = insert_bracket(lo, hi, row, cnt, R, t1, b)
-        if m >= 2:                                   # hidden pair around m-1
+        if m >= 2:                                   # hidden pair around m-1 (reference._dips)
             if s2 == s1 and s1 == s and s1 != zero and wp.min(wp.abs(f2), wp.abs(f)) - wp.abs(f1) > dip_tol * wp.abs(f1):
-                tmin, fmin = s_hidden_min(t2, t, s1, nc, Nc, pc, sin_tab, tab)
+                tmin, fmin = s_hidden_min(t2, t, s1, n, N, p, sin_tab, tab)
                 if fmin * s1 <= zero:
                     cnt = insert_bracket(lo, hi, row, cnt, R, t2, tmin)
                     cnt = insert_bracket(lo, hi, row, cnt, R, tmin, t)
@@ -302,7 +301,53 @@ def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p:
         t1 = t
         f1 = f
         s1 = s
-    count[c] = cnt
+    return cnt
+
+
+@wp.kernel
+def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
+                    t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
+                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int, dip_tol: Any,
+                    lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
+    c = wp.tid()
+    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab, c * J, grid, R, dip_tol, lo, hi, c * R)
+
+
+@wp.func
+def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), tab: int,
+             tol: Any, maxiter: int):
+    """reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one)."""
+    out = a * type(a)(wp.nan)
+    if wp.isfinite(a) and wp.isfinite(b):
+        one = type(a)(1.0)
+        fa = s_f(wp.exp(a), n, N, p, sin_tab, tab)
+        x = type(a)(0.5) * (a + b)
+        done = int(0)
+        if a == b:
+            x = a
+            done = 1
+        it = int(0)
+        while done == 0 and it < maxiter:
+            f, df = s_f_df(wp.exp(x), n, N, p, sin_tab, tab)
+            if sign_(f) == sign_(fa):
+                a = x
+                fa = f
+            else:
+                b = x
+            xn = type(a)(0.5) * (a + b)
+            if df != type(a)(0.0):
+                xt = x - f / df
+                if wp.isfinite(xt) and xt > wp.min(a, b) and xt < wp.max(a, b):
+                    xn = xt
+            if f == type(a)(0.0):
+                xn = x
+            step = wp.abs(xn - x)
+            x = xn
+            if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
+                done = 1
+            it += 1
+        out = wp.exp(x)
+    return out
 
 
 @wp.kernel
@@ -311,43 +356,22 @@ def s_refine_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: 
                    lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), delta: wp.array(dtype=Any)):
     i = wp.tid()
     c = i // R
-    a = lo[i]
-    b = hi[i]
-    if not (wp.isfinite(a) and wp.isfinite(b)):
-        delta[i] = a * type(a)(wp.nan)
-        return
-    nc = n[c]
-    Nc = N[c]
-    pc = p[c]
-    tab = c * J
-    one = type(a)(1.0)
-    fa = s_f(wp.exp(a), nc, Nc, pc, sin_tab, tab)
-    x = type(a)(0.5) * (a + b)
-    done = int(0)
-    if a == b:
-        x = a
-        done = 1
-    it = int(0)
-    while done == 0 and it < maxiter:
-        f, df = s_f_df(wp.exp(x), nc, Nc, pc, sin_tab, tab)
-        if sign_(f) == sign_(fa):
-            a = x
-            fa = f
-        else:
-            b = x
-        xn = type(a)(0.5) * (a + b)
-        if df != type(a)(0.0):
-            xt = x - f / df
-            if wp.isfinite(xt) and xt > wp.min(a, b) and xt < wp.max(a, b):
-                xn = xt
-        if f == type(a)(0.0):
-            xn = x
-        step = wp.abs(xn - x)
-        x = xn
-        if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
-            done = 1
-        it += 1
-    delta[i] = wp.exp(x)
+    delta[i] = s_refine(lo[i], hi[i], n[c], N[c], p[c], sin_tab, c * J, tol, maxiter)
+
+
+@wp.func
+def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.array(dtype=Any),
+           cos_tab: wp.array(dtype=Any), tab: int):
+    """reference.s_evaluate at one delta: (residual80, z, energy, status)."""
+    f, g, df = s_f_g_df(d, n, N, p, sin_tab, cos_tab, tab)
+    z = ell * wp.exp(-p * s_log_rho(d, p)) / g                # l / g with g unscaled
+    e = s_energy_(d, n, N)
+    st = status
+    if st == 0 and not (z > type(d)(0.0)):
+        st = 2                                                 # z_nonpositive
+    if st == 0 and not (wp.isfinite(z) and wp.isfinite(e)):
+        st = 7                                                 # non_finite
+    return f, z, e, st
 
 
 @wp.kernel
@@ -358,16 +382,7 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
                status_out: wp.array(dtype=wp.int32)):
     i = wp.tid()
     c = i // M
-    d = delta[i]
-    pc = p[c]
-    fi, gi, di = s_f_g_df(d, n[c], N[c], pc, sin_tab, cos_tab, c * J)
-    zi = ell[c] * wp.exp(-pc * s_log_rho(d, pc)) / gi         # l / g with g unscaled
-    e = s_energy_(d, n[c], N[c])
-    st = status[c]
-    if st == 0 and not (zi > type(d)(0.0)):
-        st = 2                                                 # z_nonpositive
-    if st == 0 and not (wp.isfinite(zi) and wp.isfinite(e)):
-        st = 7                                                 # non_finite
+    fi, zi, e, st = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab, cos_tab, c * J)
     f[i] = fi
     z[i] = zi
     energy[i] = e
@@ -389,37 +404,74 @@ def riccati_(Qm: Any, Q: Any, Qp: Any):
     return Qp / Q + type(Q)(1.0) / (Q / Qm)
 
 
-@wp.kernel
-def s_energy_direct(delta: wp.array(dtype=Any), z: wp.array(dtype=Any), n: wp.array(dtype=wp.int32),
-                    N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
-                    energy: wp.array(dtype=Any), residual: wp.array(dtype=Any)):
-    i = wp.tid()
-    d = delta[i]
-    pc = p[i]
-    a = type(d)(1.0) / pc
-    nc = n[i]
-    Nc = N[i]
+@wp.func
+def s_direct(d: Any, z: Any, n: int, N: int, p: Any):
+    """reference.s_energy_direct for one solution: (energy (87), max |(91) residual|, k != n)."""
+    a = type(d)(1.0) / p
     one = type(d)(1.0)
     # Q_k = q_k^a with q_k = z (|k - n| + delta)^p (78)
-    Q0 = wp.pow(z[i] * wp.pow(type(d)(nc) + d, pc), a)
-    QN = wp.pow(z[i] * wp.pow(type(d)(Nc - nc) + d, pc), a)
-    Q1 = wp.pow(z[i] * wp.pow(type(d)(wp.abs(1 - nc)) + d, pc), a)
+    Q0 = wp.pow(z * wp.pow(type(d)(n) + d, p), a)
+    QN = wp.pow(z * wp.pow(type(d)(N - n) + d, p), a)
+    Q1 = wp.pow(z * wp.pow(type(d)(wp.abs(1 - n)) + d, p), a)
     dd = wp.abs(Q1 - Q0)
     lam = dd * dd / (Q0 * QN)                                   # (92)
     e = type(d)(0.0)
     r = type(d)(0.0)
     Qprev = Q0
     Qprev2 = Q0
-    for k in range(1, Nc + 1):
-        Q = wp.pow(z[i] * wp.pow(type(d)(wp.abs(k - nc)) + d, pc), a)
+    for k in range(1, N + 1):
+        Q = wp.pow(z * wp.pow(type(d)(wp.abs(k - n)) + d, p), a)
         ua = Q / Qprev
         e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)        # (87)
-        if k >= 2 and k - 1 != nc:
+        if k >= 2 and k - 1 != n:
             r = max_nan(r, wp.abs(riccati_(Qprev2, Qprev, Q) - type(d)(2.0)))
         Qprev2 = Qprev
         Qprev = Q
+    return e, r
+
+
+@wp.kernel
+def s_energy_direct(delta: wp.array(dtype=Any), z: wp.array(dtype=Any), n: wp.array(dtype=wp.int32),
+                    N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
+                    energy: wp.array(dtype=Any), residual: wp.array(dtype=Any)):
+    i = wp.tid()
+    e, r = s_direct(delta[i], z[i], n[i], N[i], p[i])
     energy[i] = e
     residual[i] = r
+
+
+@wp.kernel
+def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: wp.array(dtype=Any),
+            kappa: wp.array(dtype=Any), p: wp.array(dtype=Any), ell: wp.array(dtype=Any),
+            status: wp.array(dtype=wp.int32), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+            J: int, grid: int, R: int, t_limit: Any, dip_tol: Any, tol: Any, maxiter: int,
+            lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32),
+            delta: wp.array(dtype=Any), res80: wp.array(dtype=Any), z: wp.array(dtype=Any),
+            energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32),
+            energy_direct: wp.array(dtype=Any), res91: wp.array(dtype=Any)):
+    """Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies."""
+    c = wp.tid()
+    nc = n[c]
+    Nc = N[c]
+    pc = p[c]
+    tab = c * J
+    row = c * R
+    t_lo, t_hi, ok = s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit)
+    cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, lo, hi, row)
+    count[c] = cnt
+    for r in range(cnt):
+        d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_tab, tab, tol, maxiter)
+        if wp.isfinite(d):
+            f, zi, e, st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_tab, cos_tab, tab)
+            delta[row + r] = d
+            res80[row + r] = f
+            z[row + r] = zi
+            energy[row + r] = e
+            status_out[row + r] = st
+            if st == 0:
+                ed, rr = s_direct(d, zi, nc, Nc, pc)
+                energy_direct[row + r] = ed
+                res91[row + r] = rr
 
 
 @wp.kernel
@@ -701,7 +753,7 @@ def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dty
 
 
 KERNELS = ("s_angle_table", "s_residual", "s_tail_bounds", "s_bracket_roots", "s_refine_roots",
-           "s_evaluate", "s_energy_direct", "choose_min", "choose_index", "c_angle_table", "c_residual",
+           "s_evaluate", "s_energy_direct", "s_solve", "choose_min", "choose_index", "c_angle_table", "c_residual",
            "c_bracket_roots", "c_refine_roots", "c_evaluate")
 
 

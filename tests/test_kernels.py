@@ -89,6 +89,11 @@ def run_c(be, C):
     return out
 
 
+@cached
+def run_solve(be, cands):
+    return be.s_solve(cands.n, cands.N, cands.theta_i, cands.kappa, cands.p, cands.ell, cands.status)
+
+
 @pytest.fixture(scope="module")
 def reference_s(batch, numpy_backend):
     return run_s(numpy_backend, batch[0])
@@ -119,6 +124,25 @@ def test_s_operations_match_reference(backend, batch, reference_s):
     assert np.array_equal(r["choice"], o["choice"])
     for a, b in zip(r["fgd"], o["fgd"]):
         close(a, b, 1e-11, 1e-13)
+
+
+def test_s_solve_matches_reference_and_the_separate_ops(backend, batch, numpy_backend):
+    """The fused op against its reference, and against the separate ops of the same backend."""
+    cands = batch[0]
+    ref_out, out, ops = run_solve(numpy_backend, cands), run_solve(backend, cands), run_s(backend, cands)
+    assert np.array_equal(ref_out[0], out[0])
+    assert np.array_equal(ref_out[5], out[5])
+    for i, (a, b) in enumerate(zip(ref_out[1:], out[1:])):
+        if i != 4:
+            close(a, b, RTOL, 1e-12 if i in (1, 6) else 0.0)
+    count, delta, res80, z, energy, status, e_dir, res91 = out
+    assert np.array_equal(count, ops["count"])
+    close(ops["delta"], delta, 1e-14)
+    ci, ri = np.nonzero(np.isfinite(delta))
+    assert np.array_equal(status[ci, ri], ops["status"])
+    close(ops["z"], z[ci, ri], 1e-14)
+    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], 1e-14)
+    assert np.all(status[~np.isfinite(delta)] == -1)
 
 
 def test_s_invariants(backend, batch):

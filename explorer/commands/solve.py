@@ -25,7 +25,7 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--all-n", action="store_true",
                    help="S-shaped: also solve every n in 1..N-1 outside Lemma 7.1's range, flagged")
-    p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`)")
+    p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`; auto picks one)")
 
 
 def parse_point(text: str, flag: str) -> tuple[float, float]:
@@ -102,9 +102,14 @@ def format_table(fam) -> str:
 
 
 def run(args):
+    from kernels import get_backend
+
     from ..solve import solve_problems
     problems, from_scene = problems_from_args(args)
-    families = solve_problems(problems, backend=args.backend, all_n=args.all_n)
+    backend = get_backend(args.backend)
+    if args.backend.strip() == "auto":
+        print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
+    families = solve_problems(problems, backend=backend, all_n=args.all_n)
     if not from_scene and families[0].choice is None:
         raise DLACError(families[0].reason())
     if args.json:

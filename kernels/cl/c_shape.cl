@@ -99,9 +99,9 @@ __kernel void c_bracket_roots(__global const int *N, __global const real *a, __g
             cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, x1, s1 == R(0) ? x1 : x);
         if (m >= 2 && s2 == s1 && s1 == s && s1 != R(0) &&
             fmin(fabs(f2), fabs(f)) - fabs(f1) > dip_tol * fabs(f1)) {
-            real fmin;
-            real smin = c_hidden_min(x2, x, s1, Nb, ab, sin_t, cos_t, &fmin);
-            if (fmin * s1 <= R(0)) {
+            real fmin_;
+            real smin = c_hidden_min(x2, x, s1, Nb, ab, sin_t, cos_t, &fmin_);
+            if (fmin_ * s1 <= R(0)) {
                 cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, x2, smin);
                 cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, smin, x);
             }

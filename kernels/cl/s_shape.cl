@@ -78,16 +78,14 @@ __kernel void s_residual(__global const real *delta, __global const int *n, __gl
     dfdt[i] = di;
 }
 
-__kernel void s_tail_bounds(__global const int *n, __global const int *N, __global const real *theta_i,
-                            __global const real *kappa, __global const real *p, real t_limit,
-                            __global real *t_lo, __global real *t_hi, __global int *certified) {
-    size_t c = get_global_id(0);
-    real pc = p[c], pa = fabs(pc);
+/* reference.s_tail_bounds for one candidate; returns certified, writes t_lo, t_hi */
+inline int s_tail(int n, int N, real theta_i, real kappa, real pc, real t_limit, real *t_lo, real *t_hi) {
+    real pa = fabs(pc);
     real H = R(0), F0 = R(0), P1 = R(0), S0 = R(0), Js = R(0), jmax = R(0);
-    for (int k = 0; k <= N[c]; ++k) {
-        int j = abs(k - n[c]);
+    for (int k = 0; k <= N; ++k) {
+        int j = abs(k - n);
         real jr = (real)j;
-        real s = sin(theta_i[c] + jr * kappa[c]);
+        real s = sin(theta_i + jr * kappa);
         S0 += s;
         Js += jr;
         jmax = fmax(jmax, jr);
@@ -103,7 +101,7 @@ __kernel void s_tail_bounds(__global const int *n, __global const int *N, __glob
     int ok = 1;
     /* delta -> 0 */
     int neg = pc < R(0);
-    real t_a = log(fabs(sin(theta_i[c])) / (R(2) * H)) / pa;
+    real t_a = log(fabs(sin(theta_i)) / (R(2) * H)) / pa;
     real t_b = fmin(R(0), log(F0 / (R(4) * P1)));
     real t_c = neg ? R(0) : log(F0 / R(4)) / pc;
     t_b = fmin(t_b, t_c);
@@ -119,9 +117,19 @@ __kernel void s_tail_bounds(__global const int *n, __global const int *N, __glob
         bad_hi = !(isfinite(hi) && hi <= t_limit);
     }
     if (bad_hi) { ok = 0; hi = t_limit; }
+    *t_lo = lo;
+    *t_hi = hi;
+    return ok;
+}
+
+__kernel void s_tail_bounds(__global const int *n, __global const int *N, __global const real *theta_i,
+                            __global const real *kappa, __global const real *p, real t_limit,
+                            __global real *t_lo, __global real *t_hi, __global int *certified) {
+    size_t c = get_global_id(0);
+    real lo, hi;
+    certified[c] = s_tail(n[c], N[c], theta_i[c], kappa[c], p[c], t_limit, &lo, &hi);
     t_lo[c] = lo;
     t_hi[c] = hi;
-    certified[c] = ok;
 }
 
 /* bisection on d|f|/dt between two grid points (60 steps); returns t_min, writes f(t_min) */
@@ -137,28 +145,22 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
     return tm;
 }
 
-__kernel void s_bracket_roots(__global const int *n, __global const int *N, __global const real *p,
-                              __global const real *t_lo, __global const real *t_hi,
-                              __global const real *sin_tab, int J, int grid, int Rmax, real dip_tol,
-                              __global real *lo, __global real *hi, __global int *count) {
-    size_t c = get_global_id(0);
-    int nc = n[c], Nc = N[c];
-    real pc = p[c];
-    __global const real *sin_t = sin_tab + c * J;
-    __global real *lo_c = lo + c * Rmax, *hi_c = hi + c * Rmax;
+/* reference.s_bracket_roots for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count */
+inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const real *sin_t, int grid, int Rmax,
+                  real dip_tol, __global real *lo_c, __global real *hi_c) {
     int cnt = 0;
     real t1 = R(0), f1 = R(0), s1 = R(0), t2 = R(0), f2 = R(0), s2 = R(0);
     for (int m = 0; m < grid; ++m) {
-        real t = grid_point(t_lo[c], t_hi[c], m, grid);
+        real t = grid_point(t_lo, t_hi, m, grid);
         real f = s_f(exp(t), nc, Nc, pc, sin_t);
         real s = sign_(f);
         if (m >= 1 && s1 * s <= R(0) && !(s1 == R(0) && m > 1))     /* exact zero counted once */
             cnt = insert_bracket(lo_c, hi_c, cnt, Rmax, t1, s1 == R(0) ? t1 : t);
-        if (m >= 2 && s2 == s1 && s1 == s && s1 != R(0) &&
+        if (m >= 2 && s2 == s1 && s1 == s && s1 != R(0) &&             /* hidden pair (reference._dips) */
             fmin(fabs(f2), fabs(f)) - fabs(f1) > dip_tol * fabs(f1)) {
-            real fmin;                                                 /* hidden pair around m-1 */
-            real tmin = s_hidden_min(t2, t, s1, nc, Nc, pc, sin_t, &fmin);
-            if (fmin * s1 <= R(0)) {
+            real fmin_;
+            real tmin = s_hidden_min(t2, t, s1, nc, Nc, pc, sin_t, &fmin_);
+            if (fmin_ * s1 <= R(0)) {
                 cnt = insert_bracket(lo_c, hi_c, cnt, Rmax, t2, tmin);
                 cnt = insert_bracket(lo_c, hi_c, cnt, Rmax, tmin, t);
             }
@@ -166,19 +168,21 @@ __kernel void s_bracket_roots(__global const int *n, __global const int *N, __gl
         t2 = t1; f2 = f1; s2 = s1;
         t1 = t; f1 = f; s1 = s;
     }
-    count[c] = cnt;
+    return cnt;
 }
 
-__kernel void s_refine_roots(__global const int *n, __global const int *N, __global const real *p,
-                             __global const real *sin_tab, int J, int Rmax, real tol, int maxiter,
-                             __global const real *lo, __global const real *hi, __global real *delta) {
-    size_t i = get_global_id(0);
-    size_t c = i / Rmax;
-    real a = lo[i], b = hi[i];
-    if (!(isfinite(a) && isfinite(b))) { delta[i] = NAN; return; }
-    int nc = n[c], Nc = N[c];
-    real pc = p[c];
-    __global const real *sin_t = sin_tab + c * J;
+__kernel void s_bracket_roots(__global const int *n, __global const int *N, __global const real *p,
+                              __global const real *t_lo, __global const real *t_hi,
+                              __global const real *sin_tab, int J, int grid, int Rmax, real dip_tol,
+                              __global real *lo, __global real *hi, __global int *count) {
+    size_t c = get_global_id(0);
+    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab + c * J, grid, Rmax, dip_tol,
+                      lo + c * Rmax, hi + c * Rmax);
+}
+
+/* reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one) */
+inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const real *sin_t, real tol, int maxiter) {
+    if (!(isfinite(a) && isfinite(b))) return NAN;
     real fa = s_f(exp(a), nc, Nc, pc, sin_t);
     real x = R(0.5) * (a + b);
     int done = 0;
@@ -197,7 +201,29 @@ __kernel void s_refine_roots(__global const int *n, __global const int *N, __glo
         x = xn;
         done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
     }
-    delta[i] = exp(x);
+    return exp(x);
+}
+
+__kernel void s_refine_roots(__global const int *n, __global const int *N, __global const real *p,
+                             __global const real *sin_tab, int J, int Rmax, real tol, int maxiter,
+                             __global const real *lo, __global const real *hi, __global real *delta) {
+    size_t i = get_global_id(0);
+    size_t c = i / Rmax;
+    delta[i] = s_refine(lo[i], hi[i], n[c], N[c], p[c], sin_tab + c * J, tol, maxiter);
+}
+
+/* reference.s_evaluate at one delta: returns the status, writes residual80, z, energy */
+inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global const real *sin_t,
+                  __global const real *cos_t, real *f, real *z, real *energy) {
+    real g, df;
+    *f = s_f_g_df(d, nc, Nc, pc, sin_t, cos_t, &g, &df);
+    real zi = ell * exp(-pc * s_log_rho(d, pc)) / g;             /* l / g with g unscaled */
+    real e = s_energy_(d, nc, Nc);
+    if (st == 0 && !(zi > R(0))) st = 2;                            /* z_nonpositive */
+    if (st == 0 && !(isfinite(zi) && isfinite(e))) st = 7;          /* non_finite */
+    *z = zi;
+    *energy = e;
+    return st;
 }
 
 __kernel void s_evaluate(__global const real *delta, __global const int *n, __global const int *N,
@@ -206,27 +232,20 @@ __kernel void s_evaluate(__global const real *delta, __global const int *n, __gl
                          __global real *f, __global real *z, __global real *energy, __global int *status_out) {
     size_t i = get_global_id(0);
     size_t c = i / M;
-    real d = delta[i], pc = p[c], g, df;
-    f[i] = s_f_g_df(d, n[c], N[c], pc, sin_tab + c * J, cos_tab + c * J, &g, &df);
-    real zi = ell[c] * exp(-pc * s_log_rho(d, pc)) / g;          /* l / g with g unscaled */
-    real e = s_energy_(d, n[c], N[c]);
-    int st = status[c];
-    if (st == 0 && !(zi > R(0))) st = 2;                            /* z_nonpositive */
-    if (st == 0 && !(isfinite(zi) && isfinite(e))) st = 7;          /* non_finite */
+    real fi, zi, e;
+    status_out[i] = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab + c * J, cos_tab + c * J,
+                           &fi, &zi, &e);
+    f[i] = fi;
     z[i] = zi;
     energy[i] = e;
-    status_out[i] = st;
 }
 
 /* q_k^a with q_k = z (|k - n| + delta)^p (78) */
 inline real s_Q(real z, int j, real d, real p, real a) { return pow(z * pow((real)j + d, p), a); }
 
-__kernel void s_energy_direct(__global const real *delta, __global const real *z, __global const int *n,
-                              __global const int *N, __global const real *p,
-                              __global real *energy, __global real *residual) {
-    size_t i = get_global_id(0);
-    real d = delta[i], pc = p[i], a = R(1) / pc, zi = z[i];
-    int nc = n[i], Nc = N[i];
+/* reference.s_energy_direct for one solution: returns (87), writes max |(91) residual| (k != n) */
+inline real s_direct(real d, real zi, int nc, int Nc, real pc, real *residual) {
+    real a = R(1) / pc;
     real Q0 = s_Q(zi, nc, d, pc, a), QN = s_Q(zi, Nc - nc, d, pc, a), Q1 = s_Q(zi, abs(1 - nc), d, pc, a);
     real dd = fabs(Q1 - Q0);
     real lam = dd * dd / (Q0 * QN);                                  /* (92) */
@@ -239,6 +258,49 @@ __kernel void s_energy_direct(__global const real *delta, __global const real *z
         Qprev2 = Qprev;
         Qprev = Q;
     }
-    energy[i] = e;
+    *residual = r;
+    return e;
+}
+
+__kernel void s_energy_direct(__global const real *delta, __global const real *z, __global const int *n,
+                              __global const int *N, __global const real *p,
+                              __global real *energy, __global real *residual) {
+    size_t i = get_global_id(0);
+    real r;
+    energy[i] = s_direct(delta[i], z[i], n[i], N[i], p[i], &r);
     residual[i] = r;
+}
+
+/* Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies. */
+__kernel void s_solve(__global const int *n, __global const int *N, __global const real *theta_i,
+                      __global const real *kappa, __global const real *p, __global const real *ell,
+                      __global const int *status, __global const real *sin_tab, __global const real *cos_tab,
+                      int J, int grid, int Rmax, real t_limit, real dip_tol, real tol, int maxiter,
+                      __global real *lo, __global real *hi, __global int *count, __global real *delta,
+                      __global real *res80, __global real *z, __global real *energy, __global int *status_out,
+                      __global real *energy_direct, __global real *res91) {
+    size_t c = get_global_id(0);
+    int nc = n[c], Nc = N[c];
+    real pc = p[c], t_lo, t_hi;
+    __global const real *sin_t = sin_tab + c * J, *cos_t = cos_tab + c * J;
+    size_t row = c * Rmax;
+    s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit, &t_lo, &t_hi);
+    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, lo + row, hi + row);
+    count[c] = cnt;
+    for (int r = 0; r < cnt; ++r) {
+        real d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_t, tol, maxiter);
+        if (!isfinite(d)) continue;
+        real f, zi, e;
+        int st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_t, cos_t, &f, &zi, &e);
+        delta[row + r] = d;
+        res80[row + r] = f;
+        z[row + r] = zi;
+        energy[row + r] = e;
+        status_out[row + r] = st;
+        if (st == 0) {
+            real rr;
+            energy_direct[row + r] = s_direct(d, zi, nc, Nc, pc, &rr);
+            res91[row + r] = rr;
+        }
+    }
 }
