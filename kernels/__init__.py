@@ -12,8 +12,13 @@ Backend ids (`dlac backends` lists those usable here):
 
 get_backend(name, float32=False) returns an object with every operation of kernels.reference
 as an attribute (numpy arrays in, numpy arrays out) and `name`, `device_name`, `fp64`,
-`float_type`.  Warp and PyOpenCL are imported only when such a backend is asked for.
-An unknown name or a missing device raises BackendError naming what is available.
+`float_type`.  Device operations: s_residual, s_tail_bounds, s_bracket_roots, s_refine_roots,
+s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate),
+s_choose (atomics), c_residual, c_bracket_roots, c_refine_roots, c_evaluate; the closed forms
+(s_candidates, s_energy, c_energy, c_span, segment lengths) are the reference's own.  float32
+(Warp, OpenCL) is accurate to FLOAT32_TOLERANCE.  Warp and PyOpenCL are imported only when such
+a backend is asked for.  An unknown name or a missing device raises BackendError naming what is
+available.
 """
 from __future__ import annotations
 
@@ -149,6 +154,8 @@ def _make_warp(name: str, device: str, float32: bool):
     except ImportError:
         raise BackendError(f"{name}: Warp is not installed (pip install warp-lang); "
                            f"available: {', '.join(available_backends())}") from None
+    except Exception as e:  # noqa: BLE001 - a broken install or driver: one line, not a traceback
+        raise BackendError(f"{name}: Warp did not start ({type(e).__name__}: {e})") from None
     if f"warp:{device}" not in known:
         raise _unknown(name, "no such device")
     return WarpBackend(device, float32)

@@ -144,3 +144,30 @@ def test_numpy_solve_imports_no_device_library():
             "assert rc == 0; assert 'warp' not in sys.modules and 'pyopencl' not in sys.modules, 'imported'")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
+
+
+def test_short_ids_resolve_to_full_ids():
+    names = available_backends()
+    opencl = [n for n in names if n.startswith("opencl:")]
+    if not opencl:
+        pytest.skip("no OpenCL device here")
+    platform = opencl[0].split(":")[1]
+    assert get_backend(f"opencl:{platform}").name == f"opencl:{platform}:0"
+    assert get_backend("opencl").name in opencl
+    if "warp:cpu" in names:
+        assert get_backend("warp").name == "warp:cpu"
+    assert get_backend("auto").name in names
+
+
+def test_candidates_table_in_scene(tmp_path):
+    from explorer.errors import DLACError
+    from explorer.scene import DEFAULT_CANDIDATES, parse_scene
+    base = {"defaults": {"alpha": -0.5, "N": 10, "theta0": 30, "theta1": 20}}
+    assert parse_scene(base).candidates == DEFAULT_CANDIDATES
+    sc = parse_scene({**base, "candidates": {"delta": {"start": 0.01, "stop": 100, "num": 5}, "n": "lemma"}})
+    np.testing.assert_allclose(sc.candidates["delta"], [0.01, 0.1, 1, 10, 100])
+    assert sc.candidates["n"] == "lemma"
+    for bad, msg in (({"delta": [0.0, 1.0]}, "> 0"), ({"n": "some"}, "'n'"), ({"grid": 3}, "unknown candidates key"),
+                     ({"delta": {"start": -1, "stop": 1, "num": 3}}, "> 0")):
+        with pytest.raises(DLACError, match=msg):
+            parse_scene({**base, "candidates": bad})
