@@ -1,6 +1,7 @@
 """Sweeps: many G1 problems -> the family of every problem as pyarrow Tables, in bounded chunks.
 
-    sweep_chunk(problems, backend, *, problem_ids=None, all_n=False, limits=Limits()) -> Table
+    sweep_chunk(problems, backend, *, problem_ids=None, all_n=False, limits=Limits(),
+                progress=None, float32=False) -> Table
     candidates_chunk(problems, backend, delta, *, problem_ids=None, n="all", limits=Limits()) -> Table
     plan_chunks(problems, limits, candidates=None) -> list[range]
     sweep(problems, backend, ...) -> iterator of (family Table, candidates Table | None, chunk range)
@@ -28,6 +29,7 @@ from typing import Iterator
 import numpy as np
 import pyarrow as pa
 
+from kernels import get_backend
 from kernels.reference import STATUS, STATUS_NAMES
 
 from . import cshape, sshape
@@ -193,10 +195,13 @@ def _as(v):
 # ---------------------------------------------------------------------------------------------
 
 def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: bool = False,
-                limits: Limits = Limits(), progress=None) -> pa.Table:
+                limits: Limits = Limits(), progress=None, float32: bool = False) -> pa.Table:
     """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
-    (default 0..len-1).  backend: a backend object (kernels.get_backend).
+    (default 0..len-1).  backend: a backend object, or its id (then made here by
+    kernels.get_backend(backend, float32), once per process: what a remote worker passes).
     progress(fraction) is called after every kernel slice with the share of the chunk done."""
+    if isinstance(backend, str):
+        backend = get_backend(backend, float32=float32)
     ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")

@@ -99,6 +99,15 @@ def test_table_agrees_with_solve(backend, scenes, name):
             assert energy[rows[chosen[rows]]][0] == pytest.approx(fam.chosen.energy, rel=1e-12)
 
 
+def test_chunk_by_backend_name_and_ids(backend, scenes):
+    """What a remote worker does: problems and a backend id in, the rows of those problems out."""
+    problems = scenes["sweep_small"].problems
+    whole = sweep_chunk(problems, backend)
+    part = sweep_chunk(problems[10:30], backend.name, problem_ids=range(10, 30))
+    rows = (as_np(whole, "problem") >= 10) & (as_np(whole, "problem") < 30)
+    assert_tables_agree(whole.filter(pa.array(rows)), part, rtol=1e-12)
+
+
 def test_chunked_equals_unchunked(backend, scenes):
     problems = scenes["sweep_small"].problems
     whole = sweep_chunk(problems, backend)
