@@ -20,7 +20,8 @@
 
 A [sweep] spans the cartesian product of its axes for every [[problem]] (or, without any,
 for [defaults] alone): problems are numbered entry by entry, the last axis varying fastest.
-Without [candidates] the raw grid is DEFAULT_CANDIDATES.  Every key is checked; an error
+Without [candidates] the raw grid is DEFAULT_CANDIDATES: 61 delta values spaced
+geometrically from 1e-3 to 1e3, every n.  Every key is checked; an error
 names the key and the file.
 """
 from __future__ import annotations

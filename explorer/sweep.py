@@ -3,12 +3,13 @@
     sweep_chunk(problems, backend, *, problem_ids=None, all_n=False, limits=Limits(),
                 progress=None, float32=False) -> Table
     candidates_chunk(problems, backend, delta, *, problem_ids=None, n="all", limits=Limits()) -> Table
-    plan_chunks(problems, limits, candidates=None) -> list[range]
+    plan_chunks(problems, limits=Limits(), grid_size=None) -> list[range]
     sweep(problems, backend, ...) -> iterator of (family Table, candidates Table | None, chunk range)
 
 `sweep_chunk` is the unit of work: whole problems in, one Table out, with the minimum-energy
-choice made per problem by the backend's s_choose.  Inside, the candidates (problem, n) go to
-the kernels in slices of at most `Limits.slice_segments` candidate-segments (a candidate of N
+choice made per problem by the backend's s_choose.  Inside, the S candidates (problem, n) go
+to the backend's fused s_solve (C problems to c_bracket_roots, c_refine_roots, c_evaluate) in
+slices of at most `Limits.slice_segments` candidate-segments (a candidate of N
 contributes N + 1 segments, the terms of (79)/(80)), so its memory is bounded whatever the
 problems.  C-shaped problems are solved per (N, alpha) group, as the bracketing grid of (72)
 depends on the batch's span (reference.c_bracket_roots): a problem's rows are the same whatever
