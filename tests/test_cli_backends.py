@@ -171,3 +171,15 @@ def test_candidates_table_in_scene(tmp_path):
                      ({"delta": {"start": -1, "stop": 1, "num": 3}}, "> 0")):
         with pytest.raises(DLACError, match=msg):
             parse_scene({**base, "candidates": bad})
+
+
+def test_opencl_device_without_fp64_is_refused_clearly():
+    pytest.importorskip("pyopencl")
+    from kernels.opencl_backend import OpenCLBackend
+
+    class NoDouble:
+        name = "Tiny GPU"
+        extensions = "cl_khr_global_int32_base_atomics cl_khr_byte_addressable_store"
+
+    with pytest.raises(BackendError, match=r"opencl:tiny:0 \(Tiny GPU\) does not support float64 \(no cl_khr_fp64\)"):
+        OpenCLBackend("opencl:tiny:0", NoDouble())
