@@ -20,6 +20,18 @@ def min_energy(family) -> int | None:
     return min(ok)[1] if ok else None
 
 
+@criterion("limit")
+def limit_consistent(family) -> int | None:
+    """The member nearest (Hausdorff) the smooth LAC solving the same G1 problem (lacg1): the one
+    that converges to it as N grows.  None, with a note on the family, where no smooth LAC of
+    the family's shape exists (e.g. S-shaped for 0 <= alpha <= 1)."""
+    from .convergence import limit_member
+    index, why = limit_member(family)
+    if why:
+        family.notes.append(why)
+    return index
+
+
 def choose(family, name: str = "energy") -> int | None:
     from .errors import DLACError
     if name not in CRITERIA:

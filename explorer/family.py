@@ -93,6 +93,8 @@ class Family:
             "name": self.problem.name or None,
             "solutions": [s.to_dict() for s in self.solutions],
             "choice": self.choice,
+            "criterion": self.criterion,
+            "notes": list(self.notes),
             "rejected": [{"n": r.n, "delta": r.delta, "status": r.status} for r in self.rejected],
             "reason": self.reason(),
         }

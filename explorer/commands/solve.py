@@ -23,8 +23,13 @@ def add_arguments(p):
     p.add_argument("--end", default="1,0", metavar="X,Y", help="end point (default 1,0)")
     p.add_argument("--radians", action="store_true", help="angles are in radians")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.add_argument("--all-n", action="store_true",
-                   help="S-shaped: also solve every n in 1..N-1 outside Lemma 7.1's range, flagged")
+    p.add_argument("--all-n", "--include-rejected", dest="all_n", action="store_true",
+                   help="S-shaped: also solve every n in 1..N-1 outside Lemma 7.1's range, flagged "
+                        "violates_83/violates_84 (Fig. 10); a scene may ask for it with "
+                        "[candidates] include_rejected = true")
+    p.add_argument("--choose", default="energy", choices=("energy", "limit"),
+                   help="choice criterion: energy = minimum discrete fairing energy (87)/(89) "
+                        "(Sec. 7.2); limit = the member nearest the smooth LAC of the same data")
     p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`)")
 
 
@@ -95,18 +100,47 @@ def format_table(fam) -> str:
     for note in fam.notes:
         lines.append(f"  note: {note}")
     if fam.choice is not None:
-        lines.append(f"  * chosen: minimum {fam.criterion}")
+        lines.append(f"  * chosen: {CRITERION_LABELS.get(fam.criterion, fam.criterion)}")
     else:
-        lines.append(f"  {fam.reason()}")
+        lines.append(f"  {no_choice_reason(fam)}")
     return "\n".join(lines)
 
 
+CRITERION_LABELS = {"energy": "minimum energy (87)/(89)",
+                    "limit": "limit-consistent (nearest the smooth LAC of the same data)"}
+
+
+def no_choice_reason(fam) -> str:
+    """Why a family has no chosen member: infeasible, or the criterion found none."""
+    return fam.reason() or (fam.notes[-1] if fam.notes else f"criterion {fam.criterion!r} chose no member")
+
+
+def include_rejected(args, problems_scene) -> bool:
+    """--include-rejected, or the scene's [candidates] include_rejected = true."""
+    return bool(args.all_n or scene_include_rejected(problems_scene))
+
+
+def scene_include_rejected(scene) -> bool:
+    if scene is None:
+        return False
+    cand = scene.raw.get("candidates", {})
+    if not isinstance(cand, dict) or set(cand) - {"include_rejected"}:
+        raise DLACError(f"{scene.path}: [candidates] takes only include_rejected = true|false")
+    value = cand.get("include_rejected", False)
+    if not isinstance(value, bool):
+        raise DLACError(f"{scene.path}: [candidates] include_rejected must be true or false")
+    return value
+
+
 def run(args):
+    from ..scene import load_scene
     from ..solve import solve_problems
     problems, from_scene = problems_from_args(args)
-    families = solve_problems(problems, backend=args.backend, all_n=args.all_n)
+    scene = load_scene(args.scene) if from_scene else None
+    families = solve_problems(problems, backend=args.backend, all_n=include_rejected(args, scene),
+                              criterion=args.choose)
     if not from_scene and families[0].choice is None:
-        raise DLACError(families[0].reason())
+        raise DLACError(no_choice_reason(families[0]))
     if args.json:
         out = [f.to_dict() for f in families]
         json.dump(out if from_scene else out[0], sys.stdout, allow_nan=False)

@@ -1,0 +1,131 @@
+"""Convergence study dLAC -> LAC: writes docs/convergence.md (tables) and docs/convergence.png.
+
+    python scripts/convergence.py [--out docs] [--quick]
+
+The plot needs matplotlib (a documentation-only dependency, not needed by the package).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from explorer.atomic import write_bytes_atomic          # noqa: E402
+from explorer.convergence import c_study, fit_rate, s_study   # noqa: E402
+
+ALPHAS = (-2.0, -1.0, -0.5, 0.5, 2.0)
+C_DATA = (50.0, -40.0)
+S_DATA = (40.0, 20.0)
+C_NS = (10, 20, 40, 80, 160, 320, 640)
+S_NS = (20, 28, 40, 57, 80, 113, 160, 226, 320, 453, 640)   # not only doublings: see docs
+FIT_FROM = 40          # rates: least-squares slope over N >= FIT_FROM
+
+
+def fmt(x, spec=".2e"):
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
+
+def rate(rows, key):
+    pts = [(r["N"], r[key]) for r in rows if r["N"] >= FIT_FROM and key in r and r[key] > 0]
+    return fit_rate(*zip(*pts)) if len(pts) >= 2 else None
+
+
+def c_section(results) -> list[str]:
+    N = results[ALPHAS[0]][-1]["N"]
+    out = [f"### C-shaped: theta0 = {C_DATA[0]:g} deg, theta1 = {C_DATA[1]:g} deg, chord (0,0)-(1,0)", "",
+           f"Rates are least-squares slopes of log(error) against log N over N >= {FIT_FROM}; "
+           f"errors at N = {N}.", "",
+           "| alpha | rate H | rate H_shift | rate b | rate length | H | H_shift | b error |",
+           "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for a in ALPHAS:
+        rows = results[a]
+        last = rows[-1]
+        out.append(f"| {a:g} | {fmt(rate(rows, 'H'), '.3f')} | {fmt(rate(rows, 'H_shift'), '.3f')} | "
+                   f"{fmt(rate(rows, 'b'), '.3f')} | {fmt(rate(rows, 'length'), '.3f')} | "
+                   f"{fmt(last['H'])} | {fmt(last['H_shift'])} | {fmt(last['b'])} |")
+    return out + [""]
+
+
+def s_section(results) -> list[str]:
+    out = [f"### S-shaped: theta0 = {S_DATA[0]:g} deg, theta1 = {S_DATA[1]:g} deg", "",
+           "| alpha | rate H(limit) | rate H(min-energy, biarc) | limit = min-energy for N |"
+           " H(limit) | H(min-energy, LAC) | H(min-energy, biarc) |",
+           "|---:|---:|---:|---|---:|---:|---:|"]
+    for a in ALPHAS:
+        rows = results[a]
+        last = rows[-1]
+        same = [str(r["N"]) for r in rows if r.get("limit_member") == r["energy_member"]]
+        has = "H_limit" in last
+        out.append(f"| {a:g} | {fmt(rate(rows, 'H_limit'), '.3f') if has else 'no LAC'} | "
+                   f"{fmt(rate(rows, 'H_energy_biarc'), '.3f')} | "
+                   f"{', '.join(same) if has and same else ('none' if has else '—')} | "
+                   f"{fmt(last.get('H_limit'))} | {fmt(last.get('H_energy'))} | {fmt(last['H_energy_biarc'])} |")
+    out += ["", "Per N (limit member: n, delta, energy rank among feasible members, 0 = least; "
+            "min-energy member: n, delta):", ""]
+    for a in ALPHAS:
+        out.append(f"alpha = {a:g}:")
+        out.append("")
+        out.append("| N | members | limit n | limit delta | n kappa - psi_L | rank | H(limit) | min-E n | min-E delta | H(min-E, biarc) |")
+        out.append("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for r in results[a]:
+            out.append(f"| {r['N']} | {r['members']} | {r.get('limit_n', '—')} | {fmt(r.get('limit_delta'), '.3g')} | "
+                       f"{fmt(r.get('turn_error'), '+.2e')} | {r.get('energy_rank_of_limit', '—')} | {fmt(r.get('H_limit'))} | "
+                       f"{r['energy_n']} | {fmt(r['energy_delta'], '.3g')} | {fmt(r['H_energy_biarc'])} |")
+        out.append("")
+    return out
+
+
+def plot(c_res, s_res, path: Path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    for a in ALPHAS:
+        rows = c_res[a]
+        N = [r["N"] for r in rows]
+        l, = ax1.loglog(N, [r["H"] for r in rows], "o-", ms=3, label=f"alpha = {a:g}")
+        ax1.loglog(N, [r["H_shift"] for r in rows], "s--", ms=3, color=l.get_color())
+        rows = s_res[a]
+        N = [r["N"] for r in rows]
+        if "H_limit" in rows[0]:
+            ax2.loglog(N, [r["H_limit"] for r in rows], "o-", ms=3, color=l.get_color(), label=f"alpha = {a:g}")
+        ax2.loglog(N, [r["H_energy_biarc"] for r in rows], "^:", ms=3, color=l.get_color())
+    ax1.set_title("C: to the LAC (solid), to the LAC with tangents widened by kappa/2 (dashed)", fontsize=8)
+    ax2.set_title("S: limit member to the LAC (solid), min-energy member to the biarc (dotted)", fontsize=8)
+    for ax in (ax1, ax2):
+        ax.set_xlabel("N")
+        ax.set_ylabel("Hausdorff distance (chord = 1)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    import io
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    write_bytes_atomic(path, buf.getvalue())
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs"))
+    ap.add_argument("--quick", action="store_true", help="N up to 160 only")
+    args = ap.parse_args(argv)
+    cn = [n for n in C_NS if not args.quick or n <= 160]
+    sn = [n for n in S_NS if not args.quick or n <= 160]
+    c_res = {a: c_study(a, *map(math.radians, C_DATA), cn) for a in ALPHAS}
+    s_res = {a: s_study(a, *map(math.radians, S_DATA), sn) for a in ALPHAS}
+    out = Path(args.out)
+    lines = ["# Convergence dLAC -> LAC (generated by scripts/convergence.py)", "",
+             "H: Hausdorff distance between the dLAC polyline and the smooth LAC solving the same G1 "
+             "problem (lacg1); H_shift: to the smooth LAC whose end tangents are widened by kappa/2; "
+             "b = log(q_N/q_0) against the smooth log(q_end/q_start).", ""]
+    lines += c_section(c_res) + s_section(s_res)
+    write_bytes_atomic(out / "convergence.md", ("\n".join(lines) + "\n").encode())
+    plot(c_res, s_res, out / "convergence.png")
+    print(f"wrote {out / 'convergence.md'} and {out / 'convergence.png'}")
+
+
+if __name__ == "__main__":
+    main()
