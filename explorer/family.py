@@ -27,11 +27,12 @@ class Solution:
     riccati_residual: np.ndarray    # (91)/(53) residual at k = 1..N-1 (target 2(1+d)/d at k = n)
     endpoint_error: float           # |gamma_{N+1} - end|
     vertices: np.ndarray            # (N + 2, 2), world frame
+    ratio: float | None = None      # alpha = 1, S: q_{k+1}/q_k right of the inflection edge
 
     def to_dict(self) -> dict:
         return {
             "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta,
-            "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
+            "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
             "status": self.status, "vertices": self.vertices.tolist(),
         }
 

@@ -42,8 +42,6 @@ class G1Problem:
                 raise DLACError(f"{key} must be a finite number, got {v!r}")
         if isinstance(self.N, bool) or not isinstance(self.N, (int, np.integer)) or self.N < 2:
             raise DLACError(f"N must be an integer >= 2 (N + 2 vertices), got {self.N!r}")
-        if float(self.alpha) == 1.0:
-            raise DLACError("alpha = 1 (a = 0) is not supported: (74) and (78) need a = alpha - 1 != 0")
         if math.hypot(self.x1 - self.x0, self.y1 - self.y0) == 0.0:
             raise DLACError("start and end coincide: a G1 problem needs two distinct points")
 

@@ -7,7 +7,7 @@ import numpy as np
 
 from kernels import get_backend
 
-from . import cshape, sshape
+from . import cshape, logspiral, sshape
 from .choose import choose
 from .errors import DLACError
 from .family import Family, Rejected
@@ -21,7 +21,11 @@ def solve_problems(problems: list[G1Problem], *, backend="numpy", all_n: bool = 
     frames = [pb.frame() for pb in problems]
     families: list[Family | None] = [None] * len(problems)
 
-    s_idx = [i for i, fr in enumerate(frames) if fr.shape == "S"]
+    for i, (fr, pb) in enumerate(zip(frames, problems)):
+        if pb.a == 0.0:                                  # alpha = 1: the discrete log spiral
+            families[i] = log_spiral_family(fr, pb, all_n)
+
+    s_idx = [i for i, fr in enumerate(frames) if fr.shape == "S" and families[i] is None]
     if s_idx:
         fr_s, pb_s = [frames[i] for i in s_idx], [problems[i] for i in s_idx]
         cands = sshape.build_candidates(fr_s, pb_s)
@@ -34,7 +38,7 @@ def solve_problems(problems: list[G1Problem], *, backend="numpy", all_n: bool = 
                          bound_86=sshape.bound86(fr.theta0, fr.theta1))
             families[i] = fam
 
-    c_idx = [i for i, fr in enumerate(frames) if fr.shape == "C"]
+    c_idx = [i for i, fr in enumerate(frames) if fr.shape == "C" and families[i] is None]
     if c_idx:
         fr_c, pb_c = [frames[i] for i in c_idx], [problems[i] for i in c_idx]
         s_roots, count = cshape.find_roots(fr_c, pb_c, be)
@@ -55,6 +59,19 @@ def solve_problems(problems: list[G1Problem], *, backend="numpy", all_n: bool = 
         fam.criterion = criterion
         fam.choice = choose(fam, criterion)
     return families
+
+
+def log_spiral_family(fr, pb: G1Problem, all_n: bool) -> Family:
+    """alpha = 1: the a -> 0 limit, q_k geometric (explorer.logspiral), numpy for every backend."""
+    if fr.shape == "S":
+        sols, rej = logspiral.solve_s(fr, pb, all_n)
+        return Family(pb, fr, sols, rej, n_range=sshape.lemma71_range(fr.theta0, fr.theta1, pb.N),
+                      bound_86=sshape.bound86(fr.theta0, fr.theta1))
+    sols, rej, count = logspiral.solve_c(fr, pb)
+    fam = Family(pb, fr, sols, rej)
+    if count != 1:
+        fam.notes.append(f"the alpha = 1 limit of (72) has {count} roots, not exactly one")
+    return fam
 
 
 def solve(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1: float, *,

@@ -8,10 +8,13 @@ from __future__ import annotations
 
 import argparse
 import math
+import statistics
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np                                       # noqa: E402
 
 from explorer.atomic import write_bytes_atomic          # noqa: E402
 from explorer.convergence import c_study, fit_rate, s_study   # noqa: E402
@@ -51,15 +54,20 @@ def c_section(results) -> list[str]:
 
 def s_section(results) -> list[str]:
     out = [f"### S-shaped: theta0 = {S_DATA[0]:g} deg, theta1 = {S_DATA[1]:g} deg", "",
-           "| alpha | rate H(limit) | rate H(min-energy, biarc) | limit = min-energy for N |"
+           f"Errors at N = {S_NS[-1]}; H/turn: median of H(limit) / |n kappa - psi_L| over N >= {FIT_FROM} "
+           "(the limit member's error follows the quantisation of its turning n kappa before the "
+           "inflection edge, |n kappa - psi_L| <= ~1/N).", "",
+           "| alpha | rate H(limit) | H/turn | rate H(min-energy, biarc) | limit = min-energy for N |"
            " H(limit) | H(min-energy, LAC) | H(min-energy, biarc) |",
-           "|---:|---:|---:|---|---:|---:|---:|"]
+           "|---:|---:|---:|---:|---|---:|---:|---:|"]
     for a in ALPHAS:
         rows = results[a]
         last = rows[-1]
         same = [str(r["N"]) for r in rows if r.get("limit_member") == r["energy_member"]]
         has = "H_limit" in last
-        out.append(f"| {a:g} | {fmt(rate(rows, 'H_limit'), '.3f') if has else 'no LAC'} | "
+        ratio = (statistics.median(r["H_limit"] / abs(r["turn_error"]) for r in rows
+                                   if r["N"] >= FIT_FROM and r["turn_error"] != 0) if has else None)
+        out.append(f"| {a:g} | {fmt(rate(rows, 'H_limit'), '.3f') if has else 'no LAC'} | {fmt(ratio, '.3f')} | "
                    f"{fmt(rate(rows, 'H_energy_biarc'), '.3f')} | "
                    f"{', '.join(same) if has and same else ('none' if has else '—')} | "
                    f"{fmt(last.get('H_limit'))} | {fmt(last.get('H_energy'))} | {fmt(last['H_energy_biarc'])} |")
@@ -95,7 +103,13 @@ def plot(c_res, s_res, path: Path):
         ax2.loglog(N, [r["H_energy_biarc"] for r in rows], "^:", ms=3, color=l.get_color())
     ax1.set_title("C: to the LAC (solid), to the LAC with tangents widened by kappa/2 (dashed)", fontsize=8)
     ax2.set_title("S: limit member to the LAC (solid), min-energy member to the biarc (dotted)", fontsize=8)
-    for ax in (ax1, ax2):
+    from matplotlib.ticker import NullFormatter
+    for ax, lines in ((ax1, ((1, 0.23 * 10), (2, 0.028 * 100))), (ax2, ((1, 0.2 * 20),))):
+        n = np.array([10.0, 640.0])
+        for order, c in lines:
+            ax.loglog(n, c / n ** order, color="0.6", lw=0.8)
+            ax.text(n[-1], c / n[-1] ** order, f" N^-{order}", fontsize=7, color="0.4", va="center")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("N")
         ax.set_ylabel("Hausdorff distance (chord = 1)")
         ax.grid(True, which="both", alpha=0.3)

@@ -80,11 +80,12 @@ def format_table(fam) -> str:
     if fam.shape == "S":
         lo, hi = fam.n_range
         lines.append(f"  Lemma 7.1 (85): {lo:.3f} <= n <= {hi:.3f};  (86) N >= {fam.bound_86:.3f}")
-        lines.append(f"  {'':1}{'#':>3} {'n':>4} {'delta':>14} {'z':>12} {'kappa(deg)':>11} "
+        lines.append(f"  {'':1}{'#':>3} {'n':>4} {'delta' if pb.alpha != 1 else 'ratio':>14} {'z':>12} {'kappa(deg)':>11} "
                      f"{'energy (89)':>14} {'energy (87)':>14}  status")
         for i, s in enumerate(fam.solutions):
             mark = "*" if i == fam.choice else " "
-            lines.append(f"  {mark}{i:>3} {s.n:>4} {s.delta:>14.8g} {s.z:>12.6g} "
+            d = s.delta if s.delta is not None else s.ratio      # alpha = 1: the ratio q_{k+1}/q_k
+            lines.append(f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {s.z:>12.6g} "
                          f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
     else:
         lines.append(f"  {'':1}{'#':>3} {'beta':>14} {'q0':>12} {'kappa(deg)':>11} "
