@@ -28,6 +28,11 @@ class Solution:
     endpoint_error: float           # |gamma_{N+1} - end|
     vertices: np.ndarray            # (N + 2, 2), world frame
 
+    def is_finite(self) -> bool:
+        scalars = [self.kappa, self.energy, self.energy_direct, self.lam, self.endpoint_error]
+        arrays = [self.q, self.u, self.curvature, self.turning, self.riccati_residual, self.vertices]
+        return all(np.isfinite(v) for v in scalars) and all(np.all(np.isfinite(a)) for a in arrays)
+
     def to_dict(self) -> dict:
         return {
             "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta,
@@ -82,10 +87,16 @@ class Family:
             lo, hi = self.n_range
             msg = (f"no feasible S-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g}: "
                    f"Lemma 7.1 (85) allows {lo:.3f} <= n <= {hi:.3f}")
-            if self.bound_86 is not None and pb.N < self.bound_86:
+            if self.frame.theta0 == self.frame.theta1:
+                msg += "; theta0 = theta1 makes kappa (82) vanish for every n != N/2"
+            elif self.bound_86 is not None and pb.N < self.bound_86:
                 msg += f"; (86) needs N >= {self.bound_86:.2f}"
             return msg + (f" (candidates: {counts})" if counts else "")
-        return f"no C-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g} ({counts or 'no root of (72)'})"
+        msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g} ({counts or 'no root of (72)'})"
+        if self.frame.theta0 == 0.0 or self.frame.theta1 == 0.0:
+            msg += ("; a tangent lies along the chord: a curve without inflection cannot start or end "
+                    "that way, and an S-shaped one needs both tangents on one side of the chord")
+        return msg
 
     def to_dict(self) -> dict:
         return {

@@ -89,7 +89,8 @@ class Frame:
         return -1.0 if self.mirror else 1.0
 
     def to_world(self, pts: np.ndarray) -> np.ndarray:
-        pts = np.asarray(pts, float).copy()
+        """Points of the unit-chord paper frame (gamma_{N+1} = (1, 0)) to the world frame."""
+        pts = np.asarray(pts, float) * self.ell
         if self.mirror:
             pts[..., 1] *= -1.0
         c, s = math.cos(self.chord_angle), math.sin(self.chord_angle)

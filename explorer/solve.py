@@ -52,6 +52,10 @@ def solve_problems(problems: list[G1Problem], *, backend="numpy", all_n: bool = 
             families[i] = fam
 
     for fam in families:
+        bad = [s for s in fam.solutions if not s.is_finite()]       # float64 overflow: extreme data
+        if bad:
+            fam.solutions = [s for s in fam.solutions if s.is_finite()]
+            fam.rejected += [Rejected("non_finite", s.n, s.delta) for s in bad]
         fam.criterion = criterion
         fam.choice = choose(fam, criterion)
     return families

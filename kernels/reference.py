@@ -81,6 +81,8 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     Returns (f, g, dfdt), each shaped like delta and multiplied by rho^-p (see module doc).
     """
     delta = np.asarray(delta, float)
+    if delta.size == 0:
+        return delta.copy(), delta.copy(), delta.copy()
     d = delta.reshape(len(n), -1)
     n_, N_ = np.asarray(n)[:, None], np.asarray(N)[:, None]
     ti, ka, p_ = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p))
@@ -363,6 +365,8 @@ def c_residual(s, N, theta0, kappa, a):
     at theta0 - k kappa (71)(72).  Returns (F, G, dFds) scaled by 1/max_k w_k.
     """
     s = np.asarray(s, float)
+    if s.size == 0:
+        return s.copy(), s.copy(), s.copy()
     s2 = s.reshape(len(N), -1)
     logw, sig, active = _c_log_w(s2, N, a)
     lmax = np.max(logw, axis=-1, keepdims=True)

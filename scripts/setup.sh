@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Set up dlac-explorer on a fresh Debian machine: the system packages for offscreen GL (EGL on
+# Mesa llvmpipe) and the live viewer (Xvfb), then a virtual environment .venv holding the
+# project (editable) with its test, viewer and Dask extras.  Safe to run again: it only installs
+# what is missing and reinstalls the project when pyproject.toml changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+pkgs=(xvfb xauth libegl1 libgl1-mesa-dri libegl-mesa0 libglx-mesa0 fonts-dejavu-core)
+python3 -c 'import ensurepip' 2>/dev/null || pkgs+=(python3-venv)
+missing=()
+for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo=""; [ "$(id -u)" = 0 ] || sudo=sudo
+  echo "setup: installing ${missing[*]}" >&2
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+[ -x .venv/bin/python ] || python3 -m venv .venv
+stamp=$(sha256sum pyproject.toml | cut -c1-16)
+if [ "$(cat .venv/.dlac-installed 2>/dev/null)" != "$stamp" ]; then
+  echo "setup: installing dlac-explorer into .venv" >&2
+  .venv/bin/python -m pip install -q --upgrade pip
+  .venv/bin/python -m pip install -q -e ".[test,view,dask]"
+  echo "$stamp" > .venv/.dlac-installed
+fi
