@@ -106,4 +106,7 @@ class Family:
             "choice": self.choice,
             "rejected": [{"n": r.n, "delta": r.delta, "status": r.status} for r in self.rejected],
             "reason": self.reason(),
+            "lemma71_range": list(self.n_range) if self.n_range else None,
+            "bound_86": self.bound_86 if self.bound_86 is None or self.bound_86 < float("inf") else None,
+            "notes": self.notes,
         }
