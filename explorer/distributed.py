@@ -1,0 +1,221 @@
+"""Distributed, resumable sweeps on Dask into a partitioned Parquet dataset.
+
+The problems of a scene are cut into chunks of consecutive problems.  Each chunk is one Dask
+task: it runs the sweep kernels on its worker's best backend and writes `family/part-NNNNNN.parquet`
+atomically (temp file + rename; files starting with '.' are ignored by pyarrow.dataset and
+dask.dataframe).  The driver records finished chunks in `manifest.json` (rewritten atomically).
+Rerunning the same command skips finished chunks; a part file whose metadata names this scene,
+this plan and this chunk also counts as finished (the driver may have died before noting it).
+One file per chunk, written whole or not at all, so no row is lost or doubled.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .atomic import atomic_path, write_bytes_atomic
+from .errors import DLACError
+from .problem import G1Problem
+
+MANIFEST = "manifest.json"
+TABLES = ("family", "candidates")
+
+
+@dataclass(frozen=True)
+class Chunk:
+    index: int
+    start: int            # first problem (global index)
+    stop: int             # one past the last
+
+
+@dataclass(frozen=True)
+class Plan:
+    chunks: tuple[Chunk, ...]
+    problems: int
+    candidates: int       # S candidates (problem, n) and C problems
+    segments: int         # candidate-segments: terms of (79)/(80) per candidate, summed
+    bytes_per_chunk: int  # working-memory estimate of the largest chunk
+
+    def describe(self) -> str:
+        return (f"{len(self.chunks)} chunks, {self.problems} problems, {self.candidates} candidates, "
+                f"{self.segments:.3g} candidate-segments, ~{self.bytes_per_chunk / 2**20:.0f} MiB per chunk")
+
+    @property
+    def key(self) -> str:
+        return f"{self.problems}:{len(self.chunks)}:" + ",".join(str(c.stop) for c in self.chunks)
+
+
+def candidates_of(pb: G1Problem) -> tuple[int, int]:
+    """(candidates, candidate-segments) of one problem: N - 1 inflection edges of N + 1 terms
+    for S-shaped data, one candidate of N + 1 terms for C-shaped data."""
+    if pb.frame().shape == "S":
+        return pb.N - 1, (pb.N - 1) * (pb.N + 1)
+    return 1, pb.N + 1
+
+
+GRID_POINTS = 384          # evaluations of (80) per candidate while bracketing (s_bracket_roots)
+
+
+def make_plan(problems: list[G1Problem], target_segments: float = 2e7) -> Plan:
+    """Chunks of consecutive problems holding about `target_segments` candidate-segments each."""
+    chunks, start, acc, cands, segs, biggest = [], 0, 0, 0, 0, 0
+    for i, pb in enumerate(problems):
+        c, s = candidates_of(pb)
+        cands += c
+        segs += s
+        acc += s
+        if acc >= target_segments or i == len(problems) - 1:
+            chunks.append(Chunk(len(chunks), start, i + 1))
+            biggest = max(biggest, acc)
+            start, acc = i + 1, 0
+    # per candidate-segment: a grid of GRID_POINTS float64 residuals is never held whole by the
+    # kernels, but the numpy reference holds (candidates x grid) arrays of a few float64 each
+    per_candidate = GRID_POINTS * 8 * 6
+    mean_terms = max(1, segs // max(1, cands))
+    return Plan(tuple(chunks), len(problems), cands, segs, int(biggest / mean_terms * per_candidate))
+
+
+def _part_name(chunk: Chunk) -> str:
+    return f"part-{chunk.index:06d}.parquet"
+
+
+def run_chunk(problems: list[G1Problem], chunk: Chunk, out_dir: str, backend: str, meta: dict,
+              options: dict) -> dict:
+    """One task: sweep the chunk's problems and write its part files.  Runs on a worker."""
+    import pyarrow.parquet as pq
+
+    from .sweep import sweep_tables
+    tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start, **options)
+    rows = {}
+    for name, table in tables.items():
+        if table is None:
+            continue
+        folder = Path(out_dir) / name
+        folder.mkdir(parents=True, exist_ok=True)
+        md = dict(table.schema.metadata or {})
+        md.update({k.encode(): str(v).encode() for k, v in meta.items()})
+        md.update({b"dlac.chunk": str(chunk.index).encode(), b"dlac.rows": str(table.num_rows).encode()})
+        with atomic_path(folder / _part_name(chunk), suffix=".tmp") as tmp:
+            pq.write_table(table.replace_schema_metadata(md), tmp)
+        rows[name] = table.num_rows
+    return {"index": chunk.index, "rows": rows}
+
+
+def _finished_part(out_dir: Path, chunk: Chunk, meta: dict) -> dict | None:
+    """The rows of a chunk whose part file is complete and belongs to this sweep, else None."""
+    import pyarrow.parquet as pq
+    f = out_dir / "family" / _part_name(chunk)
+    if not f.exists():
+        return None
+    try:
+        md = pq.read_schema(f).metadata or {}
+    except Exception:  # noqa: BLE001 - an unreadable part is simply redone
+        return None
+    if md.get(b"dlac.scene_sha256", b"").decode() != meta["dlac.scene_sha256"] or \
+       md.get(b"dlac.plan", b"").decode() != meta["dlac.plan"] or \
+       md.get(b"dlac.chunk", b"").decode() != str(chunk.index):
+        return None
+    return {"family": int(md[b"dlac.rows"])}
+
+
+def load_manifest(out_dir: Path, meta: dict) -> dict:
+    f = out_dir / MANIFEST
+    if not f.exists():
+        return {"scene_sha256": meta["dlac.scene_sha256"], "plan": meta["dlac.plan"], "done": {}}
+    try:
+        man = json.loads(f.read_text())
+    except (OSError, ValueError) as e:
+        raise DLACError(f"{f}: unreadable manifest ({e}); remove it or use another --out") from None
+    if man.get("scene_sha256") != meta["dlac.scene_sha256"] or man.get("plan") != meta["dlac.plan"]:
+        raise DLACError(f"{out_dir} holds a sweep of another scene or plan; use another --out")
+    return man
+
+
+def save_manifest(out_dir: Path, man: dict) -> None:
+    write_bytes_atomic(out_dir / MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode())
+
+
+def connect(scheduler: str | None, workers: int, timeout: float = 10.0):
+    """A Dask client: to `scheduler`, or to a fresh LocalCluster of `workers` processes."""
+    from distributed import Client, LocalCluster
+    if scheduler:
+        try:
+            return Client(scheduler, timeout=f"{timeout}s"), None
+        except (OSError, TimeoutError) as e:
+            raise DLACError(f"no Dask scheduler answers at {scheduler} within {timeout:g} s ({type(e).__name__})") from None
+        except ValueError as e:
+            raise DLACError(f"bad scheduler address {scheduler!r}: {e}") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=40)
+    return Client(cluster), cluster
+
+
+def sweep_distributed(problems: list[G1Problem], out_dir, *, scene_sha256: str, backend: str = "auto",
+                      scheduler: str | None = None, workers: int = 2, target_segments: float = 2e7,
+                      options: dict | None = None, meta: dict | None = None, progress: bool = True,
+                      timeout: float = 10.0) -> dict:
+    """Run (or resume) a distributed sweep; returns {"chunks", "skipped", "rows"}."""
+    from distributed import as_completed
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise DLACError(f"--out {out_dir} exists and is not a folder")
+    plan = make_plan(problems, target_segments)
+    meta = {**(meta or {}), "dlac.scene_sha256": scene_sha256, "dlac.plan": plan.key,
+            "dlac.chunks": len(plan.chunks)}
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise DLACError(f"cannot create {out_dir}: {e.strerror or e}") from None
+    man = load_manifest(out, meta)
+    skipped = 0
+    for c in plan.chunks:                        # parts written before the driver could note them
+        if str(c.index) not in man["done"]:
+            rows = _finished_part(out, c, meta)
+            if rows is not None:
+                man["done"][str(c.index)] = rows
+    todo = [c for c in plan.chunks if str(c.index) not in man["done"]]
+    skipped = len(plan.chunks) - len(todo)
+    save_manifest(out, man)
+    if todo:
+        client, cluster = connect(scheduler, workers, timeout)
+        try:
+            futures = [client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
+                                     meta, options or {}, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
+                                     retries=3, pure=False) for c in todo]
+            t0, done = time.monotonic(), 0
+            for fut in as_completed(futures):
+                res = fut.result()
+                man["done"][str(res["index"])] = res["rows"]
+                save_manifest(out, man)
+                done += 1
+                if progress:
+                    _progress(done, len(todo), skipped, time.monotonic() - t0)
+            if progress:
+                sys.stderr.write("\n")
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    rows = sum(r.get("family", 0) for r in man["done"].values())
+    return {"chunks": len(plan.chunks), "skipped": skipped, "rows": rows}
+
+
+def _progress(done: int, total: int, skipped: int, elapsed: float) -> None:
+    width = 30
+    fill = int(width * done / total)
+    eta = elapsed / done * (total - done) if done else math.nan
+    sys.stderr.write(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done}/{total} chunks"
+                     f"{f' ({skipped} resumed)' if skipped else ''}  {elapsed:.0f}s, eta {eta:.0f}s ")
+    sys.stderr.flush()
+
+
+def read_dataset(out_dir, table: str = "family"):
+    """The swept table as one pyarrow Table (pyarrow.dataset over the part files)."""
+    import pyarrow.dataset as ds
+    return ds.dataset(os.path.join(out_dir, table), format="parquet").to_table()
