@@ -104,7 +104,7 @@ def equal_radius_biarc(problem, count: int = 2001) -> np.ndarray:
     s = np.linspace(0.0, L, count)
     psi = np.where(s <= R * PL, PL - s / R, s / R - PL)
     w = R * np.exp(1j * ti) * np.where(s <= R * PL, arc(PL) - arc(psi), arc(PL) + arc(psi))
-    return fr.to_world(np.stack([w.real, w.imag], -1))
+    return fr.to_world(np.stack([w.real, w.imag], -1) / fr.ell)
 
 
 # ------------------------------------------------------------------------------------------

@@ -106,7 +106,6 @@ class Family:
             "solutions": [s.to_dict() for s in self.solutions],
             "choice": self.choice,
             "criterion": self.criterion,
-            "notes": list(self.notes),
             "rejected": [{"n": r.n, "delta": r.delta, "status": r.status} for r in self.rejected],
             "reason": self.reason(),
             "lemma71_range": list(self.n_range) if self.n_range else None,

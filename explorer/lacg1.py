@@ -247,7 +247,7 @@ class SmoothLAC:
         L = self.length
         s = np.linspace(0.0, L, count)
         pts, kap = (self._sample_c(s) if self.shape == "C" else self._sample_s(s))
-        return s, self.frame.to_world(pts), kap * self.frame.sign
+        return s, self.frame.to_world(pts / self.frame.ell), kap * self.frame.sign
 
     def points(self, count: int = 201) -> np.ndarray:
         return self.sample(count)[1]

@@ -95,7 +95,8 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
         beta=beta, kappa=float(kappa), energy=e, energy_direct=e, lam=1.0, q=q, u=u,
         curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
         riccati_residual=(lu[1:] - lu[:-1]) - target,
-        endpoint_error=float(np.hypot(pts[-1, 0] - fr.ell, pts[-1, 1])), vertices=fr.to_world(pts),
+        endpoint_error=float(np.hypot(pts[-1, 0] - fr.ell, pts[-1, 1])),
+        vertices=fr.to_world(pts / fr.ell),
         ratio=ratio)
 
 

@@ -97,9 +97,6 @@ def find_roots(cands: SCandidates, backend, solve_all: bool) -> tuple[SRoots, np
     delta = backend.s_refine_roots(*args, lo, hi)
     nroots[idx] = count
     ci, ri = np.nonzero(np.isfinite(delta))
-    if len(ci) == 0:                                  # candidates solved, none has a root
-        e = np.zeros(0)
-        return SRoots(np.zeros(0, np.int64), e, e, e, np.zeros(0, np.int32), e), nroots
     d = delta[ci, ri]
     sel = c.take(ci)
     res, z, energy, st = backend.s_evaluate(d, sel.n, sel.N, sel.theta_i, sel.kappa, sel.p, sel.ell, sel.status)

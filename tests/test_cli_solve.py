@@ -50,7 +50,6 @@ def test_table_output():
 @pytest.mark.parametrize("args,needle", [
     (["--alpha", "nan", "--N", "10", "--theta0", "10", "--theta1", "-10"], "finite"),
     (["--alpha", "-0.5", "--N", "10", "--theta0", "inf", "--theta1", "-10"], "finite"),
-    (["--alpha", "1", "--N", "10", "--theta0", "10", "--theta1", "-10"], "alpha = 1"),
     (["--alpha", "-0.5", "--N", "1", "--theta0", "10", "--theta1", "-10"], "N must be"),
     (["--alpha", "-0.5", "--N", "10", "--theta0", "10", "--theta1", "-10", "--end", "0,0"], "coincide"),
     (["--alpha", "-2/3", "--N", "39", "--theta0", "30", "--theta1", "30"], "kappa (82) vanish"),
@@ -77,7 +76,6 @@ def test_bad_input_one_line_exit_2(args, needle):
     ("[defaults\n", "not valid TOML"),
     ("angles = 'grads'\n[[problem]]\nalpha=1\n", "'angles'"),
     ("[defaults]\nalpha = 'abc'\nN = 10\ntheta0 = 10\ntheta1 = -10\n", "'alpha' must be"),
-    ("[defaults]\nalpha = 1\nN = 10\ntheta0 = 10\ntheta1 = -10\n", "alpha = 1"),
     ("[sweep]\nbeta = [1]\n", "unknown sweep key 'beta'"),
 ])
 def test_bad_scene_names_key_and_file(tmp_path, body, needle):

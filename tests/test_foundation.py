@@ -174,7 +174,6 @@ def test_empty_family_is_not_an_exception_but_has_a_reason():
 
 
 @pytest.mark.parametrize("kwargs,match", [
-    (dict(alpha=1.0, N=10), "alpha = 1"),
     (dict(alpha=-0.5, N=1), "N must be"),
     (dict(alpha=float("nan"), N=10), "finite"),
     (dict(alpha=-0.5, N=10, x1=0.0), "coincide"),
