@@ -12,7 +12,8 @@ similarity); `paper_sign=True` reproduces it.
 
 The end vertices need u_{-1} and u_N: two ghost segments q_{-1}, q_{N+1} (directions by kappa)
 set by `boundary`: "riccati" extends the curve by its own (54) (C measured at each end, with
-the exponent a), "fixed" keeps the initial ghosts, "periodic" closes the curve.
+the exponent a), "fixed" keeps the initial ghosts (that continuation at step 0, or copies of
+the end segments where it does not exist), "periodic" closes the curve.
 
 Stationarity (44): (41) leaves u invariant iff H_n does not depend on n, i.e. iff
 u_{n+1} + 1/u_n = u_n + 1/u_{n-1}: dqAC of slope alpha = 2 (a = 1).  A dqAC of slope alpha is
@@ -74,9 +75,18 @@ def ghost_lengths(q: np.ndarray, boundary: str, a: float = 1.0, fixed=None) -> t
         inv_um1 = c_left - ua[0]                          # 1/(u_{-1})^a
         u_N = c_right - 1.0 / ua[-1]                      # (u_N)^a
         if not (inv_um1 > 0 and u_N > 0):
-            raise DLACError("boundary 'riccati': (54) gives no positive ghost segment at an end")
+            raise DLACError("boundary 'riccati': the curve's own (54) continuation gives no positive "
+                            "ghost segment at an end (its q^a reaches 0 there); use boundary 'fixed'")
         return float(q[0] * inv_um1 ** (1.0 / a)), float(q[-1] * u_N ** (1.0 / a))
     raise DLACError(f"unknown boundary {boundary!r} (riccati, fixed, periodic)")
+
+
+def initial_ghosts(q: np.ndarray, a: float) -> tuple[float, float]:
+    """Ghosts for boundary 'fixed': the (54) continuation at step 0, else the end segments."""
+    try:
+        return ghost_lengths(q, "riccati", a)
+    except DLACError:
+        return float(q[0]), float(q[-1])
 
 
 def step_lengths(q: np.ndarray, kappa: float, sigma: float, ghosts) -> np.ndarray:
@@ -115,6 +125,18 @@ class FlowResult:
     kappa: float
     sigma: float
     boundary: str
+    residual_42: float = 0.0          # max |q^{m+1} measured on the vertices - (42)|, relative
+
+    @property
+    def u_drift(self) -> float:
+        """max over steps and n of |u_n^m - u_n^0| (0 for a stationary curve, (44))."""
+        u = self.u
+        return float(np.max(np.abs(u - u[0])))
+
+    @property
+    def turning_error(self) -> float:
+        """max |kappa_n^m - kappa|: the flow keeps the turning angle."""
+        return float(max(np.max(np.abs(turning_angles(v) - self.kappa)) for v in self.vertices))
 
     @property
     def q(self) -> np.ndarray:
@@ -139,15 +161,18 @@ def evolve(vertices: np.ndarray, steps: int, sigma: float, boundary: str = "ricc
     if boundary == "periodic" and abs(math.remainder(kappa * (len(V) - 1), 2 * math.pi)) > 1e-9:
         raise DLACError("boundary 'periodic' needs a closed curve: (N + 1) kappa = 2 pi k")
     q = np.hypot(*np.diff(V, axis=0).T)
-    fixed = ghost_lengths(q, "riccati", a) if boundary == "fixed" else None
+    fixed = initial_ghosts(q, a) if boundary == "fixed" else None
     out = [V]
+    res = 0.0
     for m in range(steps):
         q = np.hypot(*np.diff(V, axis=0).T)
         g = ghost_lengths(q, boundary, a, fixed)
-        H = step_lengths(q, kappa, sigma, g) / q
-        if not np.all(H > 0):
+        q_next = step_lengths(q, kappa, sigma, g)
+        if not np.all(q_next > 0):
             raise DLACError(f"step {m + 1}: H_n <= 0 in (40) (a segment reverses): take a smaller "
                             f"sigma than {sigma:g} (sigma/kappa^2 = {sigma / kappa ** 2:.3g})")
         V = step_vertices(V, kappa, sigma, g)
+        measured = np.hypot(*np.diff(V, axis=0).T)
+        res = max(res, float(np.max(np.abs(measured - q_next) / q_next)))
         out.append(V)
-    return FlowResult(out, kappa, sigma, boundary)
+    return FlowResult(out, kappa, sigma, boundary, res)

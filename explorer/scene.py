@@ -11,6 +11,10 @@
     [[problem]]
     name = "theta1 = 15"
     theta1 = 15
+    [[curve]]                     # optional: a qAC/dqAC from its parameters (explorer.curves)
+    kind = "qac"
+    alpha = -1
+    theta = [0, 300]
     [sweep]                       # optional: cartesian product, applied to every problem
     theta1 = { start = 5, stop = 55, num = 11 }    # or a list of values
     alpha = [-1.0, -0.5]
@@ -32,7 +36,8 @@ import numpy as np
 from .errors import DLACError
 from .problem import G1Problem
 
-TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render"}
+TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render",
+            "curve"}
 PROBLEM_KEYS = {"name", "alpha", "N", "start", "end", "theta0", "theta1"}
 SWEEP_KEYS = {"alpha", "N", "theta0", "theta1"}
 
@@ -45,6 +50,7 @@ class Scene:
     sha256: str
     sweep_axes: dict[str, list] = field(default_factory=dict)
     raw: dict = field(default_factory=dict)
+    curves: list = field(default_factory=list)          # [[curve]]: explorer.curves.CurveSpec
 
 
 def _number(v, key, where):
@@ -148,7 +154,12 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "") -> Scene:
             d = dict(base)
             d.update(zip(axes.keys(), combo))
             problems.append(_problem(d, to_rad, f"{where}: problem {i + 1}"))
-    if not problems:
+    from .curves import parse_curve
+    raw_curves = doc.get("curve", [])
+    if not isinstance(raw_curves, list):
+        raise DLACError(f"{where}: 'curve' must be an array of tables ([[curve]])")
+    curves = [parse_curve(c, to_rad, f"{where}: curve {i + 1}") for i, c in enumerate(raw_curves)]
+    if not problems and not curves:
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
-    return Scene(where, str(title), problems, sha256, axes, doc)
+    return Scene(where, str(title), problems, sha256, axes, doc, curves)
