@@ -1,0 +1,178 @@
+"""A Canvas collects 2-D primitives in pixel coordinates (origin top-left, y down), by layer.
+
+Within a layer the renderer draws fills, images, lines, dots, then text; layers in order.
+Nothing here touches GL, so figures can be built and inspected without a context.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import contextlib
+import math
+
+import numpy as np
+
+from . import text as T
+
+# layers
+BACK, MAP, GRID, CURVES, CHOSEN, MARKS, OVER, TOP = range(8)
+SOLID, HATCH = 0.0, 1.0
+
+
+@dataclass
+class Layer:
+    """Lists of (clip, item): clip is None or the (x, y, w, h) pixel rectangle to cut to."""
+    fills: list = field(default_factory=list)     # (V, 7): x, y, rgba, pattern
+    lines: list = field(default_factory=list)     # (S, 12): ax, ay, bx, by, hw, rgba, period, on, s0
+    dots: list = field(default_factory=list)      # (D, 12): cx, cy, r, fill rgba, stroke rgba, sw
+    images: list = field(default_factory=list)    # (x, y, w, h, rgba uint8 rows top-down, smooth)
+    texts: list = field(default_factory=list)     # (x, y, bitmap, rgba, string)
+
+
+def _color_rows(color, n: int) -> np.ndarray:
+    c = np.asarray(color, float)
+    if c.ndim == 1:
+        c = np.broadcast_to(c, (n, 4))
+    if c.shape[1] == 3:
+        c = np.concatenate([c, np.ones((n, 1))], axis=1)
+    return c
+
+
+class Canvas:
+    def __init__(self, width: int, height: int, background=(1, 1, 1, 1)):
+        self.width, self.height = int(width), int(height)
+        self.background = tuple(background)
+        self.layers: dict[int, Layer] = {}
+        self.strings: list[str] = []
+        self._clip: tuple[int, int, int, int] | None = None
+
+    def layer(self, k: int) -> Layer:
+        return self.layers.setdefault(k, Layer())
+
+    @contextlib.contextmanager
+    def clipped(self, rect):
+        """Primitives added inside are cut to rect (x, y, w, h in pixels)."""
+        old = self._clip
+        x0, y0 = max(0, int(math.floor(rect.x))), max(0, int(math.floor(rect.y)))
+        x1, y1 = min(self.width, int(math.ceil(rect.x + rect.w))), min(self.height, int(math.ceil(rect.y + rect.h)))
+        self._clip = (x0, y0, max(0, x1 - x0), max(0, y1 - y0))
+        try:
+            yield
+        finally:
+            self._clip = old
+
+    def _add(self, layer: int, kind: str, item):
+        getattr(self.layer(layer), kind).append((self._clip, item))
+
+    # --- fills ------------------------------------------------------------------------------
+    def triangles(self, pts, color, layer: int = BACK, pattern: float = SOLID):
+        pts = np.asarray(pts, float).reshape(-1, 2)
+        rows = np.empty((len(pts), 7))
+        rows[:, :2] = pts
+        rows[:, 2:6] = _color_rows(color, len(pts))
+        rows[:, 6] = pattern
+        self._add(layer, "fills", rows)
+
+    def rect(self, x, y, w, h, color, layer: int = BACK, pattern: float = SOLID, snap: bool = True):
+        if snap:
+            x0, y0, x1, y1 = round(x), round(y), round(x + w), round(y + h)
+        else:
+            x0, y0, x1, y1 = x, y, x + w, y + h
+        self.triangles([(x0, y0), (x1, y0), (x1, y1), (x0, y0), (x1, y1), (x0, y1)], color, layer, pattern)
+
+    def polygon(self, pts, color, layer: int = BACK, pattern: float = SOLID):
+        """A convex polygon as a triangle fan."""
+        pts = np.asarray(pts, float)
+        tri = np.stack([np.repeat(pts[:1], len(pts) - 2, 0), pts[1:-1], pts[2:]], axis=1)
+        self.triangles(tri.reshape(-1, 2), color, layer, pattern)
+
+    def frame(self, x, y, w, h, color, width: float = 1.0, layer: int = BACK):
+        """A crisp rectangle outline (pixel-snapped fills)."""
+        x0, y0, x1, y1 = round(x), round(y), round(x + w), round(y + h)
+        t = max(1, round(width))
+        for rx, ry, rw, rh in ((x0, y0, x1 - x0, t), (x0, y1 - t, x1 - x0, t),
+                               (x0, y0, t, y1 - y0), (x1 - t, y0, t, y1 - y0)):
+            self.rect(rx, ry, rw, rh, color, layer)
+
+    # --- lines ------------------------------------------------------------------------------
+    def segments(self, a, b, width: float, color, layer: int = CURVES, dash=None):
+        a, b = np.asarray(a, float).reshape(-1, 2), np.asarray(b, float).reshape(-1, 2)
+        n = len(a)
+        if n == 0:
+            return
+        rows = np.zeros((n, 12))
+        rows[:, 0:2], rows[:, 2:4] = a, b
+        rows[:, 4] = 0.5 * width
+        rows[:, 5:9] = _color_rows(color, n)
+        if dash is not None:
+            period, on = dash
+            rows[:, 9], rows[:, 10] = period, on
+            seg = np.hypot(*(b - a).T)
+            rows[:, 11] = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+        self._add(layer, "lines", rows)
+
+    def polyline(self, pts, width: float, color, layer: int = CURVES, dash=None, closed: bool = False):
+        pts = np.asarray(pts, float).reshape(-1, 2)
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        if closed and len(pts) > 2:
+            pts = np.concatenate([pts, pts[:1]])
+        if len(pts) >= 2:
+            self.segments(pts[:-1], pts[1:], width, color, layer, dash)
+
+    def arrow(self, tail, head, width: float, color, head_len: float, layer: int = MARKS):
+        """A shaft and an open chevron head (round-capped strokes)."""
+        tail, head = np.asarray(tail, float), np.asarray(head, float)
+        d = head - tail
+        L = float(np.hypot(*d))
+        if L == 0:
+            return
+        u = d / L
+        nrm = np.array([-u[1], u[0]])
+        back = head - u * head_len
+        w1, w2 = back + nrm * head_len * 0.55, back - nrm * head_len * 0.55
+        self.segments([tail, w1, w2], [head, head, head], width, color, layer)
+
+    # --- dots, images, text -------------------------------------------------------------------
+    def dots(self, centers, radius: float, fill, stroke=None, stroke_width: float = 0.0,
+             layer: int = MARKS):
+        c = np.asarray(centers, float).reshape(-1, 2)
+        n = len(c)
+        if n == 0:
+            return
+        rows = np.zeros((n, 12))
+        rows[:, 0:2] = c
+        rows[:, 2] = radius
+        rows[:, 3:7] = _color_rows(fill, n)
+        rows[:, 7:11] = _color_rows(stroke if stroke is not None else fill, n)
+        rows[:, 11] = stroke_width
+        self._add(layer, "dots", rows)
+
+    def image(self, x, y, w, h, rgba_u8: np.ndarray, layer: int = MAP, smooth: bool = False):
+        self._add(layer, "images", (float(x), float(y), float(w), float(h),
+                                    np.ascontiguousarray(rgba_u8, np.uint8), smooth))
+
+    def text(self, x, y, s: str, size: int, color, anchor: str = "la", bold: bool = False,
+             rotate: int = 0, layer: int = TOP) -> tuple[float, float, float, float]:
+        """Place a string; anchor = horizontal (l, m, r) + vertical (a = ascender top, m, s = baseline,
+        d = descender bottom).  rotate = 90 turns it counter-clockwise.  Returns its box."""
+        s = str(s)
+        size = max(6, int(round(size)))
+        bmp = T.bitmap(s, size, bold, rotate)
+        w, asc, desc = T.measure(s, size, bold)
+        self.strings.append(s)
+        if rotate == 90:
+            bw, bh = asc + desc, w               # box: width across the baseline, height along it
+            ox = {"a": 0, "m": (asc + desc) / 2, "s": asc, "d": asc + desc}[anchor[1]]
+            oy = {"l": bh, "m": bh / 2, "r": 0}[anchor[0]]
+            left, top = x - ox, y - oy
+        else:
+            bw, bh = w, asc + desc
+            left = x - {"l": 0, "m": w / 2, "r": w}[anchor[0]]
+            top = y - {"a": 0, "m": (asc + desc) / 2, "s": asc, "d": asc + desc}[anchor[1]]
+        left, top = round(left) - T.PAD, round(top) - T.PAD
+        self._add(layer, "texts", (left, top, bmp, tuple(color), s))
+        return (left + T.PAD, top + T.PAD, bw, bh)
+
+    def text_size(self, s: str, size: int, bold: bool = False) -> tuple[int, int]:
+        w, asc, desc = T.measure(str(s), max(6, int(round(size))), bold)
+        return w, asc + desc

@@ -1,0 +1,271 @@
+"""The family panel: every feasible member thin and coloured by energy, the chosen one bold in
+Fig. 11's colours (inflection edge red, negative turning green, positive blue), its vertices,
+the chord, the end tangents as arrows, an optional curvature comb, and a legend."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import palette as P
+from .canvas import CHOSEN, CURVES, GRID, MARKS, OVER, TOP, Canvas
+from .layout import Rect, View, fmt, nice_step
+from .style import Style
+
+MAX_LEGEND = 9
+EXCESS_FLOOR = 1e-6       # E - 2N vanishes for the symmetric C-shaped dLAC (s = 0)
+
+
+@dataclass
+class CurvePanel:
+    """What the live viewer needs to map the mouse to the panel."""
+    rect: Rect
+    view: View
+    members: list[tuple[int, np.ndarray]] = field(default_factory=list)   # (solution index, px)
+
+
+def feasible(family) -> list[int]:
+    """Indices of the ok members, by increasing energy."""
+    ok = [i for i, s in enumerate(family.solutions) if s.status == "ok"]
+    return sorted(ok, key=lambda i: (family.solutions[i].energy, i))
+
+
+def energy_excess(sol, N: int) -> float:
+    """E - 2N > 0: (89) and its C analogue are 2N plus a positive term."""
+    return max(sol.energy - 2.0 * N, EXCESS_FLOOR)
+
+
+def member_colors(family, order: list[int]) -> dict[int, np.ndarray]:
+    """Plasma by log(E - 2N) across the family: low energy violet, high amber."""
+    if not order:
+        return {}
+    N = family.problem.N
+    v = np.array([math.log10(energy_excess(family.solutions[i], N)) for i in order])
+    span = v.max() - v.min()
+    t = (v - v.min()) / span if span > 0 else np.zeros_like(v)
+    return {i: P.energy_color(ti) for i, ti in zip(order, t)}
+
+
+def segment_colors(sol) -> np.ndarray:
+    """Fig. 11: per segment k = 0..N, red on the inflection edge, else by the sign of turning."""
+    N = len(sol.q) - 1
+    cols = np.empty((N + 1, 4))
+    if sol.shape == "S":
+        k = np.arange(N + 1)
+        left_sign = np.sign(sol.turning[0])           # turning at vertices 1..n (left of the edge)
+        right_sign = np.sign(sol.turning[-1])
+        for mask, sg in ((k < sol.n, left_sign), (k > sol.n, right_sign)):
+            cols[mask] = P.NEGATIVE if sg < 0 else P.POSITIVE
+        cols[sol.n] = P.INFLECTION
+    else:
+        cols[:] = P.NEGATIVE if np.sign(sol.turning[0]) < 0 else P.POSITIVE
+    return cols
+
+
+def comb_tips(sol, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Comb of Remark 5.1: at the midpoint of segment k, where the circle of radius
+    (q_k/2) cot(kappa/2) touches it, a normal spike of length proportional to the discrete
+    curvature (2/q_k) tan(kappa/2), drawn away from the centre of curvature.  `length` is the
+    longest spike (world units).  Returns (bases, tips), (N + 1, 2) each."""
+    v = sol.vertices
+    d = v[1:] - v[:-1]
+    t = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)[:, None]
+    left = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    k = np.asarray(sol.curvature, float)
+    kmax = np.max(np.abs(k)) if len(k) else 0.0
+    scale = length / kmax if kmax > 0 else 0.0
+    base = 0.5 * (v[1:] + v[:-1])
+    return base, base - left * (k * scale)[:, None]
+
+
+def tangent_arrows(family, length: float):
+    """World (tail, head) of the end tangents in the direction of travel: the start tangent
+    arrives at the start point, the end tangent leaves the end point (neither hides the curve)."""
+    pb = family.problem
+    s, e = np.array([pb.x0, pb.y0]), np.array([pb.x1, pb.y1])
+    u0 = np.array([math.cos(pb.theta0), math.sin(pb.theta0)])
+    u1 = np.array([math.cos(pb.theta1), math.sin(pb.theta1)])
+    return (s - length * u0, s), (e, e + length * u1)
+
+
+def _legend_rows(family, order, highlight):
+    rows = []
+    for i in order[:MAX_LEGEND]:
+        s = family.solutions[i]
+        if s.shape == "S":
+            label = f"n = {s.n}   \u03b4 = {fmt(s.delta, 4)}   E = {fmt(s.energy, 5)}"
+        else:
+            label = f"\u03b2 = {fmt(s.beta, 4)}   E = {fmt(s.energy, 5)}"
+        rows.append((i, label, i == highlight))
+    if len(order) > MAX_LEGEND:
+        rows.append((None, f"\u2026 {len(order) - MAX_LEGEND} more", False))
+    return rows
+
+
+def _legend_size(cv, rows, st, header):
+    fs = st.small
+    sw = st.px(22)
+    widths = [cv.text_size(header, fs, True)[0]]
+    widths += [sw + st.px(6) + cv.text_size(lab + ("   chosen" if hl else ""), fs, hl)[0] for _, lab, hl in rows]
+    line = round(fs * 1.45)
+    return max(widths) + st.px(16), line * (len(rows) + 1) + st.px(10), line
+
+
+def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label):
+    fs = st.small
+    cv.rect(box.x, box.y, box.w, box.h, (1, 1, 1, 0.92), OVER)
+    cv.frame(box.x, box.y, box.w, box.h, P.BORDER, 1.0, OVER)
+    x0, y = box.x + st.px(8), box.y + st.px(5)
+    cv.text(x0, y, header, fs, P.INK, "la", bold=True)
+    sw = st.px(22)
+    for i, label, hl in rows:
+        y += line
+        cy = y + line * 0.42
+        if i is not None:
+            if hl:   # the chosen member's swatch shows Fig. 11's three colours
+                xs = np.linspace(x0, x0 + sw, 4)
+                for (a, b), c in zip(zip(xs[:-1], xs[1:]), (P.NEGATIVE, P.INFLECTION, P.POSITIVE)):
+                    cv.segments([(a, cy)], [(b, cy)], st.bold * 0.8, c, TOP)
+            else:
+                cv.segments([(x0, cy)], [(x0 + sw, cy)], st.thin * 1.6, P.rgba(colors[i]), TOP)
+        cv.text(x0 + sw + st.px(6), y, label, fs, P.INK if i is not None else P.INK_SOFT, "la", bold=hl)
+        if hl:
+            w = cv.text_size(label, fs, True)[0]
+            cv.text(x0 + sw + st.px(6) + w, y, "   " + chosen_label, fs, P.INK_SOFT, "la")
+
+
+def _points_in(pts: np.ndarray, r: Rect) -> int:
+    if len(pts) == 0:
+        return 0
+    return int(np.sum((pts[:, 0] >= r.x) & (pts[:, 0] <= r.right) & (pts[:, 1] >= r.y) & (pts[:, 1] <= r.bottom)))
+
+
+def _densify(px: np.ndarray, step: float = 4.0) -> np.ndarray:
+    """Points every ~step pixels along a polyline (for legend-overlap tests)."""
+    out = [px[:1]]
+    for a, b in zip(px[:-1], px[1:]):
+        n = max(1, int(np.hypot(*(b - a)) / step))
+        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
+    return np.concatenate(out) if len(px) else px
+
+
+def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: int | None = None,
+                     comb: bool = False, zoom: float = 1.0, pan=(0.0, 0.0)) -> CurvePanel:
+    pb = family.problem
+    order = feasible(family)
+    if highlight is None or highlight not in order:
+        highlight = family.choice if family.choice in order else (order[0] if order else None)
+    colors = member_colors(family, order)
+    ell = family.frame.ell
+    arrows = tangent_arrows(family, 0.11 * ell)
+    chosen = family.solutions[highlight] if highlight is not None else None
+
+    world = [np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]), np.array([arrows[0][0], arrows[1][1]])]
+    world += [family.solutions[i].vertices for i in order]
+    comb_len = 0.12 * ell
+    if comb and chosen is not None:
+        world.append(comb_tips(chosen, comb_len)[1])
+    allw = np.concatenate(world)
+    lo, hi = allw.min(axis=0), allw.max(axis=0)
+
+    plot = rect.inset(st.px(10), st.px(8))
+    chosen_label = "min E" if highlight == family.choice else "picked"
+    header = (f"{len(order)} feasible \u00b7 coloured by energy (89)" if pb and family.shape == "S"
+              else f"{len(order)} feasible \u00b7 energy")
+    rows = _legend_rows(family, order, highlight)
+    lw, lh, line = _legend_size(cv, rows, st, header) if order else (0, 0, 0)
+
+    view = View.fit(lo, hi, plot, pad=0.07, zoom=zoom, pan=pan)
+    legend = None
+    if order:
+        pts = np.concatenate([_densify(view.to_px(w)) for w in world[2:]] + [view.to_px(world[1])])
+        m = st.px(4)
+        corners = [Rect(plot.right - lw - m, plot.y + m, lw, lh), Rect(plot.x + m, plot.y + m, lw, lh),
+                   Rect(plot.right - lw - m, plot.bottom - lh - m, lw, lh), Rect(plot.x + m, plot.bottom - lh - m, lw, lh)]
+        hits = [_points_in(pts, c) for c in corners]
+        legend = corners[int(np.argmin(hits))]
+        if min(hits) > 0 and zoom == 1.0 and pan == (0.0, 0.0):
+            # no free corner: a band above the curves or a column beside them, whichever
+            # leaves the curves larger
+            band = View.fit(lo, hi, Rect(plot.x, plot.y + lh + m, plot.w, plot.h - lh - m), pad=0.05)
+            column = View.fit(lo, hi, Rect(plot.x, plot.y, plot.w - lw - 2 * m, plot.h), pad=0.05)
+            if band.scale >= column.scale:
+                view, legend = band, Rect(plot.right - lw - m, plot.y + m, lw, lh)
+            else:
+                view, legend = column, Rect(plot.right - lw - m, plot.y + (plot.h - lh) / 2, lw, lh)
+    info = CurvePanel(plot, view)
+    with cv.clipped(plot):
+        _draw_grid(cv, plot, view, st)
+        a, b = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
+        cv.segments([a], [b], max(1.0, st.px(1.2)), P.CHORD, GRID, dash=(st.px(7), st.px(4)))
+        for i in reversed(order):                               # low energy drawn last, on top
+            if i == highlight:
+                continue
+            px = view.to_px(family.solutions[i].vertices)
+            cv.polyline(px, st.thin, P.rgba(colors[i]), CURVES)
+        for i in order:
+            info.members.append((i, view.to_px(family.solutions[i].vertices)))
+        if chosen is not None:
+            px = view.to_px(chosen.vertices)
+            if comb:
+                base, tips = comb_tips(chosen, comb_len)
+                bpx, tpx = view.to_px(base), view.to_px(tips)
+                cv.segments(bpx, tpx, max(1.0, st.px(1.0)), P.COMB, CURVES)
+                cv.polyline(tpx, max(1.0, st.px(1.4)), P.COMB_TIPS, CURVES)
+            cv.segments(px[:-1], px[1:], st.bold, segment_colors(chosen), CHOSEN)
+            cv.dots(px[1:-1], max(2.0, st.px(3.1)), P.VERTEX, (1, 1, 1, 1), max(0.8, st.px(1.0)), MARKS)
+        for tail, head in arrows:
+            t, h = view.to_px(np.array([tail, head]))
+            cv.arrow(t, h, max(1.5, st.px(2.0)), P.TANGENT, st.px(9), MARKS)
+        ends = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
+        cv.dots(ends, st.px(4.2), (1, 1, 1, 1), P.TANGENT, max(1.2, st.px(1.8)), MARKS)
+    if order:
+        _draw_legend(cv, legend, rows, colors, st, header, line, chosen_label)
+    else:
+        _draw_empty(cv, plot, family, st)
+    return info
+
+
+def _draw_grid(cv: Canvas, plot: Rect, view: View, st: Style):
+    x0, y1 = view.to_world(plot.x, plot.y)
+    x1, y0 = view.to_world(plot.right, plot.bottom)
+    step = nice_step(max(x1 - x0, y1 - y0), 10)
+    xs = np.arange(math.ceil(x0 / step), math.floor(x1 / step) + 1) * step
+    ys = np.arange(math.ceil(y0 / step), math.floor(y1 / step) + 1) * step
+    if len(xs) + len(ys) > 400:
+        return
+    a = view.to_px(np.stack([xs, np.full_like(xs, y0)], 1))
+    b = view.to_px(np.stack([xs, np.full_like(xs, y1)], 1))
+    cv.segments(a, b, 1.0, P.GRID, GRID)
+    a = view.to_px(np.stack([np.full_like(ys, x0), ys], 1))
+    b = view.to_px(np.stack([np.full_like(ys, x1), ys], 1))
+    cv.segments(a, b, 1.0, P.GRID, GRID)
+
+
+def wrap(cv: Canvas, text: str, size: int, width: float) -> list[str]:
+    out, cur = [], ""
+    for word in text.split():
+        trial = f"{cur} {word}".strip()
+        if cur and cv.text_size(trial, size)[0] > width:
+            out.append(cur)
+            cur = word
+        else:
+            cur = trial
+    return out + ([cur] if cur else [])
+
+
+def _draw_empty(cv: Canvas, plot: Rect, family, st: Style):
+    """An empty family is not an error: say so, and why (Family.reason(): the status counts)."""
+    lines = wrap(cv, family.reason() or "", st.small, plot.w * 0.8)
+    notes = [n for note in family.notes for n in wrap(cv, note, st.small, plot.w * 0.8)]
+    line = st.small * 1.4
+    h = st.header * 1.6 + line * (len(lines) + len(notes))
+    y = plot.y + plot.h * 0.62 - h / 2
+    box = Rect(plot.x + plot.w * 0.08, y - st.px(8), plot.w * 0.84, h + st.px(14))
+    cv.rect(box.x, box.y, box.w, box.h, (1, 1, 1, 0.9), OVER)
+    cv.text(plot.x + plot.w / 2, y, "no feasible dLAC", st.header, P.INFLECTION, "ma", bold=True)
+    y += st.header * 1.6
+    for ln in lines + notes:
+        cv.text(plot.x + plot.w / 2, y, ln, st.small, P.INK_SOFT, "ma")
+        y += line

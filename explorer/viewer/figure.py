@@ -1,0 +1,248 @@
+"""A figure: a title bar with the colour key, then one card per G1 problem (the family panel,
+optionally its parameter map and curvature panel) and, with --map, the scene's design-space
+and alpha maps; cards are laid out on the grid that gives them the most room."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import palette as P
+from .canvas import BACK, OVER, TOP, Canvas
+from .curve_panel import CurvePanel, draw_curve_panel, feasible
+from .layout import Rect, choose_grid, fmt, fmt_alpha
+from .style import Style
+
+
+@dataclass
+class FigureOptions:
+    map: bool = False                 # parameter maps (and the design-space map of sweeps)
+    comb: bool = False                # curvature comb and curvature panel
+    backend: str = "numpy"
+    max_panels: int = 12              # problem cards at most (sweeps are sampled evenly)
+    highlight: dict = field(default_factory=dict)   # problem index -> picked solution index
+    zoom: dict = field(default_factory=dict)        # problem index -> zoom factor
+    pan: dict = field(default_factory=dict)         # problem index -> (dx, dy) world
+    help_line: str = ""               # the live viewer's key help, at the bottom
+    status_line: str = ""             # the live viewer's state, above the help
+
+
+@dataclass
+class FigureInfo:
+    curves: dict[int, CurvePanel] = field(default_factory=dict)
+    cards: list[tuple[str, Rect]] = field(default_factory=list)
+    shown: list[int] = field(default_factory=list)
+
+
+def sample_indices(n: int, k: int) -> list[int]:
+    if n <= k:
+        return list(range(n))
+    return sorted({int(round(v)) for v in np.linspace(0, n - 1, k)})
+
+
+def problem_header(fam, index: int) -> tuple[str, str]:
+    pb = fam.problem
+    name = pb.name or f"problem {index + 1}"
+    detail = (f"{fam.shape}-shaped \u00b7 \u03b1 = {fmt_alpha(pb.alpha)} \u00b7 N = {pb.N} \u00b7 "
+              f"\u03b8\u2080 = {fmt(math.degrees(pb.theta0), 4)}\u00b0, \u03b8\u2081 = {fmt(math.degrees(pb.theta1), 4)}\u00b0")
+    return name, detail
+
+
+def curve_aspect(fam) -> float:
+    pts = [fam.solutions[i].vertices for i in feasible(fam)]
+    pb = fam.problem
+    pts.append(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
+    allp = np.concatenate(pts)
+    span = allp.max(0) - allp.min(0)
+    return float(np.clip((span[0] + 0.3 * fam.frame.ell) / max(span[1] + 0.3 * fam.frame.ell, 1e-9), 1.0, 2.6))
+
+
+def sub_aspects(options: FigureOptions) -> list[float]:
+    """Width/height of the sub-panels beside the family panel."""
+    return ([1.25] if options.map else []) + ([1.05] if options.comb else [])
+
+
+def sub_widths(body: Rect, st: Style, fam, options: FigureOptions) -> list[float]:
+    """Widths of the family panel and its sub-panels: the maps and plots get the room their
+    legends and ticks need, the curves the rest (and never less than 40 %)."""
+    want = ([st.px(400)] if options.map else []) + ([st.px(320)] if options.comb else [])
+    if not want:
+        return [1.0]
+    prop = [curve_aspect(fam)] + sub_aspects(options)
+    share = [body.w * p / sum(prop) for p in prop[1:]]
+    subs = [max(a, b) for a, b in zip(share, want)]
+    room = body.w * 0.6
+    if sum(subs) > room:
+        subs = [v * room / sum(subs) for v in subs]
+    return [body.w - sum(subs)] + subs
+
+
+def min_card_size(st: Style, options: FigureOptions) -> tuple[float, float]:
+    """The smallest card (width, height) whose panels stay legible."""
+    w = st.px(240) + (st.px(330) if options.map else 0) + (st.px(270) if options.comb else 0)
+    h = st.px(240) if (options.map or options.comb) else st.px(170)
+    return w, h
+
+
+def fit_cards(n: int, max_panels: int, aspects: dict, area: Rect, gap: float, min_size) -> tuple[list[int], tuple[int, int]]:
+    """The evenly sampled problems to show (at most max_panels, and no more than fit at
+    min_size) and their grid: the grid that gives the cards the most room."""
+    for k in range(max(1, min(n, max_panels)), 0, -1):
+        shown = sample_indices(n, k)
+        best, best_area = None, -1.0
+        for cols in range(1, k + 1):
+            rows = math.ceil(k / cols)
+            cw = (area.w - gap * (cols - 1)) / cols
+            ch = (area.h - gap * (rows - 1)) / rows
+            if (rows - 1) * cols >= k or cw < min_size[0] or ch < min_size[1]:
+                continue
+            used = sum(min(cw, ch * aspects[i]) * min(ch, cw / aspects[i]) for i in shown)
+            if used > best_area:
+                best, best_area = (cols, rows), used
+        if best is not None:
+            return shown, best
+    shown = sample_indices(n, 1) if n else []
+    return shown, choose_grid([aspects[i] for i in shown] or [1.0], area, gap)
+
+
+def build_figure(title: str, families: list, options: FigureOptions, size, *, sweep_axes=None,
+                 subtitle: str = "") -> tuple[Canvas, FigureInfo]:
+    W, H = size
+    st = Style.for_size(W, H)
+    cv = Canvas(W, H, P.PAGE)
+    info = FigureInfo()
+    gap = st.gap
+    top = _title_bar(cv, st, title, subtitle or _subtitle(families, options), W)
+    bottom = H - gap
+    if options.help_line or options.status_line:
+        bottom = _help_bar(cv, st, options, W, H) - gap * 0.5
+    area = Rect(gap, top + gap * 0.6, W - 2 * gap, bottom - top - gap * 0.6)
+
+    scene_cards = []
+    if options.map and sweep_axes:
+        from .design_map import design_cards
+        scene_cards = design_cards(families, sweep_axes)
+    if scene_cards:                      # the designer's first read: a band across the top
+        band_h = area.h * (0.42 if families else 1.0)
+        band = Rect(area.x, area.y, area.w, band_h)
+        for (kind, payload, _), cell in zip(scene_cards, band.split_h([c[2] for c in scene_cards], gap)):
+            info.cards.append((kind, cell))
+            from .design_map import draw_design_card
+            draw_design_card(cv, cell, st, kind, payload)
+        area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
+    subs = sub_aspects(options)
+    aspects = {i: curve_aspect(families[i]) + sum(subs) for i in range(len(families))}
+    shown, (cols, rows) = fit_cards(len(families), options.max_panels, aspects, area, gap,
+                                    min_card_size(st, options))
+    info.shown = shown
+    cw = (area.w - gap * (cols - 1)) / cols
+    ch = (area.h - gap * (rows - 1)) / rows
+    last = len(shown) - (rows - 1) * cols               # cards on the last row, centred
+    for k, i in enumerate(shown):
+        r, c = divmod(k, cols)
+        shift = (cols - last) * (cw + gap) / 2 if r == rows - 1 else 0.0
+        cell = Rect(area.x + shift + c * (cw + gap), area.y + r * (ch + gap), cw, ch)
+        info.cards.append(("problem", cell))
+        _problem_card(cv, cell, st, families[i], i, options, info)
+    return cv, info
+
+
+def _card(cv: Canvas, cell: Rect, st: Style, name: str, detail: str) -> Rect:
+    cv.rect(cell.x, cell.y, cell.w, cell.h, P.PANEL, BACK)
+    cv.frame(cell.x, cell.y, cell.w, cell.h, P.BORDER, 1.0, BACK)
+    hx, hy = cell.x + st.px(12), cell.y + st.px(9)
+    box = cv.text(hx, hy, name, st.header, P.INK, "la", bold=True)
+    dx = box[0] + box[2] + st.px(12)
+    if dx + cv.text_size(detail, st.small)[0] < cell.right - st.px(10):
+        cv.text(dx, hy + st.header * 0.18, detail, st.small, P.INK_SOFT, "la")
+        head = st.header * 1.7
+    else:
+        cv.text(hx, hy + st.header * 1.35, detail, st.small, P.INK_SOFT, "la")
+        head = st.header * 1.35 + st.small * 1.6
+    return Rect(cell.x, cell.y + head, cell.w, cell.h - head)
+
+
+def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: FigureInfo):
+    name, detail = problem_header(fam, index)
+    body = _card(cv, cell, st, name, detail)
+    parts = body.split_h(sub_widths(body, st, fam, options), gap=st.px(6))
+    info.curves[index] = draw_curve_panel(
+        cv, parts[0], fam, st, highlight=options.highlight.get(index), comb=options.comb,
+        zoom=options.zoom.get(index, 1.0), pan=options.pan.get(index, (0.0, 0.0)))
+    k = 1
+    if options.map:
+        from .param_map import draw_param_map
+        draw_param_map(cv, parts[k], fam, st, highlight=options.highlight.get(index))
+        k += 1
+    if options.comb:
+        from .curvature_panel import draw_curvature_panel
+        draw_curvature_panel(cv, parts[k], fam, st, highlight=options.highlight.get(index))
+
+
+def _subtitle(families, options) -> str:
+    shapes = sorted({f.shape for f in families})
+    ok = sum(1 for f in families if f.choice is not None)
+    crit = families[0].criterion if families else "energy"
+    return (f"{len(families)} G\u00b9 problem{'s' if len(families) != 1 else ''} "
+            f"({'/'.join(shapes)}-shaped) \u00b7 {ok} with a feasible dLAC \u00b7 chosen: minimum {crit} "
+            f"(89) \u00b7 backend {options.backend}")
+
+
+def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int) -> float:
+    g = st.gap
+    h = st.title * 1.35 + st.small * 1.9 + g * 0.6
+    cv.rect(0, 0, W, h, P.PANEL, BACK)
+    cv.rect(0, h - 1, W, 1, P.BORDER, BACK)
+    cv.text(g, g * 0.55, title, st.title, P.INK, "la", bold=True)
+    cv.text(g, g * 0.55 + st.title * 1.35, subtitle, st.small, P.INK_SOFT, "la")
+    _key(cv, st, W - g, g * 0.55 + st.title * 0.55)
+    return h
+
+
+def _key(cv: Canvas, st: Style, right: float, cy: float):
+    """The colour key, right-aligned: chosen curve (Fig. 11), family, chord, tangent."""
+    fs = st.small
+    sw = st.px(22)
+    items = [("inflection edge", "seg", P.INFLECTION), ("turning < 0", "seg", P.NEGATIVE),
+             ("turning > 0", "seg", P.POSITIVE), ("family, low \u2192 high energy", "ramp", None),
+             ("chord", "dash", P.CHORD), ("end tangents", "arrow", P.TANGENT)]
+    widths = [sw + st.px(5) + cv.text_size(t, fs)[0] for t, _, _ in items]
+    x = right - sum(widths) - st.px(16) * (len(items) - 1)
+    if x < right * 0.45:
+        return
+    for (label, kind, col), w in zip(items, widths):
+        if kind == "seg":
+            cv.segments([(x, cy)], [(x + sw, cy)], st.bold, col, TOP)
+        elif kind == "ramp":
+            xs = np.linspace(x, x + sw, 7)
+            for j, (a, b) in enumerate(zip(xs[:-1], xs[1:])):
+                cv.segments([(a, cy)], [(b, cy)], st.thin * 2, P.rgba(P.energy_color(j / 5)), TOP)
+        elif kind == "dash":
+            cv.segments([(x, cy)], [(x + sw, cy)], max(1.0, st.px(1.2)), col, TOP, dash=(st.px(7), st.px(4)))
+        else:
+            cv.arrow((x, cy), (x + sw, cy), max(1.5, st.px(2.0)), col, st.px(7), TOP)
+        cv.text(x + sw + st.px(5), cy, label, fs, P.INK_SOFT, "lm")
+        x += w + st.px(16)
+
+
+def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
+    lines = [t for t in (options.status_line, options.help_line) if t]
+    h = st.small * 1.5 * len(lines) + st.gap * 0.6
+    y0 = H - h
+    cv.rect(0, y0, W, h, P.PANEL, BACK)
+    cv.rect(0, y0, W, 1, P.BORDER, BACK)
+    y = y0 + st.gap * 0.3
+    for t, col in zip(lines, (P.INK, P.INK_SOFT) if options.status_line else (P.INK_SOFT,)):
+        cv.text(st.gap, y, t, st.small, col, "la")
+        y += st.small * 1.5
+    return y0
+
+
+def figure_for_scene(scene, families, options: FigureOptions, size) -> tuple[Canvas, FigureInfo]:
+    cv, info = build_figure(scene.title, families, options, size, sweep_axes=scene.sweep_axes)
+    if len(info.shown) < len(families):             # say that a sample is shown
+        cv, info = build_figure(scene.title, families, options, size, sweep_axes=scene.sweep_axes,
+                                subtitle=_subtitle(families, options) +
+                                f" \u00b7 showing {len(info.shown)} of {len(families)}")
+    return cv, info

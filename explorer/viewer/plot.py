@@ -1,0 +1,60 @@
+"""Axes of plots and maps: frame, ticks, tick labels, axis titles, a colour bar."""
+from __future__ import annotations
+
+import numpy as np
+
+from . import palette as P
+from .canvas import GRID as L_GRID, OVER, TOP, Canvas
+from .layout import Axes, Rect, fmt
+from .style import Style
+
+
+def margins(st: Style, ylabel: bool = True) -> tuple[float, float, float, float]:
+    """left, top, right, bottom room for tick labels and axis titles."""
+    return (st.px(48) if ylabel else st.px(20), st.px(6), st.px(10), st.px(34))
+
+
+def draw_axes(cv: Canvas, ax: Axes, st: Style, xticks, yticks, xlabels=None, ylabels=None,
+              xtitle: str = "", ytitle: str = "", grid: bool = True, frame: bool = True):
+    r = ax.rect
+    fs = st.small
+    tick = st.px(4)
+    xlabels = xlabels if xlabels is not None else [fmt(v, 3) for v in xticks]
+    ylabels = ylabels if ylabels is not None else [fmt(v, 3) for v in yticks]
+    for v, lab in zip(xticks, xlabels):
+        x = float(ax.x(v))
+        if grid:
+            cv.segments([(x, r.y)], [(x, r.bottom)], 1.0, P.GRID, L_GRID)
+        cv.segments([(x, r.bottom)], [(x, r.bottom + tick)], 1.0, P.INK_SOFT, OVER)
+        cv.text(x, r.bottom + tick + st.px(2), lab, fs, P.INK_SOFT, "ma")
+    for v, lab in zip(yticks, ylabels):
+        y = float(ax.y(v))
+        if grid:
+            cv.segments([(r.x, y)], [(r.right, y)], 1.0, P.GRID, L_GRID)
+        cv.segments([(r.x - tick, y)], [(r.x, y)], 1.0, P.INK_SOFT, OVER)
+        cv.text(r.x - tick - st.px(3), y, lab, fs, P.INK_SOFT, "rm")
+    if frame:
+        cv.frame(r.x, r.y, r.w, r.h, P.BORDER, 1.0, OVER)
+    if xtitle:
+        cv.text(r.x + r.w / 2, r.bottom + tick + st.px(4) + fs * 1.25, xtitle, st.font, P.INK, "ma")
+    if ytitle:
+        cv.text(r.x - st.px(46), r.y + r.h / 2, ytitle, st.font, P.INK, "mm", rotate=90)
+
+
+def colorbar(cv: Canvas, rect: Rect, st: Style, columns: list[np.ndarray], lo: float, hi: float,
+             labels: list[str], title: str, tick_fmt=None):
+    """A vertical bar of one or more colour columns (each (M, 3) floats, bottom to top)."""
+    ncol = len(columns)
+    img = np.stack([np.asarray(c)[::-1] for c in columns], axis=1)      # rows top-down
+    rgba = np.concatenate([P.to_u8(img), np.full(img.shape[:2] + (1,), 255, np.uint8)], axis=2)
+    cv.image(rect.x, rect.y, rect.w, rect.h, rgba, OVER, smooth=False)
+    cv.frame(rect.x, rect.y, rect.w, rect.h, P.BORDER, 1.0, OVER)
+    for i, lab in enumerate(labels):
+        cv.text(rect.x + (i + 0.5) * rect.w / ncol, rect.y - st.px(3), lab, st.small, P.INK_SOFT, "md")
+    ax = Axes(rect, (0, 1), (lo, hi))
+    from .layout import nice_ticks
+    for v in nice_ticks(lo, hi, 4):
+        y = float(ax.y(v))
+        cv.segments([(rect.right, y)], [(rect.right + st.px(3), y)], 1.0, P.INK_SOFT, OVER)
+        cv.text(rect.right + st.px(5), y, (tick_fmt or (lambda t: fmt(t, 3)))(v), st.small, P.INK_SOFT, "lm", layer=TOP)
+    cv.text(rect.right + st.px(5), rect.bottom + st.px(6), title, st.small, P.INK_SOFT, "ra")

@@ -1,0 +1,243 @@
+"""Draw a Canvas with moderngl: anti-aliased lines and dots from distance fields in the fragment
+shader, hatched fills, images and Pillow text atlases; everything into a multisampled target."""
+from __future__ import annotations
+
+import numpy as np
+
+from . import text as T
+from .canvas import Canvas
+
+_HEAD = """
+#version 330
+uniform vec2 u_size;
+vec4 to_clip(vec2 p) { return vec4(p.x / u_size.x * 2.0 - 1.0, 1.0 - p.y / u_size.y * 2.0, 0.0, 1.0); }
+"""
+
+FILL_VS = _HEAD + """
+in vec2 in_pos; in vec4 in_color; in float in_pattern;
+out vec2 v_pos; out vec4 v_color; out float v_pattern;
+void main() { v_pos = in_pos; v_color = in_color; v_pattern = in_pattern; gl_Position = to_clip(in_pos); }
+"""
+FILL_FS = """
+#version 330
+in vec2 v_pos; in vec4 v_color; in float v_pattern; out vec4 f_color;
+void main() {
+    float cov = 1.0;
+    if (v_pattern > 0.5) {                       // 45-degree hatch, period 7 px
+        float d = abs(mod(v_pos.x - v_pos.y, 7.0) - 3.5);
+        cov = clamp(d - 2.25, 0.0, 1.0);
+    }
+    if (cov <= 0.0) discard;
+    f_color = vec4(v_color.rgb, v_color.a * cov);
+}
+"""
+
+LINE_VS = _HEAD + """
+in vec2 in_pos; in vec2 in_a; in vec2 in_b; in float in_hw; in vec4 in_color; in vec2 in_dash; in float in_s0;
+out vec2 v_pos; flat out vec2 v_a; flat out vec2 v_b; flat out float v_hw; flat out vec4 v_color;
+flat out vec2 v_dash; flat out float v_s0;
+void main() {
+    v_pos = in_pos; v_a = in_a; v_b = in_b; v_hw = in_hw; v_color = in_color; v_dash = in_dash; v_s0 = in_s0;
+    gl_Position = to_clip(in_pos);
+}
+"""
+LINE_FS = """
+#version 330
+in vec2 v_pos; flat in vec2 v_a; flat in vec2 v_b; flat in float v_hw; flat in vec4 v_color;
+flat in vec2 v_dash; flat in float v_s0; out vec4 f_color;
+void main() {
+    vec2 ab = v_b - v_a;
+    float L = length(ab);
+    vec2 u = L > 0.0 ? ab / L : vec2(1.0, 0.0);
+    vec2 ap = v_pos - v_a;
+    float t = dot(ap, u);
+    float d = length(ap - u * clamp(t, 0.0, L));          // distance to the segment: a capsule
+    float hw = max(v_hw, 0.5);
+    float cov = clamp(hw + 0.5 - d, 0.0, 1.0) * min(1.0, v_hw / 0.5);
+    if (v_dash.x > 0.0) {
+        if (t < 0.0 || t > L) discard;                    // dashes have butt ends
+        float s = mod(v_s0 + t, v_dash.x);
+        cov *= clamp(0.5 + min(s, v_dash.y - s), 0.0, 1.0);
+    }
+    if (cov <= 0.0) discard;
+    f_color = vec4(v_color.rgb, v_color.a * cov);
+}
+"""
+
+DOT_VS = _HEAD + """
+in vec2 in_pos; in vec2 in_c; in float in_r; in vec4 in_fill; in vec4 in_stroke; in float in_sw;
+out vec2 v_pos; flat out vec2 v_c; flat out float v_r; flat out vec4 v_fill; flat out vec4 v_stroke; flat out float v_sw;
+void main() {
+    v_pos = in_pos; v_c = in_c; v_r = in_r; v_fill = in_fill; v_stroke = in_stroke; v_sw = in_sw;
+    gl_Position = to_clip(in_pos);
+}
+"""
+DOT_FS = """
+#version 330
+in vec2 v_pos; flat in vec2 v_c; flat in float v_r; flat in vec4 v_fill; flat in vec4 v_stroke; flat in float v_sw;
+out vec4 f_color;
+void main() {
+    float d = length(v_pos - v_c);
+    float outer = clamp(v_r + 0.5 - d, 0.0, 1.0);
+    float inner = clamp(v_r - v_sw + 0.5 - d, 0.0, 1.0);
+    vec4 c = mix(v_stroke, v_fill, inner);
+    if (outer * c.a <= 0.0) discard;
+    f_color = vec4(c.rgb, c.a * outer);
+}
+"""
+
+TEX_VS = _HEAD + """
+in vec2 in_pos; in vec2 in_uv; in vec4 in_color;
+out vec2 v_uv; out vec4 v_color;
+void main() { v_uv = in_uv; v_color = in_color; gl_Position = to_clip(in_pos); }
+"""
+TEXT_FS = """
+#version 330
+uniform sampler2D u_tex; in vec2 v_uv; in vec4 v_color; out vec4 f_color;
+void main() {
+    float a = texture(u_tex, v_uv).r * v_color.a;
+    if (a <= 0.0) discard;
+    f_color = vec4(v_color.rgb, a);
+}
+"""
+IMAGE_FS = """
+#version 330
+uniform sampler2D u_tex; in vec2 v_uv; in vec4 v_color; out vec4 f_color;
+void main() { f_color = texture(u_tex, v_uv) * v_color; }
+"""
+
+
+def _quads(x0, y0, x1, y1, u0, v0, u1, v1) -> np.ndarray:
+    """(Q, 6, 4) vertices (x, y, u, v) of axis-aligned quads, two triangles each."""
+    c = [(x0, y0, u0, v0), (x1, y0, u1, v0), (x1, y1, u1, v1),
+         (x0, y0, u0, v0), (x1, y1, u1, v1), (x0, y1, u0, v1)]
+    return np.stack([np.stack(np.broadcast_arrays(*v), axis=-1) for v in c], axis=-2)
+
+
+def expand_lines(rows: np.ndarray) -> np.ndarray:
+    """Segments (S, 12) -> (6 S, 14) vertices of quads that cover each capsule plus 1 px."""
+    a, b, hw = rows[:, 0:2], rows[:, 2:4], rows[:, 4:5]
+    d = b - a
+    L = np.hypot(d[:, 0], d[:, 1])[:, None]
+    u = np.where(L > 0, d / np.where(L > 0, L, 1.0), np.array([[1.0, 0.0]]))
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    e = np.maximum(hw, 0.5) + 1.0
+    c0, c1 = a - u * e + nrm * e, a - u * e - nrm * e
+    c2, c3 = b + u * e + nrm * e, b + u * e - nrm * e
+    corners = np.stack([c0, c1, c2, c2, c1, c3], axis=1)           # (S, 6, 2)
+    attrs = np.repeat(np.concatenate([rows[:, 0:9], rows[:, 9:12]], axis=1)[:, None, :], 6, axis=1)
+    return np.concatenate([corners, attrs], axis=2).reshape(-1, 14)
+
+
+def expand_dots(rows: np.ndarray) -> np.ndarray:
+    """Dots (D, 12) -> (6 D, 14) vertices of their bounding quads."""
+    c, r = rows[:, 0:2], rows[:, 2] + 1.0
+    q = _quads(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r, 0, 0, 0, 0)[..., :2]
+    attrs = np.repeat(rows[:, None, :], 6, axis=1)
+    return np.concatenate([q, attrs], axis=2).reshape(-1, 14)
+
+
+def _by_clip(entries):
+    """Group (clip, item) entries by clip, in order of first appearance."""
+    groups: dict = {}
+    for clip, item in entries:
+        groups.setdefault(clip, []).append(item)
+    return groups.items()
+
+
+class Renderer:
+    """GL programs for one context; draw(canvas, fbo) renders a whole Canvas."""
+
+    def __init__(self, ctx):
+        self.ctx = ctx
+        self.fill = ctx.program(vertex_shader=FILL_VS, fragment_shader=FILL_FS)
+        self.line = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
+        self.dot = ctx.program(vertex_shader=DOT_VS, fragment_shader=DOT_FS)
+        self.text = ctx.program(vertex_shader=TEX_VS, fragment_shader=TEXT_FS)
+        self.img = ctx.program(vertex_shader=TEX_VS, fragment_shader=IMAGE_FS)
+
+    def release(self):
+        for p in (self.fill, self.line, self.dot, self.text, self.img):
+            p.release()
+
+    def _draw(self, prog, data: np.ndarray, fmt: str, names: list[str], size, texture=None):
+        if len(data) == 0:
+            return
+        ctx = self.ctx
+        buf = ctx.buffer(np.ascontiguousarray(data, np.float32).tobytes())
+        vao = ctx.vertex_array(prog, [(buf, fmt, *names)])
+        prog["u_size"].value = size
+        if texture is not None:
+            texture.use(0)
+            prog["u_tex"].value = 0
+        vao.render()
+        vao.release()
+        buf.release()
+
+    def draw(self, canvas: Canvas, fbo):
+        import moderngl
+        ctx = self.ctx
+        fbo.use()
+        ctx.viewport = (0, 0, canvas.width, canvas.height)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
+                          moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+        fbo.clear(*canvas.background)
+        size = (float(canvas.width), float(canvas.height))
+        try:
+            for k in sorted(canvas.layers):
+                layer = canvas.layers[k]
+                for clip, rows in _by_clip(layer.fills):
+                    self._scissor(clip, canvas.height)
+                    self._draw(self.fill, np.concatenate(rows), "2f 4f 1f",
+                               ["in_pos", "in_color", "in_pattern"], size)
+                for clip, items in _by_clip(layer.images):
+                    self._scissor(clip, canvas.height)
+                    for x, y, w, h, rgba, smooth in items:
+                        self._image(x, y, w, h, rgba, smooth, size)
+                for clip, rows in _by_clip(layer.lines):
+                    self._scissor(clip, canvas.height)
+                    self._draw(self.line, expand_lines(np.concatenate(rows)), "2f 2f 2f 1f 4f 2f 1f",
+                               ["in_pos", "in_a", "in_b", "in_hw", "in_color", "in_dash", "in_s0"], size)
+                for clip, rows in _by_clip(layer.dots):
+                    self._scissor(clip, canvas.height)
+                    self._draw(self.dot, expand_dots(np.concatenate(rows)), "2f 2f 1f 4f 4f 1f",
+                               ["in_pos", "in_c", "in_r", "in_fill", "in_stroke", "in_sw"], size)
+                for clip, items in _by_clip(layer.texts):
+                    self._scissor(clip, canvas.height)
+                    self._texts(items, size)
+        finally:
+            ctx.scissor = None
+
+    def _scissor(self, clip, height: int):
+        if clip is None:
+            self.ctx.scissor = None
+        else:
+            x, y, w, h = clip
+            self.ctx.scissor = (x, height - y - h, w, h)      # GL counts rows from the bottom
+
+    def _image(self, x, y, w, h, rgba, smooth, size):
+        import moderngl
+        tex = self.ctx.texture((rgba.shape[1], rgba.shape[0]), 4, rgba.tobytes(), alignment=1)
+        f = moderngl.LINEAR if smooth else moderngl.NEAREST
+        tex.filter = (f, f)
+        tex.repeat_x = tex.repeat_y = False
+        q = _quads(x, y, x + w, y + h, 0.0, 0.0, 1.0, 1.0).reshape(-1, 4)
+        data = np.concatenate([q, np.ones((len(q), 4))], axis=1)
+        self._draw(self.img, data, "2f 2f 4f", ["in_pos", "in_uv", "in_color"], size, tex)
+        tex.release()
+
+    def _texts(self, texts, size):
+        import moderngl
+        atlas, places = T.pack([t[2] for t in texts])
+        H, W = atlas.shape
+        tex = self.ctx.texture((W, H), 1, atlas.tobytes(), alignment=1)
+        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        verts = []
+        for (left, top, bmp, color, _), p in zip(texts, places):
+            q = _quads(left, top, left + p.w, top + p.h, p.x / W, p.y / H,
+                       (p.x + p.w) / W, (p.y + p.h) / H).reshape(-1, 4)
+            verts.append(np.concatenate([q, np.broadcast_to(np.asarray(color, float), (6, 4))], axis=1))
+        self._draw(self.text, np.concatenate(verts), "2f 2f 4f", ["in_pos", "in_uv", "in_color"], size, tex)
+        tex.release()

@@ -1,0 +1,104 @@
+"""Text as real glyphs: Pillow renders each string once into a shared atlas texture.
+
+The font is DejaVu Sans (Debian: fonts-dejavu-core), found in the usual folders or in
+$DLAC_FONT_DIR; without it Pillow's built-in font is used and Greek letters are spelled out.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+FONT_DIRS = ("/usr/share/fonts/truetype/dejavu", "/usr/share/fonts/TTF", "/usr/share/fonts/dejavu",
+             "/usr/local/share/fonts", "/Library/Fonts")
+FACES = {False: "DejaVuSans.ttf", True: "DejaVuSans-Bold.ttf"}
+PAD = 1
+
+ASCII = {"α": "alpha", "β": "beta", "δ": "delta", "θ": "theta", "κ": "kappa", "γ": "gamma",
+         "λ": "lambda", "−": "-", "≤": "<=", "≥": ">=", "·": "-", "×": "x", "…": "...",
+         "⁻": "^-", "→": "->", "↔": "<->", "●": "*", "○": "o", "▸": ">", "│": "|"}
+ASCII.update({chr(0x2070 + d) if d not in (1, 2, 3) else "¹²³"[d - 1]: f"^{d}" for d in range(10)})
+ASCII.update({chr(0x2080 + d): str(d) for d in range(10)})
+
+
+def font_dir() -> Path | None:
+    for d in ([os.environ["DLAC_FONT_DIR"]] if os.environ.get("DLAC_FONT_DIR") else []) + list(FONT_DIRS):
+        if all((Path(d) / f).is_file() for f in FACES.values()):
+            return Path(d)
+    return None
+
+
+def has_dejavu() -> bool:
+    return font_dir() is not None
+
+
+@lru_cache(maxsize=64)
+def font(size: int, bold: bool = False):
+    d = font_dir()
+    if d is not None:
+        return ImageFont.truetype(str(d / FACES[bold]), size)
+    return ImageFont.load_default(size=size)
+
+
+def printable(s: str) -> str:
+    """The string as the current font can show it."""
+    if has_dejavu():
+        return s
+    return "".join(ASCII.get(c, c) for c in s)
+
+
+@lru_cache(maxsize=4096)
+def measure(s: str, size: int, bold: bool = False) -> tuple[int, int, int]:
+    """(advance width, ascent, descent) in pixels."""
+    f = font(size, bold)
+    asc, desc = f.getmetrics()
+    return int(math.ceil(f.getlength(printable(s)))), asc, desc
+
+
+@lru_cache(maxsize=4096)
+def bitmap(s: str, size: int, bold: bool = False, rotate: int = 0) -> np.ndarray:
+    """Coverage bitmap (uint8, rows top-down) of the string, its top-left at the ascender line."""
+    w, asc, desc = measure(s, size, bold)
+    img = Image.new("L", (w + 2 * PAD, asc + desc + 2 * PAD), 0)
+    ImageDraw.Draw(img).text((PAD, PAD), printable(s), font=font(size, bold), fill=255, anchor="la")
+    if rotate:
+        img = img.rotate(rotate, expand=True)
+    return np.asarray(img, np.uint8)
+
+
+@dataclass
+class Placed:
+    """One string in the atlas: its texel rectangle."""
+    x: int
+    y: int
+    w: int
+    h: int
+
+
+def pack(bitmaps: list[np.ndarray], width: int = 2048) -> tuple[np.ndarray, list[Placed]]:
+    """Shelf-pack bitmaps into one atlas (rows top-down); identical bitmaps are stored once."""
+    width = max([width] + [b.shape[1] + 2 for b in bitmaps])
+    places, seen = [], {}
+    x = y = shelf = 0
+    for b in bitmaps:
+        key = (b.shape, b.tobytes())
+        if key in seen:
+            places.append(seen[key])
+            continue
+        h, w = b.shape
+        if x + w + 1 > width:
+            x, y, shelf = 0, y + shelf + 1, 0
+        p = Placed(x, y, w, h)
+        seen[key] = p
+        places.append(p)
+        x += w + 1
+        shelf = max(shelf, h)
+    atlas = np.zeros((max(1, y + shelf + 1), width), np.uint8)
+    for b, p in zip(bitmaps, places):
+        atlas[p.y:p.y + p.h, p.x:p.x + p.w] = b
+    return atlas, places
