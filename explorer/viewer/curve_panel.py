@@ -89,31 +89,54 @@ def tangent_arrows(family, length: float):
     return (s - length * u0, s), (e, e + length * u1)
 
 
-def _legend_rows(family, order, highlight):
+def _legend_rows(family, order, highlight, digits: int = 4):
     rows = []
+    sep = "   " if digits >= 4 else "  "
     for i in order[:MAX_LEGEND]:
         s = family.solutions[i]
         if s.shape == "S":
-            label = f"n = {s.n}   \u03b4 = {fmt(s.delta, 4)}   E = {fmt(s.energy, 5)}"
+            label = f"n = {s.n}{sep}\u03b4 = {fmt(s.delta, digits)}{sep}E = {fmt(s.energy, digits + 1)}"
         else:
-            label = f"\u03b2 = {fmt(s.beta, 4)}   E = {fmt(s.energy, 5)}"
+            label = f"\u03b2 = {fmt(s.beta, digits)}{sep}E = {fmt(s.energy, digits + 1)}"
         rows.append((i, label, i == highlight))
     if len(order) > MAX_LEGEND:
         rows.append((None, f"\u2026 {len(order) - MAX_LEGEND} more", False))
     return rows
 
 
-def _legend_size(cv, rows, st, header):
-    fs = st.small
+def _legend_size(cv, rows, st, header, fs, chosen_label):
     sw = st.px(22)
     widths = [cv.text_size(header, fs, True)[0]]
-    widths += [sw + st.px(6) + cv.text_size(lab + ("   chosen" if hl else ""), fs, hl)[0] for _, lab, hl in rows]
+    widths += [sw + st.px(6) + cv.text_size(lab + ("   " + chosen_label if hl else ""), fs, hl)[0]
+               for _, lab, hl in rows]
     line = round(fs * 1.45)
     return max(widths) + st.px(16), line * (len(rows) + 1) + st.px(10), line
 
 
-def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label):
-    fs = st.small
+def fit_legend(cv, family, order, highlight, st, plot_w, chosen_label):
+    """Legend rows, font size and box that fit the panel: fewer digits, then a smaller font."""
+    n = len(order)
+    for digits, fs, header, label in (
+            (4, st.small, f"{n} feasible \u00b7 coloured by energy" + (" (89)" if family.shape == "S" else ""),
+             chosen_label),
+            (3, st.small, f"{n} feasible, by energy", chosen_label),
+            (3, st.small - 1, f"{n} feasible", ""),
+            (3, max(7, st.small - 2), f"{n} feasible", ""),
+            (2, max(7, st.small - 3), f"{n} feasible", "")):
+        rows = _legend_rows(family, order, highlight, digits)
+        lw, lh, line = _legend_size(cv, rows, st, header, fs, label)
+        if lw <= plot_w * 0.92:
+            break
+    return rows, fs, header, label, lw, lh, line
+
+
+def _swatch_colors(sol) -> list:
+    """The chosen member's swatch: its own colours in order along the curve."""
+    c = segment_colors(sol)
+    return [c[0], c[sol.n], c[-1]] if sol.shape == "S" else [c[0]] * 3
+
+
+def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label, fs, chosen_sol=None):
     cv.rect(box.x, box.y, box.w, box.h, (1, 1, 1, 0.92), OVER)
     cv.frame(box.x, box.y, box.w, box.h, P.BORDER, 1.0, OVER)
     x0, y = box.x + st.px(8), box.y + st.px(5)
@@ -123,14 +146,14 @@ def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label):
         y += line
         cy = y + line * 0.42
         if i is not None:
-            if hl:   # the chosen member's swatch shows Fig. 11's three colours
+            if hl:   # the chosen member's swatch shows its Fig. 11 colours
                 xs = np.linspace(x0, x0 + sw, 4)
-                for (a, b), c in zip(zip(xs[:-1], xs[1:]), (P.NEGATIVE, P.INFLECTION, P.POSITIVE)):
+                for (a, b), c in zip(zip(xs[:-1], xs[1:]), _swatch_colors(chosen_sol)):
                     cv.segments([(a, cy)], [(b, cy)], st.bold * 0.8, c, TOP)
             else:
                 cv.segments([(x0, cy)], [(x0 + sw, cy)], st.thin * 1.6, P.rgba(colors[i]), TOP)
         cv.text(x0 + sw + st.px(6), y, label, fs, P.INK if i is not None else P.INK_SOFT, "la", bold=hl)
-        if hl:
+        if hl and chosen_label:
             w = cv.text_size(label, fs, True)[0]
             cv.text(x0 + sw + st.px(6) + w, y, "   " + chosen_label, fs, P.INK_SOFT, "la")
 
@@ -171,10 +194,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
 
     plot = rect.inset(st.px(10), st.px(8))
     chosen_label = "min E" if highlight == family.choice else "picked"
-    header = (f"{len(order)} feasible \u00b7 coloured by energy (89)" if pb and family.shape == "S"
-              else f"{len(order)} feasible \u00b7 energy")
-    rows = _legend_rows(family, order, highlight)
-    lw, lh, line = _legend_size(cv, rows, st, header) if order else (0, 0, 0)
+    rows, lfs, header, chosen_label, lw, lh, line = fit_legend(cv, family, order, highlight, st, plot.w, chosen_label)
 
     view = View.fit(lo, hi, plot, pad=0.07, zoom=zoom, pan=pan)
     legend = None
@@ -214,14 +234,16 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 cv.segments(bpx, tpx, max(1.0, st.px(1.0)), P.COMB, CURVES)
                 cv.polyline(tpx, max(1.0, st.px(1.4)), P.COMB_TIPS, CURVES)
             cv.segments(px[:-1], px[1:], st.bold, segment_colors(chosen), CHOSEN)
-            cv.dots(px[1:-1], max(2.0, st.px(3.1)), P.VERTEX, (1, 1, 1, 1), max(0.8, st.px(1.0)), MARKS)
+            seg = np.hypot(*(px[1:] - px[:-1]).T)
+            r = float(np.clip(0.3 * np.median(seg), 1.3, max(2.0, st.px(3.1))))
+            cv.dots(px[1:-1], r, P.VERTEX, (1, 1, 1, 1), min(r * 0.35, max(0.8, st.px(1.0))), MARKS)
         for tail, head in arrows:
             t, h = view.to_px(np.array([tail, head]))
             cv.arrow(t, h, max(1.5, st.px(2.0)), P.TANGENT, st.px(9), MARKS)
         ends = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
         cv.dots(ends, st.px(4.2), (1, 1, 1, 1), P.TANGENT, max(1.2, st.px(1.8)), MARKS)
     if order:
-        _draw_legend(cv, legend, rows, colors, st, header, line, chosen_label)
+        _draw_legend(cv, legend, rows, colors, st, header, line, chosen_label, lfs, chosen)
     else:
         _draw_empty(cv, plot, family, st)
     return info

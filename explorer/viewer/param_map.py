@@ -251,7 +251,7 @@ def draw_map(cv: Canvas, rect: Rect, md: MapData, st: Style):
         cv.text(xb + st.px(4), y, "(85)", st.small, P.INK_SOFT, "lm")
     if md.mark_x is not None:
         x0, x1 = float(ax.x(md.mark_x - dx / 2)), float(ax.x(md.mark_x + dx / 2))
-        cv.frame(x0, plot.y, max(2, x1 - x0), plot.h, P.INK, 1.5, OVER)
+        cv.frame(x0, plot.y, max(2, x1 - x0), plot.h, P.INK_SOFT, 1.0, GRID)
     with cv.clipped(plot):
         if md.trace is not None and len(md.trace):
             cv.dots(ax.to_px(md.trace), max(1.0, st.px(1.3)), P.INK, layer=MARKS)
