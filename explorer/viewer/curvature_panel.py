@@ -63,8 +63,8 @@ def draw_curvature_panel(cv: Canvas, rect: Rect, family, st: Style, highlight: i
         cv.text(rect.x + rect.w / 2, rect.y + rect.h / 2, "no feasible dLAC", st.small, P.INK_SOFT, "mm")
         return
     sol = family.solutions[highlight]
-    body = rect.inset(st.px(52), st.small * 1.6 + st.px(12), st.px(10), st.px(40))
-    top, bottom = body.split_v([1, 1], gap=st.px(56))
+    body = rect.inset(st.axis_left, st.small * 1.6 + st.px(12), st.px(10), st.axis_bottom)
+    top, bottom = body.split_v([1, 1], gap=st.axis_bottom + st.small * 1.6)
     _curvature_plot(cv, top, sol, st)
     _lcg_plot(cv, bottom, sol, family.problem.alpha, st)
 

@@ -97,7 +97,7 @@ def _edges(v: np.ndarray) -> np.ndarray:
 
 def _grid_axes(cv, rect, g, st, title, legend_w):
     cv.text(rect.x + st.px(8), rect.y + st.px(4), title, st.small, P.INK, "la", bold=True)
-    plot = rect.inset(st.px(52), st.small * 1.6 + st.px(10), st.px(10) + legend_w, st.px(40))
+    plot = rect.inset(st.axis_left, st.small * 1.6 + st.px(10), st.px(10) + legend_w, st.axis_bottom)
     ex, ey = _edges(g.theta0), _edges(g.theta1)
     ax = Axes(plot, (ex[0], ex[-1]), (ey[0], ey[-1]))
     return ax, ex, ey

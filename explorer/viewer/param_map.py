@@ -223,7 +223,7 @@ def map_image(md: MapData) -> tuple[np.ndarray, tuple[float, float]]:
 
 
 def draw_map(cv: Canvas, rect: Rect, md: MapData, st: Style):
-    left, top, right, bottom = st.px(50), st.small * 1.6 + st.px(14), st.px(8), st.px(40)
+    left, top, right, bottom = st.axis_left, st.small * 1.6 + st.px(14), st.px(8), st.axis_bottom
     body = rect.inset(left, top, right, bottom)
     side_w = st.px(128)
     plot, side = body.split_h([max(1.0, body.w - side_w), side_w], gap=0)

@@ -37,8 +37,8 @@ def draw_axes(cv: Canvas, ax: Axes, st: Style, xticks, yticks, xlabels=None, yla
         cv.frame(r.x, r.y, r.w, r.h, P.BORDER, 1.0, OVER)
     if xtitle:
         cv.text(r.x + r.w / 2, r.bottom + tick + st.px(4) + fs * 1.25, xtitle, st.font, P.INK, "ma")
-    if ytitle:
-        cv.text(r.x - st.px(46), r.y + r.h / 2, ytitle, st.font, P.INK, "mm", rotate=90)
+    if ytitle and cv.text_size(ytitle, st.font)[0] <= r.h * 1.15:     # skip it where it cannot fit
+        cv.text(r.x - st.axis_left + st.font * 0.1, r.y + r.h / 2, ytitle, st.font, P.INK, "ma", rotate=90)
 
 
 def colorbar(cv: Canvas, rect: Rect, st: Style, columns: list[np.ndarray], lo: float, hi: float,

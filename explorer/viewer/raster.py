@@ -21,6 +21,7 @@ class Target:
         if width > limit or height > limit:
             raise DLACError(f"size {width}x{height} exceeds this GL driver's limit of {limit} pixels a side")
         self.ctx, self.size = ctx, (width, height)
+        self.previous = ctx.fbo if ctx.fbo is not None else ctx.detect_framebuffer(0)
         s = max_samples(ctx)
         self.msaa = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4, samples=s)])
         self.resolved = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4)])
@@ -33,6 +34,9 @@ class Target:
         return np.frombuffer(raw, np.uint8).reshape(h, w, 3)[::-1].copy()
 
     def release(self):
+        # bind the framebuffer that was current before ours: moderngl rebinds ctx.fbo after
+        # creating a framebuffer, which would be a deleted name once ours are released
+        self.previous.use()
         for fb in (self.msaa, self.resolved):
             for att in fb.color_attachments:
                 att.release()

@@ -33,6 +33,14 @@ class Style:
         return max(12, round(21 * self.s))
 
     @property
+    def axis_left(self) -> float:            # room for y tick labels and the y title
+        return self.small * 3.3 + self.font * 1.3 + self.px(6)
+
+    @property
+    def axis_bottom(self) -> float:          # room for x tick labels and the x title
+        return self.small * 1.3 + self.font * 1.35 + self.px(8)
+
+    @property
     def gap(self) -> float:
         return max(6.0, 14 * self.s)
 

@@ -173,21 +173,24 @@ class Viewer:
             if self.dirty or screenshot is not None:
                 self.draw()
                 frame += 1
+                if self.state.save_requested:
+                    self.state.save_requested = False
+                    self.state.message = f"saved {self.save_view()}"
+                    self.dirty = True
                 if screenshot is not None and frame >= frames:
                     pixels = self.read_screen()          # the window's own back buffer
                     from ..atomic import write_bytes_atomic
                     write_bytes_atomic(screenshot, encode_png(pixels))
                     break
                 glfw.swap_buffers(self.window)
-            if self.state.save_requested:
-                self.state.save_requested = False
-                self.state.message = f"saved {self.save_view()}"
-                self.dirty = True
             if screenshot is not None:
                 glfw.poll_events()
             else:
                 glfw.wait_events_timeout(0.1)
         return 0
+
+    def gl_error(self) -> str:
+        return self.ctx.error
 
     def close(self):
         if self.target is not None:
@@ -206,8 +209,9 @@ def view(scene, backend: str = "numpy", size=(1280, 800), index: int = 0, screen
     viewer = Viewer(state, scene.title, size, save_dir)
     try:
         rc = viewer.run(screenshot, frames)
+        gl_error = viewer.gl_error()
     finally:
         viewer.close()
     if screenshot is not None:
-        print(json.dumps(state.summary()), file=sys.stdout)
+        print(json.dumps({**state.summary(), "gl_error": gl_error}), file=sys.stdout)
     return rc

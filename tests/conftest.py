@@ -1,0 +1,78 @@
+"""Shared fixtures: the GL context (EGL, llvmpipe) with its error state checked around every
+test that uses it, an X display for the live viewer, and --update-golden."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-golden", action="store_true", default=False,
+                     help="re-render the golden PNGs under tests/golden/ instead of comparing")
+
+
+@pytest.fixture
+def update_golden(request) -> bool:
+    return request.config.getoption("--update-golden")
+
+
+@pytest.fixture(scope="session")
+def gl_session():
+    """One offscreen context for the session, from the project's one factory."""
+    from explorer.errors import DLACError
+    from explorer.viewer.gl import create_context
+    try:
+        ctx = create_context()
+    except DLACError as e:
+        pytest.skip(f"no EGL context: {e}")
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture
+def gl(gl_session):
+    """The GL context; asserts the GL error state is clean before and after the test."""
+    assert gl_session.error == "GL_NO_ERROR"
+    yield gl_session
+    assert gl_session.error == "GL_NO_ERROR"
+
+
+def _free_display() -> int:
+    for n in range(91, 140):
+        if not Path(f"/tmp/.X{n}-lock").exists() and not Path(f"/tmp/.X11-unix/X{n}").exists():
+            return n
+    raise RuntimeError("no free X display number in :91..:139")
+
+
+@pytest.fixture(scope="session")
+def xdisplay():
+    """An X display for glfw: $DISPLAY when set, else an Xvfb started here (and stopped after)."""
+    if os.environ.get("DISPLAY"):
+        yield os.environ["DISPLAY"]
+        return
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        pytest.skip("Xvfb is not installed (apt-get install xvfb) and DISPLAY is unset")
+    n = _free_display()
+    proc = subprocess.Popen([xvfb, f":{n}", "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    sock = Path(f"/tmp/.X11-unix/X{n}")
+    deadline = time.monotonic() + 15
+    while not sock.exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            pytest.fail(f"Xvfb :{n} did not start")
+        time.sleep(0.05)
+    try:
+        yield f":{n}"
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
