@@ -144,13 +144,28 @@ class Viewer:
         fam = self.state.family
         canvas, self.info = build_figure(self.title, [fam], self.state.options(), (fw, fh))
         self.renderer.draw(canvas, self.target.msaa)
-        self.ctx.copy_framebuffer(self.ctx.screen, self.target.msaa)
+        # resolve first (same format), then blit: GL forbids a multisample blit between
+        # formats, and the window's format is the driver's choice
+        self.ctx.copy_framebuffer(self.target.resolved, self.target.msaa)
+        self.ctx.copy_framebuffer(self.ctx.screen, self.target.resolved)
         self.dirty = False
 
     def read_screen(self):
+        """The window's back buffer, blitted into a fresh framebuffer cleared to black and read
+        there (moderngl's read of the default framebuffer selects an invalid read buffer)."""
         import numpy as np
+        ctx = self.ctx
         fw, fh = self.target.size
-        raw = self.ctx.screen.read(viewport=(0, 0, fw, fh), components=3, alignment=1)
+        rb = ctx.renderbuffer((fw, fh), 4)
+        grab = ctx.framebuffer(color_attachments=[rb])
+        try:
+            grab.clear(0.0, 0.0, 0.0, 1.0)
+            ctx.copy_framebuffer(grab, ctx.screen)
+            raw = grab.read(viewport=(0, 0, fw, fh), components=3, alignment=1)
+        finally:
+            ctx.screen.use()
+            grab.release()
+            rb.release()
         return np.frombuffer(raw, np.uint8).reshape(fh, fw, 3)[::-1].copy()
 
     def save_view(self, path=None) -> Path:
