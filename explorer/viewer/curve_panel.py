@@ -235,7 +235,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 cv.polyline(tpx, max(1.0, st.px(1.4)), P.COMB_TIPS, CURVES)
             cv.segments(px[:-1], px[1:], st.bold, segment_colors(chosen), CHOSEN)
             seg = np.hypot(*(px[1:] - px[:-1]).T)
-            r = float(np.clip(0.3 * np.median(seg), 1.3, max(2.0, st.px(3.1))))
+            r = float(np.clip(0.3 * np.median(seg), 1.2, 0.9 * st.bold))
             cv.dots(px[1:-1], r, P.VERTEX, (1, 1, 1, 1), min(r * 0.35, max(0.8, st.px(1.0))), MARKS)
         for tail, head in arrows:
             t, h = view.to_px(np.array([tail, head]))

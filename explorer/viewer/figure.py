@@ -194,22 +194,33 @@ def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int) -> floa
     h = st.title * 1.35 + st.small * 1.9 + g * 0.6
     cv.rect(0, 0, W, h, P.PANEL, BACK)
     cv.rect(0, h - 1, W, 1, P.BORDER, BACK)
-    cv.text(g, g * 0.55, title, st.title, P.INK, "la", bold=True)
-    cv.text(g, g * 0.55 + st.title * 1.35, subtitle, st.small, P.INK_SOFT, "la")
-    _key(cv, st, W - g, g * 0.55 + st.title * 0.55)
+    box = cv.text(g, g * 0.55, title, st.title, P.INK, "la", bold=True)
+    sub = cv.text(g, g * 0.55 + st.title * 1.35, subtitle, st.small, P.INK_SOFT, "la")
+    title_right = box[0] + box[2] + st.px(24)
+    sub_right = sub[0] + sub[2] + st.px(24)
+    if title_right <= W * 0.55:
+        _key(cv, st, W - g, g * 0.55 + st.title * 0.55, title_right)
+    else:
+        _key(cv, st, W - g, sub[1] + sub[3] / 2, sub_right)
     return h
 
 
-def _key(cv: Canvas, st: Style, right: float, cy: float):
-    """The colour key, right-aligned: chosen curve (Fig. 11), family, chord, tangent."""
+KEY_FULL = [("inflection edge", "seg", P.INFLECTION), ("turning < 0", "seg", P.NEGATIVE),
+            ("turning > 0", "seg", P.POSITIVE), ("family, low \u2192 high energy", "ramp", None),
+            ("chord", "dash", P.CHORD), ("end tangents", "arrow", P.TANGENT)]
+
+
+def _key(cv: Canvas, st: Style, right: float, cy: float, left_limit: float):
+    """The colour key, right-aligned: chosen curve (Fig. 11), family, chord, tangent; the first
+    three alone where the whole key does not fit."""
     fs = st.small
     sw = st.px(22)
-    items = [("inflection edge", "seg", P.INFLECTION), ("turning < 0", "seg", P.NEGATIVE),
-             ("turning > 0", "seg", P.POSITIVE), ("family, low \u2192 high energy", "ramp", None),
-             ("chord", "dash", P.CHORD), ("end tangents", "arrow", P.TANGENT)]
-    widths = [sw + st.px(5) + cv.text_size(t, fs)[0] for t, _, _ in items]
-    x = right - sum(widths) - st.px(16) * (len(items) - 1)
-    if x < right * 0.45:
+    for items in (KEY_FULL, KEY_FULL[:4], KEY_FULL[:3]):
+        widths = [sw + st.px(5) + cv.text_size(t, fs)[0] for t, _, _ in items]
+        x = right - sum(widths) - st.px(16) * (len(items) - 1)
+        if x >= left_limit:
+            break
+    else:
         return
     for (label, kind, col), w in zip(items, widths):
         if kind == "seg":
