@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import palette as P
-from .canvas import BACK, GRID, HATCH, MAP, OVER, TOP, Canvas
+from .canvas import GRID, HATCH, MAP, OVER, Canvas
 from .curve_panel import EXCESS_FLOOR, feasible
 from .layout import Axes, Rect, fmt, fmt_alpha, nice_ticks
 from .plot import colorbar, draw_axes
@@ -75,14 +75,14 @@ def design_cards(families, sweep_axes) -> list:
 
 
 def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload):
-    from .figure import _card
+    from .figure import draw_card
     if kind == "alpha":
-        body = _card(cv, cell, st, "\u03b1 sweep", "parameter map across the swept \u03b1")
+        body = draw_card(cv, cell, st, "\u03b1 sweep", "parameter map across the swept \u03b1")
         from .param_map import draw_map
         draw_map(cv, body, payload, st)
         return
     g: DesignGrid = payload
-    body = _card(cv, cell, st, "design space",
+    body = draw_card(cv, cell, st, "design space",
                  f"\u03b8\u2080 \u00d7 \u03b8\u2081 at \u03b1 = {fmt_alpha(g.alpha)}, N = {g.N}: which shape exists, "
                  f"how many, at what energy")
     left, right = body.split_h([1, 1], gap=st.px(4))

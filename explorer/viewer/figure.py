@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import palette as P
-from .canvas import BACK, OVER, TOP, Canvas
+from .canvas import BACK, TOP, Canvas
 from .curve_panel import CurvePanel, draw_curve_panel, feasible
 from .layout import Rect, choose_grid, fmt, fmt_alpha
 from .style import Style
@@ -148,7 +148,7 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
     return cv, info
 
 
-def _card(cv: Canvas, cell: Rect, st: Style, name: str, detail: str) -> Rect:
+def draw_card(cv: Canvas, cell: Rect, st: Style, name: str, detail: str) -> Rect:
     cv.rect(cell.x, cell.y, cell.w, cell.h, P.PANEL, BACK)
     cv.frame(cell.x, cell.y, cell.w, cell.h, P.BORDER, 1.0, BACK)
     hx, hy = cell.x + st.px(12), cell.y + st.px(9)
@@ -165,7 +165,7 @@ def _card(cv: Canvas, cell: Rect, st: Style, name: str, detail: str) -> Rect:
 
 def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: FigureInfo):
     name, detail = problem_header(fam, index)
-    body = _card(cv, cell, st, name, detail)
+    body = draw_card(cv, cell, st, name, detail)
     parts = body.split_h(sub_widths(body, st, fam, options), gap=st.px(6))
     info.curves[index] = draw_curve_panel(
         cv, parts[0], fam, st, highlight=options.highlight.get(index), comb=options.comb,

@@ -20,7 +20,7 @@ from kernels.reference import STATUS
 from . import palette as P
 from .curve_panel import EXCESS_FLOOR
 from .canvas import GRID, HATCH, MAP, MARKS, OVER, TOP, Canvas
-from .layout import Axes, Rect, decade_label, fmt, fmt_alpha, nice_ticks
+from .layout import Axes, Rect, decade_label, fmt, nice_ticks
 from .plot import colorbar, draw_axes
 from .style import Style
 
