@@ -146,38 +146,18 @@ def test_view_bad_script_key(tmp_path, capsys):
     assert "warp" in capsys.readouterr().err
 
 
-def test_window_callbacks_drive_the_state(xdisplay, monkeypatch, tmp_path):
-    """The real window's callbacks: keys, right-drag re-solves, wheel zooms, click picks."""
-    monkeypatch.setenv("DISPLAY", xdisplay)
-    import glfw
-    from explorer.viewer.window import Viewer
-    scene, _ = solved("figure11")
-    st = ViewerState(scene.problems, "numpy")
-    v = Viewer(st, scene.title, (900, 600), str(tmp_path))
-    try:
-        assert v.ctx.error == "GL_NO_ERROR"
-        v.draw()
-        win = v.window
-        v._on_key(win, glfw.KEY_3, 0, glfw.PRESS, 0)
-        v._on_key(win, glfw.KEY_RIGHT, 0, glfw.PRESS, glfw.MOD_SHIFT)
-        assert st.edit.theta1 == pytest.approx(20.0)
-        panel = v.info.curves[0]
-        cx, cy = panel.rect.x + panel.rect.w / 2, panel.rect.y + panel.rect.h / 2
-        glfw.set_cursor_pos(win, cx, cy)
-        v._on_button(win, glfw.MOUSE_BUTTON_RIGHT, glfw.PRESS, 0)
-        v._on_cursor(win, cx + 4 * 6.0 + 1, cy)            # 4 steps of the active parameter
-        assert st.edit.theta1 == pytest.approx(22.0) and st.family.problem.theta1 == pytest.approx(math.radians(22))
-        v._on_button(win, glfw.MOUSE_BUTTON_RIGHT, glfw.RELEASE, 0)
-        v.draw()
-        z = st.zoom
-        v._on_scroll(win, 0, 2)
-        assert st.zoom == pytest.approx(z * 1.15 ** 2)
-        v._on_key(win, glfw.KEY_R, 0, glfw.PRESS, 0)
-        v._on_key(win, glfw.KEY_S, 0, glfw.PRESS, 0)
-        assert st.zoom == 1.0 and st.save_requested
-        v.draw()
-        path = v.save_view()
-        assert load_png(path).shape[:2] == tuple(reversed(glfw.get_framebuffer_size(win)))
-        assert v.ctx.error == "GL_NO_ERROR"
-    finally:
-        v.close()
+
+def test_window_callbacks_drive_the_state(xdisplay, tmp_path):
+    """The real window's callbacks (keys, right-drag re-solves, wheel zooms, save), in a process
+    of their own: Mesa refuses a GLX context beside the suite's current EGL one."""
+    env = {**os.environ, "DISPLAY": xdisplay}
+    r = subprocess.run([sys.executable, str(ROOT / "tests" / "viewer_driver.py"), str(tmp_path)],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["after_key"] == pytest.approx(20.0)
+    assert out["after_drag"] == pytest.approx(22.0) and out["solved_theta1"] == pytest.approx(22.0)
+    assert out["zoom_ratio"] == pytest.approx(1.15 ** 2)
+    assert out["reset_zoom"] == 1.0 and out["save_requested"]
+    assert out["saved_shape"] == list(reversed(out["framebuffer"]))
+    assert out["gl_errors"] == ["GL_NO_ERROR", "GL_NO_ERROR"]
