@@ -1,4 +1,4 @@
-"""Render a scene to PNG offscreen (EGL): every feasible dLAC of each G1 problem, the chosen one.
+"""Render a scene to PNG offscreen (EGL): each problem's feasible dLAC family and its chosen member.
 
 One panel per G1 problem: the feasible family thin and coloured by energy (legend: n, delta,
 energy), the chosen member bold with the inflection edge red, negative turning green and
@@ -9,6 +9,7 @@ parameter-space map of each problem (and the design-space map of a theta0 x thet
 from __future__ import annotations
 
 import re
+import sys
 
 from ..errors import DLACError
 
@@ -63,9 +64,13 @@ def run(args):
     try:
         families = solve_problems(scene.problems, backend=args.backend)
         opts = FigureOptions(map=args.map, comb=args.comb, backend=args.backend, max_panels=args.max_panels)
-        canvas, _ = figure_for_scene(scene, families, opts, size)
+        canvas, info = figure_for_scene(scene, families, opts, size)
         pixels = render_canvas(canvas, ctx)
     finally:
         ctx.release()
     write_bytes_atomic(args.output, encode_png(pixels))
+    if len(info.shown) < len(families):
+        print(f"dlac: note: {args.output} shows {len(info.shown)} of {len(families)} problems "
+              f"(evenly sampled, to keep panels legible); a larger --size or --max-panels shows more",
+              file=sys.stderr)
     return 0
