@@ -29,7 +29,7 @@ def gl_session():
     try:
         ctx = create_context()
     except DLACError as e:
-        pytest.skip(f"no EGL context: {e}")
+        pytest.fail(f"no EGL context for the render tests: {e}")
     yield ctx
     ctx.release()
 
