@@ -23,8 +23,11 @@ def atomic_path(path, suffix: str = ""):
     except OSError as e:
         raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         yield tmp
+        os.chmod(tmp, 0o666 & ~umask)             # mkstemp makes 0600; outputs are ordinary files
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):
