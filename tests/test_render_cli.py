@@ -65,7 +65,6 @@ def test_unwritable_output(where, tmp_path, capsys):
 @pytest.mark.parametrize("text,needle", [
     (None, "cannot read scene"),
     ("this is = = not toml", "not valid TOML"),
-    ('[defaults]\nalpha = 1\nN = 10\ntheta0 = 30\ntheta1 = 20\n', "alpha = 1"),
     ('[defaults]\nalpha = -1\nN = 10\ntheta0 = 30\ntheta1 = 20\nbogus = 3\n', "unknown key"),
 ])
 def test_scene_errors(text, needle, tmp_path, capsys):

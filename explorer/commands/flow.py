@@ -4,8 +4,8 @@ Initial curves: the chosen C-shaped dLAC of every problem (constant turning angl
 ones change the sign of the turning angle and are skipped) and the scene's dqac curves.
 --power evolves the power curve (segments q_n^a) instead, on which a dLAC/dqAC of any slope
 is stationary (44).  Writes DIR/frame_MMMM.json (every --every steps), DIR/flow.csv and
-DIR/summary.json (per curve: u drift, turning-angle error, (42) residual).  PNG frames are
-left to `dlac render`.
+DIR/summary.json (per curve: u drift, turning-angle error, (42) residual); --png also
+DIR/frame_MMMM.png, drawn by the viewer's offscreen GL renderer (EGL) in one fixed frame.
 """
 from __future__ import annotations
 
@@ -27,6 +27,8 @@ def add_arguments(p):
     p.add_argument("--power", action="store_true", help="evolve the power curves q_n^a (stationary for dqAC)")
     p.add_argument("--every", type=int, default=1, metavar="E", help="write every E-th frame (default 1)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created; its parent must exist)")
+    p.add_argument("--png", action="store_true", help="also write frame_MMMM.png (offscreen GL)")
+    p.add_argument("--size", default="1200x800", metavar="WxH", help="PNG size (default 1200x800)")
     p.add_argument("--choose", default="energy", choices=("energy", "limit"))
     p.add_argument("--backend", default="numpy")
 
@@ -49,6 +51,19 @@ def initial_curves(scene, args):
         else:
             skipped.append(f"{c.name}: a smooth curve")
     return out, skipped
+
+
+def frame_pngs(results, args) -> dict[int, bytes]:
+    """PNG bytes per written frame: every curve at step m, one world box for all frames."""
+    from ..curveplot import bounds, curves_canvas, render_png
+    from ..export import Item
+    from .render import parse_size
+    size = parse_size(args.size)
+    steps = list(range(0, args.steps + 1, args.every))
+    box = bounds([v for _, r in results for v in (r.vertices[m] for m in steps)])
+    canvases = [curves_canvas([Item("dqac", n, None, None, "ok", r.vertices[m]) for n, r in results],
+                              f"discrete Burgers flow (39)-(42), step {m}", size, box) for m in steps]
+    return dict(zip(steps, render_png(canvases)))
 
 
 def run(args):
@@ -86,7 +101,10 @@ def run(args):
             results.append((name, r))
         except DLACError as e:
             raise DLACError(f"{name}: {e}") from None
+    pngs = frame_pngs(results, args) if args.png else {}
     out_dir.mkdir(exist_ok=True)
+    for m, data in pngs.items():
+        write_bytes_atomic(out_dir / f"frame_{m:04d}.png", data)
     rows = ["curve,name,step,t,k,x,y"]
     for m in range(0, args.steps + 1, args.every):
         frame = {"step": m, "curves": []}
