@@ -23,20 +23,16 @@ def atomic_path(path, suffix: str = ""):
     except OSError as e:
         raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         yield tmp
-        os.chmod(tmp, 0o666 & ~_umask())            # mkstemp makes 0600; outputs get the usual mode
+        os.chmod(tmp, 0o666 & ~umask)             # mkstemp makes 0600; outputs are ordinary files
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def write_bytes_atomic(path, data: bytes) -> None:

@@ -11,12 +11,17 @@
     [[problem]]
     name = "theta1 = 15"
     theta1 = 15
+    [[curve]]                     # optional: a qAC/dqAC from its parameters (explorer.curves)
+    kind = "qac"
+    alpha = -1
+    theta = [0, 300]
     [sweep]                       # optional: cartesian product, applied to every problem
     theta1 = { start = 5, stop = 55, num = 11 }    # or a list of values
     alpha = [-1.0, -0.5]
     [candidates]                  # optional: the raw grid of `dlac sweep --candidates`
     delta = { start = 1e-3, stop = 1e3, num = 61 }   # spaced geometrically; or a list (> 0)
     n = "all"                     # every n in 1..N-1, or "lemma": those inside (85) only
+    include_rejected = false      # true: solve/sweep also n outside (85), flagged (--all-n)
 
 A [sweep] spans the cartesian product of its axes for every [[problem]] (or, without any,
 for [defaults] alone): problems are numbered entry by entry, the last axis varying fastest.
@@ -39,11 +44,12 @@ import numpy as np
 from .errors import DLACError
 from .problem import G1Problem
 
-TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render"}
+TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render",
+            "curve"}
 PROBLEM_KEYS = {"name", "alpha", "N", "start", "end", "theta0", "theta1"}
 SWEEP_KEYS = {"alpha", "N", "theta0", "theta1"}
-CANDIDATE_KEYS = {"delta", "n"}
-DEFAULT_CANDIDATES = {"delta": list(np.geomspace(1e-3, 1e3, 61)), "n": "all"}
+CANDIDATE_KEYS = {"delta", "n", "include_rejected"}
+DEFAULT_CANDIDATES = {"delta": list(np.geomspace(1e-3, 1e3, 61)), "n": "all", "include_rejected": False}
 
 
 @dataclass
@@ -54,6 +60,7 @@ class Scene:
     sha256: str
     sweep_axes: dict[str, list] = field(default_factory=dict)
     raw: dict = field(default_factory=dict)
+    curves: list = field(default_factory=list)          # [[curve]]: explorer.curves.CurveSpec
     candidates: dict = field(default_factory=lambda: dict(DEFAULT_CANDIDATES))
 
 
@@ -118,6 +125,10 @@ def _candidates(v, where) -> dict:
         if v["n"] not in ("all", "lemma"):
             raise DLACError(f"{where}: candidates 'n' must be \"all\" or \"lemma\", got {v['n']!r}")
         out["n"] = v["n"]
+    if "include_rejected" in v:
+        if not isinstance(v["include_rejected"], bool):
+            raise DLACError(f"{where}: [candidates] include_rejected must be true or false")
+        out["include_rejected"] = v["include_rejected"]
     return out
 
 
@@ -187,8 +198,13 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "") -> Scene:
             d = dict(base)
             d.update(zip(axes.keys(), combo))
             problems.append(_problem(d, to_rad, f"{where}: problem {i + 1}"))
-    if not problems:
+    from .curves import parse_curve
+    raw_curves = doc.get("curve", [])
+    if not isinstance(raw_curves, list):
+        raise DLACError(f"{where}: 'curve' must be an array of tables ([[curve]])")
+    curves = [parse_curve(c, to_rad, f"{where}: curve {i + 1}") for i, c in enumerate(raw_curves)]
+    if not problems and not curves:
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
     cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
-    return Scene(where, str(title), problems, sha256, axes, doc, cands)
+    return Scene(where, str(title), problems, sha256, axes, doc, curves, cands)

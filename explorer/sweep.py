@@ -18,7 +18,9 @@ chunk it lands in.
 Family table (FAMILY_SCHEMA): one row per root, S rows for every candidate n inside Lemma 7.1
 (all n with all_n), C rows for every root of (72); `status` names why a row is not feasible,
 `chosen` marks the minimum-energy ok row of each problem.  Angles in radians, world frame as
-in the scene; delta, z, kappa as in the paper's frame (the similarity map has no scaling).
+in the scene; z and q0 in world lengths (the kernels solve on the unit chord, the rows are
+scaled by l = |end - start|).  alpha = 1 rows come from explorer.logspiral (q_k geometric):
+delta is null there and `ratio` = q_{k+1}/q_k right of the inflection edge (S) holds instead.
 Candidates table (CANDIDATE_SCHEMA): the raw grid, S candidates x delta values evaluated by
 s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energy (89), status.
 """
@@ -43,7 +45,8 @@ FAMILY_SCHEMA = pa.schema([
     ("problem", pa.int64()), ("name", pa.string()), ("shape", SHAPE_TYPE),
     ("alpha", pa.float64()), ("N", pa.int32()), ("theta0", pa.float64()), ("theta1", pa.float64()),
     ("x0", pa.float64()), ("y0", pa.float64()), ("x1", pa.float64()), ("y1", pa.float64()),
-    ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("beta", pa.float64()),
+    ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("ratio", pa.float64()),
+    ("beta", pa.float64()),
     ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
     ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
     ("status", STATUS_TYPE), ("chosen", pa.bool_()),
@@ -195,6 +198,38 @@ def _as(v):
 # chunks
 # ---------------------------------------------------------------------------------------------
 
+def _log_spiral_rows(frames, problems, all_n: bool) -> dict:
+    """alpha = 1 (a = 0): the discrete log spiral, solved by explorer.logspiral on the host for
+    every backend (as solve_problems does); one row per member (its roots without a member
+    carry no values and have no row)."""
+    from . import logspiral
+    cols: dict[str, list] = {k: [] for k in ("problem", "order", "shape", "n", "z", "ratio", "beta", "q0",
+                                             "kappa", "energy", "energy_direct", "residual_91", "status")}
+    for i, (fr, pb) in enumerate(zip(frames, problems)):
+        sols = logspiral.solve_s(fr, pb, all_n)[0] if fr.shape == "S" else logspiral.solve_c(fr, pb)[0]
+        for r, sol in enumerate(sols):
+            res = np.abs(np.asarray(sol.riccati_residual, float))
+            vals = dict(problem=i, order=r, shape=0 if sol.shape == "S" else 1, n=sol.n if sol.n is not None else 0,
+                        z=sol.z if sol.z is not None else np.nan, ratio=sol.ratio if sol.ratio is not None else np.nan,
+                        beta=sol.beta if sol.beta is not None else np.nan, q0=float(sol.q[0]), kappa=sol.kappa,
+                        energy=sol.energy, energy_direct=sol.energy_direct,
+                        residual_91=float(np.max(res)) if res.size else 0.0, status=STATUS[sol.status])
+            for k, v in vals.items():
+                cols[k].append(v)
+    return {k: np.asarray(v) for k, v in cols.items()} if cols["problem"] else {}
+
+
+def _to_world(rows: dict, ell: np.ndarray, key: str) -> None:
+    """Scale a length computed on the unit chord by l; an overflow makes the row non_finite."""
+    if not rows:
+        return
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = np.asarray(rows[key], np.float64) * ell
+    bad = (rows["status"] == STATUS["ok"]) & ~np.isfinite(v)
+    rows["status"] = np.where(bad, STATUS["non_finite"], rows["status"])
+    rows[key] = v
+
+
 def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: bool = False,
                 limits: Limits = Limits(), progress=None, float32: bool = False) -> pa.Table:
     """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
@@ -207,9 +242,14 @@ def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: 
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")
     frames = [pb.frame() for pb in problems]
-    s_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "S"], np.int64)
-    c_idx = np.array([i for i, fr in enumerate(frames) if fr.shape == "C"], np.int64)
+    ell = np.array([fr.ell for fr in frames])
+    pick = lambda shape: np.array([i for i, (fr, pb) in enumerate(zip(frames, problems))  # noqa: E731
+                                   if fr.shape == shape and pb.a != 0.0], np.int64)
+    s_idx, c_idx = pick("S"), pick("C")
+    l_idx = np.array([i for i, pb in enumerate(problems) if pb.a == 0.0], np.int64)
     cands = _s_candidates([frames[i] for i in s_idx], [problems[i] for i in s_idx], all_n) if len(s_idx) else None
+    if cands is not None:
+        cands.ell = np.ones(len(cands))                     # the kernels work on the unit chord
     work = [0, (int(np.sum(cands.N + 1)) if cands is not None else 0) + sum(problems[i].N + 1 for i in c_idx)]
 
     def tick(w):
@@ -217,50 +257,77 @@ def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: 
         if progress:
             progress(work[0] / max(work[1], 1))
 
-    S = _s_rows(cands, backend, limits, tick) if cands is not None else {}
-    C = _c_rows([frames[i] for i in c_idx], [problems[i] for i in c_idx], backend, limits, tick) if len(c_idx) else {}
-    ns, nc = len(S.get("problem", ())), len(C.get("problem", ()))
-    local = np.concatenate([s_idx[S["problem"]] if ns else np.zeros(0, np.int64),
-                            c_idx[C["problem"]] if nc else np.zeros(0, np.int64)])
-    order = np.concatenate([S["order"] if ns else np.zeros(0, np.int64), C["order"] if nc else np.zeros(0, np.int64)])
+    groups = []                                             # (rows, local problem index of each row, shape)
+    if cands is not None:
+        S = _s_rows(cands, backend, limits, tick)
+        if S:
+            loc = s_idx[S["problem"]]
+            _to_world(S, ell[loc], "z")
+            _to_world(S, ell[loc], "q0")
+            groups.append((S, loc, 0))
+    if len(c_idx):
+        C = _c_rows([frames[i] for i in c_idx], [problems[i] for i in c_idx], backend, limits, tick)
+        if C:
+            loc = c_idx[C["problem"]]
+            _to_world(C, ell[loc], "q0")
+            groups.append((C, loc, 1))
+    if len(l_idx):
+        L = _log_spiral_rows([frames[i] for i in l_idx], [problems[i] for i in l_idx], all_n)
+        if L:
+            groups.append((L, l_idx[L["problem"]], None))
+    return _table(groups, problems, ids, backend)
+
+
+def _table(groups, problems, ids, backend) -> pa.Table:
+    """The family table of the row groups, sorted by problem then root; choice by s_choose."""
+    m = [len(loc) for _, loc, _ in groups]
+    local = np.concatenate([loc for _, loc, _ in groups]) if groups else np.zeros(0, np.int64)
+    order = np.concatenate([np.asarray(D["order"], np.int64) for D, _, _ in groups]) if groups else local
     perm = np.lexsort((order, local))
+    local = local[perm]
 
     def col(key, fill=np.nan, dtype=np.float64):
-        parts = [np.asarray(D[key], dtype) if key in D else np.full(m, fill, dtype) for D, m in ((S, ns), (C, nc))]
-        return np.concatenate(parts)[perm]
+        parts = [np.asarray(D[key], dtype) if key in D else np.full(k, fill, dtype) for (D, _, _), k in zip(groups, m)]
+        return np.concatenate(parts)[perm] if parts else np.zeros(0, dtype)
 
-    local = local[perm]
+    shape_code = np.concatenate([np.asarray(D["shape"], np.int8) if sh is None else np.full(k, sh, np.int8)
+                                 for (D, _, sh), k in zip(groups, m)])[perm] if groups else np.zeros(0, np.int8)
     status = col("status", 0, np.int32)
     energy = col("energy")
     choice = backend.s_choose(local, energy, status, len(problems))
     chosen = np.zeros(len(local), bool)
     chosen[choice[choice >= 0]] = True
-    pb_col = lambda f: np.array([f(problems[i]) for i in local])  # noqa: E731
-    shape_code = np.concatenate([np.zeros(ns, np.int8), np.ones(nc, np.int8)])[perm]
     is_s = shape_code == 0
-    n = col("n", 0, np.int64)
+
+    def per_problem(f, typ):
+        return pa.array([f(problems[i]) for i in local], typ)
+
+    def real(key, mask=None):
+        return pa.array(col(key), pa.float64(), mask=mask)
+
     fields = {
         "problem": pa.array(ids[local], pa.int64()),
-        "name": pa.array(pb_col(lambda p: p.name) if len(local) else [], pa.string()),
+        "name": per_problem(lambda p: p.name, pa.string()),
         "shape": pa.DictionaryArray.from_arrays(pa.array(shape_code, pa.int8()), pa.array(["S", "C"])),
-        "alpha": pa.array(pb_col(lambda p: p.alpha) if len(local) else [], pa.float64()),
-        "N": pa.array(pb_col(lambda p: p.N) if len(local) else [], pa.int32()),
-        "theta0": pa.array(pb_col(lambda p: p.theta0) if len(local) else [], pa.float64()),
-        "theta1": pa.array(pb_col(lambda p: p.theta1) if len(local) else [], pa.float64()),
-        "x0": pa.array(pb_col(lambda p: p.x0) if len(local) else [], pa.float64()),
-        "y0": pa.array(pb_col(lambda p: p.y0) if len(local) else [], pa.float64()),
-        "x1": pa.array(pb_col(lambda p: p.x1) if len(local) else [], pa.float64()),
-        "y1": pa.array(pb_col(lambda p: p.y1) if len(local) else [], pa.float64()),
-        "n": pa.array(n.astype(np.int32), pa.int32(), mask=~is_s),
-        "delta": pa.array(col("delta"), pa.float64(), mask=~is_s),
-        "z": pa.array(col("z"), pa.float64(), mask=~is_s),
-        "beta": pa.array(col("beta"), pa.float64(), mask=is_s),
-        "q0": pa.array(col("q0"), pa.float64()),
-        "kappa": pa.array(col("kappa"), pa.float64()),
+        "alpha": per_problem(lambda p: p.alpha, pa.float64()),
+        "N": per_problem(lambda p: p.N, pa.int32()),
+        "theta0": per_problem(lambda p: p.theta0, pa.float64()),
+        "theta1": per_problem(lambda p: p.theta1, pa.float64()),
+        "x0": per_problem(lambda p: p.x0, pa.float64()),
+        "y0": per_problem(lambda p: p.y0, pa.float64()),
+        "x1": per_problem(lambda p: p.x1, pa.float64()),
+        "y1": per_problem(lambda p: p.y1, pa.float64()),
+        "n": pa.array(col("n", 0, np.int64).astype(np.int32), pa.int32(), mask=~is_s),
+        "delta": real("delta", ~is_s | np.isnan(col("delta"))),
+        "z": real("z", ~is_s),
+        "ratio": real("ratio", ~is_s | np.isnan(col("ratio"))),
+        "beta": real("beta", is_s),
+        "q0": real("q0"),
+        "kappa": real("kappa"),
         "energy": pa.array(energy, pa.float64()),
-        "energy_direct": pa.array(col("energy_direct"), pa.float64()),
-        "residual_91": pa.array(col("residual_91"), pa.float64()),
-        "residual_80": pa.array(col("residual_80"), pa.float64(), mask=~is_s),
+        "energy_direct": real("energy_direct"),
+        "residual_91": real("residual_91"),
+        "residual_80": real("residual_80", ~is_s | np.isnan(col("residual_80"))),
         "status": pa.DictionaryArray.from_arrays(pa.array(status.astype(np.int8), pa.int8()),
                                                  pa.array(list(STATUS_NAMES))),
         "chosen": pa.array(chosen, pa.bool_()),

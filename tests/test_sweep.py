@@ -20,7 +20,7 @@ from kernels import get_backend
 from problems import random_problems
 
 EXACT = ("problem", "name", "shape", "alpha", "N", "theta0", "theta1", "n", "status", "chosen")
-FLOATS = ("delta", "z", "beta", "q0", "kappa", "energy", "energy_direct")
+FLOATS = ("delta", "z", "ratio", "beta", "q0", "kappa", "energy", "energy_direct")
 
 
 def as_np(table, col):
@@ -97,6 +97,29 @@ def test_table_agrees_with_solve(backend, scenes, name):
             assert not chosen[rows].any()
         else:
             assert energy[rows[chosen[rows]]][0] == pytest.approx(fam.chosen.energy, rel=1e-12)
+
+
+def test_alpha_one_rows_are_the_log_spiral_families(backend):
+    """alpha = 1 (a = 0) goes to explorer.logspiral as in solve_problems, mixed with other alphas."""
+    from explorer.problem import G1Problem
+    import math
+    problems = [G1Problem(0, 0, math.radians(60), 2, 0, math.radians(t1), alpha, 39)
+                for t1 in (-30, 20, 45) for alpha in (1.0, -0.5)]
+    t = sweep_chunk(problems, backend)
+    fams = solve_problems(problems, backend=backend)
+    prob, chosen = as_np(t, "problem"), as_np(t, "chosen")
+    for i, fam in enumerate(fams):
+        rows = np.nonzero(prob == i)[0]
+        ok = [r for r in rows if as_np(t, "status")[r] == "ok"]
+        assert len(ok) == sum(s.status == "ok" for s in fam.solutions)
+        if problems[i].alpha == 1.0 and fam.shape == "S":
+            assert all(t.column("delta")[int(r)].as_py() is None for r in rows)
+            np.testing.assert_allclose([t.column("ratio")[r].as_py() for r in ok],
+                                       [s.ratio for s in fam.solutions if s.status == "ok"], rtol=1e-12)
+        if fam.choice is not None:
+            r = rows[chosen[rows]][0]
+            assert t.column("energy")[r].as_py() == pytest.approx(fam.chosen.energy, rel=1e-12)
+    assert (as_np(t, "alpha") == 1.0).sum() > 0
 
 
 def test_chunk_by_backend_name_and_ids(backend, scenes):
