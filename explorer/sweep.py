@@ -5,6 +5,8 @@
     candidates_chunk(problems, backend, delta, *, problem_ids=None, n="all", limits=Limits()) -> Table
     plan_chunks(problems, limits=Limits(), grid_size=None) -> list[range]
     sweep(problems, backend, ...) -> iterator of (family Table, candidates Table | None, chunk range)
+    sweep_tables(problems, *, backend="auto", problem_offset=0, all_n=False, candidates=None,
+                 float32=False, ...) -> {"family": Table, "candidates": Table | None}
 
 `sweep_chunk` is the unit of work: whole problems in, one Table out, with the minimum-energy
 choice made per problem by the backend's s_choose.  Inside, the S candidates (problem, n) go
@@ -26,6 +28,7 @@ s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energ
 """
 from __future__ import annotations
 
+import datetime
 from dataclasses import dataclass
 from typing import Iterator
 
@@ -413,3 +416,32 @@ def describe(table: pa.Table) -> str:
     chosen = int(np.sum(table.column("chosen").to_numpy(zero_copy_only=False))) if len(table) else 0
     return f"{len(table)} rows, {ok} ok, {chosen} problems with a chosen dLAC"
 
+
+def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: str = "",
+                   problems: int = 0, all_n: bool = False) -> dict[str, str]:
+    from . import __version__
+    return {
+        "dlac.table": table, "dlac.version": __version__, "dlac.backend": backend.name,
+        "dlac.device": backend.device_name, "dlac.float": backend.float_type, "dlac.scene": scene_path,
+        "dlac.scene_sha256": scene_sha256,
+        "dlac.created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "dlac.problems": str(problems), "dlac.all_n": str(bool(all_n)).lower(),
+    }
+
+
+def sweep_tables(problems: list[G1Problem], *, backend="auto", problem_offset: int = 0, all_n: bool = False,
+                 candidates: dict | None = None, float32: bool = False, scene_path: str = "",
+                 scene_sha256: str = "", limits: Limits = Limits()) -> dict[str, pa.Table | None]:
+    """{"family": Table, "candidates": Table or None} of consecutive problems numbered from
+    problem_offset, each with the provenance metadata of sweep_metadata: what a distributed
+    sweep runs per chunk (explorer.distributed.run_chunk)."""
+    be = get_backend(backend, float32=float32) if isinstance(backend, str) else backend
+    ids = np.arange(problem_offset, problem_offset + len(problems))
+    meta = dict(scene_path=scene_path, scene_sha256=scene_sha256, problems=len(problems), all_n=all_n)
+    fam = sweep_chunk(problems, be, problem_ids=ids, all_n=all_n, limits=limits)
+    out = {"family": fam.replace_schema_metadata(sweep_metadata(be, table="family", **meta)), "candidates": None}
+    if candidates:
+        cand = candidates_chunk(problems, be, candidates["delta"], problem_ids=ids, n=candidates.get("n", "all"),
+                                limits=limits)
+        out["candidates"] = cand.replace_schema_metadata(sweep_metadata(be, table="candidates", **meta))
+    return out

@@ -10,7 +10,6 @@ dlac.scene, dlac.scene_sha256, dlac.created (UTC, ISO 8601), dlac.problems, dlac
 from __future__ import annotations
 
 import contextlib
-import datetime
 import os
 from pathlib import Path
 
@@ -20,7 +19,7 @@ import pyarrow.parquet as pq
 
 from .atomic import atomic_path
 from .errors import DLACError
-from .sweep import CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep
+from .sweep import CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_metadata
 
 META_KEYS = ("dlac.table", "dlac.version", "dlac.backend", "dlac.device", "dlac.float", "dlac.scene",
              "dlac.scene_sha256", "dlac.created", "dlac.problems", "dlac.all_n")
@@ -31,18 +30,6 @@ def candidates_path(path) -> Path:
     p = Path(path)
     stem = p.name[: -len(".parquet")] if p.name.endswith(".parquet") else p.name
     return p.with_name(stem + ".candidates.parquet")
-
-
-def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: str = "",
-                   problems: int = 0, all_n: bool = False) -> dict[str, str]:
-    from . import __version__
-    return {
-        "dlac.table": table, "dlac.version": __version__, "dlac.backend": backend.name,
-        "dlac.device": backend.device_name, "dlac.float": backend.float_type, "dlac.scene": scene_path,
-        "dlac.scene_sha256": scene_sha256,
-        "dlac.created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "dlac.problems": str(problems), "dlac.all_n": str(bool(all_n)).lower(),
-    }
 
 
 def read_metadata(path) -> dict[str, str]:

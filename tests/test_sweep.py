@@ -206,3 +206,22 @@ def test_progress_bar_after_delay():
     bar.update(100)
     bar.close()
     assert quiet.getvalue() == ""
+
+
+def test_distributed_chunk_runs_the_sweep(scenes, tmp_path):
+    """explorer.distributed.run_chunk (one Dask task) on sweep_tables: part files with the rows."""
+    from explorer.distributed import make_plan, run_chunk
+    problems = scenes["sweep_small"].problems
+    plan = make_plan(problems, target_segments=20000)
+    assert len(plan.chunks) > 1
+    c = plan.chunks[1]
+    res = run_chunk(problems[c.start:c.stop], c, str(tmp_path), "numpy", {"dlac.scene_sha256": "x"},
+                    {"candidates": {"delta": [0.5, 2.0], "n": "lemma"}})
+    part = pq.read_table(tmp_path / "family" / "part-000001.parquet")
+    whole = reference_table("small", problems)
+    rows = (as_np(whole, "problem") >= c.start) & (as_np(whole, "problem") < c.stop)
+    assert_tables_agree(whole.filter(pa.array(rows)), part, rtol=1e-12)
+    assert res["rows"]["family"] == part.num_rows
+    md = read_metadata(tmp_path / "family" / "part-000001.parquet")
+    assert md["dlac.backend"] == "numpy" and md["dlac.scene_sha256"] == "x"
+    assert pq.read_table(tmp_path / "candidates" / "part-000001.parquet").num_rows == res["rows"]["candidates"] > 0
