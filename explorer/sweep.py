@@ -409,14 +409,6 @@ def sweep(problems: list[G1Problem], backend, *, all_n: bool = False, candidates
         yield fam, cand, rg
 
 
-def describe(table: pa.Table) -> str:
-    """One line: rows, ok rows, problems with a choice."""
-    st = table.column("status").combine_chunks()
-    ok = int(np.sum(np.asarray(st.indices) == STATUS["ok"])) if len(table) else 0
-    chosen = int(np.sum(table.column("chosen").to_numpy(zero_copy_only=False))) if len(table) else 0
-    return f"{len(table)} rows, {ok} ok, {chosen} problems with a chosen dLAC"
-
-
 def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: str = "",
                    problems: int = 0, all_n: bool = False) -> dict[str, str]:
     from . import __version__

@@ -1,4 +1,4 @@
-"""Warp backend: the kernel operations on `warp:cpu` or `warp:cuda:N` (kernels/warp_kernels.py).
+"""Warp backend: the kernel operations on `warp:cpu` or `warp:cuda:N` (kernels/warp_*.py).
 
 Warp is imported when a backend is made, never when `kernels` is imported.  Kernels are
 compiled once per device and float type (Warp's kernel cache keeps them across runs).
@@ -14,7 +14,8 @@ import numpy as np
 from .base import KernelBackend
 
 _wp = None
-_kernels = None
+_modules: list = []          # the Warp modules holding the kernels
+_kernels: dict = {}          # kernel name -> wp.Kernel
 
 
 @contextlib.contextmanager
@@ -36,17 +37,20 @@ def _quiet_stderr():
 
 def load_warp():
     """Import and initialise Warp once (quietly); returns the module."""
-    global _wp, _kernels
+    global _wp
     if _wp is None:
         import warp as wp
         wp.config.log_level = wp.LOG_WARNING
         with _quiet_stderr():
             wp.init()
-        from . import warp_kernels
-        wp.set_module_options({"enable_backward": False}, module=warp_kernels)
-        for real in (wp.float64, wp.float32):           # one module, one cache entry, both types
-            warp_kernels.register_overloads(real)
-        _wp, _kernels = wp, warp_kernels
+        from . import warp_c, warp_common, warp_s
+        for mod in (warp_common, warp_s, warp_c):
+            wp.set_module_options({"enable_backward": False}, module=mod)
+            for real in (wp.float64, wp.float32):       # one build and cache entry per module
+                warp_common.register_overloads(mod, real)
+            _modules.append(mod)
+            _kernels.update({name: getattr(mod, name) for name in mod.KERNELS})
+        _wp = wp
     return _wp
 
 
@@ -82,7 +86,8 @@ class WarpBackend(KernelBackend):
         self._wreal = wp.float32 if float32 else wp.float64
         if self.device.is_cuda:                     # enough work-items to fill a GPU
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
-        wp.load_module(_kernels, device=self.device)
+        for mod in _modules:
+            wp.load_module(mod, device=self.device)
 
     # ---- primitives ------------------------------------------------------------------------
     def _wtype(self, dtype):
@@ -107,7 +112,7 @@ class WarpBackend(KernelBackend):
     def _launch(self, name, dim, args):
         if dim == 0:
             return
-        self.wp.launch(kernel=getattr(_kernels, name), dim=int(dim), inputs=[self._arg(v) for v in args],
+        self.wp.launch(kernel=_kernels[name], dim=int(dim), inputs=[self._arg(v) for v in args],
                        device=self.device)
 
     def _get(self, h, size):

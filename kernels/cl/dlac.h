@@ -2,7 +2,7 @@
  *
  * Built with -DDLAC_FP64 for float64 (needs cl_khr_fp64), otherwise float32 with
  * -cl-single-precision-constant.  Every kernel mirrors the numpy reference of the same name
- * in kernels/reference.py term by term; see kernels/warp_kernels.py for the same in Warp.
+ * in kernels/reference.py term by term; see kernels/warp_*.py for the same in Warp.
  */
 #ifndef DLAC_H
 #define DLAC_H

@@ -1,0 +1,272 @@
+"""Warp kernels, C-shaped dLAC (Sec. 7.1): (72), (71), brackets, roots, beta, q_0, energies
+(see kernels/warp_common.py)."""
+from __future__ import annotations
+
+from typing import Any
+
+import warp as wp
+
+from .warp_common import grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_, sign_  # noqa: F401
+
+
+# ---------------------------------------------------------------------------------------------
+# C-shaped (Sec. 7.1): w_k = ((N - k + k e^s)/N)^(1/a), F(s) = sum_k w_k sin(theta0 - k kappa)
+# ---------------------------------------------------------------------------------------------
+
+@wp.kernel
+def c_angle_table(theta0: wp.array(dtype=Any), kappa: wp.array(dtype=Any), J: int,
+                  sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any)):
+    i = wp.tid()
+    b = i // J
+    k = i - b * J
+    phi = theta0[b] - type(kappa[b])(k) * kappa[b]
+    sin_tab[i] = wp.sin(phi)
+    cos_tab[i] = wp.cos(phi)
+
+
+@wp.func
+def c_log_w(s: Any, k: int, N: int, a: Any, log_N: Any):
+    """log w_k and k e^s / (N - k + k e^s) (reference._c_log_w)."""
+    lg = log_N
+    sig = type(s)(0.0)
+    if k == N:
+        lg = wp.log(type(s)(k)) + s
+        sig = wp.exp(wp.log(type(s)(k)) + s - lg)
+    elif k > 0:
+        lk = wp.log(type(s)(k)) + s
+        lg = logaddexp_(wp.log(type(s)(N - k)), lk)
+        sig = wp.exp(lk - lg)
+    return (lg - log_N) / a, sig
+
+
+@wp.func
+def c_log_w_max(s: Any, N: int, a: Any, log_N: Any):
+    lmax = type(s)(-wp.inf)
+    for k in range(N + 1):
+        lw, sig = c_log_w(s, k, N, a, log_N)
+        lmax = wp.max(lmax, lw)
+    return lmax
+
+
+@wp.func
+def c_f(s: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any), base: int):
+    """Scaled (72) at s."""
+    log_N = wp.log(type(s)(N))
+    lmax = c_log_w_max(s, N, a, log_N)
+    F = type(s)(0.0)
+    for k in range(N + 1):
+        lw, sig = c_log_w(s, k, N, a, log_N)
+        F += wp.exp(lw - lmax) * sin_tab[base + k]
+    return F
+
+
+@wp.func
+def c_f_g_df(s: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+             base: int):
+    """Scaled (72), (71) and d(72)/ds."""
+    log_N = wp.log(type(s)(N))
+    lmax = c_log_w_max(s, N, a, log_N)
+    F = type(s)(0.0)
+    G = type(s)(0.0)
+    dF = type(s)(0.0)
+    for k in range(N + 1):
+        lw, sig = c_log_w(s, k, N, a, log_N)
+        w = wp.exp(lw - lmax)
+        sn = sin_tab[base + k]
+        F += w * sn
+        G += w * cos_tab[base + k]
+        dF += w * sig * sn
+    return F, G, dF / a
+
+
+@wp.kernel
+def c_residual(s: wp.array(dtype=Any), N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any),
+               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, M: int,
+               F: wp.array(dtype=Any), G: wp.array(dtype=Any), dF: wp.array(dtype=Any)):
+    i = wp.tid()
+    b = i // M
+    Fi, Gi, dFi = c_f_g_df(s[i], N[b], a[b], sin_tab, cos_tab, b * J)
+    F[i] = Fi
+    G[i] = Gi
+    dF[i] = dFi
+
+
+@wp.func
+def c_hidden_min(sa: Any, sb: Any, sgn: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any),
+                 cos_tab: wp.array(dtype=Any), base: int):
+    """Bisection on d|F|/ds between two grid points (60 steps): (s_min, F(s_min))."""
+    zero = type(sa)(0.0)
+    for it in range(60):
+        sm = type(sa)(0.5) * (sa + sb)
+        Fm, Gm, dFm = c_f_g_df(sm, N, a, sin_tab, cos_tab, base)
+        dl = zero
+        if sm / a > zero:
+            dl = type(sa)(1.0) / a                  # d(lmax)/ds, lmax = max(0, s/a)
+        if (dFm - Fm * dl) * sgn < zero:
+            sa = sm
+        else:
+            sb = sm
+    sm = type(sa)(0.5) * (sa + sb)
+    return sm, c_f(sm, N, a, sin_tab, base)
+
+
+@wp.kernel
+def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.array(dtype=Any),
+                    sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, grid: int,
+                    R: int, dip_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+                    count: wp.array(dtype=wp.int32)):
+    b = wp.tid()
+    Nb = N[b]
+    ab = a[b]
+    tab = b * J
+    row = b * R
+    zero = type(ab)(0.0)
+    cnt = int(0)
+    x1 = zero
+    f1 = zero
+    s1 = zero
+    x2 = zero
+    f2 = zero
+    s2 = zero
+    for m in range(grid):
+        x = grid_point(-S[b], S[b], m, grid)
+        f = c_f(x, Nb, ab, sin_tab, tab)
+        s = sign_(f)
+        if m >= 1:
+            if s1 * s <= zero:
+                if not (s1 == zero and m > 1):
+                    e = x
+                    if s1 == zero:
+                        e = x1
+                    cnt = insert_bracket(lo, hi, row, cnt, R, x1, e)
+        if m >= 2:
+            if s2 == s1 and s1 == s and s1 != zero and wp.min(wp.abs(f2), wp.abs(f)) - wp.abs(f1) > dip_tol * wp.abs(f1):
+                smin, fmin = c_hidden_min(x2, x, s1, Nb, ab, sin_tab, cos_tab, tab)
+                if fmin * s1 <= zero:
+                    cnt = insert_bracket(lo, hi, row, cnt, R, x2, smin)
+                    cnt = insert_bracket(lo, hi, row, cnt, R, smin, x)
+        x2 = x1
+        f2 = f1
+        s2 = s1
+        x1 = x
+        f1 = f
+        s1 = s
+    count[b] = cnt
+
+
+@wp.kernel
+def c_refine_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any),
+                   cos_tab: wp.array(dtype=Any), J: int, R: int, tol: Any, maxiter: int,
+                   lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), s_out: wp.array(dtype=Any)):
+    i = wp.tid()
+    b = i // R
+    x0 = lo[i]
+    x1 = hi[i]
+    if not (wp.isfinite(x0) and wp.isfinite(x1)):
+        s_out[i] = x0 * type(x0)(wp.nan)
+        return
+    Nb = N[b]
+    ab = a[b]
+    tab = b * J
+    one = type(x0)(1.0)
+    zero = type(x0)(0.0)
+    f0 = c_f(x0, Nb, ab, sin_tab, tab)
+    x = type(x0)(0.5) * (x0 + x1)
+    done = int(0)
+    if x0 == x1:
+        x = x0
+        done = 1
+    it = int(0)
+    while done == 0 and it < maxiter:
+        f, g, df = c_f_g_df(x, Nb, ab, sin_tab, cos_tab, tab)
+        if sign_(f) == sign_(f0):
+            x0 = x
+            f0 = f
+        else:
+            x1 = x
+        xn = type(x0)(0.5) * (x0 + x1)
+        if df != zero:
+            xt = x - f / df
+            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1):
+                xn = xt
+        if f == zero:
+            xn = x
+        step = wp.abs(xn - x)
+        x = xn
+        if f == zero or step < tol * wp.max(one, wp.abs(x)) or wp.abs(x1 - x0) < tol:
+            done = 1
+        it += 1
+    s_out[i] = x
+
+
+@wp.kernel
+def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
+               a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+               J: int, beta: wp.array(dtype=Any), q0: wp.array(dtype=Any),
+               energy: wp.array(dtype=Any), energy_direct: wp.array(dtype=Any),
+               residual: wp.array(dtype=Any), status: wp.array(dtype=wp.int32)):
+    i = wp.tid()
+    si = s[i]
+    Nb = N[i]
+    ab = a[i]
+    tab = i * J
+    zero = type(si)(0.0)
+    one = type(si)(1.0)
+    nan = type(si)(wp.nan)
+    log_N = wp.log(type(si)(Nb))
+    G = zero                                       # (71) with unscaled w_k
+    for k in range(Nb + 1):
+        lw, sig = c_log_w(si, k, Nb, ab, log_N)
+        G += wp.exp(lw) * cos_tab[tab + k]
+    q0i = ell[i] / G
+    r = si / ab
+    b = type(si)(wp.inf)
+    if wp.abs(r) < type(si)(700.0):
+        b = wp.exp(r)
+    sh = wp.sinh(type(si)(0.5) * si)
+    energy[i] = type(si)(2.0) * type(si)(Nb) + type(si)(8.0) / type(si)(Nb) * sh * sh
+    beta[i] = b
+    q0[i] = q0i
+    st = int(0)
+    if not (q0i > zero):
+        st = 8                                     # q0_nonpositive
+    else:
+        ok = wp.isfinite(b)
+        for k in range(Nb + 1):
+            lw, sig = c_log_w(si, k, Nb, ab, log_N)
+            q = q0i * wp.exp(lw)
+            if not (wp.isfinite(q) and q > zero):
+                ok = False
+        if not ok:
+            st = 7                                 # non_finite
+    status[i] = st
+    e = nan
+    res = nan
+    if st == 0:
+        # (87) with lambda from (92), and max |(91) residual| (target 2)
+        lw0, sg0 = c_log_w(si, 0, Nb, ab, log_N)
+        lwN, sgN = c_log_w(si, Nb, Nb, ab, log_N)
+        lw1, sg1 = c_log_w(si, 1, Nb, ab, log_N)
+        Q0 = wp.pow(q0i * wp.exp(lw0), ab)
+        QN = wp.pow(q0i * wp.exp(lwN), ab)
+        Q1 = wp.pow(q0i * wp.exp(lw1), ab)
+        dd = wp.abs(Q1 - Q0)
+        lam = dd * dd / (Q0 * QN)
+        e = zero
+        res = zero
+        Qprev = Q0
+        Qprev2 = Q0
+        for k in range(1, Nb + 1):
+            lw, sig = c_log_w(si, k, Nb, ab, log_N)
+            Q = wp.pow(q0i * wp.exp(lw), ab)
+            ua = Q / Qprev
+            e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)
+            if k >= 2:
+                res = max_nan(res, wp.abs(riccati_(Qprev2, Qprev, Q) - type(si)(2.0)))
+            Qprev2 = Qprev
+            Qprev = Q
+    energy_direct[i] = e
+    residual[i] = res
+
+
+KERNELS = ("c_angle_table", "c_residual", "c_bracket_roots", "c_refine_roots", "c_evaluate")

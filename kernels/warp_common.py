@@ -1,0 +1,134 @@
+"""Warp kernels of the dLAC explorer: shared scalar helpers and the choice reduction.
+
+The kernels (kernels/warp_s.py, kernels/warp_c.py, this module's choose_*) mirror the numpy
+reference of the same name term by term (same formulas, same order of the sums over k), so
+that float64 results agree to rounding; they are generic over float32/float64 (typing.Any,
+instantiated for both by register_overloads).  Index arrays are int32.  Segment angles do not
+depend on delta: `s_angle_table` / `c_angle_table` tabulate sin and cos once per candidate
+(row-major, `row * J + j`) and the sums read the table.  kernels/cl/ holds the same in OpenCL.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import warp as wp
+
+LOGE2 = 0.693147180559945309417232121458176568
+
+
+# ---------------------------------------------------------------------------------------------
+# scalar helpers
+# ---------------------------------------------------------------------------------------------
+
+@wp.func
+def log1p_(x: Any):
+    """log(1 + x) accurate for small x (Goldberg's correction)."""
+    one = type(x)(1.0)
+    u = one + x
+    r = x
+    if u != one:
+        r = wp.log(u) * x / (u - one)
+    return r
+
+
+@wp.func
+def sign_(f: Any):
+    """numpy.sign: -1, 0, +1, NaN for NaN."""
+    r = f * type(f)(0.0)
+    if f > type(f)(0.0):
+        r = type(f)(1.0)
+    if f < type(f)(0.0):
+        r = type(f)(-1.0)
+    return r
+
+
+@wp.func
+def logaddexp_(x: Any, y: Any):
+    """numpy.logaddexp for finite x, y."""
+    r = x + type(x)(LOGE2)
+    if x != y:
+        tmp = x - y
+        if tmp > type(x)(0.0):
+            r = x + log1p_(wp.exp(-tmp))
+        else:
+            r = y + log1p_(wp.exp(tmp))
+    return r
+
+
+@wp.func
+def grid_point(lo: Any, hi: Any, m: int, num: int):
+    """lo + (hi - lo) * numpy.linspace(0, 1, num)[m]."""
+    u = type(lo)(1.0)
+    if m < num - 1:
+        u = type(lo)(m) * (type(lo)(1.0) / type(lo)(num - 1))
+    return lo + (hi - lo) * u
+
+
+@wp.func
+def insert_bracket(lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), base: int, cnt: int,
+                   R: int, a: Any, b: Any):
+    """Insert [a, b] into the row sorted by lo (ties keep the order found); keep the R lowest."""
+    i = cnt
+    while i > 0:
+        if lo[base + i - 1] <= a:
+            break
+        if i < R:
+            lo[base + i] = lo[base + i - 1]
+            hi[base + i] = hi[base + i - 1]
+        i -= 1
+    if i < R:
+        lo[base + i] = a
+        hi[base + i] = b
+    return wp.min(cnt + 1, R)
+
+
+@wp.func
+def max_nan(r: Any, x: Any):
+    """numpy.maximum: NaN wins."""
+    out = wp.max(r, x)
+    if wp.isnan(r) or wp.isnan(x):
+        out = r + x
+    return out
+
+
+@wp.func
+def riccati_(Qm: Any, Q: Any, Qp: Any):
+    """(91) left side at one interior vertex: (u_k)^a + 1/(u_{k-1})^a."""
+    return Qp / Q + type(Q)(1.0) / (Q / Qm)
+
+
+@wp.kernel
+def choose_min(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
+               status: wp.array(dtype=wp.int32), best: wp.array(dtype=Any)):
+    i = wp.tid()
+    if status[i] == 0:
+        wp.atomic_min(best, problem[i], energy[i])
+
+
+@wp.kernel
+def choose_index(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
+                 status: wp.array(dtype=wp.int32), best: wp.array(dtype=Any),
+                 choice: wp.array(dtype=wp.int32)):
+    i = wp.tid()
+    e = energy[i]
+    if status[i] == 0 and wp.isfinite(e) and e == best[problem[i]]:
+        wp.atomic_min(choice, problem[i], i)
+
+
+KERNELS = ("choose_min", "choose_index")
+
+
+def register_overloads(module, real) -> None:
+    """Instantiate every generic kernel of a module for one float type before the module is
+    built, so that it (and Warp's kernel cache entry) does not depend on the order of launches."""
+    for name in module.KERNELS:
+        k = getattr(module, name)
+        types = {}
+        for arg in k.adj.args:
+            t = arg.type
+            if wp.types.is_array(t) and t.dtype is Any:
+                t = wp.array(dtype=real)
+            elif t is Any:
+                t = real
+            types[arg.label] = t
+        wp.overload(k, types)
