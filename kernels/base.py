@@ -1,7 +1,8 @@
 """Host side shared by the device backends: the operations of kernels.reference, written once.
 
-A device backend (Warp, OpenCL) supplies five primitives -- `_put` (numpy -> device), `_empty`,
-`_launch(kernel_name, dim, args)`, `_get` (device -> numpy) and `_choose` -- and inherits every
+A device backend (Warp, OpenCL) supplies six primitives -- `_put` (numpy -> device), `_empty`,
+`_launch(kernel_name, dim, args)`, `_sync` (wait for the launches), `_get` (device -> numpy)
+and `_choose` -- and inherits every
 operation with the reference's name and signature: numpy arrays in, numpy arrays out (in the
 backend's float type).  Kernel names and argument orders are the same in every backend.
 """
@@ -171,6 +172,25 @@ class KernelBackend:
         rows = lambda h: self._get(h, C * R).reshape(C, R)  # noqa: E731
         return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
                 rows(res91))
+
+    def s_evaluate_resident(self, delta, n, N, theta_i, kappa, p, ell, status):
+        """s_evaluate with its inputs already on the device: returns run(), which launches the
+        angle table and s_evaluate and waits for them (what `dlac bench` times as the kernel)."""
+        n, N, C = self._i(n), self._i(N), len(n)
+        d = self._r(delta, (C, -1))
+        M = d.shape[1]
+        args = [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)), self._put(self._r(ell)),
+                self._put(self._i(status))]
+        theta, kap = self._put(self._r(theta_i)), self._put(self._r(kappa))
+        J = int(np.max(np.maximum(n, N - n))) + 1
+        sin_t, cos_t = self._empty(C * J, self.real), self._empty(C * J, self.real)
+        outs = self._outs(C * M, self.real, self.real, self.real, np.int32)
+
+        def run():
+            self._launch("s_angle_table", C * J, [theta, kap, np.int32(J), sin_t, cos_t])
+            self._launch("s_evaluate", C * M, args + [sin_t, cos_t, np.int32(J), np.int32(M)] + outs)
+            self._sync()
+        return run
 
     def s_choose(self, problem, energy, status, num_problems):
         problem = np.asarray(problem, np.int64)

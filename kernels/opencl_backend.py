@@ -156,6 +156,9 @@ class OpenCLBackend(KernelBackend):
         k.set_args(*[a.buf if isinstance(a, _Buf) else a for a in args])
         self.cl.enqueue_nd_range_kernel(self.queue, k, (int(dim),), None)
 
+    def _sync(self):
+        self.queue.finish()
+
     def _get(self, h, size):
         out = np.empty(int(size), h.dtype)
         if out.size:

@@ -115,6 +115,9 @@ class WarpBackend(KernelBackend):
         self.wp.launch(kernel=_kernels[name], dim=int(dim), inputs=[self._arg(v) for v in args],
                        device=self.device)
 
+    def _sync(self):
+        self.wp.synchronize_device(self.device)
+
     def _get(self, h, size):
         return h.numpy()[: int(size)].copy()
 

@@ -1,0 +1,36 @@
+"""`dlac bench --quick --json`: the structure of the result (never its times)."""
+from __future__ import annotations
+
+import json
+
+from explorer.cli import main
+from kernels import available_backends
+
+
+def test_bench_quick_json(capsys):
+    assert main(["bench", "--quick", "--json", "--quiet"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    names = {b["name"] for b in res["backends"]}
+    assert names == set(available_backends())
+    for b in res["backends"]:
+        assert b["float_type"] == "float64" and b["device"] and b["compile_s"] >= 0
+    for key, metric in (("throughput", "seg_per_s"), ("s_solve", "us_per_problem"), ("c_solve", "us_per_curve")):
+        rows = res[key]
+        assert {r["backend"] for r in rows} == names
+        for r in rows:
+            assert ("skipped" in r) != (metric in r)
+            if metric in r:
+                assert len(r["times_s"]) >= 5 and r[metric] > 0 and r["ratio_vs_numpy"] > 0
+    numpy_rows = [r for r in res["throughput"] if r["backend"] == "numpy" and "seg_per_s" in r]
+    assert all(abs(r["ratio_vs_numpy"] - 1.0) < 1e-12 for r in numpy_rows)
+    for r in res["throughput"]:
+        assert r["segments"] == r["points"] * (r["N"] + 1)
+    s_rows = [r for r in res["s_solve"] if "roots" in r]
+    assert len({(r["roots"], r["chosen"]) for r in s_rows}) == 1          # same answers on every backend
+    assert res["peer"] and res["peer"][0]["us_per_fit"] > 0
+
+
+def test_bench_bad_backend_is_one_line(capsys):
+    assert main(["bench", "--quick", "--backends", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dlac: error: unknown backend nope") and err.count("\n") == 1
