@@ -15,6 +15,7 @@ from . import reference as ref
 T_LIMIT = {np.float64: ref.T_LIMIT, np.float32: 80.0}         # |log delta| inside the float range
 REFINE_TOL = {np.float64: ref.REFINE_TOL, np.float32: 1e-6}
 DIP_TOL = {np.float64: ref.DIP_TOL, np.float32: 1e-5}         # rounding noise of the sums
+SIGN_TOL = {np.float64: ref.SIGN_TOL, np.float32: 1e-6}       # untrusted signs of the root bound
 
 
 class KernelBackend:
@@ -109,7 +110,8 @@ class KernelBackend:
         self._launch("s_bracket_roots", C, [self._put(n), self._put(N), self._put(self._r(p)),
                                             self._put(self._r(t_lo)), self._put(self._r(t_hi)), sin_t,
                                             np.int32(J), np.int32(grid), np.int32(R),
-                                            self._scalar(DIP_TOL[self.real]), lo, hi, count])
+                                            self._scalar(DIP_TOL[self.real]), self._scalar(SIGN_TOL[self.real]),
+                                            lo, hi, count])
         return self._get(lo, C * R).reshape(C, R), self._get(hi, C * R).reshape(C, R), self._get(count, C)
 
     def s_refine_roots(self, n, N, theta_i, kappa, p, lo, hi):
@@ -167,7 +169,7 @@ class KernelBackend:
                                     self._put(self._r(p)), self._put(self._r(ell)), self._put(self._i(status)),
                                     sin_t, cos_t, np.int32(J), np.int32(grid), np.int32(R),
                                     self._scalar(T_LIMIT[self.real]), self._scalar(DIP_TOL[self.real]),
-                                    self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
+                                    self._scalar(SIGN_TOL[self.real]), self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
                                     lo, hi, count, delta, res80, z, energy, st, e_dir, res91])
         rows = lambda h: self._get(h, C * R).reshape(C, R)  # noqa: E731
         return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
@@ -230,7 +232,8 @@ class KernelBackend:
         count = self._empty(B, np.int32)
         self._launch("c_bracket_roots", B, [self._put(N), self._put(self._r(a)), self._put(self._r(S)), sin_t,
                                             cos_t, np.int32(J), np.int32(M), np.int32(R),
-                                            self._scalar(DIP_TOL[self.real]), lo, hi, count])
+                                            self._scalar(DIP_TOL[self.real]), self._scalar(SIGN_TOL[self.real]),
+                                            lo, hi, count])
         return self._get(lo, B * R).reshape(B, R), self._get(hi, B * R).reshape(B, R), self._get(count, B)
 
     def c_refine_roots(self, N, theta0, kappa, a, lo, hi):

@@ -163,6 +163,73 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     return t_lo, t_hi, certified
 
 
+SIGN_TOL = 1e-12           # a coefficient sin(.) this close to 0 has no trusted sign: no bound
+
+
+def sign_changes(sin_rows, active):
+    """S^- of each row (zeros skipped), or a large number where some |entry| < SIGN_TOL."""
+    sg = np.where(active, np.sign(sin_rows), 0.0)
+    last = np.zeros(sin_rows.shape[0])
+    count = np.zeros(sin_rows.shape[0], np.int64)
+    for m in range(sin_rows.shape[1]):
+        s = sg[:, m]
+        count += (s * last < 0)
+        last = np.where(s != 0, s, last)
+    unsure = np.any(active & (np.abs(sin_rows) < SIGN_TOL), axis=1)
+    return np.where(unsure, ROOT_BOUND_UNKNOWN, count)
+
+
+ROOT_BOUND_UNKNOWN = 1 << 20
+
+
+def _derivatives(p):
+    """m = ceil(p) for p > 0 (0 for p < 0): the order after which the exponent is <= 0."""
+    return np.where(p > 0, np.ceil(p), 0.0).astype(np.int64)
+
+
+def s_root_bound(n, N, theta_i, kappa, p):
+    """Upper bound on the number of roots of (80) in delta in (0, inf), with multiplicity.
+
+    Grouping the terms k = n - j and k = n + j, f(delta) = sum_j c_j (j + delta)^p with
+    c_j = m_j sin(theta_I + j kappa), m_j in {1, 2} the number of k with |k - n| = j,
+    j = 0..max(n, N - n).  For p < 0, (j + x)^p = (1/Gamma(-p)) int_0^inf e^(-jt) e^(-xt)
+    t^(-p-1) dt is a composition of two extended totally positive kernels, hence extended
+    totally positive in (j, x), and by the variation-diminishing property (Karlin, Total
+    Positivity, Ch. 5) f has at most S^-(c) zeros in (0, inf) counted with multiplicity,
+    S^- = the sign changes of c_0, c_1, ... (zeros skipped; the signs are those of the sines).
+    For p > 0, the m = ceil(p)-th derivative is sum_j c_j p(p-1)..(p-m+1) (j + delta)^(p-m)
+    with p - m < 0 (at most S^-(c) zeros) or, for integer p, a constant (f is a polynomial of
+    degree <= p); by Rolle f has at most S^-(c) + m zeros.  Where a sine is within SIGN_TOL of
+    0 its sign is not trusted and the bound is ROOT_BOUND_UNKNOWN.
+    """
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    theta_i, kappa, p = (np.asarray(v, float) for v in (theta_i, kappa, p))
+    J = int(np.max(np.maximum(n, N - n), initial=0)) + 1
+    j = np.arange(J)[None, :]
+    active = j <= np.maximum(n, N - n)[:, None]
+    sin_j = np.sin(theta_i[:, None] + j * kappa[:, None])
+    return sign_changes(sin_j, active) + _derivatives(p)
+
+
+def c_root_bound(N, theta0, kappa, a):
+    """Upper bound on the sign changes of (72) in s (the roots beta), from its coefficients.
+
+    With x = e^s and u = k/N, N w_k^a = N - k + k x, so (72) is sum_k c_k L(u_k, x) with
+    c_k = sin(theta0 - k kappa) and L(u, x) = ((1 - u) + u x)^p, p = 1/a.  For 0 < u <= 1,
+    L = u^p (x + (1 - u)/u)^p: the kernel (r + x)^p of s_root_bound (p < 0) in r = (1 - u)/u,
+    decreasing in u, hence sign-regular in (u, x); L is continuous on [0, 1] (L(0, x) = 1), so
+    it stays sign-regular there and F has at most S^-(c) sign changes (k = 0..N).  For p > 0
+    the k = 0 term is constant, m = ceil(p) derivatives in x leave the kernel (r + x)^(p - m)
+    (p - m < 0) or a constant, and Rolle adds m: at most S^-(c) + m.  Signs within SIGN_TOL of
+    0: ROOT_BOUND_UNKNOWN.
+    """
+    N = np.asarray(N, np.int64)
+    theta0, kappa, a = (np.asarray(v, float) for v in (theta0, kappa, a))
+    k = np.arange(int(np.max(N, initial=0)) + 1)[None, :]
+    sin_k = np.sin(theta0[:, None] - k * kappa[:, None])
+    return sign_changes(sin_k, k <= N[:, None]) + _derivatives(1.0 / a)
+
+
 def _dips(sg, a):
     """Interior grid points m where |f| has a local minimum between three points of one sign.
 
@@ -180,12 +247,45 @@ def _scaled_dfdt_total(f, dfdt, delta, p):
 
 
 def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
-    """Bracket every sign change of (80) on a log-delta grid over [t_lo, t_hi].
+    """Bracket every sign change of (80) in [t_lo, t_hi] (log delta).
 
-    Besides sign changes between grid points, every local minimum of |f| (see _dips) is
+    Where s_root_bound allows at most one root, the signs of (80) at t_lo and t_hi decide:
+    one bracket [t_lo, t_hi] or none.  Elsewhere a log-delta grid of `grid` points: besides sign changes between grid points, every local minimum of |f| (see _dips) is
     searched (bisection on the derivative) for a hidden pair of roots.  Returns (lo, hi, count):
     brackets in log(delta) of shape (C, max_roots) and the number found per candidate.
     """
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    theta_i, kappa, p = (np.asarray(v, float) for v in (theta_i, kappa, p))
+    t_lo, t_hi = np.asarray(t_lo, float), np.asarray(t_hi, float)
+    C = len(n)
+    lo = np.full((C, max_roots), np.nan)
+    hi = np.full((C, max_roots), np.nan)
+    count = np.zeros(C, np.int32)
+    ends = np.stack([t_lo, t_hi], axis=1) if C else np.zeros((0, 2))
+    f_ends, _, _ = s_residual(np.exp(ends), n, N, theta_i, kappa, p)
+    scan = _bound_brackets(s_root_bound(n, N, theta_i, kappa, p), ends, f_ends, lo, hi, count)
+    if scan.all():
+        return _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots)
+    if scan.any():
+        i = np.nonzero(scan)[0]
+        lo[i], hi[i], count[i] = _bracket_grid(n[i], N[i], theta_i[i], kappa[i], p[i], t_lo[i], t_hi[i],
+                                               grid, max_roots)
+    return lo, hi, count
+
+
+def _bound_brackets(bound, ends, f_ends, lo, hi, count):
+    """Where the root bound is <= 1, the roots follow from the signs at the two ends of the
+    interval: one bracket (the whole interval) if they differ, none if they agree (the bound
+    allows no pair).  Fills lo/hi/count there; returns where the grid is still needed."""
+    s0, s1 = np.sign(f_ends[:, 0]), np.sign(f_ends[:, 1])
+    one = (bound == 1) & (s0 * s1 < 0)
+    lo[one, 0], hi[one, 0], count[one] = ends[one, 0], ends[one, 1], 1
+    none = (bound == 0) | ((bound == 1) & (s0 * s1 > 0))
+    count[none] = 0
+    return ~(one | none)
+
+
+def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
     C = len(n)
     u = np.linspace(0.0, 1.0, grid)[None, :]
     t = t_lo[:, None] + (t_hi - t_lo)[:, None] * u
@@ -429,10 +529,29 @@ def c_span(N, a):
 
 
 def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
-    """Bracket every sign change of (72) in s over [-S, S] (hidden pairs included)."""
+    """Bracket every sign change of (72) in s over [-S, S]: from the signs at -S and S where
+    c_root_bound allows at most one, else on a grid of step grid_step (hidden pairs included;
+    the grid size is the batch's largest span)."""
+    N = np.asarray(N, np.int64)
+    theta0, kappa, a = (np.asarray(v, float) for v in (theta0, kappa, a))
     B = len(N)
     S = c_span(N, a)
-    M = int(np.ceil(2 * np.max(S) / grid_step)) + 1
+    lo = np.full((B, max_roots), np.nan)
+    hi = np.full((B, max_roots), np.nan)
+    count = np.zeros(B, np.int32)
+    ends = np.stack([-S, S], axis=1) if B else np.zeros((0, 2))
+    F_ends, _, _ = c_residual(ends, N, theta0, kappa, a)
+    scan = _bound_brackets(c_root_bound(N, theta0, kappa, a), ends, F_ends, lo, hi, count)
+    if scan.any():
+        i = np.nonzero(scan)[0]
+        M = int(np.ceil(2 * np.max(S) / grid_step)) + 1          # the batch's grid size
+        lo[i], hi[i], count[i] = _c_bracket_grid(N[i], theta0[i], kappa[i], a[i], M, max_roots)
+    return lo, hi, count
+
+
+def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
+    B = len(N)
+    S = c_span(N, a)
     s = -S[:, None] + 2 * S[:, None] * np.linspace(0.0, 1.0, M)[None, :]
     F, _, dF = c_residual(s, N, theta0, kappa, a)
     sg = np.sign(F)

@@ -6,7 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_, sign_  # noqa: F401
+from .warp_common import (grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
+                          root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -113,7 +114,7 @@ def c_hidden_min(sa: Any, sb: Any, sgn: Any, N: int, a: Any, sin_tab: wp.array(d
 @wp.kernel
 def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.array(dtype=Any),
                     sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, grid: int,
-                    R: int, dip_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+                    R: int, dip_tol: Any, sign_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
                     count: wp.array(dtype=wp.int32)):
     b = wp.tid()
     Nb = N[b]
@@ -122,6 +123,17 @@ def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.a
     row = b * R
     zero = type(ab)(0.0)
     cnt = int(0)
+    bound = root_bound(sign_changes(sin_tab, tab, Nb + 1, sign_tol), type(ab)(1.0) / ab)
+    if bound == 0:
+        grid = 0
+    if bound == 1:                                   # the signs at -S and S decide
+        e0 = sign_(c_f(-S[b], Nb, ab, sin_tab, tab))
+        e1 = sign_(c_f(S[b], Nb, ab, sin_tab, tab))
+        if e0 * e1 < zero:
+            cnt = insert_bracket(lo, hi, row, cnt, R, -S[b], S[b])
+            grid = 0
+        if e0 * e1 > zero:
+            grid = 0
     x1 = zero
     f1 = zero
     s1 = zero

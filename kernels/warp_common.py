@@ -83,6 +83,36 @@ def insert_bracket(lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), base: int, 
 
 
 @wp.func
+def sign_changes(tab: wp.array(dtype=Any), base: int, count: int, sign_tol: Any):
+    """reference.sign_changes of tab[base:base+count]: S^- (zeros skipped), -1 if unsure."""
+    zero = sign_tol * type(sign_tol)(0.0)
+    last = zero
+    sc = int(0)
+    unsure = int(0)
+    for m in range(count):
+        v = tab[base + m]
+        if wp.abs(v) < sign_tol:
+            unsure = 1
+        sv = sign_(v)
+        if sv * last < zero:
+            sc += 1
+        if sv != zero:
+            last = sv
+    if unsure == 1:
+        sc = -1
+    return sc
+
+
+@wp.func
+def root_bound(changes: int, p: Any):
+    """reference.s_root_bound / c_root_bound from S^-: + ceil(p) for p > 0; -1 if unknown."""
+    b = changes
+    if changes >= 0 and p > type(p)(0.0):
+        b = changes + int(wp.ceil(p))
+    return b
+
+
+@wp.func
 def max_nan(r: Any, x: Any):
     """numpy.maximum: NaN wins."""
     out = wp.max(r, x)

@@ -6,7 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_, sign_  # noqa: F401
+from .warp_common import (grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
+                          root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -196,10 +197,22 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
 
 @wp.func
 def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype=Any), tab: int,
-           grid: int, R: int, dip_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), row: int):
+           grid: int, R: int, dip_tol: Any, sign_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+           row: int):
     """reference.s_bracket_roots for one candidate: brackets into lo/hi[row:row+R]; the count."""
     zero = type(p)(0.0)
     cnt = int(0)
+    bound = root_bound(sign_changes(sin_tab, tab, wp.max(n, N - n) + 1, sign_tol), p)
+    if bound == 0:
+        grid = 0
+    if bound == 1:                                   # the signs at the two ends decide
+        e0 = sign_(s_f(wp.exp(t_lo), n, N, p, sin_tab, tab))
+        e1 = sign_(s_f(wp.exp(t_hi), n, N, p, sin_tab, tab))
+        if e0 * e1 < zero:
+            cnt = insert_bracket(lo, hi, row, cnt, R, t_lo, t_hi)
+            grid = 0
+        if e0 * e1 > zero:
+            grid = 0
     t1 = zero
     f1 = zero
     s1 = zero
@@ -235,10 +248,11 @@ def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype
 @wp.kernel
 def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
                     t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
-                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int, dip_tol: Any,
+                    sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int, dip_tol: Any, sign_tol: Any,
                     lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
     c = wp.tid()
-    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab, c * J, grid, R, dip_tol, lo, hi, c * R)
+    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab, c * J, grid, R, dip_tol, sign_tol, lo, hi,
+                      c * R)
 
 
 @wp.func
@@ -357,7 +371,7 @@ def s_energy_direct(delta: wp.array(dtype=Any), z: wp.array(dtype=Any), n: wp.ar
 def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: wp.array(dtype=Any),
             kappa: wp.array(dtype=Any), p: wp.array(dtype=Any), ell: wp.array(dtype=Any),
             status: wp.array(dtype=wp.int32), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
-            J: int, grid: int, R: int, t_limit: Any, dip_tol: Any, tol: Any, maxiter: int,
+            J: int, grid: int, R: int, t_limit: Any, dip_tol: Any, sign_tol: Any, tol: Any, maxiter: int,
             lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32),
             delta: wp.array(dtype=Any), res80: wp.array(dtype=Any), z: wp.array(dtype=Any),
             energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32),
@@ -370,7 +384,7 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
     tab = c * J
     row = c * R
     t_lo, t_hi, ok = s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit)
-    cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, lo, hi, row)
+    cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, lo, hi, row)
     count[c] = cnt
     for r in range(cnt):
         d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_tab, tab, tol, maxiter)

@@ -83,13 +83,21 @@ inline real c_hidden_min(real sa, real sb, real sgn, int N, real a, __global con
 
 __kernel void c_bracket_roots(__global const int *N, __global const real *a, __global const real *S,
                               __global const real *sin_tab, __global const real *cos_tab, int J, int grid,
-                              int Rmax, real dip_tol, __global real *lo, __global real *hi, __global int *count) {
+                              int Rmax, real dip_tol, real sign_tol, __global real *lo, __global real *hi,
+                              __global int *count) {
     size_t b = get_global_id(0);
     int Nb = N[b];
     real ab = a[b];
     __global const real *sin_t = sin_tab + b * J, *cos_t = cos_tab + b * J;
     __global real *lo_b = lo + b * Rmax, *hi_b = hi + b * Rmax;
     int cnt = 0;
+    int bound = root_bound(sign_changes(sin_t, Nb + 1, sign_tol), R(1) / ab);
+    if (bound == 0) grid = 0;
+    if (bound == 1) {                                            /* the signs at -S and S decide */
+        real e = sign_(c_f(-S[b], Nb, ab, sin_t)) * sign_(c_f(S[b], Nb, ab, sin_t));
+        if (e < R(0)) { cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, -S[b], S[b]); grid = 0; }
+        if (e > R(0)) grid = 0;
+    }
     real x1 = R(0), f1 = R(0), s1 = R(0), x2 = R(0), f2 = R(0), s2 = R(0);
     for (int m = 0; m < grid; ++m) {
         real x = grid_point(-S[b], S[b], m, grid);

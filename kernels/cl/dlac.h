@@ -49,6 +49,24 @@ inline int insert_bracket(__global real *lo, __global real *hi, int cnt, int Rma
     return min(cnt + 1, Rmax);
 }
 
+/* reference.sign_changes of tab[0:count]: S^- (zeros skipped), -1 if some |entry| < sign_tol */
+inline int sign_changes(__global const real *tab, int count, real sign_tol) {
+    real last = R(0);
+    int sc = 0, unsure = 0;
+    for (int m = 0; m < count; ++m) {
+        real v = tab[m], sv = sign_(v);
+        if (fabs(v) < sign_tol) unsure = 1;
+        if (sv * last < R(0)) ++sc;
+        if (sv != R(0)) last = sv;
+    }
+    return unsure ? -1 : sc;
+}
+
+/* reference.s_root_bound / c_root_bound from S^-: + ceil(p) for p > 0; -1 if unknown */
+inline int root_bound(int changes, real p) {
+    return (changes >= 0 && p > R(0)) ? changes + (int)ceil(p) : changes;
+}
+
 /* numpy.maximum: NaN wins */
 inline real max_nan(real r, real x) { return (isnan(r) || isnan(x)) ? r + x : fmax(r, x); }
 

@@ -147,8 +147,15 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
 
 /* reference.s_bracket_roots for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count */
 inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const real *sin_t, int grid, int Rmax,
-                  real dip_tol, __global real *lo_c, __global real *hi_c) {
+                  real dip_tol, real sign_tol, __global real *lo_c, __global real *hi_c) {
     int cnt = 0;
+    int bound = root_bound(sign_changes(sin_t, max(nc, Nc - nc) + 1, sign_tol), pc);
+    if (bound == 0) return 0;
+    if (bound == 1) {                                               /* the signs at the two ends decide */
+        real e = sign_(s_f(exp(t_lo), nc, Nc, pc, sin_t)) * sign_(s_f(exp(t_hi), nc, Nc, pc, sin_t));
+        if (e < R(0)) return insert_bracket(lo_c, hi_c, cnt, Rmax, t_lo, t_hi);
+        if (e > R(0)) return 0;
+    }
     real t1 = R(0), f1 = R(0), s1 = R(0), t2 = R(0), f2 = R(0), s2 = R(0);
     for (int m = 0; m < grid; ++m) {
         real t = grid_point(t_lo, t_hi, m, grid);
@@ -174,9 +181,9 @@ inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const 
 __kernel void s_bracket_roots(__global const int *n, __global const int *N, __global const real *p,
                               __global const real *t_lo, __global const real *t_hi,
                               __global const real *sin_tab, int J, int grid, int Rmax, real dip_tol,
-                              __global real *lo, __global real *hi, __global int *count) {
+                              real sign_tol, __global real *lo, __global real *hi, __global int *count) {
     size_t c = get_global_id(0);
-    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab + c * J, grid, Rmax, dip_tol,
+    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab + c * J, grid, Rmax, dip_tol, sign_tol,
                       lo + c * Rmax, hi + c * Rmax);
 }
 
@@ -275,7 +282,7 @@ __kernel void s_energy_direct(__global const real *delta, __global const real *z
 __kernel void s_solve(__global const int *n, __global const int *N, __global const real *theta_i,
                       __global const real *kappa, __global const real *p, __global const real *ell,
                       __global const int *status, __global const real *sin_tab, __global const real *cos_tab,
-                      int J, int grid, int Rmax, real t_limit, real dip_tol, real tol, int maxiter,
+                      int J, int grid, int Rmax, real t_limit, real dip_tol, real sign_tol, real tol, int maxiter,
                       __global real *lo, __global real *hi, __global int *count, __global real *delta,
                       __global real *res80, __global real *z, __global real *energy, __global int *status_out,
                       __global real *energy_direct, __global real *res91) {
@@ -285,7 +292,7 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
     __global const real *sin_t = sin_tab + c * J, *cos_t = cos_tab + c * J;
     size_t row = c * Rmax;
     s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit, &t_lo, &t_hi);
-    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, lo + row, hi + row);
+    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, lo + row, hi + row);
     count[c] = cnt;
     for (int r = 0; r < cnt; ++r) {
         real d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_t, tol, maxiter);
