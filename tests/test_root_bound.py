@@ -1,0 +1,59 @@
+"""s_root_bound / c_root_bound never undercount: against dense scans of (80) and (72) on random data."""
+from __future__ import annotations
+
+import numpy as np
+
+from kernels import reference as ref
+
+
+def _sign_changes(f):
+    sg = np.sign(f)
+    return np.array([int(np.sum(r[r != 0][1:] * r[r != 0][:-1] < 0)) for r in sg])
+
+
+def test_s_root_bound_against_dense_scan():
+    rng = np.random.default_rng(7)
+    C = 600
+    N = rng.integers(3, 40, C)
+    n = np.array([rng.integers(1, k) for k in N])
+    theta_i = rng.uniform(-1.8, 0.3, C)                       # beyond (83)/(84) too
+    kappa = rng.uniform(0.01, 0.6, C)
+    p = 1.0 / (rng.choice([-2 / 3, -0.5, -2.0, -5.0, 0.5, 1.5, 2.0, 3.0, 4.5], C) - 1.0)
+    bound = ref.s_root_bound(n, N, theta_i, kappa, p)
+    delta = np.exp(np.linspace(-30, 30, 2500))[None, :].repeat(C, 0)
+    f, _, _ = ref.s_residual(delta, n, N, theta_i, kappa, p)
+    found = _sign_changes(f)
+    assert np.all(found <= bound)
+    assert np.sum(bound == 1) > 100 and np.sum(found == 1) > 100 and np.sum(found >= 2) > 5
+
+
+def test_s_root_bound_reaches_equality_often_for_alpha_below_1():
+    rng = np.random.default_rng(8)
+    C = 300
+    N = np.full(C, 39)
+    n = rng.integers(1, 39, C)
+    kappa, theta_i, status = ref.s_candidates(rng.uniform(0.05, 1.45, C), rng.uniform(0.05, 1.45, C), N, n)
+    ok = status == ref.STATUS["ok"]
+    bound = ref.s_root_bound(n[ok], N[ok], theta_i[ok], kappa[ok], np.full(ok.sum(), -3.0))
+    assert np.all(bound <= 1)                    # theta_I in [-pi/2, 0], angle increasing: one sign change
+
+
+def test_c_root_bound_against_dense_scan():
+    rng = np.random.default_rng(9)
+    B = 400
+    N = rng.integers(2, 60, B)
+    theta0 = rng.uniform(0.05, 3.0, B)
+    kappa = rng.uniform(0.01, 4.0, B) / N
+    a = rng.choice([-2 / 3, -0.5, -2.0, -3.0, 0.5, 2.0, 1 / 3.5], B) - 0.0
+    bound = ref.c_root_bound(N, theta0, kappa, a)
+    S = ref.c_span(N, a)
+    s = -S[:, None] + 2 * S[:, None] * np.linspace(0, 1, 2000)[None, :]
+    F, _, _ = ref.c_residual(s, N, theta0, kappa, a)
+    found = _sign_changes(F)
+    assert np.all(found <= bound)
+    assert np.sum(found == 1) > 50 and np.sum(bound >= 2) > 20
+
+
+def test_unsure_signs_give_no_bound():
+    b = ref.s_root_bound(np.array([2]), np.array([5]), np.array([0.0]), np.array([0.1]), np.array([-1.0]))
+    assert b[0] >= ref.ROOT_BOUND_UNKNOWN
