@@ -10,6 +10,7 @@ One file per chunk, written whole or not at all, so no row is lost or doubled.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -50,22 +51,22 @@ class Plan:
         return f"{self.problems}:{len(self.chunks)}:" + ",".join(str(c.stop) for c in self.chunks)
 
 
-def candidates_of(pb: G1Problem) -> tuple[int, int]:
+def candidates_of(pb: G1Problem, grid_points: int = 0) -> tuple[int, int]:
     """(candidates, candidate-segments) of one problem: N - 1 inflection edges of N + 1 terms
-    for S-shaped data, one candidate of N + 1 terms for C-shaped data."""
+    for S-shaped data (and N - 1 edges x grid_points delta values of the raw grid), one
+    candidate of N + 1 terms for C-shaped data."""
     if pb.frame().shape == "S":
-        return pb.N - 1, (pb.N - 1) * (pb.N + 1)
+        c = (pb.N - 1) * (1 + grid_points)
+        return c, c * (pb.N + 1)
     return 1, pb.N + 1
 
 
-GRID_POINTS = 384          # evaluations of (80) per candidate while bracketing (s_bracket_roots)
-
-
-def make_plan(problems: list[G1Problem], target_segments: float = 2e7) -> Plan:
-    """Chunks of consecutive problems holding about `target_segments` candidate-segments each."""
+def make_plan(problems: list[G1Problem], target_segments: float = 2e7, grid_points: int = 0) -> Plan:
+    """Chunks of consecutive problems holding about `target_segments` candidate-segments each;
+    grid_points: delta values per S candidate of the raw grid (--candidates), 0 without it."""
     chunks, start, acc, cands, segs, biggest = [], 0, 0, 0, 0, 0
     for i, pb in enumerate(problems):
-        c, s = candidates_of(pb)
+        c, s = candidates_of(pb, grid_points)
         cands += c
         segs += s
         acc += s
@@ -73,11 +74,17 @@ def make_plan(problems: list[G1Problem], target_segments: float = 2e7) -> Plan:
             chunks.append(Chunk(len(chunks), start, i + 1))
             biggest = max(biggest, acc)
             start, acc = i + 1, 0
-    # per candidate-segment: a grid of GRID_POINTS float64 residuals is never held whole by the
-    # kernels, but the numpy reference holds (candidates x grid) arrays of a few float64 each
-    per_candidate = GRID_POINTS * 8 * 6
-    mean_terms = max(1, segs // max(1, cands))
-    return Plan(tuple(chunks), len(problems), cands, segs, int(biggest / mean_terms * per_candidate))
+    return Plan(tuple(chunks), len(problems), cands, segs, _chunk_bytes(biggest, cands, segs))
+
+
+def _chunk_bytes(chunk_segments: int, cands: int, segs: int) -> int:
+    """Working memory of one chunk: its output rows (~250 B each, one per candidate and root)
+    plus one kernel slice of the numpy backend, whose temporaries are (C, 384) float64 arrays,
+    a few of them (explorer.sweep.Limits); device backends hold less on the host."""
+    from .sweep import Limits
+    rows = chunk_segments / max(1.0, segs / max(1, cands))
+    slice_candidates = min(rows, Limits().chunk_candidates)
+    return int(rows * 250 + 6 * 8 * 384 * slice_candidates)
 
 
 def _part_name(chunk: Chunk) -> str:
@@ -86,11 +93,17 @@ def _part_name(chunk: Chunk) -> str:
 
 def run_chunk(problems: list[G1Problem], chunk: Chunk, out_dir: str, backend: str, meta: dict,
               options: dict) -> dict:
-    """One task: sweep the chunk's problems and write its part files.  Runs on a worker."""
+    """One task: sweep the chunk's problems on this worker's backend, write its part files."""
     import pyarrow.parquet as pq
 
     from .sweep import sweep_tables
-    tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start, **options)
+    if os.environ.get("DLAC_TEST_KILL_CHUNK") == str(chunk.index):      # fault injection (tests)
+        marker = Path(out_dir) / f".killed-{chunk.index}"
+        if not marker.exists():
+            marker.touch()
+            os._exit(17)                                                 # the worker dies mid-task
+    tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start,
+                          scene_sha256=meta["dlac.scene_sha256"], **options)
     rows = {}
     for name, table in tables.items():
         if table is None:
@@ -120,7 +133,16 @@ def _finished_part(out_dir: Path, chunk: Chunk, meta: dict) -> dict | None:
        md.get(b"dlac.plan", b"").decode() != meta["dlac.plan"] or \
        md.get(b"dlac.chunk", b"").decode() != str(chunk.index):
         return None
-    return {"family": int(md[b"dlac.rows"])}
+    rows = {"family": int(md[b"dlac.rows"])}
+    if meta.get("dlac.tables", "family") != "family":
+        c = out_dir / "candidates" / _part_name(chunk)
+        if not c.exists():
+            return None
+        try:
+            rows["candidates"] = int((pq.read_schema(c).metadata or {})[b"dlac.rows"])
+        except Exception:  # noqa: BLE001
+            return None
+    return rows
 
 
 def load_manifest(out_dir: Path, meta: dict) -> dict:
@@ -165,9 +187,13 @@ def sweep_distributed(problems: list[G1Problem], out_dir, *, scene_sha256: str, 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise DLACError(f"--out {out_dir} exists and is not a folder")
-    plan = make_plan(problems, target_segments)
-    meta = {**(meta or {}), "dlac.scene_sha256": scene_sha256, "dlac.plan": plan.key,
-            "dlac.chunks": len(plan.chunks)}
+    options = dict(options or {})
+    grid = options.get("candidates") or {}
+    plan = make_plan(problems, target_segments, len(grid.get("delta", ())))
+    plan_id = hashlib.sha256((plan.key + json.dumps(options, sort_keys=True, default=str)).encode()).hexdigest()[:16]
+    meta = {**(meta or {}), "dlac.scene_sha256": scene_sha256, "dlac.plan": plan_id,
+            "dlac.chunks": len(plan.chunks),
+            "dlac.tables": "family,candidates" if options.get("candidates") else "family"}
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -186,7 +212,7 @@ def sweep_distributed(problems: list[G1Problem], out_dir, *, scene_sha256: str, 
         client, cluster = connect(scheduler, workers, timeout)
         try:
             futures = [client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
-                                     meta, options or {}, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
+                                     meta, options, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
                                      retries=3, pure=False) for c in todo]
             t0, done = time.monotonic(), 0
             for fut in as_completed(futures):
