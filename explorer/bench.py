@@ -249,8 +249,11 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     entry = {(b["name"], b["float_type"]): b for b in out["backends"]}
 
     def note_compile(be, warm, median):
+        """The first call of a backend builds its kernels: its excess over the median."""
         e = entry[(be.name, be.float_type)]
-        e["compile_s"] += max(0.0, warm - median)
+        if not e.get("_first_done"):
+            e["compile_s"] = max(0.0, warm - median)
+            e["_first_done"] = True
 
     # throughput
     for N in cfg["N"]:
@@ -330,6 +333,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             if skip:
                 break
     _ratios(out["c_solve"], ("curves",), "us_per_curve", higher=False)
+    for b in out["backends"]:
+        b.pop("_first_done", None)
 
     # peer
     try:
