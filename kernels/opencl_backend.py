@@ -22,6 +22,7 @@ from . import reference as ref
 from .base import KernelBackend
 
 SOURCES = ("s_shape.cl", "c_shape.cl", "choose.cl")
+LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
                    ("clover", "clover"))
@@ -127,13 +128,14 @@ class OpenCLBackend(KernelBackend):
             raise BackendError(f"{name} ({self.device_name}) does not support float64 (no cl_khr_fp64); "
                                f"use float32 (--float32) or another backend")
         self.real = np.float32 if float32 else np.float64
+        self.gpu = is_gpu(device)
         self.ctx, self.queue = _context(device)
         programs = _build(device, float32)
         self._kernels = {k.function_name: k for prg in programs.values() for k in prg.all_kernels()}
         self.notes = []
         if "choose_min" not in self._kernels:
             self.notes.append("no cl_khr_int64_extended_atomics: s_choose reduces on the host")
-        if is_gpu(device):                          # enough work-items to fill a GPU
+        if self.gpu:                                # enough work-items to fill a GPU
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
 
     # ---- primitives ------------------------------------------------------------------------
@@ -154,7 +156,15 @@ class OpenCLBackend(KernelBackend):
             return
         k = self._kernels[name]
         k.set_args(*[a.buf if isinstance(a, _Buf) else a for a in args])
-        self.cl.enqueue_nd_range_kernel(self.queue, k, (int(dim),), None)
+        self.cl.enqueue_nd_range_kernel(self.queue, k, (int(dim),), self._local_size(name, int(dim)))
+
+    def _local_size(self, name: str, dim: int):
+        """GPU: the driver's choice.  CPU (PoCL): one work-item per work-group for the kernels
+        with long inner loops (measured: wider groups make PoCL's work-group loops slower, and
+        its own choice may put a small launch on one core); the driver's choice otherwise."""
+        if self.gpu or name in LIGHT_KERNELS:
+            return None
+        return (1,)
 
     def _get(self, h, size):
         out = np.empty(int(size), h.dtype)
