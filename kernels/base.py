@@ -138,10 +138,14 @@ class KernelBackend:
             return z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)
         sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
         f, z, e, st = self._outs(C * M, self.real, self.real, self.real, np.int32)
-        self._launch("s_evaluate", C * M, [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)),
-                                           self._put(self._r(ell)), self._put(self._i(status)), sin_t, cos_t,
-                                           np.int32(J), np.int32(M), f, z, e, st])
+        self._launch_s_evaluate(C, M, [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)),
+                                       self._put(self._r(ell)), self._put(self._i(status)), sin_t, cos_t,
+                                       np.int32(J), np.int32(M), f, z, e, st])
         return tuple(self._get(h, C * M).reshape(delta.shape) for h in (f, z, e, st))
+
+    def _launch_s_evaluate(self, C, M, args):
+        """The s_evaluate launch over C candidates of M deltas (a backend may vectorise it)."""
+        self._launch("s_evaluate", C * M, args)
 
     def s_energy_direct(self, delta, z, n, N, p):
         n, N, S = self._i(n), self._i(N), len(n)
@@ -190,7 +194,7 @@ class KernelBackend:
 
         def run():
             self._launch("s_angle_table", C * J, [theta, kap, np.int32(J), sin_t, cos_t])
-            self._launch("s_evaluate", C * M, args + [sin_t, cos_t, np.int32(J), np.int32(M)] + outs)
+            self._launch_s_evaluate(C, M, args + [sin_t, cos_t, np.int32(J), np.int32(M)] + outs)
             self._sync()
         return run
 

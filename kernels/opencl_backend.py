@@ -21,7 +21,7 @@ from . import BackendError
 from . import reference as ref
 from .base import KernelBackend
 
-SOURCES = ("s_shape.cl", "c_shape.cl", "choose.cl")
+SOURCES = ("s_shape.cl", "s_vec.cl", "c_shape.cl", "choose.cl")
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -165,6 +165,15 @@ class OpenCLBackend(KernelBackend):
         if self.gpu or name in LIGHT_KERNELS:
             return None
         return (1,)
+
+    def _launch_s_evaluate(self, C, M, args):
+        """CPU drivers: VW deltas of a candidate per work-item on vectors (kernels/cl/s_vec.cl),
+        where M is a multiple of VW (8 in float64, 16 in float32); else the scalar kernel."""
+        vw = 8 if self.real == np.float64 else 16
+        if not self.gpu and M % vw == 0:
+            self._launch("s_evaluate_vec", C * M // vw, args)
+        else:
+            self._launch("s_evaluate", C * M, args)
 
     def _sync(self):
         self.queue.finish()

@@ -194,3 +194,19 @@ def test_s_choose_ties_and_empty(backend):
     status = np.array([0, 0, 0, 2, 0, 3])
     assert backend.s_choose(problem, energy, status, 4).tolist() == [0, 4, -1, -1]
     assert backend.s_choose(problem[:0], energy[:0], status[:0], 2).tolist() == [-1, -1]
+
+
+def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend):
+    """s_evaluate on (C, 16) deltas (the vectorised kernels of CPU drivers take 8 or 16 per
+    work-item) and on (C, 3) (the scalar kernel) against the reference."""
+    cands = batch[0]
+    args = (cands.n, cands.N, cands.theta_i, cands.kappa, cands.p, cands.ell, cands.status)
+    rng = np.random.default_rng(7)
+    for M in (16, 3):
+        delta = np.exp(rng.uniform(-6.0, 6.0, (len(cands.n), M)))
+        r, o = numpy_backend.s_evaluate(delta, *args), backend.s_evaluate(delta, *args)
+        scale = np.max(np.abs(r[0]), axis=1, keepdims=True) + 1.0    # the sums' own size
+        np.testing.assert_allclose(o[0] / scale, r[0] / scale, rtol=0.0, atol=1e-12)
+        close(r[1], o[1])
+        close(r[2], o[2])
+        assert np.array_equal(r[3], o[3])

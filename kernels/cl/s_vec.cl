@@ -1,0 +1,65 @@
+/* s_evaluate on vectors for CPU drivers (PoCL): one work-item evaluates VW deltas of one
+ * candidate (double8 / float16), so the inner loop over the terms runs on SIMD lanes.  Terms
+ * k = n - j and k = n + j share (j + delta)^p and the angle theta_I + j kappa (78): the sums
+ * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  float32 takes
+ * the power through exp2/log2. */
+#include "dlac.h"
+
+#ifdef DLAC_FP64
+typedef double8 realv;
+#define VW 8
+#define VLOAD vload8
+#define VSTORE vstore8
+#define LOGV(x) log(x)
+#define EXPV(x) exp(x)
+#else
+typedef float16 realv;
+#define VW 16
+#define VLOAD vload16
+#define VSTORE vstore16
+#define LOGV(x) log2(x)
+#define EXPV(x) exp2(x)
+#endif
+
+/* reference.s_evaluate for VW deltas of one candidate (M, the deltas per candidate, is a
+ * multiple of VW) */
+__kernel void s_evaluate_vec(__global const real *delta, __global const int *n, __global const int *N,
+                             __global const real *p, __global const real *ell, __global const int *status,
+                             __global const real *sin_tab, __global const real *cos_tab, int J, int M,
+                             __global real *f, __global real *z, __global real *energy,
+                             __global int *status_out) {
+    size_t i = get_global_id(0);
+    size_t c = (i * VW) / M;
+    int nc = n[c], Nc = N[c];
+    real pc = p[c];
+    realv d = VLOAD(i, delta);
+#ifdef DLAC_FP64
+    realv log_rho = pc < R(0) ? log(d) : log1p(d);
+#else
+    realv log_rho = pc < R(0) ? log2(d) : log2(R(1) + d);
+#endif
+    int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
+    __global const real *st = sin_tab + c * J, *ct = cos_tab + c * J;
+    realv F = (realv)(R(0)), G = (realv)(R(0));
+    for (int j = 0; j <= last; ++j) {
+        realv w = EXPV(pc * (LOGV((real)j + d) - log_rho));
+        real m = (j > 0 && j <= both) ? R(2) : R(1);
+        F += w * (m * st[j]);
+        G += w * (m * ct[j]);
+    }
+    realv zi = ell[c] * EXPV(-pc * log_rho) / G;                     /* l / g with g unscaled */
+    realv e = R(2) * (real)Nc + R(2) * (R(2) / d - R(1) / ((real)nc + d) - R(1) / ((real)(Nc - nc) + d));
+    VSTORE(F, i, f);
+    VSTORE(zi, i, z);
+    VSTORE(e, i, energy);
+    real zs[VW], es[VW];
+    VSTORE(zi, 0, zs);
+    VSTORE(e, 0, es);
+    int s0 = status[c];
+    for (int l = 0; l < VW; ++l) {
+        int sl = s0;
+        if (sl == 0 && !(zs[l] > R(0))) sl = 2;                        /* z_nonpositive */
+        if (sl == 0 && !(isfinite(zs[l]) && isfinite(es[l]))) sl = 7;  /* non_finite */
+        status_out[i * VW + l] = sl;
+    }
+}
