@@ -23,14 +23,23 @@ def s_log_rho(d: Any, p: Any):
 
 
 @wp.func
+def term_weight(j: int, both: int, x: Any):
+    """How many k in 0..N have |k - n| = j: 2 for 0 < j <= min(n, N - n), else 1 (78)."""
+    m = type(x)(1.0)
+    if j > 0 and j <= both:
+        m = type(x)(2.0)
+    return m
+
+
+@wp.func
 def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) at delta = d."""
     log_rho = s_log_rho(d, p)
     f = type(d)(0.0)
-    for k in range(N + 1):
-        j = wp.abs(k - n)
+    both = wp.min(n, N - n)
+    for j in range(wp.max(n, N - n) + 1):
         w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho))
-        f += w * sin_tab[base + j]
+        f += w * (term_weight(j, both, d) * sin_tab[base + j])
     return f
 
 
@@ -40,11 +49,11 @@ def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: i
     log_rho = s_log_rho(d, p)
     f = type(d)(0.0)
     df = type(d)(0.0)
-    for k in range(N + 1):
-        j = wp.abs(k - n)
+    both = wp.min(n, N - n)
+    for j in range(wp.max(n, N - n) + 1):
         jd = type(d)(j) + d
         w = wp.exp(p * (wp.log(jd) - log_rho))
-        s = sin_tab[base + j]
+        s = term_weight(j, both, d) * sin_tab[base + j]
         f += w * s
         df += (p * d / jd) * w * s
     return f, df
@@ -58,13 +67,14 @@ def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
     f = type(d)(0.0)
     g = type(d)(0.0)
     df = type(d)(0.0)
-    for k in range(N + 1):
-        j = wp.abs(k - n)
+    both = wp.min(n, N - n)
+    for j in range(wp.max(n, N - n) + 1):
         jd = type(d)(j) + d
         w = wp.exp(p * (wp.log(jd) - log_rho))
-        s = sin_tab[base + j]
+        m = term_weight(j, both, d)
+        s = m * sin_tab[base + j]
         f += w * s
-        g += w * cos_tab[base + j]
+        g += w * (m * cos_tab[base + j])
         df += (p * d / jd) * w * s
     return f, g, df
 
@@ -122,17 +132,21 @@ def s_tail(n: int, N: int, theta_i: Any, kappa: Any, p: Any, t_limit: Any):
     S0 = zero
     Jsum = zero
     jmax = zero
-    for k in range(N + 1):
-        j = wp.abs(k - n)
+    both = wp.min(n, N - n)
+    lj1 = zero                                        # log(j + 1) of the previous j
+    for j in range(wp.max(n, N - n) + 1):
         jr = type(p)(j)
+        m = term_weight(j, both, p)
         s = wp.sin(theta_i + jr * kappa)
-        S0 += s
-        Jsum += jr
+        S0 += m * s
+        Jsum += m * jr
         jmax = wp.max(jmax, jr)
-        if j > 0:
-            H += wp.pow(jr, -pa)
-            F0 += wp.pow(jr, p) * s
-            P1 += wp.max(wp.pow(jr, p - one), wp.pow(jr + one, p - one))
+        lj = lj1
+        lj1 = wp.log(jr + one)
+        if j > 0:                                     # powers of j and j + 1 through one log each
+            H += m * wp.exp(-pa * lj)
+            F0 += m * (wp.exp(p * lj) * s)
+            P1 += m * wp.max(wp.exp((p - one) * lj), wp.exp((p - one) * lj1))
     F0 = wp.abs(F0)
     P1 = pa * P1
     S0 = wp.abs(S0)
