@@ -9,8 +9,9 @@ Workloads (seeded, identical for every backend):
   the sums (79)/(80); a point counts N + 1 of them, as in the paper, whatever the kernel skips.
   Device backends are timed with the inputs resident on the device (angle table + s_evaluate
   launches, then a wait); numpy is timed as the op itself.
-- s_solve: time per G1 problem for a batch of S-shaped problems (N = 39): every n in 1..N-1,
-  the fused s_solve (tail bounds, roots of (80), z, energies, direct energy) and the
+- s_solve: time per G1 problem for a batch of S-shaped problems (N = 39), one row per alpha
+  mix of S_MIXES: every n in 1..N-1, the candidates inside (85) (status ok, as a sweep solves
+  them; the selection is timed), the fused s_solve (tail bounds, roots of (80), z, energies, direct energy) and the
   minimum-energy choice s_choose.  The candidates are built on the host beforehand (untimed).
 - c_solve: time per curve for a batch of C-shaped problems (N = 300): roots of (72)
   (c_bracket_roots, c_refine_roots), c_evaluate, and the N + 2 vertices of every root (73).
@@ -39,6 +40,9 @@ from kernels import reference as ref
 from .problem import G1Problem
 
 ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
+# S family solve workload mixes: the design range of LACs (alpha < 1, where (80) has at most one
+# root per n and no grid is needed) and alpha > 1 (the 384-point grid of s_bracket_roots)
+S_MIXES = (("alpha<1", (-2.0 / 3.0, -0.5, -2.0, 0.5)), ("alpha>1", (1.5, 3.0)))
 POINTS_PER_CANDIDATE = 16
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),
             s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=6.0, peer_fits=2000)
@@ -62,8 +66,8 @@ def eval_workload(N: int, points: int, seed: int = 1):
     return (delta, n, np.full(C, N), theta_i, kappa, p, np.ones(C), status)
 
 
-def g1_problems(count: int, shape: str, N: int, seed: int = 2) -> list[G1Problem]:
-    """Random G1 problems of one shape on random chords; alpha from ALPHAS."""
+def g1_problems(count: int, shape: str, N: int, seed: int = 2, alphas=ALPHAS) -> list[G1Problem]:
+    """Random G1 problems of one shape on random chords; alpha from `alphas`."""
     rng = np.random.default_rng(seed)
     out = []
     for i in range(count):
@@ -72,14 +76,14 @@ def g1_problems(count: int, shape: str, N: int, seed: int = 2) -> list[G1Problem
         t0, t1 = rng.uniform(0.05, 1.45, 2)
         t1 = -t1 if shape == "S" else t1                    # S: tangents on opposite sides of the chord
         out.append(G1Problem(float(x0), float(y0), float(ang + t0), float(x0 + length * math.cos(ang)),
-                             float(y0 + length * math.sin(ang)), float(ang - t1), float(rng.choice(ALPHAS)),
+                             float(y0 + length * math.sin(ang)), float(ang - t1), float(rng.choice(alphas)),
                              N, f"b{i}"))
     return out
 
 
-def s_workload(count: int, N: int = 39):
+def s_workload(count: int, N: int = 39, alphas=ALPHAS):
     """Every n of `count` S-shaped problems: the candidate arrays of s_solve, vectorised."""
-    pbs = g1_problems(count, "S", N, seed=3)
+    pbs = g1_problems(count, "S", N, seed=3, alphas=alphas)
     frames = [pb.frame() for pb in pbs]
     assert all(fr.shape == "S" for fr in frames)
     th0 = np.array([fr.theta0 for fr in frames])
@@ -107,17 +111,20 @@ def c_workload(count: int, N: int = 300):
 # ---------------------------------------------------------------------------------------------
 
 def run_s_batch(be, w, slice_candidates: int):
-    """s_solve + s_choose over whole problems, in slices of at most slice_candidates."""
+    """s_solve + s_choose over whole problems, in slices of at most slice_candidates: the
+    candidates inside (85) (status ok), as explorer.sweep solves them."""
     per = w["candidates_per_problem"]
     step = max(per, slice_candidates // per * per)
     roots = 0
     chosen = 0
     for start in range(0, len(w["n"]), step):
         sl = slice(start, start + step)
+        take = np.nonzero(w["status"][sl] == ref.STATUS["ok"])[0] + start
         count, delta, res, z, energy, status, e_dir, r91 = be.s_solve(
-            w["n"][sl], w["N"][sl], w["theta_i"][sl], w["kappa"][sl], w["p"][sl], w["ell"][sl], w["status"][sl])
+            w["n"][take], w["N"][take], w["theta_i"][take], w["kappa"][take], w["p"][take], w["ell"][take],
+            w["status"][take])
         ci, ri = np.nonzero(np.isfinite(delta))
-        prob = w["problem"][sl][ci]
+        prob = w["problem"][take][ci]
         choice = be.s_choose(prob - prob.min(initial=0), energy[ci, ri], status[ci, ri],
                              int(prob.max(initial=-1) - prob.min(initial=0) + 1))
         roots += len(ci)
@@ -232,7 +239,10 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "whatever a kernel skips",
                    "device backends: throughput timed with inputs resident on the device; s_solve and c_solve "
                    "timed as host calls (numpy in, numpy out)",
-                   "s_solve: candidates built on the host beforehand (untimed); c_solve includes the vertices"])
+                   "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
+                   "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
+                   f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
+                   "c_solve includes the vertices"])
     objs = {}
     for name, f32 in runs:
         t = time.perf_counter()
@@ -291,26 +301,28 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     s_sizes = list(cfg["s_problems"])
     for (name, f32), be in objs.items():
         gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
-        per_prob = None
-        for P in s_sizes + (list(cfg["s_problems_gpu"]) if gpu else []):
-            w = s_workload(P)
-            row = dict(backend=be.name, float_type=be.float_type, N=39, problems=P, candidates=len(w["n"]))
-            sl = getattr(be, "slice_candidates", 1 << 14)
-            res, skip = bench.measure(lambda w=w, be=be, sl=sl: run_s_batch(be, w, sl),
-                                      per_prob * P if per_prob else None)
-            if skip:
-                row.update(skipped=skip)
-            else:
-                med, times, warm, (roots, chosen) = res
-                note_compile(be, warm, med)
-                per_prob = med / P
-                row.update(median_s=med, times_s=times, us_per_problem=1e6 * per_prob, roots=roots, chosen=chosen)
-            bench.log(f"s_solve {be.name} {be.float_type} problems={P}: "
-                      + (row.get("skipped") or f"{1e6 * per_prob:.4g} us/problem"))
-            out["s_solve"].append(row)
-            if skip:
-                break
-    _ratios(out["s_solve"], ("problems",), "us_per_problem", higher=False)
+        for mix, alphas in S_MIXES:
+            per_prob = None
+            for P in s_sizes + (list(cfg["s_problems_gpu"]) if gpu else []):
+                w = s_workload(P, alphas=alphas)
+                row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P,
+                           candidates=len(w["n"]), solved=int(np.sum(w["status"] == ref.STATUS["ok"])))
+                sl = getattr(be, "slice_candidates", 1 << 14)
+                res, skip = bench.measure(lambda w=w, be=be, sl=sl: run_s_batch(be, w, sl),
+                                          per_prob * P if per_prob else None)
+                if skip:
+                    row.update(skipped=skip)
+                else:
+                    med, times, warm, (roots, chosen) = res
+                    note_compile(be, warm, med)
+                    per_prob = med / P
+                    row.update(median_s=med, times_s=times, us_per_problem=1e6 * per_prob, roots=roots, chosen=chosen)
+                bench.log(f"s_solve {be.name} {be.float_type} {mix} problems={P}: "
+                          + (row.get("skipped") or f"{1e6 * per_prob:.4g} us/problem"))
+                out["s_solve"].append(row)
+                if skip:
+                    break
+    _ratios(out["s_solve"], ("mix", "problems"), "us_per_problem", higher=False)
 
     # C solve
     for (name, f32), be in objs.items():
@@ -394,9 +406,9 @@ def format_text(res: dict) -> str:
         head = f"  {r['backend']:<16} {r['float_type']:<8} N={r['N']:<5} points={r['points']:<9}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['seg_per_s']:>10.3g}  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"))
-    lines += ["", "S family solve (N = 39, every n, every root, z, energy, choice):"]
+    lines += ["", "S family solve (N = 39, every n inside (85), every root, z, energy, choice; per alpha mix):"]
     for r in res["s_solve"]:
-        head = f"  {r['backend']:<16} {r['float_type']:<8} problems={r['problems']:<8}"
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
                              f"  ({r['roots']} roots, {r['chosen']} chosen)"))

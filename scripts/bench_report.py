@@ -60,13 +60,17 @@ def markdown(res: dict, plot_name: str) -> str:
                      f"{_cell(r.get('ratio_vs_numpy'), '.2f')}{'*' if 'ratio_basis' in r else ''} | "
                      f"{r['median_s']:.4g} |")
     L += ["", "\\* ratio against numpy's largest measured size of that N (numpy skipped this size).", "",
-          "### S family solve (N = 39: every n, every root, z, energies, choice)", "",
-          "| backend | float | problems | µs / problem | ratio vs numpy | roots | chosen |", "|---|---|---|---|---|---|---|"]
+          "### S family solve (N = 39: every n inside (85), every root, z, energies, choice)", "",
+          "One row per alpha mix (see the notes): the design range of LACs (alpha < 1, at most one root "
+          "per n) and alpha > 1 (the 384-point grid of s_bracket_roots).", "",
+          "| backend | float | alphas | problems | µs / problem | ratio vs numpy | roots | chosen |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in res["s_solve"]:
+        mix = r.get("mix", "all")
         if "skipped" in r:
-            L.append(f"| {r['backend']} | {r['float_type']} | {r['problems']} | {r['skipped']} | | | |")
+            L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['skipped']} | | | |")
         else:
-            L.append(f"| {r['backend']} | {r['float_type']} | {r['problems']} | {r['us_per_problem']:.4g} | "
+            L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['us_per_problem']:.4g} | "
                      f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {r['chosen']} |")
     L += ["", "### C solve (N = 300, roots of (72), evaluation and vertices)", "",
           "| backend | float | curves | µs / curve | ratio vs numpy | roots |", "|---|---|---|---|---|---|"]
@@ -95,10 +99,12 @@ def targets(res: dict) -> list[str]:
         (N, pts), (ratio, who) = max(best.items(), key=lambda kv: kv[1][0])
         out.append(f"- best CPU backend vs numpy float64 throughput: **{ratio:.2f}×** ({who}, N = {N}, {pts} points); "
                    f"target ≥ {TARGETS['ratio']:g}×: {'reached' if ratio >= TARGETS['ratio'] else 'not reached'}")
-    s = [r for r in res["s_solve"] if "us_per_problem" in r]
-    if s:
+    for mix in dict.fromkeys(r.get("mix", "all") for r in res["s_solve"]):
+        s = [r for r in res["s_solve"] if "us_per_problem" in r and r.get("mix", "all") == mix]
+        if not s:
+            continue
         r = min(s, key=lambda r: r["us_per_problem"])
-        out.append(f"- S family solve: **{r['us_per_problem']:.4g} µs/problem** ({r['backend']} {r['float_type']}, "
+        out.append(f"- S family solve ({mix}): **{r['us_per_problem']:.4g} µs/problem** ({r['backend']} {r['float_type']}, "
                    f"{r['problems']} problems); target ≤ {TARGETS['s_us']:g} µs: "
                    f"{'reached' if r['us_per_problem'] <= TARGETS['s_us'] else 'not reached, %.3g× off' % (r['us_per_problem'] / TARGETS['s_us'])}")
     c = [r for r in res["c_solve"] if "us_per_curve" in r]

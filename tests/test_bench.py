@@ -26,7 +26,9 @@ def test_bench_quick_json(capsys):
     for r in res["throughput"]:
         assert r["segments"] == r["points"] * (r["N"] + 1)
     s_rows = [r for r in res["s_solve"] if "roots" in r]
-    assert len({(r["roots"], r["chosen"]) for r in s_rows}) == 1          # same answers on every backend
+    assert {r["mix"] for r in s_rows} == {"alpha<1", "alpha>1"}
+    for mix in ("alpha<1", "alpha>1"):                                    # same answers on every backend
+        assert len({(r["roots"], r["chosen"]) for r in s_rows if r["mix"] == mix}) == 1
     assert res["peer"] and res["peer"][0]["us_per_fit"] > 0
 
 
