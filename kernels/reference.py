@@ -647,18 +647,25 @@ def c_evaluate(s, ell, N, theta0, kappa, a):
     with np.errstate(over="ignore", invalid="ignore"):
         beta = np.where(np.abs(s / a) < 700, np.exp(np.clip(s / a, -700, 700)), np.inf)
     energy = c_energy(s, N)
-    e_dir, res = np.full(B, np.nan), np.full(B, np.nan)
     status = np.full(B, STATUS["ok"], np.int32)
-    for i in range(B):
-        qi = q[i, : int(N[i]) + 1]
-        if not q0[i] > 0:
-            status[i] = STATUS["q0_nonpositive"]
-        elif not (np.all(np.isfinite(qi)) and np.all(qi > 0) and np.isfinite(beta[i])):
-            status[i] = STATUS["non_finite"]
-        else:
-            e_dir[i], _ = energy_direct_from_q(qi, a[i])
-            r = riccati_residual_from_q(qi, a[i])
-            res[i] = np.max(np.abs(r)) if len(r) else 0.0
+    k = np.arange(q.shape[1])[None, :]
+    valid = k <= N[:, None]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        finite = np.all(np.where(valid, np.isfinite(q) & (q > 0), True), axis=1) & np.isfinite(beta)
+        status[~finite] = STATUS["non_finite"]
+        status[~(q0 > 0)] = STATUS["q0_nonpositive"]
+        # (87) with lambda from (92), and (53) at k = 1..N-1, on padded rows (as energy_direct_from_q)
+        Q = np.where(valid, q, 1.0) ** a[:, None]
+        u_a = Q[:, 1:] / Q[:, :-1]
+        rows = np.arange(B)
+        Q0, QN = Q[:, 0], Q[rows, N]
+        lam = (Q[:, 1] - Q[:, 0]) ** 2 / (Q0 * QN)
+        term = u_a + 1.0 / u_a + lam[:, None] * (Q0 * QN)[:, None] / (Q[:, :-1] * Q[:, 1:])
+        e_dir = np.sum(np.where(k[:, 1:] <= N[:, None], term, 0.0), axis=1)
+        ric = u_a[:, 1:] + 1.0 / u_a[:, :-1] - 2.0
+        res = np.max(np.where(k[:, 2:] <= N[:, None], np.abs(ric), 0.0), axis=1, initial=0.0)
+    ok = status == STATUS["ok"]
+    e_dir, res = np.where(ok, e_dir, np.nan), np.where(ok, res, np.nan)
     return beta, q0, energy, e_dir, res, status
 
 

@@ -194,3 +194,24 @@ def test_tangent_along_chord_has_no_curve_and_says_why():
 def test_straight_chord_is_an_error():
     with pytest.raises(DLACError, match="straight segment"):
         explorer.solve(0, 0, 0.0, 2, 0, 0.0, alpha=-0.5, N=10)
+
+
+def test_c_evaluate_matches_per_curve_sums():
+    """The batched c_evaluate equals (87) and (53) summed curve by curve, for mixed N."""
+    rng = np.random.default_rng(5)
+    N = rng.integers(2, 40, 60)
+    a = rng.choice([-2.0, -1.5, -0.5, 0.5, 2.0], 60)
+    theta0 = rng.uniform(0.1, 1.4, 60)
+    kappa = (theta0 + rng.uniform(0.1, 1.4, 60)) / N
+    lo, hi, _ = ref.c_bracket_roots(N, theta0, kappa, a)
+    s = ref.c_refine_roots(N, theta0, kappa, a, lo, hi)[:, 0]
+    keep = np.isfinite(s)
+    args = (s[keep], np.ones(keep.sum()), N[keep], theta0[keep], kappa[keep], a[keep])
+    beta, q0, energy, e_dir, res, status = ref.c_evaluate(*args)
+    q, _ = ref.c_segment_lengths(*args)
+    assert keep.sum() > 40 and np.all(status == ref.STATUS["ok"])
+    for i in range(keep.sum()):
+        qi = q[i, : N[keep][i] + 1]
+        assert e_dir[i] == pytest.approx(ref.energy_direct_from_q(qi, a[keep][i])[0], rel=1e-12)
+        assert e_dir[i] == pytest.approx(energy[i], rel=1e-9)
+        assert res[i] == pytest.approx(np.max(np.abs(ref.riccati_residual_from_q(qi, a[keep][i])), initial=0), abs=1e-12)
