@@ -97,8 +97,8 @@ def s_workload(count: int, N: int = 39, alphas=ALPHAS):
                 ell=np.ones(len(n)), status=status, count=count, candidates_per_problem=N - 1)
 
 
-def c_workload(count: int, N: int = 300):
-    pbs = g1_problems(count, "C", N, seed=4)
+def c_workload(count: int, N: int = 300, alphas=ALPHAS):
+    pbs = g1_problems(count, "C", N, seed=4, alphas=alphas)
     frames = [pb.frame() for pb in pbs]
     from .cshape import c_kappa
     return dict(problems=pbs, N=np.full(count, N), a=np.array([pb.a for pb in pbs]),
@@ -242,7 +242,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
                    "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
-                   "c_solve includes the vertices"])
+                   "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1 needs the grid of c_bracket_roots)"])
     objs = {}
     for name, f32 in runs:
         t = time.perf_counter()
@@ -326,25 +326,26 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
 
     # C solve
     for (name, f32), be in objs.items():
-        per = None
-        for B in cfg["c_curves"]:
-            w = c_workload(B)
-            row = dict(backend=be.name, float_type=be.float_type, N=300, curves=B)
-            res, skip = bench.measure(lambda w=w, be=be: run_c_batch(be, w), per * B if per else None)
-            if skip:
-                row.update(skipped=skip)
-            else:
-                med, times, warm, (roots, vertices) = res
-                note_compile(be, warm, med)
-                per = med / B
-                row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots,
-                           vertices=int(vertices.shape[0] * vertices.shape[1]))
-            bench.log(f"c_solve {be.name} {be.float_type} curves={B}: "
-                      + (row.get("skipped") or f"{1e6 * per:.4g} us/curve"))
-            out["c_solve"].append(row)
-            if skip:
-                break
-    _ratios(out["c_solve"], ("curves",), "us_per_curve", higher=False)
+        for mix, alphas in S_MIXES:
+            per = None
+            for B in cfg["c_curves"]:
+                w = c_workload(B, alphas=alphas)
+                row = dict(backend=be.name, float_type=be.float_type, N=300, mix=mix, alphas=list(alphas), curves=B)
+                res, skip = bench.measure(lambda w=w, be=be: run_c_batch(be, w), per * B if per else None)
+                if skip:
+                    row.update(skipped=skip)
+                else:
+                    med, times, warm, (roots, vertices) = res
+                    note_compile(be, warm, med)
+                    per = med / B
+                    row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots,
+                               vertices=int(vertices.shape[0] * vertices.shape[1]))
+                bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: "
+                          + (row.get("skipped") or f"{1e6 * per:.4g} us/curve"))
+                out["c_solve"].append(row)
+                if skip:
+                    break
+    _ratios(out["c_solve"], ("mix", "curves"), "us_per_curve", higher=False)
     for b in out["backends"]:
         b.pop("_first_done", None)
 
@@ -414,7 +415,7 @@ def format_text(res: dict) -> str:
                              f"  ({r['roots']} roots, {r['chosen']} chosen)"))
     lines += ["", "C solve (N = 300, vertices included):"]
     for r in res["c_solve"]:
-        head = f"  {r['backend']:<16} {r['float_type']:<8} curves={r['curves']:<8}"
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r.get('mix', ''):<8} curves={r['curves']:<8}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['us_per_curve']:>10.4g} us/curve  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
                              f"  ({r['roots']} roots)"))

@@ -73,12 +73,12 @@ def markdown(res: dict, plot_name: str) -> str:
             L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['us_per_problem']:.4g} | "
                      f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {r['chosen']} |")
     L += ["", "### C solve (N = 300, roots of (72), evaluation and vertices)", "",
-          "| backend | float | curves | µs / curve | ratio vs numpy | roots |", "|---|---|---|---|---|---|"]
+          "| backend | float | alpha mix | curves | µs / curve | ratio vs numpy | roots |", "|---|---|---|---|---|---|---|"]
     for r in res["c_solve"]:
         if "skipped" in r:
-            L.append(f"| {r['backend']} | {r['float_type']} | {r['curves']} | {r['skipped']} | | |")
+            L.append(f"| {r['backend']} | {r['float_type']} | {r.get('mix', '')} | {r['curves']} | {r['skipped']} | | |")
         else:
-            L.append(f"| {r['backend']} | {r['float_type']} | {r['curves']} | {r['us_per_curve']:.4g} | "
+            L.append(f"| {r['backend']} | {r['float_type']} | {r.get('mix', '')} | {r['curves']} | {r['us_per_curve']:.4g} | "
                      f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} |")
     for p in res["peer"]:
         L.append(f"| peer: {p['name']} | float64 | {p['fits']} | {p['us_per_fit']:.4g} | | ({p['note']}) |")
@@ -107,10 +107,12 @@ def targets(res: dict) -> list[str]:
         out.append(f"- S family solve ({mix}): **{r['us_per_problem']:.4g} µs/problem** ({r['backend']} {r['float_type']}, "
                    f"{r['problems']} problems); target ≤ {TARGETS['s_us']:g} µs: "
                    f"{'reached' if r['us_per_problem'] <= TARGETS['s_us'] else 'not reached, %.3g× off' % (r['us_per_problem'] / TARGETS['s_us'])}")
-    c = [r for r in res["c_solve"] if "us_per_curve" in r]
-    if c:
+    for mix in dict.fromkeys(r.get("mix", "") for r in res["c_solve"]):
+        c = [r for r in res["c_solve"] if "us_per_curve" in r and r.get("mix", "") == mix]
+        if not c:
+            continue
         r = min(c, key=lambda r: r["us_per_curve"])
-        out.append(f"- C solve: **{r['us_per_curve']:.4g} µs/curve** ({r['backend']} {r['float_type']}, "
+        out.append(f"- C solve ({mix}): **{r['us_per_curve']:.4g} µs/curve** ({r['backend']} {r['float_type']}, "
                    f"{r['curves']} curves); target ≤ {TARGETS['c_us']:g} µs: "
                    f"{'reached' if r['us_per_curve'] <= TARGETS['c_us'] else 'not reached, %.3g× off' % (r['us_per_curve'] / TARGETS['c_us'])}")
     return out
