@@ -99,22 +99,22 @@ def targets(res: dict) -> list[str]:
         (N, pts), (ratio, who) = max(best.items(), key=lambda kv: kv[1][0])
         out.append(f"- best CPU backend vs numpy float64 throughput: **{ratio:.2f}×** ({who}, N = {N}, {pts} points); "
                    f"target ≥ {TARGETS['ratio']:g}×: {'reached' if ratio >= TARGETS['ratio'] else 'not reached'}")
-    for mix in dict.fromkeys(r.get("mix", "all") for r in res["s_solve"]):
-        s = [r for r in res["s_solve"] if "us_per_problem" in r and r.get("mix", "all") == mix]
-        if not s:
+    out += _per_mix(res["s_solve"], "S family solve", "us_per_problem", "problem", "problems", TARGETS["s_us"])
+    out += _per_mix(res["c_solve"], "C solve", "us_per_curve", "curve", "curves", TARGETS["c_us"])
+    return out
+
+
+def _per_mix(rows: list, label: str, key: str, unit: str, count: str, target: float) -> list[str]:
+    """One target line per alpha mix: the fastest backend's time against the target."""
+    out = []
+    for mix in dict.fromkeys(r.get("mix", "all") for r in rows):
+        timed = [r for r in rows if key in r and r.get("mix", "all") == mix]
+        if not timed:
             continue
-        r = min(s, key=lambda r: r["us_per_problem"])
-        out.append(f"- S family solve ({mix}): **{r['us_per_problem']:.4g} µs/problem** ({r['backend']} {r['float_type']}, "
-                   f"{r['problems']} problems); target ≤ {TARGETS['s_us']:g} µs: "
-                   f"{'reached' if r['us_per_problem'] <= TARGETS['s_us'] else 'not reached, %.3g× off' % (r['us_per_problem'] / TARGETS['s_us'])}")
-    for mix in dict.fromkeys(r.get("mix", "") for r in res["c_solve"]):
-        c = [r for r in res["c_solve"] if "us_per_curve" in r and r.get("mix", "") == mix]
-        if not c:
-            continue
-        r = min(c, key=lambda r: r["us_per_curve"])
-        out.append(f"- C solve ({mix}): **{r['us_per_curve']:.4g} µs/curve** ({r['backend']} {r['float_type']}, "
-                   f"{r['curves']} curves); target ≤ {TARGETS['c_us']:g} µs: "
-                   f"{'reached' if r['us_per_curve'] <= TARGETS['c_us'] else 'not reached, %.3g× off' % (r['us_per_curve'] / TARGETS['c_us'])}")
+        r = min(timed, key=lambda r: r[key])
+        verdict = "reached" if r[key] <= target else f"not reached, {r[key] / target:.3g}× off"
+        out.append(f"- {label} ({mix}): **{r[key]:.4g} µs/{unit}** ({r['backend']} {r['float_type']}, "
+                   f"{r[count]} {count}); target ≤ {target:g} µs: {verdict}")
     return out
 
 
