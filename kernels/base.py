@@ -129,23 +129,14 @@ class KernelBackend:
         return self._get(out, C * R).reshape(C, R)
 
     def s_evaluate(self, delta, n, N, theta_i, kappa, p, ell, status):
-        delta = np.asarray(delta)
-        n, N, C = self._i(n), self._i(N), len(n)
-        d = self._r(delta, (C, -1))
-        M = d.shape[1] if C else 0
-        if C * M == 0:
-            z = np.zeros(delta.shape, self.real)
-            return z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)
-        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
-        f, z, e, st = self._outs(C * M, self.real, self.real, self.real, np.int32)
-        self._launch_s_evaluate(C, M, [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)),
-                                       self._put(self._r(ell)), self._put(self._i(status)), sin_t, cos_t,
-                                       np.int32(J), np.int32(M), f, z, e, st])
-        return tuple(self._get(h, C * M).reshape(delta.shape) for h in (f, z, e, st))
+        return self.s_evaluate_resident(delta, n, N, theta_i, kappa, p, ell, status)(fetch=True)
 
-    def _launch_s_evaluate(self, C, M, args):
-        """The s_evaluate launch over C candidates of M deltas (a backend may vectorise it)."""
-        self._launch("s_evaluate", C * M, args)
+    def _vector_width(self) -> int:
+        return 1
+
+    def _s_evaluate_kernel(self, M) -> str:
+        """The s_evaluate kernel for M deltas per candidate (a backend may vectorise it)."""
+        return "s_evaluate"
 
     def s_energy_direct(self, delta, z, n, N, p):
         n, N, S = self._i(n), self._i(N), len(n)
@@ -180,21 +171,33 @@ class KernelBackend:
                 rows(res91))
 
     def s_evaluate_resident(self, delta, n, N, theta_i, kappa, p, ell, status):
-        """s_evaluate with its inputs already on the device: returns run(), which launches the
-        angle table and s_evaluate and waits for them (what `dlac bench` times as the kernel)."""
+        """s_evaluate with its inputs put on the device once: returns run(fetch=False), which
+        launches the kernels and waits for them (what `dlac bench` times as the kernel), and
+        with fetch=True returns the results as s_evaluate does.  The scalar kernel reads the
+        angles from s_angle_table; s_evaluate_vec (CPU drivers) turns them itself (78)."""
+        delta = np.asarray(delta)
         n, N, C = self._i(n), self._i(N), len(n)
         d = self._r(delta, (C, -1))
-        M = d.shape[1]
+        M = d.shape[1] if C else 0
+        if C * M == 0:
+            z = np.zeros(delta.shape, self.real)
+            return lambda fetch=False: (z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)) if fetch else None
+        kernel = self._s_evaluate_kernel(M)
         args = [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)), self._put(self._r(ell)),
                 self._put(self._i(status))]
         theta, kap = self._put(self._r(theta_i)), self._put(self._r(kappa))
         J = int(np.max(np.maximum(n, N - n))) + 1
-        sin_t, cos_t = self._empty(C * J, self.real), self._empty(C * J, self.real)
+        table = kernel == "s_evaluate"
+        angles = [self._empty(C * J, self.real), self._empty(C * J, self.real)] if table else [theta, kap]
         outs = self._outs(C * M, self.real, self.real, self.real, np.int32)
+        dim = C * M // (1 if table else self._vector_width())
 
-        def run():
-            self._launch("s_angle_table", C * J, [theta, kap, np.int32(J), sin_t, cos_t])
-            self._launch_s_evaluate(C, M, args + [sin_t, cos_t, np.int32(J), np.int32(M)] + outs)
+        def run(fetch=False):
+            if table:
+                self._launch("s_angle_table", C * J, [theta, kap, np.int32(J)] + angles)
+            self._launch(kernel, dim, args + angles + [np.int32(J), np.int32(M)] + outs)
+            if fetch:
+                return tuple(self._get(h, C * M).reshape(delta.shape) for h in outs)
             self._sync()
         return run
 

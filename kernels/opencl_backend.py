@@ -166,14 +166,13 @@ class OpenCLBackend(KernelBackend):
             return None
         return (1,)
 
-    def _launch_s_evaluate(self, C, M, args):
+    def _vector_width(self) -> int:
+        return 8 if self.real == np.float64 else 16
+
+    def _s_evaluate_kernel(self, M) -> str:
         """CPU drivers: VW deltas of a candidate per work-item on vectors (kernels/cl/s_vec.cl),
         where M is a multiple of VW (8 in float64, 16 in float32); else the scalar kernel."""
-        vw = 8 if self.real == np.float64 else 16
-        if not self.gpu and M % vw == 0:
-            self._launch("s_evaluate_vec", C * M // vw, args)
-        else:
-            self._launch("s_evaluate", C * M, args)
+        return "s_evaluate_vec" if not self.gpu and M % self._vector_width() == 0 else "s_evaluate"
 
     def _sync(self):
         self.queue.finish()

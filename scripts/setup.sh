@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Set up dlac-explorer on a fresh Debian machine: the system packages for offscreen GL (EGL on
-# Mesa llvmpipe) and the live viewer (Xvfb), then a virtual environment .venv holding the
+# Mesa llvmpipe), the live viewer (Xvfb) and Debian's PoCL (an OpenCL CPU driver built for this
+# CPU's vector units, beside the PyPI one that pyopencl[pocl] brings), then a virtual environment .venv holding the
 # project (editable) with its test, viewer and Dask extras.  Safe to run again: it only installs
 # what is missing and reinstalls the project when pyproject.toml changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-pkgs=(xvfb xauth libegl1 libgl1-mesa-dri libegl-mesa0 libglx-mesa0 fonts-dejavu-core)
+pkgs=(xvfb xauth libegl1 libgl1-mesa-dri libegl-mesa0 libglx-mesa0 fonts-dejavu-core
+      ocl-icd-libopencl1 pocl-opencl-icd)
 python3 -c 'import ensurepip' 2>/dev/null || pkgs+=(python3-venv)
 missing=()
 for p in "${pkgs[@]}"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from explorer import cshape, sshape
+from kernels import FLOAT32_TOLERANCE, get_backend
 from kernels import reference as ref
-from kernels.reference import STATUS
+from kernels.reference import STATUS, s_candidates
 
 from problems import random_problems
 
@@ -210,3 +211,34 @@ def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend):
         close(r[1], o[1])
         close(r[2], o[2])
         assert np.array_equal(r[3], o[3])
+
+
+def _long_candidates(N=3000, C=64, seed=11):
+    """Candidates with up to N + 1 = 3001 terms: the angle recurrence of the vector kernels
+    runs long stretches between its resets."""
+    rng = np.random.default_rng(seed)
+    n = rng.integers(1, N, C)
+    theta0, theta1 = rng.uniform(0.05, 1.45, C), rng.uniform(0.05, 1.45, C)
+    kappa, theta_i, status = s_candidates(theta0, theta1, np.full(C, N), n)
+    p = 1.0 / (rng.choice([-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0], C) - 1.0)
+    delta = np.exp(rng.uniform(-6.0, 6.0, (C, 16)))
+    return delta, (n, np.full(C, N), theta_i, kappa, p, np.ones(C), status)
+
+
+@pytest.mark.parametrize("float32", [False, True], ids=["float64", "float32"])
+def test_s_evaluate_long_candidates(backend, float32, numpy_backend):
+    """N = 3000, 16 deltas per candidate, against the reference: float64 to 1e-12 of the sums'
+    size, float32 within FLOAT32_TOLERANCE."""
+    if float32 and backend.name == "numpy":
+        pytest.skip("numpy has no float32 mode")
+    be = get_backend(backend.name, float32=True) if float32 else backend
+    delta, args = _long_candidates()
+    r, o = numpy_backend.s_evaluate(delta, *args), be.s_evaluate(delta, *args)
+    scale = np.max(np.abs(r[0]), axis=1, keepdims=True) + 1.0
+    atol = 1e-5 if float32 else 1e-12
+    np.testing.assert_allclose(o[0] / scale, r[0] / scale, rtol=0.0, atol=atol)
+    rtol = FLOAT32_TOLERANCE["z"] if float32 else 1e-10
+    ok = r[3] == STATUS["ok"]
+    np.testing.assert_allclose(o[1][ok], r[1][ok], rtol=rtol)
+    np.testing.assert_allclose(o[2], r[2], rtol=FLOAT32_TOLERANCE["energy"] if float32 else 1e-12)
+    assert np.array_equal(r[3], o[3])

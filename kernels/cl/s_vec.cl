@@ -2,8 +2,13 @@
  * candidate (double8 / float16), so the inner loop over the terms runs on SIMD lanes.  Terms
  * k = n - j and k = n + j share (j + delta)^p and the angle theta_I + j kappa (78): the sums
  * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  float32 takes
- * the power through exp2/log2. */
+ * the power through exp2/log2.  The angles theta_I + j kappa are turned by a rotation
+ * recurrence (one sincos per TURN_RESET terms, the same for every lane), so no table is
+ * needed: the kernel reads theta_I and kappa where the scalar s_evaluate reads sin/cos tables. */
 #include "dlac.h"
+
+/* the sums may fuse multiply-adds (they differ from numpy by rounding only) */
+#pragma OPENCL FP_CONTRACT ON
 
 #ifdef DLAC_FP64
 typedef double8 realv;
@@ -12,6 +17,7 @@ typedef double8 realv;
 #define VSTORE vstore8
 #define LOGV(x) log(x)
 #define EXPV(x) exp(x)
+#define TURN_RESET 32
 #else
 typedef float16 realv;
 #define VW 16
@@ -19,13 +25,28 @@ typedef float16 realv;
 #define VSTORE vstore16
 #define LOGV(x) log2(x)
 #define EXPV(x) exp2(x)
+#define TURN_RESET 4
 #endif
+
+/* sin/cos(theta + j kappa) as s_angle_table computes them */
+inline void angle_at(real theta, real kappa, int j, real *s, real *c) {
+    real phi = theta + (real)j * kappa;
+    *s = sin(phi);
+    *c = cos(phi);
+}
+
+/* (s, c) turned by kappa: sin/cos of the next angle */
+inline void turn(real sk, real ck, real *s, real *c) {
+    real s1 = *s * ck + *c * sk;
+    *c = *c * ck - *s * sk;
+    *s = s1;
+}
 
 /* reference.s_evaluate for VW deltas of one candidate (M, the deltas per candidate, is a
  * multiple of VW) */
 __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, __global const int *N,
                              __global const real *p, __global const real *ell, __global const int *status,
-                             __global const real *sin_tab, __global const real *cos_tab, int J, int M,
+                             __global const real *theta_i, __global const real *kappa, int J, int M,
                              __global real *f, __global real *z, __global real *energy,
                              __global int *status_out) {
     size_t i = get_global_id(0);
@@ -39,13 +60,15 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     realv log_rho = pc < R(0) ? log2(d) : log2(R(1) + d);
 #endif
     int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
-    __global const real *st = sin_tab + c * J, *ct = cos_tab + c * J;
+    real th = theta_i[c], kc = kappa[c], sk = sin(kc), ck = cos(kc), sj, cj;
     realv F = (realv)(R(0)), G = (realv)(R(0));
     for (int j = 0; j <= last; ++j) {
+        if (j % TURN_RESET == 0) angle_at(th, kc, j, &sj, &cj);
+        else turn(sk, ck, &sj, &cj);
         realv w = EXPV(pc * (LOGV((real)j + d) - log_rho));
         real m = (j > 0 && j <= both) ? R(2) : R(1);
-        F += w * (m * st[j]);
-        G += w * (m * ct[j]);
+        F += w * (m * sj);
+        G += w * (m * cj);
     }
     realv zi = ell[c] * EXPV(-pc * log_rho) / G;                     /* l / g with g unscaled */
     realv e = R(2) * (real)Nc + R(2) * (R(2) / d - R(1) / ((real)nc + d) - R(1) / ((real)(Nc - nc) + d));
