@@ -8,6 +8,8 @@ backend's float type).  Kernel names and argument orders are the same in every b
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from . import reference as ref
@@ -29,6 +31,11 @@ class KernelBackend:
     # (each candidate of N has N + 1 terms; the angle tables take 16 bytes per segment in float64)
     slice_candidates = 1 << 14
     slice_segments = 1 << 22
+    # host threads that split a fused solve's rows (a backend whose launches run on one CPU
+    # thread, as Warp's CPU device, sets it to the cores); MIN_ROWS_PER_THREAD keeps small
+    # batches whole
+    threads = 1
+    MIN_ROWS_PER_THREAD = 512
 
     @property
     def float_type(self) -> str:
@@ -67,6 +74,17 @@ class KernelBackend:
         self._launch("c_angle_table", B * J, [self._put(self._r(theta0)), self._put(self._r(kappa)),
                                               np.int32(J), sin_t, cos_t])
         return sin_t, cos_t, J
+
+    def _in_threads(self, fn, rows, arrays, **kw):
+        """fn(*arrays, **kw) -> tuple of arrays with `rows` leading rows, computed on up to
+        self.threads contiguous row ranges at once (the launches release the GIL)."""
+        T = min(self.threads, rows // self.MIN_ROWS_PER_THREAD)
+        if T <= 1:
+            return fn(*arrays, **kw)
+        cuts = np.linspace(0, rows, T + 1).astype(int)
+        with ThreadPoolExecutor(T) as pool:
+            parts = list(pool.map(lambda i: fn(*(a[cuts[i]:cuts[i + 1]] for a in arrays), **kw), range(T)))
+        return tuple(np.concatenate(col) for col in zip(*parts))
 
     def _outs(self, size, *dtypes):
         return [self._empty(size, dt) for dt in dtypes]
@@ -149,6 +167,10 @@ class KernelBackend:
 
     def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
         """Fused: tail bounds, brackets, roots, evaluation, direct energy; one work-item per candidate."""
+        arrays = (self._i(n), self._i(N), *(self._r(v) for v in (theta_i, kappa, p, ell)), self._i(status))
+        return self._in_threads(self._s_solve, len(arrays[0]), arrays, grid=grid, max_roots=max_roots)
+
+    def _s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
         n, N, C = self._i(n), self._i(N), len(n)
         R = int(max_roots)
         if C == 0:

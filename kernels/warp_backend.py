@@ -86,6 +86,8 @@ class WarpBackend(KernelBackend):
         self._wreal = wp.float32 if float32 else wp.float64
         if self.device.is_cuda:                     # enough work-items to fill a GPU
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
+        else:                                       # a CPU launch runs on one thread
+            self.threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
         for mod in _modules:
             wp.load_module(mod, device=self.device)
 
