@@ -129,6 +129,7 @@ class KernelBackend:
                                             self._put(self._r(t_lo)), self._put(self._r(t_hi)), sin_t,
                                             np.int32(J), np.int32(grid), np.int32(R),
                                             self._scalar(DIP_TOL[self.real]), self._scalar(SIGN_TOL[self.real]),
+                                            self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
                                             lo, hi, count])
         return self._get(lo, C * R).reshape(C, R), self._get(hi, C * R).reshape(C, R), self._get(count, C)
 

@@ -250,9 +250,12 @@ def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
     """Bracket every sign change of (80) in [t_lo, t_hi] (log delta).
 
     Where s_root_bound allows at most one root, the signs of (80) at t_lo and t_hi decide:
-    one bracket [t_lo, t_hi] or none.  Elsewhere a log-delta grid of `grid` points: besides sign changes between grid points, every local minimum of |f| (see _dips) is
-    searched (bisection on the derivative) for a hidden pair of roots.  Returns (lo, hi, count):
-    brackets in log(delta) of shape (C, max_roots) and the number found per candidate.
+    one bracket [t_lo, t_hi] or none.  Where p > 0 and the coefficients change sign at most
+    once, the derivative cascade (_bracket_cascade) brackets every root from the roots of the
+    derivatives, without a grid.  Elsewhere a log-delta grid of `grid` points: besides sign
+    changes between grid points, every local minimum of |f| (see _dips) is searched (bisection
+    on the derivative) for a hidden pair of roots.  Returns (lo, hi, count): brackets in
+    log(delta) of shape (C, max_roots) and the number found per candidate.
     """
     n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
     theta_i, kappa, p = (np.asarray(v, float) for v in (theta_i, kappa, p))
@@ -263,7 +266,15 @@ def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
     count = np.zeros(C, np.int32)
     ends = np.stack([t_lo, t_hi], axis=1) if C else np.zeros((0, 2))
     f_ends, _, _ = s_residual(np.exp(ends), n, N, theta_i, kappa, p)
-    scan = _bound_brackets(s_root_bound(n, N, theta_i, kappa, p), ends, f_ends, lo, hi, count)
+    bound = s_root_bound(n, N, theta_i, kappa, p)
+    scan = _bound_brackets(bound, ends, f_ends, lo, hi, count)
+    m = _derivatives(p)
+    cascade = scan & cascade_applies(bound, m, max_roots)
+    if cascade.any():
+        i = np.nonzero(cascade)[0]
+        lo[i], hi[i], count[i] = _bracket_cascade(n[i], N[i], theta_i[i], kappa[i], p[i], t_lo[i], t_hi[i],
+                                                  m[i], max_roots)
+        scan &= ~cascade
     if scan.all():
         return _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots)
     if scan.any():
@@ -283,6 +294,59 @@ def _bound_brackets(bound, ends, f_ends, lo, hi, count):
     none = (bound == 0) | ((bound == 1) & (s0 * s1 > 0))
     count[none] = 0
     return ~(one | none)
+
+
+def cascade_applies(bound, m, max_roots):
+    """The derivative cascade needs p > 0 (m >= 1 derivatives), at most one sign change of
+    the coefficients (bound = S^- + m, S^- <= 1) and room for every root."""
+    return (m >= 1) & (bound - m <= 1) & (bound <= max_roots)
+
+
+def _bracket_cascade(n, N, theta_i, kappa, p, t_lo, t_hi, m, max_roots):
+    """Brackets of every root of (80) in [t_lo, t_hi] from the derivatives, no grid (p > 0).
+
+    d^k f / d delta^k = p (p-1) .. (p-k+1) g_k with g_k(delta) = sum_j c_j (j + delta)^(p-k),
+    and the factor is positive for k <= m = ceil(p).  g_m has at most S^-(c) <= 1 zero (total
+    positivity, s_root_bound; a constant for integer p), so its sign at the two ends finds it.
+    Between consecutive zeros of g_(k+1), g_k is monotone (d g_k / d delta = (p-k) g_(k+1)), so
+    each such piece holds at most one zero of g_k, found from the signs at the piece's ends
+    and refined (s_refine_roots with the exponent p - k); the zeros of g_1 split [t_lo, t_hi]
+    into the pieces that bracket the roots of f = g_0.  A sign 0 at a point is a root there
+    (bracket [x, x]).  Returns (lo, hi, count) as s_bracket_roots.
+    """
+    C, R = len(n), int(max_roots)
+    args = (n, N, theta_i, kappa)
+    pts = np.full((C, R + 2), np.nan)                 # partition points t_lo < roots < t_hi
+    pts[:, 0], pts[:, 1] = t_lo, t_hi
+    npts = np.full(C, 2)
+    for k in range(int(np.max(m, initial=0)), -1, -1):
+        rows = m >= k
+        e = p - k
+        with np.errstate(invalid="ignore"):
+            g, _, _ = s_residual(np.exp(pts), *args, e)
+        sg = np.where(np.isfinite(pts), np.sign(g), np.nan)
+        a, b = np.full((C, R), np.nan), np.full((C, R), np.nan)
+        cnt = np.zeros(C, np.int64)
+        for i in range(R + 1):
+            inside = rows & (i < npts)
+            first = inside & ((i == 0) | (pts[:, i] != pts[:, max(i - 1, 0)]))
+            zero = first & (sg[:, i] == 0)                   # a root at the point itself
+            pair = inside & (i + 1 < npts) & (sg[:, i] * sg[:, min(i + 1, R + 1)] < 0)
+            for sel, right in ((zero, pts[:, i]), (pair, pts[:, min(i + 1, R + 1)])):
+                put = sel & (cnt < R)
+                r = np.nonzero(put)[0]
+                a[r, cnt[r]], b[r, cnt[r]] = pts[r, i], right[r]
+                cnt += put
+        if k == 0:
+            return a, b, cnt.astype(np.int32)
+        roots = np.log(s_refine_roots(*args, e, a, b))
+        new = np.full((C, R + 2), np.nan)
+        new[:, 0] = t_lo
+        new[:, 1:R + 1] = roots
+        new[np.arange(C), cnt + 1] = t_hi
+        pts = np.where(rows[:, None], new, pts)
+        npts = np.where(rows, cnt + 2, npts)
+    return np.full((C, R), np.nan), np.full((C, R), np.nan), np.zeros(C, np.int32)
 
 
 def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):

@@ -210,13 +210,99 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
 
 
 @wp.func
+def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), tab: int,
+             tol: Any, maxiter: int):
+    """reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one)."""
+    out = a * type(a)(wp.nan)
+    if wp.isfinite(a) and wp.isfinite(b):
+        one = type(a)(1.0)
+        fa = s_f(wp.exp(a), n, N, p, sin_tab, tab)
+        x = type(a)(0.5) * (a + b)
+        done = int(0)
+        if a == b:
+            x = a
+            done = 1
+        it = int(0)
+        while done == 0 and it < maxiter:
+            f, df = s_f_df(wp.exp(x), n, N, p, sin_tab, tab)
+            if sign_(f) == sign_(fa):
+                a = x
+                fa = f
+            else:
+                b = x
+            xn = type(a)(0.5) * (a + b)
+            if df != type(a)(0.0):
+                xt = x - f / df
+                if wp.isfinite(xt) and xt > wp.min(a, b) and xt < wp.max(a, b):
+                    xn = xt
+            if f == type(a)(0.0):
+                xn = x
+            step = wp.abs(xn - x)
+            x = xn
+            if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
+                done = 1
+            it += 1
+        out = wp.exp(x)
+    return out
+
+
+@wp.func
+def s_cascade(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, m: int, sin_tab: wp.array(dtype=Any), tab: int,
+              R: int, tol: Any, maxiter: int, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), row: int):
+    """reference._bracket_cascade for one candidate: brackets into lo/hi[row:row+R]; the count.
+    The zeros of g_k (the interior partition points) are kept in lo[row:row+q] between levels;
+    step i writes at most slot i, after reading point i + 1 from it."""
+    zero = type(p)(0.0)
+    q = int(0)
+    cnt = int(0)
+    k = m
+    while k >= 0:
+        e = p - type(p)(k)
+        x = t_lo
+        sx = sign_(s_f(wp.exp(x), n, N, e, sin_tab, tab))
+        xprev = x
+        xnext = t_hi
+        if q > 0:
+            xnext = lo[row]
+        cnt = int(0)
+        for i in range(q + 2):
+            if i > 0:
+                xprev = x
+                x = xnext
+                xnext = t_hi
+                if i < q:
+                    xnext = lo[row + i]                     # point i + 1, read before this step writes
+                sprev = sx
+                sx = sign_(s_f(wp.exp(x), n, N, e, sin_tab, tab))
+                if sprev * sx < zero and cnt < R:          # one zero of the monotone g_k
+                    if k == 0:
+                        hi[row + cnt] = x
+                        lo[row + cnt] = xprev
+                    else:
+                        lo[row + cnt] = wp.log(s_refine(xprev, x, n, N, e, sin_tab, tab, tol, maxiter))
+                    cnt += 1
+            if sx == zero and cnt < R and (i == 0 or x != xprev):   # a zero at the point itself
+                if k == 0:
+                    hi[row + cnt] = x
+                lo[row + cnt] = x
+                cnt += 1
+        q = cnt
+        k -= 1
+    for i in range(cnt, R):                              # clear the scratch left in unused slots
+        lo[row + i] = t_lo * type(p)(wp.nan)
+        hi[row + i] = t_lo * type(p)(wp.nan)
+    return cnt
+
+
+@wp.func
 def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype=Any), tab: int,
-           grid: int, R: int, dip_tol: Any, sign_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
-           row: int):
+           grid: int, R: int, dip_tol: Any, sign_tol: Any, tol: Any, maxiter: int, lo: wp.array(dtype=Any),
+           hi: wp.array(dtype=Any), row: int):
     """reference.s_bracket_roots for one candidate: brackets into lo/hi[row:row+R]; the count."""
     zero = type(p)(0.0)
     cnt = int(0)
-    bound = root_bound(sign_changes(sin_tab, tab, wp.max(n, N - n) + 1, sign_tol), p)
+    sc = sign_changes(sin_tab, tab, wp.max(n, N - n) + 1, sign_tol)
+    bound = root_bound(sc, p)
     if bound == 0:
         grid = 0
     if bound == 1:                                   # the signs at the two ends decide
@@ -227,6 +313,10 @@ def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype
             grid = 0
         if e0 * e1 > zero:
             grid = 0
+    m = bound - sc
+    if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and bound <= R:   # reference.cascade_applies
+        cnt = s_cascade(n, N, p, t_lo, t_hi, m, sin_tab, tab, R, tol, maxiter, lo, hi, row)
+        grid = 0
     t1 = zero
     f1 = zero
     s1 = zero
@@ -263,47 +353,11 @@ def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype
 def s_bracket_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: wp.array(dtype=Any),
                     t_lo: wp.array(dtype=Any), t_hi: wp.array(dtype=Any),
                     sin_tab: wp.array(dtype=Any), J: int, grid: int, R: int, dip_tol: Any, sign_tol: Any,
-                    lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
+                    tol: Any, maxiter: int, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+                    count: wp.array(dtype=wp.int32)):
     c = wp.tid()
-    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab, c * J, grid, R, dip_tol, sign_tol, lo, hi,
-                      c * R)
-
-
-@wp.func
-def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), tab: int,
-             tol: Any, maxiter: int):
-    """reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one)."""
-    out = a * type(a)(wp.nan)
-    if wp.isfinite(a) and wp.isfinite(b):
-        one = type(a)(1.0)
-        fa = s_f(wp.exp(a), n, N, p, sin_tab, tab)
-        x = type(a)(0.5) * (a + b)
-        done = int(0)
-        if a == b:
-            x = a
-            done = 1
-        it = int(0)
-        while done == 0 and it < maxiter:
-            f, df = s_f_df(wp.exp(x), n, N, p, sin_tab, tab)
-            if sign_(f) == sign_(fa):
-                a = x
-                fa = f
-            else:
-                b = x
-            xn = type(a)(0.5) * (a + b)
-            if df != type(a)(0.0):
-                xt = x - f / df
-                if wp.isfinite(xt) and xt > wp.min(a, b) and xt < wp.max(a, b):
-                    xn = xt
-            if f == type(a)(0.0):
-                xn = x
-            step = wp.abs(xn - x)
-            x = xn
-            if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
-                done = 1
-            it += 1
-        out = wp.exp(x)
-    return out
+    count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab, c * J, grid, R, dip_tol, sign_tol, tol, maxiter,
+                      lo, hi, c * R)
 
 
 @wp.kernel
@@ -398,7 +452,7 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
     tab = c * J
     row = c * R
     t_lo, t_hi, ok = s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit)
-    cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, lo, hi, row)
+    cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, tol, maxiter, lo, hi, row)
     count[c] = cnt
     for r in range(cnt):
         d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_tab, tab, tol, maxiter)

@@ -57,3 +57,26 @@ def test_c_root_bound_against_dense_scan():
 def test_unsure_signs_give_no_bound():
     b = ref.s_root_bound(np.array([2]), np.array([5]), np.array([0.0]), np.array([0.1]), np.array([-1.0]))
     assert b[0] >= ref.ROOT_BOUND_UNKNOWN
+
+
+def test_derivative_cascade_agrees_with_the_grid():
+    """alpha > 1 with one sign change of the coefficients: the grid-free derivative cascade of
+    s_bracket_roots finds the same roots as the 384-point grid search."""
+    rng = np.random.default_rng(5)
+    C = 4000
+    N = rng.integers(3, 40, C)
+    n = np.array([rng.integers(1, x) for x in N])
+    kappa, theta_i, status = ref.s_candidates(rng.uniform(0.01, 1.55, C), rng.uniform(0.01, 1.55, C), N, n)
+    p = 1.0 / (rng.choice([1.1, 1.2, 1.25, 1.5, 2.0, 3.0, 5.0], C) - 1.0)
+    ok = status == ref.STATUS["ok"]
+    args = tuple(v[ok] for v in (n, N, theta_i, kappa, p))
+    t_lo, t_hi, _ = ref.s_tail_bounds(*args)
+    cascade = ref.cascade_applies(ref.s_root_bound(*args), ref._derivatives(args[4]), 8)
+    assert cascade.sum() > 300
+    lo, hi, count = ref.s_bracket_roots(*args, t_lo, t_hi)
+    glo, ghi, gcount = ref._bracket_grid(*args, t_lo, t_hi, 384, 8)
+    assert np.array_equal(count, gcount)
+    assert (count[cascade] == 1).sum() > 50
+    d, gd = ref.s_refine_roots(*args, lo, hi), ref.s_refine_roots(*args, glo, ghi)
+    assert np.array_equal(np.isnan(d), np.isnan(gd))
+    np.testing.assert_allclose(d[~np.isnan(d)], gd[~np.isnan(gd)], rtol=1e-10)

@@ -145,17 +145,81 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
     return tm;
 }
 
+/* reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one) */
+inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const real *sin_t, real tol, int maxiter) {
+    if (!(isfinite(a) && isfinite(b))) return NAN;
+    real fa = s_f(exp(a), nc, Nc, pc, sin_t);
+    real x = R(0.5) * (a + b);
+    int done = 0;
+    if (a == b) { x = a; done = 1; }
+    for (int it = 0; !done && it < maxiter; ++it) {
+        real df;
+        real f = s_f_df(exp(x), nc, Nc, pc, sin_t, &df);
+        if (sign_(f) == sign_(fa)) { a = x; fa = f; } else b = x;
+        real xn = R(0.5) * (a + b);
+        if (df != R(0)) {
+            real xt = x - f / df;
+            if (isfinite(xt) && xt > fmin(a, b) && xt < fmax(a, b)) xn = xt;
+        }
+        if (f == R(0)) xn = x;
+        real step = fabs(xn - x);
+        x = xn;
+        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
+    }
+    return exp(x);
+}
+
+/* reference._bracket_cascade for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count.
+ * The zeros of g_k (the interior partition points) are kept in lo_c[0:q] between levels;
+ * step i writes at most slot i, after reading point i + 1 from it. */
+inline int s_cascade(int nc, int Nc, real pc, real t_lo, real t_hi, int m, __global const real *sin_t, int Rmax,
+                     real tol, int maxiter, __global real *lo_c, __global real *hi_c) {
+    int q = 0, cnt = 0;
+    for (int k = m; k >= 0; --k) {
+        real e = pc - (real)k;
+        real x = t_lo, xprev = t_lo, xnext = q > 0 ? lo_c[0] : t_hi;
+        real sx = sign_(s_f(exp(x), nc, Nc, e, sin_t));
+        cnt = 0;
+        for (int i = 0; i < q + 2; ++i) {
+            if (i > 0) {
+                xprev = x;
+                x = xnext;
+                xnext = i < q ? lo_c[i] : t_hi;
+                real sprev = sx;
+                sx = sign_(s_f(exp(x), nc, Nc, e, sin_t));
+                if (sprev * sx < R(0) && cnt < Rmax) {                 /* one zero of the monotone g_k */
+                    if (k == 0) { hi_c[cnt] = x; lo_c[cnt] = xprev; }
+                    else lo_c[cnt] = log(s_refine(xprev, x, nc, Nc, e, sin_t, tol, maxiter));
+                    ++cnt;
+                }
+            }
+            if (sx == R(0) && cnt < Rmax && (i == 0 || x != xprev)) {   /* a zero at the point itself */
+                if (k == 0) hi_c[cnt] = x;
+                lo_c[cnt] = x;
+                ++cnt;
+            }
+        }
+        q = cnt;
+    }
+    for (int i = cnt; i < Rmax; ++i) { lo_c[i] = NAN; hi_c[i] = NAN; }    /* clear the scratch */
+    return cnt;
+}
+
 /* reference.s_bracket_roots for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count */
 inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const real *sin_t, int grid, int Rmax,
-                  real dip_tol, real sign_tol, __global real *lo_c, __global real *hi_c) {
+                  real dip_tol, real sign_tol, real tol, int maxiter, __global real *lo_c, __global real *hi_c) {
     int cnt = 0;
-    int bound = root_bound(sign_changes(sin_t, max(nc, Nc - nc) + 1, sign_tol), pc);
+    int sc = sign_changes(sin_t, max(nc, Nc - nc) + 1, sign_tol);
+    int bound = root_bound(sc, pc);
     if (bound == 0) return 0;
     if (bound == 1) {                                               /* the signs at the two ends decide */
         real e = sign_(s_f(exp(t_lo), nc, Nc, pc, sin_t)) * sign_(s_f(exp(t_hi), nc, Nc, pc, sin_t));
         if (e < R(0)) return insert_bracket(lo_c, hi_c, cnt, Rmax, t_lo, t_hi);
         if (e > R(0)) return 0;
     }
+    int m = bound - sc;
+    if (sc >= 0 && m >= 1 && sc <= 1 && bound <= Rmax)             /* reference.cascade_applies */
+        return s_cascade(nc, Nc, pc, t_lo, t_hi, m, sin_t, Rmax, tol, maxiter, lo_c, hi_c);
     real t1 = R(0), f1 = R(0), s1 = R(0), t2 = R(0), f2 = R(0), s2 = R(0);
     for (int m = 0; m < grid; ++m) {
         real t = grid_point(t_lo, t_hi, m, grid);
@@ -181,34 +245,11 @@ inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const 
 __kernel void s_bracket_roots(__global const int *n, __global const int *N, __global const real *p,
                               __global const real *t_lo, __global const real *t_hi,
                               __global const real *sin_tab, int J, int grid, int Rmax, real dip_tol,
-                              real sign_tol, __global real *lo, __global real *hi, __global int *count) {
+                              real sign_tol, real tol, int maxiter, __global real *lo, __global real *hi,
+                              __global int *count) {
     size_t c = get_global_id(0);
     count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab + c * J, grid, Rmax, dip_tol, sign_tol,
-                      lo + c * Rmax, hi + c * Rmax);
-}
-
-/* reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one) */
-inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const real *sin_t, real tol, int maxiter) {
-    if (!(isfinite(a) && isfinite(b))) return NAN;
-    real fa = s_f(exp(a), nc, Nc, pc, sin_t);
-    real x = R(0.5) * (a + b);
-    int done = 0;
-    if (a == b) { x = a; done = 1; }
-    for (int it = 0; !done && it < maxiter; ++it) {
-        real df;
-        real f = s_f_df(exp(x), nc, Nc, pc, sin_t, &df);
-        if (sign_(f) == sign_(fa)) { a = x; fa = f; } else b = x;
-        real xn = R(0.5) * (a + b);
-        if (df != R(0)) {
-            real xt = x - f / df;
-            if (isfinite(xt) && xt > fmin(a, b) && xt < fmax(a, b)) xn = xt;
-        }
-        if (f == R(0)) xn = x;
-        real step = fabs(xn - x);
-        x = xn;
-        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
-    }
-    return exp(x);
+                      tol, maxiter, lo + c * Rmax, hi + c * Rmax);
 }
 
 __kernel void s_refine_roots(__global const int *n, __global const int *N, __global const real *p,
@@ -292,7 +333,7 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
     __global const real *sin_t = sin_tab + c * J, *cos_t = cos_tab + c * J;
     size_t row = c * Rmax;
     s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit, &t_lo, &t_hi);
-    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, lo + row, hi + row);
+    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, tol, maxiter, lo + row, hi + row);
     count[c] = cnt;
     for (int r = 0; r < cnt; ++r) {
         real d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_t, tol, maxiter);
