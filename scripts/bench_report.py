@@ -62,7 +62,7 @@ def markdown(res: dict, plot_name: str) -> str:
     L += ["", "\\* ratio against numpy's largest measured size of that N (numpy skipped this size).", "",
           "### S family solve (N = 39: every n inside (85), every root, z, energies, choice)", "",
           "One row per alpha mix (see the notes): the design range of LACs (alpha < 1, at most one root "
-          "per n) and alpha > 1 (the 384-point grid of s_bracket_roots).", "",
+          "per n) and alpha > 1 (the derivative cascade of s_bracket_roots: no grid).", "",
           "| backend | float | alphas | problems | µs / problem | ratio vs numpy | roots | chosen |",
           "|---|---|---|---|---|---|---|---|"]
     for r in res["s_solve"]:
@@ -88,17 +88,23 @@ def markdown(res: dict, plot_name: str) -> str:
 
 
 def targets(res: dict) -> list[str]:
+    """Throughput: per float type of the device backends, the best ratio against numpy float64
+    at each N (sizes that numpy measured in the same run); then the solve targets."""
     best = {}
     for r in res["throughput"]:
-        if "seg_per_s" in r and r["backend"] != "numpy" and "ratio_basis" not in r:
-            key = (r["N"], r["points"])
-            if r.get("ratio_vs_numpy") and r["ratio_vs_numpy"] > best.get(key, (0, None))[0]:
-                best[key] = (r["ratio_vs_numpy"], f"{r['backend']} {r['float_type']}")
+        if "seg_per_s" in r and r["backend"] != "numpy" and "ratio_basis" not in r and r.get("ratio_vs_numpy"):
+            key = (r["float_type"], r["N"])
+            if r["ratio_vs_numpy"] > best.get(key, (0, None, None))[0]:
+                best[key] = (r["ratio_vs_numpy"], r["backend"], r["points"])
     out = []
-    if best:
-        (N, pts), (ratio, who) = max(best.items(), key=lambda kv: kv[1][0])
-        out.append(f"- best CPU backend vs numpy float64 throughput: **{ratio:.2f}×** ({who}, N = {N}, {pts} points); "
-                   f"target ≥ {TARGETS['ratio']:g}×: {'reached' if ratio >= TARGETS['ratio'] else 'not reached'}")
+    for ft in dict.fromkeys(k[0] for k in sorted(best)):
+        cells = [(N, *best[(f, N)]) for f, N in sorted(best) if f == ft]
+        worst = min(c[1] for c in cells)
+        text = ", ".join(f"N = {N}: {ratio:.2f}× ({who}, {pts} points)" for N, ratio, who, pts in cells)
+        verdict = "reached at every N" if worst >= TARGETS["ratio"] else (
+            "reached at some N" if max(c[1] for c in cells) >= TARGETS["ratio"] else "not reached")
+        out.append(f"- best CPU backend in {ft} vs numpy float64 throughput: {text}; target ≥ {TARGETS['ratio']:g}×: "
+                   f"**{verdict}**")
     out += _per_mix(res["s_solve"], "S family solve", "us_per_problem", "problem", "problems", TARGETS["s_us"])
     out += _per_mix(res["c_solve"], "C solve", "us_per_curve", "curve", "curves", TARGETS["c_us"])
     return out
