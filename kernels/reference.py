@@ -398,7 +398,8 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
 
 
 def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
-    """Refine bracketed roots of (80): safeguarded Newton/bisection in log(delta).
+    """Refine bracketed roots of (80): safeguarded Newton in log(delta); where a Newton step
+    leaves the bracket, the Illinois false-position point (or the midpoint) instead.
 
     lo, hi: brackets in log(delta), shape (C, R) (NaN = no bracket).  Returns delta (C, R).
     """
@@ -409,6 +410,8 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     valid = np.isfinite(a) & np.isfinite(b)
     a, b = np.where(valid, a, 0.0), np.where(valid, b, 0.0)
     fa, _, _ = s_residual(np.exp(a), *args)
+    fb, _, _ = s_residual(np.exp(b), *args)
+    side = np.zeros(len(a), np.int8)                  # which end moved last (Illinois)
     x = 0.5 * (a + b)
     done = ~valid | (a == b)
     x = np.where(a == b, a, x)
@@ -416,19 +419,30 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
         if done.all():
             break
         f, _, dfdt = s_residual(np.exp(x), *args)
-        same = np.sign(f) == np.sign(fa)
-        a = np.where(same & ~done, x, a)
-        fa = np.where(same & ~done, f, fa)
-        b = np.where(~same & ~done, x, b)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xn = x - f / dfdt
-        bad = ~np.isfinite(xn) | (xn <= np.minimum(a, b)) | (xn >= np.maximum(a, b))
-        xn = np.where(bad, 0.5 * (a + b), xn)
+        same = (np.sign(f) == np.sign(fa)) & ~done
+        other = (np.sign(f) != np.sign(fa)) & ~done
+        a, fa = np.where(same, x, a), np.where(same, f, fa)
+        b, fb = np.where(other, x, b), np.where(other, f, fb)
+        fb = np.where(same & (side == 1), 0.5 * fb, fb)       # an end kept twice: halve its value
+        fa = np.where(other & (side == -1), 0.5 * fa, fa)
+        side = np.where(same, 1, np.where(other, -1, side)).astype(np.int8)
+        xn = _newton_falsi_bisect(x, f, dfdt, a, b, fa, fb)
         xn = np.where(f == 0, x, xn)                  # an exact root stays where it is
         step = np.abs(xn - x)
         x = np.where(done, x, xn)
         done |= (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(b - a) < REFINE_TOL)
     return np.where(valid, np.exp(x), np.nan).reshape(C, R)
+
+
+def _newton_falsi_bisect(x, f, df, a, b, fa, fb):
+    """The next iterate inside the bracket (a, b): the Newton step where it lands inside,
+    else the (Illinois) false-position point, else the midpoint."""
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    inside = lambda v: np.isfinite(v) & (v > lo) & (v < hi)  # noqa: E731
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        xt = x - f / df
+        xf = a - fa * (b - a) / (fb - fa)
+    return np.where(inside(xt), xt, np.where(inside(xf), xf, 0.5 * (a + b)))
 
 
 def s_evaluate(delta, n, N, theta_i, kappa, p, ell, status):

@@ -210,6 +210,21 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
 
 
 @wp.func
+def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: Any):
+    """reference._newton_falsi_bisect: Newton inside (a, b), else false position, else midpoint."""
+    lo = wp.min(a, b)
+    hi = wp.max(a, b)
+    xn = type(a)(0.5) * (a + b)
+    xf = a - fa * (b - a) / (fb - fa)
+    if wp.isfinite(xf) and xf > lo and xf < hi:
+        xn = xf
+    xt = x - f / df
+    if wp.isfinite(xt) and xt > lo and xt < hi:
+        xn = xt
+    return xn
+
+
+@wp.func
 def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), tab: int,
              tol: Any, maxiter: int):
     """reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one)."""
@@ -217,6 +232,8 @@ def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any
     if wp.isfinite(a) and wp.isfinite(b):
         one = type(a)(1.0)
         fa = s_f(wp.exp(a), n, N, p, sin_tab, tab)
+        fb = s_f(wp.exp(b), n, N, p, sin_tab, tab)
+        side = int(0)
         x = type(a)(0.5) * (a + b)
         done = int(0)
         if a == b:
@@ -228,13 +245,16 @@ def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any
             if sign_(f) == sign_(fa):
                 a = x
                 fa = f
+                if side == 1:                           # an end kept twice: halve its value
+                    fb = type(a)(0.5) * fb
+                side = 1
             else:
                 b = x
-            xn = type(a)(0.5) * (a + b)
-            if df != type(a)(0.0):
-                xt = x - f / df
-                if wp.isfinite(xt) and xt > wp.min(a, b) and xt < wp.max(a, b):
-                    xn = xt
+                fb = f
+                if side == -1:
+                    fa = type(a)(0.5) * fa
+                side = -1
+            xn = newton_falsi_bisect(x, f, df, a, b, fa, fb)
             if f == type(a)(0.0):
                 xn = x
             step = wp.abs(xn - x)

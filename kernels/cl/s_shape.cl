@@ -148,19 +148,24 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
 /* reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one) */
 inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const real *sin_t, real tol, int maxiter) {
     if (!(isfinite(a) && isfinite(b))) return NAN;
-    real fa = s_f(exp(a), nc, Nc, pc, sin_t);
+    real fa = s_f(exp(a), nc, Nc, pc, sin_t), fb = s_f(exp(b), nc, Nc, pc, sin_t);
+    int side = 0;
     real x = R(0.5) * (a + b);
     int done = 0;
     if (a == b) { x = a; done = 1; }
     for (int it = 0; !done && it < maxiter; ++it) {
         real df;
         real f = s_f_df(exp(x), nc, Nc, pc, sin_t, &df);
-        if (sign_(f) == sign_(fa)) { a = x; fa = f; } else b = x;
-        real xn = R(0.5) * (a + b);
-        if (df != R(0)) {
-            real xt = x - f / df;
-            if (isfinite(xt) && xt > fmin(a, b) && xt < fmax(a, b)) xn = xt;
+        if (sign_(f) == sign_(fa)) {
+            a = x; fa = f;
+            if (side == 1) fb *= R(0.5);                    /* an end kept twice: halve its value */
+            side = 1;
+        } else {
+            b = x; fb = f;
+            if (side == -1) fa *= R(0.5);
+            side = -1;
         }
+        real xn = newton_falsi_bisect(x, f, df, a, b, fa, fb);
         if (f == R(0)) xn = x;
         real step = fabs(xn - x);
         x = xn;
