@@ -13,8 +13,8 @@ Workloads (seeded, identical for every backend):
   mix of S_MIXES: every n in 1..N-1, the candidates inside (85) (status ok, as a sweep solves
   them; the selection is timed), the fused s_solve (tail bounds, roots of (80), z, energies, direct energy) and the
   minimum-energy choice s_choose.  The candidates are built on the host beforehand (untimed).
-- c_solve: time per curve for a batch of C-shaped problems (N = 300): roots of (72)
-  (c_bracket_roots, c_refine_roots), c_evaluate, and the N + 2 vertices of every root (73).
+- c_solve: time per curve for a batch of C-shaped problems (N = 300): the fused op c_solve --
+  roots of (72), their evaluation (as c_evaluate) and the N + 2 vertices of every root (73).
 - peer: pyclothoids' Clothoid.G1Hermite (Bertolazzi-Frego clothoid fit, alpha = -1) on the
   world-frame data of the c_solve batch, parameters only.
 
@@ -133,19 +133,9 @@ def run_s_batch(be, w, slice_candidates: int):
 
 
 def run_c_batch(be, w):
-    """Roots of (72), c_evaluate and the vertices (73) of every root."""
-    args = (w["N"], w["theta0"], w["kappa"], w["a"])
-    lo, hi, _ = be.c_bracket_roots(*args)
-    s = be.c_refine_roots(*args, lo, hi)
-    bi, ri = np.nonzero(np.isfinite(s))
-    sr = np.asarray(s[bi, ri], np.float64)
-    beta, q0, energy, e_dir, res91, status = be.c_evaluate(sr, w["ell"][bi], w["N"][bi], w["theta0"][bi],
-                                                          w["kappa"][bi], w["a"][bi])
-    q, _ = ref.c_segment_lengths(sr, w["ell"][bi], w["N"][bi], w["theta0"][bi], w["kappa"][bi], w["a"][bi])
-    phi = w["theta0"][bi, None] - np.arange(q.shape[1])[None, :] * w["kappa"][bi, None]
-    steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
-    vertices = np.concatenate([np.zeros((len(bi), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
-    return len(bi), vertices
+    """The fused c_solve: roots of (72), their evaluation and the vertices (73) of every root."""
+    count, s, *_, vertices = be.c_solve(w["N"], w["theta0"], w["kappa"], w["a"], w["ell"])
+    return int(np.count_nonzero(np.isfinite(s))), vertices
 
 
 def run_peer(problems):

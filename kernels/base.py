@@ -265,6 +265,35 @@ class KernelBackend:
                                        self._put(self._r(a)), sin_t, cos_t, np.int32(J), *outs])
         return tuple(self._get(h, B) for h in outs)
 
+    def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
+        """reference.c_solve (same outputs, in the backend's float type): a backend may fuse it."""
+        return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
+
+    def _c_solve_ops(self, N, theta0, kappa, a, ell, max_roots=8):
+        """c_solve as the composition of this backend's c_bracket_roots, c_refine_roots and
+        c_evaluate; the vertices (73) on the host (reference.c_vertices)."""
+        N = self._i(N)
+        B, R = len(N), int(max_roots)
+        nan = np.full((B, R), np.nan, self.real)
+        outs = [nan.copy() for _ in range(5)]
+        status = np.full((B, R), -1, np.int32)
+        maxN = int(np.max(N, initial=0))
+        if B == 0:
+            return (np.zeros(0, np.int32), nan, *outs, status, np.zeros((0, maxN + 2, 2), self.real))
+        theta0, kappa, a, ell = (np.asarray(v, np.float64) for v in (theta0, kappa, a, ell))
+        lo, hi, count = self.c_bracket_roots(N, theta0, kappa, a, max_roots=R)
+        s = self.c_refine_roots(N, theta0, kappa, a, lo, hi)
+        bi, ri = np.nonzero(np.isfinite(s))
+        ev = self.c_evaluate(s[bi, ri], ell[bi], N[bi], theta0[bi], kappa[bi], a[bi])
+        for o, v in zip(outs, ev[:5]):
+            o[bi, ri] = v
+        status[bi, ri] = ev[5]
+        v = np.full((len(bi), maxN + 2, 2), np.nan, self.real)
+        if len(bi):
+            pts = ref.c_vertices(np.asarray(s[bi, ri], np.float64), N[bi], theta0[bi], kappa[bi], a[bi])
+            v[:, :pts.shape[1]] = pts
+        return (count, s, *outs, status, v)
+
     # ---- closed forms and host-side helpers, shared with the reference ---------------------
     s_candidates = staticmethod(ref.s_candidates)
     s_energy = staticmethod(ref.s_energy)

@@ -21,7 +21,7 @@ from . import BackendError
 from . import reference as ref
 from .base import KernelBackend
 
-SOURCES = ("s_shape.cl", "s_vec.cl", "c_shape.cl", "choose.cl")
+SOURCES = ("s_shape.cl", "s_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -174,6 +174,13 @@ class OpenCLBackend(KernelBackend):
             self._launch("s_evaluate_vec", C * M // vw, args)
         else:
             self._launch("s_evaluate", C * M, args)
+
+    def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
+        """CPU drivers: the vector kernel of kernels/cl/c_vec.cl (kernels/opencl_c.py); GPUs: the ops."""
+        if self.gpu:
+            return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
+        from .opencl_c import c_solve_vec
+        return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
 
     def _sync(self):
         self.queue.finish()

@@ -673,3 +673,52 @@ def c_energy(s, N):
     """Closed form of (87) for the C-shaped dLAC, derived as Prop. 7.2 with (q_k)^a linear (74):
     2N + 2 (beta^a - 1)^2 / (N beta^a) = 2N + (8/N) sinh^2(s/2), s = a log(beta)."""
     return 2.0 * N + 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+
+
+def c_vertices(s, N, theta0, kappa, a):
+    """Vertices gamma_0..gamma_{N+1} (73) of the unit-chord C-shaped dLAC at roots s of (72):
+    q_k from (74) with q_0 from (71) (l = 1), gamma_{k+1} = gamma_k + q_k (cos, sin)(theta0 - k kappa).
+    All inputs (n,); returns (n, max N + 2, 2), NaN beyond N + 2 (explorer.problem.polyline)."""
+    s, N = np.asarray(s, float), np.asarray(N, np.int64)
+    n = len(s)
+    if n == 0:
+        return np.zeros((0, int(np.max(N, initial=0)) + 2, 2))
+    q, _ = c_segment_lengths(s, np.ones(n), N, theta0, kappa, a)
+    phi = np.asarray(theta0, float)[:, None] - np.arange(q.shape[1])[None, :] * np.asarray(kappa, float)[:, None]
+    steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
+    return np.concatenate([np.zeros((n, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+
+
+def c_solve(N, theta0, kappa, a, ell, max_roots=8):
+    """Fused C-shaped solve (Sec. 7.1): every root of (72), its evaluation and its vertices.
+
+    Inputs (B,) as c_bracket_roots, plus the chord length ell (71).  Returns
+      count (B,)           number of roots found (c_bracket_roots)
+      s (B, R)             roots a log(beta) of (72), ascending, NaN beyond count (c_refine_roots)
+      beta, q0, energy, energy_direct, residual91 (B, R)   c_evaluate at each root, NaN beyond count
+      status (B, R)        c_evaluate's status, -1 beyond count
+      vertices (n, max N + 2, 2)   the vertices (73) of the unit-chord curve (gamma_{N+1} = (1, 0))
+                           of each root, rows in the order of numpy.nonzero(numpy.isfinite(s))
+                           (curve-major), NaN beyond N + 2 (c_vertices)
+    with R = max_roots.  This composition is the reference of the fused device kernels.
+    """
+    N = np.asarray(N, np.int64)
+    theta0, kappa, a, ell = (np.asarray(v, float) for v in (theta0, kappa, a, ell))
+    B, R = len(N), int(max_roots)
+    nan = np.full((B, R), np.nan)
+    outs = [nan.copy() for _ in range(5)]
+    status = np.full((B, R), -1, np.int32)
+    if B == 0:
+        return (np.zeros(0, np.int32), nan, *outs, status, c_vertices(np.zeros(0), N, theta0, kappa, a))
+    lo, hi, count = c_bracket_roots(N, theta0, kappa, a, max_roots=R)
+    s = c_refine_roots(N, theta0, kappa, a, lo, hi)
+    bi, ri = np.nonzero(np.isfinite(s))
+    ev = c_evaluate(s[bi, ri], ell[bi], N[bi], theta0[bi], kappa[bi], a[bi])
+    for o, v in zip(outs, ev[:5]):
+        o[bi, ri] = v
+    status[bi, ri] = ev[5]
+    vertices = c_vertices(s[bi, ri], N[bi], theta0[bi], kappa[bi], a[bi])
+    if len(bi):
+        vertices = np.pad(vertices, ((0, 0), (0, int(np.max(N)) + 2 - vertices.shape[1]), (0, 0)),
+                          constant_values=np.nan)
+    return (count, s, *outs, status, vertices)

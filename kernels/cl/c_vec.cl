@@ -1,0 +1,286 @@
+/* c_solve on vectors for CPU drivers (PoCL): the fused C-shaped solve (Sec. 7.1) of VW curves
+ * per work-item, one curve per SIMD lane (double8 / float16), for the curves whose root bound
+ * (reference.c_root_bound) is at most 1: alpha < 1 (a < 0, p = 1/a < 0) with S^-(c) <= 1.
+ *
+ * Per lane:
+ *  - the sines c_k = sin(theta0 - k kappa) of (72) by a rotation recurrence (re-anchored with
+ *    sin/cos every 32 terms); S^-(c) and the SIGN_TOL test of c_root_bound; with at most one
+ *    sign change the signs of (72) at -S and S are those of c_N and c_0 (the other terms are
+ *    below e^-36 there, c_span), so the root count is that of reference.c_bracket_roots;
+ *  - the root in [-S, S] by safeguarded Halley iteration on H(s) = log P(s) - log Q(s), where
+ *    P and Q are the sums of (72) over the positive and the negative c_k: H has the root of
+ *    (72), is increasing/decreasing with it and close to linear far from it;
+ *  - at the root (the last pass): (71) for q_0, the vertices (73) as prefix sums along k,
+ *    beta, the closed-form energy, the direct energy (87) with lambda (92) and the (91)
+ *    residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74).
+ * Lanes that need the grid (bound > 1 or unsure, N > 1000) get count -1: the host solves them
+ * with c_bracket_roots / c_refine_roots / c_evaluate.
+ *
+ * Terms: u_k = (N - k) + k e^s (s <= 0) or (N - k) e^-s + k (s > 0), so that
+ * log b_k = log u_k + max(s, 0) - log N never overflows; w_k = exp(p log b_k - max(0, p s))
+ * (scaled by 1 / max_k w_k as reference.c_residual).  float64 takes log/exp from the inline
+ * polynomials below (vectorised; about 1 ulp), float32 from the builtins.
+ */
+#include "dlac.h"
+
+#ifdef DLAC_FP64
+typedef double8 realv;
+typedef long8 maskv;
+typedef int8 intv;
+#define VW 8
+#define VLOAD vload8
+#define VSTORE vstore8
+#define VLOADI vload8
+#define CONVR convert_double8
+#define LN2_HI 6.93147180369123816490e-01
+#define LN2_LO 1.90821492927058770002e-10
+#define LOG2E 1.44269504088896338700e+00
+#define SQRT2 1.41421356237309514547
+#define NOISE 1e-9
+#define TOI(m) convert_int8(m)
+
+/* log of positive normal numbers: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f */
+inline realv logv(realv x) {
+    long8 ix = as_long8(x);
+    long8 e = (ix >> 52) - 1023;
+    realv m = as_double8((ix & 0x000FFFFFFFFFFFFFL) | 0x3FF0000000000000L);
+    maskv big = m > SQRT2;
+    m = select(m, m * 0.5, big);
+    e = e - big;
+    realv f = (m - 1.0) / (m + 1.0);
+    realv z = f * f;
+    realv q = (realv)(2.0 / 23.0);
+    q = fma(q, z, (realv)(2.0 / 21.0));
+    q = fma(q, z, (realv)(2.0 / 19.0));
+    q = fma(q, z, (realv)(2.0 / 17.0));
+    q = fma(q, z, (realv)(2.0 / 15.0));
+    q = fma(q, z, (realv)(2.0 / 13.0));
+    q = fma(q, z, (realv)(2.0 / 11.0));
+    q = fma(q, z, (realv)(2.0 / 9.0));
+    q = fma(q, z, (realv)(2.0 / 7.0));
+    q = fma(q, z, (realv)(2.0 / 5.0));
+    q = fma(q, z, (realv)(2.0 / 3.0));
+    realv ed = convert_double8(e);
+    realv r = fma(f * z, q, ed * LN2_LO);
+    return fma(ed, (realv)LN2_HI, 2.0 * f + r);
+}
+
+/* exp of x <= 0 (arguments below -708 give 2^-1021 e^r, i.e. about 0): Taylor of degree 13 */
+inline realv expv(realv x) {
+    x = fmax(x, (realv)(-708.0));
+    realv n = rint(x * LOG2E);
+    realv r = fma(-n, (realv)LN2_HI, x);
+    r = fma(-n, (realv)LN2_LO, r);
+    realv p = (realv)(1.0 / 6227020800.0);
+    p = fma(p, r, (realv)(1.0 / 479001600.0));
+    p = fma(p, r, (realv)(1.0 / 39916800.0));
+    p = fma(p, r, (realv)(1.0 / 3628800.0));
+    p = fma(p, r, (realv)(1.0 / 362880.0));
+    p = fma(p, r, (realv)(1.0 / 40320.0));
+    p = fma(p, r, (realv)(1.0 / 5040.0));
+    p = fma(p, r, (realv)(1.0 / 720.0));
+    p = fma(p, r, (realv)(1.0 / 120.0));
+    p = fma(p, r, (realv)(1.0 / 24.0));
+    p = fma(p, r, (realv)(1.0 / 6.0));
+    p = fma(p, r, (realv)0.5);
+    p = fma(p, r, (realv)1.0);
+    p = fma(p, r, (realv)1.0);
+    long8 ni = convert_long8(n);
+    return p * as_double8((ni + 1023) << 52);
+}
+#else
+typedef float16 realv;
+typedef int16 maskv;
+typedef int16 intv;
+#define VW 16
+#define VLOAD vload16
+#define VSTORE vstore16
+#define VLOADI vload16
+#define CONVR convert_float16
+#define NOISE 1e-4f
+#define TOI(m) (m)
+#define logv(x) log(x)
+#define expv(x) exp(x)
+#endif
+
+/* One pass over the terms at s (VW lanes): writes the scaled sums of (72) over c_k > 0 (P)
+ * and c_k < 0 (Q) with their first two s-derivative moments, (71) (G), and the prefix sums
+ * of w_k (cos, sin)(theta0 - k kappa) into the work-item's interleaved scratch rows. */
+inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
+                   int maxN, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2,
+                   realv *Q2, realv *G) {
+    maskv pos = s > R(0);
+    realv ex = expv(-fabs(s));                 /* e^s (s <= 0) or e^-s (s > 0) */
+    realv shift = fmax(s, R(0)) - logN;
+    realv lmax = fmax(R(0), p * s);
+    realv xk = select(ex, (realv)(R(1)), pos);  /* sigma_k = k xk / u_k */
+    realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), X = R(0), Y = R(0);
+    realv sn = R(0), cs = R(0);
+    VSTORE((realv)(R(0)), 0, scr);
+    VSTORE((realv)(R(0)), 1, scr);
+    for (int k = 0; k <= maxN; ++k) {
+        realv kf = (realv)((real)k);
+        if ((k & 31) == 0) {
+            realv phi = th0 - kf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = kf <= Nf;
+        realv nk = Nf - kf;
+        realv u = select(nk + kf * ex, nk * ex + kf, pos);
+        u = select((realv)(R(1)), u, act);
+        realv w = expv(p * (logv(u) + shift) - lmax);
+        realv sig = kf * xk / u;
+        realv c = select((realv)(R(0)), sn, act);
+        realv cc = select((realv)(R(0)), cs, act);
+        realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));
+        sP += wp;
+        sQ += wm;
+        sP1 += wp * sig;
+        sQ1 += wm * sig;
+        sP2 += wp * sig * sig;
+        sQ2 += wm * sig * sig;
+        X += w * cc;
+        Y += w * c;
+        VSTORE(X, 2 * k + 2, scr);
+        VSTORE(Y, 2 * k + 3, scr);
+        realv sn1 = sn * ckap - cs * skap;     /* theta0 - (k + 1) kappa */
+        cs = cs * ckap + sn * skap;
+        sn = sn1;
+    }
+    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2; *G = X;
+}
+
+__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
+                          real tol, int maxiter, __global real *scratch, __global real *out,
+                          __global int *iout, __global real *vert) {
+    size_t i = get_global_id(0);
+    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
+    intv Ni = VLOADI(i, N_in);
+    realv Nf = CONVR(Ni);
+    realv p = R(1) / a;
+    realv logN = log(Nf);
+    __global real *scr = scratch + i * (size_t)VW * 2 * (maxN + 2);
+
+    /* S^-(c) with SIGN_TOL (c_root_bound), c_0 and c_N */
+    realv ckap = cos(kap), skap = sin(kap);
+    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
+    for (int k = 0; k <= maxN; ++k) {
+        realv kf = (realv)((real)k);
+        if ((k & 31) == 0) {
+            realv phi = th0 - kf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = kf <= Nf;
+        realv sv = sign(sn);
+        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
+        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < sign_tol));
+        last = select(last, sv, act && (sv != R(0)));
+        realv sn1 = sn * ckap - cs * skap;
+        cs = cs * ckap + sn * skap;
+        sn = sn1;
+    }
+    realv c0 = sin(th0), cN = sin(th0 - Nf * kap);
+    maskv grid = (unsure != R(0)) || (changes > R(1)) || (a >= R(0)) || (Nf > R(1000));
+    maskv one = (!grid) && (changes == R(1)) && (c0 * cN < R(0));
+    realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
+    realv orient = sign(c0);                                  /* sign of (72) at s = S */
+
+    /* safeguarded Halley on H = log P - log Q in [-S, S] */
+    realv s = R(0), lo = -S, hi = S, prev = (realv)(INFINITY);
+    maskv done = !one;
+    realv P, Q, P1, Q1, P2, Q2, G;
+    for (int it = 0; it < maxiter; ++it) {
+        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G);
+        if (!any(!done)) break;
+        realv H = log(P) - log(Q);
+        realv m1 = p * (P1 / P - Q1 / Q);                    /* H' */
+        realv pp = p * p - p;
+        realv m2 = (pp * P2 + p * P1) / P - (p * P1 / P) * (p * P1 / P)
+                   - ((pp * Q2 + p * Q1) / Q - (p * Q1 / Q) * (p * Q1 / Q));   /* H'' */
+        maskv right = sign(H) == orient;                      /* the root lies left of s */
+        hi = select(hi, s, right);
+        lo = select(s, lo, right);
+        realv den = R(2) * m1 * m1 - H * m2;
+        realv step = H / m1;
+        maskv hal = fabs(H * m2) < m1 * m1;                   /* Halley's correction is small */
+        step = select(step, R(2) * H * m1 / den, hal);
+        realv sn_ = s - step;
+        maskv bis = !(sn_ > lo && sn_ < hi);
+        sn_ = select(sn_, R(0.5) * (lo + hi), bis);
+        realv d = fabs(sn_ - s);
+        realv sc = fmax(R(1), fabs(s));
+        maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol)
+                     || ((!bis) && d < NOISE * sc && d > R(0.25) * prev);     /* rounding floor */
+        conv = conv || (isnan(H));
+        maskv stop = done || conv;
+        s = select(sn_, s, stop);
+        prev = select(select(d, (realv)(INFINITY), bis), prev, stop);
+        done = stop;
+    }
+
+    /* at the root: q_0 (71), beta, energies, status; (87) and (91) on the linear (q_k)^a */
+    realv lmax = fmax(R(0), p * s);
+    realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
+    realv r = s / a;
+    realv beta = select((realv)(INFINITY), exp(fmin(r, R(700))), fabs(r) < R(700));
+    realv sh = sinh(R(0.5) * s);
+    realv energy = R(2) * Nf + R(8) / Nf * sh * sh;
+    realv qN = q0 * exp(fmin(r, R(700)));
+    maskv okq = q0 > R(0);
+    maskv fin = isfinite(beta) && isfinite(qN) && (qN > R(0)) && isfinite(q0);
+    maskv pos = s > R(0);
+    realv ex = expv(-fabs(s));
+    realv u_prev = select(Nf, Nf * ex, pos);                  /* u_0 */
+    realv u1 = select((Nf - R(1)) + ex, (Nf - R(1)) * ex + R(1), pos);
+    realv d2 = (u1 - u_prev) * (u1 - u_prev);
+    realv inv_prev = R(1) / u_prev;
+    realv e = R(0), res = R(0), ratio_prev = R(0);
+    for (int k = 1; k <= maxN; ++k) {
+        realv kf = (realv)((real)k);
+        maskv act = kf <= Nf;
+        realv nk = Nf - kf;
+        realv u = select(nk + kf * ex, nk * ex + kf, pos);
+        u = select((realv)(R(1)), u, act);
+        realv inv = R(1) / u;
+        realv ua = u * inv_prev;                              /* (u_k)^a = Q_k / Q_{k-1} */
+        realv term = ua + u_prev * inv + d2 * inv_prev * inv;
+        e += select((realv)(R(0)), term, act);
+        realv ric = fabs(ua + ratio_prev - R(2));            /* (91): (u_k)^a + 1/(u_{k-1})^a */
+        res = select(res, fmax(res, ric), act && (kf >= R(2)));
+        ratio_prev = u_prev * inv;
+        u_prev = u;
+        inv_prev = inv;
+    }
+    intv st = select((intv)(0), (intv)(7), TOI(!fin));
+    st = select(st, (intv)(8), TOI(!okq));
+    maskv good = one && (fin && okq);
+    realv nanv = (realv)(NAN);
+    VSTORE(select(nanv, s, one), i, out);
+    VSTORE(select(nanv, beta, one), i, out + Bp);
+    VSTORE(select(nanv, q0, one), i, out + 2 * Bp);
+    VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
+    VSTORE(select(nanv, e, good), i, out + 4 * Bp);
+    VSTORE(select(nanv, res, good), i, out + 5 * Bp);
+    intv cnt = select(select((intv)(0), (intv)(1), TOI(one)), (intv)(-1), TOI(grid));
+    VSTORE(cnt, i, iout);
+    VSTORE(select((intv)(-1), st, TOI(one)), i, iout + Bp);
+
+    /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
+    real g[VW], nl[VW];
+    VSTORE(G, 0, g);
+    VSTORE(select((realv)(R(-1)), Nf, one), 0, nl);
+    size_t row = (size_t)(maxN + 2) * 2;
+    for (int k = 0; k <= maxN + 1; ++k) {
+        real xs[VW], ys[VW];
+        VSTORE(VLOAD(2 * k, scr), 0, xs);
+        VSTORE(VLOAD(2 * k + 1, scr), 0, ys);
+        for (int l = 0; l < VW; ++l) {
+            __global real *v = vert + (i * VW + l) * row + 2 * k;
+            int in_ = (real)k <= nl[l] + R(1);
+            v[0] = in_ ? xs[l] / g[l] : NAN;
+            v[1] = in_ ? ys[l] / g[l] : NAN;
+        }
+    }
+}
