@@ -1,0 +1,91 @@
+"""The fused C-shaped solve c_solve of every backend against the numpy reference c_solve
+(the composition of c_bracket_roots, c_refine_roots, c_evaluate and the vertices (73)), on
+seeded random C-shaped problems: alpha < 1 and alpha > 1, N varying inside one batch, N = 300
+as `dlac bench`, and the empty batch; float32 within kernels.FLOAT32_TOLERANCE."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer import bench, cshape
+from kernels import FLOAT32_TOLERANCE
+from kernels import reference as ref
+
+from problems import random_problems
+
+NAMES = ("count", "s", "beta", "q0", "energy", "energy_direct", "residual91", "status", "vertices")
+
+
+def _c_args(pbs):
+    frames = [p.frame() for p in pbs]
+    c = [(f, p) for f, p in zip(frames, pbs) if f.shape == "C"]
+    return (np.array([p.N for _, p in c]), np.array([f.theta0 for f, _ in c]),
+            np.array([cshape.c_kappa(f, p.N) for f, p in c]), np.array([p.a for _, p in c]),
+            np.array([f.ell for f, _ in c]))
+
+
+def _bench_args(count, mix):
+    w = bench.c_workload(count, alphas=dict(bench.S_MIXES)[mix])
+    return w["N"], w["theta0"], w["kappa"], w["a"], w["ell"]
+
+
+@pytest.fixture(scope="module")
+def batches():
+    mixed = _c_args(random_problems(700, seed=7))                    # N in 4..60, every alpha
+    lo = _bench_args(48, "alpha<1")                                  # N = 300
+    hi = _bench_args(12, "alpha>1")
+    both = tuple(np.concatenate([x, y]) for x, y in zip(lo, hi))     # interleave the two mixes
+    order = np.random.default_rng(3).permutation(len(both[0]))
+    both = tuple(v[order] for v in both)
+    out = {"mixed": mixed, "bench": both}
+    return {k: (v, ref.c_solve(*v)) for k, v in out.items()}
+
+
+def _close(a, b, rtol, atol):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape
+    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
+    ok = ~np.isnan(a)
+    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
+
+
+@pytest.mark.parametrize("which", ["mixed", "bench"])
+def test_c_solve_matches_reference(backend, batches, which):
+    args, r = batches[which]
+    o = backend.c_solve(*args)
+    assert len(o) == len(NAMES)
+    assert np.array_equal(r[0], o[0]), "root counts differ"
+    assert np.array_equal(r[7], o[7]), "statuses differ"
+    assert r[8].shape == o[8].shape
+    _close(r[1], o[1], 1e-9, 1e-12)
+    for j in (2, 3, 4, 5):
+        _close(r[j], o[j], 1e-9, 0.0)
+    _close(r[6], o[6], 0.0, 1e-9)
+    _close(r[8], o[8], 1e-9, 1e-12)
+    assert r[0].sum() > 0.5 * len(r[0])
+    bi, ri = np.nonzero(np.isfinite(o[1]))
+    assert len(bi) == o[8].shape[0] == int(o[0].sum())
+    N = args[0][bi]
+    end = o[8][np.arange(len(bi)), N + 1]
+    np.testing.assert_allclose(end, np.tile([1.0, 0.0], (len(bi), 1)), atol=1e-9)    # unit chord
+
+
+def test_c_solve_float32(backend32, batches):
+    args, r = batches["bench"]
+    o = backend32.c_solve(*args)
+    assert o[1].dtype == np.float32
+    assert np.array_equal(r[0], o[0])
+    assert np.array_equal(r[7], o[7])
+    ok = r[7] == 0
+    s_scale = np.maximum(1.0, np.abs(r[1][ok]))
+    assert np.max(np.abs(o[1][ok] - r[1][ok]) / s_scale) < FLOAT32_TOLERANCE["delta"]
+    assert np.max(np.abs(o[4][ok] / r[4][ok] - 1)) < FLOAT32_TOLERANCE["energy"]
+    assert np.max(np.abs(o[3][ok] / r[3][ok] - 1)) < FLOAT32_TOLERANCE["z"]
+    assert np.nanmax(np.abs(o[8] - r[8])) < FLOAT32_TOLERANCE["z"]
+
+
+def test_c_solve_empty(backend):
+    e = np.zeros(0)
+    o = backend.c_solve(np.zeros(0, np.int64), e, e, e, e)
+    assert len(o) == len(NAMES)
+    assert o[0].shape == (0,) and o[1].shape == (0, 8) and o[7].shape == (0, 8) and o[8].shape[0] == 0
