@@ -37,6 +37,7 @@ typedef int8 intv;
 #define LOG2E 1.44269504088896338700e+00
 #define SQRT2 1.41421356237309514547
 #define NOISE 1e-9
+#define MAGIC 6755399441055744.0       /* 1.5 * 2^52: t + MAGIC rounds t to an integer in the low bits */
 #define TOI(m) convert_int8(m)
 
 /* log of positive normal numbers: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f */
@@ -60,7 +61,7 @@ inline realv logv(realv x) {
     q = fma(q, z, (realv)(2.0 / 7.0));
     q = fma(q, z, (realv)(2.0 / 5.0));
     q = fma(q, z, (realv)(2.0 / 3.0));
-    realv ed = convert_double8(e);
+    realv ed = as_double8(e + as_long8((realv)MAGIC)) - MAGIC;     /* (double)e without a library call */
     realv r = fma(f * z, q, ed * LN2_LO);
     return fma(ed, (realv)LN2_HI, 2.0 * f + r);
 }
@@ -68,7 +69,8 @@ inline realv logv(realv x) {
 /* exp of x <= 0 (arguments below -708 give 2^-1021 e^r, i.e. about 0): Taylor of degree 13 */
 inline realv expv(realv x) {
     x = fmax(x, (realv)(-708.0));
-    realv n = rint(x * LOG2E);
+    realv t = x * LOG2E + MAGIC;                                   /* round to nearest, n in the low bits */
+    realv n = t - MAGIC;
     realv r = fma(-n, (realv)LN2_HI, x);
     r = fma(-n, (realv)LN2_LO, r);
     realv p = (realv)(1.0 / 6227020800.0);
@@ -85,7 +87,7 @@ inline realv expv(realv x) {
     p = fma(p, r, (realv)0.5);
     p = fma(p, r, (realv)1.0);
     p = fma(p, r, (realv)1.0);
-    long8 ni = convert_long8(n);
+    long8 ni = as_long8(t) - as_long8((realv)MAGIC);
     return p * as_double8((ni + 1023) << 52);
 }
 #else
@@ -190,6 +192,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     /* safeguarded Halley on H = log P - log Q in [-S, S] */
     realv s = R(0), lo = -S, hi = S, prev = (realv)(INFINITY);
     maskv done = !one;
+    realv niter = R(0);
     realv P, Q, P1, Q1, P2, Q2, G;
     for (int it = 0; it < maxiter; ++it) {
         c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G);
@@ -206,18 +209,19 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
         realv step = H / m1;
         maskv hal = fabs(H * m2) < m1 * m1;                   /* Halley's correction is small */
         step = select(step, R(2) * H * m1 / den, hal);
+        realv sc = fmax(R(1), fabs(s));
+        realv d = fabs(step);
+        /* converged on the raw step (a step that rounds to s must not fall back to bisection) */
+        maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol) || (d < NOISE * sc && d > R(0.25) * prev);
         realv sn_ = s - step;
         maskv bis = !(sn_ > lo && sn_ < hi);
         sn_ = select(sn_, R(0.5) * (lo + hi), bis);
-        realv d = fabs(sn_ - s);
-        realv sc = fmax(R(1), fabs(s));
-        maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol)
-                     || ((!bis) && d < NOISE * sc && d > R(0.25) * prev);     /* rounding floor */
         conv = conv || (isnan(H));
         maskv stop = done || conv;
         s = select(sn_, s, stop);
-        prev = select(select(d, (realv)(INFINITY), bis), prev, stop);
+        prev = select(select(d, (realv)(INFINITY), bis), prev, stop);     /* rounding floor: Newton steps only */
         done = stop;
+        niter += select((realv)(R(1)), (realv)(R(0)), done);
     }
 
     /* at the root: q_0 (71), beta, energies, status; (87) and (91) on the linear (q_k)^a */
@@ -262,6 +266,9 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     VSTORE(select(nanv, q0, one), i, out + 2 * Bp);
     VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
     VSTORE(select(nanv, e, good), i, out + 4 * Bp);
+#ifdef ITERS
+    res = niter;
+#endif
     VSTORE(select(nanv, res, good), i, out + 5 * Bp);
     intv cnt = select(select((intv)(0), (intv)(1), TOI(one)), (intv)(-1), TOI(grid));
     VSTORE(cnt, i, iout);
