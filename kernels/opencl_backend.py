@@ -21,7 +21,7 @@ from . import BackendError
 from . import reference as ref
 from .base import KernelBackend
 
-SOURCES = ("s_shape.cl", "s_vec.cl", "c_shape.cl", "choose.cl")
+SOURCES = ("s_shape.cl", "s_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -173,6 +173,13 @@ class OpenCLBackend(KernelBackend):
         """CPU drivers: VW deltas of a candidate per work-item on vectors (kernels/cl/s_vec.cl),
         where M is a multiple of VW (8 in float64, 16 in float32); else the scalar kernel."""
         return "s_evaluate_vec" if not self.gpu and M % self._vector_width() == 0 else "s_evaluate"
+
+    def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
+        """CPU drivers: the vector kernel of kernels/cl/c_vec.cl (kernels/opencl_c.py); GPUs: the ops."""
+        if self.gpu:
+            return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
+        from .opencl_c import c_solve_vec
+        return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
 
     def _sync(self):
         self.queue.finish()
