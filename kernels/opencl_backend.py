@@ -21,7 +21,7 @@ from . import BackendError
 from . import reference as ref
 from .base import KernelBackend
 
-SOURCES = ("s_shape.cl", "s_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
+SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -180,6 +180,14 @@ class OpenCLBackend(KernelBackend):
             return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
         from .opencl_c import c_solve_vec
         return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
+
+    def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
+        """CPU drivers: the vector kernel of kernels/cl/s_solve_vec.cl (kernels/opencl_s.py), the
+        scalar fused kernel for the candidates it flags; GPUs: the scalar fused kernel."""
+        if self.gpu:
+            return super().s_solve(n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
+        from .opencl_s import s_solve_vec
+        return s_solve_vec(self, n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
 
     def _sync(self):
         self.queue.finish()

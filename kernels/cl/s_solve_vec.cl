@@ -1,0 +1,219 @@
+/* s_solve on vectors for CPU drivers (PoCL): the fused S-shaped solve (Sec. 7.2) of VW
+ * candidates per work-item, one candidate per SIMD lane (double8 / float16), for the common
+ * case p = 1/a < 0 (alpha < 1) with S^-(c) <= 1 and certified tails.
+ *
+ * Grouping k = n - j and k = n + j, the scaled (80) is f(delta) = sum_j c_j ((j + delta)/delta)^p
+ * with c_j = m_j sin(theta_I + j kappa) (78), m_j = 2 for 0 < j <= min(n, N - n), else 1,
+ * j = 0..J = max(n, N - n).  Per lane:
+ *  - one pass over j (angles by a rotation recurrence, re-anchored with sin/cos every TURN
+ *    terms): S^-(c) with the SIGN_TOL test (reference.s_root_bound), and the sums of
+ *    reference.s_tail_bounds for p < 0: H = sum_{j>0} m_j j^p (t_lo = log(|c_0| / 2H) / |p|),
+ *    S0 = sum_j c_j and sum_j m_j j (t_hi).  Where both tails are certified, f at t_lo has
+ *    the sign of its limit c_0 = sin(theta_I) and f at t_hi that of S0 (|f - limit| <= half
+ *    the limit there), so with one sign change the root count of reference.s_bracket_roots
+ *    is [sign(c_0) != sign(S0)]; S^-(c) = 0 gives no root;
+ *  - the root in [t_lo, t_hi] (t = log delta) by safeguarded Halley iteration on
+ *    H(t) = log P - log Q, P and Q the sums of (80) over the positive and the negative c_j
+ *    (the same root; H is close to linear as delta -> 0), bisection where a step leaves the
+ *    bracket;
+ *  - at the root (the last pass): (80) (the residual), (79) for z, the closed-form energy
+ *    (89), the status, and for status ok the direct energy (87) with lambda (92) and the
+ *    (91) residual on the linear q_k^a = z^a (|k - n| + delta) (78), (90).
+ * Lanes the kernel can't take (p > 0, S^- > 1, unsure signs, uncertified tails, tail limits
+ * too close to the rounding noise, no convergence) get count -1: the host solves them with
+ * the scalar s_solve.
+ */
+#include "dlac.h"
+#include "vec_math.h"       /* realv, masks, logv / expv */
+
+#ifdef DLAC_FP64
+#define TURN 31             /* re-anchor the rotation every 32 terms */
+#define TAIL_NOISE 1e-9     /* |S0| below this times sum |c_j|: the sign of f at t_hi is not trusted */
+#define CONVI(x) convert_int8(x)
+#define CONVM(x) convert_long8(x)
+#else
+#define TURN 3
+#define TAIL_NOISE 1e-4f
+#define CONVI(x) (x)
+#define CONVM(x) (x)
+#endif
+
+/* One pass at t = log delta over j = 0..jv: P, Q (the scaled (80) over c_j > 0 / c_j < 0),
+ * their t-moments P1 = sum w c sigma, P2 = sum w c sigma^2 (sigma = delta / (j + delta)), and
+ * G = the scaled (79). */
+inline void s_pass(realv t, realv th, realv kap, realv ckap, realv skap, realv Jf, realv bothf, realv p, int jv,
+                   realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2, realv *G) {
+    realv d = exp(t);
+    realv lgd = logv(d);
+    realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), X = R(0);
+    realv sn = R(0), cs = R(0);
+    for (int j = 0; j <= jv; ++j) {
+        realv jf = (realv)((real)j);
+        if ((j & TURN) == 0) {
+            realv phi = th + jf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = jf <= Jf;
+        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv jd = jf + d;
+        realv w = expv(p * (logv(jd) - lgd));              /* ((j + delta)/delta)^p <= 1 */
+        realv sig = d / jd;
+        realv c = m * sn;
+        realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));
+        sP += wp;
+        sQ += wm;
+        sP1 += wp * sig;
+        sQ1 += wm * sig;
+        sP2 += wp * sig * sig;
+        sQ2 += wm * sig * sig;
+        X += w * (m * cs);
+        realv sn1 = sn * ckap + cs * skap;                  /* theta_I + (j + 1) kappa */
+        cs = cs * ckap - sn * skap;
+        sn = sn1;
+    }
+    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2; *G = X;
+}
+
+/* lane maximum of an int vector */
+inline int vmax_i(intv v) {
+    int x[VW];
+    VSTORE(v, 0, x);
+    int r = x[0];
+    for (int l = 1; l < VW; ++l) r = max(r, x[l]);
+    return r;
+}
+
+__kernel void s_solve_vec(__global const real *in, __global const int *iin, int Bp, real sign_tol, real tol,
+                          int maxiter, real t_limit, __global real *out, __global int *iout) {
+    size_t i = get_global_id(0);
+    realv th = VLOAD(i, in), kap = VLOAD(i, in + Bp), p = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
+    intv ni = VLOADI(i, iin), Ni = VLOADI(i, iin + Bp), st_in = VLOADI(i, iin + 2 * Bp);
+    intv Ji = max(ni, Ni - ni), Bi = min(ni, Ni - ni);
+    realv nf = CONVR(ni), Nf = CONVR(Ni), Jf = CONVR(Ji), bothf = CONVR(Bi);
+    int jv = vmax_i(Ji), Nv = vmax_i(Ni);
+    realv pa = fabs(p);
+    realv ckap = cos(kap), skap = sin(kap);
+
+    /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p < 0) */
+    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
+    realv Hs = R(0), S0 = R(0), SA = R(0), Js = R(0);
+    for (int j = 0; j <= jv; ++j) {
+        realv jf = (realv)((real)j);
+        if ((j & TURN) == 0) {
+            realv phi = th + jf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = jf <= Jf;
+        realv sv = sign(sn);
+        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
+        /* the recurrence's rounding must not flip a sign that the reference trusts */
+        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < R(4) * sign_tol));
+        last = select(last, sv, act && (sv != R(0)));
+        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv c = m * sn;
+        S0 += c;
+        SA += fabs(c);
+        Js += m * jf;
+        realv jp = expv(-pa * logv(fmax(jf, R(1))));          /* j^-|p| */
+        Hs += select((realv)(R(0)), m * jp, jf > R(0));
+        realv sn1 = sn * ckap + cs * skap;
+        cs = cs * ckap - sn * skap;
+        sn = sn1;
+    }
+    realv c0 = sin(th);
+    /* tails (s_tail_bounds, p < 0): t_lo from |f - c_0| <= delta^|p| H, t_hi from
+     * |f - S0| <= |p| sum_j m_j j / delta */
+    realv t_a = log(fabs(c0) / (R(2) * Hs)) / pa;
+    maskv lo_ok = (p < R(0)) && (t_a > -t_limit + R(1));       /* a margin: the reference must agree */
+    realv t_lo = fmin(t_a, R(0));
+    realv t_hi = log(fmax(fmax(Jf, R(1)), R(2) * pa * Js / fabs(S0)));
+    maskv hi_ok = (fabs(S0) > TAIL_NOISE * SA) && (t_hi < t_limit - R(1));
+    maskv grid = (unsure != R(0)) || (changes > R(1)) || !(p < R(0)) ||
+                 ((changes == R(1)) && !(lo_ok && hi_ok));
+    maskv one = (!grid) && (changes == R(1)) && (sign(c0) != sign(S0));
+    realv orient = sign(S0);                                   /* sign of f at t_hi */
+
+    /* safeguarded Halley on H = log P - log Q in [t_lo, t_hi] */
+    realv lo = select((realv)(R(-1)), t_lo, one), hi = select((realv)(R(1)), t_hi, one);
+    realv s = clamp((realv)(R(0)), lo, hi);
+    realv prev = (realv)(INFINITY);
+    maskv done = !one;
+    realv niter = R(0);
+    realv P, Q, P1, Q1, P2, Q2, G;
+    for (int it = 0; it <= maxiter; ++it) {
+        s_pass(s, th, kap, ckap, skap, Jf, bothf, p, jv, &P, &Q, &P1, &Q1, &P2, &Q2, &G);
+        if (!any(!done) || it == maxiter) break;
+        realv H = log(P) - log(Q);
+        realv m1 = p * (P1 / P - Q1 / Q);                    /* H' */
+        realv pp = p * p - p;
+        realv m2 = (pp * P2 + p * P1) / P - (p * P1 / P) * (p * P1 / P)
+                   - ((pp * Q2 + p * Q1) / Q - (p * Q1 / Q) * (p * Q1 / Q));   /* H'' */
+        maskv right = sign(H) == orient;                      /* the root lies left of s */
+        hi = select(hi, s, right);
+        lo = select(s, lo, right);
+        realv den = R(2) * m1 * m1 - H * m2;
+        realv step = H / m1;
+        maskv hal = fabs(H * m2) < m1 * m1;                   /* Halley's correction is small */
+        step = select(step, R(2) * H * m1 / den, hal);
+        realv sc = fmax(R(1), fabs(s));
+        realv d = fabs(step);
+        /* converged on the raw step (a step that rounds to s must not fall back to bisection) */
+        maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol) || (d < NOISE * sc && d > R(0.25) * prev);
+        realv sn_ = s - step;
+        maskv bis = !(sn_ > lo && sn_ < hi);
+        sn_ = select(sn_, R(0.5) * (lo + hi), bis);
+        maskv stop = done || conv;
+        s = select(sn_, s, stop);
+        prev = select(select(d, (realv)(INFINITY), bis), prev, stop);     /* rounding floor: Newton steps only */
+        done = stop;
+        niter += select((realv)(R(1)), (realv)(R(0)), done);
+    }
+    grid = grid || !done;                                      /* no convergence: the scalar kernel */
+    one = one && !grid;
+
+    /* at the root: (80), z (79), (89), status */
+    realv delta = exp(s);
+    realv f = P - Q;
+    realv z = ell * exp(-p * log(delta)) / G;                  /* l / g with g unscaled */
+    realv energy = R(2) * Nf + R(2) * (R(2) / delta - R(1) / (nf + delta) - R(1) / ((Nf - nf) + delta));
+    intv st = st_in;
+    st = select(st, (intv)(2), CONVI(CONVM(st == 0) && !(z > R(0))));               /* z_nonpositive */
+    st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(z) && isfinite(energy))));   /* non_finite */
+    maskv good = one && CONVM(st == 0);
+
+    /* (87) and max |(91)| (k != n) on Q_k = |k - n| + delta (q_k^a / z^a, (90)); lambda (92)
+     * times Q_0 Q_N is |Q_1 - Q_0|^2 = 1 */
+    realv e = R(0), res = R(0);
+    if (any(good)) {
+        realv Qprev = nf + delta, ratio_prev = R(0);
+        for (int k = 1; k <= Nv; ++k) {
+            realv kf = (realv)((real)k);
+            maskv act = kf <= Nf;
+            realv Q = select((realv)(R(1)), fabs(kf - nf) + delta, act);
+            realv inv = R(1) / Q;
+            realv ua = Q / Qprev;
+            realv term = ua + Qprev * inv + inv / Qprev;
+            e += select((realv)(R(0)), term, act);
+            realv ric = fabs(ua + ratio_prev - R(2));
+            res = select(res, fmax(res, ric), act && (kf >= R(2)) && (kf - R(1) != nf));
+            ratio_prev = Qprev * inv;
+            Qprev = Q;
+        }
+    }
+    realv nanv = (realv)(NAN);
+    VSTORE(select(nanv, delta, one), i, out);
+    VSTORE(select(nanv, f, one), i, out + Bp);
+    VSTORE(select(nanv, z, one), i, out + 2 * Bp);
+    VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
+    VSTORE(select(nanv, e, good), i, out + 4 * Bp);
+#ifdef ITERS
+    res = niter;
+    good = one;
+#endif
+    VSTORE(select(nanv, res, good), i, out + 5 * Bp);
+    intv cnt = select(select((intv)(0), (intv)(1), CONVI(one)), (intv)(-1), CONVI(grid));
+    VSTORE(cnt, i, iout);
+    VSTORE(select((intv)(-1), st, CONVI(one)), i, iout + Bp);
+}
