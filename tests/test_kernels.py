@@ -138,11 +138,14 @@ def test_s_solve_matches_reference_and_the_separate_ops(backend, batch, numpy_ba
             close(a, b, RTOL, 1e-12 if i in (1, 6) else 0.0)
     count, delta, res80, z, energy, status, e_dir, res91 = out
     assert np.array_equal(count, ops["count"])
-    close(ops["delta"], delta, 1e-14)
+    # OpenCL CPU drivers fuse with another root finder (Halley on log P - log Q, s_solve_vec.cl):
+    # the same root up to the rounding of (80) at ill-conditioned roots (tiny or huge delta)
+    tol = 1e-11 if backend.name.startswith("opencl") and not getattr(backend, "gpu", True) else 1e-14
+    close(ops["delta"], delta, tol)
     ci, ri = np.nonzero(np.isfinite(delta))
     assert np.array_equal(status[ci, ri], ops["status"])
-    close(ops["z"], z[ci, ri], 1e-14)
-    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], 1e-14)
+    close(ops["z"], z[ci, ri], tol)
+    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol)
     assert np.all(status[~np.isfinite(delta)] == -1)
 
 
