@@ -1,0 +1,134 @@
+"""The fused S-shaped solve s_solve of every backend against the numpy reference s_solve on a
+mixed batch: alpha < 1 and alpha > 1, N from 3 to 60 and N = 300 in one batch (interleaved),
+candidates whose sign pattern the vector kernel of OpenCL CPU drivers (kernels/cl/
+s_solve_vec.cl) must hand to the scalar kernel (unsure signs, S^-(c) > 1), the empty batch, and
+float32 within kernels.FLOAT32_TOLERANCE.  On OpenCL CPU drivers it also checks that the vector
+kernel took the common case and flagged exactly what it must not take."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer import bench, sshape
+from kernels import FLOAT32_TOLERANCE
+from kernels import reference as ref
+from kernels.reference import STATUS
+
+from problems import random_problems
+
+KEYS = ("n", "N", "theta_i", "kappa", "p", "ell", "status")
+
+
+def _cat(parts):
+    return tuple(np.concatenate([p[i] for p in parts]) for i in range(len(KEYS)))
+
+
+def _workload(count, N, mix):
+    w = bench.s_workload(count, N=N, alphas=dict(bench.S_MIXES)[mix])
+    ok = w["status"] == STATUS["ok"]
+    return tuple(w[k][ok] for k in KEYS)
+
+
+@pytest.fixture(scope="module")
+def batch():
+    pbs = random_problems(300, seed=11)                               # N in 4..60, every alpha
+    frames = [p.frame() for p in pbs]
+    s = [(f, p) for f, p in zip(frames, pbs) if f.shape == "S"]
+    c = sshape.build_candidates([f for f, _ in s], [p for _, p in s])
+    keep = np.nonzero(np.isin(c.status, (STATUS["ok"], STATUS["violates_84"])))[0]
+    mixed = tuple(np.asarray(getattr(c, k))[keep] for k in KEYS)
+    parts = [mixed, _workload(20, 3, "alpha<1"), _workload(2, 300, "alpha<1"), _workload(1, 300, "alpha>1")]
+    base = _cat(parts)
+    # lanes the vector kernel must flag: an untrusted sign (sin theta_I ~ 0), S^-(c) > 1
+    neg = np.nonzero((base[4] < 0) & (base[1] < 60))[0][:40]
+    unsure = [v[neg[:20]].copy() for v in base]
+    unsure[2][:] = -1e-13
+    many = [v[neg[20:]].copy() for v in base]
+    many[2][:], many[3][:] = -0.3, 2.5
+    args = _cat([base, tuple(unsure), tuple(many)])
+    order = np.random.default_rng(5).permutation(len(args[0]))
+    args = tuple(v[order] for v in args)
+    return args, ref.s_solve(*args)
+
+
+def _close(a, b, rtol, atol):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape
+    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
+    ok = ~np.isnan(a)
+    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
+
+
+def test_batch_covers_the_cases(batch):
+    (n, N, theta_i, kappa, p, ell, status), r = batch
+    assert N.min() == 3 and N.max() == 300 and len(np.unique(N)) >= 7
+    assert (p < 0).sum() > 500 and (p > 0).sum() > 200
+    assert (r[0] == 1).sum() > 300 and (r[0] == 0).sum() > 100 and (r[0] > 1).sum() > 0
+
+
+def test_s_solve_matches_reference(backend, batch):
+    args, r = batch
+    o = backend.s_solve(*args)
+    assert len(o) == 8
+    assert np.array_equal(r[0], o[0]), "root counts differ"
+    assert np.array_equal(r[5], o[5]), "statuses differ"
+    _close(r[1], o[1], 1e-9, 0.0)                 # delta
+    _close(r[2], o[2], 0.0, 1e-12)                # residual of (80)
+    for j in (3, 4, 6):                           # z, energy (89), direct energy (87)
+        _close(r[j], o[j], 1e-9, 0.0)
+    _close(r[7], o[7], 0.0, 1e-9)                 # (91)
+
+
+def test_s_solve_float32(backend32, batch):
+    args, r = batch
+    o = backend32.s_solve(*args)
+    assert o[1].dtype == np.float32
+    # sin theta_I = -1e-13 is below float32's SIGN_TOL: there float32 (every backend's scalar
+    # kernel) need not find the reference's roots
+    sure = args[2] != -1e-13
+    assert np.array_equal(r[0][sure], o[0][sure])
+    assert np.array_equal(r[5][sure], o[5][sure])
+    ok = (r[5] == STATUS["ok"]) & sure[:, None]
+    assert np.max(np.abs(o[1][ok] / r[1][ok] - 1)) < FLOAT32_TOLERANCE["delta"]
+    assert np.max(np.abs(o[3][ok] / r[3][ok] - 1)) < FLOAT32_TOLERANCE["z"]
+    assert np.max(np.abs(o[4][ok] / r[4][ok] - 1)) < FLOAT32_TOLERANCE["energy"]
+    assert np.max(np.abs(o[6][ok] / r[6][ok] - 1)) < FLOAT32_TOLERANCE["energy"]
+    assert np.array_equal(np.isnan(r[1][sure]), np.isnan(o[1][sure]))
+
+
+def test_s_solve_empty(backend):
+    e = np.zeros(0)
+    o = backend.s_solve(np.zeros(0, np.int64), np.zeros(0, np.int64), e, e, e, e, np.zeros(0, np.int32))
+    assert len(o) == 8 and o[0].shape == (0,)
+    assert all(v.shape == (0, 8) for v in o[1:])
+
+
+@pytest.mark.parametrize("float32", [False, True], ids=["float64", "float32"])
+def test_vector_kernel_flags(backend, batch, float32):
+    """OpenCL CPU drivers: the vector kernel solves the alpha < 1 candidates with trusted signs
+    and certified tails; the scalar kernel gets p > 0 and the flagged lanes, nothing else."""
+    if not backend.name.startswith("opencl") or backend.gpu:
+        pytest.skip("the vector kernel runs on OpenCL CPU drivers")
+    from kernels import get_backend
+    from kernels.opencl_s import s_solve_vec
+    be = get_backend(backend.name, float32=float32)
+    args, r = batch
+    rows = []
+    scalar = type(be)._s_solve
+
+    def spy(*a, **kw):
+        rows.append(a[0])
+        return scalar(be, *a, **kw)
+    be._s_solve = spy
+    try:
+        o = s_solve_vec(be, *args)
+    finally:
+        del be._s_solve
+    sure = args[2] != -1e-13 if float32 else np.ones(len(r[0]), bool)     # see test_s_solve_float32
+    assert np.array_equal(r[0][sure], o[0][sure])
+    assert len(rows) == 1
+    p, theta_i, kappa = args[4], args[2], args[3]
+    flagged = len(rows[0]) - int((p > 0).sum())
+    assert flagged >= 40                                  # the unsure and S^- > 1 lanes at least
+    assert flagged < 0.1 * (p < 0).sum()
+    assert ((theta_i == -1e-13) | (kappa == 2.5)).sum() == 40
