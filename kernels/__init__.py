@@ -13,7 +13,8 @@ Backend ids (`dlac backends` lists those usable here):
 get_backend(name, float32=False) returns an object with every operation of kernels.reference
 as an attribute (numpy arrays in, numpy arrays out) and `name`, `device_name`, `fp64`,
 `float_type`.  Device operations: s_residual, s_tail_bounds, s_bracket_roots, s_refine_roots,
-s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate),
+s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate; one
+candidate per SIMD lane on OpenCL CPU drivers for alpha < 1),
 s_choose (atomics), c_residual, c_bracket_roots, c_refine_roots, c_evaluate, c_solve (fused:
 roots, evaluation and vertices; vector kernel on OpenCL CPU drivers); the closed forms
 (s_candidates, s_energy, c_energy, c_span, segment lengths) are the reference's own.  float32
