@@ -562,19 +562,26 @@ def s_choose(problem, energy, status, num_problems):
 # C-shaped
 # --------------------------------------------------------------------------------------------
 
-def _c_log_w(s, N, a):
-    """log w_k = (1/a) log((N - k + k e^s)/N), k = 0..max N; -inf padding beyond N."""
+def _c_log_base(s, N):
+    """log((N - k + k e^s)/N) = log b_k (so that N w_k^a = N b_k, (74)), k e^s / (N - k + k e^s)
+    and the mask k <= N, k = 0..max N."""
     k = np.arange(int(np.max(N)) + 1)
     shape = s.shape + (len(k),)
     Nb = np.asarray(N).reshape(s.shape[:1] + (1,) * (s.ndim - 1) + (1,))
-    ab = np.asarray(a, float).reshape(Nb.shape)
     kb = k.reshape((1,) * s.ndim + (-1,))
     with np.errstate(divide="ignore"):
         lg = np.logaddexp(np.log(np.maximum(Nb - kb, 0).astype(float)), np.log(kb.astype(float)) + s[..., None])
-    logw = (lg - np.log(Nb.astype(float))) / ab
+    lgn = lg - np.log(Nb.astype(float))
     with np.errstate(divide="ignore", invalid="ignore"):
         sig = np.nan_to_num(np.exp(np.log(kb.astype(float)) + s[..., None] - lg))   # k e^s / (N - k + k e^s)
     active = np.broadcast_to(kb <= Nb, shape)
+    return lgn, sig, active, Nb, kb
+
+
+def _c_log_w(s, N, a):
+    """log w_k = (1/a) log((N - k + k e^s)/N), k = 0..max N; -inf padding beyond N."""
+    lgn, sig, active, Nb, _ = _c_log_base(s, N)
+    logw = lgn / np.asarray(a, float).reshape(Nb.shape)
     return np.where(active, logw, -np.inf), sig, active
 
 
@@ -601,6 +608,36 @@ def c_residual(s, N, theta0, kappa, a):
     return F.reshape(s.shape), G.reshape(s.shape), dF.reshape(s.shape)
 
 
+def c_level_residual(s, N, theta0, kappa, a, level):
+    """The level-j function of the C derivative cascade and its s-derivative, scaled.
+
+    With x = e^s and u_k = k/N, (72) is F = sum_k c_k ((1 - u_k) + u_k x)^p (c_root_bound), and
+    d^j F / dx^j = p (p-1) .. (p-j+1) G_j with G_j(x) = sum_k c_k u_k^j ((1 - u_k) + u_k x)^(p-j)
+    (the k = 0 term drops out for j >= 1); dG_j/dx = (p - j) G_(j+1), and x dG_j/dx =
+    (p - j) sum_k c_k sig_k (term k), sig_k = k x / (N - k + k x).  The log of term k is
+    (p - j) log b_k + j (log k - log N) (_c_log_base); both sums are scaled by 1 / max_k term_k.
+    level: int j >= 1 (for j = 0 use c_residual).  Returns (G_j, dG_j/ds), shape of s.
+    """
+    s = np.asarray(s, float)
+    if s.size == 0:
+        return s.copy(), s.copy()
+    s2 = s.reshape(len(N), -1)
+    lgn, sig, active, Nb, kb = _c_log_base(s2, N)
+    j = float(level)
+    e = (1.0 / np.asarray(a, float)).reshape(Nb.shape) - j
+    with np.errstate(divide="ignore"):
+        lu = np.log(kb.astype(float)) - np.log(Nb.astype(float))
+    logt = np.where(active, e * lgn + j * lu, -np.inf)
+    lmax = np.max(logt, axis=-1, keepdims=True)
+    t = np.exp(logt - lmax)
+    k = np.arange(logt.shape[-1])
+    phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
+    sin_phi = np.where(active[:, 0, :], np.sin(phi), 0.0)[:, None, :]
+    G = np.sum(t * sin_phi, axis=-1)
+    dG = np.sum(t * sig * sin_phi, axis=-1) * e[:, :, 0]
+    return G.reshape(s.shape), dG.reshape(s.shape)
+
+
 def c_span(N, a):
     """Half-width S of the s-interval beyond which (72) has reached its limits to ~e^-36."""
     return np.maximum(1.0, np.abs(np.asarray(a, float))) * (36.0 + np.log(np.asarray(N, float)))
@@ -608,8 +645,9 @@ def c_span(N, a):
 
 def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
     """Bracket every sign change of (72) in s over [-S, S]: from the signs at -S and S where
-    c_root_bound allows at most one, else on a grid of step grid_step (hidden pairs included;
-    the grid size is the batch's largest span)."""
+    c_root_bound allows at most one; where p = 1/a > 0 and the coefficients change sign at most
+    once, by the derivative cascade (_c_bracket_cascade), without a grid; else on a grid of step
+    grid_step (hidden pairs included; the grid size is the batch's largest span)."""
     N = np.asarray(N, np.int64)
     theta0, kappa, a = (np.asarray(v, float) for v in (theta0, kappa, a))
     B = len(N)
@@ -619,12 +657,73 @@ def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
     count = np.zeros(B, np.int32)
     ends = np.stack([-S, S], axis=1) if B else np.zeros((0, 2))
     F_ends, _, _ = c_residual(ends, N, theta0, kappa, a)
-    scan = _bound_brackets(c_root_bound(N, theta0, kappa, a), ends, F_ends, lo, hi, count)
+    bound = c_root_bound(N, theta0, kappa, a)
+    scan = _bound_brackets(bound, ends, F_ends, lo, hi, count)
+    m = _derivatives(1.0 / a)
+    cascade = scan & cascade_applies(bound, m, max_roots)
+    if cascade.any():
+        i = np.nonzero(cascade)[0]
+        lo[i], hi[i], count[i] = _c_bracket_cascade(N[i], theta0[i], kappa[i], a[i], m[i], max_roots)
+        scan &= ~cascade
     if scan.any():
         i = np.nonzero(scan)[0]
         M = int(np.ceil(2 * np.max(S) / grid_step)) + 1          # the batch's grid size
         lo[i], hi[i], count[i] = _c_bracket_grid(N[i], theta0[i], kappa[i], a[i], M, max_roots)
     return lo, hi, count
+
+
+def _c_level(s, N, theta0, kappa, a, level):
+    """(G_level, dG_level/ds) scaled: (72) and its s-derivative for level 0 (c_residual)."""
+    if level == 0:
+        F, _, dF = c_residual(s, N, theta0, kappa, a)
+        return F, dF
+    return c_level_residual(s, N, theta0, kappa, a, level)
+
+
+def _c_bracket_cascade(N, theta0, kappa, a, m, max_roots):
+    """Brackets of every root of (72) in [-S, S] from its x-derivatives (x = e^s), no grid (p > 0).
+
+    d^j F / dx^j = p (p-1) .. (p-j+1) G_j (c_level_residual), the factor positive for
+    j <= m = ceil(p).  G_m = sum_(k>=1) c_k u_k^m ((1 - u_k) + u_k x)^(p-m) has at most
+    S^-(c) <= 1 zero (the kernel of c_root_bound with p - m <= 0; a constant for integer p),
+    so its signs at -S and S find it.  Between consecutive zeros of G_(j+1), G_j is monotone
+    (dG_j/dx = (p - j) G_(j+1), and x = e^s is increasing), so each such piece holds at most one
+    zero of G_j, found from the signs at the piece's ends and refined (c_refine_roots at level
+    j); the zeros of G_1 cut [-S, S] into the pieces that bracket the roots of (72) = G_0.  A
+    sign 0 at a point is a root there (bracket [x, x]).  As reference._bracket_cascade (80).
+    """
+    C, R = len(N), int(max_roots)
+    args = (N, theta0, kappa, a)
+    S = c_span(N, a)
+    pts = np.full((C, R + 2), np.nan)                 # partition points -S < roots < S
+    pts[:, 0], pts[:, 1] = -S, S
+    npts = np.full(C, 2)
+    for k in range(int(np.max(m, initial=0)), -1, -1):
+        rows = m >= k
+        g, _ = _c_level(np.where(np.isfinite(pts), pts, 0.0), *args, k)
+        sg = np.where(np.isfinite(pts), np.sign(g), np.nan)
+        lo, hi = np.full((C, R), np.nan), np.full((C, R), np.nan)
+        cnt = np.zeros(C, np.int64)
+        for i in range(R + 1):
+            inside = rows & (i < npts)
+            first = inside & ((i == 0) | (pts[:, i] != pts[:, max(i - 1, 0)]))
+            zero = first & (sg[:, i] == 0)                   # a root at the point itself
+            pair = inside & (i + 1 < npts) & (sg[:, i] * sg[:, min(i + 1, R + 1)] < 0)
+            for sel, right in ((zero, pts[:, i]), (pair, pts[:, min(i + 1, R + 1)])):
+                put = sel & (cnt < R)
+                r = np.nonzero(put)[0]
+                lo[r, cnt[r]], hi[r, cnt[r]] = pts[r, i], right[r]
+                cnt += put
+        if k == 0:
+            return lo, hi, cnt.astype(np.int32)
+        roots = c_refine_roots(*args, lo, hi, level=k)
+        new = np.full((C, R + 2), np.nan)
+        new[:, 0] = -S
+        new[:, 1:R + 1] = roots
+        new[np.arange(C), cnt + 1] = S
+        pts = np.where(rows[:, None], new, pts)
+        npts = np.where(rows, cnt + 2, npts)
+    return np.full((C, R), np.nan), np.full((C, R), np.nan), np.zeros(C, np.int32)
 
 
 def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
@@ -670,33 +769,40 @@ def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
     return lo, hi, count
 
 
-def c_refine_roots(N, theta0, kappa, a, lo, hi):
-    """Refine bracketed roots of (72) in s: safeguarded Newton/bisection.  Returns s (B, R)."""
+def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
+    """Refine bracketed roots of (72) in s: safeguarded Newton/bisection.  Returns s (B, R).
+    level j >= 1: the roots of G_j of the derivative cascade instead (c_level_residual).
+    Each iteration evaluates only the brackets still open (the others are final)."""
     B, R = lo.shape
     rep = lambda v: np.repeat(np.asarray(v), R)
     args = (rep(N), rep(theta0), rep(kappa), rep(a))
     x0, x1 = lo.ravel().copy(), hi.ravel().copy()
     valid = np.isfinite(x0) & np.isfinite(x1)
     x0, x1 = np.where(valid, x0, 0.0), np.where(valid, x1, 0.0)
-    f0, _, _ = c_residual(x0, *args)
     x = np.where(x0 == x1, x0, 0.5 * (x0 + x1))
     done = ~valid | (x0 == x1)
+    live = np.nonzero(~done)[0]
+    f0 = np.zeros(len(x0))
+    if len(live):
+        f0[live], _ = _c_level(x0[live], *(v[live] for v in args), level)
     for _ in range(REFINE_MAXITER):
-        if done.all():
+        if not len(live):
             break
-        f, _, df = c_residual(x, *args)
-        same = np.sign(f) == np.sign(f0)
-        x0 = np.where(same & ~done, x, x0)
-        f0 = np.where(same & ~done, f, f0)
-        x1 = np.where(~same & ~done, x, x1)
+        i = live
+        f, df = _c_level(x[i], *(v[i] for v in args), level)
+        same = np.sign(f) == np.sign(f0[i])
+        x0[i] = np.where(same, x[i], x0[i])
+        f0[i] = np.where(same, f, f0[i])
+        x1[i] = np.where(~same, x[i], x1[i])
         with np.errstate(divide="ignore", invalid="ignore"):
-            xn = x - f / df
-        bad = ~np.isfinite(xn) | (xn <= np.minimum(x0, x1)) | (xn >= np.maximum(x0, x1))
-        xn = np.where(bad, 0.5 * (x0 + x1), xn)
-        xn = np.where(f == 0, x, xn)
-        step = np.abs(xn - x)
-        x = np.where(done, x, xn)
-        done |= (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(x1 - x0) < REFINE_TOL)
+            xn = x[i] - f / df
+        bad = ~np.isfinite(xn) | (xn <= np.minimum(x0[i], x1[i])) | (xn >= np.maximum(x0[i], x1[i]))
+        xn = np.where(bad, 0.5 * (x0[i] + x1[i]), xn)
+        xn = np.where(f == 0, x[i], xn)
+        step = np.abs(xn - x[i])
+        x[i] = xn
+        fin = (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(xn))) | (np.abs(x1[i] - x0[i]) < REFINE_TOL)
+        live = i[~fin]
     return np.where(valid, x, np.nan).reshape(B, R)
 
 
