@@ -263,6 +263,7 @@ class KernelBackend:
         self._launch("c_bracket_roots", B, [self._put(N), self._put(self._r(a)), self._put(self._r(S)), sin_t,
                                             cos_t, np.int32(J), np.int32(M), np.int32(R),
                                             self._scalar(DIP_TOL[self.real]), self._scalar(SIGN_TOL[self.real]),
+                                            self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
                                             lo, hi, count])
         return self._get(lo, B * R).reshape(B, R), self._get(hi, B * R).reshape(B, R), self._get(count, B)
 

@@ -26,8 +26,8 @@ def c_angle_table(theta0: wp.array(dtype=Any), kappa: wp.array(dtype=Any), J: in
 
 
 @wp.func
-def c_log_w(s: Any, k: int, N: int, a: Any, log_N: Any):
-    """log w_k and k e^s / (N - k + k e^s) (reference._c_log_w)."""
+def c_log_b(s: Any, k: int, N: int, log_N: Any):
+    """log b_k = log((N - k + k e^s)/N) and k e^s / (N - k + k e^s) (reference._c_log_base)."""
     lg = log_N
     sig = type(s)(0.0)
     if k == N:
@@ -37,7 +37,14 @@ def c_log_w(s: Any, k: int, N: int, a: Any, log_N: Any):
         lk = wp.log(type(s)(k)) + s
         lg = logaddexp_(wp.log(type(s)(N - k)), lk)
         sig = wp.exp(lk - lg)
-    return (lg - log_N) / a, sig
+    return lg - log_N, sig
+
+
+@wp.func
+def c_log_w(s: Any, k: int, N: int, a: Any, log_N: Any):
+    """log w_k and k e^s / (N - k + k e^s) (reference._c_log_w)."""
+    lb, sig = c_log_b(s, k, N, log_N)
+    return lb / a, sig
 
 
 @wp.func
@@ -80,6 +87,60 @@ def c_f_g_df(s: Any, N: int, a: Any, sin_tab: wp.array(dtype=Any), cos_tab: wp.a
     return F, G, dF / a
 
 
+@wp.func
+def c_level_log_t(s: Any, k: int, N: int, e: Any, j: Any, log_N: Any):
+    """log of term k of G_j (reference.c_level_residual), j >= 1: (p - j) log b_k + j log(k/N)."""
+    lb, sig = c_log_b(s, k, N, log_N)
+    lt = type(s)(-wp.inf)
+    if k > 0:
+        lt = e * lb + j * (wp.log(type(s)(k)) - log_N)
+    return lt, sig
+
+
+@wp.func
+def c_level_f(s: Any, N: int, a: Any, level: int, sin_tab: wp.array(dtype=Any), base: int):
+    """Scaled G_level of the derivative cascade ((72) for level 0)."""
+    if level == 0:
+        return c_f(s, N, a, sin_tab, base)
+    log_N = wp.log(type(s)(N))
+    j = type(s)(level)
+    e = type(s)(1.0) / a - j
+    lmax = type(s)(-wp.inf)
+    for k in range(N + 1):
+        lt, sig = c_level_log_t(s, k, N, e, j, log_N)
+        lmax = wp.max(lmax, lt)
+    G = type(s)(0.0)
+    for k in range(N + 1):
+        lt, sig = c_level_log_t(s, k, N, e, j, log_N)
+        G += wp.exp(lt - lmax) * sin_tab[base + k]
+    return G
+
+
+@wp.func
+def c_level_f_df(s: Any, N: int, a: Any, level: int, sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+                 base: int):
+    """Scaled G_level and dG_level/ds (reference._c_level)."""
+    if level == 0:
+        F, G0, dF = c_f_g_df(s, N, a, sin_tab, cos_tab, base)
+        return F, dF
+    log_N = wp.log(type(s)(N))
+    j = type(s)(level)
+    e = type(s)(1.0) / a - j
+    lmax = type(s)(-wp.inf)
+    for k in range(N + 1):
+        lt, sig = c_level_log_t(s, k, N, e, j, log_N)
+        lmax = wp.max(lmax, lt)
+    G = type(s)(0.0)
+    dG = type(s)(0.0)
+    for k in range(N + 1):
+        lt, sig = c_level_log_t(s, k, N, e, j, log_N)
+        t = wp.exp(lt - lmax)
+        sn = sin_tab[base + k]
+        G += t * sn
+        dG += t * sig * sn
+    return G, dG * e
+
+
 @wp.kernel
 def c_residual(s: wp.array(dtype=Any), N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any),
                sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, M: int,
@@ -111,11 +172,96 @@ def c_hidden_min(sa: Any, sb: Any, sgn: Any, N: int, a: Any, sin_tab: wp.array(d
     return sm, c_f(sm, N, a, sin_tab, base)
 
 
+@wp.func
+def c_refine(x0: Any, x1: Any, Nb: int, ab: Any, level: int, sin_tab: wp.array(dtype=Any),
+             cos_tab: wp.array(dtype=Any), tab: int, tol: Any, maxiter: int):
+    """reference.c_refine_roots for one bracket [x0, x1] at a cascade level: s (NaN without one)."""
+    if not (wp.isfinite(x0) and wp.isfinite(x1)):
+        return x0 * type(x0)(wp.nan)
+    one = type(x0)(1.0)
+    zero = type(x0)(0.0)
+    f0 = c_level_f(x0, Nb, ab, level, sin_tab, tab)
+    x = type(x0)(0.5) * (x0 + x1)
+    done = int(0)
+    if x0 == x1:
+        x = x0
+        done = 1
+    it = int(0)
+    while done == 0 and it < maxiter:
+        f, df = c_level_f_df(x, Nb, ab, level, sin_tab, cos_tab, tab)
+        if sign_(f) == sign_(f0):
+            x0 = x
+            f0 = f
+        else:
+            x1 = x
+        xn = type(x0)(0.5) * (x0 + x1)
+        if df != zero:
+            xt = x - f / df
+            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1):
+                xn = xt
+        if f == zero:
+            xn = x
+        step = wp.abs(xn - x)
+        x = xn
+        if f == zero or step < tol * wp.max(one, wp.abs(x)) or wp.abs(x1 - x0) < tol:
+            done = 1
+        it += 1
+    return x
+
+
+@wp.func
+def c_cascade(Nb: int, ab: Any, S: Any, m: int, sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+              tab: int, R: int, tol: Any, maxiter: int, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
+              row: int):
+    """reference._c_bracket_cascade for one curve: brackets into lo/hi[row:row+R]; the count.
+    The zeros of G_k (the interior partition points of [-S, S]) are kept in lo[row:row+q]
+    between levels; step i writes at most slot i, after reading point i + 1 from it (s_cascade)."""
+    zero = type(ab)(0.0)
+    q = int(0)
+    cnt = int(0)
+    k = m
+    while k >= 0:
+        x = -S
+        sx = sign_(c_level_f(x, Nb, ab, k, sin_tab, tab))
+        xprev = x
+        xnext = S
+        if q > 0:
+            xnext = lo[row]
+        cnt = int(0)
+        for i in range(q + 2):
+            if i > 0:
+                xprev = x
+                x = xnext
+                xnext = S
+                if i < q:
+                    xnext = lo[row + i]                     # point i + 1, read before this step writes
+                sprev = sx
+                sx = sign_(c_level_f(x, Nb, ab, k, sin_tab, tab))
+                if sprev * sx < zero and cnt < R:          # one zero of the monotone G_k
+                    if k == 0:
+                        hi[row + cnt] = x
+                        lo[row + cnt] = xprev
+                    else:
+                        lo[row + cnt] = c_refine(xprev, x, Nb, ab, k, sin_tab, cos_tab, tab, tol, maxiter)
+                    cnt += 1
+            if sx == zero and cnt < R and (i == 0 or x != xprev):   # a zero at the point itself
+                if k == 0:
+                    hi[row + cnt] = x
+                lo[row + cnt] = x
+                cnt += 1
+        q = cnt
+        k -= 1
+    for i in range(cnt, R):                              # clear the scratch left in unused slots
+        lo[row + i] = S * type(ab)(wp.nan)
+        hi[row + i] = S * type(ab)(wp.nan)
+    return cnt
+
+
 @wp.kernel
 def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.array(dtype=Any),
                     sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, grid: int,
-                    R: int, dip_tol: Any, sign_tol: Any, lo: wp.array(dtype=Any), hi: wp.array(dtype=Any),
-                    count: wp.array(dtype=wp.int32)):
+                    R: int, dip_tol: Any, sign_tol: Any, tol: Any, maxiter: int, lo: wp.array(dtype=Any),
+                    hi: wp.array(dtype=Any), count: wp.array(dtype=wp.int32)):
     b = wp.tid()
     Nb = N[b]
     ab = a[b]
@@ -123,7 +269,8 @@ def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.a
     row = b * R
     zero = type(ab)(0.0)
     cnt = int(0)
-    bound = root_bound(sign_changes(sin_tab, tab, Nb + 1, sign_tol), type(ab)(1.0) / ab)
+    sc = sign_changes(sin_tab, tab, Nb + 1, sign_tol)
+    bound = root_bound(sc, type(ab)(1.0) / ab)
     if bound == 0:
         grid = 0
     if bound == 1:                                   # the signs at -S and S decide
@@ -134,6 +281,10 @@ def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.a
             grid = 0
         if e0 * e1 > zero:
             grid = 0
+    m = bound - sc
+    if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and bound <= R:   # reference.cascade_applies
+        cnt = c_cascade(Nb, ab, S[b], m, sin_tab, cos_tab, tab, R, tol, maxiter, lo, hi, row)
+        grid = 0
     x1 = zero
     f1 = zero
     s1 = zero
@@ -172,43 +323,7 @@ def c_refine_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), sin_tab:
                    lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), s_out: wp.array(dtype=Any)):
     i = wp.tid()
     b = i // R
-    x0 = lo[i]
-    x1 = hi[i]
-    if not (wp.isfinite(x0) and wp.isfinite(x1)):
-        s_out[i] = x0 * type(x0)(wp.nan)
-        return
-    Nb = N[b]
-    ab = a[b]
-    tab = b * J
-    one = type(x0)(1.0)
-    zero = type(x0)(0.0)
-    f0 = c_f(x0, Nb, ab, sin_tab, tab)
-    x = type(x0)(0.5) * (x0 + x1)
-    done = int(0)
-    if x0 == x1:
-        x = x0
-        done = 1
-    it = int(0)
-    while done == 0 and it < maxiter:
-        f, g, df = c_f_g_df(x, Nb, ab, sin_tab, cos_tab, tab)
-        if sign_(f) == sign_(f0):
-            x0 = x
-            f0 = f
-        else:
-            x1 = x
-        xn = type(x0)(0.5) * (x0 + x1)
-        if df != zero:
-            xt = x - f / df
-            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1):
-                xn = xt
-        if f == zero:
-            xn = x
-        step = wp.abs(xn - x)
-        x = xn
-        if f == zero or step < tol * wp.max(one, wp.abs(x)) or wp.abs(x1 - x0) < tol:
-            done = 1
-        it += 1
-    s_out[i] = x
+    s_out[i] = c_refine(lo[i], hi[i], N[b], a[b], 0, sin_tab, cos_tab, b * J, tol, maxiter)
 
 
 @wp.kernel
