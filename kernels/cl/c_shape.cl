@@ -11,8 +11,8 @@ __kernel void c_angle_table(__global const real *theta0, __global const real *ka
     cos_t[i] = cos(phi);
 }
 
-/* log w_k; writes k e^s / (N - k + k e^s) (reference._c_log_w) */
-inline real c_log_w(real s, int k, int N, real a, real log_N, real *sig) {
+/* log b_k = log((N - k + k e^s)/N); writes k e^s / (N - k + k e^s) (reference._c_log_base) */
+inline real c_log_b(real s, int k, int N, real log_N, real *sig) {
     real lg = log_N;
     *sig = R(0);
     if (k == N) {
@@ -23,7 +23,12 @@ inline real c_log_w(real s, int k, int N, real a, real log_N, real *sig) {
         lg = logaddexp_(log((real)(N - k)), lk);
         *sig = exp(lk - lg);
     }
-    return (lg - log_N) / a;
+    return lg - log_N;
+}
+
+/* log w_k; writes k e^s / (N - k + k e^s) (reference._c_log_w) */
+inline real c_log_w(real s, int k, int N, real a, real log_N, real *sig) {
+    return c_log_b(s, k, N, log_N, sig) / a;
 }
 
 inline real c_log_w_max(real s, int N, real a, real log_N) {
@@ -56,6 +61,40 @@ inline real c_f_g_df(real s, int N, real a, __global const real *sin_t, __global
     return F;
 }
 
+/* log of term k of G_j (reference.c_level_residual), j >= 1: (p - j) log b_k + j log(k/N) */
+inline real c_level_log_t(real s, int k, int N, real e, real j, real log_N, real *sig) {
+    real lb = c_log_b(s, k, N, log_N, sig);
+    return k > 0 ? e * lb + j * (log((real)k) - log_N) : -INFINITY;
+}
+
+/* scaled G_level of the derivative cascade ((72) for level 0) */
+inline real c_level_f(real s, int N, real a, int level, __global const real *sin_t) {
+    if (level == 0) return c_f(s, N, a, sin_t);
+    real log_N = log((real)N), j = (real)level, e = R(1) / a - j, lmax = -INFINITY, G = R(0), sig;
+    for (int k = 0; k <= N; ++k) lmax = fmax(lmax, c_level_log_t(s, k, N, e, j, log_N, &sig));
+    for (int k = 0; k <= N; ++k) G += exp(c_level_log_t(s, k, N, e, j, log_N, &sig) - lmax) * sin_t[k];
+    return G;
+}
+
+/* scaled G_level; writes dG_level/ds (reference._c_level) */
+inline real c_level_f_df(real s, int N, real a, int level, __global const real *sin_t,
+                         __global const real *cos_t, real *dG_out) {
+    if (level == 0) {
+        real G0;
+        return c_f_g_df(s, N, a, sin_t, cos_t, &G0, dG_out);
+    }
+    real log_N = log((real)N), j = (real)level, e = R(1) / a - j, lmax = -INFINITY, G = R(0), dG = R(0), sig;
+    for (int k = 0; k <= N; ++k) lmax = fmax(lmax, c_level_log_t(s, k, N, e, j, log_N, &sig));
+    for (int k = 0; k <= N; ++k) {
+        real t = exp(c_level_log_t(s, k, N, e, j, log_N, &sig) - lmax);
+        real sn = sin_t[k];
+        G += t * sn;
+        dG += t * sig * sn;
+    }
+    *dG_out = dG * e;
+    return G;
+}
+
 __kernel void c_residual(__global const real *s, __global const int *N, __global const real *a,
                          __global const real *sin_tab, __global const real *cos_tab, int J, int M,
                          __global real *F, __global real *G, __global real *dF) {
@@ -81,22 +120,88 @@ inline real c_hidden_min(real sa, real sb, real sgn, int N, real a, __global con
     return sm;
 }
 
+/* reference.c_refine_roots for one bracket [x0, x1] at a cascade level: s (NaN without one) */
+inline real c_refine(real x0, real x1, int Nb, real ab, int level, __global const real *sin_t,
+                     __global const real *cos_t, real tol, int maxiter) {
+    if (!(isfinite(x0) && isfinite(x1))) return NAN;
+    real f0 = c_level_f(x0, Nb, ab, level, sin_t);
+    real x = R(0.5) * (x0 + x1);
+    int done = 0;
+    if (x0 == x1) { x = x0; done = 1; }
+    for (int it = 0; !done && it < maxiter; ++it) {
+        real df;
+        real f = c_level_f_df(x, Nb, ab, level, sin_t, cos_t, &df);
+        if (sign_(f) == sign_(f0)) { x0 = x; f0 = f; } else x1 = x;
+        real xn = R(0.5) * (x0 + x1);
+        if (df != R(0)) {
+            real xt = x - f / df;
+            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1)) xn = xt;
+        }
+        if (f == R(0)) xn = x;
+        real step = fabs(xn - x);
+        x = xn;
+        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(x1 - x0) < tol;
+    }
+    return x;
+}
+
+/* reference._c_bracket_cascade for one curve: brackets into lo_b/hi_b[0:Rmax]; the count.
+ * The zeros of G_k (the interior partition points of [-S, S]) are kept in lo_b[0:q] between
+ * levels; step i writes at most slot i, after reading point i + 1 from it (s_cascade). */
+inline int c_cascade(int Nb, real ab, real S, int m, __global const real *sin_t, __global const real *cos_t,
+                     int Rmax, real tol, int maxiter, __global real *lo_b, __global real *hi_b) {
+    int q = 0, cnt = 0;
+    for (int k = m; k >= 0; --k) {
+        real x = -S, xprev = -S, xnext = q > 0 ? lo_b[0] : S;
+        real sx = sign_(c_level_f(x, Nb, ab, k, sin_t));
+        cnt = 0;
+        for (int i = 0; i < q + 2; ++i) {
+            if (i > 0) {
+                xprev = x;
+                x = xnext;
+                xnext = i < q ? lo_b[i] : S;
+                real sprev = sx;
+                sx = sign_(c_level_f(x, Nb, ab, k, sin_t));
+                if (sprev * sx < R(0) && cnt < Rmax) {                 /* one zero of the monotone G_k */
+                    if (k == 0) { hi_b[cnt] = x; lo_b[cnt] = xprev; }
+                    else lo_b[cnt] = c_refine(xprev, x, Nb, ab, k, sin_t, cos_t, tol, maxiter);
+                    ++cnt;
+                }
+            }
+            if (sx == R(0) && cnt < Rmax && (i == 0 || x != xprev)) {   /* a zero at the point itself */
+                if (k == 0) hi_b[cnt] = x;
+                lo_b[cnt] = x;
+                ++cnt;
+            }
+        }
+        q = cnt;
+    }
+    for (int i = cnt; i < Rmax; ++i) { lo_b[i] = NAN; hi_b[i] = NAN; }    /* clear the scratch */
+    return cnt;
+}
+
 __kernel void c_bracket_roots(__global const int *N, __global const real *a, __global const real *S,
                               __global const real *sin_tab, __global const real *cos_tab, int J, int grid,
-                              int Rmax, real dip_tol, real sign_tol, __global real *lo, __global real *hi,
-                              __global int *count) {
+                              int Rmax, real dip_tol, real sign_tol, real tol, int maxiter, __global real *lo,
+                              __global real *hi, __global int *count) {
     size_t b = get_global_id(0);
     int Nb = N[b];
     real ab = a[b];
     __global const real *sin_t = sin_tab + b * J, *cos_t = cos_tab + b * J;
     __global real *lo_b = lo + b * Rmax, *hi_b = hi + b * Rmax;
     int cnt = 0;
-    int bound = root_bound(sign_changes(sin_t, Nb + 1, sign_tol), R(1) / ab);
+    int sc = sign_changes(sin_t, Nb + 1, sign_tol);
+    int bound = root_bound(sc, R(1) / ab);
     if (bound == 0) grid = 0;
     if (bound == 1) {                                            /* the signs at -S and S decide */
         real e = sign_(c_f(-S[b], Nb, ab, sin_t)) * sign_(c_f(S[b], Nb, ab, sin_t));
         if (e < R(0)) { cnt = insert_bracket(lo_b, hi_b, cnt, Rmax, -S[b], S[b]); grid = 0; }
         if (e > R(0)) grid = 0;
+    }
+    int m = bound - sc;
+    if (grid > 0 && sc >= 0 && m >= 1 && sc <= 1 && bound <= Rmax) {   /* reference.cascade_applies */
+        cnt = c_cascade(Nb, ab, S[b], m, sin_t, cos_t, Rmax, tol, maxiter, lo_b, hi_b);
+        grid = 0;
     }
     real x1 = R(0), f1 = R(0), s1 = R(0), x2 = R(0), f2 = R(0), s2 = R(0);
     for (int m = 0; m < grid; ++m) {
@@ -125,30 +230,7 @@ __kernel void c_refine_roots(__global const int *N, __global const real *a, __gl
                              __global const real *lo, __global const real *hi, __global real *s_out) {
     size_t i = get_global_id(0);
     size_t b = i / Rmax;
-    real x0 = lo[i], x1 = hi[i];
-    if (!(isfinite(x0) && isfinite(x1))) { s_out[i] = NAN; return; }
-    int Nb = N[b];
-    real ab = a[b];
-    __global const real *sin_t = sin_tab + b * J, *cos_t = cos_tab + b * J;
-    real f0 = c_f(x0, Nb, ab, sin_t);
-    real x = R(0.5) * (x0 + x1);
-    int done = 0;
-    if (x0 == x1) { x = x0; done = 1; }
-    for (int it = 0; !done && it < maxiter; ++it) {
-        real g, df;
-        real f = c_f_g_df(x, Nb, ab, sin_t, cos_t, &g, &df);
-        if (sign_(f) == sign_(f0)) { x0 = x; f0 = f; } else x1 = x;
-        real xn = R(0.5) * (x0 + x1);
-        if (df != R(0)) {
-            real xt = x - f / df;
-            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1)) xn = xt;
-        }
-        if (f == R(0)) xn = x;
-        real step = fabs(xn - x);
-        x = xn;
-        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(x1 - x0) < tol;
-    }
-    s_out[i] = x;
+    s_out[i] = c_refine(lo[i], hi[i], N[b], a[b], 0, sin_tab + b * J, cos_tab + b * J, tol, maxiter);
 }
 
 __kernel void c_evaluate(__global const real *s, __global const real *ell, __global const int *N,
