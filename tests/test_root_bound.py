@@ -80,3 +80,32 @@ def test_derivative_cascade_agrees_with_the_grid():
     d, gd = ref.s_refine_roots(*args, lo, hi), ref.s_refine_roots(*args, glo, ghi)
     assert np.array_equal(np.isnan(d), np.isnan(gd))
     np.testing.assert_allclose(d[~np.isnan(d)], gd[~np.isnan(gd)], rtol=1e-10)
+
+
+def test_c_derivative_cascade_agrees_with_the_grid():
+    """alpha > 1 C-shaped problems (72) with one sign change of the coefficients: the grid-free
+    derivative cascade of c_bracket_roots finds the same roots as the grid search of step 0.25
+    (_c_bracket_grid with the batch's grid size, as c_bracket_roots uses it)."""
+    rng = np.random.default_rng(11)
+    B = 3000
+    N = np.where(rng.random(B) < 0.05, 300, rng.integers(2, 61, B))
+    theta0, theta1 = rng.uniform(0.01, np.pi - 0.01, B), rng.uniform(-np.pi + 0.01, 0.0, B)
+    kappa = (theta0 - theta1) / N                               # explorer.cshape.c_kappa
+    a = rng.uniform(1.1, 5.0, B) - 1.0
+    bound = ref.c_root_bound(N, theta0, kappa, a)
+    m = ref._derivatives(1.0 / a)
+    cascade = ref.cascade_applies(bound, m, 8) & (bound >= 2)   # bound <= 1: the two ends decide
+    assert cascade.sum() > 1500 and (m[cascade] >= 3).sum() > 200
+    i = np.nonzero(cascade)[0]
+    args = tuple(v[i] for v in (N, theta0, kappa, a))
+    lo, hi, count = ref.c_bracket_roots(*args)
+    M = int(np.ceil(2 * np.max(ref.c_span(N, a)) / 0.25)) + 1
+    glo, ghi, gcount = (np.full((len(i), 8), np.nan), np.full((len(i), 8), np.nan), np.zeros(len(i), np.int32))
+    for big in (False, True):                                   # N = 300 apart: less padding of the sums
+        j = np.nonzero((args[0] == 300) == big)[0]
+        glo[j], ghi[j], gcount[j] = ref._c_bracket_grid(*(v[j] for v in args), M, 8)
+    assert np.array_equal(count, gcount)
+    assert (count == 1).sum() > 300
+    s, gs = ref.c_refine_roots(*args, lo, hi), ref.c_refine_roots(*args, glo, ghi)
+    assert np.array_equal(np.isnan(s), np.isnan(gs))
+    np.testing.assert_allclose(s[~np.isnan(s)], gs[~np.isnan(gs)], rtol=1e-10, atol=1e-10)

@@ -14,7 +14,8 @@
  *    beta, the closed-form energy, the direct energy (87) with lambda (92) and the (91)
  *    residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74).
  * Lanes that need the grid (bound > 1 or unsure, N > 1000) get count -1: the host solves them
- * with c_bracket_roots / c_refine_roots / c_evaluate.
+ * with c_bracket_roots / c_refine_roots / c_evaluate, as it solves the curves with a >= 0
+ * (alpha > 1: there c_bracket_roots brackets by the derivative cascade of (72) where it applies).
  *
  * Terms: u_k = (N - k) + k e^s (s <= 0) or (N - k) e^-s + k (s > 0), so that
  * log b_k = log u_k + max(s, 0) - log N never overflows; w_k = exp(p log b_k - max(0, p s))
