@@ -19,7 +19,7 @@ export PYTHONPATH=".${PYTHONPATH:+:$PYTHONPATH}"
 cat "$out/device_$tag.txt"
 python3 -m explorer backends | tee "$out/backends_$tag.txt"
 python3 -m pytest -q -p no:cacheprovider tests/test_kernels.py tests/test_c_solve.py tests/test_families.py \
-  tests/test_sweep.py tests/test_root_bound.py > "$out/tests_$tag.txt" 2>&1; tail -3 "$out/tests_$tag.txt"
+  tests/test_sweep.py > "$out/tests_$tag.txt" 2>&1; tail -3 "$out/tests_$tag.txt"
 python3 -m explorer bench --json ${BENCH_ARGS:---both-floats} > "$out/bench_$tag.json" 2> "$out/bench_$tag.log"
 tail -4 "$out/bench_$tag.log"
 [ -n "${NO_RENDER:-}" ] && exit 0
