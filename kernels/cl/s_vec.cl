@@ -1,8 +1,8 @@
 /* s_evaluate on vectors for CPU drivers (PoCL): one work-item evaluates VW deltas of one
  * candidate (double8 / float16), so the inner loop over the terms runs on SIMD lanes.  Terms
  * k = n - j and k = n + j share (j + delta)^p and the angle theta_I + j kappa (78): the sums
- * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  float32 takes
- * the power through exp2/log2.  The angles theta_I + j kappa are turned by a rotation
+ * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  float64 takes
+ * the power through the log/exp polynomials of vec_math.h, float32 through exp2/log2.  The angles theta_I + j kappa are turned by a rotation
  * recurrence (one sincos per TURN_RESET terms, the same for every lane), so no table is
  * needed: the kernel reads theta_I and kappa where the scalar s_evaluate reads sin/cos tables. */
 #include "dlac.h"
@@ -10,19 +10,20 @@
 /* the sums may fuse multiply-adds (they differ from numpy by rounding only) */
 #pragma OPENCL FP_CONTRACT ON
 
+#include "vec_math.h"
+
 #ifdef DLAC_FP64
-typedef double8 realv;
-#define VW 8
-#define VLOAD vload8
-#define VSTORE vstore8
-#define LOGV(x) log(x)
-#define EXPV(x) exp(x)
+/* the inline vector polynomials of vec_math.h (about 1 ulp), with exp's full range: inf above
+ * the double range, NaN kept */
+inline realv exp_full(realv x) {
+    realv y = expv(select(x, (realv)(R(709.0)), x > R(709.0)));
+    y = select(y, (realv)(INFINITY), x > R(709.78));
+    return select(y, x, isnan(x));
+}
+#define LOGV(x) logv(x)
+#define EXPV(x) exp_full(x)
 #define TURN_RESET 32
 #else
-typedef float16 realv;
-#define VW 16
-#define VLOAD vload16
-#define VSTORE vstore16
 #define LOGV(x) log2(x)
 #define EXPV(x) exp2(x)
 #define TURN_RESET 4
