@@ -90,22 +90,29 @@ def markdown(res: dict, plot_name: str | None, title: str | None = None) -> str:
 
 
 def targets(res: dict) -> list[str]:
-    """Throughput: per float type of the device backends, the best ratio against numpy float64
-    at each N (sizes that numpy measured in the same run); then the solve targets."""
+    """Throughput: per float type and N, the best device backend's ratio against numpy float64
+    at each size that numpy measured in the same run: the range over sizes, best size named."""
     best = {}
     for r in res["throughput"]:
         if "seg_per_s" in r and r["backend"] != "numpy" and "ratio_basis" not in r and r.get("ratio_vs_numpy"):
-            key = (r["float_type"], r["N"])
-            if r["ratio_vs_numpy"] > best.get(key, (0, None, None))[0]:
-                best[key] = (r["ratio_vs_numpy"], r["backend"], r["points"])
+            key = (r["float_type"], r["N"], r["points"])
+            if r["ratio_vs_numpy"] > best.get(key, (0, None))[0]:
+                best[key] = (r["ratio_vs_numpy"], r["backend"])
     out = []
+    goal = TARGETS["ratio"]
     for ft in dict.fromkeys(k[0] for k in sorted(best)):
-        cells = [(N, *best[(f, N)]) for f, N in sorted(best) if f == ft]
-        worst = min(c[1] for c in cells)
-        text = ", ".join(f"N = {N}: {ratio:.2f}× ({who}, {pts} points)" for N, ratio, who, pts in cells)
-        verdict = "reached at every N" if worst >= TARGETS["ratio"] else (
-            "reached at some N" if max(c[1] for c in cells) >= TARGETS["ratio"] else "not reached")
-        out.append(f"- best CPU backend in {ft} vs numpy float64 throughput: {text}; target ≥ {TARGETS['ratio']:g}×: "
+        cells, lows, highs = [], [], []
+        for N in sorted({k[1] for k in best if k[0] == ft}):
+            sizes = {k[2]: v for k, v in best.items() if k[0] == ft and k[1] == N}
+            top = max(sizes, key=lambda pts: sizes[pts][0])
+            lo, hi = min(v[0] for v in sizes.values()), sizes[top][0]
+            lows.append(lo)
+            highs.append(hi)
+            cells.append(f"N = {N}: {lo:.2f}–{hi:.2f}× (best {sizes[top][1]}, {top} points)")
+        verdict = ("reached at every N and size" if min(lows) >= goal else
+                   "reached at every N at its best size, not at every size" if min(highs) >= goal else
+                   "not reached at every N")
+        out.append(f"- best CPU backend in {ft} vs numpy float64 throughput: {'; '.join(cells)}; target ≥ {goal:g}×: "
                    f"**{verdict}**")
     out += _per_mix(res["s_solve"], "S family solve", "us_per_problem", "problem", "problems", TARGETS["s_us"])
     out += _per_mix(res["c_solve"], "C solve", "us_per_curve", "curve", "curves", TARGETS["c_us"])
