@@ -1,8 +1,8 @@
 /* s_evaluate on vectors for CPU drivers (PoCL): one work-item evaluates VW deltas of one
  * candidate (double8 / float16), so the inner loop over the terms runs on SIMD lanes.  Terms
  * k = n - j and k = n + j share (j + delta)^p and the angle theta_I + j kappa (78): the sums
- * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  float64 takes
- * the power through the log/exp polynomials of vec_math.h, float32 through exp2/log2.  The angles theta_I + j kappa are turned by a rotation
+ * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  Both float
+ * types take the power through the log/exp polynomials of vec_math.h.  The angles theta_I + j kappa are turned by a rotation
  * recurrence (one sincos per TURN_RESET terms, the same for every lane), so no table is
  * needed: the kernel reads theta_I and kappa where the scalar s_evaluate reads sin/cos tables. */
 #include "dlac.h"
@@ -24,8 +24,8 @@ inline realv exp_full(realv x) {
 #define EXPV(x) exp_full(x)
 #define TURN_RESET 32
 #else
-#define LOGV(x) log2(x)
-#define EXPV(x) exp2(x)
+#define LOGV(x) logv(x)
+#define EXPV(x) expv(x)
 #define TURN_RESET 4
 #endif
 
@@ -55,11 +55,7 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     int nc = n[c], Nc = N[c];
     real pc = p[c];
     realv d = VLOAD(i, delta);
-#ifdef DLAC_FP64
     realv log_rho = pc < R(0) ? log(d) : log1p(d);
-#else
-    realv log_rho = pc < R(0) ? log2(d) : log2(R(1) + d);
-#endif
     int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
     real th = theta_i[c], kc = kappa[c], sk = sin(kc), ck = cos(kc), sj, cj;
     realv F = (realv)(R(0)), G = (realv)(R(0));

@@ -1,7 +1,7 @@
 /* Vector helpers of the CPU (PoCL) kernels c_vec.cl and s_solve_vec.cl: one curve or
  * candidate per SIMD lane of realv (double8 / float16), masks, and for float64 inline
  * polynomial log/exp of the lanes (about 1 ulp; much faster in loops than the builtins under
- * PoCL); float32 takes log/exp from the builtins.  Include after dlac.h. */
+ * PoCL), float32 likewise (a few ulp).  Include after dlac.h. */
 #ifndef VEC_MATH_H
 #define VEC_MATH_H
 
@@ -83,8 +83,56 @@ typedef int16 intv;
 #define CONVR convert_float16
 #define NOISE 1e-4f
 #define TOI(m) (m)
-#define logv(x) log(x)
-#define expv(x) exp(x)
+#define SQRT2F 1.41421356f
+#define LN2_HI_F 0.693145751953125f
+#define LN2_LO_F 1.42860676533018e-06f
+#define MAGIC_F 12582912.0f             /* 1.5 * 2^23: t + MAGIC_F rounds t to an integer in the low bits */
+
+/* log of positive normal floats: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f,
+ * the series to f^9 (|f| <= 0.172: truncation below 2e-9 relative); NaN, inf and x <= 0 as
+ * the builtin */
+inline realv logv(realv x) {
+    int16 ix = as_int16(x);
+    int16 e = (ix >> 23) - 127;
+    realv m = as_float16((ix & 0x007FFFFF) | 0x3F800000);
+    maskv big = m > SQRT2F;
+    m = select(m, m * 0.5f, big);
+    e = e - big;                                   /* big is -1 where m was halved */
+    realv f = (m - 1.0f) / (m + 1.0f);
+    realv z = f * f;
+    realv q = (realv)(2.0f / 9.0f);
+    q = fma(q, z, (realv)(2.0f / 7.0f));
+    q = fma(q, z, (realv)(2.0f / 5.0f));
+    q = fma(q, z, (realv)(2.0f / 3.0f));
+    realv ed = convert_float16(e);
+    realv r = fma(f * z, q, ed * LN2_LO_F);
+    realv y = fma(ed, (realv)LN2_HI_F, 2.0f * f + r);
+    maskv special = !(x > 0.0f) || isinf(x) || x < FLT_MIN;
+    return select(y, log(x), special);
+}
+
+/* exp over the float range (below -87.3: about 0; above 88.7: inf; NaN kept): Taylor of
+ * degree 7 on |r| <= ln2/2 */
+inline realv expv(realv x) {
+    realv xc = clamp(x, (realv)(-87.0f), (realv)(88.0f));
+    realv t = xc * 1.44269504f + MAGIC_F;
+    realv n = t - MAGIC_F;
+    realv r = fma(-n, (realv)LN2_HI_F, xc);
+    r = fma(-n, (realv)LN2_LO_F, r);
+    realv p = (realv)(1.0f / 5040.0f);
+    p = fma(p, r, (realv)(1.0f / 720.0f));
+    p = fma(p, r, (realv)(1.0f / 120.0f));
+    p = fma(p, r, (realv)(1.0f / 24.0f));
+    p = fma(p, r, (realv)(1.0f / 6.0f));
+    p = fma(p, r, (realv)0.5f);
+    p = fma(p, r, (realv)1.0f);
+    p = fma(p, r, (realv)1.0f);
+    int16 ni = as_int16(t) - as_int16((realv)MAGIC_F);
+    realv y = p * as_float16((ni + 127) << 23);
+    y = select(y, (realv)(0.0f), x < -87.3f);
+    y = select(y, (realv)(INFINITY), x > 88.7f);
+    return select(y, x, isnan(x));
+}
 #endif
 
 #endif
