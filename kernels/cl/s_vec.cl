@@ -1,10 +1,11 @@
 /* s_evaluate on vectors for CPU drivers (PoCL): one work-item evaluates VW deltas of one
  * candidate (double8 / float16), so the inner loop over the terms runs on SIMD lanes.  Terms
  * k = n - j and k = n + j share (j + delta)^p and the angle theta_I + j kappa (78): the sums
- * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  Both float
- * types take the power through the log/exp polynomials of vec_math.h.  The angles theta_I + j kappa are turned by a rotation
- * recurrence (one sincos per TURN_RESET terms, the same for every lane), so no table is
- * needed: the kernel reads theta_I and kappa where the scalar s_evaluate reads sin/cos tables. */
+ * (80)/(79) run over j = 0..max(n, N - n) with weight 2 where both k exist.  Both float types
+ * take the power through the log/exp polynomials of vec_math.h.  The angles theta_I + j kappa
+ * are turned by a rotation recurrence (one sincos per TURN_RESET terms, the same for every
+ * lane), so no table is needed: the kernel reads theta_I and kappa where the scalar
+ * s_evaluate reads sin/cos tables.  delta > 0 (normal numbers), as everywhere in (78)-(80). */
 #include "dlac.h"
 
 /* the sums may fuse multiply-adds (they differ from numpy by rounding only) */
