@@ -314,17 +314,30 @@ def _bracket_cascade(n, N, theta_i, kappa, p, t_lo, t_hi, m, max_roots):
     into the pieces that bracket the roots of f = g_0.  A sign 0 at a point is a root there
     (bracket [x, x]).  Returns (lo, hi, count) as s_bracket_roots.
     """
-    C, R = len(n), int(max_roots)
     args = (n, N, theta_i, kappa)
-    pts = np.full((C, R + 2), np.nan)                 # partition points t_lo < roots < t_hi
-    pts[:, 0], pts[:, 1] = t_lo, t_hi
+
+    def level_value(pts, k):
+        with np.errstate(invalid="ignore"):
+            return s_residual(np.exp(pts), *args, p - k)[0]
+
+    return _cascade(t_lo, t_hi, m, max_roots, level_value,
+                    lambda k, a, b: np.log(s_refine_roots(*args, p - k, a, b)))
+
+
+def _cascade(end_lo, end_hi, m, max_roots, level_value, refine):
+    """The derivative cascade of _bracket_cascade (80) and _c_bracket_cascade (72) on rows
+    with their own interval [end_lo, end_hi] and depth m: level_value(pts, k) evaluates the
+    level-k function at the partition points (NaN where unused; only its sign matters),
+    refine(k, lo, hi) returns the zero of level k in each bracket.  Levels m .. 1 cut the
+    interval at their zeros; level 0's pieces with a sign change (or a zero at a point,
+    bracket [x, x]) are the brackets returned as (lo, hi, count)."""
+    C, R = len(end_lo), int(max_roots)
+    pts = np.full((C, R + 2), np.nan)                 # partition points end_lo < zeros < end_hi
+    pts[:, 0], pts[:, 1] = end_lo, end_hi
     npts = np.full(C, 2)
     for k in range(int(np.max(m, initial=0)), -1, -1):
         rows = m >= k
-        e = p - k
-        with np.errstate(invalid="ignore"):
-            g, _, _ = s_residual(np.exp(pts), *args, e)
-        sg = np.where(np.isfinite(pts), np.sign(g), np.nan)
+        sg = np.where(np.isfinite(pts), np.sign(level_value(pts, k)), np.nan)
         a, b = np.full((C, R), np.nan), np.full((C, R), np.nan)
         cnt = np.zeros(C, np.int64)
         for i in range(R + 1):
@@ -339,11 +352,10 @@ def _bracket_cascade(n, N, theta_i, kappa, p, t_lo, t_hi, m, max_roots):
                 cnt += put
         if k == 0:
             return a, b, cnt.astype(np.int32)
-        roots = np.log(s_refine_roots(*args, e, a, b))
         new = np.full((C, R + 2), np.nan)
-        new[:, 0] = t_lo
-        new[:, 1:R + 1] = roots
-        new[np.arange(C), cnt + 1] = t_hi
+        new[:, 0] = end_lo
+        new[:, 1:R + 1] = refine(k, a, b)
+        new[np.arange(C), cnt + 1] = end_hi
         pts = np.where(rows[:, None], new, pts)
         npts = np.where(rows, cnt + 2, npts)
     return np.full((C, R), np.nan), np.full((C, R), np.nan), np.zeros(C, np.int32)
@@ -692,38 +704,11 @@ def _c_bracket_cascade(N, theta0, kappa, a, m, max_roots):
     j); the zeros of G_1 cut [-S, S] into the pieces that bracket the roots of (72) = G_0.  A
     sign 0 at a point is a root there (bracket [x, x]).  As reference._bracket_cascade (80).
     """
-    C, R = len(N), int(max_roots)
     args = (N, theta0, kappa, a)
     S = c_span(N, a)
-    pts = np.full((C, R + 2), np.nan)                 # partition points -S < roots < S
-    pts[:, 0], pts[:, 1] = -S, S
-    npts = np.full(C, 2)
-    for k in range(int(np.max(m, initial=0)), -1, -1):
-        rows = m >= k
-        g, _ = _c_level(np.where(np.isfinite(pts), pts, 0.0), *args, k)
-        sg = np.where(np.isfinite(pts), np.sign(g), np.nan)
-        lo, hi = np.full((C, R), np.nan), np.full((C, R), np.nan)
-        cnt = np.zeros(C, np.int64)
-        for i in range(R + 1):
-            inside = rows & (i < npts)
-            first = inside & ((i == 0) | (pts[:, i] != pts[:, max(i - 1, 0)]))
-            zero = first & (sg[:, i] == 0)                   # a root at the point itself
-            pair = inside & (i + 1 < npts) & (sg[:, i] * sg[:, min(i + 1, R + 1)] < 0)
-            for sel, right in ((zero, pts[:, i]), (pair, pts[:, min(i + 1, R + 1)])):
-                put = sel & (cnt < R)
-                r = np.nonzero(put)[0]
-                lo[r, cnt[r]], hi[r, cnt[r]] = pts[r, i], right[r]
-                cnt += put
-        if k == 0:
-            return lo, hi, cnt.astype(np.int32)
-        roots = c_refine_roots(*args, lo, hi, level=k)
-        new = np.full((C, R + 2), np.nan)
-        new[:, 0] = -S
-        new[:, 1:R + 1] = roots
-        new[np.arange(C), cnt + 1] = S
-        pts = np.where(rows[:, None], new, pts)
-        npts = np.where(rows, cnt + 2, npts)
-    return np.full((C, R), np.nan), np.full((C, R), np.nan), np.zeros(C, np.int32)
+    return _cascade(-S, S, m, max_roots,
+                    lambda pts, k: _c_level(np.where(np.isfinite(pts), pts, 0.0), *args, k)[0],
+                    lambda k, lo, hi: c_refine_roots(*args, lo, hi, level=k))
 
 
 def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
