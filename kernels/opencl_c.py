@@ -13,6 +13,7 @@ from . import reference as ref
 from .base import REFINE_TOL, SIGN_TOL
 
 MAXITER = 60
+MODEL_M = 24          # Gauss-Legendre nodes of the start model in c_vec.cl (MODEL_M there)
 
 
 def _scratch(be, size):
@@ -22,6 +23,15 @@ def _scratch(be, size):
         cache.clear()
         cache[size] = be._empty(size, be.real)
     return cache[size]
+
+
+def _gauss_legendre(be):
+    """Abscissae and weights of MODEL_M-point Gauss-Legendre on [-1, 1] (c_model_nodes), on the device."""
+    key = ("_c_gl", be.real)
+    if key not in be.__dict__:
+        x, w = np.polynomial.legendre.leggauss(MODEL_M)
+        be.__dict__[key] = be._put(np.concatenate([x, w]).astype(be.real))
+    return be.__dict__[key]
 
 
 def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
@@ -51,7 +61,7 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         out, iout, vert = be._empty(6 * Bp, be.real), be._empty(2 * Bp, np.int32), be._empty(Bp * row, be.real)
         be._launch("c_solve_vec", Bp // vw, [be._put(pack.ravel()), be._put(Nk), np.int32(Bp), np.int32(maxN),
                                              be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]),
-                                             np.int32(MAXITER), _scratch(be, Bp * row), out, iout, vert])
+                                             np.int32(MAXITER), _gauss_legendre(be), _scratch(be, 2 * Bp * row), out, iout, vert])
         o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :nf]
         io = be._get(iout, 2 * Bp).reshape(2, Bp)[:, :nf]
         V = be._get(vert, Bp * row).reshape(Bp, maxN + 2, 2)[:nf]

@@ -26,20 +26,22 @@
 #include "vec_math.h"       /* realv, masks, logv / expv */
 
 /* One pass over the terms at s (VW lanes): writes the scaled sums of (72) over c_k > 0 (P)
- * and c_k < 0 (Q) with their first two s-derivative moments, (71) (G), and the prefix sums
- * of w_k (cos, sin)(theta0 - k kappa) into the work-item's interleaved scratch rows. */
+ * and c_k < 0 (Q) with their first two s-derivative moments, (71) (G) and its moment G1, and
+ * the prefix sums of w_k (cos, sin)(theta0 - k kappa) and of sigma_k w_k (cos, sin) (their
+ * s-derivatives over p) into the work-item's interleaved scratch rows. */
 inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
                    int maxN, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2,
-                   realv *Q2, realv *G) {
+                   realv *Q2, realv *G, realv *G1) {
     maskv pos = s > R(0);
     realv ex = expv(-fabs(s));                 /* e^s (s <= 0) or e^-s (s > 0) */
     realv shift = fmax(s, R(0)) - logN;
     realv lmax = fmax(R(0), p * s);
     realv xk = select(ex, (realv)(R(1)), pos);  /* sigma_k = k xk / u_k */
     realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), X = R(0), Y = R(0);
+    realv X1 = R(0), Y1 = R(0);
     realv sn = R(0), cs = R(0);
-    VSTORE((realv)(R(0)), 0, scr);
-    VSTORE((realv)(R(0)), 1, scr);
+    for (int r = 0; r < 4; ++r)
+        VSTORE((realv)(R(0)), r, scr);
     for (int k = 0; k <= maxN; ++k) {
         realv kf = (realv)((real)k);
         if ((k & 31) == 0) {
@@ -62,19 +64,133 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
         sQ1 += wm * sig;
         sP2 += wp * sig * sig;
         sQ2 += wm * sig * sig;
+        realv ws = w * sig;
         X += w * cc;
         Y += w * c;
-        VSTORE(X, 2 * k + 2, scr);
-        VSTORE(Y, 2 * k + 3, scr);
+        X1 += ws * cc;
+        Y1 += ws * c;
+        VSTORE(X, 4 * k + 4, scr);
+        VSTORE(Y, 4 * k + 5, scr);
+        VSTORE(X1, 4 * k + 6, scr);
+        VSTORE(Y1, 4 * k + 7, scr);
         realv sn1 = sn * ckap - cs * skap;     /* theta0 - (k + 1) kappa */
         cs = cs * ckap + sn * skap;
         sn = sn1;
     }
-    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2; *G = X;
+    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2; *G = X; *G1 = X1;
+}
+
+/* The quadrature model of (72) that gives the Halley iteration its start: the first and the
+ * last MODEL_K terms of the sum exactly, the terms MODEL_K..N - MODEL_K by the Euler-Maclaurin
+ * formula to its first correction (the integral by MODEL_M-point Gauss-Legendre, the end
+ * derivatives by fourth-order central differences).  Its root is within about 1e-7 of the
+ * root of (72) for the bench's N = 300 curves (about MODEL_NODES terms instead of N + 1).
+ * Nodes t_j and weight-times-sine  mwc_j = omega_j sin(theta0 - t_j kappa) per lane; gl holds
+ * the Gauss-Legendre abscissae and weights on [-1, 1]. */
+#define MODEL_K 8
+#define MODEL_M 24
+#define MODEL_NODES (2 * MODEL_K + MODEL_M + 10)
+#define MODEL_MIN_N (4 * MODEL_K + MODEL_M)
+#define MODEL_TOL 1e-9
+#ifdef DLAC_FP64
+#define ACCEPT 1e-6       /* c_halley: a Halley step below this ends the iteration */
+#else
+#define ACCEPT 1e-3
+#endif
+
+inline void c_model_nodes(realv th0, realv kap, realv Nf, __global const real *gl, realv *mt, realv *mwc) {
+    realv mw[MODEL_NODES];
+    int j = 0;
+    for (int k = 0; k < MODEL_K; ++k) {
+        mt[j] = (realv)((real)k); mw[j++] = R(1);
+        mt[j] = Nf - (real)k; mw[j++] = R(1);
+    }
+    realv A = (realv)((real)MODEL_K), B = Nf - (real)MODEL_K;
+    realv hw = R(0.5) * (B - A), tm = R(0.5) * (A + B);
+    for (int i = 0; i < MODEL_M; ++i) {
+        mt[j] = tm + hw * gl[i]; mw[j++] = hw * gl[MODEL_M + i];
+    }
+    mt[j] = A; mw[j++] = R(0.5);
+    mt[j] = B; mw[j++] = R(0.5);
+    const real fd[4] = {R(-1) / R(12), R(8) / R(12), R(-8) / R(12), R(1) / R(12)};   /* f'(t) at t + 2, 1, -1, -2 */
+    const real off[4] = {R(2), R(1), R(-1), R(-2)};
+    for (int i = 0; i < 4; ++i) {                 /* + (f'(B) - f'(A)) / 12 */
+        mt[j] = B + off[i]; mw[j++] = (realv)(fd[i] / R(12));
+        mt[j] = A + off[i]; mw[j++] = (realv)(-fd[i] / R(12));
+    }
+    for (j = 0; j < MODEL_NODES; ++j)
+        mwc[j] = mw[j] * sin(th0 - mt[j] * kap);
+}
+
+/* c_pass on the model: the sums P, Q (over the nodes with omega_j c_j > 0 and < 0) and their
+ * s-derivative moments, as c_pass computes them on the terms of (72). */
+inline void c_model_pass(realv s, realv Nf, realv logN, realv p, const realv *mt, const realv *mwc, realv *P,
+                         realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2) {
+    maskv pos = s > R(0);
+    realv ex = expv(-fabs(s));
+    realv shift = fmax(s, R(0)) - logN;
+    realv lmax = fmax(R(0), p * s);
+    realv xk = select(ex, (realv)(R(1)), pos);
+    realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0);
+    for (int j = 0; j < MODEL_NODES; ++j) {
+        realv t = mt[j];
+        realv nt = Nf - t;
+        realv u = select(nt + t * ex, nt * ex + t, pos);
+        realv w = expv(p * (logv(u) + shift) - lmax);
+        realv sig = t * xk / u;
+        realv wp = w * fmax(mwc[j], R(0)), wm = w * fmax(-mwc[j], R(0));
+        sP += wp;
+        sQ += wm;
+        sP1 += wp * sig;
+        sQ1 += wm * sig;
+        sP2 += wp * sig * sig;
+        sQ2 += wm * sig * sig;
+    }
+    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2;
+}
+
+/* One safeguarded Halley step on H = log P - log Q (H' and H'' from the moments) for the
+ * lanes not done: the bracket [lo, hi] shrinks by the sign of H (orient = its sign at s = S),
+ * a step leaving it bisects; a lane is done when H = 0, the step is below tol (relative to
+ * max(1, |s|)), the bracket is below tol, or the steps stall at the rounding floor; it is
+ * also done, after taking the step, when a Halley step (not Newton's, not a bisection) is
+ * below accept: the error after it is of the order of the step cubed. */
+inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, realv p, realv orient, real tol,
+                     real accept, realv *s_, realv *lo_, realv *hi_, realv *prev_, maskv *done_, realv *niter) {
+    realv s = *s_, lo = *lo_, hi = *hi_, prev = *prev_;
+    maskv done = *done_;
+    realv H = log(P) - log(Q);
+    realv m1 = p * (P1 / P - Q1 / Q);                    /* H' */
+    realv pp = p * p - p;
+    realv m2 = (pp * P2 + p * P1) / P - (p * P1 / P) * (p * P1 / P)
+               - ((pp * Q2 + p * Q1) / Q - (p * Q1 / Q) * (p * Q1 / Q));   /* H'' */
+    maskv right = sign(H) == orient;                      /* the root lies left of s */
+    hi = select(hi, s, right);
+    lo = select(s, lo, right);
+    realv den = R(2) * m1 * m1 - H * m2;
+    realv step = H / m1;
+    maskv hal = fabs(H * m2) < m1 * m1;                   /* Halley's correction is small */
+    step = select(step, R(2) * H * m1 / den, hal);
+    realv sc = fmax(R(1), fabs(s));
+    realv d = fabs(step);
+    /* converged on the raw step (a step that rounds to s must not fall back to bisection) */
+    maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol) || (d < NOISE * sc && d > R(0.25) * prev);
+    realv sn_ = s - step;
+    maskv bis = !(sn_ > lo && sn_ < hi);
+    sn_ = select(sn_, R(0.5) * (lo + hi), bis);
+    conv = conv || (isnan(H));
+    maskv stop = done || conv;
+    maskv take = (!stop) && hal && (!bis) && (d < accept * sc);
+    *s_ = select(sn_, s, stop);
+    *prev_ = select(select(d, (realv)(INFINITY), bis), prev, stop);     /* rounding floor: Newton steps only */
+    *lo_ = lo;
+    *hi_ = hi;
+    *done_ = stop || take;
+    *niter += select((realv)(R(1)), (realv)(R(0)), stop);
 }
 
 __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
-                          real tol, int maxiter, __global real *scratch, __global real *out,
+                          real tol, int maxiter, __global const real *gl, __global real *scratch, __global real *out,
                           __global int *iout, __global real *vert) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
@@ -82,7 +198,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv Nf = CONVR(Ni);
     realv p = R(1) / a;
     realv logN = log(Nf);
-    __global real *scr = scratch + i * (size_t)VW * 2 * (maxN + 2);
+    __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
 
     /* S^-(c) with SIGN_TOL (c_root_bound), c_0 and c_N */
     realv ckap = cos(kap), skap = sin(kap);
@@ -109,43 +225,42 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     realv orient = sign(c0);                                  /* sign of (72) at s = S */
 
-    /* safeguarded Halley on H = log P - log Q in [-S, S] */
+    /* the start: the root of the quadrature model of (72) (c_model_pass) where N is large */
+    maskv model = one && (Nf >= (realv)(R(MODEL_MIN_N)));
+    realv mt[MODEL_NODES], mwc[MODEL_NODES];
+    c_model_nodes(th0, kap, Nf, gl, mt, mwc);
     realv s = R(0), lo = -S, hi = S, prev = (realv)(INFINITY);
-    maskv done = !one;
+    maskv done = !model;
     realv niter = R(0);
-    realv P, Q, P1, Q1, P2, Q2, G;
-    for (int it = 0; it < maxiter; ++it) {
-        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G);
-        if (!any(!done)) break;
-        realv H = log(P) - log(Q);
-        realv m1 = p * (P1 / P - Q1 / Q);                    /* H' */
-        realv pp = p * p - p;
-        realv m2 = (pp * P2 + p * P1) / P - (p * P1 / P) * (p * P1 / P)
-                   - ((pp * Q2 + p * Q1) / Q - (p * Q1 / Q) * (p * Q1 / Q));   /* H'' */
-        maskv right = sign(H) == orient;                      /* the root lies left of s */
-        hi = select(hi, s, right);
-        lo = select(s, lo, right);
-        realv den = R(2) * m1 * m1 - H * m2;
-        realv step = H / m1;
-        maskv hal = fabs(H * m2) < m1 * m1;                   /* Halley's correction is small */
-        step = select(step, R(2) * H * m1 / den, hal);
-        realv sc = fmax(R(1), fabs(s));
-        realv d = fabs(step);
-        /* converged on the raw step (a step that rounds to s must not fall back to bisection) */
-        maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol) || (d < NOISE * sc && d > R(0.25) * prev);
-        realv sn_ = s - step;
-        maskv bis = !(sn_ > lo && sn_ < hi);
-        sn_ = select(sn_, R(0.5) * (lo + hi), bis);
-        conv = conv || (isnan(H));
-        maskv stop = done || conv;
-        s = select(sn_, s, stop);
-        prev = select(select(d, (realv)(INFINITY), bis), prev, stop);     /* rounding floor: Newton steps only */
-        done = stop;
-        niter += select((realv)(R(1)), (realv)(R(0)), done);
+    realv P, Q, P1, Q1, P2, Q2, G, G1;
+    for (int it = 0; it < maxiter && any(!done); ++it) {
+        c_model_pass(s, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+        c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(0), &s, &lo, &hi, &prev, &done, &niter);
     }
+    s = select(R(0), s, model && isfinite(s) && fabs(s) < S);
+#ifdef ITERS
+    niter = R(0);                                           /* count the passes over (72) only */
+#endif
+
+    /* safeguarded Halley on H = log P - log Q in [-S, S], on (72) itself; a lane whose last
+     * step came after its last pass (accepted by ACCEPT) has its vertices and G moved to the
+     * new s to first order: d/ds of w_k is p sigma_k w_k, so X(s + ds) = X + ds p X1 */
+    lo = -S;
+    hi = S;
+    prev = (realv)(INFINITY);
+    done = !one;
+    realv s_pass = s;
+    for (int it = 0; it < maxiter; ++it) {
+        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1);
+        s_pass = s;
+        c_halley(P, Q, P1, Q1, P2, Q2, p, orient, tol, R(ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
+        if (!any(!done)) break;
+    }
+    realv dsp = (s - s_pass) * p;
+    G = G + dsp * G1;
 
     /* at the root: q_0 (71), beta, energies, status; (87) and (91) on the linear (q_k)^a */
-    realv lmax = fmax(R(0), p * s);
+    realv lmax = fmax(R(0), p * s_pass);
     realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
     realv r = s / a;
     realv beta = select((realv)(INFINITY), exp(fmin(r, R(700))), fabs(r) < R(700));
@@ -195,19 +310,22 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     VSTORE(select((intv)(-1), st, TOI(one)), i, iout + Bp);
 
     /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
-    real g[VW], nl[VW];
-    VSTORE(G, 0, g);
+    real ig[VW], nl[VW], dl[VW];
+    VSTORE(R(1) / G, 0, ig);
+    VSTORE(dsp, 0, dl);
     VSTORE(select((realv)(R(-1)), Nf, one), 0, nl);
     size_t row = (size_t)(maxN + 2) * 2;
     for (int k = 0; k <= maxN + 1; ++k) {
-        real xs[VW], ys[VW];
-        VSTORE(VLOAD(2 * k, scr), 0, xs);
-        VSTORE(VLOAD(2 * k + 1, scr), 0, ys);
+        real xs[VW], ys[VW], x1[VW], y1[VW];
+        VSTORE(VLOAD(4 * k, scr), 0, xs);
+        VSTORE(VLOAD(4 * k + 1, scr), 0, ys);
+        VSTORE(VLOAD(4 * k + 2, scr), 0, x1);
+        VSTORE(VLOAD(4 * k + 3, scr), 0, y1);
         for (int l = 0; l < VW; ++l) {
             __global real *v = vert + (i * VW + l) * row + 2 * k;
             int in_ = (real)k <= nl[l] + R(1);
-            v[0] = in_ ? xs[l] / g[l] : NAN;
-            v[1] = in_ ? ys[l] / g[l] : NAN;
+            v[0] = in_ ? (xs[l] + dl[l] * x1[l]) * ig[l] : NAN;
+            v[1] = in_ ? (ys[l] + dl[l] * y1[l]) * ig[l] : NAN;
         }
     }
 }

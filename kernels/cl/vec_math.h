@@ -32,17 +32,15 @@ inline realv logv(realv x) {
     e = e - big;
     realv f = (m - 1.0) / (m + 1.0);
     realv z = f * f;
-    realv q = (realv)(2.0 / 23.0);
-    q = fma(q, z, (realv)(2.0 / 21.0));
-    q = fma(q, z, (realv)(2.0 / 19.0));
-    q = fma(q, z, (realv)(2.0 / 17.0));
-    q = fma(q, z, (realv)(2.0 / 15.0));
-    q = fma(q, z, (realv)(2.0 / 13.0));
-    q = fma(q, z, (realv)(2.0 / 11.0));
-    q = fma(q, z, (realv)(2.0 / 9.0));
-    q = fma(q, z, (realv)(2.0 / 7.0));
-    q = fma(q, z, (realv)(2.0 / 5.0));
-    q = fma(q, z, (realv)(2.0 / 3.0));
+    /* q = sum_i z^i 2/(2i+3), i = 0..10, by Estrin's scheme (a short dependency chain) */
+    realv z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+    realv q01 = fma(z, (realv)(2.0 / 5.0), (realv)(2.0 / 3.0));
+    realv q23 = fma(z, (realv)(2.0 / 9.0), (realv)(2.0 / 7.0));
+    realv q45 = fma(z, (realv)(2.0 / 13.0), (realv)(2.0 / 11.0));
+    realv q67 = fma(z, (realv)(2.0 / 17.0), (realv)(2.0 / 15.0));
+    realv q89 = fma(z, (realv)(2.0 / 21.0), (realv)(2.0 / 19.0));
+    realv q03 = fma(z2, q23, q01), q47 = fma(z2, q67, q45), q810 = fma(z2, (realv)(2.0 / 23.0), q89);
+    realv q = fma(z8, q810, fma(z4, q47, q03));
     realv ed = as_double8(e + as_long8((realv)MAGIC)) - MAGIC;     /* (double)e without a library call */
     realv r = fma(f * z, q, ed * LN2_LO);
     return fma(ed, (realv)LN2_HI, 2.0 * f + r);
@@ -55,20 +53,17 @@ inline realv expv(realv x) {
     realv n = t - MAGIC;
     realv r = fma(-n, (realv)LN2_HI, x);
     r = fma(-n, (realv)LN2_LO, r);
-    realv p = (realv)(1.0 / 6227020800.0);
-    p = fma(p, r, (realv)(1.0 / 479001600.0));
-    p = fma(p, r, (realv)(1.0 / 39916800.0));
-    p = fma(p, r, (realv)(1.0 / 3628800.0));
-    p = fma(p, r, (realv)(1.0 / 362880.0));
-    p = fma(p, r, (realv)(1.0 / 40320.0));
-    p = fma(p, r, (realv)(1.0 / 5040.0));
-    p = fma(p, r, (realv)(1.0 / 720.0));
-    p = fma(p, r, (realv)(1.0 / 120.0));
-    p = fma(p, r, (realv)(1.0 / 24.0));
-    p = fma(p, r, (realv)(1.0 / 6.0));
-    p = fma(p, r, (realv)0.5);
-    p = fma(p, r, (realv)1.0);
-    p = fma(p, r, (realv)1.0);
+    /* sum_i r^i / i!, i = 0..13, by Estrin's scheme */
+    realv r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
+    realv a0 = r + 1.0;
+    realv a1 = fma(r, (realv)(1.0 / 6.0), (realv)0.5);
+    realv a2 = fma(r, (realv)(1.0 / 120.0), (realv)(1.0 / 24.0));
+    realv a3 = fma(r, (realv)(1.0 / 5040.0), (realv)(1.0 / 720.0));
+    realv a4 = fma(r, (realv)(1.0 / 362880.0), (realv)(1.0 / 40320.0));
+    realv a5 = fma(r, (realv)(1.0 / 39916800.0), (realv)(1.0 / 3628800.0));
+    realv a6 = fma(r, (realv)(1.0 / 6227020800.0), (realv)(1.0 / 479001600.0));
+    realv b0 = fma(r2, a1, a0), b1 = fma(r2, a3, a2), b2 = fma(r2, a5, a4);
+    realv p = fma(r8, fma(r4, a6, b2), fma(r4, b1, b0));
     long8 ni = as_long8(t) - as_long8((realv)MAGIC);
     return p * as_double8((ni + 1023) << 52);
 }
@@ -100,10 +95,8 @@ inline realv logv(realv x) {
     e = e - big;                                   /* big is -1 where m was halved */
     realv f = (m - 1.0f) / (m + 1.0f);
     realv z = f * f;
-    realv q = (realv)(2.0f / 9.0f);
-    q = fma(q, z, (realv)(2.0f / 7.0f));
-    q = fma(q, z, (realv)(2.0f / 5.0f));
-    q = fma(q, z, (realv)(2.0f / 3.0f));
+    realv z2 = z * z;                              /* Estrin's scheme */
+    realv q = fma(z2, fma(z, (realv)(2.0f / 9.0f), (realv)(2.0f / 7.0f)), fma(z, (realv)(2.0f / 5.0f), (realv)(2.0f / 3.0f)));
     realv ed = convert_float16(e);
     realv r = fma(f * z, q, ed * LN2_LO_F);
     realv y = fma(ed, (realv)LN2_HI_F, 2.0f * f + r);
@@ -119,14 +112,12 @@ inline realv expv(realv x) {
     realv n = t - MAGIC_F;
     realv r = fma(-n, (realv)LN2_HI_F, xc);
     r = fma(-n, (realv)LN2_LO_F, r);
-    realv p = (realv)(1.0f / 5040.0f);
-    p = fma(p, r, (realv)(1.0f / 720.0f));
-    p = fma(p, r, (realv)(1.0f / 120.0f));
-    p = fma(p, r, (realv)(1.0f / 24.0f));
-    p = fma(p, r, (realv)(1.0f / 6.0f));
-    p = fma(p, r, (realv)0.5f);
-    p = fma(p, r, (realv)1.0f);
-    p = fma(p, r, (realv)1.0f);
+    realv r2 = r * r, r4 = r2 * r2;               /* Estrin's scheme */
+    realv a0 = r + 1.0f;
+    realv a1 = fma(r, (realv)(1.0f / 6.0f), (realv)0.5f);
+    realv a2 = fma(r, (realv)(1.0f / 120.0f), (realv)(1.0f / 24.0f));
+    realv a3 = fma(r, (realv)(1.0f / 5040.0f), (realv)(1.0f / 720.0f));
+    realv p = fma(r4, fma(r2, a3, a2), fma(r2, a1, a0));
     int16 ni = as_int16(t) - as_int16((realv)MAGIC_F);
     realv y = p * as_float16((ni + 127) << 23);
     y = select(y, (realv)(0.0f), x < -87.3f);
