@@ -151,6 +151,24 @@ class OpenCLBackend(KernelBackend):
         return _Buf(self.cl.Buffer(self.ctx, self.cl.mem_flags.READ_WRITE, size=max(int(size), 1) * dtype.itemsize),
                     dtype)
 
+    def _host_out(self, size, dtype):
+        """An output buffer over a fresh host array, 128-byte aligned so that a CPU driver writes
+        into it in place (no copy on the way back): returns (array, buffer); read the array
+        after _host_sync."""
+        dtype = np.dtype(dtype)
+        nbytes = max(int(size), 1) * dtype.itemsize
+        raw = np.empty(nbytes + 128, np.uint8)
+        off = (-raw.ctypes.data) % 128
+        arr = raw[off:off + nbytes].view(dtype)
+        mf = self.cl.mem_flags
+        return arr[:int(size)], _Buf(self.cl.Buffer(self.ctx, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=arr), dtype)
+
+    def _host_sync(self, h):
+        """Map and unmap a _host_out buffer: its host array then holds what the kernels wrote."""
+        m, _ = self.cl.enqueue_map_buffer(self.queue, h.buf, self.cl.map_flags.READ, 0, (h.buf.size,), np.uint8)
+        m.base.release(self.queue)
+        self.queue.finish()
+
     def _launch(self, name, dim, args):
         if dim == 0:
             return

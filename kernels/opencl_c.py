@@ -58,13 +58,15 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             pack[j] = v if whole else v[take]
         Nk = N if whole else N[take]
         row = (maxN + 2) * 2
-        out, iout, vert = be._empty(6 * Bp, be.real), be._empty(2 * Bp, np.int32), be._empty(Bp * row, be.real)
+        out, iout = be._empty(6 * Bp, be.real), be._empty(2 * Bp, np.int32)
+        V, vert = be._host_out(Bp * row, be.real)            # written in place: no copy back
         be._launch("c_solve_vec", Bp // vw, [be._put(pack.ravel()), be._put(Nk), np.int32(Bp), np.int32(maxN),
                                              be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]),
                                              np.int32(MAXITER), _gauss_legendre(be), _scratch(be, 2 * Bp * row), out, iout, vert])
         o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :nf]
         io = be._get(iout, 2 * Bp).reshape(2, Bp)[:, :nf]
-        V = be._get(vert, Bp * row).reshape(Bp, maxN + 2, 2)[:nf]
+        be._host_sync(vert)
+        V = V.reshape(Bp, maxN + 2, 2)[:nf]
         for arr, v in zip((s, beta, q0, energy, e_dir, res91), o):
             arr[idx, 0] = v
         status[idx, 0] = io[1]
