@@ -25,13 +25,49 @@
 #include "dlac.h"
 #include "vec_math.h"       /* realv, masks, logv / expv */
 
-/* One pass over the terms at s (VW lanes): writes the scaled sums of (72) over c_k > 0 (P)
+/* term k of c_pass (sines sn_, cs_ of theta0 - k kappa); terms beyond maxN add nothing */
+#define C_TERM(k_, sn_, cs_) do {                                                         \
+        realv kf = (realv)((real)(k_));                                                   \
+        maskv act = kf <= Nf;                                                             \
+        realv sv = sign(sn_);                  /* S^-(c) with SIGN_TOL (c_root_bound) */  \
+        nch += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));           \
+        uns = select(uns, (realv)(R(1)), act && (fabs(sn_) < sign_tol));                  \
+        last = select(last, sv, act && (sv != R(0)));                                     \
+        realv nk = Nf - kf;                                                               \
+        realv u = select(nk + kf * ex, nk * ex + kf, pos);                                \
+        u = select((realv)(R(1)), u, act);                                                \
+        realv w = expv(p * (logv(u) + shift) - lmax);                                     \
+        realv sig = kf * xk / u;                                                          \
+        realv c = select((realv)(R(0)), sn_, act);                                        \
+        realv cc = select((realv)(R(0)), cs_, act);                                       \
+        realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));                            \
+        sP += wp;                                                                         \
+        sQ += wm;                                                                         \
+        sP1 += wp * sig;                                                                  \
+        sQ1 += wm * sig;                                                                  \
+        sP2 += wp * sig * sig;                                                            \
+        sQ2 += wm * sig * sig;                                                            \
+        realv ws = w * sig;                                                               \
+        X += w * cc;                                                                      \
+        Y += w * c;                                                                       \
+        X1 += ws * cc;                                                                    \
+        Y1 += ws * c;                                                                     \
+        if ((k_) <= maxN) {                                                               \
+            VSTORE(X, 4 * (k_) + 4, scr);                                                 \
+            VSTORE(Y, 4 * (k_) + 5, scr);                                                 \
+            VSTORE(X1, 4 * (k_) + 6, scr);                                                \
+            VSTORE(Y1, 4 * (k_) + 7, scr);                                                \
+        }                                                                                 \
+    } while (0)
+
+/* One pass over the terms at s (VW lanes): counts the sign changes S^-(c) of the c_k (and
+ * whether a |c_k| is below sign_tol), writes the scaled sums of (72) over c_k > 0 (P)
  * and c_k < 0 (Q) with their first two s-derivative moments, (71) (G) and its moment G1, and
  * the prefix sums of w_k (cos, sin)(theta0 - k kappa) and of sigma_k w_k (cos, sin) (their
  * s-derivatives over p) into the work-item's interleaved scratch rows. */
 inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
-                   int maxN, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2,
-                   realv *Q2, realv *G, realv *G1) {
+                   int maxN, real sign_tol, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1,
+                   realv *P2, realv *Q2, realv *G, realv *G1, realv *changes, realv *unsure) {
     maskv pos = s > R(0);
     realv ex = expv(-fabs(s));                 /* e^s (s <= 0) or e^-s (s > 0) */
     realv shift = fmax(s, R(0)) - logN;
@@ -39,45 +75,22 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
     realv xk = select(ex, (realv)(R(1)), pos);  /* sigma_k = k xk / u_k */
     realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), X = R(0), Y = R(0);
     realv X1 = R(0), Y1 = R(0);
-    realv sn = R(0), cs = R(0);
+    realv sn = R(0), cs = R(0), last = R(0), nch = R(0), uns = R(0);
     for (int r = 0; r < 4; ++r)
         VSTORE((realv)(R(0)), r, scr);
     for (int k = 0; k <= maxN; ++k) {
-        realv kf = (realv)((real)k);
         if ((k & 31) == 0) {
-            realv phi = th0 - kf * kap;
+            realv phi = th0 - (realv)((real)k) * kap;
             sn = sin(phi);
             cs = cos(phi);
         }
-        maskv act = kf <= Nf;
-        realv nk = Nf - kf;
-        realv u = select(nk + kf * ex, nk * ex + kf, pos);
-        u = select((realv)(R(1)), u, act);
-        realv w = expv(p * (logv(u) + shift) - lmax);
-        realv sig = kf * xk / u;
-        realv c = select((realv)(R(0)), sn, act);
-        realv cc = select((realv)(R(0)), cs, act);
-        realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));
-        sP += wp;
-        sQ += wm;
-        sP1 += wp * sig;
-        sQ1 += wm * sig;
-        sP2 += wp * sig * sig;
-        sQ2 += wm * sig * sig;
-        realv ws = w * sig;
-        X += w * cc;
-        Y += w * c;
-        X1 += ws * cc;
-        Y1 += ws * c;
-        VSTORE(X, 4 * k + 4, scr);
-        VSTORE(Y, 4 * k + 5, scr);
-        VSTORE(X1, 4 * k + 6, scr);
-        VSTORE(Y1, 4 * k + 7, scr);
-        realv sn1 = sn * ckap - cs * skap;     /* theta0 - (k + 1) kappa */
+        C_TERM(k, sn, cs);
+        realv sn1 = sn * ckap - cs * skap;
         cs = cs * ckap + sn * skap;
         sn = sn1;
     }
     *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2; *G = X; *G1 = X1;
+    *changes = nch; *unsure = uns;
 }
 
 /* The quadrature model of (72) that gives the Halley iteration its start: the first and the
@@ -94,8 +107,10 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
 #define MODEL_TOL 1e-9
 #ifdef DLAC_FP64
 #define ACCEPT 1e-6       /* c_halley: a Halley step below this ends the iteration */
+#define MODEL_ACCEPT 1e-4 /* the same on the model */
 #else
 #define ACCEPT 1e-3
+#define MODEL_ACCEPT 1e-2
 #endif
 
 inline void c_model_nodes(realv th0, realv kap, realv Nf, __global const real *gl, realv *mt, realv *mwc) {
@@ -200,28 +215,10 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv logN = log(Nf);
     __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
 
-    /* S^-(c) with SIGN_TOL (c_root_bound), c_0 and c_N */
+    /* with at most one sign change of the c_k (counted by c_pass) a root exists iff c_0 c_N < 0 */
     realv ckap = cos(kap), skap = sin(kap);
-    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
-    for (int k = 0; k <= maxN; ++k) {
-        realv kf = (realv)((real)k);
-        if ((k & 31) == 0) {
-            realv phi = th0 - kf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
-        }
-        maskv act = kf <= Nf;
-        realv sv = sign(sn);
-        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
-        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < sign_tol));
-        last = select(last, sv, act && (sv != R(0)));
-        realv sn1 = sn * ckap - cs * skap;
-        cs = cs * ckap + sn * skap;
-        sn = sn1;
-    }
     realv c0 = sin(th0), cN = sin(th0 - Nf * kap);
-    maskv grid = (unsure != R(0)) || (changes > R(1)) || (a >= R(0)) || (Nf > R(1000));
-    maskv one = (!grid) && (changes == R(1)) && (c0 * cN < R(0));
+    maskv one = (a < R(0)) && (Nf <= R(1000)) && (c0 * cN < R(0));
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     realv orient = sign(c0);                                  /* sign of (72) at s = S */
 
@@ -235,7 +232,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv P, Q, P1, Q1, P2, Q2, G, G1;
     for (int it = 0; it < maxiter && any(!done); ++it) {
         c_model_pass(s, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
-        c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(0), &s, &lo, &hi, &prev, &done, &niter);
+        c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
     }
     s = select(R(0), s, model && isfinite(s) && fabs(s) < S);
 #ifdef ITERS
@@ -249,15 +246,18 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     hi = S;
     prev = (realv)(INFINITY);
     done = !one;
-    realv s_pass = s;
+    realv s_pass = s, changes, unsure;
     for (int it = 0; it < maxiter; ++it) {
-        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1);
+        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, sign_tol, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1,
+               &changes, &unsure);
         s_pass = s;
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, tol, R(ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
         if (!any(!done)) break;
     }
     realv dsp = (s - s_pass) * p;
     G = G + dsp * G1;
+    maskv grid = (unsure != R(0)) || (changes > R(1)) || (a >= R(0)) || (Nf > R(1000));
+    one = one && (!grid) && (changes == R(1));
 
     /* at the root: q_0 (71), beta, energies, status; (87) and (91) on the linear (q_k)^a */
     realv lmax = fmax(R(0), p * s_pass);
@@ -310,22 +310,20 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     VSTORE(select((intv)(-1), st, TOI(one)), i, iout + Bp);
 
     /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
-    real ig[VW], nl[VW], dl[VW];
-    VSTORE(R(1) / G, 0, ig);
-    VSTORE(dsp, 0, dl);
-    VSTORE(select((realv)(R(-1)), Nf, one), 0, nl);
+    realv ig = R(1) / G;
+    realv nl = select((realv)(R(-2)), Nf, one);
     size_t row = (size_t)(maxN + 2) * 2;
+    __global real *v0 = vert + i * VW * row;
     for (int k = 0; k <= maxN + 1; ++k) {
-        real xs[VW], ys[VW], x1[VW], y1[VW];
-        VSTORE(VLOAD(4 * k, scr), 0, xs);
-        VSTORE(VLOAD(4 * k + 1, scr), 0, ys);
-        VSTORE(VLOAD(4 * k + 2, scr), 0, x1);
-        VSTORE(VLOAD(4 * k + 3, scr), 0, y1);
+        maskv in_ = (realv)((real)k) <= nl + R(1);
+        realv vx = select((realv)(NAN), (VLOAD(4 * k, scr) + dsp * VLOAD(4 * k + 2, scr)) * ig, in_);
+        realv vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
+        real xs[VW], ys[VW];
+        VSTORE(vx, 0, xs);
+        VSTORE(vy, 0, ys);
         for (int l = 0; l < VW; ++l) {
-            __global real *v = vert + (i * VW + l) * row + 2 * k;
-            int in_ = (real)k <= nl[l] + R(1);
-            v[0] = in_ ? (xs[l] + dl[l] * x1[l]) * ig[l] : NAN;
-            v[1] = in_ ? (ys[l] + dl[l] * y1[l]) * ig[l] : NAN;
+            v0[l * row + 2 * k] = xs[l];
+            v0[l * row + 2 * k + 1] = ys[l];
         }
     }
 }
