@@ -169,12 +169,10 @@ SIGN_TOL = 1e-12           # a coefficient sin(.) this close to 0 has no trusted
 def sign_changes(sin_rows, active):
     """S^- of each row (zeros skipped), or a large number where some |entry| < SIGN_TOL."""
     sg = np.where(active, np.sign(sin_rows), 0.0)
-    last = np.zeros(sin_rows.shape[0])
-    count = np.zeros(sin_rows.shape[0], np.int64)
-    for m in range(sin_rows.shape[1]):
-        s = sg[:, m]
-        count += (s * last < 0)
-        last = np.where(s != 0, s, last)
+    m = np.arange(sg.shape[1])
+    last = np.maximum.accumulate(np.where(sg != 0, m, 0), axis=1)      # the last nonzero entry so far
+    filled = np.take_along_axis(sg, last, axis=1)
+    count = np.sum(filled[:, 1:] * filled[:, :-1] < 0, axis=1).astype(np.int64)
     unsure = np.any(active & (np.abs(sin_rows) < SIGN_TOL), axis=1)
     return np.where(unsure, ROOT_BOUND_UNKNOWN, count)
 

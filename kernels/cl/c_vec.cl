@@ -3,24 +3,31 @@
  * (reference.c_root_bound) is at most 1: alpha < 1 (a < 0, p = 1/a < 0) with S^-(c) <= 1.
  *
  * Per lane:
- *  - the sines c_k = sin(theta0 - k kappa) of (72) by a rotation recurrence (re-anchored with
- *    sin/cos every 32 terms); S^-(c) and the SIGN_TOL test of c_root_bound; with at most one
- *    sign change the signs of (72) at -S and S are those of c_N and c_0 (the other terms are
- *    below e^-36 there, c_span), so the root count is that of reference.c_bracket_roots;
+ *  - the start: the root of a quadrature model of (72) (c_model_nodes: about 50 terms instead
+ *    of N + 1), by the Halley iteration below;
  *  - the root in [-S, S] by safeguarded Halley iteration on H(s) = log P(s) - log Q(s), where
  *    P and Q are the sums of (72) over the positive and the negative c_k: H has the root of
- *    (72), is increasing/decreasing with it and close to linear far from it;
- *  - at the root (the last pass): (71) for q_0, the vertices (73) as prefix sums along k,
- *    beta, the closed-form energy, the direct energy (87) with lambda (92) and the (91)
- *    residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74).
+ *    (72), is increasing/decreasing with it and close to linear far from it.  From the model's
+ *    root one pass over (72) usually suffices: its Halley step (below ACCEPT) is taken, and the
+ *    vertices and G move to the new s to first order (the error is of the order of the step
+ *    squared for them, cubed for s);
+ *  - in each pass (c_pass): the sines c_k = sin(theta0 - k kappa) by a rotation recurrence
+ *    (re-anchored with sin/cos every 32 terms), S^-(c) and the SIGN_TOL test of c_root_bound;
+ *    with at most one sign change the signs of (72) at -S and S are those of c_N and c_0 (the
+ *    other terms are below e^-36 there, c_span), so the root count is that of
+ *    reference.c_bracket_roots; the prefix sums of the vertices (73);
+ *  - at the root: (71) for q_0, beta, the closed-form energy, the direct energy (87) with
+ *    lambda (92) and the (91) residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74).
  * Lanes that need the grid (bound > 1 or unsure, N > 1000) get count -1: the host solves them
  * with c_bracket_roots / c_refine_roots / c_evaluate, as it solves the curves with a >= 0
  * (alpha > 1: there c_bracket_roots brackets by the derivative cascade of (72) where it applies).
+ * With bound_known the host has found S^-(c) <= 1 in float64 (float32 lanes with a sine within
+ * SIGN_TOL of 0) and the kernel's own sign test is skipped.
  *
  * Terms: u_k = (N - k) + k e^s (s <= 0) or (N - k) e^-s + k (s > 0), so that
  * log b_k = log u_k + max(s, 0) - log N never overflows; w_k = exp(p log b_k - max(0, p s))
- * (scaled by 1 / max_k w_k as reference.c_residual).  float64 takes log/exp from the inline
- * polynomials of vec_math.h (vectorised; about 1 ulp), float32 from the builtins.
+ * (scaled by 1 / max_k w_k as reference.c_residual), log/exp from the inline polynomials of
+ * vec_math.h (vectorised).
  */
 #include "dlac.h"
 #include "vec_math.h"       /* realv, masks, logv / expv */
@@ -205,7 +212,7 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
 }
 
 __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
-                          real tol, int maxiter, __global const real *gl, __global real *scratch, __global real *out,
+                          int bound_known, real tol, int maxiter, __global const real *gl, __global real *scratch, __global real *out,
                           __global int *iout, __global real *vert) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
@@ -256,8 +263,12 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     }
     realv dsp = (s - s_pass) * p;
     G = G + dsp * G1;
-    maskv grid = (unsure != R(0)) || (changes > R(1)) || (a >= R(0)) || (Nf > R(1000));
-    one = one && (!grid) && (changes == R(1));
+    maskv grid = (a >= R(0)) || (Nf > R(1000));
+    if (!bound_known) {
+        grid = grid || (unsure != R(0)) || (changes > R(1));
+        one = one && (changes == R(1));
+    }
+    one = one && !grid;
 
     /* at the root: q_0 (71), beta, energies, status; (87) and (91) on the linear (q_k)^a */
     realv lmax = fmax(R(0), p * s_pass);
