@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import reference as ref
 from .base import REFINE_TOL, SIGN_TOL, T_LIMIT
 
 MAXITER = 60
+CASCADE_RMAX = 8      # RMAX of s_cascade_vec
 
 
 def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
@@ -28,7 +30,8 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
     st_out = np.full((C, R), -1, np.int32)
     count = np.zeros(C, np.int32)
     neg = np.nonzero(p < 0)[0]
-    fb = np.nonzero(~(p < 0))[0]
+    pos = np.nonzero(p > 0)[0] if R <= CASCADE_RMAX else np.zeros(0, np.int64)
+    fb = [np.setdiff1d(np.nonzero(~(p < 0))[0], pos)]          # the scalar kernel's
     if len(neg):
         J = np.maximum(n[neg], N[neg] - n[neg])
         idx = neg[np.argsort(J, kind="stable")]
@@ -49,10 +52,35 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
         count[idx] = io[0]
         flagged = io[0] < 0
         if flagged.any():
-            fb = np.concatenate([fb, idx[flagged]])
+            fb.append(idx[flagged])
             for arr in (delta, res80, z, energy, e_dir, res91):
                 arr[idx[flagged], 0] = np.nan
             st_out[idx[flagged], 0] = -1
+    if len(pos):
+        # alpha > 1: the derivative cascade on vectors; lanes sorted by (ceil(p), J) run alike
+        J = np.maximum(n[pos], N[pos] - n[pos])
+        idx = pos[np.lexsort((J, np.ceil(p[pos])))]
+        nf = len(idx)
+        Bp = -(-nf // vw) * vw
+        take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
+        pack = np.stack([theta_i[take], kappa[take], p[take], ell[take]])
+        ipack = np.stack([n[take], N[take], status[take]])
+        out, iout = be._empty(6 * R * Bp, be.real), be._empty((1 + R) * Bp, np.int32)
+        Jmax = int(J.max())
+        scratch = be._empty(Bp * 2 * (Jmax + 1), be.real)        # the angle tables
+        be._launch("s_cascade_vec", Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
+                                               np.int32(R), be._scalar(SIGN_TOL[be.real]),
+                                               be._scalar(REFINE_TOL[be.real]), np.int32(ref.REFINE_MAXITER),
+                                               be._scalar(T_LIMIT[be.real]), np.int32(Jmax), scratch, out, iout])
+        o = be._get(out, 6 * R * Bp).reshape(6, R, Bp)[:, :, :nf]
+        io = be._get(iout, (1 + R) * Bp).reshape(1 + R, Bp)[:, :nf]
+        ok = io[0] >= 0
+        for arr, v in zip((delta, res80, z, energy, e_dir, res91), o):
+            arr[idx[ok]] = v[:, ok].T
+        st_out[idx[ok]] = io[1:, ok].T
+        count[idx[ok]] = io[0][ok]
+        fb.append(idx[~ok])
+    fb = np.sort(np.concatenate(fb))
     if len(fb):
         out_fb = be._s_solve(n[fb], N[fb], theta_i[fb], kappa[fb], p[fb], ell[fb], status[fb], grid=grid,
                              max_roots=R)

@@ -225,44 +225,55 @@ def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: An
 
 
 @wp.func
+def s_refine_from(a: Any, b: Any, fa: Any, fb: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
+                  tab: int, tol: Any, maxiter: int):
+    """reference.s_refine_roots for one bracket [a, b] in log(delta) with the scaled (80) known
+    at its ends (fa, fb): delta.  Starts from the false-position point."""
+    one = type(a)(1.0)
+    side = int(0)
+    x = type(a)(0.5) * (a + b)
+    xf = a - fa * (b - a) / (fb - fa)
+    if wp.isfinite(xf) and xf > wp.min(a, b) and xf < wp.max(a, b):
+        x = xf
+    done = int(0)
+    if a == b:
+        x = a
+        done = 1
+    it = int(0)
+    while done == 0 and it < maxiter:
+        f, df = s_f_df(wp.exp(x), n, N, p, sin_tab, tab)
+        if sign_(f) == sign_(fa):
+            a = x
+            fa = f
+            if side == 1:                           # an end kept twice: halve its value
+                fb = type(a)(0.5) * fb
+            side = 1
+        else:
+            b = x
+            fb = f
+            if side == -1:
+                fa = type(a)(0.5) * fa
+            side = -1
+        xn = newton_falsi_bisect(x, f, df, a, b, fa, fb)
+        if f == type(a)(0.0):
+            xn = x
+        step = wp.abs(xn - x)
+        x = xn
+        if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
+            done = 1
+        it += 1
+    return wp.exp(x)
+
+
+@wp.func
 def s_refine(a: Any, b: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), tab: int,
              tol: Any, maxiter: int):
     """reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one)."""
     out = a * type(a)(wp.nan)
     if wp.isfinite(a) and wp.isfinite(b):
-        one = type(a)(1.0)
         fa = s_f(wp.exp(a), n, N, p, sin_tab, tab)
         fb = s_f(wp.exp(b), n, N, p, sin_tab, tab)
-        side = int(0)
-        x = type(a)(0.5) * (a + b)
-        done = int(0)
-        if a == b:
-            x = a
-            done = 1
-        it = int(0)
-        while done == 0 and it < maxiter:
-            f, df = s_f_df(wp.exp(x), n, N, p, sin_tab, tab)
-            if sign_(f) == sign_(fa):
-                a = x
-                fa = f
-                if side == 1:                           # an end kept twice: halve its value
-                    fb = type(a)(0.5) * fb
-                side = 1
-            else:
-                b = x
-                fb = f
-                if side == -1:
-                    fa = type(a)(0.5) * fa
-                side = -1
-            xn = newton_falsi_bisect(x, f, df, a, b, fa, fb)
-            if f == type(a)(0.0):
-                xn = x
-            step = wp.abs(xn - x)
-            x = xn
-            if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
-                done = 1
-            it += 1
-        out = wp.exp(x)
+        out = s_refine_from(a, b, fa, fb, n, N, p, sin_tab, tab, tol, maxiter)
     return out
 
 
@@ -279,7 +290,8 @@ def s_cascade(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, m: int, sin_tab: wp.
     while k >= 0:
         e = p - type(p)(k)
         x = t_lo
-        sx = sign_(s_f(wp.exp(x), n, N, e, sin_tab, tab))
+        fx = s_f(wp.exp(x), n, N, e, sin_tab, tab)
+        sx = sign_(fx)
         xprev = x
         xnext = t_hi
         if q > 0:
@@ -293,13 +305,16 @@ def s_cascade(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, m: int, sin_tab: wp.
                 if i < q:
                     xnext = lo[row + i]                     # point i + 1, read before this step writes
                 sprev = sx
-                sx = sign_(s_f(wp.exp(x), n, N, e, sin_tab, tab))
+                fprev = fx
+                fx = s_f(wp.exp(x), n, N, e, sin_tab, tab)
+                sx = sign_(fx)
                 if sprev * sx < zero and cnt < R:          # one zero of the monotone g_k
                     if k == 0:
                         hi[row + cnt] = x
                         lo[row + cnt] = xprev
                     else:
-                        lo[row + cnt] = wp.log(s_refine(xprev, x, n, N, e, sin_tab, tab, tol, maxiter))
+                        lo[row + cnt] = wp.log(s_refine_from(xprev, x, fprev, fx, n, N, e, sin_tab, tab, tol,
+                                                             maxiter))
                     cnt += 1
             if sx == zero and cnt < R and (i == 0 or x != xprev):   # a zero at the point itself
                 if k == 0:

@@ -32,11 +32,13 @@
 #define TAIL_NOISE 1e-9     /* |S0| below this times sum |c_j|: the sign of f at t_hi is not trusted */
 #define CONVI(x) convert_int8(x)
 #define CONVM(x) convert_long8(x)
+#define RTOI(x) convert_int8(x)
 #else
 #define TURN 3
 #define TAIL_NOISE 1e-4f
 #define CONVI(x) (x)
 #define CONVM(x) (x)
+#define RTOI(x) convert_int16(x)
 #endif
 
 /* One pass at t = log delta over j = 0..jv: P, Q (the scaled (80) over c_j > 0 / c_j < 0),
@@ -83,6 +85,28 @@ inline int vmax_i(intv v) {
     int r = x[0];
     for (int l = 1; l < VW; ++l) r = max(r, x[l]);
     return r;
+}
+
+/* (87) and max |(91)| (k != n) on Q_k = |k - n| + delta (q_k^a / z^a, (90)); lambda (92)
+ * times Q_0 Q_N is |Q_1 - Q_0|^2 = 1 */
+inline void s_direct_vec(realv delta, realv nf, realv Nf, int Nv, realv *e_, realv *res_) {
+    realv e = R(0), res = R(0);
+    realv Qprev = nf + delta, ratio_prev = R(0);
+    for (int k = 1; k <= Nv; ++k) {
+        realv kf = (realv)((real)k);
+        maskv act = kf <= Nf;
+        realv Q = select((realv)(R(1)), fabs(kf - nf) + delta, act);
+        realv inv = R(1) / Q;
+        realv ua = Q / Qprev;
+        realv term = ua + Qprev * inv + inv / Qprev;
+        e += select((realv)(R(0)), term, act);
+        realv ric = fabs(ua + ratio_prev - R(2));
+        res = select(res, fmax(res, ric), act && (kf >= R(2)) && (kf - R(1) != nf));
+        ratio_prev = Qprev * inv;
+        Qprev = Q;
+    }
+    *e_ = e;
+    *res_ = res;
 }
 
 __kernel void s_solve_vec(__global const real *in, __global const int *iin, int Bp, real sign_tol, real tol,
@@ -188,25 +212,9 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(z) && isfinite(energy))));   /* non_finite */
     maskv good = one && CONVM(st == 0);
 
-    /* (87) and max |(91)| (k != n) on Q_k = |k - n| + delta (q_k^a / z^a, (90)); lambda (92)
-     * times Q_0 Q_N is |Q_1 - Q_0|^2 = 1 */
-    realv e = R(0), res = R(0);
-    if (any(good)) {
-        realv Qprev = nf + delta, ratio_prev = R(0);
-        for (int k = 1; k <= Nv; ++k) {
-            realv kf = (realv)((real)k);
-            maskv act = kf <= Nf;
-            realv Q = select((realv)(R(1)), fabs(kf - nf) + delta, act);
-            realv inv = R(1) / Q;
-            realv ua = Q / Qprev;
-            realv term = ua + Qprev * inv + inv / Qprev;
-            e += select((realv)(R(0)), term, act);
-            realv ric = fabs(ua + ratio_prev - R(2));
-            res = select(res, fmax(res, ric), act && (kf >= R(2)) && (kf - R(1) != nf));
-            ratio_prev = Qprev * inv;
-            Qprev = Q;
-        }
-    }
+    realv e = R(0), res = R(0);                                /* (87), (91): s_direct_vec */
+    if (any(good))
+        s_direct_vec(delta, nf, Nf, Nv, &e, &res);
     realv nanv = (realv)(NAN);
     VSTORE(select(nanv, delta, one), i, out);
     VSTORE(select(nanv, f, one), i, out + Bp);
@@ -221,4 +229,276 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     intv cnt = select(select((intv)(0), (intv)(1), CONVI(one)), (intv)(-1), CONVI(grid));
     VSTORE(cnt, i, iout);
     VSTORE(select((intv)(-1), st, CONVI(one)), i, iout + Bp);
+}
+
+/* ------------------------------------------------------------------------------------------
+ * s_cascade_vec: the fused S-shaped solve for p = 1/a > 0 (alpha > 1) on vectors, one
+ * candidate per SIMD lane, without a grid: the derivative cascade of
+ * reference._bracket_cascade where it applies (S^-(c) <= 1, m = ceil(p) derivatives, bound
+ * S^-(c) + m <= max_roots <= RMAX).  Per lane:
+ *  - one pass over j: S^-(c) with the SIGN_TOL test and the sums of reference.s_tail_bounds
+ *    for p > 0 (F0 = |sum_j m_j j^p c_j|, P1 = |p| sum_j m_j max(j^(p-1), (j+1)^(p-1)),
+ *    S0, sum_j m_j j), the powers of j through one log and one exp a term;
+ *    the sines and cosines of theta_I + j kappa go to the work-item's table in scratch;
+ *  - levels k = m .. 0 of g_k(delta) = sum_j c_j (j + delta)^(p-k) (s_level): its signs at
+ *    the partition points t_lo < zeros of g_(k+1) < t_hi, one bracket per sign change (or a
+ *    zero at a point), each refined in t = log delta by s_refine_vec (reference.s_refine_roots:
+ *    safeguarded Newton, Illinois false position, bisection); the zeros of level 0 are the
+ *    roots, in ascending order;
+ *  - per root: (80) (the residual), (79) for z, (89), the status, and for status ok (87) and
+ *    (91) (s_direct_vec).
+ * Lanes the kernel can't take (S^- > 1, unsure signs, bound > max_roots, uncertified tails,
+ * tail limits too close to the rounding noise) get count -1: the host solves them with the
+ * scalar s_solve.  Outputs: out[(q R + r) Bp + c] for q = delta, (80), z, energy, (87),
+ * (91); iout[c] = count, iout[(1 + r) Bp + c] = status.
+ */
+#define RMAX 8
+/* the zeros of the levels k >= 1 are extrema of level k - 1: placed to this tolerance the
+ * signs there are those at the exact zeros up to O(LEVEL_TOL^2) */
+#ifdef DLAC_FP64
+#define LEVEL_TOL 1e-7
+#else
+#define LEVEL_TOL 1e-4f
+#endif
+
+/* The level function of the cascade with exponent e = p - k at t = log delta: the sum
+ * g = sum_j c_j (j + delta)^e scaled by rho^-e (rho = delta for e < 0, 1 + delta else, as
+ * reference.s_residual), dg/dt and d2g/dt2 times the same scale (d sigma/dt = sigma (1 - sigma)
+ * for sigma = delta / (j + delta)), and the scaled (79) G. */
+inline void s_level(realv t, realv e, __global const real *tab, realv Jf, realv bothf, int jv, realv *g,
+                    realv *dg, realv *d2g, realv *G) {
+    realv d = expv(t);
+    realv lrho = select(logv(R(1) + d), t, e < R(0));       /* any fixed positive scale of t will do */
+    realv f = R(0), df = R(0), d2 = R(0), X = R(0);
+    for (int j = 0; j <= jv; ++j) {
+        realv jf = (realv)((real)j);
+        maskv act = jf <= Jf;
+        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv jd = jf + d;
+        realv w = m * expv(e * (logv(jd) - lrho));
+        realv c = w * VLOAD(2 * j, tab);
+        realv sig = d / jd;
+        f += c;
+        df += c * sig;
+        d2 += c * sig * sig;
+        X += w * VLOAD(2 * j + 1, tab);
+    }
+    *g = f;
+    *dg = e * df;
+    *d2g = e * ((e - R(1)) * d2 + df);
+    *G = X;
+}
+
+/* reference.s_refine_roots on the lanes act: the zero in t of the level function with
+ * exponent e inside [a, b], where it has the values fa, fb; starts from the false-position
+ * point and takes Halley's step where it stays inside (Newton's where Halley's correction
+ * is large), else Illinois false position, else bisection.  Returns t. */
+inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv e, __global const real *tab,
+                          realv Jf, realv bothf, int jv, real tol, int maxiter) {
+    realv x = R(0.5) * (a + b);
+    realv xf = a - fa * (b - a) / (fb - fa);
+    x = select(x, xf, isfinite(xf) && xf > fmin(a, b) && xf < fmax(a, b));
+    maskv done = (!act) || (a == b);
+    x = select(x, a, a == b);
+    realv side = R(0);
+    for (int it = 0; it < maxiter && any(!done); ++it) {
+        realv f, df, d2f, G;
+        s_level(x, e, tab, Jf, bothf, jv, &f, &df, &d2f, &G);
+        maskv same = (sign(f) == sign(fa)) && !done;
+        maskv other = (sign(f) != sign(fa)) && !done;
+        a = select(a, x, same);
+        fa = select(fa, f, same);
+        b = select(b, x, other);
+        fb = select(fb, f, other);
+        fb = select(fb, R(0.5) * fb, same && (side == R(1)));     /* an end kept twice: halve its value */
+        fa = select(fa, R(0.5) * fa, other && (side == R(-1)));
+        side = select(select(side, (realv)(R(-1)), other), (realv)(R(1)), same);
+        realv lo = fmin(a, b), hi = fmax(a, b);                    /* newton_falsi_bisect */
+        realv xn = R(0.5) * (a + b);
+        realv xs = a - fa * (b - a) / (fb - fa);
+        xn = select(xn, xs, isfinite(xs) && xs > lo && xs < hi);
+        realv xt = x - f / df;
+        realv xh = x - R(2) * f * df / (R(2) * df * df - f * d2f);
+        xt = select(xt, xh, fabs(f * d2f) < df * df);
+        xn = select(xn, xt, isfinite(xt) && xt > lo && xt < hi);
+        xn = select(xn, x, f == R(0));
+        realv step = fabs(xn - x);
+        x = select(xn, x, done);
+        done = done || (f == R(0)) || (step < tol * fmax(R(1), fabs(x))) || (fabs(b - a) < tol);
+    }
+    return x;
+}
+
+/* append (a, b, fa, fb) at slot c of the lanes sel (c < R); c counts them */
+inline void s_put_bracket(maskv sel, realv a, realv b, realv fa, realv fb, int R, realv *c, realv *A, realv *Bk,
+                          realv *FA, realv *FB) {
+    maskv put = sel && (*c < (real)R);
+    for (int r = 0; r < RMAX; ++r) {
+        maskv at = put && (*c == (real)r);
+        A[r] = select(A[r], a, at);
+        Bk[r] = select(Bk[r], b, at);
+        FA[r] = select(FA[r], fa, at);
+        FB[r] = select(FB[r], fb, at);
+    }
+    *c += select((realv)(R(0)), (realv)(R(1)), put);
+}
+
+/* lane maximum of a real vector over the lanes sel (0 where none) */
+inline int vmax_r(realv v, maskv sel) {
+    real x[VW];
+    VSTORE(select((realv)(R(0)), v, sel), 0, x);
+    real r = x[0];
+    for (int l = 1; l < VW; ++l) r = fmax(r, x[l]);
+    return (int)r;
+}
+
+__kernel void s_cascade_vec(__global const real *in, __global const int *iin, int Bp, int R, real sign_tol,
+                            real tol, int maxiter, real t_limit, int Jmax, __global real *scratch,
+                            __global real *out, __global int *iout) {
+    size_t i = get_global_id(0);
+    realv th = VLOAD(i, in), kap = VLOAD(i, in + Bp), p = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
+    intv ni = VLOADI(i, iin), Ni = VLOADI(i, iin + Bp), st_in = VLOADI(i, iin + 2 * Bp);
+    intv Ji = max(ni, Ni - ni), Bi = min(ni, Ni - ni);
+    realv nf = CONVR(ni), Nf = CONVR(Ni), Jf = CONVR(Ji), bothf = CONVR(Bi);
+    int jv = vmax_i(Ji), Nv = vmax_i(Ni);
+    R = min(R, RMAX);
+    realv pa = fabs(p);
+    realv ckap = cos(kap), skap = sin(kap);
+    __global real *tab = scratch + i * (size_t)VW * 2 * (Jmax + 1);    /* (sin, cos)(theta_I + j kappa) */
+
+    /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p > 0); the angle table */
+    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
+    realv S0 = R(0), SA = R(0), Js = R(0), F0 = R(0), P1 = R(0), ej = R(1);
+    for (int j = 0; j <= jv; ++j) {
+        realv jf = (realv)((real)j);
+        if ((j & TURN) == 0) {
+            realv phi = th + jf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = jf <= Jf;
+        realv sv = sign(sn);
+        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
+        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < R(4) * sign_tol));
+        last = select(last, sv, act && (sv != R(0)));
+        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv c = m * sn;
+        S0 += c;
+        SA += fabs(c);
+        Js += m * jf;
+        realv ej1 = expv((p - R(1)) * logv(jf + R(1)));     /* (j + 1)^(p - 1); ej = j^(p - 1) */
+        maskv nz = act && (jf > R(0));
+        F0 += select((realv)(R(0)), c * (jf * ej), nz);      /* j^p c_j */
+        P1 += select((realv)(R(0)), m * fmax(ej, ej1), nz);
+        ej = ej1;
+        VSTORE(sn, 2 * j, tab);
+        VSTORE(cs, 2 * j + 1, tab);
+        realv sn1 = sn * ckap + cs * skap;
+        cs = cs * ckap - sn * skap;
+        sn = sn1;
+    }
+    /* tails (s_tail_bounds, p > 0): t_lo from |f(delta) - f(0+)| <= delta^p |c_0| + delta P1,
+     * t_hi from |(1 + x)^p - 1| <= |p| x max(1, 2^(p-1)) */
+    F0 = fabs(F0);
+    P1 = pa * P1;
+    realv t_lo = fmin(fmin(R(0), log(F0 / (R(4) * P1))), log(F0 / R(4)) / p);
+    maskv lo_ok = isfinite(t_lo) && (t_lo > -t_limit + R(1));  /* a margin: the reference must agree */
+    t_lo = fmin(t_lo, R(0));
+    realv cfac = fmax(R(1), exp((p - R(1)) * LOGE2));
+    realv S0a = fabs(S0);
+    realv t_hi = log(fmax(fmax(Jf, R(1)), R(2) * pa * cfac * Js / S0a));
+    maskv hi_ok = (S0a > TAIL_NOISE * SA) && isfinite(t_hi) && (t_hi < t_limit - R(1));
+    realv mf = ceil(p);
+    maskv casc = (p > R(0)) && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R) && lo_ok && hi_ok;
+    int mmax = vmax_r(mf, casc);
+
+    /* the cascade: partition points pts[0 .. npts-1] (t_lo, the zeros of the level above, t_hi) */
+    realv pts[RMAX + 2], fv[RMAX + 2], A[RMAX], Bk[RMAX], FA[RMAX], FB[RMAX], Z[RMAX];
+    realv nanv = (realv)(NAN);
+    for (int r = 0; r < RMAX + 2; ++r) pts[r] = t_lo;
+    pts[1] = t_hi;
+    realv npts = (realv)(R(2));
+    realv cnt = R(0);
+    for (int r = 0; r < RMAX; ++r) Z[r] = nanv;
+    for (int k = mmax; k >= 0; --k) {
+        maskv rows = casc && (mf >= (real)k);
+        if (!any(rows)) continue;
+        realv e = p - (real)k;
+        int np = vmax_r(npts, rows);
+        for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
+            maskv use = rows && (npts > (real)q);
+            realv g, dg, d2g, G;
+            s_level(select(t_lo, pts[q], use), e, tab, Jf, bothf, jv, &g, &dg, &d2g, &G);
+            fv[q] = select(nanv, g, use);
+        }
+        realv c = R(0);
+        for (int r = 0; r < RMAX; ++r) {
+            A[r] = nanv; Bk[r] = nanv; FA[r] = nanv; FB[r] = nanv;
+        }
+        for (int q = 0; q < np; ++q) {                        /* one bracket per sign change */
+            maskv inside = rows && (npts > (real)q);
+            maskv first = inside;
+            if (q > 0) first = first && (pts[q] != pts[q - 1]);
+            s_put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], fv[q], fv[q], R, &c, A, Bk, FA, FB);
+            if (q + 1 < np) {
+                maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
+                s_put_bracket(pair, pts[q], pts[q + 1], fv[q], fv[q + 1], R, &c, A, Bk, FA, FB);
+            }
+        }
+        int cm = vmax_r(c, rows);
+        for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
+            maskv has = rows && (c > (real)r);
+            realv zr = s_refine_vec(A[r], Bk[r], FA[r], FB[r], has, e, tab, Jf, bothf, jv,
+                                    k == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter);
+            if (k == 0)
+                Z[r] = select(Z[r], zr, has);
+            else
+                pts[r + 1] = select(pts[r + 1], zr, has);
+        }
+        if (k == 0) {
+            cnt = select(cnt, c, rows);
+        } else {
+            for (int r = 0; r <= RMAX; ++r)
+                pts[r + 1] = select(pts[r + 1], t_hi, rows && (c == (real)r));
+            npts = select(npts, c + R(2), rows);
+        }
+    }
+
+    /* per root: (80), z (79), (89), status, (87) and (91) */
+    int cm = vmax_r(cnt, casc);
+    for (int r = 0; r < R; ++r) {
+        maskv has = casc && (cnt > (real)r);
+        realv delta = nanv, f = nanv, z = nanv, energy = nanv, e = nanv, res = nanv;
+        intv st = (intv)(-1);
+        if (r < cm) {
+            realv t = select(t_lo, Z[r], has);
+            realv g, dg, d2g, G;
+            s_level(t, p, tab, Jf, bothf, jv, &g, &dg, &d2g, &G);
+            realv dl = exp(t);
+            realv zz = ell * exp(-p * log1p(dl)) / G;                 /* l / g with g unscaled */
+            realv en = R(2) * Nf + R(2) * (R(2) / dl - R(1) / (nf + dl) - R(1) / ((Nf - nf) + dl));
+            intv s2 = st_in;
+            s2 = select(s2, (intv)(2), CONVI(CONVM(s2 == 0) && !(zz > R(0))));                  /* z_nonpositive */
+            s2 = select(s2, (intv)(7), CONVI(CONVM(s2 == 0) && !(isfinite(zz) && isfinite(en))));   /* non_finite */
+            maskv good = has && CONVM(s2 == 0);
+            realv ed = R(0), rs = R(0);
+            if (any(good))
+                s_direct_vec(dl, nf, Nf, Nv, &ed, &rs);
+            delta = select(nanv, dl, has);
+            f = select(nanv, g, has);
+            z = select(nanv, zz, has);
+            energy = select(nanv, en, has);
+            e = select(nanv, ed, good);
+            res = select(nanv, rs, good);
+            st = select((intv)(-1), s2, CONVI(has));
+        }
+        VSTORE(delta, i, out + (0 * R + r) * (size_t)Bp);
+        VSTORE(f, i, out + (1 * R + r) * (size_t)Bp);
+        VSTORE(z, i, out + (2 * R + r) * (size_t)Bp);
+        VSTORE(energy, i, out + (3 * R + r) * (size_t)Bp);
+        VSTORE(e, i, out + (4 * R + r) * (size_t)Bp);
+        VSTORE(res, i, out + (5 * R + r) * (size_t)Bp);
+        VSTORE(st, i, iout + (1 + r) * (size_t)Bp);
+    }
+    VSTORE(select((intv)(-1), RTOI(cnt), CONVI(casc)), i, iout);
 }
