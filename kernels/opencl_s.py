@@ -1,11 +1,14 @@
 """Host side of the fused S-shaped solve on OpenCL CPU drivers (kernels/cl/s_solve_vec.cl).
 
 s_solve_vec(backend, n, N, theta_i, kappa, p, ell, status, grid, max_roots) returns
-reference.s_solve's outputs: the candidates with p < 0 (alpha < 1) go to the vector kernel
-s_solve_vec (VW candidates per work-item, one per SIMD lane, sorted by J = max(n, N - n) so
-that the lanes of a vector run loops of about the same length); those it returns with count -1
-(S^-(c) > 1, unsure signs, uncertified tails, no convergence) and the candidates with p > 0 are
-solved by the backend's scalar fused kernel (KernelBackend._s_solve).
+reference.s_solve's outputs, VW candidates per work-item, one per SIMD lane:
+- p < 0 (alpha < 1): the vector kernel s_solve_vec (one root at most), lanes sorted by
+  J = max(n, N - n) so that the lanes of a vector run loops of about the same length;
+- p > 0 (alpha > 1): the vector kernel s_cascade_vec (the derivative cascade, up to max_roots
+  <= 8 roots), lanes sorted by (ceil(p), J) so that they also run the same levels.
+The candidates a kernel returns with count -1 (S^-(c) > 1, unsure signs, uncertified tails, no
+convergence, a bound above max_roots) and those with p = 0 are solved by the backend's scalar
+fused kernel (KernelBackend._s_solve).
 """
 from __future__ import annotations
 
@@ -66,12 +69,10 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
         pack = np.stack([theta_i[take], kappa[take], p[take], ell[take]])
         ipack = np.stack([n[take], N[take], status[take]])
         out, iout = be._empty(6 * R * Bp, be.real), be._empty((1 + R) * Bp, np.int32)
-        Jmax = int(J.max())
-        scratch = be._empty(Bp * 2 * (Jmax + 1), be.real)        # the angle tables
         be._launch("s_cascade_vec", Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
                                                np.int32(R), be._scalar(SIGN_TOL[be.real]),
                                                be._scalar(REFINE_TOL[be.real]), np.int32(ref.REFINE_MAXITER),
-                                               be._scalar(T_LIMIT[be.real]), np.int32(Jmax), scratch, out, iout])
+                                               be._scalar(T_LIMIT[be.real]), out, iout])
         o = be._get(out, 6 * R * Bp).reshape(6, R, Bp)[:, :, :nf]
         io = be._get(iout, (1 + R) * Bp).reshape(1 + R, Bp)[:, :nf]
         ok = io[0] >= 0

@@ -1,9 +1,10 @@
 """The fused S-shaped solve s_solve of every backend against the numpy reference s_solve on a
 mixed batch: alpha < 1 and alpha > 1, N from 3 to 60 and N = 300 in one batch (interleaved),
-candidates whose sign pattern the vector kernel of OpenCL CPU drivers (kernels/cl/
-s_solve_vec.cl) must hand to the scalar kernel (unsure signs, S^-(c) > 1), the empty batch, and
-float32 within kernels.FLOAT32_TOLERANCE.  On OpenCL CPU drivers it also checks that the vector
-kernel took the common case and flagged exactly what it must not take."""
+candidates whose sign pattern the vector kernels of OpenCL CPU drivers (kernels/cl/
+s_solve_vec.cl: s_solve_vec for alpha < 1, s_cascade_vec for alpha > 1) must hand to the scalar
+kernel (unsure signs, S^-(c) > 1), the empty batch, and float32 within
+kernels.FLOAT32_TOLERANCE.  On OpenCL CPU drivers it also checks that the vector kernels took
+the common case and flagged what they must not take."""
 from __future__ import annotations
 
 import numpy as np
@@ -39,11 +40,14 @@ def batch():
     mixed = tuple(np.asarray(getattr(c, k))[keep] for k in KEYS)
     parts = [mixed, _workload(20, 3, "alpha<1"), _workload(2, 300, "alpha<1"), _workload(1, 300, "alpha>1")]
     base = _cat(parts)
-    # lanes the vector kernel must flag: an untrusted sign (sin theta_I ~ 0), S^-(c) > 1
+    # lanes the vector kernels must flag: an untrusted sign (sin theta_I ~ 0), S^-(c) > 1;
+    # 40 with p < 0 (s_solve_vec), 20 with p > 0 (s_cascade_vec)
     neg = np.nonzero((base[4] < 0) & (base[1] < 60))[0][:40]
-    unsure = [v[neg[:20]].copy() for v in base]
+    pos = np.nonzero((base[4] > 0) & (base[1] < 60))[0][:20]
+    pick = np.concatenate([neg[:20], pos[:10]]), np.concatenate([neg[20:], pos[10:]])
+    unsure = [v[pick[0]].copy() for v in base]
     unsure[2][:] = -1e-13
-    many = [v[neg[20:]].copy() for v in base]
+    many = [v[pick[1]].copy() for v in base]
     many[2][:], many[3][:] = -0.3, 2.5
     args = _cat([base, tuple(unsure), tuple(many)])
     order = np.random.default_rng(5).permutation(len(args[0]))
@@ -105,10 +109,11 @@ def test_s_solve_empty(backend):
 
 @pytest.mark.parametrize("float32", [False, True], ids=["float64", "float32"])
 def test_vector_kernel_flags(backend, batch, float32):
-    """OpenCL CPU drivers: the vector kernel solves the alpha < 1 candidates with trusted signs
-    and certified tails; the scalar kernel gets p > 0 and the flagged lanes, nothing else."""
+    """OpenCL CPU drivers: the vector kernels solve the candidates with trusted signs, certified
+    tails and S^-(c) <= 1 (alpha < 1 and alpha > 1); the scalar kernel gets the flagged lanes,
+    hardly anything else."""
     if not backend.name.startswith("opencl") or backend.gpu:
-        pytest.skip("the vector kernel runs on OpenCL CPU drivers")
+        pytest.skip("the vector kernels run on OpenCL CPU drivers")
     from kernels import get_backend
     from kernels.opencl_s import s_solve_vec
     be = get_backend(backend.name, float32=float32)
@@ -117,7 +122,7 @@ def test_vector_kernel_flags(backend, batch, float32):
     scalar = type(be)._s_solve
 
     def spy(*a, **kw):
-        rows.append(a[0])
+        rows.append((a[2], a[3], a[4]))                   # theta_i, kappa, p of the scalar kernel's lanes
         return scalar(be, *a, **kw)
     be._s_solve = spy
     try:
@@ -127,8 +132,9 @@ def test_vector_kernel_flags(backend, batch, float32):
     sure = args[2] != -1e-13 if float32 else np.ones(len(r[0]), bool)     # see test_s_solve_float32
     assert np.array_equal(r[0][sure], o[0][sure])
     assert len(rows) == 1
-    p, theta_i, kappa = args[4], args[2], args[3]
-    flagged = len(rows[0]) - int((p > 0).sum())
-    assert flagged >= 40                                  # the unsure and S^- > 1 lanes at least
-    assert flagged < 0.1 * (p < 0).sum()
-    assert ((theta_i == -1e-13) | (kappa == 2.5)).sum() == 40
+    theta_i, kappa, p = rows[0]
+    special = (theta_i == -1e-13) | (kappa == 2.5)
+    assert ((args[2] == -1e-13) | (args[3] == 2.5)).sum() == 60
+    assert special.sum() == 60                            # every unsure and S^- > 1 lane, of both kernels
+    assert (special & (p > 0)).sum() == 20
+    assert (~special).sum() < 0.1 * len(args[0])          # few others: tails near the limits, no convergence

@@ -1,6 +1,7 @@
 /* s_solve on vectors for CPU drivers (PoCL): the fused S-shaped solve (Sec. 7.2) of VW
  * candidates per work-item, one candidate per SIMD lane (double8 / float16), for the common
- * case p = 1/a < 0 (alpha < 1) with S^-(c) <= 1 and certified tails.
+ * case p = 1/a < 0 (alpha < 1) with S^-(c) <= 1 and certified tails (s_solve_vec; for
+ * p > 0, alpha > 1, see s_cascade_vec below).
  *
  * Grouping k = n - j and k = n + j, the scaled (80) is f(delta) = sum_j c_j ((j + delta)/delta)^p
  * with c_j = m_j sin(theta_I + j kappa) (78), m_j = 2 for 0 < j <= min(n, N - n), else 1,
@@ -239,7 +240,6 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
  *  - one pass over j: S^-(c) with the SIGN_TOL test and the sums of reference.s_tail_bounds
  *    for p > 0 (F0 = |sum_j m_j j^p c_j|, P1 = |p| sum_j m_j max(j^(p-1), (j+1)^(p-1)),
  *    S0, sum_j m_j j), the powers of j through one log and one exp a term;
- *    the sines and cosines of theta_I + j kappa go to the work-item's table in scratch;
  *  - levels k = m .. 0 of g_k(delta) = sum_j c_j (j + delta)^(p-k) (s_level): its signs at
  *    the partition points t_lo < zeros of g_(k+1) < t_hi, one bracket per sign change (or a
  *    zero at a point), each refined in t = log delta by s_refine_vec (reference.s_refine_roots:
@@ -265,23 +265,31 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
  * g = sum_j c_j (j + delta)^e scaled by rho^-e (rho = delta for e < 0, 1 + delta else, as
  * reference.s_residual), dg/dt and d2g/dt2 times the same scale (d sigma/dt = sigma (1 - sigma)
  * for sigma = delta / (j + delta)), and the scaled (79) G. */
-inline void s_level(realv t, realv e, __global const real *tab, realv Jf, realv bothf, int jv, realv *g,
-                    realv *dg, realv *d2g, realv *G) {
-    realv d = expv(t);
-    realv lrho = select(logv(R(1) + d), t, e < R(0));       /* any fixed positive scale of t will do */
-    realv f = R(0), df = R(0), d2 = R(0), X = R(0);
+inline void s_level(realv t, realv e, realv th, realv kap, realv ckap, realv skap, realv Jf, realv bothf, int jv,
+                    realv *g, realv *dg, realv *d2g, realv *G) {
+    realv d = exp(t);
+    realv lrho = select(log1p(d), t, e < R(0));
+    realv f = R(0), df = R(0), d2 = R(0), X = R(0), sn = R(0), cs = R(0);
     for (int j = 0; j <= jv; ++j) {
         realv jf = (realv)((real)j);
+        if ((j & TURN) == 0) {
+            realv phi = th + jf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
         maskv act = jf <= Jf;
         realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
         realv jd = jf + d;
         realv w = m * expv(e * (logv(jd) - lrho));
-        realv c = w * VLOAD(2 * j, tab);
+        realv c = w * sn;
         realv sig = d / jd;
         f += c;
         df += c * sig;
         d2 += c * sig * sig;
-        X += w * VLOAD(2 * j + 1, tab);
+        X += w * cs;
+        realv sn1 = sn * ckap + cs * skap;                  /* theta_I + (j + 1) kappa */
+        cs = cs * ckap - sn * skap;
+        sn = sn1;
     }
     *g = f;
     *dg = e * df;
@@ -293,8 +301,8 @@ inline void s_level(realv t, realv e, __global const real *tab, realv Jf, realv 
  * exponent e inside [a, b], where it has the values fa, fb; starts from the false-position
  * point and takes Halley's step where it stays inside (Newton's where Halley's correction
  * is large), else Illinois false position, else bisection.  Returns t. */
-inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv e, __global const real *tab,
-                          realv Jf, realv bothf, int jv, real tol, int maxiter) {
+inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv e, realv th, realv kap,
+                          realv ckap, realv skap, realv Jf, realv bothf, int jv, real tol, int maxiter) {
     realv x = R(0.5) * (a + b);
     realv xf = a - fa * (b - a) / (fb - fa);
     x = select(x, xf, isfinite(xf) && xf > fmin(a, b) && xf < fmax(a, b));
@@ -303,7 +311,7 @@ inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv
     realv side = R(0);
     for (int it = 0; it < maxiter && any(!done); ++it) {
         realv f, df, d2f, G;
-        s_level(x, e, tab, Jf, bothf, jv, &f, &df, &d2f, &G);
+        s_level(x, e, th, kap, ckap, skap, Jf, bothf, jv, &f, &df, &d2f, &G);
         maskv same = (sign(f) == sign(fa)) && !done;
         maskv other = (sign(f) != sign(fa)) && !done;
         a = select(a, x, same);
@@ -353,8 +361,7 @@ inline int vmax_r(realv v, maskv sel) {
 }
 
 __kernel void s_cascade_vec(__global const real *in, __global const int *iin, int Bp, int R, real sign_tol,
-                            real tol, int maxiter, real t_limit, int Jmax, __global real *scratch,
-                            __global real *out, __global int *iout) {
+                            real tol, int maxiter, real t_limit, __global real *out, __global int *iout) {
     size_t i = get_global_id(0);
     realv th = VLOAD(i, in), kap = VLOAD(i, in + Bp), p = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
     intv ni = VLOADI(i, iin), Ni = VLOADI(i, iin + Bp), st_in = VLOADI(i, iin + 2 * Bp);
@@ -364,9 +371,8 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
     R = min(R, RMAX);
     realv pa = fabs(p);
     realv ckap = cos(kap), skap = sin(kap);
-    __global real *tab = scratch + i * (size_t)VW * 2 * (Jmax + 1);    /* (sin, cos)(theta_I + j kappa) */
 
-    /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p > 0); the angle table */
+    /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p > 0) */
     realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
     realv S0 = R(0), SA = R(0), Js = R(0), F0 = R(0), P1 = R(0), ej = R(1);
     for (int j = 0; j <= jv; ++j) {
@@ -391,8 +397,6 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         F0 += select((realv)(R(0)), c * (jf * ej), nz);      /* j^p c_j */
         P1 += select((realv)(R(0)), m * fmax(ej, ej1), nz);
         ej = ej1;
-        VSTORE(sn, 2 * j, tab);
-        VSTORE(cs, 2 * j + 1, tab);
         realv sn1 = sn * ckap + cs * skap;
         cs = cs * ckap - sn * skap;
         sn = sn1;
@@ -428,7 +432,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
             maskv use = rows && (npts > (real)q);
             realv g, dg, d2g, G;
-            s_level(select(t_lo, pts[q], use), e, tab, Jf, bothf, jv, &g, &dg, &d2g, &G);
+            s_level(select(t_lo, pts[q], use), e, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
             fv[q] = select(nanv, g, use);
         }
         realv c = R(0);
@@ -448,7 +452,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         int cm = vmax_r(c, rows);
         for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
             maskv has = rows && (c > (real)r);
-            realv zr = s_refine_vec(A[r], Bk[r], FA[r], FB[r], has, e, tab, Jf, bothf, jv,
+            realv zr = s_refine_vec(A[r], Bk[r], FA[r], FB[r], has, e, th, kap, ckap, skap, Jf, bothf, jv,
                                     k == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter);
             if (k == 0)
                 Z[r] = select(Z[r], zr, has);
@@ -473,7 +477,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         if (r < cm) {
             realv t = select(t_lo, Z[r], has);
             realv g, dg, d2g, G;
-            s_level(t, p, tab, Jf, bothf, jv, &g, &dg, &d2g, &G);
+            s_level(t, p, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
             realv dl = exp(t);
             realv zz = ell * exp(-p * log1p(dl)) / G;                 /* l / g with g unscaled */
             realv en = R(2) * Nf + R(2) * (R(2) / dl - R(1) / (nf + dl) - R(1) / ((Nf - nf) + dl));
