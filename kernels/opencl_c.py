@@ -1,9 +1,13 @@
 """Host side of the fused C-shaped solve on OpenCL CPU drivers (kernels/cl/c_vec.cl).
 
-c_solve_vec(backend, N, theta0, kappa, a, ell, max_roots) returns reference.c_solve's outputs:
-the curves with a < 0 (alpha < 1) go to the vector kernel c_solve_vec (VW curves per work-item,
-one per SIMD lane); those it returns with count -1 (root bound > 1 or unsure) and the curves
-with a >= 0 are solved by the backend's c_bracket_roots / c_refine_roots / c_evaluate.
+c_solve_vec(backend, N, theta0, kappa, a, ell, max_roots) returns reference.c_solve's outputs,
+VW curves per work-item, one per SIMD lane:
+- a < 0 (alpha < 1): the vector kernel c_solve_vec (one root at most; float32 lanes whose
+  sines are too close to 0 are retried with the float64 root bound);
+- a > 0 (alpha > 1): the roots from c_cascade_vec (the derivative cascade, up to
+  max_roots <= 8), their evaluation and vertices from c_eval_vec, one lane per root.
+The curves a kernel returns with count -1 (root bound > max_roots or unsure, N > 1000) and
+those with a = 0 are solved by the backend's c_bracket_roots / c_refine_roots / c_evaluate.
 """
 from __future__ import annotations
 
@@ -13,6 +17,7 @@ from . import reference as ref
 from .base import REFINE_TOL, SIGN_TOL
 
 MAXITER = 60
+CASCADE_RMAX = 8      # RMAX of c_cascade_vec
 MODEL_M = 24          # Gauss-Legendre nodes of the start model in c_vec.cl (MODEL_M there)
 
 
@@ -59,6 +64,52 @@ def _launch_vec(be, idx, N, theta0, kappa, a, ell, maxN, bound_known):
     return o, io, V.reshape(Bp, maxN + 2, 2)[:nf]
 
 
+def _pack(be, idx, rows, n_all):
+    """rows (each indexable by idx) packed into (len(rows), Bp) for VW lanes a work-item, the
+    last entry repeated as padding; (pack, Bp, take)."""
+    vw = be._vector_width()
+    nf = len(idx)
+    Bp = -(-nf // vw) * vw
+    take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
+    whole = Bp == n_all and np.array_equal(idx, np.arange(n_all))
+    pack = np.empty((len(rows), Bp), be.real)
+    for j, v in enumerate(rows):
+        pack[j] = v if whole else v[take]
+    return pack, Bp, take
+
+
+def _cascade_vec(be, idx, N, theta0, kappa, a, maxN, R):
+    """c_cascade_vec on the curves idx (a > 0): roots s (n, R) and counts (n,), -1 where the
+    kernel can't take the curve."""
+    pack, Bp, take = _pack(be, idx, (theta0, kappa, a), len(N))
+    sout, cout = be._empty(R * Bp, be.real), be._empty(Bp, np.int32)
+    be._launch("c_cascade_vec", Bp // be._vector_width(),
+               [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), np.int32(R),
+                be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]), np.int32(ref.REFINE_MAXITER),
+                sout, cout])
+    nf = len(idx)
+    return be._get(sout, R * Bp).reshape(R, Bp)[:, :nf].T, be._get(cout, Bp)[:nf]
+
+
+def _eval_vec(be, cur, roots, N, theta0, kappa, a, ell, maxN):
+    """c_eval_vec on the roots of the curves cur (one lane a root): outputs (6, n), statuses (n,),
+    vertices (n, maxN + 2, 2)."""
+    rows = (theta0[cur], kappa[cur], a[cur], ell[cur], roots)
+    pack, Bp, take = _pack(be, np.arange(len(cur)), rows, len(cur))
+    Nk = N[cur][take] if Bp > len(cur) else N[cur]
+    row = (maxN + 2) * 2
+    out, iout = be._empty(6 * Bp, be.real), be._empty(Bp, np.int32)
+    V, vert = be._host_out(Bp * row, be.real)
+    be._launch("c_eval_vec", Bp // be._vector_width(),
+               [be._put(pack.ravel()), be._put(Nk), np.int32(Bp), np.int32(maxN), _scratch(be, 2 * Bp * row), out,
+                iout, vert])
+    n = len(cur)
+    o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :n]
+    st = be._get(iout, Bp)[:n]
+    be._host_sync(vert)
+    return o, st, V.reshape(Bp, maxN + 2, 2)[:n]
+
+
 def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     N = be._i(N)
     B, R = len(N), int(max_roots)
@@ -68,21 +119,24 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     maxN = int(np.max(N))
     nan = np.full((B, R), np.nan, be.real)
     s, beta, q0, energy, e_dir, res91 = (nan.copy() for _ in range(6))
+    outs = (s, beta, q0, energy, e_dir, res91)
     status = np.full((B, R), -1, np.int32)
     count = np.zeros(B, np.int32)
-    fb = [np.nonzero(a >= 0)[0]]
-    parts = []                                          # (curves, their vertices) from the kernel
+    pos = np.nonzero(a > 0)[0] if R <= CASCADE_RMAX else np.zeros(0, np.int64)
+    fb = [np.setdiff1d(np.nonzero(a >= 0)[0], pos)]
+    parts = []                                          # (curves, root slots, vertex rows, their rows)
     idx = np.nonzero(a < 0)[0]
     for bound_known in (0, 1):
         if not len(idx):
             break
         o, io, V = _launch_vec(be, idx, N, theta0, kappa, a, ell, maxN, bound_known)
         ok = io[0] >= 0
-        for arr, v in zip((s, beta, q0, energy, e_dir, res91), o):
+        for arr, v in zip(outs, o):
             arr[idx[ok], 0] = v[ok]
         status[idx[ok], 0] = io[1][ok]
         count[idx[ok]] = io[0][ok]
-        parts.append((idx, ok, io[0] == 1, V))
+        use = np.nonzero(ok & (io[0] == 1))[0]
+        parts.append((idx[use], np.zeros(len(use), np.int64), V, use, len(idx) == B))
         idx = idx[~ok]                                  # root bound > 1 or unknown
         if be.real == np.float32 and bound_known == 0 and len(idx):
             # float32 signs within SIGN_TOL of 0: the float64 bound decides (c_root_bound)
@@ -92,31 +146,42 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         else:
             fb.append(idx)
             break
+    if len(pos):
+        pos = pos[np.argsort(np.ceil(1.0 / a[pos]), kind="stable")]      # lanes of one depth run alike
+        roots, cnt = _cascade_vec(be, pos, N, theta0, kappa, a, maxN, R)
+        ok = cnt >= 0
+        fb.append(pos[~ok])
+        count[pos[ok]] = cnt[ok]
+        ci, ri = np.nonzero(np.isfinite(roots) & ok[:, None])
+        if len(ci):
+            o, st, V = _eval_vec(be, pos[ci], roots[ci, ri], N, theta0, kappa, a, ell, maxN)
+            for arr, v in zip(outs, o):
+                arr[pos[ci], ri] = v
+            status[pos[ci], ri] = st
+            parts.append((pos[ci], ri, V, np.arange(len(ci)), False))
     fb = np.sort(np.concatenate(fb))
     if len(fb):
         out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)
         count[fb] = out_fb[0]
-        for arr, v in zip((s, beta, q0, energy, e_dir, res91, status), out_fb[1:8]):
+        for arr, v in zip(outs + (status,), out_fb[1:8]):
             arr[fb] = v
     bi, ri = np.nonzero(np.isfinite(s))
-    first = parts[0][0] if parts else None
-    if first is not None and len(first) == B and len(bi) == B and np.all(count == 1):
+    if parts and parts[0][4] and len(bi) == B and np.all(count == 1):
         # every curve one root and the first launch had them all: its rows are the output
-        V = parts[0][3]
-        for cur, ok, have, Vp in parts[1:]:
-            V[cur[ok & have]] = Vp[ok & have]
+        V = parts[0][2]
+        for cur, slot, Vp, rows, _ in parts[1:]:
+            V[cur] = Vp[rows]
         if len(fb):
             V[fb] = np.nan
             V[fb, :out_fb[8].shape[1]] = out_fb[8]
         return (count, s, beta, q0, energy, e_dir, res91, status, V)
     vertices = np.full((len(bi), maxN + 2, 2), np.nan, be.real)
-    pos = np.full((B, R), -1, np.int64)
-    pos[bi, ri] = np.arange(len(bi))
-    for cur, ok, have, V in parts:
-        use = ok & have
-        vertices[pos[cur[use], 0]] = V[use]
+    at = np.full((B, R), -1, np.int64)
+    at[bi, ri] = np.arange(len(bi))
+    for cur, slot, Vp, rows, _ in parts:
+        vertices[at[cur, slot]] = Vp[rows]
     if len(fb):
         fi, fr = np.nonzero(np.isfinite(out_fb[1]))
         vf = out_fb[8]
-        vertices[pos[fb[fi], fr], :vf.shape[1]] = vf
+        vertices[at[fb[fi], fr], :vf.shape[1]] = vf
     return (count, s, beta, q0, energy, e_dir, res91, status, vertices)

@@ -211,6 +211,76 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
     *niter += select((realv)(R(1)), (realv)(R(0)), stop);
 }
 
+/* At the root s of the lanes one, from the last pass (at s_pass: its prefix sums in scr, G
+ * already moved to s, dsp = (s - s_pass) p): (71) for q_0, beta, the closed-form energy, the
+ * direct energy (87) and the (91) residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74), the
+ * status, into slot i of out (six rows of Bp) and ist; the vertices (73) into vert. */
+inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv one, realv Nf, realv p, realv a,
+                     realv ell, int maxN, __global const real *scr, int Bp, __global real *out,
+                     __global int *ist, __global real *vert) {
+    realv lmax = fmax(R(0), p * s_pass);
+    realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
+    realv r = s / a;
+    realv beta = select((realv)(INFINITY), exp(fmin(r, R(700))), fabs(r) < R(700));
+    realv sh = sinh(R(0.5) * s);
+    realv energy = R(2) * Nf + R(8) / Nf * sh * sh;
+    realv qN = q0 * exp(fmin(r, R(700)));
+    maskv okq = q0 > R(0);
+    maskv fin = isfinite(beta) && isfinite(qN) && (qN > R(0)) && isfinite(q0);
+    maskv pos = s > R(0);
+    realv ex = expv(-fabs(s));
+    realv u_prev = select(Nf, Nf * ex, pos);                  /* u_0 */
+    realv u1 = select((Nf - R(1)) + ex, (Nf - R(1)) * ex + R(1), pos);
+    realv d2 = (u1 - u_prev) * (u1 - u_prev);
+    realv inv_prev = R(1) / u_prev;
+    realv e = R(0), res = R(0), ratio_prev = R(0);
+    for (int k = 1; k <= maxN; ++k) {
+        realv kf = (realv)((real)k);
+        maskv act = kf <= Nf;
+        realv nk = Nf - kf;
+        realv u = select(nk + kf * ex, nk * ex + kf, pos);
+        u = select((realv)(R(1)), u, act);
+        realv inv = R(1) / u;
+        realv ua = u * inv_prev;                              /* (u_k)^a = Q_k / Q_{k-1} */
+        realv term = ua + u_prev * inv + d2 * inv_prev * inv;
+        e += select((realv)(R(0)), term, act);
+        realv ric = fabs(ua + ratio_prev - R(2));            /* (91): (u_k)^a + 1/(u_{k-1})^a */
+        res = select(res, fmax(res, ric), act && (kf >= R(2)));
+        ratio_prev = u_prev * inv;
+        u_prev = u;
+        inv_prev = inv;
+    }
+    intv st = select((intv)(0), (intv)(7), TOI(!fin));
+    st = select(st, (intv)(8), TOI(!okq));
+    maskv good = one && (fin && okq);
+    realv nanv = (realv)(NAN);
+    VSTORE(select(nanv, s, one), i, out);
+    VSTORE(select(nanv, beta, one), i, out + Bp);
+    VSTORE(select(nanv, q0, one), i, out + 2 * Bp);
+    VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
+    VSTORE(select(nanv, e, good), i, out + 4 * Bp);
+    VSTORE(select(nanv, res, good), i, out + 5 * Bp);
+    VSTORE(select((intv)(-1), st, TOI(one)), i, ist);
+
+    /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
+    realv ig = R(1) / G;
+    realv nl = select((realv)(R(-2)), Nf, one);
+    size_t row = (size_t)(maxN + 2) * 2;
+    __global real *v0 = vert + i * VW * row;
+    for (int k = 0; k <= maxN + 1; ++k) {
+        maskv in_ = (realv)((real)k) <= nl + R(1);
+        realv vx = select((realv)(NAN), (VLOAD(4 * k, scr) + dsp * VLOAD(4 * k + 2, scr)) * ig, in_);
+        realv vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
+        real xs[VW], ys[VW];
+        VSTORE(vx, 0, xs);
+        VSTORE(vy, 0, ys);
+        for (int l = 0; l < VW; ++l) {
+            v0[l * row + 2 * k] = xs[l];
+            v0[l * row + 2 * k + 1] = ys[l];
+        }
+    }
+}
+
 __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
                           int bound_known, real tol, int maxiter, __global const real *gl, __global real *scratch, __global real *out,
                           __global int *iout, __global real *vert) {
@@ -270,71 +340,224 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     }
     one = one && !grid;
 
-    /* at the root: q_0 (71), beta, energies, status; (87) and (91) on the linear (q_k)^a */
-    realv lmax = fmax(R(0), p * s_pass);
-    realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
-    realv r = s / a;
-    realv beta = select((realv)(INFINITY), exp(fmin(r, R(700))), fabs(r) < R(700));
-    realv sh = sinh(R(0.5) * s);
-    realv energy = R(2) * Nf + R(8) / Nf * sh * sh;
-    realv qN = q0 * exp(fmin(r, R(700)));
-    maskv okq = q0 > R(0);
-    maskv fin = isfinite(beta) && isfinite(qN) && (qN > R(0)) && isfinite(q0);
-    maskv pos = s > R(0);
-    realv ex = expv(-fabs(s));
-    realv u_prev = select(Nf, Nf * ex, pos);                  /* u_0 */
-    realv u1 = select((Nf - R(1)) + ex, (Nf - R(1)) * ex + R(1), pos);
-    realv d2 = (u1 - u_prev) * (u1 - u_prev);
-    realv inv_prev = R(1) / u_prev;
-    realv e = R(0), res = R(0), ratio_prev = R(0);
-    for (int k = 1; k <= maxN; ++k) {
-        realv kf = (realv)((real)k);
-        maskv act = kf <= Nf;
-        realv nk = Nf - kf;
-        realv u = select(nk + kf * ex, nk * ex + kf, pos);
-        u = select((realv)(R(1)), u, act);
-        realv inv = R(1) / u;
-        realv ua = u * inv_prev;                              /* (u_k)^a = Q_k / Q_{k-1} */
-        realv term = ua + u_prev * inv + d2 * inv_prev * inv;
-        e += select((realv)(R(0)), term, act);
-        realv ric = fabs(ua + ratio_prev - R(2));            /* (91): (u_k)^a + 1/(u_{k-1})^a */
-        res = select(res, fmax(res, ric), act && (kf >= R(2)));
-        ratio_prev = u_prev * inv;
-        u_prev = u;
-        inv_prev = inv;
-    }
-    intv st = select((intv)(0), (intv)(7), TOI(!fin));
-    st = select(st, (intv)(8), TOI(!okq));
-    maskv good = one && (fin && okq);
-    realv nanv = (realv)(NAN);
-    VSTORE(select(nanv, s, one), i, out);
-    VSTORE(select(nanv, beta, one), i, out + Bp);
-    VSTORE(select(nanv, q0, one), i, out + 2 * Bp);
-    VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
-    VSTORE(select(nanv, e, good), i, out + 4 * Bp);
-#ifdef ITERS
-    res = niter;
-#endif
-    VSTORE(select(nanv, res, good), i, out + 5 * Bp);
+    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, out, iout + Bp, vert);
     intv cnt = select(select((intv)(0), (intv)(1), TOI(one)), (intv)(-1), TOI(grid));
     VSTORE(cnt, i, iout);
-    VSTORE(select((intv)(-1), st, TOI(one)), i, iout + Bp);
+}
 
-    /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
-    realv ig = R(1) / G;
-    realv nl = select((realv)(R(-2)), Nf, one);
-    size_t row = (size_t)(maxN + 2) * 2;
-    __global real *v0 = vert + i * VW * row;
-    for (int k = 0; k <= maxN + 1; ++k) {
-        maskv in_ = (realv)((real)k) <= nl + R(1);
-        realv vx = select((realv)(NAN), (VLOAD(4 * k, scr) + dsp * VLOAD(4 * k + 2, scr)) * ig, in_);
-        realv vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
-        real xs[VW], ys[VW];
-        VSTORE(vx, 0, xs);
-        VSTORE(vy, 0, ys);
-        for (int l = 0; l < VW; ++l) {
-            v0[l * row + 2 * k] = xs[l];
-            v0[l * row + 2 * k + 1] = ys[l];
+/* The outputs of c_solve_vec at given roots s (NaN: none) of the curves (theta0, kappa, a,
+ * ell, s in five rows of in), one pass over (72) at s and c_finish: for the roots that
+ * c_cascade_vec finds. */
+__kernel void c_eval_vec(__global const real *in, __global const int *N_in, int Bp, int maxN,
+                         __global real *scratch, __global real *out, __global int *iout, __global real *vert) {
+    size_t i = get_global_id(0);
+    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
+    realv s = VLOAD(i, in + 4 * Bp);
+    realv Nf = CONVR(VLOADI(i, N_in));
+    realv p = R(1) / a, logN = log(Nf);
+    realv ckap = cos(kap), skap = sin(kap);
+    __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
+    maskv one = isfinite(s);
+    s = select(R(0), s, one);
+    realv P, Q, P1, Q1, P2, Q2, G, G1, changes, unsure;
+    c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, R(0), scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1, &changes,
+           &unsure);
+    c_finish(i, s, s, G, R(0), one, Nf, p, a, ell, maxN, scr, Bp, out, iout, vert);
+}
+
+/* ------------------------------------------------------------------------------------------
+ * c_cascade_vec: the roots of (72) for a > 0 (alpha > 1) on vectors, one curve per SIMD
+ * lane, without a grid: the derivative cascade of reference._c_bracket_cascade where it
+ * applies (S^-(c) <= 1, m = ceil(p) x-derivatives, bound S^-(c) + m <= max_roots <= RMAX).
+ * Levels j = m .. 0 of G_j(s) = sum_k c_k u_k^j b_k^(p-j) (c_level; G_0 is (72)): its signs at
+ * the partition points -S < zeros of G_(j+1) < S, one bracket per sign change (or a zero at a
+ * point), each refined in s by c_refine_vec (Halley on log P - log Q as c_solve_vec); the
+ * zeros of level 0 are the roots, ascending.
+ * Outputs: the roots s[r Bp + c] (NaN beyond the count) and count[c], -1 for the lanes the
+ * kernel can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host
+ * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.
+ */
+#define RMAX 8
+#ifdef DLAC_FP64
+#define LEVEL_TOL 1e-7       /* the zeros of levels j >= 1 are extrema of level j - 1 (s_cascade_vec) */
+#else
+#define LEVEL_TOL 1e-4f
+#endif
+
+/* G_j at s with e = p - j, jl = j (c_level_residual): the sums P and Q of c_k u_k^j b_k^e
+ * over the c_k > 0 and c_k < 0 (G_j = P - Q), scaled by exp(-max(0, e s)) (terms <= 1), and
+ * their moments P1 = sum term sigma_k, P2 = sum term sigma_k^2 (d b_k^e/ds = e sigma_k b_k^e). */
+inline void c_level(realv s, realv e, int jl, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN,
+                    int maxN, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2) {
+    maskv pos = s > R(0);
+    realv ex = expv(-fabs(s));
+    realv shift = fmax(s, R(0)) - logN;
+    realv lmax = fmax(R(0), e * s);
+    realv xk = select(ex, (realv)(R(1)), pos);
+    realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), sn = R(0), cs = R(0);
+    realv invN = R(1) / Nf;
+    for (int k0 = 0; k0 <= maxN; k0 += 32) {          /* sin/cos anchors outside the term loop */
+        realv phi = th0 - (realv)((real)k0) * kap;
+        sn = sin(phi);
+        cs = cos(phi);
+        int k1 = min(k0 + 31, maxN);
+        for (int k = k0; k <= k1; ++k) {
+            realv kf = (realv)((real)k);
+            maskv act = (kf <= Nf) && ((k > 0) || (jl == 0));          /* u_0^j = 0 for j >= 1 */
+            realv nk = Nf - kf;
+            realv u = select(nk + kf * ex, nk * ex + kf, pos);
+            u = select((realv)(R(1)), u, act);
+            realv uk = kf * invN, uj = R(1);                            /* u_k^j, u_k = k / N */
+            for (int q = 0; q < jl; ++q) uj *= uk;
+            realv t = uj * expv(e * (logv(u) + shift) - lmax);
+            realv c = select((realv)(R(0)), sn, act);
+            realv wp = t * fmax(c, R(0)), wm = t * fmax(-c, R(0));
+            realv sig = kf * xk / u;
+            sP += wp;
+            sQ += wm;
+            sP1 += wp * sig;
+            sQ1 += wm * sig;
+            sP2 += wp * sig * sig;
+            sQ2 += wm * sig * sig;
+            realv sn1 = sn * ckap - cs * skap;                   /* theta0 - (k + 1) kappa */
+            cs = cs * ckap + sn * skap;
+            sn = sn1;
         }
     }
+    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2;
+}
+
+/* The zero in s of level jl inside the bracket [a, b] (a sign change of G_j) on the lanes act:
+ * c_halley's safeguarded Halley iteration on H = log P - log Q (the same zero; close to linear
+ * far from it, where G_j itself is flat), the bracket kept by the sign of H, from the secant
+ * point of H (ha, hb at a, b). */
+inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv e, int jl, realv th0, realv kap,
+                          realv ckap, realv skap, realv Nf, realv logN, int maxN, real tol, int maxiter) {
+    realv lo = fmin(a, b), hi = fmax(a, b);
+    realv orient = select(-sign(ha), sign(ha), a > b);        /* the sign of G_j at hi */
+    realv s = R(0.5) * (lo + hi), prev = (realv)(INFINITY), niter = R(0);
+    realv sec = a - ha * (b - a) / (hb - ha);
+    s = select(s, sec, isfinite(sec) && sec > lo && sec < hi);
+    maskv done = (!act) || (a == b);
+    s = select(s, a, a == b);
+    for (int it = 0; it < maxiter && any(!done); ++it) {
+        realv P, Q, P1, Q1, P2, Q2;
+        c_level(s, e, jl, th0, kap, ckap, skap, Nf, logN, maxN, &P, &Q, &P1, &Q1, &P2, &Q2);
+        c_halley(P, Q, P1, Q1, P2, Q2, e, orient, tol, R(0), &s, &lo, &hi, &prev, &done, &niter);
+    }
+    return s;
+}
+
+/* append (a, b, ha, hb) at slot c of the lanes sel (c < R); c counts them */
+inline void c_put_bracket(maskv sel, realv a, realv b, realv fa, realv fb, int R, realv *c, realv *A, realv *Bk,
+                          realv *FA, realv *FB) {
+    maskv put = sel && (*c < (real)R);
+    for (int r = 0; r < RMAX; ++r) {
+        maskv at = put && (*c == (real)r);
+        A[r] = select(A[r], a, at);
+        Bk[r] = select(Bk[r], b, at);
+        FA[r] = select(FA[r], fa, at);
+        FB[r] = select(FB[r], fb, at);
+    }
+    *c += select((realv)(R(0)), (realv)(R(1)), put);
+}
+
+/* lane maximum of a real vector over the lanes sel (0 where none) */
+inline int c_vmax(realv v, maskv sel) {
+    real x[VW];
+    VSTORE(select((realv)(R(0)), v, sel), 0, x);
+    real r = x[0];
+    for (int l = 1; l < VW; ++l) r = fmax(r, x[l]);
+    return (int)r;
+}
+
+__kernel void c_cascade_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int R,
+                            real sign_tol, real tol, int maxiter, __global real *sout, __global int *cout) {
+    size_t i = get_global_id(0);
+    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
+    realv Nf = CONVR(VLOADI(i, N_in));
+    realv p = R(1) / a, logN = log(Nf);
+    realv ckap = cos(kap), skap = sin(kap);
+    R = min(R, RMAX);
+
+    /* S^-(c) with SIGN_TOL (c_root_bound) */
+    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
+    for (int k = 0; k <= maxN; ++k) {
+        realv kf = (realv)((real)k);
+        if ((k & 31) == 0) {
+            realv phi = th0 - kf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = kf <= Nf;
+        realv sv = sign(sn);
+        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
+        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < sign_tol));
+        last = select(last, sv, act && (sv != R(0)));
+        realv sn1 = sn * ckap - cs * skap;
+        cs = cs * ckap + sn * skap;
+        sn = sn1;
+    }
+    realv mf = ceil(p);
+    maskv casc = (a > R(0)) && (Nf <= R(1000)) && (unsure == R(0)) && (changes <= R(1)) &&
+                 (changes + mf <= (real)R) && (mf <= (real)RMAX);
+    realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
+    int mmax = c_vmax(mf, casc);
+
+    /* the cascade: partition points pts[0 .. npts-1] (-S, the zeros of the level above, S) */
+    realv pts[RMAX + 2], fv[RMAX + 2], hv[RMAX + 2], A[RMAX], Bk[RMAX], HA[RMAX], HB[RMAX], Z[RMAX];
+    realv nanv = (realv)(NAN);
+    for (int r = 0; r < RMAX + 2; ++r) pts[r] = -S;
+    pts[1] = S;
+    realv npts = (realv)(R(2));
+    realv cnt = R(0);
+    for (int r = 0; r < RMAX; ++r) Z[r] = nanv;
+    for (int j = mmax; j >= 0; --j) {
+        maskv rows = casc && (mf >= (real)j);
+        if (!any(rows)) continue;
+        realv e = p - (real)j;
+        int np = c_vmax(npts, rows);
+        for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
+            maskv use = rows && (npts > (real)q);
+            realv P, Q, P1, Q1, P2, Q2;
+            c_level(select(-S, pts[q], use), e, j, th0, kap, ckap, skap, Nf, logN, maxN, &P, &Q, &P1, &Q1,
+                    &P2, &Q2);
+            fv[q] = select(nanv, P - Q, use);
+            hv[q] = log(P) - log(Q);
+        }
+        realv c = R(0);
+        for (int r = 0; r < RMAX; ++r) {
+            A[r] = nanv; Bk[r] = nanv; HA[r] = nanv; HB[r] = nanv;
+        }
+        for (int q = 0; q < np; ++q) {                        /* one bracket per sign change */
+            maskv inside = rows && (npts > (real)q);
+            maskv first = inside;
+            if (q > 0) first = first && (pts[q] != pts[q - 1]);
+            c_put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], hv[q], hv[q], R, &c, A, Bk, HA, HB);
+            if (q + 1 < np) {
+                maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
+                c_put_bracket(pair, pts[q], pts[q + 1], hv[q], hv[q + 1], R, &c, A, Bk, HA, HB);
+            }
+        }
+        int cm = c_vmax(c, rows);
+        for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
+            maskv has = rows && (c > (real)r);
+            realv zr = c_refine_vec(A[r], Bk[r], HA[r], HB[r], has, e, j, th0, kap, ckap, skap, Nf, logN, maxN,
+                                    j == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter);
+            if (j == 0)
+                Z[r] = select(Z[r], zr, has);
+            else
+                pts[r + 1] = select(pts[r + 1], zr, has);
+        }
+        if (j == 0) {
+            cnt = select(cnt, c, rows);
+        } else {
+            for (int r = 0; r <= RMAX; ++r)
+                pts[r + 1] = select(pts[r + 1], S, rows && (c == (real)r));
+            npts = select(npts, c + R(2), rows);
+        }
+    }
+    for (int r = 0; r < R; ++r)
+        VSTORE(select(nanv, Z[r], casc && (cnt > (real)r)), i, sout + r * (size_t)Bp);
+    VSTORE(select((intv)(-1), RTOI(cnt), TOI(casc)), i, cout);
 }

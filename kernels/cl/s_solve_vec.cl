@@ -33,13 +33,11 @@
 #define TAIL_NOISE 1e-9     /* |S0| below this times sum |c_j|: the sign of f at t_hi is not trusted */
 #define CONVI(x) convert_int8(x)
 #define CONVM(x) convert_long8(x)
-#define RTOI(x) convert_int8(x)
 #else
 #define TURN 3
 #define TAIL_NOISE 1e-4f
 #define CONVI(x) (x)
 #define CONVM(x) (x)
-#define RTOI(x) convert_int16(x)
 #endif
 
 /* One pass at t = log delta over j = 0..jv: P, Q (the scaled (80) over c_j > 0 / c_j < 0),
