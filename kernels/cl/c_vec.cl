@@ -429,15 +429,13 @@ inline void c_level(realv s, realv e, int jl, realv th0, realv kap, realv ckap, 
 
 /* The zero in s of level jl inside the bracket [a, b] (a sign change of G_j) on the lanes act:
  * c_halley's safeguarded Halley iteration on H = log P - log Q (the same zero; close to linear
- * far from it, where G_j itself is flat), the bracket kept by the sign of H, from the secant
- * point of H (ha, hb at a, b). */
+ * far from it, where G_j itself is flat), the bracket kept by the sign of H, from the
+ * bracket's midpoint (measured: the secant point of H, ha at a and hb at b, starts worse). */
 inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv e, int jl, realv th0, realv kap,
                           realv ckap, realv skap, realv Nf, realv logN, int maxN, real tol, int maxiter) {
     realv lo = fmin(a, b), hi = fmax(a, b);
     realv orient = select(-sign(ha), sign(ha), a > b);        /* the sign of G_j at hi */
     realv s = R(0.5) * (lo + hi), prev = (realv)(INFINITY), niter = R(0);
-    realv sec = a - ha * (b - a) / (hb - ha);
-    s = select(s, sec, isfinite(sec) && sec > lo && sec < hi);
     maskv done = (!act) || (a == b);
     s = select(s, a, a == b);
     for (int it = 0; it < maxiter && any(!done); ++it) {

@@ -295,6 +295,35 @@ inline void s_level(realv t, realv e, realv th, realv kap, realv ckap, realv ska
     *G = X;
 }
 
+/* s_level's g at t for every level k = 0..mmax (exponent p - k) in one pass, the same sums
+ * term by term: gk[k]. */
+inline void s_levels(realv t, realv p, int mmax, realv th, realv kap, realv ckap, realv skap, realv Jf, realv bothf,
+                     int jv, realv *gk) {
+    realv d = exp(t);
+    realv l1 = log1p(d);
+    realv sn = R(0), cs = R(0);
+    for (int k = 0; k <= mmax; ++k) gk[k] = R(0);
+    for (int j = 0; j <= jv; ++j) {
+        realv jf = (realv)((real)j);
+        if ((j & TURN) == 0) {
+            realv phi = th + jf * kap;
+            sn = sin(phi);
+            cs = cos(phi);
+        }
+        maskv act = jf <= Jf;
+        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv L = logv(jf + d);
+        for (int k = 0; k <= mmax; ++k) {
+            realv e = p - (real)k;
+            realv w = m * expv(e * (L - select(l1, t, e < R(0))));
+            gk[k] += w * sn;
+        }
+        realv sn1 = sn * ckap + cs * skap;
+        cs = cs * ckap - sn * skap;
+        sn = sn1;
+    }
+}
+
 /* reference.s_refine_roots on the lanes act: the zero in t of the level function with
  * exponent e inside [a, b], where it has the values fa, fb; starts from the false-position
  * point and takes Halley's step where it stays inside (Newton's where Halley's correction
@@ -413,6 +442,9 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
     realv mf = ceil(p);
     maskv casc = (p > R(0)) && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R) && lo_ok && hi_ok;
     int mmax = vmax_r(mf, casc);
+    realv glo[RMAX + 1], ghi[RMAX + 1];                        /* every level at t_lo and t_hi */
+    s_levels(t_lo, p, mmax, th, kap, ckap, skap, Jf, bothf, jv, glo);
+    s_levels(t_hi, p, mmax, th, kap, ckap, skap, Jf, bothf, jv, ghi);
 
     /* the cascade: partition points pts[0 .. npts-1] (t_lo, the zeros of the level above, t_hi) */
     realv pts[RMAX + 2], fv[RMAX + 2], A[RMAX], Bk[RMAX], FA[RMAX], FB[RMAX], Z[RMAX];
@@ -429,8 +461,14 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         int np = vmax_r(npts, rows);
         for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
             maskv use = rows && (npts > (real)q);
-            realv g, dg, d2g, G;
-            s_level(select(t_lo, pts[q], use), e, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
+            maskv end = use && (npts == (real)(q + 1));        /* t_hi */
+            maskv need = use && !end && (q > 0);
+            realv g = nanv, dg, d2g, G;
+            if (any(need))
+                s_level(select(t_lo, pts[q], need), e, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
+            g = select(g, ghi[k], end);
+            if (q == 0)
+                g = glo[k];
             fv[q] = select(nanv, g, use);
         }
         realv c = R(0);
