@@ -232,7 +232,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
                    "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
-                   "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1: the derivative cascade of c_bracket_roots)"])
+                   "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1: the derivative cascade, "
+                   "no grid: c_bracket_roots, or c_cascade_vec on OpenCL CPU drivers)"])
     objs = {}
     for name, f32 in runs:
         t = time.perf_counter()

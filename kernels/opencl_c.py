@@ -122,8 +122,9 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     outs = (s, beta, q0, energy, e_dir, res91)
     status = np.full((B, R), -1, np.int32)
     count = np.zeros(B, np.int32)
-    pos = np.nonzero(a > 0)[0] if R <= CASCADE_RMAX else np.zeros(0, np.int64)
-    fb = [np.setdiff1d(np.nonzero(a >= 0)[0], pos)]
+    cascade = R <= CASCADE_RMAX
+    pos = np.nonzero(a > 0)[0] if cascade else np.zeros(0, np.int64)
+    fb = [np.nonzero((a == 0) | ((a > 0) & (not cascade)))[0]]
     parts = []                                          # (curves, root slots, vertex rows, their rows)
     idx = np.nonzero(a < 0)[0]
     for bound_known in (0, 1):

@@ -33,8 +33,9 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
     st_out = np.full((C, R), -1, np.int32)
     count = np.zeros(C, np.int32)
     neg = np.nonzero(p < 0)[0]
-    pos = np.nonzero(p > 0)[0] if R <= CASCADE_RMAX else np.zeros(0, np.int64)
-    fb = [np.setdiff1d(np.nonzero(~(p < 0))[0], pos)]          # the scalar kernel's
+    cascade = R <= CASCADE_RMAX
+    pos = np.nonzero(p > 0)[0] if cascade else np.zeros(0, np.int64)
+    fb = [np.nonzero((p == 0) | ((p > 0) & (not cascade)) | np.isnan(p))[0]]    # the scalar kernel's
     if len(neg):
         J = np.maximum(n[neg], N[neg] - n[neg])
         idx = neg[np.argsort(J, kind="stable")]
@@ -61,8 +62,8 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
             st_out[idx[flagged], 0] = -1
     if len(pos):
         # alpha > 1: the derivative cascade on vectors; lanes sorted by (ceil(p), J) run alike
-        J = np.maximum(n[pos], N[pos] - n[pos])
-        idx = pos[np.lexsort((J, np.ceil(p[pos])))]
+        J = np.maximum(n[pos], N[pos] - n[pos]).astype(np.int64)
+        idx = pos[np.argsort(np.ceil(p[pos]).astype(np.int64) * (int(J.max()) + 1) + J)]
         nf = len(idx)
         Bp = -(-nf // vw) * vw
         take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
@@ -76,10 +77,12 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
         o = be._get(out, 6 * R * Bp).reshape(6, R, Bp)[:, :, :nf]
         io = be._get(iout, (1 + R) * Bp).reshape(1 + R, Bp)[:, :nf]
         ok = io[0] >= 0
+        every = bool(ok.all())                          # the common case: no boolean copies
+        took = idx if every else idx[ok]
         for arr, v in zip((delta, res80, z, energy, e_dir, res91), o):
-            arr[idx[ok]] = v[:, ok].T
-        st_out[idx[ok]] = io[1:, ok].T
-        count[idx[ok]] = io[0][ok]
+            arr[took] = (v if every else v[:, ok]).T
+        st_out[took] = (io[1:] if every else io[1:, ok]).T
+        count[took] = io[0] if every else io[0][ok]
         fb.append(idx[~ok])
     fb = np.sort(np.concatenate(fb))
     if len(fb):
