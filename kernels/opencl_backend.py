@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib.resources
 import re
+import sys
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from . import reference as ref
 from .base import KernelBackend
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
+HOST_POOL = 2             # host output arrays kept for reuse (_host_out)
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -152,16 +154,29 @@ class OpenCLBackend(KernelBackend):
                     dtype)
 
     def _host_out(self, size, dtype):
-        """An output buffer over a fresh host array, 128-byte aligned so that a CPU driver writes
-        into it in place (no copy on the way back): returns (array, buffer); read the array
-        after _host_sync."""
+        """An output buffer over a host array, 128-byte aligned so that a CPU driver writes into
+        it in place (no copy on the way back): returns (array, buffer); read the array after
+        _host_sync.  The memory comes from a pool of the last HOST_POOL such arrays where the
+        caller has dropped every view of one (fresh pages cost a page fault and zeroing each),
+        else it is new."""
         dtype = np.dtype(dtype)
         nbytes = max(int(size), 1) * dtype.itemsize
-        raw = np.empty(nbytes + 128, np.uint8)
+        raw = self._pooled(nbytes + 128)
         off = (-raw.ctypes.data) % 128
         arr = raw[off:off + nbytes].view(dtype)
         mf = self.cl.mem_flags
         return arr[:int(size)], _Buf(self.cl.Buffer(self.ctx, mf.READ_WRITE | mf.USE_HOST_PTR, hostbuf=arr), dtype)
+
+    def _pooled(self, nbytes):
+        pool = self.__dict__.setdefault("_host_pool", [])
+        for k in range(len(pool)):
+            # referenced by the pool and by getrefcount's argument only: nobody holds a view
+            if nbytes <= pool[k].nbytes <= 2 * nbytes and sys.getrefcount(pool[k]) == 2:
+                return pool[k]
+        raw = np.empty(nbytes, np.uint8)
+        pool.append(raw)
+        del pool[:-HOST_POOL]
+        return raw
 
     def _host_sync(self, h):
         """Map and unmap a _host_out buffer: its host array then holds what the kernels wrote."""
