@@ -211,6 +211,37 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
     *niter += select((realv)(R(1)), (realv)(R(0)), stop);
 }
 
+/* vertex k of every lane (73): the prefix sums of the last pass moved to s (dsp) over G */
+inline void c_vertex(int k, __global const real *scr, realv dsp, realv ig, realv nl, realv *vx, realv *vy) {
+    maskv in_ = (realv)((real)k) <= nl + R(1);
+    *vx = select((realv)(NAN), (VLOAD(4 * k, scr) + dsp * VLOAD(4 * k + 2, scr)) * ig, in_);
+    *vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
+}
+
+#ifdef DLAC_FP64
+/* r[i][l] -> r[l][i] for 8 x 8 doubles, in three rounds of shuffles */
+inline void transpose8(realv *r) {
+    const ulong8 ev = (ulong8)(0, 8, 2, 10, 4, 12, 6, 14), od = (ulong8)(1, 9, 3, 11, 5, 13, 7, 15);
+    const ulong8 lo2 = (ulong8)(0, 1, 8, 9, 4, 5, 12, 13), hi2 = (ulong8)(2, 3, 10, 11, 6, 7, 14, 15);
+    const ulong8 lo4 = (ulong8)(0, 1, 2, 3, 8, 9, 10, 11), hi4 = (ulong8)(4, 5, 6, 7, 12, 13, 14, 15);
+    realv a[8], b[8];
+    for (int q = 0; q < 8; q += 2) {
+        a[q] = shuffle2(r[q], r[q + 1], ev);          /* lanes 0 2 4 6 of rows q, q + 1 */
+        a[q + 1] = shuffle2(r[q], r[q + 1], od);      /* lanes 1 3 5 7 */
+    }
+    for (int q = 0; q < 8; q += 4) {
+        for (int h = 0; h < 2; ++h) {
+            b[q + h] = shuffle2(a[q + h], a[q + h + 2], lo2);      /* lanes h, h + 4 of rows q .. q + 3 */
+            b[q + h + 2] = shuffle2(a[q + h], a[q + h + 2], hi2);  /* lanes h + 2, h + 6 */
+        }
+    }
+    for (int l = 0; l < 4; ++l) {
+        r[l] = shuffle2(b[l], b[l + 4], lo4);         /* lane l of rows 0 .. 7 */
+        r[l + 4] = shuffle2(b[l], b[l + 4], hi4);     /* lane l + 4 */
+    }
+}
+#endif
+
 /* At the root s of the lanes one, from the last pass (at s_pass: its prefix sums in scr, G
  * already moved to s, dsp = (s - s_pass) p): (71) for q_0, beta, the closed-form energy, the
  * direct energy (87) and the (91) residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74), the
@@ -267,10 +298,20 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     realv nl = select((realv)(R(-2)), Nf, one);
     size_t row = (size_t)(maxN + 2) * 2;
     __global real *v0 = vert + i * VW * row;
-    for (int k = 0; k <= maxN + 1; ++k) {
-        maskv in_ = (realv)((real)k) <= nl + R(1);
-        realv vx = select((realv)(NAN), (VLOAD(4 * k, scr) + dsp * VLOAD(4 * k + 2, scr)) * ig, in_);
-        realv vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
+    int k = 0;
+#ifdef DLAC_FP64
+    for (; k + 3 <= maxN + 1; k += 4) {           /* four vertices of every lane: one store a lane */
+        realv r[8];
+        for (int q = 0; q < 4; ++q)
+            c_vertex(k + q, scr, dsp, ig, nl, &r[2 * q], &r[2 * q + 1]);
+        transpose8(r);
+        for (int l = 0; l < VW; ++l)
+            vstore8(r[l], 0, v0 + l * row + 2 * k);
+    }
+#endif
+    for (; k <= maxN + 1; ++k) {
+        realv vx, vy;
+        c_vertex(k, scr, dsp, ig, nl, &vx, &vy);
         real xs[VW], ys[VW];
         VSTORE(vx, 0, xs);
         VSTORE(vy, 0, ys);
