@@ -233,7 +233,11 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
                    "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1: the derivative cascade, "
-                   "no grid: c_bracket_roots, or c_cascade_vec on OpenCL CPU drivers)"])
+                   "no grid: c_bracket_roots, or c_cascade_vec on OpenCL CPU drivers)",
+                   "c_solve on OpenCL CPU drivers writes the vertices into arrays of a pool of two, reused once the "
+                   "caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
+                   "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "
+                   "measured 2.6-2.9 against 2.1-2.2 us/curve, float64, 10^4 curves, alpha < 1)"])
     objs = {}
     for name, f32 in runs:
         t = time.perf_counter()

@@ -1,6 +1,6 @@
 """Write BENCHMARKS.md and its scaling plot from a `dlac bench --json` result (generated files).
 
-    python scripts/bench_report.py                      # runs `dlac bench --json` here
+    python scripts/bench_report.py                      # runs `dlac bench --json` here (kept as docs/bench.json)
     python scripts/bench_report.py --json bench.json    # reads a saved result
     python scripts/bench_report.py -- --backends numpy,warp:cpu --both-floats
 
@@ -163,16 +163,26 @@ def merge(results: list[dict]) -> dict:
 
 
 def _per_mix(rows: list, label: str, key: str, unit: str, count: str, target: float) -> list[str]:
-    """One target line per alpha mix: the fastest backend's time against the target."""
+    """One target line per alpha mix and float type: at each batch size the fastest backend's
+    time, and at which sizes the target holds."""
     out = []
     for mix in dict.fromkeys(r.get("mix", "all") for r in rows):
-        timed = [r for r in rows if key in r and r.get("mix", "all") == mix]
-        if not timed:
-            continue
-        r = min(timed, key=lambda r: r[key])
-        verdict = "reached" if r[key] <= target else f"not reached, {r[key] / target:.3g}× off"
-        out.append(f"- {label} ({mix}): **{r[key]:.4g} µs/{unit}** ({r['backend']} {r['float_type']}, "
-                   f"{r[count]} {count}); target ≤ {target:g} µs: {verdict}")
+        for ft in dict.fromkeys(r["float_type"] for r in rows):
+            timed = [r for r in rows if key in r and r.get("mix", "all") == mix and r["float_type"] == ft]
+            if not timed:
+                continue
+            best = {}
+            for r in timed:
+                if r[key] < best.get(r[count], (float("inf"), None))[0]:
+                    best[r[count]] = (r[key], r["backend"])
+            sizes = sorted(best)
+            cells = ", ".join(f"{b}: {best[b][0]:.4g} ({best[b][1]})" for b in sizes)
+            hit = [b for b in sizes if best[b][0] <= target]
+            low = min(v[0] for v in best.values())
+            verdict = ("reached at every size" if len(hit) == len(sizes) else
+                       f"reached at {', '.join(map(str, hit))} {count}, not at the others" if hit else
+                       f"not reached, {low / target:.3g}× off at the best size")
+            out.append(f"- {label} ({mix}), {ft}: µs/{unit} by {count}: {cells}; target ≤ {target:g} µs: **{verdict}**")
     return out
 
 
@@ -220,7 +230,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.gpu:
         return write_gpu(args)
-    res = json.loads(args.json.read_text()) if args.json else run_bench(args.bench_args)
+    if args.json:
+        res = json.loads(args.json.read_text())
+    else:
+        res = run_bench(args.bench_args)
+        write_bytes_atomic(ROOT / "docs" / "bench.json", json.dumps(res, indent=1).encode())
     plot(res, args.plot)
     gpu = ""
     if args.out.exists():

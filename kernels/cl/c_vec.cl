@@ -36,10 +36,7 @@
 #define C_TERM(k_, sn_, cs_) do {                                                         \
         realv kf = (realv)((real)(k_));                                                   \
         maskv act = kf <= Nf;                                                             \
-        realv sv = sign(sn_);                  /* S^-(c) with SIGN_TOL (c_root_bound) */  \
-        nch += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));           \
-        uns = select(uns, (realv)(R(1)), act && (fabs(sn_) < sign_tol));                  \
-        last = select(last, sv, act && (sv != R(0)));                                     \
+        count_sign(sn_, act, sign_tol, &nch, &uns, &last);  /* S^-(c), c_root_bound */   \
         realv nk = Nf - kf;                                                               \
         realv u = select(nk + kf * ex, nk * ex + kf, pos);                                \
         u = select((realv)(R(1)), u, act);                                                \
@@ -47,13 +44,7 @@
         realv sig = kf * xk / u;                                                          \
         realv c = select((realv)(R(0)), sn_, act);                                        \
         realv cc = select((realv)(R(0)), cs_, act);                                       \
-        realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));                            \
-        sP += wp;                                                                         \
-        sQ += wm;                                                                         \
-        sP1 += wp * sig;                                                                  \
-        sQ1 += wm * sig;                                                                  \
-        sP2 += wp * sig * sig;                                                            \
-        sQ2 += wm * sig * sig;                                                            \
+        add_moments(w, c, sig, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);                         \
         realv ws = w * sig;                                                               \
         X += w * cc;                                                                      \
         Y += w * c;                                                                       \
@@ -160,13 +151,7 @@ inline void c_model_pass(realv s, realv Nf, realv logN, realv p, const realv *mt
         realv u = select(nt + t * ex, nt * ex + t, pos);
         realv w = expv(p * (logv(u) + shift) - lmax);
         realv sig = t * xk / u;
-        realv wp = w * fmax(mwc[j], R(0)), wm = w * fmax(-mwc[j], R(0));
-        sP += wp;
-        sQ += wm;
-        sP1 += wp * sig;
-        sQ1 += wm * sig;
-        sP2 += wp * sig * sig;
-        sQ2 += wm * sig * sig;
+        add_moments(w, mwc[j], sig, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);
     }
     *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2;
 }
@@ -418,12 +403,6 @@ __kernel void c_eval_vec(__global const real *in, __global const int *N_in, int 
  * kernel can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host
  * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.
  */
-#define RMAX 8
-#ifdef DLAC_FP64
-#define LEVEL_TOL 1e-7       /* the zeros of levels j >= 1 are extrema of level j - 1 (s_cascade_vec) */
-#else
-#define LEVEL_TOL 1e-4f
-#endif
 
 /* G_j at s with e = p - j, jl = j (c_level_residual): the sums P and Q of c_k u_k^j b_k^e
  * over the c_k > 0 and c_k < 0 (G_j = P - Q), scaled by exp(-max(0, e s)) (terms <= 1), and
@@ -452,14 +431,7 @@ inline void c_level(realv s, realv e, int jl, realv th0, realv kap, realv ckap, 
             for (int q = 0; q < jl; ++q) uj *= uk;
             realv t = uj * expv(e * (logv(u) + shift) - lmax);
             realv c = select((realv)(R(0)), sn, act);
-            realv wp = t * fmax(c, R(0)), wm = t * fmax(-c, R(0));
-            realv sig = kf * xk / u;
-            sP += wp;
-            sQ += wm;
-            sP1 += wp * sig;
-            sQ1 += wm * sig;
-            sP2 += wp * sig * sig;
-            sQ2 += wm * sig * sig;
+            add_moments(t, c, kf * xk / u, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);
             realv sn1 = sn * ckap - cs * skap;                   /* theta0 - (k + 1) kappa */
             cs = cs * ckap + sn * skap;
             sn = sn1;
@@ -487,29 +459,6 @@ inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv
     return s;
 }
 
-/* append (a, b, ha, hb) at slot c of the lanes sel (c < R); c counts them */
-inline void c_put_bracket(maskv sel, realv a, realv b, realv fa, realv fb, int R, realv *c, realv *A, realv *Bk,
-                          realv *FA, realv *FB) {
-    maskv put = sel && (*c < (real)R);
-    for (int r = 0; r < RMAX; ++r) {
-        maskv at = put && (*c == (real)r);
-        A[r] = select(A[r], a, at);
-        Bk[r] = select(Bk[r], b, at);
-        FA[r] = select(FA[r], fa, at);
-        FB[r] = select(FB[r], fb, at);
-    }
-    *c += select((realv)(R(0)), (realv)(R(1)), put);
-}
-
-/* lane maximum of a real vector over the lanes sel (0 where none) */
-inline int c_vmax(realv v, maskv sel) {
-    real x[VW];
-    VSTORE(select((realv)(R(0)), v, sel), 0, x);
-    real r = x[0];
-    for (int l = 1; l < VW; ++l) r = fmax(r, x[l]);
-    return (int)r;
-}
-
 __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int R,
                             real sign_tol, real tol, int maxiter, __global real *sout, __global int *cout) {
     size_t i = get_global_id(0);
@@ -529,10 +478,7 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
             cs = cos(phi);
         }
         maskv act = kf <= Nf;
-        realv sv = sign(sn);
-        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
-        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < sign_tol));
-        last = select(last, sv, act && (sv != R(0)));
+        count_sign(sn, act, sign_tol, &changes, &unsure, &last);
         realv sn1 = sn * ckap - cs * skap;
         cs = cs * ckap + sn * skap;
         sn = sn1;
@@ -541,7 +487,7 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
     maskv casc = (a > R(0)) && (Nf <= R(1000)) && (unsure == R(0)) && (changes <= R(1)) &&
                  (changes + mf <= (real)R) && (mf <= (real)RMAX);
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
-    int mmax = c_vmax(mf, casc);
+    int mmax = vmax_lanes(mf, casc);
 
     /* the cascade: partition points pts[0 .. npts-1] (-S, the zeros of the level above, S) */
     realv pts[RMAX + 2], fv[RMAX + 2], hv[RMAX + 2], A[RMAX], Bk[RMAX], HA[RMAX], HB[RMAX], Z[RMAX];
@@ -555,7 +501,7 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
         maskv rows = casc && (mf >= (real)j);
         if (!any(rows)) continue;
         realv e = p - (real)j;
-        int np = c_vmax(npts, rows);
+        int np = vmax_lanes(npts, rows);
         for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
             maskv use = rows && (npts > (real)q);
             realv P, Q, P1, Q1, P2, Q2;
@@ -572,13 +518,13 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
             maskv inside = rows && (npts > (real)q);
             maskv first = inside;
             if (q > 0) first = first && (pts[q] != pts[q - 1]);
-            c_put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], hv[q], hv[q], R, &c, A, Bk, HA, HB);
+            put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], hv[q], hv[q], R, &c, A, Bk, HA, HB);
             if (q + 1 < np) {
                 maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
-                c_put_bracket(pair, pts[q], pts[q + 1], hv[q], hv[q + 1], R, &c, A, Bk, HA, HB);
+                put_bracket(pair, pts[q], pts[q + 1], hv[q], hv[q + 1], R, &c, A, Bk, HA, HB);
             }
         }
-        int cm = c_vmax(c, rows);
+        int cm = vmax_lanes(c, rows);
         for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
             maskv has = rows && (c > (real)r);
             realv zr = c_refine_vec(A[r], Bk[r], HA[r], HB[r], has, e, j, th0, kap, ckap, skap, Nf, logN, maxN,

@@ -62,13 +62,7 @@ inline void s_pass(realv t, realv th, realv kap, realv ckap, realv skap, realv J
         realv w = expv(p * (logv(jd) - lgd));              /* ((j + delta)/delta)^p <= 1 */
         realv sig = d / jd;
         realv c = m * sn;
-        realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));
-        sP += wp;
-        sQ += wm;
-        sP1 += wp * sig;
-        sQ1 += wm * sig;
-        sP2 += wp * sig * sig;
-        sQ2 += wm * sig * sig;
+        add_moments(w, c, sig, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);
         X += w * (m * cs);
         realv sn1 = sn * ckap + cs * skap;                  /* theta_I + (j + 1) kappa */
         cs = cs * ckap - sn * skap;
@@ -130,11 +124,8 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
             cs = cos(phi);
         }
         maskv act = jf <= Jf;
-        realv sv = sign(sn);
-        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
-        /* the recurrence's rounding must not flip a sign that the reference trusts */
-        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < R(4) * sign_tol));
-        last = select(last, sv, act && (sv != R(0)));
+        /* the recurrence's rounding must not flip a sign that the reference trusts: 4 sign_tol */
+        count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);
         realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
         realv c = m * sn;
         S0 += c;
@@ -250,14 +241,6 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
  * scalar s_solve.  Outputs: out[(q R + r) Bp + c] for q = delta, (80), z, energy, (87),
  * (91); iout[c] = count, iout[(1 + r) Bp + c] = status.
  */
-#define RMAX 8
-/* the zeros of the levels k >= 1 are extrema of level k - 1: placed to this tolerance the
- * signs there are those at the exact zeros up to O(LEVEL_TOL^2) */
-#ifdef DLAC_FP64
-#define LEVEL_TOL 1e-7
-#else
-#define LEVEL_TOL 1e-4f
-#endif
 
 /* The level function of the cascade with exponent e = p - k at t = log delta: the sum
  * g = sum_j c_j (j + delta)^e scaled by rho^-e (rho = delta for e < 0, 1 + delta else, as
@@ -364,29 +347,6 @@ inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv
     return x;
 }
 
-/* append (a, b, fa, fb) at slot c of the lanes sel (c < R); c counts them */
-inline void s_put_bracket(maskv sel, realv a, realv b, realv fa, realv fb, int R, realv *c, realv *A, realv *Bk,
-                          realv *FA, realv *FB) {
-    maskv put = sel && (*c < (real)R);
-    for (int r = 0; r < RMAX; ++r) {
-        maskv at = put && (*c == (real)r);
-        A[r] = select(A[r], a, at);
-        Bk[r] = select(Bk[r], b, at);
-        FA[r] = select(FA[r], fa, at);
-        FB[r] = select(FB[r], fb, at);
-    }
-    *c += select((realv)(R(0)), (realv)(R(1)), put);
-}
-
-/* lane maximum of a real vector over the lanes sel (0 where none) */
-inline int vmax_r(realv v, maskv sel) {
-    real x[VW];
-    VSTORE(select((realv)(R(0)), v, sel), 0, x);
-    real r = x[0];
-    for (int l = 1; l < VW; ++l) r = fmax(r, x[l]);
-    return (int)r;
-}
-
 __kernel void s_cascade_vec(__global const real *in, __global const int *iin, int Bp, int R, real sign_tol,
                             real tol, int maxiter, real t_limit, __global real *out, __global int *iout) {
     size_t i = get_global_id(0);
@@ -410,10 +370,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
             cs = cos(phi);
         }
         maskv act = jf <= Jf;
-        realv sv = sign(sn);
-        changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * last < R(0)));
-        unsure = select(unsure, (realv)(R(1)), act && (fabs(sn) < R(4) * sign_tol));
-        last = select(last, sv, act && (sv != R(0)));
+        count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);
         realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
         realv c = m * sn;
         S0 += c;
@@ -441,7 +398,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
     maskv hi_ok = (S0a > TAIL_NOISE * SA) && isfinite(t_hi) && (t_hi < t_limit - R(1));
     realv mf = ceil(p);
     maskv casc = (p > R(0)) && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R) && lo_ok && hi_ok;
-    int mmax = vmax_r(mf, casc);
+    int mmax = vmax_lanes(mf, casc);
     realv glo[RMAX + 1], ghi[RMAX + 1];                        /* every level at t_lo and t_hi */
     s_levels(t_lo, p, mmax, th, kap, ckap, skap, Jf, bothf, jv, glo);
     s_levels(t_hi, p, mmax, th, kap, ckap, skap, Jf, bothf, jv, ghi);
@@ -458,7 +415,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         maskv rows = casc && (mf >= (real)k);
         if (!any(rows)) continue;
         realv e = p - (real)k;
-        int np = vmax_r(npts, rows);
+        int np = vmax_lanes(npts, rows);
         for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
             maskv use = rows && (npts > (real)q);
             maskv end = use && (npts == (real)(q + 1));        /* t_hi */
@@ -479,13 +436,13 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
             maskv inside = rows && (npts > (real)q);
             maskv first = inside;
             if (q > 0) first = first && (pts[q] != pts[q - 1]);
-            s_put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], fv[q], fv[q], R, &c, A, Bk, FA, FB);
+            put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], fv[q], fv[q], R, &c, A, Bk, FA, FB);
             if (q + 1 < np) {
                 maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
-                s_put_bracket(pair, pts[q], pts[q + 1], fv[q], fv[q + 1], R, &c, A, Bk, FA, FB);
+                put_bracket(pair, pts[q], pts[q + 1], fv[q], fv[q + 1], R, &c, A, Bk, FA, FB);
             }
         }
-        int cm = vmax_r(c, rows);
+        int cm = vmax_lanes(c, rows);
         for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
             maskv has = rows && (c > (real)r);
             realv zr = s_refine_vec(A[r], Bk[r], FA[r], FB[r], has, e, th, kap, ckap, skap, Jf, bothf, jv,
@@ -505,7 +462,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
     }
 
     /* per root: (80), z (79), (89), status, (87) and (91) */
-    int cm = vmax_r(cnt, casc);
+    int cm = vmax_lanes(cnt, casc);
     for (int r = 0; r < R; ++r) {
         maskv has = casc && (cnt > (real)r);
         realv delta = nanv, f = nanv, z = nanv, energy = nanv, e = nanv, res = nanv;

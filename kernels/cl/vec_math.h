@@ -128,4 +128,61 @@ inline realv expv(realv x) {
 }
 #endif
 
+/* ---- shared by the vector kernels (both float types) ---------------------------------- */
+
+/* One coefficient more in S^- (c_root_bound, s_root_bound) on the lanes act: sign changes
+ * against the last nonzero sign (zeros skipped); |x| below tol makes the lane unsure. */
+inline void count_sign(realv x, maskv act, real tol, realv *changes, realv *unsure, realv *last) {
+    realv sv = sign(x);
+    *changes += select((realv)(R(0)), (realv)(R(1)), act && (sv * *last < R(0)));
+    *unsure = select(*unsure, (realv)(R(1)), act && (fabs(x) < tol));
+    *last = select(*last, sv, act && (sv != R(0)));
+}
+
+/* One term w c into the sums over the positive (P) and the negative (Q) c and their moments
+ * P1 = sum w c sigma, P2 = sum w c sigma^2 (the Halley iteration on log P - log Q). */
+inline void add_moments(realv w, realv c, realv sig, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2,
+                        realv *Q2) {
+    realv wp = w * fmax(c, R(0)), wm = w * fmax(-c, R(0));
+    *P += wp;
+    *Q += wm;
+    *P1 += wp * sig;
+    *Q1 += wm * sig;
+    *P2 += wp * sig * sig;
+    *Q2 += wm * sig * sig;
+}
+
+/* the derivative cascades (s_cascade_vec, c_cascade_vec): at most RMAX roots; the zeros of
+ * the levels j >= 1 are extrema of level j - 1, so placed to LEVEL_TOL the signs there are
+ * those at the exact zeros up to O(LEVEL_TOL^2) */
+#define RMAX 8
+#ifdef DLAC_FP64
+#define LEVEL_TOL 1e-7
+#else
+#define LEVEL_TOL 1e-4f
+#endif
+
+/* append the bracket (a, b) with its end values (fa, fb) at slot c of the lanes sel (c < R) */
+inline void put_bracket(maskv sel, realv a, realv b, realv fa, realv fb, int R, realv *c, realv *A, realv *Bk,
+                        realv *FA, realv *FB) {
+    maskv put = sel && (*c < (real)R);
+    for (int r = 0; r < RMAX; ++r) {
+        maskv at = put && (*c == (real)r);
+        A[r] = select(A[r], a, at);
+        Bk[r] = select(Bk[r], b, at);
+        FA[r] = select(FA[r], fa, at);
+        FB[r] = select(FB[r], fb, at);
+    }
+    *c += select((realv)(R(0)), (realv)(R(1)), put);
+}
+
+/* lane maximum of a real vector over the lanes sel (0 where none), as an int */
+inline int vmax_lanes(realv v, maskv sel) {
+    real x[VW];
+    VSTORE(select((realv)(R(0)), v, sel), 0, x);
+    real r = x[0];
+    for (int l = 1; l < VW; ++l) r = fmax(r, x[l]);
+    return (int)r;
+}
+
 #endif
