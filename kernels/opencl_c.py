@@ -78,15 +78,16 @@ def _pack(be, idx, rows, n_all):
     return pack, Bp, take
 
 
-def _cascade_vec(be, idx, N, theta0, kappa, a, maxN, R):
+def _cascade_vec(be, idx, N, theta0, kappa, a, maxN, R, bound_known=0):
     """c_cascade_vec on the curves idx (a > 0): roots s (n, R) and counts (n,), -1 where the
-    kernel can't take the curve."""
+    kernel can't take the curve.  bound_known: the host has checked S^-(c) <= 1 and the root
+    bound <= R in float64."""
     pack, Bp, take = _pack(be, idx, (theta0, kappa, a), len(N))
     sout, cout = be._empty(R * Bp, be.real), be._empty(Bp, np.int32)
     be._launch("c_cascade_vec", Bp // be._vector_width(),
                [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), np.int32(R),
-                be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]), np.int32(ref.REFINE_MAXITER),
-                sout, cout])
+                be._scalar(SIGN_TOL[be.real]), np.int32(bound_known), be._scalar(REFINE_TOL[be.real]),
+                np.int32(ref.REFINE_MAXITER), sout, cout])
     nf = len(idx)
     return be._get(sout, R * Bp).reshape(R, Bp)[:, :nf].T, be._get(cout, Bp)[:nf]
 
@@ -149,17 +150,29 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             break
     if len(pos):
         pos = pos[np.argsort(np.ceil(1.0 / a[pos]), kind="stable")]      # lanes of one depth run alike
-        roots, cnt = _cascade_vec(be, pos, N, theta0, kappa, a, maxN, R)
-        ok = cnt >= 0
-        fb.append(pos[~ok])
-        count[pos[ok]] = cnt[ok]
-        ci, ri = np.nonzero(np.isfinite(roots) & ok[:, None])
-        if len(ci):
-            o, st, V = _eval_vec(be, pos[ci], roots[ci, ri], N, theta0, kappa, a, ell, maxN)
-            for arr, v in zip(outs, o):
-                arr[pos[ci], ri] = v
-            status[pos[ci], ri] = st
-            parts.append((pos[ci], ri, V, np.arange(len(ci)), False))
+        for bound_known in (0, 1):
+            roots, cnt = _cascade_vec(be, pos, N, theta0, kappa, a, maxN, R, bound_known)
+            ok = cnt >= 0
+            count[pos[ok]] = cnt[ok]
+            ci, ri = np.nonzero(np.isfinite(roots) & ok[:, None])
+            if len(ci):
+                o, st, V = _eval_vec(be, pos[ci], roots[ci, ri], N, theta0, kappa, a, ell, maxN)
+                for arr, v in zip(outs, o):
+                    arr[pos[ci], ri] = v
+                status[pos[ci], ri] = st
+                parts.append((pos[ci], ri, V, np.arange(len(ci)), False))
+            pos = pos[~ok]
+            if be.real == np.float32 and bound_known == 0 and len(pos):
+                # float32 signs within SIGN_TOL of 0: the float64 bound decides (c_root_bound)
+                bound = ref.c_root_bound(N[pos], theta0[pos], kappa[pos], a[pos])
+                known = ref.cascade_applies(bound, ref._derivatives(1.0 / a[pos]), R) & (N[pos] <= 1000)
+                fb.append(pos[~known])
+                pos = pos[known]
+                if not len(pos):
+                    break
+            else:
+                fb.append(pos)
+                break
     fb = np.sort(np.concatenate(fb))
     if len(fb):
         out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)

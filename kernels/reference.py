@@ -880,12 +880,13 @@ def c_solve(N, theta0, kappa, a, ell, max_roots=8):
     lo, hi, count = c_bracket_roots(N, theta0, kappa, a, max_roots=R)
     s = c_refine_roots(N, theta0, kappa, a, lo, hi)
     bi, ri = np.nonzero(np.isfinite(s))
+    if not len(bi):                                   # no curve of the batch has a root
+        return (count, s, *outs, status, np.full((0, int(np.max(N)) + 2, 2), np.nan))
     ev = c_evaluate(s[bi, ri], ell[bi], N[bi], theta0[bi], kappa[bi], a[bi])
     for o, v in zip(outs, ev[:5]):
         o[bi, ri] = v
     status[bi, ri] = ev[5]
     vertices = c_vertices(s[bi, ri], N[bi], theta0[bi], kappa[bi], a[bi])
-    if len(bi):
-        vertices = np.pad(vertices, ((0, 0), (0, int(np.max(N)) + 2 - vertices.shape[1]), (0, 0)),
-                          constant_values=np.nan)
+    vertices = np.pad(vertices, ((0, 0), (0, int(np.max(N)) + 2 - vertices.shape[1]), (0, 0)),
+                      constant_values=np.nan)
     return (count, s, *outs, status, vertices)

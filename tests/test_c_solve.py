@@ -89,3 +89,41 @@ def test_c_solve_empty(backend):
     o = backend.c_solve(np.zeros(0, np.int64), e, e, e, e)
     assert len(o) == len(NAMES)
     assert o[0].shape == (0,) and o[1].shape == (0, 8) and o[7].shape == (0, 8) and o[8].shape[0] == 0
+
+
+def test_c_solve_float32_untrusted_sign(backend32):
+    """A sine of (72) below float32's SIGN_TOL but far above float64's: OpenCL CPU drivers hand
+    such curves back to the vector kernels with the float64 root bound (no scalar grid); every
+    backend finds the reference's roots."""
+    N, theta0, kappa, a, ell = _bench_args(8, "alpha<1")
+    Nh, th_h, ka_h, a_h, ell_h = _bench_args(8, "alpha>1")
+    N, kappa, a, ell = (np.concatenate(v) for v in ((N, Nh), (kappa, ka_h), (a, a_h), (ell, ell_h)))
+    k0 = np.where(a < 0, 5, 150)                       # where the curves keep a root
+    theta0 = k0 * kappa + 3e-8                         # sin(theta0 - k0 kappa) = 3e-8
+    args = (N, theta0, kappa, a, ell)
+    r = ref.c_solve(*args)
+    assert (ref.c_root_bound(N, theta0, kappa, a) < 8).all()         # trusted in float64
+    calls = []
+    if backend32.name.startswith("opencl") and not backend32.gpu:
+        scalar = type(backend32)._c_solve_ops
+        backend32._c_solve_ops = lambda *x, **k: (calls.append(len(x[0])), scalar(backend32, *x, **k))[1]
+    try:
+        o = backend32.c_solve(*args)
+    finally:
+        backend32.__dict__.pop("_c_solve_ops", None)
+    assert np.array_equal(r[0], o[0])
+    ok = r[7] == 0
+    assert ok[a < 0].sum() == 8 and ok[a > 0].sum() == 8
+    assert np.max(np.abs(o[1][ok] - r[1][ok]) / np.maximum(1.0, np.abs(r[1][ok]))) < FLOAT32_TOLERANCE["delta"]
+    assert calls == []
+
+
+def test_c_solve_no_root(backend):
+    """A batch in which no curve has a root: counts 0, NaN everywhere, no vertex rows."""
+    N, theta0, kappa, a, ell = _bench_args(8, "alpha>1")
+    args = (N, 5 * kappa + 3e-8, kappa, a, ell)
+    r = ref.c_solve(*args)
+    o = backend.c_solve(*args)
+    assert (r[0] == 0).all() and np.array_equal(r[0], o[0])
+    assert np.isnan(o[1]).all() and (o[7] == -1).all()
+    assert r[8].shape == o[8].shape == (0, int(N.max()) + 2, 2)

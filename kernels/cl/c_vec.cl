@@ -158,8 +158,9 @@ inline void c_model_pass(realv s, realv Nf, realv logN, realv p, const realv *mt
 
 /* One safeguarded Halley step on H = log P - log Q (H' and H'' from the moments) for the
  * lanes not done: the bracket [lo, hi] shrinks by the sign of H (orient = its sign at s = S),
- * a step leaving it bisects; a lane is done when H = 0, the step is below tol (relative to
- * max(1, |s|)), the bracket is below tol, or the steps stall at the rounding floor; it is
+ * a step leaving it bisects, as does a NaN H (P and Q both under- or overflowed); a lane is
+ * done when H = 0, the step is below tol (relative to max(1, |s|)), the bracket is below tol,
+ * or the steps stall at the rounding floor; it is
  * also done, after taking the step, when a Halley step (not Newton's, not a bisection) is
  * below accept: the error after it is of the order of the step cubed. */
 inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, realv p, realv orient, real tol,
@@ -171,9 +172,10 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
     realv pp = p * p - p;
     realv m2 = (pp * P2 + p * P1) / P - (p * P1 / P) * (p * P1 / P)
                - ((pp * Q2 + p * Q1) / Q - (p * Q1 / Q) * (p * Q1 / Q));   /* H'' */
+    maskv bad = isnan(H);                                 /* P, Q under/overflowed: no side known */
     maskv right = sign(H) == orient;                      /* the root lies left of s */
-    hi = select(hi, s, right);
-    lo = select(s, lo, right);
+    hi = select(hi, s, right && !bad);
+    lo = select(s, lo, right || bad);
     realv den = R(2) * m1 * m1 - H * m2;
     realv step = H / m1;
     maskv hal = fabs(H * m2) < m1 * m1;                   /* Halley's correction is small */
@@ -183,9 +185,8 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
     /* converged on the raw step (a step that rounds to s must not fall back to bisection) */
     maskv conv = (H == R(0)) || (d < tol * sc) || (hi - lo < tol) || (d < NOISE * sc && d > R(0.25) * prev);
     realv sn_ = s - step;
-    maskv bis = !(sn_ > lo && sn_ < hi);
+    maskv bis = !(sn_ > lo && sn_ < hi) || bad;           /* bisect where no step is known */
     sn_ = select(sn_, R(0.5) * (lo + hi), bis);
-    conv = conv || (isnan(H));
     maskv stop = done || conv;
     maskv take = (!stop) && hal && (!bis) && (d < accept * sc);
     *s_ = select(sn_, s, stop);
@@ -401,7 +402,9 @@ __kernel void c_eval_vec(__global const real *in, __global const int *N_in, int 
  * zeros of level 0 are the roots, ascending.
  * Outputs: the roots s[r Bp + c] (NaN beyond the count) and count[c], -1 for the lanes the
  * kernel can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host
- * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.
+ * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.  With
+ * bound_known the host has checked the bound in float64 (float32 lanes with a sine within
+ * SIGN_TOL of 0) and the kernel's own sign test is skipped.
  */
 
 /* G_j at s with e = p - j, jl = j (c_level_residual): the sums P and Q of c_k u_k^j b_k^e
@@ -460,7 +463,8 @@ inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv
 }
 
 __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int R,
-                            real sign_tol, real tol, int maxiter, __global real *sout, __global int *cout) {
+                            real sign_tol, int bound_known, real tol, int maxiter, __global real *sout,
+                            __global int *cout) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
@@ -484,8 +488,9 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
         sn = sn1;
     }
     realv mf = ceil(p);
-    maskv casc = (a > R(0)) && (Nf <= R(1000)) && (unsure == R(0)) && (changes <= R(1)) &&
-                 (changes + mf <= (real)R) && (mf <= (real)RMAX);
+    maskv casc = (a > R(0)) && (Nf <= R(1000)) && (mf <= (real)RMAX);
+    if (!bound_known)               /* else the host has found S^-(c) <= 1 and the bound <= R in float64 */
+        casc = casc && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R);
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     int mmax = vmax_lanes(mf, casc);
 
