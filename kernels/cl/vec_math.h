@@ -1,7 +1,9 @@
-/* Vector helpers of the CPU (PoCL) kernels c_vec.cl and s_solve_vec.cl: one curve or
- * candidate per SIMD lane of realv (double8 / float16), masks, and for float64 inline
- * polynomial log/exp of the lanes (about 1 ulp; much faster in loops than the builtins under
- * PoCL), float32 likewise (a few ulp).  Include after dlac.h. */
+/* Vector helpers of the CPU (PoCL) kernels s_vec.cl, c_vec.cl and s_solve_vec.cl: one curve
+ * or candidate per SIMD lane of realv (double8 / float16), masks, and for float64 inline
+ * polynomial log/exp of the lanes (about 1 ulp, Estrin's scheme; much faster in loops than
+ * the builtins under PoCL), float32 likewise (a few ulp); below them the pieces the vector
+ * solves share (count_sign, add_moments, the cascades' put_bracket and vmax_lanes).  Include
+ * after dlac.h. */
 #ifndef VEC_MATH_H
 #define VEC_MATH_H
 
