@@ -127,3 +127,14 @@ def test_c_solve_no_root(backend):
     assert (r[0] == 0).all() and np.array_equal(r[0], o[0])
     assert np.isnan(o[1]).all() and (o[7] == -1).all()
     assert r[8].shape == o[8].shape == (0, int(N.max()) + 2, 2)
+
+
+def test_c_solve_max_roots(backend, batches):
+    """max_roots = 1 and 2: the root slots and the vertex rows as the reference has them."""
+    args, _ = batches["bench"]
+    for R in (1, 2):
+        r = ref.c_solve(*args, max_roots=R)
+        o = backend.c_solve(*args, max_roots=R)
+        assert np.array_equal(r[0], o[0])
+        _close(r[1], o[1], 1e-9, 1e-12)
+        _close(r[8], o[8], 1e-9, 1e-12)

@@ -138,3 +138,17 @@ def test_vector_kernel_flags(backend, batch, float32):
     assert special.sum() == 60                            # every unsure and S^- > 1 lane, of both kernels
     assert (special & (p > 0)).sum() == 20
     assert (~special).sum() < 0.1 * len(args[0])          # few others: tails near the limits, no convergence
+
+
+def test_s_solve_max_roots(backend, batch):
+    """Fewer root slots than the cascade could fill: the first max_roots roots of every
+    candidate, as the reference keeps them (the vector kernels take max_roots <= 8)."""
+    args, _ = batch
+    alpha_gt_1 = np.nonzero(args[4] > 0)[0][:400]
+    sub = tuple(v[alpha_gt_1] for v in args)
+    for R in (1, 2):
+        r = ref.s_solve(*sub, max_roots=R)
+        o = backend.s_solve(*sub, max_roots=R)
+        assert o[1].shape == (len(alpha_gt_1), R)
+        assert np.array_equal(r[0], o[0])
+        _close(r[1], o[1], 1e-9, 0.0)
