@@ -111,28 +111,42 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
 #define MODEL_ACCEPT 1e-2
 #endif
 
-inline void c_model_nodes(realv th0, realv kap, realv Nf, __global const real *gl, realv *mt, realv *mwc) {
-    realv mw[MODEL_NODES];
+inline void c_model_nodes(realv th0, realv kap, realv ckap, realv skap, realv Nf, __global const real *gl,
+                          realv *mt, realv *mwc) {
+    /* the sines at the integer nodes k = 0 .. K + 2 and N - K - 2 .. N by rotation from
+     * theta0 and from theta0 - N kappa; sin only at the Gauss-Legendre nodes */
+    realv sh[MODEL_K + 3], st[MODEL_K + 3];
+    realv sn = sin(th0), cs = cos(th0), phN = th0 - Nf * kap, sn2 = sin(phN), cs2 = cos(phN);
+    for (int q = 0; q < MODEL_K + 3; ++q) {
+        sh[q] = sn;                                /* sin(theta0 - q kappa) */
+        st[q] = sn2;                               /* sin(theta0 - (N - q) kappa) */
+        realv s1 = sn * ckap - cs * skap;
+        cs = cs * ckap + sn * skap;
+        sn = s1;
+        realv s2 = sn2 * ckap + cs2 * skap;
+        cs2 = cs2 * ckap - sn2 * skap;
+        sn2 = s2;
+    }
     int j = 0;
     for (int k = 0; k < MODEL_K; ++k) {
-        mt[j] = (realv)((real)k); mw[j++] = R(1);
-        mt[j] = Nf - (real)k; mw[j++] = R(1);
+        mt[j] = (realv)((real)k); mwc[j++] = sh[k];
+        mt[j] = Nf - (real)k; mwc[j++] = st[k];
     }
     realv A = (realv)((real)MODEL_K), B = Nf - (real)MODEL_K;
     realv hw = R(0.5) * (B - A), tm = R(0.5) * (A + B);
     for (int i = 0; i < MODEL_M; ++i) {
-        mt[j] = tm + hw * gl[i]; mw[j++] = hw * gl[MODEL_M + i];
+        mt[j] = tm + hw * gl[i];
+        mwc[j] = hw * gl[MODEL_M + i] * sin(th0 - mt[j] * kap);
+        j++;
     }
-    mt[j] = A; mw[j++] = R(0.5);
-    mt[j] = B; mw[j++] = R(0.5);
+    mt[j] = A; mwc[j++] = R(0.5) * sh[MODEL_K];
+    mt[j] = B; mwc[j++] = R(0.5) * st[MODEL_K];
     const real fd[4] = {R(-1) / R(12), R(8) / R(12), R(-8) / R(12), R(1) / R(12)};   /* f'(t) at t + 2, 1, -1, -2 */
-    const real off[4] = {R(2), R(1), R(-1), R(-2)};
+    const int off[4] = {2, 1, -1, -2};
     for (int i = 0; i < 4; ++i) {                 /* + (f'(B) - f'(A)) / 12 */
-        mt[j] = B + off[i]; mw[j++] = (realv)(fd[i] / R(12));
-        mt[j] = A + off[i]; mw[j++] = (realv)(-fd[i] / R(12));
+        mt[j] = B + (real)off[i]; mwc[j++] = (fd[i] / R(12)) * st[MODEL_K - off[i]];
+        mt[j] = A + (real)off[i]; mwc[j++] = (-fd[i] / R(12)) * sh[MODEL_K + off[i]];
     }
-    for (j = 0; j < MODEL_NODES; ++j)
-        mwc[j] = mw[j] * sin(th0 - mt[j] * kap);
 }
 
 /* c_pass on the model: the sums P, Q (over the nodes with omega_j c_j > 0 and < 0) and their
@@ -329,7 +343,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     /* the start: the root of the quadrature model of (72) (c_model_pass) where N is large */
     maskv model = one && (Nf >= (realv)(R(MODEL_MIN_N)));
     realv mt[MODEL_NODES], mwc[MODEL_NODES];
-    c_model_nodes(th0, kap, Nf, gl, mt, mwc);
+    c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
     realv s = R(0), lo = -S, hi = S, prev = (realv)(INFINITY);
     maskv done = !model;
     realv niter = R(0);
@@ -339,9 +353,6 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
     }
     s = select(R(0), s, model && isfinite(s) && fabs(s) < S);
-#ifdef ITERS
-    niter = R(0);                                           /* count the passes over (72) only */
-#endif
 
     /* safeguarded Halley on H = log P - log Q in [-S, S], on (72) itself; a lane whose last
      * step came after its last pass (accepted by ACCEPT) has its vertices and G moved to the
