@@ -87,7 +87,7 @@ def _cascade_vec(be, idx, N, theta0, kappa, a, maxN, R, bound_known=0):
     be._launch("c_cascade_vec", Bp // be._vector_width(),
                [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), np.int32(R),
                 be._scalar(SIGN_TOL[be.real]), np.int32(bound_known), be._scalar(REFINE_TOL[be.real]),
-                np.int32(ref.REFINE_MAXITER), sout, cout])
+                np.int32(ref.REFINE_MAXITER), _gauss_legendre(be), sout, cout])
     nf = len(idx)
     return be._get(sout, R * Bp).reshape(R, Bp)[:, :nf].T, be._get(cout, Bp)[:nf]
 

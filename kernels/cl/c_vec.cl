@@ -150,20 +150,24 @@ inline void c_model_nodes(realv th0, realv kap, realv ckap, realv skap, realv Nf
 }
 
 /* c_pass on the model: the sums P, Q (over the nodes with omega_j c_j > 0 and < 0) and their
- * s-derivative moments, as c_pass computes them on the terms of (72). */
-inline void c_model_pass(realv s, realv Nf, realv logN, realv p, const realv *mt, const realv *mwc, realv *P,
-                         realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2) {
+ * s-derivative moments, as c_pass computes them on the terms of (72); with jl > 0 (exponent
+ * p - jl) those of the level jl of c_cascade_vec (c_level). */
+inline void c_model_pass(realv s, realv Nf, realv logN, realv p, int jl, const realv *mt, const realv *mwc,
+                         realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2) {
     maskv pos = s > R(0);
     realv ex = expv(-fabs(s));
     realv shift = fmax(s, R(0)) - logN;
     realv lmax = fmax(R(0), p * s);
     realv xk = select(ex, (realv)(R(1)), pos);
+    realv invN = R(1) / Nf;
     realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0);
     for (int j = 0; j < MODEL_NODES; ++j) {
         realv t = mt[j];
         realv nt = Nf - t;
         realv u = select(nt + t * ex, nt * ex + t, pos);
-        realv w = expv(p * (logv(u) + shift) - lmax);
+        realv uj = R(1);                                       /* (t / N)^jl: level jl of the cascade */
+        for (int q = 0; q < jl; ++q) uj *= t * invN;
+        realv w = uj * expv(p * (logv(u) + shift) - lmax);
         realv sig = t * xk / u;
         add_moments(w, mwc[j], sig, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);
     }
@@ -349,7 +353,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv niter = R(0);
     realv P, Q, P1, Q1, P2, Q2, G, G1;
     for (int it = 0; it < maxiter && any(!done); ++it) {
-        c_model_pass(s, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+        c_model_pass(s, Nf, logN, p, 0, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
     }
     s = select(R(0), s, model && isfinite(s) && fabs(s) < S);
@@ -459,23 +463,43 @@ inline void c_level(realv s, realv e, int jl, realv th0, realv kap, realv ckap, 
  * far from it, where G_j itself is flat), the bracket kept by the sign of H, from the
  * bracket's midpoint (measured: the secant point of H, ha at a and hb at b, starts worse). */
 inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv e, int jl, realv th0, realv kap,
-                          realv ckap, realv skap, realv Nf, realv logN, int maxN, real tol, int maxiter) {
+                          realv ckap, realv skap, realv Nf, realv logN, int maxN, real tol, int maxiter,
+                          int model, const realv *mt, const realv *mwc) {
     realv lo = fmin(a, b), hi = fmax(a, b);
     realv orient = select(-sign(ha), sign(ha), a > b);        /* the sign of G_j at hi */
     realv s = R(0.5) * (lo + hi), prev = (realv)(INFINITY), niter = R(0);
     maskv done = (!act) || (a == b);
     s = select(s, a, a == b);
+    maskv open_ = !done;
+    if (model) {
+        /* the zero of the quadrature model of G_j (c_model_pass): the zeros of the levels j >= 1
+         * need no more (it is within about 1e-7, LEVEL_TOL); level 0 takes one pass over (72)
+         * more, whose Halley step below ACCEPT is final (c_eval_vec evaluates the root) */
+        for (int it = 0; it < maxiter && any(!done); ++it) {
+            realv P, Q, P1, Q1, P2, Q2;
+            c_model_pass(s, Nf, logN, e, jl, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+            c_halley(P, Q, P1, Q1, P2, Q2, e, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev,
+                     &done, &niter);
+        }
+        if (jl > 0)
+            return s;
+        lo = fmin(a, b);
+        hi = fmax(a, b);
+        prev = (realv)(INFINITY);
+        done = !open_;
+    }
     for (int it = 0; it < maxiter && any(!done); ++it) {
         realv P, Q, P1, Q1, P2, Q2;
         c_level(s, e, jl, th0, kap, ckap, skap, Nf, logN, maxN, &P, &Q, &P1, &Q1, &P2, &Q2);
-        c_halley(P, Q, P1, Q1, P2, Q2, e, orient, tol, R(0), &s, &lo, &hi, &prev, &done, &niter);
+        c_halley(P, Q, P1, Q1, P2, Q2, e, orient, tol, model ? R(ACCEPT) : R(0), &s, &lo, &hi, &prev, &done,
+                 &niter);
     }
     return s;
 }
 
 __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int R,
-                            real sign_tol, int bound_known, real tol, int maxiter, __global real *sout,
-                            __global int *cout) {
+                            real sign_tol, int bound_known, real tol, int maxiter, __global const real *gl,
+                            __global real *sout, __global int *cout) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
@@ -504,6 +528,11 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
         casc = casc && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R);
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     int mmax = vmax_lanes(mf, casc);
+    /* the levels' zeros from the quadrature model of c_solve_vec where every lane's N allows it */
+    int model = any(casc) && !any(casc && (Nf < (realv)(R(MODEL_MIN_N))));
+    realv mt[MODEL_NODES], mwc[MODEL_NODES];
+    if (model)
+        c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
 
     /* the cascade: partition points pts[0 .. npts-1] (-S, the zeros of the level above, S) */
     realv pts[RMAX + 2], fv[RMAX + 2], hv[RMAX + 2], A[RMAX], Bk[RMAX], HA[RMAX], HB[RMAX], Z[RMAX];
@@ -544,7 +573,7 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
         for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
             maskv has = rows && (c > (real)r);
             realv zr = c_refine_vec(A[r], Bk[r], HA[r], HB[r], has, e, j, th0, kap, ckap, skap, Nf, logN, maxN,
-                                    j == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter);
+                                    j == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter, model, mt, mwc);
             if (j == 0)
                 Z[r] = select(Z[r], zr, has);
             else
