@@ -413,8 +413,9 @@ __kernel void c_eval_vec(__global const real *in, __global const int *N_in, int 
  * applies (S^-(c) <= 1, m = ceil(p) x-derivatives, bound S^-(c) + m <= max_roots <= RMAX).
  * Levels j = m .. 0 of G_j(s) = sum_k c_k u_k^j b_k^(p-j) (c_level; G_0 is (72)): its signs at
  * the partition points -S < zeros of G_(j+1) < S, one bracket per sign change (or a zero at a
- * point), each refined in s by c_refine_vec (Halley on log P - log Q as c_solve_vec); the
- * zeros of level 0 are the roots, ascending.
+ * point), each refined in s by c_refine_vec (Halley on log P - log Q as c_solve_vec; where
+ * every lane has N >= MODEL_MIN_N on the quadrature model of c_solve_vec, level 0 then taking
+ * one pass over (72)); the zeros of level 0 are the roots, ascending.
  * Outputs: the roots s[r Bp + c] (NaN beyond the count) and count[c], -1 for the lanes the
  * kernel can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host
  * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.  With
