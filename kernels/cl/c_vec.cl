@@ -103,6 +103,7 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
 #define MODEL_NODES (2 * MODEL_K + MODEL_M + 10)
 #define MODEL_MIN_N (4 * MODEL_K + MODEL_M)
 #define MODEL_TOL 1e-9
+#define SIGN_CLEAR 1e-4   /* c_cascade_vec: the model's sign stands where |P - Q| > SIGN_CLEAR (P + Q) */
 #ifdef DLAC_FP64
 #define ACCEPT 1e-6       /* c_halley: a Halley step below this ends the iteration */
 #define MODEL_ACCEPT 1e-4 /* the same on the model */
@@ -550,9 +551,19 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
         int np = vmax_lanes(npts, rows);
         for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
             maskv use = rows && (npts > (real)q);
+            realv t = select(-S, pts[q], use);
             realv P, Q, P1, Q1, P2, Q2;
-            c_level(select(-S, pts[q], use), e, j, th0, kap, ckap, skap, Nf, logN, maxN, &P, &Q, &P1, &Q1,
-                    &P2, &Q2);
+            maskv exact = use;
+            if (model) {                                      /* the model's sign where it is clear */
+                c_model_pass(t, Nf, logN, e, j, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+                exact = use && !(fabs(P - Q) > R(SIGN_CLEAR) * (P + Q));
+            }
+            if (any(exact)) {
+                realv Pe, Qe;
+                c_level(t, e, j, th0, kap, ckap, skap, Nf, logN, maxN, &Pe, &Qe, &P1, &Q1, &P2, &Q2);
+                P = select(P, Pe, exact);
+                Q = select(Q, Qe, exact);
+            }
             fv[q] = select(nanv, P - Q, use);
             hv[q] = log(P) - log(Q);
         }
