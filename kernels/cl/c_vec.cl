@@ -416,7 +416,8 @@ __kernel void c_eval_vec(__global const real *in, __global const int *N_in, int 
  * the partition points -S < zeros of G_(j+1) < S, one bracket per sign change (or a zero at a
  * point), each refined in s by c_refine_vec (Halley on log P - log Q as c_solve_vec; where
  * every lane has N >= MODEL_MIN_N on the quadrature model of c_solve_vec, level 0 then taking
- * one pass over (72)); the zeros of level 0 are the roots, ascending.
+ * one pass over (72), and the signs at the points are the model's where they are clear); the
+ * zeros of level 0 are the roots, ascending.
  * Outputs: the roots s[r Bp + c] (NaN beyond the count) and count[c], -1 for the lanes the
  * kernel can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host
  * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.  With
