@@ -133,10 +133,12 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             break
         o, io, V = _launch_vec(be, idx, N, theta0, kappa, a, ell, maxN, bound_known)
         ok = io[0] >= 0
+        every = len(idx) == B and bool(ok.all())        # every curve, in order: no fancy indexing
+        took = slice(None) if every else idx[ok]
         for arr, v in zip(outs, o):
-            arr[idx[ok], 0] = v[ok]
-        status[idx[ok], 0] = io[1][ok]
-        count[idx[ok]] = io[0][ok]
+            arr[took, 0] = v if every else v[ok]
+        status[took, 0] = io[1] if every else io[1][ok]
+        count[took] = io[0] if every else io[0][ok]
         use = np.nonzero(ok & (io[0] == 1))[0]
         parts.append((idx[use], np.zeros(len(use), np.int64), V, use, len(idx) == B))
         idx = idx[~ok]                                  # root bound > 1 or unknown
@@ -179,8 +181,7 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         count[fb] = out_fb[0]
         for arr, v in zip(outs + (status,), out_fb[1:8]):
             arr[fb] = v
-    bi, ri = np.nonzero(np.isfinite(s))
-    if parts and parts[0][4] and len(bi) == B and np.all(count == 1):
+    if parts and parts[0][4] and np.all(count == 1) and np.isfinite(s[:, 0]).all():
         # every curve one root and the first launch had them all: its rows are the output
         V = parts[0][2]
         for cur, slot, Vp, rows, _ in parts[1:]:
@@ -189,6 +190,7 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             V[fb] = np.nan
             V[fb, :out_fb[8].shape[1]] = out_fb[8]
         return (count, s, beta, q0, energy, e_dir, res91, status, V)
+    bi, ri = np.nonzero(np.isfinite(s))
     vertices = np.full((len(bi), maxN + 2, 2), np.nan, be.real)
     at = np.full((B, R), -1, np.int64)
     at[bi, ri] = np.arange(len(bi))

@@ -138,3 +138,16 @@ def test_c_solve_max_roots(backend, batches):
         assert np.array_equal(r[0], o[0])
         _close(r[1], o[1], 1e-9, 1e-12)
         _close(r[8], o[8], 1e-9, 1e-12)
+
+
+def test_c_solve_every_curve_one_root(backend):
+    """alpha < 1 only, every curve one root (the common case a sweep sends): on OpenCL CPU
+    drivers the vector kernel's own output array is returned; it must match the reference."""
+    args = _bench_args(40, "alpha<1")
+    r = ref.c_solve(*args)
+    assert (r[0] == 1).all()
+    o = backend.c_solve(*args)
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
+    _close(r[1], o[1], 1e-9, 1e-12)
+    _close(r[8], o[8], 1e-9, 1e-12)
+    assert o[8].shape == (40, int(args[0].max()) + 2, 2)
