@@ -568,20 +568,7 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
             fv[q] = select(nanv, P - Q, use);
             hv[q] = log(P) - log(Q);
         }
-        realv c = R(0);
-        for (int r = 0; r < RMAX; ++r) {
-            A[r] = nanv; Bk[r] = nanv; HA[r] = nanv; HB[r] = nanv;
-        }
-        for (int q = 0; q < np; ++q) {                        /* one bracket per sign change */
-            maskv inside = rows && (npts > (real)q);
-            maskv first = inside;
-            if (q > 0) first = first && (pts[q] != pts[q - 1]);
-            put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], hv[q], hv[q], R, &c, A, Bk, HA, HB);
-            if (q + 1 < np) {
-                maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
-                put_bracket(pair, pts[q], pts[q + 1], hv[q], hv[q + 1], R, &c, A, Bk, HA, HB);
-            }
-        }
+        realv c = level_brackets(rows, npts, np, pts, fv, hv, R, A, Bk, HA, HB);
         int cm = vmax_lanes(c, rows);
         for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
             maskv has = rows && (c > (real)r);
@@ -592,13 +579,10 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
             else
                 pts[r + 1] = select(pts[r + 1], zr, has);
         }
-        if (j == 0) {
+        if (j == 0)
             cnt = select(cnt, c, rows);
-        } else {
-            for (int r = 0; r <= RMAX; ++r)
-                pts[r + 1] = select(pts[r + 1], S, rows && (c == (real)r));
-            npts = select(npts, c + R(2), rows);
-        }
+        else
+            close_points(rows, c, S, pts, &npts);
     }
     for (int r = 0; r < R; ++r)
         VSTORE(select(nanv, Z[r], casc && (cnt > (real)r)), i, sout + r * (size_t)Bp);

@@ -40,6 +40,12 @@
 #define CONVM(x) (x)
 #endif
 
+/* How many k in 0..N have |k - n| = j (78), on the lanes act (else 0): 2 for
+ * 0 < j <= min(n, N - n), else 1 */
+inline realv term_weight_v(realv jf, maskv act, realv bothf) {
+    return select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+}
+
 /* One pass at t = log delta over j = 0..jv: P, Q (the scaled (80) over c_j > 0 / c_j < 0),
  * their t-moments P1 = sum w c sigma, P2 = sum w c sigma^2 (sigma = delta / (j + delta)), and
  * G = the scaled (79). */
@@ -57,7 +63,7 @@ inline void s_pass(realv t, realv th, realv kap, realv ckap, realv skap, realv J
             cs = cos(phi);
         }
         maskv act = jf <= Jf;
-        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv m = term_weight_v(jf, act, bothf);
         realv jd = jf + d;
         realv w = expv(p * (logv(jd) - lgd));              /* ((j + delta)/delta)^p <= 1 */
         realv sig = d / jd;
@@ -126,7 +132,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
         maskv act = jf <= Jf;
         /* the recurrence's rounding must not flip a sign that the reference trusts: 4 sign_tol */
         count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);
-        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv m = term_weight_v(jf, act, bothf);
         realv c = m * sn;
         S0 += c;
         SA += fabs(c);
@@ -259,7 +265,7 @@ inline void s_level(realv t, realv e, realv th, realv kap, realv ckap, realv ska
             cs = cos(phi);
         }
         maskv act = jf <= Jf;
-        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv m = term_weight_v(jf, act, bothf);
         realv jd = jf + d;
         realv w = m * expv(e * (logv(jd) - lrho));
         realv c = w * sn;
@@ -294,7 +300,7 @@ inline void s_levels(realv t, realv p, int mmax, realv th, realv kap, realv ckap
             cs = cos(phi);
         }
         maskv act = jf <= Jf;
-        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv m = term_weight_v(jf, act, bothf);
         realv L = logv(jf + d);
         for (int k = 0; k <= mmax; ++k) {
             realv e = p - (real)k;
@@ -371,7 +377,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
         }
         maskv act = jf <= Jf;
         count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);
-        realv m = select((realv)(R(0)), select((realv)(R(1)), (realv)(R(2)), (jf > R(0)) && (jf <= bothf)), act);
+        realv m = term_weight_v(jf, act, bothf);
         realv c = m * sn;
         S0 += c;
         SA += fabs(c);
@@ -428,20 +434,7 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
                 g = glo[k];
             fv[q] = select(nanv, g, use);
         }
-        realv c = R(0);
-        for (int r = 0; r < RMAX; ++r) {
-            A[r] = nanv; Bk[r] = nanv; FA[r] = nanv; FB[r] = nanv;
-        }
-        for (int q = 0; q < np; ++q) {                        /* one bracket per sign change */
-            maskv inside = rows && (npts > (real)q);
-            maskv first = inside;
-            if (q > 0) first = first && (pts[q] != pts[q - 1]);
-            put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], fv[q], fv[q], R, &c, A, Bk, FA, FB);
-            if (q + 1 < np) {
-                maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
-                put_bracket(pair, pts[q], pts[q + 1], fv[q], fv[q + 1], R, &c, A, Bk, FA, FB);
-            }
-        }
+        realv c = level_brackets(rows, npts, np, pts, fv, fv, R, A, Bk, FA, FB);
         int cm = vmax_lanes(c, rows);
         for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
             maskv has = rows && (c > (real)r);
@@ -452,13 +445,10 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
             else
                 pts[r + 1] = select(pts[r + 1], zr, has);
         }
-        if (k == 0) {
+        if (k == 0)
             cnt = select(cnt, c, rows);
-        } else {
-            for (int r = 0; r <= RMAX; ++r)
-                pts[r + 1] = select(pts[r + 1], t_hi, rows && (c == (real)r));
-            npts = select(npts, c + R(2), rows);
-        }
+        else
+            close_points(rows, c, t_hi, pts, &npts);
     }
 
     /* per root: (80), z (79), (89), status, (87) and (91) */

@@ -187,4 +187,35 @@ inline int vmax_lanes(realv v, maskv sel) {
     return (int)r;
 }
 
+/* The brackets of one cascade level on the lanes rows: at the partition points
+ * pts[0 .. npts-1], one bracket per sign change of the level's values fv, and [x, x] for a
+ * zero at a point (reference._cascade), into A/Bk with the values gv (what the refine starts
+ * from) at their ends into GA/GB; returns their count (at most R). */
+inline realv level_brackets(maskv rows, realv npts, int np, const realv *pts, const realv *fv, const realv *gv,
+                            int R, realv *A, realv *Bk, realv *GA, realv *GB) {
+    realv nanv = (realv)(NAN), c = R(0);
+    for (int r = 0; r < RMAX; ++r) {
+        A[r] = nanv; Bk[r] = nanv; GA[r] = nanv; GB[r] = nanv;
+    }
+    for (int q = 0; q < np; ++q) {
+        maskv inside = rows && (npts > (real)q);
+        maskv first = inside;
+        if (q > 0) first = first && (pts[q] != pts[q - 1]);
+        put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], gv[q], gv[q], R, &c, A, Bk, GA, GB);
+        if (q + 1 < np) {
+            maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
+            put_bracket(pair, pts[q], pts[q + 1], gv[q], gv[q + 1], R, &c, A, Bk, GA, GB);
+        }
+    }
+    return c;
+}
+
+/* The next level's partition points on the lanes rows: this level's c zeros (already in
+ * pts[1 .. c]) and the interval's end after them. */
+inline void close_points(maskv rows, realv c, realv end, realv *pts, realv *npts) {
+    for (int r = 0; r <= RMAX; ++r)
+        pts[r + 1] = select(pts[r + 1], end, rows && (c == (real)r));
+    *npts = select(*npts, c + R(2), rows);
+}
+
 #endif
