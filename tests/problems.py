@@ -1,4 +1,4 @@
-"""Seeded random batches of G1 problems for the backend tests."""
+"""Seeded random batches of G1 problems for the backend tests, and close_with_nans."""
 from __future__ import annotations
 
 import math
@@ -23,3 +23,12 @@ def random_problems(count: int, seed: int = 20240611) -> list[G1Problem]:
                              float(x0 + length * math.cos(ang)), float(y0 + length * math.sin(ang)),
                              float(ang + t1), float(rng.choice(ALPHAS)), int(rng.choice(NS)), f"r{i}"))
     return out
+
+
+def close_with_nans(a, b, rtol, atol):
+    """b matches a: same shape, NaN where a is NaN, within rtol/atol elsewhere."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape
+    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
+    ok = ~np.isnan(a)
+    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)

@@ -11,7 +11,7 @@ from explorer import bench, cshape
 from kernels import FLOAT32_TOLERANCE
 from kernels import reference as ref
 
-from problems import random_problems
+from problems import close_with_nans, random_problems
 
 NAMES = ("count", "s", "beta", "q0", "energy", "energy_direct", "residual91", "status", "vertices")
 
@@ -41,14 +41,6 @@ def batches():
     return {k: (v, ref.c_solve(*v)) for k, v in out.items()}
 
 
-def _close(a, b, rtol, atol):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert a.shape == b.shape
-    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
-    ok = ~np.isnan(a)
-    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
-
-
 @pytest.mark.parametrize("which", ["mixed", "bench"])
 def test_c_solve_matches_reference(backend, batches, which):
     args, r = batches[which]
@@ -57,11 +49,11 @@ def test_c_solve_matches_reference(backend, batches, which):
     assert np.array_equal(r[0], o[0]), "root counts differ"
     assert np.array_equal(r[7], o[7]), "statuses differ"
     assert r[8].shape == o[8].shape
-    _close(r[1], o[1], 1e-9, 1e-12)
+    close_with_nans(r[1], o[1], 1e-9, 1e-12)
     for j in (2, 3, 4, 5):
-        _close(r[j], o[j], 1e-9, 0.0)
-    _close(r[6], o[6], 0.0, 1e-9)
-    _close(r[8], o[8], 1e-9, 1e-12)
+        close_with_nans(r[j], o[j], 1e-9, 0.0)
+    close_with_nans(r[6], o[6], 0.0, 1e-9)
+    close_with_nans(r[8], o[8], 1e-9, 1e-12)
     assert r[0].sum() > 0.5 * len(r[0])
     bi, ri = np.nonzero(np.isfinite(o[1]))
     assert len(bi) == o[8].shape[0] == int(o[0].sum())
@@ -136,8 +128,8 @@ def test_c_solve_max_roots(backend, batches):
         r = ref.c_solve(*args, max_roots=R)
         o = backend.c_solve(*args, max_roots=R)
         assert np.array_equal(r[0], o[0])
-        _close(r[1], o[1], 1e-9, 1e-12)
-        _close(r[8], o[8], 1e-9, 1e-12)
+        close_with_nans(r[1], o[1], 1e-9, 1e-12)
+        close_with_nans(r[8], o[8], 1e-9, 1e-12)
 
 
 def test_c_solve_every_curve_one_root(backend):
@@ -148,6 +140,6 @@ def test_c_solve_every_curve_one_root(backend):
     assert (r[0] == 1).all()
     o = backend.c_solve(*args)
     assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
-    _close(r[1], o[1], 1e-9, 1e-12)
-    _close(r[8], o[8], 1e-9, 1e-12)
+    close_with_nans(r[1], o[1], 1e-9, 1e-12)
+    close_with_nans(r[8], o[8], 1e-9, 1e-12)
     assert o[8].shape == (40, int(args[0].max()) + 2, 2)

@@ -15,7 +15,7 @@ from kernels import FLOAT32_TOLERANCE
 from kernels import reference as ref
 from kernels.reference import STATUS
 
-from problems import random_problems
+from problems import close_with_nans, random_problems
 
 KEYS = ("n", "N", "theta_i", "kappa", "p", "ell", "status")
 
@@ -55,14 +55,6 @@ def batch():
     return args, ref.s_solve(*args)
 
 
-def _close(a, b, rtol, atol):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert a.shape == b.shape
-    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
-    ok = ~np.isnan(a)
-    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
-
-
 def test_batch_covers_the_cases(batch):
     (n, N, theta_i, kappa, p, ell, status), r = batch
     assert N.min() == 3 and N.max() == 300 and len(np.unique(N)) >= 7
@@ -76,11 +68,11 @@ def test_s_solve_matches_reference(backend, batch):
     assert len(o) == 8
     assert np.array_equal(r[0], o[0]), "root counts differ"
     assert np.array_equal(r[5], o[5]), "statuses differ"
-    _close(r[1], o[1], 1e-9, 0.0)                 # delta
-    _close(r[2], o[2], 0.0, 1e-12)                # residual of (80)
+    close_with_nans(r[1], o[1], 1e-9, 0.0)                 # delta
+    close_with_nans(r[2], o[2], 0.0, 1e-12)                # residual of (80)
     for j in (3, 4, 6):                           # z, energy (89), direct energy (87)
-        _close(r[j], o[j], 1e-9, 0.0)
-    _close(r[7], o[7], 0.0, 1e-9)                 # (91)
+        close_with_nans(r[j], o[j], 1e-9, 0.0)
+    close_with_nans(r[7], o[7], 0.0, 1e-9)                 # (91)
 
 
 def test_s_solve_float32(backend32, batch):
@@ -151,4 +143,4 @@ def test_s_solve_max_roots(backend, batch):
         o = backend.s_solve(*sub, max_roots=R)
         assert o[1].shape == (len(alpha_gt_1), R)
         assert np.array_equal(r[0], o[0])
-        _close(r[1], o[1], 1e-9, 0.0)
+        close_with_nans(r[1], o[1], 1e-9, 0.0)
