@@ -216,10 +216,10 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         names = ["numpy"] + names                       # the reference row of every ratio
     runs = []
     for name in names:
-        for ft in floats:
-            if name == "numpy" and ft == "float32":
-                continue
-            runs.append((name, ft == "float32"))
+        if name == "numpy":                             # float64 only, whatever floats asks for
+            runs.append((name, False))
+            continue
+        runs.extend((name, ft == "float32") for ft in floats)
     out = dict(version=1, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                quick=bool(quick), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},

@@ -36,3 +36,16 @@ def test_bench_bad_backend_is_one_line(capsys):
     assert main(["bench", "--quick", "--backends", "nope"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("dlac: error: unknown backend nope") and err.count("\n") == 1
+
+
+def test_bench_float32_keeps_the_numpy_reference(capsys):
+    """--float32: the device backends in float32, numpy still in float64 as every ratio's basis."""
+    others = [b for b in available_backends() if b != "numpy"][:1]
+    assert main(["bench", "--quick", "--json", "--quiet", "--float32", "--backends", ",".join(["numpy"] + others)]) == 0
+    res = json.loads(capsys.readouterr().out)
+    kinds = {(b["name"], b["float_type"]) for b in res["backends"]}
+    assert ("numpy", "float64") in kinds and ("numpy", "float32") not in kinds
+    assert all(ft == "float32" for name, ft in kinds if name != "numpy")
+    timed = [r for r in res["throughput"] if "seg_per_s" in r]
+    assert any(r["backend"] == "numpy" for r in timed)
+    assert all(r["ratio_vs_numpy"] > 0 for r in timed)
