@@ -5,7 +5,8 @@ VW curves per work-item, one per SIMD lane:
 - a < 0 (alpha < 1): the vector kernel c_solve_vec (one root at most; float32 lanes whose
   sines are too close to 0 are retried with the float64 root bound);
 - a > 0 (alpha > 1): the roots from c_cascade_vec (the derivative cascade, up to
-  max_roots <= 8), their evaluation and vertices from c_eval_vec, one lane per root.
+  max_roots <= 8), polished, evaluated and with their vertices from c_eval_vec, one lane a
+  root, ordered by curve and root as the output is.
 The curves a kernel returns with count -1 (root bound > max_roots or unsure, N > 1000) and
 those with a = 0 are solved by the backend's c_bracket_roots / c_refine_roots / c_evaluate.
 """
@@ -79,31 +80,34 @@ def _pack(be, idx, rows, n_all):
 
 
 def _cascade_vec(be, idx, N, theta0, kappa, a, maxN, R, bound_known=0):
-    """c_cascade_vec on the curves idx (a > 0): roots s (n, R) and counts (n,), -1 where the
-    kernel can't take the curve.  bound_known: the host has checked S^-(c) <= 1 and the root
-    bound <= R in float64."""
+    """c_cascade_vec on the curves idx (a > 0): roots s (n, R) to polish, their brackets'
+    lower and upper ends and the sign of (72) at the upper one (each (n, R)), and counts (n,),
+    -1 where the kernel can't take the curve.  bound_known: the host has checked S^-(c) <= 1
+    and the root bound <= R in float64."""
     pack, Bp, take = _pack(be, idx, (theta0, kappa, a), len(N))
-    sout, cout = be._empty(R * Bp, be.real), be._empty(Bp, np.int32)
+    sout, cout = be._empty(4 * R * Bp, be.real), be._empty(Bp, np.int32)
     be._launch("c_cascade_vec", Bp // be._vector_width(),
                [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), np.int32(R),
                 be._scalar(SIGN_TOL[be.real]), np.int32(bound_known), be._scalar(REFINE_TOL[be.real]),
                 np.int32(ref.REFINE_MAXITER), _gauss_legendre(be), sout, cout])
     nf = len(idx)
-    return be._get(sout, R * Bp).reshape(R, Bp)[:, :nf].T, be._get(cout, Bp)[:nf]
+    roots = be._get(sout, 4 * R * Bp).reshape(4, R, Bp)[:, :, :nf].transpose(0, 2, 1)
+    return roots, be._get(cout, Bp)[:nf]
 
 
 def _eval_vec(be, cur, roots, N, theta0, kappa, a, ell, maxN):
-    """c_eval_vec on the roots of the curves cur (one lane a root): outputs (6, n), statuses (n,),
-    vertices (n, maxN + 2, 2)."""
-    rows = (theta0[cur], kappa[cur], a[cur], ell[cur], roots)
+    """c_eval_vec on the roots of the curves cur (one lane a root; roots: their starts, lower
+    and upper bracket ends and the signs at the upper ends, as _cascade_vec gives them): the
+    outputs (6, n), statuses (n,), vertices (n, maxN + 2, 2)."""
+    rows = (theta0[cur], kappa[cur], a[cur], ell[cur]) + tuple(roots)
     pack, Bp, take = _pack(be, np.arange(len(cur)), rows, len(cur))
     Nk = N[cur][take] if Bp > len(cur) else N[cur]
     row = (maxN + 2) * 2
     out, iout = be._empty(6 * Bp, be.real), be._empty(Bp, np.int32)
     V, vert = be._host_out(Bp * row, be.real)
     be._launch("c_eval_vec", Bp // be._vector_width(),
-               [be._put(pack.ravel()), be._put(Nk), np.int32(Bp), np.int32(maxN), _scratch(be, 2 * Bp * row), out,
-                iout, vert])
+               [be._put(pack.ravel()), be._put(Nk), np.int32(Bp), np.int32(maxN), be._scalar(REFINE_TOL[be.real]),
+                np.int32(MAXITER), _scratch(be, 2 * Bp * row), out, iout, vert])
     n = len(cur)
     o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :n]
     st = be._get(iout, Bp)[:n]
@@ -156,9 +160,11 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             roots, cnt = _cascade_vec(be, pos, N, theta0, kappa, a, maxN, R, bound_known)
             ok = cnt >= 0
             count[pos[ok]] = cnt[ok]
-            ci, ri = np.nonzero(np.isfinite(roots) & ok[:, None])
+            ci, ri = np.nonzero(np.isfinite(roots[0]) & ok[:, None])
+            order = np.lexsort((ri, pos[ci]))            # by curve and root: the order of the output
+            ci, ri = ci[order], ri[order]
             if len(ci):
-                o, st, V = _eval_vec(be, pos[ci], roots[ci, ri], N, theta0, kappa, a, ell, maxN)
+                o, st, V = _eval_vec(be, pos[ci], roots[:, ci, ri], N, theta0, kappa, a, ell, maxN)
                 for arr, v in zip(outs, o):
                     arr[pos[ci], ri] = v
                 status[pos[ci], ri] = st
@@ -191,6 +197,10 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             V[fb, :out_fb[8].shape[1]] = out_fb[8]
         return (count, s, beta, q0, energy, e_dir, res91, status, V)
     bi, ri = np.nonzero(np.isfinite(s))
+    if (len(parts) == 1 and not len(fb) and np.array_equal(parts[0][0], bi) and np.array_equal(parts[0][1], ri)
+            and np.array_equal(parts[0][3], np.arange(len(bi)))):
+        # one launch had every root, in the output's order (by curve, then root): its rows
+        return (count, s, beta, q0, energy, e_dir, res91, status, parts[0][2][:len(bi)])
     vertices = np.full((len(bi), maxN + 2, 2), np.nan, be.real)
     at = np.full((B, R), -1, np.int64)
     at[bi, ri] = np.arange(len(bi))

@@ -216,6 +216,30 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
     *niter += select((realv)(R(1)), (realv)(R(0)), stop);
 }
 
+/* The exact stage on the lanes not done: safeguarded Halley on H = log P - log Q over (72)
+ * itself from s in [lo, hi] (orient: the sign of (72) at hi), one c_pass an iteration (at
+ * least one: its prefix sums are the vertices); a lane whose last step came after its last
+ * pass (taken below ACCEPT) has G moved to the new s to first order: d/ds of w_k is
+ * p sigma_k w_k, so X(s + ds) = X + ds p X1 (dsp = (s - s_pass) p; c_finish moves the
+ * vertices alike).  Also S^-(c) and the SIGN_TOL flag of the last pass. */
+inline void c_polish(realv *s_, realv lo, realv hi, realv orient, maskv done, realv th0, realv kap, realv ckap,
+                     realv skap, realv Nf, realv logN, realv p, int maxN, real sign_tol, real tol, int maxiter,
+                     __global real *scr, realv *s_pass, realv *G_, realv *dsp, realv *changes, realv *unsure) {
+    realv s = *s_, prev = (realv)(INFINITY), niter = R(0), sp = s;
+    realv P, Q, P1, Q1, P2, Q2, G, G1;
+    for (int it = 0; it < maxiter; ++it) {
+        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, sign_tol, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1,
+               changes, unsure);
+        sp = s;
+        c_halley(P, Q, P1, Q1, P2, Q2, p, orient, tol, R(ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
+        if (!any(!done)) break;
+    }
+    *s_ = s;
+    *s_pass = sp;
+    *dsp = (s - sp) * p;
+    *G_ = G + *dsp * G1;
+}
+
 /* vertex k of every lane (73): the prefix sums of the last pass moved to s (dsp) over G */
 inline void c_vertex(int k, __global const real *scr, realv dsp, realv ig, realv nl, realv *vx, realv *vy) {
     maskv in_ = (realv)((real)k) <= nl + R(1);
@@ -352,30 +376,17 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv s = R(0), lo = -S, hi = S, prev = (realv)(INFINITY);
     maskv done = !model;
     realv niter = R(0);
-    realv P, Q, P1, Q1, P2, Q2, G, G1;
+    realv P, Q, P1, Q1, P2, Q2, G;
     for (int it = 0; it < maxiter && any(!done); ++it) {
         c_model_pass(s, Nf, logN, p, 0, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
     }
     s = select(R(0), s, model && isfinite(s) && fabs(s) < S);
 
-    /* safeguarded Halley on H = log P - log Q in [-S, S], on (72) itself; a lane whose last
-     * step came after its last pass (accepted by ACCEPT) has its vertices and G moved to the
-     * new s to first order: d/ds of w_k is p sigma_k w_k, so X(s + ds) = X + ds p X1 */
-    lo = -S;
-    hi = S;
-    prev = (realv)(INFINITY);
-    done = !one;
-    realv s_pass = s, changes, unsure;
-    for (int it = 0; it < maxiter; ++it) {
-        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, sign_tol, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1,
-               &changes, &unsure);
-        s_pass = s;
-        c_halley(P, Q, P1, Q1, P2, Q2, p, orient, tol, R(ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
-        if (!any(!done)) break;
-    }
-    realv dsp = (s - s_pass) * p;
-    G = G + dsp * G1;
+    /* the root of (72) itself in [-S, S] from there */
+    realv s_pass, dsp, changes, unsure;
+    c_polish(&s, -S, S, orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN, sign_tol, tol, maxiter, scr, &s_pass,
+             &G, &dsp, &changes, &unsure);
     maskv grid = (a >= R(0)) || (Nf > R(1000));
     if (!bound_known) {
         grid = grid || (unsure != R(0)) || (changes > R(1));
@@ -388,24 +399,26 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     VSTORE(cnt, i, iout);
 }
 
-/* The outputs of c_solve_vec at given roots s (NaN: none) of the curves (theta0, kappa, a,
- * ell, s in five rows of in), one pass over (72) at s and c_finish: for the roots that
- * c_cascade_vec finds. */
-__kernel void c_eval_vec(__global const real *in, __global const int *N_in, int Bp, int maxN,
+/* The roots of c_cascade_vec polished and evaluated as c_solve_vec's: the curves (theta0,
+ * kappa, a, ell) and, per root, its start s (NaN: none), its bracket [lo, hi] and the sign of
+ * (72) at hi (orient), in eight rows of in; c_polish from s (the model's root: one pass
+ * usually, its Halley step taken below ACCEPT), then c_finish. */
+__kernel void c_eval_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real tol, int maxiter,
                          __global real *scratch, __global real *out, __global int *iout, __global real *vert) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
-    realv s = VLOAD(i, in + 4 * Bp);
+    realv s = VLOAD(i, in + 4 * Bp), lo = VLOAD(i, in + 5 * Bp), hi = VLOAD(i, in + 6 * Bp);
+    realv orient = VLOAD(i, in + 7 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
     realv p = R(1) / a, logN = log(Nf);
     realv ckap = cos(kap), skap = sin(kap);
     __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
     maskv one = isfinite(s);
     s = select(R(0), s, one);
-    realv P, Q, P1, Q1, P2, Q2, G, G1, changes, unsure;
-    c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, R(0), scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1, &changes,
-           &unsure);
-    c_finish(i, s, s, G, R(0), one, Nf, p, a, ell, maxN, scr, Bp, out, iout, vert);
+    realv s_pass, G, dsp, changes, unsure;
+    c_polish(&s, select(R(0), lo, one), select(R(0), hi, one), orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN,
+             R(0), tol, maxiter, scr, &s_pass, &G, &dsp, &changes, &unsure);
+    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, out, iout, vert);
 }
 
 /* ------------------------------------------------------------------------------------------
@@ -415,12 +428,14 @@ __kernel void c_eval_vec(__global const real *in, __global const int *N_in, int 
  * Levels j = m .. 0 of G_j(s) = sum_k c_k u_k^j b_k^(p-j) (c_level; G_0 is (72)): its signs at
  * the partition points -S < zeros of G_(j+1) < S, one bracket per sign change (or a zero at a
  * point), each refined in s by c_refine_vec (Halley on log P - log Q as c_solve_vec; where
- * every lane has N >= MODEL_MIN_N on the quadrature model of c_solve_vec, level 0 then taking
- * one pass over (72), and the signs at the points are the model's where they are clear); the
- * zeros of level 0 are the roots, ascending.
- * Outputs: the roots s[r Bp + c] (NaN beyond the count) and count[c], -1 for the lanes the
- * kernel can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host
- * solves those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.  With
+ * every lane has N >= MODEL_MIN_N on the quadrature model of c_solve_vec alone, and the signs
+ * at the points are the model's where they are clear); the zeros of level 0 are the roots,
+ * ascending.
+ * Outputs: the roots s[r Bp + c] (NaN beyond the count; the model's zeros where it ran, for
+ * c_eval_vec to polish), their brackets' ends s[(R + r) Bp + c], s[(2R + r) Bp + c] and the
+ * sign of (72) at the upper end s[(3R + r) Bp + c]; count[c], -1 for the lanes the kernel
+ * can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host solves
+ * those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.  With
  * bound_known the host has checked the bound in float64 (float32 lanes with a sine within
  * SIGN_TOL of 0) and the kernel's own sign test is skipped.
  */
@@ -473,29 +488,22 @@ inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv
     realv s = R(0.5) * (lo + hi), prev = (realv)(INFINITY), niter = R(0);
     maskv done = (!act) || (a == b);
     s = select(s, a, a == b);
-    maskv open_ = !done;
     if (model) {
         /* the zero of the quadrature model of G_j (c_model_pass): the zeros of the levels j >= 1
-         * need no more (it is within about 1e-7, LEVEL_TOL); level 0 takes one pass over (72)
-         * more, whose Halley step below ACCEPT is final (c_eval_vec evaluates the root) */
+         * need no more (it is within about 1e-7, LEVEL_TOL); those of level 0 are polished by
+         * c_eval_vec (c_polish: one pass over (72) usually, whose vertices it keeps) */
         for (int it = 0; it < maxiter && any(!done); ++it) {
             realv P, Q, P1, Q1, P2, Q2;
             c_model_pass(s, Nf, logN, e, jl, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
             c_halley(P, Q, P1, Q1, P2, Q2, e, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev,
                      &done, &niter);
         }
-        if (jl > 0)
-            return s;
-        lo = fmin(a, b);
-        hi = fmax(a, b);
-        prev = (realv)(INFINITY);
-        done = !open_;
+        return s;
     }
     for (int it = 0; it < maxiter && any(!done); ++it) {
         realv P, Q, P1, Q1, P2, Q2;
         c_level(s, e, jl, th0, kap, ckap, skap, Nf, logN, maxN, &P, &Q, &P1, &Q1, &P2, &Q2);
-        c_halley(P, Q, P1, Q1, P2, Q2, e, orient, tol, model ? R(ACCEPT) : R(0), &s, &lo, &hi, &prev, &done,
-                 &niter);
+        c_halley(P, Q, P1, Q1, P2, Q2, e, orient, tol, R(0), &s, &lo, &hi, &prev, &done, &niter);
     }
     return s;
 }
@@ -544,7 +552,8 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
     pts[1] = S;
     realv npts = (realv)(R(2));
     realv cnt = R(0);
-    for (int r = 0; r < RMAX; ++r) Z[r] = nanv;
+    realv ZL[RMAX], ZH[RMAX], ZO[RMAX];                       /* level 0: the roots' brackets */
+    for (int r = 0; r < RMAX; ++r) Z[r] = ZL[r] = ZH[r] = ZO[r] = nanv;
     for (int j = mmax; j >= 0; --j) {
         maskv rows = casc && (mf >= (real)j);
         if (!any(rows)) continue;
@@ -574,9 +583,12 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
             maskv has = rows && (c > (real)r);
             realv zr = c_refine_vec(A[r], Bk[r], HA[r], HB[r], has, e, j, th0, kap, ckap, skap, Nf, logN, maxN,
                                     j == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter, model, mt, mwc);
-            if (j == 0)
+            if (j == 0) {
                 Z[r] = select(Z[r], zr, has);
-            else
+                ZL[r] = select(ZL[r], fmin(A[r], Bk[r]), has);
+                ZH[r] = select(ZH[r], fmax(A[r], Bk[r]), has);
+                ZO[r] = select(ZO[r], select(-sign(HA[r]), sign(HA[r]), A[r] > Bk[r]), has);
+            } else
                 pts[r + 1] = select(pts[r + 1], zr, has);
         }
         if (j == 0)
@@ -584,7 +596,12 @@ __kernel void c_cascade_vec(__global const real *in, __global const int *N_in, i
         else
             close_points(rows, c, S, pts, &npts);
     }
-    for (int r = 0; r < R; ++r)
-        VSTORE(select(nanv, Z[r], casc && (cnt > (real)r)), i, sout + r * (size_t)Bp);
+    for (int r = 0; r < R; ++r) {
+        maskv has = casc && (cnt > (real)r);
+        VSTORE(select(nanv, Z[r], has), i, sout + r * (size_t)Bp);
+        VSTORE(select(nanv, ZL[r], has), i, sout + (R + r) * (size_t)Bp);
+        VSTORE(select(nanv, ZH[r], has), i, sout + (2 * R + r) * (size_t)Bp);
+        VSTORE(select(nanv, ZO[r], has), i, sout + (3 * R + r) * (size_t)Bp);
+    }
     VSTORE(select((intv)(-1), RTOI(cnt), TOI(casc)), i, cout);
 }
