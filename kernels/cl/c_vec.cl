@@ -477,15 +477,20 @@ inline void c_level(realv s, realv e, int jl, realv th0, realv kap, realv ckap, 
 }
 
 /* The zero in s of level jl inside the bracket [a, b] (a sign change of G_j) on the lanes act:
- * c_halley's safeguarded Halley iteration on H = log P - log Q (the same zero; close to linear
- * far from it, where G_j itself is flat), the bracket kept by the sign of H, from the
- * bracket's midpoint (measured: the secant point of H, ha at a and hb at b, starts worse). */
+ * c_halley's safeguarded Halley iteration on H = log P - log Q (the same zero, without the
+ * e^(e s) growth of G_j), the bracket kept by the sign of H, from the point
+ * of the bracket nearest s = 0 but at least min(1, width / 4) inside it.  Far out, H tends to
+ * a constant (every term ~ e^(e s) there) and its steps bisect; the zeros lie within a few
+ * units of 0 or of the bracket's inner end (measured on the bench's curves: from this start
+ * level 0 takes 2-3 model iterations where the midpoint took up to 7, and the cascade ran
+ * 1.7x faster; the secant point of H, ha at a and hb at b, started worse still). */
 inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv e, int jl, realv th0, realv kap,
                           realv ckap, realv skap, realv Nf, realv logN, int maxN, real tol, int maxiter,
                           int model, const realv *mt, const realv *mwc) {
     realv lo = fmin(a, b), hi = fmax(a, b);
     realv orient = select(-sign(ha), sign(ha), a > b);        /* the sign of G_j at hi */
-    realv s = R(0.5) * (lo + hi), prev = (realv)(INFINITY), niter = R(0);
+    realv d = fmin(R(1), R(0.25) * (hi - lo));
+    realv s = clamp((realv)(R(0)), lo + d, hi - d), prev = (realv)(INFINITY), niter = R(0);
     maskv done = (!act) || (a == b);
     s = select(s, a, a == b);
     if (model) {
