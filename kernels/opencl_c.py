@@ -156,19 +156,13 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             break
     if len(pos):
         pos = pos[np.argsort(np.ceil(1.0 / a[pos]), kind="stable")]      # lanes of one depth run alike
+        found = []                                      # (curves, root slots, starts and brackets)
         for bound_known in (0, 1):
             roots, cnt = _cascade_vec(be, pos, N, theta0, kappa, a, maxN, R, bound_known)
             ok = cnt >= 0
             count[pos[ok]] = cnt[ok]
             ci, ri = np.nonzero(np.isfinite(roots[0]) & ok[:, None])
-            order = np.lexsort((ri, pos[ci]))            # by curve and root: the order of the output
-            ci, ri = ci[order], ri[order]
-            if len(ci):
-                o, st, V = _eval_vec(be, pos[ci], roots[:, ci, ri], N, theta0, kappa, a, ell, maxN)
-                for arr, v in zip(outs, o):
-                    arr[pos[ci], ri] = v
-                status[pos[ci], ri] = st
-                parts.append((pos[ci], ri, V, np.arange(len(ci)), False))
+            found.append((pos[ci], ri, roots[:, ci, ri]))
             pos = pos[~ok]
             if be.real == np.float32 and bound_known == 0 and len(pos):
                 # float32 signs within SIGN_TOL of 0: the float64 bound decides (c_root_bound)
@@ -181,6 +175,16 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
             else:
                 fb.append(pos)
                 break
+        cur, ri = np.concatenate([f[0] for f in found]), np.concatenate([f[1] for f in found])
+        order = np.lexsort((ri, cur))                   # by curve and root: the order of the output
+        cur, ri = cur[order], ri[order]
+        if len(cur):                                    # every root in one launch
+            o, st, V = _eval_vec(be, cur, np.concatenate([f[2] for f in found], axis=1)[:, order], N, theta0,
+                                 kappa, a, ell, maxN)
+            for arr, v in zip(outs, o):
+                arr[cur, ri] = v
+            status[cur, ri] = st
+            parts.append((cur, ri, V, np.arange(len(cur)), False))
     fb = np.sort(np.concatenate(fb))
     if len(fb):
         out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)
