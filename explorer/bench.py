@@ -232,8 +232,9 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
                    "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
-                   "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1: the derivative cascade, "
-                   "no grid: c_bracket_roots, or c_cascade_vec on OpenCL CPU drivers)",
+                   "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1: the derivative cascade "
+                   "of c_bracket_roots, no grid; on OpenCL CPU drivers the signs of (72) at -S and S, since one sign "
+                   "change of the sines means at most one root)",
                    "c_solve on OpenCL CPU drivers writes the vertices into arrays of a pool of two, reused once the "
                    "caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
                    "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "

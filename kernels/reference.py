@@ -221,11 +221,17 @@ def c_root_bound(N, theta0, kappa, a):
     (p - m < 0) or a constant, and Rolle adds m: at most S^-(c) + m.  Signs within SIGN_TOL of
     0: ROOT_BOUND_UNKNOWN.
     """
+    return c_sign_changes(N, theta0, kappa) + _derivatives(1.0 / np.asarray(a, float))
+
+
+def c_sign_changes(N, theta0, kappa):
+    """S^-(c) of the coefficients c_k = sin(theta0 - k kappa), k = 0..N, of (72)
+    (ROOT_BOUND_UNKNOWN where a sine is within SIGN_TOL of 0)."""
     N = np.asarray(N, np.int64)
-    theta0, kappa, a = (np.asarray(v, float) for v in (theta0, kappa, a))
+    theta0, kappa = (np.asarray(v, float) for v in (theta0, kappa))
     k = np.arange(int(np.max(N, initial=0)) + 1)[None, :]
     sin_k = np.sin(theta0[:, None] - k * kappa[:, None])
-    return sign_changes(sin_k, k <= N[:, None]) + _derivatives(1.0 / a)
+    return sign_changes(sin_k, k <= N[:, None])
 
 
 def _dips(sg, a):

@@ -85,7 +85,7 @@ def test_c_solve_empty(backend):
 
 def test_c_solve_float32_untrusted_sign(backend32):
     """A sine of (72) below float32's SIGN_TOL but far above float64's: OpenCL CPU drivers hand
-    such curves back to the vector kernels with the float64 root bound (no scalar grid); every
+    such curves back to the vector kernels with the float64 sign count (no scalar grid); every
     backend finds the reference's roots."""
     N, theta0, kappa, a, ell = _bench_args(8, "alpha<1")
     Nh, th_h, ka_h, a_h, ell_h = _bench_args(8, "alpha>1")
@@ -133,8 +133,8 @@ def test_c_solve_max_roots(backend, batches):
 
 
 def test_c_solve_every_curve_one_root(backend):
-    """alpha < 1 only, every curve one root (the common case a sweep sends): on OpenCL CPU
-    drivers the vector kernel's own output array is returned; it must match the reference."""
+    """alpha < 1 only, every curve one root (the common case a sweep sends): one vertex row a
+    curve, in order, as the reference has them."""
     args = _bench_args(40, "alpha<1")
     r = ref.c_solve(*args)
     assert (r[0] == 1).all()
@@ -143,3 +143,90 @@ def test_c_solve_every_curve_one_root(backend):
     close_with_nans(r[1], o[1], 1e-9, 1e-12)
     close_with_nans(r[8], o[8], 1e-9, 1e-12)
     assert o[8].shape == (40, int(args[0].max()) + 2, 2)
+
+
+def _scalar_calls(be):
+    """Counts the curves an OpenCL CPU backend hands to its scalar c_solve path (a list of
+    batch sizes, filled while the returned context is active)."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def watch():
+        calls = []
+        if be.name.startswith("opencl") and not be.gpu:
+            scalar = type(be)._c_solve_ops
+            be._c_solve_ops = lambda *x, **k: (calls.append(len(x[0])), scalar(be, *x, **k))[1]
+        try:
+            yield calls
+        finally:
+            be.__dict__.pop("_c_solve_ops", None)
+    return watch()
+
+
+def test_one_sign_change_means_at_most_one_root():
+    """Where the sines c_k change sign at most once, (72) has at most one root for every
+    alpha != 1, alpha > 1 included (kernels/cl/c_vec.cl: its kernel is sign-regular of order
+    2), and one exactly where (72) changes sign between -S and S.  The reference brackets
+    alpha > 1 independently of this (its derivative cascade, or its grid where c_root_bound
+    exceeds max_roots), so its counts test the claim."""
+    rng = np.random.default_rng(11)
+    B = 1200
+    N = rng.choice([5, 12, 39, 100, 300], B)
+    a = rng.choice([0.05, 0.2, 0.5, 1.0, 2.0, 4.0, 10.0, -0.5, -2.0], B)
+    theta0 = rng.uniform(0.01, 3.1, B)
+    kappa = rng.uniform(0.01, 3.1, B) / N                       # turning below pi
+    r = ref.c_solve(N, theta0, kappa, a, np.ones(B))
+    changes = ref.c_sign_changes(N, theta0, kappa)
+    assert (changes <= 1).all()
+    S = ref.c_span(N, a)
+    ends = np.sign(ref.c_residual(-S, N, theta0, kappa, a)[0]) * np.sign(ref.c_residual(S, N, theta0, kappa, a)[0])
+    assert np.array_equal(r[0], (ends < 0).astype(r[0].dtype))
+    for side in (a > 0, a < 0):
+        assert set(np.unique(r[0][side])) == {0, 1}
+    # the reference's bound allows ceil(p) more there, so it did not use the signs at -S and S
+    assert (ref.c_root_bound(N, theta0, kappa, a)[(a > 0) & (changes == 1)] >= 2).all()
+
+
+def _wide_turning(count, seed):
+    """Curves whose sines change sign 0 to 3 times (turning up to 3 pi), a fifth of them with
+    a sine at 0 or within 1e-13 of it (untrusted), both signs of a."""
+    rng = np.random.default_rng(seed)
+    N = rng.choice([7, 30, 120], count)
+    a = rng.choice([-2.0, -0.5, 0.5, 2.0], count)
+    theta0 = rng.uniform(0.05, 3.0, count)
+    kappa = rng.uniform(0.0, 3.0 * np.pi, count) / N
+    z = rng.random(count) < 0.2
+    k = N[z] // 2
+    kappa[z] = (theta0[z] - np.pi * rng.integers(0, 2, z.sum()) + rng.choice([0.0, 1e-13], z.sum())) / k
+    return N, theta0, kappa, a, np.ones(count)
+
+
+def test_c_solve_sign_count(backend):
+    """The kernels' sign count S^-(c) and its untrusted signs decide as the reference's
+    (c_root_bound) does: more than one change or an untrusted sine goes to the grid, which
+    finds the reference's roots (0, 1 or 2 of them)."""
+    args = _wide_turning(160, seed=12)
+    changes = ref.c_sign_changes(*args[:3])
+    assert {0, 1, 2, ref.ROOT_BOUND_UNKNOWN} <= set(np.unique(changes))
+    r = ref.c_solve(*args)
+    assert (r[0] == 2).any()
+    with _scalar_calls(backend) as calls:
+        o = backend.c_solve(*args)
+    if backend.name.startswith("opencl") and not backend.gpu:       # exactly those curves took the grid
+        assert calls == [int(np.sum(changes > 1))]
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
+    close_with_nans(r[1], o[1], 1e-9, 1e-12)
+    close_with_nans(r[8], o[8], 1e-9, 1e-12)
+
+
+def test_c_solve_alpha_above_1_without_the_grid(backend):
+    """alpha > 1 with one sign change: OpenCL CPU drivers solve every curve in the vector
+    kernels (at most one root, found from the signs at -S and S), none on the scalar path."""
+    args = _bench_args(40, "alpha>1")
+    r = ref.c_solve(*args)
+    with _scalar_calls(backend) as calls:
+        o = backend.c_solve(*args)
+    assert calls == []
+    assert np.array_equal(r[0], o[0]) and set(np.unique(r[0])) == {0, 1}
+    close_with_nans(r[1], o[1], 1e-9, 1e-12)
+    close_with_nans(r[8], o[8], 1e-9, 1e-12)

@@ -1,28 +1,38 @@
 /* c_solve on vectors for CPU drivers (PoCL): the fused C-shaped solve (Sec. 7.1) of VW curves
- * per work-item, one curve per SIMD lane (double8 / float16), for the curves whose root bound
- * (reference.c_root_bound) is at most 1: alpha < 1 (a < 0, p = 1/a < 0) with S^-(c) <= 1.
+ * per work-item, one curve per SIMD lane (double8 / float16), for the curves whose sines
+ * c_k = sin(theta0 - k kappa) change sign at most once, S^-(c) <= 1, for every a != 0.
  *
- * Per lane:
+ * At most one root then (for alpha > 1 too, where reference.c_root_bound allows ceil(p) more):
+ * (72) is F(x) = sum_k c_k K(u_k, x), x = e^s, u_k = k/N, K(u, x) = (1 + u (x - 1))^p, and
+ * d^2 log K / du dx = p / (1 + u (x - 1))^2 has the sign of p, so K is strictly sign-regular of
+ * order 2.  With c_k >= 0 for k <= m and c_k <= 0 for k > m (or the reverse), every term of
+ * F(x) / K(u_m, x) = sum_k c_k K(u_k, x) / K(u_m, x) is monotone in x in the same direction,
+ * strictly where c_k != 0, k != m (Karlin's variation diminishing for S^- <= 1); so are
+ * log P - log Q (H below) and the count is 1 iff the signs of (72) at -S and S differ
+ * (c_end_signs).  tests/test_c_solve.py checks this against the cascade and the grid of
+ * reference.c_bracket_roots.
+ *
+ * Two kernels, VW curves a work-item:
+ *  - c_exist_vec: S^-(c) and its SIGN_TOL test (c_sign_count: no pass over k), the signs of
+ *    (72) at -S and S (c_end_signs): the root count 0 or 1, or -1 where the grid must decide
+ *    (S^-(c) > 1 or unsure, a sign at -S or S within END_TOL of 0, N > 1000, a = 0: the host
+ *    solves those with c_bracket_roots / c_refine_roots / c_evaluate).  With bound_known the
+ *    host has found S^-(c) <= 1 in float64 (float32 lanes with a sine within SIGN_TOL of 0)
+ *    and the kernel's own sign test is skipped;
+ *  - c_solve_vec on the curves with one root, the host's vrow placing each one's vertices at
+ *    its row of the output (the roots by curve, then root), so nothing is copied afterwards.
+ * Per lane of c_solve_vec:
  *  - the start: the root of a quadrature model of (72) (c_model_nodes: about 50 terms instead
  *    of N + 1), by the Halley iteration below;
  *  - the root in [-S, S] by safeguarded Halley iteration on H(s) = log P(s) - log Q(s), where
  *    P and Q are the sums of (72) over the positive and the negative c_k: H has the root of
- *    (72), is increasing/decreasing with it and close to linear far from it.  From the model's
- *    root one pass over (72) usually suffices: its Halley step (below ACCEPT) is taken, and the
- *    vertices and G move to the new s to first order (the error is of the order of the step
- *    squared for them, cubed for s);
- *  - in each pass (c_pass): the sines c_k = sin(theta0 - k kappa) by a rotation recurrence
- *    (re-anchored with sin/cos every 32 terms), S^-(c) and the SIGN_TOL test of c_root_bound;
- *    with at most one sign change the signs of (72) at -S and S are those of c_N and c_0 (the
- *    other terms are below e^-36 there, c_span), so the root count is that of
- *    reference.c_bracket_roots; the prefix sums of the vertices (73);
+ *    (72) and is monotone (above).  From the model's root one pass over (72) usually
+ *    suffices: its Halley step (below ACCEPT) is taken, and the vertices and G move to the new
+ *    s to first order (the error is of the order of the step squared for them, cubed for s);
+ *  - in each pass (c_pass): the sines c_k by a rotation recurrence (re-anchored with sin/cos
+ *    every 32 terms); the prefix sums of the vertices (73);
  *  - at the root: (71) for q_0, beta, the closed-form energy, the direct energy (87) with
  *    lambda (92) and the (91) residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74).
- * Lanes that need the grid (bound > 1 or unsure, N > 1000) get count -1: the host solves them
- * with c_bracket_roots / c_refine_roots / c_evaluate, as it solves the curves with a >= 0
- * (alpha > 1: there c_bracket_roots brackets by the derivative cascade of (72) where it applies).
- * With bound_known the host has found S^-(c) <= 1 in float64 (float32 lanes with a sine within
- * SIGN_TOL of 0) and the kernel's own sign test is skipped.
  *
  * Terms: u_k = (N - k) + k e^s (s <= 0) or (N - k) e^-s + k (s > 0), so that
  * log b_k = log u_k + max(s, 0) - log N never overflows; w_k = exp(p log b_k - max(0, p s))
@@ -36,7 +46,6 @@
 #define C_TERM(k_, sn_, cs_) do {                                                         \
         realv kf = (realv)((real)(k_));                                                   \
         maskv act = kf <= Nf;                                                             \
-        count_sign(sn_, act, sign_tol, &nch, &uns, &last);  /* S^-(c), c_root_bound */   \
         realv nk = Nf - kf;                                                               \
         realv u = select(nk + kf * ex, nk * ex + kf, pos);                                \
         u = select((realv)(R(1)), u, act);                                                \
@@ -58,14 +67,13 @@
         }                                                                                 \
     } while (0)
 
-/* One pass over the terms at s (VW lanes): counts the sign changes S^-(c) of the c_k (and
- * whether a |c_k| is below sign_tol), writes the scaled sums of (72) over c_k > 0 (P)
+/* One pass over the terms at s (VW lanes): writes the scaled sums of (72) over c_k > 0 (P)
  * and c_k < 0 (Q) with their first two s-derivative moments, (71) (G) and its moment G1, and
  * the prefix sums of w_k (cos, sin)(theta0 - k kappa) and of sigma_k w_k (cos, sin) (their
  * s-derivatives over p) into the work-item's interleaved scratch rows. */
 inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
-                   int maxN, real sign_tol, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1,
-                   realv *P2, realv *Q2, realv *G, realv *G1, realv *changes, realv *unsure) {
+                   int maxN, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2,
+                   realv *G, realv *G1) {
     maskv pos = s > R(0);
     realv ex = expv(-fabs(s));                 /* e^s (s <= 0) or e^-s (s > 0) */
     realv shift = fmax(s, R(0)) - logN;
@@ -73,7 +81,7 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
     realv xk = select(ex, (realv)(R(1)), pos);  /* sigma_k = k xk / u_k */
     realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), X = R(0), Y = R(0);
     realv X1 = R(0), Y1 = R(0);
-    realv sn = R(0), cs = R(0), last = R(0), nch = R(0), uns = R(0);
+    realv sn = R(0), cs = R(0);
     for (int r = 0; r < 4; ++r)
         VSTORE((realv)(R(0)), r, scr);
     for (int k = 0; k <= maxN; ++k) {
@@ -88,7 +96,6 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
         sn = sn1;
     }
     *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2; *G = X; *G1 = X1;
-    *changes = nch; *unsure = uns;
 }
 
 /* The quadrature model of (72) that gives the Halley iteration its start: the first and the
@@ -103,13 +110,15 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
 #define MODEL_NODES (2 * MODEL_K + MODEL_M + 10)
 #define MODEL_MIN_N (4 * MODEL_K + MODEL_M)
 #define MODEL_TOL 1e-9
-#define SIGN_CLEAR 1e-4   /* c_cascade_vec: the model's sign stands where |P - Q| > SIGN_CLEAR (P + Q) */
+#define SIGN_CLEAR 1e-4   /* c_end_signs: the model's sign stands where |P - Q| > SIGN_CLEAR (P + Q) */
 #ifdef DLAC_FP64
 #define ACCEPT 1e-6       /* c_halley: a Halley step below this ends the iteration */
 #define MODEL_ACCEPT 1e-4 /* the same on the model */
+#define END_TOL 1e-12     /* (72) at -S or S within this of 0 (relative): no trusted sign */
 #else
 #define ACCEPT 1e-3
 #define MODEL_ACCEPT 1e-2
+#define END_TOL 1e-5
 #endif
 
 inline void c_model_nodes(realv th0, realv kap, realv ckap, realv skap, realv Nf, __global const real *gl,
@@ -151,24 +160,20 @@ inline void c_model_nodes(realv th0, realv kap, realv ckap, realv skap, realv Nf
 }
 
 /* c_pass on the model: the sums P, Q (over the nodes with omega_j c_j > 0 and < 0) and their
- * s-derivative moments, as c_pass computes them on the terms of (72); with jl > 0 (exponent
- * p - jl) those of the level jl of c_cascade_vec (c_level). */
-inline void c_model_pass(realv s, realv Nf, realv logN, realv p, int jl, const realv *mt, const realv *mwc,
+ * s-derivative moments, as c_pass computes them on the terms of (72). */
+inline void c_model_pass(realv s, realv Nf, realv logN, realv p, const realv *mt, const realv *mwc,
                          realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2) {
     maskv pos = s > R(0);
     realv ex = expv(-fabs(s));
     realv shift = fmax(s, R(0)) - logN;
     realv lmax = fmax(R(0), p * s);
     realv xk = select(ex, (realv)(R(1)), pos);
-    realv invN = R(1) / Nf;
     realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0);
     for (int j = 0; j < MODEL_NODES; ++j) {
         realv t = mt[j];
         realv nt = Nf - t;
         realv u = select(nt + t * ex, nt * ex + t, pos);
-        realv uj = R(1);                                       /* (t / N)^jl: level jl of the cascade */
-        for (int q = 0; q < jl; ++q) uj *= t * invN;
-        realv w = uj * expv(p * (logv(u) + shift) - lmax);
+        realv w = expv(p * (logv(u) + shift) - lmax);
         realv sig = t * xk / u;
         add_moments(w, mwc[j], sig, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);
     }
@@ -221,15 +226,14 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
  * least one: its prefix sums are the vertices); a lane whose last step came after its last
  * pass (taken below ACCEPT) has G moved to the new s to first order: d/ds of w_k is
  * p sigma_k w_k, so X(s + ds) = X + ds p X1 (dsp = (s - s_pass) p; c_finish moves the
- * vertices alike).  Also S^-(c) and the SIGN_TOL flag of the last pass. */
+ * vertices alike). */
 inline void c_polish(realv *s_, realv lo, realv hi, realv orient, maskv done, realv th0, realv kap, realv ckap,
-                     realv skap, realv Nf, realv logN, realv p, int maxN, real sign_tol, real tol, int maxiter,
-                     __global real *scr, realv *s_pass, realv *G_, realv *dsp, realv *changes, realv *unsure) {
+                     realv skap, realv Nf, realv logN, realv p, int maxN, real tol, int maxiter, __global real *scr,
+                     realv *s_pass, realv *G_, realv *dsp) {
     realv s = *s_, prev = (realv)(INFINITY), niter = R(0), sp = s;
     realv P, Q, P1, Q1, P2, Q2, G, G1;
     for (int it = 0; it < maxiter; ++it) {
-        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, sign_tol, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1,
-               changes, unsure);
+        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1);
         sp = s;
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, tol, R(ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
         if (!any(!done)) break;
@@ -277,7 +281,7 @@ inline void transpose8(realv *r) {
  * status, into slot i of out (six rows of Bp) and ist; the vertices (73) into vert. */
 inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv one, realv Nf, realv p, realv a,
                      realv ell, int maxN, __global const real *scr, int Bp, __global real *out,
-                     __global int *ist, __global real *vert) {
+                     __global int *ist, __global const int *vrow, __global real *vert) {
     realv lmax = fmax(R(0), p * s_pass);
     realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
     realv r = s / a;
@@ -326,7 +330,8 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     realv ig = R(1) / G;
     realv nl = select((realv)(R(-2)), Nf, one);
     size_t row = (size_t)(maxN + 2) * 2;
-    __global real *v0 = vert + i * VW * row;
+    int vr[VW];                                   /* each lane's row of vert, -1: none */
+    VSTORE(VLOADI(i, vrow), 0, vr);
     int k = 0;
 #ifdef DLAC_FP64
     for (; k + 3 <= maxN + 1; k += 4) {           /* four vertices of every lane: one store a lane */
@@ -335,7 +340,8 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
             c_vertex(k + q, scr, dsp, ig, nl, &r[2 * q], &r[2 * q + 1]);
         transpose8(r);
         for (int l = 0; l < VW; ++l)
-            vstore8(r[l], 0, v0 + l * row + 2 * k);
+            if (vr[l] >= 0)
+                vstore8(r[l], 0, vert + vr[l] * row + 2 * k);
     }
 #endif
     for (; k <= maxN + 1; ++k) {
@@ -345,29 +351,118 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
         VSTORE(vx, 0, xs);
         VSTORE(vy, 0, ys);
         for (int l = 0; l < VW; ++l) {
-            v0[l * row + 2 * k] = xs[l];
-            v0[l * row + 2 * k + 1] = ys[l];
+            if (vr[l] < 0) continue;
+            vert[vr[l] * row + 2 * k] = xs[l];
+            vert[vr[l] * row + 2 * k + 1] = ys[l];
         }
     }
 }
 
-__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
-                          int bound_known, real tol, int maxiter, __global const real *gl, __global real *scratch, __global real *out,
-                          __global int *iout, __global real *vert) {
+/* S^-(c) of c_k = sin(theta0 - k kappa), k = 0..N (c_root_bound), without a pass over k: the
+ * multiples of pi strictly between theta0 - N kappa and theta0; unsure where some |c_k| is
+ * below tol, which can only be at the k next to a multiple of pi in (or at) that range:
+ * floor and ceil of (theta0 - m pi) / kappa for the three multiples m pi from
+ * floor(min / pi) pi on, all there are where S^-(c) <= 1 (more: the grid decides anyway). */
+inline void c_sign_count(realv th0, realv kap, realv Nf, real tol, realv *changes, realv *unsure) {
+    realv e = th0 - Nf * kap;
+    realv mA = floor(fmin(th0, e) / R(M_PI)), mB = ceil(fmax(th0, e) / R(M_PI));
+    *changes = fmax(R(0), mB - mA - R(1));
+    maskv uns = (kap == R(0)) && (fabs(sin(th0)) < tol);
+    for (int j = 0; j <= 2; ++j) {
+        realv m = mA + (real)j;
+        realv k0 = floor((th0 - m * R(M_PI)) / kap);
+        for (int d = 0; d <= 1; ++d) {
+            realv k = k0 + (real)d;
+            maskv in_ = (kap != R(0)) && (m <= mB) && (k >= R(0)) && (k <= Nf);
+            uns = uns || (in_ && (fabs(sin(th0 - k * kap)) < tol));
+        }
+    }
+    *unsure = select((realv)(R(0)), (realv)(R(1)), uns);
+}
+
+/* The sign of (72) at s = S where it differs from that at -S (the root's bracket [-S, S] is
+ * then oriented by it), else 0.  a < 0: the terms k = 0 and k = N dominate at S and -S by
+ * e^-36 (c_span), so the signs are those of c_0 and c_N; a > 0: the sums of c_k u_k^p (k >= 1)
+ * and of c_k (1 - u_k)^p (k < N) dominate, evaluated by the model where its sign is clear
+ * (SIGN_CLEAR), else by c_pass (scr is overwritten); end_unsure where even that is within
+ * END_TOL of 0. */
+inline realv c_end_signs(realv S, realv a, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN,
+                         realv p, int maxN, __global const real *gl, __global real *scr, maskv *end_unsure) {
+    realv hi = sign(sin(th0)), lo = sign(sin(th0 - Nf * kap));
+    maskv posa = (a > R(0)) && (Nf <= R(1000));
+    maskv uns = (maskv)(0);
+    if (any(posa)) {
+        maskv big = Nf >= (realv)(R(MODEL_MIN_N));            /* the quadrature model applies */
+        realv mt[MODEL_NODES], mwc[MODEL_NODES];
+        c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
+        for (int e = 0; e < 2; ++e) {
+            realv t = e ? S : -S;
+            realv P, Q, P1, Q1, P2, Q2, G, G1;
+            c_model_pass(t, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+            maskv exact = posa && !(big && (fabs(P - Q) > R(SIGN_CLEAR) * (P + Q)));
+            if (any(exact)) {
+                realv Pe, Qe;
+                c_pass(t, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &Pe, &Qe, &P1, &Q1, &P2, &Q2, &G, &G1);
+                P = select(P, Pe, exact);
+                Q = select(Q, Qe, exact);
+                uns = uns || (exact && !(fabs(P - Q) > R(END_TOL) * (P + Q)));
+            }
+            if (e) hi = select(hi, sign(P - Q), posa);
+            else lo = select(lo, sign(P - Q), posa);
+        }
+    }
+    *end_unsure = uns;
+    return select((realv)(R(0)), hi, hi * lo < R(0));
+}
+
+/* The root count of each lane: 1 where S^-(c) = 1 (c_pass's test, SIGN_TOL) and the signs of
+ * (72) at -S and S differ (c_end_signs), 0 where they agree or S^-(c) = 0, -1 where the
+ * grid must decide (S^-(c) > 1, a sine within sign_tol of 0, an end's sign within END_TOL of 0,
+ * N > 1000, a = 0); orient: the sign of (72) at S where the count is 1.  With bound_known the
+ * host has found S^-(c) <= 1 in float64 (float32 lanes with a sine within SIGN_TOL of 0) and
+ * the sign test is skipped. */
+__kernel void c_exist_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
+                          int bound_known, __global const real *gl, __global real *scratch, __global int *count,
+                          __global real *orient_out) {
     size_t i = get_global_id(0);
-    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
-    intv Ni = VLOADI(i, N_in);
-    realv Nf = CONVR(Ni);
-    realv p = R(1) / a;
-    realv logN = log(Nf);
+    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
+    realv Nf = CONVR(VLOADI(i, N_in));
+    realv p = R(1) / a, logN = log(Nf);
+    realv ckap = cos(kap), skap = sin(kap);
     __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
 
-    /* with at most one sign change of the c_k (counted by c_pass) a root exists iff c_0 c_N < 0 */
-    realv ckap = cos(kap), skap = sin(kap);
-    realv c0 = sin(th0), cN = sin(th0 - Nf * kap);
-    maskv one = (a < R(0)) && (Nf <= R(1000)) && (c0 * cN < R(0));
+    realv changes, unsure;
+    c_sign_count(th0, kap, Nf, sign_tol, &changes, &unsure);
+    maskv grid = (a == R(0)) || (Nf > R(1000));
+    if (!bound_known)
+        grid = grid || (unsure != R(0)) || (changes > R(1));
+
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
-    realv orient = sign(c0);                                  /* sign of (72) at s = S */
+    maskv end_unsure;
+    realv orient = c_end_signs(S, select(a, (realv)(R(0)), grid), th0, kap, ckap, skap, Nf, logN, p, maxN, gl, scr,
+                               &end_unsure);
+    grid = grid || end_unsure;
+    intv cnt = select(TOI(orient != R(0)) & (intv)(1), (intv)(-1), TOI(grid));
+    VSTORE(cnt, i, count);
+    VSTORE(orient, i, orient_out);
+}
+
+/* c_solve on the lanes with one root (c_exist_vec): the curves (theta0, kappa, a, ell) and the
+ * sign of (72) at s = S (orient) in five rows of in; the outputs of slot 0 into out (six rows
+ * of Bp: s, beta, q_0, energy, direct energy, (91) residual) and iout (the status), the
+ * vertices (73) of lane c into row vrow[c] of vert (-1: none; a padding lane). */
+__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real tol,
+                          int maxiter, __global const real *gl, __global real *scratch, __global const int *vrow,
+                          __global real *out, __global int *iout, __global real *vert) {
+    size_t i = get_global_id(0);
+    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
+    realv orient = VLOAD(i, in + 4 * Bp);
+    realv Nf = CONVR(VLOADI(i, N_in));
+    realv p = R(1) / a, logN = log(Nf);
+    realv ckap = cos(kap), skap = sin(kap);
+    __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
+    realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
+    maskv one = orient != R(0);
 
     /* the start: the root of the quadrature model of (72) (c_model_pass) where N is large */
     maskv model = one && (Nf >= (realv)(R(MODEL_MIN_N)));
@@ -378,235 +473,13 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv niter = R(0);
     realv P, Q, P1, Q1, P2, Q2, G;
     for (int it = 0; it < maxiter && any(!done); ++it) {
-        c_model_pass(s, Nf, logN, p, 0, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+        c_model_pass(s, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
     }
     s = select(R(0), s, model && isfinite(s) && fabs(s) < S);
 
     /* the root of (72) itself in [-S, S] from there */
-    realv s_pass, dsp, changes, unsure;
-    c_polish(&s, -S, S, orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN, sign_tol, tol, maxiter, scr, &s_pass,
-             &G, &dsp, &changes, &unsure);
-    maskv grid = (a >= R(0)) || (Nf > R(1000));
-    if (!bound_known) {
-        grid = grid || (unsure != R(0)) || (changes > R(1));
-        one = one && (changes == R(1));
-    }
-    one = one && !grid;
-
-    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, out, iout + Bp, vert);
-    intv cnt = select(select((intv)(0), (intv)(1), TOI(one)), (intv)(-1), TOI(grid));
-    VSTORE(cnt, i, iout);
-}
-
-/* The roots of c_cascade_vec polished and evaluated as c_solve_vec's: the curves (theta0,
- * kappa, a, ell) and, per root, its start s (NaN: none), its bracket [lo, hi] and the sign of
- * (72) at hi (orient), in eight rows of in; c_polish from s (the model's root: one pass
- * usually, its Halley step taken below ACCEPT), then c_finish. */
-__kernel void c_eval_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real tol, int maxiter,
-                         __global real *scratch, __global real *out, __global int *iout, __global real *vert) {
-    size_t i = get_global_id(0);
-    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
-    realv s = VLOAD(i, in + 4 * Bp), lo = VLOAD(i, in + 5 * Bp), hi = VLOAD(i, in + 6 * Bp);
-    realv orient = VLOAD(i, in + 7 * Bp);
-    realv Nf = CONVR(VLOADI(i, N_in));
-    realv p = R(1) / a, logN = log(Nf);
-    realv ckap = cos(kap), skap = sin(kap);
-    __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
-    maskv one = isfinite(s);
-    s = select(R(0), s, one);
-    realv s_pass, G, dsp, changes, unsure;
-    c_polish(&s, select(R(0), lo, one), select(R(0), hi, one), orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN,
-             R(0), tol, maxiter, scr, &s_pass, &G, &dsp, &changes, &unsure);
-    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, out, iout, vert);
-}
-
-/* ------------------------------------------------------------------------------------------
- * c_cascade_vec: the roots of (72) for a > 0 (alpha > 1) on vectors, one curve per SIMD
- * lane, without a grid: the derivative cascade of reference._c_bracket_cascade where it
- * applies (S^-(c) <= 1, m = ceil(p) x-derivatives, bound S^-(c) + m <= max_roots <= RMAX).
- * Levels j = m .. 0 of G_j(s) = sum_k c_k u_k^j b_k^(p-j) (c_level; G_0 is (72)): its signs at
- * the partition points -S < zeros of G_(j+1) < S, one bracket per sign change (or a zero at a
- * point), each refined in s by c_refine_vec (Halley on log P - log Q as c_solve_vec; where
- * every lane has N >= MODEL_MIN_N on the quadrature model of c_solve_vec alone, and the signs
- * at the points are the model's where they are clear); the zeros of level 0 are the roots,
- * ascending.
- * Outputs: the roots s[r Bp + c] (NaN beyond the count; the model's zeros where it ran, for
- * c_eval_vec to polish), their brackets' ends s[(R + r) Bp + c], s[(2R + r) Bp + c] and the
- * sign of (72) at the upper end s[(3R + r) Bp + c]; count[c], -1 for the lanes the kernel
- * can't take (S^- > 1, unsure signs, a bound above max_roots, N > 1000): the host solves
- * those with c_bracket_roots / c_refine_roots.  c_eval_vec evaluates the roots.  With
- * bound_known the host has checked the bound in float64 (float32 lanes with a sine within
- * SIGN_TOL of 0) and the kernel's own sign test is skipped.
- */
-
-/* G_j at s with e = p - j, jl = j (c_level_residual): the sums P and Q of c_k u_k^j b_k^e
- * over the c_k > 0 and c_k < 0 (G_j = P - Q), scaled by exp(-max(0, e s)) (terms <= 1), and
- * their moments P1 = sum term sigma_k, P2 = sum term sigma_k^2 (d b_k^e/ds = e sigma_k b_k^e). */
-inline void c_level(realv s, realv e, int jl, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN,
-                    int maxN, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2) {
-    maskv pos = s > R(0);
-    realv ex = expv(-fabs(s));
-    realv shift = fmax(s, R(0)) - logN;
-    realv lmax = fmax(R(0), e * s);
-    realv xk = select(ex, (realv)(R(1)), pos);
-    realv sP = R(0), sQ = R(0), sP1 = R(0), sQ1 = R(0), sP2 = R(0), sQ2 = R(0), sn = R(0), cs = R(0);
-    realv invN = R(1) / Nf;
-    for (int k0 = 0; k0 <= maxN; k0 += 32) {          /* sin/cos anchors outside the term loop */
-        realv phi = th0 - (realv)((real)k0) * kap;
-        sn = sin(phi);
-        cs = cos(phi);
-        int k1 = min(k0 + 31, maxN);
-        for (int k = k0; k <= k1; ++k) {
-            realv kf = (realv)((real)k);
-            maskv act = (kf <= Nf) && ((k > 0) || (jl == 0));          /* u_0^j = 0 for j >= 1 */
-            realv nk = Nf - kf;
-            realv u = select(nk + kf * ex, nk * ex + kf, pos);
-            u = select((realv)(R(1)), u, act);
-            realv uk = kf * invN, uj = R(1);                            /* u_k^j, u_k = k / N */
-            for (int q = 0; q < jl; ++q) uj *= uk;
-            realv t = uj * expv(e * (logv(u) + shift) - lmax);
-            realv c = select((realv)(R(0)), sn, act);
-            add_moments(t, c, kf * xk / u, &sP, &sQ, &sP1, &sQ1, &sP2, &sQ2);
-            realv sn1 = sn * ckap - cs * skap;                   /* theta0 - (k + 1) kappa */
-            cs = cs * ckap + sn * skap;
-            sn = sn1;
-        }
-    }
-    *P = sP; *Q = sQ; *P1 = sP1; *Q1 = sQ1; *P2 = sP2; *Q2 = sQ2;
-}
-
-/* The zero in s of level jl inside the bracket [a, b] (a sign change of G_j) on the lanes act:
- * c_halley's safeguarded Halley iteration on H = log P - log Q (the same zero, without the
- * e^(e s) growth of G_j), the bracket kept by the sign of H, from the point
- * of the bracket nearest s = 0 but at least min(1, width / 4) inside it.  Far out, H tends to
- * a constant (every term ~ e^(e s) there) and its steps bisect; the zeros lie within a few
- * units of 0 or of the bracket's inner end (measured on the bench's curves: from this start
- * level 0 takes 2-3 model iterations where the midpoint took up to 7, and the cascade ran
- * 1.7x faster; the secant point of H, ha at a and hb at b, started worse still). */
-inline realv c_refine_vec(realv a, realv b, realv ha, realv hb, maskv act, realv e, int jl, realv th0, realv kap,
-                          realv ckap, realv skap, realv Nf, realv logN, int maxN, real tol, int maxiter,
-                          int model, const realv *mt, const realv *mwc) {
-    realv lo = fmin(a, b), hi = fmax(a, b);
-    realv orient = select(-sign(ha), sign(ha), a > b);        /* the sign of G_j at hi */
-    realv d = fmin(R(1), R(0.25) * (hi - lo));
-    realv s = clamp((realv)(R(0)), lo + d, hi - d), prev = (realv)(INFINITY), niter = R(0);
-    maskv done = (!act) || (a == b);
-    s = select(s, a, a == b);
-    if (model) {
-        /* the zero of the quadrature model of G_j (c_model_pass): the zeros of the levels j >= 1
-         * need no more (it is within about 1e-7, LEVEL_TOL); those of level 0 are polished by
-         * c_eval_vec (c_polish: one pass over (72) usually, whose vertices it keeps) */
-        for (int it = 0; it < maxiter && any(!done); ++it) {
-            realv P, Q, P1, Q1, P2, Q2;
-            c_model_pass(s, Nf, logN, e, jl, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
-            c_halley(P, Q, P1, Q1, P2, Q2, e, orient, fmax(R(MODEL_TOL), tol), R(MODEL_ACCEPT), &s, &lo, &hi, &prev,
-                     &done, &niter);
-        }
-        return s;
-    }
-    for (int it = 0; it < maxiter && any(!done); ++it) {
-        realv P, Q, P1, Q1, P2, Q2;
-        c_level(s, e, jl, th0, kap, ckap, skap, Nf, logN, maxN, &P, &Q, &P1, &Q1, &P2, &Q2);
-        c_halley(P, Q, P1, Q1, P2, Q2, e, orient, tol, R(0), &s, &lo, &hi, &prev, &done, &niter);
-    }
-    return s;
-}
-
-__kernel void c_cascade_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int R,
-                            real sign_tol, int bound_known, real tol, int maxiter, __global const real *gl,
-                            __global real *sout, __global int *cout) {
-    size_t i = get_global_id(0);
-    realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
-    realv Nf = CONVR(VLOADI(i, N_in));
-    realv p = R(1) / a, logN = log(Nf);
-    realv ckap = cos(kap), skap = sin(kap);
-    R = min(R, RMAX);
-
-    /* S^-(c) with SIGN_TOL (c_root_bound) */
-    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
-    for (int k = 0; k <= maxN; ++k) {
-        realv kf = (realv)((real)k);
-        if ((k & 31) == 0) {
-            realv phi = th0 - kf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
-        }
-        maskv act = kf <= Nf;
-        count_sign(sn, act, sign_tol, &changes, &unsure, &last);
-        realv sn1 = sn * ckap - cs * skap;
-        cs = cs * ckap + sn * skap;
-        sn = sn1;
-    }
-    realv mf = ceil(p);
-    maskv casc = (a > R(0)) && (Nf <= R(1000)) && (mf <= (real)RMAX);
-    if (!bound_known)               /* else the host has found S^-(c) <= 1 and the bound <= R in float64 */
-        casc = casc && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R);
-    realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
-    int mmax = vmax_lanes(mf, casc);
-    /* the levels' zeros from the quadrature model of c_solve_vec where every lane's N allows it */
-    int model = any(casc) && !any(casc && (Nf < (realv)(R(MODEL_MIN_N))));
-    realv mt[MODEL_NODES], mwc[MODEL_NODES];
-    if (model)
-        c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
-
-    /* the cascade: partition points pts[0 .. npts-1] (-S, the zeros of the level above, S) */
-    realv pts[RMAX + 2], fv[RMAX + 2], hv[RMAX + 2], A[RMAX], Bk[RMAX], HA[RMAX], HB[RMAX], Z[RMAX];
-    realv nanv = (realv)(NAN);
-    for (int r = 0; r < RMAX + 2; ++r) pts[r] = -S;
-    pts[1] = S;
-    realv npts = (realv)(R(2));
-    realv cnt = R(0);
-    realv ZL[RMAX], ZH[RMAX], ZO[RMAX];                       /* level 0: the roots' brackets */
-    for (int r = 0; r < RMAX; ++r) Z[r] = ZL[r] = ZH[r] = ZO[r] = nanv;
-    for (int j = mmax; j >= 0; --j) {
-        maskv rows = casc && (mf >= (real)j);
-        if (!any(rows)) continue;
-        realv e = p - (real)j;
-        int np = vmax_lanes(npts, rows);
-        for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
-            maskv use = rows && (npts > (real)q);
-            realv t = select(-S, pts[q], use);
-            realv P, Q, P1, Q1, P2, Q2;
-            maskv exact = use;
-            if (model) {                                      /* the model's sign where it is clear */
-                c_model_pass(t, Nf, logN, e, j, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
-                exact = use && !(fabs(P - Q) > R(SIGN_CLEAR) * (P + Q));
-            }
-            if (any(exact)) {
-                realv Pe, Qe;
-                c_level(t, e, j, th0, kap, ckap, skap, Nf, logN, maxN, &Pe, &Qe, &P1, &Q1, &P2, &Q2);
-                P = select(P, Pe, exact);
-                Q = select(Q, Qe, exact);
-            }
-            fv[q] = select(nanv, P - Q, use);
-            hv[q] = log(P) - log(Q);
-        }
-        realv c = level_brackets(rows, npts, np, pts, fv, hv, R, A, Bk, HA, HB);
-        int cm = vmax_lanes(c, rows);
-        for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
-            maskv has = rows && (c > (real)r);
-            realv zr = c_refine_vec(A[r], Bk[r], HA[r], HB[r], has, e, j, th0, kap, ckap, skap, Nf, logN, maxN,
-                                    j == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter, model, mt, mwc);
-            if (j == 0) {
-                Z[r] = select(Z[r], zr, has);
-                ZL[r] = select(ZL[r], fmin(A[r], Bk[r]), has);
-                ZH[r] = select(ZH[r], fmax(A[r], Bk[r]), has);
-                ZO[r] = select(ZO[r], select(-sign(HA[r]), sign(HA[r]), A[r] > Bk[r]), has);
-            } else
-                pts[r + 1] = select(pts[r + 1], zr, has);
-        }
-        if (j == 0)
-            cnt = select(cnt, c, rows);
-        else
-            close_points(rows, c, S, pts, &npts);
-    }
-    for (int r = 0; r < R; ++r) {
-        maskv has = casc && (cnt > (real)r);
-        VSTORE(select(nanv, Z[r], has), i, sout + r * (size_t)Bp);
-        VSTORE(select(nanv, ZL[r], has), i, sout + (R + r) * (size_t)Bp);
-        VSTORE(select(nanv, ZH[r], has), i, sout + (2 * R + r) * (size_t)Bp);
-        VSTORE(select(nanv, ZO[r], has), i, sout + (3 * R + r) * (size_t)Bp);
-    }
-    VSTORE(select((intv)(-1), RTOI(cnt), TOI(casc)), i, cout);
+    realv s_pass, dsp;
+    c_polish(&s, -S, S, orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN, tol, maxiter, scr, &s_pass, &G, &dsp);
+    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, out, iout, vrow, vert);
 }
