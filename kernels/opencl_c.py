@@ -3,17 +3,21 @@
 c_solve_vec(backend, N, theta0, kappa, a, ell, max_roots) returns reference.c_solve's outputs
 from the vector kernel c_solve_vec, VW curves per work-item, one per SIMD lane, for every
 a != 0 whose sines change sign at most once (then (72) has at most one root, for alpha > 1
-too: see the head of c_vec.cl); float32 lanes whose sines are too close to 0 are retried with
-the float64 sign count.  The curves the kernel returns with count -1 (more sign changes, an
-unsure sign, N > 1000) and those with a = 0 are solved by the backend's c_bracket_roots /
-c_refine_roots / c_evaluate.
+too: see the head of c_vec.cl):
+- the sign count S^-(c) in float64 on the host (sign_count: a few sines a curve);
+- the root count: a < 0 from the signs of c_0 and c_N, a > 0 from the signs of (72) at -S
+  and S (the kernel c_exist_vec);
+- c_solve_vec on the curves with a root, their vertices written at their output rows.
+The curves with more sign changes or an untrusted sine (SIGN_TOL), N > 1000, a sign at -S or
+S too close to 0, or a = 0 are solved by the backend's c_bracket_roots / c_refine_roots /
+c_evaluate.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from . import reference as ref
-from .base import REFINE_TOL, SIGN_TOL
+from .base import REFINE_TOL
 
 MAXITER = 60
 MODEL_M = 24          # Gauss-Legendre nodes of the start model in c_vec.cl (MODEL_M there)
@@ -50,17 +54,39 @@ def _pack(be, idx, rows):
     return pack, Bp, take
 
 
-def _exist_vec(be, idx, N, theta0, kappa, a, maxN, bound_known):
-    """c_exist_vec on the curves idx: root counts (n,) (-1: the grid decides) and the signs of
-    (72) at s = S (n,).  bound_known: the host has checked S^-(c) <= 1 in float64 (the kernel
-    then skips its own sign test)."""
+def sign_count(N, theta0, kappa):
+    """reference.c_sign_changes without the sines of every k: S^-(c) of c_k = sin(theta0 -
+    k kappa), k = 0..N, is the number of multiples of pi strictly between theta0 - N kappa and
+    theta0 (the angles are monotone in k, and a step |kappa| < pi/2 crosses at most one); a
+    sine within SIGN_TOL of 0 can only be at the k nearest a multiple m pi at or inside the
+    range (floor and ceil of (theta0 - m pi) / kappa, clamped to 0..N), for the three m from
+    floor(min / pi) on, all there are where S^-(c) <= 1.  Returns (S^-, unsure), unsure also
+    where |kappa| >= pi/2 (the grid decides there)."""
+    N = np.asarray(N, np.float64)
+    theta0, kappa = np.asarray(theta0, np.float64), np.asarray(kappa, np.float64)
+    end = theta0 - N * kappa
+    mA, mB = np.floor(np.minimum(theta0, end) / np.pi), np.ceil(np.maximum(theta0, end) / np.pi)
+    changes = np.maximum(0.0, mB - mA - 1.0).astype(np.int64)
+    m = mA[:, None] + np.arange(3.0)                              # (B, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k0 = np.floor((theta0[:, None] - m * np.pi) / kappa[:, None])
+    k0 = np.where(np.isfinite(k0), k0, 0.0)                       # kappa = 0: every sine is sin(theta0)
+    k = np.clip(k0[:, :, None] + np.arange(2.0), 0.0, N[:, None, None])     # (B, 3, 2)
+    near = np.abs(np.sin(theta0[:, None, None] - k * kappa[:, None, None])) < ref.SIGN_TOL
+    unsure = np.any(near & (m <= mB[:, None])[:, :, None], axis=(1, 2)) | (np.abs(kappa) >= 0.5 * np.pi)
+    return changes, unsure
+
+
+def _exist_vec(be, idx, N, theta0, kappa, a, maxN):
+    """c_exist_vec on the curves idx (a > 0, S^-(c) <= 1): the signs of (72) at s = S where
+    they differ from those at -S, else 0 (n,), and whether a sign is too close to 0 (n,)."""
     pack, Bp, take = _pack(be, idx, (theta0, kappa, a))
-    count, orient = be._empty(Bp, np.int32), be._empty(Bp, be.real)
+    orient, unsure = be._empty(Bp, be.real), be._empty(Bp, np.int32)
     be._launch("c_exist_vec", Bp // be._vector_width(),
-               [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), be._scalar(SIGN_TOL[be.real]),
-                np.int32(bound_known), _gauss_legendre(be), _scratch(be, Bp * 4 * (maxN + 2)), count, orient])
+               [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), _gauss_legendre(be),
+                _scratch(be, Bp * 4 * (maxN + 2)), orient, unsure])
     n = len(idx)
-    return be._get(count, Bp)[:n], be._get(orient, Bp)[:n]
+    return be._get(orient, Bp)[:n], be._get(unsure, Bp)[:n] != 0
 
 
 def _solve_vec(be, idx, orient, vrow, vert, N, theta0, kappa, a, ell, maxN):
@@ -90,26 +116,20 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     outs = (s, beta, q0, energy, e_dir, res91)
     status = np.full((B, R), -1, np.int32)
     count = np.zeros(B, np.int32)
-    orient = np.zeros(B, be.real)
-    fb = [np.nonzero(a == 0)[0]]
-    idx = np.nonzero(a != 0)[0]
-    for bound_known in (0, 1):                          # the root counts
-        if not len(idx):
-            break
-        c, o = _exist_vec(be, idx, N, theta0, kappa, a, maxN, bound_known)
-        ok = c >= 0
-        count[idx[ok]] = c[ok]
-        orient[idx[ok]] = o[ok]
-        idx = idx[~ok]                                  # more sign changes, or unsure
-        if be.real == np.float32 and bound_known == 0 and len(idx):
-            # float32 signs within SIGN_TOL of 0: the float64 sign count decides (c_root_bound)
-            known = (ref.c_sign_changes(N[idx], theta0[idx], kappa[idx]) <= 1) & (N[idx] <= 1000)
-            fb.append(idx[~known])
-            idx = idx[known]
-        else:
-            fb.append(idx)
-            break
-    fb = np.sort(np.concatenate(fb))
+    changes, unsure = sign_count(N, theta0, kappa)
+    vec = (a != 0) & (N <= 1000) & ~unsure & (changes <= 1)
+    # the root count: (72) has one root iff its signs at -S and S differ (c_vec.cl), those of
+    # c_N and c_0 for a < 0 (their terms dominate there by e^-36)
+    c0, cN = np.sin(theta0), np.sin(theta0 - N * kappa)
+    orient = np.where(vec & (a < 0) & (c0 * cN < 0), np.sign(c0), 0.0)
+    pos = np.nonzero(vec & (a > 0))[0]
+    if len(pos):
+        o, end_unsure = _exist_vec(be, pos, N, theta0, kappa, a, maxN)
+        orient[pos] = o
+        vec[pos[end_unsure]] = False
+    orient[~vec] = 0.0
+    count[vec] = orient[vec] != 0
+    fb = np.nonzero(~vec)[0]
     if len(fb):
         out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)
         count[fb] = out_fb[0]

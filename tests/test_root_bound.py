@@ -109,3 +109,28 @@ def test_c_derivative_cascade_agrees_with_the_grid():
     s, gs = ref.c_refine_roots(*args, lo, hi), ref.c_refine_roots(*args, glo, ghi)
     assert np.array_equal(np.isnan(s), np.isnan(gs))
     np.testing.assert_allclose(s[~np.isnan(s)], gs[~np.isnan(gs)], rtol=1e-10, atol=1e-10)
+
+
+def test_sign_count_matches_c_sign_changes():
+    """The host's sign count of the OpenCL C solve (a few sines a curve) against the count over
+    every k: the same S^-(c) wherever both trust the signs; untrusted wherever the reference
+    finds a sine within SIGN_TOL of 0 and the count is at most 1 (more goes to the grid
+    anyway); it may also give up where |kappa| >= pi/2."""
+    from kernels.opencl_c import sign_count
+    rng = np.random.default_rng(21)
+    B = 4000
+    N = rng.choice([1, 2, 7, 39, 300, 1000], B)
+    theta0 = rng.uniform(-7.0, 7.0, B)
+    kappa = rng.uniform(-12.0, 12.0, B) * rng.choice([1.0, 1e-3, 1e-9, 0.0], B, p=[0.5, 0.3, 0.1, 0.1]) / N
+    z = rng.random(B) < 0.3                                  # a sine at 0, or within 1e-13 / 1e-11 of it
+    k = rng.integers(0, N + 1)[z]
+    m = rng.integers(-2, 3, z.sum())
+    theta0[z] = m * np.pi + k * kappa[z] + rng.choice([0.0, 1e-13, -1e-13, 1e-11], z.sum())
+    ref_count = ref.c_sign_changes(N, theta0, kappa)
+    changes, unsure = sign_count(N, theta0, kappa)
+    known = ref_count != ref.ROOT_BOUND_UNKNOWN
+    assert unsure[~known & (changes <= 1)].all()
+    both = known & ~unsure
+    assert np.array_equal(changes[both], ref_count[both])
+    assert not unsure[known & (np.abs(kappa) < 1.5)].any()
+    assert (~known & (changes <= 1)).sum() > 200 and set(np.unique(ref_count[both])) >= {0, 1, 2, 3}

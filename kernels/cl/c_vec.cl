@@ -12,13 +12,11 @@
  * (c_end_signs).  tests/test_c_solve.py checks this against the cascade and the grid of
  * reference.c_bracket_roots.
  *
- * Two kernels, VW curves a work-item:
- *  - c_exist_vec: S^-(c) and its SIGN_TOL test (c_sign_count: no pass over k), the signs of
- *    (72) at -S and S (c_end_signs): the root count 0 or 1, or -1 where the grid must decide
- *    (S^-(c) > 1 or unsure, a sign at -S or S within END_TOL of 0, N > 1000, a = 0: the host
- *    solves those with c_bracket_roots / c_refine_roots / c_evaluate).  With bound_known the
- *    host has found S^-(c) <= 1 in float64 (float32 lanes with a sine within SIGN_TOL of 0)
- *    and the kernel's own sign test is skipped;
+ * The host (kernels/opencl_c.py) counts the sign changes S^-(c) in float64 and hands the
+ * curves with more, or with an untrusted sine, to the grid (c_bracket_roots / c_refine_roots
+ * / c_evaluate).  Two kernels, VW curves a work-item:
+ *  - c_exist_vec (a > 0): the signs of (72) at -S and S (c_end_signs), hence the root count;
+ *    for a < 0 they are those of c_N and c_0, which the host has;
  *  - c_solve_vec on the curves with one root, the host's vrow placing each one's vertices at
  *    its row of the output (the roots by curve, then root), so nothing is copied afterwards.
  * Per lane of c_solve_vec:
@@ -358,28 +356,6 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     }
 }
 
-/* S^-(c) of c_k = sin(theta0 - k kappa), k = 0..N (c_root_bound), without a pass over k: the
- * multiples of pi strictly between theta0 - N kappa and theta0; unsure where some |c_k| is
- * below tol, which can only be at the k next to a multiple of pi in (or at) that range:
- * floor and ceil of (theta0 - m pi) / kappa for the three multiples m pi from
- * floor(min / pi) pi on, all there are where S^-(c) <= 1 (more: the grid decides anyway). */
-inline void c_sign_count(realv th0, realv kap, realv Nf, real tol, realv *changes, realv *unsure) {
-    realv e = th0 - Nf * kap;
-    realv mA = floor(fmin(th0, e) / R(M_PI)), mB = ceil(fmax(th0, e) / R(M_PI));
-    *changes = fmax(R(0), mB - mA - R(1));
-    maskv uns = (kap == R(0)) && (fabs(sin(th0)) < tol);
-    for (int j = 0; j <= 2; ++j) {
-        realv m = mA + (real)j;
-        realv k0 = floor((th0 - m * R(M_PI)) / kap);
-        for (int d = 0; d <= 1; ++d) {
-            realv k = k0 + (real)d;
-            maskv in_ = (kap != R(0)) && (m <= mB) && (k >= R(0)) && (k <= Nf);
-            uns = uns || (in_ && (fabs(sin(th0 - k * kap)) < tol));
-        }
-    }
-    *unsure = select((realv)(R(0)), (realv)(R(1)), uns);
-}
-
 /* The sign of (72) at s = S where it differs from that at -S (the root's bracket [-S, S] is
  * then oriented by it), else 0.  a < 0: the terms k = 0 and k = N dominate at S and -S by
  * e^-36 (c_span), so the signs are those of c_0 and c_N; a > 0: the sums of c_k u_k^p (k >= 1)
@@ -415,36 +391,23 @@ inline realv c_end_signs(realv S, realv a, realv th0, realv kap, realv ckap, rea
     return select((realv)(R(0)), hi, hi * lo < R(0));
 }
 
-/* The root count of each lane: 1 where S^-(c) = 1 (c_pass's test, SIGN_TOL) and the signs of
- * (72) at -S and S differ (c_end_signs), 0 where they agree or S^-(c) = 0, -1 where the
- * grid must decide (S^-(c) > 1, a sine within sign_tol of 0, an end's sign within END_TOL of 0,
- * N > 1000, a = 0); orient: the sign of (72) at S where the count is 1.  With bound_known the
- * host has found S^-(c) <= 1 in float64 (float32 lanes with a sine within SIGN_TOL of 0) and
- * the sign test is skipped. */
-__kernel void c_exist_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real sign_tol,
-                          int bound_known, __global const real *gl, __global real *scratch, __global int *count,
-                          __global real *orient_out) {
+/* The signs of (72) at -S and S of the curves with a > 0 and S^-(c) <= 1 (the host counts
+ * the sign changes): orient, the sign at s = S where they differ (one root) else 0, and
+ * unsure where one is within END_TOL of 0 (the grid decides). */
+__kernel void c_exist_vec(__global const real *in, __global const int *N_in, int Bp, int maxN,
+                          __global const real *gl, __global real *scratch, __global real *orient_out,
+                          __global int *unsure_out) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
     realv p = R(1) / a, logN = log(Nf);
     realv ckap = cos(kap), skap = sin(kap);
     __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
-
-    realv changes, unsure;
-    c_sign_count(th0, kap, Nf, sign_tol, &changes, &unsure);
-    maskv grid = (a == R(0)) || (Nf > R(1000));
-    if (!bound_known)
-        grid = grid || (unsure != R(0)) || (changes > R(1));
-
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     maskv end_unsure;
-    realv orient = c_end_signs(S, select(a, (realv)(R(0)), grid), th0, kap, ckap, skap, Nf, logN, p, maxN, gl, scr,
-                               &end_unsure);
-    grid = grid || end_unsure;
-    intv cnt = select(TOI(orient != R(0)) & (intv)(1), (intv)(-1), TOI(grid));
-    VSTORE(cnt, i, count);
+    realv orient = c_end_signs(S, a, th0, kap, ckap, skap, Nf, logN, p, maxN, gl, scr, &end_unsure);
     VSTORE(orient, i, orient_out);
+    VSTORE(TOI(end_unsure), i, unsure_out);
 }
 
 /* c_solve on the lanes with one root (c_exist_vec): the curves (theta0, kappa, a, ell) and the
