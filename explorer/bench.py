@@ -41,7 +41,8 @@ from .problem import G1Problem
 
 ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
 # S family solve workload mixes: the design range of LACs (alpha < 1, where (80) has at most one
-# root per n and no grid is needed) and alpha > 1 (the derivative cascade of s_bracket_roots)
+# root per n and no grid is needed) and alpha > 1 (the derivative cascade of s_bracket_roots; on
+# OpenCL CPU drivers the signs at the tail bounds, one sign change meaning at most one root)
 S_MIXES = (("alpha<1", (-2.0 / 3.0, -0.5, -2.0, 0.5)), ("alpha>1", (1.5, 3.0)))
 POINTS_PER_CANDIDATE = 16
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),

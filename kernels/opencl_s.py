@@ -4,11 +4,11 @@ s_solve_vec(backend, n, N, theta_i, kappa, p, ell, status, grid, max_roots) retu
 reference.s_solve's outputs, VW candidates per work-item, one per SIMD lane:
 - p < 0 (alpha < 1): the vector kernel s_solve_vec (one root at most), lanes sorted by
   J = max(n, N - n) so that the lanes of a vector run loops of about the same length;
-- p > 0 (alpha > 1): the vector kernel s_cascade_vec (the derivative cascade, up to max_roots
-  <= 8 roots), lanes sorted by (ceil(p), J) so that they also run the same levels.
+- 0 < p <= 8 (alpha > 1): the vector kernel s_solve_pos_vec (one root at most where the c_j
+  change sign once, for p > 0 too: see the kernel), lanes sorted by J as well.
 The candidates a kernel returns with count -1 (S^-(c) > 1, unsure signs, uncertified tails, no
-convergence, a bound above max_roots) and those with p = 0 are solved by the backend's scalar
-fused kernel (KernelBackend._s_solve).
+convergence, p > 8) and those with p = 0 are solved by the backend's scalar fused kernel
+(KernelBackend._s_solve).
 """
 from __future__ import annotations
 
@@ -18,7 +18,6 @@ from . import reference as ref
 from .base import REFINE_TOL, SIGN_TOL, T_LIMIT
 
 MAXITER = 60
-CASCADE_RMAX = 8      # RMAX of s_cascade_vec
 
 
 def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
@@ -33,9 +32,8 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
     st_out = np.full((C, R), -1, np.int32)
     count = np.zeros(C, np.int32)
     neg = np.nonzero(p < 0)[0]
-    cascade = R <= CASCADE_RMAX
-    pos = np.nonzero(p > 0)[0] if cascade else np.zeros(0, np.int64)
-    fb = [np.nonzero((p == 0) | ((p > 0) & (not cascade)) | np.isnan(p))[0]]    # the scalar kernel's
+    pos = np.nonzero(p > 0)[0]
+    fb = [np.nonzero((p == 0) | np.isnan(p))[0]]        # the scalar kernel's
     if len(neg):
         J = np.maximum(n[neg], N[neg] - n[neg])
         idx = neg[np.argsort(J, kind="stable")]
@@ -61,27 +59,27 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
                 arr[idx[flagged], 0] = np.nan
             st_out[idx[flagged], 0] = -1
     if len(pos):
-        # alpha > 1: the derivative cascade on vectors; lanes sorted by (ceil(p), J) run alike
-        J = np.maximum(n[pos], N[pos] - n[pos]).astype(np.int64)
-        idx = pos[np.argsort(np.ceil(p[pos]).astype(np.int64) * (int(J.max()) + 1) + J)]
+        # alpha > 1: at most one root too; lanes sorted by J run alike
+        J = np.maximum(n[pos], N[pos] - n[pos])
+        idx = pos[np.argsort(J, kind="stable")]
         nf = len(idx)
         Bp = -(-nf // vw) * vw
         take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
         pack = np.stack([theta_i[take], kappa[take], p[take], ell[take]])
         ipack = np.stack([n[take], N[take], status[take]])
-        out, iout = be._empty(6 * R * Bp, be.real), be._empty((1 + R) * Bp, np.int32)
-        be._launch("s_cascade_vec", Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
-                                               np.int32(R), be._scalar(SIGN_TOL[be.real]),
-                                               be._scalar(REFINE_TOL[be.real]), np.int32(ref.REFINE_MAXITER),
-                                               be._scalar(T_LIMIT[be.real]), out, iout])
-        o = be._get(out, 6 * R * Bp).reshape(6, R, Bp)[:, :, :nf]
-        io = be._get(iout, (1 + R) * Bp).reshape(1 + R, Bp)[:, :nf]
+        out, iout = be._empty(6 * Bp, be.real), be._empty(2 * Bp, np.int32)
+        be._launch("s_solve_pos_vec", Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
+                                                 be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]),
+                                                 np.int32(ref.REFINE_MAXITER), be._scalar(T_LIMIT[be.real]), out,
+                                                 iout])
+        o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :nf]
+        io = be._get(iout, 2 * Bp).reshape(2, Bp)[:, :nf]
         ok = io[0] >= 0
         every = bool(ok.all())                          # the common case: no boolean copies
         took = idx if every else idx[ok]
         for arr, v in zip((delta, res80, z, energy, e_dir, res91), o):
-            arr[took] = (v if every else v[:, ok]).T
-        st_out[took] = (io[1:] if every else io[1:, ok]).T
+            arr[took, 0] = v if every else v[ok]
+        st_out[took, 0] = io[1] if every else io[1][ok]
         count[took] = io[0] if every else io[0][ok]
         fb.append(idx[~ok])
     fb = np.sort(np.concatenate(fb))

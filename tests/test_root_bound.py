@@ -134,3 +134,29 @@ def test_sign_count_matches_c_sign_changes():
     assert np.array_equal(changes[both], ref_count[both])
     assert not unsure[known & (np.abs(kappa) < 1.5)].any()
     assert (~known & (changes <= 1)).sum() > 200 and set(np.unique(ref_count[both])) >= {0, 1, 2, 3}
+
+
+def test_s_one_sign_change_means_at_most_one_root():
+    """alpha > 1 too: where the coefficients of (80) change sign at most once, (80) has at most
+    one root in [t_lo, t_hi], and one exactly where its signs there differ (the kernel
+    (j + delta)^p is sign-regular of order 2: kernels/cl/s_solve_vec.cl, s_solve_pos_vec).
+    The reference's cascade and grid bracket independently of this."""
+    rng = np.random.default_rng(6)
+    C = 4000
+    N = rng.integers(3, 60, C)
+    n = np.array([rng.integers(1, x) for x in N])
+    kappa, theta_i, status = ref.s_candidates(rng.uniform(0.01, 1.55, C), rng.uniform(0.01, 1.55, C), N, n)
+    p = 1.0 / (rng.choice([1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 11.0], C) - 1.0)
+    ok = status == ref.STATUS["ok"]
+    args = tuple(v[ok] for v in (n, N, theta_i, kappa, p))
+    bound = ref.s_root_bound(*args)
+    one = (bound - ref._derivatives(args[4])) == 1                  # S^-(c) = 1, signs trusted
+    assert one.sum() > 400 and (bound[one] >= 2).all()
+    t_lo, t_hi, certified = ref.s_tail_bounds(*args)
+    _, _, count = ref.s_bracket_roots(*args, t_lo, t_hi)
+    f, _, _ = ref.s_residual(np.exp(np.stack([t_lo, t_hi], axis=1)), *args)
+    ends = np.sign(f[:, 0]) * np.sign(f[:, 1])
+    use = one & certified & (ends != 0)
+    assert use.sum() > 400
+    assert np.array_equal(count[use], (ends[use] < 0).astype(count.dtype))
+    assert set(np.unique(count[use])) == {0, 1}

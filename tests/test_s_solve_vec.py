@@ -1,7 +1,7 @@
 """The fused S-shaped solve s_solve of every backend against the numpy reference s_solve on a
 mixed batch: alpha < 1 and alpha > 1, N from 3 to 60 and N = 300 in one batch (interleaved),
 candidates whose sign pattern the vector kernels of OpenCL CPU drivers (kernels/cl/
-s_solve_vec.cl: s_solve_vec for alpha < 1, s_cascade_vec for alpha > 1) must hand to the scalar
+s_solve_vec.cl: s_solve_vec for alpha < 1, s_solve_pos_vec for alpha > 1) must hand to the scalar
 kernel (unsure signs, S^-(c) > 1), the empty batch, and float32 within
 kernels.FLOAT32_TOLERANCE.  On OpenCL CPU drivers it also checks that the vector kernels took
 the common case and flagged what they must not take."""
@@ -41,7 +41,7 @@ def batch():
     parts = [mixed, _workload(20, 3, "alpha<1"), _workload(2, 300, "alpha<1"), _workload(1, 300, "alpha>1")]
     base = _cat(parts)
     # lanes the vector kernels must flag: an untrusted sign (sin theta_I ~ 0), S^-(c) > 1;
-    # 40 with p < 0 (s_solve_vec), 20 with p > 0 (s_cascade_vec)
+    # 40 with p < 0 (s_solve_vec), 20 with p > 0 (s_solve_pos_vec)
     neg = np.nonzero((base[4] < 0) & (base[1] < 60))[0][:40]
     pos = np.nonzero((base[4] > 0) & (base[1] < 60))[0][:20]
     pick = np.concatenate([neg[:20], pos[:10]]), np.concatenate([neg[20:], pos[10:]])

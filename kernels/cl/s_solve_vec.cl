@@ -1,7 +1,7 @@
 /* s_solve on vectors for CPU drivers (PoCL): the fused S-shaped solve (Sec. 7.2) of VW
  * candidates per work-item, one candidate per SIMD lane (double8 / float16), for the common
  * case p = 1/a < 0 (alpha < 1) with S^-(c) <= 1 and certified tails (s_solve_vec; for
- * p > 0, alpha > 1, see s_cascade_vec below).
+ * p > 0, alpha > 1, see s_solve_pos_vec below).
  *
  * Grouping k = n - j and k = n + j, the scaled (80) is f(delta) = sum_j c_j ((j + delta)/delta)^p
  * with c_j = m_j sin(theta_I + j kappa) (78), m_j = 2 for 0 < j <= min(n, N - n), else 1,
@@ -228,25 +228,27 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
 }
 
 /* ------------------------------------------------------------------------------------------
- * s_cascade_vec: the fused S-shaped solve for p = 1/a > 0 (alpha > 1) on vectors, one
- * candidate per SIMD lane, without a grid: the derivative cascade of
- * reference._bracket_cascade where it applies (S^-(c) <= 1, m = ceil(p) derivatives, bound
- * S^-(c) + m <= max_roots <= RMAX).  Per lane:
+ * s_solve_pos_vec: the fused S-shaped solve for 0 < p = 1/a <= P_MAX (alpha > 1) on vectors,
+ * one candidate per SIMD lane, without a grid or a derivative cascade.  The kernel
+ * (j + delta)^p of (80) has d^2 log / dj d delta = -p / (j + delta)^2 < 0: it is strictly
+ * sign-regular of order 2, so where the c_j change sign once, with c_j >= 0 for j <= m and
+ * <= 0 after it (or the reverse), every term of f(delta) / (m + delta)^p is monotone in delta
+ * in the same direction, and (80) has at most one root (reference.s_root_bound allows
+ * ceil(p) more; kernels/cl/c_vec.cl has the same argument for (72)).  Per lane:
  *  - one pass over j: S^-(c) with the SIGN_TOL test and the sums of reference.s_tail_bounds
  *    for p > 0 (F0 = |sum_j m_j j^p c_j|, P1 = |p| sum_j m_j max(j^(p-1), (j+1)^(p-1)),
  *    S0, sum_j m_j j), the powers of j through one log and one exp a term;
- *  - levels k = m .. 0 of g_k(delta) = sum_j c_j (j + delta)^(p-k) (s_level): its signs at
- *    the partition points t_lo < zeros of g_(k+1) < t_hi, one bracket per sign change (or a
- *    zero at a point), each refined in t = log delta by s_refine_vec (reference.s_refine_roots:
- *    safeguarded Newton, Illinois false position, bisection); the zeros of level 0 are the
- *    roots, in ascending order;
- *  - per root: (80) (the residual), (79) for z, (89), the status, and for status ok (87) and
- *    (91) (s_direct_vec).
- * Lanes the kernel can't take (S^- > 1, unsure signs, bound > max_roots, uncertified tails,
- * tail limits too close to the rounding noise) get count -1: the host solves them with the
- * scalar s_solve.  Outputs: out[(q R + r) Bp + c] for q = delta, (80), z, energy, (87),
- * (91); iout[c] = count, iout[(1 + r) Bp + c] = status.
+ *  - (80) at t_lo and t_hi (s_level): one root in [t_lo, t_hi] iff their signs differ, none
+ *    iff they agree (reference._bound_brackets), refined in t = log delta by s_refine_vec
+ *    (reference.s_refine_roots: safeguarded Halley, Illinois false position, bisection);
+ *  - at the root: (80) (the residual), (79) for z, (89), the status, and for status ok (87)
+ *    and (91) (s_direct_vec).
+ * Lanes the kernel can't take (S^- > 1, unsure signs, uncertified tails, tail limits too close
+ * to the rounding noise, (80) exactly 0 at t_lo or t_hi, p > P_MAX) get count -1: the host
+ * solves them with the scalar s_solve.  Outputs: out[q Bp + c] for q = delta, (80), z,
+ * energy, (87), (91); iout[c] = count, iout[Bp + c] = status.
  */
+#define P_MAX 8             /* beyond it float32's (j + delta)^p runs out of range: the scalar kernel */
 
 /* The level function of the cascade with exponent e = p - k at t = log delta: the sum
  * g = sum_j c_j (j + delta)^e scaled by rho^-e (rho = delta for e < 0, 1 + delta else, as
@@ -282,35 +284,6 @@ inline void s_level(realv t, realv e, realv th, realv kap, realv ckap, realv ska
     *dg = e * df;
     *d2g = e * ((e - R(1)) * d2 + df);
     *G = X;
-}
-
-/* s_level's g at t for every level k = 0..mmax (exponent p - k) in one pass, the same sums
- * term by term: gk[k]. */
-inline void s_levels(realv t, realv p, int mmax, realv th, realv kap, realv ckap, realv skap, realv Jf, realv bothf,
-                     int jv, realv *gk) {
-    realv d = exp(t);
-    realv l1 = log1p(d);
-    realv sn = R(0), cs = R(0);
-    for (int k = 0; k <= mmax; ++k) gk[k] = R(0);
-    for (int j = 0; j <= jv; ++j) {
-        realv jf = (realv)((real)j);
-        if ((j & TURN) == 0) {
-            realv phi = th + jf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
-        }
-        maskv act = jf <= Jf;
-        realv m = term_weight_v(jf, act, bothf);
-        realv L = logv(jf + d);
-        for (int k = 0; k <= mmax; ++k) {
-            realv e = p - (real)k;
-            realv w = m * expv(e * (L - select(l1, t, e < R(0))));
-            gk[k] += w * sn;
-        }
-        realv sn1 = sn * ckap + cs * skap;
-        cs = cs * ckap - sn * skap;
-        sn = sn1;
-    }
 }
 
 /* reference.s_refine_roots on the lanes act: the zero in t of the level function with
@@ -353,15 +326,14 @@ inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv
     return x;
 }
 
-__kernel void s_cascade_vec(__global const real *in, __global const int *iin, int Bp, int R, real sign_tol,
-                            real tol, int maxiter, real t_limit, __global real *out, __global int *iout) {
+__kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, int Bp, real sign_tol, real tol,
+                              int maxiter, real t_limit, __global real *out, __global int *iout) {
     size_t i = get_global_id(0);
     realv th = VLOAD(i, in), kap = VLOAD(i, in + Bp), p = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
     intv ni = VLOADI(i, iin), Ni = VLOADI(i, iin + Bp), st_in = VLOADI(i, iin + 2 * Bp);
     intv Ji = max(ni, Ni - ni), Bi = min(ni, Ni - ni);
     realv nf = CONVR(ni), Nf = CONVR(Ni), Jf = CONVR(Ji), bothf = CONVR(Bi);
     int jv = vmax_i(Ji), Nv = vmax_i(Ni);
-    R = min(R, RMAX);
     realv pa = fabs(p);
     realv ckap = cos(kap), skap = sin(kap);
 
@@ -402,90 +374,50 @@ __kernel void s_cascade_vec(__global const real *in, __global const int *iin, in
     realv S0a = fabs(S0);
     realv t_hi = log(fmax(fmax(Jf, R(1)), R(2) * pa * cfac * Js / S0a));
     maskv hi_ok = (S0a > TAIL_NOISE * SA) && isfinite(t_hi) && (t_hi < t_limit - R(1));
-    realv mf = ceil(p);
-    maskv casc = (p > R(0)) && (unsure == R(0)) && (changes <= R(1)) && (changes + mf <= (real)R) && lo_ok && hi_ok;
-    int mmax = vmax_lanes(mf, casc);
-    realv glo[RMAX + 1], ghi[RMAX + 1];                        /* every level at t_lo and t_hi */
-    s_levels(t_lo, p, mmax, th, kap, ckap, skap, Jf, bothf, jv, glo);
-    s_levels(t_hi, p, mmax, th, kap, ckap, skap, Jf, bothf, jv, ghi);
+    maskv take = (p > R(0)) && (p <= (real)P_MAX) && (unsure == R(0)) && (changes <= R(1)) && lo_ok && hi_ok;
 
-    /* the cascade: partition points pts[0 .. npts-1] (t_lo, the zeros of the level above, t_hi) */
-    realv pts[RMAX + 2], fv[RMAX + 2], A[RMAX], Bk[RMAX], FA[RMAX], FB[RMAX], Z[RMAX];
+    /* at most one root: its bracket [t_lo, t_hi] where (80) changes sign between them */
+    realv glo, ghi, dg, d2g, G;
+    s_level(t_lo, p, th, kap, ckap, skap, Jf, bothf, jv, &glo, &dg, &d2g, &G);
+    s_level(t_hi, p, th, kap, ckap, skap, Jf, bothf, jv, &ghi, &dg, &d2g, &G);
+    realv sgn = sign(glo) * sign(ghi);
+    take = take && (sgn != R(0));                             /* a zero at an end: the scalar kernel */
+    maskv has = take && (sgn < R(0));
+    realv t = t_lo;
+    if (any(has))
+        t = s_refine_vec(t_lo, t_hi, glo, ghi, has, p, th, kap, ckap, skap, Jf, bothf, jv, tol, maxiter);
+
+    /* at the root: (80), z (79), (89), status, (87) and (91) */
     realv nanv = (realv)(NAN);
-    for (int r = 0; r < RMAX + 2; ++r) pts[r] = t_lo;
-    pts[1] = t_hi;
-    realv npts = (realv)(R(2));
-    realv cnt = R(0);
-    for (int r = 0; r < RMAX; ++r) Z[r] = nanv;
-    for (int k = mmax; k >= 0; --k) {
-        maskv rows = casc && (mf >= (real)k);
-        if (!any(rows)) continue;
-        realv e = p - (real)k;
-        int np = vmax_lanes(npts, rows);
-        for (int q = 0; q < np; ++q) {                        /* the level's values at the points */
-            maskv use = rows && (npts > (real)q);
-            maskv end = use && (npts == (real)(q + 1));        /* t_hi */
-            maskv need = use && !end && (q > 0);
-            realv g = nanv, dg, d2g, G;
-            if (any(need))
-                s_level(select(t_lo, pts[q], need), e, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
-            g = select(g, ghi[k], end);
-            if (q == 0)
-                g = glo[k];
-            fv[q] = select(nanv, g, use);
-        }
-        realv c = level_brackets(rows, npts, np, pts, fv, fv, R, A, Bk, FA, FB);
-        int cm = vmax_lanes(c, rows);
-        for (int r = 0; r < cm; ++r) {                        /* the zero in each bracket */
-            maskv has = rows && (c > (real)r);
-            realv zr = s_refine_vec(A[r], Bk[r], FA[r], FB[r], has, e, th, kap, ckap, skap, Jf, bothf, jv,
-                                    k == 0 ? tol : fmax(tol, R(LEVEL_TOL)), maxiter);
-            if (k == 0)
-                Z[r] = select(Z[r], zr, has);
-            else
-                pts[r + 1] = select(pts[r + 1], zr, has);
-        }
-        if (k == 0)
-            cnt = select(cnt, c, rows);
-        else
-            close_points(rows, c, t_hi, pts, &npts);
+    realv delta = nanv, f = nanv, z = nanv, energy = nanv, e = nanv, res = nanv;
+    intv st = (intv)(-1);
+    if (any(has)) {
+        realv g;
+        s_level(select(t_lo, t, has), p, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
+        realv dl = exp(select(t_lo, t, has));
+        realv zz = ell * exp(-p * log1p(dl)) / G;                 /* l / g with g unscaled */
+        realv en = R(2) * Nf + R(2) * (R(2) / dl - R(1) / (nf + dl) - R(1) / ((Nf - nf) + dl));
+        intv s2 = st_in;
+        s2 = select(s2, (intv)(2), CONVI(CONVM(s2 == 0) && !(zz > R(0))));                  /* z_nonpositive */
+        s2 = select(s2, (intv)(7), CONVI(CONVM(s2 == 0) && !(isfinite(zz) && isfinite(en))));   /* non_finite */
+        maskv good = has && CONVM(s2 == 0);
+        realv ed = R(0), rs = R(0);
+        if (any(good))
+            s_direct_vec(dl, nf, Nf, Nv, &ed, &rs);
+        delta = select(nanv, dl, has);
+        f = select(nanv, g, has);
+        z = select(nanv, zz, has);
+        energy = select(nanv, en, has);
+        e = select(nanv, ed, good);
+        res = select(nanv, rs, good);
+        st = select((intv)(-1), s2, CONVI(has));
     }
-
-    /* per root: (80), z (79), (89), status, (87) and (91) */
-    int cm = vmax_lanes(cnt, casc);
-    for (int r = 0; r < R; ++r) {
-        maskv has = casc && (cnt > (real)r);
-        realv delta = nanv, f = nanv, z = nanv, energy = nanv, e = nanv, res = nanv;
-        intv st = (intv)(-1);
-        if (r < cm) {
-            realv t = select(t_lo, Z[r], has);
-            realv g, dg, d2g, G;
-            s_level(t, p, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
-            realv dl = exp(t);
-            realv zz = ell * exp(-p * log1p(dl)) / G;                 /* l / g with g unscaled */
-            realv en = R(2) * Nf + R(2) * (R(2) / dl - R(1) / (nf + dl) - R(1) / ((Nf - nf) + dl));
-            intv s2 = st_in;
-            s2 = select(s2, (intv)(2), CONVI(CONVM(s2 == 0) && !(zz > R(0))));                  /* z_nonpositive */
-            s2 = select(s2, (intv)(7), CONVI(CONVM(s2 == 0) && !(isfinite(zz) && isfinite(en))));   /* non_finite */
-            maskv good = has && CONVM(s2 == 0);
-            realv ed = R(0), rs = R(0);
-            if (any(good))
-                s_direct_vec(dl, nf, Nf, Nv, &ed, &rs);
-            delta = select(nanv, dl, has);
-            f = select(nanv, g, has);
-            z = select(nanv, zz, has);
-            energy = select(nanv, en, has);
-            e = select(nanv, ed, good);
-            res = select(nanv, rs, good);
-            st = select((intv)(-1), s2, CONVI(has));
-        }
-        VSTORE(delta, i, out + (0 * R + r) * (size_t)Bp);
-        VSTORE(f, i, out + (1 * R + r) * (size_t)Bp);
-        VSTORE(z, i, out + (2 * R + r) * (size_t)Bp);
-        VSTORE(energy, i, out + (3 * R + r) * (size_t)Bp);
-        VSTORE(e, i, out + (4 * R + r) * (size_t)Bp);
-        VSTORE(res, i, out + (5 * R + r) * (size_t)Bp);
-        VSTORE(st, i, iout + (1 + r) * (size_t)Bp);
-    }
-    VSTORE(select((intv)(-1), RTOI(cnt), CONVI(casc)), i, iout);
+    VSTORE(delta, i, out);
+    VSTORE(f, i, out + Bp);
+    VSTORE(z, i, out + 2 * (size_t)Bp);
+    VSTORE(energy, i, out + 3 * (size_t)Bp);
+    VSTORE(e, i, out + 4 * (size_t)Bp);
+    VSTORE(res, i, out + 5 * (size_t)Bp);
+    VSTORE(st, i, iout + Bp);
+    VSTORE(select((intv)(-1), CONVI(has) & (intv)(1), CONVI(take)), i, iout);
 }

@@ -2,7 +2,7 @@
  * or candidate per SIMD lane of realv (double8 / float16), masks, and for float64 inline
  * polynomial log/exp of the lanes (about 1 ulp, Estrin's scheme; much faster in loops than
  * the builtins under PoCL), float32 likewise (a few ulp); below them the pieces the vector
- * solves share (count_sign, add_moments, the cascades' put_bracket and vmax_lanes).  Include
+ * solves share (count_sign, add_moments).  Include
  * after dlac.h. */
 #ifndef VEC_MATH_H
 #define VEC_MATH_H
@@ -152,70 +152,6 @@ inline void add_moments(realv w, realv c, realv sig, realv *P, realv *Q, realv *
     *Q1 += wm * sig;
     *P2 += wp * sig * sig;
     *Q2 += wm * sig * sig;
-}
-
-/* the derivative cascades (s_cascade_vec, c_cascade_vec): at most RMAX roots; the zeros of
- * the levels j >= 1 are extrema of level j - 1, so placed to LEVEL_TOL the signs there are
- * those at the exact zeros up to O(LEVEL_TOL^2) */
-#define RMAX 8
-#ifdef DLAC_FP64
-#define LEVEL_TOL 1e-7
-#else
-#define LEVEL_TOL 1e-4f
-#endif
-
-/* append the bracket (a, b) with its end values (fa, fb) at slot c of the lanes sel (c < R) */
-inline void put_bracket(maskv sel, realv a, realv b, realv fa, realv fb, int R, realv *c, realv *A, realv *Bk,
-                        realv *FA, realv *FB) {
-    maskv put = sel && (*c < (real)R);
-    for (int r = 0; r < RMAX; ++r) {
-        maskv at = put && (*c == (real)r);
-        A[r] = select(A[r], a, at);
-        Bk[r] = select(Bk[r], b, at);
-        FA[r] = select(FA[r], fa, at);
-        FB[r] = select(FB[r], fb, at);
-    }
-    *c += select((realv)(R(0)), (realv)(R(1)), put);
-}
-
-/* lane maximum of a real vector over the lanes sel (0 where none), as an int */
-inline int vmax_lanes(realv v, maskv sel) {
-    real x[VW];
-    VSTORE(select((realv)(R(0)), v, sel), 0, x);
-    real r = x[0];
-    for (int l = 1; l < VW; ++l) r = fmax(r, x[l]);
-    return (int)r;
-}
-
-/* The brackets of one cascade level on the lanes rows: at the partition points
- * pts[0 .. npts-1], one bracket per sign change of the level's values fv, and [x, x] for a
- * zero at a point (reference._cascade), into A/Bk with the values gv (what the refine starts
- * from) at their ends into GA/GB; returns their count (at most R). */
-inline realv level_brackets(maskv rows, realv npts, int np, const realv *pts, const realv *fv, const realv *gv,
-                            int R, realv *A, realv *Bk, realv *GA, realv *GB) {
-    realv nanv = (realv)(NAN), c = R(0);
-    for (int r = 0; r < RMAX; ++r) {
-        A[r] = nanv; Bk[r] = nanv; GA[r] = nanv; GB[r] = nanv;
-    }
-    for (int q = 0; q < np; ++q) {
-        maskv inside = rows && (npts > (real)q);
-        maskv first = inside;
-        if (q > 0) first = first && (pts[q] != pts[q - 1]);
-        put_bracket(first && (fv[q] == R(0)), pts[q], pts[q], gv[q], gv[q], R, &c, A, Bk, GA, GB);
-        if (q + 1 < np) {
-            maskv pair = inside && (npts > (real)(q + 1)) && (sign(fv[q]) * sign(fv[q + 1]) < R(0));
-            put_bracket(pair, pts[q], pts[q + 1], gv[q], gv[q + 1], R, &c, A, Bk, GA, GB);
-        }
-    }
-    return c;
-}
-
-/* The next level's partition points on the lanes rows: this level's c zeros (already in
- * pts[1 .. c]) and the interval's end after them. */
-inline void close_points(maskv rows, realv c, realv end, realv *pts, realv *npts) {
-    for (int r = 0; r <= RMAX; ++r)
-        pts[r + 1] = select(pts[r + 1], end, rows && (c == (real)r));
-    *npts = select(*npts, c + R(2), rows);
 }
 
 #endif
