@@ -153,4 +153,8 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         fi, fr = np.nonzero(np.isfinite(out_fb[1]))
         V[first[fb[fi]] + fr] = np.nan
         V[first[fb[fi]] + fr, :out_fb[8].shape[1]] = out_fb[8]
+    fin = np.isfinite(s)
+    if int(fin.sum()) != total:
+        # a counted root without a value: the output has rows for the finite ones only
+        V = V[(first[:, None] + np.arange(R))[fin & (np.arange(R) < count[:, None])]]
     return (count, s, beta, q0, energy, e_dir, res91, status, V)
