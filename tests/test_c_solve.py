@@ -230,3 +230,26 @@ def test_c_solve_alpha_above_1_without_the_grid(backend):
     assert np.array_equal(r[0], o[0]) and set(np.unique(r[0])) == {0, 1}
     close_with_nans(r[1], o[1], 1e-9, 1e-12)
     close_with_nans(r[8], o[8], 1e-9, 1e-12)
+
+
+def test_c_solve_untrusted_end_sign(backend):
+    """alpha > 1 with (72) at s = S within rounding of 0 (theta0 chosen so that the sum of
+    c_k u_k^p it tends to vanishes): OpenCL CPU drivers can't trust that sign and hand the curve
+    to the grid, which finds the reference's roots; a neighbour with a clear sign stays on the
+    vector path."""
+    N, a, kappa = 60, 0.5, 0.02
+    k = np.arange(1, N + 1)
+    w = (k / N) ** (1.0 / a)
+    theta0 = np.arctan2(np.sum(np.sin(k * kappa) * w), np.sum(np.cos(k * kappa) * w))   # sum c_k w_k = 0
+    args = (np.array([N, N]), np.array([theta0, theta0 + 0.05]), np.full(2, kappa), np.full(2, a), np.ones(2))
+    S = ref.c_span(args[0], args[3])
+    F, G, _ = ref.c_residual(S, *args[:4])
+    assert abs(F[0]) < 1e-13 * abs(G[0]) and abs(F[1]) > 1e-3 * abs(G[1])
+    r = ref.c_solve(*args)
+    with _scalar_calls(backend) as calls:
+        o = backend.c_solve(*args)
+    if backend.name.startswith("opencl") and not backend.gpu:
+        assert calls == [1]
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
+    close_with_nans(r[1], o[1], 1e-9, 1e-12)
+    close_with_nans(r[8], o[8], 1e-9, 1e-12)
