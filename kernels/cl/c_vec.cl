@@ -431,7 +431,13 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     maskv model = one && (Nf >= (realv)(R(MODEL_MIN_N)));
     realv mt[MODEL_NODES], mwc[MODEL_NODES];
     c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
-    realv s = R(0), lo = -S, hi = S, prev = (realv)(INFINITY);
+    /* from s = -4 a log|c_N / c_0|: the root follows the end sines' ratio (least squares on the
+     * bench's curves: s / log|c_N / c_0| from 3.2 |a| to 5.8 |a| over alpha = -0.9 .. 6, the
+     * roots' rms distance from this start 0.1-1.7 against 1.2-7.8 from 0; measured: 2.4 model
+     * steps a lane instead of 3.4, 3.8 a vector instead of 5) */
+    realv x0 = log(fabs(sin(th0 - Nf * kap)) / fabs(sin(th0)));
+    realv s = clamp(R(-4) * a * x0, R(-0.5) * S, R(0.5) * S), lo = -S, hi = S, prev = (realv)(INFINITY);
+    s = select(R(0), s, isfinite(s));
     maskv done = !model;
     realv niter = R(0);
     realv P, Q, P1, Q1, P2, Q2, G;
