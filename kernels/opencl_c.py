@@ -58,22 +58,28 @@ def sign_count(N, theta0, kappa):
     """reference.c_sign_changes without the sines of every k: S^-(c) of c_k = sin(theta0 -
     k kappa), k = 0..N, is the number of multiples of pi strictly between theta0 - N kappa and
     theta0 (the angles are monotone in k, and a step |kappa| < pi/2 crosses at most one); a
-    sine within SIGN_TOL of 0 can only be at the k nearest a multiple m pi at or inside the
-    range (floor and ceil of (theta0 - m pi) / kappa, clamped to 0..N), for the three m from
-    floor(min / pi) on, all there are where S^-(c) <= 1.  Returns (S^-, unsure), unsure also
-    where |kappa| >= pi/2 (the grid decides there)."""
+    sine within SIGN_TOL of 0 can only be at the k nearest k* = (theta0 - m pi) / kappa (k = 0
+    or N where k* is outside 0..N) for a multiple m pi at or inside the range, the three m from
+    floor(min / pi) on being all there are where S^-(c) <= 1.  There |sin(theta0 - k kappa)| is
+    the distance |kappa| |k* - k| to within its cube and the rounding, so 1.01 SIGN_TOL on it
+    flags every sine the reference flags (and the few within 1 % above it).  Returns (S^-,
+    unsure), unsure also where |kappa| >= pi/2 (the grid decides there)."""
     N = np.asarray(N, np.float64)
     theta0, kappa = np.asarray(theta0, np.float64), np.asarray(kappa, np.float64)
     end = theta0 - N * kappa
     mA, mB = np.floor(np.minimum(theta0, end) / np.pi), np.ceil(np.maximum(theta0, end) / np.pi)
     changes = np.maximum(0.0, mB - mA - 1.0).astype(np.int64)
-    m = mA[:, None] + np.arange(3.0)                              # (B, 3)
+    m = mA[:, None] + np.arange(3.0)                               # (B, 3)
+    t = theta0[:, None] - m * np.pi                                # theta0 - m pi
+    ka = kappa[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        k0 = np.floor((theta0[:, None] - m * np.pi) / kappa[:, None])
-    k0 = np.where(np.isfinite(k0), k0, 0.0)                       # kappa = 0: every sine is sin(theta0)
-    k = np.clip(k0[:, :, None] + np.arange(2.0), 0.0, N[:, None, None])     # (B, 3, 2)
-    near = np.abs(np.sin(theta0[:, None, None] - k * kappa[:, None, None])) < ref.SIGN_TOL
-    unsure = np.any(near & (m <= mB[:, None])[:, :, None], axis=(1, 2)) | (np.abs(kappa) >= 0.5 * np.pi)
+        ks = t / ka
+        frac = ks - np.floor(ks)
+        d = np.abs(ka) * np.minimum(frac, 1.0 - frac)
+    d = np.where(ks < 0, np.abs(t), d)                             # nearest k = 0
+    d = np.where(ks > N[:, None], np.abs(t - N[:, None] * ka), d)  # nearest k = N
+    d = np.where(ka == 0, np.abs(t), d)                            # every sine is sin(theta0)
+    unsure = np.any((d < 1.01 * ref.SIGN_TOL) & (m <= mB[:, None]), axis=1) | (np.abs(kappa) >= 0.5 * np.pi)
     return changes, unsure
 
 
