@@ -57,30 +57,26 @@ def _pack(be, idx, rows):
 def sign_count(N, theta0, kappa):
     """reference.c_sign_changes without the sines of every k: S^-(c) of c_k = sin(theta0 -
     k kappa), k = 0..N, is the number of multiples of pi strictly between theta0 - N kappa and
-    theta0 (the angles are monotone in k, and a step |kappa| < pi/2 crosses at most one); a
-    sine within SIGN_TOL of 0 can only be at the k nearest k* = (theta0 - m pi) / kappa (k = 0
-    or N where k* is outside 0..N) for a multiple m pi at or inside the range, the three m from
-    floor(min / pi) on being all there are where S^-(c) <= 1.  There |sin(theta0 - k kappa)| is
-    the distance |kappa| |k* - k| to within its cube and the rounding, so 1.01 SIGN_TOL on it
-    flags every sine the reference flags (and the few within 1 % above it).  Returns (S^-,
-    unsure), unsure also where |kappa| >= pi/2 (the grid decides there)."""
+    theta0 (the angles are monotone in k, and a step |kappa| < pi/2 crosses at most one).  A
+    sine within SIGN_TOL of 0 can only be an end's (c_0, c_N) or, where one multiple m pi lies
+    inside the range (S^- = 1; more go to the grid anyway), at the k next to k* = (theta0 -
+    m pi) / kappa, where |sin(theta0 - k kappa)| is the distance |kappa| |k* - k| to within its
+    cube and the rounding: 1.01 SIGN_TOL on it flags every sine the reference flags (and the
+    few within 1 % above it).  Returns (S^-, unsure, c_0, c_N), unsure also where |kappa| >=
+    pi/2 (the grid decides there)."""
     N = np.asarray(N, np.float64)
     theta0, kappa = np.asarray(theta0, np.float64), np.asarray(kappa, np.float64)
     end = theta0 - N * kappa
-    mA, mB = np.floor(np.minimum(theta0, end) / np.pi), np.ceil(np.maximum(theta0, end) / np.pi)
-    changes = np.maximum(0.0, mB - mA - 1.0).astype(np.int64)
-    m = mA[:, None] + np.arange(3.0)                               # (B, 3)
-    t = theta0[:, None] - m * np.pi                                # theta0 - m pi
-    ka = kappa[:, None]
+    c0, cN = np.sin(theta0), np.sin(end)
+    mA = np.floor(np.minimum(theta0, end) / np.pi)
+    changes = np.maximum(0.0, np.ceil(np.maximum(theta0, end) / np.pi) - mA - 1.0).astype(np.int64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        ks = t / ka
+        ks = (theta0 - (mA + 1.0) * np.pi) / kappa                 # the one multiple inside
         frac = ks - np.floor(ks)
-        d = np.abs(ka) * np.minimum(frac, 1.0 - frac)
-    d = np.where(ks < 0, np.abs(t), d)                             # nearest k = 0
-    d = np.where(ks > N[:, None], np.abs(t - N[:, None] * ka), d)  # nearest k = N
-    d = np.where(ka == 0, np.abs(t), d)                            # every sine is sin(theta0)
-    unsure = np.any((d < 1.01 * ref.SIGN_TOL) & (m <= mB[:, None]), axis=1) | (np.abs(kappa) >= 0.5 * np.pi)
-    return changes, unsure
+        d = np.abs(kappa) * np.minimum(frac, 1.0 - frac)
+    unsure = (np.abs(c0) < ref.SIGN_TOL) | (np.abs(cN) < ref.SIGN_TOL) | (np.abs(kappa) >= 0.5 * np.pi)
+    unsure |= (changes == 1) & (d < 1.01 * ref.SIGN_TOL)
+    return changes, unsure, c0, cN
 
 
 def _exist_vec(be, idx, N, theta0, kappa, a, maxN):
@@ -122,11 +118,10 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     outs = (s, beta, q0, energy, e_dir, res91)
     status = np.full((B, R), -1, np.int32)
     count = np.zeros(B, np.int32)
-    changes, unsure = sign_count(N, theta0, kappa)
+    changes, unsure, c0, cN = sign_count(N, theta0, kappa)
     vec = (a != 0) & (N <= 1000) & ~unsure & (changes <= 1)
     # the root count: (72) has one root iff its signs at -S and S differ (c_vec.cl), those of
     # c_N and c_0 for a < 0 (their terms dominate there by e^-36)
-    c0, cN = np.sin(theta0), np.sin(theta0 - N * kappa)
     orient = np.where(vec & (a < 0) & (c0 * cN < 0), np.sign(c0), 0.0)
     pos = np.nonzero(vec & (a > 0))[0]
     if len(pos):

@@ -127,7 +127,7 @@ def test_sign_count_matches_c_sign_changes():
     m = rng.integers(-2, 3, z.sum())
     theta0[z] = m * np.pi + k * kappa[z] + rng.choice([0.0, 1e-13, -1e-13, 1e-11], z.sum())
     ref_count = ref.c_sign_changes(N, theta0, kappa)
-    changes, unsure = sign_count(N, theta0, kappa)
+    changes, unsure, _, _ = sign_count(N, theta0, kappa)
     known = ref_count != ref.ROOT_BOUND_UNKNOWN
     assert unsure[~known & (changes <= 1)].all()
     both = known & ~unsure
