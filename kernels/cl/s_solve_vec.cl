@@ -250,7 +250,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
  */
 #define P_MAX 8             /* beyond it float32's (j + delta)^p runs out of range: the scalar kernel */
 
-/* The level function of the cascade with exponent e = p - k at t = log delta: the sum
+/* (80) with the exponent e (s_solve_pos_vec: e = p) at t = log delta: the sum
  * g = sum_j c_j (j + delta)^e scaled by rho^-e (rho = delta for e < 0, 1 + delta else, as
  * reference.s_residual), dg/dt and d2g/dt2 times the same scale (d sigma/dt = sigma (1 - sigma)
  * for sigma = delta / (j + delta)), and the scaled (79) G. */
@@ -286,8 +286,8 @@ inline void s_level(realv t, realv e, realv th, realv kap, realv ckap, realv ska
     *G = X;
 }
 
-/* reference.s_refine_roots on the lanes act: the zero in t of the level function with
- * exponent e inside [a, b], where it has the values fa, fb; starts from the false-position
+/* reference.s_refine_roots on the lanes act: the zero in t of s_level's g with the exponent
+ * e inside [a, b], where it has the values fa, fb; starts from the false-position
  * point and takes Halley's step where it stays inside (Newton's where Halley's correction
  * is large), else Illinois false position, else bisection.  Returns t. */
 inline realv s_refine_vec(realv a, realv b, realv fa, realv fb, maskv act, realv e, realv th, realv kap,
