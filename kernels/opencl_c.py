@@ -120,6 +120,7 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     count = np.zeros(B, np.int32)
     changes, unsure, c0, cN = sign_count(N, theta0, kappa)
     vec = (a != 0) & (N <= 1000) & ~unsure & (changes <= 1)
+    vec &= np.isfinite(theta0) & np.isfinite(kappa) & np.isfinite(a)     # else as the scalar ops do
     # the root count: (72) has one root iff its signs at -S and S differ (c_vec.cl), those of
     # c_N and c_0 for a < 0 (their terms dominate there by e^-36)
     orient = np.where(vec & (a < 0) & (c0 * cN < 0), np.sign(c0), 0.0)
