@@ -108,6 +108,30 @@ inline void s_direct_vec(realv delta, realv nf, realv Nf, int Nv, realv *e_, rea
     *res_ = res;
 }
 
+/* At the root delta of the lanes one, with (80) f and z (79) there: the closed-form energy
+ * (89), the status (st_in, else z_nonpositive or non_finite), and for status ok (87) and (91)
+ * (s_direct_vec); into slot i of out (delta, (80), z, energy, (87), (91): six rows of Bp) and
+ * of st_out, NaN and -1 on the other lanes. */
+inline void s_store_root(size_t i, int Bp, realv delta, realv f, realv z, maskv one, intv st_in, realv nf,
+                         realv Nf, int Nv, __global real *out, __global int *st_out) {
+    realv energy = R(2) * Nf + R(2) * (R(2) / delta - R(1) / (nf + delta) - R(1) / ((Nf - nf) + delta));
+    intv st = st_in;
+    st = select(st, (intv)(2), CONVI(CONVM(st == 0) && !(z > R(0))));               /* z_nonpositive */
+    st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(z) && isfinite(energy))));   /* non_finite */
+    maskv good = one && CONVM(st == 0);
+    realv e = R(0), res = R(0);
+    if (any(good))
+        s_direct_vec(delta, nf, Nf, Nv, &e, &res);
+    realv nanv = (realv)(NAN);
+    VSTORE(select(nanv, delta, one), i, out);
+    VSTORE(select(nanv, f, one), i, out + Bp);
+    VSTORE(select(nanv, z, one), i, out + 2 * (size_t)Bp);
+    VSTORE(select(nanv, energy, one), i, out + 3 * (size_t)Bp);
+    VSTORE(select(nanv, e, good), i, out + 4 * (size_t)Bp);
+    VSTORE(select(nanv, res, good), i, out + 5 * (size_t)Bp);
+    VSTORE(select((intv)(-1), st, CONVI(one)), i, st_out);
+}
+
 __kernel void s_solve_vec(__global const real *in, __global const int *iin, int Bp, real sign_tol, real tol,
                           int maxiter, real t_limit, __global real *out, __global int *iout) {
     size_t i = get_global_id(0);
@@ -165,7 +189,6 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     realv s = clamp(s0, lo, hi);
     realv prev = (realv)(INFINITY);
     maskv done = !one;
-    realv niter = R(0);
     realv P, Q, P1, Q1, P2, Q2, G;
     for (int it = 0; it <= maxiter; ++it) {
         s_pass(s, th, kap, ckap, skap, Jf, bothf, p, jv, &P, &Q, &P1, &Q1, &P2, &Q2, &G);
@@ -193,38 +216,16 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
         s = select(sn_, s, stop);
         prev = select(select(d, (realv)(INFINITY), bis), prev, stop);     /* rounding floor: Newton steps only */
         done = stop;
-        niter += select((realv)(R(1)), (realv)(R(0)), done);
     }
     grid = grid || !done;                                      /* no convergence: the scalar kernel */
     one = one && !grid;
 
-    /* at the root: (80), z (79), (89), status */
+    /* at the root: (80), z (79), (89), status, (87) and (91) */
     realv delta = exp(s);
-    realv f = P - Q;
     realv z = ell * exp(-p * log(delta)) / G;                  /* l / g with g unscaled */
-    realv energy = R(2) * Nf + R(2) * (R(2) / delta - R(1) / (nf + delta) - R(1) / ((Nf - nf) + delta));
-    intv st = st_in;
-    st = select(st, (intv)(2), CONVI(CONVM(st == 0) && !(z > R(0))));               /* z_nonpositive */
-    st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(z) && isfinite(energy))));   /* non_finite */
-    maskv good = one && CONVM(st == 0);
-
-    realv e = R(0), res = R(0);                                /* (87), (91): s_direct_vec */
-    if (any(good))
-        s_direct_vec(delta, nf, Nf, Nv, &e, &res);
-    realv nanv = (realv)(NAN);
-    VSTORE(select(nanv, delta, one), i, out);
-    VSTORE(select(nanv, f, one), i, out + Bp);
-    VSTORE(select(nanv, z, one), i, out + 2 * Bp);
-    VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
-    VSTORE(select(nanv, e, good), i, out + 4 * Bp);
-#ifdef ITERS
-    res = niter;
-    good = one;
-#endif
-    VSTORE(select(nanv, res, good), i, out + 5 * Bp);
+    s_store_root(i, Bp, delta, P - Q, z, one, st_in, nf, Nf, Nv, out, iout + Bp);
     intv cnt = select(select((intv)(0), (intv)(1), CONVI(one)), (intv)(-1), CONVI(grid));
     VSTORE(cnt, i, iout);
-    VSTORE(select((intv)(-1), st, CONVI(one)), i, iout + Bp);
 }
 
 /* ------------------------------------------------------------------------------------------
@@ -388,36 +389,11 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
         t = s_refine_vec(t_lo, t_hi, glo, ghi, has, p, th, kap, ckap, skap, Jf, bothf, jv, tol, maxiter);
 
     /* at the root: (80), z (79), (89), status, (87) and (91) */
-    realv nanv = (realv)(NAN);
-    realv delta = nanv, f = nanv, z = nanv, energy = nanv, e = nanv, res = nanv;
-    intv st = (intv)(-1);
+    realv dl = exp(select(t_lo, t, has)), g = R(0), zz = R(0);
     if (any(has)) {
-        realv g;
         s_level(select(t_lo, t, has), p, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
-        realv dl = exp(select(t_lo, t, has));
-        realv zz = ell * exp(-p * log1p(dl)) / G;                 /* l / g with g unscaled */
-        realv en = R(2) * Nf + R(2) * (R(2) / dl - R(1) / (nf + dl) - R(1) / ((Nf - nf) + dl));
-        intv s2 = st_in;
-        s2 = select(s2, (intv)(2), CONVI(CONVM(s2 == 0) && !(zz > R(0))));                  /* z_nonpositive */
-        s2 = select(s2, (intv)(7), CONVI(CONVM(s2 == 0) && !(isfinite(zz) && isfinite(en))));   /* non_finite */
-        maskv good = has && CONVM(s2 == 0);
-        realv ed = R(0), rs = R(0);
-        if (any(good))
-            s_direct_vec(dl, nf, Nf, Nv, &ed, &rs);
-        delta = select(nanv, dl, has);
-        f = select(nanv, g, has);
-        z = select(nanv, zz, has);
-        energy = select(nanv, en, has);
-        e = select(nanv, ed, good);
-        res = select(nanv, rs, good);
-        st = select((intv)(-1), s2, CONVI(has));
+        zz = ell * exp(-p * log1p(dl)) / G;                   /* l / g with g unscaled */
     }
-    VSTORE(delta, i, out);
-    VSTORE(f, i, out + Bp);
-    VSTORE(z, i, out + 2 * (size_t)Bp);
-    VSTORE(energy, i, out + 3 * (size_t)Bp);
-    VSTORE(e, i, out + 4 * (size_t)Bp);
-    VSTORE(res, i, out + 5 * (size_t)Bp);
-    VSTORE(st, i, iout + Bp);
+    s_store_root(i, Bp, dl, g, zz, has, st_in, nf, Nf, Nv, out, iout + Bp);
     VSTORE(select((intv)(-1), CONVI(has) & (intv)(1), CONVI(take)), i, iout);
 }
