@@ -59,17 +59,22 @@ def test_unsure_signs_give_no_bound():
     assert b[0] >= ref.ROOT_BOUND_UNKNOWN
 
 
+def _s_candidates_alpha_above_1(seed, N_max, alphas, C=4000):
+    """(n, N, theta_i, kappa, p) of the candidates inside (85) of C random S problems, N in
+    3..N_max - 1, alpha from alphas."""
+    rng = np.random.default_rng(seed)
+    N = rng.integers(3, N_max, C)
+    n = np.array([rng.integers(1, x) for x in N])
+    kappa, theta_i, status = ref.s_candidates(rng.uniform(0.01, 1.55, C), rng.uniform(0.01, 1.55, C), N, n)
+    p = 1.0 / (rng.choice(alphas, C) - 1.0)
+    ok = status == ref.STATUS["ok"]
+    return tuple(v[ok] for v in (n, N, theta_i, kappa, p))
+
+
 def test_derivative_cascade_agrees_with_the_grid():
     """alpha > 1 with one sign change of the coefficients: the grid-free derivative cascade of
     s_bracket_roots finds the same roots as the 384-point grid search."""
-    rng = np.random.default_rng(5)
-    C = 4000
-    N = rng.integers(3, 40, C)
-    n = np.array([rng.integers(1, x) for x in N])
-    kappa, theta_i, status = ref.s_candidates(rng.uniform(0.01, 1.55, C), rng.uniform(0.01, 1.55, C), N, n)
-    p = 1.0 / (rng.choice([1.1, 1.2, 1.25, 1.5, 2.0, 3.0, 5.0], C) - 1.0)
-    ok = status == ref.STATUS["ok"]
-    args = tuple(v[ok] for v in (n, N, theta_i, kappa, p))
+    args = _s_candidates_alpha_above_1(5, 40, (1.1, 1.2, 1.25, 1.5, 2.0, 3.0, 5.0))
     t_lo, t_hi, _ = ref.s_tail_bounds(*args)
     cascade = ref.cascade_applies(ref.s_root_bound(*args), ref._derivatives(args[4]), 8)
     assert cascade.sum() > 300
@@ -141,14 +146,7 @@ def test_s_one_sign_change_means_at_most_one_root():
     one root in [t_lo, t_hi], and one exactly where its signs there differ (the kernel
     (j + delta)^p is sign-regular of order 2: kernels/cl/s_solve_vec.cl, s_solve_pos_vec).
     The reference's cascade and grid bracket independently of this."""
-    rng = np.random.default_rng(6)
-    C = 4000
-    N = rng.integers(3, 60, C)
-    n = np.array([rng.integers(1, x) for x in N])
-    kappa, theta_i, status = ref.s_candidates(rng.uniform(0.01, 1.55, C), rng.uniform(0.01, 1.55, C), N, n)
-    p = 1.0 / (rng.choice([1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 11.0], C) - 1.0)
-    ok = status == ref.STATUS["ok"]
-    args = tuple(v[ok] for v in (n, N, theta_i, kappa, p))
+    args = _s_candidates_alpha_above_1(6, 60, (1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 11.0))
     bound = ref.s_root_bound(*args)
     one = (bound - ref._derivatives(args[4])) == 1                  # S^-(c) = 1, signs trusted
     assert one.sum() > 400 and (bound[one] >= 2).all()
