@@ -356,39 +356,34 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     }
 }
 
-/* The sign of (72) at s = S where it differs from that at -S (the root's bracket [-S, S] is
- * then oriented by it), else 0.  a < 0: the terms k = 0 and k = N dominate at S and -S by
- * e^-36 (c_span), so the signs are those of c_0 and c_N; a > 0: the sums of c_k u_k^p (k >= 1)
- * and of c_k (1 - u_k)^p (k < N) dominate, evaluated by the model where its sign is clear
- * (SIGN_CLEAR), else by c_pass (scr is overwritten); end_unsure where even that is within
- * END_TOL of 0. */
-inline realv c_end_signs(realv S, realv a, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN,
-                         realv p, int maxN, __global const real *gl, __global real *scr, maskv *end_unsure) {
-    realv hi = sign(sin(th0)), lo = sign(sin(th0 - Nf * kap));
-    maskv posa = (a > R(0)) && (Nf <= R(1000));
+/* For a > 0: the sign of (72) at s = S where it differs from that at -S (the root's bracket
+ * [-S, S] is then oriented by it), else 0.  The sums of c_k u_k^p (k >= 1) and of
+ * c_k (1 - u_k)^p (k < N) dominate there (by e^-36, c_span), evaluated by the model where its
+ * sign is clear (SIGN_CLEAR), else by c_pass (scr is overwritten); end_unsure where even that
+ * is within END_TOL of 0.  (For a < 0 the signs are those of c_0 and c_N: the host has them.) */
+inline realv c_end_signs(realv S, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
+                         int maxN, __global const real *gl, __global real *scr, maskv *end_unsure) {
+    maskv big = Nf >= (realv)(R(MODEL_MIN_N));                /* the quadrature model applies */
+    realv mt[MODEL_NODES], mwc[MODEL_NODES];
+    c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
+    realv sg[2];
     maskv uns = (maskv)(0);
-    if (any(posa)) {
-        maskv big = Nf >= (realv)(R(MODEL_MIN_N));            /* the quadrature model applies */
-        realv mt[MODEL_NODES], mwc[MODEL_NODES];
-        c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
-        for (int e = 0; e < 2; ++e) {
-            realv t = e ? S : -S;
-            realv P, Q, P1, Q1, P2, Q2, G, G1;
-            c_model_pass(t, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
-            maskv exact = posa && !(big && (fabs(P - Q) > R(SIGN_CLEAR) * (P + Q)));
-            if (any(exact)) {
-                realv Pe, Qe;
-                c_pass(t, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &Pe, &Qe, &P1, &Q1, &P2, &Q2, &G, &G1);
-                P = select(P, Pe, exact);
-                Q = select(Q, Qe, exact);
-                uns = uns || (exact && !(fabs(P - Q) > R(END_TOL) * (P + Q)));
-            }
-            if (e) hi = select(hi, sign(P - Q), posa);
-            else lo = select(lo, sign(P - Q), posa);
+    for (int e = 0; e < 2; ++e) {
+        realv t = e ? S : -S;
+        realv P, Q, P1, Q1, P2, Q2, G, G1;
+        c_model_pass(t, Nf, logN, p, mt, mwc, &P, &Q, &P1, &Q1, &P2, &Q2);
+        maskv exact = !(big && (fabs(P - Q) > R(SIGN_CLEAR) * (P + Q)));
+        if (any(exact)) {
+            realv Pe, Qe;
+            c_pass(t, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &Pe, &Qe, &P1, &Q1, &P2, &Q2, &G, &G1);
+            P = select(P, Pe, exact);
+            Q = select(Q, Qe, exact);
+            uns = uns || (exact && !(fabs(P - Q) > R(END_TOL) * (P + Q)));
         }
+        sg[e] = sign(P - Q);
     }
     *end_unsure = uns;
-    return select((realv)(R(0)), hi, hi * lo < R(0));
+    return select((realv)(R(0)), sg[1], sg[0] * sg[1] < R(0));
 }
 
 /* The signs of (72) at -S and S of the curves with a > 0 and S^-(c) <= 1 (the host counts
@@ -405,7 +400,7 @@ __kernel void c_exist_vec(__global const real *in, __global const int *N_in, int
     __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     maskv end_unsure;
-    realv orient = c_end_signs(S, a, th0, kap, ckap, skap, Nf, logN, p, maxN, gl, scr, &end_unsure);
+    realv orient = c_end_signs(S, th0, kap, ckap, skap, Nf, logN, p, maxN, gl, scr, &end_unsure);
     VSTORE(orient, i, orient_out);
     VSTORE(TOI(end_unsure), i, unsure_out);
 }
