@@ -34,44 +34,20 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
     neg = np.nonzero(p < 0)[0]
     pos = np.nonzero(p > 0)[0]
     fb = [np.nonzero((p == 0) | np.isnan(p))[0]]        # the scalar kernel's
-    if len(neg):
-        J = np.maximum(n[neg], N[neg] - n[neg])
-        idx = neg[np.argsort(J, kind="stable")]
+    for kernel, lanes, maxiter in (("s_solve_vec", neg, MAXITER), ("s_solve_pos_vec", pos, ref.REFINE_MAXITER)):
+        if not len(lanes):
+            continue
+        J = np.maximum(n[lanes], N[lanes] - n[lanes])   # lanes sorted by J run loops of about one length
+        idx = lanes[np.argsort(J, kind="stable")]
         nf = len(idx)
         Bp = -(-nf // vw) * vw
         take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
         pack = np.stack([theta_i[take], kappa[take], p[take], ell[take]])
         ipack = np.stack([n[take], N[take], status[take]])
         out, iout = be._empty(6 * Bp, be.real), be._empty(2 * Bp, np.int32)
-        be._launch("s_solve_vec", Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
-                                             be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]),
-                                             np.int32(MAXITER), be._scalar(T_LIMIT[be.real]), out, iout])
-        o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :nf]
-        io = be._get(iout, 2 * Bp).reshape(2, Bp)[:, :nf]
-        for arr, v in zip((delta, res80, z, energy, e_dir, res91), o):
-            arr[idx, 0] = v
-        st_out[idx, 0] = io[1]
-        count[idx] = io[0]
-        flagged = io[0] < 0
-        if flagged.any():
-            fb.append(idx[flagged])
-            for arr in (delta, res80, z, energy, e_dir, res91):
-                arr[idx[flagged], 0] = np.nan
-            st_out[idx[flagged], 0] = -1
-    if len(pos):
-        # alpha > 1: at most one root too; lanes sorted by J run alike
-        J = np.maximum(n[pos], N[pos] - n[pos])
-        idx = pos[np.argsort(J, kind="stable")]
-        nf = len(idx)
-        Bp = -(-nf // vw) * vw
-        take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
-        pack = np.stack([theta_i[take], kappa[take], p[take], ell[take]])
-        ipack = np.stack([n[take], N[take], status[take]])
-        out, iout = be._empty(6 * Bp, be.real), be._empty(2 * Bp, np.int32)
-        be._launch("s_solve_pos_vec", Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
-                                                 be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]),
-                                                 np.int32(ref.REFINE_MAXITER), be._scalar(T_LIMIT[be.real]), out,
-                                                 iout])
+        be._launch(kernel, Bp // vw, [be._put(pack.ravel()), be._put(ipack.ravel()), np.int32(Bp),
+                                      be._scalar(SIGN_TOL[be.real]), be._scalar(REFINE_TOL[be.real]),
+                                      np.int32(maxiter), be._scalar(T_LIMIT[be.real]), out, iout])
         o = be._get(out, 6 * Bp).reshape(6, Bp)[:, :nf]
         io = be._get(iout, 2 * Bp).reshape(2, Bp)[:, :nf]
         ok = io[0] >= 0
