@@ -23,7 +23,6 @@ typedef int8 intv;
 #define NOISE 1e-9
 #define MAGIC 6755399441055744.0       /* 1.5 * 2^52: t + MAGIC rounds t to an integer in the low bits */
 #define TOI(m) convert_int8(m)
-#define RTOI(x) convert_int8(x)      /* realv -> intv */
 
 /* log of positive normal numbers: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f */
 inline realv logv(realv x) {
@@ -81,7 +80,6 @@ typedef int16 intv;
 #define CONVR convert_float16
 #define NOISE 1e-4f
 #define TOI(m) (m)
-#define RTOI(x) convert_int16(x)
 #define SQRT2F 1.41421356f
 #define LN2_HI_F 0.693145751953125f
 #define LN2_LO_F 1.42860676533018e-06f
