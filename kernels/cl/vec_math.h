@@ -34,15 +34,14 @@ inline realv logv(realv x) {
     e = e - big;
     realv f = (m - 1.0) / (m + 1.0);
     realv z = f * f;
-    /* q = sum_i z^i 2/(2i+3), i = 0..10, by Estrin's scheme (a short dependency chain) */
-    realv z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
-    realv q01 = fma(z, (realv)(2.0 / 5.0), (realv)(2.0 / 3.0));
-    realv q23 = fma(z, (realv)(2.0 / 9.0), (realv)(2.0 / 7.0));
-    realv q45 = fma(z, (realv)(2.0 / 13.0), (realv)(2.0 / 11.0));
-    realv q67 = fma(z, (realv)(2.0 / 17.0), (realv)(2.0 / 15.0));
-    realv q89 = fma(z, (realv)(2.0 / 21.0), (realv)(2.0 / 19.0));
-    realv q03 = fma(z2, q23, q01), q47 = fma(z2, q67, q45), q810 = fma(z2, (realv)(2.0 / 23.0), q89);
-    realv q = fma(z8, q810, fma(z4, q47, q03));
+    /* q(z) = (2 atanh f - 2 f) / (f z) by its degree-6 interpolant at the Chebyshev nodes of
+     * z in [0, ((sqrt2 - 1) / (sqrt2 + 1))^2] (log's relative error from it below 5e-18),
+     * Estrin's scheme */
+    realv z2 = z * z, z4 = z2 * z2;
+    realv q01 = fma(z, (realv)(0.39999999999899505), (realv)(0.666666666666667));
+    realv q23 = fma(z, (realv)(0.2222221113479508), (realv)(0.28571428625975487));
+    realv q45 = fma(z, (realv)(0.15331721600556042), (realv)(0.18182889125261723));
+    realv q = fma(z4, fma(z2, (realv)(0.14616449685043406), q45), fma(z2, q23, q01));
     realv ed = as_double8(e + as_long8((realv)MAGIC)) - MAGIC;     /* (double)e without a library call */
     realv r = fma(f * z, q, ed * LN2_LO);
     return fma(ed, (realv)LN2_HI, 2.0 * f + r);
@@ -55,17 +54,16 @@ inline realv expv(realv x) {
     realv n = t - MAGIC;
     realv r = fma(-n, (realv)LN2_HI, x);
     r = fma(-n, (realv)LN2_LO, r);
-    /* sum_i r^i / i!, i = 0..13, by Estrin's scheme */
+    /* e^r = 1 + r + r^2 Q(r), Q by its degree-9 interpolant at the Chebyshev nodes of
+     * |r| <= ln2 / 2 (relative error from it below 2e-17), Estrin's scheme */
     realv r2 = r * r, r4 = r2 * r2, r8 = r4 * r4;
-    realv a0 = r + 1.0;
-    realv a1 = fma(r, (realv)(1.0 / 6.0), (realv)0.5);
-    realv a2 = fma(r, (realv)(1.0 / 120.0), (realv)(1.0 / 24.0));
-    realv a3 = fma(r, (realv)(1.0 / 5040.0), (realv)(1.0 / 720.0));
-    realv a4 = fma(r, (realv)(1.0 / 362880.0), (realv)(1.0 / 40320.0));
-    realv a5 = fma(r, (realv)(1.0 / 39916800.0), (realv)(1.0 / 3628800.0));
-    realv a6 = fma(r, (realv)(1.0 / 6227020800.0), (realv)(1.0 / 479001600.0));
-    realv b0 = fma(r2, a1, a0), b1 = fma(r2, a3, a2), b2 = fma(r2, a5, a4);
-    realv p = fma(r8, fma(r4, a6, b2), fma(r4, b1, b0));
+    realv a0 = fma(r, (realv)(0.16666666666666669), (realv)(0.5000000000000001));
+    realv a1 = fma(r, (realv)(0.008333333333330065), (realv)(0.041666666666624164));
+    realv a2 = fma(r, (realv)(0.00019841269863040545), (realv)(0.0013888888917196719));
+    realv a3 = fma(r, (realv)(2.7557268480310024e-06), (realv)(2.4801521322368692e-05));
+    realv a4 = fma(r, (realv)(2.5100375832561234e-08), (realv)(2.7620075879983367e-07));
+    realv Q = fma(r8, a4, fma(r4, fma(r2, a3, a2), fma(r2, a1, a0)));
+    realv p = 1.0 + fma(r2, Q, r);
     long8 ni = as_long8(t) - as_long8((realv)MAGIC);
     return p * as_double8((ni + 1023) << 52);
 }
@@ -86,8 +84,9 @@ typedef int16 intv;
 #define MAGIC_F 12582912.0f             /* 1.5 * 2^23: t + MAGIC_F rounds t to an integer in the low bits */
 
 /* log of positive normal floats: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f,
- * the series to f^9 (|f| <= 0.172: truncation below 2e-9 relative); NaN, inf and x <= 0 as
- * the builtin */
+ * q(z) = (2 atanh f - 2 f) / (f z) by its degree-2 interpolant at the Chebyshev nodes of z in
+ * [0, ((sqrt2 - 1) / (sqrt2 + 1))^2] (log's relative error from it below 3e-9); NaN, inf and
+ * x <= 0 as the builtin */
 inline realv logv(realv x) {
     int16 ix = as_int16(x);
     int16 e = (ix >> 23) - 127;
@@ -97,8 +96,7 @@ inline realv logv(realv x) {
     e = e - big;                                   /* big is -1 where m was halved */
     realv f = (m - 1.0f) / (m + 1.0f);
     realv z = f * f;
-    realv z2 = z * z;                              /* Estrin's scheme */
-    realv q = fma(z2, fma(z, (realv)(2.0f / 9.0f), (realv)(2.0f / 7.0f)), fma(z, (realv)(2.0f / 5.0f), (realv)(2.0f / 3.0f)));
+    realv q = fma(z, fma(z, (realv)(0.29579949378967285f), (realv)(0.3998878002166748f)), (realv)(0.6666668653488159f));
     realv ed = convert_float16(e);
     realv r = fma(f * z, q, ed * LN2_LO_F);
     realv y = fma(ed, (realv)LN2_HI_F, 2.0f * f + r);
@@ -106,20 +104,20 @@ inline realv logv(realv x) {
     return select(y, log(x), special);
 }
 
-/* exp over the float range (below -87.3: about 0; above 88.7: inf; NaN kept): Taylor of
- * degree 7 on |r| <= ln2/2 */
+/* exp over the float range (below -87.3: about 0; above 88.7: inf; NaN kept): e^r = 1 + r +
+ * r^2 Q(r), Q by its degree-4 interpolant at the Chebyshev nodes of |r| <= ln2 / 2 (relative
+ * error from it below 1e-8) */
 inline realv expv(realv x) {
     realv xc = clamp(x, (realv)(-87.0f), (realv)(88.0f));
     realv t = xc * 1.44269504f + MAGIC_F;
     realv n = t - MAGIC_F;
     realv r = fma(-n, (realv)LN2_HI_F, xc);
     r = fma(-n, (realv)LN2_LO_F, r);
-    realv r2 = r * r, r4 = r2 * r2;               /* Estrin's scheme */
-    realv a0 = r + 1.0f;
-    realv a1 = fma(r, (realv)(1.0f / 6.0f), (realv)0.5f);
-    realv a2 = fma(r, (realv)(1.0f / 120.0f), (realv)(1.0f / 24.0f));
-    realv a3 = fma(r, (realv)(1.0f / 5040.0f), (realv)(1.0f / 720.0f));
-    realv p = fma(r4, fma(r2, a3, a2), fma(r2, a1, a0));
+    realv r2 = r * r, r4 = r2 * r2;
+    realv a0 = fma(r, (realv)(0.16666577756404877f), (realv)(0.5f));
+    realv a1 = fma(r, (realv)(0.008363173343241215f), (realv)(0.041666556149721146f));
+    realv Q = fma(r4, (realv)(0.0013926175888627768f), fma(r2, a1, a0));
+    realv p = 1.0f + fma(r2, Q, r);
     int16 ni = as_int16(t) - as_int16((realv)MAGIC_F);
     realv y = p * as_float16((ni + 127) << 23);
     y = select(y, (realv)(0.0f), x < -87.3f);
