@@ -761,7 +761,10 @@ def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
 def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
     """Refine bracketed roots of (72) in s: safeguarded Newton/bisection.  Returns s (B, R).
     level j >= 1: the roots of G_j of the derivative cascade instead (c_level_residual).
-    Each iteration evaluates only the brackets still open (the others are final)."""
+    Each iteration evaluates only the brackets still open (the others are final).  A Newton
+    step is taken where it lands inside the bracket and is at most half the step before the
+    last (rtsafe's rule), else the midpoint: near alpha = 1 (|p| ~ 1e3) (72) is flat at
+    (scaled) F ~ c_N over most of [-S, S] and Newton alone creeps there by |a| a step."""
     B, R = lo.shape
     rep = lambda v: np.repeat(np.asarray(v), R)
     args = (rep(N), rep(theta0), rep(kappa), rep(a))
@@ -772,6 +775,8 @@ def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
     done = ~valid | (x0 == x1)
     live = np.nonzero(~done)[0]
     f0 = np.zeros(len(x0))
+    dx = np.abs(x1 - x0)                               # the last step and the one before it
+    dxold = dx.copy()
     if len(live):
         f0[live], _ = _c_level(x0[live], *(v[live] for v in args), level)
     for _ in range(REFINE_MAXITER):
@@ -786,9 +791,11 @@ def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
         with np.errstate(divide="ignore", invalid="ignore"):
             xn = x[i] - f / df
         bad = ~np.isfinite(xn) | (xn <= np.minimum(x0[i], x1[i])) | (xn >= np.maximum(x0[i], x1[i]))
+        bad |= np.abs(xn - x[i]) > 0.5 * dxold[i]
         xn = np.where(bad, 0.5 * (x0[i] + x1[i]), xn)
         xn = np.where(f == 0, x[i], xn)
         step = np.abs(xn - x[i])
+        dxold[i], dx[i] = dx[i], step
         x[i] = xn
         fin = (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(xn))) | (np.abs(x1[i] - x0[i]) < REFINE_TOL)
         live = i[~fin]

@@ -182,6 +182,8 @@ def c_refine(x0: Any, x1: Any, Nb: int, ab: Any, level: int, sin_tab: wp.array(d
     zero = type(x0)(0.0)
     f0 = c_level_f(x0, Nb, ab, level, sin_tab, tab)
     x = type(x0)(0.5) * (x0 + x1)
+    dx = wp.abs(x1 - x0)               # the last step and the one before it
+    dxold = dx
     done = int(0)
     if x0 == x1:
         x = x0
@@ -195,13 +197,15 @@ def c_refine(x0: Any, x1: Any, Nb: int, ab: Any, level: int, sin_tab: wp.array(d
         else:
             x1 = x
         xn = type(x0)(0.5) * (x0 + x1)
-        if df != zero:
+        if df != zero:                 # Newton inside the bracket, at most half the step before last
             xt = x - f / df
-            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1):
+            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1) and wp.abs(xt - x) <= type(x0)(0.5) * dxold:
                 xn = xt
         if f == zero:
             xn = x
         step = wp.abs(xn - x)
+        dxold = dx
+        dx = step
         x = xn
         if f == zero or step < tol * wp.max(one, wp.abs(x)) or wp.abs(x1 - x0) < tol:
             done = 1

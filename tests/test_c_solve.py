@@ -253,3 +253,31 @@ def test_c_solve_untrusted_end_sign(backend):
     assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
     close_with_nans(r[1], o[1], 1e-9, 1e-12)
     close_with_nans(r[8], o[8], 1e-9, 1e-12)
+
+
+def _near_alpha_1(a, count=24, N=56, seed=9):
+    rng = np.random.default_rng(seed)
+    th0 = rng.uniform(0.01, 3.1, count)
+    kap = rng.uniform(0.01, 3.1, count) / N
+    return np.full(count, N), th0, kap, np.full(count, a), np.ones(count)
+
+
+@pytest.mark.parametrize("a", [-1e-3, -1e-6, 1e-3])
+def test_c_solve_near_alpha_1(backend, a):
+    """alpha within 1e-3 of 1 (|p| >= 1e3): the scaled (72) is flat at about c_N over most of
+    [-S, S], where Newton alone creeps by |a| a step; the refinement bisects there (rtsafe's
+    rule) and ends at the root: (72) within 1e-9 of 0, status ok, every backend alike."""
+    args = _near_alpha_1(a)
+    r = ref.c_solve(*args)
+    assert r[0].sum() >= len(r[0]) // 3
+    bi, ri = np.nonzero(np.isfinite(r[1]))
+    s = r[1][bi, ri]
+    F, _, dF = ref.c_residual(s, *(v[bi] for v in args[:4]))
+    assert np.max(np.abs(F / dF) / np.maximum(1.0, np.abs(s))) < 1e-12      # Newton's distance to the root
+    assert (r[7][bi, ri] == 0).all()
+    o = backend.c_solve(*args)
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
+    close_with_nans(r[1], o[1], 1e-7, 1e-9)
+    lo, hi, count = ref.c_bracket_roots(*args[:4])
+    assert np.array_equal(count, r[0])
+    close_with_nans(r[1], backend.c_refine_roots(*args[:4], lo, hi), 1e-7, 1e-9)

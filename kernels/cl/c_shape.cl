@@ -126,6 +126,7 @@ inline real c_refine(real x0, real x1, int Nb, real ab, int level, __global cons
     if (!(isfinite(x0) && isfinite(x1))) return NAN;
     real f0 = c_level_f(x0, Nb, ab, level, sin_t);
     real x = R(0.5) * (x0 + x1);
+    real dx = fabs(x1 - x0), dxold = dx;         /* the last step and the one before it */
     int done = 0;
     if (x0 == x1) { x = x0; done = 1; }
     for (int it = 0; !done && it < maxiter; ++it) {
@@ -133,12 +134,14 @@ inline real c_refine(real x0, real x1, int Nb, real ab, int level, __global cons
         real f = c_level_f_df(x, Nb, ab, level, sin_t, cos_t, &df);
         if (sign_(f) == sign_(f0)) { x0 = x; f0 = f; } else x1 = x;
         real xn = R(0.5) * (x0 + x1);
-        if (df != R(0)) {
+        if (df != R(0)) {             /* Newton inside the bracket, at most half the step before last */
             real xt = x - f / df;
-            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1)) xn = xt;
+            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1) && fabs(xt - x) <= R(0.5) * dxold) xn = xt;
         }
         if (f == R(0)) xn = x;
         real step = fabs(xn - x);
+        dxold = dx;
+        dx = step;
         x = xn;
         done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(x1 - x0) < tol;
     }
