@@ -8,9 +8,9 @@ too: see the head of c_vec.cl):
 - the root count: a < 0 from the signs of c_0 and c_N, a > 0 from the signs of (72) at -S
   and S (the kernel c_exist_vec);
 - c_solve_vec on the curves with a root, their vertices written at their output rows.
-The curves with more sign changes or an untrusted sine (SIGN_TOL), N > 1000, a sign at -S or
-S too close to 0, or a = 0 are solved by the backend's c_bracket_roots / c_refine_roots /
-c_evaluate.
+The curves with more sign changes or an untrusted sine (SIGN_TOL), N > 1000 (_max_n), a sign
+at -S or S too close to 0, or a = 0 are solved by the backend's c_bracket_roots /
+c_refine_roots / c_evaluate.
 """
 from __future__ import annotations
 
@@ -20,15 +20,21 @@ from . import reference as ref
 from .base import REFINE_TOL
 
 MAXITER = 60
+VEC_MAX_N = 1000      # larger N go to the scalar ops
 MODEL_M = 24          # Gauss-Legendre nodes of the start model in c_vec.cl (MODEL_M there)
 
 
-def _scratch(be, size):
-    """The kernel's prefix-sum rows, kept between calls (the largest asked for so far)."""
-    have = be.__dict__.get("_c_scratch")
-    if have is None or have[0] < size:
-        be.__dict__["_c_scratch"] = have = (size, be._empty(size, be.real))
-    return have[1]
+def _scratch(be, maxN):
+    """The kernels' prefix-sum rows: local memory of the work-group (one work-item, VW curves),
+    VW * 4 * (maxN + 2) reals, reused by each core from one work-group to the next."""
+    return be.cl.LocalMemory(be._vector_width() * 4 * (maxN + 2) * np.dtype(be.real).itemsize)
+
+
+def _max_n(be):
+    """The largest N of the vector kernels: 1000, or less where the device's local memory
+    cannot hold the prefix-sum rows (_scratch)."""
+    per = be._vector_width() * 4 * np.dtype(be.real).itemsize
+    return int(min(VEC_MAX_N, be.device.local_mem_size // per - 2))
 
 
 def _gauss_legendre(be):
@@ -79,30 +85,33 @@ def sign_count(N, theta0, kappa):
     return changes, unsure, c0, cN
 
 
-def _exist_vec(be, idx, N, theta0, kappa, a, maxN):
+def _exist_vec(be, idx, N, theta0, kappa, a):
     """c_exist_vec on the curves idx (a > 0, S^-(c) <= 1): the signs of (72) at s = S where
     they differ from those at -S, else 0 (n,), and whether a sign is too close to 0 (n,)."""
     pack, Bp, take = _pack(be, idx, (theta0, kappa, a))
+    maxN = int(N[idx].max())
     orient, unsure = be._empty(Bp, be.real), be._empty(Bp, np.int32)
     be._launch("c_exist_vec", Bp // be._vector_width(),
                [be._put(pack.ravel()), be._put(N[take]), np.int32(Bp), np.int32(maxN), _gauss_legendre(be),
-                _scratch(be, Bp * 4 * (maxN + 2)), orient, unsure])
+                _scratch(be, maxN), orient, unsure])
     n = len(idx)
     return be._get(orient, Bp)[:n], be._get(unsure, Bp)[:n] != 0
 
 
-def _solve_vec(be, idx, orient, vrow, vert, N, theta0, kappa, a, ell, maxN):
+def _solve_vec(be, idx, orient, vrow, vert, vstride, N, theta0, kappa, a, ell):
     """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient): outputs
-    (6, n) and statuses (n,); the vertices go to rows vrow of the buffer vert."""
+    (6, n) and statuses (n,); the vertices k = 0 .. max N[idx] + 1 go to rows vrow of the
+    buffer vert (rows of vstride reals)."""
     pack, Bp, take = _pack(be, np.arange(len(idx)), (theta0[idx], kappa[idx], a[idx], ell[idx], orient))
+    maxN = int(N[idx].max())
     n = len(idx)
     rows = np.full(Bp, -1, np.int32)
     rows[:n] = vrow
     out, iout = be._empty(6 * Bp, be.real), be._empty(Bp, np.int32)
     be._launch("c_solve_vec", Bp // be._vector_width(),
-               [be._put(pack.ravel()), be._put(N[idx][take]), np.int32(Bp), np.int32(maxN),
+               [be._put(pack.ravel()), be._put(N[idx][take]), np.int32(Bp), np.int32(maxN), np.int32(vstride),
                 be._scalar(REFINE_TOL[be.real]), np.int32(MAXITER), _gauss_legendre(be),
-                _scratch(be, Bp * 4 * (maxN + 2)), be._put(rows), out, iout, vert])
+                _scratch(be, maxN), be._put(rows), out, iout, vert])
     return be._get(out, 6 * Bp).reshape(6, Bp)[:, :n], be._get(iout, Bp)[:n]
 
 
@@ -119,14 +128,14 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     status = np.full((B, R), -1, np.int32)
     count = np.zeros(B, np.int32)
     changes, unsure, c0, cN = sign_count(N, theta0, kappa)
-    vec = (a != 0) & (N <= 1000) & ~unsure & (changes <= 1)
+    vec = (a != 0) & (N <= _max_n(be)) & ~unsure & (changes <= 1)
     vec &= np.isfinite(theta0) & np.isfinite(kappa) & np.isfinite(a)     # else as the scalar ops do
     # the root count: (72) has one root iff its signs at -S and S differ (c_vec.cl), those of
     # c_N and c_0 for a < 0 (their terms dominate there by e^-36)
     orient = np.where(vec & (a < 0) & (c0 * cN < 0), np.sign(c0), 0.0)
     pos = np.nonzero(vec & (a > 0))[0]
     if len(pos):
-        o, end_unsure = _exist_vec(be, pos, N, theta0, kappa, a, maxN)
+        o, end_unsure = _exist_vec(be, pos, N, theta0, kappa, a)
         orient[pos] = o
         vec[pos[end_unsure]] = False
     orient[~vec] = 0.0
@@ -145,12 +154,14 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     V = V.reshape(-1, maxN + 2, 2)
     one = np.nonzero(orient != 0)[0]                    # the kernel's curves with one root
     if len(one):
-        o, st = _solve_vec(be, one, orient[one], first[one], vert, N, theta0, kappa, a, ell, maxN)
+        o, st = _solve_vec(be, one, orient[one], first[one], vert, row, N, theta0, kappa, a, ell)
         for arr, v in zip(outs, o):
             arr[one, 0] = v
         status[one, 0] = st
     be._host_sync(vert)
     V = V[:total]
+    if len(one) and int(N[one].max()) < maxN:          # the kernel wrote up to its own max N + 1
+        V[first[one], int(N[one].max()) + 2:] = np.nan
     if len(fb):
         fi, fr = np.nonzero(np.isfinite(out_fb[1]))
         V[first[fb[fi]] + fr] = np.nan

@@ -281,3 +281,22 @@ def test_c_solve_near_alpha_1(backend, a):
     lo, hi, count = ref.c_bracket_roots(*args[:4])
     assert np.array_equal(count, r[0])
     close_with_nans(r[1], backend.c_refine_roots(*args[:4], lo, hi), 1e-7, 1e-9)
+
+
+def test_c_solve_vertex_rows_beyond_the_vector_curves(backend):
+    """Short curves beside a long one (N = 1200, beyond the vector kernels of OpenCL CPU
+    drivers): every vertex row has the batch's length, NaN beyond each curve's N + 1, as the
+    reference has it."""
+    w = bench.c_workload(8, N=20, alphas=(-0.5, -2.0))
+    N = w["N"].copy()
+    N[3] = 1200
+    kappa = w["kappa"].copy()
+    kappa[3] *= 20 / 1200                       # the same turning over more segments
+    args = (N, w["theta0"], kappa, w["a"], w["ell"])
+    r = ref.c_solve(*args)
+    assert (r[0] == 1).all()
+    o = backend.c_solve(*args)
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
+    assert o[8].shape == (8, 1202, 2)
+    close_with_nans(r[1], o[1], 1e-9, 1e-12)
+    close_with_nans(r[8], o[8], 1e-9, 1e-12)

@@ -70,7 +70,7 @@
  * the prefix sums of w_k (cos, sin)(theta0 - k kappa) and of sigma_k w_k (cos, sin) (their
  * s-derivatives over p) into the work-item's interleaved scratch rows. */
 inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
-                   int maxN, __global real *scr, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2,
+                   int maxN, __local real *scr, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2, realv *Q2,
                    realv *G, realv *G1) {
     maskv pos = s > R(0);
     realv ex = expv(-fabs(s));                 /* e^s (s <= 0) or e^-s (s > 0) */
@@ -226,7 +226,7 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
  * p sigma_k w_k, so X(s + ds) = X + ds p X1 (dsp = (s - s_pass) p; c_finish moves the
  * vertices alike). */
 inline void c_polish(realv *s_, realv lo, realv hi, realv orient, maskv done, realv th0, realv kap, realv ckap,
-                     realv skap, realv Nf, realv logN, realv p, int maxN, real tol, int maxiter, __global real *scr,
+                     realv skap, realv Nf, realv logN, realv p, int maxN, real tol, int maxiter, __local real *scr,
                      realv *s_pass, realv *G_, realv *dsp) {
     realv s = *s_, prev = (realv)(INFINITY), niter = R(0), sp = s;
     realv P, Q, P1, Q1, P2, Q2, G, G1;
@@ -243,7 +243,7 @@ inline void c_polish(realv *s_, realv lo, realv hi, realv orient, maskv done, re
 }
 
 /* vertex k of every lane (73): the prefix sums of the last pass moved to s (dsp) over G */
-inline void c_vertex(int k, __global const real *scr, realv dsp, realv ig, realv nl, realv *vx, realv *vy) {
+inline void c_vertex(int k, __local const real *scr, realv dsp, realv ig, realv nl, realv *vx, realv *vy) {
     maskv in_ = (realv)((real)k) <= nl + R(1);
     *vx = select((realv)(NAN), (VLOAD(4 * k, scr) + dsp * VLOAD(4 * k + 2, scr)) * ig, in_);
     *vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
@@ -276,9 +276,10 @@ inline void transpose8(realv *r) {
 /* At the root s of the lanes one, from the last pass (at s_pass: its prefix sums in scr, G
  * already moved to s, dsp = (s - s_pass) p): (71) for q_0, beta, the closed-form energy, the
  * direct energy (87) and the (91) residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74), the
- * status, into slot i of out (six rows of Bp) and ist; the vertices (73) into vert. */
+ * status, into slot i of out (six rows of Bp) and ist; the vertices (73) into vert (rows of
+ * vstride reals; k = 0 .. maxN + 1 of each written, NaN beyond the lane's N + 1). */
 inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv one, realv Nf, realv p, realv a,
-                     realv ell, int maxN, __global const real *scr, int Bp, __global real *out,
+                     realv ell, int maxN, __local const real *scr, int Bp, int vstride, __global real *out,
                      __global int *ist, __global const int *vrow, __global real *vert) {
     realv lmax = fmax(R(0), p * s_pass);
     realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
@@ -327,7 +328,7 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
     realv ig = R(1) / G;
     realv nl = select((realv)(R(-2)), Nf, one);
-    size_t row = (size_t)(maxN + 2) * 2;
+    size_t row = (size_t)vstride;
     int vr[VW];                                   /* each lane's row of vert, -1: none */
     VSTORE(VLOADI(i, vrow), 0, vr);
     int k = 0;
@@ -362,7 +363,7 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
  * sign is clear (SIGN_CLEAR), else by c_pass (scr is overwritten); end_unsure where even that
  * is within END_TOL of 0.  (For a < 0 the signs are those of c_0 and c_N: the host has them.) */
 inline realv c_end_signs(realv S, realv th0, realv kap, realv ckap, realv skap, realv Nf, realv logN, realv p,
-                         int maxN, __global const real *gl, __global real *scr, maskv *end_unsure) {
+                         int maxN, __global const real *gl, __local real *scr, maskv *end_unsure) {
     maskv big = Nf >= (realv)(R(MODEL_MIN_N));                /* the quadrature model applies */
     realv mt[MODEL_NODES], mwc[MODEL_NODES];
     c_model_nodes(th0, kap, ckap, skap, Nf, gl, mt, mwc);
@@ -390,14 +391,14 @@ inline realv c_end_signs(realv S, realv th0, realv kap, realv ckap, realv skap, 
  * the sign changes): orient, the sign at s = S where they differ (one root) else 0, and
  * unsure where one is within END_TOL of 0 (the grid decides). */
 __kernel void c_exist_vec(__global const real *in, __global const int *N_in, int Bp, int maxN,
-                          __global const real *gl, __global real *scratch, __global real *orient_out,
+                          __global const real *gl, __local real *scratch, __global real *orient_out,
                           __global int *unsure_out) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
     realv p = R(1) / a, logN = log(Nf);
     realv ckap = cos(kap), skap = sin(kap);
-    __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
+    __local real *scr = scratch;
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     maskv end_unsure;
     realv orient = c_end_signs(S, th0, kap, ckap, skap, Nf, logN, p, maxN, gl, scr, &end_unsure);
@@ -408,9 +409,11 @@ __kernel void c_exist_vec(__global const real *in, __global const int *N_in, int
 /* c_solve on the lanes with one root (c_exist_vec): the curves (theta0, kappa, a, ell) and the
  * sign of (72) at s = S (orient) in five rows of in; the outputs of slot 0 into out (six rows
  * of Bp: s, beta, q_0, energy, direct energy, (91) residual) and iout (the status), the
- * vertices (73) of lane c into row vrow[c] of vert (-1: none; a padding lane). */
-__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, real tol,
-                          int maxiter, __global const real *gl, __global real *scratch, __global const int *vrow,
+ * vertices (73) of lane c into row vrow[c] of vert (-1: none; a padding lane).  scratch: the
+ * work-group's (one work-item) prefix-sum rows, VW * 4 * (maxN + 2) reals of local memory, so
+ * they stay in the executing core's cache instead of taking a region of a batch-sized buffer. */
+__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int vstride, real tol,
+                          int maxiter, __global const real *gl, __local real *scratch, __global const int *vrow,
                           __global real *out, __global int *iout, __global real *vert) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
@@ -418,7 +421,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv Nf = CONVR(VLOADI(i, N_in));
     realv p = R(1) / a, logN = log(Nf);
     realv ckap = cos(kap), skap = sin(kap);
-    __global real *scr = scratch + i * (size_t)VW * 4 * (maxN + 2);
+    __local real *scr = scratch;
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     maskv one = orient != R(0);
 
@@ -445,5 +448,5 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     /* the root of (72) itself in [-S, S] from there */
     realv s_pass, dsp;
     c_polish(&s, -S, S, orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN, tol, maxiter, scr, &s_pass, &G, &dsp);
-    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, out, iout, vrow, vert);
+    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, vstride, out, iout, vrow, vert);
 }
