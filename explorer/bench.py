@@ -40,9 +40,9 @@ from kernels import reference as ref
 from .problem import G1Problem
 
 ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
-# S family solve workload mixes: the design range of LACs (alpha < 1, where (80) has at most one
-# root per n and no grid is needed) and alpha > 1 (the derivative cascade of s_bracket_roots; on
-# OpenCL CPU drivers the signs at the tail bounds, one sign change meaning at most one root)
+# S family solve workload mixes: the design range of LACs (alpha < 1) and alpha > 1; with one
+# sign change of the coefficients (80) has at most one root per n for either (s_root_bound), so
+# the signs at the tail bounds decide and no grid is needed
 S_MIXES = (("alpha<1", (-2.0 / 3.0, -0.5, -2.0, 0.5)), ("alpha>1", (1.5, 3.0)))
 POINTS_PER_CANDIDATE = 16
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),
@@ -233,9 +233,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
                    "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
-                   "c_solve includes the vertices; one row per alpha mix as s_solve (alpha > 1: the derivative cascade "
-                   "of c_bracket_roots, no grid; on OpenCL CPU drivers the signs of (72) at -S and S, since one sign "
-                   "change of the sines means at most one root)",
+                   "c_solve includes the vertices; one row per alpha mix as s_solve (either alpha: the signs of (72) "
+                   "at -S and S, since one sign change of the sines means at most one root; no grid)",
                    "c_solve on OpenCL CPU drivers writes the vertices into arrays of a pool of two, reused once the "
                    "caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
                    "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "

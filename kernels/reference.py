@@ -195,10 +195,17 @@ def s_root_bound(n, N, theta_i, kappa, p):
     totally positive in (j, x), and by the variation-diminishing property (Karlin, Total
     Positivity, Ch. 5) f has at most S^-(c) zeros in (0, inf) counted with multiplicity,
     S^- = the sign changes of c_0, c_1, ... (zeros skipped; the signs are those of the sines).
-    For p > 0, the m = ceil(p)-th derivative is sum_j c_j p(p-1)..(p-m+1) (j + delta)^(p-m)
-    with p - m < 0 (at most S^-(c) zeros) or, for integer p, a constant (f is a polynomial of
-    degree <= p); by Rolle f has at most S^-(c) + m zeros.  Where a sine is within SIGN_TOL of
-    0 its sign is not trusted and the bound is ROOT_BOUND_UNKNOWN.
+    For p > 0 and S^-(c) <= 1, at most S^-(c) zeros as well: d^2 log (j + x)^p / dj dx =
+    -p / (j + x)^2 has one sign for every p != 0, so the kernel is strictly sign-regular of
+    order 2, and with c_j >= 0 up to some j = m and <= 0 after it (or the reverse) every term
+    of f(x) / (m + x)^p = sum_j c_j ((j + x) / (m + x))^p is monotone in x in the same
+    direction: one zero at most, where f's signs at the two ends differ (_bound_brackets).
+    Otherwise for p > 0 the m = ceil(p)-th derivative is sum_j c_j p(p-1)..(p-m+1)
+    (j + delta)^(p-m) with p - m < 0 (at most S^-(c) zeros) or, for integer p, a constant (f
+    is a polynomial of degree <= p); by Rolle f has at most S^-(c) + m zeros.  Where a sine is
+    within SIGN_TOL of 0 its sign is not trusted and the bound is ROOT_BOUND_UNKNOWN.  (The
+    derivative cascade, _bracket_cascade, brackets p > 0 with S^-(c) <= 1 without using the
+    one-zero rule: tests/test_root_bound.py checks the rule against it.)
     """
     n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
     theta_i, kappa, p = (np.asarray(v, float) for v in (theta_i, kappa, p))
@@ -206,7 +213,13 @@ def s_root_bound(n, N, theta_i, kappa, p):
     j = np.arange(J)[None, :]
     active = j <= np.maximum(n, N - n)[:, None]
     sin_j = np.sin(theta_i[:, None] + j * kappa[:, None])
-    return sign_changes(sin_j, active) + _derivatives(p)
+    return _one_or_rolle(sign_changes(sin_j, active), p)
+
+
+def _one_or_rolle(changes, p):
+    """The root bound from S^-(c): S^- itself where S^- <= 1 (every p, the kernels being
+    sign-regular of order 2) or p < 0; S^- + ceil(p) (Rolle) otherwise."""
+    return np.where(changes <= 1, changes, changes + _derivatives(p))
 
 
 def c_root_bound(N, theta0, kappa, a):
@@ -217,11 +230,15 @@ def c_root_bound(N, theta0, kappa, a):
     L = u^p (x + (1 - u)/u)^p: the kernel (r + x)^p of s_root_bound (p < 0) in r = (1 - u)/u,
     decreasing in u, hence sign-regular in (u, x); L is continuous on [0, 1] (L(0, x) = 1), so
     it stays sign-regular there and F has at most S^-(c) sign changes (k = 0..N).  For p > 0
-    the k = 0 term is constant, m = ceil(p) derivatives in x leave the kernel (r + x)^(p - m)
-    (p - m < 0) or a constant, and Rolle adds m: at most S^-(c) + m.  Signs within SIGN_TOL of
-    0: ROOT_BOUND_UNKNOWN.
+    and S^-(c) <= 1 too: d^2 log L / du dx = p / (1 + u (x - 1))^2 has one sign, so L is
+    strictly sign-regular of order 2 for every p != 0, and (as in s_root_bound) F has at most
+    one root, where its signs at -S and S differ.  Otherwise for p > 0 the k = 0 term is
+    constant, m = ceil(p) derivatives in x leave the kernel (r + x)^(p - m) (p - m < 0) or a
+    constant, and Rolle adds m: at most S^-(c) + m.  Signs within SIGN_TOL of 0:
+    ROOT_BOUND_UNKNOWN.  (_c_bracket_cascade brackets p > 0 with S^-(c) <= 1 without the
+    one-root rule: tests/test_c_solve.py checks the rule against it.)
     """
-    return c_sign_changes(N, theta0, kappa) + _derivatives(1.0 / np.asarray(a, float))
+    return _one_or_rolle(c_sign_changes(N, theta0, kappa), 1.0 / np.asarray(a, float))
 
 
 def c_sign_changes(N, theta0, kappa):
@@ -253,10 +270,11 @@ def _scaled_dfdt_total(f, dfdt, delta, p):
 def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
     """Bracket every sign change of (80) in [t_lo, t_hi] (log delta).
 
-    Where s_root_bound allows at most one root, the signs of (80) at t_lo and t_hi decide:
-    one bracket [t_lo, t_hi] or none.  Where p > 0 and the coefficients change sign at most
-    once, the derivative cascade (_bracket_cascade) brackets every root from the roots of the
-    derivatives, without a grid.  Elsewhere a log-delta grid of `grid` points: besides sign
+    Where s_root_bound allows at most one root (the coefficients change sign at most once,
+    every p), the signs of (80) at t_lo and t_hi decide: one bracket [t_lo, t_hi] or none.
+    Where one of those signs is 0 and p > 0, the derivative cascade (_bracket_cascade)
+    brackets every root from the roots of the derivatives, without a grid.  Elsewhere a
+    log-delta grid of `grid` points: besides sign
     changes between grid points, every local minimum of |f| (see _dips) is searched (bisection
     on the derivative) for a hidden pair of roots.  Returns (lo, hi, count): brackets in
     log(delta) of shape (C, max_roots) and the number found per candidate.
@@ -661,9 +679,10 @@ def c_span(N, a):
 
 def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
     """Bracket every sign change of (72) in s over [-S, S]: from the signs at -S and S where
-    c_root_bound allows at most one; where p = 1/a > 0 and the coefficients change sign at most
-    once, by the derivative cascade (_c_bracket_cascade), without a grid; else on a grid of step
-    grid_step (hidden pairs included; the grid size is the batch's largest span)."""
+    c_root_bound allows at most one (the coefficients change sign at most once, every a);
+    where one of those signs is 0 and p = 1/a > 0, by the derivative cascade
+    (_c_bracket_cascade), without a grid; else on a grid of step grid_step (hidden pairs
+    included; the grid size is the batch's largest span)."""
     N = np.asarray(N, np.int64)
     theta0, kappa, a = (np.asarray(v, float) for v in (theta0, kappa, a))
     B = len(N)

@@ -6,7 +6,7 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
+from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
                           root_bound, sign_, sign_changes)
 
 
@@ -285,7 +285,7 @@ def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.a
             grid = 0
         if e0 * e1 > zero:
             grid = 0
-    m = bound - sc
+    m = derivatives(type(ab)(1.0) / ab)
     if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and bound <= R:   # reference.cascade_applies
         cnt = c_cascade(Nb, ab, S[b], m, sin_tab, cos_tab, tab, R, tol, maxiter, lo, hi, row)
         grid = 0

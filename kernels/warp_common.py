@@ -104,11 +104,21 @@ def sign_changes(tab: wp.array(dtype=Any), base: int, count: int, sign_tol: Any)
 
 
 @wp.func
+def derivatives(p: Any):
+    """reference._derivatives: ceil(p) for p > 0, else 0."""
+    m = int(0)
+    if p > type(p)(0.0):
+        m = int(wp.ceil(p))
+    return m
+
+
+@wp.func
 def root_bound(changes: int, p: Any):
-    """reference.s_root_bound / c_root_bound from S^-: + ceil(p) for p > 0; -1 if unknown."""
+    """reference.s_root_bound / c_root_bound from S^- (reference._one_or_rolle): S^- where it is
+    at most 1 (every p), else + ceil(p) for p > 0; -1 if unknown."""
     b = changes
-    if changes >= 0 and p > type(p)(0.0):
-        b = changes + int(wp.ceil(p))
+    if changes >= 2:
+        b = changes + derivatives(p)
     return b
 
 

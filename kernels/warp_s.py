@@ -6,7 +6,7 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
+from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
                           root_bound, sign_, sign_changes)
 
 
@@ -348,7 +348,7 @@ def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype
             grid = 0
         if e0 * e1 > zero:
             grid = 0
-    m = bound - sc
+    m = derivatives(p)
     if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and bound <= R:   # reference.cascade_applies
         cnt = s_cascade(n, N, p, t_lo, t_hi, m, sin_tab, tab, R, tol, maxiter, lo, hi, row)
         grid = 0

@@ -62,8 +62,8 @@ def markdown(res: dict, plot_name: str | None, title: str | None = None) -> str:
     L += ["", "\\* ratio against numpy's largest measured size of that N (numpy skipped this size).", "",
           "### S family solve (N = 39: every n inside (85), every root, z, energies, choice)", "",
           "One row per alpha mix (see the notes): the design range of LACs (alpha < 1) and alpha > 1; "
-          "with one sign change of the coefficients (80) has at most one root per n for either (numpy: "
-          "the end signs for alpha < 1, the derivative cascade for alpha > 1; no grid).", "",
+          "with one sign change of the coefficients (80) has at most one root per n for either "
+          "(s_root_bound: the signs at the tail bounds decide, every backend; no grid).", "",
           "| backend | float | alphas | problems | µs / problem | ratio vs numpy | roots | chosen |",
           "|---|---|---|---|---|---|---|---|"]
     for r in res["s_solve"]:

@@ -165,26 +165,29 @@ def _scalar_calls(be):
 
 def test_one_sign_change_means_at_most_one_root():
     """Where the sines c_k change sign at most once, (72) has at most one root for every
-    alpha != 1, alpha > 1 included (kernels/cl/c_vec.cl: its kernel is sign-regular of order
-    2), and one exactly where (72) changes sign between -S and S.  The reference brackets
-    alpha > 1 independently of this (its derivative cascade, or its grid where c_root_bound
-    exceeds max_roots), so its counts test the claim."""
+    alpha != 1, alpha > 1 included (reference.c_root_bound: its kernel is sign-regular of
+    order 2), and one exactly where (72) changes sign between -S and S.  For alpha > 1 the
+    derivative cascade (_c_bracket_cascade), which brackets without this rule, gives the
+    counts it is checked against; c_solve's counts follow the rule."""
     rng = np.random.default_rng(11)
     B = 1200
     N = rng.choice([5, 12, 39, 100, 300], B)
     a = rng.choice([0.05, 0.2, 0.5, 1.0, 2.0, 4.0, 10.0, -0.5, -2.0], B)
     theta0 = rng.uniform(0.01, 3.1, B)
     kappa = rng.uniform(0.01, 3.1, B) / N                       # turning below pi
-    r = ref.c_solve(N, theta0, kappa, a, np.ones(B))
     changes = ref.c_sign_changes(N, theta0, kappa)
     assert (changes <= 1).all()
     S = ref.c_span(N, a)
     ends = np.sign(ref.c_residual(-S, N, theta0, kappa, a)[0]) * np.sign(ref.c_residual(S, N, theta0, kappa, a)[0])
+    pos = np.nonzero(a > 0)[0]
+    m = ref._derivatives(1.0 / a[pos])
+    assert (m >= 2).sum() > 300
+    _, _, count = ref._c_bracket_cascade(N[pos], theta0[pos], kappa[pos], a[pos], m, 8)
+    assert np.array_equal(count, (ends[pos] < 0).astype(count.dtype))
+    assert set(np.unique(count)) == {0, 1}
+    r = ref.c_solve(N, theta0, kappa, a, np.ones(B))
     assert np.array_equal(r[0], (ends < 0).astype(r[0].dtype))
-    for side in (a > 0, a < 0):
-        assert set(np.unique(r[0][side])) == {0, 1}
-    # the reference's bound allows ceil(p) more there, so it did not use the signs at -S and S
-    assert (ref.c_root_bound(N, theta0, kappa, a)[(a > 0) & (changes == 1)] >= 2).all()
+    assert (ref.c_root_bound(N, theta0, kappa, a) == changes).all()
 
 
 def _wide_turning(count, seed):

@@ -1,4 +1,6 @@
-"""s_root_bound / c_root_bound never undercount: against dense scans of (80) and (72) on random data."""
+"""s_root_bound / c_root_bound never undercount: against dense scans of (80) and (72) on random data
+(alpha > 1 with one sign change included, where the bound is 1), and the derivative cascade, which
+brackets alpha > 1 without the one-root rule, against the grid and the rule."""
 from __future__ import annotations
 
 import numpy as np
@@ -25,6 +27,7 @@ def test_s_root_bound_against_dense_scan():
     found = _sign_changes(f)
     assert np.all(found <= bound)
     assert np.sum(bound == 1) > 100 and np.sum(found == 1) > 100 and np.sum(found >= 2) > 5
+    assert np.sum((p > 0) & (bound == 1) & (found == 1)) > 20     # alpha > 1: one sign change, one root
 
 
 def test_s_root_bound_reaches_equality_often_for_alpha_below_1():
@@ -51,7 +54,8 @@ def test_c_root_bound_against_dense_scan():
     F, _, _ = ref.c_residual(s, N, theta0, kappa, a)
     found = _sign_changes(F)
     assert np.all(found <= bound)
-    assert np.sum(found == 1) > 50 and np.sum(bound >= 2) > 20
+    assert np.sum(found == 1) > 50 and np.sum(bound >= 2) > 5
+    assert np.sum((a > 0) & (bound == 1) & (found == 1)) > 50     # alpha > 1: one sign change, one root
 
 
 def test_unsure_signs_give_no_bound():
@@ -72,38 +76,42 @@ def _s_candidates_alpha_above_1(seed, N_max, alphas, C=4000):
 
 
 def test_derivative_cascade_agrees_with_the_grid():
-    """alpha > 1 with one sign change of the coefficients: the grid-free derivative cascade of
-    s_bracket_roots finds the same roots as the 384-point grid search."""
+    """alpha > 1 with one sign change of the coefficients: the grid-free derivative cascade
+    (_bracket_cascade, which does not use the one-root rule of s_root_bound) finds the same
+    roots as the 384-point grid search."""
     args = _s_candidates_alpha_above_1(5, 40, (1.1, 1.2, 1.25, 1.5, 2.0, 3.0, 5.0))
     t_lo, t_hi, _ = ref.s_tail_bounds(*args)
-    cascade = ref.cascade_applies(ref.s_root_bound(*args), ref._derivatives(args[4]), 8)
+    m = ref._derivatives(args[4])
+    cascade = ref.cascade_applies(ref.s_root_bound(*args), m, 8)
     assert cascade.sum() > 300
-    lo, hi, count = ref.s_bracket_roots(*args, t_lo, t_hi)
-    glo, ghi, gcount = ref._bracket_grid(*args, t_lo, t_hi, 384, 8)
+    i = np.nonzero(cascade)[0]
+    sub = tuple(v[i] for v in args)
+    lo, hi, count = ref._bracket_cascade(*sub, t_lo[i], t_hi[i], m[i], 8)
+    glo, ghi, gcount = ref._bracket_grid(*sub, t_lo[i], t_hi[i], 384, 8)
     assert np.array_equal(count, gcount)
-    assert (count[cascade] == 1).sum() > 50
-    d, gd = ref.s_refine_roots(*args, lo, hi), ref.s_refine_roots(*args, glo, ghi)
+    assert (count == 1).sum() > 50
+    d, gd = ref.s_refine_roots(*sub, lo, hi), ref.s_refine_roots(*sub, glo, ghi)
     assert np.array_equal(np.isnan(d), np.isnan(gd))
     np.testing.assert_allclose(d[~np.isnan(d)], gd[~np.isnan(gd)], rtol=1e-10)
 
 
 def test_c_derivative_cascade_agrees_with_the_grid():
     """alpha > 1 C-shaped problems (72) with one sign change of the coefficients: the grid-free
-    derivative cascade of c_bracket_roots finds the same roots as the grid search of step 0.25
-    (_c_bracket_grid with the batch's grid size, as c_bracket_roots uses it)."""
+    derivative cascade (_c_bracket_cascade, which does not use the one-root rule of
+    c_root_bound) finds the same roots as the grid search of step 0.25 (_c_bracket_grid with
+    the batch's grid size, as c_bracket_roots uses it)."""
     rng = np.random.default_rng(11)
     B = 3000
     N = np.where(rng.random(B) < 0.05, 300, rng.integers(2, 61, B))
     theta0, theta1 = rng.uniform(0.01, np.pi - 0.01, B), rng.uniform(-np.pi + 0.01, 0.0, B)
     kappa = (theta0 - theta1) / N                               # explorer.cshape.c_kappa
     a = rng.uniform(1.1, 5.0, B) - 1.0
-    bound = ref.c_root_bound(N, theta0, kappa, a)
     m = ref._derivatives(1.0 / a)
-    cascade = ref.cascade_applies(bound, m, 8) & (bound >= 2)   # bound <= 1: the two ends decide
+    cascade = ref.cascade_applies(ref.c_root_bound(N, theta0, kappa, a), m, 8)
     assert cascade.sum() > 1500 and (m[cascade] >= 3).sum() > 200
     i = np.nonzero(cascade)[0]
     args = tuple(v[i] for v in (N, theta0, kappa, a))
-    lo, hi, count = ref.c_bracket_roots(*args)
+    lo, hi, count = ref._c_bracket_cascade(*args, m[i], 8)
     M = int(np.ceil(2 * np.max(ref.c_span(N, a)) / 0.25)) + 1
     glo, ghi, gcount = (np.full((len(i), 8), np.nan), np.full((len(i), 8), np.nan), np.zeros(len(i), np.int32))
     for big in (False, True):                                   # N = 300 apart: less padding of the sums
@@ -144,17 +152,26 @@ def test_sign_count_matches_c_sign_changes():
 def test_s_one_sign_change_means_at_most_one_root():
     """alpha > 1 too: where the coefficients of (80) change sign at most once, (80) has at most
     one root in [t_lo, t_hi], and one exactly where its signs there differ (the kernel
-    (j + delta)^p is sign-regular of order 2: kernels/cl/s_solve_vec.cl, s_solve_pos_vec).
-    The reference's cascade and grid bracket independently of this."""
+    (j + delta)^p is sign-regular of order 2: reference.s_root_bound).  The derivative
+    cascade (the grid where it would need more than 8 roots), which brackets without this
+    rule, gives the counts it is checked against."""
     args = _s_candidates_alpha_above_1(6, 60, (1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 11.0))
     bound = ref.s_root_bound(*args)
-    one = (bound - ref._derivatives(args[4])) == 1                  # S^-(c) = 1, signs trusted
-    assert one.sum() > 400 and (bound[one] >= 2).all()
+    m = ref._derivatives(args[4])
+    one = (bound == 1) & (m >= 1)                                   # S^-(c) = 1, signs trusted
+    assert one.sum() > 400
     t_lo, t_hi, certified = ref.s_tail_bounds(*args)
-    _, _, count = ref.s_bracket_roots(*args, t_lo, t_hi)
     f, _, _ = ref.s_residual(np.exp(np.stack([t_lo, t_hi], axis=1)), *args)
     ends = np.sign(f[:, 0]) * np.sign(f[:, 1])
-    use = one & certified & (ends != 0)
-    assert use.sum() > 400
-    assert np.array_equal(count[use], (ends[use] < 0).astype(count.dtype))
-    assert set(np.unique(count[use])) == {0, 1}
+    use = np.nonzero(one & certified & (ends != 0))[0]
+    assert len(use) > 400
+    count = np.zeros(len(use), np.int32)
+    for k, oracle in ((m[use] <= 7, "cascade"), (m[use] > 7, "grid")):   # the cascade up to 1 + m <= 8 roots
+        i = use[k]
+        sub = tuple(v[i] for v in args) + (t_lo[i], t_hi[i])
+        count[k] = (ref._bracket_cascade(*sub, m[i], 8) if oracle == "cascade" else ref._bracket_grid(*sub, 384, 8))[2]
+    assert (m[use] > 7).sum() > 50 and (m[use] <= 7).sum() > 300
+    assert np.array_equal(count, (ends[use] < 0).astype(count.dtype))
+    assert set(np.unique(count)) == {0, 1}
+    _, _, solved = ref.s_bracket_roots(*(v[use] for v in args), t_lo[use], t_hi[use])
+    assert np.array_equal(solved, count)                            # the solve uses the rule

@@ -2,15 +2,15 @@
  * per work-item, one curve per SIMD lane (double8 / float16), for the curves whose sines
  * c_k = sin(theta0 - k kappa) change sign at most once, S^-(c) <= 1, for every a != 0.
  *
- * At most one root then (for alpha > 1 too, where reference.c_root_bound allows ceil(p) more):
+ * At most one root then, for alpha > 1 too (reference.c_root_bound):
  * (72) is F(x) = sum_k c_k K(u_k, x), x = e^s, u_k = k/N, K(u, x) = (1 + u (x - 1))^p, and
  * d^2 log K / du dx = p / (1 + u (x - 1))^2 has the sign of p, so K is strictly sign-regular of
  * order 2.  With c_k >= 0 for k <= m and c_k <= 0 for k > m (or the reverse), every term of
  * F(x) / K(u_m, x) = sum_k c_k K(u_k, x) / K(u_m, x) is monotone in x in the same direction,
  * strictly where c_k != 0, k != m (Karlin's variation diminishing for S^- <= 1); so are
  * log P - log Q (H below) and the count is 1 iff the signs of (72) at -S and S differ
- * (c_end_signs).  tests/test_c_solve.py checks this against the cascade and the grid of
- * reference.c_bracket_roots.
+ * (c_end_signs).  tests/test_c_solve.py checks this against the derivative cascade of
+ * reference._c_bracket_cascade, which brackets without it.
  *
  * The host (kernels/opencl_c.py) counts the sign changes S^-(c) in float64 and hands the
  * curves with more, or with an untrusted sine, to the grid (c_bracket_roots / c_refine_roots
