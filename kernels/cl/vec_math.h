@@ -47,7 +47,7 @@ inline realv logv(realv x) {
     return fma(ed, (realv)LN2_HI, 2.0 * f + r);
 }
 
-/* exp of x <= 0 (arguments below -708 give 2^-1021 e^r, i.e. about 0): Taylor of degree 13 */
+/* exp of x <= 0 (arguments below -708 give 2^-1021 e^r, i.e. about 0) */
 inline realv expv(realv x) {
     x = fmax(x, (realv)(-708.0));
     realv t = x * LOG2E + MAGIC;                                   /* round to nearest, n in the low bits */
