@@ -6,8 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
-                          root_bound, sign_, sign_changes)
+from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
+                          max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -199,7 +199,8 @@ def c_refine(x0: Any, x1: Any, Nb: int, ab: Any, level: int, sin_tab: wp.array(d
         xn = type(x0)(0.5) * (x0 + x1)
         if df != zero:                 # Newton inside the bracket, at most half the step before last
             xt = x - f / df
-            if wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1) and wp.abs(xt - x) <= type(x0)(0.5) * dxold:
+            inside = wp.isfinite(xt) and xt > wp.min(x0, x1) and xt < wp.max(x0, x1)
+            if inside and wp.abs(xt - x) <= type(x0)(0.5) * dxold:
                 xn = xt
         if f == zero:
             xn = x

@@ -6,8 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_, max_nan, riccati_,  # noqa: F401
-                          root_bound, sign_, sign_changes)
+from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
+                          max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------

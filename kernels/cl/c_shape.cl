@@ -136,7 +136,8 @@ inline real c_refine(real x0, real x1, int Nb, real ab, int level, __global cons
         real xn = R(0.5) * (x0 + x1);
         if (df != R(0)) {             /* Newton inside the bracket, at most half the step before last */
             real xt = x - f / df;
-            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1) && fabs(xt - x) <= R(0.5) * dxold) xn = xt;
+            if (isfinite(xt) && xt > fmin(x0, x1) && xt < fmax(x0, x1) && fabs(xt - x) <= R(0.5) * dxold)
+                xn = xt;
         }
         if (f == R(0)) xn = x;
         real step = fabs(xn - x);

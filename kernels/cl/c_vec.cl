@@ -412,9 +412,9 @@ __kernel void c_exist_vec(__global const real *in, __global const int *N_in, int
  * vertices (73) of lane c into row vrow[c] of vert (-1: none; a padding lane).  scratch: the
  * work-group's (one work-item) prefix-sum rows, VW * 4 * (maxN + 2) reals of local memory, so
  * they stay in the executing core's cache instead of taking a region of a batch-sized buffer. */
-__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int vstride, real tol,
-                          int maxiter, __global const real *gl, __local real *scratch, __global const int *vrow,
-                          __global real *out, __global int *iout, __global real *vert) {
+__kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int vstride,
+                          real tol, int maxiter, __global const real *gl, __local real *scratch,
+                          __global const int *vrow, __global real *out, __global int *iout, __global real *vert) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
     realv orient = VLOAD(i, in + 4 * Bp);
