@@ -320,8 +320,9 @@ def _bound_brackets(bound, ends, f_ends, lo, hi, count):
 
 def cascade_applies(bound, m, max_roots):
     """The derivative cascade needs p > 0 (m >= 1 derivatives), at most one sign change of
-    the coefficients (bound = S^- + m, S^- <= 1) and room for every root."""
-    return (m >= 1) & (bound - m <= 1) & (bound <= max_roots)
+    the coefficients (bound = S^- <= 1) and room for the S^- + m roots its levels can have
+    (m levels: p up to max_roots - 1)."""
+    return (m >= 1) & (bound <= 1) & (bound + m <= max_roots)
 
 
 def _bracket_cascade(n, N, theta_i, kappa, p, t_lo, t_hi, m, max_roots):
@@ -433,7 +434,8 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
 
 def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     """Refine bracketed roots of (80): safeguarded Newton in log(delta); where a Newton step
-    leaves the bracket, the Illinois false-position point (or the midpoint) instead.
+    leaves the bracket or exceeds half the step before the last, the Illinois false-position
+    point (or the midpoint) instead.
 
     lo, hi: brackets in log(delta), shape (C, R) (NaN = no bracket).  Returns delta (C, R).
     """
@@ -447,6 +449,8 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     fb, _, _ = s_residual(np.exp(b), *args)
     side = np.zeros(len(a), np.int8)                  # which end moved last (Illinois)
     x = 0.5 * (a + b)
+    dx = np.abs(b - a)                                # the last step and the one before it
+    dxold = dx.copy()
     done = ~valid | (a == b)
     x = np.where(a == b, a, x)
     for _ in range(REFINE_MAXITER):
@@ -460,23 +464,27 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
         fb = np.where(same & (side == 1), 0.5 * fb, fb)       # an end kept twice: halve its value
         fa = np.where(other & (side == -1), 0.5 * fa, fa)
         side = np.where(same, 1, np.where(other, -1, side)).astype(np.int8)
-        xn = _newton_falsi_bisect(x, f, dfdt, a, b, fa, fb)
+        xn = _newton_falsi_bisect(x, f, dfdt, a, b, fa, fb, 0.5 * dxold)
         xn = np.where(f == 0, x, xn)                  # an exact root stays where it is
         step = np.abs(xn - x)
+        dxold, dx = np.where(done, dxold, dx), np.where(done, dx, step)
         x = np.where(done, x, xn)
         done |= (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(b - a) < REFINE_TOL)
     return np.where(valid, np.exp(x), np.nan).reshape(C, R)
 
 
-def _newton_falsi_bisect(x, f, df, a, b, fa, fb):
-    """The next iterate inside the bracket (a, b): the Newton step where it lands inside,
-    else the (Illinois) false-position point, else the midpoint."""
+def _newton_falsi_bisect(x, f, df, a, b, fa, fb, limit):
+    """The next iterate inside the bracket (a, b): the Newton step where it lands inside and
+    is at most `limit` long (half the step before the last: rtsafe's rule, against Newton
+    creeping over a flat stretch), else the (Illinois) false-position point, else the
+    midpoint."""
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     inside = lambda v: np.isfinite(v) & (v > lo) & (v < hi)  # noqa: E731
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         xt = x - f / df
         xf = a - fa * (b - a) / (fb - fa)
-    return np.where(inside(xt), xt, np.where(inside(xf), xf, 0.5 * (a + b)))
+    newton = inside(xt) & (np.abs(xt - x) <= limit)
+    return np.where(newton, xt, np.where(inside(xf), xf, 0.5 * (a + b)))
 
 
 def s_evaluate(delta, n, N, theta_i, kappa, p, ell, status):

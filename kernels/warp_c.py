@@ -287,7 +287,7 @@ def c_bracket_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), S: wp.a
         if e0 * e1 > zero:
             grid = 0
     m = derivatives(type(ab)(1.0) / ab)
-    if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and bound <= R:   # reference.cascade_applies
+    if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and sc + m <= R:   # reference.cascade_applies
         cnt = c_cascade(Nb, ab, S[b], m, sin_tab, cos_tab, tab, R, tol, maxiter, lo, hi, row)
         grid = 0
     x1 = zero

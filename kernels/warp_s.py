@@ -210,8 +210,9 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
 
 
 @wp.func
-def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: Any):
-    """reference._newton_falsi_bisect: Newton inside (a, b), else false position, else midpoint."""
+def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: Any, limit: Any):
+    """reference._newton_falsi_bisect: Newton inside (a, b) and at most limit long, else false
+    position, else midpoint."""
     lo = wp.min(a, b)
     hi = wp.max(a, b)
     xn = type(a)(0.5) * (a + b)
@@ -219,7 +220,7 @@ def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: An
     if wp.isfinite(xf) and xf > lo and xf < hi:
         xn = xf
     xt = x - f / df
-    if wp.isfinite(xt) and xt > lo and xt < hi:
+    if wp.isfinite(xt) and xt > lo and xt < hi and wp.abs(xt - x) <= limit:
         xn = xt
     return xn
 
@@ -235,6 +236,8 @@ def s_refine_from(a: Any, b: Any, fa: Any, fb: Any, n: int, N: int, p: Any, sin_
     xf = a - fa * (b - a) / (fb - fa)
     if wp.isfinite(xf) and xf > wp.min(a, b) and xf < wp.max(a, b):
         x = xf
+    dx = wp.abs(b - a)                 # the last step and the one before it
+    dxold = dx
     done = int(0)
     if a == b:
         x = a
@@ -254,10 +257,12 @@ def s_refine_from(a: Any, b: Any, fa: Any, fb: Any, n: int, N: int, p: Any, sin_
             if side == -1:
                 fa = type(a)(0.5) * fa
             side = -1
-        xn = newton_falsi_bisect(x, f, df, a, b, fa, fb)
+        xn = newton_falsi_bisect(x, f, df, a, b, fa, fb, type(a)(0.5) * dxold)
         if f == type(a)(0.0):
             xn = x
         step = wp.abs(xn - x)
+        dxold = dx
+        dx = step
         x = xn
         if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
             done = 1
@@ -349,7 +354,7 @@ def s_scan(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, sin_tab: wp.array(dtype
         if e0 * e1 > zero:
             grid = 0
     m = derivatives(p)
-    if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and bound <= R:   # reference.cascade_applies
+    if grid > 0 and sc >= 0 and m >= 1 and sc <= 1 and sc + m <= R:   # reference.cascade_applies
         cnt = s_cascade(n, N, p, t_lo, t_hi, m, sin_tab, tab, R, tol, maxiter, lo, hi, row)
         grid = 0
     t1 = zero

@@ -144,3 +144,27 @@ def test_s_solve_max_roots(backend, batch):
         assert o[1].shape == (len(alpha_gt_1), R)
         assert np.array_equal(r[0], o[0])
         close_with_nans(r[1], o[1], 1e-9, 0.0)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")     # q_k overflow: those members are non_finite
+@pytest.mark.parametrize("alpha", [0.999, 0.999999, 1.001, 1.000001])
+def test_s_solve_near_alpha_1(backend, alpha):
+    """alpha within 1e-3 of 1 (|p| >= 1e3): the scaled (80) is flat over most of the tail
+    interval, where Newton alone crept and stopped far from the root; the refinement takes
+    false position or the midpoint there (rtsafe's rule).  Every root the reference returns is
+    a sign change of (80), and every backend finds the same ones."""
+    w = bench.s_workload(20, alphas=(alpha,))
+    ok = w["status"] == STATUS["ok"]
+    args = tuple(w[k][ok] for k in KEYS)
+    r = ref.s_solve(*args)
+    ci, ri = np.nonzero(np.isfinite(r[1]))
+    assert len(ci) >= 10
+    sub = tuple(v[ci] for v in args[:5])
+    below, _, _ = ref.s_residual(r[1][ci, ri] * (1 - 1e-7), *sub)
+    above, _, _ = ref.s_residual(r[1][ci, ri] * (1 + 1e-7), *sub)
+    assert (np.sign(below) * np.sign(above) < 0).all()
+    o = backend.s_solve(*args)
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
+    assert np.array_equal(np.isnan(r[1]), np.isnan(o[1]))
+    fin = np.isfinite(r[1])
+    np.testing.assert_allclose(np.log(o[1][fin]), np.log(r[1][fin]), rtol=0, atol=1e-7)

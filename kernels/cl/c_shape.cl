@@ -203,7 +203,7 @@ __kernel void c_bracket_roots(__global const int *N, __global const real *a, __g
         if (e > R(0)) grid = 0;
     }
     int m = ab > R(0) ? (int)ceil(R(1) / ab) : 0;                /* reference._derivatives */
-    if (grid > 0 && sc >= 0 && m >= 1 && sc <= 1 && bound <= Rmax) {   /* reference.cascade_applies */
+    if (grid > 0 && sc >= 0 && m >= 1 && sc <= 1 && sc + m <= Rmax) {   /* reference.cascade_applies */
         cnt = c_cascade(Nb, ab, S[b], m, sin_t, cos_t, Rmax, tol, maxiter, lo_b, hi_b);
         grid = 0;
     }

@@ -151,6 +151,7 @@ inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const rea
     real fa = s_f(exp(a), nc, Nc, pc, sin_t), fb = s_f(exp(b), nc, Nc, pc, sin_t);
     int side = 0;
     real x = R(0.5) * (a + b);
+    real dx = fabs(b - a), dxold = dx;           /* the last step and the one before it */
     int done = 0;
     if (a == b) { x = a; done = 1; }
     for (int it = 0; !done && it < maxiter; ++it) {
@@ -165,9 +166,11 @@ inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const rea
             if (side == -1) fa *= R(0.5);
             side = -1;
         }
-        real xn = newton_falsi_bisect(x, f, df, a, b, fa, fb);
+        real xn = newton_falsi_bisect(x, f, df, a, b, fa, fb, R(0.5) * dxold);
         if (f == R(0)) xn = x;
         real step = fabs(xn - x);
+        dxold = dx;
+        dx = step;
         x = xn;
         done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
     }
@@ -223,7 +226,7 @@ inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const 
         if (e > R(0)) return 0;
     }
     int m = pc > R(0) ? (int)ceil(pc) : 0;                          /* reference._derivatives */
-    if (sc >= 0 && m >= 1 && sc <= 1 && bound <= Rmax)             /* reference.cascade_applies */
+    if (sc >= 0 && m >= 1 && sc <= 1 && sc + m <= Rmax)             /* reference.cascade_applies */
         return s_cascade(nc, Nc, pc, t_lo, t_hi, m, sin_t, Rmax, tol, maxiter, lo_c, hi_c);
     real t1 = R(0), f1 = R(0), s1 = R(0), t2 = R(0), f2 = R(0), s2 = R(0);
     for (int m = 0; m < grid; ++m) {
