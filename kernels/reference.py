@@ -434,8 +434,8 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
 
 def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     """Refine bracketed roots of (80): safeguarded Newton in log(delta); where a Newton step
-    leaves the bracket or exceeds half the step before the last, the Illinois false-position
-    point (or the midpoint) instead.
+    leaves the bracket, the Illinois false-position point (or the midpoint) instead; where it
+    exceeds half the step before the last, the midpoint.
 
     lo, hi: brackets in log(delta), shape (C, R) (NaN = no bracket).  Returns delta (C, R).
     """
@@ -475,16 +475,18 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
 
 def _newton_falsi_bisect(x, f, df, a, b, fa, fb, limit):
     """The next iterate inside the bracket (a, b): the Newton step where it lands inside and
-    is at most `limit` long (half the step before the last: rtsafe's rule, against Newton
-    creeping over a flat stretch), else the (Illinois) false-position point, else the
-    midpoint."""
+    is at most `limit` long (half the step before the last); the midpoint where it lands
+    inside but longer (rtsafe's rule: Newton creeping over a flat stretch, where false
+    position would creep too); else the (Illinois) false-position point, else the midpoint."""
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     inside = lambda v: np.isfinite(v) & (v > lo) & (v < hi)  # noqa: E731
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         xt = x - f / df
         xf = a - fa * (b - a) / (fb - fa)
-    newton = inside(xt) & (np.abs(xt - x) <= limit)
-    return np.where(newton, xt, np.where(inside(xf), xf, 0.5 * (a + b)))
+    mid = 0.5 * (a + b)
+    newton = inside(xt)
+    slow = newton & (np.abs(xt - x) > limit)
+    return np.where(slow, mid, np.where(newton, xt, np.where(inside(xf), xf, mid)))
 
 
 def s_evaluate(delta, n, N, theta_i, kappa, p, ell, status):

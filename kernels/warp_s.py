@@ -211,8 +211,8 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
 
 @wp.func
 def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: Any, limit: Any):
-    """reference._newton_falsi_bisect: Newton inside (a, b) and at most limit long, else false
-    position, else midpoint."""
+    """reference._newton_falsi_bisect: Newton inside (a, b) and at most limit long (the midpoint
+    where it is inside but longer), else false position, else midpoint."""
     lo = wp.min(a, b)
     hi = wp.max(a, b)
     xn = type(a)(0.5) * (a + b)
@@ -220,8 +220,10 @@ def newton_falsi_bisect(x: Any, f: Any, df: Any, a: Any, b: Any, fa: Any, fb: An
     if wp.isfinite(xf) and xf > lo and xf < hi:
         xn = xf
     xt = x - f / df
-    if wp.isfinite(xt) and xt > lo and xt < hi and wp.abs(xt - x) <= limit:
+    if wp.isfinite(xt) and xt > lo and xt < hi:
         xn = xt
+        if wp.abs(xt - x) > limit:
+            xn = type(a)(0.5) * (a + b)
     return xn
 
 

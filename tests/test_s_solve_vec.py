@@ -168,3 +168,33 @@ def test_s_solve_near_alpha_1(backend, alpha):
     assert np.array_equal(np.isnan(r[1]), np.isnan(o[1]))
     fin = np.isfinite(r[1])
     np.testing.assert_allclose(np.log(o[1][fin]), np.log(r[1][fin]), rtol=0, atol=1e-7)
+
+
+def test_s_solve_roots_are_sign_changes_alpha_above_1(backend):
+    """alpha from 1.05 to 11 (p up to 20, beyond the vector kernels' p <= 8), N = 9, 39, 120,
+    angles perturbed by up to 5 %: every reference root is a sign change of (80), and every
+    backend finds the same roots.  (Where the refinement fell back to false position on a flat
+    stretch instead of the midpoint, the reference and the scalar kernels each stopped on it,
+    on different candidates.)"""
+    rng = np.random.default_rng(2)
+    parts = []
+    for N in (9, 39, 120):
+        w = bench.s_workload(40, N=N, alphas=(1.05, 1.2, 2.0, 5.0, 11.0))
+        ok = w["status"] == STATUS["ok"]
+        n, NN, ti, ka, p, st = (w[k][ok] for k in ("n", "N", "theta_i", "kappa", "p", "status"))
+        ti = ti * rng.uniform(0.95, 1.05, len(n))
+        ka = ka * rng.uniform(0.95, 1.05, len(n))
+        parts.append((n, NN, ti, ka, p, np.ones(len(n)), st))
+    args = _cat(parts)
+    r = ref.s_solve(*args)
+    ci, ri = np.nonzero(np.isfinite(r[1]))
+    assert len(ci) > 100 and (args[4][ci] > 19).sum() > 10                  # p = 20: alpha = 1.05
+    sub = tuple(v[ci] for v in args[:5])
+    below, _, _ = ref.s_residual(r[1][ci, ri] * (1 - 1e-7), *sub)
+    above, _, _ = ref.s_residual(r[1][ci, ri] * (1 + 1e-7), *sub)
+    assert (np.sign(below) * np.sign(above) < 0).all()
+    o = backend.s_solve(*args)
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
+    fin = np.isfinite(r[1])
+    assert np.array_equal(fin, np.isfinite(o[1]))
+    np.testing.assert_allclose(np.log(o[1][fin]), np.log(r[1][fin]), rtol=0, atol=1e-9)

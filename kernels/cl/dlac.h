@@ -68,12 +68,12 @@ inline int root_bound(int changes, real p) {
     return (changes >= 2 && p > R(0)) ? changes + (int)ceil(p) : changes;
 }
 
-/* reference._newton_falsi_bisect: the Newton step inside (a, b) and at most limit long, else
- * the false-position point, else the midpoint */
+/* reference._newton_falsi_bisect: the Newton step inside (a, b) and at most limit long (the
+ * midpoint where it is inside but longer), else the false-position point, else the midpoint */
 inline real newton_falsi_bisect(real x, real f, real df, real a, real b, real fa, real fb, real limit) {
     real lo = fmin(a, b), hi = fmax(a, b);
     real xt = x - f / df, xf = a - fa * (b - a) / (fb - fa);
-    if (isfinite(xt) && xt > lo && xt < hi && fabs(xt - x) <= limit) return xt;
+    if (isfinite(xt) && xt > lo && xt < hi) return fabs(xt - x) <= limit ? xt : R(0.5) * (a + b);
     if (isfinite(xf) && xf > lo && xf < hi) return xf;
     return R(0.5) * (a + b);
 }
