@@ -91,7 +91,9 @@ def test_sweep_cli_writes_and_reports(capsys, tmp_path, backend):
     out = tmp_path / "fam.parquet"
     code, stdout, err = run(capsys, "sweep", "scenes/figure11.toml", "--backend", backend.name,
                             "--out", str(out), "--candidates")
-    assert code == 0 and err == ""
+    # stderr: nothing but the progress bar, which a run longer than a second draws (a first
+    # call that compiles the kernels)
+    assert code == 0 and all(line.startswith("sweep ") and "%" in line for line in err.splitlines())
     assert stdout.startswith(f"wrote {out}: 12 rows (12 ok), 3 problems, 3 with a chosen dLAC")
     assert read_metadata(out)["dlac.backend"] == backend.name
     assert pq.read_table(tmp_path / "fam.candidates.parquet").num_rows > 0
@@ -103,7 +105,8 @@ def test_sweep_quiet_and_auto(capsys, tmp_path):
     assert code == 0
     picked = read_metadata(out)["dlac.backend"]
     assert picked in available_backends()
-    assert err.strip() == f"dlac: backend auto -> {picked} ({get_backend(picked).device_name})"
+    said = [line for line in err.splitlines() if not line.startswith("sweep ")]    # less the progress bar
+    assert said == [f"dlac: backend auto -> {picked} ({get_backend(picked).device_name})"]
     code, stdout, err = run(capsys, "sweep", "scenes/figure11.toml", "--out", str(out), "--quiet")
     assert code == 0 and stdout == "" and err == ""
 
