@@ -146,28 +146,41 @@ def test_s_solve_max_roots(backend, batch):
         close_with_nans(r[1], o[1], 1e-9, 0.0)
 
 
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")     # q_k overflow: those members are non_finite
-@pytest.mark.parametrize("alpha", [0.999, 0.999999, 1.001, 1.000001])
-def test_s_solve_near_alpha_1(backend, alpha):
-    """alpha within 1e-3 of 1 (|p| >= 1e3): the scaled (80) is flat over most of the tail
-    interval, where Newton alone crept and stopped far from the root; the refinement takes
-    false position or the midpoint there (rtsafe's rule).  Every root the reference returns is
-    a sign change of (80), and every backend finds the same ones."""
-    w = bench.s_workload(20, alphas=(alpha,))
-    ok = w["status"] == STATUS["ok"]
-    args = tuple(w[k][ok] for k in KEYS)
+def _roots_are_sign_changes(args):
+    """Asserts that (80) changes sign across every root of reference.s_solve (delta (1 -+ 1e-7));
+    returns its result and the candidates of those roots."""
     r = ref.s_solve(*args)
     ci, ri = np.nonzero(np.isfinite(r[1]))
-    assert len(ci) >= 10
     sub = tuple(v[ci] for v in args[:5])
     below, _, _ = ref.s_residual(r[1][ci, ri] * (1 - 1e-7), *sub)
     above, _, _ = ref.s_residual(r[1][ci, ri] * (1 + 1e-7), *sub)
     assert (np.sign(below) * np.sign(above) < 0).all()
+    return r, ci
+
+
+def _same_roots(backend, args, r, atol):
+    """backend.s_solve against reference.s_solve's result r: counts, statuses, which slots hold
+    a root, and log delta within atol."""
     o = backend.s_solve(*args)
     assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
-    assert np.array_equal(np.isnan(r[1]), np.isnan(o[1]))
     fin = np.isfinite(r[1])
-    np.testing.assert_allclose(np.log(o[1][fin]), np.log(r[1][fin]), rtol=0, atol=1e-7)
+    assert np.array_equal(fin, np.isfinite(o[1]))
+    np.testing.assert_allclose(np.log(o[1][fin]), np.log(r[1][fin]), rtol=0, atol=atol)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")     # q_k overflow: those members are non_finite
+@pytest.mark.parametrize("alpha", [0.999, 0.999999, 1.001, 1.000001])
+def test_s_solve_near_alpha_1(backend, alpha):
+    """alpha within 1e-3 of 1 (|p| >= 1e3): the scaled (80) is flat over most of the tail
+    interval, where Newton alone crept and stopped far from the root; the refinement takes the
+    midpoint there (rtsafe's rule).  Every root the reference returns is
+    a sign change of (80), and every backend finds the same ones."""
+    w = bench.s_workload(20, alphas=(alpha,))
+    ok = w["status"] == STATUS["ok"]
+    args = tuple(w[k][ok] for k in KEYS)
+    r, ci = _roots_are_sign_changes(args)
+    assert len(ci) >= 10
+    _same_roots(backend, args, r, 1e-7)
 
 
 def test_s_solve_roots_are_sign_changes_alpha_above_1(backend):
@@ -186,15 +199,6 @@ def test_s_solve_roots_are_sign_changes_alpha_above_1(backend):
         ka = ka * rng.uniform(0.95, 1.05, len(n))
         parts.append((n, NN, ti, ka, p, np.ones(len(n)), st))
     args = _cat(parts)
-    r = ref.s_solve(*args)
-    ci, ri = np.nonzero(np.isfinite(r[1]))
+    r, ci = _roots_are_sign_changes(args)
     assert len(ci) > 100 and (args[4][ci] > 19).sum() > 10                  # p = 20: alpha = 1.05
-    sub = tuple(v[ci] for v in args[:5])
-    below, _, _ = ref.s_residual(r[1][ci, ri] * (1 - 1e-7), *sub)
-    above, _, _ = ref.s_residual(r[1][ci, ri] * (1 + 1e-7), *sub)
-    assert (np.sign(below) * np.sign(above) < 0).all()
-    o = backend.s_solve(*args)
-    assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
-    fin = np.isfinite(r[1])
-    assert np.array_equal(fin, np.isfinite(o[1]))
-    np.testing.assert_allclose(np.log(o[1][fin]), np.log(r[1][fin]), rtol=0, atol=1e-9)
+    _same_roots(backend, args, r, 1e-9)
