@@ -149,9 +149,12 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     # the vertex rows: the roots by curve, then root (the output's order), written in place
     first = np.cumsum(count) - count
     total = int(first[-1] + count[-1])
-    row = (maxN + 2) * 2
+    # rows padded to whole 64-byte lines: the kernel streams its vertices past the caches
+    # (c_finish); V is the view of the first maxN + 2 vertices of each row
+    line = 64 // np.dtype(be.real).itemsize
+    row = -(-(maxN + 2) * 2 // line) * line
     V, vert = be._host_out(max(total, 1) * row, be.real)
-    V = V.reshape(-1, maxN + 2, 2)
+    V = V.reshape(-1, row // 2, 2)[:, :maxN + 2]
     one = np.nonzero(orient != 0)[0]                    # the kernel's curves with one root
     if len(one):
         o, st = _solve_vec(be, one, orient[one], first[one], vert, row, N, theta0, kappa, a, ell)
