@@ -235,8 +235,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
                    "c_solve includes the vertices; one row per alpha mix as s_solve (either alpha: the signs of (72) "
                    "at -S and S, since one sign change of the sines means at most one root; no grid)",
-                   "c_solve on OpenCL CPU drivers writes the vertices into arrays of a pool of two, reused once the "
-                   "caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
+                   "c_solve on OpenCL CPU drivers writes the vertices and outputs into arrays of a pool of six (two "
+                   "calls' worth), reused once the caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
                    "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "
                    "measured 2.6-2.9 against 2.1-2.2 us/curve, float64, 10^4 curves, alpha < 1)"])
     objs = {}

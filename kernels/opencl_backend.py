@@ -23,7 +23,7 @@ from . import reference as ref
 from .base import KernelBackend
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
-HOST_POOL = 2             # host output arrays kept for reuse (_host_out)
+HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two calls' of c_solve
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -178,10 +178,11 @@ class OpenCLBackend(KernelBackend):
         del pool[:-HOST_POOL]
         return raw
 
-    def _host_sync(self, h):
-        """Map and unmap a _host_out buffer: its host array then holds what the kernels wrote."""
-        m, _ = self.cl.enqueue_map_buffer(self.queue, h.buf, self.cl.map_flags.READ, 0, (h.buf.size,), np.uint8)
-        m.base.release(self.queue)
+    def _host_sync(self, *hs):
+        """Map and unmap _host_out buffers: their host arrays then hold what the kernels wrote."""
+        for h in hs:
+            m, _ = self.cl.enqueue_map_buffer(self.queue, h.buf, self.cl.map_flags.READ, 0, (h.buf.size,), np.uint8)
+            m.base.release(self.queue)
         self.queue.finish()
 
     def _launch(self, name, dim, args):

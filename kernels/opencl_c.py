@@ -98,21 +98,21 @@ def _exist_vec(be, idx, N, theta0, kappa, a):
     return be._get(orient, Bp)[:n], be._get(unsure, Bp)[:n] != 0
 
 
-def _solve_vec(be, idx, orient, vrow, vert, vstride, N, theta0, kappa, a, ell):
-    """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient): outputs
-    (6, n) and statuses (n,); the vertices k = 0 .. max N[idx] + 1 go to rows vrow of the
-    buffer vert (rows of vstride reals)."""
+def _solve_vec(be, idx, orient, vrow, vert, vstride, res, resbuf, stbuf, N, theta0, kappa, a, ell):
+    """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient): their rows of
+    the outputs res (6, B, R: s, beta, q_0, energy, direct energy, (91) residual; the root in
+    slot 0, NaN in the others) and of the statuses (B, R; -1 beyond slot 0) in place, the
+    vertices k = 0 .. max N[idx] + 1 at rows vrow of the buffer vert (rows of vstride reals)."""
     pack, Bp, take = _pack(be, np.arange(len(idx)), (theta0[idx], kappa[idx], a[idx], ell[idx], orient))
     maxN = int(N[idx].max())
     n = len(idx)
-    rows = np.full(Bp, -1, np.int32)
-    rows[:n] = vrow
-    out, iout = be._empty(6 * Bp, be.real), be._empty(Bp, np.int32)
+    rows, crow = np.full(Bp, -1, np.int32), np.full(Bp, -1, np.int32)
+    rows[:n], crow[:n] = vrow, idx
     be._launch("c_solve_vec", Bp // be._vector_width(),
                [be._put(pack.ravel()), be._put(N[idx][take]), np.int32(Bp), np.int32(maxN), np.int32(vstride),
                 be._scalar(REFINE_TOL[be.real]), np.int32(MAXITER), _gauss_legendre(be),
-                _scratch(be, maxN), be._put(rows), out, iout, vert])
-    return be._get(out, 6 * Bp).reshape(6, Bp)[:, :n], be._get(iout, Bp)[:n]
+                _scratch(be, maxN), be._put(rows), be._put(crow), np.int32(res.shape[1]), np.int32(res.shape[2]),
+                resbuf, stbuf, vert])
 
 
 def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
@@ -122,10 +122,11 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         return be._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
     theta0, kappa, a, ell = (np.asarray(v, np.float64) for v in (theta0, kappa, a, ell))
     maxN = int(np.max(N))
-    nan = np.full((B, R), np.nan, be.real)
-    s, beta, q0, energy, e_dir, res91 = (nan.copy() for _ in range(6))
-    outs = (s, beta, q0, energy, e_dir, res91)
-    status = np.full((B, R), -1, np.int32)
+    # the outputs, written in place by c_solve_vec on its curves' rows, here on the others'
+    res, resbuf = be._host_out(6 * B * R, be.real)
+    status, stbuf = be._host_out(B * R, np.int32)
+    res, status = res.reshape(6, B, R), status.reshape(B, R)
+    outs = s, beta, q0, energy, e_dir, res91 = tuple(res)
     count = np.zeros(B, np.int32)
     changes, unsure, c0, cN = sign_count(N, theta0, kappa)
     vec = (a != 0) & (N <= _max_n(be)) & ~unsure & (changes <= 1)
@@ -140,6 +141,9 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         vec[pos[end_unsure]] = False
     orient[~vec] = 0.0
     count[vec] = orient[vec] != 0
+    other = np.nonzero(orient == 0)[0]                  # no root, or solved below by the ops
+    res[:, other] = np.nan
+    status[other] = -1
     fb = np.nonzero(~vec)[0]
     if len(fb):
         out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)
@@ -157,11 +161,8 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     V = V.reshape(-1, row // 2, 2)[:, :maxN + 2]
     one = np.nonzero(orient != 0)[0]                    # the kernel's curves with one root
     if len(one):
-        o, st = _solve_vec(be, one, orient[one], first[one], vert, row, N, theta0, kappa, a, ell)
-        for arr, v in zip(outs, o):
-            arr[one, 0] = v
-        status[one, 0] = st
-    be._host_sync(vert)
+        _solve_vec(be, one, orient[one], first[one], vert, row, res, resbuf, stbuf, N, theta0, kappa, a, ell)
+    be._host_sync(vert, resbuf, stbuf)
     V = V[:total]
     if len(one) and int(N[one].max()) < maxN:          # the kernel wrote up to its own max N + 1
         V[first[one], int(N[one].max()) + 2:] = np.nan

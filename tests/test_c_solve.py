@@ -303,3 +303,20 @@ def test_c_solve_vertex_rows_beyond_the_vector_curves(backend):
     assert o[8].shape == (8, 1202, 2)
     close_with_nans(r[1], o[1], 1e-9, 1e-12)
     close_with_nans(r[8], o[8], 1e-9, 1e-12)
+
+
+def test_c_solve_results_survive_later_calls(backend):
+    """The outputs of a call a caller keeps stay as they were through later calls of the same
+    sizes (OpenCL CPU drivers write into reused host arrays only once every view of them is
+    dropped), and they are independent arrays: writing one changes no other."""
+    first = _bench_args(24, "alpha<1")
+    kept = backend.c_solve(*first)
+    copies = [np.array(v, copy=True) for v in kept]
+    other = _bench_args(24, "alpha>1")
+    for _ in range(4):                                   # drop each result: its arrays return to the pool
+        backend.c_solve(*other)
+    for v, c in zip(kept, copies):
+        assert np.array_equal(v, c, equal_nan=True)
+    s, beta = kept[1], kept[2]
+    s[0, 0] = 123.0
+    assert beta[0, 0] == copies[2][0, 0] and kept[8][0, 0, 0] == copies[8][0, 0, 0]

@@ -286,11 +286,12 @@ inline void transpose8(realv *r) {
 /* At the root s of the lanes one, from the last pass (at s_pass: its prefix sums in scr, G
  * already moved to s, dsp = (s - s_pass) p): (71) for q_0, beta, the closed-form energy, the
  * direct energy (87) and the (91) residual on (q_k)^a = q_0^a (N - k + k e^s)/N (74), the
- * status, into slot i of out (six rows of Bp) and ist; the vertices (73) into vert (rows of
- * vstride reals; k = 0 .. maxN + 1 of each written, NaN beyond the lane's N + 1). */
+ * status, into the row crow[c] of lane c (-1: none) of res (six arrays of B x slots reals: slot 0
+ * the root, NaN in the others) and of ist (B x slots, -1 beyond slot 0); the vertices (73) into
+ * vert (rows of vstride reals; k = 0 .. maxN + 1 of each written, NaN beyond the lane's N + 1). */
 inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv one, realv Nf, realv p, realv a,
-                     realv ell, int maxN, __local const real *scr, int Bp, int vstride, __global real *out,
-                     __global int *ist, __global const int *vrow, __global real *vert) {
+                     realv ell, int maxN, __local const real *scr, int vstride, __global const int *crow, int B,
+                     int slots, __global real *res, __global int *ist, __global const int *vrow, __global real *vert) {
     realv lmax = fmax(R(0), p * s_pass);
     realv q0 = ell * expv(-lmax) / G;                        /* G unscaled = G e^lmax */
     realv r = s / a;
@@ -306,7 +307,7 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     realv u1 = select((Nf - R(1)) + ex, (Nf - R(1)) * ex + R(1), pos);
     realv d2 = (u1 - u_prev) * (u1 - u_prev);
     realv inv_prev = R(1) / u_prev;
-    realv e = R(0), res = R(0), ratio_prev = R(0);
+    realv e = R(0), res91 = R(0), ratio_prev = R(0);
     for (int k = 1; k <= maxN; ++k) {
         realv kf = (realv)((real)k);
         maskv act = kf <= Nf;
@@ -318,7 +319,7 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
         realv term = ua + u_prev * inv + d2 * inv_prev * inv;
         e += select((realv)(R(0)), term, act);
         realv ric = fabs(ua + ratio_prev - R(2));            /* (91): (u_k)^a + 1/(u_{k-1})^a */
-        res = select(res, fmax(res, ric), act && (kf >= R(2)));
+        res91 = select(res91, fmax(res91, ric), act && (kf >= R(2)));
         ratio_prev = u_prev * inv;
         u_prev = u;
         inv_prev = inv;
@@ -327,13 +328,30 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     st = select(st, (intv)(8), TOI(!okq));
     maskv good = one && (fin && okq);
     realv nanv = (realv)(NAN);
-    VSTORE(select(nanv, s, one), i, out);
-    VSTORE(select(nanv, beta, one), i, out + Bp);
-    VSTORE(select(nanv, q0, one), i, out + 2 * Bp);
-    VSTORE(select(nanv, energy, one), i, out + 3 * Bp);
-    VSTORE(select(nanv, e, good), i, out + 4 * Bp);
-    VSTORE(select(nanv, res, good), i, out + 5 * Bp);
-    VSTORE(select((intv)(-1), st, TOI(one)), i, ist);
+    real outs[6 * VW];
+    VSTORE(select(nanv, s, one), 0, outs);
+    VSTORE(select(nanv, beta, one), 1, outs);
+    VSTORE(select(nanv, q0, one), 2, outs);
+    VSTORE(select(nanv, energy, one), 3, outs);
+    VSTORE(select(nanv, e, good), 4, outs);
+    VSTORE(select(nanv, res91, good), 5, outs);
+    int sts[VW], cr[VW];
+    VSTORE(select((intv)(-1), st, TOI(one)), 0, sts);
+    VSTORE(VLOADI(i, crow), 0, cr);
+    size_t plane = (size_t)B * (size_t)slots;
+    for (int l = 0; l < VW; ++l) {
+        if (cr[l] < 0) continue;
+        size_t o = (size_t)cr[l] * (size_t)slots;
+        for (int j = 0; j < 6; ++j) {
+            __global real *dst = res + j * plane + o;
+            dst[0] = outs[j * VW + l];
+            for (int m = 1; m < slots; ++m)
+                dst[m] = NAN;
+        }
+        ist[o] = sts[l];
+        for (int m = 1; m < slots; ++m)
+            ist[o + m] = -1;
+    }
 
     /* the vertices (73), unit chord: prefix sums / G, NaN beyond N + 1 and where no root */
     realv ig = R(1) / G;
@@ -429,14 +447,15 @@ __kernel void c_exist_vec(__global const real *in, __global const int *N_in, int
 }
 
 /* c_solve on the lanes with one root (c_exist_vec): the curves (theta0, kappa, a, ell) and the
- * sign of (72) at s = S (orient) in five rows of in; the outputs of slot 0 into out (six rows
- * of Bp: s, beta, q_0, energy, direct energy, (91) residual) and iout (the status), the
+ * sign of (72) at s = S (orient) in five rows of in; the outputs into row crow[c] of res (six
+ * arrays of B x slots: s, beta, q_0, energy, direct energy, (91) residual) and ist (the status), the
  * vertices (73) of lane c into row vrow[c] of vert (-1: none; a padding lane).  scratch: the
  * work-group's (one work-item) prefix-sum rows, VW * 4 * (maxN + 2) reals of local memory, so
  * they stay in the executing core's cache instead of taking a region of a batch-sized buffer. */
 __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int Bp, int maxN, int vstride,
                           real tol, int maxiter, __global const real *gl, __local real *scratch,
-                          __global const int *vrow, __global real *out, __global int *iout, __global real *vert) {
+                          __global const int *vrow, __global const int *crow, int B, int slots, __global real *res,
+                          __global int *ist, __global real *vert) {
     size_t i = get_global_id(0);
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp), ell = VLOAD(i, in + 3 * Bp);
     realv orient = VLOAD(i, in + 4 * Bp);
@@ -470,5 +489,5 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     /* the root of (72) itself in [-S, S] from there */
     realv s_pass, dsp;
     c_polish(&s, -S, S, orient, !one, th0, kap, ckap, skap, Nf, logN, p, maxN, tol, maxiter, scr, &s_pass, &G, &dsp);
-    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, Bp, vstride, out, iout, vrow, vert);
+    c_finish(i, s, s_pass, G, dsp, one, Nf, p, a, ell, maxN, scr, vstride, crow, B, slots, res, ist, vrow, vert);
 }
