@@ -115,6 +115,16 @@ def _solve_vec(be, idx, orient, vrow, vert, vstride, res, resbuf, stbuf, N, thet
                 resbuf, stbuf, vert])
 
 
+def _similar_first(a, c0, cN):
+    """An order of the curves that puts alike ones side by side, so that the lanes of a vector
+    take alike numbers of Halley steps (a vector steps until its last lane is done): by a, then
+    by the ratio of the end sines that the start follows (c_solve_vec).  Measured on the
+    bench's curves: 2.6 model passes a vector instead of 3.5 (alpha < 1), 3.1 (alpha > 1)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x0 = np.nan_to_num(np.log(np.abs(cN) / np.abs(c0)))
+    return np.argsort(8.0 * a + np.tanh(x0))
+
+
 def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     N = be._i(N)
     B, R = len(N), int(max_roots)
@@ -161,7 +171,8 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     V = V.reshape(-1, row // 2, 2)[:, :maxN + 2]
     one = np.nonzero(orient != 0)[0]                    # the kernel's curves with one root
     if len(one):
-        _solve_vec(be, one, orient[one], first[one], vert, row, res, resbuf, stbuf, N, theta0, kappa, a, ell)
+        lanes = one[_similar_first(a[one], c0[one], cN[one])]
+        _solve_vec(be, lanes, orient[lanes], first[lanes], vert, row, res, resbuf, stbuf, N, theta0, kappa, a, ell)
     be._host_sync(vert, resbuf, stbuf)
     V = V[:total]
     if len(one) and int(N[one].max()) < maxN:          # the kernel wrote up to its own max N + 1
