@@ -259,6 +259,21 @@ inline void c_vertex(int k, __local const real *scr, realv dsp, realv ig, realv 
 #endif
 #endif
 
+/* Term k of the direct energy (87) on (q_k)^a = q_0^a u_k / N (74), u_k = N - k + k e^s (or
+ * that times e^-s), and of the (91) residual, from u_k, 1 / u_k and the previous term's */
+inline void c_energy_term(realv kf, realv u, realv inv, realv Nf, realv d2, realv *u_prev, realv *inv_prev,
+                          realv *ratio_prev, realv *e, realv *res91) {
+    maskv act = kf <= Nf;
+    realv ua = u * *inv_prev;                                 /* (u_k)^a = Q_k / Q_{k-1} */
+    realv term = ua + *u_prev * inv + d2 * *inv_prev * inv;
+    *e += select((realv)(R(0)), term, act);
+    realv ric = fabs(ua + *ratio_prev - R(2));               /* (91): (u_k)^a + 1/(u_{k-1})^a */
+    *res91 = select(*res91, fmax(*res91, ric), act && (kf >= R(2)));
+    *ratio_prev = *u_prev * inv;
+    *u_prev = u;
+    *inv_prev = inv;
+}
+
 #ifdef DLAC_FP64
 /* r[i][l] -> r[l][i] for 8 x 8 doubles, in three rounds of shuffles */
 inline void transpose8(realv *r) {
@@ -308,21 +323,18 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     realv d2 = (u1 - u_prev) * (u1 - u_prev);
     realv inv_prev = R(1) / u_prev;
     realv e = R(0), res91 = R(0), ratio_prev = R(0);
-    for (int k = 1; k <= maxN; ++k) {
-        realv kf = (realv)((real)k);
-        maskv act = kf <= Nf;
-        realv nk = Nf - kf;
-        realv u = select(nk + kf * ex, nk * ex + kf, pos);
-        u = select((realv)(R(1)), u, act);
-        realv inv = R(1) / u;
-        realv ua = u * inv_prev;                              /* (u_k)^a = Q_k / Q_{k-1} */
-        realv term = ua + u_prev * inv + d2 * inv_prev * inv;
-        e += select((realv)(R(0)), term, act);
-        realv ric = fabs(ua + ratio_prev - R(2));            /* (91): (u_k)^a + 1/(u_{k-1})^a */
-        res91 = select(res91, fmax(res91, ric), act && (kf >= R(2)));
-        ratio_prev = u_prev * inv;
-        u_prev = u;
-        inv_prev = inv;
+    for (int k = 1; k <= maxN; k += 2) {
+        /* u_k and u_{k+1}, their reciprocals from one division (the loop's bottleneck) */
+        realv kf = (realv)((real)k), kf1 = kf + R(1);
+        realv u = select((Nf - kf) + kf * ex, (Nf - kf) * ex + kf, pos);
+        realv u_next = select((Nf - kf1) + kf1 * ex, (Nf - kf1) * ex + kf1, pos);
+        u = select((realv)(R(1)), u, kf <= Nf);
+        u_next = select((realv)(R(1)), u_next, kf1 <= Nf);
+        realv r2 = R(1) / (u * u_next);
+        realv inv = u_next * r2, inv_next = u * r2;
+        c_energy_term(kf, u, inv, Nf, d2, &u_prev, &inv_prev, &ratio_prev, &e, &res91);
+        if (k + 1 <= maxN)
+            c_energy_term(kf1, u_next, inv_next, Nf, d2, &u_prev, &inv_prev, &ratio_prev, &e, &res91);
     }
     intv st = select((intv)(0), (intv)(7), TOI(!fin));
     st = select(st, (intv)(8), TOI(!okq));
