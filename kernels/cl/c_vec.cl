@@ -85,8 +85,7 @@ inline void c_pass(realv s, realv th0, realv kap, realv ckap, realv skap, realv 
     for (int k = 0; k <= maxN; ++k) {
         if ((k & 31) == 0) {
             realv phi = th0 - (realv)((real)k) * kap;
-            sn = sin(phi);
-            cs = cos(phi);
+            sn = sincos(phi, &cs);
         }
         C_TERM(k, sn, cs);
         realv sn1 = sn * ckap - cs * skap;
@@ -124,7 +123,8 @@ inline void c_model_nodes(realv th0, realv kap, realv ckap, realv skap, realv Nf
     /* the sines at the integer nodes k = 0 .. K + 2 and N - K - 2 .. N by rotation from
      * theta0 and from theta0 - N kappa; sin only at the Gauss-Legendre nodes */
     realv sh[MODEL_K + 3], st[MODEL_K + 3];
-    realv sn = sin(th0), cs = cos(th0), phN = th0 - Nf * kap, sn2 = sin(phN), cs2 = cos(phN);
+    realv cs, cs2, phN = th0 - Nf * kap;
+    realv sn = sincos(th0, &cs), sn2 = sincos(phN, &cs2);
     for (int q = 0; q < MODEL_K + 3; ++q) {
         sh[q] = sn;                                /* sin(theta0 - q kappa) */
         st[q] = sn2;                               /* sin(theta0 - (N - q) kappa) */
@@ -449,7 +449,7 @@ __kernel void c_exist_vec(__global const real *in, __global const int *N_in, int
     realv th0 = VLOAD(i, in), kap = VLOAD(i, in + Bp), a = VLOAD(i, in + 2 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
     realv p = R(1) / a, logN = log(Nf);
-    realv ckap = cos(kap), skap = sin(kap);
+    realv ckap, skap = sincos(kap, &ckap);
     __local real *scr = scratch;
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     maskv end_unsure;
@@ -473,7 +473,7 @@ __kernel void c_solve_vec(__global const real *in, __global const int *N_in, int
     realv orient = VLOAD(i, in + 4 * Bp);
     realv Nf = CONVR(VLOADI(i, N_in));
     realv p = R(1) / a, logN = log(Nf);
-    realv ckap = cos(kap), skap = sin(kap);
+    realv ckap, skap = sincos(kap, &ckap);
     __local real *scr = scratch;
     realv S = fmax(R(1), fabs(a)) * (R(36) + logN);           /* c_span */
     maskv one = orient != R(0);
