@@ -59,8 +59,7 @@ inline void s_pass(realv t, realv th, realv kap, realv ckap, realv skap, realv J
         realv jf = (realv)((real)j);
         if ((j & TURN) == 0) {
             realv phi = th + jf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
+            sn = sincos(phi, &cs);
         }
         maskv act = jf <= Jf;
         realv m = term_weight_v(jf, act, bothf);
@@ -141,7 +140,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     realv nf = CONVR(ni), Nf = CONVR(Ni), Jf = CONVR(Ji), bothf = CONVR(Bi);
     int jv = vmax_i(Ji), Nv = vmax_i(Ni);
     realv pa = fabs(p);
-    realv ckap = cos(kap), skap = sin(kap);
+    realv ckap, skap = sincos(kap, &ckap);
 
     /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p < 0) */
     realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
@@ -150,8 +149,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
         realv jf = (realv)((real)j);
         if ((j & TURN) == 0) {
             realv phi = th + jf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
+            sn = sincos(phi, &cs);
         }
         maskv act = jf <= Jf;
         /* the recurrence's rounding must not flip a sign that the reference trusts: 4 sign_tol */
@@ -264,8 +262,7 @@ inline void s_level(realv t, realv e, realv th, realv kap, realv ckap, realv ska
         realv jf = (realv)((real)j);
         if ((j & TURN) == 0) {
             realv phi = th + jf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
+            sn = sincos(phi, &cs);
         }
         maskv act = jf <= Jf;
         realv m = term_weight_v(jf, act, bothf);
@@ -336,7 +333,7 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
     realv nf = CONVR(ni), Nf = CONVR(Ni), Jf = CONVR(Ji), bothf = CONVR(Bi);
     int jv = vmax_i(Ji), Nv = vmax_i(Ni);
     realv pa = fabs(p);
-    realv ckap = cos(kap), skap = sin(kap);
+    realv ckap, skap = sincos(kap, &ckap);
 
     /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p > 0) */
     realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
@@ -345,8 +342,7 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
         realv jf = (realv)((real)j);
         if ((j & TURN) == 0) {
             realv phi = th + jf * kap;
-            sn = sin(phi);
-            cs = cos(phi);
+            sn = sincos(phi, &cs);
         }
         maskv act = jf <= Jf;
         count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);

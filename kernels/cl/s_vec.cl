@@ -33,8 +33,7 @@ inline realv exp_full(realv x) {
 /* sin/cos(theta + j kappa) as s_angle_table computes them */
 inline void angle_at(real theta, real kappa, int j, real *s, real *c) {
     real phi = theta + (real)j * kappa;
-    *s = sin(phi);
-    *c = cos(phi);
+    *s = sincos(phi, c);
 }
 
 /* (s, c) turned by kappa: sin/cos of the next angle */
@@ -58,7 +57,7 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     realv d = VLOAD(i, delta);
     realv log_rho = pc < R(0) ? log(d) : log1p(d);
     int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
-    real th = theta_i[c], kc = kappa[c], sk = sin(kc), ck = cos(kc), sj, cj;
+    real th = theta_i[c], kc = kappa[c], ck, sk = sincos(kc, &ck), sj, cj;
     realv F = (realv)(R(0)), G = (realv)(R(0));
     for (int j = 0; j <= last; ++j) {
         if (j % TURN_RESET == 0) angle_at(th, kc, j, &sj, &cj);
