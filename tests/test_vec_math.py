@@ -1,5 +1,6 @@
 """The inline vector log/exp of kernels/cl/vec_math.h (the powers of every CPU vector kernel)
-against numpy, in ulps, on each OpenCL CPU driver and both float types."""
+against numpy, in ulps, on each OpenCL CPU driver and both float types, with the AVX-512
+exponent split where the driver has it and with the portable one (DLAC_PORTABLE_SPLIT)."""
 from __future__ import annotations
 
 import numpy as np
@@ -21,10 +22,10 @@ __kernel void probe(__global const real *x, __global const real *y, __global rea
 """
 
 
-def _run(be, x, y):
+def _run(be, x, y, extra=()):
     cl = be.cl
     inc, _ = _program_sources()
-    opts = ["-I", inc] + (["-cl-single-precision-constant"] if be.real == np.float32 else ["-DDLAC_FP64"])
+    opts = ["-I", inc, *extra] + (["-cl-single-precision-constant"] if be.real == np.float32 else ["-DDLAC_FP64"])
     prg = cl.Program(be.ctx, PROBE).build(options=opts)
     mf = cl.mem_flags
     bx = cl.Buffer(be.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=x)
@@ -42,9 +43,10 @@ def _ulps(got, want, real):
     return np.abs(got.astype(np.float64) - want.astype(np.float64)) / np.spacing(np.abs(want)).astype(np.float64)
 
 
+@pytest.mark.parametrize("split", [(), ("-DDLAC_PORTABLE_SPLIT",)], ids=["native", "portable"])
 @pytest.mark.parametrize("float32", [False, True], ids=["float64", "float32"])
 @pytest.mark.parametrize("name", CPU_OPENCL)
-def test_vector_log_exp_within_2_ulp(name, float32):
+def test_vector_log_exp_within_2_ulp(name, float32, split):
     be = get_backend(name, float32=float32)
     if be.gpu:
         pytest.skip("vec_math.h serves the CPU drivers' vector kernels only")
@@ -57,7 +59,7 @@ def test_vector_log_exp_within_2_ulp(name, float32):
     y = -np.exp(rng.uniform(-20.0, np.log(lim), n))              # expv's domain of both floats: x <= 0
     y[: n // 4] = rng.uniform(-0.5 * np.log(2.0), 0.0, n // 4)
     x, y = x.astype(real), y.astype(real)
-    lx, ey = _run(be, x, y)
+    lx, ey = _run(be, x, y, split)
     ulp_log = _ulps(lx, np.log(x.astype(np.float64)), real)
     want = np.exp(y.astype(np.float64))
     normal = want > np.finfo(real).tiny
@@ -65,3 +67,18 @@ def test_vector_log_exp_within_2_ulp(name, float32):
     assert ulp_log.max() <= 2.0, f"logv: {ulp_log.max():.1f} ulp at x = {x[np.argmax(ulp_log)]!r}"
     assert ulp_exp.max() <= 2.0, f"expv: {ulp_exp.max():.1f} ulp at y = {y[normal][np.argmax(ulp_exp)]!r}"
     assert np.mean(ulp_exp) < 0.5 and np.mean(ulp_log) < 0.5
+
+
+@pytest.mark.parametrize("name", CPU_OPENCL)
+def test_vector_log_exp_splits_agree(name):
+    """float64: the AVX-512 split (getexp / getmant / scalef) and the portable one give the
+    same bits on positive normal arguments (where a driver has no AVX-512, both are the
+    portable one)."""
+    be = get_backend(name)
+    if be.gpu:
+        pytest.skip("vec_math.h serves the CPU drivers' vector kernels only")
+    rng = np.random.default_rng(6)
+    x = np.exp(rng.uniform(-700.0, 700.0, 8 * 4000))
+    y = -np.exp(rng.uniform(-20.0, np.log(700.0), 8 * 4000))
+    a, b = _run(be, x, y), _run(be, x, y, ("-DDLAC_PORTABLE_SPLIT",))
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

@@ -24,14 +24,47 @@ typedef int8 intv;
 #define MAGIC 6755399441055744.0       /* 1.5 * 2^52: t + MAGIC rounds t to an integer in the low bits */
 #define TOI(m) convert_int8(m)
 
-/* log of positive normal numbers: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f */
-inline realv logv(realv x) {
+/* x = 2^e m, m in [1, 2), and p 2^n (n integral): on AVX-512 one instruction each (getexp,
+ * getmant, scalef: exact; measured -4 % on s_evaluate_vec and c_solve_vec), else (or with
+ * -DDLAC_PORTABLE_SPLIT) from the bits (x positive and normal, p 2^n normal); the same values */
+#if defined(__AVX512F__) && defined(__has_builtin) && !defined(DLAC_PORTABLE_SPLIT)
+#if __has_builtin(__builtin_ia32_getexppd512_mask) && __has_builtin(__builtin_ia32_getmantpd512_mask) \
+    && __has_builtin(__builtin_ia32_scalefpd512_mask)
+#define AVX512_SPLIT 1
+#endif
+#endif
+#ifdef AVX512_SPLIT
+typedef double v8df_ __attribute__((__vector_size__(64)));
+#define AS_V8DF(x) __builtin_astype((x), v8df_)
+#define AS_REALV(x) __builtin_astype((x), realv)
+inline void split_exponent(realv x, realv *e, realv *m) {
+    *e = AS_REALV(__builtin_ia32_getexppd512_mask(AS_V8DF(x), AS_V8DF(x), (unsigned char)0xFF, 4));
+    *m = AS_REALV(__builtin_ia32_getmantpd512_mask(AS_V8DF(x), 0, AS_V8DF(x), (unsigned char)0xFF, 4));
+}
+inline realv scale_exponent(realv p, realv n) {
+    return AS_REALV(__builtin_ia32_scalefpd512_mask(AS_V8DF(p), AS_V8DF(n), AS_V8DF(p), (unsigned char)0xFF, 4));
+}
+#else
+inline void split_exponent(realv x, realv *e, realv *m) {
     long8 ix = as_long8(x);
-    long8 e = (ix >> 52) - 1023;
-    realv m = as_double8((ix & 0x000FFFFFFFFFFFFFL) | 0x3FF0000000000000L);
+    *m = as_double8((ix & 0x000FFFFFFFFFFFFFL) | 0x3FF0000000000000L);
+    /* (double)(exponent) without a library call */
+    *e = as_double8(((ix >> 52) - 1023) + as_long8((realv)MAGIC)) - MAGIC;
+}
+inline realv scale_exponent(realv p, realv n) {
+    long8 ni = as_long8(n + MAGIC) - as_long8((realv)MAGIC);
+    return p * as_double8((ni + 1023) << 52);
+}
+#endif
+
+/* log of positive numbers: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f (AVX-512:
+ * subnormals, 0, inf and NaN as the builtin; else normal numbers only) */
+inline realv logv(realv x) {
+    realv ed, m;
+    split_exponent(x, &ed, &m);
     maskv big = m > SQRT2;
     m = select(m, m * 0.5, big);
-    e = e - big;
+    ed = select(ed, ed + 1.0, big);
     realv f = (m - 1.0) / (m + 1.0);
     realv z = f * f;
     /* q(z) = (2 atanh f - 2 f) / (f z) by its degree-6 interpolant at the Chebyshev nodes of
@@ -42,7 +75,6 @@ inline realv logv(realv x) {
     realv q23 = fma(z, (realv)(0.2222221113479508), (realv)(0.28571428625975487));
     realv q45 = fma(z, (realv)(0.15331721600556042), (realv)(0.18182889125261723));
     realv q = fma(z4, fma(z2, (realv)(0.14616449685043406), q45), fma(z2, q23, q01));
-    realv ed = as_double8(e + as_long8((realv)MAGIC)) - MAGIC;     /* (double)e without a library call */
     realv r = fma(f * z, q, ed * LN2_LO);
     return fma(ed, (realv)LN2_HI, 2.0 * f + r);
 }
@@ -64,8 +96,7 @@ inline realv expv(realv x) {
     realv a4 = fma(r, (realv)(2.5100375832561234e-08), (realv)(2.7620075879983367e-07));
     realv Q = fma(r8, a4, fma(r4, fma(r2, a3, a2), fma(r2, a1, a0)));
     realv p = 1.0 + fma(r2, Q, r);
-    long8 ni = as_long8(t) - as_long8((realv)MAGIC);
-    return p * as_double8((ni + 1023) << 52);
+    return scale_exponent(p, n);
 }
 #else
 typedef float16 realv;
