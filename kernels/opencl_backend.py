@@ -180,8 +180,9 @@ class OpenCLBackend(KernelBackend):
 
     def _host_sync(self, *hs):
         """Map and unmap _host_out buffers: their host arrays then hold what the kernels wrote."""
-        for h in hs:
-            m, _ = self.cl.enqueue_map_buffer(self.queue, h.buf, self.cl.map_flags.READ, 0, (h.buf.size,), np.uint8)
+        maps = [self.cl.enqueue_map_buffer(self.queue, h.buf, self.cl.map_flags.READ, 0, (h.buf.size,), np.uint8,
+                                           is_blocking=False)[0] for h in hs]
+        for m in maps:
             m.base.release(self.queue)
         self.queue.finish()
 
