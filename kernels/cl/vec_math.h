@@ -132,7 +132,9 @@ inline realv logv(realv x) {
     realv r = fma(f * z, q, ed * LN2_LO_F);
     realv y = fma(ed, (realv)LN2_HI_F, 2.0f * f + r);
     maskv special = !(x > 0.0f) || isinf(x) || x < FLT_MIN;
-    return select(y, log(x), special);
+    if (any(special))                              /* the builtin only where a lane needs it */
+        y = select(y, log(x), special);
+    return y;
 }
 
 /* exp over the float range (below -87.3: about 0; above 88.7: inf; NaN kept): e^r = 1 + r +
