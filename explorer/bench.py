@@ -16,7 +16,9 @@ Workloads (seeded, identical for every backend):
 - c_solve: time per curve for a batch of C-shaped problems (N = 300): the fused op c_solve --
   roots of (72), their evaluation (as c_evaluate) and the N + 2 vertices of every root (73).
 - peer: pyclothoids' Clothoid.G1Hermite (Bertolazzi-Frego clothoid fit, alpha = -1) on the
-  world-frame data of the c_solve batch, parameters only.
+  world-frame data of the c_solve batch, parameters only: once as its own row, and right after
+  each timed c_solve row (vs_peer = the peer's time per fit over that row's time per curve,
+  both from the same seconds of a machine whose speed drifts).
 
 Each measurement: one warm-up call (the first call of a backend also builds its kernels: that
 time is reported separately as compile_s), then the median of `repeats` (>= 5) timed calls.
@@ -320,7 +322,19 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                     break
     _ratios(out["s_solve"], ("mix", "problems"), "us_per_problem", higher=False)
 
-    # C solve
+    # C solve, each timed row with the peer timed beside it (the same seconds of this machine)
+    try:
+        import pyclothoids  # noqa: F401
+        peer_w = c_workload(cfg["peer_fits"])
+    except ImportError:
+        peer_w = None
+
+    def peer_us():
+        if peer_w is None:
+            return None
+        med, *_ = bench.measure(lambda: run_peer(peer_w["problems"]), None)[0]
+        return 1e6 * med / len(peer_w["problems"])
+
     for (name, f32), be in objs.items():
         for mix, alphas in S_MIXES:
             per = None
@@ -336,6 +350,9 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                     per = med / B
                     row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots,
                                vertices=int(vertices.shape[0] * vertices.shape[1]))
+                    pu = peer_us()
+                    if pu is not None:
+                        row.update(peer_us_per_fit=pu, vs_peer=pu / (1e6 * per))
                 bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: "
                           + (row.get("skipped") or f"{1e6 * per:.4g} us/curve"))
                 out["c_solve"].append(row)
@@ -346,16 +363,14 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         b.pop("_first_done", None)
 
     # peer
-    try:
-        import pyclothoids  # noqa: F401
-        w = c_workload(cfg["peer_fits"])
-        res, _ = bench.measure(lambda: run_peer(w["problems"]), None)
+    if peer_w is not None:
+        res, _ = bench.measure(lambda: run_peer(peer_w["problems"]), None)
         med, times, warm, _ = res
-        out["peer"].append(dict(name="pyclothoids Clothoid.G1Hermite", fits=len(w["problems"]), median_s=med,
-                                times_s=times, us_per_fit=1e6 * med / len(w["problems"]),
+        out["peer"].append(dict(name="pyclothoids Clothoid.G1Hermite", fits=len(peer_w["problems"]), median_s=med,
+                                times_s=times, us_per_fit=1e6 * med / len(peer_w["problems"]),
                                 note="same world-frame G1 data as c_solve; parameters only, no vertices"))
-        bench.log(f"peer pyclothoids: {1e6 * med / len(w['problems']):.4g} us/fit")
-    except ImportError:
+        bench.log(f"peer pyclothoids: {1e6 * med / len(peer_w['problems']):.4g} us/fit")
+    else:
         out["notes"].append("pyclothoids is not installed: no peer row")
     return out
 
@@ -414,7 +429,9 @@ def format_text(res: dict) -> str:
         head = f"  {r['backend']:<16} {r['float_type']:<8} {r.get('mix', ''):<8} curves={r['curves']:<8}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['us_per_curve']:>10.4g} us/curve  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
-                             f"  ({r['roots']} roots)"))
+                             f"  ({r['roots']} roots)"
+                             + (f"  vs peer x{r['vs_peer']:.2f} (the peer beside it: {r['peer_us_per_fit']:.4g} us/fit)"
+                                if "vs_peer" in r else "")))
     for p in res["peer"]:
         lines.append(f"  peer: {p['name']}: {p['us_per_fit']:.4g} us/fit ({p['fits']} fits; {p['note']})")
     lines += ["", "notes:"] + [f"  {n}" for n in res["notes"]]

@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 from explorer.atomic import write_bytes_atomic  # noqa: E402
 
 GPU_MARKER = "<!-- GPU -->"
-TARGETS = dict(ratio=10.0, s_us=20.0, c_us=2.0)
+TARGETS = dict(ratio=10.0, s_us=20.0, c_us=2.0, c_vs_peer=2.0)   # c_vs_peer: 2 us against its ~4 us (the issue)
 
 
 def run_bench(extra: list[str]) -> dict:
@@ -74,15 +74,18 @@ def markdown(res: dict, plot_name: str | None, title: str | None = None) -> str:
             L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['us_per_problem']:.4g} | "
                      f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {r['chosen']} |")
     L += ["", "### C solve (N = 300, roots of (72), evaluation and vertices)", "",
-          "| backend | float | alpha mix | curves | µs / curve | ratio vs numpy | roots |", "|---|---|---|---|---|---|---|"]
+          "vs peer: the peer's µs per fit, timed right after the row, over the row's µs per curve.", "",
+          "| backend | float | alpha mix | curves | µs / curve | ratio vs numpy | roots | peer µs / fit | vs peer |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for r in res["c_solve"]:
         if "skipped" in r:
-            L.append(f"| {r['backend']} | {r['float_type']} | {r.get('mix', '')} | {r['curves']} | {r['skipped']} | | |")
+            L.append(f"| {r['backend']} | {r['float_type']} | {r.get('mix', '')} | {r['curves']} | {r['skipped']} | | | | |")
         else:
             L.append(f"| {r['backend']} | {r['float_type']} | {r.get('mix', '')} | {r['curves']} | {r['us_per_curve']:.4g} | "
-                     f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} |")
+                     f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {_cell(r.get('peer_us_per_fit'), '.4g')} | "
+                     f"{_cell(r.get('vs_peer'), '.2f')} |")
     for p in res["peer"]:
-        L.append(f"| peer: {p['name']} | float64 | {p['fits']} | {p['us_per_fit']:.4g} | | ({p['note']}) |")
+        L.append(f"| peer: {p['name']} | float64 | | {p['fits']} | {p['us_per_fit']:.4g} | | ({p['note']}) | | |")
     L += ["", "### Targets (this machine)", ""] + (gpu_targets(res) if title else targets(res))
     L += ["", f"![scaling]({plot_name})"] if plot_name else []
     L += ["", "Notes:", ""]
@@ -117,6 +120,25 @@ def targets(res: dict) -> list[str]:
                    f"**{verdict}**")
     out += _per_mix(res["s_solve"], "S family solve", "us_per_problem", "problem", "problems", TARGETS["s_us"])
     out += _per_mix(res["c_solve"], "C solve", "us_per_curve", "curve", "curves", TARGETS["c_us"])
+    out += _vs_peer(res["c_solve"], TARGETS["c_vs_peer"])
+    return out
+
+
+def _vs_peer(rows: list, target: float) -> list[str]:
+    """The C solve against the peer timed beside each row: per alpha mix and float type, at
+    the largest batch the best backend's ratio (the issue's 2 us against the peer's ~4 us)."""
+    out = []
+    for mix in dict.fromkeys(r.get("mix", "all") for r in rows):
+        for ft in dict.fromkeys(r["float_type"] for r in rows):
+            timed = [r for r in rows if "vs_peer" in r and r.get("mix", "all") == mix and r["float_type"] == ft]
+            if not timed:
+                continue
+            B = max(r["curves"] for r in timed)
+            top = max((r for r in timed if r["curves"] == B), key=lambda r: r["vs_peer"])
+            verdict = "reached" if top["vs_peer"] >= target else "not reached"
+            out.append(f"- C solve ({mix}), {ft}, against the peer timed beside it: {top['vs_peer']:.2f}× ahead at {B} "
+                       f"curves ({top['backend']}: {top['us_per_curve']:.4g} µs/curve, peer {top['peer_us_per_fit']:.4g} "
+                       f"µs/fit); target ≥ {target:g}× (2 µs against its ~4 µs): **{verdict}**")
     return out
 
 

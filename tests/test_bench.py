@@ -30,6 +30,10 @@ def test_bench_quick_json(capsys):
     for mix in ("alpha<1", "alpha>1"):                                    # same answers on every backend
         assert len({(r["roots"], r["chosen"]) for r in s_rows if r["mix"] == mix}) == 1
     assert res["peer"] and res["peer"][0]["us_per_fit"] > 0
+    for r in res["c_solve"]:                   # the peer timed beside each timed C row
+        if "us_per_curve" in r:
+            assert r["peer_us_per_fit"] > 0
+            assert abs(r["vs_peer"] - r["peer_us_per_fit"] / r["us_per_curve"]) <= 1e-9 * r["vs_peer"]
 
 
 def test_bench_bad_backend_is_one_line(capsys):
