@@ -22,7 +22,7 @@ def add_arguments(p):
     g = p.add_mutually_exclusive_group()
     g.add_argument("--float32", action="store_true", help="device backends in float32 (numpy stays float64)")
     g.add_argument("--both-floats", action="store_true", help="device backends in float64 and float32")
-    p.add_argument("--budget", type=float, metavar="S", help="seconds allowed per measurement (default 6, quick 0.5)")
+    p.add_argument("--budget", type=float, metavar="S", help="seconds allowed per measurement (default 10: the S solve of 10^5 problems fits; quick 0.5)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
