@@ -69,16 +69,17 @@ def test_vector_log_exp_within_2_ulp(name, float32, split):
     assert np.mean(ulp_exp) < 0.5 and np.mean(ulp_log) < 0.5
 
 
+@pytest.mark.parametrize("float32", [False, True], ids=["float64", "float32"])
 @pytest.mark.parametrize("name", CPU_OPENCL)
-def test_vector_log_exp_splits_agree(name):
-    """float64: the AVX-512 split (getexp / getmant / scalef) and the portable one give the
-    same bits on positive normal arguments (where a driver has no AVX-512, both are the
-    portable one)."""
-    be = get_backend(name)
+def test_vector_log_exp_splits_agree(name, float32):
+    """The AVX-512 split (getexp / getmant / scalef) and the portable one give the same bits
+    on positive normal arguments (where a driver has no AVX-512, both are the portable one)."""
+    be = get_backend(name, float32=float32)
     if be.gpu:
         pytest.skip("vec_math.h serves the CPU drivers' vector kernels only")
     rng = np.random.default_rng(6)
-    x = np.exp(rng.uniform(-700.0, 700.0, 8 * 4000))
-    y = -np.exp(rng.uniform(-20.0, np.log(700.0), 8 * 4000))
+    lim = 700.0 if be.real == np.float64 else 80.0
+    x = np.exp(rng.uniform(-lim, lim, 16 * 4000)).astype(be.real)
+    y = (-np.exp(rng.uniform(-20.0, np.log(lim), 16 * 4000))).astype(be.real)
     a, b = _run(be, x, y), _run(be, x, y, ("-DDLAC_PORTABLE_SPLIT",))
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

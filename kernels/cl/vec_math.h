@@ -114,21 +114,49 @@ typedef int16 intv;
 #define LN2_LO_F 1.42860676533018e-06f
 #define MAGIC_F 12582912.0f             /* 1.5 * 2^23: t + MAGIC_F rounds t to an integer in the low bits */
 
+/* x = 2^e m, m in [1, 2), and p 2^n as for float64 above (x positive and normal, p 2^n normal) */
+#if defined(__AVX512F__) && defined(__has_builtin) && !defined(DLAC_PORTABLE_SPLIT)
+#if __has_builtin(__builtin_ia32_getexpps512_mask) && __has_builtin(__builtin_ia32_getmantps512_mask) \
+    && __has_builtin(__builtin_ia32_scalefps512_mask)
+#define AVX512_SPLIT 1
+#endif
+#endif
+#ifdef AVX512_SPLIT
+typedef float v16sf_ __attribute__((__vector_size__(64)));
+#define AS_V16SF(x) __builtin_astype((x), v16sf_)
+#define AS_REALV(x) __builtin_astype((x), realv)
+inline void split_exponent(realv x, realv *e, realv *m) {
+    *e = AS_REALV(__builtin_ia32_getexpps512_mask(AS_V16SF(x), AS_V16SF(x), (unsigned short)0xFFFF, 4));
+    *m = AS_REALV(__builtin_ia32_getmantps512_mask(AS_V16SF(x), 0, AS_V16SF(x), (unsigned short)0xFFFF, 4));
+}
+inline realv scale_exponent(realv p, realv n) {
+    return AS_REALV(__builtin_ia32_scalefps512_mask(AS_V16SF(p), AS_V16SF(n), AS_V16SF(p), (unsigned short)0xFFFF, 4));
+}
+#else
+inline void split_exponent(realv x, realv *e, realv *m) {
+    int16 ix = as_int16(x);
+    *m = as_float16((ix & 0x007FFFFF) | 0x3F800000);
+    *e = convert_float16((ix >> 23) - 127);
+}
+inline realv scale_exponent(realv p, realv n) {
+    int16 ni = as_int16(n + MAGIC_F) - as_int16((realv)MAGIC_F);
+    return p * as_float16((ni + 127) << 23);
+}
+#endif
+
 /* log of positive normal floats: x = 2^e m, m in [sqrt(1/2), sqrt(2)), log m = 2 atanh f,
  * q(z) = (2 atanh f - 2 f) / (f z) by its degree-2 interpolant at the Chebyshev nodes of z in
  * [0, ((sqrt2 - 1) / (sqrt2 + 1))^2] (log's relative error from it below 3e-9); NaN, inf and
  * x <= 0 as the builtin */
 inline realv logv(realv x) {
-    int16 ix = as_int16(x);
-    int16 e = (ix >> 23) - 127;
-    realv m = as_float16((ix & 0x007FFFFF) | 0x3F800000);
+    realv ed, m;
+    split_exponent(x, &ed, &m);
     maskv big = m > SQRT2F;
     m = select(m, m * 0.5f, big);
-    e = e - big;                                   /* big is -1 where m was halved */
+    ed = select(ed, ed + 1.0f, big);
     realv f = (m - 1.0f) / (m + 1.0f);
     realv z = f * f;
     realv q = fma(z, fma(z, (realv)(0.29579949378967285f), (realv)(0.3998878002166748f)), (realv)(0.6666668653488159f));
-    realv ed = convert_float16(e);
     realv r = fma(f * z, q, ed * LN2_LO_F);
     realv y = fma(ed, (realv)LN2_HI_F, 2.0f * f + r);
     maskv special = !(x > 0.0f) || isinf(x) || x < FLT_MIN;
@@ -151,8 +179,7 @@ inline realv expv(realv x) {
     realv a1 = fma(r, (realv)(0.008363173343241215f), (realv)(0.041666556149721146f));
     realv Q = fma(r4, (realv)(0.0013926175888627768f), fma(r2, a1, a0));
     realv p = 1.0f + fma(r2, Q, r);
-    int16 ni = as_int16(t) - as_int16((realv)MAGIC_F);
-    realv y = p * as_float16((ni + 127) << 23);
+    realv y = scale_exponent(p, n);
     y = select(y, (realv)(0.0f), x < -87.3f);
     y = select(y, (realv)(INFINITY), x > 88.7f);
     return select(y, x, isnan(x));
