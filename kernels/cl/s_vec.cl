@@ -72,14 +72,11 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     VSTORE(F, i, f);
     VSTORE(zi, i, z);
     VSTORE(e, i, energy);
-    real zs[VW], es[VW];
-    VSTORE(zi, 0, zs);
-    VSTORE(e, 0, es);
     int s0 = status[c];
-    for (int l = 0; l < VW; ++l) {
-        int sl = s0;
-        if (sl == 0 && !(zs[l] > R(0))) sl = 2;                        /* z_nonpositive */
-        if (sl == 0 && !(isfinite(zs[l]) && isfinite(es[l]))) sl = 7;  /* non_finite */
-        status_out[i * VW + l] = sl;
+    intv sl = (intv)(s0);
+    if (s0 == 0) {
+        sl = select(sl, (intv)(7), TOI(!(isfinite(zi) && isfinite(e))));   /* non_finite */
+        sl = select(sl, (intv)(2), TOI(!(zi > R(0))));                    /* z_nonpositive first */
     }
+    VSTORE(sl, i, status_out);
 }
