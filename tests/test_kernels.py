@@ -245,3 +245,22 @@ def test_s_evaluate_long_candidates(backend, float32, numpy_backend):
     np.testing.assert_allclose(o[1][ok], r[1][ok], rtol=rtol)
     np.testing.assert_allclose(o[2], r[2], rtol=FLOAT32_TOLERANCE["energy"] if float32 else 1e-12)
     assert np.array_equal(r[3], o[3])
+
+
+def test_s_evaluate_statuses_z_nonpositive_and_non_finite(backend, numpy_backend):
+    """The statuses s_evaluate sets itself, as the reference sets them, 16 deltas per candidate
+    (the vector kernels of CPU drivers): z_nonpositive where (79) is negative (theta_I near pi),
+    non_finite where z overflows (ell = inf) or the power does (large p, large delta), and a
+    status the candidate already had kept."""
+    C, M = 8, 16
+    n, N = np.full(C, 5), np.full(C, 12)
+    theta_i = np.array([3.0, 3.0, 0.3, 0.3, 0.3, 3.0, 0.3, 0.3])
+    kappa = np.full(C, 0.01)
+    p = np.array([-2.0, 2.0, -0.5, -0.5, 400.0, -2.0, 0.5, -2.0])
+    ell = np.array([1.0, 1.0, 1.0, np.inf, 1.0, np.inf, 1.0, 1.0])
+    status = np.array([0, 0, 0, 0, 0, 0, 0, STATUS["violates_83"]], np.int32)
+    delta = np.exp(np.linspace(-3.0, 6.0, C * M)).reshape(C, M)
+    r = numpy_backend.s_evaluate(delta, n, N, theta_i, kappa, p, ell, status)
+    o = backend.s_evaluate(delta, n, N, theta_i, kappa, p, ell, status)
+    assert {STATUS["z_nonpositive"], STATUS["non_finite"], STATUS["ok"], STATUS["violates_83"]} <= set(r[3].ravel())
+    assert np.array_equal(r[3], o[3])
