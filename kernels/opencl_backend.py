@@ -23,7 +23,7 @@ from . import reference as ref
 from .base import KernelBackend
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
-HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two calls' of c_solve
+HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),

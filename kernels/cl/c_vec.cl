@@ -249,14 +249,22 @@ inline void c_vertex(int k, __local const real *scr, realv dsp, realv ig, realv 
     *vy = select((realv)(NAN), (VLOAD(4 * k + 1, scr) + dsp * VLOAD(4 * k + 3, scr)) * ig, in_);
 }
 
-/* The vertices go past the caches where the compiler has clang's non-temporal store (PoCL):
- * a batch's vertices (about 5 KB a curve in float64) are not read again by the kernel, and a
- * plain store first reads each line it writes (measured: 0.3 us/curve of 2.7, 10^4 curves,
- * N = 300).  It needs 64-byte aligned lines: the host pads the rows of vert to whole lines. */
+/* float64: the vertices go past the caches where the compiler has clang's non-temporal store
+ * (PoCL): a batch's vertices (about 5 KB a curve) are not read again by the kernel, and a plain
+ * store first reads each line it writes.  It needs 64-byte aligned lines: the host pads the rows
+ * of vert to whole lines (measured, padded rows and these stores together: 2.69 -> 2.41
+ * us/curve, 10^4 curves, N = 300).  An sfence after them where there is one (x86): streaming
+ * stores are weakly ordered. */
 #if defined(__has_builtin)
 #if __has_builtin(__builtin_nontemporal_store)
 #define STREAM_STORE 1
+#if __has_builtin(__builtin_ia32_sfence)
+#define STREAM_FENCE() __builtin_ia32_sfence()
 #endif
+#endif
+#endif
+#ifndef STREAM_FENCE
+#define STREAM_FENCE()
 #endif
 
 /* Term k of the direct energy (87) on (q_k)^a = q_0^a u_k / N (74), u_k = N - k + k e^s (or
@@ -324,7 +332,7 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     realv inv_prev = R(1) / u_prev;
     realv e = R(0), res91 = R(0), ratio_prev = R(0);
     for (int k = 1; k <= maxN; k += 2) {
-        /* u_k and u_{k+1}, their reciprocals from one division (the loop's bottleneck) */
+        /* u_k and u_{k+1}, their reciprocals from one division */
         realv kf = (realv)((real)k), kf1 = kf + R(1);
         realv u = select((Nf - kf) + kf * ex, (Nf - kf) * ex + kf, pos);
         realv u_next = select((Nf - kf1) + kf1 * ex, (Nf - kf1) * ex + kf1, pos);
@@ -394,6 +402,10 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
             vstore8(r[l], 0, dst);
         }
     }
+#ifdef STREAM_STORE
+    if (stream)
+        STREAM_FENCE();
+#endif
 #endif
     for (; k <= maxN + 1; ++k) {
         realv vx, vy;
