@@ -16,7 +16,8 @@ as an attribute (numpy arrays in, numpy arrays out) and `name`, `device_name`, `
 s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate; one
 candidate per SIMD lane on OpenCL CPU drivers for alpha < 1),
 s_choose (atomics), c_residual, c_bracket_roots, c_refine_roots, c_evaluate, c_solve (fused:
-roots, evaluation and vertices; vector kernel on OpenCL CPU drivers); the closed forms
+roots, evaluation and vertices; vector kernel on OpenCL CPU drivers, whose outputs are views of
+reused host arrays, the vertices a view with rows padded to 64-byte lines); the closed forms
 (s_candidates, s_energy, c_energy, c_span, segment lengths) are the reference's own.  float32
 (Warp, OpenCL) is accurate to FLOAT32_TOLERANCE.  Warp and PyOpenCL are imported only when such
 a backend is asked for.  An unknown name or a missing device raises BackendError naming what is
