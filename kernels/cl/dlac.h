@@ -62,10 +62,15 @@ inline int sign_changes(__global const real *tab, int count, real sign_tol) {
     return unsure ? -1 : sc;
 }
 
+/* reference._derivatives: ceil(p) for p > 0, else 0 */
+inline int derivatives(real p) {
+    return p > R(0) ? (int)ceil(p) : 0;
+}
+
 /* reference.s_root_bound / c_root_bound from S^- (reference._one_or_rolle): S^- where it is at
  * most 1 (every p), else + ceil(p) for p > 0; -1 if unknown */
 inline int root_bound(int changes, real p) {
-    return (changes >= 2 && p > R(0)) ? changes + (int)ceil(p) : changes;
+    return changes >= 2 ? changes + derivatives(p) : changes;
 }
 
 /* reference._newton_falsi_bisect: the Newton step inside (a, b) and at most limit long (the

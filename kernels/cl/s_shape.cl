@@ -225,7 +225,7 @@ inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const 
         if (e < R(0)) return insert_bracket(lo_c, hi_c, cnt, Rmax, t_lo, t_hi);
         if (e > R(0)) return 0;
     }
-    int m = pc > R(0) ? (int)ceil(pc) : 0;                          /* reference._derivatives */
+    int m = derivatives(pc);
     if (sc >= 0 && m >= 1 && sc <= 1 && sc + m <= Rmax)             /* reference.cascade_applies */
         return s_cascade(nc, Nc, pc, t_lo, t_hi, m, sin_t, Rmax, tol, maxiter, lo_c, hi_c);
     real t1 = R(0), f1 = R(0), s1 = R(0), t2 = R(0), f2 = R(0), s2 = R(0);
