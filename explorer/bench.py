@@ -329,11 +329,12 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     except ImportError:
         peer_w = None
 
-    def peer_us():
+    def measure_peer():
+        """(median s, times) of the peer's fits, None without pyclothoids."""
         if peer_w is None:
             return None
-        med, *_ = bench.measure(lambda: run_peer(peer_w["problems"]), None)[0]
-        return 1e6 * med / len(peer_w["problems"])
+        med, times, *_ = bench.measure(lambda: run_peer(peer_w["problems"]), None)[0]
+        return med, times
 
     for (name, f32), be in objs.items():
         for mix, alphas in S_MIXES:
@@ -350,8 +351,9 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                     per = med / B
                     row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots,
                                vertices=int(vertices.shape[0] * vertices.shape[1]))
-                    pu = peer_us()
-                    if pu is not None:
+                    peer = measure_peer()
+                    if peer is not None:
+                        pu = 1e6 * peer[0] / len(peer_w["problems"])
                         row.update(peer_us_per_fit=pu, vs_peer=pu / (1e6 * per))
                 bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: "
                           + (row.get("skipped") or f"{1e6 * per:.4g} us/curve"))
@@ -363,9 +365,9 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         b.pop("_first_done", None)
 
     # peer
-    if peer_w is not None:
-        res, _ = bench.measure(lambda: run_peer(peer_w["problems"]), None)
-        med, times, warm, _ = res
+    peer = measure_peer()
+    if peer is not None:
+        med, times = peer
         out["peer"].append(dict(name="pyclothoids Clothoid.G1Hermite", fits=len(peer_w["problems"]), median_s=med,
                                 times_s=times, us_per_fit=1e6 * med / len(peer_w["problems"]),
                                 note="same world-frame G1 data as c_solve; parameters only, no vertices"))
