@@ -134,6 +134,7 @@ class OpenCLBackend(KernelBackend):
         self.ctx, self.queue = _context(device)
         programs = _build(device, float32)
         self._kernels = {k.function_name: k for prg in programs.values() for k in prg.all_kernels()}
+        self._arg_types = {}       # kernel name -> the scalar types its arguments were set with
         self.notes = []
         if "choose_min" not in self._kernels:
             self.notes.append("no cl_khr_int64_extended_atomics: s_choose reduces on the host")
@@ -190,6 +191,12 @@ class OpenCLBackend(KernelBackend):
         if dim == 0:
             return
         k = self._kernels[name]
+        # scalars set through their declared types: pyopencl's untyped path costs about 17 us
+        # an argument on PoCL (measured; 0.5 us typed), 0.12 ms a c_solve_vec launch
+        types = tuple(a.dtype if isinstance(a, np.generic) else None for a in args)
+        if self._arg_types.get(name) != types:
+            k.set_scalar_arg_dtypes(types)
+            self._arg_types[name] = types
         k.set_args(*[a.buf if isinstance(a, _Buf) else a for a in args])
         self.cl.enqueue_nd_range_kernel(self.queue, k, (int(dim),), self._local_size(name, int(dim)))
 
