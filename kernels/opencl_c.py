@@ -99,20 +99,28 @@ def _exist_vec(be, idx, N, theta0, kappa, a):
 
 
 def _solve_vec(be, idx, orient, vrow, vert, vstride, res, resbuf, stbuf, N, theta0, kappa, a, ell):
-    """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient): their rows of
-    the outputs res (6, B, R: s, beta, q_0, energy, direct energy, (91) residual; the root in
-    slot 0, NaN in the others) and of the statuses (B, R; -1 beyond slot 0) in place, the
-    vertices k = 0 .. max N[idx] + 1 at rows vrow of the buffer vert (rows of vstride reals)."""
-    pack, Bp, take = _pack(be, np.arange(len(idx)), (theta0[idx], kappa[idx], a[idx], ell[idx], orient))
-    maxN = int(N[idx].max())
-    n = len(idx)
-    rows, crow = np.full(Bp, -1, np.int32), np.full(Bp, -1, np.int32)
+    """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient, in the order of
+    idx): their rows of the outputs res (6, B, R: s, beta, q_0, energy, direct energy, (91)
+    residual; the root in slot 0, NaN in the others) and of the statuses (B, R; -1 beyond slot
+    0) in place, the vertices k = 0 .. max N[idx] + 1 at rows vrow of the buffer vert (rows of
+    vstride reals)."""
+    vw, n = be._vector_width(), len(idx)
+    Bp = -(-n // vw) * vw
+    take = idx if Bp == n else np.concatenate([idx, np.full(Bp - n, idx[-1])])
+    pack = np.empty((5, Bp), be.real)
+    for j, v in enumerate((theta0, kappa, a, ell)):
+        np.take(v, take, out=pack[j])
+    pack[4, :n], pack[4, n:] = orient, orient[-1]
+    Nt = N[take]
+    maxN = int(Nt.max())
+    rows, crow = np.full((2, Bp), -1, np.int32)
     rows[:n], crow[:n] = vrow, idx
-    be._launch("c_solve_vec", Bp // be._vector_width(),
-               [be._put(pack.ravel()), be._put(N[idx][take]), np.int32(Bp), np.int32(maxN), np.int32(vstride),
+    be._launch("c_solve_vec", Bp // vw,
+               [be._put(pack), be._put(Nt), np.int32(Bp), np.int32(maxN), np.int32(vstride),
                 be._scalar(REFINE_TOL[be.real]), np.int32(MAXITER), _gauss_legendre(be),
                 _scratch(be, maxN), be._put(rows), be._put(crow), np.int32(res.shape[1]), np.int32(res.shape[2]),
                 resbuf, stbuf, vert])
+    return maxN
 
 
 def _similar_first(a, c0, cN):
@@ -121,8 +129,8 @@ def _similar_first(a, c0, cN):
     by the ratio of the end sines that the start follows (c_solve_vec).  Measured on the
     bench's curves: 2.6 model passes a vector instead of 3.5 (alpha < 1), 3.1 (alpha > 1)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        x0 = np.nan_to_num(np.log(np.abs(cN) / np.abs(c0)))
-    return np.argsort(8.0 * a + np.tanh(x0))
+        x0 = np.tanh(np.log(np.abs(cN / c0)))          # a NaN (0 / 0) sorts as -1: any key is right
+    return np.argsort(8.0 * a + np.fmax(x0, -1.0))
 
 
 def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
@@ -139,21 +147,27 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     outs = s, beta, q0, energy, e_dir, res91 = tuple(res)
     count = np.zeros(B, np.int32)
     changes, unsure, c0, cN = sign_count(N, theta0, kappa)
-    vec = (a != 0) & (N <= _max_n(be)) & ~unsure & (changes <= 1)
-    vec &= np.isfinite(theta0) & np.isfinite(kappa) & np.isfinite(a)     # else as the scalar ops do
+    # the kernels' curves; a non-finite theta0, kappa or a (a non-finite sum) as the scalar ops do
+    vec = ~unsure & (changes <= 1) & (a != 0) & np.isfinite(theta0 + kappa + a)
+    if maxN > _max_n(be):
+        vec &= N <= _max_n(be)
     # the root count: (72) has one root iff its signs at -S and S differ (c_vec.cl), those of
     # c_N and c_0 for a < 0 (their terms dominate there by e^-36)
-    orient = np.where(vec & (a < 0) & (c0 * cN < 0), np.sign(c0), 0.0)
-    pos = np.nonzero(vec & (a > 0))[0]
+    neg = a < 0
+    orient = np.where(vec & neg & (c0 * cN < 0), np.sign(c0), 0.0)
+    pos = np.nonzero(vec & ~neg)[0]
     if len(pos):
         o, end_unsure = _exist_vec(be, pos, N, theta0, kappa, a)
         orient[pos] = o
         vec[pos[end_unsure]] = False
-    orient[~vec] = 0.0
-    count[vec] = orient[vec] != 0
-    other = np.nonzero(orient == 0)[0]                  # no root, or solved below by the ops
-    res[:, other] = np.nan
-    status[other] = -1
+        orient[~vec] = 0.0
+    one = np.nonzero(orient)[0]                         # the kernel's curves with one root
+    count[one] = 1
+    every = len(one) == B
+    if not every:                                       # no root, or solved below by the ops
+        other = np.nonzero(orient == 0)[0]
+        res[:, other] = np.nan
+        status[other] = -1
     fb = np.nonzero(~vec)[0]
     if len(fb):
         out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)
@@ -169,20 +183,20 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     row = -(-(maxN + 2) * 2 // line) * line
     V, vert = be._host_out(max(total, 1) * row, be.real)
     V = V.reshape(-1, row // 2, 2)[:, :maxN + 2]
-    one = np.nonzero(orient != 0)[0]                    # the kernel's curves with one root
     if len(one):
-        lanes = one[_similar_first(a[one], c0[one], cN[one])]
-        _solve_vec(be, lanes, orient[lanes], first[lanes], vert, row, res, resbuf, stbuf, N, theta0, kappa, a, ell)
+        lanes = _similar_first(a, c0, cN) if every else one[_similar_first(a[one], c0[one], cN[one])]
+        wrote = _solve_vec(be, lanes, orient[lanes], first[lanes], vert, row, res, resbuf, stbuf, N, theta0, kappa,
+                           a, ell)
     be._host_sync(vert, resbuf, stbuf)
     V = V[:total]
-    if len(one) and int(N[one].max()) < maxN:          # the kernel wrote up to its own max N + 1
-        V[first[one], int(N[one].max()) + 2:] = np.nan
+    if len(one) and wrote < maxN:                       # the kernel wrote up to its own max N + 1
+        V[first[one], wrote + 2:] = np.nan
     if len(fb):
         fi, fr = np.nonzero(np.isfinite(out_fb[1]))
         V[first[fb[fi]] + fr] = np.nan
         V[first[fb[fi]] + fr, :out_fb[8].shape[1]] = out_fb[8]
     fin = np.isfinite(s)
-    if int(fin.sum()) != total:
+    if np.count_nonzero(fin) != total:
         # a counted root without a value: the output has rows for the finite ones only
         V = V[(first[:, None] + np.arange(R))[fin & (np.arange(R) < count[:, None])]]
     return (count, s, beta, q0, energy, e_dir, res91, status, V)
