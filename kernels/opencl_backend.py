@@ -9,10 +9,15 @@ Sources are package files (kernels/cl/*.cl, helpers in kernels/cl/dlac.h passed 
 built once per device and float type and reused.  float64 needs cl_khr_fp64; the device
 reduction of s_choose needs cl_khr_int64_extended_atomics (without it s_choose runs on the
 host, and `notes` says so).
+
+PoCL's CPU driver runs kernels on one worker thread per core; loading OpenCL here sets
+POCL_AFFINITY=1 (each worker pinned to its core: pin_pocl_workers) unless the environment
+says otherwise.
 """
 from __future__ import annotations
 
 import importlib.resources
+import os
 import re
 import sys
 
@@ -34,9 +39,30 @@ _contexts: dict = {}       # cl.Device -> (Context, CommandQueue)
 _programs: dict = {}       # (cl.Device, float type) -> {kernel name: Program}
 
 
+def pin_pocl_workers(environ=os.environ, allowed=None, cpus=None) -> bool:
+    """Set POCL_AFFINITY=1, which pins PoCL's worker thread i to CPU i, where this process may
+    run on every CPU 0..n-1 (else pinning would name a CPU it may not use) and the environment
+    has no POCL_AFFINITY of its own.  Measured on the 2-core host of BENCHMARKS.md: unpinned,
+    the two workers shared one core for seconds at a time (the process at 0.86 cores), and a
+    launch of s_evaluate (N = 39, 10^4 points) took 2.0 ms instead of 1.0, c_solve_vec on 10^3
+    curves 4.1 ms instead of 2.3; pinned, never.  Returns whether it set the variable."""
+    if "POCL_AFFINITY" in environ:
+        return False
+    try:
+        allowed = os.sched_getaffinity(0) if allowed is None else allowed
+    except (AttributeError, OSError):
+        return False
+    cpus = os.cpu_count() if cpus is None else cpus
+    if not cpus or set(allowed) != set(range(cpus)):
+        return False
+    environ["POCL_AFFINITY"] = "1"
+    return True
+
+
 def load_opencl():
     global _cl
     if _cl is None:
+        pin_pocl_workers()      # before the first call into the ICD loader starts PoCL's workers
         import pyopencl
         _cl = pyopencl
     return _cl
