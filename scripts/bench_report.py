@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -121,6 +122,33 @@ def targets(res: dict) -> list[str]:
     out += _per_mix(res["s_solve"], "S family solve", "us_per_problem", "problem", "problems", TARGETS["s_us"])
     out += _per_mix(res["c_solve"], "C solve", "us_per_curve", "curve", "curves", TARGETS["c_us"])
     out += _vs_peer(res["c_solve"], TARGETS["c_vs_peer"])
+    out += _per_point(res["throughput"])
+    return out
+
+
+def _per_point(rows: list) -> list[str]:
+    """The stretch (per-candidate cost sub-linear in N): per evaluation point, the time of the
+    device backend fastest at the largest N, at the largest point count it measured at every N,
+    and the exponent of N + 1 between neighbouring N (1: linear, as the direct sums)."""
+    rows = [r for r in rows if "median_s" in r and r["backend"] != "numpy"]
+    out = []
+    for ft in dict.fromkeys(r["float_type"] for r in rows):
+        Ns = sorted({r["N"] for r in rows if r["float_type"] == ft})
+        by = {}
+        for r in rows:
+            if r["float_type"] == ft:
+                by.setdefault((r["backend"], r["points"]), {})[r["N"]] = r["median_s"] / r["points"]
+        full = {k: v for k, v in by.items() if len(v) == len(Ns)}
+        if len(Ns) < 2 or not full:
+            continue
+        pts = max(k[1] for k in full)
+        be, t = min(((k[0], v) for k, v in full.items() if k[1] == pts), key=lambda kv: kv[1][Ns[-1]])
+        exps = [math.log(t[b] / t[a]) / math.log((b + 1) / (a + 1)) for a, b in zip(Ns, Ns[1:])]
+        cells = ", ".join(f"N = {N}: {t[N] * 1e6:.3g}" for N in Ns)
+        steps = ", ".join(f"{a} → {b}: {e:.2f}" for a, b, e in zip(Ns, Ns[1:], exps))
+        verdict = (f"sub-linear from N = {Ns[-2]} to {Ns[-1]}" if exps[-1] < 0.9 else "not sub-linear")
+        out.append(f"- stretch, cost per point against N ({ft}, {be}, {pts} points): µs/point {cells}; "
+                   f"exponent of N + 1 {steps} (1: linear): **{verdict}**")
     return out
 
 

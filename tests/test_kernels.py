@@ -264,3 +264,29 @@ def test_s_evaluate_statuses_z_nonpositive_and_non_finite(backend, numpy_backend
     o = backend.s_evaluate(delta, n, N, theta_i, kappa, p, ell, status)
     assert {STATUS["z_nonpositive"], STATUS["non_finite"], STATUS["ok"], STATUS["violates_83"]} <= set(r[3].ravel())
     assert np.array_equal(r[3], o[3])
+
+
+def test_s_evaluate_long_candidates_hard(backend, numpy_backend):
+    """Long candidates off the bench's mix, 16 deltas each, against the reference to 1e-12 of
+    the sums' size: 1/a from -20 to 20 and beyond, |kappa| up to 40 / N (many turns of the
+    angle), n near the middle and near the ends, N from 160 to 3000 -- on CPU drivers the sums
+    past the head by Euler-Maclaurin (s_vec.cl), the direct sum beyond its limits."""
+    rng = np.random.default_rng(31)
+    C = 96
+    N = rng.choice([160, 300, 1000, 3000], C)
+    n = np.where(rng.random(C) < 0.3, N // 2 + rng.integers(-2, 3, C), rng.integers(1, N))
+    n = np.clip(n, 1, N - 1)
+    theta_i = rng.uniform(-3.0, 3.0, C)
+    kappa = rng.choice([-1.0, 1.0], C) * np.exp(rng.uniform(np.log(1e-6), np.log(40.0), C)) / N
+    p = rng.choice([-20.0, -8.0, -3.0, -1.0, -1.0 / 3.0, 0.5, 2.0, 8.0, 20.0, 25.0], C)
+    delta = np.exp(rng.uniform(-6.0, 6.0, (C, 16)))
+    args = (n, N, theta_i, kappa, p, np.ones(C), np.zeros(C, np.int32))
+    assert np.any(np.abs(kappa) * np.maximum(n, N - n) > 16.0) and np.any(np.minimum(n, N - n) < 32)
+    r, o = numpy_backend.s_evaluate(delta, *args), backend.s_evaluate(delta, *args)
+    fin = np.all(np.isfinite(r[0]), axis=1)
+    assert fin.sum() > 80
+    scale = np.max(np.abs(r[0][fin]), axis=1, keepdims=True) + 1.0
+    np.testing.assert_allclose(o[0][fin] / scale, r[0][fin] / scale, rtol=0.0, atol=1e-12)
+    ok = r[3] == STATUS["ok"]
+    np.testing.assert_allclose(o[1][ok], r[1][ok], rtol=1e-10)
+    assert np.array_equal(r[3], o[3])
