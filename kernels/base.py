@@ -153,9 +153,10 @@ class KernelBackend:
     def _vector_width(self) -> int:
         return 1
 
-    def _s_evaluate_kernel(self, M) -> str:
-        """The s_evaluate kernel for M deltas per candidate (a backend may vectorise it)."""
-        return "s_evaluate"
+    def _s_evaluate_kernel(self, M) -> tuple[str, int]:
+        """The s_evaluate kernel for M deltas per candidate and the deltas per candidate it
+        takes (a backend may vectorise it, padding each candidate's deltas by its last one)."""
+        return "s_evaluate", M
 
     def s_energy_direct(self, delta, z, n, N, p):
         n, N, S = self._i(n), self._i(N), len(n)
@@ -205,22 +206,24 @@ class KernelBackend:
         if C * M == 0:
             z = np.zeros(delta.shape, self.real)
             return lambda fetch=False: (z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)) if fetch else None
-        kernel = self._s_evaluate_kernel(M)
+        kernel, Mp = self._s_evaluate_kernel(M)
+        if Mp > M:                                    # each candidate's last delta repeated
+            d = np.concatenate([d, np.repeat(d[:, -1:], Mp - M, axis=1)], axis=1)
         args = [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)), self._put(self._r(ell)),
                 self._put(self._i(status))]
         theta, kap = self._put(self._r(theta_i)), self._put(self._r(kappa))
         J = int(np.max(np.maximum(n, N - n))) + 1
         table = kernel == "s_evaluate"
         angles = [self._empty(C * J, self.real), self._empty(C * J, self.real)] if table else [theta, kap]
-        outs = self._outs(C * M, self.real, self.real, self.real, np.int32)
-        dim = C * M // (1 if table else self._vector_width())
+        outs = self._outs(C * Mp, self.real, self.real, self.real, np.int32)
+        dim = C * Mp // (1 if table else self._vector_width())
 
         def run(fetch=False):
             if table:
                 self._launch("s_angle_table", C * J, [theta, kap, np.int32(J)] + angles)
-            self._launch(kernel, dim, args + angles + [np.int32(J), np.int32(M)] + outs)
+            self._launch(kernel, dim, args + angles + [np.int32(J), np.int32(Mp)] + outs)
             if fetch:
-                return tuple(self._get(h, C * M).reshape(delta.shape) for h in outs)
+                return tuple(self._get(h, C * Mp).reshape(C, Mp)[:, :M].reshape(delta.shape) for h in outs)
             self._sync()
         return run
 

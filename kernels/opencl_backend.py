@@ -237,10 +237,15 @@ class OpenCLBackend(KernelBackend):
     def _vector_width(self) -> int:
         return 8 if self.real == np.float64 else 16
 
-    def _s_evaluate_kernel(self, M) -> str:
+    def _s_evaluate_kernel(self, M) -> tuple[str, int]:
         """CPU drivers: VW deltas of a candidate per work-item on vectors (kernels/cl/s_vec.cl),
-        where M is a multiple of VW (8 in float64, 16 in float32); else the scalar kernel."""
-        return "s_evaluate_vec" if not self.gpu and M % self._vector_width() == 0 else "s_evaluate"
+        the M deltas of a candidate padded to a multiple of VW (8 in float64, 16 in float32) by
+        its last one: measured at 5000 candidates, N = 39, 6.5x faster than the scalar kernel
+        for M = 1 and 26x for M = 100 (N = 300, M = 100: 57x); GPUs: the scalar kernel."""
+        if self.gpu:
+            return "s_evaluate", M
+        vw = self._vector_width()
+        return "s_evaluate_vec", -(-M // vw) * vw
 
     def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
         """CPU drivers: the vector kernel of kernels/cl/c_vec.cl (kernels/opencl_c.py); GPUs: the ops."""

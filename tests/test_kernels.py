@@ -200,15 +200,22 @@ def test_s_choose_ties_and_empty(backend):
     assert backend.s_choose(problem[:0], energy[:0], status[:0], 2).tolist() == [-1, -1]
 
 
-def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend):
-    """s_evaluate on (C, 16) deltas (the vectorised kernels of CPU drivers take 8 or 16 per
-    work-item) and on (C, 3) (the scalar kernel) against the reference."""
+@pytest.mark.parametrize("kernel", ["chosen", "scalar"])
+def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend, kernel, monkeypatch):
+    """s_evaluate on (C, 16) and (C, 3) deltas against the reference: the kernel the backend
+    chooses (CPU drivers: the vector kernel, 8 or 16 deltas a work-item, 3 padded to 8 or 16)
+    and the scalar kernel (what GPUs run), forced where the backend has both."""
+    if kernel == "scalar":
+        if not hasattr(backend, "_s_evaluate_kernel") or backend._s_evaluate_kernel(3)[0] == "s_evaluate":
+            pytest.skip("no other kernel to force")
+        monkeypatch.setattr(backend, "_s_evaluate_kernel", lambda M: ("s_evaluate", M))
     cands = batch[0]
     args = (cands.n, cands.N, cands.theta_i, cands.kappa, cands.p, cands.ell, cands.status)
     rng = np.random.default_rng(7)
     for M in (16, 3):
         delta = np.exp(rng.uniform(-6.0, 6.0, (len(cands.n), M)))
         r, o = numpy_backend.s_evaluate(delta, *args), backend.s_evaluate(delta, *args)
+        assert o[0].shape == delta.shape
         scale = np.max(np.abs(r[0]), axis=1, keepdims=True) + 1.0    # the sums' own size
         np.testing.assert_allclose(o[0] / scale, r[0] / scale, rtol=0.0, atol=1e-12)
         close(r[1], o[1])
