@@ -214,13 +214,14 @@ class KernelBackend:
         theta, kap = self._put(self._r(theta_i)), self._put(self._r(kappa))
         J = int(np.max(np.maximum(n, N - n))) + 1
         table = kernel == "s_evaluate"
-        angles = [self._empty(C * J, self.real), self._empty(C * J, self.real)] if table else [theta, kap]
+        tables = [self._empty(C * J, self.real), self._empty(C * J, self.real)] if table else []
+        angles = tables + [theta, kap]             # the tables (scalar kernel), theta_I and kappa
         outs = self._outs(C * Mp, self.real, self.real, self.real, np.int32)
         dim = C * Mp // (1 if table else self._vector_width())
 
         def run(fetch=False):
             if table:
-                self._launch("s_angle_table", C * J, [theta, kap, np.int32(J)] + angles)
+                self._launch("s_angle_table", C * J, [theta, kap, np.int32(J)] + tables)
             self._launch(kernel, dim, args + angles + [np.int32(J), np.int32(Mp)] + outs)
             if fetch:
                 return tuple(self._get(h, C * Mp).reshape(C, Mp)[:, :M].reshape(delta.shape) for h in outs)

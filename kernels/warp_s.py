@@ -411,11 +411,183 @@ def s_refine_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: 
     delta[i] = s_refine(lo[i], hi[i], n[c], N[c], p[c], sin_tab, c * J, tol, maxiter)
 
 
+# ---- the Euler-Maclaurin tail of long candidates (kernels/cl/s_tail.h) -----------------------
+EM_HEAD = wp.constant(32)         # the terms j < EM_HEAD directly
+EM_MIN = wp.constant(160)         # long from max(n, N - n) >= EM_MIN
+EM_K = wp.constant(5)             # end corrections B_2 .. B_2K
+EM_ROT = wp.constant(2.0)         # a panel turns the angle by at most this
+EM_MAX_TURN = wp.constant(16.0)   # long candidates turn by at most this in all
+EM_MAX_P = wp.constant(20.0)      # and have |p| <= this
+
+
+@wp.func
+def em_node(q: int, one: Any):
+    """The positive abscissa q and its weight of the 10-point Gauss-Legendre rule on [-1, 1]."""
+    x = type(one)(0.14887433898163122)
+    w = type(one)(0.29552422471475281)
+    if q == 1:
+        x = type(one)(0.43339539412924721)
+        w = type(one)(0.26926671930999652)
+    elif q == 2:
+        x = type(one)(0.67940956829902444)
+        w = type(one)(0.21908636251598201)
+    elif q == 3:
+        x = type(one)(0.86506336668898454)
+        w = type(one)(0.14945134915058039)
+    elif q == 4:
+        x = type(one)(0.97390652851717174)
+        w = type(one)(0.066671344308688138)
+    return x, w
+
+
+@wp.func
+def em_bk(k: int, one: Any):
+    """B_2k / (2k)!, k = 1 .. EM_K (index k - 1)."""
+    b = type(one)(1.0) / type(one)(12.0)
+    if k == 1:
+        b = type(one)(-1.0) / type(one)(720.0)
+    elif k == 2:
+        b = type(one)(1.0) / type(one)(30240.0)
+    elif k == 3:
+        b = type(one)(-1.0) / type(one)(1209600.0)
+    elif k == 4:
+        b = type(one)(1.0) / type(one)(47900160.0)
+    return b
+
+
+@wp.func
+def em_weight(x: Any, d: Any, p: Any, log_rho: Any):
+    """((x + delta) / rho)^p."""
+    return wp.exp(p * (wp.log(x + d) - log_rho))
+
+
+@wp.func
+def em_integral(A: Any, B: Any, wt: Any, th: Any, kc: Any, d: Any, p: Any, log_rho: Any):
+    """wt times the integral over [A, B] of w(x) (sin, cos)(theta + x kappa): Gauss-Legendre on
+    panels [a, min(2a, a + EM_ROT / |kappa|, B)]."""
+    F = type(d)(0.0)
+    G = type(d)(0.0)
+    span = type(d)(EM_ROT) / wp.max(wp.abs(kc), type(d)(1e-30))
+    a = A
+    while a < B:
+        b = wp.min(wp.min(type(d)(2.0) * a, a + span), B)
+        h = type(d)(0.5) * (b - a)
+        mid = type(d)(0.5) * (a + b)
+        for q in range(5):
+            gx, gw = em_node(q, d)
+            for side in range(2):
+                x = mid + type(d)(2 * side - 1) * h * gx
+                w = em_weight(x, d, p, log_rho) * (wt * h * gw)
+                phi = th + x * kc
+                F += w * wp.sin(phi)
+                G += w * wp.cos(phi)
+        a = b
+    return F, G
+
+
+@wp.func
+def em_coef(i: int, kc: Any):
+    """c_i = sum_k B_2k / (2k)! C(2k - 1, i) (i kappa)^(2k - 1 - i) as (re, im) (Leibniz's rule),
+    the terms from the first 2k - 1 >= i on, each from the one before."""
+    cr = type(kc)(0.0)
+    ci = type(kc)(0.0)
+    k0 = i // 2                                         # the first k with r = 2k + 1 >= i
+    r = 2 * k0 + 1
+    m = r - i
+    c = type(kc)(1.0)                                   # C(r, i) (kappa)^m
+    for l in range(i):
+        c = c * type(kc)(r - l) / type(kc)(l + 1)
+    for l in range(m):
+        c = c * kc
+    for k in range(k0, EM_K):
+        km = em_bk(k, kc) * c
+        if m % 4 == 0:
+            cr += km
+        elif m % 4 == 1:
+            ci += km
+        elif m % 4 == 2:
+            cr -= km
+        else:
+            ci -= km
+        # r -> r + 2: C(r + 2, i) = C(r, i) (r + 1)(r + 2) / ((r + 1 - i)(r + 2 - i)), m -> m + 2
+        c = c * type(kc)((r + 1) * (r + 2)) / type(kc)((r + 1 - i) * (r + 2 - i)) * kc * kc
+        r += 2
+        m += 2
+    return cr, ci
+
+
+@wp.func
+def em_end(x: Any, fw: Any, corr: Any, th: Any, kc: Any, d: Any, p: Any, log_rho: Any):
+    """fw f(x) + corr D(x), D = sum_k B_2k / (2k)! f^(2k-1)(x), as (imaginary, real) parts."""
+    t = x + d
+    g = em_weight(x, d, p, log_rho)
+    f0 = g
+    Cr = type(d)(0.0)
+    Ci = type(d)(0.0)
+    for i in range(2 * EM_K):
+        cr, ci = em_coef(i, kc)
+        Cr += g * cr
+        Ci += g * ci
+        g = g * (p - type(d)(i)) / t
+    phi = th + x * kc
+    sn = wp.sin(phi)
+    cs = wp.cos(phi)
+    return fw * f0 * sn + corr * (sn * Cr + cs * Ci), fw * f0 * cs + corr * (cs * Cr - sn * Ci)
+
+
+@wp.func
+def em_tail(both: int, last: int, th: Any, kc: Any, d: Any, p: Any, log_rho: Any):
+    """The terms j >= EM_HEAD, weighted 2 up to both and 1 up to last: sum_J^last + sum_J^both."""
+    one = type(d)(1.0)
+    J = type(d)(EM_HEAD)
+    Bo = type(d)(both)
+    La = type(d)(last)
+    F = type(d)(0.0)
+    G = type(d)(0.0)
+    if both >= EM_HEAD:
+        f1, g1 = em_integral(J, Bo, type(d)(2.0), th, kc, d, p, log_rho)
+        f2, g2 = em_integral(Bo, La, one, th, kc, d, p, log_rho)
+        f3, g3 = em_end(J, one, type(d)(-2.0), th, kc, d, p, log_rho)
+        f4, g4 = em_end(Bo, type(d)(0.5), one, th, kc, d, p, log_rho)
+        F = f1 + f2 + f3 + f4
+        G = g1 + g2 + g3 + g4
+    else:
+        f1, g1 = em_integral(J, La, one, th, kc, d, p, log_rho)
+        f3, g3 = em_end(J, type(d)(0.5), -one, th, kc, d, p, log_rho)
+        F = f1 + f3
+        G = g1 + g3
+    f5, g5 = em_end(La, type(d)(0.5), one, th, kc, d, p, log_rho)
+    return F + f5, G + g5
+
+
+@wp.func
+def em_long(last: int, kc: Any, p: Any):
+    return last >= EM_MIN and wp.abs(kc) * type(kc)(last) <= type(kc)(EM_MAX_TURN) and wp.abs(p) <= type(p)(EM_MAX_P)
+
+
 @wp.func
 def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.array(dtype=Any),
-           cos_tab: wp.array(dtype=Any), tab: int):
-    """reference.s_evaluate at one delta: (residual80, z, energy, status)."""
-    f, g, df = s_f_g_df(d, n, N, p, sin_tab, cos_tab, tab)
+           cos_tab: wp.array(dtype=Any), tab: int, th: Any, kc: Any, tail: int):
+    """reference.s_evaluate at one delta: (residual80, z, energy, status); with tail, long
+    candidates sum the terms j < EM_HEAD from the tables and the rest by em_tail (s_solve
+    evaluates its roots by the direct sums its refinement zeroed)."""
+    f = type(d)(0.0)
+    g = type(d)(0.0)
+    both = wp.min(n, N - n)
+    last = wp.max(n, N - n)
+    if tail != 0 and em_long(last, kc, p):
+        log_rho = s_log_rho(d, p)
+        for j in range(EM_HEAD):
+            w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho)) * term_weight(j, both, d)
+            f += w * sin_tab[tab + j]
+            g += w * cos_tab[tab + j]
+        tf, tg = em_tail(both, last, th, kc, d, p, log_rho)
+        f += tf
+        g += tg
+    else:
+        f0, g0, df = s_f_g_df(d, n, N, p, sin_tab, cos_tab, tab)
+        f = f0
+        g = g0
     z = ell * wp.exp(-p * s_log_rho(d, p)) / g                # l / g with g unscaled
     e = s_energy_(d, n, N)
     st = status
@@ -429,12 +601,13 @@ def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.ar
 @wp.kernel
 def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
                p: wp.array(dtype=Any), ell: wp.array(dtype=Any), status: wp.array(dtype=wp.int32),
-               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, M: int,
-               f: wp.array(dtype=Any), z: wp.array(dtype=Any), energy: wp.array(dtype=Any),
-               status_out: wp.array(dtype=wp.int32)):
+               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), theta_i: wp.array(dtype=Any),
+               kappa: wp.array(dtype=Any), J: int, M: int, f: wp.array(dtype=Any), z: wp.array(dtype=Any),
+               energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32)):
     i = wp.tid()
     c = i // M
-    fi, zi, e, st = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab, cos_tab, c * J)
+    fi, zi, e, st = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab, cos_tab, c * J, theta_i[c],
+                           kappa[c], 1)
     f[i] = fi
     z[i] = zi
     energy[i] = e
@@ -499,7 +672,7 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
     for r in range(cnt):
         d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_tab, tab, tol, maxiter)
         if wp.isfinite(d):
-            f, zi, e, st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_tab, cos_tab, tab)
+            f, zi, e, st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_tab, cos_tab, tab, theta_i[c], kappa[c], 0)
             delta[row + r] = d
             res80[row + r] = f
             z[row + r] = zi

@@ -200,15 +200,20 @@ def test_s_choose_ties_and_empty(backend):
     assert backend.s_choose(problem[:0], energy[:0], status[:0], 2).tolist() == [-1, -1]
 
 
-@pytest.mark.parametrize("kernel", ["chosen", "scalar"])
-def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend, kernel, monkeypatch):
-    """s_evaluate on (C, 16) and (C, 3) deltas against the reference: the kernel the backend
-    chooses (CPU drivers: the vector kernel, 8 or 16 deltas a work-item, 3 padded to 8 or 16)
-    and the scalar kernel (what GPUs run), forced where the backend has both."""
+def _s_evaluate_on(backend, kernel, monkeypatch):
+    """kernel "chosen": the s_evaluate kernel the backend picks (CPU drivers: the vector one);
+    "scalar": the scalar kernel (what GPUs run), forced where the backend has both."""
     if kernel == "scalar":
         if not hasattr(backend, "_s_evaluate_kernel") or backend._s_evaluate_kernel(3)[0] == "s_evaluate":
             pytest.skip("no other kernel to force")
         monkeypatch.setattr(backend, "_s_evaluate_kernel", lambda M: ("s_evaluate", M))
+
+
+@pytest.mark.parametrize("kernel", ["chosen", "scalar"])
+def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend, kernel, monkeypatch):
+    """s_evaluate on (C, 16) and (C, 3) deltas against the reference, on both kernels
+    (_s_evaluate_on; CPU drivers' vector kernel takes 8 or 16 a work-item, 3 padded to 8 or 16)."""
+    _s_evaluate_on(backend, kernel, monkeypatch)
     cands = batch[0]
     args = (cands.n, cands.N, cands.theta_i, cands.kappa, cands.p, cands.ell, cands.status)
     rng = np.random.default_rng(7)
@@ -273,11 +278,14 @@ def test_s_evaluate_statuses_z_nonpositive_and_non_finite(backend, numpy_backend
     assert np.array_equal(r[3], o[3])
 
 
-def test_s_evaluate_long_candidates_hard(backend, numpy_backend):
+@pytest.mark.parametrize("kernel", ["chosen", "scalar"])
+def test_s_evaluate_long_candidates_hard(backend, numpy_backend, kernel, monkeypatch):
     """Long candidates off the bench's mix, 16 deltas each, against the reference to 1e-12 of
     the sums' size: 1/a from -20 to 20 and beyond, |kappa| up to 40 / N (many turns of the
-    angle), n near the middle and near the ends, N from 160 to 3000 -- on CPU drivers the sums
-    past the head by Euler-Maclaurin (s_vec.cl), the direct sum beyond its limits."""
+    angle), n near the middle and near the ends, N from 160 to 3000 -- the sums past the head
+    by Euler-Maclaurin (s_tail.h, Warp's em_tail) where em_long holds, the direct sums beyond;
+    on both kernels (_s_evaluate_on)."""
+    _s_evaluate_on(backend, kernel, monkeypatch)
     rng = np.random.default_rng(31)
     C = 96
     N = rng.choice([160, 300, 1000, 3000], C)

@@ -268,11 +268,31 @@ __kernel void s_refine_roots(__global const int *n, __global const int *N, __glo
     delta[i] = s_refine(lo[i], hi[i], n[c], N[c], p[c], sin_tab + c * J, tol, maxiter);
 }
 
-/* reference.s_evaluate at one delta: returns the status, writes residual80, z, energy */
+#define EMV real
+#define EM_EXP exp
+#define EM_LOG log
+#include "s_tail.h"
+
+/* reference.s_evaluate at one delta: returns the status, writes residual80, z, energy; with
+ * tail, long candidates (s_tail.h) sum the terms j < EM_HEAD from the tables and the rest by
+ * em_tail (s_solve evaluates its roots by the direct sums its refinement zeroed) */
 inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global const real *sin_t,
-                  __global const real *cos_t, real *f, real *z, real *energy) {
+                  __global const real *cos_t, real th, real kc, int tail, real *f, real *z, real *energy) {
     real g, df;
-    *f = s_f_g_df(d, nc, Nc, pc, sin_t, cos_t, &g, &df);
+    int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
+    if (tail && em_long(last, kc, pc)) {
+        real log_rho = s_log_rho(d, pc), F = R(0), G = R(0);
+        for (int j = 0; j < EM_HEAD; ++j) {
+            real w = exp(pc * (log((real)j + d) - log_rho)) * ((j > 0 && j <= both) ? R(2) : R(1));
+            F += w * sin_t[j];
+            G += w * cos_t[j];
+        }
+        em_tail(both, last, th, kc, d, pc, log_rho, &F, &G);
+        *f = F;
+        g = G;
+    } else {
+        *f = s_f_g_df(d, nc, Nc, pc, sin_t, cos_t, &g, &df);
+    }
     real zi = ell * exp(-pc * s_log_rho(d, pc)) / g;             /* l / g with g unscaled */
     real e = s_energy_(d, nc, Nc);
     if (st == 0 && !(zi > R(0))) st = 2;                            /* z_nonpositive */
@@ -284,13 +304,14 @@ inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global co
 
 __kernel void s_evaluate(__global const real *delta, __global const int *n, __global const int *N,
                          __global const real *p, __global const real *ell, __global const int *status,
-                         __global const real *sin_tab, __global const real *cos_tab, int J, int M,
+                         __global const real *sin_tab, __global const real *cos_tab,
+                         __global const real *theta_i, __global const real *kappa, int J, int M,
                          __global real *f, __global real *z, __global real *energy, __global int *status_out) {
     size_t i = get_global_id(0);
     size_t c = i / M;
     real fi, zi, e;
     status_out[i] = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab + c * J, cos_tab + c * J,
-                           &fi, &zi, &e);
+                           theta_i[c], kappa[c], 1, &fi, &zi, &e);
     f[i] = fi;
     z[i] = zi;
     energy[i] = e;
@@ -347,7 +368,7 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
         real d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_t, tol, maxiter);
         if (!isfinite(d)) continue;
         real f, zi, e;
-        int st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_t, cos_t, &f, &zi, &e);
+        int st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_t, cos_t, theta_i[c], kappa[c], 0, &f, &zi, &e);
         delta[row + r] = d;
         res80[row + r] = f;
         z[row + r] = zi;
