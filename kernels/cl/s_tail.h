@@ -25,7 +25,7 @@ typedef float8 em8;
 #define EM_K 5              /* end corrections B_2 .. B_2K */
 #define EM_ROT R(2.0)       /* a panel turns the angle by at most this */
 #define EM_MAX_TURN R(16.0) /* long candidates turn by at most this in all (else: the direct sum) */
-#define EM_MAX_P R(20.0)    /* and have |1/a| <= this (the end corrections converge like (|p| / 2 pi J)^2K) */
+#define EM_MAX_P R(20.0)    /* and have |1/a| <= this (the end corrections fall like ((|p| + 2K) / 2 pi J)^2K) */
 
 /* the 10-point Gauss-Legendre rule on [-1, 1]: the positive abscissae and their weights */
 __constant real EM_GX[5] = {R(0.14887433898163122), R(0.43339539412924721), R(0.67940956829902444),
