@@ -21,7 +21,11 @@ Workloads (seeded, identical for every backend):
   both from the same seconds of a machine whose speed drifts).
 
 Each measurement: one warm-up call (the first call of a backend also builds its kernels: that
-time is reported separately as compile_s), then the median of `repeats` (>= 5) timed calls.
+time is reported separately as compile_s); where a call is short (or its length not yet known),
+more untimed calls until WARMUP_S has passed (this machine's idle cores take a few calls to
+come up to speed: s_evaluate at N = 39, 10^4 points took 0.70-0.85 ms a call for its first
+five calls after a pause, 0.45-0.55 ms from then on); then the median of `repeats` (>= 5) timed
+calls.
 A size whose time, estimated from the last measured rate, exceeds the budget is skipped and
 the output says so.
 """
@@ -47,6 +51,7 @@ ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
 # the signs at the tail bounds decide and no grid is needed
 S_MIXES = (("alpha<1", (-2.0 / 3.0, -0.5, -2.0, 0.5)), ("alpha>1", (1.5, 3.0)))
 POINTS_PER_CANDIDATE = 16
+WARMUP_S = 0.05           # untimed calls after the first until this much time has passed (Bench.measure)
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),
             s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000)
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), c_curves=(3,),
@@ -172,6 +177,10 @@ class Bench:
         t = time.perf_counter()
         result = fn()
         warm = time.perf_counter() - t
+        if est is None or est < WARMUP_S:             # short calls: more of them, results dropped
+            t = time.perf_counter()
+            while time.perf_counter() - t < WARMUP_S:
+                fn()
         times = _times(fn, self.repeats)
         return (statistics.median(times), times, warm, result), None
 
@@ -228,6 +237,9 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], c_solve=[],
                peer=[], notes=[
+                   f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
+                   f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
+                   f"then the median of {cfg['repeats']} timed calls",
                    "segment-evaluations: N + 1 per evaluation point (the paper's terms of (79)/(80)), "
                    "whatever a kernel skips",
                    "device backends: throughput timed with inputs resident on the device; s_solve and c_solve "
