@@ -39,14 +39,19 @@ _contexts: dict = {}       # cl.Device -> (Context, CommandQueue)
 _programs: dict = {}       # (cl.Device, float type) -> {kernel name: Program}
 
 
+POCL_THREAD_LIMITS = ("POCL_MAX_PTHREAD_COUNT", "POCL_CPU_MAX_CU_COUNT")
+
+
 def pin_pocl_workers(environ=os.environ, allowed=None, cpus=None) -> bool:
     """Set POCL_AFFINITY=1, which pins PoCL's worker thread i to CPU i, where this process may
-    run on every CPU 0..n-1 (else pinning would name a CPU it may not use) and the environment
-    has no POCL_AFFINITY of its own.  Measured on the 2-core host of BENCHMARKS.md: unpinned,
-    the two workers shared one core for seconds at a time (the process at 0.86 cores), and a
-    launch of s_evaluate (N = 39, 10^4 points) took 2.0 ms instead of 1.0, c_solve_vec on 10^3
-    curves 4.1 ms instead of 2.3; pinned, never.  Returns whether it set the variable."""
-    if "POCL_AFFINITY" in environ:
+    run on every CPU 0..n-1 (else pinning would name a CPU it may not use), PoCL runs a worker
+    on each of them (a thread limit would pin every process's few workers to the same first
+    CPUs) and the environment has no POCL_AFFINITY of its own.  Measured on the 2-core host of
+    BENCHMARKS.md: unpinned, the two workers shared one core for seconds at a time (the process
+    at 0.86 cores), and a launch of s_evaluate (N = 39, 10^4 points) took 1.8-2.0 ms instead of
+    0.9-1.1, c_solve_vec on 10^3 curves 4.1 ms instead of 2.3; pinned, 0.9-1.1 ms in every round.
+    Returns whether it set the variable."""
+    if "POCL_AFFINITY" in environ or any(v in environ for v in POCL_THREAD_LIMITS):
         return False
     try:
         allowed = os.sched_getaffinity(0) if allowed is None else allowed

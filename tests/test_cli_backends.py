@@ -191,7 +191,7 @@ def test_opencl_device_without_fp64_is_refused_clearly():
 def test_pocl_workers_pinned_only_where_every_cpu_is_allowed():
     """pin_pocl_workers sets POCL_AFFINITY=1 where this process may run on every CPU 0..n-1,
     never where a cpuset leaves one out (PoCL would pin worker i to CPU i, which it may not
-    use) and never over the environment's own value."""
+    use), never under a limit on PoCL's threads, and never over the environment's own value."""
     from kernels.opencl_backend import pin_pocl_workers
     env = {}
     assert pin_pocl_workers(env, allowed={0, 1}, cpus=2) and env == {"POCL_AFFINITY": "1"}
@@ -200,3 +200,5 @@ def test_pocl_workers_pinned_only_where_every_cpu_is_allowed():
     assert not pin_pocl_workers(env, allowed={0}, cpus=2) and env == {}
     env = {"POCL_AFFINITY": "0"}
     assert not pin_pocl_workers(env, allowed={0, 1}, cpus=2) and env == {"POCL_AFFINITY": "0"}
+    env = {"POCL_MAX_PTHREAD_COUNT": "1"}                    # one worker a process: all on CPU 0
+    assert not pin_pocl_workers(env, allowed={0, 1}, cpus=2) and env == {"POCL_MAX_PTHREAD_COUNT": "1"}
