@@ -296,7 +296,9 @@ def test_s_evaluate_long_candidates_hard(backend, numpy_backend, kernel, monkeyp
     p = rng.choice([-20.0, -8.0, -3.0, -1.0, -1.0 / 3.0, 0.5, 2.0, 8.0, 20.0, 25.0], C)
     delta = np.exp(rng.uniform(-6.0, 6.0, (C, 16)))
     args = (n, N, theta_i, kappa, p, np.ones(C), np.zeros(C, np.int32))
-    assert np.any(np.abs(kappa) * np.maximum(n, N - n) > 16.0) and np.any(np.minimum(n, N - n) < 32)
+    last = np.maximum(n, N - n)
+    em_long = (last >= 160) & (np.abs(kappa) * last <= 16.0) & (np.abs(p) <= 20.0)     # s_tail.h's em_long
+    assert 30 < em_long.sum() < C - 20 and np.any(em_long & (np.minimum(n, N - n) < 32))
     r, o = numpy_backend.s_evaluate(delta, *args), backend.s_evaluate(delta, *args)
     fin = np.all(np.isfinite(r[0]), axis=1)
     assert fin.sum() > 80
