@@ -80,6 +80,20 @@ def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
 
 
 @wp.func
+def s_f_g_to(d: Any, both: int, jmax: int, p: Any, log_rho: Any, sin_tab: wp.array(dtype=Any),
+             cos_tab: wp.array(dtype=Any), base: int):
+    """Scaled (80) and (79) over the terms j = 0..jmax (s_f_g_df's sums, without the slope)."""
+    f = type(d)(0.0)
+    g = type(d)(0.0)
+    for j in range(jmax + 1):
+        w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho))
+        m = term_weight(j, both, d)
+        f += w * (m * sin_tab[base + j])
+        g += w * (m * cos_tab[base + j])
+    return f, g
+
+
+@wp.func
 def s_scaled_slope(f: Any, df: Any, d: Any, p: Any):
     """d/dt of the scaled (80): the scale rho^-p depends on t too."""
     dlogw = -p * d / (type(d)(1.0) + d)
@@ -571,24 +585,19 @@ def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.ar
     """reference.s_evaluate at one delta: (residual80, z, energy, status); with tail, long
     candidates sum the terms j < EM_HEAD from the tables and the rest by em_tail (s_solve
     evaluates its roots by the direct sums its refinement zeroed)."""
-    f = type(d)(0.0)
-    g = type(d)(0.0)
     both = wp.min(n, N - n)
     last = wp.max(n, N - n)
-    if tail != 0 and em_long(last, kc, p):
-        log_rho = s_log_rho(d, p)
-        for j in range(EM_HEAD):
-            w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho)) * term_weight(j, both, d)
-            f += w * sin_tab[tab + j]
-            g += w * cos_tab[tab + j]
+    log_rho = s_log_rho(d, p)
+    series = tail != 0 and em_long(last, kc, p)
+    jmax = last
+    if series:
+        jmax = EM_HEAD - 1
+    f, g = s_f_g_to(d, both, jmax, p, log_rho, sin_tab, cos_tab, tab)
+    if series:
         tf, tg = em_tail(both, last, th, kc, d, p, log_rho)
         f += tf
         g += tg
-    else:
-        f0, g0, df = s_f_g_df(d, n, N, p, sin_tab, cos_tab, tab)
-        f = f0
-        g = g0
-    z = ell * wp.exp(-p * s_log_rho(d, p)) / g                # l / g with g unscaled
+    z = ell * wp.exp(-p * log_rho) / g                         # l / g with g unscaled
     e = s_energy_(d, n, N)
     st = status
     if st == 0 and not (z > type(d)(0.0)):
