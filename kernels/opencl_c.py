@@ -53,10 +53,9 @@ def _pack(be, idx, rows):
     nf = len(idx)
     Bp = -(-nf // vw) * vw
     take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
-    whole = Bp == len(rows[0]) and np.array_equal(idx, np.arange(Bp))
     pack = np.empty((len(rows), Bp), be.real)
     for j, v in enumerate(rows):
-        pack[j] = v if whole else v[take]
+        np.take(v, take, out=pack[j])
     return pack, Bp, take
 
 
@@ -99,18 +98,13 @@ def _exist_vec(be, idx, N, theta0, kappa, a):
 
 
 def _solve_vec(be, idx, orient, vrow, vert, vstride, res, resbuf, stbuf, N, theta0, kappa, a, ell):
-    """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient, in the order of
-    idx): their rows of the outputs res (6, B, R: s, beta, q_0, energy, direct energy, (91)
-    residual; the root in slot 0, NaN in the others) and of the statuses (B, R; -1 beyond slot
-    0) in place, the vertices k = 0 .. max N[idx] + 1 at rows vrow of the buffer vert (rows of
-    vstride reals)."""
+    """c_solve_vec on the curves idx, each with one root (c_exist_vec's orient): their rows of
+    the outputs res (6, B, R: s, beta, q_0, energy, direct energy, (91) residual; the root in
+    slot 0, NaN in the others) and of the statuses (B, R; -1 beyond slot 0) in place, the
+    vertices k = 0 .. max N[idx] + 1 at rows vrow of the buffer vert (rows of vstride reals).
+    Returns that max N."""
+    pack, Bp, take = _pack(be, idx, (theta0, kappa, a, ell, orient))
     vw, n = be._vector_width(), len(idx)
-    Bp = -(-n // vw) * vw
-    take = idx if Bp == n else np.concatenate([idx, np.full(Bp - n, idx[-1])])
-    pack = np.empty((5, Bp), be.real)
-    for j, v in enumerate((theta0, kappa, a, ell)):
-        np.take(v, take, out=pack[j])
-    pack[4, :n], pack[4, n:] = orient, orient[-1]
     Nt = N[take]
     maxN = int(Nt.max())
     rows, crow = np.full((2, Bp), -1, np.int32)
@@ -185,8 +179,8 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     V = V.reshape(-1, row // 2, 2)[:, :maxN + 2]
     if len(one):
         lanes = _similar_first(a, c0, cN) if every else one[_similar_first(a[one], c0[one], cN[one])]
-        wrote = _solve_vec(be, lanes, orient[lanes], first[lanes], vert, row, res, resbuf, stbuf, N, theta0, kappa,
-                           a, ell)
+        wrote = _solve_vec(be, lanes, orient, first[lanes], vert, row, res, resbuf, stbuf, N, theta0, kappa, a,
+                           ell)
     be._host_sync(vert, resbuf, stbuf)
     V = V[:total]
     if len(one) and wrote < maxN:                       # the kernel wrote up to its own max N + 1
