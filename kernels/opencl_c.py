@@ -55,7 +55,7 @@ def _pack(be, idx, rows):
     take = idx if Bp == nf else np.concatenate([idx, np.full(Bp - nf, idx[-1])])
     pack = np.empty((len(rows), Bp), be.real)
     for j, v in enumerate(rows):
-        np.take(v, take, out=pack[j])
+        pack[j] = v[take]
     return pack, Bp, take
 
 
