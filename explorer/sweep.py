@@ -70,7 +70,7 @@ class Limits:
     Host memory is bounded by the chunk limits (candidates and rows: about 100 bytes each) and,
     for the numpy backend, by the slice limits (its temporaries are (C, 384) and (C, N + 1)
     arrays); a device backend holds a slice's angle tables (16 bytes per segment) on the device.
-    None: the backend's own slice_candidates / slice_segments (kernels.base.KernelBackend)."""
+    None: the backend's own slice_candidates / slice_segments (kernels.host.KernelBackend)."""
     chunk_segments: int = 1 << 25       # candidate-segments per chunk
     chunk_candidates: int = 1 << 18     # candidates per chunk
     chunk_rows: int = 1 << 21           # raw-grid rows per chunk (--candidates)

@@ -22,19 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# Status codes shared by every backend (kernels return the integer, explorer the name).
-STATUS_NAMES = (
-    "ok",                 # 0
-    "no_root",            # 1  (80) has no root delta in (0, inf)
-    "z_nonpositive",      # 2  (79) gives z <= 0
-    "violates_83",        # 3  theta_I < -pi/2
-    "violates_84",        # 4  theta_I > 0
-    "kappa_nonpositive",  # 5  (82) gives kappa <= 0
-    "n_equals_N_over_2",  # 6  (82) undefined
-    "non_finite",         # 7  overflow in float64 for this alpha and N
-    "q0_nonpositive",     # 8  C-shaped: (71) gives q_0 <= 0
-)
-STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
+from .status import STATUS, STATUS_NAMES  # noqa: F401 - the codes, defined once
 
 ANGLE_TOL = 1e-12          # tolerance on (83) and (84), radians
 T_LIMIT = 690.0            # |log delta| beyond this is outside float64

@@ -5,7 +5,7 @@ import sys, time, numpy as np
 sys.path.insert(0, '.')
 from explorer.bench import s_workload, run_s_batch, S_MIXES
 from kernels import get_backend
-from kernels.base import KernelBackend
+from kernels.host import KernelBackend
 P = 1000
 ws = {m: s_workload(P, alphas=a) for m, a in S_MIXES}
 class Old:            # the scalar fused kernel (before): base KernelBackend.s_solve

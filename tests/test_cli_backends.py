@@ -178,7 +178,7 @@ def test_candidates_table_in_scene(tmp_path):
 
 def test_opencl_device_without_fp64_is_refused_clearly():
     pytest.importorskip("pyopencl")
-    from kernels.opencl_backend import OpenCLBackend
+    from kernels.opencl.backend import OpenCLBackend
 
     class NoDouble:
         name = "Tiny GPU"
@@ -192,7 +192,7 @@ def test_pocl_workers_pinned_only_where_every_cpu_is_allowed():
     """pin_pocl_workers sets POCL_AFFINITY=1 where this process may run on every CPU 0..n-1,
     never where a cpuset leaves one out (PoCL would pin worker i to CPU i, which it may not
     use), never under a limit on PoCL's threads, and never over the environment's own value."""
-    from kernels.opencl_backend import pin_pocl_workers
+    from kernels.opencl.backend import pin_pocl_workers
     env = {}
     assert pin_pocl_workers(env, allowed={0, 1}, cpus=2) and env == {"POCL_AFFINITY": "1"}
     env = {}

@@ -129,7 +129,7 @@ def test_sign_count_matches_c_sign_changes():
     every k: the same S^-(c) wherever both trust the signs; untrusted wherever the reference
     finds a sine within SIGN_TOL of 0 and the count is at most 1 (more goes to the grid
     anyway); it may also give up where |kappa| >= pi/2."""
-    from kernels.opencl_c import sign_count
+    from kernels.opencl.c_shape import sign_count
     rng = np.random.default_rng(21)
     B = 4000
     N = rng.choice([1, 2, 7, 39, 300, 1000], B)

@@ -1,6 +1,6 @@
 """The fused S-shaped solve s_solve of every backend against the numpy reference s_solve on a
 mixed batch: alpha < 1 and alpha > 1, N from 3 to 60 and N = 300 in one batch (interleaved),
-candidates whose sign pattern the vector kernels of OpenCL CPU drivers (kernels/cl/
+candidates whose sign pattern the vector kernels of OpenCL CPU drivers (kernels/opencl/cl/
 s_solve_vec.cl: s_solve_vec for alpha < 1, s_solve_pos_vec for alpha > 1) must hand to the scalar
 kernel (unsure signs, S^-(c) > 1), the empty batch, and float32 within
 kernels.FLOAT32_TOLERANCE.  On OpenCL CPU drivers it also checks that the vector kernels took
@@ -107,7 +107,7 @@ def test_vector_kernel_flags(backend, batch, float32):
     if not backend.name.startswith("opencl") or backend.gpu:
         pytest.skip("the vector kernels run on OpenCL CPU drivers")
     from kernels import get_backend
-    from kernels.opencl_s import s_solve_vec
+    from kernels.opencl.s_shape import s_solve_vec
     be = get_backend(backend.name, float32=float32)
     args, r = batch
     rows = []

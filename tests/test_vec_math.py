@@ -1,4 +1,4 @@
-"""The inline vector log/exp of kernels/cl/vec_math.h (the powers of every CPU vector kernel)
+"""The inline vector log/exp of kernels/opencl/cl/vec_math.h (the powers of every CPU vector kernel)
 against numpy, in ulps, on each OpenCL CPU driver and both float types, with the AVX-512
 exponent split where the driver has it and with the portable one (DLAC_PORTABLE_SPLIT)."""
 from __future__ import annotations
@@ -8,7 +8,7 @@ import pytest
 
 from conftest import DEVICE_BACKENDS
 from kernels import get_backend
-from kernels.opencl_backend import _program_sources
+from kernels.opencl.backend import _program_sources
 
 CPU_OPENCL = [n for n in DEVICE_BACKENDS if n.startswith("opencl")]
 

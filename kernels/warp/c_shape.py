@@ -1,12 +1,12 @@
 """Warp kernels, C-shaped dLAC (Sec. 7.1): (72), (71), brackets, roots, beta, q_0, energies
-(see kernels/warp_common.py)."""
+(see kernels/warp/common.py)."""
 from __future__ import annotations
 
 from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
+from .common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
                           max_nan, riccati_, root_bound, sign_, sign_changes)
 
 

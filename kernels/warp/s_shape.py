@@ -1,12 +1,12 @@
 """Warp kernels, S-shaped dLAC (Sec. 7.2): (80), (79) scaled by rho^-p, tail bounds, brackets,
-roots, z, energies (87)/(89), and the fused s_solve (see kernels/warp_common.py)."""
+roots, z, energies (87)/(89), and the fused s_solve (see kernels/warp/common.py)."""
 from __future__ import annotations
 
 from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
+from .common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
                           max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
@@ -425,7 +425,7 @@ def s_refine_roots(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), p: 
     delta[i] = s_refine(lo[i], hi[i], n[c], N[c], p[c], sin_tab, c * J, tol, maxiter)
 
 
-# ---- the Euler-Maclaurin tail of long candidates (kernels/cl/s_tail.h) -----------------------
+# ---- the Euler-Maclaurin tail of long candidates (kernels/opencl/cl/s_tail.h) -----------------------
 EM_HEAD = wp.constant(32)         # the terms j < EM_HEAD directly
 EM_MIN = wp.constant(160)         # long from max(n, N - n) >= EM_MIN
 EM_K = wp.constant(5)             # end corrections B_2 .. B_2K

@@ -1,4 +1,4 @@
-"""Host side of the fused S-shaped solve on OpenCL CPU drivers (kernels/cl/s_solve_vec.cl).
+"""Host side of the fused S-shaped solve on OpenCL CPU drivers (kernels/opencl/cl/s_solve_vec.cl).
 
 s_solve_vec(backend, n, N, theta_i, kappa, p, ell, status, grid, max_roots) returns
 reference.s_solve's outputs, VW candidates per work-item, one per SIMD lane:
@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import reference as ref
-from .base import REFINE_TOL, SIGN_TOL, T_LIMIT
+from .. import reference as ref
+from ..host import REFINE_TOL, SIGN_TOL, T_LIMIT
 
 MAXITER = 60
 

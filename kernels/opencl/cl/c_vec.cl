@@ -12,7 +12,7 @@
  * (c_end_signs).  tests/test_c_solve.py checks this against the derivative cascade of
  * reference._c_bracket_cascade, which brackets without it.
  *
- * The host (kernels/opencl_c.py) counts the sign changes S^-(c) in float64 and hands the
+ * The host (kernels/opencl/c_shape.py) counts the sign changes S^-(c) in float64 and hands the
  * curves with more, or with an untrusted sine, to the grid (c_bracket_roots / c_refine_roots
  * / c_evaluate).  Two kernels, VW curves a work-item:
  *  - c_exist_vec (a > 0): the signs of (72) at -S and S (c_end_signs), hence the root count;

@@ -1,11 +1,11 @@
 """Warp kernels of the dLAC explorer: shared scalar helpers and the choice reduction.
 
-The kernels (kernels/warp_s.py, kernels/warp_c.py, this module's choose_*) mirror the numpy
+The kernels (kernels/warp/s_shape.py, kernels/warp/c_shape.py, this module's choose_*) mirror the numpy
 reference of the same name term by term (same formulas, same order of the sums over k), so
 that float64 results agree to rounding; they are generic over float32/float64 (typing.Any,
 instantiated for both by register_overloads).  Index arrays are int32.  Segment angles do not
 depend on delta: `s_angle_table` / `c_angle_table` tabulate sin and cos once per candidate
-(row-major, `row * J + j`) and the sums read the table.  kernels/cl/ holds the same in OpenCL.
+(row-major, `row * J + j`) and the sums read the table.  kernels/opencl/cl/ holds the same in OpenCL.
 """
 from __future__ import annotations
 

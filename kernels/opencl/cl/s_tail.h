@@ -1,6 +1,6 @@
 /* The Euler-Maclaurin tail of the sums (80)/(79) of long candidates, shared by s_evaluate_vec
- * (kernels/cl/s_vec.cl: VW deltas of one candidate on SIMD lanes) and the scalar s_evaluate
- * (kernels/cl/s_shape.cl: one delta a work-item).  Include after dlac.h with EMV the type of
+ * (kernels/opencl/cl/s_vec.cl: VW deltas of one candidate on SIMD lanes) and the scalar s_evaluate
+ * (kernels/opencl/cl/s_shape.cl: one delta a work-item).  Include after dlac.h with EMV the type of
  * the deltas (realv or real) and EM_EXP / EM_LOG its exp and log.
  *
  * A candidate is long where max(n, N - n) >= EM_MIN, |kappa| max(n, N - n) <= EM_MAX_TURN and

@@ -1,4 +1,4 @@
-"""Host side of the fused C-shaped solve on OpenCL CPU drivers (kernels/cl/c_vec.cl).
+"""Host side of the fused C-shaped solve on OpenCL CPU drivers (kernels/opencl/cl/c_vec.cl).
 
 c_solve_vec(backend, N, theta0, kappa, a, ell, max_roots) returns reference.c_solve's outputs
 from the vector kernel c_solve_vec, VW curves per work-item, one per SIMD lane, for every
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import reference as ref
-from .base import REFINE_TOL
+from .. import reference as ref
+from ..host import REFINE_TOL
 
 MAXITER = 60
 VEC_MAX_N = 1000      # larger N go to the scalar ops

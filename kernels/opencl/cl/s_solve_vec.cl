@@ -233,7 +233,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
  * sign-regular of order 2, so where the c_j change sign once, with c_j >= 0 for j <= m and
  * <= 0 after it (or the reverse), every term of f(delta) / (m + delta)^p is monotone in delta
  * in the same direction, and (80) has at most one root (reference.s_root_bound;
- * kernels/cl/c_vec.cl has the same argument for (72)).  Per lane:
+ * kernels/opencl/cl/c_vec.cl has the same argument for (72)).  Per lane:
  *  - one pass over j: S^-(c) with the SIGN_TOL test and the sums of reference.s_tail_bounds
  *    for p > 0 (F0 = |sum_j m_j j^p c_j|, P1 = |p| sum_j m_j max(j^(p-1), (j+1)^(p-1)),
  *    S0, sum_j m_j j), the powers of j through one log and one exp a term;

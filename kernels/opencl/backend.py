@@ -5,7 +5,7 @@ platform (`pocl`, `nvidia`, `amd`, `intel`, `apple`, `rusticl`, `clover`, else t
 of its name in lower case; a second platform of the same name gets a number: `intel2`) and
 <device> the device's index within that platform, as the driver enumerates it.
 
-Sources are package files (kernels/cl/*.cl, helpers in kernels/cl/dlac.h passed with -I),
+Sources are package files (kernels/opencl/cl/*.cl, helpers in kernels/opencl/cl/dlac.h passed with -I),
 built once per device and float type and reused.  float64 needs cl_khr_fp64; the device
 reduction of s_choose needs cl_khr_int64_extended_atomics (without it s_choose runs on the
 host, and `notes` says so).
@@ -23,9 +23,9 @@ import sys
 
 import numpy as np
 
-from . import BackendError
-from . import reference as ref
-from .base import KernelBackend
+from ..errors import BackendError
+from .. import reference as ref
+from ..host import KernelBackend
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
@@ -112,7 +112,7 @@ def is_gpu(device) -> bool:
 
 
 def _program_sources() -> tuple[str, dict[str, str]]:
-    root = importlib.resources.files("kernels") / "cl"
+    root = importlib.resources.files("kernels.opencl") / "cl"
     return str(root), {name: (root / name).read_text() for name in SOURCES}
 
 
@@ -243,7 +243,7 @@ class OpenCLBackend(KernelBackend):
         return 8 if self.real == np.float64 else 16
 
     def _s_evaluate_kernel(self, M) -> tuple[str, int]:
-        """CPU drivers: VW deltas of a candidate per work-item on vectors (kernels/cl/s_vec.cl),
+        """CPU drivers: VW deltas of a candidate per work-item on vectors (kernels/opencl/cl/s_vec.cl),
         the M deltas of a candidate padded to a multiple of VW (8 in float64, 16 in float32) by
         its last one: measured at 5000 candidates, N = 39, 6.5x faster than the scalar kernel
         for M = 1 and 26x for M = 100 (N = 300, M = 100: 57x); GPUs: the scalar kernel."""
@@ -253,18 +253,18 @@ class OpenCLBackend(KernelBackend):
         return "s_evaluate_vec", -(-M // vw) * vw
 
     def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
-        """CPU drivers: the vector kernel of kernels/cl/c_vec.cl (kernels/opencl_c.py); GPUs: the ops."""
+        """CPU drivers: the vector kernel of kernels/opencl/cl/c_vec.cl (kernels/opencl/c_shape.py); GPUs: the ops."""
         if self.gpu:
             return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
-        from .opencl_c import c_solve_vec
+        from .c_shape import c_solve_vec
         return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
 
     def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
-        """CPU drivers: the vector kernel of kernels/cl/s_solve_vec.cl (kernels/opencl_s.py), the
+        """CPU drivers: the vector kernel of kernels/opencl/cl/s_solve_vec.cl (kernels/opencl/s_shape.py), the
         scalar fused kernel for the candidates it flags; GPUs: the scalar fused kernel."""
         if self.gpu:
             return super().s_solve(n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
-        from .opencl_s import s_solve_vec
+        from .s_shape import s_solve_vec
         return s_solve_vec(self, n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
 
     def _sync(self):

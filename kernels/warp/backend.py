@@ -11,7 +11,7 @@ import tempfile
 
 import numpy as np
 
-from .base import KernelBackend
+from ..host import KernelBackend
 
 _wp = None
 _modules: list = []          # the Warp modules holding the kernels
@@ -43,7 +43,7 @@ def load_warp():
         wp.config.log_level = wp.LOG_WARNING
         with _quiet_stderr():
             wp.init()
-        from . import warp_c, warp_common, warp_s
+        from . import c_shape as warp_c, common as warp_common, s_shape as warp_s
         for mod in (warp_common, warp_s, warp_c):
             wp.set_module_options({"enable_backward": False}, module=mod)
             for real in (wp.float64, wp.float32):       # one build and cache entry per module

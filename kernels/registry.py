@@ -1,0 +1,162 @@
+"""The backend registry: backend ids -> backend objects (see the package doc, kernels/__init__.py)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import reference
+from .errors import BackendError
+
+
+class NumpyBackend:
+    """The reference as a backend object: every operation is kernels.reference's own."""
+
+    name = "numpy"
+    device_name = "numpy reference (host CPU)"
+    fp64 = True
+    float_type = "float64"
+    real = reference.np.float64
+    slice_candidates = 1 << 12          # candidates per call in a sweep: (C, 384) temporaries
+    slice_segments = 1 << 22            # (C, N + 1) temporaries
+
+    def __getattr__(self, op):
+        return getattr(reference, op)
+
+    def __repr__(self):
+        return "<NumpyBackend numpy (float64)>"
+
+# float32 against float64 (relative), measured on Fig. 11 and on a seeded batch of 1000 random G1
+# problems (tests/test_families.py): same n, statuses and choice in every family there; largest
+# errors delta 5.6e-4, z 1.1e-3, energy 1.8e-5 (99th percentile about 1e-5 for all three).
+FLOAT32_TOLERANCE = {"delta": 2e-3, "z": 2e-3, "energy": 1e-4}
+
+AUTO_ORDER = "CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy"
+
+
+@dataclass(frozen=True)
+class BackendInfo:
+    name: str
+    device_name: str
+    kind: str           # "cpu" or "gpu"
+    fp64: bool
+    family: str         # "numpy", "warp" or "opencl"
+
+
+def _warp_infos() -> list[BackendInfo]:
+    try:
+        from .warp.backend import warp_devices
+        devices = warp_devices()
+    except Exception:  # noqa: BLE001 - Warp not installed or not initialisable: no Warp backend
+        return []
+    return [BackendInfo(bid, name, "gpu" if ":cuda" in bid else "cpu", True, "warp") for bid, name in devices]
+
+
+def _opencl_infos() -> list[BackendInfo]:
+    try:
+        from .opencl.backend import has_fp64, is_gpu, opencl_devices
+        return [BackendInfo(bid, d.name.strip(), "gpu" if is_gpu(d) else "cpu", has_fp64(d), "opencl")
+                for bid, d in opencl_devices()]
+    except Exception:  # noqa: BLE001 - PyOpenCL missing or broken: no OpenCL backend
+        return []
+
+
+def backend_infos() -> list[BackendInfo]:
+    """Every backend usable here (this imports Warp and PyOpenCL)."""
+    return ([BackendInfo("numpy", NumpyBackend.device_name, "cpu", True, "numpy")]
+            + _warp_infos() + _opencl_infos())
+
+
+def available_backends() -> list[str]:
+    return [b.name for b in backend_infos()]
+
+
+def auto_choice(float32: bool = False) -> str:
+    """The backend `auto` takes here: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy."""
+    infos = backend_infos()
+
+    def first(pred):
+        return next((b.name for b in infos if pred(b) and (b.fp64 or float32)), None)
+
+    for pred in (lambda b: b.family == "warp" and b.kind == "gpu",
+                 lambda b: b.family == "opencl" and b.kind == "gpu",
+                 lambda b: b.family == "opencl" and b.kind == "cpu",
+                 lambda b: b.name == "warp:cpu"):
+        name = first(pred)
+        if name:
+            return name
+    return "numpy"
+
+
+def _unknown(name: str, what: str = "unknown backend") -> BackendError:
+    return BackendError(f"{what} {name!r}; available: {', '.join(available_backends())}, auto")
+
+
+_cache: dict = {}
+
+
+def get_backend(name: str, float32: bool = False):
+    """The backend object for an id (see the module doc); made once per (id, float type)."""
+    if not isinstance(name, str):
+        raise BackendError(f"backend must be a name, got {name!r}")
+    name = name.strip()
+    if name == "auto":
+        name = auto_choice(float32)
+    key = (name, bool(float32))
+    if key not in _cache:
+        _cache[key] = _make(name, bool(float32))
+    return _cache[key]
+
+
+def _make(name: str, float32: bool):
+    if name == "numpy":
+        if float32:
+            raise BackendError("the numpy reference is float64 only; use a Warp or OpenCL backend for float32")
+        return NumpyBackend()
+    family, _, rest = name.partition(":")
+    if family == "warp":
+        return _make_warp(name, rest or "cpu", float32)
+    if family == "opencl":
+        return _make_opencl(name, rest, float32)
+    raise _unknown(name)
+
+
+def _make_warp(name: str, device: str, float32: bool):
+    if device == "cuda":
+        device = "cuda:0"
+    if device != "cpu" and not (device.startswith("cuda:") and device[5:].isdigit()):
+        raise _unknown(name)
+    try:
+        from .warp.backend import WarpBackend, warp_devices
+        known = {bid for bid, _ in warp_devices()}
+    except ImportError:
+        raise BackendError(f"{name}: Warp is not installed (pip install warp-lang); "
+                           f"available: {', '.join(available_backends())}") from None
+    except Exception as e:  # noqa: BLE001 - a broken install or driver: one line, not a traceback
+        raise BackendError(f"{name}: Warp did not start ({type(e).__name__}: {e})") from None
+    if f"warp:{device}" not in known:
+        raise _unknown(name, "no such device")
+    return WarpBackend(device, float32)
+
+
+def _make_opencl(name: str, rest: str, float32: bool):
+    try:
+        from .opencl.backend import OpenCLBackend, opencl_devices
+    except ImportError:
+        raise BackendError(f"{name}: PyOpenCL is not installed (pip install pyopencl); "
+                           f"available: {', '.join(available_backends())}") from None
+    devices = opencl_devices()
+    if rest == "":
+        devices.sort(key=lambda item: not _is_gpu(item[1]))
+        if not devices:
+            raise _unknown(name, "no OpenCL device for")
+        bid, dev = devices[0]
+        return OpenCLBackend(bid, dev, float32)
+    full = rest if rest.count(":") == 1 else f"{rest}:0"
+    for bid, dev in devices:
+        if bid == f"opencl:{full}":
+            return OpenCLBackend(bid, dev, float32)
+    raise _unknown(name, "no such device")
+
+
+def _is_gpu(device) -> bool:
+    from .opencl.backend import is_gpu
+    return is_gpu(device)
