@@ -27,7 +27,7 @@ class KernelBackend:
     device_name = "?"
     fp64 = True
     real = np.float64
-    # work per kernel call in a sweep (explorer.sweep.Limits): candidates, and candidate-segments
+    # work per kernel call in a sweep (explorer.pipeline.sweep.Limits): candidates, and candidate-segments
     # (each candidate of N has N + 1 terms; the angle tables take 16 bytes per segment in float64)
     slice_candidates = 1 << 14
     slice_segments = 1 << 22

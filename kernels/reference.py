@@ -875,7 +875,7 @@ def c_energy(s, N):
 def c_vertices(s, N, theta0, kappa, a):
     """Vertices gamma_0..gamma_{N+1} (73) of the unit-chord C-shaped dLAC at roots s of (72):
     q_k from (74) with q_0 from (71) (l = 1), gamma_{k+1} = gamma_k + q_k (cos, sin)(theta0 - k kappa).
-    All inputs (n,); returns (n, max N + 2, 2), NaN beyond N + 2 (explorer.problem.polyline)."""
+    All inputs (n,); returns (n, max N + 2, 2), NaN beyond N + 2 (explorer.model.problem.polyline)."""
     s, N = np.asarray(s, float), np.asarray(N, np.int64)
     n = len(s)
     if n == 0:

@@ -3,7 +3,7 @@
 float32, on explorer.bench.s_workload(1000) with run_s_batch.  Usage: python scripts/bench_s_solve.py [alpha<1,alpha>1]"""
 import sys, time, numpy as np
 sys.path.insert(0, '.')
-from explorer.bench import s_workload, run_s_batch, S_MIXES
+from explorer.bench.run import s_workload, run_s_batch, S_MIXES
 from kernels import get_backend
 from kernels.host import KernelBackend
 P = 1000

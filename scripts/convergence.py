@@ -16,8 +16,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np                                       # noqa: E402
 
-from explorer.atomic import write_bytes_atomic          # noqa: E402
-from explorer.convergence import c_study, fit_rate, s_study   # noqa: E402
+from explorer.io.atomic import write_bytes_atomic          # noqa: E402
+from explorer.analysis.convergence import c_study, s_study
+from explorer.theory.limits import fit_rate   # noqa: E402
 
 ALPHAS = (-2.0, -1.0, -0.5, 0.5, 2.0)
 C_DATA = (50.0, -40.0)

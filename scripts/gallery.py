@@ -16,12 +16,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from explorer.atomic import write_bytes_atomic                       # noqa: E402
-from explorer.commands.render import parse_size                     # noqa: E402
-from explorer.curveplot import bounds, curves_canvas, render_png    # noqa: E402
-from explorer.export import Item, collect, smooth_curve             # noqa: E402
-from explorer.scene import load_scene                               # noqa: E402
-from explorer.solve import solve_problems                           # noqa: E402
+from explorer.io.atomic import write_bytes_atomic                       # noqa: E402
+from explorer.cli.commands.render import parse_size                     # noqa: E402
+from explorer.viewer.curveplot import bounds, curves_canvas, render_png    # noqa: E402
+from explorer.io.export import Item, collect, smooth_curve             # noqa: E402
+from explorer.io.scene import load_scene                               # noqa: E402
+from explorer.pipeline.solve import solve_problems                           # noqa: E402
 
 
 def scene_items(name, all_n=False, all_members=True, smooth=True, criterion="energy"):
@@ -46,9 +46,9 @@ def limit_vs_energy(size):
 
 def flow_gif(size, steps=120, every=6) -> bytes:
     from PIL import Image
-    from explorer.flow import evolve
+    from explorer.theory.flow import evolve
     sc = load_scene(ROOT / "scenes" / "flow.toml")
-    from explorer.flow import constant_turning
+    from explorer.theory.flow import constant_turning
     results = []
     for c in (c for c in sc.curves if c.kind == "dqac"):
         V = c.points()

@@ -56,7 +56,7 @@ def update_golden(request) -> bool:
 @pytest.fixture(scope="session")
 def gl_session():
     """One offscreen context for the session, from the project's one factory."""
-    from explorer.errors import DLACError
+    from explorer.model.errors import DLACError
     from explorer.viewer.gl import create_context
     try:
         ctx = create_context()

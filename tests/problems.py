@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from explorer.problem import G1Problem
+from explorer.model.problem import G1Problem
 
 ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
 NS = (4, 9, 17, 39, 60)

@@ -15,8 +15,8 @@ TOLERANCE = 0.005       # share of differing pixels allowed
 
 @lru_cache(maxsize=None)
 def solved(name: str):
-    from explorer.scene import load_scene
-    from explorer.solve import solve_problems
+    from explorer.io.scene import load_scene
+    from explorer.pipeline.solve import solve_problems
     scene = load_scene(ROOT / "scenes" / f"{name}.toml")
     return scene, solve_problems(scene.problems)
 

@@ -7,10 +7,10 @@ import pytest
 
 from explorer import solve
 from explorer.cli import main
-from explorer.convergence import fit_rate, hausdorff
-from explorer.errors import DLACError
-from explorer.lacg1 import solve_c, solve_s
-from explorer.problem import G1Problem
+from explorer.theory.limits import fit_rate, hausdorff
+from explorer.model.errors import DLACError
+from explorer.theory.lacg1 import solve_c, solve_s
+from explorer.model.problem import G1Problem
 
 T0, T1 = math.radians(50), math.radians(-40)
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from explorer import bench, cshape
+from explorer.bench import run as bench
+from explorer.model.problems import Problems
+from explorer.pipeline.candidates import c_inputs
 from kernels import FLOAT32_TOLERANCE
 from kernels import reference as ref
 
@@ -17,11 +19,11 @@ NAMES = ("count", "s", "beta", "q0", "energy", "energy_direct", "residual91", "s
 
 
 def _c_args(pbs):
-    frames = [p.frame() for p in pbs]
-    c = [(f, p) for f, p in zip(frames, pbs) if f.shape == "C"]
-    return (np.array([p.N for _, p in c]), np.array([f.theta0 for f, _ in c]),
-            np.array([cshape.c_kappa(f, p.N) for f, p in c]), np.array([p.a for _, p in c]),
-            np.array([f.ell for f, _ in c]))
+    pbs = Problems.from_list(pbs)
+    frames = pbs.frames()
+    rows = np.flatnonzero(~frames.is_s)
+    c = c_inputs(pbs, frames, rows)
+    return c.N, c.theta0, c.kappa, c.a, frames.ell[rows]
 
 
 def _bench_args(count, mix):

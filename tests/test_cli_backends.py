@@ -8,9 +8,9 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-import explorer.sweepfile
+import explorer.io.parquet
 from explorer.cli import main
-from explorer.sweepfile import read_metadata
+from explorer.io.parquet import read_metadata
 from kernels import BackendError, available_backends, get_backend
 
 
@@ -67,21 +67,21 @@ def test_unwritable_out(capsys, tmp_path, where):
 
 def test_failure_mid_sweep_leaves_nothing(tmp_path, monkeypatch):
     """An error after the first chunk was written: no family file, no candidates file, no temp."""
-    from explorer.scene import load_scene
-    from explorer.sweep import Limits
-    real, seen = explorer.sweepfile.sweep, []
+    from explorer.io.scene import load_scene
+    from explorer.pipeline.sweep import Limits
+    real, seen = explorer.io.parquet.sweep, []
 
     def failing(*a, **k):
         for i, item in enumerate(real(*a, **k)):
             if i == 1:
                 seen.extend(p.name for p in tmp_path.iterdir())        # the first chunk is on disk
-                raise explorer.sweepfile.DLACError("simulated failure")
+                raise explorer.io.parquet.DLACError("simulated failure")
             yield item
 
-    monkeypatch.setattr(explorer.sweepfile, "sweep", failing)
+    monkeypatch.setattr(explorer.io.parquet, "sweep", failing)
     out = tmp_path / "x.parquet"
-    with pytest.raises(explorer.sweepfile.DLACError, match="simulated"):
-        explorer.sweepfile.write_sweep(load_scene("scenes/sweep_small.toml").problems, get_backend("numpy"), out,
+    with pytest.raises(explorer.io.parquet.DLACError, match="simulated"):
+        explorer.io.parquet.write_sweep(load_scene("scenes/sweep_small.toml").problems, get_backend("numpy"), out,
                                        candidates={"delta": [1.0], "n": "all"}, limits=Limits(chunk_segments=5000))
     assert len(seen) == 2 and all(name.endswith(".parquet.tmp") for name in seen)
     assert list(tmp_path.iterdir()) == []
@@ -163,8 +163,8 @@ def test_short_ids_resolve_to_full_ids():
 
 
 def test_candidates_table_in_scene(tmp_path):
-    from explorer.errors import DLACError
-    from explorer.scene import DEFAULT_CANDIDATES, parse_scene
+    from explorer.model.errors import DLACError
+    from explorer.io.scene import DEFAULT_CANDIDATES, parse_scene
     base = {"defaults": {"alpha": -0.5, "N": 10, "theta0": 30, "theta1": 20}}
     assert parse_scene(base).candidates == DEFAULT_CANDIDATES
     sc = parse_scene({**base, "candidates": {"delta": {"start": 0.01, "stop": 100, "num": 5}, "n": "lemma"}})

@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from explorer import solve
-from explorer.choose import choose
+from explorer.pipeline.choose import choose
 from explorer.cli import main
-from explorer.convergence import (c_study, equal_radius_biarc, fit_rate, hausdorff, limit_member,
-                                  member_distances, smooth_s_in_window)
-from explorer.problem import G1Problem
+from explorer.analysis.convergence import c_study
+from explorer.theory.limits import (equal_radius_biarc, fit_rate, hausdorff, limit_member, member_distances,
+                                    smooth_s_in_window)
+from explorer.model.problem import G1Problem
 
 
 def test_hausdorff_known_cases():

@@ -13,9 +13,9 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from explorer.distributed import make_plan, read_dataset  # noqa: E402
-from explorer.scene import load_scene  # noqa: E402
-from explorer.sweep import sweep_tables  # noqa: E402
+from explorer.io.distributed import make_plan, read_dataset  # noqa: E402
+from explorer.io.scene import load_scene  # noqa: E402
+from explorer.pipeline.sweep import sweep_tables  # noqa: E402
 
 # 112 S-shaped problems, N = 39, with the raw grid of 61 delta values: 1.05e7 candidate-segments
 SCENE = """title = "distributed test"

@@ -4,9 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from explorer import dqac as dq
-from explorer.errors import DLACError
-from explorer.smooth import QAC, curve_points
+from explorer.theory import dqac as dq
+from explorer.model.errors import DLACError
+from explorer.theory.smooth import QAC, curve_points
 
 PARAMS = [(2.0, 0.0), (2.5, -1.0), (4.0, -2 / 3), (-1.0, 0.5), (0.5, 2.0), (-2 / 3, 0.0)]
 

@@ -8,12 +8,12 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from explorer import smooth as sm
+from explorer.theory import smooth as sm
 from explorer.cli import main
-from explorer.convergence import hausdorff
-from explorer.errors import DLACError
-from explorer.scene import load_scene, parse_scene
-from explorer.solve import solve_problems
+from explorer.theory.limits import hausdorff
+from explorer.model.errors import DLACError
+from explorer.io.scene import load_scene, parse_scene
+from explorer.pipeline.solve import solve_problems
 
 SCENES = ["figure1", "figure6", "figure8", "figure10", "figure11", "limit_vs_energy", "flow"]
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from explorer.scene import load_scene
-from explorer.solve import solve_problems
+from explorer.io.scene import load_scene
+from explorer.pipeline.solve import solve_problems
 from kernels import FLOAT32_TOLERANCE
 
 from problems import random_problems

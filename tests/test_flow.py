@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from explorer import flow as fl
-from explorer.dqac import DQAC
-from explorer.errors import DLACError
-from explorer.problem import polyline
+from explorer.theory import flow as fl
+from explorer.theory.dqac import DQAC
+from explorer.model.errors import DLACError
+from explorer.model.problem import polyline
 
 
 def random_curve(seed=1, count=25, kappa=0.2):

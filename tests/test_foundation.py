@@ -6,7 +6,7 @@ import pytest
 
 import explorer
 from explorer import DLACError
-from explorer.scene import load_scene
+from explorer.io.scene import load_scene
 from kernels import reference as ref
 
 FIG11 = load_scene("scenes/figure11.toml")

@@ -6,7 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from explorer import cshape, sshape
+from explorer.model.problems import Problems
+from explorer.pipeline.candidates import c_inputs
+from explorer.pipeline.candidates import s_candidates as build_s_candidates
 from kernels import FLOAT32_TOLERANCE, get_backend
 from kernels import reference as ref
 from kernels.reference import STATUS, s_candidates
@@ -26,17 +28,16 @@ def close(a, b, rtol=RTOL, atol=0.0):
 
 @pytest.fixture(scope="module")
 def batch():
-    pbs = random_problems(1000)
-    frames = [p.frame() for p in pbs]
-    s = [(f, p) for f, p in zip(frames, pbs) if f.shape == "S"]
-    c = [(f, p) for f, p in zip(frames, pbs) if f.shape == "C"]
-    cands = sshape.build_candidates([f for f, _ in s], [p for _, p in s])
+    pbs = Problems.from_list(random_problems(1000))
+    frames = pbs.frames()
+    s, c = np.flatnonzero(frames.is_s), np.flatnonzero(~frames.is_s)
+    cands = build_s_candidates(pbs, frames, s, every_n=True)
+    cands.ell = frames.ell[cands.problem]
     ok = np.nonzero(cands.status == STATUS["ok"])[0]
     flagged = np.nonzero(np.isin(cands.status, (STATUS["violates_83"], STATUS["violates_84"])))[0][:400]
     cands = cands.take(np.concatenate([ok, flagged]))
-    C = dict(N=np.array([p.N for _, p in c]), a=np.array([p.a for _, p in c]),
-             theta0=np.array([f.theta0 for f, _ in c]), ell=np.array([f.ell for f, _ in c]),
-             kappa=np.array([cshape.c_kappa(f, p.N) for f, p in c]))
+    cin = c_inputs(pbs, frames, c)
+    C = dict(N=cin.N, a=cin.a, theta0=cin.theta0, ell=frames.ell[c], kappa=cin.kappa)
     assert len(s) > 300 and len(c) > 300 and len(cands) > 1500
     return cands, C
 

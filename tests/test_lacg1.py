@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from pyclothoids import Clothoid
 
-from explorer.errors import DLACError
-from explorer.lacg1 import principal, solve_c, solve_s, solve_smooth
-from explorer.problem import G1Problem
-from explorer.smooth import curve_points
+from explorer.model.errors import DLACError
+from explorer.theory.lacg1 import principal, solve_c, solve_s, solve_smooth
+from explorer.model.problem import G1Problem
+from explorer.theory.smooth import curve_points
 
 FIXED = [(0, 0, math.radians(60), 1, 0, math.radians(-30)),     # C
          (1, 2, 2.0, -1, 0, 0.3),                                 # C, general position

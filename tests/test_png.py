@@ -25,7 +25,7 @@ def test_export_png(tmp_path):
     assert main(["export", "scenes/figure6.toml", "--format", "png", "--size", "480x320", "--out", str(out)]) == 0
     img = read_png(out)
     assert img.shape == (320, 480, 3)
-    from explorer.curveplot import COLOURS
+    from explorer.viewer.curveplot import COLOURS
     assert has_colour(img, COLOURS[0]) and has_colour(img, COLOURS[3])     # first and fourth curve drawn
     assert main(["export", "scenes/figure6.toml", "--format", "png"]) == 2   # needs --out
 

@@ -34,7 +34,7 @@ def test_golden(golden, gl, update_golden):
     img, _, _ = render(scene, size, map_, comb, gl)
     path = GOLDEN / f"{golden}.png"
     if update_golden:
-        from explorer.atomic import write_bytes_atomic
+        from explorer.io.atomic import write_bytes_atomic
         from explorer.viewer import encode_png
         GOLDEN.mkdir(exist_ok=True)
         write_bytes_atomic(path, encode_png(img))
@@ -125,8 +125,8 @@ def test_every_feasible_member_drawn_and_legend_labels():
 
 def test_empty_family_says_why(gl, tmp_path):
     """No feasible dLAC is not an error: the panel says so, with Family.reason()."""
-    from explorer.scene import parse_scene
-    from explorer.solve import solve_problems
+    from explorer.io.scene import parse_scene
+    from explorer.pipeline.solve import solve_problems
     scene = parse_scene({"defaults": {"alpha": "-2/3", "N": 3, "theta0": 60, "theta1": 45},
                          "problem": [{"name": "too coarse"}]})
     fams = solve_problems(scene.problems)
@@ -214,8 +214,8 @@ def test_c_map_marks_the_problem_root():
 
 
 def test_design_grid_of_a_sweep(gl):
-    from explorer.scene import parse_scene
-    from explorer.solve import solve_problems
+    from explorer.io.scene import parse_scene
+    from explorer.pipeline.solve import solve_problems
     from explorer.viewer.design_map import design_grid
     scene = parse_scene({"defaults": {"alpha": "-2/3", "N": 24},
                          "sweep": {"theta0": [20, 50], "theta1": [-40, 20, 45]}})
@@ -238,8 +238,8 @@ def test_design_grid_of_a_sweep(gl):
 
 
 def test_alpha_sweep_map_traces_roots():
-    from explorer.scene import parse_scene
-    from explorer.solve import solve_problems
+    from explorer.io.scene import parse_scene
+    from explorer.pipeline.solve import solve_problems
     from explorer.viewer.param_map import alpha_map
     scene = parse_scene({"defaults": {"alpha": -1, "N": 39, "theta0": 60, "theta1": 30},
                          "sweep": {"alpha": [-1.5, -1.0, -0.5]}})

@@ -104,7 +104,7 @@ def test_c_derivative_cascade_agrees_with_the_grid():
     B = 3000
     N = np.where(rng.random(B) < 0.05, 300, rng.integers(2, 61, B))
     theta0, theta1 = rng.uniform(0.01, np.pi - 0.01, B), rng.uniform(-np.pi + 0.01, 0.0, B)
-    kappa = (theta0 - theta1) / N                               # explorer.cshape.c_kappa
+    kappa = (theta0 - theta1) / N                               # explorer.pipeline.cshape.c_kappa
     a = rng.uniform(1.1, 5.0, B) - 1.0
     m = ref._derivatives(1.0 / a)
     cascade = ref.cascade_applies(ref.c_root_bound(N, theta0, kappa, a), m, 8)

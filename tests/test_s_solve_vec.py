@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from explorer import bench, sshape
+from explorer.bench import run as bench
+from explorer.model.problems import Problems
+from explorer.pipeline.candidates import s_candidates
 from kernels import FLOAT32_TOLERANCE
 from kernels import reference as ref
 from kernels.reference import STATUS
@@ -32,10 +34,10 @@ def _workload(count, N, mix):
 
 @pytest.fixture(scope="module")
 def batch():
-    pbs = random_problems(300, seed=11)                               # N in 4..60, every alpha
-    frames = [p.frame() for p in pbs]
-    s = [(f, p) for f, p in zip(frames, pbs) if f.shape == "S"]
-    c = sshape.build_candidates([f for f, _ in s], [p for _, p in s])
+    pbs = Problems.from_list(random_problems(300, seed=11))          # N in 4..60, every alpha
+    frames = pbs.frames()
+    c = s_candidates(pbs, frames, np.flatnonzero(frames.is_s), every_n=True)
+    c.ell = frames.ell[c.problem]
     keep = np.nonzero(np.isin(c.status, (STATUS["ok"], STATUS["violates_84"])))[0]
     mixed = tuple(np.asarray(getattr(c, k))[keep] for k in KEYS)
     parts = [mixed, _workload(20, 3, "alpha<1"), _workload(2, 300, "alpha<1"), _workload(1, 300, "alpha>1")]

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from explorer import smooth as sm
-from explorer.errors import DLACError
+from explorer.theory import smooth as sm
+from explorer.model.errors import DLACError
 
 
 def rotate(P, angle):

@@ -10,11 +10,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from explorer.progress import Progress
-from explorer.scene import load_scene
-from explorer.solve import solve_problems
-from explorer.sweep import FAMILY_SCHEMA, Limits, plan_chunks, sweep, sweep_chunk, total_segments
-from explorer.sweepfile import META_KEYS, candidates_path, read_metadata, write_sweep
+from explorer.io.progress import Progress
+from explorer.io.scene import load_scene
+from explorer.pipeline.solve import solve_problems
+from explorer.pipeline.sweep import FAMILY_SCHEMA, Limits, plan_chunks, sweep, sweep_chunk, total_segments
+from explorer.io.parquet import META_KEYS, candidates_path, read_metadata, write_sweep
 from kernels import get_backend
 
 from problems import random_problems
@@ -100,8 +100,8 @@ def test_table_agrees_with_solve(backend, scenes, name):
 
 
 def test_alpha_one_rows_are_the_log_spiral_families(backend):
-    """alpha = 1 (a = 0) goes to explorer.logspiral as in solve_problems, mixed with other alphas."""
-    from explorer.problem import G1Problem
+    """alpha = 1 (a = 0) goes to explorer.theory.logspiral as in solve_problems, mixed with other alphas."""
+    from explorer.model.problem import G1Problem
     import math
     problems = [G1Problem(0, 0, math.radians(60), 2, 0, math.radians(t1), alpha, 39)
                 for t1 in (-30, 20, 45) for alpha in (1.0, -0.5)]
@@ -150,7 +150,9 @@ def test_parquet_round_trip(backend, scenes, tmp_path):
                           limits=Limits(chunk_segments=20000))
     assert summary["chunks"] > 1
     fam = pq.read_table(out)
-    assert_tables_agree(sweep_chunk(scene.problems, backend), fam, rtol=0)
+    # chunks do not change a problem's rows: to the last bit, but for q0 of C rows on OpenCL CPU
+    # drivers, whose (71) sum comes from the last pass of the vector of curves it shared (1 ulp)
+    assert_tables_agree(sweep_chunk(scene.problems, backend), fam, rtol=4e-15)
     cands = pq.read_table(candidates_path(out))
     assert cands.num_rows == summary["candidate_rows"] > 0
     assert set(np.unique(as_np(cands, "delta").astype(float))) == set(scene.candidates["delta"])
@@ -178,7 +180,7 @@ def test_float32_sweep_metadata_and_tolerance(backend32, scenes, tmp_path):
 
 def test_chunk_plan_bounds_a_billion_segments():
     """A sweep of 1e9 candidate-segments is planned in chunks within every limit."""
-    from explorer.problem import G1Problem
+    from explorer.model.problem import G1Problem
     import math
     pb = G1Problem(0, 0, math.radians(60), 1, 0, math.radians(20), -0.5, 300)
     problems = [pb] * 11112
@@ -209,8 +211,8 @@ def test_progress_bar_after_delay():
 
 
 def test_distributed_chunk_runs_the_sweep(scenes, tmp_path):
-    """explorer.distributed.run_chunk (one Dask task) on sweep_tables: part files with the rows."""
-    from explorer.distributed import make_plan, run_chunk
+    """explorer.io.distributed.run_chunk (one Dask task) on sweep_tables: part files with the rows."""
+    from explorer.io.distributed import make_plan, run_chunk
     problems = scenes["sweep_small"].problems
     plan = make_plan(problems, target_segments=20000)
     assert len(plan.chunks) > 1

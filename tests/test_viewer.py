@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from explorer.errors import DLACError
+from explorer.model.errors import DLACError
 from explorer.viewer import palette as P
 from explorer.viewer.state import ViewerState
 from render_support import ROOT, color_mask, differing_share, load_png, solved

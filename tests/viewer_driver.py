@@ -14,7 +14,7 @@ sys.path.insert(0, str(ROOT))
 def main(folder: str) -> None:
     import glfw
     from PIL import Image
-    from explorer.scene import load_scene
+    from explorer.io.scene import load_scene
     from explorer.viewer.state import ViewerState
     from explorer.viewer.window import DRAG_PX, Viewer
     scene = load_scene(ROOT / "scenes" / "figure11.toml")

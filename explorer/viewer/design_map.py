@@ -12,7 +12,7 @@ from . import palette as P
 from .canvas import GRID, HATCH, MAP, OVER, Canvas
 from .curve_panel import EXCESS_FLOOR, feasible
 from .layout import Axes, Rect, fmt, fmt_alpha, nice_ticks
-from .plot import colorbar, draw_axes
+from .plot import colorbar, draw_axes, draw_card
 from .style import Style
 
 
@@ -75,7 +75,6 @@ def design_cards(families, sweep_axes) -> list:
 
 
 def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload):
-    from .figure import draw_card
     if kind == "alpha":
         body = draw_card(cv, cell, st, "\u03b1 sweep", "parameter map across the swept \u03b1")
         from .param_map import draw_map

@@ -11,7 +11,9 @@ import numpy as np
 from . import palette as P
 from .canvas import BACK, TOP, Canvas
 from .curve_panel import CurvePanel, draw_curve_panel, feasible
+from .design_map import design_cards, draw_design_card
 from .layout import Rect, choose_grid, fmt, fmt_alpha
+from .plot import draw_card
 from .style import Style
 
 
@@ -121,14 +123,12 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
 
     scene_cards = []
     if options.map and sweep_axes:
-        from .design_map import design_cards
         scene_cards = design_cards(families, sweep_axes)
     if scene_cards:                      # the designer's first read: a band across the top
         band_h = area.h * (0.42 if families else 1.0)
         band = Rect(area.x, area.y, area.w, band_h)
         for (kind, payload, _), cell in zip(scene_cards, band.split_h([c[2] for c in scene_cards], gap)):
             info.cards.append((kind, cell))
-            from .design_map import draw_design_card
             draw_design_card(cv, cell, st, kind, payload)
         area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
     subs = sub_aspects(options)
@@ -146,21 +146,6 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
         info.cards.append(("problem", cell))
         _problem_card(cv, cell, st, families[i], i, options, info)
     return cv, info
-
-
-def draw_card(cv: Canvas, cell: Rect, st: Style, name: str, detail: str) -> Rect:
-    cv.rect(cell.x, cell.y, cell.w, cell.h, P.PANEL, BACK)
-    cv.frame(cell.x, cell.y, cell.w, cell.h, P.BORDER, 1.0, BACK)
-    hx, hy = cell.x + st.px(12), cell.y + st.px(9)
-    box = cv.text(hx, hy, name, st.header, P.INK, "la", bold=True)
-    dx = box[0] + box[2] + st.px(12)
-    if dx + cv.text_size(detail, st.small)[0] < cell.right - st.px(10):
-        cv.text(dx, hy + st.header * 0.18, detail, st.small, P.INK_SOFT, "la")
-        head = st.header * 1.7
-    else:
-        cv.text(hx, hy + st.header * 1.35, detail, st.small, P.INK_SOFT, "la")
-        head = st.header * 1.35 + st.small * 1.6
-    return Rect(cell.x, cell.y + head, cell.w, cell.h - head)
 
 
 def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: FigureInfo):

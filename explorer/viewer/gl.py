@@ -1,7 +1,7 @@
 """The one GL context factory: offscreen EGL (Mesa llvmpipe on a CPU machine) or a window's."""
 from __future__ import annotations
 
-from ..errors import DLACError
+from ..model.errors import DLACError
 
 GL_REQUIRE = 330
 INSTALL_HINT = ("install an EGL driver and Mesa: `apt-get install libegl1 libgl1-mesa-dri` "

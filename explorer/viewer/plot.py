@@ -1,10 +1,10 @@
-"""Axes of plots and maps: frame, ticks, tick labels, axis titles, a colour bar."""
+"""Axes of plots and maps: frame, ticks, tick labels, axis titles, a colour bar; the card frame."""
 from __future__ import annotations
 
 import numpy as np
 
 from . import palette as P
-from .canvas import GRID as L_GRID, OVER, TOP, Canvas
+from .canvas import BACK, GRID as L_GRID, OVER, TOP, Canvas
 from .layout import Axes, Rect, fmt
 from .style import Style
 
@@ -58,3 +58,19 @@ def colorbar(cv: Canvas, rect: Rect, st: Style, columns: list[np.ndarray], lo: f
         cv.segments([(rect.right, y)], [(rect.right + st.px(3), y)], 1.0, P.INK_SOFT, OVER)
         cv.text(rect.right + st.px(5), y, (tick_fmt or (lambda t: fmt(t, 3)))(v), st.small, P.INK_SOFT, "lm", layer=TOP)
     cv.text(rect.right + st.px(5), rect.bottom + st.px(6), title, st.small, P.INK_SOFT, "ra")
+
+
+def draw_card(cv: Canvas, cell: Rect, st: Style, name: str, detail: str) -> Rect:
+    """A card: panel, border, its name and detail line; returns the body below the header."""
+    cv.rect(cell.x, cell.y, cell.w, cell.h, P.PANEL, BACK)
+    cv.frame(cell.x, cell.y, cell.w, cell.h, P.BORDER, 1.0, BACK)
+    hx, hy = cell.x + st.px(12), cell.y + st.px(9)
+    box = cv.text(hx, hy, name, st.header, P.INK, "la", bold=True)
+    dx = box[0] + box[2] + st.px(12)
+    if dx + cv.text_size(detail, st.small)[0] < cell.right - st.px(10):
+        cv.text(dx, hy + st.header * 0.18, detail, st.small, P.INK_SOFT, "la")
+        head = st.header * 1.7
+    else:
+        cv.text(hx, hy + st.header * 1.35, detail, st.small, P.INK_SOFT, "la")
+        head = st.header * 1.35 + st.small * 1.6
+    return Rect(cell.x, cell.y + head, cell.w, cell.h - head)

@@ -5,7 +5,7 @@ import io
 
 import numpy as np
 
-from ..errors import DLACError
+from ..model.errors import DLACError
 from .canvas import Canvas
 from .gl import create_context, max_samples
 from .renderer import Renderer

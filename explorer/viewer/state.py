@@ -7,8 +7,8 @@ import math
 import time
 from dataclasses import dataclass
 
-from ..errors import DLACError
-from ..problem import G1Problem
+from ..model.errors import DLACError
+from ..model.problem import G1Problem
 from .curve_panel import feasible
 from .figure import FigureOptions
 from .layout import fmt, fmt_alpha
@@ -36,7 +36,7 @@ class Edit:
 
 class ViewerState:
     def __init__(self, problems: list[G1Problem], backend: str = "numpy", index: int = 0, solve=None):
-        from ..solve import solve_problems
+        from ..pipeline.solve import solve_problems
         self.problems, self.backend = problems, backend
         self._solve = solve or (lambda pb: solve_problems([pb], backend=backend)[0])
         self.active = "theta1"

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import DLACError
+from ..model.errors import DLACError
 from .figure import build_figure
 from .gl import create_context
 from .raster import Target, encode_png
@@ -170,7 +170,7 @@ class Viewer:
 
     def save_view(self, path=None) -> Path:
         """Write the current view as PNG, atomically; returns its path."""
-        from ..atomic import write_bytes_atomic
+        from ..io.atomic import write_bytes_atomic
         if path is None:
             stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in self.title)[:40] or "view"
             while True:
@@ -194,7 +194,7 @@ class Viewer:
                     self.dirty = True
                 if screenshot is not None and frame >= frames:
                     pixels = self.read_screen()          # the window's own back buffer
-                    from ..atomic import write_bytes_atomic
+                    from ..io.atomic import write_bytes_atomic
                     write_bytes_atomic(screenshot, encode_png(pixels))
                     break
                 glfw.swap_buffers(self.window)

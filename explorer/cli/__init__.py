@@ -1,0 +1,78 @@
+"""The `dlac` command line: one module per subcommand under explorer/cli/commands/."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import os
+import sys
+
+from ..model.errors import DLACError
+
+COMMANDS = ("solve", "backends", "sweep", "render", "view", "bench", "flow", "export")
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse that reports usage errors on one line, exit 2."""
+
+    def error(self, message):
+        raise DLACError(message)
+
+
+VALUE_FLAGS = {"--start", "--end", "--alpha", "--theta0", "--theta1", "--x0", "--y0", "--x1", "--y1"}
+
+
+def _fix_negative_pairs(argv: list[str]) -> list[str]:
+    """Let `--start -1,0` and `--alpha -2/3` through: argparse would take them for options."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in VALUE_FLAGS and i + 1 < len(argv) and argv[i + 1][:1] == "-" and argv[i + 1][1:2].isdigit():
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .. import __version__
+    parser = OneLineParser(prog="dlac", description="G1 Hermite interpolation with discrete "
+                           "log-aesthetic curves (Inoguchi et al.): solve, sweep, render, view, bench.")
+    parser.add_argument("--version", action="version", version=f"dlac-explorer {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
+    sub.required = True
+    for name in COMMANDS:
+        if importlib.util.find_spec(f"explorer.cli.commands.{name}") is None:
+            continue
+        mod = importlib.import_module(f"explorer.cli.commands.{name}")
+        p = sub.add_parser(name, help=mod.__doc__.strip().splitlines()[0], description=mod.__doc__)
+        mod.add_arguments(p)
+        p.set_defaults(run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = _fix_negative_pairs(list(sys.argv[1:] if argv is None else argv))
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.run(args) or 0)
+    except DLACError as e:
+        print(f"dlac: error: {e}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:                       # `dlac ... | head`
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("dlac: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # noqa: BLE001 - the last line of defence: one line, not a traceback
+        if os.environ.get("DLAC_DEBUG"):
+            raise
+        from kernels import BackendError
+        if isinstance(e, BackendError):
+            print(f"dlac: error: {e}", file=sys.stderr)
+            return 2
+        print(f"dlac: internal error: {type(e).__name__}: {e} (set DLAC_DEBUG=1 for a traceback)",
+              file=sys.stderr)
+        return 1

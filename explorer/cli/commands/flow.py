@@ -1,0 +1,130 @@
+"""Evolve the curves of a scene by the discrete Burgers flow (39)-(42) and write the frames.
+
+Initial curves: the chosen C-shaped dLAC of every problem (constant turning angle; S-shaped
+ones change the sign of the turning angle and are skipped) and the scene's dqac curves.
+--power evolves the power curve (segments q_n^a) instead, on which a dLAC/dqAC of any slope
+is stationary (44).  Writes DIR/frame_MMMM.json (every --every steps), DIR/flow.csv and
+DIR/summary.json (per curve: u drift, turning-angle error, (42) residual); --png also
+DIR/frame_MMMM.png, drawn by the viewer's offscreen GL renderer (EGL) in one fixed frame.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ...model.errors import DLACError
+
+
+def add_arguments(p):
+    p.add_argument("scene", metavar="SCENE", help="TOML scene")
+    p.add_argument("--steps", type=int, required=True, metavar="K", help="number of time steps")
+    p.add_argument("--sigma", type=float, default=None,
+                   help="time step sigma (default: 0.1 kappa^2 of each curve, sigma/kappa^2 = 0.1)")
+    p.add_argument("--boundary", default="auto", choices=("auto", "riccati", "fixed", "periodic"),
+                   help="ghost segments at the ends (explorer.theory.flow); auto: riccati, or fixed for a "
+                        "curve whose (54) continuation leaves q > 0 during the run")
+    p.add_argument("--power", action="store_true", help="evolve the power curves q_n^a (stationary for dqAC)")
+    p.add_argument("--every", type=int, default=1, metavar="E", help="write every E-th frame (default 1)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created; its parent must exist)")
+    p.add_argument("--png", action="store_true", help="also write frame_MMMM.png (offscreen GL)")
+    p.add_argument("--size", default="1200x800", metavar="WxH", help="PNG size (default 1200x800)")
+    p.add_argument("--choose", default="energy", choices=("energy", "limit"))
+    p.add_argument("--backend", default="numpy")
+
+
+def initial_curves(scene, args):
+    from ...pipeline.solve import solve_problems
+    out, skipped = [], []
+    for i, fam in enumerate(solve_problems(scene.problems, backend=args.backend, criterion=args.choose)):
+        name = fam.problem.name or f"problem {i + 1}"
+        if fam.chosen is None:
+            skipped.append(f"{name}: no chosen dLAC")
+        elif fam.shape != "C":
+            skipped.append(f"{name}: S-shaped (the turning angle changes sign)")
+        else:
+            out.append((name, fam.chosen.vertices, fam.problem.a))
+    for c in scene.curves:
+        if c.kind == "dqac":
+            lo, hi = c.theta_range()
+            out.append((c.name, c.points(), c.alpha - 1.0))
+        else:
+            skipped.append(f"{c.name}: a smooth curve")
+    return out, skipped
+
+
+def frame_pngs(results, args) -> dict[int, bytes]:
+    """PNG bytes per written frame: every curve at step m, one world box for all frames."""
+    from ...viewer.curveplot import bounds, curves_canvas, render_png
+    from ...io.export import Item
+    from .render import parse_size
+    size = parse_size(args.size)
+    steps = list(range(0, args.steps + 1, args.every))
+    box = bounds([v for _, r in results for v in (r.vertices[m] for m in steps)])
+    canvases = [curves_canvas([Item("dqac", n, None, None, "ok", r.vertices[m]) for n, r in results],
+                              f"discrete Burgers flow (39)-(42), step {m}", size, box) for m in steps]
+    return dict(zip(steps, render_png(canvases)))
+
+
+def run(args):
+    from ...io.atomic import write_bytes_atomic
+    from ...theory.flow import evolve, power_curve
+    from ...io.scene import load_scene
+    if args.steps < 0 or args.every < 1:
+        raise DLACError("--steps must be >= 0 and --every >= 1")
+    out_dir = Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise DLACError(f"--out {args.out} exists and is not a folder")
+    if not out_dir.parent.is_dir():
+        raise DLACError(f"cannot write {args.out}: folder {out_dir.parent} does not exist")
+    scene = load_scene(args.scene)
+    curves, skipped = initial_curves(scene, args)
+    if not curves:
+        raise DLACError(f"{args.scene}: no curve of constant turning angle to evolve ({'; '.join(skipped)})")
+    results = []
+    for name, V, a in curves:                        # everything is computed before any write
+        V0 = power_curve(V, a) if args.power else V
+        from ...theory.flow import constant_turning
+        try:
+            kappa = constant_turning(V0)
+            sigma = args.sigma if args.sigma is not None else 0.1 * kappa ** 2
+            a_flow = 1.0 if args.power else a
+            if args.boundary == "auto":
+                try:
+                    r = evolve(V0, args.steps, sigma, "riccati", a_flow)
+                except DLACError as e:
+                    if "ghost" not in str(e):
+                        raise
+                    r = evolve(V0, args.steps, sigma, "fixed", a_flow)
+            else:
+                r = evolve(V0, args.steps, sigma, args.boundary, a_flow)
+            results.append((name, r))
+        except DLACError as e:
+            raise DLACError(f"{name}: {e}") from None
+    pngs = frame_pngs(results, args) if args.png else {}
+    out_dir.mkdir(exist_ok=True)
+    for m, data in pngs.items():
+        write_bytes_atomic(out_dir / f"frame_{m:04d}.png", data)
+    rows = ["curve,name,step,t,k,x,y"]
+    for m in range(0, args.steps + 1, args.every):
+        frame = {"step": m, "curves": []}
+        for c, (name, r) in enumerate(results):
+            V = r.vertices[m]
+            frame["curves"].append({"name": name, "t": m * r.sigma, "kappa": r.kappa,
+                                    "vertices": V.tolist(), "q": r.q[m].tolist(), "u": r.u[m].tolist()})
+            rows += [f'{c},"{name}",{m},{m * r.sigma:.12g},{k},{x:.12g},{y:.12g}' for k, (x, y) in enumerate(V)]
+        write_bytes_atomic(out_dir / f"frame_{m:04d}.json", json.dumps(frame).encode())
+    write_bytes_atomic(out_dir / "flow.csv", ("\n".join(rows) + "\n").encode())
+    summary = {"scene": scene.path, "steps": args.steps, "power": args.power,
+               "skipped": skipped,
+               "curves": [{"name": n, "boundary": r.boundary, "kappa": r.kappa, "sigma": r.sigma,
+                           "u_drift": r.u_drift,
+                           "turning_error": r.turning_error, "residual_42": r.residual_42,
+                           "stationary": r.u_drift < 1e-9} for n, r in results]}
+    write_bytes_atomic(out_dir / "summary.json", (json.dumps(summary, indent=1) + "\n").encode())
+    for n, r in results:
+        print(f"{n}: boundary {r.boundary}, kappa = {r.kappa:.6g}, u drift {r.u_drift:.3g}, turning error {r.turning_error:.3g}, "
+              f"(42) residual {r.residual_42:.3g}")
+    for s in skipped:
+        print(f"dlac: note: skipped {s}", file=sys.stderr)
+    return 0

@@ -1,0 +1,149 @@
+"""Solve G1 Hermite problems with dLACs and print the family (table or JSON).
+
+One problem from flags (--alpha, --N, --theta0, --theta1, --start, --end) or every problem of
+a scene (--scene FILE).  Angles in degrees unless --radians.  A problem without a feasible
+dLAC is an error (exit 2) when given by flags; in a scene it is reported in its entry.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from ...model.errors import DLACError
+
+
+def add_arguments(p):
+    p.add_argument("--scene", metavar="FILE", help="TOML scene with one or many problems")
+    p.add_argument("--alpha", type=str, help="slope alpha of the dLAC (a = alpha - 1); a fraction like -2/3 is fine")
+    p.add_argument("--N", type=int, help="N: N + 2 vertices, N + 1 segments")
+    p.add_argument("--theta0", type=float, help="tangent direction at the start")
+    p.add_argument("--theta1", type=float, help="tangent direction at the end")
+    p.add_argument("--start", default="0,0", metavar="X,Y", help="start point (default 0,0)")
+    p.add_argument("--end", default="1,0", metavar="X,Y", help="end point (default 1,0)")
+    p.add_argument("--radians", action="store_true", help="angles are in radians")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--all-n", "--include-rejected", dest="all_n", action="store_true",
+                   help="S-shaped: also solve every n in 1..N-1 outside Lemma 7.1's range, flagged "
+                        "violates_83/violates_84 (Fig. 10); a scene may ask for it with "
+                        "[candidates] include_rejected = true")
+    p.add_argument("--choose", default="energy", choices=("energy", "limit"),
+                   help="choice criterion: energy = minimum discrete fairing energy (87)/(89) "
+                        "(Sec. 7.2); limit = the member nearest the smooth LAC of the same data")
+    p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`; auto picks one)")
+
+
+def parse_point(text: str, flag: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        x, y = (float(v) for v in parts)
+    except ValueError:
+        raise DLACError(f"{flag} must be X,Y (two numbers), got {text!r}") from None
+    return x, y
+
+
+def parse_alpha(text: str) -> float:
+    from fractions import Fraction
+    try:
+        return float(Fraction(text.strip()))
+    except (ValueError, ZeroDivisionError):
+        try:
+            return float(text)
+        except ValueError:
+            raise DLACError(f"--alpha must be a number, got {text!r}") from None
+
+
+def problems_from_args(args):
+    from ...model.problem import G1Problem
+    from ...io.scene import load_scene
+    if args.scene:
+        given = [f for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is not None]
+        if given:
+            raise DLACError(f"--scene cannot be combined with --{given[0]}")
+        scene = load_scene(args.scene)
+        return scene.problems, True
+    missing = [f"--{f}" for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is None]
+    if missing:
+        raise DLACError(f"missing {', '.join(missing)} (or give --scene FILE)")
+    to_rad = (lambda v: v) if args.radians else math.radians
+    x0, y0 = parse_point(args.start, "--start")
+    x1, y1 = parse_point(args.end, "--end")
+    return [G1Problem(x0, y0, to_rad(args.theta0), x1, y1, to_rad(args.theta1),
+                      parse_alpha(args.alpha), args.N)], False
+
+
+def format_table(fam) -> str:
+    pb = fam.problem
+    head = (f"{pb.name + ': ' if pb.name else ''}{fam.shape}-shaped dLAC, alpha = {pb.alpha:.6g}, "
+            f"N = {pb.N}, l = {fam.frame.ell:.6g}")
+    lines = [head]
+    if fam.shape == "S":
+        lo, hi = fam.n_range
+        lines.append(f"  Lemma 7.1 (85): {lo:.3f} <= n <= {hi:.3f};  (86) N >= {fam.bound_86:.3f}")
+        lines.append(f"  {'':1}{'#':>3} {'n':>4} {'delta' if pb.alpha != 1 else 'ratio':>14} {'z':>12} {'kappa(deg)':>11} "
+                     f"{'energy (89)':>14} {'energy (87)':>14}  status")
+        for i, s in enumerate(fam.solutions):
+            mark = "*" if i == fam.choice else " "
+            d = s.delta if s.delta is not None else s.ratio      # alpha = 1: the ratio q_{k+1}/q_k
+            lines.append(f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {s.z:>12.6g} "
+                         f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
+    else:
+        lines.append(f"  {'':1}{'#':>3} {'beta':>14} {'q0':>12} {'kappa(deg)':>11} "
+                     f"{'energy':>14} {'energy (87)':>14}  status")
+        for i, s in enumerate(fam.solutions):
+            mark = "*" if i == fam.choice else " "
+            lines.append(f"  {mark}{i:>3} {s.beta:>14.8g} {s.q[0]:>12.6g} {math.degrees(s.kappa):>11.5f} "
+                         f"{s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
+    counts = fam.status_counts()
+    rej = {k: v for k, v in counts.items() if k != "ok"}
+    if rej:
+        lines.append("  rejected: " + ", ".join(f"{v} {k}" for k, v in sorted(rej.items())))
+    for note in fam.notes:
+        lines.append(f"  note: {note}")
+    if fam.choice is not None:
+        lines.append(f"  * chosen: {CRITERION_LABELS.get(fam.criterion, fam.criterion)}")
+    else:
+        lines.append(f"  {no_choice_reason(fam)}")
+    return "\n".join(lines)
+
+
+CRITERION_LABELS = {"energy": "minimum energy (87)/(89)",
+                    "limit": "limit-consistent (nearest the smooth LAC of the same data)"}
+
+
+def no_choice_reason(fam) -> str:
+    """Why a family has no chosen member: infeasible, or the criterion found none."""
+    return fam.reason() or (fam.notes[-1] if fam.notes else f"criterion {fam.criterion!r} chose no member")
+
+
+def include_rejected(args, problems_scene) -> bool:
+    """--include-rejected, or the scene's [candidates] include_rejected = true."""
+    return bool(args.all_n or scene_include_rejected(problems_scene))
+
+
+def scene_include_rejected(scene) -> bool:
+    """[candidates] include_rejected (checked by explorer.scene)."""
+    return False if scene is None else bool(scene.candidates.get("include_rejected", False))
+
+
+def run(args):
+    from kernels import get_backend
+
+    from ...io.scene import load_scene
+    from ...pipeline.solve import solve_problems
+    problems, from_scene = problems_from_args(args)
+    scene = load_scene(args.scene) if from_scene else None
+    backend = get_backend(args.backend)
+    if args.backend.strip() == "auto":
+        print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
+    families = solve_problems(problems, backend=backend, all_n=include_rejected(args, scene),
+                              criterion=args.choose)
+    if not from_scene and families[0].choice is None:
+        raise DLACError(no_choice_reason(families[0]))
+    if args.json:
+        out = [f.to_dict() for f in families]
+        json.dump(out if from_scene else out[0], sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+    else:
+        print("\n\n".join(format_table(f) for f in families))
+    return 0

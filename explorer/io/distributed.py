@@ -1,0 +1,252 @@
+"""Distributed, resumable sweeps on Dask into a partitioned Parquet dataset.
+
+The problems of a scene are cut into chunks of consecutive problems.  Each chunk is one Dask
+task: it runs the sweep kernels on its worker's best backend and writes `family/part-NNNNNN.parquet`
+atomically (temp file + rename; files starting with '.' are ignored by pyarrow.dataset and
+dask.dataframe).  The driver records finished chunks in `manifest.json` (rewritten atomically).
+Rerunning the same command skips finished chunks; a part file whose metadata names this scene,
+this plan and this chunk also counts as finished (the driver may have died before noting it).
+One file per chunk, written whole or not at all, so no row is lost or doubled.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..model.errors import DLACError
+from ..model.problems import as_problems
+from ..pipeline.limits import Limits
+from .atomic import atomic_path, write_bytes_atomic
+
+MANIFEST = "manifest.json"
+TABLES = ("family", "candidates")
+
+
+@dataclass(frozen=True)
+class Chunk:
+    index: int
+    start: int            # first problem (global index)
+    stop: int             # one past the last
+
+
+@dataclass(frozen=True)
+class Plan:
+    chunks: tuple[Chunk, ...]
+    problems: int
+    candidates: int       # S candidates (problem, n) and C problems
+    segments: int         # candidate-segments: terms of (79)/(80) per candidate, summed
+    bytes_per_chunk: int  # working-memory estimate of the largest chunk
+
+    def describe(self) -> str:
+        return (f"{len(self.chunks)} chunks, {self.problems} problems, {self.candidates} candidates, "
+                f"{self.segments:.3g} candidate-segments, ~{self.bytes_per_chunk / 2**20:.0f} MiB per chunk")
+
+    @property
+    def key(self) -> str:
+        return f"{self.problems}:{len(self.chunks)}:" + ",".join(str(c.stop) for c in self.chunks)
+
+
+def candidates_of(problems, grid_points: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(candidates, candidate-segments) per problem: N - 1 inflection edges of N + 1 terms for
+    S-shaped data (and N - 1 edges x grid_points delta values of the raw grid), one candidate
+    of N + 1 terms for C-shaped data."""
+    problems = as_problems(problems)
+    N = problems.N
+    is_s = problems.frames().is_s
+    c = np.where(is_s, (N - 1) * (1 + grid_points), 1)
+    return c, np.where(is_s, c * (N + 1), N + 1)
+
+
+def make_plan(problems, target_segments: float = 2e7, grid_points: int = 0) -> Plan:
+    """Chunks of consecutive problems holding about `target_segments` candidate-segments each
+    (a chunk ends at the first problem that brings it to the target); grid_points: delta
+    values per S candidate of the raw grid (--candidates), 0 without it."""
+    cands, segs = candidates_of(problems, grid_points)
+    csum = np.cumsum(segs)
+    chunks, start, biggest = [], 0, 0
+    while start < len(segs):
+        base = csum[start - 1] if start else 0
+        stop = min(int(np.searchsorted(csum, base + target_segments, "left")) + 1, len(segs))
+        chunks.append(Chunk(len(chunks), start, stop))
+        biggest = max(biggest, int(csum[stop - 1] - base))
+        start = stop
+    return Plan(tuple(chunks), len(segs), int(np.sum(cands)), int(np.sum(segs)),
+                _chunk_bytes(biggest, int(np.sum(cands)), int(np.sum(segs))))
+
+
+def _chunk_bytes(chunk_segments: int, cands: int, segs: int) -> int:
+    """Working memory of one chunk: its output rows (~250 B each, one per candidate and root)
+    plus one kernel slice of the numpy backend, whose temporaries are (C, 384) float64 arrays,
+    a few of them (explorer.pipeline.sweep.Limits); device backends hold less on the host."""
+    rows = chunk_segments / max(1.0, segs / max(1, cands))
+    slice_candidates = min(rows, Limits().chunk_candidates)
+    return int(rows * 250 + 6 * 8 * 384 * slice_candidates)
+
+
+def _part_name(chunk: Chunk) -> str:
+    return f"part-{chunk.index:06d}.parquet"
+
+
+def run_chunk(problems, chunk: Chunk, out_dir: str, backend: str, meta: dict,
+              options: dict) -> dict:
+    """One task: sweep the chunk's problems on this worker's backend, write its part files."""
+    import pyarrow.parquet as pq
+
+    from ..pipeline.sweep import sweep_tables
+    if os.environ.get("DLAC_TEST_KILL_CHUNK") == str(chunk.index):      # fault injection (tests)
+        marker = Path(out_dir) / f".killed-{chunk.index}"
+        if not marker.exists():
+            marker.touch()
+            os._exit(17)                                                 # the worker dies mid-task
+    tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start,
+                          scene_sha256=meta["dlac.scene_sha256"], **options)
+    rows = {}
+    for name, table in tables.items():
+        if table is None:
+            continue
+        folder = Path(out_dir) / name
+        folder.mkdir(parents=True, exist_ok=True)
+        md = dict(table.schema.metadata or {})
+        md.update({k.encode(): str(v).encode() for k, v in meta.items()})
+        md.update({b"dlac.chunk": str(chunk.index).encode(), b"dlac.rows": str(table.num_rows).encode()})
+        with atomic_path(folder / _part_name(chunk), suffix=".tmp") as tmp:
+            pq.write_table(table.replace_schema_metadata(md), tmp)
+        rows[name] = table.num_rows
+    return {"index": chunk.index, "rows": rows}
+
+
+def _finished_part(out_dir: Path, chunk: Chunk, meta: dict) -> dict | None:
+    """The rows of a chunk whose part file is complete and belongs to this sweep, else None."""
+    import pyarrow.parquet as pq
+    f = out_dir / "family" / _part_name(chunk)
+    if not f.exists():
+        return None
+    try:
+        md = pq.read_schema(f).metadata or {}
+    except Exception:  # noqa: BLE001 - an unreadable part is simply redone
+        return None
+    if md.get(b"dlac.scene_sha256", b"").decode() != meta["dlac.scene_sha256"] or \
+       md.get(b"dlac.plan", b"").decode() != meta["dlac.plan"] or \
+       md.get(b"dlac.chunk", b"").decode() != str(chunk.index):
+        return None
+    rows = {"family": int(md[b"dlac.rows"])}
+    if meta.get("dlac.tables", "family") != "family":
+        c = out_dir / "candidates" / _part_name(chunk)
+        if not c.exists():
+            return None
+        try:
+            rows["candidates"] = int((pq.read_schema(c).metadata or {})[b"dlac.rows"])
+        except Exception:  # noqa: BLE001
+            return None
+    return rows
+
+
+def load_manifest(out_dir: Path, meta: dict) -> dict:
+    f = out_dir / MANIFEST
+    if not f.exists():
+        return {"scene_sha256": meta["dlac.scene_sha256"], "plan": meta["dlac.plan"], "done": {}}
+    try:
+        man = json.loads(f.read_text())
+    except (OSError, ValueError) as e:
+        raise DLACError(f"{f}: unreadable manifest ({e}); remove it or use another --out") from None
+    if man.get("scene_sha256") != meta["dlac.scene_sha256"] or man.get("plan") != meta["dlac.plan"]:
+        raise DLACError(f"{out_dir} holds a sweep of another scene or plan; use another --out")
+    return man
+
+
+def save_manifest(out_dir: Path, man: dict) -> None:
+    write_bytes_atomic(out_dir / MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode())
+
+
+def connect(scheduler: str | None, workers: int, timeout: float = 10.0):
+    """A Dask client: to `scheduler`, or to a fresh LocalCluster of `workers` processes."""
+    from distributed import Client, LocalCluster
+    if scheduler:
+        try:
+            return Client(scheduler, timeout=f"{timeout}s"), None
+        except (OSError, TimeoutError) as e:
+            raise DLACError(f"no Dask scheduler answers at {scheduler} within {timeout:g} s ({type(e).__name__})") from None
+        except ValueError as e:
+            raise DLACError(f"bad scheduler address {scheduler!r}: {e}") from None
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=40)
+    return Client(cluster), cluster
+
+
+def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "auto",
+                      scheduler: str | None = None, workers: int = 2, target_segments: float = 2e7,
+                      options: dict | None = None, meta: dict | None = None, progress: bool = True,
+                      timeout: float = 10.0) -> dict:
+    """Run (or resume) a distributed sweep; returns {"chunks", "skipped", "rows"}."""
+    from distributed import as_completed
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise DLACError(f"--out {out_dir} exists and is not a folder")
+    problems = as_problems(problems)
+    options = dict(options or {})
+    grid = options.get("candidates") or {}
+    plan = make_plan(problems, target_segments, len(grid.get("delta", ())))
+    plan_id = hashlib.sha256((plan.key + json.dumps(options, sort_keys=True, default=str)).encode()).hexdigest()[:16]
+    meta = {**(meta or {}), "dlac.scene_sha256": scene_sha256, "dlac.plan": plan_id,
+            "dlac.chunks": len(plan.chunks),
+            "dlac.tables": "family,candidates" if options.get("candidates") else "family"}
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise DLACError(f"cannot create {out_dir}: {e.strerror or e}") from None
+    man = load_manifest(out, meta)
+    skipped = 0
+    for c in plan.chunks:                        # parts written before the driver could note them
+        if str(c.index) not in man["done"]:
+            rows = _finished_part(out, c, meta)
+            if rows is not None:
+                man["done"][str(c.index)] = rows
+    todo = [c for c in plan.chunks if str(c.index) not in man["done"]]
+    skipped = len(plan.chunks) - len(todo)
+    save_manifest(out, man)
+    if todo:
+        client, cluster = connect(scheduler, workers, timeout)
+        try:
+            futures = [client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
+                                     meta, options, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
+                                     retries=3, pure=False) for c in todo]
+            t0, done = time.monotonic(), 0
+            for fut in as_completed(futures):
+                res = fut.result()
+                man["done"][str(res["index"])] = res["rows"]
+                save_manifest(out, man)
+                done += 1
+                if progress:
+                    _progress(done, len(todo), skipped, time.monotonic() - t0)
+            if progress:
+                sys.stderr.write("\n")
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    rows = sum(r.get("family", 0) for r in man["done"].values())
+    return {"chunks": len(plan.chunks), "skipped": skipped, "rows": rows}
+
+
+def _progress(done: int, total: int, skipped: int, elapsed: float) -> None:
+    width = 30
+    fill = int(width * done / total)
+    eta = elapsed / done * (total - done) if done else math.nan
+    sys.stderr.write(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done}/{total} chunks"
+                     f"{f' ({skipped} resumed)' if skipped else ''}  {elapsed:.0f}s, eta {eta:.0f}s ")
+    sys.stderr.flush()
+
+
+def read_dataset(out_dir, table: str = "family"):
+    """The swept table as one pyarrow Table (pyarrow.dataset over the part files)."""
+    import pyarrow.dataset as ds
+    return ds.dataset(os.path.join(out_dir, table), format="parquet").to_table()

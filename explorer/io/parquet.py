@@ -1,0 +1,85 @@
+"""Sweep output: Parquet files written atomically, with provenance in the file metadata.
+
+    PATH                              the family table (explorer.pipeline.sweep.FAMILY_SCHEMA)
+    PATH minus .parquet + .candidates.parquet   the raw grid (CANDIDATE_SCHEMA), on request
+
+Both are plain Parquet files, one row group per chunk.  Key-value metadata of each file (and of
+the Arrow schema read back): dlac.table, dlac.version, dlac.backend, dlac.device, dlac.float,
+dlac.scene, dlac.scene_sha256, dlac.created (UTC, ISO 8601), dlac.problems, dlac.all_n.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.parquet as pq
+
+from .atomic import atomic_path
+from ..model.errors import DLACError
+from ..pipeline.sweep import CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_metadata
+
+META_KEYS = ("dlac.table", "dlac.version", "dlac.backend", "dlac.device", "dlac.float", "dlac.scene",
+             "dlac.scene_sha256", "dlac.created", "dlac.problems", "dlac.all_n")
+
+
+def candidates_path(path) -> Path:
+    """out.parquet -> out.candidates.parquet (any other name gets .candidates.parquet appended)."""
+    p = Path(path)
+    stem = p.name[: -len(".parquet")] if p.name.endswith(".parquet") else p.name
+    return p.with_name(stem + ".candidates.parquet")
+
+
+def read_metadata(path) -> dict[str, str]:
+    md = pq.read_schema(path).metadata or {}
+    return {k.decode(): v.decode() for k, v in md.items() if k.decode().startswith("dlac.")}
+
+
+def check_writable(path) -> None:
+    """Fail early, in one line, for an output that cannot be written."""
+    p = Path(path)
+    if p.is_dir():
+        raise DLACError(f"cannot write {path}: it is a folder")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise DLACError(f"cannot write {path}: folder {folder} is not writable")
+
+
+def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n: bool = False,
+                scene_path: str = "", scene_sha256: str = "", limits: Limits = Limits(),
+                progress=None) -> dict:
+    """Run the sweep and write PATH (and the candidates file); nothing is left on failure.
+    Returns a summary: rows, ok rows, chosen, chunks, paths."""
+    check_writable(out)
+    cpath = candidates_path(out) if candidates else None
+    if cpath:
+        check_writable(cpath)
+    meta = dict(scene_path=scene_path, scene_sha256=scene_sha256, problems=len(problems), all_n=all_n)
+    fam_schema = FAMILY_SCHEMA.with_metadata(sweep_metadata(backend, table="family", **meta))
+    cand_schema = CANDIDATE_SCHEMA.with_metadata(sweep_metadata(backend, table="candidates", **meta))
+    summary = {"rows": 0, "ok": 0, "chosen": 0, "chunks": 0, "candidate_rows": 0,
+               "family": str(out), "candidates": str(cpath) if cpath else None}
+    with contextlib.ExitStack() as stack:
+        ftmp = stack.enter_context(atomic_path(out, ".parquet.tmp"))
+        ctmp = stack.enter_context(atomic_path(cpath, ".parquet.tmp")) if cpath else None
+        fw = stack.enter_context(pq.ParquetWriter(ftmp, fam_schema))
+        cw = stack.enter_context(pq.ParquetWriter(ctmp, cand_schema)) if ctmp else None
+        for fam, cand, _ in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
+                                  progress=progress):
+            fw.write_table(fam.replace_schema_metadata(fam_schema.metadata))
+            summary["rows"] += fam.num_rows
+            summary["ok"] += _count_ok(fam)
+            summary["chosen"] += int(pc.sum(fam.column("chosen")).as_py() or 0)
+            summary["chunks"] += 1
+            if cw is not None:
+                cw.write_table(cand.replace_schema_metadata(cand_schema.metadata))
+                summary["candidate_rows"] += cand.num_rows
+    return summary
+
+
+def _count_ok(table: pa.Table) -> int:
+    return int(pc.sum(pc.equal(table.column("status").cast(pa.string()), "ok")).as_py() or 0)

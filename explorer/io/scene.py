@@ -1,0 +1,239 @@
+"""Scenes: TOML files (stdlib tomllib) holding one or many G1 problems and sweep ranges.
+
+    title = "Fig. 11"
+    angles = "degrees"            # or "radians"; applies to theta0 and theta1
+    [defaults]                    # merged into every problem
+    alpha = "-2/3"                # a number or a fraction string
+    N = 39
+    start = [0.0, 0.0]
+    end = [1.0, 0.0]
+    theta0 = 60
+    [[problem]]
+    name = "theta1 = 15"
+    theta1 = 15
+    [[curve]]                     # optional: a qAC/dqAC from its parameters (explorer.theory.curves)
+    kind = "qac"
+    alpha = -1
+    theta = [0, 300]
+    [sweep]                       # optional: cartesian product, applied to every problem
+    theta1 = { start = 5, stop = 55, num = 11 }    # or a list of values
+    alpha = [-1.0, -0.5]
+    [candidates]                  # optional: the raw grid of `dlac sweep --candidates`
+    delta = { start = 1e-3, stop = 1e3, num = 61 }   # spaced geometrically; or a list (> 0)
+    n = "all"                     # every n in 1..N-1, or "lemma": those inside (85) only
+    include_rejected = false      # true: solve/sweep also n outside (85), flagged (--all-n)
+
+A [sweep] spans the cartesian product of its axes for every [[problem]] (or, without any,
+for [defaults] alone): problems are numbered entry by entry, the last axis varying fastest.
+Without [candidates] the raw grid is DEFAULT_CANDIDATES: 61 delta values spaced
+geometrically from 1e-3 to 1e3, every n.  Every key is checked; an error
+names the key and the file.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..model.errors import DLACError
+from ..model.numbers import parse_number as _number
+from ..model.problem import VALUE_KEYS, first_invalid
+from ..model.problems import COLUMNS, Problems
+from ..theory.curves import parse_curve
+
+TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render",
+            "curve"}
+PROBLEM_KEYS = {"name", "alpha", "N", "start", "end", "theta0", "theta1"}
+SWEEP_KEYS = {"alpha", "N", "theta0", "theta1"}
+CANDIDATE_KEYS = {"delta", "n", "include_rejected"}
+MAX_PROBLEMS = 10**7          # problems a scene may expand to (--max-problems raises it)
+PROBLEM_BYTES = 72            # the columns of one problem
+DEFAULT_CANDIDATES = {"delta": list(np.geomspace(1e-3, 1e3, 61)), "n": "all", "include_rejected": False}
+
+
+@dataclass
+class Scene:
+    path: str
+    title: str
+    problems: Problems              # columns; problems[i] is a G1Problem
+    sha256: str
+    sweep_axes: dict[str, list] = field(default_factory=dict)
+    raw: dict = field(default_factory=dict)
+    curves: list = field(default_factory=list)          # [[curve]]: explorer.theory.curves.CurveSpec
+    candidates: dict = field(default_factory=lambda: dict(DEFAULT_CANDIDATES))
+
+
+def _point(v, key, where):
+    if not (isinstance(v, list) and len(v) == 2):
+        raise DLACError(f"{where}: '{key}' must be a pair [x, y], got {v!r}")
+    return tuple(_number(c, key, where) for c in v)
+
+
+def _axis_size(v, key, where) -> int:
+    """The number of values of a sweep axis, checked before any is made."""
+    if isinstance(v, list):
+        if not v:
+            raise DLACError(f"{where}: sweep '{key}' is an empty list")
+        return len(v)
+    if isinstance(v, dict):
+        extra = set(v) - {"start", "stop", "num"}
+        if extra or not {"start", "stop", "num"} <= set(v):
+            raise DLACError(f"{where}: sweep '{key}' needs {{start, stop, num}}, got keys {sorted(v)}")
+        num = v["num"]
+        if isinstance(num, float) and num.is_integer():
+            num = int(num)
+        if not isinstance(num, int) or isinstance(num, bool) or num < 1:
+            raise DLACError(f"{where}: sweep '{key}.num' must be a positive integer, got {num!r}")
+        return num
+    raise DLACError(f"{where}: sweep '{key}' must be a list or {{start, stop, num}}, got {v!r}")
+
+
+def _values(v, key, where) -> list:
+    """The values of a sweep axis (numbers as written: fractions and integers kept)."""
+    _axis_size(v, key, where)
+    if isinstance(v, list):
+        return list(v)
+    num = int(v["num"])
+    return list(np.linspace(_number(v["start"], key, where), _number(v["stop"], key, where), num))
+
+
+def _candidates(v, where) -> dict:
+    if not isinstance(v, dict):
+        raise DLACError(f"{where}: 'candidates' must be a table")
+    bad = set(v) - CANDIDATE_KEYS
+    if bad:
+        raise DLACError(f"{where}: unknown candidates key '{sorted(bad)[0]}' (known: {', '.join(sorted(CANDIDATE_KEYS))})")
+    out = dict(DEFAULT_CANDIDATES)
+    if "delta" in v:
+        d = v["delta"]
+        if isinstance(d, dict):
+            _values(d, "delta", where)                       # checks the keys and num
+            lo, hi = _number(d["start"], "delta", where), _number(d["stop"], "delta", where)
+            if not (lo > 0 and hi > 0):
+                raise DLACError(f"{where}: candidates 'delta' start and stop must be > 0")
+            vals = list(np.geomspace(lo, hi, d["num"]))
+        elif isinstance(d, list) and d:
+            vals = [_number(x, "delta", where) for x in d]
+        else:
+            raise DLACError(f"{where}: candidates 'delta' must be a non-empty list or {{start, stop, num}}")
+        if not all(math.isfinite(x) and x > 0 for x in vals):
+            raise DLACError(f"{where}: candidates 'delta' values must be finite and > 0")
+        out["delta"] = vals
+    if "n" in v:
+        if v["n"] not in ("all", "lemma"):
+            raise DLACError(f"{where}: candidates 'n' must be \"all\" or \"lemma\", got {v['n']!r}")
+        out["n"] = v["n"]
+    if "include_rejected" in v:
+        if not isinstance(v["include_rejected"], bool):
+            raise DLACError(f"{where}: [candidates] include_rejected must be true or false")
+        out["include_rejected"] = v["include_rejected"]
+    return out
+
+
+def _integer_N(v, where) -> int:
+    N = v
+    if isinstance(N, float) and N.is_integer():
+        N = int(N)
+    if not isinstance(N, int) or isinstance(N, bool):
+        raise DLACError(f"{where}: 'N' must be an integer, got {v!r}")
+    return N
+
+
+def _entry(d: dict, axes: dict, to_rad, where: str) -> dict:
+    """The columns of one [[problem]] entry across the cartesian product of the sweep axes
+    (the last axis varying fastest)."""
+    unknown = set(d) - PROBLEM_KEYS
+    if unknown:
+        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(PROBLEM_KEYS))})")
+    for key in ("alpha", "N", "theta0", "theta1"):
+        if key not in d and key not in axes:
+            raise DLACError(f"{where}: missing key '{key}'")
+    x0, y0 = _point(d.get("start", [0.0, 0.0]), "start", where)
+    x1, y1 = _point(d.get("end", [1.0, 0.0]), "end", where)
+    name = d.get("name", "")
+    if not isinstance(name, str):
+        raise DLACError(f"{where}: 'name' must be a string")
+    sizes = [len(v) for v in axes.values()]
+    count = int(np.prod(sizes)) if sizes else 1
+    index = dict(zip(axes, np.unravel_index(np.arange(count), sizes))) if sizes else {}
+
+    def column(key, parse):
+        if key in axes:
+            return np.asarray([parse(v) for v in axes[key]])[index[key]]
+        return np.full(count, parse(d[key]))
+
+    angle = lambda key: lambda v: to_rad(_number(v, key, where))  # noqa: E731
+    cols = dict(x0=np.full(count, x0), y0=np.full(count, y0), x1=np.full(count, x1), y1=np.full(count, y1),
+                theta0=column("theta0", angle("theta0")), theta1=column("theta1", angle("theta1")),
+                alpha=column("alpha", lambda v: _number(v, "alpha", where)),
+                N=column("N", lambda v: _integer_N(v, where)).astype(np.int64))
+    bad = first_invalid(*(cols[k] for k in VALUE_KEYS), cols["N"])
+    if bad:
+        raise DLACError(f"{where}: {bad[1]}")
+    return cols
+
+
+def load_scene(path, max_problems: int = MAX_PROBLEMS) -> Scene:
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise DLACError(f"cannot read scene {path}: {e.strerror or e}") from None
+    try:
+        doc = tomllib.loads(data.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise DLACError(f"{path}: not valid TOML: {e}") from None
+    return parse_scene(doc, str(path), hashlib.sha256(data).hexdigest(), max_problems)
+
+
+def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problems: int = MAX_PROBLEMS) -> Scene:
+    unknown = set(doc) - TOP_KEYS
+    if unknown:
+        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(TOP_KEYS))})")
+    angles = doc.get("angles", "degrees")
+    if angles not in ("degrees", "radians"):
+        raise DLACError(f"{where}: 'angles' must be \"degrees\" or \"radians\", got {angles!r}")
+    to_rad = math.radians if angles == "degrees" else (lambda x: x)
+    defaults = doc.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise DLACError(f"{where}: 'defaults' must be a table")
+    entries = doc.get("problem", [{}] if "sweep" in doc or defaults else [])
+    if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
+        raise DLACError(f"{where}: 'problem' must be an array of tables ([[problem]])")
+    sweep = doc.get("sweep", {})
+    if not isinstance(sweep, dict):
+        raise DLACError(f"{where}: 'sweep' must be a table")
+    bad = set(sweep) - SWEEP_KEYS
+    if bad:
+        raise DLACError(f"{where}: unknown sweep key '{sorted(bad)[0]}' (known: {', '.join(sorted(SWEEP_KEYS))})")
+    per_entry = int(np.prod([_axis_size(v, k, where) for k, v in sweep.items()])) if sweep else 1
+    total = per_entry * len(entries)
+    if total > max_problems:
+        raise DLACError(f"{where}: the scene expands to {total:,} problems ({len(entries)} entries x {per_entry:,} "
+                        f"sweep points), more than {max_problems:,} (about {total * PROBLEM_BYTES / 2**30:.1f} GiB "
+                        f"before solving); raise the limit with --max-problems")
+    axes = {k: _values(v, k, where) for k, v in sweep.items()}
+    blocks, names = [], {}
+    for i, entry in enumerate(entries):
+        base = {**defaults, **entry}
+        cols = _entry(base, axes, to_rad, f"{where}: problem {i + 1}")
+        code = names.setdefault(base.get("name", ""), len(names))
+        cols["name_code"] = np.full(len(cols["N"]), code, np.int32)
+        blocks.append(cols)
+    names = list(names) or [""]
+    problems = (Problems.of(**{k: np.concatenate([b[k] for b in blocks]) for k in COLUMNS},
+                            name_code=np.concatenate([b["name_code"] for b in blocks]), names=names,
+                            validate=False) if blocks else Problems.empty())
+    raw_curves = doc.get("curve", [])
+    if not isinstance(raw_curves, list):
+        raise DLACError(f"{where}: 'curve' must be an array of tables ([[curve]])")
+    curves = [parse_curve(c, to_rad, f"{where}: curve {i + 1}") for i, c in enumerate(raw_curves)]
+    if not len(problems) and not curves:
+        raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
+    title = doc.get("title", Path(where).stem)
+    cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
+    return Scene(where, str(title), problems, sha256, axes, doc, curves, cands)

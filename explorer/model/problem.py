@@ -1,0 +1,201 @@
+"""G1 Hermite problems and the similarity transform to the paper's frame (Sec. 7).
+
+World frame: start (x0, y0), end (x1, y1), tangent directions theta0 at the start and theta1
+at the end (radians, counter-clockwise from +x).  Paper frame: gamma_0 = (0, 0),
+gamma_{N+1} = (l, 0) with l = |end - start| (rotation and translation only, no scaling),
+mirrored across the chord when needed so that
+  C-shaped: theta0 > 0 and the curve turns clockwise by kappa at every vertex (71)(72);
+  S-shaped: theta0 > 0 and theta1 > 0, turning -kappa then +kappa (Sec. 7.2).
+
+One problem is a G1Problem with its Frame; many are columns (explorer.model.problems.Problems)
+with their Frames, computed by the same vectorised code (frames_of).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import DLACError
+
+TWO_PI = 2 * math.pi
+VALUE_KEYS = ("x0", "y0", "theta0", "x1", "y1", "theta1", "alpha")
+STRAIGHT = ("both tangents lie along the chord: the curve is the straight segment, "
+            "no dLAC of nonzero turning angle exists")
+
+
+def wrap_angle(x: float) -> float:
+    """The angle in (-pi, pi]."""
+    return float(wrap_angles(np.float64(x)))
+
+
+def wrap_angles(x) -> np.ndarray:
+    """Angles in (-pi, pi]: x minus a multiple of 2 pi, exactly (fmod is exact, and so is the
+    one subtraction of 2 pi from a remainder in [pi, 2 pi]); the IEEE remainder, -pi made pi."""
+    r = np.fmod(np.asarray(x, np.float64), TWO_PI)
+    r = np.where(r > np.pi, r - TWO_PI, r)
+    return np.where(r <= -np.pi, r + TWO_PI, r)
+
+
+def integral_N(N):
+    """N as an int when it is an integer value (39 or 39.0), else None."""
+    if isinstance(N, bool):
+        return None
+    if isinstance(N, (int, np.integer)):
+        return int(N)
+    if isinstance(N, (float, np.floating)) and math.isfinite(N) and float(N).is_integer():
+        return int(N)
+    return None
+
+
+def first_invalid(x0, y0, theta0, x1, y1, theta1, alpha, N) -> tuple[int, str] | None:
+    """(index, reason) of the first invalid problem of these columns, None if all are valid:
+    every value finite, N >= 2, start != end.  The one check of G1Problem and Problems."""
+    cols = dict(zip(VALUE_KEYS, (x0, y0, theta0, x1, y1, theta1, alpha)))
+    bad = {}
+    for key, v in cols.items():
+        idx = np.flatnonzero(~np.isfinite(v))
+        if len(idx):
+            bad[int(idx[0])] = f"{key} must be a finite number, got {float(v[idx[0]])!r}"
+    idx = np.flatnonzero(np.asarray(N) < 2)
+    if len(idx):
+        bad.setdefault(int(idx[0]), f"N must be an integer >= 2 (N + 2 vertices), got {int(N[idx[0]])}")
+    with np.errstate(invalid="ignore", over="ignore"):
+        idx = np.flatnonzero(np.hypot(x1 - x0, y1 - y0) == 0.0)
+    if len(idx):
+        bad.setdefault(int(idx[0]), "start and end coincide: a G1 problem needs two distinct points")
+    if not bad:
+        return None
+    i = min(bad)
+    return i, bad[i]
+
+
+@dataclass(frozen=True)
+class G1Problem:
+    """One G1 Hermite problem in the world frame.
+
+    x0, y0: start point; x1, y1: end point; theta0, theta1: tangent directions at the start and
+    the end (radians, counter-clockwise from +x; argument order as pyclothoids'
+    Clothoid.G1Hermite); alpha: the slope of the log-aesthetic curve (a = alpha - 1);
+    N: the curve has N + 2 vertices and N + 1 segments q_0 .. q_N; name: a label."""
+    x0: float
+    y0: float
+    theta0: float
+    x1: float
+    y1: float
+    theta1: float
+    alpha: float
+    N: int
+    name: str = ""
+
+    def __post_init__(self):
+        for key in VALUE_KEYS:
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise DLACError(f"{key} must be a finite number, got {v!r}")
+        N = integral_N(self.N)
+        if N is None:
+            raise DLACError(f"N must be an integer >= 2 (N + 2 vertices), got {self.N!r}")
+        object.__setattr__(self, "N", N)
+        if not isinstance(self.name, str):
+            raise DLACError(f"name must be a string, got {self.name!r}")
+        cols = [np.array([float(getattr(self, k))]) for k in VALUE_KEYS]
+        bad = first_invalid(*cols, np.array([N]))
+        if bad:
+            raise DLACError(bad[1])
+
+    @property
+    def a(self) -> float:
+        return float(self.alpha) - 1.0
+
+    def frame(self) -> "Frame":
+        return Frame.of(self)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The similarity (here: rigid, plus an optional mirror) map between paper and world frame."""
+    origin: tuple[float, float]
+    chord_angle: float
+    ell: float
+    mirror: bool
+    shape: str          # "C" or "S"
+    theta0: float       # normalised tangent angles, after mirroring
+    theta1: float
+
+    @classmethod
+    def of(cls, pb: G1Problem) -> "Frame":
+        col = lambda v: np.array([float(v)])  # noqa: E731
+        frs = frames_of(col(pb.x0), col(pb.y0), col(pb.theta0), col(pb.x1), col(pb.y1), col(pb.theta1))
+        if frs.straight[0]:
+            raise DLACError(STRAIGHT)
+        return frs.frame(0)
+
+    @property
+    def sign(self) -> float:
+        """+1, or -1 where the frame mirrors (signed turning and curvature flip)."""
+        return -1.0 if self.mirror else 1.0
+
+    def to_world(self, pts: np.ndarray) -> np.ndarray:
+        """Points of the unit-chord paper frame (gamma_{N+1} = (1, 0)) to the world frame."""
+        pts = np.asarray(pts, float) * self.ell
+        if self.mirror:
+            pts[..., 1] *= -1.0
+        c, s = math.cos(self.chord_angle), math.sin(self.chord_angle)
+        x = c * pts[..., 0] - s * pts[..., 1] + self.origin[0]
+        y = s * pts[..., 0] + c * pts[..., 1] + self.origin[1]
+        return np.stack([x, y], axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class Frames:
+    """The Frame of every problem of a batch, as columns; `straight`: both tangents along the
+    chord (no frame: the straight segment)."""
+    ox: np.ndarray
+    oy: np.ndarray
+    chord_angle: np.ndarray
+    ell: np.ndarray
+    mirror: np.ndarray          # bool
+    is_s: np.ndarray            # bool: S-shaped data (normalised tangents of one sign)
+    theta0: np.ndarray          # normalised, after mirroring
+    theta1: np.ndarray
+    straight: np.ndarray        # bool
+
+    def __len__(self) -> int:
+        return len(self.ell)
+
+    @property
+    def sign(self) -> np.ndarray:
+        return np.where(self.mirror, -1.0, 1.0)
+
+    def frame(self, i: int) -> Frame:
+        return Frame((float(self.ox[i]), float(self.oy[i])), float(self.chord_angle[i]), float(self.ell[i]),
+                     bool(self.mirror[i]), "S" if self.is_s[i] else "C", float(self.theta0[i]),
+                     float(self.theta1[i]))
+
+    def take(self, idx) -> "Frames":
+        return Frames(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
+
+
+def frames_of(x0, y0, theta0, x1, y1, theta1) -> Frames:
+    """The paper frame of every problem (vectorised): chord angle and length, the tangents
+    normalised into (-pi, pi] relative to the chord, the shape class, the mirror."""
+    x0, y0, theta0, x1, y1, theta1 = (np.asarray(v, np.float64) for v in (x0, y0, theta0, x1, y1, theta1))
+    dx, dy = x1 - x0, y1 - y0
+    c = np.arctan2(dy, dx)
+    with np.errstate(over="ignore"):
+        ell = np.hypot(dx, dy)
+    t0, t1 = wrap_angles(theta0 - c), wrap_angles(theta1 - c)
+    straight = (t0 == 0.0) & (t1 == 0.0)
+    is_s = t0 * t1 > 0
+    mirror = np.where(is_s, t0 < 0, (t0 < 0) | ((t0 == 0.0) & (t1 > 0)))
+    t0 = np.where(mirror, wrap_angles(-t0), t0)
+    t1 = np.where(mirror, wrap_angles(-t1), t1)
+    return Frames(x0, y0, c, ell, mirror, is_s, t0, t1, straight)
+
+
+def polyline(q: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Vertices gamma_0 = 0, gamma_{k+1} = gamma_k + q_k (cos phi_k, sin phi_k) (73)."""
+    steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
+    return np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)], axis=0)

@@ -1,0 +1,130 @@
+"""Problems -> the kernels' inputs, vectorised: S candidates (problem, n) and C curves.
+
+S-shaped (Sec. 7.2): a candidate is one inflection edge n of one problem, with kappa (82),
+theta_I = theta0 - n kappa and the status of (83)/(84)/(82) (kernels.reference.s_candidates).
+Lemma 7.1 (85) bounds the n with status ok; a sweep builds only the n near that range
+(`every_n=False`), the API every n in 1..N-1 (its families list every rejected n).
+C-shaped (Sec. 7.1): kappa = theta2/N, theta2 = theta0 - theta1 (segment k along theta0 - k kappa).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kernels import reference as ref
+from kernels.status import STATUS
+
+from ..model.problem import Frames
+from ..model.problems import Problems
+
+SOLVABLE = (STATUS["ok"],)
+SOLVABLE_ALL_N = (STATUS["ok"], STATUS["violates_83"], STATUS["violates_84"])
+MARGIN = 2          # n beyond the real bounds of (85) still built (the status decides)
+
+
+@dataclass
+class SCandidates:
+    """Structure of arrays over (problem, n); `problem` indexes the batch."""
+    problem: np.ndarray
+    n: np.ndarray
+    N: np.ndarray
+    theta0: np.ndarray
+    theta1: np.ndarray
+    kappa: np.ndarray
+    theta_i: np.ndarray
+    p: np.ndarray
+    ell: np.ndarray
+    status: np.ndarray
+
+    def take(self, idx) -> "SCandidates":
+        return SCandidates(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
+
+    def __len__(self):
+        return len(self.n)
+
+
+def lemma71_range(theta0, theta1, N):
+    """Bounds of (85) on n (inclusive, real-valued); scalars or arrays."""
+    theta0, theta1 = np.asarray(theta0, float), np.asarray(theta1, float)
+    a = (theta0 + math.pi / 2) / (theta0 + theta1 + math.pi) * N
+    with np.errstate(invalid="ignore", divide="ignore"):
+        b = theta0 / (theta0 + theta1) * N
+    if np.ndim(a) == 0:
+        return (float(min(a, b)), float(max(a, b)))
+    return np.minimum(a, b), np.maximum(a, b)
+
+
+def bound86(theta0, theta1):
+    """(86): the smallest N for which an index n of inflection satisfying (85) exists."""
+    theta0, theta1 = np.asarray(theta0, float), np.asarray(theta1, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = math.pi / 2 * np.abs((theta0 + theta1) * (theta0 + theta1 + math.pi) / (theta0 - theta1))
+    v = np.where(theta0 == theta1, np.inf, v)
+    return float(v) if np.ndim(v) == 0 else v
+
+
+def _ranges(start: np.ndarray, stop: np.ndarray):
+    """(owner, value) of the integers start[i] <= value < stop[i], every i, in order."""
+    count = np.maximum(stop - start, 0)
+    owner = np.repeat(np.arange(len(count)), count)
+    first = np.cumsum(count) - count
+    return owner, start[owner] + (np.arange(len(owner)) - first[owner])
+
+
+def s_candidates(problems: Problems, frames: Frames, rows: np.ndarray, *, every_n: bool) -> SCandidates:
+    """The candidates of the S-shaped problems `rows` (indices into the batch): every n in
+    1..N-1 (every_n), or those within MARGIN of Lemma 7.1's range (85)."""
+    rows = np.asarray(rows, np.int64)
+    N = problems.N[rows]
+    t0, t1 = frames.theta0[rows], frames.theta1[rows]
+    if every_n:
+        lo, hi = np.ones(len(rows), np.int64), N
+    else:
+        a, b = lemma71_range(t0, t1, N)
+        lo = np.maximum(1, np.floor(np.nan_to_num(a, nan=0.0)).astype(np.int64) - MARGIN)
+        hi = np.minimum(N, np.ceil(np.nan_to_num(b, nan=0.0)).astype(np.int64) + MARGIN + 1)
+    owner, n = _ranges(lo, hi)
+    Nc = N[owner]
+    kappa, theta_i, status = ref.s_candidates(t0[owner], t1[owner], Nc, n)
+    with np.errstate(divide="ignore"):
+        p = 1.0 / problems.a[rows]
+    return SCandidates(problem=rows[owner], n=n, N=Nc, theta0=t0[owner], theta1=t1[owner], kappa=kappa,
+                       theta_i=theta_i, p=p[owner], ell=np.ones(len(n)), status=status)
+
+
+def solvable(cands: SCandidates, all_n: bool) -> np.ndarray:
+    """The candidates whose (80) is solved: inside (85) (status ok), or with all_n also those
+    violating (83)/(84), flagged; kappa > 0 either way (the one place this is decided)."""
+    return np.isin(cands.status, SOLVABLE_ALL_N if all_n else SOLVABLE)
+
+
+@dataclass
+class CInputs:
+    """The C-shaped curves of a batch: `problem` indexes the batch; unit chord (ell = 1)."""
+    problem: np.ndarray
+    N: np.ndarray
+    theta0: np.ndarray
+    kappa: np.ndarray
+    a: np.ndarray
+    ell: np.ndarray
+
+    def take(self, idx) -> "CInputs":
+        return CInputs(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
+
+    def __len__(self):
+        return len(self.N)
+
+
+def c_kappa(theta0, theta1, N):
+    """Turning angle theta2/N with theta2 = theta0 - theta1 (segment k at theta0 - k kappa)."""
+    return (theta0 - theta1) / N
+
+
+def c_inputs(problems: Problems, frames: Frames, rows: np.ndarray) -> CInputs:
+    rows = np.asarray(rows, np.int64)
+    N = problems.N[rows]
+    return CInputs(problem=rows, N=N, theta0=frames.theta0[rows],
+                   kappa=c_kappa(frames.theta0[rows], frames.theta1[rows], N), a=problems.a[rows],
+                   ell=np.ones(len(rows)))

@@ -1,0 +1,98 @@
+"""A Batch's rows -> Family and Solution objects (what the API, the viewer and small solves use).
+
+Per problem: its solutions in row order (S: by n, then roots), each computed in full by
+explorer.pipeline.sshape / cshape (q_k, u_k, curvature, turning, the residual of (91),
+vertices); rejected candidates with their named status (S: every n that was not solved, the
+solved n without a root, the roots with z <= 0 or an overflow; C: roots with q_0 <= 0);
+members with a non-finite quantity are rejected as non_finite; then the choice criterion.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from kernels.status import STATUS, STATUS_NAMES
+
+from ..model.family import Family, Rejected
+from . import cshape, sshape
+from .candidates import bound86, lemma71_range
+from .choose import choose
+from .solve import Batch
+
+ROOT_REJECTED = (STATUS["z_nonpositive"], STATUS["non_finite"])
+
+
+def families(batch: Batch, *, all_n: bool = False, criterion: str = "energy") -> list[Family]:
+    rows = batch.rows
+    starts = np.searchsorted(rows["problem"], np.arange(len(batch.problems) + 1))
+    cand_of = None
+    if batch.s_cands is not None:
+        cand_starts = np.searchsorted(batch.s_cands.problem, np.arange(len(batch.problems) + 1))
+        cand_of = lambda i: range(cand_starts[i], cand_starts[i + 1])  # noqa: E731
+    out = []
+    for i in range(len(batch.problems)):
+        fr, pb = batch.frames.frame(i), batch.problems[i]
+        mine = range(starts[i], starts[i + 1])
+        if i in batch.spiral:
+            sols, rej, roots = batch.spiral[i]
+            fam = _family(pb, fr, list(sols), list(rej))
+            if roots is not None and roots != 1:
+                fam.notes.append(f"the alpha = 1 limit of (72) has {roots} roots, not exactly one")
+        elif fr.shape == "S":
+            fam = _s_family(batch, i, pb, fr, mine, cand_of(i))
+        else:
+            fam = _c_family(batch, i, pb, fr, mine)
+        bad = [s for s in fam.solutions if not s.is_finite()]       # float64 overflow: extreme data
+        if bad:
+            fam.solutions = [s for s in fam.solutions if s.is_finite()]
+            fam.rejected += [Rejected("non_finite", s.n, s.delta) for s in bad]
+        fam.criterion = criterion
+        fam.choice = choose(fam, criterion)
+        out.append(fam)
+    return out
+
+
+def _family(pb, fr, sols, rej) -> Family:
+    if fr.shape == "S":
+        return Family(pb, fr, sols, rej, n_range=lemma71_range(fr.theta0, fr.theta1, pb.N),
+                      bound_86=bound86(fr.theta0, fr.theta1))
+    return Family(pb, fr, sols, rej)
+
+
+def _s_family(batch: Batch, i, pb, fr, mine, cands) -> Family:
+    rows, c = batch.rows, batch.s_cands
+    by_cand: dict[int, list[int]] = {}
+    for r in mine:
+        by_cand.setdefault(int(rows["cand"][r]), []).append(r)
+    sols, rej = [], []
+    for ci in cands:
+        n, count = int(c.n[ci]), int(batch.s_count[ci])
+        if count < 0:
+            rej.append(Rejected(STATUS_NAMES[int(c.status[ci])], n))
+            continue
+        if count == 0:
+            rej.append(Rejected("no_root", n))
+            continue
+        for r in by_cand.get(ci, []):
+            st, delta = int(rows["status"][r]), float(rows["delta"][r])
+            if st in ROOT_REJECTED:
+                rej.append(Rejected(STATUS_NAMES[st], n, delta))
+                continue
+            sols.append(sshape.solution(fr, pb, n, delta, float(rows["z"][r]), float(c.kappa[ci]),
+                                        STATUS_NAMES[st]))
+    return _family(pb, fr, sols, rej)
+
+
+def _c_family(batch: Batch, i, pb, fr, mine) -> Family:
+    rows = batch.rows
+    sols, rej = [], []
+    for r in mine:
+        sol = cshape.solution(fr, pb, float(rows["s"][r]))
+        (rej if isinstance(sol, Rejected) else sols).append(sol)
+    count = int(batch.c_count[i])
+    if not count:
+        rej.append(Rejected("no_root"))
+    fam = _family(pb, fr, sols, rej)
+    if count != 1:
+        fam.notes.append(f"(72) has {count} roots beta in (0, inf), not exactly one")
+    return fam
+

@@ -1,0 +1,272 @@
+"""The one batched solve: Problems (columns) -> frames -> candidates -> kernels -> rows (columns).
+
+    solve_batch(problems, backend, *, all_n=False, every_n=False, limits=Limits(), progress=None) -> Batch
+    solve_s(cands, backend, limits, tick) -> (rows, count)        the S kernel stage
+    solve_c(curves, backend, limits, tick) -> (rows, count)       the C kernel stage
+    solve_problems(problems, backend="numpy", all_n=False, criterion="energy") -> [Family]
+    solve(x0, y0, theta0, x1, y1, theta1, *, alpha, N, ...) -> Family
+
+Every caller -- `dlac solve`, `sweep` (one process or Dask), `render`, `view`, `export`, the API
+and `dlac bench` -- goes through solve_batch.  Rows: one per root of (80) (S: per candidate n,
+in n order, roots in bracket order) or (72) (C), sorted by problem then that order; `chosen`
+marks the minimum-energy ok row of each problem (backend.s_choose, the end of Sec. 7.2).
+The kernels work on the unit chord; z and q0 are scaled by l = |end - start| into the world
+frame (an overflow makes the row non_finite).  alpha = 1 (a = 0) problems are solved by
+explorer.theory.logspiral on the host (q_k geometric): their rows carry `ratio`, not delta.
+Family/Solution objects are built from the rows only where solve_problems asks for them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kernels import get_backend
+from kernels.status import STATUS
+
+from ..model.errors import DLACError
+from ..model.problem import STRAIGHT, Frames, G1Problem
+from ..model.problems import Problems, as_problems
+from ..theory import logspiral
+from .candidates import CInputs, SCandidates, c_inputs, s_candidates, solvable
+from .limits import Limits, fixed_slices
+
+ROW_INTS = ("problem", "cand", "order", "shape", "n", "status")
+ROW_FLOATS = ("delta", "z", "ratio", "beta", "s", "q0", "kappa", "energy", "energy_direct", "residual_91",
+              "residual_80")
+SHAPE_S, SHAPE_C = 0, 1
+
+
+@dataclass
+class Batch:
+    """What solve_batch computed for a batch of problems (indices: positions in `problems`)."""
+    problems: Problems
+    frames: Frames
+    rows: dict                                  # columns, one row per root (see the module doc)
+    chosen: np.ndarray                          # bool per row
+    s_cands: SCandidates | None = None          # the S candidates built
+    s_count: np.ndarray | None = None           # roots found per candidate (-1: not solved)
+    c_count: np.ndarray | None = None           # roots of (72) per problem (-1: not C-shaped)
+    spiral: dict = field(default_factory=dict)  # alpha = 1: problem -> (solutions, rejected, roots)
+
+    def __len__(self) -> int:
+        return len(self.rows["problem"])
+
+    def choice(self) -> np.ndarray:
+        """Per problem, the index of its chosen row, -1 where none."""
+        out = np.full(len(self.problems), -1, np.int64)
+        idx = np.flatnonzero(self.chosen)
+        out[self.rows["problem"][idx]] = idx
+        return out
+
+
+def is_spiral(a) -> np.ndarray:
+    """alpha = 1 (a = 0): the discrete log spiral (explorer.theory.logspiral)."""
+    return np.asarray(a) == 0.0
+
+
+# ---------------------------------------------------------------------------------------------
+# kernel stages
+# ---------------------------------------------------------------------------------------------
+
+def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
+    """Every root of (80) of the candidates (all solved), by the backend's fused s_solve, in
+    slices; rows (problem = cands.problem, cand = the candidate's index, order = cand x R +
+    the root's slot) and the root count per candidate."""
+    count = np.zeros(len(cands), np.int64)
+    parts = []
+    width = int(np.max(cands.N, initial=0)) + 1
+    for sl in fixed_slices(len(cands), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+        cs = cands.take(sl)
+        cnt, delta, res, z, energy, status, e_dir, res91 = backend.s_solve(
+            cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+        count[sl] = cnt
+        ci, ri = np.nonzero(np.isfinite(delta))
+        R = delta.shape[1]
+        parts.append(dict(problem=cs.problem[ci], cand=sl.start + ci, order=(sl.start + ci) * R + ri, n=cs.n[ci],
+                          delta=delta[ci, ri], z=z[ci, ri], kappa=cs.kappa[ci], energy=energy[ci, ri],
+                          energy_direct=e_dir[ci, ri], residual_91=res91[ci, ri], residual_80=res[ci, ri],
+                          status=status[ci, ri], p=cs.p[ci]))
+        if tick:
+            tick(int(np.sum(cs.N + 1)))
+    rows = _concat(parts, ("problem", "cand", "order", "n", "delta", "z", "kappa", "energy", "energy_direct",
+                           "residual_91", "residual_80", "status", "p"))
+    with np.errstate(over="ignore", invalid="ignore"):
+        rows["q0"] = rows["z"] * (rows["n"] + rows["delta"]) ** rows.pop("p")          # (78), k = 0
+    return rows, count
+
+
+def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
+    """Every root of (72) of the curves by the backend's fused c_solve, per (N, a) group (the
+    bracketing grid of (72) depends on a call's span: a curve's roots are the same whatever
+    batch it is in); rows (problem = curves.problem, order = root) and the count per curve."""
+    count = np.zeros(len(curves), np.int64)
+    parts = []
+    if len(curves):
+        key = np.lexsort((curves.a, curves.N))
+        cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
+        for g in np.split(key, cuts):
+            width = int(curves.N[g[0]]) + 1
+            for sl in fixed_slices(len(g), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+                idx = g[sl]
+                c = curves.take(idx)
+                cnt, s, beta, q0, energy, e_dir, res91, status, _ = backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
+                count[idx] = cnt
+                bi, ri = np.nonzero(np.isfinite(s))
+                parts.append(dict(problem=c.problem[bi], order=ri, s=s[bi, ri], beta=beta[bi, ri], q0=q0[bi, ri],
+                                  kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
+                                  residual_91=res91[bi, ri], status=status[bi, ri]))
+                if tick:
+                    tick(int(np.sum(c.N + 1)))
+    return _concat(parts, ("problem", "order", "s", "beta", "q0", "kappa", "energy", "energy_direct",
+                           "residual_91", "status")), count
+
+
+def _concat(parts: list[dict], keys) -> dict:
+    out = {}
+    for k in keys:
+        vals = [np.asarray(p[k]) for p in parts]
+        if not vals:
+            out[k] = np.zeros(0, np.int64 if k in ROW_INTS else np.float64)
+            continue
+        v = np.concatenate(vals)
+        out[k] = v.astype(np.int64) if k in ROW_INTS else v.astype(np.float64)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# alpha = 1
+# ---------------------------------------------------------------------------------------------
+
+def _spiral_rows(problems: Problems, frames: Frames, rows: np.ndarray, all_n: bool):
+    """alpha = 1: explorer.theory.logspiral per problem (numpy, every backend); one row per member."""
+    spiral, cols = {}, {k: [] for k in ("problem", "order", "shape", "n", "z", "ratio", "beta", "q0", "kappa",
+                                         "energy", "energy_direct", "residual_91", "status")}
+    for i in rows:
+        i = int(i)
+        fr, pb = frames.frame(i), problems[i]
+        if fr.shape == "S":
+            sols, rej = logspiral.solve_s(fr, pb, all_n)
+            spiral[i] = (sols, rej, None)
+        else:
+            spiral[i] = logspiral.solve_c(fr, pb)
+            sols = spiral[i][0]
+        for r, sol in enumerate(sols):
+            res = np.abs(np.asarray(sol.riccati_residual, float))
+            vals = dict(problem=i, order=r, shape=SHAPE_S if sol.shape == "S" else SHAPE_C,
+                        n=sol.n if sol.n is not None else 0, z=_or_nan(sol.z), ratio=_or_nan(sol.ratio),
+                        beta=_or_nan(sol.beta), q0=float(sol.q[0]), kappa=sol.kappa, energy=sol.energy,
+                        energy_direct=sol.energy_direct, residual_91=float(np.max(res)) if res.size else 0.0,
+                        status=STATUS[sol.status])
+            for k, v in vals.items():
+                cols[k].append(v)
+    out = {k: np.asarray(v, np.float64 if k in ROW_FLOATS else np.int64) for k, v in cols.items()}
+    return out, spiral
+
+
+def _or_nan(v):
+    return np.nan if v is None else float(v)
+
+
+# ---------------------------------------------------------------------------------------------
+# the batch
+# ---------------------------------------------------------------------------------------------
+
+def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
+                progress=None, float32: bool = False) -> Batch:
+    """Solve every problem of the batch (C- and S-shaped mixed).  every_n: build every S
+    candidate n in 1..N-1 (the API's families list them all), else those near (85).
+    progress(fraction) after every kernel slice."""
+    problems = as_problems(problems)
+    be = get_backend(backend, float32=float32) if isinstance(backend, str) else backend
+    frames = problems.frames()
+    if np.any(frames.straight):
+        i = int(np.flatnonzero(frames.straight)[0])
+        raise DLACError(STRAIGHT if len(problems) == 1 else f"problem {i + 1}: {STRAIGHT}")
+    spiral = is_spiral(problems.a)
+    s_rows = np.flatnonzero(frames.is_s & ~spiral)
+    c_rows = np.flatnonzero(~frames.is_s & ~spiral)
+
+    cands = s_candidates(problems, frames, s_rows, every_n=every_n) if len(s_rows) else None
+    solve_mask = solvable(cands, all_n) if cands is not None else np.zeros(0, bool)
+    curves = c_inputs(problems, frames, c_rows)
+    total = max(1, int(np.sum(cands.N[solve_mask] + 1)) if cands is not None else 0) + int(np.sum(curves.N + 1))
+    done = [0]
+
+    def tick(w):
+        done[0] += w
+        if progress:
+            progress(min(1.0, done[0] / total))
+
+    groups = []
+    s_count = None
+    if cands is not None:
+        sel = np.flatnonzero(solve_mask)
+        S, cnt = solve_s(cands.take(sel), be, limits, tick)
+        S["cand"] = sel[S["cand"]]                  # index into the batch's candidates
+        s_count = np.full(len(cands), -1, np.int64)
+        s_count[sel] = cnt
+        S["shape"] = np.full(len(S["problem"]), SHAPE_S, np.int64)
+        groups.append(S)
+    C, c_cnt = solve_c(curves, be, limits, tick)
+    C["shape"] = np.full(len(C["problem"]), SHAPE_C, np.int64)
+    groups.append(C)
+    c_count = np.full(len(problems), -1, np.int64)
+    c_count[c_rows] = c_cnt
+    spirals = {}
+    if np.any(spiral):
+        L, spirals = _spiral_rows(problems, frames, np.flatnonzero(spiral), all_n)
+        groups.append(L)
+    rows = _merge(groups)
+    ell = frames.ell[rows["problem"]]
+    is_s = rows["shape"] == SHAPE_S
+    for key, mask in (("z", is_s), ("q0", np.ones(len(ell), bool))):   # unit chord -> world
+        _to_world(rows, key, ell, mask, spirals)
+    choice = be.s_choose(rows["problem"], rows["energy"], rows["status"], len(problems))
+    chosen = np.zeros(len(ell), bool)
+    chosen[choice[choice >= 0]] = True
+    return Batch(problems, frames, rows, chosen, cands, s_count, c_count, spirals)
+
+
+def _merge(groups: list[dict]) -> dict:
+    """The row groups as one set of columns, sorted by problem, then the rows' order."""
+    n = [len(g["problem"]) for g in groups]
+    out = {}
+    for k in ROW_INTS + ROW_FLOATS:
+        ints = k in ROW_INTS
+        fill = -1 if k == "cand" else 0 if ints else np.nan
+        out[k] = np.concatenate([np.asarray(g[k]) if k in g else np.full(m, fill) for g, m in zip(groups, n)]
+                                ).astype(np.int64 if ints else np.float64) if groups else np.zeros(0)
+    perm = np.lexsort((out["order"], out["problem"]))
+    return {k: v[perm] for k, v in out.items()}
+
+
+def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: dict) -> None:
+    """Scale a unit-chord length by l where mask (the spiral rows are in world lengths already);
+    an overflow makes an ok row non_finite."""
+    mask = mask & ~np.isin(rows["problem"], list(spirals)) if spirals else mask
+    with np.errstate(over="ignore", invalid="ignore"):
+        v = np.where(mask, rows[key] * ell, rows[key])
+    bad = mask & (rows["status"] == STATUS["ok"]) & ~np.isfinite(v) & np.isfinite(rows[key])
+    rows["status"] = np.where(bad, STATUS["non_finite"], rows["status"])
+    rows[key] = v
+
+
+# ---------------------------------------------------------------------------------------------
+# the API
+# ---------------------------------------------------------------------------------------------
+
+def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy") -> list:
+    """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order."""
+    from .families import families
+    batch = solve_batch(problems, backend, all_n=all_n, every_n=True)
+    return families(batch, all_n=all_n, criterion=criterion)
+
+
+def solve(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1: float, *,
+          alpha: float, N: int, backend="numpy", all_n: bool = False, criterion: str = "energy"):
+    """G1 Hermite interpolation by a dLAC (angles in radians; argument order as pyclothoids'
+    Clothoid.G1Hermite).  Raises DLACError for bad input; an empty family is not an error
+    (Family.reason() says why)."""
+    pb = G1Problem(x0, y0, theta0, x1, y1, theta1, alpha, N)
+    return solve_problems([pb], backend=backend, all_n=all_n, criterion=criterion)[0]

@@ -1,0 +1,255 @@
+"""Sweeps: many G1 problems -> the family of every problem as Arrow tables, in bounded chunks.
+
+    sweep_chunk(problems, backend, *, problem_ids=None, all_n=False, limits=Limits(),
+                progress=None, float32=False) -> Table
+    candidates_chunk(problems, backend, delta, *, problem_ids=None, n="all", limits=Limits()) -> Table
+    plan_chunks(problems, limits=Limits(), grid_size=None) -> list[range]
+    sweep(problems, backend, ...) -> iterator of (family Table, candidates Table | None, chunk range)
+    sweep_tables(problems, *, backend="auto", problem_offset=0, all_n=False, candidates=None,
+                 float32=False, ...) -> {"family": Table, "candidates": Table | None}
+
+`sweep_chunk` is the unit of work: whole problems (explorer.model.problems.Problems, or a list
+of G1Problem) in, one Table out, from the one batched solve (explorer.pipeline.solve.solve_batch)
+with the minimum-energy choice made per problem.  A problem's rows are the same whatever chunk
+it lands in.
+
+Family table (FAMILY_SCHEMA): one row per root, S rows for every candidate n inside Lemma 7.1
+(all n with all_n), C rows for every root of (72); `status` names why a row is not feasible,
+`chosen` marks the minimum-energy ok row of each problem.  Angles in radians, world frame as
+in the scene; z and q0 in world lengths.  alpha = 1 rows come from explorer.theory.logspiral
+(q_k geometric): delta is null there and `ratio` = q_{k+1}/q_k right of the inflection edge (S)
+holds instead.
+Candidates table (CANDIDATE_SCHEMA): the raw grid, S candidates x delta values evaluated by
+s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energy (89), status.
+"""
+from __future__ import annotations
+
+import datetime
+from typing import Iterator
+
+import numpy as np
+import pyarrow as pa
+
+from kernels import get_backend
+from kernels.status import STATUS, STATUS_NAMES
+
+from ..model.problems import Problems, as_problems
+from .candidates import s_candidates
+from .limits import Limits, fixed_slices
+from .solve import SHAPE_S, is_spiral, solve_batch
+
+STATUS_TYPE = pa.dictionary(pa.int8(), pa.string())
+SHAPE_TYPE = pa.dictionary(pa.int8(), pa.string())
+
+FAMILY_SCHEMA = pa.schema([
+    ("problem", pa.int64()), ("name", pa.string()), ("shape", SHAPE_TYPE),
+    ("alpha", pa.float64()), ("N", pa.int32()), ("theta0", pa.float64()), ("theta1", pa.float64()),
+    ("x0", pa.float64()), ("y0", pa.float64()), ("x1", pa.float64()), ("y1", pa.float64()),
+    ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("ratio", pa.float64()),
+    ("beta", pa.float64()),
+    ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
+    ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
+    ("status", STATUS_TYPE), ("chosen", pa.bool_()),
+])
+
+CANDIDATE_SCHEMA = pa.schema([
+    ("problem", pa.int64()), ("alpha", pa.float64()), ("N", pa.int32()), ("theta0", pa.float64()),
+    ("theta1", pa.float64()), ("n", pa.int32()), ("kappa", pa.float64()), ("theta_i", pa.float64()),
+    ("delta", pa.float64()), ("residual_80", pa.float64()), ("z", pa.float64()),
+    ("energy", pa.float64()), ("status", STATUS_TYPE),
+])
+
+_STATUS_DICT = pa.array(list(STATUS_NAMES))
+_SHAPE_DICT = pa.array(["S", "C"])
+
+
+def problem_segments(problems: Problems) -> np.ndarray:
+    """Candidate-segments per problem, an upper bound: (N - 1) candidates x (N + 1) terms."""
+    N = problems.N
+    return (N - 1) * (N + 1)
+
+
+def total_segments(problems) -> int:
+    """Candidate-segments of a sweep: sum over problems of (N - 1) candidates x (N + 1) terms."""
+    return int(np.sum(problem_segments(as_problems(problems))))
+
+
+def plan_chunks(problems, limits: Limits = Limits(), grid_size: int | None = None) -> list[range]:
+    """Consecutive ranges of whole problems within the limits (a problem too big alone is a
+    chunk); greedy, in the problems' order."""
+    problems = as_problems(problems)
+    seg = problem_segments(problems)
+    cand = problems.N - 1
+    rows = cand * grid_size if grid_size else np.zeros(len(cand), np.int64)
+    out, start = [], 0
+    total = len(problems)
+    cs, cc, cr = np.cumsum(seg), np.cumsum(cand), np.cumsum(rows)
+    while start < total:
+        base = (cs[start - 1] if start else 0, cc[start - 1] if start else 0, cr[start - 1] if start else 0)
+        stop = min(np.searchsorted(cs, base[0] + limits.chunk_segments, "right"),
+                   np.searchsorted(cc, base[1] + limits.chunk_candidates, "right"),
+                   np.searchsorted(cr, base[2] + limits.chunk_rows, "right") if grid_size else total)
+        stop = max(int(stop), start + 1)
+        out.append(range(start, stop))
+        start = stop
+    return out
+
+
+def _dict(codes, dictionary) -> pa.DictionaryArray:
+    return pa.DictionaryArray.from_arrays(pa.array(np.asarray(codes, np.int8), pa.int8()), dictionary)
+
+
+def _names(problems: Problems, local: np.ndarray) -> pa.Array:
+    return pa.DictionaryArray.from_arrays(pa.array(problems.name_code[local], pa.int32()),
+                                          pa.array(list(problems.names), pa.string())).cast(pa.string())
+
+
+def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, limits: Limits = Limits(),
+                progress=None, float32: bool = False) -> pa.Table:
+    """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
+    (default 0..len-1).  backend: a backend object, or its id (then made here by
+    kernels.get_backend(backend, float32), once per process: what a remote worker passes).
+    progress(fraction) is called after every kernel slice with the share of the chunk done."""
+    problems = as_problems(problems)
+    if isinstance(backend, str):
+        backend = get_backend(backend, float32=float32)
+    ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
+    if len(ids) != len(problems):
+        raise ValueError("problem_ids and problems differ in length")
+    batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress)
+    return family_table(batch, ids)
+
+
+def family_table(batch, ids: np.ndarray) -> pa.Table:
+    """The rows of a Batch as a FAMILY_SCHEMA table; ids: the problems' global indices."""
+    rows, problems = batch.rows, batch.problems
+    local = rows["problem"]
+    is_s = rows["shape"] == SHAPE_S
+    real = lambda k, mask=None: pa.array(rows[k], pa.float64(), mask=mask)  # noqa: E731
+    per = lambda col, typ: pa.array(col[local], typ)  # noqa: E731
+    fields = {
+        "problem": pa.array(ids[local], pa.int64()),
+        "name": _names(problems, local),
+        "shape": _dict(rows["shape"], _SHAPE_DICT),
+        "alpha": per(problems.alpha, pa.float64()),
+        "N": pa.array(problems.N[local].astype(np.int32), pa.int32()),
+        "theta0": per(problems.theta0, pa.float64()),
+        "theta1": per(problems.theta1, pa.float64()),
+        "x0": per(problems.x0, pa.float64()),
+        "y0": per(problems.y0, pa.float64()),
+        "x1": per(problems.x1, pa.float64()),
+        "y1": per(problems.y1, pa.float64()),
+        "n": pa.array(rows["n"].astype(np.int32), pa.int32(), mask=~is_s),
+        "delta": real("delta", ~is_s | np.isnan(rows["delta"])),
+        "z": real("z", ~is_s),
+        "ratio": real("ratio", ~is_s | np.isnan(rows["ratio"])),
+        "beta": real("beta", is_s),
+        "q0": real("q0"),
+        "kappa": real("kappa"),
+        "energy": real("energy"),
+        "energy_direct": real("energy_direct"),
+        "residual_91": real("residual_91"),
+        "residual_80": real("residual_80", ~is_s | np.isnan(rows["residual_80"])),
+        "status": _dict(rows["status"], _STATUS_DICT),
+        "chosen": pa.array(batch.chosen, pa.bool_()),
+    }
+    return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
+
+
+def candidates_chunk(problems, backend, delta, *, problem_ids=None, n: str = "all",
+                     limits: Limits = Limits()) -> pa.Table:
+    """The raw grid (CANDIDATE_SCHEMA): every S candidate (problem, n) at every delta value.
+    n = "all": every n in 1..N-1; "lemma": those inside (85) only.  C problems have no rows."""
+    problems = as_problems(problems)
+    ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
+    delta = np.asarray(delta, np.float64)
+    frames = problems.frames()
+    s_idx = np.flatnonzero(frames.is_s & ~frames.straight & ~is_spiral(problems.a))
+    if len(s_idx) == 0 or len(delta) == 0:
+        return CANDIDATE_SCHEMA.empty_table()
+    c = s_candidates(problems, frames, s_idx, every_n=(n != "lemma"))
+    if n == "lemma":
+        c = c.take(np.flatnonzero(c.status == STATUS["ok"]))
+    M = len(delta)
+    cols: dict[str, list] = {k: [] for k in ("res", "z", "energy", "status")}
+    per_call = max(1, limits.slice_count(backend) * 384 // M)          # as many points as a bracketing call
+    width = int(np.max(c.N, initial=0)) + 1
+    for sl in fixed_slices(len(c), width, per_call, limits.slice_segments_of(backend) * 384 // M):
+        cs = c.take(sl)
+        grid = np.broadcast_to(delta, (len(cs), M))
+        res, z, energy, status = backend.s_evaluate(grid, cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+        for k, v in zip(cols, (res, z, energy, status)):
+            cols[k].append(np.asarray(v).ravel())
+    rep = lambda v: np.repeat(np.asarray(v), M)  # noqa: E731
+    local = c.problem
+    fields = {
+        "problem": pa.array(rep(ids[local]), pa.int64()),
+        "alpha": pa.array(rep(problems.alpha[local]), pa.float64()),
+        "N": pa.array(rep(c.N).astype(np.int32), pa.int32()),
+        "theta0": pa.array(rep(problems.theta0[local]), pa.float64()),
+        "theta1": pa.array(rep(problems.theta1[local]), pa.float64()),
+        "n": pa.array(rep(c.n).astype(np.int32), pa.int32()),
+        "kappa": pa.array(rep(c.kappa), pa.float64()),
+        "theta_i": pa.array(rep(c.theta_i), pa.float64()),
+        "delta": pa.array(np.tile(delta, len(c)), pa.float64()),
+        "residual_80": pa.array(np.concatenate(cols["res"]).astype(np.float64), pa.float64()),
+        "z": pa.array(np.concatenate(cols["z"]).astype(np.float64), pa.float64()),
+        "energy": pa.array(np.concatenate(cols["energy"]).astype(np.float64), pa.float64()),
+        "status": _dict(np.concatenate(cols["status"]), _STATUS_DICT),
+    }
+    return pa.Table.from_pydict(fields, schema=CANDIDATE_SCHEMA)
+
+
+def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
+          limits: Limits = Limits(), progress=None) -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
+    """Chunk by chunk: (family table, candidates table or None, the chunk's problem range).
+    candidates: {"delta": [...], "n": "all" | "lemma"} for the raw grid (scene.candidates);
+    progress(done_segments, total_segments) is called after every kernel slice."""
+    problems = as_problems(problems)
+    grid = len(candidates["delta"]) if candidates else None
+    chunks = plan_chunks(problems, limits, grid)
+    seg = problem_segments(problems)
+    total, done = int(np.sum(seg)), 0
+    for rg in chunks:
+        part = problems.take(np.arange(rg.start, rg.stop))
+        ids = np.arange(rg.start, rg.stop)
+        size = int(np.sum(seg[rg.start:rg.stop]))
+        within = (lambda frac, d=done, sz=size: progress(d + frac * sz, total)) if progress else None
+        fam = sweep_chunk(part, backend, problem_ids=ids, all_n=all_n, limits=limits, progress=within)
+        cand = (candidates_chunk(part, backend, candidates["delta"], problem_ids=ids,
+                                 n=candidates.get("n", "all"), limits=limits) if candidates else None)
+        done += size
+        if progress:
+            progress(done, total)
+        yield fam, cand, rg
+
+
+def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: str = "",
+                   problems: int = 0, all_n: bool = False) -> dict[str, str]:
+    from .. import __version__
+    return {
+        "dlac.table": table, "dlac.version": __version__, "dlac.backend": backend.name,
+        "dlac.device": backend.device_name, "dlac.float": backend.float_type, "dlac.scene": scene_path,
+        "dlac.scene_sha256": scene_sha256,
+        "dlac.created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "dlac.problems": str(problems), "dlac.all_n": str(bool(all_n)).lower(),
+    }
+
+
+def sweep_tables(problems, *, backend="auto", problem_offset: int = 0, all_n: bool = False,
+                 candidates: dict | None = None, float32: bool = False, scene_path: str = "",
+                 scene_sha256: str = "", limits: Limits = Limits()) -> dict[str, pa.Table | None]:
+    """{"family": Table, "candidates": Table or None} of consecutive problems numbered from
+    problem_offset, each with the provenance metadata of sweep_metadata: what a distributed
+    sweep runs per chunk (explorer.io.distributed.run_chunk)."""
+    problems = as_problems(problems)
+    be = get_backend(backend, float32=float32) if isinstance(backend, str) else backend
+    ids = np.arange(problem_offset, problem_offset + len(problems))
+    meta = dict(scene_path=scene_path, scene_sha256=scene_sha256, problems=len(problems), all_n=all_n)
+    fam = sweep_chunk(problems, be, problem_ids=ids, all_n=all_n, limits=limits)
+    out = {"family": fam.replace_schema_metadata(sweep_metadata(be, table="family", **meta)), "candidates": None}
+    if candidates:
+        cand = candidates_chunk(problems, be, candidates["delta"], problem_ids=ids, n=candidates.get("n", "all"),
+                                limits=limits)
+        out["candidates"] = cand.replace_schema_metadata(sweep_metadata(be, table="candidates", **meta))
+    return out

@@ -1,0 +1,148 @@
+"""alpha = 1 (a = 0): the discrete log spiral, the a -> 0 limit of the C- and S-shaped dLAC.
+
+(53) reads 0 = 0 at a = 0; divided by a its limit is log u_{n+1} = log u_n, so u is constant
+and q_k is geometric (the discrete log spiral, the dLAC analogue of q = e^{lambda theta}):
+  C (the limit of (74)): q_k = q_0 e^{b k / N}, b = log(q_N/q_0); (72) becomes
+      F(b) = sum_k e^{b k/N} sin(theta0 - k kappa) = 0, and (71) gives q_0.
+  S (the limit of (78) with delta = 1/(a b)): q_k = z e^{b |k - n|}, any real b; (80) becomes
+      f(b) = sum_k e^{b j_k} sin(theta_I + j_k kappa) = 0, and (79) gives z.
+Energy: (87) tends to 2N as a -> 0; its a^2 term is the limit used here,
+  E = 2N + 2 sum_k (log u_k)^2 = lim 2N + ((87) - 2N)/a^2   (C: 2N + 2 b^2/N, S: 2N + 2 N b^2).
+lambda of (92) tends to 1.  The numpy code here serves every backend.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kernels.reference import STATUS_NAMES, s_candidates
+
+from ..model.family import Rejected, Solution
+from ..model.problem import Frame, G1Problem, polyline
+
+B_MAX = 40.0
+GRID = 2001
+TOL = 1e-15
+
+
+def _grid() -> np.ndarray:
+    x = np.linspace(-1.0, 1.0, GRID)
+    return np.sign(x) * np.expm1(np.abs(x) * math.log1p(B_MAX))   # dense near b = 0
+
+
+def _scaled(b, j, phase):
+    """sum_k e^{b j_k} sin(phase_k) scaled by e^{-max(b j)} (sign kept), its b-derivative scaled
+    alike, and the same sum of cosines; b: (M,), j and phase: (K,)."""
+    b = np.atleast_1d(np.asarray(b, float))[:, None]
+    top = np.maximum(b * j.max(), b * j.min())
+    w = np.exp(b * j[None, :] - top)
+    s, c = np.sin(phase)[None, :], np.cos(phase)[None, :]
+    return np.sum(w * s, 1), np.sum(w * j * s, 1), np.sum(w * c, 1)
+
+
+def _roots(j, phase) -> list[float]:
+    b = _grid()
+    f, _, _ = _scaled(b, j, phase)
+    out = []
+    for i in np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) <= 0)[0]:
+        if f[i] == 0.0 and i > 0:
+            continue
+        lo, hi, flo = b[i], b[i + 1], f[i]
+        x = lo if f[i] == 0.0 else 0.5 * (lo + hi)
+        for _ in range(200):
+            fx, dfx, _ = _scaled(x, j, phase)
+            fx, dfx = fx[0], dfx[0] - fx[0] * (j.max() if x > 0 else j.min())   # d(scaled)/db
+            if fx == 0.0:
+                break
+            if (fx > 0) == (flo > 0):
+                lo, flo = x, fx
+            else:
+                hi = x
+            xn = x - fx / dfx if dfx != 0 else 0.5 * (lo + hi)
+            if not (min(lo, hi) < xn < max(lo, hi)):
+                xn = 0.5 * (lo + hi)
+            if abs(xn - x) <= TOL * max(1.0, abs(x)):
+                x = xn
+                break
+            x = xn
+        out.append(float(x))
+    return out
+
+
+def energy(u: np.ndarray, N: int) -> float:
+    """E = 2N + 2 sum (log u_k)^2, the a^2 term of (87) (module doc)."""
+    return float(2 * N + 2 * np.sum(np.log(u) ** 2))
+
+
+def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None, status="ok", beta=None):
+    N = pb.N
+    pts = polyline(q, phi)
+    u = q[1:] / q[:-1]
+    lu = np.log(u)
+    target = np.zeros(N - 1)
+    if n is not None:
+        target[n - 1] = lu[n] - lu[n - 1]            # the jump of log u at the inflection edge
+    if shape == "S":
+        side = np.sign(np.arange(N + 1) - n).astype(float)
+        turning = np.where(np.arange(1, N + 1) <= n, -kappa, kappa) * fr.sign
+    else:
+        side = -np.ones(N + 1)
+        turning = np.full(N, -kappa * fr.sign)
+    e = energy(u, N)
+    return Solution(
+        shape=shape, status=status, n=n, delta=None, z=float(q[n]) if n is not None else None,
+        beta=beta, kappa=float(kappa), energy=e, energy_direct=e, lam=1.0, q=q, u=u,
+        curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
+        riccati_residual=(lu[1:] - lu[:-1]) - target,
+        endpoint_error=float(np.hypot(pts[-1, 0] - fr.ell, pts[-1, 1])),
+        vertices=fr.to_world(pts / fr.ell),
+        ratio=ratio)
+
+
+def solve_c(fr: Frame, pb: G1Problem):
+    N = pb.N
+    kappa = (fr.theta0 - fr.theta1) / N
+    k = np.arange(N + 1)
+    phi = fr.theta0 - k * kappa
+    sols, rej = [], []
+    roots = _roots(k / N, phi)
+    for b in roots:
+        w = np.exp(b * k / N)
+        q0 = fr.ell / float(np.sum(w * np.cos(phi)))                  # (71)
+        if not q0 > 0:
+            rej.append(Rejected("q0_nonpositive"))
+            continue
+        sols.append(_solution(fr, pb, "C", q0 * w, phi, kappa, beta=math.exp(b)))
+    if not roots:
+        rej.append(Rejected("no_root"))
+    return sols, rej, len(roots)
+
+
+def solve_s(fr: Frame, pb: G1Problem, all_n: bool = False):
+    N = pb.N
+    n = np.arange(1, N)
+    kappa, theta_i, status = s_candidates(np.full(len(n), fr.theta0), np.full(len(n), fr.theta1),
+                                          np.full(len(n), N), n)
+    solvable = ("ok", "violates_83", "violates_84") if all_n else ("ok",)
+    sols, rej = [], []
+    k = np.arange(N + 1)
+    for nn, ka, ti, st in zip(n, kappa, theta_i, status):
+        name = STATUS_NAMES[int(st)]
+        if name not in solvable:
+            rej.append(Rejected(name, int(nn)))
+            continue
+        j = np.abs(k - nn).astype(float)
+        phase = ti + j * ka
+        roots = _roots(j, phase)
+        if not roots:
+            rej.append(Rejected("no_root", int(nn)))
+        for b in roots:
+            w = np.exp(b * j)
+            zz = fr.ell / float(np.sum(w * np.cos(phase)))              # (79)
+            if not (zz > 0 and math.isfinite(zz)):
+                rej.append(Rejected("z_nonpositive", int(nn)))
+                continue
+            sols.append(_solution(fr, pb, "S", zz * w, phase, float(ka), n=int(nn),
+                                  ratio=math.exp(b), status=name))
+    return sols, rej
