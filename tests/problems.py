@@ -32,3 +32,17 @@ def close_with_nans(a, b, rtol, atol):
     assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
     ok = ~np.isnan(a)
     np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
+
+
+def lone_zero_sine(N, theta0, kappa, sign_tol):
+    """Curves whose coefficients sin(theta0 - k kappa) (72) change sign once with exactly one of
+    them within sign_tol of 0, not at an end: their S^- is 1 whatever that sine's sign."""
+    N, theta0, kappa = np.asarray(N), np.asarray(theta0, float), np.asarray(kappa, float)
+    k = np.arange(int(N.max()) + 1)
+    sines = np.sin(theta0[:, None] - k * kappa[:, None])
+    active = k <= N[:, None]
+    tiny = active & (np.abs(sines) < sign_tol)
+    sg = np.where(active & ~tiny, np.sign(sines), 0.0)
+    changes = np.array([np.sum(np.diff(r[r != 0]) != 0) for r in sg])
+    ends = (np.abs(np.sin(theta0)) >= sign_tol) & (np.abs(np.sin(theta0 - N * kappa)) >= sign_tol)
+    return (tiny.sum(axis=1) == 1) & (changes == 1) & ends, changes

@@ -13,7 +13,7 @@ from explorer.pipeline.candidates import c_inputs
 from kernels import FLOAT32_TOLERANCE
 from kernels import reference as ref
 
-from problems import close_with_nans, random_problems
+from problems import close_with_nans, lone_zero_sine, random_problems
 
 NAMES = ("count", "s", "beta", "q0", "energy", "energy_direct", "residual91", "status", "vertices")
 
@@ -218,7 +218,8 @@ def test_c_solve_sign_count(backend):
     with _scalar_calls(backend) as calls:
         o = backend.c_solve(*args)
     if backend.name.startswith("opencl") and not backend.gpu:       # exactly those curves took the grid
-        assert calls == [int(np.sum(changes > 1))]
+        lone, _ = lone_zero_sine(*args[:3], ref.SIGN_TOL)           # but for a lone sine near 0
+        assert calls == [int(np.sum((changes > 1) & ~lone))]
     assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
     close_with_nans(r[1], o[1], 1e-9, 1e-12)
     close_with_nans(r[8], o[8], 1e-9, 1e-12)

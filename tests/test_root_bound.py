@@ -7,6 +7,8 @@ import numpy as np
 
 from kernels import reference as ref
 
+from problems import lone_zero_sine
+
 
 def _sign_changes(f):
     sg = np.sign(f)
@@ -128,7 +130,8 @@ def test_sign_count_matches_c_sign_changes():
     """The host's sign count of the OpenCL C solve (a few sines a curve) against the count over
     every k: the same S^-(c) wherever both trust the signs; untrusted wherever the reference
     finds a sine within SIGN_TOL of 0 and the count is at most 1 (more goes to the grid
-    anyway); it may also give up where |kappa| >= pi/2."""
+    anyway), but for a lone sine near 0 between trusted sines of opposite signs, where the
+    count (1) holds whatever its sign; it may also give up where |kappa| >= pi/2."""
     from kernels.opencl.c_shape import sign_count
     rng = np.random.default_rng(21)
     B = 4000
@@ -142,7 +145,10 @@ def test_sign_count_matches_c_sign_changes():
     ref_count = ref.c_sign_changes(N, theta0, kappa)
     changes, unsure, _, _ = sign_count(N, theta0, kappa)
     known = ref_count != ref.ROOT_BOUND_UNKNOWN
-    assert unsure[~known & (changes <= 1)].all()
+    lone, trusted = lone_zero_sine(N, theta0, kappa, ref.SIGN_TOL)  # trusted: S^- without it
+    assert unsure[~known & (changes <= 1) & ~lone].all()
+    assert (~unsure & lone).sum() > 20                              # the lone ones are trusted
+    assert np.array_equal(changes[~unsure & lone], trusted[~unsure & lone])
     both = known & ~unsure
     assert np.array_equal(changes[both], ref_count[both])
     assert not unsure[known & (np.abs(kappa) < 1.5)].any()
