@@ -30,6 +30,16 @@ def test_bench_quick_json(capsys):
     for mix in ("alpha<1", "alpha>1"):                                    # same answers on every backend
         assert len({(r["roots"], r["chosen"]) for r in s_rows if r["mix"] == mix}) == 1
     assert res["peer"] and res["peer"][0]["us_per_fit"] > 0
+    e2e = res["end_to_end"]                    # the `dlac sweep` path beside the kernels alone
+    assert {(r["backend"], r["shape"]) for r in e2e} == {(n, s) for n in names for s in "SC"}
+    timed = [r for r in e2e if "per_problem_us" in r]
+    assert {r["shape"] for r in timed} == {"S", "C"}
+    for r in timed:
+        assert r["per_problem_us"] > 0 and r["kernel_only_us"] > 0 and 0 <= r["scene_share"] < 1
+        assert abs(r["ratio"] - r["per_problem_us"] / r["kernel_only_us"]) <= 1e-9 * r["ratio"]
+        assert r["rows"] >= r["chosen"] > 0 and r["problems"] == 100
+    for shape in "SC":                         # the same families on every backend
+        assert len({(r["rows"], r["chosen"]) for r in timed if r["shape"] == shape}) == 1
     for r in res["c_solve"]:                   # the peer timed beside each timed C row
         if "us_per_curve" in r:
             assert r["peer_us_per_fit"] > 0

@@ -36,121 +36,66 @@ import math
 import os
 import platform
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from kernels import backend_infos, get_backend
-from kernels import reference as ref
 
-from ..model.problem import G1Problem
-from ..model.problems import Problems
-from ..pipeline.candidates import c_inputs
+from ..io.parquet import sweep_scene
+from ..io.scene import load_scene
+from ..pipeline.candidates import c_inputs, s_candidates, solvable
+from ..pipeline.solve import c_kernel_calls, s_kernel_calls, solve_c, solve_s
+from .workloads import (POINTS_PER_CANDIDATE, S_MIXES, c_workload, eval_workload, s_workload,
+                        sweep_scene_text)
 
-ALPHAS = (-2.0 / 3.0, -0.5, -2.0, 0.5, 1.5, 3.0)
-# S family solve workload mixes: the design range of LACs (alpha < 1) and alpha > 1; with one
-# sign change of the coefficients (80) has at most one root per n for either (s_root_bound), so
-# the signs at the tail bounds decide and no grid is needed
-S_MIXES = (("alpha<1", (-2.0 / 3.0, -0.5, -2.0, 0.5)), ("alpha>1", (1.5, 3.0)))
-POINTS_PER_CANDIDATE = 16
 WARMUP_S = 0.05           # untimed calls after the first until this much time has passed (Bench.measure)
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),
-            s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000)
+            s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000,
+            e2e_s=(10**4, 10**5), e2e_s_gpu=(10**6,), e2e_c=(10**4,), e2e_repeats=3, e2e_peer_max=10**5,
+            memory_problems=10**6)
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), c_curves=(3,),
-             repeats=5, budget_s=0.5, peer_fits=50)
+             repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(), e2e_c=(100,), e2e_repeats=3,
+             e2e_peer_max=100, memory_problems=0)
 
 
 # ---------------------------------------------------------------------------------------------
-# workloads
+# the timed calls: the pipeline's own stages (explorer.pipeline.solve), not copies of them
 # ---------------------------------------------------------------------------------------------
 
-def eval_workload(N: int, points: int, seed: int = 1):
-    """Candidates of one N with POINTS_PER_CANDIDATE deltas each, about `points` in all."""
-    rng = np.random.default_rng(seed + N)
-    C = max(1, math.ceil(points / POINTS_PER_CANDIDATE))
-    theta0, theta1 = rng.uniform(0.05, 1.45, C), rng.uniform(0.05, 1.45, C)
-    n = rng.integers(1, N, C)
-    kappa, theta_i, status = ref.s_candidates(theta0, theta1, np.full(C, N), n)
-    p = 1.0 / (rng.choice(ALPHAS, C) - 1.0)
-    delta = np.exp(rng.uniform(-6.0, 6.0, (C, POINTS_PER_CANDIDATE)))
-    return (delta, n, np.full(C, N), theta_i, kappa, p, np.ones(C), status)
+def run_s_stage(be, w):
+    """The S kernel stage of solve_batch on the workload's candidates: s_solve in slices, the
+    roots gathered, the minimum-energy choice (s_choose)."""
+    rows, _ = solve_s(w["cands"], be)
+    choice = be.s_choose(rows["problem"], rows["energy"], rows["status"], w["count"])
+    return len(rows["problem"]), int(np.sum(choice >= 0))
 
 
-def g1_problems(count: int, shape: str, N: int, seed: int = 2, alphas=ALPHAS) -> list[G1Problem]:
-    """Random G1 problems of one shape on random chords; alpha from `alphas`."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for i in range(count):
-        x0, y0 = rng.uniform(-2, 2, 2)
-        ang, length = rng.uniform(-math.pi, math.pi), rng.uniform(0.2, 5.0)
-        t0, t1 = rng.uniform(0.05, 1.45, 2)
-        t1 = -t1 if shape == "S" else t1                    # S: tangents on opposite sides of the chord
-        out.append(G1Problem(float(x0), float(y0), float(ang + t0), float(x0 + length * math.cos(ang)),
-                             float(y0 + length * math.sin(ang)), float(ang - t1), float(rng.choice(alphas)),
-                             N, f"b{i}"))
-    return out
+def run_c_stage(be, w):
+    """The C kernel stage of solve_batch: c_solve (roots of (72), evaluation, vertices) per
+    (N, a) group, the roots gathered."""
+    rows, _ = solve_c(w["curves"], be)
+    return len(rows["problem"])
 
 
-def s_workload(count: int, N: int = 39, alphas=ALPHAS):
-    """Every n of `count` S-shaped problems: the candidate arrays of s_solve, vectorised."""
-    pbs = g1_problems(count, "S", N, seed=3, alphas=alphas)
-    frames = [pb.frame() for pb in pbs]
-    assert all(fr.shape == "S" for fr in frames)
-    th0 = np.array([fr.theta0 for fr in frames])
-    th1 = np.array([fr.theta1 for fr in frames])
-    p = np.array([1.0 / pb.a for pb in pbs])
-    n = np.tile(np.arange(1, N), count)
-    rep = lambda v: np.repeat(v, N - 1)  # noqa: E731
-    kappa, theta_i, status = ref.s_candidates(rep(th0), rep(th1), np.full(len(n), N), n)
-    problem = rep(np.arange(count))
-    return dict(problem=problem, n=n, N=np.full(len(n), N), theta_i=theta_i, kappa=kappa, p=rep(p),
-                ell=np.ones(len(n)), status=status, count=count, candidates_per_problem=N - 1)
-
-
-def c_workload(count: int, N: int = 300, alphas=ALPHAS):
-    pbs = g1_problems(count, "C", N, seed=4, alphas=alphas)
-    P = Problems.from_list(pbs)
-    frames = P.frames()
-    c = c_inputs(P, frames, np.arange(count))
-    return dict(problems=pbs, N=c.N, a=c.a, theta0=c.theta0, ell=frames.ell, kappa=c.kappa)
-
-
-# ---------------------------------------------------------------------------------------------
-# the timed calls
-# ---------------------------------------------------------------------------------------------
-
-def run_s_batch(be, w, slice_candidates: int):
-    """s_solve + s_choose over whole problems, in slices of at most slice_candidates: the
-    candidates inside (85) (status ok), as explorer.sweep solves them."""
-    per = w["candidates_per_problem"]
-    step = max(per, slice_candidates // per * per)
-    roots = 0
-    chosen = 0
-    for start in range(0, len(w["n"]), step):
-        sl = slice(start, start + step)
-        take = np.nonzero(w["status"][sl] == ref.STATUS["ok"])[0] + start
-        count, delta, res, z, energy, status, e_dir, r91 = be.s_solve(
-            w["n"][take], w["N"][take], w["theta_i"][take], w["kappa"][take], w["p"][take], w["ell"][take],
-            w["status"][take])
-        ci, ri = np.nonzero(np.isfinite(delta))
-        prob = w["problem"][take][ci]
-        choice = be.s_choose(prob - prob.min(initial=0), energy[ci, ri], status[ci, ri],
-                             int(prob.max(initial=-1) - prob.min(initial=0) + 1))
-        roots += len(ci)
-        chosen += int(np.sum(choice >= 0))
-    return roots, chosen
-
-
-def run_c_batch(be, w):
-    """The fused c_solve: roots of (72), their evaluation and the vertices (73) of every root."""
-    count, s, *_, vertices = be.c_solve(w["N"], w["theta0"], w["kappa"], w["a"], w["ell"])
-    return int(np.count_nonzero(np.isfinite(s))), vertices
+def run_kernels_only(be, cands=None, curves=None):
+    """The backend's fused calls alone, as solve_batch makes them (inputs built beforehand)."""
+    for _ in s_kernel_calls(cands, be) if cands is not None else ():
+        pass
+    for _ in c_kernel_calls(curves, be) if curves is not None else ():
+        pass
 
 
 def run_peer(problems):
+    """pyclothoids' Clothoid.G1Hermite on the same world-frame data (Problems columns)."""
     from pyclothoids import Clothoid
-    for pb in problems:
-        Clothoid.G1Hermite(pb.x0, pb.y0, pb.theta0, pb.x1, pb.y1, pb.theta1)
+    cols = [getattr(problems, k).tolist() for k in ("x0", "y0", "theta0", "x1", "y1", "theta1")]
+    for args in zip(*cols):
+        Clothoid.G1Hermite(*args)
 
 
 def _times(fn, repeats: int) -> list[float]:
@@ -170,11 +115,12 @@ class Bench:
         self.repeats = self.cfg["repeats"]
         self.log = log or (lambda msg: None)
 
-    def measure(self, fn, est: float | None):
-        """(median, times, warm-up) or a skip reason when the estimate exceeds the budget."""
+    def measure(self, fn, est: float | None, repeats: int | None = None):
+        """(median, times, warm-up, result) or a skip reason when the estimate exceeds the budget."""
         budget = self.cfg["budget_s"]
-        if est is not None and est * (self.repeats + 1) > budget:
-            return None, f"skipped: about {est:.3g} s per call, {self.repeats + 1} calls exceed the {budget:g} s budget"
+        repeats = repeats or self.repeats
+        if est is not None and est * (repeats + 1) > budget:
+            return None, f"skipped: about {est:.3g} s per call, {repeats + 1} calls exceed the {budget:g} s budget"
         t = time.perf_counter()
         result = fn()
         warm = time.perf_counter() - t
@@ -182,7 +128,7 @@ class Bench:
             t = time.perf_counter()
             while time.perf_counter() - t < WARMUP_S:
                 fn()
-        times = _times(fn, self.repeats)
+        times = _times(fn, repeats)
         return (statistics.median(times), times, warm, result), None
 
 
@@ -237,7 +183,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                quick=bool(quick), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], c_solve=[],
-               peer=[], notes=[
+               peer=[], end_to_end=[], memory=[], notes=[
                    f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
                    f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
                    f"then the median of {cfg['repeats']} timed calls",
@@ -253,7 +199,17 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "c_solve on OpenCL CPU drivers writes the vertices and outputs into arrays of a pool of six (two "
                    "calls' worth), reused once the caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
                    "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "
-                   "measured 2.6-2.9 against 2.1-2.2 us/curve, float64, 10^4 curves, alpha < 1)"])
+                   "measured 2.6-2.9 against 2.1-2.2 us/curve, float64, 10^4 curves, alpha < 1)",
+                   "s_solve and c_solve rows time the pipeline's kernel stages (explorer.pipeline.solve.solve_s / "
+                   "solve_c: the fused calls in slices, the roots gathered; s_solve also the choice)",
+                   "end_to_end: `dlac sweep SCENE -o OUT` as the command runs it (explorer.io.parquet.sweep_scene: "
+                   "scene file -> problem columns -> solve -> Parquet file, atomically), in this warm process "
+                   "(interpreter start and kernel builds apart), median of e2e_repeats; kernel_only_us: the "
+                   "backend's fused calls alone on the same problems, inputs built beforehand; ratio = "
+                   "end-to-end / kernel-only; scene_share: the scene's expansion over the end-to-end time; "
+                   "the peer on the same world data (at most e2e_peer_max fits)",
+                   "memory: peak resident memory (ru_maxrss) of a fresh `dlac sweep` process of memory_problems "
+                   "S problems (N = 39), interpreter, libraries and kernel builds included"])
     objs = {}
     for name, f32 in runs:
         t = time.perf_counter()
@@ -317,10 +273,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             for P in s_sizes + (list(cfg["s_problems_gpu"]) if gpu else []):
                 w = s_workload(P, alphas=alphas)
                 row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P,
-                           candidates=len(w["n"]), solved=int(np.sum(w["status"] == ref.STATUS["ok"])))
-                sl = getattr(be, "slice_candidates", 1 << 14)
-                res, skip = bench.measure(lambda w=w, be=be, sl=sl: run_s_batch(be, w, sl),
-                                          per_prob * P if per_prob else None)
+                           candidates=P * 38, solved=len(w["cands"]))
+                res, skip = bench.measure(lambda w=w, be=be: run_s_stage(be, w), per_prob * P if per_prob else None)
                 if skip:
                     row.update(skipped=skip)
                 else:
@@ -355,15 +309,14 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             for B in cfg["c_curves"]:
                 w = c_workload(B, alphas=alphas)
                 row = dict(backend=be.name, float_type=be.float_type, N=300, mix=mix, alphas=list(alphas), curves=B)
-                res, skip = bench.measure(lambda w=w, be=be: run_c_batch(be, w), per * B if per else None)
+                res, skip = bench.measure(lambda w=w, be=be: run_c_stage(be, w), per * B if per else None)
                 if skip:
                     row.update(skipped=skip)
                 else:
-                    med, times, warm, (roots, vertices) = res
+                    med, times, warm, roots = res
                     note_compile(be, warm, med)
                     per = med / B
-                    row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots,
-                               vertices=int(vertices.shape[0] * vertices.shape[1]))
+                    row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots)
                     peer = measure_peer()
                     if peer is not None:
                         pu = 1e6 * peer[0] / len(peer_w["problems"])
@@ -374,6 +327,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                 if skip:
                     break
     _ratios(out["c_solve"], ("mix", "curves"), "us_per_curve", higher=False)
+    out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log)
+    out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
     for b in out["backends"]:
         b.pop("_first_done", None)
 
@@ -388,6 +343,97 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     else:
         out["notes"].append("pyclothoids is not installed: no peer row")
     return out
+
+
+def end_to_end(bench, objs, entry, log) -> list[dict]:
+    """The path users run, `dlac sweep SCENE -o OUT` (explorer.io.parquet.sweep_scene: the scene
+    file expanded to columns, solved, written as Parquet), timed in this warm process beside the
+    kernel-only solve of the same problems (the backend's fused calls as solve_batch makes them,
+    inputs built beforehand) and the peer on as many problems (up to e2e_peer_max)."""
+    cfg = bench.cfg
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="dlac-bench-") as tmp:
+        for shape, sizes, gpu_sizes in (("S", cfg["e2e_s"], cfg["e2e_s_gpu"]), ("C", cfg["e2e_c"], ())):
+            for count in sorted(set(sizes) | set(gpu_sizes)):
+                path = Path(tmp) / f"{shape}{count}.toml"
+                path.write_text(sweep_scene_text(count, shape))
+                scene = load_scene(path)
+                problems, frames = scene.problems, scene.problems.frames()
+                cands = s_candidates(problems, frames, np.flatnonzero(frames.is_s), every_n=False)
+                cands = cands.take(np.flatnonzero(solvable(cands, all_n=False)))
+                curves = c_inputs(problems, frames, np.flatnonzero(~frames.is_s))
+                peer = None
+                for (name, f32), be in objs.items():
+                    gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
+                    if count not in sizes and not gpu:
+                        continue
+                    row = dict(backend=be.name, float_type=be.float_type, shape=shape, problems=len(problems),
+                               N=int(problems.N[0]))
+                    res, skip = bench.measure(lambda be=be: run_kernels_only(be, cands, curves), None)
+                    if skip is None:
+                        kernel = res[0]
+                        out = Path(tmp) / "sweep.parquet"
+                        res, skip = bench.measure(lambda be=be: sweep_scene(path, out, be), kernel * 1.2,
+                                                  repeats=cfg["e2e_repeats"])
+                    if skip:
+                        row.update(skipped=skip)
+                    else:
+                        med, times, _, summary = res
+                        row.update(median_s=med, times_s=times, per_problem_us=1e6 * med / len(problems),
+                                   kernel_only_us=1e6 * kernel / len(problems), ratio=med / kernel,
+                                   scene_share=summary["scene_s"] / summary["total_s"], rows=summary["rows"],
+                                   chosen=summary["chosen"])
+                        if peer is None and cfg["e2e_peer_max"]:
+                            sample = problems.take(np.arange(min(len(problems), cfg["e2e_peer_max"])))
+                            peer = _peer_us(bench, sample)
+                        if peer is not None:
+                            row.update(peer_us_per_fit=peer, vs_peer=peer / row["per_problem_us"])
+                    log(f"end-to-end {be.name} {be.float_type} {shape} problems={len(problems)}: "
+                        + (row.get("skipped") or f"{row['per_problem_us']:.4g} us/problem, "
+                                                  f"x{row['ratio']:.2f} of the kernels alone"))
+                    rows.append(row)
+    return rows
+
+
+def _peer_us(bench, problems) -> float | None:
+    try:
+        import pyclothoids  # noqa: F401
+    except ImportError:
+        return None
+    med = bench.measure(lambda: run_peer(problems), None, repeats=1)[0][0]
+    return 1e6 * med / len(problems)
+
+
+def sweep_memory(count: int, objs, entry, log) -> list[dict]:
+    """Peak resident memory of `dlac sweep` of `count` S problems (N = 39) in a fresh process,
+    on the fastest CPU backend measured (the kernels' own build included)."""
+    if not count:
+        return []
+    cpu = [be for (name, f32), be in objs.items() if entry[(be.name, be.float_type)].get("kind") != "gpu"
+           and be.name != "numpy" and not f32]
+    be_name = (cpu[-1].name if cpu else "numpy")
+    for pref in ("opencl:pocl", "opencl", "warp:cpu"):
+        match = [be.name for be in cpu if be.name.startswith(pref)]
+        if match:
+            be_name = match[0]
+            break
+    with tempfile.TemporaryDirectory(prefix="dlac-bench-") as tmp:
+        path = Path(tmp) / "big.toml"
+        path.write_text(sweep_scene_text(count, "S"))
+        out = Path(tmp) / "big.parquet"
+        code = ("import resource, sys; from explorer.cli import main; rc = main(sys.argv[1:]); "
+                "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss); sys.exit(rc)")
+        t = time.perf_counter()
+        r = subprocess.run([sys.executable, "-c", code, "sweep", str(path), "--out", str(out), "--quiet",
+                            "--backend", be_name], capture_output=True, text=True)
+        wall = time.perf_counter() - t
+        if r.returncode != 0:
+            return [dict(backend=be_name, problems=count, error=r.stderr.strip().splitlines()[-1:])]
+        peak = int(r.stdout.strip().splitlines()[-1]) * 1024
+        row = dict(backend=be_name, problems=count, peak_bytes=peak, peak_gib=peak / 2**30, wall_s=wall,
+                   file_bytes=out.stat().st_size)
+    log(f"memory: dlac sweep of {count} S problems on {be_name}: peak {peak / 2**20:.0f} MiB, {wall:.1f} s")
+    return [row]
 
 
 def _ratios(rows: list[dict], keys: tuple, metric: str, higher: bool) -> None:
@@ -449,5 +495,17 @@ def format_text(res: dict) -> str:
                                 if "vs_peer" in r else "")))
     for p in res["peer"]:
         lines.append(f"  peer: {p['name']}: {p['us_per_fit']:.4g} us/fit ({p['fits']} fits; {p['note']})")
+    lines += ["", "end to end, `dlac sweep SCENE -o OUT` (scene file in, Parquet out; vs the kernels alone):"]
+    for r in res.get("end_to_end", []):
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['shape']} N={r['N']:<4} problems={r['problems']:<8}"
+        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
+                             f" {r['per_problem_us']:>9.4g} us/problem  kernels {r['kernel_only_us']:.4g}  "
+                             f"x{r['ratio']:.2f}  scene {100 * r['scene_share']:.1f} %"
+                             + (f"  vs peer x{r['vs_peer']:.2f} ({r['peer_us_per_fit']:.3g} us/fit)"
+                                if "vs_peer" in r else "")))
+    for m in res.get("memory", []):
+        lines.append(f"  memory: {m['problems']} S problems on {m['backend']}: "
+                     + (f"peak {m['peak_gib']:.2f} GiB, {m['wall_s']:.1f} s" if "peak_bytes" in m
+                        else f"failed: {m['error']}"))
     lines += ["", "notes:"] + [f"  {n}" for n in res["notes"]]
     return "\n".join(lines)

@@ -11,13 +11,18 @@ from __future__ import annotations
 
 import contextlib
 import os
+import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
+from kernels.status import STATUS
+
 from .atomic import atomic_path
+from .scene import Scene, load_scene
 from ..model.errors import DLACError
 from ..pipeline.sweep import CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_metadata
 
@@ -53,7 +58,9 @@ def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n
                 scene_path: str = "", scene_sha256: str = "", limits: Limits = Limits(),
                 progress=None) -> dict:
     """Run the sweep and write PATH (and the candidates file); nothing is left on failure.
-    Returns a summary: rows, ok rows, chosen, chunks, paths."""
+    Each chunk's row group is written by a second thread while the next chunk is solved (at
+    most one chunk waits: memory stays bounded).  Returns a summary: rows, ok rows, chosen,
+    chunks, paths."""
     check_writable(out)
     cpath = candidates_path(out) if candidates else None
     if cpath:
@@ -63,23 +70,51 @@ def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n
     cand_schema = CANDIDATE_SCHEMA.with_metadata(sweep_metadata(backend, table="candidates", **meta))
     summary = {"rows": 0, "ok": 0, "chosen": 0, "chunks": 0, "candidate_rows": 0,
                "family": str(out), "candidates": str(cpath) if cpath else None}
+
+    def write(fw, cw, fam, cand):
+        fw.write_table(fam.replace_schema_metadata(fam_schema.metadata))
+        if cw is not None:
+            cw.write_table(cand.replace_schema_metadata(cand_schema.metadata))
+
     with contextlib.ExitStack() as stack:
         ftmp = stack.enter_context(atomic_path(out, ".parquet.tmp"))
         ctmp = stack.enter_context(atomic_path(cpath, ".parquet.tmp")) if cpath else None
         fw = stack.enter_context(pq.ParquetWriter(ftmp, fam_schema))
         cw = stack.enter_context(pq.ParquetWriter(ctmp, cand_schema)) if ctmp else None
+        pool = stack.enter_context(ThreadPoolExecutor(1))        # shut down before the writers close
+        pending = None
         for fam, cand, _ in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
                                   progress=progress):
-            fw.write_table(fam.replace_schema_metadata(fam_schema.metadata))
+            if pending is not None:
+                pending.result()
+            pending = pool.submit(write, fw, cw, fam, cand)
             summary["rows"] += fam.num_rows
             summary["ok"] += _count_ok(fam)
             summary["chosen"] += int(pc.sum(fam.column("chosen")).as_py() or 0)
             summary["chunks"] += 1
-            if cw is not None:
-                cw.write_table(cand.replace_schema_metadata(cand_schema.metadata))
-                summary["candidate_rows"] += cand.num_rows
+            summary["candidate_rows"] += cand.num_rows if cand is not None else 0
+        if pending is not None:
+            pending.result()
+    return summary
+
+
+def sweep_scene(scene, out, backend, *, candidates: bool = False, all_n: bool = False,
+                limits: Limits = Limits(), progress=None, max_problems: int | None = None) -> dict:
+    """What `dlac sweep SCENE -o OUT` does: the scene (a path, or a loaded Scene) expanded to
+    problem columns, swept on the backend, written to OUT (and the candidates file).  The
+    summary of write_sweep, with the seconds of the scene's expansion (scene_s) and in all
+    (total_s)."""
+    t0 = time.perf_counter()
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene) if max_problems is None else load_scene(scene, max_problems)
+    t1 = time.perf_counter()
+    summary = write_sweep(scene.problems, backend, out, candidates=scene.candidates if candidates else None,
+                          all_n=all_n, scene_path=scene.path, scene_sha256=scene.sha256, limits=limits,
+                          progress=progress)
+    summary.update(scene_s=t1 - t0, total_s=time.perf_counter() - t0, problems=len(scene.problems))
     return summary
 
 
 def _count_ok(table: pa.Table) -> int:
-    return int(pc.sum(pc.equal(table.column("status").cast(pa.string()), "ok")).as_py() or 0)
+    status = table.column("status").combine_chunks()
+    return int(pc.sum(pc.equal(status.indices, STATUS["ok"])).as_py() or 0)

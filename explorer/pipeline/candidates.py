@@ -73,19 +73,24 @@ def _ranges(start: np.ndarray, stop: np.ndarray):
     return owner, start[owner] + (np.arange(len(owner)) - first[owner])
 
 
+def n_ranges(problems: Problems, frames: Frames, rows: np.ndarray, *, every_n: bool):
+    """(lo, hi): the candidates n of each S-shaped problem `rows` are lo <= n < hi."""
+    N = problems.N[rows]
+    if every_n:
+        return np.ones(len(rows), np.int64), N
+    a, b = lemma71_range(frames.theta0[rows], frames.theta1[rows], N)
+    lo = np.maximum(1, np.floor(np.nan_to_num(a, nan=0.0)).astype(np.int64) - MARGIN)
+    hi = np.minimum(N, np.ceil(np.nan_to_num(b, nan=0.0)).astype(np.int64) + MARGIN + 1)
+    return lo, np.maximum(lo, hi)
+
+
 def s_candidates(problems: Problems, frames: Frames, rows: np.ndarray, *, every_n: bool) -> SCandidates:
     """The candidates of the S-shaped problems `rows` (indices into the batch): every n in
     1..N-1 (every_n), or those within MARGIN of Lemma 7.1's range (85)."""
     rows = np.asarray(rows, np.int64)
     N = problems.N[rows]
     t0, t1 = frames.theta0[rows], frames.theta1[rows]
-    if every_n:
-        lo, hi = np.ones(len(rows), np.int64), N
-    else:
-        a, b = lemma71_range(t0, t1, N)
-        lo = np.maximum(1, np.floor(np.nan_to_num(a, nan=0.0)).astype(np.int64) - MARGIN)
-        hi = np.minimum(N, np.ceil(np.nan_to_num(b, nan=0.0)).astype(np.int64) + MARGIN + 1)
-    owner, n = _ranges(lo, hi)
+    owner, n = _ranges(*n_ranges(problems, frames, rows, every_n=every_n))
     Nc = N[owner]
     kappa, theta_i, status = ref.s_candidates(t0[owner], t1[owner], Nc, n)
     with np.errstate(divide="ignore"):

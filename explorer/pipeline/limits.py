@@ -8,8 +8,11 @@ tables (16 bytes per segment) on the device.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Iterator
+
+CHUNK_SLICES = 4                        # kernel slices a chunk holds at least (sweep: for_sweep)
+MIN_CHUNK_CANDIDATES = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -27,6 +30,13 @@ class Limits:
 
     def slice_segments_of(self, backend) -> int:
         return self.slice_segments or getattr(backend, "slice_segments", 1 << 22)
+
+    def for_sweep(self, backend) -> "Limits":
+        """The chunks of a sweep on this backend: a few kernel slices each (CHUNK_SLICES, at least
+        MIN_CHUNK_CANDIDATES candidates), within chunk_candidates, so that a chunk's Parquet row
+        group is written while the next chunk is solved (explorer.io.parquet.write_sweep)."""
+        want = max(MIN_CHUNK_CANDIDATES, CHUNK_SLICES * self.slice_count(backend))
+        return replace(self, chunk_candidates=min(self.chunk_candidates, want))
 
 
 def fixed_slices(count: int, width: int, max_count: int, max_segments: int) -> Iterator[slice]:

@@ -1,8 +1,8 @@
 """The one batched solve: Problems (columns) -> frames -> candidates -> kernels -> rows (columns).
 
     solve_batch(problems, backend, *, all_n=False, every_n=False, limits=Limits(), progress=None) -> Batch
-    solve_s(cands, backend, limits, tick) -> (rows, count)        the S kernel stage
-    solve_c(curves, backend, limits, tick) -> (rows, count)       the C kernel stage
+    solve_s(cands, backend, limits, tick) -> (rows, count)        the S kernel stage (s_kernel_calls)
+    solve_c(curves, backend, limits, tick) -> (rows, count)       the C kernel stage (c_kernel_calls)
     solve_problems(problems, backend="numpy", all_n=False, criterion="energy") -> [Family]
     solve(x0, y0, theta0, x1, y1, theta1, *, alpha, N, ...) -> Family
 
@@ -69,17 +69,21 @@ def is_spiral(a) -> np.ndarray:
 # kernel stages
 # ---------------------------------------------------------------------------------------------
 
+def s_kernel_calls(cands: SCandidates, backend, limits: Limits = Limits()):
+    """The backend's fused s_solve on the candidates, slice by slice: (slice, outputs)."""
+    width = int(np.max(cands.N, initial=0)) + 1
+    for sl in fixed_slices(len(cands), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+        cs = cands.take(sl)
+        yield sl, cs, backend.s_solve(cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+
+
 def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
     """Every root of (80) of the candidates (all solved), by the backend's fused s_solve, in
     slices; rows (problem = cands.problem, cand = the candidate's index, order = cand x R +
     the root's slot) and the root count per candidate."""
     count = np.zeros(len(cands), np.int64)
     parts = []
-    width = int(np.max(cands.N, initial=0)) + 1
-    for sl in fixed_slices(len(cands), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
-        cs = cands.take(sl)
-        cnt, delta, res, z, energy, status, e_dir, res91 = backend.s_solve(
-            cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+    for sl, cs, (cnt, delta, res, z, energy, status, e_dir, res91) in s_kernel_calls(cands, backend, limits):
         count[sl] = cnt
         ci, ri = np.nonzero(np.isfinite(delta))
         R = delta.shape[1]
@@ -96,28 +100,35 @@ def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
     return rows, count
 
 
+def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
+    """The backend's fused c_solve on the curves, per (N, a) group (the bracketing grid of (72)
+    depends on a call's span: a curve's roots are the same whatever batch it is in) and slice:
+    (indices into curves, their CInputs, outputs)."""
+    if not len(curves):
+        return
+    key = np.lexsort((curves.a, curves.N))
+    cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
+    for g in np.split(key, cuts):
+        width = int(curves.N[g[0]]) + 1
+        for sl in fixed_slices(len(g), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+            idx = g[sl]
+            c = curves.take(idx)
+            yield idx, c, backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
+
+
 def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
-    """Every root of (72) of the curves by the backend's fused c_solve, per (N, a) group (the
-    bracketing grid of (72) depends on a call's span: a curve's roots are the same whatever
-    batch it is in); rows (problem = curves.problem, order = root) and the count per curve."""
+    """Every root of (72) of the curves by the backend's fused c_solve (c_kernel_calls); rows
+    (problem = curves.problem, order = root) and the count per curve."""
     count = np.zeros(len(curves), np.int64)
     parts = []
-    if len(curves):
-        key = np.lexsort((curves.a, curves.N))
-        cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
-        for g in np.split(key, cuts):
-            width = int(curves.N[g[0]]) + 1
-            for sl in fixed_slices(len(g), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
-                idx = g[sl]
-                c = curves.take(idx)
-                cnt, s, beta, q0, energy, e_dir, res91, status, _ = backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
-                count[idx] = cnt
-                bi, ri = np.nonzero(np.isfinite(s))
-                parts.append(dict(problem=c.problem[bi], order=ri, s=s[bi, ri], beta=beta[bi, ri], q0=q0[bi, ri],
-                                  kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
-                                  residual_91=res91[bi, ri], status=status[bi, ri]))
-                if tick:
-                    tick(int(np.sum(c.N + 1)))
+    for idx, c, (cnt, s, beta, q0, energy, e_dir, res91, status, _) in c_kernel_calls(curves, backend, limits):
+        count[idx] = cnt
+        bi, ri = np.nonzero(np.isfinite(s))
+        parts.append(dict(problem=c.problem[bi], order=ri, s=s[bi, ri], beta=beta[bi, ri], q0=q0[bi, ri],
+                          kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
+                          residual_91=res91[bi, ri], status=status[bi, ri]))
+        if tick:
+            tick(int(np.sum(c.N + 1)))
     return _concat(parts, ("problem", "order", "s", "beta", "q0", "kappa", "energy", "energy_direct",
                            "residual_91", "status")), count
 

@@ -34,7 +34,7 @@ from kernels import get_backend
 from kernels.status import STATUS, STATUS_NAMES
 
 from ..model.problems import Problems, as_problems
-from .candidates import s_candidates
+from .candidates import n_ranges, s_candidates
 from .limits import Limits, fixed_slices
 from .solve import SHAPE_S, is_spiral, solve_batch
 
@@ -63,24 +63,34 @@ _STATUS_DICT = pa.array(list(STATUS_NAMES))
 _SHAPE_DICT = pa.array(["S", "C"])
 
 
-def problem_segments(problems: Problems) -> np.ndarray:
-    """Candidate-segments per problem, an upper bound: (N - 1) candidates x (N + 1) terms."""
-    N = problems.N
-    return (N - 1) * (N + 1)
-
-
 def total_segments(problems) -> int:
-    """Candidate-segments of a sweep: sum over problems of (N - 1) candidates x (N + 1) terms."""
-    return int(np.sum(problem_segments(as_problems(problems))))
+    """Candidate-segments of a sweep, an upper bound: sum over problems of (N - 1) candidates x
+    (N + 1) terms."""
+    N = as_problems(problems).N
+    return int(np.sum((N - 1) * (N + 1)))
 
 
-def plan_chunks(problems, limits: Limits = Limits(), grid_size: int | None = None) -> list[range]:
+def problem_work(problems: Problems, grid_size: int | None = None, all_n: bool = False):
+    """(candidates, candidate-segments, raw-grid rows) per problem, what a chunk holds: an S
+    problem's candidates near (85) (every n with all_n or a raw grid), a C problem one curve;
+    a candidate of N has N + 1 terms."""
+    frames = problems.frames()
+    N = problems.N
+    cand = np.ones(len(N), np.int64)
+    s = np.flatnonzero(frames.is_s)
+    lo, hi = n_ranges(problems, frames, s, every_n=bool(grid_size or all_n))
+    cand[s] = np.maximum(hi - lo, 1)
+    rows = np.zeros(len(N), np.int64)
+    if grid_size:
+        rows[s] = (N[s] - 1) * grid_size
+    return cand, cand * (N + 1), rows
+
+
+def plan_chunks(problems, limits: Limits = Limits(), grid_size: int | None = None, all_n: bool = False) -> list[range]:
     """Consecutive ranges of whole problems within the limits (a problem too big alone is a
     chunk); greedy, in the problems' order."""
     problems = as_problems(problems)
-    seg = problem_segments(problems)
-    cand = problems.N - 1
-    rows = cand * grid_size if grid_size else np.zeros(len(cand), np.int64)
+    cand, seg, rows = problem_work(problems, grid_size, all_n)
     out, start = [], 0
     total = len(problems)
     cs, cc, cr = np.cumsum(seg), np.cumsum(cand), np.cumsum(rows)
@@ -207,8 +217,8 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
     progress(done_segments, total_segments) is called after every kernel slice."""
     problems = as_problems(problems)
     grid = len(candidates["delta"]) if candidates else None
-    chunks = plan_chunks(problems, limits, grid)
-    seg = problem_segments(problems)
+    chunks = plan_chunks(problems, limits.for_sweep(backend), grid, all_n)
+    seg = problem_work(problems, grid, all_n)[1]
     total, done = int(np.sum(seg)), 0
     for rg in chunks:
         part = problems.take(np.arange(rg.start, rg.stop))

@@ -41,14 +41,12 @@ def add_arguments(p):
 def run(args):
     from kernels import BackendError, get_backend
 
+    from ...io.parquet import candidates_path, check_writable, sweep_scene
     from ...io.progress import Progress
     from ...io.scene import load_scene
-    from ...pipeline.sweep import total_segments
-    from ...io.parquet import candidates_path, check_writable, write_sweep
 
-    scene = load_scene(args.scene)
     if args.distributed or args.plan:
-        return run_distributed(args, scene)
+        return run_distributed(args, load_scene(args.scene))
     check_writable(args.out)
     if args.candidates:
         check_writable(candidates_path(args.out))
@@ -58,20 +56,24 @@ def run(args):
         raise DLACError(str(e)) from None
     if args.backend.strip() == "auto" and not args.quiet:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
-    bar = Progress(total_segments(scene.problems), enabled=not args.quiet)
-    t0 = time.monotonic()
+    bars = []
+
+    def progress(done, total):
+        if not bars:
+            bars.append(Progress(total, enabled=not args.quiet))
+        bars[0].update(done)
+
     try:
-        summary = write_sweep(scene.problems, backend, args.out,
-                              candidates=scene.candidates if args.candidates else None, all_n=args.all_n,
-                              scene_path=str(args.scene), scene_sha256=scene.sha256,
-                              progress=lambda done, total: bar.update(done))
+        summary = sweep_scene(args.scene, args.out, backend, candidates=args.candidates, all_n=args.all_n,
+                              progress=progress)
     finally:
-        bar.close()
+        for bar in bars:
+            bar.close()
     if not args.quiet:
         extra = f", {summary['candidate_rows']} candidate rows -> {summary['candidates']}" if summary["candidates"] else ""
-        print(f"wrote {summary['family']}: {summary['rows']} rows ({summary['ok']} ok), {len(scene.problems)} problems, "
+        print(f"wrote {summary['family']}: {summary['rows']} rows ({summary['ok']} ok), {summary['problems']} problems, "
               f"{summary['chosen']} with a chosen dLAC{extra}; {backend.name} ({backend.device_name}), "
-              f"{backend.float_type}, {time.monotonic() - t0:.2f} s")
+              f"{backend.float_type}, {summary['total_s']:.2f} s")
     return 0
 
 
