@@ -25,6 +25,7 @@ class KernelBackend:
 
     name = "?"
     device_name = "?"
+    driver = ""             # the framework's and the device driver's versions (provenance)
     fp64 = True
     real = np.float64
     # work per kernel call in a sweep (explorer.pipeline.sweep.Limits): candidates, and candidate-segments

@@ -12,6 +12,7 @@ class NumpyBackend:
 
     name = "numpy"
     device_name = "numpy reference (host CPU)"
+    driver = f"numpy {reference.np.__version__}"
     fp64 = True
     float_type = "float64"
     real = reference.np.float64

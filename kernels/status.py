@@ -16,6 +16,9 @@ STATUS_NAMES = (
     "n_equals_N_over_2",  # 6  (82) undefined
     "non_finite",         # 7  overflow in float64 for this alpha and N
     "q0_nonpositive",     # 8  C-shaped: (71) gives q_0 <= 0
+    # problem level (a sweep's row for a problem without a feasible member; no kernel sets these)
+    "no_candidate",       # 9  S-shaped: no inflection edge n inside Lemma 7.1 (85)
+    "straight_segment",   # 10 both tangents along the chord: no dLAC of nonzero turning angle
 )
 STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
 

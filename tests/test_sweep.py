@@ -86,7 +86,7 @@ def test_table_agrees_with_solve(backend, scenes, name):
     t = sweep_chunk(problems, backend)
     fams = solve_problems(problems, backend=backend)
     prob, status, chosen = as_np(t, "problem"), as_np(t, "status"), as_np(t, "chosen")
-    energy = np.array(t.column("energy").to_pylist())
+    energy = np.array(t.column("energy").to_pylist(), dtype=float)
     for i, fam in enumerate(fams):
         rows = np.nonzero(prob == i)[0]
         sols = [s for s in fam.solutions if s.status == "ok"]
@@ -175,7 +175,9 @@ def test_float32_sweep_metadata_and_tolerance(backend32, scenes, tmp_path):
     t, ref = pq.read_table(out), reference_table("small", scene.problems)
     assert as_np(t, "status").tolist() == as_np(ref, "status").tolist()
     assert as_np(t, "chosen").tolist() == as_np(ref, "chosen").tolist()
-    np.testing.assert_allclose(t.column("energy").to_pylist(), ref.column("energy").to_pylist(), rtol=1e-4)
+    e, e_ref = (np.array(x.column("energy").to_pylist(), dtype=float) for x in (t, ref))
+    assert np.array_equal(np.isnan(e), np.isnan(e_ref))
+    np.testing.assert_allclose(e[~np.isnan(e)], e_ref[~np.isnan(e)], rtol=1e-4)
 
 
 def test_chunk_plan_bounds_a_billion_segments():
@@ -227,3 +229,44 @@ def test_distributed_chunk_runs_the_sweep(scenes, tmp_path):
     md = read_metadata(tmp_path / "family" / "part-000001.parquet")
     assert md["dlac.backend"] == "numpy" and md["dlac.scene_sha256"] == "x"
     assert pq.read_table(tmp_path / "candidates" / "part-000001.parquet").num_rows == res["rows"]["candidates"] > 0
+
+
+def test_every_problem_has_a_row(backend):
+    """A problem without a feasible member has one row saying why (status, reason), its root
+    columns empty; a sweep solves the others when one problem is the straight segment."""
+    import math
+    from explorer.model.problem import G1Problem
+    problems = [G1Problem(0, 0, math.radians(60), 1, 0, math.radians(30), -0.5, 39),    # S, members
+                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(60), -0.5, 39),    # S, kappa = 0
+                G1Problem(0, 0, 0.0, 1, 0, 0.0, -0.5, 39),                              # straight
+                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(-30), -0.5, 30),   # C, members
+                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(30), -0.5, 3)]     # S, n = 2, no root
+    t = sweep_chunk(problems, backend)
+    prob, status, reason = as_np(t, "problem"), as_np(t, "status"), t.column("reason").to_pylist()
+    assert set(prob.tolist()) == {0, 1, 2, 3, 4}
+    for i in range(5):
+        rows = np.flatnonzero(prob == i)
+        has_ok = (status[rows] == "ok").any()
+        assert [reason[r] is not None for r in rows].count(True) == (0 if has_ok else 1)
+    lost = {int(prob[r]): (status[r], reason[r]) for r in range(t.num_rows) if reason[r] is not None}
+    assert lost[1][0] == "no_candidate" and "(85)" in lost[1][1]
+    assert lost[2][0] == "straight_segment" and "chord" in lost[2][1]
+    assert lost[4][0] == "no_root" and "(80)" in lost[4][1] and set(lost) == {1, 2, 4}
+    for col in ("n", "delta", "z", "energy", "q0"):
+        assert all(t.column(col)[r].as_py() is None for r in range(t.num_rows) if reason[r] is not None)
+
+
+def test_provenance_metadata(tmp_path):
+    """The command line, the commit of a checkout, the driver and the library versions."""
+    import json
+    import subprocess
+    import sys
+    out = tmp_path / "p.parquet"
+    r = subprocess.run([sys.executable, "-m", "explorer", "sweep", "scenes/figure11.toml", "--out", str(out),
+                        "--backend", "numpy", "--quiet"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    md = read_metadata(out)
+    assert md["dlac.command"] == f"dlac sweep scenes/figure11.toml --out {out} --backend numpy --quiet"
+    assert md["dlac.driver"].startswith("numpy ")
+    assert {"numpy", "pyarrow"} <= set(json.loads(md["dlac.libraries"]))
+    assert len(md["dlac.git_commit"].split("+")[0]) in (0, 40)

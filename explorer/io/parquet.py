@@ -5,7 +5,11 @@
 
 Both are plain Parquet files, one row group per chunk.  Key-value metadata of each file (and of
 the Arrow schema read back): dlac.table, dlac.version, dlac.backend, dlac.device, dlac.float,
-dlac.scene, dlac.scene_sha256, dlac.created (UTC, ISO 8601), dlac.problems, dlac.all_n.
+dlac.scene, dlac.scene_sha256, dlac.created (UTC, ISO 8601), dlac.problems, dlac.all_n,
+dlac.command (the command line, where the CLI wrote it), dlac.git_commit (of the checkout the
+package runs from, "+dirty" with local changes; empty for an installed package), dlac.driver (the
+framework's and the device driver's versions), dlac.libraries (JSON: numpy, pyarrow, warp-lang,
+pyopencl versions).
 """
 from __future__ import annotations
 
@@ -27,7 +31,8 @@ from ..model.errors import DLACError
 from ..pipeline.sweep import CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_metadata
 
 META_KEYS = ("dlac.table", "dlac.version", "dlac.backend", "dlac.device", "dlac.float", "dlac.scene",
-             "dlac.scene_sha256", "dlac.created", "dlac.problems", "dlac.all_n")
+             "dlac.scene_sha256", "dlac.created", "dlac.problems", "dlac.all_n", "dlac.command",
+             "dlac.git_commit", "dlac.driver", "dlac.libraries")
 
 
 def candidates_path(path) -> Path:

@@ -184,19 +184,20 @@ def _or_nan(v):
 # ---------------------------------------------------------------------------------------------
 
 def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
-                progress=None, float32: bool = False) -> Batch:
+                progress=None, float32: bool = False, straight: str = "raise") -> Batch:
     """Solve every problem of the batch (C- and S-shaped mixed).  every_n: build every S
     candidate n in 1..N-1 (the API's families list them all), else those near (85).
-    progress(fraction) after every kernel slice."""
+    progress(fraction) after every kernel slice.  A problem whose tangents both lie along the
+    chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows."""
     problems = as_problems(problems)
     be = get_backend(backend, float32=float32) if isinstance(backend, str) else backend
     frames = problems.frames()
-    if np.any(frames.straight):
+    if straight == "raise" and np.any(frames.straight):
         i = int(np.flatnonzero(frames.straight)[0])
         raise DLACError(STRAIGHT if len(problems) == 1 else f"problem {i + 1}: {STRAIGHT}")
-    spiral = is_spiral(problems.a)
-    s_rows = np.flatnonzero(frames.is_s & ~spiral)
-    c_rows = np.flatnonzero(~frames.is_s & ~spiral)
+    spiral = is_spiral(problems.a) & ~frames.straight
+    s_rows = np.flatnonzero(frames.is_s & ~spiral & ~frames.straight)
+    c_rows = np.flatnonzero(~frames.is_s & ~spiral & ~frames.straight)
 
     cands = s_candidates(problems, frames, s_rows, every_n=every_n) if len(s_rows) else None
     solve_mask = solvable(cands, all_n) if cands is not None else np.zeros(0, bool)

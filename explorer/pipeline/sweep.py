@@ -25,6 +25,12 @@ s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energ
 from __future__ import annotations
 
 import datetime
+import functools
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
 from typing import Iterator
 
 import numpy as np
@@ -49,7 +55,7 @@ FAMILY_SCHEMA = pa.schema([
     ("beta", pa.float64()),
     ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
     ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
-    ("status", STATUS_TYPE), ("chosen", pa.bool_()),
+    ("status", STATUS_TYPE), ("chosen", pa.bool_()), ("reason", pa.string()),
 ])
 
 CANDIDATE_SCHEMA = pa.schema([
@@ -61,6 +67,21 @@ CANDIDATE_SCHEMA = pa.schema([
 
 _STATUS_DICT = pa.array(list(STATUS_NAMES))
 _SHAPE_DICT = pa.array(["S", "C"])
+# the row of a problem without a feasible member: its status (shape S = 0, C = 1) -> why
+REASONS = {
+    (STATUS["no_candidate"], 0): "no inflection edge n inside Lemma 7.1 (85) (kappa (82) > 0, (83), (84))",
+    (STATUS["no_root"], 0): "(80) has no root delta in (0, inf) for any n inside (85)",
+    (STATUS["no_root"], 1): "(72) has no root beta in (0, inf)",
+    (STATUS["z_nonpositive"], 0): "every root of (80) gives z <= 0 (79)",
+    (STATUS["q0_nonpositive"], 1): "every root of (72) gives q_0 <= 0 (71)",
+    (STATUS["non_finite"], 0): "every member overflows float64 (extreme alpha or N)",
+    (STATUS["non_finite"], 1): "every member overflows float64 (extreme alpha or N)",
+    (STATUS["violates_83"], 0): "only members violating (83) (theta_I < -pi/2), solved with all_n",
+    (STATUS["violates_84"], 0): "only members violating (84) (theta_I > 0), solved with all_n",
+    (STATUS["straight_segment"], 0): "both tangents lie along the chord: the straight segment, no dLAC",
+    (STATUS["straight_segment"], 1): "both tangents lie along the chord: the straight segment, no dLAC",
+}
+REASON_TEXTS = sorted(set(REASONS.values()))
 
 
 def total_segments(problems) -> int:
@@ -126,14 +147,56 @@ def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, lim
     ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")
-    batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress)
+    batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress, straight="skip")
     return family_table(batch, ids)
 
 
+def problem_rows(batch) -> dict:
+    """One row for every problem of the batch without a feasible (ok) member: its shape and the
+    status that says why (REASONS), the root columns empty."""
+    rows, problems, frames = batch.rows, batch.problems, batch.frames
+    P = len(problems)
+    feasible = np.zeros(P, bool)
+    feasible[rows["problem"][rows["status"] == STATUS["ok"]]] = True
+    lost = np.flatnonzero(~feasible)
+    first = np.searchsorted(rows["problem"], lost)
+    has_rows = np.zeros(len(lost), bool)
+    if len(rows["problem"]):
+        has_rows = (first < len(rows["problem"])) & (rows["problem"][np.minimum(first, len(rows["problem"]) - 1)] == lost)
+    status = np.full(len(lost), STATUS["no_root"], np.int64)
+    status[has_rows] = rows["status"][first[has_rows]]
+    if batch.s_cands is not None:                   # S: no candidate n solved at all
+        solved = np.zeros(P, bool)
+        solved[batch.s_cands.problem[batch.s_count >= 0]] = True
+        none = frames.is_s[lost] & ~solved[lost] & ~has_rows & ~np.isin(lost, list(batch.spiral))
+        status[none] = STATUS["no_candidate"]
+    elif np.any(frames.is_s[lost]):
+        status[frames.is_s[lost] & ~has_rows & ~np.isin(lost, list(batch.spiral))] = STATUS["no_candidate"]
+    status[frames.straight[lost]] = STATUS["straight_segment"]
+    shape = np.where(frames.is_s[lost], SHAPE_S, 1)
+    return dict(problem=lost, shape=shape, status=status)
+
+
 def family_table(batch, ids: np.ndarray) -> pa.Table:
-    """The rows of a Batch as a FAMILY_SCHEMA table; ids: the problems' global indices."""
-    rows, problems = batch.rows, batch.problems
+    """The rows of a Batch as a FAMILY_SCHEMA table, with a row for every problem without a
+    feasible member (`reason` says why; null on the members' rows); ids: the problems' global
+    indices."""
+    rows, problems = dict(batch.rows), batch.problems
+    extra = problem_rows(batch)
+    m, k = len(rows["problem"]), len(extra["problem"])
+    for key, v in rows.items():
+        fill = extra.get(key, np.full(k, 0 if v.dtype.kind in "iu" else np.nan, v.dtype))
+        rows[key] = np.concatenate([v, np.asarray(fill, v.dtype)])
+    chosen = np.concatenate([batch.chosen, np.zeros(k, bool)])
+    reason_code = np.full(m + k, -1, np.int32)
+    text_index = {txt: i for i, txt in enumerate(REASON_TEXTS)}
+    reason_code[m:] = [text_index[REASONS.get((int(s), int(sh)), REASONS[(STATUS["no_root"], int(sh))])]
+                       for s, sh in zip(extra["status"], extra["shape"])] if k else []
+    perm = np.argsort(rows["problem"], kind="stable")          # each problem's row after its members'
+    rows = {key: v[perm] for key, v in rows.items()}
+    chosen, reason_code = chosen[perm], reason_code[perm]
     local = rows["problem"]
+    member = reason_code < 0
     is_s = rows["shape"] == SHAPE_S
     real = lambda k, mask=None: pa.array(rows[k], pa.float64(), mask=mask)  # noqa: E731
     per = lambda col, typ: pa.array(col[local], typ)  # noqa: E731
@@ -149,19 +212,21 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "y0": per(problems.y0, pa.float64()),
         "x1": per(problems.x1, pa.float64()),
         "y1": per(problems.y1, pa.float64()),
-        "n": pa.array(rows["n"].astype(np.int32), pa.int32(), mask=~is_s),
+        "n": pa.array(rows["n"].astype(np.int32), pa.int32(), mask=~is_s | ~member),
         "delta": real("delta", ~is_s | np.isnan(rows["delta"])),
-        "z": real("z", ~is_s),
+        "z": real("z", ~is_s | ~member),
         "ratio": real("ratio", ~is_s | np.isnan(rows["ratio"])),
-        "beta": real("beta", is_s),
-        "q0": real("q0"),
-        "kappa": real("kappa"),
-        "energy": real("energy"),
-        "energy_direct": real("energy_direct"),
-        "residual_91": real("residual_91"),
+        "beta": real("beta", is_s | ~member),
+        "q0": real("q0", ~member),
+        "kappa": real("kappa", ~member),
+        "energy": real("energy", ~member),
+        "energy_direct": real("energy_direct", ~member),
+        "residual_91": real("residual_91", ~member),
         "residual_80": real("residual_80", ~is_s | np.isnan(rows["residual_80"])),
         "status": _dict(rows["status"], _STATUS_DICT),
-        "chosen": pa.array(batch.chosen, pa.bool_()),
+        "chosen": pa.array(chosen, pa.bool_()),
+        "reason": pa.DictionaryArray.from_arrays(pa.array(reason_code, pa.int32(), mask=member),
+                                                 pa.array(REASON_TEXTS, pa.string())).cast(pa.string()),
     }
     return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
 
@@ -243,7 +308,42 @@ def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: s
         "dlac.scene_sha256": scene_sha256,
         "dlac.created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "dlac.problems": str(problems), "dlac.all_n": str(bool(all_n)).lower(),
+        "dlac.command": shlex.join(["dlac"] + sys.argv[1:]) if _is_cli() else "",
+        "dlac.git_commit": _git_commit(), "dlac.driver": getattr(backend, "driver", ""),
+        "dlac.libraries": json.dumps(_library_versions(), sort_keys=True),
     }
+
+
+def _is_cli() -> bool:
+    return bool(sys.argv) and (sys.argv[0].endswith(("dlac", "__main__.py")) or "explorer" in sys.argv[0])
+
+
+@functools.lru_cache(maxsize=1)
+def _git_commit() -> str:
+    """The commit of the checkout this package runs from, where it runs from one ("" else)."""
+    here = Path(__file__).resolve().parents[2]
+    if not (here / ".git").exists():
+        return ""
+    try:
+        r = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
+                           timeout=5)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return (r.stdout.strip() + ("+dirty" if dirty else "")) if r.returncode == 0 else ""
+
+
+@functools.lru_cache(maxsize=1)
+def _library_versions() -> dict:
+    from importlib import metadata
+    out = {}
+    for dist in ("numpy", "pyarrow", "warp-lang", "pyopencl"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
 
 
 def sweep_tables(problems, *, backend="auto", problem_offset: int = 0, all_n: bool = False,

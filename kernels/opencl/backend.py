@@ -161,6 +161,8 @@ class OpenCLBackend(KernelBackend):
             raise BackendError(f"{name} ({self.device_name}) does not support float64 (no cl_khr_fp64); "
                                f"use float32 (--float32) or another backend")
         self.real = np.float32 if float32 else np.float64
+        self.driver = (f"{device.platform.name.strip()} {device.platform.version.strip()}, "
+                       f"driver {device.driver_version.strip()}")
         self.gpu = is_gpu(device)
         self.ctx, self.queue = _context(device)
         programs = _build(device, float32)

@@ -81,6 +81,8 @@ class WarpBackend(KernelBackend):
         self.device = wp.get_device(device)
         self.name = f"warp:{self.device.alias}"
         self.device_name = self.device.name if self.device.is_cuda else _cpu_name()
+        cuda = wp.get_cuda_driver_version() if self.device.is_cuda else None
+        self.driver = f"Warp {wp.__version__}" + (f", CUDA driver {cuda}" if cuda else "")
         self.fp64 = True
         self.real = np.float32 if float32 else np.float64
         self._wreal = wp.float32 if float32 else wp.float64

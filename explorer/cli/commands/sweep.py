@@ -45,8 +45,9 @@ def run(args):
     from ...io.progress import Progress
     from ...io.scene import load_scene
 
+    scene = load_scene(args.scene)
     if args.distributed or args.plan:
-        return run_distributed(args, load_scene(args.scene))
+        return run_distributed(args, scene)
     check_writable(args.out)
     if args.candidates:
         check_writable(candidates_path(args.out))
@@ -64,7 +65,7 @@ def run(args):
         bars[0].update(done)
 
     try:
-        summary = sweep_scene(args.scene, args.out, backend, candidates=args.candidates, all_n=args.all_n,
+        summary = sweep_scene(scene, args.out, backend, candidates=args.candidates, all_n=args.all_n,
                               progress=progress)
     finally:
         for bar in bars:
