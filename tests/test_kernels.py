@@ -10,7 +10,6 @@ from explorer.model.problems import Problems
 from explorer.pipeline.candidates import c_inputs
 from explorer.pipeline.candidates import s_candidates as build_s_candidates
 from kernels import FLOAT32_TOLERANCE, get_backend
-from kernels import reference as ref
 from kernels.reference import STATUS, s_candidates
 
 from problems import random_problems

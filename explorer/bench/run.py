@@ -32,7 +32,6 @@ the output says so.
 from __future__ import annotations
 
 import datetime
-import math
 import os
 import platform
 import statistics

@@ -16,7 +16,7 @@ from ..model.family import Family, Rejected
 from . import cshape, sshape
 from .candidates import bound86, lemma71_range
 from .choose import choose
-from .solve import Batch
+from .batch import Batch
 
 ROOT_REJECTED = (STATUS["z_nonpositive"], STATUS["non_finite"])
 

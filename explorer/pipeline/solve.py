@@ -17,8 +17,6 @@ Family/Solution objects are built from the rows only where solve_problems asks f
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from kernels import get_backend
@@ -28,37 +26,10 @@ from ..model.errors import DLACError
 from ..model.problem import STRAIGHT, Frames, G1Problem
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral
+from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch
 from .candidates import CInputs, SCandidates, c_inputs, s_candidates, solvable
+from .families import families
 from .limits import Limits, fixed_slices
-
-ROW_INTS = ("problem", "cand", "order", "shape", "n", "status")
-ROW_FLOATS = ("delta", "z", "ratio", "beta", "s", "q0", "kappa", "energy", "energy_direct", "residual_91",
-              "residual_80")
-SHAPE_S, SHAPE_C = 0, 1
-
-
-@dataclass
-class Batch:
-    """What solve_batch computed for a batch of problems (indices: positions in `problems`)."""
-    problems: Problems
-    frames: Frames
-    rows: dict                                  # columns, one row per root (see the module doc)
-    chosen: np.ndarray                          # bool per row
-    s_cands: SCandidates | None = None          # the S candidates built
-    s_count: np.ndarray | None = None           # roots found per candidate (-1: not solved)
-    c_count: np.ndarray | None = None           # roots of (72) per problem (-1: not C-shaped)
-    spiral: dict = field(default_factory=dict)  # alpha = 1: problem -> (solutions, rejected, roots)
-
-    def __len__(self) -> int:
-        return len(self.rows["problem"])
-
-    def choice(self) -> np.ndarray:
-        """Per problem, the index of its chosen row, -1 where none."""
-        out = np.full(len(self.problems), -1, np.int64)
-        idx = np.flatnonzero(self.chosen)
-        out[self.rows["problem"][idx]] = idx
-        return out
-
 
 def is_spiral(a) -> np.ndarray:
     """alpha = 1 (a = 0): the discrete log spiral (explorer.theory.logspiral)."""
@@ -270,7 +241,6 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 
 def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy") -> list:
     """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order."""
-    from .families import families
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True)
     return families(batch, all_n=all_n, criterion=criterion)
 

@@ -42,7 +42,8 @@ from kernels.status import STATUS, STATUS_NAMES
 from ..model.problems import Problems, as_problems
 from .candidates import n_ranges, s_candidates
 from .limits import Limits, fixed_slices
-from .solve import SHAPE_S, is_spiral, solve_batch
+from .batch import SHAPE_S
+from .solve import is_spiral, solve_batch
 
 STATUS_TYPE = pa.dictionary(pa.int8(), pa.string())
 SHAPE_TYPE = pa.dictionary(pa.int8(), pa.string())
