@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from ..model.errors import DLACError
+from .builtin import resolve_scene
 from ..model.numbers import parse_number as _number
 from ..model.problem import VALUE_KEYS, first_invalid
 from ..model.problems import COLUMNS, Problems
@@ -178,7 +179,8 @@ def _entry(d: dict, axes: dict, to_rad, where: str) -> dict:
 
 
 def load_scene(path, max_problems: int = MAX_PROBLEMS) -> Scene:
-    p = Path(path)
+    """A scene from a TOML file, or a built-in scene by name (explorer.io.builtin)."""
+    p = resolve_scene(path)
     try:
         data = p.read_bytes()
     except OSError as e:

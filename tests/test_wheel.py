@@ -1,0 +1,116 @@
+"""The package as its users get it: `python -m build` makes an sdist and a wheel (from the sdist);
+the wheel, installed into a fresh virtual environment outside the checkout, runs `dlac` from
+another directory: --version, a built-in scene by name (solve, JSON; render, PNG) and, where
+OpenCL is here, a solve on it (the .cl sources are package data).
+
+The fresh environment takes the wheel alone (pip --no-deps --no-index: offline) and finds the
+dependencies in this interpreter's site-packages through a .pth file; such a path line adds the
+folder but runs none of its .pth files, so the checkout's editable install stays out of sight.
+DLAC_WHEEL_DEPS=1 installs the dependencies from the package index instead."""
+from __future__ import annotations
+
+import json
+import os
+import site
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.wheel
+
+
+def _can_build_without_isolation() -> bool:
+    """setuptools new enough for pyproject.toml (SPDX license) is here: no download needed."""
+    try:
+        from importlib.metadata import version
+        return int(version("setuptools").split(".")[0]) >= 77
+    except Exception:  # noqa: BLE001
+        return False
+
+
+def run(cmd, cwd, env=None, timeout=300):
+    res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    assert res.returncode == 0, f"{' '.join(map(str, cmd))} -> {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+    return res
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("wheel")
+    dist = tmp / "dist"
+    cmd = [sys.executable, "-m", "build", "--outdir", str(dist), str(ROOT)]
+    if _can_build_without_isolation():
+        cmd.insert(3, "--no-isolation")
+    run(cmd, cwd=tmp)
+    wheels = list(dist.glob("dlac_explorer-*.whl"))
+    assert len(wheels) == 1 and len(list(dist.glob("dlac_explorer-*.tar.gz"))) == 1
+    venv = tmp / "venv"
+    run([sys.executable, "-m", "venv", str(venv)], cwd=tmp)
+    py = venv / "bin" / "python"
+    if os.environ.get("DLAC_WHEEL_DEPS") == "1":
+        run([py, "-m", "pip", "install", "-q", str(wheels[0])], cwd=tmp, timeout=1200)
+    else:
+        run([py, "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheels[0])], cwd=tmp)
+        purelib = run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], cwd=tmp).stdout.strip()
+        (Path(purelib) / "_dlac_test_deps.pth").write_text("\n".join(site.getsitepackages()) + "\n")
+    elsewhere = tmp / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    return {"wheel": wheels[0], "bin": venv / "bin", "cwd": elsewhere, "env": env, "py": py}
+
+
+def test_wheel_holds_every_subpackage_the_kernel_sources_and_the_scenes(installed):
+    names = set(zipfile.ZipFile(installed["wheel"]).namelist())
+    for pkg in ("explorer", "kernels"):
+        for init in (ROOT / pkg).rglob("__init__.py"):
+            assert str(init.relative_to(ROOT)) in names, init
+    for src in (ROOT / "kernels" / "opencl" / "cl").iterdir():
+        assert f"kernels/opencl/cl/{src.name}" in names
+    for scene in (ROOT / "scenes").glob("*.toml"):
+        assert f"explorer/scenes/{scene.name}" in names
+
+
+def test_installed_package_is_the_wheel_not_the_checkout(installed):
+    out = run([installed["py"], "-c", "import explorer, kernels; print(explorer.__file__); print(kernels.__file__)"],
+              cwd=installed["cwd"], env=installed["env"]).stdout.split()
+    venv = str(installed["bin"].parent)
+    assert all(p.startswith(venv) for p in out), out
+
+
+def test_dlac_version(installed):
+    from explorer import __version__
+    res = run([installed["bin"] / "dlac", "--version"], cwd=installed["cwd"], env=installed["env"])
+    assert res.stdout.strip() == f"dlac-explorer {__version__}"
+
+
+def test_solve_builtin_scene_by_name(installed):
+    res = run([installed["bin"] / "dlac", "solve", "--scene", "figure11", "--json"],
+              cwd=installed["cwd"], env=installed["env"])
+    doc = json.loads(res.stdout)
+    assert [len(f["solutions"]) for f in doc] == [7, 3, 2]           # Fig. 11 (README)
+    assert all(f["choice"] == 0 for f in doc)
+    assert res.stderr == ""
+
+
+def test_render_builtin_scene_by_name(installed):
+    out = installed["cwd"] / "fig11.png"
+    res = run([installed["bin"] / "dlac", "render", "figure11", "-o", str(out), "--size", "400x250"],
+              cwd=installed["cwd"], env=installed["env"])
+    from PIL import Image
+    with Image.open(out) as im:
+        assert im.size == (400, 250)
+    assert res.stderr == ""
+
+
+def test_opencl_sources_found_in_the_wheel(installed):
+    from kernels import available_backends
+    cl = [b for b in available_backends() if b.startswith("opencl")]
+    if not cl:
+        pytest.skip("no OpenCL device here")
+    res = run([installed["bin"] / "dlac", "solve", "--scene", "figure11", "--json", "--backend", cl[0]],
+              cwd=installed["cwd"], env=installed["env"])
+    assert [len(f["solutions"]) for f in json.loads(res.stdout)] == [7, 3, 2]
