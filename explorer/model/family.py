@@ -5,36 +5,79 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .curve import DLACCurve
 from .problem import Frame, G1Problem
 
 
 @dataclass(frozen=True)
 class Solution:
-    shape: str                      # "C" or "S"
-    status: str                     # "ok", or the violated constraint for flagged S members
-    n: int | None                   # inflection edge (S)
-    delta: float | None             # (78), S
-    z: float | None                 # (78)-(79), S, paper frame with l = |end - start|
-    beta: float | None              # q_N / q_0, C
-    kappa: float                    # turning angle, > 0 (82) or theta2/N
-    energy: float                   # closed form: (89) for S, its C analogue for C
-    energy_direct: float            # direct sum (87) with lambda from (92)
-    lam: float                      # lambda of (88)
-    q: np.ndarray                   # segment lengths q_0..q_N
-    u: np.ndarray                   # u_k = q_{k+1}/q_k, k = 0..N-1
-    curvature: np.ndarray           # signed (2/q_k) tan(kappa/2) (Remark 5.1), 0 on the inflection edge
-    turning: np.ndarray             # signed turning angle at vertices 1..N, world orientation
-    riccati_residual: np.ndarray    # (91)/(53) residual at k = 1..N-1 (target 2(1+d)/d at k = n)
-    endpoint_error: float           # |gamma_{N+1} - end|
-    vertices: np.ndarray            # (N + 2, 2), world frame
-    ratio: float | None = None      # alpha = 1, S: q_{k+1}/q_k right of the inflection edge
+    """One dLAC solving a G1 problem: a member of its Family (equation numbers: Inoguchi et al.).
+
+    The curve has N + 2 vertices gamma_0 .. gamma_{N+1} and N + 1 segments q_0 .. q_N; world
+    frame unless said otherwise; `z`, `delta` and `lam` refer to the paper frame with
+    l = |end - start| (explorer.model.problem.Frame).  `curve()` gives the same curve as an
+    object with length, point(s), tangent(s), curvature(s), sample(k), to_svg and to_dxf.
+
+    Attributes
+    ----------
+    shape : "C" (no inflection, Sec. 7.1) or "S" (one inflection edge, Sec. 7.2).
+    status : "ok", or for members kept with --include-rejected the constraint they violate
+        ("violates_83": theta_I < -pi/2 (83); "violates_84": theta_I > 0 (84)).
+    n : S: the inflection edge, segment n (78); None for C.
+    delta : S: the root delta > 0 of (80), q_k = z(|k - n| + delta)^(1/a) (78); None for C and
+        at alpha = 1 (see `ratio`).
+    z : S: the scale of (78), from (79), paper frame with l = |end - start|; at alpha = 1 the
+        length of the inflection edge q_n.  None for C.
+    beta : C: q_N / q_0, the root of (72) ((q_k)^a linear in k (74)); None for S.
+    kappa : the turning angle, > 0: (theta0 - theta1)/N for C (71)(72), (82) for S.
+    energy : the discrete fairing energy in closed form: (89) for S, 2N + 2(beta^a - 1)^2/(N beta^a)
+        for C (derived like Prop. 7.2); at alpha = 1 the limit 2N + 2 sum (log u_k)^2.
+    energy_direct : the direct sum (87) with lambda from (92) (at alpha = 1: the same limit as
+        `energy`, summed).
+    lam : lambda of (88)/(92) (1.0 at alpha = 1).
+    q : (N + 1,) segment lengths q_0 .. q_N (world lengths).
+    u : (N,) u_k = q_{k+1}/q_k (Sec. 5).
+    curvature : (N + 1,) signed discrete curvature (2/q_k) tan(kappa/2) of Remark 5.1 per segment,
+        > 0 turning counter-clockwise (world), 0 on the inflection edge.
+    turning : (N,) signed turning angle at the vertices 1..N, world orientation (-kappa / +kappa).
+    riccati_residual : (N - 1,) the residual of (91) ((53) in u^a) at k = 1..N-1 (at k = n the
+        target is 2(1 + delta)/delta); at alpha = 1 of its limit log u_k - log u_{k-1} = 0.
+    endpoint_error : |gamma_{N+1} - end|, world lengths.
+    vertices : (N + 2, 2) gamma_0 .. gamma_{N+1}, world frame ((73): gamma_{k+1} = gamma_k + q_k e^{i phi_k}).
+    ratio : alpha = 1, S: q_{k+1}/q_k right of the inflection edge (the discrete log spiral); else None.
+    """
+    shape: str
+    status: str
+    n: int | None
+    delta: float | None
+    z: float | None
+    beta: float | None
+    kappa: float
+    energy: float
+    energy_direct: float
+    lam: float
+    q: np.ndarray
+    u: np.ndarray
+    curvature: np.ndarray
+    turning: np.ndarray
+    riccati_residual: np.ndarray
+    endpoint_error: float
+    vertices: np.ndarray
+    ratio: float | None = None
+
+    def curve(self) -> DLACCurve:
+        """This dLAC as a curve object (explorer.DLACCurve): piecewise linear in arc length,
+        curvature of Remark 5.1 per segment."""
+        return DLACCurve.of(self)
 
     def is_finite(self) -> bool:
+        """Every number and array of the member is finite (float64 overflow rejects it)."""
         scalars = [self.kappa, self.energy, self.energy_direct, self.lam, self.endpoint_error]
         arrays = [self.q, self.u, self.curvature, self.turning, self.riccati_residual, self.vertices]
         return all(np.isfinite(v) for v in scalars) and all(np.all(np.isfinite(a)) for a in arrays)
 
     def to_dict(self) -> dict:
+        """The JSON form of `dlac solve --json` (scalars and vertices)."""
         return {
             "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta,
             "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
@@ -44,7 +87,17 @@ class Solution:
 
 @dataclass(frozen=True)
 class Rejected:
-    """A candidate that gave no curve: n (S) or a root (C) and the named reason."""
+    """A candidate that gave no curve.
+
+    Attributes
+    ----------
+    status : the named reason: "no_root" (no root of (80)/(72)), "z_nonpositive" (z <= 0 from
+        (79)), "violates_83" / "violates_84" (outside Lemma 7.1 (85), when not solved),
+        "kappa_nonpositive" ((82) gives kappa <= 0), "n_equals_N_over_2" ((82) undefined),
+        "q0_nonpositive" (q_0 <= 0 from (71)), "non_finite" (an overflow).
+    n : S: the candidate inflection edge; None for C.
+    delta : the root of (80) that was rejected, if there was one.
+    """
     status: str
     n: int | None = None
     delta: float | None = None
@@ -52,25 +105,44 @@ class Rejected:
 
 @dataclass
 class Family:
+    """Every dLAC solving one G1 problem, the rejected candidates and the chosen member.
+
+    Attributes
+    ----------
+    problem : the explorer.G1Problem (world frame).
+    frame : its paper frame (explorer.model.problem.Frame): l = |end - start|, the normalised
+        tangents, the mirror; `shape` is frame.shape.
+    solutions : the members (explorer.Solution): S by n, then by root; C every root of (72).
+    rejected : the candidates that gave no curve (explorer.Rejected), each with its reason.
+    choice : index into `solutions` of the chosen member (None: none chosen); `chosen` is it.
+    criterion : the choice criterion: "energy" (minimum (87)/(89), end of Sec. 7.2) or "limit"
+        (nearest the smooth LAC of the same data).
+    n_range : S: Lemma 7.1's range (85) of n, (lo, hi); None for C.
+    bound_86 : S: the bound (86) on N; None for C.
+    notes : remarks, e.g. why a criterion chose nothing or a root count other than one.
+    """
     problem: G1Problem
     frame: Frame
     solutions: list[Solution]
     rejected: list[Rejected]
     choice: int | None = None
     criterion: str = "energy"
-    n_range: tuple[float, float] | None = None      # Lemma 7.1 (85), S
-    bound_86: float | None = None                    # (86), S
+    n_range: tuple[float, float] | None = None
+    bound_86: float | None = None
     notes: list[str] = field(default_factory=list)
 
     @property
     def shape(self) -> str:
+        """The shape class of the G1 data, "C" or "S" (explorer.model.problem.Frame)."""
         return self.frame.shape
 
     @property
     def chosen(self) -> Solution | None:
+        """The chosen member (None when the criterion chose none)."""
         return None if self.choice is None else self.solutions[self.choice]
 
     def status_counts(self) -> dict[str, int]:
+        """How many members and rejected candidates have each status."""
         counts: dict[str, int] = {}
         for s in self.solutions:
             counts[s.status] = counts.get(s.status, 0) + 1
@@ -100,6 +172,7 @@ class Family:
         return msg
 
     def to_dict(self) -> dict:
+        """The JSON form of `dlac solve --json`: the members, the choice, the rejected, the reason."""
         return {
             "shape": self.shape, "alpha": self.problem.alpha, "N": self.problem.N,
             "name": self.problem.name or None,

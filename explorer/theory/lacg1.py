@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import roots_jacobi, roots_legendre
 
+from ..model.curve import Curve, Samples
 from ..model.errors import DLACError
 from ..model.problem import Frame, G1Problem
 
@@ -184,8 +185,27 @@ def _newton(fun, a: float, b: float, fa: float) -> float:
 # ------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class SmoothLAC:
-    """One smooth LAC solving a G1 problem; parameters in the paper frame of `frame`."""
+class SmoothLAC(Curve):
+    """One smooth LAC solving a G1 problem; parameters in the paper frame of `frame`.
+
+    A Curve (explorer.model.curve): length, point(s), angle(s), tangent(s), curvature(s) at
+    arc length s from the start, sample(k), to_svg, to_dxf, world frame, evaluated exactly (the
+    quadratures of this module, ~1e-15): C-shaped, the tangent turns clockwise in the paper
+    frame from theta0 by Theta t, t = g(a, rho)/g(a, b), curvature 1/(q0 e^rho); S-shaped, the
+    tangent is theta_I + orient psi on both branches, curvature 1/(z psi^(1/a)) signed by the
+    branch (76)/(77).
+
+    Attributes
+    ----------
+    problem, frame : the G1 problem and its paper frame.
+    shape : "C" or "S".
+    b : C: log(q_end/q_start), the log-ratio of the end curvature radii.
+    q0 : C: the curvature radius at the start.
+    theta_i : S: the tangent direction at the inflection (paper frame).
+    z : S: the scale of |q| = z psi^(1/a) (76)/(77).
+    orient : S: +1 turns clockwise first (paper frame, as Sec. 7.2), -1 the reverse.
+    residual : |gamma_end - end| / l from the quadrature.
+    """
     problem: G1Problem
     frame: Frame
     shape: str
@@ -242,27 +262,57 @@ class SmoothLAC:
         p = 1.0 / self.a
         return self.z * self.turns[0] ** (p + 1) / (p + 1)
 
-    def sample(self, count: int = 201):
+    @property
+    def label(self) -> str:
+        return f"smooth {self.shape}-shaped LAC" + (f" ({self.problem.name})" if self.problem.name else "")
+
+    def sample(self, count: int = 201) -> Samples:
         """(s, points (count, 2) world frame, signed curvature) uniform in arc length."""
         L = self.length
         s = np.linspace(0.0, L, count)
-        pts, kap = (self._sample_c(s) if self.shape == "C" else self._sample_s(s))
-        return s, self.frame.to_world(pts / self.frame.ell), kap * self.frame.sign
+        pts, kap, _ = (self._sample_c(s) if self.shape == "C" else self._sample_s(s))
+        return Samples(s, self.frame.to_world(pts / self.frame.ell), kap * self.frame.sign)
 
     def points(self, count: int = 201) -> np.ndarray:
+        """count points uniform in arc length (world frame)."""
         return self.sample(count)[1]
 
+    def _eval(self, s):
+        s, scalar = self._arclength(s)
+        flat = np.atleast_1d(s).ravel()
+        pts, kap, ang = (self._sample_c(flat) if self.shape == "C" else self._sample_s(flat))
+        return s.shape, scalar, pts, kap, ang
+
+    def point(self, s):
+        """The point at arc length s (world frame), by the quadrature of this module."""
+        shape, _, pts, _, _ = self._eval(s)
+        return self.frame.to_world(pts / self.frame.ell).reshape(shape + (2,))
+
+    def angle(self, s):
+        """The tangent direction at s, world frame (radians, continuous along the curve)."""
+        shape, scalar, _, _, ang = self._eval(s)
+        out = (self.frame.chord_angle + self.frame.sign * ang).reshape(shape)
+        return float(out) if scalar else out
+
+    def curvature(self, s):
+        """The signed curvature at s, world orientation (> 0 counter-clockwise)."""
+        shape, scalar, _, kap, _ = self._eval(s)
+        out = (kap * self.frame.sign).reshape(shape)
+        return float(out) if scalar else out
+
     def _sample_c(self, s):
+        """Paper-frame points, curvature and tangent angle at arc lengths s (C)."""
         a, b, q0, th0, Th = self.a, self.b, self.q0, self.frame.theta0, self.Theta
         if b == 0.0:                                   # circle of radius q0
             psi = s / q0
             z = 1j * q0 * (np.exp(-1j * psi) - 1.0) * np.exp(1j * th0)
-            return np.stack([z.real, z.imag], -1), -np.ones_like(s) / q0
+            return np.stack([z.real, z.imag], -1), -np.ones_like(s) / q0, th0 - psi
         S = s / (q0 * Th) * float(g(a, b))              # = g(a + 1, rho)
         rho = S if a + 1.0 == 0.0 else np.log1p((a + 1.0) * S) / (a + 1.0)
-        rho[-1] = b
+        rho = np.where(s >= self.length, b, rho)       # the end exactly
         z = q0 * Th * c_integral(b, a, th0, Th, rho_end=rho)
-        return np.stack([z.real, z.imag], -1), -np.exp(-rho) / q0
+        t = g(a, rho) / float(g(a, b))
+        return np.stack([z.real, z.imag], -1), -np.exp(-rho) / q0, th0 - Th * t
 
     def _sample_s(self, s):
         p, o = 1.0 / self.a, self.orient
@@ -277,7 +327,7 @@ class SmoothLAC:
         w = z * np.exp(1j * ti) * np.where(left, IL - I, IL + I)
         with np.errstate(divide="ignore"):
             kap = o * np.where(left, -1.0, 1.0) / (z * psi ** p)
-        return np.stack([w.real, w.imag], -1), kap
+        return np.stack([w.real, w.imag], -1), kap, ti + o * psi
 
 
 def solve_c(pb: G1Problem, fr: Frame | None = None) -> list[SmoothLAC]:
@@ -347,3 +397,11 @@ def solve_smooth(pb: G1Problem, shape: str | None = None) -> list[SmoothLAC]:
 def principal(sols: list[SmoothLAC]) -> SmoothLAC | None:
     """The least-turning solution (first of solve_smooth's order)."""
     return min(sols, key=lambda s: (s.total_turning, s.length)) if sols else None
+
+
+def solve_lac(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1: float, alpha: float,
+              shape: str | None = None) -> list[SmoothLAC]:
+    """Every smooth LAC of slope alpha solving the G1 data (radians, world frame; the argument
+    order of pyclothoids' Clothoid.G1Hermite), least turning first; shape="C"/"S" keeps the
+    dLAC's shape class only.  Each is a Curve (length, point(s), tangent(s), curvature(s))."""
+    return solve_smooth(G1Problem(x0, y0, theta0, x1, y1, theta1, alpha, 2), shape)
