@@ -103,7 +103,7 @@ def test_export_csv_and_svg(tmp_path):
     assert main(["export", "scenes/figure6.toml", "--format", "svg", "--out", str(tmp_path / "b.svg")]) == 0
     root = ET.parse(tmp_path / "b.svg").getroot()
     assert root.tag.endswith("svg")
-    assert len(root.findall("{http://www.w3.org/2000/svg}polyline")) == 6
+    assert len(list(root.iter("{http://www.w3.org/2000/svg}polyline"))) == 6
 
 
 def test_export_errors_are_one_line_and_write_nothing(tmp_path, capsys):

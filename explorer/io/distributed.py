@@ -156,9 +156,9 @@ def load_manifest(out_dir: Path, meta: dict) -> dict:
     try:
         man = json.loads(f.read_text())
     except (OSError, ValueError) as e:
-        raise DLACError(f"{f}: unreadable manifest ({e}); remove it or use another --out") from None
+        raise DLACError(f"{f}: unreadable manifest ({e}); remove it or use another --output") from None
     if man.get("scene_sha256") != meta["dlac.scene_sha256"] or man.get("plan") != meta["dlac.plan"]:
-        raise DLACError(f"{out_dir} holds a sweep of another scene or plan; use another --out")
+        raise DLACError(f"{out_dir} holds a sweep of another scene or plan; use another --output")
     return man
 
 
@@ -190,7 +190,7 @@ def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "a
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise DLACError(f"--out {out_dir} exists and is not a folder")
+        raise DLACError(f"--output {out_dir} exists and is not a folder")
     problems = as_problems(problems)
     options = dict(options or {})
     grid = options.get("candidates") or {}

@@ -1,4 +1,5 @@
-"""Export a solved scene: JSON (every family in full), CSV (polylines, long format), SVG.
+"""Export a solved scene: JSON (every family in full), CSV (polylines, long format), SVG and
+DXF (world coordinates, layered: explorer.model.drawing).
 
 Items are polylines in the world frame: the chosen dLAC of each problem ("dlac"), optionally
 every other member ("member"), the smooth LAC of the same G1 problem ("lac", lacg1) and the
@@ -6,7 +7,6 @@ scene's [[curve]] entries ("qac" / "dqac").
 """
 from __future__ import annotations
 
-import html
 import io
 import json
 import math
@@ -16,7 +16,6 @@ import numpy as np
 
 FORMAT = "dlac-export/1"
 SMOOTH_POINTS = 401
-COLOURS = ("#1f4e9c", "#c0392b", "#2e8540", "#8e44ad", "#d35400", "#16a085", "#7f6000", "#34495e")
 
 
 @dataclass
@@ -27,6 +26,7 @@ class Item:
     member: int | None
     status: str
     points: np.ndarray
+    colour: int | None = None      # palette index (default: the problem's, else the item's)
 
 
 def smooth_curve(fam):
@@ -39,13 +39,35 @@ def smooth_curve(fam):
         return None
 
 
-def collect(scene, families, *, all_members: bool = False, smooth: bool = False) -> list[Item]:
+CRITERION_NAMES = {"energy": "minimum energy", "limit": "limit-consistent"}
+
+
+def collect(scene, families, *, all_members: bool = False, smooth: bool = False,
+            also: dict | None = None) -> list[Item]:
+    """The polylines to export: the chosen dLAC of each family (kind "dlac"), with all_members
+    every other member ("member", status kept: rejected ones are flagged), with smooth the
+    smooth LAC ("lac"), and the scene's [[curve]] entries.  also = {criterion: [choice per
+    family]}: the members further criteria choose are "dlac" items too, named by criterion and
+    coloured by it (`dlac export --choose energy,limit`)."""
     items = []
+    also = also or {}
     for i, fam in enumerate(families):
         name = fam.problem.name or f"problem {i + 1}"
+        picks: dict[int, list[str]] = {}
+        for crit, choice in [(fam.criterion, fam.choice)] + [(c, v[i]) for c, v in also.items()]:
+            if choice is not None and crit not in picks.setdefault(choice, []):
+                picks[choice].append(crit)
+        order = [fam.criterion] + list(also)
         for j, s in enumerate(fam.solutions):
-            if j == fam.choice:
-                items.append(Item("dlac", name, i, j, s.status, s.vertices))
+            if j in picks:
+                crits = picks[j]
+                label = name
+                if also:
+                    n = f"n = {s.n}" if s.n is not None else f"beta = {s.beta:.4g}"
+                    label = f"{' = '.join(CRITERION_NAMES.get(c, c) for c in crits)} ({n})"
+                    label = label if len(families) == 1 else f"{name}: {label}"
+                colour = order.index(crits[0]) if also else None
+                items.append(Item("dlac", label, i, j, s.status, s.vertices, colour))
             elif all_members:
                 items.append(Item("member", name, i, j, s.status, s.vertices))
         if smooth:
@@ -100,33 +122,58 @@ def to_csv(items: list[Item]) -> str:
     return out.getvalue()
 
 
-def to_svg(items: list[Item], title: str, width: int = 900) -> str:
-    pts = np.vstack([it.points for it in items]) if items else np.zeros((1, 2))
-    lo, hi = pts.min(0), pts.max(0)
-    span = np.maximum(hi - lo, 1e-12)
-    pad = 0.05 * span.max()
-    lo, span = lo - pad, span + 2 * pad
-    scale = width / span[0]
-    height = max(50, int(round(span[1] * scale)))
-    tx = lambda P: " ".join(f"{(x - lo[0]) * scale:.3f},{(hi[1] + pad - y) * scale:.3f}" for x, y in P)
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
-           f'viewBox="0 0 {width} {height}">', f"<title>{html.escape(title)}</title>",
-           '<rect width="100%" height="100%" fill="white"/>']
-    order = {"member": 0, "lac": 1, "qac": 2, "dqac": 2, "dlac": 3}
-    for n, it in sorted(enumerate(items), key=lambda e: order[e[1].kind]):
-        colour = COLOURS[(it.problem if it.problem is not None else n) % len(COLOURS)]
-        style = {"dlac": f'stroke="{colour}" stroke-width="1.6"',
-                 "member": 'stroke="#b0b0b0" stroke-width="0.8"',
-                 "lac": 'stroke="#222222" stroke-width="1" stroke-dasharray="5,3"',
-                 "qac": f'stroke="{colour}" stroke-width="1.4"',
-                 "dqac": f'stroke="{colour}" stroke-width="1.2"'}[it.kind]
-        if it.status != "ok":
-            style = 'stroke="#d62728" stroke-width="1" stroke-dasharray="2,2"'
-        label = f"{it.kind}: {it.name}" + (f" (member {it.member}, {it.status})" if it.member is not None else "")
-        out.append(f'<polyline fill="none" {style} points="{tx(it.points)}">'
-                   f"<title>{html.escape(label)}</title></polyline>")
-        if it.kind in ("dlac", "dqac") and len(it.points) <= 400:
-            out += [f'<circle cx="{c.split(",")[0]}" cy="{c.split(",")[1]}" r="1.6" fill="{colour}"/>'
-                    for c in tx(it.points).split()]
-    out.append("</svg>")
-    return "\n".join(out) + "\n"
+def tangent_segments(fam, length_share: float = 0.11) -> list[np.ndarray]:
+    """The end tangents of a family's G1 problem as two segments (world): the start tangent
+    arriving at the start point, the end tangent leaving the end point, 0.11 l long (as drawn
+    by the viewer)."""
+    pb = fam.problem
+    ell = math.hypot(pb.x1 - pb.x0, pb.y1 - pb.y0)
+    s, e = np.array([pb.x0, pb.y0]), np.array([pb.x1, pb.y1])
+    u0 = np.array([math.cos(pb.theta0), math.sin(pb.theta0)])
+    u1 = np.array([math.cos(pb.theta1), math.sin(pb.theta1)])
+    L = length_share * ell
+    return [np.stack([s - L * u0, s]), np.stack([e, e + L * u1])]
+
+
+def shapes(items: list[Item], families=()) -> list:
+    """The items (and the end tangents of every family) as layered shapes for SVG / DXF
+    (explorer.model.drawing): chosen, family, rejected, smooth, scene_curves, tangents."""
+    from ..model.drawing import COLOURS as PALETTE, Shape
+    out = []
+    for n, it in enumerate(items):
+        idx = it.colour if it.colour is not None else (it.problem if it.problem is not None else n)
+        colour = PALETTE[idx % len(PALETTE)]
+        meta = {"kind": it.kind, "problem": it.problem, "member": it.member, "status": it.status}
+        if it.kind == "dlac":
+            out.append(Shape("chosen", it.name, it.points, colour, dots=True, meta=meta))
+        elif it.kind == "member":
+            out.append(Shape("family" if it.status == "ok" else "rejected",
+                             f"{it.name}, member {it.member} ({it.status})", it.points, meta=meta))
+        elif it.kind == "lac":
+            out.append(Shape("smooth", f"smooth LAC: {it.name}", it.points, meta=meta))
+        else:
+            out.append(Shape("scene_curves", it.name, it.points, colour, dots=it.kind == "dqac", meta=meta))
+    for i, fam in enumerate(families):
+        name = fam.problem.name or f"problem {i + 1}"
+        for end, seg in zip(("start", "end"), tangent_segments(fam)):
+            out.append(Shape("tangents", f"{name}: {end} tangent", seg, meta={"kind": "tangent", "problem": i}))
+    return out
+
+
+def drawing_meta(scene) -> dict:
+    from .. import __version__
+    return {"scene": scene.path, "scene_sha256": scene.sha256, "dlac_version": __version__}
+
+
+def to_svg(items: list[Item], title: str, families=(), meta: dict | None = None, width: int = 900) -> str:
+    """SVG in the curves' own coordinates (explorer.model.drawing): viewBox in world units, y up,
+    one group per layer, a legend group, metadata in <desc>."""
+    from ..model.drawing import to_svg as svg
+    return svg(shapes(items, families), title, meta, width)
+
+
+def to_dxf(items: list[Item], title: str, families=(), meta: dict | None = None) -> bytes:
+    """DXF through ezdxf: one LWPOLYLINE per curve on the layers chosen / family / rejected /
+    smooth / scene_curves, a LINE per end tangent on tangents (explorer.model.drawing)."""
+    from ..model.drawing import to_dxf as dxf
+    return dxf(shapes(items, families), title, meta)

@@ -84,7 +84,7 @@ def _legend_entries(shapes) -> list[tuple[str, str, float, str | None]]:
                 continue
             colour, width, dash = SVG_STYLE[layer]
             if layer in ("chosen", "scene_curves", "curve"):
-                label = s.name if layer != "chosen" else f"{s.name} (chosen)"
+                label = s.name if layer != "chosen" else f"chosen: {s.name}"
                 if label in seen:
                     continue
                 seen.add(label)

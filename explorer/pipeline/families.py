@@ -74,9 +74,9 @@ def _s_family(batch: Batch, i, pb, fr, mine, cands) -> Family:
             continue
         for r in by_cand.get(ci, []):
             st, delta = int(rows["status"][r]), float(rows["delta"][r])
-            if st in ROOT_REJECTED:
-                rej.append(Rejected(STATUS_NAMES[st], n, delta))
-                continue
+            if st in ROOT_REJECTED or not float(rows["z"][r]) > 0:   # z <= 0 (79): no curve, also where
+                rej.append(Rejected(STATUS_NAMES[st] if st in ROOT_REJECTED else "z_nonpositive", n, delta))
+                continue                                         # the kernel flagged (83)/(84) first
             sols.append(sshape.solution(fr, pb, n, delta, float(rows["z"][r]), float(c.kappa[ci]),
                                         STATUS_NAMES[st]))
     return _family(pb, fr, sols, rej)

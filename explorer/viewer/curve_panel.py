@@ -31,6 +31,11 @@ def feasible(family) -> list[int]:
     return sorted(ok, key=lambda i: (family.solutions[i].energy, i))
 
 
+def flagged(family) -> list[int]:
+    """Indices of the members kept although they violate (83)/(84) (--include-rejected, Fig. 10)."""
+    return [i for i, s in enumerate(family.solutions) if s.status != "ok"]
+
+
 def energy_excess(sol, N: int) -> float:
     """E - 2N > 0: (89) and its C analogue are 2N plus a positive term."""
     return max(sol.energy - 2.0 * N, EXCESS_FLOOR)
@@ -91,6 +96,7 @@ def tangent_arrows(family, length: float):
 
 def _legend_rows(family, order, highlight, digits: int = 4):
     rows = []
+    bad = flagged(family)
     sep = "   " if digits >= 4 else "  "
     for i in order[:MAX_LEGEND]:
         s = family.solutions[i]
@@ -101,6 +107,8 @@ def _legend_rows(family, order, highlight, digits: int = 4):
         rows.append((i, label, i == highlight))
     if len(order) > MAX_LEGEND:
         rows.append((None, f"\u2026 {len(order) - MAX_LEGEND} more", False))
+    if bad:
+        rows.append((None, f"{len(bad)} violating (83)/(84): dashed red", False))
     return rows
 
 
@@ -180,12 +188,13 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     if highlight is None or highlight not in order:
         highlight = family.choice if family.choice in order else (order[0] if order else None)
     colors = member_colors(family, order)
+    rejected = flagged(family)
     ell = family.frame.ell
     arrows = tangent_arrows(family, 0.11 * ell)
     chosen = family.solutions[highlight] if highlight is not None else None
 
     world = [np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]), np.array([arrows[0][0], arrows[1][1]])]
-    world += [family.solutions[i].vertices for i in order]
+    world += [family.solutions[i].vertices for i in order + rejected]
     comb_len = 0.12 * ell
     if comb and chosen is not None:
         world.append(comb_tips(chosen, comb_len)[1])
@@ -193,7 +202,8 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     lo, hi = allw.min(axis=0), allw.max(axis=0)
 
     plot = rect.inset(st.px(10), st.px(8))
-    chosen_label = "min E" if highlight == family.choice else "picked"
+    chosen_label = ("min E" if family.criterion == "energy" else family.criterion) if highlight == family.choice \
+        else "picked"
     rows, lfs, header, chosen_label, lw, lh, line = fit_legend(cv, family, order, highlight, st, plot.w, chosen_label)
 
     view = View.fit(lo, hi, plot, pad=0.07, zoom=zoom, pan=pan)
@@ -219,6 +229,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
         _draw_grid(cv, plot, view, st)
         a, b = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
         cv.segments([a], [b], max(1.0, st.px(1.2)), P.CHORD, GRID, dash=(st.px(7), st.px(4)))
+        for i in rejected:                                      # Fig. 10: kept, flagged, dashed
+            px = view.to_px(family.solutions[i].vertices)
+            cv.polyline(px, max(1.0, st.px(1.4)), P.INFLECTION, CURVES, dash=(st.px(6), st.px(3)))
         for i in reversed(order):                               # low energy drawn last, on top
             if i == highlight:
                 continue

@@ -33,12 +33,19 @@ def curves_canvas(items, title: str, size=(1600, 1000), box=None, legend: bool =
     cv.rect(panel.x, panel.y, panel.w, panel.h, P.PANEL)
     cv.frame(panel.x, panel.y, panel.w, panel.h, P.BORDER)
     cv.text(st.px(16), st.px(10), title, st.title, P.INK, bold=True)
+    draw_curves(cv, panel, items, st, box, legend)
+    return cv
+
+
+def draw_curves(cv: Canvas, panel: Rect, items, st: Style, box=None, legend: bool = True) -> None:
+    """The items in `panel` (one scale on both axes), with a legend of their names."""
     lo, hi = box if box is not None else bounds([it.points for it in items])
     view = View.fit(lo, hi, panel.inset(st.px(10)))
     names = []
     with cv.clipped(panel):
         for n, it in enumerate(items):
-            colour = COLOURS[(it.problem if it.problem is not None else n) % len(COLOURS)]
+            index = it.colour if it.colour is not None else (it.problem if it.problem is not None else n)
+            colour = COLOURS[index % len(COLOURS)]
             px = view.to_px(it.points)
             if it.status != "ok":
                 cv.polyline(px, st.px(1.4), P.INFLECTION, CURVES, dash=(st.px(6), st.px(3)))
@@ -50,7 +57,7 @@ def curves_canvas(items, title: str, size=(1600, 1000), box=None, legend: bool =
                 cv.polyline(px, st.px(2.4 if it.kind == "dlac" else 2.0), colour, CHOSEN)
                 if it.kind in ("dlac", "dqac") and len(px) <= 400:
                     cv.dots(px, st.px(2.4), colour, layer=MARKS)
-                names.append((it.name if it.kind != "dlac" else f"{it.name} (chosen)", colour))
+                names.append((f"{it.name} (chosen)" if it.kind == "dlac" and it.colour is None else it.name, colour))
     if legend and names:
         y = panel.y + st.px(10)
         for name, colour in names[:16]:
@@ -58,7 +65,6 @@ def curves_canvas(items, title: str, size=(1600, 1000), box=None, legend: bool =
                         st.px(3), colour, TOP)
             cv.text(panel.x + st.px(40), y, name, st.small, P.INK, layer=TOP)
             y += st.small * 1.5
-    return cv
 
 
 def render_png(canvases) -> list[bytes]:

@@ -8,9 +8,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..io.export import Item
 from . import palette as P
 from .canvas import BACK, TOP, Canvas
 from .curve_panel import CurvePanel, draw_curve_panel, feasible
+from .curveplot import curves_canvas, draw_curves
 from .design_map import design_cards, draw_design_card
 from .layout import Rect, choose_grid, fmt, fmt_alpha
 from .plot import draw_card
@@ -109,7 +111,10 @@ def fit_cards(n: int, max_panels: int, aspects: dict, area: Rect, gap: float, mi
 
 
 def build_figure(title: str, families: list, options: FigureOptions, size, *, sweep_axes=None,
-                 subtitle: str = "") -> tuple[Canvas, FigureInfo]:
+                 subtitle: str = "", curves=None) -> tuple[Canvas, FigureInfo]:
+    """The figure: title bar, design-space band (--map of a sweep), one card per problem and,
+    where `curves` (explorer.io.export Items of a scene's [[curve]] entries) are given, a card
+    of those curves beside the problem cards."""
     W, H = size
     st = Style.for_size(W, H)
     cv = Canvas(W, H, P.PAGE)
@@ -131,6 +136,14 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
             info.cards.append((kind, cell))
             draw_design_card(cv, cell, st, kind, payload)
         area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
+    if curves:                           # the scene's [[curve]] entries: a card of their own
+        k = min(len(families), options.max_panels, 3)
+        area, cell = area.split_h([k, 1], gap) if families else (None, area)
+        info.cards.append(("curves", cell))
+        body = draw_card(cv, cell, st, "scene curves", f"{len(curves)} [[curve]] entr{'ies' if len(curves) != 1 else 'y'}")
+        draw_curves(cv, body.inset(st.px(8), 0, st.px(8), st.px(8)), curves, st)
+        if not families:
+            return cv, info
     subs = sub_aspects(options)
     aspects = {i: curve_aspect(families[i]) + sum(subs) for i in range(len(families))}
     shown, (cols, rows) = fit_cards(len(families), options.max_panels, aspects, area, gap,
@@ -169,9 +182,11 @@ def _subtitle(families, options) -> str:
     shapes = sorted({f.shape for f in families})
     ok = sum(1 for f in families if f.choice is not None)
     crit = families[0].criterion if families else "energy"
+    chosen = "minimum energy (89)" if crit == "energy" else (
+        "limit-consistent (nearest the smooth LAC)" if crit == "limit" else crit)
     return (f"{len(families)} G\u00b9 problem{'s' if len(families) != 1 else ''} "
-            f"({'/'.join(shapes)}-shaped) \u00b7 {ok} with a feasible dLAC \u00b7 chosen: minimum {crit} "
-            f"(89) \u00b7 backend {options.backend}")
+            f"({'/'.join(shapes)}-shaped) \u00b7 {ok} with a feasible dLAC \u00b7 chosen: {chosen} "
+            f"\u00b7 backend {options.backend}")
 
 
 def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int) -> float:
@@ -236,9 +251,19 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
 
 
 def figure_for_scene(scene, families, options: FigureOptions, size) -> tuple[Canvas, FigureInfo]:
-    cv, info = build_figure(scene.title, families, options, size, sweep_axes=scene.sweep_axes)
+    """The figure of a solved scene: its problems' families and its [[curve]] entries.  A
+    scene of [[curve]] entries alone is one panel of them (explorer.viewer.curveplot)."""
+    curves = scene_curve_items(scene)
+    if curves and not families:
+        return curves_canvas(curves, scene.title, size), FigureInfo(cards=[("curves", Rect(0, 0, *size))])
+    cv, info = build_figure(scene.title, families, options, size, sweep_axes=scene.sweep_axes, curves=curves)
     if len(info.shown) < len(families):             # say that a sample is shown
         cv, info = build_figure(scene.title, families, options, size, sweep_axes=scene.sweep_axes,
                                 subtitle=_subtitle(families, options) +
-                                f" \u00b7 showing {len(info.shown)} of {len(families)}")
+                                f" \u00b7 showing {len(info.shown)} of {len(families)}", curves=curves)
     return cv, info
+
+
+def scene_curve_items(scene) -> list:
+    """The scene's [[curve]] entries as drawable items (qac: samples, dqac: vertices)."""
+    return [Item(c.kind, c.name, None, None, "ok", c.points()) for c in getattr(scene, "curves", [])]

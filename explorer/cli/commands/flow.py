@@ -17,7 +17,7 @@ from ...model.errors import DLACError
 
 
 def add_arguments(p):
-    p.add_argument("scene", metavar="SCENE", help="TOML scene")
+    p.add_argument("scene", metavar="SCENE", help="TOML scene file, or a built-in scene by name (e.g. flow)")
     p.add_argument("--steps", type=int, required=True, metavar="K", help="number of time steps")
     p.add_argument("--sigma", type=float, default=None,
                    help="time step sigma (default: 0.1 kappa^2 of each curve, sigma/kappa^2 = 0.1)")
@@ -26,7 +26,8 @@ def add_arguments(p):
                         "curve whose (54) continuation leaves q > 0 during the run")
     p.add_argument("--power", action="store_true", help="evolve the power curves q_n^a (stationary for dqAC)")
     p.add_argument("--every", type=int, default=1, metavar="E", help="write every E-th frame (default 1)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created; its parent must exist)")
+    p.add_argument("-o", "--output", "--out", dest="out", required=True, metavar="DIR",
+                   help="output folder (created; its parent must exist)")
     p.add_argument("--png", action="store_true", help="also write frame_MMMM.png (offscreen GL)")
     p.add_argument("--size", default="1200x800", metavar="WxH", help="PNG size (default 1200x800)")
     p.add_argument("--choose", default="energy", choices=("energy", "limit"))
@@ -74,7 +75,7 @@ def run(args):
         raise DLACError("--steps must be >= 0 and --every >= 1")
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
-        raise DLACError(f"--out {args.out} exists and is not a folder")
+        raise DLACError(f"--output {args.out} exists and is not a folder")
     if not out_dir.parent.is_dir():
         raise DLACError(f"cannot write {args.out}: folder {out_dir.parent} does not exist")
     scene = load_scene(args.scene)

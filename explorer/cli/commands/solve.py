@@ -14,7 +14,8 @@ from ...model.errors import DLACError
 
 
 def add_arguments(p):
-    p.add_argument("--scene", metavar="FILE", help="TOML scene with one or many problems")
+    p.add_argument("--scene", metavar="SCENE", help="TOML scene file with one or many problems, or a built-in "
+                   "scene by name (e.g. figure11)")
     p.add_argument("--alpha", type=str, help="slope alpha of the dLAC (a = alpha - 1); a fraction like -2/3 is fine")
     p.add_argument("--N", type=int, help="N: N + 2 vertices, N + 1 segments")
     p.add_argument("--theta0", type=float, help="tangent direction at the start")

@@ -21,14 +21,15 @@ from ...model.errors import DLACError
 
 
 def add_arguments(p):
-    p.add_argument("scene", metavar="SCENE", help="TOML scene (see explorer/io/scene.py)")
-    p.add_argument("--out", required=True, metavar="PATH", help="Parquet file for the family table")
+    p.add_argument("scene", metavar="SCENE", help="TOML scene file (see explorer/io/scene.py), or a built-in scene by name")
+    p.add_argument("-o", "--output", "--out", dest="out", required=True, metavar="PATH",
+                   help="Parquet file for the family table (--distributed: a folder)")
     p.add_argument("--backend", default="auto", help="kernel backend (see `dlac backends`; default auto)")
     p.add_argument("--candidates", action="store_true", help="also write the raw candidate grid")
     p.add_argument("--float32", action="store_true", help="compute in float32 (see kernels.FLOAT32_TOLERANCE)")
     p.add_argument("--all-n", action="store_true", help="S-shaped: also solve n outside Lemma 7.1, flagged")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
-    p.add_argument("--distributed", action="store_true", help="run as Dask tasks; --out is a folder")
+    p.add_argument("--distributed", action="store_true", help="run as Dask tasks; -o/--output is a folder")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=2, metavar="K", help="LocalCluster worker processes (default 2)")
     p.add_argument("--chunk-segments", type=float, default=2e7, metavar="S",

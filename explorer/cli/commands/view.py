@@ -14,12 +14,13 @@ from ...model.errors import DLACError
 
 
 def add_arguments(p):
-    p.add_argument("scene", metavar="SCENE", help="TOML scene (see scenes/)")
+    p.add_argument("scene", metavar="SCENE", help="TOML scene file, or a built-in scene by name (e.g. figure11)")
     p.add_argument("--backend", default="numpy", help="kernel backend for re-solving (see `dlac backends`)")
     p.add_argument("--size", default="1280x800", metavar="WxH", help="window size (default 1280x800)")
     p.add_argument("--problem", type=int, default=1, metavar="I", help="start at the scene's I-th problem")
     p.add_argument("--save-dir", default=".", metavar="DIR", help="where the s key saves PNGs (default .)")
-    p.add_argument("--screenshot", metavar="OUT.png", help="render, save the window as PNG and exit")
+    p.add_argument("-o", "--output", "--screenshot", dest="screenshot", metavar="OUT.png",
+                   help="render, save the window as PNG and exit")
     p.add_argument("--frames", type=int, default=3, metavar="K", help="frames before --screenshot (default 3)")
     p.add_argument("--script", default="", metavar="KEYS",
                    help="comma-separated keys applied at start, e.g. 3,right,right,tab,c")
