@@ -195,19 +195,20 @@ def test_chunk_plan_bounds_a_billion_segments():
         assert sum(p.N - 1 for p in part) * 61 <= lim.chunk_rows
 
 
-def test_progress_bar_after_delay():
+def test_progress_bar_is_tqdm_on_a_terminal_only():
     s = io.StringIO()
-    bar = Progress(100, stream=s, delay=0.0)
+    bar = Progress(100, stream=s, delay=0.0, force=True)        # force: as on a terminal
     for done in (10, 50, 100):
         bar.update(done)
     bar.close()
-    lines = s.getvalue().splitlines()
-    assert len(lines) == 3 and lines[-1].startswith("sweep 100.0%")
-    quiet = io.StringIO()
-    bar = Progress(100, stream=quiet, delay=3600.0)
-    bar.update(100)
-    bar.close()
-    assert quiet.getvalue() == ""
+    out = s.getvalue()
+    assert "sweep 100.0%" in out and "100/100" in out
+    for kw in ({"delay": 3600.0, "force": True}, {"delay": 0.0}, {"delay": 0.0, "enabled": False, "force": True}):
+        quiet = io.StringIO()                                  # too soon / not a terminal / --quiet
+        bar = Progress(100, stream=quiet, **kw)
+        bar.update(100)
+        bar.close()
+        assert quiet.getvalue() == "", kw
 
 
 def test_distributed_chunk_runs_the_sweep(scenes, tmp_path):

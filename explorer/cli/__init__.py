@@ -40,6 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="dlac", description="G1 Hermite interpolation with discrete "
                            "log-aesthetic curves (Inoguchi et al.): solve, sweep, render, view, bench.")
     parser.add_argument("--version", action="version", version=f"dlac-explorer {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="diagnostics on stderr: the OpenCL build logs (as DLAC_DEBUG=1, which also shows tracebacks)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     sub.required = True
     for name in COMMANDS:
@@ -56,6 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = _fix_negative_pairs(list(sys.argv[1:] if argv is None else argv))
     try:
         args = build_parser().parse_args(argv)
+        if args.verbose:
+            os.environ["DLAC_VERBOSE"] = "1"          # read by kernels/opencl/backend.py
         return int(args.run(args) or 0)
     except DLACError as e:
         print(f"dlac: error: {e}", file=sys.stderr)

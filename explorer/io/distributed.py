@@ -12,10 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 import os
-import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -166,8 +163,21 @@ def save_manifest(out_dir: Path, man: dict) -> None:
     write_bytes_atomic(out_dir / MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode())
 
 
+DASK_MISSING = '--distributed needs Dask: pip install "dlac-explorer[dask]"'
+
+
+def require_dask() -> None:
+    """A one-line DLACError naming the pip command where Dask (the [dask] extra) is missing."""
+    try:
+        import dask  # noqa: F401
+        import distributed  # noqa: F401
+    except ImportError:
+        raise DLACError(DASK_MISSING) from None
+
+
 def connect(scheduler: str | None, workers: int, timeout: float = 10.0):
     """A Dask client: to `scheduler`, or to a fresh LocalCluster of `workers` processes."""
+    require_dask()
     from distributed import Client, LocalCluster
     if scheduler:
         try:
@@ -186,7 +196,10 @@ def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "a
                       options: dict | None = None, meta: dict | None = None, progress: bool = True,
                       timeout: float = 10.0) -> dict:
     """Run (or resume) a distributed sweep; returns {"chunks", "skipped", "rows"}."""
+    require_dask()
     from distributed import as_completed
+
+    from .progress import Progress
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -219,31 +232,22 @@ def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "a
             futures = [client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
                                      meta, options, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
                                      retries=3, pure=False) for c in todo]
-            t0, done = time.monotonic(), 0
+            bar = Progress(len(todo), label=f"sweep ({skipped} resumed)" if skipped else "sweep", unit="chunks",
+                           enabled=progress, delay=0.0)
+            done = 0
             for fut in as_completed(futures):
                 res = fut.result()
                 man["done"][str(res["index"])] = res["rows"]
                 save_manifest(out, man)
                 done += 1
-                if progress:
-                    _progress(done, len(todo), skipped, time.monotonic() - t0)
-            if progress:
-                sys.stderr.write("\n")
+                bar.update(done)
+            bar.close()
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
     rows = sum(r.get("family", 0) for r in man["done"].values())
     return {"chunks": len(plan.chunks), "skipped": skipped, "rows": rows}
-
-
-def _progress(done: int, total: int, skipped: int, elapsed: float) -> None:
-    width = 30
-    fill = int(width * done / total)
-    eta = elapsed / done * (total - done) if done else math.nan
-    sys.stderr.write(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {done}/{total} chunks"
-                     f"{f' ({skipped} resumed)' if skipped else ''}  {elapsed:.0f}s, eta {eta:.0f}s ")
-    sys.stderr.flush()
 
 
 def read_dataset(out_dir, table: str = "family"):

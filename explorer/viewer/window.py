@@ -21,7 +21,7 @@ def _glfw():
     try:
         import glfw
     except ImportError as e:
-        raise DLACError(f"the live viewer needs glfw ({e}): `pip install glfw`") from None
+        raise DLACError(f'the live viewer needs glfw ({e}): pip install "dlac-explorer[view]"') from None
     return glfw
 
 

@@ -20,6 +20,7 @@ import importlib.resources
 import os
 import re
 import sys
+import warnings
 
 import numpy as np
 
@@ -116,19 +117,37 @@ def _program_sources() -> tuple[str, dict[str, str]]:
     return str(root), {name: (root / name).read_text() for name in SOURCES}
 
 
+def build_verbose(environ=os.environ) -> bool:
+    """Show the OpenCL build logs: DLAC_DEBUG or DLAC_VERBOSE set (`dlac -v` sets the latter)."""
+    return bool(environ.get("DLAC_DEBUG") or environ.get("DLAC_VERBOSE"))
+
+
 def _build(device, float32: bool) -> dict:
-    """Programs for this device and float type, built once per process."""
+    """Programs for this device and float type, built once per process.
+
+    A compiler's remarks (e.g. clang's -Wpsabi notes on double8 arguments where the CPU has no
+    AVX-512) are not a user's concern: the build passes -w (the OpenCL option that inhibits
+    warnings) and keeps pyopencl's CompilerWarning about a non-empty log to itself, unless
+    build_verbose(), where the log goes to stderr."""
     cl = load_opencl()
     key = (device.int_ptr, float32)
     if key not in _programs:
         ctx, _ = _context(device)
         inc, sources = _program_sources()
+        verbose = build_verbose()
         opts = ["-I", inc] + (["-cl-single-precision-constant"] if float32 else ["-DDLAC_FP64"])
+        opts += [] if verbose else ["-w"]
         built = {}
         for name, src in sources.items():
             if name == "choose.cl" and "cl_khr_int64_extended_atomics" not in device.extensions.split():
                 continue
-            built[name] = cl.Program(ctx, src).build(options=opts)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", getattr(cl, "CompilerWarning", Warning))
+                built[name] = cl.Program(ctx, src).build(options=opts)
+            if verbose:
+                log = built[name].get_build_info(device, cl.program_build_info.LOG).strip()
+                if log:
+                    print(f"dlac: OpenCL build log of {name} on {device.name.strip()}:\n{log}", file=sys.stderr)
         _programs[key] = built
     return _programs[key]
 

@@ -1,8 +1,11 @@
 """Solve G1 Hermite problems with dLACs and print the family (table or JSON).
 
 One problem from flags (--alpha, --N, --theta0, --theta1, --start, --end) or every problem of
-a scene (--scene FILE).  Angles in degrees unless --radians.  A problem without a feasible
-dLAC is an error (exit 2) when given by flags; in a scene it is reported in its entry.
+a scene (--scene FILE, or a built-in scene by name: --scene figure11).  Angles in degrees unless
+--radians.  A problem without a feasible dLAC is an error (exit 2) when given by flags; in a
+scene it is reported in its entry.  --render PNG also draws the families (as `dlac render`: the
+feasible family coloured by energy, the chosen member bold) and prints the PNG's path;
+-o/--output writes the table or JSON to a file instead of standard output.
 """
 from __future__ import annotations
 
@@ -32,6 +35,11 @@ def add_arguments(p):
                    help="choice criterion: energy = minimum discrete fairing energy (87)/(89) "
                         "(Sec. 7.2); limit = the member nearest the smooth LAC of the same data")
     p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`; auto picks one)")
+    p.add_argument("--render", metavar="OUT.png",
+                   help="also render the families to this PNG (offscreen GL; its folder is created) and print its path")
+    p.add_argument("--size", default="1600x1000", metavar="WxH", help="--render size in pixels (default 1600x1000)")
+    p.add_argument("-o", "--output", metavar="PATH", help="write the table or JSON here (atomically) instead of "
+                   "standard output")
 
 
 def parse_point(text: str, flag: str) -> tuple[float, float]:
@@ -81,16 +89,18 @@ def format_table(fam) -> str:
     if fam.shape == "S":
         lo, hi = fam.n_range
         lines.append(f"  Lemma 7.1 (85): {lo:.3f} <= n <= {hi:.3f};  (86) N >= {fam.bound_86:.3f}")
+        e_heads = ("energy (89)", "energy (87)") if pb.alpha != 1 else ("E (a->0)", "E (a->0) sum")
         lines.append(f"  {'':1}{'#':>3} {'n':>4} {'delta' if pb.alpha != 1 else 'ratio':>14} {'z':>12} {'kappa(deg)':>11} "
-                     f"{'energy (89)':>14} {'energy (87)':>14}  status")
+                     f"{e_heads[0]:>14} {e_heads[1]:>14}  status")
         for i, s in enumerate(fam.solutions):
             mark = "*" if i == fam.choice else " "
             d = s.delta if s.delta is not None else s.ratio      # alpha = 1: the ratio q_{k+1}/q_k
             lines.append(f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {s.z:>12.6g} "
                          f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
     else:
+        e_heads = ("energy", "energy (87)") if pb.alpha != 1 else ("E (a->0)", "E (a->0) sum")
         lines.append(f"  {'':1}{'#':>3} {'beta':>14} {'q0':>12} {'kappa(deg)':>11} "
-                     f"{'energy':>14} {'energy (87)':>14}  status")
+                     f"{e_heads[0]:>14} {e_heads[1]:>14}  status")
         for i, s in enumerate(fam.solutions):
             mark = "*" if i == fam.choice else " "
             lines.append(f"  {mark}{i:>3} {s.beta:>14.8g} {s.q[0]:>12.6g} {math.degrees(s.kappa):>11.5f} "
@@ -99,10 +109,16 @@ def format_table(fam) -> str:
     rej = {k: v for k, v in counts.items() if k != "ok"}
     if rej:
         lines.append("  rejected: " + ", ".join(f"{v} {k}" for k, v in sorted(rej.items())))
+    if pb.alpha == 1 and fam.solutions:
+        lines.append("  E (a->0): at alpha = 1 (a = 0) both energy columns hold 2N + 2 sum (log u_k)^2, the limit "
+                     "of 2N + ((87) - 2N)/a^2 (the closed form, and the sum)")
     for note in fam.notes:
         lines.append(f"  note: {note}")
     if fam.choice is not None:
-        lines.append(f"  * chosen: {CRITERION_LABELS.get(fam.criterion, fam.criterion)}")
+        label = CRITERION_LABELS.get(fam.criterion, fam.criterion)
+        if pb.alpha == 1 and fam.criterion == "energy":
+            label = "minimum energy E (a->0)"
+        lines.append(f"  * chosen: {label}")
     else:
         lines.append(f"  {no_choice_reason(fam)}")
     return "\n".join(lines)
@@ -134,17 +150,61 @@ def run(args):
     from ...pipeline.solve import solve_problems
     problems, from_scene = problems_from_args(args)
     scene = load_scene(args.scene) if from_scene else None
+    ctx = size = None
+    if args.render:
+        from ...viewer import create_context
+        from .render import check_output, parse_size
+        size = parse_size(args.size)
+        if not args.render.lower().endswith(".png"):
+            raise DLACError(f"--render {args.render!r} must end with .png")
+    if args.output:
+        from pathlib import Path
+        if not Path(args.output).parent.is_dir():
+            raise DLACError(f"cannot write {args.output}: folder {Path(args.output).parent} does not exist")
     backend = get_backend(args.backend)
     if args.backend.strip() == "auto":
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
-    families = solve_problems(problems, backend=backend, all_n=include_rejected(args, scene),
-                              criterion=args.choose)
-    if not from_scene and families[0].choice is None:
-        raise DLACError(no_choice_reason(families[0]))
-    if args.json:
-        out = [f.to_dict() for f in families]
-        json.dump(out if from_scene else out[0], sys.stdout, allow_nan=False)
-        sys.stdout.write("\n")
+    if args.render:
+        ctx = create_context()                                # fail early without a GL driver
+    try:
+        families = solve_problems(problems, backend=backend, all_n=include_rejected(args, scene),
+                                  criterion=args.choose)
+        if not from_scene and families[0].choice is None:
+            raise DLACError(no_choice_reason(families[0]))
+        if args.json:
+            out = [f.to_dict() for f in families]
+            text = json.dumps(out if from_scene else out[0], allow_nan=False) + "\n"
+        else:
+            text = "\n\n".join(format_table(f) for f in families) + "\n"
+        png = None
+        if args.render:
+            from .render import render_png
+            png, _ = render_png(scene if scene is not None else flag_scene(families[0]), families, size=size,
+                                backend=backend.name, ctx=ctx)
+    finally:
+        if ctx is not None:
+            ctx.release()
+    from ...io.atomic import write_bytes_atomic
+    notes = []
+    if args.output:
+        write_bytes_atomic(args.output, text.encode())
+        notes.append(f"wrote {args.output}")
     else:
-        print("\n\n".join(format_table(f) for f in families))
+        sys.stdout.write(text)
+    if png is not None:
+        check_output(args.render, create_folder=True)
+        write_bytes_atomic(args.render, png)
+        notes.append(f"rendered {args.render}")
+    stream = sys.stderr if args.json and not args.output else sys.stdout
+    for line in notes:
+        print(line if stream is sys.stdout else f"dlac: {line}", file=stream)
     return 0
+
+
+def flag_scene(fam):
+    """What the figure needs of a scene, for one problem given by flags."""
+    from types import SimpleNamespace
+    pb = fam.problem
+    title = (f"{fam.shape}-shaped dLAC, alpha = {pb.alpha:.6g}, N = {pb.N}, theta0 = {math.degrees(pb.theta0):.6g} deg, "
+             f"theta1 = {math.degrees(pb.theta1):.6g} deg")
+    return SimpleNamespace(title=title, sweep_axes={}, curves=[])

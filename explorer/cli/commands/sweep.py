@@ -77,7 +77,9 @@ def run(args):
 
 
 def run_distributed(args, scene):
-    from ...io.distributed import make_plan, sweep_distributed
+    from ...io.distributed import make_plan, require_dask, sweep_distributed
+    if args.distributed:
+        require_dask()                                # the [dask] extra, named with its pip command
     if args.scheduler and not args.distributed:
         raise DLACError("--scheduler needs --distributed")
     if args.workers < 1:
