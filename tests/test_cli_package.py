@@ -208,3 +208,25 @@ def test_gallery_is_a_loop_over_dlac_commands(tmp_path):
         args[args.index("-o") + 1] = str(again)
         assert main(args) == 0
         assert again.read_bytes() == out.read_bytes(), line
+
+
+def test_readme_commands_are_what_ci_and_the_quick_start_run(tmp_path):
+    """The README's test command is the one .ci/run runs; its first command sets up and then
+    solves Fig. 11 on the best backend, prints the table and renders the PNG whose path it
+    prints (run here with this checkout's package instead of .venv/bin/dlac)."""
+    import re
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```sh\n(.*?)```", readme, re.S)
+    ci = (ROOT / ".ci" / "run").read_text().strip().splitlines()[-1]
+    assert ci == "bash scripts/setup.sh && xvfb-run -a .venv/bin/python -m pytest -q"
+    assert blocks[1].strip() == ci
+    first = blocks[0].strip()
+    setup, main_job = first.split(" && ")
+    assert setup == "bash scripts/setup.sh" and main_job.startswith(".venv/bin/dlac solve --scene figure11 --backend auto")
+    args = main_job.split()[1:]
+    png = args[args.index("--render") + 1]
+    r = dlac(*args[:args.index("--render") + 1], str(tmp_path / png), "--size", "480x300", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "theta1 = 15 deg: S-shaped dLAC" in r.stdout and r.stdout.rstrip().endswith(f"rendered {tmp_path / png}")
+    assert (tmp_path / png).stat().st_size > 0
+    assert "\n## Architecture\n" in readme

@@ -38,7 +38,7 @@ def _fix_negative_pairs(argv: list[str]) -> list[str]:
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
     parser = OneLineParser(prog="dlac", description="G1 Hermite interpolation with discrete "
-                           "log-aesthetic curves (Inoguchi et al.): solve, sweep, render, view, bench.")
+                           "log-aesthetic curves (Inoguchi et al.): solve, render, export, sweep, view, flow, bench.")
     parser.add_argument("--version", action="version", version=f"dlac-explorer {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true",
                         help="diagnostics on stderr: the OpenCL build logs (as DLAC_DEBUG=1, which also shows tracebacks)")
