@@ -25,7 +25,7 @@ __kernel void probe(__global const real *x, __global const real *y, __global rea
 def _run(be, x, y, extra=()):
     cl = be.cl
     inc, _ = _program_sources()
-    opts = ["-I", inc, *extra] + (["-cl-single-precision-constant"] if be.real == np.float32 else ["-DDLAC_FP64"])
+    opts = ["-I", inc, "-w", *extra] + (["-cl-single-precision-constant"] if be.real == np.float32 else ["-DDLAC_FP64"])
     prg = cl.Program(be.ctx, PROBE).build(options=opts)
     mf = cl.mem_flags
     bx = cl.Buffer(be.ctx, mf.READ_ONLY | mf.COPY_HOST_PTR, hostbuf=x)
