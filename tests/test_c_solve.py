@@ -26,8 +26,14 @@ def _c_args(pbs):
     return c.N, c.theta0, c.kappa, c.a, frames.ell[rows]
 
 
+def _bench_dict(w):
+    """The bench workload's curves, on their world chords."""
+    c = w["curves"]
+    return dict(N=c.N, theta0=c.theta0, kappa=c.kappa, a=c.a, ell=w["problems"].frames().ell)
+
+
 def _bench_args(count, mix):
-    w = bench.c_workload(count, alphas=dict(bench.S_MIXES)[mix])
+    w = _bench_dict(bench.c_workload(count, alphas=dict(bench.S_MIXES)[mix]))
     return w["N"], w["theta0"], w["kappa"], w["a"], w["ell"]
 
 
@@ -293,7 +299,7 @@ def test_c_solve_vertex_rows_beyond_the_vector_curves(backend):
     """Short curves beside a long one (N = 1200, beyond the vector kernels of OpenCL CPU
     drivers): every vertex row has the batch's length, NaN beyond each curve's N + 1, as the
     reference has it."""
-    w = bench.c_workload(8, N=20, alphas=(-0.5, -2.0))
+    w = _bench_dict(bench.c_workload(8, N=20, alphas=(-0.5, -2.0)))
     N = w["N"].copy()
     N[3] = 1200
     kappa = w["kappa"].copy()

@@ -26,10 +26,13 @@ def _cat(parts):
     return tuple(np.concatenate([p[i] for p in parts]) for i in range(len(KEYS)))
 
 
+def _args(w):
+    """The bench workload's candidates (those inside (85)) as the KEYS arrays."""
+    return tuple(getattr(w["cands"], k) for k in KEYS)
+
+
 def _workload(count, N, mix):
-    w = bench.s_workload(count, N=N, alphas=dict(bench.S_MIXES)[mix])
-    ok = w["status"] == STATUS["ok"]
-    return tuple(w[k][ok] for k in KEYS)
+    return _args(bench.s_workload(count, N=N, alphas=dict(bench.S_MIXES)[mix]))
 
 
 @pytest.fixture(scope="module")
@@ -177,9 +180,7 @@ def test_s_solve_near_alpha_1(backend, alpha):
     interval, where Newton alone crept and stopped far from the root; the refinement takes the
     midpoint there (rtsafe's rule).  Every root the reference returns is
     a sign change of (80), and every backend finds the same ones."""
-    w = bench.s_workload(20, alphas=(alpha,))
-    ok = w["status"] == STATUS["ok"]
-    args = tuple(w[k][ok] for k in KEYS)
+    args = _args(bench.s_workload(20, alphas=(alpha,)))
     r, ci = _roots_are_sign_changes(args)
     assert len(ci) >= 10
     _same_roots(backend, args, r, 1e-7)
@@ -194,9 +195,7 @@ def test_s_solve_roots_are_sign_changes_alpha_above_1(backend):
     rng = np.random.default_rng(2)
     parts = []
     for N in (9, 39, 120):
-        w = bench.s_workload(40, N=N, alphas=(1.05, 1.2, 2.0, 5.0, 11.0))
-        ok = w["status"] == STATUS["ok"]
-        n, NN, ti, ka, p, st = (w[k][ok] for k in ("n", "N", "theta_i", "kappa", "p", "status"))
+        n, NN, ti, ka, p, _, st = _args(bench.s_workload(60, N=N, alphas=(1.05, 1.2, 2.0, 5.0, 11.0)))
         ti = ti * rng.uniform(0.95, 1.05, len(n))
         ka = ka * rng.uniform(0.95, 1.05, len(n))
         parts.append((n, NN, ti, ka, p, np.ones(len(n)), st))
