@@ -14,6 +14,17 @@ j_k = |k - n| (78) and direction theta_I + j_k*kappa, so that (80) and (79) divi
 All sums are returned *scaled* by rho^-p with rho = delta (p < 0) or 1 + delta (p > 0), which
 keeps every term in (0, 1] near the ends of (0, inf) and leaves signs and Newton steps unchanged.
 
+Near alpha = 1 (|p| > P_BIG, a -> 0) the roots have delta ~ |p| / |log u| (u = q_{k+1}/q_k, the
+a -> 0 limit of (78) being q_k = z u^|k - n|, explorer.logspiral) and the terms must stay
+finite and accurate for any |p|: they are scaled by their largest one, rho = delta (p < 0, the
+j = 0 term) or J + delta (p > 0, J = max(n, N - n), the j = J term), and taken as
+((j + delta)/rho)^p = exp(p log1p(j / delta)) or exp(p log1p((j - J)/(J + delta))), accurate
+where j / delta is small (the difference of two logs of ~delta would carry an error
+|p| * 1e-16 * log(delta) into the exponent).  Every term is then in (0, 1]; in the limit they
+are u^j and u^(j - J).  z = l rho^-p / g itself lies outside the float range there (rho^-p ~
+e^(|p| log delta)): it is returned as inf or 0, while the curve (q_k / l = w_k / g, the scaled
+terms over the scaled (79)) and the energies stay finite; the statuses test the scaled z = l / g.
+
 C-shaped dLAC (Sec. 7.1).  (q_k)^a is linear in k (74); with q_N = beta q_0 and
 s = a log(beta) the segment ratios are w_k = q_k/q_0 = ((N - k + k e^s)/N)^(1/a), and (72)
 reads F(s) = sum_k w_k sin(theta0 - k kappa) = 0.  F is scaled by max_k w_k.
@@ -37,6 +48,7 @@ STATUS_NAMES = (
 STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
 
 ANGLE_TOL = 1e-12          # tolerance on (83) and (84), radians
+P_BIG = 32.0               # |p| = 1/|alpha - 1| beyond this: the sums in the form of the module doc
 T_LIMIT = 690.0            # |log delta| beyond this is outside float64
 REFINE_TOL = 1e-14         # stop when the Newton/bisection step in log(delta) is below this
 REFINE_MAXITER = 200
@@ -71,8 +83,29 @@ def _term_index(k, n):
     return np.abs(k - n)
 
 
-def _log_rho(delta, p):
-    return np.where(p < 0, np.log(delta), np.log1p(delta))
+def _rho0(p, J):
+    """rho - delta for p > 0: 1, or J = max(n, N - n) where p > P_BIG (module doc)."""
+    return np.where(p > P_BIG, J, 1.0)
+
+
+def _log_rho(delta, p, J=None):
+    """log rho: log delta (p < 0), log(1 + delta) (p > 0), log(J + delta) (p > P_BIG)."""
+    out = np.where(p < 0, np.log(delta), np.log1p(delta))
+    if J is not None and np.any(p > P_BIG):
+        out = np.where(p > P_BIG, np.log(J + delta), out)
+    return out
+
+
+def _s_log_w(j, d, p, J, log_rho):
+    """log of the scaled term ((j + delta)/rho)^p (78), broadcast over j, d, p, J; where
+    |p| > P_BIG through log1p (module doc), p log1p(j / delta) or p log1p((j - J)/(J + delta))."""
+    lw = p * (np.log(j + d) - log_rho)
+    big = np.abs(p) > P_BIG
+    if np.any(big):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = np.where(p < 0, j / d, (np.minimum(j, J) - J) / (J + d))   # (j > J: padding)
+            lw = np.where(big, p * np.log1p(x), lw)
+    return lw
 
 
 def s_residual(delta, n, N, theta_i, kappa, p):
@@ -87,14 +120,15 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     d = delta.reshape(len(n), -1)
     n_, N_ = np.asarray(n)[:, None], np.asarray(N)[:, None]
     ti, ka, p_ = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p))
-    log_rho = _log_rho(d, p_)
+    J_ = np.maximum(n_, N_ - n_)
+    log_rho = _log_rho(d, p_, J_)
     f = np.zeros_like(d)
     g = np.zeros_like(d)
     dfdt = np.zeros_like(d)
     for k in range(int(np.max(N)) + 1):
         j = _term_index(k, n_)
         active = k <= N_
-        w = np.exp(p_ * (np.log(j + d) - log_rho))       # ((j + delta)/rho)^p
+        w = np.exp(_s_log_w(j, d, p_, J_, log_rho))      # ((j + delta)/rho)^p
         s = np.where(active, np.sin(ti + j * ka), 0.0)
         c = np.where(active, np.cos(ti + j * ka), 0.0)
         f += w * s
@@ -114,9 +148,12 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     Near 0 and near infinity the scaled (80) tends to a limit L; a bound B(delta) on its
     distance to L holds on the whole tail, so |L| > B(delta_lo) certifies that no sign change
     lies in (0, delta_lo) (likewise beyond delta_hi).  Returns (t_lo, t_hi, certified).
+    |p| > P_BIG takes the bounds of _s_tail_big (the scale of the module doc).
     """
     n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
     theta_i, kappa, p = (np.asarray(v, float) for v in (theta_i, kappa, p))
+    big = np.abs(p) > P_BIG
+    p_all, p = p, np.where(p > P_BIG, 1.0, p)          # (overflow) the big rows' from _s_tail_big
     C = len(n)
     kmax = int(np.max(N)) + 1
     k = np.arange(kmax)[None, :]
@@ -160,7 +197,67 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     bad_hi = ~np.isfinite(t_hi) | (t_hi > T_LIMIT)
     certified &= ~bad_hi
     t_hi = np.where(bad_hi, T_LIMIT, t_hi)
+    if big.any():
+        i = np.nonzero(big)[0]
+        t_lo[i], t_hi[i], certified[i] = _s_tail_big(n[i], N[i], p_all[i], sin_phi[i], j[i], active[i],
+                                                     t_lo[i], certified[i] & ~bad_lo[i])
     return t_lo, t_hi, certified
+
+
+def _s_tail_big(n, N, p, sin_phi, j, active, t_lo_a, cert_a):
+    """s_tail_bounds for |p| > P_BIG, on the scale of the module doc (the largest term 1):
+    every term other than the limit's is at most r^|p|, so the bounds follow p: for a -> 0
+    they tend to fixed bounds on the ratio u = e^(1/(a delta)) of explorer.logspiral.
+      p < 0, delta -> 0: f -> c_0 = sin(theta_I), the others ((j + delta)/delta)^p <=
+        (1 + 1/delta)^p; no root where sum_{j>0} |c_j| (1 + 1/delta)^p <= |c_0| / 2.  With
+        theta_I = 0 the bound of s_tail_bounds (t_lo_a, certified where cert_a) stays.
+      p > 0, delta -> 0: f -> c_J (J = max(n, N - n), one term), the others
+        ((j + delta)/(J + delta))^p <= (1 - 1/(J + delta))^p; and the bound of s_tail_bounds
+        (f(0+), delta <= 1) in logs, divided by J^p; the larger of the two.
+      delta -> inf: f -> S0 = sum_k sin(phi_k); p < 0 as s_tail_bounds (|p| sum j / delta),
+        p > 0: 1 - r^p <= p (1 - r) (Bernoulli) with 1 - r = (J - j)/(J + delta).
+    A limit that dominates the other terms for every delta (sum |c_j| <= |c_lim| / 2) has no
+    root at all: t_lo = t_hi.  Returns (t_lo, t_hi, certified)."""
+    C = len(n)
+    Jr = np.maximum(n, N - n).astype(float)
+    neg = p < 0
+    at = np.where(neg[:, None], j == 0, j == Jr[:, None]) & active
+    lim = np.abs(np.sum(np.where(at, sin_phi, 0.0), axis=1))
+    rest = np.sum(np.where(active & ~at, np.abs(sin_phi), 0.0), axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.log(2.0 * rest / lim)                      # rest r^|p| <= lim / 2 for r <= e^(-lam/|p|)
+        x = -np.expm1(-lam / np.abs(p))                     # 1 - r
+        t_new = np.where(neg, -np.log(np.expm1(lam / np.abs(p))), np.log(1.0 / x - Jr))
+        t_new = np.where(lam <= 0, np.inf, t_new)           # the limit's term dominates everywhere
+        t_new = np.where(lim > 0, t_new, np.nan)
+        # p > 0: the bound of s_tail_bounds divided by J^p, in logs
+        nz = active & (j > 0)
+        lj = np.log(np.where(nz, j, 1.0))
+        lJ = np.log(np.maximum(Jr, 1.0))[:, None]
+        pc = np.where(neg, 1.0, p)[:, None]
+        lF0 = np.log(np.abs(np.sum(np.where(nz, np.exp(pc * (lj - lJ)) * sin_phi, 0.0), axis=1)))
+        e = np.where(nz, (pc - 1.0) * np.log(np.where(nz, j, 1.0) + 1.0) - pc * lJ, -np.inf)
+        em = np.max(e, axis=1)
+        lP1 = np.log(pc[:, 0]) + em + np.log(np.sum(np.exp(e - em[:, None]), axis=1))
+        t_old = np.minimum(np.minimum(0.0, lF0 - np.log(4.0) - lP1), lJ[:, 0] + (lF0 - np.log(4.0)) / pc[:, 0])
+    t_old = np.where(neg, np.where(cert_a, t_lo_a, np.nan), t_old)
+    good = lambda t: ~np.isnan(t) & (t > -T_LIMIT)      # noqa: E731
+    t_lo = np.where(good(t_new), t_new, -np.inf)
+    t_lo = np.where(good(t_old) & ~(t_old < t_lo), t_old, t_lo)
+    cert = np.isfinite(t_lo) | (t_lo == np.inf)
+    t_lo = np.where(cert, t_lo, -T_LIMIT)
+
+    S0 = np.abs(np.sum(sin_phi, axis=1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        Js = np.sum(np.where(active, j, 0.0), axis=1)
+        K = np.sum(np.where(active, Jr[:, None] - j, 0.0), axis=1)
+        d_hi = np.where(neg, 2.0 * np.abs(p) * Js / S0, 2.0 * p * K / S0 - Jr)
+        t_hi = np.log(np.maximum(np.maximum(Jr, 1.0), d_hi))
+    bad_hi = ~np.isfinite(t_hi) | (t_hi > T_LIMIT)
+    t_hi = np.where(bad_hi, T_LIMIT, t_hi)
+    cert &= ~bad_hi
+    t_lo = np.minimum(t_lo, t_hi)
+    return t_lo, t_hi, cert
 
 
 SIGN_TOL = 1e-12           # a coefficient sin(.) this close to 0 has no trusted sign: no bound
@@ -261,9 +358,9 @@ def _dips(sg, a):
     return inner & (np.minimum(a[:, :-2], a[:, 2:]) - a[:, 1:-1] > DIP_TOL * a[:, 1:-1])
 
 
-def _scaled_dfdt_total(f, dfdt, delta, p):
-    """d/dt of the scaled f (the scale rho^-p depends on t too)."""
-    dlogw = np.where(p < 0, -p, -p * delta / (1.0 + delta))
+def _scaled_dfdt_total(f, dfdt, delta, p, J=1.0):
+    """d/dt of the scaled f (the scale rho^-p depends on t too; J = max(n, N - n))."""
+    dlogw = np.where(p < 0, -p, -p * delta / (_rho0(p, J) + delta))
     return dfdt + f * dlogw
 
 
@@ -411,7 +508,7 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
             tm = 0.5 * (ta + tb)
             dm = np.exp(tm)
             fm, _, dm_dt = s_residual(dm, *sel)
-            slope = _scaled_dfdt_total(fm, dm_dt, dm, sel[4]) * s0
+            slope = _scaled_dfdt_total(fm, dm_dt, dm, sel[4], np.maximum(sel[0], sel[1] - sel[0])) * s0
             ta = np.where(slope < 0, tm, ta)
             tb = np.where(slope < 0, tb, tm)
         tm = 0.5 * (ta + tb)
@@ -493,20 +590,27 @@ def s_evaluate(delta, n, N, theta_i, kappa, p, ell, status):
     """Evaluate candidates at delta: residual of (80), z from (79), energy (89), status.
 
     status: the constraint status from s_candidates; a candidate whose constraints hold but
-    whose z is not positive gets z_nonpositive.  Returns (residual80, z, energy, status).
+    whose z is not positive gets z_nonpositive, one whose scaled z = l / g (the scale of the
+    curve, q_k = (l / g) w_k) or energy is not finite non_finite; z itself may lie outside
+    the float range (inf or 0: module doc).  Returns (residual80, z, energy, status).
     Shapes follow delta, (C,) or (C, M).
     """
     delta = np.asarray(delta, float)
     f, g, _ = s_residual(delta, n, N, theta_i, kappa, p)
     shape = (-1,) + (1,) * (delta.ndim - 1)
     p_, n_, N_ = (np.asarray(v).reshape(shape) for v in (p, n, N))
+    ell_ = np.asarray(ell, float).reshape(shape)
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-        log_rho = _log_rho(delta, p_)
-        z = np.asarray(ell, float).reshape(shape) * np.exp(-p_ * log_rho) / g   # l/g, g unscaled
+        log_rho = _log_rho(delta, p_, np.maximum(n_, N_ - n_))
+        zs = ell_ / g                                                   # l/g: the scaled z
+        z = ell_ * np.exp(-p_ * log_rho) / g                            # l/g, g unscaled
+        big = np.broadcast_to(np.abs(p_) > P_BIG, delta.shape)
+        if big.any():                                                   # z out of range: inf or 0
+            z = np.where(big, np.sign(zs) * np.exp(np.log(np.abs(zs)) - p_ * log_rho), z)
         energy = s_energy(delta, n_, N_)
     st = np.broadcast_to(np.asarray(status).reshape(shape), delta.shape).copy()
-    st[(st == STATUS["ok"]) & ~(z > 0)] = STATUS["z_nonpositive"]
-    st[(st == STATUS["ok"]) & ~(np.isfinite(z) & np.isfinite(energy))] = STATUS["non_finite"]
+    st[(st == STATUS["ok"]) & ~(zs > 0)] = STATUS["z_nonpositive"]
+    st[(st == STATUS["ok"]) & ~(np.isfinite(zs) & np.isfinite(energy))] = STATUS["non_finite"]
     return f, z, energy, st
 
 
@@ -543,6 +647,21 @@ def s_solve(n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
     return count, out[0], out[1], out[2], out[3], st_out, out[4], out[5]
 
 
+def s_unit_lengths(delta, n, N, theta_i, kappa, p):
+    """q_k / l, k = 0..N, at delta: the scaled terms w_k of (78) over the scaled (79) g (module
+    doc), finite for every p where z = l rho^-p / g is not; padded with NaN beyond each N."""
+    delta = np.asarray(delta, float)
+    n_, N_ = np.asarray(n, np.int64)[:, None], np.asarray(N, np.int64)[:, None]
+    ti, ka, p_, d = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p, delta))
+    k = np.arange(int(np.max(N, initial=0)) + 1)[None, :]
+    j = np.abs(k - n_)
+    J_ = np.maximum(n_, N_ - n_)
+    w = np.exp(_s_log_w(j, d, p_, J_, _log_rho(d, p_, J_)))
+    active = k <= N_
+    g = np.sum(np.where(active, w * np.cos(ti + j * ka), 0.0), axis=1, keepdims=True)
+    return np.where(active, w / g, np.nan)
+
+
 def s_segment_lengths(delta, z, n, N, p):
     """q_k = z (|k - n| + delta)^p (78), k = 0..N; padded with NaN beyond each N."""
     k = np.arange(int(np.max(N)) + 1)[None, :]
@@ -573,17 +692,28 @@ def riccati_residual_from_q(q, a, n=None):
 
 
 def s_energy_direct(delta, z, n, N, p):
-    """Per solution: the direct energy (87) and max |(91) residual| over k != n."""
-    q = s_segment_lengths(delta, z, n, N, p)
-    out_e, out_r = np.empty(len(delta)), np.empty(len(delta))
-    for i in range(len(delta)):
-        qi = q[i, : int(N[i]) + 1]
-        a = 1.0 / p[i]
-        out_e[i], _ = energy_direct_from_q(qi, a)
-        r = riccati_residual_from_q(qi, a, int(n[i]))
-        r[int(n[i]) - 1] = 0.0
-        out_r[i] = np.max(np.abs(r)) if len(r) else 0.0
-    return out_e, out_r
+    """Per solution: the direct energy (87) and max |(91) residual| over k != n.
+
+    Both are sums of ratios of Q_k = q_k^a, homogeneous of degree 0 in q: they are taken on
+    Q_k / z^a = |k - n| + delta (78), (90), where lambda (92) times Q_0 Q_N is
+    |Q_1 - Q_0|^2 = 1, so (87) = sum_k (u_k)^a + 1/(u_k)^a + 1/(Q_k Q_(k+1)).  z is not used
+    (it may lie outside the float range near alpha = 1, module doc); p neither."""
+    delta = np.asarray(delta, float)
+    S = len(delta)
+    if S == 0:
+        return np.zeros(0), np.zeros(0)
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    k = np.arange(int(np.max(N)) + 1)[None, :]
+    Q = np.where(k <= N[:, None], np.abs(k - n[:, None]) + delta[:, None], 1.0)
+    inv = 1.0 / Q[:, 1:]
+    ua = Q[:, 1:] / Q[:, :-1]                                        # (u_k)^a
+    term = ua + Q[:, :-1] * inv + inv / Q[:, :-1]                  # (87), lambda (92)
+    e = np.sum(np.where(k[:, 1:] <= N[:, None], term, 0.0), axis=1)
+    ric = np.abs(ua[:, 1:] + Q[:, :-2] / Q[:, 1:-1] - 2.0)          # (91) at vertex k = 2..N
+    kk = k[:, 2:]
+    use = (kk <= N[:, None]) & (kk - 1 != n[:, None])
+    r = np.max(np.where(use, ric, 0.0), axis=1, initial=0.0)
+    return e, r
 
 
 def s_choose(problem, energy, status, num_problems):
@@ -623,9 +753,19 @@ def _c_log_base(s, N):
 
 
 def _c_log_w(s, N, a):
-    """log w_k = (1/a) log((N - k + k e^s)/N), k = 0..max N; -inf padding beyond N."""
-    lgn, sig, active, Nb, _ = _c_log_base(s, N)
-    logw = lgn / np.asarray(a, float).reshape(Nb.shape)
+    """log w_k = (1/a) log((N - k + k e^s)/N), k = 0..max N; -inf padding beyond N.
+
+    Near alpha = 1 (|1/a| > P_BIG) the roots have s = a log(beta) ~ a and log b_k ~ (k/N) s is
+    divided by a: it is taken as log1p(u_k expm1(s)), u_k = k/N, accurate relative to itself
+    (the logaddexp form carries an absolute error ~1e-16, ~1e-16/|a| in log w_k), where
+    u_k expm1(s) >= -1/2 (else b_k < 1/2 and the logaddexp form is as accurate)."""
+    lgn, sig, active, Nb, kb = _c_log_base(s, N)
+    a_ = np.asarray(a, float).reshape(Nb.shape)
+    big = np.abs(a_) * P_BIG < 1.0
+    if np.any(big):
+        x = (np.minimum(kb, Nb) / Nb) * np.expm1(s[..., None])
+        lgn = np.where(big & (x >= -0.5), np.log1p(np.maximum(x, -0.5)), lgn)
+    logw = lgn / a_
     return np.where(active, logw, -np.inf), sig, active
 
 
@@ -683,16 +823,30 @@ def c_level_residual(s, N, theta0, kappa, a, level):
 
 
 def c_span(N, a):
-    """Half-width S of the s-interval beyond which (72) has reached its limits to ~e^-36."""
-    return np.maximum(1.0, np.abs(np.asarray(a, float))) * (36.0 + np.log(np.asarray(N, float)))
+    """Half-width S of the s-interval beyond which (72) has reached its limits to ~e^-36:
+    there the k = 0 or k = N term exceeds the others by e^36 N, from |p| log(1 + (e^S - 1)/N) >=
+    36 + log N.  Near alpha = 1 that holds from S = 2 |a| N (36 + log N) on (log(1 + x) >= x/2,
+    x = S/N <= 1), where this is smaller: |log beta| <= 2 N (36 + log N), ~N times the largest
+    ratio of the log spiral's q_(k+1)/q_k that (72) can tell apart."""
+    N, a = np.asarray(N, float), np.abs(np.asarray(a, float))
+    L = 36.0 + np.log(N)
+    S = np.maximum(1.0, a) * L
+    near = 2.0 * a * L <= 1.0
+    return np.where(near, np.minimum(S, 2.0 * a * N * L), S)
+
+
+def c_grid_step(a, grid_step=0.25):
+    """The grid step in s of c_bracket_roots: grid_step, times P_BIG |a| where that is below 1
+    (near alpha = 1, where (72) changes on the scale |a| in s: grid_step P_BIG in log beta)."""
+    return grid_step * np.minimum(1.0, P_BIG * np.abs(np.asarray(a, float)))
 
 
 def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
     """Bracket every sign change of (72) in s over [-S, S]: from the signs at -S and S where
     c_root_bound allows at most one (the coefficients change sign at most once, every a);
     where one of those signs is 0 and p = 1/a > 0, by the derivative cascade
-    (_c_bracket_cascade), without a grid; else on a grid of step grid_step (hidden pairs
-    included; the grid size is the batch's largest span)."""
+    (_c_bracket_cascade), without a grid; else on a grid of step c_grid_step(a, grid_step)
+    (hidden pairs included; the grid size is the batch's largest span over step)."""
     N = np.asarray(N, np.int64)
     theta0, kappa, a = (np.asarray(v, float) for v in (theta0, kappa, a))
     B = len(N)
@@ -712,7 +866,7 @@ def c_bracket_roots(N, theta0, kappa, a, grid_step=0.25, max_roots=8):
         scan &= ~cascade
     if scan.any():
         i = np.nonzero(scan)[0]
-        M = int(np.ceil(2 * np.max(S) / grid_step)) + 1          # the batch's grid size
+        M = int(np.ceil(2 * np.max(S / c_grid_step(a, grid_step)))) + 1    # the batch's grid size
         lo[i], hi[i], count[i] = _c_bracket_grid(N[i], theta0[i], kappa[i], a[i], M, max_roots)
     return lo, hi, count
 
@@ -793,7 +947,9 @@ def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
     Each iteration evaluates only the brackets still open (the others are final).  A Newton
     step is taken where it lands inside the bracket and is at most half the step before the
     last (rtsafe's rule), else the midpoint: near alpha = 1 (|p| ~ 1e3) (72) is flat at
-    (scaled) F ~ c_N over most of [-S, S] and Newton alone creeps there by |a| a step."""
+    (scaled) F ~ c_N over most of [-S, S] and Newton alone creeps there by |a| a step.  The
+    tolerance is relative to max(1, |s|), to max(|a|, |s|) where |1/a| > P_BIG: there the
+    roots have s = a log(beta) ~ a, and log(beta) is found to the same relative accuracy."""
     B, R = lo.shape
     rep = lambda v: np.repeat(np.asarray(v), R)
     args = (rep(N), rep(theta0), rep(kappa), rep(a))
@@ -806,6 +962,8 @@ def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
     f0 = np.zeros(len(x0))
     dx = np.abs(x1 - x0)                               # the last step and the one before it
     dxold = dx.copy()
+    a_abs = np.abs(args[3])
+    unit = np.where(a_abs * P_BIG < 1.0, a_abs, 1.0)   # the scale of s (docstring)
     if len(live):
         f0[live], _ = _c_level(x0[live], *(v[live] for v in args), level)
     for _ in range(REFINE_MAXITER):
@@ -817,8 +975,8 @@ def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
         x0[i] = np.where(same, x[i], x0[i])
         f0[i] = np.where(same, f, f0[i])
         x1[i] = np.where(~same, x[i], x1[i])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xn = x[i] - f / df
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            xn = x[i] - f / df                         # (inf where df ~ 0: bisection)
         bad = ~np.isfinite(xn) | (xn <= np.minimum(x0[i], x1[i])) | (xn >= np.maximum(x0[i], x1[i]))
         bad |= np.abs(xn - x[i]) > 0.5 * dxold[i]
         xn = np.where(bad, 0.5 * (x0[i] + x1[i]), xn)
@@ -826,7 +984,8 @@ def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):
         step = np.abs(xn - x[i])
         dxold[i], dx[i] = dx[i], step
         x[i] = xn
-        fin = (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(xn))) | (np.abs(x1[i] - x0[i]) < REFINE_TOL)
+        fin = ((f == 0) | (step < REFINE_TOL * np.maximum(unit[i], np.abs(xn)))
+               | (np.abs(x1[i] - x0[i]) < REFINE_TOL * unit[i]))
         live = i[~fin]
     return np.where(valid, x, np.nan).reshape(B, R)
 
