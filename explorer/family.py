@@ -1,6 +1,7 @@
 """Typed results: one Solution per dLAC, a Family per G1 problem."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,7 @@ class Solution:
     endpoint_error: float           # |gamma_{N+1} - end|
     vertices: np.ndarray            # (N + 2, 2), world frame
     ratio: float | None = None      # alpha = 1, S: q_{k+1}/q_k right of the inflection edge
+    log_z: float | None = None      # S: log z; z is inf or 0 where it lies outside the float range
 
     def is_finite(self) -> bool:
         scalars = [self.kappa, self.energy, self.energy_direct, self.lam, self.endpoint_error]
@@ -36,7 +38,8 @@ class Solution:
 
     def to_dict(self) -> dict:
         return {
-            "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta,
+            "n": self.n, "delta": self.delta, "z": self.z if self.z is None or 0 < self.z < math.inf else None,
+            "log_z": self.log_z, "beta": self.beta,
             "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
             "status": self.status, "vertices": self.vertices.tolist(),
         }

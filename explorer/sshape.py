@@ -103,16 +103,29 @@ def find_roots(cands: SCandidates, backend, solve_all: bool) -> tuple[SRoots, np
     return SRoots(idx[ci], d, z, energy, st, res), nroots
 
 
-def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: float, status: str) -> Solution:
+MIN_SEGMENT = 1e-300       # a segment shorter than this (chord 1) is not representable: non_finite
+
+
+def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: float,
+             status: str) -> Solution | Rejected:
     """All derived quantities of one S-shaped dLAC, vertices in the world frame.
 
-    Computed on the unit chord (scale-free quantities stay finite for any l), then scaled."""
+    Computed on the unit chord (scale-free quantities stay finite for any l), then scaled.
+    q_k / l = w_k / g from the scaled sums (reference.s_unit_lengths): z itself may lie outside
+    the float range near alpha = 1 (then inf or 0; log_z holds its log).  A curve with a
+    segment below MIN_SEGMENT of the chord (or a non-finite one) cannot be represented: it is
+    Rejected as non_finite (e.g. near alpha = 1 a root with delta ~ 1, whose inflection edge
+    is (1 + 1/delta)^|p| times longer than its neighbours)."""
     N, a = pb.N, pb.a
     p = 1.0 / a
     k = np.arange(N + 1)
     j = np.abs(k - n)
-    q1 = (z / fr.ell) * (j + delta) ** p                         # (78) with l = 1
-    phi = (fr.theta0 - n * kappa) + j * kappa                    # theta_I + |k - n| kappa
+    theta_i = fr.theta0 - n * kappa
+    q1 = ref.s_unit_lengths(np.array([delta]), np.array([n]), np.array([N]), np.array([theta_i]),
+                            np.array([kappa]), np.array([p]))[0]    # (78) with l = 1
+    phi = theta_i + j * kappa                                    # theta_I + |k - n| kappa
+    if not np.min(q1) >= MIN_SEGMENT:
+        return Rejected("non_finite", int(n), float(delta))
     pts = polyline(q1, phi)
     endpoint_error = float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell
     e_direct, lam = ref.energy_direct_from_q(q1, a)
@@ -121,6 +134,7 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     turning = np.where(k[1:] <= n, -kappa, kappa) * fr.sign
     return Solution(
         shape="S", status=status, n=int(n), delta=float(delta), z=float(z), beta=None,
+        log_z=math.log(q[n]) - p * math.log(delta) if q[n] > 0 else None,     # q_n = z delta^p (78)
         kappa=float(kappa), energy=float(ref.s_energy(delta, n, N)), energy_direct=e_direct, lam=lam,
         q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2),
         turning=turning, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
@@ -148,6 +162,6 @@ def assemble(fr: Frame, pb: G1Problem, cands: SCandidates, roots: SRoots, nroots
             if rs in ("z_nonpositive", "non_finite"):
                 rejected.append(Rejected(rs, n, float(roots.delta[r])))
                 continue
-            sols.append(solution(fr, pb, n, float(roots.delta[r]), float(roots.z[r]),
-                                 float(cands.kappa[ci]), rs))
+            sol = solution(fr, pb, n, float(roots.delta[r]), float(roots.z[r]), float(cands.kappa[ci]), rs)
+            (rejected if isinstance(sol, Rejected) else sols).append(sol)
     return sols, rejected
