@@ -259,7 +259,7 @@ class KernelBackend:
             e = np.full((0, R), np.nan, self.real)
             return e, e.copy(), np.zeros(0, np.int32)
         S = ref.c_span(N, a)
-        M = int(np.ceil(2 * np.max(S) / grid_step)) + 1        # one grid size per batch, as the reference
+        M = int(np.ceil(2 * np.max(S / ref.c_grid_step(a, grid_step)))) + 1   # one grid size per batch, as the reference
         sin_t, cos_t, J = self._c_table(N, theta0, kappa)
         lo = self._put(np.full(B * R, np.nan, self.real))
         hi = self._put(np.full(B * R, np.nan, self.real))

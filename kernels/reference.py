@@ -200,7 +200,7 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     if big.any():
         i = np.nonzero(big)[0]
         t_lo[i], t_hi[i], certified[i] = _s_tail_big(n[i], N[i], p_all[i], sin_phi[i], j[i], active[i],
-                                                     t_lo[i], certified[i] & ~bad_lo[i])
+                                                     t_lo[i], ~bad_lo[i])
     return t_lo, t_hi, certified
 
 

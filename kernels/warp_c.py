@@ -6,8 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
-                          max_nan, riccati_, root_bound, sign_, sign_changes)
+from .warp_common import (P_BIG, derivatives, expm1_, grid_point, insert_bracket, log1p_,  # noqa: F401
+                          logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -42,8 +42,13 @@ def c_log_b(s: Any, k: int, N: int, log_N: Any):
 
 @wp.func
 def c_log_w(s: Any, k: int, N: int, a: Any, log_N: Any):
-    """log w_k and k e^s / (N - k + k e^s) (reference._c_log_w)."""
+    """log w_k and k e^s / (N - k + k e^s) (reference._c_log_w: log1p(u_k expm1(s)) for
+    log b_k where |1/a| > P_BIG and u_k expm1(s) >= -1/2)."""
     lb, sig = c_log_b(s, k, N, log_N)
+    if wp.abs(a) * type(a)(P_BIG) < type(a)(1.0):
+        x = (type(s)(k) / type(s)(N)) * expm1_(s)
+        if x >= type(s)(-0.5):
+            lb = log1p_(x)
     return lb / a, sig
 
 
@@ -180,6 +185,9 @@ def c_refine(x0: Any, x1: Any, Nb: int, ab: Any, level: int, sin_tab: wp.array(d
         return x0 * type(x0)(wp.nan)
     one = type(x0)(1.0)
     zero = type(x0)(0.0)
+    unit = one                         # the scale of s (reference.c_refine_roots)
+    if wp.abs(ab) * type(ab)(P_BIG) < one:
+        unit = wp.abs(ab)
     f0 = c_level_f(x0, Nb, ab, level, sin_tab, tab)
     x = type(x0)(0.5) * (x0 + x1)
     dx = wp.abs(x1 - x0)               # the last step and the one before it
@@ -208,7 +216,7 @@ def c_refine(x0: Any, x1: Any, Nb: int, ab: Any, level: int, sin_tab: wp.array(d
         dxold = dx
         dx = step
         x = xn
-        if f == zero or step < tol * wp.max(one, wp.abs(x)) or wp.abs(x1 - x0) < tol:
+        if f == zero or step < tol * wp.max(unit, wp.abs(x)) or wp.abs(x1 - x0) < tol * unit:
             done = 1
         it += 1
     return x

@@ -14,6 +14,7 @@ from typing import Any
 import warp as wp
 
 LOGE2 = 0.693147180559945309417232121458176568
+P_BIG = wp.constant(32.0)          # reference.P_BIG: |1/a| beyond it, the sums near alpha = 1
 
 
 # ---------------------------------------------------------------------------------------------
@@ -28,6 +29,19 @@ def log1p_(x: Any):
     r = x
     if u != one:
         r = wp.log(u) * x / (u - one)
+    return r
+
+
+@wp.func
+def expm1_(x: Any):
+    """exp(x) - 1 accurate for small x (Kahan's correction)."""
+    one = type(x)(1.0)
+    u = wp.exp(x)
+    r = u - one
+    if u == one:
+        r = x
+    elif r != -one and wp.isfinite(u):
+        r = r * x / wp.log(u)
     return r
 
 

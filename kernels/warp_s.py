@@ -6,8 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
-                          max_nan, riccati_, root_bound, sign_, sign_changes)
+from .warp_common import (P_BIG, derivatives, expm1_, grid_point, insert_bracket, log1p_,  # noqa: F401
+                          logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -15,11 +15,37 @@ from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logad
 # ---------------------------------------------------------------------------------------------
 
 @wp.func
-def s_log_rho(d: Any, p: Any):
+def s_log_rho(d: Any, p: Any, J: int):
+    """reference._log_rho: log delta (p < 0), log(1 + delta), log(J + delta) (p > P_BIG)."""
     r = log1p_(d)
     if p < type(p)(0.0):
         r = wp.log(d)
+    elif p > type(p)(P_BIG):
+        r = wp.log(type(d)(J) + d)
     return r
+
+
+@wp.func
+def is_big(p: Any):
+    """|p| > P_BIG: the sums in the form of reference._s_log_w."""
+    b = int(0)
+    if wp.abs(p) > type(p)(P_BIG):
+        b = 1
+    return b
+
+
+@wp.func
+def s_log_w(j: int, d: Any, p: Any, J: int, log_rho: Any, big: int):
+    """reference._s_log_w: log ((j + delta)/rho)^p; for |p| > P_BIG (big) p log1p(j / delta)
+    or p log1p((j - J)/(J + delta))."""
+    lw = type(d)(0.0)
+    if big == 0:
+        lw = p * (wp.log(type(d)(j) + d) - log_rho)
+    elif p < type(p)(0.0):
+        lw = p * log1p_(type(d)(j) / d)
+    else:
+        lw = p * log1p_(type(d)(wp.min(j, J) - J) / (type(d)(J) + d))
+    return lw
 
 
 @wp.func
@@ -34,11 +60,13 @@ def term_weight(j: int, both: int, x: Any):
 @wp.func
 def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) at delta = d."""
-    log_rho = s_log_rho(d, p)
+    J = wp.max(n, N - n)
+    log_rho = s_log_rho(d, p, J)
+    big = is_big(p)
     f = type(d)(0.0)
     both = wp.min(n, N - n)
-    for j in range(wp.max(n, N - n) + 1):
-        w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho))
+    for j in range(J + 1):
+        w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
         f += w * (term_weight(j, both, d) * sin_tab[base + j])
     return f
 
@@ -46,13 +74,15 @@ def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int)
 @wp.func
 def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) and its derivative in log(delta) (times the same scale)."""
-    log_rho = s_log_rho(d, p)
+    J = wp.max(n, N - n)
+    log_rho = s_log_rho(d, p, J)
+    big = is_big(p)
     f = type(d)(0.0)
     df = type(d)(0.0)
     both = wp.min(n, N - n)
-    for j in range(wp.max(n, N - n) + 1):
+    for j in range(J + 1):
         jd = type(d)(j) + d
-        w = wp.exp(p * (wp.log(jd) - log_rho))
+        w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
         s = term_weight(j, both, d) * sin_tab[base + j]
         f += w * s
         df += (p * d / jd) * w * s
@@ -63,14 +93,16 @@ def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: i
 def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
              cos_tab: wp.array(dtype=Any), base: int):
     """Scaled (80), (79) and d(80)/d(log delta)."""
-    log_rho = s_log_rho(d, p)
+    J = wp.max(n, N - n)
+    log_rho = s_log_rho(d, p, J)
+    big = is_big(p)
     f = type(d)(0.0)
     g = type(d)(0.0)
     df = type(d)(0.0)
     both = wp.min(n, N - n)
-    for j in range(wp.max(n, N - n) + 1):
+    for j in range(J + 1):
         jd = type(d)(j) + d
-        w = wp.exp(p * (wp.log(jd) - log_rho))
+        w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
         m = term_weight(j, both, d)
         s = m * sin_tab[base + j]
         f += w * s
@@ -80,13 +112,15 @@ def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
 
 
 @wp.func
-def s_f_g_to(d: Any, both: int, jmax: int, p: Any, log_rho: Any, sin_tab: wp.array(dtype=Any),
+def s_f_g_to(d: Any, both: int, jmax: int, J: int, p: Any, log_rho: Any, sin_tab: wp.array(dtype=Any),
              cos_tab: wp.array(dtype=Any), base: int):
-    """Scaled (80) and (79) over the terms j = 0..jmax (s_f_g_df's sums, without the slope)."""
+    """Scaled (80) and (79) over the terms j = 0..jmax (s_f_g_df's sums, without the slope;
+    J = max(n, N - n))."""
+    big = is_big(p)
     f = type(d)(0.0)
     g = type(d)(0.0)
     for j in range(jmax + 1):
-        w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho))
+        w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
         m = term_weight(j, both, d)
         f += w * (m * sin_tab[base + j])
         g += w * (m * cos_tab[base + j])
@@ -94,9 +128,12 @@ def s_f_g_to(d: Any, both: int, jmax: int, p: Any, log_rho: Any, sin_tab: wp.arr
 
 
 @wp.func
-def s_scaled_slope(f: Any, df: Any, d: Any, p: Any):
-    """d/dt of the scaled (80): the scale rho^-p depends on t too."""
-    dlogw = -p * d / (type(d)(1.0) + d)
+def s_scaled_slope(f: Any, df: Any, d: Any, p: Any, J: int):
+    """d/dt of the scaled (80): the scale rho^-p depends on t too (J = max(n, N - n))."""
+    rho0 = type(d)(1.0)
+    if p > type(p)(P_BIG):
+        rho0 = type(d)(J)
+    dlogw = -p * d / (rho0 + d)
     if p < type(p)(0.0):
         dlogw = -p
     return df + f * dlogw
@@ -192,6 +229,90 @@ def s_tail(n: int, N: int, theta_i: Any, kappa: Any, p: Any, t_limit: Any):
     if bad_hi == 1:
         ok = 0
         hi = t_limit
+    if is_big(p) == 1:
+        lo_ok = int(0)
+        if lo > -t_limit:
+            lo_ok = 1
+        lo, hi, ok = s_tail_big(n, N, theta_i, kappa, p, t_limit, lo, lo_ok)
+    return lo, hi, ok
+
+
+@wp.func
+def s_tail_big(n: int, N: int, theta_i: Any, kappa: Any, p: Any, t_limit: Any, lo_a: Any, cert_a: int):
+    """reference._s_tail_big for one candidate (|p| > P_BIG): (t_lo, t_hi, certified); lo_a and
+    cert_a: s_tail's lower bound (kept for p < 0 and theta_I = 0)."""
+    zero = type(p)(0.0)
+    one = type(p)(1.0)
+    inf = type(p)(wp.inf)
+    nan = type(p)(wp.nan)
+    J = wp.max(n, N - n)
+    Jr = type(p)(J)
+    both = wp.min(n, N - n)
+    neg = p < zero
+    pa = wp.abs(p)
+    pc = p
+    if neg:
+        pc = one
+    lJ = wp.log(wp.max(Jr, one))
+    em = (pc - one) * wp.log(Jr + one) - pc * lJ          # the largest exponent of lP1 (j = J)
+    lim = zero
+    rest = zero
+    S0 = zero
+    Js = zero
+    K = zero
+    F0 = zero
+    P1 = zero
+    for j in range(J + 1):
+        jr = type(p)(j)
+        m = term_weight(j, both, p)
+        s = wp.sin(theta_i + jr * kappa)
+        S0 += m * s
+        Js += m * jr
+        K += m * (Jr - jr)
+        if (neg and j == 0) or ((not neg) and j == J):
+            lim += m * s
+        else:
+            rest += m * wp.abs(s)
+        if j > 0:
+            F0 += m * (wp.exp(pc * (wp.log(jr) - lJ)) * s)
+            P1 += m * wp.exp((pc - one) * wp.log(jr + one) - pc * lJ - em)
+    lim = wp.abs(lim)
+    lam = wp.log(type(p)(2.0) * rest / lim)
+    t_new = nan
+    if lim > zero:
+        if lam <= zero:
+            t_new = inf                                 # the limit's term dominates everywhere
+        elif neg:
+            t_new = -wp.log(expm1_(lam / pa))
+        else:
+            t_new = wp.log(one / (-expm1_(-lam / pa)) - Jr)
+    t_old = nan
+    if neg:
+        if cert_a == 1:
+            t_old = lo_a
+    else:
+        lF0 = wp.log(wp.abs(F0))
+        lP1 = wp.log(pc) + em + wp.log(P1)
+        four = wp.log(type(p)(4.0))
+        t_old = wp.min(wp.min(zero, lF0 - four - lP1), lJ + (lF0 - four) / pc)
+    lo = -inf
+    if (not wp.isnan(t_new)) and t_new > -t_limit:
+        lo = t_new
+    if (not wp.isnan(t_old)) and t_old > -t_limit and not (t_old < lo):
+        lo = t_old
+    ok = int(1)
+    if lo == -inf:
+        ok = 0
+        lo = -t_limit
+    S0 = wp.abs(S0)
+    d_hi = type(p)(2.0) * p * K / S0 - Jr
+    if neg:
+        d_hi = type(p)(2.0) * pa * Js / S0
+    hi = wp.log(wp.max(wp.max(Jr, one), d_hi))
+    if not (wp.isfinite(hi) and hi <= t_limit):
+        ok = 0
+        hi = t_limit
+    lo = wp.min(lo, hi)
     return lo, hi, ok
 
 
@@ -215,7 +336,7 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
         tm = type(ta)(0.5) * (ta + tb)
         dm = wp.exp(tm)
         fm, dfm = s_f_df(dm, n, N, p, sin_tab, base)
-        if s_scaled_slope(fm, dfm, dm, p) * sgn < type(ta)(0.0):
+        if s_scaled_slope(fm, dfm, dm, p, wp.max(n, N - n)) * sgn < type(ta)(0.0):
             ta = tm
         else:
             tb = tm
@@ -587,22 +708,25 @@ def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.ar
     evaluates its roots by the direct sums its refinement zeroed)."""
     both = wp.min(n, N - n)
     last = wp.max(n, N - n)
-    log_rho = s_log_rho(d, p)
+    log_rho = s_log_rho(d, p, last)
     series = tail != 0 and em_long(last, kc, p)
     jmax = last
     if series:
         jmax = EM_HEAD - 1
-    f, g = s_f_g_to(d, both, jmax, p, log_rho, sin_tab, cos_tab, tab)
+    f, g = s_f_g_to(d, both, jmax, last, p, log_rho, sin_tab, cos_tab, tab)
     if series:
         tf, tg = em_tail(both, last, th, kc, d, p, log_rho)
         f += tf
         g += tg
+    zs = ell / g                                               # l / g: the scaled z
     z = ell * wp.exp(-p * log_rho) / g                         # l / g with g unscaled
+    if is_big(p) == 1:                                         # z out of range: inf or 0
+        z = sign_(zs) * wp.exp(wp.log(wp.abs(zs)) - p * log_rho)
     e = s_energy_(d, n, N)
     st = status
-    if st == 0 and not (z > type(d)(0.0)):
+    if st == 0 and not (zs > type(d)(0.0)):
         st = 2                                                 # z_nonpositive
-    if st == 0 and not (wp.isfinite(z) and wp.isfinite(e)):
+    if st == 0 and not (wp.isfinite(zs) and wp.isfinite(e)):
         st = 7                                                 # non_finite
     return f, z, e, st
 
@@ -625,26 +749,21 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
 
 @wp.func
 def s_direct(d: Any, z: Any, n: int, N: int, p: Any):
-    """reference.s_energy_direct for one solution: (energy (87), max |(91) residual|, k != n)."""
-    a = type(d)(1.0) / p
+    """reference.s_energy_direct for one solution: (energy (87), max |(91) residual|, k != n),
+    on Q_k = |k - n| + delta (q_k^a / z^a, (90)), lambda (92) times Q_0 Q_N = 1."""
     one = type(d)(1.0)
-    # Q_k = q_k^a with q_k = z (|k - n| + delta)^p (78)
-    Q0 = wp.pow(z * wp.pow(type(d)(n) + d, p), a)
-    QN = wp.pow(z * wp.pow(type(d)(N - n) + d, p), a)
-    Q1 = wp.pow(z * wp.pow(type(d)(wp.abs(1 - n)) + d, p), a)
-    dd = wp.abs(Q1 - Q0)
-    lam = dd * dd / (Q0 * QN)                                   # (92)
     e = type(d)(0.0)
     r = type(d)(0.0)
-    Qprev = Q0
-    Qprev2 = Q0
+    Qprev = type(d)(n) + d
+    ratio_prev = type(d)(0.0)
     for k in range(1, N + 1):
-        Q = wp.pow(z * wp.pow(type(d)(wp.abs(k - n)) + d, p), a)
+        Q = type(d)(wp.abs(k - n)) + d
+        inv = one / Q
         ua = Q / Qprev
-        e += ua + one / ua + lam * Q0 * QN / (Qprev * Q)        # (87)
+        e += ua + Qprev * inv + inv / Qprev                     # (87)
         if k >= 2 and k - 1 != n:
-            r = max_nan(r, wp.abs(riccati_(Qprev2, Qprev, Q) - type(d)(2.0)))
-        Qprev2 = Qprev
+            r = max_nan(r, wp.abs(ua + ratio_prev - type(d)(2.0)))
+        ratio_prev = Qprev * inv
         Qprev = Q
     return e, r
 
