@@ -9,8 +9,8 @@ too: see the head of c_vec.cl):
   and S (the kernel c_exist_vec);
 - c_solve_vec on the curves with a root, their vertices written at their output rows.
 The curves with more sign changes or an untrusted sine (SIGN_TOL), N > 1000 (_max_n), a sign
-at -S or S too close to 0, or a = 0 are solved by the backend's c_bracket_roots /
-c_refine_roots / c_evaluate.
+at -S or S too close to 0, a = 0 or |1/a| > P_BIG (alpha near 1, where log b_k takes the form of
+reference._c_log_w) are solved by the backend's c_bracket_roots / c_refine_roots / c_evaluate.
 """
 from __future__ import annotations
 
@@ -142,7 +142,7 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
     count = np.zeros(B, np.int32)
     changes, unsure, c0, cN = sign_count(N, theta0, kappa)
     # the kernels' curves; a non-finite theta0, kappa or a (a non-finite sum) as the scalar ops do
-    vec = ~unsure & (changes <= 1) & (a != 0) & np.isfinite(theta0 + kappa + a)
+    vec = ~unsure & (changes <= 1) & (np.abs(a) * ref.P_BIG >= 1.0) & np.isfinite(theta0 + kappa + a)
     if maxN > _max_n(be):
         vec &= N <= _max_n(be)
     # the root count: (72) has one root iff its signs at -S and S differ (c_vec.cl), those of

@@ -7,7 +7,8 @@ reference.s_solve's outputs, VW candidates per work-item, one per SIMD lane:
 - 0 < p <= 8 (alpha > 1): the vector kernel s_solve_pos_vec (one root at most where the c_j
   change sign once, for p > 0 too: see the kernel), lanes sorted by J as well.
 The candidates a kernel returns with count -1 (S^-(c) > 1, unsure signs, uncertified tails, no
-convergence, p > 8) and those with p = 0 are solved by the backend's scalar fused kernel
+convergence, p > 8), those with p = 0 and those with p < -P_BIG (alpha near 1, where the sums
+take the form of reference._s_log_w) are solved by the backend's scalar fused kernel
 (KernelBackend._s_solve).
 """
 from __future__ import annotations
@@ -31,9 +32,9 @@ def s_solve_vec(be, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8)
     delta, res80, z, energy, e_dir, res91 = (nan.copy() for _ in range(6))
     st_out = np.full((C, R), -1, np.int32)
     count = np.zeros(C, np.int32)
-    neg = np.nonzero(p < 0)[0]
+    neg = np.nonzero((p < 0) & (p >= -ref.P_BIG))[0]
     pos = np.nonzero(p > 0)[0]
-    fb = [np.nonzero((p == 0) | np.isnan(p))[0]]        # the scalar kernel's
+    fb = [np.nonzero((p == 0) | (p < -ref.P_BIG) | np.isnan(p))[0]]      # the scalar kernel's
     for kernel, lanes, maxiter in (("s_solve_vec", neg, MAXITER), ("s_solve_pos_vec", pos, ref.REFINE_MAXITER)):
         if not len(lanes):
             continue

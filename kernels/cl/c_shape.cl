@@ -26,9 +26,15 @@ inline real c_log_b(real s, int k, int N, real log_N, real *sig) {
     return lg - log_N;
 }
 
-/* log w_k; writes k e^s / (N - k + k e^s) (reference._c_log_w) */
+/* log w_k; writes k e^s / (N - k + k e^s) (reference._c_log_w: log1p(u_k expm1(s)) for log b_k
+ * where |1/a| > P_BIG and u_k expm1(s) >= -1/2) */
 inline real c_log_w(real s, int k, int N, real a, real log_N, real *sig) {
-    return c_log_b(s, k, N, log_N, sig) / a;
+    real lb = c_log_b(s, k, N, log_N, sig);
+    if (fabs(a) * P_BIG < R(1)) {
+        real x = ((real)k / (real)N) * expm1(s);
+        if (x >= R(-0.5)) lb = log1p(x);
+    }
+    return lb / a;
 }
 
 inline real c_log_w_max(real s, int N, real a, real log_N) {
@@ -125,6 +131,7 @@ inline real c_refine(real x0, real x1, int Nb, real ab, int level, __global cons
                      __global const real *cos_t, real tol, int maxiter) {
     if (!(isfinite(x0) && isfinite(x1))) return NAN;
     real f0 = c_level_f(x0, Nb, ab, level, sin_t);
+    real unit = fabs(ab) * P_BIG < R(1) ? fabs(ab) : R(1);   /* the scale of s (reference.c_refine_roots) */
     real x = R(0.5) * (x0 + x1);
     real dx = fabs(x1 - x0), dxold = dx;         /* the last step and the one before it */
     int done = 0;
@@ -144,7 +151,7 @@ inline real c_refine(real x0, real x1, int Nb, real ab, int level, __global cons
         dxold = dx;
         dx = step;
         x = xn;
-        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(x1 - x0) < tol;
+        done = f == R(0) || step < tol * fmax(unit, fabs(x)) || fabs(x1 - x0) < tol * unit;
     }
     return x;
 }

@@ -19,6 +19,7 @@ typedef float real;
 
 #define R(x) ((real)(x))
 #define LOGE2 R(0.693147180559945309417232121458176568)
+#define P_BIG R(32)          /* reference.P_BIG: |1/a| beyond it, the sums near alpha = 1 */
 
 /* numpy.sign: -1, 0, +1, NaN for NaN */
 inline real sign_(real f) {

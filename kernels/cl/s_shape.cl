@@ -1,25 +1,37 @@
 /* S-shaped dLAC (Sec. 7.2): (80), (79) scaled by rho^-p, tail bounds, brackets, roots, z, (87). */
 #include "dlac.h"
 
-inline real s_log_rho(real d, real p) { return p < R(0) ? log(d) : log1p(d); }
+/* reference._log_rho: log delta (p < 0), log(1 + delta), log(J + delta) (p > P_BIG) */
+inline real s_log_rho(real d, real p, int J) {
+    return p < R(0) ? log(d) : (p > P_BIG ? log((real)J + d) : log1p(d));
+}
+
+/* reference._s_log_w: log ((j + delta)/rho)^p; for |p| > P_BIG (big) p log1p(j / delta) or
+ * p log1p((j - J)/(J + delta)) */
+inline real s_log_w(int j, real d, real p, int J, real log_rho, int big) {
+    if (!big) return p * (log((real)j + d) - log_rho);
+    return p < R(0) ? p * log1p((real)j / d) : p * log1p((real)(min(j, J) - J) / ((real)J + d));
+}
 
 /* scaled (80) at delta = d */
 inline real s_f(real d, int n, int N, real p, __global const real *sin_t) {
-    real log_rho = s_log_rho(d, p), f = R(0);
+    int J = max(n, N - n), big = fabs(p) > P_BIG;
+    real log_rho = s_log_rho(d, p, J), f = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
-        f += exp(p * (log((real)j + d) - log_rho)) * sin_t[j];
+        f += exp(s_log_w(j, d, p, J, log_rho, big)) * sin_t[j];
     }
     return f;
 }
 
 /* scaled (80) and d(80)/d(log delta); returns f, writes df */
 inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, real *df) {
-    real log_rho = s_log_rho(d, p), f = R(0), g = R(0);
+    int J = max(n, N - n), big = fabs(p) > P_BIG;
+    real log_rho = s_log_rho(d, p, J), f = R(0), g = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
         real jd = (real)j + d;
-        real w = exp(p * (log(jd) - log_rho));
+        real w = exp(s_log_w(j, d, p, J, log_rho, big));
         real s = sin_t[j];
         f += w * s;
         g += (p * d / jd) * w * s;
@@ -31,11 +43,12 @@ inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, rea
 /* scaled (80), (79) and d(80)/d(log delta) */
 inline real s_f_g_df(real d, int n, int N, real p, __global const real *sin_t,
                      __global const real *cos_t, real *g_out, real *df) {
-    real log_rho = s_log_rho(d, p), f = R(0), g = R(0), dd = R(0);
+    int J = max(n, N - n), big = fabs(p) > P_BIG;
+    real log_rho = s_log_rho(d, p, J), f = R(0), g = R(0), dd = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
         real jd = (real)j + d;
-        real w = exp(p * (log(jd) - log_rho));
+        real w = exp(s_log_w(j, d, p, J, log_rho, big));
         real s = sin_t[j];
         f += w * s;
         g += w * cos_t[j];
@@ -46,9 +59,9 @@ inline real s_f_g_df(real d, int n, int N, real p, __global const real *sin_t,
     return f;
 }
 
-/* d/dt of the scaled (80): the scale rho^-p depends on t too */
-inline real s_scaled_slope(real f, real df, real d, real p) {
-    real dlogw = p < R(0) ? -p : -p * d / (R(1) + d);
+/* d/dt of the scaled (80): the scale rho^-p depends on t too (J = max(n, N - n)) */
+inline real s_scaled_slope(real f, real df, real d, real p, int J) {
+    real dlogw = p < R(0) ? -p : -p * d / ((p > P_BIG ? (real)J : R(1)) + d);
     return df + f * dlogw;
 }
 
@@ -76,6 +89,52 @@ __kernel void s_residual(__global const real *delta, __global const int *n, __gl
     f[i] = s_f_g_df(delta[i], n[c], N[c], p[c], sin_t + c * J, cos_t + c * J, &gi, &di);
     g[i] = gi;
     dfdt[i] = di;
+}
+
+/* reference._s_tail_big for one candidate (|p| > P_BIG); returns certified, writes t_lo, t_hi;
+ * lo_a, cert_a: s_tail's lower bound (kept for p < 0 and theta_I = 0) */
+inline int s_tail_big(int n, int N, real theta_i, real kappa, real p, real t_limit, real lo_a, int cert_a,
+                      real *t_lo, real *t_hi) {
+    int J = max(n, N - n), both = min(n, N - n), neg = p < R(0);
+    real Jr = (real)J, pa = fabs(p), pc = neg ? R(1) : p;
+    real lJ = log(fmax(Jr, R(1)));
+    real em = (pc - R(1)) * log(Jr + R(1)) - pc * lJ;          /* the largest exponent of lP1 (j = J) */
+    real lim = R(0), rest = R(0), S0 = R(0), Js = R(0), K = R(0), F0 = R(0), P1 = R(0);
+    for (int j = 0; j <= J; ++j) {
+        real jr = (real)j, m = (j > 0 && j <= both) ? R(2) : R(1);
+        real s = sin(theta_i + jr * kappa);
+        S0 += m * s;
+        Js += m * jr;
+        K += m * (Jr - jr);
+        if ((neg && j == 0) || (!neg && j == J)) lim += m * s;
+        else rest += m * fabs(s);
+        if (j > 0) {
+            F0 += m * (exp(pc * (log(jr) - lJ)) * s);
+            P1 += m * exp((pc - R(1)) * log(jr + R(1)) - pc * lJ - em);
+        }
+    }
+    lim = fabs(lim);
+    real lam = log(R(2) * rest / lim), t_new = NAN, t_old = NAN;
+    if (lim > R(0))
+        t_new = lam <= R(0) ? INFINITY                          /* the limit's term dominates everywhere */
+              : (neg ? -log(expm1(lam / pa)) : log(R(1) / (-expm1(-lam / pa)) - Jr));
+    if (neg) t_old = cert_a ? lo_a : NAN;
+    else {
+        real lF0 = log(fabs(F0)), lP1 = log(pc) + em + log(P1), four = log(R(4));
+        t_old = fmin(fmin(R(0), lF0 - four - lP1), lJ + (lF0 - four) / pc);
+    }
+    real lo = -INFINITY;
+    if (!isnan(t_new) && t_new > -t_limit) lo = t_new;
+    if (!isnan(t_old) && t_old > -t_limit && !(t_old < lo)) lo = t_old;
+    int ok = 1;
+    if (lo == -INFINITY) { ok = 0; lo = -t_limit; }
+    S0 = fabs(S0);
+    real d_hi = neg ? R(2) * pa * Js / S0 : R(2) * p * K / S0 - Jr;
+    real hi = log(fmax(fmax(Jr, R(1)), d_hi));
+    if (!(isfinite(hi) && hi <= t_limit)) { ok = 0; hi = t_limit; }
+    *t_lo = fmin(lo, hi);
+    *t_hi = hi;
+    return ok;
 }
 
 /* reference.s_tail_bounds for one candidate; returns certified, writes t_lo, t_hi */
@@ -117,6 +176,7 @@ inline int s_tail(int n, int N, real theta_i, real kappa, real pc, real t_limit,
         bad_hi = !(isfinite(hi) && hi <= t_limit);
     }
     if (bad_hi) { ok = 0; hi = t_limit; }
+    if (fabs(pc) > P_BIG) return s_tail_big(n, N, theta_i, kappa, pc, t_limit, lo, lo > -t_limit, t_lo, t_hi);
     *t_lo = lo;
     *t_hi = hi;
     return ok;
@@ -138,7 +198,7 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
     for (int it = 0; it < 60; ++it) {
         real tm = R(0.5) * (ta + tb), dm = exp(tm), dfm;
         real fm = s_f_df(dm, n, N, p, sin_t, &dfm);
-        if (s_scaled_slope(fm, dfm, dm, p) * sgn < R(0)) ta = tm; else tb = tm;
+        if (s_scaled_slope(fm, dfm, dm, p, max(n, N - n)) * sgn < R(0)) ta = tm; else tb = tm;
     }
     real tm = R(0.5) * (ta + tb);
     *fmin = s_f(exp(tm), n, N, p, sin_t);
@@ -281,7 +341,7 @@ inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global co
     real g, df;
     int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
     if (tail && em_long(last, kc, pc)) {
-        real log_rho = s_log_rho(d, pc), F = R(0), G = R(0);
+        real log_rho = s_log_rho(d, pc, last), F = R(0), G = R(0);
         for (int j = 0; j < EM_HEAD; ++j) {
             real w = exp(pc * (log((real)j + d) - log_rho)) * ((j > 0 && j <= both) ? R(2) : R(1));
             F += w * sin_t[j];
@@ -293,10 +353,12 @@ inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global co
     } else {
         *f = s_f_g_df(d, nc, Nc, pc, sin_t, cos_t, &g, &df);
     }
-    real zi = ell * exp(-pc * s_log_rho(d, pc)) / g;             /* l / g with g unscaled */
+    real lr = s_log_rho(d, pc, last), zs = ell / g;               /* l / g: the scaled z */
+    real zi = ell * exp(-pc * lr) / g;                               /* l / g with g unscaled */
+    if (fabs(pc) > P_BIG) zi = sign_(zs) * exp(log(fabs(zs)) - pc * lr);   /* out of range: inf or 0 */
     real e = s_energy_(d, nc, Nc);
-    if (st == 0 && !(zi > R(0))) st = 2;                            /* z_nonpositive */
-    if (st == 0 && !(isfinite(zi) && isfinite(e))) st = 7;          /* non_finite */
+    if (st == 0 && !(zs > R(0))) st = 2;                            /* z_nonpositive */
+    if (st == 0 && !(isfinite(zs) && isfinite(e))) st = 7;          /* non_finite */
     *z = zi;
     *energy = e;
     return st;
@@ -317,22 +379,16 @@ __kernel void s_evaluate(__global const real *delta, __global const int *n, __gl
     energy[i] = e;
 }
 
-/* q_k^a with q_k = z (|k - n| + delta)^p (78) */
-inline real s_Q(real z, int j, real d, real p, real a) { return pow(z * pow((real)j + d, p), a); }
-
-/* reference.s_energy_direct for one solution: returns (87), writes max |(91) residual| (k != n) */
+/* reference.s_energy_direct for one solution: returns (87), writes max |(91) residual| (k != n);
+ * on Q_k = |k - n| + delta (q_k^a / z^a, (90)), lambda (92) times Q_0 Q_N = 1 */
 inline real s_direct(real d, real zi, int nc, int Nc, real pc, real *residual) {
-    real a = R(1) / pc;
-    real Q0 = s_Q(zi, nc, d, pc, a), QN = s_Q(zi, Nc - nc, d, pc, a), Q1 = s_Q(zi, abs(1 - nc), d, pc, a);
-    real dd = fabs(Q1 - Q0);
-    real lam = dd * dd / (Q0 * QN);                                  /* (92) */
-    real e = R(0), r = R(0), Qprev = Q0, Qprev2 = Q0;
+    real e = R(0), r = R(0), Qprev = (real)nc + d, ratio_prev = R(0);
     for (int k = 1; k <= Nc; ++k) {
-        real Q = s_Q(zi, abs(k - nc), d, pc, a);
-        real ua = Q / Qprev;
-        e += ua + R(1) / ua + lam * Q0 * QN / (Qprev * Q);          /* (87) */
-        if (k >= 2 && k - 1 != nc) r = max_nan(r, fabs(riccati_(Qprev2, Qprev, Q) - R(2)));
-        Qprev2 = Qprev;
+        real Q = (real)abs(k - nc) + d;
+        real inv = R(1) / Q, ua = Q / Qprev;
+        e += ua + Qprev * inv + inv / Qprev;                         /* (87) */
+        if (k >= 2 && k - 1 != nc) r = max_nan(r, fabs(ua + ratio_prev - R(2)));
+        ratio_prev = Qprev * inv;
         Qprev = Q;
     }
     *residual = r;

@@ -21,9 +21,9 @@
  *  - at the root (the last pass): (80) (the residual), (79) for z, the closed-form energy
  *    (89), the status, and for status ok the direct energy (87) with lambda (92) and the
  *    (91) residual on the linear q_k^a = z^a (|k - n| + delta) (78), (90).
- * Lanes the kernel can't take (p > 0, S^- > 1, unsure signs, uncertified tails, tail limits
- * too close to the rounding noise, no convergence) get count -1: the host solves them with
- * the scalar s_solve.
+ * Lanes the kernel can't take (p > 0, p < -P_BIG (alpha near 1: reference._s_log_w), S^- > 1,
+ * unsure signs, uncertified tails, tail limits too close to the rounding noise, no
+ * convergence) get count -1: the host solves them with the scalar s_solve.
  */
 #include "dlac.h"
 #include "vec_math.h"       /* realv, masks, logv / expv */
@@ -107,16 +107,17 @@ inline void s_direct_vec(realv delta, realv nf, realv Nf, int Nv, realv *e_, rea
     *res_ = res;
 }
 
-/* At the root delta of the lanes one, with (80) f and z (79) there: the closed-form energy
- * (89), the status (st_in, else z_nonpositive or non_finite), and for status ok (87) and (91)
- * (s_direct_vec); into slot i of out (delta, (80), z, energy, (87), (91): six rows of Bp) and
- * of st_out, NaN and -1 on the other lanes. */
-inline void s_store_root(size_t i, int Bp, realv delta, realv f, realv z, maskv one, intv st_in, realv nf,
-                         realv Nf, int Nv, __global real *out, __global int *st_out) {
+/* At the root delta of the lanes one, with (80) f, z (79) and the scaled z zs = l / g there:
+ * the closed-form energy (89), the status (st_in, else z_nonpositive or non_finite, from zs as
+ * reference.s_evaluate), and for status ok (87) and (91) (s_direct_vec); into slot i of out
+ * (delta, (80), z, energy, (87), (91): six rows of Bp) and of st_out, NaN and -1 on the other
+ * lanes. */
+inline void s_store_root(size_t i, int Bp, realv delta, realv f, realv z, realv zs, maskv one, intv st_in,
+                         realv nf, realv Nf, int Nv, __global real *out, __global int *st_out) {
     realv energy = R(2) * Nf + R(2) * (R(2) / delta - R(1) / (nf + delta) - R(1) / ((Nf - nf) + delta));
     intv st = st_in;
-    st = select(st, (intv)(2), CONVI(CONVM(st == 0) && !(z > R(0))));               /* z_nonpositive */
-    st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(z) && isfinite(energy))));   /* non_finite */
+    st = select(st, (intv)(2), CONVI(CONVM(st == 0) && !(zs > R(0))));              /* z_nonpositive */
+    st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(zs) && isfinite(energy))));  /* non_finite */
     maskv good = one && CONVM(st == 0);
     realv e = R(0), res = R(0);
     if (any(good))
@@ -174,7 +175,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     realv t_lo = fmin(t_a, R(0));
     realv t_hi = log(fmax(fmax(Jf, R(1)), R(2) * pa * Js / fabs(S0)));
     maskv hi_ok = (fabs(S0) > TAIL_NOISE * SA) && (t_hi < t_limit - R(1));
-    maskv grid = (unsure != R(0)) || (changes > R(1)) || !(p < R(0)) ||
+    maskv grid = (unsure != R(0)) || (changes > R(1)) || !(p < R(0)) || (pa > P_BIG) ||
                  ((changes == R(1)) && !(lo_ok && hi_ok));
     maskv one = (!grid) && (changes == R(1)) && (sign(c0) != sign(S0));
     realv orient = sign(S0);                                   /* sign of f at t_hi */
@@ -221,7 +222,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     /* at the root: (80), z (79), (89), status, (87) and (91) */
     realv delta = exp(s);
     realv z = ell * exp(-p * log(delta)) / G;                  /* l / g with g unscaled */
-    s_store_root(i, Bp, delta, P - Q, z, one, st_in, nf, Nf, Nv, out, iout + Bp);
+    s_store_root(i, Bp, delta, P - Q, z, ell / G, one, st_in, nf, Nf, Nv, out, iout + Bp);
     intv cnt = select(select((intv)(0), (intv)(1), CONVI(one)), (intv)(-1), CONVI(grid));
     VSTORE(cnt, i, iout);
 }
@@ -385,11 +386,12 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
         t = s_refine_vec(t_lo, t_hi, glo, ghi, has, p, th, kap, ckap, skap, Jf, bothf, jv, tol, maxiter);
 
     /* at the root: (80), z (79), (89), status, (87) and (91) */
-    realv dl = exp(select(t_lo, t, has)), g = R(0), zz = R(0);
+    realv dl = exp(select(t_lo, t, has)), g = R(0), zz = R(0), zs = R(0);
     if (any(has)) {
         s_level(select(t_lo, t, has), p, th, kap, ckap, skap, Jf, bothf, jv, &g, &dg, &d2g, &G);
         zz = ell * exp(-p * log1p(dl)) / G;                   /* l / g with g unscaled */
+        zs = ell / G;
     }
-    s_store_root(i, Bp, dl, g, zz, has, st_in, nf, Nf, Nv, out, iout + Bp);
+    s_store_root(i, Bp, dl, g, zz, zs, has, st_in, nf, Nf, Nv, out, iout + Bp);
     VSTORE(select((intv)(-1), CONVI(has) & (intv)(1), CONVI(take)), i, iout);
 }

@@ -8,7 +8,8 @@
  * s_evaluate reads sin/cos tables.  delta > 0 (normal numbers), as everywhere in (78)-(80).
  *
  * Long candidates (s_tail.h): the terms j < EM_HEAD directly, the rest of the sums by the
- * Euler-Maclaurin formula (em_tail); the nodes' angles are shared by the lanes. */
+ * Euler-Maclaurin formula (em_tail); the nodes' angles are shared by the lanes.  Candidates
+ * with |p| > P_BIG (alpha near 1) take the terms through log1p (reference._s_log_w). */
 #include "dlac.h"
 
 /* the sums may fuse multiply-adds (they differ from numpy by rounding only) */
@@ -63,13 +64,25 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     int nc = n[c], Nc = N[c];
     real pc = p[c];
     realv d = VLOAD(i, delta);
-    realv log_rho = pc < R(0) ? log(d) : log1p(d);
     int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
+    int big = fabs(pc) > P_BIG;
+    realv log_rho = pc < R(0) ? log(d) : (pc > P_BIG ? log((real)last + d) : log1p(d));
     real th = theta_i[c], kc = kappa[c], ck, sk = sincos(kc, &ck), sj, cj;
     /* long candidates: the head directly, the tail by Euler-Maclaurin */
     int series = em_long(last, kc, pc);
     int direct = series ? EM_HEAD - 1 : last;
     realv F = (realv)(R(0)), G = (realv)(R(0));
+    if (big) {                                        /* reference._s_log_w */
+        realv id = R(1) / d, iJd = R(1) / ((real)last + d);
+        for (int j = 0; j <= last; ++j) {
+            if (j % TURN_RESET == 0) angle_at(th, kc, j, &sj, &cj);
+            else turn(sk, ck, &sj, &cj);
+            realv w = EXPV(pc * log1p(pc < R(0) ? (real)j * id : (real)(j - last) * iJd));
+            real m = (j > 0 && j <= both) ? R(2) : R(1);
+            F += w * (m * sj);
+            G += w * (m * cj);
+        }
+    } else
     for (int j = 0; j <= direct; ++j) {
         if (j % TURN_RESET == 0) angle_at(th, kc, j, &sj, &cj);
         else turn(sk, ck, &sj, &cj);
@@ -80,7 +93,9 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     }
     if (series)
         em_tail(both, last, th, kc, d, pc, log_rho, &F, &G);
+    realv zs = ell[c] / G;                                          /* l / g: the scaled z */
     realv zi = ell[c] * EXPV(-pc * log_rho) / G;                     /* l / g with g unscaled */
+    if (big) zi = sign(zs) * EXPV(log(fabs(zs)) - pc * log_rho);    /* out of range: inf or 0 */
     realv e = R(2) * (real)Nc + R(2) * (R(2) / d - R(1) / ((real)nc + d) - R(1) / ((real)(Nc - nc) + d));
     VSTORE(F, i, f);
     VSTORE(zi, i, z);
@@ -88,8 +103,8 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     int s0 = status[c];
     intv sl = (intv)(s0);
     if (s0 == 0) {
-        sl = select(sl, (intv)(7), TOI(!(isfinite(zi) && isfinite(e))));   /* non_finite */
-        sl = select(sl, (intv)(2), TOI(!(zi > R(0))));                    /* z_nonpositive first */
+        sl = select(sl, (intv)(7), TOI(!(isfinite(zs) && isfinite(e))));   /* non_finite */
+        sl = select(sl, (intv)(2), TOI(!(zs > R(0))));                    /* z_nonpositive first */
     }
     VSTORE(sl, i, status_out);
 }
