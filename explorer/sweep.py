@@ -21,7 +21,9 @@ Family table (FAMILY_SCHEMA): one row per root, S rows for every candidate n ins
 (all n with all_n), C rows for every root of (72); `status` names why a row is not feasible,
 `chosen` marks the minimum-energy ok row of each problem.  Angles in radians, world frame as
 in the scene; z and q0 in world lengths (the kernels solve on the unit chord, the rows are
-scaled by l = |end - start|).  alpha = 1 rows come from explorer.logspiral (q_k geometric):
+scaled by l = |end - start|); near alpha = 1 z lies outside the float range (inf or 0) while q0
+stays exact, and a root with a segment below sshape.MIN_SEGMENT of the chord is non_finite, as
+in solve().  alpha = 1 rows come from explorer.logspiral (q_k geometric):
 delta is null there and `ratio` = q_{k+1}/q_k right of the inflection edge (S) holds instead.
 Candidates table (CANDIDATE_SCHEMA): the raw grid, S candidates x delta values evaluated by
 s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energy (89), status.
@@ -146,11 +148,12 @@ def _s_rows(c, backend, limits: Limits, tick) -> dict:
         ci, ri = np.nonzero(np.isfinite(delta))
         d = _f64(delta[ci, ri])
         r = cs.take(ci)
-        with np.errstate(over="ignore", invalid="ignore"):
-            q0 = _f64(z[ci, ri]) * (r.n + d) ** r.p                            # (78), k = 0
+        q0, qmin = sshape.unit_q0_and_min(d, r.n, r.N, r.theta_i, r.kappa, r.p, z[ci, ri])   # (78), k = 0
+        st = status[ci, ri]
+        st = np.where((st == STATUS["ok"]) & ~(qmin >= sshape.MIN_SEGMENT), STATUS["non_finite"], st)
         parts.append(dict(problem=r.problem, order=(sl.start + ci) * delta.shape[1] + ri, n=r.n, delta=d,
                           z=z[ci, ri], q0=q0, kappa=r.kappa, energy=energy[ci, ri], energy_direct=e_dir[ci, ri],
-                          residual_91=res91[ci, ri], residual_80=res[ci, ri], status=status[ci, ri]))
+                          residual_91=res91[ci, ri], residual_80=res[ci, ri], status=st))
         tick(int(np.sum(cs.N + 1)))
     return _concat(parts)
 
@@ -163,7 +166,7 @@ def _c_rows(frames, problems, backend, limits: Limits, tick) -> dict:
     N = np.array([pb.N for pb in problems], np.int64)
     a = np.array([pb.a for pb in problems])
     theta0 = np.array([fr.theta0 for fr in frames])
-    ell = np.array([fr.ell for fr in frames])
+    ell = np.ones(len(frames))                          # the kernels work on the unit chord (_to_world)
     kappa = np.array([cshape.c_kappa(fr, pb.N) for fr, pb in zip(frames, problems)])
     parts = []
     groups: dict = {}
@@ -222,14 +225,16 @@ def _log_spiral_rows(frames, problems, all_n: bool) -> dict:
     return {k: np.asarray(v) for k, v in cols.items()} if cols["problem"] else {}
 
 
-def _to_world(rows: dict, ell: np.ndarray, key: str) -> None:
-    """Scale a length computed on the unit chord by l; an overflow makes the row non_finite."""
+def _to_world(rows: dict, ell: np.ndarray, key: str, flag: bool = True) -> None:
+    """Scale a length computed on the unit chord by l; an overflow makes the row non_finite
+    (flag; not for z, which may lie outside the float range near alpha = 1)."""
     if not rows:
         return
     with np.errstate(over="ignore", invalid="ignore"):
         v = np.asarray(rows[key], np.float64) * ell
-    bad = (rows["status"] == STATUS["ok"]) & ~np.isfinite(v)
-    rows["status"] = np.where(bad, STATUS["non_finite"], rows["status"])
+    if flag:
+        bad = (rows["status"] == STATUS["ok"]) & ~np.isfinite(v)
+        rows["status"] = np.where(bad, STATUS["non_finite"], rows["status"])
     rows[key] = v
 
 
@@ -265,7 +270,7 @@ def sweep_chunk(problems: list[G1Problem], backend, *, problem_ids=None, all_n: 
         S = _s_rows(cands, backend, limits, tick)
         if S:
             loc = s_idx[S["problem"]]
-            _to_world(S, ell[loc], "z")
+            _to_world(S, ell[loc], "z", flag=False)
             _to_world(S, ell[loc], "q0")
             groups.append((S, loc, 0))
     if len(c_idx):
