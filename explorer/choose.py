@@ -13,11 +13,26 @@ def criterion(name: str):
     return register
 
 
+def energy_excess(family, s) -> float:
+    """energy - 2N of a member without cancellation (kernels.reference.s_energy_excess,
+    c_energy_excess): near alpha = 1 the energies are 2N + O(a^2) and equal after rounding."""
+    import math
+
+    from kernels import reference as ref
+    pb = family.problem
+    if s.delta is not None:
+        return float(ref.s_energy_excess(s.delta, s.n, pb.N))
+    if s.beta is not None and pb.a != 0.0 and math.isfinite(s.beta) and s.beta > 0:
+        return float(ref.c_energy_excess(pb.a * math.log(s.beta), pb.N))
+    return s.energy - 2 * pb.N
+
+
 @criterion("energy")
 def min_energy(family) -> int | None:
-    """The minimum of the discrete fairing energy (87)/(89) over feasible members (end of 7.2)."""
-    ok = [(s.energy, i) for i, s in enumerate(family.solutions) if s.status == "ok"]
-    return min(ok)[1] if ok else None
+    """The minimum of the discrete fairing energy (87)/(89) over feasible members (end of 7.2);
+    equal energies (near alpha = 1: 2N after rounding) by energy_excess."""
+    ok = [(s.energy, energy_excess(family, s), i) for i, s in enumerate(family.solutions) if s.status == "ok"]
+    return min(ok)[2] if ok else None
 
 
 @criterion("limit")

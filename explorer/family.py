@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import Frame, G1Problem
+from .problem import Frame, G1Problem, alpha_text
 
 
 @dataclass(frozen=True)
@@ -89,14 +89,14 @@ class Family:
         pb = self.problem
         if self.shape == "S":
             lo, hi = self.n_range
-            msg = (f"no feasible S-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g}: "
+            msg = (f"no feasible S-shaped dLAC for N = {pb.N}, alpha = {alpha_text(pb.alpha)}: "
                    f"Lemma 7.1 (85) allows {lo:.3f} <= n <= {hi:.3f}")
             if self.frame.theta0 == self.frame.theta1:
                 msg += "; theta0 = theta1 makes kappa (82) vanish for every n != N/2"
             elif self.bound_86 is not None and pb.N < self.bound_86:
                 msg += f"; (86) needs N >= {self.bound_86:.2f}"
             return msg + (f" (candidates: {counts})" if counts else "")
-        msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g} ({counts or 'no root of (72)'})"
+        msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {alpha_text(pb.alpha)} ({counts or 'no root of (72)'})"
         if self.frame.theta0 == 0.0 or self.frame.theta1 == 0.0:
             msg += ("; a tangent lies along the chord: a curve without inflection cannot start or end "
                     "that way, and an S-shaped one needs both tangents on one side of the chord")

@@ -8,7 +8,12 @@ and q_k is geometric (the discrete log spiral, the dLAC analogue of q = e^{lambd
       f(b) = sum_k e^{b j_k} sin(theta_I + j_k kappa) = 0, and (79) gives z.
 Energy: (87) tends to 2N as a -> 0; its a^2 term is the limit used here,
   E = 2N + 2 sum_k (log u_k)^2 = lim 2N + ((87) - 2N)/a^2   (C: 2N + 2 b^2/N, S: 2N + 2 N b^2).
-lambda of (92) tends to 1.  The numpy code here serves every backend.
+As for a != 0, `energy` is the closed form (the limit of (89), 2N + 2 N b^2 with (89) - 2N =
+2 (n / (delta (n + delta)) + (N - n)/(delta (N - n + delta))) ~ 2 N / delta^2 and a delta -> 1/b;
+C: of 2N + (8/N) sinh^2(a b / 2)) and `energy_direct` the sum over the vertices' u_k = q_{k+1}/q_k
+(the limit of (87), whose terms (u_k)^a + 1/(u_k)^a - 2 + lambda (q_0 q_N/(q_k q_{k+1}))^a are
+a^2 (log u_k)^2 + a^2 (log u_0)^2 + O(a^3)).  lambda of (92) tends to 1.  The numpy code here
+serves every backend.
 """
 from __future__ import annotations
 
@@ -75,7 +80,13 @@ def energy(u: np.ndarray, N: int) -> float:
     return float(2 * N + 2 * np.sum(np.log(u) ** 2))
 
 
-def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None, status="ok", beta=None):
+def energy_closed(b: float, N: int, shape: str) -> float:
+    """The closed form of E at the root b (module doc): S 2N + 2 N b^2, C 2N + 2 b^2 / N."""
+    return float(2 * N + (2 * N * b * b if shape == "S" else 2 * b * b / N))
+
+
+def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None, status="ok", beta=None,
+              b=None):
     N = pb.N
     pts = polyline(q, phi)
     u = q[1:] / q[:-1]
@@ -89,10 +100,10 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
     else:
         side = -np.ones(N + 1)
         turning = np.full(N, -kappa * fr.sign)
-    e = energy(u, N)
     return Solution(
         shape=shape, status=status, n=n, delta=None, z=float(q[n]) if n is not None else None,
-        beta=beta, kappa=float(kappa), energy=e, energy_direct=e, lam=1.0, q=q, u=u,
+        beta=beta, kappa=float(kappa), energy=energy_closed(b, N, shape), energy_direct=energy(u, N),
+        lam=1.0, q=q, u=u,
         curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
         riccati_residual=(lu[1:] - lu[:-1]) - target,
         endpoint_error=float(np.hypot(pts[-1, 0] - fr.ell, pts[-1, 1])),
@@ -113,7 +124,7 @@ def solve_c(fr: Frame, pb: G1Problem):
         if not q0 > 0:
             rej.append(Rejected("q0_nonpositive"))
             continue
-        sols.append(_solution(fr, pb, "C", q0 * w, phi, kappa, beta=math.exp(b)))
+        sols.append(_solution(fr, pb, "C", q0 * w, phi, kappa, beta=math.exp(b), b=b))
     if not roots:
         rej.append(Rejected("no_root"))
     return sols, rej, len(roots)
@@ -144,5 +155,5 @@ def solve_s(fr: Frame, pb: G1Problem, all_n: bool = False):
                 rej.append(Rejected("z_nonpositive", int(nn)))
                 continue
             sols.append(_solution(fr, pb, "S", zz * w, phase, float(ka), n=int(nn),
-                                  ratio=math.exp(b), status=name))
+                                  ratio=math.exp(b), status=name, b=b))
     return sols, rej

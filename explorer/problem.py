@@ -17,6 +17,19 @@ import numpy as np
 from .errors import DLACError
 
 
+def alpha_digits(alpha: float, sig: int = 6) -> int:
+    """Significant digits that show alpha with `sig` of them, more near 1, where alpha - 1 keeps
+    about sig - 1 of its own (1.000000001 is not shown as 1)."""
+    a = abs(float(alpha) - 1.0)
+    extra = 0 if a == 0.0 or a >= 0.1 or not math.isfinite(a) else math.ceil(-math.log10(a)) - 1
+    return min(17, sig + extra)
+
+
+def alpha_text(alpha: float, sig: int = 6) -> str:
+    """alpha for messages and tables: %g with alpha_digits(alpha, sig) digits."""
+    return f"{alpha:.{alpha_digits(alpha, sig)}g}"
+
+
 def wrap_angle(x: float) -> float:
     """The angle in (-pi, pi]."""
     y = math.remainder(x, 2 * math.pi)

@@ -38,6 +38,7 @@ import numpy as np
 import pyarrow as pa
 
 from kernels import get_backend
+from kernels import reference as ref
 from kernels.reference import STATUS, STATUS_NAMES
 
 from . import cshape, sshape
@@ -153,7 +154,8 @@ def _s_rows(c, backend, limits: Limits, tick) -> dict:
         st = np.where((st == STATUS["ok"]) & ~(qmin >= sshape.MIN_SEGMENT), STATUS["non_finite"], st)
         parts.append(dict(problem=r.problem, order=(sl.start + ci) * delta.shape[1] + ri, n=r.n, delta=d,
                           z=z[ci, ri], q0=q0, kappa=r.kappa, energy=energy[ci, ri], energy_direct=e_dir[ci, ri],
-                          residual_91=res91[ci, ri], residual_80=res[ci, ri], status=st))
+                          residual_91=res91[ci, ri], residual_80=res[ci, ri], status=st,
+                          excess=ref.s_energy_excess(d, r.n, r.N)))
         tick(int(np.sum(cs.N + 1)))
     return _concat(parts)
 
@@ -184,7 +186,8 @@ def _c_rows(frames, problems, backend, limits: Limits, tick) -> dict:
             beta, q0, energy, e_dir, res91, status = backend.c_evaluate(
                 s[bi, ri], ell[b], N[b], theta0[b], kappa[b], a[b])
             parts.append(dict(problem=b, order=ri, beta=beta, q0=q0, kappa=kappa[b], energy=energy,
-                              energy_direct=e_dir, residual_91=res91, status=status))
+                              energy_direct=e_dir, residual_91=res91, status=status,
+                              excess=ref.c_energy_excess(_f64(s[bi, ri]), N[b])))
             tick(int(np.sum(N[g] + 1)))
     return _concat(parts)
 
@@ -210,7 +213,8 @@ def _log_spiral_rows(frames, problems, all_n: bool) -> dict:
     carry no values and have no row)."""
     from . import logspiral
     cols: dict[str, list] = {k: [] for k in ("problem", "order", "shape", "n", "z", "ratio", "beta", "q0",
-                                             "kappa", "energy", "energy_direct", "residual_91", "status")}
+                                             "kappa", "energy", "energy_direct", "residual_91", "status",
+                                             "excess")}
     for i, (fr, pb) in enumerate(zip(frames, problems)):
         sols = logspiral.solve_s(fr, pb, all_n)[0] if fr.shape == "S" else logspiral.solve_c(fr, pb)[0]
         for r, sol in enumerate(sols):
@@ -219,7 +223,8 @@ def _log_spiral_rows(frames, problems, all_n: bool) -> dict:
                         z=sol.z if sol.z is not None else np.nan, ratio=sol.ratio if sol.ratio is not None else np.nan,
                         beta=sol.beta if sol.beta is not None else np.nan, q0=float(sol.q[0]), kappa=sol.kappa,
                         energy=sol.energy, energy_direct=sol.energy_direct,
-                        residual_91=float(np.max(res)) if res.size else 0.0, status=STATUS[sol.status])
+                        residual_91=float(np.max(res)) if res.size else 0.0, status=STATUS[sol.status],
+                        excess=sol.energy - 2 * pb.N)
             for k, v in vals.items():
                 cols[k].append(v)
     return {k: np.asarray(v) for k, v in cols.items()} if cols["problem"] else {}
@@ -302,7 +307,10 @@ def _table(groups, problems, ids, backend) -> pa.Table:
                                  for (D, _, sh), k in zip(groups, m)])[perm] if groups else np.zeros(0, np.int8)
     status = col("status", 0, np.int32)
     energy = col("energy")
-    choice = backend.s_choose(local, energy, status, len(problems))
+    # the minimum energy by energy - 2N without cancellation (explorer.choose.energy_excess):
+    # near alpha = 1 the energies are 2N after rounding
+    excess = col("excess")
+    choice = backend.s_choose(local, np.where(np.isfinite(excess), excess, energy), status, len(problems))
     chosen = np.zeros(len(local), bool)
     chosen[choice[choice >= 0]] = True
     is_s = shape_code == 0

@@ -142,6 +142,15 @@ def s_energy(delta, n, N):
     return 2.0 * N + 2.0 * (2.0 / delta - 1.0 / (n + delta) - 1.0 / (N - n + delta))
 
 
+def s_energy_excess(delta, n, N):
+    """(89) - 2N without cancellation: 2 (n / (delta (n + delta)) + (N - n)/(delta (N - n + delta))).
+    Near alpha = 1 (delta ~ 1/(a log u)) it is ~2 N a^2 (log u)^2, below the rounding of 2N:
+    the choice compares it (explorer.choose) and ((89) - 2N)/a^2 tends to the log spiral's
+    energy - 2N (explorer.logspiral)."""
+    delta = np.asarray(delta, float)
+    return 2.0 * (n / (delta * (n + delta)) + (N - n) / (delta * (N - n + delta)))
+
+
 def s_tail_bounds(n, N, theta_i, kappa, p):
     """log(delta) interval [t_lo, t_hi] outside which (80) provably has no root.
 
@@ -1041,6 +1050,11 @@ def c_energy(s, N):
     """Closed form of (87) for the C-shaped dLAC, derived as Prop. 7.2 with (q_k)^a linear (74):
     2N + 2 (beta^a - 1)^2 / (N beta^a) = 2N + (8/N) sinh^2(s/2), s = a log(beta)."""
     return 2.0 * N + 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+
+
+def c_energy_excess(s, N):
+    """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
+    return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
 
 
 def c_vertices(s, N, theta0, kappa, a):

@@ -72,9 +72,23 @@ def problems_from_args(args):
                       parse_alpha(args.alpha), args.N)], False
 
 
+def format_z(s) -> str:
+    """z with 6 digits; where it lies outside the float range (near alpha = 1: inf or 0), from
+    its log (Solution.log_z), e.g. 1.2346e+4500."""
+    if s.z is not None and 0 < s.z < math.inf or s.log_z is None:
+        return f"{s.z:.6g}"
+    e = s.log_z / math.log(10.0)
+    k = math.floor(e)
+    m = 10.0 ** (e - k)
+    if m >= 9.99995:                                  # rounds to 10.0000
+        m, k = m / 10.0, k + 1
+    return f"{m:.4f}e{k:+d}"
+
+
 def format_table(fam) -> str:
+    from ..problem import alpha_text
     pb = fam.problem
-    head = (f"{pb.name + ': ' if pb.name else ''}{fam.shape}-shaped dLAC, alpha = {pb.alpha:.6g}, "
+    head = (f"{pb.name + ': ' if pb.name else ''}{fam.shape}-shaped dLAC, alpha = {alpha_text(pb.alpha)}, "
             f"N = {pb.N}, l = {fam.frame.ell:.6g}")
     lines = [head]
     if fam.shape == "S":
@@ -85,7 +99,7 @@ def format_table(fam) -> str:
         for i, s in enumerate(fam.solutions):
             mark = "*" if i == fam.choice else " "
             d = s.delta if s.delta is not None else s.ratio      # alpha = 1: the ratio q_{k+1}/q_k
-            lines.append(f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {s.z:>12.6g} "
+            lines.append(f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {format_z(s):>12} "
                          f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
     else:
         lines.append(f"  {'':1}{'#':>3} {'beta':>14} {'q0':>12} {'kappa(deg)':>11} "

@@ -161,11 +161,13 @@ def fmt(x: float, sig: int = 4) -> str:
 
 
 def fmt_alpha(a: float) -> str:
-    """alpha as a short fraction where it is one (-2/3), else a number."""
+    """alpha as a short fraction where it is one (-2/3), else a number (with more digits near 1:
+    explorer.problem.alpha_digits)."""
+    from ..problem import alpha_digits
     fr = Fraction(a).limit_denominator(12)
     if abs(float(fr) - a) < 1e-9 and fr.denominator != 1:
         return f"{fr.numerator}/{fr.denominator}".replace("-", MINUS)
-    return fmt(a, 4)
+    return fmt(a, alpha_digits(a, 4))
 
 
 def decade_label(e: float) -> str:
