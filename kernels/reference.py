@@ -83,11 +83,6 @@ def _term_index(k, n):
     return np.abs(k - n)
 
 
-def _rho0(p, J):
-    """rho - delta for p > 0: 1, or J = max(n, N - n) where p > P_BIG (module doc)."""
-    return np.where(p > P_BIG, J, 1.0)
-
-
 def _log_rho(delta, p, J=None):
     """log rho: log delta (p < 0), log(1 + delta) (p > 0), log(J + delta) (p > P_BIG)."""
     out = np.where(p < 0, np.log(delta), np.log1p(delta))
@@ -113,6 +108,11 @@ def s_residual(delta, n, N, theta_i, kappa, p):
 
     delta: shape (C,) or (C, M); n, N, theta_i, kappa, p: shape (C,).
     Returns (f, g, dfdt), each shaped like delta and multiplied by rho^-p (see module doc).
+    Where |p| > P_BIG, dfdt is the t-derivative of the scaled f itself, p sum_j c_j w_j sin(phi_j)
+    with c_j = d log(w_j)/dt / p = -j / (j + delta) (p < 0) or delta (J - j)/((j + delta)(J + delta))
+    (p > 0): the scale rho^-p changes by |p| a unit of t there, so that Newton on the unscaled
+    sum would creep by 1/|p| a step, and the sum of p delta / (j + delta) w_j sin(phi_j) would
+    cancel to it with |p| times the rounding of f.
     """
     delta = np.asarray(delta, float)
     if delta.size == 0:
@@ -125,6 +125,8 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     f = np.zeros_like(d)
     g = np.zeros_like(d)
     dfdt = np.zeros_like(d)
+    big = np.abs(p_) > P_BIG
+    s2 = np.zeros_like(d) if big.any() else None
     for k in range(int(np.max(N)) + 1):
         j = _term_index(k, n_)
         active = k <= N_
@@ -134,6 +136,11 @@ def s_residual(delta, n, N, theta_i, kappa, p):
         f += w * s
         g += w * c
         dfdt += (p_ * d / (j + d)) * w * s
+        if s2 is not None:
+            jc = np.minimum(j, J_)
+            s2 += np.where(p_ < 0, -jc / (jc + d), d * (J_ - jc) / ((jc + d) * (J_ + d))) * w * s
+    if s2 is not None:
+        dfdt = np.where(big, p_ * s2, dfdt)
     return f.reshape(delta.shape), g.reshape(delta.shape), dfdt.reshape(delta.shape)
 
 
@@ -367,10 +374,11 @@ def _dips(sg, a):
     return inner & (np.minimum(a[:, :-2], a[:, 2:]) - a[:, 1:-1] > DIP_TOL * a[:, 1:-1])
 
 
-def _scaled_dfdt_total(f, dfdt, delta, p, J=1.0):
-    """d/dt of the scaled f (the scale rho^-p depends on t too; J = max(n, N - n))."""
-    dlogw = np.where(p < 0, -p, -p * delta / (_rho0(p, J) + delta))
-    return dfdt + f * dlogw
+def _scaled_dfdt_total(f, dfdt, delta, p):
+    """d/dt of the scaled f (the scale rho^-p depends on t too); s_residual's dfdt itself where
+    |p| > P_BIG."""
+    dlogw = np.where(p < 0, -p, -p * delta / (1.0 + delta))
+    return np.where(np.abs(p) > P_BIG, dfdt, dfdt + f * dlogw)
 
 
 def s_bracket_roots(n, N, theta_i, kappa, p, t_lo, t_hi, grid=384, max_roots=8):
@@ -517,7 +525,7 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
             tm = 0.5 * (ta + tb)
             dm = np.exp(tm)
             fm, _, dm_dt = s_residual(dm, *sel)
-            slope = _scaled_dfdt_total(fm, dm_dt, dm, sel[4], np.maximum(sel[0], sel[1] - sel[0])) * s0
+            slope = _scaled_dfdt_total(fm, dm_dt, dm, sel[4]) * s0
             ta = np.where(slope < 0, tm, ta)
             tb = np.where(slope < 0, tb, tm)
         tm = 0.5 * (ta + tb)
@@ -541,7 +549,10 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
 def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     """Refine bracketed roots of (80): safeguarded Newton in log(delta); where a Newton step
     leaves the bracket, the Illinois false-position point (or the midpoint) instead; where it
-    exceeds half the step before the last, the midpoint.
+    exceeds half the step before the last, the midpoint.  Where |p| > P_BIG a Newton step
+    below the tolerance ends the iteration at x (Newton there is on the scaled (80), s_residual,
+    and converges in a few steps; the step that rounds to x would leave the bracket, whose end x
+    has become, and fall back to bisection).
 
     lo, hi: brackets in log(delta), shape (C, R) (NaN = no bracket).  Returns delta (C, R).
     """
@@ -559,10 +570,13 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     dxold = dx.copy()
     done = ~valid | (a == b)
     x = np.where(a == b, a, x)
+    big = np.abs(args[4]) > P_BIG
     for _ in range(REFINE_MAXITER):
         if done.all():
             break
         f, _, dfdt = s_residual(np.exp(x), *args)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            conv = big & ~done & (np.abs(f / dfdt) < REFINE_TOL * np.maximum(1.0, np.abs(x)))
         same = (np.sign(f) == np.sign(fa)) & ~done
         other = (np.sign(f) != np.sign(fa)) & ~done
         a, fa = np.where(same, x, a), np.where(same, f, fa)
@@ -571,11 +585,11 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
         fa = np.where(other & (side == -1), 0.5 * fa, fa)
         side = np.where(same, 1, np.where(other, -1, side)).astype(np.int8)
         xn = _newton_falsi_bisect(x, f, dfdt, a, b, fa, fb, 0.5 * dxold)
-        xn = np.where(f == 0, x, xn)                  # an exact root stays where it is
+        xn = np.where((f == 0) | conv, x, xn)         # an exact root stays where it is
         step = np.abs(xn - x)
         dxold, dx = np.where(done, dxold, dx), np.where(done, dx, step)
         x = np.where(done, x, xn)
-        done |= (f == 0) | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(b - a) < REFINE_TOL)
+        done |= (f == 0) | conv | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(b - a) < REFINE_TOL)
     return np.where(valid, np.exp(x), np.nan).reshape(C, R)
 
 
@@ -686,6 +700,17 @@ def energy_direct_from_q(q, a):
     d = np.abs(Q[1] - Q[0])
     lam = d * d / (Q[0] * Q[-1])
     return float(np.sum(u_a + 1.0 / u_a + lam * Q[0] * Q[-1] / (Q[:-1] * Q[1:]))), float(lam)
+
+
+def energy_excess_from_q(q, a):
+    """(87) - 2N from the segment lengths without cancellation (energy_direct_from_q is 2N +
+    O(a^2) near alpha = 1): (u_k)^a + 1/(u_k)^a - 2 = expm1(x)^2 / e^x with x = a log u_k, and
+    the lambda (92) term d^2 / (Q_k Q_(k+1)) with Q_k / Q_0 = e^(a log(q_k / q_0)) and d / Q_0 =
+    |expm1(a log(q_1 / q_0))|.  Divided by a^2 it tends to explorer.logspiral's energy - 2N."""
+    lq = np.log(np.asarray(q, float) / q[0])
+    x = a * np.diff(lq)
+    Qn = np.exp(a * lq)
+    return float(np.sum(np.expm1(x) ** 2 / np.exp(x) + np.expm1(a * lq[1]) ** 2 / (Qn[:-1] * Qn[1:])))
 
 
 def riccati_residual_from_q(q, a, n=None):

@@ -58,6 +58,16 @@ def term_weight(j: int, both: int, x: Any):
 
 
 @wp.func
+def s_dlogw(j: int, d: Any, p: Any, J: int, jd: Any):
+    """reference.s_residual, |p| > P_BIG: d log(w_j)/dt / p, -j / (j + delta) (p < 0) or
+    delta (J - j)/((j + delta)(J + delta)) (p > 0)."""
+    c = -type(d)(j) / jd
+    if p > type(p)(0.0):
+        c = d * type(d)(J - j) / (jd * (type(d)(J) + d))
+    return c
+
+
+@wp.func
 def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) at delta = d."""
     J = wp.max(n, N - n)
@@ -80,12 +90,17 @@ def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: i
     f = type(d)(0.0)
     df = type(d)(0.0)
     both = wp.min(n, N - n)
+    s2 = type(d)(0.0)
     for j in range(J + 1):
         jd = type(d)(j) + d
         w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
         s = term_weight(j, both, d) * sin_tab[base + j]
         f += w * s
         df += (p * d / jd) * w * s
+        if big != 0:
+            s2 += s_dlogw(j, d, p, J, jd) * w * s
+    if big != 0:
+        df = p * s2                                # reference.s_residual: the scaled f's slope
     return f, df
 
 
@@ -99,6 +114,7 @@ def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
     f = type(d)(0.0)
     g = type(d)(0.0)
     df = type(d)(0.0)
+    s2 = type(d)(0.0)
     both = wp.min(n, N - n)
     for j in range(J + 1):
         jd = type(d)(j) + d
@@ -108,6 +124,10 @@ def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
         f += w * s
         g += w * (m * cos_tab[base + j])
         df += (p * d / jd) * w * s
+        if big != 0:
+            s2 += s_dlogw(j, d, p, J, jd) * w * s
+    if big != 0:
+        df = p * s2                                # reference.s_residual: the scaled f's slope
     return f, g, df
 
 
@@ -128,15 +148,16 @@ def s_f_g_to(d: Any, both: int, jmax: int, J: int, p: Any, log_rho: Any, sin_tab
 
 
 @wp.func
-def s_scaled_slope(f: Any, df: Any, d: Any, p: Any, J: int):
-    """d/dt of the scaled (80): the scale rho^-p depends on t too (J = max(n, N - n))."""
-    rho0 = type(d)(1.0)
-    if p > type(p)(P_BIG):
-        rho0 = type(d)(J)
-    dlogw = -p * d / (rho0 + d)
+def s_scaled_slope(f: Any, df: Any, d: Any, p: Any):
+    """d/dt of the scaled (80): the scale rho^-p depends on t too; df itself where |p| > P_BIG
+    (s_f_df returns the scaled f's slope there)."""
+    dlogw = -p * d / (type(d)(1.0) + d)
     if p < type(p)(0.0):
         dlogw = -p
-    return df + f * dlogw
+    r = df + f * dlogw
+    if is_big(p) == 1:
+        r = df
+    return r
 
 
 @wp.func
@@ -336,7 +357,7 @@ def s_hidden_min(ta: Any, tb: Any, sgn: Any, n: int, N: int, p: Any,
         tm = type(ta)(0.5) * (ta + tb)
         dm = wp.exp(tm)
         fm, dfm = s_f_df(dm, n, N, p, sin_tab, base)
-        if s_scaled_slope(fm, dfm, dm, p, wp.max(n, N - n)) * sgn < type(ta)(0.0):
+        if s_scaled_slope(fm, dfm, dm, p) * sgn < type(ta)(0.0):
             ta = tm
         else:
             tb = tm
@@ -380,8 +401,12 @@ def s_refine_from(a: Any, b: Any, fa: Any, fb: Any, n: int, N: int, p: Any, sin_
         x = a
         done = 1
     it = int(0)
+    big = is_big(p)
     while done == 0 and it < maxiter:
         f, df = s_f_df(wp.exp(x), n, N, p, sin_tab, tab)
+        conv = int(0)                               # reference.s_refine_roots: |p| > P_BIG
+        if big == 1 and wp.abs(f / df) < tol * wp.max(one, wp.abs(x)):
+            conv = 1
         if sign_(f) == sign_(fa):
             a = x
             fa = f
@@ -395,13 +420,13 @@ def s_refine_from(a: Any, b: Any, fa: Any, fb: Any, n: int, N: int, p: Any, sin_
                 fa = type(a)(0.5) * fa
             side = -1
         xn = newton_falsi_bisect(x, f, df, a, b, fa, fb, type(a)(0.5) * dxold)
-        if f == type(a)(0.0):
+        if f == type(a)(0.0) or conv == 1:
             xn = x
         step = wp.abs(xn - x)
         dxold = dx
         dx = step
         x = xn
-        if f == type(a)(0.0) or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
+        if f == type(a)(0.0) or conv == 1 or step < tol * wp.max(one, wp.abs(x)) or wp.abs(b - a) < tol:
             done = 1
         it += 1
     return wp.exp(x)

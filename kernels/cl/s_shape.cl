@@ -13,6 +13,12 @@ inline real s_log_w(int j, real d, real p, int J, real log_rho, int big) {
     return p < R(0) ? p * log1p((real)j / d) : p * log1p((real)(min(j, J) - J) / ((real)J + d));
 }
 
+/* reference.s_residual, |p| > P_BIG: d log(w_j)/dt / p, -j / (j + delta) (p < 0) or
+ * delta (J - j)/((j + delta)(J + delta)) (p > 0) */
+inline real s_dlogw(int j, real d, real p, int J, real jd) {
+    return p < R(0) ? -(real)j / jd : d * (real)(J - j) / (jd * ((real)J + d));
+}
+
 /* scaled (80) at delta = d */
 inline real s_f(real d, int n, int N, real p, __global const real *sin_t) {
     int J = max(n, N - n), big = fabs(p) > P_BIG;
@@ -27,7 +33,7 @@ inline real s_f(real d, int n, int N, real p, __global const real *sin_t) {
 /* scaled (80) and d(80)/d(log delta); returns f, writes df */
 inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, real *df) {
     int J = max(n, N - n), big = fabs(p) > P_BIG;
-    real log_rho = s_log_rho(d, p, J), f = R(0), g = R(0);
+    real log_rho = s_log_rho(d, p, J), f = R(0), g = R(0), s2 = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
         real jd = (real)j + d;
@@ -35,8 +41,9 @@ inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, rea
         real s = sin_t[j];
         f += w * s;
         g += (p * d / jd) * w * s;
+        if (big) s2 += s_dlogw(j, d, p, J, jd) * w * s;
     }
-    *df = g;
+    *df = big ? p * s2 : g;                    /* reference.s_residual: the scaled f's slope */
     return f;
 }
 
@@ -44,7 +51,7 @@ inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, rea
 inline real s_f_g_df(real d, int n, int N, real p, __global const real *sin_t,
                      __global const real *cos_t, real *g_out, real *df) {
     int J = max(n, N - n), big = fabs(p) > P_BIG;
-    real log_rho = s_log_rho(d, p, J), f = R(0), g = R(0), dd = R(0);
+    real log_rho = s_log_rho(d, p, J), f = R(0), g = R(0), dd = R(0), s2 = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
         real jd = (real)j + d;
@@ -53,16 +60,18 @@ inline real s_f_g_df(real d, int n, int N, real p, __global const real *sin_t,
         f += w * s;
         g += w * cos_t[j];
         dd += (p * d / jd) * w * s;
+        if (big) s2 += s_dlogw(j, d, p, J, jd) * w * s;
     }
     *g_out = g;
-    *df = dd;
+    *df = big ? p * s2 : dd;                   /* reference.s_residual: the scaled f's slope */
     return f;
 }
 
-/* d/dt of the scaled (80): the scale rho^-p depends on t too (J = max(n, N - n)) */
-inline real s_scaled_slope(real f, real df, real d, real p, int J) {
-    real dlogw = p < R(0) ? -p : -p * d / ((p > P_BIG ? (real)J : R(1)) + d);
-    return df + f * dlogw;
+/* d/dt of the scaled (80): the scale rho^-p depends on t too; df itself where |p| > P_BIG
+ * (s_f_df returns the scaled f's slope there) */
+inline real s_scaled_slope(real f, real df, real d, real p) {
+    real dlogw = p < R(0) ? -p : -p * d / (R(1) + d);
+    return fabs(p) > P_BIG ? df : df + f * dlogw;
 }
 
 /* (89) */
@@ -198,7 +207,7 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
     for (int it = 0; it < 60; ++it) {
         real tm = R(0.5) * (ta + tb), dm = exp(tm), dfm;
         real fm = s_f_df(dm, n, N, p, sin_t, &dfm);
-        if (s_scaled_slope(fm, dfm, dm, p, max(n, N - n)) * sgn < R(0)) ta = tm; else tb = tm;
+        if (s_scaled_slope(fm, dfm, dm, p) * sgn < R(0)) ta = tm; else tb = tm;
     }
     real tm = R(0.5) * (ta + tb);
     *fmin = s_f(exp(tm), n, N, p, sin_t);
@@ -214,9 +223,11 @@ inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const rea
     real dx = fabs(b - a), dxold = dx;           /* the last step and the one before it */
     int done = 0;
     if (a == b) { x = a; done = 1; }
+    int big = fabs(pc) > P_BIG;
     for (int it = 0; !done && it < maxiter; ++it) {
         real df;
         real f = s_f_df(exp(x), nc, Nc, pc, sin_t, &df);
+        int conv = big && fabs(f / df) < tol * fmax(R(1), fabs(x));   /* reference.s_refine_roots */
         if (sign_(f) == sign_(fa)) {
             a = x; fa = f;
             if (side == 1) fb *= R(0.5);                    /* an end kept twice: halve its value */
@@ -227,12 +238,12 @@ inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const rea
             side = -1;
         }
         real xn = newton_falsi_bisect(x, f, df, a, b, fa, fb, R(0.5) * dxold);
-        if (f == R(0)) xn = x;
+        if (f == R(0) || conv) xn = x;
         real step = fabs(xn - x);
         dxold = dx;
         dx = step;
         x = xn;
-        done = f == R(0) || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
+        done = f == R(0) || conv || step < tol * fmax(R(1), fabs(x)) || fabs(b - a) < tol;
     }
     return exp(x);
 }
