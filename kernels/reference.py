@@ -91,12 +91,12 @@ def _log_rho(delta, p, J=None):
     return out
 
 
-def _s_log_w(j, d, p, J, log_rho):
+def _s_log_w(j, d, p, J, log_rho, big=None):
     """log of the scaled term ((j + delta)/rho)^p (78), broadcast over j, d, p, J; where
-    |p| > P_BIG through log1p (module doc), p log1p(j / delta) or p log1p((j - J)/(J + delta))."""
+    |p| > P_BIG (big, if given: |p| > P_BIG, None where no p is) through log1p (module doc),
+    p log1p(j / delta) or p log1p((j - J)/(J + delta))."""
     lw = p * (np.log(j + d) - log_rho)
-    big = np.abs(p) > P_BIG
-    if np.any(big):
+    if big is not None:
         with np.errstate(divide="ignore", invalid="ignore"):
             x = np.where(p < 0, j / d, (np.minimum(j, J) - J) / (J + d))   # (j > J: padding)
             lw = np.where(big, p * np.log1p(x), lw)
@@ -126,11 +126,12 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     g = np.zeros_like(d)
     dfdt = np.zeros_like(d)
     big = np.abs(p_) > P_BIG
-    s2 = np.zeros_like(d) if big.any() else None
+    big = big if big.any() else None
+    s2 = None if big is None else np.zeros_like(d)
     for k in range(int(np.max(N)) + 1):
         j = _term_index(k, n_)
         active = k <= N_
-        w = np.exp(_s_log_w(j, d, p_, J_, log_rho))      # ((j + delta)/rho)^p
+        w = np.exp(_s_log_w(j, d, p_, J_, log_rho, big))      # ((j + delta)/rho)^p
         s = np.where(active, np.sin(ti + j * ka), 0.0)
         c = np.where(active, np.cos(ti + j * ka), 0.0)
         f += w * s
@@ -679,7 +680,8 @@ def s_unit_lengths(delta, n, N, theta_i, kappa, p):
     k = np.arange(int(np.max(N, initial=0)) + 1)[None, :]
     j = np.abs(k - n_)
     J_ = np.maximum(n_, N_ - n_)
-    w = np.exp(_s_log_w(j, d, p_, J_, _log_rho(d, p_, J_)))
+    big = np.abs(p_) > P_BIG
+    w = np.exp(_s_log_w(j, d, p_, J_, _log_rho(d, p_, J_), big if big.any() else None))
     active = k <= N_
     g = np.sum(np.where(active, w * np.cos(ti + j * ka), 0.0), axis=1, keepdims=True)
     return np.where(active, w / g, np.nan)

@@ -136,14 +136,20 @@ def s_f_g_to(d: Any, both: int, jmax: int, J: int, p: Any, log_rho: Any, sin_tab
              cos_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) and (79) over the terms j = 0..jmax (s_f_g_df's sums, without the slope;
     J = max(n, N - n))."""
-    big = is_big(p)
     f = type(d)(0.0)
     g = type(d)(0.0)
-    for j in range(jmax + 1):
-        w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
-        m = term_weight(j, both, d)
-        f += w * (m * sin_tab[base + j])
-        g += w * (m * cos_tab[base + j])
+    if is_big(p) == 0:                          # the common loop without s_log_w's branch
+        for j in range(jmax + 1):
+            w = wp.exp(p * (wp.log(type(d)(j) + d) - log_rho))
+            m = term_weight(j, both, d)
+            f += w * (m * sin_tab[base + j])
+            g += w * (m * cos_tab[base + j])
+    else:
+        for j in range(jmax + 1):
+            w = wp.exp(s_log_w(j, d, p, J, log_rho, 1))
+            m = term_weight(j, both, d)
+            f += w * (m * sin_tab[base + j])
+            g += w * (m * cos_tab[base + j])
     return f, g
 
 
