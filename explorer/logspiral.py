@@ -27,6 +27,7 @@ from .family import Rejected, Solution
 from .problem import Frame, G1Problem, polyline
 
 B_MAX = 40.0
+MIN_SEGMENT = 1e-300       # explorer.sshape.MIN_SEGMENT: a shorter segment (chord 1) is non_finite
 GRID = 2001
 TOL = 1e-15
 
@@ -124,6 +125,9 @@ def solve_c(fr: Frame, pb: G1Problem):
         if not q0 > 0:
             rej.append(Rejected("q0_nonpositive"))
             continue
+        if not np.min(q0 * w) >= MIN_SEGMENT * fr.ell:                  # as explorer.sshape.solution
+            rej.append(Rejected("non_finite"))
+            continue
         sols.append(_solution(fr, pb, "C", q0 * w, phi, kappa, beta=math.exp(b), b=b))
     if not roots:
         rej.append(Rejected("no_root"))
@@ -149,10 +153,13 @@ def solve_s(fr: Frame, pb: G1Problem, all_n: bool = False):
         if not roots:
             rej.append(Rejected("no_root", int(nn)))
         for b in roots:
-            w = np.exp(b * j)
-            zz = fr.ell / float(np.sum(w * np.cos(phase)))              # (79)
+            w = np.exp(b * j - np.max(b * j))                           # the largest term 1
+            zz = fr.ell / float(np.sum(w * np.cos(phase)))              # (79), times e^(max b j)
             if not (zz > 0 and math.isfinite(zz)):
                 rej.append(Rejected("z_nonpositive", int(nn)))
+                continue
+            if not np.min(zz * w) >= MIN_SEGMENT * fr.ell:              # as explorer.sshape.solution
+                rej.append(Rejected("non_finite", int(nn)))
                 continue
             sols.append(_solution(fr, pb, "S", zz * w, phase, float(ka), n=int(nn),
                                   ratio=math.exp(b), status=name, b=b))

@@ -86,6 +86,7 @@ def test_spiral_energy_closed_form_equals_direct_sum(spiral):
         for s in fam.solutions:
             assert s.energy_direct == pytest.approx(s.energy, rel=1e-12, abs=1e-12)
             assert s.energy > 2 * fam.problem.N
+            assert np.min(s.q) > 1e-300 * fam.frame.ell
 
 
 @pytest.mark.parametrize("sign", [-1, 1], ids=["below", "above"])

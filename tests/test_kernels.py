@@ -262,8 +262,9 @@ def test_s_evaluate_long_candidates(backend, float32, numpy_backend):
 def test_s_evaluate_statuses_z_nonpositive_and_non_finite(backend, numpy_backend):
     """The statuses s_evaluate sets itself, as the reference sets them, 16 deltas per candidate
     (the vector kernels of CPU drivers): z_nonpositive where (79) is negative (theta_I near pi),
-    non_finite where z overflows (ell = inf) or the power does (large p, large delta), and a
-    status the candidate already had kept."""
+    non_finite where the scaled z = l / g overflows (ell = inf; z itself may lie outside the
+    float range, as for p = 400 here: reference module doc), and a status the candidate already
+    had kept."""
     C, M = 8, 16
     n, N = np.full(C, 5), np.full(C, 12)
     theta_i = np.array([3.0, 3.0, 0.3, 0.3, 0.3, 3.0, 0.3, 0.3])
