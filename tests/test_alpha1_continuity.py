@@ -134,6 +134,26 @@ def test_family_converges_to_the_log_spiral(backend, spiral, eps, sign):
     assert max(worst.values()) < UNIT, worst
 
 
+@pytest.mark.parametrize("alpha", (1 - 1e-9, 1 - 1e-6, 1 + 1e-6, 1 + 1e-3))
+def test_c_grid_near_alpha_1(backend, alpha):
+    """A C problem whose sine at k = 5 is 0 (no trusted root bound: the grid of c_bracket_roots,
+    on the scale |a| in s near alpha = 1, reference.c_grid_step): its root log beta tends to
+    the log spiral's."""
+    t0, N = 0.5, 13
+    t1 = t0 - N * (t0 / 5)
+    fr = G1Problem(0, 0, t0, 1, 0, t1, alpha, N).frame()
+    kappa = (fr.theta0 - fr.theta1) / N
+    assert ref.c_root_bound(np.array([N]), np.array([fr.theta0]), np.array([kappa]),
+                            np.array([alpha - 1.0]))[0] >= ref.ROOT_BOUND_UNKNOWN
+    (s1,) = solve(0, 0, t0, 1, 0, t1, alpha=1.0, N=N).solutions
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        (s,) = solve(0, 0, t0, 1, 0, t1, alpha=alpha, N=N, backend=backend).solutions
+    b = math.log(s1.beta)
+    assert abs(math.log(s.beta) - b) < 0.5 * (1 + b * b) * abs(alpha - 1.0)      # measured 0.03
+    assert np.max(np.abs(s.vertices - s1.vertices)) < 0.5 * (N + 1) * abs(alpha - 1.0)
+
+
 @pytest.mark.parametrize("eps", (1e-7, 1e-3))
 def test_fused_ops_near_alpha_1(backend, numpy_backend, eps):
     """The fused s_solve and c_solve (vector kernels on OpenCL CPU drivers, which hand |1/a| >
