@@ -10,6 +10,8 @@ from kernels import reference as ref
 from .family import Rejected, Solution
 from .problem import Frame, G1Problem, polyline
 
+MIN_SEGMENT = 1e-300       # explorer.sshape.MIN_SEGMENT: a shorter segment (chord 1) is non_finite
+
 
 def c_kappa(fr: Frame, N: int) -> float:
     """Turning angle theta2/N with theta2 = theta0 - theta1 (segment k at theta0 - k kappa)."""
@@ -36,7 +38,7 @@ def solution(fr: Frame, pb: G1Problem, s: float) -> Solution | Rejected:
     beta = math.exp(s / a) if abs(s / a) < 700 else math.inf
     if not q0 > 0:
         return Rejected("q0_nonpositive", None, None)
-    if not (np.all(np.isfinite(q)) and np.all(q > 0) and math.isfinite(beta)):
+    if not (np.all(np.isfinite(q)) and np.min(q1) >= MIN_SEGMENT and math.isfinite(beta)):
         return Rejected("non_finite", None, None)
     phi = fr.theta0 - np.arange(N + 1) * kappa
     pts = polyline(q1, phi)
