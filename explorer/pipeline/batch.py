@@ -11,7 +11,7 @@ from .candidates import SCandidates
 
 ROW_INTS = ("problem", "cand", "order", "shape", "n", "status")
 ROW_FLOATS = ("delta", "z", "ratio", "beta", "s", "q0", "kappa", "energy", "energy_direct", "residual_91",
-              "residual_80")
+              "residual_80", "excess")
 SHAPE_S, SHAPE_C = 0, 1
 
 

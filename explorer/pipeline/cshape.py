@@ -12,6 +12,8 @@ from ..model.family import Rejected, Solution
 from ..model.problem import Frame, G1Problem, polyline
 from .candidates import c_kappa
 
+MIN_SEGMENT = 1e-300       # explorer.pipeline.sshape.MIN_SEGMENT: a shorter segment (chord 1) is non_finite
+
 
 def solution(fr: Frame, pb: G1Problem, s: float) -> Solution | Rejected:
     N, a = pb.N, pb.a
@@ -23,7 +25,7 @@ def solution(fr: Frame, pb: G1Problem, s: float) -> Solution | Rejected:
     beta = math.exp(s / a) if abs(s / a) < 700 else math.inf
     if not q0 > 0:
         return Rejected("q0_nonpositive", None, None)
-    if not (np.all(np.isfinite(q)) and np.all(q > 0) and math.isfinite(beta)):
+    if not (np.all(np.isfinite(q)) and np.min(q1) >= MIN_SEGMENT and math.isfinite(beta)):
         return Rejected("non_finite", None, None)
     phi = fr.theta0 - np.arange(N + 1) * kappa
     pts = polyline(q1, phi)

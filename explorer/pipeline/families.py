@@ -74,11 +74,13 @@ def _s_family(batch: Batch, i, pb, fr, mine, cands) -> Family:
             continue
         for r in by_cand.get(ci, []):
             st, delta = int(rows["status"][r]), float(rows["delta"][r])
-            if st in ROOT_REJECTED or not float(rows["z"][r]) > 0:   # z <= 0 (79): no curve, also where
+            # z < 0 (79): no curve, also where the kernel flagged (83)/(84) first; z = 0 or inf is
+            # a z out of the float range near alpha = 1 (the statuses test l/g)
+            if st in ROOT_REJECTED or not float(rows["z"][r]) >= 0:
                 rej.append(Rejected(STATUS_NAMES[st] if st in ROOT_REJECTED else "z_nonpositive", n, delta))
-                continue                                         # the kernel flagged (83)/(84) first
-            sols.append(sshape.solution(fr, pb, n, delta, float(rows["z"][r]), float(c.kappa[ci]),
-                                        STATUS_NAMES[st]))
+                continue
+            sol = sshape.solution(fr, pb, n, delta, float(rows["z"][r]), float(c.kappa[ci]), STATUS_NAMES[st])
+            (rej if isinstance(sol, Rejected) else sols).append(sol)
     return _family(pb, fr, sols, rej)
 
 

@@ -20,12 +20,14 @@ from __future__ import annotations
 import numpy as np
 
 from kernels import get_backend
+from kernels import reference as ref
 from kernels.status import STATUS
 
 from ..model.errors import DLACError
 from ..model.problem import STRAIGHT, Frames, G1Problem
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral
+from . import sshape
 from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch
 from .candidates import CInputs, SCandidates, c_inputs, s_candidates, solvable
 from .families import families
@@ -58,16 +60,18 @@ def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
         count[sl] = cnt
         ci, ri = np.nonzero(np.isfinite(delta))
         R = delta.shape[1]
-        parts.append(dict(problem=cs.problem[ci], cand=sl.start + ci, order=(sl.start + ci) * R + ri, n=cs.n[ci],
-                          delta=delta[ci, ri], z=z[ci, ri], kappa=cs.kappa[ci], energy=energy[ci, ri],
+        d, r = np.asarray(delta[ci, ri], np.float64), cs.take(ci)
+        q0, qmin = sshape.unit_q0_and_min(d, r.n, r.N, r.theta_i, r.kappa, r.p, z[ci, ri])   # (78), k = 0
+        st = status[ci, ri]
+        st = np.where((st == STATUS["ok"]) & ~(qmin >= sshape.MIN_SEGMENT), STATUS["non_finite"], st)
+        parts.append(dict(problem=r.problem, cand=sl.start + ci, order=(sl.start + ci) * R + ri, n=r.n,
+                          delta=d, z=z[ci, ri], q0=q0, kappa=r.kappa, energy=energy[ci, ri],
                           energy_direct=e_dir[ci, ri], residual_91=res91[ci, ri], residual_80=res[ci, ri],
-                          status=status[ci, ri], p=cs.p[ci]))
+                          status=st, excess=ref.s_energy_excess(d, r.n, r.N)))
         if tick:
             tick(int(np.sum(cs.N + 1)))
-    rows = _concat(parts, ("problem", "cand", "order", "n", "delta", "z", "kappa", "energy", "energy_direct",
-                           "residual_91", "residual_80", "status", "p"))
-    with np.errstate(over="ignore", invalid="ignore"):
-        rows["q0"] = rows["z"] * (rows["n"] + rows["delta"]) ** rows.pop("p")          # (78), k = 0
+    rows = _concat(parts, ("problem", "cand", "order", "n", "delta", "z", "q0", "kappa", "energy", "energy_direct",
+                           "residual_91", "residual_80", "status", "excess"))
     return rows, count
 
 
@@ -95,13 +99,14 @@ def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
     for idx, c, (cnt, s, beta, q0, energy, e_dir, res91, status, _) in c_kernel_calls(curves, backend, limits):
         count[idx] = cnt
         bi, ri = np.nonzero(np.isfinite(s))
-        parts.append(dict(problem=c.problem[bi], order=ri, s=s[bi, ri], beta=beta[bi, ri], q0=q0[bi, ri],
+        sr = np.asarray(s[bi, ri], np.float64)
+        parts.append(dict(problem=c.problem[bi], order=ri, s=sr, beta=beta[bi, ri], q0=q0[bi, ri],
                           kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
-                          residual_91=res91[bi, ri], status=status[bi, ri]))
+                          residual_91=res91[bi, ri], status=status[bi, ri], excess=ref.c_energy_excess(sr, c.N[bi])))
         if tick:
             tick(int(np.sum(c.N + 1)))
     return _concat(parts, ("problem", "order", "s", "beta", "q0", "kappa", "energy", "energy_direct",
-                           "residual_91", "status")), count
+                           "residual_91", "status", "excess")), count
 
 
 def _concat(parts: list[dict], keys) -> dict:
@@ -123,7 +128,7 @@ def _concat(parts: list[dict], keys) -> dict:
 def _spiral_rows(problems: Problems, frames: Frames, rows: np.ndarray, all_n: bool):
     """alpha = 1: explorer.theory.logspiral per problem (numpy, every backend); one row per member."""
     spiral, cols = {}, {k: [] for k in ("problem", "order", "shape", "n", "z", "ratio", "beta", "q0", "kappa",
-                                         "energy", "energy_direct", "residual_91", "status")}
+                                         "energy", "energy_direct", "residual_91", "status", "excess")}
     for i in rows:
         i = int(i)
         fr, pb = frames.frame(i), problems[i]
@@ -139,7 +144,7 @@ def _spiral_rows(problems: Problems, frames: Frames, rows: np.ndarray, all_n: bo
                         n=sol.n if sol.n is not None else 0, z=_or_nan(sol.z), ratio=_or_nan(sol.ratio),
                         beta=_or_nan(sol.beta), q0=float(sol.q[0]), kappa=sol.kappa, energy=sol.energy,
                         energy_direct=sol.energy_direct, residual_91=float(np.max(res)) if res.size else 0.0,
-                        status=STATUS[sol.status])
+                        status=STATUS[sol.status], excess=sol.energy - 2 * pb.N)
             for k, v in vals.items():
                 cols[k].append(v)
     out = {k: np.asarray(v, np.float64 if k in ROW_FLOATS else np.int64) for k, v in cols.items()}
@@ -204,8 +209,11 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     ell = frames.ell[rows["problem"]]
     is_s = rows["shape"] == SHAPE_S
     for key, mask in (("z", is_s), ("q0", np.ones(len(ell), bool))):   # unit chord -> world
-        _to_world(rows, key, ell, mask, spirals)
-    choice = be.s_choose(rows["problem"], rows["energy"], rows["status"], len(problems))
+        _to_world(rows, key, ell, mask, spirals, flag=key != "z")
+    # the minimum energy, compared as energy - 2N without cancellation (near alpha = 1 the
+    # energies are 2N after rounding: explorer.pipeline.choose.energy_excess)
+    key = np.where(np.isfinite(rows["excess"]), rows["excess"], rows["energy"])
+    choice = be.s_choose(rows["problem"], key, rows["status"], len(problems))
     chosen = np.zeros(len(ell), bool)
     chosen[choice[choice >= 0]] = True
     return Batch(problems, frames, rows, chosen, cands, s_count, c_count, spirals)
@@ -224,14 +232,16 @@ def _merge(groups: list[dict]) -> dict:
     return {k: v[perm] for k, v in out.items()}
 
 
-def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: dict) -> None:
+def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: dict, flag: bool = True) -> None:
     """Scale a unit-chord length by l where mask (the spiral rows are in world lengths already);
-    an overflow makes an ok row non_finite."""
+    an overflow makes an ok row non_finite (flag; not for z, which may lie outside the float
+    range near alpha = 1 while q0 and the vertices are exact)."""
     mask = mask & ~np.isin(rows["problem"], list(spirals)) if spirals else mask
     with np.errstate(over="ignore", invalid="ignore"):
         v = np.where(mask, rows[key] * ell, rows[key])
-    bad = mask & (rows["status"] == STATUS["ok"]) & ~np.isfinite(v) & np.isfinite(rows[key])
-    rows["status"] = np.where(bad, STATUS["non_finite"], rows["status"])
+    if flag:
+        bad = mask & (rows["status"] == STATUS["ok"]) & ~np.isfinite(v) & np.isfinite(rows[key])
+        rows["status"] = np.where(bad, STATUS["non_finite"], rows["status"])
     rows[key] = v
 
 
