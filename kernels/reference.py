@@ -31,6 +31,8 @@ reads F(s) = sum_k w_k sin(theta0 - k kappa) = 0.  F is scaled by max_k w_k.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .status import STATUS, STATUS_NAMES  # noqa: F401 - the codes, defined once
@@ -176,13 +178,13 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     # p < 0: scaled f -> sin(theta_I); |f - L| <= delta^|p| * sum_{j>0} j^-|p|
     H = np.sum(np.where(nz, jn ** -pa, 0.0), axis=1)
     L0 = np.abs(np.sin(theta_i))
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):           # |p| subnormal: inf, not certified
         t_a = (np.log(L0 / (2.0 * H))) / np.abs(p)
     # theta_I == 0 or p > 0: unscaled f -> f(0+) = sum_{j>0} j^p sin(phi_j);
     # |f(delta) - f(0+)| <= delta^p |sin theta_I| [p > 0] + delta * |p| * sum_j max(j, j+1)^(p-1)
     F0 = np.abs(np.sum(np.where(nz, jn ** p[:, None] * sin_phi, 0.0), axis=1))
     P1 = np.abs(p) * np.sum(np.where(nz, np.maximum(jn ** (p[:, None] - 1), (jn + 1) ** (p[:, None] - 1)), 0.0), axis=1)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):
         t_b = np.minimum(0.0, np.log(F0 / (4.0 * P1)))
         t_c = np.where(neg, 0.0, np.log(F0 / 4.0) / np.where(neg, 1.0, p))  # delta^p <= F0/4
     t_b = np.minimum(t_b, t_c)
@@ -710,8 +712,9 @@ def riccati_residual_from_q(q, a, n=None):
     lhs = u_a[1:] + 1.0 / u_a[:-1]
     target = np.full(lhs.shape, 2.0)
     if n is not None:
-        delta = Q[n] / abs(Q[n + 1] - Q[n])       # q_n^a = z^a delta and |q_{n+1}^a - q_n^a| = z^a
-        target[n - 1] = 2.0 * (1.0 + delta) / delta
+        with np.errstate(divide="ignore"):       # q_{n+1} = q_n in float64: delta = inf, target 2
+            delta = Q[n] / abs(Q[n + 1] - Q[n])   # q_n^a = z^a delta and |q_{n+1}^a - q_n^a| = z^a
+        target[n - 1] = 2.0 * (1.0 + delta) / delta if math.isfinite(delta) else 2.0
     return lhs - target
 
 

@@ -73,10 +73,6 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as e:  # noqa: BLE001 - the last line of defence: one line, not a traceback
         if os.environ.get("DLAC_DEBUG"):
             raise
-        from kernels import BackendError
-        if isinstance(e, BackendError):
-            print(f"dlac: error: {e}", file=sys.stderr)
-            return 2
         print(f"dlac: internal error: {type(e).__name__}: {e} (set DLAC_DEBUG=1 for a traceback)",
               file=sys.stderr)
         return 1

@@ -79,9 +79,9 @@ class Curve:
 
     def sample(self, k: int = 201) -> Samples:
         """k >= 2 samples equally spaced in arc length (both ends included)."""
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 2:
+            raise DLACError(f"sample needs an integer k >= 2 points, got {k!r}")
         k = int(k)
-        if k < 2:
-            raise DLACError(f"sample needs k >= 2 points, got {k}")
         s = np.linspace(0.0, self.length, k)
         return Samples(s, np.asarray(self.point(s)), np.asarray(self.curvature(s), float))
 
@@ -116,7 +116,10 @@ class Curve:
     def _arclength(self, s) -> tuple[np.ndarray, bool]:
         """s as a float array clamped to [0, length] (within 1e-12 relative), and whether it was
         a number."""
-        arr = np.asarray(s, float)
+        try:
+            arr = np.asarray(s, float)
+        except (TypeError, ValueError):
+            raise DLACError(f"arc length s must be a number or an array of numbers, got {s!r}") from None
         L = float(self.length)
         tol = 1e-12 * max(L, 1e-300)
         bad = ~((arr >= -tol) & (arr <= L + tol))
@@ -155,7 +158,10 @@ class DLACCurve(Curve):
     constant and continuous from the right."""
 
     def __init__(self, vertices, curvature=None, *, label: str = "dLAC"):
-        V = np.array(vertices, float)
+        try:
+            V = np.array(vertices, float)
+        except (TypeError, ValueError):
+            raise DLACError(f"a discrete curve needs vertices of shape (k >= 2, 2), got {vertices!r}"[:200]) from None
         if V.ndim != 2 or V.shape[1] != 2 or len(V) < 2:
             raise DLACError(f"a discrete curve needs vertices of shape (k >= 2, 2), got {V.shape}")
         if not np.all(np.isfinite(V)):

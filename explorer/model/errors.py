@@ -1,5 +1,5 @@
-"""The one error type the API raises for bad input (the CLI turns it into a one-line message)."""
+"""The one error type the API raises for bad input (the CLI turns it into a one-line message):
+kernels.errors.DLACError itself, of which kernels.BackendError is a subclass."""
+from kernels.errors import BackendError, DLACError
 
-
-class DLACError(ValueError):
-    """Bad G1 data, an unsupported parameter, an invalid scene, or no curve for the data."""
+__all__ = ["BackendError", "DLACError"]

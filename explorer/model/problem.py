@@ -20,6 +20,7 @@ import numpy as np
 from .errors import DLACError
 
 TWO_PI = 2 * math.pi
+MAX_N = 2**31 - 1           # N is a 32-bit integer in the sweep tables (explorer.pipeline.sweep)
 VALUE_KEYS = ("x0", "y0", "theta0", "x1", "y1", "theta1", "alpha")
 STRAIGHT = ("both tangents lie along the chord: the curve is the straight segment, "
             "no dLAC of nonzero turning angle exists")
@@ -71,9 +72,10 @@ def first_invalid(x0, y0, theta0, x1, y1, theta1, alpha, N) -> tuple[int, str] |
         idx = np.flatnonzero(~np.isfinite(v))
         if len(idx):
             bad[int(idx[0])] = f"{key} must be a finite number, got {float(v[idx[0]])!r}"
-    idx = np.flatnonzero(np.asarray(N) < 2)
+    idx = np.flatnonzero((np.asarray(N) < 2) | (np.asarray(N) > MAX_N))
     if len(idx):
-        bad.setdefault(int(idx[0]), f"N must be an integer >= 2 (N + 2 vertices), got {int(N[idx[0]])}")
+        bad.setdefault(int(idx[0]), f"N must be an integer >= 2 (N + 2 vertices), got {int(N[idx[0]])}"
+                       if N[idx[0]] < 2 else f"N must be at most {MAX_N} (a 32-bit integer), got {int(N[idx[0]])}")
     with np.errstate(invalid="ignore", over="ignore"):
         idx = np.flatnonzero(np.hypot(x1 - x0, y1 - y0) == 0.0)
     if len(idx):
@@ -110,6 +112,8 @@ class G1Problem:
         N = integral_N(self.N)
         if N is None:
             raise DLACError(f"N must be an integer >= 2 (N + 2 vertices), got {self.N!r}")
+        if N > MAX_N:
+            raise DLACError(f"N must be at most {MAX_N} (a 32-bit integer), got {N}")
         object.__setattr__(self, "N", N)
         if not isinstance(self.name, str):
             raise DLACError(f"name must be a string, got {self.name!r}")

@@ -11,12 +11,12 @@ name to every problem of an entry.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable
+from collections.abc import Iterable
 
 import numpy as np
 
 from .errors import DLACError
-from .problem import VALUE_KEYS, Frames, G1Problem, first_invalid, frames_of
+from .problem import MAX_N, VALUE_KEYS, Frames, G1Problem, first_invalid, frames_of
 
 COLUMNS = VALUE_KEYS + ("N",)
 
@@ -43,7 +43,13 @@ class Problems:
         arrays = np.broadcast_arrays(*(np.asarray(cols[k]) for k in COLUMNS))
         values = {k: np.ascontiguousarray(a, np.float64) for k, a in zip(VALUE_KEYS, arrays)}
         Nf = np.asarray(arrays[-1])
-        N = Nf.astype(np.int64)
+        if Nf.dtype.kind not in "iuf" or Nf.dtype.kind == "f" and np.any(np.abs(Nf) > MAX_N):
+            Nf = np.asarray(Nf, object)
+            i = int(next((i for i, v in enumerate(Nf.ravel()) if not (isinstance(v, (int, float, np.integer, np.floating))
+                                                                   and not isinstance(v, bool) and abs(v) <= MAX_N)), 0))
+            raise DLACError(f"problem {i + 1}: N must be an integer in 2 .. {MAX_N}, got {Nf.ravel()[i]!r}")
+        with np.errstate(invalid="ignore"):
+            N = Nf.astype(np.int64)
         if Nf.dtype.kind == "f" and not np.all(np.isfinite(Nf) & (N == Nf)):
             i = int(np.flatnonzero(~(np.isfinite(Nf) & (N == Nf)))[0])
             raise DLACError(f"problem {i + 1}: N must be an integer >= 2 (N + 2 vertices), got {Nf[i]!r}")
@@ -123,5 +129,15 @@ class Problems:
 
 
 def as_problems(problems) -> Problems:
-    """Problems, or a list of G1Problem made into Problems."""
-    return problems if isinstance(problems, Problems) else Problems.from_list(problems)
+    """Problems, or a list of G1Problem made into Problems (anything else: DLACError)."""
+    if isinstance(problems, Problems):
+        return problems
+    if isinstance(problems, G1Problem):
+        return Problems.from_list([problems])
+    if isinstance(problems, (str, bytes, dict)) or not isinstance(problems, Iterable):
+        raise DLACError(f"problems must be a sequence of explorer.G1Problem (or Problems), got {problems!r}"[:200])
+    problems = list(problems)
+    bad = [i for i, pb in enumerate(problems) if not isinstance(pb, G1Problem)]
+    if bad:
+        raise DLACError(f"problem {bad[0] + 1} must be an explorer.G1Problem, got {problems[bad[0]]!r}"[:200])
+    return Problems.from_list(problems)

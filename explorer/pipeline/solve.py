@@ -166,7 +166,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     progress(fraction) after every kernel slice.  A problem whose tangents both lie along the
     chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows."""
     problems = as_problems(problems)
-    be = get_backend(backend, float32=float32) if isinstance(backend, str) else backend
+    be = backend if hasattr(backend, "s_solve") else get_backend(backend, float32=float32)   # a name: BackendError
     frames = problems.frames()
     if straight == "raise" and np.any(frames.straight):
         i = int(np.flatnonzero(frames.straight)[0])

@@ -404,4 +404,6 @@ def solve_lac(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1:
     """Every smooth LAC of slope alpha solving the G1 data (radians, world frame; the argument
     order of pyclothoids' Clothoid.G1Hermite), least turning first; shape="C"/"S" keeps the
     dLAC's shape class only.  Each is a Curve (length, point(s), tangent(s), curvature(s))."""
+    if shape not in (None, "C", "S"):
+        raise DLACError(f"shape must be None, \"C\" or \"S\", got {shape!r}")
     return solve_smooth(G1Problem(x0, y0, theta0, x1, y1, theta1, alpha, 2), shape)

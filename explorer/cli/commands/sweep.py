@@ -40,7 +40,7 @@ def add_arguments(p):
 
 
 def run(args):
-    from kernels import BackendError, get_backend
+    from kernels import get_backend
 
     from ...io.parquet import candidates_path, check_writable, sweep_scene
     from ...io.progress import Progress
@@ -52,10 +52,7 @@ def run(args):
     check_writable(args.out)
     if args.candidates:
         check_writable(candidates_path(args.out))
-    try:
-        backend = get_backend(args.backend, float32=args.float32)
-    except BackendError as e:
-        raise DLACError(str(e)) from None
+    backend = get_backend(args.backend, float32=args.float32)
     if args.backend.strip() == "auto" and not args.quiet:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
     bars = []
