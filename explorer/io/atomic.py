@@ -1,25 +1,95 @@
-"""Atomic output: write to a temporary file beside the target, then rename over it."""
+"""Atomic output: write to a temporary file beside the target, then rename over it.
+
+Temporary names are `.NAME.HOST.PID.XXXXXXXX` + suffix (HOST a short hash of the host name, PID
+the writing process), so that a later write of the same target removes those of a process of
+this host that no longer runs (a killed run's leftovers) and leaves a live writer's alone.
+durable=True also flushes the file to disk before the rename and the folder's entry after it
+(fsync both): a file that exists under its name has all its bytes, what a manifest that names
+it relies on (explorer.io.distributed, the resumable sweep of explorer.io.parquet).
+"""
 from __future__ import annotations
 
 import contextlib
+import errno
+import hashlib
 import os
+import socket
 import tempfile
 from pathlib import Path
 
 from ..model.errors import DLACError
 
+HOST = hashlib.sha256(socket.gethostname().encode()).hexdigest()[:8]
 
-@contextlib.contextmanager
-def atomic_path(path, suffix: str = ""):
-    """Yield a temporary path in the target's folder; on success rename it to `path`.
 
-    Nothing is left behind on failure.  An unwritable folder is a DLACError (one line)."""
+def _prefix(target: Path, pid: int | None = None) -> str:
+    return f".{target.name}.{HOST}.{os.getpid() if pid is None else pid}."
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True                                 # someone else's process: alive
+    return True
+
+
+def clean_stale(path) -> int:
+    """Remove the temporary files of `path` left by processes of this host that have ended;
+    returns how many.  Never fails (a file that cannot be removed stays)."""
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
+    head = f".{target.name}.{HOST}."
+    removed = 0
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return 0
+    for e in entries:
+        if not e.name.startswith(head):
+            continue
+        pid = e.name[len(head):].split(".", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid() or _alive(int(pid)):
+            continue
+        with contextlib.suppress(OSError):
+            os.unlink(e.path)
+            removed += 1
+    return removed
+
+
+def check_target(path) -> Path:
+    """The target as a Path; DLACError (one line) where it is a folder or its folder is missing."""
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise DLACError(f"cannot write {path}: it is a folder")
     if not folder.is_dir():
         raise DLACError(f"cannot write {path}: folder {folder} does not exist")
+    return target
+
+
+def fsync_folder(folder) -> None:
+    with contextlib.suppress(OSError):              # not every file system can open a folder
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str = "", durable: bool = False):
+    """Yield a temporary path in the target's folder; on success rename it to `path`.
+
+    Nothing is left behind on failure; stale temporary files of the same target are removed
+    first (clean_stale).  A folder as target or an unwritable folder is a DLACError (one line)."""
+    target = check_target(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    clean_stale(target)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix or ".tmp", dir=folder)
+        fd, tmp = tempfile.mkstemp(prefix=_prefix(target), suffix=suffix or ".tmp", dir=folder)
     except OSError as e:
         raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
     os.close(fd)
@@ -28,13 +98,26 @@ def atomic_path(path, suffix: str = ""):
     try:
         yield tmp
         os.chmod(tmp, 0o666 & ~umask)             # mkstemp makes 0600; outputs are ordinary files
-        os.replace(tmp, target)
+        if durable:
+            with open(tmp, "rb+") as f:
+                os.fsync(f.fileno())
+        try:
+            os.replace(tmp, target)
+        except OSError as e:
+            if e.errno in (errno.EISDIR, errno.ENOTEMPTY, errno.EEXIST):
+                raise DLACError(f"cannot write {path}: it is a folder") from None
+            raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
+        if durable:
+            fsync_folder(folder)
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
 
 
-def write_bytes_atomic(path, data: bytes) -> None:
-    with atomic_path(path) as tmp:
-        Path(tmp).write_bytes(data)
+def write_bytes_atomic(path, data: bytes, durable: bool = False) -> None:
+    with atomic_path(path, durable=durable) as tmp:
+        try:
+            Path(tmp).write_bytes(data)
+        except OSError as e:
+            raise DLACError(f"cannot write {path}: {e.strerror or e}") from None

@@ -10,9 +10,14 @@ One file per chunk, written whole or not at all, so no row is lost or doubled.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import logging
+import math
 import os
+import shutil
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -103,6 +108,8 @@ def run_chunk(problems, chunk: Chunk, out_dir: str, backend: str, meta: dict,
         if not marker.exists():
             marker.touch()
             os._exit(17)                                                 # the worker dies mid-task
+    if os.environ.get("DLAC_TEST_FAIL_CHUNK") == str(chunk.index):
+        raise RuntimeError(f"injected failure in chunk {chunk.index}")
     tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start,
                           scene_sha256=meta["dlac.scene_sha256"], **options)
     rows = {}
@@ -114,7 +121,7 @@ def run_chunk(problems, chunk: Chunk, out_dir: str, backend: str, meta: dict,
         md = dict(table.schema.metadata or {})
         md.update({k.encode(): str(v).encode() for k, v in meta.items()})
         md.update({b"dlac.chunk": str(chunk.index).encode(), b"dlac.rows": str(table.num_rows).encode()})
-        with atomic_path(folder / _part_name(chunk), suffix=".tmp") as tmp:
+        with atomic_path(folder / _part_name(chunk), suffix=".tmp", durable=True) as tmp:
             pq.write_table(table.replace_schema_metadata(md), tmp)
         rows[name] = table.num_rows
     return {"index": chunk.index, "rows": rows}
@@ -160,7 +167,8 @@ def load_manifest(out_dir: Path, meta: dict) -> dict:
 
 
 def save_manifest(out_dir: Path, man: dict) -> None:
-    write_bytes_atomic(out_dir / MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode())
+    """The manifest, durable (its parts are: run_chunk writes them with fsync before the rename)."""
+    write_bytes_atomic(out_dir / MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode(), durable=True)
 
 
 DASK_MISSING = '--distributed needs Dask: pip install "dlac-explorer[dask]"'
@@ -186,24 +194,55 @@ def connect(scheduler: str | None, workers: int, timeout: float = 10.0):
             raise DLACError(f"no Dask scheduler answers at {scheduler} within {timeout:g} s ({type(e).__name__})") from None
         except ValueError as e:
             raise DLACError(f"bad scheduler address {scheduler!r}: {e}") from None
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+    with warnings.catch_warnings():                 # "port 8787 in use": no dashboard is asked for
+        warnings.simplefilter("ignore")
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
+
+
+@contextlib.contextmanager
+def quiet_dask():
+    """Dask's own loggers (scheduler, workers, client, nanny) silenced in this process while
+    the sweep runs: a failure is reported once, as a DLACError, not as their log records."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "dask", "tornado", "asyncio")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, lv in zip(loggers, levels):
+            lg.setLevel(lv)
+
+
+def _task_error(chunk: Chunk, e: BaseException) -> DLACError:
+    """A chunk's failure on its worker as one line."""
+    if isinstance(e, DLACError):
+        return DLACError(f"chunk {chunk.index} (problems {chunk.start + 1}..{chunk.stop}): {e}")
+    text = str(e).strip().splitlines()[0] if str(e).strip() else ""
+    return DLACError(f"chunk {chunk.index} (problems {chunk.start + 1}..{chunk.stop}) failed on its worker: "
+                     f"{type(e).__name__}{': ' + text if text else ''}; finished chunks are kept, rerun to resume")
 
 
 def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "auto",
                       scheduler: str | None = None, workers: int = 2, target_segments: float = 2e7,
                       options: dict | None = None, meta: dict | None = None, progress: bool = True,
                       timeout: float = 10.0) -> dict:
-    """Run (or resume) a distributed sweep; returns {"chunks", "skipped", "rows"}."""
+    """Run (or resume) a distributed sweep; returns {"chunks", "skipped", "rows"}.  The folder
+    is made (its parent must exist) only once the scheduler answers: a bad scheduler leaves
+    nothing; a failing chunk is a DLACError naming it (the finished chunks stay, to resume)."""
     require_dask()
-    from distributed import as_completed
-
     from .progress import Progress
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise DLACError(f"--output {out_dir} exists and is not a folder")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise DLACError(f"cannot write {out_dir}: folder {parent} does not exist")
+    if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
+        raise DLACError(f"timeout must be a finite number of seconds > 0, got {timeout!r}")
     problems = as_problems(problems)
     options = dict(options or {})
     grid = options.get("candidates") or {}
@@ -212,42 +251,68 @@ def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "a
     meta = {**(meta or {}), "dlac.scene_sha256": scene_sha256, "dlac.plan": plan_id,
             "dlac.chunks": len(plan.chunks),
             "dlac.tables": "family,candidates" if options.get("candidates") else "family"}
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise DLACError(f"cannot create {out_dir}: {e.strerror or e}") from None
+    existed = out.is_dir()
     man = load_manifest(out, meta)
-    skipped = 0
-    for c in plan.chunks:                        # parts written before the driver could note them
+    adopted = 0
+    for c in plan.chunks if existed else ():     # parts written before the driver could note them
         if str(c.index) not in man["done"]:
             rows = _finished_part(out, c, meta)
             if rows is not None:
                 man["done"][str(c.index)] = rows
+                adopted += 1
     todo = [c for c in plan.chunks if str(c.index) not in man["done"]]
     skipped = len(plan.chunks) - len(todo)
-    save_manifest(out, man)
+    if adopted:
+        save_manifest(out, man)
     if todo:
-        client, cluster = connect(scheduler, workers, timeout)
+        with quiet_dask():
+            client, cluster = connect(scheduler, workers, timeout)
+            try:
+                _run_chunks(client, problems, todo, out, existed, man, backend, meta, options, scene_sha256,
+                            progress, skipped, Progress)
+            finally:
+                with contextlib.suppress(Exception):
+                    client.close()
+                if cluster is not None:
+                    with contextlib.suppress(Exception):
+                        cluster.close()
+    rows = sum(r.get("family", 0) for r in man["done"].values())
+    return {"chunks": len(plan.chunks), "skipped": skipped, "rows": rows}
+
+
+def _run_chunks(client, problems, todo, out: Path, existed: bool, man: dict, backend, meta, options,
+                scene_sha256, progress, skipped, Progress) -> None:
+    from distributed import as_completed
+    try:
+        out.mkdir(exist_ok=True)
+    except OSError as e:
+        raise DLACError(f"cannot create {out}: {e.strerror or e}") from None
+    try:
+        save_manifest(out, man)
+        futures = {client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
+                                 meta, options, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
+                                 retries=3, pure=False): c for c in todo}
+        bar = Progress(len(todo), label=f"sweep ({skipped} resumed)" if skipped else "sweep", unit="chunks",
+                       enabled=progress, delay=0.0)
+        done = 0
         try:
-            futures = [client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
-                                     meta, options, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
-                                     retries=3, pure=False) for c in todo]
-            bar = Progress(len(todo), label=f"sweep ({skipped} resumed)" if skipped else "sweep", unit="chunks",
-                           enabled=progress, delay=0.0)
-            done = 0
-            for fut in as_completed(futures):
-                res = fut.result()
+            for fut in as_completed(list(futures)):
+                try:
+                    res = fut.result()
+                except Exception as e:  # noqa: BLE001 - a task's failure on its worker: one line
+                    for f in futures:
+                        f.cancel()
+                    raise _task_error(futures[fut], e) from None
                 man["done"][str(res["index"])] = res["rows"]
                 save_manifest(out, man)
                 done += 1
                 bar.update(done)
-            bar.close()
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-    rows = sum(r.get("family", 0) for r in man["done"].values())
-    return {"chunks": len(plan.chunks), "skipped": skipped, "rows": rows}
+            bar.close()
+    except BaseException:
+        if not existed and not man["done"]:         # nothing finished: leave no folder behind
+            shutil.rmtree(out, ignore_errors=True)
+        raise
 
 
 def read_dataset(out_dir, table: str = "family"):

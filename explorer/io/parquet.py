@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -25,10 +26,11 @@ import pyarrow.parquet as pq
 
 from kernels.status import STATUS
 
-from .atomic import atomic_path
+from .atomic import atomic_path, write_bytes_atomic
 from .scene import Scene, load_scene
 from ..model.errors import DLACError
-from ..pipeline.sweep import CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_metadata
+from ..pipeline.sweep import (CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_estimate, sweep_metadata,
+                              sweep_plan)
 
 META_KEYS = ("dlac.table", "dlac.version", "dlac.backend", "dlac.device", "dlac.float", "dlac.scene",
              "dlac.scene_sha256", "dlac.created", "dlac.problems", "dlac.all_n", "dlac.command",
@@ -61,20 +63,33 @@ def check_writable(path) -> None:
 
 def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n: bool = False,
                 scene_path: str = "", scene_sha256: str = "", limits: Limits = Limits(),
-                progress=None) -> dict:
+                progress=None, resume: bool = False) -> dict:
     """Run the sweep and write PATH (and the candidates file); nothing is left on failure.
+    The sweep's memory and work are checked first (explorer.pipeline.sweep.sweep_estimate).
     Each chunk's row group is written by a second thread while the next chunk is solved (at
-    most one chunk waits: memory stays bounded).  Returns a summary: rows, ok rows, chosen,
-    chunks, paths."""
+    most one chunk waits: memory stays bounded).  resume: each chunk is first written as a part
+    file of the folder .PATH.parts beside PATH (durable: fsync, then rename, then the folder's
+    manifest.json), so that a killed run continues from its finished chunks when rerun with
+    resume; the parts become PATH's row groups at the end and the folder is removed.  Returns
+    a summary: rows, ok rows, chosen, chunks, resumed chunks, paths."""
     check_writable(out)
     cpath = candidates_path(out) if candidates else None
     if cpath:
         check_writable(cpath)
+    chunks = sweep_plan(problems, backend, all_n=all_n, candidates=candidates, limits=limits)
+    sweep_estimate(problems, backend, all_n=all_n, candidates=candidates, limits=limits, chunks=chunks).check(limits)
     meta = dict(scene_path=scene_path, scene_sha256=scene_sha256, problems=len(problems), all_n=all_n)
     fam_schema = FAMILY_SCHEMA.with_metadata(sweep_metadata(backend, table="family", **meta))
     cand_schema = CANDIDATE_SCHEMA.with_metadata(sweep_metadata(backend, table="candidates", **meta))
-    summary = {"rows": 0, "ok": 0, "chosen": 0, "chunks": 0, "candidate_rows": 0,
+    summary = {"rows": 0, "ok": 0, "chosen": 0, "chunks": 0, "resumed": 0, "candidate_rows": 0,
                "family": str(out), "candidates": str(cpath) if cpath else None}
+    stage = staging_folder(out)
+    if resume:
+        return _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress,
+                                fam_schema, cand_schema, summary, scene_sha256)
+    if stage.exists():                               # an interrupted resumable sweep, not resumed
+        shutil.rmtree(stage, ignore_errors=True)
+        summary["discarded"] = str(stage)
 
     def write(fw, cw, fam, cand):
         fw.write_table(fam.replace_schema_metadata(fam_schema.metadata))
@@ -89,22 +104,97 @@ def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n
         pool = stack.enter_context(ThreadPoolExecutor(1))        # shut down before the writers close
         pending = None
         for fam, cand, _ in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
-                                  progress=progress):
+                                  progress=progress, check=False, chunks=chunks):
             if pending is not None:
                 pending.result()
             pending = pool.submit(write, fw, cw, fam, cand)
-            summary["rows"] += fam.num_rows
-            summary["ok"] += _count_ok(fam)
-            summary["chosen"] += int(pc.sum(fam.column("chosen")).as_py() or 0)
-            summary["chunks"] += 1
-            summary["candidate_rows"] += cand.num_rows if cand is not None else 0
+            _count(summary, _part_counts(fam, cand))
         if pending is not None:
             pending.result()
     return summary
 
 
+STAGE_MANIFEST = "manifest.json"
+
+
+def staging_folder(out) -> Path:
+    """Where a resumable sweep of PATH keeps its parts: .NAME.parts beside it (hidden)."""
+    p = Path(out)
+    return p.with_name(f".{p.name}.parts")
+
+
+def _part_counts(fam: pa.Table, cand) -> dict:
+    return {"rows": fam.num_rows, "ok": _count_ok(fam), "chosen": int(pc.sum(fam.column("chosen")).as_py() or 0),
+            "candidate_rows": cand.num_rows if cand is not None else 0}
+
+
+def _count(summary: dict, counts: dict) -> None:
+    for k in ("rows", "ok", "chosen", "candidate_rows"):
+        summary[k] += counts[k]
+    summary["chunks"] += 1
+
+
+def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress, fam_schema,
+                     cand_schema, summary, scene_sha256):
+    import hashlib
+    import json
+    stage = staging_folder(out)
+    ident = {"scene_sha256": scene_sha256, "problems": len(problems), "all_n": bool(all_n),
+             "backend": backend.name, "float": backend.float_type,
+             "candidates": json.dumps({"delta": [float(d) for d in candidates["delta"]], "n": candidates.get("n", "all")})
+             if candidates else "",
+             "chunks": hashlib.sha256(",".join(str(r.stop) for r in chunks).encode()).hexdigest()[:16]}
+    man = None
+    if (stage / STAGE_MANIFEST).exists():
+        try:
+            man = json.loads((stage / STAGE_MANIFEST).read_text())
+        except (OSError, ValueError):
+            man = None
+    if man is None or man.get("sweep") != ident:     # another sweep's parts (or none): start afresh
+        shutil.rmtree(stage, ignore_errors=True)
+        man = {"sweep": ident, "done": {}}
+    try:
+        stage.mkdir(exist_ok=True)
+    except OSError as e:
+        raise DLACError(f"cannot write {out}: cannot create {stage}: {e.strerror or e}") from None
+    done = {int(k): v for k, v in man["done"].items()
+            if (stage / _part(int(k), "family")).exists() and (cpath is None or (stage / _part(int(k), "candidates")).exists())}
+    summary["resumed"] = len(done)
+    for k in sorted(done):
+        _count(summary, done[k])
+    kill_after = os.environ.get("DLAC_TEST_KILL_AFTER_PART")              # fault injection (tests)
+    index = {(r.start, r.stop): i for i, r in enumerate(chunks)}
+    for fam, cand, rg in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
+                               progress=progress, skip=set(done), check=False, chunks=chunks):
+        k = index[(rg.start, rg.stop)]
+        for table, name, schema in ((fam, "family", fam_schema), (cand, "candidates", cand_schema)):
+            if table is not None:
+                with atomic_path(stage / _part(k, name), ".tmp", durable=True) as tmp:
+                    pq.write_table(table.replace_schema_metadata(schema.metadata), tmp)
+        done[k] = _part_counts(fam, cand)
+        _count(summary, done[k])
+        man["done"] = {str(i): v for i, v in sorted(done.items())}
+        write_bytes_atomic(stage / STAGE_MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode(), durable=True)
+        if kill_after is not None and len(done) - summary["resumed"] == int(kill_after):
+            os._exit(17)                                                  # killed after a durable part
+    with contextlib.ExitStack() as stack:              # the parts in order, one row group each
+        targets = [(out, "family", fam_schema)] + ([(cpath, "candidates", cand_schema)] if cpath else [])
+        for path, name, schema in targets:
+            tmp = stack.enter_context(atomic_path(path, ".parquet.tmp"))
+            with pq.ParquetWriter(tmp, schema) as w:
+                for k in range(len(chunks)):
+                    w.write_table(pq.read_table(stage / _part(k, name)).replace_schema_metadata(schema.metadata))
+    shutil.rmtree(stage, ignore_errors=True)
+    return summary
+
+
+def _part(k: int, name: str) -> str:
+    return f"{name}-{k:06d}.parquet"
+
+
 def sweep_scene(scene, out, backend, *, candidates: bool = False, all_n: bool = False,
-                limits: Limits = Limits(), progress=None, max_problems: int | None = None) -> dict:
+                limits: Limits = Limits(), progress=None, max_problems: int | None = None,
+                resume: bool = False) -> dict:
     """What `dlac sweep SCENE -o OUT` does: the scene (a path, or a loaded Scene) expanded to
     problem columns, swept on the backend, written to OUT (and the candidates file).  The
     summary of write_sweep, with the seconds of the scene's expansion (scene_s) and in all
@@ -115,7 +205,7 @@ def sweep_scene(scene, out, backend, *, candidates: bool = False, all_n: bool = 
     t1 = time.perf_counter()
     summary = write_sweep(scene.problems, backend, out, candidates=scene.candidates if candidates else None,
                           all_n=all_n, scene_path=scene.path, scene_sha256=scene.sha256, limits=limits,
-                          progress=progress)
+                          progress=progress, resume=resume)
     summary.update(scene_s=t1 - t0, total_s=time.perf_counter() - t0, problems=len(scene.problems))
     return summary
 

@@ -251,9 +251,14 @@ def write_atomic(path, data: bytes) -> None:
     """Write to a temporary file beside `path`, then rename over it (nothing left on failure)."""
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise DLACError(f"cannot write {path}: it is a folder")
     if not folder.is_dir():
         raise DLACError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
+    except OSError as e:
+        raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
@@ -261,11 +266,13 @@ def write_atomic(path, data: bytes) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, target)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except OSError:
             pass
+        if isinstance(e, OSError):
+            raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
         raise
 
 

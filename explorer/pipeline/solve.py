@@ -31,7 +31,7 @@ from . import sshape
 from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch
 from .candidates import CInputs, SCandidates, c_inputs, s_candidates, solvable
 from .families import families
-from .limits import Limits, fixed_slices
+from .limits import Limits, c_grid_points, c_slice_curves, estimate_batch, fixed_slices
 
 def is_spiral(a) -> np.ndarray:
     """alpha = 1 (a = 0): the discrete log spiral (explorer.theory.logspiral)."""
@@ -77,7 +77,8 @@ def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
 
 def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
     """The backend's fused c_solve on the curves, per (N, a) group (the bracketing grid of (72)
-    depends on a call's span: a curve's roots are the same whatever batch it is in) and slice:
+    depends on a call's span: a curve's roots are the same whatever batch it is in) and slice
+    (on numpy, whose grid is (B, M, N + 1) arrays, within limits.GRID_TERMS grid terms):
     (indices into curves, their CInputs, outputs)."""
     if not len(curves):
         return
@@ -85,7 +86,8 @@ def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
     cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
     for g in np.split(key, cuts):
         width = int(curves.N[g[0]]) + 1
-        for sl in fixed_slices(len(g), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+        count = int(c_slice_curves(curves.N[g[0]], c_grid_points(curves.N[g[0]], curves.a[g[0]]), backend, limits))
+        for sl in fixed_slices(len(g), width, count, limits.slice_segments_of(backend)):
             idx = g[sl]
             c = curves.take(idx)
             yield idx, c, backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
@@ -160,17 +162,22 @@ def _or_nan(v):
 # ---------------------------------------------------------------------------------------------
 
 def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
-                progress=None, float32: bool = False, straight: str = "raise") -> Batch:
+                progress=None, float32: bool = False, straight: str = "raise", with_families: bool = False) -> Batch:
     """Solve every problem of the batch (C- and S-shaped mixed).  every_n: build every S
     candidate n in 1..N-1 (the API's families list them all), else those near (85).
     progress(fraction) after every kernel slice.  A problem whose tangents both lie along the
-    chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows."""
+    chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows.
+    The request's memory and work are estimated first (explorer.pipeline.limits; with_families:
+    the caller builds the Solution objects too): beyond limits.max_memory / max_work, DLACError
+    before anything of that size is allocated."""
     problems = as_problems(problems)
     be = backend if hasattr(backend, "s_solve") else get_backend(backend, float32=float32)   # a name: BackendError
     frames = problems.frames()
     if straight == "raise" and np.any(frames.straight):
         i = int(np.flatnonzero(frames.straight)[0])
         raise DLACError(STRAIGHT if len(problems) == 1 else f"problem {i + 1}: {STRAIGHT}")
+    estimate_batch(problems, frames, be, every_n=every_n, all_n=all_n, families=with_families,
+                   limits=limits).check(limits)
     spiral = is_spiral(problems.a) & ~frames.straight
     s_rows = np.flatnonzero(frames.is_s & ~spiral & ~frames.straight)
     c_rows = np.flatnonzero(~frames.is_s & ~spiral & ~frames.straight)
@@ -249,9 +256,11 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 # the API
 # ---------------------------------------------------------------------------------------------
 
-def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy") -> list:
-    """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order."""
-    batch = solve_batch(problems, backend, all_n=all_n, every_n=True)
+def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy",
+                   limits: Limits = Limits()) -> list:
+    """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order.
+    limits.max_memory / max_work bound the request (DLACError beyond them)."""
+    batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True)
     return families(batch, all_n=all_n, criterion=criterion)
 
 

@@ -4,7 +4,9 @@
                 progress=None, float32=False) -> Table
     candidates_chunk(problems, backend, delta, *, problem_ids=None, n="all", limits=Limits()) -> Table
     plan_chunks(problems, limits=Limits(), grid_size=None) -> list[range]
-    sweep(problems, backend, ...) -> iterator of (family Table, candidates Table | None, chunk range)
+    sweep_plan(problems, backend, ...) -> list[range]          the chunks of sweep()
+    sweep_estimate(problems, backend, ...) -> Estimate         its memory and work (check before writing)
+    sweep(problems, backend, ..., skip=()) -> iterator of (family Table, candidates Table | None, chunk range)
     sweep_tables(problems, *, backend="auto", problem_offset=0, all_n=False, candidates=None,
                  float32=False, ...) -> {"family": Table, "candidates": Table | None}
 
@@ -41,7 +43,7 @@ from kernels.status import STATUS, STATUS_NAMES
 
 from ..model.problems import Problems, as_problems
 from .candidates import n_ranges, s_candidates
-from .limits import Limits, fixed_slices
+from .limits import Estimate, Limits, estimate_chunks, fixed_slices
 from .batch import SHAPE_S
 from .solve import is_spiral, solve_batch
 
@@ -276,17 +278,43 @@ def candidates_chunk(problems, backend, delta, *, problem_ids=None, n: str = "al
     return pa.Table.from_pydict(fields, schema=CANDIDATE_SCHEMA)
 
 
+def sweep_plan(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
+               limits: Limits = Limits()) -> list[range]:
+    """The chunks of sweep() on this backend (plan_chunks within limits.for_sweep)."""
+    grid = len(candidates["delta"]) if candidates else None
+    return plan_chunks(as_problems(problems), limits.for_sweep(backend), grid, all_n)
+
+
+def sweep_estimate(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
+                   limits: Limits = Limits(), chunks: list[range] | None = None) -> Estimate:
+    """The memory and work of sweep() (explorer.pipeline.limits.estimate_chunks): check it with
+    .check(limits) before anything is written."""
+    problems = as_problems(problems)
+    chunks = sweep_plan(problems, backend, all_n=all_n, candidates=candidates, limits=limits) if chunks is None else chunks
+    grid = len(candidates["delta"]) if candidates else 0
+    return estimate_chunks(problems, problems.frames(), backend, chunks, all_n=all_n, grid_size=grid, limits=limits)
+
+
 def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
-          limits: Limits = Limits(), progress=None) -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
+          limits: Limits = Limits(), progress=None, skip=(), check: bool = True,
+          chunks: list[range] | None = None) -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
     """Chunk by chunk: (family table, candidates table or None, the chunk's problem range).
     candidates: {"delta": [...], "n": "all" | "lemma"} for the raw grid (scene.candidates);
-    progress(done_segments, total_segments) is called after every kernel slice."""
+    progress(done_segments, total_segments) is called after every kernel slice.  skip: indices
+    of chunks (of sweep_plan) not to solve (done before: a resumed sweep).  check: first the
+    estimate (sweep_estimate) against limits.max_memory / max_work (DLACError)."""
     problems = as_problems(problems)
     grid = len(candidates["delta"]) if candidates else None
-    chunks = plan_chunks(problems, limits.for_sweep(backend), grid, all_n)
+    chunks = sweep_plan(problems, backend, all_n=all_n, candidates=candidates, limits=limits) if chunks is None else chunks
+    if check:
+        sweep_estimate(problems, backend, all_n=all_n, candidates=candidates, limits=limits, chunks=chunks).check(limits)
     seg = problem_work(problems, grid, all_n)[1]
-    total, done = int(np.sum(seg)), 0
-    for rg in chunks:
+    skip = set(skip)
+    total = int(np.sum(seg))
+    done = int(sum(np.sum(seg[rg.start:rg.stop]) for i, rg in enumerate(chunks) if i in skip))
+    for i, rg in enumerate(chunks):
+        if i in skip:
+            continue
         part = problems.take(np.arange(rg.start, rg.stop))
         ids = np.arange(rg.start, rg.stop)
         size = int(np.sum(seg[rg.start:rg.stop]))

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from ...model.errors import DLACError
+from ..options import add_limit_arguments, limits_from_args, load_scene
 
 FORMATS = ("svg", "dxf", "json", "csv", "png")
 
@@ -33,6 +34,7 @@ def add_arguments(p):
     p.add_argument("--all-members", action="store_true", help="CSV/SVG/DXF/PNG: every member, not only the chosen")
     p.add_argument("--smooth", action="store_true", help="add the smooth LAC of each G1 problem")
     p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`)")
+    add_limit_arguments(p)
 
 
 def parse_criteria(text: str) -> list[str]:
@@ -47,7 +49,6 @@ def parse_criteria(text: str) -> list[str]:
 def run(args):
     from ...io import export
     from ...io.atomic import write_bytes_atomic
-    from ...io.scene import load_scene
     from ...pipeline.choose import choose
     from ...pipeline.solve import solve_problems
     from .solve import no_choice_reason, scene_include_rejected
@@ -61,9 +62,10 @@ def run(args):
         parse_size(args.size)
         if not args.out:
             raise DLACError("--format png needs -o/--output PATH")
-    scene = load_scene(args.scene)
+    limits = limits_from_args(args)
+    scene = load_scene(args)
     all_n = args.include_rejected or scene_include_rejected(scene)
-    families = solve_problems(scene.problems, backend=args.backend, all_n=all_n, criterion=criteria[0])
+    families = solve_problems(scene.problems, backend=args.backend, all_n=all_n, criterion=criteria[0], limits=limits)
     also = {c: [choose(f, c) for f in families] for c in criteria[1:]}
     items = export.collect(scene, families, all_members=args.all_members, smooth=args.smooth, also=also)
     meta = export.drawing_meta(scene)

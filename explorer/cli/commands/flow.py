@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from ...model.errors import DLACError
+from ..options import add_limit_arguments, limits_from_args, load_scene
 
 
 def add_arguments(p):
@@ -32,12 +33,14 @@ def add_arguments(p):
     p.add_argument("--size", default="1200x800", metavar="WxH", help="PNG size (default 1200x800)")
     p.add_argument("--choose", default="energy", choices=("energy", "limit"))
     p.add_argument("--backend", default="numpy")
+    add_limit_arguments(p)
 
 
 def initial_curves(scene, args):
     from ...pipeline.solve import solve_problems
     out, skipped = [], []
-    for i, fam in enumerate(solve_problems(scene.problems, backend=args.backend, criterion=args.choose)):
+    for i, fam in enumerate(solve_problems(scene.problems, backend=args.backend, criterion=args.choose,
+                                           limits=limits_from_args(args))):
         name = fam.problem.name or f"problem {i + 1}"
         if fam.chosen is None:
             skipped.append(f"{name}: no chosen dLAC")
@@ -70,7 +73,6 @@ def frame_pngs(results, args) -> dict[int, bytes]:
 def run(args):
     from ...io.atomic import write_bytes_atomic
     from ...theory.flow import evolve, power_curve
-    from ...io.scene import load_scene
     if args.steps < 0 or args.every < 1:
         raise DLACError("--steps must be >= 0 and --every >= 1")
     out_dir = Path(args.out)
@@ -78,7 +80,8 @@ def run(args):
         raise DLACError(f"--output {args.out} exists and is not a folder")
     if not out_dir.parent.is_dir():
         raise DLACError(f"cannot write {args.out}: folder {out_dir.parent} does not exist")
-    scene = load_scene(args.scene)
+    limits_from_args(args)                              # bad --max-memory / --max-work: before anything
+    scene = load_scene(args)
     curves, skipped = initial_curves(scene, args)
     if not curves:
         raise DLACError(f"{args.scene}: no curve of constant turning angle to evolve ({'; '.join(skipped)})")

@@ -16,6 +16,7 @@ import re
 import sys
 
 from ...model.errors import DLACError
+from ..options import add_limit_arguments, limits_from_args, load_scene
 
 SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX\u00d7]\s*(\d+)\s*$")
 MIN_SIZE, MAX_SIZE = 200, 8192
@@ -47,6 +48,7 @@ def add_arguments(p):
                    help="add the curvature comb and the curvature / log-curvature-graph panel")
     p.add_argument("--max-panels", type=int, default=12, metavar="K",
                    help="at most K problem panels; larger scenes are sampled evenly (default 12)")
+    add_limit_arguments(p)
 
 
 def check_output(path: str, create_folder: bool = False) -> None:
@@ -80,7 +82,6 @@ def render_png(scene, families, *, size, backend: str, map_: bool = False, comb:
 
 def run(args):
     from ...io.atomic import write_bytes_atomic
-    from ...io.scene import load_scene
     from ...pipeline.solve import solve_problems
     from ...viewer import create_context
     from .solve import scene_include_rejected
@@ -89,11 +90,12 @@ def run(args):
     if args.max_panels < 1:
         raise DLACError(f"--max-panels must be at least 1, got {args.max_panels}")
     check_output(args.output)
-    scene = load_scene(args.scene)
+    limits = limits_from_args(args)
+    scene = load_scene(args)
     ctx = create_context()                                    # fail early without a GL driver
     try:
         families = solve_problems(scene.problems, backend=args.backend, criterion=args.choose,
-                                  all_n=args.include_rejected or scene_include_rejected(scene))
+                                  all_n=args.include_rejected or scene_include_rejected(scene), limits=limits)
         data, info = render_png(scene, families, size=size, backend=args.backend, map_=args.map, comb=args.comb,
                                 max_panels=args.max_panels, ctx=ctx)
     finally:

@@ -14,6 +14,7 @@ import math
 import sys
 
 from ...model.errors import DLACError
+from ..options import add_limit_arguments, limits_from_args, load_scene
 
 
 def add_arguments(p):
@@ -40,6 +41,7 @@ def add_arguments(p):
     p.add_argument("--size", default="1600x1000", metavar="WxH", help="--render size in pixels (default 1600x1000)")
     p.add_argument("-o", "--output", metavar="PATH", help="write the table or JSON here (atomically) instead of "
                    "standard output")
+    add_limit_arguments(p)
 
 
 def parse_point(text: str, flag: str) -> tuple[float, float]:
@@ -63,14 +65,14 @@ def parse_alpha(text: str) -> float:
 
 
 def problems_from_args(args):
+    """(problems, scene or None): the scene's problems, or one problem from the flags."""
     from ...model.problem import G1Problem
-    from ...io.scene import load_scene
     if args.scene:
         given = [f for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is not None]
         if given:
             raise DLACError(f"--scene cannot be combined with --{given[0]}")
-        scene = load_scene(args.scene)
-        return scene.problems, True
+        scene = load_scene(args)
+        return scene.problems, scene
     missing = [f"--{f}" for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is None]
     if missing:
         raise DLACError(f"missing {', '.join(missing)} (or give --scene FILE)")
@@ -78,7 +80,7 @@ def problems_from_args(args):
     x0, y0 = parse_point(args.start, "--start")
     x1, y1 = parse_point(args.end, "--end")
     return [G1Problem(x0, y0, to_rad(args.theta0), x1, y1, to_rad(args.theta1),
-                      parse_alpha(args.alpha), args.N)], False
+                      parse_alpha(args.alpha), args.N)], None
 
 
 def format_z(s) -> str:
@@ -160,10 +162,10 @@ def scene_include_rejected(scene) -> bool:
 def run(args):
     from kernels import get_backend
 
-    from ...io.scene import load_scene
     from ...pipeline.solve import solve_problems
-    problems, from_scene = problems_from_args(args)
-    scene = load_scene(args.scene) if from_scene else None
+    limits = limits_from_args(args)
+    problems, scene = problems_from_args(args)
+    from_scene = scene is not None
     ctx = size = None
     if args.render:
         from ...viewer import create_context
@@ -182,7 +184,7 @@ def run(args):
         ctx = create_context()                                # fail early without a GL driver
     try:
         families = solve_problems(problems, backend=backend, all_n=include_rejected(args, scene),
-                                  criterion=args.choose)
+                                  criterion=args.choose, limits=limits)
         if not from_scene and families[0].choice is None:
             raise DLACError(no_choice_reason(families[0]))
         if args.json:

@@ -11,6 +11,11 @@ With --distributed, PATH is a folder: the problems are cut into chunks, each a D
 PATH/family/part-NNNNNN.parquet (and PATH/candidates/...), a partitioned dataset; finished chunks
 go to PATH/manifest.json and rerunning the command resumes (explorer/io/distributed.py).
 --plan prints the chunk count, candidate count and memory estimate without running.
+
+In one process, --resume makes the sweep resumable: each chunk is first a part file in the
+hidden folder .PATH.parts beside PATH (durable before the folder's manifest names it); a killed
+run rerun with --resume continues from its finished chunks, and PATH is assembled at the end.
+The memory and work of a sweep are estimated before it starts (--max-memory, --max-work).
 """
 from __future__ import annotations
 
@@ -18,6 +23,7 @@ import sys
 import time
 
 from ...model.errors import DLACError
+from ..options import add_limit_arguments, limits_from_args, load_scene
 
 
 def add_arguments(p):
@@ -37,6 +43,9 @@ def add_arguments(p):
     p.add_argument("--plan", action="store_true", help="print the chunk plan and exit")
     p.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="how long to wait for --scheduler (default 10)")
+    p.add_argument("--resume", action="store_true",
+                   help="one process: keep finished chunks on disk and continue a killed sweep from them")
+    add_limit_arguments(p)
 
 
 def run(args):
@@ -44,11 +53,14 @@ def run(args):
 
     from ...io.parquet import candidates_path, check_writable, sweep_scene
     from ...io.progress import Progress
-    from ...io.scene import load_scene
 
-    scene = load_scene(args.scene)
+    limits = limits_from_args(args)
+    check_distributed_args(args)
+    if args.resume and (args.distributed or args.plan):
+        raise DLACError("--resume is for a sweep in one process (a --distributed sweep always resumes)")
+    scene = load_scene(args)
     if args.distributed or args.plan:
-        return run_distributed(args, scene)
+        return run_distributed(args, scene, limits)
     check_writable(args.out)
     if args.candidates:
         check_writable(candidates_path(args.out))
@@ -64,30 +76,59 @@ def run(args):
 
     try:
         summary = sweep_scene(scene, args.out, backend, candidates=args.candidates, all_n=args.all_n,
-                              progress=progress)
+                              progress=progress, limits=limits, resume=args.resume)
     finally:
         for bar in bars:
             bar.close()
+    if summary.get("discarded") and not args.quiet:
+        print(f"dlac: note: removed the parts of an interrupted --resume sweep ({summary['discarded']})",
+              file=sys.stderr)
     if not args.quiet:
         extra = f", {summary['candidate_rows']} candidate rows -> {summary['candidates']}" if summary["candidates"] else ""
+        extra += f", {summary['resumed']} of {summary['chunks']} chunks resumed" if summary.get("resumed") else ""
         print(f"wrote {summary['family']}: {summary['rows']} rows ({summary['ok']} ok), {summary['problems']} problems, "
               f"{summary['chosen']} with a chosen dLAC{extra}; {backend.name} ({backend.device_name}), "
               f"{backend.float_type}, {summary['total_s']:.2f} s")
     return 0
 
 
-def run_distributed(args, scene):
-    from ...io.distributed import make_plan, require_dask, sweep_distributed
+def check_distributed_args(args) -> None:
+    """The flags of --distributed / --plan, checked before the scene is read or anything made."""
+    import math
+    from pathlib import Path
     if args.distributed:
+        from ...io.distributed import require_dask
         require_dask()                                # the [dask] extra, named with its pip command
     if args.scheduler and not args.distributed:
         raise DLACError("--scheduler needs --distributed")
     if args.workers < 1:
         raise DLACError(f"--workers must be >= 1, got {args.workers}")
-    if not args.chunk_segments >= 1:
-        raise DLACError(f"--chunk-segments must be >= 1, got {args.chunk_segments:g}")
+    if not (math.isfinite(args.chunk_segments) and args.chunk_segments >= 1):
+        raise DLACError(f"--chunk-segments must be a finite number >= 1, got {args.chunk_segments:g}")
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise DLACError(f"--timeout must be a finite number of seconds > 0, got {args.timeout:g}")
+    if args.distributed:
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise DLACError(f"--output {args.out} exists and is not a folder")
+        parent = out.parent if str(out.parent) else Path(".")
+        if not parent.is_dir():
+            raise DLACError(f"cannot write {args.out}: folder {parent} does not exist")
+
+
+def run_distributed(args, scene, limits):
+    from types import SimpleNamespace
+
+    from kernels import auto_choice
+
+    from ...io.distributed import make_plan, sweep_distributed
+    from ...pipeline.limits import estimate_chunks
     grid = len(scene.candidates["delta"]) if args.candidates else 0
     plan = make_plan(scene.problems, args.chunk_segments, grid)
+    # what one worker holds: a chunk of the plan on the backend named (auto: as it resolves here)
+    worker = SimpleNamespace(name=auto_choice(args.float32) if args.backend.strip() == "auto" else args.backend.strip())
+    estimate_chunks(scene.problems, scene.problems.frames(), worker, [range(c.start, c.stop) for c in plan.chunks],
+                    all_n=args.all_n, grid_size=grid, limits=limits).check(limits)
     if args.plan:
         print(f"{args.scene}: {plan.describe()}")
         return 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...model.errors import DLACError
+from ..options import add_limit_arguments, load_scene
 
 
 def add_arguments(p):
@@ -24,10 +25,10 @@ def add_arguments(p):
     p.add_argument("--frames", type=int, default=3, metavar="K", help="frames before --screenshot (default 3)")
     p.add_argument("--script", default="", metavar="KEYS",
                    help="comma-separated keys applied at start, e.g. 3,right,right,tab,c")
+    add_limit_arguments(p, solve=False)
 
 
 def run(args):
-    from ...io.scene import load_scene
     from ...viewer.state import KEYS
     from ...viewer.window import view
     from .render import check_output, parse_size
@@ -42,7 +43,7 @@ def run(args):
     bad = [k for k in script if k not in KEYS]
     if bad:
         raise DLACError(f"--script: unknown key {bad[0]!r}; known: {', '.join(sorted(KEYS))}")
-    scene = load_scene(args.scene)
+    scene = load_scene(args)
     if not 1 <= args.problem <= len(scene.problems):
         raise DLACError(f"--problem {args.problem}: the scene has {len(scene.problems)} problem(s)")
     from kernels import get_backend

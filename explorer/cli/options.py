@@ -1,0 +1,68 @@
+"""Options several subcommands share: the resource limits of a request (explorer.pipeline.limits)."""
+from __future__ import annotations
+
+import math
+import re
+
+from ..model.errors import DLACError
+
+UNITS = {"": 1, "b": 1, "k": 1 << 10, "kb": 1000, "kib": 1 << 10, "m": 1 << 20, "mb": 10**6, "mib": 1 << 20,
+         "g": 1 << 30, "gb": 10**9, "gib": 1 << 30, "t": 1 << 40, "tb": 10**12, "tib": 1 << 40}
+SIZE_RE = re.compile(r"^\s*([0-9.eE+]+)\s*([a-zA-Z]*)\s*$")
+
+
+def parse_bytes(text: str, flag: str = "--max-memory") -> float:
+    """'8G', '512MiB', '2e9' -> bytes (K, M, G, T binary; KB, MB, GB, TB decimal)."""
+    m = SIZE_RE.match(text or "")
+    unit = m.group(2).lower() if m else ""
+    try:
+        v = float(m.group(1)) * UNITS[unit] if m else math.nan
+    except (ValueError, KeyError):
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise DLACError(f"{flag} must be a positive size like 8G, 512M or 2e9 (bytes), got {text!r}")
+    return v
+
+
+def parse_count(text: str, flag: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v >= 1):
+        raise DLACError(f"{flag} must be a number >= 1 like 1e12, got {text!r}")
+    return v
+
+
+def add_limit_arguments(p, scene: bool = True, solve: bool = True) -> None:
+    """--max-problems (scenes), --max-memory and --max-work (solves)."""
+    if scene:
+        p.add_argument("--max-problems", metavar="P", default=None,
+                       help="the most problems (and raw-grid delta values) a scene may expand to (default 1e7)")
+    if solve:
+        p.add_argument("--max-memory", metavar="SIZE", default=None,
+                       help="the most memory a request may need, estimated before solving, e.g. 8G "
+                            "(default: half of this machine's)")
+        p.add_argument("--max-work", metavar="W", default=None,
+                       help="the most term evaluations of (80)/(72) a request may take, estimated before "
+                            "solving (default 1e12: hours on numpy)")
+
+
+def max_problems(args) -> int:
+    from ..io.scene import MAX_PROBLEMS
+    text = getattr(args, "max_problems", None)
+    return MAX_PROBLEMS if text is None else int(parse_count(text, "--max-problems"))
+
+
+def limits_from_args(args):
+    """explorer.pipeline.limits.Limits with --max-memory / --max-work."""
+    from ..pipeline.limits import Limits
+    mem, work = getattr(args, "max_memory", None), getattr(args, "max_work", None)
+    return Limits(max_memory=None if mem is None else parse_bytes(mem),
+                  max_work=None if work is None else parse_count(work, "--max-work"))
+
+
+def load_scene(args, path=None):
+    """The scene of args.scene (or path) within --max-problems."""
+    from ..io.scene import load_scene as load
+    return load(path if path is not None else args.scene, max_problems(args))
