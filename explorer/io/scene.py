@@ -102,7 +102,7 @@ def _values(v, key, where) -> list:
     return list(np.linspace(_number(v["start"], key, where), _number(v["stop"], key, where), num))
 
 
-def _candidates(v, where) -> dict:
+def _candidates(v, where, max_values: int = MAX_PROBLEMS) -> dict:
     if not isinstance(v, dict):
         raise DLACError(f"{where}: 'candidates' must be a table")
     bad = set(v) - CANDIDATE_KEYS
@@ -112,11 +112,14 @@ def _candidates(v, where) -> dict:
     if "delta" in v:
         d = v["delta"]
         if isinstance(d, dict):
-            _values(d, "delta", where)                       # checks the keys and num
+            _axis_size(d, "delta", where)                    # checks the keys and num
+            if int(d["num"]) > max_values:
+                raise DLACError(f"{where}: candidates 'delta.num' = {int(d['num']):,} values, more than {max_values:,}; "
+                                f"raise the limit with --max-problems")
             lo, hi = _number(d["start"], "delta", where), _number(d["stop"], "delta", where)
             if not (lo > 0 and hi > 0):
                 raise DLACError(f"{where}: candidates 'delta' start and stop must be > 0")
-            vals = list(np.geomspace(lo, hi, d["num"]))
+            vals = list(np.geomspace(lo, hi, int(d["num"])))
         elif isinstance(d, list) and d:
             vals = [_number(x, "delta", where) for x in d]
         else:
@@ -237,5 +240,5 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problem
     if not len(problems) and not curves:
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
-    cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
+    cands = _candidates(doc["candidates"], where, max_problems) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
     return Scene(where, str(title), problems, sha256, axes, doc, curves, cands)

@@ -77,9 +77,13 @@ def first_invalid(x0, y0, theta0, x1, y1, theta1, alpha, N) -> tuple[int, str] |
         bad.setdefault(int(idx[0]), f"N must be an integer >= 2 (N + 2 vertices), got {int(N[idx[0]])}"
                        if N[idx[0]] < 2 else f"N must be at most {MAX_N} (a 32-bit integer), got {int(N[idx[0]])}")
     with np.errstate(invalid="ignore", over="ignore"):
-        idx = np.flatnonzero(np.hypot(x1 - x0, y1 - y0) == 0.0)
+        chord = np.hypot(x1 - x0, y1 - y0)
+    idx = np.flatnonzero(chord == 0.0)
     if len(idx):
         bad.setdefault(int(idx[0]), "start and end coincide: a G1 problem needs two distinct points")
+    idx = np.flatnonzero(chord == np.inf)
+    if len(idx):
+        bad.setdefault(int(idx[0]), "the chord from start to end is longer than float64 can hold")
     if not bad:
         return None
     i = min(bad)

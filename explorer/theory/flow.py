@@ -36,6 +36,8 @@ TURNING_TOL = 1e-9
 def turning_angles(vertices: np.ndarray) -> np.ndarray:
     """kappa_n = angle(T_{n-1}, T_n), n = 1..N (signed, (38))."""
     T = np.diff(np.asarray(vertices, float), axis=0)
+    h = np.hypot(T[:, 0], T[:, 1])
+    T = T / np.where(h > 0, h, 1.0)[:, None]             # unit tangents: no overflow at any scale
     cross = T[:-1, 0] * T[1:, 1] - T[:-1, 1] * T[1:, 0]
     dot = np.sum(T[:-1] * T[1:], axis=1)
     return np.arctan2(cross, dot)
@@ -57,7 +59,12 @@ def power_curve(vertices: np.ndarray, a: float) -> np.ndarray:
     V = np.asarray(vertices, float)
     T = np.diff(V, axis=0)
     q = np.hypot(T[:, 0], T[:, 1])
-    return V[0] + polyline(q ** a, np.arctan2(T[:, 1], T[:, 0]))
+    with np.errstate(over="ignore", under="ignore"):
+        Q = q ** a
+    if not np.all(np.isfinite(Q) & (Q > 0)):
+        raise DLACError(f"the power curve's segments q_n^a (a = {a:.6g}, q_n up to {np.max(q):.3g}) leave the "
+                        "float64 range")
+    return V[0] + polyline(Q, np.arctan2(T[:, 1], T[:, 0]))
 
 
 def ghost_lengths(q: np.ndarray, boundary: str, a: float = 1.0, fixed=None) -> tuple[float, float]:
@@ -69,6 +76,11 @@ def ghost_lengths(q: np.ndarray, boundary: str, a: float = 1.0, fixed=None) -> t
     if boundary == "riccati":
         if len(q) < 3:
             raise DLACError("boundary 'riccati' needs at least 3 segments")
+        if a == 0.0:
+            # alpha = 1: (54) to first order in a keeps log u_n - log u_(n-1) (the log spiral:
+            # u constant), so its continuation extrapolates log u linearly at both ends
+            lu = np.log(q[1:] / q[:-1])
+            return float(q[0] * math.exp(lu[1] - 2.0 * lu[0])), float(q[-1] * math.exp(2.0 * lu[-1] - lu[-2]))
         ua = (q[1:] / q[:-1]) ** a                        # (u_n)^a
         c_left = ua[1] + 1.0 / ua[0]                      # (54) at the start
         c_right = ua[-1] + 1.0 / ua[-2]                   # (54) at the end

@@ -75,13 +75,14 @@ def comb_tips(sol, length: float) -> tuple[np.ndarray, np.ndarray]:
     longest spike (world units).  Returns (bases, tips), (N + 1, 2) each."""
     v = sol.vertices
     d = v[1:] - v[:-1]
-    t = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)[:, None]
+    h = np.hypot(d[:, 0], d[:, 1])
+    t = d / np.where(h > 0, h, 1.0)[:, None]          # unit tangents at any scale (chords of 1e-300 too)
     left = np.stack([-t[:, 1], t[:, 0]], axis=1)
     k = np.asarray(sol.curvature, float)
     kmax = np.max(np.abs(k)) if len(k) else 0.0
-    scale = length / kmax if kmax > 0 else 0.0
-    base = 0.5 * (v[1:] + v[:-1])
-    return base, base - left * (k * scale)[:, None]
+    rel = k / kmax if kmax > 0 and np.isfinite(kmax) else np.zeros_like(k)     # in [-1, 1]: no overflow
+    base = 0.5 * v[1:] + 0.5 * v[:-1]
+    return base, base - left * (rel * length)[:, None]
 
 
 def tangent_arrows(family, length: float):

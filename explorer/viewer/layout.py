@@ -70,10 +70,10 @@ class View:
         """Frame the world box [lo, hi] in rect with `pad` (fraction of the box) on each side;
         zoom multiplies the scale, pan shifts the centre (world units)."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        span = np.maximum(hi - lo, 1e-9)
+        span = np.maximum(0.5 * hi - 0.5 * lo, 1e-300)     # half-spans: no overflow for |x| ~ 1e308
         span = np.maximum(span, 1e-3 * span.max())
-        s = min(rect.w / (span[0] * (1 + 2 * pad)), rect.h / (span[1] * (1 + 2 * pad))) * zoom
-        c = 0.5 * (lo + hi) + np.asarray(pan, float)
+        s = min(rect.w / (2 * span[0] * (1 + 2 * pad)), rect.h / (2 * span[1] * (1 + 2 * pad))) * zoom
+        c = 0.5 * lo + 0.5 * hi + np.asarray(pan, float)
         return cls(float(c[0]), float(c[1]), float(s), rect.x + rect.w / 2, rect.y + rect.h / 2)
 
     def to_px(self, pts) -> np.ndarray:
@@ -115,14 +115,15 @@ def nice_step(span: float, target: int = 5) -> float:
 
 
 def nice_ticks(lo: float, hi: float, target: int = 5, integer: bool = False) -> np.ndarray:
-    if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
+    if not (math.isfinite(lo) and math.isfinite(hi) and math.isfinite(hi - lo)) or hi <= lo:
         return np.array([lo])
     step = nice_step(hi - lo, target)
     if integer:
         step = max(1.0, round(step))
-    first = math.ceil(lo / step - 1e-9) * step
-    ticks = np.arange(first, hi + step * 1e-9, step)
-    return np.round(ticks, 12)
+    first = math.ceil(lo / step - 1e-9)
+    count = max(1, min(1000, math.floor(hi / step + 1e-9) - first + 1))
+    ticks = (first + np.arange(count)) * step          # multiples of step: exact zero, no rounding noise
+    return ticks[ticks <= hi + step * 1e-9]
 
 
 def choose_grid(aspects: list[float], rect: Rect, gap: float) -> tuple[int, int]:

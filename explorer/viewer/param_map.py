@@ -128,6 +128,7 @@ def c_map(family, highlight: int | None = None, rows: int = ROWS) -> MapData:
 
 
 def param_map(family, highlight=None) -> MapData:
+    """The map of the family (not at alpha = 1: draw_param_map writes a note there)."""
     return s_map(family, highlight) if family.shape == "S" else c_map(family, highlight)
 
 
@@ -315,5 +316,16 @@ def _map_legend(cv: Canvas, side: Rect, md: MapData, st: Style, vlo: float, vhi:
         y += sz * 1.45
 
 
+SPIRAL_NOTE = ("no parameter map at \u03b1 = 1:", "the discrete log spiral (q_k geometric)",
+               "has no residual (80)/(72) to map")
+
+
 def draw_param_map(cv: Canvas, rect: Rect, family, st: Style, highlight: int | None = None):
+    """The family's parameter map; at alpha = 1 (a = 0, where (80)/(72) degenerate) a note."""
+    if family.problem.a == 0.0:
+        with cv.clipped(rect):
+            for i, line in enumerate(SPIRAL_NOTE):
+                cv.text(rect.x + st.px(8), rect.y + st.px(4) + i * st.small * 1.5, line, st.small,
+                        P.INK if i == 0 else P.INK_SOFT, "la", bold=i == 0)
+        return
     draw_map(cv, rect, param_map(family, highlight), st)

@@ -31,14 +31,17 @@ def run(args):
 
     from ...bench.run import format_text, run_bench
     names = None
-    if args.backends:
+    if args.backends is not None:
         names = [b.strip() for b in args.backends.split(",") if b.strip()]
+        if not names:
+            raise DLACError(f"--backends needs at least one backend id, got {args.backends!r}; "
+                            f"available: {', '.join(available_backends())}")
         known = available_backends()
         bad = [b for b in names if b not in known]
         if bad:
             raise DLACError(f"unknown backend {', '.join(bad)}; available: {', '.join(known)}")
-    if args.budget is not None and not args.budget > 0:
-        raise DLACError("--budget must be positive")
+    if args.budget is not None and not (args.budget > 0 and args.budget < float("inf")):
+        raise DLACError(f"--budget must be a positive finite number of seconds, got {args.budget:g}")
     floats = ("float64", "float32") if args.both_floats else (("float32",) if args.float32 else ("float64",))
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     res = run_bench(names, quick=args.quick, floats=floats, budget_s=args.budget, log=log)

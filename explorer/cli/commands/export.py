@@ -13,7 +13,6 @@ viewer's offscreen GL renderer (EGL).  --smooth adds the smooth LAC solving each
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ...model.errors import DLACError
 from ..options import add_limit_arguments, limits_from_args, load_scene
@@ -54,9 +53,8 @@ def run(args):
     from .solve import no_choice_reason, scene_include_rejected
     criteria = parse_criteria(args.choose)
     if args.out:
-        folder = Path(args.out).parent
-        if not folder.is_dir():
-            raise DLACError(f"cannot write {args.out}: folder {folder} does not exist")
+        from ...io.atomic import check_target
+        check_target(args.out)                                # a folder, or a missing one: before solving
     if args.format == "png":
         from .render import parse_size
         parse_size(args.size)

@@ -10,6 +10,7 @@ DIR/frame_MMMM.png, drawn by the viewer's offscreen GL renderer (EGL) in one fix
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -78,8 +79,13 @@ def run(args):
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise DLACError(f"--output {args.out} exists and is not a folder")
+    if out_dir.is_symlink() and not out_dir.exists():
+        raise DLACError(f"--output {args.out} is a dangling symbolic link")
     if not out_dir.parent.is_dir():
         raise DLACError(f"cannot write {args.out}: folder {out_dir.parent} does not exist")
+    if not os.access(out_dir if out_dir.is_dir() else out_dir.parent, os.W_OK):
+        raise DLACError(f"cannot write {args.out}: folder {out_dir if out_dir.is_dir() else out_dir.parent} "
+                        "is not writable")
     limits_from_args(args)                              # bad --max-memory / --max-work: before anything
     scene = load_scene(args)
     curves, skipped = initial_curves(scene, args)
@@ -106,7 +112,10 @@ def run(args):
         except DLACError as e:
             raise DLACError(f"{name}: {e}") from None
     pngs = frame_pngs(results, args) if args.png else {}
-    out_dir.mkdir(exist_ok=True)
+    try:
+        out_dir.mkdir(exist_ok=True)
+    except OSError as e:
+        raise DLACError(f"cannot create {args.out}: {e.strerror or e}") from None
     for m, data in pngs.items():
         write_bytes_atomic(out_dir / f"frame_{m:04d}.png", data)
     rows = ["curve,name,step,t,k,x,y"]

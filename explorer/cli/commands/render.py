@@ -63,6 +63,8 @@ def check_output(path: str, create_folder: bool = False) -> None:
             raise DLACError(f"cannot write {path}: cannot create folder {folder}: {e.strerror or e}") from None
     if not folder.is_dir():
         raise DLACError(f"cannot write {path}: folder {folder} does not exist")
+    if Path(path).is_dir():
+        raise DLACError(f"cannot write {path}: it is a folder")
 
 
 def render_png(scene, families, *, size, backend: str, map_: bool = False, comb: bool = False,

@@ -174,9 +174,8 @@ def run(args):
         if not args.render.lower().endswith(".png"):
             raise DLACError(f"--render {args.render!r} must end with .png")
     if args.output:
-        from pathlib import Path
-        if not Path(args.output).parent.is_dir():
-            raise DLACError(f"cannot write {args.output}: folder {Path(args.output).parent} does not exist")
+        from ...io.atomic import check_target
+        check_target(args.output)                             # a folder, or a missing one: before solving
     backend = get_backend(args.backend)
     if args.backend.strip() == "auto":
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
