@@ -9,6 +9,7 @@ feasible family coloured by energy, the chosen member bold) and prints the PNG's
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -21,7 +22,7 @@ def add_arguments(p):
     p.add_argument("--scene", metavar="SCENE", help="TOML scene file with one or many problems, or a built-in "
                    "scene by name (e.g. figure11)")
     p.add_argument("--alpha", type=str, help="slope alpha of the dLAC (a = alpha - 1); a fraction like -2/3 is fine")
-    p.add_argument("--N", type=int, help="N: N + 2 vertices, N + 1 segments")
+    p.add_argument("--N", type=parse_N, help="N: N + 2 vertices, N + 1 segments (an integer; 39.0 is 39)")
     p.add_argument("--theta0", type=float, help="tangent direction at the start")
     p.add_argument("--theta1", type=float, help="tangent direction at the end")
     p.add_argument("--start", default="0,0", metavar="X,Y", help="start point (default 0,0)")
@@ -51,6 +52,21 @@ def parse_point(text: str, flag: str) -> tuple[float, float]:
     except ValueError:
         raise DLACError(f"{flag} must be X,Y (two numbers), got {text!r}") from None
     return x, y
+
+
+def parse_N(text: str) -> int:
+    """--N: an integer, or a float of integral value (39.0); argparse reports the error."""
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v.is_integer()):
+        raise argparse.ArgumentTypeError(f"N must be an integer, got {text!r}")
+    return int(v)
 
 
 def parse_alpha(text: str) -> float:

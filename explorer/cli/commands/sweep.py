@@ -38,8 +38,9 @@ def add_arguments(p):
     p.add_argument("--distributed", action="store_true", help="run as Dask tasks; -o/--output is a folder")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=2, metavar="K", help="LocalCluster worker processes (default 2)")
-    p.add_argument("--chunk-segments", type=float, default=2e7, metavar="S",
-                   help="candidate-segments per distributed chunk (default 2e7)")
+    p.add_argument("--chunk-segments", type=float, default=None, metavar="S",
+                   help="candidate-segments per chunk (default: 2e7 distributed; in one process the backend's, "
+                        "at most 2^25): smaller chunks resume with less lost work")
     p.add_argument("--plan", action="store_true", help="print the chunk plan and exit")
     p.add_argument("--timeout", type=float, default=10.0, metavar="SECONDS",
                    help="how long to wait for --scheduler (default 10)")
@@ -56,6 +57,9 @@ def run(args):
 
     limits = limits_from_args(args)
     check_distributed_args(args)
+    if args.chunk_segments is not None:
+        from dataclasses import replace
+        limits = replace(limits, chunk_segments=int(args.chunk_segments))
     if args.resume and (args.distributed or args.plan):
         raise DLACError("--resume is for a sweep in one process (a --distributed sweep always resumes)")
     scene = load_scene(args)
@@ -103,7 +107,7 @@ def check_distributed_args(args) -> None:
         raise DLACError("--scheduler needs --distributed")
     if args.workers < 1:
         raise DLACError(f"--workers must be >= 1, got {args.workers}")
-    if not (math.isfinite(args.chunk_segments) and args.chunk_segments >= 1):
+    if args.chunk_segments is not None and not (math.isfinite(args.chunk_segments) and args.chunk_segments >= 1):
         raise DLACError(f"--chunk-segments must be a finite number >= 1, got {args.chunk_segments:g}")
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise DLACError(f"--timeout must be a finite number of seconds > 0, got {args.timeout:g}")
@@ -124,7 +128,8 @@ def run_distributed(args, scene, limits):
     from ...io.distributed import make_plan, sweep_distributed
     from ...pipeline.limits import estimate_chunks
     grid = len(scene.candidates["delta"]) if args.candidates else 0
-    plan = make_plan(scene.problems, args.chunk_segments, grid)
+    segments = 2e7 if args.chunk_segments is None else args.chunk_segments
+    plan = make_plan(scene.problems, segments, grid)
     # what one worker holds: a chunk of the plan on the backend named (auto: as it resolves here)
     worker = SimpleNamespace(name=auto_choice(args.float32) if args.backend.strip() == "auto" else args.backend.strip())
     estimate_chunks(scene.problems, scene.problems.frames(), worker, [range(c.start, c.stop) for c in plan.chunks],
@@ -137,7 +142,7 @@ def run_distributed(args, scene, limits):
     t0 = time.monotonic()
     res = sweep_distributed(scene.problems, args.out, scene_sha256=scene.sha256, backend=args.backend,
                             scheduler=args.scheduler, workers=args.workers,
-                            target_segments=args.chunk_segments, options=options,
+                            target_segments=segments, options=options,
                             meta={"dlac.scene": str(args.scene)}, progress=not args.quiet,
                             timeout=args.timeout)
     if not args.quiet:
