@@ -687,11 +687,12 @@ def s_segment_lengths(delta, z, n, N, p):
 
 def energy_direct_from_q(q, a):
     """Direct sum (87) with lambda = (d^2/(q_0 q_N))^a from (92); d = |q_{k+1}^a - q_k^a|."""
-    Q = q ** a                                   # q_k^a, linear in k on each side (90)
-    u_a = Q[1:] / Q[:-1]                         # (u_k)^a
-    d = np.abs(Q[1] - Q[0])
-    lam = d * d / (Q[0] * Q[-1])
-    return float(np.sum(u_a + 1.0 / u_a + lam * Q[0] * Q[-1] / (Q[:-1] * Q[1:]))), float(lam)
+    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite
+        Q = q ** a                               # q_k^a, linear in k on each side (90)
+        u_a = Q[1:] / Q[:-1]                     # (u_k)^a
+        d = np.abs(Q[1] - Q[0])
+        lam = d * d / (Q[0] * Q[-1])
+        return float(np.sum(u_a + 1.0 / u_a + lam * Q[0] * Q[-1] / (Q[:-1] * Q[1:]))), float(lam)
 
 
 def energy_excess_from_q(q, a):
@@ -1024,10 +1025,11 @@ def c_segment_lengths(s, ell, N, theta0, kappa, a):
     logw = logw[:, 0, :]
     k = np.arange(logw.shape[-1])
     phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
-    w = np.exp(logw)
-    G = np.sum(np.where(active[:, 0, :], w * np.cos(phi), 0.0), axis=-1)
-    q0 = np.asarray(ell, float) / G
-    return np.where(active[:, 0, :], q0[:, None] * w, np.nan), q0
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # beyond float64: inf, non_finite
+        w = np.exp(logw)
+        G = np.sum(np.where(active[:, 0, :], w * np.cos(phi), 0.0), axis=-1)
+        q0 = np.asarray(ell, float) / G
+        return np.where(active[:, 0, :], q0[:, None] * w, np.nan), q0
 
 
 def c_evaluate(s, ell, N, theta0, kappa, a):
@@ -1067,12 +1069,14 @@ def c_evaluate(s, ell, N, theta0, kappa, a):
 def c_energy(s, N):
     """Closed form of (87) for the C-shaped dLAC, derived as Prop. 7.2 with (q_k)^a linear (74):
     2N + 2 (beta^a - 1)^2 / (N beta^a) = 2N + (8/N) sinh^2(s/2), s = a log(beta)."""
-    return 2.0 * N + 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+    with np.errstate(over="ignore"):             # |s| > ~1420: inf (the member is non_finite)
+        return 2.0 * N + 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
 
 
 def c_energy_excess(s, N):
     """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
-    return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+    with np.errstate(over="ignore"):
+        return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
 
 
 def c_vertices(s, N, theta0, kappa, a):

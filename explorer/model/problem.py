@@ -216,6 +216,16 @@ def frames_of(x0, y0, theta0, x1, y1, theta1) -> Frames:
     return Frames(x0, y0, c, ell, mirror, is_s, t0, t1, straight)
 
 
+def representable(q: np.ndarray, vertices: np.ndarray) -> bool:
+    """Whether a member survives float64 in the world frame: every segment length finite and
+    > 0 and no two consecutive vertices equal (a segment below the rounding of its vertices'
+    coordinates, eps |gamma|, collapses: a chord of 1e-300, or one far from the origin)."""
+    if not (np.all(np.isfinite(q)) and np.all(q > 0) and np.all(np.isfinite(vertices))):
+        return False
+    d = np.diff(vertices, axis=0)
+    return bool(np.all((d[:, 0] != 0) | (d[:, 1] != 0)))
+
+
 def polyline(q: np.ndarray, phi: np.ndarray) -> np.ndarray:
     """Vertices gamma_0 = 0, gamma_{k+1} = gamma_k + q_k (cos phi_k, sin phi_k) (73)."""
     steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)

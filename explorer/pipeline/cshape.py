@@ -9,7 +9,7 @@ import numpy as np
 from kernels import reference as ref
 
 from ..model.family import Rejected, Solution
-from ..model.problem import Frame, G1Problem, polyline
+from ..model.problem import Frame, G1Problem, polyline, representable
 from .candidates import c_kappa
 
 MIN_SEGMENT = 1e-300       # explorer.pipeline.sshape.MIN_SEGMENT: a shorter segment (chord 1) is non_finite
@@ -29,11 +29,15 @@ def solution(fr: Frame, pb: G1Problem, s: float) -> Solution | Rejected:
         return Rejected("non_finite", None, None)
     phi = fr.theta0 - np.arange(N + 1) * kappa
     pts = polyline(q1, phi)
+    vertices = fr.to_world(pts)
+    if not representable(q, vertices):                          # a segment collapses in the world frame
+        return Rejected("non_finite", None, None)
     e_direct, lam = ref.energy_direct_from_q(q1, a)
-    return Solution(
-        shape="C", status="ok", n=None, delta=None, z=None, beta=beta, kappa=float(kappa),
-        energy=float(ref.c_energy(s, N)), energy_direct=e_direct, lam=lam,
-        q=q, u=q[1:] / q[:-1], curvature=-fr.sign * (2.0 / q) * math.tan(kappa / 2),
-        turning=np.full(N, -kappa * fr.sign), riccati_residual=ref.riccati_residual_from_q(q1, a),
-        endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=fr.to_world(pts),
-    )
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
+        return Solution(
+            shape="C", status="ok", n=None, delta=None, z=None, beta=beta, kappa=float(kappa),
+            energy=float(ref.c_energy(s, N)), energy_direct=e_direct, lam=lam,
+            q=q, u=q[1:] / q[:-1], curvature=-fr.sign * (2.0 / q) * math.tan(kappa / 2),
+            turning=np.full(N, -kappa * fr.sign), riccati_residual=ref.riccati_residual_from_q(q1, a),
+            endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=vertices,
+        )

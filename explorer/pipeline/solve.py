@@ -102,9 +102,11 @@ def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
         count[idx] = cnt
         bi, ri = np.nonzero(np.isfinite(s))
         sr = np.asarray(s[bi, ri], np.float64)
+        st = status[bi, ri]                     # an energy beyond float64 (|s| > ~1420): non_finite
+        st = np.where((st == STATUS["ok"]) & ~np.isfinite(energy[bi, ri]), STATUS["non_finite"], st)
         parts.append(dict(problem=c.problem[bi], order=ri, s=sr, beta=beta[bi, ri], q0=q0[bi, ri],
                           kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
-                          residual_91=res91[bi, ri], status=status[bi, ri], excess=ref.c_energy_excess(sr, c.N[bi])))
+                          residual_91=res91[bi, ri], status=st, excess=ref.c_energy_excess(sr, c.N[bi])))
         if tick:
             tick(int(np.sum(c.N + 1)))
     return _concat(parts, ("problem", "order", "s", "beta", "q0", "kappa", "energy", "energy_direct",

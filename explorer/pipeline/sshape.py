@@ -8,7 +8,7 @@ import numpy as np
 from kernels import reference as ref
 
 from ..model.family import Rejected, Solution
-from ..model.problem import Frame, G1Problem, polyline
+from ..model.problem import Frame, G1Problem, polyline, representable
 
 
 MIN_SEGMENT = 1e-300       # a segment shorter than this (chord 1) is not representable: non_finite
@@ -44,7 +44,9 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     the float range near alpha = 1 (then inf or 0; log_z holds its log).  A curve with a
     segment below MIN_SEGMENT of the chord (or a non-finite one) cannot be represented: it is
     Rejected as non_finite (e.g. near alpha = 1 a root with delta ~ 1, whose inflection edge
-    is (1 + 1/delta)^|p| times longer than its neighbours)."""
+    is (1 + 1/delta)^|p| times longer than its neighbours); so is one whose world segments
+    underflow or whose consecutive vertices round to the same point (explorer.model.problem.
+    representable: the rows of a sweep, which have no vertices, keep it)."""
     N, a = pb.N, pb.a
     p = 1.0 / a
     k = np.arange(N + 1)
@@ -56,16 +58,20 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     if not np.min(q1) >= MIN_SEGMENT:
         return Rejected("non_finite", int(n), float(delta))
     pts = polyline(q1, phi)
+    q = q1 * fr.ell
+    vertices = fr.to_world(pts)
+    if not representable(q, vertices):                          # a segment collapses in the world frame
+        return Rejected("non_finite", int(n), float(delta))
     endpoint_error = float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell
     e_direct, lam = ref.energy_direct_from_q(q1, a)
-    q = q1 * fr.ell
     side = np.sign(k - n).astype(float)                          # -1 left, 0 inflection edge, +1 right
     turning = np.where(k[1:] <= n, -kappa, kappa) * fr.sign
-    return Solution(
-        shape="S", status=status, n=int(n), delta=float(delta), z=float(z), beta=None,
-        log_z=math.log(q[n]) - p * math.log(delta) if q[n] > 0 else None,     # q_n = z delta^p (78)
-        kappa=float(kappa), energy=float(ref.s_energy(delta, n, N)), energy_direct=e_direct, lam=lam,
-        q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2),
-        turning=turning, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
-        endpoint_error=endpoint_error, vertices=fr.to_world(pts),
-    )
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
+        return Solution(
+            shape="S", status=status, n=int(n), delta=float(delta), z=float(z), beta=None,
+            log_z=math.log(q[n]) - p * math.log(delta) if q[n] > 0 else None,     # q_n = z delta^p (78)
+            kappa=float(kappa), energy=float(ref.s_energy(delta, n, N)), energy_direct=e_direct, lam=lam,
+            q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2),
+            turning=turning, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
+            endpoint_error=endpoint_error, vertices=vertices,
+        )

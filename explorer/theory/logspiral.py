@@ -24,7 +24,7 @@ import numpy as np
 from kernels.reference import STATUS_NAMES, s_candidates
 
 from ..model.family import Rejected, Solution
-from ..model.problem import Frame, G1Problem, polyline
+from ..model.problem import Frame, G1Problem, polyline, representable
 
 B_MAX = 40.0
 MIN_SEGMENT = 1e-300       # explorer.sshape.MIN_SEGMENT: a shorter segment (chord 1) is non_finite
@@ -90,6 +90,9 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
               b=None):
     N = pb.N
     pts = polyline(q, phi)
+    vertices = fr.to_world(pts / fr.ell)
+    if not representable(q, vertices):                 # as explorer.pipeline.sshape.solution
+        return Rejected("non_finite", n)
     u = q[1:] / q[:-1]
     lu = np.log(u)
     target = np.zeros(N - 1)
@@ -101,15 +104,16 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
     else:
         side = -np.ones(N + 1)
         turning = np.full(N, -kappa * fr.sign)
-    return Solution(
-        shape=shape, status=status, n=n, delta=None, z=float(q[n]) if n is not None else None,
-        beta=beta, kappa=float(kappa), energy=energy_closed(b, N, shape), energy_direct=energy(u, N),
-        lam=1.0, q=q, u=u,
-        curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
-        riccati_residual=(lu[1:] - lu[:-1]) - target,
-        endpoint_error=float(np.hypot(pts[-1, 0] - fr.ell, pts[-1, 1])),
-        vertices=fr.to_world(pts / fr.ell),
-        ratio=ratio)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
+        return Solution(
+            shape=shape, status=status, n=n, delta=None, z=float(q[n]) if n is not None else None,
+            beta=beta, kappa=float(kappa), energy=energy_closed(b, N, shape), energy_direct=energy(u, N),
+            lam=1.0, q=q, u=u,
+            curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
+            riccati_residual=(lu[1:] - lu[:-1]) - target,
+            endpoint_error=float(np.hypot(pts[-1, 0] - fr.ell, pts[-1, 1])),
+            vertices=vertices,
+            ratio=ratio)
 
 
 def solve_c(fr: Frame, pb: G1Problem):
@@ -128,7 +132,8 @@ def solve_c(fr: Frame, pb: G1Problem):
         if not np.min(q0 * w) >= MIN_SEGMENT * fr.ell:                  # as explorer.sshape.solution
             rej.append(Rejected("non_finite"))
             continue
-        sols.append(_solution(fr, pb, "C", q0 * w, phi, kappa, beta=math.exp(b), b=b))
+        sol = _solution(fr, pb, "C", q0 * w, phi, kappa, beta=math.exp(b), b=b)
+        (rej if isinstance(sol, Rejected) else sols).append(sol)
     if not roots:
         rej.append(Rejected("no_root"))
     return sols, rej, len(roots)
@@ -161,6 +166,6 @@ def solve_s(fr: Frame, pb: G1Problem, all_n: bool = False):
             if not np.min(zz * w) >= MIN_SEGMENT * fr.ell:              # as explorer.sshape.solution
                 rej.append(Rejected("non_finite", int(nn)))
                 continue
-            sols.append(_solution(fr, pb, "S", zz * w, phase, float(ka), n=int(nn),
-                                  ratio=math.exp(b), status=name, b=b))
+            sol = _solution(fr, pb, "S", zz * w, phase, float(ka), n=int(nn), ratio=math.exp(b), status=name, b=b)
+            (rej if isinstance(sol, Rejected) else sols).append(sol)
     return sols, rej
