@@ -1,0 +1,182 @@
+"""What a dLAC spline is asked to be: points, slope, vertex counts, fixed tangents, joint weight.
+
+A spline through points P_0 .. P_K (open: K spans P_i -> P_(i+1); closed: K + 1 spans, the last
+P_K -> P_0).  Span i is the G1 problem (P_i, phi_i) -> (P_(i+1), phi_(i+1)) with N_i (N_i + 2
+vertices, N_i + 1 segments).  Points and spans are numbered from 0.  The tangent angles phi_i
+(radians, counter-clockwise from +x) are the unknowns; `fixed` holds those the user gives.
+
+N is given per span (one integer for all, or one per span), or as N_total, distributed over the
+spans in proportion to their chord lengths (largest remainders, each at least N_MIN).
+
+Only data and its checks live here (scenes parse into a SplineSpec without importing the
+solver, explorer.spline).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import DLACError
+
+N_MIN = 2
+
+
+@dataclass(frozen=True, eq=False)
+class SplineSpec:
+    points: np.ndarray                  # (P, 2) float64
+    alpha: float
+    N: np.ndarray                       # int64, one per span (distributed from N_total if given so)
+    closed: bool = False
+    fixed: dict = field(default_factory=dict)     # point index -> tangent angle (radians)
+    weight: float = 1.0                 # w: the joint term's weight
+    name: str = ""
+    N_total: int | None = None          # as given (None: N per span was given)
+
+    @property
+    def point_count(self) -> int:
+        return len(self.points)
+
+    @property
+    def span_count(self) -> int:
+        return len(self.points) if self.closed else len(self.points) - 1
+
+    def span_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """Index of each span's start and end point."""
+        i0 = np.arange(self.span_count)
+        return i0, (i0 + 1) % len(self.points)
+
+    def chords(self) -> np.ndarray:
+        i0, i1 = self.span_points()
+        d = self.points[i1] - self.points[i0]
+        return np.hypot(d[:, 0], d[:, 1])
+
+    def label(self) -> str:
+        return self.name or "spline"
+
+    @classmethod
+    def make(cls, points, *, alpha, N=None, N_total=None, closed: bool = False, fixed=None,
+             weight: float = 1.0, name: str = "", where: str = "") -> "SplineSpec":
+        """A checked SplineSpec; DLACError naming `where` (and the span or point) otherwise."""
+        pre = f"{where}: " if where else ""
+        if not isinstance(name, str):
+            raise DLACError(f"{pre}spline 'name' must be a string, got {name!r}")
+        if not isinstance(closed, (bool, np.bool_)):
+            raise DLACError(f"{pre}spline 'closed' must be true or false, got {closed!r}")
+        closed = bool(closed)
+        try:
+            pts = np.array(points, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise DLACError(f"{pre}spline 'points' must be a list of [x, y] pairs") from None
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise DLACError(f"{pre}spline 'points' must be a list of [x, y] pairs, got shape {pts.shape}")
+        need = 3 if closed else 2
+        if len(pts) < need:
+            raise DLACError(f"{pre}a{' closed' if closed else 'n open'} spline needs at least {need} points, "
+                            f"got {len(pts)}")
+        bad = np.flatnonzero(~np.all(np.isfinite(pts), axis=1))
+        if len(bad):
+            raise DLACError(f"{pre}point {bad[0]} is not finite: {pts[bad[0]].tolist()}")
+        K = len(pts) if closed else len(pts) - 1
+        i0 = np.arange(K)
+        i1 = (i0 + 1) % len(pts)
+        with np.errstate(over="ignore"):
+            ell = np.hypot(*(pts[i1] - pts[i0]).T)
+        same = np.flatnonzero(ell == 0.0)
+        if len(same):
+            s = int(same[0])
+            hint = (" (a closed spline lists each point once: do not repeat the first point at the end)"
+                    if closed and s == K - 1 else "")
+            raise DLACError(f"{pre}span {s} (point {s} -> point {int(i1[s])}): the points coincide{hint}")
+        if not np.all(np.isfinite(ell)):
+            raise DLACError(f"{pre}the points are too far apart for float64")
+        try:
+            alpha = float(alpha)
+        except (TypeError, ValueError):
+            raise DLACError(f"{pre}spline 'alpha' must be a number, got {alpha!r}") from None
+        if not math.isfinite(alpha):
+            raise DLACError(f"{pre}spline 'alpha' must be finite, got {alpha!r}")
+        if alpha == 1.0:
+            raise DLACError(f"{pre}alpha = 1 (the discrete log spiral) is not available for splines: its spans "
+                            f"are solved one by one on the host; use an alpha near 1")
+        Ns = _span_N(N, N_total, ell, pre)
+        try:
+            weight = float(weight)
+        except (TypeError, ValueError):
+            raise DLACError(f"{pre}spline 'weight' must be a number, got {weight!r}") from None
+        if not (math.isfinite(weight) and weight >= 0):
+            raise DLACError(f"{pre}spline 'weight' must be finite and >= 0, got {weight!r}")
+        fix = {}
+        for k, v in dict(fixed or {}).items():
+            idx = _index(k, len(pts), pre)
+            try:
+                ang = float(v)
+            except (TypeError, ValueError):
+                raise DLACError(f"{pre}fixed tangent at point {idx} must be a number, got {v!r}") from None
+            if not math.isfinite(ang):
+                raise DLACError(f"{pre}fixed tangent at point {idx} must be finite, got {v!r}")
+            if idx in fix:
+                raise DLACError(f"{pre}the tangent at point {idx} is fixed twice")
+            fix[idx] = ang
+        if not fix and K == 1:
+            raise DLACError(f"{pre}a spline through 2 points needs a fixed tangent (start or end): without one "
+                            f"the fairest curve is the straight segment, not a dLAC")
+        return cls(pts, alpha, Ns, closed, fix, weight, name, None if N_total is None else int(N_total))
+
+
+def _index(k, count: int, pre: str) -> int:
+    """A point index (int, or a string of one as TOML table keys are; negative from the end)."""
+    v = k
+    if isinstance(v, str):
+        try:
+            v = int(v.strip())
+        except ValueError:
+            raise DLACError(f"{pre}fixed tangent key {k!r} must be a point index") from None
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise DLACError(f"{pre}fixed tangent key {k!r} must be a point index")
+    v = int(v)
+    if not -count <= v < count:
+        raise DLACError(f"{pre}fixed tangent at point {v}: the spline has points 0..{count - 1}")
+    return v % count
+
+
+def _integer(v, key: str, pre: str) -> int:
+    if isinstance(v, (float, np.floating)) and float(v).is_integer():
+        v = int(v)
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise DLACError(f"{pre}spline '{key}' must be an integer, got {v!r}")
+    return int(v)
+
+
+def _span_N(N, N_total, ell: np.ndarray, pre: str) -> np.ndarray:
+    K = len(ell)
+    if (N is None) == (N_total is None):
+        raise DLACError(f"{pre}a spline needs exactly one of 'N' (per span) and 'N_total'")
+    if N is not None:
+        vals = list(N) if isinstance(N, (list, tuple, np.ndarray)) else [N] * K
+        if len(vals) != K:
+            raise DLACError(f"{pre}spline 'N' lists {len(vals)} values for {K} spans")
+        Ns = np.array([_integer(v, "N", pre) for v in vals], np.int64)
+        bad = np.flatnonzero(Ns < N_MIN)
+        if len(bad):
+            raise DLACError(f"{pre}span {bad[0]}: N must be an integer >= {N_MIN} (N + 2 vertices), "
+                            f"got {Ns[bad[0]]}")
+        return Ns
+    total = _integer(N_total, "N_total", pre)
+    if total < N_MIN * K:
+        raise DLACError(f"{pre}spline 'N_total' = {total} is less than {N_MIN} per span ({K} spans)")
+    return distribute(total, ell)
+
+
+def distribute(total: int, ell: np.ndarray) -> np.ndarray:
+    """N_total over the spans in proportion to the chords (largest remainders), each >= N_MIN."""
+    K = len(ell)
+    Ns = np.full(K, N_MIN, np.int64)
+    rest = total - N_MIN * K
+    share = rest * ell / np.sum(ell)
+    base = np.floor(share).astype(np.int64)
+    left = rest - int(np.sum(base))
+    order = np.lexsort((np.arange(K), -(share - base)))       # largest remainder first, ties by span
+    base[order[:left]] += 1
+    return Ns + base

@@ -1,0 +1,83 @@
+"""dLAC splines: fair curves through a row of points, their tangents found by a batched search.
+
+    explorer.spline(points, alpha=-1, N=39)                  -> SplineResult  (this module is callable)
+    explorer.spline.solve(spec, backend, options)            -> SplineResult  (a SplineSpec)
+    explorer.spline.evaluate(spec, tangents, backend)        -> SplineResult  (given tangents)
+    explorer.spline.bessel_tangents / circle_tangents        the standard estimates
+    explorer.spline.bench_case()                             -> (spec, options) for `dlac bench`
+
+Span i of the spline is the G1 problem (P_i, phi_i) -> (P_(i+1), phi_(i+1)) solved by the C- or
+S-shaped dLAC of minimum fairing energy (the end of Sec. 7.2); the tangents phi_i minimise the
+spans' excess energies plus w x the squared jumps of the discrete curvature (Remark 5.1) at the
+joints (explorer.spline.search).  Layering: above explorer.pipeline (it imports pipeline, model,
+kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
+"""
+from __future__ import annotations
+
+import sys
+import types
+
+import numpy as np
+
+from ..model.splinespec import SplineSpec
+from .result import SpanResult, SplineResult, evaluate
+from .search import SearchOptions, search
+from .tangents import bessel_tangents, circle_tangents
+
+__all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_case", "bessel_tangents",
+           "circle_tangents", "evaluate", "solve", "spline"]
+
+
+def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions()) -> SplineResult:
+    """The optimised spline of a SplineSpec."""
+    phi, levels, solved, converged, reason = search(spec, backend, options)
+    res = evaluate(spec, phi, backend, problems_solved=solved, levels=levels, converged=converged)
+    res.stop_reason = reason
+    return res
+
+
+def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, fixed=None,
+           start_tangent=None, end_tangent=None, weight: float = 1.0, name: str = "", backend="numpy",
+           **search_options) -> SplineResult:
+    """A dLAC spline through `points` ([[x, y], ...]); angles in radians.
+
+    N: per span (one integer, or one per span) or N_total (distributed by chord length);
+    fixed: {point index: tangent}, start_tangent / end_tangent: the same for the first / last
+    point; weight: w of the joint term; search_options: SearchOptions fields (M, samples,
+    window, shrink, tol, max_levels, start)."""
+    fix = dict(fixed or {})
+    pts = np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points
+    for key, val in (("start_tangent", start_tangent), ("end_tangent", end_tangent)):
+        if val is not None:
+            idx = 0 if key == "start_tangent" else len(pts) - 1
+            if idx in fix or (idx - len(pts)) in fix:
+                from ..model.errors import DLACError
+                raise DLACError(f"{key} and fixed[{idx}] both give the tangent at point {idx}")
+            fix[idx] = val
+    spec = SplineSpec.make(pts, alpha=alpha, N=N, N_total=N_total, closed=closed, fixed=fix, weight=weight,
+                           name=name)
+    return solve(spec, backend, SearchOptions(**search_options))
+
+
+BENCH_N = 39
+BENCH_M = 64
+
+
+def bench_case(N: int = BENCH_N, M: int = BENCH_M):
+    """The `dlac bench` row "a 10-span spline at M = 64": (spec, options); time
+    explorer.spline.solve(spec, backend, options) per spline on every backend.  A gentle wave
+    through 11 points (C and S spans), alpha = -1, N per span, weight 1."""
+    t = np.linspace(0.0, 1.0, 11)
+    pts = np.stack([10.0 * t, 1.5 * np.sin(2.0 * np.pi * t + 0.4)], axis=1)
+    spec = SplineSpec.make(pts, alpha=-1.0, N=N, weight=1.0, name="bench wave")
+    return spec, SearchOptions(M=M)
+
+
+class _CallableModule(types.ModuleType):
+    """`explorer.spline(...)` is spline(...); the module's other names stay attributes."""
+
+    def __call__(self, *args, **kwargs):
+        return spline(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

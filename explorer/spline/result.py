@@ -1,0 +1,184 @@
+"""A solved dLAC spline: its tangents, its spans (the chosen dLAC of each), energies and joints.
+
+    evaluate(spec, tangents, backend)  -> SplineResult      the spline at given tangents (K problems)
+    SplineResult.families()                                  one Family per span (explorer.model.family)
+    SplineResult.to_dict()                                   the JSON object of `dlac spline --json`
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kernels import get_backend
+from kernels.status import STATUS_NAMES
+
+from ..model.errors import DLACError
+from ..model.problems import Problems
+from ..model.splinespec import SplineSpec
+from ..pipeline.solve import SHAPE_S, solve_batch
+from .search import joint_points, scale_of, true_cost
+from .spans import end_curvatures
+
+
+@dataclass
+class SpanResult:
+    index: int
+    start: int                      # point indices
+    end: int
+    shape: str                      # "C" or "S"
+    N: int
+    n: int | None                   # S: inflection edge
+    delta: float | None             # S (78)
+    z: float | None                 # S, world lengths
+    beta: float | None              # C: q_N / q_0
+    q0: float                       # first segment, world
+    kappa: float                    # turning angle (> 0)
+    energy: float                   # the fairing energy (89) (S) or its C analogue
+    excess: float                   # energy - 2N (0 for a circular arc)
+    curvature_start: float          # c0: curvature on q_0, counter-clockwise positive, 1/length
+    curvature_end: float            # c1: curvature on q_N
+    status: str
+
+    def to_dict(self) -> dict:
+        return {"index": self.index, "start": self.start, "end": self.end, "shape": self.shape, "N": self.N,
+                "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta, "q0": self.q0,
+                "kappa": self.kappa, "energy": self.energy, "excess": self.excess,
+                "curvature_start": self.curvature_start, "curvature_end": self.curvature_end,
+                "status": self.status}
+
+
+@dataclass
+class SplineResult:
+    spec: SplineSpec
+    tangents: np.ndarray            # radians, one a point
+    spans: list                     # SpanResult, one a span
+    energy: float                   # J: fairing + joint term (explorer.spline.search)
+    fairing: float                  # sum of the spans' excess energies
+    joint_term: float               # w sum (L jump)^2
+    joints: np.ndarray              # the joint points
+    joint_curvature_jumps: np.ndarray   # c0 (span out) - c1 (span in) at each joint, 1/length
+    scale: float                    # L, the mean chord
+    problems_solved: int
+    converged: bool = True
+    levels: list = field(default_factory=list)
+    backend: str = "numpy"
+    stop_reason: str = ""
+    _batch: object = None
+    _families: list | None = None
+
+    def families(self) -> list:
+        """One Family per span (its chosen member: the span's dLAC in full, vertices included)."""
+        if self._families is None:
+            from ..pipeline.families import families
+            self._families = families(self._batch)
+        return self._families
+
+    def solutions(self) -> list:
+        """The chosen Solution of every span."""
+        return [f.chosen for f in self.families()]
+
+    def vertices(self) -> np.ndarray:
+        """The whole spline as one polyline (each joint once)."""
+        parts = [s.vertices for s in self.solutions()]
+        return np.vstack([parts[0]] + [p[1:] for p in parts[1:]])
+
+    def mean_abs_curvature(self) -> float:
+        """Length-weighted mean |curvature| over every segment of every span."""
+        num = den = 0.0
+        for s in self.solutions():
+            num += float(np.sum(np.abs(s.curvature) * s.q))
+            den += float(np.sum(s.q))
+        return num / den
+
+    def max_relative_jump(self) -> float:
+        """The largest |joint curvature jump| over the mean |curvature|."""
+        if not len(self.joint_curvature_jumps):
+            return 0.0
+        return float(np.max(np.abs(self.joint_curvature_jumps))) / self.mean_abs_curvature()
+
+    def to_dict(self) -> dict:
+        sols = self.solutions()
+        spans = []
+        for sp, sol in zip(self.spans, sols):
+            d = sp.to_dict()
+            d["vertices"] = sol.vertices.tolist()
+            spans.append(d)
+        return {
+            "name": self.spec.name or None,
+            "points": self.spec.points.tolist(),
+            "closed": self.spec.closed,
+            "alpha": self.spec.alpha,
+            "weight": self.spec.weight,
+            "fixed": {str(k): v for k, v in sorted(self.spec.fixed.items())},
+            "tangents": [float(t) for t in self.tangents],
+            "spans": spans,
+            "energy": self.energy,
+            "fairing_energy": self.fairing,
+            "joint_energy": self.joint_term,
+            "joints": [int(j) for j in self.joints],
+            "joint_curvature_jumps": [float(v) for v in self.joint_curvature_jumps],
+            "curvature_scale": self.scale,
+            "problems_solved": self.problems_solved,
+            "levels": len(self.levels),
+            "converged": self.converged,
+        }
+
+
+def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: int = 0, levels=(),
+             converged: bool = True) -> SplineResult:
+    """The spline at the given tangents: each span's chosen (minimum-energy) dLAC, one batch."""
+    be = get_backend(backend) if isinstance(backend, str) else backend
+    phi = np.asarray(tangents, np.float64)
+    if phi.shape != (spec.point_count,):
+        raise DLACError(f"{spec.label()}: {len(phi)} tangents for {spec.point_count} points")
+    s0, s1 = spec.span_points()
+    P = spec.points
+    pb = Problems.of(x0=P[s0, 0], y0=P[s0, 1], theta0=phi[s0], x1=P[s1, 0], y1=P[s1, 1], theta1=phi[s1],
+                     alpha=spec.alpha, N=spec.N)
+    try:
+        batch = solve_batch(pb, be)
+    except DLACError as e:
+        raise DLACError(f"{spec.label()}: {_span_name(str(e), s0, s1)}") from None
+    choice = batch.choice()
+    missing = np.flatnonzero(choice < 0)
+    if len(missing):
+        j = int(missing[0])
+        from ..pipeline.families import families
+        why = families(batch)[j].reason() or "no feasible member"
+        raise DLACError(f"{spec.label()}: span {j} (point {s0[j]} -> point {s1[j]}): {why}")
+    idx = np.arange(len(pb))
+    excess, c0, c1, _, _ = end_curvatures(batch, choice, idx)
+    r = batch.rows
+    spans = []
+    for j in range(len(pb)):
+        k = int(choice[j])
+        is_s = int(r["shape"][k]) == SHAPE_S
+        spans.append(SpanResult(
+            index=j, start=int(s0[j]), end=int(s1[j]), shape="S" if is_s else "C", N=int(spec.N[j]),
+            n=int(r["n"][k]) if is_s else None, delta=float(r["delta"][k]) if is_s else None,
+            z=float(r["z"][k]) if is_s else None, beta=None if is_s else float(r["beta"][k]),
+            q0=float(r["q0"][k]), kappa=float(r["kappa"][k]), energy=float(r["energy"][k]),
+            excess=float(max(excess[j], 0.0)), curvature_start=float(c0[j]), curvature_end=float(c1[j]),
+            status=STATUS_NAMES[int(r["status"][k])]))
+    ex = np.array([s.excess for s in spans])
+    J, jumps = true_cost(spec, ex, c0, c1)
+    L = scale_of(spec)
+    joint = float(spec.weight * np.sum((L * jumps) ** 2))
+    if not math.isfinite(J):
+        raise DLACError(f"{spec.label()}: the spline's energy is not finite (an overflow in a span)")
+    return SplineResult(spec, phi.copy(), spans, J, float(np.sum(ex)), joint, joint_points(spec), jumps, L,
+                        problems_solved + len(pb), converged, list(levels), be.name, _batch=batch)
+
+
+def _span_name(msg: str, s0, s1) -> str:
+    """'problem 3: ...' of a batch of spans -> 'span 2 (point 2 -> point 3): ...'."""
+    if msg.startswith("problem "):
+        head, _, rest = msg.partition(":")
+        try:
+            j = int(head.split()[1]) - 1
+            return f"span {j} (point {s0[j]} -> point {s1[j]}):{rest}"
+        except (ValueError, IndexError):
+            pass
+    return msg

@@ -1,0 +1,343 @@
+"""The tangents of a dLAC spline by a batched, coarse-to-fine search.
+
+Objective (scale-free): over the spans i and the joints j (an open spline's inner points, every
+point of a closed one)
+
+    J(phi) = sum_i X_i  +  w sum_j (L (c0_(j) - c1_(j-1)))^2
+
+with X_i the span's excess fairing energy ((87)/(89) minus 2N_i: 0 for a circular arc, see
+explorer.spline.spans), c1_(j-1) and c0_(j) the discrete curvature (Remark 5.1) on the last
+segment of the span into point j and on the first segment of the span out of it, and L the mean
+chord (so both terms are free of the drawing's scale).
+
+Each level: every free point gets a window phi_i + h [-1, 1]; `samples` candidates in it
+(Chebyshev points) are solved, all spans' pairs in ONE solve_batch call; the tables are carried
+to M evenly spaced DP candidates (explorer.spline.interp; `samples=None` solves all M and needs
+no interpolation); dynamic programming on pairs of candidates (explorer.spline.dp) picks the
+angles, and their true J is checked (one problem a span).  The window is a trust region: a pick
+that lowers J is taken; h shrinks by `shrink` around a pick inside the window that the model
+predicted well (rho = actual / predicted decrease > 3/4), by half for a fair prediction,
+to a quarter of the step after a poor or rejected one, and doubles (up to `window`) when a
+well-predicted pick reached the window's edge.  Stop when the DP grid is finer than `tol` and
+no angle moved more than `tol` in its last level, or after max_levels.
+
+A closed spline's cycle is cut at two consecutive points (held at their current angles for the
+level; the cut moves every level), which makes the rest an exact chain.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from kernels import get_backend
+from kernels import reference as ref
+from kernels.status import STATUS
+
+from ..model.errors import DLACError
+from ..model.problem import frames_of, wrap_angles
+from ..model.splinespec import SplineSpec
+from ..pipeline.solve import SHAPE_S
+from . import dp
+from .interp import LevelModel, chebyshev_nodes, even_nodes
+from .polish import model_values, polish
+from .spans import solve_pairs
+from .tangents import ESTIMATES
+
+
+POLISHED = 1e-3            # a window this small (radians) is resolved by Newton on its model
+
+
+@dataclass(frozen=True)
+class SearchOptions:
+    M: int = 64                     # DP candidates per point of the first level (and the start)
+    samples: int | None = 7         # solved candidates per point of a level (None: the DP's, every one solved)
+    M_fine: int = 16                # DP candidates per point of the later levels
+    polish: bool = True             # Newton on each level's model from the DP's pick (explorer.spline.polish)
+    window: float = 0.5             # initial half-width of every window (radians)
+    shrink: float = 0.125           # window factor per level
+    tol: float = 1e-6               # radians
+    ftol: float = 1e-6              # stop when J fell by less than this (relative) in two accepted levels
+    max_levels: int = 40
+    start: str = "circle"           # the start estimate: circle | bessel
+
+    def check(self) -> "SearchOptions":
+        for key in ("M", "M_fine", "max_levels"):
+            v = getattr(self, key)
+            least = 1 if key == "max_levels" else 2
+            if isinstance(v, bool) or not isinstance(v, int) or v < least:
+                raise DLACError(f"spline search: {key} must be an integer >= {least}, got {v!r}")
+        if self.samples is not None and (isinstance(self.samples, bool) or not isinstance(self.samples, int)
+                                         or self.samples < 3):
+            raise DLACError(f"spline search: samples must be an integer >= 3 (or None), got {self.samples!r}")
+        if not (0 < self.window <= math.pi / 2):
+            raise DLACError(f"spline search: window must be in (0, pi/2], got {self.window!r}")
+        if not (0 < self.shrink < 1):
+            raise DLACError(f"spline search: shrink must be in (0, 1), got {self.shrink!r}")
+        if not (self.tol > 0 and self.ftol >= 0):
+            raise DLACError(f"spline search: tol must be > 0 and ftol >= 0, got {self.tol!r}, {self.ftol!r}")
+        if self.start not in ESTIMATES:
+            raise DLACError(f"spline search: start must be one of {', '.join(ESTIMATES)}, got {self.start!r}")
+        return self
+
+    @property
+    def interpolated(self) -> bool:
+        return self.samples is not None
+
+
+@dataclass
+class Level:
+    """One level of the search (the history a result carries)."""
+    problems: int                   # G1 problems solved (the samples, and the pick's check)
+    cost: float                     # true J before the level
+    model_cost: float               # the DP's least cost on the interpolated tables
+    pick_cost: float                # true J at the DP's pick
+    max_move: float                 # largest angle change of the pick (radians)
+    window: float                   # the half-width h the level searched
+    cut: tuple                      # closed: the two points held this level
+    accepted: bool                  # the pick lowered J and became the current tangents
+
+
+def joint_points(spec: SplineSpec) -> np.ndarray:
+    """The points where two spans meet: 1..K-1 (open), every point (closed)."""
+    return np.arange(spec.point_count) if spec.closed else np.arange(1, spec.point_count - 1)
+
+
+def joint_spans(spec: SplineSpec) -> tuple[np.ndarray, np.ndarray]:
+    """For every joint point j: the span into it and the span out of it."""
+    j = joint_points(spec)
+    K = spec.span_count
+    return (j - 1) % K, j % K
+
+
+def start_tangents(spec: SplineSpec, start: str) -> np.ndarray:
+    phi = ESTIMATES[start](spec.points, spec.closed)
+    for i, v in spec.fixed.items():
+        phi[i] = v
+    return phi
+
+
+def scale_of(spec: SplineSpec) -> float:
+    """L, the mean chord: curvature x L is what the joint term compares."""
+    return float(np.mean(spec.chords()))
+
+
+def true_cost(spec: SplineSpec, excess: np.ndarray, c0: np.ndarray, c1: np.ndarray) -> tuple[float, np.ndarray]:
+    """J of per-span values (excess, c0, c1 of each span) and the joint jumps c0 - c1 (world)."""
+    into, out = joint_spans(spec)
+    jumps = c0[out] - c1[into]
+    L = scale_of(spec)
+    with np.errstate(invalid="ignore", over="ignore"):
+        J = float(np.sum(excess) + spec.weight * np.sum((L * jumps) ** 2))
+    return (J if math.isfinite(J) else math.inf), jumps
+
+
+def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions()):
+    """The search; returns (tangents, levels, problems solved, converged, why it stopped)."""
+    opt = options.check()
+    be = get_backend(backend) if isinstance(backend, str) else backend
+    P, K = spec.point_count, spec.span_count
+    s0, s1 = spec.span_points()
+    lam = spec.weight * scale_of(spec) ** 2
+    user = np.zeros(P, bool)
+    user[list(spec.fixed)] = True
+    grid = np.union1d(even_nodes(opt.M), [0.0])      # level 0's DP candidates, the start among them
+    fine = np.union1d(even_nodes(opt.M_fine), [0.0])  # the later levels' (interpolated search)
+    sampled = chebyshev_nodes(opt.samples) if opt.interpolated else None
+    into, out = joint_spans(spec)
+    joints = list(zip(into, out, joint_points(spec)))
+    zoom = max(opt.shrink, 4.0 / (len(grid) - 1))           # never below the DP grid's own resolution
+    phi = start_tangents(spec, opt.start)
+    J, solved = cost_at(spec, phi, be)
+    h = opt.window
+    last_move = np.where(user, 0.0, np.inf)
+    levels, gains = [], []
+    cut_fixed = _permanent_cut(spec, user)
+    converged = not np.any(~user)
+    free = ~user
+    reason = "every tangent fixed" if converged else ""
+    for level in range(opt.max_levels if not converged else 0):
+        model_level = opt.interpolated                    # tables interpolated from samples
+        g = grid if (level == 0 or not model_level) else fine
+        nodes = [np.zeros(1) if user[i] else (sampled if model_level else g) for i in range(P)]
+        edge = 1.0 - 1.5 * 2.0 / (len(g) - 1)
+        A = [wrap_angles(phi[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
+        B = [wrap_angles(phi[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
+        pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, be, branches=model_level)
+        solved += pairs.solved
+        if level == 0:
+            _check_feasible(spec, pairs, phi, be)
+        lm = _level_model(spec, pairs, nodes, model_level, phi, h)
+        off = np.zeros(P)
+        cuts = [()] if not spec.closed else ([cut_fixed] if cut_fixed is not None else
+                                             [_rotating_cut(level, K), _rotating_cut(level, K, 1)])
+        model = math.inf
+        for cut in cuts:             # a closed spline: DP passes, each with its cut held at the last pick
+            hold = user.copy()
+            hold[list(cut)] = True
+            xs = [np.zeros(1) if user[i] else (off[i:i + 1] if hold[i] else g) for i in range(P)]
+            m, path = _dp(spec, lm, cut, xs, lam)
+            if not math.isfinite(m):
+                continue
+            model = m
+            order = _chain_order(spec, cut)
+            for i, a in zip([s0[order[0]]] + [s1[j] for j in order], path):
+                off[i] = xs[i][a]
+        if not math.isfinite(model):
+            if level == 0:
+                raise DLACError(f"{spec.label()}: no chain of feasible spans at the candidate tangents "
+                                f"(every span has feasible pairs, but no choice makes all of them feasible)")
+            levels.append(Level(pairs.solved, J, model, math.nan, 0.0, h, (), False))
+            h *= 0.25
+            continue
+        if model_level and opt.polish:              # Newton on the model from the DP's pick
+            off = polish(lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, off, user, lam)
+            model = min(model, true_cost(spec, *model_values(lm, off, user))[0])
+        pick = np.where(user, phi, phi + h * off)
+        move = np.abs(pick - phi)
+        step = float(np.max(move[free], initial=0.0))
+        at_edge = bool(np.any(free & (move >= edge * h)))
+        if step > 0:
+            J_new, n = cost_at(spec, wrap_angles(pick), be)
+            solved += n
+        else:
+            J_new, n = J, 0
+        accepted = J_new < J or (not math.isfinite(J) and math.isfinite(J_new))
+        pred = J - model
+        rho = (J - J_new) / pred if (pred > 0 and math.isfinite(J)) else (1.0 if accepted else -1.0)
+        levels.append(Level(pairs.solved + n, J, model, J_new, step, h, cuts[-1], accepted))
+        gain = (J - J_new) / max(abs(J_new), 1e-300) if (accepted and math.isfinite(J)) else math.inf
+        if accepted:
+            last_move[free] = move[free]
+            phi, J = wrap_angles(pick), J_new
+            gains.append(gain)
+        # the trust region: h for the next level
+        if step == 0:                   # the model's best is the current tangents: look closer
+            last_move[free] = 0.0
+            h *= zoom
+        elif not accepted:
+            h = max(min(h, step) * 0.25, 1e-3 * opt.tol)
+        elif rho < 0.25:
+            h = max(step, 0.25 * h) * 0.5
+        elif at_edge:
+            h = min(2.0 * h, opt.window)
+        else:
+            h *= zoom if rho > 0.75 else 0.5
+        resolved = 2.0 * h / (len(g) - 1) <= opt.tol or (model_level and opt.polish and h <= POLISHED)
+        if resolved and np.all(last_move <= opt.tol):
+            converged, reason = True, f"no tangent moved more than tol = {opt.tol:g}"
+            break
+        if len(gains) >= 2 and max(gains[-2:]) < opt.ftol:
+            converged, reason = True, f"J fell by less than ftol = {opt.ftol:g} (relative) in two levels"
+            break
+        if h <= 1e-3 * opt.tol:
+            converged, reason = True, "the window shrank below tol / 1000 (no better tangents found)"
+            break
+    if not converged:
+        reason = f"stopped after max_levels = {opt.max_levels}"
+    return phi, levels, solved, converged, reason
+
+
+def cost_at(spec: SplineSpec, phi: np.ndarray, backend) -> tuple[float, int]:
+    """The true J at tangents phi (one G1 problem a span; inf where a span is infeasible) and
+    the problems solved."""
+    s0, s1 = spec.span_points()
+    K = spec.span_count
+    pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, [phi[s0[j]:s0[j] + 1] for j in range(K)],
+                        [phi[s1[j]:s1[j] + 1] for j in range(K)], backend)
+    ex = np.array([e[0, 0] for e in pairs.excess])
+    k0 = np.array([c[0, 0] for c in pairs.c0])
+    k1 = np.array([c[0, 0] for c in pairs.c1])
+    return true_cost(spec, ex, k0, k1)[0], pairs.solved
+
+
+def _dp(spec: SplineSpec, model: LevelModel, cut: tuple, xs: list, lam: float):
+    """The chain's least cost and path on the candidates xs (the model's tables there)."""
+    tables = model.tables(xs)
+    order = _chain_order(spec, cut)
+    E = [tables[j][0] for j in order]
+    C0 = [tables[j][1] for j in order]
+    C1 = [tables[j][2] for j in order]
+    if spec.closed:                   # the joint at the cut: the last span's end meets the first's start
+        jump = C1[-1] - C0[0][0, 0]
+        E[-1] = E[-1] + lam * jump * jump
+    return dp.chain(E, C0, C1, lam)
+
+
+def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: np.ndarray,
+                 h: float) -> LevelModel:
+    s0, s1 = spec.span_points()
+    branches = []
+    for j in range(spec.span_count):
+        bs = pairs.branches[j] if (interpolated and pairs.branches is not None) else None
+        branches.append(None if bs is None else [(b, _excess_of(b.code, int(spec.N[j]))) for b in bs])
+
+    def valid(j, b, xa, xb):
+        """An S branch n is a member where (83)/(84) hold at the candidate angles (Lemma 7.1)."""
+        if b.shape != SHAPE_S:
+            return None
+        P0, P1 = spec.points[s0[j]], spec.points[s1[j]]
+        t0 = np.repeat(phi[s0[j]] + h * xa, len(xb))
+        t1 = np.tile(phi[s1[j]] + h * xb, len(xa))
+        fr = frames_of(P0[0], P0[1], t0, P1[0], P1[1], t1)
+        _, _, status = ref.s_candidates(fr.theta0, fr.theta1, int(spec.N[j]), b.n)
+        return (fr.is_s & (status == STATUS["ok"])).reshape(len(xa), len(xb))
+
+    return LevelModel(pairs, list(zip(s0, s1)), nodes, branches, interpolated, valid)
+
+
+def _excess_of(branch: int, N: int):
+    """The closed-form excess energy of a branch as a function of its parameter (spans.Pairs.param):
+    C: (8/N) sinh^2(s/2); S: (89) - 2N at delta = e^p."""
+    shape = branch >> 42
+    if shape == SHAPE_S:
+        n = (branch >> 22) & ((1 << 20) - 1)
+        return lambda p: ref.s_energy(np.exp(p), n, N) - 2.0 * N
+    return lambda p: ref.c_energy(p, N) - 2.0 * N
+
+
+def _permanent_cut(spec: SplineSpec, user: np.ndarray):
+    """Two consecutive user-fixed points of a closed spline cut its cycle for good."""
+    if not spec.closed:
+        return None
+    P = spec.point_count
+    for c in range(P):
+        if user[c] and user[(c + 1) % P]:
+            return (c, (c + 1) % P)
+    return None
+
+
+def _rotating_cut(level: int, K: int, shift: int = 0) -> tuple:
+    """A closed spline's cut for a level (shift 1: the level's second DP pass, half-way round)."""
+    c = (level + shift * (K // 2)) % K
+    return (c, (c + 1) % K)
+
+
+def _chain_order(spec: SplineSpec, cut: tuple) -> list:
+    K = spec.span_count
+    if not spec.closed:
+        return list(range(K))
+    c = cut[0]
+    return [(c + t) % K for t in range(K)]
+
+
+def _check_feasible(spec: SplineSpec, pairs, phi, backend) -> None:
+    """A span without a feasible pair at any candidate: an error naming it (with the reason at the
+    start estimate, from its Family)."""
+    s0, s1 = spec.span_points()
+    for j, e in enumerate(pairs.excess):
+        if np.all(~np.isfinite(e)):
+            from ..pipeline.solve import solve_problems
+            from ..model.problem import G1Problem
+            P0, P1 = spec.points[s0[j]], spec.points[s1[j]]
+            why = ""
+            try:
+                fam = solve_problems([G1Problem(float(P0[0]), float(P0[1]), float(phi[s0[j]]), float(P1[0]),
+                                                float(P1[1]), float(phi[s1[j]]), spec.alpha, int(spec.N[j]))],
+                                     backend=backend)[0]
+                why = fam.reason() or ""
+            except DLACError as e:
+                why = str(e)
+            raise DLACError(f"{spec.label()}: span {j} (point {s0[j]} -> point {s1[j]}): no feasible dLAC at any "
+                            f"candidate tangent pair" + (f"; at the start tangents: {why}" if why else ""))

@@ -1,0 +1,191 @@
+"""The spans of a spline as G1 problems, solved as one batch: cost and end curvatures per pair.
+
+For span i and candidate angles A (at its start point) and B (at its end point), every pair
+(A[a], B[b]) is one G1 problem; all spans' pairs are one Problems (columns, no object per
+problem) and one call of explorer.pipeline.solve.solve_batch.  From the chosen row of each
+problem (Batch.choice(): the minimum-energy feasible member, Sec. 7.2):
+
+  excess   the fairing energy above its least value: (89) minus 2N for S members, and
+           (8/N) sinh^2(s/2) = its C analogue minus 2N for C members.  Both are >= 0 and 0
+           exactly for a circular arc (q_k constant); infeasible pairs cost inf.
+  c0, c1   the discrete curvature (Remark 5.1) (2/q) tan(kappa/2) on the first segment q_0
+           and on the last segment q_N, signed counter-clockwise positive in the world frame.
+
+End segments from the rows: S members q_k = z (|k - n| + delta)^(1/a) (78), so q_0 = z (n +
+delta)^(1/a) (the row's q0) and q_N = z (N - n + delta)^(1/a); C members q_N = beta q_0.
+The sign: in the paper frame a C member turns clockwise by kappa at every vertex ((71), the
+tangent theta0 - k kappa), an S member by -kappa before its inflection edge n and by +kappa
+after it (Sec. 7.2); the frame mirrors the world across the chord where frames_of sets
+`mirror`, which flips every turn.  With s = -1 where mirrored, +1 else:
+  C:  c0 = -s (2/q_0) tan(kappa/2),  c1 = -s (2/q_N) tan(kappa/2)
+  S:  c0 = -s (2/q_0) tan(kappa/2),  c1 = +s (2/q_N) tan(kappa/2)
+as explorer.pipeline.sshape / cshape sign Solution.curvature.
+
+A pair whose tangent lies along its chord (normalised angle 0: no C member exists, and with
+both along it the straight segment) is infeasible without being solved.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kernels.status import STATUS
+
+from ..model.problem import frames_of
+from ..model.problems import Problems
+from ..pipeline.solve import SHAPE_S, solve_batch
+
+CHORD_TOL = 1e-12          # |normalised tangent| below this: along the chord (infeasible, not solved)
+
+
+@dataclass
+class Pairs:
+    """Per span j of a request: tables over its candidate pairs, shape (len(A_j), len(B_j))."""
+    excess: list            # float, inf where infeasible
+    c0: list                # curvature on q_0 (world, 1/length), 0 where infeasible
+    c1: list                # curvature on q_N
+    branch: list            # int64 code of the chosen member's branch (shape, n, root, end signs), -1 infeasible
+    param: list             # the member's smooth parameter: s = a log(beta) (C), log(delta) (S)
+    solved: int             # problems sent to the pipeline
+    branches: list | None = None    # per span: the branches feasible at every pair, or None (see below)
+
+
+@dataclass
+class Branch:
+    """One branch (shape, n, root rank, end signs) of a span with a member at every candidate
+    pair: its member's tables (the chosen member is the valid branch of least excess)."""
+    code: int
+    excess: np.ndarray
+    c0: np.ndarray
+    c1: np.ndarray
+    param: np.ndarray
+
+    @property
+    def shape(self) -> int:
+        return self.code >> 42
+
+    @property
+    def n(self) -> int:
+        return (self.code >> 22) & ((1 << 20) - 1)
+
+
+def pair_columns(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray,
+                 A: list, B: list):
+    """Columns of every (span, a, b) pair, spans in order, a slowest: (span, a, b, x0, y0, t0, x1, y1, t1, N)."""
+    sizes = np.array([len(a) * len(b) for a, b in zip(A, B)], np.int64)
+    span = np.repeat(np.arange(len(A)), sizes)
+    ai = np.concatenate([np.repeat(np.arange(len(a)), len(b)) for a, b in zip(A, B)]) if len(A) else np.zeros(0, int)
+    bi = np.concatenate([np.tile(np.arange(len(b)), len(a)) for a, b in zip(A, B)]) if len(A) else np.zeros(0, int)
+    t0 = np.concatenate([np.repeat(np.asarray(a, float), len(b)) for a, b in zip(A, B)]) if len(A) else np.zeros(0)
+    t1 = np.concatenate([np.tile(np.asarray(b, float), len(a)) for a, b in zip(A, B)]) if len(A) else np.zeros(0)
+    p0, p1 = points[span_start[span]], points[span_end[span]]
+    return span, ai, bi, sizes, p0, p1, t0, t1, N[span]
+
+
+def root_rank(rows: dict) -> np.ndarray:
+    """Each row's rank among the roots of its problem's candidate (S: its n; C: the problem)."""
+    m = len(rows["problem"])
+    if not m:
+        return np.zeros(0, np.int64)
+    new = np.ones(m, bool)
+    new[1:] = (rows["problem"][1:] != rows["problem"][:-1]) | (rows["cand"][1:] != rows["cand"][:-1])
+    first = np.maximum.accumulate(np.where(new, np.arange(m), 0))
+    return np.arange(m) - first
+
+
+def end_curvatures(batch, rows_idx: np.ndarray, problem: np.ndarray):
+    """(excess, c0, c1, branch, param) of the chosen rows `rows_idx` of `problem` (see the
+    module doc).  The branch code: shape, S's n, the root's order, the signs of c0 and c1."""
+    r = batch.rows
+    shape = r["shape"][rows_idx]
+    N = batch.problems.N[problem]
+    a = batch.problems.a[problem]
+    kappa, q0, z, n, delta, beta = (r[k][rows_idx] for k in ("kappa", "q0", "z", "n", "delta", "beta"))
+    is_s = shape == SHAPE_S
+    sg = batch.frames.sign[problem]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        qN = np.where(is_s, z * (N - n + delta) ** (1.0 / a), beta * q0)
+        t = 2.0 * np.tan(0.5 * kappa)
+        c0 = -sg * t / q0
+        c1 = np.where(is_s, sg, -sg) * t / qN
+        excess = r["energy"][rows_idx] - 2.0 * N
+    branch = ((shape * (1 << 20) + np.where(is_s, n, 0)) * (1 << 20) + root_rank(r)[rows_idx]) * 4 \
+        + 2 * (c0 > 0) + (c1 > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        param = np.where(is_s, np.log(delta), r["s"][rows_idx])
+    return excess, c0, c1, branch, param
+
+
+def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray,
+                alpha: float, A: list, B: list, backend, branches: bool = False) -> Pairs:
+    """Every candidate pair of every span, one batch.  branches: also every branch of a span
+    with a feasible member at all its pairs (Pairs.branches[j]; None where the chosen member of
+    some pair is on a branch that is not)."""
+    span, ai, bi, sizes, p0, p1, t0, t1, Ns = pair_columns(points, span_start, span_end, N, A, B)
+    total = len(span)
+    excess = np.full(total, np.inf)
+    c0, c1 = np.zeros(total), np.zeros(total)
+    branch = np.full(total, -1, np.int64)
+    param = np.full(total, np.nan)
+    every = None
+    fr = frames_of(p0[:, 0], p0[:, 1], t0, p1[:, 0], p1[:, 1], t1)
+    send = np.flatnonzero((np.abs(fr.theta0) > CHORD_TOL) & (np.abs(fr.theta1) > CHORD_TOL))
+    if len(send):
+        pb = Problems.of(x0=p0[send, 0], y0=p0[send, 1], theta0=t0[send], x1=p1[send, 0], y1=p1[send, 1],
+                         theta1=t1[send], alpha=alpha, N=Ns[send], validate=False)
+        batch = solve_batch(pb, backend)
+        choice = batch.choice()
+        has = np.flatnonzero(choice >= 0)
+        e, k0, k1, br, pa = end_curvatures(batch, choice[has], has)
+        ok = (np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(pa) & (k0 != 0) & (k1 != 0)
+              & (batch.rows["status"][choice[has]] == STATUS["ok"]))
+        dst = send[has[ok]]
+        excess[dst], c0[dst], c1[dst], branch[dst] = np.maximum(e[ok], 0.0), k0[ok], k1[ok], br[ok]
+        param[dst] = pa[ok]
+        if branches:
+            every = _branches(batch, send, span, sizes, branch)
+    cuts = np.cumsum(sizes)[:-1]
+    shapes = [(len(a), len(b)) for a, b in zip(A, B)]
+    split = lambda v: [x.reshape(s) for x, s in zip(np.split(v, cuts), shapes)]  # noqa: E731
+    return Pairs(split(excess), split(c0), split(c1), split(branch), split(param), len(send),
+                 None if every is None else [
+                     None if b is None else [Branch(k, *(v.reshape(sh) for v in vals)) for k, vals in b]
+                     for b, sh in zip(every, shapes)])
+
+
+def _branches(batch, send, span, sizes, chosen_code):
+    """Per span: [(code, (excess, c0, c1, param))] of the branches with a feasible member at
+    every pair, flat in pair order; None where a pair's chosen branch is not among them.  (S
+    members outside Lemma 7.1's range (85) are not solved: their roots need the bracketing grid,
+    some hundred times the work of the others, so a branch that leaves (85) inside the window
+    makes the span not smooth.)"""
+    r = batch.rows
+    rows = np.flatnonzero(r["status"] == STATUS["ok"])
+    prob = r["problem"][rows]
+    e, k0, k1, br, pa = end_curvatures(batch, rows, prob)
+    good = np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(pa) & (k0 != 0) & (k1 != 0)
+    rows, prob, e, k0, k1, br, pa = (v[good] for v in (rows, prob, e, k0, k1, br, pa))
+    pair = send[prob]
+    first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    out = []
+    for j, size in enumerate(sizes):
+        sel = np.flatnonzero(span[pair] == j)
+        codes, counts = np.unique(br[sel], return_counts=True)
+        full = codes[counts == size]
+        mine = chosen_code[first[j]:first[j] + size]
+        if not len(full) or not np.all(np.isin(mine, full)):
+            out.append(None)
+            continue
+        spans_b = []
+        for code in full:
+            idx = sel[br[sel] == code]
+            local = pair[idx] - first[j]
+            vals = []
+            for v in (np.maximum(e[idx], 0.0), k0[idx], k1[idx], pa[idx]):
+                t = np.empty(size)
+                t[local] = v
+                vals.append(t)
+            spans_b.append((int(code), vals))
+        out.append(spans_b)
+    return out
