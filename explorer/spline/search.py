@@ -27,7 +27,7 @@ level; the cut moves every level), which makes the rest an exact chain.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -59,8 +59,11 @@ class SearchOptions:
     shrink: float = 0.125           # window factor per level
     tol: float = 1e-6               # radians
     ftol: float = 1e-6              # stop when J fell by less than this (relative) in two accepted levels
-    max_levels: int = 40
+    max_levels: int = 40            # per stage
     start: str = "circle"           # the start estimate: circle | bessel
+    continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
+    stage_tol: float = 1e-4         # tol of the stages before the last
+    restart: float = 0.05           # the window (radians) a later stage starts with
 
     def check(self) -> "SearchOptions":
         for key in ("M", "M_fine", "max_levels"):
@@ -75,8 +78,13 @@ class SearchOptions:
             raise DLACError(f"spline search: window must be in (0, pi/2], got {self.window!r}")
         if not (0 < self.shrink < 1):
             raise DLACError(f"spline search: shrink must be in (0, 1), got {self.shrink!r}")
-        if not (self.tol > 0 and self.ftol >= 0):
-            raise DLACError(f"spline search: tol must be > 0 and ftol >= 0, got {self.tol!r}, {self.ftol!r}")
+        if not (self.tol > 0 and self.ftol >= 0 and self.stage_tol > 0):
+            raise DLACError(f"spline search: tol and stage_tol must be > 0 and ftol >= 0, got {self.tol!r}, "
+                            f"{self.stage_tol!r}, {self.ftol!r}")
+        if self.continuation is not None and not self.continuation > 0:
+            raise DLACError(f"spline search: continuation must be > 0 (or None), got {self.continuation!r}")
+        if not (0 < self.restart <= math.pi / 2):
+            raise DLACError(f"spline search: restart must be in (0, pi/2], got {self.restart!r}")
         if self.start not in ESTIMATES:
             raise DLACError(f"spline search: start must be one of {', '.join(ESTIMATES)}, got {self.start!r}")
         return self
@@ -133,24 +141,53 @@ def true_cost(spec: SplineSpec, excess: np.ndarray, c0: np.ndarray, c1: np.ndarr
     return (J if math.isfinite(J) else math.inf), jumps
 
 
+def weights(w: float, start: float | None) -> list:
+    """The joint weights of the continuation: start, 10 start, ... up to w (just w without one)."""
+    if not start or w <= start:
+        return [w]
+    out = [float(start)]
+    while out[-1] * 10 < w:
+        out.append(out[-1] * 10)
+    return out + [w]
+
+
 def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions()):
-    """The search; returns (tangents, levels, problems solved, converged, why it stopped)."""
+    """The search; returns (tangents, levels, problems solved, converged, why it stopped).
+
+    With a large weight w the joint term makes J a narrow valley whose basin a coarse first
+    level finds badly; the search follows the weights of `weights` (continuation): each stage
+    starts from the last one's tangents, the stages before the last with a looser tolerance."""
     opt = options.check()
     be = get_backend(backend) if isinstance(backend, str) else backend
+    phi = start_tangents(spec, opt.start)
+    ws = weights(spec.weight, opt.continuation)
+    levels, solved = [], 0
+    for k, w in enumerate(ws):
+        last = k == len(ws) - 1
+        stage = spec if last else replace(spec, weight=w)
+        phi, lv, n, converged, reason = _stage(stage, be, opt, phi, opt.window if k == 0 else opt.restart,
+                                               opt.tol if last else opt.stage_tol, first=k == 0)
+        levels += lv
+        solved += n
+    if len(ws) > 1:
+        reason += f" (after {len(ws) - 1} continuation stage{'s' if len(ws) > 2 else ''} in w)"
+    return phi, levels, solved, converged, reason
+
+
+def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, tol: float, first: bool):
+    """Levels at one weight from tangents phi and window h."""
     P, K = spec.point_count, spec.span_count
     s0, s1 = spec.span_points()
     lam = spec.weight * scale_of(spec) ** 2
     user = np.zeros(P, bool)
     user[list(spec.fixed)] = True
-    grid = np.union1d(even_nodes(opt.M), [0.0])      # level 0's DP candidates, the start among them
+    grid = np.union1d(even_nodes(opt.M if first else opt.M_fine), [0.0])   # level 0's DP candidates
     fine = np.union1d(even_nodes(opt.M_fine), [0.0])  # the later levels' (interpolated search)
     sampled = chebyshev_nodes(opt.samples) if opt.interpolated else None
     into, out = joint_spans(spec)
     joints = list(zip(into, out, joint_points(spec)))
     zoom = max(opt.shrink, 4.0 / (len(grid) - 1))           # never below the DP grid's own resolution
-    phi = start_tangents(spec, opt.start)
     J, solved = cost_at(spec, phi, be)
-    h = opt.window
     last_move = np.where(user, 0.0, np.inf)
     levels, gains = [], []
     cut_fixed = _permanent_cut(spec, user)
@@ -166,7 +203,7 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
         B = [wrap_angles(phi[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
         pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, be, branches=model_level)
         solved += pairs.solved
-        if level == 0:
+        if level == 0 and first:
             _check_feasible(spec, pairs, phi, be)
         lm = _level_model(spec, pairs, nodes, model_level, phi, h)
         off = np.zeros(P)
@@ -185,7 +222,7 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
             for i, a in zip([s0[order[0]]] + [s1[j] for j in order], path):
                 off[i] = xs[i][a]
         if not math.isfinite(model):
-            if level == 0:
+            if level == 0 and first:
                 raise DLACError(f"{spec.label()}: no chain of feasible spans at the candidate tangents "
                                 f"(every span has feasible pairs, but no choice makes all of them feasible)")
             levels.append(Level(pairs.solved, J, model, math.nan, 0.0, h, (), False))
@@ -217,21 +254,21 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
             last_move[free] = 0.0
             h *= zoom
         elif not accepted:
-            h = max(min(h, step) * 0.25, 1e-3 * opt.tol)
+            h = max(min(h, step) * 0.25, 1e-3 * tol)
         elif rho < 0.25:
             h = max(step, 0.25 * h) * 0.5
         elif at_edge:
             h = min(2.0 * h, opt.window)
         else:
             h *= zoom if rho > 0.75 else 0.5
-        resolved = 2.0 * h / (len(g) - 1) <= opt.tol or (model_level and opt.polish and h <= POLISHED)
-        if resolved and np.all(last_move <= opt.tol):
-            converged, reason = True, f"no tangent moved more than tol = {opt.tol:g}"
+        resolved = 2.0 * h / (len(g) - 1) <= tol or (model_level and opt.polish and h <= POLISHED)
+        if resolved and np.all(last_move <= tol):
+            converged, reason = True, f"no tangent moved more than tol = {tol:g}"
             break
         if len(gains) >= 2 and max(gains[-2:]) < opt.ftol:
             converged, reason = True, f"J fell by less than ftol = {opt.ftol:g} (relative) in two levels"
             break
-        if h <= 1e-3 * opt.tol:
+        if h <= 1e-3 * tol:
             converged, reason = True, "the window shrank below tol / 1000 (no better tangents found)"
             break
     if not converged:
