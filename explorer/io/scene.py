@@ -18,6 +18,14 @@
     [sweep]                       # optional: cartesian product, applied to every problem
     theta1 = { start = 5, stop = 55, num = 11 }    # or a list of values
     alpha = [-1.0, -0.5]
+    [[spline]]                    # optional: a dLAC spline through points (explorer.spline, `dlac spline`)
+    points = [[0, 0], [2, 1], [4, 0]]
+    alpha = -1
+    N = 39                        # per span (or a list, one a span), or N_total = 120 (by chord length)
+    closed = false
+    weight = 1e4                  # w of the joint term (default 1e4)
+    start_tangent = 30            # optional fixed tangents, in the scene's angle unit; also
+    fixed = { 1 = 0 }             #   end_tangent, and fixed = {point index = angle, ...}
     [candidates]                  # optional: the raw grid of `dlac sweep --candidates`
     delta = { start = 1e-3, stop = 1e3, num = 61 }   # spaced geometrically; or a list (> 0)
     n = "all"                     # every n in 1..N-1, or "lemma": those inside (85) only
@@ -43,10 +51,13 @@ from ..model.errors import DLACError
 from ..model.numbers import parse_number as _number
 from ..model.problem import VALUE_KEYS, first_invalid
 from ..model.problems import COLUMNS, Problems
+from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from ..theory.curves import parse_curve
 
 TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render",
-            "curve"}
+            "curve", "spline"}
+SPLINE_KEYS = {"name", "points", "alpha", "N", "N_total", "closed", "weight", "start_tangent", "end_tangent",
+               "fixed", "inflection"}
 PROBLEM_KEYS = {"name", "alpha", "N", "start", "end", "theta0", "theta1"}
 SWEEP_KEYS = {"alpha", "N", "theta0", "theta1"}
 CANDIDATE_KEYS = {"delta", "n", "include_rejected"}
@@ -64,6 +75,7 @@ class Scene:
     sweep_axes: dict[str, list] = field(default_factory=dict)
     raw: dict = field(default_factory=dict)
     curves: list = field(default_factory=list)          # [[curve]]: explorer.theory.curves.CurveSpec
+    splines: list = field(default_factory=list)         # [[spline]]: explorer.model.splinespec.SplineSpec
     candidates: dict = field(default_factory=lambda: dict(DEFAULT_CANDIDATES))
 
 
@@ -232,8 +244,45 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problem
     if not isinstance(raw_curves, list):
         raise DLACError(f"{where}: 'curve' must be an array of tables ([[curve]])")
     curves = [parse_curve(c, to_rad, f"{where}: curve {i + 1}") for i, c in enumerate(raw_curves)]
-    if not len(problems) and not curves:
+    raw_splines = doc.get("spline", [])
+    if not isinstance(raw_splines, list) or not all(isinstance(e, dict) for e in raw_splines):
+        raise DLACError(f"{where}: 'spline' must be an array of tables ([[spline]])")
+    splines = [parse_spline(d, to_rad, f"{where}: spline {i + 1}") for i, d in enumerate(raw_splines)]
+    if not len(problems) and not curves and not splines:
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
     cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
-    return Scene(where, str(title), problems, sha256, axes, doc, curves, cands)
+    return Scene(where, str(title), problems, sha256, axes, doc, curves, candidates=cands, splines=splines)
+
+
+def parse_spline(d: dict, to_rad, where: str) -> SplineSpec:
+    """One [[spline]] table -> SplineSpec (angles in the scene's unit; TOML has no null, so the
+    fixed tangents are start_tangent / end_tangent and a table {point index = angle})."""
+    unknown = set(d) - SPLINE_KEYS
+    if unknown:
+        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(SPLINE_KEYS))})")
+    for key in ("points", "alpha"):
+        if key not in d:
+            raise DLACError(f"{where}: missing key '{key}'")
+    pts = d["points"]
+    if not isinstance(pts, list) or not all(isinstance(p, list) and len(p) == 2 for p in pts):
+        raise DLACError(f"{where}: 'points' must be a list of [x, y] pairs")
+    pts = [[_number(c, "points", where) for c in p] for p in pts]
+    fixed = d.get("fixed", {})
+    if not isinstance(fixed, dict):
+        raise DLACError(f"{where}: 'fixed' must be a table {{point index = angle}}, like fixed = {{ 0 = 90 }}")
+    fixed = {k: to_rad(_number(v, "fixed", where)) for k, v in fixed.items()}
+    for key, idx in (("start_tangent", 0), ("end_tangent", len(pts) - 1)):
+        if key in d:
+            if any(str(k).strip() in (str(idx), str(idx - len(pts))) for k in fixed):
+                raise DLACError(f"{where}: '{key}' and 'fixed' both give the tangent at point {idx}")
+            fixed[idx] = to_rad(_number(d[key], key, where))
+    N = d.get("N")
+    if isinstance(N, list):
+        N = [_integer_N(v, where) for v in N]
+    elif N is not None:
+        N = _integer_N(N, where)
+    return SplineSpec.make(pts, alpha=_number(d["alpha"], "alpha", where), N=N, N_total=d.get("N_total"),
+                           closed=d.get("closed", False), fixed=fixed,
+                           weight=_number(d.get("weight", DEFAULT_WEIGHT), "weight", where),
+                           name=d.get("name", ""), where=where, inflection=d.get("inflection", False))

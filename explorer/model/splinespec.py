@@ -21,6 +21,7 @@ import numpy as np
 from .errors import DLACError
 
 N_MIN = 2
+DEFAULT_WEIGHT = 1e4          # w: the joint term dominates (curvature nearly continuous at the joints)
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,9 +31,10 @@ class SplineSpec:
     N: np.ndarray                       # int64, one per span (distributed from N_total if given so)
     closed: bool = False
     fixed: dict = field(default_factory=dict)     # point index -> tangent angle (radians)
-    weight: float = 1.0                 # w: the joint term's weight
+    weight: float = DEFAULT_WEIGHT      # w: the joint term's weight
     name: str = ""
     N_total: int | None = None          # as given (None: N per span was given)
+    inflection: bool = False            # also weigh the S members' curvature jump at the inflection edge
 
     @property
     def point_count(self) -> int:
@@ -57,7 +59,8 @@ class SplineSpec:
 
     @classmethod
     def make(cls, points, *, alpha, N=None, N_total=None, closed: bool = False, fixed=None,
-             weight: float = 1.0, name: str = "", where: str = "") -> "SplineSpec":
+             weight: float = DEFAULT_WEIGHT, name: str = "", where: str = "",
+             inflection: bool = False) -> "SplineSpec":
         """A checked SplineSpec; DLACError naming `where` (and the span or point) otherwise."""
         pre = f"{where}: " if where else ""
         if not isinstance(name, str):
@@ -122,7 +125,10 @@ class SplineSpec:
         if not fix and K == 1:
             raise DLACError(f"{pre}a spline through 2 points needs a fixed tangent (start or end): without one "
                             f"the fairest curve is the straight segment, not a dLAC")
-        return cls(pts, alpha, Ns, closed, fix, weight, name, None if N_total is None else int(N_total))
+        if not isinstance(inflection, (bool, np.bool_)):
+            raise DLACError(f"{pre}spline 'inflection' must be true or false, got {inflection!r}")
+        return cls(pts, alpha, Ns, closed, fix, weight, name, None if N_total is None else int(N_total),
+                   bool(inflection))
 
 
 def _index(k, count: int, pre: str) -> int:

@@ -19,7 +19,7 @@ import types
 
 import numpy as np
 
-from ..model.splinespec import SplineSpec
+from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from .result import SpanResult, SplineResult, evaluate
 from .search import SearchOptions, search
 from .tangents import bessel_tangents, circle_tangents
@@ -28,23 +28,23 @@ __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_c
            "circle_tangents", "evaluate", "solve", "spline"]
 
 
-def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions()) -> SplineResult:
-    """The optimised spline of a SplineSpec."""
-    phi, levels, solved, converged, reason = search(spec, backend, options)
+def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
+    """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point)."""
+    phi, levels, solved, converged, reason = search(spec, backend, options, initial)
     res = evaluate(spec, phi, backend, problems_solved=solved, levels=levels, converged=converged)
     res.stop_reason = reason
     return res
 
 
 def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, fixed=None,
-           start_tangent=None, end_tangent=None, weight: float = 1.0, name: str = "", backend="numpy",
-           **search_options) -> SplineResult:
+           start_tangent=None, end_tangent=None, weight: float = DEFAULT_WEIGHT, name: str = "",
+           backend="numpy", initial=None, **search_options) -> SplineResult:
     """A dLAC spline through `points` ([[x, y], ...]); angles in radians.
 
     N: per span (one integer, or one per span) or N_total (distributed by chord length);
     fixed: {point index: tangent}, start_tangent / end_tangent: the same for the first / last
-    point; weight: w of the joint term; search_options: SearchOptions fields (M, samples,
-    window, shrink, tol, max_levels, start)."""
+    point; weight: w of the joint term; initial: start tangents (default: the estimate
+    `start`); search_options: SearchOptions fields (M, samples, window, tol, start, ...)."""
     fix = dict(fixed or {})
     pts = np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points
     for key, val in (("start_tangent", start_tangent), ("end_tangent", end_tangent)):
@@ -56,7 +56,12 @@ def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, 
             fix[idx] = val
     spec = SplineSpec.make(pts, alpha=alpha, N=N, N_total=N_total, closed=closed, fixed=fix, weight=weight,
                            name=name)
-    return solve(spec, backend, SearchOptions(**search_options))
+    try:
+        options = SearchOptions(**search_options)
+    except TypeError as e:
+        from ..model.errors import DLACError
+        raise DLACError(f"spline: {e}") from None
+    return solve(spec, backend, options, initial)
 
 
 BENCH_N = 39

@@ -70,26 +70,37 @@ class LevelModel:
     as solved).  A smooth span's member at a candidate is its branch of least excess there, as
     the choice of the minimum-energy member (Sec. 7.2) picks it."""
 
-    def __init__(self, pairs, spans, nodes: list, branches: list, interpolated: bool, valid=None):
+    def __init__(self, pairs, spans, nodes: list, branches: list, interpolated: bool, valid=None,
+                 lam_inflection: float = 0.0):
         self.pairs, self.spans, self.nodes, self.interpolated = pairs, spans, nodes, interpolated
         self.valid = valid            # valid(j, branch, xa, xb) -> bool table, or None: always valid
+        self.lam = lam_inflection     # a span's cost: excess + lam (2 ci)^2 (explorer.spline.search)
         self.lift = []
         for j in range(len(spans)):
             if interpolated and branches[j] is not None:
                 self.lift.append([(b.param, np.log(np.abs(b.c0)), np.log(np.abs(b.c1)), np.sign(b.c0.flat[0]),
-                                   np.sign(b.c1.flat[0]), f, b) for b, f in branches[j]])
+                                   np.sign(b.c1.flat[0]), f, b,
+                                   np.log(b.ci) if np.all(b.ci > 0) else None) for b, f in branches[j]])
             else:
                 self.lift.append(None)
+
+    def span_cost(self, excess, ci):
+        return excess + self.lam * (2.0 * ci) ** 2 if self.lam else excess
 
     def smooth(self, j: int) -> bool:
         return self.lift[j] is not None
 
     def tables(self, xs: list) -> list:
-        """(excess, c0, c1) of every span on the candidates xs (one array a point, in [-1, 1])."""
+        """(cost, c0, c1) of every span on the candidates xs (one array a point, in [-1, 1]); the
+        cost is the excess energy plus the inflection term (span_cost)."""
         if not self.interpolated:                 # xs are sample nodes: the tables as solved
             idx = [np.searchsorted(nd, x) for nd, x in zip(self.nodes, xs)]
-            return [tuple(T[np.ix_(idx[a], idx[b])] for T in (self.pairs.excess[j], self.pairs.c0[j], self.pairs.c1[j]))
-                    for j, (a, b) in enumerate(self.spans)]
+            out = []
+            for j, (a, b) in enumerate(self.spans):
+                ix = np.ix_(idx[a], idx[b])
+                p = self.pairs
+                out.append((self.span_cost(p.excess[j][ix], p.ci[j][ix]), p.c0[j][ix], p.c1[j][ix]))
+            return out
         poly, lin = {}, {}
         out = []
         for j, (a, b) in enumerate(self.spans):
@@ -99,9 +110,10 @@ class LevelModel:
                         poly[i] = poly_matrix(self.nodes[i], xs[i])
                 parts = []
                 for lift in self.lift[j]:
-                    ex, k0, k1 = _smooth_tables(lift, poly[a], poly[b])
+                    ex, k0, k1, kin = _smooth_tables(lift, poly[a], poly[b])
+                    ex = self.span_cost(ex, kin)
                     if self.valid is not None:
-                        ok = self.valid(j, lift[-1], xs[a], xs[b])
+                        ok = self.valid(j, lift[6], xs[a], xs[b])
                         if ok is not None:
                             ex = np.where(ok, ex, np.inf)
                     parts.append((ex, k0, k1))
@@ -116,7 +128,8 @@ class LevelModel:
                 for i in (a, b):
                     if i not in lin:
                         lin[i] = linear_matrix(self.nodes[i], xs[i])
-                out.append(_linear_tables(self.pairs, j, lin[a], lin[b]))
+                ex, k0, k1, kin = _linear_tables(self.pairs, j, lin[a], lin[b])
+                out.append((self.span_cost(ex, kin), k0, k1))
         return out
 
 
@@ -124,19 +137,21 @@ def _smooth_tables(lift, La, Lb) -> tuple:
     """Along one branch: the member's parameter (s = a log(beta) for C, log(delta) for S), mapped
     back by the closed form excess_of ((89) or its C analogue, minus 2N), and log |c0|,
     log |c1| (their signs are the branch's), interpolated by polynomials."""
-    param, l0, l1, s0, s1, excess_of, _ = lift
+    param, l0, l1, s0, s1, excess_of, _, li = lift
     with np.errstate(over="ignore", invalid="ignore"):
         k0 = s0 * np.exp(La @ l0 @ Lb.T)
         k1 = s1 * np.exp(La @ l1 @ Lb.T)
         ex = excess_of(La @ param @ Lb.T)
-    ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1)
-    return np.where(ok, np.maximum(ex, 0.0), np.inf), np.where(ok, k0, 0.0), np.where(ok, k1, 0.0)
+        kin = np.exp(La @ li @ Lb.T) if li is not None else np.zeros_like(ex)
+    ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
+    return (np.where(ok, np.maximum(ex, 0.0), np.inf), np.where(ok, k0, 0.0), np.where(ok, k1, 0.0),
+            np.where(ok, kin, 0.0))
 
 
 def _linear_tables(pairs, j: int, La, Lb) -> tuple:
     """Piecewise-linear; a candidate is infeasible where a sample it leans on is."""
     feasible = np.isfinite(pairs.excess[j])
-    out = [La @ np.where(feasible, T, 0.0) @ Lb.T for T in (pairs.excess[j], pairs.c0[j], pairs.c1[j])]
+    out = [La @ np.where(feasible, T, 0.0) @ Lb.T for T in (pairs.excess[j], pairs.c0[j], pairs.c1[j], pairs.ci[j])]
     bad = (La > 0).astype(float) @ (~feasible).astype(float) @ (Lb > 0).T.astype(float) > 0
     out[0] = np.where(bad, np.inf, np.maximum(out[0], 0.0))
     return tuple(out)

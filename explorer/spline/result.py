@@ -40,13 +40,14 @@ class SpanResult:
     curvature_start: float          # c0: curvature on q_0, counter-clockwise positive, 1/length
     curvature_end: float            # c1: curvature on q_N
     status: str
+    inflection_jump: float | None = None    # S: the curvature jump across the inflection edge (2 ci, signed)
 
     def to_dict(self) -> dict:
         return {"index": self.index, "start": self.start, "end": self.end, "shape": self.shape, "N": self.N,
                 "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta, "q0": self.q0,
                 "kappa": self.kappa, "energy": self.energy, "excess": self.excess,
                 "curvature_start": self.curvature_start, "curvature_end": self.curvature_end,
-                "status": self.status}
+                "inflection_jump": self.inflection_jump, "status": self.status}
 
 
 @dataclass
@@ -54,9 +55,9 @@ class SplineResult:
     spec: SplineSpec
     tangents: np.ndarray            # radians, one a point
     spans: list                     # SpanResult, one a span
-    energy: float                   # J: fairing + joint term (explorer.spline.search)
+    energy: float                   # J: fairing + joint term + inflection term (explorer.spline.search)
     fairing: float                  # sum of the spans' excess energies
-    joint_term: float               # w sum (L jump)^2
+    joint_term: float               # w sum (L jump)^2 over the joints
     joints: np.ndarray              # the joint points
     joint_curvature_jumps: np.ndarray   # c0 (span out) - c1 (span in) at each joint, 1/length
     scale: float                    # L, the mean chord
@@ -65,6 +66,7 @@ class SplineResult:
     levels: list = field(default_factory=list)
     backend: str = "numpy"
     stop_reason: str = ""
+    inflection_term: float = 0.0    # w sum (L 2 ci)^2 over the S spans (spec.inflection)
     _batch: object = None
     _families: list | None = None
 
@@ -117,6 +119,8 @@ class SplineResult:
             "energy": self.energy,
             "fairing_energy": self.fairing,
             "joint_energy": self.joint_term,
+            "inflection_energy": self.inflection_term,
+            "inflection": self.spec.inflection,
             "joints": [int(j) for j in self.joints],
             "joint_curvature_jumps": [float(v) for v in self.joint_curvature_jumps],
             "curvature_scale": self.scale,
@@ -149,7 +153,8 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
         why = families(batch)[j].reason() or "no feasible member"
         raise DLACError(f"{spec.label()}: span {j} (point {s0[j]} -> point {s1[j]}): {why}")
     idx = np.arange(len(pb))
-    excess, c0, c1, _, _ = end_curvatures(batch, choice, idx)
+    excess, c0, c1, _, _, ci = end_curvatures(batch, choice, idx)
+    sg = batch.frames.sign
     r = batch.rows
     spans = []
     for j in range(len(pb)):
@@ -161,15 +166,18 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
             z=float(r["z"][k]) if is_s else None, beta=None if is_s else float(r["beta"][k]),
             q0=float(r["q0"][k]), kappa=float(r["kappa"][k]), energy=float(r["energy"][k]),
             excess=float(max(excess[j], 0.0)), curvature_start=float(c0[j]), curvature_end=float(c1[j]),
-            status=STATUS_NAMES[int(r["status"][k])]))
+            status=STATUS_NAMES[int(r["status"][k])],
+            inflection_jump=float(2.0 * sg[j] * ci[j]) if is_s else None))
     ex = np.array([s.excess for s in spans])
-    J, jumps = true_cost(spec, ex, c0, c1)
+    J, jumps = true_cost(spec, ex, c0, c1, ci)
     L = scale_of(spec)
     joint = float(spec.weight * np.sum((L * jumps) ** 2))
+    inflection = float(spec.weight * np.sum((L * 2.0 * ci) ** 2)) if spec.inflection else 0.0
     if not math.isfinite(J):
         raise DLACError(f"{spec.label()}: the spline's energy is not finite (an overflow in a span)")
     return SplineResult(spec, phi.copy(), spans, J, float(np.sum(ex)), joint, joint_points(spec), jumps, L,
-                        problems_solved + len(pb), converged, list(levels), be.name, _batch=batch)
+                        problems_solved + len(pb), converged, list(levels), be.name, inflection_term=inflection,
+                        _batch=batch)
 
 
 def _span_name(msg: str, s0, s1) -> str:

@@ -119,8 +119,15 @@ def joint_spans(spec: SplineSpec) -> tuple[np.ndarray, np.ndarray]:
     return (j - 1) % K, j % K
 
 
-def start_tangents(spec: SplineSpec, start: str) -> np.ndarray:
-    phi = ESTIMATES[start](spec.points, spec.closed)
+def start_tangents(spec: SplineSpec, start: str, initial=None) -> np.ndarray:
+    """The search's start: `initial` (radians, one a point) or the estimate `start`; the fixed
+    tangents as given."""
+    if initial is not None:
+        phi = np.array(initial, np.float64)
+        if phi.shape != (spec.point_count,) or not np.all(np.isfinite(phi)):
+            raise DLACError(f"{spec.label()}: the initial tangents must be {spec.point_count} finite angles")
+    else:
+        phi = ESTIMATES[start](spec.points, spec.closed)
     for i, v in spec.fixed.items():
         phi[i] = v
     return phi
@@ -131,13 +138,17 @@ def scale_of(spec: SplineSpec) -> float:
     return float(np.mean(spec.chords()))
 
 
-def true_cost(spec: SplineSpec, excess: np.ndarray, c0: np.ndarray, c1: np.ndarray) -> tuple[float, np.ndarray]:
-    """J of per-span values (excess, c0, c1 of each span) and the joint jumps c0 - c1 (world)."""
+def true_cost(spec: SplineSpec, cost: np.ndarray, c0: np.ndarray, c1: np.ndarray, ci=None) -> tuple[float, np.ndarray]:
+    """J of per-span values and the joint jumps c0 - c1 (world).  cost: each span's excess
+    energy, plus (where ci, the S members' curvature beside the inflection edge, is given and
+    spec.inflection) the inflection term w (L 2 ci)^2; without ci, cost is the whole span cost."""
     into, out = joint_spans(spec)
     jumps = c0[out] - c1[into]
     L = scale_of(spec)
     with np.errstate(invalid="ignore", over="ignore"):
-        J = float(np.sum(excess) + spec.weight * np.sum((L * jumps) ** 2))
+        J = float(np.sum(cost) + spec.weight * np.sum((L * jumps) ** 2))
+        if ci is not None and spec.inflection:
+            J += float(spec.weight * np.sum((L * 2.0 * np.asarray(ci)) ** 2))
     return (J if math.isfinite(J) else math.inf), jumps
 
 
@@ -151,15 +162,16 @@ def weights(w: float, start: float | None) -> list:
     return out + [w]
 
 
-def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions()):
+def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None):
     """The search; returns (tangents, levels, problems solved, converged, why it stopped).
 
     With a large weight w the joint term makes J a narrow valley whose basin a coarse first
     level finds badly; the search follows the weights of `weights` (continuation): each stage
-    starts from the last one's tangents, the stages before the last with a looser tolerance."""
+    starts from the last one's tangents, the stages before the last with a looser tolerance.
+    initial: the start tangents (radians, one a point; default the estimate options.start)."""
     opt = options.check()
     be = get_backend(backend) if isinstance(backend, str) else backend
-    phi = start_tangents(spec, opt.start)
+    phi = start_tangents(spec, opt.start, initial)
     ws = weights(spec.weight, opt.continuation)
     levels, solved = [], 0
     for k, w in enumerate(ws):
@@ -286,7 +298,8 @@ def cost_at(spec: SplineSpec, phi: np.ndarray, backend) -> tuple[float, int]:
     ex = np.array([e[0, 0] for e in pairs.excess])
     k0 = np.array([c[0, 0] for c in pairs.c0])
     k1 = np.array([c[0, 0] for c in pairs.c1])
-    return true_cost(spec, ex, k0, k1)[0], pairs.solved
+    kin = np.array([c[0, 0] for c in pairs.ci])
+    return true_cost(spec, ex, k0, k1, kin)[0], pairs.solved
 
 
 def _dp(spec: SplineSpec, model: LevelModel, cut: tuple, xs: list, lam: float):
@@ -321,7 +334,8 @@ def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: 
         _, _, status = ref.s_candidates(fr.theta0, fr.theta1, int(spec.N[j]), b.n)
         return (fr.is_s & (status == STATUS["ok"])).reshape(len(xa), len(xb))
 
-    return LevelModel(pairs, list(zip(s0, s1)), nodes, branches, interpolated, valid)
+    lam_i = spec.weight * scale_of(spec) ** 2 if spec.inflection else 0.0
+    return LevelModel(pairs, list(zip(s0, s1)), nodes, branches, interpolated, valid, lam_i)
 
 
 def _excess_of(branch: int, N: int):

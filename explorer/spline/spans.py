@@ -10,6 +10,8 @@ problem (Batch.choice(): the minimum-energy feasible member, Sec. 7.2):
            exactly for a circular arc (q_k constant); infeasible pairs cost inf.
   c0, c1   the discrete curvature (Remark 5.1) (2/q) tan(kappa/2) on the first segment q_0
            and on the last segment q_N, signed counter-clockwise positive in the world frame.
+  ci       S members: |curvature| on the segments beside the inflection edge n (q_(n-1) =
+           q_(n+1) = z (1 + delta)^(1/a)); the curvature jumps by 2 ci across that edge.
 
 End segments from the rows: S members q_k = z (|k - n| + delta)^(1/a) (78), so q_0 = z (n +
 delta)^(1/a) (the row's q0) and q_N = z (N - n + delta)^(1/a); C members q_N = beta q_0.
@@ -47,6 +49,7 @@ class Pairs:
     c1: list                # curvature on q_N
     branch: list            # int64 code of the chosen member's branch (shape, n, root, end signs), -1 infeasible
     param: list             # the member's smooth parameter: s = a log(beta) (C), log(delta) (S)
+    ci: list                # S: |curvature| beside the inflection edge (0 for C)
     solved: int             # problems sent to the pipeline
     branches: list | None = None    # per span: the branches feasible at every pair, or None (see below)
 
@@ -60,6 +63,7 @@ class Branch:
     c0: np.ndarray
     c1: np.ndarray
     param: np.ndarray
+    ci: np.ndarray
 
     @property
     def shape(self) -> int:
@@ -95,8 +99,10 @@ def root_rank(rows: dict) -> np.ndarray:
 
 
 def end_curvatures(batch, rows_idx: np.ndarray, problem: np.ndarray):
-    """(excess, c0, c1, branch, param) of the chosen rows `rows_idx` of `problem` (see the
-    module doc).  The branch code: shape, S's n, the root's order, the signs of c0 and c1."""
+    """(excess, c0, c1, branch, param, ci) of the rows `rows_idx` of `problem` (see the module
+    doc).  The branch code: shape, S's n, the root's order, the signs of c0 and c1.  ci: an S
+    member's |curvature| on the segments n - 1 and n + 1 beside its inflection edge (q = z (1 +
+    delta)^(1/a), (78)); its curvature jumps by 2 ci across the edge (0 for C members)."""
     r = batch.rows
     shape = r["shape"][rows_idx]
     N = batch.problems.N[problem]
@@ -110,11 +116,12 @@ def end_curvatures(batch, rows_idx: np.ndarray, problem: np.ndarray):
         c0 = -sg * t / q0
         c1 = np.where(is_s, sg, -sg) * t / qN
         excess = r["energy"][rows_idx] - 2.0 * N
+        ci = np.where(is_s, t / (z * (1.0 + delta) ** (1.0 / a)), 0.0)
     branch = ((shape * (1 << 20) + np.where(is_s, n, 0)) * (1 << 20) + root_rank(r)[rows_idx]) * 4 \
         + 2 * (c0 > 0) + (c1 > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         param = np.where(is_s, np.log(delta), r["s"][rows_idx])
-    return excess, c0, c1, branch, param
+    return excess, c0, c1, branch, param, ci
 
 
 def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray,
@@ -128,6 +135,7 @@ def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray
     c0, c1 = np.zeros(total), np.zeros(total)
     branch = np.full(total, -1, np.int64)
     param = np.full(total, np.nan)
+    ci = np.zeros(total)
     every = None
     fr = frames_of(p0[:, 0], p0[:, 1], t0, p1[:, 0], p1[:, 1], t1)
     send = np.flatnonzero((np.abs(fr.theta0) > CHORD_TOL) & (np.abs(fr.theta1) > CHORD_TOL))
@@ -137,25 +145,26 @@ def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray
         batch = solve_batch(pb, backend)
         choice = batch.choice()
         has = np.flatnonzero(choice >= 0)
-        e, k0, k1, br, pa = end_curvatures(batch, choice[has], has)
+        e, k0, k1, br, pa, kin = end_curvatures(batch, choice[has], has)
         ok = (np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(pa) & (k0 != 0) & (k1 != 0)
-              & (batch.rows["status"][choice[has]] == STATUS["ok"]))
+              & np.isfinite(kin) & (batch.rows["status"][choice[has]] == STATUS["ok"]))
         dst = send[has[ok]]
         excess[dst], c0[dst], c1[dst], branch[dst] = np.maximum(e[ok], 0.0), k0[ok], k1[ok], br[ok]
         param[dst] = pa[ok]
+        ci[dst] = kin[ok]
         if branches:
             every = _branches(batch, send, span, sizes, branch)
     cuts = np.cumsum(sizes)[:-1]
     shapes = [(len(a), len(b)) for a, b in zip(A, B)]
     split = lambda v: [x.reshape(s) for x, s in zip(np.split(v, cuts), shapes)]  # noqa: E731
-    return Pairs(split(excess), split(c0), split(c1), split(branch), split(param), len(send),
+    return Pairs(split(excess), split(c0), split(c1), split(branch), split(param), split(ci), len(send),
                  None if every is None else [
                      None if b is None else [Branch(k, *(v.reshape(sh) for v in vals)) for k, vals in b]
                      for b, sh in zip(every, shapes)])
 
 
 def _branches(batch, send, span, sizes, chosen_code):
-    """Per span: [(code, (excess, c0, c1, param))] of the branches with a feasible member at
+    """Per span: [(code, (excess, c0, c1, param, ci))] of the branches with a feasible member at
     every pair, flat in pair order; None where a pair's chosen branch is not among them.  (S
     members outside Lemma 7.1's range (85) are not solved: their roots need the bracketing grid,
     some hundred times the work of the others, so a branch that leaves (85) inside the window
@@ -163,9 +172,10 @@ def _branches(batch, send, span, sizes, chosen_code):
     r = batch.rows
     rows = np.flatnonzero(r["status"] == STATUS["ok"])
     prob = r["problem"][rows]
-    e, k0, k1, br, pa = end_curvatures(batch, rows, prob)
-    good = np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(pa) & (k0 != 0) & (k1 != 0)
-    rows, prob, e, k0, k1, br, pa = (v[good] for v in (rows, prob, e, k0, k1, br, pa))
+    e, k0, k1, br, pa, kin = end_curvatures(batch, rows, prob)
+    good = (np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(pa) & (k0 != 0) & (k1 != 0)
+            & np.isfinite(kin) & ((br >> 42 != SHAPE_S) | (kin > 0)))
+    rows, prob, e, k0, k1, br, pa, kin = (v[good] for v in (rows, prob, e, k0, k1, br, pa, kin))
     pair = send[prob]
     first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     out = []
@@ -182,7 +192,7 @@ def _branches(batch, send, span, sizes, chosen_code):
             idx = sel[br[sel] == code]
             local = pair[idx] - first[j]
             vals = []
-            for v in (np.maximum(e[idx], 0.0), k0[idx], k1[idx], pa[idx]):
+            for v in (np.maximum(e[idx], 0.0), k0[idx], k1[idx], pa[idx], kin[idx]):
                 t = np.empty(size)
                 t[local] = v
                 vals.append(t)
