@@ -71,10 +71,10 @@ BENCH_M = 64
 def bench_case(N: int = BENCH_N, M: int = BENCH_M):
     """The `dlac bench` row "a 10-span spline at M = 64": (spec, options); time
     explorer.spline.solve(spec, backend, options) per spline on every backend.  A gentle wave
-    through 11 points (C and S spans), alpha = -1, N per span, weight 1."""
+    through 11 points (C and S spans), alpha = -1, N per span, the default weight."""
     t = np.linspace(0.0, 1.0, 11)
     pts = np.stack([10.0 * t, 1.5 * np.sin(2.0 * np.pi * t + 0.4)], axis=1)
-    spec = SplineSpec.make(pts, alpha=-1.0, N=N, weight=1.0, name="bench wave")
+    spec = SplineSpec.make(pts, alpha=-1.0, N=N, name="bench wave")
     return spec, SearchOptions(M=M)
 
 

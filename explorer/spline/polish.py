@@ -42,7 +42,7 @@ def _d(T, ha: bool, hb: bool):
     return v, da, db, daa, dbb, dab
 
 
-def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 8,
+def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 6,
            xtol: float = 1e-12) -> np.ndarray:
     """Offsets near X0 where the model's J (cost_of(excess, c0, c1)) is least (X0 if no step
     lowers it).  spans: (start, end) point per span; joints: (span in, span out, point) each."""
@@ -86,7 +86,7 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
         gf, Hf = g[free], H[np.ix_(free, free)]
         scale = np.maximum(np.abs(np.diag(Hf)), 1e-300)
         moved = False
-        for _ in range(6):
+        for _ in range(4):
             try:
                 dx = np.linalg.solve(Hf + mu * np.diag(scale) + 1e-300 * np.eye(len(free)), -gf)
             except np.linalg.LinAlgError:

@@ -59,16 +59,17 @@ class SearchOptions:
     shrink: float = 0.125           # window factor per level
     tol: float = 1e-6               # radians
     ftol: float = 1e-6              # stop when J fell by less than this (relative) in two accepted levels
-    max_levels: int = 40            # per stage
+    max_levels: int = 40            # of the last stage
+    stage_levels: int = 4           # of each stage before the last
     start: str = "circle"           # the start estimate: circle | bessel
     continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
     stage_tol: float = 1e-4         # tol of the stages before the last
     restart: float = 0.05           # the window (radians) a later stage starts with
 
     def check(self) -> "SearchOptions":
-        for key in ("M", "M_fine", "max_levels"):
+        for key in ("M", "M_fine", "max_levels", "stage_levels"):
             v = getattr(self, key)
-            least = 1 if key == "max_levels" else 2
+            least = 1 if key in ("max_levels", "stage_levels") else 2
             if isinstance(v, bool) or not isinstance(v, int) or v < least:
                 raise DLACError(f"spline search: {key} must be an integer >= {least}, got {v!r}")
         if self.samples is not None and (isinstance(self.samples, bool) or not isinstance(self.samples, int)
@@ -178,7 +179,8 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
         last = k == len(ws) - 1
         stage = spec if last else replace(spec, weight=w)
         phi, lv, n, converged, reason = _stage(stage, be, opt, phi, opt.window if k == 0 else opt.restart,
-                                               opt.tol if last else opt.stage_tol, first=k == 0)
+                                               opt.tol if last else opt.stage_tol, first=k == 0,
+                                               max_levels=opt.max_levels if last else opt.stage_levels)
         levels += lv
         solved += n
     if len(ws) > 1:
@@ -186,7 +188,8 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
     return phi, levels, solved, converged, reason
 
 
-def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, tol: float, first: bool):
+def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, tol: float, first: bool,
+           max_levels: int):
     """Levels at one weight from tangents phi and window h."""
     P, K = spec.point_count, spec.span_count
     s0, s1 = spec.span_points()
@@ -206,7 +209,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
     converged = not np.any(~user)
     free = ~user
     reason = "every tangent fixed" if converged else ""
-    for level in range(opt.max_levels if not converged else 0):
+    for level in range(max_levels if not converged else 0):
         model_level = opt.interpolated                    # tables interpolated from samples
         g = grid if (level == 0 or not model_level) else fine
         nodes = [np.zeros(1) if user[i] else (sampled if model_level else g) for i in range(P)]
@@ -240,7 +243,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             levels.append(Level(pairs.solved, J, model, math.nan, 0.0, h, (), False))
             h *= 0.25
             continue
-        if model_level and opt.polish:              # Newton on the model from the DP's pick
+        if model_level and opt.polish and any(lm.smooth(j) for j in range(K)):   # Newton on the model
             off = polish(lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, off, user, lam)
             model = min(model, true_cost(spec, *model_values(lm, off, user))[0])
         pick = np.where(user, phi, phi + h * off)
@@ -284,7 +287,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             converged, reason = True, "the window shrank below tol / 1000 (no better tangents found)"
             break
     if not converged:
-        reason = f"stopped after max_levels = {opt.max_levels}"
+        reason = f"stopped after {max_levels} levels"
     return phi, levels, solved, converged, reason
 
 
@@ -323,14 +326,20 @@ def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: 
         bs = pairs.branches[j] if (interpolated and pairs.branches is not None) else None
         branches.append(None if bs is None else [(b, _excess_of(b.code, int(spec.N[j]))) for b in bs])
 
+    memo = {}
+
     def valid(j, b, xa, xb):
         """An S branch n is a member where (83)/(84) hold at the candidate angles (Lemma 7.1)."""
         if b.shape != SHAPE_S:
             return None
-        P0, P1 = spec.points[s0[j]], spec.points[s1[j]]
-        t0 = np.repeat(phi[s0[j]] + h * xa, len(xb))
-        t1 = np.tile(phi[s1[j]] + h * xb, len(xa))
-        fr = frames_of(P0[0], P0[1], t0, P1[0], P1[1], t1)
+        key = (j, xa.tobytes(), xb.tobytes())
+        if key not in memo:                 # the frames of the span's candidates, once per call
+            P0, P1 = spec.points[s0[j]], spec.points[s1[j]]
+            t0 = np.repeat(phi[s0[j]] + h * xa, len(xb))
+            t1 = np.tile(phi[s1[j]] + h * xb, len(xa))
+            memo.clear()
+            memo[key] = frames_of(P0[0], P0[1], t0, P1[0], P1[1], t1)
+        fr = memo[key]
         _, _, status = ref.s_candidates(fr.theta0, fr.theta1, int(spec.N[j]), b.n)
         return (fr.is_s & (status == STATUS["ok"])).reshape(len(xa), len(xb))
 
