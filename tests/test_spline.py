@@ -336,3 +336,14 @@ def test_cli_spline_errors(tmp_path, capsys, body, message):
     assert err.startswith("dlac: error: ") and message in err and len(err.strip().splitlines()) == 1
     assert main(["spline", str(scene), "-o", str(tmp_path / "x.csv")]) == 2
     assert "must end with .parquet" in capsys.readouterr().err
+
+
+def test_cli_spline_render(tmp_path):
+    from render_support import load_png
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE)
+    out = tmp_path / "s.png"
+    assert main(["spline", str(scene), "--backend", FAST, "--render", str(out), "--size", "640x700"]) == 0
+    img = load_png(out)
+    assert img.shape == (700, 640, 3) and img.std() > 10
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.png", "s.toml"]

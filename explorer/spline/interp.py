@@ -12,6 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from kernels import reference as ref
+
+from ..pipeline.solve import SHAPE_S
+
 
 def chebyshev_nodes(m: int) -> np.ndarray:
     """m Chebyshev points of the second kind on [-1, 1], ascending (m = 1: the centre)."""
@@ -64,25 +68,33 @@ class LevelModel:
     """The tables of every span of one level as functions of the points' offsets (units of h).
 
     spans: (start point, end point) of each span; nodes: each point's sample nodes; branches:
-    per span its branches feasible at every pair, with the closed-form excess of each
-    (explorer.spline.spans.Branch, a function of its parameter), or None (the span is not
-    smooth, see the module doc); interpolated False: the samples are the DP candidates (tables
-    as solved).  A smooth span's member at a candidate is its branch of least excess there, as
-    the choice of the minimum-energy member (Sec. 7.2) picks it."""
+    per span its branches feasible at every pair (explorer.spline.spans.Branch), or None (the
+    span is not smooth, see the module doc); N: each span's N; interpolated False: the samples
+    are the DP candidates (tables as solved); valid(j, n, xa, xb): for an S branch n, where it
+    is a member at the candidates (bool, (len(n), len(xa), len(xb))), None: everywhere.  A
+    smooth span's member at a candidate is its valid branch of least excess there, as the
+    choice of the minimum-energy member (Sec. 7.2) picks it.  A span's cost is its excess plus
+    lam_inflection (2 ci)^2."""
 
-    def __init__(self, pairs, spans, nodes: list, branches: list, interpolated: bool, valid=None,
+    def __init__(self, pairs, spans, nodes: list, branches: list, N, interpolated: bool, valid=None,
                  lam_inflection: float = 0.0):
         self.pairs, self.spans, self.nodes, self.interpolated = pairs, spans, nodes, interpolated
-        self.valid = valid            # valid(j, branch, xa, xb) -> bool table, or None: always valid
-        self.lam = lam_inflection     # a span's cost: excess + lam (2 ci)^2 (explorer.spline.search)
+        self.valid, self.lam, self.N = valid, lam_inflection, np.asarray(N)
         self.lift = []
         for j in range(len(spans)):
-            if interpolated and branches[j] is not None:
-                self.lift.append([(b.param, np.log(np.abs(b.c0)), np.log(np.abs(b.c1)), np.sign(b.c0.flat[0]),
-                                   np.sign(b.c1.flat[0]), f, b,
-                                   np.log(b.ci) if np.all(b.ci > 0) else None) for b, f in branches[j]])
-            else:
+            bs = branches[j] if interpolated else None
+            if not bs:
                 self.lift.append(None)
+                continue
+            with np.errstate(divide="ignore"):
+                self.lift.append(dict(
+                    param=np.stack([b.param for b in bs]), l0=np.stack([np.log(np.abs(b.c0)) for b in bs]),
+                    l1=np.stack([np.log(np.abs(b.c1)) for b in bs]),
+                    li=np.stack([np.log(b.ci) if b.shape == SHAPE_S else np.zeros_like(b.ci) for b in bs]),
+                    s0=np.array([np.sign(b.c0.flat[0]) for b in bs])[:, None, None],
+                    s1=np.array([np.sign(b.c1.flat[0]) for b in bs])[:, None, None],
+                    is_s=np.array([b.shape == SHAPE_S for b in bs])[:, None, None],
+                    n=np.array([b.n for b in bs])[:, None, None]))
 
     def span_cost(self, excess, ci):
         return excess + self.lam * (2.0 * ci) ** 2 if self.lam else excess
@@ -91,8 +103,7 @@ class LevelModel:
         return self.lift[j] is not None
 
     def tables(self, xs: list) -> list:
-        """(cost, c0, c1) of every span on the candidates xs (one array a point, in [-1, 1]); the
-        cost is the excess energy plus the inflection term (span_cost)."""
+        """(cost, c0, c1) of every span on the candidates xs (one array a point, in [-1, 1])."""
         if not self.interpolated:                 # xs are sample nodes: the tables as solved
             idx = [np.searchsorted(nd, x) for nd, x in zip(self.nodes, xs)]
             out = []
@@ -104,48 +115,45 @@ class LevelModel:
         poly, lin = {}, {}
         out = []
         for j, (a, b) in enumerate(self.spans):
-            if self.lift[j] is not None:
-                for i in (a, b):
-                    if i not in poly:
-                        poly[i] = poly_matrix(self.nodes[i], xs[i])
-                parts = []
-                for lift in self.lift[j]:
-                    ex, k0, k1, kin = _smooth_tables(lift, poly[a], poly[b])
-                    ex = self.span_cost(ex, kin)
-                    if self.valid is not None:
-                        ok = self.valid(j, lift[6], xs[a], xs[b])
-                        if ok is not None:
-                            ex = np.where(ok, ex, np.inf)
-                    parts.append((ex, k0, k1))
-                if len(parts) == 1:
-                    out.append(parts[0])
-                    continue
-                E = np.stack([p[0] for p in parts])
-                k = np.argmin(E, axis=0)[None]
-                out.append(tuple(np.take_along_axis(np.stack([p[t] for p in parts]), k, axis=0)[0]
-                                 for t in range(3)))
-            else:
+            lift = self.lift[j]
+            if lift is None:
                 for i in (a, b):
                     if i not in lin:
                         lin[i] = linear_matrix(self.nodes[i], xs[i])
                 ex, k0, k1, kin = _linear_tables(self.pairs, j, lin[a], lin[b])
                 out.append((self.span_cost(ex, kin), k0, k1))
+                continue
+            for i in (a, b):
+                if i not in poly:
+                    poly[i] = poly_matrix(self.nodes[i], xs[i])
+            ex, k0, k1 = self._smooth(j, lift, poly[a], poly[b], xs[a], xs[b])
+            if ex.shape[0] == 1:
+                out.append((ex[0], k0[0], k1[0]))
+                continue
+            k = np.argmin(ex, axis=0)[None]
+            out.append(tuple(np.take_along_axis(t, k, axis=0)[0] for t in (ex, k0, k1)))
         return out
 
-
-def _smooth_tables(lift, La, Lb) -> tuple:
-    """Along one branch: the member's parameter (s = a log(beta) for C, log(delta) for S), mapped
-    back by the closed form excess_of ((89) or its C analogue, minus 2N), and log |c0|,
-    log |c1| (their signs are the branch's), interpolated by polynomials."""
-    param, l0, l1, s0, s1, excess_of, _, li = lift
-    with np.errstate(over="ignore", invalid="ignore"):
-        k0 = s0 * np.exp(La @ l0 @ Lb.T)
-        k1 = s1 * np.exp(La @ l1 @ Lb.T)
-        ex = excess_of(La @ param @ Lb.T)
-        kin = np.exp(La @ li @ Lb.T) if li is not None else np.zeros_like(ex)
-    ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
-    return (np.where(ok, np.maximum(ex, 0.0), np.inf), np.where(ok, k0, 0.0), np.where(ok, k1, 0.0),
-            np.where(ok, kin, 0.0))
+    def _smooth(self, j, lift, La, Lb, xa, xb):
+        """Every branch of span j by polynomials along it: its parameter (s = a log(beta) for C,
+        log(delta) for S) mapped back by the closed form of the excess ((89), or its C analogue,
+        minus 2N), log |c0|, log |c1| (their signs are the branch's) and log ci."""
+        N = int(self.N[j])
+        up = lambda T: La[None] @ T @ Lb.T[None]  # noqa: E731
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            p = up(lift["param"])
+            k0 = lift["s0"] * np.exp(up(lift["l0"]))
+            k1 = lift["s1"] * np.exp(up(lift["l1"]))
+            is_s = lift["is_s"]
+            ex = np.where(is_s, ref.s_energy(np.exp(p), lift["n"], N), ref.c_energy(p, N)) - 2.0 * N
+            kin = np.where(is_s, np.exp(up(lift["li"])), 0.0)
+        ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
+        ex = np.where(ok, self.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
+        if self.valid is not None and np.any(is_s):
+            v = self.valid(j, lift["n"][:, 0, 0], xa, xb)
+            if v is not None:
+                ex = np.where(is_s & ~v, np.inf, ex)
+        return ex, np.where(ok, k0, 0.0), np.where(ok, k1, 0.0)
 
 
 def _linear_tables(pairs, j: int, La, Lb) -> tuple:

@@ -196,7 +196,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
     lam = spec.weight * scale_of(spec) ** 2
     user = np.zeros(P, bool)
     user[list(spec.fixed)] = True
-    grid = np.union1d(even_nodes(opt.M if first else opt.M_fine), [0.0])   # level 0's DP candidates
+    grid = np.union1d(even_nodes(opt.M if (first or not opt.interpolated) else opt.M_fine), [0.0])  # level 0's
     fine = np.union1d(even_nodes(opt.M_fine), [0.0])  # the later levels' (interpolated search)
     sampled = chebyshev_nodes(opt.samples) if opt.interpolated else None
     into, out = joint_spans(spec)
@@ -250,11 +250,13 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
         move = np.abs(pick - phi)
         step = float(np.max(move[free], initial=0.0))
         at_edge = bool(np.any(free & (move >= edge * h)))
-        if step > 0:
+        if step == 0:
+            J_new, n = J, 0
+        elif not model_level:           # every candidate solved: the DP's cost is the pick's true J
+            J_new, n = model, 0
+        else:
             J_new, n = cost_at(spec, wrap_angles(pick), be)
             solved += n
-        else:
-            J_new, n = J, 0
         accepted = J_new < J or (not math.isfinite(J) and math.isfinite(J_new))
         pred = J - model
         rho = (J - J_new) / pred if (pred > 0 and math.isfinite(J)) else (1.0 if accepted else -1.0)
@@ -321,17 +323,12 @@ def _dp(spec: SplineSpec, model: LevelModel, cut: tuple, xs: list, lam: float):
 def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: np.ndarray,
                  h: float) -> LevelModel:
     s0, s1 = spec.span_points()
-    branches = []
-    for j in range(spec.span_count):
-        bs = pairs.branches[j] if (interpolated and pairs.branches is not None) else None
-        branches.append(None if bs is None else [(b, _excess_of(b.code, int(spec.N[j]))) for b in bs])
-
+    branches = [pairs.branches[j] if (interpolated and pairs.branches is not None) else None
+                for j in range(spec.span_count)]
     memo = {}
 
-    def valid(j, b, xa, xb):
-        """An S branch n is a member where (83)/(84) hold at the candidate angles (Lemma 7.1)."""
-        if b.shape != SHAPE_S:
-            return None
+    def valid(j, n, xa, xb):
+        """S branches n are members where (83)/(84) hold at the candidate angles (Lemma 7.1)."""
         key = (j, xa.tobytes(), xb.tobytes())
         if key not in memo:                 # the frames of the span's candidates, once per call
             P0, P1 = spec.points[s0[j]], spec.points[s1[j]]
@@ -340,21 +337,13 @@ def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: 
             memo.clear()
             memo[key] = frames_of(P0[0], P0[1], t0, P1[0], P1[1], t1)
         fr = memo[key]
-        _, _, status = ref.s_candidates(fr.theta0, fr.theta1, int(spec.N[j]), b.n)
-        return (fr.is_s & (status == STATUS["ok"])).reshape(len(xa), len(xb))
+        shape = (len(n), len(fr.theta0))
+        _, _, status = ref.s_candidates(np.broadcast_to(fr.theta0, shape), np.broadcast_to(fr.theta1, shape),
+                                        np.full(shape, int(spec.N[j])), np.broadcast_to(n[:, None], shape))
+        return (fr.is_s[None, :] & (status == STATUS["ok"])).reshape(len(n), len(xa), len(xb))
 
     lam_i = spec.weight * scale_of(spec) ** 2 if spec.inflection else 0.0
-    return LevelModel(pairs, list(zip(s0, s1)), nodes, branches, interpolated, valid, lam_i)
-
-
-def _excess_of(branch: int, N: int):
-    """The closed-form excess energy of a branch as a function of its parameter (spans.Pairs.param):
-    C: (8/N) sinh^2(s/2); S: (89) - 2N at delta = e^p."""
-    shape = branch >> 42
-    if shape == SHAPE_S:
-        n = (branch >> 22) & ((1 << 20) - 1)
-        return lambda p: ref.s_energy(np.exp(p), n, N) - 2.0 * N
-    return lambda p: ref.c_energy(p, N) - 2.0 * N
+    return LevelModel(pairs, list(zip(s0, s1)), nodes, branches, spec.N, interpolated, valid, lam_i)
 
 
 def _permanent_cut(spec: SplineSpec, user: np.ndarray):
