@@ -51,7 +51,7 @@ def wrap(x):
 # the search
 # ---------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("alpha", [-1.0, 0.5])
+@pytest.mark.parametrize("alpha", [-1.0, 2.0])
 @pytest.mark.parametrize("closed", [False, True])
 def test_points_on_a_circle_give_the_circles_tangents(alpha, closed):
     """Equally spaced points on a circle, one N: at the circle's tangents every span is the

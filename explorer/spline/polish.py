@@ -42,7 +42,7 @@ def _d(T, ha: bool, hb: bool):
     return v, da, db, daa, dbb, dab
 
 
-def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 3,
+def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 6,
            xtol: float = 1e-12) -> np.ndarray:
     """Offsets near X0 where the model's J (cost_of(excess, c0, c1)) is least (X0 if no step
     lowers it).  spans: (start, end) point per span; joints: (span in, span out, point) each."""

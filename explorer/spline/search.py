@@ -16,9 +16,10 @@ to M evenly spaced DP candidates (explorer.spline.interp; `samples=None` solves 
 no interpolation); dynamic programming on pairs of candidates (explorer.spline.dp) picks the
 angles, and their true J is checked (one problem a span).  The window is a trust region: a pick
 that lowers J is taken; h shrinks by `shrink` around a pick inside the window that the model
-predicted well (rho = actual / predicted decrease > 3/4), by half for a fair prediction,
-to a quarter of the step after a poor or rejected one, and doubles (up to `window`) when a
-well-predicted pick reached the window's edge.  Stop when the DP grid is finer than `tol` and
+predicted well (rho = actual / predicted decrease > 3/4) - to four times its step, at most
+by `shrink` - by half for a fair prediction, to a quarter of the step after a poor or
+rejected one, and doubles (up to `window`) when a well-predicted pick went more than half-way
+to the window's edge.  Stop when the DP grid is finer than `tol` and
 no angle moved more than `tol` in its last level, or after max_levels.
 
 A closed spline's cycle is cut at two consecutive points (held at their current angles for the
@@ -58,9 +59,9 @@ class SearchOptions:
     window: float = 0.5             # initial half-width of every window (radians)
     shrink: float = 0.125           # window factor per level
     tol: float = 1e-6               # radians
-    ftol: float = 1e-6              # stop when J fell by less than this (relative) in two accepted levels
+    ftol: float = 1e-5              # stop when J fell by less than this (relative) in two accepted levels
     max_levels: int = 40            # of the last stage
-    stage_levels: int = 4           # of each stage before the last
+    stage_levels: int = 4           # of each stage before it (the first: three times as many)
     start: str = "circle"           # the start estimate: circle | bessel
     continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
     stage_tol: float = 1e-4         # tol of the stages before the last
@@ -180,7 +181,8 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
         stage = spec if last else replace(spec, weight=w)
         phi, lv, n, converged, reason = _stage(stage, be, opt, phi, opt.window if k == 0 else opt.restart,
                                                opt.tol if last else opt.stage_tol, first=k == 0,
-                                               max_levels=opt.max_levels if last else opt.stage_levels)
+                                               max_levels=opt.max_levels if last else
+                                               (3 * opt.stage_levels if k == 0 else opt.stage_levels))
         levels += lv
         solved += n
     if len(ws) > 1:
@@ -230,6 +232,15 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             hold[list(cut)] = True
             xs = [np.zeros(1) if user[i] else (off[i:i + 1] if hold[i] else g) for i in range(P)]
             m, path = _dp(spec, lm, cut, xs, lam)
+            if not math.isfinite(m) and cut_fixed is None:
+                # the held angles leave no feasible chain: hold the cut at its span's best pair
+                free_xs = [np.zeros(1) if user[i] else g for i in range(P)]
+                E = lm.tables(free_xs)[cut[0]][0]
+                if np.any(np.isfinite(E)):
+                    a, b = np.unravel_index(int(np.argmin(E)), E.shape)
+                    off[cut[0]], off[cut[1]] = free_xs[cut[0]][a], free_xs[cut[1]][b]
+                    xs = [np.zeros(1) if user[i] else (off[i:i + 1] if hold[i] else g) for i in range(P)]
+                    m, path = _dp(spec, lm, cut, xs, lam)
             if not math.isfinite(m):
                 continue
             model = m
@@ -268,16 +279,19 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             gains.append(gain)
         # the trust region: h for the next level
         if step == 0:                   # the model's best is the current tangents: look closer
-            last_move[free] = 0.0
+            if 2.0 * h / (len(g) - 1) <= tol:
+                last_move[free] = 0.0
             h *= zoom
         elif not accepted:
             h = max(min(h, step) * 0.25, 1e-3 * tol)
         elif rho < 0.25:
             h = max(step, 0.25 * h) * 0.5
-        elif at_edge:
+        elif at_edge or (rho > 0.75 and step > 0.5 * h):
             h = min(2.0 * h, opt.window)
+        elif rho > 0.75:                # a good step well inside: close in on it
+            h = min(h, max(h * zoom, 4.0 * step))
         else:
-            h *= zoom if rho > 0.75 else 0.5
+            h *= 0.5
         resolved = 2.0 * h / (len(g) - 1) <= tol or (model_level and opt.polish and h <= POLISHED)
         if resolved and np.all(last_move <= tol):
             converged, reason = True, f"no tangent moved more than tol = {tol:g}"
