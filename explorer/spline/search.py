@@ -61,16 +61,17 @@ class SearchOptions:
     tol: float = 1e-6               # radians
     ftol: float = 1e-5              # stop when J fell by less than this (relative) in two accepted levels
     max_levels: int = 40            # of the last stage
-    stage_levels: int = 4           # of each stage before it (the first: three times as many)
+    stage_levels: int = 4           # of each stage between the first and the last
+    first_levels: int = 12          # of the first stage (where the start is far from the optimum)
     start: str = "circle"           # the start estimate: circle | bessel
     continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
     stage_tol: float = 1e-4         # tol of the stages before the last
     restart: float = 0.05           # the window (radians) a later stage starts with
 
     def check(self) -> "SearchOptions":
-        for key in ("M", "M_fine", "max_levels", "stage_levels"):
+        for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels"):
             v = getattr(self, key)
-            least = 1 if key in ("max_levels", "stage_levels") else 2
+            least = 1 if key.endswith("levels") else 2
             if isinstance(v, bool) or not isinstance(v, int) or v < least:
                 raise DLACError(f"spline search: {key} must be an integer >= {least}, got {v!r}")
         if self.samples is not None and (isinstance(self.samples, bool) or not isinstance(self.samples, int)
@@ -182,7 +183,7 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
         phi, lv, n, converged, reason = _stage(stage, be, opt, phi, opt.window if k == 0 else opt.restart,
                                                opt.tol if last else opt.stage_tol, first=k == 0,
                                                max_levels=opt.max_levels if last else
-                                               (3 * opt.stage_levels if k == 0 else opt.stage_levels))
+                                               (opt.first_levels if k == 0 else opt.stage_levels))
         levels += lv
         solved += n
     if len(ws) > 1:
