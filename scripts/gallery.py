@@ -30,7 +30,9 @@ PICTURES = {                       # file: the dlac command (without -o and --si
     "figure11.png": ["render", "figure11"],
     "limit_vs_energy.png": ["export", "limit_vs_energy", "--format", "png", "--all-members", "--smooth",
                             "--choose", "energy,limit"],
+    "spline.png": ["spline", "spline"],
 }
+OUTPUT_FLAG = {"spline": "--render"}    # the command's flag for the picture (default -o)
 FLOW = ["flow", "flow", "--steps", "120", "--every", "6", "--png"]
 
 
@@ -61,7 +63,7 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for name, cmd in PICTURES.items():
-        run(cmd + ["--size", f"{w}x{h}", "-o", str(out / name)])
+        run(cmd + ["--size", f"{w}x{h}", OUTPUT_FLAG.get(cmd[0], "-o"), str(out / name)])
     write_bytes_atomic(out / "flow.gif", flow_gif((max(w // 2, 200), max(h // 2, 200))))
     print(f"wrote {len(PICTURES) + 1} images to {out}")
     return 0

@@ -203,9 +203,10 @@ def test_gallery_is_a_loop_over_dlac_commands(tmp_path):
         args = line.split()[1:]
         if args[0] == "flow":
             continue
-        out = Path(args[args.index("-o") + 1])
+        flag = "--render" if "--render" in args else "-o"
+        out = Path(args[args.index(flag) + 1])
         again = tmp_path / f"again-{out.name}"
-        args[args.index("-o") + 1] = str(again)
+        args[args.index(flag) + 1] = str(again)
         assert main(args) == 0
         assert again.read_bytes() == out.read_bytes(), line
 
