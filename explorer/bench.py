@@ -56,6 +56,11 @@ FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(
             s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000)
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), c_curves=(3,),
              repeats=5, budget_s=0.5, peer_fits=50)
+# GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
+# (the ratios then take numpy's largest measured size, as for skipped sizes)
+GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
+           c_curves=(10**4, 10**5), repeats=5, budget_s=10.0, peer_fits=2000,
+           reference=dict(points=(10**4,), s_problems=(100,), c_curves=(100,)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -162,27 +167,42 @@ def _times(fn, repeats: int) -> list[float]:
 
 
 class Bench:
-    def __init__(self, quick: bool, budget_s: float | None, log):
-        self.cfg = dict(QUICK if quick else FULL)
+    def __init__(self, quick: bool, budget_s: float | None, log, gpu: bool = False):
+        self.cfg = dict(GPU if gpu else (QUICK if quick else FULL))
         if budget_s is not None:
             self.cfg["budget_s"] = float(budget_s)
         self.repeats = self.cfg["repeats"]
         self.log = log or (lambda msg: None)
 
-    def measure(self, fn, est: float | None):
-        """(median, times, warm-up) or a skip reason when the estimate exceeds the budget."""
+    def over_budget(self, est: float | None) -> str | None:
+        """The skip reason where the estimated time per call exceeds the budget, else None."""
         budget = self.cfg["budget_s"]
         if est is not None and est * (self.repeats + 1) > budget:
-            return None, f"skipped: about {est:.3g} s per call, {self.repeats + 1} calls exceed the {budget:g} s budget"
-        t = time.perf_counter()
-        result = fn()
-        warm = time.perf_counter() - t
-        if est is None or est < WARMUP_S:             # short calls: more of them, results dropped
+            return f"skipped: about {est:.3g} s per call, {self.repeats + 1} calls exceed the {budget:g} s budget"
+        return None
+
+    def measure(self, fn, est: float | None):
+        """(median, times, warm-up) or a skip reason when the estimate exceeds the budget."""
+        skip = self.over_budget(est)
+        if skip:
+            return None, skip
+        try:
             t = time.perf_counter()
-            while time.perf_counter() - t < WARMUP_S:
-                fn()
-        times = _times(fn, self.repeats)
+            result = fn()
+            warm = time.perf_counter() - t
+            if est is None or est < WARMUP_S:             # short calls: more of them, results dropped
+                t = time.perf_counter()
+                while time.perf_counter() - t < WARMUP_S:
+                    fn()
+            times = _times(fn, self.repeats)
+        except Exception as e:  # noqa: BLE001 - a size a device cannot hold (memory) is reported, not fatal
+            return None, f"failed: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
         return (statistics.median(times), times, warm, result), None
+
+    def sizes(self, key: str, backend: str) -> list:
+        """The sizes of one workload for a backend: the preset's reference sizes for numpy."""
+        ref_sizes = self.cfg.get("reference", {})
+        return list(ref_sizes[key] if backend == "numpy" and key in ref_sizes else self.cfg[key])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -218,9 +238,10 @@ def _ratio(rate, ref_rate):
 
 
 def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("float64",),
-              budget_s: float | None = None, log=None) -> dict:
-    """Every workload on every backend (see the module doc); returns one JSON-able dict."""
-    bench = Bench(quick, budget_s, log)
+              budget_s: float | None = None, log=None, gpu: bool = False) -> dict:
+    """Every workload on every backend (see the module doc); returns one JSON-able dict.
+    gpu: the GPU preset (GPU-sized workloads, the numpy reference at small sizes)."""
+    bench = Bench(quick, budget_s, log, gpu=gpu)
     cfg = bench.cfg
     infos = {b.name: b for b in backend_infos()}
     names = backends or list(infos)
@@ -233,7 +254,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             continue
         runs.extend((name, ft == "float32") for ft in floats)
     out = dict(version=1, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               quick=bool(quick), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
+               quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], c_solve=[],
                peer=[], notes=[
@@ -280,7 +301,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         workloads = {}
         for (name, f32), be in objs.items():
             rate = None
-            for pts in cfg["points"]:
+            for pts in bench.sizes("points", be.name):
                 if pts not in workloads:
                     workloads[pts] = eval_workload(N, pts)
                 w = workloads[pts]
@@ -290,8 +311,14 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                 if be.name == "numpy":
                     fn = lambda w=w, be=be: be.s_evaluate(*w)  # noqa: E731
                 else:
-                    fn = be.s_evaluate_resident(*w)
-                res, skip = bench.measure(fn, segs / rate if rate else None)
+                    try:
+                        fn = be.s_evaluate_resident(*w)
+                    except Exception as e:  # noqa: BLE001 - inputs the device cannot hold: reported
+                        fn = e
+                if isinstance(fn, Exception):
+                    res, skip = None, f"failed: {type(fn).__name__}: {str(fn).splitlines()[0] if str(fn) else ''}"
+                else:
+                    res, skip = bench.measure(fn, segs / rate if rate else None)
                 if skip:
                     row.update(skipped=skip)
                 else:
@@ -307,14 +334,23 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             del fn
     _ratios(out["throughput"], ("N", "points"), "seg_per_s", higher=True)
 
-    # S solve
-    s_sizes = list(cfg["s_problems"])
+    # S solve (each workload built once, shared by the backends)
+    s_cache: dict = {}
     for (name, f32), be in objs.items():
-        gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
+        on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
         for mix, alphas in S_MIXES:
             per_prob = None
-            for P in s_sizes + (list(cfg["s_problems_gpu"]) if gpu else []):
-                w = s_workload(P, alphas=alphas)
+            for P in bench.sizes("s_problems", be.name) + (list(cfg["s_problems_gpu"]) if on_gpu else []):
+                skip = bench.over_budget(per_prob * P if per_prob else None)
+                if skip:                                    # not built either
+                    row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas),
+                               problems=P, skipped=skip)
+                    bench.log(f"s_solve {be.name} {be.float_type} {mix} problems={P}: {skip}")
+                    out["s_solve"].append(row)
+                    break
+                if (P, mix) not in s_cache:
+                    s_cache[(P, mix)] = s_workload(P, alphas=alphas)
+                w = s_cache[(P, mix)]
                 row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P,
                            candidates=len(w["n"]), solved=int(np.sum(w["status"] == ref.STATUS["ok"])))
                 sl = getattr(be, "slice_candidates", 1 << 14)
@@ -332,6 +368,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                 out["s_solve"].append(row)
                 if skip:
                     break
+    del s_cache
     _ratios(out["s_solve"], ("mix", "problems"), "us_per_problem", higher=False)
 
     # C solve, each timed row with the peer timed beside it (the same seconds of this machine)
@@ -348,12 +385,21 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         med, times, *_ = bench.measure(lambda: run_peer(peer_w["problems"]), None)[0]
         return med, times
 
+    c_cache: dict = {}
     for (name, f32), be in objs.items():
         for mix, alphas in S_MIXES:
             per = None
-            for B in cfg["c_curves"]:
-                w = c_workload(B, alphas=alphas)
+            for B in bench.sizes("c_curves", be.name):
                 row = dict(backend=be.name, float_type=be.float_type, N=300, mix=mix, alphas=list(alphas), curves=B)
+                skip = bench.over_budget(per * B if per else None)
+                if skip:                                    # not built either
+                    row.update(skipped=skip)
+                    bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: {skip}")
+                    out["c_solve"].append(row)
+                    break
+                if (B, mix) not in c_cache:
+                    c_cache[(B, mix)] = c_workload(B, alphas=alphas)
+                w = c_cache[(B, mix)]
                 res, skip = bench.measure(lambda w=w, be=be: run_c_batch(be, w), per * B if per else None)
                 if skip:
                     row.update(skipped=skip)

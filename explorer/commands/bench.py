@@ -16,7 +16,11 @@ from ..errors import DLACError
 
 
 def add_arguments(p):
-    p.add_argument("--quick", action="store_true", help="a small subset (tests, CI)")
+    size = p.add_mutually_exclusive_group()
+    size.add_argument("--quick", action="store_true", help="a small subset (tests, CI)")
+    size.add_argument("--gpu", action="store_true",
+                      help="GPU-sized workloads (10^6-10^7 points, 10^5-10^6 S problems, 10^4-10^5 C curves; "
+                           "the numpy reference at small sizes only)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     p.add_argument("--backends", metavar="B,...", help="comma-separated backend ids (default: all available)")
     g = p.add_mutually_exclusive_group()
@@ -41,7 +45,7 @@ def run(args):
         raise DLACError("--budget must be positive")
     floats = ("float64", "float32") if args.both_floats else (("float32",) if args.float32 else ("float64",))
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    res = run_bench(names, quick=args.quick, floats=floats, budget_s=args.budget, log=log)
+    res = run_bench(names, quick=args.quick, floats=floats, budget_s=args.budget, log=log, gpu=args.gpu)
     if args.json:
         json.dump(res, sys.stdout)
         sys.stdout.write("\n")

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# One GPU-host session in phases, from the checkout (PyOpenCL, moderngl and, for PHASE=warp,
+# Warp on PYTHONPATH).  Everything goes to $OUT (log + one tarball of the details).
+#   PHASE=opencl   device info, backends, agreement tests and bench on opencl:nvidia:0, copy
+#                  rates, the driver's PTX, the Fig. 11 render against its golden image
+#   PHASE=warp     agreement tests and bench on warp:cuda:0, Nsight Compute profile, resource usage
+#   BENCH_ARGS     options of `dlac bench` (default: --gpu --both-floats --budget 6)
+#   TESTS          test files (default: the backend-agreement files)
+#   SKIP           words among: tests bench render ncu ptx transfer
+set -uo pipefail
+cd "$(dirname "$0")/.."
+export PYTHONPATH=".${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
+out=${OUT:-out/gpu}
+tmp=$(mktemp -d)
+mkdir -p "$out" "$tmp/d"
+phase=${PHASE:-opencl}
+skip=" ${SKIP:-} "
+tests=${TESTS:-tests/test_kernels.py tests/test_c_solve.py tests/test_families.py tests/test_sweep.py tests/test_s_solve_vec.py}
+bench_args=${BENCH_ARGS:---gpu --both-floats --budget 6}
+step() { echo "=== $(date +%T) $*"; }
+want() { [[ "$skip" != *" $1 "* ]]; }
+
+if [ "$phase" = opencl ]; then
+  be=opencl:nvidia:0
+  step device
+  nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm,clocks.sm,power.limit,persistence_mode --format=csv
+  python3 -c 'import pyopencl as cl; print("pyopencl", cl.VERSION_TEXT); [print("opencl:", p.name, p.version, [(d.name, d.version, d.driver_version, d.max_compute_units, d.max_mem_alloc_size >> 20) for d in p.get_devices()]) for p in cl.get_platforms()]'
+  python3 -c 'import sys, numpy; print("python", sys.version.split()[0], "numpy", numpy.__version__)'
+  nproc; grep -m1 "model name" /proc/cpuinfo
+else
+  be=warp:cuda:0
+  step device
+  python3 -c 'import warp as wp; wp.init(); print("warp", wp.__version__, wp.get_device("cuda:0").name, "arch", wp.get_device("cuda:0").arch, "sms", wp.get_device("cuda:0").sm_count)'
+fi
+step backends
+timeout 120 python3 -m explorer backends
+if want tests; then
+  step "tests on $be"
+  DLAC_TEST_BACKENDS=$be timeout 300 python3 -m pytest -q -p no:cacheprovider $tests > "$tmp/d/tests_$phase.txt" 2>&1
+  echo "pytest rc=$?"; grep -E "passed|failed|error" "$tmp/d/tests_$phase.txt" | tail -3
+  grep -E "^(FAILED|ERROR)" "$tmp/d/tests_$phase.txt" | head -40
+fi
+if [ "$phase" = opencl ]; then
+  want transfer && { step transfer; timeout 60 python3 scripts/gpu_probe.py transfer; }
+  want ptx && { step ptx; timeout 120 python3 scripts/gpu_probe.py ptx "$tmp/d/ptx"; }
+fi
+if want bench; then
+  step "bench $be $bench_args"
+  timeout 360 python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
+  echo "bench rc=$?"; cat "$tmp/d/bench_$phase.log"
+  cp "$tmp/d/bench_$phase.json" "$out/"
+fi
+if [ "$phase" = opencl ] && want render; then
+  step render
+  timeout 120 python3 -m explorer render scenes/figure11.toml -o "$tmp/d/figure11.png" --size 800x500 && \
+  python3 - "$tmp/d/figure11.png" <<'PY'
+import sys
+sys.path.insert(0, "tests")
+from render_support import GOLDEN, differing_share, load_png
+share = differing_share(load_png(sys.argv[1]), load_png(GOLDEN / "figure11.png"))
+print(f"figure11: share of pixels differing by more than the threshold from the golden image: {share:.5f}")
+PY
+  cp "$tmp/d/figure11.png" "$out/" 2>/dev/null
+fi
+if [ "$phase" = warp ] && want ncu; then
+  step ncu
+  timeout 240 ncu --clock-control none -k 'regex:s_evaluate|s_solve|c_solve|c_bracket|c_refine|c_evaluate' -c 12 \
+    --section SpeedOfLight --section Occupancy --section LaunchStats --section ComputeWorkloadAnalysis \
+    --section WarpStateStats --section MemoryWorkloadAnalysis \
+    python3 scripts/gpu_probe.py profile warp:cuda:0 > "$tmp/d/ncu_warp.txt" 2>&1
+  echo "ncu rc=$?"; grep -E "^  [a-z_]|Duration|Registers Per|Achieved Occupancy|Compute \(SM\) Throughput|Memory Throughput|Local Memory" "$tmp/d/ncu_warp.txt" | head -120
+  step resources
+  for f in "${WARP_CACHE_PATH:-$HOME/.cache/warp}"/*/wp_kernels.warp_*/*.cubin; do
+    echo "$f"; cuobjdump --dump-resource-usage "$f" 2>&1 | grep -E "Function|REG|STACK" | head -80
+  done > "$tmp/d/resources.txt" 2>&1
+  grep -B1 -E "STACK:[1-9]" "$tmp/d/resources.txt" | head -20
+fi
+tar czf "$out/details_$phase.tgz" -C "$tmp/d" .
+step done
