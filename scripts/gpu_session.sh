@@ -36,8 +36,8 @@ step backends
 timeout 120 python3 -m explorer backends
 if want tests; then
   step "tests on $be"
-  DLAC_TEST_BACKENDS=$be timeout 300 python3 -m pytest -q -p no:cacheprovider $tests > "$tmp/d/tests_$phase.txt" 2>&1
-  echo "pytest rc=$?"; grep -E "passed|failed|error" "$tmp/d/tests_$phase.txt" | tail -3
+  DLAC_TEST_BACKENDS=$be timeout 200 python3 -m pytest -q -p no:cacheprovider $tests > "$tmp/d/tests_$phase.txt" 2>&1
+  echo "pytest rc=$?"; cp "$tmp/d/tests_$phase.txt" "$out/"; grep -E "passed|failed|error" "$tmp/d/tests_$phase.txt" | tail -3
   grep -E "^(FAILED|ERROR)" "$tmp/d/tests_$phase.txt" | head -40
 fi
 if [ "$phase" = opencl ]; then
@@ -46,7 +46,7 @@ if [ "$phase" = opencl ]; then
 fi
 if want bench; then
   step "bench $be $bench_args"
-  timeout 360 python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
+  timeout 240 python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
   echo "bench rc=$?"; cat "$tmp/d/bench_$phase.log"
   cp "$tmp/d/bench_$phase.json" "$out/"
 fi
