@@ -237,10 +237,14 @@ def _ratio(rate, ref_rate):
     return None if rate is None or not ref_rate else rate / ref_rate
 
 
+WORKLOADS = ("throughput", "s_solve", "c_solve")
+
+
 def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("float64",),
-              budget_s: float | None = None, log=None, gpu: bool = False) -> dict:
+              budget_s: float | None = None, log=None, gpu: bool = False, workloads=WORKLOADS) -> dict:
     """Every workload on every backend (see the module doc); returns one JSON-able dict.
-    gpu: the GPU preset (GPU-sized workloads, the numpy reference at small sizes)."""
+    gpu: the GPU preset (GPU-sized workloads, the numpy reference at small sizes); workloads:
+    a subset of WORKLOADS (the peer row comes with c_solve)."""
     bench = Bench(quick, budget_s, log, gpu=gpu)
     cfg = bench.cfg
     infos = {b.name: b for b in backend_infos()}
@@ -297,7 +301,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             e["_first_done"] = True
 
     # throughput
-    for N in cfg["N"]:
+    for N in (cfg["N"] if "throughput" in workloads else ()):
         workloads = {}
         for (name, f32), be in objs.items():
             rate = None
@@ -336,7 +340,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
 
     # S solve (each workload built once, shared by the backends)
     s_cache: dict = {}
-    for (name, f32), be in objs.items():
+    for (name, f32), be in (objs.items() if "s_solve" in workloads else ()):
         on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
         for mix, alphas in S_MIXES:
             per_prob = None
@@ -374,7 +378,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     # C solve, each timed row with the peer timed beside it (the same seconds of this machine)
     try:
         import pyclothoids  # noqa: F401
-        peer_w = c_workload(cfg["peer_fits"])
+        peer_w = c_workload(cfg["peer_fits"]) if "c_solve" in workloads else None
     except ImportError:
         peer_w = None
 
@@ -386,7 +390,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         return med, times
 
     c_cache: dict = {}
-    for (name, f32), be in objs.items():
+    for (name, f32), be in (objs.items() if "c_solve" in workloads else ()):
         for mix, alphas in S_MIXES:
             per = None
             for B in bench.sizes("c_curves", be.name):
@@ -430,7 +434,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                                 times_s=times, us_per_fit=1e6 * med / len(peer_w["problems"]),
                                 note="same world-frame G1 data as c_solve; parameters only, no vertices"))
         bench.log(f"peer pyclothoids: {1e6 * med / len(peer_w['problems']):.4g} us/fit")
-    else:
+    elif "c_solve" in workloads:
         out["notes"].append("pyclothoids is not installed: no peer row")
     return out
 

@@ -27,6 +27,7 @@ def add_arguments(p):
     g.add_argument("--float32", action="store_true", help="device backends in float32 (numpy stays float64)")
     g.add_argument("--both-floats", action="store_true", help="device backends in float64 and float32")
     p.add_argument("--budget", type=float, metavar="S", help="seconds allowed per measurement (default 10: the S solve of 10^5 problems fits; quick 0.5)")
+    p.add_argument("--workloads", metavar="W,...", help="comma-separated subset of throughput, s_solve, c_solve (default: all)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
@@ -43,9 +44,16 @@ def run(args):
             raise DLACError(f"unknown backend {', '.join(bad)}; available: {', '.join(known)}")
     if args.budget is not None and not args.budget > 0:
         raise DLACError("--budget must be positive")
+    from ..bench import WORKLOADS
+    workloads = WORKLOADS
+    if args.workloads:
+        workloads = tuple(w.strip() for w in args.workloads.split(",") if w.strip())
+        bad = [w for w in workloads if w not in WORKLOADS]
+        if bad or not workloads:
+            raise DLACError(f"unknown workload {', '.join(bad) or repr(args.workloads)}; known: {', '.join(WORKLOADS)}")
     floats = ("float64", "float32") if args.both_floats else (("float32",) if args.float32 else ("float64",))
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
-    res = run_bench(names, quick=args.quick, floats=floats, budget_s=args.budget, log=log, gpu=args.gpu)
+    res = run_bench(names, quick=args.quick, floats=floats, budget_s=args.budget, log=log, gpu=args.gpu, workloads=workloads)
     if args.json:
         json.dump(res, sys.stdout)
         sys.stdout.write("\n")
