@@ -196,9 +196,9 @@ class KernelBackend:
 
     def s_evaluate_resident(self, delta, n, N, theta_i, kappa, p, ell, status):
         """s_evaluate with its inputs put on the device once: returns run(fetch=False), which
-        launches the kernels and waits for them (what `dlac bench` times as the kernel), and
-        with fetch=True returns the results as s_evaluate does.  The scalar kernel reads the
-        angles from s_angle_table; s_evaluate_vec (CPU drivers) turns them itself (78)."""
+        launches the kernel and waits for it (what `dlac bench` times as the kernel), and with
+        fetch=True returns the results as s_evaluate does.  The kernels turn the angles
+        theta_I + j kappa themselves (78): no tables."""
         delta = np.asarray(delta)
         n, N, C = self._i(n), self._i(N), len(n)
         d = self._r(delta, (C, -1))
@@ -210,19 +210,13 @@ class KernelBackend:
         if Mp > M:                                    # each candidate's last delta repeated
             d = np.concatenate([d, np.repeat(d[:, -1:], Mp - M, axis=1)], axis=1)
         args = [self._put(d.ravel()), self._put(n), self._put(N), self._put(self._r(p)), self._put(self._r(ell)),
-                self._put(self._i(status))]
-        theta, kap = self._put(self._r(theta_i)), self._put(self._r(kappa))
+                self._put(self._i(status)), self._put(self._r(theta_i)), self._put(self._r(kappa))]
         J = int(np.max(np.maximum(n, N - n))) + 1
-        table = kernel == "s_evaluate"
-        tables = [self._empty(C * J, self.real), self._empty(C * J, self.real)] if table else []
-        angles = tables + [theta, kap]             # the tables (scalar kernel), theta_I and kappa
         outs = self._outs(C * Mp, self.real, self.real, self.real, np.int32)
-        dim = C * Mp // (1 if table else self._vector_width())
+        dim = C * Mp // (1 if kernel == "s_evaluate" else self._vector_width())
 
         def run(fetch=False):
-            if table:
-                self._launch("s_angle_table", C * J, [theta, kap, np.int32(J)] + tables)
-            self._launch(kernel, dim, args + angles + [np.int32(J), np.int32(Mp)] + outs)
+            self._launch(kernel, dim, args + [np.int32(J), np.int32(Mp)] + outs)
             if fetch:
                 return tuple(self._get(h, C * Mp).reshape(C, Mp)[:, :M].reshape(delta.shape) for h in outs)
             self._sync()

@@ -31,6 +31,54 @@ def log1p_(x: Any):
     return r
 
 
+# The powers ((j + delta) / rho)^p of s_evaluate's sums through log2/exp2: float32 on CUDA by the
+# special-function units' approximations (lg2/ex2.approx, about 2^-22 relative: the sums stay
+# within the float32 tolerance), everywhere else by the accurate functions.
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float r;
+asm("lg2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+return r;
+#else
+return log2f(x);
+#endif
+""")
+def ev_log2(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def ev_log2(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.log2(x)
+
+
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float r;
+asm("ex2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+return r;
+#else
+return exp2f(x);
+#endif
+""")
+def ev_exp2(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def ev_exp2(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.exp(x * wp.float64(0.693147180559945309417232121458176568))
+
+
+@wp.func
+def turn_reset(x: wp.float32):
+    """s_evaluate's angle recurrence restarts exactly every this many terms (float32)."""
+    return 4
+
+
+@wp.func
+def turn_reset(x: wp.float64):  # noqa: F811 - the float64 overload
+    return 32
+
+
 @wp.func
 def sign_(f: Any):
     """numpy.sign: -1, 0, +1, NaN for NaN."""

@@ -6,8 +6,10 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, grid_point, insert_bracket, log1p_, logaddexp_,  # noqa: F401
-                          max_nan, riccati_, root_bound, sign_, sign_changes)
+from .warp_common import (derivatives, ev_exp2, ev_log2, grid_point, insert_bracket, log1p_,  # noqa: F401
+                          logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes, turn_reset)
+
+LOG2E = 1.44269504088896340735992468100189214
 
 
 # ---------------------------------------------------------------------------------------------
@@ -610,14 +612,70 @@ def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.ar
 @wp.kernel
 def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
                p: wp.array(dtype=Any), ell: wp.array(dtype=Any), status: wp.array(dtype=wp.int32),
-               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), theta_i: wp.array(dtype=Any),
-               kappa: wp.array(dtype=Any), J: int, M: int, f: wp.array(dtype=Any), z: wp.array(dtype=Any),
-               energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32)):
+               theta_i: wp.array(dtype=Any), kappa: wp.array(dtype=Any), J: int, M: int,
+               f: wp.array(dtype=Any), z: wp.array(dtype=Any), energy: wp.array(dtype=Any),
+               status_out: wp.array(dtype=wp.int32)):
+    """reference.s_evaluate, one delta a thread, no tables (kernels/cl/s_shape.cl's s_evaluate):
+    the terms k = n -+ j share (j + delta)^p and the angle (78), so the sums run over
+    j = 0..max(n, N - n), weight 2 where both k exist, in one loop; the angles turned by a
+    rotation recurrence (sin kappa, 1 - cos kappa), exact every turn_reset terms; the powers
+    through ev_log2/ev_exp2.  Long candidates: the head directly, the rest by em_tail."""
     i = wp.tid()
     c = i // M
-    fi, zi, e, st = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab, cos_tab, c * J, theta_i[c],
-                           kappa[c], 1)
-    f[i] = fi
+    d = delta[i]
+    nc = n[c]
+    Nc = N[c]
+    pc = p[c]
+    th = theta_i[c]
+    kc = kappa[c]
+    one = type(d)(1.0)
+    two = type(d)(2.0)
+    both = wp.min(nc, Nc - nc)
+    last = wp.max(nc, Nc - nc)
+    log_rho = s_log_rho(d, pc)
+    series = em_long(last, kc, pc)
+    direct = last
+    if series:
+        direct = EM_HEAD - 1
+    half = kc * type(d)(0.5)
+    sh = wp.sin(half)
+    sk = two * sh * wp.cos(half)
+    vk = two * sh * sh
+    reset = turn_reset(d)
+    pl2 = pc * (log_rho * type(d)(LOG2E))
+    sj = wp.sin(th)
+    cj = wp.cos(th)
+    w = ev_exp2(pc * ev_log2(d) - pl2)                          # j = 0, weight 1
+    F = w * sj
+    G = w * cj
+    jr = type(d)(0.0)
+    for j in range(1, direct + 1):
+        jr += one
+        if j % reset == 0:
+            phi = th + jr * kc
+            sj = wp.sin(phi)
+            cj = wp.cos(phi)
+        else:
+            s1 = sj + (cj * sk - sj * vk)
+            cj = cj - (sj * sk + cj * vk)
+            sj = s1
+        w = ev_exp2(pc * ev_log2(jr + d) - pl2)                 # ((j + delta) / rho)^p
+        if j <= both:
+            w = w + w
+        F += w * sj
+        G += w * cj
+    if series:
+        tf, tg = em_tail(both, last, th, kc, d, pc, log_rho)
+        F += tf
+        G += tg
+    zi = ell[c] * wp.exp(-pc * log_rho) / G                    # l / g with g unscaled
+    e = s_energy_(d, nc, Nc)
+    st = status[c]
+    if st == 0 and not (zi > type(d)(0.0)):
+        st = 2                                                 # z_nonpositive
+    if st == 0 and not (wp.isfinite(zi) and wp.isfinite(e)):
+        st = 7                                                 # non_finite
+    f[i] = F
     z[i] = zi
     energy[i] = e
     status_out[i] = st

@@ -302,19 +302,69 @@ inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global co
     return st;
 }
 
+/* s_evaluate (what GPUs run; CPU drivers take s_evaluate_vec of s_vec.cl): one delta a
+ * work-item, no tables.  The terms k = n - j and k = n + j share (j + delta)^p and the angle
+ * theta_I + j kappa (78), so the sums (80)/(79) run over j = 0..max(n, N - n), weight 2 where
+ * both k exist (one loop for every j: the work-items of a warp stay in step).  The angles are
+ * turned by a rotation recurrence, exact every EV_TURN_RESET terms: float32 as s_evaluate_vec
+ * (4: on the long candidates of tests/test_kernels.py 2e-6 of the sums' size, 1.2e-5 at 8);
+ * float32 powers through native exp2/log2 (one instruction each on NVIDIA's special-function
+ * units, about 2^-22 relative).  Long candidates (s_tail.h): the head directly, the rest by
+ * em_tail. */
+#ifdef DLAC_FP64
+#define EV_LOG2 log2
+#define EV_EXP2 exp2
+#define EV_TURN_RESET 32
+#else
+#define EV_LOG2 native_log2
+#define EV_EXP2 native_exp2
+#define EV_TURN_RESET 4
+#endif
+#define LOG2E R(1.44269504088896340735992468100189214)
+
 __kernel void s_evaluate(__global const real *delta, __global const int *n, __global const int *N,
                          __global const real *p, __global const real *ell, __global const int *status,
-                         __global const real *sin_tab, __global const real *cos_tab,
                          __global const real *theta_i, __global const real *kappa, int J, int M,
                          __global real *f, __global real *z, __global real *energy, __global int *status_out) {
     size_t i = get_global_id(0);
     size_t c = i / M;
-    real fi, zi, e;
-    status_out[i] = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab + c * J, cos_tab + c * J,
-                           theta_i[c], kappa[c], 1, &fi, &zi, &e);
-    f[i] = fi;
+    int nc = n[c], Nc = N[c];
+    real pc = p[c], d = delta[i], th = theta_i[c], kc = kappa[c];
+    real log_rho = s_log_rho(d, pc);
+    int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
+    int series = em_long(last, kc, pc);
+    int direct = series ? EM_HEAD - 1 : last;
+    /* turning by kappa: sin kappa and 1 - cos kappa (no drift of |(sin, cos)|) */
+    real ch, sh = sincos(R(0.5) * kc, &ch), sk = R(2) * sh * ch, vk = R(2) * sh * sh;
+    real pl2 = pc * (log_rho * LOG2E);
+    real cj, sj = sincos(th, &cj);
+    real w = EV_EXP2(fma(pc, EV_LOG2(d), -pl2));                 /* j = 0, weight 1 */
+    real F = w * sj, G = w * cj, jr = R(0);
+    for (int j = 1; j <= direct; ++j) {
+        jr += R(1);
+        if (j % EV_TURN_RESET == 0) {
+            sj = sincos(fma(jr, kc, th), &cj);
+        } else {
+            real s1 = sj + fma(cj, sk, -(sj * vk));
+            cj = cj - fma(sj, sk, cj * vk);
+            sj = s1;
+        }
+        w = EV_EXP2(fma(pc, EV_LOG2(jr + d), -pl2));              /* ((j + delta) / rho)^p */
+        w = j <= both ? w + w : w;
+        F = fma(w, sj, F);
+        G = fma(w, cj, G);
+    }
+    if (series)
+        em_tail(both, last, th, kc, d, pc, log_rho, &F, &G);
+    real zi = ell[c] * exp(-pc * log_rho) / G;                   /* l / g with g unscaled */
+    real e = s_energy_(d, nc, Nc);
+    int st = status[c];
+    if (st == 0 && !(zi > R(0))) st = 2;                            /* z_nonpositive */
+    if (st == 0 && !(isfinite(zi) && isfinite(e))) st = 7;          /* non_finite */
+    f[i] = F;
     z[i] = zi;
     energy[i] = e;
+    status_out[i] = st;
 }
 
 /* q_k^a with q_k = z (|k - n| + delta)^p (78) */
