@@ -6,7 +6,8 @@
 #   PHASE=warp     agreement tests and bench on warp:cuda:0, Nsight Compute profile, resource usage
 #   BENCH_ARGS     options of `dlac bench` (default: --gpu --both-floats --budget 6)
 #   TESTS          test files (default: the backend-agreement files)
-#   SKIP           words among: tests bench render ncu ptx transfer
+#   BASE           an earlier tree (a folder) whose bench runs too (BASE_ARGS: its options)
+#   SKIP           words among: tests bench base render ncu ptx transfer
 set -uo pipefail
 cd "$(dirname "$0")/.."
 export PYTHONPATH=".${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
@@ -49,6 +50,13 @@ if want bench; then
   timeout 240 python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
   echo "bench rc=$?"; cat "$tmp/d/bench_$phase.log"
   cp "$tmp/d/bench_$phase.json" "$out/"
+fi
+if [ -n "${BASE:-}" ] && want base; then          # the same bench on an earlier tree, for the change
+  step "bench (base tree $BASE) $be ${BASE_ARGS:---gpu --both-floats --workloads throughput}"
+  (cd "$BASE" && timeout 200 python3 -m explorer bench --json ${BASE_ARGS:---gpu --both-floats --workloads throughput} \
+    --backends "$be" > "$tmp/d/bench_base_$phase.json" 2> "$tmp/d/bench_base_$phase.log")
+  echo "bench base rc=$?"; cat "$tmp/d/bench_base_$phase.log"
+  cp "$tmp/d/bench_base_$phase.json" "$out/"
 fi
 if [ "$phase" = opencl ] && want render; then
   step render
