@@ -180,9 +180,8 @@ class KernelBackend:
             return (np.zeros(0, np.int32), e, e.copy(), e.copy(), e.copy(), np.zeros((0, R), np.int32),
                     e.copy(), e.copy())
         sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
-        nan = np.full(C * R, np.nan, self.real)
-        lo, hi, delta, res80, z, energy, e_dir, res91 = (self._put(nan) for _ in range(8))
-        st = self._put(np.full(C * R, -1, np.int32))
+        lo, hi, delta, res80, z, energy, e_dir, res91 = self._outs(C * R, *(self.real,) * 8)   # the kernel fills them
+        st = self._empty(C * R, np.int32)
         count = self._empty(C, np.int32)
         self._launch("s_solve", C, [self._put(n), self._put(N), self._put(self._r(theta_i)), self._put(self._r(kappa)),
                                     self._put(self._r(p)), self._put(self._r(ell)), self._put(self._i(status)),
@@ -221,6 +220,12 @@ class KernelBackend:
                 return tuple(self._get(h, C * Mp).reshape(C, Mp)[:, :M].reshape(delta.shape) for h in outs)
             self._sync()
         return run
+
+    def s_family_solve(self, theta0, theta1, N, p, ell, grid=384, max_roots=8, solve_all=False):
+        """reference.s_family_solve through this backend's s_solve and s_choose (a GPU backend
+        fuses it)."""
+        return ref.s_family_compose(self.s_solve, self.s_choose, theta0, theta1, N, p, ell, grid=grid,
+                                    max_roots=max_roots, solve_all=solve_all)
 
     def s_choose(self, problem, energy, status, num_problems):
         problem = np.asarray(problem, np.int64)
@@ -291,8 +296,67 @@ class KernelBackend:
         return tuple(self._get(h, B) for h in outs)
 
     def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
-        """reference.c_solve (same outputs, in the backend's float type): a backend may fuse it."""
+        """reference.c_solve (same outputs, in the backend's float type): a backend may fuse it;
+        with c_on_device (GPUs) every step on the device (_c_solve_device)."""
+        if self.c_on_device:
+            return self._c_solve_device(N, theta0, kappa, a, ell, max_roots)
         return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
+
+    def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8, grid_step=0.25):
+        """c_solve with the data on the device: c_bracket_roots, c_refine_roots, c_evaluate_rows
+        at every slot and c_vertices for the root rows (curve-major, as numpy.nonzero, picked on
+        the host between the launches); the vertices come back into reused pinned host memory
+        (_d2h)."""
+        N = self._i(N)
+        B, R = len(N), int(max_roots)
+        if B == 0 or R < 1:
+            return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
+        real = self.real
+        S = ref.c_span(N, a)
+        M = int(np.ceil(2 * np.max(S) / grid_step)) + 1        # one grid size per batch, as the reference
+        sin_t, cos_t, J = self._c_table(N, theta0, kappa)
+        Nd, ad = self._put(N), self._put(self._r(a))
+        lo, hi = self._empty(B * R, real), self._empty(B * R, real)
+        self._fill(lo, np.nan, B * R)
+        self._fill(hi, np.nan, B * R)
+        count = self._empty(B, np.int32)
+        self._launch("c_bracket_roots", B, [Nd, ad, self._put(self._r(S)), sin_t, cos_t, np.int32(J), np.int32(M),
+                                            np.int32(R), self._scalar(DIP_TOL[real]), self._scalar(SIGN_TOL[real]),
+                                            self._scalar(REFINE_TOL[real]), np.int32(ref.REFINE_MAXITER), lo, hi,
+                                            count])
+        s = self._empty(B * R, real)
+        self._launch("c_refine_roots", B * R, [Nd, ad, sin_t, cos_t, np.int32(J), np.int32(R),
+                                               self._scalar(REFINE_TOL[real]), np.int32(ref.REFINE_MAXITER), lo, hi, s])
+        outs = self._outs(B * R, real, real, real, real, real, np.int32)
+        self._launch("c_evaluate_rows", B * R, [s, self._put(self._r(ell)), Nd, ad, cos_t, np.int32(J), np.int32(R)]
+                     + outs)
+        count_h = self._get(count, B)
+        s_h = self._get(s, B * R).reshape(B, R)
+        rows = [self._get(h, B * R).reshape(B, R) for h in outs]
+        bi, ri = np.nonzero(np.isfinite(s_h))
+        V = int(np.max(N)) + 2
+        K = len(bi)
+        if K:
+            out = self._empty(K * V * 2, real)
+            self._launch("c_vertices", K, [self._put(self._i(bi)), self._put(s_h[bi, ri]), Nd, ad, sin_t, cos_t,
+                                           np.int32(J), np.int32(V), out])
+            vertices = self._d2h(out, K * V * 2, (K, V, 2))
+        else:
+            vertices = np.full((0, V, 2), np.nan, real)
+        return (count_h, s_h, *rows[:5], rows[5], vertices)
+
+    # ---- device -> host into reused host memory ---------------------------------------------
+    c_on_device = False               # c_solve by _c_solve_device (GPU backends set it)
+
+    def _fill(self, h, value, size):
+        """Set the first `size` values of a device buffer to `value` (a primitive of the device
+        backends that set c_on_device)."""
+        raise NotImplementedError
+
+    def _d2h(self, h, size, shape):
+        """A device buffer's first `size` values as a host array of `shape` (a backend may
+        return a view of reused pinned memory)."""
+        return self._get(h, size).reshape(shape)
 
     def _c_solve_ops(self, N, theta0, kappa, a, ell, max_roots=8):
         """c_solve as the composition of this backend's c_bracket_roots, c_refine_roots and

@@ -27,9 +27,10 @@ from . import BackendError
 from . import reference as ref
 from .base import KernelBackend
 
-SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
+SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "s_family.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
-LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index"}
+LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather"}
+GPU_GROUP = 128           # work-items per work-group on GPUs (the launches split so that none is smaller)
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
                    ("clover", "clover"))
@@ -171,6 +172,8 @@ class OpenCLBackend(KernelBackend):
             self.notes.append("no cl_khr_int64_extended_atomics: s_choose reduces on the host")
         if self.gpu:                                # enough work-items to fill a GPU
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
+        self.family_on_device = self.gpu            # s_family_solve by kernels/cl/s_family.cl
+        self.c_on_device = self.gpu                 # c_solve by KernelBackend._c_solve_device
 
     # ---- primitives ------------------------------------------------------------------------
     def _put(self, a):
@@ -229,7 +232,20 @@ class OpenCLBackend(KernelBackend):
             k.set_scalar_arg_dtypes(types)
             self._arg_types[name] = types
         k.set_args(*[a.buf if isinstance(a, _Buf) else a for a in args])
+        if self.gpu:
+            self._launch_gpu(k, int(dim))
+            return
         self.cl.enqueue_nd_range_kernel(self.queue, k, (int(dim),), self._local_size(name, int(dim)))
+
+    def _launch_gpu(self, k, dim):
+        """GPUs: work-groups of GPU_GROUP work-items, the remainder as one smaller group at a
+        global offset (left to the driver, a global size with no divisor near GPU_GROUP -- a
+        prime number of candidates, say -- gets tiny work-groups)."""
+        main = dim // GPU_GROUP * GPU_GROUP
+        if main:
+            self.cl.enqueue_nd_range_kernel(self.queue, k, (main,), (GPU_GROUP,))
+        if dim > main:
+            self.cl.enqueue_nd_range_kernel(self.queue, k, (dim - main,), (dim - main,), global_work_offset=(main,))
 
     def _local_size(self, name: str, dim: int):
         """GPU: the driver's choice.  CPU (PoCL): one work-item per work-group for the kernels
@@ -253,9 +269,10 @@ class OpenCLBackend(KernelBackend):
         return "s_evaluate_vec", -(-M // vw) * vw
 
     def c_solve(self, N, theta0, kappa, a, ell, max_roots=8):
-        """CPU drivers: the vector kernel of kernels/cl/c_vec.cl (kernels/opencl_c.py); GPUs: the ops."""
-        if self.gpu:
-            return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
+        """CPU drivers: the vector kernel of kernels/cl/c_vec.cl (kernels/opencl_c.py); GPUs
+        (c_on_device): every step on the device (KernelBackend._c_solve_device)."""
+        if self.c_on_device:
+            return self._c_solve_device(N, theta0, kappa, a, ell, max_roots)
         from .opencl_c import c_solve_vec
         return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
 
@@ -266,6 +283,45 @@ class OpenCLBackend(KernelBackend):
             return super().s_solve(n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
         from .opencl_s import s_solve_vec
         return s_solve_vec(self, n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
+
+    def s_family_solve(self, theta0, theta1, N, p, ell, grid=384, max_roots=8, solve_all=False):
+        """GPUs (family_on_device): one work-item per problem (kernels/cl/s_family.cl,
+        kernels/opencl_s.py); CPU drivers: the composition of s_solve and s_choose."""
+        if not self.family_on_device:
+            return super().s_family_solve(theta0, theta1, N, p, ell, grid=grid, max_roots=max_roots,
+                                          solve_all=solve_all)
+        from .opencl_s import s_family_device
+        return s_family_device(self, theta0, theta1, N, p, ell, grid=grid, max_roots=max_roots, solve_all=solve_all)
+
+    def _fill(self, h, value, size):
+        if size:
+            self.cl.enqueue_fill_buffer(self.queue, h.buf, np.array([value], h.dtype), 0, int(size) * h.dtype.itemsize)
+
+    def _d2h(self, h, size, shape):
+        """GPUs: into pinned host memory (a mapped ALLOC_HOST_PTR buffer, kept mapped) from a
+        pool of HOST_POOL, reused once the caller has dropped every view of it (fresh pages
+        cost a fault and zeroing each, pageable memory a staging copy); CPU drivers: _get."""
+        if not self.gpu:
+            return super()._d2h(h, size, shape)
+        nbytes = max(int(size), 1) * h.dtype.itemsize
+        pool = self.__dict__.setdefault("_pinned_pool", [])
+        raw = None
+        for k in range(len(pool)):
+            # referenced by the pool and by getrefcount's argument only: nobody holds a view
+            if nbytes <= pool[k][1].nbytes <= 2 * nbytes and sys.getrefcount(pool[k][1]) == 2:
+                raw = pool[k][1]
+                break
+        if raw is None:
+            mf = self.cl.mem_flags
+            buf = self.cl.Buffer(self.ctx, mf.READ_WRITE | mf.ALLOC_HOST_PTR, size=nbytes)
+            raw, _ = self.cl.enqueue_map_buffer(self.queue, buf, self.cl.map_flags.READ | self.cl.map_flags.WRITE,
+                                                0, (nbytes,), np.uint8, is_blocking=True)
+            pool.append((buf, raw))
+            del pool[:-HOST_POOL]
+        arr = raw[:int(size) * h.dtype.itemsize].view(h.dtype)
+        if size:
+            self.cl.enqueue_copy(self.queue, arr, h.buf, is_blocking=True)
+        return arr.reshape(shape)
 
     def _sync(self):
         self.queue.finish()

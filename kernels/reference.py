@@ -602,6 +602,50 @@ def s_choose(problem, energy, status, num_problems):
     return choice
 
 
+S_FAMILY_FIELDS = ("problem", "n", "slot", "delta", "residual80", "z", "energy", "status", "energy_direct",
+                   "residual91")
+
+
+def s_family_compose(solve, choose, theta0, theta1, N, p, ell, grid=384, max_roots=8, solve_all=False):
+    """s_family_solve from a backend's s_solve and s_choose (the reference's own here; a device
+    backend may fuse the whole)."""
+    theta0, theta1, p, ell = (np.asarray(v, float) for v in (theta0, theta1, p, ell))
+    N = np.asarray(N, np.int64)
+    P = len(N)
+    per = np.maximum(N - 1, 0)
+    problem = np.repeat(np.arange(P), per)
+    start = np.concatenate([[0], np.cumsum(per)[:-1]]) if P else np.zeros(0, np.int64)
+    n = np.arange(len(problem)) - np.repeat(start, per) + 1
+    kappa, theta_i, status = s_candidates(theta0[problem], theta1[problem], N[problem], n)
+    solvable = status == STATUS["ok"]
+    if solve_all:
+        solvable |= np.isin(status, (STATUS["violates_83"], STATUS["violates_84"]))
+    idx = np.nonzero(solvable)[0]
+    pi = problem[idx]
+    _, delta, res, z, energy, st, e_dir, r91 = solve(n[idx], N[pi], theta_i[idx], kappa[idx], p[pi], ell[pi],
+                                                     status[idx], grid=grid, max_roots=max_roots)
+    ci, ri = np.nonzero(np.isfinite(delta))
+    rp = pi[ci]
+    roots = (rp, n[idx][ci], ri, delta[ci, ri], res[ci, ri], z[ci, ri], energy[ci, ri], st[ci, ri], e_dir[ci, ri],
+             r91[ci, ri])
+    choice = choose(rp, roots[6], roots[7], P)
+    return (np.asarray(choice, np.int64),) + roots
+
+
+def s_family_solve(theta0, theta1, N, p, ell, grid=384, max_roots=8, solve_all=False):
+    """The S family of each S-shaped problem (Sec. 7.2), problems in: every n in 1..N-1 (82)
+    with its constraints (83)/(84), the candidates inside (85) (solve_all: also those violating
+    (83)/(84)) through s_solve, and the minimum-energy ok root (s_choose).
+
+    Inputs (P,): the normalised tangent angles theta0, theta1 (explorer.problem.Frame), N,
+    p = 1/a and the chord length ell.  Returns (choice, problem, n, slot, delta, residual80, z,
+    energy, status, energy_direct, residual91): choice (P,) the index of the chosen root (-1
+    where none), the rest (K,) every root (finite delta) in (problem, n, slot) order, slot its
+    column in s_solve's rows (S_FAMILY_FIELDS)."""
+    return s_family_compose(s_solve, s_choose, theta0, theta1, N, p, ell, grid=grid, max_roots=max_roots,
+                            solve_all=solve_all)
+
+
 # --------------------------------------------------------------------------------------------
 # C-shaped
 # --------------------------------------------------------------------------------------------

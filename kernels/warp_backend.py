@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import tempfile
 
 import numpy as np
@@ -16,6 +17,7 @@ from .base import KernelBackend
 _wp = None
 _modules: list = []          # the Warp modules holding the kernels
 _kernels: dict = {}          # kernel name -> wp.Kernel
+POOL = 6                     # pinned host arrays kept for reuse (WarpBackend._d2h)
 
 
 @contextlib.contextmanager
@@ -86,6 +88,7 @@ class WarpBackend(KernelBackend):
         self._wreal = wp.float32 if float32 else wp.float64
         if self.device.is_cuda:                     # enough work-items to fill a GPU
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
+            self.c_on_device = True                 # c_solve by KernelBackend._c_solve_device
         else:                                       # a CPU launch runs on one thread
             self.threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
         for mod in _modules:
@@ -119,6 +122,33 @@ class WarpBackend(KernelBackend):
 
     def _sync(self):
         self.wp.synchronize_device(self.device)
+
+    def _fill(self, h, value, size):
+        h.fill_(value)
+
+    def _d2h(self, h, size, shape):
+        """CUDA: into pinned host memory from a pool of POOL arrays, reused once the caller has
+        dropped every view of one (fresh pages cost a fault and zeroing each); CPU: _get."""
+        if not self.device.is_cuda:
+            return super()._d2h(h, size, shape)
+        pool = self.__dict__.setdefault("_pinned_pool", [])
+        size = int(size)
+        hit = None
+        for k in range(len(pool)):
+            # referenced by the pool and by getrefcount's argument only: nobody holds a view
+            if pool[k][1].dtype == h.dtype and size <= len(pool[k][1]) <= 2 * size \
+                    and sys.getrefcount(pool[k][1]) == 2:
+                hit = pool[k]
+                break
+        if hit is None:
+            pa = self.wp.empty(max(size, 1), dtype=h.dtype, device="cpu", pinned=True)
+            hit = (pa, pa.numpy())
+            pool.append(hit)
+            del pool[:-POOL]
+        if size:
+            self.wp.copy(hit[0], h, count=size)
+            self.wp.synchronize_device(self.device)
+        return hit[1][:size].reshape(shape)
 
     def _get(self, h, size):
         return h.numpy()[: int(size)].copy()

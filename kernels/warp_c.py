@@ -331,17 +331,9 @@ def c_refine_roots(N: wp.array(dtype=wp.int32), a: wp.array(dtype=Any), sin_tab:
     s_out[i] = c_refine(lo[i], hi[i], N[b], a[b], 0, sin_tab, cos_tab, b * J, tol, maxiter)
 
 
-@wp.kernel
-def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
-               a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
-               J: int, beta: wp.array(dtype=Any), q0: wp.array(dtype=Any),
-               energy: wp.array(dtype=Any), energy_direct: wp.array(dtype=Any),
-               residual: wp.array(dtype=Any), status: wp.array(dtype=wp.int32)):
-    i = wp.tid()
-    si = s[i]
-    Nb = N[i]
-    ab = a[i]
-    tab = i * J
+@wp.func
+def c_eval_one(si: Any, elli: Any, Nb: int, ab: Any, cos_tab: wp.array(dtype=Any), tab: int):
+    """reference.c_evaluate for one root s: (beta, q0, energy, energy_direct, residual91, status)."""
     zero = type(si)(0.0)
     one = type(si)(1.0)
     nan = type(si)(wp.nan)
@@ -350,15 +342,13 @@ def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dty
     for k in range(Nb + 1):
         lw, sig = c_log_w(si, k, Nb, ab, log_N)
         G += wp.exp(lw) * cos_tab[tab + k]
-    q0i = ell[i] / G
+    q0i = elli / G
     r = si / ab
     b = type(si)(wp.inf)
     if wp.abs(r) < type(si)(700.0):
         b = wp.exp(r)
     sh = wp.sinh(type(si)(0.5) * si)
-    energy[i] = type(si)(2.0) * type(si)(Nb) + type(si)(8.0) / type(si)(Nb) * sh * sh
-    beta[i] = b
-    q0[i] = q0i
+    energy = type(si)(2.0) * type(si)(Nb) + type(si)(8.0) / type(si)(Nb) * sh * sh
     st = int(0)
     if not (q0i > zero):
         st = 8                                     # q0_nonpositive
@@ -371,7 +361,6 @@ def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dty
                 ok = False
         if not ok:
             st = 7                                 # non_finite
-    status[i] = st
     e = nan
     res = nan
     if st == 0:
@@ -397,8 +386,87 @@ def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dty
                 res = max_nan(res, wp.abs(riccati_(Qprev2, Qprev, Q) - type(si)(2.0)))
             Qprev2 = Qprev
             Qprev = Q
-    energy_direct[i] = e
+    return b, q0i, energy, e, res, st
+
+
+@wp.kernel
+def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
+               a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
+               J: int, beta: wp.array(dtype=Any), q0: wp.array(dtype=Any),
+               energy: wp.array(dtype=Any), energy_direct: wp.array(dtype=Any),
+               residual: wp.array(dtype=Any), status: wp.array(dtype=wp.int32)):
+    i = wp.tid()
+    b, q, e, ed, res, st = c_eval_one(s[i], ell[i], N[i], a[i], cos_tab, i * J)
+    beta[i] = b
+    q0[i] = q
+    energy[i] = e
+    energy_direct[i] = ed
     residual[i] = res
+    status[i] = st
 
 
-KERNELS = ("c_angle_table", "c_residual", "c_bracket_roots", "c_refine_roots", "c_evaluate")
+@wp.kernel
+def c_evaluate_rows(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
+                    a: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int, R: int,
+                    beta: wp.array(dtype=Any), q0: wp.array(dtype=Any), energy: wp.array(dtype=Any),
+                    energy_direct: wp.array(dtype=Any), residual: wp.array(dtype=Any),
+                    status: wp.array(dtype=wp.int32)):
+    """c_solve on GPUs (KernelBackend._c_solve_device): c_evaluate at every slot (b, r) of the
+    roots s (B, R), NaN and status -1 where s is NaN."""
+    i = wp.tid()
+    bi = i // R
+    si = s[i]
+    nan = type(si)(wp.nan)
+    beta[i] = nan
+    q0[i] = nan
+    energy[i] = nan
+    energy_direct[i] = nan
+    residual[i] = nan
+    status[i] = -1
+    if wp.isfinite(si):
+        b, q, e, ed, res, st = c_eval_one(si, ell[bi], N[bi], a[bi], cos_tab, bi * J)
+        beta[i] = b
+        q0[i] = q
+        energy[i] = e
+        energy_direct[i] = ed
+        residual[i] = res
+        status[i] = st
+
+
+@wp.kernel
+def c_vertices(rows_b: wp.array(dtype=wp.int32), rows_s: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
+               a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), J: int,
+               V: int, out: wp.array(dtype=Any)):
+    """reference.c_vertices for the root rows: row r of (rows, V, 2) the vertices (73) of curve
+    rows_b[r] at its root rows_s[r], unit chord, NaN beyond N + 2."""
+    r = wp.tid()
+    b = rows_b[r]
+    Nb = N[b]
+    si = rows_s[r]
+    ab = a[b]
+    tab = b * J
+    log_N = wp.log(type(si)(Nb))
+    G = type(si)(0.0)
+    for k in range(Nb + 1):
+        lw, sig = c_log_w(si, k, Nb, ab, log_N)
+        G += wp.exp(lw) * cos_tab[tab + k]
+    q0i = type(si)(1.0) / G
+    x = type(si)(0.0)
+    y = type(si)(0.0)
+    o = r * V * 2
+    out[o] = x
+    out[o + 1] = y
+    for k in range(Nb + 1):
+        lw, sig = c_log_w(si, k, Nb, ab, log_N)
+        q = q0i * wp.exp(lw)
+        x += q * cos_tab[tab + k]
+        y += q * sin_tab[tab + k]
+        out[o + 2 * k + 2] = x
+        out[o + 2 * k + 3] = y
+    for k in range(Nb + 2, V):
+        out[o + 2 * k] = type(si)(wp.nan)
+        out[o + 2 * k + 1] = type(si)(wp.nan)
+
+
+KERNELS = ("c_angle_table", "c_residual", "c_bracket_roots", "c_refine_roots", "c_evaluate", "c_evaluate_rows",
+           "c_vertices")

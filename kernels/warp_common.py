@@ -31,9 +31,10 @@ def log1p_(x: Any):
     return r
 
 
-# The powers ((j + delta) / rho)^p of s_evaluate's sums through log2/exp2: float32 on CUDA by the
-# special-function units' approximations (lg2/ex2.approx, about 2^-22 relative: the sums stay
-# within the float32 tolerance), everywhere else by the accurate functions.
+# The powers ((j + delta) / rho)^p of s_evaluate's sums as ev_exp(p ev_log(j + delta) - p
+# ev_unit log(rho)): float32 in base 2, on CUDA by the special-function units' approximations
+# (lg2/ex2.approx, about 2^-22 relative: the sums stay within the float32 tolerance), on the
+# CPU by log2f/exp2f; float64 in base e by the accurate log and exp.
 @wp.func_native("""
 #if defined(__CUDA_ARCH__)
 float r;
@@ -43,12 +44,12 @@ return r;
 return log2f(x);
 #endif
 """)
-def ev_log2(x: wp.float32) -> wp.float32: ...
+def ev_log(x: wp.float32) -> wp.float32: ...
 
 
 @wp.func
-def ev_log2(x: wp.float64):  # noqa: F811 - the float64 overload
-    return wp.log2(x)
+def ev_log(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.log(x)
 
 
 @wp.func_native("""
@@ -60,12 +61,23 @@ return r;
 return exp2f(x);
 #endif
 """)
-def ev_exp2(x: wp.float32) -> wp.float32: ...
+def ev_exp(x: wp.float32) -> wp.float32: ...
 
 
 @wp.func
-def ev_exp2(x: wp.float64):  # noqa: F811 - the float64 overload
-    return wp.exp(x * wp.float64(0.693147180559945309417232121458176568))
+def ev_exp(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.exp(x)
+
+
+@wp.func
+def ev_unit(x: wp.float32):
+    """ev_log(y) / log(y): log2(e) for float32."""
+    return wp.float32(1.44269504088896340735992468100189214)
+
+
+@wp.func
+def ev_unit(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.float64(1.0)
 
 
 @wp.func

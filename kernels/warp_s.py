@@ -6,10 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, ev_exp2, ev_log2, grid_point, insert_bracket, log1p_,  # noqa: F401
-                          logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes, turn_reset)
-
-LOG2E = 1.44269504088896340735992468100189214
+from .warp_common import (derivatives, ev_exp, ev_log, ev_unit, grid_point, insert_bracket,  # noqa: F401
+                          log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes, turn_reset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -619,7 +617,7 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
     the terms k = n -+ j share (j + delta)^p and the angle (78), so the sums run over
     j = 0..max(n, N - n), weight 2 where both k exist, in one loop; the angles turned by a
     rotation recurrence (sin kappa, 1 - cos kappa), exact every turn_reset terms; the powers
-    through ev_log2/ev_exp2.  Long candidates: the head directly, the rest by em_tail."""
+    through ev_log/ev_exp.  Long candidates: the head directly, the rest by em_tail."""
     i = wp.tid()
     c = i // M
     d = delta[i]
@@ -642,10 +640,10 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
     sk = two * sh * wp.cos(half)
     vk = two * sh * sh
     reset = turn_reset(d)
-    pl2 = pc * (log_rho * type(d)(LOG2E))
+    pl = pc * (log_rho * ev_unit(d))
     sj = wp.sin(th)
     cj = wp.cos(th)
-    w = ev_exp2(pc * ev_log2(d) - pl2)                          # j = 0, weight 1
+    w = ev_exp(pc * ev_log(d) - pl)                             # j = 0, weight 1
     F = w * sj
     G = w * cj
     jr = type(d)(0.0)
@@ -659,7 +657,7 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
             s1 = sj + (cj * sk - sj * vk)
             cj = cj - (sj * sk + cj * vk)
             sj = s1
-        w = ev_exp2(pc * ev_log2(jr + d) - pl2)                 # ((j + delta) / rho)^p
+        w = ev_exp(pc * ev_log(jr + d) - pl)                    # ((j + delta) / rho)^p
         if j <= both:
             w = w + w
         F += w * sj
@@ -726,13 +724,23 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
             delta: wp.array(dtype=Any), res80: wp.array(dtype=Any), z: wp.array(dtype=Any),
             energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32),
             energy_direct: wp.array(dtype=Any), res91: wp.array(dtype=Any)):
-    """Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies."""
+    """Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies; writes its
+    whole row (lo/hi are scratch)."""
     c = wp.tid()
     nc = n[c]
     Nc = N[c]
     pc = p[c]
     tab = c * J
     row = c * R
+    nan = type(pc)(wp.nan)
+    for r in range(R):                               # the row's unused slots: NaN, status -1
+        delta[row + r] = nan
+        res80[row + r] = nan
+        z[row + r] = nan
+        energy[row + r] = nan
+        energy_direct[row + r] = nan
+        res91[row + r] = nan
+        status_out[row + r] = -1
     t_lo, t_hi, ok = s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit)
     cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, tol, maxiter, lo, hi, row)
     count[c] = cnt

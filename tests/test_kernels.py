@@ -144,8 +144,11 @@ def test_s_solve_matches_reference_and_the_separate_ops(backend, batch, numpy_ba
     close(ops["delta"], delta, tol)
     ci, ri = np.nonzero(np.isfinite(delta))
     assert np.array_equal(status[ci, ri], ops["status"])
-    close(ops["z"], z[ci, ri], tol)
-    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol)
+    # the separate s_evaluate turns the angles by a recurrence where the fused op reads tables:
+    # z (and the direct energy from it) the same up to that rounding
+    tol_z = max(tol, 1e-13) if backend.name != "numpy" else tol
+    close(ops["z"], z[ci, ri], tol_z)
+    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol_z)
     assert np.all(status[~np.isfinite(delta)] == -1)
 
 

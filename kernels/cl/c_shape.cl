@@ -237,23 +237,19 @@ __kernel void c_refine_roots(__global const int *N, __global const real *a, __gl
     s_out[i] = c_refine(lo[i], hi[i], N[b], a[b], 0, sin_tab + b * J, cos_tab + b * J, tol, maxiter);
 }
 
-__kernel void c_evaluate(__global const real *s, __global const real *ell, __global const int *N,
-                         __global const real *a, __global const real *sin_tab, __global const real *cos_tab,
-                         int J, __global real *beta, __global real *q0, __global real *energy,
-                         __global real *energy_direct, __global real *residual, __global int *status) {
-    size_t i = get_global_id(0);
-    real si = s[i], ab = a[i], sig;
-    int Nb = N[i];
-    __global const real *cos_t = cos_tab + i * J;
-    real log_N = log((real)Nb), G = R(0);
+/* reference.c_evaluate for one root s: returns the status, writes beta, q0, the energy, the
+ * direct energy (87) and max |(91) residual| (NaN unless ok) */
+inline int c_eval_one(real si, real elli, int Nb, real ab, __global const real *cos_t, real *beta_o, real *q0_o,
+                      real *energy_o, real *edir_o, real *res_o) {
+    real sig, log_N = log((real)Nb), G = R(0);
     for (int k = 0; k <= Nb; ++k) G += exp(c_log_w(si, k, Nb, ab, log_N, &sig)) * cos_t[k];   /* (71) */
-    real q0i = ell[i] / G;
+    real q0i = elli / G;
     real r = si / ab;
     real b = fabs(r) < R(700) ? exp(r) : INFINITY;
     real sh = sinh(R(0.5) * si);
-    energy[i] = R(2) * (real)Nb + R(8) / (real)Nb * sh * sh;
-    beta[i] = b;
-    q0[i] = q0i;
+    *energy_o = R(2) * (real)Nb + R(8) / (real)Nb * sh * sh;
+    *beta_o = b;
+    *q0_o = q0i;
     int st = 0;
     if (!(q0i > R(0))) st = 8;                                   /* q0_nonpositive */
     else {
@@ -264,7 +260,6 @@ __kernel void c_evaluate(__global const real *s, __global const real *ell, __glo
         }
         if (!ok) st = 7;                                         /* non_finite */
     }
-    status[i] = st;
     real e = NAN, res = NAN;
     if (st == 0) {                                               /* (87) with lambda (92); (91) */
         real Q0 = pow(q0i * exp(c_log_w(si, 0, Nb, ab, log_N, &sig)), ab);
@@ -283,6 +278,67 @@ __kernel void c_evaluate(__global const real *s, __global const real *ell, __glo
             Qprev = Q;
         }
     }
-    energy_direct[i] = e;
+    *edir_o = e;
+    *res_o = res;
+    return st;
+}
+
+__kernel void c_evaluate(__global const real *s, __global const real *ell, __global const int *N,
+                         __global const real *a, __global const real *sin_tab, __global const real *cos_tab,
+                         int J, __global real *beta, __global real *q0, __global real *energy,
+                         __global real *energy_direct, __global real *residual, __global int *status) {
+    size_t i = get_global_id(0);
+    real b, q, e, ed, res;
+    status[i] = c_eval_one(s[i], ell[i], N[i], a[i], cos_tab + i * J, &b, &q, &e, &ed, &res);
+    beta[i] = b;
+    q0[i] = q;
+    energy[i] = e;
+    energy_direct[i] = ed;
     residual[i] = res;
+}
+
+/* c_solve on GPUs (KernelBackend._c_solve_device): c_evaluate at every slot (b, r) of the
+ * roots s (B, Rmax) of c_refine_roots, NaN and status -1 where s is NaN */
+__kernel void c_evaluate_rows(__global const real *s, __global const real *ell, __global const int *N,
+                              __global const real *a, __global const real *cos_tab, int J, int Rmax,
+                              __global real *beta, __global real *q0, __global real *energy,
+                              __global real *energy_direct, __global real *residual, __global int *status) {
+    size_t i = get_global_id(0), b = i / Rmax;
+    real si = s[i], bt = NAN, q = NAN, e = NAN, ed = NAN, res = NAN;
+    int st = -1;
+    if (isfinite(si)) st = c_eval_one(si, ell[b], N[b], a[b], cos_tab + b * J, &bt, &q, &e, &ed, &res);
+    beta[i] = bt;
+    q0[i] = q;
+    energy[i] = e;
+    energy_direct[i] = ed;
+    residual[i] = res;
+    status[i] = st;
+}
+
+/* reference.c_vertices for the root rows: row r of (rows, V, 2) the vertices gamma_0..gamma_{N+1}
+ * (73) of curve rows_b[r] at its root rows_s[r], unit chord (q_0 from (71) with l = 1), NaN
+ * beyond N + 2 */
+__kernel void c_vertices(__global const int *rows_b, __global const real *rows_s, __global const int *N,
+                         __global const real *a, __global const real *sin_tab, __global const real *cos_tab,
+                         int J, int V, __global real *out) {
+    size_t r = get_global_id(0);
+    int b = rows_b[r], Nb = N[b];
+    real si = rows_s[r], ab = a[b], sig, log_N = log((real)Nb), G = R(0);
+    __global const real *sin_t = sin_tab + (size_t)b * J, *cos_t = cos_tab + (size_t)b * J;
+    for (int k = 0; k <= Nb; ++k) G += exp(c_log_w(si, k, Nb, ab, log_N, &sig)) * cos_t[k];
+    real q0i = R(1) / G, x = R(0), y = R(0);
+    __global real *o = out + (size_t)r * V * 2;
+    o[0] = R(0);
+    o[1] = R(0);
+    for (int k = 0; k <= Nb; ++k) {
+        real q = q0i * exp(c_log_w(si, k, Nb, ab, log_N, &sig));
+        x += q * cos_t[k];
+        y += q * sin_t[k];
+        o[2 * k + 2] = x;
+        o[2 * k + 3] = y;
+    }
+    for (int k = Nb + 2; k < V; ++k) {
+        o[2 * k] = NAN;
+        o[2 * k + 1] = NAN;
+    }
 }

@@ -18,6 +18,12 @@ typedef float real;
 #pragma OPENCL FP_CONTRACT OFF
 
 #define R(x) ((real)(x))
+
+/* the address space of the angle tables the helpers read: __global, or __private where a
+ * kernel keeps them per work-item (s_family.cl) */
+#ifndef TABSPACE
+#define TABSPACE __global
+#endif
 #define LOGE2 R(0.693147180559945309417232121458176568)
 
 /* numpy.sign: -1, 0, +1, NaN for NaN */
@@ -50,7 +56,7 @@ inline int insert_bracket(__global real *lo, __global real *hi, int cnt, int Rma
 }
 
 /* reference.sign_changes of tab[0:count]: S^- (zeros skipped), -1 if some |entry| < sign_tol */
-inline int sign_changes(__global const real *tab, int count, real sign_tol) {
+inline int sign_changes(TABSPACE const real *tab, int count, real sign_tol) {
     real last = R(0);
     int sc = 0, unsure = 0;
     for (int m = 0; m < count; ++m) {

@@ -1,10 +1,12 @@
-/* S-shaped dLAC (Sec. 7.2): (80), (79) scaled by rho^-p, tail bounds, brackets, roots, z, (87). */
+/* S-shaped dLAC (Sec. 7.2): (80), (79) scaled by rho^-p, tail bounds, brackets, roots, z, (87).
+ * With S_HELPERS_ONLY defined, the helpers alone (s_family.cl includes them with TABSPACE
+ * __private: tables per work-item). */
 #include "dlac.h"
 
 inline real s_log_rho(real d, real p) { return p < R(0) ? log(d) : log1p(d); }
 
 /* scaled (80) at delta = d */
-inline real s_f(real d, int n, int N, real p, __global const real *sin_t) {
+inline real s_f(real d, int n, int N, real p, TABSPACE const real *sin_t) {
     real log_rho = s_log_rho(d, p), f = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
@@ -14,7 +16,7 @@ inline real s_f(real d, int n, int N, real p, __global const real *sin_t) {
 }
 
 /* scaled (80) and d(80)/d(log delta); returns f, writes df */
-inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, real *df) {
+inline real s_f_df(real d, int n, int N, real p, TABSPACE const real *sin_t, real *df) {
     real log_rho = s_log_rho(d, p), f = R(0), g = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
@@ -29,8 +31,8 @@ inline real s_f_df(real d, int n, int N, real p, __global const real *sin_t, rea
 }
 
 /* scaled (80), (79) and d(80)/d(log delta) */
-inline real s_f_g_df(real d, int n, int N, real p, __global const real *sin_t,
-                     __global const real *cos_t, real *g_out, real *df) {
+inline real s_f_g_df(real d, int n, int N, real p, TABSPACE const real *sin_t,
+                     TABSPACE const real *cos_t, real *g_out, real *df) {
     real log_rho = s_log_rho(d, p), f = R(0), g = R(0), dd = R(0);
     for (int k = 0; k <= N; ++k) {
         int j = abs(k - n);
@@ -57,6 +59,7 @@ inline real s_energy_(real d, int n, int N) {
     return R(2) * (real)N + R(2) * (R(2) / d - R(1) / ((real)n + d) - R(1) / ((real)(N - n) + d));
 }
 
+#ifndef S_HELPERS_ONLY
 __kernel void s_angle_table(__global const real *theta_i, __global const real *kappa, int J,
                             __global real *sin_t, __global real *cos_t) {
     size_t i = get_global_id(0);
@@ -77,6 +80,7 @@ __kernel void s_residual(__global const real *delta, __global const int *n, __gl
     g[i] = gi;
     dfdt[i] = di;
 }
+#endif
 
 /* reference.s_tail_bounds for one candidate; returns certified, writes t_lo, t_hi */
 inline int s_tail(int n, int N, real theta_i, real kappa, real pc, real t_limit, real *t_lo, real *t_hi) {
@@ -122,6 +126,7 @@ inline int s_tail(int n, int N, real theta_i, real kappa, real pc, real t_limit,
     return ok;
 }
 
+#ifndef S_HELPERS_ONLY
 __kernel void s_tail_bounds(__global const int *n, __global const int *N, __global const real *theta_i,
                             __global const real *kappa, __global const real *p, real t_limit,
                             __global real *t_lo, __global real *t_hi, __global int *certified) {
@@ -131,9 +136,10 @@ __kernel void s_tail_bounds(__global const int *n, __global const int *N, __glob
     t_lo[c] = lo;
     t_hi[c] = hi;
 }
+#endif
 
 /* bisection on d|f|/dt between two grid points (60 steps); returns t_min, writes f(t_min) */
-inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __global const real *sin_t,
+inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, TABSPACE const real *sin_t,
                          real *fmin) {
     for (int it = 0; it < 60; ++it) {
         real tm = R(0.5) * (ta + tb), dm = exp(tm), dfm;
@@ -146,7 +152,7 @@ inline real s_hidden_min(real ta, real tb, real sgn, int n, int N, real p, __glo
 }
 
 /* reference.s_refine_roots for one bracket [a, b] in log(delta): delta (NaN without one) */
-inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const real *sin_t, real tol, int maxiter) {
+inline real s_refine(real a, real b, int nc, int Nc, real pc, TABSPACE const real *sin_t, real tol, int maxiter) {
     if (!(isfinite(a) && isfinite(b))) return NAN;
     real fa = s_f(exp(a), nc, Nc, pc, sin_t), fb = s_f(exp(b), nc, Nc, pc, sin_t);
     int side = 0;
@@ -180,7 +186,7 @@ inline real s_refine(real a, real b, int nc, int Nc, real pc, __global const rea
 /* reference._bracket_cascade for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count.
  * The zeros of g_k (the interior partition points) are kept in lo_c[0:q] between levels;
  * step i writes at most slot i, after reading point i + 1 from it. */
-inline int s_cascade(int nc, int Nc, real pc, real t_lo, real t_hi, int m, __global const real *sin_t, int Rmax,
+inline int s_cascade(int nc, int Nc, real pc, real t_lo, real t_hi, int m, TABSPACE const real *sin_t, int Rmax,
                      real tol, int maxiter, __global real *lo_c, __global real *hi_c) {
     int q = 0, cnt = 0;
     for (int k = m; k >= 0; --k) {
@@ -214,7 +220,7 @@ inline int s_cascade(int nc, int Nc, real pc, real t_lo, real t_hi, int m, __glo
 }
 
 /* reference.s_bracket_roots for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count */
-inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const real *sin_t, int grid, int Rmax,
+inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, TABSPACE const real *sin_t, int grid, int Rmax,
                   real dip_tol, real sign_tol, real tol, int maxiter, __global real *lo_c, __global real *hi_c) {
     int cnt = 0;
     int sc = sign_changes(sin_t, max(nc, Nc - nc) + 1, sign_tol);
@@ -250,6 +256,7 @@ inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, __global const 
     return cnt;
 }
 
+#ifndef S_HELPERS_ONLY
 __kernel void s_bracket_roots(__global const int *n, __global const int *N, __global const real *p,
                               __global const real *t_lo, __global const real *t_hi,
                               __global const real *sin_tab, int J, int grid, int Rmax, real dip_tol,
@@ -267,6 +274,7 @@ __kernel void s_refine_roots(__global const int *n, __global const int *N, __glo
     size_t c = i / Rmax;
     delta[i] = s_refine(lo[i], hi[i], n[c], N[c], p[c], sin_tab + c * J, tol, maxiter);
 }
+#endif
 
 #define EMV real
 #define EM_EXP exp
@@ -276,8 +284,8 @@ __kernel void s_refine_roots(__global const int *n, __global const int *N, __glo
 /* reference.s_evaluate at one delta: returns the status, writes residual80, z, energy; with
  * tail, long candidates (s_tail.h) sum the terms j < EM_HEAD from the tables and the rest by
  * em_tail (s_solve evaluates its roots by the direct sums its refinement zeroed) */
-inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global const real *sin_t,
-                  __global const real *cos_t, real th, real kc, int tail, real *f, real *z, real *energy) {
+inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, TABSPACE const real *sin_t,
+                  TABSPACE const real *cos_t, real th, real kc, int tail, real *f, real *z, real *energy) {
     real g, df;
     int both = min(nc, Nc - nc), last = max(nc, Nc - nc);
     if (tail && em_long(last, kc, pc)) {
@@ -302,6 +310,7 @@ inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, __global co
     return st;
 }
 
+#ifndef S_HELPERS_ONLY
 /* s_evaluate (what GPUs run; CPU drivers take s_evaluate_vec of s_vec.cl): one delta a
  * work-item, no tables.  The terms k = n - j and k = n + j share (j + delta)^p and the angle
  * theta_I + j kappa (78), so the sums (80)/(79) run over j = 0..max(n, N - n), weight 2 where
@@ -366,6 +375,7 @@ __kernel void s_evaluate(__global const real *delta, __global const int *n, __gl
     energy[i] = e;
     status_out[i] = st;
 }
+#endif
 
 /* q_k^a with q_k = z (|k - n| + delta)^p (78) */
 inline real s_Q(real z, int j, real d, real p, real a) { return pow(z * pow((real)j + d, p), a); }
@@ -389,6 +399,7 @@ inline real s_direct(real d, real zi, int nc, int Nc, real pc, real *residual) {
     return e;
 }
 
+#ifndef S_HELPERS_ONLY
 __kernel void s_energy_direct(__global const real *delta, __global const real *z, __global const int *n,
                               __global const int *N, __global const real *p,
                               __global real *energy, __global real *residual) {
@@ -397,8 +408,11 @@ __kernel void s_energy_direct(__global const real *delta, __global const real *z
     energy[i] = s_direct(delta[i], z[i], n[i], N[i], p[i], &r);
     residual[i] = r;
 }
+#endif
 
-/* Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies. */
+#ifndef S_HELPERS_ONLY
+/* Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies; writes its
+ * whole row (lo/hi are scratch). */
 __kernel void s_solve(__global const int *n, __global const int *N, __global const real *theta_i,
                       __global const real *kappa, __global const real *p, __global const real *ell,
                       __global const int *status, __global const real *sin_tab, __global const real *cos_tab,
@@ -411,6 +425,11 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
     real pc = p[c], t_lo, t_hi;
     __global const real *sin_t = sin_tab + c * J, *cos_t = cos_tab + c * J;
     size_t row = c * Rmax;
+    for (int r = 0; r < Rmax; ++r) {             /* the row's unused slots: NaN, status -1 */
+        delta[row + r] = res80[row + r] = z[row + r] = energy[row + r] = NAN;
+        energy_direct[row + r] = res91[row + r] = NAN;
+        status_out[row + r] = -1;
+    }
     s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit, &t_lo, &t_hi);
     int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, tol, maxiter, lo + row, hi + row);
     count[c] = cnt;
@@ -431,3 +450,4 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
         }
     }
 }
+#endif
