@@ -53,14 +53,16 @@ S_MIXES = (("alpha<1", (-2.0 / 3.0, -0.5, -2.0, 0.5)), ("alpha>1", (1.5, 3.0)))
 POINTS_PER_CANDIDATE = 16
 WARMUP_S = 0.05           # untimed calls after the first until this much time has passed (Bench.measure)
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),
-            s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000)
-QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), c_curves=(3,),
+            s_problems_gpu=(10**6,), s_family=(10**3, 10**4, 10**5), s_family_gpu=(10**6,),
+            c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000)
+QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), s_family=(10,),
+             s_family_gpu=(), c_curves=(3,),
              repeats=5, budget_s=0.5, peer_fits=50)
 # GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
 # (the ratios then take numpy's largest measured size, as for skipped sizes)
 GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
-           c_curves=(10**4, 10**5), repeats=5, budget_s=10.0, peer_fits=2000,
-           reference=dict(points=(10**4,), s_problems=(100,), c_curves=(100,)))
+           s_family=(10**4, 10**5), s_family_gpu=(10**6,), c_curves=(10**4, 10**5), repeats=5, budget_s=10.0,
+           peer_fits=2000, reference=dict(points=(10**4,), s_problems=(100,), s_family=(100,), c_curves=(100,)))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -94,14 +96,30 @@ def g1_problems(count: int, shape: str, N: int, seed: int = 2, alphas=ALPHAS) ->
     return out
 
 
+_S_PROBLEMS: dict = {}
+
+
+def s_problems(count: int, N: int = 39, alphas=ALPHAS) -> dict:
+    """`count` S-shaped problems (seed 3) as the arrays of s_family_solve: theta0, theta1 (the
+    normalised frame's), N, p = 1/a, ell; the last two workloads' kept (s_workload builds on
+    the same)."""
+    key = (count, N, tuple(alphas))
+    if key not in _S_PROBLEMS:
+        pbs = g1_problems(count, "S", N, seed=3, alphas=alphas)
+        frames = [pb.frame() for pb in pbs]
+        assert all(fr.shape == "S" for fr in frames)
+        _S_PROBLEMS[key] = dict(theta0=np.array([fr.theta0 for fr in frames]),
+                                theta1=np.array([fr.theta1 for fr in frames]), N=np.full(count, N),
+                                p=np.array([1.0 / pb.a for pb in pbs]), ell=np.array([fr.ell for fr in frames]))
+        while len(_S_PROBLEMS) > 8:
+            del _S_PROBLEMS[next(iter(_S_PROBLEMS))]
+    return _S_PROBLEMS[key]
+
+
 def s_workload(count: int, N: int = 39, alphas=ALPHAS):
     """Every n of `count` S-shaped problems: the candidate arrays of s_solve, vectorised."""
-    pbs = g1_problems(count, "S", N, seed=3, alphas=alphas)
-    frames = [pb.frame() for pb in pbs]
-    assert all(fr.shape == "S" for fr in frames)
-    th0 = np.array([fr.theta0 for fr in frames])
-    th1 = np.array([fr.theta1 for fr in frames])
-    p = np.array([1.0 / pb.a for pb in pbs])
+    sp = s_problems(count, N, alphas)
+    th0, th1, p = sp["theta0"], sp["theta1"], sp["p"]
     n = np.tile(np.arange(1, N), count)
     rep = lambda v: np.repeat(v, N - 1)  # noqa: E731
     kappa, theta_i, status = ref.s_candidates(rep(th0), rep(th1), np.full(len(n), N), n)
@@ -143,6 +161,12 @@ def run_s_batch(be, w, slice_candidates: int):
         roots += len(ci)
         chosen += int(np.sum(choice >= 0))
     return roots, chosen
+
+
+def run_s_family(be, w):
+    """s_family_solve on the problems' arrays: (roots, problems with a choice)."""
+    choice, problem, *_ = be.s_family_solve(w["theta0"], w["theta1"], w["N"], w["p"], w["ell"])
+    return len(problem), int(np.sum(choice >= 0))
 
 
 def run_c_batch(be, w):
@@ -237,7 +261,7 @@ def _ratio(rate, ref_rate):
     return None if rate is None or not ref_rate else rate / ref_rate
 
 
-WORKLOADS = ("throughput", "s_solve", "c_solve")
+WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve")
 
 
 def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("float64",),
@@ -260,7 +284,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     out = dict(version=1, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
                quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
-               points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], c_solve=[],
+               points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[], c_solve=[],
                peer=[], notes=[
                    f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
                    f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
@@ -272,6 +296,10 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
                    "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
+                   "s_family: the fused s_family_solve, problems in (theta0, theta1, N, p, ell built beforehand, "
+                   "untimed): every n, the candidates (82) and their constraints, those inside (85) solved, every "
+                   "root, z, energies, the choice; one work-item per problem on GPUs, the composition of s_solve and "
+                   "s_choose elsewhere",
                    "c_solve includes the vertices; one row per alpha mix as s_solve (either alpha: the signs of (72) "
                    "at -S and S, since one sign change of the sines means at most one root; no grid)",
                    "c_solve on OpenCL CPU drivers writes the vertices and outputs into arrays of a pool of six (two "
@@ -374,6 +402,31 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                     break
     del s_cache
     _ratios(out["s_solve"], ("mix", "problems"), "us_per_problem", higher=False)
+
+    # S family solve, problems in (the problems' arrays built beforehand, untimed)
+    for (name, f32), be in (objs.items() if "s_family" in workloads else ()):
+        on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
+        for mix, alphas in S_MIXES:
+            per_prob = None
+            for P in bench.sizes("s_family", be.name) + (list(cfg["s_family_gpu"]) if on_gpu else []):
+                row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P)
+                skip = bench.over_budget(per_prob * P if per_prob else None)
+                if not skip:
+                    w = s_problems(P, alphas=alphas)
+                    res, skip = bench.measure(lambda w=w, be=be: run_s_family(be, w), None)
+                if skip:
+                    row.update(skipped=skip)
+                else:
+                    med, times, warm, (roots, chosen) = res
+                    note_compile(be, warm, med)
+                    per_prob = med / P
+                    row.update(median_s=med, times_s=times, us_per_problem=1e6 * per_prob, roots=roots, chosen=chosen)
+                bench.log(f"s_family {be.name} {be.float_type} {mix} problems={P}: "
+                          + (row.get("skipped") or f"{1e6 * per_prob:.4g} us/problem"))
+                out["s_family"].append(row)
+                if skip:
+                    break
+    _ratios(out["s_family"], ("mix", "problems"), "us_per_problem", higher=False)
 
     # C solve, each timed row with the peer timed beside it (the same seconds of this machine)
     try:
@@ -484,6 +537,12 @@ def format_text(res: dict) -> str:
                              f" {r['seg_per_s']:>10.3g}  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"))
     lines += ["", "S family solve (N = 39, every n inside (85), every root, z, energy, choice; per alpha mix):"]
     for r in res["s_solve"]:
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
+        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
+                             f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
+                             f"  ({r['roots']} roots, {r['chosen']} chosen)"))
+    lines += ["", "S family solve, problems in (N = 39: candidates, selection, roots, energies, choice):"]
+    for r in res.get("s_family", []):
         head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"

@@ -151,7 +151,9 @@ class _Buf:
 
 
 class OpenCLBackend(KernelBackend):
-    def __init__(self, name: str, device, float32: bool = False):
+    def __init__(self, name: str, device, float32: bool = False, as_gpu: bool | None = None):
+        """as_gpu: take the GPU paths (True) or the CPU drivers' (False) whatever the device is
+        (tests run the GPU paths on PoCL); None: by the device's type."""
         cl = load_opencl()
         self.cl = cl
         self.name = name
@@ -162,7 +164,7 @@ class OpenCLBackend(KernelBackend):
             raise BackendError(f"{name} ({self.device_name}) does not support float64 (no cl_khr_fp64); "
                                f"use float32 (--float32) or another backend")
         self.real = np.float32 if float32 else np.float64
-        self.gpu = is_gpu(device)
+        self.gpu = is_gpu(device) if as_gpu is None else bool(as_gpu)
         self.ctx, self.queue = _context(device)
         programs = _build(device, float32)
         self._kernels = {k.function_name: k for prg in programs.values() for k in prg.all_kernels()}

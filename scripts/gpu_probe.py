@@ -95,8 +95,8 @@ def profile(backend):
         for N in (39, 300):
             fn = be.s_evaluate_resident(*bench.eval_workload(N, 10**6))
             fn()
-        w = bench.s_workload(10**4, alphas=bench.S_MIXES[0][1])
-        bench.run_s_batch(be, w, be.slice_candidates)
+        w = bench.s_problems(10**4, alphas=bench.S_MIXES[0][1])
+        bench.run_s_family(be, w)
         w = bench.c_workload(10**4, alphas=bench.S_MIXES[0][1])
         bench.run_c_batch(be, w)
     print("profiled", backend)

@@ -16,7 +16,7 @@ tmp=$(mktemp -d)
 mkdir -p "$out" "$tmp/d"
 phase=${PHASE:-opencl}
 skip=" ${SKIP:-} "
-tests=${TESTS:-tests/test_kernels.py tests/test_c_solve.py tests/test_families.py tests/test_sweep.py tests/test_s_solve_vec.py}
+tests=${TESTS:-tests/test_kernels.py tests/test_c_solve.py tests/test_families.py tests/test_sweep.py tests/test_s_solve_vec.py tests/test_gpu_paths.py}
 bench_args=${BENCH_ARGS:---gpu --both-floats --budget 6}
 step() { echo "=== $(date +%T) $*"; }
 want() { [[ "$skip" != *" $1 "* ]]; }
@@ -37,7 +37,7 @@ step backends
 timeout 120 python3 -m explorer backends
 if want tests; then
   step "tests on $be"
-  DLAC_TEST_BACKENDS=$be timeout 200 python3 -m pytest -q -p no:cacheprovider $tests > "$tmp/d/tests_$phase.txt" 2>&1
+  DLAC_TEST_BACKENDS=$be timeout ${TEST_LIMIT:-200} python3 -m pytest -q -p no:cacheprovider $tests > "$tmp/d/tests_$phase.txt" 2>&1
   echo "pytest rc=$?"; cp "$tmp/d/tests_$phase.txt" "$out/"; grep -E "passed|failed|error" "$tmp/d/tests_$phase.txt" | tail -3
   grep -E "^(FAILED|ERROR)" "$tmp/d/tests_$phase.txt" | head -40
 fi
@@ -47,13 +47,13 @@ if [ "$phase" = opencl ]; then
 fi
 if want bench; then
   step "bench $be $bench_args"
-  timeout 240 python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
+  timeout ${BENCH_LIMIT:-240} python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
   echo "bench rc=$?"; cat "$tmp/d/bench_$phase.log"
   cp "$tmp/d/bench_$phase.json" "$out/"
 fi
 if [ -n "${BASE:-}" ] && want base; then          # the same bench on an earlier tree, for the change
   step "bench (base tree $BASE) $be ${BASE_ARGS:---gpu --both-floats --workloads throughput}"
-  (cd "$BASE" && timeout 200 python3 -m explorer bench --json ${BASE_ARGS:---gpu --both-floats --workloads throughput} \
+  (cd "$BASE" && timeout ${BASE_LIMIT:-200} python3 -m explorer bench --json ${BASE_ARGS:---gpu --both-floats --workloads throughput} \
     --backends "$be" > "$tmp/d/bench_base_$phase.json" 2> "$tmp/d/bench_base_$phase.log")
   echo "bench base rc=$?"; cat "$tmp/d/bench_base_$phase.log"
   cp "$tmp/d/bench_base_$phase.json" "$out/"
@@ -72,7 +72,7 @@ PY
 fi
 if [ "$phase" = warp ] && want ncu; then
   step ncu
-  timeout 240 ncu --clock-control none -k 'regex:s_evaluate|s_solve|c_solve|c_bracket|c_refine|c_evaluate' -c 12 \
+  timeout ${NCU_LIMIT:-240} ncu --clock-control none -k 'regex:s_evaluate|s_solve|c_bracket|c_refine|c_evaluate|c_vertices' -c 10 \
     --section SpeedOfLight --section Occupancy --section LaunchStats --section ComputeWorkloadAnalysis \
     --section WarpStateStats --section MemoryWorkloadAnalysis \
     python3 scripts/gpu_probe.py profile warp:cuda:0 > "$tmp/d/ncu_warp.txt" 2>&1

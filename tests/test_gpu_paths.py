@@ -1,0 +1,194 @@
+"""The GPU paths of the device backends, run on this machine's devices against the numpy
+reference: OpenCL with as_gpu=True on its CPU driver (the scalar s_evaluate, work-groups of 128
+with a remainder at an offset, s_family_solve by kernels/cl/s_family.cl with its fallback for
+problems of more roots than the device keeps, c_solve with every step on the device and the
+vertices into pinned host memory), and Warp's c_solve on the device path (c_on_device); float32
+within kernels.FLOAT32_TOLERANCE."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer import bench, cshape
+from kernels import FLOAT32_TOLERANCE, available_backends, get_backend
+from kernels import reference as ref
+from kernels.reference import STATUS
+
+from problems import close_with_nans, random_problems
+
+OPENCL = [b for b in available_backends() if b.startswith("opencl:")][:1]
+WARP = [b for b in available_backends() if b == "warp:cpu"]
+
+
+def _opencl_as_gpu(name, float32):
+    from kernels.opencl_backend import OpenCLBackend, opencl_devices
+    dev = dict(opencl_devices())[name]
+    return OpenCLBackend(name, dev, float32, as_gpu=True)
+
+
+@pytest.fixture(scope="module", params=[(b, f) for b in OPENCL for f in (False, True)],
+                ids=[f"{b}-{'float32' if f else 'float64'}" for b in OPENCL for f in (False, True)])
+def gpu_cl(request):
+    return _opencl_as_gpu(*request.param)
+
+
+@pytest.fixture(scope="module")
+def s_problems():
+    pbs = [p for p in random_problems(1000) if p.frame().shape == "S"]      # test_families.py's batch
+    fr = [p.frame() for p in pbs]
+    return (np.array([f.theta0 for f in fr]), np.array([f.theta1 for f in fr]), np.array([p.N for p in pbs]),
+            np.array([1.0 / p.a for p in pbs]), np.array([f.ell for f in fr]))
+
+
+@pytest.fixture(scope="module")
+def s_reference(s_problems):
+    return ref.s_family_solve(*s_problems)
+
+
+def _check_family(r, o, float32):
+    assert np.array_equal(r[0], o[0]), "choices differ"
+    for i in (1, 2, 3, 8):                              # problem, n, slot, status
+        assert np.array_equal(np.asarray(r[i]), np.asarray(o[i])), ref.S_FAMILY_FIELDS[i - 1]
+    if float32:
+        for i, key in ((4, "delta"), (6, "z"), (7, "energy"), (9, "energy")):
+            a, b = np.asarray(r[i], float), np.asarray(o[i], float)
+            ok = np.isfinite(a)
+            assert np.array_equal(ok, np.isfinite(b))
+            assert np.max(np.abs(b[ok] / a[ok] - 1)) < FLOAT32_TOLERANCE[key]
+    else:
+        for i in (4, 6, 7, 9):
+            close_with_nans(r[i], o[i], 1e-9, 0.0)
+        close_with_nans(r[5], o[5], 0.0, 1e-10)
+
+
+@pytest.mark.parametrize("cap,slice_problems", [(32, 1 << 18), (32, 100), (1, 150)],
+                         ids=["one-slice", "slices", "overflow-fallback"])
+def test_s_family_on_device(gpu_cl, s_problems, s_reference, cap, slice_problems):
+    """kernels/cl/s_family.cl against reference.s_family_solve: one slice, several slices, and a
+    cap of one root a problem (the problems with more solved again by the composition)."""
+    from kernels.opencl_s import s_family_device
+    o = s_family_device(gpu_cl, *s_problems, cap=cap, slice_problems=slice_problems)
+    r = s_reference
+    assert len(r[1]) > 300 and np.sum(r[0] >= 0) > 100
+    assert cap > 1 or np.any(np.bincount(r[1], minlength=len(r[0])) > 1)     # the fallback is taken
+    _check_family(r, o, gpu_cl.real == np.float32)
+
+
+def test_s_family_solve_every_backend(backend, s_problems, s_reference):
+    """Every backend's s_family_solve (GPUs: fused; else the composition) against the reference."""
+    _check_family(s_reference, backend.s_family_solve(*s_problems), False)
+
+
+def test_s_family_solve_all_and_empty(gpu_cl, s_problems):
+    """solve_all: the candidates violating (83)/(84) solved too, as the reference; no problem,
+    and problems of N = 1 (no n), give nothing."""
+    r = ref.s_family_solve(*s_problems, solve_all=True)
+    assert np.any(np.isin(r[8], (STATUS["violates_83"], STATUS["violates_84"])))
+    _check_family(r, gpu_cl.s_family_solve(*s_problems, solve_all=True), gpu_cl.real == np.float32)
+    e = np.zeros(0)
+    o = gpu_cl.s_family_solve(e, e, np.zeros(0, np.int64), e, e)
+    assert len(o) == 11 and o[0].shape == (0,) and all(len(v) == 0 for v in o[1:])
+    o = gpu_cl.s_family_solve(np.ones(2), np.ones(2), np.ones(2, np.int64), -np.ones(2), np.ones(2))
+    assert o[0].tolist() == [-1, -1] and len(o[1]) == 0
+
+
+def test_s_family_candidates_float32_pairs(s_problems):
+    """float32: the device's candidates (82) from hi + lo pairs decide (83)/(84) as float64 does:
+    the same statuses as the reference's s_candidates on every n, also beside the thresholds."""
+    if not OPENCL:
+        pytest.skip("no OpenCL device")
+    be = _opencl_as_gpu(OPENCL[0], True)
+    th0, th1, N, p, ell = s_problems
+    P = len(N)
+    n = np.full(P, 2)
+    th1 = th1.copy()
+    # theta_I = theta0 - n kappa within 1e-13 of 0 (84) or -pi/2 (83), on either side
+    kap = (th0 + np.where(np.arange(P) % 2, np.pi / 2, 0.0) + np.where(np.arange(P) % 4 < 2, 3e-13, -3e-13)) / n
+    th1 = th0 + kap * (N - 2 * n)
+    keep = N - 2 * n > 0
+    r = ref.s_family_solve(th0[keep], th1[keep], N[keep], p[keep], ell[keep], solve_all=True)
+    o = be.s_family_solve(th0[keep], th1[keep], N[keep], p[keep], ell[keep], solve_all=True)
+    # the roots of such nearly degenerate candidates may differ in float32; their statuses
+    # (the candidates' (83)/(84) passed on) agree wherever both have the root
+    key_r = {k: st for k, st in zip(zip(r[1].tolist(), r[2].tolist(), r[3].tolist()), r[8].tolist())}
+    key_o = {k: st for k, st in zip(zip(o[1].tolist(), o[2].tolist(), o[3].tolist()), o[8].tolist())}
+    both = set(key_r) & set(key_o)
+    assert len(both) > 0.9 * len(key_r)
+    assert {STATUS["violates_83"], STATUS["violates_84"]} <= {key_r[k] for k in both}
+    assert all(key_r[k] == key_o[k] for k in both)
+
+
+@pytest.fixture(scope="module")
+def c_batches():
+    pbs = random_problems(500, seed=43)
+    frames = [p.frame() for p in pbs]
+    c = [(f, p) for f, p in zip(frames, pbs) if f.shape == "C"]
+    mixed = (np.array([p.N for _, p in c]), np.array([f.theta0 for f, _ in c]),
+             np.array([cshape.c_kappa(f, p.N) for f, p in c]), np.array([p.a for _, p in c]),
+             np.array([f.ell for f, _ in c]))
+    w = bench.c_workload(37, alphas=dict(bench.S_MIXES)["alpha<1"])
+    out = {"mixed": mixed, "bench": (w["N"], w["theta0"], w["kappa"], w["a"], w["ell"])}
+    return {k: (v, ref.c_solve(*v)) for k, v in out.items()}
+
+
+def _device_c_backends():
+    out = [(lambda b=b, f=f: _opencl_as_gpu(b, f), f"{b}-as-gpu-{'float32' if f else 'float64'}")
+           for b in OPENCL for f in (False, True)]
+
+    def warp(f):
+        be = get_backend("warp:cpu", float32=f)
+        be.c_on_device = True
+        return be
+    out += [(lambda f=f: warp(f), f"warp:cpu-{'float32' if f else 'float64'}") for b in WARP for f in (False, True)]
+    return out
+
+
+@pytest.mark.parametrize("make", [m for m, _ in _device_c_backends()], ids=[i for _, i in _device_c_backends()])
+@pytest.mark.parametrize("which", ["mixed", "bench"])
+def test_c_solve_on_device(make, c_batches, which):
+    """KernelBackend._c_solve_device (every step on the device) against reference.c_solve."""
+    be = make()
+    try:
+        args, r = c_batches[which]
+        o = be.c_solve(*args)
+        held = be.c_solve(*args)                       # a second call while the first's vertices are held
+    finally:
+        if be.name == "warp:cpu":
+            be.c_on_device = False
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[7], o[7])
+    assert r[8].shape == o[8].shape and o[8].dtype == be.real
+    if be.real == np.float32:
+        ok = r[7] == 0
+        assert np.max(np.abs(o[1][ok] - r[1][ok]) / np.maximum(1.0, np.abs(r[1][ok]))) < FLOAT32_TOLERANCE["delta"]
+        assert np.max(np.abs(o[4][ok] / r[4][ok] - 1)) < FLOAT32_TOLERANCE["energy"]
+        assert np.nanmax(np.abs(o[8] - r[8])) < FLOAT32_TOLERANCE["z"]
+        assert np.array_equal(np.isnan(o[8]), np.isnan(r[8]))
+    else:
+        close_with_nans(r[1], o[1], 1e-9, 1e-12)
+        for j in (2, 3, 4, 5):
+            close_with_nans(r[j], o[j], 1e-9, 0.0)
+        close_with_nans(r[6], o[6], 0.0, 1e-9)
+        close_with_nans(r[8], o[8], 1e-9, 1e-12)
+    assert all(np.array_equal(x, y, equal_nan=True) for x, y in zip(o, held))
+    assert not np.shares_memory(o[8], held[8])
+
+
+def test_opencl_gpu_launch_remainder():
+    """Work-groups of 128 and the remainder as one group at a global offset: every work-item
+    runs once, for sizes below, at and above multiples of 128."""
+    if not OPENCL:
+        pytest.skip("no OpenCL device")
+    be = _opencl_as_gpu(OPENCL[0], False)
+    ref_be = get_backend("numpy")
+    rng = np.random.default_rng(5)
+    for C in (1, 127, 128, 129, 300):
+        N = np.full(C, 39)
+        n = rng.integers(1, 39, C)
+        kappa, theta_i, status = ref.s_candidates(rng.uniform(0.05, 1.4, C), rng.uniform(0.05, 1.4, C), N, n)
+        p = 1.0 / (rng.choice(bench.ALPHAS, C) - 1.0)
+        delta = np.exp(rng.uniform(-3, 3, (C, 3)))
+        args = (n, N, theta_i, kappa, p, np.ones(C), status)
+        r, o = ref_be.s_evaluate(delta, *args), be.s_evaluate(delta, *args)
+        scale = np.max(np.abs(r[0]), axis=1, keepdims=True) + 1.0
+        np.testing.assert_allclose(o[0] / scale, r[0] / scale, rtol=0.0, atol=1e-12)
+        assert np.array_equal(r[3], o[3])
