@@ -330,13 +330,13 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
 
     # throughput
     for N in (cfg["N"] if "throughput" in workloads else ()):
-        workloads = {}
+        eval_ws = {}
         for (name, f32), be in objs.items():
             rate = None
             for pts in bench.sizes("points", be.name):
-                if pts not in workloads:
-                    workloads[pts] = eval_workload(N, pts)
-                w = workloads[pts]
+                if pts not in eval_ws:
+                    eval_ws[pts] = eval_workload(N, pts)
+                w = eval_ws[pts]
                 points = w[0].size
                 segs = points * (N + 1)
                 row = dict(backend=be.name, float_type=be.float_type, N=N, points=points, segments=segs)

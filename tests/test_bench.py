@@ -14,7 +14,8 @@ def test_bench_quick_json(capsys):
     assert names == set(available_backends())
     for b in res["backends"]:
         assert b["float_type"] == "float64" and b["device"] and b["compile_s"] >= 0
-    for key, metric in (("throughput", "seg_per_s"), ("s_solve", "us_per_problem"), ("c_solve", "us_per_curve")):
+    for key, metric in (("throughput", "seg_per_s"), ("s_solve", "us_per_problem"), ("s_family", "us_per_problem"),
+                        ("c_solve", "us_per_curve")):
         rows = res[key]
         assert {r["backend"] for r in rows} == names
         for r in rows:
@@ -27,13 +28,24 @@ def test_bench_quick_json(capsys):
         assert r["segments"] == r["points"] * (r["N"] + 1)
     s_rows = [r for r in res["s_solve"] if "roots" in r]
     assert {r["mix"] for r in s_rows} == {"alpha<1", "alpha>1"}
-    for mix in ("alpha<1", "alpha>1"):                                    # same answers on every backend
-        assert len({(r["roots"], r["chosen"]) for r in s_rows if r["mix"] == mix}) == 1
+    f_rows = [r for r in res["s_family"] if "roots" in r]
+    for mix in ("alpha<1", "alpha>1"):          # same answers on every backend, and from the problems as from the candidates
+        assert len({(r["roots"], r["chosen"]) for r in s_rows + f_rows if r["mix"] == mix}) == 1
     assert res["peer"] and res["peer"][0]["us_per_fit"] > 0
     for r in res["c_solve"]:                   # the peer timed beside each timed C row
         if "us_per_curve" in r:
             assert r["peer_us_per_fit"] > 0
             assert abs(r["vs_peer"] - r["peer_us_per_fit"] / r["us_per_curve"]) <= 1e-9 * r["vs_peer"]
+
+
+def test_bench_workloads_subset(capsys):
+    """--workloads: only the sections named; an unknown one is one line and exit 2."""
+    assert main(["bench", "--quick", "--json", "--quiet", "--backends", "numpy", "--workloads", "s_family"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["s_family"] and not res["throughput"] and not res["s_solve"] and not res["c_solve"]
+    assert main(["bench", "--quick", "--workloads", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dlac: error: unknown workload nope") and err.count("\n") == 1
 
 
 def test_bench_bad_backend_is_one_line(capsys):
