@@ -14,10 +14,13 @@ get_backend(name, float32=False) returns an object with every operation of kerne
 as an attribute (numpy arrays in, numpy arrays out) and `name`, `device_name`, `fp64`,
 `float_type`.  Device operations: s_residual, s_tail_bounds, s_bracket_roots, s_refine_roots,
 s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate; one
-candidate per SIMD lane on OpenCL CPU drivers for alpha < 1),
+candidate per SIMD lane on OpenCL CPU drivers for alpha < 1), s_family_solve (problems in:
+candidates, solve and choice; one work-item per problem on OpenCL GPUs, the composition of
+s_solve and s_choose elsewhere),
 s_choose (atomics), c_residual, c_bracket_roots, c_refine_roots, c_evaluate, c_solve (fused:
 roots, evaluation and vertices; vector kernel on OpenCL CPU drivers, whose outputs are views of
-reused host arrays, the vertices a view with rows padded to 64-byte lines); the closed forms
+reused host arrays, the vertices a view with rows padded to 64-byte lines; on GPUs every step on
+the device, the vertices into reused pinned host memory); the closed forms
 (s_candidates, s_energy, c_energy, c_span, segment lengths) are the reference's own.  float32
 (Warp, OpenCL) is accurate to FLOAT32_TOLERANCE.  Warp and PyOpenCL are imported only when such
 a backend is asked for.  An unknown name or a missing device raises BackendError naming what is

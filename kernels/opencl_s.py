@@ -1,4 +1,5 @@
-"""Host side of the fused S-shaped solve on OpenCL CPU drivers (kernels/cl/s_solve_vec.cl).
+"""Host side of the fused S-shaped solve on OpenCL CPU drivers (kernels/cl/s_solve_vec.cl), and
+of the S family solve on GPUs (kernels/cl/s_family.cl: s_family_device, end of this file).
 
 s_solve_vec(backend, n, N, theta_i, kappa, p, ell, status, grid, max_roots) returns
 reference.s_solve's outputs, VW candidates per work-item, one per SIMD lane:

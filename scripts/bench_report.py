@@ -74,6 +74,19 @@ def markdown(res: dict, plot_name: str | None, title: str | None = None) -> str:
         else:
             L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['us_per_problem']:.4g} | "
                      f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {r['chosen']} |")
+    if res.get("s_family"):
+        L += ["", "### S family solve, problems in (N = 39: candidates (82), selection, roots, energies, choice)", "",
+              "s_family_solve on the problems' arrays (theta0, theta1, N, p, ell): GPUs fuse it (one work-item "
+              "per problem), other backends compose s_solve and s_choose.", "",
+              "| backend | float | alphas | problems | µs / problem | ratio vs numpy | roots | chosen |",
+              "|---|---|---|---|---|---|---|---|"]
+        for r in res["s_family"]:
+            if "skipped" in r:
+                L.append(f"| {r['backend']} | {r['float_type']} | {r['mix']} | {r['problems']} | {r['skipped']} | | | |")
+            else:
+                L.append(f"| {r['backend']} | {r['float_type']} | {r['mix']} | {r['problems']} | "
+                         f"{r['us_per_problem']:.4g} | {_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | "
+                         f"{r['chosen']} |")
     L += ["", "### C solve (N = 300, roots of (72), evaluation and vertices)", "",
           "vs peer: the peer's µs per fit, timed right after the row, over the row's µs per curve.", "",
           "| backend | float | alpha mix | curves | µs / curve | ratio vs numpy | roots | peer µs / fit | vs peer |",
@@ -120,6 +133,8 @@ def targets(res: dict) -> list[str]:
         out.append(f"- best CPU backend in {ft} vs numpy float64 throughput: {'; '.join(cells)}; target ≥ {goal:g}×: "
                    f"**{verdict}**")
     out += _per_mix(res["s_solve"], "S family solve", "us_per_problem", "problem", "problems", TARGETS["s_us"])
+    out += _per_mix(res.get("s_family", []), "S family solve, problems in", "us_per_problem", "problem", "problems",
+                    TARGETS["s_us"])
     out += _per_mix(res["c_solve"], "C solve", "us_per_curve", "curve", "curves", TARGETS["c_us"])
     out += _vs_peer(res["c_solve"], TARGETS["c_vs_peer"])
     out += _per_point(res["throughput"])
@@ -170,26 +185,38 @@ def _vs_peer(rows: list, target: float) -> list[str]:
     return out
 
 
-GPU_TARGETS = dict(seg_per_s=1e12, sfu_limit=2e12, s_us=0.2)
+GPU_TARGETS = dict(seg_per_s=1.5e12, warp_seg_per_s=1e12, sfu_limit=2e12, s_us=0.2, s_problems=10**6, c_us=0.2,
+                   c_curves=10**5)
 
 
 def gpu_targets(res: dict) -> list[str]:
-    """Issue-6 targets: float32 throughput >= 1e12 segment-evaluations/s (fraction of the ~2e12
-    SFU limit of lg2 + ex2 per segment), S family solve <= 0.2 us/problem in a batch of 1e6."""
+    """The GPU targets: float32 s_evaluate >= 1.5e12 segment-evaluations/s on the best GPU
+    backend and >= 1e12 on Warp CUDA, each as a fraction of the ~2e12/s limit of lg2 + ex2 a
+    segment on an H100's special-function units (float64 reported); the S family solve <= 0.2
+    us a problem at 10^6 problems (the problems-in rows where there are any); the C solve
+    <= 0.2 us a curve at 10^5 curves."""
     out = []
+    dev = [r for r in res["throughput"] if r["backend"] != "numpy" and "seg_per_s" in r]
     for ft in ("float32", "float64"):
-        rows = [r for r in res["throughput"] if r["backend"] != "numpy" and r["float_type"] == ft and "seg_per_s" in r]
-        if rows:
+        for label, pick, goal in (("best GPU backend", lambda r: True, GPU_TARGETS["seg_per_s"]),
+                                  ("Warp CUDA", lambda r: r["backend"].startswith("warp:cuda"),
+                                   GPU_TARGETS["warp_seg_per_s"])):
+            rows = [r for r in dev if r["float_type"] == ft and pick(r)]
+            if not rows:
+                continue
             r = max(rows, key=lambda r: r["seg_per_s"])
-            verdict = "reached" if r["seg_per_s"] >= GPU_TARGETS["seg_per_s"] else "not reached"
-            out.append(f"- best throughput in {ft}: **{r['seg_per_s']:.3g} segment-evaluations/s** ({r['backend']}, "
+            verdict = "reached" if r["seg_per_s"] >= goal else "not reached"
+            out.append(f"- s_evaluate, {label}, {ft}: **{r['seg_per_s']:.3g} segment-evaluations/s** ({r['backend']}, "
                        f"N = {r['N']}, {r['points']} points) = {r['seg_per_s'] / GPU_TARGETS['sfu_limit']:.1%} of the "
-                       f"~2e12/s SFU limit" + (f"; target ≥ 1e12/s: {verdict}" if ft == "float32" else ""))
-    big = [r for r in res["s_solve"] if r["backend"] != "numpy" and r["problems"] >= 10**6]
-    out += _per_mix(big or [r for r in res["s_solve"] if r["backend"] != "numpy"], "S family solve",
-                    "us_per_problem", "problem", "problems", GPU_TARGETS["s_us"])
-    out += _per_mix([r for r in res["c_solve"] if r["backend"] != "numpy"], "C solve", "us_per_curve", "curve",
-                    "curves", TARGETS["c_us"])
+                       f"~2e12/s limit" + (f"; target ≥ {goal:.2g}/s: **{verdict}**" if ft == "float32" else ""))
+    fam = [r for r in res.get("s_family", []) if r["backend"] != "numpy"]
+    s_rows = fam or [r for r in res["s_solve"] if r["backend"] != "numpy"]
+    big = [r for r in s_rows if r["problems"] >= GPU_TARGETS["s_problems"]]
+    out += _per_mix(big or s_rows, "S family solve" + (", problems in" if fam else ""), "us_per_problem", "problem",
+                    "problems", GPU_TARGETS["s_us"])
+    c_rows = [r for r in res["c_solve"] if r["backend"] != "numpy"]
+    big = [r for r in c_rows if r["curves"] >= GPU_TARGETS["c_curves"]]
+    out += _per_mix(big or c_rows, "C solve", "us_per_curve", "curve", "curves", GPU_TARGETS["c_us"])
     return out
 
 
@@ -197,7 +224,7 @@ def merge(results: list[dict]) -> dict:
     """Several `dlac bench --json` results of one host as one; ratios against its numpy rows."""
     from explorer.bench import _ratios
     res = dict(results[0])
-    for key in ("backends", "throughput", "s_solve", "c_solve", "peer", "notes"):
+    for key in ("backends", "throughput", "s_solve", "s_family", "c_solve", "peer", "notes"):
         rows = []
         for r in results:
             rows += [x for x in r.get(key, []) if x not in rows] if key == "notes" else list(r.get(key, []))
@@ -205,6 +232,7 @@ def merge(results: list[dict]) -> dict:
     res["backends"] = list({(b["name"], b["float_type"]): b for b in res["backends"]}.values())
     for key, keys, metric, higher in (("throughput", ("N", "points"), "seg_per_s", True),
                                       ("s_solve", ("mix", "problems"), "us_per_problem", False),
+                                      ("s_family", ("mix", "problems"), "us_per_problem", False),
                                       ("c_solve", ("mix", "curves"), "us_per_curve", False)):
         for r in res[key]:
             r.pop("ratio_vs_numpy", None)

@@ -4,7 +4,8 @@
 # `dlac backends`, the backend-agreement tests, `dlac bench --json`, and a render of Fig. 11
 # compared with the golden image.  Results go to ${OUT:-out/gpu}, file names tagged ${TAG:-all}.
 #   DLAC_TEST_BACKENDS=numpy,warp:cuda:0   narrows the tests (tests/conftest.py)
-#   BENCH_ARGS="--both-floats --backends numpy,warp:cuda:0"   options of `dlac bench`
+#   BENCH_ARGS="--gpu --both-floats --backends numpy,warp:cuda:0"   options of `dlac bench`
+#   (scripts/gpu_session.sh runs the same in phases that fit the device tool's calls)
 #   NO_RENDER=1   skips the render
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -19,8 +20,8 @@ export PYTHONPATH=".${PYTHONPATH:+:$PYTHONPATH}"
 cat "$out/device_$tag.txt"
 python3 -m explorer backends | tee "$out/backends_$tag.txt"
 python3 -m pytest -q -p no:cacheprovider tests/test_kernels.py tests/test_c_solve.py tests/test_families.py \
-  tests/test_sweep.py > "$out/tests_$tag.txt" 2>&1; tail -3 "$out/tests_$tag.txt"
-python3 -m explorer bench --json ${BENCH_ARGS:---both-floats} > "$out/bench_$tag.json" 2> "$out/bench_$tag.log"
+  tests/test_sweep.py tests/test_gpu_paths.py > "$out/tests_$tag.txt" 2>&1; tail -3 "$out/tests_$tag.txt"
+python3 -m explorer bench --json ${BENCH_ARGS:---gpu --both-floats} > "$out/bench_$tag.json" 2> "$out/bench_$tag.log"
 tail -4 "$out/bench_$tag.log"
 [ -n "${NO_RENDER:-}" ] && exit 0
 python3 -m explorer render scenes/figure11.toml -o "$out/figure11.png" --size 800x500
