@@ -80,6 +80,25 @@ def ev_unit(x: wp.float64):  # noqa: F811 - the float64 overload
     return wp.float64(1.0)
 
 
+# (sin x, cos x): float32 on CUDA through one range reduction (sincosf; Warp's sin and cos each
+# reduce the argument on their own), float64 by sin and cos.
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float s, c;
+sincosf(x, &s, &c);
+return wp::vec2f(s, c);
+#else
+return wp::vec2f(sinf(x), cosf(x));
+#endif
+""")
+def ev_sincos(x: wp.float32) -> wp.vec2f: ...
+
+
+@wp.func
+def ev_sincos(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.vec2d(wp.sin(x), wp.cos(x))
+
+
 @wp.func
 def turn_reset(x: wp.float32):
     """s_evaluate's angle recurrence restarts exactly every this many terms (float32)."""

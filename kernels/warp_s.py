@@ -6,7 +6,7 @@ from typing import Any
 
 import warp as wp
 
-from .warp_common import (derivatives, ev_exp, ev_log, ev_unit, grid_point, insert_bracket,  # noqa: F401
+from .warp_common import (derivatives, ev_exp, ev_log, ev_sincos, ev_unit, grid_point, insert_bracket,  # noqa: F401
                           log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes, turn_reset)
 
 
@@ -641,8 +641,9 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
     vk = two * sh * sh
     reset = turn_reset(d)
     pl = pc * (log_rho * ev_unit(d))
-    sj = wp.sin(th)
-    cj = wp.cos(th)
+    sc0 = ev_sincos(th)
+    sj = sc0[0]
+    cj = sc0[1]
     w = ev_exp(pc * ev_log(d) - pl)                             # j = 0, weight 1
     F = w * sj
     G = w * cj
@@ -650,9 +651,9 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
     for j in range(1, direct + 1):
         jr += one
         if j % reset == 0:
-            phi = th + jr * kc
-            sj = wp.sin(phi)
-            cj = wp.cos(phi)
+            sc = ev_sincos(th + jr * kc)
+            sj = sc[0]
+            cj = sc[1]
         else:
             s1 = sj + (cj * sk - sj * vk)
             cj = cj - (sj * sk + cj * vk)
