@@ -6,8 +6,9 @@ from typing import Any
 
 import warp as wp
 
-from .common import (P_BIG, derivatives, expm1_, grid_point, insert_bracket, log1p_,  # noqa: F401
-                          logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
+from .common import (P_BIG, derivatives, ev_exp, ev_log, ev_sincos, ev_unit, expm1_, grid_point,  # noqa: F401
+                     insert_bracket, log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes,
+                     turn_reset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -765,14 +766,79 @@ def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.ar
 @wp.kernel
 def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
                p: wp.array(dtype=Any), ell: wp.array(dtype=Any), status: wp.array(dtype=wp.int32),
-               sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any), theta_i: wp.array(dtype=Any),
-               kappa: wp.array(dtype=Any), J: int, M: int, f: wp.array(dtype=Any), z: wp.array(dtype=Any),
-               energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32)):
+               theta_i: wp.array(dtype=Any), kappa: wp.array(dtype=Any), J: int, M: int,
+               f: wp.array(dtype=Any), z: wp.array(dtype=Any), energy: wp.array(dtype=Any),
+               status_out: wp.array(dtype=wp.int32)):
+    """reference.s_evaluate, one delta a thread, no tables (kernels/opencl/cl/s_shape.cl's s_evaluate):
+    the terms k = n -+ j share (j + delta)^p and the angle (78), so the sums run over
+    j = 0..max(n, N - n), weight 2 where both k exist, in one loop; the angles turned by a
+    rotation recurrence (sin kappa, 1 - cos kappa), exact every turn_reset terms; the powers
+    through ev_log/ev_exp.  Long candidates: the head directly, the rest by em_tail."""
     i = wp.tid()
     c = i // M
-    fi, zi, e, st = s_eval(delta[i], n[c], N[c], p[c], ell[c], status[c], sin_tab, cos_tab, c * J, theta_i[c],
-                           kappa[c], 1)
-    f[i] = fi
+    d = delta[i]
+    nc = n[c]
+    Nc = N[c]
+    pc = p[c]
+    th = theta_i[c]
+    kc = kappa[c]
+    one = type(d)(1.0)
+    two = type(d)(2.0)
+    both = wp.min(nc, Nc - nc)
+    last = wp.max(nc, Nc - nc)
+    big = is_big(pc)                                           # near alpha = 1: the log1p form
+    log_rho = s_log_rho(d, pc, last)
+    series = em_long(last, kc, pc)
+    direct = last
+    if series:
+        direct = EM_HEAD - 1
+    half = kc * type(d)(0.5)
+    sh = wp.sin(half)
+    sk = two * sh * wp.cos(half)
+    vk = two * sh * sh
+    reset = turn_reset(d)
+    pl = pc * (log_rho * ev_unit(d))
+    sc0 = ev_sincos(th)
+    sj = sc0[0]
+    cj = sc0[1]
+    w = ev_exp(pc * ev_log(d) - pl)                             # j = 0, weight 1
+    if big == 1:
+        w = wp.exp(s_log_w(0, d, pc, last, log_rho, 1))
+    F = w * sj
+    G = w * cj
+    jr = type(d)(0.0)
+    for j in range(1, direct + 1):
+        jr += one
+        if j % reset == 0:
+            sc = ev_sincos(th + jr * kc)
+            sj = sc[0]
+            cj = sc[1]
+        else:
+            s1 = sj + (cj * sk - sj * vk)
+            cj = cj - (sj * sk + cj * vk)
+            sj = s1
+        w = ev_exp(pc * ev_log(jr + d) - pl)                    # ((j + delta) / rho)^p
+        if big == 1:
+            w = wp.exp(s_log_w(j, d, pc, last, log_rho, 1))
+        if j <= both:
+            w = w + w
+        F += w * sj
+        G += w * cj
+    if series:
+        tf, tg = em_tail(both, last, th, kc, d, pc, log_rho)
+        F += tf
+        G += tg
+    zs = ell[c] / G                                            # l / g: the scaled z
+    zi = ell[c] * wp.exp(-pc * log_rho) / G                    # l / g with g unscaled
+    if big == 1:                                               # z out of range: inf or 0
+        zi = sign_(zs) * wp.exp(wp.log(wp.abs(zs)) - pc * log_rho)
+    e = s_energy_(d, nc, Nc)
+    st = status[c]
+    if st == 0 and not (zs > type(d)(0.0)):
+        st = 2                                                 # z_nonpositive
+    if st == 0 and not (wp.isfinite(zs) and wp.isfinite(e)):
+        st = 7                                                 # non_finite
+    f[i] = F
     z[i] = zi
     energy[i] = e
     status_out[i] = st
@@ -818,13 +884,23 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
             delta: wp.array(dtype=Any), res80: wp.array(dtype=Any), z: wp.array(dtype=Any),
             energy: wp.array(dtype=Any), status_out: wp.array(dtype=wp.int32),
             energy_direct: wp.array(dtype=Any), res91: wp.array(dtype=Any)):
-    """Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies."""
+    """Fused S pipeline for one candidate: tail bounds, brackets, roots, z, energies; writes its
+    whole row (lo/hi are scratch)."""
     c = wp.tid()
     nc = n[c]
     Nc = N[c]
     pc = p[c]
     tab = c * J
     row = c * R
+    nan = type(pc)(wp.nan)
+    for r in range(R):                               # the row's unused slots: NaN, status -1
+        delta[row + r] = nan
+        res80[row + r] = nan
+        z[row + r] = nan
+        energy[row + r] = nan
+        energy_direct[row + r] = nan
+        res91[row + r] = nan
+        status_out[row + r] = -1
     t_lo, t_hi, ok = s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit)
     cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, tol, maxiter, lo, hi, row)
     count[c] = cnt
