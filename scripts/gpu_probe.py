@@ -30,7 +30,7 @@ def transfer():
     host = np.random.default_rng(0).random(nbytes // 8)
     try:
         import pyopencl as cl
-        from kernels.opencl_backend import opencl_devices, is_gpu
+        from kernels.opencl.backend import opencl_devices, is_gpu
         for bid, dev in opencl_devices():
             if not is_gpu(dev):
                 continue
@@ -73,7 +73,7 @@ def transfer():
 
 def ptx(outdir):
     import pyopencl as cl
-    from kernels.opencl_backend import _build, is_gpu, opencl_devices
+    from kernels.opencl.backend import _build, is_gpu, opencl_devices
     out = pathlib.Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     for bid, dev in opencl_devices():
@@ -88,7 +88,7 @@ def ptx(outdir):
 
 
 def profile(backend):
-    from explorer import bench
+    from explorer.bench import run as bench
     from kernels import get_backend
     for f32 in (True, False):
         be = get_backend(backend, float32=f32)
@@ -98,7 +98,7 @@ def profile(backend):
         w = bench.s_problems(10**4, alphas=bench.S_MIXES[0][1])
         bench.run_s_family(be, w)
         w = bench.c_workload(10**4, alphas=bench.S_MIXES[0][1])
-        bench.run_c_batch(be, w)
+        bench.run_c_stage(be, w)
     print("profiled", backend)
 
 

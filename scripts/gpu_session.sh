@@ -78,7 +78,7 @@ if [ "$phase" = warp ] && want ncu; then
     python3 scripts/gpu_probe.py profile warp:cuda:0 > "$tmp/d/ncu_warp.txt" 2>&1
   echo "ncu rc=$?"; grep -E "^  [a-z_]|Duration|Registers Per|Achieved Occupancy|Compute \(SM\) Throughput|Memory Throughput|Local Memory" "$tmp/d/ncu_warp.txt" | head -120
   step resources
-  for f in "${WARP_CACHE_PATH:-$HOME/.cache/warp}"/*/wp_kernels.warp_*/*.cubin; do
+  for f in "${WARP_CACHE_PATH:-$HOME/.cache/warp}"/*/wp_kernels.warp.*/*.cubin; do
     echo "$f"; cuobjdump --dump-resource-usage "$f" 2>&1 | grep -E "Function|REG|STACK" | head -80
   done > "$tmp/d/resources.txt" 2>&1
   grep -B1 -E "STACK:[1-9]" "$tmp/d/resources.txt" | head -20

@@ -9,7 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from explorer import bench, cshape
+from explorer.bench import workloads as bench
+from explorer.model.problems import Problems
+from explorer.pipeline.candidates import c_inputs
 from kernels import FLOAT32_TOLERANCE, available_backends, get_backend
 from kernels import reference as ref
 from kernels.reference import STATUS
@@ -21,7 +23,7 @@ WARP = [b for b in available_backends() if b == "warp:cpu"]
 
 
 def _opencl_as_gpu(name, float32):
-    from kernels.opencl_backend import OpenCLBackend, opencl_devices
+    from kernels.opencl.backend import OpenCLBackend, opencl_devices
     dev = dict(opencl_devices())[name]
     return OpenCLBackend(name, dev, float32, as_gpu=True)
 
@@ -66,7 +68,7 @@ def _check_family(r, o, float32):
 def test_s_family_on_device(gpu_cl, s_problems, s_reference, cap, slice_problems):
     """kernels/cl/s_family.cl against reference.s_family_solve: one slice, several slices, and a
     cap of one root a problem (the problems with more solved again by the composition)."""
-    from kernels.opencl_s import s_family_device
+    from kernels.opencl.s_shape import s_family_device
     o = s_family_device(gpu_cl, *s_problems, cap=cap, slice_problems=slice_problems)
     r = s_reference
     assert len(r[1]) > 300 and np.sum(r[0] >= 0) > 100
@@ -120,14 +122,14 @@ def test_s_family_candidates_float32_pairs(s_problems):
 
 @pytest.fixture(scope="module")
 def c_batches():
-    pbs = random_problems(500, seed=43)
-    frames = [p.frame() for p in pbs]
-    c = [(f, p) for f, p in zip(frames, pbs) if f.shape == "C"]
-    mixed = (np.array([p.N for _, p in c]), np.array([f.theta0 for f, _ in c]),
-             np.array([cshape.c_kappa(f, p.N) for f, p in c]), np.array([p.a for _, p in c]),
-             np.array([f.ell for f, _ in c]))
+    pbs = Problems.from_list(random_problems(500, seed=43))
+    frames = pbs.frames()
+    rows = np.flatnonzero(~frames.is_s)
+    c = c_inputs(pbs, frames, rows)
+    mixed = (c.N, c.theta0, c.kappa, c.a, frames.ell[rows])
     w = bench.c_workload(37, alphas=dict(bench.S_MIXES)["alpha<1"])
-    out = {"mixed": mixed, "bench": (w["N"], w["theta0"], w["kappa"], w["a"], w["ell"])}
+    wc = w["curves"]
+    out = {"mixed": mixed, "bench": (wc.N, wc.theta0, wc.kappa, wc.a, w["problems"].frames().ell)}
     return {k: (v, ref.c_solve(*v)) for k, v in out.items()}
 
 

@@ -415,7 +415,11 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                     break
     _ratios(out["c_solve"], ("mix", "curves"), "us_per_curve", higher=False)
     if "end_to_end" in workloads:
-        out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log)
+        rates = {}                                      # seconds a problem of the stages, their largest size
+        for key, shape, metric in (("s_solve", "S", "us_per_problem"), ("c_solve", "C", "us_per_curve")):
+            for r in sorted((r for r in out[key] if metric in r), key=lambda r: r.get("problems", r.get("curves"))):
+                rates[(r["backend"], r["float_type"], shape)] = 1e-6 * r[metric]
+        out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log, rates=rates)
     if "memory" in workloads:
         out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
     for b in out["backends"]:
@@ -434,12 +438,13 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     return out
 
 
-def end_to_end(bench, objs, entry, log) -> list[dict]:
+def end_to_end(bench, objs, entry, log, rates: dict | None = None) -> list[dict]:
     """The path users run, `dlac sweep SCENE -o OUT` (explorer.io.parquet.sweep_scene: the scene
     file expanded to columns, solved, written as Parquet), timed in this warm process beside the
     kernel-only solve of the same problems (the backend's fused calls as solve_batch makes them,
     inputs built beforehand) and the peer on as many problems (up to e2e_peer_max)."""
     cfg = bench.cfg
+    rates = rates or {}
     rows = []
     with tempfile.TemporaryDirectory(prefix="dlac-bench-") as tmp:
         for shape, sizes, gpu_sizes in (("S", cfg["e2e_s"], cfg["e2e_s_gpu"]), ("C", cfg["e2e_c"], ())):
@@ -454,11 +459,14 @@ def end_to_end(bench, objs, entry, log) -> list[dict]:
                 peer = None
                 for (name, f32), be in objs.items():
                     gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
-                    if count not in sizes and not gpu:
+                    if (count not in sizes and not gpu) or count not in bench.sizes(f"e2e_{shape.lower()}", be.name) \
+                            + (list(gpu_sizes) if gpu else []):
                         continue
                     row = dict(backend=be.name, float_type=be.float_type, shape=shape, problems=len(problems),
                                N=int(problems.N[0]))
-                    res, skip = bench.measure(lambda be=be: run_kernels_only(be, cands, curves), None)
+                    per = rates.get((be.name, be.float_type, shape))   # from the stage rows: skip what cannot fit
+                    res, skip = bench.measure(lambda be=be: run_kernels_only(be, cands, curves),
+                                              per * len(problems) if per else None)
                     if skip is None:
                         kernel = res[0]
                         out = Path(tmp) / "sweep.parquet"
@@ -495,17 +503,16 @@ def _peer_us(bench, problems) -> float | None:
 
 def sweep_memory(count: int, objs, entry, log) -> list[dict]:
     """Peak resident memory of `dlac sweep` of `count` S problems (N = 39) in a fresh process,
-    on the fastest CPU backend measured (the kernels' own build included)."""
+    on the fastest device backend of the run (a GPU's, else PoCL's; the kernels' own build
+    included)."""
     if not count:
         return []
-    cpu = [be for (name, f32), be in objs.items() if entry[(be.name, be.float_type)].get("kind") != "gpu"
-           and be.name != "numpy" and not f32]
-    be_name = (cpu[-1].name if cpu else "numpy")
-    for pref in ("opencl:pocl", "opencl", "warp:cpu"):
-        match = [be.name for be in cpu if be.name.startswith(pref)]
-        if match:
-            be_name = match[0]
-            break
+    names = [be.name for (name, f32), be in objs.items() if be.name != "numpy" and not f32]
+    be_name = next((n for pref in ("opencl:nvidia", "warp:cuda", "opencl:pocl", "opencl", "warp:cpu")
+                    for n in names if n.startswith(pref)), None)
+    if be_name is None:
+        log("memory: skipped (no device backend in this run; numpy would take hours at this size)")
+        return []
     with tempfile.TemporaryDirectory(prefix="dlac-bench-") as tmp:
         path = Path(tmp) / "big.toml"
         path.write_text(sweep_scene_text(count, "S"))
