@@ -25,8 +25,9 @@ def random_problems(count: int, seed: int = 20240611) -> list[G1Problem]:
     return out
 
 
-def close_with_nans(a, b, rtol, atol):
-    """b matches a: same shape, NaN where a is NaN, within rtol/atol elsewhere."""
+def close_with_nans(a, b, rtol=1e-9, atol=0.0):
+    """b matches a: same shape, NaN where a is NaN, within rtol/atol elsewhere (the tests' one
+    tolerance comparison)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     assert a.shape == b.shape
     assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"

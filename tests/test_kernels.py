@@ -12,17 +12,9 @@ from explorer.pipeline.candidates import s_candidates as build_s_candidates
 from kernels import FLOAT32_TOLERANCE, get_backend
 from kernels.reference import STATUS, s_candidates
 
-from problems import random_problems
+from problems import close_with_nans, random_problems
 
 RTOL = 1e-9
-
-
-def close(a, b, rtol=RTOL, atol=0.0):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    assert a.shape == b.shape
-    assert np.array_equal(np.isnan(a), np.isnan(b)), "NaN patterns differ"
-    ok = ~np.isnan(a)
-    np.testing.assert_allclose(b[ok], a[ok], rtol=rtol, atol=atol)
 
 
 @pytest.fixture(scope="module")
@@ -108,23 +100,23 @@ def reference_c(batch, numpy_backend):
 def test_s_operations_match_reference(backend, batch, reference_s):
     cands = batch[0]
     r, o = reference_s, run_s(backend, cands)
-    close(r["t_lo"], o["t_lo"], 1e-12, 1e-12)
-    close(r["t_hi"], o["t_hi"], 1e-12, 1e-12)
+    close_with_nans(r["t_lo"], o["t_lo"], 1e-12, 1e-12)
+    close_with_nans(r["t_hi"], o["t_hi"], 1e-12, 1e-12)
     assert np.array_equal(r["certified"], o["certified"])
     assert np.array_equal(r["count"], o["count"])
-    close(r["lo"], o["lo"], 1e-12, 1e-12)
-    close(r["hi"], o["hi"], 1e-12, 1e-12)
-    close(r["delta"], o["delta"])
+    close_with_nans(r["lo"], o["lo"], 1e-12, 1e-12)
+    close_with_nans(r["hi"], o["hi"], 1e-12, 1e-12)
+    close_with_nans(r["delta"], o["delta"])
     assert np.array_equal(r["roots"][0], o["roots"][0])
     assert np.array_equal(r["status"], o["status"])
-    close(r["z"], o["z"])
-    close(r["energy"], o["energy"])
-    close(r["f"], o["f"], 0.0, 1e-12)
-    close(r["energy_direct"], o["energy_direct"])
-    close(r["residual91"], o["residual91"], 0.0, 1e-9)
+    close_with_nans(r["z"], o["z"])
+    close_with_nans(r["energy"], o["energy"])
+    close_with_nans(r["f"], o["f"], 0.0, 1e-12)
+    close_with_nans(r["energy_direct"], o["energy_direct"])
+    close_with_nans(r["residual91"], o["residual91"], 0.0, 1e-9)
     assert np.array_equal(r["choice"], o["choice"])
     for a, b in zip(r["fgd"], o["fgd"]):
-        close(a, b, 1e-11, 1e-13)
+        close_with_nans(a, b, 1e-11, 1e-13)
 
 
 def test_s_solve_matches_reference_and_the_separate_ops(backend, batch, numpy_backend):
@@ -135,20 +127,20 @@ def test_s_solve_matches_reference_and_the_separate_ops(backend, batch, numpy_ba
     assert np.array_equal(ref_out[5], out[5])
     for i, (a, b) in enumerate(zip(ref_out[1:], out[1:])):
         if i != 4:
-            close(a, b, RTOL, 1e-12 if i in (1, 6) else 0.0)
+            close_with_nans(a, b, RTOL, 1e-12 if i in (1, 6) else 0.0)
     count, delta, res80, z, energy, status, e_dir, res91 = out
     assert np.array_equal(count, ops["count"])
     # OpenCL CPU drivers fuse with another root finder (Halley on log P - log Q, s_solve_vec.cl):
     # the same root up to the rounding of (80) at ill-conditioned roots (tiny or huge delta)
     tol = 1e-11 if backend.name.startswith("opencl") and not getattr(backend, "gpu", True) else 1e-14
-    close(ops["delta"], delta, tol)
+    close_with_nans(ops["delta"], delta, tol)
     ci, ri = np.nonzero(np.isfinite(delta))
     assert np.array_equal(status[ci, ri], ops["status"])
     # the separate s_evaluate turns the angles by a recurrence where the fused op reads tables:
     # z (and the direct energy from it) the same up to that rounding
     tol_z = max(tol, 1e-13) if backend.name != "numpy" else tol
-    close(ops["z"], z[ci, ri], tol_z)
-    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol_z)
+    close_with_nans(ops["z"], z[ci, ri], tol_z)
+    close_with_nans(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol_z)
     assert np.all(status[~np.isfinite(delta)] == -1)
 
 
@@ -170,15 +162,15 @@ def test_s_invariants(backend, batch):
 def test_c_operations_match_reference(backend, batch, reference_c):
     r, o = reference_c, run_c(backend, batch[1])
     assert np.array_equal(r["count"], o["count"])
-    close(r["lo"], o["lo"], 1e-12, 1e-12)
-    close(r["hi"], o["hi"], 1e-12, 1e-12)
-    close(r["s"], o["s"], RTOL, 1e-12)
+    close_with_nans(r["lo"], o["lo"], 1e-12, 1e-12)
+    close_with_nans(r["hi"], o["hi"], 1e-12, 1e-12)
+    close_with_nans(r["s"], o["s"], RTOL, 1e-12)
     names = ("beta", "q0", "energy", "energy_direct", "residual91")
     for name, a, b in zip(names, r["eval"][:5], o["eval"][:5]):
-        close(a, b, RTOL, 1e-9 if name == "residual91" else 0.0)
+        close_with_nans(a, b, RTOL, 1e-9 if name == "residual91" else 0.0)
     assert np.array_equal(r["eval"][5], o["eval"][5])
     for a, b in zip(r["FGd"], o["FGd"]):
-        close(a, b, 1e-11, 1e-13)
+        close_with_nans(a, b, 1e-11, 1e-13)
 
 
 def test_c_invariants(backend, batch):
@@ -226,8 +218,8 @@ def test_s_evaluate_many_deltas_per_candidate(backend, batch, numpy_backend, ker
         assert o[0].shape == delta.shape
         scale = np.max(np.abs(r[0]), axis=1, keepdims=True) + 1.0    # the sums' own size
         np.testing.assert_allclose(o[0] / scale, r[0] / scale, rtol=0.0, atol=1e-12)
-        close(r[1], o[1])
-        close(r[2], o[2])
+        close_with_nans(r[1], o[1])
+        close_with_nans(r[2], o[2])
         assert np.array_equal(r[3], o[3])
 
 

@@ -65,7 +65,7 @@ QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gp
 # (the ratios then take numpy's largest measured size, as for skipped sizes)
 GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
            s_family=(10**4, 10**5), s_family_gpu=(10**6,), c_curves=(10**4, 10**5), repeats=5, budget_s=10.0,
-           peer_fits=2000, e2e_s=(10**5,), e2e_s_gpu=(10**6,), e2e_c=(10**4, 10**5), e2e_repeats=3,
+           peer_fits=2000, e2e_s=(10**5, 10**6), e2e_s_gpu=(), e2e_c=(10**4, 10**5), e2e_repeats=3,
            e2e_peer_max=10**5, memory_problems=10**6,
            reference=dict(points=(10**4,), s_problems=(100,), s_family=(100,), c_curves=(100,), e2e_s=(),
                           e2e_c=()))

@@ -32,6 +32,7 @@ from scipy.special import roots_jacobi, roots_legendre
 from ..model.curve import Curve, Samples
 from ..model.errors import DLACError
 from ..model.problem import Frame, G1Problem
+from .roots import newton_bisect
 
 GL_ORDER = 16
 GJ_ORDER = 48
@@ -162,22 +163,7 @@ def _roots(fun, lo: float, hi: float, grid: int = GRID, scan=None) -> list[float
 
 
 def _newton(fun, a: float, b: float, fa: float) -> float:
-    x = 0.5 * (a + b)
-    for _ in range(200):
-        f, df = fun(x)
-        if f == 0.0:
-            return x
-        if (f > 0) == (fa > 0):
-            a, fa = x, f
-        else:
-            b = x
-        xn = x - f / df if df != 0 else 0.5 * (a + b)
-        if not (min(a, b) < xn < max(a, b)):
-            xn = 0.5 * (a + b)
-        if abs(xn - x) <= NEWTON_TOL * max(1.0, abs(x)):
-            return xn
-        x = xn
-    return x
+    return newton_bisect(fun, a, b, fa, NEWTON_TOL)
 
 
 # ------------------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from kernels.reference import STATUS_NAMES, s_candidates
 
 from ..model.family import Rejected, Solution
 from ..model.problem import Frame, G1Problem, polyline
+from .roots import newton_bisect
 
 B_MAX = 40.0
 MIN_SEGMENT = 1e-300       # explorer.sshape.MIN_SEGMENT: a shorter segment (chord 1) is non_finite
@@ -54,25 +55,13 @@ def _roots(j, phase) -> list[float]:
     for i in np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) <= 0)[0]:
         if f[i] == 0.0 and i > 0:
             continue
-        lo, hi, flo = b[i], b[i + 1], f[i]
-        x = lo if f[i] == 0.0 else 0.5 * (lo + hi)
-        for _ in range(200):
+        lo, hi = b[i], b[i + 1]
+
+        def fun(x):
             fx, dfx, _ = _scaled(x, j, phase)
-            fx, dfx = fx[0], dfx[0] - fx[0] * (j.max() if x > 0 else j.min())   # d(scaled)/db
-            if fx == 0.0:
-                break
-            if (fx > 0) == (flo > 0):
-                lo, flo = x, fx
-            else:
-                hi = x
-            xn = x - fx / dfx if dfx != 0 else 0.5 * (lo + hi)
-            if not (min(lo, hi) < xn < max(lo, hi)):
-                xn = 0.5 * (lo + hi)
-            if abs(xn - x) <= TOL * max(1.0, abs(x)):
-                x = xn
-                break
-            x = xn
-        out.append(float(x))
+            return fx[0], dfx[0] - fx[0] * (j.max() if x > 0 else j.min())     # d(scaled)/db
+
+        out.append(float(newton_bisect(fun, lo, hi, f[i], TOL, x=lo if f[i] == 0.0 else None)))
     return out
 
 

@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import BackendError
 from .. import reference as ref
 from ..host import KernelBackend
+from ..status import opencl_defines
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "s_family.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
@@ -136,7 +137,7 @@ def _build(device, float32: bool) -> dict:
         ctx, _ = _context(device)
         inc, sources = _program_sources()
         verbose = build_verbose()
-        opts = ["-I", inc] + (["-cl-single-precision-constant"] if float32 else ["-DDLAC_FP64"])
+        opts = ["-I", inc] + (["-cl-single-precision-constant"] if float32 else ["-DDLAC_FP64"]) + opencl_defines()
         opts += [] if verbose else ["-w"]
         built = {}
         for name, src in sources.items():

@@ -6,8 +6,8 @@ from typing import Any
 
 import warp as wp
 
-from .common import (P_BIG, derivatives, expm1_, grid_point, insert_bracket, log1p_,  # noqa: F401
-                          logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
+from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Q0_NONPOSITIVE, derivatives, expm1_, grid_point,  # noqa: F401
+                     insert_bracket, log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -357,9 +357,9 @@ def c_eval_one(si: Any, elli: Any, Nb: int, ab: Any, cos_tab: wp.array(dtype=Any
         b = wp.exp(r)
     sh = wp.sinh(type(si)(0.5) * si)
     energy = type(si)(2.0) * type(si)(Nb) + type(si)(8.0) / type(si)(Nb) * sh * sh
-    st = int(0)
+    st = int(ST_OK)
     if not (q0i > zero):
-        st = 8                                     # q0_nonpositive
+        st = ST_Q0_NONPOSITIVE
     else:
         ok = wp.isfinite(b)
         for k in range(Nb + 1):
@@ -368,10 +368,10 @@ def c_eval_one(si: Any, elli: Any, Nb: int, ab: Any, cos_tab: wp.array(dtype=Any
             if not (wp.isfinite(q) and q > zero):
                 ok = False
         if not ok:
-            st = 7                                 # non_finite
+            st = ST_NON_FINITE
     e = nan
     res = nan
-    if st == 0:
+    if st == ST_OK:
         # (87) with lambda from (92), and max |(91) residual| (target 2)
         lw0, sg0 = c_log_w(si, 0, Nb, ab, log_N)
         lwN, sgN = c_log_w(si, Nb, Nb, ab, log_N)

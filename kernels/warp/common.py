@@ -13,7 +13,14 @@ from typing import Any
 
 import warp as wp
 
+from ..status import STATUS
+
 LOGE2 = 0.693147180559945309417232121458176568
+# the status codes of kernels/status.py, as Warp constants
+ST_OK = wp.constant(STATUS["ok"])
+ST_Z_NONPOSITIVE = wp.constant(STATUS["z_nonpositive"])
+ST_NON_FINITE = wp.constant(STATUS["non_finite"])
+ST_Q0_NONPOSITIVE = wp.constant(STATUS["q0_nonpositive"])
 P_BIG = wp.constant(32.0)          # reference.P_BIG: |1/a| beyond it, the sums near alpha = 1
 
 
@@ -234,7 +241,7 @@ def riccati_(Qm: Any, Q: Any, Qp: Any):
 def choose_min(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
                status: wp.array(dtype=wp.int32), best: wp.array(dtype=Any)):
     i = wp.tid()
-    if status[i] == 0:
+    if status[i] == ST_OK:
         wp.atomic_min(best, problem[i], energy[i])
 
 
@@ -244,7 +251,7 @@ def choose_index(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
                  choice: wp.array(dtype=wp.int32)):
     i = wp.tid()
     e = energy[i]
-    if status[i] == 0 and wp.isfinite(e) and e == best[problem[i]]:
+    if status[i] == ST_OK and wp.isfinite(e) and e == best[problem[i]]:
         wp.atomic_min(choice, problem[i], i)
 
 

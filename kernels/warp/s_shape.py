@@ -6,9 +6,9 @@ from typing import Any
 
 import warp as wp
 
-from .common import (P_BIG, derivatives, ev_exp, ev_log, ev_sincos, ev_unit, expm1_, grid_point,  # noqa: F401
-                     insert_bracket, log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes,
-                     turn_reset)
+from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Z_NONPOSITIVE, derivatives, ev_exp, ev_log,  # noqa: F401
+                     ev_sincos, ev_unit, expm1_, grid_point, insert_bracket, log1p_, logaddexp_, max_nan,
+                     riccati_, root_bound, sign_, sign_changes, turn_reset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -756,10 +756,10 @@ def s_eval(d: Any, n: int, N: int, p: Any, ell: Any, status: int, sin_tab: wp.ar
         z = sign_(zs) * wp.exp(wp.log(wp.abs(zs)) - p * log_rho)
     e = s_energy_(d, n, N)
     st = status
-    if st == 0 and not (zs > type(d)(0.0)):
-        st = 2                                                 # z_nonpositive
-    if st == 0 and not (wp.isfinite(zs) and wp.isfinite(e)):
-        st = 7                                                 # non_finite
+    if st == ST_OK and not (zs > type(d)(0.0)):
+        st = ST_Z_NONPOSITIVE
+    if st == ST_OK and not (wp.isfinite(zs) and wp.isfinite(e)):
+        st = ST_NON_FINITE
     return f, z, e, st
 
 
@@ -834,10 +834,10 @@ def s_evaluate(delta: wp.array(dtype=Any), n: wp.array(dtype=wp.int32), N: wp.ar
         zi = sign_(zs) * wp.exp(wp.log(wp.abs(zs)) - pc * log_rho)
     e = s_energy_(d, nc, Nc)
     st = status[c]
-    if st == 0 and not (zs > type(d)(0.0)):
-        st = 2                                                 # z_nonpositive
-    if st == 0 and not (wp.isfinite(zs) and wp.isfinite(e)):
-        st = 7                                                 # non_finite
+    if st == ST_OK and not (zs > type(d)(0.0)):
+        st = ST_Z_NONPOSITIVE
+    if st == ST_OK and not (wp.isfinite(zs) and wp.isfinite(e)):
+        st = ST_NON_FINITE
     f[i] = F
     z[i] = zi
     energy[i] = e
@@ -913,7 +913,7 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
             z[row + r] = zi
             energy[row + r] = e
             status_out[row + r] = st
-            if st == 0:
+            if st == ST_OK:
                 ed, rr = s_direct(d, zi, nc, Nc, pc)
                 energy_direct[row + r] = ed
                 res91[row + r] = rr

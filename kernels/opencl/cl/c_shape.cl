@@ -257,18 +257,18 @@ inline int c_eval_one(real si, real elli, int Nb, real ab, __global const real *
     *energy_o = R(2) * (real)Nb + R(8) / (real)Nb * sh * sh;
     *beta_o = b;
     *q0_o = q0i;
-    int st = 0;
-    if (!(q0i > R(0))) st = 8;                                   /* q0_nonpositive */
+    int st = ST_OK;
+    if (!(q0i > R(0))) st = ST_Q0_NONPOSITIVE;                                   /* q0_nonpositive */
     else {
         int ok = isfinite(b);
         for (int k = 0; k <= Nb; ++k) {
             real q = q0i * exp(c_log_w(si, k, Nb, ab, log_N, &sig));
             if (!(isfinite(q) && q > R(0))) ok = 0;
         }
-        if (!ok) st = 7;                                         /* non_finite */
+        if (!ok) st = ST_NON_FINITE;                                         /* non_finite */
     }
     real e = NAN, res = NAN;
-    if (st == 0) {                                               /* (87) with lambda (92); (91) */
+    if (st == ST_OK) {                                           /* (87) with lambda (92); (91) */
         real Q0 = pow(q0i * exp(c_log_w(si, 0, Nb, ab, log_N, &sig)), ab);
         real QN = pow(q0i * exp(c_log_w(si, Nb, Nb, ab, log_N, &sig)), ab);
         real Q1 = pow(q0i * exp(c_log_w(si, 1, Nb, ab, log_N, &sig)), ab);

@@ -344,8 +344,8 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
         if (k + 1 <= maxN)
             c_energy_term(kf1, u_next, inv_next, Nf, d2, &u_prev, &inv_prev, &ratio_prev, &e, &res91);
     }
-    intv st = select((intv)(0), (intv)(7), TOI(!fin));
-    st = select(st, (intv)(8), TOI(!okq));
+    intv st = select((intv)(ST_OK), (intv)(ST_NON_FINITE), TOI(!fin));
+    st = select(st, (intv)(ST_Q0_NONPOSITIVE), TOI(!okq));
     maskv good = one && (fin && okq);
     realv nanv = (realv)(NAN);
     real outs[6 * VW];

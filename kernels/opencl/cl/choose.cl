@@ -15,13 +15,13 @@ inline ulong order_key(real e) {
 __kernel void choose_min(__global const int *problem, __global const real *energy,
                          __global const int *status, __global ulong *best) {
     size_t i = get_global_id(0);
-    if (status[i] == 0) atom_min(best + problem[i], order_key(energy[i]));
+    if (status[i] == ST_OK) atom_min(best + problem[i], order_key(energy[i]));
 }
 
 __kernel void choose_index(__global const int *problem, __global const real *energy,
                            __global const int *status, __global const ulong *best, __global int *choice) {
     size_t i = get_global_id(0);
     real e = energy[i];
-    if (status[i] == 0 && isfinite(e) && order_key(e) == best[problem[i]])
+    if (status[i] == ST_OK && isfinite(e) && order_key(e) == best[problem[i]])
         atomic_min(choice + problem[i], (int)i);
 }

@@ -23,12 +23,12 @@
 inline int s_cand(real t0h, real t0l, real t1h, real t1l, int nc, int Nq, real tol84h, real tol84l, real tol83h,
                   real tol83l, real *kc, real *ti) {
     int denom = Nq - 2 * nc;
-    int st = 0;
+    int st = ST_OK;
 #ifdef DLAC_FP64
     real k = denom != 0 ? (t1h - t0h) / (real)denom : R(0);
     real t = t0h - (real)nc * k;
-    if (t > tol84h) st = 4;                                       /* violates_84 */
-    if (t < tol83h) st = 3;                                       /* violates_83 */
+    if (t > tol84h) st = ST_VIOLATES_84;
+    if (t < tol83h) st = ST_VIOLATES_83;
 #else
     real k = R(0), t = t0h, tl = t0l;
     if (denom != 0) {
@@ -46,11 +46,11 @@ inline int s_cand(real t0h, real t0l, real t1h, real t1l, int nc, int Nq, real t
         tl = e2 - (t - s2);
         k = kh;
     }
-    if ((t - tol84h) + (tl - tol84l) > R(0)) st = 4;               /* violates_84 */
-    if ((t - tol83h) + (tl - tol83l) < R(0)) st = 3;               /* violates_83 */
+    if ((t - tol84h) + (tl - tol84l) > R(0)) st = ST_VIOLATES_84;
+    if ((t - tol83h) + (tl - tol83l) < R(0)) st = ST_VIOLATES_83;
 #endif
-    if (k <= R(0)) st = 5;                                         /* kappa_nonpositive */
-    if (denom == 0) st = 6;                                        /* n_equals_N_over_2 */
+    if (k <= R(0)) st = ST_KAPPA_NONPOSITIVE;
+    if (denom == 0) st = ST_N_EQUALS_N_OVER_2;
     *kc = k;
     *ti = t;
     return st;
@@ -75,7 +75,7 @@ __kernel void s_family(int P, __global const real *theta0, __global const real *
     for (int nc = 1; nc < Nq; ++nc) {
         real kc, ti;
         int st = s_cand(t0h, t0l, t1h, t1l, nc, Nq, tol84h, tol84l, tol83h, tol83l, &kc, &ti);
-        if (!(st == 0 || (solve_all && (st == 3 || st == 4)))) continue;
+        if (!(st == ST_OK || (solve_all && (st == ST_VIOLATES_83 || st == ST_VIOLATES_84)))) continue;
         int J = max(nc, Nq - nc) + 1;
         for (int j = 0; j < J; ++j) {                               /* s_angle_table */
             real phi = ti + (real)j * kc;

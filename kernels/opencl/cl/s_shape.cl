@@ -376,8 +376,8 @@ inline int s_eval(real d, int nc, int Nc, real pc, real ell, int st, TABSPACE co
     real zi = ell * exp(-pc * lr) / g;                               /* l / g with g unscaled */
     if (fabs(pc) > P_BIG) zi = sign_(zs) * exp(log(fabs(zs)) - pc * lr);   /* out of range: inf or 0 */
     real e = s_energy_(d, nc, Nc);
-    if (st == 0 && !(zs > R(0))) st = 2;                            /* z_nonpositive */
-    if (st == 0 && !(isfinite(zs) && isfinite(e))) st = 7;          /* non_finite */
+    if (st == ST_OK && !(zs > R(0))) st = ST_Z_NONPOSITIVE;
+    if (st == ST_OK && !(isfinite(zs) && isfinite(e))) st = ST_NON_FINITE;
     *z = zi;
     *energy = e;
     return st;
@@ -445,8 +445,8 @@ __kernel void s_evaluate(__global const real *delta, __global const int *n, __gl
     if (big) zi = sign_(zs) * exp(log(fabs(zs)) - pc * log_rho);   /* out of range: inf or 0 */
     real e = s_energy_(d, nc, Nc);
     int st = status[c];
-    if (st == 0 && !(zs > R(0))) st = 2;                            /* z_nonpositive */
-    if (st == 0 && !(isfinite(zs) && isfinite(e))) st = 7;          /* non_finite */
+    if (st == ST_OK && !(zs > R(0))) st = ST_Z_NONPOSITIVE;
+    if (st == ST_OK && !(isfinite(zs) && isfinite(e))) st = ST_NON_FINITE;
     f[i] = F;
     z[i] = zi;
     energy[i] = e;
@@ -514,7 +514,7 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
         z[row + r] = zi;
         energy[row + r] = e;
         status_out[row + r] = st;
-        if (st == 0) {
+        if (st == ST_OK) {
             real rr;
             energy_direct[row + r] = s_direct(d, zi, nc, Nc, pc, &rr);
             res91[row + r] = rr;

@@ -116,9 +116,9 @@ inline void s_store_root(size_t i, int Bp, realv delta, realv f, realv z, realv 
                          realv nf, realv Nf, int Nv, __global real *out, __global int *st_out) {
     realv energy = R(2) * Nf + R(2) * (R(2) / delta - R(1) / (nf + delta) - R(1) / ((Nf - nf) + delta));
     intv st = st_in;
-    st = select(st, (intv)(2), CONVI(CONVM(st == 0) && !(zs > R(0))));              /* z_nonpositive */
-    st = select(st, (intv)(7), CONVI(CONVM(st == 0) && !(isfinite(zs) && isfinite(energy))));  /* non_finite */
-    maskv good = one && CONVM(st == 0);
+    st = select(st, (intv)(ST_Z_NONPOSITIVE), CONVI(CONVM(st == ST_OK) && !(zs > R(0))));
+    st = select(st, (intv)(ST_NON_FINITE), CONVI(CONVM(st == ST_OK) && !(isfinite(zs) && isfinite(energy))));
+    maskv good = one && CONVM(st == ST_OK);
     realv e = R(0), res = R(0);
     if (any(good))
         s_direct_vec(delta, nf, Nf, Nv, &e, &res);

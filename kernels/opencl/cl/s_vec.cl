@@ -103,8 +103,8 @@ __kernel void s_evaluate_vec(__global const real *delta, __global const int *n, 
     int s0 = status[c];
     intv sl = (intv)(s0);
     if (s0 == 0) {
-        sl = select(sl, (intv)(7), TOI(!(isfinite(zs) && isfinite(e))));   /* non_finite */
-        sl = select(sl, (intv)(2), TOI(!(zs > R(0))));                    /* z_nonpositive first */
+        sl = select(sl, (intv)(ST_NON_FINITE), TOI(!(isfinite(zs) && isfinite(e))));
+        sl = select(sl, (intv)(ST_Z_NONPOSITIVE), TOI(!(zs > R(0))));       /* z_nonpositive first */
     }
     VSTORE(sl, i, status_out);
 }
