@@ -69,7 +69,7 @@ GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_prob
            e2e_peer_max=10**5, memory_problems=10**6,
            reference=dict(points=(10**4,), s_problems=(100,), s_family=(100,), c_curves=(100,), e2e_s=(),
                           e2e_c=()))
-WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory")
+WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory", "spline")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -216,7 +216,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[], c_solve=[],
-               peer=[], end_to_end=[], memory=[], notes=[
+               peer=[], end_to_end=[], memory=[], spline=[], notes=[
                    f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
                    f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
                    f"then the median of {cfg['repeats']} timed calls",
@@ -422,6 +422,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log, rates=rates)
     if "memory" in workloads:
         out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
+    if "spline" in workloads:
+        out["spline"] = spline_rows(bench, objs, rates if "end_to_end" in workloads else {}, log=bench.log)
     for b in out["backends"]:
         b.pop("_first_done", None)
 
@@ -499,6 +501,31 @@ def _peer_us(bench, problems) -> float | None:
         return None
     med = bench.measure(lambda: run_peer(problems), None, repeats=1)[0][0]
     return 1e6 * med / len(problems)
+
+
+def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
+    """A 10-span dLAC spline at M = 64 (explorer.spline.bench_case: N = 39 a span, alpha = -1):
+    the whole tangent search and the final spans, per spline, on every backend (numpy skipped
+    where the S stage's rate says it cannot fit the budget)."""
+    from .. import spline
+    spec, options = spline.bench_case()
+    rows = []
+    for (name, f32), be in objs.items():
+        per = rates.get((be.name, be.float_type, "S"))
+        row = dict(backend=be.name, float_type=be.float_type, spans=len(spec.points) - 1, M=options.M,
+                   N=int(spec.N[0]))
+        res, skip = bench.measure(lambda be=be: spline.solve(spec, be, options), per * 3e4 if per else None,
+                                  repeats=3)
+        if skip:
+            row.update(skipped=skip)
+        else:
+            med, times, _, result = res
+            row.update(median_s=med, times_s=times, ms_per_spline=1e3 * med, problems_solved=result.problems_solved,
+                       energy=result.energy, max_jump=float(max(abs(j) for j in result.joint_curvature_jumps)))
+        log(f"spline {be.name} {be.float_type}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
+                                                                         f"{row['problems_solved']} problems"))
+        rows.append(row)
+    return rows
 
 
 def sweep_memory(count: int, objs, entry, log) -> list[dict]:
@@ -605,6 +632,11 @@ def format_text(res: dict) -> str:
                              f"x{r['ratio']:.2f}  scene {100 * r['scene_share']:.1f} %"
                              + (f"  vs peer x{r['vs_peer']:.2f} ({r['peer_us_per_fit']:.3g} us/fit)"
                                 if "vs_peer" in r else "")))
+    lines += ["", "dLAC spline, 10 spans at M = 64 (N = 39 a span; the whole tangent search):"]
+    for r in res.get("spline", []):
+        head = f"  {r['backend']:<16} {r['float_type']:<8}"
+        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
+                             f" {r['ms_per_spline']:>9.4g} ms/spline  ({r['problems_solved']} problems, J = {r['energy']:.4g})"))
     for m in res.get("memory", []):
         lines.append(f"  memory: {m['problems']} S problems on {m['backend']}: "
                      + (f"peak {m['peak_gib']:.2f} GiB, {m['wall_s']:.1f} s" if "peak_bytes" in m
