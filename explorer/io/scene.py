@@ -22,6 +22,8 @@
     delta = { start = 1e-3, stop = 1e3, num = 61 }   # spaced geometrically; or a list (> 0)
     n = "all"                     # every n in 1..N-1, or "lemma": those inside (85) only
     include_rejected = false      # true: solve/sweep also n outside (85), flagged (--all-n)
+    [render]                      # optional: size, map, comb and named variants for
+    size = "800x500"              # `dlac regress` (explorer.io.render_spec)
 
 A [sweep] spans the cartesian product of its axes for every [[problem]] (or, without any,
 for [defaults] alone): problems are numbered entry by entry, the last axis varying fastest.
@@ -44,6 +46,7 @@ from ..model.numbers import parse_number as _number
 from ..model.problem import VALUE_KEYS, first_invalid
 from ..model.problems import COLUMNS, Problems
 from ..theory.curves import parse_curve
+from .render_spec import RenderVariant, parse_render
 
 TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render",
             "curve"}
@@ -65,6 +68,7 @@ class Scene:
     raw: dict = field(default_factory=dict)
     curves: list = field(default_factory=list)          # [[curve]]: explorer.theory.curves.CurveSpec
     candidates: dict = field(default_factory=lambda: dict(DEFAULT_CANDIDATES))
+    render: tuple[RenderVariant, ...] = (RenderVariant(),)   # [render]: the plain render first
 
 
 def _point(v, key, where):
@@ -236,4 +240,5 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problem
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
     cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
-    return Scene(where, str(title), problems, sha256, axes, doc, curves, cands)
+    render = parse_render(doc.get("render"), where)
+    return Scene(where, str(title), problems, sha256, axes, doc, curves, cands, render)

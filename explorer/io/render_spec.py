@@ -1,0 +1,103 @@
+"""A scene's [render] table: how the scene is drawn, and the named variants that `dlac regress`
+checks (each against its own golden image, <scene>.<variant>.png).
+
+    [render]                      # every key optional
+    size = "800x500"              # WIDTHxHEIGHT in pixels (default 1600x1000, as `dlac render`)
+    map = false                   # as `dlac render --map`
+    comb = false                  # as `dlac render --comb`
+    max_panels = 12               # as `dlac render --max-panels`
+    [render.variants]             # more renders of the same scene: a name -> the keys above
+    map_comb = { map = true, comb = true, size = "1000x625" }
+
+The plain render (the table's own keys) is the variant named "" (golden <scene>.png); a
+variant inherits every key it does not set.  Every key is checked; an error names the key
+and the file.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, replace
+
+from ..model.errors import DLACError
+
+SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX\u00d7]\s*(\d+)\s*$")
+MIN_SIZE, MAX_SIZE = 200, 8192
+DEFAULT_SIZE = (1600, 1000)
+RENDER_KEYS = {"size", "map", "comb", "max_panels", "variants"}
+VARIANT_KEYS = RENDER_KEYS - {"variants"}
+NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+
+
+def parse_size(text, what: str = "--size") -> tuple[int, int]:
+    """'WIDTHxHEIGHT' -> (w, h), each side MIN_SIZE..MAX_SIZE pixels."""
+    m = SIZE_RE.match(text if isinstance(text, str) else "")
+    if not m:
+        raise DLACError(f"{what} must be WIDTHxHEIGHT in pixels, like 1600x1000, got {text!r}")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (MIN_SIZE <= w <= MAX_SIZE and MIN_SIZE <= h <= MAX_SIZE):
+        raise DLACError(f"{what} {w}x{h}: each side must be between {MIN_SIZE} and {MAX_SIZE} pixels")
+    return w, h
+
+
+@dataclass(frozen=True)
+class RenderVariant:
+    """One render of a scene: its name ("" for the plain one) and `dlac render`'s options."""
+    name: str = ""
+    size: tuple[int, int] = DEFAULT_SIZE
+    map: bool = False
+    comb: bool = False
+    max_panels: int = 12
+
+    @property
+    def suffix(self) -> str:
+        """'' or '.<name>': the golden of a scene's variant is <scene><suffix>.png."""
+        return f".{self.name}" if self.name else ""
+
+    def flags(self) -> str:
+        """The variant as `dlac render` options."""
+        out = [f"--size {self.size[0]}x{self.size[1]}"]
+        out += ["--map"] if self.map else []
+        out += ["--comb"] if self.comb else []
+        out += [f"--max-panels {self.max_panels}"] if self.max_panels != 12 else []
+        return " ".join(out)
+
+
+def _options(table: dict, base: RenderVariant, where: str, keys) -> RenderVariant:
+    bad = set(table) - set(keys)
+    if bad:
+        raise DLACError(f"{where}: unknown key '{sorted(bad)[0]}' (known: {', '.join(sorted(keys))})")
+    out = base
+    if "size" in table:
+        out = replace(out, size=parse_size(table["size"], f"{where}: 'size'"))
+    for key in ("map", "comb"):
+        if key in table:
+            if not isinstance(table[key], bool):
+                raise DLACError(f"{where}: '{key}' must be true or false, got {table[key]!r}")
+            out = replace(out, **{key: table[key]})
+    if "max_panels" in table:
+        k = table["max_panels"]
+        if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+            raise DLACError(f"{where}: 'max_panels' must be an integer >= 1, got {k!r}")
+        out = replace(out, max_panels=k)
+    return out
+
+
+def parse_render(table, where: str = "<scene>") -> tuple[RenderVariant, ...]:
+    """The [render] table -> the scene's variants, the plain one first."""
+    if table is None:
+        return (RenderVariant(),)
+    if not isinstance(table, dict):
+        raise DLACError(f"{where}: 'render' must be a table ([render])")
+    plain = _options(table, RenderVariant(), f"{where}: [render]", RENDER_KEYS)
+    variants = table.get("variants", {})
+    if not isinstance(variants, dict):
+        raise DLACError(f"{where}: [render] 'variants' must be a table of name = {{ options }}")
+    out = [plain]
+    for name, opts in variants.items():
+        if not NAME_RE.match(name):
+            raise DLACError(f"{where}: [render.variants] name {name!r} must be letters, digits, '_' or '-'")
+        if not isinstance(opts, dict):
+            raise DLACError(f"{where}: [render.variants] '{name}' must be a table, like {{ map = true }}")
+        out.append(replace(_options(opts, plain, f"{where}: [render.variants] '{name}'", VARIANT_KEYS),
+                           name=name))
+    return tuple(out)
