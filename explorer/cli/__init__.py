@@ -9,7 +9,7 @@ import sys
 
 from ..model.errors import DLACError
 
-COMMANDS = ("solve", "backends", "sweep", "render", "view", "bench", "flow", "export")
+COMMANDS = ("solve", "backends", "sweep", "render", "view", "regress", "bench", "flow", "export")
 
 
 class OneLineParser(argparse.ArgumentParser):
