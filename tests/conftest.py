@@ -1,6 +1,8 @@
 """Shared fixtures: every kernel backend usable here (one fixture, ids = backend ids;
 DLAC_TEST_BACKENDS=a,b narrows it), the GL context (EGL, llvmpipe) with its error state checked
-around every test that uses it, an X display for the live viewer, and --update-golden."""
+around every test that uses it, an X display for the live viewer, and the golden images of
+tests/golden/ through the project's own pytest plugin (explorer.regress.pytest_plugin:
+--dlac-update, or --update-golden, re-renders them; failures go to tests/_failures/)."""
 from __future__ import annotations
 
 import os
@@ -12,6 +14,11 @@ from pathlib import Path
 import pytest
 
 from kernels import available_backends, get_backend
+
+pytest_plugins = ["explorer.regress.pytest_plugin", "pytester"]
+collect_ignore = ["data"]                  # scenes of the plugin's own tests, not tests of this suite
+GOLDEN = Path(__file__).resolve().parent / "golden"
+FAILURES = Path(__file__).resolve().parent / "_failures"
 
 
 def _backend_names() -> list[str]:
@@ -45,12 +52,20 @@ def numpy_backend():
 
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
-                     help="re-render the golden PNGs under tests/golden/ instead of comparing")
+                     help="re-render the golden PNGs under tests/golden/ instead of comparing (= --dlac-update)")
 
 
-@pytest.fixture
-def update_golden(request) -> bool:
-    return request.config.getoption("--update-golden")
+def pytest_configure(config):
+    if config.getoption("--update-golden"):
+        config.option.dlac_update = True
+    if config.getoption("dlac_output") is None:
+        config.option.dlac_output = str(FAILURES)
+
+
+@pytest.fixture(scope="session")
+def dlac_golden_dir(pytestconfig) -> Path:
+    """The project's goldens: tests/golden/, unless --dlac-golden names another folder."""
+    return Path(pytestconfig.getoption("dlac_golden") or GOLDEN)
 
 
 @pytest.fixture(scope="session")

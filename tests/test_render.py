@@ -10,14 +10,9 @@ import pytest
 from explorer.viewer import FigureOptions, figure_for_scene, render_canvas
 from explorer.viewer import palette as P
 from explorer.viewer import text as T
-from render_support import (GOLDEN, TOLERANCE, color_mask, differing_share, load_png, save_failure,
-                            solved)
+from render_support import ROOT, color_mask, solved
 
-GOLDENS = {                                   # name: (scene, size, map, comb)
-    "figure11": ("figure11", (800, 500), False, False),
-    "figure8": ("figure8", (800, 500), False, False),
-    "figure11_map_comb": ("figure11", (1000, 625), True, True),
-}
+GOLDEN_SCENES = ("figure11", "figure8")      # their [render] tables name the sizes and variants
 
 
 def render(name, size, map_=False, comb=False, ctx=None, **kw):
@@ -26,24 +21,12 @@ def render(name, size, map_=False, comb=False, ctx=None, **kw):
     return render_canvas(canvas, ctx), canvas, info
 
 
-@pytest.mark.parametrize("golden", sorted(GOLDENS))
-def test_golden(golden, gl, update_golden):
-    if not T.has_dejavu():
-        pytest.skip("the golden images use DejaVu Sans: apt-get install fonts-dejavu-core")
-    scene, size, map_, comb = GOLDENS[golden]
-    img, _, _ = render(scene, size, map_, comb, gl)
-    path = GOLDEN / f"{golden}.png"
-    if update_golden:
-        from explorer.io.atomic import write_bytes_atomic
-        from explorer.viewer import encode_png
-        GOLDEN.mkdir(exist_ok=True)
-        write_bytes_atomic(path, encode_png(img))
-    assert path.exists(), f"missing {path}: run pytest --update-golden"
-    ref = load_png(path)
-    share = differing_share(img, ref)
-    if share > TOLERANCE:
-        diff = save_failure(golden, img, ref)
-        pytest.fail(f"{golden}: {share:.2%} of pixels differ (tolerance {TOLERANCE:.2%}); see {diff}")
+@pytest.mark.parametrize("scene", GOLDEN_SCENES)
+def test_golden(scene, gl, dlac_golden):
+    """Every render variant of the scene against tests/golden/<scene>[.variant].png and its
+    numbers against <scene>.json, through the project's pytest plugin (explorer.regress)."""
+    result = dlac_golden.check_scene(ROOT / "scenes" / f"{scene}.toml", ctx=gl)
+    assert [v.id for v in result.variants][0] == scene
 
 
 def test_render_is_deterministic(gl):
