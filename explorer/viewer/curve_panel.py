@@ -10,11 +10,13 @@ import numpy as np
 
 from . import palette as P
 from .canvas import CHOSEN, CURVES, GRID, MARKS, OVER, TOP, Canvas
-from .layout import Rect, View, fmt, nice_step
+from .layout import Rect, View, bounds, fmt, nice_step
 from .style import Style
 
 MAX_LEGEND = 9
 EXCESS_FLOOR = 1e-6       # E - 2N vanishes for the symmetric C-shaped dLAC (s = 0)
+TANGENT_LENGTH = 0.11     # of the chord: the drawn end tangents (and the viewer's tangent handles)
+HANDLES = ("start", "end", "theta0", "theta1")
 
 
 @dataclass
@@ -23,6 +25,7 @@ class CurvePanel:
     rect: Rect
     view: View
     members: list[tuple[int, np.ndarray]] = field(default_factory=list)   # (solution index, px)
+    handles: dict[str, np.ndarray] = field(default_factory=dict)          # HANDLES -> px
 
 
 def feasible(family) -> list[int]:
@@ -44,7 +47,7 @@ def member_colors(family, order: list[int]) -> dict[int, np.ndarray]:
     v = np.array([math.log10(energy_excess(family.solutions[i], N)) for i in order])
     span = v.max() - v.min()
     t = (v - v.min()) / span if span > 0 else np.zeros_like(v)
-    return {i: P.energy_color(ti) for i, ti in zip(order, t)}
+    return dict(zip(order, P.energy_color(t)))
 
 
 def segment_colors(sol) -> np.ndarray:
@@ -164,48 +167,128 @@ def _points_in(pts: np.ndarray, r: Rect) -> int:
     return int(np.sum((pts[:, 0] >= r.x) & (pts[:, 0] <= r.right) & (pts[:, 1] >= r.y) & (pts[:, 1] <= r.bottom)))
 
 
+SIMPLIFY_WINDOW = 8       # segments per window of the polyline simplification
+SIMPLIFY_MAX_PX = 24.0    # no simplified segment longer than this
+
+
+def _keep_masks(px: np.ndarray, tol: float) -> np.ndarray:
+    """(M, P) bool: the vertices simplify_polyline keeps of each polyline of px (M, P, 2)."""
+    M, P = px.shape[:2]
+    S = P - 1
+    d = np.diff(px, axis=1)
+    L = np.hypot(d[..., 0], d[..., 1])                                   # (M, S)
+    heading = np.arctan2(d[..., 1], d[..., 0])
+    phi = np.abs((np.diff(heading, axis=1) + np.pi) % (2 * np.pi) - np.pi)   # at vertices 1..S-1
+    W = SIMPLIFY_WINDOW
+    nw = -(-S // W)
+    Lp = np.zeros((M, nw * W))
+    Lp[:, :S] = L
+    turn = np.zeros((M, nw * W))                    # turn[j]: at the vertex after segment j
+    turn[:, :S - 1] = phi
+    stride = np.ones((M, nw), np.int64)
+    for k in (2, 4, 8):
+        Lk = Lp.reshape(M, -1, k).sum(axis=2)
+        Tk = turn.reshape(M, -1, k)[:, :, :-1].sum(axis=2)                # turning inside a run of k
+        ok = (Lk * Tk / 4.0 <= tol) & (Lk <= SIMPLIFY_MAX_PX)            # deviation from the chord
+        ok_w = ok.reshape(M, nw, W // k).all(axis=2)
+        stride = np.where(ok_w, k, stride)
+    j = np.arange(P)
+    w = np.minimum(j // W, nw - 1)
+    keep = (j % W) % stride[:, w] == 0
+    keep[:, -1] = True
+    return keep
+
+
+def simplify_polyline(px: np.ndarray, tol: float) -> np.ndarray:
+    """The vertices of a smooth polyline that keep it within about tol pixels: in each window of
+    8 segments, every k-th vertex (k = 8, 4, 2 or 1, the largest for which a chord over k
+    segments of total length Ls turning by Phi inside deviates by Ls Phi / 4 <= tol, and is at
+    most 24 px long); the ends are kept."""
+    if tol <= 0 or len(px) < 4:
+        return px
+    return px[_keep_masks(px[None], tol)[0]]
+
+
 def _densify(px: np.ndarray, step: float = 4.0) -> np.ndarray:
-    """Points every ~step pixels along a polyline (for legend-overlap tests)."""
-    out = [px[:1]]
-    for a, b in zip(px[:-1], px[1:]):
-        n = max(1, int(np.hypot(*(b - a)) / step))
-        out.append(a + (b - a) * (np.arange(1, n + 1) / n)[:, None])
-    return np.concatenate(out) if len(px) else px
+    """Points every ~step pixels along a polyline (for legend-overlap tests): the first point,
+    then n = max(1, floor(|b - a| / step)) points a + (b - a) k / n, k = 1..n, on each segment."""
+    if len(px) < 2:
+        return px
+    a, d = px[:-1], px[1:] - px[:-1]
+    n = np.maximum(1, (np.hypot(d[:, 0], d[:, 1]) / step).astype(np.int64))
+    seg = np.repeat(np.arange(len(n)), n)
+    k = (np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n) + 1).astype(float)
+    pts = a[seg] + d[seg] * (k / n[seg])[:, None]
+    return np.concatenate([px[:1], pts])
+
+
+def _densify_many(px: np.ndarray, step: float = 4.0) -> np.ndarray:
+    """The points of _densify of every polyline of px (M, P, 2), together (in another order)."""
+    if px.shape[1] < 2:
+        return px.reshape(-1, 2)
+    a = px[:, :-1].reshape(-1, 2)
+    d = (px[:, 1:] - px[:, :-1]).reshape(-1, 2)
+    n = np.maximum(1, (np.hypot(d[:, 0], d[:, 1]) / step).astype(np.int64))
+    seg = np.repeat(np.arange(len(n)), n)
+    k = (np.arange(len(seg)) - np.repeat(np.cumsum(n) - n, n) + 1).astype(float)
+    return np.concatenate([px[:, 0], a[seg] + d[seg] * (k / n[seg])[:, None]])
 
 
 def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: int | None = None,
-                     comb: bool = False, zoom: float = 1.0, pan=(0.0, 0.0)) -> CurvePanel:
+                     comb: bool = False, zoom: float = 1.0, pan=(0.0, 0.0), view_lock=None,
+                     handles: str | None = None, simplify: float = 0.0) -> CurvePanel:
+    """view_lock (cx, cy, scale): the world centre and pixels per unit to show instead of the
+    automatic framing (the live viewer holds the view while a handle is dragged); handles:
+    draw the grab points of the ends and tangents ("" none active, else the active one);
+    simplify: pixels the thin members' polylines may deviate by (0: every segment)."""
     pb = family.problem
     order = feasible(family)
     if highlight is None or highlight not in order:
         highlight = family.choice if family.choice in order else (order[0] if order else None)
     colors = member_colors(family, order)
     ell = family.frame.ell
-    arrows = tangent_arrows(family, 0.11 * ell)
+    arrows = tangent_arrows(family, TANGENT_LENGTH * ell)
     chosen = family.solutions[highlight] if highlight is not None else None
 
+    members = [family.solutions[i].vertices for i in order]
+    same = len({len(v) for v in members}) == 1 and all(np.all(np.isfinite(v)) for v in members)
+    stack = np.stack(members) if same else None                   # (M, N + 2, 2): one array op each
     world = [np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]), np.array([arrows[0][0], arrows[1][1]])]
-    world += [family.solutions[i].vertices for i in order]
+    world += [stack.reshape(-1, 2)] if same else members
     comb_len = 0.12 * ell
-    if comb and chosen is not None:
-        world.append(comb_tips(chosen, comb_len)[1])
+    tips_comb = comb_tips(chosen, comb_len)[1] if comb and chosen is not None else None
+    if tips_comb is not None:
+        world.append(tips_comb)
     allw = np.concatenate(world)
-    lo, hi = allw.min(axis=0), allw.max(axis=0)
+    lo, hi = bounds(allw)
 
     plot = rect.inset(st.px(10), st.px(8))
     chosen_label = "min E" if highlight == family.choice else "picked"
     rows, lfs, header, chosen_label, lw, lh, line = fit_legend(cv, family, order, highlight, st, plot.w, chosen_label)
 
-    view = View.fit(lo, hi, plot, pad=0.07, zoom=zoom, pan=pan)
+    if view_lock is not None:
+        view = View(float(view_lock[0]), float(view_lock[1]), float(view_lock[2]), plot.x + plot.w / 2,
+                    plot.y + plot.h / 2)
+    else:
+        view = View.fit(lo, hi, plot, pad=0.07, zoom=zoom, pan=pan)
     legend = None
+    first = None                                # (view, pixels, kept vertices) of the members
     if order:
-        pts = np.concatenate([_densify(view.to_px(w)) for w in world[2:]] + [view.to_px(world[1])])
+        if same and simplify > 0 and stack.shape[1] >= 4:       # the simplified polylines will do
+            px0 = view.to_px(stack)
+            first = (view, px0, _keep_masks(px0, simplify))
+            dense = [px0[first[2]]]
+        else:
+            dense = [_densify_many(view.to_px(stack))] if same else [_densify(view.to_px(w)) for w in members]
+        if tips_comb is not None:
+            dense.append(_densify(view.to_px(tips_comb)))
+        pts = np.concatenate(dense + [view.to_px(world[1])])
         m = st.px(4)
         corners = [Rect(plot.right - lw - m, plot.y + m, lw, lh), Rect(plot.x + m, plot.y + m, lw, lh),
                    Rect(plot.right - lw - m, plot.bottom - lh - m, lw, lh), Rect(plot.x + m, plot.bottom - lh - m, lw, lh)]
         hits = [_points_in(pts, c) for c in corners]
         legend = corners[int(np.argmin(hits))]
-        if min(hits) > 0 and zoom == 1.0 and pan == (0.0, 0.0):
+        if min(hits) > 0 and zoom == 1.0 and pan == (0.0, 0.0) and view_lock is None:
             # no free corner: a band above the curves or a column beside them, whichever
             # leaves the curves larger
             band = View.fit(lo, hi, Rect(plot.x, plot.y + lh + m, plot.w, plot.h - lh - m), pad=0.05)
@@ -219,13 +302,25 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
         _draw_grid(cv, plot, view, st)
         a, b = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
         cv.segments([a], [b], max(1.0, st.px(1.2)), P.CHORD, GRID, dash=(st.px(7), st.px(4)))
-        for i in reversed(order):                               # low energy drawn last, on top
-            if i == highlight:
-                continue
-            px = view.to_px(family.solutions[i].vertices)
-            cv.polyline(px, st.thin, P.rgba(colors[i]), CURVES)
-        for i in order:
-            info.members.append((i, view.to_px(family.solutions[i].vertices)))
+        drawn = [i for i in reversed(order) if i != highlight]      # low energy drawn last, on top
+        if same:
+            if first is not None and first[0] == view:
+                _, px_all, keep = first
+            else:
+                px_all = view.to_px(stack)
+                keep = _keep_masks(px_all, simplify) if simplify > 0 and stack.shape[1] >= 4 else None
+            pos = {i: k for k, i in enumerate(order)}
+            lines = [px_all[pos[i]][keep[pos[i]]] if keep is not None else px_all[pos[i]] for i in drawn]
+            if lines:                                               # one batch: the same rows as a polyline each
+                cols = np.concatenate([np.repeat([P.rgba(colors[i])], len(px) - 1, axis=0) for i, px in zip(drawn, lines)])
+                cv.segments(np.concatenate([px[:-1] for px in lines]), np.concatenate([px[1:] for px in lines]),
+                            st.thin, cols, CURVES)
+            info.members = [(i, px_all[pos[i]]) for i in order]
+        else:
+            for i in drawn:
+                px = view.to_px(family.solutions[i].vertices)
+                cv.polyline(simplify_polyline(px, simplify), st.thin, P.rgba(colors[i]), CURVES)
+            info.members = [(i, view.to_px(family.solutions[i].vertices)) for i in order]
         if chosen is not None:
             px = view.to_px(chosen.vertices)
             if comb:
@@ -241,7 +336,13 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
             t, h = view.to_px(np.array([tail, head]))
             cv.arrow(t, h, max(1.5, st.px(2.0)), P.TANGENT, st.px(9), MARKS)
         ends = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
+        tips = view.to_px(np.array([arrows[0][0], arrows[1][1]]))
+        info.handles = dict(zip(HANDLES, (ends[0], ends[1], tips[0], tips[1])))
+        if handles is not None:
+            cv.dots(tips, st.px(4.2), (1, 1, 1, 1), P.TANGENT, max(1.2, st.px(1.8)), MARKS)
         cv.dots(ends, st.px(4.2), (1, 1, 1, 1), P.TANGENT, max(1.2, st.px(1.8)), MARKS)
+        if handles:
+            cv.dots([info.handles[handles]], st.px(6.5), P.HANDLE, P.TANGENT, max(1.2, st.px(1.8)), MARKS)
     if order:
         _draw_legend(cv, legend, rows, colors, st, header, line, chosen_label, lfs, chosen)
     else:

@@ -74,19 +74,47 @@ def design_cards(families, sweep_axes) -> list:
     return cards
 
 
-def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload):
+def cell_at(ax: Axes, g: DesignGrid, x: float, y: float) -> tuple[float, float] | None:
+    """The (theta0, theta1) of the design-space cell under the pixel (x, y), None outside."""
+    if not ax.rect.contains(x, y):
+        return None
+    (a, b), (c, d) = ax.xlim, ax.ylim
+    t0 = a + (x - ax.rect.x) / ax.rect.w * (b - a)
+    t1 = c + (ax.rect.bottom - y) / ax.rect.h * (d - c)
+    i = int(np.argmin(np.abs(g.theta0 - t0)))
+    j = int(np.argmin(np.abs(g.theta1 - t1)))
+    return float(g.theta0[i]), float(g.theta1[j])
+
+
+def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload, mark=None) -> list:
+    """Draw a scene-level card; returns the [(Axes, DesignGrid)] of its design-space maps.
+    mark (theta0, theta1): the cell to frame (the live viewer's current problem)."""
     if kind == "alpha":
         body = draw_card(cv, cell, st, "\u03b1 sweep", "parameter map across the swept \u03b1")
         from .param_map import draw_map
         draw_map(cv, body, payload, st)
-        return
+        return []
     g: DesignGrid = payload
     body = draw_card(cv, cell, st, "design space",
                  f"\u03b8\u2080 \u00d7 \u03b8\u2081 at \u03b1 = {fmt_alpha(g.alpha)}, N = {g.N}: which shape exists, "
                  f"how many, at what energy")
     left, right = body.split_h([1, 1], gap=st.px(4))
-    _shape_map(cv, left, g, st)
-    _energy_map(cv, right, g, st)
+    axes = [_shape_map(cv, left, g, st), _energy_map(cv, right, g, st)]
+    if mark is not None:
+        for ax in axes:
+            _frame_cell(cv, ax, g, mark, st)
+    return [(ax, g) for ax in axes]
+
+
+def _frame_cell(cv: Canvas, ax: Axes, g: DesignGrid, mark, st: Style):
+    ex, ey = _edges(g.theta0), _edges(g.theta1)
+    i = int(np.argmin(np.abs(g.theta0 - mark[0])))
+    j = int(np.argmin(np.abs(g.theta1 - mark[1])))
+    if abs(g.theta0[i] - mark[0]) > 1e-6 or abs(g.theta1[j] - mark[1]) > 1e-6:
+        return
+    x0, x1 = float(ax.x(ex[i])), float(ax.x(ex[i + 1]))
+    y0, y1 = float(ax.y(ey[j + 1])), float(ax.y(ey[j]))
+    cv.frame(x0, y0, x1 - x0, y1 - y0, P.INK, max(2.0, st.px(2.5)), OVER)
 
 
 def _edges(v: np.ndarray) -> np.ndarray:
@@ -154,6 +182,7 @@ def _shape_map(cv, rect, g: DesignGrid, st: Style):
         y += sz * 1.5
     cv.text(x, y + st.px(4), "label: shape +", st.small, P.INK_SOFT, "la")
     cv.text(x, y + st.px(4) + sz * 1.3, "feasible count", st.small, P.INK_SOFT, "la")
+    return ax
 
 
 def _energy_map(cv, rect, g: DesignGrid, st: Style):
@@ -173,3 +202,4 @@ def _energy_map(cv, rect, g: DesignGrid, st: Style):
     colorbar(cv, bar, st, [P.energy_color(np.linspace(0, 1, 64))], lo, hi, [""], "",
              tick_fmt=lambda t: fmt(t, 2))
     cv.text(bar.x, bar.bottom + st.px(6), "log\u2081\u2080(E \u2212 2N)", st.small, P.INK_SOFT, "la")
+    return ax

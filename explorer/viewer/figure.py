@@ -12,7 +12,7 @@ from . import palette as P
 from .canvas import BACK, TOP, Canvas
 from .curve_panel import CurvePanel, draw_curve_panel, feasible
 from .design_map import design_cards, draw_design_card
-from .layout import Rect, choose_grid, fmt, fmt_alpha
+from .layout import Rect, bounds, choose_grid, fmt, fmt_alpha
 from .plot import draw_card
 from .style import Style
 
@@ -28,6 +28,10 @@ class FigureOptions:
     pan: dict = field(default_factory=dict)         # problem index -> (dx, dy) world
     help_line: str = ""               # the live viewer's key help, at the bottom
     status_line: str = ""             # the live viewer's state, above the help
+    view: dict = field(default_factory=dict)        # problem index -> (cx, cy, scale): a held view
+    handles: dict = field(default_factory=dict)     # problem index -> active handle ("" none): draw them
+    simplify: float = 0.0             # pixels the thin family members may deviate by (live viewer)
+    design_mark: tuple | None = None  # (theta0, theta1) degrees: the design-space cell to frame
 
 
 @dataclass
@@ -35,6 +39,7 @@ class FigureInfo:
     curves: dict[int, CurvePanel] = field(default_factory=dict)
     cards: list[tuple[str, Rect]] = field(default_factory=list)
     shown: list[int] = field(default_factory=list)
+    maps: list = field(default_factory=list)        # (Axes, DesignGrid) of the design-space maps
 
 
 def sample_indices(n: int, k: int) -> list[int]:
@@ -56,7 +61,8 @@ def curve_aspect(fam) -> float:
     pb = fam.problem
     pts.append(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
     allp = np.concatenate(pts)
-    span = allp.max(0) - allp.min(0)
+    lo, hi = bounds(allp)
+    span = hi - lo
     return float(np.clip((span[0] + 0.3 * fam.frame.ell) / max(span[1] + 0.3 * fam.frame.ell, 1e-9), 1.0, 2.6))
 
 
@@ -109,7 +115,9 @@ def fit_cards(n: int, max_panels: int, aspects: dict, area: Rect, gap: float, mi
 
 
 def build_figure(title: str, families: list, options: FigureOptions, size, *, sweep_axes=None,
-                 subtitle: str = "") -> tuple[Canvas, FigureInfo]:
+                 subtitle: str = "", scene_families=None) -> tuple[Canvas, FigureInfo]:
+    """scene_families: the families of the scene-level maps where they are not `families`
+    (the live viewer shows one problem beside the design space of the whole sweep)."""
     W, H = size
     st = Style.for_size(W, H)
     cv = Canvas(W, H, P.PAGE)
@@ -123,13 +131,13 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
 
     scene_cards = []
     if options.map and sweep_axes:
-        scene_cards = design_cards(families, sweep_axes)
+        scene_cards = design_cards(families if scene_families is None else scene_families, sweep_axes)
     if scene_cards:                      # the designer's first read: a band across the top
         band_h = area.h * (0.42 if families else 1.0)
         band = Rect(area.x, area.y, area.w, band_h)
         for (kind, payload, _), cell in zip(scene_cards, band.split_h([c[2] for c in scene_cards], gap)):
             info.cards.append((kind, cell))
-            draw_design_card(cv, cell, st, kind, payload)
+            info.maps += draw_design_card(cv, cell, st, kind, payload, mark=options.design_mark)
         area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
     subs = sub_aspects(options)
     aspects = {i: curve_aspect(families[i]) + sum(subs) for i in range(len(families))}
@@ -154,7 +162,8 @@ def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: Figure
     parts = body.split_h(sub_widths(body, st, fam, options), gap=st.px(6))
     info.curves[index] = draw_curve_panel(
         cv, parts[0], fam, st, highlight=options.highlight.get(index), comb=options.comb,
-        zoom=options.zoom.get(index, 1.0), pan=options.pan.get(index, (0.0, 0.0)))
+        zoom=options.zoom.get(index, 1.0), pan=options.pan.get(index, (0.0, 0.0)),
+        view_lock=options.view.get(index), handles=options.handles.get(index), simplify=options.simplify)
     k = 1
     if options.map:
         from .param_map import draw_param_map
@@ -222,7 +231,12 @@ def _key(cv: Canvas, st: Style, right: float, cy: float, left_limit: float):
         x += w + st.px(16)
 
 
+STATUS_SEP = " \u00b7 "
+
+
 def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
+    """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
+    frame renders only the fields that changed) and key help."""
     lines = [t for t in (options.status_line, options.help_line) if t]
     h = st.small * 1.5 * len(lines) + st.gap * 0.6
     y0 = H - h
@@ -230,7 +244,15 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
     cv.rect(0, y0, W, 1, P.BORDER, BACK)
     y = y0 + st.gap * 0.3
     for t, col in zip(lines, (P.INK, P.INK_SOFT) if options.status_line else (P.INK_SOFT,)):
-        cv.text(st.gap, y, t, st.small, col, "la")
+        if t is options.status_line:
+            x = st.gap
+            fields = t.split(STATUS_SEP)
+            for i, field in enumerate(fields):
+                piece = field + (STATUS_SEP if i < len(fields) - 1 else "")
+                cv.text(x, y, piece, st.small, col, "la")
+                x += cv.text_size(piece, st.small)[0]
+        else:
+            cv.text(st.gap, y, t, st.small, col, "la")
         y += st.small * 1.5
     return y0
 

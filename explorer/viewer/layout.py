@@ -103,6 +103,14 @@ class Axes:
         return np.stack([self.x(p[..., 0]), self.y(p[..., 1])], axis=-1)
 
 
+def bounds(pts) -> tuple[np.ndarray, np.ndarray]:
+    """Per-column minimum and maximum of (P, D) points (column by column: numpy's reduction
+    along axis 0 of a narrow array is many times slower)."""
+    p = np.asarray(pts, float)
+    return (np.array([p[:, j].min() for j in range(p.shape[1])]),
+            np.array([p[:, j].max() for j in range(p.shape[1])]))
+
+
 def nice_step(span: float, target: int = 5) -> float:
     raw = span / max(1, target)
     mag = 10.0 ** math.floor(math.log10(raw)) if raw > 0 else 1.0

@@ -19,6 +19,7 @@ GRID = hex_rgba("#eceef1")
 CHORD = hex_rgba("#9aa1ab")
 TANGENT = hex_rgba("#2f3542")
 VERTEX = hex_rgba("#1d2330")
+HANDLE = hex_rgba("#ffb000")      # the live viewer's handle under the mouse or being dragged
 COMB = hex_rgba("#9c7bbd")
 COMB_TIPS = hex_rgba("#6a4c93")
 # the chosen curve, as in the paper's Fig. 11

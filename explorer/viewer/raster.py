@@ -16,13 +16,15 @@ MAX_SIZE = 8192
 class Target:
     """A multisampled colour target and its single-sample resolve, for one size."""
 
-    def __init__(self, ctx, width: int, height: int):
+    def __init__(self, ctx, width: int, height: int, samples: int | None = None):
+        """samples: multisampling of the colour target (default: 4 where the driver offers
+        them, see gl.max_samples; 0 none)."""
         limit = min(MAX_SIZE, ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", MAX_SIZE))
         if width > limit or height > limit:
             raise DLACError(f"size {width}x{height} exceeds this GL driver's limit of {limit} pixels a side")
         self.ctx, self.size = ctx, (width, height)
         self.previous = ctx.fbo if ctx.fbo is not None else ctx.detect_framebuffer(0)
-        s = max_samples(ctx)
+        s = max_samples(ctx) if samples is None else min(int(samples), ctx.max_samples)
         self.msaa = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4, samples=s)])
         self.resolved = ctx.framebuffer(color_attachments=[ctx.renderbuffer((width, height), 4)])
 

@@ -146,19 +146,37 @@ def _by_clip(entries):
 
 
 class Renderer:
-    """GL programs for one context; draw(canvas, fbo) renders a whole Canvas."""
+    """GL programs for one context; draw(canvas, fbo) renders a whole Canvas.
 
-    def __init__(self, ctx):
+    With cache=True (the live viewer) the renderer keeps a copy of the target after the
+    longest run of draw calls that the last two canvases began with (the page, the cards, the
+    grid of a held view ...): a canvas that begins with the same calls starts from that copy
+    and draws only the rest, to the same pixels.  The target must then be single-sampled."""
+
+    def __init__(self, ctx, cache: bool = False):
         self.ctx = ctx
         self.fill = ctx.program(vertex_shader=FILL_VS, fragment_shader=FILL_FS)
         self.line = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
         self.dot = ctx.program(vertex_shader=DOT_VS, fragment_shader=DOT_FS)
         self.text = ctx.program(vertex_shader=TEX_VS, fragment_shader=TEXT_FS)
         self.img = ctx.program(vertex_shader=TEX_VS, fragment_shader=IMAGE_FS)
+        self.cache = cache
+        self._last_keys: list = []          # the previous canvas's draw calls
+        self._cached_keys: list = []        # the calls whose result _cache_fb holds
+        self._cache_fb = None
+        self.reused = 0                     # draw calls the last draw() took from the copy
 
     def release(self):
         for p in (self.fill, self.line, self.dot, self.text, self.img):
             p.release()
+        self._drop_cache()
+
+    def _drop_cache(self):
+        if self._cache_fb is not None:
+            for att in self._cache_fb.color_attachments:
+                att.release()
+            self._cache_fb.release()
+        self._cache_fb, self._cached_keys = None, []
 
     def _draw(self, prog, data: np.ndarray, fmt: str, names: list[str], size, texture=None):
         if len(data) == 0:
@@ -174,6 +192,44 @@ class Renderer:
         vao.release()
         buf.release()
 
+    def _calls(self, canvas: Canvas) -> list:
+        """The canvas's draw calls in order: (key, run); equal keys draw equal pixels."""
+        size = (float(canvas.width), float(canvas.height))
+        H = canvas.height
+        calls = []
+
+        def key(*parts, data=None):
+            return parts + (() if data is None else (data.shape, hash(data.tobytes())))
+
+        for k in sorted(canvas.layers):
+            layer = canvas.layers[k]
+            for clip, rows in _by_clip(layer.fills):
+                data = np.concatenate(rows)
+                calls.append((key("fills", k, clip, data=data), lambda clip=clip, data=data: (
+                    self._scissor(clip, H), self._draw(self.fill, data, "2f 4f 1f",
+                                                       ["in_pos", "in_color", "in_pattern"], size))))
+            for clip, items in _by_clip(layer.images):
+                ident = tuple((x, y, w, h, smooth, rgba.shape, hash(rgba.tobytes())) for x, y, w, h, rgba, smooth in items)
+                calls.append((key("images", k, clip, ident), lambda clip=clip, items=items: (
+                    self._scissor(clip, H), [self._image(*it, size) for it in items])))
+            for clip, rows in _by_clip(layer.lines):
+                data = np.concatenate(rows)
+                calls.append((key("lines", k, clip, data=data), lambda clip=clip, data=data: (
+                    self._scissor(clip, H), self._draw(self.line, expand_lines(data), "2f 2f 2f 1f 4f 2f 1f",
+                                                       ["in_pos", "in_a", "in_b", "in_hw", "in_color", "in_dash",
+                                                        "in_s0"], size))))
+            for clip, rows in _by_clip(layer.dots):
+                data = np.concatenate(rows)
+                calls.append((key("dots", k, clip, data=data), lambda clip=clip, data=data: (
+                    self._scissor(clip, H), self._draw(self.dot, expand_dots(data), "2f 2f 1f 4f 4f 1f",
+                                                       ["in_pos", "in_c", "in_r", "in_fill", "in_stroke", "in_sw"],
+                                                       size))))
+            for clip, items in _by_clip(layer.texts):
+                ident = tuple((x, y, s, c, b.shape) for x, y, b, c, s in items)
+                calls.append((key("texts", k, clip, ident), lambda clip=clip, items=items: (
+                    self._scissor(clip, H), self._texts(items, size))))
+        return calls
+
     def draw(self, canvas: Canvas, fbo):
         import moderngl
         ctx = self.ctx
@@ -183,32 +239,49 @@ class Renderer:
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
                           moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
-        fbo.clear(*canvas.background)
-        size = (float(canvas.width), float(canvas.height))
+        calls = self._calls(canvas)
+        keys = [("canvas", canvas.width, canvas.height, canvas.background)] + [c[0] for c in calls]
+        start = 0
+        if self.cache:
+            m = 0                                          # the run shared with the last canvas
+            for a, b in zip(keys, self._last_keys):
+                if a != b:
+                    break
+                m += 1
+            self._last_keys = keys
+            c = len(self._cached_keys)
+            if c and keys[:c] == self._cached_keys and c >= m:
+                ctx.scissor = None
+                ctx.copy_framebuffer(fbo, self._cache_fb)
+                fbo.use()
+                start = c - 1
+            else:
+                fbo.clear(*canvas.background)
+                try:
+                    for _, run in calls[:max(0, m - 1)]:
+                        run()
+                finally:
+                    ctx.scissor = None
+                if m > 1:
+                    self._snapshot(fbo, canvas, keys[:m])
+                    fbo.use()
+                start = max(0, m - 1)
+        else:
+            fbo.clear(*canvas.background)
+        self.reused = start
         try:
-            for k in sorted(canvas.layers):
-                layer = canvas.layers[k]
-                for clip, rows in _by_clip(layer.fills):
-                    self._scissor(clip, canvas.height)
-                    self._draw(self.fill, np.concatenate(rows), "2f 4f 1f",
-                               ["in_pos", "in_color", "in_pattern"], size)
-                for clip, items in _by_clip(layer.images):
-                    self._scissor(clip, canvas.height)
-                    for x, y, w, h, rgba, smooth in items:
-                        self._image(x, y, w, h, rgba, smooth, size)
-                for clip, rows in _by_clip(layer.lines):
-                    self._scissor(clip, canvas.height)
-                    self._draw(self.line, expand_lines(np.concatenate(rows)), "2f 2f 2f 1f 4f 2f 1f",
-                               ["in_pos", "in_a", "in_b", "in_hw", "in_color", "in_dash", "in_s0"], size)
-                for clip, rows in _by_clip(layer.dots):
-                    self._scissor(clip, canvas.height)
-                    self._draw(self.dot, expand_dots(np.concatenate(rows)), "2f 2f 1f 4f 4f 1f",
-                               ["in_pos", "in_c", "in_r", "in_fill", "in_stroke", "in_sw"], size)
-                for clip, items in _by_clip(layer.texts):
-                    self._scissor(clip, canvas.height)
-                    self._texts(items, size)
+            for _, run in calls[start:]:
+                run()
         finally:
             ctx.scissor = None
+
+    def _snapshot(self, fbo, canvas: Canvas, keys: list):
+        size = (canvas.width, canvas.height)
+        if self._cache_fb is None or self._cache_fb.size != size:
+            self._drop_cache()
+            self._cache_fb = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(size, 4)])
+        self.ctx.copy_framebuffer(self._cache_fb, fbo)
+        self._cached_keys = keys
 
     def _scissor(self, clip, height: int):
         if clip is None:
@@ -234,10 +307,11 @@ class Renderer:
         H, W = atlas.shape
         tex = self.ctx.texture((W, H), 1, atlas.tobytes(), alignment=1)
         tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        verts = []
-        for (left, top, bmp, color, _), p in zip(texts, places):
-            q = _quads(left, top, left + p.w, top + p.h, p.x / W, p.y / H,
-                       (p.x + p.w) / W, (p.y + p.h) / H).reshape(-1, 4)
-            verts.append(np.concatenate([q, np.broadcast_to(np.asarray(color, float), (6, 4))], axis=1))
-        self._draw(self.text, np.concatenate(verts), "2f 2f 4f", ["in_pos", "in_uv", "in_color"], size, tex)
+        left = np.array([t[0] for t in texts], float)
+        top = np.array([t[1] for t in texts], float)
+        px, py, pw, ph = (np.array([getattr(p, a) for p in places], float) for a in "xywh")
+        q = _quads(left, top, left + pw, top + ph, px / W, py / H, (px + pw) / W, (py + ph) / H)   # (Q, 6, 4)
+        colors = np.repeat(np.array([t[3] for t in texts], float)[:, None, :], 6, axis=1)
+        verts = np.concatenate([q, colors], axis=2).reshape(-1, 8)
+        self._draw(self.text, verts, "2f 2f 4f", ["in_pos", "in_uv", "in_color"], size, tex)
         tex.release()

@@ -1,26 +1,48 @@
 """The live viewer's state, apart from any window: the G1 data being edited, the family solved
-on the selected backend, the picked member, panel toggles, zoom and pan.  Keys arrive as names
-("left", "tab", "m", ...) so that tests and --script drive exactly what the window does."""
+on the selected backend, the picked member, panel toggles, zoom and pan, the handle being
+dragged and the undo history.  Keys arrive as names ("left", "tab", "m", ...) and the mouse as
+pixel positions with the FigureInfo of the last frame (press / move / release), so that tests
+and --script drive exactly what the window does.
+
+Design by hand: drag the start and end points and the two tangent handles (the free ends of
+the end-tangent arrows) with the left button; the family re-solves on every move.  Shift
+snaps: tangents to whole degrees, points to a grid of 0.01 of the chord (its length when the
+drag began).  While a handle is dragged the view holds still (it stays held afterwards; r
+frames the curves again).  Every edit can be undone (ctrl+z or u) and redone (ctrl+y,
+ctrl+shift+z or y); so can opening another problem (PgUp/PgDn, a click on the design map).
+"""
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+import numpy as np
 
 from ..model.errors import DLACError
 from ..model.problem import G1Problem
-from .curve_panel import feasible
+from .curve_panel import HANDLES, feasible
 from .figure import FigureOptions
 from .layout import fmt, fmt_alpha
 
 PARAMS = ("alpha", "theta0", "theta1", "N")
 STEP = {"alpha": 0.02, "theta0": 0.5, "theta1": 0.5, "N": 1}
 LABEL = {"alpha": "\u03b1", "theta0": "\u03b8\u2080", "theta1": "\u03b8\u2081", "N": "N"}
-HELP = ("1 \u03b1 \u00b7 2 \u03b8\u2080 \u00b7 3 \u03b8\u2081 \u00b7 4 N: choose \u00b7 \u2190/\u2192 or right-drag: change "
-        "(shift \u00d710) \u00b7 Tab: next solution \u00b7 click: pick curve \u00b7 drag: pan \u00b7 wheel, +/\u2212: zoom \u00b7 "
-        "r: reset \u00b7 m: map \u00b7 c: comb \u00b7 PgUp/PgDn: problem \u00b7 s: save PNG \u00b7 h: help \u00b7 q: quit")
+HELP = ("drag the end points and tangent tips (shift: snap 1\u00b0 / 0.01 chord) \u00b7 ctrl+z/u undo, ctrl+y/y redo \u00b7 "
+        "1-4 \u03b1 \u03b8\u2080 \u03b8\u2081 N, \u2190/\u2192 or right-drag: change \u00b7 Tab, click: pick curve \u00b7 drag: pan \u00b7 "
+        "wheel, +/\u2212: zoom \u00b7 r: reframe \u00b7 m: maps (click a design cell) \u00b7 c: comb \u00b7 PgUp/PgDn \u00b7 s: save \u00b7 "
+        "h: help \u00b7 q: quit")
 KEYS = {"1", "2", "3", "4", "left", "right", "up", "down", "shift+left", "shift+right", "tab",
-        "shift+tab", "m", "c", "r", "h", "plus", "minus", "page_up", "page_down", "s", "q", "escape"}
+        "shift+tab", "m", "c", "r", "h", "plus", "minus", "page_up", "page_down", "s", "q", "escape",
+        "u", "y", "ctrl+z", "ctrl+y", "ctrl+shift+z"}
+UNDO_KEYS, REDO_KEYS = {"u", "ctrl+z"}, {"y", "ctrl+y", "ctrl+shift+z"}
+GRAB_PX = 12.0           # a press within this many pixels of a handle grabs it
+CLICK_PX = 3.0           # a press and release closer than this is a click
+DRAG_PX = 6.0            # pixels of right-drag per parameter step
+SNAP_DEG = 1.0           # shift-snapping of the tangent directions
+SNAP_CHORD = 0.01        # shift-snapping of the points: this share of the chord
+HISTORY = 500            # undo steps kept
+SIMPLIFY_PX = 0.25       # the thin family members may deviate by this much (pixels)
 
 
 @dataclass
@@ -34,28 +56,66 @@ class Edit:
     name: str
 
 
+@dataclass
+class Gesture:
+    """A mouse drag in progress: what it moves, where it began and the state to undo to."""
+    kind: str              # "handle", "pan" or "param"
+    x0: float
+    y0: float
+    x: float
+    y: float
+    handle: str | None = None
+    offset: tuple = (0.0, 0.0)      # the handle's pixel minus the cursor's at the press
+    grid: float = 0.0               # point snapping step (world), from the chord at the press
+    steps: int = 0                  # parameter steps applied (right-drag)
+    before: tuple | None = None     # the snapshot to undo to
+    changed: bool = False
+
+
+def _wrap_deg(d: float) -> float:
+    return (d + 180.0) % 360.0 - 180.0
+
+
 class ViewerState:
-    def __init__(self, problems: list[G1Problem], backend: str = "numpy", index: int = 0, solve=None):
-        from ..pipeline.solve import solve_problems
+    def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, scene_families=None,
+                 sweep_axes=None):
+        from .interactive import FrameSolver
         self.problems, self.backend = problems, backend
-        self._solve = solve or (lambda pb: solve_problems([pb], backend=backend)[0])
+        self.solver = None
+        if solve is None:
+            self.solver = FrameSolver(backend, probe=problems[index % len(problems)])
+            solve = self.solver.solve
+            self.backend = self.solver.backend
+        self._solve = solve
+        self.scene_families = scene_families           # the design-space map's families (a sweep)
+        self.sweep_axes = dict(sweep_axes or {})
         self.active = "theta1"
         self.show_map = self.show_comb = False
         self.show_help = True
         self.message = ""
         self.family = None
         self.solve_ms = 0.0
+        self.frame_ms = 0.0                            # the last frame drawn (set by the window)
         self.quit = False
         self.save_requested = False
-        self.load(index)
+        self.gesture: Gesture | None = None
+        self.hover: str | None = None
+        self.view_lock: tuple | None = None            # (cx, cy, scale) while the view is held
+        self.history: list[tuple] = []
+        self.future: list[tuple] = []
+        self.load(index, remember=False)
 
     # --- data --------------------------------------------------------------------------------
-    def load(self, index: int):
+    def _edit_of(self, index: int) -> Edit:
+        pb = self.problems[index]
+        return Edit(pb.alpha, round(math.degrees(pb.theta0), 9), round(math.degrees(pb.theta1), 9),
+                    pb.N, (pb.x0, pb.y0), (pb.x1, pb.y1), pb.name)
+
+    def load(self, index: int, remember: bool = True):
+        if remember:
+            self.remember()
         self.index = index % len(self.problems)
-        pb = self.problems[self.index]
-        self.edit = Edit(pb.alpha, round(math.degrees(pb.theta0), 9), round(math.degrees(pb.theta1), 9),
-                         pb.N, (pb.x0, pb.y0), (pb.x1, pb.y1), pb.name)
-        self.original = (self.edit.alpha, self.edit.theta0, self.edit.theta1, self.edit.N)
+        self.edit = self._edit_of(self.index)
         self.pick = None
         self.reset_view()
         self.resolve()
@@ -63,7 +123,7 @@ class ViewerState:
     def problem(self) -> G1Problem:
         e = self.edit
         name = e.name or f"problem {self.index + 1}"
-        if (e.alpha, e.theta0, e.theta1, e.N) != self.original:
+        if e != self._edit_of(self.index):
             name += " (edited)"
         return G1Problem(e.start[0], e.start[1], math.radians(e.theta0), e.end[0], e.end[1],
                          math.radians(e.theta1), e.alpha, int(e.N), name)
@@ -82,7 +142,9 @@ class ViewerState:
             self.pick = None
         return True
 
-    def change(self, param: str, steps: int) -> bool:
+    def change(self, param: str, steps: int, remember: bool = True) -> bool:
+        if remember:
+            self.remember()
         e = self.edit
         if param == "N":
             e.N = int(min(400, max(2, e.N + steps)))
@@ -96,7 +158,41 @@ class ViewerState:
         self.pick = None
         return self.resolve()
 
-    # --- input ---------------------------------------------------------------------------------
+    # --- undo ----------------------------------------------------------------------------------
+    def snapshot(self) -> tuple:
+        return (self.index, replace(self.edit))
+
+    def remember(self, snap: tuple | None = None):
+        """Push the state to undo to (default: the current one); a new edit clears the redo list."""
+        self.history.append(snap or self.snapshot())
+        del self.history[:-HISTORY]
+        self.future.clear()
+
+    def _restore(self, snap: tuple):
+        index, edit = snap
+        if index != self.index:
+            self.reset_view()
+        self.index, self.edit = index, replace(edit)
+        self.pick = None
+        self.resolve()
+
+    def undo(self) -> bool:
+        if not self.history:
+            self.message = "nothing to undo"
+            return False
+        self.future.append(self.snapshot())
+        self._restore(self.history.pop())
+        return True
+
+    def redo(self) -> bool:
+        if not self.future:
+            self.message = "nothing to redo"
+            return False
+        self.history.append(self.snapshot())
+        self._restore(self.future.pop())
+        return True
+
+    # --- keys ----------------------------------------------------------------------------------
     def key(self, name: str):
         if name not in KEYS:
             raise DLACError(f"unknown key {name!r}; known: {', '.join(sorted(KEYS))}")
@@ -107,6 +203,10 @@ class ViewerState:
             self.change(self.active, sign * (10 if name.startswith("shift") else 1))
         elif name in ("tab", "shift+tab"):
             self.cycle_pick(-1 if name == "shift+tab" else 1)
+        elif name in UNDO_KEYS:
+            self.undo()
+        elif name in REDO_KEYS:
+            self.redo()
         elif name == "m":
             self.show_map = not self.show_map
         elif name == "c":
@@ -116,7 +216,12 @@ class ViewerState:
         elif name == "r":
             self.reset_view()
         elif name in ("plus", "minus"):
-            self.zoom *= 1.25 if name == "plus" else 0.8
+            f = 1.25 if name == "plus" else 0.8
+            if self.view_lock is not None:
+                cx, cy, s = self.view_lock
+                self.view_lock = (cx, cy, s * f)
+            else:
+                self.zoom *= f
         elif name in ("page_up", "page_down"):
             self.load(self.index + (1 if name == "page_down" else -1))
         elif name == "s":
@@ -134,7 +239,6 @@ class ViewerState:
 
     def pick_at(self, x: float, y: float, panel, radius: float = 10.0) -> bool:
         """Pick the member whose polyline passes nearest (x, y) pixels, within radius."""
-        import numpy as np
         best, best_d = None, radius
         for i, px in panel.members:
             a, b = px[:-1], px[1:]
@@ -148,8 +252,15 @@ class ViewerState:
             self.pick = best
         return best is not None
 
+    # --- view ----------------------------------------------------------------------------------
     def reset_view(self):
         self.zoom, self.pan = 1.0, (0.0, 0.0)
+        self.view_lock = None
+
+    def hold_view(self, panel):
+        """Hold the panel's current view (world centre and scale) until reset."""
+        v = panel.view
+        self.view_lock = (v.cx, v.cy, v.scale)
 
     def zoom_at(self, factor: float, x: float, y: float, panel):
         """Zoom about the pixel (x, y): the world point under it stays put."""
@@ -158,12 +269,139 @@ class ViewerState:
         new_scale = v.scale * factor
         cx = wx - (x - v.px) / new_scale
         cy = wy + (y - v.py) / new_scale
+        if self.view_lock is not None:
+            self.view_lock = (cx, cy, new_scale)
+            return
         self.zoom *= factor
         self.pan = (self.pan[0] + cx - v.cx, self.pan[1] + cy - v.cy)
 
     def pan_by(self, dx: float, dy: float, panel):
         s = panel.view.scale
+        if self.view_lock is not None:
+            cx, cy, sc = self.view_lock
+            self.view_lock = (cx - dx / s, cy + dy / s, sc)
+            return
         self.pan = (self.pan[0] - dx / s, self.pan[1] + dy / s)
+
+    # --- handles -------------------------------------------------------------------------------
+    def handle_at(self, x: float, y: float, panel, radius: float = GRAB_PX) -> str | None:
+        """The handle nearest the pixel (x, y), within radius (ends before tangent tips)."""
+        best, best_d = None, radius
+        for name in HANDLES:
+            p = panel.handles.get(name)
+            if p is None:
+                continue
+            d = math.hypot(p[0] - x, p[1] - y)
+            if d < best_d - 1e-9:
+                best, best_d = name, d
+        return best
+
+    def move_handle(self, handle: str, wx: float, wy: float, snap: bool = False, grid: float = 0.0) -> bool:
+        """Put a handle at the world point (wx, wy) and re-solve: an end point moves there, a
+        tangent turns to point at it (from the start point the start tangent's arrow comes in,
+        to the end point's the end tangent goes out).  Angles change continuously (no jump at
+        +-180 degrees); snap rounds them to SNAP_DEG, points to multiples of grid."""
+        e = self.edit
+        if handle in ("start", "end"):
+            if snap and grid > 0:
+                wx, wy = (round(round(v / grid) * grid, 12) for v in (wx, wy))
+            new = (float(wx), float(wy))
+            if handle == "start":
+                e.start = new
+            else:
+                e.end = new
+        elif handle in ("theta0", "theta1"):
+            if handle == "theta0":
+                raw = math.degrees(math.atan2(e.start[1] - wy, e.start[0] - wx))
+            else:
+                raw = math.degrees(math.atan2(wy - e.end[1], wx - e.end[0]))
+            old = getattr(e, handle)
+            new = old + _wrap_deg(raw - old)
+            if snap:
+                new = round(new / SNAP_DEG) * SNAP_DEG
+            setattr(e, handle, round(new, 9))
+        else:
+            raise DLACError(f"unknown handle {handle!r}; known: {', '.join(HANDLES)}")
+        self.pick = None
+        return self.resolve()
+
+    # --- the mouse -----------------------------------------------------------------------------
+    def press(self, x: float, y: float, info, button: str = "left", shift: bool = False):
+        """A mouse button went down at the pixel (x, y) of the frame described by info."""
+        panel = info.curves.get(0) if info else None
+        handle = self.handle_at(x, y, panel) if panel is not None and button == "left" else None
+        if handle is not None:
+            self.hold_view(panel)
+            ell = math.hypot(self.edit.end[0] - self.edit.start[0], self.edit.end[1] - self.edit.start[1])
+            p = panel.handles[handle]
+            self.gesture = Gesture("handle", x, y, x, y, handle, (p[0] - x, p[1] - y), SNAP_CHORD * ell,
+                                   before=self.snapshot())
+            self.hover = handle
+        elif button == "right" or shift:
+            self.gesture = Gesture("param", x, y, x, y, before=self.snapshot())
+        else:
+            self.gesture = Gesture("pan", x, y, x, y)
+
+    def move(self, x: float, y: float, info, shift: bool = False) -> bool:
+        """The mouse moved to (x, y); returns whether the frame changed.  Without a button down
+        it only updates the handle under the mouse (highlighted)."""
+        panel = info.curves.get(0) if info else None
+        g = self.gesture
+        if g is None:
+            hover = self.handle_at(x, y, panel) if panel is not None else None
+            changed, self.hover = hover != self.hover, hover
+            return changed
+        px, py = g.x, g.y
+        g.x, g.y = x, y
+        if g.kind == "handle" and panel is not None:
+            wx, wy = panel.view.to_world(x + g.offset[0], y + g.offset[1])
+            self.move_handle(g.handle, wx, wy, snap=shift, grid=g.grid)
+            g.changed = True
+        elif g.kind == "pan" and panel is not None:
+            self.pan_by(x - px, y - py, panel)
+        elif g.kind == "param":
+            steps = int((x - g.x0) / DRAG_PX)
+            if steps != g.steps:                     # re-solve while dragging
+                self.change(self.active, steps - g.steps, remember=False)
+                g.steps, g.changed = steps, True
+        return True
+
+    def release(self, x: float, y: float, info) -> bool:
+        """The button came up: a drag that changed the data becomes one undo step; a click
+        (no motion) picks the member under it or opens the design-space cell under it."""
+        g, self.gesture = self.gesture, None
+        if g is None:
+            return False
+        if g.changed and g.before is not None:
+            self.remember(g.before)
+        if g.kind == "pan" and abs(x - g.x0) < CLICK_PX and abs(y - g.y0) < CLICK_PX and info is not None:
+            for ax, grid in getattr(info, "maps", []):
+                from .design_map import cell_at
+                cell = cell_at(ax, grid, x, y)
+                if cell is not None:
+                    return self.open_cell(*cell)
+            panel = info.curves.get(0)
+            if panel is not None and panel.rect.contains(x, y):
+                self.pick_at(x, y, panel)
+        return True
+
+    # --- the design-space map ------------------------------------------------------------------
+    def open_cell(self, theta0: float, theta1: float) -> bool:
+        """Open the scene's problem at (theta0, theta1) degrees of the design-space map: the
+        one sharing the map's alpha, N and ends (design_map.design_grid)."""
+        from .design_map import _key
+        fams = self.scene_families or []
+        if not fams:
+            return False
+        base = _key(fams[0].problem, "theta0", "theta1")
+        for i, f in enumerate(fams):
+            pb = f.problem
+            if (_key(pb, "theta0", "theta1") == base and abs(math.degrees(pb.theta0) - theta0) < 1e-6
+                    and abs(math.degrees(pb.theta1) - theta1) < 1e-6):
+                if i != self.index or self.edit != self._edit_of(i):
+                    self.load(i)
+                return True
+        return False
 
     # --- figure --------------------------------------------------------------------------------
     def status_line(self) -> str:
@@ -179,21 +417,34 @@ class ViewerState:
             s = fam.solutions[pick]
             what = (f"n = {s.n}, \u03b4 = {fmt(s.delta, 4)}" if s.shape == "S" else f"\u03b2 = {fmt(s.beta, 4)}") + \
                 f", E = {fmt(s.energy, 5)}" + (" (min E)" if pick == fam.choice else " (picked)")
-        line = (f"problem {self.index + 1}/{len(self.problems)} \u00b7 " + "   ".join(parts) +
+        ends = f"({fmt(e.start[0], 3)}, {fmt(e.start[1], 3)}) \u2192 ({fmt(e.end[0], 3)}, {fmt(e.end[1], 3)})"
+        line = (f"problem {self.index + 1}/{len(self.problems)} \u00b7 " + "   ".join(parts) + f" \u00b7 {ends}" +
                 f" \u00b7 {n_ok} feasible" + (f" \u00b7 {what}" if what else "") +
-                f" \u00b7 {self.backend} {self.solve_ms:.0f} ms")
+                f" \u00b7 {self.backend}: solve {self.solve_ms:.1f} ms, frame {self.frame_ms:.1f} ms")
         return line + (f" \u00b7 {self.message}" if self.message else "")
 
     def options(self) -> FigureOptions:
+        e = self.edit
+        mark = (e.theta0, e.theta1) if self.scene_families else None
         return FigureOptions(map=self.show_map, comb=self.show_comb, backend=self.backend,
                              max_panels=1, highlight={0: self.pick} if self.pick is not None else {},
                              zoom={0: self.zoom}, pan={0: self.pan},
+                             view={0: self.view_lock} if self.view_lock is not None else {},
+                             handles={0: self.hover or ""}, simplify=SIMPLIFY_PX, design_mark=mark,
                              help_line=HELP if self.show_help else "", status_line=self.status_line())
 
     def summary(self) -> dict:
         fam = self.family
+        chosen = fam.chosen if fam is not None else None
+        tangents = None
+        if chosen is not None:
+            d = np.diff(chosen.vertices, axis=0)
+            tangents = [math.degrees(math.atan2(d[0, 1], d[0, 0])), math.degrees(math.atan2(d[-1, 1], d[-1, 0]))]
         return {"problem": self.index, "alpha": self.edit.alpha, "theta0": self.edit.theta0,
-                "theta1": self.edit.theta1, "N": self.edit.N, "active": self.active,
+                "theta1": self.edit.theta1, "N": self.edit.N, "start": list(self.edit.start),
+                "end": list(self.edit.end), "active": self.active, "backend": self.backend,
                 "feasible": len(feasible(fam)) if fam else 0,
                 "choice": fam.choice if fam else None, "pick": self.pick,
-                "map": self.show_map, "comb": self.show_comb, "zoom": self.zoom, "message": self.message}
+                "chosen_tangents": tangents,          # first and last segment directions, degrees
+                "map": self.show_map, "comb": self.show_comb, "zoom": self.zoom, "held_view": self.view_lock is not None,
+                "undo": len(self.history), "redo": len(self.future), "message": self.message}

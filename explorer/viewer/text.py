@@ -27,7 +27,12 @@ ASCII.update({chr(0x2080 + d): str(d) for d in range(10)})
 
 
 def font_dir() -> Path | None:
-    for d in ([os.environ["DLAC_FONT_DIR"]] if os.environ.get("DLAC_FONT_DIR") else []) + list(FONT_DIRS):
+    return _font_dir(os.environ.get("DLAC_FONT_DIR") or "")
+
+
+@lru_cache(maxsize=8)
+def _font_dir(env: str) -> Path | None:
+    for d in ([env] if env else []) + list(FONT_DIRS):
         if all((Path(d) / f).is_file() for f in FACES.values()):
             return Path(d)
     return None

@@ -1,19 +1,24 @@
 """`dlac view`: a glfw window whose moderngl context draws the same figures as `dlac render`,
-re-solving the edited G1 problem on the selected backend as keys and drags change it."""
+re-solving the edited G1 problem on the selected backend as keys and drags change it.
+
+The mouse goes to ViewerState.press / move / release (handles, pan, right-drag, clicks);
+cursor moves are coalesced: a frame applies the latest one only, so that a slow solve never
+queues stale positions.  --script events are played through the same calls once the first
+frame is drawn (explorer.viewer.script)."""
 from __future__ import annotations
 
 import json
+import statistics
 import sys
+import time
 from pathlib import Path
 
 from ..model.errors import DLACError
-from .figure import build_figure
 from .gl import create_context
-from .raster import Target, encode_png
-from .renderer import Renderer
-from .state import ViewerState
+from .interactive import Painter, drag_path
+from .raster import encode_png
+from .state import DRAG_PX, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
 
-DRAG_PX = 6.0          # pixels of right-drag per parameter step
 CLICK_PX = 3.0
 
 
@@ -30,16 +35,29 @@ def key_name(glfw, key: int, mods: int) -> str | None:
              glfw.KEY_TAB: "tab", glfw.KEY_PAGE_UP: "page_up", glfw.KEY_PAGE_DOWN: "page_down",
              glfw.KEY_ESCAPE: "escape", glfw.KEY_EQUAL: "plus", glfw.KEY_KP_ADD: "plus",
              glfw.KEY_MINUS: "minus", glfw.KEY_KP_SUBTRACT: "minus"}
-    for ch in "1234mcrhsq":
+    for ch in "1234mcrhsquy":
         names[getattr(glfw, f"KEY_{ch.upper()}")] = ch
     name = names.get(key)
+    if mods & glfw.MOD_CONTROL:
+        if key == glfw.KEY_Z:
+            return "ctrl+shift+z" if mods & glfw.MOD_SHIFT else "ctrl+z"
+        if key == glfw.KEY_Y:
+            return "ctrl+y"
+        return None
     if name in ("left", "right", "tab") and mods & glfw.MOD_SHIFT:
         name = "shift+" + name
     return name
 
 
+def _stats(ms: list[float]) -> dict | None:
+    if not ms:
+        return None
+    return {"count": len(ms), "median": statistics.median(ms), "max": max(ms), "min": min(ms)}
+
+
 class Viewer:
-    def __init__(self, state: ViewerState, title: str, size=(1280, 800), save_dir: str = "."):
+    def __init__(self, state: ViewerState | None, title: str, size=(1280, 800), save_dir: str = "."):
+        """state may be set after the window opens (before the first frame)."""
         glfw = self.glfw = _glfw()
         errors = []
         glfw.set_error_callback(lambda code, msg: errors.append(msg.decode() if isinstance(msg, bytes) else str(msg)))
@@ -60,17 +78,21 @@ class Viewer:
         glfw.make_context_current(self.window)
         glfw.swap_interval(1)
         self.ctx = create_context(window=True)
-        self.renderer = Renderer(self.ctx)
+        self.painter = Painter(self.ctx)
         self.state, self.title, self.save_dir = state, title, Path(save_dir)
-        self.target = None
         self.info = None
         self.dirty = True
-        self.drag = None          # (button, x0, y0, x, y, steps applied)
+        self.pending = None       # the latest cursor position not yet applied (coalesced moves)
         self.saved = 0
+        self.drag_frames: list[tuple[float, float]] = []     # (solve ms, frame ms) of scripted drag frames
         for cb, fn in ((glfw.set_key_callback, self._on_key), (glfw.set_mouse_button_callback, self._on_button),
                        (glfw.set_cursor_pos_callback, self._on_cursor), (glfw.set_scroll_callback, self._on_scroll),
                        (glfw.set_framebuffer_size_callback, lambda *_: self._touch())):
             cb(self.window, fn)
+
+    @property
+    def target(self):
+        return self.painter.target
 
     # --- events --------------------------------------------------------------------------------
     def _touch(self):
@@ -86,6 +108,11 @@ class Viewer:
     def _panel(self):
         return self.info.curves.get(0) if self.info else None
 
+    def _shift(self) -> bool:
+        glfw = self.glfw
+        return bool(glfw.get_key(self.window, glfw.KEY_LEFT_SHIFT) == glfw.PRESS or
+                    glfw.get_key(self.window, glfw.KEY_RIGHT_SHIFT) == glfw.PRESS)
+
     def _on_key(self, win, key, scancode, action, mods):
         if action not in (self.glfw.PRESS, self.glfw.REPEAT):
             return
@@ -94,36 +121,30 @@ class Viewer:
             self.state.key(name)
             self.dirty = True
 
+    def _apply_pending(self):
+        if self.pending is not None:
+            (x, y), shift = self.pending
+            self.pending = None
+            if self.state.move(x, y, self.info, shift):
+                self.dirty = True
+
     def _on_button(self, win, button, action, mods):
         glfw = self.glfw
+        self._apply_pending()
         x, y = self._pixel(*glfw.get_cursor_pos(win))
         if action == glfw.PRESS:
-            right = button == glfw.MOUSE_BUTTON_RIGHT or (mods & glfw.MOD_SHIFT)
-            self.drag = ["param" if right else "pan", x, y, x, y, 0]
-        elif action == glfw.RELEASE and self.drag:
-            kind, x0, y0 = self.drag[:3]
-            panel = self._panel()
-            if kind == "pan" and abs(x - x0) < CLICK_PX and abs(y - y0) < CLICK_PX and panel \
-                    and panel.rect.contains(x, y):
-                self.state.pick_at(x, y, panel)
-            self.drag = None
-            self.dirty = True
+            which = "right" if button == glfw.MOUSE_BUTTON_RIGHT else "left"
+            self.state.press(x, y, self.info, which, shift=bool(mods & glfw.MOD_SHIFT))
+        elif action == glfw.RELEASE:
+            self.state.release(x, y, self.info)
+        self.dirty = True
 
     def _on_cursor(self, win, xpos, ypos):
-        if not self.drag:
-            return
-        x, y = self._pixel(xpos, ypos)
-        kind, x0, y0, px, py, done = self.drag
-        panel = self._panel()
-        if kind == "pan" and panel:
-            self.state.pan_by(x - px, y - py, panel)
-        elif kind == "param":
-            steps = int((x - x0) / DRAG_PX)
-            if steps != done:                     # re-solve while dragging
-                self.state.change(self.state.active, steps - done)
-                done = steps
-        self.drag = [kind, x0, y0, x, y, done]
-        self.dirty = True
+        self.pending = (self._pixel(xpos, ypos), self._shift())
+        if self.state.gesture is not None:
+            self.dirty = True
+        else:                                           # hover: cheap, apply at once
+            self._apply_pending()
 
     def _on_scroll(self, win, dx, dy):
         panel = self._panel()
@@ -137,18 +158,27 @@ class Viewer:
     def draw(self):
         fw, fh = self.glfw.get_framebuffer_size(self.window)
         fw, fh = max(1, fw), max(1, fh)
-        if self.target is None or self.target.size != (fw, fh):
-            if self.target is not None:
-                self.target.release()
-            self.target = Target(self.ctx, fw, fh)
-        fam = self.state.family
-        canvas, self.info = build_figure(self.title, [fam], self.state.options(), (fw, fh))
-        self.renderer.draw(canvas, self.target.msaa)
-        # resolve first (same format), then blit: GL forbids a multisample blit between
-        # formats, and the window's format is the driver's choice
-        self.ctx.copy_framebuffer(self.target.resolved, self.target.msaa)
-        self.ctx.copy_framebuffer(self.ctx.screen, self.target.resolved)
+        self.info = self.painter.paint(self.state, self.title, (fw, fh))
+        t = self.target
+        # resolve first (same format), then blit: GL forbids a blit between a multisampled
+        # framebuffer and one of another format, and the window's format is the driver's choice
+        self.ctx.copy_framebuffer(t.resolved, t.msaa)
+        self.ctx.copy_framebuffer(self.ctx.screen, t.resolved)
         self.dirty = False
+
+    def frame(self, move=None, swap: bool = True) -> float:
+        """One frame: apply a cursor move (x, y, shift) if given, draw, and return the
+        milliseconds from the move to the finished picture (the status line shows them)."""
+        t = time.perf_counter()
+        if move is not None:
+            self.state.move(move[0], move[1], self.info, move[2])
+        self.draw()
+        self.ctx.finish()
+        ms = 1e3 * (time.perf_counter() - t)
+        self.state.frame_ms = ms
+        if swap:
+            self.glfw.swap_buffers(self.window)
+        return ms
 
     def read_screen(self):
         """The window's back buffer, blitted into a fresh framebuffer cleared to black and read
@@ -181,17 +211,65 @@ class Viewer:
         write_bytes_atomic(path, encode_png(self.target.read()))
         return Path(path)
 
-    def run(self, screenshot=None, frames: int = 3) -> int:
+    # --- scripts -------------------------------------------------------------------------------
+    def play(self, events):
+        """Play --script events through the state's input calls, a frame after each (and one
+        per mouse move of a drag: the frames the drag statistics count)."""
+        from ..io.atomic import write_bytes_atomic  # noqa: F401 - saves happen in run()
+        for ev in events:
+            if self.info is None:
+                self.frame()
+            if ev.kind == "key":
+                self.state.key(ev.name)
+                self._save_if_asked()
+                self.frame()
+            elif ev.kind == "drag":
+                path = drag_path(self.state, self.info, ev.name, ev.values if len(ev.values) == 2 else ev.values[0],
+                                 ev.steps)
+                x, y = self.info.curves[0].handles[ev.name]
+                self.state.press(float(x), float(y), self.info, "left")
+                for p in path:
+                    ms = self.frame((float(p[0]), float(p[1]), ev.shift))
+                    self.drag_frames.append((self.state.solve_ms, ms))
+                self.state.release(float(path[-1][0]), float(path[-1][1]), self.info)
+                self.frame()
+            elif ev.kind == "click":
+                x, y = self._cell_pixel(*ev.values)
+                self.state.press(x, y, self.info, "left")
+                self.state.release(x, y, self.info)
+                self.frame()
+            if self.state.quit:
+                break
+
+    def _cell_pixel(self, t0: float, t1: float):
+        if not self.info.maps:
+            raise DLACError("--script click:design: no design-space map on screen (press m first; the scene "
+                            "needs a theta0 x theta1 sweep)")
+        ax, _ = self.info.maps[0]
+        return float(ax.x(t0)), float(ax.y(t1))
+
+    def _save_if_asked(self):
+        if self.state.save_requested:
+            self.state.save_requested = False
+            if self.info is None:
+                self.frame()
+            self.state.message = f"saved {self.save_view()}"
+            self.dirty = True
+
+    def run(self, screenshot=None, frames: int = 3, script=()) -> int:
         glfw = self.glfw
         frame = 0
+        if script:
+            self.play(script)
+            self.state.quit = self.state.quit and screenshot is None
         while not glfw.window_should_close(self.window) and not self.state.quit:
+            self._apply_pending()
             if self.dirty or screenshot is not None:
-                self.draw()
+                self.frame(swap=False)
                 frame += 1
                 if self.state.save_requested:
-                    self.state.save_requested = False
-                    self.state.message = f"saved {self.save_view()}"
-                    self.dirty = True
+                    self._save_if_asked()
+                    continue
                 if screenshot is not None and frame >= frames:
                     pixels = self.read_screen()          # the window's own back buffer
                     from ..io.atomic import write_bytes_atomic
@@ -208,25 +286,33 @@ class Viewer:
         return self.ctx.error
 
     def close(self):
-        if self.target is not None:
-            self.target.release()
-        self.renderer.release()
+        self.painter.release()
         self.glfw.destroy_window(self.window)
         self.glfw.terminate()
 
 
-def view(scene, backend: str = "numpy", size=(1280, 800), index: int = 0, screenshot=None,
+def view(scene, backend: str = "auto", size=(1280, 800), index: int = 0, screenshot=None,
          frames: int = 3, script=(), save_dir: str = ".") -> int:
-    state = ViewerState(scene.problems, backend, index)
-    for name in script:                     # scripted keys, exactly as typed in the window
-        state.key(name)
-    state.quit = False
-    viewer = Viewer(state, scene.title, size, save_dir)
+    """Open the live viewer on the scene's problem `index`.  A scene with a theta0 x theta1
+    sweep also gets its design-space map (m): all its problems are solved once, for the map."""
+    from .interactive import FrameSolver
+    viewer = Viewer(None, scene.title, size, save_dir)        # no display: say so before any solve
     try:
-        rc = viewer.run(screenshot, frames)
+        solver = FrameSolver(backend, probe=scene.problems[index])
+        scene_families = None
+        if {"theta0", "theta1"} <= set(scene.sweep_axes):
+            from ..pipeline.solve import solve_problems
+            scene_families = solve_problems(scene.problems, backend=solver.backend)
+        state = viewer.state = ViewerState(scene.problems, solver.backend, index, solve=solver.solve,
+                                           scene_families=scene_families, sweep_axes=scene.sweep_axes)
+        rc = viewer.run(screenshot, frames, script)
         gl_error = viewer.gl_error()
     finally:
         viewer.close()
     if screenshot is not None:
-        print(json.dumps({**state.summary(), "gl_error": gl_error}), file=sys.stdout)
+        solve_ms = [f[0] for f in viewer.drag_frames]
+        frame_ms = [f[1] for f in viewer.drag_frames]
+        print(json.dumps({**state.summary(), "gl_error": gl_error, "backend_times": solver.times,
+                          "drag_frames": {"solve_ms": _stats(solve_ms), "frame_ms": _stats(frame_ms),
+                                          "size": list(viewer.target.size)}}), file=sys.stdout)
     return rc

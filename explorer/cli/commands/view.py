@@ -1,10 +1,18 @@
-"""Explore a scene live: a window to change alpha, theta0, theta1 and N and watch the family.
+"""Design dLACs by hand in a live window: drag the end points and tangent handles, watch the family re-solve.
 
-Keys: 1-4 choose alpha / theta0 / theta1 / N, left/right (or right-drag) change it and re-solve
-on --backend, Tab cycles the solution (a click picks one), drag pans, the wheel zooms, m and c
-toggle the parameter map and the curvature comb, PgUp/PgDn switch problem, s saves the view as
-PNG, q quits.  --screenshot PATH renders --frames K frames in the real window, saves its
-contents as PNG and exits (for tests and CI under Xvfb).
+Mouse: drag the start and end points and the tips of the two end-tangent arrows (shift snaps:
+tangents to 1 degree, points to 0.01 of the chord); the family re-solves and redraws on every
+move, and the view holds still while you drag (r frames the curves again).  A click picks a
+member; with m, a click on a design-space cell (scenes with a theta0 x theta1 sweep) opens
+that problem; dragging elsewhere pans, the wheel zooms.  Keys: ctrl+z or u undo, ctrl+y,
+ctrl+shift+z or y redo; 1-4 choose alpha / theta0 / theta1 / N, left/right (or right-drag)
+change it; Tab cycles the solution; m and c toggle the maps and the curvature comb;
+PgUp/PgDn switch problem; s saves the view as PNG; h hides the help; q quits.  The status
+line shows the backend, the solve time and the frame time.  --backend auto (the default)
+times one solve on the automatic choice, Warp's CPU device and numpy and keeps the fastest.
+--screenshot PATH plays --script, renders --frames K frames in the real window, saves its
+contents as PNG, prints a JSON summary (with the drag frames' times) and exits (for tests and
+CI under Xvfb).
 """
 from __future__ import annotations
 
@@ -15,19 +23,21 @@ from ...model.errors import DLACError
 
 def add_arguments(p):
     p.add_argument("scene", metavar="SCENE", help="TOML scene (see scenes/)")
-    p.add_argument("--backend", default="numpy", help="kernel backend for re-solving (see `dlac backends`)")
+    p.add_argument("--backend", default="auto",
+                   help="kernel backend for re-solving (default auto: the fastest here; see `dlac backends`)")
     p.add_argument("--size", default="1280x800", metavar="WxH", help="window size (default 1280x800)")
     p.add_argument("--problem", type=int, default=1, metavar="I", help="start at the scene's I-th problem")
     p.add_argument("--save-dir", default=".", metavar="DIR", help="where the s key saves PNGs (default .)")
-    p.add_argument("--screenshot", metavar="OUT.png", help="render, save the window as PNG and exit")
+    p.add_argument("--screenshot", metavar="OUT.png", help="play --script, save the window as PNG and exit")
     p.add_argument("--frames", type=int, default=3, metavar="K", help="frames before --screenshot (default 3)")
-    p.add_argument("--script", default="", metavar="KEYS",
-                   help="comma-separated keys applied at start, e.g. 3,right,right,tab,c")
+    p.add_argument("--script", default="", metavar="EVENTS",
+                   help="comma-separated keys and mouse events played in the window, e.g. "
+                        "3,right,tab,c or drag:theta1:30,drag:end:1.2:0.1:shift,m,click:design:40:-15")
 
 
 def run(args):
     from ...io.scene import load_scene
-    from ...viewer.state import KEYS
+    from ...viewer.script import parse_script
     from ...viewer.window import view
     from .render import check_output, parse_size
     size = parse_size(args.size)
@@ -37,13 +47,11 @@ def run(args):
         check_output(args.screenshot)
     if not Path(args.save_dir).is_dir():
         raise DLACError(f"--save-dir {args.save_dir}: no such folder")
-    script = [k.strip() for k in args.script.split(",") if k.strip()]
-    bad = [k for k in script if k not in KEYS]
-    if bad:
-        raise DLACError(f"--script: unknown key {bad[0]!r}; known: {', '.join(sorted(KEYS))}")
+    script = parse_script(args.script)
     scene = load_scene(args.scene)
     if not 1 <= args.problem <= len(scene.problems):
         raise DLACError(f"--problem {args.problem}: the scene has {len(scene.problems)} problem(s)")
-    from kernels import get_backend
-    get_backend(args.backend)                         # unknown backend: one line, before a window
+    if args.backend != "auto":
+        from kernels import get_backend
+        get_backend(args.backend)                     # unknown backend: one line, before a window
     return view(scene, args.backend, size, args.problem - 1, args.screenshot, args.frames, script, args.save_dir)
