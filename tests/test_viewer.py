@@ -159,5 +159,249 @@ def test_window_callbacks_drive_the_state(xdisplay, tmp_path):
     assert out["after_drag"] == pytest.approx(22.0) and out["solved_theta1"] == pytest.approx(22.0)
     assert out["zoom_ratio"] == pytest.approx(1.15 ** 2)
     assert out["reset_zoom"] == 1.0 and out["save_requested"]
+    before, after = out["handle_drag"]
+    assert after > before + 1 and out["after_undo"] == pytest.approx(before)   # up turns it counter-clockwise
     assert out["saved_shape"] == list(reversed(out["framebuffer"]))
     assert out["gl_errors"] == ["GL_NO_ERROR", "GL_NO_ERROR"]
+
+
+# ---------------------------------------------------------------------------------------------
+# design by hand: handles, snapping, undo, the design-space map, scripts, frames
+# ---------------------------------------------------------------------------------------------
+
+def frame_info(state, size=(1200, 750)):
+    from explorer.viewer.figure import build_figure
+    return build_figure("t", [state.family], state.options(), size, sweep_axes=state.sweep_axes,
+                        scene_families=state.scene_families)[1]
+
+
+def tangent_tip_px(state, info, handle, degrees):
+    """The pixel where the tangent handle points at `degrees` (the arrow's length kept)."""
+    from explorer.viewer.curve_panel import TANGENT_LENGTH
+    L = TANGENT_LENGTH * state.family.frame.ell
+    u = np.array([math.cos(math.radians(degrees)), math.sin(math.radians(degrees))])
+    w = np.asarray(state.edit.end) + L * u if handle == "theta1" else np.asarray(state.edit.start) - L * u
+    return info.curves[0].view.to_px(w)
+
+
+def end_tangent(sol) -> float:
+    d = sol.vertices[-1] - sol.vertices[-2]
+    return math.degrees(math.atan2(d[1], d[0]))
+
+
+def test_dragging_the_end_tangent_handle_turns_the_curve(state):
+    info = frame_info(state)
+    x, y = info.curves[0].handles["theta1"]
+    state.press(x, y, info)
+    assert state.gesture.kind == "handle" and state.view_lock is not None
+    for deg in (18, 24, 30):                                  # the family re-solves on every move
+        state.move(*tangent_tip_px(state, info, "theta1", deg), info)
+        assert state.edit.theta1 == pytest.approx(deg, abs=1e-9)
+        assert math.degrees(state.family.problem.theta1) == pytest.approx(deg, abs=1e-9)
+        assert end_tangent(state.family.chosen) == pytest.approx(deg, abs=1e-9)   # the last segment follows
+        info = frame_info(state)
+    state.release(*tangent_tip_px(state, info, "theta1", 30), info)
+    assert len(state.history) == 1                            # one drag, one undo step
+    state.key("ctrl+z")
+    assert state.edit.theta1 == pytest.approx(15) and end_tangent(state.family.chosen) == pytest.approx(15)
+    state.key("y")
+    assert state.edit.theta1 == pytest.approx(30) and end_tangent(state.family.chosen) == pytest.approx(30)
+
+
+def test_start_tangent_and_points_follow_the_mouse_and_snap(state):
+    info = frame_info(state)
+    x, y = info.curves[0].handles["theta0"]
+    state.press(x, y, info)
+    state.move(*tangent_tip_px(state, info, "theta0", 52.37), info, shift=True)
+    assert state.edit.theta0 == 52.0                          # shift: whole degrees
+    d = state.family.chosen.vertices[1] - state.family.chosen.vertices[0]
+    assert math.degrees(math.atan2(d[1], d[0])) == pytest.approx(52.0, abs=1e-9)
+    state.release(0, 0, info)
+    info = frame_info(state)
+    view = info.curves[0].view
+    x, y = info.curves[0].handles["end"]
+    state.press(x, y, info)
+    target = view.to_px(np.array([1.1234, 0.0567]))
+    state.move(*target, info)
+    assert state.edit.end == pytest.approx((1.1234, 0.0567), abs=1e-9)
+    assert info.curves[0].view == frame_info(state).curves[0].view          # the view holds still
+    assert frame_info(state).curves[0].handles["end"] == pytest.approx(target, abs=1e-9)
+    state.move(*target, info, shift=True)                     # 0.01 of the chord (1.0 at the press)
+    assert state.edit.end == (1.12, 0.06)
+    sol = state.family.chosen
+    assert sol.vertices[-1] == pytest.approx((1.12, 0.06), abs=1e-9)
+    state.release(*target, info)
+    assert len(state.history) == 2
+    state.key("u")
+    assert state.edit.end == (1.0, 0.0) and state.edit.theta0 == 52.0
+    state.key("u")
+    assert state.edit.theta0 == 60.0 and state.message == ""
+    state.key("u")
+    assert state.message == "nothing to undo"
+    state.key("ctrl+shift+z")
+    assert state.edit.theta0 == 52.0
+
+
+def test_key_edits_undo_and_a_new_edit_clears_redo(state):
+    state.key("right")
+    state.key("right")
+    assert state.edit.theta1 == pytest.approx(16)
+    state.key("ctrl+z")
+    assert state.edit.theta1 == pytest.approx(15.5) and len(state.future) == 1
+    state.key("left")
+    assert state.edit.theta1 == pytest.approx(15) and state.future == []
+
+
+def test_a_drag_off_the_handles_pans_and_a_click_picks(state):
+    info = frame_info(state)
+    panel = info.curves[0]
+    i, px = panel.members[3]
+    x, y = px[len(px) // 3]
+    assert state.handle_at(x, y, panel) is None
+    state.press(x, y, info)
+    state.release(x + 1, y, info)
+    assert state.pick == i and state.history == []
+    state.press(x, y, info)
+    state.move(x + 40, y, info)
+    state.release(x + 40, y, info)
+    assert state.pan[0] < 0 and state.history == []
+
+
+def test_clicking_a_design_map_cell_opens_that_problem():
+    from explorer.io.scene import load_scene
+    from explorer.pipeline.solve import solve_problems
+    scene = load_scene(ROOT / "scenes" / "design_space.toml")
+    fams = solve_problems(scene.problems)
+    st = ViewerState(scene.problems, "numpy", 0, scene_families=fams, sweep_axes=scene.sweep_axes)
+    st.key("m")
+    info = frame_info(st, (1400, 900))
+    assert len(info.maps) == 2                                # the shape and energy maps
+    ax, grid = info.maps[1]
+    t0, t1 = 40.0, -15.0
+    x, y = float(ax.x(t0)), float(ax.y(t1))
+    st.press(x, y, info)
+    st.release(x, y, info)
+    pb = scene.problems[st.index]
+    assert (math.degrees(pb.theta0), math.degrees(pb.theta1)) == pytest.approx((t0, t1))
+    assert st.family.problem.theta1 == pytest.approx(math.radians(t1)) and st.index != 0
+    assert st.options().design_mark == pytest.approx((t0, t1))
+    st.key("ctrl+z")
+    assert st.index == 0
+
+
+def test_script_events_parse_and_bad_ones_are_one_line():
+    from explorer.viewer.script import parse_script
+    ev = parse_script("3, drag:theta1:30:shift, drag:end:1.2:-0.1:steps=5, click:design:40:-15,ctrl+z")
+    assert [(e.kind, e.name) for e in ev] == [("key", "3"), ("drag", "theta1"), ("drag", "end"),
+                                               ("click", "design"), ("key", "ctrl+z")]
+    assert ev[1].values == (30.0,) and ev[1].shift and ev[2].values == (1.2, -0.1) and ev[2].steps == 5
+    for bad, needle in (("drag:nope:1", "unknown handle"), ("drag:theta1", "DEGREES"), ("drag:end:1", "X:Y"),
+                        ("drag:end:1:x", "not a number"), ("drag:theta0:5:steps=0", "steps"),
+                        ("click:map:1:2", "click:design"), ("warp", "unknown key")):
+        with pytest.raises(DLACError, match=needle):
+            parse_script(bad)
+
+
+def test_simplified_members_stay_within_the_tolerance():
+    from explorer.viewer.curve_panel import simplify_polyline
+    _, fams = solved("figure11")
+    for fam in fams:
+        for s in fam.solutions:
+            px = s.vertices * 900.0                       # a chord of 900 pixels
+            out = simplify_polyline(px, 0.25)
+            assert np.array_equal(out[0], px[0]) and np.array_equal(out[-1], px[-1])
+            assert len(out) <= len(px)
+            # every original vertex lies within the tolerance (and its rounding) of the simplified line
+            a, b = out[:-1], out[1:]
+            ab = b - a
+            L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
+            t = np.clip(((px[:, None, 0] - a[:, 0]) * ab[:, 0] + (px[:, None, 1] - a[:, 1]) * ab[:, 1]) / L2, 0, 1)
+            d = np.hypot(a[:, 0] + t * ab[:, 0] - px[:, None, 0], a[:, 1] + t * ab[:, 1] - px[:, None, 1]).min(axis=1)
+            assert d.max() <= 0.25 * 1.5
+    line = np.stack([np.linspace(0, 500, 200), np.zeros(200)], axis=1)
+    assert len(simplify_polyline(line, 0.25)) < 40                    # straight: long chords (<= 24 px)
+    assert np.array_equal(simplify_polyline(line, 0.0), line)
+
+
+def test_renderer_cache_draws_the_same_pixels(gl, state):
+    """The viewer's renderer starts a frame from its copy of the unchanged first draw calls:
+    every frame of a drag has the pixels of a full redraw."""
+    from explorer.viewer.figure import build_figure
+    from explorer.viewer.raster import Target
+    from explorer.viewer.renderer import Renderer
+    cached, plain = Renderer(gl, cache=True), Renderer(gl)
+    t1, t2 = Target(gl, 800, 500, samples=0), Target(gl, 800, 500, samples=0)
+    try:
+        info = frame_info(state, (800, 500))
+        x, y = info.curves[0].handles["theta1"]
+        state.press(x, y, info)
+        reused = []
+        for deg in (16, 17, 19, 22, 22):
+            state.move(*tangent_tip_px(state, info, "theta1", deg), info)
+            canvas, _ = build_figure("t", [state.family], state.options(), (800, 500))
+            cached.draw(canvas, t1.msaa)
+            plain.draw(canvas, t2.msaa)
+            assert np.array_equal(t1.read(), t2.read())
+            reused.append(cached.reused)
+        assert reused[0] == 0 and min(reused[2:]) >= 2           # the page and the grid come from the copy
+    finally:
+        for x in (t1, t2):
+            x.release()
+        cached.release()
+        plain.release()
+
+
+def test_frame_time_times_drag_frames(gl):
+    from explorer.viewer.interactive import frame_time
+    t = frame_time("numpy", 24, 3, (640, 400), ctx=gl)
+    assert t.shape == (3,) and np.all(t > 0)
+    with pytest.raises(DLACError):
+        frame_time("numpy", 24, 0, ctx=gl)
+
+
+def test_auto_backend_is_the_fastest_of_the_candidates():
+    from explorer.viewer.interactive import FrameSolver, fastest_backend, race_candidates
+    from kernels import auto_choice
+    cands = race_candidates()
+    assert cands[0] == auto_choice() and cands[-1] == "numpy" and len(set(cands)) == len(cands)
+    solver = FrameSolver("auto")
+    assert solver.backend in solver.times and solver.times[solver.backend] == min(solver.times.values())
+    pb = state_problem()
+    name, times = fastest_backend(pb, ["numpy", "nonesuch"])
+    assert name == "numpy" and list(times) == ["numpy"]                # a backend that fails is skipped
+    assert solver.solve(pb).problem == pb
+
+
+def state_problem():
+    from explorer.model.problem import G1Problem
+    return G1Problem(0, 0, math.radians(50), 1, 0, math.radians(20), -0.5, 16)
+
+
+def test_window_drag_turns_the_end_tangent(xdisplay, tmp_path):
+    """`--script drag:...` drags the handles through the window's input path; the curve's end
+    tangent (its last segment) follows the end-tangent handle."""
+    img, summary = view(xdisplay, tmp_path, "drag", "--backend", "numpy", "--script",
+                        "drag:theta1:30:shift,drag:end:1.1:0.1:shift:steps=6")
+    assert summary["theta1"] == 30.0 and summary["chosen_tangents"][1] == pytest.approx(30.0, abs=1e-9)
+    assert summary["end"] == pytest.approx([1.1, 0.1], abs=1e-12) and summary["held_view"]
+    assert summary["undo"] == 2 and summary["backend"] == "numpy"
+    frames = summary["drag_frames"]
+    assert frames["frame_ms"]["count"] == 26 and frames["solve_ms"]["count"] == 26
+    assert frames["size"] == [1000, 640]
+    img2, s2 = view(xdisplay, tmp_path, "undone", "--backend", "numpy", "--script",
+                    "drag:theta1:30:shift,ctrl+z")
+    assert s2["theta1"] == pytest.approx(15.0) and s2["redo"] == 1
+
+
+def test_window_click_on_the_design_map(xdisplay, tmp_path):
+    shot = tmp_path / "design.png"
+    env = {**os.environ, "DISPLAY": xdisplay}
+    env.pop("WAYLAND_DISPLAY", None)
+    r = subprocess.run([sys.executable, "-m", "explorer", "view", str(ROOT / "scenes" / "design_space.toml"),
+                        "--size", "1200x800", "--backend", "numpy", "--screenshot", str(shot),
+                        "--script", "m,click:design:40:-15"], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout.strip().splitlines()[-1])
+    assert (summary["theta0"], summary["theta1"]) == pytest.approx((40.0, -15.0)) and summary["map"]
+    assert summary["problem"] != 0 and summary["undo"] == 1

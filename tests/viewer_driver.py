@@ -43,6 +43,18 @@ def main(folder: str) -> None:
         v._on_key(win, glfw.KEY_S, 0, glfw.PRESS, 0)
         out["reset_zoom"], out["save_requested"] = st.zoom, st.save_requested
         v.draw()
+        hx, hy = v.info.curves[0].handles["theta1"]                        # left-drag the end tangent
+        glfw.set_cursor_pos(win, hx, hy)
+        v._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+        before = st.edit.theta1
+        v._on_cursor(win, hx, hy - 40)                                      # coalesced: applied per frame
+        v._on_cursor(win, hx, hy - 60)
+        v._apply_pending()
+        out["handle_drag"] = [before, st.edit.theta1]
+        v._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        v._on_key(win, glfw.KEY_Z, 0, glfw.PRESS, glfw.MOD_CONTROL)
+        out["after_undo"] = st.edit.theta1
+        v.draw()
         with Image.open(v.save_view()) as im:
             out["saved_shape"] = [im.height, im.width]
         out["framebuffer"] = list(glfw.get_framebuffer_size(win))

@@ -234,25 +234,40 @@ def _key(cv: Canvas, st: Style, right: float, cy: float, left_limit: float):
 STATUS_SEP = " \u00b7 "
 
 
+def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
+    """The " \u00b7 "-separated fields of text on as few lines as fit width."""
+    out, cur = [], ""
+    for field in text.split(STATUS_SEP):
+        trial = cur + STATUS_SEP + field if cur else field
+        if cur and cv.text_size(trial, size)[0] > width:
+            out.append(cur)
+            cur = field
+        else:
+            cur = trial
+    return out + ([cur] if cur else [])
+
+
 def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
     """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
-    frame renders only the fields that changed) and key help."""
-    lines = [t for t in (options.status_line, options.help_line) if t]
-    h = st.small * 1.5 * len(lines) + st.gap * 0.6
+    frame renders only the fields that changed) and key help (wrapped to the width)."""
+    width = W - 2 * st.gap
+    status = [options.status_line] if options.status_line else []
+    helps = _wrap_fields(cv, options.help_line, st.small, width) if options.help_line else []
+    h = st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
     y0 = H - h
     cv.rect(0, y0, W, h, P.PANEL, BACK)
     cv.rect(0, y0, W, 1, P.BORDER, BACK)
     y = y0 + st.gap * 0.3
-    for t, col in zip(lines, (P.INK, P.INK_SOFT) if options.status_line else (P.INK_SOFT,)):
-        if t is options.status_line:
-            x = st.gap
-            fields = t.split(STATUS_SEP)
-            for i, field in enumerate(fields):
-                piece = field + (STATUS_SEP if i < len(fields) - 1 else "")
-                cv.text(x, y, piece, st.small, col, "la")
-                x += cv.text_size(piece, st.small)[0]
-        else:
-            cv.text(st.gap, y, t, st.small, col, "la")
+    for t in status:
+        x = st.gap
+        fields = t.split(STATUS_SEP)
+        for i, field in enumerate(fields):
+            piece = field + (STATUS_SEP if i < len(fields) - 1 else "")
+            cv.text(x, y, piece, st.small, P.INK, "la")
+            x += cv.text_size(piece, st.small)[0]
+        y += st.small * 1.5
+    for t in helps:
+        cv.text(st.gap, y, t, st.small, P.INK_SOFT, "la")
         y += st.small * 1.5
     return y0
 

@@ -28,9 +28,10 @@ from .layout import fmt, fmt_alpha
 PARAMS = ("alpha", "theta0", "theta1", "N")
 STEP = {"alpha": 0.02, "theta0": 0.5, "theta1": 0.5, "N": 1}
 LABEL = {"alpha": "\u03b1", "theta0": "\u03b8\u2080", "theta1": "\u03b8\u2081", "N": "N"}
-HELP = ("drag the end points and tangent tips (shift: snap 1\u00b0 / 0.01 chord) \u00b7 ctrl+z/u undo, ctrl+y/y redo \u00b7 "
-        "1-4 \u03b1 \u03b8\u2080 \u03b8\u2081 N, \u2190/\u2192 or right-drag: change \u00b7 Tab, click: pick curve \u00b7 drag: pan \u00b7 "
-        "wheel, +/\u2212: zoom \u00b7 r: reframe \u00b7 m: maps (click a design cell) \u00b7 c: comb \u00b7 PgUp/PgDn \u00b7 s: save \u00b7 "
+HELP = ("drag the end points and tangent tips (shift: snap to 1\u00b0 / 0.01 chord) \u00b7 ctrl+z, u: undo \u00b7 "
+        "ctrl+y, y: redo \u00b7 1-4: \u03b1 \u03b8\u2080 \u03b8\u2081 N \u00b7 \u2190/\u2192, right-drag: change it \u00b7 "
+        "Tab, click: pick a curve \u00b7 drag: pan \u00b7 wheel, +/\u2212: zoom \u00b7 r: reframe \u00b7 "
+        "m: maps (click a design cell to open it) \u00b7 c: comb \u00b7 PgUp/PgDn: problem \u00b7 s: save PNG \u00b7 "
         "h: help \u00b7 q: quit")
 KEYS = {"1", "2", "3", "4", "left", "right", "up", "down", "shift+left", "shift+right", "tab",
         "shift+tab", "m", "c", "r", "h", "plus", "minus", "page_up", "page_down", "s", "q", "escape",
