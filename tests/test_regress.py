@@ -295,7 +295,7 @@ def test_plugin_runs_a_folder_of_scenes(pytester, monkeypatch):
     edit(pytester.path / "scenes" / "s_curve.toml", "theta1 = 20\n", "theta1 = 28\n")
     r = pytester.runpytest_subprocess(*args)
     r.assert_outcomes(passed=1, failed=1)
-    r.stdout.fnmatch_lines(["*FAIL    s_curve: s_curve: *% of pixels differ*diff*dlac-regress/s_curve.diff.png*"])
+    r.stdout.fnmatch_lines(["*FAIL    s_curve: *% of pixels differ*diff*dlac-regress/s_curve.diff.png; variant comb: *"])
     assert (pytester.path / "dlac-regress" / "s_curve.diff.png").is_file()
     r = pytester.runpytest_subprocess(*args, "--dlac-update")
     r.assert_outcomes(passed=2)

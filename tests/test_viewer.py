@@ -189,18 +189,24 @@ def end_tangent(sol) -> float:
     return math.degrees(math.atan2(d[1], d[0]))
 
 
-def test_dragging_the_end_tangent_handle_turns_the_curve(state):
+@pytest.mark.parametrize("panels", ["", "c", "mc"])
+def test_dragging_the_end_tangent_handle_turns_the_curve(state, panels):
+    for k in panels:                                          # side panels change width as the curve does
+        state.key(k)
     info = frame_info(state)
+    first = info
     x, y = info.curves[0].handles["theta1"]
     state.press(x, y, info)
     assert state.gesture.kind == "handle" and state.view_lock is not None
     for deg in (18, 24, 30):                                  # the family re-solves on every move
-        state.move(*tangent_tip_px(state, info, "theta1", deg), info)
+        target = tangent_tip_px(state, first, "theta1", deg)  # the mouse: pixels of the screen
+        state.move(*target, info)
         assert state.edit.theta1 == pytest.approx(deg, abs=1e-9)
         assert math.degrees(state.family.problem.theta1) == pytest.approx(deg, abs=1e-9)
         assert end_tangent(state.family.chosen) == pytest.approx(deg, abs=1e-9)   # the last segment follows
         info = frame_info(state)
-    state.release(*tangent_tip_px(state, info, "theta1", 30), info)
+        assert info.curves[0].handles["theta1"] == pytest.approx(target, abs=1e-6)   # under the mouse
+    state.release(*target, info)
     assert len(state.history) == 1                            # one drag, one undo step
     state.key("ctrl+z")
     assert state.edit.theta1 == pytest.approx(15) and end_tangent(state.family.chosen) == pytest.approx(15)

@@ -223,7 +223,8 @@ def describe(res: SceneResult, settings: Settings) -> str:
     for v in res.variants:
         if v.status == FAIL:
             size = f", {v.note}" if v.note else ""
-            parts.append(f"{v.id}: {v.share:.2%} of pixels differ (tolerance {settings.tolerance:.2%}{size}), "
+            which = f"variant {v.variant.name}: " if v.variant.name else ""
+            parts.append(f"{which}{v.share:.2%} of pixels differ (tolerance {settings.tolerance:.2%}{size}), "
                          f"diff {v.diff}")
     if res.numbers:
         parts.append("numbers: " + summarise(res.numbers))

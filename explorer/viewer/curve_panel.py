@@ -237,8 +237,10 @@ def _densify_many(px: np.ndarray, step: float = 4.0) -> np.ndarray:
 def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: int | None = None,
                      comb: bool = False, zoom: float = 1.0, pan=(0.0, 0.0), view_lock=None,
                      handles: str | None = None, simplify: float = 0.0) -> CurvePanel:
-    """view_lock (cx, cy, scale): the world centre and pixels per unit to show instead of the
-    automatic framing (the live viewer holds the view while a handle is dragged); handles:
+    """view_lock (cx, cy, scale, px, py, width, height): the world point (cx, cy) at the pixel
+    (px, py) of a canvas of that size, and pixels per unit, instead of the automatic framing
+    (the live viewer holds the view while a handle is dragged, even as the panels beside it
+    change width; on a canvas of another size the point goes to the plot's centre); handles:
     draw the grab points of the ends and tangents ("" none active, else the active one);
     simplify: pixels the thin members' polylines may deviate by (0: every segment)."""
     pb = family.problem
@@ -266,9 +268,11 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     chosen_label = "min E" if highlight == family.choice else "picked"
     rows, lfs, header, chosen_label, lw, lh, line = fit_legend(cv, family, order, highlight, st, plot.w, chosen_label)
 
-    if view_lock is not None:
-        view = View(float(view_lock[0]), float(view_lock[1]), float(view_lock[2]), plot.x + plot.w / 2,
-                    plot.y + plot.h / 2)
+    if view_lock is not None:            # (cx, cy, scale[, px, py, width, height]): pinned to pixels
+        lock = tuple(float(v) for v in view_lock)
+        pinned = len(lock) == 7 and lock[5:] == (cv.width, cv.height)
+        px_, py_ = lock[3:5] if pinned else (plot.x + plot.w / 2, plot.y + plot.h / 2)
+        view = View(lock[0], lock[1], lock[2], px_, py_)
     else:
         view = View.fit(lo, hi, plot, pad=0.07, zoom=zoom, pan=pan)
     legend = None

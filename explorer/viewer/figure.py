@@ -40,6 +40,7 @@ class FigureInfo:
     cards: list[tuple[str, Rect]] = field(default_factory=list)
     shown: list[int] = field(default_factory=list)
     maps: list = field(default_factory=list)        # (Axes, DesignGrid) of the design-space maps
+    size: tuple = (0, 0)                            # the canvas's (width, height)
 
 
 def sample_indices(n: int, k: int) -> list[int]:
@@ -121,7 +122,7 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
     W, H = size
     st = Style.for_size(W, H)
     cv = Canvas(W, H, P.PAGE)
-    info = FigureInfo()
+    info = FigureInfo(size=(int(W), int(H)))
     gap = st.gap
     top = _title_bar(cv, st, title, subtitle or _subtitle(families, options), W)
     bottom = H - gap

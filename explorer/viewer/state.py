@@ -219,8 +219,8 @@ class ViewerState:
         elif name in ("plus", "minus"):
             f = 1.25 if name == "plus" else 0.8
             if self.view_lock is not None:
-                cx, cy, s = self.view_lock
-                self.view_lock = (cx, cy, s * f)
+                cx, cy, s, *pin = self.view_lock
+                self.view_lock = (cx, cy, s * f, *pin)
             else:
                 self.zoom *= f
         elif name in ("page_up", "page_down"):
@@ -258,10 +258,11 @@ class ViewerState:
         self.zoom, self.pan = 1.0, (0.0, 0.0)
         self.view_lock = None
 
-    def hold_view(self, panel):
-        """Hold the panel's current view (world centre and scale) until reset."""
+    def hold_view(self, panel, size=None):
+        """Hold the panel's current view until reset: the world point at its pixel centre stays
+        at that pixel (of a frame of `size`), at the same scale."""
         v = panel.view
-        self.view_lock = (v.cx, v.cy, v.scale)
+        self.view_lock = (v.cx, v.cy, v.scale, v.px, v.py, *(size or (0, 0)))
 
     def zoom_at(self, factor: float, x: float, y: float, panel):
         """Zoom about the pixel (x, y): the world point under it stays put."""
@@ -271,7 +272,7 @@ class ViewerState:
         cx = wx - (x - v.px) / new_scale
         cy = wy + (y - v.py) / new_scale
         if self.view_lock is not None:
-            self.view_lock = (cx, cy, new_scale)
+            self.view_lock = (cx, cy, new_scale, v.px, v.py, *self.view_lock[5:])
             return
         self.zoom *= factor
         self.pan = (self.pan[0] + cx - v.cx, self.pan[1] + cy - v.cy)
@@ -279,8 +280,8 @@ class ViewerState:
     def pan_by(self, dx: float, dy: float, panel):
         s = panel.view.scale
         if self.view_lock is not None:
-            cx, cy, sc = self.view_lock
-            self.view_lock = (cx - dx / s, cy + dy / s, sc)
+            cx, cy, sc, *pin = self.view_lock
+            self.view_lock = (cx - dx / s, cy + dy / s, sc, *pin)
             return
         self.pan = (self.pan[0] - dx / s, self.pan[1] + dy / s)
 
@@ -332,7 +333,7 @@ class ViewerState:
         panel = info.curves.get(0) if info else None
         handle = self.handle_at(x, y, panel) if panel is not None and button == "left" else None
         if handle is not None:
-            self.hold_view(panel)
+            self.hold_view(panel, getattr(info, "size", None))
             ell = math.hypot(self.edit.end[0] - self.edit.start[0], self.edit.end[1] - self.edit.start[1])
             p = panel.handles[handle]
             self.gesture = Gesture("handle", x, y, x, y, handle, (p[0] - x, p[1] - y), SNAP_CHORD * ell,
