@@ -359,8 +359,10 @@ def test_renderer_cache_draws_the_same_pixels(gl, state):
 
 def test_frame_time_times_drag_frames(gl):
     from explorer.viewer.interactive import frame_time
-    t = frame_time("numpy", 24, 3, (640, 400), ctx=gl)
+    stats = {}
+    t = frame_time("numpy", 24, 3, (640, 400), ctx=gl, stats=stats)
     assert t.shape == (3,) and np.all(t > 0)
+    assert stats["backend"] == "numpy" and stats["solve"].shape == (3,) and np.all(stats["solve"] <= t)
     with pytest.raises(DLACError):
         frame_time("numpy", 24, 0, ctx=gl)
 

@@ -138,11 +138,14 @@ def drag_path(state, info, handle: str, target, steps: int):
     return out
 
 
-def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280, 800), ctx=None) -> np.ndarray:
+def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280, 800), ctx=None,
+               stats: dict | None = None) -> np.ndarray:
     """Seconds per frame of a drag of the end-tangent handle of an S-shaped problem (alpha = -2/3,
     theta0 = 60 deg, theta1 from 15 deg to 35 deg, N), offscreen: each frame moves the handle
     (re-solving the family) and redraws the figure, exactly as a drag frame of `dlac view`
-    (the window then only copies the picture to the screen).  Returns `repeats` times."""
+    (the window then only copies the picture to the screen).  Returns `repeats` times; a
+    `stats` dict gets the backend used ("auto": the fastest, see FrameSolver) and the
+    seconds of each frame's solve."""
     from .gl import create_context
     from .state import ViewerState
     if repeats < 1:
@@ -158,14 +161,18 @@ def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280
         x, y = info.curves[0].handles["theta1"]
         state.press(x, y, info)
         out = np.empty(repeats)
+        solves = []
         for k, (x, y) in enumerate(path):
             t = time.perf_counter()
             state.move(x, y, info)
+            solves.append(state.solve_ms / 1e3)
             info = painter.paint(state, "viewer frame", size)
             ctx.finish()
             out[k] = time.perf_counter() - t
             state.frame_ms = 1e3 * out[k]
         state.release(x, y, info)
+        if stats is not None:
+            stats.update(backend=state.backend, solve=np.asarray(solves), size=tuple(size))
         return out
     finally:
         painter.release()
