@@ -368,7 +368,7 @@ def test_frame_time_times_drag_frames(gl):
 
 
 def test_auto_backend_is_the_fastest_of_the_candidates():
-    from explorer.viewer.interactive import FrameSolver, fastest_backend, race_candidates
+    from explorer.viewer.solver import FrameSolver, fastest_backend, race_candidates
     from kernels import auto_choice
     cands = race_candidates()
     assert cands[0] == auto_choice() and cands[-1] == "numpy" and len(set(cands)) == len(cands)

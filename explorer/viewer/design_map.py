@@ -27,7 +27,8 @@ class DesignGrid:
     N: int
 
 
-def _key(pb, *skip):
+def problem_key(pb, *skip):
+    """What a map groups problems by: every datum of the problem but `skip`."""
     d = {"alpha": pb.alpha, "N": pb.N, "theta0": pb.theta0, "theta1": pb.theta1,
          "start": (pb.x0, pb.y0), "end": (pb.x1, pb.y1)}
     return tuple(v for k, v in d.items() if k not in skip)
@@ -35,8 +36,8 @@ def _key(pb, *skip):
 
 def design_grid(families) -> DesignGrid | None:
     """The (theta0, theta1) grid of the problems that share the first one's alpha, N and ends."""
-    base = _key(families[0].problem, "theta0", "theta1")
-    group = [f for f in families if _key(f.problem, "theta0", "theta1") == base]
+    base = problem_key(families[0].problem, "theta0", "theta1")
+    group = [f for f in families if problem_key(f.problem, "theta0", "theta1") == base]
     t0 = np.unique(np.round([math.degrees(f.problem.theta0) for f in group], 9))
     t1 = np.unique(np.round([math.degrees(f.problem.theta1) for f in group], 9))
     if len(t0) < 2 or len(t1) < 2:
@@ -56,8 +57,8 @@ def design_grid(families) -> DesignGrid | None:
 
 
 def alpha_group(families) -> list:
-    base = _key(families[0].problem, "alpha")
-    return [f for f in families if _key(f.problem, "alpha") == base]
+    base = problem_key(families[0].problem, "alpha")
+    return [f for f in families if problem_key(f.problem, "alpha") == base]
 
 
 def design_cards(families, sweep_axes) -> list:

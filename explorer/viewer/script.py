@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from ..model.errors import DLACError
 from .curve_panel import HANDLES
+from .state import KEYS
 
 DRAG_STEPS = 20
 MAX_STEPS = 10000
@@ -40,7 +41,6 @@ def _number(text: str, token: str) -> float:
 
 
 def parse_event(token: str) -> Event:
-    from .state import KEYS
     token = token.strip()
     if token in KEYS:
         return Event("key", token)

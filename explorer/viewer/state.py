@@ -22,8 +22,10 @@ import numpy as np
 from ..model.errors import DLACError
 from ..model.problem import G1Problem
 from .curve_panel import HANDLES, feasible
+from .design_map import cell_at, problem_key
 from .figure import FigureOptions
 from .layout import fmt, fmt_alpha
+from .solver import FrameSolver
 
 PARAMS = ("alpha", "theta0", "theta1", "N")
 STEP = {"alpha": 0.02, "theta0": 0.5, "theta1": 0.5, "N": 1}
@@ -80,7 +82,6 @@ def _wrap_deg(d: float) -> float:
 class ViewerState:
     def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, scene_families=None,
                  sweep_axes=None):
-        from .interactive import FrameSolver
         self.problems, self.backend = problems, backend
         self.solver = None
         if solve is None:
@@ -378,7 +379,6 @@ class ViewerState:
             self.remember(g.before)
         if g.kind == "pan" and abs(x - g.x0) < CLICK_PX and abs(y - g.y0) < CLICK_PX and info is not None:
             for ax, grid in getattr(info, "maps", []):
-                from .design_map import cell_at
                 cell = cell_at(ax, grid, x, y)
                 if cell is not None:
                     return self.open_cell(*cell)
@@ -391,14 +391,13 @@ class ViewerState:
     def open_cell(self, theta0: float, theta1: float) -> bool:
         """Open the scene's problem at (theta0, theta1) degrees of the design-space map: the
         one sharing the map's alpha, N and ends (design_map.design_grid)."""
-        from .design_map import _key
         fams = self.scene_families or []
         if not fams:
             return False
-        base = _key(fams[0].problem, "theta0", "theta1")
+        base = problem_key(fams[0].problem, "theta0", "theta1")
         for i, f in enumerate(fams):
             pb = f.problem
-            if (_key(pb, "theta0", "theta1") == base and abs(math.degrees(pb.theta0) - theta0) < 1e-6
+            if (problem_key(pb, "theta0", "theta1") == base and abs(math.degrees(pb.theta0) - theta0) < 1e-6
                     and abs(math.degrees(pb.theta1) - theta1) < 1e-6):
                 if i != self.index or self.edit != self._edit_of(i):
                     self.load(i)

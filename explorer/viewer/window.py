@@ -13,10 +13,13 @@ import sys
 import time
 from pathlib import Path
 
+from ..io.atomic import write_bytes_atomic
 from ..model.errors import DLACError
+from ..pipeline.solve import solve_problems
 from .gl import create_context
 from .interactive import Painter, drag_path
 from .raster import encode_png
+from .solver import FrameSolver
 from .state import DRAG_PX, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
 
 CLICK_PX = 3.0
@@ -200,7 +203,6 @@ class Viewer:
 
     def save_view(self, path=None) -> Path:
         """Write the current view as PNG, atomically; returns its path."""
-        from ..io.atomic import write_bytes_atomic
         if path is None:
             stem = "".join(c if c.isalnum() or c in "-_" else "_" for c in self.title)[:40] or "view"
             while True:
@@ -215,7 +217,6 @@ class Viewer:
     def play(self, events):
         """Play --script events through the state's input calls, a frame after each (and one
         per mouse move of a drag: the frames the drag statistics count)."""
-        from ..io.atomic import write_bytes_atomic  # noqa: F401 - saves happen in run()
         for ev in events:
             if self.info is None:
                 self.frame()
@@ -272,7 +273,6 @@ class Viewer:
                     continue
                 if screenshot is not None and frame >= frames:
                     pixels = self.read_screen()          # the window's own back buffer
-                    from ..io.atomic import write_bytes_atomic
                     write_bytes_atomic(screenshot, encode_png(pixels))
                     break
                 glfw.swap_buffers(self.window)
@@ -295,13 +295,11 @@ def view(scene, backend: str = "auto", size=(1280, 800), index: int = 0, screens
          frames: int = 3, script=(), save_dir: str = ".") -> int:
     """Open the live viewer on the scene's problem `index`.  A scene with a theta0 x theta1
     sweep also gets its design-space map (m): all its problems are solved once, for the map."""
-    from .interactive import FrameSolver
     viewer = Viewer(None, scene.title, size, save_dir)        # no display: say so before any solve
     try:
         solver = FrameSolver(backend, probe=scene.problems[index])
         scene_families = None
         if {"theta0", "theta1"} <= set(scene.sweep_axes):
-            from ..pipeline.solve import solve_problems
             scene_families = solve_problems(scene.problems, backend=solver.backend)
         state = viewer.state = ViewerState(scene.problems, solver.backend, index, solve=solver.solve,
                                            scene_families=scene_families, sweep_axes=scene.sweep_axes)
