@@ -9,7 +9,6 @@ import pytest
 
 from explorer.viewer import FigureOptions, figure_for_scene, render_canvas
 from explorer.viewer import palette as P
-from explorer.viewer import text as T
 from render_support import ROOT, color_mask, solved
 
 GOLDEN_SCENES = ("figure11", "figure8")      # their [render] tables name the sizes and variants

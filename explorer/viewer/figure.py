@@ -238,11 +238,11 @@ STATUS_SEP = " \u00b7 "
 def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
     """The " \u00b7 "-separated fields of text on as few lines as fit width."""
     out, cur = [], ""
-    for field in text.split(STATUS_SEP):
-        trial = cur + STATUS_SEP + field if cur else field
+    for part in text.split(STATUS_SEP):
+        trial = cur + STATUS_SEP + part if cur else part
         if cur and cv.text_size(trial, size)[0] > width:
             out.append(cur)
-            cur = field
+            cur = part
         else:
             cur = trial
     return out + ([cur] if cur else [])
@@ -262,8 +262,8 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
     for t in status:
         x = st.gap
         fields = t.split(STATUS_SEP)
-        for i, field in enumerate(fields):
-            piece = field + (STATUS_SEP if i < len(fields) - 1 else "")
+        for i, part in enumerate(fields):
+            piece = part + (STATUS_SEP if i < len(fields) - 1 else "")
             cv.text(x, y, piece, st.small, P.INK, "la")
             x += cv.text_size(piece, st.small)[0]
         y += st.small * 1.5
