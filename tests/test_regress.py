@@ -68,6 +68,8 @@ def test_render_table_variants_inherit():
     assert plain == RenderVariant("", (480, 300), True, False) and plain.suffix == ""
     assert comb == RenderVariant("comb", (480, 300), True, True) and comb.suffix == ".comb"
     assert parse_render(None) == (RenderVariant(),)
+    _, lim = parse_render({"variants": {"limit": {"choose": "limit", "include_rejected": True}}})
+    assert lim.flags() == "--size 1600x1000 --choose limit --include-rejected"
 
 
 @pytest.mark.parametrize("table,needle", [
@@ -75,6 +77,8 @@ def test_render_table_variants_inherit():
     ({"size": "480"}, "'size' must be WIDTHxHEIGHT"),
     ({"map": "yes"}, "'map' must be true or false"),
     ({"max_panels": 0}, "'max_panels' must be an integer >= 1"),
+    ({"choose": "beauty"}, "'choose' must be one of energy, limit"),
+    ({"include_rejected": 1}, "'include_rejected' must be true or false"),
     ({"variants": {"a b": {}}}, "name 'a b'"),
     ({"variants": {"x": {"variants": {}}}}, "unknown key 'variants'"),
     ({"variants": {"x": True}}, "must be a table"),
@@ -327,3 +331,15 @@ def test_plugin_fixture_in_a_users_test(pytester, monkeypatch):
     pytester.runpytest_subprocess(*args).assert_outcomes(passed=2)
     assert sorted(p.name for p in (pytester.path / "g").iterdir()) == ["c_arc.json", "c_arc.png", "flat.json",
                                                                         "flat.png"]
+
+
+def test_regress_renders_what_dlac_render_draws(tmp_path, capsys):
+    """The plain variant's golden has the bytes of `dlac render` with the [render] table's options."""
+    golden = tmp_path / "g"
+    assert main(["regress", str(DATA / "scenes" / "s_curve.toml"), "--golden", str(golden), "--update"]) == 0
+    out = tmp_path / "r.png"
+    assert main(["render", str(DATA / "scenes" / "s_curve.toml"), "-o", str(out), "--size", "480x300"]) == 0
+    assert out.read_bytes() == (golden / "s_curve.png").read_bytes()
+    out2 = tmp_path / "c.png"
+    assert main(["render", str(DATA / "scenes" / "s_curve.toml"), "-o", str(out2), "--size", "640x360", "--comb"]) == 0
+    assert out2.read_bytes() == (golden / "s_curve.comb.png").read_bytes()

@@ -6,6 +6,8 @@ checks (each against its own golden image, <scene>.<variant>.png).
     map = false                   # as `dlac render --map`
     comb = false                  # as `dlac render --comb`
     max_panels = 12               # as `dlac render --max-panels`
+    choose = "energy"             # as `dlac render --choose` ("energy" or "limit")
+    include_rejected = false      # as `dlac render --include-rejected` (or [candidates]'s)
     [render.variants]             # more renders of the same scene: a name -> the keys above
     map_comb = { map = true, comb = true, size = "1000x625" }
 
@@ -23,7 +25,8 @@ from ..model.errors import DLACError
 SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX\u00d7]\s*(\d+)\s*$")
 MIN_SIZE, MAX_SIZE = 200, 8192
 DEFAULT_SIZE = (1600, 1000)
-RENDER_KEYS = {"size", "map", "comb", "max_panels", "variants"}
+RENDER_KEYS = {"size", "map", "comb", "max_panels", "choose", "include_rejected", "variants"}
+CHOICES = ("energy", "limit")
 VARIANT_KEYS = RENDER_KEYS - {"variants"}
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
@@ -47,6 +50,8 @@ class RenderVariant:
     map: bool = False
     comb: bool = False
     max_panels: int = 12
+    choose: str = "energy"
+    include_rejected: bool = False
 
     @property
     def suffix(self) -> str:
@@ -59,6 +64,8 @@ class RenderVariant:
         out += ["--map"] if self.map else []
         out += ["--comb"] if self.comb else []
         out += [f"--max-panels {self.max_panels}"] if self.max_panels != 12 else []
+        out += [f"--choose {self.choose}"] if self.choose != "energy" else []
+        out += ["--include-rejected"] if self.include_rejected else []
         return " ".join(out)
 
 
@@ -69,7 +76,7 @@ def _options(table: dict, base: RenderVariant, where: str, keys) -> RenderVarian
     out = base
     if "size" in table:
         out = replace(out, size=parse_size(table["size"], f"{where}: 'size'"))
-    for key in ("map", "comb"):
+    for key in ("map", "comb", "include_rejected"):
         if key in table:
             if not isinstance(table[key], bool):
                 raise DLACError(f"{where}: '{key}' must be true or false, got {table[key]!r}")
@@ -79,6 +86,10 @@ def _options(table: dict, base: RenderVariant, where: str, keys) -> RenderVarian
         if isinstance(k, bool) or not isinstance(k, int) or k < 1:
             raise DLACError(f"{where}: 'max_panels' must be an integer >= 1, got {k!r}")
         out = replace(out, max_panels=k)
+    if "choose" in table:
+        if table["choose"] not in CHOICES:
+            raise DLACError(f"{where}: 'choose' must be one of {', '.join(CHOICES)}, got {table['choose']!r}")
+        out = replace(out, choose=table["choose"])
     return out
 
 

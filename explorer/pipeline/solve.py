@@ -1,8 +1,8 @@
 """The one batched solve: Problems (columns) -> frames -> candidates -> kernels -> rows (columns).
 
     solve_batch(problems, backend, *, all_n=False, every_n=False, limits=Limits(), progress=None) -> Batch
-    solve_s(cands, backend, limits, tick) -> (rows, count)        the S kernel stage
-    solve_c(curves, backend, limits, tick) -> (rows, count)       the C kernel stage
+    solve_s(cands, backend, limits, tick) -> (rows, count)        the S kernel stage (s_kernel_calls)
+    solve_c(curves, backend, limits, tick) -> (rows, count)       the C kernel stage (c_kernel_calls)
     solve_problems(problems, backend="numpy", all_n=False, criterion="energy") -> [Family]
     solve(x0, y0, theta0, x1, y1, theta1, *, alpha, N, ...) -> Family
 
@@ -17,8 +17,6 @@ Family/Solution objects are built from the rows only where solve_problems asks f
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from kernels import get_backend
@@ -28,37 +26,10 @@ from ..model.errors import DLACError
 from ..model.problem import STRAIGHT, Frames, G1Problem
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral
+from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch
 from .candidates import CInputs, SCandidates, c_inputs, s_candidates, solvable
+from .families import families
 from .limits import Limits, fixed_slices
-
-ROW_INTS = ("problem", "cand", "order", "shape", "n", "status")
-ROW_FLOATS = ("delta", "z", "ratio", "beta", "s", "q0", "kappa", "energy", "energy_direct", "residual_91",
-              "residual_80")
-SHAPE_S, SHAPE_C = 0, 1
-
-
-@dataclass
-class Batch:
-    """What solve_batch computed for a batch of problems (indices: positions in `problems`)."""
-    problems: Problems
-    frames: Frames
-    rows: dict                                  # columns, one row per root (see the module doc)
-    chosen: np.ndarray                          # bool per row
-    s_cands: SCandidates | None = None          # the S candidates built
-    s_count: np.ndarray | None = None           # roots found per candidate (-1: not solved)
-    c_count: np.ndarray | None = None           # roots of (72) per problem (-1: not C-shaped)
-    spiral: dict = field(default_factory=dict)  # alpha = 1: problem -> (solutions, rejected, roots)
-
-    def __len__(self) -> int:
-        return len(self.rows["problem"])
-
-    def choice(self) -> np.ndarray:
-        """Per problem, the index of its chosen row, -1 where none."""
-        out = np.full(len(self.problems), -1, np.int64)
-        idx = np.flatnonzero(self.chosen)
-        out[self.rows["problem"][idx]] = idx
-        return out
-
 
 def is_spiral(a) -> np.ndarray:
     """alpha = 1 (a = 0): the discrete log spiral (explorer.theory.logspiral)."""
@@ -69,17 +40,21 @@ def is_spiral(a) -> np.ndarray:
 # kernel stages
 # ---------------------------------------------------------------------------------------------
 
+def s_kernel_calls(cands: SCandidates, backend, limits: Limits = Limits()):
+    """The backend's fused s_solve on the candidates, slice by slice: (slice, outputs)."""
+    width = int(np.max(cands.N, initial=0)) + 1
+    for sl in fixed_slices(len(cands), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+        cs = cands.take(sl)
+        yield sl, cs, backend.s_solve(cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+
+
 def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
     """Every root of (80) of the candidates (all solved), by the backend's fused s_solve, in
     slices; rows (problem = cands.problem, cand = the candidate's index, order = cand x R +
     the root's slot) and the root count per candidate."""
     count = np.zeros(len(cands), np.int64)
     parts = []
-    width = int(np.max(cands.N, initial=0)) + 1
-    for sl in fixed_slices(len(cands), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
-        cs = cands.take(sl)
-        cnt, delta, res, z, energy, status, e_dir, res91 = backend.s_solve(
-            cs.n, cs.N, cs.theta_i, cs.kappa, cs.p, cs.ell, cs.status)
+    for sl, cs, (cnt, delta, res, z, energy, status, e_dir, res91) in s_kernel_calls(cands, backend, limits):
         count[sl] = cnt
         ci, ri = np.nonzero(np.isfinite(delta))
         R = delta.shape[1]
@@ -96,28 +71,35 @@ def solve_s(cands: SCandidates, backend, limits: Limits = Limits(), tick=None):
     return rows, count
 
 
+def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
+    """The backend's fused c_solve on the curves, per (N, a) group (the bracketing grid of (72)
+    depends on a call's span: a curve's roots are the same whatever batch it is in) and slice:
+    (indices into curves, their CInputs, outputs)."""
+    if not len(curves):
+        return
+    key = np.lexsort((curves.a, curves.N))
+    cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
+    for g in np.split(key, cuts):
+        width = int(curves.N[g[0]]) + 1
+        for sl in fixed_slices(len(g), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
+            idx = g[sl]
+            c = curves.take(idx)
+            yield idx, c, backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
+
+
 def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
-    """Every root of (72) of the curves by the backend's fused c_solve, per (N, a) group (the
-    bracketing grid of (72) depends on a call's span: a curve's roots are the same whatever
-    batch it is in); rows (problem = curves.problem, order = root) and the count per curve."""
+    """Every root of (72) of the curves by the backend's fused c_solve (c_kernel_calls); rows
+    (problem = curves.problem, order = root) and the count per curve."""
     count = np.zeros(len(curves), np.int64)
     parts = []
-    if len(curves):
-        key = np.lexsort((curves.a, curves.N))
-        cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
-        for g in np.split(key, cuts):
-            width = int(curves.N[g[0]]) + 1
-            for sl in fixed_slices(len(g), width, limits.slice_count(backend), limits.slice_segments_of(backend)):
-                idx = g[sl]
-                c = curves.take(idx)
-                cnt, s, beta, q0, energy, e_dir, res91, status, _ = backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
-                count[idx] = cnt
-                bi, ri = np.nonzero(np.isfinite(s))
-                parts.append(dict(problem=c.problem[bi], order=ri, s=s[bi, ri], beta=beta[bi, ri], q0=q0[bi, ri],
-                                  kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
-                                  residual_91=res91[bi, ri], status=status[bi, ri]))
-                if tick:
-                    tick(int(np.sum(c.N + 1)))
+    for idx, c, (cnt, s, beta, q0, energy, e_dir, res91, status, _) in c_kernel_calls(curves, backend, limits):
+        count[idx] = cnt
+        bi, ri = np.nonzero(np.isfinite(s))
+        parts.append(dict(problem=c.problem[bi], order=ri, s=s[bi, ri], beta=beta[bi, ri], q0=q0[bi, ri],
+                          kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
+                          residual_91=res91[bi, ri], status=status[bi, ri]))
+        if tick:
+            tick(int(np.sum(c.N + 1)))
     return _concat(parts, ("problem", "order", "s", "beta", "q0", "kappa", "energy", "energy_direct",
                            "residual_91", "status")), count
 
@@ -173,19 +155,20 @@ def _or_nan(v):
 # ---------------------------------------------------------------------------------------------
 
 def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
-                progress=None, float32: bool = False) -> Batch:
+                progress=None, float32: bool = False, straight: str = "raise") -> Batch:
     """Solve every problem of the batch (C- and S-shaped mixed).  every_n: build every S
     candidate n in 1..N-1 (the API's families list them all), else those near (85).
-    progress(fraction) after every kernel slice."""
+    progress(fraction) after every kernel slice.  A problem whose tangents both lie along the
+    chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows."""
     problems = as_problems(problems)
     be = get_backend(backend, float32=float32) if isinstance(backend, str) else backend
     frames = problems.frames()
-    if np.any(frames.straight):
+    if straight == "raise" and np.any(frames.straight):
         i = int(np.flatnonzero(frames.straight)[0])
         raise DLACError(STRAIGHT if len(problems) == 1 else f"problem {i + 1}: {STRAIGHT}")
-    spiral = is_spiral(problems.a)
-    s_rows = np.flatnonzero(frames.is_s & ~spiral)
-    c_rows = np.flatnonzero(~frames.is_s & ~spiral)
+    spiral = is_spiral(problems.a) & ~frames.straight
+    s_rows = np.flatnonzero(frames.is_s & ~spiral & ~frames.straight)
+    c_rows = np.flatnonzero(~frames.is_s & ~spiral & ~frames.straight)
 
     cands = s_candidates(problems, frames, s_rows, every_n=every_n) if len(s_rows) else None
     solve_mask = solvable(cands, all_n) if cands is not None else np.zeros(0, bool)
@@ -258,7 +241,6 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 
 def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy") -> list:
     """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order."""
-    from .families import families
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True)
     return families(batch, all_n=all_n, criterion=criterion)
 

@@ -25,6 +25,12 @@ s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energ
 from __future__ import annotations
 
 import datetime
+import functools
+import json
+import shlex
+import subprocess
+import sys
+from pathlib import Path
 from typing import Iterator
 
 import numpy as np
@@ -34,9 +40,10 @@ from kernels import get_backend
 from kernels.status import STATUS, STATUS_NAMES
 
 from ..model.problems import Problems, as_problems
-from .candidates import s_candidates
+from .candidates import n_ranges, s_candidates
 from .limits import Limits, fixed_slices
-from .solve import SHAPE_S, is_spiral, solve_batch
+from .batch import SHAPE_S
+from .solve import is_spiral, solve_batch
 
 STATUS_TYPE = pa.dictionary(pa.int8(), pa.string())
 SHAPE_TYPE = pa.dictionary(pa.int8(), pa.string())
@@ -49,7 +56,7 @@ FAMILY_SCHEMA = pa.schema([
     ("beta", pa.float64()),
     ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
     ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
-    ("status", STATUS_TYPE), ("chosen", pa.bool_()),
+    ("status", STATUS_TYPE), ("chosen", pa.bool_()), ("reason", pa.string()),
 ])
 
 CANDIDATE_SCHEMA = pa.schema([
@@ -61,26 +68,51 @@ CANDIDATE_SCHEMA = pa.schema([
 
 _STATUS_DICT = pa.array(list(STATUS_NAMES))
 _SHAPE_DICT = pa.array(["S", "C"])
-
-
-def problem_segments(problems: Problems) -> np.ndarray:
-    """Candidate-segments per problem, an upper bound: (N - 1) candidates x (N + 1) terms."""
-    N = problems.N
-    return (N - 1) * (N + 1)
+# the row of a problem without a feasible member: its status (shape S = 0, C = 1) -> why
+REASONS = {
+    (STATUS["no_candidate"], 0): "no inflection edge n inside Lemma 7.1 (85) (kappa (82) > 0, (83), (84))",
+    (STATUS["no_root"], 0): "(80) has no root delta in (0, inf) for any n inside (85)",
+    (STATUS["no_root"], 1): "(72) has no root beta in (0, inf)",
+    (STATUS["z_nonpositive"], 0): "every root of (80) gives z <= 0 (79)",
+    (STATUS["q0_nonpositive"], 1): "every root of (72) gives q_0 <= 0 (71)",
+    (STATUS["non_finite"], 0): "every member overflows float64 (extreme alpha or N)",
+    (STATUS["non_finite"], 1): "every member overflows float64 (extreme alpha or N)",
+    (STATUS["violates_83"], 0): "only members violating (83) (theta_I < -pi/2), solved with all_n",
+    (STATUS["violates_84"], 0): "only members violating (84) (theta_I > 0), solved with all_n",
+    (STATUS["straight_segment"], 0): "both tangents lie along the chord: the straight segment, no dLAC",
+    (STATUS["straight_segment"], 1): "both tangents lie along the chord: the straight segment, no dLAC",
+}
+REASON_TEXTS = sorted(set(REASONS.values()))
 
 
 def total_segments(problems) -> int:
-    """Candidate-segments of a sweep: sum over problems of (N - 1) candidates x (N + 1) terms."""
-    return int(np.sum(problem_segments(as_problems(problems))))
+    """Candidate-segments of a sweep, an upper bound: sum over problems of (N - 1) candidates x
+    (N + 1) terms."""
+    N = as_problems(problems).N
+    return int(np.sum((N - 1) * (N + 1)))
 
 
-def plan_chunks(problems, limits: Limits = Limits(), grid_size: int | None = None) -> list[range]:
+def problem_work(problems: Problems, grid_size: int | None = None, all_n: bool = False):
+    """(candidates, candidate-segments, raw-grid rows) per problem, what a chunk holds: an S
+    problem's candidates near (85) (every n with all_n or a raw grid), a C problem one curve;
+    a candidate of N has N + 1 terms."""
+    frames = problems.frames()
+    N = problems.N
+    cand = np.ones(len(N), np.int64)
+    s = np.flatnonzero(frames.is_s)
+    lo, hi = n_ranges(problems, frames, s, every_n=bool(grid_size or all_n))
+    cand[s] = np.maximum(hi - lo, 1)
+    rows = np.zeros(len(N), np.int64)
+    if grid_size:
+        rows[s] = (N[s] - 1) * grid_size
+    return cand, cand * (N + 1), rows
+
+
+def plan_chunks(problems, limits: Limits = Limits(), grid_size: int | None = None, all_n: bool = False) -> list[range]:
     """Consecutive ranges of whole problems within the limits (a problem too big alone is a
     chunk); greedy, in the problems' order."""
     problems = as_problems(problems)
-    seg = problem_segments(problems)
-    cand = problems.N - 1
-    rows = cand * grid_size if grid_size else np.zeros(len(cand), np.int64)
+    cand, seg, rows = problem_work(problems, grid_size, all_n)
     out, start = [], 0
     total = len(problems)
     cs, cc, cr = np.cumsum(seg), np.cumsum(cand), np.cumsum(rows)
@@ -116,14 +148,56 @@ def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, lim
     ids = np.arange(len(problems), dtype=np.int64) if problem_ids is None else np.asarray(problem_ids, np.int64)
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")
-    batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress)
+    batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress, straight="skip")
     return family_table(batch, ids)
 
 
+def problem_rows(batch) -> dict:
+    """One row for every problem of the batch without a feasible (ok) member: its shape and the
+    status that says why (REASONS), the root columns empty."""
+    rows, problems, frames = batch.rows, batch.problems, batch.frames
+    P = len(problems)
+    feasible = np.zeros(P, bool)
+    feasible[rows["problem"][rows["status"] == STATUS["ok"]]] = True
+    lost = np.flatnonzero(~feasible)
+    first = np.searchsorted(rows["problem"], lost)
+    has_rows = np.zeros(len(lost), bool)
+    if len(rows["problem"]):
+        has_rows = (first < len(rows["problem"])) & (rows["problem"][np.minimum(first, len(rows["problem"]) - 1)] == lost)
+    status = np.full(len(lost), STATUS["no_root"], np.int64)
+    status[has_rows] = rows["status"][first[has_rows]]
+    if batch.s_cands is not None:                   # S: no candidate n solved at all
+        solved = np.zeros(P, bool)
+        solved[batch.s_cands.problem[batch.s_count >= 0]] = True
+        none = frames.is_s[lost] & ~solved[lost] & ~has_rows & ~np.isin(lost, list(batch.spiral))
+        status[none] = STATUS["no_candidate"]
+    elif np.any(frames.is_s[lost]):
+        status[frames.is_s[lost] & ~has_rows & ~np.isin(lost, list(batch.spiral))] = STATUS["no_candidate"]
+    status[frames.straight[lost]] = STATUS["straight_segment"]
+    shape = np.where(frames.is_s[lost], SHAPE_S, 1)
+    return dict(problem=lost, shape=shape, status=status)
+
+
 def family_table(batch, ids: np.ndarray) -> pa.Table:
-    """The rows of a Batch as a FAMILY_SCHEMA table; ids: the problems' global indices."""
-    rows, problems = batch.rows, batch.problems
+    """The rows of a Batch as a FAMILY_SCHEMA table, with a row for every problem without a
+    feasible member (`reason` says why; null on the members' rows); ids: the problems' global
+    indices."""
+    rows, problems = dict(batch.rows), batch.problems
+    extra = problem_rows(batch)
+    m, k = len(rows["problem"]), len(extra["problem"])
+    for key, v in rows.items():
+        fill = extra.get(key, np.full(k, 0 if v.dtype.kind in "iu" else np.nan, v.dtype))
+        rows[key] = np.concatenate([v, np.asarray(fill, v.dtype)])
+    chosen = np.concatenate([batch.chosen, np.zeros(k, bool)])
+    reason_code = np.full(m + k, -1, np.int32)
+    text_index = {txt: i for i, txt in enumerate(REASON_TEXTS)}
+    reason_code[m:] = [text_index[REASONS.get((int(s), int(sh)), REASONS[(STATUS["no_root"], int(sh))])]
+                       for s, sh in zip(extra["status"], extra["shape"])] if k else []
+    perm = np.argsort(rows["problem"], kind="stable")          # each problem's row after its members'
+    rows = {key: v[perm] for key, v in rows.items()}
+    chosen, reason_code = chosen[perm], reason_code[perm]
     local = rows["problem"]
+    member = reason_code < 0
     is_s = rows["shape"] == SHAPE_S
     real = lambda k, mask=None: pa.array(rows[k], pa.float64(), mask=mask)  # noqa: E731
     per = lambda col, typ: pa.array(col[local], typ)  # noqa: E731
@@ -139,19 +213,21 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "y0": per(problems.y0, pa.float64()),
         "x1": per(problems.x1, pa.float64()),
         "y1": per(problems.y1, pa.float64()),
-        "n": pa.array(rows["n"].astype(np.int32), pa.int32(), mask=~is_s),
+        "n": pa.array(rows["n"].astype(np.int32), pa.int32(), mask=~is_s | ~member),
         "delta": real("delta", ~is_s | np.isnan(rows["delta"])),
-        "z": real("z", ~is_s),
+        "z": real("z", ~is_s | ~member),
         "ratio": real("ratio", ~is_s | np.isnan(rows["ratio"])),
-        "beta": real("beta", is_s),
-        "q0": real("q0"),
-        "kappa": real("kappa"),
-        "energy": real("energy"),
-        "energy_direct": real("energy_direct"),
-        "residual_91": real("residual_91"),
+        "beta": real("beta", is_s | ~member),
+        "q0": real("q0", ~member),
+        "kappa": real("kappa", ~member),
+        "energy": real("energy", ~member),
+        "energy_direct": real("energy_direct", ~member),
+        "residual_91": real("residual_91", ~member),
         "residual_80": real("residual_80", ~is_s | np.isnan(rows["residual_80"])),
         "status": _dict(rows["status"], _STATUS_DICT),
-        "chosen": pa.array(batch.chosen, pa.bool_()),
+        "chosen": pa.array(chosen, pa.bool_()),
+        "reason": pa.DictionaryArray.from_arrays(pa.array(reason_code, pa.int32(), mask=member),
+                                                 pa.array(REASON_TEXTS, pa.string())).cast(pa.string()),
     }
     return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
 
@@ -207,8 +283,8 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
     progress(done_segments, total_segments) is called after every kernel slice."""
     problems = as_problems(problems)
     grid = len(candidates["delta"]) if candidates else None
-    chunks = plan_chunks(problems, limits, grid)
-    seg = problem_segments(problems)
+    chunks = plan_chunks(problems, limits.for_sweep(backend), grid, all_n)
+    seg = problem_work(problems, grid, all_n)[1]
     total, done = int(np.sum(seg)), 0
     for rg in chunks:
         part = problems.take(np.arange(rg.start, rg.stop))
@@ -233,7 +309,42 @@ def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: s
         "dlac.scene_sha256": scene_sha256,
         "dlac.created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "dlac.problems": str(problems), "dlac.all_n": str(bool(all_n)).lower(),
+        "dlac.command": shlex.join(["dlac"] + sys.argv[1:]) if _is_cli() else "",
+        "dlac.git_commit": _git_commit(), "dlac.driver": getattr(backend, "driver", ""),
+        "dlac.libraries": json.dumps(_library_versions(), sort_keys=True),
     }
+
+
+def _is_cli() -> bool:
+    return bool(sys.argv) and (sys.argv[0].endswith(("dlac", "__main__.py")) or "explorer" in sys.argv[0])
+
+
+@functools.lru_cache(maxsize=1)
+def _git_commit() -> str:
+    """The commit of the checkout this package runs from, where it runs from one ("" else)."""
+    here = Path(__file__).resolve().parents[2]
+    if not (here / ".git").exists():
+        return ""
+    try:
+        r = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True,
+                           timeout=5)
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return (r.stdout.strip() + ("+dirty" if dirty else "")) if r.returncode == 0 else ""
+
+
+@functools.lru_cache(maxsize=1)
+def _library_versions() -> dict:
+    from importlib import metadata
+    out = {}
+    for dist in ("numpy", "pyarrow", "warp-lang", "pyopencl"):
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
 
 
 def sweep_tables(problems, *, backend="auto", problem_offset: int = 0, all_n: bool = False,

@@ -104,13 +104,21 @@ def scene_files(paths) -> list[Path]:
 
 
 def render_variants(scene: Scene, ctx, backend: str = "numpy", variants=None):
-    """Solve the scene once and render each variant: (families, [(variant, pixels)])."""
-    families = solve_problems(scene.problems, backend=backend) if len(scene.problems) else []
-    out = []
+    """Solve the scene (once per choice criterion and candidate set the variants ask for) and
+    render each variant as `dlac render` does: (families of the first variant, [(variant, pixels)])."""
+    solved: dict = {}
+    scene_rejected = bool(scene.candidates.get("include_rejected", False))
+    out, first = [], None
     for v in variants or scene.render:
+        key = (v.choose, v.include_rejected or scene_rejected)
+        if key not in solved:
+            solved[key] = (solve_problems(scene.problems, backend=backend, criterion=key[0], all_n=key[1])
+                           if len(scene.problems) else [])
+        families = solved[key]
+        first = families if first is None else first
         opts = FigureOptions(map=v.map, comb=v.comb, backend=backend, max_panels=v.max_panels)
         out.append((v, render_scene(scene, families, opts, v.size, ctx)))
-    return families, out
+    return first or [], out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -34,6 +34,11 @@ def feasible(family) -> list[int]:
     return sorted(ok, key=lambda i: (family.solutions[i].energy, i))
 
 
+def flagged(family) -> list[int]:
+    """Indices of the members kept although they violate (83)/(84) (--include-rejected, Fig. 10)."""
+    return [i for i, s in enumerate(family.solutions) if s.status != "ok"]
+
+
 def energy_excess(sol, N: int) -> float:
     """E - 2N > 0: (89) and its C analogue are 2N plus a positive term."""
     return max(sol.energy - 2.0 * N, EXCESS_FLOOR)
@@ -94,6 +99,7 @@ def tangent_arrows(family, length: float):
 
 def _legend_rows(family, order, highlight, digits: int = 4):
     rows = []
+    bad = flagged(family)
     sep = "   " if digits >= 4 else "  "
     for i in order[:MAX_LEGEND]:
         s = family.solutions[i]
@@ -104,6 +110,8 @@ def _legend_rows(family, order, highlight, digits: int = 4):
         rows.append((i, label, i == highlight))
     if len(order) > MAX_LEGEND:
         rows.append((None, f"\u2026 {len(order) - MAX_LEGEND} more", False))
+    if bad:
+        rows.append((None, f"{len(bad)} violating (83)/(84): dashed red", False))
     return rows
 
 
@@ -248,6 +256,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     if highlight is None or highlight not in order:
         highlight = family.choice if family.choice in order else (order[0] if order else None)
     colors = member_colors(family, order)
+    rejected = flagged(family)
     ell = family.frame.ell
     arrows = tangent_arrows(family, TANGENT_LENGTH * ell)
     chosen = family.solutions[highlight] if highlight is not None else None
@@ -257,6 +266,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     stack = np.stack(members) if same else None                   # (M, N + 2, 2): one array op each
     world = [np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]), np.array([arrows[0][0], arrows[1][1]])]
     world += [stack.reshape(-1, 2)] if same else members
+    world += [family.solutions[i].vertices for i in rejected]
     comb_len = 0.12 * ell
     tips_comb = comb_tips(chosen, comb_len)[1] if comb and chosen is not None else None
     if tips_comb is not None:
@@ -265,7 +275,8 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     lo, hi = bounds(allw)
 
     plot = rect.inset(st.px(10), st.px(8))
-    chosen_label = "min E" if highlight == family.choice else "picked"
+    chosen_label = ("min E" if family.criterion == "energy" else family.criterion) if highlight == family.choice \
+        else "picked"
     rows, lfs, header, chosen_label, lw, lh, line = fit_legend(cv, family, order, highlight, st, plot.w, chosen_label)
 
     if view_lock is not None:            # (cx, cy, scale[, px, py, width, height]): pinned to pixels
@@ -284,6 +295,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
             dense = [px0[first[2]]]
         else:
             dense = [_densify_many(view.to_px(stack))] if same else [_densify(view.to_px(w)) for w in members]
+        dense += [_densify(view.to_px(family.solutions[i].vertices)) for i in rejected]
         if tips_comb is not None:
             dense.append(_densify(view.to_px(tips_comb)))
         pts = np.concatenate(dense + [view.to_px(world[1])])
@@ -306,6 +318,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
         _draw_grid(cv, plot, view, st)
         a, b = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
         cv.segments([a], [b], max(1.0, st.px(1.2)), P.CHORD, GRID, dash=(st.px(7), st.px(4)))
+        for i in rejected:                                      # Fig. 10: kept, flagged, dashed
+            px = view.to_px(family.solutions[i].vertices)
+            cv.polyline(px, max(1.0, st.px(1.4)), P.INFLECTION, CURVES, dash=(st.px(6), st.px(3)))
         drawn = [i for i in reversed(order) if i != highlight]      # low energy drawn last, on top
         if same:
             if first is not None and first[0] == view:

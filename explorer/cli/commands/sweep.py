@@ -21,14 +21,15 @@ from ...model.errors import DLACError
 
 
 def add_arguments(p):
-    p.add_argument("scene", metavar="SCENE", help="TOML scene (see explorer/io/scene.py)")
-    p.add_argument("--out", required=True, metavar="PATH", help="Parquet file for the family table")
+    p.add_argument("scene", metavar="SCENE", help="TOML scene file (see explorer/io/scene.py), or a built-in scene by name")
+    p.add_argument("-o", "--output", "--out", dest="out", required=True, metavar="PATH",
+                   help="Parquet file for the family table (--distributed: a folder)")
     p.add_argument("--backend", default="auto", help="kernel backend (see `dlac backends`; default auto)")
     p.add_argument("--candidates", action="store_true", help="also write the raw candidate grid")
     p.add_argument("--float32", action="store_true", help="compute in float32 (see kernels.FLOAT32_TOLERANCE)")
     p.add_argument("--all-n", action="store_true", help="S-shaped: also solve n outside Lemma 7.1, flagged")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
-    p.add_argument("--distributed", action="store_true", help="run as Dask tasks; --out is a folder")
+    p.add_argument("--distributed", action="store_true", help="run as Dask tasks; -o/--output is a folder")
     p.add_argument("--scheduler", metavar="tcp://HOST:8786", help="Dask scheduler (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=2, metavar="K", help="LocalCluster worker processes (default 2)")
     p.add_argument("--chunk-segments", type=float, default=2e7, metavar="S",
@@ -41,10 +42,9 @@ def add_arguments(p):
 def run(args):
     from kernels import BackendError, get_backend
 
+    from ...io.parquet import candidates_path, check_writable, sweep_scene
     from ...io.progress import Progress
     from ...io.scene import load_scene
-    from ...pipeline.sweep import total_segments
-    from ...io.parquet import candidates_path, check_writable, write_sweep
 
     scene = load_scene(args.scene)
     if args.distributed or args.plan:
@@ -58,25 +58,31 @@ def run(args):
         raise DLACError(str(e)) from None
     if args.backend.strip() == "auto" and not args.quiet:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
-    bar = Progress(total_segments(scene.problems), enabled=not args.quiet)
-    t0 = time.monotonic()
+    bars = []
+
+    def progress(done, total):
+        if not bars:
+            bars.append(Progress(total, enabled=not args.quiet))
+        bars[0].update(done)
+
     try:
-        summary = write_sweep(scene.problems, backend, args.out,
-                              candidates=scene.candidates if args.candidates else None, all_n=args.all_n,
-                              scene_path=str(args.scene), scene_sha256=scene.sha256,
-                              progress=lambda done, total: bar.update(done))
+        summary = sweep_scene(scene, args.out, backend, candidates=args.candidates, all_n=args.all_n,
+                              progress=progress)
     finally:
-        bar.close()
+        for bar in bars:
+            bar.close()
     if not args.quiet:
         extra = f", {summary['candidate_rows']} candidate rows -> {summary['candidates']}" if summary["candidates"] else ""
-        print(f"wrote {summary['family']}: {summary['rows']} rows ({summary['ok']} ok), {len(scene.problems)} problems, "
+        print(f"wrote {summary['family']}: {summary['rows']} rows ({summary['ok']} ok), {summary['problems']} problems, "
               f"{summary['chosen']} with a chosen dLAC{extra}; {backend.name} ({backend.device_name}), "
-              f"{backend.float_type}, {time.monotonic() - t0:.2f} s")
+              f"{backend.float_type}, {summary['total_s']:.2f} s")
     return 0
 
 
 def run_distributed(args, scene):
-    from ...io.distributed import make_plan, sweep_distributed
+    from ...io.distributed import make_plan, require_dask, sweep_distributed
+    if args.distributed:
+        require_dask()                                # the [dask] extra, named with its pip command
     if args.scheduler and not args.distributed:
         raise DLACError("--scheduler needs --distributed")
     if args.workers < 1:
