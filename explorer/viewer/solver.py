@@ -1,7 +1,10 @@
 """The live viewer's solver: one problem at a time through the pipeline
 (explorer.pipeline.solve.solve_problems), on the fastest usable backend.  With "auto",
-FrameSolver times one solve of a probe problem on kernels.auto_choice(), on Warp's CPU device
-and on the numpy reference, and keeps the fastest (a backend that does not start is skipped)."""
+FrameSolver times solves of a probe problem and of its neighbours (what a drag solves next)
+on kernels.auto_choice(), on Warp's CPU device and on the numpy reference, and keeps the
+fastest on average (a backend that does not start is skipped).  The neighbours are solved
+cold, so that a backend that compiles code per batch size (an OpenCL driver may specialise a
+kernel for each launch size) pays for it in the race as it would in the drag."""
 from __future__ import annotations
 
 import math
@@ -15,6 +18,7 @@ from ..model.problem import G1Problem
 from ..pipeline.solve import solve_problems
 
 RACE_REPEATS = 3
+NEIGHBOURS = (0.7, -0.7, 2.3, -2.3)        # degrees added to the probe's theta1
 
 
 def _solve_on(backend: str, problem):
@@ -29,22 +33,39 @@ def race_candidates() -> list[str]:
     return list(dict.fromkeys(out))
 
 
+def neighbours(problem) -> list:
+    """Problems a drag of the probe's end tangent solves next (theta1 moved by NEIGHBOURS)."""
+    out = []
+    for d in NEIGHBOURS:
+        try:
+            out.append(G1Problem(problem.x0, problem.y0, problem.theta0, problem.x1, problem.y1,
+                                 problem.theta1 + math.radians(d), problem.alpha, problem.N))
+        except DLACError:
+            continue
+    return out
+
+
 def fastest_backend(problem, candidates=None, repeats: int = RACE_REPEATS) -> tuple[str, dict]:
-    """(name, {name: seconds}) of the backend that solves `problem` fastest (the best of
-    `repeats` solves after a first one that compiles and warms up).  A backend that fails
-    is left out; numpy always works."""
+    """(name, {name: seconds}) of the backend that solves `problem` fastest: the mean time of
+    `repeats` solves of it (after a first one that compiles and warms up) and of one cold
+    solve of each of its neighbours.  A backend that fails is left out; numpy always works."""
     times = {}
+    near = neighbours(problem)
     for name in candidates or race_candidates():
         try:
             with warnings.catch_warnings():            # e.g. an OpenCL compiler's notes on first use
                 warnings.simplefilter("ignore")
                 _solve_on(name, problem)
-            best = math.inf
-            for _ in range(repeats):
-                t = time.perf_counter()
-                _solve_on(name, problem)
-                best = min(best, time.perf_counter() - t)
-            times[name] = best
+                spent = []
+                for pb in [problem] * repeats + near:
+                    t = time.perf_counter()
+                    try:
+                        _solve_on(name, pb)
+                    except DLACError:
+                        if pb is problem:
+                            raise
+                    spent.append(time.perf_counter() - t)
+            times[name] = sum(spent) / len(spent)
         except DLACError:
             raise                                   # bad data: the same on every backend
         except Exception:  # noqa: BLE001 - a backend that does not start here is no candidate

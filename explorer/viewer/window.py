@@ -163,10 +163,13 @@ class Viewer:
         fw, fh = max(1, fw), max(1, fh)
         self.info = self.painter.paint(self.state, self.title, (fw, fh))
         t = self.target
-        # resolve first (same format), then blit: GL forbids a blit between a multisampled
-        # framebuffer and one of another format, and the window's format is the driver's choice
-        self.ctx.copy_framebuffer(t.resolved, t.msaa)
-        self.ctx.copy_framebuffer(self.ctx.screen, t.resolved)
+        if self.painter.samples:
+            # resolve first (same format), then blit: GL forbids a blit between a multisampled
+            # framebuffer and one of another format, and the window's format is the driver's choice
+            self.ctx.copy_framebuffer(t.resolved, t.msaa)
+            self.ctx.copy_framebuffer(self.ctx.screen, t.resolved)
+        else:
+            self.ctx.copy_framebuffer(self.ctx.screen, t.msaa)
         self.dirty = False
 
     def frame(self, move=None, swap: bool = True) -> float:
