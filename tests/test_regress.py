@@ -223,6 +223,12 @@ def test_bad_input_is_one_line(argv, needle, suite, capsys):
     assert not golden.exists() and not out.exists()
 
 
+@needs_fonts
+def test_built_in_scenes_by_name(tmp_path, capsys):
+    rc, lines = regress(capsys, "figure8", "--golden", ROOT / "tests" / "golden")
+    assert rc == 0 and lines[0].startswith("ok      figure8 ")
+
+
 def test_two_scenes_of_one_name(tmp_path, capsys):
     for d in ("a", "b"):
         (tmp_path / d).mkdir()

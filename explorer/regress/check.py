@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import write_bytes_atomic
+from ..io.builtin import builtin_scenes, resolve_scene
 from ..io.render_spec import RenderVariant
 from ..io.scene import Scene, load_scene
 from ..model.errors import DLACError
@@ -82,8 +83,9 @@ class SceneResult:
 # ---------------------------------------------------------------------------------------------
 
 def scene_files(paths) -> list[Path]:
-    """The scene files of the arguments: files as given, folders by their *.toml (sorted).
-    Two scenes of one name would share goldens: a DLACError."""
+    """The scene files of the arguments: files as given, folders by their *.toml (sorted),
+    names of built-in scenes (explorer.io.builtin).  Two scenes of one name would share
+    goldens: a DLACError."""
     out: list[Path] = []
     for p in map(Path, paths):
         if p.is_dir():
@@ -93,8 +95,10 @@ def scene_files(paths) -> list[Path]:
             out += found
         elif p.is_file():
             out.append(p)
+        elif "/" not in str(p) and str(p).removesuffix(".toml") in builtin_scenes():
+            out.append(resolve_scene(p))                    # a built-in scene by name
         else:
-            raise DLACError(f"{p}: no such scene file or folder")
+            raise DLACError(f"{p}: no such scene file or folder, and not a built-in scene")
     seen: dict[str, Path] = {}
     for p in out:
         if p.stem in seen and seen[p.stem].resolve() != p.resolve():
