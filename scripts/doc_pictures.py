@@ -6,6 +6,7 @@ regress_diff.png: the diff image `dlac regress` writes for a deliberate regressi
 second problem with theta1 = 32 instead of 30 degrees, against tests/golden/figure11.png.
 viewer_drag.png: `dlac view` mid-drag -- the end-tangent handle of Fig. 11's first problem
 dragged from 15 to 27 degrees (the view held, the handle highlighted, the family re-solved).
+(scripts/gallery.py makes the other pictures of docs/gallery/.)
 """
 from __future__ import annotations
 
