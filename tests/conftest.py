@@ -50,17 +50,14 @@ def numpy_backend():
     return get_backend("numpy")
 
 
-def pytest_configure(config):
-    config.addinivalue_line("markers", "wheel: builds the wheel and runs it from a fresh virtual environment "
-                                       "(about 15 s; deselect with -m 'not wheel')")
-
-
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
                      help="re-render the golden PNGs under tests/golden/ instead of comparing (= --dlac-update)")
 
 
 def pytest_configure(config):
+    config.addinivalue_line("markers", "wheel: builds the wheel and runs it from a fresh virtual environment "
+                                       "(about 15 s; deselect with -m 'not wheel')")
     if config.getoption("--update-golden"):
         config.option.dlac_update = True
     if config.getoption("dlac_output") is None:
