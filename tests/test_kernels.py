@@ -144,8 +144,11 @@ def test_s_solve_matches_reference_and_the_separate_ops(backend, batch, numpy_ba
     close(ops["delta"], delta, tol)
     ci, ri = np.nonzero(np.isfinite(delta))
     assert np.array_equal(status[ci, ri], ops["status"])
-    close(ops["z"], z[ci, ri], tol)
-    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol)
+    # the separate s_evaluate turns the angles by a recurrence where the fused op reads tables:
+    # z (and the direct energy from it) the same up to that rounding
+    tol_z = max(tol, 1e-13) if backend.name != "numpy" else tol
+    close(ops["z"], z[ci, ri], tol_z)
+    close(ops["energy_direct"], e_dir[ci, ri][ops["good"]], tol_z)
     assert np.all(status[~np.isfinite(delta)] == -1)
 
 
@@ -262,8 +265,9 @@ def test_s_evaluate_long_candidates(backend, float32, numpy_backend):
 def test_s_evaluate_statuses_z_nonpositive_and_non_finite(backend, numpy_backend):
     """The statuses s_evaluate sets itself, as the reference sets them, 16 deltas per candidate
     (the vector kernels of CPU drivers): z_nonpositive where (79) is negative (theta_I near pi),
-    non_finite where z overflows (ell = inf) or the power does (large p, large delta), and a
-    status the candidate already had kept."""
+    non_finite where the scaled z = l / g overflows (ell = inf; z itself may lie outside the
+    float range, as for p = 400 here: reference module doc), and a status the candidate already
+    had kept."""
     C, M = 8, 16
     n, N = np.full(C, 5), np.full(C, 12)
     theta_i = np.array([3.0, 3.0, 0.3, 0.3, 0.3, 3.0, 0.3, 0.3])

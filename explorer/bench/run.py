@@ -49,17 +49,27 @@ from ..io.parquet import sweep_scene
 from ..io.scene import load_scene
 from ..pipeline.candidates import c_inputs, s_candidates, solvable
 from ..pipeline.solve import c_kernel_calls, s_kernel_calls, solve_c, solve_s
-from .workloads import (POINTS_PER_CANDIDATE, S_MIXES, c_workload, eval_workload, s_workload,
+from .workloads import (POINTS_PER_CANDIDATE, S_MIXES, c_workload, eval_workload, s_problems, s_workload,
                         sweep_scene_text)
 
 WARMUP_S = 0.05           # untimed calls after the first until this much time has passed (Bench.measure)
 FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(10**3, 10**4, 10**5),
-            s_problems_gpu=(10**6,), c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000,
+            s_problems_gpu=(10**6,), s_family=(10**3, 10**4, 10**5), s_family_gpu=(10**6,),
+            c_curves=(10**2, 10**3, 10**4), repeats=5, budget_s=10.0, peer_fits=2000,
             e2e_s=(10**4, 10**5), e2e_s_gpu=(10**6,), e2e_c=(10**4,), e2e_repeats=3, e2e_peer_max=10**5,
             memory_problems=10**6)
-QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), c_curves=(3,),
-             repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(), e2e_c=(100,), e2e_repeats=3,
-             e2e_peer_max=100, memory_problems=0)
+QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), s_family=(10,),
+             s_family_gpu=(), c_curves=(3,), repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(),
+             e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0)
+# GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
+# (the ratios then take numpy's largest measured size, as for skipped sizes)
+GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
+           s_family=(10**4, 10**5), s_family_gpu=(10**6,), c_curves=(10**4, 10**5), repeats=5, budget_s=10.0,
+           peer_fits=2000, e2e_s=(10**5,), e2e_s_gpu=(10**6,), e2e_c=(10**4, 10**5), e2e_repeats=3,
+           e2e_peer_max=10**5, memory_problems=10**6,
+           reference=dict(points=(10**4,), s_problems=(100,), s_family=(100,), c_curves=(100,), e2e_s=(),
+                          e2e_c=()))
+WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -79,6 +89,12 @@ def run_c_stage(be, w):
     (N, a) group, the roots gathered."""
     rows, _ = solve_c(w["curves"], be)
     return len(rows["problem"])
+
+
+def run_s_family(be, w):
+    """s_family_solve on the problems' arrays: (roots, problems with a choice)."""
+    choice, problem, *_ = be.s_family_solve(w["theta0"], w["theta1"], w["N"], w["p"], w["ell"])
+    return len(problem), int(np.sum(choice >= 0))
 
 
 def run_kernels_only(be, cands=None, curves=None):
@@ -107,28 +123,44 @@ def _times(fn, repeats: int) -> list[float]:
 
 
 class Bench:
-    def __init__(self, quick: bool, budget_s: float | None, log):
-        self.cfg = dict(QUICK if quick else FULL)
+    def __init__(self, quick: bool, budget_s: float | None, log, gpu: bool = False):
+        self.cfg = dict(GPU if gpu else (QUICK if quick else FULL))
         if budget_s is not None:
             self.cfg["budget_s"] = float(budget_s)
         self.repeats = self.cfg["repeats"]
         self.log = log or (lambda msg: None)
 
-    def measure(self, fn, est: float | None, repeats: int | None = None):
-        """(median, times, warm-up, result) or a skip reason when the estimate exceeds the budget."""
+    def over_budget(self, est: float | None, repeats: int | None = None) -> str | None:
+        """The skip reason where the estimated time per call exceeds the budget, else None."""
         budget = self.cfg["budget_s"]
-        repeats = repeats or self.repeats
-        if est is not None and est * (repeats + 1) > budget:
-            return None, f"skipped: about {est:.3g} s per call, {repeats + 1} calls exceed the {budget:g} s budget"
-        t = time.perf_counter()
-        result = fn()
-        warm = time.perf_counter() - t
-        if est is None or est < WARMUP_S:             # short calls: more of them, results dropped
+        calls = (repeats or self.repeats) + 1
+        if est is not None and est * calls > budget:
+            return f"skipped: about {est:.3g} s per call, {calls} calls exceed the {budget:g} s budget"
+        return None
+
+    def measure(self, fn, est: float | None, repeats: int | None = None):
+        """(median, times, warm-up, result) or a skip reason when the estimate exceeds the
+        budget (or the call fails: a size a device cannot hold)."""
+        skip = self.over_budget(est, repeats)
+        if skip:
+            return None, skip
+        try:
             t = time.perf_counter()
-            while time.perf_counter() - t < WARMUP_S:
-                fn()
-        times = _times(fn, repeats)
+            result = fn()
+            warm = time.perf_counter() - t
+            if est is None or est < WARMUP_S:             # short calls: more of them, results dropped
+                t = time.perf_counter()
+                while time.perf_counter() - t < WARMUP_S:
+                    fn()
+            times = _times(fn, repeats or self.repeats)
+        except Exception as e:  # noqa: BLE001 - a size a device cannot hold (memory) is reported, not fatal
+            return None, f"failed: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
         return (statistics.median(times), times, warm, result), None
+
+    def sizes(self, key: str, backend: str) -> list:
+        """The sizes of one workload for a backend: the preset's reference sizes for numpy."""
+        ref_sizes = self.cfg.get("reference", {})
+        return list(ref_sizes[key] if backend == "numpy" and key in ref_sizes else self.cfg[key])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -164,9 +196,11 @@ def _ratio(rate, ref_rate):
 
 
 def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("float64",),
-              budget_s: float | None = None, log=None) -> dict:
-    """Every workload on every backend (see the module doc); returns one JSON-able dict."""
-    bench = Bench(quick, budget_s, log)
+              budget_s: float | None = None, log=None, gpu: bool = False, workloads=WORKLOADS) -> dict:
+    """Every workload on every backend (see the module doc); returns one JSON-able dict.
+    gpu: the GPU preset (GPU-sized workloads, the numpy reference at small sizes); workloads:
+    a subset of WORKLOADS (the peer row comes with c_solve)."""
+    bench = Bench(quick, budget_s, log, gpu=gpu)
     cfg = bench.cfg
     infos = {b.name: b for b in backend_infos()}
     names = backends or list(infos)
@@ -179,9 +213,9 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             continue
         runs.extend((name, ft == "float32") for ft in floats)
     out = dict(version=1, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               quick=bool(quick), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
+               quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
-               points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], c_solve=[],
+               points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[], c_solve=[],
                peer=[], end_to_end=[], memory=[], notes=[
                    f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
                    f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
@@ -190,9 +224,13 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                    "whatever a kernel skips",
                    "device backends: throughput timed with inputs resident on the device; s_solve and c_solve "
                    "timed as host calls (numpy in, numpy out)",
-                   "s_solve: candidates (every n) built on the host beforehand (untimed); those inside (85) "
-                   "solved, as a sweep does (selection timed); one row per alpha mix: alpha<1 = "
+                   "s_solve: candidates near (85) built on the host beforehand by the pipeline (untimed), those inside (85) "
+                   "solved, as a sweep does; one row per alpha mix: alpha<1 = "
                    f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
+                   "s_family: the fused s_family_solve, problems in (theta0, theta1, N, p, ell built beforehand, "
+                   "untimed): every n, the candidates (82) and their constraints, those inside (85) solved, every "
+                   "root, z, energies, the choice; one work-item per problem on GPUs, the composition of s_solve and "
+                   "s_choose elsewhere",
                    "c_solve includes the vertices; one row per alpha mix as s_solve (either alpha: the signs of (72) "
                    "at -S and S, since one sign change of the sines means at most one root; no grid)",
                    "c_solve on OpenCL CPU drivers writes the vertices and outputs into arrays of a pool of six (two "
@@ -232,22 +270,28 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             e["_first_done"] = True
 
     # throughput
-    for N in cfg["N"]:
-        workloads = {}
+    for N in (cfg["N"] if "throughput" in workloads else ()):
+        eval_ws = {}
         for (name, f32), be in objs.items():
             rate = None
-            for pts in cfg["points"]:
-                if pts not in workloads:
-                    workloads[pts] = eval_workload(N, pts)
-                w = workloads[pts]
+            for pts in bench.sizes("points", be.name):
+                if pts not in eval_ws:
+                    eval_ws[pts] = eval_workload(N, pts)
+                w = eval_ws[pts]
                 points = w[0].size
                 segs = points * (N + 1)
                 row = dict(backend=be.name, float_type=be.float_type, N=N, points=points, segments=segs)
                 if be.name == "numpy":
                     fn = lambda w=w, be=be: be.s_evaluate(*w)  # noqa: E731
                 else:
-                    fn = be.s_evaluate_resident(*w)
-                res, skip = bench.measure(fn, segs / rate if rate else None)
+                    try:
+                        fn = be.s_evaluate_resident(*w)
+                    except Exception as e:  # noqa: BLE001 - inputs the device cannot hold: reported
+                        fn = e
+                if isinstance(fn, Exception):
+                    res, skip = None, f"failed: {type(fn).__name__}: {str(fn).splitlines()[0] if str(fn) else ''}"
+                else:
+                    res, skip = bench.measure(fn, segs / rate if rate else None)
                 if skip:
                     row.update(skipped=skip)
                 else:
@@ -263,14 +307,23 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             del fn
     _ratios(out["throughput"], ("N", "points"), "seg_per_s", higher=True)
 
-    # S solve
-    s_sizes = list(cfg["s_problems"])
-    for (name, f32), be in objs.items():
-        gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
+    # S solve (each workload built once, shared by the backends)
+    s_cache: dict = {}
+    for (name, f32), be in (objs.items() if "s_solve" in workloads else ()):
+        on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
         for mix, alphas in S_MIXES:
             per_prob = None
-            for P in s_sizes + (list(cfg["s_problems_gpu"]) if gpu else []):
-                w = s_workload(P, alphas=alphas)
+            for P in bench.sizes("s_problems", be.name) + (list(cfg["s_problems_gpu"]) if on_gpu else []):
+                skip = bench.over_budget(per_prob * P if per_prob else None)
+                if skip:                                    # not built either
+                    row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas),
+                               problems=P, skipped=skip)
+                    bench.log(f"s_solve {be.name} {be.float_type} {mix} problems={P}: {skip}")
+                    out["s_solve"].append(row)
+                    break
+                if (P, mix) not in s_cache:
+                    s_cache[(P, mix)] = s_workload(P, alphas=alphas)
+                w = s_cache[(P, mix)]
                 row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P,
                            candidates=P * 38, solved=len(w["cands"]))
                 res, skip = bench.measure(lambda w=w, be=be: run_s_stage(be, w), per_prob * P if per_prob else None)
@@ -286,12 +339,38 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                 out["s_solve"].append(row)
                 if skip:
                     break
+    del s_cache
     _ratios(out["s_solve"], ("mix", "problems"), "us_per_problem", higher=False)
+
+    # S family solve, problems in (the problems' arrays built beforehand, untimed)
+    for (name, f32), be in (objs.items() if "s_family" in workloads else ()):
+        on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
+        for mix, alphas in S_MIXES:
+            per_prob = None
+            for P in bench.sizes("s_family", be.name) + (list(cfg["s_family_gpu"]) if on_gpu else []):
+                row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P)
+                skip = bench.over_budget(per_prob * P if per_prob else None)
+                if not skip:
+                    w = s_problems(P, alphas=alphas)
+                    res, skip = bench.measure(lambda w=w, be=be: run_s_family(be, w), None)
+                if skip:
+                    row.update(skipped=skip)
+                else:
+                    med, times, warm, (roots, chosen) = res
+                    note_compile(be, warm, med)
+                    per_prob = med / P
+                    row.update(median_s=med, times_s=times, us_per_problem=1e6 * per_prob, roots=roots, chosen=chosen)
+                bench.log(f"s_family {be.name} {be.float_type} {mix} problems={P}: "
+                          + (row.get("skipped") or f"{1e6 * per_prob:.4g} us/problem"))
+                out["s_family"].append(row)
+                if skip:
+                    break
+    _ratios(out["s_family"], ("mix", "problems"), "us_per_problem", higher=False)
 
     # C solve, each timed row with the peer timed beside it (the same seconds of this machine)
     try:
         import pyclothoids  # noqa: F401
-        peer_w = c_workload(cfg["peer_fits"])
+        peer_w = c_workload(cfg["peer_fits"]) if "c_solve" in workloads else None
     except ImportError:
         peer_w = None
 
@@ -302,12 +381,21 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         med, times, *_ = bench.measure(lambda: run_peer(peer_w["problems"]), None)[0]
         return med, times
 
-    for (name, f32), be in objs.items():
+    c_cache: dict = {}
+    for (name, f32), be in (objs.items() if "c_solve" in workloads else ()):
         for mix, alphas in S_MIXES:
             per = None
-            for B in cfg["c_curves"]:
-                w = c_workload(B, alphas=alphas)
+            for B in bench.sizes("c_curves", be.name):
                 row = dict(backend=be.name, float_type=be.float_type, N=300, mix=mix, alphas=list(alphas), curves=B)
+                skip = bench.over_budget(per * B if per else None)
+                if skip:                                    # not built either
+                    row.update(skipped=skip)
+                    bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: {skip}")
+                    out["c_solve"].append(row)
+                    break
+                if (B, mix) not in c_cache:
+                    c_cache[(B, mix)] = c_workload(B, alphas=alphas)
+                w = c_cache[(B, mix)]
                 res, skip = bench.measure(lambda w=w, be=be: run_c_stage(be, w), per * B if per else None)
                 if skip:
                     row.update(skipped=skip)
@@ -326,8 +414,14 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                 if skip:
                     break
     _ratios(out["c_solve"], ("mix", "curves"), "us_per_curve", higher=False)
-    out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log)
-    out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
+    if "end_to_end" in workloads:
+        rates = {}                                      # seconds a problem of the stages, their largest size
+        for key, shape, metric in (("s_solve", "S", "us_per_problem"), ("c_solve", "C", "us_per_curve")):
+            for r in sorted((r for r in out[key] if metric in r), key=lambda r: r.get("problems", r.get("curves"))):
+                rates[(r["backend"], r["float_type"], shape)] = 1e-6 * r[metric]
+        out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log, rates=rates)
+    if "memory" in workloads:
+        out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
     for b in out["backends"]:
         b.pop("_first_done", None)
 
@@ -339,17 +433,18 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                                 times_s=times, us_per_fit=1e6 * med / len(peer_w["problems"]),
                                 note="same world-frame G1 data as c_solve; parameters only, no vertices"))
         bench.log(f"peer pyclothoids: {1e6 * med / len(peer_w['problems']):.4g} us/fit")
-    else:
+    elif "c_solve" in workloads:
         out["notes"].append("pyclothoids is not installed: no peer row")
     return out
 
 
-def end_to_end(bench, objs, entry, log) -> list[dict]:
+def end_to_end(bench, objs, entry, log, rates: dict | None = None) -> list[dict]:
     """The path users run, `dlac sweep SCENE -o OUT` (explorer.io.parquet.sweep_scene: the scene
     file expanded to columns, solved, written as Parquet), timed in this warm process beside the
     kernel-only solve of the same problems (the backend's fused calls as solve_batch makes them,
     inputs built beforehand) and the peer on as many problems (up to e2e_peer_max)."""
     cfg = bench.cfg
+    rates = rates or {}
     rows = []
     with tempfile.TemporaryDirectory(prefix="dlac-bench-") as tmp:
         for shape, sizes, gpu_sizes in (("S", cfg["e2e_s"], cfg["e2e_s_gpu"]), ("C", cfg["e2e_c"], ())):
@@ -364,11 +459,14 @@ def end_to_end(bench, objs, entry, log) -> list[dict]:
                 peer = None
                 for (name, f32), be in objs.items():
                     gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
-                    if count not in sizes and not gpu:
+                    if (count not in sizes and not gpu) or count not in bench.sizes(f"e2e_{shape.lower()}", be.name) \
+                            + (list(gpu_sizes) if gpu else []):
                         continue
                     row = dict(backend=be.name, float_type=be.float_type, shape=shape, problems=len(problems),
                                N=int(problems.N[0]))
-                    res, skip = bench.measure(lambda be=be: run_kernels_only(be, cands, curves), None)
+                    per = rates.get((be.name, be.float_type, shape))   # from the stage rows: skip what cannot fit
+                    res, skip = bench.measure(lambda be=be: run_kernels_only(be, cands, curves),
+                                              per * len(problems) if per else None)
                     if skip is None:
                         kernel = res[0]
                         out = Path(tmp) / "sweep.parquet"
@@ -405,17 +503,16 @@ def _peer_us(bench, problems) -> float | None:
 
 def sweep_memory(count: int, objs, entry, log) -> list[dict]:
     """Peak resident memory of `dlac sweep` of `count` S problems (N = 39) in a fresh process,
-    on the fastest CPU backend measured (the kernels' own build included)."""
+    on the fastest device backend of the run (a GPU's, else PoCL's; the kernels' own build
+    included)."""
     if not count:
         return []
-    cpu = [be for (name, f32), be in objs.items() if entry[(be.name, be.float_type)].get("kind") != "gpu"
-           and be.name != "numpy" and not f32]
-    be_name = (cpu[-1].name if cpu else "numpy")
-    for pref in ("opencl:pocl", "opencl", "warp:cpu"):
-        match = [be.name for be in cpu if be.name.startswith(pref)]
-        if match:
-            be_name = match[0]
-            break
+    names = [be.name for (name, f32), be in objs.items() if be.name != "numpy" and not f32]
+    be_name = next((n for pref in ("opencl:nvidia", "warp:cuda", "opencl:pocl", "opencl", "warp:cpu")
+                    for n in names if n.startswith(pref)), None)
+    if be_name is None:
+        log("memory: skipped (no device backend in this run; numpy would take hours at this size)")
+        return []
     with tempfile.TemporaryDirectory(prefix="dlac-bench-") as tmp:
         path = Path(tmp) / "big.toml"
         path.write_text(sweep_scene_text(count, "S"))
@@ -480,6 +577,12 @@ def format_text(res: dict) -> str:
                              f" {r['seg_per_s']:>10.3g}  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"))
     lines += ["", "S family solve (N = 39, every n inside (85), every root, z, energy, choice; per alpha mix):"]
     for r in res["s_solve"]:
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
+        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
+                             f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
+                             f"  ({r['roots']} roots, {r['chosen']} chosen)"))
+    lines += ["", "S family solve, problems in (N = 39: candidates, selection, roots, energies, choice):"]
+    for r in res.get("s_family", []):
         head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"

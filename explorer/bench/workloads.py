@@ -3,6 +3,7 @@
     eval_workload(N, points)            s_evaluate inputs: candidates x POINTS_PER_CANDIDATE deltas
     g1_problems(count, shape, N, ...)   random G1 problems of one shape (Problems columns)
     s_workload(count, alphas)           S problems -> the candidates a sweep solves (inside (85))
+    s_problems(count, alphas)           the same problems as s_family_solve takes them
     c_workload(count, alphas)           C problems -> the curves of c_solve
     sweep_scene_text(count, shape)      a scene file whose [sweep] expands to `count` problems
 """
@@ -58,6 +59,14 @@ def s_workload(count: int, N: int = 39, alphas=ALPHAS):
     assert np.all(frames.is_s)
     cands = s_candidates(pbs, frames, np.arange(count), every_n=False)
     return dict(problems=pbs, cands=cands.take(np.flatnonzero(solvable(cands, all_n=False))), count=count)
+
+
+def s_problems(count: int, N: int = 39, alphas=ALPHAS) -> dict:
+    """The S problems of s_workload as the arrays of s_family_solve: theta0, theta1 (the
+    normalised frame's), N, p = 1/a, ell = 1 (the unit chord, as the pipeline solves)."""
+    pbs = g1_problems(count, "S", N, seed=3, alphas=alphas)
+    frames = pbs.frames()
+    return dict(theta0=frames.theta0, theta1=frames.theta1, N=pbs.N, p=1.0 / pbs.a, ell=np.ones(count))
 
 
 def c_workload(count: int, N: int = 300, alphas=ALPHAS):

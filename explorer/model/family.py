@@ -1,12 +1,13 @@
 """Typed results: one Solution per dLAC, a Family per G1 problem."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .curve import DLACCurve
-from .problem import Frame, G1Problem
+from .problem import Frame, G1Problem, alpha_text
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class Solution:
     endpoint_error : |gamma_{N+1} - end|, world lengths.
     vertices : (N + 2, 2) gamma_0 .. gamma_{N+1}, world frame ((73): gamma_{k+1} = gamma_k + q_k e^{i phi_k}).
     ratio : alpha = 1, S: q_{k+1}/q_k right of the inflection edge (the discrete log spiral); else None.
+    log_z : S: the natural log of z; near alpha = 1 z lies outside the float range (then inf or 0)
+        while log_z, q, the vertices and the energies are exact.  None for C.
     """
     shape: str
     status: str
@@ -64,6 +67,7 @@ class Solution:
     endpoint_error: float
     vertices: np.ndarray
     ratio: float | None = None
+    log_z: float | None = None
 
     def curve(self) -> DLACCurve:
         """This dLAC as a curve object (explorer.DLACCurve): piecewise linear in arc length,
@@ -79,7 +83,8 @@ class Solution:
     def to_dict(self) -> dict:
         """The JSON form of `dlac solve --json` (scalars and vertices)."""
         return {
-            "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta,
+            "n": self.n, "delta": self.delta, "z": self.z if self.z is None or 0 < self.z < math.inf else None,
+            "log_z": self.log_z, "beta": self.beta,
             "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
             "status": self.status, "vertices": self.vertices.tolist(),
         }
@@ -158,14 +163,14 @@ class Family:
         pb = self.problem
         if self.shape == "S":
             lo, hi = self.n_range
-            msg = (f"no feasible S-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g}: "
+            msg = (f"no feasible S-shaped dLAC for N = {pb.N}, alpha = {alpha_text(pb.alpha)}: "
                    f"Lemma 7.1 (85) allows {lo:.3f} <= n <= {hi:.3f}")
             if self.frame.theta0 == self.frame.theta1:
                 msg += "; theta0 = theta1 makes kappa (82) vanish for every n != N/2"
             elif self.bound_86 is not None and pb.N < self.bound_86:
                 msg += f"; (86) needs N >= {self.bound_86:.2f}"
             return msg + (f" (candidates: {counts})" if counts else "")
-        msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {pb.alpha:g} ({counts or 'no root of (72)'})"
+        msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {alpha_text(pb.alpha)} ({counts or 'no root of (72)'})"
         if self.frame.theta0 == 0.0 or self.frame.theta1 == 0.0:
             msg += ("; a tangent lies along the chord: a curve without inflection cannot start or end "
                     "that way, and an S-shaped one needs both tangents on one side of the chord")

@@ -14,6 +14,7 @@ from typing import Any
 import warp as wp
 
 LOGE2 = 0.693147180559945309417232121458176568
+P_BIG = wp.constant(32.0)          # reference.P_BIG: |1/a| beyond it, the sums near alpha = 1
 
 
 # ---------------------------------------------------------------------------------------------
@@ -28,6 +29,98 @@ def log1p_(x: Any):
     r = x
     if u != one:
         r = wp.log(u) * x / (u - one)
+    return r
+
+
+# The powers ((j + delta) / rho)^p of s_evaluate's sums as ev_exp(p ev_log(j + delta) - p
+# ev_unit log(rho)): float32 in base 2, on CUDA by the special-function units' approximations
+# (lg2/ex2.approx, about 2^-22 relative: the sums stay within the float32 tolerance), on the
+# CPU by log2f/exp2f; float64 in base e by the accurate log and exp.
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float r;
+asm("lg2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+return r;
+#else
+return log2f(x);
+#endif
+""")
+def ev_log(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def ev_log(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.log(x)
+
+
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float r;
+asm("ex2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+return r;
+#else
+return exp2f(x);
+#endif
+""")
+def ev_exp(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def ev_exp(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.exp(x)
+
+
+@wp.func
+def ev_unit(x: wp.float32):
+    """ev_log(y) / log(y): log2(e) for float32."""
+    return wp.float32(1.44269504088896340735992468100189214)
+
+
+@wp.func
+def ev_unit(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.float64(1.0)
+
+
+# (sin x, cos x): float32 on CUDA through one range reduction (sincosf; Warp's sin and cos each
+# reduce the argument on their own), float64 by sin and cos.
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float s, c;
+sincosf(x, &s, &c);
+return wp::vec2f(s, c);
+#else
+return wp::vec2f(sinf(x), cosf(x));
+#endif
+""")
+def ev_sincos(x: wp.float32) -> wp.vec2f: ...
+
+
+@wp.func
+def ev_sincos(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.vec2d(wp.sin(x), wp.cos(x))
+
+
+@wp.func
+def turn_reset(x: wp.float32):
+    """s_evaluate's angle recurrence restarts exactly every this many terms (float32)."""
+    return 4
+
+
+@wp.func
+def turn_reset(x: wp.float64):  # noqa: F811 - the float64 overload
+    return 32
+
+
+@wp.func
+def expm1_(x: Any):
+    """exp(x) - 1 accurate for small x (Kahan's correction)."""
+    one = type(x)(1.0)
+    u = wp.exp(x)
+    r = u - one
+    if u == one:
+        r = x
+    elif r != -one and wp.isfinite(u):
+        r = r * x / wp.log(u)
     return r
 
 
