@@ -9,7 +9,7 @@ import sys
 
 from ..model.errors import DLACError
 
-COMMANDS = ("solve", "backends", "sweep", "render", "view", "bench", "flow", "export", "spline")
+COMMANDS = ("solve", "backends", "sweep", "render", "view", "regress", "bench", "flow", "export", "spline")
 
 
 class OneLineParser(argparse.ArgumentParser):

@@ -30,6 +30,8 @@
     delta = { start = 1e-3, stop = 1e3, num = 61 }   # spaced geometrically; or a list (> 0)
     n = "all"                     # every n in 1..N-1, or "lemma": those inside (85) only
     include_rejected = false      # true: solve/sweep also n outside (85), flagged (--all-n)
+    [render]                      # optional: size, map, comb and named variants for
+    size = "800x500"              # `dlac regress` (explorer.io.render_spec)
 
 A [sweep] spans the cartesian product of its axes for every [[problem]] (or, without any,
 for [defaults] alone): problems are numbered entry by entry, the last axis varying fastest.
@@ -54,6 +56,7 @@ from ..model.problem import VALUE_KEYS, first_invalid
 from ..model.problems import COLUMNS, Problems
 from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from ..theory.curves import parse_curve
+from .render_spec import RenderVariant, parse_render
 
 TOP_KEYS = {"title", "description", "angles", "defaults", "problem", "sweep", "candidates", "render",
             "curve", "spline"}
@@ -78,6 +81,7 @@ class Scene:
     curves: list = field(default_factory=list)          # [[curve]]: explorer.theory.curves.CurveSpec
     splines: list = field(default_factory=list)         # [[spline]]: explorer.model.splinespec.SplineSpec
     candidates: dict = field(default_factory=lambda: dict(DEFAULT_CANDIDATES))
+    render: tuple[RenderVariant, ...] = (RenderVariant(),)   # [render]: the plain render first
 
 
 def _point(v, key, where):
@@ -254,7 +258,9 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problem
         raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = doc.get("title", Path(where).stem)
     cands = _candidates(doc["candidates"], where) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
-    return Scene(where, str(title), problems, sha256, axes, doc, curves, candidates=cands, splines=splines)
+    render = parse_render(doc.get("render"), where)
+    return Scene(where, str(title), problems, sha256, axes, doc, curves, candidates=cands, splines=splines,
+                 render=render)
 
 
 def parse_spline(d: dict, to_rad, where: str) -> SplineSpec:

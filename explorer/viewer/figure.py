@@ -14,7 +14,7 @@ from .canvas import BACK, TOP, Canvas
 from .curve_panel import CurvePanel, draw_curve_panel, feasible
 from .curveplot import curves_canvas, draw_curves
 from .design_map import design_cards, draw_design_card
-from .layout import Rect, choose_grid, fmt, fmt_alpha
+from .layout import Rect, bounds, choose_grid, fmt, fmt_alpha
 from .plot import draw_card
 from .style import Style
 
@@ -30,6 +30,10 @@ class FigureOptions:
     pan: dict = field(default_factory=dict)         # problem index -> (dx, dy) world
     help_line: str = ""               # the live viewer's key help, at the bottom
     status_line: str = ""             # the live viewer's state, above the help
+    view: dict = field(default_factory=dict)        # problem index -> (cx, cy, scale): a held view
+    handles: dict = field(default_factory=dict)     # problem index -> active handle ("" none): draw them
+    simplify: float = 0.0             # pixels the thin family members may deviate by (live viewer)
+    design_mark: tuple | None = None  # (theta0, theta1) degrees: the design-space cell to frame
 
 
 @dataclass
@@ -37,6 +41,8 @@ class FigureInfo:
     curves: dict[int, CurvePanel] = field(default_factory=dict)
     cards: list[tuple[str, Rect]] = field(default_factory=list)
     shown: list[int] = field(default_factory=list)
+    maps: list = field(default_factory=list)        # (Axes, DesignGrid) of the design-space maps
+    size: tuple = (0, 0)                            # the canvas's (width, height)
 
 
 def sample_indices(n: int, k: int) -> list[int]:
@@ -58,7 +64,8 @@ def curve_aspect(fam) -> float:
     pb = fam.problem
     pts.append(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
     allp = np.concatenate(pts)
-    span = allp.max(0) - allp.min(0)
+    lo, hi = bounds(allp)
+    span = hi - lo
     return float(np.clip((span[0] + 0.3 * fam.frame.ell) / max(span[1] + 0.3 * fam.frame.ell, 1e-9), 1.0, 2.6))
 
 
@@ -111,14 +118,16 @@ def fit_cards(n: int, max_panels: int, aspects: dict, area: Rect, gap: float, mi
 
 
 def build_figure(title: str, families: list, options: FigureOptions, size, *, sweep_axes=None,
-                 subtitle: str = "", curves=None) -> tuple[Canvas, FigureInfo]:
+                 subtitle: str = "", curves=None, scene_families=None) -> tuple[Canvas, FigureInfo]:
     """The figure: title bar, design-space band (--map of a sweep), one card per problem and,
     where `curves` (explorer.io.export Items of a scene's [[curve]] entries) are given, a card
-    of those curves beside the problem cards."""
+    of those curves beside the problem cards.  scene_families: the families of the scene-level
+    maps where they are not `families` (the live viewer shows one problem beside the design
+    space of the whole sweep)."""
     W, H = size
     st = Style.for_size(W, H)
     cv = Canvas(W, H, P.PAGE)
-    info = FigureInfo()
+    info = FigureInfo(size=(int(W), int(H)))
     gap = st.gap
     top = _title_bar(cv, st, title, subtitle or _subtitle(families, options), W)
     bottom = H - gap
@@ -128,13 +137,13 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
 
     scene_cards = []
     if options.map and sweep_axes:
-        scene_cards = design_cards(families, sweep_axes)
+        scene_cards = design_cards(families if scene_families is None else scene_families, sweep_axes)
     if scene_cards:                      # the designer's first read: a band across the top
         band_h = area.h * (0.42 if families else 1.0)
         band = Rect(area.x, area.y, area.w, band_h)
         for (kind, payload, _), cell in zip(scene_cards, band.split_h([c[2] for c in scene_cards], gap)):
             info.cards.append((kind, cell))
-            draw_design_card(cv, cell, st, kind, payload)
+            info.maps += draw_design_card(cv, cell, st, kind, payload, mark=options.design_mark)
         area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
     if curves:                           # the scene's [[curve]] entries: a card of their own
         k = min(len(families), options.max_panels, 3)
@@ -167,7 +176,8 @@ def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: Figure
     parts = body.split_h(sub_widths(body, st, fam, options), gap=st.px(6))
     info.curves[index] = draw_curve_panel(
         cv, parts[0], fam, st, highlight=options.highlight.get(index), comb=options.comb,
-        zoom=options.zoom.get(index, 1.0), pan=options.pan.get(index, (0.0, 0.0)))
+        zoom=options.zoom.get(index, 1.0), pan=options.pan.get(index, (0.0, 0.0)),
+        view_lock=options.view.get(index), handles=options.handles.get(index), simplify=options.simplify)
     k = 1
     if options.map:
         from .param_map import draw_param_map
@@ -237,15 +247,43 @@ def _key(cv: Canvas, st: Style, right: float, cy: float, left_limit: float):
         x += w + st.px(16)
 
 
+STATUS_SEP = " \u00b7 "
+
+
+def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
+    """The " \u00b7 "-separated fields of text on as few lines as fit width."""
+    out, cur = [], ""
+    for part in text.split(STATUS_SEP):
+        trial = cur + STATUS_SEP + part if cur else part
+        if cur and cv.text_size(trial, size)[0] > width:
+            out.append(cur)
+            cur = part
+        else:
+            cur = trial
+    return out + ([cur] if cur else [])
+
+
 def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
-    lines = [t for t in (options.status_line, options.help_line) if t]
-    h = st.small * 1.5 * len(lines) + st.gap * 0.6
+    """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
+    frame renders only the fields that changed) and key help (wrapped to the width)."""
+    width = W - 2 * st.gap
+    status = [options.status_line] if options.status_line else []
+    helps = _wrap_fields(cv, options.help_line, st.small, width) if options.help_line else []
+    h = st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
     y0 = H - h
     cv.rect(0, y0, W, h, P.PANEL, BACK)
     cv.rect(0, y0, W, 1, P.BORDER, BACK)
     y = y0 + st.gap * 0.3
-    for t, col in zip(lines, (P.INK, P.INK_SOFT) if options.status_line else (P.INK_SOFT,)):
-        cv.text(st.gap, y, t, st.small, col, "la")
+    for t in status:
+        x = st.gap
+        fields = t.split(STATUS_SEP)
+        for i, part in enumerate(fields):
+            piece = part + (STATUS_SEP if i < len(fields) - 1 else "")
+            cv.text(x, y, piece, st.small, P.INK, "la")
+            x += cv.text_size(piece, st.small)[0]
+        y += st.small * 1.5
+    for t in helps:
+        cv.text(st.gap, y, t, st.small, P.INK_SOFT, "la")
         y += st.small * 1.5
     return y0
 
