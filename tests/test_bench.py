@@ -42,6 +42,13 @@ def test_bench_quick_json(capsys):
         assert r["rows"] >= r["chosen"] > 0 and r["problems"] == 100
     for shape in "SC":                         # the same families on every backend
         assert len({(r["rows"], r["chosen"]) for r in timed if r["shape"] == shape}) == 1
+    assert {r["backend"] for r in res["spline"]} == names                     # the spline row, per backend
+    for r in res["spline"]:
+        assert ("skipped" in r) != ("ms_per_spline" in r) and r["spans"] == 10 and r["M"] == 64
+    viewer = res["viewer"]                     # a drag frame offscreen: auto and every backend
+    assert {r["backend"] for r in viewer} == names | {"auto"}
+    for r in viewer:
+        assert r["N"] == 39 and 0 < r["median_ms"] <= r["max_ms"] and r["used"] in names
     for r in res["c_solve"]:                   # the peer timed beside each timed C row
         if "us_per_curve" in r:
             assert r["peer_us_per_fit"] > 0

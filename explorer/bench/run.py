@@ -60,7 +60,7 @@ FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(
             memory_problems=10**6)
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), s_family=(10,),
              s_family_gpu=(), c_curves=(3,), repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(),
-             e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0)
+             e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0, viewer_N=(39,), viewer_frames=5)
 # GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
 # (the ratios then take numpy's largest measured size, as for skipped sizes)
 GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
@@ -69,7 +69,7 @@ GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_prob
            e2e_peer_max=10**5, memory_problems=10**6,
            reference=dict(points=(10**4,), s_problems=(100,), s_family=(100,), c_curves=(100,), e2e_s=(),
                           e2e_c=()))
-WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory", "spline")
+WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory", "spline", "viewer")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -216,7 +216,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[], c_solve=[],
-               peer=[], end_to_end=[], memory=[], spline=[], notes=[
+               peer=[], end_to_end=[], memory=[], spline=[], viewer=[], notes=[
                    f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
                    f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
                    f"then the median of {cfg['repeats']} timed calls",
@@ -414,16 +414,18 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                 if skip:
                     break
     _ratios(out["c_solve"], ("mix", "curves"), "us_per_curve", higher=False)
+    rates = {}                                          # seconds a problem of the stages, their largest size
+    for key, shape, metric in (("s_solve", "S", "us_per_problem"), ("c_solve", "C", "us_per_curve")):
+        for r in sorted((r for r in out[key] if metric in r), key=lambda r: r.get("problems", r.get("curves"))):
+            rates[(r["backend"], r["float_type"], shape)] = 1e-6 * r[metric]
     if "end_to_end" in workloads:
-        rates = {}                                      # seconds a problem of the stages, their largest size
-        for key, shape, metric in (("s_solve", "S", "us_per_problem"), ("c_solve", "C", "us_per_curve")):
-            for r in sorted((r for r in out[key] if metric in r), key=lambda r: r.get("problems", r.get("curves"))):
-                rates[(r["backend"], r["float_type"], shape)] = 1e-6 * r[metric]
         out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log, rates=rates)
     if "memory" in workloads:
         out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
     if "spline" in workloads:
-        out["spline"] = spline_rows(bench, objs, rates if "end_to_end" in workloads else {}, log=bench.log)
+        out["spline"] = spline_rows(bench, objs, rates, log=bench.log)
+    if "viewer" in workloads:
+        out["viewer"] = viewer_rows(bench, objs, log=bench.log)
     for b in out["backends"]:
         b.pop("_first_done", None)
 
@@ -505,8 +507,9 @@ def _peer_us(bench, problems) -> float | None:
 
 def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
     """A 10-span dLAC spline at M = 64 (explorer.spline.bench_case: N = 39 a span, alpha = -1):
-    the whole tangent search and the final spans, per spline, on every backend (numpy skipped
-    where the S stage's rate says it cannot fit the budget)."""
+    the whole tangent search and the final spans, per spline, on every backend; skipped where
+    the S stage's rate (the s_solve rows, 3e4 problems a spline) says it cannot fit the budget,
+    and where no S stage was timed."""
     from .. import spline
     spec, options = spline.bench_case()
     rows = []
@@ -514,8 +517,8 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
         per = rates.get((be.name, be.float_type, "S"))
         row = dict(backend=be.name, float_type=be.float_type, spans=len(spec.points) - 1, M=options.M,
                    N=int(spec.N[0]))
-        res, skip = bench.measure(lambda be=be: spline.solve(spec, be, options), per * 3e4 if per else None,
-                                  repeats=3)
+        res, skip = (bench.measure(lambda be=be: spline.solve(spec, be, options), per * 3e4, repeats=3) if per
+                     else (None, "skipped: no S solve row to estimate it from (--workloads s_solve)"))
         if skip:
             row.update(skipped=skip)
         else:
@@ -525,6 +528,38 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
         log(f"spline {be.name} {be.float_type}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
                                                                          f"{row['problems_solved']} problems"))
         rows.append(row)
+    return rows
+
+
+def viewer_rows(bench, objs, log) -> list[dict]:
+    """A `dlac view` drag frame (explorer.viewer.interactive.frame_time: the end-tangent handle
+    moved, the family re-solved and the figure redrawn offscreen at 1280 x 800) for N = 39 and
+    300, on every float64 backend of the run and on `auto` (what the viewer takes: the fastest
+    of its probe)."""
+    rows = []
+    try:
+        from ..viewer.gl import create_context
+        from ..viewer.interactive import frame_time
+        ctx = create_context()
+    except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
+        return [dict(backend="auto", error=f"no offscreen GL context: {type(e).__name__}: {e}")]
+    repeats = bench.cfg.get("viewer_frames", 30)
+    names = ["auto"] + [be.name for (name, f32), be in objs.items() if not f32]
+    try:
+        for N in bench.cfg.get("viewer_N", (39, 300)):
+            for name in names:
+                stats: dict = {}
+                frame_time(name, N, 3, ctx=ctx)                        # warm: kernels built, caches filled
+                times = frame_time(name, N, repeats, ctx=ctx, stats=stats)
+                solve = np.asarray(stats.get("solve", []), float)
+                row = dict(backend=name, used=stats.get("backend", name), N=N, frames=repeats,
+                           median_ms=1e3 * float(np.median(times)), max_ms=1e3 * float(np.max(times)),
+                           solve_median_ms=1e3 * float(np.median(solve)) if solve.size else None)
+                log(f"viewer frame {name} ({row['used']}) N={N}: {row['median_ms']:.3g} ms median, "
+                    f"{row['max_ms']:.3g} ms max")
+                rows.append(row)
+    finally:
+        ctx.release()
     return rows
 
 
@@ -632,6 +667,11 @@ def format_text(res: dict) -> str:
                              f"x{r['ratio']:.2f}  scene {100 * r['scene_share']:.1f} %"
                              + (f"  vs peer x{r['vs_peer']:.2f} ({r['peer_us_per_fit']:.3g} us/fit)"
                                 if "vs_peer" in r else "")))
+    lines += ["", "viewer frame (a drag: re-solve + redraw offscreen, 1280 x 800):"]
+    for r in res.get("viewer", []):
+        lines.append(f"  {r['backend']:<16} " + (f"failed: {r['error']}" if "error" in r else
+                     f"N={r['N']:<4} {r['median_ms']:>7.3g} ms median, {r['max_ms']:.3g} ms max "
+                     f"(solve {_fmt(r['solve_median_ms'])} ms; backend used {r['used']})"))
     lines += ["", "dLAC spline, 10 spans at M = 64 (N = 39 a span; the whole tangent search):"]
     for r in res.get("spline", []):
         head = f"  {r['backend']:<16} {r['float_type']:<8}"
