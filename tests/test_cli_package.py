@@ -196,16 +196,18 @@ def test_gallery_is_a_loop_over_dlac_commands(tmp_path):
                        capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == sorted(p.name for p in (ROOT / "docs" / "gallery").iterdir())
+    made_elsewhere = {"regress_diff.png", "viewer_drag.png"}         # scripts/doc_pictures.py's
+    assert names == sorted(p.name for p in (ROOT / "docs" / "gallery").iterdir() if p.name not in made_elsewhere)
     commands = [ln for ln in r.stdout.splitlines() if ln.startswith("dlac ")]
     assert len(commands) == len(names)                      # one command per picture (flow: its frames)
     for line in commands:                                  # each reproduces its picture from the shell
         args = line.split()[1:]
         if args[0] == "flow":
             continue
-        out = Path(args[args.index("-o") + 1])
+        flag = "--render" if "--render" in args else "-o"
+        out = Path(args[args.index(flag) + 1])
         again = tmp_path / f"again-{out.name}"
-        args[args.index("-o") + 1] = str(again)
+        args[args.index(flag) + 1] = str(again)
         assert main(args) == 0
         assert again.read_bytes() == out.read_bytes(), line
 

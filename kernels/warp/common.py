@@ -13,7 +13,14 @@ from typing import Any
 
 import warp as wp
 
+from ..status import STATUS
+
 LOGE2 = 0.693147180559945309417232121458176568
+# the status codes of kernels/status.py, as Warp constants
+ST_OK = wp.constant(STATUS["ok"])
+ST_Z_NONPOSITIVE = wp.constant(STATUS["z_nonpositive"])
+ST_NON_FINITE = wp.constant(STATUS["non_finite"])
+ST_Q0_NONPOSITIVE = wp.constant(STATUS["q0_nonpositive"])
 P_BIG = wp.constant(32.0)          # reference.P_BIG: |1/a| beyond it, the sums near alpha = 1
 
 
@@ -30,6 +37,85 @@ def log1p_(x: Any):
     if u != one:
         r = wp.log(u) * x / (u - one)
     return r
+
+
+# The powers ((j + delta) / rho)^p of s_evaluate's sums as ev_exp(p ev_log(j + delta) - p
+# ev_unit log(rho)): float32 in base 2, on CUDA by the special-function units' approximations
+# (lg2/ex2.approx, about 2^-22 relative: the sums stay within the float32 tolerance), on the
+# CPU by log2f/exp2f; float64 in base e by the accurate log and exp.
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float r;
+asm("lg2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+return r;
+#else
+return log2f(x);
+#endif
+""")
+def ev_log(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def ev_log(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.log(x)
+
+
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float r;
+asm("ex2.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+return r;
+#else
+return exp2f(x);
+#endif
+""")
+def ev_exp(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def ev_exp(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.exp(x)
+
+
+@wp.func
+def ev_unit(x: wp.float32):
+    """ev_log(y) / log(y): log2(e) for float32."""
+    return wp.float32(1.44269504088896340735992468100189214)
+
+
+@wp.func
+def ev_unit(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.float64(1.0)
+
+
+# (sin x, cos x): float32 on CUDA through one range reduction (sincosf; Warp's sin and cos each
+# reduce the argument on their own), float64 by sin and cos.
+@wp.func_native("""
+#if defined(__CUDA_ARCH__)
+float s, c;
+sincosf(x, &s, &c);
+return wp::vec2f(s, c);
+#else
+return wp::vec2f(sinf(x), cosf(x));
+#endif
+""")
+def ev_sincos(x: wp.float32) -> wp.vec2f: ...
+
+
+@wp.func
+def ev_sincos(x: wp.float64):  # noqa: F811 - the float64 overload
+    return wp.vec2d(wp.sin(x), wp.cos(x))
+
+
+@wp.func
+def turn_reset(x: wp.float32):
+    """s_evaluate's angle recurrence restarts exactly every this many terms (float32)."""
+    return 4
+
+
+@wp.func
+def turn_reset(x: wp.float64):  # noqa: F811 - the float64 overload
+    return 32
 
 
 @wp.func
@@ -155,7 +241,7 @@ def riccati_(Qm: Any, Q: Any, Qp: Any):
 def choose_min(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
                status: wp.array(dtype=wp.int32), best: wp.array(dtype=Any)):
     i = wp.tid()
-    if status[i] == 0:
+    if status[i] == ST_OK:
         wp.atomic_min(best, problem[i], energy[i])
 
 
@@ -165,7 +251,7 @@ def choose_index(problem: wp.array(dtype=wp.int32), energy: wp.array(dtype=Any),
                  choice: wp.array(dtype=wp.int32)):
     i = wp.tid()
     e = energy[i]
-    if status[i] == 0 and wp.isfinite(e) and e == best[problem[i]]:
+    if status[i] == ST_OK and wp.isfinite(e) and e == best[problem[i]]:
         wp.atomic_min(choice, problem[i], i)
 
 

@@ -1,0 +1,109 @@
+"""The live viewer's frame: re-solve the edited problem and redraw it, as fast as this machine
+allows.  One code path for a drag in the window, for `--script` drags and for
+frame_time() (the "viewer frame" of `dlac bench`):
+
+    state.move(x, y, info)     the handle follows the mouse: the problem changes, and the
+                               state's FrameSolver re-solves it (explorer.viewer.solver)
+    Painter.paint(state)       build_figure -> Renderer.draw into an offscreen target
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..model.errors import DLACError
+from ..model.problem import G1Problem
+from .curve_panel import TANGENT_LENGTH
+from .figure import build_figure
+from .gl import create_context
+from .raster import Target
+from .renderer import Renderer
+from .state import ViewerState
+
+class Painter:
+    """Draws the viewer's figure into an offscreen target of the frame's size (no
+    multisampling: lines and dots are anti-aliased by their distance fields)."""
+
+    def __init__(self, ctx, samples: int = 0):
+        self.ctx, self.samples = ctx, samples
+        self.renderer = Renderer(ctx, cache=True)
+        self.target = None
+
+    def paint(self, state, title: str, size):
+        """Build and draw the figure of the state; returns the FigureInfo (panels, maps)."""
+        if self.target is None or self.target.size != tuple(size):
+            if self.target is not None:
+                self.target.release()
+            self.target = Target(self.ctx, size[0], size[1], samples=self.samples)
+        canvas, info = build_figure(title, [state.family], state.options(), size,
+                                    sweep_axes=state.sweep_axes, scene_families=state.scene_families)
+        self.renderer.draw(canvas, self.target.msaa)
+        return info
+
+    def release(self):
+        if self.target is not None:
+            self.target.release()
+        self.renderer.release()
+
+
+def drag_path(state, info, handle: str, target, steps: int):
+    """Pixels from the handle's position to `target` (a world point for start / end, degrees
+    for theta0 / theta1), in `steps` equal moves; the view is the one the press will hold."""
+    panel = info.curves[0]
+    p0 = np.asarray(panel.handles[handle], float)
+    e = state.edit
+    if handle in ("start", "end"):
+        goal = panel.view.to_px(np.asarray(target, float))
+        return [p0 + (goal - p0) * (k / steps) for k in range(1, steps + 1)]
+    fam = state.family
+    L = TANGENT_LENGTH * fam.frame.ell
+    a0 = getattr(e, handle)
+    out = []
+    for k in range(1, steps + 1):
+        a = math.radians(a0 + (float(target) - a0) * k / steps)
+        u = np.array([math.cos(a), math.sin(a)])
+        w = np.asarray(e.end) + L * u if handle == "theta1" else np.asarray(e.start) - L * u
+        out.append(panel.view.to_px(w))
+    return out
+
+
+def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280, 800), ctx=None,
+               stats: dict | None = None) -> np.ndarray:
+    """Seconds per frame of a drag of the end-tangent handle of an S-shaped problem (alpha = -2/3,
+    theta0 = 60 deg, theta1 from 15 deg to 35 deg, N), offscreen: each frame moves the handle
+    (re-solving the family) and redraws the figure, exactly as a drag frame of `dlac view`
+    (the window then only copies the picture to the screen).  Returns `repeats` times; a
+    `stats` dict gets the backend used ("auto": the fastest, see FrameSolver) and the
+    seconds of each frame's solve."""
+    if repeats < 1:
+        raise DLACError(f"repeats must be at least 1, got {repeats}")
+    pb = G1Problem(0.0, 0.0, math.radians(60), 1.0, 0.0, math.radians(15), -2 / 3, int(N), f"N = {N}")
+    state = ViewerState([pb], backend)
+    own = ctx is None
+    ctx = create_context() if own else ctx
+    painter = Painter(ctx)
+    try:
+        info = painter.paint(state, "viewer frame", size)
+        path = drag_path(state, info, "theta1", 35.0, repeats)
+        x, y = info.curves[0].handles["theta1"]
+        state.press(x, y, info)
+        out = np.empty(repeats)
+        solves = []
+        for k, (x, y) in enumerate(path):
+            t = time.perf_counter()
+            state.move(x, y, info)
+            solves.append(state.solve_ms / 1e3)
+            info = painter.paint(state, "viewer frame", size)
+            ctx.finish()
+            out[k] = time.perf_counter() - t
+            state.frame_ms = 1e3 * out[k]
+        state.release(x, y, info)
+        if stats is not None:
+            stats.update(backend=state.backend, solve=np.asarray(solves), size=tuple(size))
+        return out
+    finally:
+        painter.release()
+        if own:
+            ctx.release()
