@@ -386,6 +386,22 @@ def test_killed_resumable_sweep_resumes_and_leaves_nothing(ws, capfd):
                                                                       "folder.parquet", "r.parquet", "ref.parquet"])
 
 
+def test_resume_ignores_the_parts_of_another_sweep(ws, capfd):
+    out = ws / "out" / "o.parquet"
+    env = {**os.environ, "DLAC_TEST_KILL_AFTER_PART": "1"}
+    r = subprocess.run([sys.executable, "-m", "explorer", "sweep", str(ws / "in" / "sweep12.toml"), "-o", str(out),
+                        "--backend", "numpy", "--quiet", "--resume", "--chunk-segments", "60"], cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 17, r.stderr
+    rc, stdout, err, caught = run_cli(["sweep", str(ws / "in" / "s.toml"), "-o", str(out), "--backend", "numpy",
+                                       "--resume", "--chunk-segments", "60"], capfd)
+    assert rc == 0 and not caught and not stderr_lines(err), err
+    assert "resumed" not in stdout
+    assert sweep_rows(out)[0] == sum(1 for _ in sweep_rows(out)[1]) and not (ws / "out" / ".o.parquet.parts").exists()
+    import pyarrow.parquet as pq
+    assert set(pq.read_table(out).column("name").to_pylist()) == {"s"}
+
+
 def test_interrupted_resumable_sweep_is_removed_by_a_plain_run(ws, capfd):
     stage = ws / "out" / ".p.parquet.parts"
     stage.mkdir()

@@ -20,6 +20,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 import pyarrow.parquet as pq
@@ -29,6 +30,7 @@ from kernels.status import STATUS
 from .atomic import atomic_path, write_bytes_atomic
 from .scene import Scene, load_scene
 from ..model.errors import DLACError
+from ..model.problems import COLUMNS, as_problems
 from ..pipeline.sweep import (CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_estimate, sweep_metadata,
                               sweep_plan)
 
@@ -138,8 +140,13 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
                      cand_schema, summary, scene_sha256):
     import hashlib
     import json
+    problems = as_problems(problems)
     stage = staging_folder(out)
-    ident = {"scene_sha256": scene_sha256, "problems": len(problems), "all_n": bool(all_n),
+    digest = hashlib.sha256()                         # the problems themselves, not only their scene's name
+    for k in COLUMNS:
+        digest.update(np.ascontiguousarray(getattr(problems, k)).tobytes())
+    ident = {"scene_sha256": scene_sha256, "problems": len(problems), "problems_sha256": digest.hexdigest(),
+             "all_n": bool(all_n),
              "backend": backend.name, "float": backend.float_type,
              "candidates": json.dumps({"delta": [float(d) for d in candidates["delta"]], "n": candidates.get("n", "all")})
              if candidates else "",

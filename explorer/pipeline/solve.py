@@ -259,10 +259,12 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 # ---------------------------------------------------------------------------------------------
 
 def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy",
-                   limits: Limits = Limits()) -> list:
+                   limits: Limits = Limits(), progress=None) -> list:
     """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order.
-    limits.max_memory / max_work bound the request (DLACError beyond them)."""
-    batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True)
+    limits.max_memory / max_work bound the request (DLACError beyond them); progress(fraction)
+    after every kernel slice."""
+    batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True,
+                        progress=progress)
     return families(batch, all_n=all_n, criterion=criterion)
 
 

@@ -197,9 +197,12 @@ def run(args):
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
     if args.render:
         ctx = create_context()                                # fail early without a GL driver
+    from ...io.progress import Progress
+    bar = Progress(1.0, label="solve", unit="")           # a terminal only, after a second (large N)
     try:
         families = solve_problems(problems, backend=backend, all_n=include_rejected(args, scene),
-                                  criterion=args.choose, limits=limits)
+                                  criterion=args.choose, limits=limits, progress=bar.update)
+        bar.close()
         if not from_scene and families[0].choice is None:
             raise DLACError(no_choice_reason(families[0]))
         if args.json:
@@ -213,6 +216,7 @@ def run(args):
             png, _ = render_png(scene if scene is not None else flag_scene(families[0]), families, size=size,
                                 backend=backend.name, ctx=ctx)
     finally:
+        bar.close()
         if ctx is not None:
             ctx.release()
     from ...io.atomic import write_bytes_atomic
