@@ -104,7 +104,8 @@ def initial_ghosts(q: np.ndarray, a: float) -> tuple[float, float]:
 def step_lengths(q: np.ndarray, kappa: float, sigma: float, ghosts) -> np.ndarray:
     """(42): q^{m+1} = q + (sigma/kappa^2)(q_{n+1} - 2 cos(kappa) q_n + q_{n-1})."""
     qq = np.concatenate([[ghosts[0]], q, [ghosts[1]]])
-    return q + sigma / kappa ** 2 * (qq[2:] - 2.0 * math.cos(kappa) * q + qq[:-2])
+    with np.errstate(over="ignore", invalid="ignore"):     # a huge sigma: inf or nan, H_n <= 0 (evolve)
+        return q + sigma / kappa ** 2 * (qq[2:] - 2.0 * math.cos(kappa) * q + qq[:-2])
 
 
 def step_u(u: np.ndarray, kappa: float, sigma: float, u_ghosts) -> np.ndarray:

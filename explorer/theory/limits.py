@@ -60,6 +60,11 @@ def hausdorff(V: np.ndarray, W: np.ndarray, samples: int = HAUSDORFF_SAMPLES) ->
     """Hausdorff distance between two polylines, each sampled every h = (shorter length) /
     samples; the maximum of the distance along a sampled segment is found to O(h^2 k)."""
     V, W = np.asarray(V, float), np.asarray(W, float)
+    # on the scale of the curves (chords of 1e300 or 1e-300: no overflow, no spacing floor)
+    origin = V[0]
+    scale = float(max(np.max(np.abs(V - origin)), np.max(np.abs(W - origin))))
+    if scale > 0 and np.isfinite(scale) and scale != 1.0:
+        return scale * hausdorff((V - origin) / scale, (W - origin) / scale, samples)
     length = min(np.sum(np.hypot(*np.diff(X, axis=0).T)) for X in (V, W))
     spacing = max(1e-15, length / samples)
     Vd, _ = densify(V, spacing)

@@ -71,6 +71,20 @@ def frame_pngs(results, args) -> dict[int, bytes]:
     return dict(zip(steps, render_png(canvases)))
 
 
+FLOW_STEP_BYTES = 8 * 6 + 60          # per vertex and step: the vertices, q and u kept, flow.csv's row
+FLOW_STEP_WORK = 30                    # term evaluations per vertex and step of (39)-(42)
+
+
+def flow_estimate(curves, args):
+    """Memory and work of the flow: every step's vertices are kept until the frames are written
+    (explorer.pipeline.limits.Estimate)."""
+    from ...pipeline.limits import Estimate
+    vertices = float(sum(len(V) for _, V, _ in curves))
+    steps = float(args.steps) + 1.0
+    what = f"{len(curves)} curve(s) of {vertices:.0f} vertices over {args.steps} steps"
+    return Estimate(steps * vertices * FLOW_STEP_BYTES, steps * vertices * FLOW_STEP_WORK, what, what)
+
+
 def run(args):
     from ...io.atomic import write_bytes_atomic
     from ...theory.flow import evolve, power_curve
@@ -86,11 +100,12 @@ def run(args):
     if not os.access(out_dir if out_dir.is_dir() else out_dir.parent, os.W_OK):
         raise DLACError(f"cannot write {args.out}: folder {out_dir if out_dir.is_dir() else out_dir.parent} "
                         "is not writable")
-    limits_from_args(args)                              # bad --max-memory / --max-work: before anything
+    limits = limits_from_args(args)                     # bad --max-memory / --max-work: before anything
     scene = load_scene(args)
     curves, skipped = initial_curves(scene, args)
     if not curves:
         raise DLACError(f"{args.scene}: no curve of constant turning angle to evolve ({'; '.join(skipped)})")
+    flow_estimate(curves, args).check(limits)
     results = []
     for name, V, a in curves:                        # everything is computed before any write
         V0 = power_curve(V, a) if args.power else V
