@@ -8,6 +8,7 @@ tables (16 bytes per segment) on the device.
 """
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import dataclass, replace
@@ -112,6 +113,7 @@ def c_slice_curves(N, M, backend, limits: Limits = Limits()) -> np.ndarray:
     return count
 
 
+@functools.lru_cache(maxsize=1)
 def default_max_memory() -> float:
     """MEMORY_FRACTION of the memory this process may use: the machine's physical memory, or
     less where an address-space limit (ulimit -v) or a cgroup memory limit is set."""
