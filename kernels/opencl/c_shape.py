@@ -77,7 +77,7 @@ def sign_count(N, theta0, kappa):
     c0, cN = np.sin(theta0), np.sin(end)
     mA = np.floor(np.minimum(theta0, end) / np.pi)
     changes = np.maximum(0.0, np.ceil(np.maximum(theta0, end) / np.pi) - mA - 1.0).astype(np.int64)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # kappa subnormal: inf
         ks = (theta0 - (mA + 1.0) * np.pi) / kappa                 # the one multiple inside
         frac = ks - np.floor(ks)
         d = np.abs(kappa) * np.minimum(frac, 1.0 - frac)
