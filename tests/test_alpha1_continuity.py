@@ -81,6 +81,11 @@ def _side(fam1, a):
     return [s for s in fam1.solutions if (s.ratio > 1.0) == (a > 0)]
 
 
+def _non_finite(fam) -> set:
+    """The n of the family's S candidates rejected as non_finite (float64 resolution)."""
+    return {r.n for r in fam.rejected if r.status == "non_finite"}
+
+
 def test_spiral_energy_closed_form_equals_direct_sum(spiral):
     """alpha = 1: energy (2N + 2 N b^2, C: 2N + 2 b^2 / N) and energy_direct (2N + 2 sum (log u_k)^2
     over the vertices) agree, as (89) and (87) do for alpha != 1."""
@@ -102,12 +107,17 @@ def test_family_converges_to_the_log_spiral(backend, spiral, eps, sign):
     for fam1, fam in zip(spiral, fams):
         N, ell = fam.problem.N, fam.frame.ell
         side = _side(fam1, a)
+        sols, lost = fam.solutions, set()
         if fam.shape == "S":
-            assert [s.n for s in fam.solutions] == [s.n for s in side], fam.problem
+            # a member with a segment within a few ulps of its vertices' coordinates is non_finite
+            # (explorer.pipeline.solve.collapsed_rows): where only one side has it, it is not compared
+            lost = _non_finite(fam) | _non_finite(fam1)
+            sols, side = [s for s in sols if s.n not in lost], [s for s in side if s.n not in lost]
+            assert [s.n for s in sols] == [s.n for s in side], fam.problem
         else:
             assert len(fam.solutions) == len(side) == 1, fam.problem
         assert all(s.status == "ok" for s in fam.solutions)
-        for s1, s in zip(side, fam.solutions):
+        for s1, s in zip(side, sols):
             members += 1
             b = _log_ratio(s1, N)
             unit = (N + 1) ** 2 * (1.0 + b * b) * abs(a)
@@ -129,9 +139,9 @@ def test_family_converges_to_the_log_spiral(backend, spiral, eps, sign):
             worst["e89"] = max(worst["e89"], abs(x89 / a ** 2 - e1) / e1 / unit)
             worst["e87"] = max(worst["e87"], abs(ref.energy_excess_from_q(s.q, a) / a ** 2 - d1) / d1 / unit)
         # the choice: the minimum energy among the members continued from this side
-        if side:
-            best = min(range(len(side)), key=lambda i: side[i].energy)
-            assert fam.choice == best, fam.problem
+        if side and (fam.shape == "C" or fam.chosen.n not in lost):
+            best = min(side, key=lambda m: m.energy)
+            assert (fam.chosen.n, fam.chosen.shape) == (best.n, best.shape), fam.problem
     assert members > 60
     assert max(worst.values()) < UNIT, worst
 
@@ -174,8 +184,9 @@ def test_fused_ops_near_alpha_1(backend, numpy_backend, eps):
     q0 = np.array(table.column("q0").to_pylist(), float)[ok]
     np.testing.assert_allclose(q0, [s.q[0] for f in fams for s in f.solutions if s.status == "ok"], rtol=1e-9)
     chosen = np.array(table.column("chosen").to_pylist())
-    assert [int(np.nonzero(chosen & (prob == i))[0][0]) - int(np.nonzero(prob == i)[0][0]) if f.choice is not None
-            else None for i, f in enumerate(fams)] == [f.choice for f in fams]
+    first = [int(np.nonzero(chosen & (prob == i))[0][0]) if f.choice is not None else None for i, f in enumerate(fams)]
+    assert [int(np.sum(ok[:c] & (prob[:c] == i))) if c is not None else None       # its rank among the ok rows
+            for i, c in enumerate(first)] == [f.choice for f in fams]
     z = np.array(table.column("z").to_pylist(), float)[ok & (np.array(table.column("shape").to_pylist()) == "S")]
     assert np.all(np.isinf(z) | (z == 0.0))              # z = l rho^-p / g beyond the float range
 

@@ -190,6 +190,15 @@ class Frames:
     def sign(self) -> np.ndarray:
         return np.where(self.mirror, -1.0, 1.0)
 
+    def to_world(self, idx: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """Frame.to_world of problem idx[r] on pts[r] (R, K, 2), every row at once."""
+        pts = np.asarray(pts, float) * self.ell[idx][:, None, None]
+        pts[..., 1] *= np.where(self.mirror[idx], -1.0, 1.0)[:, None]
+        c, s = np.cos(self.chord_angle[idx])[:, None], np.sin(self.chord_angle[idx])[:, None]
+        x = c * pts[..., 0] - s * pts[..., 1] + self.ox[idx][:, None]
+        y = s * pts[..., 0] + c * pts[..., 1] + self.oy[idx][:, None]
+        return np.stack([x, y], axis=-1)
+
     def frame(self, i: int) -> Frame:
         return Frame((float(self.ox[i]), float(self.oy[i])), float(self.chord_angle[i]), float(self.ell[i]),
                      bool(self.mirror[i]), "S" if self.is_s[i] else "C", float(self.theta0[i]),
@@ -216,14 +225,28 @@ def frames_of(x0, y0, theta0, x1, y1, theta1) -> Frames:
     return Frames(x0, y0, c, ell, mirror, is_s, t0, t1, straight)
 
 
+COLLAPSE_ULPS = 4.0          # a world segment this many ulps of its vertices' coordinates or shorter collapses
+
+
 def representable(q: np.ndarray, vertices: np.ndarray) -> bool:
     """Whether a member survives float64 in the world frame: every segment length finite and
-    > 0 and no two consecutive vertices equal (a segment below the rounding of its vertices'
-    coordinates, eps |gamma|, collapses: a chord of 1e-300, or one far from the origin)."""
+    > 0 and no two consecutive vertices equal.  (The rows of solve_batch flag members whose
+    segments come within COLLAPSE_ULPS of their vertices' rounding first, explorer.pipeline.
+    solve.collapsed_rows: this check only guards what a rounding differs in.)"""
     if not (np.all(np.isfinite(q)) and np.all(q > 0) and np.all(np.isfinite(vertices))):
         return False
     d = np.diff(vertices, axis=0)
     return bool(np.all((d[:, 0] != 0) | (d[:, 1] != 0)))
+
+
+def collapsing(vertices: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Per row of vertices (R, K, 2; valid (R, K - 1) marks real segments): a segment within
+    COLLAPSE_ULPS of the rounding of its end vertices' coordinates (or a non-finite vertex)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        d = np.abs(np.diff(vertices, axis=1)).max(axis=2)
+        scale = np.maximum(np.abs(vertices[:, 1:]).max(axis=2), np.abs(vertices[:, :-1]).max(axis=2))
+        bad = ~(d > COLLAPSE_ULPS * np.finfo(float).eps * scale)
+    return np.any(valid & bad, axis=1)
 
 
 def polyline(q: np.ndarray, phi: np.ndarray) -> np.ndarray:

@@ -24,10 +24,10 @@ from kernels import reference as ref
 from kernels.status import STATUS
 
 from ..model.errors import DLACError
-from ..model.problem import STRAIGHT, Frames, G1Problem
+from ..model.problem import STRAIGHT, Frames, G1Problem, collapsing
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral
-from . import sshape
+from . import cshape, sshape
 from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch
 from .candidates import CInputs, SCandidates, c_inputs, s_candidates, solvable
 from .families import families
@@ -104,6 +104,10 @@ def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
         sr = np.asarray(s[bi, ri], np.float64)
         st = status[bi, ri]                     # an energy beyond float64 (|s| > ~1420): non_finite
         st = np.where((st == STATUS["ok"]) & ~np.isfinite(energy[bi, ri]), STATUS["non_finite"], st)
+        q0r, br = np.asarray(q0[bi, ri], np.float64), np.asarray(beta[bi, ri], np.float64)
+        with np.errstate(over="ignore", invalid="ignore"):      # the shortest segment, q_0 or q_N (74)
+            qmin = q0r * np.minimum(1.0, br)
+        st = np.where((st == STATUS["ok"]) & ~(qmin >= cshape.MIN_SEGMENT), STATUS["non_finite"], st)
         parts.append(dict(problem=c.problem[bi], order=ri, s=sr, beta=beta[bi, ri], q0=q0[bi, ri],
                           kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
                           residual_91=res91[bi, ri], status=st, excess=ref.c_energy_excess(sr, c.N[bi])))
@@ -215,6 +219,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
         L, spirals = _spiral_rows(problems, frames, np.flatnonzero(spiral), all_n)
         groups.append(L)
     rows = _merge(groups)
+    collapsed_rows(rows, problems, frames, spirals)
     ell = frames.ell[rows["problem"]]
     is_s = rows["shape"] == SHAPE_S
     for key, mask in (("z", is_s), ("q0", np.ones(len(ell), bool))):   # unit chord -> world
@@ -226,6 +231,48 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     chosen = np.zeros(len(ell), bool)
     chosen[choice[choice >= 0]] = True
     return Batch(problems, frames, rows, chosen, cands, s_count, c_count, spirals)
+
+
+GEOMETRY_VALUES = 1 << 22        # unit segments and vertices of the rows checked at once
+
+
+def collapsed_rows(rows: dict, problems: Problems, frames: Frames, spirals: dict) -> None:
+    """ok rows (S, C; unit chord) whose member's consecutive world vertices come within
+    COLLAPSE_ULPS of their coordinates' rounding become non_finite (explorer.model.problem.
+    collapsing): a segment 1e-20 of a chord at coordinates ~1, or any short one far from the
+    origin; members of alpha = 1 are checked by explorer.theory.logspiral.  The families
+    (explorer.pipeline.sshape, cshape) skip these rows, so a sweep and the API agree; their own
+    check (representable) only guards what the rounding differs in."""
+    P = rows["problem"]
+    ok = np.flatnonzero((rows["status"] == STATUS["ok"]) & ~np.isin(P, list(spirals)))
+    if not len(ok):
+        return
+    N = problems.N[P[ok]]
+    for sl in fixed_slices(len(ok), int(np.max(N)) + 2, len(ok), GEOMETRY_VALUES):
+        r, i = ok[sl], P[ok[sl]]
+        Ni, a = problems.N[i], problems.a[i]
+        k = np.arange(int(np.max(Ni)) + 1)[None, :]
+        is_s = rows["shape"][r] == SHAPE_S
+        kappa = rows["kappa"][r][:, None]
+        with np.errstate(all="ignore"):
+            theta_i = frames.theta0[i] - rows["n"][r] * rows["kappa"][r]
+            q = np.full((len(r), k.shape[1]), np.nan)
+            s_ = np.flatnonzero(is_s)
+            if len(s_):
+                q[s_] = ref.s_unit_lengths(rows["delta"][r[s_]], rows["n"][r[s_]], Ni[s_], theta_i[s_],
+                                           rows["kappa"][r[s_]], 1.0 / a[s_])[:, :k.shape[1]]
+            c_ = np.flatnonzero(~is_s)
+            if len(c_):
+                qc, _ = ref.c_segment_lengths(rows["s"][r[c_]], np.ones(len(c_)), Ni[c_], frames.theta0[i[c_]],
+                                              rows["kappa"][r[c_]], a[c_])
+                q[c_, :qc.shape[1]] = qc
+            j = np.where(is_s[:, None], np.abs(k - rows["n"][r][:, None]), k)
+            phi = np.where(is_s[:, None], theta_i[:, None] + j * kappa, frames.theta0[i][:, None] - k * kappa)
+            valid = k <= Ni[:, None]
+            steps = np.stack([np.where(valid, q * np.cos(phi), 0.0), np.where(valid, q * np.sin(phi), 0.0)], axis=-1)
+            pts = np.concatenate([np.zeros((len(r), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+            bad = collapsing(frames.to_world(i, pts), valid) | ~np.all(np.where(valid, q > 0, True), axis=1)
+        rows["status"][r[bad]] = STATUS["non_finite"]
 
 
 def _merge(groups: list[dict]) -> dict:

@@ -44,9 +44,9 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     the float range near alpha = 1 (then inf or 0; log_z holds its log).  A curve with a
     segment below MIN_SEGMENT of the chord (or a non-finite one) cannot be represented: it is
     Rejected as non_finite (e.g. near alpha = 1 a root with delta ~ 1, whose inflection edge
-    is (1 + 1/delta)^|p| times longer than its neighbours); so is one whose world segments
-    underflow or whose consecutive vertices round to the same point (explorer.model.problem.
-    representable: the rows of a sweep, which have no vertices, keep it)."""
+    is (1 + 1/delta)^|p| times longer than its neighbours), and so is one whose consecutive
+    world vertices round to one point (explorer.model.problem.representable; the rows flag
+    those first, explorer.pipeline.solve.collapsed_rows)."""
     N, a = pb.N, pb.a
     p = 1.0 / a
     k = np.arange(N + 1)

@@ -24,7 +24,7 @@ import numpy as np
 from kernels.reference import STATUS_NAMES, s_candidates
 
 from ..model.family import Rejected, Solution
-from ..model.problem import Frame, G1Problem, polyline, representable
+from ..model.problem import Frame, G1Problem, collapsing, polyline, representable
 from .roots import newton_bisect
 
 B_MAX = 40.0
@@ -80,7 +80,8 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
     N = pb.N
     pts = polyline(q, phi)
     vertices = fr.to_world(pts / fr.ell)
-    if not representable(q, vertices):                 # as explorer.pipeline.sshape.solution
+    if not representable(q, vertices) or collapsing(vertices[None], np.ones((1, N + 1), bool))[0]:
+        return Rejected("non_finite", n)               # as explorer.pipeline.solve.collapsed_rows
         return Rejected("non_finite", n)
     u = q[1:] / q[:-1]
     lu = np.log(u)
