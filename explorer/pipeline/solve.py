@@ -259,8 +259,9 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, spirals: dict
             q = np.full((len(r), k.shape[1]), np.nan)
             s_ = np.flatnonzero(is_s)
             if len(s_):
-                q[s_] = ref.s_unit_lengths(rows["delta"][r[s_]], rows["n"][r[s_]], Ni[s_], theta_i[s_],
-                                           rows["kappa"][r[s_]], 1.0 / a[s_])[:, :k.shape[1]]
+                qs = ref.s_unit_lengths(rows["delta"][r[s_]], rows["n"][r[s_]], Ni[s_], theta_i[s_],
+                                        rows["kappa"][r[s_]], 1.0 / a[s_])
+                q[s_, :qs.shape[1]] = qs
             c_ = np.flatnonzero(~is_s)
             if len(c_):
                 qc, _ = ref.c_segment_lengths(rows["s"][r[c_]], np.ones(len(c_)), Ni[c_], frames.theta0[i[c_]],

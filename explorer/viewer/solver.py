@@ -13,7 +13,7 @@ import warnings
 
 from kernels import auto_choice, available_backends, get_backend
 
-from ..model.errors import DLACError
+from ..model.errors import BackendError, DLACError
 from ..model.problem import G1Problem
 from ..pipeline.solve import solve_problems
 
@@ -66,6 +66,8 @@ def fastest_backend(problem, candidates=None, repeats: int = RACE_REPEATS) -> tu
                             raise
                     spent.append(time.perf_counter() - t)
             times[name] = sum(spent) / len(spent)
+        except BackendError:                        # (a DLACError too) a backend that does not start here
+            continue
         except DLACError:
             raise                                   # bad data: the same on every backend
         except Exception:  # noqa: BLE001 - a backend that does not start here is no candidate
