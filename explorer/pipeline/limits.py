@@ -213,12 +213,13 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
         work = work + rows * (N + 1)
         # the kernel calls: S slices padded to the batch's largest N (s_kernel_calls)
         width = float(np.max(np.where(is_s, N, 0.0), initial=0.0)) + 1.0
-        cs = min(float(limits.slice_count(backend)), max(1.0, limits.slice_segments_of(backend) // width))
+        cs = min(float(limits.slice_count(backend)), max(1.0, limits.slice_segments_of(backend) // width),
+                 max(1.0, float(np.sum(solved))))              # a slice holds at most the batch's candidates
         s_call = (cs * (384 * 8 * 16 + width * 8 * 12) if holds_grid(backend) else cs * (width * 16 + 8 * 8 * 8))
         if grid_size:                   # candidates_chunk: s_evaluate on (C, grid_size) points
             per_call = max(1.0, limits.slice_count(backend) * 384 // grid_size)
             s_call = max(s_call, per_call * grid_size * 8 * 10 + per_call * width * 16)
-        bc = c_slice_curves(N, M, backend, limits)
+        bc = np.minimum(c_slice_curves(N, M, backend, limits), max(1.0, float(np.sum(is_c))))
         c_call = bc * ((N + 1) * 8 * 12 + (N + 2) * 16 * 2)
         if holds_grid(backend):
             c_call = c_call + bc * M * (N + 1) * 8 * 5
