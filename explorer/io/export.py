@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.numbers import json_safe
+
 FORMAT = "dlac-export/1"
 SMOOTH_POINTS = 401
 
@@ -79,19 +81,6 @@ def collect(scene, families, *, all_members: bool = False, smooth: bool = False,
     return items
 
 
-def _finite(x):
-    """JSON-safe: non-finite floats become null."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    if isinstance(x, np.generic):
-        return _finite(x.item())
-    return x
-
-
 def to_json(scene, families, items: list[Item]) -> str:
     fams = []
     for fam in families:
@@ -107,7 +96,7 @@ def to_json(scene, families, items: list[Item]) -> str:
              for it in items if it.kind in ("lac", "qac", "dqac")]
     doc = {"format": FORMAT, "scene": {"path": scene.path, "title": scene.title, "sha256": scene.sha256},
            "families": fams, "curves": extra}
-    return json.dumps(_finite(doc), allow_nan=False) + "\n"
+    return json.dumps(json_safe(doc), allow_nan=False) + "\n"
 
 
 def to_csv(items: list[Item]) -> str:

@@ -39,7 +39,6 @@ from kernels.status import STATUS
 from ..model.errors import DLACError
 from ..model.problem import frames_of, wrap_angles
 from ..model.splinespec import SplineSpec
-from ..pipeline.solve import SHAPE_S
 from . import dp
 from .interp import LevelModel, chebyshev_nodes, even_nodes
 from .polish import model_values, polish

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import io
 import json
-import math
 
-import numpy as np
 import pyarrow as pa
+
+from ..model.numbers import json_safe
 
 FORMAT = "dlac-spline/1"
 SPAN_SCHEMA = pa.schema([
@@ -48,21 +48,9 @@ def spans_table(results, names=None) -> pa.Table:
     return pa.Table.from_pydict(cols, schema=SPAN_SCHEMA)
 
 
-def _finite(x):
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    if isinstance(x, np.generic):
-        return _finite(x.item())
-    return x
-
-
 def to_json(results) -> str:
     """Every spline in full (as `dlac spline --json`), with the format tag."""
-    return json.dumps({"format": FORMAT, "angles": "radians", "splines": [_finite(r.to_dict()) for r in results]},
+    return json.dumps({"format": FORMAT, "angles": "radians", "splines": [json_safe(r.to_dict()) for r in results]},
                       allow_nan=False) + "\n"
 
 

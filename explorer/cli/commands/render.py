@@ -12,23 +12,12 @@ panel.
 """
 from __future__ import annotations
 
-import re
 import sys
 
+from ...io import render_spec
 from ...model.errors import DLACError
 
-SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX\u00d7]\s*(\d+)\s*$")
-MIN_SIZE, MAX_SIZE = 200, 8192
-
-
-def parse_size(text: str) -> tuple[int, int]:
-    m = SIZE_RE.match(text or "")
-    if not m:
-        raise DLACError(f"--size must be WIDTHxHEIGHT in pixels, like 1600x1000, got {text!r}")
-    w, h = int(m.group(1)), int(m.group(2))
-    if not (MIN_SIZE <= w <= MAX_SIZE and MIN_SIZE <= h <= MAX_SIZE):
-        raise DLACError(f"--size {w}x{h}: each side must be between {MIN_SIZE} and {MAX_SIZE} pixels")
-    return w, h
+parse_size = render_spec.parse_size        # 'WIDTHxHEIGHT' -> (w, h): the one parser of sizes
 
 
 def add_arguments(p):

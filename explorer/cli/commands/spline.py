@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from ...model.errors import DLACError
+from ...model.numbers import json_safe
 
 
 def add_arguments(p):
@@ -117,8 +118,7 @@ def run(args):
                 d["baseline"] = {"tangents": [float(t) for t in b.tangents], "energy": b.energy,
                                  "joint_curvature_jumps": [float(v) for v in b.joint_curvature_jumps]}
             out.append(d)
-        from ...spline.table import _finite
-        json.dump(_finite(out), sys.stdout, allow_nan=False)
+        json.dump(json_safe(out), sys.stdout, allow_nan=False)
         sys.stdout.write("\n")
     else:
         print("\n\n".join(format_table(r, baselines[i] if args.baseline else None) for i, r in enumerate(results)))
