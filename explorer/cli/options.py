@@ -66,3 +66,9 @@ def load_scene(args, path=None):
     """The scene of args.scene (or path) within --max-problems."""
     from ..io.scene import load_scene as load
     return load(path if path is not None else args.scene, max_problems(args))
+
+
+def scene_include_rejected(scene) -> bool:
+    """A scene's [candidates] include_rejected (checked by explorer.io.scene): its members
+    outside Lemma 7.1's range (85) solved and drawn, flagged (as --include-rejected / --all-n)."""
+    return False if scene is None else bool(scene.candidates.get("include_rejected", False))

@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 
 from ...model.errors import DLACError
-from ..options import add_limit_arguments, limits_from_args, load_scene
+from ..options import add_limit_arguments, limits_from_args, load_scene, scene_include_rejected
 
 FORMATS = ("svg", "dxf", "json", "csv", "png")
 
@@ -50,7 +50,7 @@ def run(args):
     from ...io.atomic import write_bytes_atomic
     from ...pipeline.choose import choose
     from ...pipeline.solve import solve_problems
-    from .solve import no_choice_reason, scene_include_rejected
+    from .solve import no_choice_reason
     criteria = parse_criteria(args.choose)
     if args.out:
         from ...io.atomic import check_target

@@ -16,7 +16,7 @@ import sys
 
 from ...io import render_spec
 from ...model.errors import DLACError
-from ..options import add_limit_arguments, limits_from_args, load_scene
+from ..options import add_limit_arguments, limits_from_args, load_scene, scene_include_rejected
 
 parse_size = render_spec.parse_size        # 'WIDTHxHEIGHT' -> (w, h): the one parser of sizes
 
@@ -75,7 +75,6 @@ def run(args):
     from ...io.atomic import write_bytes_atomic
     from ...pipeline.solve import solve_problems
     from ...viewer import create_context
-    from .solve import scene_include_rejected
 
     size = parse_size(args.size)
     if args.max_panels < 1:

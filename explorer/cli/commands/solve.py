@@ -15,7 +15,7 @@ import math
 import sys
 
 from ...model.errors import DLACError
-from ..options import add_limit_arguments, limits_from_args, load_scene
+from ..options import add_limit_arguments, limits_from_args, load_scene, scene_include_rejected
 
 
 def add_arguments(p):
@@ -168,11 +168,6 @@ def no_choice_reason(fam) -> str:
 def include_rejected(args, problems_scene) -> bool:
     """--include-rejected, or the scene's [candidates] include_rejected = true."""
     return bool(args.all_n or scene_include_rejected(problems_scene))
-
-
-def scene_include_rejected(scene) -> bool:
-    """[candidates] include_rejected (checked by explorer.scene)."""
-    return False if scene is None else bool(scene.candidates.get("include_rejected", False))
 
 
 def run(args):
