@@ -27,7 +27,9 @@ come up to speed: s_evaluate at N = 39, 10^4 points took 0.70-0.85 ms a call for
 five calls after a pause, 0.45-0.55 ms from then on); then the median of `repeats` (>= 5) timed
 calls.
 A size whose time, estimated from the last measured rate, exceeds the budget is skipped and
-the output says so.
+the output says so; where only the repeats exceed it (one estimated call fits), one call is
+made and its measured time decides (a rate from a small size overstates a larger one: its
+fixed costs are counted once per problem).
 """
 from __future__ import annotations
 
@@ -142,12 +144,17 @@ class Bench:
         """(median, times, warm-up, result) or a skip reason when the estimate exceeds the
         budget (or the call fails: a size a device cannot hold)."""
         skip = self.over_budget(est, repeats)
-        if skip:
+        if skip and not (est is not None and est <= self.cfg["budget_s"]):
             return None, skip
         try:
             t = time.perf_counter()
             result = fn()
             warm = time.perf_counter() - t
+            if skip:      # an estimate (linear in the size, from a smaller one) whose one call fits: probed once
+                skip = self.over_budget(warm, repeats)
+                if skip:
+                    return None, skip.replace("about", "measured", 1)
+                est = warm
             if est is None or est < WARMUP_S:             # short calls: more of them, results dropped
                 t = time.perf_counter()
                 while time.perf_counter() - t < WARMUP_S:
