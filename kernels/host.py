@@ -19,6 +19,39 @@ REFINE_TOL = {np.float64: ref.REFINE_TOL, np.float32: 1e-6}
 DIP_TOL = {np.float64: ref.DIP_TOL, np.float32: 1e-5}         # rounding noise of the sums
 SIGN_TOL = {np.float64: ref.SIGN_TOL, np.float32: 1e-6}       # untrusted signs of the root bound
 
+END_TOL = {np.float64: 1e-12, np.float32: 1e-5}            # (72) at -S or S this close to 0: no trusted sign
+
+
+def sign_count(N, theta0, kappa):
+    """reference.c_sign_changes without the sines of every k: S^-(c) of c_k = sin(theta0 -
+    k kappa), k = 0..N, is the number of multiples of pi strictly between theta0 - N kappa and
+    theta0 (the angles are monotone in k, and a step |kappa| < pi/2 crosses at most one).  A
+    sine within SIGN_TOL of 0 can only be an end's (c_0, c_N) or, where one multiple m pi lies
+    inside the range (S^- = 1; more go to the grid anyway), at the k next to k* = (theta0 -
+    m pi) / kappa, where |sin(theta0 - k kappa)| is the distance |kappa| |k* - k| to within its
+    cube and the rounding: 1.01 SIGN_TOL on it finds every sine the reference flags (and the
+    few within 1 % above it).  Such a sine is harmless when it is the only one near 0 (S^- is 1
+    whatever its sign: symmetric data, theta1 = -theta0, put it at k = N/2); the reference
+    (c_sign_changes) sends every curve with a sine near 0 to the grid.  Returns (S^-, unsure,
+    c_0, c_N), unsure also where |kappa| >= pi/2 (the grid decides there)."""
+    N = np.asarray(N, np.float64)
+    theta0, kappa = np.asarray(theta0, np.float64), np.asarray(kappa, np.float64)
+    end = theta0 - N * kappa
+    c0, cN = np.sin(theta0), np.sin(end)
+    mA = np.floor(np.minimum(theta0, end) / np.pi)
+    changes = np.maximum(0.0, np.ceil(np.maximum(theta0, end) / np.pi) - mA - 1.0).astype(np.int64)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # kappa subnormal: inf
+        ks = (theta0 - (mA + 1.0) * np.pi) / kappa                 # the one multiple inside
+        frac = ks - np.floor(ks)
+        d = np.abs(kappa) * np.minimum(frac, 1.0 - frac)
+    unsure = (np.abs(c0) < ref.SIGN_TOL) | (np.abs(cN) < ref.SIGN_TOL) | (np.abs(kappa) >= 0.5 * np.pi)
+    # a sine near 0 at the one interior crossing lies between trusted sines of opposite signs
+    # (its neighbours are |kappa| - d from the crossing): S^- = 1 whatever its sign, so only a
+    # |kappa| small enough to leave a neighbour untrusted too makes the count unsure
+    lone = np.abs(kappa) > 2.02 * ref.SIGN_TOL
+    unsure |= (changes == 1) & (d < 1.01 * ref.SIGN_TOL) & ~lone
+    return changes, unsure, c0, cN
+
 
 class KernelBackend:
     """Base of the device backends; subclasses set name, device_name, fp64, real."""
@@ -303,35 +336,56 @@ class KernelBackend:
             return self._c_solve_device(N, theta0, kappa, a, ell, max_roots)
         return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
 
-    def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8, grid_step=0.25):
-        """c_solve with the data on the device: c_bracket_roots, c_refine_roots, c_evaluate_rows
-        at every slot and c_vertices for the root rows (curve-major, as numpy.nonzero, picked on
-        the host between the launches); the vertices come back into reused pinned host memory
-        (_d2h)."""
+    def _c_one_root(self, N, theta0, kappa, a, S):
+        """The curves whose roots of (72) need no grid (c_vec.cl's rule, for the device paths):
+        S^-(c) <= 1 trusted (sign_count), a finite and away from 0 (|1/a| <= P_BIG): at most
+        one root, and one iff the signs of (72) at -S and S differ -- those of c_0 and c_N for
+        a < 0, of c_residual at the two ends (one work-item each) for a > 0, where no end lies
+        within END_TOL (N + 1) of 0 (the scaled sum has no more than N + 1 terms of at most 1).
+        Returns (one, none): the curves with one root and those with none; the others go to
+        the grid (c_bracket_roots)."""
+        changes, unsure, c0, cN = sign_count(N, theta0, kappa)
+        sure = ~unsure & (changes <= 1) & (np.abs(a) * ref.P_BIG >= 1.0) & np.isfinite(theta0 + kappa + a + S)
+        cross = c0 * cN < 0
+        pos = np.flatnonzero(sure & (a > 0))
+        if len(pos):
+            F = self.c_residual(np.stack([-S[pos], S[pos]], axis=1), N[pos], theta0[pos], kappa[pos], a[pos])[0]
+            F = np.asarray(F, np.float64)
+            clear = np.all(np.abs(F) > END_TOL[self.real] * (N[pos, None] + 1.0), axis=1)
+            sure[pos[~clear]] = False
+            cross[pos] = F[:, 0] * F[:, 1] < 0
+        return sure & cross, sure & ~cross
+
+    def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8):
+        """c_solve with the data on the device: the brackets [-S, S] of the curves with one root
+        (_c_one_root), c_bracket_roots on the others (the grid: every (72) there is a pass over
+        N + 1 terms, one work-item a curve), c_refine_roots, c_evaluate_rows at every slot and
+        c_vertices for the root rows (curve-major, as numpy.nonzero, picked on the host between
+        the launches); the vertices come back into reused pinned host memory (_d2h)."""
         N = self._i(N)
         B, R = len(N), int(max_roots)
         if B == 0 or R < 1:
             return self._c_solve_ops(N, theta0, kappa, a, ell, max_roots)
         real = self.real
+        theta0, kappa, a, ell = (np.asarray(v, np.float64) for v in (theta0, kappa, a, ell))
         S = ref.c_span(N, a)
-        M = int(np.ceil(2 * np.max(S) / grid_step)) + 1        # one grid size per batch, as the reference
+        lo_h, hi_h = np.full((2, B, R), np.nan, real)
+        count_h = np.zeros(B, np.int32)
+        one, none = self._c_one_root(N, theta0, kappa, a, S)
+        lo_h[one, 0], hi_h[one, 0], count_h[one] = -S[one], S[one], 1
+        grid = np.flatnonzero(~(one | none))
+        if len(grid):
+            lo_h[grid], hi_h[grid], count_h[grid] = self.c_bracket_roots(N[grid], theta0[grid], kappa[grid], a[grid],
+                                                                         max_roots=R)
         sin_t, cos_t, J = self._c_table(N, theta0, kappa)
         Nd, ad = self._put(N), self._put(self._r(a))
-        lo, hi = self._empty(B * R, real), self._empty(B * R, real)
-        self._fill(lo, np.nan, B * R)
-        self._fill(hi, np.nan, B * R)
-        count = self._empty(B, np.int32)
-        self._launch("c_bracket_roots", B, [Nd, ad, self._put(self._r(S)), sin_t, cos_t, np.int32(J), np.int32(M),
-                                            np.int32(R), self._scalar(DIP_TOL[real]), self._scalar(SIGN_TOL[real]),
-                                            self._scalar(REFINE_TOL[real]), np.int32(ref.REFINE_MAXITER), lo, hi,
-                                            count])
+        lo, hi = self._put(lo_h.ravel()), self._put(hi_h.ravel())
         s = self._empty(B * R, real)
         self._launch("c_refine_roots", B * R, [Nd, ad, sin_t, cos_t, np.int32(J), np.int32(R),
                                                self._scalar(REFINE_TOL[real]), np.int32(ref.REFINE_MAXITER), lo, hi, s])
         outs = self._outs(B * R, real, real, real, real, real, np.int32)
         self._launch("c_evaluate_rows", B * R, [s, self._put(self._r(ell)), Nd, ad, cos_t, np.int32(J), np.int32(R)]
                      + outs)
-        count_h = self._get(count, B)
         s_h = self._get(s, B * R).reshape(B, R)
         rows = [self._get(h, B * R).reshape(B, R) for h in outs]
         bi, ri = np.nonzero(np.isfinite(s_h))
@@ -348,11 +402,6 @@ class KernelBackend:
 
     # ---- device -> host into reused host memory ---------------------------------------------
     c_on_device = False               # c_solve by _c_solve_device (GPU backends set it)
-
-    def _fill(self, h, value, size):
-        """Set the first `size` values of a device buffer to `value` (a primitive of the device
-        backends that set c_on_device)."""
-        raise NotImplementedError
 
     def _d2h(self, h, size, shape):
         """A device buffer's first `size` values as a host array of `shape` (a backend may

@@ -129,7 +129,10 @@ def c_batches():
     mixed = (c.N, c.theta0, c.kappa, c.a, frames.ell[rows])
     w = bench.c_workload(37, alphas=dict(bench.S_MIXES)["alpha<1"])
     wc = w["curves"]
-    out = {"mixed": mixed, "bench": (wc.N, wc.theta0, wc.kappa, wc.a, w["problems"].frames().ell)}
+    # alpha nearer 1: every other curve with |1/a| > P_BIG (the grid's, c_bracket_roots), the others not
+    near = np.where(np.arange(len(rows)) % 2 == 0, c.a / 100.0, c.a / 10.0)
+    out = {"mixed": mixed, "bench": (wc.N, wc.theta0, wc.kappa, wc.a, w["problems"].frames().ell),
+           "near1": (c.N, c.theta0, c.kappa, near, frames.ell[rows])}
     return {k: (v, ref.c_solve(*v)) for k, v in out.items()}
 
 
@@ -146,7 +149,7 @@ def _device_c_backends():
 
 
 @pytest.mark.parametrize("make", [m for m, _ in _device_c_backends()], ids=[i for _, i in _device_c_backends()])
-@pytest.mark.parametrize("which", ["mixed", "bench"])
+@pytest.mark.parametrize("which", ["mixed", "bench", "near1"])
 def test_c_solve_on_device(make, c_batches, which):
     """KernelBackend._c_solve_device (every step on the device) against reference.c_solve."""
     be = make()
@@ -194,3 +197,21 @@ def test_opencl_gpu_launch_remainder():
         scale = np.max(np.abs(r[0]), axis=1, keepdims=True) + 1.0
         np.testing.assert_allclose(o[0] / scale, r[0] / scale, rtol=0.0, atol=1e-12)
         assert np.array_equal(r[3], o[3])
+
+
+@pytest.mark.parametrize("which", ["mixed", "bench", "near1"])
+def test_c_one_root_split(c_batches, which):
+    """The device paths' curves without a grid (KernelBackend._c_one_root) have the reference's
+    root count, one or none; the random and the bench's curves all take it, those with |1/a| > P_BIG
+    (near1) go to the grid."""
+    if not OPENCL:
+        pytest.skip("no OpenCL device")
+    be = _opencl_as_gpu(OPENCL[0], False)
+    (N, theta0, kappa, a, ell), r = c_batches[which]
+    N = np.asarray(N)
+    one, none = be._c_one_root(N, np.asarray(theta0, float), np.asarray(kappa, float), np.asarray(a, float),
+                               ref.c_span(N, a))
+    assert not np.any(one & none)
+    assert np.all(r[0][one] == 1) and np.all(r[0][none] == 0)
+    grid = ~(one | none)
+    assert np.any(one) and np.array_equal(grid, np.abs(a) * ref.P_BIG < 1.0)

@@ -132,7 +132,7 @@ def test_sign_count_matches_c_sign_changes():
     finds a sine within SIGN_TOL of 0 and the count is at most 1 (more goes to the grid
     anyway), but for a lone sine near 0 between trusted sines of opposite signs, where the
     count (1) holds whatever its sign; it may also give up where |kappa| >= pi/2."""
-    from kernels.opencl.c_shape import sign_count
+    from kernels.host import sign_count
     rng = np.random.default_rng(21)
     B = 4000
     N = rng.choice([1, 2, 7, 39, 300, 1000], B)

@@ -317,10 +317,6 @@ class OpenCLBackend(KernelBackend):
         from .s_shape import s_family_device
         return s_family_device(self, theta0, theta1, N, p, ell, grid=grid, max_roots=max_roots, solve_all=solve_all)
 
-    def _fill(self, h, value, size):
-        if size:
-            self.cl.enqueue_fill_buffer(self.queue, h.buf, np.array([value], h.dtype), 0, int(size) * h.dtype.itemsize)
-
     def _d2h(self, h, size, shape):
         """GPUs: into pinned host memory (a mapped ALLOC_HOST_PTR buffer, kept mapped) from a
         pool of HOST_POOL, reused once the caller has dropped every view of it (fresh pages

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import reference as ref
-from ..host import REFINE_TOL
+from ..host import REFINE_TOL, sign_count
 
 MAXITER = 60
 VEC_MAX_N = 1000      # larger N go to the scalar ops
@@ -57,37 +57,6 @@ def _pack(be, idx, rows):
     for j, v in enumerate(rows):
         pack[j] = v[take]
     return pack, Bp, take
-
-
-def sign_count(N, theta0, kappa):
-    """reference.c_sign_changes without the sines of every k: S^-(c) of c_k = sin(theta0 -
-    k kappa), k = 0..N, is the number of multiples of pi strictly between theta0 - N kappa and
-    theta0 (the angles are monotone in k, and a step |kappa| < pi/2 crosses at most one).  A
-    sine within SIGN_TOL of 0 can only be an end's (c_0, c_N) or, where one multiple m pi lies
-    inside the range (S^- = 1; more go to the grid anyway), at the k next to k* = (theta0 -
-    m pi) / kappa, where |sin(theta0 - k kappa)| is the distance |kappa| |k* - k| to within its
-    cube and the rounding: 1.01 SIGN_TOL on it finds every sine the reference flags (and the
-    few within 1 % above it).  Such a sine is harmless when it is the only one near 0 (S^- is 1
-    whatever its sign: symmetric data, theta1 = -theta0, put it at k = N/2); the reference
-    (c_sign_changes) sends every curve with a sine near 0 to the grid.  Returns (S^-, unsure,
-    c_0, c_N), unsure also where |kappa| >= pi/2 (the grid decides there)."""
-    N = np.asarray(N, np.float64)
-    theta0, kappa = np.asarray(theta0, np.float64), np.asarray(kappa, np.float64)
-    end = theta0 - N * kappa
-    c0, cN = np.sin(theta0), np.sin(end)
-    mA = np.floor(np.minimum(theta0, end) / np.pi)
-    changes = np.maximum(0.0, np.ceil(np.maximum(theta0, end) / np.pi) - mA - 1.0).astype(np.int64)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):   # kappa subnormal: inf
-        ks = (theta0 - (mA + 1.0) * np.pi) / kappa                 # the one multiple inside
-        frac = ks - np.floor(ks)
-        d = np.abs(kappa) * np.minimum(frac, 1.0 - frac)
-    unsure = (np.abs(c0) < ref.SIGN_TOL) | (np.abs(cN) < ref.SIGN_TOL) | (np.abs(kappa) >= 0.5 * np.pi)
-    # a sine near 0 at the one interior crossing lies between trusted sines of opposite signs
-    # (its neighbours are |kappa| - d from the crossing): S^- = 1 whatever its sign, so only a
-    # |kappa| small enough to leave a neighbour untrusted too makes the count unsure
-    lone = np.abs(kappa) > 2.02 * ref.SIGN_TOL
-    unsure |= (changes == 1) & (d < 1.01 * ref.SIGN_TOL) & ~lone
-    return changes, unsure, c0, cN
 
 
 def _exist_vec(be, idx, N, theta0, kappa, a):

@@ -125,9 +125,6 @@ class WarpBackend(KernelBackend):
     def _sync(self):
         self.wp.synchronize_device(self.device)
 
-    def _fill(self, h, value, size):
-        h.fill_(value)
-
     def _d2h(self, h, size, shape):
         """CUDA: into pinned host memory from a pool of POOL arrays, reused once the caller has
         dropped every view of one (fresh pages cost a fault and zeroing each); CPU: _get."""
