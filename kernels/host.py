@@ -358,8 +358,8 @@ class KernelBackend:
 
     def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8):
         """c_solve with the data on the device: the brackets [-S, S] of the curves with one root
-        (_c_one_root), c_bracket_roots on the others (the grid: every (72) there is a pass over
-        N + 1 terms, one work-item a curve), c_refine_roots, c_evaluate_rows at every slot and
+        (_c_one_root), c_bracket_roots on the others per (N, a) (the grid: every (72) there is a
+        pass over N + 1 terms, one work-item a curve), c_refine_roots, c_evaluate_rows at every slot and
         c_vertices for the root rows (curve-major, as numpy.nonzero, picked on the host between
         the launches); the vertices come back into reused pinned host memory (_d2h)."""
         N = self._i(N)
@@ -374,9 +374,10 @@ class KernelBackend:
         one, none = self._c_one_root(N, theta0, kappa, a, S)
         lo_h[one, 0], hi_h[one, 0], count_h[one] = -S[one], S[one], 1
         grid = np.flatnonzero(~(one | none))
-        if len(grid):
-            lo_h[grid], hi_h[grid], count_h[grid] = self.c_bracket_roots(N[grid], theta0[grid], kappa[grid], a[grid],
-                                                                         max_roots=R)
+        grid = grid[np.lexsort((a[grid], N[grid]))]      # the grid per (N, a): a curve's brackets whatever its batch
+        cuts = np.flatnonzero((np.diff(N[grid]) != 0) | (np.diff(a[grid]) != 0)) + 1
+        for g in np.split(grid, cuts) if len(grid) else ():
+            lo_h[g], hi_h[g], count_h[g] = self.c_bracket_roots(N[g], theta0[g], kappa[g], a[g], max_roots=R)
         sin_t, cos_t, J = self._c_table(N, theta0, kappa)
         Nd, ad = self._put(N), self._put(self._r(a))
         lo, hi = self._put(lo_h.ravel()), self._put(hi_h.ravel())

@@ -215,3 +215,23 @@ def test_c_one_root_split(c_batches, which):
     assert np.all(r[0][one] == 1) and np.all(r[0][none] == 0)
     grid = ~(one | none)
     assert np.any(one) and np.array_equal(grid, np.abs(a) * ref.P_BIG < 1.0)
+
+
+def test_c_kernel_calls_every_a_at_once_on_device():
+    """On a backend that solves C on the device, c_kernel_calls makes one call per N (every a
+    at once) and solve_c's rows are the numpy reference's, which is called per (N, a)."""
+    if not OPENCL:
+        pytest.skip("no OpenCL device")
+    from explorer.pipeline.solve import c_kernel_calls, solve_c
+    be = _opencl_as_gpu(OPENCL[0], False)
+    pbs = Problems.from_list(random_problems(500, seed=43))
+    frames = pbs.frames()
+    curves = c_inputs(pbs, frames, np.flatnonzero(~frames.is_s))
+    assert len(np.unique(curves.a)) > 1
+    assert len(list(c_kernel_calls(curves, be))) == len(np.unique(curves.N))
+    (r, rc), (o, oc) = solve_c(curves, get_backend("numpy")), solve_c(curves, be)
+    assert np.array_equal(rc, oc)
+    for key in ("problem", "order", "status"):
+        assert np.array_equal(np.asarray(r[key]), np.asarray(o[key])), key
+    close_with_nans(np.asarray(r["s"]), np.asarray(o["s"]), 1e-9, 1e-12)
+    close_with_nans(np.asarray(r["energy"]), np.asarray(o["energy"]), 1e-9, 0.0)

@@ -79,14 +79,19 @@ def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
     """The backend's fused c_solve on the curves, per (N, a) group (the bracketing grid of (72)
     depends on a call's span: a curve's roots are the same whatever batch it is in) and slice
     (on numpy, whose grid is (B, M, N + 1) arrays, within limits.GRID_TERMS grid terms):
-    (indices into curves, their CInputs, outputs)."""
+    (indices into curves, their CInputs, outputs).  A backend that solves on the device
+    (c_on_device: GPUs) groups its grid's curves by (N, a) itself (KernelBackend._c_solve_device)
+    and gets a group per N: calls of every a at once, enough work-items to fill the device."""
     if not len(curves):
         return
     key = np.lexsort((curves.a, curves.N))
-    cuts = np.flatnonzero((np.diff(curves.N[key]) != 0) | (np.diff(curves.a[key]) != 0)) + 1
-    for g in np.split(key, cuts):
+    change = np.diff(curves.N[key]) != 0
+    if not getattr(backend, "c_on_device", False):
+        change |= np.diff(curves.a[key]) != 0
+    for g in np.split(key, np.flatnonzero(change) + 1):
         width = int(curves.N[g[0]]) + 1
-        count = int(c_slice_curves(curves.N[g[0]], c_grid_points(curves.N[g[0]], curves.a[g[0]]), backend, limits))
+        M = np.max(c_grid_points(curves.N[g[0]], curves.a[g]))
+        count = int(c_slice_curves(curves.N[g[0]], M, backend, limits))
         for sl in fixed_slices(len(g), width, count, limits.slice_segments_of(backend)):
             idx = g[sl]
             c = curves.take(idx)
