@@ -275,3 +275,32 @@ def test_no_member_with_an_underflowed_segment():
 def test_alpha_text(alpha, text):
     assert alpha_text(alpha) == text
     assert alpha == 1.0 or float(alpha_text(alpha)) != 1.0
+
+
+def test_collapsed_rows_prefilter_is_exact(monkeypatch):
+    """collapsed_rows clears most members from their segment lengths alone (CLEAR_ULPS); the
+    statuses are those of the vertex check on every member: random problems, the same moved far
+    from the origin with short chords (segments near the rounding of their coordinates), and
+    alpha near 1 (segments 1e-20 of the chord)."""
+    import dataclasses
+
+    from explorer.pipeline import solve as solve_mod
+    from kernels import get_backend
+    from kernels.status import STATUS
+    from problems import random_problems
+    base = random_problems(150, seed=11)
+    far = [dataclasses.replace(p, x0=p.x0 + 1e9, x1=p.x0 + 1e9 + (p.x1 - p.x0) * 1e-4, y1=p.y0 + (p.y1 - p.y0) * 1e-4)
+           for p in base[:60]]
+    near1 = [dataclasses.replace(p, alpha=1.0 + 10.0 ** -(3 + i % 6)) for i, p in enumerate(base[60:120])]
+    pbs = Problems.from_list(base + far + near1)
+    be = get_backend("numpy")
+
+    def statuses():
+        rows = solve_mod.solve_batch(pbs, be, every_n=True, straight="skip").rows
+        return np.asarray(rows["problem"]), np.asarray(rows["status"])
+
+    fast = statuses()
+    monkeypatch.setattr(solve_mod, "CLEAR_ULPS", np.inf)      # every member through the vertex check
+    full = statuses()
+    assert np.array_equal(fast[0], full[0]) and np.array_equal(fast[1], full[1])
+    assert np.any(full[1] == STATUS["non_finite"]) and np.any(full[1] == STATUS["ok"])

@@ -24,7 +24,7 @@ from kernels import reference as ref
 from kernels.status import STATUS
 
 from ..model.errors import DLACError
-from ..model.problem import STRAIGHT, Frames, G1Problem, collapsing
+from ..model.problem import COLLAPSE_ULPS, STRAIGHT, Frames, G1Problem, collapsing
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral
 from . import cshape, sshape
@@ -239,6 +239,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
 
 
 GEOMETRY_VALUES = 1 << 22        # unit segments and vertices of the rows checked at once
+CLEAR_ULPS = 2.0 ** 0.5 * (COLLAPSE_ULPS + 16.0)   # collapsed_rows: members this far from collapsing need no vertices
 
 
 def collapsed_rows(rows: dict, problems: Problems, frames: Frames, spirals: dict) -> None:
@@ -272,9 +273,20 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, spirals: dict
                 qc, _ = ref.c_segment_lengths(rows["s"][r[c_]], np.ones(len(c_)), Ni[c_], frames.theta0[i[c_]],
                                               rows["kappa"][r[c_]], a[c_])
                 q[c_, :qc.shape[1]] = qc
+            valid = k <= Ni[:, None]
+            # most members are clear of it at once: a world segment is at least l q_k / sqrt 2 in
+            # its larger coordinate, every coordinate at most max(|x0|, |y0|) + l sum q, and the
+            # vertices' rounding (one addition a vertex, the frame's rotation) a few ulps of that
+            qmin = np.min(np.where(valid, q, np.inf), axis=1)
+            ell, org = frames.ell[i], np.maximum(np.abs(frames.ox[i]), np.abs(frames.oy[i]))
+            bound = org + ell * np.sum(np.where(valid, q, 0.0), axis=1)
+            clear = np.isfinite(bound) & (qmin > 0) & (ell * qmin > CLEAR_ULPS * np.finfo(float).eps * bound)
+            u = np.flatnonzero(~clear)
+            if not len(u):
+                continue
+            r, i, q, valid, is_s, kappa, theta_i = r[u], i[u], q[u], valid[u], is_s[u], kappa[u], theta_i[u]
             j = np.where(is_s[:, None], np.abs(k - rows["n"][r][:, None]), k)
             phi = np.where(is_s[:, None], theta_i[:, None] + j * kappa, frames.theta0[i][:, None] - k * kappa)
-            valid = k <= Ni[:, None]
             steps = np.stack([np.where(valid, q * np.cos(phi), 0.0), np.where(valid, q * np.sin(phi), 0.0)], axis=-1)
             pts = np.concatenate([np.zeros((len(r), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
             bad = collapsing(frames.to_world(i, pts), valid) | ~np.all(np.where(valid, q > 0, True), axis=1)
