@@ -251,6 +251,7 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, spirals: dict
     check (representable) only guards what the rounding differs in."""
     P = rows["problem"]
     ok = np.flatnonzero((rows["status"] == STATUS["ok"]) & ~np.isin(P, list(spirals)))
+    ok = ok[~_clear_of_collapse(rows, ok, P[ok], problems, frames)]
     if not len(ok):
         return
     N = problems.N[P[ok]]
@@ -273,24 +274,33 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, spirals: dict
                 qc, _ = ref.c_segment_lengths(rows["s"][r[c_]], np.ones(len(c_)), Ni[c_], frames.theta0[i[c_]],
                                               rows["kappa"][r[c_]], a[c_])
                 q[c_, :qc.shape[1]] = qc
-            valid = k <= Ni[:, None]
-            # most members are clear of it at once: a world segment is at least l q_k / sqrt 2 in
-            # its larger coordinate, every coordinate at most max(|x0|, |y0|) + l sum q, and the
-            # vertices' rounding (one addition a vertex, the frame's rotation) a few ulps of that
-            qmin = np.min(np.where(valid, q, np.inf), axis=1)
-            ell, org = frames.ell[i], np.maximum(np.abs(frames.ox[i]), np.abs(frames.oy[i]))
-            bound = org + ell * np.sum(np.where(valid, q, 0.0), axis=1)
-            clear = np.isfinite(bound) & (qmin > 0) & (ell * qmin > CLEAR_ULPS * np.finfo(float).eps * bound)
-            u = np.flatnonzero(~clear)
-            if not len(u):
-                continue
-            r, i, q, valid, is_s, kappa, theta_i = r[u], i[u], q[u], valid[u], is_s[u], kappa[u], theta_i[u]
             j = np.where(is_s[:, None], np.abs(k - rows["n"][r][:, None]), k)
             phi = np.where(is_s[:, None], theta_i[:, None] + j * kappa, frames.theta0[i][:, None] - k * kappa)
+            valid = k <= Ni[:, None]
             steps = np.stack([np.where(valid, q * np.cos(phi), 0.0), np.where(valid, q * np.sin(phi), 0.0)], axis=-1)
             pts = np.concatenate([np.zeros((len(r), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
             bad = collapsing(frames.to_world(i, pts), valid) | ~np.all(np.where(valid, q > 0, True), axis=1)
         rows["status"][r[bad]] = STATUS["non_finite"]
+
+
+def _clear_of_collapse(rows: dict, r: np.ndarray, i: np.ndarray, problems: Problems, frames: Frames) -> np.ndarray:
+    """The rows r (of problems i) whose members cannot collapse (collapsed_rows), from their end
+    segments alone: q_k is monotone in |k - n| (78) and in k (74), so its extremes are those of
+    j = 0 and max(n, N - n) (S: z (j + delta)^(1/a)) and of k = 0 and N (C: q_0 and q_0 beta).
+    A world segment is at least l min q / sqrt 2 in its larger coordinate, every coordinate at
+    most max(|x0|, |y0|) + l (N + 1) max q, and the vertices' rounding (one addition a vertex,
+    the frame's rotation) a few ulps of that: CLEAR_ULPS leaves room for it."""
+    is_s = rows["shape"][r] == SHAPE_S
+    Ni, p = problems.N[i], 1.0 / problems.a[i]
+    n, delta = rows["n"][r], rows["delta"][r]
+    with np.errstate(all="ignore"):
+        s_ends = rows["z"][r][:, None] * np.stack([delta, np.maximum(n, Ni - n) + delta], axis=1) ** p[:, None]
+        c_ends = rows["q0"][r][:, None] * np.stack([np.ones(len(r)), rows["beta"][r]], axis=1)
+        ends = np.where(is_s[:, None], s_ends, c_ends)
+        qmin, qmax = ends.min(axis=1), ends.max(axis=1)
+        ell, org = frames.ell[i], np.maximum(np.abs(frames.ox[i]), np.abs(frames.oy[i]))
+        bound = org + ell * (Ni + 1.0) * qmax
+        return np.isfinite(bound) & (qmin > 0) & (ell * qmin > CLEAR_ULPS * np.finfo(float).eps * bound)
 
 
 def _merge(groups: list[dict]) -> dict:
