@@ -8,8 +8,27 @@
 #   TESTS          test files (default: the backend-agreement files)
 #   BASE           an earlier tree (a folder) whose bench runs too (BASE_ARGS: its options)
 #   SKIP           words among: tests bench base render ncu ptx transfer
+#   BACKENDS       the bench's backends (default: the phase's one)
+# On a bare host the first phase installs .device/whl into /tmp/site, unpacks .device/gl and
+# keeps Warp's first half (.device/warpA, carried in that call) in /tmp/wp: a later call's tree
+# holds only what that call carries, so PHASE=warp (carrying .device/warpB) unpacks Warp from
+# both there.
 set -uo pipefail
 cd "$(dirname "$0")/.."
+site=/tmp/site
+if [ -d .device/whl ] && [ ! -d "$site/pyopencl" ]; then
+  mkdir -p "$site" /tmp/wp
+  python3 -m pip install -q --no-index --no-deps --no-compile --target "$site" .device/whl/*.whl
+  for f in .device/gl/*.deb; do [ -e "$f" ] && dpkg -x "$f" /; done; ldconfig
+fi
+for f in .device/warpA/part.*; do [ -e "$f" ] && mkdir -p /tmp/wp && cp "$f" "/tmp/wp/A_$(basename "$f")"; done
+if [ ! -d "$site/warp" ] && ls /tmp/wp/A_part.* .device/warpB/part.* >/dev/null 2>&1; then
+  cat /tmp/wp/A_part.* .device/warpB/part.* | xz -d | tar -x -C "$site"
+fi
+[ -d "$site" ] && export PYTHONPATH="$site${PYTHONPATH:+:$PYTHONPATH}"
+[ -e /usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json ] && \
+  export __EGL_VENDOR_LIBRARY_FILENAMES=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
+[ -d .device/fonts ] && export DLAC_FONT_DIR="$PWD/.device/fonts"
 export PYTHONPATH=".${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
 out=${OUT:-out/gpu}
 tmp=$(mktemp -d)
@@ -47,7 +66,7 @@ if [ "$phase" = opencl ]; then
 fi
 if want bench; then
   step "bench $be $bench_args"
-  timeout ${BENCH_LIMIT:-240} python3 -m explorer bench --json $bench_args --backends "$be" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
+  timeout ${BENCH_LIMIT:-240} python3 -m explorer bench --json $bench_args --backends "${BACKENDS:-$be}" > "$tmp/d/bench_$phase.json" 2> "$tmp/d/bench_$phase.log"
   echo "bench rc=$?"; cat "$tmp/d/bench_$phase.log"
   cp "$tmp/d/bench_$phase.json" "$out/"
 fi
