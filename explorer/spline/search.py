@@ -46,7 +46,7 @@ from .spans import solve_pairs
 from .tangents import ESTIMATES
 
 
-SEARCHES = ("grid", "newton")
+SEARCHES = ("fast", "grid", "newton")
 POLISHED = 1e-3            # a window this small (radians) is resolved by Newton on its model
 
 
@@ -67,11 +67,18 @@ class SearchOptions:
     continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
     stage_tol: float = 1e-4         # tol of the stages before the last
     restart: float = 0.05           # the window (radians) a later stage starts with
-    search: str = "grid"            # grid: these levels; newton: Newton on J (explorer.spline.newton)
+    search: str = "grid"            # fast: coarse-to-fine DP + Newton (explorer.spline.fast); grid: these
+                                    # levels; newton: Newton on J from the start (explorer.spline.newton)
+    M_coarse: int = 9               # fast: candidates per point of the coarse round
+    rounds: int = 3                 # fast: refining DP rounds
+    M_refine: int = 5               # fast: candidates per point of a refining round
+    hops: int = 3                   # fast: at most this many DP hops (a DP round around the tangents, Newton)
+    M_hop: int = 7                  # fast: candidates per point of a hop
+    hop_window: float = 0.02        # fast: a hop's half-width (radians)
     eps: float = 1e-6               # newton: the stencil step (radians)
 
     def check(self) -> "SearchOptions":
-        for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels"):
+        for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels", "M_coarse", "M_refine", "M_hop"):
             v = getattr(self, key)
             least = 1 if key.endswith("levels") else 2
             if isinstance(v, bool) or not isinstance(v, int) or v < least:
@@ -90,6 +97,12 @@ class SearchOptions:
             raise DLACError(f"spline search: continuation must be > 0 (or None), got {self.continuation!r}")
         if not (0 < self.restart <= math.pi / 2):
             raise DLACError(f"spline search: restart must be in (0, pi/2], got {self.restart!r}")
+        for key in ("rounds", "hops"):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise DLACError(f"spline search: {key} must be an integer >= 0, got {v!r}")
+        if not (0 < self.hop_window <= math.pi / 2):
+            raise DLACError(f"spline search: hop_window must be in (0, pi/2], got {self.hop_window!r}")
         if self.search not in SEARCHES:
             raise DLACError(f"spline search: search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
         if not (isinstance(self.eps, (int, float)) and 0 < self.eps <= 1e-2):
@@ -181,6 +194,8 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
     opt = options.check()
     be = get_backend(backend) if isinstance(backend, str) else backend
     phi = start_tangents(spec, opt.start, initial)
+    if opt.search == "fast":
+        return _fast(spec, be, opt, phi)
     if opt.search == "newton":
         found = _newton(spec, be, opt, phi)
         if found is not None:
@@ -213,6 +228,16 @@ def _newton(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray):
     if not math.isfinite(J):
         return None
     return phi, [], n, converged, f"{reason} (Newton, {its} iterations)"
+
+
+def _fast(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray):
+    """search="fast": (tangents, [], problems, converged, reason)."""
+    from .fast import fast
+    lam = spec.weight * scale_of(spec) ** 2
+    into, out = joint_spans(spec)
+    phi, J, its, n, converged, reason = fast(spec, be, opt, phi, lam=lam, lam_i=lam if spec.inflection else 0.0,
+                                             into=into, out=out)
+    return phi, [], n, converged, f"{reason} (coarse-to-fine DP, Newton {its} iterations)"
 
 
 def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, tol: float, first: bool,

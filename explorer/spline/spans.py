@@ -139,7 +139,7 @@ def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray
     every = None
     send, batch, got = _solve_chosen(p0, p1, t0, t1, alpha, Ns, backend)
     if len(send):
-        dst, e, k0, k1, br, pa, kin = got
+        dst, e, k0, k1, br, pa, kin = got[:7]
         excess[dst], c0[dst], c1[dst], branch[dst] = np.maximum(e, 0.0), k0, k1, br
         param[dst] = pa
         ci[dst] = kin
@@ -192,22 +192,75 @@ def _branches(batch, send, span, sizes, chosen_code):
     return out
 
 
+def end_ratios(batch, rows_idx: np.ndarray, problem: np.ndarray):
+    """(u0, u1) = ((q_1 / q_0)^a, (q_(N-1) / q_N)^a) of the rows: C members by (74), q_n^a =
+    ((N - n) q_0^a + n q_N^a) / N with q_N = beta q_0; S members by (78), q_k^a = z^a (|k - n| +
+    delta).  docs/spline.md (141): the end is natural where u = 3."""
+    r = batch.rows
+    N = batch.problems.N[problem].astype(float)
+    a = batch.problems.a[problem]
+    is_s = r["shape"][rows_idx] == SHAPE_S
+    n, delta, beta = (r[k][rows_idx] for k in ("n", "delta", "beta"))
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        ba = beta ** a
+        u0 = np.where(is_s, (np.abs(1 - n) + delta) / (n + delta), (N - 1 + ba) / N)
+        u1 = np.where(is_s, (np.abs(N - 1 - n) + delta) / (N - n + delta), (1 + (N - 1) * ba) / (N * ba))
+    return u0, u1
+
+
 def solve_flat(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray, alpha: float,
-               span: np.ndarray, t0: np.ndarray, t1: np.ndarray, backend):
+               span: np.ndarray, t0: np.ndarray, t1: np.ndarray, backend, ratios: bool = False):
     """Problems given flat: problem k is span span[k] with tangents (t0[k], t1[k]); one batch.
     Returns (excess, c0, c1, ci, branch), flat (excess inf, branch -1 and the others 0 where
-    infeasible), as solve_pairs makes its tables, without a per-span list."""
+    infeasible), as solve_pairs makes its tables, without a per-span list; ratios: also (u0, u1)
+    of end_ratios (nan where infeasible)."""
     p0, p1 = points[span_start[span]], points[span_end[span]]
     total = len(span)
     excess, c0, c1, ci = np.full(total, np.inf), np.zeros(total), np.zeros(total), np.zeros(total)
     code = np.full(total, -1, np.int64)
-    send, _, got = _solve_chosen(p0, p1, t0, t1, alpha, N[span], backend)
+    u0, u1 = np.full(total, np.nan), np.full(total, np.nan)
+    send, batch, got = _solve_chosen(p0, p1, t0, t1, alpha, N[span], backend)
     if not len(send):
-        return excess, c0, c1, ci, code
-    dst, e, k0, k1, br, _, kin = got
+        return (excess, c0, c1, ci, code) + ((u0, u1) if ratios else ())
+    dst, e, k0, k1, br, _, kin = got[:7]
     excess[dst], c0[dst], c1[dst], ci[dst] = np.maximum(e, 0.0), k0, k1, kin
     code[dst] = br >> 2                         # shape, n, root (the end signs dropped)
+    if ratios:
+        u0[dst], u1[dst] = end_ratios(batch, got[7], got[8])
+        return excess, c0, c1, ci, code, u0, u1
     return excess, c0, c1, ci, code
+
+
+def solve_coded(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray, alpha: float,
+                span: np.ndarray, t0: np.ndarray, t1: np.ndarray, backend, want: np.ndarray):
+    """As solve_flat(..., ratios=True), each problem's member the one on branch want[k] (shape,
+    n, root: solve_flat's code), not the chosen one, where want[k] >= 0 (infeasible where the
+    problem has no ok member on that branch).  Returns (excess, c0, c1, ci, code, u0, u1)."""
+    p0, p1 = points[span_start[span]], points[span_end[span]]
+    total = len(span)
+    out = [np.full(total, np.inf)] + [np.zeros(total) for _ in range(3)] + [np.full(total, -1, np.int64)] \
+        + [np.full(total, np.nan) for _ in range(2)]
+    send, batch, got = _solve_chosen(p0, p1, t0, t1, alpha, N[span], backend)
+    if not len(send):
+        return tuple(out)
+    r = batch.rows
+    rows = np.flatnonzero(r["status"] == STATUS["ok"])
+    prob = r["problem"][rows]
+    e, k0, k1, br, _, kin = end_curvatures(batch, rows, prob)
+    code = br >> 2
+    w = want[send][prob]
+    chosen = np.zeros(len(r["problem"]), bool)
+    chosen[got[7]] = True
+    pick = np.where(w >= 0, code == w, chosen[rows])
+    pick &= np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & (k0 != 0) & (k1 != 0) & np.isfinite(kin)
+    sel = np.flatnonzero(pick)
+    _, first = np.unique(prob[sel], return_index=True)
+    sel = sel[first]
+    dst = send[prob[sel]]
+    u0, u1 = end_ratios(batch, rows[sel], prob[sel])
+    for arr, v in zip(out, (np.maximum(e[sel], 0.0), k0[sel], k1[sel], kin[sel], code[sel], u0, u1)):
+        arr[dst] = v
+    return tuple(out)
 
 
 def _solve_chosen(p0, p1, t0, t1, alpha, Ns, backend):
@@ -226,4 +279,4 @@ def _solve_chosen(p0, p1, t0, t1, alpha, Ns, backend):
     e, k0, k1, br, pa, kin = end_curvatures(batch, choice[has], has)
     ok = (np.isfinite(e) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(pa) & (k0 != 0) & (k1 != 0)
           & np.isfinite(kin) & (batch.rows["status"][choice[has]] == STATUS["ok"]))
-    return send, batch, (send[has[ok]], e[ok], k0[ok], k1[ok], br[ok], pa[ok], kin[ok])
+    return send, batch, (send[has[ok]], e[ok], k0[ok], k1[ok], br[ok], pa[ok], kin[ok], choice[has[ok]], has[ok])
