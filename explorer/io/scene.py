@@ -62,7 +62,7 @@ from .render_spec import DEFAULT_UNITS, RenderVariant, parse_render, parse_units
 TOP_KEYS = {"title", "description", "angles", "units", "defaults", "problem", "sweep", "candidates", "render",
             "curve", "spline"}
 SPLINE_KEYS = {"name", "points", "alpha", "N", "N_total", "closed", "weight", "start_tangent", "end_tangent",
-               "fixed", "inflection"}
+               "fixed", "inflection", "ends"}
 PROBLEM_KEYS = {"name", "alpha", "N", "start", "end", "theta0", "theta1"}
 SWEEP_KEYS = {"alpha", "N", "theta0", "theta1"}
 CANDIDATE_KEYS = {"delta", "n", "include_rejected"}
@@ -361,4 +361,5 @@ def parse_spline(d: dict, to_rad, where: str) -> SplineSpec:
     return SplineSpec.make(pts, alpha=_number(d["alpha"], "alpha", where), N=N, N_total=d.get("N_total"),
                            closed=d.get("closed", False), fixed=fixed,
                            weight=_number(d.get("weight", DEFAULT_WEIGHT), "weight", where),
-                           name=check_text(d.get("name", ""), "name", where), where=where, inflection=d.get("inflection", False))
+                           name=check_text(d.get("name", ""), "name", where), where=where, inflection=d.get("inflection", False),
+                           ends=d.get("ends", "free"))

@@ -23,6 +23,7 @@ from .numbers import quote
 from .problem import MAX_N
 
 N_MIN = 2
+ENDS = ("free", "clamped", "natural")    # end conditions, as of cubic splines (docs/spline.md, (142)-(143))
 DEFAULT_WEIGHT = 1e4          # w: the joint term dominates (curvature nearly continuous at the joints)
 
 
@@ -37,6 +38,7 @@ class SplineSpec:
     name: str = ""
     N_total: int | None = None          # as given (None: N per span was given)
     inflection: bool = False            # also weigh the S members' curvature jump at the inflection edge
+    ends: tuple = ("free", "free")      # (start, end) condition: free | clamped (given tangent) | natural (zero curvature)
 
     @property
     def point_count(self) -> int:
@@ -62,7 +64,7 @@ class SplineSpec:
     @classmethod
     def make(cls, points, *, alpha, N=None, N_total=None, closed: bool = False, fixed=None,
              weight: float = DEFAULT_WEIGHT, name: str = "", where: str = "",
-             inflection: bool = False) -> "SplineSpec":
+             inflection: bool = False, ends="free") -> "SplineSpec":
         """A checked SplineSpec; DLACError naming `where` (and the span or point) otherwise."""
         pre = f"{where}: " if where else ""
         if not isinstance(name, str):
@@ -133,8 +135,36 @@ class SplineSpec:
                             f"the fairest curve is the straight segment, not a dLAC")
         if not isinstance(inflection, (bool, np.bool_)):
             raise DLACError(f"{pre}spline 'inflection' must be true or false, got {quote(inflection)}")
+        pair = end_conditions(ends, pre)
+        _check_ends(pair, closed, fix, len(pts), alpha, pre)
         return cls(pts, alpha, Ns, closed, fix, weight, name, None if N_total is None else int(N_total),
-                   bool(inflection))
+                   bool(inflection), pair)
+
+
+def end_conditions(value, pre: str = "") -> tuple:
+    """"free" | "clamped" | "natural", or a pair [start, end] of them -> (start, end)."""
+    pair = (value, value) if isinstance(value, str) else tuple(value) if isinstance(value, (list, tuple)) else None
+    if pair is None or len(pair) != 2 or not all(isinstance(v, str) and v in ENDS for v in pair):
+        raise DLACError(f"{pre}spline 'ends' must be one of {', '.join(ENDS)} or a pair [start, end] of them, "
+                        f"got {quote(value)}")
+    return pair
+
+
+def _check_ends(ends: tuple, closed: bool, fixed: dict, count: int, alpha: float, pre: str) -> None:
+    """Closed splines have no ends; a clamped end needs its tangent, a natural one leaves it free
+    and needs alpha < 0 (an LAC reaches zero curvature at a finite point only for alpha < 0)."""
+    if closed:
+        if ends != ("free", "free"):
+            raise DLACError(f"{pre}a closed spline has no ends: 'ends' must be free, got {ends[0]}, {ends[1]}")
+        return
+    for which, idx, cond in (("start", 0, ends[0]), ("end", count - 1, ends[1])):
+        if cond == "clamped" and idx not in fixed:
+            raise DLACError(f"{pre}a clamped {which} needs its tangent ({which}_tangent)")
+        if cond == "natural" and idx in fixed:
+            raise DLACError(f"{pre}a natural {which} has a free tangent: drop {which}_tangent")
+        if cond == "natural" and not alpha < 0:
+            raise DLACError(f"{pre}a natural {which} (zero curvature) needs alpha < 0: an LAC with alpha >= 0 has "
+                            f"no point of zero curvature, got alpha = {alpha:g}")
 
 
 def _index(k, count: int, pre: str) -> int:

@@ -19,6 +19,8 @@ import types
 
 import numpy as np
 
+from kernels import get_backend
+
 from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from .result import SpanResult, SplineResult, evaluate
 from .search import SearchOptions, search
@@ -30,21 +32,31 @@ __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_c
 
 def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
     """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point)."""
-    phi, levels, solved, converged, reason = search(spec, backend, options, initial)
-    res = evaluate(spec, phi, backend, problems_solved=solved, levels=levels, converged=converged)
+    be = get_backend(backend) if isinstance(backend, str) else backend
+    phi, levels, solved, converged, reason = search(spec, be, options, initial)
+    codes, residual = None, None
+    if options.g2:
+        from .g2 import stage
+        phi, codes, residual, n, note = stage(spec, be, phi, options.g2_tol)
+        solved += n
+        reason += note
+    res = evaluate(spec, phi, be, problems_solved=solved, levels=levels, converged=converged, codes=codes)
     res.stop_reason = reason
+    res.g2_residual = residual
     return res
 
 
 def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, fixed=None,
            start_tangent=None, end_tangent=None, weight: float = DEFAULT_WEIGHT, name: str = "",
-           backend="numpy", initial=None, **search_options) -> SplineResult:
+           backend="numpy", initial=None, ends="free", **search_options) -> SplineResult:
     """A dLAC spline through `points` ([[x, y], ...]); angles in radians.
 
     N: per span (one integer, or one per span) or N_total (distributed by chord length);
     fixed: {point index: tangent}, start_tangent / end_tangent: the same for the first / last
     point; weight: w of the joint term; initial: start tangents (default: the estimate
-    `start`); search_options: SearchOptions fields (M, samples, window, tol, start, ...)."""
+    `start`); ends: "free" (least energy), "clamped" (start_tangent / end_tangent given) or
+    "natural" (zero end curvature, alpha < 0), or a pair (start, end) of them; search_options:
+    SearchOptions fields (M, samples, window, tol, start, search, g2, ...)."""
     fix = dict(fixed or {})
     pts = np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points
     for key, val in (("start_tangent", start_tangent), ("end_tangent", end_tangent)):
@@ -55,7 +67,7 @@ def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, 
                 raise DLACError(f"{key} and fixed[{idx}] both give the tangent at point {idx}")
             fix[idx] = val
     spec = SplineSpec.make(pts, alpha=alpha, N=N, N_total=N_total, closed=closed, fixed=fix, weight=weight,
-                           name=name)
+                           name=name, ends=ends)
     try:
         options = SearchOptions(**search_options)
     except TypeError as e:

@@ -23,35 +23,37 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from ..model.errors import DLACError
 from ..model.problem import wrap_angles
 from .spans import solve_coded, solve_flat
 
-ENDS = ("free", "clamped", "natural")
-STEPS = 0.5 ** np.arange(5)
-STENCIL = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+STEPS = 0.25 ** np.arange(6)
+STENCIL = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
-def end_conditions(value) -> tuple:
-    """"free" | "clamped" | "natural", or a pair (start, end) of them -> (start, end)."""
-    pair = (value, value) if isinstance(value, str) else tuple(value) if isinstance(value, (list, tuple)) else None
-    if pair is None or len(pair) != 2 or not all(isinstance(v, str) and v in ENDS for v in pair):
-        raise DLACError(f"ends must be one of {', '.join(ENDS)} or a pair [start, end] of them, got {value!r}")
-    return pair
+def _diff(T, ok, p: int, m: int, eps: float) -> np.ndarray:
+    """d/dx at column 0 from columns p (+eps) and m (-eps): central where both are feasible,
+    one-sided where one is (a span at the edge of its branch), nan where neither."""
+    with np.errstate(invalid="ignore"):
+        central = (T[:, p] - T[:, m]) / (2 * eps)
+        fwd = (T[:, p] - T[:, 0]) / eps
+        bwd = (T[:, 0] - T[:, m]) / eps
+    return np.where(ok[:, p] & ok[:, m], central, np.where(ok[:, p], fwd, np.where(ok[:, m], bwd, np.nan)))
 
 
 class State:
     """F and its Jacobian (sparse, equations x points) at one set of tangents."""
 
     def __init__(self, spec, phi, vals, eps: float, ends: tuple):
-        ex, c0, c1, u0, u1 = vals                       # each (K, 3): the stencil's columns
+        ex, c0, c1, u0, u1 = vals                       # each (K, 5): the stencil's columns
         K = spec.span_count
         s0, s1 = spec.span_points()
         L = float(np.mean(spec.chords()))
-        self.phi, self.finite = phi, bool(np.all(np.isfinite(ex)))
+        self.phi = phi
         j = np.arange(spec.point_count) if spec.closed else np.arange(1, spec.point_count - 1)
         into, out = (j - 1) % K, j % K
-        d = lambda T: ((T[:, 1] - T[:, 0]) / eps, (T[:, 2] - T[:, 0]) / eps)  # noqa: E731
+        ok = np.isfinite(ex)
+        d = lambda T: (_diff(T, ok, 1, 2, eps), _diff(T, ok, 3, 4, eps))  # noqa: E731
+        self.finite = bool(np.all(ok[:, 0]))
         (c0a, c0b), (c1a, c1b) = d(c0), d(c1)
         F = [L * (c0[out, 0] - c1[into, 0])]
         rows = np.arange(len(j))
@@ -78,13 +80,15 @@ class State:
         self.jac = sp.csr_matrix((np.concatenate([np.asarray(v, float) for v in V]),
                                   (np.concatenate([np.asarray(r) for r in R]),
                                    np.concatenate([np.asarray(c) for c in C]))), shape=(m, spec.point_count))
-        self.norm = float(np.linalg.norm(self.F)) if self.finite and np.all(np.isfinite(self.F)) else math.inf
+        good = self.finite and np.all(np.isfinite(self.F)) and np.all(np.isfinite(self.jac.data))
+        self.norm = float(np.linalg.norm(self.F)) if good else math.inf
         self.energy = float(np.sum(ex[:, 0]))
 
 
 def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
     """The States of T sets of tangents (phis (T, P)), one batch; (states, problems).  codes:
-    each span's branch (explorer.spline.spans.solve_coded), None: the chosen members."""
+    (T, K) each span's branch (explorer.spline.spans.solve_coded; -1: the chosen member), None:
+    the chosen members."""
     T, K = len(phis), spec.span_count
     s0, s1 = spec.span_points()
     t0 = phis[:, s0][:, :, None] + eps * STENCIL[None, None, :, 0]
@@ -94,73 +98,108 @@ def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
     if codes is None:
         ex, c0, c1, _, code, u0, u1 = solve_flat(spec.points, s0, s1, spec.N, spec.alpha, span, a, b, be, ratios=True)
     else:
-        ex, c0, c1, _, code, u0, u1 = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span, a, b, be,
-                                                  np.asarray(codes)[span])
-    vals = [v.reshape(T, K, 3) for v in (ex, c0, c1, u0, u1)]
-    code = code.reshape(T, K, 3)
+        want = np.broadcast_to(np.asarray(codes)[:, :, None], t0.shape).ravel()
+        ex, c0, c1, _, code, u0, u1 = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span, a, b, be, want)
+    vals = [v.reshape(T, K, len(STENCIL)) for v in (ex, c0, c1, u0, u1)]
+    code = code.reshape(T, K, len(STENCIL))
     states = [State(spec, phis[t], [v[t] for v in vals], eps, ends) for t in range(T)]
-    for t, s in enumerate(states):
-        s.codes = code[t, :, 0]
+    for t, st in enumerate(states):
+        st.codes = code[t, :, 0]
     return states, len(span)
 
 
-def polish(spec, be, phi: np.ndarray, ends: tuple = ("free", "free"), *, tol: float = 1e-12,
-           eps: float = 1e-7, max_iter: int = 30, max_step: float = 0.2, codes=None):
-    """Tangents near phi where F = 0; returns (phi, |F| (2-norm), iterations, problems solved).
+def _step(st, fi: np.ndarray, max_step: float):
+    """Newton's step for the free tangents fi: J dx = -F, least norm (144) where J is wide."""
+    A = st.jac[:, fi]
+    try:
+        if A.shape[0] == A.shape[1]:
+            dx = -spsolve(A.tocsc(), st.F)
+        else:
+            AAt = (A @ A.T).tocsc()
+            dx = -(A.T @ spsolve(AAt + 1e-14 * sp.identity(AAt.shape[0], format="csc"), st.F))
+    except (RuntimeError, ValueError):
+        return None
+    dx = np.asarray(dx, float).ravel()
+    if not np.all(np.isfinite(dx)):
+        return None
+    size = float(np.max(np.abs(dx), initial=0.0))
+    if size > max_step:
+        dx *= max_step / size
+    step = np.zeros_like(st.phi)
+    step[fi] = dx
+    return step
 
-    Each step solves J dx = -F for the free tangents (least norm where J has more columns than
-    rows, (144)), |dx| capped at max_step; the trial of least |F| among phi + t dx is taken,
-    and the iteration stops when |F| <= tol or no trial lowers it."""
+
+def polish(spec, be, phis: np.ndarray, ends: tuple = ("free", "free"), *, codes=None, tol: float = 1e-12,
+           eps: float = 1e-7, max_iter: int = 30, max_step: float = 0.2):
+    """Newton on F = 0 from T starts at once (phis (T, P), codes (T, K) or None); returns the
+    final States (one a start: .phi, .norm = |F|_2, .energy, .codes) and the problems solved.
+
+    Each iteration is one batch: every live start's trials phi + t dx (t in STEPS) with their
+    stencils; a start takes its trial of least |F| and stops when |F| <= tol or none lowers it."""
+    phis = np.atleast_2d(np.asarray(phis, float))
+    T, K = phis.shape[0], spec.span_count
+    cd = None if codes is None else np.broadcast_to(np.asarray(codes, np.int64), (T, K))
     free = np.ones(spec.point_count, bool)
     free[list(spec.fixed)] = False
-    (st,), solved = probe(spec, be, phi[None], eps, ends, codes)
-    if not math.isfinite(st.norm):
-        return phi, math.inf, 0, solved
-    if not np.any(free):
-        return phi, st.norm, 0, solved
     fi = np.flatnonzero(free)
-    for it in range(1, max_iter + 1):
-        if st.norm <= tol:
-            return st.phi, st.norm, it - 1, solved
-        A = st.jac[:, fi]
-        try:
-            if A.shape[0] == A.shape[1]:
-                dx = -spsolve(A.tocsc(), st.F)
-            else:                       # least norm: dx = -A^T (A A^T)^(-1) F   (144)
-                AAt = (A @ A.T).tocsc()
-                dx = -(A.T @ spsolve(AAt + 1e-14 * sp.identity(AAt.shape[0], format="csc"), st.F))
-        except (RuntimeError, ValueError):
+    states, solved = probe(spec, be, phis, eps, ends, cd)
+    live = [t for t in range(T) if math.isfinite(states[t].norm) and len(fi)]
+    for _ in range(max_iter):
+        steps = {}
+        for t in live:
+            if states[t].norm > tol:
+                step = _step(states[t], fi, max_step)
+                if step is not None:
+                    steps[t] = step
+        if not steps:
             break
-        dx = np.asarray(dx, float).ravel()
-        if not np.all(np.isfinite(dx)):
-            break
-        size = float(np.max(np.abs(dx), initial=0.0))
-        if size > max_step:
-            dx *= max_step / size
-        step = np.zeros_like(phi)
-        step[fi] = dx
-        trials, n = probe(spec, be, st.phi[None] + STEPS[:, None] * step[None], eps, ends, codes)
+        who = list(steps)
+        trial_phi = np.concatenate([states[t].phi[None] + STEPS[:, None] * steps[t][None] for t in who])
+        trial_codes = None if cd is None else np.repeat(cd[who], len(STEPS), axis=0)
+        trials, n = probe(spec, be, trial_phi, eps, ends, trial_codes)
         solved += n
-        norms = np.array([t.norm for t in trials])
-        k = int(np.argmin(norms))
-        if not norms[k] < st.norm:
-            break
-        st = trials[k]
-    return st.phi, st.norm, it, solved
+        live = []
+        for i, t in enumerate(who):
+            mine = trials[i * len(STEPS):(i + 1) * len(STEPS)]
+            k = int(np.argmin([m.norm for m in mine]))
+            if mine[k].norm < states[t].norm:
+                states[t] = mine[k]
+                live.append(t)
+    return states, solved
 
 
-def check_ends(spec, ends: tuple) -> None:
-    """Closed splines have no ends; clamped ends need their tangents; natural ends alpha < 0."""
-    if spec.closed and ends != ("free", "free"):
-        raise DLACError(f"{spec.label()}: a closed spline has no ends (ends must be free, got {ends[0]}, {ends[1]})")
-    P = spec.point_count
-    for k, (which, idx) in enumerate((("start", 0), ("end", P - 1))):
-        fixed = idx in spec.fixed or (idx - P) in spec.fixed
-        if ends[k] == "clamped" and not fixed:
-            raise DLACError(f"{spec.label()}: a clamped {which} needs its tangent ({which}_tangent)")
-        if ends[k] == "natural":
-            if fixed:
-                raise DLACError(f"{spec.label()}: a natural {which} leaves its tangent free (drop {which}_tangent)")
-            if not spec.alpha < 0:
-                raise DLACError(f"{spec.label()}: a natural {which} (zero curvature) needs alpha < 0 "
-                                f"(an LAC with alpha >= 0 has no point of zero curvature), got alpha = {spec.alpha:g}")
+def alternatives(spec, st, shifts=(-2, -1, 1, 2)) -> np.ndarray:
+    """Branch codes to start the polish from: the state's own, and for each S span the same with
+    its inflection edge n moved by each of `shifts` (another member of the span's family, where
+    the minimum-energy one leaves no G2 solution nearby).  (T, K)."""
+    from ..pipeline.solve import SHAPE_S
+    base = np.asarray(st.codes, np.int64)
+    out = [base]
+    for j in range(spec.span_count):
+        c = int(base[j])
+        if c < 0 or (c >> 40) != SHAPE_S:
+            continue
+        n = (c >> 20) & ((1 << 20) - 1)
+        for d in shifts:
+            if 0 <= n + d <= int(spec.N[j]):
+                alt = base.copy()
+                alt[j] = (((c >> 40) << 20) + n + d) << 20         # root rank 0 of that n
+                out.append(alt)
+    return np.array(out)
+
+
+def stage(spec, be, phi: np.ndarray, tol: float):
+    """The polish after the search: (tangents, branch codes or None, |F|, problems, note).  The
+    polish keeps every span on the branch (shape, n, root) of its member at the search's
+    tangents; where it reaches |F| <= tol its tangents and members are the spline's, else the
+    search's stand (the note says so)."""
+    (st,), solved = probe(spec, be, phi[None], 1e-7, spec.ends)
+    if not math.isfinite(st.norm):
+        return phi, None, st.norm, solved, "; G2 polish: a span leaves its branch at the search's tangents"
+    (fin,), n = polish(spec, be, phi[None], spec.ends, codes=st.codes[None], tol=tol)
+    solved += n
+    if fin.norm <= tol:
+        return fin.phi, fin.codes, fin.norm, solved, f"; G2 polish: |F| = {fin.norm:.2g}"
+    return phi, None, st.norm, solved, (f"; G2 polish: not reached (|F| = {fin.norm:.2g} at best: a span's "
+                                        f"branch ends before the joints match), the search's tangents kept")

@@ -19,7 +19,7 @@ from ..model.problems import Problems
 from ..model.splinespec import SplineSpec
 from ..pipeline.solve import SHAPE_S, solve_batch
 from .search import joint_points, scale_of, true_cost
-from .spans import end_curvatures
+from .spans import coded_choice, end_curvatures
 
 
 @dataclass
@@ -67,14 +67,25 @@ class SplineResult:
     backend: str = "numpy"
     stop_reason: str = ""
     inflection_term: float = 0.0    # w sum (L 2 ci)^2 over the S spans (spec.inflection)
+    g2_residual: float | None = None    # |F| of the G2 polish (explorer.spline.g2), None: not run
     _batch: object = None
     _families: list | None = None
 
     def families(self) -> list:
-        """One Family per span (its chosen member: the span's dLAC in full, vertices included)."""
+        """One Family per span (its chosen member: the span's dLAC in full, vertices included;
+        where the G2 polish kept a span on another branch than the minimum-energy member's, that
+        member is the chosen one)."""
         if self._families is None:
             from ..pipeline.families import families
-            self._families = families(self._batch)
+            fams = families(self._batch)
+            for fam, sp in zip(fams, self.spans):
+                c = fam.chosen
+                if c is not None and c.n == sp.n and abs(c.q[0] - sp.q0) <= 1e-9 * abs(sp.q0):
+                    continue
+                best = [i for i, m in enumerate(fam.solutions) if m.n == sp.n and abs(m.q[0] - sp.q0) <= 1e-9 * abs(sp.q0)]
+                if best:
+                    fam.choice = best[0]
+            self._families = fams
         return self._families
 
     def solutions(self) -> list:
@@ -138,8 +149,10 @@ class SplineResult:
 
 
 def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: int = 0, levels=(),
-             converged: bool = True) -> SplineResult:
-    """The spline at the given tangents: each span's chosen (minimum-energy) dLAC, one batch."""
+             converged: bool = True, codes=None) -> SplineResult:
+    """The spline at the given tangents: each span's chosen (minimum-energy) dLAC, one batch;
+    codes: per span the branch (explorer.spline.spans.solve_coded's code) of its member instead,
+    where it has an ok one (the G2 polish's)."""
     be = get_backend(backend) if isinstance(backend, str) else backend
     phi = np.asarray(tangents, np.float64)
     if phi.shape != (spec.point_count,):
@@ -152,7 +165,7 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
         batch = solve_batch(pb, be)
     except DLACError as e:
         raise DLACError(f"{spec.label()}: {_span_name(str(e), s0, s1)}") from None
-    choice = batch.choice()
+    choice = batch.choice() if codes is None else coded_choice(batch, codes)
     missing = np.flatnonzero(choice < 0)
     if len(missing):
         j = int(missing[0])

@@ -76,6 +76,8 @@ class SearchOptions:
     M_hop: int = 7                  # fast: candidates per point of a hop
     hop_window: float = 0.02        # fast: a hop's half-width (radians)
     eps: float = 1e-6               # newton: the stencil step (radians)
+    g2: bool = True                 # the G2 polish after the search (explorer.spline.g2)
+    g2_tol: float = 1e-9            # its target |F| (L x the joints' jumps, the natural ends' (142)/(143))
 
     def check(self) -> "SearchOptions":
         for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels", "M_coarse", "M_refine", "M_hop"):
@@ -105,6 +107,8 @@ class SearchOptions:
             raise DLACError(f"spline search: hop_window must be in (0, pi/2], got {self.hop_window!r}")
         if self.search not in SEARCHES:
             raise DLACError(f"spline search: search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
+        if not (isinstance(self.g2_tol, (int, float)) and self.g2_tol > 0):
+            raise DLACError(f"spline search: g2_tol must be > 0, got {self.g2_tol!r}")
         if not (isinstance(self.eps, (int, float)) and 0 < self.eps <= 1e-2):
             raise DLACError(f"spline search: eps must be in (0, 0.01], got {self.eps!r}")
         if self.start not in ESTIMATES:

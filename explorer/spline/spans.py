@@ -263,6 +263,23 @@ def solve_coded(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray
     return tuple(out)
 
 
+def coded_choice(batch, codes: np.ndarray) -> np.ndarray:
+    """Per problem the row of its member on branch codes[i] (solve_flat's code) where codes[i] >= 0
+    and one is ok, else the chosen row (Batch.choice())."""
+    out = batch.choice()
+    r = batch.rows
+    rows = np.flatnonzero(r["status"] == STATUS["ok"])
+    if not len(rows):
+        return out
+    prob = r["problem"][rows]
+    _, _, _, br, _, _ = end_curvatures(batch, rows, prob)
+    hit = (br >> 2) == np.asarray(codes)[prob]
+    sel = rows[hit]
+    _, first = np.unique(prob[hit], return_index=True)
+    out[prob[hit][first]] = sel[first]
+    return out
+
+
 def _solve_chosen(p0, p1, t0, t1, alpha, Ns, backend):
     """The problems p0 (t0) -> p1 (t1) whose tangents both leave the chord, one solve_batch:
     (their indices `send`, the Batch, (dst, excess, c0, c1, branch, param, ci) of those whose
