@@ -189,17 +189,39 @@ def alternatives(spec, st, shifts=(-2, -1, 1, 2)) -> np.ndarray:
     return np.array(out)
 
 
+def starts(spec, phi: np.ndarray) -> np.ndarray:
+    """The polish's starts: the search's tangents and, for each natural end, the same with that
+    end's tangent mirrored from its neighbour's about the end chord (a circular end span: a C
+    member, the only kind whose end can be natural, (141))."""
+    out = [phi]
+    if spec.closed or "natural" not in spec.ends:
+        return np.array(out)
+    alt = phi.copy()
+    P = spec.points
+    for k, (i, j) in enumerate(((0, 1), (len(P) - 1, len(P) - 2))):
+        if spec.ends[k] == "natural":
+            d = P[j] - P[i] if k == 0 else P[i] - P[j]
+            A = math.atan2(d[1], d[0])
+            alt[i] = 2.0 * A - phi[j]
+    return np.array(out + [wrap_angles(alt)])
+
+
 def stage(spec, be, phi: np.ndarray, tol: float):
-    """The polish after the search: (tangents, branch codes or None, |F|, problems, note).  The
-    polish keeps every span on the branch (shape, n, root) of its member at the search's
-    tangents; where it reaches |F| <= tol its tangents and members are the spline's, else the
-    search's stand (the note says so)."""
-    (st,), solved = probe(spec, be, phi[None], 1e-7, spec.ends)
-    if not math.isfinite(st.norm):
-        return phi, None, st.norm, solved, "; G2 polish: a span leaves its branch at the search's tangents"
-    (fin,), n = polish(spec, be, phi[None], spec.ends, codes=st.codes[None], tol=tol)
+    """The polish after the search: (tangents, branch codes or None, |F|, problems, note).  From
+    each start (`starts`) the polish keeps every span on the branch (shape, n, root) of its
+    member there; the start that reaches |F| <= tol with the least energy gives the spline's
+    tangents and members, else the search's stand (the note says so)."""
+    S = starts(spec, phi)
+    first, solved = probe(spec, be, S, 1e-7, spec.ends)
+    ok = [i for i, st in enumerate(first) if math.isfinite(st.norm)]
+    if not ok:
+        return phi, None, first[0].norm, solved, "; G2 polish: a span leaves its branch at the search's tangents"
+    fin, n = polish(spec, be, S[ok], spec.ends, codes=np.array([first[i].codes for i in ok]), tol=tol)
     solved += n
-    if fin.norm <= tol:
-        return fin.phi, fin.codes, fin.norm, solved, f"; G2 polish: |F| = {fin.norm:.2g}"
-    return phi, None, st.norm, solved, (f"; G2 polish: not reached (|F| = {fin.norm:.2g} at best: a span's "
-                                        f"branch ends before the joints match), the search's tangents kept")
+    good = [st for st in fin if st.norm <= tol]
+    if good:
+        best = min(good, key=lambda st: st.energy)
+        return best.phi, best.codes, best.norm, solved, f"; G2 polish: |F| = {best.norm:.2g}"
+    best = min(fin, key=lambda st: st.norm)
+    return phi, None, first[0].norm, solved, (f"; G2 polish: not reached (|F| = {best.norm:.2g} at best: a span's "
+                                              f"branch ends before the joints match), the search's tangents kept")
