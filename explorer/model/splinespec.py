@@ -61,6 +61,14 @@ class SplineSpec:
     def label(self) -> str:
         return self.name or "spline"
 
+    def with_ends(self, ends, where: str = "") -> "SplineSpec":
+        """The same spline with other end conditions (checked as make checks them)."""
+        from dataclasses import replace
+        pre = f"{where}: " if where else ""
+        pair = end_conditions(ends, pre)
+        _check_ends(pair, self.closed, self.fixed, self.point_count, self.alpha, pre)
+        return replace(self, ends=pair)
+
     @classmethod
     def make(cls, points, *, alpha, N=None, N_total=None, closed: bool = False, fixed=None,
              weight: float = DEFAULT_WEIGHT, name: str = "", where: str = "",

@@ -139,6 +139,8 @@ class SplineResult:
             "joint_energy": self.joint_term,
             "inflection_energy": self.inflection_term,
             "inflection": self.spec.inflection,
+            "ends": list(self.spec.ends),
+            "g2_residual": self.g2_residual,
             "joints": [int(j) for j in self.joints],
             "joint_curvature_jumps": [float(v) for v in self.joint_curvature_jumps],
             "curvature_scale": self.scale,

@@ -33,8 +33,15 @@ def add_arguments(p):
     p.add_argument("--samples", type=int, default=None, metavar="S",
                    help="solved candidates per point and level (7); 0: every DP candidate solved")
     p.add_argument("--tol", type=float, default=None, metavar="RAD", help="angle tolerance in radians (1e-6)")
-    p.add_argument("--search", choices=("grid", "newton"), default=None,
-                   help="grid: coarse-to-fine levels with a DP (default); newton: Newton on the tangents")
+    p.add_argument("--search", choices=("grid", "fast", "newton"), default=None,
+                   help="grid: coarse-to-fine levels with a DP (default); fast: a coarse DP, refining DP rounds "
+                        "and Newton; newton: Newton on the tangents")
+    p.add_argument("--ends", default=None, metavar="COND[,COND]",
+                   help="end conditions: free (least energy), clamped (the scene's start_tangent / end_tangent), "
+                        "natural (zero end curvature, alpha < 0); one for both ends or start,end "
+                        "(default: the scene's 'ends', else free)")
+    p.add_argument("--no-g2", dest="g2", action="store_false",
+                   help="skip the G2 polish (Newton on the joints' curvature jumps) after the search")
     p.add_argument("--baseline", action="store_true", help="also solve each spline at its Bessel tangents")
     add_limit_arguments(p, solve=False)
     add_output_arguments(p)
@@ -53,7 +60,16 @@ def _options(args):
         kw["tol"] = args.tol
     if args.search is not None:
         kw["search"] = args.search
+    kw["g2"] = args.g2
     return SearchOptions(**kw).check()
+
+
+def _ends(text):
+    """--ends: "natural" or "natural,clamped" -> the value SplineSpec.with_ends takes (None: the scene's)."""
+    if text is None:
+        return None
+    parts = [t.strip() for t in text.split(",")]
+    return parts[0] if len(parts) == 1 else parts
 
 
 def _check_out(path: str, suffixes: tuple, flag: str) -> None:
@@ -81,6 +97,8 @@ def format_table(r, baseline=None) -> str:
     lines.append(f"  joint curvature jumps (1/length): {jumps or 'none'}")
     lines.append(f"  energy {r.energy:.8g} = fairing {r.fairing:.8g} + joints {r.joint_term:.8g} "
                  f"(L = {r.scale:.5g}); max |jump| / mean |k| = {r.max_relative_jump():.3g}")
+    if not spec.closed:
+        lines.append(f"  ends: start {spec.ends[0]}, end {spec.ends[1]}")
     lines.append(f"  {r.problems_solved} G1 problems solved in {len(r.levels)} levels on {r.backend}: "
                  f"{r.stop_reason or ('converged' if r.converged else 'not converged')}")
     if baseline is not None:
@@ -118,6 +136,10 @@ def _run(args):
         from .render import parse_size
         parse_size(args.size)
     opts = _options(args)
+    ends = _ends(args.ends)
+    if ends is not None:
+        from ...model.splinespec import end_conditions
+        end_conditions(ends, "--ends: ")
     scene = load_scene(args)
     if not scene.splines:
         raise DLACError(f"{args.scene}: the scene holds no [[spline]] table")
@@ -129,6 +151,8 @@ def _run(args):
     bar = Progress(len(scene.splines), label="spline", unit="splines")   # a terminal only, after a second
     try:
         for spec in scene.splines:
+            if ends is not None:
+                spec = spec.with_ends(ends, f"--ends {args.ends}: {spec.label()}")
             results.append(splines.solve(spec, backend, opts))
             if args.baseline:
                 baselines.append(splines.evaluate(spec, splines.bessel_tangents(spec.points, spec.closed), backend))
