@@ -80,8 +80,8 @@ def test_stencil_gradient_against_differences_of_J():
 
 
 def test_bad_search_options(tmp_path, capsys):
-    with pytest.raises(DLACError, match="search must be one of grid, newton"):
-        explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="fast")
+    with pytest.raises(DLACError, match="search must be one of fast, grid, newton"):
+        explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="quick")
     with pytest.raises(DLACError, match="eps must be in"):
         explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="newton", eps=0.5)
 
@@ -93,7 +93,7 @@ def test_cli_spline_newton(tmp_path, capsys):
     assert main(["spline", str(scene), "--backend", FAST, "--search", "newton", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)[0]
     assert d["converged"] and len(d["tangents"]) == 4
-    assert main(["spline", str(scene), "--search", "fast"]) == 2
+    assert main(["spline", str(scene), "--search", "quick"]) == 2
     assert "invalid choice" in capsys.readouterr().err
 
 

@@ -37,7 +37,7 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
     codes, residual = None, None
     if options.g2:
         from .g2 import stage
-        phi, codes, residual, n, note = stage(spec, be, phi, options.g2_tol)
+        phi, codes, residual, n, note = stage(spec, be, phi, options.g2_tol, options.g2_scatter)
         solved += n
         reason += note
     res = evaluate(spec, phi, be, problems_solved=solved, levels=levels, converged=converged, codes=codes)

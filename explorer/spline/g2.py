@@ -206,22 +206,38 @@ def starts(spec, phi: np.ndarray) -> np.ndarray:
     return np.array(out + [wrap_angles(alt)])
 
 
-def stage(spec, be, phi: np.ndarray, tol: float):
-    """The polish after the search: (tangents, branch codes or None, |F|, problems, note).  From
-    each start (`starts`) the polish keeps every span on the branch (shape, n, root) of its
-    member there; the start that reaches |F| <= tol with the least energy gives the spline's
-    tangents and members, else the search's stand (the note says so)."""
-    S = starts(spec, phi)
+SCATTER = (1e-3, 1e-2)      # radians: the spreads of the random starts (half the starts each)
+
+
+def _attempt(spec, be, S: np.ndarray, tol: float):
+    """Polish from the starts S, each on the branches of its members; (G2 states, all final
+    states, problems)."""
     first, solved = probe(spec, be, S, 1e-7, spec.ends)
     ok = [i for i, st in enumerate(first) if math.isfinite(st.norm)]
     if not ok:
-        return phi, None, first[0].norm, solved, "; G2 polish: a span leaves its branch at the search's tangents"
+        return [], [], solved
     fin, n = polish(spec, be, S[ok], spec.ends, codes=np.array([first[i].codes for i in ok]), tol=tol)
-    solved += n
-    good = [st for st in fin if st.norm <= tol]
+    return [st for st in fin if st.norm <= tol], fin, solved + n
+
+
+def stage(spec, be, phi: np.ndarray, tol: float, scatter: int = 0):
+    """The polish after the search: (tangents, branch codes or None, |F|, problems, note).  From
+    each start (`starts`; where none reaches G2, then `scatter` random starts near phi, seeded)
+    the polish keeps every span on the branch (shape, n, root) of its member there; the start
+    that reaches |F| <= tol with the least energy gives the spline's tangents and members, else
+    the search's stand (the note says so)."""
+    good, fin, solved = _attempt(spec, be, starts(spec, phi), tol)
+    if not good and scatter:
+        rng = np.random.default_rng(0)
+        spread = np.repeat(SCATTER, -(-scatter // len(SCATTER)))[:scatter, None]
+        S = wrap_angles(phi[None] + spread * rng.standard_normal((scatter, spec.point_count)))
+        S[:, list(spec.fixed)] = phi[list(spec.fixed)]
+        good, more, n = _attempt(spec, be, S, tol)
+        fin, solved = fin + more, solved + n
     if good:
         best = min(good, key=lambda st: st.energy)
         return best.phi, best.codes, best.norm, solved, f"; G2 polish: |F| = {best.norm:.2g}"
-    best = min(fin, key=lambda st: st.norm)
-    return phi, None, first[0].norm, solved, (f"; G2 polish: not reached (|F| = {best.norm:.2g} at best: a span's "
-                                              f"branch ends before the joints match), the search's tangents kept")
+    least = min((st.norm for st in fin), default=math.inf)
+    (st0,), n = probe(spec, be, phi[None], 1e-7, spec.ends)
+    return phi, None, st0.norm, solved + n, (f"; G2 polish: not reached (|F| = {least:.2g} at best: a span's "
+                                             f"branch ends before the joints match), the search's tangents kept")

@@ -78,6 +78,7 @@ class SearchOptions:
     eps: float = 1e-6               # newton: the stencil step (radians)
     g2: bool = True                 # the G2 polish after the search (explorer.spline.g2)
     g2_tol: float = 1e-9            # its target |F| (L x the joints' jumps, the natural ends' (142)/(143))
+    g2_scatter: int = 0             # random starts of the polish where its own starts miss G2 (0: none)
 
     def check(self) -> "SearchOptions":
         for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels", "M_coarse", "M_refine", "M_hop"):
@@ -107,6 +108,8 @@ class SearchOptions:
             raise DLACError(f"spline search: hop_window must be in (0, pi/2], got {self.hop_window!r}")
         if self.search not in SEARCHES:
             raise DLACError(f"spline search: search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
+        if isinstance(self.g2_scatter, bool) or not isinstance(self.g2_scatter, int) or self.g2_scatter < 0:
+            raise DLACError(f"spline search: g2_scatter must be an integer >= 0, got {self.g2_scatter!r}")
         if not (isinstance(self.g2_tol, (int, float)) and self.g2_tol > 0):
             raise DLACError(f"spline search: g2_tol must be > 0, got {self.g2_tol!r}")
         if not (isinstance(self.eps, (int, float)) and 0 < self.eps <= 1e-2):
