@@ -1,4 +1,4 @@
-"""search="fast": a coarse DP, a few refining DP rounds, then Newton on J (the default search).
+"""search="fast": a coarse DP, a few refining DP rounds, then Newton on J (opt-in: docs/spline.md).
 
 1. **Coarse round**: every free point gets M evenly spaced candidates phi_i + h [-1, 1] (h =
    `window`, the centre among them); all spans' M x M candidate pairs are ONE solve_batch call
@@ -92,7 +92,10 @@ def rounds_of(spec, opt) -> list:
     R = opt.rounds
     w = spec.weight
     lo = opt.continuation if opt.continuation else w
-    return [(opt.M_coarse, None, min(w, lo))] + [(opt.M_refine, r, min(w, lo)) for r in range(1, R + 1)]
+    out = [(opt.M_coarse, None, max(min(w, lo), w / 10.0 ** R))]
+    for r in range(1, R + 1):
+        out.append((opt.M_refine, r, max(min(w, lo), w / 10.0 ** (R - r)) if r < R else w))
+    return out
 
 
 def coarse_to_fine(spec, be, opt, phi: np.ndarray, user: np.ndarray):
@@ -129,59 +132,20 @@ def _check(spec, T) -> None:
                             f"candidate tangent pair")
 
 
-def fast(spec, be, opt, phi: np.ndarray, *, lam: float, lam_i: float, into, out, trace=None):
-    """The whole search: coarse-to-fine DP at the first weight of the continuation, Newton at
-    each weight up to w, then hops (a DP round around the tangents, Newton again) while they
-    lower J; (phi, J, Newton iterations, problems, converged, reason)."""
-    from dataclasses import replace
+def fast(spec, be, opt, phi: np.ndarray, *, lam: float, lam_i: float, into, out):
+    """The whole search: coarse-to-fine DP, then Newton at w; (phi, J, Newton iterations,
+    problems, converged, reason)."""
     from .newton import newton_phase, probe
-    from .search import weights
     user = np.zeros(spec.point_count, bool)
     user[list(spec.fixed)] = True
     if np.all(user):
         return phi, math.nan, 0, 0, True, "every tangent fixed"
-    ws = weights(spec.weight, opt.continuation)
-    L2 = float(np.mean(spec.chords())) ** 2
-    phi, solved = coarse_to_fine(replace(spec, weight=ws[0]), be, opt, phi, user)
-    its = 0
-    converged, reason = False, ""
-    st = None
-    for k, w in enumerate(ws + [None] * opt.hops):
-        if w is None:                       # a hop: one DP round of M_hop candidates in +-hop_window
-            T, n = _hop_tables(spec, be, st.phi, opt, user, lam_i)
-            solved += n
-            cost, idx = pick(spec, T, _hop_X(spec, opt), user, lam)
-            if not (math.isfinite(cost) and cost < st.J * (1 - 1e-9)):
-                break
-            phi = wrap_angles(np.where(user, st.phi, st.phi + _hop_X(spec, opt)[np.arange(spec.point_count), idx]))
-            w = spec.weight
-        lw = w * L2
-        (nst,), n = probe(replace(spec, weight=w), phi[None], opt.eps, be, lw, lam_i, into, out)
-        solved += n
-        if not nst.finite:
-            if st is None:
-                raise DLACError(f"{spec.label()}: no chain of feasible spans at the candidate tangents")
-            break
-        prev = st
-        nst, m, n, converged, reason = newton_phase(spec, be, nst, lam=lw, lam_i=lam_i, into=into, out=out,
-                                                    tol=opt.tol, window=opt.restart, eps=opt.eps,
-                                                    max_iter=opt.max_levels, user=user)
-        its += m
-        solved += n
-        if trace is not None:
-            trace.append((w, nst.J, n))
-        if prev is not None and w == spec.weight and prev.J <= nst.J:
-            st = prev
-            break
-        st, phi = nst, nst.phi
-    return st.phi, st.J, its, solved, converged, reason
-
-
-def _hop_X(spec, opt):
-    nodes = np.linspace(-1.0, 1.0, opt.M_hop)
-    nodes = np.concatenate([[0.0], nodes[nodes != 0.0]])
-    return np.broadcast_to(opt.hop_window * nodes, (spec.point_count, len(nodes))).copy()
-
-
-def _hop_tables(spec, be, phi, opt, user, lam_i):
-    return tables(spec, be, phi, _hop_X(spec, opt), user, lam_i)
+    phi, solved = coarse_to_fine(spec, be, opt, phi, user)
+    (st,), n = probe(spec, phi[None], opt.eps, be, lam, lam_i, into, out)
+    solved += n
+    if not st.finite:
+        raise DLACError(f"{spec.label()}: no chain of feasible spans at the candidate tangents")
+    st, its, n, converged, reason = newton_phase(spec, be, st, lam=lam, lam_i=lam_i, into=into, out=out,
+                                                 tol=opt.tol, window=opt.restart, eps=opt.eps,
+                                                 max_iter=opt.max_levels, user=user)
+    return st.phi, st.J, its, solved + n, converged, reason

@@ -72,16 +72,13 @@ class SearchOptions:
     M_coarse: int = 9               # fast: candidates per point of the coarse round
     rounds: int = 3                 # fast: refining DP rounds
     M_refine: int = 5               # fast: candidates per point of a refining round
-    hops: int = 3                   # fast: at most this many DP hops (a DP round around the tangents, Newton)
-    M_hop: int = 7                  # fast: candidates per point of a hop
-    hop_window: float = 0.02        # fast: a hop's half-width (radians)
     eps: float = 1e-6               # newton: the stencil step (radians)
     g2: bool = True                 # the G2 polish after the search (explorer.spline.g2)
     g2_tol: float = 1e-9            # its target |F| (L x the joints' jumps, the natural ends' (142)/(143))
     g2_scatter: int = 0             # random starts of the polish where its own starts miss G2 (0: none)
 
     def check(self) -> "SearchOptions":
-        for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels", "M_coarse", "M_refine", "M_hop"):
+        for key in ("M", "M_fine", "max_levels", "stage_levels", "first_levels", "M_coarse", "M_refine"):
             v = getattr(self, key)
             least = 1 if key.endswith("levels") else 2
             if isinstance(v, bool) or not isinstance(v, int) or v < least:
@@ -100,12 +97,8 @@ class SearchOptions:
             raise DLACError(f"spline search: continuation must be > 0 (or None), got {self.continuation!r}")
         if not (0 < self.restart <= math.pi / 2):
             raise DLACError(f"spline search: restart must be in (0, pi/2], got {self.restart!r}")
-        for key in ("rounds", "hops"):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise DLACError(f"spline search: {key} must be an integer >= 0, got {v!r}")
-        if not (0 < self.hop_window <= math.pi / 2):
-            raise DLACError(f"spline search: hop_window must be in (0, pi/2], got {self.hop_window!r}")
+        if isinstance(self.rounds, bool) or not isinstance(self.rounds, int) or self.rounds < 0:
+            raise DLACError(f"spline search: rounds must be an integer >= 0, got {self.rounds!r}")
         if self.search not in SEARCHES:
             raise DLACError(f"spline search: search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
         if isinstance(self.g2_scatter, bool) or not isinstance(self.g2_scatter, int) or self.g2_scatter < 0:

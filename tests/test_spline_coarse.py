@@ -1,0 +1,86 @@
+"""search="fast" (explorer.spline.fast): the coarse-to-fine DP on exact candidate tables and
+Newton.  The DP's chain (open and closed, with held points) equals brute force on the same
+tables; on the scene's all-C rows the search reaches the grid search's optimum or a lower J."""
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+import explorer
+from explorer.io.scene import load_scene
+from explorer.model.splinespec import SplineSpec
+from explorer.spline import SearchOptions
+from explorer.spline.fast import _chain, pick, tables
+from kernels import available_backends
+
+FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
+
+
+def brute(spec, T, allowed, lam, order):
+    E, C0, C1 = T
+    s0, s1 = spec.span_points()
+    P, M = allowed.shape
+    best = (np.inf, None)
+    for idx in itertools.product(*[np.flatnonzero(allowed[i]) for i in range(P)]):
+        idx = np.array(idx)
+        J = sum(E[j, idx[s0[j]], idx[s1[j]]] for j in order)
+        for p, q in zip(order, list(order[1:]) + ([order[0]] if spec.closed else [])):
+            J += lam * (C0[q, idx[s0[q]], idx[s1[q]]] - C1[p, idx[s0[p]], idx[s1[p]]]) ** 2
+        if J < best[0]:
+            best = (J, idx)
+    return best
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_the_chain_is_the_brute_force_minimum(closed):
+    rng = np.random.default_rng(3)
+    P, M = 5, 3
+    pts = np.stack([np.arange(P), rng.normal(size=P)], 1)
+    spec = SplineSpec.make(pts, alpha=-1.0, N=9, closed=closed)
+    K = spec.span_count
+    T = (rng.uniform(0, 1, (K, M, M)), rng.normal(size=(K, M, M)), rng.normal(size=(K, M, M)))
+    T[0][0, 1, 2] = np.inf
+    allowed = np.ones((P, M), bool)
+    allowed[2, 1:] = False
+    order = np.arange(K)
+    if closed:
+        allowed[0] = allowed[1] = np.arange(M) == 1        # the cut (0, 1), held at candidate 1
+    cost, path = _chain(spec, T, order, allowed, 0.7)
+    want, idx = brute(spec, T, allowed, 0.7, order)
+    assert cost == pytest.approx(want, rel=1e-12)
+    s0, s1 = spec.span_points()
+    np.testing.assert_array_equal(np.append(s0, s1[-1]) if not closed else np.append(s0, s0[0]),
+                                  np.arange(K + 1) % P)
+    np.testing.assert_array_equal(path[:P], idx)
+
+
+def test_tables_are_the_exact_span_values():
+    spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == "spiral-like row")
+    phi = explorer.spline.circle_tangents(spec.points)
+    X = np.broadcast_to(np.array([0.0, -0.05, 0.05]), (spec.point_count, 3)).copy()
+    user = np.zeros(spec.point_count, bool)
+    user[4] = True
+    (E, C0, C1), n = tables(spec, FAST, phi, X, user, 0.0)
+    assert n == 3 * 3 * 6 + 3 * 2                         # spans touching the held point 4: 3 pairs each
+    assert np.all(np.isinf(E[3, :, 1:])) and np.all(np.isinf(E[4, 1:, :]))
+    j, a, b = 2, 1, 2
+    r = explorer.spline.evaluate(spec, np.where(np.arange(spec.point_count) == j, phi + X[:, a],
+                                                np.where(np.arange(spec.point_count) == j + 1, phi + X[:, b], phi)),
+                                 FAST)
+    assert E[j, a, b] == pytest.approx(r.spans[j].excess, rel=1e-9, abs=1e-12)
+    assert C0[j, a, b] == pytest.approx(r.spans[j].curvature_start, rel=1e-9)
+    assert C1[j, a, b] == pytest.approx(r.spans[j].curvature_end, rel=1e-9)
+    cost, idx = pick(spec, (E, C0, C1), X, user, 10.0)
+    assert np.isfinite(cost) and idx[4] == 0
+
+
+@pytest.mark.parametrize("name", ["spiral-like row", "closed row"])
+def test_fast_reaches_the_grid_optimum_on_the_all_C_rows(name):
+    spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == name)
+    grid = explorer.spline.solve(spec, FAST, SearchOptions(search="grid", g2=False))
+    fast = explorer.spline.solve(spec, FAST, SearchOptions(search="fast", g2=False))
+    assert "coarse-to-fine DP" in fast.stop_reason
+    assert fast.energy <= grid.energy * (1 + 1e-3)          # closed: the same J; spiral: 1.3 % lower
+    assert fast.max_relative_jump() <= 1e-2
