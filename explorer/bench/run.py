@@ -510,16 +510,19 @@ def _peer_us(bench, problems) -> float | None:
 
 def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
     """A 10-span dLAC spline at M = 64 (explorer.spline.bench_case: N = 39 a span, alpha = -1):
-    the whole tangent search and the final spans, per spline, on every backend; skipped where
-    the S stage's rate (the s_solve rows, 3e4 problems a spline) says it cannot fit the budget,
-    and where no S stage was timed."""
+    the whole tangent search (search "grid", the default, and "fast") with the G2 polish and the
+    final spans, per spline, on every backend; skipped where the S stage's rate (the s_solve
+    rows, 3e4 problems a spline) says it cannot fit the budget, and where no S stage was timed."""
+    from dataclasses import replace
+
     from .. import spline
-    spec, options = spline.bench_case()
+    spec, base = spline.bench_case()
     rows = []
-    for (name, f32), be in objs.items():
+    for ((name, f32), be), search in ((item, search) for item in objs.items() for search in ("grid", "fast")):
+        options = replace(base, search=search)
         per = rates.get((be.name, be.float_type, "S"))
-        row = dict(backend=be.name, float_type=be.float_type, spans=len(spec.points) - 1, M=options.M,
-                   N=int(spec.N[0]))
+        row = dict(backend=be.name, float_type=be.float_type, search=search, spans=len(spec.points) - 1,
+                   M=options.M, N=int(spec.N[0]))
         res, skip = (bench.measure(lambda be=be: spline.solve(spec, be, options), per * 3e4, repeats=3) if per
                      else (None, "skipped: no S solve row to estimate it from (--workloads s_solve)"))
         if skip:
@@ -527,8 +530,9 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
         else:
             med, times, _, result = res
             row.update(median_s=med, times_s=times, ms_per_spline=1e3 * med, problems_solved=result.problems_solved,
-                       energy=result.energy, max_jump=float(max(abs(j) for j in result.joint_curvature_jumps)))
-        log(f"spline {be.name} {be.float_type}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
+                       energy=result.energy, max_jump=float(max(abs(j) for j in result.joint_curvature_jumps)),
+                       max_relative_jump=result.max_relative_jump())
+        log(f"spline {be.name} {be.float_type} {search}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
                                                                          f"{row['problems_solved']} problems"))
         rows.append(row)
     return rows
@@ -677,7 +681,7 @@ def format_text(res: dict) -> str:
                      f"(solve {_fmt(r['solve_median_ms'])} ms; backend used {r['used']})"))
     lines += ["", "dLAC spline, 10 spans at M = 64 (N = 39 a span; the whole tangent search):"]
     for r in res.get("spline", []):
-        head = f"  {r['backend']:<16} {r['float_type']:<8}"
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r.get('search', 'grid'):<5}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['ms_per_spline']:>9.4g} ms/spline  ({r['problems_solved']} problems, J = {r['energy']:.4g})"))
     for m in res.get("memory", []):
