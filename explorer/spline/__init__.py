@@ -9,7 +9,10 @@
 Span i of the spline is the G1 problem (P_i, phi_i) -> (P_(i+1), phi_(i+1)) solved by the C- or
 S-shaped dLAC of minimum fairing energy (the end of Sec. 7.2); the tangents phi_i minimise the
 spans' excess energies plus w x the squared jumps of the discrete curvature (Remark 5.1) at the
-joints (explorer.spline.search).  Layering: above explorer.pipeline (it imports pipeline, model,
+joints (explorer.spline.search: search "grid", the default; "fast", explorer.spline.fast;
+"newton"), then the G2 polish drives the jumps, and a natural end's condition, to zero where the
+spans' branches allow it (explorer.spline.g2; end conditions spec.ends: free / clamped /
+natural, docs/spline.md (140)-(144)).  Layering: above explorer.pipeline (it imports pipeline, model,
 kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
 """
 from __future__ import annotations

@@ -3,7 +3,8 @@
 Each span between consecutive points is a G1 problem solved by the C- or S-shaped dLAC of
 minimum fairing energy; the tangents at the points are found by a batched coarse-to-fine
 search minimising the spans' excess energies plus w x the squared curvature jumps at the
-joints (docs/spline.md).  Prints a table per spline (or --json: one object per spline);
+joints (docs/spline.md), then a G2 polish; --ends sets the end conditions (free, clamped,
+natural, or start,end).  Prints a table per spline (or --json: one object per spline);
 -o/--output writes by the file's suffix: .parquet one row per span, .json or .csv the splines
 as JSON or CSV polylines (as --export does); any other suffix is an error; --render draws the
 splines and their curvature to PNG.  --baseline also reports the spline with the
