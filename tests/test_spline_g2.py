@@ -87,6 +87,8 @@ def test_the_polish_makes_the_all_C_rows_G2(name):
     assert g2.joint_term <= 1e-12 * g2.energy
     assert g2.energy <= plain.energy * 1.01                     # the least-norm steps (144) move little
     assert np.max(np.abs(np.angle(np.exp(1j * (g2.tangents - plain.tangents))))) < 1e-3
+    for sp, sol in zip(g2.spans, g2.solutions()):           # the families' chosen members are the spans'
+        assert sol.q[0] == pytest.approx(sp.q0, rel=1e-12) and sol.shape == sp.shape
 
 
 def test_where_the_polish_cannot_reach_G2_the_search_stands():
