@@ -27,6 +27,7 @@ from ..model.problem import wrap_angles
 from .spans import solve_coded, solve_flat
 
 STEPS = 0.25 ** np.arange(6)
+STALL = 4                   # a start stops after this many iterations in a row that cut |F| by < 10 %
 STENCIL = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
@@ -136,7 +137,8 @@ def polish(spec, be, phis: np.ndarray, ends: tuple = ("free", "free"), *, codes=
     final States (one a start: .phi, .norm = |F|_2, .energy, .codes) and the problems solved.
 
     Each iteration is one batch: every live start's trials phi + t dx (t in STEPS) with their
-    stencils; a start takes its trial of least |F| and stops when |F| <= tol or none lowers it."""
+    stencils; a start takes its trial of least |F| and stops when |F| <= tol, when none lowers
+    it, or after STALL iterations in a row that each cut |F| by less than a tenth."""
     phis = np.atleast_2d(np.asarray(phis, float))
     T, K = phis.shape[0], spec.span_count
     cd = None if codes is None else np.broadcast_to(np.asarray(codes, np.int64), (T, K))
@@ -145,6 +147,7 @@ def polish(spec, be, phis: np.ndarray, ends: tuple = ("free", "free"), *, codes=
     fi = np.flatnonzero(free)
     states, solved = probe(spec, be, phis, eps, ends, cd)
     live = [t for t in range(T) if math.isfinite(states[t].norm) and len(fi)]
+    slow = np.zeros(T, np.int64)             # iterations in a row that cut |F| by less than 1/10
     for _ in range(max_iter):
         steps = {}
         for t in live:
@@ -164,8 +167,10 @@ def polish(spec, be, phis: np.ndarray, ends: tuple = ("free", "free"), *, codes=
             mine = trials[i * len(STEPS):(i + 1) * len(STEPS)]
             k = int(np.argmin([m.norm for m in mine]))
             if mine[k].norm < states[t].norm:
+                slow[t] = slow[t] + 1 if mine[k].norm > 0.9 * states[t].norm else 0
                 states[t] = mine[k]
-                live.append(t)
+                if slow[t] < STALL:           # Newton on a smooth branch cuts |F| far faster
+                    live.append(t)
     return states, solved
 
 
