@@ -1,7 +1,7 @@
 """The G2 polish: the joints' curvature jumps, and the natural ends' conditions, driven to zero.
 
 After the search (which weighs the jumps by w, explorer.spline.search) the tangents are moved
-by Newton's method on the equations (docs/spline.md (140)-(146))
+by Newton's method on the equations (docs/spline.md (140)-(144))
 
     F_j(phi) = L (c0_(j) - c1_(j-1)) = 0             every joint j            (140)
     F_s(phi) = (3 - u0) / 2 = 0                      a natural start          (142)
@@ -12,8 +12,9 @@ with u0 = (q_1 / q_0)^a of the first span and u1 = (q_(N-1) / q_N)^a of the last
 ends the system is square (one equation a free tangent), with a free end it has fewer equations
 than unknowns and each step is the least-norm one (144), so the tangents move as little as G2
 needs and the energy stays at the search's minimum to second order.  Every span's residual
-inputs at its pair and its two forward neighbours (step eps) are one batch with the line
-search's trials (t = 1, 1/2, ..., 1/16): one solve_batch call an iteration.
+inputs at its pair and its four neighbours (step eps: central differences, one-sided beside a
+branch's edge) are one batch with the line
+search's trials (t = 1, 1/4, ..., 1/1024): one solve_batch call an iteration.
 """
 from __future__ import annotations
 
