@@ -68,7 +68,11 @@ def take_strings(codes, texts, mask=None) -> pa.Array:
     offsets = np.zeros(len(codes) + 1, np.int32)
     np.cumsum(L, out=offsets[1:])
     blob = np.frombuffer(b"".join(enc) or b"\0", np.uint8)
-    idx = np.repeat(starts[c] - offsets[:-1], L) + np.arange(int(offsets[-1]))     # a null row: L = 0
+    if offsets[-1]:
+        idx = np.repeat(starts[c] - offsets[:-1], L) + np.arange(int(offsets[-1]))     # a null row: L = 0
+        data = blob[idx]
+    else:                                       # every row empty or null (unnamed problems)
+        data = blob[:0].copy()
     valid, nulls = _validity(mask, len(codes))
-    return pa.Array.from_buffers(pa.string(), len(codes), [valid, pa.py_buffer(offsets), pa.py_buffer(blob[idx].copy())],
+    return pa.Array.from_buffers(pa.string(), len(codes), [valid, pa.py_buffer(offsets), pa.py_buffer(data)],
                                  null_count=nulls)

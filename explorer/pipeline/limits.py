@@ -99,6 +99,7 @@ MEMORY_FRACTION = 0.5         # of the machine's memory (or of an address-space 
 CANDIDATE_BYTES = 200         # an S candidate's columns (SCandidates, masks, copies)
 ROW_BYTES = 500               # a root's row columns (kernel outputs, concatenation, the merge)
 TABLE_ROW_BYTES = 400         # a family table row (numpy columns and Arrow, one chunk waiting)
+CHUNKS_IN_FLIGHT = 3          # a sweep's chunks at once: written, tabled, solved (explorer.pipeline.sweep.sweep)
 GRID_ROW_BYTES = 300          # a raw-grid row (--candidates: s_evaluate's outputs, Arrow)
 MEMBER_BYTES = 2000           # a Solution or Rejected object besides its arrays
 MEMBER_ARRAY_BYTES = 72       # per vertex of a Solution: q, u, curvature, turning, (91), vertices
@@ -296,15 +297,16 @@ def estimate_batch(problems, frames, backend, *, every_n: bool, all_n: bool, fam
 
 def estimate_chunks(problems, frames, backend, chunks, *, all_n: bool, grid_size: int = 0,
                     limits: Limits = Limits()) -> Estimate:
-    """The cost of a sweep in chunks (ranges of problems): two chunks' rows at once (one being
-    written while the next is solved), the largest kernel call, the work of all."""
+    """The cost of a sweep in chunks (ranges of problems): three chunks' rows at once (one being
+    written, the next one's table built, the one after it solved: explorer.pipeline.sweep.sweep),
+    the largest kernel call, the work of all."""
     c = problem_costs(problems, frames, backend, every_n=False, all_n=all_n, grid_size=grid_size, limits=limits)
     with np.errstate(over="ignore", invalid="ignore"):
         per = c["resident"] + c["members"] * TABLE_ROW_BYTES + c["rows"] * GRID_ROW_BYTES
         starts = np.asarray([r.start for r in chunks], np.int64)
         chunk = np.add.reduceat(per, starts) if len(starts) else np.zeros(1)
     k = int(np.argmax(chunk)) if len(chunk) else 0
-    return _estimate(c, 2.0 * float(chunk[k]) if len(chunk) else 0.0, backend, len(problems), per)
+    return _estimate(c, CHUNKS_IN_FLIGHT * float(chunk[k]) if len(chunk) else 0.0, backend, len(problems), per)
 
 
 def _estimate(c: dict, resident: float, backend, count: int, per=None) -> Estimate:

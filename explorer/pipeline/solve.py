@@ -360,15 +360,19 @@ def c_clear_of_collapse(q0, beta, N, ell, origin) -> np.ndarray:
 
 
 def _merge(groups: list[dict]) -> dict:
-    """The row groups as one set of columns, sorted by problem, then the rows' order."""
+    """The row groups as one set of columns, sorted by problem, then the rows' order.  One
+    non-empty group (an S chunk, in s_family_solve's order) is taken as it is, not copied."""
     n = [len(g["problem"]) for g in groups]
+    live = [(g, m) for g, m in zip(groups, n) if m] or list(zip(groups, n))[:1]
     out = {}
     for k in ROW_INTS + ROW_FLOATS + ("chosen",):
+        dt = _dtype(k)
         fill = False if k == "chosen" else 0 if k in ROW_INTS else np.nan
-        out[k] = np.concatenate([np.asarray(g[k]) if k in g else np.full(m, fill) for g, m in zip(groups, n)]
-                                ).astype(_dtype(k)) if groups else np.zeros(0, _dtype(k))
+        cols = [np.asarray(g[k]) if k in g else np.full(m, fill, dt) for g, m in live]
+        out[k] = (cols[0] if len(cols) == 1 else np.concatenate(cols)).astype(dt, copy=False) if cols \
+            else np.zeros(0, dt)
     p, o = out["problem"], out["order"]
-    if sum(m > 0 for m in n) <= 1 and np.all((p[1:] > p[:-1]) | ((p[1:] == p[:-1]) & (o[1:] > o[:-1]))):
+    if len(live) <= 1 and np.all((p[1:] > p[:-1]) | ((p[1:] == p[:-1]) & (o[1:] > o[:-1]))):
         return out                      # one group in order already (an S chunk: s_family_solve's order)
     perm = np.lexsort((o, p))
     return {k: v[perm] for k, v in out.items()}

@@ -32,6 +32,7 @@ import json
 import shlex
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Iterator
 
@@ -101,7 +102,16 @@ def total_segments(problems) -> int:
 def problem_work(problems: Problems, grid_size: int | None = None, all_n: bool = False):
     """(candidates, candidate-segments, raw-grid rows) per problem, what a chunk holds: an S
     problem's candidates near (85) (every n with all_n or a raw grid), a C problem one curve;
-    a candidate of N has N + 1 terms."""
+    a candidate of N has N + 1 terms.  Kept with the problems (a sweep's plan and its progress
+    read it: computed once)."""
+    cache = problems.__dict__.setdefault("_work", {})
+    key = (grid_size, bool(all_n))
+    if key not in cache:
+        cache[key] = _problem_work(problems, grid_size, all_n)
+    return cache[key]
+
+
+def _problem_work(problems: Problems, grid_size: int | None, all_n: bool):
     frames = problems.frames()
     N = problems.N
     cand = np.ones(len(N), np.int64)
@@ -180,18 +190,24 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
     """The rows of a Batch as a FAMILY_SCHEMA table, with a row for every problem without a
     feasible member (`reason` says why; null on the members' rows); ids: the problems' global
     indices."""
-    rows, problems = dict(batch.rows), batch.problems
+    problems = batch.problems
     extra = problem_rows(batch)
-    m, k = len(rows["problem"]), len(extra["problem"])
-    for key, v in rows.items():
-        fill = extra.get(key, np.full(k, 0 if v.dtype.kind in "iu" else np.nan, v.dtype))
-        rows[key] = np.concatenate([v, np.asarray(fill, v.dtype)])
-    chosen = np.concatenate([batch.chosen, np.zeros(k, bool)])
+    m, k = len(batch.rows["problem"]), len(extra["problem"])
+    # each problem's extra row after its members' (both sorted by problem): the members' places
+    # in the table, then every column written once into them and the others
+    extra_at = np.arange(k) + np.searchsorted(batch.rows["problem"], extra["problem"], side="right")
+    at = np.ones(m + k, bool)
+    at[extra_at] = False
+    rows = {}
+    for key, v in batch.rows.items():
+        col = np.empty(m + k, v.dtype)
+        col[at] = v
+        col[extra_at] = extra[key] if key in extra else (0 if v.dtype.kind in "iu" else np.nan)
+        rows[key] = col
+    chosen = np.zeros(m + k, bool)
+    chosen[at] = batch.chosen
     reason_code = np.full(m + k, -1, np.int32)
-    reason_code[m:] = _REASON_CODES[np.minimum(extra["status"], len(STATUS_NAMES) - 1), extra["shape"]]
-    perm = np.argsort(rows["problem"], kind="stable")          # each problem's row after its members'
-    rows = {key: v[perm] for key, v in rows.items()}
-    chosen, reason_code = chosen[perm], reason_code[perm]
+    reason_code[extra_at] = _REASON_CODES[np.minimum(extra["status"], len(STATUS_NAMES) - 1), extra["shape"]]
     local = rows["problem"]
     member = reason_code < 0
     is_s = rows["shape"] == SHAPE_S
@@ -304,22 +320,34 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
     seg = problem_work(problems, grid, all_n)[1]
     skip = set(skip)
     total = int(np.sum(seg))
-    done = int(sum(np.sum(seg[rg.start:rg.stop]) for i, rg in enumerate(chunks) if i in skip))
-    for i, rg in enumerate(chunks):
-        if i in skip:
-            continue
+    todo = [(i, rg) for i, rg in enumerate(chunks) if i not in skip]
+    done = [int(sum(np.sum(seg[rg.start:rg.stop]) for i, rg in enumerate(chunks) if i in skip))]
+
+    def solve(rg):
+        """The kernels' half of a chunk (a second thread: the next chunk is solved while this
+        one's table is built and the one before is written); progress is called from here only."""
         part = problems.take(np.arange(rg.start, rg.stop))
         ids = np.arange(rg.start, rg.stop)
         size = int(np.sum(seg[rg.start:rg.stop]))
-        within = (lambda frac, d=done, sz=size: progress(d + frac * sz, total)) if progress else None
-        fam = sweep_chunk(part, backend, problem_ids=ids, all_n=all_n, limits=limits, progress=within,
-                          estimate=False)
+        within = (lambda frac, d=done[0], sz=size: progress(d + frac * sz, total)) if progress else None
+        batch = solve_batch(part, backend, all_n=all_n, limits=limits, progress=within, straight="skip",
+                            estimate=False)
         cand = (candidates_chunk(part, backend, candidates["delta"], problem_ids=ids,
                                  n=candidates.get("n", "all"), limits=limits) if candidates else None)
-        done += size
+        done[0] += size
         if progress:
-            progress(done, total)
-        yield fam, cand, rg
+            progress(done[0], total)
+        return batch, cand, ids
+
+    pool = ThreadPoolExecutor(1, thread_name_prefix="dlac-solve")
+    try:
+        ahead = pool.submit(solve, todo[0][1]) if todo else None
+        for j, (_, rg) in enumerate(todo):
+            batch, cand, ids = ahead.result()
+            ahead = pool.submit(solve, todo[j + 1][1]) if j + 1 < len(todo) else None
+            yield family_table(batch, ids), cand, rg
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def sweep_metadata(backend, *, table: str, scene_path: str = "", scene_sha256: str = "",
