@@ -228,9 +228,10 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
     is_s = frames.is_s & live
     is_c = ~frames.is_s & live & ~spiral
     # S: candidates built (every n, or those near (85)) and solved (inside (85), or all with all_n)
+    inside = None if all_n else lemma_count(frames.theta0, frames.theta1, N)
     built = np.where(is_s, np.maximum(N - 1.0, 0.0) if every_n or all_n or grid_size
-                     else np.minimum(np.maximum(N - 1.0, 0.0), lemma_count(frames.theta0, frames.theta1, N) + 5), 0.0)
-    solved = np.where(is_s, np.maximum(N - 1.0, 0.0) if all_n else lemma_count(frames.theta0, frames.theta1, N), 0.0)
+                     else np.minimum(np.maximum(N - 1.0, 0.0), inside + 5), 0.0)
+    solved = np.where(is_s, np.maximum(N - 1.0, 0.0) if all_n else inside, 0.0)
     members = solved + is_c
     members = members + (spiral & ~frames.is_s)
     M = np.where(is_c, c_grid_points(N, a), 0.0)
