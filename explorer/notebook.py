@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 
-from .model.errors import DLACError
+from .model.errors import InputError
 from .model.problems import Problems
 from .pipeline.limits import Limits
 
@@ -34,7 +34,7 @@ def problems_of(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0)) -> P
         x1, y1 = (np.asarray(v, float) for v in end)
         cols = np.broadcast_arrays(*(np.asarray(v) for v in (x0, y0, theta0, x1, y1, theta1, alpha, N)))
     except (TypeError, ValueError) as e:
-        raise DLACError(f"sweep: theta0, theta1, alpha, N, start and end must broadcast together ({e})") from None
+        raise InputError(f"sweep: theta0, theta1, alpha, N, start and end must broadcast together ({e})") from None
     names = ("x0", "y0", "theta0", "x1", "y1", "theta1", "alpha", "N")
     return Problems.of(**{k: np.ravel(v) for k, v in zip(names, cols)})
 
@@ -47,7 +47,7 @@ def sweep(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0), backend="a
     from .pipeline.choose import CRITERIA
     from .pipeline.sweep import FAMILY_SCHEMA, sweep as run_sweep, sweep_estimate, sweep_metadata, sweep_plan
     if criterion not in CRITERIA:
-        raise DLACError(f"unknown choice criterion {criterion!r}; known: {', '.join(sorted(CRITERIA))}")
+        raise InputError(f"unknown choice criterion {criterion!r}; known: {', '.join(sorted(CRITERIA))}")
     problems = problems_of(theta0, theta1, alpha, N, start, end)
     be = get_backend(backend) if isinstance(backend, str) else backend
     chunks = sweep_plan(problems, be, all_n=all_n, limits=limits)            # as explorer.io.parquet.write_sweep

@@ -15,7 +15,7 @@ import os
 import re
 import sys
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 
 COMMANDS = ("solve", "backends", "sweep", "render", "view", "regress", "bench", "flow", "export", "spline")
 
@@ -24,7 +24,7 @@ class OneLineParser(argparse.ArgumentParser):
     """argparse that reports usage errors on one line, exit 2."""
 
     def error(self, message):
-        raise DLACError(message)
+        raise InputError(message)
 
 
 LONG_WORD = re.compile(r"\S{161,}")

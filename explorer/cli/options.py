@@ -6,7 +6,7 @@ import math
 import re
 import sys
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 
 UNITS = {"": 1, "b": 1, "k": 1 << 10, "kb": 1000, "kib": 1 << 10, "m": 1 << 20, "mb": 10**6, "mib": 1 << 20,
          "g": 1 << 30, "gb": 10**9, "gib": 1 << 30, "t": 1 << 40, "tb": 10**12, "tib": 1 << 40}
@@ -22,7 +22,7 @@ def parse_bytes(text: str, flag: str = "--max-memory") -> float:
     except (ValueError, KeyError):
         v = math.nan
     if not (math.isfinite(v) and v > 0):
-        raise DLACError(f"{flag} must be a positive size like 8G, 512M or 2e9 (bytes), got {text!r}")
+        raise InputError(f"{flag} must be a positive size like 8G, 512M or 2e9 (bytes), got {text!r}")
     return v
 
 
@@ -32,7 +32,7 @@ def parse_count(text: str, flag: str) -> float:
     except ValueError:
         v = math.nan
     if not (math.isfinite(v) and v >= 1):
-        raise DLACError(f"{flag} must be a number >= 1 like 1e12, got {text!r}")
+        raise InputError(f"{flag} must be a number >= 1 like 1e12, got {text!r}")
     return v
 
 
@@ -92,7 +92,7 @@ def output_format(path: str | None, formats: dict, flag: str = "-o/--output", de
     if not suffix and default is not None:
         return default
     what = f"unknown suffix {suffix!r}" if suffix else "no suffix"
-    raise DLACError(f"{flag} {path}: {what}; the format follows the suffix: {known}")
+    raise InputError(f"{flag} {path}: {what}; the format follows the suffix: {known}")
 
 
 def add_output_arguments(p) -> None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import importlib.resources
 from pathlib import Path
 
-from ..model.errors import DLACError
+from ..model.errors import InputError
 
 
 def scenes_dir() -> Path | None:
@@ -38,4 +38,4 @@ def resolve_scene(arg) -> Path:
             return found
     known = ", ".join(builtin_scenes()) or "none in this installation"
     reason = "is a folder" if p.is_dir() else "no such file"
-    raise DLACError(f"cannot read scene {arg}: {reason}, and not a built-in scene (built-in: {known})")
+    raise InputError(f"cannot read scene {arg}: {reason}, and not a built-in scene (built-in: {known})")

@@ -25,9 +25,9 @@ import numpy as np
 
 from kernels.extras import missing
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError, OutputError
 from ..model.problems import as_problems
-from .atomic import atomic_path, write_bytes_atomic
+from .atomic import atomic_path, check_target, write_bytes_atomic
 
 MANIFEST = "manifest.json"
 TABLES = ("family", "candidates")
@@ -152,9 +152,9 @@ def load_manifest(out_dir: Path, meta: dict) -> dict:
     try:
         man = json.loads(f.read_text())
     except (OSError, ValueError) as e:
-        raise DLACError(f"{f}: unreadable manifest ({e}); remove it or use another --output") from None
+        raise OutputError(f"{f}: unreadable manifest ({e}); remove it or use another --output") from None
     if man.get("scene_sha256") != meta["dlac.scene_sha256"] or man.get("plan") != meta["dlac.plan"]:
-        raise DLACError(f"{out_dir} holds a sweep of another scene or plan; use another --output")
+        raise OutputError(f"{out_dir} holds a sweep of another scene or plan; use another --output")
     return man
 
 
@@ -180,9 +180,9 @@ def connect(scheduler: str | None, workers: int, timeout: float = 10.0):
         try:
             return Client(scheduler, timeout=f"{timeout}s"), None
         except (OSError, TimeoutError) as e:
-            raise DLACError(f"no Dask scheduler answers at {scheduler} within {timeout:g} s ({type(e).__name__})") from None
+            raise InputError(f"no Dask scheduler answers at {scheduler} within {timeout:g} s ({type(e).__name__})") from None
         except ValueError as e:
-            raise DLACError(f"bad scheduler address {scheduler!r}: {e}") from None
+            raise InputError(f"bad scheduler address {scheduler!r}: {e}") from None
     with warnings.catch_warnings():                 # "port 8787 in use": no dashboard is asked for
         warnings.simplefilter("ignore")
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -208,7 +208,7 @@ def quiet_dask():
 def _task_error(chunk: Chunk, e: BaseException) -> DLACError:
     """A chunk's failure on its worker as one line."""
     if isinstance(e, DLACError):
-        return DLACError(f"chunk {chunk.index} (problems {chunk.start + 1}..{chunk.stop}): {e}")
+        return type(e)(f"chunk {chunk.index} (problems {chunk.start + 1}..{chunk.stop}): {e}")
     text = str(e).strip().splitlines()[0] if str(e).strip() else ""
     return DLACError(f"chunk {chunk.index} (problems {chunk.start + 1}..{chunk.stop}) failed on its worker: "
                      f"{type(e).__name__}{': ' + text if text else ''}; finished chunks are kept, rerun to resume")
@@ -226,12 +226,10 @@ def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "a
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise DLACError(f"--output {out_dir} exists and is not a folder")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise DLACError(f"cannot write {out_dir}: folder {parent} does not exist")
+        raise OutputError(f"--output {out_dir} exists and is not a folder")
+    check_target(out_dir, folder_ok=True)
     if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
-        raise DLACError(f"timeout must be a finite number of seconds > 0, got {timeout!r}")
+        raise InputError(f"timeout must be a finite number of seconds > 0, got {timeout!r}")
     problems = as_problems(problems)
     options = dict(options or {})
     grid = options.get("candidates") or {}
@@ -275,7 +273,7 @@ def _run_chunks(client, problems, todo, out: Path, existed: bool, man: dict, bac
     try:
         out.mkdir(exist_ok=True)
     except OSError as e:
-        raise DLACError(f"cannot create {out}: {e.strerror or e}") from None
+        raise OutputError(f"cannot create {out}: {e.strerror or e}") from None
     try:
         save_manifest(out, man)
         futures = {client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,

@@ -10,7 +10,7 @@ import os
 import re
 from pathlib import Path
 
-from ..model.errors import DLACError
+from ..model.errors import OutputError
 from .atomic import shown
 
 
@@ -33,10 +33,10 @@ def refuse_inputs(outputs=(), inputs=(), folders=()) -> None:
             continue
         for inp in inputs:
             if same_file(out, inp):
-                raise DLACError(f"refusing to write {shown(out)}: it is the input {shown(inp)}, which this "
-                                f"command reads; nothing was written (choose another output)")
+                raise OutputError(f"refusing to write {shown(out)}: it is the input {shown(inp)}, which this "
+                                  f"command reads; nothing was written (choose another output)")
     for folder, names in folders:
         for inp in inputs:
             if re.fullmatch(names, inp.name) and same_file(Path(folder) / inp.name, inp):
-                raise DLACError(f"refusing to write into {shown(folder)}: it would overwrite the input "
-                                f"{shown(inp)}, which this command reads; nothing was written")
+                raise OutputError(f"refusing to write into {shown(folder)}: it would overwrite the input "
+                                  f"{shown(inp)}, which this command reads; nothing was written")

@@ -21,7 +21,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..model.errors import DLACError
+from ..model.errors import OutputError
 from .atomic import HOST, describe_os_error, shown
 
 POLL_S = 0.1
@@ -76,11 +76,11 @@ def output_locks(paths, wait: bool = False):
                 lock.acquire()
             except Timeout:
                 who = holder(target) or "another process"
-                raise DLACError(f"cannot write {shown(target)}: another dlac run ({who}) is writing it; "
-                                f"wait for it with --wait, or choose another output") from None
+                raise OutputError(f"cannot write {shown(target)}: another dlac run ({who}) is writing it; "
+                                  f"wait for it with --wait, or choose another output") from None
             except OSError as e:
-                raise DLACError(f"cannot write {shown(target)}: cannot create its lock file {shown(lp.name, 60)}: "
-                                f"{describe_os_error(e)}") from None
+                raise OutputError(f"cannot write {shown(target)}: cannot create its lock file {shown(lp.name, 60)}: "
+                                  f"{describe_os_error(e)}") from None
             stack.callback(_release, lock, lp)
             held.paths.append(target)
         yield held

@@ -30,9 +30,9 @@ import pyarrow.parquet as pq
 
 from kernels.status import STATUS
 
-from .atomic import atomic_path, write_bytes_atomic
+from .atomic import atomic_path, check_target, write_bytes_atomic
 from .scene import Scene, load_scene
-from ..model.errors import DLACError
+from ..model.errors import OutputError
 from ..model.problems import COLUMNS, as_problems
 from ..pipeline import arrow
 from ..pipeline.sweep import (CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_estimate, sweep_metadata,
@@ -76,14 +76,7 @@ def read_metadata(path) -> dict[str, str]:
 
 def check_writable(path) -> None:
     """Fail early, in one line, for an output that cannot be written."""
-    p = Path(path)
-    if p.is_dir():
-        raise DLACError(f"cannot write {path}: it is a folder")
-    folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise DLACError(f"cannot write {path}: folder {folder} is not writable")
+    check_target(path, writable=True)
 
 
 # Dictionary pages only where values repeat (the categorical columns and a problem's own values on
@@ -198,7 +191,7 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
     try:
         stage.mkdir(exist_ok=True)
     except OSError as e:
-        raise DLACError(f"cannot write {out}: cannot create {stage}: {e.strerror or e}") from None
+        raise OutputError(f"cannot write {out}: cannot create {stage}: {e.strerror or e}") from None
     done = {int(k): v for k, v in man["done"].items()
             if (stage / _part(int(k), "family")).exists() and (cpath is None or (stage / _part(int(k), "candidates")).exists())}
     summary["resumed"] = len(done)

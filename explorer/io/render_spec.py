@@ -31,7 +31,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field, replace
 
-from ..model.errors import DLACError
+from ..model.errors import InputError, LimitError
 from ..model.numbers import quote
 
 SIZE_RE = re.compile(r"^\s*(\d+)\s*[xX\u00d7]\s*(\d+)\s*$")
@@ -50,10 +50,10 @@ def parse_size(text, what: str = "--size") -> tuple[int, int]:
     """'WIDTHxHEIGHT' -> (w, h), each side MIN_SIZE..MAX_SIZE pixels."""
     m = SIZE_RE.match(text if isinstance(text, str) else "")
     if not m:
-        raise DLACError(f"{what} must be WIDTHxHEIGHT in pixels, like 1600x1000, got {quote(text)}")
+        raise InputError(f"{what} must be WIDTHxHEIGHT in pixels, like 1600x1000, got {quote(text)}")
     w, h = int(m.group(1)), int(m.group(2))
     if not (MIN_SIZE <= w <= MAX_SIZE and MIN_SIZE <= h <= MAX_SIZE):
-        raise DLACError(f"{what} {w}x{h}: each side must be between {MIN_SIZE} and {MAX_SIZE} pixels")
+        raise LimitError(f"{what} {w}x{h}: each side must be between {MIN_SIZE} and {MAX_SIZE} pixels")
     return w, h
 
 
@@ -88,23 +88,23 @@ class RenderVariant:
 def _options(table: dict, base: RenderVariant, where: str, keys) -> RenderVariant:
     bad = set(table) - set(keys)
     if bad:
-        raise DLACError(f"{where}: unknown key '{sorted(bad)[0]}' (known: {', '.join(sorted(keys))})")
+        raise InputError(f"{where}: unknown key '{sorted(bad)[0]}' (known: {', '.join(sorted(keys))})")
     out = replace(base, given=base.given | (set(table) & set(OPTION_KEYS)))
     if "size" in table:
         out = replace(out, size=parse_size(table["size"], f"{where}: 'size'"))
     for key in ("map", "comb", "include_rejected"):
         if key in table:
             if not isinstance(table[key], bool):
-                raise DLACError(f"{where}: '{key}' must be true or false, got {quote(table[key])}")
+                raise InputError(f"{where}: '{key}' must be true or false, got {quote(table[key])}")
             out = replace(out, **{key: table[key]})
     if "max_panels" in table:
         k = table["max_panels"]
         if isinstance(k, bool) or not isinstance(k, int) or k < 1:
-            raise DLACError(f"{where}: 'max_panels' must be an integer >= 1, got {quote(k)}")
+            raise InputError(f"{where}: 'max_panels' must be an integer >= 1, got {quote(k)}")
         out = replace(out, max_panels=k)
     if "choose" in table:
         if table["choose"] not in CHOICES:
-            raise DLACError(f"{where}: 'choose' must be one of {', '.join(CHOICES)}, got {quote(table['choose'])}")
+            raise InputError(f"{where}: 'choose' must be one of {', '.join(CHOICES)}, got {quote(table['choose'])}")
         out = replace(out, choose=table["choose"])
     return out
 
@@ -114,17 +114,17 @@ def parse_render(table, where: str = "<scene>") -> tuple[RenderVariant, ...]:
     if table is None:
         return (RenderVariant(),)
     if not isinstance(table, dict):
-        raise DLACError(f"{where}: 'render' must be a table ([render])")
+        raise InputError(f"{where}: 'render' must be a table ([render])")
     plain = _options(table, RenderVariant(), f"{where}: [render]", RENDER_KEYS)
     variants = table.get("variants", {})
     if not isinstance(variants, dict):
-        raise DLACError(f"{where}: [render] 'variants' must be a table of name = {{ options }}")
+        raise InputError(f"{where}: [render] 'variants' must be a table of name = {{ options }}")
     out = [plain]
     for name, opts in variants.items():
         if not NAME_RE.match(name):
-            raise DLACError(f"{where}: [render.variants] name {quote(name)} must be letters, digits, '_' or '-'")
+            raise InputError(f"{where}: [render.variants] name {quote(name)} must be letters, digits, '_' or '-'")
         if not isinstance(opts, dict):
-            raise DLACError(f"{where}: [render.variants] '{name}' must be a table, like {{ map = true }}")
+            raise InputError(f"{where}: [render.variants] '{name}' must be a table, like {{ map = true }}")
         out.append(replace(_options(opts, plain, f"{where}: [render.variants] '{name}'", VARIANT_KEYS),
                            name=name))
     return tuple(out)
@@ -148,7 +148,7 @@ def pick(variants, name: str | None, where: str = "<scene>") -> RenderVariant:
         if v.name == (name or ""):
             return v
     known = ", ".join(v.name for v in variants if v.name) or "none"
-    raise DLACError(f"{where}: no render variant {name!r} in [render.variants] (known: {known})")
+    raise InputError(f"{where}: no render variant {name!r} in [render.variants] (known: {known})")
 
 
 def parse_units(value, where: str = "<scene>") -> str:
@@ -156,5 +156,5 @@ def parse_units(value, where: str = "<scene>") -> str:
     if value is None:
         return DEFAULT_UNITS
     if value not in UNITS:
-        raise DLACError(f"{where}: 'units' must be one of {', '.join(UNITS)}, got {value!r}")
+        raise InputError(f"{where}: 'units' must be one of {', '.join(UNITS)}, got {value!r}")
     return value

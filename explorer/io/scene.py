@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError, LimitError
 from .builtin import resolve_scene
 from ..model.numbers import MAX_TEXT, check_text, parse_integer, parse_number as _number, quote
 from ..model.problem import MAX_N, VALUE_KEYS, first_invalid
@@ -92,7 +92,7 @@ class Scene:
 
 def _point(v, key, where):
     if not (isinstance(v, list) and len(v) == 2):
-        raise DLACError(f"{where}: '{key}' must be a pair [x, y], got {quote(v)}")
+        raise InputError(f"{where}: '{key}' must be a pair [x, y], got {quote(v)}")
     return tuple(_number(c, key, where) for c in v)
 
 
@@ -100,18 +100,18 @@ def _axis_size(v, key, where) -> int:
     """The number of values of a sweep axis, checked before any is made."""
     if isinstance(v, list):
         if not v:
-            raise DLACError(f"{where}: sweep '{key}' is an empty list")
+            raise InputError(f"{where}: sweep '{key}' is an empty list")
         return len(v)
     if isinstance(v, dict):
         extra = set(v) - {"start", "stop", "num"}
         if extra or not {"start", "stop", "num"} <= set(v):
-            raise DLACError(f"{where}: sweep '{key}' needs {{start, stop, num}}, got keys {sorted(v)}")
+            raise InputError(f"{where}: sweep '{key}' needs {{start, stop, num}}, got keys {sorted(v)}")
         try:
             num = parse_integer(v["num"], f"{key}.num", where, lo=1)
         except DLACError:
-            raise DLACError(f"{where}: sweep '{key}.num' must be a positive integer, got {quote(v['num'])}") from None
+            raise InputError(f"{where}: sweep '{key}.num' must be a positive integer, got {quote(v['num'])}") from None
         return num
-    raise DLACError(f"{where}: sweep '{key}' must be a list or {{start, stop, num}}, got {quote(v)}")
+    raise InputError(f"{where}: sweep '{key}' must be a list or {{start, stop, num}}, got {quote(v)}")
 
 
 def _values(v, key, where) -> list:
@@ -124,43 +124,43 @@ def _values(v, key, where) -> list:
     with np.errstate(all="ignore"):
         vals = np.linspace(lo, hi, num)
     if not np.all(np.isfinite(vals)):
-        raise DLACError(f"{where}: sweep '{key}' from {lo:g} to {hi:g}: its step is beyond the float64 range")
+        raise InputError(f"{where}: sweep '{key}' from {lo:g} to {hi:g}: its step is beyond the float64 range")
     return list(vals)
 
 
 def _candidates(v, where, max_values: int = MAX_PROBLEMS) -> dict:
     if not isinstance(v, dict):
-        raise DLACError(f"{where}: 'candidates' must be a table")
+        raise InputError(f"{where}: 'candidates' must be a table")
     bad = set(v) - CANDIDATE_KEYS
     if bad:
-        raise DLACError(f"{where}: unknown candidates key '{sorted(bad)[0]}' (known: {', '.join(sorted(CANDIDATE_KEYS))})")
+        raise InputError(f"{where}: unknown candidates key '{sorted(bad)[0]}' (known: {', '.join(sorted(CANDIDATE_KEYS))})")
     out = dict(DEFAULT_CANDIDATES)
     if "delta" in v:
         d = v["delta"]
         if isinstance(d, dict):
             _axis_size(d, "delta", where)                    # checks the keys and num
             if _axis_size(d, "delta", where) > max_values:
-                raise DLACError(f"{where}: candidates 'delta.num' = {int(d['num']):,} values, more than {max_values:,}; "
-                                f"raise the limit with --max-problems")
+                raise LimitError(f"{where}: candidates 'delta.num' = {int(d['num']):,} values, more than {max_values:,}; "
+                                 f"raise the limit with --max-problems")
             lo, hi = _number(d["start"], "delta", where), _number(d["stop"], "delta", where)
             if not (lo > 0 and hi > 0):
-                raise DLACError(f"{where}: candidates 'delta' start and stop must be > 0")
+                raise InputError(f"{where}: candidates 'delta' start and stop must be > 0")
             with np.errstate(all="ignore"):
                 vals = list(np.geomspace(lo, hi, int(d["num"])))
         elif isinstance(d, list) and d:
             vals = [_number(x, "delta", where) for x in d]
         else:
-            raise DLACError(f"{where}: candidates 'delta' must be a non-empty list or {{start, stop, num}}")
+            raise InputError(f"{where}: candidates 'delta' must be a non-empty list or {{start, stop, num}}")
         if not all(math.isfinite(x) and x > 0 for x in vals):
-            raise DLACError(f"{where}: candidates 'delta' values must be finite and > 0")
+            raise InputError(f"{where}: candidates 'delta' values must be finite and > 0")
         out["delta"] = vals
     if "n" in v:
         if v["n"] not in ("all", "lemma"):
-            raise DLACError(f"{where}: candidates 'n' must be \"all\" or \"lemma\", got {quote(v['n'])}")
+            raise InputError(f"{where}: candidates 'n' must be \"all\" or \"lemma\", got {quote(v['n'])}")
         out["n"] = v["n"]
     if "include_rejected" in v:
         if not isinstance(v["include_rejected"], bool):
-            raise DLACError(f"{where}: [candidates] include_rejected must be true or false")
+            raise InputError(f"{where}: [candidates] include_rejected must be true or false")
         out["include_rejected"] = v["include_rejected"]
     return out
 
@@ -177,17 +177,17 @@ def check_document(doc: dict, where: str) -> None:
     while stack:
         v, path, depth = stack.pop()
         if depth > MAX_DEPTH:
-            raise DLACError(f"{where}: tables and arrays nested more than {MAX_DEPTH} deep (at '{_dotted(path)}')")
+            raise LimitError(f"{where}: tables and arrays nested more than {MAX_DEPTH} deep (at '{_dotted(path)}')")
         if isinstance(v, dict):
             for k, x in v.items():
                 if len(k) > MAX_TEXT:
-                    raise DLACError(f"{where}: a key of {len(k):,} characters (at most {MAX_TEXT:,}): {quote(k, 40)}")
+                    raise LimitError(f"{where}: a key of {len(k):,} characters (at most {MAX_TEXT:,}): {quote(k, 40)}")
                 stack.append((x, path + (k,), depth + 1))
         elif isinstance(v, list):
             stack.extend((x, path + (str(i),), depth + 1) for i, x in enumerate(v))
         elif isinstance(v, str) and len(v) > MAX_STRING:
-            raise DLACError(f"{where}: '{_dotted(path)}' is a string of {len(v):,} characters (at most "
-                            f"{MAX_STRING:,}): {quote(v, 40)}")
+            raise LimitError(f"{where}: '{_dotted(path)}' is a string of {len(v):,} characters (at most "
+                             f"{MAX_STRING:,}): {quote(v, 40)}")
 
 
 def _dotted(path) -> str:
@@ -199,10 +199,10 @@ def _entry(d: dict, axes: dict, to_rad, where: str) -> dict:
     (the last axis varying fastest)."""
     unknown = set(d) - PROBLEM_KEYS
     if unknown:
-        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(PROBLEM_KEYS))})")
+        raise InputError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(PROBLEM_KEYS))})")
     for key in ("alpha", "N", "theta0", "theta1"):
         if key not in d and key not in axes:
-            raise DLACError(f"{where}: missing key '{key}'")
+            raise InputError(f"{where}: missing key '{key}'")
     x0, y0 = _point(d.get("start", [0.0, 0.0]), "start", where)
     x1, y1 = _point(d.get("end", [1.0, 0.0]), "end", where)
     check_text(d.get("name", ""), "name", where)          # validated; the sweep names its problems itself
@@ -222,7 +222,7 @@ def _entry(d: dict, axes: dict, to_rad, where: str) -> dict:
                 N=column("N", lambda v: _integer_N(v, where)).astype(np.int64))
     bad = first_invalid(*(cols[k] for k in VALUE_KEYS), cols["N"])
     if bad:
-        raise DLACError(f"{where}: {bad[1]}")
+        raise InputError(f"{where}: {bad[1]}")
     return cols
 
 
@@ -232,17 +232,17 @@ def load_scene(path, max_problems: int = MAX_PROBLEMS, max_memory: float | None 
     try:
         data = p.read_bytes()
     except OSError as e:
-        raise DLACError(f"cannot read scene {path}: {e.strerror or e}") from None
+        raise InputError(f"cannot read scene {path}: {e.strerror or e}") from None
     try:
         doc = tomllib.loads(data.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise DLACError(f"{path}: not valid TOML: {quote(str(e), 200).strip(chr(39))}") from None
+        raise InputError(f"{path}: not valid TOML: {quote(str(e), 200).strip(chr(39))}") from None
     except RecursionError:
-        raise DLACError(f"{path}: not a scene: tables or arrays nested too deep to read") from None
+        raise LimitError(f"{path}: not a scene: tables or arrays nested too deep to read") from None
     except (ValueError, OverflowError) as e:                  # int() of a literal beyond 4300 digits
-        raise DLACError(f"{path}: not valid TOML here: {quote(str(e).split(';')[0], 120).strip(chr(39))}") from None
+        raise InputError(f"{path}: not valid TOML here: {quote(str(e).split(';')[0], 120).strip(chr(39))}") from None
     except MemoryError:
-        raise DLACError(f"{path}: not a scene: too large to read into memory") from None
+        raise LimitError(f"{path}: not a scene: too large to read into memory") from None
     return parse_scene(doc, str(path), hashlib.sha256(data).hexdigest(), max_problems, max_memory)
 
 
@@ -265,41 +265,41 @@ def check_expansion(total: int, sizes: list, where: str, max_memory: float | Non
     limit = max_memory if max_memory is not None else default_max_memory()
     if not need <= limit:
         default = "" if max_memory is not None else f" ({MEMORY_FRACTION:.0%} of this machine's)"
-        raise DLACError(f"{where}: the scene expands to {total:,} problems, about {format_bytes(need)} of memory "
-                        f"before solving, more than --max-memory {format_bytes(limit)}{default}")
+        raise LimitError(f"{where}: the scene expands to {total:,} problems, about {format_bytes(need)} of memory "
+                         f"before solving, more than --max-memory {format_bytes(limit)}{default}")
 
 
 def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problems: int = MAX_PROBLEMS,
                 max_memory: float | None = None) -> Scene:
     if not isinstance(doc, dict):
-        raise DLACError(f"{where}: a scene must be a table, got {quote(doc)}")
+        raise InputError(f"{where}: a scene must be a table, got {quote(doc)}")
     check_document(doc, where)
     unknown = set(doc) - TOP_KEYS
     if unknown:
-        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(TOP_KEYS))})")
+        raise InputError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(TOP_KEYS))})")
     angles = doc.get("angles", "degrees")
     if angles not in ("degrees", "radians"):
-        raise DLACError(f"{where}: 'angles' must be \"degrees\" or \"radians\", got {quote(angles)}")
+        raise InputError(f"{where}: 'angles' must be \"degrees\" or \"radians\", got {quote(angles)}")
     to_rad = math.radians if angles == "degrees" else (lambda x: x)
     defaults = doc.get("defaults", {})
     if not isinstance(defaults, dict):
-        raise DLACError(f"{where}: 'defaults' must be a table")
+        raise InputError(f"{where}: 'defaults' must be a table")
     entries = doc.get("problem", [{}] if "sweep" in doc or defaults else [])
     if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
-        raise DLACError(f"{where}: 'problem' must be an array of tables ([[problem]])")
+        raise InputError(f"{where}: 'problem' must be an array of tables ([[problem]])")
     sweep = doc.get("sweep", {})
     if not isinstance(sweep, dict):
-        raise DLACError(f"{where}: 'sweep' must be a table")
+        raise InputError(f"{where}: 'sweep' must be a table")
     bad = set(sweep) - SWEEP_KEYS
     if bad:
-        raise DLACError(f"{where}: unknown sweep key '{sorted(bad)[0]}' (known: {', '.join(sorted(SWEEP_KEYS))})")
+        raise InputError(f"{where}: unknown sweep key '{sorted(bad)[0]}' (known: {', '.join(sorted(SWEEP_KEYS))})")
     per_entry = math.prod(_axis_size(v, k, where) for k, v in sweep.items())   # Python ints: no overflow
     total = per_entry * len(entries)
     if total > max_problems:
-        raise DLACError(f"{where}: the scene expands to {count_text(total)} problems ({len(entries)} entries x "
-                        f"{count_text(per_entry)} sweep points), more than {max_problems:,} (about "
-                        f"{approx(total) * PROBLEM_BYTES / 2**30:.3g} GiB before solving); raise the limit with "
-                        f"--max-problems")
+        raise LimitError(f"{where}: the scene expands to {count_text(total)} problems ({len(entries)} entries x "
+                         f"{count_text(per_entry)} sweep points), more than {max_problems:,} (about "
+                         f"{approx(total) * PROBLEM_BYTES / 2**30:.3g} GiB before solving); raise the limit with "
+                         f"--max-problems")
     sizes = [_axis_size(v, k, where) for k, v in sweep.items()]
     check_expansion(total, sizes, where, max_memory)
     axes = {k: _values(v, k, where) for k, v in sweep.items()}
@@ -316,14 +316,14 @@ def parse_scene(doc: dict, where: str = "<scene>", sha256: str = "", max_problem
                             validate=False) if blocks else Problems.empty())
     raw_curves = doc.get("curve", [])
     if not isinstance(raw_curves, list):
-        raise DLACError(f"{where}: 'curve' must be an array of tables ([[curve]])")
+        raise InputError(f"{where}: 'curve' must be an array of tables ([[curve]])")
     curves = [parse_curve(c, to_rad, f"{where}: curve {i + 1}") for i, c in enumerate(raw_curves)]
     raw_splines = doc.get("spline", [])
     if not isinstance(raw_splines, list) or not all(isinstance(e, dict) for e in raw_splines):
-        raise DLACError(f"{where}: 'spline' must be an array of tables ([[spline]])")
+        raise InputError(f"{where}: 'spline' must be an array of tables ([[spline]])")
     splines = [parse_spline(d, to_rad, f"{where}: spline {i + 1}") for i, d in enumerate(raw_splines)]
     if not len(problems) and not curves and not splines:
-        raise DLACError(f"{where}: the scene holds no problem (add [[problem]] tables)")
+        raise InputError(f"{where}: the scene holds no problem (add [[problem]] tables)")
     title = check_text(doc["title"], "title", where) if "title" in doc else Path(where).stem
     cands = _candidates(doc["candidates"], where, max_problems) if "candidates" in doc else dict(DEFAULT_CANDIDATES)
     render = parse_render(doc.get("render"), where)
@@ -336,22 +336,22 @@ def parse_spline(d: dict, to_rad, where: str) -> SplineSpec:
     fixed tangents are start_tangent / end_tangent and a table {point index = angle})."""
     unknown = set(d) - SPLINE_KEYS
     if unknown:
-        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(SPLINE_KEYS))})")
+        raise InputError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(SPLINE_KEYS))})")
     for key in ("points", "alpha"):
         if key not in d:
-            raise DLACError(f"{where}: missing key '{key}'")
+            raise InputError(f"{where}: missing key '{key}'")
     pts = d["points"]
     if not isinstance(pts, list) or not all(isinstance(p, list) and len(p) == 2 for p in pts):
-        raise DLACError(f"{where}: 'points' must be a list of [x, y] pairs")
+        raise InputError(f"{where}: 'points' must be a list of [x, y] pairs")
     pts = [[_number(c, "points", where) for c in p] for p in pts]
     fixed = d.get("fixed", {})
     if not isinstance(fixed, dict):
-        raise DLACError(f"{where}: 'fixed' must be a table {{point index = angle}}, like fixed = {{ 0 = 90 }}")
+        raise InputError(f"{where}: 'fixed' must be a table {{point index = angle}}, like fixed = {{ 0 = 90 }}")
     fixed = {k: to_rad(_number(v, "fixed", where)) for k, v in fixed.items()}
     for key, idx in (("start_tangent", 0), ("end_tangent", len(pts) - 1)):
         if key in d:
             if any(str(k).strip() in (str(idx), str(idx - len(pts))) for k in fixed):
-                raise DLACError(f"{where}: '{key}' and 'fixed' both give the tangent at point {idx}")
+                raise InputError(f"{where}: '{key}' and 'fixed' both give the tangent at point {idx}")
             fixed[idx] = to_rad(_number(d[key], key, where))
     N = d.get("N")
     if isinstance(N, list):

@@ -19,16 +19,14 @@ s must lie in [0, length] (a relative 1e-12 beyond the ends is clamped); otherwi
 """
 from __future__ import annotations
 
-import os
-import tempfile
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
 from kernels.extras import require
 
-from .errors import DLACError
+from .atomic import write_bytes_atomic
+from .errors import InputError
 
 SVG_SAMPLES = 1001          # points of a smooth curve in to_svg / to_dxf
 
@@ -82,7 +80,7 @@ class Curve:
     def sample(self, k: int = 201) -> Samples:
         """k >= 2 samples equally spaced in arc length (both ends included)."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 2:
-            raise DLACError(f"sample needs an integer k >= 2 points, got {k!r}")
+            raise InputError(f"sample needs an integer k >= 2 points, got {k!r}")
         k = int(k)
         s = np.linspace(0.0, self.length, k)
         return Samples(s, np.asarray(self.point(s)), np.asarray(self.curvature(s), float))
@@ -103,7 +101,7 @@ class Curve:
         text = to_svg([self._shape(dots=isinstance(self, DLACCurve))], title or self.label,
                       {"curve": type(self).__name__, "length": float(self.length)}, units=units)
         if path is not None:
-            write_atomic(path, text.encode())
+            write_bytes_atomic(path, text.encode())
         return text
 
     def to_dxf(self, path=None, *, units: str | None = "mm") -> bytes:
@@ -114,7 +112,7 @@ class Curve:
         data = to_dxf([self._shape()], self.label, {"curve": type(self).__name__, "length": float(self.length)},
                       units=units)
         if path is not None:
-            write_atomic(path, data)
+            write_bytes_atomic(path, data)
         return data
 
     def _repr_svg_(self) -> str:
@@ -128,13 +126,13 @@ class Curve:
         try:
             arr = np.asarray(s, float)
         except (TypeError, ValueError):
-            raise DLACError(f"arc length s must be a number or an array of numbers, got {s!r}") from None
+            raise InputError(f"arc length s must be a number or an array of numbers, got {s!r}") from None
         L = float(self.length)
         tol = 1e-12 * max(L, 1e-300)
         bad = ~((arr >= -tol) & (arr <= L + tol))
         if np.any(bad):
             v = float(np.ravel(arr)[np.flatnonzero(np.ravel(bad))[0]])
-            raise DLACError(f"arc length s = {v!r} lies outside [0, {L!r}] (the curve's length)")
+            raise InputError(f"arc length s = {v!r} lies outside [0, {L!r}] (the curve's length)")
         return np.clip(arr, 0.0, L), arr.ndim == 0
 
 
@@ -170,16 +168,16 @@ class DLACCurve(Curve):
         try:
             V = np.array(vertices, float)
         except (TypeError, ValueError):
-            raise DLACError(f"a discrete curve needs vertices of shape (k >= 2, 2), got {vertices!r}"[:200]) from None
+            raise InputError(f"a discrete curve needs vertices of shape (k >= 2, 2), got {vertices!r}"[:200]) from None
         if V.ndim != 2 or V.shape[1] != 2 or len(V) < 2:
-            raise DLACError(f"a discrete curve needs vertices of shape (k >= 2, 2), got {V.shape}")
+            raise InputError(f"a discrete curve needs vertices of shape (k >= 2, 2), got {V.shape}")
         if not np.all(np.isfinite(V)):
-            raise DLACError("a discrete curve needs finite vertices")
+            raise InputError("a discrete curve needs finite vertices")
         d = np.diff(V, axis=0)
         q = np.hypot(d[:, 0], d[:, 1])
         if not np.all(q > 0):
-            raise DLACError(f"vertices {int(np.flatnonzero(~(q > 0))[0])} and the next coincide: "
-                            "every segment needs a positive length")
+            raise InputError(f"vertices {int(np.flatnonzero(~(q > 0))[0])} and the next coincide: "
+                             "every segment needs a positive length")
         self.vertices = V
         self.segment_lengths = q
         self.knots = np.concatenate([[0.0], np.cumsum(q)])
@@ -192,7 +190,7 @@ class DLACCurve(Curve):
             curvature = self.remark51_curvature(q, turn)
         curvature = np.asarray(curvature, float)
         if curvature.shape != q.shape:
-            raise DLACError(f"curvature needs one value per segment ({len(q)}), got shape {curvature.shape}")
+            raise InputError(f"curvature needs one value per segment ({len(q)}), got shape {curvature.shape}")
         self.segment_curvature = curvature
         self.label = label
 
@@ -254,35 +252,6 @@ class DLACCurve(Curve):
 
     def __repr__(self) -> str:
         return f"DLACCurve({self.label!r}, N = {self.N}, length = {self.length:.6g})"
-
-
-def write_atomic(path, data: bytes) -> None:
-    """Write to a temporary file beside `path`, then rename over it (nothing left on failure)."""
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    if target.is_dir():
-        raise DLACError(f"cannot write {path}: it is a folder")
-    if not folder.is_dir():
-        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=folder)
-    except OSError as e:
-        raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
-    except BaseException as e:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(e, OSError):
-            raise DLACError(f"cannot write {path}: {e.strerror or e}") from None
-        raise
 
 
 __all__ = ["Curve", "DLACCurve", "Samples"]

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import DLACError
+from .errors import DLACError, InputError
 
 FORMAT_SVG = "dlac-svg/1"
 FORMAT_DXF = "dlac-dxf/1"
@@ -62,8 +62,7 @@ DXF_INSUNITS = {"mm": 4, "cm": 5, "m": 6, "in": 1, "ft": 2}
 
 def _check_units(units) -> None:
     if units is not None and units not in UNIT_SCALE:
-        from .errors import DLACError
-        raise DLACError(f"units must be one of {', '.join(UNIT_SCALE)}, got {units!r}")
+        raise InputError(f"units must be one of {', '.join(UNIT_SCALE)}, got {units!r}")
 
 
 def svg_length(value: float, units: str) -> str:

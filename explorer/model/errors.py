@@ -1,5 +1,6 @@
-"""The one error type the API raises for bad input (the CLI turns it into a one-line message):
-kernels.errors.DLACError itself, of which kernels.BackendError is a subclass."""
-from kernels.errors import BackendError, DLACError
+"""The error types the API raises (the CLI turns each into a one-line message, exit 2): those of
+kernels.errors, DLACError the base of InputError, LimitError, OutputError, BackendError and
+MissingDependency."""
+from kernels.errors import BackendError, DLACError, InputError, LimitError, MissingDependency, OutputError
 
-__all__ = ["BackendError", "DLACError"]
+__all__ = ["BackendError", "DLACError", "InputError", "LimitError", "MissingDependency", "OutputError"]

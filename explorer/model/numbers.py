@@ -15,7 +15,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .errors import DLACError
+from .errors import InputError, LimitError
 
 QUOTE = 80                  # characters of an offending value an error message shows
 MAX_TEXT = 1000             # the longest number string (or scene text) read
@@ -58,12 +58,12 @@ def parse_number(v, key, where=None, *, finite: bool = True, lo: float | None = 
     DLACError naming `key` and `where` otherwise."""
     name = _label(key, where)
     if isinstance(v, bool):
-        raise DLACError(f"{name} must be a number, got {v!r}")
+        raise InputError(f"{name} must be a number, got {v!r}")
     if isinstance(v, int):
         try:
             x = float(v)
         except OverflowError:
-            raise DLACError(f"{name} = {quote(v)} is beyond the float64 range (about +-1.8e308)") from None
+            raise InputError(f"{name} = {quote(v)} is beyond the float64 range (about +-1.8e308)") from None
     elif isinstance(v, float):
         x = v
     elif isinstance(v, np.generic) and isinstance(v.item(), (int, float)) and not isinstance(v.item(), bool):
@@ -71,15 +71,15 @@ def parse_number(v, key, where=None, *, finite: bool = True, lo: float | None = 
     elif isinstance(v, str):
         x = _parse_text(v, name)
     else:
-        raise DLACError(f"{name} must be a number or a fraction like \"-2/3\", got {quote(v)}")
+        raise InputError(f"{name} must be a number or a fraction like \"-2/3\", got {quote(v)}")
     if finite and not math.isfinite(x):
-        raise DLACError(f"{name} must be a finite number, got {x!r}")
+        raise InputError(f"{name} must be a finite number, got {x!r}")
     if positive and not x > 0:
-        raise DLACError(f"{name} must be > 0, got {x!r}")
+        raise InputError(f"{name} must be > 0, got {x!r}")
     if lo is not None and not x >= lo or hi is not None and not x <= hi:
         rng = f"between {lo:g} and {hi:g}" if lo is not None and hi is not None else (
             f">= {lo:g}" if lo is not None else f"<= {hi:g}")
-        raise DLACError(f"{name} must be {rng}, got {x!r}")
+        raise InputError(f"{name} must be {rng}, got {x!r}")
     return x
 
 
@@ -87,12 +87,12 @@ def _parse_text(v: str, name: str) -> float:
     s = v.strip()
     bad = f"{name} must be a number or a fraction like \"-2/3\", got {quote(v)}{length_note(v)}"
     if len(s) > MAX_TEXT:
-        raise DLACError(f"{name} must be a number or a fraction like \"-2/3\" of at most {MAX_TEXT} "
-                        f"characters, got a string of {len(v):,}: {quote(v, 40)}")
+        raise LimitError(f"{name} must be a number or a fraction like \"-2/3\" of at most {MAX_TEXT} "
+                         f"characters, got a string of {len(v):,}: {quote(v, 40)}")
     if s.lower().lstrip("+-") in ("inf", "infinity", "nan"):
         return float(s)
     if any(abs(int(e)) > MAX_EXPONENT for e in _EXP_RE.findall(s)):
-        raise DLACError(f"{name} = {quote(v)} is beyond the float64 range (about +-1.8e308)")
+        raise InputError(f"{name} = {quote(v)} is beyond the float64 range (about +-1.8e308)")
     try:
         f = Fraction(s)
     except (ValueError, ZeroDivisionError):
@@ -101,11 +101,11 @@ def _parse_text(v: str, name: str) -> float:
         except (ValueError, ZeroDivisionError, TypeError):
             f = None
         if f is None:
-            raise DLACError(bad) from None
+            raise InputError(bad) from None
     try:
         return float(f)
     except OverflowError:
-        raise DLACError(f"{name} = {quote(v)} is beyond the float64 range (about +-1.8e308)") from None
+        raise InputError(f"{name} = {quote(v)} is beyond the float64 range (about +-1.8e308)") from None
 
 
 def parse_integer(v, key, where=None, *, lo: int | None = None, hi: int | None = None,
@@ -119,23 +119,23 @@ def parse_integer(v, key, where=None, *, lo: int | None = None, hi: int | None =
     if isinstance(x, str):
         s = x.strip()
         if len(s) > MAX_TEXT:
-            raise DLACError(f"{name} must be an integer of at most {MAX_TEXT} characters, "
-                            f"got a string of {len(x):,}: {quote(x, 40)}")
+            raise LimitError(f"{name} must be an integer of at most {MAX_TEXT} characters, "
+                             f"got a string of {len(x):,}: {quote(x, 40)}")
         if re.fullmatch(r"[+-]?\d+", s):
             x = int(s)                               # MAX_TEXT digits: within int()'s limit
         else:
             try:
                 x = float(s)
             except ValueError:
-                raise DLACError(f"{name} must be an integer, got {quote(v)}") from None
+                raise InputError(f"{name} must be an integer, got {quote(v)}") from None
     if isinstance(x, float) and x.is_integer():
         x = int(x)
     if isinstance(x, bool) or not isinstance(x, int):
-        raise DLACError(f"{name} must be an integer, got {quote(v)}")
+        raise InputError(f"{name} must be an integer, got {quote(v)}")
     if lo is not None and x < lo:
-        raise DLACError(f"{name} must be an integer >= {lo}{lo_note}, got {quote(x)}")
+        raise InputError(f"{name} must be an integer >= {lo}{lo_note}, got {quote(x)}")
     if hi is not None and x > hi:
-        raise DLACError(f"{name} must be at most {hi}{hi_note}, got {quote(x)}")
+        raise LimitError(f"{name} must be at most {hi}{hi_note}, got {quote(x)}")
     return x
 
 
@@ -143,9 +143,9 @@ def check_text(v, key, where=None, limit: int = MAX_TEXT) -> str:
     """v as a string of at most `limit` characters (titles, names)."""
     name = _label(key, where)
     if not isinstance(v, str):
-        raise DLACError(f"{name} must be a string, got {quote(v)}")
+        raise InputError(f"{name} must be a string, got {quote(v)}")
     if len(v) > limit:
-        raise DLACError(f"{name} must be at most {limit:,} characters, got {len(v):,}: {quote(v, 40)}")
+        raise LimitError(f"{name} must be at most {limit:,} characters, got {len(v):,}: {quote(v, 40)}")
     return v
 
 

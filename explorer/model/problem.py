@@ -19,7 +19,7 @@ import numpy as np
 
 from kernels.reference import COLLAPSE_ULPS    # a world segment this many ulps of its coordinates or less collapses
 
-from .errors import DLACError
+from .errors import InputError, LimitError
 from .numbers import quote
 
 TWO_PI = 2 * math.pi
@@ -110,21 +110,21 @@ class G1Problem:
         for key in VALUE_KEYS:
             v = getattr(self, key)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-                raise DLACError(f"{key} must be a finite number, got {quote(v)}")
+                raise InputError(f"{key} must be a finite number, got {quote(v)}")
             if isinstance(v, int) and not -2**1023 < v < 2**1024:
-                raise DLACError(f"{key} = {quote(v)} is beyond the float64 range (about +-1.8e308)")
+                raise InputError(f"{key} = {quote(v)} is beyond the float64 range (about +-1.8e308)")
         N = integral_N(self.N)
         if N is None:
-            raise DLACError(f"N must be an integer >= 2 (N + 2 vertices), got {quote(self.N)}")
+            raise InputError(f"N must be an integer >= 2 (N + 2 vertices), got {quote(self.N)}")
         if N > MAX_N:
-            raise DLACError(f"N must be at most {MAX_N} (a 32-bit integer), got {quote(N)}")
+            raise LimitError(f"N must be at most {MAX_N} (a 32-bit integer), got {quote(N)}")
         object.__setattr__(self, "N", N)
         if not isinstance(self.name, str):
-            raise DLACError(f"name must be a string, got {quote(self.name)}")
+            raise InputError(f"name must be a string, got {quote(self.name)}")
         cols = [np.array([float(getattr(self, k))]) for k in VALUE_KEYS]
         bad = first_invalid(*cols, np.array([N]))
         if bad:
-            raise DLACError(bad[1])
+            raise InputError(bad[1])
 
     @property
     def a(self) -> float:
@@ -150,7 +150,7 @@ class Frame:
         col = lambda v: np.array([float(v)])  # noqa: E731
         frs = frames_of(col(pb.x0), col(pb.y0), col(pb.theta0), col(pb.x1), col(pb.y1), col(pb.theta1))
         if frs.straight[0]:
-            raise DLACError(STRAIGHT)
+            raise InputError(STRAIGHT)
         return frs.frame(0)
 
     @property

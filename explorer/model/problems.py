@@ -15,7 +15,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from .errors import DLACError
+from .errors import InputError
 from .problem import MAX_N, VALUE_KEYS, Frames, G1Problem, first_invalid, frames_of
 
 COLUMNS = VALUE_KEYS + ("N",)
@@ -39,7 +39,7 @@ class Problems:
         """Columns (broadcast to one length) -> Problems, checked as G1Problem checks one."""
         missing = [k for k in COLUMNS if k not in cols]
         if missing:
-            raise DLACError(f"missing problem column {missing[0]!r}")
+            raise InputError(f"missing problem column {missing[0]!r}")
         arrays = np.broadcast_arrays(*(np.asarray(cols[k]) for k in COLUMNS))
         values = {k: np.ascontiguousarray(a, np.float64) for k, a in zip(VALUE_KEYS, arrays)}
         Nf = np.asarray(arrays[-1])
@@ -47,12 +47,12 @@ class Problems:
             Nf = np.asarray(Nf, object)
             i = int(next((i for i, v in enumerate(Nf.ravel()) if not (isinstance(v, (int, float, np.integer, np.floating))
                                                                    and not isinstance(v, bool) and abs(v) <= MAX_N)), 0))
-            raise DLACError(f"problem {i + 1}: N must be an integer in 2 .. {MAX_N}, got {Nf.ravel()[i]!r}")
+            raise InputError(f"problem {i + 1}: N must be an integer in 2 .. {MAX_N}, got {Nf.ravel()[i]!r}")
         with np.errstate(invalid="ignore"):
             N = Nf.astype(np.int64)
         if Nf.dtype.kind == "f" and not np.all(np.isfinite(Nf) & (N == Nf)):
             i = int(np.flatnonzero(~(np.isfinite(Nf) & (N == Nf)))[0])
-            raise DLACError(f"problem {i + 1}: N must be an integer >= 2 (N + 2 vertices), got {Nf[i]!r}")
+            raise InputError(f"problem {i + 1}: N must be an integer >= 2 (N + 2 vertices), got {Nf[i]!r}")
         names = tuple(names) if names is not None else ("",)
         code = (np.zeros(len(N), np.int32) if name_code is None
                 else np.ascontiguousarray(np.broadcast_to(name_code, N.shape), np.int32))
@@ -92,7 +92,7 @@ class Problems:
         if bad:
             i, why = bad
             name = self.name(i)
-            raise DLACError(f"problem {i + 1}{f' ({name})' if name else ''}: {why}")
+            raise InputError(f"problem {i + 1}{f' ({name})' if name else ''}: {why}")
 
     def __len__(self) -> int:
         return len(self.N)
@@ -139,9 +139,9 @@ def as_problems(problems) -> Problems:
     if isinstance(problems, G1Problem):
         return Problems.from_list([problems])
     if isinstance(problems, (str, bytes, dict)) or not isinstance(problems, Iterable):
-        raise DLACError(f"problems must be a sequence of explorer.G1Problem (or Problems), got {problems!r}"[:200])
+        raise InputError(f"problems must be a sequence of explorer.G1Problem (or Problems), got {problems!r}"[:200])
     problems = list(problems)
     bad = [i for i, pb in enumerate(problems) if not isinstance(pb, G1Problem)]
     if bad:
-        raise DLACError(f"problem {bad[0] + 1} must be an explorer.G1Problem, got {problems[bad[0]]!r}"[:200])
+        raise InputError(f"problem {bad[0] + 1} must be an explorer.G1Problem, got {problems[bad[0]]!r}"[:200])
     return Problems.from_list(problems)

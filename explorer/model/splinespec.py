@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import DLACError
+from .errors import InputError, LimitError
 from .numbers import quote
 from .problem import MAX_N
 
@@ -66,23 +66,23 @@ class SplineSpec:
         """A checked SplineSpec; DLACError naming `where` (and the span or point) otherwise."""
         pre = f"{where}: " if where else ""
         if not isinstance(name, str):
-            raise DLACError(f"{pre}spline 'name' must be a string, got {quote(name)}")
+            raise InputError(f"{pre}spline 'name' must be a string, got {quote(name)}")
         if not isinstance(closed, (bool, np.bool_)):
-            raise DLACError(f"{pre}spline 'closed' must be true or false, got {quote(closed)}")
+            raise InputError(f"{pre}spline 'closed' must be true or false, got {quote(closed)}")
         closed = bool(closed)
         try:
             pts = np.array(points, dtype=np.float64)
         except (TypeError, ValueError):
-            raise DLACError(f"{pre}spline 'points' must be a list of [x, y] pairs") from None
+            raise InputError(f"{pre}spline 'points' must be a list of [x, y] pairs") from None
         if pts.ndim != 2 or pts.shape[1] != 2:
-            raise DLACError(f"{pre}spline 'points' must be a list of [x, y] pairs, got shape {pts.shape}")
+            raise InputError(f"{pre}spline 'points' must be a list of [x, y] pairs, got shape {pts.shape}")
         need = 3 if closed else 2
         if len(pts) < need:
-            raise DLACError(f"{pre}a{' closed' if closed else 'n open'} spline needs at least {need} points, "
-                            f"got {len(pts)}")
+            raise InputError(f"{pre}a{' closed' if closed else 'n open'} spline needs at least {need} points, "
+                             f"got {len(pts)}")
         bad = np.flatnonzero(~np.all(np.isfinite(pts), axis=1))
         if len(bad):
-            raise DLACError(f"{pre}point {bad[0]} is not finite: {pts[bad[0]].tolist()}")
+            raise InputError(f"{pre}point {bad[0]} is not finite: {pts[bad[0]].tolist()}")
         K = len(pts) if closed else len(pts) - 1
         i0 = np.arange(K)
         i1 = (i0 + 1) % len(pts)
@@ -93,46 +93,46 @@ class SplineSpec:
             s = int(same[0])
             hint = (" (a closed spline lists each point once: do not repeat the first point at the end)"
                     if closed and s == K - 1 else "")
-            raise DLACError(f"{pre}span {s} (point {s} -> point {int(i1[s])}): the points coincide{hint}")
+            raise InputError(f"{pre}span {s} (point {s} -> point {int(i1[s])}): the points coincide{hint}")
         if not np.all(np.isfinite(ell)):
-            raise DLACError(f"{pre}the points are too far apart for float64")
+            raise InputError(f"{pre}the points are too far apart for float64")
         try:
             alpha = float(alpha)
         except (TypeError, ValueError):
-            raise DLACError(f"{pre}spline 'alpha' must be a number, got {quote(alpha)}") from None
+            raise InputError(f"{pre}spline 'alpha' must be a number, got {quote(alpha)}") from None
         if not math.isfinite(alpha):
-            raise DLACError(f"{pre}spline 'alpha' must be finite, got {quote(alpha)}")
+            raise InputError(f"{pre}spline 'alpha' must be finite, got {quote(alpha)}")
         if alpha == 1.0:
-            raise DLACError(f"{pre}alpha = 1 (the discrete log spiral) is not available for splines: its spans "
-                            f"are solved one by one on the host; use an alpha near 1")
+            raise InputError(f"{pre}alpha = 1 (the discrete log spiral) is not available for splines: its spans "
+                             f"are solved one by one on the host; use an alpha near 1")
         with np.errstate(over="ignore"):
             length = float(np.sum(ell))
         if not math.isfinite(length):                           # a chord, or all of them, beyond float64
-            raise DLACError(f"{pre}the spline's chords are longer than float64 can hold")
+            raise InputError(f"{pre}the spline's chords are longer than float64 can hold")
         Ns = _span_N(N, N_total, ell, pre)
         try:
             weight = float(weight)
         except (TypeError, ValueError):
-            raise DLACError(f"{pre}spline 'weight' must be a number, got {quote(weight)}") from None
+            raise InputError(f"{pre}spline 'weight' must be a number, got {quote(weight)}") from None
         if not (math.isfinite(weight) and weight >= 0):
-            raise DLACError(f"{pre}spline 'weight' must be finite and >= 0, got {quote(weight)}")
+            raise InputError(f"{pre}spline 'weight' must be finite and >= 0, got {quote(weight)}")
         fix = {}
         for k, v in dict(fixed or {}).items():
             idx = _index(k, len(pts), pre)
             try:
                 ang = float(v)
             except (TypeError, ValueError):
-                raise DLACError(f"{pre}fixed tangent at point {idx} must be a number, got {quote(v)}") from None
+                raise InputError(f"{pre}fixed tangent at point {idx} must be a number, got {quote(v)}") from None
             if not math.isfinite(ang):
-                raise DLACError(f"{pre}fixed tangent at point {idx} must be finite, got {quote(v)}")
+                raise InputError(f"{pre}fixed tangent at point {idx} must be finite, got {quote(v)}")
             if idx in fix:
-                raise DLACError(f"{pre}the tangent at point {idx} is fixed twice")
+                raise InputError(f"{pre}the tangent at point {idx} is fixed twice")
             fix[idx] = ang
         if not fix and K == 1:
-            raise DLACError(f"{pre}a spline through 2 points needs a fixed tangent (start or end): without one "
-                            f"the fairest curve is the straight segment, not a dLAC")
+            raise InputError(f"{pre}a spline through 2 points needs a fixed tangent (start or end): without one "
+                             f"the fairest curve is the straight segment, not a dLAC")
         if not isinstance(inflection, (bool, np.bool_)):
-            raise DLACError(f"{pre}spline 'inflection' must be true or false, got {quote(inflection)}")
+            raise InputError(f"{pre}spline 'inflection' must be true or false, got {quote(inflection)}")
         return cls(pts, alpha, Ns, closed, fix, weight, name, None if N_total is None else int(N_total),
                    bool(inflection))
 
@@ -144,12 +144,12 @@ def _index(k, count: int, pre: str) -> int:
         try:
             v = int(v.strip())
         except ValueError:
-            raise DLACError(f"{pre}fixed tangent key {quote(k)} must be a point index") from None
+            raise InputError(f"{pre}fixed tangent key {quote(k)} must be a point index") from None
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise DLACError(f"{pre}fixed tangent key {quote(k)} must be a point index")
+        raise InputError(f"{pre}fixed tangent key {quote(k)} must be a point index")
     v = int(v)
     if not -count <= v < count:
-        raise DLACError(f"{pre}fixed tangent at point {v}: the spline has points 0..{count - 1}")
+        raise InputError(f"{pre}fixed tangent at point {v}: the spline has points 0..{count - 1}")
     return v % count
 
 
@@ -157,31 +157,31 @@ def _integer(v, key: str, pre: str) -> int:
     if isinstance(v, (float, np.floating)) and float(v).is_integer():
         v = int(v)
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
-        raise DLACError(f"{pre}spline '{key}' must be an integer, got {quote(v)}")
+        raise InputError(f"{pre}spline '{key}' must be an integer, got {quote(v)}")
     if key == "N" and not -MAX_N <= v <= MAX_N:
-        raise DLACError(f"{pre}spline 'N' must be at most {MAX_N} (a 32-bit integer), got {quote(int(v))}")
+        raise LimitError(f"{pre}spline 'N' must be at most {MAX_N} (a 32-bit integer), got {quote(int(v))}")
     return int(v)
 
 
 def _span_N(N, N_total, ell: np.ndarray, pre: str) -> np.ndarray:
     K = len(ell)
     if (N is None) == (N_total is None):
-        raise DLACError(f"{pre}a spline needs exactly one of 'N' (per span) and 'N_total'")
+        raise InputError(f"{pre}a spline needs exactly one of 'N' (per span) and 'N_total'")
     if N is not None:
         vals = list(N) if isinstance(N, (list, tuple, np.ndarray)) else [N] * K
         if len(vals) != K:
-            raise DLACError(f"{pre}spline 'N' lists {len(vals)} values for {K} spans")
+            raise InputError(f"{pre}spline 'N' lists {len(vals)} values for {K} spans")
         Ns = np.array([_integer(v, "N", pre) for v in vals], np.int64)
         bad = np.flatnonzero(Ns < N_MIN)
         if len(bad):
-            raise DLACError(f"{pre}span {bad[0]}: N must be an integer >= {N_MIN} (N + 2 vertices), "
-                            f"got {Ns[bad[0]]}")
+            raise InputError(f"{pre}span {bad[0]}: N must be an integer >= {N_MIN} (N + 2 vertices), "
+                             f"got {Ns[bad[0]]}")
         return Ns
     total = _integer(N_total, "N_total", pre)
     if total > MAX_N * K:                                   # each span's N is a 32-bit integer
-        raise DLACError(f"{pre}spline 'N_total' = {quote(total)} is more than {MAX_N} per span ({K} spans)")
+        raise LimitError(f"{pre}spline 'N_total' = {quote(total)} is more than {MAX_N} per span ({K} spans)")
     if total < N_MIN * K:
-        raise DLACError(f"{pre}spline 'N_total' = {total} is less than {N_MIN} per span ({K} spans)")
+        raise InputError(f"{pre}spline 'N_total' = {total} is less than {N_MIN} per span ({K} spans)")
     return distribute(total, ell)
 
 

@@ -48,7 +48,7 @@ def limit_consistent(family) -> int | None:
 
 
 def choose(family, name: str = "energy") -> int | None:
-    from ..model.errors import DLACError
+    from ..model.errors import InputError
     if name not in CRITERIA:
-        raise DLACError(f"unknown choice criterion {name!r}; known: {', '.join(sorted(CRITERIA))}")
+        raise InputError(f"unknown choice criterion {name!r}; known: {', '.join(sorted(CRITERIA))}")
     return CRITERIA[name](family)

@@ -190,18 +190,18 @@ class Estimate:
 
     def check(self, limits: Limits = Limits()) -> None:
         """DLACError (one line, naming the estimate and the override) where it does not fit."""
-        from ..model.errors import DLACError
+        from ..model.errors import LimitError
         max_memory = limits.max_memory if limits.max_memory is not None else default_max_memory()
         max_work = limits.max_work if limits.max_work is not None else MAX_WORK
         if not self.memory <= max_memory:
             default = "" if limits.max_memory is not None else f" ({MEMORY_FRACTION:.0%} of this machine's)"
             amount = f"about {format_bytes(self.memory)} of" if math.isfinite(self.memory) else "unbounded"
-            raise DLACError(f"this request needs {amount} memory ({self.memory_what}), "
-                            f"more than --max-memory {format_bytes(max_memory)}{default}")
+            raise LimitError(f"this request needs {amount} memory ({self.memory_what}), "
+                             f"more than --max-memory {format_bytes(max_memory)}{default}")
         if not self.work <= max_work:
             amount = f"about {self.work:.3g}" if math.isfinite(self.work) else "an unbounded number of"
-            raise DLACError(f"this request needs {amount} term evaluations of (80)/(72) ({self.work_what}), "
-                            f"more than --max-work {max_work:.3g}")
+            raise LimitError(f"this request needs {amount} term evaluations of (80)/(72) ({self.work_what}), "
+                             f"more than --max-work {max_work:.3g}")
 
 
 def lemma_count(theta0, theta1, N) -> np.ndarray:

@@ -27,7 +27,7 @@ from kernels import get_backend
 from kernels import reference as ref
 from kernels.status import STATUS
 
-from ..model.errors import DLACError
+from ..model.errors import InputError
 from ..model.problem import STRAIGHT, Frame, Frames, G1Problem, collapsing
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral_rows
@@ -238,7 +238,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     frames = problems.frames()
     if straight == "raise" and np.any(frames.straight):
         i = int(np.flatnonzero(frames.straight)[0])
-        raise DLACError(STRAIGHT if len(problems) == 1 else f"problem {i + 1}: {STRAIGHT}")
+        raise InputError(STRAIGHT if len(problems) == 1 else f"problem {i + 1}: {STRAIGHT}")
     if estimate:                # (a sweep's chunks: its plan was estimated as a whole)
         estimate_batch(problems, frames, be, every_n=every_n, all_n=all_n, families=with_families,
                        limits=limits).check(limits)

@@ -22,7 +22,7 @@ from ..io.atomic import write_bytes_atomic
 from ..io.builtin import builtin_scenes, resolve_scene
 from ..io.render_spec import RenderVariant
 from ..io.scene import Scene, load_scene
-from ..model.errors import DLACError
+from ..model.errors import InputError
 from ..pipeline.solve import solve_problems
 from ..viewer import FigureOptions, encode_png, render_scene
 from .images import THRESHOLD, TOLERANCE, diff_image, differing_share, load_png
@@ -91,18 +91,18 @@ def scene_files(paths) -> list[Path]:
         if p.is_dir():
             found = sorted(p.glob("*.toml"))
             if not found:
-                raise DLACError(f"{p}: no scene (*.toml) in this folder")
+                raise InputError(f"{p}: no scene (*.toml) in this folder")
             out += found
         elif p.is_file():
             out.append(p)
         elif "/" not in str(p) and str(p).removesuffix(".toml") in builtin_scenes():
             out.append(resolve_scene(p))                    # a built-in scene by name
         else:
-            raise DLACError(f"{p}: no such scene file or folder, and not a built-in scene")
+            raise InputError(f"{p}: no such scene file or folder, and not a built-in scene")
     seen: dict[str, Path] = {}
     for p in out:
         if p.stem in seen and seen[p.stem].resolve() != p.resolve():
-            raise DLACError(f"two scenes named {p.stem!r} ({seen[p.stem]} and {p}) would share one golden")
+            raise InputError(f"two scenes named {p.stem!r} ({seen[p.stem]} and {p}) would share one golden")
         seen[p.stem] = p
     return list(dict.fromkeys(seen.values()))
 
@@ -137,7 +137,7 @@ def _read_json(path: Path) -> dict:
     try:
         return json.loads(path.read_text())
     except (OSError, ValueError) as e:
-        raise DLACError(f"cannot read golden numbers {path}: {e}") from None
+        raise InputError(f"cannot read golden numbers {path}: {e}") from None
 
 
 def check_image(id_: str, pixels: np.ndarray, settings: Settings, variant: RenderVariant = RenderVariant()

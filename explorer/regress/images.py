@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import InputError
 from .defaults import THRESHOLD, TOLERANCE  # noqa: F401 - the defaults, re-exported
 
 HIGHLIGHT = (220, 0, 0)
@@ -17,7 +17,7 @@ def load_png(path) -> np.ndarray:
         with Image.open(path) as im:
             return np.asarray(im.convert("RGB"))
     except (OSError, UnidentifiedImageError) as e:
-        raise DLACError(f"cannot read image {path}: {e}") from None
+        raise InputError(f"cannot read image {path}: {e}") from None
 
 
 def differing(a: np.ndarray, b: np.ndarray, threshold: int = THRESHOLD) -> np.ndarray | None:

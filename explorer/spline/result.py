@@ -14,7 +14,7 @@ import numpy as np
 from kernels import get_backend
 from kernels.status import STATUS_NAMES
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.problems import Problems
 from ..model.splinespec import SplineSpec
 from ..pipeline.solve import SHAPE_S, solve_batch
@@ -143,7 +143,7 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
     be = get_backend(backend) if isinstance(backend, str) else backend
     phi = np.asarray(tangents, np.float64)
     if phi.shape != (spec.point_count,):
-        raise DLACError(f"{spec.label()}: {len(phi)} tangents for {spec.point_count} points")
+        raise InputError(f"{spec.label()}: {len(phi)} tangents for {spec.point_count} points")
     s0, s1 = spec.span_points()
     P = spec.points
     pb = Problems.of(x0=P[s0, 0], y0=P[s0, 1], theta0=phi[s0], x1=P[s1, 0], y1=P[s1, 1], theta1=phi[s1],
@@ -151,7 +151,7 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
     try:
         batch = solve_batch(pb, be)
     except DLACError as e:
-        raise DLACError(f"{spec.label()}: {_span_name(str(e), s0, s1)}") from None
+        raise type(e)(f"{spec.label()}: {_span_name(str(e), s0, s1)}") from None
     choice = batch.choice()
     missing = np.flatnonzero(choice < 0)
     if len(missing):

@@ -36,7 +36,7 @@ from kernels import get_backend
 from kernels import reference as ref
 from kernels.status import STATUS
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.problem import frames_of, wrap_angles
 from ..model.splinespec import SplineSpec
 from . import dp
@@ -75,27 +75,27 @@ class SearchOptions:
             v = getattr(self, key)
             least = 1 if key.endswith("levels") else 2
             if isinstance(v, bool) or not isinstance(v, int) or v < least:
-                raise DLACError(f"spline search: {key} must be an integer >= {least}, got {v!r}")
+                raise InputError(f"spline search: {key} must be an integer >= {least}, got {v!r}")
         if self.samples is not None and (isinstance(self.samples, bool) or not isinstance(self.samples, int)
                                          or self.samples < 3):
-            raise DLACError(f"spline search: samples must be an integer >= 3 (or None), got {self.samples!r}")
+            raise InputError(f"spline search: samples must be an integer >= 3 (or None), got {self.samples!r}")
         if not (0 < self.window <= math.pi / 2):
-            raise DLACError(f"spline search: window must be in (0, pi/2], got {self.window!r}")
+            raise InputError(f"spline search: window must be in (0, pi/2], got {self.window!r}")
         if not (0 < self.shrink < 1):
-            raise DLACError(f"spline search: shrink must be in (0, 1), got {self.shrink!r}")
+            raise InputError(f"spline search: shrink must be in (0, 1), got {self.shrink!r}")
         if not (self.tol > 0 and self.ftol >= 0 and self.stage_tol > 0):
-            raise DLACError(f"spline search: tol and stage_tol must be > 0 and ftol >= 0, got {self.tol!r}, "
-                            f"{self.stage_tol!r}, {self.ftol!r}")
+            raise InputError(f"spline search: tol and stage_tol must be > 0 and ftol >= 0, got {self.tol!r}, "
+                             f"{self.stage_tol!r}, {self.ftol!r}")
         if self.continuation is not None and not self.continuation > 0:
-            raise DLACError(f"spline search: continuation must be > 0 (or None), got {self.continuation!r}")
+            raise InputError(f"spline search: continuation must be > 0 (or None), got {self.continuation!r}")
         if not (0 < self.restart <= math.pi / 2):
-            raise DLACError(f"spline search: restart must be in (0, pi/2], got {self.restart!r}")
+            raise InputError(f"spline search: restart must be in (0, pi/2], got {self.restart!r}")
         if self.search not in SEARCHES:
-            raise DLACError(f"spline search: search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
+            raise InputError(f"spline search: search must be one of {', '.join(SEARCHES)}, got {self.search!r}")
         if not (isinstance(self.eps, (int, float)) and 0 < self.eps <= 1e-2):
-            raise DLACError(f"spline search: eps must be in (0, 0.01], got {self.eps!r}")
+            raise InputError(f"spline search: eps must be in (0, 0.01], got {self.eps!r}")
         if self.start not in ESTIMATES:
-            raise DLACError(f"spline search: start must be one of {', '.join(ESTIMATES)}, got {self.start!r}")
+            raise InputError(f"spline search: start must be one of {', '.join(ESTIMATES)}, got {self.start!r}")
         return self
 
     @property
@@ -134,7 +134,7 @@ def start_tangents(spec: SplineSpec, start: str, initial=None) -> np.ndarray:
     if initial is not None:
         phi = np.array(initial, np.float64)
         if phi.shape != (spec.point_count,) or not np.all(np.isfinite(phi)):
-            raise DLACError(f"{spec.label()}: the initial tangents must be {spec.point_count} finite angles")
+            raise InputError(f"{spec.label()}: the initial tangents must be {spec.point_count} finite angles")
     else:
         phi = ESTIMATES[start](spec.points, spec.closed)
     for i, v in spec.fixed.items():

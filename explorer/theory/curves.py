@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.numbers import parse_number, quote
 
 CURVE_KEYS = {"name", "kind", "alpha", "c", "u0", "q0", "theta", "kappa", "samples", "origin"}
@@ -54,8 +54,8 @@ class CurveSpec:
         hi = hi_dom if self.theta[1] == "domain" else self.theta[1]
         tol = 1e-12 * max(1.0, abs(lo), abs(hi))
         if not (lo_dom - tol <= lo < hi <= hi_dom + tol):
-            raise DLACError(f"curve {quote(self.name)}: theta range [{lo:.6g}, {hi:.6g}] (radians) leaves the "
-                            f"qAC's domain [{lo_dom:.6g}, {hi_dom:.6g}] where its curvature radius is defined")
+            raise InputError(f"curve {quote(self.name)}: theta range [{lo:.6g}, {hi:.6g}] (radians) leaves the "
+                             f"qAC's domain [{lo_dom:.6g}, {hi_dom:.6g}] where its curvature radius is defined")
         if not self.qac().representable(lo, hi):
             raise DLACError(f"curve {quote(self.name)}: the qAC (11) grows beyond the float64 range on "
                             f"[{lo:.6g}, {hi:.6g}] (radians)")
@@ -91,50 +91,50 @@ class CurveSpec:
 def _num(d, key, where, default=None):
     if key not in d:
         if default is None:
-            raise DLACError(f"{where}: missing key '{key}'")
+            raise InputError(f"{where}: missing key '{key}'")
         return default
     return parse_number(d[key], key, where)
 
 
 def parse_curve(d: dict, to_rad, where: str) -> CurveSpec:
     if not isinstance(d, dict):
-        raise DLACError(f"{where}: 'curve' must be an array of tables ([[curve]])")
+        raise InputError(f"{where}: 'curve' must be an array of tables ([[curve]])")
     unknown = set(d) - CURVE_KEYS
     if unknown:
-        raise DLACError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(CURVE_KEYS))})")
+        raise InputError(f"{where}: unknown key '{sorted(unknown)[0]}' (known: {', '.join(sorted(CURVE_KEYS))})")
     kind = d.get("kind", "qac")
     if kind not in KINDS:
-        raise DLACError(f"{where}: 'kind' must be one of {', '.join(KINDS)}, got {quote(kind)}")
+        raise InputError(f"{where}: 'kind' must be one of {', '.join(KINDS)}, got {quote(kind)}")
     th = d.get("theta")
     if not (isinstance(th, list) and len(th) == 2):
-        raise DLACError(f"{where}: 'theta' must be a pair [lo, hi] (numbers or \"domain\"), got {quote(th)}")
+        raise InputError(f"{where}: 'theta' must be a pair [lo, hi] (numbers or \"domain\"), got {quote(th)}")
     theta = tuple(v if v == "domain" else to_rad(_num({"theta": v}, "theta", where)) for v in th)
     kappa = None
     if kind == "dqac":
         kappa = to_rad(_num(d, "kappa", where))
         if not kappa > 0:
-            raise DLACError(f"{where}: 'kappa' must be positive, got {quote(d['kappa'])}")
+            raise InputError(f"{where}: 'kappa' must be positive, got {quote(d['kappa'])}")
     elif "kappa" in d:
-        raise DLACError(f"{where}: 'kappa' is for kind = \"dqac\" only")
+        raise InputError(f"{where}: 'kappa' is for kind = \"dqac\" only")
     samples = d.get("samples", 300)
     if not isinstance(samples, int) or isinstance(samples, bool) or not 2 <= samples <= 100000:
-        raise DLACError(f"{where}: 'samples' must be an integer in [2, 100000], got {quote(samples)}")
+        raise InputError(f"{where}: 'samples' must be an integer in [2, 100000], got {quote(samples)}")
     origin = d.get("origin", [0.0, 0.0])
     if not (isinstance(origin, list) and len(origin) == 2):
-        raise DLACError(f"{where}: 'origin' must be a pair [x, y], got {quote(origin)}")
+        raise InputError(f"{where}: 'origin' must be a pair [x, y], got {quote(origin)}")
     origin = tuple(_num({"origin": v}, "origin", where) for v in origin)
     name = d.get("name", "")
     if not isinstance(name, str):
-        raise DLACError(f"{where}: 'name' must be a string")
+        raise InputError(f"{where}: 'name' must be a string")
     spec = CurveSpec(name or f"{kind} alpha={d.get('alpha')}", kind, _num(d, "alpha", where),
                      _num(d, "c", where, 0.0), _num(d, "u0", where, -1.0), _num(d, "q0", where, 1.0),
                      theta, kappa, samples, origin)
     if not spec.q0 > 0:
-        raise DLACError(f"{where}: 'q0' must be positive")
+        raise InputError(f"{where}: 'q0' must be positive")
     if kind == "dqac" and spec.alpha == 1.0:
-        raise DLACError(f"{where}: a dqac needs alpha != 1 ((54) with a = 0 leaves u free)")
+        raise InputError(f"{where}: a dqac needs alpha != 1 ((54) with a = 0 leaves u free)")
     try:
         spec.theta_range()
     except DLACError as e:
-        raise DLACError(f"{where}: {e}") from None
+        raise type(e)(f"{where}: {e}") from None
     return spec

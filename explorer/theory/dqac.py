@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.problem import polyline
 
 
@@ -28,7 +28,7 @@ def riccati_constant(a: float, c: float, kappa: float) -> float:
 def recurrence_u(u0: float, a: float, C: float, count: int) -> np.ndarray:
     """u_0..u_{count-1} by (54): (u_{n+1})^a = C - (u_n)^-a.  Stops (raises) where (u_n)^a <= 0."""
     if a == 0.0:
-        raise DLACError("(54) needs a = alpha - 1 != 0 (at a = 0 every u_n is free)")
+        raise InputError("(54) needs a = alpha - 1 != 0 (at a = 0 every u_n is free)")
     u = np.empty(count)
     if count == 0:
         return u

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.problem import polyline
 
 TURNING_TOL = 1e-9
@@ -47,10 +47,10 @@ def constant_turning(vertices: np.ndarray) -> float:
     """The common turning angle of a discrete curve; DLACError if it is not constant."""
     k = turning_angles(vertices)
     if len(k) == 0:
-        raise DLACError("a discrete curve for the flow needs at least 3 segments")
+        raise InputError("a discrete curve for the flow needs at least 3 segments")
     if np.ptp(k) > TURNING_TOL * max(1.0, abs(k[0])) or k[0] == 0.0:
-        raise DLACError("the flow (39)-(42) needs a discrete curve of constant nonzero turning "
-                        f"angle (38); the turning angles range over [{k.min():.6g}, {k.max():.6g}]")
+        raise InputError("the flow (39)-(42) needs a discrete curve of constant nonzero turning "
+                         f"angle (38); the turning angles range over [{k.min():.6g}, {k.max():.6g}]")
     return float(np.mean(k))
 
 
@@ -75,7 +75,7 @@ def ghost_lengths(q: np.ndarray, boundary: str, a: float = 1.0, fixed=None) -> t
         return fixed
     if boundary == "riccati":
         if len(q) < 3:
-            raise DLACError("boundary 'riccati' needs at least 3 segments")
+            raise InputError("boundary 'riccati' needs at least 3 segments")
         if a == 0.0:
             # alpha = 1: (54) to first order in a keeps log u_n - log u_(n-1) (the log spiral:
             # u constant), so its continuation extrapolates log u linearly at both ends
@@ -90,7 +90,7 @@ def ghost_lengths(q: np.ndarray, boundary: str, a: float = 1.0, fixed=None) -> t
             raise DLACError("boundary 'riccati': the curve's own (54) continuation gives no positive "
                             "ghost segment at an end (its q^a reaches 0 there); use boundary 'fixed'")
         return float(q[0] * inv_um1 ** (1.0 / a)), float(q[-1] * u_N ** (1.0 / a))
-    raise DLACError(f"unknown boundary {boundary!r} (riccati, fixed, periodic)")
+    raise InputError(f"unknown boundary {boundary!r} (riccati, fixed, periodic)")
 
 
 def initial_ghosts(q: np.ndarray, a: float) -> tuple[float, float]:
@@ -169,11 +169,11 @@ def evolve(vertices: np.ndarray, steps: int, sigma: float, boundary: str = "ricc
     V = np.asarray(vertices, float)
     kappa = constant_turning(V)
     if not (isinstance(steps, int) and steps >= 0):
-        raise DLACError(f"steps must be a non-negative integer, got {steps!r}")
+        raise InputError(f"steps must be a non-negative integer, got {steps!r}")
     if not (math.isfinite(sigma) and sigma != 0.0):
-        raise DLACError(f"sigma must be a nonzero finite number, got {sigma!r}")
+        raise InputError(f"sigma must be a nonzero finite number, got {sigma!r}")
     if boundary == "periodic" and abs(math.remainder(kappa * (len(V) - 1), 2 * math.pi)) > 1e-9:
-        raise DLACError("boundary 'periodic' needs a closed curve: (N + 1) kappa = 2 pi k")
+        raise InputError("boundary 'periodic' needs a closed curve: (N + 1) kappa = 2 pi k")
     q = np.hypot(*np.diff(V, axis=0).T)
     fixed = initial_ghosts(q, a) if boundary == "fixed" else None
     out = [V]

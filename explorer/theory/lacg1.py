@@ -30,7 +30,7 @@ import numpy as np
 from scipy.special import roots_jacobi, roots_legendre
 
 from ..model.curve import Curve, Samples
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.problem import Frame, G1Problem
 from .roots import newton_bisect
 
@@ -391,5 +391,5 @@ def solve_lac(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1:
     order of pyclothoids' Clothoid.G1Hermite), least turning first; shape="C"/"S" keeps the
     dLAC's shape class only.  Each is a Curve (length, point(s), tangent(s), curvature(s))."""
     if shape not in (None, "C", "S"):
-        raise DLACError(f"shape must be None, \"C\" or \"S\", got {shape!r}")
+        raise InputError(f"shape must be None, \"C\" or \"S\", got {shape!r}")
     return solve_smooth(G1Problem(x0, y0, theta0, x1, y1, theta1, alpha, 2), shape)

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from .lacg1 import SmoothLAC, principal, solve_c, solve_s
 
 SMOOTH_SAMPLES = 8001
@@ -100,7 +100,7 @@ def equal_radius_biarc(problem, count: int = 2001) -> np.ndarray:
     -psi_L then +psi_R; closure gives cos(theta_I) = (cos theta0 + cos theta1)/2."""
     fr = problem.frame()
     if fr.shape != "S":
-        raise DLACError("the equal-radius biarc is the limit of S-shaped families only")
+        raise InputError("the equal-radius biarc is the limit of S-shaped families only")
     ti = -math.acos(0.5 * (math.cos(fr.theta0) + math.cos(fr.theta1)))
     PL, PR = fr.theta0 - ti, fr.theta1 - ti
     arc = lambda P: (np.exp(1j * P) - 1.0) / 1j                        # int_0^P e^{i psi}  # noqa: E731

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from ..model.errors import DLACError
+from ..model.errors import InputError
 from ..model.problem import G1Problem
 
 GRID = 256                  # theta_I (or log delta) grid per n on which sign changes of (106) are bracketed
@@ -43,7 +43,7 @@ def delta_star(alpha: float) -> float:
     if math.isfinite(alpha) and alpha > 1:
         return DELTA_P_POSITIVE
     if not (math.isfinite(alpha) and alpha < 0):
-        raise DLACError(f"the offset rule (109) needs alpha < 0 or alpha > 1 (a smooth S-LAC), "
+        raise InputError(f"the offset rule (109) needs alpha < 0 or alpha > 1 (a smooth S-LAC), "
                          f"got alpha = {alpha!r}; pass delta")
     p = 1.0 / (alpha - 1.0)
     return brentq(lambda d: hurwitz_zeta(-p, d) - 0.5 * d ** p, 1e-12, 10.0, xtol=1e-15, rtol=1e-15)
@@ -154,11 +154,11 @@ def solve_two_sided(theta0: float, theta1: float, alpha: float, N: int, n=None, 
     """All two-sided members (every n in 1..N-1, or the given n), the chosen one (112) first:
     the admissible member with kappa_R / kappa_L nearest 1 (ties: the smaller n)."""
     if not (theta0 > 0 and theta1 > 0 and theta0 < math.pi and theta1 < math.pi):
-        raise DLACError("S-shaped chord-frame data need 0 < theta0, theta1 < pi")
+        raise InputError("S-shaped chord-frame data need 0 < theta0, theta1 < pi")
     if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 2:
-        raise DLACError(f"N must be an integer >= 2, got {N!r}")
+        raise InputError(f"N must be an integer >= 2, got {N!r}")
     if not (math.isfinite(alpha) and alpha != 1):
-        raise DLACError(f"alpha must be finite and != 1, got {alpha!r}")
+        raise InputError(f"alpha must be finite and != 1, got {alpha!r}")
     ns = range(1, int(N)) if n is None else [int(n)]
     out = [m for k in ns for m in branch(theta0, theta1, alpha, int(N), k, delta, grid)]
     return sorted(out, key=lambda m: (m.status != "ok", round(abs(math.log(m.ratio)), 9) if m.ratio > 0 else math.inf,
@@ -187,5 +187,5 @@ def solve_problem(pb: G1Problem, delta=None, grid: int = GRID) -> list[tuple[Two
     pairs, the chosen one first; the member itself stays on the unit chord of the paper frame."""
     fr = pb.frame()
     if fr.shape != "S":
-        raise DLACError("the two-sided S-dLAC needs S-shaped data (both tangents on one side of the chord)")
+        raise InputError("the two-sided S-dLAC needs S-shaped data (both tangents on one side of the chord)")
     return [(m, fr.to_world(m.vertices)) for m in solve_two_sided(fr.theta0, fr.theta1, pb.alpha, pb.N, delta=delta, grid=grid)]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from kernels.extras import require
 
-from ..model.errors import DLACError
+from ..model.errors import BackendError
 
 GL_REQUIRE = 330
 INSTALL_HINT = ("install an EGL driver and Mesa: `apt-get install libegl1 libgl1-mesa-dri` "
@@ -28,7 +28,7 @@ def create_context(window: bool = False):
         return moderngl.create_context(standalone=True, backend="egl", require=GL_REQUIRE)
     except Exception as e:  # noqa: BLE001 - glcontext raises bare Exception for every driver failure
         where = "the window" if window else "EGL"
-        raise DLACError(f"no OpenGL {GL_REQUIRE // 100}.{GL_REQUIRE % 100 // 10} context on {where} "
+        raise BackendError(f"no OpenGL {GL_REQUIRE // 100}.{GL_REQUIRE % 100 // 10} context on {where} "
                         f"({_first_line(e)}): {INSTALL_HINT}") from None
 
 

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import InputError
 from ..model.problem import G1Problem
 from .curve_panel import TANGENT_LENGTH
 from .figure import build_figure
@@ -78,7 +78,7 @@ def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280
     `stats` dict gets the backend used ("auto": the fastest, see FrameSolver) and the
     seconds of each frame's solve."""
     if repeats < 1:
-        raise DLACError(f"repeats must be at least 1, got {repeats}")
+        raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(60), 1.0, 0.0, math.radians(15), -2 / 3, int(N), f"N = {N}")
     state = ViewerState([pb], backend)
     own = ctx is None

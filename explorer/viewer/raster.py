@@ -5,7 +5,7 @@ import io
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import LimitError
 from .canvas import Canvas
 from .gl import create_context, max_samples
 from .renderer import Renderer
@@ -21,7 +21,7 @@ class Target:
         them, see gl.max_samples; 0 none)."""
         limit = min(MAX_SIZE, ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", MAX_SIZE))
         if width > limit or height > limit:
-            raise DLACError(f"size {width}x{height} exceeds this GL driver's limit of {limit} pixels a side")
+            raise LimitError(f"size {width}x{height} exceeds this GL driver's limit of {limit} pixels a side")
         self.ctx, self.size = ctx, (width, height)
         self.previous = ctx.fbo if ctx.fbo is not None else ctx.detect_framebuffer(0)
         s = max_samples(ctx) if samples is None else min(int(samples), ctx.max_samples)

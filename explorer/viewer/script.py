@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.errors import DLACError
+from ..model.errors import InputError
 from .curve_panel import HANDLES
 from .state import KEYS
 
@@ -34,9 +34,9 @@ def _number(text: str, token: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise DLACError(f"--script: {token!r}: {text!r} is not a number") from None
+        raise InputError(f"--script: {token!r}: {text!r} is not a number") from None
     if v != v or v in (float("inf"), float("-inf")):
-        raise DLACError(f"--script: {token!r}: {text!r} is not a finite number")
+        raise InputError(f"--script: {token!r}: {text!r} is not a finite number")
     return v
 
 
@@ -47,8 +47,8 @@ def parse_event(token: str) -> Event:
     parts = token.split(":")
     kind = parts[0]
     if kind not in ("drag", "click") or len(parts) < 2:
-        raise DLACError(f"--script: unknown key {token!r}; known: {', '.join(sorted(KEYS))}, or drag:HANDLE:..., "
-                        "click:design:THETA0:THETA1")
+        raise InputError(f"--script: unknown key {token!r}; known: {', '.join(sorted(KEYS))}, or drag:HANDLE:..., "
+                         "click:design:THETA0:THETA1")
     name, rest = parts[1], parts[2:]
     shift, steps, values = False, DRAG_STEPS, []
     for p in rest:
@@ -57,20 +57,20 @@ def parse_event(token: str) -> Event:
         elif p.startswith("steps="):
             s = p[6:]
             if not s.isdigit() or not 1 <= int(s) <= MAX_STEPS:
-                raise DLACError(f"--script: {token!r}: steps must be an integer 1..{MAX_STEPS}, got {s!r}")
+                raise InputError(f"--script: {token!r}: steps must be an integer 1..{MAX_STEPS}, got {s!r}")
             steps = int(s)
         else:
             values.append(_number(p, token))
     if kind == "click":
         if name != "design" or len(values) != 2:
-            raise DLACError(f"--script: {token!r}: write click:design:THETA0:THETA1 (degrees)")
+            raise InputError(f"--script: {token!r}: write click:design:THETA0:THETA1 (degrees)")
         return Event("click", name, tuple(values))
     if name not in HANDLES:
-        raise DLACError(f"--script: {token!r}: unknown handle {name!r}; known: {', '.join(HANDLES)}")
+        raise InputError(f"--script: {token!r}: unknown handle {name!r}; known: {', '.join(HANDLES)}")
     want = 2 if name in ("start", "end") else 1
     if len(values) != want:
         what = "X:Y (world)" if want == 2 else "DEGREES"
-        raise DLACError(f"--script: {token!r}: write drag:{name}:{what}[:shift][:steps=K]")
+        raise InputError(f"--script: {token!r}: write drag:{name}:{what}[:shift][:steps=K]")
     return Event("drag", name, tuple(values), shift, steps)
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..model.errors import DLACError
+from ..model.errors import DLACError, InputError
 from ..model.problem import G1Problem
 from .curve_panel import HANDLES, feasible
 from .design_map import cell_at, problem_key
@@ -197,7 +197,7 @@ class ViewerState:
     # --- keys ----------------------------------------------------------------------------------
     def key(self, name: str):
         if name not in KEYS:
-            raise DLACError(f"unknown key {name!r}; known: {', '.join(sorted(KEYS))}")
+            raise InputError(f"unknown key {name!r}; known: {', '.join(sorted(KEYS))}")
         if name in ("1", "2", "3", "4"):
             self.active = PARAMS[int(name) - 1]
         elif name in ("left", "right", "down", "up", "shift+left", "shift+right"):
@@ -324,7 +324,7 @@ class ViewerState:
                 new = round(new / SNAP_DEG) * SNAP_DEG
             setattr(e, handle, round(new, 9))
         else:
-            raise DLACError(f"unknown handle {handle!r}; known: {', '.join(HANDLES)}")
+            raise InputError(f"unknown handle {handle!r}; known: {', '.join(HANDLES)}")
         self.pick = None
         return self.resolve()
 

@@ -16,7 +16,7 @@ from pathlib import Path
 from kernels.extras import require
 
 from ..io.atomic import write_bytes_atomic
-from ..model.errors import DLACError
+from ..model.errors import BackendError, DLACError, InputError
 from ..pipeline.solve import solve_problems
 from .gl import create_context
 from .interactive import Painter, drag_path
@@ -64,7 +64,7 @@ class Viewer:
         glfw.set_error_callback(lambda code, msg: errors.append(msg.decode() if isinstance(msg, bytes) else str(msg)))
         if not glfw.init():
             why = errors[-1] if errors else "glfw.init failed"
-            raise DLACError(f"cannot open a window ({why}): run under a display, e.g. "
+            raise BackendError(f"cannot open a window ({why}): run under a display, e.g. "
                             "`Xvfb :99 & DISPLAY=:99 dlac view ...` (apt-get install xvfb), or use `dlac render`")
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
@@ -74,7 +74,7 @@ class Viewer:
         if not self.window:
             why = errors[-1] if errors else "no window"
             glfw.terminate()
-            raise DLACError(f"cannot open a {size[0]}x{size[1]} OpenGL 3.3 window ({why}): "
+            raise BackendError(f"cannot open a {size[0]}x{size[1]} OpenGL 3.3 window ({why}): "
                             "apt-get install libgl1-mesa-dri libglx-mesa0")
         glfw.make_context_current(self.window)
         glfw.swap_interval(1)
@@ -245,8 +245,8 @@ class Viewer:
 
     def _cell_pixel(self, t0: float, t1: float):
         if not self.info.maps:
-            raise DLACError("--script click:design: no design-space map on screen (press m first; the scene "
-                            "needs a theta0 x theta1 sweep)")
+            raise InputError("--script click:design: no design-space map on screen (press m first; the scene "
+                             "needs a theta0 x theta1 sweep)")
         ax, _ = self.info.maps[0]
         return float(ax.x(t0)), float(ax.y(t1))
 

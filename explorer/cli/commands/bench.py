@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import sys
 
-from ...model.errors import DLACError
+from ...model.errors import InputError
 
 
 def add_arguments(p):
@@ -39,20 +39,20 @@ def run(args):
     if args.backends is not None:
         names = [b.strip() for b in args.backends.split(",") if b.strip()]
         if not names:
-            raise DLACError(f"--backends needs at least one backend id, got {args.backends!r}; "
-                            f"available: {', '.join(available_backends())}")
+            raise InputError(f"--backends needs at least one backend id, got {args.backends!r}; "
+                             f"available: {', '.join(available_backends())}")
         known = available_backends()
         bad = [b for b in names if b not in known]
         if bad:
-            raise DLACError(f"unknown backend {', '.join(bad)}; available: {', '.join(known)}")
+            raise InputError(f"unknown backend {', '.join(bad)}; available: {', '.join(known)}")
     if args.budget is not None and not (args.budget > 0 and args.budget < float("inf")):
-        raise DLACError(f"--budget must be a positive finite number of seconds, got {args.budget:g}")
+        raise InputError(f"--budget must be a positive finite number of seconds, got {args.budget:g}")
     workloads = WORKLOADS
     if args.workloads:
         workloads = tuple(w.strip() for w in args.workloads.split(",") if w.strip())
         bad = [w for w in workloads if w not in WORKLOADS]
         if bad or not workloads:
-            raise DLACError(f"unknown workload {', '.join(bad) or repr(args.workloads)}; known: {', '.join(WORKLOADS)}")
+            raise InputError(f"unknown workload {', '.join(bad) or repr(args.workloads)}; known: {', '.join(WORKLOADS)}")
     floats = ("float64", "float32") if args.both_floats else (("float32",) if args.float32 else ("float64",))
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     res = run_bench(names, quick=args.quick, floats=floats, budget_s=args.budget, log=log, gpu=args.gpu, workloads=workloads)

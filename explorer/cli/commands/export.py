@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import sys
 
-from ...model.errors import DLACError
+from ...model.errors import InputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
 
 FORMATS = ("svg", "dxf", "json", "csv", "png")
@@ -54,7 +54,7 @@ def parse_criteria(text: str) -> list[str]:
     names = [c.strip() for c in text.split(",") if c.strip()]
     bad = [c for c in names if c not in CRITERIA]
     if not names or bad:
-        raise DLACError(f"--choose: unknown criterion {(bad or [text])[0]!r}; known: {', '.join(sorted(CRITERIA))}")
+        raise InputError(f"--choose: unknown criterion {(bad or [text])[0]!r}; known: {', '.join(sorted(CRITERIA))}")
     return list(dict.fromkeys(names))
 
 
@@ -66,10 +66,10 @@ def check_format(args) -> None:
     named = bool(args.out) and (bool(PurePath(args.out).suffix) or args.format is None)   # a bare name takes --format
     by_suffix = output_format(args.out, {f".{f}": f for f in FORMATS}) if named else None
     if args.format and by_suffix and args.format != by_suffix:
-        raise DLACError(f"--format {args.format} and -o/--output {args.out} disagree (its suffix means {by_suffix})")
+        raise InputError(f"--format {args.format} and -o/--output {args.out} disagree (its suffix means {by_suffix})")
     args.format = args.format or by_suffix
     if args.format is None:
-        raise DLACError("give --format FORMAT (svg, dxf, json, csv or png) or -o/--output with one of their suffixes")
+        raise InputError("give --format FORMAT (svg, dxf, json, csv or png) or -o/--output with one of their suffixes")
 
 
 def run(args):
@@ -93,7 +93,7 @@ def _run(args):
         check_target(args.out)                                # a folder, or a missing one: before solving
     check_render_flags(args)
     if args.format == "png" and not args.out:
-        raise DLACError("--format png needs -o/--output PATH")
+        raise InputError("--format png needs -o/--output PATH")
     limits = limits_from_args(args)
     scene = load_scene(args)
     opts = render_options(scene, args, keys=("size", "include_rejected"))     # [render], flags over it
@@ -113,7 +113,7 @@ def _run(args):
     if args.format == "json":
         data = export.to_json(scene, families, items).encode()
     elif not items:
-        raise DLACError(f"{args.scene}: nothing to export (no chosen curve and no [[curve]])")
+        raise InputError(f"{args.scene}: nothing to export (no chosen curve and no [[curve]])")
     elif args.format == "csv":
         data = export.to_csv(items).encode()
     elif args.format == "svg":

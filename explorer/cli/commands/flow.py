@@ -12,11 +12,11 @@ a terminal and the run lasts more than a second.
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
-from ...model.errors import DLACError
+from ...io.atomic import check_target
+from ...model.errors import DLACError, InputError, OutputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
 
 
@@ -96,23 +96,19 @@ def run(args):
 
 def _checked(args):
     if args.steps < 0 or args.every < 1:
-        raise DLACError("--steps must be >= 0 and --every >= 1")
+        raise InputError("--steps must be >= 0 and --every >= 1")
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
-        raise DLACError(f"--output {args.out} exists and is not a folder")
+        raise OutputError(f"--output {args.out} exists and is not a folder")
     if out_dir.is_symlink() and not out_dir.exists():
-        raise DLACError(f"--output {args.out} is a dangling symbolic link")
-    if not out_dir.parent.is_dir():
-        raise DLACError(f"cannot write {args.out}: folder {out_dir.parent} does not exist")
-    if not os.access(out_dir if out_dir.is_dir() else out_dir.parent, os.W_OK):
-        raise DLACError(f"cannot write {args.out}: folder {out_dir if out_dir.is_dir() else out_dir.parent} "
-                        "is not writable")
+        raise OutputError(f"--output {args.out} is a dangling symbolic link")
+    check_target(args.out, folder_ok=True, writable=True)
     limits = limits_from_args(args)                     # bad --max-memory / --max-work: before anything
     scene = load_scene(args)
     curves, skipped = initial_curves(scene, args)
     if not curves:
         more = f"; and {len(skipped) - 3} more" if len(skipped) > 3 else ""
-        raise DLACError(f"{args.scene}: no curve of constant turning angle to evolve ({'; '.join(skipped[:3])}{more})")
+        raise InputError(f"{args.scene}: no curve of constant turning angle to evolve ({'; '.join(skipped[:3])}{more})")
     flow_estimate(curves, args).check(limits)
     from ...io.progress import Progress
     frames = len(range(0, args.steps + 1, args.every))
@@ -146,12 +142,12 @@ def _run(args, scene, curves, skipped, out_dir, bar):
                 r = evolve(V0, args.steps, sigma, args.boundary, a_flow, progress=tick)
             results.append((name, r))
         except DLACError as e:
-            raise DLACError(f"{name}: {e}") from None
+            raise type(e)(f"{name}: {e}") from None
     pngs = frame_pngs(results, args) if args.png else {}
     try:
         out_dir.mkdir(exist_ok=True)
     except OSError as e:
-        raise DLACError(f"cannot create {args.out}: {e.strerror or e}") from None
+        raise OutputError(f"cannot create {args.out}: {e.strerror or e}") from None
     for m, data in pngs.items():
         write_bytes_atomic(out_dir / f"frame_{m:04d}.png", data)
     rows = ["curve,name,step,t,k,x,y"]

@@ -17,16 +17,17 @@ import json
 import sys
 from pathlib import Path
 
-from ...model.errors import DLACError
+from ...io.atomic import check_target
+from ...model.errors import InputError, OutputError
 
 
 def _share(text: str) -> float:
     try:
         v = float(text.rstrip("%")) / (100.0 if text.endswith("%") else 1.0)
     except ValueError:
-        raise DLACError(f"--tolerance must be a share of pixels in [0, 1] (or a percentage like 0.5%), got {text!r}") from None
+        raise InputError(f"--tolerance must be a share of pixels in [0, 1] (or a percentage like 0.5%), got {text!r}") from None
     if not 0.0 <= v <= 1.0:
-        raise DLACError(f"--tolerance must be a share of pixels in [0, 1], got {text!r}")
+        raise InputError(f"--tolerance must be a share of pixels in [0, 1], got {text!r}")
     return v
 
 
@@ -55,20 +56,19 @@ def run(args):
     from ...viewer import text
     tol = _share(args.tolerance)
     if not 0 <= args.threshold <= 255:
-        raise DLACError(f"--threshold must be 0..255, got {args.threshold}")
+        raise InputError(f"--threshold must be 0..255, got {args.threshold}")
     if not args.rtol >= 0:
-        raise DLACError(f"--rtol must be >= 0, got {args.rtol}")
+        raise InputError(f"--rtol must be >= 0, got {args.rtol}")
     golden = Path(args.golden)
     if golden.exists() and not golden.is_dir():
-        raise DLACError(f"--golden {golden}: not a folder")
+        raise InputError(f"--golden {golden}: not a folder")
     out = Path(args.output)
     if out.exists() and not out.is_dir():
-        raise DLACError(f"--output {out}: not a folder")
+        raise OutputError(f"--output {out}: not a folder")
     if args.report:
         if not args.report.lower().endswith((".html", ".htm")):
-            raise DLACError(f"--report {args.report!r} must end with .html")
-        if not Path(args.report).parent.is_dir():
-            raise DLACError(f"cannot write {args.report}: folder {Path(args.report).parent} does not exist")
+            raise InputError(f"--report {args.report!r} must end with .html")
+        check_target(args.report)
     from kernels import get_backend
     get_backend(args.backend)
     if not text.has_dejavu():

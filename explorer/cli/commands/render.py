@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import sys
 
-from ...model.errors import DLACError
+from ...io.atomic import check_target
+from ...model.errors import InputError, OutputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, scene_include_rejected
 
 
@@ -91,23 +92,20 @@ def check_render_flags(args) -> None:
     if getattr(args, "size", None) is not None:
         parse_size(args.size)
     if getattr(args, "max_panels", None) is not None and args.max_panels < 1:
-        raise DLACError(f"--max-panels must be at least 1, got {args.max_panels}")
+        raise InputError(f"--max-panels must be at least 1, got {args.max_panels}")
 
 
 def check_output(path: str, create_folder: bool = False) -> None:
     from pathlib import Path
     if not path.lower().endswith(".png"):
-        raise DLACError(f"output {path!r} must end with .png")
+        raise InputError(f"output {path!r} must end with .png")
     folder = Path(path).parent
     if create_folder and not folder.exists():
         try:
             folder.mkdir(parents=True)
         except OSError as e:
-            raise DLACError(f"cannot write {path}: cannot create folder {folder}: {e.strerror or e}") from None
-    if not folder.is_dir():
-        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
-    if Path(path).is_dir():
-        raise DLACError(f"cannot write {path}: it is a folder")
+            raise OutputError(f"cannot write {path}: cannot create folder {folder}: {e.strerror or e}") from None
+    check_target(path)
 
 
 def render_png(scene, families, *, size, backend: str, map_: bool = False, comb: bool = False,

@@ -15,7 +15,7 @@ import json
 import math
 import sys
 
-from ...model.errors import DLACError
+from ...model.errors import DLACError, InputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, scene_include_rejected
 
 
@@ -51,7 +51,7 @@ def parse_point(text: str, flag: str) -> tuple[float, float]:
     from ...model.numbers import parse_number, quote
     parts = text.split(",")
     if len(parts) != 2:
-        raise DLACError(f"{flag} must be X,Y (two numbers), got {quote(text)}")
+        raise InputError(f"{flag} must be X,Y (two numbers), got {quote(text)}")
     return tuple(parse_number(v, f"{flag} {'XY'[i]}", finite=False) for i, v in enumerate(parts))
 
 
@@ -86,12 +86,12 @@ def problems_from_args(args):
     if args.scene:
         given = [f for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is not None]
         if given:
-            raise DLACError(f"--scene cannot be combined with --{given[0]}")
+            raise InputError(f"--scene cannot be combined with --{given[0]}")
         scene = load_scene(args)
         return scene.problems, scene
     missing = [f"--{f}" for f in ("alpha", "N", "theta0", "theta1") if getattr(args, f) is None]
     if missing:
-        raise DLACError(f"missing {', '.join(missing)} (or give --scene FILE)")
+        raise InputError(f"missing {', '.join(missing)} (or give --scene FILE)")
     to_rad = (lambda v: v) if args.radians else math.radians
     x0, y0 = parse_point(args.start, "--start")
     x1, y1 = parse_point(args.end, "--end")
@@ -189,13 +189,13 @@ def _run(args):
         from .render import check_output, parse_size
         size = parse_size(args.size)
         if not args.render.lower().endswith(".png"):
-            raise DLACError(f"--render {args.render!r} must end with .png")
+            raise InputError(f"--render {args.render!r} must end with .png")
     if args.output:
         from ...io.atomic import check_target
         from ..options import output_format
         fmt = output_format(args.output, {".json": "json", ".txt": "table"}, default="json" if args.json else "table")
         if fmt == "table" and args.json:
-            raise DLACError(f"-o/--output {args.output}: --json writes JSON, to a .json file")
+            raise InputError(f"-o/--output {args.output}: --json writes JSON, to a .json file")
         args.json = fmt == "json"
         check_target(args.output)                             # a folder, or a missing one: before solving
     backend = get_backend(args.backend)

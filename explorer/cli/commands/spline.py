@@ -14,9 +14,9 @@ from __future__ import annotations
 import json
 import math
 import sys
-from pathlib import Path
 
-from ...model.errors import DLACError
+from ...io.atomic import check_target
+from ...model.errors import InputError
 from ..options import add_limit_arguments, add_output_arguments, load_scene
 
 
@@ -47,7 +47,7 @@ def _options(args):
         kw["M"] = args.M
     if args.samples is not None:
         if args.samples < 0:
-            raise DLACError(f"--samples must be >= 0, got {args.samples}")
+            raise InputError(f"--samples must be >= 0, got {args.samples}")
         kw["samples"] = None if args.samples == 0 else args.samples
     if args.tol is not None:
         kw["tol"] = args.tol
@@ -58,10 +58,8 @@ def _options(args):
 
 def _check_out(path: str, suffixes: tuple, flag: str) -> None:
     if not path.lower().endswith(suffixes):
-        raise DLACError(f"{flag} {path!r} must end with {' or '.join(suffixes)}")
-    folder = Path(path).parent
-    if not folder.is_dir():
-        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
+        raise InputError(f"{flag} {path!r} must end with {' or '.join(suffixes)}")
+    check_target(path)
 
 
 def format_table(r, baseline=None) -> str:
@@ -108,7 +106,7 @@ def _run(args):
         if args.out.lower().endswith(".parquet"):
             spans_out = args.out
         elif args.export:
-            raise DLACError(f"-o/--output {args.out} and --export {args.export}: give one of them for JSON / CSV")
+            raise InputError(f"-o/--output {args.out} and --export {args.export}: give one of them for JSON / CSV")
         else:
             args.export = args.out
     if args.export:
@@ -120,7 +118,7 @@ def _run(args):
     opts = _options(args)
     scene = load_scene(args)
     if not scene.splines:
-        raise DLACError(f"{args.scene}: the scene holds no [[spline]] table")
+        raise InputError(f"{args.scene}: the scene holds no [[spline]] table")
     backend = get_backend(args.backend)
     if args.backend.strip() == "auto" and not args.json:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)

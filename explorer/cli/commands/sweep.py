@@ -24,7 +24,8 @@ from __future__ import annotations
 import sys
 import time
 
-from ...model.errors import DLACError
+from ...io.atomic import check_target
+from ...model.errors import InputError, OutputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, output_format
 
 
@@ -70,7 +71,7 @@ def _run(args):
         from dataclasses import replace
         limits = replace(limits, chunk_segments=int(args.chunk_segments))
     if args.resume and (args.distributed or args.plan):
-        raise DLACError("--resume is for a sweep in one process (a --distributed sweep always resumes)")
+        raise InputError("--resume is for a sweep in one process (a --distributed sweep always resumes)")
     if not (args.distributed or args.plan):
         output_format(args.out, {".parquet": "parquet", ".csv": "csv"}, default="parquet")   # before any work
     scene = load_scene(args)
@@ -127,20 +128,18 @@ def check_distributed_args(args) -> None:
         from ...io.distributed import require_dask
         require_dask()                                # the [dask] extra, named with its pip command
     if args.scheduler and not args.distributed:
-        raise DLACError("--scheduler needs --distributed")
+        raise InputError("--scheduler needs --distributed")
     if args.workers < 1:
-        raise DLACError(f"--workers must be >= 1, got {args.workers}")
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
     if args.chunk_segments is not None and not (math.isfinite(args.chunk_segments) and args.chunk_segments >= 1):
-        raise DLACError(f"--chunk-segments must be a finite number >= 1, got {args.chunk_segments:g}")
+        raise InputError(f"--chunk-segments must be a finite number >= 1, got {args.chunk_segments:g}")
     if not (math.isfinite(args.timeout) and args.timeout > 0):
-        raise DLACError(f"--timeout must be a finite number of seconds > 0, got {args.timeout:g}")
+        raise InputError(f"--timeout must be a finite number of seconds > 0, got {args.timeout:g}")
     if args.distributed:
         out = Path(args.out)
         if out.exists() and not out.is_dir():
-            raise DLACError(f"--output {args.out} exists and is not a folder")
-        parent = out.parent if str(out.parent) else Path(".")
-        if not parent.is_dir():
-            raise DLACError(f"cannot write {args.out}: folder {parent} does not exist")
+            raise OutputError(f"--output {args.out} exists and is not a folder")
+        check_target(args.out, folder_ok=True)
 
 
 def run_distributed(args, scene, limits):

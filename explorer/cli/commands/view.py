@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ...model.errors import DLACError
+from ...model.errors import InputError, OutputError
 from ..options import add_limit_arguments, add_output_arguments, load_scene
 
 DEFAULT_WINDOW = (1280, 800)
@@ -61,11 +61,11 @@ def _run(args):
     if args.size is not None:
         parse_size(args.size)
     if args.frames < 1:
-        raise DLACError(f"--frames must be at least 1, got {args.frames}")
+        raise InputError(f"--frames must be at least 1, got {args.frames}")
     if args.screenshot:
         check_output(args.screenshot)
     if not Path(args.save_dir).is_dir():
-        raise DLACError(f"--save-dir {args.save_dir}: no such folder")
+        raise OutputError(f"--save-dir {args.save_dir}: no such folder")
     parse_script(args.script)
     scene = load_scene(args)
     opts = render_options(scene, args, keys=("size", "map", "comb"))       # [render], flags over it
@@ -74,7 +74,7 @@ def _run(args):
     script = parse_script(",".join((["m"] if opts.map else []) + (["c"] if opts.comb else []) +
                                    ([args.script] if args.script.strip() else [])))
     if not 1 <= args.problem <= len(scene.problems):
-        raise DLACError(f"--problem {args.problem}: the scene has {len(scene.problems)} problem(s)")
+        raise InputError(f"--problem {args.problem}: the scene has {len(scene.problems)} problem(s)")
     if args.backend != "auto":
         from kernels import get_backend
         get_backend(args.backend)                     # unknown backend: one line, before a window
