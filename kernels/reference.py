@@ -144,7 +144,7 @@ def s_energy(delta, n, N):
 def s_energy_excess(delta, n, N):
     """(89) - 2N without cancellation: 2 (n / (delta (n + delta)) + (N - n)/(delta (N - n + delta))).
     Near alpha = 1 (delta ~ 1/(a log u)) it is ~2 N a^2 (log u)^2, below the rounding of 2N:
-    the choice compares it (explorer.choose) and ((89) - 2N)/a^2 tends to the log spiral's
+    the choice compares it (explorer.pipeline.choose) and ((89) - 2N)/a^2 tends to the log spiral's
     energy - 2N (explorer.theory.logspiral)."""
     delta = np.asarray(delta, float)
     return 2.0 * (n / (delta * (n + delta)) + (N - n) / (delta * (N - n + delta)))
@@ -880,7 +880,7 @@ def s_family_solve(theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8
     violating (83)/(84)) through s_solve, q_0 and the collapse check of every root
     (s_root_extras) and the minimum-energy ok root (s_choose on choice_key).
 
-    Inputs (P,): the normalised tangent angles theta0, theta1 (explorer.problem.Frame), N,
+    Inputs (P,): the normalised tangent angles theta0, theta1 (explorer.model.problem.Frame), N,
     p = 1/a, the chord length ell (the pipeline solves on the unit chord) and origin
     (s_root_extras; default 0).  Returns an SFamily."""
     return s_family_compose(s_solve, s_choose, theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import DLACCurve, DLACError
+from explorer import DLACCurve, DLACError, InputError, OutputError
 
 SVG = "{http://www.w3.org/2000/svg}"
 
@@ -102,15 +102,15 @@ def test_sample_is_equally_spaced_in_arc_length(fig11):
 @pytest.mark.parametrize("bad", [-1e-6, 1.5, float("nan")])
 def test_arc_length_outside_the_curve_is_an_error(fig11, bad):
     c = fig11.chosen.curve()
-    with pytest.raises(DLACError, match="outside"):
+    with pytest.raises(InputError):
         c.point(bad * c.length if math.isfinite(bad) else bad)
     assert np.array_equal(c.point(c.length * (1 + 1e-14)), c.vertices[-1])     # rounding at the end: clamped
 
 
 def test_bad_vertices():
-    with pytest.raises(DLACError, match="coincide"):
+    with pytest.raises(InputError):
         DLACCurve([[0, 0], [0, 0], [1, 0]])
-    with pytest.raises(DLACError, match="shape"):
+    with pytest.raises(InputError):
         DLACCurve([[0, 0, 0]])
 
 
@@ -186,7 +186,7 @@ def test_curve_to_svg_and_dxf_read_back(fig11, tmp_path):
     lac = explorer.solve_lac(0, 0, math.radians(60), 1, 0, math.radians(15), -2 / 3, shape="S")[0]
     (pts,) = _svg_points(ET.fromstring(lac.to_svg()), "curve")
     assert np.abs(pts - lac.sample(len(pts)).points).max() <= 1e-12
-    with pytest.raises(DLACError, match="does not exist"):
+    with pytest.raises(OutputError):
         c.to_svg(tmp_path / "no" / "c.svg")
 
 

@@ -106,9 +106,20 @@ def test_worker_killed_mid_task_loses_no_row(tmp_path):
     scene_file = write_scene(tmp_path, num=12)
     scene, ref = single_process(scene_file, candidates=False)
     out = tmp_path / "out"
-    env = dict(os.environ, DLAC_TEST_KILL_CHUNK="1")
-    r = dlac("sweep", str(scene_file), "--out", str(out), "--distributed", "--workers", "2",
-             "--backend", "numpy", "--chunk-segments", "3e3", "--quiet", env=env)
+    # explorer.io.distributed.CHUNK_FAULT, the testing hook, set in the `dlac` process: a function of
+    # its __main__, which Dask pickles by value into the task
+    code = ("import os, sys; from pathlib import Path; import explorer.io.distributed as D\n"
+            "def kill_chunk_1(chunk, out_dir):\n"
+            "    marker = Path(out_dir) / f'.killed-{chunk.index}'\n"
+            "    if chunk.index == 1 and not marker.exists():\n"
+            "        marker.touch()\n"
+            "        os._exit(17)                            # the worker dies mid-task, once\n"
+            "D.CHUNK_FAULT = kill_chunk_1\n"
+            "from explorer.cli import main\n"
+            "sys.exit(main(sys.argv[1:]))\n")
+    r = subprocess.run([sys.executable, "-c", code, "sweep", str(scene_file), "--out", str(out), "--distributed",
+                        "--workers", "2", "--backend", "numpy", "--chunk-segments", "3e3", "--quiet"],
+                       capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert (out / ".killed-1").exists()                 # the worker really died in chunk 1
     got = read_dataset(out, "family")

@@ -12,7 +12,7 @@ import pytest
 from explorer.theory import smooth as sm
 from explorer.cli import main
 from explorer.theory.limits import hausdorff
-from explorer.model.errors import DLACError
+from explorer.model.errors import InputError
 from explorer.io.scene import load_scene, parse_scene
 from explorer.pipeline.solve import solve_problems
 
@@ -108,7 +108,7 @@ def test_figure10_keeps_members_violating_83():
 ])
 def test_bad_curves(body, needle):
     import tomllib
-    with pytest.raises(DLACError, match=needle):
+    with pytest.raises(InputError, match=needle):
         parse_scene(tomllib.loads(body), "x.toml")
 
 

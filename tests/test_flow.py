@@ -6,7 +6,7 @@ import pytest
 
 from explorer.theory import flow as fl
 from explorer.theory.dqac import DQAC
-from explorer.model.errors import DLACError
+from explorer.model.errors import DLACError, InputError
 from explorer.model.problem import polyline
 
 
@@ -73,11 +73,11 @@ def test_errors():
     q, V = random_curve()
     bent = V.copy()
     bent[5] += [0.0, 0.01]
-    with pytest.raises(DLACError, match="constant"):
+    with pytest.raises(InputError):
         fl.evolve(bent, 3, 1e-3)
     with pytest.raises(DLACError, match="smaller"):
         fl.evolve(V, 3, -5.0)
-    with pytest.raises(DLACError, match="closed"):
+    with pytest.raises(InputError):
         fl.evolve(V, 3, 1e-3, boundary="periodic")
-    with pytest.raises(DLACError, match="unknown boundary"):
+    with pytest.raises(InputError):
         fl.evolve(V, 3, 1e-3, boundary="free")

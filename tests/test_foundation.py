@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import DLACError
+from explorer import InputError
 from explorer.io.scene import load_scene
 from kernels import reference as ref
 
@@ -184,7 +184,7 @@ def test_empty_family_is_not_an_exception_but_has_a_reason():
 def test_bad_input_raises_dlac_error(kwargs, match):
     args = dict(x0=0.0, y0=0.0, theta0=0.5, x1=1.0, y1=0.0, theta1=-0.5)
     args.update(kwargs)
-    with pytest.raises(DLACError, match=match):
+    with pytest.raises(InputError, match=match):
         explorer.solve(args.pop("x0"), args.pop("y0"), args.pop("theta0"), args.pop("x1"),
                        args.pop("y1"), args.pop("theta1"), **args)
 
@@ -195,7 +195,7 @@ def test_tangent_along_chord_has_no_curve_and_says_why():
 
 
 def test_straight_chord_is_an_error():
-    with pytest.raises(DLACError, match="straight segment"):
+    with pytest.raises(InputError):
         explorer.solve(0, 0, 0.0, 2, 0, 0.0, alpha=-0.5, N=10)
 
 

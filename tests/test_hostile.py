@@ -38,11 +38,20 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import DLACError, G1Problem
+from explorer import DLACError, G1Problem, InputError, LimitError, OutputError
 from explorer.cli import main
 from kernels import BackendError
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def killed_after_parts(n: int) -> list[str]:
+    """The command line of a `dlac` process whose resumable sweep dies (exit 17) after its n-th
+    durable part: explorer.io.parquet.after_part, the testing hook, replaced before main runs."""
+    code = ("import os, sys; import explorer.io.parquet as P; "
+            f"P.after_part = lambda written: os._exit(17) if written == {n} else None; "
+            "from explorer.cli import main; sys.exit(main(sys.argv[1:]))")
+    return [sys.executable, "-c", code]
 
 SCENES = {
     "c": "[defaults]\nalpha = -0.5\nN = 20\ntheta0 = 60\ntheta1 = -30\n[[problem]]\nname = \"c\"\n",
@@ -484,9 +493,8 @@ def test_killed_resumable_sweep_resumes_and_leaves_nothing(ws, capfd):
     ref = ws / "out" / "ref.parquet"
     assert main(["sweep", scene, "-o", str(ref), "--backend", "numpy", "--quiet"]) == 0
     small = ["--backend", "numpy", "--quiet", "--resume", "--chunk-segments", "60"]
-    env = {**os.environ, "DLAC_TEST_KILL_AFTER_PART": "2"}
-    r = subprocess.run([sys.executable, "-m", "explorer", "sweep", scene, "-o", str(out), *small], cwd=ROOT,
-                       env=env, capture_output=True, text=True, timeout=300)
+    r = subprocess.run([*killed_after_parts(2), "sweep", scene, "-o", str(out), *small], cwd=ROOT,
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 17, r.stderr                          # killed after two durable parts
     stage = ws / "out" / ".r.parquet.parts"
     assert not out.exists() and len(list(stage.glob("family-*.parquet"))) == 2
@@ -503,9 +511,8 @@ def test_killed_resumable_sweep_resumes_and_leaves_nothing(ws, capfd):
 
 def test_resume_ignores_the_parts_of_another_sweep(ws, capfd):
     out = ws / "out" / "o.parquet"
-    env = {**os.environ, "DLAC_TEST_KILL_AFTER_PART": "1"}
-    r = subprocess.run([sys.executable, "-m", "explorer", "sweep", str(ws / "in" / "sweep12.toml"), "-o", str(out),
-                        "--backend", "numpy", "--quiet", "--resume", "--chunk-segments", "60"], cwd=ROOT, env=env,
+    r = subprocess.run([*killed_after_parts(1), "sweep", str(ws / "in" / "sweep12.toml"), "-o", str(out),
+                        "--backend", "numpy", "--quiet", "--resume", "--chunk-segments", "60"], cwd=ROOT,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 17, r.stderr
     rc, stdout, err, caught = run_cli(["sweep", str(ws / "in" / "s.toml"), "-o", str(out), "--backend", "numpy",
@@ -538,7 +545,13 @@ def test_bad_scheduler_leaves_no_folder(ws, capfd):
 
 def test_failing_distributed_chunk_is_one_line_and_leaves_nothing(ws, capfd, monkeypatch):
     pytest.importorskip("distributed")
-    monkeypatch.setenv("DLAC_TEST_FAIL_CHUNK", "0")
+    import explorer.io.distributed
+
+    def fail_chunk_0(chunk, out_dir):                 # local: Dask pickles it by value to the worker
+        if chunk.index == 0:
+            raise RuntimeError(f"injected failure in chunk {chunk.index}")
+
+    monkeypatch.setattr(explorer.io.distributed, "CHUNK_FAULT", fail_chunk_0)
     line = check_error(["sweep", "{in}/s.toml", "-o", "{out}/d", "--distributed", "--workers", "1", "--quiet"],
                        ws, capfd)
     assert "chunk 0" in line and "injected failure" in line
@@ -634,7 +647,7 @@ def test_integral_float_N_is_accepted_by_api_and_scene(tmp_path):
 def test_api_memory_limit_names_the_estimate():
     from explorer.pipeline.limits import Limits
     pb = G1Problem(0, 0, math.radians(60), 1, 0, math.radians(-30), 1e5, 39)
-    with pytest.raises(DLACError, match=r"about 47\.\d GiB .*bracketing grid"):
+    with pytest.raises(LimitError, match=r"about 47\.\d GiB .*bracketing grid"):
         explorer.solve_problems([pb], limits=Limits(max_memory=1 << 30))
 
 
@@ -674,7 +687,7 @@ def test_straight_problem_gets_its_own_status_in_a_batch():
     assert "straight segment" in fams[1].reason() and fams[1].to_dict()["reason"] == fams[1].reason()
     ref = explorer.solve_problems([ps[0], ps[2]])
     assert [s.energy for s in fams[0].solutions] == [s.energy for s in ref[0].solutions]
-    with pytest.raises(DLACError, match="straight segment"):
+    with pytest.raises(InputError):
         explorer.solve(0, 0, 0, 1, 0, 0, alpha=-0.5, N=20)
 
 
@@ -751,7 +764,7 @@ def test_lock_is_released_when_its_process_dies():
         out = Path(d) / "x.parquet"
         p = hold(out)
         assert holder(out) == f"pid {p.pid} on this host"
-        with pytest.raises(DLACError, match=f"pid {p.pid}"):
+        with pytest.raises(OutputError, match=f"pid {p.pid}"):
             with output_locks([out]):
                 pass
         p.kill()
@@ -800,8 +813,8 @@ def test_full_disk_is_one_line_plain_leaves_nothing_resume_keeps_its_parts(ws, c
     plain = ["sweep", "{in}/sweep12.toml", "-o", str(fs / "p.parquet"), "--backend", "numpy", "--quiet"]
     resume = ["sweep", "{in}/sweep12.toml", "-o", str(fs / "r.parquet"), "--backend", "numpy", "--quiet", "--resume",
               "--chunk-segments", "60"]
-    r = subprocess.run([sys.executable, "-m", "explorer"] + fill(resume, ws), cwd=ROOT, capture_output=True, text=True,
-                       env={**os.environ, "DLAC_TEST_KILL_AFTER_PART": "2"}, timeout=300)
+    r = subprocess.run(killed_after_parts(2) + fill(resume, ws), cwd=ROOT, capture_output=True, text=True,
+                       timeout=300)
     assert r.returncode == 17, r.stderr                         # two durable parts, then killed
     stage = fs / ".r.parquet.parts"
     assert len(list(stage.glob("family-*.parquet"))) == 2

@@ -13,7 +13,7 @@ import pytest
 
 import explorer
 from explorer.cli import main
-from explorer.model.errors import DLACError
+from explorer.model.errors import InputError
 from explorer.notebook import sweep
 from explorer.pipeline.sweep import FAMILY_SCHEMA
 
@@ -65,7 +65,7 @@ def test_sweep_broadcasts_scalars_and_arrays():
     (lambda: sweep(0.5, -0.3, -1, 1), "N must be"),
 ])
 def test_bad_arguments_are_dlac_errors(call, text):
-    with pytest.raises(DLACError, match=text):
+    with pytest.raises(InputError, match=text):
         call()
 
 

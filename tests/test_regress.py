@@ -17,7 +17,7 @@ import pytest
 
 from explorer.cli import main
 from explorer.io.render_spec import RenderVariant, parse_render
-from explorer.model.errors import DLACError
+from explorer.model.errors import InputError
 from explorer.regress import compare_numbers
 from explorer.regress.images import diff_image, differing
 from explorer.viewer import text as T
@@ -84,7 +84,7 @@ def test_render_table_variants_inherit():
     ({"variants": {"x": True}}, "must be a table"),
 ])
 def test_render_table_errors(table, needle):
-    with pytest.raises(DLACError, match=needle):
+    with pytest.raises(InputError, match=needle):
         parse_render(table, "s.toml")
 
 

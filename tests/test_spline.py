@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import DLACError
+from explorer import DLACError, InputError
 from explorer.cli import main
 from explorer.io.scene import parse_scene
 from explorer.model.splinespec import SplineSpec, distribute
@@ -240,7 +240,7 @@ def test_scene_spline_tables():
      "both give the tangent at point 0"),
 ])
 def test_bad_splines(spline, message):
-    with pytest.raises(DLACError, match="spline 1") as e:
+    with pytest.raises(InputError, match="spline 1") as e:
         parse_scene({"spline": [spline]}, "t.toml")
     assert message in str(e.value)
 

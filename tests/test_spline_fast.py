@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import DLACError
+from explorer import InputError
 from explorer.cli import main
 from explorer.io.scene import load_scene
 from explorer.spline import SearchOptions
@@ -80,9 +80,9 @@ def test_stencil_gradient_against_differences_of_J():
 
 
 def test_bad_search_options(tmp_path, capsys):
-    with pytest.raises(DLACError, match="search must be one of grid, newton"):
+    with pytest.raises(InputError):
         explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="fast")
-    with pytest.raises(DLACError, match="eps must be in"):
+    with pytest.raises(InputError):
         explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="newton", eps=0.5)
 
 

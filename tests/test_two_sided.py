@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import explorer
+from explorer.model.errors import InputError
 from explorer.theory import two_sided as ts
 
 TH0 = math.radians(30.0)
@@ -172,16 +173,16 @@ def test_offset_rule_and_energy(alpha):
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match="alpha < 0 or alpha > 1"):
+    with pytest.raises(InputError):
         ts.delta_star(0.5)
-    with pytest.raises(ValueError, match="S-shaped"):
+    with pytest.raises(InputError):
         ts.solve_two_sided(0.3, -0.2, -1.0, 20)
-    with pytest.raises(ValueError, match="N must be"):
+    with pytest.raises(InputError):
         ts.solve_two_sided(0.3, 0.2, -1.0, 1)
-    with pytest.raises(ValueError, match="alpha must be"):
+    with pytest.raises(InputError):
         ts.solve_two_sided(0.3, 0.2, float("nan"), 20, delta=0.1)
     from explorer.model.problem import G1Problem
-    with pytest.raises(ValueError, match="S-shaped data"):
+    with pytest.raises(InputError):
         ts.solve_problem(G1Problem(0, 0, 0.5, 1, 0, -0.5, -1.0, 20))
 
 

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from explorer.model.errors import DLACError
+from explorer.model.errors import DLACError, InputError
 from explorer.viewer import palette as P
 from explorer.viewer.state import ViewerState
 from render_support import ROOT, color_mask, differing_share, load_png, solved
@@ -304,7 +304,7 @@ def test_script_events_parse_and_bad_ones_are_one_line():
     for bad, needle in (("drag:nope:1", "unknown handle"), ("drag:theta1", "DEGREES"), ("drag:end:1", "X:Y"),
                         ("drag:end:1:x", "not a number"), ("drag:theta0:5:steps=0", "steps"),
                         ("click:map:1:2", "click:design"), ("warp", "unknown key")):
-        with pytest.raises(DLACError, match=needle):
+        with pytest.raises(InputError, match=needle):
             parse_script(bad)
 
 

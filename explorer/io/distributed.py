@@ -88,20 +88,21 @@ def _part_name(chunk: Chunk) -> str:
     return f"part-{chunk.index:06d}.parquet"
 
 
+# Testing hook: None, or a callable(chunk, out_dir) that each task calls first on its worker
+# (it travels with the task, pickled); the tests set it to kill a worker or fail a chunk.
+CHUNK_FAULT = None
+
+
 def run_chunk(problems, chunk: Chunk, out_dir: str, backend: str, meta: dict,
-              options: dict) -> dict:
-    """One task: sweep the chunk's problems on this worker's backend, write its part files."""
+              options: dict, fault=None) -> dict:
+    """One task: sweep the chunk's problems on this worker's backend, write its part files
+    (fault: CHUNK_FAULT of the client, called first)."""
     import pyarrow.parquet as pq
 
     from ..pipeline.sweep import sweep_tables
     from .parquet import writer_options
-    if os.environ.get("DLAC_TEST_KILL_CHUNK") == str(chunk.index):      # fault injection (tests)
-        marker = Path(out_dir) / f".killed-{chunk.index}"
-        if not marker.exists():
-            marker.touch()
-            os._exit(17)                                                 # the worker dies mid-task
-    if os.environ.get("DLAC_TEST_FAIL_CHUNK") == str(chunk.index):
-        raise RuntimeError(f"injected failure in chunk {chunk.index}")
+    if fault is not None:
+        fault(chunk, out_dir)
     tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start,
                           scene_sha256=meta["dlac.scene_sha256"], **options)
     rows = {}
@@ -277,7 +278,7 @@ def _run_chunks(client, problems, todo, out: Path, existed: bool, man: dict, bac
     try:
         save_manifest(out, man)
         futures = {client.submit(run_chunk, problems[c.start:c.stop], c, str(out.resolve()), backend,
-                                 meta, options, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
+                                 meta, options, CHUNK_FAULT, key=f"dlac-chunk-{scene_sha256[:12]}-{c.index}",
                                  retries=3, pure=False): c for c in todo}
         bar = Progress(len(todo), label=f"sweep ({skipped} resumed)" if skipped else "sweep", unit="chunks",
                        enabled=progress, delay=0.0)

@@ -18,7 +18,6 @@ pyopencl versions).
 from __future__ import annotations
 
 import contextlib
-import os
 import shutil
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -164,6 +163,11 @@ def _count(summary: dict, counts: dict) -> None:
     summary["chunks"] += 1
 
 
+def after_part(written: int) -> None:
+    """Testing hook, called after each durable part of a resumable sweep with the count this run
+    has written: nothing here; the tests replace it to kill the process between parts."""
+
+
 def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress, fam_schema,
                      cand_schema, summary, scene_sha256):
     import hashlib
@@ -197,7 +201,6 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
     summary["resumed"] = len(done)
     for k in sorted(done):
         _count(summary, done[k])
-    kill_after = os.environ.get("DLAC_TEST_KILL_AFTER_PART")              # fault injection (tests)
     index = {(r.start, r.stop): i for i, r in enumerate(chunks)}
     for fam, cand, rg in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
                                progress=progress, skip=set(done), check=False, chunks=chunks):
@@ -210,8 +213,7 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
         _count(summary, done[k])
         man["done"] = {str(i): v for i, v in sorted(done.items())}
         write_bytes_atomic(stage / STAGE_MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode(), durable=True)
-        if kill_after is not None and len(done) - summary["resumed"] == int(kill_after):
-            os._exit(17)                                                  # killed after a durable part
+        after_part(len(done) - summary["resumed"])
     with contextlib.ExitStack() as stack:              # the parts in order, one row group each
         targets = [(out, "family", fam_schema)] + ([(cpath, "candidates", cand_schema)] if cpath else [])
         for path, name, schema in targets:
