@@ -41,7 +41,34 @@ def problems_of(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0)) -> P
 
 def sweep(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0), backend="auto", criterion: str = "energy",
           *, all_n: bool = False, limits: Limits = Limits()) -> pa.Table:
-    """The family table of every problem of the broadcast arguments (module docstring)."""
+    """The family table of every problem of the broadcast arguments (module docstring).
+
+    Args:
+        theta0, theta1: the tangent angles at the start and the end (radians), arrays that
+            broadcast with alpha and N.
+        alpha, N: the shape parameter and the interior vertex count, numbers or arrays.
+        start, end: the end points (x, y), each broadcasting the same way; (0, 0) and (1, 0).
+        backend: a backend id ("auto": the fastest here) or a backend object.
+        criterion: "energy" (the sweep's own choice) or "limit" (module docstring).
+        all_n: every candidate n of (82), not only those of Lemma 7.1's window.
+        limits: explorer.pipeline.limits.Limits, checked before any solve.
+
+    Returns:
+        A pyarrow.Table of explorer.pipeline.sweep.FAMILY_SCHEMA: one row per member (or per
+        problem without one, with its `reason`), `problem` numbering the problems from 0 in C
+        order, `chosen` marking each problem's choice; the sweep's provenance as its metadata.
+
+    Raises:
+        InputError: arguments that do not broadcast, an invalid problem, an unknown criterion.
+        LimitError: the sweep's memory or work beyond `limits`.
+        BackendError: an unknown backend id or a device that does not start.
+
+    Example:
+        >>> import numpy as np, explorer
+        >>> t = explorer.sweep(np.radians([30, 60]), np.radians(-30), alpha=-2/3, N=24, backend="numpy")
+        >>> t.column("problem").to_pylist(), t.filter(t["chosen"]).column("shape").to_pylist()
+        ([0, 1], ['C', 'C'])
+    """
     from kernels import get_backend
 
     from .pipeline.choose import CRITERIA

@@ -142,7 +142,28 @@ _cache: dict = {}
 
 
 def get_backend(name: str, float32: bool = False):
-    """The backend object for an id (see the module doc); made once per (id, float type)."""
+    """The backend object for an id (see the module doc); made once per (id, float type).
+
+    Args:
+        name: a backend id: "numpy" (the float64 reference), "warp:cpu", "warp:cuda[:K]",
+            "opencl:P:D" (platform P, device D; `dlac backends` lists those of this machine), or
+            "auto" (the fastest available for the float type).
+        float32: the float32 kernels (Warp and OpenCL only) instead of float64.
+
+    Returns:
+        The backend (s_solve, c_solve, ... over columns; .name, .float_type), the same object
+        for every call with the same id and float type.
+
+    Raises:
+        BackendError: a name that is not a string, an unknown id, a missing device, a backend
+            package that is not installed (its message names the extra), float32 on numpy.
+
+    Example:
+        >>> from kernels import get_backend
+        >>> be = get_backend("numpy")
+        >>> be.name, be.float_type, be is get_backend("numpy")
+        ('numpy', 'float64', True)
+    """
     if not isinstance(name, str):
         raise BackendError(f"backend must be a name, got {name!r}")
     name = name.strip()

@@ -162,7 +162,27 @@ class DLACCurve(Curve):
     this is the constant turning angle kappa of (71)/(82) and 0 on the inflection edge, as in
     explorer.Solution.curvature.  Segment k holds knots[k] <= s < knots[k + 1] (a vertex belongs to
     the segment it starts; s = length to the last), so tangent and curvature are piecewise
-    constant and continuous from the right."""
+    constant and continuous from the right.
+
+    Args:
+        vertices: (k >= 2, 2) finite points, no two consecutive ones equal.
+        curvature: None (the discrete curvature above), or one value per segment.
+        label: the name in repr, SVG and DXF.
+
+    Raises:
+        InputError: vertices of another shape, not finite or coinciding; a curvature of another
+            length; an arc length s outside [0, length] (point, tangent, angle, curvature).
+        OutputError: to_svg / to_dxf to a path that cannot be written.
+        MissingDependency: to_dxf without ezdxf (the 'cad' extra).
+
+    Example:
+        >>> from explorer import DLACCurve
+        >>> c = DLACCurve([[0, 0], [1, 0], [1, 1]])
+        >>> c.N, float(c.length), c.point(1.5).tolist(), c.tangent(1.5).tolist()
+        (1, 2.0, [1.0, 0.5], [0.0, 1.0])
+        >>> round(float(c.curvature(0.5)), 12)
+        2.0
+    """
 
     def __init__(self, vertices, curvature=None, *, label: str = "dLAC"):
         try:

@@ -394,9 +394,40 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy",
                    limits: Limits = Limits(), progress=None) -> list:
     """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order.
-    limits.max_memory / max_work bound the request (DLACError beyond them); progress(fraction)
+    limits.max_memory / max_work bound the request (LimitError beyond them); progress(fraction)
     after every kernel slice.  A straight problem (both tangents along the chord) gets its own
-    family, empty with status straight_segment; the others are solved."""
+    family, empty with status straight_segment; the others are solved.
+
+    Args:
+        problems: a sequence of explorer.G1Problem, or the problem columns (explorer.model.problems.Problems).
+        backend: a backend id ("numpy", "warp:cpu", "opencl:...", "auto"; `dlac backends`) or a
+            backend object (kernels.get_backend).
+        all_n: every candidate n of (82), not only those of Lemma 7.1's window.
+        criterion: the choice of each family: "energy" (minimum (87)/(89), Sec. 7.2) or "limit"
+            (the member nearest the smooth LAC; explorer.pipeline.choose).
+        limits: explorer.pipeline.limits.Limits (max_memory, max_work, chunk_segments).
+        progress: None, or a callable(fraction) called after every kernel slice.
+
+    Returns:
+        A list of explorer.Family, one per problem in order: .solutions, .chosen (None where no
+        member is feasible; .reason() says why), .rejected.
+
+    Raises:
+        InputError: a problems argument that is not G1 problems, or an invalid problem.
+        LimitError: the request's memory or work beyond `limits`.
+        BackendError: an unknown backend id or a device that does not start.
+
+    Example:
+        >>> import math, explorer
+        >>> fams = explorer.solve_problems([
+        ...     explorer.G1Problem(0, 0, math.radians(60), 1, 0, math.radians(30), alpha=-2/3, N=39),
+        ...     explorer.G1Problem(0, 0, math.radians(60), 1, 0, math.radians(-30), alpha=-2/3, N=39),
+        ...     explorer.G1Problem(0, 0, 0.0, 1, 0, 0.0, alpha=-2/3, N=39)])
+        >>> [(f.chosen.shape if f.chosen else None, len(f.solutions)) for f in fams]
+        [('S', 3), ('C', 1), (None, 0)]
+        >>> fams[2].reason()[:34]
+        'both tangents lie along the chord:'
+    """
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True,
                         progress=progress, straight="skip")
     return families(batch, all_n=all_n, criterion=criterion)
@@ -406,7 +437,36 @@ def solve(x0: float, y0: float, theta0: float, x1: float, y1: float, theta1: flo
           alpha: float, N: int, backend="numpy", all_n: bool = False, criterion: str = "energy"):
     """G1 Hermite interpolation by a dLAC (angles in radians; argument order as pyclothoids'
     Clothoid.G1Hermite).  Raises DLACError for bad input; an empty family is not an error
-    (Family.reason() says why)."""
+    (Family.reason() says why).
+
+    Args:
+        x0, y0, theta0: the start point and its tangent angle (radians).
+        x1, y1, theta1: the end point and its tangent angle (radians).
+        alpha: the LAC's shape parameter alpha (alpha = 1: the discrete log spiral).
+        N: the interior vertices (N + 2 vertices, N + 1 segments), an integer >= 2.
+        backend, all_n, criterion: as solve_problems.
+
+    Returns:
+        The explorer.Family of the problem: .solutions (explorer.Solution, every feasible member
+        and those violating (83)/(84) with their status), .chosen (the criterion's choice, None
+        where none is feasible), .rejected and .reason().
+
+    Raises:
+        InputError: a value that is not a finite number, N < 2, coinciding end points, or both
+            tangents along the chord (the straight segment, no dLAC).
+        LimitError: N beyond a 32-bit integer, or the request's memory or work beyond the limits.
+        BackendError: an unknown backend id or a device that does not start.
+
+    Example:
+        >>> import math, explorer
+        >>> fam = explorer.solve(0, 0, math.radians(60), 1, 0, math.radians(30), alpha=-2/3, N=39)
+        >>> fam.chosen.shape, fam.chosen.n, len(fam.solutions)
+        ('S', 23, 3)
+        >>> round(fam.chosen.energy, 6)
+        78.260999
+        >>> fam.chosen.vertices.shape
+        (41, 2)
+    """
     pb = G1Problem(x0, y0, theta0, x1, y1, theta1, alpha, N)
     Frame.of(pb)                                      # the straight segment: DLACError
     return solve_problems([pb], backend=backend, all_n=all_n, criterion=criterion)[0]
