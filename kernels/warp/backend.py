@@ -1,4 +1,4 @@
-"""Warp backend: the kernel operations on `warp:cpu` or `warp:cuda:N` (kernels/warp_*.py).
+"""Warp backend: the kernel operations on `warp:cpu` or `warp:cuda:N` (kernels/warp/*.py).
 
 Warp is imported when a backend is made, never when `kernels` is imported.  Kernels are
 compiled once per device and float type (Warp's kernel cache keeps them across runs; a first
