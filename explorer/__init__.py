@@ -6,6 +6,8 @@
     explorer.solve_lac(x0, y0, theta0, x1, y1, theta1, alpha)   # smooth LACs (explorer.SmoothLAC)
     explorer.spline(points, alpha=-1, N=39)    # a dLAC spline through a row of points
     explorer.sweep(...)             # a parameter sweep as a table (explorer.notebook)
+    except explorer.DLACError       # every error of the package; its kinds: InputError, LimitError,
+                                    # OutputError, BackendError, MissingDependency (kernels.errors)
 
 `import explorer` loads nothing beyond the standard library: each public name is resolved on its
 first use by a module __getattr__ (PEP 562, no extra dependency), so that the `dlac` command line

@@ -275,7 +275,7 @@ def test_api_results_and_bench_case():
     assert len(d["tangents"]) == 8 and len(d["joint_curvature_jumps"]) == 8
     with pytest.raises(DLACError, match="unexpected keyword"):
         explorer.spline(closed_row(), alpha=-1, N=9, closed=True, tension=1)
-    with pytest.raises(DLACError, match="samples must be"):
+    with pytest.raises(InputError):
         explorer.spline(closed_row(), alpha=-1, N=9, closed=True, samples=1)
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import sys
 
+from ...io.atomic import check_target, write_bytes_atomic
 from ...model.errors import InputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
 
@@ -80,7 +81,6 @@ def run(args):
 
 def _run(args):
     from ...io import export
-    from ...io.atomic import write_bytes_atomic
     from ...pipeline.choose import choose
     from ...pipeline.solve import solve_problems
     from .solve import no_choice_reason
@@ -89,7 +89,6 @@ def _run(args):
         parse_criteria(args.choose)
     check_format(args)
     if args.out:
-        from ...io.atomic import check_target
         check_target(args.out)                                # a folder, or a missing one: before solving
     check_render_flags(args)
     if args.format == "png" and not args.out:

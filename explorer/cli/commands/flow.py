@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from ...io.atomic import check_target
+from ...io.atomic import check_target, write_bytes_atomic
 from ...model.errors import DLACError, InputError, OutputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
 
@@ -120,7 +120,6 @@ def _checked(args):
 
 
 def _run(args, scene, curves, skipped, out_dir, bar):
-    from ...io.atomic import write_bytes_atomic
     from ...theory.flow import evolve, power_curve
     results = []
     for c, (name, V, a) in enumerate(curves):        # everything is computed before any write

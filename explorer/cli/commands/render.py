@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import sys
 
-from ...io.atomic import check_target
+from ...io.atomic import check_target, write_bytes_atomic
 from ...model.errors import InputError, OutputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, scene_include_rejected
 
@@ -130,7 +130,6 @@ def run(args):
 
 
 def _run(args):
-    from ...io.atomic import write_bytes_atomic
     from ...pipeline.solve import solve_problems
     from ...viewer import create_context
 

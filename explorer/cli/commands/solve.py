@@ -15,6 +15,7 @@ import json
 import math
 import sys
 
+from ...io.atomic import check_target, write_bytes_atomic
 from ...model.errors import DLACError, InputError
 from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, scene_include_rejected
 
@@ -191,7 +192,6 @@ def _run(args):
         if not args.render.lower().endswith(".png"):
             raise InputError(f"--render {args.render!r} must end with .png")
     if args.output:
-        from ...io.atomic import check_target
         from ..options import output_format
         fmt = output_format(args.output, {".json": "json", ".txt": "table"}, default="json" if args.json else "table")
         if fmt == "table" and args.json:
@@ -225,7 +225,6 @@ def _run(args):
         bar.close()
         if ctx is not None:
             ctx.release()
-    from ...io.atomic import write_bytes_atomic
     notes = []
     if args.output:
         write_bytes_atomic(args.output, text.encode())

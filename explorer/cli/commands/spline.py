@@ -15,7 +15,7 @@ import json
 import math
 import sys
 
-from ...io.atomic import check_target
+from ...io.atomic import atomic_path, check_target, write_bytes_atomic
 from ...model.errors import InputError
 from ..options import add_limit_arguments, add_output_arguments, load_scene
 
@@ -96,7 +96,6 @@ def run(args):
 def _run(args):
     from kernels import get_backend
 
-    from ...io.atomic import atomic_path, write_bytes_atomic
     from ... import spline as splines
     from ...spline.table import spans_table, to_csv, to_json
 
