@@ -86,19 +86,22 @@ def test_check_target(tmp_path):
         check_target(tmp_path / ("x" * 300))                              # ENAMETOOLONG: one line
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
-def test_check_target_writable(tmp_path):
-    ro = tmp_path / "ro"
-    ro.mkdir()
-    ro.chmod(0o555)
-    try:
-        check_target(ro / "a.parquet")                                    # not asked: passes
-        with pytest.raises(OutputError, match="is not writable"):
-            check_target(ro / "a.parquet", writable=True)
-        with pytest.raises(OutputError, match="is not writable"):
-            check_target(ro, folder_ok=True, writable=True)
-    finally:
-        ro.chmod(0o755)
+def test_check_target_writable(tmp_path, monkeypatch):
+    """writable=True asks os.access of the folder written in: the target's folder, or the target
+    itself where it is a folder output (os.access answers no here: root may write anywhere)."""
+    asked = []
+    monkeypatch.setattr(os, "access", lambda path, mode: asked.append((str(path), mode)) or False)
+    check_target(tmp_path / "a.parquet")                                  # not asked: passes
+    assert asked == []
+    with pytest.raises(OutputError, match="is not writable"):
+        check_target(tmp_path / "a.parquet", writable=True)
+    with pytest.raises(OutputError, match="is not writable"):
+        check_target(tmp_path, folder_ok=True, writable=True)
+    assert asked == [(str(tmp_path), os.W_OK)] * 2
+    (tmp_path / "d").mkdir()
+    with pytest.raises(OutputError):
+        check_target(tmp_path / "d", folder_ok=True, writable=True)
+    assert asked[-1] == (str(tmp_path / "d"), os.W_OK)
 
 
 def test_the_writers_own_error_passes_through_unwrapped(tmp_path):
