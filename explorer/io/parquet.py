@@ -18,7 +18,6 @@ pyopencl versions).
 from __future__ import annotations
 
 import contextlib
-import os
 import shutil
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -30,9 +29,9 @@ import pyarrow.parquet as pq
 
 from kernels.status import STATUS
 
-from .atomic import atomic_path, write_bytes_atomic
+from .atomic import atomic_path, check_target, write_bytes_atomic
 from .scene import Scene, load_scene
-from ..model.errors import DLACError
+from ..model.errors import OutputError
 from ..model.problems import COLUMNS, as_problems
 from ..pipeline import arrow
 from ..pipeline.sweep import (CANDIDATE_SCHEMA, FAMILY_SCHEMA, Limits, sweep, sweep_estimate, sweep_metadata,
@@ -76,14 +75,7 @@ def read_metadata(path) -> dict[str, str]:
 
 def check_writable(path) -> None:
     """Fail early, in one line, for an output that cannot be written."""
-    p = Path(path)
-    if p.is_dir():
-        raise DLACError(f"cannot write {path}: it is a folder")
-    folder = p.parent if str(p.parent) else Path(".")
-    if not folder.is_dir():
-        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
-    if not os.access(folder, os.W_OK):
-        raise DLACError(f"cannot write {path}: folder {folder} is not writable")
+    check_target(path, writable=True)
 
 
 # Dictionary pages only where values repeat (the categorical columns and a problem's own values on
@@ -181,6 +173,11 @@ def _count(summary: dict, counts: dict) -> None:
     summary["chunks"] += 1
 
 
+def after_part(written: int) -> None:
+    """Testing hook, called after each durable part of a resumable sweep with the count this run
+    has written: nothing here; the tests replace it to kill the process between parts."""
+
+
 def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress, fam_schema,
                      cand_schema, summary, scene_sha256):
     import hashlib
@@ -208,13 +205,12 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
     try:
         stage.mkdir(exist_ok=True)
     except OSError as e:
-        raise DLACError(f"cannot write {out}: cannot create {stage}: {e.strerror or e}") from None
+        raise OutputError(f"cannot write {out}: cannot create {stage}: {e.strerror or e}") from None
     done = {int(k): v for k, v in man["done"].items()
             if (stage / _part(int(k), "family")).exists() and (cpath is None or (stage / _part(int(k), "candidates")).exists())}
     summary["resumed"] = len(done)
     for k in sorted(done):
         _count(summary, done[k])
-    kill_after = os.environ.get("DLAC_TEST_KILL_AFTER_PART")              # fault injection (tests)
     index = {(r.start, r.stop): i for i, r in enumerate(chunks)}
     for fam, cand, rg in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
                                progress=progress, skip=set(done), check=False, chunks=chunks):
@@ -227,8 +223,7 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
         _count(summary, done[k])
         man["done"] = {str(i): v for i, v in sorted(done.items())}
         write_bytes_atomic(stage / STAGE_MANIFEST, json.dumps(man, indent=1, sort_keys=True).encode(), durable=True)
-        if kill_after is not None and len(done) - summary["resumed"] == int(kill_after):
-            os._exit(17)                                                  # killed after a durable part
+        after_part(len(done) - summary["resumed"])
     with contextlib.ExitStack() as stack:              # the parts in order, one row group each
         targets = [(out, "family", fam_schema)] + ([(cpath, "candidates", cand_schema)] if cpath else [])
         for path, name, schema in targets:
