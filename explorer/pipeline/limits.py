@@ -99,6 +99,7 @@ MEMORY_FRACTION = 0.5         # of the machine's memory (or of an address-space 
 CANDIDATE_BYTES = 200         # an S candidate's columns (SCandidates, masks, copies)
 ROW_BYTES = 500               # a root's row columns (kernel outputs, concatenation, the merge)
 TABLE_ROW_BYTES = 400         # a family table row (numpy columns and Arrow, one chunk waiting)
+CHUNKS_IN_FLIGHT = 3          # a sweep's chunks at once: written, tabled, solved (explorer.pipeline.sweep.sweep)
 GRID_ROW_BYTES = 300          # a raw-grid row (--candidates: s_evaluate's outputs, Arrow)
 MEMBER_BYTES = 2000           # a Solution or Rejected object besides its arrays
 MEMBER_ARRAY_BYTES = 72       # per vertex of a Solution: q, u, curvature, turning, (91), vertices
@@ -190,18 +191,18 @@ class Estimate:
 
     def check(self, limits: Limits = Limits()) -> None:
         """DLACError (one line, naming the estimate and the override) where it does not fit."""
-        from ..model.errors import DLACError
+        from ..model.errors import LimitError
         max_memory = limits.max_memory if limits.max_memory is not None else default_max_memory()
         max_work = limits.max_work if limits.max_work is not None else MAX_WORK
         if not self.memory <= max_memory:
             default = "" if limits.max_memory is not None else f" ({MEMORY_FRACTION:.0%} of this machine's)"
             amount = f"about {format_bytes(self.memory)} of" if math.isfinite(self.memory) else "unbounded"
-            raise DLACError(f"this request needs {amount} memory ({self.memory_what}), "
-                            f"more than --max-memory {format_bytes(max_memory)}{default}")
+            raise LimitError(f"this request needs {amount} memory ({self.memory_what}), "
+                             f"more than --max-memory {format_bytes(max_memory)}{default}")
         if not self.work <= max_work:
             amount = f"about {self.work:.3g}" if math.isfinite(self.work) else "an unbounded number of"
-            raise DLACError(f"this request needs {amount} term evaluations of (80)/(72) ({self.work_what}), "
-                            f"more than --max-work {max_work:.3g}")
+            raise LimitError(f"this request needs {amount} term evaluations of (80)/(72) ({self.work_what}), "
+                             f"more than --max-work {max_work:.3g}")
 
 
 def lemma_count(theta0, theta1, N) -> np.ndarray:
@@ -227,9 +228,10 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
     is_s = frames.is_s & live
     is_c = ~frames.is_s & live & ~spiral
     # S: candidates built (every n, or those near (85)) and solved (inside (85), or all with all_n)
+    inside = None if all_n else lemma_count(frames.theta0, frames.theta1, N)
     built = np.where(is_s, np.maximum(N - 1.0, 0.0) if every_n or all_n or grid_size
-                     else np.minimum(np.maximum(N - 1.0, 0.0), lemma_count(frames.theta0, frames.theta1, N) + 5), 0.0)
-    solved = np.where(is_s, np.maximum(N - 1.0, 0.0) if all_n else lemma_count(frames.theta0, frames.theta1, N), 0.0)
+                     else np.minimum(np.maximum(N - 1.0, 0.0), inside + 5), 0.0)
+    solved = np.where(is_s, np.maximum(N - 1.0, 0.0) if all_n else inside, 0.0)
     members = solved + is_c
     members = members + (spiral & ~frames.is_s)
     M = np.where(is_c, c_grid_points(N, a), 0.0)
@@ -296,15 +298,16 @@ def estimate_batch(problems, frames, backend, *, every_n: bool, all_n: bool, fam
 
 def estimate_chunks(problems, frames, backend, chunks, *, all_n: bool, grid_size: int = 0,
                     limits: Limits = Limits()) -> Estimate:
-    """The cost of a sweep in chunks (ranges of problems): two chunks' rows at once (one being
-    written while the next is solved), the largest kernel call, the work of all."""
+    """The cost of a sweep in chunks (ranges of problems): three chunks' rows at once (one being
+    written, the next one's table built, the one after it solved: explorer.pipeline.sweep.sweep),
+    the largest kernel call, the work of all."""
     c = problem_costs(problems, frames, backend, every_n=False, all_n=all_n, grid_size=grid_size, limits=limits)
     with np.errstate(over="ignore", invalid="ignore"):
         per = c["resident"] + c["members"] * TABLE_ROW_BYTES + c["rows"] * GRID_ROW_BYTES
         starts = np.asarray([r.start for r in chunks], np.int64)
         chunk = np.add.reduceat(per, starts) if len(starts) else np.zeros(1)
     k = int(np.argmax(chunk)) if len(chunk) else 0
-    return _estimate(c, 2.0 * float(chunk[k]) if len(chunk) else 0.0, backend, len(problems), per)
+    return _estimate(c, CHUNKS_IN_FLIGHT * float(chunk[k]) if len(chunk) else 0.0, backend, len(problems), per)
 
 
 def _estimate(c: dict, resident: float, backend, count: int, per=None) -> Estimate:

@@ -15,9 +15,9 @@ from __future__ import annotations
 import json
 import math
 import sys
-from pathlib import Path
 
-from ...model.errors import DLACError
+from ...io.atomic import atomic_path, check_target, write_bytes_atomic
+from ...model.errors import InputError
 from ..options import add_limit_arguments, add_output_arguments, load_scene
 
 
@@ -55,7 +55,7 @@ def _options(args):
         kw["M"] = args.M
     if args.samples is not None:
         if args.samples < 0:
-            raise DLACError(f"--samples must be >= 0, got {args.samples}")
+            raise InputError(f"--samples must be >= 0, got {args.samples}")
         kw["samples"] = None if args.samples == 0 else args.samples
     if args.tol is not None:
         kw["tol"] = args.tol
@@ -75,10 +75,8 @@ def _ends(text):
 
 def _check_out(path: str, suffixes: tuple, flag: str) -> None:
     if not path.lower().endswith(suffixes):
-        raise DLACError(f"{flag} {path!r} must end with {' or '.join(suffixes)}")
-    folder = Path(path).parent
-    if not folder.is_dir():
-        raise DLACError(f"cannot write {path}: folder {folder} does not exist")
+        raise InputError(f"{flag} {path!r} must end with {' or '.join(suffixes)}")
+    check_target(path)
 
 
 def format_table(r, baseline=None) -> str:
@@ -117,7 +115,6 @@ def run(args):
 def _run(args):
     from kernels import get_backend
 
-    from ...io.atomic import atomic_path, write_bytes_atomic
     from ... import spline as splines
     from ...spline.table import spans_table, to_csv, to_json
 
@@ -127,7 +124,7 @@ def _run(args):
         if args.out.lower().endswith(".parquet"):
             spans_out = args.out
         elif args.export:
-            raise DLACError(f"-o/--output {args.out} and --export {args.export}: give one of them for JSON / CSV")
+            raise InputError(f"-o/--output {args.out} and --export {args.export}: give one of them for JSON / CSV")
         else:
             args.export = args.out
     if args.export:
@@ -143,7 +140,7 @@ def _run(args):
         end_conditions(ends, "--ends: ")
     scene = load_scene(args)
     if not scene.splines:
-        raise DLACError(f"{args.scene}: the scene holds no [[spline]] table")
+        raise InputError(f"{args.scene}: the scene holds no [[spline]] table")
     backend = get_backend(args.backend)
     if args.backend.strip() == "auto" and not args.json:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
