@@ -101,6 +101,15 @@ def test_where_the_polish_cannot_reach_G2_the_search_stands():
     assert r.energy == plain.energy
 
 
+def test_random_starts_reach_G2_on_the_gentle_S_at_a_higher_energy():
+    spec = next(sp for sp in load_scene(SCENE).splines if sp.name == "gentle S")
+    plain = explorer.spline.solve(spec, FAST)
+    assert "not reached" in plain.stop_reason
+    r = explorer.spline.solve(spec, FAST, SearchOptions(g2_scatter=12))
+    assert "G2 polish: |F|" in r.stop_reason and r.max_relative_jump() <= 1e-9
+    assert r.energy > plain.energy                      # G2 costs energy here (measured 0.954 against 0.2408)
+
+
 def test_bad_end_conditions_are_one_clear_error():
     pts = [[0, 0], [1, 0.3], [2, 0.45], [3, 0.4]]
     with pytest.raises(DLACError, match="ends"):
