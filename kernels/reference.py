@@ -46,6 +46,18 @@ REFINE_MAXITER = 200
 DIP_TOL = 1e-12            # a local minimum of |f| on the grid must dip by this much (relative)
 
 
+def row_sum(x, axis=-1, keepdims=False):
+    """The sum over `axis` in index order, term after term (np.add.accumulate): a row padded
+    with zeros to a batch's width sums to the same bits as alone.  np.sum sums pairwise in
+    blocks whose bounds depend on the axis' length, so a row's sum would change in its last
+    bits with the longest row of its batch (its max N or max(n, N - n))."""
+    x = np.asarray(x)
+    if x.shape[axis] == 0:
+        return np.sum(x, axis=axis, keepdims=keepdims)
+    last = np.take(np.add.accumulate(x, axis=axis), [-1], axis=axis)
+    return last if keepdims else np.squeeze(last, axis=axis)
+
+
 # --------------------------------------------------------------------------------------------
 # S-shaped: candidates and constraints
 # --------------------------------------------------------------------------------------------
@@ -177,14 +189,14 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     t_lo = np.empty(C)
     neg = p < 0
     # p < 0: scaled f -> sin(theta_I); |f - L| <= delta^|p| * sum_{j>0} j^-|p|
-    H = np.sum(np.where(nz, jn ** -pa, 0.0), axis=1)
+    H = row_sum(np.where(nz, jn ** -pa, 0.0), axis=1)
     L0 = np.abs(np.sin(theta_i))
     with np.errstate(divide="ignore", over="ignore"):           # |p| subnormal: inf, not certified
         t_a = (np.log(L0 / (2.0 * H))) / np.abs(p)
     # theta_I == 0 or p > 0: unscaled f -> f(0+) = sum_{j>0} j^p sin(phi_j);
     # |f(delta) - f(0+)| <= delta^p |sin theta_I| [p > 0] + delta * |p| * sum_j max(j, j+1)^(p-1)
-    F0 = np.abs(np.sum(np.where(nz, jn ** p[:, None] * sin_phi, 0.0), axis=1))
-    P1 = np.abs(p) * np.sum(np.where(nz, np.maximum(jn ** (p[:, None] - 1), (jn + 1) ** (p[:, None] - 1)), 0.0), axis=1)
+    F0 = np.abs(row_sum(np.where(nz, jn ** p[:, None] * sin_phi, 0.0), axis=1))
+    P1 = np.abs(p) * row_sum(np.where(nz, np.maximum(jn ** (p[:, None] - 1), (jn + 1) ** (p[:, None] - 1)), 0.0), axis=1)
     with np.errstate(divide="ignore", over="ignore"):
         t_b = np.minimum(0.0, np.log(F0 / (4.0 * P1)))
         t_c = np.where(neg, 0.0, np.log(F0 / 4.0) / np.where(neg, 1.0, p))  # delta^p <= F0/4
@@ -196,8 +208,8 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     t_lo = np.where(bad_lo, -T_LIMIT, np.minimum(t_lo, 0.0))
 
     # delta -> inf: scaled f -> S0 = sum_k sin(phi_k); |(1+x)^p - 1| <= |p| x max(1, 2^(p-1)), x <= 1
-    S0 = np.abs(np.sum(sin_phi, axis=1))
-    J = np.sum(np.where(active, j, 0.0), axis=1)
+    S0 = np.abs(row_sum(sin_phi, axis=1))
+    J = row_sum(np.where(active, j, 0.0), axis=1)
     jmax = np.max(np.where(active, j, 0.0), axis=1)
     cfac = np.maximum(1.0, 2.0 ** (p - 1.0))
     with np.errstate(divide="ignore"):
@@ -229,8 +241,8 @@ def _s_tail_big(n, N, p, sin_phi, j, active, t_lo_a, cert_a):
     Jr = np.maximum(n, N - n).astype(float)
     neg = p < 0
     at = np.where(neg[:, None], j == 0, j == Jr[:, None]) & active
-    lim = np.abs(np.sum(np.where(at, sin_phi, 0.0), axis=1))
-    rest = np.sum(np.where(active & ~at, np.abs(sin_phi), 0.0), axis=1)
+    lim = np.abs(row_sum(np.where(at, sin_phi, 0.0), axis=1))
+    rest = row_sum(np.where(active & ~at, np.abs(sin_phi), 0.0), axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         lam = np.log(2.0 * rest / lim)                      # rest r^|p| <= lim / 2 for r <= e^(-lam/|p|)
         x = -np.expm1(-lam / np.abs(p))                     # 1 - r
@@ -242,10 +254,10 @@ def _s_tail_big(n, N, p, sin_phi, j, active, t_lo_a, cert_a):
         lj = np.log(np.where(nz, j, 1.0))
         lJ = np.log(np.maximum(Jr, 1.0))[:, None]
         pc = np.where(neg, 1.0, p)[:, None]
-        lF0 = np.log(np.abs(np.sum(np.where(nz, np.exp(pc * (lj - lJ)) * sin_phi, 0.0), axis=1)))
+        lF0 = np.log(np.abs(row_sum(np.where(nz, np.exp(pc * (lj - lJ)) * sin_phi, 0.0), axis=1)))
         e = np.where(nz, (pc - 1.0) * np.log(np.where(nz, j, 1.0) + 1.0) - pc * lJ, -np.inf)
         em = np.max(e, axis=1)
-        lP1 = np.log(pc[:, 0]) + em + np.log(np.sum(np.exp(e - em[:, None]), axis=1))
+        lP1 = np.log(pc[:, 0]) + em + np.log(row_sum(np.exp(e - em[:, None]), axis=1))
         t_old = np.minimum(np.minimum(0.0, lF0 - np.log(4.0) - lP1), lJ[:, 0] + (lF0 - np.log(4.0)) / pc[:, 0])
     t_old = np.where(neg, np.where(cert_a, t_lo_a, np.nan), t_old)
     good = lambda t: ~np.isnan(t) & (t > -T_LIMIT)      # noqa: E731
@@ -254,10 +266,10 @@ def _s_tail_big(n, N, p, sin_phi, j, active, t_lo_a, cert_a):
     cert = np.isfinite(t_lo) | (t_lo == np.inf)
     t_lo = np.where(cert, t_lo, -T_LIMIT)
 
-    S0 = np.abs(np.sum(sin_phi, axis=1))
+    S0 = np.abs(row_sum(sin_phi, axis=1))
     with np.errstate(divide="ignore", invalid="ignore"):
-        Js = np.sum(np.where(active, j, 0.0), axis=1)
-        K = np.sum(np.where(active, Jr[:, None] - j, 0.0), axis=1)
+        Js = row_sum(np.where(active, j, 0.0), axis=1)
+        K = row_sum(np.where(active, Jr[:, None] - j, 0.0), axis=1)
         d_hi = np.where(neg, 2.0 * np.abs(p) * Js / S0, 2.0 * p * K / S0 - Jr)
         t_hi = np.log(np.maximum(np.maximum(Jr, 1.0), d_hi))
     bad_hi = ~np.isfinite(t_hi) | (t_hi > T_LIMIT)
@@ -673,7 +685,7 @@ def s_unit_lengths(delta, n, N, theta_i, kappa, p):
     big = np.abs(p_) > P_BIG
     w = np.exp(_s_log_w(j, d, p_, J_, _log_rho(d, p_, J_), big if big.any() else None))
     active = k <= N_
-    g = np.sum(np.where(active, w * np.cos(ti + j * ka), 0.0), axis=1, keepdims=True)
+    g = row_sum(np.where(active, w * np.cos(ti + j * ka), 0.0), axis=1, keepdims=True)
     return np.where(active, w / g, np.nan)
 
 
@@ -736,7 +748,7 @@ def s_energy_direct(delta, z, n, N, p):
     inv = 1.0 / Q[:, 1:]
     ua = Q[:, 1:] / Q[:, :-1]                                        # (u_k)^a
     term = ua + Q[:, :-1] * inv + inv / Q[:, :-1]                  # (87), lambda (92)
-    e = np.sum(np.where(k[:, 1:] <= N[:, None], term, 0.0), axis=1)
+    e = row_sum(np.where(k[:, 1:] <= N[:, None], term, 0.0), axis=1)
     ric = np.abs(ua[:, 1:] + Q[:, :-2] / Q[:, 1:-1] - 2.0)          # (91) at vertex k = 2..N
     kk = k[:, 2:]
     use = (kk <= N[:, None]) & (kk - 1 != n[:, None])
@@ -941,9 +953,9 @@ def c_residual(s, N, theta0, kappa, a):
     phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
     sin_phi = np.where(active[:, 0, :], np.sin(phi), 0.0)[:, None, :]
     cos_phi = np.where(active[:, 0, :], np.cos(phi), 0.0)[:, None, :]
-    F = np.sum(w * sin_phi, axis=-1)
-    G = np.sum(w * cos_phi, axis=-1)
-    dF = np.sum(w * sig * sin_phi, axis=-1) / np.asarray(a, float)[:, None]
+    F = row_sum(w * sin_phi, axis=-1)
+    G = row_sum(w * cos_phi, axis=-1)
+    dF = row_sum(w * sig * sin_phi, axis=-1) / np.asarray(a, float)[:, None]
     return F.reshape(s.shape), G.reshape(s.shape), dF.reshape(s.shape)
 
 
@@ -972,8 +984,8 @@ def c_level_residual(s, N, theta0, kappa, a, level):
     k = np.arange(logt.shape[-1])
     phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
     sin_phi = np.where(active[:, 0, :], np.sin(phi), 0.0)[:, None, :]
-    G = np.sum(t * sin_phi, axis=-1)
-    dG = np.sum(t * sig * sin_phi, axis=-1) * e[:, :, 0]
+    G = row_sum(t * sin_phi, axis=-1)
+    dG = row_sum(t * sig * sin_phi, axis=-1) * e[:, :, 0]
     return G.reshape(s.shape), dG.reshape(s.shape)
 
 
@@ -1154,7 +1166,7 @@ def c_segment_lengths(s, ell, N, theta0, kappa, a):
     phi = np.asarray(theta0, float)[:, None] - k[None, :] * np.asarray(kappa, float)[:, None]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):   # beyond float64: inf, non_finite
         w = np.exp(logw)
-        G = np.sum(np.where(active[:, 0, :], w * np.cos(phi), 0.0), axis=-1)
+        G = row_sum(np.where(active[:, 0, :], w * np.cos(phi), 0.0), axis=-1)
         q0 = np.asarray(ell, float) / G
         return np.where(active[:, 0, :], q0[:, None] * w, np.nan), q0
 
@@ -1185,7 +1197,7 @@ def c_evaluate(s, ell, N, theta0, kappa, a):
         Q0, QN = Q[:, 0], Q[rows, N]
         lam = (Q[:, 1] - Q[:, 0]) ** 2 / (Q0 * QN)
         term = u_a + 1.0 / u_a + lam[:, None] * (Q0 * QN)[:, None] / (Q[:, :-1] * Q[:, 1:])
-        e_dir = np.sum(np.where(k[:, 1:] <= N[:, None], term, 0.0), axis=1)
+        e_dir = row_sum(np.where(k[:, 1:] <= N[:, None], term, 0.0), axis=1)
         ric = u_a[:, 1:] + 1.0 / u_a[:, :-1] - 2.0
         res = np.max(np.where(k[:, 2:] <= N[:, None], np.abs(ric), 0.0), axis=1, initial=0.0)
     ok = status == STATUS["ok"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -56,8 +57,10 @@ def _columns(table: pa.Table) -> dict:
             col = col.dictionary_decode()
         if pa.types.is_floating(col.type):
             v = col.fill_null(0.0).to_numpy(zero_copy_only=False).astype(np.float64).view(np.int64)
-        elif pa.types.is_integer(col.type) or pa.types.is_boolean(col.type):
+        elif pa.types.is_integer(col.type):
             v = col.fill_null(0).to_numpy(zero_copy_only=False)
+        elif pa.types.is_boolean(col.type):
+            v = col.fill_null(False).to_numpy(zero_copy_only=False)
         else:
             v = np.array(col.to_pylist(), object)
         out[name] = (null, np.where(null, 0, v) if v.dtype != object else v)
@@ -78,8 +81,9 @@ def _differences(a: pa.Table, b: pa.Table) -> dict:
 
 
 def _cli(*args, env=None):
+    root = str(Path(__file__).resolve().parents[1])           # this checkout's explorer and kernels
     return subprocess.run([sys.executable, "-m", "explorer", *args], capture_output=True, text=True, timeout=600,
-                          env={**os.environ, **(env or {})})
+                          cwd=root, env={**os.environ, "PYTHONPATH": root, **(env or {})})
 
 
 @pytest.mark.parametrize("name", BACKENDS)
@@ -116,9 +120,11 @@ def test_sweep_rows_are_the_same_bits_under_any_chunking_and_a_resume(name, tmp_
 
 def test_the_comparison_sees_one_ulp_and_a_nan_sign(tmp_path):
     """The check above can fail: one ulp in one float, or NaN against a null, is a difference."""
-    t = pa.table({"x": pa.array([1.0, float("nan"), 2.0]), "s": pa.array(["a", "b", None])})
+    t = pa.table({"x": pa.array([1.0, float("nan"), 2.0]), "s": pa.array(["a", "b", None]),
+                  "b": pa.array([True, None, False])})
     assert _differences(t, t) == {}
-    one_ulp = pa.table({"x": pa.array([1.0, float("nan"), np.nextafter(2.0, 3.0)]), "s": t.column("s")})
+    one_ulp = pa.table({"x": pa.array([1.0, float("nan"), np.nextafter(2.0, 3.0)]), "s": t.column("s"),
+                        "b": t.column("b")})
     assert _differences(t, one_ulp) == {"x": [2]}
-    null = pa.table({"x": pa.array([1.0, None, 2.0]), "s": t.column("s")})
-    assert _differences(t, null) == {"x": [1]}
+    null = pa.table({"x": pa.array([1.0, None, 2.0]), "s": pa.array(["a", "b", "c"]), "b": t.column("b")})
+    assert _differences(t, null) == {"x": [1], "s": [2]}

@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from kernels.reference import MIN_SEGMENT as ref_MIN_SEGMENT
-from kernels.reference import STATUS_NAMES, s_candidates
+from kernels.reference import STATUS_NAMES, row_sum, s_candidates
 
 from ..model.family import Rejected, Solution
 from ..model.problem import Frame, G1Problem, collapsing, polyline, representable
@@ -48,7 +48,7 @@ def _scaled(b, j, phase):
     top = np.maximum(b * j.max(), b * j.min())
     w = np.exp(b * j[None, :] - top)
     s, c = np.sin(phase)[None, :], np.cos(phase)[None, :]
-    return np.sum(w * s, 1), np.sum(w * j * s, 1), np.sum(w * c, 1)
+    return row_sum(w * s, 1), row_sum(w * j * s, 1), row_sum(w * c, 1)      # the rows' order
 
 
 def _roots(j, phase) -> list[float]:
