@@ -222,7 +222,8 @@ inline void c_halley(realv P, realv Q, realv P1, realv Q1, realv P2, realv Q2, r
 /* The exact stage on the lanes not done: safeguarded Halley on H = log P - log Q over (72)
  * itself from s in [lo, hi] (orient: the sign of (72) at hi), one c_pass an iteration (at
  * least one: its prefix sums are the vertices); a lane whose last step came after its last
- * pass (taken below ACCEPT) has G moved to the new s to first order: d/ds of w_k is
+ * pass (taken below ACCEPT) has G moved to the new s to first order (also where other lanes
+ * go on: it repeats that pass, see the loop): d/ds of w_k is
  * p sigma_k w_k, so X(s + ds) = X + ds p X1 (dsp = (s - s_pass) p; c_finish moves the
  * vertices alike). */
 inline void c_polish(realv *s_, realv lo, realv hi, realv orient, maskv done, realv th0, realv kap, realv ckap,
@@ -231,8 +232,12 @@ inline void c_polish(realv *s_, realv lo, realv hi, realv orient, maskv done, re
     realv s = *s_, prev = (realv)(INFINITY), niter = R(0), sp = s;
     realv P, Q, P1, Q1, P2, Q2, G, G1;
     for (int it = 0; it < maxiter; ++it) {
-        c_pass(s, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1);
-        sp = s;
+        /* a lane done before this pass repeats its last one (at sp: the same bits, its sums and
+         * prefix rows unchanged), so that its outputs are those of its own steps whatever its
+         * neighbours in the vector still need: a curve's row does not depend on its batch */
+        realv at = select(s, sp, done);
+        c_pass(at, th0, kap, ckap, skap, Nf, logN, p, maxN, scr, &P, &Q, &P1, &Q1, &P2, &Q2, &G, &G1);
+        sp = at;
         c_halley(P, Q, P1, Q1, P2, Q2, p, orient, tol, R(ACCEPT), &s, &lo, &hi, &prev, &done, &niter);
         if (!any(!done)) break;
     }
