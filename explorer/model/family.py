@@ -9,6 +9,17 @@ import numpy as np
 from .curve import DLACCurve
 from .problem import STRAIGHT, Frame, G1Problem, alpha_text
 
+# why an S member has no z (None in the API and JSON, null in a sweep's table) but a log_z
+Z_NOTE = "z = e^log_z is outside float64 near alpha = 1 ((79) over- or underflows); log_z holds it"
+
+
+def z_value(z: float, log_z: float | None) -> tuple[float | None, str | None]:
+    """(z, z_note) of an S member: z where float64 holds it (0 < z < inf), else None with
+    Z_NOTE where its log is known (a z of inf or 0 from (79) is not the member's z)."""
+    if 0.0 < z < math.inf or log_z is None:
+        return z, None
+    return None, Z_NOTE
+
 
 @dataclass(frozen=True)
 class Solution:
@@ -46,8 +57,10 @@ class Solution:
     endpoint_error : |gamma_{N+1} - end|, world lengths.
     vertices : (N + 2, 2) gamma_0 .. gamma_{N+1}, world frame ((73): gamma_{k+1} = gamma_k + q_k e^{i phi_k}).
     ratio : alpha = 1, S: q_{k+1}/q_k right of the inflection edge (the discrete log spiral); else None.
-    log_z : S: the natural log of z; near alpha = 1 z lies outside the float range (then inf or 0)
-        while log_z, q, the vertices and the energies are exact.  None for C.
+    log_z : S: the natural log of z, log q_0 - p log(n + delta) by (78) (alpha = 1: log q_n);
+        near alpha = 1 z lies outside the float range while log_z, q, the vertices and the
+        energies are exact: then z is None and z_note says so (Z_NOTE).  None for C.
+    z_note : why z is None for an S member (Z_NOTE); None where z is given, and for C.
     """
     shape: str
     status: str
@@ -68,6 +81,7 @@ class Solution:
     vertices: np.ndarray
     ratio: float | None = None
     log_z: float | None = None
+    z_note: str | None = None
 
     def curve(self) -> DLACCurve:
         """This dLAC as a curve object (explorer.DLACCurve): piecewise linear in arc length,
@@ -88,7 +102,7 @@ class Solution:
         """The JSON form of `dlac solve --json` (scalars and vertices)."""
         return {
             "n": self.n, "delta": self.delta, "z": self.z if self.z is None or 0 < self.z < math.inf else None,
-            "log_z": self.log_z, "beta": self.beta,
+            "log_z": self.log_z, "z_note": self.z_note, "beta": self.beta,
             "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
             "status": self.status, "vertices": self.vertices.tolist(),
         }

@@ -7,11 +7,18 @@ import numpy as np
 
 from kernels import reference as ref
 
-from ..model.family import Rejected, Solution
+from ..model.family import Rejected, Solution, z_value
 from ..model.problem import Frame, G1Problem, polyline, representable
 
 
 MIN_SEGMENT = ref.MIN_SEGMENT   # a segment shorter than this (chord 1) is not representable: non_finite
+
+
+def s_log_z(q0, n, delta, p):
+    """log z from q_0 = z (n + delta)^p (78), in logs (z itself may over- or underflow near
+    alpha = 1 while q_0 is exact); NaN where q_0 is not positive.  Arrays or scalars."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log(q0) - p * np.log(n + np.asarray(delta, float))
 
 
 def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: float,
@@ -20,7 +27,7 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
 
     Computed on the unit chord (scale-free quantities stay finite for any l), then scaled.
     q_k / l = w_k / g from the scaled sums (reference.s_unit_lengths): z itself may lie outside
-    the float range near alpha = 1 (then inf or 0; log_z holds its log).  A curve with a
+    the float range near alpha = 1 (then z is None, z_note says why and log_z holds its log).  A curve with a
     segment below MIN_SEGMENT of the chord (or a non-finite one) cannot be represented: it is
     Rejected as non_finite (e.g. near alpha = 1 a root with delta ~ 1, whose inflection edge
     is (1 + 1/delta)^|p| times longer than its neighbours), and so is one whose consecutive
@@ -43,12 +50,13 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
         return Rejected("non_finite", int(n), float(delta))
     endpoint_error = float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell
     e_direct, lam = ref.energy_direct_from_q(q1, a)
+    log_z = float(s_log_z(q[0], n, delta, p))                  # q_0 = z (n + delta)^p (78)
+    zv, note = z_value(float(z), log_z)
     side = np.sign(k - n).astype(float)                          # -1 left, 0 inflection edge, +1 right
     turning = np.where(k[1:] <= n, -kappa, kappa) * fr.sign
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
         return Solution(
-            shape="S", status=status, n=int(n), delta=float(delta), z=float(z), beta=None,
-            log_z=math.log(q[n]) - p * math.log(delta) if q[n] > 0 else None,     # q_n = z delta^p (78)
+            shape="S", status=status, n=int(n), delta=float(delta), z=zv, z_note=note, beta=None, log_z=log_z,
             kappa=float(kappa), energy=float(ref.s_energy(delta, n, N)), energy_direct=e_direct, lam=lam,
             q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2),
             turning=turning, riccati_residual=ref.riccati_residual_from_q(q1, a, n),

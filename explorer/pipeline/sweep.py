@@ -18,9 +18,10 @@ it lands in.
 Family table (FAMILY_SCHEMA): one row per root, S rows for every candidate n inside Lemma 7.1
 (all n with all_n), C rows for every root of (72); `status` names why a row is not feasible,
 `chosen` marks the minimum-energy ok row of each problem.  Angles in radians, world frame as
-in the scene; z and q0 in world lengths.  alpha = 1 rows come from explorer.theory.logspiral
-(q_k geometric): delta is null there and `ratio` = q_{k+1}/q_k right of the inflection edge (S)
-holds instead.
+in the scene; z and q0 in world lengths; log_z the log of z (S members), and where z lies
+outside float64 (near alpha = 1) z is null and z_note says so (explorer.model.family.Z_NOTE).
+alpha = 1 rows come from explorer.theory.logspiral (q_k geometric): delta is null there and
+`ratio` = q_{k+1}/q_k right of the inflection edge (S) holds instead.
 Candidates table (CANDIDATE_SCHEMA): the raw grid, S candidates x delta values evaluated by
 s_evaluate: residual of (80) (scaled, see kernels.reference), z from (79), energy (89), status.
 """
@@ -41,10 +42,11 @@ import pyarrow as pa
 from kernels import get_backend
 from kernels.status import STATUS, STATUS_NAMES
 
+from ..model.family import Z_NOTE
 from ..model.problems import Problems, as_problems
 from .candidates import n_ranges, s_candidates
 from .limits import Estimate, Limits, estimate_chunks, fixed_slices
-from . import arrow
+from . import arrow, sshape
 from .batch import SHAPE_S
 from .solve import is_spiral, solve_batch
 
@@ -55,7 +57,8 @@ FAMILY_SCHEMA = pa.schema([
     ("problem", pa.int64()), ("name", pa.string()), ("shape", SHAPE_TYPE),
     ("alpha", pa.float64()), ("N", pa.int32()), ("theta0", pa.float64()), ("theta1", pa.float64()),
     ("x0", pa.float64()), ("y0", pa.float64()), ("x1", pa.float64()), ("y1", pa.float64()),
-    ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("ratio", pa.float64()),
+    ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("log_z", pa.float64()),
+    ("z_note", pa.string()), ("ratio", pa.float64()),
     ("beta", pa.float64()),
     ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
     ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
@@ -195,6 +198,7 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
     local = rows["problem"]
     member = reason_code < 0
     is_s = rows["shape"] == SHAPE_S
+    log_z, no_z = row_log_z(rows, problems.a[local], is_s & member)
     real = lambda k, mask=None: arrow.numeric(rows[k], pa.float64(), mask)  # noqa: E731
     per = lambda col, typ: arrow.numeric(col[local], typ)  # noqa: E731
     fields = {
@@ -211,7 +215,9 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "y1": per(problems.y1, pa.float64()),
         "n": arrow.numeric(rows["n"], pa.int32(), ~is_s | ~member),
         "delta": real("delta", ~is_s | np.isnan(rows["delta"])),
-        "z": real("z", ~is_s | ~member),
+        "z": real("z", ~is_s | ~member | no_z),
+        "log_z": arrow.numeric(log_z, pa.float64(), ~(is_s & member) | np.isnan(log_z)),
+        "z_note": arrow.take_strings(np.zeros(len(local), np.int64), [Z_NOTE], ~no_z),
         "ratio": real("ratio", ~is_s | np.isnan(rows["ratio"])),
         "beta": real("beta", is_s | ~member),
         "q0": real("q0", ~member),
@@ -225,6 +231,18 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "reason": arrow.take_strings(reason_code, REASON_TEXTS, member),
     }
     return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
+
+
+def row_log_z(rows: dict, a: np.ndarray, s_member: np.ndarray):
+    """log z of the S member rows (world lengths): log q_0 - p log(n + delta) (78), alpha = 1
+    (no delta: z = q_n) log z; and where z itself is not representable (inf or 0 from (79)
+    near alpha = 1, its log finite): those rows' z is null, z_note says why (Z_NOTE)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spiral = np.isnan(rows["delta"])
+        log_z = np.where(spiral, np.log(rows["z"]), sshape.s_log_z(rows["q0"], rows["n"], rows["delta"], 1.0 / a))
+    log_z = np.where(s_member & np.isfinite(log_z), log_z, np.nan)
+    no_z = s_member & np.isfinite(log_z) & ~((rows["z"] > 0) & (rows["z"] < np.inf))
+    return log_z, no_z
 
 
 def candidates_chunk(problems, backend, delta, *, problem_ids=None, n: str = "all",

@@ -99,6 +99,7 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
         return Solution(
             shape=shape, status=status, n=n, delta=None, z=float(q[n]) if n is not None else None,
+            log_z=float(np.log(q[n])) if n is not None else None,     # z = q_n: a world length
             beta=beta, kappa=float(kappa), energy=energy_closed(b, N, shape), energy_direct=energy(u, N),
             lam=1.0, q=q, u=u,
             curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
