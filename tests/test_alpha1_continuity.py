@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from explorer.cli import main
+from explorer.model.family import Z_NOTE
 from explorer.model.problem import G1Problem, alpha_text
 from explorer.pipeline.solve import solve, solve_problems
 from explorer.model.problems import Problems
@@ -187,8 +188,11 @@ def test_fused_ops_near_alpha_1(backend, numpy_backend, eps):
     first = [int(np.nonzero(chosen & (prob == i))[0][0]) if f.choice is not None else None for i, f in enumerate(fams)]
     assert [int(np.sum(ok[:c] & (prob[:c] == i))) if c is not None else None       # its rank among the ok rows
             for i, c in enumerate(first)] == [f.choice for f in fams]
-    z = np.array(table.column("z").to_pylist(), float)[ok & (np.array(table.column("shape").to_pylist()) == "S")]
-    assert np.all(np.isinf(z) | (z == 0.0))              # z = l rho^-p / g beyond the float range
+    s_ok = ok & (np.array(table.column("shape").to_pylist()) == "S")
+    z = np.array(table.column("z").to_pylist(), object)[s_ok]
+    note = np.array(table.column("z_note").to_pylist(), object)[s_ok]
+    assert all(v is None for v in z) and all(v == Z_NOTE for v in note)    # z = l rho^-p / g beyond float64
+    assert np.all(np.isfinite(np.array(table.column("log_z").to_pylist(), float)[s_ok]))
 
     # the fused ops on the unit chord
     P = Problems.from_list(probs)
