@@ -135,6 +135,8 @@ def test_plan_prints_without_running(tmp_path):
              "--chunk-segments", "2e6")
     assert r.returncode == 0, r.stderr
     assert "chunks" in r.stdout and "candidate-segments" in r.stdout and "estimated peak" in r.stdout
+    scene = load_scene(scene_file)
+    assert f" {len(scene.problems)} problems, " in r.stdout, r.stdout      # the problem count is in the plan
     assert "MiB for its chunks" in r.stdout or "KiB for its chunks" in r.stdout
     assert not (tmp_path / "o").exists()
 

@@ -70,7 +70,7 @@ def _roots(j, phase) -> list[float]:
 
 def energy(u: np.ndarray, N: int) -> float:
     """E = 2N + 2 sum (log u_k)^2, the a^2 term of (87) (module doc)."""
-    return float(2 * N + 2 * np.sum(np.log(u) ** 2))
+    return float(2 * N + 2 * row_sum(np.log(u) ** 2))
 
 
 def energy_closed(b: float, N: int, shape: str) -> float:
@@ -116,7 +116,7 @@ def c_member(fr: Frame, pb: G1Problem, b: float):
     k = np.arange(N + 1)
     phi = fr.theta0 - k * kappa
     w = np.exp(b * k / N)
-    q0 = fr.ell / float(np.sum(w * np.cos(phi)))                      # (71)
+    q0 = fr.ell / float(row_sum(w * np.cos(phi)))                    # (71)
     if not q0 > 0:
         return Rejected("q0_nonpositive")
     if not np.min(q0 * w) >= MIN_SEGMENT * fr.ell:                      # as explorer.pipeline.sshape.solution
@@ -149,7 +149,7 @@ def s_member(fr: Frame, pb: G1Problem, nn, ka, ti, name: str, b: float):
     j = np.abs(k - nn).astype(float)
     phase = ti + j * ka
     w = np.exp(b * j - np.max(b * j))                                   # the largest term 1
-    zz = fr.ell / float(np.sum(w * np.cos(phase)))                      # (79), times e^(max b j)
+    zz = fr.ell / float(row_sum(w * np.cos(phase)))                    # (79), times e^(max b j)
     if not (zz > 0 and math.isfinite(zz)):
         return Rejected("z_nonpositive", int(nn))
     if not np.min(zz * w) >= MIN_SEGMENT * fr.ell:                      # as explorer.pipeline.sshape.solution
