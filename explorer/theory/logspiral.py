@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from kernels.reference import MIN_SEGMENT as ref_MIN_SEGMENT
-from kernels.reference import STATUS_NAMES, s_candidates
+from kernels.reference import STATUS_NAMES, row_sum, s_candidates
 
 from ..model.family import Rejected, Solution
 from ..model.problem import Frame, G1Problem, collapsing, polyline, representable
@@ -48,7 +48,7 @@ def _scaled(b, j, phase):
     top = np.maximum(b * j.max(), b * j.min())
     w = np.exp(b * j[None, :] - top)
     s, c = np.sin(phase)[None, :], np.cos(phase)[None, :]
-    return np.sum(w * s, 1), np.sum(w * j * s, 1), np.sum(w * c, 1)
+    return row_sum(w * s, 1), row_sum(w * j * s, 1), row_sum(w * c, 1)      # the rows' order
 
 
 def _roots(j, phase) -> list[float]:
@@ -70,7 +70,7 @@ def _roots(j, phase) -> list[float]:
 
 def energy(u: np.ndarray, N: int) -> float:
     """E = 2N + 2 sum (log u_k)^2, the a^2 term of (87) (module doc)."""
-    return float(2 * N + 2 * np.sum(np.log(u) ** 2))
+    return float(2 * N + 2 * row_sum(np.log(u) ** 2))
 
 
 def energy_closed(b: float, N: int, shape: str) -> float:
@@ -99,6 +99,7 @@ def _solution(fr: Frame, pb: G1Problem, shape, q, phi, kappa, n=None, ratio=None
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
         return Solution(
             shape=shape, status=status, n=n, delta=None, z=float(q[n]) if n is not None else None,
+            log_z=float(np.log(q[n])) if n is not None else None,     # z = q_n: a world length
             beta=beta, kappa=float(kappa), energy=energy_closed(b, N, shape), energy_direct=energy(u, N),
             lam=1.0, q=q, u=u,
             curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2), turning=turning,
@@ -115,7 +116,7 @@ def c_member(fr: Frame, pb: G1Problem, b: float):
     k = np.arange(N + 1)
     phi = fr.theta0 - k * kappa
     w = np.exp(b * k / N)
-    q0 = fr.ell / float(np.sum(w * np.cos(phi)))                      # (71)
+    q0 = fr.ell / float(row_sum(w * np.cos(phi)))                    # (71)
     if not q0 > 0:
         return Rejected("q0_nonpositive")
     if not np.min(q0 * w) >= MIN_SEGMENT * fr.ell:                      # as explorer.pipeline.sshape.solution
@@ -148,7 +149,7 @@ def s_member(fr: Frame, pb: G1Problem, nn, ka, ti, name: str, b: float):
     j = np.abs(k - nn).astype(float)
     phase = ti + j * ka
     w = np.exp(b * j - np.max(b * j))                                   # the largest term 1
-    zz = fr.ell / float(np.sum(w * np.cos(phase)))                      # (79), times e^(max b j)
+    zz = fr.ell / float(row_sum(w * np.cos(phase)))                    # (79), times e^(max b j)
     if not (zz > 0 and math.isfinite(zz)):
         return Rejected("z_nonpositive", int(nn))
     if not np.min(zz * w) >= MIN_SEGMENT * fr.ell:                      # as explorer.pipeline.sshape.solution
