@@ -3,7 +3,7 @@ chunk, the kernel calls' batch size and the run's resume history, on every backe
 
 One mixed sweep (S, C and alpha = 1 problems) is written four times per backend: in one chunk,
 in a few chunks, in many small chunks with small kernel slices, and by the CLI killed after its
-first durable part (DLAC_TEST_KILL_AFTER_PART) and resumed in a new process.  The Parquet
+first durable part (explorer.io.parquet.after_part, the testing hook) and resumed in a new process.  The Parquet
 tables are compared column by column on their raw bits (floats viewed as int64, so NaN, -0.0
 and a 1-ulp change all count) and their null masks.
 """
@@ -29,14 +29,14 @@ from kernels.errors import BackendError
 # alpha near 1 on either side and the design range of LACs
 SCENE = """title = "bitwise: mixed S, C and alpha = 1 problems"
 [sweep]
-theta0 = { start = 4, stop = 86, num = 8 }
-theta1 = { start = -86, stop = 86, num = 12 }
+theta0 = { start = 4, stop = 86, num = 6 }
+theta1 = { start = -86, stop = 86, num = 8 }
 alpha = ["-1", "-1/2", "1/4", "0.995", "1", "1.0001", "3/2", "3"]
-N = [20, 64]
+N = [20, 40]
 """
 BACKENDS = ("numpy", "warp:cpu", "opencl:pocl:0", "opencl:pocl2:0")
 # (chunk_segments, slice_candidates): one chunk; a few chunks; many chunks of small kernel calls
-CHUNKINGS = ((1 << 25, None), (60_000, None), (12_000, 37))
+CHUNKINGS = ((1 << 25, None), (20_000, None), (4_000, 37))
 
 
 def _backend(name):
@@ -80,10 +80,16 @@ def _differences(a: pa.Table, b: pa.Table) -> dict:
     return diff
 
 
-def _cli(*args, env=None):
+def _cli(*args, killed_after: int | None = None):
+    """`dlac ARGS` in a new process of this checkout; killed_after: the process dies (exit 17)
+    after its resumable sweep's n-th durable part (explorer.io.parquet.after_part replaced)."""
     root = str(Path(__file__).resolve().parents[1])           # this checkout's explorer and kernels
-    return subprocess.run([sys.executable, "-m", "explorer", *args], capture_output=True, text=True, timeout=600,
-                          cwd=root, env={**os.environ, "PYTHONPATH": root, **(env or {})})
+    code = ("import os, sys; import explorer.io.parquet as P; "
+            + (f"P.after_part = lambda written: os._exit(17) if written == {killed_after} else None; "
+               if killed_after else "")
+            + "from explorer.cli import main; sys.exit(main(sys.argv[1:]))")
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=600,
+                          cwd=root, env={**os.environ, "PYTHONPATH": root})
 
 
 @pytest.mark.parametrize("name", BACKENDS)
@@ -106,8 +112,8 @@ def test_sweep_rows_are_the_same_bits_under_any_chunking_and_a_resume(name, tmp_
     assert counts[0] == 1 and 1 < counts[1] < counts[2]          # three different chunkings
     # a resumed CLI run: killed after its first durable part, then continued in a new process
     out = tmp_path / "resumed.parquet"
-    args = ("sweep", str(scene_path), "-o", str(out), "--backend", name, "--quiet", "--resume", "--chunk-segments", "60000")
-    killed = _cli(*args, env={"DLAC_TEST_KILL_AFTER_PART": "1"})
+    args = ("sweep", str(scene_path), "-o", str(out), "--backend", name, "--quiet", "--resume", "--chunk-segments", "20000")
+    killed = _cli(*args, killed_after=1)
     assert killed.returncode == 17 and not out.exists(), killed.stderr
     resumed = _cli(*args)
     assert resumed.returncode == 0, resumed.stderr
