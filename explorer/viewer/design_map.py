@@ -1,19 +1,33 @@
-"""Scene-level maps, with --map: the design-space map of a sweep over (theta0, theta1) at
-fixed alpha and N (which shape exists, how many feasible dLAC, the minimum energy), and the
-(alpha, delta) map of an alpha sweep."""
+"""Scene-level maps, with --map: the design map over (theta0, theta1) at fixed alpha, N and
+ends (which shape exists, how many feasible dLAC, the chosen member's energy (89), and for a
+problem without one the status that says why, in distinct colours), and the (alpha, delta)
+map of an alpha sweep.  A design map comes from the cells of a scene's theta0 x theta1 sweep
+(design_grid) or from a grid solved as one batch (explorer.pipeline.design, DesignGrid.of):
+`dlac render --map --resolution R` and the live map of `dlac view`.  The cells are drawn as
+one image (a 256 x 256 map is 65 536 cells)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from kernels.status import STATUS_NAMES
+
+from ..pipeline.batch import SHAPE_S
 from . import palette as P
 from .canvas import GRID, HATCH, MAP, OVER, Canvas
 from .curve_panel import EXCESS_FLOOR, feasible
 from .layout import Axes, Rect, fmt, fmt_alpha, nice_ticks
 from .plot import colorbar, draw_axes, draw_card
 from .style import Style
+
+# why a problem has no feasible member (its sweep row's status), in the legend's words
+WHY_LABEL = {"no_candidate": "no n inside (85)", "no_root": "no root of (80)/(72)",
+             "z_nonpositive": "z \u2264 0 (79)", "q0_nonpositive": "q\u2080 \u2264 0 (71)",
+             "non_finite": "overflow (float64)", "straight_segment": "straight segment",
+             "violates_83": "only violating (83)", "violates_84": "only violating (84)"}
+HATCH_CELLS = 2000           # hatch the cells without a member where the grid has at most this many
 
 
 @dataclass
@@ -22,9 +36,39 @@ class DesignGrid:
     theta1: np.ndarray            # degrees, sorted (y)
     shape: np.ndarray             # (X, Y) "C", "S" or "" (no problem at that cell)
     count: np.ndarray             # (X, Y) feasible members, -1 where no problem
-    energy: np.ndarray            # (X, Y) minimum energy, NaN where none
+    energy: np.ndarray            # (X, Y) the chosen member's energy, NaN where none
     alpha: float
     N: int
+    status: np.ndarray | None = None   # (X, Y) status names: "ok", or why none ("" no problem)
+    excess: np.ndarray | None = None   # (X, Y) energy - 2N without cancellation, NaN where none
+    n: np.ndarray | None = None        # (X, Y) the chosen member's inflection edge n (S), -1 otherwise
+    ends: tuple = ((0.0, 0.0), (1.0, 0.0))
+    _images: dict = field(default_factory=dict, repr=False)   # the drawn images, made once
+
+    @classmethod
+    def of(cls, cells) -> "DesignGrid":
+        """From explorer.pipeline.design.Cells (a grid solved as one batch)."""
+        names = np.array(STATUS_NAMES, dtype=object)
+        return cls(cells.theta0, cells.theta1, np.where(cells.shape == SHAPE_S, "S", "C").astype(object),
+                   cells.count, cells.energy, cells.alpha, cells.N, names[cells.status], cells.excess,
+                   cells.n, (cells.start, cells.end))
+
+    def cell(self, i: int, j: int) -> dict:
+        """The numbers of cell (i, j): what the live viewer's hover shows."""
+        e = float(self.energy[i, j])
+        return {"theta0": float(self.theta0[i]), "theta1": float(self.theta1[j]), "alpha": self.alpha,
+                "N": self.N, "shape": str(self.shape[i, j]), "count": int(self.count[i, j]),
+                "status": str(self.status[i, j]) if self.status is not None else "",
+                "energy": e if math.isfinite(e) else None,
+                "n": int(self.n[i, j]) if self.n is not None and self.n[i, j] >= 0 else None}
+
+    def cell_text(self, i: int, j: int) -> str:
+        c = self.cell(i, j)
+        head = f"\u03b8\u2080 = {fmt(c['theta0'], 4)}\u00b0, \u03b8\u2081 = {fmt(c['theta1'], 4)}\u00b0: {c['shape']}-shaped"
+        if c["count"] > 0:
+            what = f"n = {c['n']}, " if c["n"] is not None else ""
+            return f"{head}, {c['count']} feasible, chosen {what}E = {fmt(c['energy'], 6)}"
+        return f"{head}, none: {WHY_LABEL.get(c['status'], c['status'])}"
 
 
 def problem_key(pb, *skip):
@@ -43,6 +87,7 @@ def design_grid(families) -> DesignGrid | None:
     if len(t0) < 2 or len(t1) < 2:
         return None
     shape = np.full((len(t0), len(t1)), "", dtype=object)
+    status = np.full((len(t0), len(t1)), "", dtype=object)
     count = np.full((len(t0), len(t1)), -1)
     energy = np.full((len(t0), len(t1)), np.nan)
     for f in group:
@@ -50,10 +95,19 @@ def design_grid(families) -> DesignGrid | None:
         j = int(np.argmin(np.abs(t1 - math.degrees(f.problem.theta1))))
         shape[i, j] = f.shape
         count[i, j] = len(feasible(f))
+        status[i, j] = "ok" if count[i, j] else _why(f)
         if f.chosen is not None:
             energy[i, j] = f.chosen.energy
     pb = group[0].problem
-    return DesignGrid(t0, t1, shape, count, energy, pb.alpha, pb.N)
+    return DesignGrid(t0, t1, shape, count, energy, pb.alpha, pb.N, status,
+                      ends=((pb.x0, pb.y0), (pb.x1, pb.y1)))
+
+
+def _why(f) -> str:
+    """A family without a feasible member: the status of its rejected candidates (the most
+    frequent), no_candidate where it has none."""
+    counts = {k: v for k, v in f.status_counts().items() if k != "ok"}
+    return max(counts, key=counts.get) if counts else ("no_candidate" if f.shape == "S" else "no_root")
 
 
 def alpha_group(families) -> list:
@@ -61,13 +115,17 @@ def alpha_group(families) -> list:
     return [f for f in families if problem_key(f.problem, "alpha") == base]
 
 
-def design_cards(families, sweep_axes) -> list:
+def design_cards(families, sweep_axes, grid: DesignGrid | None = None) -> list:
+    """The scene-level cards: the design map (grid, where given, else the sweep's own cells)
+    and the alpha sweep's map."""
     cards = []
-    if {"theta0", "theta1"} <= set(sweep_axes):
+    if grid is not None:
+        cards.append(("design", grid, 2.3))
+    elif {"theta0", "theta1"} <= set(sweep_axes) and families:
         g = design_grid(families)
         if g is not None:
             cards.append(("design", g, 2.3))
-    if "alpha" in sweep_axes:
+    if "alpha" in sweep_axes and families:
         from .param_map import alpha_map
         md = alpha_map(alpha_group(families))
         if md is not None:
@@ -75,16 +133,20 @@ def design_cards(families, sweep_axes) -> list:
     return cards
 
 
-def cell_at(ax: Axes, g: DesignGrid, x: float, y: float) -> tuple[float, float] | None:
-    """The (theta0, theta1) of the design-space cell under the pixel (x, y), None outside."""
+def cell_index(ax: Axes, g: DesignGrid, x: float, y: float) -> tuple[int, int] | None:
+    """The (i, j) of the design-map cell under the pixel (x, y), None outside."""
     if not ax.rect.contains(x, y):
         return None
     (a, b), (c, d) = ax.xlim, ax.ylim
     t0 = a + (x - ax.rect.x) / ax.rect.w * (b - a)
     t1 = c + (ax.rect.bottom - y) / ax.rect.h * (d - c)
-    i = int(np.argmin(np.abs(g.theta0 - t0)))
-    j = int(np.argmin(np.abs(g.theta1 - t1)))
-    return float(g.theta0[i]), float(g.theta1[j])
+    return int(np.argmin(np.abs(g.theta0 - t0))), int(np.argmin(np.abs(g.theta1 - t1)))
+
+
+def cell_at(ax: Axes, g: DesignGrid, x: float, y: float) -> tuple[float, float] | None:
+    """The (theta0, theta1) of the design-space cell under the pixel (x, y), None outside."""
+    ij = cell_index(ax, g, x, y)
+    return None if ij is None else (float(g.theta0[ij[0]]), float(g.theta1[ij[1]]))
 
 
 def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload, mark=None) -> list:
@@ -96,9 +158,11 @@ def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload, mark
         draw_map(cv, body, payload, st)
         return []
     g: DesignGrid = payload
+    (x0, y0), (x1, y1) = g.ends
     body = draw_card(cv, cell, st, "design space",
-                 f"\u03b8\u2080 \u00d7 \u03b8\u2081 at \u03b1 = {fmt_alpha(g.alpha)}, N = {g.N}: which shape exists, "
-                 f"how many, at what energy")
+                     f"\u03b8\u2080 \u00d7 \u03b8\u2081 ({len(g.theta0)} \u00d7 {len(g.theta1)}) at "
+                     f"\u03b1 = {fmt_alpha(g.alpha)}, N = {g.N}, ({fmt(x0, 3)}, {fmt(y0, 3)}) \u2192 "
+                     f"({fmt(x1, 3)}, {fmt(y1, 3)}): which shape, how many, at what energy, or why none")
     left, right = body.split_h([1, 1], gap=st.px(4))
     axes = [_shape_map(cv, left, g, st), _energy_map(cv, right, g, st)]
     if mark is not None:
@@ -115,7 +179,9 @@ def _frame_cell(cv: Canvas, ax: Axes, g: DesignGrid, mark, st: Style):
         return
     x0, x1 = float(ax.x(ex[i])), float(ax.x(ex[i + 1]))
     y0, y1 = float(ax.y(ey[j + 1])), float(ax.y(ey[j]))
-    cv.frame(x0, y0, x1 - x0, y1 - y0, P.INK, max(2.0, st.px(2.5)), OVER)
+    w = max(2.0, st.px(2.5))
+    grow = max(0.0, 3 * w - (x1 - x0)) / 2                 # a tiny cell: a frame still visible
+    cv.frame(x0 - grow, y0 - grow, x1 - x0 + 2 * grow, y1 - y0 + 2 * grow, P.INK, w, OVER)
 
 
 def _edges(v: np.ndarray) -> np.ndarray:
@@ -131,14 +197,41 @@ def _grid_axes(cv, rect, g, st, title, legend_w):
     return ax, ex, ey
 
 
-def _cells(cv, ax, ex, ey, colors, hatch_mask):
-    for i in range(len(ex) - 1):
-        for j in range(len(ey) - 1):
+def _status_rgb(g: DesignGrid, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """rgb with the cells without a feasible member in their status colour; (rgb, mask)."""
+    none = g.count <= 0
+    if g.status is None:
+        rgb[none] = P.NONE[:3]
+        return rgb, none
+    for name, col in P.WHY_NONE.items():
+        rgb[none & (g.status == name)] = col[:3]
+    rgb[g.count < 0] = P.NONE[:3]
+    return rgb, none
+
+
+def _cells(cv, ax, ex, ey, g: DesignGrid, rgb: np.ndarray, key: str):
+    """The (X, Y, 3) cell colours as one image over the cells' edges (resampled where the
+    grid is not even, so that each cell keeps its own width), hatched where no member on a
+    small grid."""
+    img = g._images.get(key)
+    if img is None:
+        even = (np.allclose(np.diff(ex), ex[1] - ex[0], rtol=1e-6) and
+                np.allclose(np.diff(ey), ey[1] - ey[0], rtol=1e-6))
+        if not even:
+            xs = np.linspace(ex[0], ex[-1], 512, endpoint=False) + (ex[-1] - ex[0]) / 1024
+            ys = np.linspace(ey[0], ey[-1], 512, endpoint=False) + (ey[-1] - ey[0]) / 1024
+            ii = np.clip(np.searchsorted(ex, xs) - 1, 0, len(ex) - 2)
+            jj = np.clip(np.searchsorted(ey, ys) - 1, 0, len(ey) - 2)
+            rgb = rgb[ii][:, jj]
+        u8 = P.to_u8(np.transpose(rgb, (1, 0, 2))[::-1])           # (Y, X), rows top-down
+        img = g._images[key] = np.concatenate([u8, np.full(u8.shape[:2] + (1,), 255, np.uint8)], axis=2)
+    r = ax.rect
+    cv.image(r.x, r.y, r.w, r.h, img, MAP)
+    if g.count.size <= HATCH_CELLS:
+        for i, j in zip(*np.nonzero(g.count <= 0)):
             x0, x1 = float(ax.x(ex[i])), float(ax.x(ex[i + 1]))
             y0, y1 = float(ax.y(ey[j + 1])), float(ax.y(ey[j]))
-            cv.rect(x0, y0, x1 - x0, y1 - y0, colors[i][j], MAP)
-            if hatch_mask[i, j]:
-                cv.rect(x0, y0, x1 - x0, y1 - y0, P.HATCH, GRID, pattern=HATCH)
+            cv.rect(x0, y0, x1 - x0, y1 - y0, P.HATCH, GRID, pattern=HATCH)
 
 
 def _ticks(cv, ax, g, st):
@@ -148,20 +241,37 @@ def _ticks(cv, ax, g, st):
               "\u03b8\u2080 (start tangent)", "\u03b8\u2081 (end tangent)", grid=False)
 
 
+def count_rgb(shape: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """A cell's colour by its shape (hue) and feasible members (depth: more members, deeper)."""
+    base = np.where((shape == "S")[..., None], np.asarray(P.SHAPE_S[:3]), np.asarray(P.SHAPE_C[:3]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fade = np.where(count > 0, 0.55 / np.maximum(count, 1), 0.0)[..., None]
+    return base * (1 - fade) + fade
+
+
+def _why_legend(cv, x, y, g: DesignGrid, st: Style) -> float:
+    """The status colours of the cells without a member (those present), from y down."""
+    sz = st.small
+    none = g.count == 0
+    present = [k for k in P.WHY_NONE if g.status is not None and np.any(none & (g.status == k))]
+    if g.status is None and np.any(none):
+        present = ["none"]
+    if present:
+        cv.text(x, y, "no feasible dLAC:", st.small, P.INK_SOFT, "la")
+        y += sz * 1.4
+    for k in present:
+        cv.rect(x, y, sz, sz, P.WHY_NONE.get(k, P.NONE), OVER)
+        cv.frame(x, y, sz, sz, P.BORDER, 1.0, OVER)
+        cv.text(x + sz + st.px(5), y + sz / 2, WHY_LABEL.get(k, k), st.small, P.INK_SOFT, "lm")
+        y += sz * 1.45
+    return y
+
+
 def _shape_map(cv, rect, g: DesignGrid, st: Style):
-    lw = st.px(92)
+    lw = st.px(118)
     ax, ex, ey = _grid_axes(cv, rect, g, st, "shape and number of feasible dLAC", lw)
-    none = (g.count <= 0)
-    colors = [[None] * len(g.theta1) for _ in g.theta0]
-    for i in range(len(g.theta0)):
-        for j in range(len(g.theta1)):
-            if g.count[i, j] <= 0:
-                colors[i][j] = P.NONE
-            else:
-                base = np.asarray(P.SHAPE_S if g.shape[i, j] == "S" else P.SHAPE_C)[:3]
-                fade = 0.55 / g.count[i, j]                      # more members: deeper tint
-                colors[i][j] = P.rgba(base * (1 - fade) + fade)
-    _cells(cv, ax, ex, ey, colors, none)
+    rgb, _ = _status_rgb(g, count_rgb(g.shape, g.count))
+    _cells(cv, ax, ex, ey, g, rgb, "count")
     cw = abs(float(ax.x(ex[1]) - ax.x(ex[0]))) if len(ex) > 1 else 0
     chh = abs(float(ax.y(ey[0]) - ax.y(ey[1]))) if len(ey) > 1 else 0
     if min(cw, chh) >= st.small * 1.3:
@@ -171,36 +281,35 @@ def _shape_map(cv, rect, g: DesignGrid, st: Style):
                     cv.text(float(ax.x(t0)), float(ax.y(t1)), f"{g.shape[i, j]}{g.count[i, j]}",
                             st.small, P.INK, "mm")
     _ticks(cv, ax, g, st)
-    x, y = ax.rect.right + st.px(12), ax.rect.y
-    sz = st.small
-    for label, col, hatch in (("C-shaped", P.SHAPE_C, False), ("S-shaped", P.SHAPE_S, False),
-                              ("none", P.NONE, True)):
-        cv.rect(x, y, sz, sz, col, OVER)
-        if hatch:
-            cv.rect(x, y, sz, sz, P.HATCH, OVER, pattern=HATCH)
-        cv.frame(x, y, sz, sz, P.BORDER, 1.0, OVER)
-        cv.text(x + sz + st.px(5), y + sz / 2, label, st.small, P.INK_SOFT, "lm")
-        y += sz * 1.5
-    cv.text(x, y + st.px(4), "label: shape +", st.small, P.INK_SOFT, "la")
-    cv.text(x, y + st.px(4) + sz * 1.3, "feasible count", st.small, P.INK_SOFT, "la")
+    top = int(max(2, np.max(g.count, initial=1)))
+    k = np.linspace(1, top, 64)
+    bar = Rect(ax.rect.right + st.px(12), ax.rect.y + st.small * 1.2, st.px(24), ax.rect.h * 0.42)
+    colorbar(cv, bar, st, [count_rgb(np.full(64, "C"), k), count_rgb(np.full(64, "S"), k)], 1, top,
+             ["C", "S"], "", tick_fmt=lambda t: fmt(t, 3))
+    cv.text(bar.x, bar.bottom + st.px(6), "feasible members", st.small, P.INK_SOFT, "la")
+    cv.text(bar.x, bar.bottom + st.px(6) + st.small * 1.3, "(count)", st.small, P.INK_SOFT, "la")
+    _why_legend(cv, bar.x, bar.bottom + st.px(12) + st.small * 2.8, g, st)
     return ax
 
 
 def _energy_map(cv, rect, g: DesignGrid, st: Style):
-    lw = st.px(70)
-    ax, ex, ey = _grid_axes(cv, rect, g, st, "minimum energy (89) of the chosen dLAC", lw)
+    lw = st.px(118)
+    ax, ex, ey = _grid_axes(cv, rect, g, st, "energy (89) of the chosen dLAC", lw)
+    exc = g.excess if g.excess is not None else g.energy - 2.0 * g.N
     with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.log10(np.maximum(g.energy - 2.0 * g.N, EXCESS_FLOOR))
+        v = np.log10(np.maximum(exc, EXCESS_FLOOR))
     fin = v[np.isfinite(g.energy)]
     lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 1.0)
     if hi <= lo:
         lo, hi = lo - 0.5, lo + 0.5
-    colors = [[P.NONE if not np.isfinite(g.energy[i, j]) else P.rgba(P.energy_color((v[i, j] - lo) / (hi - lo)))
-               for j in range(len(g.theta1))] for i in range(len(g.theta0))]
-    _cells(cv, ax, ex, ey, colors, ~np.isfinite(g.energy))
+    rgb = P.energy_color(np.nan_to_num((v - lo) / (hi - lo), nan=0.0))
+    rgb, _ = _status_rgb(g, np.where(np.isfinite(g.energy)[..., None], rgb, np.asarray(P.NONE[:3])))
+    _cells(cv, ax, ex, ey, g, rgb, "energy")
     _ticks(cv, ax, g, st)
-    bar = Rect(ax.rect.right + st.px(12), ax.rect.y + st.small, st.px(16), ax.rect.h * 0.6)
+    bar = Rect(ax.rect.right + st.px(12), ax.rect.y + st.small * 1.2, st.px(16), ax.rect.h * 0.42)
     colorbar(cv, bar, st, [P.energy_color(np.linspace(0, 1, 64))], lo, hi, [""], "",
              tick_fmt=lambda t: fmt(t, 2))
     cv.text(bar.x, bar.bottom + st.px(6), "log\u2081\u2080(E \u2212 2N)", st.small, P.INK_SOFT, "la")
+    cv.text(bar.x, bar.bottom + st.px(6) + st.small * 1.3, "energy excess", st.small, P.INK_SOFT, "la")
+    _why_legend(cv, bar.x, bar.bottom + st.px(12) + st.small * 2.8, g, st)
     return ax

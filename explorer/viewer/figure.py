@@ -34,6 +34,8 @@ class FigureOptions:
     handles: dict = field(default_factory=dict)     # problem index -> active handle ("" none): draw them
     simplify: float = 0.0             # pixels the thin family members may deviate by (live viewer)
     design_mark: tuple | None = None  # (theta0, theta1) degrees: the design-space cell to frame
+    design: object = None             # a DesignGrid solved as one batch (render --resolution, the
+                                      # live viewer): the design map, instead of the sweep's cells
 
 
 @dataclass
@@ -136,8 +138,9 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
     area = Rect(gap, top + gap * 0.6, W - 2 * gap, bottom - top - gap * 0.6)
 
     scene_cards = []
-    if options.map and sweep_axes:
-        scene_cards = design_cards(families if scene_families is None else scene_families, sweep_axes)
+    if options.map and (sweep_axes or options.design is not None):
+        scene_cards = design_cards(families if scene_families is None else scene_families, sweep_axes or {},
+                                   options.design)
     if scene_cards:                      # the designer's first read: a band across the top
         band_h = area.h * (0.42 if families else 1.0)
         band = Rect(area.x, area.y, area.w, band_h)

@@ -38,6 +38,16 @@ STATUS_SHADE = {                   # infeasible regions of the parameter maps
     "z_nonpositive": hex_rgba("#7d838d"),
     "q0_nonpositive": hex_rgba("#7d838d"),
 }
+WHY_NONE = {                       # design maps: why a problem has no feasible member
+    "no_candidate": hex_rgba("#d4d4d4"),
+    "no_root": hex_rgba("#9c9c9c"),
+    "z_nonpositive": hex_rgba("#9cc9a9"),
+    "q0_nonpositive": hex_rgba("#4f8a6b"),
+    "non_finite": hex_rgba("#3d3d3d"),
+    "straight_segment": hex_rgba("#f2d7d5"),
+    "violates_83": hex_rgba("#c9ccd2"),
+    "violates_84": hex_rgba("#b7c4d6"),
+}
 
 # plasma, sampled (matplotlib's data, public domain) and trimmed to its readable middle
 _PLASMA = np.array([

@@ -37,6 +37,10 @@ def add_arguments(p):
                    help="PNG to write (atomically)")
     add_render_arguments(p)
     p.add_argument("--backend", default="numpy", help="kernel backend for the solves (see `dlac backends`)")
+    p.add_argument("--resolution", default=None, metavar="R",
+                   help="with --map: the design map as R x R problems over (theta0, theta1) at the first "
+                        "problem's alpha, N and ends (the sweep's ranges, else -90..90 degrees), solved as one "
+                        "batch on --backend (2..1024; default: the sweep's own cells)")
     p.add_argument("--variant", default=None, metavar="NAME",
                    help="render the scene's [render.variants] NAME (its keys, then the flags here)")
     add_limit_arguments(p)
@@ -90,6 +94,9 @@ def check_render_flags(args) -> None:
     """The flags of add_render_arguments, checked before the scene is read."""
     if getattr(args, "size", None) is not None:
         parse_size(args.size)
+    if getattr(args, "resolution", None) is not None:
+        from ...pipeline.design import parse_resolution
+        args.resolution = parse_resolution(args.resolution)
     if getattr(args, "max_panels", None) is not None and args.max_panels < 1:
         raise DLACError(f"--max-panels must be at least 1, got {args.max_panels}")
 
@@ -111,18 +118,30 @@ def check_output(path: str, create_folder: bool = False) -> None:
 
 
 def render_png(scene, families, *, size, backend: str, map_: bool = False, comb: bool = False,
-               max_panels: int = 12, ctx=None) -> tuple[bytes, object]:
-    """PNG bytes of the figure of a solved scene (explorer.viewer.figure) and its FigureInfo."""
+               max_panels: int = 12, ctx=None, design=None) -> tuple[bytes, object]:
+    """PNG bytes of the figure of a solved scene (explorer.viewer.figure) and its FigureInfo;
+    design: a DesignGrid to draw as the design map (--resolution)."""
     from ...viewer import FigureOptions, create_context, encode_png, figure_for_scene, render_canvas
     own = ctx is None
     ctx = create_context() if own else ctx
     try:
-        opts = FigureOptions(map=map_, comb=comb, backend=backend, max_panels=max_panels)
+        opts = FigureOptions(map=map_, comb=comb, backend=backend, max_panels=max_panels, design=design)
         canvas, info = figure_for_scene(scene, families, opts, size)
         return encode_png(render_canvas(canvas, ctx)), info
     finally:
         if own:
             ctx.release()
+
+
+def design_map(scene, resolution: int, backend: str, limits):
+    """The R x R design map of the scene (explorer.pipeline.design): at its first problem's
+    alpha, N and ends, over the tangents' swept ranges, one batch on the backend."""
+    from ...pipeline.design import design_cells, grid_axes
+    from ...viewer.design_map import DesignGrid
+    pb = scene.problems[0]
+    t0, t1 = grid_axes(scene.problems, resolution)
+    return DesignGrid.of(design_cells(t0, t1, pb.alpha, pb.N, (pb.x0, pb.y0), (pb.x1, pb.y1),
+                                      backend=backend, limits=limits))
 
 
 def run(args):
@@ -141,6 +160,8 @@ def _run(args):
     limits = limits_from_args(args)
     scene = load_scene(args)
     opts = render_options(scene, args, variant=args.variant)  # [render] (or a variant), flags over it
+    if args.resolution is not None and not opts.map:
+        raise DLACError("--resolution sets the design map's cells: give --map too (or [render] map = true)")
     ctx = create_context()                                    # fail early without a GL driver
     try:
         from ...io.progress import Progress
@@ -150,8 +171,9 @@ def _run(args):
                                       all_n=opts.include_rejected, limits=limits, progress=bar.update)
         finally:
             bar.close()
+        design = design_map(scene, args.resolution, args.backend, limits) if args.resolution else None
         data, info = render_png(scene, families, size=opts.size, backend=args.backend, map_=opts.map,
-                                comb=opts.comb, max_panels=opts.max_panels, ctx=ctx)
+                                comb=opts.comb, max_panels=opts.max_panels, ctx=ctx, design=design)
     finally:
         ctx.release()
     write_bytes_atomic(args.output, data)
