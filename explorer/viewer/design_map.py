@@ -173,9 +173,8 @@ def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload, mark
 
 def _frame_cell(cv: Canvas, ax: Axes, g: DesignGrid, mark, st: Style):
     ex, ey = _edges(g.theta0), _edges(g.theta1)
-    i = int(np.argmin(np.abs(g.theta0 - mark[0])))
-    j = int(np.argmin(np.abs(g.theta1 - mark[1])))
-    if abs(g.theta0[i] - mark[0]) > 1e-6 or abs(g.theta1[j] - mark[1]) > 1e-6:
+    i, j = int(np.searchsorted(ex, mark[0])) - 1, int(np.searchsorted(ey, mark[1])) - 1
+    if not (0 <= i < len(g.theta0) and 0 <= j < len(g.theta1)):      # off the map: no frame
         return
     x0, x1 = float(ax.x(ex[i])), float(ax.x(ex[i + 1]))
     y0, y1 = float(ax.y(ey[j + 1])), float(ax.y(ey[j]))

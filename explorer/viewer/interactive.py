@@ -37,8 +37,9 @@ class Painter:
             if self.target is not None:
                 self.target.release()
             self.target = Target(self.ctx, size[0], size[1], samples=self.samples)
-        canvas, info = build_figure(title, [state.family], state.options(), size,
-                                    sweep_axes=state.sweep_axes, scene_families=state.scene_families)
+        if hasattr(state, "update_map"):
+            state.update_map()                     # the design map, where alpha, N or the ends changed
+        canvas, info = build_figure(title, [state.family], state.options(), size, sweep_axes=state.sweep_axes)
         self.renderer.draw(canvas, self.target.msaa)
         return info
 

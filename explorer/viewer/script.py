@@ -6,8 +6,10 @@ once it has drawn its first frame (for tests and CI under Xvfb).
     drag:theta0:75:shift                  the start tangent, snapping (shift held)
     drag:end:1.2:0.1                      drag the end point to the world point (1.2, 0.1)
     drag:start:-0.1:0:steps=40            in 40 mouse moves (default 20), each a re-solved frame
-    click:design:40:-15                   click the design-space map's cell theta0 = 40, theta1 = -15
-                                          (the map shows after `m`; scenes with a theta0 x theta1 sweep)
+    click:design:40:-15                   click the design map's cell nearest theta0 = 40, theta1 = -15
+                                          (the map shows after `m`): load that problem
+    hover:design:40:-15                   move the mouse over that cell: the status line (and the
+                                          summary's map_hover) shows its numbers
 """
 from __future__ import annotations
 
@@ -23,7 +25,7 @@ MAX_STEPS = 10000
 
 @dataclass(frozen=True)
 class Event:
-    kind: str                   # "key", "drag" or "click"
+    kind: str                   # "key", "drag", "click" or "hover"
     name: str                   # the key, the handle, or "design"
     values: tuple = ()          # drag: (x, y) for start / end, (degrees,) for theta0 / theta1; click: (t0, t1)
     shift: bool = False
@@ -46,9 +48,9 @@ def parse_event(token: str) -> Event:
         return Event("key", token)
     parts = token.split(":")
     kind = parts[0]
-    if kind not in ("drag", "click") or len(parts) < 2:
+    if kind not in ("drag", "click", "hover") or len(parts) < 2:
         raise DLACError(f"--script: unknown key {token!r}; known: {', '.join(sorted(KEYS))}, or drag:HANDLE:..., "
-                        "click:design:THETA0:THETA1")
+                        "click:design:THETA0:THETA1, hover:design:THETA0:THETA1")
     name, rest = parts[1], parts[2:]
     shift, steps, values = False, DRAG_STEPS, []
     for p in rest:
@@ -61,10 +63,10 @@ def parse_event(token: str) -> Event:
             steps = int(s)
         else:
             values.append(_number(p, token))
-    if kind == "click":
+    if kind in ("click", "hover"):
         if name != "design" or len(values) != 2:
-            raise DLACError(f"--script: {token!r}: write click:design:THETA0:THETA1 (degrees)")
-        return Event("click", name, tuple(values))
+            raise DLACError(f"--script: {token!r}: write {kind}:design:THETA0:THETA1 (degrees)")
+        return Event(kind, name, tuple(values))
     if name not in HANDLES:
         raise DLACError(f"--script: {token!r}: unknown handle {name!r}; known: {', '.join(HANDLES)}")
     want = 2 if name in ("start", "end") else 1

@@ -10,6 +10,11 @@ snaps: tangents to whole degrees, points to a grid of 0.01 of the chord (its len
 drag began).  While a handle is dragged the view holds still (it stays held afterwards; r
 frames the curves again).  Every edit can be undone (ctrl+z or u) and redone (ctrl+y,
 ctrl+shift+z or y); so can opening another problem (PgUp/PgDn, a click on the design map).
+
+The design map (m): map_resolution x map_resolution problems over (theta0, theta1) at the
+edited alpha, N and ends (explorer.pipeline.design, one batch on map_backend), solved again
+whenever one of those changes (a drag of an end point: when it is let go); the mouse over a
+cell shows that problem's numbers (map_hover), a click loads it into the curve panel.
 """
 from __future__ import annotations
 
@@ -22,7 +27,7 @@ import numpy as np
 from ..model.errors import DLACError
 from ..model.problem import G1Problem
 from .curve_panel import HANDLES, feasible
-from .design_map import cell_at, problem_key
+from .design_map import DesignGrid, cell_index
 from .figure import FigureOptions
 from .layout import fmt, fmt_alpha
 from .solver import FrameSolver
@@ -33,7 +38,7 @@ LABEL = {"alpha": "\u03b1", "theta0": "\u03b8\u2080", "theta1": "\u03b8\u2081", 
 HELP = ("drag the end points and tangent tips (shift: snap to 1\u00b0 / 0.01 chord) \u00b7 ctrl+z, u: undo \u00b7 "
         "ctrl+y, y: redo \u00b7 1-4: \u03b1 \u03b8\u2080 \u03b8\u2081 N \u00b7 \u2190/\u2192, right-drag: change it \u00b7 "
         "Tab, click: pick a curve \u00b7 drag: pan \u00b7 wheel, +/\u2212: zoom \u00b7 r: reframe \u00b7 "
-        "m: maps (click a design cell to open it) \u00b7 c: comb \u00b7 PgUp/PgDn: problem \u00b7 s: save PNG \u00b7 "
+        "m: maps (hover a design cell for its numbers, click to open it) \u00b7 c: comb \u00b7 PgUp/PgDn: problem \u00b7 s: save PNG \u00b7 "
         "h: help \u00b7 q: quit")
 KEYS = {"1", "2", "3", "4", "left", "right", "up", "down", "shift+left", "shift+right", "tab",
         "shift+tab", "m", "c", "r", "h", "plus", "minus", "page_up", "page_down", "s", "q", "escape",
@@ -46,6 +51,7 @@ SNAP_DEG = 1.0           # shift-snapping of the tangent directions
 SNAP_CHORD = 0.01        # shift-snapping of the points: this share of the chord
 HISTORY = 500            # undo steps kept
 SIMPLIFY_PX = 0.25       # the thin family members may deviate by this much (pixels)
+MAP_RESOLUTION = 256     # the design map's cells an axis
 
 
 @dataclass
@@ -80,16 +86,28 @@ def _wrap_deg(d: float) -> float:
 
 
 class ViewerState:
-    def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, scene_families=None,
-                 sweep_axes=None):
+    def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, sweep_axes=None,
+                 map_resolution=MAP_RESOLUTION, map_backend: str | None = None):
+        from kernels import auto_choice
+
+        from ..model.problems import as_problems
+        from ..pipeline.design import grid_axes
         self.problems, self.backend = problems, backend
+        cols = as_problems(problems)
+        res = map_resolution if isinstance(map_resolution, tuple) else (map_resolution, map_resolution)
+        self.map_axes = (grid_axes(cols, res[0])[0], grid_axes(cols, res[1])[1])   # degrees
+        self.map_backend = map_backend or (auto_choice() if backend == "auto" else backend)
+        self.design: DesignGrid | None = None
+        self._design_key = None
+        self.map_ms = 0.0                              # the last design map's solve
+        self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
+        self.map_seen: dict | None = None              # the last ones shown (the summary's)
         self.solver = None
         if solve is None:
             self.solver = FrameSolver(backend, probe=problems[index % len(problems)])
             solve = self.solver.solve
             self.backend = self.solver.backend
         self._solve = solve
-        self.scene_families = scene_families           # the design-space map's families (a sweep)
         self.sweep_axes = dict(sweep_axes or {})
         self.active = "theta1"
         self.show_map = self.show_comb = False
@@ -353,6 +371,11 @@ class ViewerState:
         if g is None:
             hover = self.handle_at(x, y, panel) if panel is not None else None
             changed, self.hover = hover != self.hover, hover
+            cell = self.map_cell(x, y, info)
+            if cell is not None or self.map_hover is not None:
+                new = cell[0].cell(*cell[1]) if cell is not None else None
+                changed, self.map_hover = changed or new != self.map_hover, new
+                self.map_seen = new or self.map_seen
             return changed
         px, py = g.x, g.y
         g.x, g.y = x, y
@@ -378,31 +401,70 @@ class ViewerState:
         if g.changed and g.before is not None:
             self.remember(g.before)
         if g.kind == "pan" and abs(x - g.x0) < CLICK_PX and abs(y - g.y0) < CLICK_PX and info is not None:
-            for ax, grid in getattr(info, "maps", []):
-                cell = cell_at(ax, grid, x, y)
-                if cell is not None:
-                    return self.open_cell(*cell)
+            cell = self.map_cell(x, y, info)
+            if cell is not None:
+                grid, (i, j) = cell
+                self.map_hover = self.map_seen = grid.cell(i, j)
+                return self.open_cell(float(grid.theta0[i]), float(grid.theta1[j]))
             panel = info.curves.get(0)
             if panel is not None and panel.rect.contains(x, y):
                 self.pick_at(x, y, panel)
         return True
 
-    # --- the design-space map ------------------------------------------------------------------
-    def open_cell(self, theta0: float, theta1: float) -> bool:
-        """Open the scene's problem at (theta0, theta1) degrees of the design-space map: the
-        one sharing the map's alpha, N and ends (design_map.design_grid)."""
-        fams = self.scene_families or []
-        if not fams:
+    # --- the design map ----------------------------------------------------------------------
+    def map_cell(self, x: float, y: float, info):
+        """(DesignGrid, (i, j)) of the design-map cell under the pixel (x, y), None off the maps."""
+        for ax, grid in getattr(info, "maps", None) or []:
+            ij = cell_index(ax, grid, x, y)
+            if ij is not None:
+                return grid, ij
+        return None
+
+    def map_key(self) -> tuple:
+        e = self.edit
+        return (e.alpha, int(e.N), tuple(e.start), tuple(e.end))
+
+    def update_map(self) -> bool:
+        """With the maps shown, solve the design map again where alpha, N or the ends changed
+        (not while an end point is dragged: when it is let go).  Returns whether it did."""
+        g = self.gesture
+        if not self.show_map or self._design_key == self.map_key():
             return False
-        base = problem_key(fams[0].problem, "theta0", "theta1")
-        for i, f in enumerate(fams):
-            pb = f.problem
-            if (problem_key(pb, "theta0", "theta1") == base and abs(math.degrees(pb.theta0) - theta0) < 1e-6
-                    and abs(math.degrees(pb.theta1) - theta1) < 1e-6):
-                if i != self.index or self.edit != self._edit_of(i):
-                    self.load(i)
-                return True
-        return False
+        if g is not None and g.kind == "handle" and g.handle in ("start", "end"):
+            return False
+        from ..pipeline.design import design_cells
+        key = self.map_key()
+        t = time.perf_counter()
+        try:
+            cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self.map_backend)
+        except DLACError as e:
+            self.message = f"design map: {e}"
+            self.design, self._design_key = None, key
+            return False
+        self.design, self._design_key = DesignGrid.of(cells), key
+        self.map_ms = 1e3 * (time.perf_counter() - t)
+        return True
+
+    def open_cell(self, theta0: float, theta1: float) -> bool:
+        """Load the problem of the design map's cell (theta0, theta1) degrees into the curve
+        panel: the scene's problem with those data where it has one, else the edited problem
+        with these tangents (one undo step either way)."""
+        e = self.edit
+        if (e.theta0, e.theta1) == (theta0, theta1):
+            return True
+        from ..model.problems import as_problems
+        cols = as_problems(self.problems)
+        same = ((cols.alpha == e.alpha) & (cols.N == e.N) & (cols.x0 == e.start[0]) & (cols.y0 == e.start[1]) &
+                (cols.x1 == e.end[0]) & (cols.y1 == e.end[1]) &
+                (np.abs(np.degrees(cols.theta0) - theta0) < 1e-6) & (np.abs(np.degrees(cols.theta1) - theta1) < 1e-6))
+        hit = np.flatnonzero(same)
+        if len(hit):
+            self.load(int(hit[0]))
+            return True
+        self.remember()
+        e.theta0, e.theta1 = round(theta0, 9), round(theta1, 9)
+        self.pick = None
+        return self.resolve()
 
     # --- figure --------------------------------------------------------------------------------
     def status_line(self) -> str:
@@ -422,12 +484,20 @@ class ViewerState:
         line = (f"problem {self.index + 1}/{len(self.problems)} \u00b7 " + "   ".join(parts) + f" \u00b7 {ends}" +
                 f" \u00b7 {n_ok} feasible" + (f" \u00b7 {what}" if what else "") +
                 f" \u00b7 {self.backend}: solve {self.solve_ms:.1f} ms, frame {self.frame_ms:.1f} ms")
+        if self.show_map and self.design is not None:
+            r = self.design.count.shape
+            line += f" \u00b7 map {r[0]}\u00d7{r[1]} on {self.map_backend}: {self.map_ms:.0f} ms"
+            if self.map_hover is not None:
+                h = self.map_hover
+                i = int(np.argmin(np.abs(self.design.theta0 - h["theta0"])))
+                j = int(np.argmin(np.abs(self.design.theta1 - h["theta1"])))
+                line += " \u00b7 " + self.design.cell_text(i, j)
         return line + (f" \u00b7 {self.message}" if self.message else "")
 
     def options(self) -> FigureOptions:
         e = self.edit
-        mark = (e.theta0, e.theta1) if self.scene_families else None
-        return FigureOptions(map=self.show_map, comb=self.show_comb, backend=self.backend,
+        mark = (e.theta0, e.theta1) if self.show_map and self.design is not None else None
+        return FigureOptions(design=self.design if self.show_map else None, map=self.show_map, comb=self.show_comb, backend=self.backend,
                              max_panels=1, highlight={0: self.pick} if self.pick is not None else {},
                              zoom={0: self.zoom}, pan={0: self.pan},
                              view={0: self.view_lock} if self.view_lock is not None else {},
@@ -448,4 +518,8 @@ class ViewerState:
                 "choice": fam.choice if fam else None, "pick": self.pick,
                 "chosen_tangents": tangents,          # first and last segment directions, degrees
                 "map": self.show_map, "comb": self.show_comb, "zoom": self.zoom, "held_view": self.view_lock is not None,
-                "undo": len(self.history), "redo": len(self.future), "message": self.message}
+                "undo": len(self.history), "redo": len(self.future), "message": self.message,
+                "energy": chosen.energy if chosen is not None else None,
+                "chosen_n": chosen.n if chosen is not None and chosen.shape == "S" else None,
+                "map_hover": self.map_seen, "map_ms": self.map_ms,
+                "map_resolution": list(self.design.count.shape) if self.design is not None else None}

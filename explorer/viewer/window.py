@@ -13,16 +13,16 @@ import sys
 import time
 from pathlib import Path
 
+from kernels import auto_choice
 from kernels.extras import require
 
 from ..io.atomic import write_bytes_atomic
 from ..model.errors import DLACError
-from ..pipeline.solve import solve_problems
 from .gl import create_context
 from .interactive import Painter, drag_path
 from .raster import encode_png
 from .solver import FrameSolver
-from .state import DRAG_PX, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
+from .state import DRAG_PX, MAP_RESOLUTION, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
 
 CLICK_PX = 3.0
 
@@ -240,13 +240,16 @@ class Viewer:
                 self.state.press(x, y, self.info, "left")
                 self.state.release(x, y, self.info)
                 self.frame()
+            elif ev.kind == "hover":
+                x, y = self._cell_pixel(*ev.values)
+                self.state.move(x, y, self.info)
+                self.frame()
             if self.state.quit:
                 break
 
     def _cell_pixel(self, t0: float, t1: float):
         if not self.info.maps:
-            raise DLACError("--script click:design: no design-space map on screen (press m first; the scene "
-                            "needs a theta0 x theta1 sweep)")
+            raise DLACError("--script click:design / hover:design: no design map on screen (press m first)")
         ax, _ = self.info.maps[0]
         return float(ax.x(t0)), float(ax.y(t1))
 
@@ -293,17 +296,16 @@ class Viewer:
 
 
 def view(scene, backend: str = "auto", size=(1280, 800), index: int = 0, screenshot=None,
-         frames: int = 3, script=(), save_dir: str = ".") -> int:
-    """Open the live viewer on the scene's problem `index`.  A scene with a theta0 x theta1
-    sweep also gets its design-space map (m): all its problems are solved once, for the map."""
+         frames: int = 3, script=(), save_dir: str = ".", map_resolution: int = MAP_RESOLUTION) -> int:
+    """Open the live viewer on the scene's problem `index`.  Its design map (m) is
+    map_resolution x map_resolution problems at the edited alpha, N and ends, over the
+    scene's swept tangent ranges (else -90..90 degrees), solved on the batch backend."""
     viewer = Viewer(None, scene.title, size, save_dir)        # no display: say so before any solve
     try:
         solver = FrameSolver(backend, probe=scene.problems[index])
-        scene_families = None
-        if {"theta0", "theta1"} <= set(scene.sweep_axes):
-            scene_families = solve_problems(scene.problems, backend=solver.backend)
         state = viewer.state = ViewerState(scene.problems, solver.backend, index, solve=solver.solve,
-                                           scene_families=scene_families, sweep_axes=scene.sweep_axes)
+                                           sweep_axes=scene.sweep_axes, map_resolution=map_resolution,
+                                           map_backend=auto_choice() if backend == "auto" else backend)
         if state.family is None:                               # the scene's own problem does not solve
             name = scene.problems[index].name or f"problem {index + 1}"
             raise DLACError(f"{scene.path}: {name}: {state.message}")

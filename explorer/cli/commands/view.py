@@ -3,8 +3,9 @@
 Mouse: drag the start and end points and the tips of the two end-tangent arrows (shift snaps:
 tangents to 1 degree, points to 0.01 of the chord); the family re-solves and redraws on every
 move, and the view holds still while you drag (r frames the curves again).  A click picks a
-member; with m, a click on a design-space cell (scenes with a theta0 x theta1 sweep) opens
-that problem; dragging elsewhere pans, the wheel zooms.  Keys: ctrl+z or u undo, ctrl+y,
+member; m shows the design map (--map-resolution R: R x R problems over theta0 x theta1 at
+the edited alpha, N and ends, solved again when they change): the mouse over a cell shows
+its numbers, a click opens that problem; dragging elsewhere pans, the wheel zooms.  Keys: ctrl+z or u undo, ctrl+y,
 ctrl+shift+z or y redo; 1-4 choose alpha / theta0 / theta1 / N, left/right (or right-drag)
 change it; Tab cycles the solution; m and c toggle the maps and the curvature comb;
 PgUp/PgDn switch problem; s saves the view as PNG; h hides the help; q quits.  The status
@@ -36,6 +37,9 @@ def add_arguments(p):
                    help="window size (default: the scene's [render] size, else 1280x800)")
     from .render import add_render_arguments
     add_render_arguments(p, keys=("map", "comb"))
+    p.add_argument("--map-resolution", default="256", metavar="R",
+                   help="the design map (m): R x R problems over (theta0, theta1) at the edited alpha, N and "
+                        "ends, solved again when they change (2..1024; default 256)")
     p.add_argument("--problem", type=int, default=1, metavar="I", help="start at the scene's I-th problem")
     p.add_argument("--save-dir", default=".", metavar="DIR", help="where the s key saves PNGs (default .)")
     p.add_argument("-o", "--output", "--screenshot", dest="screenshot", metavar="OUT.png",
@@ -67,6 +71,8 @@ def _run(args):
     if not Path(args.save_dir).is_dir():
         raise DLACError(f"--save-dir {args.save_dir}: no such folder")
     parse_script(args.script)
+    from ...pipeline.design import parse_resolution
+    resolution = parse_resolution(args.map_resolution, "--map-resolution")
     scene = load_scene(args)
     opts = render_options(scene, args, keys=("size", "map", "comb"))       # [render], flags over it
     size = opts.size if args.size is not None or "size" in opts.given else DEFAULT_WINDOW
@@ -78,4 +84,5 @@ def _run(args):
     if args.backend != "auto":
         from kernels import get_backend
         get_backend(args.backend)                     # unknown backend: one line, before a window
-    return view(scene, args.backend, size, args.problem - 1, args.screenshot, args.frames, script, args.save_dir)
+    return view(scene, args.backend, size, args.problem - 1, args.screenshot, args.frames, script, args.save_dir,
+                resolution)
