@@ -119,7 +119,7 @@ def test_window_screenshot_shows_the_curve(xdisplay, tmp_path):
 
 def test_window_script_edits_picks_and_toggles(xdisplay, tmp_path):
     base, _ = view(xdisplay, tmp_path, "base")
-    img, summary = view(xdisplay, tmp_path, "edited", "--script", "3,right,right,tab,c,m,s",
+    img, summary = view(xdisplay, tmp_path, "edited", "--script", "3,right,right,tab,c,m,s", "--map-resolution", "32",
                         "--save-dir", str(tmp_path))
     assert summary["theta1"] == pytest.approx(16.0)
     assert summary["pick"] is not None and summary["pick"] != summary["choice"]
@@ -171,8 +171,8 @@ def test_window_callbacks_drive_the_state(xdisplay, tmp_path):
 
 def frame_info(state, size=(1200, 750)):
     from explorer.viewer.figure import build_figure
-    return build_figure("t", [state.family], state.options(), size, sweep_axes=state.sweep_axes,
-                        scene_families=state.scene_families)[1]
+    state.update_map()
+    return build_figure("t", [state.family], state.options(), size, sweep_axes=state.sweep_axes)[1]
 
 
 def tangent_tip_px(state, info, handle, degrees):
@@ -273,37 +273,18 @@ def test_a_drag_off_the_handles_pans_and_a_click_picks(state):
     assert state.pan[0] < 0 and state.history == []
 
 
-def test_clicking_a_design_map_cell_opens_that_problem():
-    from explorer.io.scene import load_scene
-    from explorer.pipeline.solve import solve_problems
-    scene = load_scene(ROOT / "scenes" / "design_space.toml")
-    fams = solve_problems(scene.problems)
-    st = ViewerState(scene.problems, "numpy", 0, scene_families=fams, sweep_axes=scene.sweep_axes)
-    st.key("m")
-    info = frame_info(st, (1400, 900))
-    assert len(info.maps) == 2                                # the shape and energy maps
-    ax, grid = info.maps[1]
-    t0, t1 = 40.0, -15.0
-    x, y = float(ax.x(t0)), float(ax.y(t1))
-    st.press(x, y, info)
-    st.release(x, y, info)
-    pb = scene.problems[st.index]
-    assert (math.degrees(pb.theta0), math.degrees(pb.theta1)) == pytest.approx((t0, t1))
-    assert st.family.problem.theta1 == pytest.approx(math.radians(t1)) and st.index != 0
-    assert st.options().design_mark == pytest.approx((t0, t1))
-    st.key("ctrl+z")
-    assert st.index == 0
-
-
 def test_script_events_parse_and_bad_ones_are_one_line():
     from explorer.viewer.script import parse_script
-    ev = parse_script("3, drag:theta1:30:shift, drag:end:1.2:-0.1:steps=5, click:design:40:-15,ctrl+z")
+    ev = parse_script("3, drag:theta1:30:shift, drag:end:1.2:-0.1:steps=5, click:design:40:-15,ctrl+z,"
+                      "hover:design:1:2")
     assert [(e.kind, e.name) for e in ev] == [("key", "3"), ("drag", "theta1"), ("drag", "end"),
-                                               ("click", "design"), ("key", "ctrl+z")]
+                                               ("click", "design"), ("key", "ctrl+z"), ("hover", "design")]
+    assert ev[5].values == (1.0, 2.0)
     assert ev[1].values == (30.0,) and ev[1].shift and ev[2].values == (1.2, -0.1) and ev[2].steps == 5
     for bad, needle in (("drag:nope:1", "unknown handle"), ("drag:theta1", "DEGREES"), ("drag:end:1", "X:Y"),
                         ("drag:end:1:x", "not a number"), ("drag:theta0:5:steps=0", "steps"),
-                        ("click:map:1:2", "click:design"), ("warp", "unknown key")):
+                        ("click:map:1:2", "click:design"), ("hover:design:1", "hover:design"),
+                        ("warp", "unknown key")):
         with pytest.raises(DLACError, match=needle):
             parse_script(bad)
 
@@ -399,17 +380,3 @@ def test_window_drag_turns_the_end_tangent(xdisplay, tmp_path):
     img2, s2 = view(xdisplay, tmp_path, "undone", "--backend", "numpy", "--script",
                     "drag:theta1:30:shift,ctrl+z")
     assert s2["theta1"] == pytest.approx(15.0) and s2["redo"] == 1
-
-
-def test_window_click_on_the_design_map(xdisplay, tmp_path):
-    shot = tmp_path / "design.png"
-    env = {**os.environ, "DISPLAY": xdisplay}
-    env.pop("WAYLAND_DISPLAY", None)
-    r = subprocess.run([sys.executable, "-m", "explorer", "view", str(ROOT / "scenes" / "design_space.toml"),
-                        "--size", "1200x800", "--backend", "numpy", "--screenshot", str(shot),
-                        "--script", "m,click:design:40:-15"], cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 0, r.stderr
-    summary = json.loads(r.stdout.strip().splitlines()[-1])
-    assert (summary["theta0"], summary["theta1"]) == pytest.approx((40.0, -15.0)) and summary["map"]
-    assert summary["problem"] != 0 and summary["undo"] == 1

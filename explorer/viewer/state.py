@@ -462,7 +462,7 @@ class ViewerState:
             self.load(int(hit[0]))
             return True
         self.remember()
-        e.theta0, e.theta1 = round(theta0, 9), round(theta1, 9)
+        e.theta0, e.theta1 = theta0, theta1             # exactly the cell's problem
         self.pick = None
         return self.resolve()
 

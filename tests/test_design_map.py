@@ -1,0 +1,164 @@
+"""The design map (explorer.pipeline.design): a theta0 x theta1 grid solved as one batch, its
+cells against `dlac sweep`'s Parquet rows of the same problems, `dlac render --map
+--resolution`, and the live viewer's map (hover shows a cell's numbers, a click loads it)."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from explorer.cli import main
+from explorer.io.scene import load_scene
+from explorer.pipeline.design import design_cells, grid_axes, grid_problems
+from kernels.status import STATUS, STATUS_NAMES
+from render_support import ROOT, color_mask, load_png
+
+GRID_SCENE = """title = "design map grid"
+angles = "degrees"
+[defaults]
+alpha = "-2/3"
+N = 16
+start = [0.0, 0.0]
+end = [1.0, 0.0]
+[sweep]
+theta0 = { start = -80, stop = 80, num = 32 }
+theta1 = { start = -80, stop = 80, num = 32 }
+"""
+
+
+def test_map_cells_equal_the_sweep_rows_of_the_same_problems(tmp_path):
+    scene_path = tmp_path / "grid.toml"
+    scene_path.write_text(GRID_SCENE)
+    out = tmp_path / "grid.parquet"
+    assert main(["sweep", str(scene_path), "-o", str(out), "--backend", "numpy", "--quiet"]) == 0
+    scene = load_scene(scene_path)
+    t0, t1 = grid_axes(scene.problems, 32)
+    assert np.allclose(t0, np.linspace(-80, 80, 32)) and np.allclose(t1, t0)
+    grid = grid_problems(t0, t1, -2 / 3, 16)
+    for k in ("theta0", "theta1", "alpha", "N", "x1"):           # the scene's sweep order
+        assert np.allclose(getattr(grid, k), getattr(scene.problems, k), rtol=0, atol=1e-15)
+    cells = design_cells(t0, t1, -2 / 3, 16, backend="numpy")
+    tab = pq.read_table(out).to_pydict()
+    P = 32 * 32
+    prob = np.asarray(tab["problem"])
+    status = np.asarray(tab["status"], dtype=object)
+    count = np.bincount(prob[status == "ok"], minlength=P)
+    energy = np.full(P, np.nan)
+    n = np.full(P, -1)
+    for i in np.flatnonzero(np.asarray(tab["chosen"])):
+        energy[prob[i]], n[prob[i]] = tab["energy"][i], tab["n"][i] if tab["shape"][i] == "S" else -1
+    why = np.full(P, "ok", dtype=object)
+    for i in np.flatnonzero(np.asarray([r is not None for r in tab["reason"]])):
+        why[prob[i]] = status[i]
+    assert np.array_equal(cells.count.ravel(), count)
+    assert np.array_equal(np.isnan(cells.energy.ravel()), np.isnan(energy))
+    assert np.array_equal(cells.energy.ravel()[~np.isnan(energy)], energy[~np.isnan(energy)])
+    assert np.array_equal(cells.n.ravel(), n)
+    assert list(np.asarray(STATUS_NAMES, dtype=object)[cells.status.ravel()]) == list(why)
+    shape = np.full(P, "", dtype=object)
+    shape[prob] = np.asarray(tab["shape"], dtype=object)
+    assert list(np.where(cells.shape.ravel() == 0, "S", "C")) == list(shape)
+    # the grid is worth mapping: both shapes, members and problems without one
+    assert 0 < np.sum(count > 0) < P and set(shape) == {"S", "C"} and len(set(why)) >= 2
+
+
+def test_a_straight_cell_says_so():
+    cells = design_cells([-10.0, 0.0, 10.0], [0.0, 20.0], 0.5, 12)
+    assert STATUS_NAMES[cells.status[1, 0]] == "straight_segment" and cells.count[1, 0] == 0
+    assert np.array_equal(cells.count > 0, cells.status == STATUS["ok"])
+
+
+@pytest.mark.parametrize("value", ["abc", "1", "2000", "-3", "8.5", ""])
+def test_render_resolution_is_checked_in_one_line(tmp_path, capsys, value):
+    out = tmp_path / "m.png"
+    rc = main(["render", "design_space", "--map", "--resolution", value, "-o", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--resolution must be an integer in 2 .. 1024" in err[0]
+    assert not out.exists()
+
+
+def test_render_resolution_needs_the_map(tmp_path, capsys):
+    rc = main(["render", "design_space", "--resolution", "8", "-o", str(tmp_path / "m.png")])
+    assert rc == 2 and "give --map too" in capsys.readouterr().err
+
+
+def test_render_resolution_draws_the_solved_grid(tmp_path, gl):
+    from explorer.viewer import FigureOptions, figure_for_scene, palette as P, render_canvas
+    from explorer.viewer.design_map import DesignGrid
+    scene = load_scene("design_space")
+    t0, t1 = grid_axes(scene.problems, 24)
+    g = DesignGrid.of(design_cells(t0, t1, -2 / 3, 24))
+    canvas, info = figure_for_scene(scene, [], FigureOptions(map=True, design=g), (1200, 500))
+    assert [k for k, _ in info.cards] == ["design"] and len(info.maps) == 2
+    assert "feasible members" in canvas.strings and "log\u2081\u2080(E \u2212 2N)" in canvas.strings
+    assert "no n inside (85)" in canvas.strings                 # the status legend
+    img = render_canvas(canvas, gl)
+    ax = info.maps[0][0]
+    i, j = np.argwhere(g.count == 0)[0]                          # a cell without a member: its status colour
+    x, y = int(ax.x(g.theta0[i])), int(ax.y(g.theta1[j]))
+    assert color_mask(img[y - 2:y + 3, x - 2:x + 3], P.WHY_NONE[g.status[i, j]], 12).mean() > 0.6   # (hatched)
+    rc = main(["render", "design_space", "--map", "--resolution", "24", "--size", "1200x800",
+               "-o", str(tmp_path / "m.png")])
+    assert rc == 0 and load_png(tmp_path / "m.png").shape == (800, 1200, 3)
+
+
+def test_viewer_map_hover_and_click_load_the_cell_and_follow_alpha():
+    from explorer.viewer.figure import build_figure
+    from explorer.viewer.state import ViewerState
+    scene = load_scene(ROOT / "scenes" / "design_space.toml")
+    st = ViewerState(scene.problems, "numpy", 0, sweep_axes=scene.sweep_axes, map_resolution=(8, 11))
+    st.key("m")
+
+    def frame():
+        st.update_map()
+        return build_figure("t", [st.family], st.options(), (1400, 900), sweep_axes=st.sweep_axes)[1]
+    info = frame()
+    ax, g = info.maps[1]
+    assert g.count.shape == (8, 11) and np.allclose(g.theta0, np.linspace(10, 80, 8))
+    x, y = float(ax.x(40.0)), float(ax.y(-15.0))
+    st.move(x, y, info)
+    hover = st.map_hover
+    assert (hover["theta0"], hover["theta1"]) == pytest.approx((40.0, -15.0)) and hover["count"] >= 1
+    st.press(x, y, info)
+    st.release(x, y, info)
+    pb = scene.problems[st.index]                               # the scene's own problem of that cell
+    assert st.index != 0 and (math.degrees(pb.theta0), math.degrees(pb.theta1)) == pytest.approx((40.0, -15.0))
+    assert len([s for s in st.family.solutions if s.status == "ok"]) == hover["count"]
+    assert st.family.chosen.energy == hover["energy"]
+    st.key("ctrl+z")
+    assert st.index == 0
+    key = st.map_key()
+    st.key("1")
+    st.key("right")                                             # alpha changed: the map follows
+    info = frame()
+    assert st.map_key() != key and info.maps[0][1].alpha == pytest.approx(st.edit.alpha)
+
+
+def test_window_map_click_loads_what_the_hover_showed(xdisplay, tmp_path):
+    shot = tmp_path / "map.png"
+    env = {**os.environ, "DISPLAY": xdisplay}
+    env.pop("WAYLAND_DISPLAY", None)
+    r = subprocess.run([sys.executable, "-m", "explorer", "view", "figure11", "--size", "1200x800",
+                        "--backend", "numpy", "--map-resolution", "16", "--screenshot", str(shot),
+                        "--script", "m,hover:design:50:30,click:design:50:30"],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout.strip().splitlines()[-1])
+    h = s["map_hover"]
+    assert s["map"] and s["map_resolution"] == [16, 16] and s["gl_error"] == "GL_NO_ERROR"
+    assert abs(h["theta0"] - 50) < 6.1 and abs(h["theta1"] - 30) < 1.1     # the cell nearest (50, 30)
+    assert (s["theta0"], s["theta1"]) == pytest.approx((h["theta0"], h["theta1"]), abs=1e-9)
+    assert (s["alpha"], s["N"]) == (h["alpha"], h["N"]) and s["feasible"] == h["count"] >= 1
+    assert s["energy"] == pytest.approx(h["energy"], rel=1e-12) and s["chosen_n"] == h["n"]
+    assert s["undo"] == 1
+
+
+def test_view_map_resolution_is_checked(capsys):
+    rc = main(["view", "figure11", "--map-resolution", "x"])
+    assert rc == 2 and "--map-resolution must be an integer" in capsys.readouterr().err
