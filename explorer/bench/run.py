@@ -63,7 +63,8 @@ FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(
             memory_problems=10**6)
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), s_family=(10,),
              s_family_gpu=(), c_curves=(3,), repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(),
-             e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0, viewer_N=(39,), viewer_frames=5)
+             e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0, viewer_N=(39,), viewer_frames=5,
+             map_resolution=32, map_reference_resolution=16, map_frames=2)
 # GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
 # (the ratios then take numpy's largest measured size, as for skipped sizes)
 GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
@@ -72,7 +73,8 @@ GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_prob
            e2e_peer_max=10**5, memory_problems=10**6,
            reference=dict(points=(10**4,), s_problems=(100,), s_family=(100,), c_curves=(100,), e2e_s=(),
                           e2e_c=()))
-WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory", "spline", "viewer")
+WORKLOADS = ("throughput", "s_solve", "s_family", "c_solve", "end_to_end", "memory", "spline", "viewer",
+             "design_map")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -220,7 +222,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[], c_solve=[],
-               peer=[], end_to_end=[], memory=[], spline=[], viewer=[], notes=[
+               peer=[], end_to_end=[], memory=[], spline=[], viewer=[], design_map=[], notes=[
                    f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
                    f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
                    f"then the median of {cfg['repeats']} timed calls",
@@ -430,6 +432,8 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         out["spline"] = spline_rows(bench, objs, rates, log=bench.log)
     if "viewer" in workloads:
         out["viewer"] = viewer_rows(bench, objs, log=bench.log)
+    if "design_map" in workloads:
+        out["design_map"] = design_map_rows(bench, objs, log=bench.log)
     for b in out["backends"]:
         b.pop("_first_done", None)
 
@@ -555,14 +559,51 @@ def viewer_rows(bench, objs, log) -> list[dict]:
                 frame_time(name, N, 3, ctx=ctx)                        # warm: kernels built, caches filled
                 times = frame_time(name, N, repeats, ctx=ctx, stats=stats)
                 solve = np.asarray(stats.get("solve", []), float)
+                draw = np.asarray(stats.get("draw", []), float)
                 row = dict(backend=name, used=stats.get("backend", name), N=N, frames=repeats,
                            median_ms=1e3 * float(np.median(times)), max_ms=1e3 * float(np.max(times)),
-                           solve_median_ms=1e3 * float(np.median(solve)) if solve.size else None)
+                           solve_median_ms=1e3 * float(np.median(solve)) if solve.size else None,
+                           draw_median_ms=1e3 * float(np.median(draw)) if draw.size else None)
                 log(f"viewer frame {name} ({row['used']}) N={N}: {row['median_ms']:.3g} ms median, "
                     f"{row['max_ms']:.3g} ms max")
                 rows.append(row)
     finally:
         ctx.release()
+    return rows
+
+
+def design_map_rows(bench, objs, log) -> list[dict]:
+    """The live design map (explorer.viewer.interactive.map_frame_time): a changed alpha to the
+    new map_resolution^2 map on screen (1280 x 800), on every float64 backend of the run; the
+    numpy reference at map_reference_resolution^2 (65 536 problems take it minutes on a CPU)."""
+    try:
+        from ..viewer.gl import create_context
+        from ..viewer.interactive import map_frame_time
+        ctx = create_context()
+    except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
+        return [dict(backend="auto", error=f"no offscreen GL context: {type(e).__name__}: {e}")]
+    try:
+        return _design_map_rows(bench, objs, ctx, log, map_frame_time)
+    finally:
+        ctx.release()
+
+
+def _design_map_rows(bench, objs, ctx, log, map_frame_time) -> list[dict]:
+    rows = []
+    R = bench.cfg.get("map_resolution", 256)
+    for (name, f32), be in objs.items():
+        if f32:
+            continue
+        res = bench.cfg.get("map_reference_resolution", 64) if be.name == "numpy" else R
+        stats: dict = {}
+        times = map_frame_time(be.name, res, repeats=bench.cfg.get("map_frames", 3), ctx=ctx, stats=stats)
+        row = dict(backend=be.name, device=getattr(be, "device_name", ""), resolution=res,
+                   problems=res * res, frames=len(times), median_ms=1e3 * float(np.median(times)),
+                   max_ms=1e3 * float(np.max(times)), solve_median_ms=1e3 * float(np.median(stats["solve"])),
+                   draw_median_ms=1e3 * float(np.median(stats["draw"])))
+        log(f"design map {be.name} {res}x{res}: {row['median_ms']:.4g} ms median (solve {row['solve_median_ms']:.4g}"
+            f" ms, draw {row['draw_median_ms']:.4g} ms)")
+        rows.append(row)
     return rows
 
 
@@ -670,11 +711,18 @@ def format_text(res: dict) -> str:
                              f"x{r['ratio']:.2f}  scene {100 * r['scene_share']:.1f} %"
                              + (f"  vs peer x{r['vs_peer']:.2f} ({r['peer_us_per_fit']:.3g} us/fit)"
                                 if "vs_peer" in r else "")))
-    lines += ["", "viewer frame (a drag: re-solve + redraw offscreen, 1280 x 800):"]
+    lines += ["", "viewer frame (a drag: re-solve + redraw offscreen, 1280 x 800; design map: a changed alpha "
+              "to the new map on screen):"]
+    for r in res.get("design_map", []):
+        lines.append(f"  {r['backend']:<16} " + (f"design map failed: {r['error']}" if "error" in r else
+                     f"design map {r['resolution']}x{r['resolution']} ({r['problems']} problems"
+                     f"{', ' + r['device'] if r['device'] else ''}): {r['median_ms']:>7.4g} ms median "
+                     f"(solve {r['solve_median_ms']:.4g} ms, draw {r['draw_median_ms']:.4g} ms)"))
     for r in res.get("viewer", []):
         lines.append(f"  {r['backend']:<16} " + (f"failed: {r['error']}" if "error" in r else
                      f"N={r['N']:<4} {r['median_ms']:>7.3g} ms median, {r['max_ms']:.3g} ms max "
-                     f"(solve {_fmt(r['solve_median_ms'])} ms; backend used {r['used']})"))
+                     f"(solve {_fmt(r['solve_median_ms'])} ms, draw {_fmt(r.get('draw_median_ms'))} ms; "
+                     f"backend used {r['used']})"))
     lines += ["", "dLAC spline, 10 spans at M = 64 (N = 39 a span; the whole tangent search):"]
     for r in res.get("spline", []):
         head = f"  {r['backend']:<16} {r['float_type']:<8}"

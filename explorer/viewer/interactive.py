@@ -5,6 +5,9 @@ frame_time() (the "viewer frame" of `dlac bench`):
     state.move(x, y, info)     the handle follows the mouse: the problem changes, and the
                                state's FrameSolver re-solves it (explorer.viewer.solver)
     Painter.paint(state)       build_figure -> Renderer.draw into an offscreen target
+
+map_frame_time() is the design map's frame (`dlac bench`'s "design map" rows): a changed alpha
+to the new 256 x 256 map on screen.
 """
 from __future__ import annotations
 
@@ -102,7 +105,47 @@ def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280
             state.frame_ms = 1e3 * out[k]
         state.release(x, y, info)
         if stats is not None:
-            stats.update(backend=state.backend, solve=np.asarray(solves), size=tuple(size))
+            solve = np.asarray(solves)
+            stats.update(backend=state.backend, solve=solve, draw=out - solve, size=tuple(size))
+        return out
+    finally:
+        painter.release()
+        if own:
+            ctx.release()
+
+
+def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, repeats: int = 3,
+                   size=(1280, 800), ctx=None, stats: dict | None = None) -> np.ndarray:
+    """Seconds from a changed alpha to the new design map on screen (offscreen), the live
+    viewer's path: alpha steps by one key press (the one problem re-solved), the frame solves
+    the resolution x resolution map again as one batch on `backend` (explorer.pipeline.design)
+    and draws it beside the family.  The problem: start (0, 0), end (1, 0), theta0 = 40 deg,
+    theta1 = 50 deg, alpha from -2/3, N; the map over -90..90 deg of each tangent.  A `stats`
+    dict gets the map's solve seconds of each frame ("solve") and the rest ("draw")."""
+    if repeats < 1:
+        raise DLACError(f"repeats must be at least 1, got {repeats}")
+    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
+    state = ViewerState([pb], "numpy" if backend == "auto" else backend, map_resolution=resolution,
+                        map_backend=None if backend == "auto" else backend)
+    own = ctx is None
+    ctx = create_context() if own else ctx
+    painter = Painter(ctx)
+    try:
+        state.key("m")
+        state.key("1")                                   # alpha: the active parameter
+        painter.paint(state, "design map", size)        # warm: the map solved once, kernels built
+        out, solves = np.empty(repeats), []
+        for k in range(repeats):
+            t = time.perf_counter()
+            state.key("right" if k % 2 == 0 else "left")
+            painter.paint(state, "design map", size)
+            ctx.finish()
+            out[k] = time.perf_counter() - t
+            solves.append(state.map_ms / 1e3)
+        if stats is not None:
+            solve = np.asarray(solves)
+            stats.update(backend=state.map_backend, solve=solve, draw=out - solve, size=tuple(size),
+                         cells=int(state.design.count.size) if state.design is not None else 0)
         return out
     finally:
         painter.release()

@@ -27,7 +27,8 @@ def add_arguments(p):
     g.add_argument("--float32", action="store_true", help="device backends in float32 (numpy stays float64)")
     g.add_argument("--both-floats", action="store_true", help="device backends in float64 and float32")
     p.add_argument("--budget", type=float, metavar="S", help="seconds allowed per measurement (default 10: the S solve of 10^5 problems fits; quick 0.5)")
-    p.add_argument("--workloads", metavar="W,...", help="comma-separated subset of throughput, s_solve, s_family, c_solve, end_to_end, memory (default: all)")
+    p.add_argument("--workloads", metavar="W,...", help="comma-separated subset of throughput, s_solve, s_family, c_solve, end_to_end, memory, spline, viewer, "
+                        "design_map (default: all)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
