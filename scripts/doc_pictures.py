@@ -6,6 +6,10 @@ regress_diff.png: the diff image `dlac regress` writes for a deliberate regressi
 second problem with theta1 = 32 instead of 30 degrees, against tests/golden/figure11.png.
 viewer_drag.png: `dlac view` mid-drag -- the end-tangent handle of Fig. 11's first problem
 dragged from 15 to 27 degrees (the view held, the handle highlighted, the family re-solved).
+live_map.png: `dlac view`'s live design map (m) -- 256 x 256 problems at Fig. design_space's
+alpha = -2/3, N = 24, solved in one batch on the automatic backend -- after a click on the cell
+theta0 = 30, theta1 = 50 degrees: its S-shaped family in the curve panel, the cell framed
+(what `dlac view design_space --script m,click:design:30:50` shows).
 (scripts/gallery.py makes the other pictures of docs/gallery/.)
 """
 from __future__ import annotations
@@ -59,6 +63,25 @@ def viewer_drag(out: Path, ctx, size=(1280, 800)):
         painter.release()
 
 
+def live_map(out: Path, ctx, size=(1200, 750)):
+    from kernels import auto_choice
+    scene = load_scene(ROOT / "scenes" / "design_space.toml")
+    state = ViewerState(scene.problems, "numpy", 0, sweep_axes=scene.sweep_axes, map_backend=auto_choice())
+    state.key("m")
+    painter = Painter(ctx)
+    try:
+        info = painter.paint(state, scene.title, size)
+        ax, _ = info.maps[0]
+        x, y = float(ax.x(30.0)), float(ax.y(50.0))
+        state.move(x, y, info)                                         # hover: the cell's numbers
+        state.press(x, y, info)
+        state.release(x, y, info)                                      # click: its problem loaded
+        painter.paint(state, scene.title, size)
+        write_bytes_atomic(out / "live_map.png", encode_png(painter.target.read()))
+    finally:
+        painter.release()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "gallery"))
@@ -68,6 +91,7 @@ def main():
     try:
         regress_diff(out, ctx)
         viewer_drag(out, ctx)
+        live_map(out, ctx)
     finally:
         ctx.release()
 

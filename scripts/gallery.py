@@ -1,6 +1,6 @@
 """Render the gallery of README.md into docs/gallery/: every picture is one `dlac` command.
 
-    python scripts/gallery.py [--out docs/gallery] [--size 1200x750]     (under a display: xvfb-run -a)
+    python scripts/gallery.py [--out docs/gallery] [--size 1200x750]
 
 Each image is made by the command printed beside it (run here in-process through
 explorer.cli.main, the same code as the `dlac` script), so any of them can be redone by hand;
@@ -31,11 +31,8 @@ PICTURES = {                       # file: the dlac command (without -o and --si
     "limit_vs_energy.png": ["export", "limit_vs_energy", "--format", "png", "--all-members", "--smooth",
                             "--choose", "energy,limit"],
     "spline.png": ["spline", "spline"],
-    # the live design map (256 x 256 problems, one batch) beside the family of the cell clicked
-    # (a window: run the gallery under a display, e.g. xvfb-run -a python scripts/gallery.py)
-    "live_map.png": ["view", "design_space", "--map-resolution", "256", "--script", "m,click:design:30:50"],
 }
-OUTPUT_FLAG = {"spline": "--render", "view": "--screenshot"}    # the command's flag for the picture (default -o)
+OUTPUT_FLAG = {"spline": "--render"}    # the command's flag for the picture (default -o)
 FLOW = ["flow", "flow", "--steps", "120", "--every", "6", "--png"]
 
 

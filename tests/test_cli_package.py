@@ -219,7 +219,7 @@ def test_gallery_is_a_loop_over_dlac_commands(tmp_path):
                        capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in tmp_path.iterdir())
-    made_elsewhere = {"regress_diff.png", "viewer_drag.png"}         # scripts/doc_pictures.py's
+    made_elsewhere = {"regress_diff.png", "viewer_drag.png", "live_map.png"}    # scripts/doc_pictures.py's
     assert names == sorted(p.name for p in (ROOT / "docs" / "gallery").iterdir() if p.name not in made_elsewhere)
     commands = [ln for ln in r.stdout.splitlines() if ln.startswith("dlac ")]
     assert len(commands) == len(names)                      # one command per picture (flow: its frames)

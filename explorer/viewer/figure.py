@@ -268,9 +268,9 @@ def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
 
 def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
     """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
-    frame renders only the fields that changed) and key help (wrapped to the width)."""
+    frame renders only the fields that changed) and key help, both wrapped to the width."""
     width = W - 2 * st.gap
-    status = [options.status_line] if options.status_line else []
+    status = _wrap_fields(cv, options.status_line, st.small, width) if options.status_line else []
     helps = _wrap_fields(cv, options.help_line, st.small, width) if options.help_line else []
     h = st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
     y0 = H - h
