@@ -114,14 +114,18 @@ def _quads(x0, y0, x1, y1, u0, v0, u1, v1) -> np.ndarray:
     return np.stack([np.stack(np.broadcast_arrays(*v), axis=-1) for v in c], axis=-2)
 
 
+MARGIN = 0.5        # pixels a line's or dot's quad extends beyond its width: where coverage ends
+
+
 def expand_lines(rows: np.ndarray) -> np.ndarray:
-    """Segments (S, 12) -> (6 S, 14) vertices of quads that cover each capsule plus 1 px."""
+    """Segments (S, 12) -> (6 S, 14) vertices of quads that cover each capsule plus half a pixel
+    (every pixel centre that LINE_FS gives coverage, no more: the fragments are the frame's cost)."""
     a, b, hw = rows[:, 0:2], rows[:, 2:4], rows[:, 4:5]
     d = b - a
     L = np.hypot(d[:, 0], d[:, 1])[:, None]
     u = np.where(L > 0, d / np.where(L > 0, L, 1.0), np.array([[1.0, 0.0]]))
     nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    e = np.maximum(hw, 0.5) + 1.0
+    e = np.maximum(hw, 0.5) + MARGIN           # LINE_FS's coverage is 0 from d = hw + 0.5 on
     c0, c1 = a - u * e + nrm * e, a - u * e - nrm * e
     c2, c3 = b + u * e + nrm * e, b + u * e - nrm * e
     corners = np.stack([c0, c1, c2, c2, c1, c3], axis=1)           # (S, 6, 2)
@@ -131,7 +135,7 @@ def expand_lines(rows: np.ndarray) -> np.ndarray:
 
 def expand_dots(rows: np.ndarray) -> np.ndarray:
     """Dots (D, 12) -> (6 D, 14) vertices of their bounding quads."""
-    c, r = rows[:, 0:2], rows[:, 2] + 1.0
+    c, r = rows[:, 0:2], rows[:, 2] + MARGIN        # DOT_FS's coverage is 0 from d = r + 0.5 on
     q = _quads(c[:, 0] - r, c[:, 1] - r, c[:, 0] + r, c[:, 1] + r, 0, 0, 0, 0)[..., :2]
     attrs = np.repeat(rows[:, None, :], 6, axis=1)
     return np.concatenate([q, attrs], axis=2).reshape(-1, 14)
@@ -145,13 +149,63 @@ def _by_clip(entries):
     return groups.items()
 
 
+class Atlas:
+    """The live viewer's text atlas, kept between frames: each string's bitmap is written into
+    one texture once (its rectangle only) and found again by the bitmap object (text.bitmap's
+    cache hands out the same array for the same string; the atlas holds it, so that its id
+    stays its own).  Full: cleared and filled again."""
+    SIZE = 2048
+
+    def __init__(self, ctx):
+        self.ctx, self.tex = ctx, None
+        self._clear()
+
+    def _clear(self):
+        self.places: dict = {}
+        self.x = self.y = self.shelf = 0
+        self.written = 0                    # bitmaps written since the atlas was (last) cleared
+
+    def place(self, bitmaps, again: bool = True):
+        """The T.Placed of every bitmap, new ones written; None where one cannot fit."""
+        import moderngl
+        if self.tex is None:
+            self.tex = self.ctx.texture((self.SIZE, self.SIZE), 1, alignment=1)
+            self.tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        out = []
+        for b in bitmaps:
+            hit = self.places.get(id(b))
+            if hit is None:
+                h, w = b.shape
+                if self.x + w + 1 > self.SIZE:
+                    self.x, self.y, self.shelf = 0, self.y + self.shelf + 1, 0
+                if w + 1 > self.SIZE or self.y + h + 1 > self.SIZE:
+                    if not again:
+                        return None
+                    self._clear()
+                    return self.place(bitmaps, again=False)
+                hit = self.places[id(b)] = (T.Placed(self.x, self.y, w, h), b)
+                self.tex.write(np.ascontiguousarray(b, np.uint8).tobytes(), viewport=(self.x, self.y, w, h),
+                               alignment=1)
+                self.x += w + 1
+                self.shelf = max(self.shelf, h)
+                self.written += 1
+            out.append(hit[0])
+        return out
+
+    def release(self):
+        if self.tex is not None:
+            self.tex.release()
+        self.tex = None
+
+
 class Renderer:
     """GL programs for one context; draw(canvas, fbo) renders a whole Canvas.
 
     With cache=True (the live viewer) the renderer keeps a copy of the target after the
     longest run of draw calls that the last two canvases began with (the page, the cards, the
     grid of a held view ...): a canvas that begins with the same calls starts from that copy
-    and draws only the rest, to the same pixels.  The target must then be single-sampled."""
+    and draws only the rest, to the same pixels.  The target must then be single-sampled; its
+    text comes from an Atlas kept between frames (a string's bitmap uploaded once)."""
 
     def __init__(self, ctx, cache: bool = False):
         self.ctx = ctx
@@ -165,11 +219,14 @@ class Renderer:
         self._cached_keys: list = []        # the calls whose result _cache_fb holds
         self._cache_fb = None
         self.reused = 0                     # draw calls the last draw() took from the copy
+        self.atlas = Atlas(ctx) if cache else None
 
     def release(self):
         for p in (self.fill, self.line, self.dot, self.text, self.img):
             p.release()
         self._drop_cache()
+        if self.atlas is not None:
+            self.atlas.release()
 
     def _drop_cache(self):
         if self._cache_fb is not None:
@@ -303,10 +360,15 @@ class Renderer:
 
     def _texts(self, texts, size):
         import moderngl
-        atlas, places = T.pack([t[2] for t in texts])
-        H, W = atlas.shape
-        tex = self.ctx.texture((W, H), 1, atlas.tobytes(), alignment=1)
-        tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        places = self.atlas.place([t[2] for t in texts]) if self.atlas is not None else None
+        if places is not None:
+            tex, own = self.atlas.tex, False
+            H = W = Atlas.SIZE
+        else:
+            atlas, places = T.pack([t[2] for t in texts])
+            H, W = atlas.shape
+            tex, own = self.ctx.texture((W, H), 1, atlas.tobytes(), alignment=1), True
+            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         left = np.array([t[0] for t in texts], float)
         top = np.array([t[1] for t in texts], float)
         px, py, pw, ph = (np.array([getattr(p, a) for p in places], float) for a in "xywh")
@@ -314,4 +376,5 @@ class Renderer:
         colors = np.repeat(np.array([t[3] for t in texts], float)[:, None, :], 6, axis=1)
         verts = np.concatenate([q, colors], axis=2).reshape(-1, 8)
         self._draw(self.text, verts, "2f 2f 4f", ["in_pos", "in_uv", "in_color"], size, tex)
-        tex.release()
+        if own:
+            tex.release()

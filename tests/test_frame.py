@@ -1,0 +1,83 @@
+"""The live viewer's frame costs: quads no larger than the pixels they colour, the text atlas
+kept between frames (explorer.viewer.renderer)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from explorer.viewer import renderer as R
+from explorer.viewer.canvas import Canvas
+from explorer.viewer.raster import Target
+
+
+def _canvas(seed: int) -> Canvas:
+    rng = np.random.default_rng(seed)
+    cv = Canvas(320, 200, (1, 1, 1, 1))
+    a = rng.uniform(5, 315, (300, 2)) * [1, 0.62]
+    b = a + rng.normal(0, 12, a.shape)
+    for k, w in enumerate((0.3, 0.5, 0.8, 1.4, 3.0)):
+        cv.segments(a[k::5], b[k::5], w, (0.1, 0.2 + 0.1 * k, 0.7, 0.9))
+    cv.segments(a[:20], b[:20], 1.2, (0.8, 0.1, 0.1, 1), dash=(6, 3))
+    cv.dots(a[:40], 0.7 + 0.2 * np.arange(40) % 5, (1, 1, 1, 1), (0, 0, 0, 1), 0.8)
+    cv.text(10, 10, f"frame {seed}", 12, (0, 0, 0, 1))
+    cv.text(10, 40, "\u03b8\u2080 = 40\u00b0", 12, (0, 0, 0, 1))
+    return cv
+
+
+def test_tight_quads_colour_every_pixel_a_wider_quad_does(gl, monkeypatch):
+    """Lines and dots are quads around their distance fields plus half a pixel (MARGIN): a
+    margin of a whole pixel more colours no pixel more (a few differ by one level of 255, as
+    any two tilings of the same quad interpolate the pixel positions apart by rounding)."""
+    plain = R.Renderer(gl)
+    t1, t2 = Target(gl, 320, 200, samples=0), Target(gl, 320, 200, samples=0)
+    try:
+        assert R.MARGIN == 0.5
+        for seed in range(3):
+            cv = _canvas(seed)
+            plain.draw(cv, t1.msaa)
+            with monkeypatch.context() as m:
+                m.setattr(R, "MARGIN", 1.5)
+                plain.draw(cv, t2.msaa)
+            a, b = t1.read().astype(int), t2.read().astype(int)
+            diff = np.abs(a - b).max(axis=2)
+            assert diff.max() <= 1 and (diff > 0).sum() < 50
+            assert (a < 250).any(axis=2).sum() > 2000            # the lines and dots are there
+    finally:
+        t1.release()
+        t2.release()
+        plain.release()
+
+
+def test_the_text_atlas_uploads_a_string_once(gl):
+    cached, plain = R.Renderer(gl, cache=True), R.Renderer(gl)
+    t1, t2 = Target(gl, 320, 200, samples=0), Target(gl, 320, 200, samples=0)
+    try:
+        written = []
+        for seed in (0, 1, 1, 2, 0):
+            cv = _canvas(seed)
+            cached.draw(cv, t1.msaa)
+            plain.draw(cv, t2.msaa)
+            assert np.array_equal(t1.read(), t2.read())          # the same pixels as a fresh atlas
+            written.append(cached.atlas.written)
+        # the first frame writes its two strings, each new frame string one more, a repeated one none
+        assert np.diff([0] + written).tolist() == [2, 1, 0, 1, 0]
+    finally:
+        t1.release()
+        t2.release()
+        cached.release()
+        plain.release()
+
+
+def test_a_full_atlas_starts_again(gl):
+    atlas = R.Atlas(gl)
+    try:
+        big = [np.full((600, 700), k, np.uint8) for k in range(12)]     # 12 x 0.42 Mpx > 2048^2
+        first = atlas.place(big[:6])
+        assert first is not None and atlas.written == 6
+        again = atlas.place(big[6:])                                     # does not fit: cleared first
+        assert again is not None and atlas.written == 6 and len(atlas.places) == 6
+        assert atlas.place([np.zeros((10, 3000), np.uint8)]) is None    # wider than the atlas
+        assert math.isfinite(atlas.SIZE)
+    finally:
+        atlas.release()
