@@ -13,7 +13,8 @@ ctrl+shift+z or y); so can opening another problem (PgUp/PgDn, a click on the de
 
 The design map (m): map_resolution x map_resolution problems over (theta0, theta1) at the
 edited alpha, N and ends (explorer.pipeline.design, one batch on map_backend), solved again
-whenever one of those changes (a drag of an end point: when it is let go); the mouse over a
+whenever one of those changes (a drag of an end point or a right-drag of alpha or N: when it
+is let go); the mouse over a
 cell shows that problem's numbers (map_hover), a click loads it into the curve panel.
 """
 from __future__ import annotations
@@ -426,11 +427,12 @@ class ViewerState:
 
     def update_map(self) -> bool:
         """With the maps shown, solve the design map again where alpha, N or the ends changed
-        (not while an end point is dragged: when it is let go).  Returns whether it did."""
+        (not during a drag of an end point or of a parameter, whose frames must stay quick:
+        when it is let go).  Returns whether it did."""
         g = self.gesture
         if not self.show_map or self._design_key == self.map_key():
             return False
-        if g is not None and g.kind == "handle" and g.handle in ("start", "end"):
+        if g is not None and (g.kind == "param" or g.kind == "handle" and g.handle in ("start", "end")):
             return False
         from ..pipeline.design import design_cells
         key = self.map_key()
