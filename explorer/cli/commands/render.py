@@ -138,6 +138,8 @@ def design_map(scene, resolution: int, backend: str, limits):
     alpha, N and ends, over the tangents' swept ranges, one batch on the backend."""
     from ...pipeline.design import design_cells, grid_axes
     from ...viewer.design_map import DesignGrid
+    if not len(scene.problems):
+        raise DLACError(f"--resolution: {scene.path} has no G1 problem to map (only [[curve]] entries)")
     pb = scene.problems[0]
     t0, t1 = grid_axes(scene.problems, resolution)
     return DesignGrid.of(design_cells(t0, t1, pb.alpha, pb.N, (pb.x0, pb.y0), (pb.x1, pb.y1),
