@@ -43,7 +43,7 @@ class DesignGrid:
     excess: np.ndarray | None = None   # (X, Y) energy - 2N without cancellation, NaN where none
     n: np.ndarray | None = None        # (X, Y) the chosen member's inflection edge n (S), -1 otherwise
     ends: tuple = ((0.0, 0.0), (1.0, 0.0))
-    _images: dict = field(default_factory=dict, repr=False)   # the drawn images, made once
+    _images: dict = field(default_factory=dict, repr=False)   # the drawn images (and legend), made once
 
     @classmethod
     def of(cls, cells) -> "DesignGrid":
@@ -208,12 +208,13 @@ def _status_rgb(g: DesignGrid, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return rgb, none
 
 
-def _cells(cv, ax, ex, ey, g: DesignGrid, rgb: np.ndarray, key: str):
-    """The (X, Y, 3) cell colours as one image over the cells' edges (resampled where the
-    grid is not even, so that each cell keeps its own width), hatched where no member on a
-    small grid."""
+def _cells(cv, ax, ex, ey, g: DesignGrid, make_rgb, key: str):
+    """The (X, Y, 3) cell colours (make_rgb(), once a grid) as one image over the cells' edges
+    (resampled where the grid is not even, so that each cell keeps its own width), hatched
+    where no member on a small grid."""
     img = g._images.get(key)
     if img is None:
+        rgb = make_rgb()
         even = (np.allclose(np.diff(ex), ex[1] - ex[0], rtol=1e-6) and
                 np.allclose(np.diff(ey), ey[1] - ey[0], rtol=1e-6))
         if not even:
@@ -251,10 +252,13 @@ def count_rgb(shape: np.ndarray, count: np.ndarray) -> np.ndarray:
 def _why_legend(cv, x, y, g: DesignGrid, st: Style) -> float:
     """The status colours of the cells without a member (those present), from y down."""
     sz = st.small
-    none = g.count == 0
-    present = [k for k in P.WHY_NONE if g.status is not None and np.any(none & (g.status == k))]
-    if g.status is None and np.any(none):
-        present = ["none"]
+    present = g._images.get("why")
+    if present is None:                                  # (made once a grid, as its images)
+        none = g.count == 0
+        present = [k for k in P.WHY_NONE if g.status is not None and np.any(none & (g.status == k))]
+        if g.status is None and np.any(none):
+            present = ["none"]
+        g._images["why"] = present
     if present:
         cv.text(x, y, "no feasible dLAC:", st.small, P.INK_SOFT, "la")
         y += sz * 1.4
@@ -269,8 +273,7 @@ def _why_legend(cv, x, y, g: DesignGrid, st: Style) -> float:
 def _shape_map(cv, rect, g: DesignGrid, st: Style):
     lw = st.px(118)
     ax, ex, ey = _grid_axes(cv, rect, g, st, "shape and number of feasible dLAC", lw)
-    rgb, _ = _status_rgb(g, count_rgb(g.shape, g.count))
-    _cells(cv, ax, ex, ey, g, rgb, "count")
+    _cells(cv, ax, ex, ey, g, lambda: _status_rgb(g, count_rgb(g.shape, g.count))[0], "count")
     cw = abs(float(ax.x(ex[1]) - ax.x(ex[0]))) if len(ex) > 1 else 0
     chh = abs(float(ax.y(ey[0]) - ax.y(ey[1]))) if len(ey) > 1 else 0
     if min(cw, chh) >= st.small * 1.3:
@@ -294,15 +297,21 @@ def _shape_map(cv, rect, g: DesignGrid, st: Style):
 def _energy_map(cv, rect, g: DesignGrid, st: Style):
     lw = st.px(118)
     ax, ex, ey = _grid_axes(cv, rect, g, st, "energy (89) of the chosen dLAC", lw)
-    exc = g.excess if g.excess is not None else g.energy - 2.0 * g.N
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.log10(np.maximum(exc, EXCESS_FLOOR))
-    fin = v[np.isfinite(g.energy)]
-    lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 1.0)
-    if hi <= lo:
-        lo, hi = lo - 0.5, lo + 0.5
-    rgb = P.energy_color(np.nan_to_num((v - lo) / (hi - lo), nan=0.0))
-    rgb, _ = _status_rgb(g, np.where(np.isfinite(g.energy)[..., None], rgb, np.asarray(P.NONE[:3])))
+    lims = g._images.get("limits")
+    if lims is None:
+        exc = g.excess if g.excess is not None else g.energy - 2.0 * g.N
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.log10(np.maximum(exc, EXCESS_FLOOR))                 # log10 of the energy excess
+        fin = v[np.isfinite(g.energy)]
+        lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 1.0)
+        if hi <= lo:
+            lo, hi = lo - 0.5, lo + 0.5
+        lims = g._images["limits"] = (v, lo, hi)
+    v, lo, hi = lims
+
+    def rgb():
+        c = P.energy_color(np.nan_to_num((v - lo) / (hi - lo), nan=0.0))
+        return _status_rgb(g, np.where(np.isfinite(g.energy)[..., None], c, np.asarray(P.NONE[:3])))[0]
     _cells(cv, ax, ex, ey, g, rgb, "energy")
     _ticks(cv, ax, g, st)
     bar = Rect(ax.rect.right + st.px(12), ax.rect.y + st.small * 1.2, st.px(16), ax.rect.h * 0.42)
