@@ -39,7 +39,8 @@ def add_arguments(p):
     add_render_arguments(p, keys=("map", "comb"))
     p.add_argument("--map-resolution", default="256", metavar="R",
                    help="the design map (m): R x R problems over (theta0, theta1) at the edited alpha, N and "
-                        "ends, solved again when they change (2..1024; default 256)")
+                        "ends, solved again when they change, on --backend (auto: the automatic choice); 2..1024, "
+                        "default 256 (on the numpy reference 65 536 problems take minutes: use 64 there)")
     p.add_argument("--problem", type=int, default=1, metavar="I", help="start at the scene's I-th problem")
     p.add_argument("--save-dir", default=".", metavar="DIR", help="where the s key saves PNGs (default .)")
     p.add_argument("-o", "--output", "--screenshot", dest="screenshot", metavar="OUT.png",
