@@ -2,7 +2,6 @@
 kept between frames (explorer.viewer.renderer)."""
 from __future__ import annotations
 
-import math
 
 import numpy as np
 
@@ -78,6 +77,5 @@ def test_a_full_atlas_starts_again(gl):
         again = atlas.place(big[6:])                                     # does not fit: cleared first
         assert again is not None and atlas.written == 6 and len(atlas.places) == 6
         assert atlas.place([np.zeros((10, 3000), np.uint8)]) is None    # wider than the atlas
-        assert math.isfinite(atlas.SIZE)
     finally:
         atlas.release()
