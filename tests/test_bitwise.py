@@ -34,7 +34,7 @@ theta1 = { start = -86, stop = 86, num = 8 }
 alpha = ["-1", "-1/2", "1/4", "0.995", "1", "1.0001", "3/2", "3"]
 N = [20, 40]
 """
-BACKENDS = ("numpy", "warp:cpu", "opencl:pocl:0", "opencl:pocl2:0")
+BACKENDS = ("numpy", "warp:cpu", "opencl:pocl:0", "opencl:pocl2:0", "opencl:nvidia:0", "warp:cuda:0")   # GPUs where present
 # (chunk_segments, slice_candidates): one chunk; a few chunks; many chunks of small kernel calls
 CHUNKINGS = ((1 << 25, None), (20_000, None), (4_000, 37))
 

@@ -818,7 +818,7 @@ def test_full_disk_is_one_line_plain_leaves_nothing_resume_keeps_its_parts(ws, c
     assert r.returncode == 17, r.stderr                         # two durable parts, then killed
     stage = fs / ".r.parquet.parts"
     assert len(list(stage.glob("family-*.parquet"))) == 2
-    fill_up(fs, 2 * 4096)                                        # less than a part or the file
+    fill_up(fs, 4096)                                            # less than a part and its manifest
     rc, stdout, err, caught = run_cli(fill(resume, ws), capfd)
     lines = [ln for ln in stderr_lines(err) if "took over a lock" not in ln]
     assert rc == 2 and len(lines) == 1 and "No space left on device" in lines[0] and not caught, err

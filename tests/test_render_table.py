@@ -109,7 +109,7 @@ def test_view_takes_size_map_and_comb(monkeypatch, scene, plain):
     import explorer.viewer.window as window
     seen = {}
 
-    def fake_view(scene, backend, size, problem, screenshot, frames, script, save_dir):
+    def fake_view(scene, backend, size, problem, screenshot, frames, script, save_dir, *more):
         seen.update(size=size, keys=[e.name for e in script if e.kind == "key"])
         return 0
     monkeypatch.setattr(window, "view", fake_view)

@@ -22,7 +22,7 @@ F11 = str(ROOT / "scenes" / "figure11.toml")
 @pytest.fixture
 def state():
     scene, _ = solved("figure11")
-    return ViewerState(scene.problems, "numpy")
+    return ViewerState(scene.problems, "numpy", map_resolution=12)     # the design map (m): 144 problems
 
 
 def test_keys_change_data_and_resolve(state):

@@ -53,6 +53,7 @@ SNAP_CHORD = 0.01        # shift-snapping of the points: this share of the chord
 HISTORY = 500            # undo steps kept
 SIMPLIFY_PX = 0.25       # the thin family members may deviate by this much (pixels)
 MAP_RESOLUTION = 256     # the design map's cells an axis
+NUMPY_MAP_RESOLUTION = 48   # on the numpy reference (256 x 256 problems take minutes there)
 
 
 @dataclass
@@ -88,16 +89,18 @@ def _wrap_deg(d: float) -> float:
 
 class ViewerState:
     def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, sweep_axes=None,
-                 map_resolution=MAP_RESOLUTION, map_backend: str | None = None):
+                 map_resolution=None, map_backend: str | None = None):
         from kernels import auto_choice
 
         from ..model.problems import as_problems
         from ..pipeline.design import grid_axes
         self.problems, self.backend = problems, backend
         cols = as_problems(problems)
+        self.map_backend = map_backend or (auto_choice() if backend == "auto" else backend)
+        if map_resolution is None:                     # by backend: a map within a second or so
+            map_resolution = NUMPY_MAP_RESOLUTION if self.map_backend == "numpy" else MAP_RESOLUTION
         res = map_resolution if isinstance(map_resolution, tuple) else (map_resolution, map_resolution)
         self.map_axes = (grid_axes(cols, res[0])[0], grid_axes(cols, res[1])[1])   # degrees
-        self.map_backend = map_backend or (auto_choice() if backend == "auto" else backend)
         self.design: DesignGrid | None = None
         self._design_key = None
         self.map_ms = 0.0                              # the last design map's solve

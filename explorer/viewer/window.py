@@ -22,7 +22,7 @@ from .gl import create_context
 from .interactive import Painter, drag_path
 from .raster import encode_png
 from .solver import FrameSolver
-from .state import DRAG_PX, MAP_RESOLUTION, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
+from .state import DRAG_PX, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
 
 CLICK_PX = 3.0
 
@@ -296,10 +296,11 @@ class Viewer:
 
 
 def view(scene, backend: str = "auto", size=(1280, 800), index: int = 0, screenshot=None,
-         frames: int = 3, script=(), save_dir: str = ".", map_resolution: int = MAP_RESOLUTION) -> int:
+         frames: int = 3, script=(), save_dir: str = ".", map_resolution: int | None = None) -> int:
     """Open the live viewer on the scene's problem `index`.  Its design map (m) is
     map_resolution x map_resolution problems at the edited alpha, N and ends, over the
-    scene's swept tangent ranges (else -90..90 degrees), solved on the batch backend."""
+    scene's swept tangent ranges (else -90..90 degrees), solved on the batch backend (None:
+    256, or 48 on the numpy reference)."""
     viewer = Viewer(None, scene.title, size, save_dir)        # no display: say so before any solve
     try:
         solver = FrameSolver(backend, probe=scene.problems[index])

@@ -37,10 +37,10 @@ def add_arguments(p):
                    help="window size (default: the scene's [render] size, else 1280x800)")
     from .render import add_render_arguments
     add_render_arguments(p, keys=("map", "comb"))
-    p.add_argument("--map-resolution", default="256", metavar="R",
+    p.add_argument("--map-resolution", default=None, metavar="R",
                    help="the design map (m): R x R problems over (theta0, theta1) at the edited alpha, N and "
                         "ends, solved again when they change, on --backend (auto: the automatic choice); 2..1024, "
-                        "default 256 (on the numpy reference 65 536 problems take minutes: use 64 there)")
+                        "default 256 (48 on the numpy reference, where 65 536 problems take minutes)")
     p.add_argument("--problem", type=int, default=1, metavar="I", help="start at the scene's I-th problem")
     p.add_argument("--save-dir", default=".", metavar="DIR", help="where the s key saves PNGs (default .)")
     p.add_argument("-o", "--output", "--screenshot", dest="screenshot", metavar="OUT.png",
@@ -73,7 +73,7 @@ def _run(args):
         raise OutputError(f"--save-dir {args.save_dir}: no such folder")
     parse_script(args.script)
     from ...pipeline.design import parse_resolution
-    resolution = parse_resolution(args.map_resolution, "--map-resolution")
+    resolution = None if args.map_resolution is None else parse_resolution(args.map_resolution, "--map-resolution")
     scene = load_scene(args)
     opts = render_options(scene, args, keys=("size", "map", "comb"))       # [render], flags over it
     size = opts.size if args.size is not None or "size" in opts.given else DEFAULT_WINDOW
