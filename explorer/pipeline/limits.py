@@ -298,16 +298,19 @@ def estimate_batch(problems, frames, backend, *, every_n: bool, all_n: bool, fam
 
 def estimate_chunks(problems, frames, backend, chunks, *, all_n: bool, grid_size: int = 0,
                     limits: Limits = Limits()) -> Estimate:
-    """The cost of a sweep in chunks (ranges of problems): three chunks' rows at once (one being
-    written, the next one's table built, the one after it solved: explorer.pipeline.sweep.sweep),
-    the largest kernel call, the work of all."""
+    """The cost of a sweep in chunks (ranges of problems): three chunks at once (one being
+    written and the next one's table built, with their tables, and the one after it being solved,
+    its rows: explorer.pipeline.sweep.sweep), the largest kernel call, the work of all."""
     c = problem_costs(problems, frames, backend, every_n=False, all_n=all_n, grid_size=grid_size, limits=limits)
     with np.errstate(over="ignore", invalid="ignore"):
         per = c["resident"] + c["members"] * TABLE_ROW_BYTES + c["rows"] * GRID_ROW_BYTES
         starts = np.asarray([r.start for r in chunks], np.int64)
         chunk = np.add.reduceat(per, starts) if len(starts) else np.zeros(1)
-    k = int(np.argmax(chunk)) if len(chunk) else 0
-    return _estimate(c, CHUNKS_IN_FLIGHT * float(chunk[k]) if len(chunk) else 0.0, backend, len(problems), per)
+        solving = np.add.reduceat(c["resident"], starts) if len(starts) else np.zeros(1)
+        # two chunks with their tables (written, built) and the one being solved (rows only)
+        flight = (CHUNKS_IN_FLIGHT - 1) * chunk + np.concatenate([solving[1:], [0.0]])
+    k = int(np.argmax(flight)) if len(flight) else 0
+    return _estimate(c, float(flight[k]) if len(flight) else 0.0, backend, len(problems), per)
 
 
 def _estimate(c: dict, resident: float, backend, count: int, per=None) -> Estimate:
