@@ -1,0 +1,47 @@
+"""C-shaped G1 data whose smooth LAC inflects (docs/two_sided_s.md, (114)-(116)).
+
+Chord frame, C-shaped data: theta1 < theta0, the tangent turning clockwise by Theta = theta0 -
+theta1.  The smooth C-LACs of the data (explorer.theory.lacg1.solve_c) form a one-parameter
+family in b = log(q_end / q_0); as b -> +inf (-inf) the curvature at the end (start) tends to 0
+and the curve tends to one branch of (76) with its inflection at that end, whose chord leaves
+the start at
+
+    A_end = theta1 + arg I(Theta),     A_start = theta0 - arg I(Theta),     I(P) = int_0^P psi^p e^{i psi} d psi   (114)
+
+(p = 1/a; I is lacg1.s_branch).  A C-LAC solves the data when the chord direction 0 lies
+between the two limits,
+
+    min(A_end, A_start) <= 0 <= max(A_end, A_start),                                            (115)
+
+and otherwise no C-LAC does: the smooth LAC of the data is S-shaped, it inflects (for alpha < 0
+or alpha > 1, where (76) exists; for 0 <= alpha <= 1 I(Theta) diverges, A_end -> theta1 and
+A_start -> theta0, and (115) always holds).  `inflects` is the negation of (115),
+
+    inflects = C-shaped data, alpha < 0 or alpha > 1, and 0 outside [min(A), max(A)].            (116)
+
+Tested against solve_c's root count and solve_s on random data (tests/test_inflecting.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .lacg1 import s_branch
+
+
+def inflects(theta0, theta1, alpha) -> np.ndarray:
+    """(116) for C-shaped chord-frame data (arrays): True where no smooth C-LAC solves the data
+    and its smooth LAC is S-shaped."""
+    t0, t1 = np.atleast_1d(np.asarray(theta0, float)), np.atleast_1d(np.asarray(theta1, float))
+    al = np.broadcast_to(np.asarray(alpha, float), t0.shape)
+    out = np.zeros(t0.shape, bool)
+    has_s = np.isfinite(al) & ((al < 0) | (al > 1))
+    Th = t0 - t1
+    for a in np.unique(al[has_s]):
+        i = np.flatnonzero(has_s & (al == a) & (Th > 0))
+        if not len(i):
+            continue
+        I = s_branch(Th[i], 1.0 / (a - 1.0))
+        arg = Th[i] / 2 + np.angle(I * np.exp(-0.5j * Th[i]))             # unwrapped about Theta / 2
+        A_end, A_start = t1[i] + arg, t0[i] - arg                         # (114)
+        out[i] = ~((np.minimum(A_end, A_start) <= 0) & (0 <= np.maximum(A_end, A_start)))   # (115), (116)
+    return out

@@ -1,0 +1,167 @@
+"""The two-sided S-dLAC (docs/two_sided_s.md, (97)-(112)) of many problems at once: numpy,
+batched over (problem, n) pairs, on the host for every backend.
+
+    chosen_members(theta0, theta1, N, alpha) -> dict of columns, one row per problem
+
+The row is the member (112) picks (the admissible root of (106) with |log(kappa_R/kappa_L)|
+least, ties the smaller n), with delta_bar = delta* (109)/(109'); `found` is False where no n
+has one.  Unlike solve_two_sided, which solves every n in 1..N-1, only a window of n is solved
+(docs/two_sided_s.md, (113)): r = kappa_R/kappa_L = 1 needs n/m = psi_L/psi_R, so the window is
+centred on n_c = N psi_L/(psi_L + psi_R), psi from the equal-radius biarc first, then from the
+best root found, until the best n lies inside its window.  The roots of (106) are bracketed on
+GRID points of theta_I in [-pi/2, min(theta0, theta1, 0)) and refined by bisection (BISECT
+halvings), every bracket of the batch at once.  Chord frame, unit chord; theta1 may be < 0
+(C-shaped data whose smooth LAC inflects, explorer.theory.inflecting): (105) needs only
+theta_I < min(theta0, theta1).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .two_sided import ANGLE_TOL, delta_star
+
+GRID = 64                  # theta_I points per (problem, n) on which (106) is bracketed
+BISECT = 52                # halvings of a bracket: below 1e-16 of its width pi/2/GRID
+WINDOW = 2                 # n_c - WINDOW .. n_c + WINDOW per pass
+PASSES = 4                 # recentring passes before the whole range 1..N-1 is solved
+TERMS = 1 << 21            # (pair, theta_I, k) terms evaluated at once
+
+
+def _sums(t0, t1, p, N, n, dbar, ti):
+    """(106) and (107): sum w_k sin(phi_k) and sum w_k cos(phi_k), with w_k = q_k / z_L of (97),
+    (103), (104), (105), for pairs (rows of t0, t1, p, n, dbar; shape (J, 1)) at ti (J, G)."""
+    k = np.arange(N + 1, dtype=float)[None, None, :]
+    kl, kr = (t0 - ti) / n, (t1 - ti) / (N - n)                            # (105)
+    a = 1.0 / p
+    with np.errstate(all="ignore"):
+        r = kr / kl
+        dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)     # (104)
+        zr = r ** (1 + p)                                                  # (103)
+        nn, P = n[..., None], p[..., None]
+        left = k <= nn
+        w = np.where(left, np.abs(nn - k + dl[..., None]) ** P, zr[..., None] * np.abs(k - nn + dr[..., None]) ** P)
+        phi = np.where(left, t0[..., None] - k * kl[..., None], ti[..., None] + (k - nn) * kr[..., None])   # (98)
+        return np.sum(w * np.sin(phi), axis=-1), np.sum(w * np.cos(phi), axis=-1)
+
+
+def _in_slices(J: int, per: int):
+    step = max(1, TERMS // max(per, 1))
+    for lo in range(0, J, step):
+        yield slice(lo, min(J, lo + step))
+
+
+def _roots(t0, t1, p, N, n, dbar):
+    """Every root theta_I of (106) for the pairs (1-d arrays, one N): (pair index, theta_I)."""
+    hi = np.minimum(np.minimum(t0, t1), 0.0)
+    u = np.linspace(0.0, 1.0, GRID)[None, :]
+    lo_end = -math.pi / 2
+    top = hi - 1e-9 * (1 + np.abs(hi))
+    grid = lo_end + u * (top - lo_end)[:, None]                             # (J, GRID)
+    F = np.empty_like(grid)
+    col = lambda v, s: v[s][:, None]  # noqa: E731
+    for s in _in_slices(len(n), GRID * (N + 1)):
+        F[s] = _sums(col(t0, s), col(t1, s), col(p, s), N, col(n, s), col(dbar, s), grid[s])[0]
+    ok = np.isfinite(F[:, :-1]) & np.isfinite(F[:, 1:]) & (np.sign(F[:, :-1]) * np.sign(F[:, 1:]) < 0)
+    j, g = np.nonzero(ok)
+    a, b, fa = grid[j, g], grid[j, g + 1], F[j, g]
+    for _ in range(BISECT):                                                 # every bracket at once
+        m = 0.5 * (a + b)
+        fm = np.empty_like(m)
+        for s in _in_slices(len(m), N + 1):
+            fm[s] = _sums(col(t0[j], s), col(t1[j], s), col(p[j], s), N, col(n[j], s), col(dbar[j], s),
+                          m[s][:, None])[0][:, 0]
+        left = np.sign(fm) == np.sign(fa)
+        a, fa = np.where(left, m, a), np.where(left, fm, fa)
+        b = np.where(left, b, m)
+    return j, 0.5 * (a + b)
+
+
+def _members(t0, t1, p, N, n, dbar, ti):
+    """The columns of the members (pairs at their roots ti), unit chord."""
+    kl, kr = (t0 - ti) / n, (t1 - ti) / (N - n)
+    a = 1.0 / p
+    with np.errstate(all="ignore"):
+        r = kr / kl
+        dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)
+        C = np.empty_like(ti)
+        for s in _in_slices(len(ti), N + 1):
+            C[s] = _sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], ti[s, None])[1][:, 0]
+        zl = 1.0 / C                                                        # (107)
+        zr = zl * r ** (1 + p)
+        m = N - n
+        excess = 2.0 * (1 / dl - 1 / (n + dl) + 1 / dr - 1 / (m + dr))      # (110) - 2N
+        q_ends = np.stack([zl * (n + dl) ** p, zl * dl ** p, zr * (m + dr) ** p], 1)   # q_0, q_n, q_N
+        ok = (kl > 0) & (kr > 0) & (ti >= -math.pi / 2 - ANGLE_TOL) & (ti <= ANGLE_TOL) & (C > 0)   # (111)
+    return dict(theta_i=ti, kappa_l=kl, kappa_r=kr, delta_l=dl, delta_r=dr, z_l=zl, z_r=zr,
+                energy=2.0 * N + excess, excess=excess, q0=q_ends[:, 0], qmin=np.min(q_ends, 1),
+                ratio=r, ok=ok)
+
+
+FIELDS = ("n", "theta_i", "kappa_l", "kappa_r", "delta_l", "delta_r", "z_l", "z_r", "energy", "excess", "q0", "qmin")
+
+
+def _solve_pairs(t0, t1, p, N, n, dbar, prob, out):
+    """Solve the pairs (problem index prob, candidate n; every problem in one call at most) and
+    write each problem's (112) best into `out` (found: False where none)."""
+    j, ti = _roots(t0, t1, p, N, n, dbar)
+    if not len(j):
+        return
+    m = _members(t0[j], t1[j], p[j], N, n[j], dbar[j], ti)
+    keep = np.flatnonzero(m["ok"])
+    pr, nn = prob[j][keep], n[j][keep]
+    key = np.round(np.abs(np.log(m["ratio"][keep])), 9)                    # (112); mirror ties: the smaller n
+    order = np.lexsort((nn, key, pr))
+    first = order[np.r_[True, pr[order][1:] != pr[order][:-1]]] if len(order) else order
+    i = pr[first]
+    out["found"][i], out["n"][i] = True, nn[first]
+    for name in FIELDS[1:]:
+        out[name][i] = m[name][keep][first]
+
+
+def chosen_members(theta0, theta1, N, alpha) -> dict:
+    """The (112) member of every problem (arrays of chord-frame angles, N, alpha; alpha < 0 or
+    alpha > 1, where delta* of (109)/(109') exists): columns FIELDS, `found`, `window` (the n
+    window finally solved, hi - lo + 1)."""
+    t0, t1 = np.asarray(theta0, float), np.asarray(theta1, float)
+    N, al = np.asarray(N, np.int64), np.asarray(alpha, float)
+    P = len(t0)
+    out = {name: np.full(P, np.nan) for name in FIELDS}
+    out.update(n=np.zeros(P, np.int64), found=np.zeros(P, bool),
+               window=np.zeros(P, np.int64))
+    if not P:
+        return out
+    dstar = {a: delta_star(float(a)) for a in np.unique(al)}
+    dbar = np.array([dstar[a] for a in al])
+    p = 1.0 / (al - 1.0)
+    ti0 = -np.arccos(np.clip(0.5 * (np.cos(t0) + np.cos(t1)), -1.0, 1.0))  # the equal-radius biarc
+    center = np.rint(N * (t0 - ti0) / (t0 + t1 - 2 * ti0)).astype(np.int64)
+    width = np.full(P, WINDOW, np.int64)
+    done = np.zeros(P, bool)
+    for attempt in range(PASSES + 1):
+        todo = np.flatnonzero(~done)
+        if not len(todo):
+            break
+        whole = attempt == PASSES
+        lo = np.where(whole, 1, np.clip(center[todo] - width[todo], 1, N[todo] - 1))
+        hi = np.where(whole, N[todo] - 1, np.clip(center[todo] + width[todo], 1, N[todo] - 1))
+        out["found"][todo] = False
+        for Nv in np.unique(N[todo]):
+            g = todo[N[todo] == Nv]
+            glo, ghi = lo[N[todo] == Nv], hi[N[todo] == Nv]
+            cnt = ghi - glo + 1
+            prob = np.repeat(g, cnt)
+            n = np.repeat(glo, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+            _solve_pairs(t0[prob], t1[prob], p[prob], int(Nv), n, dbar[prob], prob, out)
+        out["window"][todo] = hi - lo + 1
+        f = out["found"][todo]
+        ti = out["theta_i"][todo]
+        with np.errstate(invalid="ignore"):
+            new = np.rint(N[todo] * (t0[todo] - ti) / (t0[todo] + t1[todo] - 2 * ti))
+        nb = out["n"][todo]
+        inside = f & ((nb > lo) | (lo == 1)) & ((nb < hi) | (hi == N[todo] - 1)) & (new >= lo) & (new <= hi)
+        done[todo[inside | whole]] = True
+        center[todo[f]] = new[f].astype(np.int64)
+        width[todo[~f]] *= 3                                               # nothing near n_c: a wider window
+    return out
