@@ -19,6 +19,8 @@ STATUS_NAMES = (
     # problem level (a sweep's row for a problem without a feasible member; no kernel sets these)
     "no_candidate",       # 9  S-shaped: no inflection edge n inside Lemma 7.1 (85)
     "straight_segment",   # 10 both tangents along the chord: no dLAC of nonzero turning angle
+    # host level (explorer.pipeline.twosided; no kernel sets it)
+    "inflecting",         # 11 C member of C-shaped data whose smooth LAC inflects (docs/two_sided_s.md (116))
 )
 STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
 

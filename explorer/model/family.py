@@ -48,6 +48,10 @@ class Solution:
     ratio : alpha = 1, S: q_{k+1}/q_k right of the inflection edge (the discrete log spiral); else None.
     log_z : S: the natural log of z; near alpha = 1 z lies outside the float range (then inf or 0)
         while log_z, q, the vertices and the energies are exact.  None for C.
+    two_sided : True for a two-sided S-dLAC (docs/two_sided_s.md (97)-(112), beyond the paper):
+        its branches turn by kappa (= kappa_L) before the inflection edge n and kappa_r after it,
+        with offsets delta (= delta_L) and delta_r and scales z (= z_L) and z_r (world); theta_i
+        its inflection direction (chord frame); energy is (110).  False (those None) otherwise.
     """
     shape: str
     status: str
@@ -68,6 +72,11 @@ class Solution:
     vertices: np.ndarray
     ratio: float | None = None
     log_z: float | None = None
+    two_sided: bool = False
+    kappa_r: float | None = None
+    delta_r: float | None = None
+    z_r: float | None = None
+    theta_i: float | None = None
 
     def curve(self) -> DLACCurve:
         """This dLAC as a curve object (explorer.DLACCurve): piecewise linear in arc length,
@@ -90,7 +99,8 @@ class Solution:
             "n": self.n, "delta": self.delta, "z": self.z if self.z is None or 0 < self.z < math.inf else None,
             "log_z": self.log_z, "beta": self.beta,
             "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
-            "status": self.status, "vertices": self.vertices.tolist(),
+            "status": self.status, "two_sided": self.two_sided, "kappa_r": self.kappa_r, "delta_r": self.delta_r,
+            "z_r": self.z_r, "vertices": self.vertices.tolist(),
         }
 
 

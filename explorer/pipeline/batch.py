@@ -8,9 +8,11 @@ import numpy as np
 from ..model.problem import Frames
 from ..model.problems import Problems
 
-ROW_INTS = ("problem", "order", "shape", "n", "status")
+ROW_INTS = ("problem", "order", "shape", "n", "status", "two_sided")
 ROW_FLOATS = ("delta", "z", "ratio", "beta", "s", "q0", "kappa", "energy", "energy_direct", "residual_91",
-              "residual_80", "excess")
+              "residual_80", "excess", "kappa_r", "delta_r")
+# two_sided = 1: a two-sided S-dLAC (docs/two_sided_s.md (97)-(112), explorer.pipeline.twosided):
+# n, delta = delta_L, kappa = kappa_L, z = z_L; kappa_r, delta_r its right branch (NaN on other rows)
 SHAPE_S, SHAPE_C = 0, 1
 
 

@@ -8,6 +8,8 @@ members with a non-finite quantity are rejected as non_finite; then the choice c
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from kernels import reference as ref
@@ -15,11 +17,14 @@ from kernels.status import STATUS, STATUS_NAMES
 
 from ..model.family import Family, Rejected
 from ..theory import logspiral
-from . import cshape, sshape
+from . import cshape, sshape, twosided
 from .candidates import SOLVABLE, SOLVABLE_ALL_N, bound86, lemma71_range
 from .choose import choose
 from .batch import Batch
 
+INFLECTING = ("C-shaped data whose smooth LAC inflects (docs/two_sided_s.md (116)): no C-shaped LAC solves "
+              "them, so the C members (status inflecting) do not converge to the smooth curve; the two-sided "
+              "S-dLAC (97)-(112) is the member that does")
 ROOT_REJECTED = (STATUS["z_nonpositive"], STATUS["non_finite"])
 
 
@@ -77,7 +82,8 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
     rows = batch.rows
     by_n: dict[int, list[int]] = {}
     for r in mine:
-        by_n.setdefault(int(rows["n"][r]), []).append(r)
+        if not rows["two_sided"][r]:
+            by_n.setdefault(int(rows["n"][r]), []).append(r)
     n_all = np.arange(1, max(pb.N, 1))
     kappa, _, status = ref.s_candidates(np.full(len(n_all), fr.theta0), np.full(len(n_all), fr.theta1),
                                         np.full(len(n_all), pb.N), n_all)
@@ -96,19 +102,38 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
                 continue
             sol = sshape.solution(fr, pb, n, delta, float(rows["z"][r]), kap, STATUS_NAMES[st])
             (rej if isinstance(sol, Rejected) else sols).append(sol)
+    _two_sided(batch, fr, pb, mine, sols, rej)
     return _family(pb, fr, sols, rej)
+
+
+def _two_sided(batch: Batch, fr, pb, mine, sols: list, rej: list) -> None:
+    """The problem's two-sided row (explorer.pipeline.twosided), if any, as the last member."""
+    rows = batch.rows
+    for r in mine:
+        if rows["two_sided"][r]:
+            n, kl, dl, dr = int(rows["n"][r]), float(rows["kappa"][r]), float(rows["delta"][r]), float(rows["delta_r"][r])
+            sol = twosided.solution(fr, pb, n, fr.theta0 - n * kl, (dl * dr) ** 0.5, STATUS_NAMES[int(rows["status"][r])])
+            (rej if isinstance(sol, Rejected) else sols).append(sol)
 
 
 def _c_family(batch: Batch, i, pb, fr, mine) -> Family:
     rows = batch.rows
     sols, rej = [], []
     for r in mine:
+        if rows["two_sided"][r]:
+            continue
         sol = cshape.solution(fr, pb, float(rows["s"][r]))
+        if not isinstance(sol, Rejected) and rows["status"][r] == STATUS["inflecting"]:
+            sol = dataclasses.replace(sol, status="inflecting")
         (rej if isinstance(sol, Rejected) else sols).append(sol)
     count = int(batch.c_count[i])
     if not count:
         rej.append(Rejected("no_root"))
+    inflect = np.any(rows["status"][list(mine)] == STATUS["inflecting"]) if len(mine) else False
+    _two_sided(batch, fr, pb, mine, sols, rej)
     fam = _family(pb, fr, sols, rej)
+    if inflect or any(s.two_sided for s in sols):
+        fam.notes.append(INFLECTING)
     if count != 1:
         fam.notes.append(f"(72) has {count} roots beta in (0, inf), not exactly one")
     return fam

@@ -31,7 +31,7 @@ from ..model.errors import DLACError
 from ..model.problem import STRAIGHT, Frame, Frames, G1Problem, collapsing
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral_rows
-from . import cshape
+from . import cshape, twosided
 from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch, Spiral
 from .candidates import CInputs, c_inputs
 from .families import families
@@ -265,7 +265,12 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     clear = c_clear_of_collapse(C["q0"][ok], C["beta"][ok], problems.N[pc], frames.ell[pc],
                                 np.maximum(np.abs(frames.ox[pc]), np.abs(frames.oy[pc])))
     collapsed_rows(C, problems, frames, ok[~clear], np.full(int(np.sum(~clear)), SHAPE_C))
-    groups = [S, C]
+    inflect = np.zeros(len(problems), bool)
+    inflect[c_rows[twosided.inflecting(problems, frames, c_rows)]] = True
+    C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
+    T = twosided.two_sided_rows(problems, frames, np.concatenate(
+        [s_rows[twosided.has_smooth_s(problems.alpha[s_rows])], np.flatnonzero(inflect)]))
+    groups = [S, C, T]
     c_count = np.full(len(problems), -1, np.int64)
     c_count[c_rows] = c_cnt
     spirals = Spiral()
@@ -277,7 +282,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     is_s = rows["shape"] == SHAPE_S
     for key, mask in (("z", is_s), ("q0", np.ones(len(ell), bool))):   # unit chord -> world
         _to_world(rows, key, ell, mask, spirals, flag=key != "z")
-    chosen = _choose(rows, len(problems), np.isin(rows["problem"], s_rows))
+    chosen = _choose(rows, len(problems), np.isin(rows["problem"], np.setdiff1d(s_rows, T["problem"])))
     del rows["chosen"]
     return Batch(problems, frames, rows, chosen, s_solved, c_count, spirals)
 

@@ -29,21 +29,33 @@ PASSES = 4                 # recentring passes before the whole range 1..N-1 is 
 TERMS = 1 << 21            # (pair, theta_I, k) terms evaluated at once
 
 
-def _sums(t0, t1, p, N, n, dbar, ti):
-    """(106) and (107): sum w_k sin(phi_k) and sum w_k cos(phi_k), with w_k = q_k / z_L of (97),
-    (103), (104), (105), for pairs (rows of t0, t1, p, n, dbar; shape (J, 1)) at ti (J, G)."""
-    k = np.arange(N + 1, dtype=float)[None, None, :]
+def terms(t0, t1, p, N, n, dbar, ti):
+    """w_k = q_k / z_L of (97), (103), (104), (105) and phi_k (98), k = 0..N on the last axis, for
+    pairs (rows of t0, t1, p, n, dbar: shape (J, 1) or (J,)) at ti ((J, G) or (J,))."""
+    k = np.arange(N + 1, dtype=float)
     kl, kr = (t0 - ti) / n, (t1 - ti) / (N - n)                            # (105)
     a = 1.0 / p
     with np.errstate(all="ignore"):
         r = kr / kl
         dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)     # (104)
         zr = r ** (1 + p)                                                  # (103)
-        nn, P = n[..., None], p[..., None]
+        nn, P = np.asarray(n)[..., None], np.asarray(p)[..., None]
         left = k <= nn
         w = np.where(left, np.abs(nn - k + dl[..., None]) ** P, zr[..., None] * np.abs(k - nn + dr[..., None]) ** P)
-        phi = np.where(left, t0[..., None] - k * kl[..., None], ti[..., None] + (k - nn) * kr[..., None])   # (98)
+        phi = np.where(left, np.asarray(t0)[..., None] - k * kl[..., None], ti[..., None] + (k - nn) * kr[..., None])
+    return w, phi
+
+
+def _sums(t0, t1, p, N, n, dbar, ti):
+    """(106) and (107): sum w_k sin(phi_k) and sum w_k cos(phi_k)."""
+    w, phi = terms(t0, t1, p, N, n, dbar, ti)
+    with np.errstate(all="ignore"):
         return np.sum(w * np.sin(phi), axis=-1), np.sum(w * np.cos(phi), axis=-1)
+
+
+def energy(n, N, delta_l, delta_r):
+    """(110)."""
+    return 2.0 * N + 2.0 * (1 / delta_l - 1 / (n + delta_l) + 1 / delta_r - 1 / (N - n + delta_r))
 
 
 def _in_slices(J: int, per: int):

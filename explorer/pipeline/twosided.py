@@ -1,0 +1,116 @@
+"""The two-sided S-dLAC in the batch (docs/two_sided_s.md (97)-(116)): rows and members.
+
+    two_sided_rows(problems, frames, rows) -> row columns      the (112) member of each problem
+    inflecting(problems, frames, c_rows) -> bool per c_row      C data whose smooth LAC inflects (116)
+    solution(fr, pb, n, theta_i, dbar, status) -> Solution      one member in full (the API's families)
+
+solve_batch gives every S problem of alpha < 0 or alpha > 1 (where the smooth S-LAC (76) and
+the offset rule (109)/(109') exist) one two-sided row beside the paper's rows, and every C
+problem whose data inflect (116) one too (its C rows get status `inflecting`).  The rows are
+computed on the host in numpy for every backend (explorer.theory.two_sided_batch), so every
+backend agrees on them by construction.  The paper's rows are unchanged; the minimum-energy
+choice runs over the paper's ok members and the two-sided one ((110) is (89) per branch,
+docs/two_sided_s.md (113)).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kernels import reference as ref
+from kernels.status import STATUS
+
+from ..model.family import Rejected, Solution
+from ..model.problem import Frame, G1Problem, polyline, representable
+from ..model.problems import Problems
+from ..model.problem import Frames
+from ..theory import two_sided_batch
+from ..theory.inflecting import inflects
+from ..theory.two_sided import _sides
+from .batch import SHAPE_S
+
+ORDER = 1 << 40            # the two-sided row's order: after every paper row of its problem (n x SLOTS + slot)
+
+
+def has_smooth_s(alpha) -> np.ndarray:
+    """alpha < 0 or alpha > 1: the smooth S-LAC (76) and delta* (109)/(109') exist."""
+    a = np.asarray(alpha, float)
+    return np.isfinite(a) & ((a < 0) | (a > 1))
+
+
+def inflecting(problems: Problems, frames: Frames, c_rows: np.ndarray) -> np.ndarray:
+    """(116) for the C problems c_rows (chord frame)."""
+    if not len(c_rows):
+        return np.zeros(0, bool)
+    return inflects(frames.theta0[c_rows], frames.theta1[c_rows], problems.alpha[c_rows])
+
+
+def direct_energy(t0, t1, p, N, n, dbar, ti) -> np.ndarray:
+    """(87) summed with each branch's own lambda (92) (Remark 7.3): the direct sum of (110),
+    members of one N (arrays).  On an edge of branch s, q^a changes by its constant step d_s, so
+    lambda_s q_first^a q_last^a / (q_k^a q_{k+1}^a) = d_s^2 / (q_k^a q_{k+1}^a)."""
+    w, _ = two_sided_batch.terms(t0, t1, p, N, n, dbar, ti)
+    Q = w ** (1.0 / p[:, None])                                            # (q_k / z_L)^a: the scale cancels
+    d = np.diff(Q, axis=1)
+    return np.sum(Q[:, 1:] / Q[:, :-1] + Q[:, :-1] / Q[:, 1:] + d * d / (Q[:, :-1] * Q[:, 1:]), axis=1)
+
+
+def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict:
+    """One row per problem of `rows` that has a (112) member: shape S, two_sided 1, n, delta =
+    delta_L, kappa = kappa_L, z = z_L and q0 on the unit chord (solve_batch scales them),
+    kappa_r, delta_r, energy (110), its direct sum, excess (110) - 2N, status ok, or non_finite
+    where a segment is below MIN_SEGMENT of the chord."""
+    rows = np.asarray(rows, np.int64)
+    m = two_sided_batch.chosen_members(frames.theta0[rows], frames.theta1[rows], problems.N[rows],
+                                       problems.alpha[rows])
+    f = np.flatnonzero(m["found"])
+    pr = rows[f]
+    N = problems.N[pr]
+    e_dir = np.full(len(f), np.nan)
+    p = 1.0 / (problems.alpha[pr] - 1.0)
+    dbar = np.sqrt(m["delta_l"][f] * m["delta_r"][f])                      # (104)
+    for Nv in np.unique(N):
+        g = np.flatnonzero(N == Nv)
+        e_dir[g] = direct_energy(frames.theta0[pr][g], frames.theta1[pr][g], p[g], int(Nv), m["n"][f][g],
+                                 dbar[g], m["theta_i"][f][g])
+    with np.errstate(invalid="ignore"):
+        status = np.where(m["qmin"][f] >= ref.MIN_SEGMENT, STATUS["ok"], STATUS["non_finite"])
+    col = lambda k: np.asarray(m[k][f], np.float64)  # noqa: E731
+    return dict(problem=pr, order=np.full(len(f), ORDER, np.int64), shape=np.full(len(f), SHAPE_S, np.int64),
+                n=m["n"][f].astype(np.int64), delta=col("delta_l"), z=col("z_l"), q0=col("q0"), kappa=col("kappa_l"),
+                kappa_r=col("kappa_r"), delta_r=col("delta_r"), energy=col("energy"), energy_direct=e_dir,
+                excess=col("excess"), status=status.astype(np.int64), two_sided=np.ones(len(f), np.int64),
+                chosen=np.zeros(len(f), bool))
+
+
+def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, status: str) -> Solution | Rejected:
+    """The two-sided member (n, theta_I, delta_bar) in full, vertices in the world frame: q_k (97),
+    phi_k (98), z_L (107); curvature of Remark 5.1 per side, 0 on the inflection edge."""
+    N, a = pb.N, pb.a
+    p = 1.0 / a
+    w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(fr.theta0, fr.theta1, p, N, n, np.array([theta_i]), dbar))
+    G = float(np.dot(w, np.cos(phi)))                                      # (107): 1 / z_L
+    q1 = w / G
+    if not (G > 0 and np.all(np.isfinite(q1)) and np.min(q1) >= ref.MIN_SEGMENT):
+        return Rejected("non_finite", int(n), float(dl))
+    pts = polyline(q1, phi)
+    q, vertices = q1 * fr.ell, fr.to_world(pts)
+    if not representable(q, vertices):
+        return Rejected("non_finite", int(n), float(dl))
+    k = np.arange(N + 1)
+    side = np.sign(k - n).astype(float)
+    kap = np.where(k < n, kl, kr)
+    e_dir = float(direct_energy(np.array([fr.theta0]), np.array([fr.theta1]), np.array([p]), N, np.array([n]),
+                                np.array([dbar]), np.array([theta_i]))[0])
+    Q = q1 ** a
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        return Solution(
+            shape="S", status=status, n=int(n), delta=float(dl), z=float(fr.ell / G), beta=None,
+            log_z=math.log(fr.ell / G), kappa=float(kl), energy=float(two_sided_batch.energy(n, N, dl, dr)),
+            energy_direct=e_dir, lam=float((Q[1] - Q[0]) ** 2 / (Q[0] * Q[n])),
+            q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * np.tan(kap / 2),
+            turning=np.where(k[1:] <= n, -kl, kr) * fr.sign, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
+            endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=vertices,
+            two_sided=True, kappa_r=float(kr), delta_r=float(dr), z_r=float(zr * fr.ell / G), theta_i=float(theta_i),
+        )
