@@ -223,7 +223,7 @@ def _spiral_rows(problems: Problems, frames: Frames, rows: np.ndarray, all_n: bo
 
 def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
                 progress=None, float32: bool = False, straight: str = "raise", with_families: bool = False,
-                estimate: bool = True) -> Batch:
+                estimate: bool = True, two_sided: str = "auto") -> Batch:
     """Solve every problem of the batch (C- and S-shaped mixed).  every_n: the caller lists
     every S candidate n in 1..N-1 (the API's families): the estimate counts them (the device
     builds only the n near (85), the others cannot be ok).  estimate=False: no estimate (a
@@ -232,7 +232,11 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows.
     The request's memory and work are estimated first (explorer.pipeline.limits; with_families:
     the caller builds the Solution objects too): beyond limits.max_memory / max_work, DLACError
-    before anything of that size is allocated."""
+    before anything of that size is allocated.
+    two_sided: "auto" keeps an S problem's two-sided row (explorer.pipeline.twosided) where it
+    has less energy than every ok paper row (so where the paper's family is empty); "always"
+    keeps it wherever it exists (the limit criterion measures it too); inflecting C data keep it
+    either way."""
     problems = as_problems(problems)
     be = backend if hasattr(backend, "s_solve") else get_backend(backend, float32=float32)   # a name: BackendError
     frames = problems.frames()
@@ -270,6 +274,10 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
     T = twosided.two_sided_rows(problems, frames, np.concatenate(
         [s_rows[twosided.has_smooth_s(problems.alpha[s_rows])], np.flatnonzero(inflect)]))
+    if two_sided == "auto":
+        T = twosided.keep_least_energy(T, S, len(problems))
+    elif two_sided != "always":
+        raise DLACError(f"two_sided must be 'auto' or 'always', got {two_sided!r}")
     groups = [S, C, T]
     c_count = np.full(len(problems), -1, np.int64)
     c_count[c_rows] = c_cnt
@@ -403,7 +411,7 @@ def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion:
     after every kernel slice.  A straight problem (both tangents along the chord) gets its own
     family, empty with status straight_segment; the others are solved."""
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True,
-                        progress=progress, straight="skip")
+                        progress=progress, straight="skip", two_sided="always" if criterion == "limit" else "auto")
     return families(batch, all_n=all_n, criterion=criterion)
 
 

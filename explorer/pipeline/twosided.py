@@ -84,6 +84,17 @@ def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict
                 chosen=np.zeros(len(f), bool))
 
 
+def keep_least_energy(T: dict, S: dict, num_problems: int) -> dict:
+    """The two-sided rows T that have less energy than every ok paper row S of their problem
+    (compared as energy - 2N, reference.choice_key), or whose problem has none: where the
+    minimum-energy choice takes them (solve_batch's two_sided="auto")."""
+    best = np.full(num_problems, np.inf)
+    ok = S["status"] == STATUS["ok"]
+    np.minimum.at(best, S["problem"][ok], ref.choice_key(S["excess"][ok], S["energy"][ok]))
+    keep = ref.choice_key(T["excess"], T["energy"]) < best[T["problem"]]
+    return {k: v[keep] for k, v in T.items()}
+
+
 def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, status: str) -> Solution | Rejected:
     """The two-sided member (n, theta_I, delta_bar) in full, vertices in the world frame: q_k (97),
     phi_k (98), z_L (107); curvature of Remark 5.1 per side, 0 on the inflection edge."""
