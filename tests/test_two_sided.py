@@ -124,7 +124,7 @@ def test_reproduces_paper_members(x, alpha, N):
     equal sides, and lies on the free-offset branch (delta = the paper's delta gives ratio 1)."""
     th0, th1 = map(math.radians, x)
     fam = explorer.solve(0, 0, th0, 1, 0, th1, alpha=alpha, N=N)
-    paper = [s for s in fam.solutions if s.status == "ok"]
+    paper = [s for s in fam.solutions if s.status == "ok" and not s.two_sided]
     assert paper
     for s in paper:
         eq = [m for m in ts.equal_sides(th0, th1, alpha, N, s.n) if abs(m.delta_l / s.delta - 1) < 1e-8]
