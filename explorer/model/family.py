@@ -134,8 +134,9 @@ class Family:
     solutions : the members (explorer.Solution): S by n, then by root; C every root of (72).
     rejected : the candidates that gave no curve (explorer.Rejected), each with its reason.
     choice : index into `solutions` of the chosen member (None: none chosen); `chosen` is it.
-    criterion : the choice criterion: "energy" (minimum (87)/(89), end of Sec. 7.2) or "limit"
-        (nearest the smooth LAC of the same data).
+    criterion : the choice criterion: "energy" (minimum (87)/(89), end of Sec. 7.2, over the paper's
+        members and the two-sided one, (110)), "limit" (nearest the smooth LAC of the same data) or
+        "two_sided" (the two-sided S-dLAC (112) where there is one, docs/two_sided_s.md).
     n_range : S: Lemma 7.1's range (85) of n, (lo, hi); None for C.
     bound_86 : S: the bound (86) on N; None for C.
     notes : remarks, e.g. why a criterion chose nothing or a root count other than one.

@@ -20,6 +20,9 @@ def energy_excess(family, s) -> float:
     """energy - 2N of a member without cancellation (kernels.reference.s_energy_excess,
     c_energy_excess): near alpha = 1 the energies are 2N + O(a^2) and equal after rounding."""
     pb = family.problem
+    if s.two_sided:                                                   # (110) - 2N
+        m = pb.N - s.n
+        return 2.0 * (1 / s.delta - 1 / (s.n + s.delta) + 1 / s.delta_r - 1 / (m + s.delta_r))
     if s.delta is not None:
         return float(ref.s_energy_excess(s.delta, s.n, pb.N))
     if s.beta is not None and pb.a != 0.0 and math.isfinite(s.beta) and s.beta > 0:
@@ -45,6 +48,19 @@ def limit_consistent(family) -> int | None:
     if why:
         family.notes.append(why)
     return index
+
+
+@criterion("two_sided")
+def two_sided(family) -> int | None:
+    """The two-sided S-dLAC (112) where the family has one that is ok (docs/two_sided_s.md: continuous
+    in the data and converging to the smooth S-LAC like 1/N), else the minimum energy."""
+    for i, s in enumerate(family.solutions):
+        if s.two_sided and s.status == "ok":
+            return i
+    return min_energy(family)
+
+
+ALWAYS_TWO_SIDED = ("limit", "two_sided")    # criteria that measure the two-sided member wherever it exists
 
 
 def choose(family, name: str = "energy") -> int | None:

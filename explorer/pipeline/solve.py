@@ -34,6 +34,7 @@ from ..theory import logspiral_rows
 from . import cshape, twosided
 from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch, Spiral
 from .candidates import CInputs, c_inputs
+from .choose import ALWAYS_TWO_SIDED
 from .families import families
 from .limits import (Limits, lemma_count, c_grid_points, c_slice_curves, estimate_batch, fixed_slices,
                      weighted_slices)
@@ -411,7 +412,7 @@ def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion:
     after every kernel slice.  A straight problem (both tangents along the chord) gets its own
     family, empty with status straight_segment; the others are solved."""
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True,
-                        progress=progress, straight="skip", two_sided="always" if criterion == "limit" else "auto")
+                        progress=progress, straight="skip", two_sided="always" if criterion in ALWAYS_TWO_SIDED else "auto")
     return families(batch, all_n=all_n, criterion=criterion)
 
 

@@ -60,6 +60,7 @@ FAMILY_SCHEMA = pa.schema([
     ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
     ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
     ("status", STATUS_TYPE), ("chosen", pa.bool_()), ("reason", pa.string()),
+    ("two_sided", pa.bool_()), ("kappa_r", pa.float64()), ("delta_r", pa.float64()),
 ])
 
 CANDIDATE_SCHEMA = pa.schema([
@@ -84,6 +85,7 @@ REASONS = {
     (STATUS["violates_84"], 0): "only members violating (84) (theta_I > 0), solved with all_n",
     (STATUS["straight_segment"], 0): "both tangents lie along the chord: the straight segment, no dLAC",
     (STATUS["straight_segment"], 1): "both tangents lie along the chord: the straight segment, no dLAC",
+    (STATUS["inflecting"], 1): "C-shaped data whose smooth LAC inflects (116): no C-shaped LAC solves them",
 }
 REASON_TEXTS = sorted(set(REASONS.values()))
 # (status, shape) -> the index of its reason text; a status without one reads as no_root's
@@ -189,11 +191,13 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
     chosen = np.concatenate([batch.chosen, np.zeros(k, bool)])
     reason_code = np.full(m + k, -1, np.int32)
     reason_code[m:] = _REASON_CODES[np.minimum(extra["status"], len(STATUS_NAMES) - 1), extra["shape"]]
+    inflecting = np.flatnonzero(rows["status"][:m] == STATUS["inflecting"])     # a member's own reason
+    reason_code[inflecting] = REASON_TEXTS.index(REASONS[(STATUS["inflecting"], 1)])
     perm = np.argsort(rows["problem"], kind="stable")          # each problem's row after its members'
     rows = {key: v[perm] for key, v in rows.items()}
     chosen, reason_code = chosen[perm], reason_code[perm]
+    member = (perm < m)
     local = rows["problem"]
-    member = reason_code < 0
     is_s = rows["shape"] == SHAPE_S
     real = lambda k, mask=None: arrow.numeric(rows[k], pa.float64(), mask)  # noqa: E731
     per = lambda col, typ: arrow.numeric(col[local], typ)  # noqa: E731
@@ -222,7 +226,10 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "residual_80": real("residual_80", ~is_s | np.isnan(rows["residual_80"])),
         "status": arrow.dictionary(rows["status"], _STATUS_DICT),
         "chosen": arrow.boolean(chosen),
-        "reason": arrow.take_strings(reason_code, REASON_TEXTS, member),
+        "reason": arrow.take_strings(reason_code, REASON_TEXTS, reason_code < 0),
+        "two_sided": arrow.boolean(rows["two_sided"] != 0),
+        "kappa_r": real("kappa_r", np.isnan(rows["kappa_r"])),
+        "delta_r": real("delta_r", np.isnan(rows["delta_r"])),
     }
     return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
 

@@ -9,8 +9,8 @@ has one.  Unlike solve_two_sided, which solves every n in 1..N-1, only a window 
 (docs/two_sided_s.md, (113)): r = kappa_R/kappa_L = 1 needs n/m = psi_L/psi_R, so the window is
 centred on n_c = N psi_L/(psi_L + psi_R), psi from the equal-radius biarc first, then from the
 best root found, until the best n lies inside its window.  The roots of (106) are bracketed on
-GRID points of theta_I in [-pi/2, min(theta0, theta1, 0)) and refined by bisection (BISECT
-halvings), every bracket of the batch at once.  Chord frame, unit chord; theta1 may be < 0
+GRID points of theta_I in [-pi/2, min(theta0, theta1, 0)) and refined by the Illinois method
+(regula falsi), every bracket of the batch at once.  Chord frame, unit chord; theta1 may be < 0
 (C-shaped data whose smooth LAC inflects, explorer.theory.inflecting): (105) needs only
 theta_I < min(theta0, theta1).
 """
@@ -22,11 +22,12 @@ import numpy as np
 
 from .two_sided import ANGLE_TOL, delta_star
 
-GRID = 64                  # theta_I points per (problem, n) on which (106) is bracketed
-BISECT = 52                # halvings of a bracket: below 1e-16 of its width pi/2/GRID
+GRID = 32                  # theta_I points per (problem, n) on which (106) is bracketed
+ILLINOIS = 80              # Illinois (regula falsi) steps at most per bracket; they stop at TOL
+TOL = 4e-16                # bracket width (relative to 1 + |theta_I|) at which a root is refined
 WINDOW = 2                 # n_c - WINDOW .. n_c + WINDOW per pass
 PASSES = 4                 # recentring passes before the whole range 1..N-1 is solved
-TERMS = 1 << 21            # (pair, theta_I, k) terms evaluated at once
+TERMS = 1 << 20            # (pair, theta_I, k) terms evaluated at once
 
 
 def terms(t0, t1, p, N, n, dbar, ti):
@@ -39,18 +40,21 @@ def terms(t0, t1, p, N, n, dbar, ti):
         r = kr / kl
         dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)     # (104)
         zr = r ** (1 + p)                                                  # (103)
-        nn, P = np.asarray(n)[..., None], np.asarray(p)[..., None]
+        nn, P = np.asarray(n, float)[..., None], np.asarray(p)[..., None]
         left = k <= nn
-        w = np.where(left, np.abs(nn - k + dl[..., None]) ** P, zr[..., None] * np.abs(k - nn + dr[..., None]) ** P)
-        phi = np.where(left, np.asarray(t0)[..., None] - k * kl[..., None], ti[..., None] + (k - nn) * kr[..., None])
+        j = k - nn                                                         # j < 0 left of the edge
+        w = np.where(left, dl[..., None] - j, dr[..., None] + j) ** P      # (97), one power
+        w = np.where(left, w, zr[..., None] * w)
+        phi = np.where(left, np.asarray(t0)[..., None] - k * kl[..., None], ti[..., None] + j * kr[..., None])
     return w, phi
 
 
-def _sums(t0, t1, p, N, n, dbar, ti):
-    """(106) and (107): sum w_k sin(phi_k) and sum w_k cos(phi_k)."""
+def _sums(t0, t1, p, N, n, dbar, ti, cos=False):
+    """(106): sum w_k sin(phi_k); with cos also (107)'s sum w_k cos(phi_k)."""
     w, phi = terms(t0, t1, p, N, n, dbar, ti)
     with np.errstate(all="ignore"):
-        return np.sum(w * np.sin(phi), axis=-1), np.sum(w * np.cos(phi), axis=-1)
+        S = np.einsum("...k,...k->...", w, np.sin(phi))
+        return (S, np.einsum("...k,...k->...", w, np.cos(phi))) if cos else S
 
 
 def energy(n, N, delta_l, delta_r):
@@ -74,20 +78,30 @@ def _roots(t0, t1, p, N, n, dbar):
     F = np.empty_like(grid)
     col = lambda v, s: v[s][:, None]  # noqa: E731
     for s in _in_slices(len(n), GRID * (N + 1)):
-        F[s] = _sums(col(t0, s), col(t1, s), col(p, s), N, col(n, s), col(dbar, s), grid[s])[0]
+        F[s] = _sums(col(t0, s), col(t1, s), col(p, s), N, col(n, s), col(dbar, s), grid[s])
     ok = np.isfinite(F[:, :-1]) & np.isfinite(F[:, 1:]) & (np.sign(F[:, :-1]) * np.sign(F[:, 1:]) < 0)
     j, g = np.nonzero(ok)
-    a, b, fa = grid[j, g], grid[j, g + 1], F[j, g]
-    for _ in range(BISECT):                                                 # every bracket at once
-        m = 0.5 * (a + b)
-        fm = np.empty_like(m)
-        for s in _in_slices(len(m), N + 1):
-            fm[s] = _sums(col(t0[j], s), col(t1[j], s), col(p[j], s), N, col(n[j], s), col(dbar[j], s),
-                          m[s][:, None])[0][:, 0]
-        left = np.sign(fm) == np.sign(fa)
-        a, fa = np.where(left, m, a), np.where(left, fm, fa)
-        b = np.where(left, b, m)
-    return j, 0.5 * (a + b)
+    a, b, fa, fb = grid[j, g], grid[j, g + 1], F[j, g], F[j, g + 1]
+    J = (t0[j], t1[j], p[j], n[j], dbar[j])
+    live = np.ones(len(a), bool)
+    for _ in range(ILLINOIS):                                               # every bracket at once
+        live &= (np.abs(b - a) > TOL * (1 + np.abs(b))) & (fb != 0)
+        L = np.flatnonzero(live)
+        if not len(L):
+            break
+        al, bl, fal, fbl = a[L], b[L], fa[L], fb[L]
+        with np.errstate(all="ignore"):
+            c = bl - fbl * (bl - al) / (fbl - fal)                          # regula falsi
+        c = np.where((c > np.minimum(al, bl)) & (c < np.maximum(al, bl)), c, 0.5 * (al + bl))
+        fc = np.empty_like(c)
+        for s in _in_slices(len(c), N + 1):
+            fc[s] = _sums(*(v[L][s][:, None] for v in J[:2]), J[2][L][s][:, None], N, J[3][L][s][:, None],
+                          J[4][L][s][:, None], c[s][:, None])[:, 0]
+        flip = np.sign(fc) * np.sign(fbl) < 0                              # the root lies between c and b
+        a[L] = np.where(flip, bl, al)
+        fa[L] = np.where(flip, fbl, 0.5 * fal)                              # Illinois: halve the kept end
+        b[L], fb[L] = c, fc
+    return j, b
 
 
 def _members(t0, t1, p, N, n, dbar, ti):
@@ -99,7 +113,7 @@ def _members(t0, t1, p, N, n, dbar, ti):
         dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)
         C = np.empty_like(ti)
         for s in _in_slices(len(ti), N + 1):
-            C[s] = _sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], ti[s, None])[1][:, 0]
+            C[s] = _sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], ti[s, None], cos=True)[1][:, 0]
         zl = 1.0 / C                                                        # (107)
         zr = zl * r ** (1 + p)
         m = N - n

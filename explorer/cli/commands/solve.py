@@ -34,9 +34,11 @@ def add_arguments(p):
                    help="S-shaped: also solve every n in 1..N-1 outside Lemma 7.1's range, flagged "
                         "violates_83/violates_84 (Fig. 10); a scene may ask for it with "
                         "[candidates] include_rejected = true")
-    p.add_argument("--choose", default="energy", choices=("energy", "limit"),
+    p.add_argument("--choose", default="energy", choices=("energy", "limit", "two_sided"),
                    help="choice criterion: energy = minimum discrete fairing energy (87)/(89) "
-                        "(Sec. 7.2); limit = the member nearest the smooth LAC of the same data")
+                        "(Sec. 7.2; the two-sided S-dLAC where its (110) is less); limit = the member "
+                        "nearest the smooth LAC of the same data; two_sided = the two-sided S-dLAC (112) "
+                        "where one exists (docs/two_sided_s.md), else energy")
     p.add_argument("--backend", default="numpy", help="kernel backend (see `dlac backends`; auto picks one)")
     p.add_argument("--render", metavar="OUT.png",
                    help="also render the families to this PNG (offscreen GL; its folder is created) and print its path")
@@ -125,16 +127,16 @@ def format_table(fam) -> str:
         lines.append(f"  {'':1}{'#':>3} {'n':>4} {'delta' if pb.alpha != 1 else 'ratio':>14} {'z':>12} {'kappa(deg)':>11} "
                      f"{e_heads[0]:>14} {e_heads[1]:>14}  status")
         for i, s in enumerate(fam.solutions):
-            mark = "*" if i == fam.choice else " "
-            d = s.delta if s.delta is not None else s.ratio      # alpha = 1: the ratio q_{k+1}/q_k
-            lines.append(f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {format_z(s):>12} "
-                         f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
+            lines.append(s_line(fam, i, s))
     else:
         e_heads = ("energy", "energy (87)") if pb.alpha != 1 else ("E (a->0)", "E (a->0) sum")
         lines.append(f"  {'':1}{'#':>3} {'beta':>14} {'q0':>12} {'kappa(deg)':>11} "
                      f"{e_heads[0]:>14} {e_heads[1]:>14}  status")
         for i, s in enumerate(fam.solutions):
             mark = "*" if i == fam.choice else " "
+            if s.two_sided:                                  # inflecting C data: the two-sided S-dLAC
+                lines.append(s_line(fam, i, s))
+                continue
             lines.append(f"  {mark}{i:>3} {s.beta:>14.8g} {s.q[0]:>12.6g} {math.degrees(s.kappa):>11.5f} "
                          f"{s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
     counts = fam.status_counts()
@@ -156,8 +158,21 @@ def format_table(fam) -> str:
     return "\n".join(lines)
 
 
-CRITERION_LABELS = {"energy": "minimum energy (87)/(89)",
-                    "limit": "limit-consistent (nearest the smooth LAC of the same data)"}
+def s_line(fam, i: int, s) -> str:
+    """One S member's table line; a two-sided one (docs/two_sided_s.md) with its right branch:
+    delta and kappa are delta_L and kappa_L there."""
+    mark = "*" if i == fam.choice else " "
+    d = s.delta if s.delta is not None else s.ratio      # alpha = 1: the ratio q_{k+1}/q_k
+    line = (f"  {mark}{i:>3} {s.n:>4} {d:>14.8g} {format_z(s):>12} "
+            f"{math.degrees(s.kappa):>11.5f} {s.energy:>14.8g} {s.energy_direct:>14.8g}  {s.status}")
+    if s.two_sided:
+        line += f" (two-sided: kappa_R = {math.degrees(s.kappa_r):.5f} deg, delta_R = {s.delta_r:.8g})"
+    return line
+
+
+CRITERION_LABELS = {"energy": "minimum energy (87)/(89)/(110)",
+                    "limit": "limit-consistent (nearest the smooth LAC of the same data)",
+                    "two_sided": "the two-sided S-dLAC (112)"}
 
 
 def no_choice_reason(fam) -> str:
