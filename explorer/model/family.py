@@ -140,6 +140,8 @@ class Family:
     n_range : S: Lemma 7.1's range (85) of n, (lo, hi); None for C.
     bound_86 : S: the bound (86) on N; None for C.
     notes : remarks, e.g. why a criterion chose nothing or a root count other than one.
+    no_choice : why the criterion chose no feasible member (e.g. "limit" without a smooth LAC);
+        reason() returns it.
     """
     problem: G1Problem
     frame: Frame
@@ -150,6 +152,7 @@ class Family:
     n_range: tuple[float, float] | None = None
     bound_86: float | None = None
     notes: list[str] = field(default_factory=list)
+    no_choice: str | None = None
 
     @property
     def shape(self) -> str:
@@ -171,9 +174,13 @@ class Family:
         return counts
 
     def reason(self) -> str | None:
-        """Why the family has no feasible member (None when it has one)."""
-        if any(s.status == "ok" for s in self.solutions):
+        """Why the family has no chosen member (None when it has one): it has no feasible member
+        (the statuses say why), or the criterion chose none of them (`no_choice`, what
+        `dlac solve` names too)."""
+        if self.choice is not None:
             return None
+        if any(s.status == "ok" for s in self.solutions):
+            return self.no_choice or f"criterion {self.criterion!r} chose no member"
         if any(r.status == "straight_segment" for r in self.rejected):
             return STRAIGHT
         counts = ", ".join(f"{v} {k}" for k, v in sorted(self.status_counts().items()))

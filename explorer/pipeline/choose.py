@@ -47,6 +47,7 @@ def limit_consistent(family) -> int | None:
     index, why = limit_member(family)
     if why:
         family.notes.append(why)
+        family.no_choice = why
     return index
 
 

@@ -176,8 +176,8 @@ CRITERION_LABELS = {"energy": "minimum energy (87)/(89)/(110)",
 
 
 def no_choice_reason(fam) -> str:
-    """Why a family has no chosen member: infeasible, or the criterion found none."""
-    return fam.reason() or (fam.notes[-1] if fam.notes else f"criterion {fam.criterion!r} chose no member")
+    """Why a family has no chosen member: infeasible, or the criterion found none (Family.reason)."""
+    return fam.reason()
 
 
 def include_rejected(args, problems_scene) -> bool:
