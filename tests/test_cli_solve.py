@@ -55,8 +55,9 @@ def test_table_output():
     (["--alpha", "-0.5", "--N", "10", "--theta0", "inf", "--theta1", "-10"], "finite"),
     (["--alpha", "-0.5", "--N", "1", "--theta0", "10", "--theta1", "-10"], "N must be"),
     (["--alpha", "-0.5", "--N", "10", "--theta0", "10", "--theta1", "-10", "--end", "0,0"], "coincide"),
-    (["--alpha", "-2/3", "--N", "39", "--theta0", "30", "--theta1", "30"], "kappa (82) vanish"),
-    (["--alpha", "-2/3", "--N", "8", "--theta0", "60", "--theta1", "45"], "(86) needs N"),
+    # 0 <= alpha <= 1: no two-sided S-dLAC fills the paper's empty S family (docs/two_sided_s.md)
+    (["--alpha", "0.5", "--N", "39", "--theta0", "30", "--theta1", "30"], "kappa (82) vanish"),
+    (["--alpha", "0.5", "--N", "8", "--theta0", "60", "--theta1", "45"], "(86) needs N"),
     (["--alpha", "-0.5", "--N", "10", "--theta0", "0", "--theta1", "-30"], "along the chord"),
     (["--alpha", "-0.5", "--N", "10", "--theta0", "10"], "missing --theta1"),
     (["--alpha", "x", "--N", "10", "--theta0", "10", "--theta1", "-10"], "--alpha must be"),

@@ -171,7 +171,7 @@ def test_clothoid_convergence_rate():
 
 
 def test_empty_family_is_not_an_exception_but_has_a_reason():
-    fam = explorer.solve(0, 0, math.radians(60), 1, 0, math.radians(45), alpha=-2 / 3, N=8)
+    fam = explorer.solve(0, 0, math.radians(60), 1, 0, math.radians(45), alpha=0.5, N=8)   # no two-sided member
     assert fam.choice is None and fam.solutions == []
     assert "Lemma 7.1" in fam.reason() and "(86)" in fam.reason()
 

@@ -193,6 +193,8 @@ class Family:
                 msg += "; theta0 = theta1 makes kappa (82) vanish for every n != N/2"
             elif self.bound_86 is not None and pb.N < self.bound_86:
                 msg += f"; (86) needs N >= {self.bound_86:.2f}"
+            if 0 <= pb.alpha <= 1:
+                msg += "; the two-sided S-dLAC (docs/two_sided_s.md) needs alpha < 0 or alpha > 1"
             return msg + (f" (candidates: {counts})" if counts else "")
         msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {alpha_text(pb.alpha)} ({counts or 'no root of (72)'})"
         if self.frame.theta0 == 0.0 or self.frame.theta1 == 0.0:
