@@ -241,10 +241,10 @@ def test_every_problem_has_a_row(backend):
     import math
     from explorer.model.problem import G1Problem
     problems = [G1Problem(0, 0, math.radians(60), 1, 0, math.radians(30), -0.5, 39),    # S, members
-                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(60), -0.5, 39),    # S, kappa = 0
+                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(60), 0.5, 39),     # S, kappa = 0 (alpha = 0.5: no two-sided member)
                 G1Problem(0, 0, 0.0, 1, 0, 0.0, -0.5, 39),                              # straight
                 G1Problem(0, 0, math.radians(60), 1, 0, math.radians(-30), -0.5, 30),   # C, members
-                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(30), -0.5, 3)]     # S, n = 2, no root
+                G1Problem(0, 0, math.radians(60), 1, 0, math.radians(30), 0.5, 3)]      # S, n = 2, no root (likewise)
     t = sweep_chunk(problems, backend)
     prob, status, reason = as_np(t, "problem"), as_np(t, "status"), t.column("reason").to_pylist()
     assert set(prob.tolist()) == {0, 1, 2, 3, 4}
