@@ -253,3 +253,13 @@ def test_api_limit_reason_is_cli():
     r = subprocess.run([sys.executable, "-m", "explorer", "solve", "--alpha", "0.5", "--N", "80", "--theta0", "40",
                         "--theta1", "20", "--json"], capture_output=True, text=True)
     assert r.returncode == 0 and json.loads(r.stdout)["choice"] == ok.choice
+
+
+def test_render_legend_names_them():
+    """The curve panel's legend (what `dlac render` and `dlac solve --render` draw) names the
+    two-sided member and the inflecting C members (dashed)."""
+    from explorer.viewer.curve_panel import _legend_rows, feasible, flagged
+    fam = explorer.solve(0, 0, math.radians(70), 1, 0, math.radians(-10), alpha=-1, N=40)
+    rows = [label for _, label, _ in _legend_rows(fam, feasible(fam), None)]
+    assert rows[0].startswith("two-sided n = ") and flagged(fam) == [0]
+    assert any("smooth LAC inflects" in r for r in rows) and not any("(83)/(84)" in r for r in rows)

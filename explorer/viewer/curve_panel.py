@@ -35,7 +35,8 @@ def feasible(family) -> list[int]:
 
 
 def flagged(family) -> list[int]:
-    """Indices of the members kept although they violate (83)/(84) (--include-rejected, Fig. 10)."""
+    """Indices of the members kept although they violate (83)/(84) (--include-rejected, Fig. 10),
+    or are C members of inflecting data (status inflecting, docs/two_sided_s.md (116))."""
     return [i for i, s in enumerate(family.solutions) if s.status != "ok"]
 
 
@@ -104,15 +105,20 @@ def _legend_rows(family, order, highlight, digits: int = 4):
     sep = "   " if digits >= 4 else "  "
     for i in order[:MAX_LEGEND]:
         s = family.solutions[i]
-        if s.shape == "S":
+        if s.two_sided:                              # docs/two_sided_s.md: delta is delta_L
+            label = f"two-sided n = {s.n}{sep}E = {fmt(s.energy, digits + 1)}"
+        elif s.shape == "S":
             label = f"n = {s.n}{sep}\u03b4 = {fmt(s.delta, digits)}{sep}E = {fmt(s.energy, digits + 1)}"
         else:
             label = f"\u03b2 = {fmt(s.beta, digits)}{sep}E = {fmt(s.energy, digits + 1)}"
         rows.append((i, label, i == highlight))
     if len(order) > MAX_LEGEND:
         rows.append((None, f"\u2026 {len(order) - MAX_LEGEND} more", False))
-    if bad:
-        rows.append((None, f"{len(bad)} violating (83)/(84): dashed red", False))
+    inflecting = [i for i in bad if family.solutions[i].status == "inflecting"]
+    if inflecting:                                   # C members of data whose smooth LAC inflects (116)
+        rows.append((None, f"{len(inflecting)} C, smooth LAC inflects: dashed red", False))
+    if len(bad) > len(inflecting):
+        rows.append((None, f"{len(bad) - len(inflecting)} violating (83)/(84): dashed red", False))
     return rows
 
 
