@@ -15,7 +15,9 @@ with the same provenance metadata; `problem` numbers the problems from 0.
 criterion="energy" is the sweep's own choice (minimum (87)/(89), end of Sec. 7.2);
 criterion="limit" moves `chosen` to the member nearest the smooth LAC of the same data
 (explorer.pipeline.choose), found on the Family objects of the problems (slower: a smooth LAC
-per problem).
+per problem); "two_sided" to the two-sided S-dLAC (docs/two_sided_s.md).  Both keep every
+problem's two-sided row (solve_batch two_sided="always"), which "energy" keeps only where it is
+chosen.
 """
 from __future__ import annotations
 
@@ -44,7 +46,7 @@ def sweep(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0), backend="a
     """The family table of every problem of the broadcast arguments (module docstring)."""
     from kernels import get_backend
 
-    from .pipeline.choose import CRITERIA
+    from .pipeline.choose import ALWAYS_TWO_SIDED, CRITERIA
     from .pipeline.sweep import FAMILY_SCHEMA, sweep as run_sweep, sweep_estimate, sweep_metadata, sweep_plan
     if criterion not in CRITERIA:
         raise DLACError(f"unknown choice criterion {criterion!r}; known: {', '.join(sorted(CRITERIA))}")
@@ -52,7 +54,9 @@ def sweep(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0), backend="a
     be = get_backend(backend) if isinstance(backend, str) else backend
     chunks = sweep_plan(problems, be, all_n=all_n, limits=limits)            # as explorer.io.parquet.write_sweep
     sweep_estimate(problems, be, all_n=all_n, limits=limits, chunks=chunks).check(limits)
-    parts = [fam for fam, _, _ in run_sweep(problems, be, all_n=all_n, limits=limits, check=False, chunks=chunks)]
+    mode = "always" if criterion in ALWAYS_TWO_SIDED else "auto"              # the rows the criterion measures
+    parts = [fam for fam, _, _ in run_sweep(problems, be, all_n=all_n, limits=limits, check=False, chunks=chunks,
+                                            two_sided=mode)]
     table = pa.concat_tables(parts) if parts else FAMILY_SCHEMA.empty_table()
     if criterion != "energy":
         table = rechoose(table, problems, be, criterion, all_n, limits)
@@ -70,6 +74,7 @@ def rechoose(table: pa.Table, problems: Problems, backend, criterion: str, all_n
     n = table.column("n").to_numpy(zero_copy_only=False)
     delta = table.column("delta").to_numpy(zero_copy_only=False)
     beta = table.column("beta").to_numpy(zero_copy_only=False)
+    two = table.column("two_sided").to_numpy(zero_copy_only=False)
     chosen = np.zeros(table.num_rows, bool)
     with_ok = np.unique(problem[ok])
     if len(with_ok):
@@ -78,7 +83,7 @@ def rechoose(table: pa.Table, problems: Problems, backend, criterion: str, all_n
             s = fam.chosen
             if s is None:
                 continue
-            rows = np.flatnonzero((problem == p) & ok & ((n == s.n) if s.n is not None else True))
+            rows = np.flatnonzero((problem == p) & ok & (two == s.two_sided) & ((n == s.n) if s.n is not None else True))
             if not len(rows):
                 continue
             value, col = (s.delta, delta) if s.delta is not None else (s.beta, beta) if s.beta is not None else (None, None)

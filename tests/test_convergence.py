@@ -56,7 +56,12 @@ def test_limit_member_is_not_the_minimum_energy_member():
     assert i != fam.choice and d[fam.choice] > 1e-2
     assert hausdorff(fam.chosen.vertices, equal_radius_biarc(pb)) < 2e-3
     fam_limit = solve(0, 0, math.radians(40), 1, 0, math.radians(20), alpha=-1.0, N=160, criterion="limit")
-    assert fam_limit.choice == i and fam_limit.criterion == "limit"
+    # the limit criterion measures the two-sided S-dLAC too (docs/two_sided_s.md), nearer still
+    paper = [k for k, s in enumerate(fam_limit.solutions) if not s.two_sided]
+    assert [fam_limit.solutions[k].n for k in paper] == [s.n for s in fam.solutions]
+    d_limit = member_distances(fam_limit, ref)
+    assert fam_limit.criterion == "limit" and fam_limit.choice == int(np.argmin(d_limit))
+    assert fam_limit.chosen.two_sided and d_limit[fam_limit.choice] < d[i]
 
 
 def test_limit_criterion_without_smooth_lac():

@@ -109,7 +109,7 @@ def test_empty_family_says_why(gl, tmp_path):
     """No feasible dLAC is not an error: the panel says so, with Family.reason()."""
     from explorer.io.scene import parse_scene
     from explorer.pipeline.solve import solve_problems
-    scene = parse_scene({"defaults": {"alpha": "-2/3", "N": 3, "theta0": 60, "theta1": 45},
+    scene = parse_scene({"defaults": {"alpha": "1/2", "N": 3, "theta0": 60, "theta1": 45},   # no two-sided member
                          "problem": [{"name": "too coarse"}]})
     fams = solve_problems(scene.problems)
     assert fams[0].choice is None

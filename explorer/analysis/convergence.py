@@ -68,3 +68,49 @@ def s_study(alpha: float, theta0: float, theta1: float, Ns) -> list[dict]:
                                                             if t.status == "ok"]))})
         rows.append(row)
     return rows
+
+
+# ------------------------------------------------------------------------------------------
+# distance to the continuous LAC by criterion (issue 26 item 3, docs/convergence.md)
+# ------------------------------------------------------------------------------------------
+
+CRITERIA = ("energy", "limit", "two_sided")
+
+
+def reference_polyline(pb: G1Problem, samples: int = SMOOTH_SAMPLES) -> tuple[np.ndarray, str]:
+    """The continuous LAC of the data as a polyline, and its source: pyclothoids' G1Hermite
+    clothoid at alpha = -1 (where installed), else explorer.theory's smooth LAC of the data's
+    shape class (C: solve_c; S, or inflecting C data: the S-LAC with theta_I in [-pi/2, 0])."""
+    if pb.alpha == -1.0:
+        try:
+            from pyclothoids import Clothoid
+        except ImportError:
+            pass
+        else:
+            c = Clothoid.G1Hermite(pb.x0, pb.y0, pb.theta0, pb.x1, pb.y1, pb.theta1)
+            return np.stack(c.SampleXY(samples), 1), "pyclothoids"
+    ref = principal(solve_c(pb)) if pb.frame().shape == "C" else None
+    if ref is None:
+        ref = smooth_s_in_window(pb)
+    if ref is None:
+        raise DLACError(f"no smooth LAC for alpha = {pb.alpha:g} and these tangents")
+    return ref.points(samples), "explorer.theory"
+
+
+def criteria_study(alpha: float, theta0: float, theta1: float, Ns, criteria=CRITERIA) -> dict:
+    """Per criterion, per N: the Hausdorff distance of the chosen member to the continuous LAC
+    (reference_polyline) and whether it is two-sided; {"reference": source, criterion: [rows]}."""
+    R, source = reference_polyline(_problem(alpha, theta0, theta1, 10))
+    out: dict = {"reference": source}
+    for crit in criteria:
+        fams = solve_problems([_problem(alpha, theta0, theta1, N) for N in Ns], criterion=crit)
+        out[crit] = [{"N": N, "H": hausdorff(f.chosen.vertices, R) if f.chosen is not None else math.nan,
+                      "two_sided": bool(f.chosen is not None and f.chosen.two_sided),
+                      "n": None if f.chosen is None else f.chosen.n} for N, f in zip(Ns, fams)]
+    return out
+
+
+def monotone(rows) -> bool:
+    """The distance falls at every step of N."""
+    H = [r["H"] for r in rows]
+    return all(b < a for a, b in zip(H[:-1], H[1:]))

@@ -274,7 +274,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     inflect[c_rows[twosided.inflecting(problems, frames, c_rows)]] = True
     C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
     T = twosided.two_sided_rows(problems, frames, np.concatenate(
-        [s_rows[twosided.has_smooth_s(problems.alpha[s_rows])], np.flatnonzero(inflect)]))
+        [twosided.smooth_s_rows(problems, s_rows), np.flatnonzero(inflect)]))
     if two_sided == "auto":
         T = twosided.keep_least_energy(T, S, len(problems))
     elif two_sided != "always":

@@ -140,11 +140,12 @@ def _names(problems: Problems, local: np.ndarray) -> pa.Array:
 
 
 def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, limits: Limits = Limits(),
-                progress=None, float32: bool = False, estimate: bool = True) -> pa.Table:
+                progress=None, float32: bool = False, estimate: bool = True, two_sided: str = "auto") -> pa.Table:
     """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
     (default 0..len-1).  backend: a backend object, or its id (then made here by
     kernels.get_backend(backend, float32), once per process: what a remote worker passes).
-    progress(fraction) is called after every kernel slice with the share of the chunk done."""
+    progress(fraction) is called after every kernel slice with the share of the chunk done.
+    two_sided: which two-sided rows are kept (solve_batch: "auto", or "always")."""
     problems = as_problems(problems)
     if isinstance(backend, str):
         backend = get_backend(backend, float32=float32)
@@ -152,7 +153,7 @@ def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, lim
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")
     batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress, straight="skip",
-                        estimate=estimate)
+                        estimate=estimate, two_sided=two_sided)
     return family_table(batch, ids)
 
 
@@ -222,7 +223,7 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "kappa": real("kappa", ~member),
         "energy": real("energy", ~member),
         "energy_direct": real("energy_direct", ~member),
-        "residual_91": real("residual_91", ~member),
+        "residual_91": real("residual_91", ~member | (rows["two_sided"] != 0)),   # no (91) row for two-sided members
         "residual_80": real("residual_80", ~is_s | np.isnan(rows["residual_80"])),
         "status": arrow.dictionary(rows["status"], _STATUS_DICT),
         "chosen": arrow.boolean(chosen),
@@ -297,12 +298,13 @@ def sweep_estimate(problems, backend, *, all_n: bool = False, candidates: dict |
 
 def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
           limits: Limits = Limits(), progress=None, skip=(), check: bool = True,
-          chunks: list[range] | None = None) -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
+          chunks: list[range] | None = None, two_sided: str = "auto") -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
     """Chunk by chunk: (family table, candidates table or None, the chunk's problem range).
     candidates: {"delta": [...], "n": "all" | "lemma"} for the raw grid (scene.candidates);
     progress(done_segments, total_segments) is called after every kernel slice.  skip: indices
     of chunks (of sweep_plan) not to solve (done before: a resumed sweep).  check: first the
-    estimate (sweep_estimate) against limits.max_memory / max_work (DLACError)."""
+    estimate (sweep_estimate) against limits.max_memory / max_work (DLACError).  two_sided: as
+    sweep_chunk."""
     problems = as_problems(problems)
     grid = len(candidates["delta"]) if candidates else None
     chunks = sweep_plan(problems, backend, all_n=all_n, candidates=candidates, limits=limits) if chunks is None else chunks
@@ -320,7 +322,7 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
         size = int(np.sum(seg[rg.start:rg.stop]))
         within = (lambda frac, d=done, sz=size: progress(d + frac * sz, total)) if progress else None
         fam = sweep_chunk(part, backend, problem_ids=ids, all_n=all_n, limits=limits, progress=within,
-                          estimate=False)
+                          estimate=False, two_sided=two_sided)
         cand = (candidates_chunk(part, backend, candidates["delta"], problem_ids=ids,
                                  n=candidates.get("n", "all"), limits=limits) if candidates else None)
         done += size

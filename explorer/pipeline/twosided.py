@@ -5,12 +5,13 @@
     solution(fr, pb, n, theta_i, dbar, status) -> Solution      one member in full (the API's families)
 
 solve_batch gives every S problem of alpha < 0 or alpha > 1 (where the smooth S-LAC (76) and
-the offset rule (109)/(109') exist) one two-sided row beside the paper's rows, and every C
+the offset rule (109)/(109') exist; has_smooth_s: alpha <= -1e-3 or >= 1 + 1/64) one two-sided
+row beside the paper's rows, and every C
 problem whose data inflect (116) one too (its C rows get status `inflecting`).  The rows are
 computed on the host in numpy for every backend (explorer.theory.two_sided_batch), so every
 backend agrees on them by construction.  The paper's rows are unchanged; the minimum-energy
 choice runs over the paper's ok members and the two-sided one ((110) is (89) per branch,
-docs/two_sided_s.md (113)).
+docs/two_sided_s.md (117)).  The window of n: (113).
 """
 from __future__ import annotations
 
@@ -26,17 +27,16 @@ from ..model.problem import Frame, G1Problem, polyline, representable
 from ..model.problems import Problems
 from ..model.problem import Frames
 from ..theory import two_sided_batch
-from ..theory.inflecting import inflects
+from ..theory.inflecting import has_smooth_s, inflects
 from ..theory.two_sided import _sides
 from .batch import SHAPE_S
 
 ORDER = 1 << 40            # the two-sided row's order: after every paper row of its problem (n x SLOTS + slot)
 
 
-def has_smooth_s(alpha) -> np.ndarray:
-    """alpha < 0 or alpha > 1: the smooth S-LAC (76) and delta* (109)/(109') exist."""
-    a = np.asarray(alpha, float)
-    return np.isfinite(a) & ((a < 0) | (a > 1))
+def smooth_s_rows(problems: Problems, s_rows: np.ndarray) -> np.ndarray:
+    """The S problems s_rows that get a two-sided row: has_smooth_s(alpha)."""
+    return s_rows[has_smooth_s(problems.alpha[s_rows])]
 
 
 def inflecting(problems: Problems, frames: Frames, c_rows: np.ndarray) -> np.ndarray:

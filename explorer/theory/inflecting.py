@@ -28,13 +28,25 @@ import numpy as np
 from .lacg1 import s_branch
 
 
+ALPHA_BELOW = -1e-3         # alpha <= this: p = 1/a >= -0.999 (the weight x^p of I integrable in Gauss-Jacobi)
+ALPHA_ABOVE = 1 + 1 / 64    # alpha >= this: p <= 64 (q_k^p of (97) and Gauss-Jacobi finite for N ~ 1e4)
+
+
+def has_smooth_s(alpha) -> np.ndarray:
+    """alpha < 0 or alpha > 1, where (76), delta* (109)/(109') and (116) exist, within the range
+    computed here: alpha <= ALPHA_BELOW or alpha >= ALPHA_ABOVE (nearer 0 or 1 neither the
+    two-sided S-dLAC nor (116) is computed)."""
+    a = np.asarray(alpha, float)
+    return np.isfinite(a) & ((a <= ALPHA_BELOW) | (a >= ALPHA_ABOVE))
+
+
 def inflects(theta0, theta1, alpha) -> np.ndarray:
     """(116) for C-shaped chord-frame data (arrays): True where no smooth C-LAC solves the data
     and its smooth LAC is S-shaped."""
     t0, t1 = np.atleast_1d(np.asarray(theta0, float)), np.atleast_1d(np.asarray(theta1, float))
     al = np.broadcast_to(np.asarray(alpha, float), t0.shape)
     out = np.zeros(t0.shape, bool)
-    has_s = np.isfinite(al) & ((al < 0) | (al > 1))
+    has_s = has_smooth_s(al)
     Th = t0 - t1
     for a in np.unique(al[has_s]):
         i = np.flatnonzero(has_s & (al == a) & (Th > 0))
