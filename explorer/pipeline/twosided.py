@@ -46,14 +46,18 @@ def inflecting(problems: Problems, frames: Frames, c_rows: np.ndarray) -> np.nda
     return inflects(frames.theta0[c_rows], frames.theta1[c_rows], problems.alpha[c_rows])
 
 
-def direct_energy(t0, t1, p, N, n, dbar, ti) -> np.ndarray:
+def direct_energy(N: int, n, delta_l, delta_r) -> np.ndarray:
     """(87) summed with each branch's own lambda (92) (Remark 7.3): the direct sum of (110),
-    members of one N (arrays).  On an edge of branch s, q^a changes by its constant step d_s, so
-    lambda_s q_first^a q_last^a / (q_k^a q_{k+1}^a) = d_s^2 / (q_k^a q_{k+1}^a)."""
-    w, _ = two_sided_batch.terms(t0, t1, p, N, n, dbar, ti)
-    Q = w ** (1.0 / p[:, None])                                            # (q_k / z_L)^a: the scale cancels
-    d = np.diff(Q, axis=1)
-    return np.sum(Q[:, 1:] / Q[:, :-1] + Q[:, :-1] / Q[:, 1:] + d * d / (Q[:, :-1] * Q[:, 1:]), axis=1)
+    members of one N (arrays n, delta_L, delta_R).  By (97) and (103)/(104), q_k^a / z_L^a is
+    n - k + delta_L left of the edge and (delta_L / delta_R)(k - n + delta_R) right of it (linear
+    in k, no power); on an edge of branch s q^a changes by its constant step d_s, so the lambda
+    term lambda_s q_first^a q_last^a / (q_k^a q_{k+1}^a) is d_s^2 / (q_k^a q_{k+1}^a)."""
+    k = np.arange(N + 1, dtype=float)[None, :]
+    nn, dl, dr = (np.asarray(v, float)[:, None] for v in (n, delta_l, delta_r))
+    with np.errstate(all="ignore"):
+        Q = np.where(k <= nn, nn - k + dl, dl / dr * (k - nn + dr))
+        d = np.diff(Q, axis=1)
+        return np.sum(Q[:, 1:] / Q[:, :-1] + Q[:, :-1] / Q[:, 1:] + d * d / (Q[:, :-1] * Q[:, 1:]), axis=1)
 
 
 def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict:
@@ -68,14 +72,12 @@ def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict
     pr = rows[f]
     N = problems.N[pr]
     e_dir = np.full(len(f), np.nan)
-    p = 1.0 / (problems.alpha[pr] - 1.0)
-    dbar = np.sqrt(m["delta_l"][f] * m["delta_r"][f])                      # (104)
     for Nv in np.unique(N):
         g = np.flatnonzero(N == Nv)
-        e_dir[g] = direct_energy(frames.theta0[pr][g], frames.theta1[pr][g], p[g], int(Nv), m["n"][f][g],
-                                 dbar[g], m["theta_i"][f][g])
+        e_dir[g] = direct_energy(int(Nv), m["n"][f][g], m["delta_l"][f][g], m["delta_r"][f][g])
     with np.errstate(invalid="ignore"):
-        status = np.where(m["qmin"][f] >= ref.MIN_SEGMENT, STATUS["ok"], STATUS["non_finite"])
+        fine = (m["qmin"][f] >= ref.MIN_SEGMENT) & np.isfinite(e_dir) & np.isfinite(m["energy"][f]) & (m["z_l"][f] > 0)
+        status = np.where(fine, STATUS["ok"], STATUS["non_finite"])
     col = lambda k: np.asarray(m[k][f], np.float64)  # noqa: E731
     return dict(problem=pr, order=np.full(len(f), ORDER, np.int64), shape=np.full(len(f), SHAPE_S, np.int64),
                 n=m["n"][f].astype(np.int64), delta=col("delta_l"), z=col("z_l"), q0=col("q0"), kappa=col("kappa_l"),
@@ -101,8 +103,9 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
     N, a = pb.N, pb.a
     p = 1.0 / a
     w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(fr.theta0, fr.theta1, p, N, n, np.array([theta_i]), dbar))
-    G = float(np.dot(w, np.cos(phi)))                                      # (107): 1 / z_L
-    q1 = w / G
+    with np.errstate(all="ignore"):
+        G = float(np.dot(w, np.cos(phi)))                                  # (107): 1 / z_L
+        q1 = w / G
     if not (G > 0 and np.all(np.isfinite(q1)) and np.min(q1) >= ref.MIN_SEGMENT):
         return Rejected("non_finite", int(n), float(dl))
     pts = polyline(q1, phi)
@@ -112,10 +115,9 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
     k = np.arange(N + 1)
     side = np.sign(k - n).astype(float)
     kap = np.where(k < n, kl, kr)
-    e_dir = float(direct_energy(np.array([fr.theta0]), np.array([fr.theta1]), np.array([p]), N, np.array([n]),
-                                np.array([dbar]), np.array([theta_i]))[0])
-    Q = q1 ** a
-    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+    e_dir = float(direct_energy(N, [n], [dl], [dr])[0])
+    with np.errstate(all="ignore"):
+        Q = q1 ** a
         return Solution(
             shape="S", status=status, n=int(n), delta=float(dl), z=float(fr.ell / G), beta=None,
             log_z=math.log(fr.ell / G), kappa=float(kl), energy=float(two_sided_batch.energy(n, N, dl, dr)),

@@ -162,7 +162,9 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
     dbar = np.array([dstar[a] for a in al])
     p = 1.0 / (al - 1.0)
     ti0 = -np.arccos(np.clip(0.5 * (np.cos(t0) + np.cos(t1)), -1.0, 1.0))  # the equal-radius biarc
-    center = np.rint(N * (t0 - ti0) / (t0 + t1 - 2 * ti0)).astype(np.int64)
+    ti0 = np.minimum(ti0, np.minimum(t0, t1) - 0.1)                        # C data: below theta1 too
+    with np.errstate(all="ignore"):
+        center = np.nan_to_num(np.rint(N * (t0 - ti0) / (t0 + t1 - 2 * ti0)), nan=1.0).astype(np.int64)
     width = np.full(P, WINDOW, np.int64)
     done = np.zeros(P, bool)
     for attempt in range(PASSES + 1):
