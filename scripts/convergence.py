@@ -1,6 +1,11 @@
 """Convergence study dLAC -> LAC: writes docs/convergence.md (tables) and docs/convergence.png.
 
     python scripts/convergence.py [--out docs] [--quick]
+    python scripts/convergence.py --criteria [--out docs]    only the section "By criterion"
+
+--criteria rewrites only that section of docs/convergence.md (between its markers, appended
+where absent): the distance of each criterion's chosen member to the continuous LAC
+(pyclothoids at alpha = -1, explorer.theory's smooth LAC at alpha = -2/3), N = 12..768.
 
 The plot needs matplotlib (a documentation-only dependency, not needed by the package).
 """
@@ -17,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np                                       # noqa: E402
 
 from explorer.io.atomic import write_bytes_atomic          # noqa: E402
-from explorer.analysis.convergence import c_study, s_study
+from explorer.analysis.convergence import CRITERIA, c_study, criteria_study, monotone, s_study  # noqa: E402
 from explorer.theory.limits import fit_rate   # noqa: E402
 
 ALPHAS = (-2.0, -1.0, -0.5, 0.5, 2.0)
@@ -87,6 +92,57 @@ def s_section(results) -> list[str]:
     return out
 
 
+CRIT_NS = (12, 24, 48, 96, 192, 384, 768)
+CRIT_ALPHAS = (-1.0, -2 / 3)
+BEGIN, END = "<!-- criteria: begin (scripts/convergence.py --criteria) -->", "<!-- criteria: end -->"
+
+
+def criteria_section() -> list[str]:
+    out = [BEGIN, "", "## By criterion: distance to the continuous LAC (issue 26, item 3)", "",
+           f"Hausdorff distance (chord 1) of the chosen member to the continuous LAC of the same data, "
+           f"N = {', '.join(map(str, CRIT_NS))}; `*`: the chosen member is the two-sided S-dLAC "
+           "(docs/two_sided_s.md).  Rate: least-squares slope of log H against log N over N >= "
+           f"{FIT_FROM}; monotone: H falls at every doubling.", ""]
+    for a in CRIT_ALPHAS:
+        for shape, data in (("C", C_DATA), ("S", S_DATA)):
+            res = criteria_study(a, *map(math.radians, data), CRIT_NS)
+            out += [f"### {shape}-shaped, theta0 = {data[0]:g} deg, theta1 = {data[1]:g} deg, alpha = {a:.4g} "
+                    f"(reference: {res['reference']})", "",
+                    "| N | " + " | ".join(CRITERIA) + " |", "|---:|" + "---:|" * len(CRITERIA)]
+            for k, N in enumerate(CRIT_NS):
+                cells = [f"{fmt(res[c][k]['H'])}{'*' if res[c][k]['two_sided'] else ''}" for c in CRITERIA]
+                out.append(f"| {N} | " + " | ".join(cells) + " |")
+            out.append("| rate | " + " | ".join(fmt(rate(res[c], "H"), ".2f") for c in CRITERIA) + " |")
+            out.append("| monotone | " + " | ".join("yes" if monotone(res[c]) else "no" for c in CRITERIA) + " |")
+            out.append("")
+            print(f"criteria: {shape}, alpha = {a:.4g} done", flush=True)
+    out += ["Columns: `energy` the minimum energy (87)/(89)/(110) (the default of `dlac solve`); "
+            "`limit_paper` the member nearest the smooth LAC among the paper's members only (the "
+            "`limit` criterion before the two-sided S-dLAC); `limit` the same over every member; "
+            "`two_sided` the two-sided S-dLAC (112) where there is one, else the minimum energy.", "",
+            "**Decision (the default for `dlac spline` and the viewer): `two_sided`.**  On C data "
+            "every criterion picks the same member and converges like 1/N.  On S data the "
+            "minimum-energy member does not converge (rate ~0: it heads to the equal-radius biarc, "
+            "docs/two_sided_s.md), `limit_paper` converges like 1/N but needs a smooth LAC per "
+            "problem and is not monotone in N in general (issue 26), while `two_sided` converges "
+            "like 1/N, monotonically, is continuous in the data (docs/two_sided_s.md, \"In the "
+            "pipeline\") and needs no smooth LAC; `limit` mostly takes the two-sided member too "
+            "(`*`).  Where no two-sided member exists (0 <= alpha <= 1, where no smooth S-LAC "
+            "exists either) `two_sided` is the minimum energy.  This is a recommendation: the "
+            "spline's and the viewer's defaults are not changed here.", ""]
+    return out + [END]
+
+
+def write_criteria(path: Path) -> None:
+    text = path.read_text() if path.exists() else ""
+    section = "\n".join(criteria_section())
+    if BEGIN in text and END in text:
+        text = text[:text.index(BEGIN)] + section + text[text.index(END) + len(END):]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section + "\n"
+    write_bytes_atomic(path, text.encode())
+
+
 def plot(c_res, s_res, path: Path):
     import matplotlib
     matplotlib.use("Agg")
@@ -126,7 +182,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs"))
     ap.add_argument("--quick", action="store_true", help="N up to 160 only")
+    ap.add_argument("--criteria", action="store_true", help="only the section 'By criterion' of convergence.md")
     args = ap.parse_args(argv)
+    if args.criteria:
+        write_criteria(Path(args.out) / "convergence.md")
+        print(f"wrote the criteria section of {Path(args.out) / 'convergence.md'}")
+        return
     cn = [n for n in C_NS if not args.quick or n <= 160]
     sn = [n for n in S_NS if not args.quick or n <= 160]
     c_res = {a: c_study(a, *map(math.radians, C_DATA), cn) for a in ALPHAS}
@@ -137,6 +198,9 @@ def main(argv=None):
              "problem (lacg1); H_shift: to the smooth LAC whose end tangents are widened by kappa/2; "
              "b = log(q_N/q_0) against the smooth log(q_end/q_start).", ""]
     lines += c_section(c_res) + s_section(s_res)
+    old = (out / "convergence.md").read_text() if (out / "convergence.md").exists() else ""
+    if BEGIN in old and END in old:                       # the criteria section: kept (--criteria rewrites it)
+        lines += [old[old.index(BEGIN):old.index(END) + len(END)]]
     write_bytes_atomic(out / "convergence.md", ("\n".join(lines) + "\n").encode())
     plot(c_res, s_res, out / "convergence.png")
     print(f"wrote {out / 'convergence.md'} and {out / 'convergence.png'}")

@@ -2,6 +2,7 @@
 measured on families solved by the pipeline; distances and limits in explorer.theory.limits."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -10,7 +11,8 @@ from ..model.errors import DLACError
 from ..model.problem import G1Problem
 from ..pipeline.solve import solve_problems
 from ..theory.lacg1 import principal, solve_c
-from ..theory.limits import SMOOTH_SAMPLES, equal_radius_biarc, hausdorff, member_distances, smooth_s_in_window
+from ..theory.limits import (SMOOTH_SAMPLES, equal_radius_biarc, hausdorff, limit_member, member_distances,
+                             smooth_s_in_window)
 
 
 # ------------------------------------------------------------------------------------------
@@ -74,7 +76,7 @@ def s_study(alpha: float, theta0: float, theta1: float, Ns) -> list[dict]:
 # distance to the continuous LAC by criterion (issue 26 item 3, docs/convergence.md)
 # ------------------------------------------------------------------------------------------
 
-CRITERIA = ("energy", "limit", "two_sided")
+CRITERIA = ("energy", "limit_paper", "limit", "two_sided")   # limit_paper: limit over the paper's members
 
 
 def reference_polyline(pb: G1Problem, samples: int = SMOOTH_SAMPLES) -> tuple[np.ndarray, str]:
@@ -103,10 +105,17 @@ def criteria_study(alpha: float, theta0: float, theta1: float, Ns, criteria=CRIT
     R, source = reference_polyline(_problem(alpha, theta0, theta1, 10))
     out: dict = {"reference": source}
     for crit in criteria:
-        fams = solve_problems([_problem(alpha, theta0, theta1, N) for N in Ns], criterion=crit)
-        out[crit] = [{"N": N, "H": hausdorff(f.chosen.vertices, R) if f.chosen is not None else math.nan,
-                      "two_sided": bool(f.chosen is not None and f.chosen.two_sided),
-                      "n": None if f.chosen is None else f.chosen.n} for N, f in zip(Ns, fams)]
+        paper = crit == "limit_paper"           # the limit criterion over the paper's members only
+        fams = solve_problems([_problem(alpha, theta0, theta1, N) for N in Ns], criterion="limit" if paper else crit)
+        rows = []
+        for N, f in zip(Ns, fams):
+            if paper:
+                f = dataclasses.replace(f, solutions=[s for s in f.solutions if not s.two_sided], notes=[])
+                f.choice = limit_member(f)[0]
+            rows.append({"N": N, "H": hausdorff(f.chosen.vertices, R) if f.chosen is not None else math.nan,
+                         "two_sided": bool(f.chosen is not None and f.chosen.two_sided),
+                         "n": None if f.chosen is None else f.chosen.n})
+        out[crit] = rows
     return out
 
 
