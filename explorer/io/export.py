@@ -43,7 +43,7 @@ def smooth_curve(fam):
         return None
 
 
-CRITERION_NAMES = {"energy": "minimum energy", "limit": "limit-consistent"}
+CRITERION_NAMES = {"energy": "minimum energy", "limit": "limit-consistent", "two_sided": "two-sided S-dLAC"}
 
 
 def collect(scene, families, *, all_members: bool = False, smooth: bool = False,

@@ -7,7 +7,7 @@ image, <scene>.<variant>.png).
     map = false                   # as `dlac render --map`
     comb = false                  # as `dlac render --comb`
     max_panels = 12               # as `dlac render --max-panels`
-    choose = "energy"             # as `dlac render --choose` ("energy" or "limit")
+    choose = "energy"             # as `dlac render --choose` ("energy", "limit" or "two_sided")
     include_rejected = false      # as `dlac render --include-rejected` (or [candidates]'s)
     [render.variants]             # more renders of the same scene: a name -> the keys above
     map_comb = { map = true, comb = true, size = "1000x625" }
@@ -41,7 +41,7 @@ RENDER_KEYS = {"size", "map", "comb", "max_panels", "choose", "include_rejected"
 OPTION_KEYS = ("size", "map", "comb", "max_panels", "choose", "include_rejected")
 UNITS = ("mm", "cm", "m", "in", "ft")          # a scene's `units`: explorer.model.drawing.UNIT_SCALE
 DEFAULT_UNITS = "mm"
-CHOICES = ("energy", "limit")
+CHOICES = ("energy", "limit", "two_sided")
 VARIANT_KEYS = RENDER_KEYS - {"variants"}
 NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 

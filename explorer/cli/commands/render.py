@@ -52,7 +52,7 @@ def add_render_arguments(p, keys=("size", "map", "comb", "max_panels", "choose",
         p.add_argument("--size", default=None, metavar="WxH",
                        help="image size in pixels (default: [render] size, else 1600x1000)")
     if "choose" in keys:
-        p.add_argument("--choose", default=None, choices=("energy", "limit"),
+        p.add_argument("--choose", default=None, choices=("energy", "limit", "two_sided"),
                        help="choice criterion (see `dlac solve --help`; default: [render] choose, else energy)")
     if "include_rejected" in keys:
         p.add_argument("--include-rejected", action=flag, default=None,
