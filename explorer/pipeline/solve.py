@@ -224,7 +224,7 @@ def _spiral_rows(problems: Problems, frames: Frames, rows: np.ndarray, all_n: bo
 
 def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
                 progress=None, float32: bool = False, straight: str = "raise", with_families: bool = False,
-                estimate: bool = True, two_sided: str = "auto") -> Batch:
+                estimate: bool = True, two_sided: str = "never") -> Batch:
     """Solve every problem of the batch (C- and S-shaped mixed).  every_n: the caller lists
     every S candidate n in 1..N-1 (the API's families): the estimate counts them (the device
     builds only the n near (85), the others cannot be ok).  estimate=False: no estimate (a
@@ -234,10 +234,13 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     The request's memory and work are estimated first (explorer.pipeline.limits; with_families:
     the caller builds the Solution objects too): beyond limits.max_memory / max_work, DLACError
     before anything of that size is allocated.
-    two_sided: "auto" keeps an S problem's two-sided row (explorer.pipeline.twosided) where it
-    has less energy than every ok paper row (so where the paper's family is empty); "always"
-    keeps it wherever it exists (the limit criterion measures it too); inflecting C data keep it
-    either way."""
+    two_sided: "never" (the default: the paper's rows only, what explorer.spline solves with);
+    "auto" keeps an S problem's two-sided row (explorer.pipeline.twosided) where it has less
+    energy than every ok paper row (so where the paper's family is empty) and marks the C rows of
+    inflecting data (116) `inflecting`, with their two-sided row; "always" keeps every two-sided
+    row (the limit and two_sided criteria measure it): the API and the sweep use these."""
+    if two_sided not in ("never", "auto", "always"):
+        raise DLACError(f"two_sided must be 'never', 'auto' or 'always', got {two_sided!r}")
     problems = as_problems(problems)
     be = backend if hasattr(backend, "s_solve") else get_backend(backend, float32=float32)   # a name: BackendError
     frames = problems.frames()
@@ -270,16 +273,17 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     clear = c_clear_of_collapse(C["q0"][ok], C["beta"][ok], problems.N[pc], frames.ell[pc],
                                 np.maximum(np.abs(frames.ox[pc]), np.abs(frames.oy[pc])))
     collapsed_rows(C, problems, frames, ok[~clear], np.full(int(np.sum(~clear)), SHAPE_C))
-    inflect = np.zeros(len(problems), bool)
-    inflect[c_rows[twosided.inflecting(problems, frames, c_rows)]] = True
-    C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
-    T = twosided.two_sided_rows(problems, frames, np.concatenate(
-        [twosided.smooth_s_rows(problems, s_rows), np.flatnonzero(inflect)]))
-    if two_sided == "auto":
-        T = twosided.keep_least_energy(T, S, len(problems))
-    elif two_sided != "always":
-        raise DLACError(f"two_sided must be 'auto' or 'always', got {two_sided!r}")
-    groups = [S, C, T]
+    groups = [S, C]
+    T = {"problem": np.zeros(0, np.int64)}
+    if two_sided != "never":
+        inflect = np.zeros(len(problems), bool)
+        inflect[c_rows[twosided.inflecting(problems, frames, c_rows)]] = True
+        C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
+        T = twosided.two_sided_rows(problems, frames, np.concatenate(
+            [twosided.smooth_s_rows(problems, s_rows), np.flatnonzero(inflect)]))
+        if two_sided == "auto":
+            T = twosided.keep_least_energy(T, S, len(problems))
+        groups.append(T)
     c_count = np.full(len(problems), -1, np.int64)
     c_count[c_rows] = c_cnt
     spirals = Spiral()
@@ -406,13 +410,15 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 # ---------------------------------------------------------------------------------------------
 
 def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy",
-                   limits: Limits = Limits(), progress=None) -> list:
+                   limits: Limits = Limits(), progress=None, two_sided: str | None = None) -> list:
     """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order.
     limits.max_memory / max_work bound the request (DLACError beyond them); progress(fraction)
     after every kernel slice.  A straight problem (both tangents along the chord) gets its own
-    family, empty with status straight_segment; the others are solved."""
+    family, empty with status straight_segment; the others are solved.  two_sided: which
+    two-sided members the families keep (solve_batch; None: "always" for the criteria that
+    measure them, limit and two_sided, else "auto"; the energy choice is the same either way)."""
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True,
-                        progress=progress, straight="skip", two_sided="always" if criterion in ALWAYS_TWO_SIDED else "auto")
+                        progress=progress, straight="skip", two_sided=two_sided or ("always" if criterion in ALWAYS_TWO_SIDED else "auto"))
     return families(batch, all_n=all_n, criterion=criterion)
 
 

@@ -102,7 +102,9 @@ def _run(args):
     from ...io.progress import Progress
     bar = Progress(1.0, label="solve", unit="")                # a terminal only, after a second
     try:
-        families = solve_problems(scene.problems, backend=args.backend, all_n=all_n, criterion=criteria[0],
+        from ...pipeline.choose import ALWAYS_TWO_SIDED
+        two = "always" if any(c in ALWAYS_TWO_SIDED for c in criteria) else None     # every criterion's members
+        families = solve_problems(scene.problems, backend=args.backend, all_n=all_n, criterion=criteria[0], two_sided=two,
                                   limits=limits, progress=bar.update)
     finally:
         bar.close()
