@@ -263,3 +263,15 @@ def test_render_legend_names_them():
     rows = [label for _, label, _ in _legend_rows(fam, feasible(fam), None)]
     assert rows[0].startswith("two-sided n = ") and flagged(fam) == [0]
     assert any("smooth LAC inflects" in r for r in rows) and not any("(83)/(84)" in r for r in rows)
+
+
+@pytest.mark.parametrize("p", [-0.999, -0.5, -0.2, 0.5, 3.0, 64.0])
+def test_branch_series_is_gauss_jacobi(p):
+    """(118), the power series of I(P) that (116) uses (no scipy on the solve's path), against
+    lacg1.s_branch's Gauss-Jacobi quadrature, P up to 4 pi: relative 1e-8 (measured: <= 1e-13 up to
+    P = 2 pi, 2e-9 at P = 4 pi and p = 64, where the series' terms cancel)."""
+    from explorer.theory.inflecting import branch_integral
+    from explorer.theory.lacg1 import s_branch
+    P = np.array([1e-3, 0.3, 1.0, 2.5, math.pi, 6.0, 4 * math.pi])
+    a, b = branch_integral(P, p), s_branch(P, p)
+    assert np.all(np.abs(a - b) <= 1e-8 * np.abs(b))

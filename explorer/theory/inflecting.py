@@ -8,7 +8,7 @@ the start at
 
     A_end = theta1 + arg I(Theta),     A_start = theta0 - arg I(Theta),     I(P) = int_0^P psi^p e^{i psi} d psi   (114)
 
-(p = 1/a; I is lacg1.s_branch).  A C-LAC solves the data when the chord direction 0 lies
+(p = 1/a; I is lacg1.s_branch, here by its power series (118) to stay free of scipy).  A C-LAC solves the data when the chord direction 0 lies
 between the two limits,
 
     min(A_end, A_start) <= 0 <= max(A_end, A_start),                                            (115)
@@ -25,7 +25,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from .lacg1 import s_branch
+SERIES = 80                 # terms of (118): P^k / k! below 1e-16 of the largest for P <= 4 pi
+
+
+def branch_integral(P, p: float) -> np.ndarray:
+    """I(P) = int_0^P psi^p e^{i psi} d psi (p > -1, P >= 0) by its power series
+
+        I(P) = sum_{k >= 0} i^k P^(p + k + 1) / (k! (p + k + 1))                                 (118)
+
+    (term-by-term integration of e^{i psi}); vectorised over P."""
+    P = np.atleast_1d(np.asarray(P, float))
+    k = np.arange(SERIES, dtype=float)
+    logfact = np.concatenate([[0.0], np.cumsum(np.log(k[1:]))])
+    with np.errstate(divide="ignore"):
+        mag = np.exp((p + k[None, :] + 1) * np.log(P[:, None]) - logfact[None, :]) / (p + k[None, :] + 1)
+    return np.sum(mag * (1j ** (k % 4))[None, :], axis=1)
 
 
 ALPHA_BELOW = -1e-3         # alpha <= this: p = 1/a >= -0.999 (the weight x^p of I integrable in Gauss-Jacobi)
@@ -52,7 +66,7 @@ def inflects(theta0, theta1, alpha) -> np.ndarray:
         i = np.flatnonzero(has_s & (al == a) & (Th > 0))
         if not len(i):
             continue
-        I = s_branch(Th[i], 1.0 / (a - 1.0))
+        I = branch_integral(Th[i], 1.0 / (a - 1.0))
         arg = Th[i] / 2 + np.angle(I * np.exp(-0.5j * Th[i]))             # unwrapped about Theta / 2
         A_end, A_start = t1[i] + arg, t0[i] - arg                         # (114)
         out[i] = ~((np.minimum(A_end, A_start) <= 0) & (0 <= np.maximum(A_end, A_start)))   # (115), (116)

@@ -12,11 +12,11 @@ takes the offset rule (108)-(109); equal_sides() is the paper's member (kappa_L 
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..model.errors import DLACError
 from ..model.problem import G1Problem
@@ -45,8 +45,21 @@ def delta_star(alpha: float) -> float:
     if not (math.isfinite(alpha) and alpha < 0):
         raise DLACError(f"the offset rule (109) needs alpha < 0 or alpha > 1 (a smooth S-LAC), "
                          f"got alpha = {alpha!r}; pass delta")
-    p = 1.0 / (alpha - 1.0)
-    return brentq(lambda d: hurwitz_zeta(-p, d) - 0.5 * d ** p, 1e-12, 10.0, xtol=1e-15, rtol=1e-15)
+    return _delta_star(1.0 / (alpha - 1.0))
+
+
+@functools.lru_cache(maxsize=64)
+def _delta_star(p: float) -> float:
+    """The root of (109) by bisection on log delta in [1e-12, 10] (the left side minus the right
+    decreases, docs/two_sided_s.md): no scipy on the solve's path (explorer.solve loads numpy only)."""
+    f = lambda d: hurwitz_zeta(-p, d) - 0.5 * d ** p  # noqa: E731
+    lo, hi = math.log(1e-12), math.log(10.0)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid in (lo, hi):
+            break
+        lo, hi = (mid, hi) if f(math.exp(mid)) > 0 else (lo, mid)
+    return math.exp(0.5 * (lo + hi))
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,6 +142,7 @@ def _member(theta0, theta1, alpha, N, n, ti, dbar) -> TwoSidedMember | None:
 def _roots(fun, xs, fs):
     out = []
     for i in np.nonzero(np.isfinite(fs[:-1]) & np.isfinite(fs[1:]) & (np.sign(fs[:-1]) * np.sign(fs[1:]) < 0))[0]:
+        from scipy.optimize import brentq
         out.append(brentq(fun, xs[i], xs[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps))
     return out
 
