@@ -268,7 +268,7 @@ def test_render_legend_names_them():
 @pytest.mark.parametrize("p", [-0.999, -0.5, -0.2, 0.5, 3.0, 64.0])
 def test_branch_series_is_gauss_jacobi(p):
     """(118), the power series of I(P) that (116) uses (no scipy on the solve's path), against
-    lacg1.s_branch's Gauss-Jacobi quadrature, P up to 4 pi: relative 1e-8 (measured: <= 1e-13 up to
+    lacg1.s_branch's Gauss-Jacobi quadrature, P up to 4 pi: relative 1e-8 (measured: <= 5.4e-12 up to
     P = 2 pi, 2e-9 at P = 4 pi and p = 64, where the series' terms cancel)."""
     from explorer.theory.inflecting import branch_integral
     from explorer.theory.lacg1 import s_branch
