@@ -4,7 +4,8 @@
     inflecting(problems, frames, c_rows) -> bool per c_row      C data whose smooth LAC inflects (116)
     solution(fr, pb, n, theta_i, dbar, status) -> Solution      one member in full (the API's families)
 
-solve_batch gives every S problem of alpha < 0 or alpha > 1 (where the smooth S-LAC (76) and
+With two_sided="auto" or "always" (the API, the sweep; the default "never" is the paper's rows
+only, what explorer.spline uses) solve_batch gives every S problem of alpha < 0 or alpha > 1 (where the smooth S-LAC (76) and
 the offset rule (109)/(109') exist; has_smooth_s: alpha <= -1e-3 or >= 1 + 1/64) one two-sided
 row beside the paper's rows, and every C
 problem whose data inflect (116) one too (its C rows get status `inflecting`).  The rows are
