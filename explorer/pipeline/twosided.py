@@ -1,18 +1,18 @@
-"""The two-sided S-dLAC in the batch (docs/two_sided_s.md (97)-(116)): rows and members.
+"""The two-sided S-dLAC in the batch (docs/two_sided_s.md (97)-(118)): rows and members.
 
     two_sided_rows(problems, frames, rows) -> row columns      the (112) member of each problem
     inflecting(problems, frames, c_rows) -> bool per c_row      C data whose smooth LAC inflects (116)
     solution(fr, pb, n, theta_i, dbar, status) -> Solution      one member in full (the API's families)
 
 With two_sided="auto" or "always" (the API, the sweep; the default "never" is the paper's rows
-only, what explorer.spline uses) solve_batch gives every S problem of alpha < 0 or alpha > 1 (where the smooth S-LAC (76) and
-the offset rule (109)/(109') exist; has_smooth_s: alpha <= -1e-3 or >= 1 + 1/64) one two-sided
-row beside the paper's rows, and every C
-problem whose data inflect (116) one too (its C rows get status `inflecting`).  The rows are
-computed on the host in numpy for every backend (explorer.theory.two_sided_batch), so every
-backend agrees on them by construction.  The paper's rows are unchanged; the minimum-energy
-choice runs over the paper's ok members and the two-sided one ((110) is (89) per branch,
-docs/two_sided_s.md (117)).  The window of n: (113).
+only, what explorer.spline uses) solve_batch gives every S problem of alpha < 0 or alpha > 1
+(where the smooth S-LAC (76) and the offset rule (109)/(109') exist; has_smooth_s: alpha <=
+-1e-3 or >= 1 + 1/64) one two-sided row beside the paper's rows, and every C problem whose data
+inflect (116) one too (its C rows get status `inflecting`).  The rows are computed on the host in
+numpy for every backend (explorer.theory.two_sided_batch), so every backend agrees on them by
+construction.  The paper's rows are unchanged; the minimum-energy choice runs over the paper's
+ok members and the two-sided one (docs/two_sided_s.md (117): (110) is (89) per branch).  The
+window of n: (113).
 """
 from __future__ import annotations
 
