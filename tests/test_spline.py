@@ -136,7 +136,9 @@ def test_end_curvatures_match_the_solutions():
         for a, b in itertools.product(range(2), range(2)):
             if not np.isfinite(pairs.excess[j][a, b]):
                 continue
-            fam = explorer.solve(*pts[j], A[j][a], *pts[j + 1], B[j][b], alpha=-2.0 / 3.0, N=25)
+            # the spline solves the paper's members only (solve_batch two_sided="never")
+            fam = explorer.solve_problems([explorer.G1Problem(*pts[j], A[j][a], *pts[j + 1], B[j][b], -2.0 / 3.0, 25)],
+                                          two_sided="never")[0]
             sol = fam.chosen
             shapes.add((sol.shape, fam.frame.mirror))
             assert pairs.c0[j][a, b] == pytest.approx(sol.curvature[0], rel=1e-9)
