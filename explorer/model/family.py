@@ -49,9 +49,13 @@ class Solution:
     log_z : S: the natural log of z; near alpha = 1 z lies outside the float range (then inf or 0)
         while log_z, q, the vertices and the energies are exact.  None for C.
     two_sided : True for a two-sided S-dLAC (docs/two_sided_s.md (97)-(112), beyond the paper):
-        its branches turn by kappa (= kappa_L) before the inflection edge n and kappa_r after it,
-        with offsets delta (= delta_L) and delta_r and scales z (= z_L) and z_r (world); theta_i
-        its inflection direction (chord frame); energy is (110).  False (those None) otherwise.
+        its branches turn by kappa (= kappa_L) before the inflection edge n and by kappa_r after
+        it, with offsets delta (= delta_L) and delta_r, scales z (= z_L) and z_r; energy is (110).
+        False otherwise (then the four fields below are None).
+    kappa_r : two-sided: the turning angle kappa_R after the inflection edge (105).
+    delta_r : two-sided: the offset delta_R of the right branch (104).
+    z_r : two-sided: the scale z_R of the right branch (103), paper frame with l = |end - start|.
+    theta_i : two-sided: the inflection direction theta_I (98), chord frame.
     """
     shape: str
     status: str
