@@ -61,6 +61,14 @@ class Solution:
         near alpha = 1 z lies outside the float range while log_z, q, the vertices and the
         energies are exact: then z is None and z_note says so (Z_NOTE).  None for C.
     z_note : why z is None for an S member (Z_NOTE); None where z is given, and for C.
+    two_sided : True for a two-sided S-dLAC (docs/two_sided_s.md (97)-(112), beyond the paper):
+        its branches turn by kappa (= kappa_L) before the inflection edge n and by kappa_r after
+        it, with offsets delta (= delta_L) and delta_r, scales z (= z_L) and z_r; energy is (110).
+        False otherwise (then the four fields below are None).
+    kappa_r : two-sided: the turning angle kappa_R after the inflection edge (105).
+    delta_r : two-sided: the offset delta_R of the right branch (104).
+    z_r : two-sided: the scale z_R of the right branch (103), paper frame with l = |end - start|.
+    theta_i : two-sided: the inflection direction theta_I (98), chord frame.
     """
     shape: str
     status: str
@@ -82,6 +90,11 @@ class Solution:
     ratio: float | None = None
     log_z: float | None = None
     z_note: str | None = None
+    two_sided: bool = False
+    kappa_r: float | None = None
+    delta_r: float | None = None
+    z_r: float | None = None
+    theta_i: float | None = None
 
     def curve(self) -> DLACCurve:
         """This dLAC as a curve object (explorer.DLACCurve): piecewise linear in arc length,
@@ -104,7 +117,8 @@ class Solution:
             "n": self.n, "delta": self.delta, "z": self.z if self.z is None or 0 < self.z < math.inf else None,
             "log_z": self.log_z, "z_note": self.z_note, "beta": self.beta,
             "ratio": self.ratio, "kappa": self.kappa, "energy": self.energy, "energy_direct": self.energy_direct,
-            "status": self.status, "vertices": self.vertices.tolist(),
+            "status": self.status, "two_sided": self.two_sided, "kappa_r": self.kappa_r, "delta_r": self.delta_r,
+            "z_r": self.z_r, "vertices": self.vertices.tolist(),
         }
 
 
@@ -138,11 +152,14 @@ class Family:
     solutions : the members (explorer.Solution): S by n, then by root; C every root of (72).
     rejected : the candidates that gave no curve (explorer.Rejected), each with its reason.
     choice : index into `solutions` of the chosen member (None: none chosen); `chosen` is it.
-    criterion : the choice criterion: "energy" (minimum (87)/(89), end of Sec. 7.2) or "limit"
-        (nearest the smooth LAC of the same data).
+    criterion : the choice criterion: "energy" (minimum (87)/(89), end of Sec. 7.2, over the paper's
+        members and the two-sided one, (110)), "limit" (nearest the smooth LAC of the same data) or
+        "two_sided" (the two-sided S-dLAC (112) where there is one, docs/two_sided_s.md).
     n_range : S: Lemma 7.1's range (85) of n, (lo, hi); None for C.
     bound_86 : S: the bound (86) on N; None for C.
     notes : remarks, e.g. why a criterion chose nothing or a root count other than one.
+    no_choice : why the criterion chose no feasible member (e.g. "limit" without a smooth LAC);
+        reason() returns it.
     """
     problem: G1Problem
     frame: Frame
@@ -153,6 +170,7 @@ class Family:
     n_range: tuple[float, float] | None = None
     bound_86: float | None = None
     notes: list[str] = field(default_factory=list)
+    no_choice: str | None = None
 
     @property
     def shape(self) -> str:
@@ -174,9 +192,13 @@ class Family:
         return counts
 
     def reason(self) -> str | None:
-        """Why the family has no feasible member (None when it has one)."""
-        if any(s.status == "ok" for s in self.solutions):
+        """Why the family has no chosen member (None when it has one): it has no feasible member
+        (the statuses say why), or the criterion chose none of them (`no_choice`, what
+        `dlac solve` names too)."""
+        if self.choice is not None:
             return None
+        if any(s.status == "ok" for s in self.solutions):
+            return self.no_choice or f"criterion {self.criterion!r} chose no member"
         if any(r.status == "straight_segment" for r in self.rejected):
             return STRAIGHT
         counts = ", ".join(f"{v} {k}" for k, v in sorted(self.status_counts().items()))
@@ -189,6 +211,8 @@ class Family:
                 msg += "; theta0 = theta1 makes kappa (82) vanish for every n != N/2"
             elif self.bound_86 is not None and pb.N < self.bound_86:
                 msg += f"; (86) needs N >= {self.bound_86:.2f}"
+            if 0 <= pb.alpha <= 1:
+                msg += "; the two-sided S-dLAC (docs/two_sided_s.md) needs alpha < 0 or alpha > 1"
             return msg + (f" (candidates: {counts})" if counts else "")
         msg = f"no C-shaped dLAC for N = {pb.N}, alpha = {alpha_text(pb.alpha)} ({counts or 'no root of (72)'})"
         if self.frame.theta0 == 0.0 or self.frame.theta1 == 0.0:

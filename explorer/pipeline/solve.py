@@ -31,9 +31,10 @@ from ..model.errors import InputError
 from ..model.problem import STRAIGHT, Frame, Frames, G1Problem, collapsing
 from ..model.problems import Problems, as_problems
 from ..theory import logspiral_rows
-from . import cshape
+from . import cshape, twosided
 from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch, Spiral
 from .candidates import CInputs, c_inputs
+from .choose import ALWAYS_TWO_SIDED
 from .families import families
 from .limits import (Limits, lemma_count, c_grid_points, c_slice_curves, estimate_batch, fixed_slices,
                      weighted_slices)
@@ -223,7 +224,7 @@ def _spiral_rows(problems: Problems, frames: Frames, rows: np.ndarray, all_n: bo
 
 def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False, limits: Limits = Limits(),
                 progress=None, float32: bool = False, straight: str = "raise", with_families: bool = False,
-                estimate: bool = True) -> Batch:
+                estimate: bool = True, two_sided: str = "never") -> Batch:
     """Solve every problem of the batch (C- and S-shaped mixed).  every_n: the caller lists
     every S candidate n in 1..N-1 (the API's families): the estimate counts them (the device
     builds only the n near (85), the others cannot be ok).  estimate=False: no estimate (a
@@ -232,7 +233,14 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     chord (Frames.straight) raises DLACError, or with straight="skip" is left without rows.
     The request's memory and work are estimated first (explorer.pipeline.limits; with_families:
     the caller builds the Solution objects too): beyond limits.max_memory / max_work, DLACError
-    before anything of that size is allocated."""
+    before anything of that size is allocated.
+    two_sided: "never" (the default: the paper's rows only, what explorer.spline solves with);
+    "auto" keeps an S problem's two-sided row (explorer.pipeline.twosided) where it has less
+    energy than every ok paper row (so where the paper's family is empty) and marks the C rows of
+    inflecting data (116) `inflecting`, with their two-sided row; "always" keeps every two-sided
+    row (the limit and two_sided criteria measure it): the API and the sweep use these."""
+    if two_sided not in ("never", "auto", "always"):
+        raise InputError(f"two_sided must be 'never', 'auto' or 'always', got {two_sided!r}")
     problems = as_problems(problems)
     be = backend if hasattr(backend, "s_solve") else get_backend(backend, float32=float32)   # a name: BackendError
     frames = problems.frames()
@@ -266,6 +274,16 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
                                 np.maximum(np.abs(frames.ox[pc]), np.abs(frames.oy[pc])))
     collapsed_rows(C, problems, frames, ok[~clear], np.full(int(np.sum(~clear)), SHAPE_C))
     groups = [S, C]
+    T = {"problem": np.zeros(0, np.int64)}
+    if two_sided != "never":
+        inflect = np.zeros(len(problems), bool)
+        inflect[c_rows[twosided.inflecting(problems, frames, c_rows)]] = True
+        C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
+        T = twosided.two_sided_rows(problems, frames, np.concatenate(
+            [twosided.smooth_s_rows(problems, s_rows), np.flatnonzero(inflect)]))
+        if two_sided == "auto":
+            T = twosided.keep_least_energy(T, S, len(problems))
+        groups.append(T)
     c_count = np.full(len(problems), -1, np.int64)
     c_count[c_rows] = c_cnt
     spirals = Spiral()
@@ -277,7 +295,7 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
     is_s = rows["shape"] == SHAPE_S
     for key, mask in (("z", is_s), ("q0", np.ones(len(ell), bool))):   # unit chord -> world
         _to_world(rows, key, ell, mask, spirals, flag=key != "z")
-    chosen = _choose(rows, len(problems), np.isin(rows["problem"], s_rows))
+    chosen = _choose(rows, len(problems), np.isin(rows["problem"], np.setdiff1d(s_rows, T["problem"])))
     del rows["chosen"]
     return Batch(problems, frames, rows, chosen, s_solved, c_count, spirals)
 
@@ -396,7 +414,7 @@ def _to_world(rows: dict, key: str, ell: np.ndarray, mask: np.ndarray, spirals: 
 # ---------------------------------------------------------------------------------------------
 
 def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion: str = "energy",
-                   limits: Limits = Limits(), progress=None) -> list:
+                   limits: Limits = Limits(), progress=None, two_sided: str | None = None) -> list:
     """Solve a batch of G1 problems (C- and S-shaped mixed); one Family each, in order.
     limits.max_memory / max_work bound the request (LimitError beyond them); progress(fraction)
     after every kernel slice.  A straight problem (both tangents along the chord) gets its own
@@ -411,6 +429,9 @@ def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion:
             (the member nearest the smooth LAC; explorer.pipeline.choose).
         limits: explorer.pipeline.limits.Limits (max_memory, max_work, chunk_segments).
         progress: None, or a callable(fraction) called after every kernel slice.
+        two_sided: which two-sided S-dLAC members (docs/two_sided_s.md) the families keep
+            (solve_batch; None: "always" for the criteria that measure them, limit and
+            two_sided, else "auto"; the energy choice is the same either way).
 
     Returns:
         A list of explorer.Family, one per problem in order: .solutions, .chosen (None where no
@@ -433,7 +454,7 @@ def solve_problems(problems, *, backend="numpy", all_n: bool = False, criterion:
         'both tangents lie along the chord:'
     """
     batch = solve_batch(problems, backend, all_n=all_n, every_n=True, limits=limits, with_families=True,
-                        progress=progress, straight="skip")
+                        progress=progress, straight="skip", two_sided=two_sided or ("always" if criterion in ALWAYS_TWO_SIDED else "auto"))
     return families(batch, all_n=all_n, criterion=criterion)
 
 

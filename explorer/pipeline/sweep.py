@@ -64,6 +64,7 @@ FAMILY_SCHEMA = pa.schema([
     ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()),
     ("energy_direct", pa.float64()), ("residual_91", pa.float64()), ("residual_80", pa.float64()),
     ("status", STATUS_TYPE), ("chosen", pa.bool_()), ("reason", pa.string()),
+    ("two_sided", pa.bool_()), ("kappa_r", pa.float64()), ("delta_r", pa.float64()),
 ])
 
 CANDIDATE_SCHEMA = pa.schema([
@@ -88,6 +89,7 @@ REASONS = {
     (STATUS["violates_84"], 0): "only members violating (84) (theta_I > 0), solved with all_n",
     (STATUS["straight_segment"], 0): "both tangents lie along the chord: the straight segment, no dLAC",
     (STATUS["straight_segment"], 1): "both tangents lie along the chord: the straight segment, no dLAC",
+    (STATUS["inflecting"], 1): "C-shaped data whose smooth LAC inflects (116): no C-shaped LAC solves them",
 }
 REASON_TEXTS = sorted(set(REASONS.values()))
 # (status, shape) -> the index of its reason text; a status without one reads as no_root's
@@ -151,11 +153,12 @@ def _names(problems: Problems, local: np.ndarray) -> pa.Array:
 
 
 def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, limits: Limits = Limits(),
-                progress=None, float32: bool = False, estimate: bool = True) -> pa.Table:
+                progress=None, float32: bool = False, estimate: bool = True, two_sided: str = "auto") -> pa.Table:
     """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
     (default 0..len-1).  backend: a backend object, or its id (then made here by
     kernels.get_backend(backend, float32), once per process: what a remote worker passes).
-    progress(fraction) is called after every kernel slice with the share of the chunk done."""
+    progress(fraction) is called after every kernel slice with the share of the chunk done.
+    two_sided: which two-sided rows are kept (solve_batch: "auto", or "always")."""
     problems = as_problems(problems)
     if isinstance(backend, str):
         backend = get_backend(backend, float32=float32)
@@ -163,7 +166,7 @@ def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, lim
     if len(ids) != len(problems):
         raise ValueError("problem_ids and problems differ in length")
     batch = solve_batch(problems, backend, all_n=all_n, limits=limits, progress=progress, straight="skip",
-                        estimate=estimate)
+                        estimate=estimate, two_sided=two_sided)
     return family_table(batch, ids)
 
 
@@ -211,8 +214,10 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
     chosen[at] = batch.chosen
     reason_code = np.full(m + k, -1, np.int32)
     reason_code[extra_at] = _REASON_CODES[np.minimum(extra["status"], len(STATUS_NAMES) - 1), extra["shape"]]
+    inflecting = np.flatnonzero(at & (rows["status"] == STATUS["inflecting"]))     # a member's own reason
+    reason_code[inflecting] = REASON_TEXTS.index(REASONS[(STATUS["inflecting"], 1)])
+    member = at
     local = rows["problem"]
-    member = reason_code < 0
     is_s = rows["shape"] == SHAPE_S
     log_z, no_z = row_log_z(rows, problems.a[local], is_s & member)
     real = lambda k, mask=None: arrow.numeric(rows[k], pa.float64(), mask)  # noqa: E731
@@ -240,11 +245,14 @@ def family_table(batch, ids: np.ndarray) -> pa.Table:
         "kappa": real("kappa", ~member),
         "energy": real("energy", ~member),
         "energy_direct": real("energy_direct", ~member),
-        "residual_91": real("residual_91", ~member),
+        "residual_91": real("residual_91", ~member | (rows["two_sided"] != 0)),   # no (91) row for two-sided members
         "residual_80": real("residual_80", ~is_s | np.isnan(rows["residual_80"])),
         "status": arrow.dictionary(rows["status"], _STATUS_DICT),
         "chosen": arrow.boolean(chosen),
-        "reason": arrow.take_strings(reason_code, REASON_TEXTS, member),
+        "reason": arrow.take_strings(reason_code, REASON_TEXTS, reason_code < 0),
+        "two_sided": arrow.boolean(rows["two_sided"] != 0),
+        "kappa_r": real("kappa_r", np.isnan(rows["kappa_r"])),
+        "delta_r": real("delta_r", np.isnan(rows["delta_r"])),
     }
     return pa.Table.from_pydict(fields, schema=FAMILY_SCHEMA)
 
@@ -324,12 +332,13 @@ def sweep_estimate(problems, backend, *, all_n: bool = False, candidates: dict |
 
 def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
           limits: Limits = Limits(), progress=None, skip=(), check: bool = True,
-          chunks: list[range] | None = None) -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
+          chunks: list[range] | None = None, two_sided: str = "auto") -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
     """Chunk by chunk: (family table, candidates table or None, the chunk's problem range).
     candidates: {"delta": [...], "n": "all" | "lemma"} for the raw grid (scene.candidates);
     progress(done_segments, total_segments) is called after every kernel slice.  skip: indices
     of chunks (of sweep_plan) not to solve (done before: a resumed sweep).  check: first the
-    estimate (sweep_estimate) against limits.max_memory / max_work (DLACError)."""
+    estimate (sweep_estimate) against limits.max_memory / max_work (DLACError).  two_sided: as
+    sweep_chunk."""
     problems = as_problems(problems)
     grid = len(candidates["delta"]) if candidates else None
     chunks = sweep_plan(problems, backend, all_n=all_n, candidates=candidates, limits=limits) if chunks is None else chunks
@@ -349,7 +358,7 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
         size = int(np.sum(seg[rg.start:rg.stop]))
         within = (lambda frac, d=done[0], sz=size: progress(d + frac * sz, total)) if progress else None
         batch = solve_batch(part, backend, all_n=all_n, limits=limits, progress=within, straight="skip",
-                            estimate=False)
+                            estimate=False, two_sided=two_sided)
         cand = (candidates_chunk(part, backend, candidates["delta"], problem_ids=ids,
                                  n=candidates.get("n", "all"), limits=limits) if candidates else None)
         done[0] += size

@@ -1,0 +1,130 @@
+"""The two-sided S-dLAC in the batch (docs/two_sided_s.md (97)-(118)): rows and members.
+
+    two_sided_rows(problems, frames, rows) -> row columns      the (112) member of each problem
+    inflecting(problems, frames, c_rows) -> bool per c_row      C data whose smooth LAC inflects (116)
+    solution(fr, pb, n, theta_i, dbar, status) -> Solution      one member in full (the API's families)
+
+With two_sided="auto" or "always" (the API, the sweep; the default "never" is the paper's rows
+only, what explorer.spline uses) solve_batch gives every S problem of alpha < 0 or alpha > 1
+(where the smooth S-LAC (76) and the offset rule (109)/(109') exist; has_smooth_s: alpha <=
+-1e-3 or >= 1 + 1/64) one two-sided row beside the paper's rows, and every C problem whose data
+inflect (116) one too (its C rows get status `inflecting`).  The rows are computed on the host in
+numpy for every backend (explorer.theory.two_sided_batch), so every backend agrees on them by
+construction.  The paper's rows are unchanged; the minimum-energy choice runs over the paper's
+ok members and the two-sided one (docs/two_sided_s.md (117): (110) is (89) per branch).  The
+window of n: (113).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kernels import reference as ref
+from kernels.status import STATUS
+
+from ..model.family import Rejected, Solution
+from ..model.problem import Frame, G1Problem, polyline, representable
+from ..model.problems import Problems
+from ..model.problem import Frames
+from ..theory import two_sided_batch
+from ..theory.inflecting import has_smooth_s, inflects
+from ..theory.two_sided import _sides
+from .batch import SHAPE_S
+
+ORDER = 1 << 40            # the two-sided row's order: after every paper row of its problem (n x SLOTS + slot)
+
+
+def smooth_s_rows(problems: Problems, s_rows: np.ndarray) -> np.ndarray:
+    """The S problems s_rows that get a two-sided row: has_smooth_s(alpha)."""
+    return s_rows[has_smooth_s(problems.alpha[s_rows])]
+
+
+def inflecting(problems: Problems, frames: Frames, c_rows: np.ndarray) -> np.ndarray:
+    """(116) for the C problems c_rows (chord frame)."""
+    if not len(c_rows):
+        return np.zeros(0, bool)
+    return inflects(frames.theta0[c_rows], frames.theta1[c_rows], problems.alpha[c_rows])
+
+
+def direct_energy(N: int, n, delta_l, delta_r) -> np.ndarray:
+    """(87) summed with each branch's own lambda (92) (Remark 7.3): the direct sum of (110),
+    members of one N (arrays n, delta_L, delta_R).  By (97) and (103)/(104), q_k^a / z_L^a is
+    n - k + delta_L left of the edge and (delta_L / delta_R)(k - n + delta_R) right of it (linear
+    in k, no power); on an edge of branch s q^a changes by its constant step d_s, so the lambda
+    term lambda_s q_first^a q_last^a / (q_k^a q_{k+1}^a) is d_s^2 / (q_k^a q_{k+1}^a)."""
+    k = np.arange(N + 1, dtype=float)[None, :]
+    nn, dl, dr = (np.asarray(v, float)[:, None] for v in (n, delta_l, delta_r))
+    with np.errstate(all="ignore"):
+        Q = np.where(k <= nn, nn - k + dl, dl / dr * (k - nn + dr))
+        d = np.diff(Q, axis=1)
+        return np.sum(Q[:, 1:] / Q[:, :-1] + Q[:, :-1] / Q[:, 1:] + d * d / (Q[:, :-1] * Q[:, 1:]), axis=1)
+
+
+def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict:
+    """One row per problem of `rows` that has a (112) member: shape S, two_sided 1, n, delta =
+    delta_L, kappa = kappa_L, z = z_L and q0 on the unit chord (solve_batch scales them),
+    kappa_r, delta_r, energy (110), its direct sum, excess (110) - 2N, status ok, or non_finite
+    where a segment is below MIN_SEGMENT of the chord."""
+    rows = np.asarray(rows, np.int64)
+    m = two_sided_batch.chosen_members(frames.theta0[rows], frames.theta1[rows], problems.N[rows],
+                                       problems.alpha[rows])
+    f = np.flatnonzero(m["found"])
+    pr = rows[f]
+    N = problems.N[pr]
+    e_dir = np.full(len(f), np.nan)
+    for Nv in np.unique(N):
+        g = np.flatnonzero(N == Nv)
+        e_dir[g] = direct_energy(int(Nv), m["n"][f][g], m["delta_l"][f][g], m["delta_r"][f][g])
+    with np.errstate(invalid="ignore"):
+        fine = (m["qmin"][f] >= ref.MIN_SEGMENT) & np.isfinite(e_dir) & np.isfinite(m["energy"][f]) & (m["z_l"][f] > 0)
+        status = np.where(fine, STATUS["ok"], STATUS["non_finite"])
+    col = lambda k: np.asarray(m[k][f], np.float64)  # noqa: E731
+    return dict(problem=pr, order=np.full(len(f), ORDER, np.int64), shape=np.full(len(f), SHAPE_S, np.int64),
+                n=m["n"][f].astype(np.int64), delta=col("delta_l"), z=col("z_l"), q0=col("q0"), kappa=col("kappa_l"),
+                kappa_r=col("kappa_r"), delta_r=col("delta_r"), energy=col("energy"), energy_direct=e_dir,
+                excess=col("excess"), status=status.astype(np.int64), two_sided=np.ones(len(f), np.int64),
+                chosen=np.zeros(len(f), bool))
+
+
+def keep_least_energy(T: dict, S: dict, num_problems: int) -> dict:
+    """The two-sided rows T that have less energy than every ok paper row S of their problem
+    (compared as energy - 2N, reference.choice_key), or whose problem has none: where the
+    minimum-energy choice takes them (solve_batch's two_sided="auto")."""
+    best = np.full(num_problems, np.inf)
+    ok = S["status"] == STATUS["ok"]
+    np.minimum.at(best, S["problem"][ok], ref.choice_key(S["excess"][ok], S["energy"][ok]))
+    keep = ref.choice_key(T["excess"], T["energy"]) < best[T["problem"]]
+    return {k: v[keep] for k, v in T.items()}
+
+
+def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, status: str) -> Solution | Rejected:
+    """The two-sided member (n, theta_I, delta_bar) in full, vertices in the world frame: q_k (97),
+    phi_k (98), z_L (107); curvature of Remark 5.1 per side, 0 on the inflection edge."""
+    N, a = pb.N, pb.a
+    p = 1.0 / a
+    w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(fr.theta0, fr.theta1, p, N, n, np.array([theta_i]), dbar))
+    with np.errstate(all="ignore"):
+        G = float(np.dot(w, np.cos(phi)))                                  # (107): 1 / z_L
+        q1 = w / G
+    if not (G > 0 and np.all(np.isfinite(q1)) and np.min(q1) >= ref.MIN_SEGMENT):
+        return Rejected("non_finite", int(n), float(dl))
+    pts = polyline(q1, phi)
+    q, vertices = q1 * fr.ell, fr.to_world(pts)
+    if not representable(q, vertices):
+        return Rejected("non_finite", int(n), float(dl))
+    k = np.arange(N + 1)
+    side = np.sign(k - n).astype(float)
+    kap = np.where(k < n, kl, kr)
+    e_dir = float(direct_energy(N, [n], [dl], [dr])[0])
+    with np.errstate(all="ignore"):
+        Q = q1 ** a
+        return Solution(
+            shape="S", status=status, n=int(n), delta=float(dl), z=float(fr.ell / G), beta=None,
+            log_z=math.log(fr.ell / G), kappa=float(kl), energy=float(two_sided_batch.energy(n, N, dl, dr)),
+            energy_direct=e_dir, lam=float((Q[1] - Q[0]) ** 2 / (Q[0] * Q[n])),
+            q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * np.tan(kap / 2),
+            turning=np.where(k[1:] <= n, -kl, kr) * fr.sign, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
+            endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=vertices,
+            two_sided=True, kappa_r=float(kr), delta_r=float(dr), z_r=float(zr * fr.ell / G), theta_i=float(theta_i),
+        )
