@@ -129,8 +129,13 @@ def test_viewer_map_hover_and_click_load_the_cell_and_follow_alpha():
     st.release(x, y, info)
     pb = scene.problems[st.index]                               # the scene's own problem of that cell
     assert st.index != 0 and (math.degrees(pb.theta0), math.degrees(pb.theta1)) == pytest.approx((40.0, -15.0))
-    assert len([s for s in st.family.solutions if s.status == "ok"]) == hover["count"]
-    assert st.family.chosen.energy == hover["energy"]
+    # the map's cells are the paper's rows (two_sided="never", as `dlac sweep` by default); the
+    # loaded family is the API's, which adds the two-sided S-dLAC where it is the least energy
+    from explorer import solve_problems
+    paper = solve_problems([pb], backend="numpy", two_sided="never")[0]
+    assert len([s for s in paper.solutions if s.status == "ok"]) == hover["count"]
+    assert paper.chosen.energy == hover["energy"]
+    assert st.family.chosen.energy <= hover["energy"] or st.family.chosen.two_sided
     st.key("ctrl+z")
     assert st.index == 0
     key = st.map_key()

@@ -32,7 +32,7 @@ def test_sweep_has_the_rows_of_dlac_sweep(tmp_path, capsys):
                      f"theta0 = {THETA0}\ntheta1 = {THETA1}\nalpha = {[repr(a) for a in ALPHA]}\nN = {N}\n"
                      .replace("'", '"'))
     out = tmp_path / "s.parquet"
-    assert main(["sweep", str(scene), "-o", str(out), "--backend", "numpy", "--quiet"]) == 0
+    assert main(["sweep", str(scene), "-o", str(out), "--backend", "numpy", "--quiet", "--two-sided", "auto"]) == 0
     want = pq.read_table(out)
     got = sweep(np.array(THETA0)[:, None, None, None], np.array(THETA1)[:, None, None], np.array(ALPHA)[:, None],
                 np.array(N), start=(0.5, -1.0), end=(3.0, 0.5), backend="numpy")

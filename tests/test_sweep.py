@@ -86,7 +86,7 @@ def test_random_batch_table(backend, random_batch):
 def test_table_agrees_with_solve(backend, scenes, name):
     """The sweep's rows are the families of solve_problems: members, statuses and choice."""
     problems = scenes[name].problems
-    t = sweep_chunk(problems, backend)
+    t = sweep_chunk(problems, backend, two_sided="auto")                 # the API's rows
     fams = solve_problems(problems, backend=backend)
     prob, status, chosen = as_np(t, "problem"), as_np(t, "status"), as_np(t, "chosen")
     energy = np.array(t.column("energy").to_pylist(), dtype=float)

@@ -172,7 +172,7 @@ def test_backends_agree(backend):
 def test_sweep_rows_two_sided():
     """The sweep's rows: a two-sided row per band problem, chosen, with kappa_r and delta_r."""
     pbs = [G1Problem(0, 0, TH0, 1, 0, math.radians(t), -1.0, 40) for t in (24.0, 30.0, 31.0)]
-    T = sweep_chunk(pbs, "numpy").to_pydict()
+    T = sweep_chunk(pbs, "numpy", two_sided="auto").to_pydict()
     rows = [i for i in range(len(T["problem"])) if T["two_sided"][i]]
     assert sorted(T["problem"][i] for i in rows) == [0, 1, 2]
     for i in rows:
@@ -222,7 +222,7 @@ def test_inflecting_c_sweep_and_cli():
     """The sweep names the inflecting C row (status and reason); `dlac solve` prints it."""
     pbs = [G1Problem(0, 0, math.radians(70), 1, 0, math.radians(-10), -1.0, 40),
            G1Problem(0, 0, math.radians(60), 1, 0, math.radians(-30), -1.0, 40)]
-    T = sweep_chunk(pbs, "numpy").to_pydict()
+    T = sweep_chunk(pbs, "numpy", two_sided="auto").to_pydict()
     rows = list(zip(T["problem"], T["shape"], T["status"], T["chosen"], T["reason"], T["two_sided"]))
     assert [r[2:5] for r in rows if r[0] == 0 and r[1] == "C"] == [("inflecting", False, rows[0][4])]
     assert "inflects" in rows[0][4]

@@ -102,7 +102,7 @@ def writer_options(schema) -> dict:
 
 def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n: bool = False,
                 scene_path: str = "", scene_sha256: str = "", limits: Limits = Limits(),
-                progress=None, resume: bool = False) -> dict:
+                progress=None, resume: bool = False, two_sided: str = "never") -> dict:
     """Run the sweep and write PATH (and the candidates file); nothing is left on failure.
     The sweep's memory and work are checked first (explorer.pipeline.sweep.sweep_estimate).
     Each chunk's row group is written by a second thread while the next chunk is solved (at
@@ -110,7 +110,8 @@ def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n
     file of the folder .PATH.parts beside PATH (durable: fsync, then rename, then the folder's
     manifest.json), so that a killed run continues from its finished chunks when rerun with
     resume; the parts become PATH's row groups at the end and the folder is removed.  Returns
-    a summary: rows, ok rows, chosen, chunks, resumed chunks, paths."""
+    a summary: rows, ok rows, chosen, chunks, resumed chunks, paths.  two_sided: the two-sided
+    S-dLAC rows (explorer.pipeline.sweep.sweep_chunk; "never" by default)."""
     check_writable(out)
     cpath = candidates_path(out) if candidates else None
     if cpath:
@@ -125,7 +126,7 @@ def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n
     stage = staging_folder(out)
     if resume:
         return _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress,
-                                fam_schema, cand_schema, summary, scene_sha256)
+                                fam_schema, cand_schema, summary, scene_sha256, two_sided)
     if stage.exists():                               # an interrupted resumable sweep, not resumed
         shutil.rmtree(stage, ignore_errors=True)
         summary["discarded"] = str(stage)
@@ -142,7 +143,7 @@ def write_sweep(problems, backend, out, *, candidates: dict | None = None, all_n
         cw = stack.enter_context(pq.ParquetWriter(ctmp, cand_schema, **writer_options(cand_schema))) if ctmp else None
         pool = stack.enter_context(ThreadPoolExecutor(1))        # shut down before the writers close
         pending = None
-        for fam, cand, _ in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
+        for fam, cand, _ in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits, two_sided=two_sided,
                                   progress=progress, check=False, chunks=chunks):
             if pending is not None:
                 pending.result()
@@ -179,7 +180,7 @@ def after_part(written: int) -> None:
 
 
 def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress, fam_schema,
-                     cand_schema, summary, scene_sha256):
+                     cand_schema, summary, scene_sha256, two_sided="never"):
     import hashlib
     import json
     problems = as_problems(problems)
@@ -188,7 +189,7 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
     for k in COLUMNS:
         digest.update(np.ascontiguousarray(getattr(problems, k)).tobytes())
     ident = {"scene_sha256": scene_sha256, "problems": len(problems), "problems_sha256": digest.hexdigest(),
-             "all_n": bool(all_n),
+             "all_n": bool(all_n), "two_sided": two_sided,
              "backend": backend.name, "float": backend.float_type,
              "candidates": json.dumps({"delta": [float(d) for d in candidates["delta"]], "n": candidates.get("n", "all")})
              if candidates else "",
@@ -212,7 +213,7 @@ def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, l
     for k in sorted(done):
         _count(summary, done[k])
     index = {(r.start, r.stop): i for i, r in enumerate(chunks)}
-    for fam, cand, rg in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits,
+    for fam, cand, rg in sweep(problems, backend, all_n=all_n, candidates=candidates, limits=limits, two_sided=two_sided,
                                progress=progress, skip=set(done), check=False, chunks=chunks):
         k = index[(rg.start, rg.stop)]
         for table, name, schema in ((fam, "family", fam_schema), (cand, "candidates", cand_schema)):
@@ -241,7 +242,7 @@ def _part(k: int, name: str) -> str:
 
 def sweep_scene(scene, out, backend, *, candidates: bool = False, all_n: bool = False,
                 limits: Limits = Limits(), progress=None, max_problems: int | None = None,
-                resume: bool = False) -> dict:
+                resume: bool = False, two_sided: str = "never") -> dict:
     """What `dlac sweep SCENE -o OUT` does: the scene (a path, or a loaded Scene) expanded to
     problem columns, swept on the backend, written to OUT (and the candidates file).  The
     summary of write_sweep, with the seconds of the scene's expansion (scene_s) and in all
@@ -257,7 +258,7 @@ def sweep_scene(scene, out, backend, *, candidates: bool = False, all_n: bool = 
             check_writable(candidates_path(out))
     summary = write_sweep(scene.problems, backend, target, candidates=scene.candidates if candidates else None,
                           all_n=all_n, scene_path=scene.path, scene_sha256=scene.sha256, limits=limits,
-                          progress=progress, resume=resume)
+                          progress=progress, resume=resume, two_sided=two_sided)
     if is_csv(out):
         for key, dst in (("family", out), ("candidates", candidates_path(out) if candidates else None)):
             if dst is not None:

@@ -153,12 +153,14 @@ def _names(problems: Problems, local: np.ndarray) -> pa.Array:
 
 
 def sweep_chunk(problems, backend, *, problem_ids=None, all_n: bool = False, limits: Limits = Limits(),
-                progress=None, float32: bool = False, estimate: bool = True, two_sided: str = "auto") -> pa.Table:
+                progress=None, float32: bool = False, estimate: bool = True, two_sided: str = "never") -> pa.Table:
     """The family table (FAMILY_SCHEMA) of whole problems; problem_ids: their global indices
     (default 0..len-1).  backend: a backend object, or its id (then made here by
     kernels.get_backend(backend, float32), once per process: what a remote worker passes).
     progress(fraction) is called after every kernel slice with the share of the chunk done.
-    two_sided: which two-sided rows are kept (solve_batch: "auto", or "always")."""
+    two_sided: which two-sided rows are kept (solve_batch: "never", the paper's rows only, the
+    default of sweeps: the two-sided rows are solved on the host, about 2 ms a problem; "auto"
+    or "always")."""
     problems = as_problems(problems)
     if isinstance(backend, str):
         backend = get_backend(backend, float32=float32)
@@ -332,7 +334,7 @@ def sweep_estimate(problems, backend, *, all_n: bool = False, candidates: dict |
 
 def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = None,
           limits: Limits = Limits(), progress=None, skip=(), check: bool = True,
-          chunks: list[range] | None = None, two_sided: str = "auto") -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
+          chunks: list[range] | None = None, two_sided: str = "never") -> Iterator[tuple[pa.Table, pa.Table | None, range]]:
     """Chunk by chunk: (family table, candidates table or None, the chunk's problem range).
     candidates: {"delta": [...], "n": "all" | "lemma"} for the raw grid (scene.candidates);
     progress(done_segments, total_segments) is called after every kernel slice.  skip: indices

@@ -49,6 +49,11 @@ def add_arguments(p):
                    help="how long to wait for --scheduler (default 10)")
     p.add_argument("--resume", action="store_true",
                    help="one process: keep finished chunks on disk and continue a killed sweep from them")
+    p.add_argument("--two-sided", choices=("never", "auto", "always"), default="never",
+                   help="the two-sided S-dLAC rows (docs/two_sided_s.md, beyond the paper): never (default: the "
+                        "paper's rows), auto (where it is the least energy member, also in the paper's band without "
+                        "members; the API's choice), always (every S problem's); solved on the host, about 2 ms a "
+                        "problem")
     add_limit_arguments(p)
     add_output_arguments(p)
 
@@ -70,6 +75,8 @@ def _run(args):
     if args.chunk_segments is not None:
         from dataclasses import replace
         limits = replace(limits, chunk_segments=int(args.chunk_segments))
+    if args.two_sided != "never" and args.distributed:
+        raise InputError("--two-sided is for a sweep in one process (a --distributed sweep has the paper's rows)")
     if args.resume and (args.distributed or args.plan):
         raise InputError("--resume is for a sweep in one process (a --distributed sweep always resumes)")
     if not (args.distributed or args.plan):
@@ -92,7 +99,7 @@ def _run(args):
 
     try:
         summary = sweep_scene(scene, args.out, backend, candidates=args.candidates, all_n=args.all_n,
-                              progress=progress, limits=limits, resume=args.resume)
+                              progress=progress, limits=limits, resume=args.resume, two_sided=args.two_sided)
     finally:
         for bar in bars:
             bar.close()
