@@ -89,7 +89,8 @@ def _cli(*args, killed_after: int | None = None):
                if killed_after else "")
             + "from explorer.cli import main; sys.exit(main(sys.argv[1:]))")
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=600,
-                          cwd=root, env={**os.environ, "PYTHONPATH": root})
+                          cwd=root, env={**os.environ, "PYTHONPATH": os.pathsep.join(
+                              [root] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))})
 
 
 @pytest.mark.parametrize("name", BACKENDS)
