@@ -69,6 +69,8 @@ def test_batch_covers_the_cases(batch):
 
 
 def test_s_solve_matches_reference(backend, batch):
+    if backend.name == "numpy":
+        pytest.skip("the numpy backend's s_solve is the reference itself")
     args, r = batch
     o = backend.s_solve(*args)
     assert len(o) == 8
@@ -193,6 +195,8 @@ def test_s_solve_roots_are_sign_changes_alpha_above_1(backend):
     backend finds the same roots.  (Where the refinement fell back to false position on a flat
     stretch instead of the midpoint, the reference and the scalar kernels each stopped on it,
     on different candidates.)"""
+    if backend.name == "numpy":
+        pytest.skip("the numpy backend's s_solve is the reference itself (its sign changes: every other backend's run)")
     rng = np.random.default_rng(2)
     parts = []
     for N in (9, 39, 120):
