@@ -46,7 +46,11 @@ def installed(tmp_path_factory):
     cmd = [sys.executable, "-m", "build", "--outdir", str(dist), str(ROOT)]
     if _can_build_without_isolation():
         cmd.insert(3, "--no-isolation")
-    run(cmd, cwd=tmp)
+    # the build writes dlac_explorer.egg-info in the checkout: two xdist workers building at once
+    # (the xdist_group holds only under --dist loadgroup) would clobber each other's file list
+    from filelock import FileLock
+    with FileLock(str(tmp_path_factory.getbasetemp().parent / "dlac-wheel-build.lock")):
+        run(cmd, cwd=tmp)
     wheels = list(dist.glob("dlac_explorer-*.whl"))
     assert len(wheels) == 1 and len(list(dist.glob("dlac_explorer-*.tar.gz"))) == 1
     # the checkout stays off the path of pip and of the installed package (with a checkout on
