@@ -24,6 +24,7 @@ from explorer.io.scene import load_scene
 from explorer.pipeline.limits import Limits
 from kernels import get_backend
 from kernels.errors import BackendError
+from support import killed_after_parts
 
 # theta1 on both sides of the chord: S- and C-shaped problems; alpha = 1: the log spiral rows;
 # alpha near 1 on either side and the design range of LACs
@@ -82,13 +83,10 @@ def _differences(a: pa.Table, b: pa.Table) -> dict:
 
 def _cli(*args, killed_after: int | None = None):
     """`dlac ARGS` in a new process of this checkout; killed_after: the process dies (exit 17)
-    after its resumable sweep's n-th durable part (explorer.io.parquet.after_part replaced)."""
+    after its resumable sweep's n-th durable part (support.killed_after_parts)."""
     root = str(Path(__file__).resolve().parents[1])           # this checkout's explorer and kernels
-    code = ("import os, sys; import explorer.io.parquet as P; "
-            + (f"P.after_part = lambda written: os._exit(17) if written == {killed_after} else None; "
-               if killed_after else "")
-            + "from explorer.cli import main; sys.exit(main(sys.argv[1:]))")
-    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=600,
+    cmd = killed_after_parts(killed_after) if killed_after else [sys.executable, "-m", "explorer"]
+    return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=600,
                           cwd=root, env={**os.environ, "PYTHONPATH": os.pathsep.join(
                               [root] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else []))})
 

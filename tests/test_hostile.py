@@ -41,17 +41,10 @@ import explorer
 from explorer import DLACError, G1Problem, InputError, LimitError, OutputError
 from explorer.cli import main
 from kernels import BackendError
+from support import killed_after_parts
 
 ROOT = Path(__file__).resolve().parent.parent
 
-
-def killed_after_parts(n: int) -> list[str]:
-    """The command line of a `dlac` process whose resumable sweep dies (exit 17) after its n-th
-    durable part: explorer.io.parquet.after_part, the testing hook, replaced before main runs."""
-    code = ("import os, sys; import explorer.io.parquet as P; "
-            f"P.after_part = lambda written: os._exit(17) if written == {n} else None; "
-            "from explorer.cli import main; sys.exit(main(sys.argv[1:]))")
-    return [sys.executable, "-c", code]
 
 SCENES = {
     "c": "[defaults]\nalpha = -0.5\nN = 20\ntheta0 = 60\ntheta1 = -30\n[[problem]]\nname = \"c\"\n",

@@ -12,20 +12,10 @@ import pytest
 import explorer
 from explorer.model.errors import InputError
 from explorer.theory import two_sided as ts
+from support import hausdorff
 
 TH0 = math.radians(30.0)
 STEP = math.radians(1.0)
-
-
-def seg_dist(P, V):
-    """Distance of every point of P to the polyline V."""
-    A, d = V[:-1], np.diff(V, axis=0)
-    t = np.clip(((P[:, None, :] - A[None]) * d[None]).sum(-1) / (d * d).sum(-1)[None], 0.0, 1.0)
-    return np.linalg.norm(P[:, None] - (A[None] + t[..., None] * d[None]), axis=-1).min(1)
-
-
-def hausdorff(V, W):
-    return max(seg_dist(V, W).max(), seg_dist(W, V).max())
 
 
 def rebuilt(m):

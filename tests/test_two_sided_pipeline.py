@@ -21,19 +21,10 @@ from explorer.theory import two_sided as ts
 from explorer.theory import two_sided_batch as tb
 from explorer.theory.inflecting import inflects
 from explorer.theory.lacg1 import solve_c
+from support import hausdorff
 
 TH0 = math.radians(30.0)
 STEP = math.radians(0.1)
-
-
-def seg_dist(P, V):
-    A, d = V[:-1], np.diff(V, axis=0)
-    t = np.clip(((P[:, None, :] - A[None]) * d[None]).sum(-1) / (d * d).sum(-1)[None], 0.0, 1.0)
-    return np.linalg.norm(P[:, None] - (A[None] + t[..., None] * d[None]), axis=-1).min(1)
-
-
-def hausdorff(V, W):
-    return max(seg_dist(V, W).max(), seg_dist(W, V).max())
 
 
 def band(N, degrees, criterion="energy"):

@@ -1,0 +1,29 @@
+"""Helpers shared by several test modules: a `dlac` process killed after its n-th durable part,
+and the distance of two polylines at their vertices."""
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+
+def killed_after_parts(n: int) -> list[str]:
+    """The command line of a `dlac` process whose resumable sweep dies (exit 17) after its n-th
+    durable part: explorer.io.parquet.after_part, the testing hook, replaced before main runs."""
+    code = ("import os, sys; import explorer.io.parquet as P; "
+            f"P.after_part = lambda written: os._exit(17) if written == {n} else None; "
+            "from explorer.cli import main; sys.exit(main(sys.argv[1:]))")
+    return [sys.executable, "-c", code]
+
+
+def seg_dist(P, V):
+    """Distance of every point of P to the polyline V."""
+    A, d = V[:-1], np.diff(V, axis=0)
+    t = np.clip(((P[:, None, :] - A[None]) * d[None]).sum(-1) / (d * d).sum(-1)[None], 0.0, 1.0)
+    return np.linalg.norm(P[:, None] - (A[None] + t[..., None] * d[None]), axis=-1).min(1)
+
+
+def hausdorff(V, W):
+    """The larger of the two polylines' vertex-to-polyline distances (the vertices of each
+    against the other)."""
+    return max(seg_dist(V, W).max(), seg_dist(W, V).max())
