@@ -349,7 +349,7 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
     seg = problem_work(problems, grid, all_n)[1]
     skip = set(skip)
     total = int(np.sum(seg))
-    todo = [(i, rg) for i, rg in enumerate(chunks) if i not in skip]
+    todo = [rg for i, rg in enumerate(chunks) if i not in skip]
     done = [int(sum(np.sum(seg[rg.start:rg.stop]) for i, rg in enumerate(chunks) if i in skip))]
 
     def solve(rg):
@@ -370,10 +370,10 @@ def sweep(problems, backend, *, all_n: bool = False, candidates: dict | None = N
 
     pool = ThreadPoolExecutor(1, thread_name_prefix="dlac-solve")
     try:
-        ahead = pool.submit(solve, todo[0][1]) if todo else None
-        for j, (_, rg) in enumerate(todo):
+        ahead = pool.submit(solve, todo[0]) if todo else None
+        for j, rg in enumerate(todo):
             batch, cand, ids = ahead.result()
-            ahead = pool.submit(solve, todo[j + 1][1]) if j + 1 < len(todo) else None
+            ahead = pool.submit(solve, todo[j + 1]) if j + 1 < len(todo) else None
             yield family_table(batch, ids), cand, rg
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
