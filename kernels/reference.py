@@ -1078,25 +1078,24 @@ def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
             continue
         lo_list[c].append(s[c, m])
         hi_list[c].append(s[c, m + 1] if sg[c, m] != 0 else s[c, m])
-    inner = _dips(sg, np.abs(F))
-    for c, m in zip(*np.nonzero(inner)):
-        m += 1
-        sa, sb, sign = s[c, m - 1], s[c, m + 1], sg[c, m]
-        one = lambda v: np.asarray([v])  # noqa: E731
+    cs, ms = np.nonzero(_dips(sg, np.abs(F)))
+    if len(cs):                          # every dip bisected at once: 60 halvings of [m - 1, m + 1]
+        ms = ms + 1
+        args = (N[cs], theta0[cs], kappa[cs], a[cs])
+        sa, sb, sign = s[cs, ms - 1], s[cs, ms + 1], sg[cs, ms]
         for _ in range(60):
             sm = 0.5 * (sa + sb)
-            Fm, _, dFm = c_residual(one(sm), N[c:c + 1], theta0[c:c + 1], kappa[c:c + 1], a[c:c + 1])
+            Fm, _, dFm = c_residual(sm, *args)
             # derivative of the scaled F: dF - F * d(lmax)/ds; lmax = max(0, s/a)
-            dl = (1.0 / a[c]) if sm / a[c] > 0 else 0.0
-            if (dFm[0] - Fm[0] * dl) * sign < 0:
-                sa = sm
-            else:
-                sb = sm
+            dl = np.where(sm / args[3] > 0, 1.0 / args[3], 0.0)
+            left = (dFm - Fm * dl) * sign < 0
+            sa, sb = np.where(left, sm, sa), np.where(left, sb, sm)
         sm = 0.5 * (sa + sb)
-        Fm, _, _ = c_residual(one(sm), N[c:c + 1], theta0[c:c + 1], kappa[c:c + 1], a[c:c + 1])
-        if Fm[0] * sign <= 0:
-            lo_list[c] += [s[c, m - 1], sm]
-            hi_list[c] += [sm, s[c, m + 1]]
+        Fm, _, _ = c_residual(sm, *args)
+        for c, m, x, keep in zip(cs, ms, sm, Fm * sign <= 0):
+            if keep:
+                lo_list[c] += [s[c, m - 1], x]
+                hi_list[c] += [x, s[c, m + 1]]
     lo = np.full((B, max_roots), np.nan)
     hi = np.full((B, max_roots), np.nan)
     count = np.zeros(B, np.int32)

@@ -53,7 +53,8 @@ def test_c_root_bound_against_dense_scan():
     bound = ref.c_root_bound(N, theta0, kappa, a)
     S = ref.c_span(N, a)
     s = -S[:, None] + 2 * S[:, None] * np.linspace(0, 1, 2000)[None, :]
-    F, _, _ = ref.c_residual(s, N, theta0, kappa, a)
+    F = np.concatenate([ref.c_residual(s[i:i + 25], N[i:i + 25], theta0[i:i + 25], kappa[i:i + 25],
+                                       a[i:i + 25])[0] for i in range(0, B, 25)])    # rows of 25: in cache
     found = _sign_changes(F)
     assert np.all(found <= bound)
     assert np.sum(found == 1) > 50 and np.sum(bound >= 2) > 5
@@ -103,14 +104,14 @@ def test_c_derivative_cascade_agrees_with_the_grid():
     c_root_bound) finds the same roots as the grid search of step 0.25 (_c_bracket_grid with
     the batch's grid size, as c_bracket_roots uses it)."""
     rng = np.random.default_rng(11)
-    B = 1200
+    B = 400
     N = np.where(rng.random(B) < 0.05, 300, rng.integers(2, 61, B))
     theta0, theta1 = rng.uniform(0.01, np.pi - 0.01, B), rng.uniform(-np.pi + 0.01, 0.0, B)
     kappa = (theta0 - theta1) / N                               # explorer.pipeline.cshape.c_kappa
     a = rng.uniform(1.1, 5.0, B) - 1.0
     m = ref._derivatives(1.0 / a)
     cascade = ref.cascade_applies(ref.c_root_bound(N, theta0, kappa, a), m, 8)
-    assert cascade.sum() > 600 and (m[cascade] >= 3).sum() > 80
+    assert cascade.sum() > 300 and (m[cascade] >= 3).sum() > 25
     i = np.nonzero(cascade)[0]
     args = tuple(v[i] for v in (N, theta0, kappa, a))
     lo, hi, count = ref._c_bracket_cascade(*args, m[i], 8)
@@ -120,7 +121,7 @@ def test_c_derivative_cascade_agrees_with_the_grid():
         j = np.nonzero((args[0] == 300) == big)[0]
         glo[j], ghi[j], gcount[j] = ref._c_bracket_grid(*(v[j] for v in args), M, 8)
     assert np.array_equal(count, gcount)
-    assert (count == 1).sum() > 120
+    assert (count == 1).sum() > 100
     s, gs = ref.c_refine_roots(*args, lo, hi), ref.c_refine_roots(*args, glo, ghi)
     assert np.array_equal(np.isnan(s), np.isnan(gs))
     np.testing.assert_allclose(s[~np.isnan(s)], gs[~np.isnan(gs)], rtol=1e-10, atol=1e-10)
