@@ -41,26 +41,43 @@ def run(cmd, cwd, env=None, timeout=300):
 
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("wheel")
+    """The wheel built and installed once a test run: xdist workers share the build (the
+    xdist_group holds only under --dist loadgroup), under a file lock in the run's temp folder;
+    the build also writes dlac_explorer.egg-info in the checkout, which two builds at once clobber."""
+    from filelock import FileLock
+    shared = tmp_path_factory.getbasetemp().parent
+    with FileLock(str(shared / "dlac-wheel-build.lock")):
+        tmp = shared / "dlac-wheel"
+        if not (tmp / "installed.json").exists():
+            if tmp.exists():
+                import shutil
+                shutil.rmtree(tmp)                  # a build that failed half-way: again
+            tmp.mkdir()
+            info = _build_and_install(tmp)
+            (tmp / "installed.json").write_text(json.dumps({k: str(v) for k, v in info.items() if k != "env"}))
+    info = {k: Path(v) for k, v in json.loads((tmp / "installed.json").read_text()).items()}
+    info["env"] = _clean_env()
+    return info
+
+
+def _clean_env() -> dict:
+    # the checkout stays off the path of pip and of the installed package (with a checkout on
+    # PYTHONPATH, the build's dlac_explorer.egg-info there reads as an installed distribution)
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+
+
+def _build_and_install(tmp: Path) -> dict:
     dist = tmp / "dist"
     cmd = [sys.executable, "-m", "build", "--outdir", str(dist), str(ROOT)]
     if _can_build_without_isolation():
         cmd.insert(3, "--no-isolation")
-    # the build writes dlac_explorer.egg-info in the checkout: two xdist workers building at once
-    # (the xdist_group holds only under --dist loadgroup) would clobber each other's file list
-    from filelock import FileLock
-    with FileLock(str(tmp_path_factory.getbasetemp().parent / "dlac-wheel-build.lock")):
-        run(cmd, cwd=tmp)
+    run(cmd, cwd=tmp)
     wheels = list(dist.glob("dlac_explorer-*.whl"))
     assert len(wheels) == 1 and len(list(dist.glob("dlac_explorer-*.tar.gz"))) == 1
-    # the checkout stays off the path of pip and of the installed package (with a checkout on
-    # PYTHONPATH, the build's dlac_explorer.egg-info there reads as an installed distribution)
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    env = _clean_env()
     venv = tmp / "venv"
     run([sys.executable, "-m", "venv", str(venv)], cwd=tmp, env=env)
     py = venv / "bin" / "python"
-    # without PYTHONPATH: a checkout on it (with the egg-info the build leaves) reads as installed to pip
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
     if os.environ.get("DLAC_WHEEL_DEPS") == "1":
         run([py, "-m", "pip", "install", "-q", f"{wheels[0]}[all]"], cwd=tmp, env=env, timeout=1200)
     else:
@@ -70,7 +87,7 @@ def installed(tmp_path_factory):
         (Path(purelib) / "_dlac_test_deps.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     elsewhere = tmp / "elsewhere"
     elsewhere.mkdir()
-    return {"wheel": wheels[0], "bin": venv / "bin", "cwd": elsewhere, "env": env, "py": py}
+    return {"wheel": wheels[0], "bin": venv / "bin", "cwd": elsewhere, "py": py}
 
 
 def test_wheel_holds_every_subpackage_the_kernel_sources_and_the_scenes(installed):
