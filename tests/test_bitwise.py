@@ -30,14 +30,16 @@ from support import killed_after_parts
 # alpha near 1 on either side and the design range of LACs
 SCENE = """title = "bitwise: mixed S, C and alpha = 1 problems"
 [sweep]
-theta0 = { start = 4, stop = 86, num = 6 }
-theta1 = { start = -86, stop = 86, num = 8 }
+theta0 = { start = 4, stop = 86, num = {n0} }
+theta1 = { start = -86, stop = 86, num = {n1} }
 alpha = ["-1", "-1/2", "1/4", "0.995", "1", "1.0001", "3/2", "3"]
 N = [20, 40]
 """
 BACKENDS = ("numpy", "warp:cpu", "opencl:pocl:0", "opencl:pocl2:0", "opencl:nvidia:0", "warp:cuda:0")   # GPUs where present
 # (chunk_segments, slice_candidates): one chunk; a few chunks; many chunks of small kernel calls
 CHUNKINGS = ((1 << 25, None), (20_000, None), (4_000, 37))
+# the numpy reference (slow on the alpha > 1 C problems' grids): half the angles, half the chunk sizes
+SMALL = {"numpy": ((4, 6), ((1 << 25, None), (10_000, None), (2_000, 37)))}
 
 
 def _backend(name):
@@ -95,14 +97,15 @@ def _cli(*args, killed_after: int | None = None):
 def test_sweep_rows_are_the_same_bits_under_any_chunking_and_a_resume(name, tmp_path):
     be = _backend(name)
     scene_path = tmp_path / "mixed.toml"
-    scene_path.write_text(SCENE)
+    (n0, n1), chunkings = SMALL.get(name, ((6, 8), CHUNKINGS))
+    scene_path.write_text(SCENE.replace("{n0}", str(n0)).replace("{n1}", str(n1)))
     problems = load_scene(scene_path).problems
     frames = problems.frames()
     spiral = problems.a == 0.0
     assert np.any(frames.is_s & ~spiral) and np.any(~frames.is_s & ~spiral) and np.any(spiral & frames.is_s) \
         and np.any(spiral & ~frames.is_s)                        # every kind of problem is in the sweep
     tables = []
-    for k, (segments, slice_candidates) in enumerate(CHUNKINGS):
+    for k, (segments, slice_candidates) in enumerate(chunkings):
         out = tmp_path / f"chunked-{k}.parquet"
         summary = write_sweep(problems, be, out, limits=Limits(chunk_segments=segments,
                                                                slice_candidates=slice_candidates))
@@ -111,7 +114,8 @@ def test_sweep_rows_are_the_same_bits_under_any_chunking_and_a_resume(name, tmp_
     assert counts[0] == 1 and 1 < counts[1] < counts[2]          # three different chunkings
     # a resumed CLI run: killed after its first durable part, then continued in a new process
     out = tmp_path / "resumed.parquet"
-    args = ("sweep", str(scene_path), "-o", str(out), "--backend", name, "--quiet", "--resume", "--chunk-segments", "20000")
+    args = ("sweep", str(scene_path), "-o", str(out), "--backend", name, "--quiet", "--resume", "--chunk-segments",
+            str(chunkings[1][0]))
     killed = _cli(*args, killed_after=1)
     assert killed.returncode == 17 and not out.exists(), killed.stderr
     resumed = _cli(*args)
