@@ -223,16 +223,19 @@ def test_gallery_is_a_loop_over_dlac_commands(tmp_path):
     assert names == sorted(p.name for p in (ROOT / "docs" / "gallery").iterdir() if p.name not in made_elsewhere)
     commands = [ln for ln in r.stdout.splitlines() if ln.startswith("dlac ")]
     assert len(commands) == len(names)                      # one command per picture (flow: its frames)
-    for line in commands:                                  # each reproduces its picture from the shell
-        args = line.split()[1:]
-        if args[0] == "flow":
+    kinds = set()
+    for line in commands:          # each kind of command reproduces its picture from the shell
+        args = line.split()[1:]    # (render: one scene of five; test_render_scenes draws them all)
+        if args[0] == "flow" or args[0] in kinds:
             continue
+        kinds.add(args[0])
         flag = "--render" if "--render" in args else "-o"
         out = Path(args[args.index(flag) + 1])
         again = tmp_path / f"again-{out.name}"
         args[args.index(flag) + 1] = str(again)
         assert main(args) == 0
         assert again.read_bytes() == out.read_bytes(), line
+    assert kinds == {"render", "export", "spline"}
 
 
 def test_readme_commands_are_what_ci_and_the_quick_start_run(tmp_path):
