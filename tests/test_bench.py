@@ -80,7 +80,8 @@ def test_bench_bad_backend_is_one_line(capsys):
 def test_bench_float32_keeps_the_numpy_reference(capsys):
     """--float32: the device backends in float32, numpy still in float64 as every ratio's basis."""
     others = [b for b in available_backends() if b != "numpy"][:1]
-    assert main(["bench", "--quick", "--json", "--quiet", "--float32", "--backends", ",".join(["numpy"] + others)]) == 0
+    assert main(["bench", "--quick", "--json", "--quiet", "--float32", "--workloads", "throughput",
+                 "--backends", ",".join(["numpy"] + others)]) == 0
     res = json.loads(capsys.readouterr().out)
     kinds = {(b["name"], b["float_type"]) for b in res["backends"]}
     assert ("numpy", "float64") in kinds and ("numpy", "float32") not in kinds
