@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from explorer.cli import main as dlac                                  # noqa: E402
-from explorer.cli.commands.render import parse_size                    # noqa: E402
+from explorer.cli.render_flags import parse_size                      # noqa: E402
 from explorer.io.atomic import write_bytes_atomic                      # noqa: E402
 
 PICTURES = {                       # file: the dlac command (without -o and --size)

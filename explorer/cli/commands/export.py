@@ -83,8 +83,7 @@ def _run(args):
     from ...io import export
     from ...pipeline.choose import choose
     from ...pipeline.solve import solve_problems
-    from .solve import no_choice_reason
-    from .render import check_render_flags, render_options
+    from ..render_flags import check_render_flags, render_options
     if args.choose is not None:
         parse_criteria(args.choose)
     check_format(args)
@@ -124,7 +123,7 @@ def _run(args):
     for i, fam in enumerate(families):
         if fam.choice is None:
             name = fam.problem.name or f"problem {i + 1}"
-            print(f"dlac: note: {name}: no chosen curve: {no_choice_reason(fam)}", file=sys.stderr)
+            print(f"dlac: note: {name}: no chosen curve: {fam.reason()}", file=sys.stderr)
     if data is None:
         from ...viewer.curveplot import curves_canvas, render_png
         (data,) = render_png([curves_canvas(items, scene.title, opts.size)])

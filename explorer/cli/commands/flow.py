@@ -65,7 +65,7 @@ def frame_pngs(results, args) -> dict[int, bytes]:
     """PNG bytes per written frame: every curve at step m, one world box for all frames."""
     from ...viewer.curveplot import bounds, curves_canvas, render_png
     from ...io.export import Item
-    from .render import parse_size
+    from ..render_flags import parse_size
     size = parse_size(args.size)
     steps = list(range(0, args.steps + 1, args.every))
     box = bounds([v for _, r in results for v in (r.vertices[m] for m in steps)])

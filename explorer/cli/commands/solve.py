@@ -155,7 +155,7 @@ def format_table(fam) -> str:
             label = "minimum energy E (a->0)"
         lines.append(f"  * chosen: {label}")
     else:
-        lines.append(f"  {no_choice_reason(fam)}")
+        lines.append(f"  {fam.reason()}")
     return "\n".join(lines)
 
 
@@ -174,11 +174,6 @@ def s_line(fam, i: int, s) -> str:
 CRITERION_LABELS = {"energy": "minimum energy (87)/(89)/(110)",
                     "limit": "limit-consistent (nearest the smooth LAC of the same data)",
                     "two_sided": "the two-sided S-dLAC (112)"}
-
-
-def no_choice_reason(fam) -> str:
-    """Why a family has no chosen member: infeasible, or the criterion found none (Family.reason)."""
-    return fam.reason()
 
 
 def include_rejected(args, problems_scene) -> bool:
@@ -202,7 +197,7 @@ def _run(args):
     ctx = size = None
     if args.render:
         from ...viewer import create_context
-        from .render import check_output, parse_size
+        from ..render_flags import check_output, parse_size
         size = parse_size(args.size)
         if not args.render.lower().endswith(".png"):
             raise InputError(f"--render {args.render!r} must end with .png")
@@ -225,7 +220,7 @@ def _run(args):
                                   criterion=args.choose, limits=limits, progress=bar.update)
         bar.close()
         if not from_scene and families[0].choice is None:
-            raise DLACError(no_choice_reason(families[0]))
+            raise DLACError(families[0].reason())
         if args.json:
             out = [f.to_dict() for f in families]
             text = json.dumps(out if from_scene else out[0], allow_nan=False) + "\n"
@@ -233,7 +228,7 @@ def _run(args):
             text = "\n\n".join(format_table(f) for f in families) + "\n"
         png = None
         if args.render:
-            from .render import render_png
+            from ..render_flags import render_png
             png, _ = render_png(scene if scene is not None else flag_scene(families[0]), families, size=size,
                                 backend=backend.name, ctx=ctx)
     finally:

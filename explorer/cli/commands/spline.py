@@ -131,7 +131,7 @@ def _run(args):
         _check_out(args.export, (".json", ".csv"), "--export")
     if args.render:
         _check_out(args.render, (".png",), "--render")
-        from .render import parse_size
+        from ..render_flags import parse_size
         parse_size(args.size)
     opts = _options(args)
     ends = _ends(args.ends)
@@ -185,6 +185,6 @@ def _run(args):
         write_bytes_atomic(args.export, text.encode())
     if args.render:
         from ...viewer.splineplot import render_png
-        from .render import parse_size
+        from ..render_flags import parse_size
         write_bytes_atomic(args.render, render_png(results, scene.title, parse_size(args.size)))
     return 0

@@ -35,7 +35,7 @@ def add_arguments(p):
                    help="kernel backend for re-solving (default auto: the fastest here; see `dlac backends`)")
     p.add_argument("--size", default=None, metavar="WxH",
                    help="window size (default: the scene's [render] size, else 1280x800)")
-    from .render import add_render_arguments
+    from ..render_flags import add_render_arguments
     add_render_arguments(p, keys=("map", "comb"))
     p.add_argument("--map-resolution", default=None, metavar="R",
                    help="the design map (m): R x R problems over (theta0, theta1) at the edited alpha, N and "
@@ -62,7 +62,7 @@ def run(args):
 def _run(args):
     from ...viewer.script import parse_script
     from ...viewer.window import view
-    from .render import check_output, parse_size, render_options
+    from ..render_flags import check_output, parse_size, render_options
     if args.size is not None:
         parse_size(args.size)
     if args.frames < 1:
