@@ -29,7 +29,7 @@ from ..model.problems import Problems
 from ..model.problem import Frames
 from ..theory import two_sided_batch
 from ..theory.inflecting import has_smooth_s, inflects
-from ..theory.two_sided import _sides
+from ..theory.two_sided import _sides, delta_star
 from .batch import SHAPE_S
 
 ORDER = 1 << 40            # the two-sided row's order: after every paper row of its problem (n x SLOTS + slot)
@@ -128,3 +128,63 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
             endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=vertices,
             two_sided=True, kappa_r=float(kr), delta_r=float(dr), z_r=float(zr * fr.ell / G), theta_i=float(theta_i),
         )
+
+
+def span_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse) -> dict:
+    """The two-sided member of G1 problems (world frame, arrays) at a given inflection edge n
+    (segment n of the curve from (x0, y0) to (x1, y1), 1 <= n <= N - 1), for the spline's G2
+    polish (docs/spline.md (145)-(149)).  reverse (bool per problem): solve the reversed problem
+    (from the end point, tangents turned by pi) at edge N - n, whose chord frame has the
+    inflection near the other end: in the chord frame (after the mirror) a two-sided member
+    turns clockwise first, (98), so C data inflect near their end only; reversed, near their
+    start (146).  Columns: found; excess ((110) - 2N), energy; c0, c1 (Remark 5.1, on the first
+    and last segment of the forward curve, world, counter-clockwise positive); u0, u1 (docs/
+    spline.md (141): (q_1/q_0)^a, (q_(N-1)/q_N)^a of the forward curve); q0 (world); and the
+    solved member's theta_i, kappa_l, kappa_r, delta_l, delta_r, z_l, z_r (unit chord), n_solved."""
+    x0, y0, t0, x1, y1, t1 = (np.atleast_1d(np.asarray(v, np.float64)) for v in (x0, y0, t0, x1, y1, t1))
+    P = len(x0)
+    N = np.broadcast_to(np.asarray(N, np.int64), (P,))
+    n = np.broadcast_to(np.asarray(n, np.int64), (P,))
+    rev = np.broadcast_to(np.asarray(reverse, bool), (P,))
+    from ..model.problem import frames_of
+    fr = frames_of(np.where(rev, x1, x0), np.where(rev, y1, y0), np.where(rev, t1 + math.pi, t0),
+                   np.where(rev, x0, x1), np.where(rev, y0, y1), np.where(rev, t0 + math.pi, t1))
+    ns = np.where(rev, N - n, n)
+    m = two_sided_batch.members_at(fr.theta0, fr.theta1, N, alpha, ns)
+    sg = np.where(fr.mirror, -1.0, 1.0)
+    with np.errstate(all="ignore"):
+        qs = m["q0"] * fr.ell
+        qe = m["qN"] * fr.ell
+        cs = -sg * 2.0 * np.tan(0.5 * m["kappa_l"]) / qs               # the solved curve's first segment
+        ce = sg * 2.0 * np.tan(0.5 * m["kappa_r"]) / qe                # and its last, (97)/(98)
+        us = (np.abs(ns - 1) + m["delta_l"]) / (ns + m["delta_l"])     # (q_1/q_0)^a on the left branch (97)
+        ue = (np.abs(N - ns - 1) + m["delta_r"]) / (N - ns + m["delta_r"])
+    found = m["found"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= ref.MIN_SEGMENT)
+    # reversed: the forward curve's first segment is the solved one's last, each turn of opposite sign
+    out = dict(found=found, excess=m["excess"], energy=m["energy"],
+               c0=np.where(rev, -ce, cs), c1=np.where(rev, -cs, ce),
+               u0=np.where(rev, ue, us), u1=np.where(rev, us, ue),
+               q0=np.where(rev, qe, qs), n_solved=ns, reverse=rev.copy())
+    for k in ("theta_i", "kappa_l", "kappa_r", "delta_l", "delta_r", "z_l", "z_r"):
+        out[k] = m[k]
+    return out
+
+
+def span_solution(x0, y0, t0, x1, y1, t1, N: int, alpha: float, n: int, reverse: bool) -> Solution | Rejected:
+    """span_members' member in full (world frame, forward order): the Solution of solution() for
+    the solved problem, reversed back where `reverse` (segments, vertices and curvature in the
+    forward order; n the forward edge; kappa / delta / z the forward curve's first branch)."""
+    import dataclasses
+    m = span_members([x0], [y0], [t0], [x1], [y1], [t1], N, alpha, n, [reverse])
+    if not m["found"][0]:
+        return Rejected("no_root", int(n), float("nan"))
+    args = (x1, y1, t1 + math.pi, x0, y0, t0 + math.pi) if reverse else (x0, y0, t0, x1, y1, t1)
+    pb = G1Problem(*(float(v) for v in args), alpha=float(alpha), N=int(N))
+    sol = solution(pb.frame(), pb, int(m["n_solved"][0]), float(m["theta_i"][0]), delta_star(float(alpha)), "ok")
+    if not reverse or isinstance(sol, Rejected):
+        return sol
+    q = sol.q[::-1].copy()
+    return dataclasses.replace(
+        sol, n=int(N) - sol.n, q=q, u=q[1:] / q[:-1], curvature=-sol.curvature[::-1], turning=-sol.turning[::-1],
+        vertices=sol.vertices[::-1].copy(), kappa=sol.kappa_r, kappa_r=sol.kappa, delta=sol.delta_r,
+        delta_r=sol.delta, z=sol.z_r, z_r=sol.z)

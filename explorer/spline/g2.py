@@ -87,10 +87,39 @@ class State:
         self.energy = float(np.sum(ex[:, 0]))
 
 
+TWO = 1 << 61               # a branch code at or above it: a two-sided S member, TWO + (reverse << 20) + n (145)
+
+
+def two_code(n: int, reverse: bool) -> int:
+    """The branch code of the two-sided S member at inflection edge n (reverse: solved from the
+    end point, (146))."""
+    return TWO + (int(bool(reverse)) << 20) + int(n)
+
+
+def two_parts(code):
+    """(n, reverse) of two-sided codes."""
+    code = np.asarray(code, np.int64)
+    return code & ((1 << 20) - 1), ((code >> 20) & 1).astype(bool)
+
+
+def _two_sided(spec, span, a, b, want):
+    """The two-sided members of the flat problems (span, a, b) on codes want (>= TWO), host side:
+    (excess, c0, c1, u0, u1), excess inf where there is none."""
+    from ..pipeline.twosided import span_members
+    s0, s1 = spec.span_points()
+    P = spec.points
+    n, rev = two_parts(want)
+    m = span_members(P[s0[span], 0], P[s0[span], 1], a, P[s1[span], 0], P[s1[span], 1], b, spec.N[span],
+                     spec.alpha, n, rev)
+    f = m["found"]
+    return (np.where(f, np.maximum(m["excess"], 0.0), np.inf), np.where(f, m["c0"], 0.0), np.where(f, m["c1"], 0.0),
+            np.where(f, m["u0"], np.nan), np.where(f, m["u1"], np.nan))
+
+
 def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
     """The States of T sets of tangents (phis (T, P)), one batch; (states, problems).  codes:
-    (T, K) each span's branch (explorer.spline.spans.solve_coded; -1: the chosen member), None:
-    the chosen members."""
+    (T, K) each span's branch (explorer.spline.spans.solve_coded; -1: the chosen member; >= TWO:
+    the two-sided S member at that edge, solved on the host, (145)), None: the chosen members."""
     T, K = len(phis), spec.span_count
     s0, s1 = spec.span_points()
     t0 = phis[:, s0][:, :, None] + eps * STENCIL[None, None, :, 0]
@@ -99,15 +128,29 @@ def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
     a, b = wrap_angles(t0.ravel()), wrap_angles(t1.ravel())
     if codes is None:
         ex, c0, c1, _, code, u0, u1 = solve_flat(spec.points, s0, s1, spec.N, spec.alpha, span, a, b, be, ratios=True)
+        solved = len(span)
     else:
-        want = np.broadcast_to(np.asarray(codes)[:, :, None], t0.shape).ravel()
-        ex, c0, c1, _, code, u0, u1 = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span, a, b, be, want)
+        want = np.broadcast_to(np.asarray(codes, np.int64)[:, :, None], t0.shape).ravel()
+        two = want >= TWO
+        ex, c0, c1 = np.full(len(span), np.inf), np.zeros(len(span)), np.zeros(len(span))
+        u0, u1 = np.full(len(span), np.nan), np.full(len(span), np.nan)
+        code = np.where(two, want, -1)
+        pp = np.flatnonzero(~two)
+        if len(pp):
+            got = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span[pp], a[pp], b[pp], be, want[pp])
+            ex[pp], c0[pp], c1[pp], code[pp], u0[pp], u1[pp] = got[0], got[1], got[2], got[4], got[5], got[6]
+        tt = np.flatnonzero(two)
+        if len(tt):
+            ex[tt], c0[tt], c1[tt], u0[tt], u1[tt] = _two_sided(spec, span[tt], a[tt], b[tt], want[tt])
+            code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
+        solved = len(span)
     vals = [v.reshape(T, K, len(STENCIL)) for v in (ex, c0, c1, u0, u1)]
     code = code.reshape(T, K, len(STENCIL))
     states = [State(spec, phis[t], [v[t] for v in vals], eps, ends) for t in range(T)]
     for t, st in enumerate(states):
         st.codes = code[t, :, 0]
-    return states, len(span)
+        st.c0, st.c1 = vals[1][t, :, 0], vals[2][t, :, 0]
+    return states, solved
 
 
 def _step(st, fi: np.ndarray, max_step: float):
@@ -226,12 +269,14 @@ def _attempt(spec, be, S: np.ndarray, tol: float):
     return [st for st in fin if st.norm <= tol], fin, solved + n
 
 
-def stage(spec, be, phi: np.ndarray, tol: float, scatter: int = 0):
+def stage(spec, be, phi: np.ndarray, tol: float, scatter: int = 0, two_sided: bool = True):
     """The polish after the search: (tangents, branch codes or None, |F|, problems, note).  From
     each start (`starts`; where none reaches G2, then `scatter` random starts near phi, seeded)
     the polish keeps every span on the branch (shape, n, root) of its member there; the start
-    that reaches |F| <= tol with the least energy gives the spline's tangents and members, else
-    the search's stand (the note says so)."""
+    that reaches |F| <= tol with the least energy gives the spline's tangents and members.  Where
+    the paper's members reach no G2 state, two_sided: the same with the spans that must inflect
+    made two-sided S members (`inflecting`, docs/spline.md (145)-(151)); else the search's stand
+    (the note says so)."""
     good, fin, solved = _attempt(spec, be, starts(spec, phi), tol)
     if not good and scatter:
         rng = np.random.default_rng(0)
@@ -240,10 +285,131 @@ def stage(spec, be, phi: np.ndarray, tol: float, scatter: int = 0):
         S[:, list(spec.fixed)] = phi[list(spec.fixed)]
         good, more, n = _attempt(spec, be, S, tol)
         fin, solved = fin + more, solved + n
+    note = ""
+    if not good and two_sided:
+        good, more, n, note = inflecting(spec, be, phi, tol)
+        fin, solved = fin + more, solved + n
     if good:
         best = min(good, key=lambda st: st.energy)
-        return best.phi, best.codes, best.norm, solved, f"; G2 polish: |F| = {best.norm:.2g}"
+        k = np.flatnonzero(np.asarray(best.codes) >= TWO)
+        if len(k):
+            note = f", span{'s' if len(k) > 1 else ''} {', '.join(str(int(j)) for j in k)} two-sided S"
+        return best.phi, best.codes, best.norm, solved, f"; G2 polish: |F| = {best.norm:.2g}{note}"
     least = min((st.norm for st in fin), default=math.inf)
     (st0,), n = probe(spec, be, phi[None], 1e-7, spec.ends)
     return phi, None, st0.norm, solved + n, (f"; G2 polish: not reached (|F| = {least:.2g} at best: a span's "
-                                             f"branch ends before the joints match), the search's tangents kept")
+                                             f"branch ends before the joints match{note}), the search's tangents kept")
+
+
+MAX_CONFIGS = 16            # two-sided configurations a start at most (the sign-change joints' choices)
+EDGE_ROUNDS = 3             # re-polishes after moving a two-sided span's edge to (112)'s choice
+
+
+def configurations(spec, st) -> list:
+    """The spans to make two-sided at a state (docs/spline.md (147)): every S span (its paper
+    member sits on its branch's edge, (150)), and at every joint whose two curvatures have
+    opposite signs (the data inflect there, and a C span's end curvature cannot pass through
+    zero) one of the two spans beside it, the one in (inflection near its end) or the one out
+    (near its start, reversed).  A natural end's span stays a paper C member ((141): an S span's
+    end is never natural).  A list of [(span, reverse), ...], at most MAX_CONFIGS."""
+    import itertools
+    from ..pipeline.solve import SHAPE_S
+    K = spec.span_count
+    keep = set()
+    if not spec.closed:
+        if spec.ends[0] == "natural":
+            keep.add(0)
+        if spec.ends[1] == "natural":
+            keep.add(K - 1)
+    fixed_s = [(j, False) for j in range(K) if st.codes[j] >= 0 and st.codes[j] < TWO
+               and (st.codes[j] >> 40) == SHAPE_S and j not in keep]
+    choices = []
+    joints = range(spec.point_count) if spec.closed else range(1, spec.point_count - 1)
+    taken = {j for j, _ in fixed_s}
+    for p in joints:
+        into, out = (p - 1) % K, p % K
+        if st.c1[into] * st.c0[out] < 0 and not (into in taken or out in taken):
+            opts = [(j, r) for j, r in ((into, False), (out, True)) if j not in keep]
+            if opts:
+                choices.append(opts)
+    out = []
+    for combo in itertools.product(*choices):
+        spans = dict(fixed_s)
+        for j, r in combo:
+            spans.setdefault(j, r)
+        out.append(sorted(spans.items()))
+        if len(out) >= MAX_CONFIGS:
+            break
+    return [c for c in out if c]
+
+
+def inflecting(spec, be, phi: np.ndarray, tol: float):
+    """The polish with two-sided S spans (docs/spline.md (145)-(151)): from every start of
+    `starts`, every configuration of `configurations`, each two-sided span at the edge (112)
+    picks at the start (`edge_choice`); a G2 state whose edges (112) no longer picks is polished
+    again with them (EDGE_ROUNDS times at most).  (G2 states, final states, problems, note)."""
+    solved = 0
+    S = starts(spec, phi)
+    first, n = probe(spec, be, S, 1e-7, spec.ends)
+    solved += n
+    phis, codes = [], []
+    for s_phi, st in zip(S, first):
+        if not math.isfinite(st.energy):
+            continue
+        for conf in configurations(spec, st):
+            c = np.array(st.codes, np.int64)
+            for j, rev in conf:
+                e, m = edge_choice(spec, s_phi, j, rev)
+                solved += m
+                if e is None:
+                    break
+                c[j] = two_code(e, rev)
+            else:
+                phis.append(s_phi)
+                codes.append(c)
+    if not phis:
+        return [], [], solved, "; no two-sided configuration"
+    fin, n = polish(spec, be, np.array(phis), spec.ends, codes=np.array(codes), tol=tol)
+    solved += n
+    good = [st for st in fin if st.norm <= tol]
+    for _ in range(EDGE_ROUNDS):
+        moved = []
+        for st in good:
+            c = np.array(st.codes, np.int64)
+            for j in np.flatnonzero(c >= TWO):
+                (e0,), (rev,) = two_parts([c[j]])
+                e, m = edge_choice(spec, st.phi, int(j), bool(rev))
+                solved += m
+                if e is not None and e != int(e0):
+                    c[j] = two_code(e, bool(rev))
+            if np.any(c != st.codes):
+                moved.append((st, c))
+        if not moved:
+            break
+        again, n = polish(spec, be, np.array([st.phi for st, _ in moved]), spec.ends,
+                          codes=np.array([c for _, c in moved]), tol=tol)
+        solved += n
+        fin = fin + again
+        for (old, _), new in zip(moved, again):
+            if new.norm <= tol:
+                good[good.index(old)] = new
+    return good, fin, solved, "" if good else f", {len(phis)} two-sided configurations tried"
+
+
+def edge_choice(spec, phi: np.ndarray, j: int, reverse: bool):
+    """The inflection edge (112) picks for span j's two-sided member at the tangents phi (the
+    least |log kappa_R / kappa_L| over n = 1 .. N - 1, the member nearest one smooth radius law
+    (102)), with the excess of every edge; (n or None, problems)."""
+    from ..pipeline.twosided import span_members
+    s0, s1 = spec.span_points()
+    P, N = spec.points, int(spec.N[j])
+    ns = np.arange(1, N)
+    rep = lambda v: np.full(N - 1, v)  # noqa: E731
+    m = span_members(rep(P[s0[j], 0]), rep(P[s0[j], 1]), rep(phi[s0[j]]), rep(P[s1[j], 0]), rep(P[s1[j], 1]),
+                     rep(phi[s1[j]]), N, spec.alpha, ns, rep(reverse))
+    f = np.flatnonzero(m["found"])
+    if not len(f):
+        return None, N - 1
+    with np.errstate(all="ignore"):
+        key = np.abs(np.log(m["kappa_r"][f] / m["kappa_l"][f]))
+    return int(ns[f[np.argmin(key)]]), N - 1

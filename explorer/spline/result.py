@@ -41,13 +41,17 @@ class SpanResult:
     curvature_end: float            # c1: curvature on q_N
     status: str
     inflection_jump: float | None = None    # S: the curvature jump across the inflection edge (2 ci, signed)
+    two_sided: bool = False         # S: the two-sided member (docs/two_sided_s.md (97)-(112)) the G2 polish took
+    kappa_r: float | None = None    # two-sided: the turning angle after the edge (kappa is before it)
+    delta_r: float | None = None    # two-sided: the offset after the edge (delta is before it)
 
     def to_dict(self) -> dict:
         return {"index": self.index, "start": self.start, "end": self.end, "shape": self.shape, "N": self.N,
                 "n": self.n, "delta": self.delta, "z": self.z, "beta": self.beta, "q0": self.q0,
                 "kappa": self.kappa, "energy": self.energy, "excess": self.excess,
                 "curvature_start": self.curvature_start, "curvature_end": self.curvature_end,
-                "inflection_jump": self.inflection_jump, "status": self.status}
+                "inflection_jump": self.inflection_jump, "status": self.status, "two_sided": self.two_sided,
+                "kappa_r": self.kappa_r, "delta_r": self.delta_r}
 
 
 @dataclass
@@ -70,6 +74,7 @@ class SplineResult:
     g2_residual: float | None = None    # |F| of the G2 polish (explorer.spline.g2), None: not run
     _batch: object = None
     _families: list | None = None
+    _two_sided: dict = field(default_factory=dict)      # span -> its two-sided Solution (the G2 polish's)
 
     def families(self) -> list:
         """One Family per span (its chosen member: the span's dLAC in full, vertices included;
@@ -78,7 +83,13 @@ class SplineResult:
         if self._families is None:
             from ..pipeline.families import families
             fams = families(self._batch)
+            for j, fam in enumerate(fams):
+                if j in self._two_sided:
+                    fam.solutions.append(self._two_sided[j])
+                    fam.choice = len(fam.solutions) - 1
             for fam, sp in zip(fams, self.spans):
+                if sp.two_sided:
+                    continue
                 c = fam.chosen
                 if c is not None and c.n == sp.n and abs(c.q[0] - sp.q0) <= 1e-9 * abs(sp.q0):
                     continue
@@ -154,7 +165,8 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
              converged: bool = True, codes=None) -> SplineResult:
     """The spline at the given tangents: each span's chosen (minimum-energy) dLAC, one batch;
     codes: per span the branch (explorer.spline.spans.solve_coded's code) of its member instead,
-    where it has an ok one (the G2 polish's)."""
+    where it has an ok one, or a two-sided S member (explorer.spline.g2.two_code, docs/spline.md
+    (145)): the G2 polish's."""
     be = get_backend(backend) if isinstance(backend, str) else backend
     phi = np.asarray(tangents, np.float64)
     if phi.shape != (spec.point_count,):
@@ -190,6 +202,7 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
             excess=float(max(excess[j], 0.0)), curvature_start=float(c0[j]), curvature_end=float(c1[j]),
             status=STATUS_NAMES[int(r["status"][k])],
             inflection_jump=float(2.0 * sg[j] * ci[j]) if is_s else None))
+    two = _two_sided_spans(spec, phi, codes, spans, c0, c1, ci) if codes is not None else {}
     ex = np.array([s.excess for s in spans])
     J, jumps = true_cost(spec, ex, c0, c1, ci)
     L = scale_of(spec)
@@ -198,8 +211,36 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
     if not math.isfinite(J):
         raise DLACError(f"{spec.label()}: the spline's energy is not finite (an overflow in a span)")
     return SplineResult(spec, phi.copy(), spans, J, float(np.sum(ex)), joint, joint_points(spec), jumps, L,
-                        problems_solved + len(pb), converged, list(levels), be.name, inflection_term=inflection,
-                        _batch=batch)
+                        problems_solved + len(pb) + len(two), converged, list(levels), be.name,
+                        inflection_term=inflection, _batch=batch, _two_sided=two)
+
+
+def _two_sided_spans(spec, phi, codes, spans, c0, c1, ci) -> dict:
+    """The spans on two-sided codes: their SpanResults, c0, c1, ci replaced in place by the
+    two-sided member's (explorer.pipeline.twosided.span_solution); {span: Solution}."""
+    from ..pipeline.twosided import span_solution
+    from .g2 import TWO, two_parts
+    s0, s1 = spec.span_points()
+    P = spec.points
+    out = {}
+    for j in np.flatnonzero(np.asarray(codes, np.int64) >= TWO):
+        (n,), (rev,) = two_parts([codes[j]])
+        j = int(j)
+        sol = span_solution(P[s0[j], 0], P[s0[j], 1], phi[s0[j]], P[s1[j], 0], P[s1[j], 1], phi[s1[j]],
+                            int(spec.N[j]), spec.alpha, int(n), bool(rev))
+        if not hasattr(sol, "q"):
+            raise DLACError(f"{spec.label()}: span {j}: no two-sided S member at edge {int(n)}")
+        k = sol.n
+        c0[j], c1[j] = sol.curvature[0], sol.curvature[-1]
+        ci[j] = 0.5 * abs(sol.curvature[k + 1] - sol.curvature[k - 1])
+        spans[j] = SpanResult(
+            index=j, start=int(s0[j]), end=int(s1[j]), shape="S", N=int(spec.N[j]), n=int(k), delta=float(sol.delta),
+            z=float(sol.z), beta=None, q0=float(sol.q[0]), kappa=float(sol.kappa), energy=float(sol.energy),
+            excess=float(max(sol.energy - 2.0 * spec.N[j], 0.0)), curvature_start=float(c0[j]),
+            curvature_end=float(c1[j]), status=sol.status, inflection_jump=float(sol.curvature[k + 1] - sol.curvature[k - 1]),
+            two_sided=True, kappa_r=float(sol.kappa_r), delta_r=float(sol.delta_r))
+        out[j] = sol
+    return out
 
 
 def _span_name(msg: str, s0, s1) -> str:

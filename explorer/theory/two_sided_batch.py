@@ -121,7 +121,7 @@ def _members(t0, t1, p, N, n, dbar, ti):
         q_ends = np.stack([zl * (n + dl) ** p, zl * dl ** p, zr * (m + dr) ** p], 1)   # q_0, q_n, q_N
         ok = (kl > 0) & (kr > 0) & (ti >= -math.pi / 2 - ANGLE_TOL) & (ti <= ANGLE_TOL) & (C > 0)   # (111)
     return dict(theta_i=ti, kappa_l=kl, kappa_r=kr, delta_l=dl, delta_r=dr, z_l=zl, z_r=zr,
-                energy=2.0 * N + excess, excess=excess, q0=q_ends[:, 0], qmin=np.min(q_ends, 1),
+                energy=2.0 * N + excess, excess=excess, q0=q_ends[:, 0], qN=q_ends[:, 2], qmin=np.min(q_ends, 1),
                 ratio=r, ok=ok)
 
 
@@ -192,4 +192,44 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
         done[todo[inside | whole]] = True
         center[todo[f]] = new[f].astype(np.int64)
         width[todo[~f]] *= 3                                               # nothing near n_c: a wider window
+    return out
+
+
+def members_at(theta0, theta1, N, alpha, n, dbar=None) -> dict:
+    """The two-sided member of every problem at its own inflection edge n (arrays of chord-frame
+    angles, N, alpha, n with 1 <= n <= N - 1; dbar: the mean offset (104), default delta* of
+    (109)/(109')): among the admissible roots (111) of (106) at that n the one (112) picks (|log
+    kappa_R / kappa_L| least).  Columns FIELDS, qN (the last segment, unit chord) and `found`.
+    Unlike chosen_members n is not chosen: the member moves continuously with the angles where
+    its root of (106) is simple (docs/spline.md (145)), what the spline's G2 polish needs."""
+    t0, t1 = np.atleast_1d(np.asarray(theta0, float)), np.atleast_1d(np.asarray(theta1, float))
+    P = len(t0)
+    N = np.broadcast_to(np.asarray(N, np.int64), (P,))
+    al = np.broadcast_to(np.asarray(alpha, float), (P,))
+    n = np.broadcast_to(np.asarray(n, np.int64), (P,))
+    out = {name: np.full(P, np.nan) for name in FIELDS + ("qN",)}
+    out.update(n=n.copy(), found=np.zeros(P, bool))
+    if dbar is None:
+        dstar = {a: delta_star(float(a)) for a in np.unique(al)}
+        db = np.array([dstar[a] for a in al])
+    else:
+        db = np.broadcast_to(np.asarray(dbar, float), (P,)).copy()
+    p = 1.0 / (al - 1.0)
+    for Nv in np.unique(N):
+        g = np.flatnonzero((N == Nv) & (n >= 1) & (n <= Nv - 1))
+        if not len(g):
+            continue
+        j, ti = _roots(t0[g], t1[g], p[g], int(Nv), n[g], db[g])
+        if not len(j):
+            continue
+        m = _members(t0[g][j], t1[g][j], p[g][j], int(Nv), n[g][j], db[g][j], ti)
+        keep = np.flatnonzero(m["ok"])
+        pr = g[j][keep]
+        key = np.abs(np.log(m["ratio"][keep]))                             # (112)
+        order = np.lexsort((key, pr))
+        first = order[np.r_[True, pr[order][1:] != pr[order][:-1]]] if len(order) else order
+        i = pr[first]
+        out["found"][i] = True
+        for name in FIELDS[1:] + ("qN",):
+            out[name][i] = m[name][keep][first]
     return out
