@@ -79,12 +79,20 @@ class State:
                 V += [[-ua[-1] / 2.0], [-ub[-1] / 2.0]]
                 m += 1
         self.F = np.concatenate([np.asarray(f, float) for f in F])
-        self.jac = sp.csr_matrix((np.concatenate([np.asarray(v, float) for v in V]),
-                                  (np.concatenate([np.asarray(r) for r in R]),
-                                   np.concatenate([np.asarray(c) for c in C]))), shape=(m, spec.point_count))
-        good = self.finite and np.all(np.isfinite(self.F)) and np.all(np.isfinite(self.jac.data))
+        self._coo = (np.concatenate([np.asarray(v, float) for v in V]),
+                     (np.concatenate([np.asarray(r) for r in R]), np.concatenate([np.asarray(c) for c in C])))
+        self._shape = (m, spec.point_count)
+        self._jac = None
+        good = self.finite and np.all(np.isfinite(self.F)) and np.all(np.isfinite(self._coo[0]))
         self.norm = float(np.linalg.norm(self.F)) if good else math.inf
         self.energy = float(np.sum(ex[:, 0]))
+
+    @property
+    def jac(self):
+        """dF/dphi, sparse; built where a step is taken (most trial states only give |F|)."""
+        if self._jac is None:
+            self._jac = sp.csr_matrix(self._coo, shape=self._shape)
+        return self._jac
 
 
 TWO = 1 << 61               # a branch code at or above it: a two-sided S member, TWO + (reverse << 20) + n (145)
