@@ -2,8 +2,9 @@
 
 The polish drives the joints' curvature jumps (140) and the natural ends' (142)/(143) to zero;
 with clamped or natural ends a clothoid sampled at 7 points is reproduced like 1/N; where a
-span's branch ends before the joints match (the sine row through an inflection at a point) the
-search's tangents stand and the result says so; bad end conditions are one clear error."""
+span's paper branch ends before the joints match (S spans on their branch's edge, data that
+inflect next to a point) the polish makes those spans two-sided S members (docs/spline.md
+(145)-(151)) and reaches G2 there too; bad end conditions are one clear error."""
 from __future__ import annotations
 
 import numpy as np
@@ -16,7 +17,7 @@ from explorer.io.scene import load_scene
 from explorer.model.splinespec import SplineSpec
 from explorer.spline import SearchOptions
 from explorer.spline.spans import solve_flat
-from kernels import available_backends
+from kernels import available_backends, get_backend
 
 FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
 SCENE = "scenes/spline.toml"
@@ -91,23 +92,138 @@ def test_the_polish_makes_the_all_C_rows_G2(name):
         assert sol.q[0] == pytest.approx(sp.q0, rel=1e-12) and sol.shape == sp.shape
 
 
-def test_where_the_polish_cannot_reach_G2_the_search_stands():
+def sine_row(N):
     x = np.arange(10.0)
-    spec = SplineSpec.make(np.stack([x, 0.8 * np.sin(0.45 * x)], 1), alpha=-1.0, N=24, name="sine")
-    plain = explorer.spline.solve(spec, FAST, SearchOptions(g2=False))
-    r = explorer.spline.solve(spec, FAST)
-    assert "not reached" in r.stop_reason and r.g2_residual > 1e-9
-    np.testing.assert_array_equal(r.tangents, plain.tangents)
-    assert r.energy == plain.energy
+    return SplineSpec.make(np.stack([x, 0.8 * np.sin(0.45 * x)], 1), alpha=-1.0, N=N, name=f"sine N={N}")
 
 
-def test_random_starts_reach_G2_on_the_gentle_S_at_a_higher_energy():
-    spec = next(sp for sp in load_scene(SCENE).splines if sp.name == "gentle S")
-    plain = explorer.spline.solve(spec, FAST)
-    assert "not reached" in plain.stop_reason
-    r = explorer.spline.solve(spec, FAST, SearchOptions(g2_scatter=12))
-    assert "G2 polish: |F|" in r.stop_reason and r.max_relative_jump() <= 1e-9
-    assert r.energy > plain.energy                      # G2 costs energy here (measured 0.954 against 0.2408)
+def rows():
+    scene = {sp.name: sp for sp in load_scene(SCENE).splines}
+    return {"sine24": sine_row(24), "sine39": sine_row(39), "gentle S": scene["gentle S"],
+            "wave": explorer.spline.bench_case()[0]}
+
+
+@pytest.fixture(scope="module")
+def searched():
+    """The default search (no polish) on the rows of issue 26 that inflect: (spec, tangents)."""
+    return {k: (sp, explorer.spline.solve(sp, FAST, SearchOptions(g2=False)).tangents) for k, sp in rows().items()}
+
+
+def polished(spec, phi):
+    from explorer.spline.g2 import stage
+    from explorer.spline.result import evaluate
+    ph, codes, res, n, note = stage(spec, get_backend(FAST), phi, 1e-9)
+    r = evaluate(spec, ph, FAST, codes=codes)
+    r.stop_reason, r.g2_residual = note, res
+    return r
+
+
+@pytest.mark.parametrize("name", ["sine24", "sine39", "gentle S", "wave"])
+@pytest.mark.parametrize("ends", ["free", "natural"])
+def test_rows_that_inflect_are_G2_with_two_sided_S_spans(searched, name, ends):
+    spec, phi = searched[name]
+    spec = spec.with_ends(ends)
+    r = polished(spec, phi)
+    assert r.g2_residual <= 1e-9 and r.max_relative_jump() <= 1e-8, (r.stop_reason, r.max_relative_jump())
+    assert "two-sided S" in r.stop_reason
+    two = [sp for sp in r.spans if sp.two_sided]
+    assert two and all(sp.shape == "S" and sp.kappa_r > 0 and sp.delta_r > 0 for sp in two)
+    for sp, sol in zip(r.spans, r.solutions()):            # the families' chosen members are the spans'
+        assert sol.q[0] == pytest.approx(sp.q0, rel=1e-12) and sol.shape == sp.shape
+        assert sol.curvature[0] == pytest.approx(sp.curvature_start, rel=1e-9)
+        assert sol.curvature[-1] == pytest.approx(sp.curvature_end, rel=1e-9)
+        assert np.allclose(sol.vertices[[0, -1]], spec.points[[sp.start, sp.end]], atol=1e-12)
+    if ends == "natural":                                   # (141) at both ends: paper C end spans
+        q0, q1 = r.solutions()[0].q, r.solutions()[-1].q
+        assert r.spans[0].shape == r.spans[-1].shape == "C"
+        assert abs(3 * q0[0] ** -2.0 - q0[1] ** -2.0) <= 1e-8 * q0[1] ** -2.0
+        assert abs(3 * q1[-1] ** -2.0 - q1[-2] ** -2.0) <= 1e-8 * q1[-2] ** -2.0
+
+
+@pytest.mark.parametrize("name", ["sine24", "wave"])
+def test_clamped_rows_that_inflect_are_G2(name):
+    from explorer.spline import circle_tangents
+    spec = rows()[name]
+    ct = circle_tangents(spec.points)
+    r = explorer.spline(spec.points, alpha=-1.0, N=int(spec.N[0]), backend=FAST, ends="clamped",
+                        start_tangent=float(ct[0]), end_tangent=float(ct[-1]))
+    assert r.g2_residual <= 1e-9 and r.max_relative_jump() <= 1e-8, r.stop_reason
+    assert r.tangents[0] == ct[0] and r.tangents[-1] == ct[-1]
+
+
+def test_the_two_sided_spline_follows_the_clothoids_at_its_tangents(searched):
+    """Independent route: pyclothoids' G1 clothoid of every span at the G2 spline's tangents.  The
+    spans' vertices lie within O(1/N) of them (measured N d = 0.020, 0.021), and the clothoid
+    spline's curvature jumps at the dLAC's tangents halve with N at the C joints (1/N) and fall at
+    the inflecting span's end (N^-0.55 measured: 0.0080, 0.0055, 0.0037 at N = 24, 48, 96)."""
+    from dataclasses import replace
+    from scipy.spatial import cKDTree
+    spec24, phi = searched["sine24"]
+    out = []
+    for N in (24, 48):
+        spec = replace(spec24, N=np.full(spec24.span_count, N))
+        r = polished(spec, phi)
+        assert r.g2_residual <= 1e-9
+        s0, s1 = spec.span_points()
+        P, t = spec.points, r.tangents
+        cs = [pyclothoids.Clothoid.G1Hermite(P[a, 0], P[a, 1], t[a], P[b, 0], P[b, 1], t[b]) for a, b in zip(s0, s1)]
+        d = max(float(np.max(cKDTree(np.array(c.SampleXY(4001)).T).query(sol.vertices)[0]))
+                for c, sol in zip(cs, r.solutions()))
+        k0 = np.array([c.Parameters[3] for c in cs])
+        k1 = k0 + np.array([c.Parameters[4] * c.Parameters[5] for c in cs])
+        out.append((d, np.abs(k0[1:] - k1[:-1]), [sp.two_sided for sp in r.spans]))
+    (d24, j24, two24), (d48, j48, two48) = out
+    assert two24 == two48 and sum(two24) == 1
+    assert 24 * d24 < 0.05 and 1.6 < d24 / d48 < 2.4
+    inflecting = two24.index(True) + 1                         # the joint at the two-sided span's end
+    c = [k for k in range(len(j24)) if k != inflecting - 1 and k != inflecting]
+    assert np.all((j24[c] / j48[c] > 1.6) & (j24[c] / j48[c] < 2.4)), (j24, j48)
+    assert j48[inflecting - 1] < 0.8 * j24[inflecting - 1]
+
+
+def test_two_sided_span_members_are_the_batch_two_sided_rows():
+    """explorer.pipeline.twosided.span_members at the edge (112) picks against solve_batch's
+    two-sided row (two_sided="always") of the same problems, and its curvatures, (141) ratios
+    and vertices against span_solution's member, forward and reversed (146)."""
+    from explorer.model.problems import Problems
+    from explorer.pipeline.solve import solve_batch
+    from explorer.pipeline.twosided import span_members, span_solution
+    rng = np.random.default_rng(3)
+    t0, t1 = rng.uniform(0.1, 0.8, 12), rng.uniform(0.1, 0.8, 12)      # S data in the chord frame
+    pb = Problems.of(x0=np.zeros(12), y0=np.zeros(12), theta0=t0, x1=np.ones(12), y1=np.zeros(12), theta1=t1,
+                     alpha=-1.0, N=30)
+    b = solve_batch(pb, "numpy", two_sided="always")
+    r = b.rows
+    rows = np.flatnonzero(r["two_sided"] == 1)
+    assert len(rows) >= 10
+    p = r["problem"][rows]
+    m = span_members(np.zeros(len(p)), 0.0 * p, t0[p], 1.0 + 0 * p, 0.0 * p, t1[p], 30, -1.0, r["n"][rows], False)
+    assert np.all(m["found"])
+    np.testing.assert_allclose(m["kappa_l"], r["kappa"][rows], rtol=1e-9)
+    np.testing.assert_allclose(m["delta_l"], r["delta"][rows], rtol=1e-9)
+    np.testing.assert_allclose(m["excess"], r["excess"][rows], rtol=1e-9, atol=1e-9)
+    checked = 0
+    for k in range(6):
+        for rev in (False, True):
+            a, c = float(rng.uniform(-0.9, 0.9)), float(rng.uniform(-0.9, 0.9))
+            n = int(rng.integers(1, 24))
+            mm = span_members([0.2], [0.1], [0.35 + a], [1.3], [0.5], [0.35 + c], 24, -1.0, n, [rev])
+            if not mm["found"][0]:
+                continue
+            sol = span_solution(0.2, 0.1, 0.35 + a, 1.3, 0.5, 0.35 + c, 24, -1.0, n, rev)
+            assert sol.n == n and sol.two_sided
+            np.testing.assert_allclose([sol.curvature[0], sol.curvature[-1]], [mm["c0"][0], mm["c1"][0]], rtol=1e-9)
+            np.testing.assert_allclose([(sol.q[1] / sol.q[0]) ** -2.0, (sol.q[-2] / sol.q[-1]) ** -2.0],
+                                       [mm["u0"][0], mm["u1"][0]], rtol=1e-9)
+            np.testing.assert_allclose(sol.vertices[[0, -1]], [[0.2, 0.1], [1.3, 0.5]], atol=1e-12)
+            d = np.diff(sol.vertices, axis=0)
+            ang = np.arctan2(d[:, 1], d[:, 0])
+            assert abs(np.angle(np.exp(1j * (ang[0] - 0.35 - a)))) < 1e-9
+            assert abs(np.angle(np.exp(1j * (ang[-1] - 0.35 - c)))) < 1e-9
+            assert np.all(np.sign(sol.curvature[:n]) == np.sign(sol.curvature[0])) and sol.curvature[n] == 0
+            assert np.all(np.sign(sol.curvature[n + 1:]) == -np.sign(sol.curvature[0]))
+            checked += 1
+    assert checked >= 4
 
 
 def test_bad_end_conditions_are_one_clear_error():
