@@ -259,3 +259,22 @@ def test_scene_key_and_cli_flag(tmp_path, capsys):
     scene.write_text('[[spline]]\npoints = [[0, 0], [1, 0.3], [2, 0.45]]\nalpha = -1\nN = 20\nends = "loose"\n')
     assert main(["spline", str(scene), "--backend", FAST]) == 2
     assert "ends" in capsys.readouterr().err
+
+
+def test_a_two_sided_span_where_the_papers_family_is_empty():
+    """The gentle S clamped at 0.3 / -0.1 rad, N = 25: the polished span 2 has no paper member
+    (the hole around the symmetric S, docs/two_sided_s.md), its two-sided member is the span."""
+    from explorer.model.problem import G1Problem
+    from explorer.pipeline.solve import solve_problems
+    spec = rows()["gentle S"]
+    r = explorer.spline(spec.points, alpha=-1.0, N=25, start_tangent=0.3, end_tangent=-0.1, backend=FAST)
+    assert r.g2_residual <= 1e-9 and r.max_relative_jump() <= 1e-8
+    P, t = spec.points, r.tangents
+    empty = [sp.index for sp in r.spans if sp.two_sided and solve_problems(
+        [G1Problem(P[sp.start, 0], P[sp.start, 1], t[sp.start], P[sp.end, 0], P[sp.end, 1], t[sp.end], alpha=-1.0,
+                   N=25)], backend=FAST, two_sided="never")[0].chosen is None]
+    assert empty                                                   # no paper member there
+    for j in empty:
+        fam = r.families()[j]
+        assert fam.chosen.two_sided and fam.chosen.vertices[-1] == pytest.approx(P[j + 1], abs=1e-12)
+    assert len(r.vertices()) == 6 * 26 + 1

@@ -86,7 +86,7 @@ class SplineResult:
             for j, fam in enumerate(fams):
                 if j in self._two_sided:
                     fam.solutions.append(self._two_sided[j])
-                    fam.choice = len(fam.solutions) - 1
+                    fam.choice, fam.no_choice = len(fam.solutions) - 1, None
             for fam, sp in zip(fams, self.spans):
                 if sp.two_sided:
                     continue
@@ -180,18 +180,25 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
     except DLACError as e:
         raise type(e)(f"{spec.label()}: {_span_name(str(e), s0, s1)}") from None
     choice = batch.choice() if codes is None else coded_choice(batch, codes)
-    missing = np.flatnonzero(choice < 0)
+    two_sided = np.zeros(len(pb), bool) if codes is None else _is_two(codes)
+    missing = np.flatnonzero((choice < 0) & ~two_sided)     # a two-sided span may have no paper member (the hole)
     if len(missing):
         j = int(missing[0])
         from ..pipeline.families import families
         why = families(batch)[j].reason() or "no feasible member"
         raise DLACError(f"{spec.label()}: span {j} (point {s0[j]} -> point {s1[j]}): {why}")
     idx = np.arange(len(pb))
-    excess, c0, c1, _, _, ci = end_curvatures(batch, choice, idx)
+    excess, c0, c1, ci = np.zeros(len(pb)), np.zeros(len(pb)), np.zeros(len(pb)), np.zeros(len(pb))
+    paper = np.flatnonzero(~two_sided)
+    if len(paper):
+        excess[paper], c0[paper], c1[paper], _, _, ci[paper] = end_curvatures(batch, choice[paper], idx[paper])
     sg = batch.frames.sign
     r = batch.rows
     spans = []
     for j in range(len(pb)):
+        if two_sided[j]:
+            spans.append(None)                  # _two_sided_spans fills it
+            continue
         k = int(choice[j])
         is_s = int(r["shape"][k]) == SHAPE_S
         spans.append(SpanResult(
@@ -213,6 +220,11 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
     return SplineResult(spec, phi.copy(), spans, J, float(np.sum(ex)), joint, joint_points(spec), jumps, L,
                         problems_solved + len(pb) + len(two), converged, list(levels), be.name,
                         inflection_term=inflection, _batch=batch, _two_sided=two)
+
+
+def _is_two(codes) -> np.ndarray:
+    from .g2 import TWO
+    return np.asarray(codes, np.int64) >= TWO
 
 
 def _two_sided_spans(spec, phi, codes, spans, c0, c1, ci) -> dict:
