@@ -278,3 +278,16 @@ def test_a_two_sided_span_where_the_papers_family_is_empty():
         fam = r.families()[j]
         assert fam.chosen.two_sided and fam.chosen.vertices[-1] == pytest.approx(P[j + 1], abs=1e-12)
     assert len(r.vertices()) == 6 * 26 + 1
+
+
+def test_without_a_two_sided_s_dlac_the_search_stands_and_says_why():
+    """0 <= alpha <= 1 has no delta* (109) and no two-sided S-dLAC: where the paper's members
+    reach no G2 state (the sine row from the circle tangents) the polish keeps the tangents."""
+    from explorer.spline import circle_tangents
+    from explorer.spline.g2 import stage
+    x = np.arange(10.0)
+    spec = SplineSpec.make(np.stack([x, 0.8 * np.sin(0.45 * x)], 1), alpha=0.5, N=24)
+    phi = circle_tangents(spec.points)
+    ph, codes, res, n, note = stage(spec, get_backend(FAST), phi, 1e-9)
+    assert codes is None and res > 1e-9 and np.array_equal(ph, phi)
+    assert "not reached" in note and "no two-sided S spans at alpha = 0.5" in note

@@ -295,8 +295,12 @@ def stage(spec, be, phi: np.ndarray, tol: float, scatter: int = 0, two_sided: bo
         fin, solved = fin + more, solved + n
     note = ""
     if not good and two_sided:
-        good, more, n, note = inflecting(spec, be, phi, tol)
-        fin, solved = fin + more, solved + n
+        from ..theory.inflecting import has_smooth_s
+        if has_smooth_s(spec.alpha):
+            good, more, n, note = inflecting(spec, be, phi, tol)
+            fin, solved = fin + more, solved + n
+        else:                   # no delta* (109)/(109'): no two-sided S-dLAC for 0 <= alpha <= 1
+            note = f"; no two-sided S spans at alpha = {spec.alpha:g} (they need alpha < 0 or alpha > 1)"
     if good:
         best = min(good, key=lambda st: st.energy)
         k = np.flatnonzero(np.asarray(best.codes) >= TWO)
