@@ -390,7 +390,7 @@ def inflecting(spec, be, phi: np.ndarray, tol: float):
             c = np.array(st.codes, np.int64)
             for j in np.flatnonzero(c >= TWO):
                 (e0,), (rev,) = two_parts([c[j]])
-                e, m = edge_choice(spec, st.phi, int(j), bool(rev))
+                e, m = edge_choice(spec, st.phi, int(j), bool(rev), around=int(e0))
                 solved += m
                 if e is not None and e != int(e0):
                     c[j] = two_code(e, bool(rev))
@@ -408,20 +408,32 @@ def inflecting(spec, be, phi: np.ndarray, tol: float):
     return good, fin, solved, "" if good else f", {len(phis)} two-sided configurations tried"
 
 
-def edge_choice(spec, phi: np.ndarray, j: int, reverse: bool):
+EDGE_WINDOW = 4             # edge_choice around a known edge: n - 4 .. n + 4 first
+
+
+def edge_choice(spec, phi: np.ndarray, j: int, reverse: bool, around: int | None = None):
     """The inflection edge (112) picks for span j's two-sided member at the tangents phi (the
     least |log kappa_R / kappa_L| over n = 1 .. N - 1, the member nearest one smooth radius law
-    (102)), with the excess of every edge; (n or None, problems)."""
+    (102)); around: first only the edges within EDGE_WINDOW of it, all of them where the best
+    lies on that window's inner edge or none is found.  (n or None, problems)."""
     from ..pipeline.twosided import span_members
     s0, s1 = spec.span_points()
     P, N = spec.points, int(spec.N[j])
-    ns = np.arange(1, N)
-    rep = lambda v: np.full(N - 1, v)  # noqa: E731
-    m = span_members(rep(P[s0[j], 0]), rep(P[s0[j], 1]), rep(phi[s0[j]]), rep(P[s1[j], 0]), rep(P[s1[j], 1]),
-                     rep(phi[s1[j]]), N, spec.alpha, ns, rep(reverse))
-    f = np.flatnonzero(m["found"])
-    if not len(f):
-        return None, N - 1
-    with np.errstate(all="ignore"):
-        key = np.abs(np.log(m["kappa_r"][f] / m["kappa_l"][f]))
-    return int(ns[f[np.argmin(key)]]), N - 1
+    solved = 0
+    for lo, hi in ((max(1, around - EDGE_WINDOW), min(N - 1, around + EDGE_WINDOW)) if around else (1, N - 1),
+                   (1, N - 1)):
+        ns = np.arange(lo, hi + 1)
+        rep = lambda v: np.full(len(ns), v)  # noqa: E731
+        m = span_members(rep(P[s0[j], 0]), rep(P[s0[j], 1]), rep(phi[s0[j]]), rep(P[s1[j], 0]), rep(P[s1[j], 1]),
+                         rep(phi[s1[j]]), N, spec.alpha, ns, rep(reverse))
+        solved += len(ns)
+        f = np.flatnonzero(m["found"])
+        if len(f):
+            with np.errstate(all="ignore"):
+                key = np.abs(np.log(m["kappa_r"][f] / m["kappa_l"][f]))
+            best = int(ns[f[np.argmin(key)]])
+            if (lo, hi) == (1, N - 1) or (best > lo or lo == 1) and (best < hi or hi == N - 1):
+                return best, solved
+        elif (lo, hi) == (1, N - 1):
+            break
+    return None, solved
