@@ -291,3 +291,40 @@ def test_without_a_two_sided_s_dlac_the_search_stands_and_says_why():
     ph, codes, res, n, note = stage(spec, get_backend(FAST), phi, 1e-9)
     assert codes is None and res > 1e-9 and np.array_equal(ph, phi)
     assert "not reached" in note and "no two-sided S spans at alpha = 0.5" in note
+
+
+def clothoid_g2_tangents(points, start, tol=1e-13):
+    """The clothoid G2 spline through the points (pyclothoids' G1Hermite per span, free ends):
+    least-norm Newton (144) on its joints' curvature jumps from `start`, central differences."""
+    s0, s1 = np.arange(len(points) - 1), np.arange(1, len(points))
+
+    def F(t):
+        cs = [pyclothoids.Clothoid.G1Hermite(*points[a], t[a], *points[b], t[b]) for a, b in zip(s0, s1)]
+        k0 = np.array([c.Parameters[3] for c in cs])
+        return k0[1:] - (k0 + np.array([c.Parameters[4] * c.Parameters[5] for c in cs]))[:-1]
+
+    t = np.array(start, float)
+    for _ in range(30):
+        f = F(t)
+        if np.linalg.norm(f) < tol:
+            break
+        J = np.array([(F(t + 1e-7 * e) - F(t - 1e-7 * e)) / 2e-7 for e in np.eye(len(t))]).T
+        t = t - J.T @ np.linalg.solve(J @ J.T, f)
+    assert np.linalg.norm(F(t)) < 1e-12
+    return t
+
+
+def test_the_wave_converges_to_the_clothoid_G2_spline_like_one_over_N(searched):
+    """Independent route: the G2 dLAC spline of the bench wave (three two-sided S spans whose
+    inflections lie 0.34 - 0.39 into their spans) against the clothoid G2 spline through the same
+    points: the tangents' largest difference halves with N (measured N x it = 0.081, 0.083)."""
+    from dataclasses import replace
+    spec39, phi = searched["wave"]
+    err = []
+    for N in (24, 48):
+        r = polished(replace(spec39, N=np.full(spec39.span_count, N)), phi)
+        assert r.g2_residual <= 1e-9 and sum(sp.two_sided for sp in r.spans) == 3
+        if N == 24:
+            ref = clothoid_g2_tangents(spec39.points, r.tangents)
+        err.append(float(np.max(np.abs(np.angle(np.exp(1j * (r.tangents - ref)))))))
+    assert 24 * err[0] < 0.1 and 1.7 < err[0] / err[1] < 2.3, err
