@@ -15,6 +15,14 @@ needs and the energy stays at the search's minimum to second order.  Every span'
 inputs at its pair and its four neighbours (step eps: central differences, one-sided beside a
 branch's edge) are one batch with the line
 search's trials (t = 1, 1/4, ..., 1/1024): one solve_batch call an iteration.
+
+Where the paper's members reach no G2 state (S spans on their branch's edge, data that inflect
+next to a point), `inflecting` runs the polish again with some spans two-sided S-dLACs
+(docs/two_sided_s.md (97)-(112)) at a held inflection edge n, solved on the host
+(explorer.pipeline.twosided.span_members): the S spans and one span beside every joint whose
+curvatures change sign (148), forward or reversed (146); their end curvatures (145) are smooth
+in the tangents at fixed n (147), so the same Newton step applies; n follows (112) at the
+polished tangents (149).  docs/spline.md (145)-(151).
 """
 from __future__ import annotations
 
