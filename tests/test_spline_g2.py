@@ -151,6 +151,23 @@ def test_clamped_rows_that_inflect_are_G2(name):
     assert r.tangents[0] == ct[0] and r.tangents[-1] == ct[-1]
 
 
+def test_two_sided_spans_are_named_in_the_table_and_the_text(searched):
+    """dlac spline's Parquet rows carry two_sided, kappa_r and delta_r (null for the paper's
+    members) and its text table marks the two-sided spans S2."""
+    from explorer.cli.commands.spline import format_table
+    from explorer.spline.table import spans_table
+    spec, phi = searched["gentle S"]
+    r = polished(spec, phi)
+    t = spans_table([r]).to_pydict()
+    two = [sp.two_sided for sp in r.spans]
+    assert t["two_sided"] == two and any(two)
+    assert [k is not None for k in t["kappa_r"]] == two and [d is not None for d in t["delta_r"]] == two
+    assert [k for k, w in zip(t["kappa_r"], two) if w] == [sp.kappa_r for sp in r.spans if sp.two_sided]
+    rows = [ln.split() for ln in format_table(r).splitlines() if ln.strip().split()[:1] in ([str(sp.index)] for sp in r.spans)]
+    shapes = [row[2] for row in rows if len(row) > 5 and "-" in row[1]]
+    assert shapes == ["S2" if w else sp.shape for sp, w in zip(r.spans, two)]
+
+
 def test_the_two_sided_spline_follows_the_clothoids_at_its_tangents(searched):
     """Independent route: pyclothoids' G1 clothoid of every span at the G2 spline's tangents.  The
     spans' vertices lie within O(1/N) of them (measured N d = 0.020, 0.021), and the clothoid

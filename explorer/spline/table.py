@@ -5,7 +5,9 @@
 
 Angles in radians; lengths in the points' units; curvature in 1/length (counter-clockwise
 positive).  jump_start: the curvature jump c0 - c1 at the span's start point where that point
-is a joint (null at an open spline's first point).
+is a joint (null at an open spline's first point).  two_sided: an S span that is the two-sided
+S-dLAC of docs/two_sided_s.md (97)-(112) (the G2 polish's, docs/spline.md (145)-(151)): kappa and
+delta before its inflection edge, kappa_r and delta_r after it (null for the paper's members).
 """
 from __future__ import annotations
 
@@ -23,7 +25,8 @@ SPAN_SCHEMA = pa.schema([
     ("theta0", pa.float64()), ("x1", pa.float64()), ("y1", pa.float64()), ("theta1", pa.float64()),
     ("alpha", pa.float64()), ("weight", pa.float64()), ("N", pa.int32()), ("shape", pa.string()),
     ("n", pa.int32()), ("delta", pa.float64()), ("z", pa.float64()), ("beta", pa.float64()),
-    ("q0", pa.float64()), ("kappa", pa.float64()), ("energy", pa.float64()), ("excess", pa.float64()),
+    ("q0", pa.float64()), ("kappa", pa.float64()), ("two_sided", pa.bool_()), ("kappa_r", pa.float64()),
+    ("delta_r", pa.float64()), ("energy", pa.float64()), ("excess", pa.float64()),
     ("curvature_start", pa.float64()), ("curvature_end", pa.float64()), ("jump_start", pa.float64()),
     ("spline_energy", pa.float64()), ("spline_problems_solved", pa.int64()),
 ])
@@ -40,7 +43,8 @@ def spans_table(results, names=None) -> pa.Table:
                        x0=float(P0[0]), y0=float(P0[1]), theta0=float(r.tangents[sp.start]), x1=float(P1[0]),
                        y1=float(P1[1]), theta1=float(r.tangents[sp.end]), alpha=spec.alpha, weight=spec.weight,
                        N=sp.N, shape=sp.shape, n=sp.n, delta=sp.delta, z=sp.z, beta=sp.beta, q0=sp.q0,
-                       kappa=sp.kappa, energy=sp.energy, excess=sp.excess, curvature_start=sp.curvature_start,
+                       kappa=sp.kappa, two_sided=sp.two_sided, kappa_r=sp.kappa_r, delta_r=sp.delta_r,
+                       energy=sp.energy, excess=sp.excess, curvature_start=sp.curvature_start,
                        curvature_end=sp.curvature_end, jump_start=jump_at.get(sp.start),
                        spline_energy=r.energy, spline_problems_solved=r.problems_solved)
             for k, v in row.items():

@@ -89,11 +89,15 @@ def format_table(r, baseline=None) -> str:
     lines.append(f"  {'span':>4} {'pts':>7} {'shape':>5} {'N':>4} {'n':>4} {'excess':>12} {'k start':>11} "
                  f"{'k end':>11}")
     for sp in r.spans:
-        lines.append(f"  {sp.index:>4} {f'{sp.start}-{sp.end}':>7} {sp.shape:>5} {sp.N:>4} "
+        shape = "S2" if sp.two_sided else sp.shape          # S2: the two-sided S-dLAC (97)-(112)
+        lines.append(f"  {sp.index:>4} {f'{sp.start}-{sp.end}':>7} {shape:>5} {sp.N:>4} "
                      f"{sp.n if sp.n is not None else '':>4} {sp.excess:>12.6g} {sp.curvature_start:>11.5g} "
                      f"{sp.curvature_end:>11.5g}")
     jumps = ", ".join(f"{int(j)}: {v:.3g}" for j, v in zip(r.joints, r.joint_curvature_jumps))
     lines.append(f"  joint curvature jumps (1/length): {jumps or 'none'}")
+    if any(sp.two_sided for sp in r.spans):
+        lines.append("  S2: a two-sided S-dLAC (each side its own kappa and delta, docs/two_sided_s.md), "
+                     "taken by the G2 polish")
     lines.append(f"  energy {r.energy:.8g} = fairing {r.fairing:.8g} + joints {r.joint_term:.8g} "
                  f"(L = {r.scale:.5g}); max |jump| / mean |k| = {r.max_relative_jump():.3g}")
     if not spec.closed:
