@@ -21,7 +21,7 @@ s_choose (atomics), c_residual, c_bracket_roots, c_refine_roots, c_evaluate, c_s
 roots, evaluation and vertices; vector kernel on OpenCL CPU drivers, whose outputs are views of
 reused host arrays, the vertices a view with rows padded to 64-byte lines; on GPUs every step on
 the device, the vertices into reused pinned host memory); the closed forms
-(s_candidates, s_energy, c_energy, c_span, segment lengths) are the reference's own.  float32
+(s_candidates, s_energy, c_energy, c_span, c_segment_lengths) are the reference's own.  float32
 (Warp, OpenCL) is accurate to FLOAT32_TOLERANCE.  Warp and PyOpenCL are imported only when such
 a backend is asked for.  An unknown name or a missing device raises BackendError naming what is
 available.

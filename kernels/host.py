@@ -437,7 +437,6 @@ class KernelBackend:
     # ---- closed forms and host-side helpers, shared with the reference ---------------------
     s_candidates = staticmethod(ref.s_candidates)
     s_energy = staticmethod(ref.s_energy)
-    s_segment_lengths = staticmethod(ref.s_segment_lengths)
     c_span = staticmethod(ref.c_span)
     c_segment_lengths = staticmethod(ref.c_segment_lengths)
     c_energy = staticmethod(ref.c_energy)

@@ -1,4 +1,9 @@
-"""numpy reference of every kernel operation (float64, vectorised over candidates).
+"""numpy reference of every kernel operation (float64, vectorised over candidates): the oracle
+every backend is tested against, each function named as the operation it checks (the backends'
+methods, kernels.host).  The closed forms these operations compute inside them (s_candidates
+(82)-(84), lemma71_ends and s_candidate_window (85), s_energy/s_energy_excess (89),
+c_segment_lengths (74), c_energy, polyline (73), s_root_extras, choice_key) are defined here,
+once; explorer takes them, with the closed forms no kernel computes, from explorer.model.forms.
 
 Equation numbers refer to Inoguchi et al., "Log-Aesthetic Curves: Similarity Geometry,
 Integrable Discretization and Variational Principles", Sections 5-7.
@@ -31,8 +36,9 @@ reads F(s) = sum_k w_k sin(theta0 - k kappa) = 0.  F is scaled by max_k w_k.
 """
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
+
+import math
 
 import numpy as np
 
@@ -673,53 +679,10 @@ def s_solve(n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
     return count, out[0], out[1], out[2], out[3], st_out, out[4], out[5]
 
 
-def s_unit_lengths(delta, n, N, theta_i, kappa, p):
-    """q_k / l, k = 0..N, at delta: the scaled terms w_k of (78) over the scaled (79) g (module
-    doc), finite for every p where z = l rho^-p / g is not; padded with NaN beyond each N."""
-    delta = np.asarray(delta, float)
-    n_, N_ = np.asarray(n, np.int64)[:, None], np.asarray(N, np.int64)[:, None]
-    ti, ka, p_, d = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p, delta))
-    k = np.arange(int(np.max(N, initial=0)) + 1)[None, :]
-    j = np.abs(k - n_)
-    J_ = np.maximum(n_, N_ - n_)
-    big = np.abs(p_) > P_BIG
-    w = np.exp(_s_log_w(j, d, p_, J_, _log_rho(d, p_, J_), big if big.any() else None))
-    active = k <= N_
-    g = row_sum(np.where(active, w * np.cos(ti + j * ka), 0.0), axis=1, keepdims=True)
-    return np.where(active, w / g, np.nan)
-
-
-def s_segment_lengths(delta, z, n, N, p):
-    """q_k = z (|k - n| + delta)^p (78), k = 0..N; padded with NaN beyond each N."""
-    k = np.arange(int(np.max(N)) + 1)[None, :]
-    n_, N_ = np.asarray(n)[:, None], np.asarray(N)[:, None]
-    q = np.asarray(z, float)[:, None] * (np.abs(k - n_) + np.asarray(delta, float)[:, None]) ** np.asarray(p, float)[:, None]
-    return np.where(k <= N_, q, np.nan)
-
-
-def energy_direct_from_q(q, a):
-    """Direct sum (87) with lambda = (d^2/(q_0 q_N))^a from (92); d = |q_{k+1}^a - q_k^a|."""
-    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite
-        Q = q ** a                               # q_k^a, linear in k on each side (90)
-        u_a = Q[1:] / Q[:-1]                     # (u_k)^a
-        d = np.abs(Q[1] - Q[0])
-        lam = d * d / (Q[0] * Q[-1])
-        return float(np.sum(u_a + 1.0 / u_a + lam * Q[0] * Q[-1] / (Q[:-1] * Q[1:]))), float(lam)
-
-
-def energy_excess_from_q(q, a):
-    """(87) - 2N from the segment lengths without cancellation (energy_direct_from_q is 2N +
-    O(a^2) near alpha = 1): (u_k)^a + 1/(u_k)^a - 2 = expm1(x)^2 / e^x with x = a log u_k, and
-    the lambda (92) term d^2 / (Q_k Q_(k+1)) with Q_k / Q_0 = e^(a log(q_k / q_0)) and d / Q_0 =
-    |expm1(a log(q_1 / q_0))|.  Divided by a^2 it tends to explorer.theory.logspiral's energy - 2N."""
-    lq = np.log(np.asarray(q, float) / q[0])
-    x = a * np.diff(lq)
-    Qn = np.exp(a * lq)
-    return float(np.sum(np.expm1(x) ** 2 / np.exp(x) + np.expm1(a * lq[1]) ** 2 / (Qn[:-1] * Qn[1:])))
-
-
 def riccati_residual_from_q(q, a, n=None):
-    """(91): (u_k)^a + 1/(u_{k-1})^a - 2 for k = 1..N-1 (at k = n the target is 2(1+d)/d)."""
+    """(91) of one member from its segment lengths (a closed form no kernel computes: here only
+    until explorer.pipeline.twosided takes it from explorer.model.forms, which gives it to the
+    rest of explorer):  (u_k)^a + 1/(u_{k-1})^a - 2 for k = 1..N-1 (at k = n the target is 2(1+d)/d)."""
     Q = q ** a
     u_a = Q[1:] / Q[:-1]
     lhs = u_a[1:] + 1.0 / u_a[:-1]
@@ -834,6 +797,15 @@ def choice_key(excess, energy):
     return np.where(np.isfinite(excess), excess, np.asarray(energy, np.float64))
 
 
+def lemma71_ends(theta0, theta1, N):
+    """The two ends of Lemma 7.1's range (85) on n, real-valued and unordered (the one place they
+    are computed): (theta0 + pi/2) / (theta0 + theta1 + pi) N and theta0 / (theta0 + theta1) N.
+    NaN or inf where a denominator is 0."""
+    theta0, theta1 = np.asarray(theta0, float), np.asarray(theta1, float)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return (theta0 + np.pi / 2) / (theta0 + theta1 + np.pi) * N, theta0 / (theta0 + theta1) * N
+
+
 WINDOW_MARGIN = 2          # n beyond the real bounds of (85) still built (their status decides)
 
 
@@ -847,9 +819,8 @@ def s_candidate_window(theta0, theta1, N, solve_all=False):
     full_lo, full_hi = np.ones(len(N), np.int64), np.maximum(N, 1)
     if solve_all:
         return full_lo, full_hi
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        a = (theta0 + np.pi / 2) / (theta0 + theta1 + np.pi) * N
-        b = theta0 / (theta0 + theta1) * N
+    a, b = lemma71_ends(theta0, theta1, N)
+    with np.errstate(invalid="ignore", over="ignore"):
         lo_r, hi_r = np.floor(np.minimum(a, b)) - WINDOW_MARGIN, np.ceil(np.maximum(a, b)) + WINDOW_MARGIN + 1
     finite = np.isfinite(lo_r) & np.isfinite(hi_r) & (np.abs(lo_r) < 2.0 ** 62) & (np.abs(hi_r) < 2.0 ** 62)
     lo = np.where(finite, np.maximum(full_lo, np.where(finite, lo_r, 0).astype(np.int64)), full_lo)
@@ -1212,12 +1183,6 @@ def c_energy(s, N):
         return 2.0 * N + 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
 
 
-def c_energy_excess(s, N):
-    """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
-    with np.errstate(over="ignore"):
-        return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
-
-
 def c_vertices(s, N, theta0, kappa, a):
     """Vertices gamma_0..gamma_{N+1} (73) of the unit-chord C-shaped dLAC at roots s of (72):
     q_k from (74) with q_0 from (71) (l = 1), gamma_{k+1} = gamma_k + q_k (cos, sin)(theta0 - k kappa).
@@ -1228,8 +1193,18 @@ def c_vertices(s, N, theta0, kappa, a):
         return np.zeros((0, int(np.max(N, initial=0)) + 2, 2))
     q, _ = c_segment_lengths(s, np.ones(n), N, theta0, kappa, a)
     phi = np.asarray(theta0, float)[:, None] - np.arange(q.shape[1])[None, :] * np.asarray(kappa, float)[:, None]
+    return polyline(q, phi)
+
+
+def polyline(q, phi):
+    """Vertices gamma_0 = 0, gamma_{k+1} = gamma_k + q_k (cos phi_k, sin phi_k) (73) along the last
+    axis of q and phi (segment lengths and directions, any leading shape: one member (K,) or a
+    batch (B, K)); returns (..., K + 1, 2).  The one construction of a member's vertices (the
+    C kernels' c_vertices, explorer.model.forms for every other member)."""
+    q, phi = np.asarray(q, float), np.asarray(phi, float)
     steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
-    return np.concatenate([np.zeros((n, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+    start = np.zeros(steps.shape[:-2] + (1, 2))
+    return np.concatenate([start, np.cumsum(steps, axis=-2)], axis=-2)
 
 
 def c_solve(N, theta0, kappa, a, ell, max_roots=8):

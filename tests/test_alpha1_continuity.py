@@ -29,6 +29,7 @@ from explorer.pipeline.candidates import s_candidates
 from explorer.pipeline.sweep import sweep_chunk
 from kernels import FLOAT32_TOLERANCE
 from kernels import reference as ref
+from explorer.model import forms
 
 EPS = (1e-9, 1e-7, 1e-5, 1e-3, 1e-2)
 UNIT = 0.5                 # the bound on every error in units of (N + 1)^2 (1 + b^2) |a|
@@ -135,10 +136,10 @@ def test_family_converges_to_the_log_spiral(backend, spiral, eps, sign):
                 x89 = ref.s_energy_excess(s.delta, s.n, N)
             else:
                 worst["ratio"] = max(worst["ratio"], abs(math.log(s.beta) / N - b) / unit)
-                x89 = ref.c_energy_excess(a * math.log(s.beta), N)
+                x89 = forms.c_energy_excess(a * math.log(s.beta), N)
             e1, d1 = s1.energy - 2 * N, s1.energy_direct - 2 * N
             worst["e89"] = max(worst["e89"], abs(x89 / a ** 2 - e1) / e1 / unit)
-            worst["e87"] = max(worst["e87"], abs(ref.energy_excess_from_q(s.q, a) / a ** 2 - d1) / d1 / unit)
+            worst["e87"] = max(worst["e87"], abs(forms.energy_excess_from_q(s.q, a) / a ** 2 - d1) / d1 / unit)
         # the choice: the minimum energy among the members continued from this side
         if side and (fam.shape == "C" or fam.chosen.n not in lost):
             best = min(side, key=lambda m: m.energy)

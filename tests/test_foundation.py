@@ -9,6 +9,7 @@ import explorer
 from explorer import InputError
 from explorer.io.scene import load_scene
 from kernels import reference as ref
+from explorer.model import forms
 
 SCENE_DIR = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -215,6 +216,6 @@ def test_c_evaluate_matches_per_curve_sums():
     assert keep.sum() > 40 and np.all(status == ref.STATUS["ok"])
     for i in range(keep.sum()):
         qi = q[i, : N[keep][i] + 1]
-        assert e_dir[i] == pytest.approx(ref.energy_direct_from_q(qi, a[keep][i])[0], rel=1e-12)
+        assert e_dir[i] == pytest.approx(forms.energy_direct_from_q(qi, a[keep][i])[0], rel=1e-12)
         assert e_dir[i] == pytest.approx(energy[i], rel=1e-9)
-        assert res[i] == pytest.approx(np.max(np.abs(ref.riccati_residual_from_q(qi, a[keep][i])), initial=0), abs=1e-12)
+        assert res[i] == pytest.approx(np.max(np.abs(forms.riccati_residual_from_q(qi, a[keep][i])), initial=0), abs=1e-12)

@@ -13,8 +13,7 @@ import math
 
 import numpy as np
 
-from kernels import reference as ref
-
+from ..model import forms
 from ..model.problems import Problems
 from ..pipeline.candidates import c_inputs, s_candidates, solvable
 
@@ -34,7 +33,7 @@ def eval_workload(N: int, points: int, seed: int = 1):
     C = max(1, math.ceil(points / POINTS_PER_CANDIDATE))
     theta0, theta1 = rng.uniform(0.05, 1.45, C), rng.uniform(0.05, 1.45, C)
     n = rng.integers(1, N, C)
-    kappa, theta_i, status = ref.s_candidates(theta0, theta1, np.full(C, N), n)
+    kappa, theta_i, status = forms.s_candidates(theta0, theta1, np.full(C, N), n)
     p = 1.0 / (rng.choice(ALPHAS, C) - 1.0)
     delta = np.exp(rng.uniform(-6.0, 6.0, (C, POINTS_PER_CANDIDATE)))
     return (delta, n, np.full(C, N), theta_i, kappa, p, np.ones(C), status)

@@ -17,9 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kernels.reference import COLLAPSE_ULPS    # a world segment this many ulps of its coordinates or less collapses
-
 from .errors import InputError, LimitError
+from .forms import COLLAPSE_ULPS, polyline  # noqa: F401 - polyline: the vertices (73), here for its callers
 from .numbers import quote
 
 TWO_PI = 2 * math.pi
@@ -246,8 +245,3 @@ def collapsing(vertices: np.ndarray, valid: np.ndarray) -> np.ndarray:
         bad = ~(d > COLLAPSE_ULPS * np.finfo(float).eps * scale)
     return np.any(valid & bad, axis=1)
 
-
-def polyline(q: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """Vertices gamma_0 = 0, gamma_{k+1} = gamma_k + q_k (cos phi_k, sin phi_k) (73)."""
-    steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
-    return np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)], axis=0)

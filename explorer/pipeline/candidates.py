@@ -8,14 +8,13 @@ C-shaped (Sec. 7.1): kappa = theta2/N, theta2 = theta0 - theta1 (segment k along
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from kernels import reference as ref
 from kernels.status import STATUS
 
+from ..model import forms
 from ..model.problem import Frames
 from ..model.problems import Problems
 
@@ -44,26 +43,6 @@ class SCandidates:
         return len(self.n)
 
 
-def lemma71_range(theta0, theta1, N):
-    """Bounds of (85) on n (inclusive, real-valued); scalars or arrays."""
-    theta0, theta1 = np.asarray(theta0, float), np.asarray(theta1, float)
-    a = (theta0 + math.pi / 2) / (theta0 + theta1 + math.pi) * N
-    with np.errstate(invalid="ignore", divide="ignore"):
-        b = theta0 / (theta0 + theta1) * N
-    if np.ndim(a) == 0:
-        return (float(min(a, b)), float(max(a, b)))
-    return np.minimum(a, b), np.maximum(a, b)
-
-
-def bound86(theta0, theta1):
-    """(86): the smallest N for which an index n of inflection satisfying (85) exists."""
-    theta0, theta1 = np.asarray(theta0, float), np.asarray(theta1, float)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = math.pi / 2 * np.abs((theta0 + theta1) * (theta0 + theta1 + math.pi) / (theta0 - theta1))
-    v = np.where(theta0 == theta1, np.inf, v)
-    return float(v) if np.ndim(v) == 0 else v
-
-
 def _ranges(start: np.ndarray, stop: np.ndarray):
     """(owner, value) of the integers start[i] <= value < stop[i], every i, in order."""
     count = np.maximum(stop - start, 0)
@@ -76,7 +55,7 @@ def n_ranges(problems: Problems, frames: Frames, rows: np.ndarray, *, every_n: b
     """(lo, hi): the candidates n of each S-shaped problem `rows` are lo <= n < hi: every n
     (every_n), else the window around Lemma 7.1's range (85) that s_family_solve builds
     (reference.s_candidate_window)."""
-    return ref.s_candidate_window(frames.theta0[rows], frames.theta1[rows], problems.N[rows], solve_all=every_n)
+    return forms.s_candidate_window(frames.theta0[rows], frames.theta1[rows], problems.N[rows], solve_all=every_n)
 
 
 def s_candidates(problems: Problems, frames: Frames, rows: np.ndarray, *, every_n: bool) -> SCandidates:
@@ -87,7 +66,7 @@ def s_candidates(problems: Problems, frames: Frames, rows: np.ndarray, *, every_
     t0, t1 = frames.theta0[rows], frames.theta1[rows]
     owner, n = _ranges(*n_ranges(problems, frames, rows, every_n=every_n))
     Nc = N[owner]
-    kappa, theta_i, status = ref.s_candidates(t0[owner], t1[owner], Nc, n)
+    kappa, theta_i, status = forms.s_candidates(t0[owner], t1[owner], Nc, n)
     with np.errstate(divide="ignore"):
         p = 1.0 / problems.a[rows]
     return SCandidates(problem=rows[owner], n=n, N=Nc, theta0=t0[owner], theta1=t1[owner], kappa=kappa,

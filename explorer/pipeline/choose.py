@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from kernels import reference as ref
+from ..model import forms
 
 CRITERIA: dict[str, Callable] = {}
 
@@ -24,9 +24,9 @@ def energy_excess(family, s) -> float:
         m = pb.N - s.n
         return 2.0 * (1 / s.delta - 1 / (s.n + s.delta) + 1 / s.delta_r - 1 / (m + s.delta_r))
     if s.delta is not None:
-        return float(ref.s_energy_excess(s.delta, s.n, pb.N))
+        return float(forms.s_energy_excess(s.delta, s.n, pb.N))
     if s.beta is not None and pb.a != 0.0 and math.isfinite(s.beta) and s.beta > 0:
-        return float(ref.c_energy_excess(pb.a * math.log(s.beta), pb.N))
+        return float(forms.c_energy_excess(pb.a * math.log(s.beta), pb.N))
     return s.energy - 2 * pb.N
 
 

@@ -12,13 +12,13 @@ import dataclasses
 
 import numpy as np
 
-from kernels import reference as ref
 from kernels.status import STATUS, STATUS_NAMES
 
+from ..model import forms
 from ..model.family import Family, Rejected
 from ..theory import logspiral
 from . import cshape, sshape, twosided
-from .candidates import SOLVABLE, SOLVABLE_ALL_N, bound86, lemma71_range
+from .candidates import SOLVABLE, SOLVABLE_ALL_N
 from .choose import choose
 from .batch import Batch
 
@@ -70,8 +70,8 @@ def _spiral(batch: Batch, fr, pb, i: int, all_n: bool):
 
 def _family(pb, fr, sols, rej) -> Family:
     if fr.shape == "S":
-        return Family(pb, fr, sols, rej, n_range=lemma71_range(fr.theta0, fr.theta1, pb.N),
-                      bound_86=bound86(fr.theta0, fr.theta1))
+        return Family(pb, fr, sols, rej, n_range=forms.lemma71_range(fr.theta0, fr.theta1, pb.N),
+                      bound_86=forms.bound86(fr.theta0, fr.theta1))
     return Family(pb, fr, sols, rej)
 
 
@@ -85,7 +85,7 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
         if not rows["two_sided"][r]:
             by_n.setdefault(int(rows["n"][r]), []).append(r)
     n_all = np.arange(1, max(pb.N, 1))
-    kappa, _, status = ref.s_candidates(np.full(len(n_all), fr.theta0), np.full(len(n_all), fr.theta1),
+    kappa, _, status = forms.s_candidates(np.full(len(n_all), fr.theta0), np.full(len(n_all), fr.theta1),
                                         np.full(len(n_all), pb.N), n_all)
     solvable = SOLVABLE_ALL_N if all_n else SOLVABLE
     sols, rej = [], []

@@ -16,7 +16,7 @@ from typing import Iterator
 
 import numpy as np
 
-from kernels import reference as ref
+from ..model import forms
 
 CHUNK_SLICES = 4                        # kernel slices a chunk holds at least (sweep: for_sweep)
 MIN_CHUNK_CANDIDATES = 1 << 16
@@ -116,7 +116,7 @@ def c_grid_points(N, a) -> np.ndarray:
     ceil(2 S / step) + 1 with S = c_span(N, a) and step = c_grid_step(a); inf where it
     overflows (|alpha| beyond ~1e300)."""
     with np.errstate(over="ignore", invalid="ignore"):
-        m = np.ceil(2.0 * ref.c_span(N, a) / ref.c_grid_step(a)) + 1.0
+        m = np.ceil(2.0 * forms.c_span(N, a) / forms.c_grid_step(a)) + 1.0
     return np.where(np.isfinite(m), m, np.inf)
 
 
@@ -205,17 +205,6 @@ class Estimate:
                              f"more than --max-work {max_work:.3g}")
 
 
-def lemma_count(theta0, theta1, N) -> np.ndarray:
-    """Integers n in 1..N-1 inside Lemma 7.1's range (85) (the S candidates solved)."""
-    t0, t1 = np.asarray(theta0, float), np.asarray(theta1, float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        a = (t0 + math.pi / 2) / (t0 + t1 + math.pi) * N
-        b = t0 / (t0 + t1) * N
-    lo = np.maximum(1.0, np.ceil(np.nan_to_num(np.minimum(a, b), nan=1.0, posinf=N, neginf=1.0)))
-    hi = np.minimum(N - 1.0, np.floor(np.nan_to_num(np.maximum(a, b), nan=0.0, posinf=N, neginf=0.0)))
-    return np.maximum(0.0, hi - lo + 1.0)
-
-
 def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, families: bool = False,
                   grid_size: int = 0, limits: Limits = Limits()) -> dict:
     """Per problem, float arrays: resident bytes, the bytes of its kernel calls, work, and the
@@ -228,7 +217,7 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
     is_s = frames.is_s & live
     is_c = ~frames.is_s & live & ~spiral
     # S: candidates built (every n, or those near (85)) and solved (inside (85), or all with all_n)
-    inside = None if all_n else lemma_count(frames.theta0, frames.theta1, N)
+    inside = None if all_n else forms.lemma_count(frames.theta0, frames.theta1, N)
     built = np.where(is_s, np.maximum(N - 1.0, 0.0) if every_n or all_n or grid_size
                      else np.minimum(np.maximum(N - 1.0, 0.0), inside + 5), 0.0)
     solved = np.where(is_s, np.maximum(N - 1.0, 0.0) if all_n else inside, 0.0)

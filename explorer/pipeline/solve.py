@@ -24,9 +24,10 @@ from __future__ import annotations
 import numpy as np
 
 from kernels import get_backend
-from kernels import reference as ref
+from kernels.reference import s_choose      # the kernel operation, run on the host (_choose)
 from kernels.status import STATUS
 
+from ..model import forms
 from ..model.errors import InputError
 from ..model.problem import STRAIGHT, Frame, Frames, G1Problem, collapsing
 from ..model.problems import Problems, as_problems
@@ -36,7 +37,7 @@ from .batch import ROW_FLOATS, ROW_INTS, SHAPE_C, SHAPE_S, Batch, Spiral
 from .candidates import CInputs, c_inputs
 from .choose import ALWAYS_TWO_SIDED
 from .families import families
-from .limits import (Limits, lemma_count, c_grid_points, c_slice_curves, estimate_batch, fixed_slices,
+from .limits import (Limits, c_grid_points, c_slice_curves, estimate_batch, fixed_slices,
                      weighted_slices)
 
 def is_spiral(a) -> np.ndarray:
@@ -62,7 +63,7 @@ def s_family_calls(problems: Problems, frames: Frames, rows: np.ndarray, backend
     """backend.s_family_solve on the S problems `rows`, slice by slice (about
     limits.slice_count(backend) solved candidates a call): (indices into rows, SFamily)."""
     theta0, theta1, N, p, origin = s_inputs(problems, frames, rows)
-    solved = np.maximum(N - 1.0, 0.0) if all_n else lemma_count(theta0, theta1, N)
+    solved = np.maximum(N - 1.0, 0.0) if all_n else forms.lemma_count(theta0, theta1, N)
     weight = np.maximum(solved, 1.0)
     for idx in weighted_slices(weight, weight * (N + 1.0), limits.slice_count(backend),
                                limits.slice_segments_of(backend)):
@@ -87,7 +88,7 @@ def solve_s(problems: Problems, frames: Frames, rows: np.ndarray, backend, limit
         solved[idx] = fam.solved
         pr = rows[idx][fam.problem]
         n = np.asarray(fam.n, np.int64)
-        kappa, _, _ = ref.s_candidates(frames.theta0[pr], frames.theta1[pr], problems.N[pr], n)    # (82)
+        kappa, _, _ = forms.s_candidates(frames.theta0[pr], frames.theta1[pr], problems.N[pr], n)    # (82)
         chosen = np.zeros(len(n), bool)
         chosen[fam.choice[fam.choice >= 0]] = True
         parts.append(dict(problem=pr, order=n * SLOTS + fam.slot, n=n, delta=fam.delta, z=fam.z, q0=fam.q0,
@@ -110,18 +111,18 @@ def s_host_checks(rows: dict, problems: Problems, frames: Frames) -> None:
     i = rows["problem"]
     with np.errstate(divide="ignore"):
         p = 1.0 / problems.a[i]
-    exact = np.isfinite(rows["q0"]) & (rows["q0"] > 0) & (np.abs(p) <= ref.P_BIG)
+    exact = np.isfinite(rows["q0"]) & (rows["q0"] > 0) & (np.abs(p) <= forms.P_BIG)
     need = np.flatnonzero(~exact)
     if len(need):
         k = i[need]
         theta_i = frames.theta0[k] - rows["n"][need] * rows["kappa"][need]
         with np.errstate(all="ignore"):
-            q = ref.s_unit_lengths(rows["delta"][need], rows["n"][need], problems.N[k], theta_i,
+            q = forms.s_unit_lengths(rows["delta"][need], rows["n"][need], problems.N[k], theta_i,
                                    rows["kappa"][need], p[need])
             rows["q0"][need] = q[:, 0]
             valid = np.arange(q.shape[1])[None, :] <= problems.N[k][:, None]      # (78) for k = 0..N
             qmin = np.min(np.where(valid, q, np.inf), axis=1)                    # a NaN length: NaN
-            short = (rows["status"][need] == STATUS["ok"]) & ~(qmin >= ref.MIN_SEGMENT)
+            short = (rows["status"][need] == STATUS["ok"]) & ~(qmin >= forms.MIN_SEGMENT)
         rows["status"][need[short]] = STATUS["non_finite"]
         rows["check"][need] = 1
     check = np.flatnonzero((rows["check"] != 0) & (rows["status"] == STATUS["ok"]))
@@ -168,7 +169,7 @@ def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
         st = np.where((st == STATUS["ok"]) & ~(qmin >= cshape.MIN_SEGMENT), STATUS["non_finite"], st)
         parts.append(dict(problem=c.problem[bi], order=ri, n=np.zeros(len(sr), np.int64), s=sr, beta=beta[bi, ri], q0=q0[bi, ri],
                           kappa=c.kappa[bi], energy=energy[bi, ri], energy_direct=e_dir[bi, ri],
-                          residual_91=res91[bi, ri], status=st, excess=ref.c_energy_excess(sr, c.N[bi])))
+                          residual_91=res91[bi, ri], status=st, excess=forms.c_energy_excess(sr, c.N[bi])))
         if tick:
             tick(int(np.sum(c.N + 1)))
     return _concat(parts, ("problem", "order", "n", "s", "beta", "q0", "kappa", "energy", "energy_direct",
@@ -308,14 +309,14 @@ def _choose(rows: dict, num_problems: int, on_device: np.ndarray) -> np.ndarray:
     (the minimum over the remaining ok rows: the others' choices stand).  C and alpha = 1 rows
     by reference.s_choose on the host: a few roots a problem, already here (a device backend's
     s_choose would cost its program's build, 0.07 s on PoCL, for a lexsort of the rows)."""
-    key = ref.choice_key(rows["excess"], rows["energy"])
+    key = forms.choice_key(rows["excess"], rows["energy"])
     chosen = rows["chosen"] & on_device
     stale = np.unique(rows["problem"][chosen & (rows["status"] != STATUS["ok"])])
     again = ~on_device | np.isin(rows["problem"], stale)
     chosen &= ~again
     sub = np.flatnonzero(again)
     if len(sub):
-        choice = ref.s_choose(rows["problem"][sub], key[sub], rows["status"][sub], num_problems)
+        choice = s_choose(rows["problem"][sub], key[sub], rows["status"][sub], num_problems)
         chosen[sub[choice[choice >= 0]]] = True
     return chosen
 
@@ -347,19 +348,18 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, r: np.ndarray
             q = np.full((len(rr), k.shape[1]), np.nan)
             s_ = np.flatnonzero(is_s)
             if len(s_):
-                qs = ref.s_unit_lengths(rows["delta"][rr[s_]], rows["n"][rr[s_]], Ni[s_], theta_i[s_],
+                qs = forms.s_unit_lengths(rows["delta"][rr[s_]], rows["n"][rr[s_]], Ni[s_], theta_i[s_],
                                         rows["kappa"][rr[s_]], 1.0 / a[s_])
                 q[s_, :qs.shape[1]] = qs
             c_ = np.flatnonzero(~is_s)
             if len(c_):
-                qc, _ = ref.c_segment_lengths(rows["s"][rr[c_]], np.ones(len(c_)), Ni[c_], frames.theta0[i[c_]],
+                qc, _ = forms.c_segment_lengths(rows["s"][rr[c_]], np.ones(len(c_)), Ni[c_], frames.theta0[i[c_]],
                                               rows["kappa"][rr[c_]], a[c_])
                 q[c_, :qc.shape[1]] = qc
             j = np.where(is_s[:, None], np.abs(k - rows["n"][rr][:, None]), k)
             phi = np.where(is_s[:, None], theta_i[:, None] + j * kappa, frames.theta0[i][:, None] - k * kappa)
             valid = k <= Ni[:, None]
-            steps = np.stack([np.where(valid, q * np.cos(phi), 0.0), np.where(valid, q * np.sin(phi), 0.0)], axis=-1)
-            pts = np.concatenate([np.zeros((len(rr), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+            pts = forms.polyline(np.where(valid, q, 0.0), phi)                 # (73), flat beyond each N
             bad = collapsing(frames.to_world(i, pts), valid) | ~np.all(np.where(valid, q > 0, True), axis=1)
         rows["status"][rr[bad]] = STATUS["non_finite"]
 
@@ -374,7 +374,7 @@ def c_clear_of_collapse(q0, beta, N, ell, origin) -> np.ndarray:
         ends = np.stack([q0, q0 * beta], axis=1)
         qmin, qmax = ends.min(axis=1), ends.max(axis=1)
         bound = origin + ell * (N + 1.0) * qmax
-        return np.isfinite(bound) & (qmin > 0) & (ell * qmin > ref.CLEAR_ULPS * ref.EPS * bound)
+        return np.isfinite(bound) & (qmin > 0) & (ell * qmin > forms.CLEAR_ULPS * forms.EPS * bound)
 
 
 def _merge(groups: list[dict]) -> dict:

@@ -5,13 +5,12 @@ import math
 
 import numpy as np
 
-from kernels import reference as ref
-
+from ..model import forms
 from ..model.family import Rejected, Solution, z_value
-from ..model.problem import Frame, G1Problem, polyline, representable
+from ..model.problem import Frame, G1Problem, representable
 
 
-MIN_SEGMENT = ref.MIN_SEGMENT   # a segment shorter than this (chord 1) is not representable: non_finite
+MIN_SEGMENT = forms.MIN_SEGMENT   # a segment shorter than this (chord 1) is not representable: non_finite
 
 
 def s_log_z(q0, n, delta, p):
@@ -38,18 +37,18 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     k = np.arange(N + 1)
     j = np.abs(k - n)
     theta_i = fr.theta0 - n * kappa
-    q1 = ref.s_unit_lengths(np.array([delta]), np.array([n]), np.array([N]), np.array([theta_i]),
+    q1 = forms.s_unit_lengths(np.array([delta]), np.array([n]), np.array([N]), np.array([theta_i]),
                             np.array([kappa]), np.array([p]))[0]    # (78) with l = 1
     phi = theta_i + j * kappa                                    # theta_I + |k - n| kappa
     if not np.min(q1) >= MIN_SEGMENT:
         return Rejected("non_finite", int(n), float(delta))
-    pts = polyline(q1, phi)
+    pts = forms.polyline(q1, phi)
     q = q1 * fr.ell
     vertices = fr.to_world(pts)
     if not representable(q, vertices):                          # a segment collapses in the world frame
         return Rejected("non_finite", int(n), float(delta))
     endpoint_error = float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell
-    e_direct, lam = ref.energy_direct_from_q(q1, a)
+    e_direct, lam = forms.energy_direct_from_q(q1, a)
     log_z = float(s_log_z(q[0], n, delta, p))                  # q_0 = z (n + delta)^p (78)
     zv, note = z_value(float(z), log_z)
     side = np.sign(k - n).astype(float)                          # -1 left, 0 inflection edge, +1 right
@@ -57,8 +56,8 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
         return Solution(
             shape="S", status=status, n=int(n), delta=float(delta), z=zv, z_note=note, beta=None, log_z=log_z,
-            kappa=float(kappa), energy=float(ref.s_energy(delta, n, N)), energy_direct=e_direct, lam=lam,
+            kappa=float(kappa), energy=float(forms.s_energy(delta, n, N)), energy_direct=e_direct, lam=lam,
             q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * math.tan(kappa / 2),
-            turning=turning, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
+            turning=turning, riccati_residual=forms.riccati_residual_from_q(q1, a, n),
             endpoint_error=endpoint_error, vertices=vertices,
         )

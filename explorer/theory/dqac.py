@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.errors import DLACError, InputError
-from ..model.problem import polyline
+from ..model.forms import polyline
 
 
 def riccati_constant(a: float, c: float, kappa: float) -> float:

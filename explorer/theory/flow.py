@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.errors import DLACError, InputError
-from ..model.problem import polyline
+from ..model.forms import polyline
 
 TURNING_TOL = 1e-9
 

@@ -23,11 +23,11 @@ import math
 
 import numpy as np
 
-from kernels.reference import MIN_SEGMENT as ref_MIN_SEGMENT
-from kernels.reference import STATUS_NAMES, row_sum, s_candidates
+from kernels.status import STATUS_NAMES
 
 from ..model.family import Rejected, Solution
-from ..model.problem import Frame, G1Problem, collapsing, polyline, representable
+from ..model.forms import MIN_SEGMENT as ref_MIN_SEGMENT, polyline, row_sum, s_candidates
+from ..model.problem import Frame, G1Problem, collapsing, representable
 from .roots import newton_bisect
 
 B_MAX = 40.0

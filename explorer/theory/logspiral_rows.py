@@ -20,10 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels import reference as ref
-from kernels.reference import s_candidates
 from kernels.status import STATUS
 
+from ..model import forms
 from ..model.problem import Frames, collapsing
 from .logspiral import B_MAX, GRID, MIN_SEGMENT, TOL, _grid
 
@@ -86,7 +85,7 @@ def _brackets(J, SN, jmax, jmin, poly):
             top = np.maximum(b[ii] * jmax[cc], b[ii] * jmin[cc])
             with np.errstate(under="ignore"):
                 w = np.exp(b[ii][:, None] * J[cc] - top[:, None])
-            f[cc, ii] = ref.row_sum(w * SN[cc], 1)
+            f[cc, ii] = forms.row_sum(w * SN[cc], 1)
     sg = np.sign(f)
     hit = sg[:, :-1] * sg[:, 1:] <= 0
     hit[:, 1:] &= ~(f[:, 1:-1] == 0.0)
@@ -136,8 +135,8 @@ def _newton(J, SN, jmax, jmin, c, a, b, fa, x):
         Jc, Sc = J[ca], SN[ca]
         top = np.maximum(xa * jmax[ca], xa * jmin[ca])
         w = np.exp(xa[:, None] * Jc - top[:, None])
-        f = ref.row_sum(w * Sc, 1)
-        df = ref.row_sum(w * Jc * Sc, 1) - f * np.where(xa > 0, jmax[ca], jmin[ca])    # d(scaled)/db
+        f = forms.row_sum(w * Sc, 1)
+        df = forms.row_sum(w * Jc * Sc, 1) - f * np.where(xa > 0, jmax[ca], jmin[ca])    # d(scaled)/db
         zero = f == 0.0
         same = (f > 0) == (fa[act] > 0)
         A, FA, B = np.where(same, xa, a[act]), np.where(same, f, fa[act]), np.where(same, b[act], xa)
@@ -193,7 +192,7 @@ def _members(frames: Frames, p, N: int, q, phi, n, b, shape: str):
             energy = 2 * N + 2 * N * b * b      # the limit of (89)
         else:
             energy = 2 * N + 2 * b * b / N
-        direct = 2 * N + 2 * ref.row_sum(np.log(u) ** 2, 1)      # the limit of (87)
+        direct = 2 * N + 2 * forms.row_sum(np.log(u) ** 2, 1)      # the limit of (87)
         residual = np.max(np.abs(res - target), 1)          # (91)
         ratio = np.exp(b)
     return keep, dict(z=q[np.arange(R), n] if shape == "S" else np.full(R, np.nan),
@@ -242,7 +241,7 @@ def s_rows(frames: Frames, N: np.ndarray, all_n: bool = False) -> dict:
         for s0 in range(0, len(probs), step):
             pr = np.repeat(probs[s0:s0 + step], NN - 1)
             n = np.tile(np.arange(1, NN), len(probs[s0:s0 + step]))
-            kappa, theta_i, status = s_candidates(frames.theta0[pr], frames.theta1[pr], np.full(len(n), NN), n)
+            kappa, theta_i, status = forms.s_candidates(frames.theta0[pr], frames.theta1[pr], np.full(len(n), NN), n)
             keep = np.isin(status, solvable)
             parts.append(_s_group(frames, int(NN), pr[keep], n[keep], kappa[keep], theta_i[keep], status[keep]))
     return _columns(parts)
@@ -262,7 +261,7 @@ def _s_group(frames, N, pr, n, kappa, theta_i, status) -> dict:
     w = np.exp(bj - np.max(bj, 1)[:, None])                               # the largest term 1
     ell = frames.ell[pr[c]]
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        zz = ell / ref.row_sum(w * np.cos(PHc), 1)                             # (79), times e^(max b j)
+        zz = ell / forms.row_sum(w * np.cos(PHc), 1)                             # (79), times e^(max b j)
         q = zz[:, None] * w
     pos = (zz > 0) & np.isfinite(zz)
     part["status"][~pos] = STATUS["z_nonpositive"]
@@ -297,7 +296,7 @@ def _c_group(frames, N, pr) -> dict:
     w = np.exp(b[:, None] * k[None, :] / N)
     ell = frames.ell[pr[c]]
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        q0 = ell / ref.row_sum(w * np.cos(PHc), 1)                             # (71)
+        q0 = ell / forms.row_sum(w * np.cos(PHc), 1)                             # (71)
         q = q0[:, None] * w
     pos = q0 > 0
     part["status"][~pos] = STATUS["q0_nonpositive"]
