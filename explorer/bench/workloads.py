@@ -34,7 +34,7 @@ def eval_workload(N: int, points: int, seed: int = 1):
     theta0, theta1 = rng.uniform(0.05, 1.45, C), rng.uniform(0.05, 1.45, C)
     n = rng.integers(1, N, C)
     kappa, theta_i, status = forms.s_candidates(theta0, theta1, np.full(C, N), n)
-    p = 1.0 / (rng.choice(ALPHAS, C) - 1.0)
+    p = forms.p_of(rng.choice(ALPHAS, C) - 1.0)
     delta = np.exp(rng.uniform(-6.0, 6.0, (C, POINTS_PER_CANDIDATE)))
     return (delta, n, np.full(C, N), theta_i, kappa, p, np.ones(C), status)
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError, LimitError
-from .forms import COLLAPSE_ULPS, polyline  # noqa: F401 - polyline: the vertices (73), here for its callers
+from .forms import COLLAPSE_ULPS, p_of, polyline  # noqa: F401 - polyline: the vertices (73), here for its callers
 from .numbers import quote
 
 TWO_PI = 2 * math.pi
@@ -127,7 +127,13 @@ class G1Problem:
 
     @property
     def a(self) -> float:
+        """a = alpha - 1, the exponent of (74) (the C kernels take it)."""
         return float(self.alpha) - 1.0
+
+    @property
+    def p(self) -> float:
+        """p = 1/a, the exponent of (78) (the S kernels take it; explorer.model.forms.p_of)."""
+        return p_of(self.a)
 
     def frame(self) -> "Frame":
         return Frame.of(self)

@@ -10,12 +10,14 @@ name to every problem of an entry.
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from collections.abc import Iterable
 
 import numpy as np
 
 from .errors import InputError
+from .forms import p_of
 from .problem import MAX_N, VALUE_KEYS, Frames, G1Problem, first_invalid, frames_of
 
 COLUMNS = VALUE_KEYS + ("N",)
@@ -120,9 +122,16 @@ class Problems:
             object.__setattr__(out, "_frames", frames.take(idx))
         return out
 
-    @property
+    @functools.cached_property
     def a(self) -> np.ndarray:
+        """a = alpha - 1 per problem, the exponent of (74) (the C kernels take it), computed once."""
         return self.alpha - 1.0
+
+    @functools.cached_property
+    def p(self) -> np.ndarray:
+        """p = 1/a per problem, the exponent of (78) (the S kernels take it; +-inf at alpha = 1),
+        computed once (explorer.model.forms.p_of)."""
+        return p_of(self.a)
 
     def frames(self) -> Frames:
         """The problems' Frames, computed once (the columns are not changed in place)."""

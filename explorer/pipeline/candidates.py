@@ -67,8 +67,7 @@ def s_candidates(problems: Problems, frames: Frames, rows: np.ndarray, *, every_
     owner, n = _ranges(*n_ranges(problems, frames, rows, every_n=every_n))
     Nc = N[owner]
     kappa, theta_i, status = forms.s_candidates(t0[owner], t1[owner], Nc, n)
-    with np.errstate(divide="ignore"):
-        p = 1.0 / problems.a[rows]
+    p = problems.p[rows]
     return SCandidates(problem=rows[owner], n=n, N=Nc, theta0=t0[owner], theta1=t1[owner], kappa=kappa,
                        theta_i=theta_i, p=p[owner], ell=np.ones(len(n)), status=status)
 

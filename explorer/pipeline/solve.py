@@ -52,8 +52,8 @@ def is_spiral(a) -> np.ndarray:
 def s_inputs(problems: Problems, frames: Frames, rows: np.ndarray):
     """The S problems `rows` as s_family_solve takes them, on the unit chord: theta0, theta1
     (the chord frame's), N, p = 1/a and origin = max(|x0|, |y0|) / l (the collapse check)."""
+    p = problems.p[rows]
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
-        p = 1.0 / problems.a[rows]
         origin = np.maximum(np.abs(frames.ox[rows]), np.abs(frames.oy[rows])) / frames.ell[rows]
     return frames.theta0[rows], frames.theta1[rows], problems.N[rows], p, origin
 
@@ -109,8 +109,7 @@ def s_host_checks(rows: dict, problems: Problems, frames: Frames) -> None:
     reference.s_unit_lengths), an ok row whose shortest segment is below MIN_SEGMENT becomes
     non_finite there, and the rows flagged `check` get their vertices (collapsed_rows)."""
     i = rows["problem"]
-    with np.errstate(divide="ignore"):
-        p = 1.0 / problems.a[i]
+    p = problems.p[i]
     exact = np.isfinite(rows["q0"]) & (rows["q0"] > 0) & (np.abs(p) <= forms.P_BIG)
     need = np.flatnonzero(~exact)
     if len(need):
@@ -349,7 +348,7 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, r: np.ndarray
             s_ = np.flatnonzero(is_s)
             if len(s_):
                 qs = forms.s_unit_lengths(rows["delta"][rr[s_]], rows["n"][rr[s_]], Ni[s_], theta_i[s_],
-                                        rows["kappa"][rr[s_]], 1.0 / a[s_])
+                                        rows["kappa"][rr[s_]], problems.p[i[s_]])
                 q[s_, :qs.shape[1]] = qs
             c_ = np.flatnonzero(~is_s)
             if len(c_):

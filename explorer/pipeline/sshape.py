@@ -32,8 +32,7 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
     is (1 + 1/delta)^|p| times longer than its neighbours), and so is one whose consecutive
     world vertices round to one point (explorer.model.problem.representable; the rows flag
     those first, explorer.pipeline.solve.collapsed_rows)."""
-    N, a = pb.N, pb.a
-    p = 1.0 / a
+    N, a, p = pb.N, pb.a, pb.p
     k = np.arange(N + 1)
     j = np.abs(k - n)
     theta_i = fr.theta0 - n * kappa

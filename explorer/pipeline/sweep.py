@@ -43,6 +43,7 @@ import pyarrow as pa
 from kernels import get_backend
 from kernels.status import STATUS, STATUS_NAMES
 
+from ..model import forms
 from ..model.family import Z_NOTE
 from ..model.problems import Problems, as_problems
 from .candidates import n_ranges, s_candidates
@@ -265,7 +266,7 @@ def row_log_z(rows: dict, a: np.ndarray, s_member: np.ndarray):
     near alpha = 1, its log finite): those rows' z is null, z_note says why (Z_NOTE)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         spiral = np.isnan(rows["delta"])
-        log_z = np.where(spiral, np.log(rows["z"]), sshape.s_log_z(rows["q0"], rows["n"], rows["delta"], 1.0 / a))
+        log_z = np.where(spiral, np.log(rows["z"]), sshape.s_log_z(rows["q0"], rows["n"], rows["delta"], forms.p_of(a)))
     log_z = np.where(s_member & np.isfinite(log_z), log_z, np.nan)
     no_z = s_member & np.isfinite(log_z) & ~((rows["z"] > 0) & (rows["z"] < np.inf))
     return log_z, no_z

@@ -31,6 +31,7 @@ from scipy.special import roots_jacobi, roots_legendre
 
 from ..model.curve import Curve, Samples
 from ..model.errors import DLACError, InputError
+from ..model.forms import p_of
 from ..model.problem import Frame, G1Problem
 from .roots import newton_bisect
 
@@ -214,7 +215,7 @@ class SmoothLAC(Curve):
     def length(self) -> float:
         if self.shape == "C":
             return self.q0 * self.Theta * float(g(self.a + 1.0, self.b) / g(self.a, self.b)) if self.b else self.q0 * self.Theta
-        p = 1.0 / self.a
+        p = p_of(self.a)
         PL, PR = self.turns
         return self.z * (PL ** (p + 1) + PR ** (p + 1)) / (p + 1)
 
@@ -235,7 +236,7 @@ class SmoothLAC(Curve):
         sg = self.frame.sign
         if self.shape == "C":
             return -sg / self.q0, -sg / (self.q0 * math.exp(self.b))
-        p = 1.0 / self.a
+        p = p_of(self.a)
         PL, PR = self.turns
         o = self.orient
         return -o * sg / (self.z * PL ** p), o * sg / (self.z * PR ** p)
@@ -245,7 +246,7 @@ class SmoothLAC(Curve):
         """S: arc length from the start to the inflection point."""
         if self.shape != "S":
             return None
-        p = 1.0 / self.a
+        p = p_of(self.a)
         return self.z * self.turns[0] ** (p + 1) / (p + 1)
 
     @property
@@ -301,7 +302,7 @@ class SmoothLAC(Curve):
         return np.stack([z.real, z.imag], -1), -np.exp(-rho) / q0, th0 - Th * t
 
     def _sample_s(self, s):
-        p, o = 1.0 / self.a, self.orient
+        p, o = p_of(self.a), self.orient
         ti, z = self.theta_i, self.z
         PL = self.turns[0]
         sI = self.inflection_arclength
@@ -344,7 +345,7 @@ def solve_s(pb: G1Problem, fr: Frame | None = None, orient: int = 1) -> list[Smo
     if not (a < -1.0 or a > 0.0):
         raise DLACError(f"no smooth S-shaped LAC for alpha = {pb.alpha:g}: |q| = z psi^(1/a) is not "
                         "integrable at the inflection for 0 <= alpha <= 1 (infinite length)")
-    p = 1.0 / a
+    p = pb.p
     th0, th1 = fr.theta0, fr.theta1
     edge = min(th0, th1) if orient > 0 else max(th0, th1)
     eps = 1e-9 * max(1.0, abs(edge))
