@@ -24,9 +24,15 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 
+from kernels import get_backend
+from kernels.status import STATUS
+
 from .model.errors import InputError
 from .model.problems import Problems
+from .pipeline.choose import ALWAYS_TWO_SIDED, CRITERIA
 from .pipeline.limits import Limits
+from .pipeline.solve import solve_problems
+from .pipeline.sweep import FAMILY_SCHEMA, sweep as run_sweep, sweep_estimate, sweep_metadata, sweep_plan
 
 
 def problems_of(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0)) -> Problems:
@@ -71,10 +77,6 @@ def sweep(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0), backend="a
         >>> t.column("problem").to_pylist(), t.filter(t["chosen"]).column("shape").to_pylist()
         ([0, 1], ['C', 'C'])
     """
-    from kernels import get_backend
-
-    from .pipeline.choose import ALWAYS_TWO_SIDED, CRITERIA
-    from .pipeline.sweep import FAMILY_SCHEMA, sweep as run_sweep, sweep_estimate, sweep_metadata, sweep_plan
     if criterion not in CRITERIA:
         raise InputError(f"unknown choice criterion {criterion!r}; known: {', '.join(sorted(CRITERIA))}")
     problems = problems_of(theta0, theta1, alpha, N, start, end)
@@ -93,9 +95,6 @@ def sweep(theta0, theta1, alpha, N, start=(0.0, 0.0), end=(1.0, 0.0), backend="a
 def rechoose(table: pa.Table, problems: Problems, backend, criterion: str, all_n: bool, limits: Limits) -> pa.Table:
     """`chosen` moved to the member `criterion` picks on each problem's Family: the ok row of
     the same problem with the same n (S) and the nearest delta (S) or beta (C)."""
-    from kernels.status import STATUS
-
-    from .pipeline.solve import solve_problems
     problem = table.column("problem").to_numpy()
     ok = np.asarray(table.column("status").combine_chunks().indices) == STATUS["ok"]
     n = table.column("n").to_numpy(zero_copy_only=False)

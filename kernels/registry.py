@@ -1,6 +1,8 @@
 """The backend registry: backend ids -> backend objects (see the package doc, kernels/__init__.py)."""
 from __future__ import annotations
 
+import ctypes
+import sys
 from dataclasses import dataclass
 
 from . import reference
@@ -65,8 +67,6 @@ def cuda_driver_present() -> bool:
     a second to import): the driver library opens (libcuda.so.1 on Linux, nvcuda.dll on Windows;
     macOS has none).  Opening it runs no CUDA code: cuInit is Warp's.  Asked once per process."""
     if "cuda" not in _probes:
-        import ctypes
-        import sys
         names = {"win32": ("nvcuda.dll",), "darwin": ()}.get(sys.platform, ("libcuda.so.1", "libcuda.so"))
         found = False
         for lib in names:
@@ -99,7 +99,7 @@ def _opencl_infos() -> list[BackendInfo]:
             from .opencl.backend import has_fp64, is_gpu
             infos = [BackendInfo(bid, d.name.strip(), "gpu" if is_gpu(d) else "cpu", has_fp64(d), "opencl")
                      for bid, d in _devices("opencl")]
-        except Exception:  # noqa: BLE001 - PyOpenCL missing or broken: no OpenCL backend
+        except Exception:  # noqa: BLE001 - Warp not installed or not initialisable: no Warp backend
             infos = []
         _probes["opencl"] = infos
     return list(_probes["opencl"])

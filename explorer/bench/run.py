@@ -42,6 +42,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -52,6 +53,7 @@ from ..io.parquet import sweep_scene
 from ..io.scene import load_scene
 from ..pipeline.candidates import c_inputs
 from ..pipeline.solve import c_kernel_calls, s_family_calls, solve_c, solve_s
+from ..spline import bench_case as spline_bench_case, solve as solve_spline
 from .workloads import (POINTS_PER_CANDIDATE, S_MIXES, c_workload, eval_workload, s_problems, s_workload,
                         sweep_scene_text)
 
@@ -258,7 +260,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         t = time.perf_counter()
         try:
             be = get_backend(name, float32=f32)
-        except Exception as e:  # noqa: BLE001 - a backend that does not start is reported, not fatal
+        except Exception as e:  # noqa: BLE001 - a size a device cannot hold (memory) is reported, not fatal
             out["backends"].append(dict(name=name, float_type="float32" if f32 else "float64", error=str(e)))
             continue
         objs[(name, f32)] = be
@@ -517,17 +519,14 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
     the whole tangent search (search "grid", the default, and "fast") with the G2 polish and the
     final spans, per spline, on every backend; skipped where the S stage's rate (the s_solve
     rows, 3e4 problems a spline) says it cannot fit the budget, and where no S stage was timed."""
-    from dataclasses import replace
-
-    from .. import spline
-    spec, base = spline.bench_case()
+    spec, base = spline_bench_case()
     rows = []
     for ((name, f32), be), search in ((item, search) for item in objs.items() for search in ("grid", "fast")):
         options = replace(base, search=search)
         per = rates.get((be.name, be.float_type, "S"))
         row = dict(backend=be.name, float_type=be.float_type, search=search, spans=len(spec.points) - 1,
                    M=options.M, N=int(spec.N[0]))
-        res, skip = (bench.measure(lambda be=be: spline.solve(spec, be, options), per * 3e4, repeats=3) if per
+        res, skip = (bench.measure(lambda be=be: solve_spline(spec, be, options), per * 3e4, repeats=3) if per
                      else (None, "skipped: no S solve row to estimate it from (--workloads s_solve)"))
         if skip:
             row.update(skipped=skip)

@@ -5,7 +5,9 @@ import contextlib
 import math
 import re
 import sys
+from pathlib import Path, PurePath
 
+from ..io.guard import refuse_inputs
 from ..model.errors import DLACError, InputError
 
 UNITS = {"": 1, "b": 1, "k": 1 << 10, "kb": 1000, "kib": 1 << 10, "m": 1 << 20, "mb": 10**6, "mib": 1 << 20,
@@ -84,7 +86,6 @@ def output_format(path: str | None, formats: dict, flag: str = "-o/--output", de
     name); no suffix: `default` (None: an error too).  path None: None."""
     if path is None:
         return None
-    from pathlib import PurePath
     suffix = PurePath(path).suffix.lower()
     if suffix in formats:
         return formats[suffix]
@@ -104,7 +105,7 @@ def add_output_arguments(p) -> None:
 def scene_file(args):
     """The file args.scene names (a path or a built-in scene), None where it names none (the
     scene's loading reports that)."""
-    from ..io.builtin import resolve_scene
+    from ..io.builtin import resolve_scene    # importlib.resources: not at `dlac --help`
     arg = getattr(args, "scene", None)
     if not arg:
         return None
@@ -121,10 +122,7 @@ def guarded_outputs(args, outputs, folders=()):
     this run, or waits with --wait.  Outputs whose folder does not exist yet (solve --render
     creates it) are checked but not locked; folders: (output folder, regex of the names written
     in it), locked as one output."""
-    from pathlib import Path
-
-    from ..io.guard import refuse_inputs
-    from ..io.lock import output_locks
+    from ..io.lock import output_locks        # dataclasses, filelock: not at `dlac --help`
     outputs = [o for o in outputs if o is not None]
     refuse_inputs(outputs, [scene_file(args)], folders)
     lockable = [o for o in list(outputs) + [f for f, _ in folders] if Path(o).parent.is_dir() or not str(Path(o).parent)]

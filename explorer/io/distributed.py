@@ -22,12 +22,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pyarrow.parquet as pq
 
 from kernels.extras import missing
 
 from ..model.errors import DLACError, InputError, OutputError
 from ..model.problems import as_problems
+from ..pipeline.sweep import sweep_tables
 from .atomic import atomic_path, check_target, write_bytes_atomic
+from .parquet import writer_options
+from .progress import Progress
 
 MANIFEST = "manifest.json"
 TABLES = ("family", "candidates")
@@ -97,10 +101,6 @@ def run_chunk(problems, chunk: Chunk, out_dir: str, backend: str, meta: dict,
               options: dict, fault=None) -> dict:
     """One task: sweep the chunk's problems on this worker's backend, write its part files
     (fault: CHUNK_FAULT of the client, called first)."""
-    import pyarrow.parquet as pq
-
-    from ..pipeline.sweep import sweep_tables
-    from .parquet import writer_options
     if fault is not None:
         fault(chunk, out_dir)
     tables = sweep_tables(problems, backend=backend, problem_offset=chunk.start,
@@ -122,7 +122,6 @@ def run_chunk(problems, chunk: Chunk, out_dir: str, backend: str, meta: dict,
 
 def _finished_part(out_dir: Path, chunk: Chunk, meta: dict) -> dict | None:
     """The rows of a chunk whose part file is complete and belongs to this sweep, else None."""
-    import pyarrow.parquet as pq
     f = out_dir / "family" / _part_name(chunk)
     if not f.exists():
         return None
@@ -223,7 +222,6 @@ def sweep_distributed(problems, out_dir, *, scene_sha256: str, backend: str = "a
     is made (its parent must exist) only once the scheduler answers: a bad scheduler leaves
     nothing; a failing chunk is a DLACError naming it (the finished chunks stay, to resume)."""
     require_dask()
-    from .progress import Progress
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():

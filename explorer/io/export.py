@@ -16,6 +16,8 @@ import numpy as np
 
 from kernels.extras import require
 
+from ..model.drawing import COLOURS as PALETTE, Shape, to_dxf as dxf, to_svg as svg
+from ..model.errors import DLACError
 from ..model.numbers import json_safe
 
 FORMAT = "dlac-export/1"
@@ -35,8 +37,7 @@ class Item:
 
 def smooth_curve(fam):
     """The smooth LAC of the family's shape class nearest the family (None if none exists)."""
-    from ..theory.limits import smooth_reference
-    from ..model.errors import DLACError
+    from ..theory.limits import smooth_reference       # scipy: only where a smooth curve is drawn
     try:
         return smooth_reference(fam.problem)
     except DLACError:
@@ -129,7 +130,6 @@ def tangent_segments(fam, length_share: float = 0.11) -> list[np.ndarray]:
 def shapes(items: list[Item], families=()) -> list:
     """The items (and the end tangents of every family) as layered shapes for SVG / DXF
     (explorer.model.drawing): chosen, family, rejected, smooth, scene_curves, tangents."""
-    from ..model.drawing import COLOURS as PALETTE, Shape
     out = []
     for n, it in enumerate(items):
         idx = it.colour if it.colour is not None else (it.problem if it.problem is not None else n)
@@ -161,7 +161,6 @@ def to_svg(items: list[Item], title: str, families=(), meta: dict | None = None,
     """SVG in the curves' own coordinates (explorer.model.drawing): viewBox in world units, y up,
     width and height in `units` (to scale; None: `width` pixels), one group per layer, a legend
     group, metadata in <desc>."""
-    from ..model.drawing import to_svg as svg
     return svg(shapes(items, families), title, meta, width, units=units)
 
 
@@ -169,6 +168,5 @@ def to_dxf(items: list[Item], title: str, families=(), meta: dict | None = None,
     """DXF through ezdxf: one LWPOLYLINE per curve on the layers chosen / family / rejected /
     smooth / scene_curves, a LINE per end tangent on tangents (explorer.model.drawing), $INSUNITS
     of `units`."""
-    from ..model.drawing import to_dxf as dxf
     require("ezdxf", "DXF export")
     return dxf(shapes(items, families), title, meta, units=units)

@@ -18,6 +18,8 @@ pyopencl versions).
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import json
 import shutil
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -181,8 +183,6 @@ def after_part(written: int) -> None:
 
 def _write_resumable(problems, backend, out, cpath, chunks, candidates, all_n, limits, progress, fam_schema,
                      cand_schema, summary, scene_sha256, two_sided="never"):
-    import hashlib
-    import json
     problems = as_problems(problems)
     stage = staging_folder(out)
     digest = hashlib.sha256()                         # the problems themselves, not only their scene's name

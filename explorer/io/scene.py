@@ -56,6 +56,7 @@ from ..model.numbers import MAX_TEXT, check_text, parse_integer, parse_number as
 from ..model.problem import MAX_N, VALUE_KEYS, first_invalid
 from ..model.problems import COLUMNS, Problems
 from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
+from ..pipeline.limits import MEMORY_FRACTION, default_max_memory, format_bytes
 from ..theory.curves import parse_curve
 from .render_spec import DEFAULT_UNITS, RenderVariant, parse_render, parse_units
 
@@ -260,7 +261,6 @@ def check_expansion(total: int, sizes: list, where: str, max_memory: float | Non
     """The memory of expanding a scene to `total` problems (its columns, the index arrays of
     the sweep, the copies of the concatenation; AXIS_VALUE_BYTES per sweep value) against
     --max-memory, before any array is made: a one-line DLACError naming the estimate."""
-    from ..pipeline.limits import MEMORY_FRACTION, default_max_memory, format_bytes
     need = float(total) * (EXPAND_BYTES + 8 * len(sizes)) + AXIS_VALUE_BYTES * float(sum(sizes))
     limit = max_memory if max_memory is not None else default_max_memory()
     if not need <= limit:

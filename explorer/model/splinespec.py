@@ -14,7 +14,7 @@ solver, explorer.spline).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -63,7 +63,6 @@ class SplineSpec:
 
     def with_ends(self, ends, where: str = "") -> "SplineSpec":
         """The same spline with other end conditions (checked as make checks them)."""
-        from dataclasses import replace
         pre = f"{where}: " if where else ""
         pair = end_conditions(ends, pre)
         _check_ends(pair, self.closed, self.fixed, self.point_count, self.alpha, pre)

@@ -5,6 +5,7 @@ import math
 from typing import Callable
 
 from ..model import forms
+from ..model.errors import InputError
 
 CRITERIA: dict[str, Callable] = {}
 
@@ -65,7 +66,6 @@ ALWAYS_TWO_SIDED = ("limit", "two_sided")    # criteria that measure the two-sid
 
 
 def choose(family, name: str = "energy") -> int | None:
-    from ..model.errors import InputError
     if name not in CRITERIA:
         raise InputError(f"unknown choice criterion {name!r}; known: {', '.join(sorted(CRITERIA))}")
     return CRITERIA[name](family)

@@ -17,6 +17,7 @@ from typing import Iterator
 import numpy as np
 
 from ..model import forms
+from ..model.errors import LimitError
 
 CHUNK_SLICES = 4                        # kernel slices a chunk holds at least (sweep: for_sweep)
 MIN_CHUNK_CANDIDATES = 1 << 16
@@ -191,7 +192,6 @@ class Estimate:
 
     def check(self, limits: Limits = Limits()) -> None:
         """DLACError (one line, naming the estimate and the override) where it does not fit."""
-        from ..model.errors import LimitError
         max_memory = limits.max_memory if limits.max_memory is not None else default_max_memory()
         max_work = limits.max_work if limits.max_work is not None else MAX_WORK
         if not self.memory <= max_memory:

@@ -33,6 +33,7 @@ import json
 import shlex
 import subprocess
 import sys
+from importlib import metadata
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Iterator
@@ -430,7 +431,6 @@ def _built_commit() -> str:
 
 @functools.lru_cache(maxsize=1)
 def _library_versions() -> dict:
-    from importlib import metadata
     out = {}
     for dist in ("numpy", "pyarrow", "warp-lang", "pyopencl"):
         try:

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..model.errors import DLACError, InputError
 from ..model.numbers import parse_number, quote
+from .dqac import DQAC
 
 CURVE_KEYS = {"name", "kind", "alpha", "c", "u0", "q0", "theta", "kappa", "samples", "origin"}
 KINDS = ("qac", "dqac")
@@ -72,7 +73,6 @@ class CurveSpec:
         return pts + np.asarray(self.origin)
 
     def dqac(self, lo=None, hi=None):
-        from .dqac import DQAC
         if lo is None:
             lo, hi = self.theta_range()
         qac, mid = self.qac(), lo + 0.5 * self.kappa           # segment n: the cell around mid + n kappa

@@ -29,6 +29,8 @@ from .. import reference as ref
 from ..host import KernelBackend
 from ..notice import building
 from ..status import opencl_defines
+from .c_shape import c_solve_vec
+from .s_shape import s_family_device, s_solve_vec
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "s_family.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
@@ -350,7 +352,6 @@ class OpenCLBackend(KernelBackend):
         (c_on_device): every step on the device (KernelBackend._c_solve_device)."""
         if self.c_on_device:
             return self._c_solve_device(N, theta0, kappa, a, ell, max_roots)
-        from .c_shape import c_solve_vec
         return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
 
     def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
@@ -358,7 +359,6 @@ class OpenCLBackend(KernelBackend):
         scalar fused kernel for the candidates it flags; GPUs: the scalar fused kernel."""
         if self.gpu:
             return super().s_solve(n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
-        from .s_shape import s_solve_vec
         return s_solve_vec(self, n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
 
     def s_family_solve(self, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False):
@@ -368,7 +368,6 @@ class OpenCLBackend(KernelBackend):
         if not self.family_on_device:
             return super().s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
                                           solve_all=solve_all)
-        from .s_shape import s_family_device
         return s_family_device(self, theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
                                solve_all=solve_all)
 

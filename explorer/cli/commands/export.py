@@ -19,11 +19,17 @@ given here overrides its key.
 """
 from __future__ import annotations
 
+import argparse
 import sys
+from pathlib import PurePath
 
 from ...io.atomic import check_target, write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import InputError
-from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
+from ..options import (add_limit_arguments, add_output_arguments, guarded_outputs, limits_from_args, load_scene,
+                       output_format)
+from .render import check_render_flags, render_options
+from .solve import no_choice_reason
 
 FORMATS = ("svg", "dxf", "json", "csv", "png")
 
@@ -39,7 +45,6 @@ def add_arguments(p):
     p.add_argument("--choose", default=None, metavar="CRITERIA",
                    help="choice criterion, energy or limit (see `dlac solve --help`); energy,limit draws both "
                         "(default: the scene's [render] choose, else energy)")
-    import argparse
     p.add_argument("--include-rejected", action=argparse.BooleanOptionalAction, default=None,
                    help="S-shaped: also members violating (83)/(84), flagged (Fig. 10) "
                         "(default: the scene's [render] or [candidates] include_rejected)")
@@ -61,9 +66,7 @@ def parse_criteria(text: str) -> list[str]:
 
 def check_format(args) -> None:
     """args.format from the suffix of -o/--output (or checked against it)."""
-    from pathlib import PurePath
 
-    from ..options import output_format
     named = bool(args.out) and (bool(PurePath(args.out).suffix) or args.format is None)   # a bare name takes --format
     by_suffix = output_format(args.out, {f".{f}": f for f in FORMATS}) if named else None
     if args.format and by_suffix and args.format != by_suffix:
@@ -74,7 +77,6 @@ def check_format(args) -> None:
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.out], ()):
         return _run(args)
 
@@ -83,8 +85,6 @@ def _run(args):
     from ...io import export
     from ...pipeline.choose import choose
     from ...pipeline.solve import solve_problems
-    from .solve import no_choice_reason
-    from .render import check_render_flags, render_options
     if args.choose is not None:
         parse_criteria(args.choose)
     check_format(args)
@@ -98,7 +98,6 @@ def _run(args):
     opts = render_options(scene, args, keys=("size", "include_rejected"))     # [render], flags over it
     criteria = parse_criteria(args.choose if args.choose is not None else opts.choose)
     all_n = opts.include_rejected
-    from ...io.progress import Progress
     bar = Progress(1.0, label="solve", unit="")                # a terminal only, after a second
     try:
         from ...pipeline.choose import ALWAYS_TWO_SIDED

@@ -16,8 +16,10 @@ import sys
 from pathlib import Path
 
 from ...io.atomic import check_target, write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import DLACError, InputError, OutputError
-from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
+from ..options import add_limit_arguments, add_output_arguments, guarded_outputs, limits_from_args, load_scene
+from .render import parse_size
 
 
 def add_arguments(p):
@@ -65,7 +67,6 @@ def frame_pngs(results, args) -> dict[int, bytes]:
     """PNG bytes per written frame: every curve at step m, one world box for all frames."""
     from ...viewer.curveplot import bounds, curves_canvas, render_png
     from ...io.export import Item
-    from .render import parse_size
     size = parse_size(args.size)
     steps = list(range(0, args.steps + 1, args.every))
     box = bounds([v for _, r in results for v in (r.vertices[m] for m in steps)])
@@ -89,7 +90,6 @@ def flow_estimate(curves, args):
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [], [(args.out, r"frame_\d+\.(json|png)|flow\.csv|summary\.json")]):
         return _checked(args)
 
@@ -110,7 +110,6 @@ def _checked(args):
         more = f"; and {len(skipped) - 3} more" if len(skipped) > 3 else ""
         raise InputError(f"{args.scene}: no curve of constant turning angle to evolve ({'; '.join(skipped[:3])}{more})")
     flow_estimate(curves, args).check(limits)
-    from ...io.progress import Progress
     frames = len(range(0, args.steps + 1, args.every))
     bar = Progress(len(curves) * args.steps + frames, label="flow", unit="steps")   # a terminal only
     try:

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from ...io.atomic import check_target
 from ...model.errors import InputError, OutputError
+from ...regress import RTOL, THRESHOLD, TOLERANCE
 
 
 def _share(text: str) -> float:
@@ -32,7 +33,6 @@ def _share(text: str) -> float:
 
 
 def add_arguments(p):
-    from ...regress import RTOL, THRESHOLD, TOLERANCE
     p.add_argument("scenes", nargs="+", metavar="SCENES", help="scene files or folders of *.toml")
     p.add_argument("--golden", required=True, metavar="DIR", help="folder of the golden PNGs and JSONs")
     p.add_argument("--update", action="store_true", help="write the goldens instead of comparing")

@@ -17,11 +17,15 @@ one of its [render.variants] instead of the plain render.
 """
 from __future__ import annotations
 
+import argparse
 import sys
+from pathlib import Path
 
 from ...io.atomic import check_target, write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import InputError, OutputError
-from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, scene_include_rejected
+from ..options import (add_limit_arguments, add_output_arguments, guarded_outputs, limits_from_args, load_scene,
+                       scene_include_rejected)
 
 
 
@@ -51,7 +55,6 @@ def add_arguments(p):
 def add_render_arguments(p, keys=("size", "map", "comb", "max_panels", "choose", "include_rejected")):
     """The options a scene's [render] table may set: default None (not given: the scene's key,
     else the default of explorer.io.render_spec.RenderVariant)."""
-    import argparse
     flag = argparse.BooleanOptionalAction
     if "size" in keys:
         p.add_argument("--size", default=None, metavar="WxH",
@@ -81,7 +84,7 @@ def render_options(scene, args, keys=("size", "map", "comb", "max_panels", "choo
                    variant: str | None = None):
     """The scene's [render] variant (explorer.io.render_spec) with the flags of args over it;
     include_rejected also from the scene's [candidates] where neither the flag nor [render] sets it."""
-    from dataclasses import replace
+    from dataclasses import replace       # (dataclasses imports inspect: not at `dlac --help`)
 
     from ...io import render_spec
     v = render_spec.pick(scene.render, variant, scene.path)
@@ -103,7 +106,6 @@ def check_render_flags(args) -> None:
 
 
 def check_output(path: str, create_folder: bool = False) -> None:
-    from pathlib import Path
     if not path.lower().endswith(".png"):
         raise InputError(f"output {path!r} must end with .png")
     folder = Path(path).parent
@@ -145,7 +147,6 @@ def design_map(scene, resolution: int, backend: str, limits):
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.output], ()):
         return _run(args)
 
@@ -163,7 +164,6 @@ def _run(args):
         raise InputError("--resolution sets the design map's cells: give --map too (or [render] map = true)")
     ctx = create_context()                                    # fail early without a GL driver
     try:
-        from ...io.progress import Progress
         bar = Progress(1.0, label="solve", unit="")            # a terminal only, after a second
         try:
             families = solve_problems(scene.problems, backend=args.backend, criterion=opts.choose,

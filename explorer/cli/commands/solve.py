@@ -14,10 +14,14 @@ import argparse
 import json
 import math
 import sys
+from types import SimpleNamespace
 
 from ...io.atomic import check_target, write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import DLACError, InputError
-from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, scene_include_rejected
+from ..options import (add_limit_arguments, add_output_arguments, guarded_outputs, limits_from_args, load_scene,
+                       output_format, scene_include_rejected)
+from .render import check_output, parse_size, render_png
 
 
 def add_arguments(p):
@@ -187,7 +191,6 @@ def include_rejected(args, problems_scene) -> bool:
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.output, args.render], ()):
         return _run(args)
 
@@ -202,12 +205,10 @@ def _run(args):
     ctx = size = None
     if args.render:
         from ...viewer import create_context
-        from .render import check_output, parse_size
         size = parse_size(args.size)
         if not args.render.lower().endswith(".png"):
             raise InputError(f"--render {args.render!r} must end with .png")
     if args.output:
-        from ..options import output_format
         fmt = output_format(args.output, {".json": "json", ".txt": "table"}, default="json" if args.json else "table")
         if fmt == "table" and args.json:
             raise InputError(f"-o/--output {args.output}: --json writes JSON, to a .json file")
@@ -218,7 +219,6 @@ def _run(args):
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
     if args.render:
         ctx = create_context()                                # fail early without a GL driver
-    from ...io.progress import Progress
     bar = Progress(1.0, label="solve", unit="")           # a terminal only, after a second (large N)
     try:
         families = solve_problems(problems, backend=backend, all_n=include_rejected(args, scene),
@@ -233,7 +233,6 @@ def _run(args):
             text = "\n\n".join(format_table(f) for f in families) + "\n"
         png = None
         if args.render:
-            from .render import render_png
             png, _ = render_png(scene if scene is not None else flag_scene(families[0]), families, size=size,
                                 backend=backend.name, ctx=ctx)
     finally:
@@ -258,7 +257,6 @@ def _run(args):
 
 def flag_scene(fam):
     """What the figure needs of a scene, for one problem given by flags."""
-    from types import SimpleNamespace
     pb = fam.problem
     title = (f"{fam.shape}-shaped dLAC, alpha = {pb.alpha:.6g}, N = {pb.N}, theta0 = {math.degrees(pb.theta0):.6g} deg, "
              f"theta1 = {math.degrees(pb.theta1):.6g} deg")

@@ -17,8 +17,10 @@ import math
 import sys
 
 from ...io.atomic import atomic_path, check_target, write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import InputError
-from ..options import add_limit_arguments, add_output_arguments, load_scene
+from ..options import add_limit_arguments, add_output_arguments, guarded_outputs, load_scene
+from .render import parse_size
 
 
 def add_arguments(p):
@@ -107,7 +109,6 @@ def format_table(r, baseline=None) -> str:
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.out, args.export, args.render], ()):
         return _run(args)
 
@@ -131,7 +132,6 @@ def _run(args):
         _check_out(args.export, (".json", ".csv"), "--export")
     if args.render:
         _check_out(args.render, (".png",), "--render")
-        from .render import parse_size
         parse_size(args.size)
     opts = _options(args)
     ends = _ends(args.ends)
@@ -144,7 +144,6 @@ def _run(args):
     backend = get_backend(args.backend)
     if args.backend.strip() == "auto" and not args.json:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
-    from ...io.progress import Progress
     results, baselines = [], []
     bar = Progress(len(scene.splines), label="spline", unit="splines")   # a terminal only, after a second
     try:
@@ -185,6 +184,5 @@ def _run(args):
         write_bytes_atomic(args.export, text.encode())
     if args.render:
         from ...viewer.splineplot import render_png
-        from .render import parse_size
         write_bytes_atomic(args.render, render_png(results, scene.title, parse_size(args.size)))
     return 0

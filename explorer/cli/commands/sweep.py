@@ -21,12 +21,17 @@ The memory and work of a sweep are estimated before it starts (--max-memory, --m
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
+from pathlib import Path
+from types import SimpleNamespace
 
 from ...io.atomic import check_target
+from ...io.progress import Progress
 from ...model.errors import InputError, OutputError
-from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene, output_format
+from ..options import (add_limit_arguments, add_output_arguments, guarded_outputs, limits_from_args, load_scene,
+                       output_format)
 
 
 def add_arguments(p):
@@ -59,7 +64,6 @@ def add_arguments(p):
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, sweep_outputs(args), sweep_folders(args)):
         return _run(args)
 
@@ -67,13 +71,13 @@ def run(args):
 def _run(args):
     from kernels import get_backend
 
+    from dataclasses import replace       # (dataclasses imports inspect: not at `dlac --help`)
+
     from ...io.parquet import candidates_path, check_writable, sweep_scene
-    from ...io.progress import Progress
 
     limits = limits_from_args(args)
     check_distributed_args(args)
     if args.chunk_segments is not None:
-        from dataclasses import replace
         limits = replace(limits, chunk_segments=int(args.chunk_segments))
     if args.two_sided != "never" and args.distributed:
         raise InputError("--two-sided is for a sweep in one process (a --distributed sweep has the paper's rows)")
@@ -129,8 +133,6 @@ def sweep_folders(args) -> list:
 
 def check_distributed_args(args) -> None:
     """The flags of --distributed / --plan, checked before the scene is read or anything made."""
-    import math
-    from pathlib import Path
     if args.distributed:
         from ...io.distributed import require_dask
         require_dask()                                # the [dask] extra, named with its pip command
@@ -150,7 +152,6 @@ def check_distributed_args(args) -> None:
 
 
 def run_distributed(args, scene, limits):
-    from types import SimpleNamespace
 
     from kernels import auto_choice
 

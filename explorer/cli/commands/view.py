@@ -24,7 +24,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...model.errors import InputError, OutputError
-from ..options import add_limit_arguments, add_output_arguments, load_scene
+from ..options import add_limit_arguments, add_output_arguments, guarded_outputs, load_scene
+from .render import add_render_arguments, check_output, parse_size, render_options
 
 DEFAULT_WINDOW = (1280, 800)
 
@@ -35,7 +36,6 @@ def add_arguments(p):
                    help="kernel backend for re-solving (default auto: the fastest here; see `dlac backends`)")
     p.add_argument("--size", default=None, metavar="WxH",
                    help="window size (default: the scene's [render] size, else 1280x800)")
-    from .render import add_render_arguments
     add_render_arguments(p, keys=("map", "comb"))
     p.add_argument("--map-resolution", default=None, metavar="R",
                    help="the design map (m): R x R problems over (theta0, theta1) at the edited alpha, N and "
@@ -54,7 +54,6 @@ def add_arguments(p):
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.screenshot], ()):
         return _run(args)
 
@@ -62,7 +61,6 @@ def run(args):
 def _run(args):
     from ...viewer.script import parse_script
     from ...viewer.window import view
-    from .render import check_output, parse_size, render_options
     if args.size is not None:
         parse_size(args.size)
     if args.frames < 1:
