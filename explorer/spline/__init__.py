@@ -24,6 +24,7 @@ import numpy as np
 
 from kernels import get_backend
 
+from ..model.errors import InputError
 from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from .result import SpanResult, SplineResult, evaluate
 from .search import SearchOptions, search
@@ -39,7 +40,7 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
     phi, levels, solved, converged, reason = search(spec, be, options, initial)
     codes, residual = None, None
     if options.g2:
-        from .g2 import stage
+        from .g2 import stage          # scipy.sparse: only where G2 is asked for
         phi, codes, residual, n, note = stage(spec, be, phi, options.g2_tol, options.g2_scatter)
         solved += n
         reason += note
@@ -52,30 +53,63 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
 def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, fixed=None,
            start_tangent=None, end_tangent=None, weight: float = DEFAULT_WEIGHT, name: str = "",
            backend="numpy", initial=None, ends="free", **search_options) -> SplineResult:
-    """A dLAC spline through `points` ([[x, y], ...]); angles in radians.
+    """A dLAC spline through `points`: one C- or S-shaped dLAC a span (minimum fairing energy, the
+    end of Sec. 7.2), the tangents at the points found by the batched search and the G2 polish
+    (docs/spline.md).  Angles in radians.
 
-    N: per span (one integer, or one per span) or N_total (distributed by chord length);
-    fixed: {point index: tangent}, start_tangent / end_tangent: the same for the first / last
-    point; weight: w of the joint term; initial: start tangents (default: the estimate
-    `start`); ends: "free" (least energy), "clamped" (start_tangent / end_tangent given) or
-    "natural" (zero end curvature, alpha < 0), or a pair (start, end) of them; search_options:
-    SearchOptions fields (M, samples, window, tol, start, search, g2, ...)."""
+    Args:
+        points: (P, 2) the points, in order ([[x, y], ...]; P >= 2, P >= 3 closed).
+        alpha: the slope of the log-aesthetic curve, one for every span.
+        N: segments a span minus one, an integer or one a span; or N_total, the total distributed
+            by chord length (one of the two).
+        closed: a closed spline (a span from the last point back to the first).
+        fixed: {point index: tangent} held fixed; start_tangent / end_tangent the same for the
+            first / last point (not also in `fixed`).
+        weight: w of the joint term (the squared jumps of the discrete curvature, Remark 5.1).
+        name: the spline's name (tables, pictures).
+        backend: a backend id (`dlac backends`) or a backend object.
+        initial: start tangents, one a point (default: the estimate of search option `start`).
+        ends: "free" (least energy), "clamped" (start_tangent / end_tangent given) or "natural"
+            (zero end curvature, alpha < 0), or a pair (start, end) of them.
+        **search_options: fields of SearchOptions (M, samples, window, tol, start, search, g2, ...).
+
+    Returns:
+        SplineResult: the tangents, the spans (SpanResult, one a span), the energy J and its
+        parts, the joints' curvature jumps; `vertices()` the whole polyline, `families()` each
+        span's Family.
+
+    Raises:
+        InputError: points, alpha, N, ends, fixed tangents or weight that are not valid, a
+            tangent given twice (start_tangent and fixed), an unknown search option.
+        LimitError: N beyond its limit (a 32-bit integer).
+        DLACError: a span with no feasible dLAC at any candidate tangent (the message names it).
+        BackendError: an unknown backend id or a device that does not start.
+
+    Example:
+        Three points lie on a circle: two circular arcs, the tangent at the middle point that
+        of the circle.
+
+        >>> import math, explorer
+        >>> s = explorer.spline([[0, 0], [1, 1], [3, 1]], alpha=-1, N=12)
+        >>> [span.shape for span in s.spans], s.vertices().shape
+        (['C', 'C'], (27, 2))
+        >>> round(math.degrees(s.tangents[1]), 1)
+        26.6
+    """
     fix = dict(fixed or {})
     pts = np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points
     for key, val in (("start_tangent", start_tangent), ("end_tangent", end_tangent)):
         if val is not None:
             idx = 0 if key == "start_tangent" else len(pts) - 1
             if idx in fix or (idx - len(pts)) in fix:
-                from ..model.errors import DLACError
-                raise DLACError(f"{key} and fixed[{idx}] both give the tangent at point {idx}")
+                raise InputError(f"{key} and fixed[{idx}] both give the tangent at point {idx}")
             fix[idx] = val
     spec = SplineSpec.make(pts, alpha=alpha, N=N, N_total=N_total, closed=closed, fixed=fix, weight=weight,
                            name=name, ends=ends)
     try:
         options = SearchOptions(**search_options)
     except TypeError as e:
-        from ..model.errors import DLACError
-        raise DLACError(f"spline: {e}") from None
+        raise InputError(f"spline: {e}") from None
     return solve(spec, backend, options, initial)
 
 
