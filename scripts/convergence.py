@@ -19,11 +19,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import numpy as np                                       # noqa: E402
+import numpy as np
 
-from explorer.io.atomic import write_bytes_atomic          # noqa: E402
-from explorer.analysis.convergence import CRITERIA, c_study, criteria_study, monotone, s_study  # noqa: E402
-from explorer.theory.limits import fit_rate   # noqa: E402
+from explorer.io.atomic import write_bytes_atomic
+from explorer.analysis.convergence import CRITERIA, c_study, criteria_study, monotone, s_study
+from explorer.theory.limits import fit_rate
 
 ALPHAS = (-2.0, -1.0, -0.5, 0.5, 2.0)
 C_DATA = (50.0, -40.0)

@@ -20,13 +20,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import numpy as np                                               # noqa: E402
+import numpy as np
 
-from explorer.model.problem import G1Problem                     # noqa: E402
-from explorer.pipeline import twosided                           # noqa: E402
-from explorer.pipeline.solve import solve_problems                # noqa: E402
-from explorer.pipeline.sweep import sweep_chunk                   # noqa: E402
-from explorer.theory.limits import hausdorff                      # noqa: E402
+from explorer.model.problem import G1Problem
+from explorer.pipeline import twosided
+from explorer.pipeline.solve import solve_problems
+from explorer.pipeline.sweep import sweep_chunk
+from explorer.theory.limits import hausdorff
 
 STEP = math.radians(0.1)
 

@@ -12,9 +12,9 @@ import pytest
 
 pytest.importorskip("distributed")
 
-from explorer.io.distributed import make_plan, read_dataset  # noqa: E402
-from explorer.io.scene import load_scene  # noqa: E402
-from explorer.pipeline.sweep import sweep_tables  # noqa: E402
+from explorer.io.distributed import make_plan, read_dataset
+from explorer.io.scene import load_scene
+from explorer.pipeline.sweep import sweep_tables
 
 # 112 S-shaped problems, N = 39, with the raw grid of 61 delta values: 1.05e7 candidate-segments
 SCENE = """title = "distributed test"

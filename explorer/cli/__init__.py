@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("dlac: interrupted", file=sys.stderr)
         return 130
-    except Exception as e:  # noqa: BLE001 - the last line of defence: one line, not a traceback
+    except Exception as e:      # the last line of defence: one line, not a traceback (re-raised as one)
         if os.environ.get("DLAC_DEBUG"):
             raise
         print(f"dlac: internal error: {type(e).__name__}: {one_line(e)} (set DLAC_DEBUG=1 for a traceback)",

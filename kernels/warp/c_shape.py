@@ -6,7 +6,7 @@ from typing import Any
 
 import warp as wp
 
-from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Q0_NONPOSITIVE, derivatives, expm1_, grid_point,  # noqa: F401
+from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Q0_NONPOSITIVE, derivatives, expm1_, grid_point,
                      insert_bracket, log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
 
 
