@@ -175,8 +175,7 @@ def _members(frames: Frames, p, N: int, q, phi, n, b, shape: str):
     R = len(p)
     ell = frames.ell[p]
     with np.errstate(all="ignore"):
-        steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
-        pts = np.concatenate([np.zeros((R, 1, 2)), np.cumsum(steps, axis=1)], axis=1)      # (73)
+        pts = forms.polyline(q, phi)                                                        # (73)
         vertices = frames.to_world(p, pts / ell[:, None, None])
         d = np.diff(vertices, axis=1)
         keep = (np.all(np.isfinite(q), 1) & np.all(q > 0, 1) & np.all(np.isfinite(vertices), (1, 2))
