@@ -37,7 +37,7 @@ _LAZY = {
     "solve_problems": ("explorer.pipeline.solve", "solve_problems"),
     "SmoothLAC": ("explorer.theory.lacg1", "SmoothLAC"),
     "solve_lac": ("explorer.theory.lacg1", "solve_lac"),
-    "spline": ("explorer.spline", None),        # explorer.spline(points, ...): a callable module
+    "spline": ("explorer.splines", "spline"),   # the function; explorer.splines the package
     "sweep": ("explorer.notebook", "sweep"),
 }
 

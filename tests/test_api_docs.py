@@ -17,7 +17,7 @@ API = {
     "explorer.solve_problems": lambda: explorer.solve_problems,
     "explorer.sweep": lambda: explorer.sweep,
     "explorer.DLACCurve": lambda: explorer.DLACCurve,
-    "explorer.spline": lambda: explorer.spline.spline,      # (the callable module explorer.spline calls it)
+    "explorer.spline": lambda: explorer.spline,
     "kernels.get_backend": lambda: kernels.get_backend,
 }
 SECTIONS = {"explorer.DLACCurve": ("Args:", "Raises:", "Example:")}   # a class: no Returns

@@ -15,9 +15,9 @@ from explorer import DLACError, InputError
 from explorer.cli import main
 from explorer.io.scene import parse_scene
 from explorer.model.splinespec import SplineSpec, distribute
-from explorer.spline import bessel_tangents, circle_tangents, dp, evaluate
-from explorer.spline.interp import chebyshev_nodes, linear_matrix, poly_matrix
-from explorer.spline.spans import solve_pairs
+from explorer.splines import bessel_tangents, circle_tangents, dp, evaluate
+from explorer.splines.interp import chebyshev_nodes, linear_matrix, poly_matrix
+from explorer.splines.spans import solve_pairs
 from kernels import available_backends
 
 # the search solves some thousand G1 problems a spline: on the fastest CPU backend here
@@ -160,7 +160,7 @@ def test_quality_against_bessel_tangents(row):
     pts = make()
     spec = SplineSpec.make(pts, alpha=-1.0, N=39, closed=closed)
     assert spec.weight >= 1e4
-    r = explorer.spline.solve(spec, FAST)
+    r = explorer.splines.solve(spec, FAST)
     base = evaluate(spec, bessel_tangents(pts, closed), FAST)
     assert r.energy < base.energy
     assert r.fairing < base.fairing
@@ -260,7 +260,7 @@ def test_no_feasible_span_names_the_span():
 
 
 def test_api_results_and_bench_case():
-    spec, opts = explorer.spline.bench_case()
+    spec, opts = explorer.splines.bench_case()
     assert spec.span_count == 10 and opts.M == 64 and set(spec.N) == {39}
     r = explorer.spline(closed_row(), alpha=-0.5, N=15, closed=True, backend=FAST)
     fams = r.families()

@@ -1,4 +1,4 @@
-"""search="fast" (explorer.spline.fast): the coarse-to-fine DP on exact candidate tables and
+"""search="fast" (explorer.splines.fast): the coarse-to-fine DP on exact candidate tables and
 Newton.  The DP's chain (open and closed, with held points) equals brute force on the same
 tables; on the scene's all-C rows the search reaches the grid search's optimum or a lower J."""
 from __future__ import annotations
@@ -11,8 +11,8 @@ import pytest
 import explorer
 from explorer.io.scene import load_scene
 from explorer.model.splinespec import SplineSpec
-from explorer.spline import SearchOptions
-from explorer.spline.fast import _chain, pick, tables
+from explorer.splines import SearchOptions
+from explorer.splines.fast import _chain, pick, tables
 from kernels import available_backends
 
 FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
@@ -58,7 +58,7 @@ def test_the_chain_is_the_brute_force_minimum(closed):
 
 def test_tables_are_the_exact_span_values():
     spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == "spiral-like row")
-    phi = explorer.spline.circle_tangents(spec.points)
+    phi = explorer.splines.circle_tangents(spec.points)
     X = np.broadcast_to(np.array([0.0, -0.05, 0.05]), (spec.point_count, 3)).copy()
     user = np.zeros(spec.point_count, bool)
     user[4] = True
@@ -66,7 +66,7 @@ def test_tables_are_the_exact_span_values():
     assert n == 3 * 3 * 6 + 3 * 2                         # spans touching the held point 4: 3 pairs each
     assert np.all(np.isinf(E[3, :, 1:])) and np.all(np.isinf(E[4, 1:, :]))
     j, a, b = 2, 1, 2
-    r = explorer.spline.evaluate(spec, np.where(np.arange(spec.point_count) == j, phi + X[:, a],
+    r = explorer.splines.evaluate(spec, np.where(np.arange(spec.point_count) == j, phi + X[:, a],
                                                 np.where(np.arange(spec.point_count) == j + 1, phi + X[:, b], phi)),
                                  FAST)
     assert E[j, a, b] == pytest.approx(r.spans[j].excess, rel=1e-9, abs=1e-12)
@@ -79,8 +79,8 @@ def test_tables_are_the_exact_span_values():
 @pytest.mark.parametrize("name", ["spiral-like row", "closed row"])
 def test_fast_reaches_the_grid_optimum_on_the_all_C_rows(name):
     spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == name)
-    grid = explorer.spline.solve(spec, FAST, SearchOptions(search="grid", g2=False))
-    fast = explorer.spline.solve(spec, FAST, SearchOptions(search="fast", g2=False))
+    grid = explorer.splines.solve(spec, FAST, SearchOptions(search="grid", g2=False))
+    fast = explorer.splines.solve(spec, FAST, SearchOptions(search="fast", g2=False))
     assert "coarse-to-fine DP" in fast.stop_reason
     assert fast.energy <= grid.energy * (1 + 1e-3)          # closed: the same J; spiral: 1.3 % lower
     assert fast.max_relative_jump() <= 1e-2

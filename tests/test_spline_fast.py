@@ -1,4 +1,4 @@
-"""search="newton" (explorer.spline.newton): Newton on the tangents, one batch of stencils an
+"""search="newton" (explorer.splines.newton): Newton on the tangents, one batch of stencils an
 iteration.  Where J is smooth near the optimum (the scene's spiral-like and closed rows) it
 reaches the grid search's optimum with fewer problems; the flat span solve matches the
 tables of solve_pairs; bad options give one clear error."""
@@ -11,10 +11,10 @@ import explorer
 from explorer import InputError
 from explorer.cli import main
 from explorer.io.scene import load_scene
-from explorer.spline import SearchOptions
-from explorer.spline.newton import STENCIL, probe
-from explorer.spline.search import joint_spans, scale_of, start_tangents
-from explorer.spline.spans import solve_flat, solve_pairs
+from explorer.splines import SearchOptions
+from explorer.splines.newton import STENCIL, probe
+from explorer.splines.search import joint_spans, scale_of, start_tangents
+from explorer.splines.spans import solve_flat, solve_pairs
 from kernels import available_backends
 
 FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
@@ -28,8 +28,8 @@ def scene_spline(name):
 @pytest.mark.parametrize("name", ["spiral-like row", "closed row"])
 def test_newton_reaches_the_grid_optimum(name):
     spec = scene_spline(name)
-    grid = explorer.spline.solve(spec, FAST, SearchOptions(search="grid"))
-    fast = explorer.spline.solve(spec, FAST, SearchOptions(search="newton"))
+    grid = explorer.splines.solve(spec, FAST, SearchOptions(search="grid"))
+    fast = explorer.splines.solve(spec, FAST, SearchOptions(search="newton"))
     assert fast.converged and "Newton" in fast.stop_reason
     assert fast.energy <= grid.energy * (1 + 1e-6)
     d = np.angle(np.exp(1j * (fast.tangents - grid.tangents)))
@@ -62,9 +62,9 @@ def test_flat_solve_matches_the_pair_tables():
 def test_stencil_gradient_against_differences_of_J():
     """The stencil's J at the centre is the true J, and its gradient matches central differences
     of J over a 100x larger step (a smooth optimum's neighbourhood: the spiral-like row)."""
-    from explorer.spline.newton import gradient_hessian
+    from explorer.splines.newton import gradient_hessian
     spec = scene_spline("spiral-like row")
-    phi = explorer.spline.solve(spec, FAST, SearchOptions(search="newton")).tangents + 0.01
+    phi = explorer.splines.solve(spec, FAST, SearchOptions(search="newton")).tangents + 0.01
     lam = spec.weight * scale_of(spec) ** 2
     into, out = joint_spans(spec)
     h = 1e-4
@@ -72,7 +72,7 @@ def test_stencil_gradient_against_differences_of_J():
     rows = np.vstack([phi] + [phi + s * h * np.eye(P)[i] for i in range(P) for s in (1, -1)])
     sts, n = probe(spec, rows, 1e-6, FAST, lam, 0.0, into, out)
     assert n == len(rows) * spec.span_count * len(STENCIL)
-    assert sts[0].J == pytest.approx(explorer.spline.evaluate(spec, phi, FAST).energy, rel=1e-12)
+    assert sts[0].J == pytest.approx(explorer.splines.evaluate(spec, phi, FAST).energy, rel=1e-12)
     g, H = gradient_hessian(sts[0], spec, lam, into, out)
     fd = np.array([(sts[1 + 2 * i].J - sts[2 + 2 * i].J) / (2 * h) for i in range(P)])
     assert np.allclose(g, fd, rtol=1e-3, atol=1e-6 * np.max(np.abs(fd)))
@@ -102,7 +102,7 @@ def test_colours_are_three_apart(P, closed):
     """The coordinate rounds move one colour's points at once: every point in one class, the
     points of a class at least three apart (cyclically where closed)."""
     from explorer.model.splinespec import SplineSpec
-    from explorer.spline.newton import colours
+    from explorer.splines.newton import colours
     th = np.linspace(0, 2 * np.pi, P, endpoint=False) if closed else np.linspace(0, 2, P)
     spec = SplineSpec.make(np.stack([np.cos(th), np.sin(th)], 1), alpha=-1, N=9, closed=closed)
     cls = colours(spec)

@@ -1,4 +1,4 @@
-"""G2 splines (explorer.spline.g2) and their end conditions (free / clamped / natural).
+"""G2 splines (explorer.splines.g2) and their end conditions (free / clamped / natural).
 
 The polish drives the joints' curvature jumps (140) and the natural ends' (142)/(143) to zero;
 with clamped or natural ends a clothoid sampled at 7 points is reproduced like 1/N; where a
@@ -14,8 +14,8 @@ from explorer import DLACError
 from explorer.cli import main
 from explorer.io.scene import load_scene
 from explorer.model.splinespec import SplineSpec
-from explorer.spline import SearchOptions
-from explorer.spline.spans import solve_flat
+from explorer.splines import SearchOptions
+from explorer.splines.spans import solve_flat
 from kernels import available_backends
 
 FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
@@ -80,8 +80,8 @@ def test_end_ratios_match_the_members_segments():
 @pytest.mark.parametrize("name", ["spiral-like row", "closed row"])
 def test_the_polish_makes_the_all_C_rows_G2(name):
     spec = next(sp for sp in load_scene(SCENE).splines if sp.name == name)
-    plain = explorer.spline.solve(spec, FAST, SearchOptions(g2=False))
-    g2 = explorer.spline.solve(spec, FAST)
+    plain = explorer.splines.solve(spec, FAST, SearchOptions(g2=False))
+    g2 = explorer.splines.solve(spec, FAST)
     assert plain.max_relative_jump() > 1e-6
     assert g2.max_relative_jump() <= 1e-9 and "G2 polish: |F|" in g2.stop_reason
     assert g2.joint_term <= 1e-12 * g2.energy
@@ -94,8 +94,8 @@ def test_the_polish_makes_the_all_C_rows_G2(name):
 def test_where_the_polish_cannot_reach_G2_the_search_stands():
     x = np.arange(10.0)
     spec = SplineSpec.make(np.stack([x, 0.8 * np.sin(0.45 * x)], 1), alpha=-1.0, N=24, name="sine")
-    plain = explorer.spline.solve(spec, FAST, SearchOptions(g2=False))
-    r = explorer.spline.solve(spec, FAST)
+    plain = explorer.splines.solve(spec, FAST, SearchOptions(g2=False))
+    r = explorer.splines.solve(spec, FAST)
     assert "not reached" in r.stop_reason and r.g2_residual > 1e-9
     np.testing.assert_array_equal(r.tangents, plain.tangents)
     assert r.energy == plain.energy
@@ -103,9 +103,9 @@ def test_where_the_polish_cannot_reach_G2_the_search_stands():
 
 def test_random_starts_reach_G2_on_the_gentle_S_at_a_higher_energy():
     spec = next(sp for sp in load_scene(SCENE).splines if sp.name == "gentle S")
-    plain = explorer.spline.solve(spec, FAST)
+    plain = explorer.splines.solve(spec, FAST)
     assert "not reached" in plain.stop_reason
-    r = explorer.spline.solve(spec, FAST, SearchOptions(g2_scatter=12))
+    r = explorer.splines.solve(spec, FAST, SearchOptions(g2_scatter=12))
     assert "G2 polish: |F|" in r.stop_reason and r.max_relative_jump() <= 1e-9
     assert r.energy > plain.energy                      # G2 costs energy here (measured 0.954 against 0.2408)
 

@@ -53,7 +53,7 @@ from ..io.parquet import sweep_scene
 from ..io.scene import load_scene
 from ..pipeline.candidates import c_inputs
 from ..pipeline.solve import c_kernel_calls, s_family_calls, solve_c, solve_s
-from ..spline import bench_case as spline_bench_case, solve as solve_spline
+from ..splines import bench_case as spline_bench_case, solve as solve_spline
 from .workloads import (POINTS_PER_CANDIDATE, S_MIXES, c_workload, eval_workload, s_problems, s_workload,
                         sweep_scene_text)
 
@@ -515,7 +515,7 @@ def _peer_us(bench, problems) -> float | None:
 
 
 def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
-    """A 10-span dLAC spline at M = 64 (explorer.spline.bench_case: N = 39 a span, alpha = -1):
+    """A 10-span dLAC spline at M = 64 (explorer.splines.bench_case: N = 39 a span, alpha = -1):
     the whole tangent search (search "grid", the default, and "fast") with the G2 polish and the
     final spans, per spline, on every backend; skipped where the S stage's rate (the s_solve
     rows, 3e4 problems a spline) says it cannot fit the budget, and where no S stage was timed."""

@@ -51,7 +51,7 @@ def add_arguments(p):
 
 
 def _options(args):
-    from ...spline import SearchOptions
+    from ...splines import SearchOptions
     kw = {}
     if args.M is not None:
         kw["M"] = args.M
@@ -116,8 +116,8 @@ def run(args):
 def _run(args):
     from kernels import get_backend
 
-    from ... import spline as splines
-    from ...spline.table import spans_table, to_csv, to_json
+    from ... import splines
+    from ...splines.table import spans_table, to_csv, to_json
 
     spans_out = None
     if args.out:

@@ -1,24 +1,21 @@
 """dLAC splines: fair curves through a row of points, their tangents found by a batched search.
 
-    explorer.spline(points, alpha=-1, N=39)                  -> SplineResult  (this module is callable)
-    explorer.spline.solve(spec, backend, options)            -> SplineResult  (a SplineSpec)
-    explorer.spline.evaluate(spec, tangents, backend)        -> SplineResult  (given tangents)
-    explorer.spline.bessel_tangents / circle_tangents        the standard estimates
-    explorer.spline.bench_case()                             -> (spec, options) for `dlac bench`
+    explorer.spline(points, alpha=-1, N=39)                   -> SplineResult  (the function `spline` here)
+    explorer.splines.solve(spec, backend, options)            -> SplineResult  (a SplineSpec)
+    explorer.splines.evaluate(spec, tangents, backend)        -> SplineResult  (given tangents)
+    explorer.splines.bessel_tangents / circle_tangents        the standard estimates
+    explorer.splines.bench_case()                             -> (spec, options) for `dlac bench`
 
 Span i of the spline is the G1 problem (P_i, phi_i) -> (P_(i+1), phi_(i+1)) solved by the C- or
 S-shaped dLAC of minimum fairing energy (the end of Sec. 7.2); the tangents phi_i minimise the
 spans' excess energies plus w x the squared jumps of the discrete curvature (Remark 5.1) at the
-joints (explorer.spline.search: search "grid", the default; "fast", explorer.spline.fast;
+joints (explorer.splines.search: search "grid", the default; "fast", explorer.splines.fast;
 "newton"), then the G2 polish drives the jumps, and a natural end's condition, to zero where the
-spans' branches allow it (explorer.spline.g2; end conditions spec.ends: free / clamped /
+spans' branches allow it (explorer.splines.g2; end conditions spec.ends: free / clamped /
 natural, docs/spline.md (140)-(144)).  Layering: above explorer.pipeline (it imports pipeline, model,
 kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
 """
 from __future__ import annotations
-
-import sys
-import types
 
 import numpy as np
 
@@ -119,19 +116,9 @@ BENCH_M = 64
 
 def bench_case(N: int = BENCH_N, M: int = BENCH_M):
     """The `dlac bench` row "a 10-span spline at M = 64": (spec, options); time
-    explorer.spline.solve(spec, backend, options) per spline on every backend.  A gentle wave
+    explorer.splines.solve(spec, backend, options) per spline on every backend.  A gentle wave
     through 11 points (C and S spans), alpha = -1, N per span, the default weight."""
     t = np.linspace(0.0, 1.0, 11)
     pts = np.stack([10.0 * t, 1.5 * np.sin(2.0 * np.pi * t + 0.4)], axis=1)
     spec = SplineSpec.make(pts, alpha=-1.0, N=N, name="bench wave")
     return spec, SearchOptions(M=M)
-
-
-class _CallableModule(types.ModuleType):
-    """`explorer.spline(...)` is spline(...); the module's other names stay attributes."""
-
-    def __call__(self, *args, **kwargs):
-        return spline(*args, **kwargs)
-
-
-sys.modules[__name__].__class__ = _CallableModule
