@@ -1,4 +1,4 @@
-"""G2 splines (explorer.spline.g2) and their end conditions (free / clamped / natural).
+"""G2 splines (explorer.splines.g2) and their end conditions (free / clamped / natural).
 
 The polish drives the joints' curvature jumps (140) and the natural ends' (142)/(143) to zero;
 with clamped or natural ends a clothoid sampled at 7 points is reproduced like 1/N; where a
@@ -15,8 +15,8 @@ from explorer import DLACError
 from explorer.cli import main
 from explorer.io.scene import load_scene
 from explorer.model.splinespec import SplineSpec
-from explorer.spline import SearchOptions
-from explorer.spline.spans import solve_flat
+from explorer.splines import SearchOptions
+from explorer.splines.spans import solve_flat
 from kernels import available_backends, get_backend
 
 FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
@@ -81,8 +81,8 @@ def test_end_ratios_match_the_members_segments():
 @pytest.mark.parametrize("name", ["spiral-like row", "closed row"])
 def test_the_polish_makes_the_all_C_rows_G2(name):
     spec = next(sp for sp in load_scene(SCENE).splines if sp.name == name)
-    plain = explorer.spline.solve(spec, FAST, SearchOptions(g2=False))
-    g2 = explorer.spline.solve(spec, FAST)
+    plain = explorer.splines.solve(spec, FAST, SearchOptions(g2=False))
+    g2 = explorer.splines.solve(spec, FAST)
     assert plain.max_relative_jump() > 1e-6
     assert g2.max_relative_jump() <= 1e-9 and "G2 polish: |F|" in g2.stop_reason
     assert g2.joint_term <= 1e-12 * g2.energy
@@ -100,18 +100,18 @@ def sine_row(N):
 def rows():
     scene = {sp.name: sp for sp in load_scene(SCENE).splines}
     return {"sine24": sine_row(24), "sine39": sine_row(39), "gentle S": scene["gentle S"],
-            "wave": explorer.spline.bench_case()[0]}
+            "wave": explorer.splines.bench_case()[0]}
 
 
 @pytest.fixture(scope="module")
 def searched():
     """The default search (no polish) on the rows of issue 26 that inflect: (spec, tangents)."""
-    return {k: (sp, explorer.spline.solve(sp, FAST, SearchOptions(g2=False)).tangents) for k, sp in rows().items()}
+    return {k: (sp, explorer.splines.solve(sp, FAST, SearchOptions(g2=False)).tangents) for k, sp in rows().items()}
 
 
 def polished(spec, phi):
-    from explorer.spline.g2 import stage
-    from explorer.spline.result import evaluate
+    from explorer.splines.g2 import stage
+    from explorer.splines.result import evaluate
     ph, codes, res, n, note = stage(spec, get_backend(FAST), phi, 1e-9)
     r = evaluate(spec, ph, FAST, codes=codes)
     r.stop_reason, r.g2_residual = note, res
@@ -142,7 +142,7 @@ def test_rows_that_inflect_are_G2_with_two_sided_S_spans(searched, name, ends):
 
 @pytest.mark.parametrize("name", ["sine24", "wave"])
 def test_clamped_rows_that_inflect_are_G2(name):
-    from explorer.spline import circle_tangents
+    from explorer.splines import circle_tangents
     spec = rows()[name]
     ct = circle_tangents(spec.points)
     r = explorer.spline(spec.points, alpha=-1.0, N=int(spec.N[0]), backend=FAST, ends="clamped",
@@ -155,7 +155,7 @@ def test_two_sided_spans_are_named_in_the_table_and_the_text(searched):
     """dlac spline's Parquet rows carry two_sided, kappa_r and delta_r (null for the paper's
     members) and its text table marks the two-sided spans S2."""
     from explorer.cli.commands.spline import format_table
-    from explorer.spline.table import spans_table
+    from explorer.splines.table import spans_table
     spec, phi = searched["gentle S"]
     r = polished(spec, phi)
     t = spans_table([r]).to_pydict()
@@ -300,8 +300,8 @@ def test_a_two_sided_span_where_the_papers_family_is_empty():
 def test_without_a_two_sided_s_dlac_the_search_stands_and_says_why():
     """0 <= alpha <= 1 has no delta* (109) and no two-sided S-dLAC: where the paper's members
     reach no G2 state (the sine row from the circle tangents) the polish keeps the tangents."""
-    from explorer.spline import circle_tangents
-    from explorer.spline.g2 import stage
+    from explorer.splines import circle_tangents
+    from explorer.splines.g2 import stage
     x = np.arange(10.0)
     spec = SplineSpec.make(np.stack([x, 0.8 * np.sin(0.45 * x)], 1), alpha=0.5, N=24)
     phi = circle_tangents(spec.points)

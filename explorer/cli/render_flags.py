@@ -4,6 +4,9 @@
 never from one another."""
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
+
 from ..io.atomic import check_target
 from ..model.errors import InputError, OutputError
 from .options import scene_include_rejected
@@ -19,7 +22,6 @@ def parse_size(text, what: str = "--size") -> tuple[int, int]:
 def add_render_arguments(p, keys=("size", "map", "comb", "max_panels", "choose", "include_rejected")):
     """The options a scene's [render] table may set: default None (not given: the scene's key,
     else the default of explorer.io.render_spec.RenderVariant)."""
-    import argparse
     flag = argparse.BooleanOptionalAction
     if "size" in keys:
         p.add_argument("--size", default=None, metavar="WxH",
@@ -49,7 +51,7 @@ def render_options(scene, args, keys=("size", "map", "comb", "max_panels", "choo
                    variant: str | None = None):
     """The scene's [render] variant (explorer.io.render_spec) with the flags of args over it;
     include_rejected also from the scene's [candidates] where neither the flag nor [render] sets it."""
-    from dataclasses import replace
+    from dataclasses import replace       # (dataclasses imports inspect: not at `dlac --help`)
 
     from ..io import render_spec
     v = render_spec.pick(scene.render, variant, scene.path)
@@ -71,7 +73,6 @@ def check_render_flags(args) -> None:
 
 
 def check_output(path: str, create_folder: bool = False) -> None:
-    from pathlib import Path
     if not path.lower().endswith(".png"):
         raise InputError(f"output {path!r} must end with .png")
     folder = Path(path).parent

@@ -17,9 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kernels.reference import COLLAPSE_ULPS    # a world segment this many ulps of its coordinates or less collapses
-
 from .errors import InputError, LimitError
+from .forms import COLLAPSE_ULPS, p_of, polyline  # noqa: F401 - polyline: the vertices (73), here for its callers
 from .numbers import quote
 
 TWO_PI = 2 * math.pi
@@ -128,7 +127,13 @@ class G1Problem:
 
     @property
     def a(self) -> float:
+        """a = alpha - 1, the exponent of (74) (the C kernels take it)."""
         return float(self.alpha) - 1.0
+
+    @property
+    def p(self) -> float:
+        """p = 1/a, the exponent of (78) (the S kernels take it; explorer.model.forms.p_of)."""
+        return p_of(self.a)
 
     def frame(self) -> "Frame":
         return Frame.of(self)
@@ -246,8 +251,3 @@ def collapsing(vertices: np.ndarray, valid: np.ndarray) -> np.ndarray:
         bad = ~(d > COLLAPSE_ULPS * np.finfo(float).eps * scale)
     return np.any(valid & bad, axis=1)
 
-
-def polyline(q: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """Vertices gamma_0 = 0, gamma_{k+1} = gamma_k + q_k (cos phi_k, sin phi_k) (73)."""
-    steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
-    return np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)], axis=0)

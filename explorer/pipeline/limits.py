@@ -16,7 +16,8 @@ from typing import Iterator
 
 import numpy as np
 
-from kernels import reference as ref
+from ..model import forms
+from ..model.errors import LimitError
 
 CHUNK_SLICES = 4                        # kernel slices a chunk holds at least (sweep: for_sweep)
 MIN_CHUNK_CANDIDATES = 1 << 16
@@ -116,7 +117,7 @@ def c_grid_points(N, a) -> np.ndarray:
     ceil(2 S / step) + 1 with S = c_span(N, a) and step = c_grid_step(a); inf where it
     overflows (|alpha| beyond ~1e300)."""
     with np.errstate(over="ignore", invalid="ignore"):
-        m = np.ceil(2.0 * ref.c_span(N, a) / ref.c_grid_step(a)) + 1.0
+        m = np.ceil(2.0 * forms.c_span(N, a) / forms.c_grid_step(a)) + 1.0
     return np.where(np.isfinite(m), m, np.inf)
 
 
@@ -191,7 +192,6 @@ class Estimate:
 
     def check(self, limits: Limits = Limits()) -> None:
         """DLACError (one line, naming the estimate and the override) where it does not fit."""
-        from ..model.errors import LimitError
         max_memory = limits.max_memory if limits.max_memory is not None else default_max_memory()
         max_work = limits.max_work if limits.max_work is not None else MAX_WORK
         if not self.memory <= max_memory:
@@ -203,17 +203,6 @@ class Estimate:
             amount = f"about {self.work:.3g}" if math.isfinite(self.work) else "an unbounded number of"
             raise LimitError(f"this request needs {amount} term evaluations of (80)/(72) ({self.work_what}), "
                              f"more than --max-work {max_work:.3g}")
-
-
-def lemma_count(theta0, theta1, N) -> np.ndarray:
-    """Integers n in 1..N-1 inside Lemma 7.1's range (85) (the S candidates solved)."""
-    t0, t1 = np.asarray(theta0, float), np.asarray(theta1, float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        a = (t0 + math.pi / 2) / (t0 + t1 + math.pi) * N
-        b = t0 / (t0 + t1) * N
-    lo = np.maximum(1.0, np.ceil(np.nan_to_num(np.minimum(a, b), nan=1.0, posinf=N, neginf=1.0)))
-    hi = np.minimum(N - 1.0, np.floor(np.nan_to_num(np.maximum(a, b), nan=0.0, posinf=N, neginf=0.0)))
-    return np.maximum(0.0, hi - lo + 1.0)
 
 
 def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, families: bool = False,
@@ -228,7 +217,7 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
     is_s = frames.is_s & live
     is_c = ~frames.is_s & live & ~spiral
     # S: candidates built (every n, or those near (85)) and solved (inside (85), or all with all_n)
-    inside = None if all_n else lemma_count(frames.theta0, frames.theta1, N)
+    inside = None if all_n else forms.lemma_count(frames.theta0, frames.theta1, N)
     built = np.where(is_s, np.maximum(N - 1.0, 0.0) if every_n or all_n or grid_size
                      else np.minimum(np.maximum(N - 1.0, 0.0), inside + 5), 0.0)
     solved = np.where(is_s, np.maximum(N - 1.0, 0.0) if all_n else inside, 0.0)

@@ -20,9 +20,11 @@ from __future__ import annotations
 import sys
 
 from ...io.atomic import write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import InputError
-from ..options import add_limit_arguments, add_output_arguments, limits_from_args, load_scene
-from ..render_flags import add_render_arguments, check_output, check_render_flags, design_map, render_options, render_png
+from ..options import add_limit_arguments, add_output_arguments, guarded_outputs, limits_from_args, load_scene
+from ..render_flags import (add_render_arguments, check_output, check_render_flags, design_map, render_options,
+                            render_png)
 
 
 
@@ -43,7 +45,6 @@ def add_arguments(p):
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.output], ()):
         return _run(args)
 
@@ -61,7 +62,6 @@ def _run(args):
         raise InputError("--resolution sets the design map's cells: give --map too (or [render] map = true)")
     ctx = create_context()                                    # fail early without a GL driver
     try:
-        from ...io.progress import Progress
         bar = Progress(1.0, label="solve", unit="")            # a terminal only, after a second
         try:
             families = solve_problems(scene.problems, backend=args.backend, criterion=opts.choose,

@@ -17,8 +17,10 @@ import math
 import sys
 
 from ...io.atomic import atomic_path, check_target, write_bytes_atomic
+from ...io.progress import Progress
 from ...model.errors import InputError
-from ..options import add_limit_arguments, add_output_arguments, load_scene
+from ..options import add_limit_arguments, add_output_arguments, guarded_outputs, load_scene
+from ..render_flags import parse_size
 
 
 def add_arguments(p):
@@ -49,7 +51,7 @@ def add_arguments(p):
 
 
 def _options(args):
-    from ...spline import SearchOptions
+    from ...splines import SearchOptions
     kw = {}
     if args.M is not None:
         kw["M"] = args.M
@@ -111,7 +113,6 @@ def format_table(r, baseline=None) -> str:
 
 
 def run(args):
-    from ..options import guarded_outputs
     with guarded_outputs(args, [args.out, args.export, args.render], ()):
         return _run(args)
 
@@ -119,8 +120,8 @@ def run(args):
 def _run(args):
     from kernels import get_backend
 
-    from ... import spline as splines
-    from ...spline.table import spans_table, to_csv, to_json
+    from ... import splines
+    from ...splines.table import spans_table, to_csv, to_json
 
     spans_out = None
     if args.out:
@@ -135,7 +136,6 @@ def _run(args):
         _check_out(args.export, (".json", ".csv"), "--export")
     if args.render:
         _check_out(args.render, (".png",), "--render")
-        from ..render_flags import parse_size
         parse_size(args.size)
     opts = _options(args)
     ends = _ends(args.ends)
@@ -148,7 +148,6 @@ def _run(args):
     backend = get_backend(args.backend)
     if args.backend.strip() == "auto" and not args.json:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
-    from ...io.progress import Progress
     results, baselines = [], []
     bar = Progress(len(scene.splines), label="spline", unit="splines")   # a terminal only, after a second
     try:
@@ -189,6 +188,5 @@ def _run(args):
         write_bytes_atomic(args.export, text.encode())
     if args.render:
         from ...viewer.splineplot import render_png
-        from ..render_flags import parse_size
         write_bytes_atomic(args.render, render_png(results, scene.title, parse_size(args.size)))
     return 0
