@@ -88,8 +88,17 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
     kappa, _, status = ref.s_candidates(np.full(len(n_all), fr.theta0), np.full(len(n_all), fr.theta1),
                                         np.full(len(n_all), pb.N), n_all)
     solvable = SOLVABLE_ALL_N if all_n else SOLVABLE
+    # the roots that make members, built at once (sshape.solutions: the same objects as
+    # sshape.solution one at a time); then every n in order, as before
+    made = [(n, r) for n, kap in zip(n_all.tolist(), kappa.tolist()) for r in by_n.get(n, ())
+            if int(rows["status"][r]) not in ROOT_REJECTED and float(rows["z"][r]) >= 0]
+    kap_of = dict(zip(n_all.tolist(), kappa.tolist()))
+    built = dict(zip((r for _, r in made), sshape.solutions(
+        fr, pb, [n for n, _ in made], [float(rows["delta"][r]) for _, r in made],
+        [float(rows["z"][r]) for _, r in made], [kap_of[n] for n, _ in made],
+        [STATUS_NAMES[int(rows["status"][r])] for _, r in made])))
     sols, rej = [], []
-    for n, kap, st_n in zip(n_all.tolist(), kappa.tolist(), status.tolist()):
+    for n, st_n in zip(n_all.tolist(), status.tolist()):
         if n not in by_n:
             rej.append(Rejected("no_root" if st_n in solvable else STATUS_NAMES[st_n], n))
             continue
@@ -97,10 +106,10 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
             st, delta = int(rows["status"][r]), float(rows["delta"][r])
             # z < 0 (79): no curve, also where the kernel flagged (83)/(84) first; z = 0 or inf is
             # a z out of the float range near alpha = 1 (the statuses test l/g)
-            if st in ROOT_REJECTED or not float(rows["z"][r]) >= 0:
+            if r not in built:
                 rej.append(Rejected(STATUS_NAMES[st] if st in ROOT_REJECTED else "z_nonpositive", n, delta))
                 continue
-            sol = sshape.solution(fr, pb, n, delta, float(rows["z"][r]), kap, STATUS_NAMES[st])
+            sol = built[r]
             (rej if isinstance(sol, Rejected) else sols).append(sol)
     _two_sided(batch, fr, pb, mine, sols, rej)
     return _family(pb, fr, sols, rej)

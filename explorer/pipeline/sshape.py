@@ -62,3 +62,82 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
             turning=turning, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
             endpoint_error=endpoint_error, vertices=vertices,
         )
+
+
+def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status) -> list:
+    """solution() of every root of one problem at once (arrays n, delta, z, kappa, status names
+    of its M roots): the same Solution / Rejected objects, bit for bit, with the (M, N + 1)
+    arrays of (78), (73), (87) and (91) built in one pass instead of one member at a time (the
+    viewer re-solves a family of tens of members every frame).  Every operation is elementwise
+    or runs along a row in index order (reference.row_sum, cumsum), so a row's bits do not
+    depend on the others."""
+    n = np.asarray(n, np.int64)
+    M = len(n)
+    if M == 0:
+        return []
+    N, a = pb.N, pb.a
+    p = 1.0 / a
+    delta, z, kappa = (np.asarray(v, float) for v in (delta, z, kappa))
+    k = np.arange(N + 1)[None, :]
+    j = np.abs(k - n[:, None])
+    theta_i = fr.theta0 - n * kappa
+    q1 = ref.s_unit_lengths(delta, n, np.full(M, N), theta_i, kappa, np.full(M, p))     # (78) with l = 1
+    phi = theta_i[:, None] + j * kappa[:, None]
+    fine = np.min(q1, axis=1) >= MIN_SEGMENT
+    steps = np.stack([q1 * np.cos(phi), q1 * np.sin(phi)], axis=-1)               # polyline (73), per row
+    pts = np.concatenate([np.zeros((M, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+    q = q1 * fr.ell
+    vertices = _to_world(fr, pts)
+    d = np.diff(vertices, axis=1)
+    with np.errstate(invalid="ignore"):
+        keep = fine & np.all(np.isfinite(q), axis=1) & np.all(q > 0, axis=1) & \
+            np.all(np.isfinite(vertices), axis=(1, 2)) & np.all((d[..., 0] != 0) | (d[..., 1] != 0), axis=1)
+    endpoint_error = np.hypot(pts[:, -1, 0] - 1.0, pts[:, -1, 1]) * fr.ell
+    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):   # energy_direct_from_q
+        Q = q1 ** a
+        u_a = Q[:, 1:] / Q[:, :-1]
+        dq = np.abs(Q[:, 1] - Q[:, 0])
+        lam = dq * dq / (Q[:, 0] * Q[:, -1])
+        terms = u_a + 1.0 / u_a + lam[:, None] * Q[:, :1] * Q[:, -1:] / (Q[:, :-1] * Q[:, 1:])
+    log_z = s_log_z(q[:, 0], n, delta, p)                                           # (78)
+    side = np.sign(k - n[:, None]).astype(float)
+    out = []
+    for m in range(M):
+        nm, dm = int(n[m]), float(delta[m])
+        if not keep[m]:
+            out.append(Rejected("non_finite", nm, dm))
+            continue
+        km = float(kappa[m])
+        zv, note = z_value(float(z[m]), float(log_z[m]))
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
+            out.append(Solution(
+                shape="S", status=status[m], n=nm, delta=dm, z=zv, z_note=note, beta=None, log_z=float(log_z[m]),
+                kappa=km, energy=float(ref.s_energy(dm, nm, N)), energy_direct=float(np.sum(terms[m])),
+                lam=float(lam[m]), q=q[m], u=q[m, 1:] / q[m, :-1],
+                curvature=side[m] * fr.sign * (2.0 / q[m]) * math.tan(km / 2),
+                turning=np.where(k[0, 1:] <= nm, -km, km) * fr.sign,
+                riccati_residual=_riccati(Q[m], nm), endpoint_error=float(endpoint_error[m]), vertices=vertices[m],
+            ))
+    return out
+
+
+def _to_world(fr: Frame, pts: np.ndarray) -> np.ndarray:
+    """Frame.to_world on (M, K, 2) points, the same operations in the same order."""
+    pts = pts * fr.ell
+    if fr.mirror:
+        pts[..., 1] *= -1.0
+    c, s = math.cos(fr.chord_angle), math.sin(fr.chord_angle)
+    x = c * pts[..., 0] - s * pts[..., 1] + fr.origin[0]
+    y = s * pts[..., 0] + c * pts[..., 1] + fr.origin[1]
+    return np.stack([x, y], axis=-1)
+
+
+def _riccati(Q: np.ndarray, n: int) -> np.ndarray:
+    """reference.riccati_residual_from_q from Q = q^a (91)."""
+    u_a = Q[1:] / Q[:-1]
+    lhs = u_a[1:] + 1.0 / u_a[:-1]
+    target = np.full(lhs.shape, 2.0)
+    with np.errstate(divide="ignore"):
+        d = Q[n] / abs(Q[n + 1] - Q[n])
+    target[n - 1] = 2.0 * (1.0 + d) / d if math.isfinite(d) else 2.0
+    return lhs - target
