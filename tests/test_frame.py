@@ -79,3 +79,46 @@ def test_a_full_atlas_starts_again(gl):
         assert atlas.place([np.zeros((10, 3000), np.uint8)]) is None    # wider than the atlas
     finally:
         atlas.release()
+
+
+def test_an_s_familys_members_built_at_once_are_those_built_one_at_a_time():
+    """explorer.pipeline.sshape.solutions (the viewer's re-solve builds tens of members a frame)
+    gives the objects of sshape.solution member by member, bit for bit: mirrored and far-off
+    frames, alpha < 0, 0 < alpha < 1, near 1 and > 1."""
+    import dataclasses
+    import math
+
+    from explorer.model.family import Rejected
+    from explorer.model.problem import G1Problem
+    from explorer.pipeline import sshape
+    from explorer.pipeline.solve import solve_batch
+    from kernels.status import STATUS_NAMES
+
+    compared = 0
+    for N, alpha, t1, sign, x0 in [(300, -2 / 3, 15, 1, 0.0), (39, -3.0, 27, -1, 0.3), (39, 0.4, 35, 1, 1e6),
+                                   (12, 0.99, 20, -1, 0.0), (39, 1.5, 15, 1, -2.0), (5, 3.0, 35, 1, 0.0)]:
+        pb = G1Problem(x0, -0.2, sign * math.radians(60), x0 + 1.4, -0.1, sign * math.radians(t1), alpha, N)
+        b = solve_batch([pb], "numpy", every_n=True, straight="skip")
+        fr = b.frames.frame(0)
+        keep = (b.rows["shape"] == 0) & np.isfinite(b.rows["delta"])        # the S roots (alpha = 1: ratios)
+        rows = {k: v[keep] for k, v in b.rows.items()}
+        kappa = rows["kappa"]
+        status = [STATUS_NAMES[int(s)] for s in rows["status"]]
+        many = sshape.solutions(fr, pb, rows["n"], rows["delta"], rows["z"], kappa, status)
+        assert len(many) == len(rows["n"])
+        for m, got in enumerate(many):
+            one = sshape.solution(fr, pb, int(rows["n"][m]), float(rows["delta"][m]), float(rows["z"][m]),
+                                  float(kappa[m]), status[m])
+            assert type(one) is type(got)
+            if isinstance(one, Rejected):
+                assert one == got
+                continue
+            for f in dataclasses.fields(one):
+                a, c = getattr(one, f.name), getattr(got, f.name)
+                if isinstance(a, np.ndarray):
+                    assert a.dtype == c.dtype and np.array_equal(a, c, equal_nan=True), f.name
+                else:
+                    assert a == c or (a != a and c != c), f.name
+            compared += 1
+    assert compared > 30
+    assert sshape.solutions(fr, pb, [], [], [], [], []) == []
