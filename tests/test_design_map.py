@@ -167,3 +167,21 @@ def test_window_map_click_loads_what_the_hover_showed(xdisplay, tmp_path):
 def test_view_map_resolution_is_checked(capsys):
     rc = main(["view", "figure11", "--map-resolution", "x"])
     assert rc == 2 and "--map-resolution must be an integer" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("alpha, N, start, end", [(-2 / 3, 16, (0.0, 0.0), (1.0, 0.0)), (0.5, 7, (0.2, -1.0), (3.0, 2.0)),
+                                                  (1.7, 30, (1e8, 0.0), (1e8 + 1e-3, 0.0)), (-5.0, 3, (0.0, 0.0), (0.0, 1.0)),
+                                                  (1.0, 12, (0.0, 0.0), (1.0, 0.0))])
+def test_the_maps_own_path_gives_the_cells_of_the_whole_batch(alpha, N, start, end):
+    """design_cells' map-only path (cell_columns: the batch's stages without its sorted table)
+    equals map_cells of solve_batch cell by cell: statuses of every kind (straight cells, the
+    grid through 0, 0), far-off ends, alpha = 1 (solved by solve_batch itself)."""
+    from explorer.pipeline.design import map_cells
+    from explorer.pipeline.solve import solve_batch
+    ax0, ax1 = np.linspace(-180, 180, 25), np.linspace(-90, 90, 19)
+    got = design_cells(ax0, ax1, alpha, N, start, end, backend="numpy")
+    want = map_cells(solve_batch(grid_problems(ax0, ax1, alpha, N, start, end), "numpy", straight="skip"),
+                     ax0, ax1, alpha, N, start, end)
+    for k in ("shape", "count", "energy", "excess", "n", "status"):
+        assert np.array_equal(getattr(got, k), getattr(want, k), equal_nan=True), k
+    assert np.any(got.count > 0) and len(np.unique(got.status)) >= 3

@@ -88,10 +88,86 @@ def map_cells(batch, theta0_deg, theta1_deg, alpha: float, N: int, start, end) -
 def design_cells(theta0_deg, theta1_deg, alpha: float, N: int, start=(0.0, 0.0), end=(1.0, 0.0),
                  backend="numpy", limits: Limits = Limits()) -> Cells:
     """Solve the grid's X x Y problems in one batch on the backend (straight problems, both
-    tangents along the chord, get the status straight_segment) and return its cells."""
+    tangents along the chord, get the status straight_segment) and return its cells
+    (cell_columns: solve_batch's kernel stages and host checks, without the table it sorts
+    for its callers; alpha = 1 through solve_batch itself)."""
     problems = grid_problems(theta0_deg, theta1_deg, alpha, N, start, end)
-    batch = solve_batch(problems, backend, limits=limits, straight="skip")
-    return map_cells(batch, theta0_deg, theta1_deg, alpha, N, start, end)
+    X, Y = len(theta0_deg), len(theta1_deg)
+    cols = cell_columns(problems, backend, limits)
+    if cols is None:                                     # alpha = 1: the log spiral's host rows
+        batch = solve_batch(problems, backend, limits=limits, straight="skip")
+        return map_cells(batch, theta0_deg, theta1_deg, alpha, N, start, end)
+    r = lambda v: v.reshape(X, Y)  # noqa: E731
+    return Cells(np.asarray(theta0_deg, float), np.asarray(theta1_deg, float),
+                 *(r(cols[k]) for k in ("shape", "count", "energy", "excess", "n", "status")),
+                 float(alpha), int(N), tuple(map(float, start)), tuple(map(float, end)))
+
+
+def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict | None:
+    """A cell per problem (shape, count, energy, excess, n, status: map_cells of solve_batch's
+    Batch, two_sided="never", straight="skip"), from the same stages: the estimate, solve_s
+    (s_family_solve, its host checks and collapsed rows), solve_c and C's collapse check, the
+    overflow of q0 into the world frame, the choice (_choose).  What the cells do not need is
+    left out: the rows' merge into one table sorted by (problem, order) (each problem's rows
+    are already in their order within its block, S or C, and the choice and the first row of
+    a problem are taken per block), z into the world frame (it flags nothing).  None where a
+    problem has alpha = 1 (solve_batch's log-spiral rows): the caller solves the batch."""
+    from kernels import get_backend
+    from kernels.status import STATUS as ST
+
+    from .candidates import c_inputs
+    from .limits import estimate_batch
+    from .solve import SHAPE_C, _choose, c_clear_of_collapse, collapsed_rows, is_spiral, solve_c, solve_s
+    be = backend if hasattr(backend, "s_solve") else get_backend(backend)
+    frames = problems.frames()
+    if np.any(is_spiral(problems.a) & ~frames.straight):
+        return None
+    estimate_batch(problems, frames, be, every_n=False, all_n=False, families=False, limits=limits).check(limits)
+    P = len(problems)
+    s_rows = np.flatnonzero(frames.is_s & ~frames.straight)
+    c_rows = np.flatnonzero(~frames.is_s & ~frames.straight)
+    S, solved = solve_s(problems, frames, s_rows, be, limits)
+    curves = c_inputs(problems, frames, c_rows)
+    C, _ = solve_c(curves, be, limits)
+    ok = np.flatnonzero(C["status"] == ST["ok"])
+    pc = C["problem"][ok]
+    clear = c_clear_of_collapse(C["q0"][ok], C["beta"][ok], problems.N[pc], frames.ell[pc],
+                                np.maximum(np.abs(frames.ox[pc]), np.abs(frames.oy[pc])))
+    collapsed_rows(C, problems, frames, ok[~clear], np.full(int(np.sum(~clear)), SHAPE_C))
+    blocks = []
+    for rows, on_device in ((S, True), (C, False)):
+        with np.errstate(over="ignore", invalid="ignore"):         # q0 into the world frame (_to_world)
+            q0 = rows["q0"] * frames.ell[rows["problem"]]
+        bad = (rows["status"] == ST["ok"]) & ~np.isfinite(q0) & np.isfinite(rows["q0"])
+        status = np.where(bad, ST["non_finite"], rows["status"])
+        cols = dict(problem=rows["problem"], status=status, excess=rows["excess"], energy=rows["energy"],
+                    n=rows["n"], chosen=rows["chosen"] if on_device else np.zeros(len(status), bool))
+        cols["chosen"] = _choose(cols, P, np.full(len(status), on_device))
+        blocks.append(cols)
+    count = np.zeros(P, np.int64)
+    energy, excess = np.full(P, np.nan), np.full(P, np.nan)
+    n = np.full(P, -1, np.int64)
+    status = np.full(P, ST["ok"], np.int64)
+    first_status = np.full(P, -1, np.int64)                 # the status of each problem's first row
+    for b, is_s in zip(blocks, (True, False)):
+        pr = b["problem"]
+        ok = b["status"] == ST["ok"]
+        count += np.bincount(pr[ok], minlength=P)
+        c = np.flatnonzero(b["chosen"])
+        energy[pr[c]], excess[pr[c]] = b["energy"][c], b["excess"][c]
+        if is_s:
+            n[pr[c]] = b["n"][c]
+        if len(pr):
+            first = np.r_[True, pr[1:] != pr[:-1]]
+            first_status[pr[first]] = b["status"][first]
+    s_solved = np.zeros(P, np.int64)
+    s_solved[s_rows] = solved
+    lost = count == 0                                        # sweep.problem_rows
+    status[lost] = np.where(first_status[lost] >= 0, first_status[lost], ST["no_root"])
+    status[lost & frames.is_s & (s_solved == 0) & (first_status < 0)] = ST["no_candidate"]
+    status[lost & frames.straight] = ST["straight_segment"]
+    return dict(shape=np.where(frames.is_s, SHAPE_S, 1), count=count, energy=energy, excess=excess, n=n,
+                status=status)
 
 
 SPAN = (-90.0, 90.0)           # degrees of either tangent, where the problems do not sweep them

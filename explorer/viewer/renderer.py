@@ -64,6 +64,24 @@ void main() {
 }
 """
 
+LINE_INSTANCED_VS = _HEAD + """
+uniform float u_margin;
+in vec2 in_corner; in vec2 in_a; in vec2 in_b; in float in_hw; in vec4 in_color; in vec2 in_dash; in float in_s0;
+out vec2 v_pos; flat out vec2 v_a; flat out vec2 v_b; flat out float v_hw; flat out vec4 v_color;
+flat out vec2 v_dash; flat out float v_s0;
+void main() {                   // expand_lines' quad corner in_corner (end 0 / 1, side +1 / -1) of this segment
+    vec2 ab = in_b - in_a;
+    float L = length(ab);
+    vec2 u = L > 0.0 ? ab / L : vec2(1.0, 0.0);
+    vec2 nrm = vec2(-u.y, u.x);
+    float e = max(in_hw, 0.5) + u_margin;
+    vec2 p = (in_corner.x < 0.5 ? in_a - u * e : in_b + u * e) + nrm * (e * in_corner.y);
+    v_pos = p; v_a = in_a; v_b = in_b; v_hw = in_hw; v_color = in_color; v_dash = in_dash; v_s0 = in_s0;
+    gl_Position = to_clip(p);
+}
+"""
+CORNERS = np.array([[0, 1], [0, -1], [1, 1], [1, 1], [0, -1], [1, -1]], np.float32)   # expand_lines' c0 c1 c2 c2 c1 c3
+
 DOT_VS = _HEAD + """
 in vec2 in_pos; in vec2 in_c; in float in_r; in vec4 in_fill; in vec4 in_stroke; in float in_sw;
 out vec2 v_pos; flat out vec2 v_c; flat out float v_r; flat out vec4 v_fill; flat out vec4 v_stroke; flat out float v_sw;
@@ -211,6 +229,8 @@ class Renderer:
         self.ctx = ctx
         self.fill = ctx.program(vertex_shader=FILL_VS, fragment_shader=FILL_FS)
         self.line = ctx.program(vertex_shader=LINE_VS, fragment_shader=LINE_FS)
+        self.line_i = ctx.program(vertex_shader=LINE_INSTANCED_VS, fragment_shader=LINE_FS)
+        self.corners = ctx.buffer(CORNERS.tobytes())
         self.dot = ctx.program(vertex_shader=DOT_VS, fragment_shader=DOT_FS)
         self.text = ctx.program(vertex_shader=TEX_VS, fragment_shader=TEXT_FS)
         self.img = ctx.program(vertex_shader=TEX_VS, fragment_shader=IMAGE_FS)
@@ -222,7 +242,7 @@ class Renderer:
         self.atlas = Atlas(ctx) if cache else None
 
     def release(self):
-        for p in (self.fill, self.line, self.dot, self.text, self.img):
+        for p in (self.fill, self.line, self.line_i, self.dot, self.text, self.img, self.corners):
             p.release()
         self._drop_cache()
         if self.atlas is not None:
@@ -249,6 +269,22 @@ class Renderer:
         vao.release()
         buf.release()
 
+    def _lines(self, rows: np.ndarray, size):
+        """Segments (S, 12) as instances of one quad (LINE_INSTANCED_VS makes expand_lines'
+        corners on the device): 12 floats a segment uploaded, not 6 x 14."""
+        if len(rows) == 0:
+            return
+        ctx = self.ctx
+        buf = ctx.buffer(np.ascontiguousarray(rows, np.float32).tobytes())
+        vao = ctx.vertex_array(self.line_i, [(self.corners, "2f", "in_corner"),
+                                             (buf, "2f 2f 1f 4f 2f 1f/i", "in_a", "in_b", "in_hw", "in_color",
+                                              "in_dash", "in_s0")])
+        self.line_i["u_size"].value = size
+        self.line_i["u_margin"].value = MARGIN
+        vao.render(instances=len(rows))
+        vao.release()
+        buf.release()
+
     def _calls(self, canvas: Canvas) -> list:
         """The canvas's draw calls in order: (key, run); equal keys draw equal pixels."""
         size = (float(canvas.width), float(canvas.height))
@@ -272,9 +308,7 @@ class Renderer:
             for clip, rows in _by_clip(layer.lines):
                 data = np.concatenate(rows)
                 calls.append((key("lines", k, clip, data=data), lambda clip=clip, data=data: (
-                    self._scissor(clip, H), self._draw(self.line, expand_lines(data), "2f 2f 2f 1f 4f 2f 1f",
-                                                       ["in_pos", "in_a", "in_b", "in_hw", "in_color", "in_dash",
-                                                        "in_s0"], size))))
+                    self._scissor(clip, H), self._lines(data, size))))
             for clip, rows in _by_clip(layer.dots):
                 data = np.concatenate(rows)
                 calls.append((key("dots", k, clip, data=data), lambda clip=clip, data=data: (
