@@ -185,3 +185,28 @@ def test_the_maps_own_path_gives_the_cells_of_the_whole_batch(alpha, N, start, e
     for k in ("shape", "count", "energy", "excess", "n", "status"):
         assert np.array_equal(getattr(got, k), getattr(want, k), equal_nan=True), k
     assert np.any(got.count > 0) and len(np.unique(got.status)) >= 3
+
+
+def test_a_key_back_shows_the_map_kept_and_a_new_alpha_solves_it_again():
+    """ViewerState keeps the last MAP_CACHE maps by (alpha, N, ends): a key back (or undo) to
+    an alpha seen shows its map as it was; a new alpha solves a new one, the cells of
+    design_cells at that alpha."""
+    from explorer.viewer.state import MAP_CACHE, ViewerState
+    scene = load_scene(ROOT / "scenes" / "design_space.toml")
+    st = ViewerState(scene.problems, "numpy", 0, sweep_axes=scene.sweep_axes, map_resolution=(6, 7))
+    st.key("m")
+    st.key("1")                                        # alpha
+    st.key("right")                                    # (alpha rounded to the step from here on)
+    assert st.update_map()
+    first, alpha0 = st.design, st.edit.alpha
+    st.key("right")
+    assert st.update_map() and st.design is not first and st.edit.alpha != alpha0
+    e = st.edit
+    fresh = design_cells(*st.map_axes, e.alpha, e.N, e.start, e.end, backend="numpy")
+    assert np.array_equal(st.design.count, np.where(fresh.count >= 0, fresh.count, -1))
+    st.key("left")
+    assert st.edit.alpha == alpha0 and st.update_map() and st.design is first
+    for _ in range(MAP_CACHE + 1):
+        st.key("right")
+        st.update_map()
+    assert len(st._maps) == MAP_CACHE

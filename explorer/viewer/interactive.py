@@ -121,7 +121,9 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
     the resolution x resolution map again as one batch on `backend` (explorer.pipeline.design)
     and draws it beside the family.  The problem: start (0, 0), end (1, 0), theta0 = 40 deg,
     theta1 = 50 deg, alpha from -2/3, N; the map over -90..90 deg of each tangent.  A `stats`
-    dict gets the map's solve seconds of each frame ("solve") and the rest ("draw")."""
+    dict gets the map's solve seconds of each frame ("solve"), the rest ("draw") and the seconds
+    of one key back to the last alpha but one ("back": its map kept, not solved again).  Every
+    timed frame steps alpha up (a map not seen before)."""
     if repeats < 1:
         raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
@@ -135,17 +137,22 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
         state.key("1")                                   # alpha: the active parameter
         painter.paint(state, "design map", size)        # warm: the map solved once, kernels built
         out, solves = np.empty(repeats), []
-        for k in range(repeats):
+        for k in range(repeats):                         # a new alpha each frame: no map from the cache
             t = time.perf_counter()
-            state.key("right" if k % 2 == 0 else "left")
+            state.key("right")
             painter.paint(state, "design map", size)
             ctx.finish()
             out[k] = time.perf_counter() - t
             solves.append(state.map_ms / 1e3)
+        t = time.perf_counter()
+        state.key("left")                                # a key back: the map kept (ViewerState.MAP_CACHE)
+        painter.paint(state, "design map", size)
+        ctx.finish()
+        back = time.perf_counter() - t
         if stats is not None:
             solve = np.asarray(solves)
             stats.update(backend=state.map_backend, solve=solve, draw=out - solve, size=tuple(size),
-                         cells=int(state.design.count.size) if state.design is not None else 0)
+                         cells=int(state.design.count.size) if state.design is not None else 0, back=back)
         return out
     finally:
         painter.release()

@@ -53,6 +53,7 @@ SNAP_CHORD = 0.01        # shift-snapping of the points: this share of the chord
 HISTORY = 500            # undo steps kept
 SIMPLIFY_PX = 0.25       # the thin family members may deviate by this much (pixels)
 MAP_RESOLUTION = 256     # the design map's cells an axis
+MAP_CACHE = 8            # design maps kept (by alpha, N, ends): undo or a key back shows one at once
 NUMPY_MAP_RESOLUTION = 48   # on the numpy reference (256 x 256 problems take minutes there)
 
 
@@ -103,6 +104,7 @@ class ViewerState:
         self.map_axes = (grid_axes(cols, res[0])[0], grid_axes(cols, res[1])[1])   # degrees
         self.design: DesignGrid | None = None
         self._design_key = None
+        self._maps: dict = {}                          # the last MAP_CACHE maps by map_key (undo, a key back)
         self.map_ms = 0.0                              # the last design map's solve
         self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
         self.map_seen: dict | None = None              # the last ones shown (the summary's)
@@ -440,13 +442,19 @@ class ViewerState:
         from ..pipeline.design import design_cells
         key = self.map_key()
         t = time.perf_counter()
-        try:
-            cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self.map_backend)
-        except DLACError as e:
-            self.message = f"design map: {e}"
-            self.design, self._design_key = None, key
-            return False
-        self.design, self._design_key = DesignGrid.of(cells), key
+        grid = self._maps.pop(key, None)              # a map of these data seen lately: as it was
+        if grid is None:
+            try:
+                cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self.map_backend)
+            except DLACError as e:
+                self.message = f"design map: {e}"
+                self.design, self._design_key = None, key
+                return False
+            grid = DesignGrid.of(cells)
+        self._maps[key] = grid
+        while len(self._maps) > MAP_CACHE:
+            self._maps.pop(next(iter(self._maps)))
+        self.design, self._design_key = grid, key
         self.map_ms = 1e3 * (time.perf_counter() - t)
         return True
 
