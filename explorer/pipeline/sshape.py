@@ -79,7 +79,7 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status) -> list:
     k = np.arange(N + 1)[None, :]
     j = np.abs(k - n[:, None])
     theta_i = fr.theta0 - n * kappa
-    q1 = ref.s_unit_lengths(delta, n, np.full(M, N), theta_i, kappa, np.full(M, p))     # (78) with l = 1
+    q1 = forms.s_unit_lengths(delta, n, np.full(M, N), theta_i, kappa, np.full(M, p))     # (78) with l = 1
     phi = theta_i[:, None] + j * kappa[:, None]
     fine = np.min(q1, axis=1) >= MIN_SEGMENT
     steps = np.stack([q1 * np.cos(phi), q1 * np.sin(phi)], axis=-1)               # polyline (73), per row
@@ -110,7 +110,7 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status) -> list:
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
             out.append(Solution(
                 shape="S", status=status[m], n=nm, delta=dm, z=zv, z_note=note, beta=None, log_z=float(log_z[m]),
-                kappa=km, energy=float(ref.s_energy(dm, nm, N)), energy_direct=float(np.sum(terms[m])),
+                kappa=km, energy=float(forms.s_energy(dm, nm, N)), energy_direct=float(np.sum(terms[m])),
                 lam=float(lam[m]), q=q[m], u=q[m, 1:] / q[m, :-1],
                 curvature=side[m] * fr.sign * (2.0 / q[m]) * math.tan(km / 2),
                 turning=np.where(k[0, 1:] <= nm, -km, km) * fr.sign,
