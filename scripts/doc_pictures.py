@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 from explorer.io.atomic import write_bytes_atomic                       # noqa: E402
 from explorer.io.scene import load_scene                                # noqa: E402
 from explorer.regress import Settings, run                              # noqa: E402
-from explorer.viewer import create_context, encode_png                  # noqa: E402
+from explorer.figure import create_context, encode_png                  # noqa: E402
 from explorer.viewer.interactive import Painter, drag_path             # noqa: E402
 from explorer.viewer.state import ViewerState                          # noqa: E402
 

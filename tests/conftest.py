@@ -75,7 +75,7 @@ def dlac_golden_dir(pytestconfig) -> Path:
 def gl_session():
     """One offscreen context for the session, from the project's one factory."""
     from explorer.model.errors import DLACError
-    from explorer.viewer.gl import create_context
+    from explorer.figure.gl import create_context
     try:
         ctx = create_context()
     except DLACError as e:

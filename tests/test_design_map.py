@@ -89,8 +89,8 @@ def test_render_resolution_needs_the_map(tmp_path, capsys):
 
 
 def test_render_resolution_draws_the_solved_grid(tmp_path, gl):
-    from explorer.viewer import FigureOptions, figure_for_scene, palette as P, render_canvas
-    from explorer.viewer.design_map import DesignGrid
+    from explorer.figure import FigureOptions, figure_for_scene, palette as P, render_canvas
+    from explorer.figure.design_map import DesignGrid
     scene = load_scene("design_space")
     t0, t1 = grid_axes(scene.problems, 24)
     g = DesignGrid.of(design_cells(t0, t1, -2 / 3, 24))
@@ -109,7 +109,7 @@ def test_render_resolution_draws_the_solved_grid(tmp_path, gl):
 
 
 def test_viewer_map_hover_and_click_load_the_cell_and_follow_alpha():
-    from explorer.viewer.figure import build_figure
+    from explorer.figure.figure import build_figure
     from explorer.viewer.state import ViewerState
     scene = load_scene(ROOT / "scenes" / "design_space.toml")
     st = ViewerState(scene.problems, "numpy", 0, sweep_axes=scene.sweep_axes, map_resolution=(8, 11))

@@ -1,13 +1,13 @@
 """The live viewer's frame costs: quads no larger than the pixels they colour, the text atlas
-kept between frames (explorer.viewer.renderer)."""
+kept between frames (explorer.figure.renderer)."""
 from __future__ import annotations
 
 
 import numpy as np
 
-from explorer.viewer import renderer as R
-from explorer.viewer.canvas import Canvas
-from explorer.viewer.raster import Target
+from explorer.figure import renderer as R
+from explorer.figure.canvas import Canvas
+from explorer.figure.raster import Target
 
 
 def _canvas(seed: int) -> Canvas:

@@ -27,7 +27,7 @@ def test_export_png(tmp_path):
     assert main(["export", str(SCENE_DIR / "figure6.toml"), "--format", "png", "--size", "480x320", "--out", str(out)]) == 0
     img = read_png(out)
     assert img.shape == (320, 480, 3)
-    from explorer.viewer.curveplot import COLOURS
+    from explorer.figure.curveplot import COLOURS
     assert has_colour(img, COLOURS[0]) and has_colour(img, COLOURS[3])     # first and fourth curve drawn
     assert main(["export", str(SCENE_DIR / "figure6.toml"), "--format", "png"]) == 2   # needs --out
 

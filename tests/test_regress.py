@@ -20,7 +20,7 @@ from explorer.io.render_spec import RenderVariant, parse_render
 from explorer.model.errors import InputError
 from explorer.regress import compare_numbers
 from explorer.regress.images import diff_image, differing
-from explorer.viewer import text as T
+from explorer.figure import text as T
 from render_support import ROOT, load_png
 
 DATA = ROOT / "tests" / "data" / "regress"

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from explorer.viewer import FigureOptions, figure_for_scene, render_canvas
-from explorer.viewer import palette as P
+from explorer.figure import FigureOptions, figure_for_scene, render_canvas
+from explorer.figure import palette as P
 from render_support import ROOT, color_mask, solved
 
 GOLDEN_SCENES = ("figure11", "figure8")      # their [render] tables name the sizes and variants
@@ -30,7 +30,7 @@ def test_golden(scene, gl, dlac_golden):
 
 def test_render_is_deterministic(gl):
     """Two renders, in two contexts, give the same pixels (llvmpipe is deterministic)."""
-    from explorer.viewer.gl import create_context
+    from explorer.figure.gl import create_context
     a, _, _ = render("figure11", (640, 400), True, True, gl)
     other = create_context()
     try:
@@ -69,7 +69,7 @@ def test_not_blank_and_framed(gl):
 
 def test_framing_is_tight():
     """Automatic framing: the curves with their end tangents fill the panel on one axis."""
-    from explorer.viewer.curve_panel import tangent_arrows
+    from explorer.figure.curve_panel import tangent_arrows
     scene, fams = solved("figure11")
     _, info = figure_for_scene(scene, fams, FigureOptions(), (1600, 1000))
     for k, panel in info.curves.items():
@@ -84,7 +84,7 @@ def test_framing_is_tight():
 
 
 def test_view_keeps_aspect_ratio():
-    from explorer.viewer.layout import Rect, View
+    from explorer.figure.layout import Rect, View
     v = View.fit((0, 0), (2, 1), Rect(0, 0, 300, 300), pad=0.0)
     p = v.to_px(np.array([[0, 0], [2, 0], [0, 1]]))
     assert p[1, 0] - p[0, 0] == pytest.approx(2 * (p[0, 1] - p[2, 1]))     # one scale both axes
@@ -126,7 +126,7 @@ def test_empty_family_says_why(gl, tmp_path):
 def test_comb_spikes_follow_curvature():
     """Comb of Remark 5.1: normal to each segment, length proportional to |curvature|, on the
     side away from the centre of curvature; the longest spike has the given length."""
-    from explorer.viewer.curve_panel import comb_tips
+    from explorer.figure.curve_panel import comb_tips
     _, fams = solved("figure11")
     sol = fams[0].chosen
     base, tips = comb_tips(sol, 0.2)
@@ -146,7 +146,7 @@ def test_comb_spikes_follow_curvature():
 
 def test_log_curvature_graph_slope_is_alpha():
     """The LCG of a dLAC is a line of slope alpha (to discretisation error that falls with N)."""
-    from explorer.viewer.curvature_panel import fitted_slope, lcg_points
+    from explorer.figure.curvature_panel import fitted_slope, lcg_points
     _, f11 = solved("figure11")
     for fam in f11:
         assert fitted_slope(lcg_points(fam.chosen)) == pytest.approx(-2 / 3, abs=2e-3)
@@ -158,7 +158,7 @@ def test_log_curvature_graph_slope_is_alpha():
 
 def test_s_map_signs_roots_and_status():
     from kernels import reference as ref
-    from explorer.viewer.param_map import s_map
+    from explorer.figure.param_map import s_map
     _, fams = solved("figure11")
     fam = fams[0]
     md = s_map(fam)
@@ -183,7 +183,7 @@ def test_s_map_signs_roots_and_status():
 
 
 def test_c_map_marks_the_problem_root():
-    from explorer.viewer.param_map import c_map
+    from explorer.figure.param_map import c_map
     _, fams = solved("figure8")
     fam = fams[-1]
     md = c_map(fam)
@@ -198,7 +198,7 @@ def test_c_map_marks_the_problem_root():
 def test_design_grid_of_a_sweep(gl):
     from explorer.io.scene import parse_scene
     from explorer.pipeline.solve import solve_problems
-    from explorer.viewer.design_map import design_grid
+    from explorer.figure.design_map import design_grid
     scene = parse_scene({"defaults": {"alpha": "-2/3", "N": 24},
                          "sweep": {"theta0": [20, 50], "theta1": [-40, 20, 45]}})
     fams = solve_problems(scene.problems)
@@ -222,7 +222,7 @@ def test_design_grid_of_a_sweep(gl):
 def test_alpha_sweep_map_traces_roots():
     from explorer.io.scene import parse_scene
     from explorer.pipeline.solve import solve_problems
-    from explorer.viewer.param_map import alpha_map
+    from explorer.figure.param_map import alpha_map
     scene = parse_scene({"defaults": {"alpha": -1, "N": 39, "theta0": 60, "theta1": 30},
                          "sweep": {"alpha": [-1.5, -1.0, -0.5]}})
     fams = solve_problems(scene.problems)

@@ -11,9 +11,9 @@ import pytest
 from explorer.cli import main
 from explorer.io.scene import load_scene
 from explorer.pipeline.solve import solve_problems
-from explorer.viewer import FigureOptions, figure_for_scene, render_canvas
-from explorer.viewer import palette as P
-from explorer.viewer.curveplot import COLOURS
+from explorer.figure import FigureOptions, figure_for_scene, render_canvas
+from explorer.figure import palette as P
+from explorer.figure.curveplot import COLOURS
 from render_support import color_mask, load_png
 
 SCENE_DIR = Path(__file__).resolve().parent.parent / "scenes"

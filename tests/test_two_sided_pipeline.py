@@ -249,7 +249,7 @@ def test_api_limit_reason_is_cli():
 def test_render_legend_names_them():
     """The curve panel's legend (what `dlac render` and `dlac solve --render` draw) names the
     two-sided member and the inflecting C members (dashed)."""
-    from explorer.viewer.curve_panel import _legend_rows, feasible, flagged
+    from explorer.figure.curve_panel import _legend_rows, feasible, flagged
     fam = explorer.solve(0, 0, math.radians(70), 1, 0, math.radians(-10), alpha=-1, N=40)
     rows = [label for _, label, _ in _legend_rows(fam, feasible(fam), None)]
     assert rows[0].startswith("two-sided n = ") and flagged(fam) == [0]

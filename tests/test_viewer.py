@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from explorer.model.errors import DLACError, InputError
-from explorer.viewer import palette as P
+from explorer.figure import palette as P
 from explorer.viewer.state import ViewerState
 from render_support import ROOT, color_mask, differing_share, load_png, solved
 
@@ -53,7 +53,7 @@ def test_bad_edit_keeps_last_family_and_says_why(state):
 
 
 def test_pick_cycles_and_clicks(state):
-    from explorer.viewer.figure import build_figure
+    from explorer.figure.figure import build_figure
     fam = state.family
     ok = [i for i, s in enumerate(fam.solutions) if s.status == "ok"]
     state.key("tab")
@@ -72,7 +72,7 @@ def test_pick_cycles_and_clicks(state):
 
 
 def test_zoom_keeps_point_under_cursor(state):
-    from explorer.viewer.figure import build_figure
+    from explorer.figure.figure import build_figure
     _, info = build_figure("t", [state.family], state.options(), (1200, 750))
     panel = info.curves[0]
     x, y = panel.rect.x + 300, panel.rect.y + 200
@@ -170,14 +170,14 @@ def test_window_callbacks_drive_the_state(xdisplay, tmp_path):
 # ---------------------------------------------------------------------------------------------
 
 def frame_info(state, size=(1200, 750)):
-    from explorer.viewer.figure import build_figure
+    from explorer.figure.figure import build_figure
     state.update_map()
     return build_figure("t", [state.family], state.options(), size, sweep_axes=state.sweep_axes)[1]
 
 
 def tangent_tip_px(state, info, handle, degrees):
     """The pixel where the tangent handle points at `degrees` (the arrow's length kept)."""
-    from explorer.viewer.curve_panel import TANGENT_LENGTH
+    from explorer.figure.curve_panel import TANGENT_LENGTH
     L = TANGENT_LENGTH * state.family.frame.ell
     u = np.array([math.cos(math.radians(degrees)), math.sin(math.radians(degrees))])
     w = np.asarray(state.edit.end) + L * u if handle == "theta1" else np.asarray(state.edit.start) - L * u
@@ -290,7 +290,7 @@ def test_script_events_parse_and_bad_ones_are_one_line():
 
 
 def test_simplified_members_stay_within_the_tolerance():
-    from explorer.viewer.curve_panel import simplify_polyline
+    from explorer.figure.curve_panel import simplify_polyline
     _, fams = solved("figure11")
     for fam in fams:
         for s in fam.solutions:
@@ -313,9 +313,9 @@ def test_simplified_members_stay_within_the_tolerance():
 def test_renderer_cache_draws_the_same_pixels(gl, state):
     """The viewer's renderer starts a frame from its copy of the unchanged first draw calls:
     every frame of a drag has the pixels of a full redraw."""
-    from explorer.viewer.figure import build_figure
-    from explorer.viewer.raster import Target
-    from explorer.viewer.renderer import Renderer
+    from explorer.figure.figure import build_figure
+    from explorer.figure.raster import Target
+    from explorer.figure.renderer import Renderer
     cached, plain = Renderer(gl, cache=True), Renderer(gl)
     t1, t2 = Target(gl, 800, 500, samples=0), Target(gl, 800, 500, samples=0)
     try:

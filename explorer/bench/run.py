@@ -548,7 +548,7 @@ def viewer_rows(bench, objs, log) -> list[dict]:
     of its probe)."""
     rows = []
     try:
-        from ..viewer.gl import create_context
+        from ..figure.gl import create_context
         from ..viewer.interactive import frame_time
         ctx = create_context()
     except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
@@ -580,7 +580,7 @@ def design_map_rows(bench, objs, log) -> list[dict]:
     new map_resolution^2 map on screen (1280 x 800), on every float64 backend of the run; the
     numpy reference at map_reference_resolution^2 (65 536 problems take it minutes on a CPU)."""
     try:
-        from ..viewer.gl import create_context
+        from ..figure.gl import create_context
         from ..viewer.interactive import map_frame_time
         ctx = create_context()
     except Exception as e:  # noqa: BLE001 - no GL here: the rows say so

@@ -1,6 +1,6 @@
 """What the commands that draw share: the [render] flags (--size, --map, --comb, --max-panels,
 --choose, --include-rejected) and their check, the PNG output's check, a solved scene's PNG
-(explorer.viewer.figure) and the design map of --resolution.  Commands import these from here,
+(explorer.figure.figure) and the design map of --resolution.  Commands import these from here,
 never from one another."""
 from __future__ import annotations
 
@@ -86,9 +86,9 @@ def check_output(path: str, create_folder: bool = False) -> None:
 
 def render_png(scene, families, *, size, backend: str, map_: bool = False, comb: bool = False,
                max_panels: int = 12, ctx=None, design=None) -> tuple[bytes, object]:
-    """PNG bytes of the figure of a solved scene (explorer.viewer.figure) and its FigureInfo;
+    """PNG bytes of the figure of a solved scene (explorer.figure.figure) and its FigureInfo;
     design: a DesignGrid to draw as the design map (--resolution)."""
-    from ..viewer import FigureOptions, create_context, encode_png, figure_for_scene, render_canvas
+    from ..figure import FigureOptions, create_context, encode_png, figure_for_scene, render_canvas
     own = ctx is None
     ctx = create_context() if own else ctx
     try:
@@ -104,7 +104,7 @@ def design_map(scene, resolution: int, backend: str, limits):
     """The R x R design map of the scene (explorer.pipeline.design): at its first problem's
     alpha, N and ends, over the tangents' swept ranges, one batch on the backend."""
     from ..pipeline.design import design_cells, grid_axes
-    from ..viewer.design_map import DesignGrid
+    from ..figure.design_map import DesignGrid
     if not len(scene.problems):
         raise InputError(f"--resolution: {scene.path} has no G1 problem to map (only [[curve]] entries)")
     pb = scene.problems[0]

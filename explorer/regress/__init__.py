@@ -30,7 +30,7 @@ def run(paths, settings, update: bool = False, ctx=None, on_result=None) -> list
     Every scene is loaded before any is rendered, so that bad input stops the run at once.
     on_result(result) after each scene."""
     from ..io.scene import load_scene
-    from ..viewer import create_context
+    from ..figure import create_context
     from .check import check_scene, scene_files, update_scene
     files = scene_files(paths)
     scenes = [(f, load_scene(f)) for f in files]

@@ -24,7 +24,7 @@ from ..io.render_spec import RenderVariant
 from ..io.scene import Scene, load_scene
 from ..model.errors import InputError
 from ..pipeline.solve import solve_problems
-from ..viewer import FigureOptions, encode_png, render_scene
+from ..figure import FigureOptions, encode_png, render_scene
 from .images import THRESHOLD, TOLERANCE, diff_image, differing_share, load_png
 from .numbers import RTOL, compare_numbers, scene_numbers, summarise
 

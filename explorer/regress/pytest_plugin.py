@@ -59,7 +59,7 @@ def _context(config):
     """One EGL context for the session's regression checks, made on first use."""
     held = config.stash[_CTX]
     if not held:
-        from ..viewer import create_context
+        from ..figure import create_context
         held.append(create_context())
     return held[0]
 
@@ -73,7 +73,7 @@ def _settings(config, golden):
 
 
 def _need_fonts():
-    from ..viewer import text
+    from ..figure import text
     if not text.has_dejavu():
         pytest.skip("golden images use DejaVu Sans: apt-get install fonts-dejavu-core")
 
@@ -112,7 +112,7 @@ class GoldenChecker:
         """Check any render (H, W, 3 uint8) against GOLDEN/<name>.png, and numbers (a JSON-able
         dict, as explorer.regress.scene_numbers makes) against GOLDEN/<name>.json."""
         from ..io.atomic import write_bytes_atomic
-        from ..viewer import encode_png
+        from ..figure import encode_png
         from .check import FAIL, MISSING, SceneResult, _json_bytes, check_image, check_numbers, describe
         _need_fonts()
         if self.update:

@@ -18,11 +18,11 @@ import numpy as np
 
 from ..model.errors import InputError
 from ..model.problem import G1Problem
-from .curve_panel import TANGENT_LENGTH
-from .figure import build_figure
-from .gl import create_context
-from .raster import Target
-from .renderer import Renderer
+from ..figure.curve_panel import TANGENT_LENGTH
+from ..figure.figure import build_figure
+from ..figure.gl import create_context
+from ..figure.raster import Target
+from ..figure.renderer import Renderer
 from .state import ViewerState
 
 class Painter:

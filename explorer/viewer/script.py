@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..model.errors import InputError
-from .curve_panel import HANDLES
+from ..figure.curve_panel import HANDLES
 from .state import KEYS
 
 DRAG_STEPS = 20

@@ -27,10 +27,10 @@ import numpy as np
 
 from ..model.errors import DLACError, InputError
 from ..model.problem import G1Problem
-from .curve_panel import HANDLES, feasible
-from .design_map import DesignGrid, cell_index
-from .figure import FigureOptions
-from .layout import fmt, fmt_alpha
+from ..figure.curve_panel import HANDLES, feasible
+from ..figure.design_map import DesignGrid, cell_index
+from ..figure.figure import FigureOptions
+from ..figure.layout import fmt, fmt_alpha
 from .solver import FrameSolver
 
 PARAMS = ("alpha", "theta0", "theta1", "N")

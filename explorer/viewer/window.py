@@ -18,9 +18,9 @@ from kernels.extras import require
 
 from ..io.atomic import write_bytes_atomic
 from ..model.errors import BackendError, DLACError, InputError
-from .gl import create_context
+from ..figure.gl import create_context
 from .interactive import Painter, drag_path
-from .raster import encode_png
+from ..figure.raster import encode_png
 from .solver import FrameSolver
 from .state import DRAG_PX, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
 

@@ -124,7 +124,7 @@ def _run(args):
             name = fam.problem.name or f"problem {i + 1}"
             print(f"dlac: note: {name}: no chosen curve: {fam.reason()}", file=sys.stderr)
     if data is None:
-        from ...viewer.curveplot import curves_canvas, render_png
+        from ...figure.curveplot import curves_canvas, render_png
         (data,) = render_png([curves_canvas(items, scene.title, opts.size)])
     if args.out:
         write_bytes_atomic(args.out, data)

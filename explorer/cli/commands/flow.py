@@ -65,7 +65,7 @@ def initial_curves(scene, args):
 
 def frame_pngs(results, args) -> dict[int, bytes]:
     """PNG bytes per written frame: every curve at step m, one world box for all frames."""
-    from ...viewer.curveplot import bounds, curves_canvas, render_png
+    from ...figure.curveplot import bounds, curves_canvas, render_png
     from ...io.export import Item
     size = parse_size(args.size)
     steps = list(range(0, args.steps + 1, args.every))

@@ -53,7 +53,7 @@ def add_arguments(p):
 def run(args):
     from ...regress import Settings, run as regress
     from ...regress.report import write_report
-    from ...viewer import text
+    from ...figure import text
     tol = _share(args.tolerance)
     if not 0 <= args.threshold <= 255:
         raise InputError(f"--threshold must be 0..255, got {args.threshold}")

@@ -51,7 +51,7 @@ def run(args):
 
 def _run(args):
     from ...pipeline.solve import solve_problems
-    from ...viewer import create_context
+    from ...figure import create_context
 
     check_render_flags(args)
     check_output(args.output)

@@ -199,7 +199,7 @@ def _run(args):
     from_scene = scene is not None
     ctx = size = None
     if args.render:
-        from ...viewer import create_context
+        from ...figure import create_context
         size = parse_size(args.size)
         if not args.render.lower().endswith(".png"):
             raise InputError(f"--render {args.render!r} must end with .png")

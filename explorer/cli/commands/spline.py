@@ -187,6 +187,6 @@ def _run(args):
         text = to_json(results) if args.export.lower().endswith(".json") else to_csv(results)
         write_bytes_atomic(args.export, text.encode())
     if args.render:
-        from ...viewer.splineplot import render_png
+        from ...figure.splineplot import render_png
         write_bytes_atomic(args.render, render_png(results, scene.title, parse_size(args.size)))
     return 0

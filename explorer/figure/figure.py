@@ -293,7 +293,7 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
 
 def figure_for_scene(scene, families, options: FigureOptions, size) -> tuple[Canvas, FigureInfo]:
     """The figure of a solved scene: its problems' families and its [[curve]] entries.  A
-    scene of [[curve]] entries alone is one panel of them (explorer.viewer.curveplot)."""
+    scene of [[curve]] entries alone is one panel of them (explorer.figure.curveplot)."""
     curves = scene_curve_items(scene)
     if curves and not families:
         return curves_canvas(curves, scene.title, size), FigureInfo(cards=[("curves", Rect(0, 0, *size))])
