@@ -14,9 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kernels import reference as ref
+from kernels import reference as ref      # the residuals (80)/(72) and s_solve: the kernels' oracle
 from kernels.reference import STATUS
 
+from ..model import forms
 from . import palette as P
 from .curve_panel import EXCESS_FLOOR
 from .canvas import GRID, HATCH, MAP, MARKS, OVER, TOP, Canvas
@@ -76,9 +77,9 @@ def _crop(mask: np.ndarray, margin: int, least: int) -> slice:
 def s_map(family, highlight: int | None = None, rows: int = ROWS) -> MapData:
     """(n, delta) map of an S-shaped family."""
     fr, pb = family.frame, family.problem
-    N, p = pb.N, 1.0 / pb.a
+    N, p = pb.N, pb.p
     n = np.arange(1, N)
-    kappa, theta_i, st = ref.s_candidates(np.full(len(n), fr.theta0), np.full(len(n), fr.theta1),
+    kappa, theta_i, st = forms.s_candidates(np.full(len(n), fr.theta0), np.full(len(n), fr.theta1),
                                           np.full(len(n), N), n)
     deltas = [s.delta for s in family.solutions] + [r.delta for r in family.rejected if r.delta]
     lo, hi = _delta_range(deltas)
@@ -86,7 +87,7 @@ def s_map(family, highlight: int | None = None, rows: int = ROWS) -> MapData:
     delta = np.broadcast_to(10.0 ** t, (len(n), rows)).copy()
     with np.errstate(all="ignore"):
         f, g, _ = ref.s_residual(delta, n, np.full(len(n), N), theta_i, kappa, np.full(len(n), p))
-        E = ref.s_energy(delta, n[:, None], N)
+        E = forms.s_energy(delta, n[:, None], N)
     names = np.array(ref.STATUS_NAMES, dtype=object)[st]
     status = np.broadcast_to(names[:, None], (len(n), rows)).astype(object)
     computable = (kappa > 0) & (st != STATUS["n_equals_N_over_2"])
@@ -116,7 +117,7 @@ def c_map(family, highlight: int | None = None, rows: int = ROWS) -> MapData:
     with np.errstate(all="ignore"):
         F, G, _ = ref.c_residual(np.broadcast_to(s, (len(Ns), rows)).copy(), Ns,
                                  np.full(len(Ns), fr.theta0), kappa, np.full(len(Ns), a))
-        E = ref.c_energy(s[None, :], Ns[:, None])
+        E = forms.c_energy(s[None, :], Ns[:, None])
     status = np.where(G > 0, "ok", "q0_nonpositive").astype(object)
     value = np.where(np.isfinite(F), _excess(E, Ns[:, None]), np.nan)
     chosen = family.solutions[highlight] if highlight is not None else family.chosen
@@ -149,20 +150,18 @@ def alpha_map(families: list, rows: int = ROWS, cols: int = 64) -> MapData | Non
         picked = [f.chosen.n for f in fams if f.chosen is not None]
         n = max(set(picked), key=picked.count) if picked else int(round(np.mean(f0.n_range)))
         N = pb.N
-        kappa, theta_i, st = ref.s_candidates(fr.theta0, fr.theta1, N, n)
+        kappa, theta_i, st = forms.s_candidates(fr.theta0, fr.theta1, N, n)
         kappa, theta_i = float(kappa), float(theta_i)
         deltas = [s.delta for f in fams for s in f.solutions if s.n == n]
         lo_t, hi_t = _delta_range(deltas)
         t = np.linspace(lo_t, hi_t, rows)
         C = len(x)
         nn, NN = np.full(C, n), np.full(C, N)
-        ti, ka, p = np.full(C, theta_i), np.full(C, kappa), 1.0 / a
+        ti, ka, p = np.full(C, theta_i), np.full(C, kappa), forms.p_of(a)
         with np.errstate(all="ignore"):
             f, g, _ = ref.s_residual(np.broadcast_to(10.0 ** t, (C, rows)).copy(), nn, NN, ti, ka, p)
-            E = ref.s_energy(10.0 ** t[None, :], n, N)
-            t_lo, t_hi, _ = ref.s_tail_bounds(nn, NN, ti, ka, p)
-            blo, bhi, _ = ref.s_bracket_roots(nn, NN, ti, ka, p, t_lo, t_hi)
-            d = ref.s_refine_roots(nn, NN, ti, ka, p, blo, bhi)
+            E = forms.s_energy(10.0 ** t[None, :], n, N)
+            d = ref.s_solve(nn, NN, ti, ka, p, np.ones(C), np.full(C, st, np.int32))[1]   # the roots of (80)
         name = ref.STATUS_NAMES[int(st)]
         status = np.where(g > 0, name, "z_nonpositive").astype(object) if name == "ok" else \
             np.full(f.shape, name, dtype=object)
@@ -183,7 +182,7 @@ def alpha_map(families: list, rows: int = ROWS, cols: int = 64) -> MapData | Non
     with np.errstate(all="ignore"):
         F, G, _ = ref.c_residual(np.broadcast_to(s, (C, rows)).copy(), np.full(C, N),
                                  np.full(C, fr.theta0), np.full(C, kappa), a)
-        E = ref.c_energy(s[None, :], N)
+        E = forms.c_energy(s[None, :], N)
     status = np.where(G > 0, "ok", "q0_nonpositive").astype(object)
     value = np.where(np.isfinite(F), np.broadcast_to(_excess(E, N), F.shape), np.nan)
     roots = [(f.problem.alpha, f.problem.a * math.log(sol.beta), sol.status, sol is f.chosen)
