@@ -7,7 +7,7 @@ import pytest
 from explorer.theory import flow as fl
 from explorer.theory.dqac import DQAC
 from explorer.model.errors import DLACError, InputError
-from explorer.model.problem import polyline
+from explorer.model.forms import polyline
 
 
 def random_curve(seed=1, count=25, kappa=0.2):

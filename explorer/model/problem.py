@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError, LimitError
-from .forms import COLLAPSE_ULPS, p_of, polyline  # noqa: F401 - polyline: the vertices (73), here for its callers
+from .forms import COLLAPSE_ULPS, p_of
 from .numbers import quote
 
 TWO_PI = 2 * math.pi

@@ -20,13 +20,12 @@ import math
 
 import numpy as np
 
-from kernels import reference as ref
 from kernels.status import STATUS
 
+from ..model import forms
 from ..model.family import Rejected, Solution
-from ..model.problem import Frame, G1Problem, polyline, representable
+from ..model.problem import Frame, Frames, G1Problem, representable
 from ..model.problems import Problems
-from ..model.problem import Frames
 from ..theory import two_sided_batch
 from ..theory.inflecting import has_smooth_s, inflects
 from ..theory.two_sided import _sides, delta_star
@@ -77,7 +76,7 @@ def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict
         g = np.flatnonzero(N == Nv)
         e_dir[g] = direct_energy(int(Nv), m["n"][f][g], m["delta_l"][f][g], m["delta_r"][f][g])
     with np.errstate(invalid="ignore"):
-        fine = (m["qmin"][f] >= ref.MIN_SEGMENT) & np.isfinite(e_dir) & np.isfinite(m["energy"][f]) & (m["z_l"][f] > 0)
+        fine = (m["qmin"][f] >= forms.MIN_SEGMENT) & np.isfinite(e_dir) & np.isfinite(m["energy"][f]) & (m["z_l"][f] > 0)
         status = np.where(fine, STATUS["ok"], STATUS["non_finite"])
     col = lambda k: np.asarray(m[k][f], np.float64)  # noqa: E731
     return dict(problem=pr, order=np.full(len(f), ORDER, np.int64), shape=np.full(len(f), SHAPE_S, np.int64),
@@ -93,8 +92,8 @@ def keep_least_energy(T: dict, S: dict, num_problems: int) -> dict:
     minimum-energy choice takes them (solve_batch's two_sided="auto")."""
     best = np.full(num_problems, np.inf)
     ok = S["status"] == STATUS["ok"]
-    np.minimum.at(best, S["problem"][ok], ref.choice_key(S["excess"][ok], S["energy"][ok]))
-    keep = ref.choice_key(T["excess"], T["energy"]) < best[T["problem"]]
+    np.minimum.at(best, S["problem"][ok], forms.choice_key(S["excess"][ok], S["energy"][ok]))
+    keep = forms.choice_key(T["excess"], T["energy"]) < best[T["problem"]]
     return {k: v[keep] for k, v in T.items()}
 
 
@@ -102,14 +101,14 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
     """The two-sided member (n, theta_I, delta_bar) in full, vertices in the world frame: q_k (97),
     phi_k (98), z_L (107); curvature of Remark 5.1 per side, 0 on the inflection edge."""
     N, a = pb.N, pb.a
-    p = 1.0 / a
+    p = forms.p_of(a)
     w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(fr.theta0, fr.theta1, p, N, n, np.array([theta_i]), dbar))
     with np.errstate(all="ignore"):
         G = float(np.dot(w, np.cos(phi)))                                  # (107): 1 / z_L
         q1 = w / G
-    if not (G > 0 and np.all(np.isfinite(q1)) and np.min(q1) >= ref.MIN_SEGMENT):
+    if not (G > 0 and np.all(np.isfinite(q1)) and np.min(q1) >= forms.MIN_SEGMENT):
         return Rejected("non_finite", int(n), float(dl))
-    pts = polyline(q1, phi)
+    pts = forms.polyline(q1, phi)
     q, vertices = q1 * fr.ell, fr.to_world(pts)
     if not representable(q, vertices):
         return Rejected("non_finite", int(n), float(dl))
@@ -124,7 +123,7 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
             log_z=math.log(fr.ell / G), kappa=float(kl), energy=float(two_sided_batch.energy(n, N, dl, dr)),
             energy_direct=e_dir, lam=float((Q[1] - Q[0]) ** 2 / (Q[0] * Q[n])),
             q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * np.tan(kap / 2),
-            turning=np.where(k[1:] <= n, -kl, kr) * fr.sign, riccati_residual=ref.riccati_residual_from_q(q1, a, n),
+            turning=np.where(k[1:] <= n, -kl, kr) * fr.sign, riccati_residual=forms.riccati_residual_from_q(q1, a, n),
             endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=vertices,
             two_sided=True, kappa_r=float(kr), delta_r=float(dr), z_r=float(zr * fr.ell / G), theta_i=float(theta_i),
         )
@@ -159,7 +158,7 @@ def span_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse) -> dict:
         ce = sg * 2.0 * np.tan(0.5 * m["kappa_r"]) / qe                # and its last, (97)/(98)
         us = (np.abs(ns - 1) + m["delta_l"]) / (ns + m["delta_l"])     # (q_1/q_0)^a on the left branch (97)
         ue = (np.abs(N - ns - 1) + m["delta_r"]) / (N - ns + m["delta_r"])
-    found = m["found"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= ref.MIN_SEGMENT)
+    found = m["found"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= forms.MIN_SEGMENT)
     # reversed: the forward curve's first segment is the solved one's last, each turn of opposite sign
     out = dict(found=found, excess=m["excess"], energy=m["energy"],
                c0=np.where(rev, -ce, cs), c1=np.where(rev, -cs, ce),

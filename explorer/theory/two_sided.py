@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..model import forms
 from ..model.errors import InputError
 from ..model.problem import G1Problem
 
@@ -45,7 +46,7 @@ def delta_star(alpha: float) -> float:
     if not (math.isfinite(alpha) and alpha < 0):
         raise InputError(f"the offset rule (109) needs alpha < 0 or alpha > 1 (a smooth S-LAC), "
                          f"got alpha = {alpha!r}; pass delta")
-    return _delta_star(1.0 / (alpha - 1.0))
+    return _delta_star(forms.p_of(alpha - 1.0))
 
 
 @functools.lru_cache(maxsize=64)
@@ -119,7 +120,7 @@ def energy(n: int, N: int, delta_l: float, delta_r: float) -> float:
 
 
 def _member(theta0, theta1, alpha, N, n, ti, dbar) -> TwoSidedMember | None:
-    p = 1.0 / (alpha - 1.0)
+    p = forms.p_of(alpha - 1.0)
     w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(theta0, theta1, p, N, n, np.array([ti]), dbar))
     G = float(np.dot(w, np.cos(phi)))                                        # (107): 1 / z_L
     if not G > 0:
@@ -149,7 +150,7 @@ def _roots(fun, xs, fs):
 
 def branch(theta0, theta1, alpha, N, n, delta=None, grid=GRID) -> list[TwoSidedMember]:
     """Every root theta_I of (106) in [-pi/2, min(theta0, theta1, 0)) for one n, as members."""
-    p = 1.0 / (alpha - 1.0)
+    p = forms.p_of(alpha - 1.0)
     dbar = delta_star(alpha) if delta is None else float(delta)
     hi = min(theta0, theta1, 0.0)
     ts = np.linspace(-math.pi / 2, hi, grid)[:-1]
@@ -186,7 +187,7 @@ def equal_sides(theta0: float, theta1: float, alpha: float, N: int, n: int, grid
         return []
     kappa = (theta1 - theta0) / (N - 2 * n)                                  # (82)
     ti = theta0 - n * kappa
-    p = 1.0 / (alpha - 1.0)
+    p = forms.p_of(alpha - 1.0)
 
     def F(t):
         w, phi = _sides(theta0, theta1, p, N, n, np.full(np.size(t), ti), np.exp(np.atleast_1d(t)))[:2]

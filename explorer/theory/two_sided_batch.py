@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ..model import forms
 from .two_sided import ANGLE_TOL, delta_star
 
 GRID = 32                  # theta_I points per (problem, n) on which (106) is bracketed
@@ -160,7 +161,7 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
         return out
     dstar = {a: delta_star(float(a)) for a in np.unique(al)}
     dbar = np.array([dstar[a] for a in al])
-    p = 1.0 / (al - 1.0)
+    p = forms.p_of(al - 1.0)
     ti0 = -np.arccos(np.clip(0.5 * (np.cos(t0) + np.cos(t1)), -1.0, 1.0))  # the equal-radius biarc
     ti0 = np.minimum(ti0, np.minimum(t0, t1) - 0.1)                        # C data: below theta1 too
     with np.errstate(all="ignore"):
@@ -214,7 +215,7 @@ def members_at(theta0, theta1, N, alpha, n, dbar=None) -> dict:
         db = np.array([dstar[a] for a in al])
     else:
         db = np.broadcast_to(np.asarray(dbar, float), (P,)).copy()
-    p = 1.0 / (al - 1.0)
+    p = forms.p_of(al - 1.0)
     for Nv in np.unique(N):
         g = np.flatnonzero((N == Nv) & (n >= 1) & (n <= Nv - 1))
         if not len(g):
