@@ -8,9 +8,9 @@ framebuffer (raster.py).  gl.py is the one place that makes GL contexts.  Used b
 `export`, `spline`, `flow`, `regress`, `bench` and the interactive viewer (explorer.viewer),
 which sits above it.
 """
-from .figure import FigureOptions, build_figure, figure_for_scene
+from .figure import FigureOptions, build_figure, figure_for_scene, render_scene
 from .gl import create_context
-from .raster import encode_png, render_canvas, render_scene
+from .raster import encode_png, render_canvas
 
 __all__ = ["FigureOptions", "build_figure", "create_context", "encode_png", "figure_for_scene",
            "render_canvas", "render_scene"]

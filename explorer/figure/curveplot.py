@@ -10,7 +10,9 @@ import numpy as np
 
 from . import palette as P
 from .canvas import CHOSEN, CURVES, MARKS, TOP, Canvas
+from .gl import create_context
 from .layout import Rect, View
+from .raster import encode_png, render_canvas
 from .style import Style
 
 COLOURS = [P.hex_rgba(h) for h in ("#1f4e9c", "#c0392b", "#2e8540", "#8e44ad", "#d35400", "#16a085",
@@ -69,7 +71,6 @@ def draw_curves(cv: Canvas, panel: Rect, items, st: Style, box=None, legend: boo
 
 def render_png(canvases) -> list[bytes]:
     """PNG bytes of each Canvas, through one offscreen GL context."""
-    from . import create_context, encode_png, render_canvas
     ctx = create_context()
     try:
         return [encode_png(render_canvas(cv, ctx)) for cv in canvases]

@@ -19,6 +19,7 @@ from . import palette as P
 from .canvas import GRID, HATCH, MAP, OVER, Canvas
 from .curve_panel import EXCESS_FLOOR, feasible
 from .layout import Axes, Rect, fmt, fmt_alpha, nice_ticks
+from .param_map import alpha_map, draw_map
 from .plot import colorbar, draw_axes, draw_card
 from .style import Style
 
@@ -126,7 +127,6 @@ def design_cards(families, sweep_axes, grid: DesignGrid | None = None) -> list:
         if g is not None:
             cards.append(("design", g, 2.3))
     if "alpha" in sweep_axes and families:
-        from .param_map import alpha_map
         md = alpha_map(alpha_group(families))
         if md is not None:
             cards.append(("alpha", md, 1.35))
@@ -154,7 +154,6 @@ def draw_design_card(cv: Canvas, cell: Rect, st: Style, kind: str, payload, mark
     mark (theta0, theta1): the cell to frame (the live viewer's current problem)."""
     if kind == "alpha":
         body = draw_card(cv, cell, st, "\u03b1 sweep", "parameter map across the swept \u03b1")
-        from .param_map import draw_map
         draw_map(cv, body, payload, st)
         return []
     g: DesignGrid = payload

@@ -11,11 +11,14 @@ import numpy as np
 from ..io.export import Item
 from . import palette as P
 from .canvas import BACK, TOP, Canvas
+from .curvature_panel import draw_curvature_panel
 from .curve_panel import CurvePanel, draw_curve_panel, feasible
 from .curveplot import curves_canvas, draw_curves
 from .design_map import design_cards, draw_design_card
 from .layout import Rect, bounds, choose_grid, fmt, fmt_alpha
+from .param_map import draw_param_map
 from .plot import draw_card
+from .raster import render_canvas
 from .style import Style
 
 
@@ -183,11 +186,9 @@ def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: Figure
         view_lock=options.view.get(index), handles=options.handles.get(index), simplify=options.simplify)
     k = 1
     if options.map:
-        from .param_map import draw_param_map
         draw_param_map(cv, parts[k], fam, st, highlight=options.highlight.get(index))
         k += 1
     if options.comb:
-        from .curvature_panel import draw_curvature_panel
         draw_curvature_panel(cv, parts[k], fam, st, highlight=options.highlight.get(index))
 
 
@@ -308,3 +309,9 @@ def figure_for_scene(scene, families, options: FigureOptions, size) -> tuple[Can
 def scene_curve_items(scene) -> list:
     """The scene's [[curve]] entries as drawable items (qac: samples, dqac: vertices)."""
     return [Item(c.kind, c.name, None, None, "ok", c.points()) for c in getattr(scene, "curves", [])]
+
+
+def render_scene(scene, families, options=None, size=(1600, 1000), ctx=None) -> np.ndarray:
+    """Pixels of the figure for a scene and its solved families."""
+    canvas, _ = figure_for_scene(scene, families, options or FigureOptions(), size)
+    return render_canvas(canvas, ctx)

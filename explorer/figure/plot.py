@@ -5,7 +5,7 @@ import numpy as np
 
 from . import palette as P
 from .canvas import BACK, GRID as L_GRID, OVER, TOP, Canvas
-from .layout import Axes, Rect, fmt
+from .layout import Axes, Rect, fmt, nice_ticks
 from .style import Style
 
 
@@ -47,7 +47,6 @@ def colorbar(cv: Canvas, rect: Rect, st: Style, columns: list[np.ndarray], lo: f
     for i, lab in enumerate(labels):
         cv.text(rect.x + (i + 0.5) * rect.w / ncol, rect.y - st.px(3), lab, st.small, P.INK_SOFT, "md")
     ax = Axes(rect, (0, 1), (lo, hi))
-    from .layout import nice_ticks
     for v in nice_ticks(lo, hi, 4):
         y = float(ax.y(v))
         cv.segments([(rect.right, y)], [(rect.right + st.px(3), y)], 1.0, P.INK_SOFT, OVER)

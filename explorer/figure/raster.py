@@ -72,10 +72,3 @@ def encode_png(pixels: np.ndarray) -> bytes:
     Image.fromarray(np.ascontiguousarray(pixels), "RGB").save(buf, format="PNG", optimize=False,
                                                                compress_level=9)
     return buf.getvalue()
-
-
-def render_scene(scene, families, options=None, size=(1600, 1000), ctx=None) -> np.ndarray:
-    """Pixels of the figure for a scene and its solved families."""
-    from .figure import FigureOptions, figure_for_scene
-    canvas, _ = figure_for_scene(scene, families, options or FigureOptions(), size)
-    return render_canvas(canvas, ctx)

@@ -12,8 +12,10 @@ import numpy as np
 
 from . import palette as P
 from .canvas import CHOSEN, CURVES, MARKS, TOP, Canvas
+from .gl import create_context
 from .layout import Axes, Rect, View, fmt, fmt_alpha, nice_ticks
 from .plot import draw_axes
+from .raster import encode_png, render_canvas
 from .style import Style
 
 
@@ -103,7 +105,6 @@ def _curvature(cv: Canvas, st: Style, r, rect: Rect) -> None:
 
 def render_png(results, title: str, size=(1600, 1000)) -> bytes:
     """PNG bytes of the splines' picture, through one offscreen GL context (the viewer's)."""
-    from . import create_context, encode_png, render_canvas
     ctx = create_context()
     try:
         return encode_png(render_canvas(spline_canvas(results, title, size), ctx))

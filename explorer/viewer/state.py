@@ -25,8 +25,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from kernels import auto_choice
+
 from ..model.errors import DLACError, InputError
 from ..model.problem import G1Problem
+from ..model.problems import as_problems
+from ..pipeline.design import design_cells, grid_axes
 from ..figure.curve_panel import HANDLES, feasible
 from ..figure.design_map import DesignGrid, cell_index
 from ..figure.figure import FigureOptions
@@ -91,10 +95,6 @@ def _wrap_deg(d: float) -> float:
 class ViewerState:
     def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, sweep_axes=None,
                  map_resolution=None, map_backend: str | None = None):
-        from kernels import auto_choice
-
-        from ..model.problems import as_problems
-        from ..pipeline.design import grid_axes
         self.problems, self.backend = problems, backend
         cols = as_problems(problems)
         self.map_backend = map_backend or (auto_choice() if backend == "auto" else backend)
@@ -439,7 +439,6 @@ class ViewerState:
             return False
         if g is not None and (g.kind == "param" or g.kind == "handle" and g.handle in ("start", "end")):
             return False
-        from ..pipeline.design import design_cells
         key = self.map_key()
         t = time.perf_counter()
         grid = self._maps.pop(key, None)              # a map of these data seen lately: as it was
@@ -465,7 +464,6 @@ class ViewerState:
         e = self.edit
         if (e.theta0, e.theta1) == (theta0, theta1):
             return True
-        from ..model.problems import as_problems
         cols = as_problems(self.problems)
         same = ((cols.alpha == e.alpha) & (cols.N == e.N) & (cols.x0 == e.start[0]) & (cols.y0 == e.start[1]) &
                 (cols.x1 == e.end[0]) & (cols.y1 == e.end[1]) &
