@@ -70,11 +70,17 @@ class LevelModel:
     spans: (start point, end point) of each span; nodes: each point's sample nodes; branches:
     per span its branches feasible at every pair (explorer.spline.spans.Branch), or None (the
     span is not smooth, see the module doc); N: each span's N; interpolated False: the samples
-    are the DP candidates (tables as solved); valid(j, n, xa, xb): for an S branch n, where it
-    is a member at the candidates (bool, (len(n), len(xa), len(xb))), None: everywhere.  A
-    smooth span's member at a candidate is its valid branch of least excess there, as the
-    choice of the minimum-energy member (Sec. 7.2) picks it.  A span's cost is its excess plus
-    lam_inflection (2 ci)^2."""
+    are the DP candidates (tables as solved); valid(span, n, xa, xb): for S branches n of the
+    spans `span` (arrays, one a branch; xa, xb: (branches, candidates)), where each is a member
+    at its span's candidates (bool, (branches, len(xa), len(xb))), None: everywhere.  A smooth
+    span's member at a candidate is its valid branch of least excess there, as the choice of the
+    minimum-energy member (Sec. 7.2) picks it.  A span's cost is its excess plus
+    lam_inflection (2 ci)^2.
+
+    `tables` evaluates every span at once: the branches of all smooth spans stacked (one
+    batched matrix product per shape of candidate grid, no loop over spans), the per-span
+    minimum over branches on a padded array; `span_tables` is the same for one span, the
+    reference a test compares it with."""
 
     def __init__(self, pairs, spans, nodes: list, branches: list, N, interpolated: bool, valid=None,
                  lam_inflection: float = 0.0):
@@ -95,6 +101,7 @@ class LevelModel:
                     s1=np.array([np.sign(b.c1.flat[0]) for b in bs])[:, None, None],
                     is_s=np.array([b.shape == SHAPE_S for b in bs])[:, None, None],
                     n=np.array([b.n for b in bs])[:, None, None]))
+        self._stacks = _stack_spans(self) if interpolated else None
 
     def span_cost(self, excess, ci):
         return excess + self.lam * (2.0 * ci) ** 2 if self.lam else excess
@@ -112,27 +119,22 @@ class LevelModel:
                 p = self.pairs
                 out.append((self.span_cost(p.excess[j][ix], p.ci[j][ix]), p.c0[j][ix], p.c1[j][ix]))
             return out
-        poly, lin = {}, {}
-        out = []
-        for j, (a, b) in enumerate(self.spans):
-            lift = self.lift[j]
-            if lift is None:
-                for i in (a, b):
-                    if i not in lin:
-                        lin[i] = linear_matrix(self.nodes[i], xs[i])
-                ex, k0, k1, kin = _linear_tables(self.pairs, j, lin[a], lin[b])
-                out.append((self.span_cost(ex, kin), k0, k1))
-                continue
-            for i in (a, b):
-                if i not in poly:
-                    poly[i] = poly_matrix(self.nodes[i], xs[i])
-            ex, k0, k1 = self._smooth(j, lift, poly[a], poly[b], xs[a], xs[b])
-            if ex.shape[0] == 1:
-                out.append((ex[0], k0[0], k1[0]))
-                continue
-            k = np.argmin(ex, axis=0)[None]
-            out.append(tuple(np.take_along_axis(t, k, axis=0)[0] for t in (ex, k0, k1)))
-        return out
+        return _stacked_tables(self, xs)
+
+    def span_tables(self, j: int, xs: list) -> tuple:
+        """(cost, c0, c1) of span j on the candidates xs, span by span (tables' reference)."""
+        a, b = self.spans[j]
+        lift = self.lift[j]
+        if lift is None:
+            ex, k0, k1, kin = _linear_tables(self.pairs, j, linear_matrix(self.nodes[a], xs[a]),
+                                             linear_matrix(self.nodes[b], xs[b]))
+            return self.span_cost(ex, kin), k0, k1
+        ex, k0, k1 = self._smooth(j, lift, poly_matrix(self.nodes[a], xs[a]), poly_matrix(self.nodes[b], xs[b]),
+                                  xs[a], xs[b])
+        if ex.shape[0] == 1:
+            return ex[0], k0[0], k1[0]
+        k = np.argmin(ex, axis=0)[None]
+        return tuple(np.take_along_axis(t, k, axis=0)[0] for t in (ex, k0, k1))
 
     def _smooth(self, j, lift, La, Lb, xa, xb):
         """Every branch of span j by polynomials along it: its parameter (s = a log(beta) for C,
@@ -150,10 +152,202 @@ class LevelModel:
         ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
         ex = np.where(ok, self.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
         if self.valid is not None and np.any(is_s):
-            v = self.valid(j, lift["n"][:, 0, 0], xa, xb)
+            nb = len(lift["n"])
+            v = self.valid(np.full(nb, j), lift["n"][:, 0, 0], np.broadcast_to(xa, (nb, len(xa))),
+                           np.broadcast_to(xb, (nb, len(xb))))
             if v is not None:
                 ex = np.where(is_s & ~v, np.inf, ex)
         return ex, np.where(ok, k0, 0.0), np.where(ok, k1, 0.0)
+
+
+def _stack_spans(lm: LevelModel) -> dict:
+    """The level's spans grouped by the shape of their sample grids: per (len(nodes[a]),
+    len(nodes[b])) the smooth spans' branches stacked ("smooth": branch columns, tables (B, ma,
+    mb)) and the other spans' solved tables ("linear": (S, ma, mb)); spans in order, a span's
+    branches in its order."""
+    groups = {}
+    for j, (a, b) in enumerate(lm.spans):
+        key = (len(lm.nodes[a]), len(lm.nodes[b]))
+        g = groups.setdefault(key, dict(smooth=[], linear=[]))
+        (g["smooth"] if lm.lift[j] is not None else g["linear"]).append(j)
+    out = {}
+    p = lm.pairs
+    for key, g in groups.items():
+        entry = {}
+        if g["smooth"]:
+            js = g["smooth"]
+            lifts = [lm.lift[j] for j in js]
+            counts = np.array([len(f["n"]) for f in lifts])
+            cat = {k: np.concatenate([f[k] for f in lifts]) for k in lifts[0]}
+            span = np.repeat(np.array(js), counts)
+            cat["N"] = lm.N[span].astype(np.int64)[:, None, None]
+            cat.update(span=span, a=np.array([lm.spans[j][0] for j in span], np.int64),
+                       b=np.array([lm.spans[j][1] for j in span], np.int64),
+                       rank=np.concatenate([np.arange(c) for c in counts]))
+            entry["smooth"] = cat
+        if g["linear"]:
+            js = np.array(g["linear"])
+            entry["linear"] = dict(span=js, a=np.array([lm.spans[j][0] for j in js], np.int64),
+                                   b=np.array([lm.spans[j][1] for j in js], np.int64),
+                                   **{k: np.stack([getattr(p, k)[j] for j in js]) for k in ("excess", "c0", "c1", "ci")})
+        out[key] = entry
+    return out
+
+
+def _point_matrices(nodes: list, xs: list, make):
+    """make(nodes, x) of every point, stacked by (len(nodes), len(x)) where the nodes agree:
+    ({key: (G, len(x), len(nodes))}, key of each point, row of each point in its stack)."""
+    P = len(xs)
+    keys = [(len(nodes[i]), len(xs[i])) for i in range(P)]
+    rows = np.zeros(P, np.int64)
+    members = {}
+    for i, k in enumerate(keys):
+        members.setdefault(k, []).append(i)
+    stacks, key_of = {}, list(keys)
+    for k, idx in members.items():
+        base = nodes[idx[0]]
+        agree = [np.array_equal(nodes[i], base) for i in idx]
+        same = [i for i, ok in zip(idx, agree) if ok]
+        other = [i for i, ok in zip(idx, agree) if not ok]
+        X = np.stack([np.asarray(xs[i], float) for i in same])
+        stacks[k] = make(base, X)
+        rows[same] = np.arange(len(same))
+        for t, i in enumerate(other):          # nodes unlike their group's: a stack of their own
+            kk = k + (t,)
+            stacks[kk] = make(nodes[i], np.asarray(xs[i], float)[None])
+            key_of[i] = kk
+            rows[i] = 0
+    return stacks, key_of, rows
+
+
+def _poly_stack(nodes, X):
+    """poly_matrix(nodes, x) for every row x of X: (G, len(x), len(nodes))."""
+    m = len(nodes)
+    if m == 1:
+        return np.ones(X.shape + (1,))
+    w = (-1.0) ** np.arange(m)
+    w[0] *= 0.5
+    w[-1] *= 0.5
+    d = X[:, :, None] - nodes[None, None, :]
+    hit = np.abs(d) <= 1e-14
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = w[None, None, :] / d
+        L = t / np.sum(t, axis=2, keepdims=True)
+    rows = hit.any(axis=2)
+    if rows.any():
+        L[rows] = hit[rows]
+    return L
+
+
+def _linear_stack(nodes, X):
+    return np.stack([linear_matrix(nodes, x) for x in X])
+
+
+def _gather(stacks, key_of, rows, pts):
+    """The stacked matrices of the points pts (all in one stack)."""
+    return stacks[key_of[int(pts[0])]][rows[pts]]
+
+
+def _stacked_tables(lm: LevelModel, xs: list) -> list:
+    """LevelModel.tables on the interpolated model, every span at once (span_tables per span)."""
+    K = len(lm.spans)
+    out = [None] * K
+    poly = lin = None
+    xlen = np.array([len(x) for x in xs])
+    for entry in lm._stacks.values():
+        sm = entry.get("smooth")
+        if sm is not None:
+            if poly is None:
+                poly = _point_matrices(lm.nodes, xs, _poly_stack)
+            la, lb = xlen[sm["a"]], xlen[sm["b"]]
+            for na, nb in sorted(set(zip(la.tolist(), lb.tolist()))):
+                sel = np.flatnonzero((la == na) & (lb == nb))
+                _smooth_group(lm, sm, sel, poly, xs, out)
+        li = entry.get("linear")
+        if li is not None:
+            if lin is None:
+                lin = _point_matrices(lm.nodes, xs, _linear_stack)
+            la, lb = xlen[li["a"]], xlen[li["b"]]
+            for na, nb in sorted(set(zip(la.tolist(), lb.tolist()))):
+                sel = np.flatnonzero((la == na) & (lb == nb))
+                _linear_group(lm, li, sel, lin, out)
+    return out
+
+
+def _split_by_point(pts, stacks, key_of):
+    """Index groups of pts whose matrices lie in one stack."""
+    keys = [key_of[int(i)] for i in pts]
+    if all(k == keys[0] for k in keys):
+        return [np.arange(len(pts))]
+    groups = {}
+    for t, k in enumerate(keys):
+        groups.setdefault(k, []).append(t)
+    return [np.array(v) for v in groups.values()]
+
+
+def _smooth_group(lm, sm, sel, poly, xs, out):
+    """The branches sm[sel] (one candidate-grid shape), their spans' minimum over branches."""
+    stacks, key_of, rows = poly
+    for ga in _split_by_point(sm["a"][sel], stacks, key_of):
+        for gb in _split_by_point(sm["b"][sel][ga], stacks, key_of):
+            s = sel[ga][gb]
+            _smooth_branches(lm, sm, s, _gather(stacks, key_of, rows, sm["a"][s]),
+                             _gather(stacks, key_of, rows, sm["b"][s]), xs, out)
+
+
+def _smooth_branches(lm, sm, s, La, Lb, xs, out):
+    LbT = np.transpose(Lb, (0, 2, 1))
+    up = lambda T: La @ T[s] @ LbT  # noqa: E731
+    n, N, is_s = sm["n"][s], sm["N"][s], sm["is_s"][s]
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        p = up(sm["param"])
+        k0 = sm["s0"][s] * np.exp(up(sm["l0"]))
+        k1 = sm["s1"][s] * np.exp(up(sm["l1"]))
+        ex = np.where(is_s, ref.s_energy(np.exp(p), n, N), ref.c_energy(p, N)) - 2.0 * N
+        kin = np.where(is_s, np.exp(up(sm["li"])), 0.0)
+    ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
+    ex = np.where(ok, lm.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
+    if lm.valid is not None:
+        sb = np.flatnonzero(is_s[:, 0, 0])
+        if len(sb):
+            a, b = sm["a"][s[sb]], sm["b"][s[sb]]
+            xa = np.stack([np.asarray(xs[i], float) for i in a])
+            xb = np.stack([np.asarray(xs[i], float) for i in b])
+            v = lm.valid(sm["span"][s[sb]], n[sb, 0, 0], xa, xb)
+            if v is not None:
+                ex[sb] = np.where(~v, np.inf, ex[sb])
+    k0, k1 = np.where(ok, k0, 0.0), np.where(ok, k1, 0.0)
+    span, rank = sm["span"][s], sm["rank"][s]
+    spans, first, counts = np.unique(span, return_index=True, return_counts=True)
+    if np.all(counts == 1):
+        for t, j in zip(first, spans):
+            out[j] = (ex[t], k0[t], k1[t])
+        return
+    slot = np.searchsorted(spans, span)
+    pad = np.full((len(spans), int(counts.max())) + ex.shape[1:], np.inf)
+    pad[slot, rank - rank[first][slot]] = ex
+    row = first[:, None, None] + np.argmin(pad, axis=1)      # (spans, xa, xb): a span's branches are
+    ia, ib = np.indices(ex.shape[1:])                         # consecutive in s
+    picked = [T[row, ia[None], ib[None]] for T in (ex, k0, k1)]
+    for t, j in enumerate(spans):
+        out[j] = (picked[0][t], picked[1][t], picked[2][t])
+
+
+def _linear_group(lm, li, sel, lin, out):
+    stacks, key_of, rows = lin
+    for ga in _split_by_point(li["a"][sel], stacks, key_of):
+        for gb in _split_by_point(li["b"][sel][ga], stacks, key_of):
+            s = sel[ga][gb]
+            La = _gather(stacks, key_of, rows, li["a"][s])
+            Lb = _gather(stacks, key_of, rows, li["b"][s])
+            LbT = np.transpose(Lb, (0, 2, 1))
+            feasible = np.isfinite(li["excess"][s])
+            tabs = [La @ np.where(feasible, li[k][s], 0.0) @ LbT for k in ("excess", "c0", "c1", "ci")]
+            bad = (La > 0).astype(float) @ (~feasible).astype(float) @ np.transpose(Lb > 0, (0, 2, 1)).astype(float) > 0
+            ex = np.where(bad, np.inf, np.maximum(tabs[0], 0.0))
+            cost = lm.span_cost(ex, tabs[3])
+            for t, j in enumerate(li["span"][s]):
+                out[j] = (cost[t], tabs[1][t], tabs[2][t])
 
 
 def _linear_tables(pairs, j: int, La, Lb) -> tuple:

@@ -389,22 +389,19 @@ def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: 
     s0, s1 = spec.span_points()
     branches = [pairs.branches[j] if (interpolated and pairs.branches is not None) else None
                 for j in range(spec.span_count)]
-    memo = {}
 
-    def valid(j, n, xa, xb):
-        """S branches n are members where (83)/(84) hold at the candidate angles (Lemma 7.1)."""
-        key = (j, xa.tobytes(), xb.tobytes())
-        if key not in memo:                 # the frames of the span's candidates, once per call
-            P0, P1 = spec.points[s0[j]], spec.points[s1[j]]
-            t0 = np.repeat(phi[s0[j]] + h * xa, len(xb))
-            t1 = np.tile(phi[s1[j]] + h * xb, len(xa))
-            memo.clear()
-            memo[key] = frames_of(P0[0], P0[1], t0, P1[0], P1[1], t1)
-        fr = memo[key]
-        shape = (len(n), len(fr.theta0))
-        _, _, status = ref.s_candidates(np.broadcast_to(fr.theta0, shape), np.broadcast_to(fr.theta1, shape),
-                                        np.full(shape, int(spec.N[j])), np.broadcast_to(n[:, None], shape))
-        return (fr.is_s[None, :] & (status == STATUS["ok"])).reshape(len(n), len(xa), len(xb))
+    def valid(span, n, xa, xb):
+        """S branches n of the spans `span` are members where (83)/(84) hold at the candidate
+        angles (Lemma 7.1): (branches, len(xa), len(xb))."""
+        A, B = xa.shape[1], xb.shape[1]
+        P0, P1 = spec.points[s0[span]], spec.points[s1[span]]
+        t0 = np.repeat(phi[s0[span]][:, None] + h * xa, B, axis=1)
+        t1 = np.tile(phi[s1[span]][:, None] + h * xb, (1, A))
+        fr = frames_of(P0[:, 0:1], P0[:, 1:2], t0, P1[:, 0:1], P1[:, 1:2], t1)
+        shape = fr.theta0.shape
+        _, _, status = ref.s_candidates(fr.theta0, fr.theta1, np.broadcast_to(spec.N[span][:, None], shape),
+                                        np.broadcast_to(n[:, None], shape))
+        return (fr.is_s & (status == STATUS["ok"])).reshape(len(span), A, B)
 
     lam_i = spec.weight * scale_of(spec) ** 2 if spec.inflection else 0.0
     return LevelModel(pairs, list(zip(s0, s1)), nodes, branches, spec.N, interpolated, valid, lam_i)
