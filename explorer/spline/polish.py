@@ -15,6 +15,9 @@ import numpy as np
 EPS = 1e-4                  # stencil step, in units of the window
 
 
+DENSE = 64                  # free points up to this: the LM system solved dense, beyond banded / sparse
+
+
 def model_values(lm, X: np.ndarray, hold: np.ndarray):
     """(excess, c0, c1) of every span at offsets X (one a point)."""
     xs = [np.zeros(1) if hold[i] else X[i:i + 1] for i in range(len(X))]
@@ -24,28 +27,45 @@ def model_values(lm, X: np.ndarray, hold: np.ndarray):
 
 
 def _stencil(lm, X, hold):
+    """Every span's (E, C0, C1) on the 3 x 3 stencil around X, as (K, 3, 3) arrays (a held
+    end's single candidate repeated: its differences vanish exactly)."""
     xs = [np.zeros(1) if hold[i] else X[i] + EPS * np.array([-1.0, 0.0, 1.0]) for i in range(len(X))]
-    return lm.tables(xs)
+    t = lm.tables(xs)
+    return tuple(np.stack([np.broadcast_to(T[k], (3, 3)) for T in t]) for k in range(3))
 
 
-def _d(T, ha: bool, hb: bool):
-    """Value, gradient (da, db) and Hessian (daa, dbb, dab) of a span table on its stencil
-    (a held end has size 1 and zero derivatives)."""
-    ia = 0 if ha else 1
-    ib = 0 if hb else 1
-    v = T[ia, ib]
-    da = 0.0 if ha else (T[2, ib] - T[0, ib]) / (2 * EPS)
-    db = 0.0 if hb else (T[ia, 2] - T[ia, 0]) / (2 * EPS)
-    daa = 0.0 if ha else (T[2, ib] - 2 * v + T[0, ib]) / EPS ** 2
-    dbb = 0.0 if hb else (T[ia, 2] - 2 * v + T[ia, 0]) / EPS ** 2
-    dab = 0.0 if (ha or hb) else (T[2, 2] - T[2, 0] - T[0, 2] + T[0, 0]) / (4 * EPS ** 2)
+def _d(T, ha: np.ndarray, hb: np.ndarray):
+    """Value, gradient (da, db) and Hessian (daa, dbb, dab) of (K, 3, 3) stencil tables; ha /
+    hb: the spans whose start / end is held (its derivatives 0)."""
+    v = T[:, 1, 1]
+    da = np.where(ha, 0.0, (T[:, 2, 1] - T[:, 0, 1]) / (2 * EPS))
+    db = np.where(hb, 0.0, (T[:, 1, 2] - T[:, 1, 0]) / (2 * EPS))
+    daa = np.where(ha, 0.0, (T[:, 2, 1] - 2 * v + T[:, 0, 1]) / EPS ** 2)
+    dbb = np.where(hb, 0.0, (T[:, 1, 2] - 2 * v + T[:, 1, 0]) / EPS ** 2)
+    dab = np.where(ha | hb, 0.0, (T[:, 2, 2] - T[:, 2, 0] - T[:, 0, 2] + T[:, 0, 0]) / (4 * EPS ** 2))
     return v, da, db, daa, dbb, dab
+
+
+def _solve(A, rhs, banded: bool):
+    """A x = rhs: dense (np.linalg.solve) up to DENSE unknowns, else sparse (A's pattern: an
+    open spline's band of half-width 2, a closed one's band and corners)."""
+    if not banded:
+        return np.linalg.solve(A, rhs)
+    from scipy.sparse import csc_matrix
+    from scipy.sparse.linalg import spsolve
+    with np.errstate(all="ignore"):
+        x = spsolve(csc_matrix(A), rhs)
+    if not np.all(np.isfinite(x)):
+        raise np.linalg.LinAlgError("singular")
+    return x
 
 
 def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 6,
            xtol: float = 1e-12) -> np.ndarray:
     """Offsets near X0 where the model's J (cost_of(excess, c0, c1)) is least (X0 if no step
-    lowers it).  spans: (start, end) point per span; joints: (span in, span out, point) each."""
+    lowers it).  spans: (start, end) point per span; joints: (span in, span out, point) each.
+    g and H are assembled with scattered adds over all spans and joints at once (a point gets at
+    most two span terms, so the sums are those of a loop over the spans, in any order)."""
     X = X0.copy()
     J = cost_of(*model_values(lm, X, hold))
     if not np.isfinite(J):
@@ -53,42 +73,40 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
     free = np.flatnonzero(~hold)
     if not len(free):
         return X
+    sa = np.array([a for a, _ in spans], np.int64)
+    sb = np.array([b for _, b in spans], np.int64)
+    jp = np.array([p for p, _, _ in joints], np.int64)
+    jq = np.array([q for _, q, _ in joints], np.int64)
+    jk = np.array([k for _, _, k in joints], np.int64)
+    idx = np.stack([jk, sb[jq], sa[jp]], 1) if len(joints) else np.zeros((0, 3), np.int64)
+    ha, hb = hold[sa], hold[sb]
     mu = 1e-9
     for _ in range(iters):
-        t = _stencil(lm, X, hold)
-        if not all(np.all(np.isfinite(e)) for e, _, _ in t):
+        E, C0, C1 = _stencil(lm, X, hold)
+        if not np.all(np.isfinite(E)):
             break
         P = len(X)
         g = np.zeros(P)
         H = np.zeros((P, P))
-        dC0, dC1 = [], []
-        for j, (a, b) in enumerate(spans):
-            E, C0, C1 = t[j]
-            v, da, db, daa, dbb, dab = _d(E, hold[a], hold[b])
-            g[a] += da
-            g[b] += db
-            H[a, a] += daa
-            H[b, b] += dbb
-            H[a, b] += dab
-            H[b, a] += dab
-            dC0.append(_d(C0, hold[a], hold[b])[:3])
-            dC1.append(_d(C1, hold[a], hold[b])[:3])
-        for p, q, k in joints:
-            c0, c0a, c0b = dC0[q]
-            c1, c1a, c1b = dC1[p]
-            r = c0 - c1
-            grad = np.zeros(P)
-            grad[k] += c0a - c1b
-            grad[spans[q][1]] += c0b
-            grad[spans[p][0]] -= c1a
-            g += 2 * lam * r * grad
-            H += 2 * lam * np.outer(grad, grad)
+        _, da, db, daa, dbb, dab = _d(E, ha, hb)
+        for pts, vals in ((sa, da), (sb, db)):
+            np.add.at(g, pts, vals)
+        for r_, c_, vals in ((sa, sa, daa), (sb, sb, dbb), (sa, sb, dab), (sb, sa, dab)):
+            np.add.at(H, (r_, c_), vals)
+        if len(joints):
+            c0, c0a, c0b = _d(C0, ha, hb)[:3]
+            c1, c1a, c1b = _d(C1, ha, hb)[:3]
+            r = c0[jq] - c1[jp]
+            grad = np.stack([c0a[jq] - c1b[jp], c0b[jq], -c1a[jp]], 1)      # at (k, next, prev)
+            np.add.at(g, idx.ravel(), (2 * lam * r[:, None] * grad).ravel())
+            outer = 2 * lam * (grad[:, :, None] * grad[:, None, :])
+            np.add.at(H, (np.repeat(idx, 3, axis=1).ravel(), np.tile(idx, (1, 3)).ravel()), outer.ravel())
         gf, Hf = g[free], H[np.ix_(free, free)]
         scale = np.maximum(np.abs(np.diag(Hf)), 1e-300)
         moved = False
         for _ in range(4):
             try:
-                dx = np.linalg.solve(Hf + mu * np.diag(scale) + 1e-300 * np.eye(len(free)), -gf)
+                dx = _solve(Hf + mu * np.diag(scale) + 1e-300 * np.eye(len(free)), -gf, len(free) > DENSE)
             except np.linalg.LinAlgError:
                 mu *= 10
                 continue
