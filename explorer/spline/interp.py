@@ -240,7 +240,18 @@ def _poly_stack(nodes, X):
 
 
 def _linear_stack(nodes, X):
-    return np.stack([linear_matrix(nodes, x) for x in X])
+    """linear_matrix(nodes, x) for every row x of X: (G, len(x), len(nodes))."""
+    m = len(nodes)
+    if m == 1:
+        return np.ones(X.shape + (1,))
+    j = np.clip(np.searchsorted(nodes, X, side="right") - 1, 0, m - 2)
+    t = np.clip((X - nodes[j]) / (nodes[j + 1] - nodes[j]), 0.0, 1.0)
+    L = np.zeros(X.shape + (m,))
+    g, i = np.indices(X.shape)
+    L[g, i, j] = 1.0 - t
+    L[g, i, j + 1] += t
+    L[np.abs(L) < 1e-15] = 0.0
+    return L
 
 
 def _gather(stacks, key_of, rows, pts):
