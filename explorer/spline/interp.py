@@ -206,7 +206,7 @@ def _point_matrices(nodes: list, xs: list, make):
     stacks, key_of = {}, list(keys)
     for k, idx in members.items():
         base = nodes[idx[0]]
-        agree = [np.array_equal(nodes[i], base) for i in idx]
+        agree = [nodes[i] is base or np.array_equal(nodes[i], base) for i in idx]
         same = [i for i, ok in zip(idx, agree) if ok]
         other = [i for i, ok in zip(idx, agree) if not ok]
         X = np.stack([np.asarray(xs[i], float) for i in same])

@@ -169,26 +169,29 @@ def _branches(batch, send, span, sizes, chosen_code):
     rows, prob, e, k0, k1, br, pa, kin = (v[good] for v in (rows, prob, e, k0, k1, br, pa, kin))
     pair = send[prob]
     first = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    out = []
-    for j, size in enumerate(sizes):
-        sel = np.flatnonzero(span[pair] == j)
-        codes, counts = np.unique(br[sel], return_counts=True)
-        full = codes[counts == size]
-        mine = chosen_code[first[j]:first[j] + size]
-        if not len(full) or not np.all(np.isin(mine, full)):
-            out.append(None)
-            continue
-        spans_b = []
-        for code in full:
-            idx = sel[br[sel] == code]
-            local = pair[idx] - first[j]
-            vals = []
-            for v in (np.maximum(e[idx], 0.0), k0[idx], k1[idx], pa[idx], kin[idx]):
-                t = np.empty(size)
-                t[local] = v
-                vals.append(t)
-            spans_b.append((int(code), vals))
-        out.append(spans_b)
+    K = len(sizes)
+    codes, ci = np.unique(br, return_inverse=True)          # (span, branch) keys, every span at once
+    nc = max(len(codes), 1)
+    key = span[pair] * nc + ci
+    order = np.argsort(key, kind="stable")
+    ukey, start, count = np.unique(key[order], return_index=True, return_counts=True)
+    full = count == sizes[ukey // nc]                        # a member at every pair of its span
+    at = np.minimum(np.searchsorted(codes, chosen_code), nc - 1)
+    mine = (codes[at] == chosen_code) if len(codes) else np.zeros(len(chosen_code), bool)
+    mine &= np.isin(span * nc + at, ukey[full])              # the chosen branch is one of them
+    smooth = np.bincount(span[~mine], minlength=K) == 0
+    out = [[] if smooth[j] else None for j in range(K)]
+    e = np.maximum(e, 0.0)
+    for u in np.flatnonzero(full & smooth[ukey // nc]):
+        j = int(ukey[u] // nc)
+        idx = order[start[u]:start[u] + count[u]]
+        local = pair[idx] - first[j]
+        vals = []
+        for v in (e, k0, k1, pa, kin):
+            t = np.empty(sizes[j])
+            t[local] = v[idx]
+            vals.append(t)
+        out[j].append((int(codes[ukey[u] % nc]), vals))
     return out
 
 
