@@ -84,3 +84,74 @@ def test_fast_reaches_the_grid_optimum_on_the_all_C_rows(name):
     assert "coarse-to-fine DP" in fast.stop_reason
     assert fast.energy <= grid.energy * (1 + 1e-3)          # closed: the same J; spiral: 1.3 % lower
     assert fast.max_relative_jump() <= 1e-2
+
+
+def _gentle_level(h=0.05):
+    """A level model of the scene's gentle S (C and S spans) at its start tangents, point 3 held."""
+    from explorer.spline.interp import chebyshev_nodes
+    from explorer.spline.search import _level_model
+    from explorer.spline.spans import solve_pairs
+    spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == "gentle S")
+    phi = explorer.spline.circle_tangents(spec.points)
+    s0, s1 = spec.span_points()
+    user = np.zeros(spec.point_count, bool)
+    user[3] = True
+    nodes = [np.zeros(1) if user[i] else chebyshev_nodes(7) for i in range(spec.point_count)]
+    A = [phi[s0[j]] + h * nodes[s0[j]] for j in range(spec.span_count)]
+    B = [phi[s1[j]] + h * nodes[s1[j]] for j in range(spec.span_count)]
+    pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, FAST, branches=True)
+    return spec, _level_model(spec, pairs, nodes, True, phi, h), user
+
+
+def test_the_level_model_of_all_spans_is_the_per_span_one():
+    """LevelModel.tables (every span at once: branches stacked, one batched product per grid
+    shape) is bitwise LevelModel.span_tables span by span, on the DP's grid, on single offsets
+    and with a second point held (smooth and piecewise-linear spans, S branches checked by
+    Lemma 7.1)."""
+    spec, lm, user = _gentle_level()
+    assert any(lm.smooth(j) for j in range(spec.span_count))
+    grid = np.linspace(-1, 1, 17)
+    rng = np.random.default_rng(5)
+    cases = [[np.zeros(1) if user[i] else grid for i in range(spec.point_count)],
+             [np.zeros(1) if user[i] else rng.uniform(-1, 1, 1) for i in range(spec.point_count)],
+             [np.zeros(1) if (user[i] or i == 5) else grid[::2] for i in range(spec.point_count)]]
+    for xs in cases:
+        got = lm.tables(xs)
+        for j in range(spec.span_count):
+            for u, v in zip(got[j], lm.span_tables(j, xs)):
+                assert u.shape == v.shape and np.array_equal(u, v)
+
+
+def test_the_polish_solves_sparse_as_dense(monkeypatch):
+    """Beyond DENSE free points the LM system is solved sparse: the same offsets as dense."""
+    from explorer.spline import polish as pm
+    from explorer.spline.search import joint_spans, joint_points, scale_of, true_cost
+    spec, lm, user = _gentle_level()
+    lam = spec.weight * scale_of(spec) ** 2
+    into, out = joint_spans(spec)
+    joints = list(zip(into, out, joint_points(spec)))
+    X0 = np.where(user, 0.0, -0.1)
+    args = (lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, X0, user, lam)
+    dense = pm.polish(*args)
+    monkeypatch.setattr(pm, "DENSE", 0)
+    sparse = pm.polish(*args)
+    assert not np.array_equal(dense, X0) and np.array_equal(dense[user], X0[user])
+    assert np.allclose(sparse, dense, rtol=0, atol=1e-9)
+
+
+def test_every_branch_is_a_member_at_every_pair():
+    """Pairs.branches: a smooth span's branches have finite tables at every pair and hold the
+    chosen member of every pair (the sort over all spans at once)."""
+    spec, lm, _ = _gentle_level()
+    p = lm.pairs
+    assert p.branches is not None and any(b is not None for b in p.branches)
+    for j, bs in enumerate(p.branches):
+        if bs is None:
+            continue
+        codes = {b.code for b in bs}
+        assert len(codes) == len(bs) and sorted(codes) == [b.code for b in bs]
+        assert set(np.unique(p.branch[j]).tolist()) <= codes
+        for b in bs:
+            assert all(np.all(np.isfinite(t)) for t in (b.excess, b.c0, b.c1, b.param, b.ci))
+            chosen = p.branch[j] == b.code
+            assert np.array_equal(b.excess[chosen], p.excess[j][chosen])
