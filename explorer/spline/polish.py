@@ -46,15 +46,33 @@ def _d(T, ha: np.ndarray, hb: np.ndarray):
     return v, da, db, daa, dbb, dab
 
 
-def _solve(A, rhs, banded: bool):
-    """A x = rhs: dense (np.linalg.solve) up to DENSE unknowns, else sparse (A's pattern: an
-    open spline's band of half-width 2, a closed one's band and corners)."""
-    if not banded:
-        return np.linalg.solve(A, rhs)
-    from scipy.sparse import csc_matrix
+def _hessian(P, entries, free, dense: bool):
+    """H from its (rows, cols, values) terms, restricted to the free points: a dense array
+    (the terms added in order) or, beyond DENSE free points, a sparse CSC matrix (an open
+    spline's band of half-width 2, a closed one's band and corners)."""
+    if dense:
+        H = np.zeros((P, P))
+        for r_, c_, vals in entries:
+            np.add.at(H, (r_, c_), vals)
+        return H[np.ix_(free, free)]
+    from scipy.sparse import coo_matrix
+    at = np.full(P, -1, np.int64)
+    at[free] = np.arange(len(free))
+    r_ = np.concatenate([at[e[0]] for e in entries])
+    c_ = np.concatenate([at[e[1]] for e in entries])
+    v = np.concatenate([e[2] for e in entries])
+    keep = (r_ >= 0) & (c_ >= 0)
+    return coo_matrix((v[keep], (r_[keep], c_[keep])), shape=(len(free), len(free))).tocsc()
+
+
+def _solve(Hf, mu: float, scale: np.ndarray, rhs: np.ndarray):
+    """(Hf + mu diag(scale)) x = rhs, dense (np.linalg.solve) or sparse (spsolve)."""
+    if isinstance(Hf, np.ndarray):
+        return np.linalg.solve(Hf + mu * np.diag(scale) + 1e-300 * np.eye(len(rhs)), rhs)
+    from scipy.sparse import diags
     from scipy.sparse.linalg import spsolve
     with np.errstate(all="ignore"):
-        x = spsolve(csc_matrix(A), rhs)
+        x = spsolve((Hf + diags(mu * scale + 1e-300)).tocsc(), rhs)
     if not np.all(np.isfinite(x)):
         raise np.linalg.LinAlgError("singular")
     return x
@@ -87,12 +105,10 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
             break
         P = len(X)
         g = np.zeros(P)
-        H = np.zeros((P, P))
         _, da, db, daa, dbb, dab = _d(E, ha, hb)
         for pts, vals in ((sa, da), (sb, db)):
             np.add.at(g, pts, vals)
-        for r_, c_, vals in ((sa, sa, daa), (sb, sb, dbb), (sa, sb, dab), (sb, sa, dab)):
-            np.add.at(H, (r_, c_), vals)
+        entries = [(sa, sa, daa), (sb, sb, dbb), (sa, sb, dab), (sb, sa, dab)]
         if len(joints):
             c0, c0a, c0b = _d(C0, ha, hb)[:3]
             c1, c1a, c1b = _d(C1, ha, hb)[:3]
@@ -100,13 +116,13 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
             grad = np.stack([c0a[jq] - c1b[jp], c0b[jq], -c1a[jp]], 1)      # at (k, next, prev)
             np.add.at(g, idx.ravel(), (2 * lam * r[:, None] * grad).ravel())
             outer = 2 * lam * (grad[:, :, None] * grad[:, None, :])
-            np.add.at(H, (np.repeat(idx, 3, axis=1).ravel(), np.tile(idx, (1, 3)).ravel()), outer.ravel())
-        gf, Hf = g[free], H[np.ix_(free, free)]
-        scale = np.maximum(np.abs(np.diag(Hf)), 1e-300)
+            entries.append((np.repeat(idx, 3, axis=1).ravel(), np.tile(idx, (1, 3)).ravel(), outer.ravel()))
+        gf, Hf = g[free], _hessian(P, entries, free, len(free) <= DENSE)
+        scale = np.maximum(np.abs(np.diag(Hf) if isinstance(Hf, np.ndarray) else Hf.diagonal()), 1e-300)
         moved = False
         for _ in range(4):
             try:
-                dx = _solve(Hf + mu * np.diag(scale) + 1e-300 * np.eye(len(free)), -gf, len(free) > DENSE)
+                dx = _solve(Hf, mu, scale, -gf)
             except np.linalg.LinAlgError:
                 mu *= 10
                 continue
