@@ -42,7 +42,7 @@ from ..model.splinespec import SplineSpec
 from . import dp
 from .interp import LevelModel, chebyshev_nodes, even_nodes
 from .polish import model_values, polish
-from .spans import solve_pairs
+from .spans import CHORD_TOL, solve_flat, solve_pairs
 from .tangents import ESTIMATES
 
 
@@ -361,14 +361,17 @@ def cost_at(spec: SplineSpec, phi: np.ndarray, backend) -> tuple[float, int]:
     """The true J at tangents phi (one G1 problem a span; inf where a span is infeasible) and
     the problems solved."""
     s0, s1 = spec.span_points()
-    K = spec.span_count
-    pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, [phi[s0[j]:s0[j] + 1] for j in range(K)],
-                        [phi[s1[j]:s1[j] + 1] for j in range(K)], backend)
-    ex = np.array([e[0, 0] for e in pairs.excess])
-    k0 = np.array([c[0, 0] for c in pairs.c0])
-    k1 = np.array([c[0, 0] for c in pairs.c1])
-    kin = np.array([c[0, 0] for c in pairs.ci])
-    return true_cost(spec, ex, k0, k1, kin)[0], pairs.solved
+    ex, k0, k1, kin, _ = solve_flat(spec.points, s0, s1, spec.N, spec.alpha, np.arange(spec.span_count), phi[s0],
+                                    phi[s1], backend)
+    return true_cost(spec, ex, k0, k1, kin)[0], int(np.count_nonzero(_sent(spec, phi)))
+
+
+def _sent(spec: SplineSpec, phi: np.ndarray) -> np.ndarray:
+    """The spans solve_flat sends to the pipeline at tangents phi (not along their chord)."""
+    s0, s1 = spec.span_points()
+    P0, P1 = spec.points[s0], spec.points[s1]
+    fr = frames_of(P0[:, 0], P0[:, 1], phi[s0], P1[:, 0], P1[:, 1], phi[s1])
+    return (np.abs(fr.theta0) > CHORD_TOL) & (np.abs(fr.theta1) > CHORD_TOL)
 
 
 def _dp(spec: SplineSpec, model: LevelModel, cut: tuple, xs: list, lam: float):
