@@ -515,17 +515,19 @@ def _peer_us(bench, problems) -> float | None:
 def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
     """A 10-span dLAC spline at M = 64 (explorer.spline.bench_case: N = 39 a span, alpha = -1):
     the whole tangent search (search "grid", the default, and "fast") with the G2 polish and the
-    final spans, per spline, on every backend; skipped where the S stage's rate (the s_solve
+    final spans, per spline, on every backend, and the default search without the polish (g2 =
+    False: the search's own share of the default call, in the same run); skipped where the S stage's rate (the s_solve
     rows, 3e4 problems a spline) says it cannot fit the budget, and where no S stage was timed."""
     from dataclasses import replace
 
     from .. import spline
     spec, base = spline.bench_case()
     rows = []
-    for ((name, f32), be), search in ((item, search) for item in objs.items() for search in ("grid", "fast")):
-        options = replace(base, search=search)
+    for ((name, f32), be), (search, g2) in ((item, v) for item in objs.items()
+                                           for v in (("grid", True), ("grid", False), ("fast", True))):
+        options = replace(base, search=search, g2=g2)
         per = rates.get((be.name, be.float_type, "S"))
-        row = dict(backend=be.name, float_type=be.float_type, search=search, spans=len(spec.points) - 1,
+        row = dict(backend=be.name, float_type=be.float_type, search=search, g2=g2, spans=len(spec.points) - 1,
                    M=options.M, N=int(spec.N[0]))
         res, skip = (bench.measure(lambda be=be: spline.solve(spec, be, options), per * 3e4, repeats=3) if per
                      else (None, "skipped: no S solve row to estimate it from (--workloads s_solve)"))
@@ -536,7 +538,7 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
             row.update(median_s=med, times_s=times, ms_per_spline=1e3 * med, problems_solved=result.problems_solved,
                        energy=result.energy, max_jump=float(max(abs(j) for j in result.joint_curvature_jumps)),
                        max_relative_jump=result.max_relative_jump())
-        log(f"spline {be.name} {be.float_type} {search}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
+        log(f"spline {be.name} {be.float_type} {search}{'' if g2 else ' (no G2)'}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
                                                                          f"{row['problems_solved']} problems"))
         rows.append(row)
     return rows
@@ -729,7 +731,7 @@ def format_text(res: dict) -> str:
                      f"backend used {r['used']})"))
     lines += ["", "dLAC spline, 10 spans at M = 64 (N = 39 a span; the whole tangent search):"]
     for r in res.get("spline", []):
-        head = f"  {r['backend']:<16} {r['float_type']:<8} {r.get('search', 'grid'):<5}"
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r.get('search', 'grid'):<5} {'+G2 ' if r.get('g2', True) else 'no G2'}"
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['ms_per_spline']:>9.4g} ms/spline  ({r['problems_solved']} problems, J = {r['energy']:.4g})"))
     for m in res.get("memory", []):
