@@ -102,6 +102,7 @@ class LevelModel:
                     is_s=np.array([b.shape == SHAPE_S for b in bs])[:, None, None],
                     n=np.array([b.n for b in bs])[:, None, None]))
         self._stacks = _stack_spans(self) if interpolated else None
+        self._plans = {}
 
     def span_cost(self, excess, ci):
         return excess + self.lam * (2.0 * ci) ** 2 if self.lam else excess
@@ -194,30 +195,26 @@ def _stack_spans(lm: LevelModel) -> dict:
     return out
 
 
-def _point_matrices(nodes: list, xs: list, make):
-    """make(nodes, x) of every point, stacked by (len(nodes), len(x)) where the nodes agree:
-    ({key: (G, len(x), len(nodes))}, key of each point, row of each point in its stack)."""
+def _point_groups(nodes: list, xs: list) -> tuple[dict, list, np.ndarray]:
+    """The points grouped by (len(nodes), len(x)) where their nodes agree (a point whose nodes
+    differ from its group's gets a group of its own): ({key: (nodes, points)}, key of each
+    point, row of each point in its group)."""
     P = len(xs)
-    keys = [(len(nodes[i]), len(xs[i])) for i in range(P)]
-    rows = np.zeros(P, np.int64)
     members = {}
-    for i, k in enumerate(keys):
-        members.setdefault(k, []).append(i)
-    stacks, key_of = {}, list(keys)
+    for i in range(P):
+        members.setdefault((len(nodes[i]), len(xs[i])), []).append(i)
+    groups, key_of, rows = {}, [None] * P, np.zeros(P, np.int64)
     for k, idx in members.items():
         base = nodes[idx[0]]
         agree = [nodes[i] is base or np.array_equal(nodes[i], base) for i in idx]
         same = [i for i, ok in zip(idx, agree) if ok]
-        other = [i for i, ok in zip(idx, agree) if not ok]
-        X = np.stack([np.asarray(xs[i], float) for i in same])
-        stacks[k] = make(base, X)
-        rows[same] = np.arange(len(same))
-        for t, i in enumerate(other):          # nodes unlike their group's: a stack of their own
-            kk = k + (t,)
-            stacks[kk] = make(nodes[i], np.asarray(xs[i], float)[None])
-            key_of[i] = kk
-            rows[i] = 0
-    return stacks, key_of, rows
+        groups[k] = (base, np.array(same, np.int64))
+        for t, i in enumerate(same):
+            key_of[i], rows[i] = k, t
+        for t, i in enumerate(i for i, ok in zip(idx, agree) if not ok):
+            groups[k + (t,)] = (nodes[i], np.array([i], np.int64))
+            key_of[i], rows[i] = k + (t,), 0
+    return groups, key_of, rows
 
 
 def _poly_stack(nodes, X):
@@ -254,59 +251,71 @@ def _linear_stack(nodes, X):
     return L
 
 
-def _gather(stacks, key_of, rows, pts):
-    """The stacked matrices of the points pts (all in one stack)."""
-    return stacks[key_of[int(pts[0])]][rows[pts]]
-
-
-def _stacked_tables(lm: LevelModel, xs: list) -> list:
-    """LevelModel.tables on the interpolated model, every span at once (span_tables per span)."""
-    K = len(lm.spans)
-    out = [None] * K
-    poly = lin = None
-    xlen = np.array([len(x) for x in xs])
-    for entry in lm._stacks.values():
-        sm = entry.get("smooth")
-        if sm is not None:
-            if poly is None:
-                poly = _point_matrices(lm.nodes, xs, _poly_stack)
-            la, lb = xlen[sm["a"]], xlen[sm["b"]]
-            for na, nb in sorted(set(zip(la.tolist(), lb.tolist()))):
-                sel = np.flatnonzero((la == na) & (lb == nb))
-                _smooth_group(lm, sm, sel, poly, xs, out)
-        li = entry.get("linear")
-        if li is not None:
-            if lin is None:
-                lin = _point_matrices(lm.nodes, xs, _linear_stack)
-            la, lb = xlen[li["a"]], xlen[li["b"]]
-            for na, nb in sorted(set(zip(la.tolist(), lb.tolist()))):
-                sel = np.flatnonzero((la == na) & (lb == nb))
-                _linear_group(lm, li, sel, lin, out)
-    return out
-
-
-def _split_by_point(pts, stacks, key_of):
-    """Index groups of pts whose matrices lie in one stack."""
-    keys = [key_of[int(i)] for i in pts]
+def _split(keys) -> list:
+    """Index groups of equal keys, in first-seen order (one group where all agree)."""
     if all(k == keys[0] for k in keys):
-        return [np.arange(len(pts))]
+        return [np.arange(len(keys))]
     groups = {}
     for t, k in enumerate(keys):
         groups.setdefault(k, []).append(t)
     return [np.array(v) for v in groups.values()]
 
 
-def _smooth_group(lm, sm, sel, poly, xs, out):
-    """The branches sm[sel] (one candidate-grid shape), their spans' minimum over branches."""
-    stacks, key_of, rows = poly
-    for ga in _split_by_point(sm["a"][sel], stacks, key_of):
-        for gb in _split_by_point(sm["b"][sel][ga], stacks, key_of):
-            s = sel[ga][gb]
-            _smooth_branches(lm, sm, s, _gather(stacks, key_of, rows, sm["a"][s]),
-                             _gather(stacks, key_of, rows, sm["b"][s]), xs, out)
+def _plan(lm: LevelModel, xs: list) -> dict:
+    """What of LevelModel.tables depends on the candidates' counts only (cached per level and
+    pattern of counts): the point groups, and per task (branches or spans whose start points
+    share a group, and end points) their indices, the groups and rows of their points, and the
+    spans' layout of branches."""
+    groups, key_of, rows = _point_groups(lm.nodes, xs)
+    xlen = np.array([len(x) for x in xs])
+    smooth, linear = [], []
+    for entry in lm._stacks.values():
+        for kind, tasks in (("smooth", smooth), ("linear", linear)):
+            t = entry.get(kind)
+            if t is None:
+                continue
+            la, lb = xlen[t["a"]], xlen[t["b"]]
+            for na, nb in sorted(set(zip(la.tolist(), lb.tolist()))):
+                sel = np.flatnonzero((la == na) & (lb == nb))
+                for ga in _split([key_of[int(i)] for i in t["a"][sel]]):
+                    for gb in _split([key_of[int(i)] for i in t["b"][sel][ga]]):
+                        s = sel[ga][gb]
+                        a, b = t["a"][s], t["b"][s]
+                        task = dict(t=t, s=s, ka=key_of[int(a[0])], ra=rows[a], kb=key_of[int(b[0])], rb=rows[b])
+                        if kind == "smooth":
+                            span = t["span"][s]
+                            spans, first, counts = np.unique(span, return_index=True, return_counts=True)
+                            task.update(spans=spans, first=first, counts=counts, slot=np.searchsorted(spans, span),
+                                        sb=np.flatnonzero(t["is_s"][s][:, 0, 0]))
+                        else:
+                            task.update(spans=t["span"][s])
+                        tasks.append(task)
+    return dict(groups=groups, smooth=smooth, linear=linear)
 
 
-def _smooth_branches(lm, sm, s, La, Lb, xs, out):
+def _stacked_tables(lm: LevelModel, xs: list) -> list:
+    """LevelModel.tables on the interpolated model, every span at once (span_tables per span)."""
+    key = tuple(len(x) for x in xs)
+    plan = lm._plans.get(key)
+    if plan is None:
+        plan = lm._plans[key] = _plan(lm, xs)
+    X = {k: np.stack([np.asarray(xs[i], float) for i in pts]) for k, (_, pts) in plan["groups"].items()}
+    out = [None] * len(lm.spans)
+    if plan["smooth"]:
+        poly = {k: _poly_stack(plan["groups"][k][0], X[k]) for k in X}
+        for task in plan["smooth"]:
+            _smooth_branches(lm, task, poly, X, out)
+    if plan["linear"]:
+        lin = {k: _linear_stack(plan["groups"][k][0], X[k]) for k in X}
+        for task in plan["linear"]:
+            _linear_spans(lm, task, lin, out)
+    return out
+
+
+def _smooth_branches(lm, task, poly, X, out):
+    """The branches of one task: every branch's tables, its spans' least-excess branch."""
+    sm, s = task["t"], task["s"]
+    La, Lb = poly[task["ka"]][task["ra"]], poly[task["kb"]][task["rb"]]
     LbT = np.transpose(Lb, (0, 2, 1))
     up = lambda T: La @ T[s] @ LbT  # noqa: E731
     n, N, is_s = sm["n"][s], sm["N"][s], sm["is_s"][s]
@@ -318,25 +327,20 @@ def _smooth_branches(lm, sm, s, La, Lb, xs, out):
         kin = np.where(is_s, np.exp(up(sm["li"])), 0.0)
     ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
     ex = np.where(ok, lm.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
-    if lm.valid is not None:
-        sb = np.flatnonzero(is_s[:, 0, 0])
-        if len(sb):
-            a, b = sm["a"][s[sb]], sm["b"][s[sb]]
-            xa = np.stack([np.asarray(xs[i], float) for i in a])
-            xb = np.stack([np.asarray(xs[i], float) for i in b])
-            v = lm.valid(sm["span"][s[sb]], n[sb, 0, 0], xa, xb)
-            if v is not None:
-                ex[sb] = np.where(~v, np.inf, ex[sb])
+    sb = task["sb"]
+    if lm.valid is not None and len(sb):
+        xa, xb = X[task["ka"]][task["ra"][sb]], X[task["kb"]][task["rb"][sb]]
+        v = lm.valid(sm["span"][s[sb]], n[sb, 0, 0], xa, xb)
+        if v is not None:
+            ex[sb] = np.where(~v, np.inf, ex[sb])
     k0, k1 = np.where(ok, k0, 0.0), np.where(ok, k1, 0.0)
-    span, rank = sm["span"][s], sm["rank"][s]
-    spans, first, counts = np.unique(span, return_index=True, return_counts=True)
+    spans, first, counts = task["spans"], task["first"], task["counts"]
     if np.all(counts == 1):
         for t, j in zip(first, spans):
             out[j] = (ex[t], k0[t], k1[t])
         return
-    slot = np.searchsorted(spans, span)
     pad = np.full((len(spans), int(counts.max())) + ex.shape[1:], np.inf)
-    pad[slot, rank - rank[first][slot]] = ex
+    pad[task["slot"], sm["rank"][s]] = ex
     row = first[:, None, None] + np.argmin(pad, axis=1)      # (spans, xa, xb): a span's branches are
     ia, ib = np.indices(ex.shape[1:])                         # consecutive in s
     picked = [T[row, ia[None], ib[None]] for T in (ex, k0, k1)]
@@ -344,21 +348,18 @@ def _smooth_branches(lm, sm, s, La, Lb, xs, out):
         out[j] = (picked[0][t], picked[1][t], picked[2][t])
 
 
-def _linear_group(lm, li, sel, lin, out):
-    stacks, key_of, rows = lin
-    for ga in _split_by_point(li["a"][sel], stacks, key_of):
-        for gb in _split_by_point(li["b"][sel][ga], stacks, key_of):
-            s = sel[ga][gb]
-            La = _gather(stacks, key_of, rows, li["a"][s])
-            Lb = _gather(stacks, key_of, rows, li["b"][s])
-            LbT = np.transpose(Lb, (0, 2, 1))
-            feasible = np.isfinite(li["excess"][s])
-            tabs = [La @ np.where(feasible, li[k][s], 0.0) @ LbT for k in ("excess", "c0", "c1", "ci")]
-            bad = (La > 0).astype(float) @ (~feasible).astype(float) @ np.transpose(Lb > 0, (0, 2, 1)).astype(float) > 0
-            ex = np.where(bad, np.inf, np.maximum(tabs[0], 0.0))
-            cost = lm.span_cost(ex, tabs[3])
-            for t, j in enumerate(li["span"][s]):
-                out[j] = (cost[t], tabs[1][t], tabs[2][t])
+def _linear_spans(lm, task, lin, out):
+    """The piecewise-linear spans of one task (_linear_tables, all at once)."""
+    li, s = task["t"], task["s"]
+    La, Lb = lin[task["ka"]][task["ra"]], lin[task["kb"]][task["rb"]]
+    LbT = np.transpose(Lb, (0, 2, 1))
+    feasible = np.isfinite(li["excess"][s])
+    tabs = [La @ np.where(feasible, li[k][s], 0.0) @ LbT for k in ("excess", "c0", "c1", "ci")]
+    bad = (La > 0).astype(float) @ (~feasible).astype(float) @ np.transpose(Lb > 0, (0, 2, 1)).astype(float) > 0
+    ex = np.where(bad, np.inf, np.maximum(tabs[0], 0.0))
+    cost = lm.span_cost(ex, tabs[3])
+    for t, j in enumerate(task["spans"]):
+        out[j] = (cost[t], tabs[1][t], tabs[2][t])
 
 
 def _linear_tables(pairs, j: int, La, Lb) -> tuple:
