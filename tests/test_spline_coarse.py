@@ -155,3 +155,27 @@ def test_every_branch_is_a_member_at_every_pair():
             assert all(np.all(np.isfinite(t)) for t in (b.excess, b.c0, b.c1, b.param, b.ci))
             chosen = p.branch[j] == b.code
             assert np.array_equal(b.excess[chosen], p.excess[j][chosen])
+
+
+def test_the_check_and_the_next_levels_samples_in_one_batch():
+    """check_and_sample: J at the pick is cost_at's, and the next level's samples solved with
+    it are bitwise those the level solves alone (a problem's solution does not depend on its
+    batch), so a level that reuses them takes the same path."""
+    from explorer.spline.interp import chebyshev_nodes
+    from explorer.spline.search import check_and_sample, cost_at
+    from explorer.spline.spans import solve_pairs
+    spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == "gentle S")
+    pick = explorer.spline.circle_tangents(spec.points) + 0.01
+    s0, s1 = spec.span_points()
+    nodes = [chebyshev_nodes(7)] * spec.point_count
+    h = 0.03
+    J, n, nxt = check_and_sample(spec, pick, FAST, (h, nodes))
+    J0, n0 = cost_at(spec, pick, FAST)
+    alone = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, [pick[s0[j]] + h * nodes[s0[j]] for j in range(6)],
+                        [pick[s1[j]] + h * nodes[s1[j]] for j in range(6)], FAST, branches=True)
+    assert J == J0 and n == n0 + alone.solved and nxt.solved == alone.solved
+    for key in ("excess", "c0", "c1", "branch", "param", "ci"):
+        for u, v in zip(getattr(nxt, key), getattr(alone, key)):
+            assert np.array_equal(u, v, equal_nan=True)
+    assert [None if b is None else [x.code for x in b] for b in nxt.branches] == \
+        [None if b is None else [x.code for x in b] for b in alone.branches]

@@ -42,7 +42,7 @@ from ..model.splinespec import SplineSpec
 from . import dp
 from .interp import LevelModel, chebyshev_nodes, even_nodes
 from .polish import model_values, polish
-from .spans import CHORD_TOL, solve_flat, solve_pairs
+from .spans import CHORD_TOL, Pairs, solve_flat, solve_pairs
 from .tangents import ESTIMATES
 
 
@@ -261,6 +261,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
     converged = not np.any(~user)
     free = ~user
     reason = "every tangent fixed" if converged else ""
+    pending = None                  # (h, phi, Pairs): this level's samples, solved with the last check
     for level in range(max_levels if not converged else 0):
         model_level = opt.interpolated                    # tables interpolated from samples
         g = grid if (level == 0 or not model_level) else fine
@@ -268,8 +269,13 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
         edge = 1.0 - 1.5 * 2.0 / (len(g) - 1)
         A = [wrap_angles(phi[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
         B = [wrap_angles(phi[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
-        pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, be, branches=model_level)
-        solved += pairs.solved
+        if pending is not None and pending[0] == h and np.array_equal(pending[1], phi):
+            pairs, sample_n = pending[2], 0             # counted with the check that solved them
+        else:
+            pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, be, branches=model_level)
+            sample_n = pairs.solved
+        pending = None
+        solved += sample_n
         if level == 0 and first:
             _check_feasible(spec, pairs, phi, be)
         lm = _level_model(spec, pairs, nodes, model_level, phi, h)
@@ -301,7 +307,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             if level == 0 and first:
                 raise DLACError(f"{spec.label()}: no chain of feasible spans at the candidate tangents "
                                 f"(every span has feasible pairs, but no choice makes all of them feasible)")
-            levels.append(Level(pairs.solved, J, model, math.nan, 0.0, h, (), False))
+            levels.append(Level(sample_n, J, model, math.nan, 0.0, h, (), False))
             h *= 0.25
             continue
         if model_level and opt.polish and any(lm.smooth(j) for j in range(K)):   # Newton on the model
@@ -315,13 +321,17 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             J_new, n = J, 0
         elif not model_level:           # every candidate solved: the DP's cost is the pick's true J
             J_new, n = model, 0
-        else:
-            J_new, n = cost_at(spec, wrap_angles(pick), be)
+        else:                           # the check; with it the next level's samples if the pick is
+            h_next = (min(2.0 * h, opt.window) if (at_edge or step > 0.5 * h)     # taken and well predicted
+                      else min(h, max(h * zoom, 4.0 * step)))
+            ahead = (h_next, [np.zeros(1) if user[i] else sampled for i in range(P)]) \
+                if level + 1 < max_levels else None
+            J_new, n, ahead_pairs = check_and_sample(spec, wrap_angles(pick), be, ahead)
             solved += n
         accepted = J_new < J or (not math.isfinite(J) and math.isfinite(J_new))
         pred = J - model
         rho = (J - J_new) / pred if (pred > 0 and math.isfinite(J)) else (1.0 if accepted else -1.0)
-        levels.append(Level(pairs.solved + n, J, model, J_new, step, h, cuts[-1], accepted))
+        levels.append(Level(sample_n + n, J, model, J_new, step, h, cuts[-1], accepted))
         gain = (J - J_new) / max(abs(J_new), 1e-300) if (accepted and math.isfinite(J)) else math.inf
         if accepted:
             last_move[free] = move[free]
@@ -342,6 +352,8 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             h = min(h, max(h * zoom, 4.0 * step))
         else:
             h *= 0.5
+        if accepted and n and ahead_pairs is not None and h == h_next:
+            pending = (h, phi, ahead_pairs)
         resolved = 2.0 * h / (len(g) - 1) <= tol or (model_level and opt.polish and h <= POLISHED)
         if resolved and np.all(last_move <= tol):
             converged, reason = True, f"no tangent moved more than tol = {tol:g}"
@@ -364,6 +376,28 @@ def cost_at(spec: SplineSpec, phi: np.ndarray, backend) -> tuple[float, int]:
     ex, k0, k1, kin, _ = solve_flat(spec.points, s0, s1, spec.N, spec.alpha, np.arange(spec.span_count), phi[s0],
                                     phi[s1], backend)
     return true_cost(spec, ex, k0, k1, kin)[0], int(np.count_nonzero(_sent(spec, phi)))
+
+
+def check_and_sample(spec: SplineSpec, pick: np.ndarray, backend, ahead=None):
+    """cost_at(spec, pick) and, with ahead = (h, nodes), the samples of the level that would
+    follow an accepted, well-predicted pick (window pick + h nodes, as _stage builds them), in
+    the same batch: (J, problems, that level's Pairs or None).  The level uses them where the
+    trust region's h turns out to be that h (a problem's solution does not depend on its batch)."""
+    if ahead is None:
+        J, n = cost_at(spec, pick, backend)
+        return J, n, None
+    s0, s1 = spec.span_points()
+    K = spec.span_count
+    h, nodes = ahead
+    A = [pick[s0[j]:s0[j] + 1] for j in range(K)] + [wrap_angles(pick[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
+    B = [pick[s1[j]:s1[j] + 1] for j in range(K)] + [wrap_angles(pick[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
+    both = solve_pairs(spec.points, np.concatenate([s0, s0]), np.concatenate([s1, s1]),
+                       np.concatenate([spec.N, spec.N]), spec.alpha, A, B, backend, branches=True)
+    J = true_cost(spec, *(np.array([t[0, 0] for t in tab[:K]]) for tab in (both.excess, both.c0, both.c1, both.ci)))[0]
+    checked = int(np.count_nonzero(_sent(spec, pick)))
+    nxt = Pairs(*(tab[K:] for tab in (both.excess, both.c0, both.c1, both.branch, both.param, both.ci)),
+                both.solved - checked, None if both.branches is None else both.branches[K:])
+    return J, both.solved, nxt
 
 
 def _sent(spec: SplineSpec, phi: np.ndarray) -> np.ndarray:
