@@ -48,6 +48,9 @@ from .tangents import ESTIMATES
 
 SEARCHES = ("fast", "grid", "newton")
 POLISHED = 1e-3            # a window this small (radians) is resolved by Newton on its model
+AHEAD = 2048               # the next level's samples go with a check where they are at most this many
+                           # problems (a call's fixed cost, 3-10 ms on PoCL, is some 200-700 problems'
+                           # solve; a missed guess, 1 in 7 on the bench wave, wastes them)
 
 
 @dataclass(frozen=True)
@@ -324,8 +327,9 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
         else:                           # the check; with it the next level's samples if the pick is
             h_next = (min(2.0 * h, opt.window) if (at_edge or step > 0.5 * h)     # taken and well predicted
                       else min(h, max(h * zoom, 4.0 * step)))
-            ahead = (h_next, [np.zeros(1) if user[i] else sampled for i in range(P)]) \
-                if level + 1 < max_levels else None
+            nxt = [np.zeros(1) if user[i] else sampled for i in range(P)]
+            small = sum(len(nxt[s0[j]]) * len(nxt[s1[j]]) for j in range(K)) <= AHEAD
+            ahead = (h_next, nxt) if (small and level + 1 < max_levels) else None
             J_new, n, ahead_pairs = check_and_sample(spec, wrap_angles(pick), be, ahead)
             solved += n
         accepted = J_new < J or (not math.isfinite(J) and math.isfinite(J_new))
