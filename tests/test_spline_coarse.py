@@ -86,13 +86,13 @@ def test_fast_reaches_the_grid_optimum_on_the_all_C_rows(name):
     assert fast.max_relative_jump() <= 1e-2
 
 
-def _gentle_level(h=0.05):
-    """A level model of the scene's gentle S (C and S spans) at its start tangents, point 3 held."""
+def _gentle_level(h=0.05, name="gentle S"):
+    """A level model of a scene row (the gentle S: C and S spans) at its start tangents, point 3 held."""
     from explorer.spline.interp import chebyshev_nodes
     from explorer.spline.search import _level_model
     from explorer.spline.spans import solve_pairs
-    spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == "gentle S")
-    phi = explorer.spline.circle_tangents(spec.points)
+    spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == name)
+    phi = explorer.spline.circle_tangents(spec.points, spec.closed)
     s0, s1 = spec.span_points()
     user = np.zeros(spec.point_count, bool)
     user[3] = True
@@ -122,11 +122,13 @@ def test_the_level_model_of_all_spans_is_the_per_span_one():
                 assert u.shape == v.shape and np.array_equal(u, v)
 
 
-def test_the_polish_solves_sparse_as_dense(monkeypatch):
-    """Beyond DENSE free points the LM system is solved sparse: the same offsets as dense."""
+@pytest.mark.parametrize("name", ["gentle S", "closed row"])
+def test_the_polish_solves_sparse_as_dense(monkeypatch, name):
+    """Beyond DENSE free points the LM system is solved sparse (an open spline's band, a closed
+    one's band and corners): the same offsets as dense."""
     from explorer.spline import polish as pm
     from explorer.spline.search import joint_spans, joint_points, scale_of, true_cost
-    spec, lm, user = _gentle_level()
+    spec, lm, user = _gentle_level(name=name)
     lam = spec.weight * scale_of(spec) ** 2
     into, out = joint_spans(spec)
     joints = list(zip(into, out, joint_points(spec)))
