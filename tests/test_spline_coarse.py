@@ -88,11 +88,11 @@ def test_fast_reaches_the_grid_optimum_on_the_all_C_rows(name):
 
 def _gentle_level(h=0.05, name="gentle S"):
     """A level model of a scene row (the gentle S: C and S spans) at its start tangents, point 3 held."""
-    from explorer.spline.interp import chebyshev_nodes
-    from explorer.spline.search import _level_model
-    from explorer.spline.spans import solve_pairs
+    from explorer.splines.interp import chebyshev_nodes
+    from explorer.splines.search import _level_model
+    from explorer.splines.spans import solve_pairs
     spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == name)
-    phi = explorer.spline.circle_tangents(spec.points, spec.closed)
+    phi = explorer.splines.circle_tangents(spec.points, spec.closed)
     s0, s1 = spec.span_points()
     user = np.zeros(spec.point_count, bool)
     user[3] = True
@@ -126,8 +126,8 @@ def test_the_level_model_of_all_spans_is_the_per_span_one():
 def test_the_polish_solves_sparse_as_dense(monkeypatch, name):
     """Beyond DENSE free points the LM system is solved sparse (an open spline's band, a closed
     one's band and corners): the same offsets as dense."""
-    from explorer.spline import polish as pm
-    from explorer.spline.search import joint_spans, joint_points, scale_of, true_cost
+    from explorer.splines import polish as pm
+    from explorer.splines.search import joint_spans, joint_points, scale_of, true_cost
     spec, lm, user = _gentle_level(name=name)
     lam = spec.weight * scale_of(spec) ** 2
     into, out = joint_spans(spec)
@@ -163,11 +163,11 @@ def test_the_check_and_the_next_levels_samples_in_one_batch():
     """check_and_sample: J at the pick is cost_at's, and the next level's samples solved with
     it are bitwise those the level solves alone (a problem's solution does not depend on its
     batch), so a level that reuses them takes the same path."""
-    from explorer.spline.interp import chebyshev_nodes
-    from explorer.spline.search import check_and_sample, cost_at
-    from explorer.spline.spans import solve_pairs
+    from explorer.splines.interp import chebyshev_nodes
+    from explorer.splines.search import check_and_sample, cost_at
+    from explorer.splines.spans import solve_pairs
     spec = next(sp for sp in load_scene("scenes/spline.toml").splines if sp.name == "gentle S")
-    pick = explorer.spline.circle_tangents(spec.points) + 0.01
+    pick = explorer.splines.circle_tangents(spec.points) + 0.01
     s0, s1 = spec.span_points()
     nodes = [chebyshev_nodes(7)] * spec.point_count
     h = 0.03

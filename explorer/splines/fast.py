@@ -2,13 +2,13 @@
 
 1. **Coarse round**: every free point gets M evenly spaced candidates phi_i + h [-1, 1] (h =
    `window`, the centre among them); all spans' M x M candidate pairs are ONE solve_batch call
-   (columns built with numpy, explorer.spline.spans.solve_flat), and the DP on pairs of
-   candidates (explorer.spline.dp, numpy arrays (K, M, M)) picks the chain of least J.
+   (columns built with numpy, explorer.splines.spans.solve_flat), and the DP on pairs of
+   candidates (explorer.splines.dp, numpy arrays (K, M, M)) picks the chain of least J.
 2. **Refining rounds** (`rounds`): the window shrinks to `M_refine` candidates spanning two of the
    last round's grid steps around its pick; one batch and one DP a round.  The rounds follow a
    continuation in the weight (w_r = w / 10^(rounds - r), never below `continuation`), so the
    coarse grids see the basin of the small weight and the last round the narrow valley of w.
-3. **Newton** (explorer.spline.newton.newton_phase): from the last pick, one batch an iteration
+3. **Newton** (explorer.splines.newton.newton_phase): from the last pick, one batch an iteration
    (every span's 6-point stencil and the line search's trials), to the continuous minimiser.
 
 A closed spline's cycle is cut at two consecutive points held at their current angles, in two

@@ -1,6 +1,6 @@
 """The G2 polish: the joints' curvature jumps, and the natural ends' conditions, driven to zero.
 
-After the search (which weighs the jumps by w, explorer.spline.search) the tangents are moved
+After the search (which weighs the jumps by w, explorer.splines.search) the tangents are moved
 by Newton's method on the equations (docs/spline.md (140)-(144))
 
     F_j(phi) = L (c0_(j) - c1_(j-1)) = 0             every joint j            (140)
@@ -8,7 +8,7 @@ by Newton's method on the equations (docs/spline.md (140)-(144))
     F_e(phi) = (3 - u1) / 2 = 0                      a natural end            (143)
 
 with u0 = (q_1 / q_0)^a of the first span and u1 = (q_(N-1) / q_N)^a of the last
-(explorer.spline.spans.end_ratios).  Clamped ends are fixed tangents; with natural or clamped
+(explorer.splines.spans.end_ratios).  Clamped ends are fixed tangents; with natural or clamped
 ends the system is square (one equation a free tangent), with a free end it has fewer equations
 than unknowns and each step is the least-norm one (144), so the tangents move as little as G2
 needs and the energy stays at the search's minimum to second order.  Every span's residual
@@ -134,7 +134,7 @@ def _two_sided(spec, span, a, b, want):
 
 def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
     """The States of T sets of tangents (phis (T, P)), one batch; (states, problems).  codes:
-    (T, K) each span's branch (explorer.spline.spans.solve_coded; -1: the chosen member; >= TWO:
+    (T, K) each span's branch (explorer.splines.spans.solve_coded; -1: the chosen member; >= TWO:
     the two-sided S member at that edge, solved on the host, (145)), None: the chosen members."""
     T, K = len(phis), spec.span_count
     s0, s1 = spec.span_points()

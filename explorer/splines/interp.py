@@ -68,7 +68,7 @@ class LevelModel:
     """The tables of every span of one level as functions of the points' offsets (units of h).
 
     spans: (start point, end point) of each span; nodes: each point's sample nodes; branches:
-    per span its branches feasible at every pair (explorer.spline.spans.Branch), or None (the
+    per span its branches feasible at every pair (explorer.splines.spans.Branch), or None (the
     span is not smooth, see the module doc); N: each span's N; interpolated False: the samples
     are the DP candidates (tables as solved); valid(span, n, xa, xb): for S branches n of the
     spans `span` (arrays, one a branch; xa, xb: (branches, candidates)), where each is a member

@@ -2,7 +2,7 @@
 
 J(phi) = sum_i X_i(phi_a, phi_b) + lam sum_j r_j^2 (+ lam sum_S (2 ci)^2 with spec.inflection),
 r_j = c0_(out) - c1_(into) the curvature jump at joint j (Remark 5.1), lam = w L^2 (see
-explorer.spline.search).  Every span's X, c0, c1 and ci are solved at its current pair and at
+explorer.splines.search).  Every span's X, c0, c1 and ci are solved at its current pair and at
 five neighbours (a 6-point stencil, step eps: (0,0), (+-1,0), (0,+-1), (1,1)); central
 differences give their gradients and second derivatives (the mixed one forward), so J's
 gradient g and its full Hessian H (2 lam (grad r grad r^T + r Hess r) for the joints) are
@@ -262,7 +262,7 @@ def joint_points_of(spec) -> np.ndarray:
 def newton(spec, be, phi0: np.ndarray, *, lam: float, lam_i: float, into, out, tol: float, window: float,
            eps: float, max_iter: int, rounds: int = 60):
     """Tangents from phi0; returns (phi, J, iterations, problems solved, converged, reason).
-    Newton to a smooth minimum, then coordinate rounds (explorer.spline.newton.coordinate_round,
+    Newton to a smooth minimum, then coordinate rounds (explorer.splines.newton.coordinate_round,
     colours 0, 1, 2) that step over the branch edges Newton stops at, Newton again after a move."""
     user = np.zeros(spec.point_count, bool)
     user[list(spec.fixed)] = True

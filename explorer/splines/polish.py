@@ -2,7 +2,7 @@
 
 The DP picks from a grid; where the weight w is large the joint term makes J a narrow valley
 (the curvature jumps vanish on a surface of the tangents), which a grid resolves badly.  The
-model (explorer.spline.interp.LevelModel: polynomials along one branch of each span) is
+model (explorer.splines.interp.LevelModel: polynomials along one branch of each span) is
 smooth, so Levenberg-Marquardt steps on it converge to its minimiser in a few iterations:
 derivatives of each span's excess and end curvatures by central differences of the model on a
 3 x 3 stencil, the joint term Gauss-Newton (2 lam grad r grad r^T, r the jump), each step kept

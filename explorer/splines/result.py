@@ -59,7 +59,7 @@ class SplineResult:
     spec: SplineSpec
     tangents: np.ndarray            # radians, one a point
     spans: list                     # SpanResult, one a span
-    energy: float                   # J: fairing + joint term + inflection term (explorer.spline.search)
+    energy: float                   # J: fairing + joint term + inflection term (explorer.splines.search)
     fairing: float                  # sum of the spans' excess energies
     joint_term: float               # w sum (L jump)^2 over the joints
     joints: np.ndarray              # the joint points
@@ -71,7 +71,7 @@ class SplineResult:
     backend: str = "numpy"
     stop_reason: str = ""
     inflection_term: float = 0.0    # w sum (L 2 ci)^2 over the S spans (spec.inflection)
-    g2_residual: float | None = None    # |F| of the G2 polish (explorer.spline.g2), None: not run
+    g2_residual: float | None = None    # |F| of the G2 polish (explorer.splines.g2), None: not run
     _batch: object = None
     _families: list | None = None
     _two_sided: dict = field(default_factory=dict)      # span -> its two-sided Solution (the G2 polish's)
@@ -164,8 +164,8 @@ class SplineResult:
 def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: int = 0, levels=(),
              converged: bool = True, codes=None) -> SplineResult:
     """The spline at the given tangents: each span's chosen (minimum-energy) dLAC, one batch;
-    codes: per span the branch (explorer.spline.spans.solve_coded's code) of its member instead,
-    where it has an ok one, or a two-sided S member (explorer.spline.g2.two_code, docs/spline.md
+    codes: per span the branch (explorer.splines.spans.solve_coded's code) of its member instead,
+    where it has an ok one, or a two-sided S member (explorer.splines.g2.two_code, docs/spline.md
     (145)): the G2 polish's."""
     be = get_backend(backend) if isinstance(backend, str) else backend
     phi = np.asarray(tangents, np.float64)

@@ -6,14 +6,14 @@ point of a closed one)
     J(phi) = sum_i X_i  +  w sum_j (L (c0_(j) - c1_(j-1)))^2
 
 with X_i the span's excess fairing energy ((87)/(89) minus 2N_i: 0 for a circular arc, see
-explorer.spline.spans), c1_(j-1) and c0_(j) the discrete curvature (Remark 5.1) on the last
+explorer.splines.spans), c1_(j-1) and c0_(j) the discrete curvature (Remark 5.1) on the last
 segment of the span into point j and on the first segment of the span out of it, and L the mean
 chord (so both terms are free of the drawing's scale).
 
 Each level: every free point gets a window phi_i + h [-1, 1]; `samples` candidates in it
 (Chebyshev points) are solved, all spans' pairs in ONE solve_batch call; the tables are carried
-to M evenly spaced DP candidates (explorer.spline.interp; `samples=None` solves all M and needs
-no interpolation); dynamic programming on pairs of candidates (explorer.spline.dp) picks the
+to M evenly spaced DP candidates (explorer.splines.interp; `samples=None` solves all M and needs
+no interpolation); dynamic programming on pairs of candidates (explorer.splines.dp) picks the
 angles, and their true J is checked (one problem a span).  The window is a trust region: a pick
 that lowers J is taken; h shrinks by `shrink` around a pick inside the window that the model
 predicted well (rho = actual / predicted decrease > 3/4) - to four times its step, at most
@@ -58,7 +58,7 @@ class SearchOptions:
     M: int = 64                     # DP candidates per point of the first level (and the start)
     samples: int | None = 7         # solved candidates per point of a level (None: the DP's, every one solved)
     M_fine: int = 16                # DP candidates per point of the later levels
-    polish: bool = True             # Newton on each level's model from the DP's pick (explorer.spline.polish)
+    polish: bool = True             # Newton on each level's model from the DP's pick (explorer.splines.polish)
     window: float = 0.5             # initial half-width of every window (radians)
     shrink: float = 0.125           # window factor per level
     tol: float = 1e-6               # radians
@@ -70,13 +70,13 @@ class SearchOptions:
     continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
     stage_tol: float = 1e-4         # tol of the stages before the last
     restart: float = 0.05           # the window (radians) a later stage starts with
-    search: str = "grid"            # fast: coarse-to-fine DP + Newton (explorer.spline.fast); grid: these
-                                    # levels; newton: Newton on J from the start (explorer.spline.newton)
+    search: str = "grid"            # fast: coarse-to-fine DP + Newton (explorer.splines.fast); grid: these
+                                    # levels; newton: Newton on J from the start (explorer.splines.newton)
     M_coarse: int = 9               # fast: candidates per point of the coarse round
     rounds: int = 3                 # fast: refining DP rounds
     M_refine: int = 5               # fast: candidates per point of a refining round
     eps: float = 1e-6               # newton: the stencil step (radians)
-    g2: bool = True                 # the G2 polish after the search (explorer.spline.g2)
+    g2: bool = True                 # the G2 polish after the search (explorer.splines.g2)
     g2_tol: float = 1e-9            # its target |F| (L x the joints' jumps, the natural ends' (142)/(143))
     g2_scatter: int = 0             # random starts of the polish where its own starts miss G2 (0: none)
 
