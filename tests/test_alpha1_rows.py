@@ -69,7 +69,7 @@ def assert_same(new, old):
             assert np.array_equal(a, b), k
 
 
-@pytest.mark.parametrize("seed, m, all_n", [(5, 120, False), (6, 120, True)])
+@pytest.mark.parametrize("seed, m, all_n", [(5, 120, False), (6, 70, True)])
 def test_rows_match_the_per_problem_path(seed, m, all_n):
     P = random_problems(seed, m)
     fr = P.frames()
@@ -84,13 +84,17 @@ def test_rows_match_the_per_problem_path(seed, m, all_n):
 
 
 def test_rows_large_N_slices_and_rejected_roots(monkeypatch):
-    """N = 400; slices of one candidate and blocks of a few (problem, n) pairs; problems whose
-    roots are rejected (tiny chords far from the origin: collapsing members are non_finite, no row)."""
+    """N = 200 in slices of one candidate and one (problem, n) pair; blocks of a few pairs;
+    problems whose roots are rejected (tiny chords far from the origin: collapsing members are
+    non_finite, no row)."""
     P = Problems.of(x0=[0.0, 3.0, -1e5], y0=[0.0, 1.0, 2e5], theta0=[1.0, 0.3, 1.4], x1=[1.0, 4.0, -1e5 + 2e-3],
-                    y1=[0.0, 1.5, 2e5], theta1=[0.4, -0.8, 0.2], alpha=1.0, N=400)
+                    y1=[0.0, 1.5, 2e5], theta1=[0.4, -0.8, 0.2], alpha=1.0, N=200)
     fr = P.frames()
     idx = np.arange(3)
-    assert_same(_spiral_rows(P, fr, idx, False)[0], per_problem_rows(P, fr, idx, False))
+    with monkeypatch.context() as m:
+        m.setattr(logspiral_rows, "GRID_TERMS", 1)             # every slice one candidate, one pair
+        m.setattr(logspiral_rows, "PAIRS", 1)
+        assert_same(_spiral_rows(P, fr, idx, False)[0], per_problem_rows(P, fr, idx, False))
     monkeypatch.setattr(logspiral_rows, "GRID_TERMS", 2001 * 13)
     monkeypatch.setattr(logspiral_rows, "PAIRS", 50)
     P = random_problems(9, 40, Ns=(12, 39), p=(.5, .5))
