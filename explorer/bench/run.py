@@ -136,6 +136,14 @@ class Bench:
             self.cfg["budget_s"] = float(budget_s)
         self.repeats = self.cfg["repeats"]
         self.log = log or (lambda msg: None)
+        self.entry: dict = {}     # {(name, float_type): the backend's entry of the result} (run_bench)
+
+    def note_compile(self, be, warm: float, median: float) -> None:
+        """The first call of a backend builds its kernels: its excess over the median (compile_s)."""
+        e = self.entry[(be.name, be.float_type)]
+        if not e.get("_first_done"):
+            e["compile_s"] = max(0.0, warm - median)
+            e["_first_done"] = True
 
     def over_budget(self, est: float | None, repeats: int | None = None) -> str | None:
         """The skip reason where the estimated time per call exceeds the budget, else None."""
@@ -209,7 +217,87 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
     gpu: the GPU preset (GPU-sized workloads, the numpy reference at small sizes); workloads:
     a subset of WORKLOADS (the peer row comes with c_solve)."""
     bench = Bench(quick, budget_s, log, gpu=gpu)
-    cfg = bench.cfg
+    out = _header(bench.cfg, quick, gpu)
+    objs = _start_backends(backends, floats, out["backends"])
+    bench.entry = {(b["name"], b["float_type"]): b for b in out["backends"]}
+    log = bench.log
+    if "throughput" in workloads:
+        out["throughput"] = throughput_rows(bench, objs)
+    if "s_solve" in workloads:
+        out["s_solve"] = s_solve_rows(bench, objs)
+    if "s_family" in workloads:
+        out["s_family"] = s_family_rows(bench, objs)
+    peer = Peer(bench, bench.cfg["peer_fits"] if "c_solve" in workloads else 0)
+    if "c_solve" in workloads:
+        out["c_solve"] = c_solve_rows(bench, objs, peer)
+    rates = _stage_rates(out)
+    if "end_to_end" in workloads:
+        out["end_to_end"] = end_to_end(bench, objs, bench.entry, log=log, rates=rates)
+    if "memory" in workloads:
+        out["memory"] = sweep_memory(bench.cfg["memory_problems"], objs, bench.entry, log=log)
+    if "spline" in workloads:
+        out["spline"] = spline_rows(bench, objs, rates, log=log)
+    if "viewer" in workloads:
+        out["viewer"] = viewer_rows(bench, objs, log=log)
+    if "design_map" in workloads:
+        out["design_map"] = design_map_rows(bench, objs, log=log)
+    for b in out["backends"]:
+        b.pop("_first_done", None)
+    out["peer"] = peer.rows()
+    if not out["peer"] and "c_solve" in workloads:
+        out["notes"].append("pyclothoids is not installed: no peer row")
+    return out
+
+
+def _header(cfg: dict, quick: bool, gpu: bool) -> dict:
+    """The result's head (date, host, versions, settings, notes) and its empty sections, in the
+    order the JSON keeps."""
+    return dict(version=1, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"),
+                host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
+                versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
+                points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[],
+                c_solve=[], peer=[], end_to_end=[], memory=[], spline=[], viewer=[], design_map=[],
+                notes=_notes(cfg["repeats"]))
+
+
+def _notes(repeats: int) -> list[str]:
+    return [
+        f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
+        f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
+        f"then the median of {repeats} timed calls",
+        "segment-evaluations: N + 1 per evaluation point (the paper's terms of (79)/(80)), "
+        "whatever a kernel skips",
+        "device backends: throughput timed with inputs resident on the device; s_solve and c_solve "
+        "timed as host calls (numpy in, numpy out)",
+        "s_solve: the pipeline's S stage on the problems (solve_s: s_family_solve in slices, the rows "
+        "assembled, the host's checks), as a sweep runs it; one row per alpha mix: alpha<1 = "
+        f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
+        "s_family: the backend's s_family_solve alone, problems in (theta0, theta1, N, p, ell built "
+        "beforehand, untimed): the candidates (82) near (85) and their constraints, those inside (85) "
+        "solved, every root, z, q0, energies, the collapse check, the choice; one work-item per problem "
+        "on GPUs, the composition of s_solve and s_choose elsewhere",
+        "c_solve includes the vertices; one row per alpha mix as s_solve (either alpha: the signs of (72) "
+        "at -S and S, since one sign change of the sines means at most one root; no grid)",
+        "c_solve on OpenCL CPU drivers writes the vertices and outputs into arrays of a pool of six (two "
+        "calls' worth), reused once the caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
+        "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "
+        "measured 2.6-2.9 against 2.1-2.2 us/curve, float64, 10^4 curves, alpha < 1)",
+        "s_solve and c_solve rows time the pipeline's stages (explorer.pipeline.solve.solve_s / "
+        "solve_c: the backend's calls in slices, the rows gathered)",
+        "end_to_end: `dlac sweep SCENE -o OUT` as the command runs it (explorer.io.parquet.sweep_scene: "
+        "scene file -> problem columns -> solve -> Parquet file, atomically), in this warm process "
+        "(interpreter start and kernel builds apart), median of e2e_repeats; kernel_only_us: the "
+        "backend's fused calls alone on the same problems, inputs built beforehand; ratio = "
+        "end-to-end / kernel-only; scene_share: the scene's expansion over the end-to-end time; "
+        "the peer on the same world data (at most e2e_peer_max fits)",
+        "memory: peak resident memory (ru_maxrss) of a fresh `dlac sweep` process of memory_problems "
+        "S problems (N = 39), interpreter, libraries and kernel builds included"]
+
+
+def _start_backends(backends: list[str] | None, floats, entries: list) -> dict:
+    """{(name, float32): backend} for every run (numpy always, float64 only: every ratio's
+    basis); one entry per run appended to entries (its load time, or the error that stopped it)."""
     infos = {b.name: b for b in backend_infos()}
     names = backends or list(infos)
     if "numpy" not in names:
@@ -220,65 +308,45 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
             runs.append((name, False))
             continue
         runs.extend((name, ft == "float32") for ft in floats)
-    out = dict(version=1, date=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-               quick=bool(quick), preset="gpu" if gpu else ("quick" if quick else "full"), host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
-               versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
-               points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[], c_solve=[],
-               peer=[], end_to_end=[], memory=[], spline=[], viewer=[], design_map=[], notes=[
-                   f"each measurement: one untimed call (the first of a backend builds its kernels: compile_s), "
-                   f"where calls are short more untimed calls for {WARMUP_S:g} s (idle cores come up to speed), "
-                   f"then the median of {cfg['repeats']} timed calls",
-                   "segment-evaluations: N + 1 per evaluation point (the paper's terms of (79)/(80)), "
-                   "whatever a kernel skips",
-                   "device backends: throughput timed with inputs resident on the device; s_solve and c_solve "
-                   "timed as host calls (numpy in, numpy out)",
-                   "s_solve: the pipeline's S stage on the problems (solve_s: s_family_solve in slices, the rows "
-                   "assembled, the host's checks), as a sweep runs it; one row per alpha mix: alpha<1 = "
-                   f"{S_MIXES[0][1]}, alpha>1 = {S_MIXES[1][1]} (the design range of LACs is mostly alpha < 1)",
-                   "s_family: the backend's s_family_solve alone, problems in (theta0, theta1, N, p, ell built "
-                   "beforehand, untimed): the candidates (82) near (85) and their constraints, those inside (85) "
-                   "solved, every root, z, q0, energies, the collapse check, the choice; one work-item per problem "
-                   "on GPUs, the composition of s_solve and s_choose elsewhere",
-                   "c_solve includes the vertices; one row per alpha mix as s_solve (either alpha: the signs of (72) "
-                   "at -S and S, since one sign change of the sines means at most one root; no grid)",
-                   "c_solve on OpenCL CPU drivers writes the vertices and outputs into arrays of a pool of six (two "
-                   "calls' worth), reused once the caller drops them: the warm-up call's result is held while the timed calls' results are dropped, "
-                   "as a sweep drops each batch after writing it (a caller that keeps every result pays fresh pages: "
-                   "measured 2.6-2.9 against 2.1-2.2 us/curve, float64, 10^4 curves, alpha < 1)",
-                   "s_solve and c_solve rows time the pipeline's stages (explorer.pipeline.solve.solve_s / "
-                   "solve_c: the backend's calls in slices, the rows gathered)",
-                   "end_to_end: `dlac sweep SCENE -o OUT` as the command runs it (explorer.io.parquet.sweep_scene: "
-                   "scene file -> problem columns -> solve -> Parquet file, atomically), in this warm process "
-                   "(interpreter start and kernel builds apart), median of e2e_repeats; kernel_only_us: the "
-                   "backend's fused calls alone on the same problems, inputs built beforehand; ratio = "
-                   "end-to-end / kernel-only; scene_share: the scene's expansion over the end-to-end time; "
-                   "the peer on the same world data (at most e2e_peer_max fits)",
-                   "memory: peak resident memory (ru_maxrss) of a fresh `dlac sweep` process of memory_problems "
-                   "S problems (N = 39), interpreter, libraries and kernel builds included"])
     objs = {}
     for name, f32 in runs:
         t = time.perf_counter()
         try:
             be = get_backend(name, float32=f32)
-        except Exception as e:  # noqa: BLE001 - a size a device cannot hold (memory) is reported, not fatal
-            out["backends"].append(dict(name=name, float_type="float32" if f32 else "float64", error=str(e)))
+        except Exception as e:  # noqa: BLE001 - a backend that cannot start is reported, not fatal
+            entries.append(dict(name=name, float_type="float32" if f32 else "float64", error=str(e)))
             continue
         objs[(name, f32)] = be
         info = infos.get(be.name)
-        out["backends"].append(dict(name=be.name, float_type=be.float_type, device=be.device_name,
-                                    kind=info.kind if info else "cpu", load_s=time.perf_counter() - t,
-                                    compile_s=0.0))
-    entry = {(b["name"], b["float_type"]): b for b in out["backends"]}
+        entries.append(dict(name=be.name, float_type=be.float_type, device=be.device_name,
+                            kind=info.kind if info else "cpu", load_s=time.perf_counter() - t, compile_s=0.0))
+    return objs
 
-    def note_compile(be, warm, median):
-        """The first call of a backend builds its kernels: its excess over the median."""
-        e = entry[(be.name, be.float_type)]
-        if not e.get("_first_done"):
-            e["compile_s"] = max(0.0, warm - median)
-            e["_first_done"] = True
 
-    # throughput
-    for N in (cfg["N"] if "throughput" in workloads else ()):
+def _failed(e: Exception) -> str:
+    return f"failed: {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+
+
+def _timed_row(bench, be, rows: list, label: str, row: dict, res, skip: str | None, keys, text) -> float | None:
+    """One measured row of a workload: the skip reason, or the median, the times and keys(median,
+    result); logged as `label: ` the skip reason or text(row), appended to rows. Returns the
+    median (None where skipped)."""
+    if skip:
+        row.update(skipped=skip)
+    else:
+        med, times, warm, result = res
+        bench.note_compile(be, warm, med)
+        row.update(median_s=med, times_s=times, **keys(med, result))
+    bench.log(f"{label}: " + (row.get("skipped") or text(row)))
+    rows.append(row)
+    return None if skip else med
+
+
+def throughput_rows(bench, objs) -> list[dict]:
+    """s_evaluate at every N and number of points (device backends: inputs resident); a backend's
+    larger sizes estimated from its last rate, the rest skipped after the first skip."""
+    rows = []
+    for N in bench.cfg["N"]:
         eval_ws = {}
         for (name, f32), be in objs.items():
             rate = None
@@ -296,160 +364,155 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
                         fn = be.s_evaluate_resident(*w)
                     except Exception as e:  # noqa: BLE001 - inputs the device cannot hold: reported
                         fn = e
-                if isinstance(fn, Exception):
-                    res, skip = None, f"failed: {type(fn).__name__}: {str(fn).splitlines()[0] if str(fn) else ''}"
-                else:
-                    res, skip = bench.measure(fn, segs / rate if rate else None)
-                if skip:
-                    row.update(skipped=skip)
-                else:
-                    med, times, warm, _ = res
-                    note_compile(be, warm, med)
-                    rate = segs / med
-                    row.update(median_s=med, times_s=times, seg_per_s=rate)
-                bench.log(f"throughput {be.name} {be.float_type} N={N} points={points}: "
-                          + (row.get("skipped") or f"{rate:.3g} seg/s"))
-                out["throughput"].append(row)
-                if skip:
+                res, skip = ((None, _failed(fn)) if isinstance(fn, Exception)
+                             else bench.measure(fn, segs / rate if rate else None))
+                med = _timed_row(bench, be, rows, f"throughput {be.name} {be.float_type} N={N} points={points}", row,
+                                 res, skip, lambda med, _, segs=segs: dict(seg_per_s=segs / med),
+                                 lambda r: f"{r['seg_per_s']:.3g} seg/s")
+                del fn
+                if med is None:
                     break
-            del fn
-    _ratios(out["throughput"], ("N", "points"), "seg_per_s", higher=True)
+                rate = segs / med
+    _ratios(rows, ("N", "points"), "seg_per_s", higher=True)
+    return rows
 
-    # S solve (each workload built once, shared by the backends)
-    s_cache: dict = {}
-    for (name, f32), be in (objs.items() if "s_solve" in workloads else ()):
-        on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
-        for mix, alphas in S_MIXES:
-            per_prob = None
-            for P in bench.sizes("s_problems", be.name) + (list(cfg["s_problems_gpu"]) if on_gpu else []):
-                skip = bench.over_budget(per_prob * P if per_prob else None)
-                if skip:                                    # not built either
-                    row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas),
-                               problems=P, skipped=skip)
-                    bench.log(f"s_solve {be.name} {be.float_type} {mix} problems={P}: {skip}")
-                    out["s_solve"].append(row)
-                    break
-                if (P, mix) not in s_cache:
-                    s_cache[(P, mix)] = s_workload(P, alphas=alphas)
-                w = s_cache[(P, mix)]
-                row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P,
-                           candidates=P * 38, solved=len(w["cands"]))
-                res, skip = bench.measure(lambda w=w, be=be: run_s_stage(be, w), per_prob * P if per_prob else None)
-                if skip:
-                    row.update(skipped=skip)
-                else:
-                    med, times, warm, (roots, chosen) = res
-                    note_compile(be, warm, med)
-                    per_prob = med / P
-                    row.update(median_s=med, times_s=times, us_per_problem=1e6 * per_prob, roots=roots, chosen=chosen)
-                bench.log(f"s_solve {be.name} {be.float_type} {mix} problems={P}: "
-                          + (row.get("skipped") or f"{1e6 * per_prob:.4g} us/problem"))
-                out["s_solve"].append(row)
-                if skip:
-                    break
-    del s_cache
-    _ratios(out["s_solve"], ("mix", "problems"), "us_per_problem", higher=False)
 
-    # S family solve, problems in (the problems' arrays built beforehand, untimed)
-    for (name, f32), be in (objs.items() if "s_family" in workloads else ()):
-        on_gpu = entry[(be.name, be.float_type)].get("kind") == "gpu"
+def _s_sizes(bench, be, key: str) -> list:
+    """A workload's sizes for a backend, GPUs' extra sizes (key_gpu) included."""
+    on_gpu = bench.entry[(be.name, be.float_type)].get("kind") == "gpu"
+    return bench.sizes(key, be.name) + (list(bench.cfg[f"{key}_gpu"]) if on_gpu else [])
+
+
+def _per_problem(med, result, P):
+    roots, chosen = result
+    return dict(us_per_problem=1e6 * med / P, roots=roots, chosen=chosen)
+
+
+def _us_per_problem(r):
+    return f"{r['us_per_problem']:.4g} us/problem"
+
+
+def s_solve_rows(bench, objs) -> list[dict]:
+    """The pipeline's S stage (run_s_stage) per backend, alpha mix and size (each workload built
+    once, shared by the backends; a size the last rate says cannot fit is neither built nor run)."""
+    rows, cache = [], {}
+    for (name, f32), be in objs.items():
         for mix, alphas in S_MIXES:
-            per_prob = None
-            for P in bench.sizes("s_family", be.name) + (list(cfg["s_family_gpu"]) if on_gpu else []):
+            per = None
+            for P in _s_sizes(bench, be, "s_problems"):
+                label = f"s_solve {be.name} {be.float_type} {mix} problems={P}"
                 row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P)
-                skip = bench.over_budget(per_prob * P if per_prob else None)
+                est = per * P if per else None
+                res, skip = None, bench.over_budget(est)
+                if not skip:
+                    if (P, mix) not in cache:
+                        cache[(P, mix)] = s_workload(P, alphas=alphas)
+                    w = cache[(P, mix)]
+                    row.update(candidates=P * 38, solved=len(w["cands"]))
+                    res, skip = bench.measure(lambda w=w, be=be: run_s_stage(be, w), est)
+                med = _timed_row(bench, be, rows, label, row, res, skip, lambda m, r, P=P: _per_problem(m, r, P),
+                                 _us_per_problem)
+                if med is None:
+                    break
+                per = med / P
+    _ratios(rows, ("mix", "problems"), "us_per_problem", higher=False)
+    return rows
+
+
+def s_family_rows(bench, objs) -> list[dict]:
+    """The backend's s_family_solve alone on the problems' arrays (built beforehand, untimed)."""
+    rows = []
+    for (name, f32), be in objs.items():
+        for mix, alphas in S_MIXES:
+            per = None
+            for P in _s_sizes(bench, be, "s_family"):
+                row = dict(backend=be.name, float_type=be.float_type, N=39, mix=mix, alphas=list(alphas), problems=P)
+                res, skip = None, bench.over_budget(per * P if per else None)
                 if not skip:
                     w = s_problems(P, alphas=alphas)
                     res, skip = bench.measure(lambda w=w, be=be: run_s_family(be, w), None)
-                if skip:
-                    row.update(skipped=skip)
-                else:
-                    med, times, warm, (roots, chosen) = res
-                    note_compile(be, warm, med)
-                    per_prob = med / P
-                    row.update(median_s=med, times_s=times, us_per_problem=1e6 * per_prob, roots=roots, chosen=chosen)
-                bench.log(f"s_family {be.name} {be.float_type} {mix} problems={P}: "
-                          + (row.get("skipped") or f"{1e6 * per_prob:.4g} us/problem"))
-                out["s_family"].append(row)
-                if skip:
+                med = _timed_row(bench, be, rows, f"s_family {be.name} {be.float_type} {mix} problems={P}", row,
+                                 res, skip, lambda m, r, P=P: _per_problem(m, r, P), _us_per_problem)
+                if med is None:
                     break
-    _ratios(out["s_family"], ("mix", "problems"), "us_per_problem", higher=False)
+                per = med / P
+    _ratios(rows, ("mix", "problems"), "us_per_problem", higher=False)
+    return rows
 
-    # C solve, each timed row with the peer timed beside it (the same seconds of this machine)
-    try:
-        import pyclothoids  # noqa: F401
-        peer_w = c_workload(cfg["peer_fits"]) if "c_solve" in workloads else None
-    except ImportError:
-        peer_w = None
 
-    def measure_peer():
+class Peer:
+    """pyclothoids' G1Hermite on the world-frame data of a C workload of `fits` curves, timed on
+    demand (none without pyclothoids or with fits = 0)."""
+
+    def __init__(self, bench, fits: int):
+        self.bench, self.w = bench, None
+        try:
+            import pyclothoids  # noqa: F401
+            self.w = c_workload(fits) if fits else None
+        except ImportError:
+            pass
+
+    def measure(self):
         """(median s, times) of the peer's fits, None without pyclothoids."""
-        if peer_w is None:
+        if self.w is None:
             return None
-        med, times, *_ = bench.measure(lambda: run_peer(peer_w["problems"]), None)[0]
+        med, times, *_ = self.bench.measure(lambda: run_peer(self.w["problems"]), None)[0]
         return med, times
 
-    c_cache: dict = {}
-    for (name, f32), be in (objs.items() if "c_solve" in workloads else ()):
+    def beside(self, per_curve_s: float) -> dict:
+        """The peer timed now, beside a C row of per_curve_s: its keys of that row."""
+        peer = self.measure()
+        if peer is None:
+            return {}
+        pu = 1e6 * peer[0] / len(self.w["problems"])
+        return dict(peer_us_per_fit=pu, vs_peer=pu / (1e6 * per_curve_s))
+
+    def rows(self) -> list[dict]:
+        """The peer's own row (timed now), none without pyclothoids."""
+        peer = self.measure()
+        if peer is None:
+            return []
+        med, times = peer
+        fits = len(self.w["problems"])
+        self.bench.log(f"peer pyclothoids: {1e6 * med / fits:.4g} us/fit")
+        return [dict(name="pyclothoids Clothoid.G1Hermite", fits=fits, median_s=med, times_s=times,
+                     us_per_fit=1e6 * med / fits, note="same world-frame G1 data as c_solve; parameters only, no vertices")]
+
+
+def c_solve_rows(bench, objs, peer: Peer) -> list[dict]:
+    """The pipeline's C kernel stage (run_c_stage) per backend, alpha mix and size, each timed row
+    with the peer timed beside it (the same seconds of this machine)."""
+    rows, cache = [], {}
+    for (name, f32), be in objs.items():
         for mix, alphas in S_MIXES:
             per = None
             for B in bench.sizes("c_curves", be.name):
                 row = dict(backend=be.name, float_type=be.float_type, N=300, mix=mix, alphas=list(alphas), curves=B)
-                skip = bench.over_budget(per * B if per else None)
-                if skip:                                    # not built either
-                    row.update(skipped=skip)
-                    bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: {skip}")
-                    out["c_solve"].append(row)
+                est = per * B if per else None
+                res, skip = None, bench.over_budget(est)
+                if not skip:                                    # not built otherwise
+                    if (B, mix) not in cache:
+                        cache[(B, mix)] = c_workload(B, alphas=alphas)
+                    w = cache[(B, mix)]
+                    res, skip = bench.measure(lambda w=w, be=be: run_c_stage(be, w), est)
+                med = _timed_row(bench, be, rows, f"c_solve {be.name} {be.float_type} {mix} curves={B}", row, res,
+                                 skip, lambda m, roots, B=B: dict(us_per_curve=1e6 * m / B, roots=roots,
+                                                                  **peer.beside(m / B)),
+                                 lambda r: f"{r['us_per_curve']:.4g} us/curve")
+                if med is None:
                     break
-                if (B, mix) not in c_cache:
-                    c_cache[(B, mix)] = c_workload(B, alphas=alphas)
-                w = c_cache[(B, mix)]
-                res, skip = bench.measure(lambda w=w, be=be: run_c_stage(be, w), per * B if per else None)
-                if skip:
-                    row.update(skipped=skip)
-                else:
-                    med, times, warm, roots = res
-                    note_compile(be, warm, med)
-                    per = med / B
-                    row.update(median_s=med, times_s=times, us_per_curve=1e6 * per, roots=roots)
-                    peer = measure_peer()
-                    if peer is not None:
-                        pu = 1e6 * peer[0] / len(peer_w["problems"])
-                        row.update(peer_us_per_fit=pu, vs_peer=pu / (1e6 * per))
-                bench.log(f"c_solve {be.name} {be.float_type} {mix} curves={B}: "
-                          + (row.get("skipped") or f"{1e6 * per:.4g} us/curve"))
-                out["c_solve"].append(row)
-                if skip:
-                    break
-    _ratios(out["c_solve"], ("mix", "curves"), "us_per_curve", higher=False)
-    rates = {}                                          # seconds a problem of the stages, their largest size
+                per = med / B
+    _ratios(rows, ("mix", "curves"), "us_per_curve", higher=False)
+    return rows
+
+
+def _stage_rates(out: dict) -> dict:
+    """{(backend, float_type, shape): seconds a problem} of the S and C stage rows, their largest size."""
+    rates = {}
     for key, shape, metric in (("s_solve", "S", "us_per_problem"), ("c_solve", "C", "us_per_curve")):
         for r in sorted((r for r in out[key] if metric in r), key=lambda r: r.get("problems", r.get("curves"))):
             rates[(r["backend"], r["float_type"], shape)] = 1e-6 * r[metric]
-    if "end_to_end" in workloads:
-        out["end_to_end"] = end_to_end(bench, objs, entry, log=bench.log, rates=rates)
-    if "memory" in workloads:
-        out["memory"] = sweep_memory(cfg["memory_problems"], objs, entry, log=bench.log)
-    if "spline" in workloads:
-        out["spline"] = spline_rows(bench, objs, rates, log=bench.log)
-    if "viewer" in workloads:
-        out["viewer"] = viewer_rows(bench, objs, log=bench.log)
-    if "design_map" in workloads:
-        out["design_map"] = design_map_rows(bench, objs, log=bench.log)
-    for b in out["backends"]:
-        b.pop("_first_done", None)
-
-    # peer
-    peer = measure_peer()
-    if peer is not None:
-        med, times = peer
-        out["peer"].append(dict(name="pyclothoids Clothoid.G1Hermite", fits=len(peer_w["problems"]), median_s=med,
-                                times_s=times, us_per_fit=1e6 * med / len(peer_w["problems"]),
-                                note="same world-frame G1 data as c_solve; parameters only, no vertices"))
-        bench.log(f"peer pyclothoids: {1e6 * med / len(peer_w['problems']):.4g} us/fit")
-    elif "c_solve" in workloads:
-        out["notes"].append("pyclothoids is not installed: no peer row")
-    return out
+    return rates
 
 
 def end_to_end(bench, objs, entry, log, rates: dict | None = None) -> list[dict]:
