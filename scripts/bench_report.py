@@ -39,6 +39,20 @@ def _cell(v, spec):
     return "–" if v is None else format(v, spec)
 
 
+def _s_table(rows: list[dict]) -> list[str]:
+    """The rows of an S table (s_solve, s_family): backend, float, alphas, problems, µs / problem,
+    ratio vs numpy, roots, chosen."""
+    L = []
+    for r in rows:
+        mix = r.get("mix", "all")
+        if "skipped" in r:
+            L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['skipped']} | | | |")
+        else:
+            L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['us_per_problem']:.4g} | "
+                     f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {r['chosen']} |")
+    return L
+
+
 def markdown(res: dict, plot_name: str | None, title: str | None = None) -> str:
     v = res["versions"]
     L = [title or f"## CPU: {res['host']['cpu']} ({res['host']['cores']} cores)", "",
@@ -70,26 +84,14 @@ def markdown(res: dict, plot_name: str | None, title: str | None = None) -> str:
           "(s_root_bound: the signs at the tail bounds decide, every backend; no grid).", "",
           "| backend | float | alphas | problems | µs / problem | ratio vs numpy | roots | chosen |",
           "|---|---|---|---|---|---|---|---|"]
-    for r in res["s_solve"]:
-        mix = r.get("mix", "all")
-        if "skipped" in r:
-            L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['skipped']} | | | |")
-        else:
-            L.append(f"| {r['backend']} | {r['float_type']} | {mix} | {r['problems']} | {r['us_per_problem']:.4g} | "
-                     f"{_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | {r['chosen']} |")
+    L += _s_table(res["s_solve"])
     if res.get("s_family"):
         L += ["", "### S family solve, problems in (N = 39: candidates (82), selection, roots, energies, choice)", "",
               "s_family_solve on the problems' arrays (theta0, theta1, N, p, ell): GPUs fuse it (one work-item "
               "per problem), other backends compose s_solve and s_choose.", "",
               "| backend | float | alphas | problems | µs / problem | ratio vs numpy | roots | chosen |",
               "|---|---|---|---|---|---|---|---|"]
-        for r in res["s_family"]:
-            if "skipped" in r:
-                L.append(f"| {r['backend']} | {r['float_type']} | {r['mix']} | {r['problems']} | {r['skipped']} | | | |")
-            else:
-                L.append(f"| {r['backend']} | {r['float_type']} | {r['mix']} | {r['problems']} | "
-                         f"{r['us_per_problem']:.4g} | {_cell(r.get('ratio_vs_numpy'), '.2f')} | {r['roots']} | "
-                         f"{r['chosen']} |")
+        L += _s_table(res["s_family"])
     L += ["", "### C solve (N = 300, roots of (72), evaluation and vertices)", "",
           "vs peer: the peer's µs per fit, timed right after the row, over the row's µs per curve.", "",
           "| backend | float | alpha mix | curves | µs / curve | ratio vs numpy | roots | peer µs / fit | vs peer |",
