@@ -120,15 +120,21 @@ class KernelBackend:
             parts = list(pool.map(lambda i: fn(*(a[cuts[i]:cuts[i + 1]] for a in arrays), **kw), range(T)))
         return tuple(np.concatenate(col) for col in zip(*parts))
 
+    def _deltas(self, delta, n, N):
+        """(delta, n, N, d) of a per-candidate call: n, N as the kernels' ints, d the deltas as a
+        (candidates, deltas per candidate) array of the real type ((0, 0) where there are none)."""
+        delta = np.asarray(delta)
+        n, N = self._i(n), self._i(N)
+        d = self._r(delta, (len(n), -1)) if len(n) else np.zeros((0, 0), self.real)
+        return delta, n, N, d
+
     def _outs(self, size, *dtypes):
         return [self._empty(size, dt) for dt in dtypes]
 
     # ---- S-shaped --------------------------------------------------------------------------
     def s_residual(self, delta, n, N, theta_i, kappa, p):
-        delta = np.asarray(delta)
-        n, N, C = self._i(n), self._i(N), len(n)
-        d = self._r(delta, (C, -1))
-        M = d.shape[1] if C else 0
+        delta, n, N, d = self._deltas(delta, n, N)
+        C, M = d.shape
         if C * M == 0:
             z = np.zeros(delta.shape, self.real)
             return z, z.copy(), z.copy()
@@ -232,10 +238,8 @@ class KernelBackend:
         launches the kernel and waits for it (what `dlac bench` times as the kernel), and with
         fetch=True returns the results as s_evaluate does.  The kernels turn the angles
         theta_I + j kappa themselves (78): no tables."""
-        delta = np.asarray(delta)
-        n, N, C = self._i(n), self._i(N), len(n)
-        d = self._r(delta, (C, -1))
-        M = d.shape[1] if C else 0
+        delta, n, N, d = self._deltas(delta, n, N)
+        C, M = d.shape
         if C * M == 0:
             z = np.zeros(delta.shape, self.real)
             return lambda fetch=False: (z, z.copy(), z.copy(), np.zeros(delta.shape, np.int32)) if fetch else None

@@ -543,6 +543,13 @@ def _bracket_grid(n, N, theta_i, kappa, p, t_lo, t_hi, grid, max_roots):
             if fmin * sign <= 0:
                 lo_list[c] += [t[c, m - 1], tmin]
                 hi_list[c] += [tmin, t[c, m + 1]]
+    return _pack_brackets(lo_list, hi_list, max_roots)
+
+
+def _pack_brackets(lo_list, hi_list, max_roots):
+    """Per-candidate bracket lists as (lo, hi, count): each row's brackets sorted by their
+    lower end, at most max_roots of them, NaN after the last."""
+    C = len(lo_list)
     lo = np.full((C, max_roots), np.nan)
     hi = np.full((C, max_roots), np.nan)
     count = np.zeros(C, np.int32)
@@ -1067,15 +1074,7 @@ def _c_bracket_grid(N, theta0, kappa, a, M, max_roots):
             if keep:
                 lo_list[c] += [s[c, m - 1], x]
                 hi_list[c] += [x, s[c, m + 1]]
-    lo = np.full((B, max_roots), np.nan)
-    hi = np.full((B, max_roots), np.nan)
-    count = np.zeros(B, np.int32)
-    for c in range(B):
-        order = np.argsort(lo_list[c])[:max_roots]
-        lo[c, :len(order)] = np.asarray(lo_list[c])[order]
-        hi[c, :len(order)] = np.asarray(hi_list[c])[order]
-        count[c] = len(order)
-    return lo, hi, count
+    return _pack_brackets(lo_list, hi_list, max_roots)
 
 
 def c_refine_roots(N, theta0, kappa, a, lo, hi, level=0):

@@ -105,12 +105,7 @@ class SplineSpec:
             raise InputError(f"{pre}span {s} (point {s} -> point {int(i1[s])}): the points coincide{hint}")
         if not np.all(np.isfinite(ell)):
             raise InputError(f"{pre}the points are too far apart for float64")
-        try:
-            alpha = float(alpha)
-        except (TypeError, ValueError):
-            raise InputError(f"{pre}spline 'alpha' must be a number, got {quote(alpha)}") from None
-        if not math.isfinite(alpha):
-            raise InputError(f"{pre}spline 'alpha' must be finite, got {quote(alpha)}")
+        alpha = _number(alpha, "spline 'alpha'", pre, finite=True)
         if alpha == 1.0:
             raise InputError(f"{pre}alpha = 1 (the discrete log spiral) is not available for splines: its spans "
                              f"are solved one by one on the host; use an alpha near 1")
@@ -119,21 +114,13 @@ class SplineSpec:
         if not math.isfinite(length):                           # a chord, or all of them, beyond float64
             raise InputError(f"{pre}the spline's chords are longer than float64 can hold")
         Ns = _span_N(N, N_total, ell, pre)
-        try:
-            weight = float(weight)
-        except (TypeError, ValueError):
-            raise InputError(f"{pre}spline 'weight' must be a number, got {quote(weight)}") from None
+        weight = _number(weight, "spline 'weight'", pre)
         if not (math.isfinite(weight) and weight >= 0):
             raise InputError(f"{pre}spline 'weight' must be finite and >= 0, got {quote(weight)}")
         fix = {}
         for k, v in dict(fixed or {}).items():
             idx = _index(k, len(pts), pre)
-            try:
-                ang = float(v)
-            except (TypeError, ValueError):
-                raise InputError(f"{pre}fixed tangent at point {idx} must be a number, got {quote(v)}") from None
-            if not math.isfinite(ang):
-                raise InputError(f"{pre}fixed tangent at point {idx} must be finite, got {quote(v)}")
+            ang = _number(v, f"fixed tangent at point {idx}", pre, finite=True)
             if idx in fix:
                 raise InputError(f"{pre}the tangent at point {idx} is fixed twice")
             fix[idx] = ang
@@ -188,6 +175,17 @@ def _index(k, count: int, pre: str) -> int:
     if not -count <= v < count:
         raise InputError(f"{pre}fixed tangent at point {v}: the spline has points 0..{count - 1}")
     return v % count
+
+
+def _number(v, what: str, pre: str, finite: bool = False) -> float:
+    """float(v), else InputError `what must be a number` (with finite: `must be finite` too)."""
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise InputError(f"{pre}{what} must be a number, got {quote(v)}") from None
+    if finite and not math.isfinite(x):
+        raise InputError(f"{pre}{what} must be finite, got {quote(v)}")
+    return x
 
 
 def _integer(v, key: str, pre: str) -> int:

@@ -22,8 +22,19 @@ SOLVABLE = (STATUS["ok"],)
 SOLVABLE_ALL_N = (STATUS["ok"], STATUS["violates_83"], STATUS["violates_84"])
 
 
+class _Columns:
+    """Equal-length columns of a dataclass: `take` the rows idx of every column; len = the rows."""
+    _rows: str                            # the column whose length is the number of rows
+
+    def take(self, idx):
+        return type(self)(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
+
+    def __len__(self):
+        return len(getattr(self, self._rows))
+
+
 @dataclass
-class SCandidates:
+class SCandidates(_Columns):
     """Structure of arrays over (problem, n); `problem` indexes the batch."""
     problem: np.ndarray
     n: np.ndarray
@@ -36,11 +47,7 @@ class SCandidates:
     ell: np.ndarray
     status: np.ndarray
 
-    def take(self, idx) -> "SCandidates":
-        return SCandidates(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
-
-    def __len__(self):
-        return len(self.n)
+    _rows = "n"
 
 
 def _ranges(start: np.ndarray, stop: np.ndarray):
@@ -79,7 +86,7 @@ def solvable(cands: SCandidates, all_n: bool) -> np.ndarray:
 
 
 @dataclass
-class CInputs:
+class CInputs(_Columns):
     """The C-shaped curves of a batch: `problem` indexes the batch; unit chord (ell = 1)."""
     problem: np.ndarray
     N: np.ndarray
@@ -88,11 +95,7 @@ class CInputs:
     a: np.ndarray
     ell: np.ndarray
 
-    def take(self, idx) -> "CInputs":
-        return CInputs(**{k: getattr(self, k)[idx] for k in self.__dataclass_fields__})
-
-    def __len__(self):
-        return len(self.N)
+    _rows = "N"
 
 
 def c_kappa(theta0, theta1, N):
