@@ -6,8 +6,9 @@ from typing import Any
 
 import warp as wp
 
-from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Q0_NONPOSITIVE, derivatives, expm1_, grid_point,
-                     insert_bracket, log1p_, logaddexp_, max_nan, riccati_, root_bound, sign_, sign_changes)
+from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Q0_NONPOSITIVE, add_zero_point, clear_brackets, derivatives,
+                     expm1_, grid_point, insert_bracket, log1p_, logaddexp_, max_nan, partition_point, riccati_,
+                     root_bound, sign_, sign_changes)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -237,17 +238,13 @@ def c_cascade(Nb: int, ab: Any, S: Any, m: int, sin_tab: wp.array(dtype=Any), co
         x = -S
         sx = sign_(c_level_f(x, Nb, ab, k, sin_tab, tab))
         xprev = x
-        xnext = S
-        if q > 0:
-            xnext = lo[row]
+        xnext = partition_point(lo, row, 0, q, S)
         cnt = int(0)
         for i in range(q + 2):
             if i > 0:
                 xprev = x
                 x = xnext
-                xnext = S
-                if i < q:
-                    xnext = lo[row + i]                     # point i + 1, read before this step writes
+                xnext = partition_point(lo, row, i, q, S)    # point i + 1, read before this step writes
                 sprev = sx
                 sx = sign_(c_level_f(x, Nb, ab, k, sin_tab, tab))
                 if sprev * sx < zero and cnt < R:          # one zero of the monotone G_k
@@ -258,15 +255,10 @@ def c_cascade(Nb: int, ab: Any, S: Any, m: int, sin_tab: wp.array(dtype=Any), co
                         lo[row + cnt] = c_refine(xprev, x, Nb, ab, k, sin_tab, cos_tab, tab, tol, maxiter)
                     cnt += 1
             if sx == zero and cnt < R and (i == 0 or x != xprev):   # a zero at the point itself
-                if k == 0:
-                    hi[row + cnt] = x
-                lo[row + cnt] = x
-                cnt += 1
+                cnt = add_zero_point(lo, hi, row, cnt, k, x)
         q = cnt
         k -= 1
-    for i in range(cnt, R):                              # clear the scratch left in unused slots
-        lo[row + i] = S * type(ab)(wp.nan)
-        hi[row + i] = S * type(ab)(wp.nan)
+    clear_brackets(lo, hi, row, cnt, R, S * type(ab)(wp.nan))     # the scratch left in unused slots
     return cnt
 
 
@@ -397,6 +389,19 @@ def c_eval_one(si: Any, elli: Any, Nb: int, ab: Any, cos_tab: wp.array(dtype=Any
     return b, q0i, energy, e, res, st
 
 
+@wp.func
+def store_c_eval(i: int, b: Any, q: Any, e: Any, ed: Any, res: Any, st: int, beta: wp.array(dtype=Any),
+                 q0: wp.array(dtype=Any), energy: wp.array(dtype=Any), energy_direct: wp.array(dtype=Any),
+                 residual: wp.array(dtype=Any), status: wp.array(dtype=wp.int32)):
+    """Slot i of c_evaluate's outputs: beta, q0, the energies (87)/(89), the residual, the status."""
+    beta[i] = b
+    q0[i] = q
+    energy[i] = e
+    energy_direct[i] = ed
+    residual[i] = res
+    status[i] = st
+
+
 @wp.kernel
 def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dtype=wp.int32),
                a: wp.array(dtype=Any), sin_tab: wp.array(dtype=Any), cos_tab: wp.array(dtype=Any),
@@ -405,12 +410,7 @@ def c_evaluate(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.array(dty
                residual: wp.array(dtype=Any), status: wp.array(dtype=wp.int32)):
     i = wp.tid()
     b, q, e, ed, res, st = c_eval_one(s[i], ell[i], N[i], a[i], cos_tab, i * J)
-    beta[i] = b
-    q0[i] = q
-    energy[i] = e
-    energy_direct[i] = ed
-    residual[i] = res
-    status[i] = st
+    store_c_eval(i, b, q, e, ed, res, st, beta, q0, energy, energy_direct, residual, status)
 
 
 @wp.kernel
@@ -425,20 +425,10 @@ def c_evaluate_rows(s: wp.array(dtype=Any), ell: wp.array(dtype=Any), N: wp.arra
     bi = i // R
     si = s[i]
     nan = type(si)(wp.nan)
-    beta[i] = nan
-    q0[i] = nan
-    energy[i] = nan
-    energy_direct[i] = nan
-    residual[i] = nan
-    status[i] = -1
+    store_c_eval(i, nan, nan, nan, nan, nan, -1, beta, q0, energy, energy_direct, residual, status)
     if wp.isfinite(si):
         b, q, e, ed, res, st = c_eval_one(si, ell[bi], N[bi], a[bi], cos_tab, bi * J)
-        beta[i] = b
-        q0[i] = q
-        energy[i] = e
-        energy_direct[i] = ed
-        residual[i] = res
-        status[i] = st
+        store_c_eval(i, b, q, e, ed, res, st, beta, q0, energy, energy_direct, residual, status)
 
 
 @wp.kernel

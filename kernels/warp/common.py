@@ -183,6 +183,33 @@ def insert_bracket(lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), base: int, 
 
 
 @wp.func
+def partition_point(pts: wp.array(dtype=Any), row: int, i: int, q: int, end: Any):
+    """The cascades' point after step i: pts[row + i] of the q kept zeros, else the interval's end."""
+    x = end
+    if i < q:
+        x = pts[row + i]
+    return x
+
+
+@wp.func
+def add_zero_point(lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), row: int, cnt: int, k: int, x: Any):
+    """The cascades' zero at a point x itself: slot cnt of lo (and of hi at the last level k = 0);
+    the new count."""
+    if k == 0:
+        hi[row + cnt] = x
+    lo[row + cnt] = x
+    return cnt + 1
+
+
+@wp.func
+def clear_brackets(lo: wp.array(dtype=Any), hi: wp.array(dtype=Any), row: int, cnt: int, R: int, nan: Any):
+    """lo/hi[row + cnt:row + R] = nan: the scratch a cascade left in a row's unused slots."""
+    for i in range(cnt, R):
+        lo[row + i] = nan
+        hi[row + i] = nan
+
+
+@wp.func
 def sign_changes(tab: wp.array(dtype=Any), base: int, count: int, sign_tol: Any):
     """reference.sign_changes of tab[base:base+count]: S^- (zeros skipped), -1 if unsure."""
     zero = sign_tol * type(sign_tol)(0.0)

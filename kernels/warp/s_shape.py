@@ -6,9 +6,9 @@ from typing import Any
 
 import warp as wp
 
-from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Z_NONPOSITIVE, derivatives, ev_exp, ev_log,  # noqa: F401
-                     ev_sincos, ev_unit, expm1_, grid_point, insert_bracket, log1p_, logaddexp_, max_nan,
-                     riccati_, root_bound, sign_, sign_changes, turn_reset)
+from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Z_NONPOSITIVE, add_zero_point, clear_brackets,  # noqa: F401
+                     derivatives, ev_exp, ev_log, ev_sincos, ev_unit, expm1_, grid_point, insert_bracket, log1p_,
+                     logaddexp_, max_nan, partition_point, riccati_, root_bound, sign_, sign_changes, turn_reset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -69,13 +69,18 @@ def s_dlogw(j: int, d: Any, p: Any, J: int, jd: Any):
 
 
 @wp.func
+def s_sums(d: Any, n: int, N: int, p: Any):
+    """The setup of the sums of (80)/(79) at delta = d: (J = max(n, N - n), min(n, N - n), the
+    scale's log rho, is_big(p))."""
+    J = wp.max(n, N - n)
+    return J, wp.min(n, N - n), s_log_rho(d, p, J), is_big(p)
+
+
+@wp.func
 def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) at delta = d."""
-    J = wp.max(n, N - n)
-    log_rho = s_log_rho(d, p, J)
-    big = is_big(p)
+    J, both, log_rho, big = s_sums(d, n, N, p)
     f = type(d)(0.0)
-    both = wp.min(n, N - n)
     for j in range(J + 1):
         w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
         f += w * (term_weight(j, both, d) * sin_tab[base + j])
@@ -85,12 +90,9 @@ def s_f(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int)
 @wp.func
 def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: int):
     """Scaled (80) and its derivative in log(delta) (times the same scale)."""
-    J = wp.max(n, N - n)
-    log_rho = s_log_rho(d, p, J)
-    big = is_big(p)
+    J, both, log_rho, big = s_sums(d, n, N, p)
     f = type(d)(0.0)
     df = type(d)(0.0)
-    both = wp.min(n, N - n)
     s2 = type(d)(0.0)
     for j in range(J + 1):
         jd = type(d)(j) + d
@@ -109,14 +111,11 @@ def s_f_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any), base: i
 def s_f_g_df(d: Any, n: int, N: int, p: Any, sin_tab: wp.array(dtype=Any),
              cos_tab: wp.array(dtype=Any), base: int):
     """Scaled (80), (79) and d(80)/d(log delta)."""
-    J = wp.max(n, N - n)
-    log_rho = s_log_rho(d, p, J)
-    big = is_big(p)
+    J, both, log_rho, big = s_sums(d, n, N, p)
     f = type(d)(0.0)
     g = type(d)(0.0)
     df = type(d)(0.0)
     s2 = type(d)(0.0)
-    both = wp.min(n, N - n)
     for j in range(J + 1):
         jd = type(d)(j) + d
         w = wp.exp(s_log_w(j, d, p, J, log_rho, big))
@@ -467,17 +466,13 @@ def s_cascade(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, m: int, sin_tab: wp.
         fx = s_f(wp.exp(x), n, N, e, sin_tab, tab)
         sx = sign_(fx)
         xprev = x
-        xnext = t_hi
-        if q > 0:
-            xnext = lo[row]
+        xnext = partition_point(lo, row, 0, q, t_hi)
         cnt = int(0)
         for i in range(q + 2):
             if i > 0:
                 xprev = x
                 x = xnext
-                xnext = t_hi
-                if i < q:
-                    xnext = lo[row + i]                     # point i + 1, read before this step writes
+                xnext = partition_point(lo, row, i, q, t_hi)    # point i + 1, read before this step writes
                 sprev = sx
                 fprev = fx
                 fx = s_f(wp.exp(x), n, N, e, sin_tab, tab)
@@ -491,15 +486,10 @@ def s_cascade(n: int, N: int, p: Any, t_lo: Any, t_hi: Any, m: int, sin_tab: wp.
                                                              maxiter))
                     cnt += 1
             if sx == zero and cnt < R and (i == 0 or x != xprev):   # a zero at the point itself
-                if k == 0:
-                    hi[row + cnt] = x
-                lo[row + cnt] = x
-                cnt += 1
+                cnt = add_zero_point(lo, hi, row, cnt, k, x)
         q = cnt
         k -= 1
-    for i in range(cnt, R):                              # clear the scratch left in unused slots
-        lo[row + i] = t_lo * type(p)(wp.nan)
-        hi[row + i] = t_lo * type(p)(wp.nan)
+    clear_brackets(lo, hi, row, cnt, R, t_lo * type(p)(wp.nan))     # the scratch left in unused slots
     return cnt
 
 
