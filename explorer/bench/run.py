@@ -734,6 +734,17 @@ def _fmt(v, spec=".3g"):
     return "-" if v is None else format(v, spec)
 
 
+def _s_text(rows: list[dict]) -> list[str]:
+    """The lines of an S section (s_solve, s_family): per problem, the ratio, roots and choices."""
+    lines = []
+    for r in rows:
+        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
+        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
+                             f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
+                             f"  ({r['roots']} roots, {r['chosen']} chosen)"))
+    return lines
+
+
 def format_text(res: dict) -> str:
     lines = [f"dlac bench {'(quick) ' if res['quick'] else ''}{res['date']}  host: {res['host']['cpu']}, "
              f"{res['host']['cores']} cores", ""]
@@ -750,17 +761,9 @@ def format_text(res: dict) -> str:
         lines.append(head + (f" {r['skipped']}" if "skipped" in r else
                              f" {r['seg_per_s']:>10.3g}  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"))
     lines += ["", "S family solve (N = 39, every n inside (85), every root, z, energy, choice; per alpha mix):"]
-    for r in res["s_solve"]:
-        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
-        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
-                             f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
-                             f"  ({r['roots']} roots, {r['chosen']} chosen)"))
+    lines += _s_text(res["s_solve"])
     lines += ["", "S family solve, problems in (N = 39: candidates, selection, roots, energies, choice):"]
-    for r in res.get("s_family", []):
-        head = f"  {r['backend']:<16} {r['float_type']:<8} {r['mix']:<8} problems={r['problems']:<8}"
-        lines.append(head + (f" {r['skipped']}" if "skipped" in r else
-                             f" {r['us_per_problem']:>10.4g} us/problem  x{_fmt(r.get('ratio_vs_numpy'), '.2f')}"
-                             f"  ({r['roots']} roots, {r['chosen']} chosen)"))
+    lines += _s_text(res.get("s_family", []))
     lines += ["", "C solve (N = 300, vertices included):"]
     for r in res["c_solve"]:
         head = f"  {r['backend']:<16} {r['float_type']:<8} {r.get('mix', ''):<8} curves={r['curves']:<8}"

@@ -104,10 +104,9 @@ def c_level_log_t(s: Any, k: int, N: int, e: Any, j: Any, log_N: Any):
 
 
 @wp.func
-def c_level_f(s: Any, N: int, a: Any, level: int, sin_tab: wp.array(dtype=Any), base: int):
-    """Scaled G_level of the derivative cascade ((72) for level 0)."""
-    if level == 0:
-        return c_f(s, N, a, sin_tab, base)
+def c_level_scale(s: Any, N: int, a: Any, level: int):
+    """The setup of G_level's sum (reference._c_level): (log N, the level j, the exponent 1/a - j,
+    the largest log term, the sum's scale)."""
     log_N = wp.log(type(s)(N))
     j = type(s)(level)
     e = type(s)(1.0) / a - j
@@ -115,6 +114,15 @@ def c_level_f(s: Any, N: int, a: Any, level: int, sin_tab: wp.array(dtype=Any), 
     for k in range(N + 1):
         lt, sig = c_level_log_t(s, k, N, e, j, log_N)
         lmax = wp.max(lmax, lt)
+    return log_N, j, e, lmax
+
+
+@wp.func
+def c_level_f(s: Any, N: int, a: Any, level: int, sin_tab: wp.array(dtype=Any), base: int):
+    """Scaled G_level of the derivative cascade ((72) for level 0)."""
+    if level == 0:
+        return c_f(s, N, a, sin_tab, base)
+    log_N, j, e, lmax = c_level_scale(s, N, a, level)
     G = type(s)(0.0)
     for k in range(N + 1):
         lt, sig = c_level_log_t(s, k, N, e, j, log_N)
@@ -129,13 +137,7 @@ def c_level_f_df(s: Any, N: int, a: Any, level: int, sin_tab: wp.array(dtype=Any
     if level == 0:
         F, G0, dF = c_f_g_df(s, N, a, sin_tab, cos_tab, base)
         return F, dF
-    log_N = wp.log(type(s)(N))
-    j = type(s)(level)
-    e = type(s)(1.0) / a - j
-    lmax = type(s)(-wp.inf)
-    for k in range(N + 1):
-        lt, sig = c_level_log_t(s, k, N, e, j, log_N)
-        lmax = wp.max(lmax, lt)
+    log_N, j, e, lmax = c_level_scale(s, N, a, level)
     G = type(s)(0.0)
     dG = type(s)(0.0)
     for k in range(N + 1):
