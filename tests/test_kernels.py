@@ -196,6 +196,18 @@ def test_s_choose_ties_and_empty(backend):
     assert backend.s_choose(problem[:0], energy[:0], status[:0], 2).tolist() == [-1, -1]
 
 
+
+def test_s_per_candidate_ops_of_no_candidates(backend):
+    """No candidates (0, M) or no deltas (C, 0): s_residual and s_evaluate return arrays of the
+    deltas' shape, as the reference does (a device backend once failed to reshape (0, M))."""
+    e, one = np.zeros(0), np.ones(1)
+    for delta, cols in ((np.zeros((0, 16)), (e.astype(int), e.astype(int), e, e, e)),
+                        (np.zeros((1, 0)), (one.astype(int), 3 * one.astype(int), one, 0.1 * one, -one))):
+        f, g, df = backend.s_residual(delta, *cols)
+        assert f.shape == g.shape == df.shape == delta.shape
+        out = backend.s_evaluate(delta, *cols, np.ones(len(cols[0])), np.zeros(len(cols[0]), int))
+        assert all(np.shape(x) == delta.shape for x in out)
+
 def _s_evaluate_on(backend, kernel, monkeypatch):
     """kernel "chosen": the s_evaluate kernel the backend picks (CPU drivers: the vector one);
     "scalar": the scalar kernel (what GPUs run), forced where the backend has both."""
