@@ -17,11 +17,13 @@ kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec with
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from kernels import get_backend
 
-from ..model.errors import InputError
+from ..model.errors import DLACError, InputError
 from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from .result import SpanResult, SplineResult, evaluate
 from .search import SearchOptions, search
@@ -34,7 +36,26 @@ __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_c
 def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
     """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point)."""
     be = get_backend(backend) if isinstance(backend, str) else backend
+    if options.check().search == "direct" and options.g2:
+        from .direct import direct
+        from .search import start_tangents
+        phi0 = start_tangents(spec, options.start, initial)
+        try:
+            phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol)
+        except DLACError:
+            ok, solved, note = False, 0, "direct G2: a span infeasible"
+        if ok:
+            res = evaluate(spec, phi, be, problems_solved=solved, codes=codes)
+            res.stop_reason, res.g2_residual = note, residual
+            return res
+        options = replace(options, search="grid")      # not converged: the grid search and the polish
+        fallback = solved
+    else:
+        fallback = None
     phi, levels, solved, converged, reason = search(spec, be, options, initial)
+    if fallback is not None:
+        solved += fallback
+        reason = f"direct G2 not converged, the grid search instead: {reason}"
     codes, residual = None, None
     if options.g2:
         from .g2 import stage          # scipy.sparse: only where G2 is asked for

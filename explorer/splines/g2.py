@@ -132,19 +132,18 @@ def _two_sided(spec, span, a, b, want):
             np.where(f, m["u0"], np.nan), np.where(f, m["u1"], np.nan))
 
 
-def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
-    """The States of T sets of tangents (phis (T, P)), one batch; (states, problems).  codes:
-    (T, K) each span's branch (explorer.splines.spans.solve_coded; -1: the chosen member; >= TWO:
-    the two-sided S member at that edge, solved on the host, (145)), None: the chosen members."""
+def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.ndarray = STENCIL):
+    """Every span of T sets of tangents (phis (T, P)) at its pair and the offsets eps x stencil
+    (S, 2) of (start, end) tangent, one batch: ([excess, c0, c1, u0, u1] each (T, K, S), branch
+    codes (T, K, S), problems).  codes: as `probe`."""
     T, K = len(phis), spec.span_count
     s0, s1 = spec.span_points()
-    t0 = phis[:, s0][:, :, None] + eps * STENCIL[None, None, :, 0]
-    t1 = phis[:, s1][:, :, None] + eps * STENCIL[None, None, :, 1]
+    t0 = phis[:, s0][:, :, None] + eps * stencil[None, None, :, 0]
+    t1 = phis[:, s1][:, :, None] + eps * stencil[None, None, :, 1]
     span = np.broadcast_to(np.arange(K)[None, :, None], t0.shape).ravel()
     a, b = wrap_angles(t0.ravel()), wrap_angles(t1.ravel())
     if codes is None:
         ex, c0, c1, _, code, u0, u1 = solve_flat(spec.points, s0, s1, spec.N, spec.alpha, span, a, b, be, ratios=True)
-        solved = len(span)
     else:
         want = np.broadcast_to(np.asarray(codes, np.int64)[:, :, None], t0.shape).ravel()
         two = want >= TWO
@@ -159,10 +158,17 @@ def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
         if len(tt):
             ex[tt], c0[tt], c1[tt], u0[tt], u1[tt] = _two_sided(spec, span[tt], a[tt], b[tt], want[tt])
             code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
-        solved = len(span)
-    vals = [v.reshape(T, K, len(STENCIL)) for v in (ex, c0, c1, u0, u1)]
-    code = code.reshape(T, K, len(STENCIL))
-    states = [State(spec, phis[t], [v[t] for v in vals], eps, ends) for t in range(T)]
+    S = len(stencil)
+    vals = [v.reshape(T, K, S) for v in (ex, c0, c1, u0, u1)]
+    return vals, code.reshape(T, K, S), len(span)
+
+
+def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
+    """The States of T sets of tangents (phis (T, P)), one batch; (states, problems).  codes:
+    (T, K) each span's branch (explorer.splines.spans.solve_coded; -1: the chosen member; >= TWO:
+    the two-sided S member at that edge, solved on the host, (145)), None: the chosen members."""
+    vals, code, solved = span_values(spec, be, phis, eps, codes)
+    states = [State(spec, phis[t], [v[t] for v in vals], eps, ends) for t in range(len(phis))]
     for t, st in enumerate(states):
         st.codes = code[t, :, 0]
         st.c0, st.c1 = vals[1][t, :, 0], vals[2][t, :, 0]

@@ -1,0 +1,93 @@
+"""search = "direct" (explorer.splines.direct, the default): the G2 equations solved from the
+circle tangents, the free ends by the Lagrange conditions (docs/spline.md (160)-(166)); where it
+does not converge, the grid search and the polish (the same result as search = "grid")."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import explorer
+from explorer.io.scene import load_scene
+from explorer.model.splinespec import SplineSpec
+from explorer.splines import SearchOptions, solve
+from explorer.splines.direct import STENCIL9, _derivs, direct, lagrange
+from explorer.splines.g2 import probe
+from explorer.splines.search import start_tangents
+from kernels import available_backends, get_backend
+
+FAST = next((b for b in ("opencl:pocl:0", "warp:cpu") if b in available_backends()), "numpy")
+
+
+def scene(name):
+    return next(s for s in load_scene("scenes/spline.toml").splines if s.name == name)
+
+
+def angle_diff(a, b):
+    return float(np.max(np.abs(np.angle(np.exp(1j * (np.asarray(a) - np.asarray(b)))))))
+
+
+def test_the_stencil_derivatives_are_those_of_a_quadratic():
+    """(164): the 3 x 3 stencil's central differences are exact on a quadratic in (a, b)."""
+    eps = 1e-3
+    f = lambda a, b: 1.0 + 2.0 * a - 3.0 * b + 0.5 * a * a + 4.0 * a * b - 1.5 * b * b  # noqa: E731
+    Q = np.array([f(0.1 + eps * s[0], -0.2 + eps * s[1]) for s in STENCIL9])[None, None]
+    q0, qa, qb, qaa, qbb, qab = (float(v[0, 0]) for v in _derivs(Q, eps))
+    assert (q0, qa, qb) == pytest.approx((f(0.1, -0.2), 2.0 + 0.1 + 4.0 * -0.2, -3.0 + 4.0 * 0.1 + 3.0 * 0.2),
+                                         rel=1e-9)
+    assert (qaa, qbb, qab) == pytest.approx((1.0, -3.0, 4.0), rel=1e-6)
+
+
+def test_a_free_end_is_the_least_energy_G2_state():
+    """The spiral-like row (all C spans), free ends: the Lagrange conditions (161)/(162) hold at
+    the result, and moving the free end tangent along the G2 states (the end clamped there, the
+    rest polished) raises the energy on both sides (a minimum, not a saddle)."""
+    spec = scene("spiral-like row")
+    be = get_backend(FAST)
+    phi0 = start_tangents(spec, "circle")
+    phi, codes, res, solved, note, ok = direct(spec, be, phi0, 1e-9)
+    assert ok and res <= 1e-9 and "Lagrange" in note, note
+    r = explorer.splines.evaluate(spec, phi, be, codes=codes)
+    assert r.max_relative_jump() <= 1e-8
+    energies = []
+    for d in (-2e-3, 2e-3):
+        fixed = {0: float(phi[0] + d), spec.point_count - 1: float(phi[-1])}
+        clamped = SplineSpec.make(spec.points, alpha=spec.alpha, N=spec.N, fixed=fixed, ends="clamped")
+        q = solve(clamped, be)
+        assert q.g2_residual <= 1e-9
+        energies.append(q.energy)
+    assert min(energies) > r.energy
+
+
+def test_the_default_equals_the_grid_where_direct_converges():
+    """The spiral-like row free, the gentle S clamped (a two-sided S span): the default call's
+    tangents are the grid search's + polish's within 1e-6 rad, the energy within 1e-6."""
+    for name, kw in (("spiral-like row", {}), ("gentle S", {"ends": "clamped"})):
+        spec = scene(name)
+        if kw:
+            from explorer.splines import circle_tangents
+            ct = circle_tangents(spec.points)
+            kw = dict(ends="clamped", start_tangent=float(ct[0]), end_tangent=float(ct[-1]))
+        d = explorer.spline(spec.points, alpha=-1, N=int(spec.N[0]), backend=FAST, **kw)
+        assert d.stop_reason.startswith("direct G2"), d.stop_reason
+        g = explorer.spline(spec.points, alpha=-1, N=int(spec.N[0]), backend=FAST, search="grid", **kw)
+        assert angle_diff(d.tangents, g.tangents) <= 1e-6
+        assert d.energy == pytest.approx(g.energy, rel=1e-6)
+        assert d.max_relative_jump() <= max(g.max_relative_jump(), 1e-8)
+        assert d.problems_solved < g.problems_solved
+
+
+def test_where_direct_does_not_converge_the_grid_result_stands():
+    """A row whose free-end G2 state needs two-sided S spans (the sine row of issue 26 at N = 24,
+    free ends): the Lagrange step on the paper's members stops; the default call is then the
+    grid search + polish, bitwise, and says so."""
+    x = np.arange(10.0)
+    pts = np.stack([x, 0.8 * np.sin(0.45 * x)], 1)
+    spec = SplineSpec.make(pts, alpha=-1.0, N=24)
+    be = get_backend(FAST)
+    (st0,), _ = probe(spec, be, start_tangents(spec, "circle")[None], 1e-7, spec.ends)
+    st, its, _ = lagrange(spec, be, start_tangents(spec, "circle"), st0.codes, 1e-9, max_iter=8)
+    assert not (st.fnorm <= 1e-9)
+    d = solve(spec, be, SearchOptions(max_levels=8, first_levels=4, stage_levels=2))
+    g = solve(spec, be, SearchOptions(search="grid", max_levels=8, first_levels=4, stage_levels=2))
+    assert "direct G2 not converged" in d.stop_reason
+    assert np.array_equal(d.tangents, g.tangents) and d.energy == g.energy
