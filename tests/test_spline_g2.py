@@ -82,7 +82,7 @@ def test_end_ratios_match_the_members_segments():
 def test_the_polish_makes_the_all_C_rows_G2(name):
     spec = next(sp for sp in load_scene(SCENE).splines if sp.name == name)
     plain = explorer.splines.solve(spec, FAST, SearchOptions(g2=False))
-    g2 = explorer.splines.solve(spec, FAST)
+    g2 = explorer.splines.solve(spec, FAST, SearchOptions(search="grid"))     # the polish after the grid
     assert plain.max_relative_jump() > 1e-6
     assert g2.max_relative_jump() <= 1e-9 and "G2 polish: |F|" in g2.stop_reason
     assert g2.joint_term <= 1e-12 * g2.energy

@@ -29,10 +29,12 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
-from .g2 import STEPS, probe, span_values, stage
+from .g2 import STEPS, span_values, stage
 
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], float)
 EPS = 1e-4                  # the 3 x 3 stencil's step (radians): truncation eps^2 ~ rounding / eps (164)
+STALL = 4                   # iterations in a row that cut |r| by < 10 %: Newton has left its basin
+DENSE = 400                 # Newton matrices up to this size are solved dense
 GTOL = 1e-9                 # |grad X - A^T lam| / (1 + |grad X|) at a converged free end
 
 
@@ -79,82 +81,108 @@ class Terms:
 
 
 class KKT:
-    """The Lagrange residuals (161)/(162) and their Newton matrix (163) at one set of tangents
-    and multipliers."""
+    """The Lagrange residuals (161)/(162) at one set of tangents and multipliers; `step` builds
+    their Newton matrix (163) (most trial states only give the merit)."""
 
     def __init__(self, spec, terms: Terms, phi, lam, vals, fi, eps):
         s0, s1 = spec.span_points()
         P = spec.point_count
-        D = [_derivs(v, eps) for v in vals]                 # excess, c0, c1, u0, u1
-        if not all(np.all(np.isfinite(d)) for dd in D[:3] for d in dd):
-            D = [tuple(np.where(np.isfinite(d), d, 0.0) for d in dd) for dd in D]
-            bad = True
-        else:
-            bad = False
-        self.phi, self.lam = phi, lam
+        D = [np.stack(_derivs(v, eps)) for v in vals]       # excess, c0, c1, u0, u1: (6, K) each
+        bad = not np.all(np.isfinite(np.stack(D[:3])))
+        if bad:
+            D = [np.where(np.isfinite(d), d, 0.0) for d in D]
+        self.phi, self.lam, self.fi, self.P = phi, lam, fi, P
         X = D[0]
         self.energy = float(np.sum(X[0]))
-        g = np.zeros(P)
-        np.add.at(g, s0, X[1])
-        np.add.at(g, s1, X[2])
         t = terms
-        Qs = np.stack([d[0] for d in D])                    # (5, K)
-        self.F = t.const + np.bincount(t.eq, t.coef * Qs[t.kind, t.span], minlength=t.m)
-        ga = np.stack([d[1] for d in D])[t.kind, t.span] * t.coef
-        gb = np.stack([d[2] for d in D])[t.kind, t.span] * t.coef
-        A = sp.csr_matrix((np.concatenate([ga, gb]), (np.concatenate([t.eq, t.eq]),
-                                                      np.concatenate([s0[t.span], s1[t.span]]))), shape=(t.m, P))
-        w = -lam[t.eq] * t.coef                              # the Lagrangian's weights of the terms' Hessians
-        haa = X[3] + np.bincount(t.span, w * np.stack([d[3] for d in D])[t.kind, t.span], minlength=len(s0))
-        hbb = X[4] + np.bincount(t.span, w * np.stack([d[4] for d in D])[t.kind, t.span], minlength=len(s0))
-        hab = X[5] + np.bincount(t.span, w * np.stack([d[5] for d in D])[t.kind, t.span], minlength=len(s0))
-        H = sp.csr_matrix((np.concatenate([haa, hbb, hab, hab]),
-                           (np.concatenate([s0, s1, s0, s1]), np.concatenate([s0, s1, s1, s0]))), shape=(P, P))
-        self.A, self.H = A[:, fi], H[fi][:, fi]
-        self.r = g[fi] - self.A.T @ lam
-        self.gnorm = float(np.linalg.norm(g[fi]))
+        Q = np.stack(D)[t.kind, :, t.span] * t.coef[:, None]        # (terms, 6): the terms' coef x derivatives
+        self.F = t.const + np.bincount(t.eq, Q[:, 0], minlength=t.m)
+        cols = np.concatenate([s0[t.span], s1[t.span]])
+        g = np.bincount(s0, X[1], minlength=P) + np.bincount(s1, X[2], minlength=P)
+        Atl = np.bincount(cols, np.concatenate([Q[:, 1], Q[:, 2]]) * np.concatenate([lam[t.eq], lam[t.eq]]),
+                          minlength=P)
+        self.r = (g - Atl)[fi]
+        self.g = g[fi]
+        self.gnorm = float(np.linalg.norm(self.g))
+        self._parts = (s0, s1, t, Q, X, cols)
         ok = not bad and np.all(np.isfinite(self.F)) and np.all(np.isfinite(self.r))
         self.fnorm = float(np.linalg.norm(self.F)) if ok else math.inf
         self.rnorm = float(np.linalg.norm(self.r)) / (1.0 + self.gnorm) if ok else math.inf
         self.merit = self.fnorm ** 2 + self.rnorm ** 2 if ok else math.inf
 
+    def entries(self):
+        """The Newton matrix (163) as (values, rows, cols) over (free tangents, multipliers):
+        H = Hess X - sum_e lam_e Hess F_e (a 2 x 2 block a span), A = dF/dphi."""
+        s0, s1, t, Q, X, cols = self._parts
+        K = len(s0)
+        pos = np.full(self.P, -1)
+        pos[self.fi] = np.arange(len(self.fi))
+        n = len(self.fi)
+        w = -self.lam[t.eq]
+        h = [X[k] + np.bincount(t.span, w * Q[:, k], minlength=K) for k in (3, 4, 5)]
+        hv = np.concatenate([h[0], h[1], h[2], h[2]])
+        hr, hc = pos[np.concatenate([s0, s1, s0, s1])], pos[np.concatenate([s0, s1, s1, s0])]
+        av = np.concatenate([Q[:, 1], Q[:, 2]])
+        ar, ac = n + np.concatenate([t.eq, t.eq]), pos[cols]
+        v = np.concatenate([hv, av, -av])
+        r = np.concatenate([hr, ar, ac])
+        c = np.concatenate([hc, ac, ar])
+        keep = (r >= 0) & (c >= 0)
+        return v[keep], r[keep], c[keep], n + t.m
+
     def step(self, max_step: float):
         """Newton's step (dphi, dlam) on (161)/(162), (163); None where the matrix is singular."""
-        n, m = self.H.shape[0], self.A.shape[0]
-        M = sp.bmat([[self.H, -self.A.T], [self.A, None]], format="csc")
+        v, r, c, size = self.entries()
+        rhs = -np.concatenate([self.r, self.F])
+        n = len(self.fi)
         try:
-            d = spsolve(M, -np.concatenate([self.r, self.F]))
-        except (RuntimeError, ValueError):
+            if size <= DENSE:
+                M = np.zeros((size, size))
+                np.add.at(M, (r, c), v)
+                d = np.linalg.solve(M, rhs)
+            else:
+                d = spsolve(sp.csc_matrix((v, (r, c)), shape=(size, size)), rhs)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
             return None
         d = np.asarray(d, float).ravel()
         if not np.all(np.isfinite(d)):
             return None
-        dx, dl = d[:n], d[n:n + m]
-        size = float(np.max(np.abs(dx), initial=0.0))
-        if size > max_step:
-            dx, dl = dx * (max_step / size), dl * (max_step / size)
+        dx, dl = d[:n], d[n:]
+        big = float(np.max(np.abs(dx), initial=0.0))
+        if big > max_step:
+            dx, dl = dx * (max_step / big), dl * (max_step / big)
         return dx, dl
+
+    def multipliers(self):
+        """The least-squares lam of (161) at these tangents: (A A^T) lam = A grad X (166)."""
+        v, r, c, size = self.entries()
+        n = len(self.fi)
+        sel = r >= n
+        A = sp.csr_matrix((v[sel], (r[sel] - n, c[sel])), shape=(size - n, n))
+        AAt = (A @ A.T).tocsc()
+        lam = spsolve(AAt + 1e-14 * sp.identity(AAt.shape[0], format="csc"), A @ self.g)
+        return np.asarray(lam, float).ravel()
 
 
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 30,
              max_step: float = 0.2):
     """Newton on the Lagrange conditions (161)-(163) from phi0, each span on its branch `codes`
-    (K,): (final KKT state, iterations, problems)."""
+    (K,; None: those of the start's chosen members): (final KKT state, with .codes, iterations,
+    problems)."""
     free = np.ones(spec.point_count, bool)
     free[list(spec.fixed)] = False
     fi = np.flatnonzero(free)
     terms = Terms(spec)
-    cd = np.asarray(codes, np.int64)[None]
-    vals, _, solved = span_values(spec, be, phi0[None], eps, cd, STENCIL9)
+    vals, code, solved = span_values(spec, be, phi0[None], eps, None if codes is None else
+                                     np.asarray(codes, np.int64)[None], STENCIL9)
+    cd = code[:, :, 0] if codes is None else np.asarray(codes, np.int64)[None]     # the start's branches
     st = KKT(spec, terms, phi0, np.zeros(terms.m), [v[0] for v in vals], fi, eps)
-    if math.isfinite(st.merit):        # lam: the least-squares multipliers at the start
-        AAt = (st.A @ st.A.T).tocsc()
+    if math.isfinite(st.merit):        # lam: the least-squares multipliers at the start (166)
         try:
-            lam = spsolve(AAt + 1e-14 * sp.identity(terms.m, format="csc"), st.A @ st.r)
-            st = KKT(spec, terms, phi0, np.asarray(lam, float).ravel(), [v[0] for v in vals], fi, eps)
+            st = KKT(spec, terms, phi0, st.multipliers(), [v[0] for v in vals], fi, eps)
         except (RuntimeError, ValueError):
             pass
-    its = 0
+    its, slow = 0, 0
     while its < max_iter and math.isfinite(st.merit) and not (st.fnorm <= tol and st.rnorm <= GTOL):
         got = st.step(max_step)
         if got is None:
@@ -172,7 +200,11 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
                 best = s
         if not best.merit < st.merit:
             break
+        slow = slow + 1 if best.merit > 0.81 * st.merit else 0     # |r| cut by less than a tenth
         st = best
+        if slow >= STALL:
+            break
+    st.codes = cd[0]
     return st, its, solved
 
 
@@ -184,12 +216,10 @@ def direct(spec, be, phi0: np.ndarray, tol: float):
     if np.count_nonzero(free) <= m:                     # square (or fixed beyond it): the polish from phi0
         phi, codes, res, solved, note = stage(spec, be, phi0, tol)
         return phi, codes, res, solved, "direct G2 (square)" + note, codes is not None and res <= tol
-    (st0,), solved = probe(spec, be, phi0[None], 1e-7, spec.ends)
-    if not math.isfinite(st0.energy):
+    st, its, solved = lagrange(spec, be, phi0, None, tol)
+    if not math.isfinite(st.energy):
         return phi0, None, math.inf, solved, "direct G2: a span infeasible at the start", False
-    st, its, n = lagrange(spec, be, phi0, st0.codes, tol)
-    solved += n
     ok = st.fnorm <= tol and st.rnorm <= max(GTOL, 1e-6)
     note = (f"direct G2 (Lagrange, {its} iterations): |F| = {st.fnorm:.2g}, |grad X - A^T lam| = {st.rnorm:.2g}"
             + ("" if ok else " - not converged"))
-    return st.phi, np.asarray(st0.codes, np.int64), st.fnorm, solved, note, ok
+    return st.phi, st.codes, st.fnorm, solved, note, ok
