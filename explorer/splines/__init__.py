@@ -9,10 +9,12 @@
 Span i of the spline is the G1 problem (P_i, phi_i) -> (P_(i+1), phi_(i+1)) solved by the C- or
 S-shaped dLAC of minimum fairing energy (the end of Sec. 7.2); the tangents phi_i minimise the
 spans' excess energies plus w x the squared jumps of the discrete curvature (Remark 5.1) at the
-joints (explorer.splines.search: search "grid", the default; "fast", explorer.splines.fast;
-"newton"), then the G2 polish drives the jumps, and a natural end's condition, to zero where the
-spans' branches allow it (explorer.splines.g2; end conditions spec.ends: free / clamped /
-natural, docs/spline.md (140)-(144)).  Layering: above explorer.pipeline (it imports pipeline, model,
+joints (explorer.splines.search: search "grid"; "fast", explorer.splines.fast; "newton"), then
+the G2 polish drives the jumps, and a natural end's condition, to zero where the spans' branches
+allow it (explorer.splines.g2; end conditions spec.ends: free / clamped / natural,
+docs/spline.md (140)-(144)).  The default, search "direct" (explorer.splines.direct), solves
+for that G2 state from the circle tangents (a free end: least energy, (160)-(166)) and runs the
+grid and the polish only where it does not converge.  Layering: above explorer.pipeline (it imports pipeline, model,
 kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
 """
 from __future__ import annotations
