@@ -31,20 +31,21 @@ from scipy.sparse.linalg import spsolve
 
 from .g2 import STEPS, span_values, stage
 
-STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], float)
-EPS = 1e-4                  # the 3 x 3 stencil's step (radians): truncation eps^2 ~ rounding / eps (164)
+STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
+                     [2, 0], [-2, 0], [0, 2], [0, -2]], float)     # the 3 x 3 stencil and +-2 on the axes
+EPS = 1e-4                  # its step (radians): truncation eps^4 of the gradients against rounding / eps (164)
 STALL = 4                   # iterations in a row that cut |r| by < 10 %: Newton has left its basin
 DENSE = 400                 # Newton matrices up to this size are solved dense
 GTOL = 1e-9                 # |grad X - A^T lam| / (1 + |grad X|) at a converged free end
 
 
 def _derivs(Q: np.ndarray, eps: float):
-    """Value, gradient (a, b) and Hessian (aa, bb, ab) of a span quantity from its 3 x 3 stencil
-    (T, K, 9), central differences (164)."""
+    """Value, gradient (a, b) and Hessian (aa, bb, ab) of a span quantity from its stencil (T, K,
+    13): the gradient by fourth-order central differences, the Hessian second-order (164)."""
     q0 = Q[..., 0]
     with np.errstate(invalid="ignore", over="ignore"):      # inf - inf: an infeasible neighbour (nan, not used)
-        qa = (Q[..., 1] - Q[..., 2]) / (2 * eps)
-        qb = (Q[..., 3] - Q[..., 4]) / (2 * eps)
+        qa = (8 * (Q[..., 1] - Q[..., 2]) - (Q[..., 9] - Q[..., 10])) / (12 * eps)
+        qb = (8 * (Q[..., 3] - Q[..., 4]) - (Q[..., 11] - Q[..., 12])) / (12 * eps)
         qaa = (Q[..., 1] - 2 * q0 + Q[..., 2]) / eps ** 2
         qbb = (Q[..., 3] - 2 * q0 + Q[..., 4]) / eps ** 2
         qab = (Q[..., 5] - Q[..., 6] - Q[..., 7] + Q[..., 8]) / (4 * eps ** 2)
