@@ -29,6 +29,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
+from ..model.splinespec import DEFAULT_WEIGHT
 from .g2 import STEPS, span_values, stage
 
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
@@ -217,6 +218,9 @@ def direct(spec, be, phi0: np.ndarray, tol: float):
     if np.count_nonzero(free) <= m:                     # square (or fixed beyond it): the polish from phi0
         phi, codes, res, solved, note = stage(spec, be, phi0, tol)
         return phi, codes, res, solved, "direct G2 (square)" + note, codes is not None and res <= tol
+    if spec.inflection or spec.weight != DEFAULT_WEIGHT:
+        # the grid + polish's free end depends on w (167) and on the inflection term: theirs stands
+        return phi0, None, math.inf, 0, "direct G2: a free end with w or the inflection term set", False
     st, its, solved = lagrange(spec, be, phi0, None, tol)
     if not math.isfinite(st.energy):
         return phi0, None, math.inf, solved, "direct G2: a span infeasible at the start", False
