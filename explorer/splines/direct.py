@@ -35,7 +35,7 @@ from .g2 import STEPS, span_values, stage
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
                      [2, 0], [-2, 0], [0, 2], [0, -2]], float)     # the 3 x 3 stencil and +-2 on the axes
 EPS = 1e-4                  # its step (radians): truncation eps^4 of the gradients against rounding / eps (164)
-STALL = 4                   # iterations in a row that cut |r| by < 10 %: Newton has left its basin
+STALL = 2                   # iterations in a row that cut |r| by < 10 %: Newton has left its basin
 DENSE = 64                  # Newton matrices up to this size are solved dense (BLAS threads: slow beyond)
 GTOL = 1e-9                 # |grad X - A^T lam| / (1 + |grad X|) at a converged free end
 
