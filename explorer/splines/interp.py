@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kernels import reference as ref
+from ..model import forms
 
 from ..pipeline.solve import SHAPE_S
 
@@ -148,7 +148,7 @@ class LevelModel:
             k0 = lift["s0"] * np.exp(up(lift["l0"]))
             k1 = lift["s1"] * np.exp(up(lift["l1"]))
             is_s = lift["is_s"]
-            ex = np.where(is_s, ref.s_energy(np.exp(p), lift["n"], N), ref.c_energy(p, N)) - 2.0 * N
+            ex = np.where(is_s, forms.s_energy(np.exp(p), lift["n"], N), forms.c_energy(p, N)) - 2.0 * N
             kin = np.where(is_s, np.exp(up(lift["li"])), 0.0)
         ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
         ex = np.where(ok, self.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
@@ -323,7 +323,7 @@ def _smooth_branches(lm, task, poly, X, out):
         p = up(sm["param"])
         k0 = sm["s0"][s] * np.exp(up(sm["l0"]))
         k1 = sm["s1"][s] * np.exp(up(sm["l1"]))
-        ex = np.where(is_s, ref.s_energy(np.exp(p), n, N), ref.c_energy(p, N)) - 2.0 * N
+        ex = np.where(is_s, forms.s_energy(np.exp(p), n, N), forms.c_energy(p, N)) - 2.0 * N
         kin = np.where(is_s, np.exp(up(sm["li"])), 0.0)
     ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
     ex = np.where(ok, lm.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)

@@ -33,9 +33,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kernels import get_backend
-from kernels import reference as ref
 from kernels.status import STATUS
 
+from ..model import forms
 from ..model.errors import DLACError, InputError
 from ..model.problem import frames_of, wrap_angles
 from ..model.splinespec import SplineSpec
@@ -442,7 +442,7 @@ def _level_model(spec: SplineSpec, pairs, nodes: list, interpolated: bool, phi: 
         t1 = np.tile(phi[s1[span]][:, None] + h * xb, (1, A))
         fr = frames_of(P0[:, 0:1], P0[:, 1:2], t0, P1[:, 0:1], P1[:, 1:2], t1)
         shape = fr.theta0.shape
-        _, _, status = ref.s_candidates(fr.theta0, fr.theta1, np.broadcast_to(spec.N[span][:, None], shape),
+        _, _, status = forms.s_candidates(fr.theta0, fr.theta1, np.broadcast_to(spec.N[span][:, None], shape),
                                         np.broadcast_to(n[:, None], shape))
         return (fr.is_s & (status == STATUS["ok"])).reshape(len(span), A, B)
 
