@@ -23,12 +23,12 @@ import numpy as np
 from kernels.status import STATUS
 
 from ..model import forms
-from ..model.family import Rejected, Solution
+from ..model.family import Rejected, Solution, z_value
 from ..model.problem import Frame, Frames, G1Problem, representable
 from ..model.problems import Problems
 from ..theory import two_sided_batch
 from ..theory.inflecting import has_smooth_s, inflects
-from ..theory.two_sided import _sides, delta_star
+from ..theory.two_sided import _sides, mean_offset
 from .batch import SHAPE_S
 
 ORDER = 1 << 40            # the two-sided row's order: after every paper row of its problem (n x SLOTS + slot)
@@ -76,7 +76,7 @@ def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict
         g = np.flatnonzero(N == Nv)
         e_dir[g] = direct_energy(int(Nv), m["n"][f][g], m["delta_l"][f][g], m["delta_r"][f][g])
     with np.errstate(invalid="ignore"):
-        fine = (m["qmin"][f] >= forms.MIN_SEGMENT) & np.isfinite(e_dir) & np.isfinite(m["energy"][f]) & (m["z_l"][f] > 0)
+        fine = (m["qmin"][f] >= forms.MIN_SEGMENT) & np.isfinite(e_dir) & np.isfinite(m["energy"][f]) & np.isfinite(m["log_zl"][f])
         status = np.where(fine, STATUS["ok"], STATUS["non_finite"])
     col = lambda k: np.asarray(m[k][f], np.float64)  # noqa: E731
     return dict(problem=pr, order=np.full(len(f), ORDER, np.int64), shape=np.full(len(f), SHAPE_S, np.int64),
@@ -102,9 +102,9 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
     phi_k (98), z_L (107); curvature of Remark 5.1 per side, 0 on the inflection edge."""
     N, a = pb.N, pb.a
     p = forms.p_of(a)
-    w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(fr.theta0, fr.theta1, p, N, n, np.array([theta_i]), dbar))
+    w, phi, kl, kr, dl, dr, zr, M = (v[0] for v in _sides(fr.theta0, fr.theta1, p, N, n, np.array([theta_i]), dbar))
     with np.errstate(all="ignore"):
-        G = float(np.dot(w, np.cos(phi)))                                  # (107): 1 / z_L
+        G = float(np.dot(w, np.cos(phi)))                                  # (107): e^M / z_L, (124)
         q1 = w / G
     if not (G > 0 and np.all(np.isfinite(q1)) and np.min(q1) >= forms.MIN_SEGMENT):
         return Rejected("non_finite", int(n), float(dl))
@@ -116,16 +116,19 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
     side = np.sign(k - n).astype(float)
     kap = np.where(k < n, kl, kr)
     e_dir = float(direct_energy(N, [n], [dl], [dr])[0])
+    log_z = math.log(fr.ell) - float(M) - math.log(G)                      # z_L = ell e^(-M) / G (124)
     with np.errstate(all="ignore"):
+        zv, z_note = z_value(float(np.exp(log_z)), log_z)
+        z_r = float(zr * fr.ell / G) if M == 0 else float(np.exp(log_z + (1 + p) * math.log(kr / kl)))
         Q = q1 ** a
         return Solution(
-            shape="S", status=status, n=int(n), delta=float(dl), z=float(fr.ell / G), beta=None,
-            log_z=math.log(fr.ell / G), kappa=float(kl), energy=float(two_sided_batch.energy(n, N, dl, dr)),
+            shape="S", status=status, n=int(n), delta=float(dl), z=zv, z_note=z_note, beta=None,
+            log_z=log_z, kappa=float(kl), energy=float(two_sided_batch.energy(n, N, dl, dr)),
             energy_direct=e_dir, lam=float((Q[1] - Q[0]) ** 2 / (Q[0] * Q[n])),
             q=q, u=q[1:] / q[:-1], curvature=side * fr.sign * (2.0 / q) * np.tan(kap / 2),
             turning=np.where(k[1:] <= n, -kl, kr) * fr.sign, riccati_residual=forms.riccati_residual_from_q(q1, a, n),
             endpoint_error=float(np.hypot(pts[-1, 0] - 1.0, pts[-1, 1])) * fr.ell, vertices=vertices,
-            two_sided=True, kappa_r=float(kr), delta_r=float(dr), z_r=float(zr * fr.ell / G), theta_i=float(theta_i),
+            two_sided=True, kappa_r=float(kr), delta_r=float(dr), z_r=z_r, theta_i=float(theta_i),
         )
 
 
@@ -179,7 +182,7 @@ def span_solution(x0, y0, t0, x1, y1, t1, N: int, alpha: float, n: int, reverse:
         return Rejected("no_root", int(n), float("nan"))
     args = (x1, y1, t1 + math.pi, x0, y0, t0 + math.pi) if reverse else (x0, y0, t0, x1, y1, t1)
     pb = G1Problem(*(float(v) for v in args), alpha=float(alpha), N=int(N))
-    sol = solution(pb.frame(), pb, int(m["n_solved"][0]), float(m["theta_i"][0]), delta_star(float(alpha)), "ok")
+    sol = solution(pb.frame(), pb, int(m["n_solved"][0]), float(m["theta_i"][0]), mean_offset(float(alpha), int(N)), "ok")
     if not reverse or isinstance(sol, Rejected):
         return sol
     q = sol.q[::-1].copy()

@@ -28,30 +28,30 @@ import numpy as np
 SERIES = 80                 # terms of (118): P^k / k! below 1e-16 of the largest for P <= 4 pi
 
 
-def branch_integral(P, p: float) -> np.ndarray:
+def branch_integral(P, p: float, scaled: bool = False) -> np.ndarray:
     """I(P) = int_0^P psi^p e^{i psi} d psi (p > -1, P >= 0) by its power series
 
         I(P) = sum_{k >= 0} i^k P^(p + k + 1) / (k! (p + k + 1))                                 (118)
 
-    (term-by-term integration of e^{i psi}); vectorised over P."""
+    (term-by-term integration of e^{i psi}); vectorised over P.  scaled: I(P) / P^(p + 1), which
+    stays in float64 for p -> inf (alpha -> 1+, docs/two_sided_s.md (127))."""
     P = np.atleast_1d(np.asarray(P, float))
     k = np.arange(SERIES, dtype=float)
     logfact = np.concatenate([[0.0], np.cumsum(np.log(k[1:]))])
     with np.errstate(divide="ignore"):
-        mag = np.exp((p + k[None, :] + 1) * np.log(P[:, None]) - logfact[None, :]) / (p + k[None, :] + 1)
+        mag = np.exp((k[None, :] + (0.0 if scaled else p + 1)) * np.log(P[:, None]) - logfact[None, :]) / (p + k[None, :] + 1)
     return np.sum(mag * (1j ** (k % 4))[None, :], axis=1)
 
 
-ALPHA_BELOW = -1e-3         # alpha <= this: p = 1/a >= -0.999 (the weight x^p of I integrable in Gauss-Jacobi)
-ALPHA_ABOVE = 1 + 1 / 64    # alpha >= this: p <= 64 (q_k^p of (97) and Gauss-Jacobi finite for N ~ 1e4)
+ALPHA_BELOW = 0.0           # alpha < this: every alpha < 0 (docs/two_sided_s.md (119)-(121): delta* and (118) near p = -1)
+ALPHA_ABOVE = 1.0           # alpha > this: every alpha > 1 ((122)-(127): (97) scaled, (118) scaled near p = inf)
 
 
 def has_smooth_s(alpha) -> np.ndarray:
-    """alpha < 0 or alpha > 1, where (76), delta* (109)/(109') and (116) exist, within the range
-    computed here: alpha <= ALPHA_BELOW or alpha >= ALPHA_ABOVE (nearer 0 or 1 neither the
-    two-sided S-dLAC nor (116) is computed)."""
+    """alpha < 0 or alpha > 1, where (76), delta* (109)/(109') and (116) exist (all of it:
+    docs/two_sided_s.md (119)-(127) keep delta*, (97) and (118) in float64 near 0 and 1)."""
     a = np.asarray(alpha, float)
-    return np.isfinite(a) & ((a <= ALPHA_BELOW) | (a >= ALPHA_ABOVE))
+    return np.isfinite(a) & ((a < ALPHA_BELOW) | (a > ALPHA_ABOVE))
 
 
 def inflects(theta0, theta1, alpha) -> np.ndarray:
@@ -66,7 +66,7 @@ def inflects(theta0, theta1, alpha) -> np.ndarray:
         i = np.flatnonzero(has_s & (al == a) & (Th > 0))
         if not len(i):
             continue
-        I = branch_integral(Th[i], 1.0 / (a - 1.0))
+        I = branch_integral(Th[i], 1.0 / (a - 1.0), scaled=True)          # arg only: I / Theta^(p+1)
         arg = Th[i] / 2 + np.angle(I * np.exp(-0.5j * Th[i]))             # unwrapped about Theta / 2
         A_end, A_start = t1[i] + arg, t0[i] - arg                         # (114)
         out[i] = ~((np.minimum(A_end, A_start) <= 0) & (0 <= np.maximum(A_end, A_start)))   # (115), (116)

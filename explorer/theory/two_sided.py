@@ -25,6 +25,7 @@ from ..model.problem import G1Problem
 GRID = 256                  # theta_I (or log delta) grid per n on which sign changes of (106) are bracketed
 ANGLE_TOL = 1e-12
 DELTA_P_POSITIVE = 1.0      # (109'): the mean offset for alpha > 1, where (109) has no root
+FLOOR_LOG = 600.0           # (126): largest log q_max / q_min of a member, e^-600 = 2.6e-261 > MIN_SEGMENT (1e-300)
 _BERNOULLI = (1 / 6, -1 / 30, 1 / 42, -1 / 30, 1 / 66)
 
 
@@ -46,15 +47,32 @@ def delta_star(alpha: float) -> float:
     if not (math.isfinite(alpha) and alpha < 0):
         raise InputError(f"the offset rule (109) needs alpha < 0 or alpha > 1 (a smooth S-LAC), "
                          f"got alpha = {alpha!r}; pass delta")
-    return _delta_star(forms.p_of(alpha - 1.0))
+    return _delta_star(forms.p_of(alpha - 1.0), alpha / (alpha - 1.0))
 
 
-@functools.lru_cache(maxsize=64)
-def _delta_star(p: float) -> float:
-    """The root of (109) by bisection on log delta in [1e-12, 10] (the left side minus the right
-    decreases, docs/two_sided_s.md): no scipy on the solve's path (explorer.solve loads numpy only)."""
+def offset_floor(p, N):
+    """(126): for p > 0 the least mean offset that keeps every weight of (97) within e^-FLOOR_LOG of
+    the largest, N / (exp(FLOOR_LOG / p) - 1) (every base lies in [delta, N + delta]); 0 for p <= 0.
+    Below 1 (so inactive under (109')) while p < FLOOR_LOG / log(1 + N): p < 64 up to N ~ 1.1e4."""
+    p = np.asarray(p, float)
+    with np.errstate(all="ignore"):
+        return np.where(p > 0, np.asarray(N, float) / np.expm1(FLOOR_LOG / np.where(p > 0, p, 1.0)), 0.0)
+
+
+def mean_offset(alpha: float, N: int) -> float:
+    """delta_bar of problem (alpha, N): delta* (109)/(109'), raised to the floor (126) for p > 0."""
+    d = delta_star(alpha)
+    return max(d, float(offset_floor(forms.p_of(alpha - 1.0), N))) if alpha > 1 else d
+
+
+@functools.lru_cache(maxsize=256)
+def _delta_star(p: float, eps: float = 1.0) -> float:
+    """The root of (109) by bisection on log delta in [min(1e-12, eps / 4), 10] (the left side minus
+    the right decreases, docs/two_sided_s.md; eps = 1 + p = alpha / (alpha - 1), near p = -1 the
+    root is eps / 2 (1 + O(eps log eps)), (119)-(121)): no scipy on the solve's path (explorer.solve
+    loads numpy only)."""
     f = lambda d: hurwitz_zeta(-p, d) - 0.5 * d ** p  # noqa: E731
-    lo, hi = math.log(1e-12), math.log(10.0)
+    lo, hi = math.log(min(1e-12, 0.25 * eps)), math.log(10.0)
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if mid in (lo, hi):
@@ -96,9 +114,30 @@ class TwoSidedMember:
         return 2.0 / self.q * np.tan(kap / 2)
 
 
+def scales(p, n, N, kl, kr, dl, dr):
+    """The scale of (97)'s weights (docs/two_sided_s.md (122)-(124)): for p > 0 each branch is
+    written as c_s (x / X_s)^p with X_s its largest base (X_L = n + delta_L, X_R = m + delta_R)
+    and c_s = exp(s_s - M), s_L = p log X_L, s_R = (1 + p) log r + p log X_R, M = max(s_L, s_R),
+    so no weight exceeds 1 (no overflow for p up to 1/(alpha - 1) -> inf) and z_L = e^(-M) / C
+    (107).  For p <= 0 (bounded weights) X_s = 1, c_L = 1, c_R = r^(1 + p), M = 0: the plain (97),
+    (103).  Returns (X_L, X_R, c_L, c_R, M); arrays broadcast like kl."""
+    with np.errstate(all="ignore"):
+        r = kr / kl
+        pos = np.asarray(p) > 0
+        if not np.any(pos):
+            return 1.0, 1.0, 1.0, r ** (1 + p), 0.0
+        XL, XR = np.where(pos, n + dl, 1.0), np.where(pos, (N - n) + dr, 1.0)
+        sL = p * np.log(XL)
+        sR = (1 + p) * np.log(r) + p * np.log(XR)
+        M = np.where(pos, np.maximum(sL, sR), 0.0)
+        cL = np.where(pos, np.exp(sL - M), 1.0)
+        cR = np.where(pos, np.exp(sR - M), r ** (1 + p))
+    return XL, XR, cL, cR, M
+
+
 def _sides(theta0, theta1, p, N, n, theta_i, dbar):
-    """(w_k = q_k / z_L, phi_k, kappa_L, kappa_R, delta_L, delta_R, z_R / z_L), rows over theta_i
-    ((97)-(104)).  dbar: the mean offset (104), scalar or one per theta_i."""
+    """(w_k = q_k / z_L times e^M, phi_k, kappa_L, kappa_R, delta_L, delta_R, z_R / z_L, M), rows over
+    theta_i ((97)-(104), the scale M of (124)).  dbar: the mean offset (104), scalar or one per theta_i."""
     ti = np.asarray(theta_i, float)[:, None]
     kl, kr = (theta0 - ti) / n, (theta1 - ti) / (N - n)                       # (105)
     a = 1.0 / p
@@ -107,11 +146,17 @@ def _sides(theta0, theta1, p, N, n, theta_i, dbar):
         r = kr / kl
         dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)       # (104)
         zr = r ** (1 + p)                                                     # (103): z_R / z_L
+        XL, XR, cL, cR, M = scales(p, n, N, kl, kr, dl, dr)                  # (124)
     k = np.arange(N + 1)[None, :]
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):   # grid ends: kappa_R -> 0
-        w = np.where(k <= n, np.abs(n - k + dl) ** p, zr * np.abs(k - n + dr) ** p)   # (97)
+        if p > 0:
+            w = np.where(k <= n, cL * np.abs((n - k + dl) / XL) ** p, cR * np.abs((k - n + dr) / XR) ** p)
+        else:
+            w = np.where(k <= n, np.abs(n - k + dl) ** p, zr * np.abs(k - n + dr) ** p)   # (97)
     phi = np.where(k <= n, theta0 - k * kl, ti + (k - n) * kr)                # (98)
-    return w, phi, kl[:, 0], kr[:, 0], dl[:, 0] * np.ones(len(ti)), dr[:, 0] * np.ones(len(ti)), zr[:, 0]
+    ones = np.ones(len(ti))
+    return (w, phi, kl[:, 0], kr[:, 0], dl[:, 0] * ones, dr[:, 0] * ones, zr[:, 0],
+            np.asarray(M, float).reshape(-1) * ones)
 
 
 def energy(n: int, N: int, delta_l: float, delta_r: float) -> float:
@@ -119,21 +164,33 @@ def energy(n: int, N: int, delta_l: float, delta_r: float) -> float:
     return 2.0 * N + 2.0 * (1 / delta_l - 1 / (n + delta_l) + 1 / delta_r - 1 / (N - n + delta_r))
 
 
+def _joint(p, n, N, kl, kr, dl, dr, G, qn):
+    """(99) in the scaled form (124): |q_n from the left - q_n from the right| / q_n."""
+    XL, XR, cL, cR, _ = scales(p, n, N, kl, kr, dl, dr)
+    return float(abs(cL * (dl / XL) ** p - cR * (dr / XR) ** p) / G / qn)
+
+
 def _member(theta0, theta1, alpha, N, n, ti, dbar) -> TwoSidedMember | None:
     p = forms.p_of(alpha - 1.0)
-    w, phi, kl, kr, dl, dr, zr = (v[0] for v in _sides(theta0, theta1, p, N, n, np.array([ti]), dbar))
-    G = float(np.dot(w, np.cos(phi)))                                        # (107): 1 / z_L
+    w, phi, kl, kr, dl, dr, zr, M = (v[0] for v in _sides(theta0, theta1, p, N, n, np.array([ti]), dbar))
+    G = float(np.dot(w, np.cos(phi)))                                        # (107): e^M / z_L, (124)
     if not G > 0:
         return None
     q = w / G
     steps = q * np.exp(1j * phi)
     V = np.concatenate([[0.0], np.cumsum(steps)])
-    z_l, z_r = 1.0 / G, zr / G
+    if M == 0:
+        z_l, z_r = 1.0 / G, zr / G
+    else:
+        with np.errstate(over="ignore", under="ignore"):
+            z_l, z_r = math.exp(-M) / G, float(np.exp(-M + (1 + p) * np.log(kr / kl))) / G
     res = dict(endpoint=float(abs(V[-1] - 1.0)),
                tangent0=float(abs(math.remainder(np.angle(steps[0]) - theta0, 2 * math.pi))),
                tangent1=float(abs(math.remainder(np.angle(steps[-1]) - theta1, 2 * math.pi))),
-               joint=float(abs(z_l * dl ** p - z_r * dr ** p) / q[n]),        # (99)
-               scale=float(abs(z_l * kl ** (-1 - p) / (z_r * kr ** (-1 - p)) - 1.0)))   # (102)
+               joint=float(abs(z_l * dl ** p - z_r * dr ** p) / q[n]) if M == 0 else _joint(p, n, N, kl, kr, dl, dr, G, q[n]),   # (99)
+               scale=float(abs(z_l * kl ** (-1 - p) / (z_r * kr ** (-1 - p)) - 1.0)) if M == 0 else
+               float(abs(math.expm1((-M - math.log(G) - (1 + p) * math.log(kl))
+                                    - (-M - math.log(G) + (1 + p) * math.log(kr / kl) - (1 + p) * math.log(kr))))))   # (102)
     ok = kl > 0 and kr > 0 and -math.pi / 2 - ANGLE_TOL <= ti <= ANGLE_TOL    # (111)
     return TwoSidedMember(n, N, alpha, float(ti), float(kl), float(kr), float(dl), float(dr), z_l, float(z_r),
                           q, phi, np.stack([V.real, V.imag], 1), energy(n, N, dl, dr), res,
@@ -151,7 +208,7 @@ def _roots(fun, xs, fs):
 def branch(theta0, theta1, alpha, N, n, delta=None, grid=GRID) -> list[TwoSidedMember]:
     """Every root theta_I of (106) in [-pi/2, min(theta0, theta1, 0)) for one n, as members."""
     p = forms.p_of(alpha - 1.0)
-    dbar = delta_star(alpha) if delta is None else float(delta)
+    dbar = mean_offset(alpha, N) if delta is None else float(delta)
     hi = min(theta0, theta1, 0.0)
     ts = np.linspace(-math.pi / 2, hi, grid)[:-1]
     ts = np.append(ts, hi - 1e-9 * (1 + abs(hi)))

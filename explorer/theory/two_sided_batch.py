@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ..model import forms
-from .two_sided import ANGLE_TOL, delta_star
+from .two_sided import ANGLE_TOL, delta_star, offset_floor, scales
 
 GRID = 32                  # theta_I points per (problem, n) on which (106) is bracketed
 ILLINOIS = 80              # Illinois (regula falsi) steps at most per bracket; they stop at TOL
@@ -31,31 +31,35 @@ PASSES = 4                 # recentring passes before the whole range 1..N-1 is 
 TERMS = 1 << 20            # (pair, theta_I, k) terms evaluated at once
 
 
-def terms(t0, t1, p, N, n, dbar, ti):
-    """w_k = q_k / z_L of (97), (103), (104), (105) and phi_k (98), k = 0..N on the last axis, for
-    pairs (rows of t0, t1, p, n, dbar: shape (J, 1) or (J,)) at ti ((J, G) or (J,))."""
+def terms(t0, t1, p, N, n, dbar, ti, scale=False):
+    """w_k = q_k / z_L of (97), (103), (104), (105) (times e^M, (124)) and phi_k (98), k = 0..N on
+    the last axis, for pairs (rows of t0, t1, p, n, dbar: shape (J, 1) or (J,)) at ti ((J, G) or
+    (J,)); with scale also M."""
     k = np.arange(N + 1, dtype=float)
     kl, kr = (t0 - ti) / n, (t1 - ti) / (N - n)                            # (105)
     a = 1.0 / p
     with np.errstate(all="ignore"):
         r = kr / kl
         dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)     # (104)
-        zr = r ** (1 + p)                                                  # (103)
+        XL, XR, cL, cR, M = scales(p, n, N, kl, kr, dl, dr)               # (103), (122)-(124)
         nn, P = np.asarray(n, float)[..., None], np.asarray(p)[..., None]
         left = k <= nn
         j = k - nn                                                         # j < 0 left of the edge
-        w = np.where(left, dl[..., None] - j, dr[..., None] + j) ** P      # (97), one power
-        w = np.where(left, w, zr[..., None] * w)
+        if np.ndim(XL):
+            w = np.where(left, (dl[..., None] - j) / XL[..., None], (dr[..., None] + j) / XR[..., None]) ** P
+        else:
+            w = np.where(left, dl[..., None] - j, dr[..., None] + j) ** P  # (97), one power
+        w = np.where(left, w * np.asarray(cL)[..., None] if np.ndim(cL) else w, cR[..., None] * w)
         phi = np.where(left, np.asarray(t0)[..., None] - k * kl[..., None], ti[..., None] + j * kr[..., None])
-    return w, phi
+    return (w, phi, M) if scale else (w, phi)
 
 
 def _sums(t0, t1, p, N, n, dbar, ti, cos=False):
-    """(106): sum w_k sin(phi_k); with cos also (107)'s sum w_k cos(phi_k)."""
-    w, phi = terms(t0, t1, p, N, n, dbar, ti)
+    """(106): sum w_k sin(phi_k); with cos also (107)'s sum w_k cos(phi_k) and the scale M (124)."""
+    w, phi, M = terms(t0, t1, p, N, n, dbar, ti, scale=True)
     with np.errstate(all="ignore"):
         S = np.einsum("...k,...k->...", w, np.sin(phi))
-        return (S, np.einsum("...k,...k->...", w, np.cos(phi))) if cos else S
+        return (S, np.einsum("...k,...k->...", w, np.cos(phi)), M) if cos else S
 
 
 def energy(n, N, delta_l, delta_r):
@@ -113,20 +117,33 @@ def _members(t0, t1, p, N, n, dbar, ti):
         r = kr / kl
         dl, dr = dbar * r ** ((1 + a) / 2), dbar * r ** (-(1 + a) / 2)
         C = np.empty_like(ti)
+        M = np.zeros_like(ti)
         for s in _in_slices(len(ti), N + 1):
-            C[s] = _sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], ti[s, None], cos=True)[1][:, 0]
-        zl = 1.0 / C                                                        # (107)
-        zr = zl * r ** (1 + p)
+            _, Cs, Ms = _sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], ti[s, None], cos=True)
+            C[s] = Cs[:, 0]
+            M[s] = np.reshape(Ms, -1) if np.ndim(Ms) else Ms
         m = N - n
         excess = 2.0 * (1 / dl - 1 / (n + dl) + 1 / dr - 1 / (m + dr))      # (110) - 2N
+        zl = 1.0 / C                                                        # (107)
+        zr = zl * r ** (1 + p)
         q_ends = np.stack([zl * (n + dl) ** p, zl * dl ** p, zr * (m + dr) ** p], 1)   # q_0, q_n, q_N
+        log_zl = -np.log(C)
+        pos = p > 0
+        if np.any(pos):                                                     # (124): the scaled weights
+            XL, XR, cL, cR, _ = scales(p, n, N, kl, kr, dl, dr)
+            lz = -M - np.log(C)
+            zl, log_zl = np.where(pos, np.exp(lz), zl), np.where(pos, lz, log_zl)
+            zr = np.where(pos, np.exp(lz + (1 + p) * np.log(r)), zr)
+            q_ends = np.where(pos[:, None], np.stack([cL * ((n + dl) / XL) ** p / C, cL * (dl / XL) ** p / C,
+                                                      cR * ((m + dr) / XR) ** p / C], 1), q_ends)
         ok = (kl > 0) & (kr > 0) & (ti >= -math.pi / 2 - ANGLE_TOL) & (ti <= ANGLE_TOL) & (C > 0)   # (111)
     return dict(theta_i=ti, kappa_l=kl, kappa_r=kr, delta_l=dl, delta_r=dr, z_l=zl, z_r=zr,
                 energy=2.0 * N + excess, excess=excess, q0=q_ends[:, 0], qN=q_ends[:, 2], qmin=np.min(q_ends, 1),
-                ratio=r, ok=ok)
+                ratio=r, ok=ok, log_zl=log_zl)
 
 
-FIELDS = ("n", "theta_i", "kappa_l", "kappa_r", "delta_l", "delta_r", "z_l", "z_r", "energy", "excess", "q0", "qmin")
+FIELDS = ("n", "theta_i", "kappa_l", "kappa_r", "delta_l", "delta_r", "z_l", "z_r", "energy", "excess", "q0", "qmin",
+          "log_zl")
 
 
 def _solve_pairs(t0, t1, p, N, n, dbar, prob, out):
@@ -160,8 +177,8 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
     if not P:
         return out
     dstar = {a: delta_star(float(a)) for a in np.unique(al)}
-    dbar = np.array([dstar[a] for a in al])
     p = forms.p_of(al - 1.0)
+    dbar = np.maximum(np.array([dstar[a] for a in al]), offset_floor(p, N))   # (109), (109'), (126)
     ti0 = -np.arccos(np.clip(0.5 * (np.cos(t0) + np.cos(t1)), -1.0, 1.0))  # the equal-radius biarc
     ti0 = np.minimum(ti0, np.minimum(t0, t1) - 0.1)                        # C data: below theta1 too
     with np.errstate(all="ignore"):
@@ -210,12 +227,12 @@ def members_at(theta0, theta1, N, alpha, n, dbar=None) -> dict:
     n = np.broadcast_to(np.asarray(n, np.int64), (P,))
     out = {name: np.full(P, np.nan) for name in FIELDS + ("qN",)}
     out.update(n=n.copy(), found=np.zeros(P, bool))
+    p = forms.p_of(al - 1.0)
     if dbar is None:
         dstar = {a: delta_star(float(a)) for a in np.unique(al)}
-        db = np.array([dstar[a] for a in al])
+        db = np.maximum(np.array([dstar[a] for a in al]), offset_floor(p, N))   # (109), (109'), (126)
     else:
         db = np.broadcast_to(np.asarray(dbar, float), (P,)).copy()
-    p = forms.p_of(al - 1.0)
     for Nv in np.unique(N):
         g = np.flatnonzero((N == Nv) & (n >= 1) & (n <= Nv - 1))
         if not len(g):
