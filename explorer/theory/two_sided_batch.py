@@ -26,8 +26,10 @@ from .two_sided import ANGLE_TOL, delta_star, offset_floor, scales
 GRID = 32                  # theta_I points per (problem, n) on which (106) is bracketed
 ILLINOIS = 80              # Illinois (regula falsi) steps at most per bracket; they stop at TOL
 TOL = 4e-16                # bracket width (relative to 1 + |theta_I|) at which a root is refined
-WINDOW = 2                 # n_c - WINDOW .. n_c + WINDOW per pass
+WINDOW = 1                 # n_c - WINDOW .. n_c + WINDOW per pass
+KEY_SPACINGS = 1.5         # (113''): a best |log r| above this many steps of log r per n (1/n + 1/m): solve every n
 PASSES = 4                 # recentring passes before the whole range 1..N-1 is solved
+STATS = [0]
 TERMS = 1 << 20            # (pair, theta_I, k) terms evaluated at once
 
 
@@ -97,6 +99,10 @@ def _roots(t0, t1, p, N, n, dbar):
         al, bl, fal, fbl = a[L], b[L], fa[L], fb[L]
         with np.errstate(all="ignore"):
             c = bl - fbl * (bl - al) / (fbl - fal)                          # regula falsi
+        # a step of at least 2 TOL toward a: a converged b (f(b) at rounding level, c == b) then
+        # brackets the root within 2 TOL at once instead of bisecting the far end down to TOL (~30 steps)
+        tiny = 2 * TOL * (1 + np.abs(bl))
+        c = np.where(np.abs(c - bl) < tiny, bl + np.sign(al - bl) * tiny, c)
         c = np.where((c > np.minimum(al, bl)) & (c < np.maximum(al, bl)), c, 0.5 * (al + bl))
         fc = np.empty_like(c)
         for s in _in_slices(len(c), N + 1):
@@ -106,6 +112,7 @@ def _roots(t0, t1, p, N, n, dbar):
         a[L] = np.where(flip, bl, al)
         fa[L] = np.where(flip, fbl, 0.5 * fal)                              # Illinois: halve the kept end
         b[L], fb[L] = c, fc
+        STATS[0] += 1
     return j, b
 
 
@@ -146,22 +153,40 @@ FIELDS = ("n", "theta_i", "kappa_l", "kappa_r", "delta_l", "delta_r", "z_l", "z_
           "log_zl")
 
 
-def _solve_pairs(t0, t1, p, N, n, dbar, prob, out):
-    """Solve the pairs (problem index prob, candidate n; every problem in one call at most) and
-    write each problem's (112) best into `out` (found: False where none)."""
+def _solve_pairs(t0, t1, p, N, n, dbar, prob) -> dict | None:
+    """Solve the pairs (problem index prob, candidate n): the columns FIELDS[1:] of every
+    admissible root (111), with its problem `prob`, `n` and the (112) key (None: no root)."""
     j, ti = _roots(t0, t1, p, N, n, dbar)
     if not len(j):
-        return
+        return None
     m = _members(t0[j], t1[j], p[j], N, n[j], dbar[j], ti)
     keep = np.flatnonzero(m["ok"])
-    pr, nn = prob[j][keep], n[j][keep]
-    key = np.round(np.abs(np.log(m["ratio"][keep])), 9)                    # (112); mirror ties: the smaller n
+    cols = {name: m[name][keep] for name in FIELDS[1:]}
+    cols.update(prob=prob[j][keep], n=n[j][keep],
+                key=np.round(np.abs(np.log(m["ratio"][keep])), 9))         # (112); mirror ties: the smaller n
+    return cols
+
+
+def _pick(store: list, todo, lo, hi, out, P: int):
+    """Each problem's (112) best among the solved members of `store` whose n lies in its window
+    [lo, hi] (todo: the problems, lo / hi aligned with it), written into `out` (found False where none)."""
+    out["found"][todo] = False
+    if not store:
+        return
+    cols = {k: np.concatenate([s[k] for s in store]) for k in store[0]}
+    wlo, whi = np.zeros(P, np.int64), np.full(P, -1, np.int64)
+    wlo[todo], whi[todo] = lo, hi
+    pr, nn = cols["prob"], cols["n"]
+    sel = np.flatnonzero((nn >= wlo[pr]) & (nn <= whi[pr]))
+    if not len(sel):
+        return
+    pr, nn, key = pr[sel], nn[sel], cols["key"][sel]
     order = np.lexsort((nn, key, pr))
-    first = order[np.r_[True, pr[order][1:] != pr[order][:-1]]] if len(order) else order
+    first = order[np.r_[True, pr[order][1:] != pr[order][:-1]]]
     i = pr[first]
     out["found"][i], out["n"][i] = True, nn[first]
     for name in FIELDS[1:]:
-        out[name][i] = m[name][keep][first]
+        out[name][i] = cols[name][sel][first]
 
 
 def chosen_members(theta0, theta1, N, alpha) -> dict:
@@ -185,6 +210,24 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
         center = np.nan_to_num(np.rint(N * (t0 - ti0) / (t0 + t1 - 2 * ti0)), nan=1.0).astype(np.int64)
     width = np.full(P, WINDOW, np.int64)
     done = np.zeros(P, bool)
+    store: list = []                                                       # every pair's members, solved once
+    code_of = lambda pr, n: pr * (int(N.max()) + 1) + n  # noqa: E731
+    solved = np.zeros(0, np.int64)                                         # codes of the pairs solved so far
+    # the probe (113'): one n per problem, at the biarc's centre; its root theta_I is nearly that of
+    # every n (r moves, theta_I hardly: 1e-4 over 20 n at N = 300), so n_c from it is near the best n
+    # and the first window mostly holds it (the biarc's own theta_I is off by 0.5 rad at theta0 = 60 deg)
+    prob, n = np.arange(P), np.clip(center, 1, N - 1)
+    for Nv in np.unique(N):
+        g = np.flatnonzero(N == Nv)
+        cols = _solve_pairs(t0[g], t1[g], p[g], int(Nv), n[g], dbar[g], g)
+        if cols is not None:
+            store.append(cols)
+    solved = code_of(prob, n)
+    _pick(store, prob, n, n, out, P)
+    f = out["found"]
+    with np.errstate(invalid="ignore"):
+        probe = np.rint(N * (t0 - out["theta_i"]) / (t0 + t1 - 2 * out["theta_i"]))
+    center[f] = probe[f].astype(np.int64)
     for attempt in range(PASSES + 1):
         todo = np.flatnonzero(~done)
         if not len(todo):
@@ -192,21 +235,28 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
         whole = attempt == PASSES
         lo = np.where(whole, 1, np.clip(center[todo] - width[todo], 1, N[todo] - 1))
         hi = np.where(whole, N[todo] - 1, np.clip(center[todo] + width[todo], 1, N[todo] - 1))
-        out["found"][todo] = False
-        for Nv in np.unique(N[todo]):
-            g = todo[N[todo] == Nv]
-            glo, ghi = lo[N[todo] == Nv], hi[N[todo] == Nv]
-            cnt = ghi - glo + 1
-            prob = np.repeat(g, cnt)
-            n = np.repeat(glo, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
-            _solve_pairs(t0[prob], t1[prob], p[prob], int(Nv), n, dbar[prob], prob, out)
+        cnt = hi - lo + 1
+        prob = np.repeat(todo, cnt)
+        n = np.repeat(lo, cnt) + (np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt))
+        code = code_of(prob, n)
+        new_pair = ~np.isin(code, solved)                                  # a recentred window: only its new n
+        prob, n = prob[new_pair], n[new_pair]
+        solved = np.concatenate([solved, code[new_pair]])
+        for Nv in np.unique(N[prob]):
+            g = np.flatnonzero(N[prob] == Nv)
+            cols = _solve_pairs(t0[prob[g]], t1[prob[g]], p[prob[g]], int(Nv), n[g], dbar[prob[g]], prob[g])
+            if cols is not None:
+                store.append(cols)
+        _pick(store, todo, np.ones_like(lo), N[todo] - 1, out, P)       # the best of every n solved so far
         out["window"][todo] = hi - lo + 1
         f = out["found"][todo]
         ti = out["theta_i"][todo]
         with np.errstate(invalid="ignore"):
             new = np.rint(N[todo] * (t0[todo] - ti) / (t0[todo] + t1[todo] - 2 * ti))
         nb = out["n"][todo]
-        inside = f & ((nb > lo) | (lo == 1)) & ((nb < hi) | (hi == N[todo] - 1)) & (new >= lo) & (new <= hi)
+        with np.errstate(all="ignore"):                                    # (113''): r of the best near 1, else every n
+            near = np.abs(np.log(out["kappa_r"][todo] / out["kappa_l"][todo])) <= KEY_SPACINGS * (1 / nb + 1 / (N[todo] - nb))
+        inside = f & near & ((nb > lo) | (lo == 1)) & ((nb < hi) | (hi == N[todo] - 1)) & (new >= lo) & (new <= hi)
         done[todo[inside | whole]] = True
         center[todo[f]] = new[f].astype(np.int64)
         width[todo[~f]] *= 3                                               # nothing near n_c: a wider window
