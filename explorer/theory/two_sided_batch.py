@@ -27,6 +27,7 @@ GRID = 32                  # theta_I points per (problem, n) on which (106) is b
 ILLINOIS = 80              # Illinois (regula falsi) steps at most per bracket; they stop at TOL
 TOL = 4e-16                # bracket width (relative to 1 + |theta_I|) at which a root is refined
 WINDOW = 1                 # n_c - WINDOW .. n_c + WINDOW per pass
+PROBE_N = 64               # N from which the probe (113') sets the first window's centre
 KEY_SPACINGS = 1.5         # (113''): a best |log r| above this many steps of log r per n (1/n + 1/m): solve every n
 PASSES = 4                 # recentring passes before the whole range 1..N-1 is solved
 STATS = [0]
@@ -216,10 +217,11 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
     # the probe (113'): one n per problem, at the biarc's centre; its root theta_I is nearly that of
     # every n (r moves, theta_I hardly: 1e-4 over 20 n at N = 300), so n_c from it is near the best n
     # and the first window mostly holds it (the biarc's own theta_I is off by 0.5 rad at theta0 = 60 deg)
-    prob, n = np.arange(P), np.clip(center, 1, N - 1)
-    for Nv in np.unique(N):
-        g = np.flatnonzero(N == Nv)
-        cols = _solve_pairs(t0[g], t1[g], p[g], int(Nv), n[g], dbar[g], g)
+    prob = np.flatnonzero(N >= PROBE_N)                                   # small N: a wider first window instead
+    n = np.clip(center[prob], 1, N[prob] - 1)
+    for Nv in np.unique(N[prob]):
+        g = np.flatnonzero(N[prob] == Nv)
+        cols = _solve_pairs(t0[prob[g]], t1[prob[g]], p[prob[g]], int(Nv), n[g], dbar[prob[g]], prob[g])
         if cols is not None:
             store.append(cols)
     solved = code_of(prob, n)
@@ -228,6 +230,7 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
     with np.errstate(invalid="ignore"):
         probe = np.rint(N * (t0 - out["theta_i"]) / (t0 + t1 - 2 * out["theta_i"]))
     center[f] = probe[f].astype(np.int64)
+    width[N < PROBE_N] = WINDOW + 1
     for attempt in range(PASSES + 1):
         todo = np.flatnonzero(~done)
         if not len(todo):
