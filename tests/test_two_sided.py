@@ -202,3 +202,131 @@ def test_odd_N_symmetric_tie(N):
     assert a.n == (N - 1) // 2 and abs(a.ratio * b.ratio - 1.0) < 1e-12
     assert np.abs((np.array([1.0, 0.0]) - b.vertices[::-1]) - a.vertices).max() < 1e-12   # the point mirror
     assert hausdorff(a.vertices, b.vertices) < 0.6 / N ** 2
+
+
+# ---- near alpha = 0 and alpha = 1 (docs/two_sided_s.md (119)-(129)) ----------------------------
+
+def _zeta_decimal(s, q, M: int = 40):
+    """Hurwitz zeta(s, q) in `decimal` arithmetic: Euler-Maclaurin after M terms, 8 Bernoulli terms."""
+    from decimal import Decimal as D
+    bern = [D(1) / 6, D(-1) / 30, D(1) / 42, D(-1) / 30, D(5) / 66, D(-691) / 2730, D(7) / 6, D(-3617) / 510]
+    x = M + q
+    out = sum((j + q) ** (-s) for j in range(M)) + x ** (1 - s) / (s - 1) + x ** (-s) / 2
+    fact, rising = D(1), D(1)
+    for k, b in enumerate(bern, start=1):
+        fact *= (2 * k - 1) * (2 * k)
+        rising *= (s + 2 * k - 2) if k == 1 else (s + 2 * k - 3) * (s + 2 * k - 2)
+        out += b / fact * rising * x ** (-s - 2 * k + 1)
+    return out
+
+
+def _delta_star_decimal(p: float):
+    """The root of (109) in 50-digit decimals, as (120): delta^p / 2 + zeta(-p, 1 + delta) = 0, by
+    geometric bisection; p the float64 p of the solve (its own digits matter at eps ~ 1e-11)."""
+    from decimal import Decimal as D, localcontext
+    with localcontext() as ctx:
+        ctx.prec = 50
+        P = D(p)
+        f = lambda d: d ** P / 2 + _zeta_decimal(-P, 1 + d)  # noqa: E731
+        eps = 1 + P
+        lo, hi = eps / 8, D(10)
+        for _ in range(70):
+            mid = (lo * hi).sqrt()
+            lo, hi = (mid, hi) if f(mid) > 0 else (lo, mid)
+        return float((lo * hi).sqrt())
+
+
+@pytest.mark.parametrize("alpha", [-0.3, -1e-3, -5e-4, -1e-5, -1e-8, -1e-11])
+def test_delta_star_near_the_pole(alpha):
+    """(109) near p = -1 (alpha -> 0-): delta* against 50-digit decimal arithmetic ((120), its own
+    Euler-Maclaurin) to 1e-12, and the asymptote (121) delta* = (eps/2)(1 + O(eps log eps))."""
+    from explorer.model import forms
+    d = ts.delta_star(alpha)
+    ref = _delta_star_decimal(forms.p_of(alpha - 1.0))
+    assert abs(d / ref - 1) < 1e-12
+    eps = 1.0 + forms.p_of(alpha - 1.0)                         # exact (Sterbenz): the eps of the float p
+    if eps < 1e-2:
+        assert abs(d / (eps / 2) - 1) < 3 * eps * abs(math.log(eps))
+
+
+def test_scaled_weights_are_97():
+    """(122)-(124) for p > 0: the member's vertices rebuilt from (97) with its z_L, z_R (no scale)
+    at p = 20 and p = 2, and log z consistent with z."""
+    for alpha, th, N in [(1.05, math.radians(1.0), 60), (1.5, math.radians(10.0), 30)]:
+        m = [m for m in ts.solve_two_sided(th, th, alpha, N, n=N // 2) if m.status == "ok"][0]
+        q, V = rebuilt(m)
+        assert np.abs(V - m.vertices).max() < 1e-10 and np.abs(q / m.q - 1).max() < 1e-10
+        assert m.residuals["joint"] < 1e-12 and m.residuals["scale"] < 1e-12
+
+
+def test_no_overflow_near_one():
+    """alpha = 1.001 (p = 1000): (n + delta)^p, r^(1+p) and z_L = 1/C overflow float64 unscaled;
+    with (122)-(126) the members exist, q_min within MIN_SEGMENT, log z_L finite."""
+    from explorer.theory import two_sided_batch as tb
+    th = math.radians(0.01)
+    m = tb.chosen_members(np.full(2, th), np.full(2, th), np.array([40, 1280]), np.full(2, 1.001))
+    assert m["found"].all() and np.all(np.isfinite(m["log_zl"])) and np.all(m["qmin"] >= 1e-300)
+    assert np.all(m["log_zl"] < -2000)                         # z_L = e^log_zl underflows: log z carries it
+    assert ts.mean_offset(1.001, 1280) > 1000 and ts.mean_offset(1 + 1 / 64, 1000) == 1.0   # (126)
+
+
+@pytest.mark.parametrize("p,deg", [(20.0, 1.0), (50.0, 0.1), (100.0, 0.1)])
+def test_smooth_theta_i_near_one(p, deg):
+    """(125): the symmetric smooth S-LAC (lacg1.solve_s) has theta_I = -(p + 1) theta + O(theta^3)."""
+    from explorer.model.problem import G1Problem
+    from explorer.theory.lacg1 import solve_s
+    th = math.radians(deg)
+    (s,) = [s for s in solve_s(G1Problem(0, 0, th, 1, 0, th, 1 + 1 / p, 20)) if s.theta_i > -math.pi / 2]
+    assert abs(s.theta_i / th / -(p + 1) - 1) < 1e-2
+
+
+@pytest.mark.parametrize("alpha,deg,Ns", [(-1e-3, 30.0, (20, 40, 80, 160)), (-1e-5, 30.0, (20, 40, 80, 160)),
+                                          (1.01, 0.1, (320, 640, 1280))])
+def test_theta_i_converges_near_0_and_1(alpha, deg, Ns):
+    """The chosen member's theta_I tends to the smooth S-LAC's (lacg1.solve_s) like 1/N near alpha = 0-
+    and like p/N near alpha = 1+ (128): each doubling of N halves the error (0.4 .. 0.6)."""
+    from explorer.model.problem import G1Problem
+    from explorer.theory import two_sided_batch as tb
+    from explorer.theory.lacg1 import solve_s
+    th = math.radians(deg)
+    (s,) = [s for s in solve_s(G1Problem(0, 0, th, 1, 0, th, alpha, 20)) if s.theta_i > -math.pi / 2]
+    m = tb.chosen_members(np.full(len(Ns), th), np.full(len(Ns), th), np.array(Ns), np.full(len(Ns), alpha))
+    assert m["found"].all()
+    err = np.abs(m["theta_i"] - s.theta_i)
+    assert np.all((err[1:] / err[:-1] > 0.4) & (err[1:] / err[:-1] < 0.6))
+
+
+@pytest.mark.parametrize("edge,deg,N,slope", [(-1e-3, 30.0, 40, 2.0), (-1e-3, 25.0, 80, 2.0), (1 + 1 / 64, 0.5, 160, 200.0)])
+def test_no_jump_at_the_old_alpha_edges(edge, deg, N, slope):
+    """The rows used to stop at alpha = -1e-3 and 1 + 1/64: across them the chosen member keeps its n
+    and theta_I, kappa_L move by O(d alpha)."""
+    from explorer.theory import two_sided_batch as tb
+    h = 1e-7
+    al = np.array([edge - h, edge, edge + h])
+    m = tb.chosen_members(np.full(3, math.radians(30.0 if edge < 0 else deg)), np.full(3, math.radians(deg)),
+                          np.full(3, N), al)
+    assert m["found"].all() and len(set(m["n"])) == 1
+    assert np.abs(np.diff(m["theta_i"])).max() < slope * h and np.abs(np.diff(m["kappa_l"])).max() < slope * h
+
+
+def test_near_one_band_has_no_smooth_member():
+    """alpha = 1.001 .. 1.015, theta0 = theta1 = 30 deg: no smooth S-LAC in (111) ((125): it needs theta
+    <~ (pi/2)(alpha - 1)/alpha) and no two-sided member either (brute force, every n)."""
+    from explorer.model.problem import G1Problem
+    from explorer.theory.lacg1 import solve_s
+    th = math.radians(30.0)
+    for alpha in (1.01, 1.015):
+        assert not [s for s in solve_s(G1Problem(0, 0, th, 1, 0, th, alpha, 20)) if s.theta_i >= -math.pi / 2]
+        assert not [m for m in ts.solve_two_sided(th, th, alpha, 20, grid=64) if m.status == "ok"]
+
+
+def test_no_smooth_s_for_0_to_1():
+    """(129): lacg1 has no S-LAC for 0 <= alpha <= 1, and the offset rule raises there."""
+    from explorer.model.errors import DLACError
+    from explorer.model.problem import G1Problem
+    from explorer.theory.lacg1 import solve_s
+    for alpha in (0.0, 0.5, 1.0):
+        with pytest.raises(DLACError):
+            solve_s(G1Problem(0, 0, 0.5, 1, 0, 0.5, alpha, 20))
+        with pytest.raises(InputError):
+            ts.delta_star(alpha)

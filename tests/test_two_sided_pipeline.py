@@ -266,3 +266,56 @@ def test_branch_series_is_gauss_jacobi(p):
     P = np.array([1e-3, 0.3, 1.0, 2.5, math.pi, 6.0, 4 * math.pi])
     a, b = branch_integral(P, p), s_branch(P, p)
     assert np.all(np.abs(a - b) <= 1e-8 * np.abs(b))
+
+
+# ---- near alpha = 0 and alpha = 1 (docs/two_sided_s.md (119)-(129)) and the window's probe (113') ----
+
+@pytest.mark.parametrize("alpha", [-5e-4, -1e-5])
+@pytest.mark.parametrize("N", [20, 40, 80])
+def test_band_filled_near_zero(alpha, N):
+    """Below the old edge alpha = -1e-3: explorer.solve (criterion two_sided) has an ok two-sided member
+    at every theta1 in 25..35 deg (theta0 = 30 deg), and it moves continuously: the curve lies within
+    O(eps) of the chord ((125): theta_I ~ -eps theta), a step of 1 deg moves it by < 0.6 eps x step."""
+    eps = alpha / (alpha - 1)
+    sols = [explorer.solve(0, 0, TH0, 1, 0, math.radians(d), alpha=alpha, N=N, criterion="two_sided").chosen
+            for d in np.arange(25.0, 35.01, 1.0)]
+    assert all(s is not None and s.two_sided and s.status == "ok" for s in sols)
+    moves = [hausdorff(a.vertices, b.vertices) for a, b in zip(sols[:-1], sols[1:])]
+    assert max(moves) < 0.6 * eps * math.radians(1.0)
+    assert all(-2 * eps * TH0 < s.theta_i < 0 for s in sols)
+
+
+def test_rows_near_one_are_finite():
+    """Above the old edge alpha = 1 + 1/64: the two-sided rows of a small-turning S datum (theta = 0.1 deg,
+    where the smooth S-LAC of (111) exists, (125)) at alpha = 1.01 are ok with finite energy, z and
+    q0 > 0 (the family drops the member: its inner vertices coincide in float64, segments ~1e-192 of
+    the chord, docs/two_sided_s.md "What remains")."""
+    from explorer.model.problems import Problems
+    from explorer.pipeline import twosided
+    pbs = [G1Problem(0, 0, math.radians(0.1), 1, 0, math.radians(0.1), 1.01, N) for N in (160, 320)]
+    P = Problems.from_list(pbs)
+    r = twosided.two_sided_rows(P, P.frames(), np.arange(len(pbs)))
+    assert list(r["problem"]) == [0, 1] and np.all(r["status"] == 0)
+    assert np.all(np.isfinite(r["energy"])) and np.all(r["z"] > 0) and np.all(r["q0"] > 0)
+    assert np.all(np.abs(r["energy"] - r["energy_direct"]) < 1e-9 * r["energy"])
+
+
+def test_inflects_near_one_has_no_overflow():
+    """(127): (116) at p = 1000 (alpha = 1.001) with I scaled by P^-(p+1); the scaled series equals the
+    plain one over P^(p+1) where both are finite."""
+    from explorer.theory.inflecting import branch_integral
+    P = np.array([0.3, 1.0, 2.5])
+    for p in (-0.999, 0.5, 3.0):
+        assert np.allclose(branch_integral(P, p, scaled=True) * P ** (p + 1), branch_integral(P, p), rtol=1e-13, atol=0)
+    with np.errstate(all="raise"):
+        out = inflects(np.radians([40.0, 50.0]), np.radians([-5.0, 10.0]), 1.001)
+    assert out.dtype == bool
+
+
+def test_window_matches_brute_force_two_groups():
+    """A datum whose admissible members lie in two groups of n (theta_I at -pi/2, alpha = 4): the
+    window solve (113), (113'), (113'') picks the brute force's n (every n, 256 points, brentq)."""
+    th0, th1 = 1.520929, 0.661813                               # 87.14, 37.92 deg
+    best = [m for m in ts.solve_two_sided(th0, th1, 4.0, 80) if m.status == "ok"][0]
+    m = tb.chosen_members(np.array([th0]), np.array([th1]), np.array([80]), np.array([4.0]))
+    assert m["found"][0] and m["n"][0] == best.n and abs(m["theta_i"][0] - best.theta_i) < 1e-11
