@@ -6,8 +6,8 @@
 
 With two_sided="auto" or "always" (the API, the sweep; the default "never" is the paper's rows
 only, what explorer.spline uses) solve_batch gives every S problem of alpha < 0 or alpha > 1
-(where the smooth S-LAC (76) and the offset rule (109)/(109') exist; has_smooth_s: alpha <=
--1e-3 or >= 1 + 1/64) one two-sided row beside the paper's rows, and every C problem whose data
+(where the smooth S-LAC (76) and the offset rule (109)/(109') exist; has_smooth_s, all of it:
+near 0 and 1 by docs/two_sided_s.md (119)-(128)) one two-sided row beside the paper's rows, and every C problem whose data
 inflect (116) one too (its C rows get status `inflecting`).  The rows are computed on the host in
 numpy for every backend (explorer.theory.two_sided_batch), so every backend agrees on them by
 construction.  The paper's rows are unchanged; the minimum-energy choice runs over the paper's

@@ -1,4 +1,4 @@
-"""Two-sided S-dLAC (docs/two_sided_s.md, equations (97)-(112)): an S-shaped dLAC whose
+"""Two-sided S-dLAC (docs/two_sided_s.md, equations (97)-(112), near alpha = 0 and 1 (119)-(128)): an S-shaped dLAC whose
 branches before and after the inflection edge n have their own turning angle and offset.
 
 Chord frame: gamma_0 = (0, 0), gamma_{N+1} = (1, 0), theta0 > 0 and theta1 > 0 (S-shaped data).

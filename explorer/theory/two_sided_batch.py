@@ -1,4 +1,4 @@
-"""The two-sided S-dLAC (docs/two_sided_s.md, (97)-(112)) of many problems at once: numpy,
+"""The two-sided S-dLAC (docs/two_sided_s.md, (97)-(113''), (122)-(126)) of many problems at once: numpy,
 batched over (problem, n) pairs, on the host for every backend.
 
     chosen_members(theta0, theta1, N, alpha) -> dict of columns, one row per problem
@@ -7,8 +7,9 @@ The row is the member (112) picks (the admissible root of (106) with |log(kappa_
 least, ties the smaller n), with delta_bar = delta* (109)/(109'); `found` is False where no n
 has one.  Unlike solve_two_sided, which solves every n in 1..N-1, only a window of n is solved
 (docs/two_sided_s.md, (113)): r = kappa_R/kappa_L = 1 needs n/m = psi_L/psi_R, so the window is
-centred on n_c = N psi_L/(psi_L + psi_R), psi from the equal-radius biarc first, then from the
-best root found, until the best n lies inside its window.  The roots of (106) are bracketed on
+centred on n_c = N psi_L/(psi_L + psi_R), psi from the equal-radius biarc first (from N = 64 from
+the root of one probe n, (113')), then from the best root found, until the best n lies inside its
+window (and its r near 1, else every n, (113'')); pairs solved once are kept across passes.  The roots of (106) are bracketed on
 GRID points of theta_I in [-pi/2, min(theta0, theta1, 0)) and refined by the Illinois method
 (regula falsi), every bracket of the batch at once.  Chord frame, unit chord; theta1 may be < 0
 (C-shaped data whose smooth LAC inflects, explorer.theory.inflecting): (105) needs only
@@ -30,7 +31,6 @@ WINDOW = 1                 # n_c - WINDOW .. n_c + WINDOW per pass
 PROBE_N = 64               # N from which the probe (113') sets the first window's centre
 KEY_SPACINGS = 1.5         # (113''): a best |log r| above this many steps of log r per n (1/n + 1/m): solve every n
 PASSES = 4                 # recentring passes before the whole range 1..N-1 is solved
-STATS = [0]
 TERMS = 1 << 20            # (pair, theta_I, k) terms evaluated at once
 
 
@@ -113,7 +113,6 @@ def _roots(t0, t1, p, N, n, dbar):
         a[L] = np.where(flip, bl, al)
         fa[L] = np.where(flip, fbl, 0.5 * fal)                              # Illinois: halve the kept end
         b[L], fb[L] = c, fc
-        STATS[0] += 1
     return j, b
 
 
