@@ -319,3 +319,24 @@ def test_window_matches_brute_force_two_groups():
     best = [m for m in ts.solve_two_sided(th0, th1, 4.0, 80) if m.status == "ok"][0]
     m = tb.chosen_members(np.array([th0]), np.array([th1]), np.array([80]), np.array([4.0]))
     assert m["found"][0] and m["n"][0] == best.n and abs(m["theta_i"][0] - best.theta_i) < 1e-11
+
+
+@pytest.mark.parametrize("alpha", [-1.388601793789172e-156, -1e-13, -1e-9])
+def test_alpha_within_float_reach_of_zero_is_alpha_zero(alpha):
+    """alpha in [ALPHA_BELOW, 0) (theory/inflecting.py: p = 1/(alpha - 1) within ~1e-9 of -1, where the
+    two-sided member degenerates or p rounds to -1) is alpha = 0: no smooth S-LAC, no two-sided row,
+    no inflecting status, and no warning (a data case the fuzz found: (118) and (109) divided by 1 + p = 0)."""
+    import warnings
+
+    from explorer.theory.inflecting import ALPHA_BELOW, has_smooth_s
+    from explorer.theory.two_sided import delta_star
+    assert ALPHA_BELOW <= alpha < 0 and not has_smooth_s(alpha) and has_smooth_s(2 * ALPHA_BELOW)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        c = explorer.solve(0.0, 0.0, 0.0, 0.0, 1.0, 2.0, alpha=alpha, N=2)        # C data (the fuzz's case)
+        s = explorer.solve(0.0, 0.0, math.radians(30), 1.0, 0.0, math.radians(30), alpha=alpha, N=20)
+    assert c.shape == "C" and all(m.status != "inflecting" for m in c.solutions)
+    assert s.shape == "S" and s.chosen is None and "n_equals_N_over_2" in s.reason()
+    if 1.0 + 1.0 / (alpha - 1.0) == 0.0:
+        with pytest.raises(explorer.InputError, match="offset rule"):
+            delta_star(alpha)

@@ -43,13 +43,19 @@ def branch_integral(P, p: float, scaled: bool = False) -> np.ndarray:
     return np.sum(mag * (1j ** (k % 4))[None, :], axis=1)
 
 
-ALPHA_BELOW = 0.0           # alpha < this: every alpha < 0 (docs/two_sided_s.md (119)-(121): delta* and (118) near p = -1)
+ALPHA_BELOW = -2e-9         # alpha < this (docs/two_sided_s.md (119)-(121): delta* and (118) near p = -1).  Above
+                            # it the two-sided member of (112) degenerates: delta* ~ -alpha/2, energy ~ 4/delta*
+                            # (4e9 at alpha = -2e-9), every segment but the inflection edge's below 1e-10 of the
+                            # chord and theta_I ~ alpha; the solve finds it down to -2e-9 (not at -1e-9), and from
+                            # alpha ~ -1e-16 on p = 1/(alpha - 1) rounds to -1 ((118)'s 1/(p + 1) and (109)'s pole
+                            # divide by zero).  Such alpha is taken as alpha = 0, where no smooth S-LAC exists.
 ALPHA_ABOVE = 1.0           # alpha > this: every alpha > 1 ((122)-(127): (97) scaled, (118) scaled near p = inf)
 
 
 def has_smooth_s(alpha) -> np.ndarray:
     """alpha < 0 or alpha > 1, where (76), delta* (109)/(109') and (116) exist (all of it:
-    docs/two_sided_s.md (119)-(127) keep delta*, (97) and (118) in float64 near 0 and 1)."""
+    docs/two_sided_s.md (119)-(127) keep delta*, (97) and (118) in float64 near 0 and 1), but
+    for alpha in [ALPHA_BELOW, 0), which float64 cannot tell from alpha = 0."""
     a = np.asarray(alpha, float)
     return np.isfinite(a) & ((a < ALPHA_BELOW) | (a > ALPHA_ABOVE))
 

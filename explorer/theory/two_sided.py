@@ -44,10 +44,11 @@ def delta_star(alpha: float) -> float:
     (109') for alpha > 1: DELTA_P_POSITIVE."""
     if math.isfinite(alpha) and alpha > 1:
         return DELTA_P_POSITIVE
-    if not (math.isfinite(alpha) and alpha < 0):
-        raise InputError(f"the offset rule (109) needs alpha < 0 or alpha > 1 (a smooth S-LAC), "
-                         f"got alpha = {alpha!r}; pass delta")
-    return _delta_star(forms.p_of(alpha - 1.0), alpha / (alpha - 1.0))
+    p = forms.p_of(alpha - 1.0) if math.isfinite(alpha) else math.nan
+    if not (alpha < 0 and 1.0 + p > 0):       # 1 + p = 0: alpha so near 0 that p = 1/(alpha - 1) rounds to -1
+        raise InputError(f"the offset rule (109) needs alpha < 0 (with p = 1/(alpha - 1) above -1 in float64) or "
+                         f"alpha > 1 (a smooth S-LAC), got alpha = {alpha!r}; pass delta")
+    return _delta_star(p, alpha / (alpha - 1.0))
 
 
 def offset_floor(p, N):
