@@ -36,7 +36,8 @@ def test_bench_quick_json(capsys):
     assert {(r["backend"], r["shape"]) for r in e2e} == {(n, s) for n in names for s in "SC"}
     timed = [r for r in e2e if "per_problem_us" in r]
     # each row timed or skipped by the budget (a loaded machine's estimate may exceed it); some timed
-    assert timed and all(("per_problem_us" in r) != r.get("skipped", "").startswith("skipped: about") for r in e2e)
+    assert timed and all(("per_problem_us" in r) != r.get("skipped", "").startswith(("skipped: about", "skipped: measured"))
+                     for r in e2e)
     for r in timed:
         assert r["per_problem_us"] > 0 and r["kernel_only_us"] > 0 and 0 <= r["scene_share"] < 1
         assert abs(r["ratio"] - r["per_problem_us"] / r["kernel_only_us"]) <= 1e-9 * r["ratio"]
