@@ -104,8 +104,10 @@ def test_an_s_familys_members_built_at_once_are_those_built_one_at_a_time():
         rows = {k: v[keep] for k, v in b.rows.items()}
         kappa = rows["kappa"]
         status = [STATUS_NAMES[int(s)] for s in rows["status"]]
-        many = sshape.solutions(fr, pb, rows["n"], rows["delta"], rows["z"], kappa, status)
+        finite: list = []
+        many = sshape.solutions(fr, pb, rows["n"], rows["delta"], rows["z"], kappa, status, finite_out=finite)
         assert len(many) == len(rows["n"])
+        assert finite == [s.is_finite() for s in many if not isinstance(s, Rejected)]    # computed at once
         for m, got in enumerate(many):
             one = sshape.solution(fr, pb, int(rows["n"][m]), float(rows["delta"][m]), float(rows["z"][m]),
                                   float(kappa[m]), status[m])

@@ -69,11 +69,36 @@ def measure(s: str, size: int, bold: bool = False) -> tuple[int, int, int]:
 def bitmap(s: str, size: int, bold: bool = False, rotate: int = 0) -> np.ndarray:
     """Coverage bitmap (uint8, rows top-down) of the string, its top-left at the ascender line."""
     w, asc, desc = measure(s, size, bold)
-    img = Image.new("L", (w + 2 * PAD, asc + desc + 2 * PAD), 0)
-    ImageDraw.Draw(img).text((PAD, PAD), printable(s), font=font(size, bold), fill=255, anchor="la")
+    f = font(size, bold)
+    if isinstance(f, ImageFont.FreeTypeFont):
+        img = Image.fromarray(_coverage(f, printable(s), w + 2 * PAD, asc + desc + 2 * PAD))
+    else:
+        img = Image.new("L", (w + 2 * PAD, asc + desc + 2 * PAD), 0)
+        ImageDraw.Draw(img).text((PAD, PAD), printable(s), font=f, fill=255, anchor="la")
     if rotate:
         img = img.rotate(rotate, expand=True)
     return np.asarray(img, np.uint8)
+
+
+def _coverage(f, s: str, width: int, height: int) -> np.ndarray:
+    """What ImageDraw.text((PAD, PAD), s, fill=255, anchor="la") draws into a black L image of
+    width x height, without its per-call set-up (it is most of a short string's time in the
+    live viewer): the glyphs' coverage mask of FreeTypeFont.getmask2 (the same call it makes, at
+    a whole-pixel origin), pasted at its offset and cut to the image; ink 255 over 0 blends to
+    the coverage itself."""
+    out = np.zeros((height, width), np.uint8)
+    if not s:
+        return out
+    mask, (ox, oy) = f.getmask2(s, "L", None, None, None, 0, "la", 255, (0.0, 0.0), stroke_filled=True)
+    mw, mh = mask.size
+    if mw == 0 or mh == 0:
+        return out
+    m = np.asarray(Image.Image()._new(mask))
+    x, y = PAD + ox, PAD + oy
+    x0, y0, x1, y1 = max(0, x), max(0, y), min(width, x + mw), min(height, y + mh)
+    if x1 > x0 and y1 > y0:
+        out[y0:y1, x0:x1] = m[y0 - y:y1 - y, x0 - x:x1 - x]
+    return out
 
 
 @dataclass

@@ -35,6 +35,7 @@ def families(batch: Batch, *, all_n: bool = False, criterion: str = "energy") ->
     for i in range(len(batch.problems)):
         fr, pb = batch.frames.frame(i), batch.problems[i]
         mine = range(starts[i], starts[i + 1])
+        checked: set = set()                         # ids of members known finite (sshape.solutions)
         if batch.frames.straight[i]:                 # the straight segment: its own status, no member
             fam = Family(pb, fr, [], [Rejected("straight_segment", None, None)])
         elif i in batch.spiral:
@@ -43,10 +44,10 @@ def families(batch: Batch, *, all_n: bool = False, criterion: str = "energy") ->
             if roots is not None and roots != 1:
                 fam.notes.append(f"the alpha = 1 limit of (72) has {roots} roots, not exactly one")
         elif fr.shape == "S":
-            fam = _s_family(batch, pb, fr, mine, all_n)
+            fam, checked = _s_family(batch, pb, fr, mine, all_n)
         else:
             fam = _c_family(batch, i, pb, fr, mine)
-        bad = [s for s in fam.solutions if not s.is_finite()]       # float64 overflow: extreme data
+        bad = [s for s in fam.solutions if id(s) not in checked and not s.is_finite()]   # float64 overflow
         if bad:
             fam.solutions = [s for s in fam.solutions if s.is_finite()]
             fam.rejected += [Rejected("non_finite", s.n, s.delta) for s in bad]
@@ -93,10 +94,12 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
     made = [(n, r) for n, kap in zip(n_all.tolist(), kappa.tolist()) for r in by_n.get(n, ())
             if int(rows["status"][r]) not in ROOT_REJECTED and float(rows["z"][r]) >= 0]
     kap_of = dict(zip(n_all.tolist(), kappa.tolist()))
+    finite: list = []
     built = dict(zip((r for _, r in made), sshape.solutions(
         fr, pb, [n for n, _ in made], [float(rows["delta"][r]) for _, r in made],
         [float(rows["z"][r]) for _, r in made], [kap_of[n] for n, _ in made],
-        [STATUS_NAMES[int(rows["status"][r])] for _, r in made])))
+        [STATUS_NAMES[int(rows["status"][r])] for _, r in made], finite_out=finite)))
+    checked = {id(s) for s, f in zip((s for s in built.values() if not isinstance(s, Rejected)), finite) if f}
     sols, rej = [], []
     for n, st_n in zip(n_all.tolist(), status.tolist()):
         if n not in by_n:
@@ -112,7 +115,7 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
             sol = built[r]
             (rej if isinstance(sol, Rejected) else sols).append(sol)
     _two_sided(batch, fr, pb, mine, sols, rej)
-    return _family(pb, fr, sols, rej)
+    return _family(pb, fr, sols, rej), checked
 
 
 def _two_sided(batch: Batch, fr, pb, mine, sols: list, rej: list) -> None:

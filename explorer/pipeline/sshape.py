@@ -62,13 +62,14 @@ def solution(fr: Frame, pb: G1Problem, n: int, delta: float, z: float, kappa: fl
         )
 
 
-def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status) -> list:
+def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status, finite_out: list | None = None) -> list:
     """solution() of every root of one problem at once (arrays n, delta, z, kappa, status names
     of its M roots): the same Solution / Rejected objects, bit for bit, with the (M, N + 1)
     arrays of (78), (73), (87) and (91) built in one pass instead of one member at a time (the
     viewer re-solves a family of tens of members every frame).  Every operation is elementwise
     or runs along a row in index order (reference.row_sum, cumsum), so a row's bits do not
-    depend on the others."""
+    depend on the others.  finite_out: a list that gets Solution.is_finite() of each Solution
+    made, in order (computed on the arrays at once; families() need not ask each member)."""
     n = np.asarray(n, np.int64)
     M = len(n)
     if M == 0:
@@ -99,23 +100,36 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status) -> list:
         terms = u_a + 1.0 / u_a + lam[:, None] * Q[:, :1] * Q[:, -1:] / (Q[:, :-1] * Q[:, 1:])
     log_z = s_log_z(q[:, 0], n, delta, p)                                           # (78)
     side = np.sign(k - n[:, None]).astype(float)
+    tan = np.array([math.tan(km / 2) for km in kappa.tolist()])                     # math.tan, as solution()
+    with np.errstate(over="ignore", under="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
+        # the per-member arrays of solution(), every row at once: elementwise, the same
+        # operations in the same order (a row's bits as one member's)
+        energy = forms.s_energy(delta, n, N)                                        # (89)
+        energy_direct = np.sum(terms, axis=1)                                       # (87), each row pairwise
+        u = q[:, 1:] / q[:, :-1]
+        curvature = side * fr.sign * (2.0 / q) * tan[:, None]                      # Remark 5.1
+        turning = np.where(k[:, 1:] <= n[:, None], -kappa[:, None], kappa[:, None]) * fr.sign
+        riccati = _riccati_rows(Q, u_a, n)                                          # (91)
+    finite = np.isfinite(kappa) & np.isfinite(energy) & np.isfinite(energy_direct) & np.isfinite(lam) & \
+        np.isfinite(endpoint_error)
+    for arr in (q, u, curvature, turning, riccati):
+        finite &= np.all(np.isfinite(arr), axis=1)
+    finite &= np.all(np.isfinite(vertices), axis=(1, 2))
     out = []
     for m in range(M):
         nm, dm = int(n[m]), float(delta[m])
         if not keep[m]:
             out.append(Rejected("non_finite", nm, dm))
             continue
-        km = float(kappa[m])
         zv, note = z_value(float(z[m]), float(log_z[m]))
-        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):   # inf: non_finite (families)
-            out.append(Solution(
-                shape="S", status=status[m], n=nm, delta=dm, z=zv, z_note=note, beta=None, log_z=float(log_z[m]),
-                kappa=km, energy=float(forms.s_energy(dm, nm, N)), energy_direct=float(np.sum(terms[m])),
-                lam=float(lam[m]), q=q[m], u=q[m, 1:] / q[m, :-1],
-                curvature=side[m] * fr.sign * (2.0 / q[m]) * math.tan(km / 2),
-                turning=np.where(k[0, 1:] <= nm, -km, km) * fr.sign,
-                riccati_residual=_riccati(Q[m], nm), endpoint_error=float(endpoint_error[m]), vertices=vertices[m],
-            ))
+        out.append(Solution(
+            shape="S", status=status[m], n=nm, delta=dm, z=zv, z_note=note, beta=None, log_z=float(log_z[m]),
+            kappa=float(kappa[m]), energy=float(energy[m]), energy_direct=float(energy_direct[m]),
+            lam=float(lam[m]), q=q[m], u=u[m], curvature=curvature[m], turning=turning[m],
+            riccati_residual=riccati[m], endpoint_error=float(endpoint_error[m]), vertices=vertices[m],
+        ))
+    if finite_out is not None:
+        finite_out.extend(bool(f) for f, kept in zip(finite.tolist(), keep.tolist()) if kept)
     return out
 
 
@@ -138,4 +152,16 @@ def _riccati(Q: np.ndarray, n: int) -> np.ndarray:
     with np.errstate(divide="ignore"):
         d = Q[n] / abs(Q[n + 1] - Q[n])
     target[n - 1] = 2.0 * (1.0 + d) / d if math.isfinite(d) else 2.0
+    return lhs - target
+
+
+def _riccati_rows(Q: np.ndarray, u_a: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """_riccati of every row of Q (M, N + 1) at once, u_a = Q[:, 1:] / Q[:, :-1] (the same
+    quotients), row m's target at its own n[m]."""
+    lhs = u_a[:, 1:] + 1.0 / u_a[:, :-1]
+    target = np.full(lhs.shape, 2.0)
+    rows = np.arange(len(n))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        d = Q[rows, n] / np.abs(Q[rows, n + 1] - Q[rows, n])
+        target[rows, n - 1] = np.where(np.isfinite(d), 2.0 * (1.0 + d) / d, 2.0)
     return lhs - target
