@@ -71,7 +71,10 @@ def bitmap(s: str, size: int, bold: bool = False, rotate: int = 0) -> np.ndarray
     w, asc, desc = measure(s, size, bold)
     f = font(size, bold)
     if isinstance(f, ImageFont.FreeTypeFont):
-        img = Image.fromarray(_coverage(f, printable(s), w + 2 * PAD, asc + desc + 2 * PAD))
+        cov = _coverage(f, printable(s), w + 2 * PAD, asc + desc + 2 * PAD)
+        if not rotate:
+            return cov
+        img = Image.fromarray(cov)
     else:
         img = Image.new("L", (w + 2 * PAD, asc + desc + 2 * PAD), 0)
         ImageDraw.Draw(img).text((PAD, PAD), printable(s), font=f, fill=255, anchor="la")
