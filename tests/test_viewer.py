@@ -380,3 +380,36 @@ def test_window_drag_turns_the_end_tangent(xdisplay, tmp_path):
     img2, s2 = view(xdisplay, tmp_path, "undone", "--backend", "numpy", "--script",
                     "drag:theta1:30:shift,ctrl+z")
     assert s2["theta1"] == pytest.approx(15.0) and s2["redo"] == 1
+
+
+def test_status_fields_wrap_as_the_greedy_fit():
+    """figure._wrap_fields takes a status line that fits whole as one line without measuring
+    its prefixes: the lines are those of the greedy fit field by field, at every width."""
+    from explorer.figure.canvas import Canvas
+    from explorer.figure.figure import STATUS_SEP, _wrap_fields
+
+    cv = Canvas(800, 600)
+
+    def greedy(text, size, width):
+        out, cur = [], ""
+        for part in text.split(STATUS_SEP):
+            trial = cur + STATUS_SEP + part if cur else part
+            if cur and cv.text_size(trial, size)[0] > width:
+                out.append(cur)
+                cur = part
+            else:
+                cur = trial
+        return out + ([cur] if cur else [])
+
+    texts = ["", "warp:cpu: solve 61.4 ms, frame 33.0 ms",
+             STATUS_SEP.join(["α = −2/3   θ₀ = 60°   ▸ θ₁ = 25°   N = 300", "32 feasible",
+                              "n = 180, δ = 2677, E = 600 (min E)", "warp:cpu: solve 21.4 ms, frame 40.2 ms",
+                              "AV To fi"])]
+    lines = set()
+    for text in texts:
+        full = cv.text_size(text, 11)[0]
+        for width in (0, 40, 120, 300, full - 1, full, full + 1, 2000):
+            got = _wrap_fields(cv, text, 11, width)
+            assert got == greedy(text, 11, width)
+            lines.add(len(got))
+    assert {0, 1, 2} <= lines and max(lines) >= 4          # empty, whole, wrapped, one field a line

@@ -255,7 +255,12 @@ STATUS_SEP = " \u00b7 "
 
 
 def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
-    """The " \u00b7 "-separated fields of text on as few lines as fit width."""
+    """The " \u00b7 "-separated fields of text on as few lines as fit width (greedily).  A text
+    that fits whole is one line without measuring its prefixes (a prefix is never wider: the
+    rest adds at least a separator's advance), so a live frame whose status line changed lays
+    out one new string, not one per field."""
+    if cv.text_size(text, size)[0] <= width:
+        return [text] if text else []
     out, cur = [], ""
     for part in text.split(STATUS_SEP):
         trial = cur + STATUS_SEP + part if cur else part
