@@ -434,6 +434,14 @@ class KernelBackend:
             v[:, :pts.shape[1]] = pts
         return (count, s, *outs, status, v)
 
+    # ---- the design map's fetch ------------------------------------------------------------
+    def s_family_cells(self, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False):
+        """reference.s_family_cells: the summary per problem of this backend's s_family_solve (a
+        GPU backend summarises on the device and copies back only these P values)."""
+        fam = self.s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
+                                  solve_all=solve_all)
+        return ref.s_cells_of(fam, len(np.asarray(N)))
+
     # ---- closed forms and host-side helpers, shared with the reference ---------------------
     s_candidates = staticmethod(ref.s_candidates)
     s_energy = staticmethod(ref.s_energy)

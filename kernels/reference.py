@@ -870,6 +870,54 @@ def s_family_solve(theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8
                             solve_all=solve_all)
 
 
+class SCells(NamedTuple):
+    """What s_family_cells returns, one value per problem (P,): the summary of its S family that
+    a design map's cell takes (explorer.pipeline.design), without the roots themselves."""
+    count: np.ndarray           # ok roots
+    energy: np.ndarray          # the chosen root's energy (89), NaN where none
+    excess: np.ndarray          # its (89) - 2N, NaN where none
+    n: np.ndarray               # its inflection edge n, -1 where none
+    first_status: np.ndarray    # the status of the problem's first root ((n, slot) order), -1 where none
+    q0_max: np.ndarray          # the largest q_0 (78) of its ok roots (unit chord), 0 where none
+    check: np.ndarray           # 1: a root the host must check (SFamily.check): the caller takes its rows
+    solved: np.ndarray          # candidates n whose (80) was solved
+
+
+def s_cells_of(fam: SFamily, num_problems: int) -> SCells:
+    """The SCells of an SFamily of num_problems problems."""
+    P = int(num_problems)
+    pr = np.asarray(fam.problem, np.int64)
+    ok = np.asarray(fam.status) == STATUS["ok"]
+    count = np.bincount(pr[ok], minlength=P).astype(np.int64)
+    energy, excess = np.full(P, np.nan), np.full(P, np.nan)
+    n = np.full(P, -1, np.int64)
+    has = np.flatnonzero(fam.choice >= 0)
+    c = fam.choice[has]
+    energy[has], excess[has] = np.asarray(fam.energy, np.float64)[c], np.asarray(fam.excess, np.float64)[c]
+    n[has] = np.asarray(fam.n, np.int64)[c]
+    first_status = np.full(P, -1, np.int64)
+    if len(pr):
+        first = np.r_[True, pr[1:] != pr[:-1]]
+        first_status[pr[first]] = np.asarray(fam.status, np.int64)[first]
+    q0 = np.where(ok, np.nan_to_num(np.asarray(fam.q0, np.float64), nan=np.inf), 0.0)
+    q0_max = np.zeros(P)
+    np.maximum.at(q0_max, pr, q0)
+    check = np.zeros(P, np.int8)
+    check[pr[np.asarray(fam.check) != 0]] = 1
+    return SCells(count, energy, excess, n, first_status, q0_max, check, np.asarray(fam.solved, np.int64))
+
+
+def s_family_cells(theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False) -> SCells:
+    """s_family_solve's summary per problem (SCells): the count of its ok roots, the chosen
+    root's energy (89), excess and n, the status of its first root, the largest q_0 (78) of its
+    ok roots (the caller's check of q_0 l against the float range), whether a root is flagged
+    for the host's checks (SFamily.check; such a problem's rows are the caller's to take) and
+    the candidates solved.  Same inputs as s_family_solve; a device backend returns these P
+    values instead of every root (the design map's fetch)."""
+    fam = s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots, solve_all=solve_all)
+    return s_cells_of(fam, len(np.asarray(N)))
+
+
 # --------------------------------------------------------------------------------------------
 # C-shaped
 # --------------------------------------------------------------------------------------------

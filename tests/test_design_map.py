@@ -187,6 +187,45 @@ def test_the_maps_own_path_gives_the_cells_of_the_whole_batch(alpha, N, start, e
     assert np.any(got.count > 0) and len(np.unique(got.status)) >= 3
 
 
+def _cells_via_gpu_paths():
+    from kernels import available_backends
+    names = [b for b in available_backends() if b.startswith("opencl:")][:1]
+    if not names:
+        return []
+    from kernels.opencl.backend import OpenCLBackend, opencl_devices
+    return [OpenCLBackend(names[0], dict(opencl_devices())[names[0]], False, as_gpu=True)]
+
+
+@pytest.mark.parametrize("backend", ["numpy", "opencl:pocl:0", "warp:cpu", "gpu-path"])
+@pytest.mark.parametrize("alpha, N, start, end", [(-2 / 3, 16, (0.0, 0.0), (1.0, 0.0)), (1.7, 30, (1e8, 0.0), (1e8 + 1e-3, 0.0)),
+                                                  (0.5, 7, (1e300, 0.0), (1.2e300, 0.0))])
+def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, start, end):
+    """design_cells through backend.s_family_cells (the summary per problem; GPUs: on the
+    device, OpenCL's GPU path run here on its CPU driver) equals map_cells of the same backend's
+    solve_batch cell by cell, including the cells whose rows the host checks (ends far off: the
+    collapse check; ends near the float range: q_0 l overflows)."""
+    from explorer.pipeline.design import cell_columns, map_cells
+    from explorer.pipeline.solve import solve_batch
+    from kernels import available_backends, get_backend
+    if backend == "gpu-path":
+        bes = _cells_via_gpu_paths()
+        if not bes:
+            pytest.skip("no OpenCL device")
+        be = bes[0]
+    elif backend not in available_backends():
+        pytest.skip(f"{backend} is not installed here")
+    else:
+        be = get_backend(backend)
+    ax0, ax1 = np.linspace(-170, 170, 21), np.linspace(-89, 89, 17)
+    got = design_cells(ax0, ax1, alpha, N, start, end, backend=be)
+    want = map_cells(solve_batch(grid_problems(ax0, ax1, alpha, N, start, end), be, straight="skip"),
+                     ax0, ax1, alpha, N, start, end)
+    for k in ("shape", "count", "energy", "excess", "n", "status"):
+        assert np.array_equal(getattr(got, k), getattr(want, k), equal_nan=True), k
+    assert np.any(got.count > 0)
+    assert cell_columns(grid_problems(ax0, ax1, alpha, N, start, end), be) is not None
+
+
 def test_a_key_back_shows_the_map_kept_and_a_new_alpha_solves_it_again():
     """ViewerState keeps the last MAP_CACHE maps by (alpha, N, ends): a key back (or undo) to
     an alpha seen shows its map as it was; a new alpha solves a new one, the cells of

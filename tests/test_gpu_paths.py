@@ -84,6 +84,60 @@ def test_s_family_solve_every_backend(backend, s_problems, s_reference):
     _check_family(s_reference, backend.s_family_solve(*s_problems), False)
 
 
+def _check_cells(r, o, float32):
+    """SCells o against the reference's r: integers equal, reals to float32's tolerance or 1e-9."""
+    for key in ("count", "n", "first_status", "check", "solved"):
+        assert np.array_equal(np.asarray(getattr(r, key)), np.asarray(getattr(o, key))), key
+    for key, tol in (("energy", "energy"), ("excess", None), ("q0_max", "z")):
+        a, b = np.asarray(getattr(r, key), float), np.asarray(getattr(o, key), float)
+        if float32:                   # the excess, a difference, only where it is finite (as _check_family)
+            ok = np.isfinite(a) & (a != 0)
+            assert np.array_equal(np.isfinite(a), np.isfinite(b)), key
+            if tol:
+                assert np.max(np.abs(b[ok] / a[ok] - 1), initial=0.0) < FLOAT32_TOLERANCE[tol], key
+        else:
+            close_with_nans(a, b, 1e-9, 0.0)
+
+
+def test_s_family_cells_is_the_summary_of_the_family(s_problems, s_reference):
+    """reference.s_family_cells, counted by hand from s_family_solve's roots: ok roots, the
+    chosen root's numbers, the first root's status, the largest ok q_0, the check flag."""
+    r, c = s_reference, ref.s_family_cells(*s_problems)
+    P = len(r.choice)
+    for q in range(P):
+        mine = np.flatnonzero(r.problem == q)
+        ok = mine[r.status[mine] == STATUS["ok"]]
+        assert c.count[q] == len(ok) and c.solved[q] == r.solved[q]
+        assert c.first_status[q] == (r.status[mine[0]] if len(mine) else -1)
+        assert c.check[q] == int(np.any(r.check[mine] != 0))
+        assert c.q0_max[q] == (np.max(r.q0[ok]) if len(ok) else 0.0)
+        if r.choice[q] >= 0:
+            assert (c.energy[q], c.excess[q], c.n[q]) == (r.energy[r.choice[q]], r.excess[r.choice[q]],
+                                                          r.n[r.choice[q]])
+        else:
+            assert np.isnan(c.energy[q]) and np.isnan(c.excess[q]) and c.n[q] == -1
+    assert np.sum(c.count > 1) > 50 and np.any(c.first_status < 0) and np.any(c.count == 0)
+
+
+def test_s_family_cells_every_backend(backend, s_problems, s_reference):
+    """Every backend's s_family_cells (GPUs: summarised on the device) against the reference's."""
+    _check_cells(ref.s_cells_of(s_reference, len(s_reference.choice)), backend.s_family_cells(*s_problems), False)
+
+
+@pytest.mark.parametrize("cap,slice_problems", [(32, 1 << 18), (32, 100), (1, 150)],
+                         ids=["one-slice", "slices", "overflow-fallback"])
+def test_s_family_cells_on_device(gpu_cl, s_problems, s_reference, cap, slice_problems):
+    """kernels/cl/s_family.cl's s_family_cells (P values copied back) against
+    reference.s_family_cells: one slice, several, and problems of more roots than the cap
+    (summarised on the host from the composition)."""
+    from kernels.opencl.s_shape import s_family_device_cells
+    o = s_family_device_cells(gpu_cl, *s_problems, cap=cap, slice_problems=slice_problems)
+    _check_cells(ref.s_cells_of(s_reference, len(s_reference.choice)), o, gpu_cl.real == np.float32)
+    big = np.asarray(s_problems[2]) > 64              # N > FAM_JMAX: by the composition
+    e = s_family_device_cells(gpu_cl, *(np.asarray(v)[~big] for v in s_problems[:5]), cap=cap)
+    assert len(e.count) == int(np.sum(~big))
+
+
 def test_s_family_solve_all_and_empty(gpu_cl, s_problems):
     """solve_all: the candidates violating (83)/(84) solved too, as the reference; no problem,
     and problems of N = 1 (no n), give nothing."""

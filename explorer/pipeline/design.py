@@ -18,10 +18,11 @@ import numpy as np
 
 from kernels.status import STATUS
 
+from ..model import forms
 from ..model.errors import InputError
 from ..model.problems import Problems
 from .batch import SHAPE_S
-from .limits import Limits
+from .limits import Limits, weighted_slices
 from .solve import solve_batch
 
 MAX_RESOLUTION = 1024          # cells an axis at most (1024 x 1024 problems)
@@ -103,15 +104,45 @@ def design_cells(theta0_deg, theta1_deg, alpha: float, N: int, start=(0.0, 0.0),
                  float(alpha), int(N), tuple(map(float, start)), tuple(map(float, end)))
 
 
+def s_cells(problems: Problems, frames, rows: np.ndarray, backend, limits: Limits = Limits()):
+    """The S problems `rows` by backend.s_family_cells (reference.SCells: a summary per problem,
+    not every root; a GPU backend copies back only these), sliced as solve.s_family_calls
+    slices s_family_solve.  Returns (SCells of rows, host): host marks the problems whose
+    rows the host must check (a root flagged by SFamily.check, or an ok q_0 (78) whose world
+    length q_0 l leaves the float range, solve_batch's _to_world): their cells are taken from
+    their rows (solve.solve_s), as solve_batch takes them."""
+    from kernels import reference as kref
+
+    from .solve import s_inputs
+    theta0, theta1, N, p, origin = s_inputs(problems, frames, rows)
+    R = len(rows)
+    out = kref.SCells(np.zeros(R, np.int64), np.full(R, np.nan), np.full(R, np.nan), np.full(R, -1, np.int64),
+                      np.full(R, -1, np.int64), np.zeros(R), np.zeros(R, np.int8), np.zeros(R, np.int64))
+    weight = np.maximum(forms.lemma_count(theta0, theta1, N), 1.0)
+    for idx in weighted_slices(weight, weight * (N + 1.0), limits.slice_count(backend),
+                               limits.slice_segments_of(backend)):
+        got = backend.s_family_cells(theta0[idx], theta1[idx], N[idx], p[idx], np.ones(len(idx)),
+                                     origin=origin[idx])
+        for dst, v in zip(out, got):
+            dst[idx] = v
+    with np.errstate(over="ignore", invalid="ignore"):
+        world = out.q0_max * frames.ell[rows]
+    host = (out.check != 0) | ~np.isfinite(world)
+    return out, host
+
+
 def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict | None:
     """A cell per problem (shape, count, energy, excess, n, status: map_cells of solve_batch's
-    Batch, two_sided="never", straight="skip"), from the same stages: the estimate, solve_s
-    (s_family_solve, its host checks and collapsed rows), solve_c and C's collapse check, the
-    overflow of q0 into the world frame, the choice (_choose).  What the cells do not need is
-    left out: the rows' merge into one table sorted by (problem, order) (each problem's rows
-    are already in their order within its block, S or C, and the choice and the first row of
-    a problem are taken per block), z into the world frame (it flags nothing).  None where a
-    problem has alpha = 1 (solve_batch's log-spiral rows): the caller solves the batch."""
+    Batch, two_sided="never", straight="skip"), from the same stages: the estimate, the S
+    problems' summaries (s_cells: backend.s_family_cells) and, for those the host must check,
+    solve_s (s_family_solve, its host checks and collapsed rows), solve_c and C's collapse
+    check, the overflow of q0 into the world frame, the choice (_choose).  What the cells do
+    not need is left out: the roots of the S problems the host need not check (their count,
+    choice and first status come from the device), the rows' merge into one table sorted by
+    (problem, order) (each problem's rows are already in their order within its block, S or
+    C, and the choice and the first row of a problem are taken per block), z into the world
+    frame (it flags nothing).  None where a problem has alpha = 1 (solve_batch's log-spiral
+    rows): the caller solves the batch."""
     from kernels import get_backend
     from kernels.status import STATUS as ST
 
@@ -126,7 +157,21 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     P = len(problems)
     s_rows = np.flatnonzero(frames.is_s & ~frames.straight)
     c_rows = np.flatnonzero(~frames.is_s & ~frames.straight)
+    count = np.zeros(P, np.int64)
+    energy, excess = np.full(P, np.nan), np.full(P, np.nan)
+    n = np.full(P, -1, np.int64)
+    status = np.full(P, ST["ok"], np.int64)
+    first_status = np.full(P, -1, np.int64)                 # the status of each problem's first row
+    s_solved = np.zeros(P, np.int64)
+    if hasattr(be, "s_family_cells"):
+        sc, host = s_cells(problems, frames, s_rows, be, limits)
+        d = s_rows[~host]
+        count[d], energy[d], excess[d], n[d] = sc.count[~host], sc.energy[~host], sc.excess[~host], sc.n[~host]
+        first_status[d] = sc.first_status[~host]
+        s_solved[d] = sc.solved[~host]
+        s_rows = s_rows[host]
     S, solved = solve_s(problems, frames, s_rows, be, limits)
+    s_solved[s_rows] = solved
     curves = c_inputs(problems, frames, c_rows)
     C, _ = solve_c(curves, be, limits)
     ok = np.flatnonzero(C["status"] == ST["ok"])
@@ -139,16 +184,11 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
         with np.errstate(over="ignore", invalid="ignore"):         # q0 into the world frame (_to_world)
             q0 = rows["q0"] * frames.ell[rows["problem"]]
         bad = (rows["status"] == ST["ok"]) & ~np.isfinite(q0) & np.isfinite(rows["q0"])
-        status = np.where(bad, ST["non_finite"], rows["status"])
-        cols = dict(problem=rows["problem"], status=status, excess=rows["excess"], energy=rows["energy"],
-                    n=rows["n"], chosen=rows["chosen"] if on_device else np.zeros(len(status), bool))
-        cols["chosen"] = _choose(cols, P, np.full(len(status), on_device))
+        st = np.where(bad, ST["non_finite"], rows["status"])
+        cols = dict(problem=rows["problem"], status=st, excess=rows["excess"], energy=rows["energy"],
+                    n=rows["n"], chosen=rows["chosen"] if on_device else np.zeros(len(st), bool))
+        cols["chosen"] = _choose(cols, P, np.full(len(st), on_device))
         blocks.append(cols)
-    count = np.zeros(P, np.int64)
-    energy, excess = np.full(P, np.nan), np.full(P, np.nan)
-    n = np.full(P, -1, np.int64)
-    status = np.full(P, ST["ok"], np.int64)
-    first_status = np.full(P, -1, np.int64)                 # the status of each problem's first row
     for b, is_s in zip(blocks, (True, False)):
         pr = b["problem"]
         ok = b["status"] == ST["ok"]
@@ -160,8 +200,6 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
         if len(pr):
             first = np.r_[True, pr[1:] != pr[:-1]]
             first_status[pr[first]] = b["status"][first]
-    s_solved = np.zeros(P, np.int64)
-    s_solved[s_rows] = solved
     lost = count == 0                                        # sweep.problem_rows
     status[lost] = np.where(first_status[lost] >= 0, first_status[lost], ST["no_root"])
     status[lost & frames.is_s & (s_solved == 0) & (first_status < 0)] = ST["no_candidate"]

@@ -30,11 +30,12 @@ from ..host import KernelBackend
 from ..notice import building
 from ..status import opencl_defines
 from .c_shape import c_solve_vec
-from .s_shape import s_family_device, s_solve_vec
+from .s_shape import s_family_device, s_family_device_cells, s_solve_vec
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "s_family.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
-LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather"}
+LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather",
+                 "s_family_cells"}
 GPU_GROUP = 128           # work-items per work-group on GPUs (the launches split so that none is smaller)
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -370,6 +371,16 @@ class OpenCLBackend(KernelBackend):
                                           solve_all=solve_all)
         return s_family_device(self, theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
                                solve_all=solve_all)
+
+    def s_family_cells(self, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False):
+        """GPUs (family_on_device): s_family.cl's s_family and its summary s_family_cells on the
+        device, P values a field copied back (kernels/opencl/s_shape.py); CPU drivers: the
+        summary of the composition (KernelBackend)."""
+        if not self.family_on_device:
+            return super().s_family_cells(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
+                                          solve_all=solve_all)
+        return s_family_device_cells(self, theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
+                                     solve_all=solve_all)
 
     def _d2h(self, h, size, shape):
         """GPUs: into pinned host memory (a mapped ALLOC_HOST_PTR buffer, kept mapped) from a

@@ -87,8 +87,8 @@ def _split(be, v):
     return hi, be._r(v - hi.astype(np.float64))
 
 
-def _family_slice(be, q, theta0, theta1, N, p, ell, origin, grid, R, solve_all, cap):
-    """s_family + s_family_gather for the problems q: (counts, over, choice, solved, fields)."""
+def _family_launch(be, q, theta0, theta1, N, p, ell, origin, grid, R, solve_all, cap):
+    """s_family on the problems q: the device buffers (nroots, choice, solved, scratch)."""
     P = len(q)
     real = be.real
     ins = []
@@ -107,6 +107,15 @@ def _family_slice(be, q, theta0, theta1, N, p, ell, origin, grid, R, solve_all, 
         np.int32(R), be._scalar(T_LIMIT[real]), be._scalar(DIP_TOL[real]), be._scalar(SIGN_TOL[real]),
         be._scalar(REFINE_TOL[real]), np.int32(ref.REFINE_MAXITER), np.int32(cap), lo, hi, nroots, choice]
         + scratch + [solved])
+    return nroots, choice, solved, scratch
+
+
+def _family_slice(be, q, theta0, theta1, N, p, ell, origin, grid, R, solve_all, cap):
+    """s_family + s_family_gather for the problems q: (counts, over, choice, solved, fields)."""
+    P = len(q)
+    kinds = [np.int32 if k == "i" else be.real for k in _FAM_KINDS]
+    nroots, choice, solved, scratch = _family_launch(be, q, theta0, theta1, N, p, ell, origin, grid, R, solve_all,
+                                                     cap)
     nr = be._get(nroots, P)
     over = nr > cap
     counts = np.where(over, 0, nr).astype(np.int64)
@@ -164,3 +173,46 @@ def s_family_device(be, theta0, theta1, N, p, ell, origin=None, grid=384, max_ro
         choice = np.where(choice >= 0, inv[np.maximum(choice, 0)], -1)
     fields[-1] = fields[-1].astype(np.int8)
     return ref.SFamily(choice, problem, *fields, solved)
+
+
+def s_family_device_cells(be, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False,
+                          cap=FAMILY_CAP, slice_problems=FAMILY_SLICE) -> ref.SCells:
+    """reference.s_family_cells with the problems on the device: s_family, then s_family_cells
+    (kernels/opencl/cl/s_family.cl) summarises each problem's roots where they lie, and only
+    its P values a field come back (s_family_device copies back every root: twelve fields);
+    problems with N > FAM_JMAX or more than cap roots by the composition (reference.s_cells_of)."""
+    theta0, theta1, p, ell = (np.asarray(v, np.float64) for v in (theta0, theta1, p, ell))
+    N = np.asarray(N, np.int64)
+    P, R = len(N), int(max_roots)
+    origin = np.zeros(P) if origin is None else np.asarray(origin, np.float64)
+    real = be.real
+    out = ref.SCells(np.zeros(P, np.int64), np.full(P, np.nan), np.full(P, np.nan), np.full(P, -1, np.int64),
+                     np.full(P, -1, np.int64), np.zeros(P), np.zeros(P, np.int8), np.zeros(P, np.int64))
+    fused = np.nonzero(N <= FAM_JMAX)[0] if R >= 1 else np.zeros(0, np.int64)
+    over_all = []
+    for start in range(0, len(fused), slice_problems):
+        q = fused[start:start + slice_problems]
+        Q = len(q)
+        nroots, choice, solved, scratch = _family_launch(be, q, theta0, theta1, N, p, ell, origin, grid, R,
+                                                         solve_all, cap)
+        # the fields s_family_cells reads: n, energy, status, q0, excess, check (_FAM_KINDS' order)
+        r_n, _, _, _, _, r_energy, r_status, _, _, r_q0, r_excess, r_check = scratch
+        cells = be._outs(Q, np.int32, real, real, np.int32, np.int32, real, np.int32)
+        be._launch("s_family_cells", Q, [np.int32(Q), np.int32(cap), nroots, choice, r_n, r_energy, r_status,
+                                         r_q0, r_excess, r_check] + cells)
+        count, energy, excess, n, first, q0max, check = (be._get(h, Q) for h in cells)
+        over = count < 0
+        keep = q[~over]
+        for dst, v in zip(out[:7], (count, energy, excess, n, first, q0max, check)):
+            dst[keep] = v[~over]
+        out.solved[q] = be._get(solved, Q)
+        over_all.append(q[over])
+    rest = np.setdiff1d(np.arange(P), fused, assume_unique=True)
+    fallback = np.sort(np.concatenate([rest] + over_all)).astype(np.int64)
+    if len(fallback):
+        fb = ref.s_family_compose(be.s_solve, be.s_choose, theta0[fallback], theta1[fallback], N[fallback],
+                                  p[fallback], ell[fallback], origin[fallback], grid=grid, max_roots=R,
+                                  solve_all=solve_all)
+        for dst, v in zip(out, ref.s_cells_of(fb, len(fallback))):
+            dst[fallback] = v
+    return out

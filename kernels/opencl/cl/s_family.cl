@@ -180,3 +180,43 @@ __kernel void s_family_gather(int P, int cap, __global const int *nroots, __glob
         o_check[o] = r_check[i];
     }
 }
+
+/* reference.s_family_cells on the roots s_family keeps: the summary of problem q (its ok roots
+ * counted, the chosen root's energy, excess and n, the first root's status, the largest q_0 of
+ * the ok roots with NaN as infinity, whether a root is flagged for the host's checks), P values
+ * a field instead of every root (the design map's fetch).  A problem of more than cap roots gets
+ * count -2: the host solves it again by the composition. */
+__kernel void s_family_cells(int P, int cap, __global const int *nroots, __global const int *choice,
+                             __global const int *r_n, __global const real *r_energy, __global const int *r_status,
+                             __global const real *r_q0, __global const real *r_excess, __global const int *r_check,
+                             __global int *o_count, __global real *o_energy, __global real *o_excess,
+                             __global int *o_n, __global int *o_first, __global real *o_q0max,
+                             __global int *o_check) {
+    size_t q = get_global_id(0);
+    int K = nroots[q];
+    if (K > cap) {
+        o_count[q] = -2;
+        return;
+    }
+    int cnt = 0, chk = 0;
+    real qm = R(0);
+    for (int k = 0; k < K; ++k) {
+        size_t i = (size_t)k * P + q;
+        if (r_check[i]) chk = 1;
+        if (r_status[i] == ST_OK) {
+            ++cnt;
+            real v = r_q0[i];
+            v = isnan(v) ? INFINITY : v;
+            qm = fmax(qm, v);
+        }
+    }
+    int c = choice[q];
+    size_t ci = (size_t)(c >= 0 ? c : 0) * P + q;
+    o_count[q] = cnt;
+    o_energy[q] = c >= 0 ? r_energy[ci] : NAN;
+    o_excess[q] = c >= 0 ? r_excess[ci] : NAN;
+    o_n[q] = c >= 0 ? r_n[ci] : -1;
+    o_first[q] = K > 0 ? r_status[q] : -1;
+    o_q0max[q] = qm;
+    o_check[q] = chk;
+}
