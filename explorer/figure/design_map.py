@@ -195,14 +195,33 @@ def _grid_axes(cv, rect, g, st, title, legend_w):
     return ax, ex, ey
 
 
+def _why_codes(g: DesignGrid) -> np.ndarray:
+    """Per cell the index of its status in P.WHY_NONE (-1: ok, or a status without a colour), once
+    a grid (its images' cache): the status names compared once per distinct name, not per colour."""
+    codes = g._images.get("why_codes")
+    if codes is None:
+        codes = np.full(g.count.shape, -1, np.int64)
+        if g.status is not None:
+            none = np.flatnonzero(g.count.ravel() <= 0)
+            u, inv = np.unique(np.asarray(g.status, object).ravel()[none].astype(str), return_inverse=True)
+            index = {k: i for i, k in enumerate(P.WHY_NONE)}
+            codes.ravel()[none] = np.asarray([index.get(k, -1) for k in u], np.int64)[inv] if len(u) else -1
+        g._images["why_codes"] = codes
+    return codes
+
+
+_WHY_RGB = np.asarray([c[:3] for c in P.WHY_NONE.values()])
+
+
 def _status_rgb(g: DesignGrid, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """rgb with the cells without a feasible member in their status colour; (rgb, mask)."""
     none = g.count <= 0
     if g.status is None:
         rgb[none] = P.NONE[:3]
         return rgb, none
-    for name, col in P.WHY_NONE.items():
-        rgb[none & (g.status == name)] = col[:3]
+    codes = _why_codes(g)
+    coloured = codes >= 0
+    rgb[coloured] = _WHY_RGB[codes[coloured]]
     rgb[g.count < 0] = P.NONE[:3]
     return rgb, none
 
@@ -254,7 +273,8 @@ def _why_legend(cv, x, y, g: DesignGrid, st: Style) -> float:
     present = g._images.get("why")
     if present is None:                                  # (made once a grid, as its images)
         none = g.count == 0
-        present = [k for k in P.WHY_NONE if g.status is not None and np.any(none & (g.status == k))]
+        here = set(np.unique(_why_codes(g)[none]).tolist()) if g.status is not None else set()
+        present = [k for i, k in enumerate(P.WHY_NONE) if i in here]
         if g.status is None and np.any(none):
             present = ["none"]
         g._images["why"] = present
