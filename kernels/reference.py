@@ -879,8 +879,41 @@ class SCells(NamedTuple):
     n: np.ndarray               # its inflection edge n, -1 where none
     first_status: np.ndarray    # the status of the problem's first root ((n, slot) order), -1 where none
     q0_max: np.ndarray          # the largest q_0 (78) of its ok roots (unit chord), 0 where none
-    check: np.ndarray           # 1: a root the host must check (SFamily.check): the caller takes its rows
+    check: np.ndarray           # 1: a root the host must check (SFamily.check): its rows are in `roots`
     solved: np.ndarray          # candidates n whose (80) was solved
+    roots: SFamily              # the roots of the problems with check = 1 (an SFamily of the P problems)
+
+
+def s_family_take(fam: SFamily, keep) -> SFamily:
+    """The roots of the problems `keep` (a (P,) mask) of an SFamily, as an SFamily of the same P
+    problems (choice -1 and no roots elsewhere; solved as it was)."""
+    keep = np.asarray(keep, bool)
+    r = np.flatnonzero(keep[np.asarray(fam.problem, np.int64)])
+    new = np.full(len(fam.problem), -1, np.int64)
+    new[r] = np.arange(len(r))
+    choice = np.where(keep & (fam.choice >= 0), new[np.maximum(fam.choice, 0)], -1) if len(new) else fam.choice
+    return SFamily(choice, *(np.asarray(f)[r] for f in fam[1:14]), fam.solved)
+
+
+def s_family_join(parts, solved, real=np.float64) -> SFamily:
+    """SFamily parts of disjoint problems of the same P (each an SFamily of the P problems, its
+    choice -1 outside its problems) as one, in (problem, n, slot) order, with `solved` (P,)."""
+    P = len(solved)
+    kinds = (np.int64, np.int64, np.int64) + (real,) * 4 + (np.int64,) + (real,) * 4 + (np.int8,)
+    if not parts:
+        return SFamily(np.full(P, -1, np.int64), *(np.zeros(0, k) for k in kinds), np.asarray(solved, np.int64))
+    fields = [np.concatenate([np.asarray(pt[i]) for pt in parts]) for i in range(1, 14)]
+    choice = np.full(P, -1, np.int64)
+    base = 0
+    for pt in parts:
+        choice = np.where(pt.choice >= 0, pt.choice + base, choice)
+        base += len(pt.problem)
+    order = np.argsort(fields[0], kind="stable")       # each problem's roots come from one part, in order
+    inv = np.empty_like(order)
+    inv[order] = np.arange(len(order))
+    if len(order):
+        choice = np.where(choice >= 0, inv[np.maximum(choice, 0)], -1)
+    return SFamily(choice, *(f[order] for f in fields), np.asarray(solved, np.int64))
 
 
 def s_cells_of(fam: SFamily, num_problems: int) -> SCells:
@@ -904,15 +937,16 @@ def s_cells_of(fam: SFamily, num_problems: int) -> SCells:
     np.maximum.at(q0_max, pr, q0)
     check = np.zeros(P, np.int8)
     check[pr[np.asarray(fam.check) != 0]] = 1
-    return SCells(count, energy, excess, n, first_status, q0_max, check, np.asarray(fam.solved, np.int64))
+    return SCells(count, energy, excess, n, first_status, q0_max, check, np.asarray(fam.solved, np.int64),
+                  s_family_take(fam, check != 0))
 
 
 def s_family_cells(theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False) -> SCells:
     """s_family_solve's summary per problem (SCells): the count of its ok roots, the chosen
     root's energy (89), excess and n, the status of its first root, the largest q_0 (78) of its
     ok roots (the caller's check of q_0 l against the float range), whether a root is flagged
-    for the host's checks (SFamily.check; such a problem's rows are the caller's to take) and
-    the candidates solved.  Same inputs as s_family_solve; a device backend returns these P
+    for the host's checks (SFamily.check), the candidates solved, and the roots of the flagged
+    problems (an SFamily: the host checks them, and its summary is the caller's to take).  Same inputs as s_family_solve; a device backend returns these P
     values instead of every root (the design map's fetch)."""
     fam = s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots, solve_all=solve_all)
     return s_cells_of(fam, len(np.asarray(N)))

@@ -197,14 +197,14 @@ def _cells_via_gpu_paths():
 
 
 @pytest.mark.parametrize("backend", ["numpy", "opencl:pocl:0", "warp:cpu", "gpu-path"])
-@pytest.mark.parametrize("alpha, N, start, end", [(-2 / 3, 16, (0.0, 0.0), (1.0, 0.0)), (1.7, 30, (1e8, 0.0), (1e8 + 1e-3, 0.0)),
+@pytest.mark.parametrize("alpha, N, start, end", [(-2 / 3, 16, (0.0, 0.0), (1.0, 0.0)), (1.7, 30, (1e10, 0.0), (1e10 + 1e-3, 0.0)),
                                                   (0.5, 7, (1e300, 0.0), (1.2e300, 0.0))])
 def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, start, end):
     """design_cells through backend.s_family_cells (the summary per problem; GPUs: on the
     device, OpenCL's GPU path run here on its CPU driver) equals map_cells of the same backend's
     solve_batch cell by cell, including the cells whose rows the host checks (ends far off: the
     collapse check; ends near the float range: q_0 l overflows)."""
-    from explorer.pipeline.design import cell_columns, map_cells
+    from explorer.pipeline.design import cell_columns, map_cells, s_cells
     from explorer.pipeline.solve import solve_batch
     from kernels import available_backends, get_backend
     if backend == "gpu-path":
@@ -223,7 +223,13 @@ def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, st
     for k in ("shape", "count", "energy", "excess", "n", "status"):
         assert np.array_equal(getattr(got, k), getattr(want, k), equal_nan=True), k
     assert np.any(got.count > 0)
-    assert cell_columns(grid_problems(ax0, ax1, alpha, N, start, end), be) is not None
+    pb = grid_problems(ax0, ax1, alpha, N, start, end)
+    assert cell_columns(pb, be) is not None
+    fr = pb.frames()
+    sc, checked, again = s_cells(pb, fr, np.flatnonzero(fr.is_s & ~fr.straight), be)
+    if start[0] == 1e10:                         # the host's checks taken on rows the device sent back
+        assert np.any(sc.check != 0) and len(checked["problem"]) > 0
+    assert not np.any(again & (sc.check != 0))   # a problem is taken from its rows once
 
 
 def test_a_key_back_shows_the_map_kept_and_a_new_alpha_solves_it_again():

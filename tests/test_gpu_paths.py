@@ -85,7 +85,9 @@ def test_s_family_solve_every_backend(backend, s_problems, s_reference):
 
 
 def _check_cells(r, o, float32):
-    """SCells o against the reference's r: integers equal, reals to float32's tolerance or 1e-9."""
+    """SCells o against the reference's r: integers equal, reals to float32's tolerance or 1e-9,
+    the roots of the flagged problems as _check_family checks a family."""
+    _check_family(r.roots, o.roots, float32)
     for key in ("count", "n", "first_status", "check", "solved"):
         assert np.array_equal(np.asarray(getattr(r, key)), np.asarray(getattr(o, key))), key
     for key, tol in (("energy", "energy"), ("excess", None), ("q0_max", "z")):
@@ -111,6 +113,12 @@ def test_s_family_cells_is_the_summary_of_the_family(s_problems, s_reference):
         assert c.first_status[q] == (r.status[mine[0]] if len(mine) else -1)
         assert c.check[q] == int(np.any(r.check[mine] != 0))
         assert c.q0_max[q] == (np.max(r.q0[ok]) if len(ok) else 0.0)
+        kept = np.flatnonzero(c.roots.problem == q)                  # the flagged problems' roots
+        assert len(kept) == (len(mine) if c.check[q] else 0)
+        if c.check[q]:
+            assert np.array_equal(c.roots.delta[kept], r.delta[mine]) and np.array_equal(c.roots.n[kept], r.n[mine])
+            assert (c.roots.choice[q] - kept[0] if c.roots.choice[q] >= 0 else -1) == \
+                (r.choice[q] - mine[0] if r.choice[q] >= 0 else -1)
         if r.choice[q] >= 0:
             assert (c.energy[q], c.excess[q], c.n[q]) == (r.energy[r.choice[q]], r.excess[r.choice[q]],
                                                           r.n[r.choice[q]])

@@ -105,40 +105,63 @@ def design_cells(theta0_deg, theta1_deg, alpha: float, N: int, start=(0.0, 0.0),
 
 
 def s_cells(problems: Problems, frames, rows: np.ndarray, backend, limits: Limits = Limits()):
-    """The S problems `rows` by backend.s_family_cells (reference.SCells: a summary per problem,
-    not every root; a GPU backend copies back only these), sliced as solve.s_family_calls
-    slices s_family_solve.  Returns (SCells of rows, host): host marks the problems whose
-    rows the host must check (a root flagged by SFamily.check, or an ok q_0 (78) whose world
-    length q_0 l leaves the float range, solve_batch's _to_world): their cells are taken from
-    their rows (solve.solve_s), as solve_batch takes them."""
+    """The S problems `rows` by backend.s_family_cells (reference.SCells: a summary per problem
+    and the roots of those flagged for the host's checks; a GPU backend copies back only
+    these), sliced as solve.s_family_calls slices s_family_solve.  Returns (SCells of rows
+    without its roots, checked, again): `checked` the rows (solve_s's columns, s_host_checks
+    done) of the flagged problems, whose cells are taken from them as solve_batch takes them;
+    `again` marks the problems whose ok q_0 (78) leaves the float range in the world frame
+    (q_0 l, solve_batch's _to_world), solved again by solve_s (rows of them, ends near 1e300)."""
     from kernels import reference as kref
 
-    from .solve import s_inputs
+    from .solve import SLOTS, s_host_checks, s_inputs
     theta0, theta1, N, p, origin = s_inputs(problems, frames, rows)
     R = len(rows)
-    out = kref.SCells(np.zeros(R, np.int64), np.full(R, np.nan), np.full(R, np.nan), np.full(R, -1, np.int64),
-                      np.full(R, -1, np.int64), np.zeros(R), np.zeros(R, np.int8), np.zeros(R, np.int64))
+    out = [np.zeros(R, np.int64), np.full(R, np.nan), np.full(R, np.nan), np.full(R, -1, np.int64),
+           np.full(R, -1, np.int64), np.zeros(R), np.zeros(R, np.int8), np.zeros(R, np.int64)]
+    parts = []
     weight = np.maximum(forms.lemma_count(theta0, theta1, N), 1.0)
     for idx in weighted_slices(weight, weight * (N + 1.0), limits.slice_count(backend),
                                limits.slice_segments_of(backend)):
         got = backend.s_family_cells(theta0[idx], theta1[idx], N[idx], p[idx], np.ones(len(idx)),
                                      origin=origin[idx])
-        for dst, v in zip(out, got):
+        for dst, v in zip(out, got[:8]):
             dst[idx] = v
+        fam = got.roots                                   # solve.solve_s's rows of the flagged problems
+        pr = rows[idx][np.asarray(fam.problem, np.int64)]
+        n = np.asarray(fam.n, np.int64)
+        kappa, _, _ = forms.s_candidates(frames.theta0[pr], frames.theta1[pr], problems.N[pr], n)    # (82)
+        chosen = np.zeros(len(n), bool)
+        chosen[fam.choice[fam.choice >= 0]] = True
+        f64 = lambda v: np.array(v, np.float64)  # noqa: E731
+        parts.append(dict(problem=pr, order=n * SLOTS + np.asarray(fam.slot, np.int64), n=n, delta=f64(fam.delta),
+                          z=f64(fam.z), q0=f64(fam.q0), kappa=kappa, energy=f64(fam.energy),
+                          energy_direct=f64(fam.energy_direct), residual_91=f64(fam.residual91),
+                          residual_80=f64(fam.residual80), status=np.array(fam.status, np.int64),
+                          excess=f64(fam.excess), chosen=chosen, check=np.array(fam.check, np.int8)))
+    keys = ("problem", "order", "n", "delta", "z", "q0", "kappa", "energy", "energy_direct", "residual_91",
+            "residual_80", "status", "excess", "chosen", "check")
+    checked = {k: np.concatenate([pt[k] for pt in parts]) if parts else np.zeros(0) for k in keys}
+    if not parts:
+        checked.update(problem=np.zeros(0, np.int64), n=np.zeros(0, np.int64), status=np.zeros(0, np.int64),
+                       chosen=np.zeros(0, bool))
+    s_host_checks(checked, problems, frames)
+    sc = kref.SCells(*out, None)
     with np.errstate(over="ignore", invalid="ignore"):
-        world = out.q0_max * frames.ell[rows]
-    host = (out.check != 0) | ~np.isfinite(world)
-    return out, host
+        world = sc.q0_max * frames.ell[rows]
+    again = (sc.check == 0) & ~np.isfinite(world)
+    return sc, checked, again
 
 
 def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict | None:
     """A cell per problem (shape, count, energy, excess, n, status: map_cells of solve_batch's
     Batch, two_sided="never", straight="skip"), from the same stages: the estimate, the S
-    problems' summaries (s_cells: backend.s_family_cells) and, for those the host must check,
-    solve_s (s_family_solve, its host checks and collapsed rows), solve_c and C's collapse
-    check, the overflow of q0 into the world frame, the choice (_choose).  What the cells do
-    not need is left out: the roots of the S problems the host need not check (their count,
-    choice and first status come from the device), the rows' merge into one table sorted by
+    problems' summaries (s_cells: backend.s_family_cells, with the roots of the problems the
+    host must check, given s_host_checks and collapsed rows as solve_s gives them), solve_c
+    and C's collapse check, the overflow of q0 into the world frame, the choice (_choose).
+    What the cells do not need is left out: the roots of the S problems the host need not
+    check (their count, choice and first status come from the device, which copies back
+    only those: s_family.cl's s_family_cells on GPUs), the rows' merge into one table sorted by
     (problem, order) (each problem's rows are already in their order within its block, S or
     C, and the choice and the first row of a problem are taken per block), z into the world
     frame (it flags nothing).  None where a problem has alpha = 1 (solve_batch's log-spiral
@@ -163,13 +186,15 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     status = np.full(P, ST["ok"], np.int64)
     first_status = np.full(P, -1, np.int64)                 # the status of each problem's first row
     s_solved = np.zeros(P, np.int64)
+    S_checked = None
     if hasattr(be, "s_family_cells"):
-        sc, host = s_cells(problems, frames, s_rows, be, limits)
-        d = s_rows[~host]
-        count[d], energy[d], excess[d], n[d] = sc.count[~host], sc.energy[~host], sc.excess[~host], sc.n[~host]
-        first_status[d] = sc.first_status[~host]
-        s_solved[d] = sc.solved[~host]
-        s_rows = s_rows[host]
+        sc, S_checked, again = s_cells(problems, frames, s_rows, be, limits)
+        d = (sc.check == 0) & ~again                         # the cells the device summarised
+        r = s_rows[d]
+        count[r], energy[r], excess[r], n[r] = sc.count[d], sc.energy[d], sc.excess[d], sc.n[d]
+        first_status[r] = sc.first_status[d]
+        s_solved[s_rows] = sc.solved
+        s_rows = s_rows[again]
     S, solved = solve_s(problems, frames, s_rows, be, limits)
     s_solved[s_rows] = solved
     curves = c_inputs(problems, frames, c_rows)
@@ -179,8 +204,8 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     clear = c_clear_of_collapse(C["q0"][ok], C["beta"][ok], problems.N[pc], frames.ell[pc],
                                 np.maximum(np.abs(frames.ox[pc]), np.abs(frames.oy[pc])))
     collapsed_rows(C, problems, frames, ok[~clear], np.full(int(np.sum(~clear)), SHAPE_C))
-    blocks = []
-    for rows, on_device in ((S, True), (C, False)):
+    blocks, kinds = [], ([(S_checked, True)] if S_checked is not None else []) + [(S, True), (C, False)]
+    for rows, on_device in kinds:
         with np.errstate(over="ignore", invalid="ignore"):         # q0 into the world frame (_to_world)
             q0 = rows["q0"] * frames.ell[rows["problem"]]
         bad = (rows["status"] == ST["ok"]) & ~np.isfinite(q0) & np.isfinite(rows["q0"])
@@ -189,7 +214,7 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
                     n=rows["n"], chosen=rows["chosen"] if on_device else np.zeros(len(st), bool))
         cols["chosen"] = _choose(cols, P, np.full(len(st), on_device))
         blocks.append(cols)
-    for b, is_s in zip(blocks, (True, False)):
+    for b, (_, is_s) in zip(blocks, kinds):
         pr = b["problem"]
         ok = b["status"] == ST["ok"]
         count += np.bincount(pr[ok], minlength=P)

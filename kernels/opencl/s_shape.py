@@ -178,18 +178,21 @@ def s_family_device(be, theta0, theta1, N, p, ell, origin=None, grid=384, max_ro
 def s_family_device_cells(be, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False,
                           cap=FAMILY_CAP, slice_problems=FAMILY_SLICE) -> ref.SCells:
     """reference.s_family_cells with the problems on the device: s_family, then s_family_cells
-    (kernels/opencl/cl/s_family.cl) summarises each problem's roots where they lie, and only
-    its P values a field come back (s_family_device copies back every root: twelve fields);
-    problems with N > FAM_JMAX or more than cap roots by the composition (reference.s_cells_of)."""
+    (kernels/opencl/cl/s_family.cl) summarises each problem's roots where they lie and only its
+    P values a field come back, with the roots of the problems flagged for the host's checks
+    (s_family_gather at offsets for those only; s_family_device copies back every root, twelve
+    fields); problems with N > FAM_JMAX or more than cap roots by the composition
+    (reference.s_cells_of)."""
     theta0, theta1, p, ell = (np.asarray(v, np.float64) for v in (theta0, theta1, p, ell))
     N = np.asarray(N, np.int64)
     P, R = len(N), int(max_roots)
     origin = np.zeros(P) if origin is None else np.asarray(origin, np.float64)
     real = be.real
-    out = ref.SCells(np.zeros(P, np.int64), np.full(P, np.nan), np.full(P, np.nan), np.full(P, -1, np.int64),
-                     np.full(P, -1, np.int64), np.zeros(P), np.zeros(P, np.int8), np.zeros(P, np.int64))
+    cells = [np.zeros(P, np.int64), np.full(P, np.nan), np.full(P, np.nan), np.full(P, -1, np.int64),
+             np.full(P, -1, np.int64), np.zeros(P), np.zeros(P, np.int8), np.zeros(P, np.int64)]
     fused = np.nonzero(N <= FAM_JMAX)[0] if R >= 1 else np.zeros(0, np.int64)
-    over_all = []
+    over_all, parts = [], []
+    kinds = [np.int32 if k == "i" else real for k in _FAM_KINDS]
     for start in range(0, len(fused), slice_problems):
         q = fused[start:start + slice_problems]
         Q = len(q)
@@ -197,22 +200,42 @@ def s_family_device_cells(be, theta0, theta1, N, p, ell, origin=None, grid=384, 
                                                          solve_all, cap)
         # the fields s_family_cells reads: n, energy, status, q0, excess, check (_FAM_KINDS' order)
         r_n, _, _, _, _, r_energy, r_status, _, _, r_q0, r_excess, r_check = scratch
-        cells = be._outs(Q, np.int32, real, real, np.int32, np.int32, real, np.int32)
+        outs = be._outs(Q, np.int32, real, real, np.int32, np.int32, real, np.int32)
         be._launch("s_family_cells", Q, [np.int32(Q), np.int32(cap), nroots, choice, r_n, r_energy, r_status,
-                                         r_q0, r_excess, r_check] + cells)
-        count, energy, excess, n, first, q0max, check = (be._get(h, Q) for h in cells)
-        over = count < 0
-        keep = q[~over]
-        for dst, v in zip(out[:7], (count, energy, excess, n, first, q0max, check)):
-            dst[keep] = v[~over]
-        out.solved[q] = be._get(solved, Q)
+                                         r_q0, r_excess, r_check] + outs)
+        got = [be._get(h, Q) for h in outs]
+        over = got[0] < 0
+        for dst, v in zip(cells[:7], got):
+            dst[q[~over]] = v[~over]
+        cells[7][q] = be._get(solved, Q)
         over_all.append(q[over])
+        flag = ~over & (got[6] != 0)
+        if np.any(flag):                                  # their roots, for the host's checks
+            nr = be._get(nroots, Q).astype(np.int64)
+            counts = np.where(flag, nr, 0)
+            offsets = np.where(flag, np.cumsum(counts) - counts, -1)
+            K = int(counts.sum())
+            fo = [be._empty(K, k) for k in kinds]
+            ch = be._empty(Q, np.int64)
+            be._launch("s_family_gather", Q, [np.int32(Q), np.int32(cap), nroots, be._put(offsets), choice, ch]
+                       + scratch + fo)
+            chh = be._get(ch, Q)
+            pc = np.full(P, -1, np.int64)
+            pc[q[flag]] = np.where(chh[flag] >= 0, chh[flag], -1)
+            f = [be._get(h, K) for h in fo]
+            f[-1] = f[-1].astype(np.int8)
+            parts.append(ref.SFamily(pc, np.repeat(q, counts), *f, cells[7]))
     rest = np.setdiff1d(np.arange(P), fused, assume_unique=True)
     fallback = np.sort(np.concatenate([rest] + over_all)).astype(np.int64)
     if len(fallback):
         fb = ref.s_family_compose(be.s_solve, be.s_choose, theta0[fallback], theta1[fallback], N[fallback],
                                   p[fallback], ell[fallback], origin[fallback], grid=grid, max_roots=R,
                                   solve_all=solve_all)
-        for dst, v in zip(out, ref.s_cells_of(fb, len(fallback))):
+        sc = ref.s_cells_of(fb, len(fallback))
+        for dst, v in zip(cells, sc[:8]):
             dst[fallback] = v
-    return out
+        r = sc.roots
+        pc = np.full(P, -1, np.int64)
+        pc[fallback] = r.choice
+        parts.append(ref.SFamily(pc, fallback[np.asarray(r.problem, np.int64)], *r[2:14], cells[7]))
+    return ref.SCells(*cells, ref.s_family_join(parts, cells[7], real))
