@@ -2,7 +2,9 @@
 and the distance of two polylines at their vertices."""
 from __future__ import annotations
 
+import os
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -27,3 +29,11 @@ def hausdorff(V, W):
     """The larger of the two polylines' vertex-to-polyline distances (the vertices of each
     against the other)."""
     return max(seg_dist(V, W).max(), seg_dist(W, V).max())
+
+
+def run_shared_dir(tmp_path_factory) -> Path:
+    """A folder of this test run that its xdist workers share (the run's temp folder above the
+    workers' own), for what a run builds once: each worker's base temp folder outside xdist, so
+    that nothing outlives its run."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base

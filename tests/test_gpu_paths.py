@@ -146,10 +146,16 @@ def test_s_family_cells_on_device(gpu_cl, s_problems, s_reference, cap, slice_pr
     assert len(e.count) == int(np.sum(~big))
 
 
-def test_s_family_solve_all_and_empty(gpu_cl, s_problems):
+@pytest.fixture(scope="session")
+def s_reference_all(s_problems):
+    """The reference's solve_all families of s_problems, once for every backend and float type."""
+    return ref.s_family_solve(*s_problems, solve_all=True)
+
+
+def test_s_family_solve_all_and_empty(gpu_cl, s_problems, s_reference_all):
     """solve_all: the candidates violating (83)/(84) solved too, as the reference; no problem,
     and problems of N = 1 (no n), give nothing."""
-    r = ref.s_family_solve(*s_problems, solve_all=True)
+    r = s_reference_all
     assert np.any(np.isin(r.status, (STATUS["violates_83"], STATUS["violates_84"])))
     _check_family(r, gpu_cl.s_family_solve(*s_problems, solve_all=True), gpu_cl.real == np.float32)
     e = np.zeros(0)

@@ -37,7 +37,22 @@ def _workload(count, N, mix):
 
 # session: the backend-parametrized tests of several files interleave, a module fixture would be rebuilt
 @pytest.fixture(scope="session")
-def batch():
+def batch(tmp_path_factory):
+    """The inputs and the reference's answers, built once a test run: xdist workers share them
+    through a file in the run's temp folder (the reference's s_solve on them takes ~10 s)."""
+    from filelock import FileLock
+    from support import run_shared_dir
+    path = run_shared_dir(tmp_path_factory) / "s_solve_vec_batch.npz"
+    with FileLock(str(path) + ".lock"):
+        if not path.exists():
+            args, r = _batch()
+            np.savez(path, **{f"a{i}": v for i, v in enumerate(args)}, **{f"r{i}": v for i, v in enumerate(r)})
+        with np.load(path) as f:
+            return (tuple(f[f"a{i}"] for i in range(len(KEYS))),
+                    tuple(f[f"r{i}"] for i in range(sum(k.startswith("r") for k in f.files))))
+
+
+def _batch():
     pbs = Problems.from_list(random_problems(300, seed=11))          # N in 4..60, every alpha
     frames = pbs.frames()
     c = s_candidates(pbs, frames, np.flatnonzero(frames.is_s), every_n=True)

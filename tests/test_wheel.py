@@ -45,7 +45,8 @@ def installed(tmp_path_factory):
     xdist_group holds only under --dist loadgroup), under a file lock in the run's temp folder;
     the build also writes dlac_explorer.egg-info in the checkout, which two builds at once clobber."""
     from filelock import FileLock
-    shared = tmp_path_factory.getbasetemp().parent
+    from support import run_shared_dir
+    shared = run_shared_dir(tmp_path_factory)
     with FileLock(str(shared / "dlac-wheel-build.lock")):
         tmp = shared / "dlac-wheel"
         if not (tmp / "installed.json").exists():
