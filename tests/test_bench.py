@@ -55,7 +55,7 @@ def test_bench_quick_json(capsys):
     maps = res["design_map"]                   # a changed alpha to the new design map, every backend
     assert {r["backend"] for r in maps} == names
     for r in maps:
-        assert r["problems"] == r["resolution"] ** 2 == (16 ** 2 if r["backend"] == "numpy" else 32 ** 2)
+        assert r["problems"] == r["resolution"] ** 2 == (8 ** 2 if r["backend"] == "numpy" else 16 ** 2)
         assert 0 < r["solve_median_ms"] < r["median_ms"] and r["draw_median_ms"] > 0 and r["device"]
     for r in res["c_solve"]:                   # the peer timed beside each timed C row
         if "us_per_curve" in r:

@@ -66,7 +66,7 @@ FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), s_family=(10,),
              s_family_gpu=(), c_curves=(3,), repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(),
              e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0, viewer_N=(39,), viewer_frames=5,
-             map_resolution=32, map_reference_resolution=16, map_frames=2)
+             map_resolution=16, map_reference_resolution=8, map_frames=2)
 # GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
 # (the ratios then take numpy's largest measured size, as for skipped sizes)
 GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
