@@ -27,3 +27,6 @@ if [ "$(cat .venv/.dlac-installed 2>/dev/null)" != "$stamp" ]; then
   .venv/bin/python -m pip install -q -e ".[test]"
   echo "$stamp" > .venv/.dlac-installed
 fi
+# the project's bytecode, once: with PYTHONDONTWRITEBYTECODE set (as in some CI and tool environments) every
+# Python process - each test's `dlac` subprocess and Dask worker - would compile the package again from source
+.venv/bin/python -m compileall -q -j 0 explorer kernels >/dev/null
