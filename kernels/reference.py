@@ -38,8 +38,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import math
-
 import numpy as np
 
 from .status import STATUS, STATUS_NAMES  # noqa: F401 - the codes, defined once
@@ -684,21 +682,6 @@ def s_solve(n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
         out[4][ci[ok], ri[ok]] = e_dir
         out[5][ci[ok], ri[ok]] = r91
     return count, out[0], out[1], out[2], out[3], st_out, out[4], out[5]
-
-
-def riccati_residual_from_q(q, a, n=None):
-    """(91) of one member from its segment lengths (a closed form no kernel computes: here only
-    until explorer.pipeline.twosided takes it from explorer.model.forms, which gives it to the
-    rest of explorer):  (u_k)^a + 1/(u_{k-1})^a - 2 for k = 1..N-1 (at k = n the target is 2(1+d)/d)."""
-    Q = q ** a
-    u_a = Q[1:] / Q[:-1]
-    lhs = u_a[1:] + 1.0 / u_a[:-1]
-    target = np.full(lhs.shape, 2.0)
-    if n is not None:
-        with np.errstate(divide="ignore"):       # q_{n+1} = q_n in float64: delta = inf, target 2
-            delta = Q[n] / abs(Q[n + 1] - Q[n])   # q_n^a = z^a delta and |q_{n+1}^a - q_n^a| = z^a
-        target[n - 1] = 2.0 * (1.0 + delta) / delta if math.isfinite(delta) else 2.0
-    return lhs - target
 
 
 def s_energy_direct(delta, z, n, N, p):

@@ -15,8 +15,7 @@ needs them, and kernels lie below the model), and given here under the same name
 
 Defined here (no kernel computes them): s_unit_lengths (78) on the unit chord, the energies
 (87)/(91)/(92) of one member from its segment lengths (energy_direct_from_q,
-energy_excess_from_q; riccati_residual_from_q (91) is kernels.reference's until
-explorer.pipeline.twosided takes it from here), c_energy_excess, the range (85) and the bound
+energy_excess_from_q, riccati_residual_from_q), c_energy_excess, the range (85) and the bound
 (86) as the API reports them (lemma71_range, bound86), the count of n inside (85)
 (lemma_count), and p_of, the one conversion a = alpha - 1 -> p = 1/a (the S kernels take p,
 the C kernels a).
@@ -29,7 +28,7 @@ import numpy as np
 
 from kernels.reference import (CLEAR_ULPS, COLLAPSE_ULPS, EPS, MIN_SEGMENT, P_BIG, WINDOW_MARGIN, _log_rho,
                                _s_log_w, c_energy, c_grid_step, c_segment_lengths, c_span, choice_key,
-                               lemma71_ends, polyline, riccati_residual_from_q, row_sum, s_candidate_window,
+                               lemma71_ends, polyline, row_sum, s_candidate_window,
                                s_candidates, s_energy, s_energy_excess, s_root_extras)
 
 __all__ = ["CLEAR_ULPS", "COLLAPSE_ULPS", "EPS", "MIN_SEGMENT", "P_BIG", "WINDOW_MARGIN", "bound86", "c_energy",
@@ -113,3 +112,17 @@ def c_energy_excess(s, N):
     """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
     with np.errstate(over="ignore"):
         return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+
+
+def riccati_residual_from_q(q, a, n=None):
+    """(91) of one member from its segment lengths:  (u_k)^a + 1/(u_{k-1})^a - 2 for k = 1..N-1
+    (at k = n the target is 2(1+d)/d)."""
+    Q = q ** a
+    u_a = Q[1:] / Q[:-1]
+    lhs = u_a[1:] + 1.0 / u_a[:-1]
+    target = np.full(lhs.shape, 2.0)
+    if n is not None:
+        with np.errstate(divide="ignore"):       # q_{n+1} = q_n in float64: delta = inf, target 2
+            delta = Q[n] / abs(Q[n + 1] - Q[n])   # q_n^a = z^a delta and |q_{n+1}^a - q_n^a| = z^a
+        target[n - 1] = 2.0 * (1.0 + delta) / delta if math.isfinite(delta) else 2.0
+    return lhs - target

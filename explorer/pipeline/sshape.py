@@ -86,7 +86,7 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status, finite_out: 
     steps = np.stack([q1 * np.cos(phi), q1 * np.sin(phi)], axis=-1)               # polyline (73), per row
     pts = np.concatenate([np.zeros((M, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
     q = q1 * fr.ell
-    vertices = _to_world(fr, pts)
+    vertices = fr.to_world(pts)                 # (M, K, 2) at once
     d = np.diff(vertices, axis=1)
     with np.errstate(invalid="ignore"):
         keep = fine & np.all(np.isfinite(q), axis=1) & np.all(q > 0, axis=1) & \
@@ -133,30 +133,8 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status, finite_out: 
     return out
 
 
-def _to_world(fr: Frame, pts: np.ndarray) -> np.ndarray:
-    """Frame.to_world on (M, K, 2) points, the same operations in the same order."""
-    pts = pts * fr.ell
-    if fr.mirror:
-        pts[..., 1] *= -1.0
-    c, s = math.cos(fr.chord_angle), math.sin(fr.chord_angle)
-    x = c * pts[..., 0] - s * pts[..., 1] + fr.origin[0]
-    y = s * pts[..., 0] + c * pts[..., 1] + fr.origin[1]
-    return np.stack([x, y], axis=-1)
-
-
-def _riccati(Q: np.ndarray, n: int) -> np.ndarray:
-    """reference.riccati_residual_from_q from Q = q^a (91)."""
-    u_a = Q[1:] / Q[:-1]
-    lhs = u_a[1:] + 1.0 / u_a[:-1]
-    target = np.full(lhs.shape, 2.0)
-    with np.errstate(divide="ignore"):
-        d = Q[n] / abs(Q[n + 1] - Q[n])
-    target[n - 1] = 2.0 * (1.0 + d) / d if math.isfinite(d) else 2.0
-    return lhs - target
-
-
 def _riccati_rows(Q: np.ndarray, u_a: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """_riccati of every row of Q (M, N + 1) at once, u_a = Q[:, 1:] / Q[:, :-1] (the same
+    """forms.riccati_residual_from_q (91) of every row of Q = q^a (M, N + 1) at once, u_a = Q[:, 1:] / Q[:, :-1] (the same
     quotients), row m's target at its own n[m]."""
     lhs = u_a[:, 1:] + 1.0 / u_a[:, :-1]
     target = np.full(lhs.shape, 2.0)
