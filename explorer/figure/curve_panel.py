@@ -392,13 +392,16 @@ def _draw_grid(cv: Canvas, plot: Rect, view: View, st: Style):
     cv.segments(a, b, 1.0, P.GRID, GRID)
 
 
-def wrap(cv: Canvas, text: str, size: int, width: float) -> list[str]:
+def wrap(cv: Canvas, text: str, size: int, width: float, sep: str | None = None) -> list[str]:
+    """The parts of text (its words; with sep, its sep-separated fields) on as few lines as fit
+    width, greedily: a part goes on the current line while the line fits."""
+    joiner = " " if sep is None else sep
     out, cur = [], ""
-    for word in text.split():
-        trial = f"{cur} {word}".strip()
+    for part in text.split(sep):
+        trial = cur + joiner + part if cur else part
         if cur and cv.text_size(trial, size)[0] > width:
             out.append(cur)
-            cur = word
+            cur = part
         else:
             cur = trial
     return out + ([cur] if cur else [])

@@ -12,7 +12,7 @@ from ..io.export import Item
 from . import palette as P
 from .canvas import BACK, TOP, Canvas
 from .curvature_panel import draw_curvature_panel
-from .curve_panel import CurvePanel, draw_curve_panel, feasible
+from .curve_panel import CurvePanel, draw_curve_panel, feasible, wrap
 from .curveplot import curves_canvas, draw_curves
 from .design_map import design_cards, draw_design_card
 from .layout import Rect, bounds, choose_grid, fmt, fmt_alpha
@@ -261,15 +261,7 @@ def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
     out one new string, not one per field."""
     if cv.text_size(text, size)[0] <= width:
         return [text] if text else []
-    out, cur = [], ""
-    for part in text.split(STATUS_SEP):
-        trial = cur + STATUS_SEP + part if cur else part
-        if cur and cv.text_size(trial, size)[0] > width:
-            out.append(cur)
-            cur = part
-        else:
-            cur = trial
-    return out + ([cur] if cur else [])
+    return wrap(cv, text, size, width, STATUS_SEP)
 
 
 def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
