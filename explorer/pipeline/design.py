@@ -16,14 +16,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kernels import get_backend
+from kernels.reference import SCells
 from kernels.status import STATUS
 
 from ..model import forms
 from ..model.errors import InputError
 from ..model.problems import Problems
 from .batch import SHAPE_S
-from .limits import Limits, weighted_slices
-from .solve import solve_batch
+from .candidates import c_inputs
+from .limits import Limits, estimate_batch, weighted_slices
+from .solve import (SHAPE_C, SLOTS, _choose, c_clear_of_collapse, collapsed_rows, is_spiral, s_host_checks, s_inputs,
+                    solve_batch, solve_c, solve_s)
 
 MAX_RESOLUTION = 1024          # cells an axis at most (1024 x 1024 problems)
 
@@ -112,9 +116,6 @@ def s_cells(problems: Problems, frames, rows: np.ndarray, backend, limits: Limit
     done) of the flagged problems, whose cells are taken from them as solve_batch takes them;
     `again` marks the problems whose ok q_0 (78) leaves the float range in the world frame
     (q_0 l, solve_batch's _to_world), solved again by solve_s (rows of them, ends near 1e300)."""
-    from kernels import reference as kref
-
-    from .solve import SLOTS, s_host_checks, s_inputs
     theta0, theta1, N, p, origin = s_inputs(problems, frames, rows)
     R = len(rows)
     out = [np.zeros(R, np.int64), np.full(R, np.nan), np.full(R, np.nan), np.full(R, -1, np.int64),
@@ -146,7 +147,7 @@ def s_cells(problems: Problems, frames, rows: np.ndarray, backend, limits: Limit
         checked.update(problem=np.zeros(0, np.int64), n=np.zeros(0, np.int64), status=np.zeros(0, np.int64),
                        chosen=np.zeros(0, bool))
     s_host_checks(checked, problems, frames)
-    sc = kref.SCells(*out, None)
+    sc = SCells(*out, None)
     with np.errstate(over="ignore", invalid="ignore"):
         world = sc.q0_max * frames.ell[rows]
     again = (sc.check == 0) & ~np.isfinite(world)
@@ -166,12 +167,6 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     C, and the choice and the first row of a problem are taken per block), z into the world
     frame (it flags nothing).  None where a problem has alpha = 1 (solve_batch's log-spiral
     rows): the caller solves the batch."""
-    from kernels import get_backend
-    from kernels.status import STATUS as ST
-
-    from .candidates import c_inputs
-    from .limits import estimate_batch
-    from .solve import SHAPE_C, _choose, c_clear_of_collapse, collapsed_rows, is_spiral, solve_c, solve_s
     be = backend if hasattr(backend, "s_solve") else get_backend(backend)
     frames = problems.frames()
     if np.any(is_spiral(problems.a) & ~frames.straight):
@@ -183,7 +178,7 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     count = np.zeros(P, np.int64)
     energy, excess = np.full(P, np.nan), np.full(P, np.nan)
     n = np.full(P, -1, np.int64)
-    status = np.full(P, ST["ok"], np.int64)
+    status = np.full(P, STATUS["ok"], np.int64)
     first_status = np.full(P, -1, np.int64)                 # the status of each problem's first row
     s_solved = np.zeros(P, np.int64)
     S_checked = None
@@ -199,7 +194,7 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     s_solved[s_rows] = solved
     curves = c_inputs(problems, frames, c_rows)
     C, _ = solve_c(curves, be, limits)
-    ok = np.flatnonzero(C["status"] == ST["ok"])
+    ok = np.flatnonzero(C["status"] == STATUS["ok"])
     pc = C["problem"][ok]
     clear = c_clear_of_collapse(C["q0"][ok], C["beta"][ok], problems.N[pc], frames.ell[pc],
                                 np.maximum(np.abs(frames.ox[pc]), np.abs(frames.oy[pc])))
@@ -208,15 +203,15 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     for rows, on_device in kinds:
         with np.errstate(over="ignore", invalid="ignore"):         # q0 into the world frame (_to_world)
             q0 = rows["q0"] * frames.ell[rows["problem"]]
-        bad = (rows["status"] == ST["ok"]) & ~np.isfinite(q0) & np.isfinite(rows["q0"])
-        st = np.where(bad, ST["non_finite"], rows["status"])
+        bad = (rows["status"] == STATUS["ok"]) & ~np.isfinite(q0) & np.isfinite(rows["q0"])
+        st = np.where(bad, STATUS["non_finite"], rows["status"])
         cols = dict(problem=rows["problem"], status=st, excess=rows["excess"], energy=rows["energy"],
                     n=rows["n"], chosen=rows["chosen"] if on_device else np.zeros(len(st), bool))
         cols["chosen"] = _choose(cols, P, np.full(len(st), on_device))
         blocks.append(cols)
     for b, (_, is_s) in zip(blocks, kinds):
         pr = b["problem"]
-        ok = b["status"] == ST["ok"]
+        ok = b["status"] == STATUS["ok"]
         count += np.bincount(pr[ok], minlength=P)
         c = np.flatnonzero(b["chosen"])
         energy[pr[c]], excess[pr[c]] = b["energy"][c], b["excess"][c]
@@ -226,9 +221,9 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
             first = np.r_[True, pr[1:] != pr[:-1]]
             first_status[pr[first]] = b["status"][first]
     lost = count == 0                                        # sweep.problem_rows
-    status[lost] = np.where(first_status[lost] >= 0, first_status[lost], ST["no_root"])
-    status[lost & frames.is_s & (s_solved == 0) & (first_status < 0)] = ST["no_candidate"]
-    status[lost & frames.straight] = ST["straight_segment"]
+    status[lost] = np.where(first_status[lost] >= 0, first_status[lost], STATUS["no_root"])
+    status[lost & frames.is_s & (s_solved == 0) & (first_status < 0)] = STATUS["no_candidate"]
+    status[lost & frames.straight] = STATUS["straight_segment"]
     return dict(shape=np.where(frames.is_s, SHAPE_S, 1), count=count, energy=energy, excess=excess, n=n,
                 status=status)
 
