@@ -279,8 +279,10 @@ def solve_batch(problems, backend, *, all_n: bool = False, every_n: bool = False
         inflect = np.zeros(len(problems), bool)
         inflect[c_rows[twosided.inflecting(problems, frames, c_rows)]] = True
         C["status"] = np.where(inflect[C["problem"]] & (C["status"] == STATUS["ok"]), STATUS["inflecting"], C["status"])
-        T = twosided.two_sided_rows(problems, frames, np.concatenate(
-            [twosided.smooth_s_rows(problems, s_rows), np.flatnonzero(inflect)]))
+        smooth = twosided.smooth_s_rows(problems, s_rows)
+        if two_sided == "auto":                     # only where (117) could take it: the floor (180)
+            smooth = twosided.may_win(problems, smooth, S)
+        T = twosided.two_sided_rows(problems, frames, np.concatenate([smooth, np.flatnonzero(inflect)]))
         if two_sided == "auto":
             T = twosided.keep_least_energy(T, S, len(problems))
         groups.append(T)

@@ -86,6 +86,22 @@ def two_sided_rows(problems: Problems, frames: Frames, rows: np.ndarray) -> dict
                 chosen=np.zeros(len(f), bool))
 
 
+def may_win(problems: Problems, rows: np.ndarray, S: dict) -> np.ndarray:
+    """The S problems `rows` whose two-sided row (117) could take (keep_least_energy): those
+    without an ok paper row S whose choice key lies below the floor (180) of every two-sided
+    member's (110) - 2N.  The others' rows would be dropped by keep_least_energy, so they are not
+    solved (the result is the same; at delta* of alpha = -2/3 the floor is 19.7, the paper's
+    members of a drag in `dlac view` lie near 1e-2)."""
+    rows = np.asarray(rows, np.int64)
+    if not len(rows):
+        return rows
+    best = np.full(len(problems), np.inf)
+    ok = S["status"] == STATUS["ok"]
+    np.minimum.at(best, S["problem"][ok], forms.choice_key(S["excess"][ok], S["energy"][ok]))
+    floor = two_sided_batch.excess_floor(problems.N[rows], problems.alpha[rows])
+    return rows[~(best[rows] < floor)]
+
+
 def keep_least_energy(T: dict, S: dict, num_problems: int) -> dict:
     """The two-sided rows T that have less energy than every ok paper row S of their problem
     (compared as energy - 2N, reference.choice_key), or whose problem has none: where the

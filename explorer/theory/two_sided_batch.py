@@ -189,6 +189,29 @@ def _pick(store: list, todo, lo, hi, out, P: int):
         out[name][i] = cols[name][sel][first]
 
 
+def mean_offsets(N, alpha) -> np.ndarray:
+    """delta_bar of each problem as chosen_members takes it: delta* (109)/(109'), raised to the
+    floor (126) for p > 0."""
+    N, al = np.asarray(N, np.int64), np.asarray(alpha, float)
+    dstar = {a: delta_star(float(a)) for a in np.unique(al)}
+    return np.maximum(np.array([dstar[a] for a in al], float).reshape(al.shape), offset_floor(forms.p_of(al - 1.0), N))
+
+
+EXCESS_FLOOR_DBAR = 1e3    # (180) is used where delta_bar <= this: (110)'s rounding then stays below 1e-12 of it
+EXCESS_FLOOR_MARGIN = 1e-6
+
+
+def excess_floor(N, alpha) -> np.ndarray:
+    """A lower bound of (110) - 2N over every admissible two-sided member of the problems (N,
+    alpha) (docs/two_sided_s.md (180)): 2 / (delta_bar (1 + delta_bar)), shrunk by
+    EXCESS_FLOOR_MARGIN for the rounding of (104) and (110); -inf where delta_bar >
+    EXCESS_FLOOR_DBAR (no bound claimed)."""
+    dbar = mean_offsets(N, alpha)
+    with np.errstate(all="ignore"):
+        bound = 2.0 / (dbar * (1.0 + dbar)) * (1.0 - EXCESS_FLOOR_MARGIN)
+    return np.where(np.isfinite(dbar) & (dbar > 0) & (dbar <= EXCESS_FLOOR_DBAR), bound, -np.inf)
+
+
 def chosen_members(theta0, theta1, N, alpha) -> dict:
     """The (112) member of every problem (arrays of chord-frame angles, N, alpha; alpha < 0 or
     alpha > 1, where delta* of (109)/(109') exists): columns FIELDS, `found`, `window` (the n
@@ -201,9 +224,8 @@ def chosen_members(theta0, theta1, N, alpha) -> dict:
                window=np.zeros(P, np.int64))
     if not P:
         return out
-    dstar = {a: delta_star(float(a)) for a in np.unique(al)}
     p = forms.p_of(al - 1.0)
-    dbar = np.maximum(np.array([dstar[a] for a in al]), offset_floor(p, N))   # (109), (109'), (126)
+    dbar = mean_offsets(N, al)                                             # (109), (109'), (126)
     ti0 = -np.arccos(np.clip(0.5 * (np.cos(t0) + np.cos(t1)), -1.0, 1.0))  # the equal-radius biarc
     ti0 = np.minimum(ti0, np.minimum(t0, t1) - 0.1)                        # C data: below theta1 too
     with np.errstate(all="ignore"):
