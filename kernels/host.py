@@ -70,6 +70,9 @@ class KernelBackend:
     # batches whole
     threads = 1
     MIN_ROWS_PER_THREAD = 512
+    # s_choose of at most this many rows runs on the host (reference.s_choose, the same index):
+    # a device's two launches and copies cost more (0.25 ms on warp:cpu for 48 rows, a drag's family)
+    HOST_CHOOSE_ROWS = 4096
 
     @property
     def float_type(self) -> str:
@@ -271,6 +274,8 @@ class KernelBackend:
             return np.full(num_problems, -1, np.int64)
         if num_problems >= 2**31 or len(problem) >= 2**31:
             raise ValueError("s_choose: more than 2^31 problems or solutions in one call")
+        if len(problem) <= self.HOST_CHOOSE_ROWS:          # a few rows: the reference's lexsort, no device round trip
+            return ref.s_choose(problem, self._r(energy), self._i(status), num_problems)
         choice = self._choose(self._i(problem), self._r(energy), self._i(status), int(num_problems))
         return np.where(choice == np.iinfo(np.int32).max, -1, choice).astype(np.int64)
 

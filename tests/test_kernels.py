@@ -188,7 +188,11 @@ def test_c_invariants(backend, batch):
     assert np.max(res[ok]) < 1e-7
 
 
-def test_s_choose_ties_and_empty(backend):
+@pytest.mark.parametrize("on_device", [True, False], ids=["device", "host"])
+def test_s_choose_ties_and_empty(backend, on_device, monkeypatch):
+    """The device's reduction (HOST_CHOOSE_ROWS = 0) and the host's for few rows give the same index."""
+    if hasattr(backend, "HOST_CHOOSE_ROWS"):
+        monkeypatch.setattr(backend, "HOST_CHOOSE_ROWS", 0 if on_device else 1 << 12)
     problem = np.array([0, 0, 1, 1, 1, 3])
     energy = np.array([5.0, 5.0, 7.0, 6.0, 6.0, 1.0])
     status = np.array([0, 0, 0, 2, 0, 3])

@@ -35,8 +35,15 @@ def energy_excess(family, s) -> float:
 def min_energy(family) -> int | None:
     """The minimum of the discrete fairing energy (87)/(89) over feasible members (end of 7.2);
     equal energies (near alpha = 1: 2N after rounding) by energy_excess."""
-    ok = [(s.energy, energy_excess(family, s), i) for i, s in enumerate(family.solutions) if s.status == "ok"]
-    return min(ok)[2] if ok else None
+    ok = [(s.energy, i) for i, s in enumerate(family.solutions) if s.status == "ok"]
+    if not ok:
+        return None
+    e_min = min(e for e, _ in ok)
+    ties = [i for e, i in ok if e == e_min]
+    if len(ties) == 1 and all(e == e for e, _ in ok):      # no NaN: the one least energy is min() of the triples
+        return ties[0]
+    sols = family.solutions
+    return min((e, energy_excess(family, sols[i]), i) for e, i in ok)[2]
 
 
 @criterion("limit")

@@ -9,6 +9,7 @@ members with a non-finite quantity are rejected as non_finite; then the choice c
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -81,41 +82,54 @@ def _s_family(batch: Batch, pb, fr, mine, all_n: bool) -> Family:
     with all_n also those violating (83)/(84)) with their roots' rows (none: no_root), the
     others rejected with their status."""
     rows = batch.rows
+    r_all = np.arange(mine.start, mine.stop)
+    r_all = r_all[rows["two_sided"][r_all] == 0]
+    rn = rows["n"][r_all].tolist()
+    rst = rows["status"][r_all].tolist()
+    rdelta = rows["delta"][r_all].tolist()
+    rz = rows["z"][r_all].tolist()
     by_n: dict[int, list[int]] = {}
-    for r in mine:
-        if not rows["two_sided"][r]:
-            by_n.setdefault(int(rows["n"][r]), []).append(r)
+    for i, n in enumerate(rn):
+        by_n.setdefault(n, []).append(i)
     n_all = np.arange(1, max(pb.N, 1))
     kappa, _, status = forms.s_candidates(np.full(len(n_all), fr.theta0), np.full(len(n_all), fr.theta1),
                                         np.full(len(n_all), pb.N), n_all)
     solvable = SOLVABLE_ALL_N if all_n else SOLVABLE
     # the roots that make members, built at once (sshape.solutions: the same objects as
-    # sshape.solution one at a time); then every n in order, as before
-    made = [(n, r) for n, kap in zip(n_all.tolist(), kappa.tolist()) for r in by_n.get(n, ())
-            if int(rows["status"][r]) not in ROOT_REJECTED and float(rows["z"][r]) >= 0]
-    kap_of = dict(zip(n_all.tolist(), kappa.tolist()))
+    # sshape.solution one at a time); then every n in order, as before.  The rows come in n
+    # order (solve_batch), so the made roots are in (n, row) order as a walk over n_all gives them
+    kap_of = dict(zip(n_all.tolist(), kappa.tolist())) if by_n else {}
+    made = [i for n in sorted(by_n) if n in kap_of for i in by_n[n]
+            if rst[i] not in ROOT_REJECTED and rz[i] >= 0]
     finite: list = []
-    built = dict(zip((r for _, r in made), sshape.solutions(
-        fr, pb, [n for n, _ in made], [float(rows["delta"][r]) for _, r in made],
-        [float(rows["z"][r]) for _, r in made], [kap_of[n] for n, _ in made],
-        [STATUS_NAMES[int(rows["status"][r])] for _, r in made], finite_out=finite)))
+    built = dict(zip(made, sshape.solutions(
+        fr, pb, [rn[i] for i in made], [rdelta[i] for i in made], [rz[i] for i in made],
+        [kap_of[rn[i]] for i in made], [STATUS_NAMES[rst[i]] for i in made], finite_out=finite)))
     checked = {id(s) for s, f in zip((s for s in built.values() if not isinstance(s, Rejected)), finite) if f}
     sols, rej = [], []
     for n, st_n in zip(n_all.tolist(), status.tolist()):
-        if n not in by_n:
-            rej.append(Rejected("no_root" if st_n in solvable else STATUS_NAMES[st_n], n))
+        mine_n = by_n.get(n)
+        if mine_n is None:
+            rej.append(_rejected("no_root" if st_n in solvable else STATUS_NAMES[st_n], n))
             continue
-        for r in by_n[n]:
-            st, delta = int(rows["status"][r]), float(rows["delta"][r])
+        for i in mine_n:
             # z < 0 (79): no curve, also where the kernel flagged (83)/(84) first; z = 0 or inf is
             # a z out of the float range near alpha = 1 (the statuses test l/g)
-            if r not in built:
-                rej.append(Rejected(STATUS_NAMES[st] if st in ROOT_REJECTED else "z_nonpositive", n, delta))
+            sol = built.get(i)
+            if sol is None:
+                st = rst[i]
+                rej.append(Rejected(STATUS_NAMES[st] if st in ROOT_REJECTED else "z_nonpositive", n, rdelta[i]))
                 continue
-            sol = built[r]
             (rej if isinstance(sol, Rejected) else sols).append(sol)
     _two_sided(batch, fr, pb, mine, sols, rej)
     return _family(pb, fr, sols, rej), checked
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def _rejected(status: str, n: int) -> Rejected:
+    """Rejected(status, n) of a candidate without a root, made once (frozen: the families of a
+    drag share them)."""
+    return Rejected(status, n)
 
 
 def _two_sided(batch: Batch, fr, pb, mine, sols: list, rej: list) -> None:
