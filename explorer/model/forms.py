@@ -71,9 +71,10 @@ def bound86(theta0, theta1):
     return float(v) if np.ndim(v) == 0 else v
 
 
-def s_unit_lengths(delta, n, N, theta_i, kappa, p):
+def s_unit_lengths(delta, n, N, theta_i, kappa, p, cos_phi=None):
     """q_k / l, k = 0..N, at delta: the scaled terms w_k of (78) over the scaled (79) g (module
-    doc), finite for every p where z = l rho^-p / g is not; padded with NaN beyond each N."""
+    doc), finite for every p where z = l rho^-p / g is not; padded with NaN beyond each N.
+    cos_phi: cos(theta_I + |k - n| kappa) (rows, max N + 1) where the caller has it already."""
     delta = np.asarray(delta, float)
     n_, N_ = np.asarray(n, np.int64)[:, None], np.asarray(N, np.int64)[:, None]
     ti, ka, p_, d = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p, delta))
@@ -83,7 +84,8 @@ def s_unit_lengths(delta, n, N, theta_i, kappa, p):
     big = np.abs(p_) > P_BIG
     w = np.exp(_s_log_w(j, d, p_, J_, _log_rho(d, p_, J_), big if big.any() else None))
     active = k <= N_
-    g = row_sum(np.where(active, w * np.cos(ti + j * ka), 0.0), axis=1, keepdims=True)
+    c = np.cos(ti + j * ka) if cos_phi is None else cos_phi
+    g = row_sum(np.where(active, w * c, 0.0), axis=1, keepdims=True)
     return np.where(active, w / g, np.nan)
 
 

@@ -80,11 +80,13 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status, finite_out: 
     k = np.arange(N + 1)[None, :]
     j = np.abs(k - n[:, None])
     theta_i = fr.theta0 - n * kappa
-    q1 = forms.s_unit_lengths(delta, n, np.full(M, N), theta_i, kappa, np.full(M, p))     # (78) with l = 1
     phi = theta_i[:, None] + j * kappa[:, None]
+    cos_phi = np.cos(phi)
+    q1 = forms.s_unit_lengths(delta, n, np.full(M, N), theta_i, kappa, np.full(M, p), cos_phi=cos_phi)   # (78), l = 1
     fine = np.min(q1, axis=1) >= MIN_SEGMENT
-    steps = np.stack([q1 * np.cos(phi), q1 * np.sin(phi)], axis=-1)               # polyline (73), per row
-    pts = np.concatenate([np.zeros((M, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+    pts = np.zeros((M, N + 2, 2))                                                 # polyline (73), per row:
+    np.cumsum(q1 * cos_phi, axis=1, out=pts[:, 1:, 0])                            # the running sums in index
+    np.cumsum(q1 * np.sin(phi), axis=1, out=pts[:, 1:, 1])                        # order, as forms.polyline
     q = q1 * fr.ell
     vertices = fr.to_world(pts)                 # (M, K, 2) at once
     d = np.diff(vertices, axis=1)
@@ -116,17 +118,17 @@ def solutions(fr: Frame, pb: G1Problem, n, delta, z, kappa, status, finite_out: 
         finite &= np.all(np.isfinite(arr), axis=1)
     finite &= np.all(np.isfinite(vertices), axis=(1, 2))
     out = []
-    for m in range(M):
-        nm, dm = int(n[m]), float(delta[m])
-        if not keep[m]:
+    scalars = zip(n.tolist(), delta.tolist(), z.tolist(), log_z.tolist(), kappa.tolist(), energy.tolist(),
+                  energy_direct.tolist(), lam.tolist(), endpoint_error.tolist(), keep.tolist())
+    for m, (nm, dm, zm, lzm, km, em, edm, lm, eem, kept) in enumerate(scalars):
+        if not kept:
             out.append(Rejected("non_finite", nm, dm))
             continue
-        zv, note = z_value(float(z[m]), float(log_z[m]))
+        zv, note = z_value(zm, lzm)
         out.append(Solution(
-            shape="S", status=status[m], n=nm, delta=dm, z=zv, z_note=note, beta=None, log_z=float(log_z[m]),
-            kappa=float(kappa[m]), energy=float(energy[m]), energy_direct=float(energy_direct[m]),
-            lam=float(lam[m]), q=q[m], u=u[m], curvature=curvature[m], turning=turning[m],
-            riccati_residual=riccati[m], endpoint_error=float(endpoint_error[m]), vertices=vertices[m],
+            shape="S", status=status[m], n=nm, delta=dm, z=zv, z_note=note, beta=None, log_z=lzm,
+            kappa=km, energy=em, energy_direct=edm, lam=lm, q=q[m], u=u[m], curvature=curvature[m],
+            turning=turning[m], riccati_residual=riccati[m], endpoint_error=eem, vertices=vertices[m],
         ))
     if finite_out is not None:
         finite_out.extend(bool(f) for f, kept in zip(finite.tolist(), keep.tolist()) if kept)
