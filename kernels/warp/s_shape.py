@@ -892,10 +892,30 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
         res91[row + r] = nan
         status_out[row + r] = -1
     t_lo, t_hi, ok = s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit)
-    cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, tol, maxiter, lo, hi, row)
+    # s_scan's one-root case (root bound 1, the signs of (80) at t_lo and t_hi differ) here, so
+    # that s_refine_from takes those two values instead of evaluating them again (the same bits)
+    f_lo = nan
+    f_hi = nan
+    cnt = int(-1)
+    if root_bound(sign_changes(sin_tab, tab, wp.max(nc, Nc - nc) + 1, sign_tol), pc) == 1:
+        f_lo = s_f(wp.exp(t_lo), nc, Nc, pc, sin_tab, tab)
+        f_hi = s_f(wp.exp(t_hi), nc, Nc, pc, sin_tab, tab)
+        e = sign_(f_lo) * sign_(f_hi)
+        if e < type(pc)(0.0):
+            cnt = insert_bracket(lo, hi, row, 0, R, t_lo, t_hi)
+        if e > type(pc)(0.0):
+            cnt = 0
+    one = cnt == 1
+    if cnt < 0:
+        cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_tab, tab, grid, R, dip_tol, sign_tol, tol, maxiter, lo, hi, row)
     count[c] = cnt
     for r in range(cnt):
-        d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_tab, tab, tol, maxiter)
+        d = nan
+        if one:
+            if wp.isfinite(t_lo) and wp.isfinite(t_hi):
+                d = s_refine_from(t_lo, t_hi, f_lo, f_hi, nc, Nc, pc, sin_tab, tab, tol, maxiter)
+        else:
+            d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_tab, tab, tol, maxiter)
         if wp.isfinite(d):
             f, zi, e, st = s_eval(d, nc, Nc, pc, ell[c], status[c], sin_tab, cos_tab, tab, theta_i[c], kappa[c], 0)
             delta[row + r] = d
