@@ -340,3 +340,71 @@ def test_alpha_within_float_reach_of_zero_is_alpha_zero(alpha):
     if 1.0 + 1.0 / (alpha - 1.0) == 0.0:
         with pytest.raises(explorer.InputError, match="offset rule"):
             delta_star(alpha)
+
+
+def _floor_problems():
+    """S and C problems over alpha and N, the drag of `dlac view`'s bench, the band (no paper
+    member) and inflecting C data: 168 problems."""
+    rng = np.random.default_rng(30)
+    pbs = [G1Problem(0.0, 0.0, math.radians(60), 1.0, 0.0, math.radians(15 + 4 * k), -2 / 3, 120) for k in range(6)]
+    pbs += [G1Problem(0, 0, TH0, 1, 0, math.radians(t), -1.0, 40) for t in (24.0, 27.0, 30.0, 33.0)]
+    pbs += [G1Problem(0, 0, math.radians(70), 1, 0, math.radians(-10), -1.0, 60)]
+    for N in (20, 39, 80):
+        for alpha in (-3.0, -1.0, -2 / 3, -0.4, 1.5, 3.0):
+            for _ in range(8):
+                t0, t1 = rng.uniform(-85, 85, 2)
+                pbs.append(G1Problem(0.0, 0.0, math.radians(t0), 1.0, 0.0, math.radians(t1), alpha, N))
+    pbs += [G1Problem(0, 0, math.radians(t0), 1, 0, math.radians(t1), 1.02, 30) for t0, t1 in ((10, 20), (40, 35), (5, 60))]
+    return pbs
+
+
+def test_excess_floor_bounds_every_two_sided_row():
+    """(180): every two-sided row (two_sided="always", S and inflecting C data) has (110) - 2N
+    above the floor, and the floor is a positive number where it is claimed."""
+    from explorer.model import forms
+    from explorer.pipeline.solve import solve_batch
+    pbs = _floor_problems()
+    b = solve_batch(pbs, "numpy", two_sided="always")
+    r = b.rows
+    two = np.flatnonzero(r["two_sided"] == 1)
+    assert len(two) > 60
+    i = r["problem"][two]
+    N = np.array([pb.N for pb in pbs])[i]
+    alpha = np.array([pb.alpha for pb in pbs])[i]
+    floor = tb.excess_floor(N, alpha)
+    assert np.all(np.isfinite(floor) & (floor > 0.99))
+    key = forms.choice_key(r["excess"][two], r["energy"][two])
+    ok = np.isfinite(key)
+    assert ok.sum() > 60
+    assert np.all(key[ok] >= floor[ok])
+    assert tb.excess_floor(np.array([40]), np.array([1.0 + 1e-7]))[0] == -np.inf    # delta_bar beyond 1e3: no floor
+
+
+def test_auto_skips_only_the_rows_it_would_drop(backend, monkeypatch):
+    """solve_batch(two_sided="auto") with the floor (180) gives the rows, bit for bit, of the
+    rows solved for every smooth S problem and then dropped by keep_least_energy (the solve
+    before the floor), and the same families; the drag's two-sided rows are not solved."""
+    from explorer.pipeline import twosided
+    from explorer.pipeline.solve import solve_batch
+    pbs = _floor_problems()
+    seen = []
+    real = twosided.may_win
+    monkeypatch.setattr(twosided, "may_win", lambda p, rows, S: seen.append((rows, real(p, rows, S))) or seen[-1][1])
+    fast = solve_batch(pbs, backend, two_sided="auto")
+    fast_fams = explorer.solve_problems(pbs, backend=backend)
+    monkeypatch.setattr(twosided, "may_win", lambda p, rows, S: rows)
+    full = solve_batch(pbs, backend, two_sided="auto")
+    full_fams = explorer.solve_problems(pbs, backend=backend)
+    rows, kept = seen[0]
+    assert 0 < len(kept) < len(rows) - 30                 # most are skipped, the band's are solved
+    assert not set(range(6)) & set(kept.tolist())         # the drag's
+    assert set(range(6, 10)) <= set(kept.tolist())        # the band's (no paper member)
+    assert fast.rows.keys() == full.rows.keys()
+    for k in fast.rows:
+        assert np.array_equal(fast.rows[k], full.rows[k], equal_nan=fast.rows[k].dtype.kind == "f"), k
+    assert np.array_equal(fast.chosen, full.chosen)
+    for a, b in zip(fast_fams, full_fams):
+        assert a.choice == b.choice and len(a.solutions) == len(b.solutions) and a.rejected == b.rejected
+        for s, t in zip(a.solutions, b.solutions):
+            assert (s.n, s.delta, s.energy, s.two_sided) == (t.n, t.delta, t.energy, t.two_sided)
+            assert np.array_equal(s.vertices, t.vertices)
