@@ -11,6 +11,7 @@ import os
 import platform
 import sys
 import tempfile
+from typing import Any
 
 import numpy as np
 
@@ -127,10 +128,22 @@ class WarpBackend(KernelBackend):
             return int(v)
         return v
 
+    def _kernel(self, name):
+        """The kernel's overload of this backend's float type (register_overloads made it), so
+        that a launch need not infer it from the arguments (a tenth of a small launch's cost)."""
+        table = self.__dict__.setdefault("_resolved", {})
+        k = table.get(name)
+        if k is None:
+            wp, g = self.wp, _kernels[name]
+            types = [wp.array(dtype=self._wreal) if wp.types.is_array(a.type) and a.type.dtype is Any
+                     else self._wreal if a.type is Any else a.type for a in g.adj.args]
+            k = table[name] = (g.get_overload(types) if g.is_generic else None) or g
+        return k
+
     def _launch(self, name, dim, args):
         if dim == 0:
             return
-        self.wp.launch(kernel=_kernels[name], dim=int(dim), inputs=[self._arg(v) for v in args],
+        self.wp.launch(kernel=self._kernel(name), dim=int(dim), inputs=[self._arg(v) for v in args],
                        device=self.device)
 
     def _sync(self):
