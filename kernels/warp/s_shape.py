@@ -212,6 +212,7 @@ def s_tail(n: int, N: int, theta_i: Any, kappa: Any, p: Any, t_limit: Any):
     jmax = zero
     both = wp.min(n, N - n)
     lj1 = zero                                        # log(j + 1) of the previous j
+    e1 = one                                          # (j + 1)^(p - 1) of the previous j
     for j in range(wp.max(n, N - n) + 1):
         jr = type(p)(j)
         m = term_weight(j, both, p)
@@ -221,10 +222,16 @@ def s_tail(n: int, N: int, theta_i: Any, kappa: Any, p: Any, t_limit: Any):
         jmax = wp.max(jmax, jr)
         lj = lj1
         lj1 = wp.log(jr + one)
+        e0 = e1                                       # j^(p - 1): the previous j's (j + 1)^(p - 1), the same bits
+        e1 = wp.exp((p - one) * lj1)
         if j > 0:                                     # powers of j and j + 1 through one log each
-            H += m * wp.exp(-pa * lj)
-            F0 += m * (wp.exp(p * lj) * s)
-            P1 += m * wp.max(wp.exp((p - one) * lj), wp.exp((p - one) * lj1))
+            ep = wp.exp(p * lj)
+            eh = ep                                   # j^-|p| is j^p for p < 0 (-|p| = p exactly)
+            if p > zero:
+                eh = wp.exp(-pa * lj)
+            H += m * eh
+            F0 += m * (ep * s)
+            P1 += m * wp.max(e0, e1)
     F0 = wp.abs(F0)
     P1 = pa * P1
     S0 = wp.abs(S0)
