@@ -255,3 +255,81 @@ def test_a_key_back_shows_the_map_kept_and_a_new_alpha_solves_it_again():
         st.key("right")
         st.update_map()
     assert len(st._maps) == MAP_CACHE
+
+
+def _cell_images_per_cell(g):
+    """The design map's two images computed cell by cell as before the palette (count_rgb and
+    energy_color of every cell, then the status colours): what _cells must draw."""
+    from explorer.figure import design_map as D, palette as P
+    rgb = D.count_rgb(g.shape, g.count)
+    none = g.count <= 0
+    if g.status is None:
+        rgb[none] = P.NONE[:3]
+    else:
+        for k, (name, col) in enumerate(P.WHY_NONE.items()):
+            rgb[none & (np.asarray(g.status, object) == name)] = col[:3]
+        rgb[g.count < 0] = P.NONE[:3]
+    exc = g.excess if g.excess is not None else g.energy - 2.0 * g.N
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.log10(np.maximum(exc, D.EXCESS_FLOOR))
+    fin = v[np.isfinite(g.energy)]
+    lo, hi = (float(fin.min()), float(fin.max())) if fin.size else (0.0, 1.0)
+    if hi <= lo:
+        lo, hi = lo - 0.5, lo + 0.5
+    c = P.energy_color(np.nan_to_num((v - lo) / (hi - lo), nan=0.0))
+    erg = np.where(np.isfinite(g.energy)[..., None], c, np.asarray(P.NONE[:3]))
+    if g.status is None:
+        erg[none] = P.NONE[:3]
+    else:
+        for name, col in P.WHY_NONE.items():
+            erg[none & (np.asarray(g.status, object) == name)] = col[:3]
+        erg[g.count < 0] = P.NONE[:3]
+
+    def u8(a):
+        img = P.to_u8(np.transpose(a, (1, 0, 2))[::-1])
+        return np.concatenate([img, np.full(img.shape[:2] + (1,), 255, np.uint8)], axis=2)
+    return u8(rgb), u8(erg)
+
+
+@pytest.mark.parametrize("alpha, N", [(-2 / 3, 24), (0.5, 12), (-1.5, 30)])
+def test_design_map_images_are_the_per_cell_colours(alpha, N):
+    """The count image drawn from a palette (each (status, shape, count) coloured once) and the
+    energy image coloured only where there is an energy are, byte for byte, every cell's own
+    colour; another alpha (other cells) gives another image, never the cached one."""
+    from explorer.figure.canvas import Canvas
+    from explorer.figure.design_map import DesignGrid, design_grid, draw_design_card
+    from explorer.figure.layout import Rect
+    from explorer.figure.style import Style
+    from explorer import solve_problems
+    t0, t1 = np.linspace(-80, 80, 23), np.linspace(-70, 85, 19)
+    grids = [DesignGrid.of(design_cells(t0, t1, alpha, N, backend="numpy"))]
+    pbs = grid_problems(t0[::4], t1[::4], alpha, N, (0.0, 0.0), (1.0, 0.0))
+    grids.append(design_grid(solve_problems(pbs, backend="numpy", two_sided="never")))   # a sweep's cells
+    seen = []
+    for g in grids:
+        want = _cell_images_per_cell(g)
+        cv = Canvas(1400, 600)
+        draw_design_card(cv, Rect(0, 0, 1400, 600), Style.for_size(1400, 600), "design", g)
+        got = [img for _, (x, y, w, h, img, smooth) in cv.layers[1].images]
+        assert len(got) == 2
+        for a, b in zip(got, want):
+            assert a.dtype == np.uint8 and a.shape == b.shape and np.array_equal(a, b)
+        seen.append(got[0].tobytes())
+    assert len(set(seen)) == len(seen)
+
+
+def test_colour_ramps_channel_by_channel_are_the_broadcast_formula():
+    """palette._ramp computes stops[i] (1 - f) + stops[i + 1] f one channel at a time: the same
+    bits as the broadcast expression, at the stops, between them, outside [0, 1] and for 0-d,
+    1-d and 2-d t."""
+    from explorer.figure import palette as P
+    rng = np.random.default_rng(3)
+    for stops in (P._PLASMA[1:9], P._POS, P._NEG):
+        for t in (np.float64(0.3), np.linspace(-0.5, 1.5, 1001), rng.random((37, 41)),
+                  np.arange(len(stops)) / (len(stops) - 1)):
+            u = np.clip(np.asarray(t, float), 0.0, 1.0) * (len(stops) - 1)
+            i = np.minimum(u.astype(int), len(stops) - 2)
+            f = (u - i)[..., None]
+            want = stops[i] * (1 - f) + stops[i + 1] * f
+            got = P._ramp(stops, t)
+            assert got.shape == want.shape and np.array_equal(got, want)

@@ -50,9 +50,16 @@ class DesignGrid:
     def of(cls, cells) -> "DesignGrid":
         """From explorer.pipeline.design.Cells (a grid solved as one batch)."""
         names = np.array(STATUS_NAMES, dtype=object)
-        return cls(cells.theta0, cells.theta1, np.where(cells.shape == SHAPE_S, "S", "C").astype(object),
-                   cells.count, cells.energy, cells.alpha, cells.N, names[cells.status], cells.excess,
-                   cells.n, (cells.start, cells.end))
+        is_s = np.asarray(cells.shape == SHAPE_S, bool)
+        g = cls(cells.theta0, cells.theta1, np.where(is_s, "S", "C").astype(object),
+                cells.count, cells.energy, cells.alpha, cells.N, names[cells.status], cells.excess,
+                cells.n, (cells.start, cells.end))
+        # what _is_s and _why_codes would find in the names, from the status and shape codes
+        index = {k: i for i, k in enumerate(P.WHY_NONE)}
+        why = np.asarray([index.get(k, -1) for k in STATUS_NAMES], np.int64)
+        codes = np.where(np.asarray(cells.count) <= 0, why[np.asarray(cells.status)], -1)
+        g._images.update(is_s=is_s, why_codes=codes)
+        return g
 
     def cell(self, i: int, j: int) -> dict:
         """The numbers of cell (i, j): what the live viewer's hover shows."""
@@ -226,13 +233,53 @@ def _status_rgb(g: DesignGrid, rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return rgb, none
 
 
+def _is_s(g: DesignGrid) -> np.ndarray:
+    """(X, Y) bool: the S-shaped cells (compared once a grid; the shapes are Python strings)."""
+    m = g._images.get("is_s")
+    if m is None:
+        m = g._images["is_s"] = np.asarray(g.shape == "S", bool)
+    return m
+
+
+COUNT_PALETTE = 4096      # counts spanning at most this many values: the count image as a palette
+
+
+def _count_cells(g: DesignGrid):
+    """The shape-and-count map's cell colours: count_rgb with the status colours (_status_rgb),
+    as a palette ((K, 3) colours, (X, Y) indices) where the counts span at most COUNT_PALETTE
+    values, else as (X, Y, 3) colours.  The palette holds count_rgb and _status_rgb of each
+    (shape, count, status) once: the same arithmetic on the same numbers, so the same colours."""
+    count = np.asarray(g.count)
+    lo, hi = (int(count.min()), int(count.max())) if count.size else (0, 0)
+    if hi - lo + 1 > COUNT_PALETTE:
+        return _status_rgb(g, count_rgb(g.shape, count))[0]
+    span = hi - lo + 1
+    codes = _why_codes(g) if g.status is not None else np.full(count.shape, -1, np.int64)
+    cell = ((codes + 1) * 2 + _is_s(g)) * span + (count - lo)       # (status, shape, count) of each cell
+    used = np.flatnonzero(np.bincount(cell.ravel()))
+    remap = np.zeros(int(used[-1]) + 1 if used.size else 1, np.int64)
+    remap[used] = np.arange(len(used))
+    index = remap[cell]
+    u_count = used % span + lo
+    u_s = (used // span) % 2 == 1
+    u_code = used // (2 * span) - 1
+    lut = count_rgb(np.where(u_s, "S", "C"), u_count)
+    pal = DesignGrid(np.zeros(1), np.zeros(1), None, u_count, None, g.alpha, g.N,
+                     g.status if g.status is None else np.zeros(len(used)))
+    pal._images["why_codes"] = u_code
+    return _status_rgb(pal, lut)[0], index
+
+
 def _cells(cv, ax, ex, ey, g: DesignGrid, make_rgb, key: str):
-    """The (X, Y, 3) cell colours (make_rgb(), once a grid) as one image over the cells' edges
-    (resampled where the grid is not even, so that each cell keeps its own width), hatched
-    where no member on a small grid."""
+    """The cell colours (make_rgb(), once a grid) as one image over the cells' edges (resampled
+    where the grid is not even, so that each cell keeps its own width), hatched where no member
+    on a small grid.  make_rgb returns the (X, Y, 3) colours, or a palette: (K, 3) colours and
+    the (X, Y) index of each cell's (the live map's count image: a few dozen colours, each
+    rounded to bytes once instead of once a cell)."""
     img = g._images.get(key)
     if img is None:
-        rgb = make_rgb()
+        made = make_rgb()
+        lut, rgb = made if isinstance(made, tuple) else (None, made)
         even = (np.allclose(np.diff(ex), ex[1] - ex[0], rtol=1e-6) and
                 np.allclose(np.diff(ey), ey[1] - ey[0], rtol=1e-6))
         if not even:
@@ -241,8 +288,11 @@ def _cells(cv, ax, ex, ey, g: DesignGrid, make_rgb, key: str):
             ii = np.clip(np.searchsorted(ex, xs) - 1, 0, len(ex) - 2)
             jj = np.clip(np.searchsorted(ey, ys) - 1, 0, len(ey) - 2)
             rgb = rgb[ii][:, jj]
-        u8 = P.to_u8(np.transpose(rgb, (1, 0, 2))[::-1])           # (Y, X), rows top-down
-        img = g._images[key] = np.concatenate([u8, np.full(u8.shape[:2] + (1,), 255, np.uint8)], axis=2)
+        if lut is None:
+            img = _rgba_u8(P.to_u8(np.transpose(rgb, (1, 0, 2))[::-1]))       # (Y, X), rows top-down
+        else:
+            img = _rgba_u8(P.to_u8(lut))[np.transpose(rgb)[::-1]]
+        g._images[key] = img
     r = ax.rect
     cv.image(r.x, r.y, r.w, r.h, img, MAP)
     if g.count.size <= HATCH_CELLS:
@@ -250,6 +300,11 @@ def _cells(cv, ax, ex, ey, g: DesignGrid, make_rgb, key: str):
             x0, x1 = float(ax.x(ex[i])), float(ax.x(ex[i + 1]))
             y0, y1 = float(ax.y(ey[j + 1])), float(ax.y(ey[j]))
             cv.rect(x0, y0, x1 - x0, y1 - y0, P.HATCH, GRID, pattern=HATCH)
+
+
+def _rgba_u8(u8: np.ndarray) -> np.ndarray:
+    """(..., 3) bytes with an opaque alpha channel."""
+    return np.concatenate([u8, np.full(u8.shape[:-1] + (1,), 255, np.uint8)], axis=-1)
 
 
 def _ticks(cv, ax, g, st):
@@ -292,7 +347,7 @@ def _why_legend(cv, x, y, g: DesignGrid, st: Style) -> float:
 def _shape_map(cv, rect, g: DesignGrid, st: Style):
     lw = st.px(118)
     ax, ex, ey = _grid_axes(cv, rect, g, st, "shape and number of feasible dLAC", lw)
-    _cells(cv, ax, ex, ey, g, lambda: _status_rgb(g, count_rgb(g.shape, g.count))[0], "count")
+    _cells(cv, ax, ex, ey, g, lambda: _count_cells(g), "count")
     cw = abs(float(ax.x(ex[1]) - ax.x(ex[0]))) if len(ex) > 1 else 0
     chh = abs(float(ax.y(ey[0]) - ax.y(ey[1]))) if len(ey) > 1 else 0
     if min(cw, chh) >= st.small * 1.3:

@@ -58,10 +58,19 @@ _PLASMA = np.array([
 
 
 def _ramp(stops: np.ndarray, t) -> np.ndarray:
+    """stops[i] (1 - f) + stops[i + 1] f at t (len(stops) - 1) = i + f, one channel at a time
+    (the same products and sums as broadcasting the (..., 1) weights over the channels, which
+    is several times slower: a 256 x 256 design map's energy colours 5 -> 1 ms)."""
     t = np.clip(np.asarray(t, float), 0.0, 1.0) * (len(stops) - 1)
     i = np.minimum(t.astype(int), len(stops) - 2)
-    f = (t - i)[..., None]
-    return stops[i] * (1 - f) + stops[i + 1] * f
+    f = t - i
+    g = 1 - f
+    j = i + 1
+    out = np.empty(t.shape + stops.shape[1:])
+    for c in range(stops.shape[1]):
+        col = stops[:, c]
+        out[..., c] = col[i] * g + col[j] * f
+    return out
 
 
 def energy_color(t) -> np.ndarray:
