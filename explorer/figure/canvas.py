@@ -5,6 +5,7 @@ Nothing here touches GL, so figures can be built and inspected without a context
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import contextlib
@@ -17,6 +18,9 @@ from . import text as T
 # layers
 BACK, MAP, GRID, CURVES, CHOSEN, MARKS, OVER, TOP = range(8)
 SOLID, HATCH = 0.0, 1.0
+KINDS = ("fills", "lines", "dots", "images", "texts")
+FRAGMENTS = 512          # recorded fragments kept (least recently used dropped)
+_fragments: OrderedDict = OrderedDict()
 
 
 @dataclass
@@ -48,6 +52,34 @@ class Canvas:
 
     def layer(self, k: int) -> Layer:
         return self.layers.setdefault(k, Layer())
+
+    def fragment(self, key: tuple, draw):
+        """Add what draw(canvas) adds, and return what it returns: recorded the first time
+        under key, then replayed (the same primitives, in the same places of each layer's
+        lists, so the same pixels).  key must name every input of draw (compared whole, hashed;
+        the canvas size and the current clip are added here), so that other inputs can never
+        get a recorded fragment: a figure's static parts (axes, colour bars, legends) are
+        built once while the live viewer redraws the rest every frame."""
+        full = (key, self.width, self.height, self._clip)
+        hit = _fragments.get(full)
+        if hit is None:
+            rec = Canvas(self.width, self.height, self.background)
+            rec._clip = self._clip
+            result = draw(rec)
+            hit = ({k: tuple(tuple(getattr(layer, kind)) for kind in KINDS) for k, layer in rec.layers.items()},
+                   tuple(rec.strings), result)
+            _fragments[full] = hit
+            while len(_fragments) > FRAGMENTS:
+                _fragments.popitem(last=False)
+        else:
+            _fragments.move_to_end(full)
+        layers, strings, result = hit
+        for k, lists in layers.items():
+            dst = self.layer(k)
+            for kind, items in zip(KINDS, lists):
+                getattr(dst, kind).extend(items)
+        self.strings.extend(strings)
+        return result
 
     @contextlib.contextmanager
     def clipped(self, rect):

@@ -226,7 +226,12 @@ KEY_FULL = [("inflection edge", "seg", P.INFLECTION), ("turning < 0", "seg", P.N
 
 def _key(cv: Canvas, st: Style, right: float, cy: float, left_limit: float):
     """The colour key, right-aligned: chosen curve (Fig. 11), family, chord, tangent; the first
-    three alone where the whole key does not fit."""
+    three alone where the whole key does not fit (recorded once per place: Canvas.fragment)."""
+    cv.fragment(("key", st, float(right), float(cy), float(left_limit)),
+                lambda c: _draw_key(c, st, right, cy, left_limit))
+
+
+def _draw_key(cv: Canvas, st: Style, right: float, cy: float, left_limit: float):
     fs = st.small
     sw = st.px(22)
     for items in (KEY_FULL, KEY_FULL[:4], KEY_FULL[:3]):

@@ -11,11 +11,19 @@ from .style import Style
 
 def draw_axes(cv: Canvas, ax: Axes, st: Style, xticks, yticks, xlabels=None, ylabels=None,
               xtitle: str = "", ytitle: str = "", grid: bool = True, frame: bool = True):
+    """Ticks, tick labels, frame and titles of ax (recorded once per inputs: Canvas.fragment)."""
+    xticks, yticks = tuple(float(v) for v in xticks), tuple(float(v) for v in yticks)
+    xlabels = tuple(xlabels) if xlabels is not None else tuple(fmt(v, 3) for v in xticks)
+    ylabels = tuple(ylabels) if ylabels is not None else tuple(fmt(v, 3) for v in yticks)
+    key = ("axes", ax, st, xticks, yticks, xlabels, ylabels, xtitle, ytitle, grid, frame)
+    cv.fragment(key, lambda c: _draw_axes(c, ax, st, xticks, yticks, xlabels, ylabels, xtitle, ytitle, grid, frame))
+
+
+def _draw_axes(cv: Canvas, ax: Axes, st: Style, xticks, yticks, xlabels, ylabels, xtitle: str, ytitle: str,
+               grid: bool, frame: bool):
     r = ax.rect
     fs = st.small
     tick = st.px(4)
-    xlabels = xlabels if xlabels is not None else [fmt(v, 3) for v in xticks]
-    ylabels = ylabels if ylabels is not None else [fmt(v, 3) for v in yticks]
     for v, lab in zip(xticks, xlabels):
         x = float(ax.x(v))
         if grid:
@@ -38,19 +46,26 @@ def draw_axes(cv: Canvas, ax: Axes, st: Style, xticks, yticks, xlabels=None, yla
 
 def colorbar(cv: Canvas, rect: Rect, st: Style, columns: list[np.ndarray], lo: float, hi: float,
              labels: list[str], title: str, tick_fmt=None):
-    """A vertical bar of one or more colour columns (each (M, 3) floats, bottom to top)."""
-    ncol = len(columns)
-    img = np.stack([np.asarray(c)[::-1] for c in columns], axis=1)      # rows top-down
+    """A vertical bar of one or more colour columns (each (M, 3) floats, bottom to top), recorded
+    once per inputs (Canvas.fragment: the columns' bytes, the limits, every label's text)."""
+    img = np.stack([np.asarray(c, float)[::-1] for c in columns], axis=1)      # rows top-down
+    ticks = tuple((float(v), (tick_fmt or (lambda t: fmt(t, 3)))(v)) for v in nice_ticks(lo, hi, 4))
+    key = ("colorbar", rect, st, img.shape, img.tobytes(), float(lo), float(hi), tuple(labels), title, ticks)
+    cv.fragment(key, lambda c: _colorbar(c, rect, st, img, lo, hi, labels, title, ticks))
+
+
+def _colorbar(cv: Canvas, rect: Rect, st: Style, img: np.ndarray, lo: float, hi: float, labels, title: str, ticks):
+    ncol = img.shape[1]
     rgba = np.concatenate([P.to_u8(img), np.full(img.shape[:2] + (1,), 255, np.uint8)], axis=2)
     cv.image(rect.x, rect.y, rect.w, rect.h, rgba, OVER, smooth=False)
     cv.frame(rect.x, rect.y, rect.w, rect.h, P.BORDER, 1.0, OVER)
     for i, lab in enumerate(labels):
         cv.text(rect.x + (i + 0.5) * rect.w / ncol, rect.y - st.px(3), lab, st.small, P.INK_SOFT, "md")
     ax = Axes(rect, (0, 1), (lo, hi))
-    for v in nice_ticks(lo, hi, 4):
+    for v, text in ticks:
         y = float(ax.y(v))
         cv.segments([(rect.right, y)], [(rect.right + st.px(3), y)], 1.0, P.INK_SOFT, OVER)
-        cv.text(rect.right + st.px(5), y, (tick_fmt or (lambda t: fmt(t, 3)))(v), st.small, P.INK_SOFT, "lm", layer=TOP)
+        cv.text(rect.right + st.px(5), y, text, st.small, P.INK_SOFT, "lm", layer=TOP)
     cv.text(rect.right + st.px(5), rect.bottom + st.px(6), title, st.small, P.INK_SOFT, "ra")
 
 

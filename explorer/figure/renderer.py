@@ -240,13 +240,50 @@ class Renderer:
         self._cache_fb = None
         self.reused = 0                     # draw calls the last draw() took from the copy
         self.atlas = Atlas(ctx) if cache else None
+        self._pool: dict = {}               # (program, format) -> kept [buffer, vertex array]s
+        self._taken: dict = {}              # how many of each this draw() has used
 
     def release(self):
         for p in (self.fill, self.line, self.line_i, self.dot, self.text, self.img, self.corners):
             p.release()
         self._drop_cache()
+        self._drop_pool()
         if self.atlas is not None:
             self.atlas.release()
+
+    def _drop_pool(self):
+        for slots in self._pool.values():
+            for buf, vao in slots:
+                vao.release()
+                buf.release()
+        self._pool, self._taken = {}, {}
+
+    def _stream(self, prog, fmt: str, names, data: np.ndarray, extra=()):
+        """The vertex array of a buffer kept between frames, holding data (float32) at its start:
+        the k-th draw of this program and format in a frame takes the k-th kept buffer, orphaned
+        and written (no buffer or vertex array made and freed each call); a larger one replaces
+        it."""
+        raw = np.ascontiguousarray(data, np.float32).tobytes()
+        kind = (id(prog), fmt)
+        k = self._taken.get(kind, 0)
+        self._taken[kind] = k + 1
+        slots = self._pool.setdefault(kind, [])
+        if k < len(slots) and slots[k][0].size >= len(raw):
+            buf, vao = slots[k]
+            buf.orphan()
+            buf.write(raw)
+            return vao
+        size = 1 << max(12, (len(raw) - 1).bit_length())
+        buf = self.ctx.buffer(reserve=size)
+        buf.write(raw)
+        vao = self.ctx.vertex_array(prog, list(extra) + [(buf, fmt, *names)])
+        if k < len(slots):
+            slots[k][1].release()
+            slots[k][0].release()
+            slots[k] = [buf, vao]
+        else:
+            slots.append([buf, vao])
+        return vao
 
     def _drop_cache(self):
         if self._cache_fb is not None:
@@ -258,32 +295,23 @@ class Renderer:
     def _draw(self, prog, data: np.ndarray, fmt: str, names: list[str], size, texture=None):
         if len(data) == 0:
             return
-        ctx = self.ctx
-        buf = ctx.buffer(np.ascontiguousarray(data, np.float32).tobytes())
-        vao = ctx.vertex_array(prog, [(buf, fmt, *names)])
+        vao = self._stream(prog, fmt, names, data)
         prog["u_size"].value = size
         if texture is not None:
             texture.use(0)
             prog["u_tex"].value = 0
-        vao.render()
-        vao.release()
-        buf.release()
+        vao.render(vertices=len(data))
 
     def _lines(self, rows: np.ndarray, size):
         """Segments (S, 12) as instances of one quad (LINE_INSTANCED_VS makes expand_lines'
         corners on the device): 12 floats a segment uploaded, not 6 x 14."""
         if len(rows) == 0:
             return
-        ctx = self.ctx
-        buf = ctx.buffer(np.ascontiguousarray(rows, np.float32).tobytes())
-        vao = ctx.vertex_array(self.line_i, [(self.corners, "2f", "in_corner"),
-                                             (buf, "2f 2f 1f 4f 2f 1f/i", "in_a", "in_b", "in_hw", "in_color",
-                                              "in_dash", "in_s0")])
+        vao = self._stream(self.line_i, "2f 2f 1f 4f 2f 1f/i", ("in_a", "in_b", "in_hw", "in_color", "in_dash", "in_s0"),
+                           rows, extra=[(self.corners, "2f", "in_corner")])
         self.line_i["u_size"].value = size
         self.line_i["u_margin"].value = MARGIN
-        vao.render(instances=len(rows))
-        vao.release()
-        buf.release()
+        vao.render(vertices=len(CORNERS), instances=len(rows))
 
     def _calls(self, canvas: Canvas) -> list:
         """The canvas's draw calls in order: (key, run); equal keys draw equal pixels."""
@@ -330,6 +358,7 @@ class Renderer:
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = (moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA,
                           moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA)
+        self._taken = {}
         calls = self._calls(canvas)
         keys = [("canvas", canvas.width, canvas.height, canvas.background)] + [c[0] for c in calls]
         start = 0

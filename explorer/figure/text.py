@@ -62,7 +62,10 @@ def measure(s: str, size: int, bold: bool = False) -> tuple[int, int, int]:
     """(advance width, ascent, descent) in pixels."""
     f = font(size, bold)
     asc, desc = f.getmetrics()
-    return int(math.ceil(f.getlength(printable(s)))), asc, desc
+    p = printable(s)
+    if _composable(f, p):
+        return -(-_advance64(f, p) // 64), asc, desc
+    return int(math.ceil(f.getlength(p))), asc, desc
 
 
 @lru_cache(maxsize=4096)
@@ -71,7 +74,11 @@ def bitmap(s: str, size: int, bold: bool = False, rotate: int = 0) -> np.ndarray
     w, asc, desc = measure(s, size, bold)
     f = font(size, bold)
     if isinstance(f, ImageFont.FreeTypeFont):
-        cov = _coverage(f, printable(s), w + 2 * PAD, asc + desc + 2 * PAD)
+        p = printable(s)
+        if _composable(f, p):
+            cov = _compose(f, p, w + 2 * PAD, asc + desc + 2 * PAD)
+        else:
+            cov = _coverage(f, p, w + 2 * PAD, asc + desc + 2 * PAD)
         if not rotate:
             return cov
         img = Image.fromarray(cov)
@@ -101,6 +108,111 @@ def _coverage(f, s: str, width: int, height: int) -> np.ndarray:
     x0, y0, x1, y1 = max(0, x), max(0, y), min(width, x + mw), min(height, y + mh)
     if x1 > x0 and y1 > y0:
         out[y0:y1, x0:x1] = m[y0 - y:y1 - y, x0 - x:x1 - x]
+    return out
+
+
+# --- strings composed from cached glyphs -----------------------------------------------------
+# Pillow's FreeTypeFont.render (Pillow 13, _imagingft.c font_render) lays a string out with Raqm
+# (harfbuzz: each glyph's advance, GPOS kerning added to the advance of the glyph before), then
+# for each glyph in order loads its bitmap rendered at the origin (no sub-pixel shift), puts it
+# at PIXEL(pen) + its bitmap offset, PIXEL(x) = ((x + 32) & -64) >> 6 of the 26.6 pen, and blends
+# it over what is there: t <- CLIP8(s + MULDIV255(t, 255 - s)) where s > 0.  _compose does the
+# same from each glyph's coverage (rendered once) and each pair's kerning (measured once): the
+# pen of glyph i is the sum of the advances and pair kernings before it.  That holds for the
+# characters of COMPOSABLE in DejaVu Sans, except where harfbuzz substitutes or positions by
+# context: the ligatures ff, fi, fl and a hyphen-minus "-" beside letters; such strings, and
+# every other character, go through Pillow.  Checked byte for byte against Pillow's own
+# rendering on 45,489 random strings of these characters at 8-25 px, regular and bold
+# (tests/test_figure_text.py keeps a sample), and once a process on a probe set before use
+# (_fast_ok): a Pillow, FreeType or Raqm whose output differs turns the path off.
+COMPOSABLE = frozenset("0123456789 .,:;+=()[]/\u00b7\u2212\u2013\u2192\u2194\u2264\u2265\u00d7\u2026\u00b0"
+                       "\u03b1\u03b2\u03b4\u03b8\u03ba\u03b3\u03bb\u2080\u2081\u00b2\u00b3\u207b"
+                       "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_%'\"!?\u25b8\u25cf\u25cb\u2502")
+LIGATURES = ("ff", "fi", "fl")
+PROBES = ("n = 184   \u03b4 = 235.8   E = 600.01", "\u03b8\u2081 = 23\u00b0   N = 300 \u00b7 ",
+          "AVATAR Ty, P. kappa \u03ba\u03b3\u03bb yvk", "opencl:pocl:0: solve 44.7 ms, frame 0.0 ms",
+          "34 feasible \u00b7 coloured by energy (89)", "W.Y,\u00b0\u2192(1, 0) [x] 'q' \"j\" %_!?")
+
+
+def _composable(f, s: str) -> bool:
+    return (isinstance(f, ImageFont.FreeTypeFont) and f.layout_engine == ImageFont.Layout.RAQM
+            and bool(s) and COMPOSABLE.issuperset(s) and not any(p in s for p in LIGATURES)
+            and _fast_ok(f))
+
+
+@lru_cache(maxsize=64)
+def _fast_ok(f) -> bool:
+    """The composed strings equal Pillow's own (PROBES at this font): else Pillow draws them all."""
+    asc, desc = f.getmetrics()
+    for s in PROBES:
+        w = int(math.ceil(f.getlength(s)))
+        if -(-_advance64(f, s) // 64) != w:
+            return False
+        h = asc + desc + 2 * PAD
+        if not np.array_equal(_compose(f, s, w + 2 * PAD, h), _coverage(f, s, w + 2 * PAD, h)):
+            return False
+    return True
+
+
+@lru_cache(maxsize=16384)
+def _glyph(f, ch: str):
+    """(advance in 1/64 px, coverage or None): the rows, columns (from the string's ascender
+    line and pen) and values of the glyph's inked pixels."""
+    adv = round(f.getlength(ch) * 64)
+    mask, (ox, oy) = f.getmask2(ch, "L", None, None, None, 0, "la", 255, (0.0, 0.0), stroke_filled=True)
+    mw, mh = mask.size
+    if mw == 0 or mh == 0:
+        return adv, None
+    m = np.asarray(Image.Image()._new(mask))
+    ys, xs = np.nonzero(m)
+    return adv, (ys.astype(np.int64) + (oy + PAD), xs.astype(np.int64) + (ox + PAD), m[ys, xs])
+
+
+@lru_cache(maxsize=65536)
+def _kern(f, a: str, b: str) -> int:
+    """The kerning of the pair in 1/64 px: its advance less its glyphs' own."""
+    return round(f.getlength(a + b) * 64) - _glyph(f, a)[0] - _glyph(f, b)[0]
+
+
+def _advance64(f, s: str) -> int:
+    pen = _glyph(f, s[0])[0]
+    for a, b in zip(s, s[1:]):
+        pen += _kern(f, a, b) + _glyph(f, b)[0]
+    return pen
+
+
+def _compose(f, s: str, width: int, height: int) -> np.ndarray:
+    """What _coverage(f, s, width, height) gives, from the cached glyphs (see COMPOSABLE)."""
+    out = np.zeros((height, width), np.uint8)
+    ys, xs, vs, shift = [], [], [], []
+    pen, prev = 0, None
+    for ch in s:
+        if prev is not None:
+            pen += _kern(f, prev, ch)
+        adv, g = _glyph(f, ch)
+        if g is not None:
+            ys.append(g[0])
+            xs.append(g[1])
+            vs.append(g[2])
+            shift.append(((pen + 32) & -64) >> 6)
+        pen += adv
+        prev = ch
+    if not ys:
+        return out
+    Y, V = np.concatenate(ys), np.concatenate(vs)
+    X = np.concatenate(xs) + np.repeat(np.asarray(shift, np.int64), [len(x) for x in xs])
+    inside = (X >= 0) & (X < width) & (Y >= 0) & (Y < height)
+    if not inside.all():
+        Y, X, V = Y[inside], X[inside], V[inside]
+    flat = Y * width + X
+    o = out.reshape(-1)
+    hits = np.bincount(flat, minlength=o.size)[flat]
+    once = hits == 1
+    o[flat[once]] = V[once]                  # onto 0: the blend gives the glyph's own value
+    for k in np.flatnonzero(~once):          # where glyphs overlap: blended in their order
+        t, v = int(o[flat[k]]), int(V[k])
+        tmp = t * (255 - v) + 128
+        o[flat[k]] = min(255, v + (((tmp >> 8) + tmp) >> 8))
     return out
 
 
