@@ -383,9 +383,10 @@ def _energy_map(cv, rect, g: DesignGrid, st: Style):
         lims = g._images["limits"] = (v, lo, hi)
     v, lo, hi = lims
 
-    def rgb():
-        c = P.energy_color(np.nan_to_num((v - lo) / (hi - lo), nan=0.0))
-        return _status_rgb(g, np.where(np.isfinite(g.energy)[..., None], c, np.asarray(P.NONE[:3])))[0]
+    def rgb():                       # (the cells without an energy set in place: np.where's
+        c = P.energy_color(np.nan_to_num((v - lo) / (hi - lo), nan=0.0))   # broadcast is slow)
+        c[~np.isfinite(g.energy)] = P.NONE[:3]
+        return _status_rgb(g, c)[0]
     _cells(cv, ax, ex, ey, g, rgb, "energy")
     _ticks(cv, ax, g, st)
     bar = Rect(ax.rect.right + st.px(12), ax.rect.y + st.small * 1.2, st.px(16), ax.rect.h * 0.42)

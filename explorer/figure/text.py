@@ -209,10 +209,20 @@ def _compose(f, s: str, width: int, height: int) -> np.ndarray:
     hits = np.bincount(flat, minlength=o.size)[flat]
     once = hits == 1
     o[flat[once]] = V[once]                  # onto 0: the blend gives the glyph's own value
-    for k in np.flatnonzero(~once):          # where glyphs overlap: blended in their order
-        t, v = int(o[flat[k]]), int(V[k])
-        tmp = t * (255 - v) + 128
-        o[flat[k]] = min(255, v + (((tmp >> 8) + tmp) >> 8))
+    if not once.all():                       # where glyphs overlap: blended in their order
+        many = ~once
+        fm, vm = flat[many], V[many].astype(np.int64)
+        order = np.argsort(fm, kind="stable")               # by pixel, glyph order kept
+        fm, vm = fm[order], vm[order]
+        first = np.flatnonzero(np.r_[True, fm[1:] != fm[:-1]])
+        size = np.diff(np.r_[first, len(fm)])
+        t = vm[first]                                       # the first glyph onto 0: its value
+        for j in range(1, int(size.max())):
+            live = size > j
+            v = vm[first[live] + j]
+            tmp = t[live] * (255 - v) + 128
+            t[live] = np.minimum(255, v + (((tmp >> 8) + tmp) >> 8))
+        o[fm[first]] = t
     return out
 
 
