@@ -214,8 +214,11 @@ def _compose(f, s: str, width: int, height: int) -> np.ndarray:
         fm, vm = flat[many], V[many].astype(np.int64)
         order = np.argsort(fm, kind="stable")               # by pixel, glyph order kept
         fm, vm = fm[order], vm[order]
-        first = np.flatnonzero(np.r_[True, fm[1:] != fm[:-1]])
-        size = np.diff(np.r_[first, len(fm)])
+        starts = np.empty(len(fm), bool)
+        starts[0] = True
+        np.not_equal(fm[1:], fm[:-1], out=starts[1:])
+        first = np.flatnonzero(starts)
+        size = np.diff(first, append=len(fm))
         t = vm[first]                                       # the first glyph onto 0: its value
         for j in range(1, int(size.max())):
             live = size > j
