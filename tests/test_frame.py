@@ -124,3 +124,32 @@ def test_an_s_familys_members_built_at_once_are_those_built_one_at_a_time():
             compared += 1
     assert compared > 30
     assert sshape.solutions(fr, pb, [], [], [], [], []) == []
+
+
+def test_kept_vertex_buffers_draw_what_fresh_ones_do(gl):
+    """The renderer keeps its vertex buffers between frames (written again, replaced when too
+    small): frames with more, fewer and other primitives than the last have the pixels of a new
+    renderer's, and a changed canvas changes the pixels."""
+    kept = R.Renderer(gl)
+    t1, t2 = Target(gl, 320, 200, samples=0), Target(gl, 320, 200, samples=0)
+    try:
+        seen, buffers = [], []
+        for seed, n in ((0, 300), (1, 40), (2, 900), (2, 900), (3, 5)):
+            cv = _canvas(seed)
+            rng = np.random.default_rng(seed + 10)
+            a = rng.uniform(5, 300, (n, 2))
+            cv.segments(a, a + 7, 1.1, (0.2, 0.6, 0.2, 1))          # another size each frame
+            fresh = R.Renderer(gl)
+            kept.draw(cv, t1.msaa)
+            fresh.draw(cv, t2.msaa)
+            fresh.release()
+            got = t1.read()
+            assert np.array_equal(got, t2.read())
+            seen.append(got.tobytes())
+            buffers.append({id(b) for slots in kept._pool.values() for b, _ in slots})
+        assert len(set(seen)) == 4 and seen[2] == seen[3]
+        assert buffers[1] <= buffers[0] and buffers[3] == buffers[2]  # kept, not made again
+    finally:
+        t1.release()
+        t2.release()
+        kept.release()
