@@ -133,7 +133,7 @@ def test_kept_vertex_buffers_draw_what_fresh_ones_do(gl):
     kept = R.Renderer(gl)
     t1, t2 = Target(gl, 320, 200, samples=0), Target(gl, 320, 200, samples=0)
     try:
-        seen, buffers = [], []
+        seen, buffers, uploads = [], [], []
         for seed, n in ((0, 300), (1, 40), (2, 900), (2, 900), (3, 5)):
             cv = _canvas(seed)
             rng = np.random.default_rng(seed + 10)
@@ -146,9 +146,11 @@ def test_kept_vertex_buffers_draw_what_fresh_ones_do(gl):
             got = t1.read()
             assert np.array_equal(got, t2.read())
             seen.append(got.tobytes())
-            buffers.append({id(b) for slots in kept._pool.values() for b, _ in slots})
+            buffers.append({id(b) for slots in kept._pool.values() for b, _, _ in slots})
+            uploads.append(kept.uploads)
         assert len(set(seen)) == 4 and seen[2] == seen[3]
         assert buffers[1] <= buffers[0] and buffers[3] == buffers[2]  # kept, not made again
+        assert uploads[3] == uploads[2] and uploads[4] > uploads[3]   # the same frame again: no upload
     finally:
         t1.release()
         t2.release()

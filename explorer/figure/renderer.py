@@ -242,6 +242,7 @@ class Renderer:
         self.atlas = Atlas(ctx) if cache else None
         self._pool: dict = {}               # (program, format) -> kept [buffer, vertex array]s
         self._taken: dict = {}              # how many of each this draw() has used
+        self.uploads = 0                    # vertex buffers written (all draws)
 
     def release(self):
         for p in (self.fill, self.line, self.line_i, self.dot, self.text, self.img, self.corners):
@@ -253,36 +254,41 @@ class Renderer:
 
     def _drop_pool(self):
         for slots in self._pool.values():
-            for buf, vao in slots:
+            for buf, vao, _ in slots:
                 vao.release()
                 buf.release()
         self._pool, self._taken = {}, {}
 
     def _stream(self, prog, fmt: str, names, data: np.ndarray, extra=()):
         """The vertex array of a buffer kept between frames, holding data (float32) at its start:
-        the k-th draw of this program and format in a frame takes the k-th kept buffer, orphaned
-        and written (no buffer or vertex array made and freed each call); a larger one replaces
-        it."""
+        the k-th draw of this program and format in a frame takes the k-th kept buffer; it is
+        written only where its bytes differ from what it holds (orphaned first, so that no
+        frame in flight waits), and replaced where too small.  No buffer or vertex array is made
+        and freed each call."""
         raw = np.ascontiguousarray(data, np.float32).tobytes()
         kind = (id(prog), fmt)
         k = self._taken.get(kind, 0)
         self._taken[kind] = k + 1
         slots = self._pool.setdefault(kind, [])
         if k < len(slots) and slots[k][0].size >= len(raw):
-            buf, vao = slots[k]
-            buf.orphan()
-            buf.write(raw)
+            buf, vao, held = slots[k]
+            if held != raw:                            # bytes compared, not a hash: never stale
+                buf.orphan()
+                buf.write(raw)
+                slots[k][2] = raw
+                self.uploads += 1
             return vao
         size = 1 << max(12, (len(raw) - 1).bit_length())
         buf = self.ctx.buffer(reserve=size)
         buf.write(raw)
+        self.uploads += 1
         vao = self.ctx.vertex_array(prog, list(extra) + [(buf, fmt, *names)])
         if k < len(slots):
             slots[k][1].release()
             slots[k][0].release()
-            slots[k] = [buf, vao]
+            slots[k] = [buf, vao, raw]
         else:
-            slots.append([buf, vao])
+            slots.append([buf, vao, raw])
         return vao
 
     def _drop_cache(self):
