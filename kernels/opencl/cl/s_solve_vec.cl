@@ -7,7 +7,9 @@
  * with c_j = m_j sin(theta_I + j kappa) (78), m_j = 2 for 0 < j <= min(n, N - n), else 1,
  * j = 0..J = max(n, N - n).  Per lane:
  *  - one pass over j (angles by a rotation recurrence, re-anchored with sin/cos every TURN
- *    terms): S^-(c) with the SIGN_TOL test (reference.s_root_bound), and the sums of
+ *    terms): S^-(c) with the SIGN_TOL test (reference.s_root_bound; a sine within it of 0
+ *    may take either sign, and the largest S^- over those signs bounds the roots,
+ *    docs/mapsolve.md (190): a design map's grid angles put many a sine at 0), and the sums of
  *    reference.s_tail_bounds for p < 0: H = sum_{j>0} m_j j^p (t_lo = log(|c_0| / 2H) / |p|),
  *    S0 = sum_j c_j and sum_j m_j j (t_hi).  Where both tails are certified, f at t_lo has
  *    the sign of its limit c_0 = sin(theta_I) and f at t_hi that of S0 (|f - limit| <= half
@@ -21,8 +23,8 @@
  *  - at the root (the last pass): (80) (the residual), (79) for z, the closed-form energy
  *    (89), the status, and for status ok the direct energy (87) with lambda (92) and the
  *    (91) residual on the linear q_k^a = z^a (|k - n| + delta) (78), (90).
- * Lanes the kernel can't take (p > 0, p < -P_BIG (alpha near 1: reference._s_log_w), S^- > 1,
- * unsure signs, uncertified tails, tail limits too close to the rounding noise, no
+ * Lanes the kernel can't take (p > 0, p < -P_BIG (alpha near 1: reference._s_log_w), S^- > 1
+ * for some signs of the untrusted sines, uncertified tails (c_0 = 0 among them), tail limits too close to the rounding noise, no
  * convergence) get count -1: the host solves them with the scalar s_solve.
  */
 #include "dlac.h"
@@ -144,8 +146,8 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
     realv ckap, skap = sincos(kap, &ckap);
 
     /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p < 0) */
-    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
-    realv Hs = R(0), S0 = R(0), SA = R(0), Js = R(0), A = R(0);
+    realv sn = R(0), cs = R(0), bp = R(-1), bm = R(-1);
+    realv Hs = R(0), H1 = R(0), S0 = R(0), SA = R(0), Js = R(0), A = R(0);
     for (int j = 0; j <= jv; ++j) {
         realv jf = (realv)((real)j);
         if ((j & TURN) == 0) {
@@ -153,8 +155,9 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
             sn = sincos(phi, &cs);
         }
         maskv act = jf <= Jf;
-        /* the recurrence's rounding must not flip a sign that the reference trusts: 4 sign_tol */
-        count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);
+        /* the recurrence's rounding must not flip a sign that the reference trusts: 4 sign_tol;
+         * a sine below it may take either sign (the largest S^-, (190)) */
+        count_sign_max(sn, act, R(4) * sign_tol, &bp, &bm);
         realv m = term_weight_v(jf, act, bothf);
         realv c = m * sn;
         S0 += c;
@@ -162,22 +165,32 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
         Js += m * jf;
         realv jp = expv(-pa * logv(fmax(jf, R(1))));          /* j^-|p| */
         Hs += select((realv)(R(0)), m * jp, jf > R(0));
+        H1 += select((realv)(R(0)), m * jp / fmax(jf, R(1)), jf > R(0));     /* m_j j^(p-1) */
         A += select((realv)(R(0)), c * jp, jf > R(0));
         realv sn1 = sn * ckap + cs * skap;
         cs = cs * ckap - sn * skap;
         sn = sn1;
     }
+    realv changes = fmax(fmax(bp, bm), R(0));               /* S^-(c) at most, whatever the untrusted signs */
     realv c0 = sin(th);
     /* tails (s_tail_bounds, p < 0): t_lo from |f - c_0| <= delta^|p| H, t_hi from
      * |f - S0| <= |p| sum_j m_j j / delta */
     realv t_a = log(fabs(c0) / (R(2) * Hs)) / pa;
     maskv lo_ok = (p < R(0)) && (t_a > -t_limit + R(1));       /* a margin: the reference must agree */
     realv t_lo = fmin(t_a, R(0));
+    /* theta_I = 0 (c_0 = 0, a design map's grid angles): the unscaled f tends to f(0+) = A =
+     * sum_{j>0} c_j j^p, |f - A| <= delta |p| sum_{j>0} m_j j^(p-1) (s_tail_bounds' t_b), so f
+     * at t_lo has A's sign */
+    maskv zero0 = c0 == R(0);
+    realv t_b = fmin(R(0), log(fabs(A) / (R(4) * pa * H1)));
+    lo_ok = select(lo_ok, (p < R(0)) && isfinite(t_b) && (t_b > -t_limit + R(1)), zero0);
+    t_lo = select(t_lo, t_b, zero0);
+    realv sign_lo = select(sign(c0), sign(A), zero0);          /* sign of f at t_lo */
     realv t_hi = log(fmax(fmax(Jf, R(1)), R(2) * pa * Js / fabs(S0)));
     maskv hi_ok = (fabs(S0) > TAIL_NOISE * SA) && (t_hi < t_limit - R(1));
-    maskv grid = (unsure != R(0)) || (changes > R(1)) || !(p < R(0)) || (pa > P_BIG) ||
-                 ((changes == R(1)) && !(lo_ok && hi_ok));
-    maskv one = (!grid) && (changes == R(1)) && (sign(c0) != sign(S0));
+    maskv grid = (changes > R(1)) || !(p < R(0)) || (pa > P_BIG) || ((changes == R(1)) && !(lo_ok && hi_ok));
+    /* at most one root: one iff the certified signs of f at t_lo and at t_hi (S0's) differ */
+    maskv one = (!grid) && (changes == R(1)) && (sign_lo != sign(S0));
     realv orient = sign(S0);                                   /* sign of f at t_hi */
 
     /* safeguarded Halley on H = log P - log Q in [t_lo, t_hi] */
@@ -243,7 +256,7 @@ __kernel void s_solve_vec(__global const real *in, __global const int *iin, int 
  *    (reference.s_refine_roots: safeguarded Halley, Illinois false position, bisection);
  *  - at the root: (80) (the residual), (79) for z, (89), the status, and for status ok (87)
  *    and (91) (s_direct_vec).
- * Lanes the kernel can't take (S^- > 1, unsure signs, uncertified tails, tail limits too close
+ * Lanes the kernel can't take (S^- > 1 for some signs of the untrusted sines (190), uncertified tails, tail limits too close
  * to the rounding noise, (80) exactly 0 at t_lo or t_hi, p > P_MAX) get count -1: the host
  * solves them with the scalar s_solve.  Outputs: out[q Bp + c] for q = delta, (80), z,
  * energy, (87), (91); iout[c] = count, iout[Bp + c] = status.
@@ -337,7 +350,7 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
     realv ckap, skap = sincos(kap, &ckap);
 
     /* S^-(c) with SIGN_TOL (s_root_bound); the sums of s_tail_bounds (p > 0) */
-    realv sn = R(0), cs = R(0), last = R(0), changes = R(0), unsure = R(0);
+    realv sn = R(0), cs = R(0), bp = R(-1), bm = R(-1);
     realv S0 = R(0), SA = R(0), Js = R(0), F0 = R(0), P1 = R(0), ej = R(1);
     for (int j = 0; j <= jv; ++j) {
         realv jf = (realv)((real)j);
@@ -346,7 +359,7 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
             sn = sincos(phi, &cs);
         }
         maskv act = jf <= Jf;
-        count_sign(sn, act, R(4) * sign_tol, &changes, &unsure, &last);
+        count_sign_max(sn, act, R(4) * sign_tol, &bp, &bm);     /* (190) */
         realv m = term_weight_v(jf, act, bothf);
         realv c = m * sn;
         S0 += c;
@@ -372,7 +385,8 @@ __kernel void s_solve_pos_vec(__global const real *in, __global const int *iin, 
     realv S0a = fabs(S0);
     realv t_hi = log(fmax(fmax(Jf, R(1)), R(2) * pa * cfac * Js / S0a));
     maskv hi_ok = (S0a > TAIL_NOISE * SA) && isfinite(t_hi) && (t_hi < t_limit - R(1));
-    maskv take = (p > R(0)) && (p <= (real)P_MAX) && (unsure == R(0)) && (changes <= R(1)) && lo_ok && hi_ok;
+    realv changes = fmax(fmax(bp, bm), R(0));               /* S^-(c) at most (190) */
+    maskv take = (p > R(0)) && (p <= (real)P_MAX) && (changes <= R(1)) && lo_ok && hi_ok;
 
     /* at most one root: its bracket [t_lo, t_hi] where (80) changes sign between them */
     realv glo, ghi, dg, d2g, G;

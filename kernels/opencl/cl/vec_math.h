@@ -197,6 +197,19 @@ inline void count_sign(realv x, maskv act, real tol, realv *changes, realv *unsu
     *last = select(*last, sv, act && (sv != R(0)));
 }
 
+/* One coefficient more in the largest S^- over the signs of the untrusted coefficients
+ * (docs/mapsolve.md (190)): an entry with |x| below tol may take either sign, the others
+ * their own; *bp / *bm: the most sign changes of the sequence so far ending on a positive /
+ * a negative entry (-1: none yet), on the lanes act.  max(*bp, *bm, 0) bounds S^- of the
+ * true signs, and so the roots (s_root_bound), where a sine's sign is not trusted. */
+inline void count_sign_max(realv x, maskv act, real tol, realv *bp, realv *bm) {
+    maskv wild = fabs(x) < tol;
+    maskv pos = act && (wild || x > R(0)), neg = act && (wild || x < R(0));
+    realv np_ = fmax(fmax(*bp, *bm + R(1)), R(0)), nm_ = fmax(fmax(*bm, *bp + R(1)), R(0));
+    *bp = select(*bp, np_, pos);
+    *bm = select(*bm, nm_, neg);
+}
+
 /* One term w c into the sums over the positive (P) and the negative (Q) c and their moments
  * P1 = sum w c sigma, P2 = sum w c sigma^2 (the Halley iteration on log P - log Q). */
 inline void add_moments(realv w, realv c, realv sig, realv *P, realv *Q, realv *P1, realv *Q1, realv *P2,
