@@ -148,11 +148,40 @@ def test_vector_kernel_flags(backend, batch, float32):
     assert np.array_equal(r[0][sure], o[0][sure])
     assert len(rows) == 1
     theta_i, kappa, p = rows[0]
-    special = (theta_i == -1e-13) | (kappa == 2.5)
-    assert ((args[2] == -1e-13) | (args[3] == 2.5)).sum() == 60
-    assert special.sum() == 60                            # every unsure and S^- > 1 lane, of both kernels
-    assert (special & (p > 0)).sum() == 20
+    many = kappa == 2.5
+    assert (args[3] == 2.5).sum() == 30
+    assert many.sum() == 30                               # every S^- > 1 lane, of both kernels
+    assert (many & (p > 0)).sum() == 10
+    # an untrusted sine (sin theta_I = -1e-13) takes either sign: the lanes whose largest S^-
+    # over both (docs/design_map.md (190)) exceeds 1 go to the scalar kernel, the others the
+    # vector kernels solve (and the counts above match the reference's grid on them)
+    unsure = args[2] == -1e-13
+    tol = 4 * (1e-6 if float32 else 1e-12)
+    worst = largest_sign_changes(*(v[unsure] for v in args[:4]), tol)
+    flagged = theta_i == -1e-13
+    assert (worst <= 1).sum() >= 10
+    if float32:                      # float32's rounding: a lane more for the tails or the iteration
+        assert (worst > 1).sum() <= flagged.sum() <= (worst > 1).sum() + 3
+    else:
+        assert flagged.sum() == (worst > 1).sum()
+    special = many | flagged
     assert (~special).sum() < 0.1 * len(args[0])          # few others: tails near the limits, no convergence
+
+
+def largest_sign_changes(n, N, theta_i, kappa, tol):
+    """The largest S^- of c_j = sin(theta_I + j kappa), j = 0..max(n, N - n), over the signs of
+    the sines below tol (docs/design_map.md (190); brute force over the 2^u sign choices)."""
+    out = np.zeros(len(n), np.int64)
+    for i in range(len(n)):
+        s = np.sin(theta_i[i] + np.arange(max(n[i], N[i] - n[i]) + 1) * kappa[i])
+        wild = np.flatnonzero(np.abs(s) < tol)
+        assert len(wild) <= 10
+        for bits in range(1 << len(wild)):
+            sg = np.sign(s)
+            sg[wild] = [1 if bits >> b & 1 else -1 for b in range(len(wild))]
+            sg = sg[sg != 0]
+            out[i] = max(out[i], int(np.sum(sg[1:] != sg[:-1])))
+    return out
 
 
 def test_s_solve_max_roots(backend, batch):
@@ -223,3 +252,50 @@ def test_s_solve_roots_are_sign_changes_alpha_above_1(backend):
     r, ci = _roots_are_sign_changes(args)
     assert len(ci) > 100 and (args[4][ci] > 19).sum() > 10                  # p = 20: alpha = 1.05
     _same_roots(backend, args, r, 1e-9)
+
+
+@pytest.fixture(scope="module")
+def zero_sines():
+    """S candidates of a design map's grid (256 angles in -90..90 degrees, N = 24, alpha =
+    -0.6067) with a sine within 4 SIGN_TOL of 0: the grid's angles are multiples of 180/255
+    degrees, so theta_I + j kappa often lands on 0 (theta_I = 0 itself among them); the
+    rows theta0 = 60..90 degrees, and the reference's answers (its grid)."""
+    from explorer.pipeline.design import grid_problems
+    from explorer.pipeline.solve import s_inputs
+    ax = np.linspace(-90.0, 90.0, 256)
+    pbs = grid_problems(ax[-44:], ax, -0.6067, 24)
+    frames = pbs.frames()
+    rows = np.flatnonzero(frames.is_s & ~frames.straight)
+    theta0, theta1, N, p, _ = s_inputs(pbs, frames, rows)
+    lo, hi = ref.s_candidate_window(theta0, theta1, N)
+    pr = np.repeat(np.arange(len(N)), hi - lo)
+    n = np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)])
+    kappa, theta_i, status = ref.s_candidates(theta0[pr], theta1[pr], N[pr], n)
+    ok = status == STATUS["ok"]
+    J = np.maximum(n, N[pr] - n)
+    j = np.arange(J.max() + 1)
+    s = np.sin(theta_i[:, None] + j * kappa[:, None])
+    zero = ok & np.any((j <= J[:, None]) & (np.abs(s) < 4e-12), axis=1)
+    args = (n[zero], N[pr][zero], theta_i[zero], kappa[zero], p[pr][zero], np.ones(int(zero.sum())), status[zero])
+    return args, ref.s_solve(*args)
+
+
+def test_s_solve_design_grid_zero_sines(backend, zero_sines):
+    """The candidates with a sine at 0 have the reference's roots on every backend; OpenCL CPU
+    drivers solve them in the vector kernel (their largest S^- over the untrusted signs is 1,
+    (190)), none by the scalar grid kernel."""
+    args, r = zero_sines
+    assert len(args[0]) > 200 and (args[2] == 0).sum() > 5 and (r[0] == 1).sum() > 50 and (r[0] == 0).sum() > 20
+    assert np.all(largest_sign_changes(*args[:4], 4e-12) == 1)
+    scalar_rows = []
+    if backend.name.startswith("opencl") and not backend.gpu:
+        scalar = type(backend)._s_solve
+        backend._s_solve = lambda *a, **kw: (scalar_rows.append(len(a[0])), scalar(backend, *a, **kw))[1]
+    try:
+        o = backend.s_solve(*args)
+    finally:
+        backend.__dict__.pop("_s_solve", None)
+    assert sum(scalar_rows) == 0
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
+    for j in (1, 3, 4, 6):                                 # delta, z, energy (89), direct energy (87)
+        close_with_nans(r[j], o[j], 1e-12, 0.0)

@@ -9,7 +9,7 @@
  *  - one pass over j (angles by a rotation recurrence, re-anchored with sin/cos every TURN
  *    terms): S^-(c) with the SIGN_TOL test (reference.s_root_bound; a sine within it of 0
  *    may take either sign, and the largest S^- over those signs bounds the roots,
- *    docs/mapsolve.md (190): a design map's grid angles put many a sine at 0), and the sums of
+ *    docs/design_map.md (190): a design map's grid angles put many a sine at 0), and the sums of
  *    reference.s_tail_bounds for p < 0: H = sum_{j>0} m_j j^p (t_lo = log(|c_0| / 2H) / |p|),
  *    S0 = sum_j c_j and sum_j m_j j (t_hi).  Where both tails are certified, f at t_lo has
  *    the sign of its limit c_0 = sin(theta_I) and f at t_hi that of S0 (|f - limit| <= half

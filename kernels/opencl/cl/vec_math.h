@@ -198,7 +198,7 @@ inline void count_sign(realv x, maskv act, real tol, realv *changes, realv *unsu
 }
 
 /* One coefficient more in the largest S^- over the signs of the untrusted coefficients
- * (docs/mapsolve.md (190)): an entry with |x| below tol may take either sign, the others
+ * (docs/design_map.md (190)): an entry with |x| below tol may take either sign, the others
  * their own; *bp / *bm: the most sign changes of the sequence so far ending on a positive /
  * a negative entry (-1: none yet), on the lanes act.  max(*bp, *bm, 0) bounds S^- of the
  * true signs, and so the roots (s_root_bound), where a sine's sign is not trusted. */
