@@ -360,7 +360,16 @@ class KernelBackend:
             cross[pos] = F[:, 0] * F[:, 1] < 0
         return sure & cross, sure & ~cross
 
-    def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8):
+    def c_solve_cells(self, N, theta0, kappa, a, ell, world_ell, origin, max_roots=8):
+        """reference.c_solve_cells: with c_on_device (GPUs) c_solve's steps on the device up to
+        c_evaluate_rows, then the kernel c_cells, and only its six values a curve come back (no
+        vertices, no rows); else reference.c_cells of this backend's c_solve."""
+        if self.c_on_device and len(N) and int(max_roots) >= 1:
+            return self._c_solve_device(N, theta0, kappa, a, ell, max_roots, cells=(world_ell, origin))
+        out = self.c_solve(N, theta0, kappa, a, ell, max_roots)
+        return ref.c_cells(out[1], out[2], out[3], out[4], out[7], N, world_ell, origin)
+
+    def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8, cells=None):
         """c_solve with the data on the device: the brackets [-S, S] of the curves with one root
         (_c_one_root), c_bracket_roots on the others per (N, a) (the grid: every (72) there is a
         pass over N + 1 terms, one work-item a curve), c_refine_roots, c_evaluate_rows at every slot and
@@ -391,6 +400,14 @@ class KernelBackend:
         outs = self._outs(B * R, real, real, real, real, real, np.int32)
         self._launch("c_evaluate_rows", B * R, [s, self._put(self._r(ell)), Nd, ad, cos_t, np.int32(J), np.int32(R)]
                      + outs)
+        if cells is not None:                            # the design map's summary (reference.c_cells)
+            cc = self._outs(B, np.int32, np.int32, np.int32, np.int32, real, real)
+            self._launch("c_cells", B, [s, outs[0], outs[1], outs[2], outs[5], Nd,
+                                        self._put(self._r(cells[0])), self._put(self._r(cells[1])), np.int32(R),
+                                        self._scalar(ref.MIN_SEGMENT), self._scalar(ref.CLEAR_ULPS * ref.EPS)] + cc)
+            got = [self._get(h, B) for h in cc]
+            return ref.CCells(*(g.astype(np.int64) for g in got[:3]), got[3].astype(np.int8),
+                              *(np.asarray(g, np.float64) for g in got[4:]))
         s_h = self._get(s, B * R).reshape(B, R)
         rows = [self._get(h, B * R).reshape(B, R) for h in outs]
         bi, ri = np.nonzero(np.isfinite(s_h))

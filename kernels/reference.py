@@ -1270,6 +1270,84 @@ def polyline(q, phi):
     return np.concatenate([start, np.cumsum(steps, axis=-2)], axis=-2)
 
 
+def c_energy_excess(s, N):
+    """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
+    with np.errstate(over="ignore"):
+        return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+
+
+def c_clear_of_collapse(q0, beta, N, ell, origin) -> np.ndarray:
+    """C rows whose members cannot collapse (explorer.pipeline.solve.collapsed_rows), from their
+    end segments alone: q_k is monotone in k (74), so its extremes are q_0 and q_0 beta.  A
+    world segment is at least l min q / sqrt 2 in its larger coordinate, every coordinate at
+    most max(|x0|, |y0|) + l (N + 1) max q, and the vertices' rounding a few ulps of that
+    (CLEAR_ULPS; the S rows' own check is s_root_extras)."""
+    with np.errstate(all="ignore"):
+        qa = np.asarray(q0, np.float64)
+        qb = qa * beta
+        qmin, qmax = np.minimum(qa, qb), np.maximum(qa, qb)          # NaN propagates, as min/max do
+        bound = origin + ell * (N + 1.0) * qmax
+        return np.isfinite(bound) & (qmin > 0) & (ell * qmin > CLEAR_ULPS * EPS * bound)
+
+
+class CCells(NamedTuple):
+    """What c_cells returns, one value per curve (B,): the summary of its c_solve rows that a
+    design map's cell takes (explorer.pipeline.design), without the rows themselves."""
+    count: np.ndarray           # ok roots
+    choice: np.ndarray          # the chosen root's slot (minimum choice_key of the ok roots), -1 where none
+    first_status: np.ndarray    # the status of the curve's first root (slot order), -1 where none
+    check: np.ndarray           # 1: an ok root c_clear_of_collapse does not clear: the host checks the curve
+    s: np.ndarray               # the chosen root's s (72), NaN where none
+    energy: np.ndarray          # its energy, NaN where none
+
+
+def c_cells(s, beta, q0, energy, status, N, ell, origin) -> CCells:
+    """The summary per curve of c_solve's rows (s, beta, q0, energy, status: (B, R), unit chord)
+    as explorer.pipeline.solve.solve_c and the design map's cell_columns take them: a root's
+    status becomes non_finite where its energy is not finite or its shortest segment (q_0 or
+    q_0 beta, (74)) is below MIN_SEGMENT, and (the curve's check aside) where q_0 ell (the
+    world chord ell) leaves the float range; check = 1 where an ok root is not clear of
+    collapsing (c_clear_of_collapse, origin = max(|x0|, |y0|)): the host solves that curve
+    again and checks its vertices.  The choice: the minimum choice_key(c_energy_excess,
+    energy) of the ok roots, ties to the lower slot.  Returns a CCells."""
+    s, beta, q0, energy = (np.asarray(v, np.float64) for v in (s, beta, q0, energy))
+    st = np.asarray(status, np.int64).copy()
+    N, ell, origin = np.asarray(N, np.int64), np.asarray(ell, np.float64), np.asarray(origin, np.float64)
+    B, R = s.shape if s.ndim == 2 else (len(N), 0)
+    valid = np.isfinite(s)
+    ok = lambda: st == STATUS["ok"]  # noqa: E731
+    with np.errstate(over="ignore", invalid="ignore"):
+        st[ok() & ~np.isfinite(energy)] = STATUS["non_finite"]
+        st[ok() & ~(q0 * np.minimum(1.0, beta) >= MIN_SEGMENT)] = STATUS["non_finite"]
+        Nr = np.broadcast_to(N[:, None], (B, R))
+        bi, ri = np.nonzero(ok())
+        unclear = ~c_clear_of_collapse(q0[bi, ri], beta[bi, ri], N[bi], ell[bi], origin[bi])
+        check = np.zeros(B, np.int8)
+        check[bi[unclear]] = 1
+        st[ok() & ~np.isfinite(q0 * ell[:, None]) & np.isfinite(q0)] = STATUS["non_finite"]
+        key = choice_key(c_energy_excess(s, Nr), energy)
+        key = np.where(ok() & ~np.isnan(key), key, np.inf)            # s_choose: the ok roots, NaN last
+    count = np.sum(ok(), axis=1).astype(np.int64)
+    choice = np.argmin(key, axis=1) if R else np.zeros(B, np.int64)     # the first minimum
+    has = np.isfinite(key[np.arange(B), choice]) if R else np.zeros(B, bool)
+    choice = np.where(has, choice, -1)
+    first = np.argmax(valid, axis=1) if R else np.zeros(B, np.int64)
+    any_ = valid.any(axis=1) if R else np.zeros(B, bool)
+    first_status = np.where(any_, st[np.arange(B), first] if R else 0, -1)
+    pick = lambda v: np.where(has, v[np.arange(B), np.maximum(choice, 0)] if R else np.nan, np.nan)  # noqa: E731
+    return CCells(count, choice.astype(np.int64), first_status.astype(np.int64), check, pick(s), pick(energy))
+
+
+def c_solve_cells(N, theta0, kappa, a, ell, world_ell, origin, max_roots=8) -> CCells:
+    """c_solve's summary per curve (c_cells: the count of its ok roots, the chosen root's slot,
+    s and energy, the status of its first root, the collapse check), c_solve's inputs (ell:
+    the chord the rows are solved on) and the world chord world_ell and origin of c_cells.  A
+    device backend returns these B values instead of every root and its vertices (the design
+    map's fetch of its C problems)."""
+    out = c_solve(N, theta0, kappa, a, ell, max_roots=max_roots)
+    return c_cells(out[1], out[2], out[3], out[4], out[7], N, world_ell, origin)
+
+
 def c_solve(N, theta0, kappa, a, ell, max_roots=8):
     """Fused C-shaped solve (Sec. 7.1): every root of (72), its evaluation and its vertices.
 

@@ -27,12 +27,12 @@ import math
 import numpy as np
 
 from kernels.reference import (CLEAR_ULPS, COLLAPSE_ULPS, EPS, MIN_SEGMENT, P_BIG, WINDOW_MARGIN, _log_rho,
-                               _s_log_w, c_energy, c_grid_step, c_segment_lengths, c_span, choice_key,
+                               _s_log_w, c_clear_of_collapse, c_energy, c_energy_excess, c_grid_step, c_segment_lengths, c_span, choice_key,
                                lemma71_ends, polyline, row_sum, s_candidate_window,
                                s_candidates, s_energy, s_energy_excess, s_root_extras)
 
-__all__ = ["CLEAR_ULPS", "COLLAPSE_ULPS", "EPS", "MIN_SEGMENT", "P_BIG", "WINDOW_MARGIN", "bound86", "c_energy",
-           "c_energy_excess", "c_grid_step", "c_segment_lengths", "c_span", "choice_key",
+__all__ = ["CLEAR_ULPS", "COLLAPSE_ULPS", "EPS", "MIN_SEGMENT", "P_BIG", "WINDOW_MARGIN", "bound86", "c_clear_of_collapse",
+           "c_energy", "c_energy_excess", "c_grid_step", "c_segment_lengths", "c_span", "choice_key",
            "energy_direct_from_q", "energy_excess_from_q", "lemma71_ends", "lemma71_range", "lemma_count", "p_of",
            "polyline", "riccati_residual_from_q", "row_sum", "s_candidate_window", "s_candidates", "s_energy",
            "s_energy_excess", "s_root_extras", "s_unit_lengths"]
@@ -106,12 +106,6 @@ def energy_excess_from_q(q, a):
     x = a * np.diff(lq)
     Qn = np.exp(a * lq)
     return float(np.sum(np.expm1(x) ** 2 / np.exp(x) + np.expm1(a * lq[1]) ** 2 / (Qn[:-1] * Qn[1:])))
-
-
-def c_energy_excess(s, N):
-    """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
-    with np.errstate(over="ignore"):
-        return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
 
 
 def riccati_residual_from_q(q, a, n=None):

@@ -25,7 +25,7 @@ from ..model.errors import InputError
 from ..model.problems import Problems
 from .batch import SHAPE_S
 from .candidates import c_inputs
-from .limits import Limits, estimate_batch, weighted_slices
+from .limits import Limits, c_grid_points, c_slice_curves, estimate_batch, fixed_slices, weighted_slices
 from .solve import (SHAPE_C, SLOTS, _choose, c_clear_of_collapse, collapsed_rows, is_spiral, s_host_checks, s_inputs,
                     solve_batch, solve_c, solve_s)
 
@@ -154,6 +154,30 @@ def s_cells(problems: Problems, frames, rows: np.ndarray, backend, limits: Limit
     return sc, checked, again
 
 
+def c_cells(curves, problems: Problems, frames, backend, limits: Limits = Limits()):
+    """The C curves' cells by backend.c_solve_cells (reference.CCells: a summary per curve; a
+    GPU backend copies back only these, no rows, no vertices), grouped and sliced as
+    solve.c_kernel_calls groups and slices c_solve (a curve's roots are the same whatever its
+    call).  Returns (indices into curves, CCells) per call; the curves with check = 1 the
+    caller solves again by solve_c, whose rows the host checks for collapse."""
+    if not len(curves):
+        return
+    key = np.lexsort((curves.a, curves.N))
+    change = np.diff(curves.N[key]) != 0
+    if not getattr(backend, "c_on_device", False):
+        change |= np.diff(curves.a[key]) != 0
+    for g in np.split(key, np.flatnonzero(change) + 1):
+        width = int(curves.N[g[0]]) + 1
+        M = np.max(c_grid_points(curves.N[g[0]], curves.a[g]))
+        count = int(c_slice_curves(curves.N[g[0]], M, backend, limits))
+        for sl in fixed_slices(len(g), width, count, limits.slice_segments_of(backend)):
+            idx = g[sl]
+            c = curves.take(idx)
+            pr = c.problem
+            origin = np.maximum(np.abs(frames.ox[pr]), np.abs(frames.oy[pr]))
+            yield idx, backend.c_solve_cells(c.N, c.theta0, c.kappa, c.a, c.ell, frames.ell[pr], origin)
+
+
 def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict | None:
     """A cell per problem (shape, count, energy, excess, n, status: map_cells of solve_batch's
     Batch, two_sided="never", straight="skip"), from the same stages: the estimate, the S
@@ -193,6 +217,18 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     S, solved = solve_s(problems, frames, s_rows, be, limits)
     s_solved[s_rows] = solved
     curves = c_inputs(problems, frames, c_rows)
+    if hasattr(be, "c_solve_cells"):                         # the C problems' summaries (c_cells)
+        again_c = [np.zeros(0, np.int64)]
+        for idx, cc in c_cells(curves, problems, frames, be, limits):
+            d = cc.check == 0
+            r = curves.problem[idx[d]]
+            count[r], first_status[r] = cc.count[d], cc.first_status[d]
+            has = cc.choice[d] >= 0
+            rc = r[has]
+            energy[rc] = cc.energy[d][has]
+            excess[rc] = forms.c_energy_excess(cc.s[d][has], curves.N[idx[d]][has])      # as solve_c's rows
+            again_c.append(idx[~d])
+        curves = curves.take(np.sort(np.concatenate(again_c)))
     C, _ = solve_c(curves, be, limits)
     ok = np.flatnonzero(C["status"] == STATUS["ok"])
     pc = C["problem"][ok]

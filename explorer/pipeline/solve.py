@@ -363,17 +363,7 @@ def collapsed_rows(rows: dict, problems: Problems, frames: Frames, r: np.ndarray
         rows["status"][rr[bad]] = STATUS["non_finite"]
 
 
-def c_clear_of_collapse(q0, beta, N, ell, origin) -> np.ndarray:
-    """C rows whose members cannot collapse (collapsed_rows), from their end segments alone:
-    q_k is monotone in k (74), so its extremes are q_0 and q_0 beta.  A world segment is at
-    least l min q / sqrt 2 in its larger coordinate, every coordinate at most max(|x0|, |y0|)
-    + l (N + 1) max q, and the vertices' rounding a few ulps of that (reference.CLEAR_ULPS; the
-    S rows' own check is reference.s_root_extras)."""
-    with np.errstate(all="ignore"):
-        ends = np.stack([q0, q0 * beta], axis=1)
-        qmin, qmax = ends.min(axis=1), ends.max(axis=1)
-        bound = origin + ell * (N + 1.0) * qmax
-        return np.isfinite(bound) & (qmin > 0) & (ell * qmin > forms.CLEAR_ULPS * forms.EPS * bound)
+c_clear_of_collapse = forms.c_clear_of_collapse   # C rows that cannot collapse (collapsed_rows): kernels.reference
 
 
 def _merge(groups: list[dict]) -> dict:

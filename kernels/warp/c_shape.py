@@ -468,5 +468,69 @@ def c_vertices(rows_b: wp.array(dtype=wp.int32), rows_s: wp.array(dtype=Any), N:
         out[o + 2 * k + 1] = type(si)(wp.nan)
 
 
+@wp.kernel
+def c_cells(s: wp.array(dtype=Any), beta: wp.array(dtype=Any), q0: wp.array(dtype=Any),
+            energy: wp.array(dtype=Any), status: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
+            ell: wp.array(dtype=Any), origin: wp.array(dtype=Any), R: int, min_segment: Any, clear_eps: Any,
+            count: wp.array(dtype=wp.int32), choice: wp.array(dtype=wp.int32),
+            first_status: wp.array(dtype=wp.int32), check: wp.array(dtype=wp.int32), s_c: wp.array(dtype=Any),
+            energy_c: wp.array(dtype=Any)):
+    """reference.c_cells: the summary of curve b's c_solve rows (B, R) that a design map's cell
+    takes (kernels/opencl/cl/c_shape.cl's c_cells, line by line)."""
+    b = wp.tid()
+    lb = ell[b]
+    one = type(lb)(1.0)
+    cnt = int(0)
+    ch = int(-1)
+    first = int(-1)
+    chk = int(0)
+    best = type(one)(wp.inf)
+    Nb = type(one)(float(N[b]))
+    for r in range(R):
+        i = b * R + r
+        si = s[i]
+        if wp.isfinite(si):
+            st = status[i]
+            q = q0[i]
+            bt = beta[i]
+            e = energy[i]
+            if st == ST_OK and not wp.isfinite(e):
+                st = ST_NON_FINITE
+            if st == ST_OK and not (q * wp.min(one, bt) >= min_segment):
+                st = ST_NON_FINITE
+            if st == ST_OK:
+                qb = q * bt
+                qmin = wp.min(q, qb)
+                qmax = wp.max(q, qb)
+                bound = origin[b] + lb * (Nb + one) * qmax
+                if not (wp.isfinite(q) and wp.isfinite(qb) and wp.isfinite(bound) and qmin > type(one)(0.0)
+                        and lb * qmin > clear_eps * bound):
+                    chk = 1
+                if (not wp.isfinite(q * lb)) and wp.isfinite(q):
+                    st = ST_NON_FINITE
+            if first < 0:
+                first = st
+            if st == ST_OK:
+                cnt += 1
+                sh = wp.sinh(type(one)(0.5) * si)
+                x = type(one)(8.0) / Nb * (sh * sh)
+                key = e
+                if wp.isfinite(x):
+                    key = x
+                if key < best:
+                    best = key
+                    ch = r
+    count[b] = cnt
+    choice[b] = ch
+    first_status[b] = first
+    check[b] = chk
+    nan = type(one)(wp.nan)
+    s_c[b] = nan
+    energy_c[b] = nan
+    if ch >= 0:
+        s_c[b] = s[b * R + ch]
+        energy_c[b] = energy[b * R + ch]
+
+
 KERNELS = ("c_angle_table", "c_residual", "c_bracket_roots", "c_refine_roots", "c_evaluate", "c_evaluate_rows",
-           "c_vertices")
+           "c_vertices", "c_cells")

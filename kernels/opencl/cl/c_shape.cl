@@ -349,3 +349,52 @@ __kernel void c_vertices(__global const int *rows_b, __global const real *rows_s
         o[2 * k + 1] = NAN;
     }
 }
+
+/* reference.c_cells: the summary of curve b's c_solve rows (B, Rmax) that a design map's cell
+ * takes.  A root's status becomes non_finite where its energy is not finite or its shortest
+ * segment q_0 min(1, beta) (74) is below min_segment, and after the check where q_0 l (the
+ * world chord l) leaves the float range; check = 1 where an ok root is not clear of collapsing
+ * (reference.c_clear_of_collapse, clear_eps = CLEAR_ULPS eps); the choice: the ok root of
+ * least choice_key (the excess (8/N) sinh^2(s/2) where finite, else the energy), ties to the
+ * lower slot.  Outputs per curve: count, choice (slot, -1), first_status, check, s and energy
+ * of the choice (NaN where none). */
+__kernel void c_cells(__global const real *s, __global const real *beta, __global const real *q0,
+                      __global const real *energy, __global const int *status, __global const int *N,
+                      __global const real *ell, __global const real *origin, int Rmax, real min_segment,
+                      real clear_eps, __global int *count, __global int *choice, __global int *first_status,
+                      __global int *check, __global real *s_c, __global real *energy_c) {
+    size_t b = get_global_id(0);
+    int cnt = 0, ch = -1, first = -1, chk = 0;
+    real best = INFINITY, lb = ell[b], Nb = (real)N[b];
+    for (int r = 0; r < Rmax; ++r) {
+        size_t i = b * (size_t)Rmax + r;
+        real si = s[i];
+        if (!isfinite(si)) continue;
+        int st = status[i];
+        real q = q0[i], bt = beta[i], e = energy[i];
+        if (st == ST_OK && !isfinite(e)) st = ST_NON_FINITE;
+        if (st == ST_OK && !(q * fmin(R(1), bt) >= min_segment)) st = ST_NON_FINITE;
+        if (st == ST_OK) {
+            real qa = q, qb = q * bt;
+            real qmin = fmin(qa, qb), qmax = fmax(qa, qb);
+            real bound = origin[b] + lb * (Nb + R(1)) * qmax;
+            if (!(isfinite(qa) && isfinite(qb) && isfinite(bound) && qmin > R(0) && lb * qmin > clear_eps * bound))
+                chk = 1;
+            if (!isfinite(q * lb) && isfinite(q)) st = ST_NON_FINITE;
+        }
+        if (first < 0) first = st;
+        if (st == ST_OK) {
+            ++cnt;
+            real sh = sinh(R(0.5) * si);
+            real x = R(8) / Nb * (sh * sh);
+            real key = isfinite(x) ? x : e;
+            if (key < best) { best = key; ch = r; }
+        }
+    }
+    count[b] = cnt;
+    choice[b] = ch;
+    first_status[b] = first;
+    check[b] = chk;
+    s_c[b] = ch >= 0 ? s[b * (size_t)Rmax + ch] : NAN;
+    energy_c[b] = ch >= 0 ? energy[b * (size_t)Rmax + ch] : NAN;
+}
