@@ -369,6 +369,27 @@ class KernelBackend:
         out = self.c_solve(N, theta0, kappa, a, ell, max_roots)
         return ref.c_cells(out[1], out[2], out[3], out[4], out[7], N, world_ell, origin)
 
+    def c_cells(self, s, beta, q0, energy, status, N, ell, origin):
+        """reference.c_cells by the kernel c_cells (the rows (B, R) put on the device)."""
+        s = np.asarray(s)
+        B = len(np.asarray(N))
+        R = s.shape[1] if s.ndim == 2 and B else 0
+        if B == 0 or R == 0:
+            return ref.c_cells(s, beta, q0, energy, status, N, ell, origin)
+        rows = [self._put(self._r(v).ravel()) for v in (s, beta, q0, energy)]
+        return self._c_cells(B, R, *rows, self._put(self._i(np.asarray(status).ravel())), self._put(self._i(N)),
+                             ell, origin)
+
+    def _c_cells(self, B, R, s, beta, q0, energy, status, N, ell, origin):
+        """The kernel c_cells on device rows (B * R each) and N: the CCells on the host."""
+        cc = self._outs(B, np.int32, np.int32, np.int32, np.int32, self.real, self.real)
+        self._launch("c_cells", B, [s, beta, q0, energy, status, N, self._put(self._r(ell)), self._put(self._r(origin)),
+                                    np.int32(R), self._scalar(ref.MIN_SEGMENT), self._scalar(ref.CLEAR_ULPS * ref.EPS)]
+                     + cc)
+        got = [self._get(h, B) for h in cc]
+        return ref.CCells(*(g.astype(np.int64) for g in got[:3]), got[3].astype(np.int8),
+                          *(np.asarray(g, np.float64) for g in got[4:]))
+
     def _c_solve_device(self, N, theta0, kappa, a, ell, max_roots=8, cells=None):
         """c_solve with the data on the device: the brackets [-S, S] of the curves with one root
         (_c_one_root), c_bracket_roots on the others per (N, a) (the grid: every (72) there is a
@@ -401,13 +422,7 @@ class KernelBackend:
         self._launch("c_evaluate_rows", B * R, [s, self._put(self._r(ell)), Nd, ad, cos_t, np.int32(J), np.int32(R)]
                      + outs)
         if cells is not None:                            # the design map's summary (reference.c_cells)
-            cc = self._outs(B, np.int32, np.int32, np.int32, np.int32, real, real)
-            self._launch("c_cells", B, [s, outs[0], outs[1], outs[2], outs[5], Nd,
-                                        self._put(self._r(cells[0])), self._put(self._r(cells[1])), np.int32(R),
-                                        self._scalar(ref.MIN_SEGMENT), self._scalar(ref.CLEAR_ULPS * ref.EPS)] + cc)
-            got = [self._get(h, B) for h in cc]
-            return ref.CCells(*(g.astype(np.int64) for g in got[:3]), got[3].astype(np.int8),
-                              *(np.asarray(g, np.float64) for g in got[4:]))
+            return self._c_cells(B, R, s, outs[0], outs[1], outs[2], outs[5], Nd, *cells)
         s_h = self._get(s, B * R).reshape(B, R)
         rows = [self._get(h, B * R).reshape(B, R) for h in outs]
         bi, ri = np.nonzero(np.isfinite(s_h))

@@ -1,0 +1,117 @@
+"""The design map's C cells (reference.c_cells, c_solve_cells; the kernel c_cells of OpenCL and
+Warp): the kernel against its numpy reference on real and crafted rows on every backend, and
+c_solve_cells on every backend and device path (GPU paths run on the CPU drivers here) as the
+summary of the same backend's c_solve."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from explorer.model.problems import Problems
+from explorer.pipeline.candidates import c_inputs
+from kernels import available_backends, get_backend
+from kernels import reference as ref
+from kernels.reference import STATUS
+
+from problems import close_with_nans, random_problems
+
+
+@pytest.fixture(scope="module")
+def curves():
+    pbs = Problems.from_list(random_problems(400, seed=29))
+    fr = pbs.frames()
+    rows = np.flatnonzero(~fr.is_s & ~fr.straight)
+    c = c_inputs(pbs, fr, rows)
+    origin = np.maximum(np.abs(fr.ox[rows]), np.abs(fr.oy[rows]))
+    return c.N, c.theta0, c.kappa, c.a, c.ell, fr.ell[rows], origin
+
+
+@pytest.fixture(scope="module")
+def rows(curves):
+    """c_solve's rows of the curves, and crafted curves after them: a non-finite energy, a
+    segment below MIN_SEGMENT, q_0 l beyond the float range, an ok root not clear of
+    collapsing (origin far off), two ok roots of one key (the lower slot wins), none ok."""
+    N, theta0, kappa, a, ell, world, origin = curves
+    out = ref.c_solve(N, theta0, kappa, a, ell)
+    s, beta, q0, energy, status = (np.array(out[i]) for i in (1, 2, 3, 4, 7))
+    R = s.shape[1]
+    ok1 = np.flatnonzero((out[0] == 1) & (status[:, 0] == STATUS["ok"]))[:6]
+    base = [v[ok1].copy() for v in (s, beta, q0, energy, status)]
+    Nc, wc, oc = N[ok1].copy(), world[ok1].copy(), origin[ok1].copy()
+    base[3][0, 0] = np.inf                                   # energy not finite
+    base[2][1, 0] = 1e-305                                   # q_0 min(1, beta) < MIN_SEGMENT
+    base[1][1, 0] = 0.5
+    base[2][2, 0], wc[2] = 1e200, 1e200                      # q_0 l overflows
+    oc[3] = 1e17                                             # not clear of collapsing: check
+    for v in base:                                           # a second root, the same key, slot 1
+        v[4, 1] = v[4, 0]
+    base[4][5, 0] = STATUS["z_nonpositive"]                  # the first root not ok
+    s2, b2, q2, e2, st2 = (np.concatenate([x, y]) for x, y in zip((s, beta, q0, energy, status), base))
+    return s2, b2, q2, e2, st2, np.concatenate([N, Nc]), np.concatenate([world, wc]), np.concatenate([origin, oc]), R
+
+
+def test_c_cells_reference_on_the_crafted_curves(rows):
+    s, beta, q0, energy, status, N, ell, origin, R = rows
+    c = ref.c_cells(s, beta, q0, energy, status, N, ell, origin)
+    k = len(N) - 6
+    assert c.count[k] == 0 and c.first_status[k] == STATUS["non_finite"] and c.choice[k] == -1
+    assert c.count[k + 1] == 0 and c.first_status[k + 1] == STATUS["non_finite"]
+    # q_0 l beyond the float range: never clear of collapsing either (the host solves it again)
+    assert c.count[k + 2] == 0 and c.first_status[k + 2] == STATUS["non_finite"] and c.check[k + 2] == 1
+    assert c.check[k + 3] == 1 and c.count[k + 3] == 1
+    assert c.count[k + 4] == 2 and c.choice[k + 4] == 0
+    assert c.first_status[k + 5] == STATUS["z_nonpositive"] and c.count[k + 5] == 0 and np.isnan(c.energy[k + 5])
+    assert np.sum(c.check[:k]) == 0 and np.sum(c.count[:k]) > 100 and np.any(c.first_status[:k] == -1)
+    ok = c.choice >= 0
+    assert np.array_equal(c.s[ok], s[ok, c.choice[ok]]) and np.all(np.isnan(c.s[~ok]))
+
+
+def test_c_cells_kernel_matches_its_reference(backend, rows):
+    s, beta, q0, energy, status, N, ell, origin, R = rows
+    want = ref.c_cells(s, beta, q0, energy, status, N, ell, origin)
+    got = backend.c_cells(s, beta, q0, energy, status, N, ell, origin)
+    for name, w, g in zip(ref.CCells._fields, want, got):
+        assert np.array_equal(w, g, equal_nan=True), name
+
+
+def _device_paths():
+    """(id, make): the GPU paths of the device backends installed here, on their CPU drivers."""
+    out = []
+    names = [b for b in available_backends() if b.startswith("opencl:pocl")][:1]
+    if names:
+        def cl(name=names[0]):
+            from kernels.opencl.backend import OpenCLBackend, opencl_devices
+            return OpenCLBackend(name, dict(opencl_devices())[name], False, as_gpu=True)
+        out.append(("opencl-as-gpu", cl))
+    if "warp:cpu" in available_backends():
+        def warp():
+            be = get_backend("warp:cpu")
+            be = type(be).__new__(type(be))
+            be.__dict__.update(get_backend("warp:cpu").__dict__)
+            be.c_on_device = True                            # a copy: the registry's stays as it is
+            return be
+        out.append(("warp:cpu-on-device", warp))
+    return out
+
+
+@pytest.mark.parametrize("which", ["backend"] + [i for i, _ in _device_paths()])
+def test_c_solve_cells_is_the_summary_of_c_solve(backend, curves, which):
+    """c_solve_cells equals c_cells of the same backend's c_solve rows exactly (on the device
+    paths: the same kernels up to c_evaluate_rows, then c_cells, nothing else copied back), and
+    the reference's within the rounding of the roots."""
+    if which != "backend":
+        if backend.name != "numpy":
+            pytest.skip("the device paths run once (with the numpy parameter)")
+        backend = dict(_device_paths())[which]()
+    N, theta0, kappa, a, ell, world, origin = curves
+    got = backend.c_solve_cells(*curves)
+    out = backend.c_solve(N, theta0, kappa, a, ell)
+    want = ref.c_cells(out[1], out[2], out[3], out[4], out[7], N, world, origin)
+    for name, w, g in zip(ref.CCells._fields, want, got):
+        assert np.array_equal(w, g, equal_nan=True), name
+    r = ref.c_solve_cells(*curves)
+    for name in ("count", "choice", "first_status", "check"):
+        assert np.array_equal(getattr(r, name), getattr(got, name)), name
+    close_with_nans(r.s, got.s, 1e-9, 1e-12)
+    close_with_nans(r.energy, got.energy, 1e-12, 0.0)
+    assert np.sum(got.count) > 100
