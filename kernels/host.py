@@ -219,6 +219,16 @@ class KernelBackend:
             e = np.full((0, R), np.nan, self.real)
             return (np.zeros(0, np.int32), e, e.copy(), e.copy(), e.copy(), np.zeros((0, R), np.int32),
                     e.copy(), e.copy())
+        count, delta, res80, z, energy, st, e_dir, res91 = self._s_solve_launch(n, N, theta_i, kappa, p, ell, status,
+                                                                               grid, R)
+        rows = lambda h: self._get(h, C * R).reshape(C, R)  # noqa: E731
+        return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
+                rows(res91))
+
+    def _s_solve_launch(self, n, N, theta_i, kappa, p, ell, status, grid, R):
+        """The kernel s_solve on C >= 1 candidates: its outputs' device buffers (count (C,), then
+        delta, (80), z, energy, status, (87), (91), C * R each)."""
+        C = len(n)
         sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
         lo, hi, delta, res80, z, energy, e_dir, res91 = self._outs(C * R, *(self.real,) * 8)   # the kernel fills them
         st = self._empty(C * R, np.int32)
@@ -229,9 +239,7 @@ class KernelBackend:
                                     self._scalar(T_LIMIT[self.real]), self._scalar(DIP_TOL[self.real]),
                                     self._scalar(SIGN_TOL[self.real]), self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
                                     lo, hi, count, delta, res80, z, energy, st, e_dir, res91])
-        rows = lambda h: self._get(h, C * R).reshape(C, R)  # noqa: E731
-        return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
-                rows(res91))
+        return count, delta, res80, z, energy, st, e_dir, res91
 
     def s_evaluate_resident(self, delta, n, N, theta_i, kappa, p, ell, status):
         """s_evaluate with its inputs put on the device once: returns run(fetch=False), which
@@ -471,12 +479,74 @@ class KernelBackend:
         return (count, s, *outs, status, v)
 
     # ---- the design map's fetch ------------------------------------------------------------
+    cells_on_device = False           # s_family_cells by _s_family_cells_rows (Warp on CUDA sets it)
+
     def s_family_cells(self, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False):
-        """reference.s_family_cells: the summary per problem of this backend's s_family_solve (a
-        GPU backend summarises on the device and copies back only these P values)."""
+        """reference.s_family_cells: the summary per problem of this backend's s_family_solve;
+        with cells_on_device, s_solve's rows summarised where they lie (_s_family_cells_rows)."""
+        if self.cells_on_device and int(max_roots) >= 1:
+            return self._s_family_cells_rows(theta0, theta1, N, p, ell, origin, grid, int(max_roots), solve_all)
         fam = self.s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
                                   solve_all=solve_all)
         return ref.s_cells_of(fam, len(np.asarray(N)))
+
+    def s_cells_of_rows(self, start, n, N, p, origin, delta, z, energy, status):
+        """reference.s_cells_of_rows by the kernel s_cells_of_rows (the rows put on the device)."""
+        delta = np.asarray(delta)
+        C, R = delta.shape
+        if C == 0 or R == 0:
+            return ref.s_cells_of_rows(start, n, N, p, origin, delta, z, energy, status)
+        rows = [self._put(self._r(v).ravel()) for v in (delta, z, energy)]
+        return self._s_cells_of_rows(start, n, N, p, origin, *rows, self._put(self._i(np.asarray(status).ravel())), R)
+
+    def _s_cells_of_rows(self, start, n, N, p, origin, delta, z, energy, status, R):
+        P = len(start) - 1
+        outs = self._outs(P, np.int32, np.int32, np.int32, np.int32, self.real, np.int32, self.real, self.real)
+        self._launch("s_cells_of_rows", P, [self._put(self._i(start)), self._put(self._i(n)), self._put(self._i(N)),
+                                            self._put(self._r(p)), self._put(self._r(origin)), delta, z, energy,
+                                            status, np.int32(R), self._scalar(ref.MIN_SEGMENT),
+                                            self._scalar(ref.CLEAR_ULPS * ref.EPS)] + outs)
+        got = [self._get(h, P) for h in outs]
+        return ref.SRowCells(*(g.astype(np.int64) for g in got[:4]), np.asarray(got[4], np.float64),
+                             got[5].astype(np.int8), *(np.asarray(g, np.float64) for g in got[6:]))
+
+    def _s_family_cells_rows(self, theta0, theta1, N, p, ell, origin, grid, R, solve_all):
+        """s_family_cells with s_solve's rows left on the device: s_solve, then the kernel
+        s_cells_of_rows (a work-item a problem) and only its P values a field come back; the
+        chosen root's excess and n on the host (reference.s_energy_excess: the rows' own
+        formula, so that the cells equal the sweep's rows); the problems flagged for the host's
+        checks solved again by the composition, their roots in SCells.roots."""
+        theta0, theta1, p, ell = (np.asarray(v, np.float64) for v in (theta0, theta1, p, ell))
+        N = np.asarray(N, np.int64)
+        P = len(N)
+        origin = np.zeros(P) if origin is None else np.asarray(origin, np.float64)
+        n, kappa, theta_i, status, idx, pi = ref.s_family_candidates(theta0, theta1, N, solve_all)
+        if not len(idx):
+            return ref.s_cells_of(self.s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=R,
+                                                      solve_all=solve_all), P)
+        nc, Nc = self._i(n[idx]), self._i(N[pi])
+        out = self._s_solve_launch(nc, Nc, theta_i[idx], kappa[idx], p[pi], ell[pi], status[idx], grid, R)
+        start = np.searchsorted(pi, np.arange(P + 1))
+        rc = self._s_cells_of_rows(start, nc, Nc, p[pi], origin[pi], out[1], out[3], out[4], out[5], R)
+        solved = np.bincount(pi, minlength=P).astype(np.int64)
+        has = rc.choice_c >= 0
+        cn = np.where(has, n[idx][np.maximum(rc.choice_c, 0)], -1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            excess = np.where(has, ref.s_energy_excess(rc.delta, cn, N), np.nan)
+        cells = [rc.count, rc.energy, excess, cn, rc.first_status, rc.q0_max, rc.check.copy(), solved]
+        flag = np.flatnonzero(rc.check != 0)
+        parts = []
+        if len(flag):                                     # their roots, for the host's checks
+            fb = ref.s_family_compose(self.s_solve, self.s_choose, theta0[flag], theta1[flag], N[flag], p[flag],
+                                      ell[flag], origin[flag], grid=grid, max_roots=R, solve_all=solve_all)
+            sc = ref.s_cells_of(fb, len(flag))
+            for dst, v in zip(cells, sc[:8]):
+                dst[flag] = v
+            r = sc.roots
+            pc = np.full(P, -1, np.int64)
+            pc[flag] = r.choice
+            parts.append(ref.SFamily(pc, flag[np.asarray(r.problem, np.int64)], *r[2:14], solved))
+        return ref.SCells(*cells, ref.s_family_join(parts, solved, self.real))
 
     # ---- closed forms and host-side helpers, shared with the reference ---------------------
     s_candidates = staticmethod(ref.s_candidates)

@@ -818,14 +818,11 @@ def s_candidate_window(theta0, theta1, N, solve_all=False):
     return lo, np.maximum(lo, hi)
 
 
-def s_family_compose(solve, choose, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8,
-                     solve_all=False) -> SFamily:
-    """s_family_solve from a backend's s_solve and s_choose (the reference's own here; a device
-    backend may fuse the whole)."""
-    theta0, theta1, p, ell = (np.asarray(v, float) for v in (theta0, theta1, p, ell))
-    N = np.asarray(N, np.int64)
+def s_family_candidates(theta0, theta1, N, solve_all=False):
+    """The candidates s_family_compose builds (the window s_candidate_window, (82)-(84)), problem
+    by problem in n order: (n, kappa, theta_i, status) of each, idx those it solves (status ok;
+    solve_all: also those violating (83)/(84)) and pi = their problems (ascending)."""
     P = len(N)
-    origin = np.zeros(P) if origin is None else np.asarray(origin, float)
     lo, hi = s_candidate_window(theta0, theta1, N, solve_all)
     per = hi - lo
     problem = np.repeat(np.arange(P), per)
@@ -836,7 +833,18 @@ def s_family_compose(solve, choose, theta0, theta1, N, p, ell, origin=None, grid
     if solve_all:
         solvable |= np.isin(status, (STATUS["violates_83"], STATUS["violates_84"]))
     idx = np.nonzero(solvable)[0]
-    pi = problem[idx]
+    return n, kappa, theta_i, status, idx, problem[idx]
+
+
+def s_family_compose(solve, choose, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8,
+                     solve_all=False) -> SFamily:
+    """s_family_solve from a backend's s_solve and s_choose (the reference's own here; a device
+    backend may fuse the whole)."""
+    theta0, theta1, p, ell = (np.asarray(v, float) for v in (theta0, theta1, p, ell))
+    N = np.asarray(N, np.int64)
+    P = len(N)
+    origin = np.zeros(P) if origin is None else np.asarray(origin, float)
+    n, kappa, theta_i, status, idx, pi = s_family_candidates(theta0, theta1, N, solve_all)
     _, delta, res, z, energy, st, e_dir, r91 = solve(n[idx], N[pi], theta_i[idx], kappa[idx], p[pi], ell[pi],
                                                      status[idx], grid=grid, max_roots=max_roots)
     ci, ri = np.nonzero(np.isfinite(delta))
@@ -929,6 +937,44 @@ def s_cells_of(fam: SFamily, num_problems: int) -> SCells:
     check[pr[np.asarray(fam.check) != 0]] = 1
     return SCells(count, energy, excess, n, first_status, q0_max, check, np.asarray(fam.solved, np.int64),
                   s_family_take(fam, check != 0))
+
+
+class SRowCells(NamedTuple):
+    """What s_cells_of_rows returns, one value per problem (P,)."""
+    count: np.ndarray           # ok roots
+    choice_c: np.ndarray        # the chosen root's candidate (row of the rows), -1 where none
+    choice_r: np.ndarray        # its slot, -1 where none
+    first_status: np.ndarray    # the status of the problem's first root ((n, slot) order), -1 where none
+    q0_max: np.ndarray          # the largest q_0 (78) of its ok roots, 0 where none
+    check: np.ndarray           # 1: a root the host must check (SFamily.check)
+    delta: np.ndarray           # the chosen root's delta, NaN where none
+    energy: np.ndarray          # its energy (89), NaN where none
+
+
+def s_cells_of_rows(start, n, N, p, origin, delta, z, energy, status) -> SRowCells:
+    """The summary per problem (s_cells_of's) of s_solve's rows of the candidates of P problems,
+    those of problem b the rows start[b]:start[b + 1] (start (P + 1,), in n order, as
+    s_family_compose solves them); n, N, p, origin (C,) per candidate, delta, z, energy, status
+    (C, R) s_solve's.  Every root (finite delta) gets s_root_extras; the choice is s_choose's
+    on choice_key.  A device backend computes it where the rows lie (the design map's fetch)."""
+    start = np.asarray(start, np.int64)
+    P = len(start) - 1
+    delta, z, energy = (np.asarray(v, np.float64) for v in (delta, z, energy))
+    problem = np.repeat(np.arange(P), np.diff(start))
+    ci, ri = np.nonzero(np.isfinite(delta))
+    rp = problem[ci]
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    q0, excess, rst, check = s_root_extras(delta[ci, ri], n[ci], N[ci], np.asarray(p, float)[ci], z[ci, ri],
+                                           np.asarray(status)[ci, ri], np.asarray(origin, float)[ci])
+    choice = s_choose(rp, choice_key(excess, energy[ci, ri]), rst, P)
+    fam = SFamily(choice, rp, n[ci], ri, delta[ci, ri], delta[ci, ri], z[ci, ri], energy[ci, ri], rst,
+                  energy[ci, ri], energy[ci, ri], q0, excess, check, np.zeros(P, np.int64))
+    sc = s_cells_of(fam, P)
+    has = choice >= 0
+    c = np.maximum(choice, 0)
+    pick = lambda v, fill: np.where(has, v[c] if len(v) else fill, fill)  # noqa: E731
+    return SRowCells(sc.count, pick(ci, -1), pick(ri, -1), sc.first_status, sc.q0_max, sc.check,
+                     pick(delta[ci, ri], np.nan), pick(energy[ci, ri], np.nan))
 
 
 def s_family_cells(theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False) -> SCells:

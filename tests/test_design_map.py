@@ -196,7 +196,7 @@ def _cells_via_gpu_paths():
     return [OpenCLBackend(names[0], dict(opencl_devices())[names[0]], False, as_gpu=True)]
 
 
-@pytest.mark.parametrize("backend", ["numpy", "opencl:pocl:0", "warp:cpu", "gpu-path", "warp-c-on-device"])
+@pytest.mark.parametrize("backend", ["numpy", "opencl:pocl:0", "warp:cpu", "gpu-path", "warp-on-device"])
 @pytest.mark.parametrize("alpha, N, start, end", [(-2 / 3, 16, (0.0, 0.0), (1.0, 0.0)), (1.7, 30, (1e10, 0.0), (1e10 + 1e-3, 0.0)),
                                                   (0.5, 7, (1e300, 0.0), (1.2e300, 0.0))])
 def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, start, end):
@@ -212,11 +212,11 @@ def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, st
         if not bes:
             pytest.skip("no OpenCL device")
         be = bes[0]
-    elif backend == "warp-c-on-device":               # Warp's GPU path of the C problems (c_cells) on its CPU
+    elif backend == "warp-on-device":                 # Warp's CUDA paths (c_cells, s_cells_of_rows) on its CPU
         if "warp:cpu" not in available_backends():
             pytest.skip("warp is not installed here")
         be = type(get_backend("warp:cpu")).__new__(type(get_backend("warp:cpu")))
-        be.__dict__.update(get_backend("warp:cpu").__dict__, c_on_device=True)
+        be.__dict__.update(get_backend("warp:cpu").__dict__, c_on_device=True, cells_on_device=True)
     elif backend not in available_backends():
         pytest.skip(f"{backend} is not installed here")
     else:

@@ -34,8 +34,8 @@ from .s_shape import s_family_device, s_family_device_cells, s_solve_vec
 
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "s_family.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
-LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather", "c_cells",
-                 "s_family_cells"}
+LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather",
+                 "s_family_cells", "s_cells_of_rows", "c_cells"}
 GPU_GROUP = 128           # work-items per work-group on GPUs (the launches split so that none is smaller)
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),

@@ -101,6 +101,7 @@ class WarpBackend(KernelBackend):
         if self.device.is_cuda:                     # enough work-items to fill a GPU
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
             self.c_on_device = True                 # c_solve by KernelBackend._c_solve_device
+            self.cells_on_device = True             # s_family_cells: s_solve's rows summarised on the device
         else:                                       # a CPU launch runs on one thread
             self.threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
         with building(self.device_name):                # compiled once, then from Warp's kernel cache

@@ -909,5 +909,87 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
                 res91[row + r] = rr
 
 
+@wp.kernel
+def s_cells_of_rows(start: wp.array(dtype=wp.int32), n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32),
+                    p: wp.array(dtype=Any), origin: wp.array(dtype=Any), delta: wp.array(dtype=Any),
+                    z: wp.array(dtype=Any), energy: wp.array(dtype=Any), status: wp.array(dtype=wp.int32), R: int,
+                    min_segment: Any, clear_eps: Any, count: wp.array(dtype=wp.int32),
+                    choice_c: wp.array(dtype=wp.int32), choice_r: wp.array(dtype=wp.int32),
+                    first_status: wp.array(dtype=wp.int32), q0_max: wp.array(dtype=Any),
+                    check: wp.array(dtype=wp.int32), delta_c: wp.array(dtype=Any), energy_c: wp.array(dtype=Any)):
+    """reference.s_cells_of_rows: problem b's summary of the s_solve rows start[b]:start[b+1]
+    (R slots each), s_root_extras per root (q_0 (78) and the extremes of q_k in logs, the
+    excess (89) - 2N, MIN_SEGMENT, the collapse check) and the minimum choice_key of its ok
+    roots (ties: the first root in (n, slot) order), where the rows lie."""
+    b = wp.tid()
+    o = origin[0]
+    zero = o - o
+    one = zero + type(o)(1.0)
+    inf = type(o)(wp.inf)
+    cnt = int(0)
+    cc = int(-1)
+    cr = int(-1)
+    first = int(-1)
+    chk = int(0)
+    qmx = zero
+    best = inf
+    for c in range(start[b], start[b + 1]):
+        nc = n[c]
+        Nc = N[c]
+        nf = type(o)(float(nc))
+        Nf = type(o)(float(Nc))
+        Jf = type(o)(float(wp.max(nc, Nc - nc)))
+        pc = p[c]
+        for r in range(R):
+            i = c * R + r
+            d = delta[i]
+            if wp.isfinite(d):
+                lz = wp.log(z[i])
+                q0 = wp.exp(lz + pc * wp.log(nf + d))
+                qa = wp.exp(lz + pc * wp.log(d))
+                qb = wp.exp(lz + pc * wp.log(Jf + d))
+                qmin = wp.min(qa, qb)
+                qmax = wp.max(qa, qb)
+                if wp.isnan(qa) or wp.isnan(qb):
+                    qmin = type(o)(wp.nan)
+                    qmax = type(o)(wp.nan)
+                exact = wp.isfinite(q0) and wp.isfinite(qmin) and wp.isfinite(qmax) and q0 > zero \
+                    and wp.abs(pc) <= type(o)(P_BIG)
+                st = status[i]
+                if st == ST_OK and exact and not (qmin >= min_segment):
+                    st = ST_NON_FINITE
+                bound = origin[c] + (Nf + one) * qmax
+                clear = wp.isfinite(bound) and qmin > zero and qmin > clear_eps * bound
+                if st == ST_OK and not (exact and clear):
+                    chk = 1
+                if first < 0:
+                    first = st
+                if st == ST_OK:
+                    cnt += 1
+                    qv = q0
+                    if wp.isnan(q0):
+                        qv = inf
+                    qmx = wp.max(qmx, qv)
+                    ex = type(o)(2.0) * (nf / (d * (nf + d)) + (Nf - nf) / (d * (Nf - nf + d)))
+                    key = energy[i]
+                    if wp.isfinite(ex):
+                        key = ex
+                    if key < best:
+                        best = key
+                        cc = c
+                        cr = r
+    count[b] = cnt
+    choice_c[b] = cc
+    choice_r[b] = cr
+    first_status[b] = first
+    q0_max[b] = qmx
+    check[b] = chk
+    delta_c[b] = type(o)(wp.nan)
+    energy_c[b] = type(o)(wp.nan)
+    if cc >= 0:
+        delta_c[b] = delta[cc * R + cr]
+        energy_c[b] = energy[cc * R + cr]
+
+
 KERNELS = ("s_angle_table", "s_residual", "s_tail_bounds", "s_bracket_roots", "s_refine_roots",
-           "s_evaluate", "s_energy_direct", "s_solve")
+           "s_evaluate", "s_energy_direct", "s_solve", "s_cells_of_rows")

@@ -220,3 +220,44 @@ __kernel void s_family_cells(int P, int cap, __global const int *nroots, __globa
     o_q0max[q] = qm;
     o_check[q] = chk;
 }
+
+/* reference.s_cells_of_rows: problem b's summary of the s_solve rows start[b]:start[b+1] (Rmax
+ * slots each, delta NaN where a slot has no root): s_extras per root, the ok roots counted,
+ * the largest q_0 of them (NaN as inf), the first root's status, check, and the minimum
+ * choice_key (the excess where finite, else the energy) of the ok roots, ties to the first in
+ * (n, slot) order: its candidate, slot, delta and energy. */
+__kernel void s_cells_of_rows(__global const int *start, __global const int *n, __global const int *N,
+                              __global const real *p, __global const real *origin, __global const real *delta,
+                              __global const real *z, __global const real *energy, __global const int *status,
+                              int Rmax, real min_seg, real clear_eps, __global int *count, __global int *choice_c,
+                              __global int *choice_r, __global int *first_status, __global real *q0_max,
+                              __global int *check, __global real *delta_c, __global real *energy_c) {
+    size_t b = get_global_id(0);
+    int cnt = 0, cc = -1, cr = -1, first = -1, chk = 0;
+    real qmx = R(0), best = INFINITY;
+    for (int c = start[b]; c < start[b + 1]; ++c) {
+        for (int r = 0; r < Rmax; ++r) {
+            size_t i = (size_t)c * Rmax + r;
+            real d = delta[i];
+            if (!isfinite(d)) continue;
+            real q0, ex;
+            int ck;
+            int st = s_extras(d, n[c], N[c], p[c], z[i], status[i], origin[c], min_seg, clear_eps, &q0, &ex, &ck);
+            chk |= ck;
+            if (first < 0) first = st;
+            if (st != ST_OK) continue;
+            ++cnt;
+            qmx = fmax(qmx, isnan(q0) ? INFINITY : q0);
+            real key = isfinite(ex) ? ex : energy[i];
+            if (key < best) { best = key; cc = c; cr = r; }
+        }
+    }
+    count[b] = cnt;
+    choice_c[b] = cc;
+    choice_r[b] = cr;
+    first_status[b] = first;
+    q0_max[b] = qmx;
+    check[b] = chk;
+    delta_c[b] = cc >= 0 ? delta[(size_t)cc * Rmax + cr] : NAN;
+    energy_c[b] = cc >= 0 ? energy[(size_t)cc * Rmax + cr] : NAN;
+}

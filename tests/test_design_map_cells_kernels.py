@@ -1,7 +1,8 @@
-"""The design map's C cells (reference.c_cells, c_solve_cells; the kernel c_cells of OpenCL and
-Warp): the kernel against its numpy reference on real and crafted rows on every backend, and
-c_solve_cells on every backend and device path (GPU paths run on the CPU drivers here) as the
-summary of the same backend's c_solve."""
+"""The design map's cells kernels: C (reference.c_cells, c_solve_cells; the kernel c_cells of
+OpenCL and Warp) and S (reference.s_cells_of_rows, the kernel of the same name: s_solve's rows
+summarised where they lie, Warp's s_family_cells with cells_on_device): each kernel against its
+numpy reference on real and crafted rows on every backend, and the device paths (GPU paths run
+on the CPU drivers here) as the summary of the same backend's composition."""
 from __future__ import annotations
 
 import numpy as np
@@ -115,3 +116,69 @@ def test_c_solve_cells_is_the_summary_of_c_solve(backend, curves, which):
     close_with_nans(r.s, got.s, 1e-9, 1e-12)
     close_with_nans(r.energy, got.energy, 1e-12, 0.0)
     assert np.sum(got.count) > 100
+
+
+@pytest.fixture(scope="module")
+def s_rows():
+    """s_solve's rows (the reference's) of the S candidates of a design grid, with ends near
+    and far off (the collapse check flags problems there), as s_family_compose builds them."""
+    from explorer.pipeline.design import grid_problems
+    from explorer.pipeline.solve import s_inputs
+    ax = np.linspace(-90.0, 90.0, 24)
+    out = []
+    for start, end in (((0.0, 0.0), (1.0, 0.0)), ((1e10, 0.0), (1e10 + 1e-3, 0.0))):
+        pb = grid_problems(ax, ax, -0.6067, 20, start, end)
+        fr = pb.frames()
+        theta0, theta1, N, p, origin = s_inputs(pb, fr, np.flatnonzero(fr.is_s & ~fr.straight))
+        n, kappa, theta_i, status, idx, pi = ref.s_family_candidates(theta0, theta1, N)
+        r = ref.s_solve(n[idx], N[pi], theta_i[idx], kappa[idx], p[pi], np.ones(len(idx)), status[idx])
+        start_ = np.searchsorted(pi, np.arange(len(N) + 1))
+        out.append(((start_, n[idx], N[pi], p[pi], origin[pi], r[1], r[3], r[4], r[5]),
+                    (theta0, theta1, N, p, np.ones(len(N)), origin)))
+    return out
+
+
+def test_s_cells_of_rows_is_the_summary_of_the_family(s_rows):
+    """reference.s_cells_of_rows on s_solve's rows is s_cells_of of s_family_solve."""
+    for rows, problems in s_rows:
+        got = ref.s_cells_of_rows(*rows)
+        fam = ref.s_family_solve(*problems)
+        want = ref.s_cells_of(fam, len(problems[2]))
+        for name in ("count", "first_status", "q0_max", "check", "energy"):
+            assert np.array_equal(getattr(want, name), getattr(got, name), equal_nan=True), name
+        has = got.choice_c >= 0
+        assert np.array_equal(rows[1][got.choice_c[has]], want.n[has]) and np.all(want.n[~has] == -1)
+        assert np.sum(got.count) > 100 and np.any(got.check == 0)
+        if problems[5].max() > 1.0:                    # ends far off: problems for the host's checks
+            assert np.sum(got.check != 0) > 10
+
+
+def test_s_cells_of_rows_kernel_matches_its_reference(backend, s_rows):
+    """Every field exactly but q_0 (the device's exp and log: an ulp or so; its largest only
+    decides whether q_0 l leaves the float range)."""
+    for rows, _ in s_rows:
+        want = ref.s_cells_of_rows(*rows)
+        got = backend.s_cells_of_rows(*rows)
+        for name, w, g in zip(ref.SRowCells._fields, want, got):
+            if name == "q0_max":
+                close_with_nans(w, g, 1e-14, 0.0)
+            else:
+                assert np.array_equal(w, g, equal_nan=True), name
+
+
+def test_warp_s_family_cells_on_the_device_is_the_composed_summary(s_rows):
+    """Warp's s_family_cells with cells_on_device (CUDA's path, run on warp:cpu): s_solve, the
+    kernel s_cells_of_rows and the flagged problems' roots equal the composition's summary."""
+    if "warp:cpu" not in available_backends():
+        pytest.skip("warp is not installed here")
+    w = get_backend("warp:cpu")
+    dev = type(w).__new__(type(w))
+    dev.__dict__.update(w.__dict__, cells_on_device=True)
+    for _, problems in s_rows:
+        want = w.s_family_cells(*problems[:5], origin=problems[5])
+        got = dev.s_family_cells(*problems[:5], origin=problems[5])
+        for name, a, b in zip(ref.SCells._fields[:8], want[:8], got[:8]):
+            assert np.array_equal(a, b, equal_nan=True), name
+        assert len(got.roots.problem) == len(want.roots.problem)
+        for name, a, b in zip(ref.SFamily._fields, want.roots, got.roots):
+            assert np.array_equal(a, b, equal_nan=True), name
