@@ -374,8 +374,12 @@ class KernelBackend:
         vertices, no rows); else reference.c_cells of this backend's c_solve."""
         if self.c_on_device and len(N) and int(max_roots) >= 1:
             return self._c_solve_device(N, theta0, kappa, a, ell, max_roots, cells=(world_ell, origin))
-        out = self.c_solve(N, theta0, kappa, a, ell, max_roots)
+        out = self._c_solve_rows(N, theta0, kappa, a, ell, max_roots)
         return ref.c_cells(out[1], out[2], out[3], out[4], out[7], N, world_ell, origin)
+
+    def _c_solve_rows(self, N, theta0, kappa, a, ell, max_roots=8):
+        """c_solve's rows where the vertices are not wanted (a backend may skip them)."""
+        return self.c_solve(N, theta0, kappa, a, ell, max_roots)
 
     def c_cells(self, s, beta, q0, energy, status, N, ell, origin):
         """reference.c_cells by the kernel c_cells (the rows (B, R) put on the device)."""
@@ -453,9 +457,10 @@ class KernelBackend:
         return a view of reused pinned memory)."""
         return self._get(h, size).reshape(shape)
 
-    def _c_solve_ops(self, N, theta0, kappa, a, ell, max_roots=8):
+    def _c_solve_ops(self, N, theta0, kappa, a, ell, max_roots=8, vertices=True):
         """c_solve as the composition of this backend's c_bracket_roots, c_refine_roots and
-        c_evaluate; the vertices (73) on the host (reference.c_vertices)."""
+        c_evaluate; the vertices (73) on the host (reference.c_vertices; vertices=False: none,
+        (0, max N + 2, 2))."""
         N = self._i(N)
         B, R = len(N), int(max_roots)
         nan = np.full((B, R), np.nan, self.real)
@@ -472,8 +477,8 @@ class KernelBackend:
         for o, v in zip(outs, ev[:5]):
             o[bi, ri] = v
         status[bi, ri] = ev[5]
-        v = np.full((len(bi), maxN + 2, 2), np.nan, self.real)
-        if len(bi):
+        v = np.full((len(bi) if vertices else 0, maxN + 2, 2), np.nan, self.real)
+        if len(bi) and vertices:
             pts = ref.c_vertices(np.asarray(s[bi, ri], np.float64), N[bi], theta0[bi], kappa[bi], a[bi])
             v[:, :pts.shape[1]] = pts
         return (count, s, *outs, status, v)

@@ -355,6 +355,12 @@ class OpenCLBackend(KernelBackend):
             return self._c_solve_device(N, theta0, kappa, a, ell, max_roots)
         return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
 
+    def _c_solve_rows(self, N, theta0, kappa, a, ell, max_roots=8):
+        """CPU drivers: c_solve_vec without the vertices (c_solve_cells)."""
+        if self.c_on_device:
+            return super()._c_solve_rows(N, theta0, kappa, a, ell, max_roots)
+        return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots, vertices=False)
+
     def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
         """CPU drivers: the vector kernel of kernels/opencl/cl/s_solve_vec.cl (kernels/opencl/s_shape.py), the
         scalar fused kernel for the candidates it flags; GPUs: the scalar fused kernel."""

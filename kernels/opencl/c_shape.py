@@ -102,7 +102,9 @@ def _similar_first(a, c0, cN):
     return np.argsort(8.0 * a + np.fmax(x0, -1.0))
 
 
-def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
+def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8, vertices=True):
+    """reference.c_solve on CPU drivers; vertices=False (c_solve_cells): no vertices (73),
+    their output (0, max N + 2, 2)."""
     N = be._i(N)
     B, R = len(N), int(max_roots)
     if B == 0 or R < 1:
@@ -139,10 +141,18 @@ def c_solve_vec(be, N, theta0, kappa, a, ell, max_roots=8):
         status[other] = -1
     fb = np.nonzero(~vec)[0]
     if len(fb):
-        out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R)
+        out_fb = be._c_solve_ops(N[fb], theta0[fb], kappa[fb], a[fb], ell[fb], R, vertices=vertices)
         count[fb] = out_fb[0]
         for arr, v in zip(outs + (status,), out_fb[1:8]):
             arr[fb] = v
+    if not vertices:
+        if len(one):
+            lanes = _similar_first(a, c0, cN) if every else one[_similar_first(a[one], c0[one], cN[one])]
+            _, vert = be._host_out(1, be.real)
+            _solve_vec(be, lanes, orient, np.full(len(lanes), -1, np.int32), vert, 0, res, resbuf, stbuf, N,
+                       theta0, kappa, a, ell)
+        be._host_sync(resbuf, stbuf)
+        return (count, s, beta, q0, energy, e_dir, res91, status, np.zeros((0, maxN + 2, 2), be.real))
     # the vertex rows: the roots by curve, then root (the output's order), written in place
     first = np.cumsum(count) - count
     total = int(first[-1] + count[-1])

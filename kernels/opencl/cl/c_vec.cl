@@ -384,6 +384,9 @@ inline void c_finish(size_t i, realv s, realv s_pass, realv G, realv dsp, maskv 
     size_t row = (size_t)vstride;
     int vr[VW];                                   /* each lane's row of vert, -1: none */
     VSTORE(VLOADI(i, vrow), 0, vr);
+    int any_row = 0;
+    for (int l = 0; l < VW; ++l) any_row |= vr[l] >= 0;
+    if (!any_row) return;                         /* no vertices wanted (reference.c_solve_cells) */
     int k = 0;
 #ifdef DLAC_FP64
 #ifdef STREAM_STORE
