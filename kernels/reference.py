@@ -818,14 +818,11 @@ def s_candidate_window(theta0, theta1, N, solve_all=False):
     return lo, np.maximum(lo, hi)
 
 
-def s_family_compose(solve, choose, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8,
-                     solve_all=False) -> SFamily:
-    """s_family_solve from a backend's s_solve and s_choose (the reference's own here; a device
-    backend may fuse the whole)."""
-    theta0, theta1, p, ell = (np.asarray(v, float) for v in (theta0, theta1, p, ell))
-    N = np.asarray(N, np.int64)
+def s_family_candidates(theta0, theta1, N, solve_all=False):
+    """The candidates s_family_compose builds (the window s_candidate_window, (82)-(84)), problem
+    by problem in n order: (n, kappa, theta_i, status) of each, idx those it solves (status ok;
+    solve_all: also those violating (83)/(84)) and pi = their problems (ascending)."""
     P = len(N)
-    origin = np.zeros(P) if origin is None else np.asarray(origin, float)
     lo, hi = s_candidate_window(theta0, theta1, N, solve_all)
     per = hi - lo
     problem = np.repeat(np.arange(P), per)
@@ -836,7 +833,18 @@ def s_family_compose(solve, choose, theta0, theta1, N, p, ell, origin=None, grid
     if solve_all:
         solvable |= np.isin(status, (STATUS["violates_83"], STATUS["violates_84"]))
     idx = np.nonzero(solvable)[0]
-    pi = problem[idx]
+    return n, kappa, theta_i, status, idx, problem[idx]
+
+
+def s_family_compose(solve, choose, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8,
+                     solve_all=False) -> SFamily:
+    """s_family_solve from a backend's s_solve and s_choose (the reference's own here; a device
+    backend may fuse the whole)."""
+    theta0, theta1, p, ell = (np.asarray(v, float) for v in (theta0, theta1, p, ell))
+    N = np.asarray(N, np.int64)
+    P = len(N)
+    origin = np.zeros(P) if origin is None else np.asarray(origin, float)
+    n, kappa, theta_i, status, idx, pi = s_family_candidates(theta0, theta1, N, solve_all)
     _, delta, res, z, energy, st, e_dir, r91 = solve(n[idx], N[pi], theta_i[idx], kappa[idx], p[pi], ell[pi],
                                                      status[idx], grid=grid, max_roots=max_roots)
     ci, ri = np.nonzero(np.isfinite(delta))
@@ -929,6 +937,44 @@ def s_cells_of(fam: SFamily, num_problems: int) -> SCells:
     check[pr[np.asarray(fam.check) != 0]] = 1
     return SCells(count, energy, excess, n, first_status, q0_max, check, np.asarray(fam.solved, np.int64),
                   s_family_take(fam, check != 0))
+
+
+class SRowCells(NamedTuple):
+    """What s_cells_of_rows returns, one value per problem (P,)."""
+    count: np.ndarray           # ok roots
+    choice_c: np.ndarray        # the chosen root's candidate (row of the rows), -1 where none
+    choice_r: np.ndarray        # its slot, -1 where none
+    first_status: np.ndarray    # the status of the problem's first root ((n, slot) order), -1 where none
+    q0_max: np.ndarray          # the largest q_0 (78) of its ok roots, 0 where none
+    check: np.ndarray           # 1: a root the host must check (SFamily.check)
+    delta: np.ndarray           # the chosen root's delta, NaN where none
+    energy: np.ndarray          # its energy (89), NaN where none
+
+
+def s_cells_of_rows(start, n, N, p, origin, delta, z, energy, status) -> SRowCells:
+    """The summary per problem (s_cells_of's) of s_solve's rows of the candidates of P problems,
+    those of problem b the rows start[b]:start[b + 1] (start (P + 1,), in n order, as
+    s_family_compose solves them); n, N, p, origin (C,) per candidate, delta, z, energy, status
+    (C, R) s_solve's.  Every root (finite delta) gets s_root_extras; the choice is s_choose's
+    on choice_key.  A device backend computes it where the rows lie (the design map's fetch)."""
+    start = np.asarray(start, np.int64)
+    P = len(start) - 1
+    delta, z, energy = (np.asarray(v, np.float64) for v in (delta, z, energy))
+    problem = np.repeat(np.arange(P), np.diff(start))
+    ci, ri = np.nonzero(np.isfinite(delta))
+    rp = problem[ci]
+    n, N = np.asarray(n, np.int64), np.asarray(N, np.int64)
+    q0, excess, rst, check = s_root_extras(delta[ci, ri], n[ci], N[ci], np.asarray(p, float)[ci], z[ci, ri],
+                                           np.asarray(status)[ci, ri], np.asarray(origin, float)[ci])
+    choice = s_choose(rp, choice_key(excess, energy[ci, ri]), rst, P)
+    fam = SFamily(choice, rp, n[ci], ri, delta[ci, ri], delta[ci, ri], z[ci, ri], energy[ci, ri], rst,
+                  energy[ci, ri], energy[ci, ri], q0, excess, check, np.zeros(P, np.int64))
+    sc = s_cells_of(fam, P)
+    has = choice >= 0
+    c = np.maximum(choice, 0)
+    pick = lambda v, fill: np.where(has, v[c] if len(v) else fill, fill)  # noqa: E731
+    return SRowCells(sc.count, pick(ci, -1), pick(ri, -1), sc.first_status, sc.q0_max, sc.check,
+                     pick(delta[ci, ri], np.nan), pick(energy[ci, ri], np.nan))
 
 
 def s_family_cells(theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False) -> SCells:
@@ -1268,6 +1314,84 @@ def polyline(q, phi):
     steps = np.stack([q * np.cos(phi), q * np.sin(phi)], axis=-1)
     start = np.zeros(steps.shape[:-2] + (1, 2))
     return np.concatenate([start, np.cumsum(steps, axis=-2)], axis=-2)
+
+
+def c_energy_excess(s, N):
+    """c_energy - 2N = (8/N) sinh^2(s/2), without the cancellation (s_energy_excess)."""
+    with np.errstate(over="ignore"):
+        return 8.0 / N * np.sinh(0.5 * np.asarray(s, float)) ** 2
+
+
+def c_clear_of_collapse(q0, beta, N, ell, origin) -> np.ndarray:
+    """C rows whose members cannot collapse (explorer.pipeline.solve.collapsed_rows), from their
+    end segments alone: q_k is monotone in k (74), so its extremes are q_0 and q_0 beta.  A
+    world segment is at least l min q / sqrt 2 in its larger coordinate, every coordinate at
+    most max(|x0|, |y0|) + l (N + 1) max q, and the vertices' rounding a few ulps of that
+    (CLEAR_ULPS; the S rows' own check is s_root_extras)."""
+    with np.errstate(all="ignore"):
+        qa = np.asarray(q0, np.float64)
+        qb = qa * beta
+        qmin, qmax = np.minimum(qa, qb), np.maximum(qa, qb)          # NaN propagates, as min/max do
+        bound = origin + ell * (N + 1.0) * qmax
+        return np.isfinite(bound) & (qmin > 0) & (ell * qmin > CLEAR_ULPS * EPS * bound)
+
+
+class CCells(NamedTuple):
+    """What c_cells returns, one value per curve (B,): the summary of its c_solve rows that a
+    design map's cell takes (explorer.pipeline.design), without the rows themselves."""
+    count: np.ndarray           # ok roots
+    choice: np.ndarray          # the chosen root's slot (minimum choice_key of the ok roots), -1 where none
+    first_status: np.ndarray    # the status of the curve's first root (slot order), -1 where none
+    check: np.ndarray           # 1: an ok root c_clear_of_collapse does not clear: the host checks the curve
+    s: np.ndarray               # the chosen root's s (72), NaN where none
+    energy: np.ndarray          # its energy, NaN where none
+
+
+def c_cells(s, beta, q0, energy, status, N, ell, origin) -> CCells:
+    """The summary per curve of c_solve's rows (s, beta, q0, energy, status: (B, R), unit chord)
+    as explorer.pipeline.solve.solve_c and the design map's cell_columns take them: a root's
+    status becomes non_finite where its energy is not finite or its shortest segment (q_0 or
+    q_0 beta, (74)) is below MIN_SEGMENT, and (the curve's check aside) where q_0 ell (the
+    world chord ell) leaves the float range; check = 1 where an ok root is not clear of
+    collapsing (c_clear_of_collapse, origin = max(|x0|, |y0|)): the host solves that curve
+    again and checks its vertices.  The choice: the minimum choice_key(c_energy_excess,
+    energy) of the ok roots, ties to the lower slot.  Returns a CCells."""
+    s, beta, q0, energy = (np.asarray(v, np.float64) for v in (s, beta, q0, energy))
+    st = np.asarray(status, np.int64).copy()
+    N, ell, origin = np.asarray(N, np.int64), np.asarray(ell, np.float64), np.asarray(origin, np.float64)
+    B, R = s.shape if s.ndim == 2 else (len(N), 0)
+    valid = np.isfinite(s)
+    ok = lambda: st == STATUS["ok"]  # noqa: E731
+    with np.errstate(over="ignore", invalid="ignore"):
+        st[ok() & ~np.isfinite(energy)] = STATUS["non_finite"]
+        st[ok() & ~(q0 * np.minimum(1.0, beta) >= MIN_SEGMENT)] = STATUS["non_finite"]
+        Nr = np.broadcast_to(N[:, None], (B, R))
+        bi, ri = np.nonzero(ok())
+        unclear = ~c_clear_of_collapse(q0[bi, ri], beta[bi, ri], N[bi], ell[bi], origin[bi])
+        check = np.zeros(B, np.int8)
+        check[bi[unclear]] = 1
+        st[ok() & ~np.isfinite(q0 * ell[:, None]) & np.isfinite(q0)] = STATUS["non_finite"]
+        key = choice_key(c_energy_excess(s, Nr), energy)
+        key = np.where(ok() & ~np.isnan(key), key, np.inf)            # s_choose: the ok roots, NaN last
+    count = np.sum(ok(), axis=1).astype(np.int64)
+    choice = np.argmin(key, axis=1) if R else np.zeros(B, np.int64)     # the first minimum
+    has = np.isfinite(key[np.arange(B), choice]) if R else np.zeros(B, bool)
+    choice = np.where(has, choice, -1)
+    first = np.argmax(valid, axis=1) if R else np.zeros(B, np.int64)
+    any_ = valid.any(axis=1) if R else np.zeros(B, bool)
+    first_status = np.where(any_, st[np.arange(B), first] if R else 0, -1)
+    pick = lambda v: np.where(has, v[np.arange(B), np.maximum(choice, 0)] if R else np.nan, np.nan)  # noqa: E731
+    return CCells(count, choice.astype(np.int64), first_status.astype(np.int64), check, pick(s), pick(energy))
+
+
+def c_solve_cells(N, theta0, kappa, a, ell, world_ell, origin, max_roots=8) -> CCells:
+    """c_solve's summary per curve (c_cells: the count of its ok roots, the chosen root's slot,
+    s and energy, the status of its first root, the collapse check), c_solve's inputs (ell:
+    the chord the rows are solved on) and the world chord world_ell and origin of c_cells.  A
+    device backend returns these B values instead of every root and its vertices (the design
+    map's fetch of its C problems)."""
+    out = c_solve(N, theta0, kappa, a, ell, max_roots=max_roots)
+    return c_cells(out[1], out[2], out[3], out[4], out[7], N, world_ell, origin)
 
 
 def c_solve(N, theta0, kappa, a, ell, max_roots=8):

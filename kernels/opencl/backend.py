@@ -35,7 +35,7 @@ from .s_shape import s_family_device, s_family_device_cells, s_solve_vec
 SOURCES = ("s_shape.cl", "s_vec.cl", "s_solve_vec.cl", "s_family.cl", "c_shape.cl", "c_vec.cl", "choose.cl")
 HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c_solve calls' worth
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather",
-                 "s_family_cells"}
+                 "s_family_cells", "s_cells_of_rows", "c_cells"}
 GPU_GROUP = 128           # work-items per work-group on GPUs (the launches split so that none is smaller)
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
@@ -354,6 +354,12 @@ class OpenCLBackend(KernelBackend):
         if self.c_on_device:
             return self._c_solve_device(N, theta0, kappa, a, ell, max_roots)
         return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots)
+
+    def _c_solve_rows(self, N, theta0, kappa, a, ell, max_roots=8):
+        """CPU drivers: c_solve_vec without the vertices (c_solve_cells)."""
+        if self.c_on_device:
+            return super()._c_solve_rows(N, theta0, kappa, a, ell, max_roots)
+        return c_solve_vec(self, N, theta0, kappa, a, ell, max_roots, vertices=False)
 
     def s_solve(self, n, N, theta_i, kappa, p, ell, status, grid=384, max_roots=8):
         """CPU drivers: the vector kernel of kernels/opencl/cl/s_solve_vec.cl (kernels/opencl/s_shape.py), the
