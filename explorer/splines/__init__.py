@@ -42,8 +42,9 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
         from .direct import direct
         from .search import start_tangents
         phi0 = start_tangents(spec, options.start, initial)
+        phi_free = start_tangents(spec, "cubic") if initial is None else None     # (171)
         try:
-            phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol)
+            phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol, phi_free)
         except DLACError:
             ok, solved, note = False, 0, "direct G2: a span infeasible"
         if ok:

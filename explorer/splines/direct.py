@@ -30,14 +30,22 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from ..model.splinespec import DEFAULT_WEIGHT
-from .g2 import STEPS, span_values, stage
+from .g2 import TWO, edge_choice, probe, span_values, stage, two_code, two_parts
 
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
                      [2, 0], [-2, 0], [0, 2], [0, -2]], float)     # the 3 x 3 stencil and +-2 on the axes
 EPS = 1e-4                  # its step (radians): truncation eps^4 of the gradients against rounding / eps (164)
-STALL = 2                   # iterations in a row that cut |r| by < 10 %: Newton has left its basin
 DENSE = 64                  # Newton matrices up to this size are solved dense (BLAS threads: slow beyond)
 GTOL = 1e-9                 # |grad X - A^T lam| / (1 + |grad X|) at a converged free end
+TRIALS = np.array([2.0, 1.0, 0.25, 0.25 ** 2, 0.25 ** 3, 0.25 ** 5])   # the line search's t (2: one extrapolation)
+ARMIJO = 1e-4               # sufficient decrease of the merit (169)
+CURV = 1e-8                 # the step's least curvature, relative to the largest |diagonal| of H (168)
+TAU0 = 1e-4                 # the first regularisation, relative to it; then x 10
+LOCAL = 0.81                # ... or, where no trial decreases it, one that cuts |r|^2 + |F|^2 by this factor (165)
+FTIGHT = 1e-3               # |F| <= this x g2_tol ends the solve (one Newton step past g2_tol: jumps at rounding)
+CONFIGS = 8                 # free-end configurations (172) at most
+EDGE_ROUNDS = 3             # re-solves after (149) moved a two-sided edge
+TAUS = 12                   # regularisations tried at most
 
 
 def _derivs(Q: np.ndarray, eps: float):
@@ -133,27 +141,44 @@ class KKT:
         return v[keep], r[keep], c[keep], n + t.m
 
     def step(self, max_step: float):
-        """Newton's step (dphi, dlam) on (161)/(162), (163); None where the matrix is singular."""
+        """The SQP step (dphi, dlam) of (163) with H regularised to H + tau I until the step's
+        curvature dphi^T (H + tau I) dphi is positive (168), scaled to max_step at most: (dphi, dlam,
+        r.dphi - F.dlam and the curvature of the unscaled step, the scale, tau), or None where no
+        tau gives a solvable matrix."""
         v, r, c, size = self.entries()
         rhs = -np.concatenate([self.r, self.F])
         n = len(self.fi)
-        try:
-            if size <= DENSE:
-                M = np.zeros((size, size))
-                np.add.at(M, (r, c), v)
-                d = np.linalg.solve(M, rhs)
-            else:
-                d = spsolve(sp.csc_matrix((v, (r, c)), shape=(size, size)), rhs)
-        except (RuntimeError, ValueError, np.linalg.LinAlgError):
-            return None
-        d = np.asarray(d, float).ravel()
-        if not np.all(np.isfinite(d)):
+        onh = (r < n) & (c < n)
+        diag = onh & (r == c)
+        scale = max(float(np.max(np.abs(v[diag]), initial=0.0)), 1e-12)
+        ii = np.arange(n)
+        tau = 0.0
+        for _ in range(TAUS):
+            vv, rr, cc = np.concatenate([v, np.full(n, tau)]), np.concatenate([r, ii]), np.concatenate([c, ii])
+            try:
+                if size <= DENSE:
+                    M = np.zeros((size, size))
+                    np.add.at(M, (rr, cc), vv)
+                    d = np.linalg.solve(M, rhs)
+                else:
+                    d = spsolve(sp.csc_matrix((vv, (rr, cc)), shape=(size, size)), rhs)
+                d = np.asarray(d, float).ravel()
+            except (RuntimeError, ValueError, np.linalg.LinAlgError):
+                d = None
+            if d is not None and np.all(np.isfinite(d)):
+                dx = d[:n]
+                hx = np.bincount(r[onh], v[onh] * dx[c[onh]], minlength=n)
+                q = float(dx @ hx) + tau * float(dx @ dx)
+                if q >= CURV * scale * float(dx @ dx):
+                    break
+            tau = max(TAU0 * scale, 10.0 * tau)
+        else:
             return None
         dx, dl = d[:n], d[n:]
+        base = float(self.r @ dx) - float(self.F @ dl)
         big = float(np.max(np.abs(dx), initial=0.0))
-        if big > max_step:
-            dx, dl = dx * (max_step / big), dl * (max_step / big)
-        return dx, dl
+        s = min(1.0, max_step / big) if big > 0 else 1.0
+        return dx * s, dl * s, base, q, s, tau
 
     def multipliers(self):
         """The least-squares lam of (161) at these tangents: (A A^T) lam = A grad X (166)."""
@@ -166,52 +191,183 @@ class KKT:
         return np.asarray(lam, float).ravel()
 
 
-def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 30,
+def _merit(st, mu: float) -> float:
+    """The augmented Lagrangian (169): X - lam.F + (mu / 2) |F|^2 (inf at an infeasible state)."""
+    if not math.isfinite(st.merit):
+        return math.inf
+    return st.energy - float(st.lam @ st.F) + 0.5 * mu * float(st.F @ st.F)
+
+
+def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
              max_step: float = 0.2):
-    """Newton on the Lagrange conditions (161)-(163) from phi0, each span on its branch `codes`
-    (K,; None: those of the start's chosen members): (final KKT state, with .codes, iterations,
-    problems)."""
+    """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
+    P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
+    members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
+    start gives (its state, iterations, problems), as before.
+
+    Every iteration is ONE batch: each live start's trials (phi, lam) + t (dphi, dlam), t in
+    TRIALS, at the 13 stencil points of every span."""
+    one = np.ndim(phi0) == 1
+    phis = np.atleast_2d(np.asarray(phi0, float))
+    T, K = phis.shape[0], spec.span_count
     free = np.ones(spec.point_count, bool)
     free[list(spec.fixed)] = False
     fi = np.flatnonzero(free)
     terms = Terms(spec)
-    vals, code, solved = span_values(spec, be, phi0[None], eps, None if codes is None else
-                                     np.asarray(codes, np.int64)[None], STENCIL9)
-    cd = code[:, :, 0] if codes is None else np.asarray(codes, np.int64)[None]     # the start's branches
-    st = KKT(spec, terms, phi0, np.zeros(terms.m), [v[0] for v in vals], fi, eps)
-    if math.isfinite(st.merit):        # lam: the least-squares multipliers at the start (166)
-        try:
-            st = KKT(spec, terms, phi0, st.multipliers(), [v[0] for v in vals], fi, eps)
-        except (RuntimeError, ValueError):
-            pass
-    its, slow = 0, 0
-    while its < max_iter and math.isfinite(st.merit) and not (st.fnorm <= tol and st.rnorm <= GTOL):
-        got = st.step(max_step)
-        if got is None:
+    cd0 = None if codes is None else np.broadcast_to(np.asarray(codes, np.int64), (T, K)).copy()
+    vals, code, solved = span_values(spec, be, phis, eps, cd0, STENCIL9)
+    cd = code[:, :, 0].copy() if cd0 is None else cd0           # the start's branches
+    states, mus = [], np.ones(T)
+    for t in range(T):
+        st = KKT(spec, terms, phis[t], np.zeros(terms.m), [v[t] for v in vals], fi, eps)
+        if math.isfinite(st.merit):    # lam: the least-squares multipliers at the start (166)
+            try:
+                st = KKT(spec, terms, phis[t], st.multipliers(), [v[t] for v in vals], fi, eps)
+            except (RuntimeError, ValueError):
+                pass
+        st.its = 0
+        states.append(st)
+    done = lambda st: st.fnorm <= FTIGHT * tol and st.rnorm <= GTOL  # noqa: E731  (jumps at rounding)
+    live = [t for t in range(T) if math.isfinite(states[t].merit) and not done(states[t])]
+    for _ in range(max_iter):
+        steps = {}
+        for t in live:
+            st = states[t]
+            got = st.step(max_step)
+            if got is None:
+                continue
+            dx, dl, base, q, s, _ = got
+            F2 = float(st.F @ st.F)
+            if F2 > 0:                 # (170): mu such that the step descends the merit
+                need = (base + 0.5 * max(q, 0.0)) / F2
+                if need > mus[t]:
+                    mus[t] = 2.0 * need
+            D = s * (base - mus[t] * F2)
+            if not D < 0:
+                continue
+            steps[t] = (dx, dl, D)
+        if not steps:
             break
-        dx, dl = got
-        trial = np.repeat(st.phi[None], len(STEPS), axis=0)
-        trial[:, fi] += STEPS[:, None] * dx[None]
-        vals, _, n = span_values(spec, be, trial, eps, np.repeat(cd, len(STEPS), axis=0), STENCIL9)
+        who = list(steps)
+        R = len(TRIALS)
+        trial = np.repeat(np.array([states[t].phi for t in who]), R, axis=0)
+        trial[:, fi] += np.concatenate([TRIALS[:, None] * steps[t][0][None] for t in who])
+        vals, _, n = span_values(spec, be, trial, eps, np.repeat(cd[who], R, axis=0), STENCIL9)
         solved += n
-        its += 1
-        best = None
-        for k, t in enumerate(STEPS):
-            s = KKT(spec, terms, trial[k], st.lam + t * dl, [v[k] for v in vals], fi, eps)
-            if best is None or s.merit < best.merit:
-                best = s
-        if not best.merit < st.merit:
+        live = []
+        for i, t in enumerate(who):
+            st, (dx, dl, D) = states[t], steps[t]
+            m0 = _merit(st, mus[t])
+            cand = [KKT(spec, terms, trial[i * R + k], st.lam + TRIALS[k] * dl, [v[i * R + k] for v in vals], fi, eps)
+                    for k in range(R)]
+            ms = np.array([_merit(c, mus[t]) for c in cand])
+            ok = ms <= m0 + ARMIJO * TRIALS * D                 # (169): sufficient decrease
+            if np.any(ok):
+                k = int(np.flatnonzero(ok)[np.argmin(ms[ok])])
+            else:                      # at rounding level of the merit: Newton's local phase, |r|^2 + |F|^2
+                kk = np.array([c.merit for c in cand])
+                k = int(np.argmin(kk))
+                if not kk[k] < LOCAL * st.merit:
+                    continue
+            cand[k].its = st.its + 1
+            states[t] = cand[k]
+            if not done(cand[k]):
+                live.append(t)
+        if not live:
             break
-        slow = slow + 1 if best.merit > 0.81 * st.merit else 0     # |r| cut by less than a tenth
-        st = best
-        if slow >= STALL:
-            break
-    st.codes = cd[0]
-    return st, its, solved
+    for t in range(T):
+        states[t].codes = cd[t]
+    if one:
+        return states[0], states[0].its, solved
+    return states, solved
 
 
-def direct(spec, be, phi0: np.ndarray, tol: float):
-    """The G2 state from the start phi0: (tangents, codes, |F|, problems, note, converged)."""
+def configurations(spec, st) -> np.ndarray:
+    """The branch codes to start the free-end solve from at a start state st (its paper members'
+    codes, .codes / .c0 / .c1): the paper members themselves, and (172) with two-sided S spans
+    where the data inflect - every S span, and at a joint whose curvatures change sign (148) the
+    span into it or the one out of it - each such span forward and reversed (146), its edge n
+    (112)'s choice at the start (g2.edge_choice).  (T, K), the paper's first; at most CONFIGS."""
+    import itertools
+    from ..pipeline.solve import SHAPE_S
+    K = spec.span_count
+    base = np.asarray(st.codes, np.int64)
+    spans = [j for j in range(K) if 0 <= base[j] < TWO and (base[j] >> 40) == SHAPE_S]
+    joints = range(spec.point_count) if spec.closed else range(1, spec.point_count - 1)
+    choices = [[(j, False), (j, True)] for j in spans]
+    for p in joints:
+        into, out = (p - 1) % K, p % K
+        if st.c1[into] * st.c0[out] < 0 and into not in spans and out not in spans:
+            choices.append([(into, False), (out, True)] + [(into, True), (out, False)])
+    out, edges, solved = [base], {}, 0
+    for combo in itertools.product(*choices):
+        c = base.copy()
+        for j, rev in combo:
+            if (j, rev) not in edges:
+                edges[(j, rev)], m = edge_choice(spec, st.phi, j, rev)
+                solved += m
+            e = edges[(j, rev)]
+            if e is None:
+                break
+            c[j] = two_code(e, rev)
+        else:
+            if not any(np.array_equal(c, o) for o in out):
+                out.append(c)
+        if len(out) >= CONFIGS:
+            break
+    return np.array(out), solved
+
+
+def _free_end(spec, be, phi0: np.ndarray, tol: float):
+    """(160) at free ends from phi0 (docs/spline.md (171)-(174)): the Lagrange solve from every
+    configuration at once; a paper state that converges is taken, else the two-sided one of least
+    X, whose edges then follow (149) (EDGE_ROUNDS).  (state or None, problems, note)."""
+    (st0,), solved = probe(spec, be, phi0[None], 1e-7, spec.ends)
+    if not math.isfinite(st0.energy):
+        return None, solved, "a span infeasible at the start"
+    st0.phi = phi0
+    codes, m = configurations(spec, st0)
+    solved += m
+    states, n = lagrange(spec, be, np.repeat(phi0[None], len(codes), axis=0), codes, tol)
+    solved += n
+    ok = [st for st in states if _converged(st, tol)]
+    if not ok:
+        its = max(st.its for st in states)
+        return None, solved, f"{len(codes)} configurations, none converged ({its} iterations at most)"
+    paper = [st for st in ok if not np.any(st.codes >= TWO)]
+    best = min(paper or ok, key=lambda st: st.energy)
+    seen, visited = {tuple(best.codes)}, [best]
+    for _ in range(EDGE_ROUNDS if not paper else 0):       # (149): the edges at the solved tangents
+        c = np.array(best.codes, np.int64)
+        for j in np.flatnonzero(c >= TWO):
+            (e0,), (rev,) = two_parts([c[j]])
+            e, m = edge_choice(spec, best.phi, int(j), bool(rev), around=int(e0))
+            solved += m
+            if e is not None:
+                c[j] = two_code(e, bool(rev))
+        if tuple(c) in seen:           # (149) cycles between edges: the least X of the states seen
+            best = min(visited, key=lambda st: st.energy)
+            break
+        seen.add(tuple(c))
+        again, its, n = lagrange(spec, be, best.phi, c, tol)
+        solved += n
+        if not _converged(again, tol):
+            break
+        best = again
+        visited.append(again)
+    two = np.flatnonzero(best.codes >= TWO)
+    note = f"{len(codes)} configurations" + (f", span{'s' if len(two) > 1 else ''} "
+                                            f"{', '.join(str(int(j)) for j in two)} two-sided S" if len(two) else "")
+    return best, solved, note
+
+
+def _converged(st, tol: float) -> bool:
+    return st.fnorm <= tol and st.rnorm <= max(GTOL, 1e-6)
+
+
+def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None = None):
+    """The G2 state from the start phi0 (a free end: from phi_free where given, the cubic
+    spline's tangents by default): (tangents, codes, |F|, problems, note, converged)."""
     free = np.ones(spec.point_count, bool)
     free[list(spec.fixed)] = False
     m = Terms(spec).m
@@ -221,10 +377,10 @@ def direct(spec, be, phi0: np.ndarray, tol: float):
     if spec.inflection or spec.weight != DEFAULT_WEIGHT:
         # the grid + polish's free end depends on w (167) and on the inflection term: theirs stands
         return phi0, None, math.inf, 0, "direct G2: a free end with w or the inflection term set", False
-    st, its, solved = lagrange(spec, be, phi0, None, tol)
-    if not math.isfinite(st.energy):
-        return phi0, None, math.inf, solved, "direct G2: a span infeasible at the start", False
-    ok = st.fnorm <= tol and st.rnorm <= max(GTOL, 1e-6)
-    note = (f"direct G2 (Lagrange, {its} iterations): |F| = {st.fnorm:.2g}, |grad X - A^T lam| = {st.rnorm:.2g}"
-            + ("" if ok else " - not converged"))
-    return st.phi, st.codes, st.fnorm, solved, note, ok
+    start = phi_free if phi_free is not None else phi0
+    st, solved, why = _free_end(spec, be, start, tol)
+    if st is None:
+        return phi0, None, math.inf, solved, f"direct G2: {why}", False
+    note = (f"direct G2 (Lagrange, {st.its} iterations, {why}): |F| = {st.fnorm:.2g}, "
+            f"|grad X - A^T lam| = {st.rnorm:.2g}")
+    return st.phi, st.codes, st.fnorm, solved, note, True

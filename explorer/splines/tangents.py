@@ -2,6 +2,8 @@
 
     bessel_tangents(points, closed)   the parabola through three points, chord-length parametrised
     circle_tangents(points, closed)   the circle through three points (exact on a circle)
+    cubic_tangents(points, closed)    the natural (closed: periodic) cubic spline, chord-length
+                                      parametrised: the direct G2 solve's start (docs/spline.md (171))
 
 Angles in radians, counter-clockwise from +x, one a point.  An open spline's end points take
 the estimate's end condition: the tangent mirrored about the first (last) chord, as the
@@ -70,4 +72,23 @@ def circle_tangents(points, closed: bool = False) -> np.ndarray:
     return wrap_angles(_ends(theta, A))
 
 
-ESTIMATES = {"bessel": bessel_tangents, "circle": circle_tangents}
+def cubic_tangents(points, closed: bool = False) -> np.ndarray:
+    """The tangents of the C2 interpolating cubic spline x(s), y(s) in the chord length s:
+    natural ends (x'' = y'' = 0) where open, periodic where closed (docs/spline.md (171)).  Its
+    curvature is continuous, so where the data inflect it changes sign inside a span, as the G2
+    dLAC spline's does; a cheap global start for the direct G2 solve (three-point estimates see
+    only their neighbours).  Two points: the chord."""
+    P, d, h = _chords(points, closed)
+    if len(P) < 3 or np.any(h <= 0):
+        return wrap_angles(np.full(len(P), np.arctan2(d[0, 1], d[0, 0]))) if len(P) < 3 else circle_tangents(P, closed)
+    from scipy.interpolate import CubicSpline           # scipy: only where this start is asked for
+    s = np.concatenate([[0.0], np.cumsum(h)])
+    if closed:
+        cs = CubicSpline(s, np.vstack([P, P[:1]]), bc_type="periodic")
+        v = cs(s[:-1], 1)
+    else:
+        v = CubicSpline(s, P, bc_type="natural")(s, 1)
+    return wrap_angles(np.arctan2(v[:, 1], v[:, 0]))
+
+
+ESTIMATES = {"bessel": bessel_tangents, "circle": circle_tangents, "cubic": cubic_tangents}
