@@ -37,7 +37,12 @@ STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], 
 EPS = 1e-4                  # its step (radians): truncation eps^4 of the gradients against rounding / eps (164)
 DENSE = 64                  # Newton matrices up to this size are solved dense (BLAS threads: slow beyond)
 GTOL = 1e-9                 # |grad X - A^T lam| / (1 + |grad X|) at a converged free end
-TRIALS = np.array([2.0, 1.0, 0.25, 0.25 ** 2, 0.25 ** 3, 0.25 ** 5])   # the line search's t (2: one extrapolation)
+TRIALS = np.array([2.0, 1.0, 0.5, 0.25, 0.25 ** 2, 0.25 ** 4])   # the line search's t (2: one extrapolation)
+FULL = 1                    # TRIALS[FULL] = 1
+PENALTY = 1.5               # mu of (169) at least this x |lam + dlam|_inf (170)
+QUAD = 0.01                 # a full step that cuts (165) by this factor is taken (Newton's quadratic phase)
+DROP = 2.0                  # a start still iterating with X above DROP x a converged start's X + 1 stops
+SOC = 3                     # the trials t = 2, 1, 1/2 get a second-order correction where none is taken (174)
 ARMIJO = 1e-4               # sufficient decrease of the merit (169)
 CURV = 1e-8                 # the step's least curvature, relative to the largest |diagonal| of H (168)
 TAU0 = 1e-4                 # the first regularisation, relative to it; then x 10
@@ -180,6 +185,22 @@ class KKT:
         s = min(1.0, max_step / big) if big > 0 else 1.0
         return dx * s, dl * s, base, q, s, tau
 
+    def least_norm(self, F: np.ndarray):
+        """-A^T (A A^T)^(-1) F with A = dF/dphi here (the free tangents' columns), (144); None where
+        singular or F not finite."""
+        if not np.all(np.isfinite(F)):
+            return None
+        v, r, c, size = self.entries()
+        n = len(self.fi)
+        sel = (r >= n) & (c < n)
+        A = sp.csr_matrix((v[sel], (r[sel] - n, c[sel])), shape=(size - n, n))
+        try:
+            y = spsolve((A @ A.T).tocsc() + 1e-14 * sp.identity(size - n, format="csc"), F)
+        except (RuntimeError, ValueError):
+            return None
+        d = -np.asarray(A.T @ np.asarray(y, float).ravel(), float).ravel()
+        return d if np.all(np.isfinite(d)) else None
+
     def multipliers(self):
         """The least-squares lam of (161) at these tangents: (A A^T) lam = A grad X (166)."""
         v, r, c, size = self.entries()
@@ -192,14 +213,42 @@ class KKT:
 
 
 def _merit(st, mu: float) -> float:
-    """The augmented Lagrangian (169): X - lam.F + (mu / 2) |F|^2 (inf at an infeasible state)."""
+    """The exact penalty (169): X + mu |F|_1 (inf at an infeasible state)."""
     if not math.isfinite(st.merit):
         return math.inf
-    return st.energy - float(st.lam @ st.F) + 0.5 * mu * float(st.F @ st.F)
+    return st.energy + mu * float(np.sum(np.abs(st.F)))
+
+
+def _choose(st, cand, ts, mu: float, D: float):
+    """The trial to take (an index of cand, steps ts) or None: the least merit (169) among those of
+    sufficient decrease; the full step where it cuts (165) by QUAD (Newton's quadratic phase); where
+    none decreases the merit (at its rounding level), the least (165) if it cuts it by LOCAL."""
+    m0 = _merit(st, mu)
+    ms = np.array([_merit(c, mu) for c in cand])
+    kk = np.array([c.merit for c in cand])              # |r|^2 + |F|^2 (165)
+    ok = ms <= m0 + ARMIJO * ts * D
+    full = np.flatnonzero(ts == 1.0)
+    if np.any(ok):
+        k = int(np.flatnonzero(ok)[np.argmin(ms[ok])])
+        if ts[k] < 1 and len(full) and kk[full[0]] < QUAD * st.merit:
+            k = int(full[0])
+        return k
+    k = int(np.argmin(kk))
+    return k if kk[k] < LOCAL * st.merit else None
+
+
+def _take(states, t, new, live, done, trace, mu, step):
+    new.its = states[t].its + 1
+    if trace is not None:
+        old = states[t]
+        trace.append((t, old.its, old.energy, old.fnorm, old.rnorm, mu, step))
+    states[t] = new
+    if not done(new):
+        live.append(t)
 
 
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
-             max_step: float = 0.2):
+             max_step: float = 0.2, trace: list | None = None):
     """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
     P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
     members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
@@ -237,12 +286,8 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
             if got is None:
                 continue
             dx, dl, base, q, s, _ = got
-            F2 = float(st.F @ st.F)
-            if F2 > 0:                 # (170): mu such that the step descends the merit
-                need = (base + 0.5 * max(q, 0.0)) / F2
-                if need > mus[t]:
-                    mus[t] = 2.0 * need
-            D = s * (base - mus[t] * F2)
+            mus[t] = max(mus[t], PENALTY * float(np.max(np.abs(st.lam + dl / s), initial=0.0)))   # (170)
+            D = s * (float(st.g @ dx) / s - mus[t] * float(np.sum(np.abs(st.F))))
             if not D < 0:
                 continue
             steps[t] = (dx, dl, D)
@@ -254,25 +299,43 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
         trial[:, fi] += np.concatenate([TRIALS[:, None] * steps[t][0][None] for t in who])
         vals, _, n = span_values(spec, be, trial, eps, np.repeat(cd[who], R, axis=0), STENCIL9)
         solved += n
-        live = []
+        live, soc = [], {}
         for i, t in enumerate(who):
             st, (dx, dl, D) = states[t], steps[t]
-            m0 = _merit(st, mus[t])
             cand = [KKT(spec, terms, trial[i * R + k], st.lam + TRIALS[k] * dl, [v[i * R + k] for v in vals], fi, eps)
                     for k in range(R)]
-            ms = np.array([_merit(c, mus[t]) for c in cand])
-            ok = ms <= m0 + ARMIJO * TRIALS * D                 # (169): sufficient decrease
-            if np.any(ok):
-                k = int(np.flatnonzero(ok)[np.argmin(ms[ok])])
-            else:                      # at rounding level of the merit: Newton's local phase, |r|^2 + |F|^2
-                kk = np.array([c.merit for c in cand])
-                k = int(np.argmin(kk))
-                if not kk[k] < LOCAL * st.merit:
-                    continue
-            cand[k].its = st.its + 1
-            states[t] = cand[k]
-            if not done(cand[k]):
-                live.append(t)
+            k = _choose(st, cand, TRIALS, mus[t], D)
+            if k is not None and TRIALS[k] >= 1:
+                _take(states, t, cand[k], live, done, trace, mus[t], TRIALS[k])
+                continue
+            # (174): the full step's constraints are off by their curvature (Maratos): correct it by the
+            # least-norm step back onto F = 0 at A(phi), -A^T (A A^T)^(-1) F(phi + t dphi), t = 2, 1, 1/4
+            fix = [(j, st.least_norm(cand[j].F)) for j in range(SOC) if math.isfinite(cand[j].merit)]
+            fix = [(j, c) for j, c in fix if c is not None]
+            if fix:
+                soc[t] = (cand, k, fix)
+            elif k is not None:
+                _take(states, t, cand[k], live, done, trace, mus[t], TRIALS[k])
+        if soc:
+            who2 = list(soc)
+            rows = [(t, j, c) for t in who2 for j, c in soc[t][2]]
+            trial = np.array([states[t].phi for t, _, _ in rows])
+            trial[:, fi] += np.array([TRIALS[j] * steps[t][0] + c for t, j, c in rows])
+            vals, _, n = span_values(spec, be, trial, eps, cd[[t for t, _, _ in rows]], STENCIL9)
+            solved += n
+            for t in who2:
+                st, (dx, dl, D) = states[t], steps[t]
+                cand, k, fix = soc[t]
+                mine = [i for i, (u, _, _) in enumerate(rows) if u == t]
+                more = [KKT(spec, terms, trial[i], st.lam + TRIALS[rows[i][1]] * dl, [v[i] for v in vals], fi, eps)
+                        for i in mine]
+                ts = np.concatenate([TRIALS, [TRIALS[rows[i][1]] for i in mine]])
+                k2 = _choose(st, cand + more, ts, mus[t], D)
+                if k2 is not None:
+                    _take(states, t, (cand + more)[k2], live, done, trace, mus[t], float(ts[k2]))
+        conv = [states[t].energy for t in range(T) if done(states[t])]
+        if conv:                       # a start converged: drop those whose X is far above it (173)
+            live = [t for t in live if not states[t].energy > DROP * min(conv) + 1.0]
         if not live:
             break
     for t in range(T):
@@ -334,10 +397,9 @@ def _free_end(spec, be, phi0: np.ndarray, tol: float):
     if not ok:
         its = max(st.its for st in states)
         return None, solved, f"{len(codes)} configurations, none converged ({its} iterations at most)"
-    paper = [st for st in ok if not np.any(st.codes >= TWO)]
-    best = min(paper or ok, key=lambda st: st.energy)
+    best = min(ok, key=lambda st: st.energy)            # (173): the least X of the converged configurations
     seen, visited = {tuple(best.codes)}, [best]
-    for _ in range(EDGE_ROUNDS if not paper else 0):       # (149): the edges at the solved tangents
+    for _ in range(EDGE_ROUNDS):                          # (149): the edges at the solved tangents
         c = np.array(best.codes, np.int64)
         for j in np.flatnonzero(c >= TWO):
             (e0,), (rev,) = two_parts([c[j]])

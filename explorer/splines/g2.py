@@ -118,18 +118,38 @@ def two_parts(code):
     return code & ((1 << 20) - 1), ((code >> 20) & 1).astype(bool)
 
 
-def _two_sided(spec, span, a, b, want):
+def _two_sided(spec, span, a, b, want, near=None):
     """The two-sided members of the flat problems (span, a, b) on codes want (>= TWO), host side:
-    (excess, c0, c1, u0, u1), excess inf where there is none."""
+    (excess, c0, c1, u0, u1, theta_I), excess inf where there is none.  near: the roots theta_I of
+    members at nearby tangents, followed by the secant method (explorer.splines.twolocal, (175))
+    where finite; the problems it does not converge on are solved in full."""
     from ..pipeline.twosided import span_members
     s0, s1 = spec.span_points()
     P = spec.points
     n, rev = two_parts(want)
-    m = span_members(P[s0[span], 0], P[s0[span], 1], a, P[s1[span], 0], P[s1[span], 1], b, spec.N[span],
-                     spec.alpha, n, rev)
-    f = m["found"]
-    return (np.where(f, np.maximum(m["excess"], 0.0), np.inf), np.where(f, m["c0"], 0.0), np.where(f, m["c1"], 0.0),
-            np.where(f, m["u0"], np.nan), np.where(f, m["u1"], np.nan))
+    args = lambda i: (P[s0[span[i]], 0], P[s0[span[i]], 1], a[i], P[s1[span[i]], 0], P[s1[span[i]], 1], b[i],  # noqa: E731
+                      spec.N[span[i]], spec.alpha, n[i], rev[i])
+    L = len(span)
+    f, ex, c0, c1, u0, u1 = np.zeros(L, bool), np.full(L, np.nan), np.zeros(L), np.zeros(L), np.full(L, np.nan), \
+        np.full(L, np.nan)
+    ti = np.full(L, np.nan)
+    full = np.arange(L)
+    if near is not None:
+        from .twolocal import near_members
+        idx = np.flatnonzero(np.isfinite(near))
+        m = near_members(*args(idx), near[idx])
+        got = idx[m["found"]]
+        k = m["found"]
+        f[got], ex[got], c0[got], c1[got], u0[got], u1[got] = True, m["excess"][k], m["c0"][k], m["c1"][k], \
+            m["u0"][k], m["u1"][k]
+        full = np.flatnonzero(~f)
+    if len(full):
+        m = span_members(*args(full))
+        f[full], ex[full], c0[full], c1[full], u0[full], u1[full] = m["found"], m["excess"], m["c0"], m["c1"], \
+            m["u0"], m["u1"]
+        ti[full] = m["theta_i"]
+    return (np.where(f, np.maximum(ex, 0.0), np.inf), np.where(f, c0, 0.0), np.where(f, c1, 0.0),
+            np.where(f, u0, np.nan), np.where(f, u1, np.nan), np.where(f, ti, np.nan))
 
 
 def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.ndarray = STENCIL):
@@ -154,10 +174,18 @@ def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.
         if len(pp):
             got = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span[pp], a[pp], b[pp], be, want[pp])
             ex[pp], c0[pp], c1[pp], code[pp], u0[pp], u1[pp] = got[0], got[1], got[2], got[4], got[5], got[6]
-        tt = np.flatnonzero(two)
+        S = len(stencil)
+        tt = np.flatnonzero(two & (np.arange(len(span)) % S == 0))      # the centres: in full
         if len(tt):
-            ex[tt], c0[tt], c1[tt], u0[tt], u1[tt] = _two_sided(spec, span[tt], a[tt], b[tt], want[tt])
+            ex[tt], c0[tt], c1[tt], u0[tt], u1[tt], ti = _two_sided(spec, span[tt], a[tt], b[tt], want[tt])
             code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
+            root = np.full(len(span) // S, np.nan)
+            root[tt // S] = ti
+            tt = np.flatnonzero(two & (np.arange(len(span)) % S != 0))  # the stencil: from its centre's root (175)
+            if len(tt):
+                ex[tt], c0[tt], c1[tt], u0[tt], u1[tt], _ = _two_sided(spec, span[tt], a[tt], b[tt], want[tt],
+                                                                       near=root[tt // S])
+                code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
     S = len(stencil)
     vals = [v.reshape(T, K, S) for v in (ex, c0, c1, u0, u1)]
     return vals, code.reshape(T, K, S), len(span)

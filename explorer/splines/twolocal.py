@@ -1,0 +1,92 @@
+"""Two-sided S members at tangents near a solved one: the root of (106) followed by the secant
+method from the solved member's theta_I instead of bracketed on a grid (docs/spline.md (175)).
+
+The G2 polish and the direct solve need a two-sided span (docs/two_sided_s.md (97)-(112)) at its
+tangents and at a stencil of neighbours 1e-7 .. 2e-4 rad away (finite differences).  At a fixed
+inflection edge n the member is the root theta_I of G(theta_I; theta0, theta1) = 0 (106), simple
+where the polish works (147), so a neighbour's root lies within O(|d theta|) of the centre's:
+
+    theta_(k+1) = theta_k - G(theta_k) (theta_k - theta_(k-1)) / (G(theta_k) - G(theta_(k-1))),
+    theta_0 = theta_I(centre),  theta_1 = theta_0 + 1e-7                                       (175)
+
+converges superlinearly in 4-6 evaluations of (106) (N + 1 terms each) where the bracketing of
+explorer.theory.two_sided_batch.members_at evaluates it at 32 grid points and refines every
+bracket (some 50 evaluations).  The root followed is the centre's continuation: the member whose
+end curvatures are differentiated.  Where the secant does not converge to an admissible root
+(111) the caller solves the neighbour in full (`span_members`).  Columns as span_members'.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model import forms
+from ..model.problem import frames_of
+from ..theory import two_sided_batch as tsb
+from ..theory.two_sided import delta_star, offset_floor
+
+SECANT = 10                 # secant steps at most (175)
+ROOT_TOL = 4e-16            # |step| / (1 + |theta|) at which the root is taken (two_sided_batch.TOL)
+FIRST = 1e-7                # the secant's second point, radians from the centre's root
+
+
+def _secant(t0, t1, p, N: int, n, dbar, ti):
+    """(175) for the pairs (1-d arrays, one N) from the roots ti: (theta_I, converged)."""
+    g = lambda x, s: tsb._sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], x[:, None])[:, 0]  # noqa: E731
+    every = np.arange(len(ti))
+    x0, x1 = ti.copy(), ti + FIRST
+    f0, f1 = g(x0, every), g(x1, every)
+    done = np.zeros(len(ti), bool)
+    for _ in range(SECANT):
+        live = np.flatnonzero(~done & np.isfinite(f0) & np.isfinite(f1) & (f1 != f0))
+        done[np.flatnonzero(f1 == 0)] = True
+        if not len(live):
+            break
+        with np.errstate(all="ignore"):
+            x2 = x1[live] - f1[live] * (x1[live] - x0[live]) / (f1[live] - f0[live])
+        step = np.abs(x2 - x1[live])
+        x0[live], f0[live] = x1[live], f1[live]
+        x1[live] = x2
+        f1[live] = g(x2, live)
+        done[live[step <= ROOT_TOL * (1 + np.abs(x2))]] = True
+    return x1, done & np.isfinite(x1)
+
+
+def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i) -> dict:
+    """The two-sided member of G1 problems (world frame, arrays, as
+    explorer.pipeline.twosided.span_members) at edge n, its root of (106) followed from theta_i
+    (the solved member's at nearby tangents, chord frame): found, excess, c0, c1, u0, u1."""
+    x0, y0, t0, x1, y1, t1, theta_i = (np.atleast_1d(np.asarray(v, np.float64)) for v in (x0, y0, t0, x1, y1, t1,
+                                                                                          theta_i))
+    P = len(x0)
+    N = np.broadcast_to(np.asarray(N, np.int64), (P,))
+    n = np.broadcast_to(np.asarray(n, np.int64), (P,))
+    rev = np.broadcast_to(np.asarray(reverse, bool), (P,))
+    fr = frames_of(np.where(rev, x1, x0), np.where(rev, y1, y0), np.where(rev, t1 + math.pi, t0),
+                   np.where(rev, x0, x1), np.where(rev, y0, y1), np.where(rev, t0 + math.pi, t1))
+    ns = np.where(rev, N - n, n)
+    al = float(alpha)
+    p = np.full(P, forms.p_of(al - 1.0))
+    out = dict(found=np.zeros(P, bool), excess=np.full(P, np.nan), c0=np.zeros(P), c1=np.zeros(P),
+               u0=np.full(P, np.nan), u1=np.full(P, np.nan))
+    for Nv in np.unique(N):
+        g = np.flatnonzero((N == Nv) & (ns >= 1) & (ns <= Nv - 1) & np.isfinite(theta_i))
+        if not len(g):
+            continue
+        db = np.full(len(g), max(delta_star(al), float(offset_floor(p[0], int(Nv)))))
+        th, ok = _secant(fr.theta0[g], fr.theta1[g], p[g], int(Nv), ns[g], db, theta_i[g])
+        m = tsb._members(fr.theta0[g], fr.theta1[g], p[g], int(Nv), ns[g], db, th)
+        sg = np.where(fr.mirror[g], -1.0, 1.0)
+        with np.errstate(all="ignore"):
+            qs, qe = m["q0"] * fr.ell[g], m["qN"] * fr.ell[g]
+            cs = -sg * 2.0 * np.tan(0.5 * m["kappa_l"]) / qs              # as span_members, (97)/(98)
+            ce = sg * 2.0 * np.tan(0.5 * m["kappa_r"]) / qe
+            us = (np.abs(ns[g] - 1) + m["delta_l"]) / (ns[g] + m["delta_l"])
+            ue = (np.abs(Nv - ns[g] - 1) + m["delta_r"]) / (Nv - ns[g] + m["delta_r"])
+        r = rev[g]
+        out["found"][g] = ok & m["ok"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= forms.MIN_SEGMENT)
+        out["excess"][g] = m["excess"]
+        out["c0"][g], out["c1"][g] = np.where(r, -ce, cs), np.where(r, -cs, ce)
+        out["u0"][g], out["u1"][g] = np.where(r, ue, us), np.where(r, us, ue)
+    return out
