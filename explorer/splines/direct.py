@@ -355,7 +355,7 @@ def configurations(spec, st) -> np.ndarray:
     from ..pipeline.solve import SHAPE_S
     K = spec.span_count
     base = np.asarray(st.codes, np.int64)
-    spans = [j for j in range(K) if 0 <= base[j] < TWO and (base[j] >> 40) == SHAPE_S]
+    spans = [j for j in range(K) if (0 <= base[j] < TWO and (base[j] >> 40) == SHAPE_S) or base[j] < 0]
     joints = range(spec.point_count) if spec.closed else range(1, spec.point_count - 1)
     choices = [[(j, False), (j, True)] for j in spans]
     for p in joints:
@@ -381,22 +381,26 @@ def configurations(spec, st) -> np.ndarray:
     return np.array(out), solved
 
 
-def _free_end(spec, be, phi0: np.ndarray, tol: float):
-    """(160) at free ends from phi0 (docs/spline.md (171)-(174)): the Lagrange solve from every
-    configuration at once; a paper state that converges is taken, else the two-sided one of least
-    X, whose edges then follow (149) (EDGE_ROUNDS).  (state or None, problems, note)."""
-    (st0,), solved = probe(spec, be, phi0[None], 1e-7, spec.ends)
-    if not math.isfinite(st0.energy):
-        return None, solved, "a span infeasible at the start"
-    st0.phi = phi0
-    codes, m = configurations(spec, st0)
-    solved += m
-    states, n = lagrange(spec, be, np.repeat(phi0[None], len(codes), axis=0), codes, tol)
-    solved += n
-    ok = [st for st in states if _converged(st, tol)]
-    if not ok:
-        its = max(st.its for st in states)
-        return None, solved, f"{len(codes)} configurations, none converged ({its} iterations at most)"
+def _free_end(spec, be, starts, tol: float):
+    """(160) at free ends (docs/spline.md (171)-(174)): from each start in turn (the cubic
+    spline's tangents, then the circle's) until one converges, the Lagrange solve from every
+    configuration at once; the converged state of least X, whose two-sided edges then follow
+    (149) (EDGE_ROUNDS).  (state or None, problems, note)."""
+    solved, why = 0, []
+    for phi0 in starts:
+        (st0,), n = probe(spec, be, phi0[None], 1e-7, spec.ends)
+        solved += n
+        st0.phi = phi0
+        codes, m = configurations(spec, st0)
+        solved += m
+        states, n = lagrange(spec, be, np.repeat(phi0[None], len(codes), axis=0), codes, tol)
+        solved += n
+        ok = [st for st in states if _converged(st, tol)]
+        if ok:
+            break
+        why.append(f"{len(codes)} configurations, none converged ({max(st.its for st in states)} iterations at most)")
+    else:
+        return None, solved, "; ".join(why)
     best = min(ok, key=lambda st: st.energy)            # (173): the least X of the converged configurations
     seen, visited = {tuple(best.codes)}, [best]
     for _ in range(EDGE_ROUNDS):                          # (149): the edges at the solved tangents
@@ -407,6 +411,8 @@ def _free_end(spec, be, phi0: np.ndarray, tol: float):
             solved += m
             if e is not None:
                 c[j] = two_code(e, bool(rev))
+        if np.array_equal(c, best.codes):
+            break
         if tuple(c) in seen:           # (149) cycles between edges: the least X of the states seen
             best = min(visited, key=lambda st: st.energy)
             break
@@ -428,19 +434,24 @@ def _converged(st, tol: float) -> bool:
 
 
 def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None = None):
-    """The G2 state from the start phi0 (a free end: from phi_free where given, the cubic
-    spline's tangents by default): (tangents, codes, |F|, problems, note, converged)."""
+    """The G2 state from the start phi0 (a free end: from phi_free, the cubic spline's tangents,
+    and then from phi0 where given): (tangents, codes, |F|, problems, note, converged)."""
     free = np.ones(spec.point_count, bool)
     free[list(spec.fixed)] = False
     m = Terms(spec).m
     if np.count_nonzero(free) <= m:                     # square (or fixed beyond it): the polish from phi0
         phi, codes, res, solved, note = stage(spec, be, phi0, tol)
+        if not (codes is not None and res <= tol) and phi_free is not None:     # then from the cubic's (171)
+            phi2, codes2, res2, n, note2 = stage(spec, be, phi_free, tol)
+            solved += n
+            if codes2 is not None and res2 <= tol:
+                phi, codes, res, note = phi2, codes2, res2, " (from the cubic spline's tangents)" + note2
         return phi, codes, res, solved, "direct G2 (square)" + note, codes is not None and res <= tol
     if spec.inflection or spec.weight != DEFAULT_WEIGHT:
         # the grid + polish's free end depends on w (167) and on the inflection term: theirs stands
         return phi0, None, math.inf, 0, "direct G2: a free end with w or the inflection term set", False
-    start = phi_free if phi_free is not None else phi0
-    st, solved, why = _free_end(spec, be, start, tol)
+    starts = [phi0] if phi_free is None else [phi_free, phi0]
+    st, solved, why = _free_end(spec, be, starts, tol)
     if st is None:
         return phi0, None, math.inf, solved, f"direct G2: {why}", False
     note = (f"direct G2 (Lagrange, {st.its} iterations, {why}): |F| = {st.fnorm:.2g}, "
