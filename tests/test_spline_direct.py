@@ -91,3 +91,50 @@ def test_where_direct_does_not_converge_the_grid_result_stands():
     g = solve(spec, be, SearchOptions(search="grid", max_levels=8, first_levels=4, stage_levels=2))
     assert "direct G2 not converged" in d.stop_reason
     assert np.array_equal(d.tangents, g.tangents) and d.energy == g.energy
+
+
+def test_the_secant_roots_are_the_bracketed_ones():
+    """(175): the two-sided members at tangents 1e-7 .. 2e-4 rad from a solved one, their root of
+    (106) followed by the secant method from the solved root, equal span_members' (the bracketed
+    roots) to rounding, forward and reversed."""
+    from explorer.pipeline.twosided import span_members
+    from explorer.splines.twolocal import near_members
+    spec, _ = explorer.splines.bench_case()
+    from explorer.splines.g2 import edge_choice
+    from explorer.splines.tangents import cubic_tangents
+    P, j = spec.points, 4                               # span 4 of the wave: the data inflect
+    phi = cubic_tangents(P)
+    t0, t1 = phi[j], phi[j + 1]
+    d = np.array([0.0, 1e-7, -2e-4, 1e-4, 2e-4])
+    cases = [(n, rev) for rev in (True, False) for n in [edge_choice(spec, phi, j, rev)[0]] if n is not None]
+    assert cases
+    for n, rev in cases + [(cases[0][0] + 2, cases[0][1])]:
+        c = span_members([P[j, 0]], [P[j, 1]], [t0], [P[j + 1, 0]], [P[j + 1, 1]], [t1], 39, -1.0, [n], [rev])
+        assert c["found"][0]
+        k = len(d)
+        a, b = t0 + d, t1 - d[::-1]
+        full = span_members(np.full(k, P[j, 0]), np.full(k, P[j, 1]), a, np.full(k, P[j + 1, 0]), np.full(k, P[j + 1, 1]),
+                            b, 39, -1.0, np.full(k, n), np.full(k, rev))
+        near = near_members(np.full(k, P[j, 0]), np.full(k, P[j, 1]), a, np.full(k, P[j + 1, 0]),
+                            np.full(k, P[j + 1, 1]), b, 39, -1.0, np.full(k, n), np.full(k, rev),
+                            np.full(k, c["theta_i"][0]))
+        f = full["found"]
+        assert np.array_equal(near["found"], f) and np.count_nonzero(f) >= 3      # beside a branch's edge: both none
+        for key in ("excess", "c0", "c1", "u0", "u1"):
+            assert np.allclose(near[key][f], full[key][f], rtol=1e-12, atol=1e-14), key
+
+
+def test_the_cubic_start():
+    """(171): the natural cubic spline's tangents: a straight row gives its direction, a row
+    symmetric about the y axis mirrored tangents, a closed row the periodic spline's (a regular
+    polygon: the circle's tangents by symmetry)."""
+    from explorer.splines.tangents import cubic_tangents
+    line = np.stack([np.linspace(0, 3, 5), 0.5 * np.linspace(0, 3, 5)], 1)
+    assert np.allclose(cubic_tangents(line), np.arctan2(0.5, 1.0))
+    x = np.array([-2.0, -1.2, 0.0, 1.2, 2.0])
+    phi = cubic_tangents(np.stack([x, 0.3 * x * x], 1))
+    assert np.allclose(phi, -phi[::-1] + 0.0, atol=1e-12) or np.allclose(np.cos(phi), np.cos(phi[::-1]))
+    assert angle_diff(phi, -phi[::-1]) <= 1e-12
+    t = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    ring = np.stack([np.cos(t), np.sin(t)], 1)
+    assert angle_diff(cubic_tangents(ring, closed=True), t + np.pi / 2) <= 1e-12

@@ -446,6 +446,12 @@ def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None =
             solved += n
             if codes2 is not None and res2 <= tol:
                 phi, codes, res, note = phi2, codes2, res2, " (from the cubic spline's tangents)" + note2
+        if not (codes is not None and res <= tol):          # then (163) with (172)'s configurations (176)
+            st, n, why = _free_end(spec, be, [phi_free, phi0] if phi_free is not None else [phi0], tol)
+            solved += n
+            if st is not None:
+                return st.phi, st.codes, st.fnorm, solved, f"direct G2 (square, Newton (163), {st.its} iterations, " \
+                    f"{why}): |F| = {st.fnorm:.2g}", True
         return phi, codes, res, solved, "direct G2 (square)" + note, codes is not None and res <= tol
     if spec.inflection or spec.weight != DEFAULT_WEIGHT:
         # the grid + polish's free end depends on w (167) and on the inflection term: theirs stands
