@@ -77,20 +77,53 @@ def test_the_default_equals_the_grid_where_direct_converges():
 
 
 def test_where_direct_does_not_converge_the_grid_result_stands():
-    """A row whose free-end G2 state needs two-sided S spans (the sine row of issue 26 at N = 24,
-    free ends): the Lagrange step on the paper's members stops; the default call is then the
-    grid search + polish, bitwise, and says so."""
+    """A row whose free-end G2 state needs two-sided S spans where there are none (the sine row
+    of issue 26 at alpha = 0.5: no delta* (109), docs/two_sided_s.md): the Lagrange solve on the
+    paper's members does not converge; the default call is then the grid search + polish,
+    bitwise, and says so."""
     x = np.arange(10.0)
     pts = np.stack([x, 0.8 * np.sin(0.45 * x)], 1)
-    spec = SplineSpec.make(pts, alpha=-1.0, N=24)
+    spec = SplineSpec.make(pts, alpha=0.5, N=24)
     be = get_backend(FAST)
-    (st0,), _ = probe(spec, be, start_tangents(spec, "circle")[None], 1e-7, spec.ends)
-    st, its, _ = lagrange(spec, be, start_tangents(spec, "circle"), st0.codes, 1e-9, max_iter=8)
-    assert not (st.fnorm <= 1e-9)
-    d = solve(spec, be, SearchOptions(max_levels=8, first_levels=4, stage_levels=2))
-    g = solve(spec, be, SearchOptions(search="grid", max_levels=8, first_levels=4, stage_levels=2))
+    opt = dict(max_levels=8, first_levels=4, stage_levels=2)
+    d = solve(spec, be, SearchOptions(**opt))
+    g = solve(spec, be, SearchOptions(search="grid", **opt))
     assert "direct G2 not converged" in d.stop_reason
     assert np.array_equal(d.tangents, g.tangents) and d.energy == g.energy
+
+
+def test_the_wave_reaches_a_lower_G2_state_than_the_grid():
+    """The bench wave, free ends (docs/spline.md (171)-(176)): the default call converges
+    directly (one two-sided S span) to a G2 state whose J is below the grid search + polish's
+    (today's 124.24: three two-sided spans) - checked against that route here -; at it the
+    Lagrange residuals (161)/(162), evaluated afresh, vanish, the joints' jumps are at rounding,
+    and clamping either end tangent 2e-3 rad off it (the rest polished on the same branches)
+    raises X: a constrained minimum, not a saddle."""
+    from explorer.splines.g2 import TWO, polish
+    spec, _ = explorer.splines.bench_case()
+    be = get_backend(FAST)
+    d = solve(spec, be)
+    assert d.stop_reason.startswith("direct G2 (Lagrange"), d.stop_reason
+    assert d.max_relative_jump() <= 1e-12 and d.g2_residual <= 1e-9
+    g = solve(spec, be, SearchOptions(search="grid"))
+    assert g.max_relative_jump() <= 1e-9
+    assert d.energy < g.energy
+    phi, codes, res, solved, note, ok = direct(spec, be, start_tangents(spec, "circle"), 1e-9,
+                                               explorer.splines.tangents.cubic_tangents(spec.points))
+    assert ok and np.array_equal(phi, d.tangents)
+    assert np.count_nonzero(codes >= TWO) == 1
+    st, its, _ = lagrange(spec, be, phi, codes, 1e-9, max_iter=0)
+    assert st.fnorm <= 1e-12 and st.rnorm <= 1e-8
+    for end in (0, spec.point_count - 1):
+        for off in (-2e-3, 2e-3):
+            fixed = {0: float(phi[0]), spec.point_count - 1: float(phi[-1])}
+            fixed[end] += off
+            clamped = SplineSpec.make(spec.points, alpha=spec.alpha, N=spec.N, fixed=fixed, ends="clamped")
+            start = phi.copy()
+            start[end] += off
+            (q,), _ = polish(clamped, be, start[None], clamped.ends, codes=codes[None], tol=1e-12)
+            assert q.norm <= 1e-9
+            assert q.energy > st.energy
 
 
 def test_the_secant_roots_are_the_bracketed_ones():

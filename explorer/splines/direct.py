@@ -354,7 +354,10 @@ def configurations(spec, st) -> np.ndarray:
     import itertools
     from ..pipeline.solve import SHAPE_S
     K = spec.span_count
+    from ..theory.inflecting import has_smooth_s
     base = np.asarray(st.codes, np.int64)
+    if not has_smooth_s(spec.alpha):    # no delta* (109)/(109'): no two-sided S-dLAC for 0 <= alpha <= 1
+        return base[None], 0
     spans = [j for j in range(K) if (0 <= base[j] < TWO and (base[j] >> 40) == SHAPE_S) or base[j] < 0]
     joints = range(spec.point_count) if spec.closed else range(1, spec.point_count - 1)
     choices = [[(j, False), (j, True)] for j in spans]
