@@ -255,9 +255,12 @@ def test_no_feasible_span_names_the_span():
     with pytest.raises(DLACError, match=r"span 1 \(point 1 -> point 2\): no feasible S-shaped dLAC"):
         explorer.spline([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], alpha=-1.0, N=2, fixed={0: -0.3, 1: 0.3, 2: 0.3},
                         backend=FAST)
+    zigzag = dict(alpha=-1.0, N=2, start_tangent=0.0, end_tangent=0.0, backend=FAST, window=0.05)
     with pytest.raises(DLACError, match=r"span 0 \(point 0 -> point 1\): no feasible dLAC at any candidate"):
-        explorer.spline([[0.0, 0.0], [1.0, 0.4], [2.0, -0.4], [3.0, 0.4]], alpha=-1.0, N=2,
-                        start_tangent=0.0, end_tangent=0.0, backend=FAST, window=0.05)
+        explorer.spline([[0.0, 0.0], [1.0, 0.4], [2.0, -0.4], [3.0, 0.4]], search="grid", **zigzag)
+    # the default's last chance (docs/spline.md (176)) makes every span two-sided (n = 1): a G2 spline
+    r = explorer.spline([[0.0, 0.0], [1.0, 0.4], [2.0, -0.4], [3.0, 0.4]], **zigzag)
+    assert all(sp.two_sided for sp in r.spans) and r.max_relative_jump() <= 1e-12
 
 
 def test_api_results_and_bench_case():

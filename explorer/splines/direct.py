@@ -48,6 +48,7 @@ CURV = 1e-8                 # the step's least curvature, relative to the larges
 TAU0 = 1e-4                 # the first regularisation, relative to it; then x 10
 LOCAL = 0.81                # ... or, where no trial decreases it, one that cuts |r|^2 + |F|^2 by this factor (165)
 FTIGHT = 1e-3               # |F| <= this x g2_tol ends the solve (one Newton step past g2_tol: jumps at rounding)
+FEW = 4                     # beyond this many choices only the least-excess configuration (long rows)
 CONFIGS = 8                 # free-end configurations (172) at most
 EDGE_ROUNDS = 3             # re-solves after (149) moved a two-sided edge
 TAUS = 12                   # regularisations tried at most
@@ -345,16 +346,46 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     return states, solved
 
 
-def configurations(spec, st) -> np.ndarray:
+def _edges(spec, phi: np.ndarray, pairs: list):
+    """(112)'s edge for each (span, reverse) of pairs at the tangents phi, every n = 1 .. N - 1 in
+    one host batch (as g2.edge_choice without a window): (n or -1, the member's excess there
+    (inf: none)) per pair, and the problems solved."""
+    from ..pipeline.twosided import span_members
+    if not pairs:
+        return np.zeros(0, np.int64), np.zeros(0), 0
+    s0, s1 = spec.span_points()
+    P = spec.points
+    j = np.array([q[0] for q in pairs], np.int64)
+    rev = np.array([q[1] for q in pairs], bool)
+    cnt = spec.N[j] - 1
+    row = np.repeat(np.arange(len(pairs)), cnt)
+    n = 1 + np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    jj = j[row]
+    m = span_members(P[s0[jj], 0], P[s0[jj], 1], phi[s0[jj]], P[s1[jj], 0], P[s1[jj], 1], phi[s1[jj]], spec.N[jj],
+                     spec.alpha, n, rev[row])
+    with np.errstate(all="ignore"):
+        key = np.where(m["found"], np.abs(np.log(m["kappa_r"] / m["kappa_l"])), np.inf)
+    key = np.where(np.isfinite(key), key, np.inf)
+    order = np.lexsort((n, key, row))                   # per pair: the least key, ties the smaller n
+    first = order[np.r_[True, row[order][1:] != row[order][:-1]]]
+    edge, excess = np.full(len(pairs), -1, np.int64), np.full(len(pairs), np.inf)
+    hit = first[np.isfinite(key[first])]
+    edge[row[hit]], excess[row[hit]] = n[hit], m["excess"][hit]
+    return edge, excess, len(row)
+
+
+def configurations(spec, st) -> tuple[np.ndarray, int]:
     """The branch codes to start the free-end solve from at a start state st (its paper members'
-    codes, .codes / .c0 / .c1): the paper members themselves, and (172) with two-sided S spans
-    where the data inflect - every S span, and at a joint whose curvatures change sign (148) the
-    span into it or the one out of it - each such span forward and reversed (146), its edge n
-    (112)'s choice at the start (g2.edge_choice).  (T, K), the paper's first; at most CONFIGS."""
+    codes, .codes / .c0 / .c1, at .phi), (172): the paper members themselves, and with two-sided
+    S spans where the data inflect - every S span and every span without a member there, and at
+    a joint whose curvatures change sign (148) the span into it or the one out of it - each such
+    span forward or reversed (146), its edge n (112)'s choice at the start.  Every combination
+    while they are fewer than CONFIGS; beyond, first the one of least excess at each choice, then
+    (at most FEW choices) the others in order, CONFIGS in all.  ((T, K) codes, the paper's first; problems solved on the host)."""
     import itertools
     from ..pipeline.solve import SHAPE_S
-    K = spec.span_count
     from ..theory.inflecting import has_smooth_s
+    K = spec.span_count
     base = np.asarray(st.codes, np.int64)
     if not has_smooth_s(spec.alpha):    # no delta* (109)/(109'): no two-sided S-dLAC for 0 <= alpha <= 1
         return base[None], 0
@@ -364,21 +395,23 @@ def configurations(spec, st) -> np.ndarray:
     for p in joints:
         into, out = (p - 1) % K, p % K
         if st.c1[into] * st.c0[out] < 0 and into not in spans and out not in spans:
-            choices.append([(into, False), (out, True)] + [(into, True), (out, False)])
-    out, edges, solved = [base], {}, 0
-    for combo in itertools.product(*choices):
+            choices.append([(into, False), (out, True), (into, True), (out, False)])
+    pairs = sorted({q for ch in choices for q in ch})
+    edge, excess, solved = _edges(spec, st.phi, pairs)
+    at = {q: (int(e), float(x)) for q, e, x in zip(pairs, edge, excess)}
+    choices = [[q for q in ch if at[q][0] > 0] for ch in choices]
+    choices = [ch for ch in choices if ch]
+    combos = itertools.product(*choices)
+    if math.prod(len(ch) for ch in choices) > CONFIGS - 1:   # first the least excess at every choice
+        greedy = [min(ch, key=lambda q: at[q][1]) for ch in choices]
+        combos = itertools.chain([greedy], combos if len(choices) <= FEW else [])
+    out = [base]
+    for combo in combos:
         c = base.copy()
         for j, rev in combo:
-            if (j, rev) not in edges:
-                edges[(j, rev)], m = edge_choice(spec, st.phi, j, rev)
-                solved += m
-            e = edges[(j, rev)]
-            if e is None:
-                break
-            c[j] = two_code(e, rev)
-        else:
-            if not any(np.array_equal(c, o) for o in out):
-                out.append(c)
+            c[j] = two_code(at[(j, rev)][0], rev)
+        if not any(np.array_equal(c, o) for o in out):
+            out.append(c)
         if len(out) >= CONFIGS:
             break
     return np.array(out), solved
