@@ -30,7 +30,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from ..model.splinespec import DEFAULT_WEIGHT
-from .g2 import TWO, edge_choice, probe, span_values, stage, two_code, two_parts
+from .g2 import TWO, polish, probe, span_values, stage, two_code, two_parts
 
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
                      [2, 0], [-2, 0], [0, 2], [0, -2]], float)     # the 3 x 3 stencil and +-2 on the axes
@@ -441,12 +441,11 @@ def _free_end(spec, be, starts, tol: float):
     seen, visited = {tuple(best.codes)}, [best]
     for _ in range(EDGE_ROUNDS):                          # (149): the edges at the solved tangents
         c = np.array(best.codes, np.int64)
-        for j in np.flatnonzero(c >= TWO):
-            (e0,), (rev,) = two_parts([c[j]])
-            e, m = edge_choice(spec, best.phi, int(j), bool(rev), around=int(e0))
-            solved += m
-            if e is not None:
-                c[j] = two_code(e, bool(rev))
+        two = np.flatnonzero(c >= TWO)
+        _, rev = two_parts(c[two])
+        e, _, m = _edges(spec, best.phi, list(zip(two.tolist(), rev.tolist())))   # one host batch
+        solved += m
+        c[two[e > 0]] = TWO + (rev[e > 0].astype(np.int64) << 20) + e[e > 0]      # two_code, vectorised
         if np.array_equal(c, best.codes):
             break
         if tuple(c) in seen:           # (149) cycles between edges: the least X of the states seen
@@ -482,6 +481,12 @@ def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None =
             solved += n
             if codes2 is not None and res2 <= tol:
                 phi, codes, res, note = phi2, codes2, res2, " (from the cubic spline's tangents)" + note2
+        if codes is not None and FTIGHT * tol < res <= tol:  # one Newton step more: the jumps at rounding
+            (st,), n = polish(spec, be, phi[None], spec.ends, codes=np.asarray(codes)[None], tol=FTIGHT * tol,
+                              max_iter=2)
+            solved += n
+            if st.norm < res:
+                phi, res = st.phi, st.norm
         if not (codes is not None and res <= tol):          # then (163) with (172)'s configurations (176)
             st, n, why = _free_end(spec, be, [phi_free, phi0] if phi_free is not None else [phi0], tol)
             solved += n
