@@ -346,10 +346,11 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     return states, solved
 
 
-def _edges(spec, phi: np.ndarray, pairs: list):
+def _edges(spec, phi: np.ndarray, pairs: list, stencil: bool = False):
     """(112)'s edge for each (span, reverse) of pairs at the tangents phi, every n = 1 .. N - 1 in
     one host batch (as g2.edge_choice without a window): (n or -1, the member's excess there
-    (inf: none)) per pair, and the problems solved."""
+    (inf: none; with stencil also where the member is missing at one of the 13 stencil points
+    around phi)) per pair, and the problems solved."""
     from ..pipeline.twosided import span_members
     if not pairs:
         return np.zeros(0, np.int64), np.zeros(0), 0
@@ -371,7 +372,18 @@ def _edges(spec, phi: np.ndarray, pairs: list):
     edge, excess = np.full(len(pairs), -1, np.int64), np.full(len(pairs), np.inf)
     hit = first[np.isfinite(key[first])]
     edge[row[hit]], excess[row[hit]] = n[hit], m["excess"][hit]
-    return edge, excess, len(row)
+    solved = len(row)
+    if stencil:                         # a member the Lagrange solve can start from: one at all 13 points (164)
+        g = np.flatnonzero(edge > 0)
+        S = len(STENCIL9)
+        jj, rr = np.repeat(j[g], S), np.repeat(rev[g], S)
+        da, db = np.tile(EPS * STENCIL9[:, 0], len(g)), np.tile(EPS * STENCIL9[:, 1], len(g))
+        m = span_members(P[s0[jj], 0], P[s0[jj], 1], phi[s0[jj]] + da, P[s1[jj], 0], P[s1[jj], 1], phi[s1[jj]] + db,
+                         spec.N[jj], spec.alpha, np.repeat(edge[g], S), rr)
+        solved += len(jj)
+        whole = np.all(m["found"].reshape(len(g), S), axis=1)
+        excess[g[~whole]] = np.inf
+    return edge, excess, solved
 
 
 def configurations(spec, st) -> tuple[np.ndarray, int]:
@@ -379,7 +391,8 @@ def configurations(spec, st) -> tuple[np.ndarray, int]:
     codes, .codes / .c0 / .c1, at .phi), (172): the paper members themselves, and with two-sided
     S spans where the data inflect - every S span and every span without a member there, and at
     a joint whose curvatures change sign (148) the span into it or the one out of it - each such
-    span forward or reversed (146), its edge n (112)'s choice at the start.  Every combination
+    span forward or reversed (146), its edge n (112)'s choice at the start, where that member
+    exists at the whole stencil (164) (else the Lagrange solve cannot start).  Every combination
     while they are fewer than CONFIGS; beyond, first the one of least excess at each choice, then
     (at most FEW choices) the others in order, CONFIGS in all.  ((T, K) codes, the paper's first; problems solved on the host)."""
     import itertools
@@ -397,9 +410,9 @@ def configurations(spec, st) -> tuple[np.ndarray, int]:
         if st.c1[into] * st.c0[out] < 0 and into not in spans and out not in spans:
             choices.append([(into, False), (out, True), (into, True), (out, False)])
     pairs = sorted({q for ch in choices for q in ch})
-    edge, excess, solved = _edges(spec, st.phi, pairs)
+    edge, excess, solved = _edges(spec, st.phi, pairs, stencil=True)
     at = {q: (int(e), float(x)) for q, e, x in zip(pairs, edge, excess)}
-    choices = [[q for q in ch if at[q][0] > 0] for ch in choices]
+    choices = [[q for q in ch if math.isfinite(at[q][1])] for ch in choices]
     choices = [ch for ch in choices if ch]
     combos = itertools.product(*choices)
     if math.prod(len(ch) for ch in choices) > CONFIGS - 1:   # first the least excess at every choice
