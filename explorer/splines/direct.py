@@ -432,13 +432,16 @@ def configurations(spec, st) -> tuple[np.ndarray, int]:
 
 def _free_end(spec, be, starts, tol: float):
     """(160) at free ends (docs/spline.md (171)-(174)): from each start in turn (the cubic
-    spline's tangents, then the circle's) until one converges, the Lagrange solve from every
+    spline's tangents, then the circle's; the circle's first where its members are all C and no
+    joint's curvatures change sign, (171)) until one converges, the Lagrange solve from every
     configuration at once; the converged state of least X, whose two-sided edges then follow
     (149) (EDGE_ROUNDS).  (state or None, problems, note)."""
     solved, why = 0, []
-    for phi0 in starts:
-        (st0,), n = probe(spec, be, phi0[None], 1e-7, spec.ends)
-        solved += n
+    probes, n = probe(spec, be, np.array(starts), 1e-7, spec.ends)      # every start's members, one batch
+    solved += n
+    if len(starts) > 1 and _plain(spec, probes[-1]):    # the last start (the circle's) sees no inflection: first
+        starts, probes = starts[::-1], probes[::-1]
+    for phi0, st0 in zip(starts, probes):
         st0.phi = phi0
         codes, m = configurations(spec, st0)
         solved += m
@@ -475,6 +478,18 @@ def _free_end(spec, be, starts, tol: float):
     note = f"{len(codes)} configurations" + (f", span{'s' if len(two) > 1 else ''} "
                                             f"{', '.join(str(int(j)) for j in two)} two-sided S" if len(two) else "")
     return best, solved, note
+
+
+def _plain(spec, st) -> bool:
+    """A start whose members are all C, every one feasible, no joint's curvatures of opposite signs
+    (148): (172) has only the paper's configuration there."""
+    from ..pipeline.solve import SHAPE_S
+    c = np.asarray(st.codes, np.int64)
+    if np.any(c < 0) or np.any((c >> 40) == SHAPE_S) or not math.isfinite(st.energy):
+        return False
+    K = spec.span_count
+    j = np.arange(spec.point_count) if spec.closed else np.arange(1, spec.point_count - 1)
+    return not np.any(st.c1[(j - 1) % K] * st.c0[j % K] < 0)
 
 
 def _converged(st, tol: float) -> bool:
