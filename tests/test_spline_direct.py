@@ -11,7 +11,6 @@ from explorer.io.scene import load_scene
 from explorer.model.splinespec import SplineSpec
 from explorer.splines import SearchOptions, solve
 from explorer.splines.direct import STENCIL9, _derivs, direct, lagrange
-from explorer.splines.g2 import probe
 from explorer.splines.search import start_tangents
 from kernels import available_backends, get_backend
 
@@ -166,7 +165,6 @@ def test_the_cubic_start():
     assert np.allclose(cubic_tangents(line), np.arctan2(0.5, 1.0))
     x = np.array([-2.0, -1.2, 0.0, 1.2, 2.0])
     phi = cubic_tangents(np.stack([x, 0.3 * x * x], 1))
-    assert np.allclose(phi, -phi[::-1] + 0.0, atol=1e-12) or np.allclose(np.cos(phi), np.cos(phi[::-1]))
     assert angle_diff(phi, -phi[::-1]) <= 1e-12
     t = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     ring = np.stack([np.cos(t), np.sin(t)], 1)

@@ -1,25 +1,31 @@
 """search = "direct": the G2 spline solved for directly, without the grid search.
 
 The default call's result is the G2 state (explorer.splines.g2); this solves its equations from
-the start estimate (circle tangents, explorer.splines.tangents) by Newton's method, every
-iteration ONE solve_batch call (every span at its pair and a stencil of neighbours, for every
-trial of the line search), docs/spline.md (160)-(166):
+the start estimates, every iteration ONE span_values batch (every span at its pair and a stencil
+of neighbours, for every trial of the line search and every configuration at once; a second one
+where the second-order correction (174) applies), docs/spline.md (160)-(176):
 
-  * natural / clamped ends, and closed splines: the system (140)/(142)/(143) is square; it is
-    explorer.splines.g2.stage from the start (the polish, with two-sided S spans where the
-    paper's members reach no G2 state).
   * a free end: the end tangent is the one of least fairing energy on the G2 states, the
     Lagrange conditions (161)/(162)
 
         grad X(phi) - A(phi)^T lam = 0,    F(phi) = 0
 
     (X the spans' excess energies, F the equations of g2.py, A = dF/dphi, lam one multiplier an
-    equation), solved by Newton on (phi, lam) (163) with the Hessian of the Lagrangian from a
-    3 x 3 stencil a span (164); the merit |r|^2 of both residuals picks the line search's trial.
+    equation), solved by SQP on (phi, lam): the Newton matrix (163) with the Hessian of the
+    Lagrangian from a 3 x 3 stencil a span (164), regularised to positive curvature (168); the
+    trial of the exact penalty X + mu |F|_1 with sufficient decrease (169), mu above the
+    multipliers (170); a second-order correction where no full step passes (174).  From the
+    cubic spline's tangents (171) (the circle's first where they see no inflection), on the
+    configurations (172) - the paper's members and two-sided S spans (145) where the data
+    inflect - all at once; the converged one of least X (173), its edges then following (149).
+  * natural / clamped ends, and closed splines: the system (140)/(142)/(143) is square; it is
+    explorer.splines.g2.stage from the circle tangents, then from the cubic's, then the solve
+    above on (172)'s configurations (176).
 
-Each span stays on the branch of its member at the start (explorer.splines.spans.solve_coded).
-`direct` reports whether it converged; explorer.splines.solve falls back to the grid search and
-the polish where it did not.
+Each span stays on the branch of its configuration (explorer.splines.spans.solve_coded; a
+two-sided span's stencil by the secant of explorer.splines.twolocal, (175)).  `direct` reports
+whether it converged; explorer.splines.solve falls back to the grid search and the polish where
+it did not.
 """
 from __future__ import annotations
 
