@@ -36,7 +36,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from ..model.splinespec import DEFAULT_WEIGHT
-from .g2 import TWO, polish, probe, span_values, stage, two_code, two_parts
+from .g2 import TWO, polish, span_values, stage, two_code, two_parts
 
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
                      [2, 0], [-2, 0], [0, 2], [0, -2]], float)     # the 3 x 3 stencil and +-2 on the axes
@@ -255,14 +255,15 @@ def _take(states, t, new, live, done, trace, mu, step):
 
 
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
-             max_step: float = 0.2, trace: list | None = None):
+             max_step: float = 0.2, trace: list | None = None, start=None):
     """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
     P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
     members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
     start gives (its state, iterations, problems), as before.
 
     Every iteration is ONE batch: each live start's trials (phi, lam) + t (dphi, dlam), t in
-    TRIALS, at the 13 stencil points of every span."""
+    TRIALS, at the 13 stencil points of every span.  start: the starts' (values, codes) of
+    span_values at STENCIL9, where already solved (on the chosen members or on `codes`)."""
     one = np.ndim(phi0) == 1
     phis = np.atleast_2d(np.asarray(phi0, float))
     T, K = phis.shape[0], spec.span_count
@@ -271,7 +272,10 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     fi = np.flatnonzero(free)
     terms = Terms(spec)
     cd0 = None if codes is None else np.broadcast_to(np.asarray(codes, np.int64), (T, K)).copy()
-    vals, code, solved = span_values(spec, be, phis, eps, cd0, STENCIL9)
+    if start is not None and eps == EPS:       # the starts' stencil values, solved already (on their members)
+        (vals, code), solved = start, 0
+    else:
+        vals, code, solved = span_values(spec, be, phis, eps, cd0, STENCIL9)
     cd = code[:, :, 0].copy() if cd0 is None else cd0           # the start's branches
     states, mus = [], np.ones(T)
     for t in range(T):
@@ -442,16 +446,22 @@ def _free_end(spec, be, starts, tol: float):
     joint's curvatures change sign, (171)) until one converges, the Lagrange solve from every
     configuration at once; the converged state of least X, whose two-sided edges then follow
     (149) (EDGE_ROUNDS).  (state or None, problems, note)."""
+    from types import SimpleNamespace
     solved, why = 0, []
-    probes, n = probe(spec, be, np.array(starts), 1e-7, spec.ends)      # every start's members, one batch
+    S = np.array(starts)
+    vals, code, n = span_values(spec, be, S, EPS, None, STENCIL9)     # every start's members and stencil, one batch
     solved += n
-    if len(starts) > 1 and _plain(spec, probes[-1]):    # the last start (the circle's) sees no inflection: first
-        starts, probes = starts[::-1], probes[::-1]
-    for phi0, st0 in zip(starts, probes):
-        st0.phi = phi0
+    probes = [SimpleNamespace(phi=S[t], codes=code[t, :, 0], c0=vals[1][t, :, 0], c1=vals[2][t, :, 0],
+                              energy=float(np.sum(vals[0][t, :, 0]))) for t in range(len(S))]
+    order = list(range(len(S)))
+    if len(S) > 1 and _plain(spec, probes[-1]):         # the last start (the circle's) sees no inflection: first
+        order = order[::-1]
+    for t in order:
+        st0 = probes[t]
         codes, m = configurations(spec, st0)
         solved += m
-        states, n = lagrange(spec, be, np.repeat(phi0[None], len(codes), axis=0), codes, tol)
+        reuse = ([v[t:t + 1] for v in vals], code[t:t + 1]) if len(codes) == 1 else None   # the paper's alone
+        states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse)
         solved += n
         ok = [st for st in states if _converged(st, tol)]
         if ok:
