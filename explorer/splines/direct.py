@@ -58,6 +58,7 @@ FEW = 4                     # beyond this many choices only the least-excess con
 CONFIGS = 8                 # free-end configurations (172) at most
 EDGE_ROUNDS = 3             # re-solves after (149) moved a two-sided edge
 TAUS = 12                   # regularisations tried at most
+EDGE_AT = 1e-3              # |F| and |r| / (1 + |grad X|) at which the two-sided edges follow (149) during the solve (177)
 
 
 def _derivs(Q: np.ndarray, eps: float):
@@ -254,8 +255,49 @@ def _take(states, t, new, live, done, trace, mu, step):
         live.append(t)
 
 
+def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
+    """(177): the live states near their solution (|F|, |r| <= EDGE_AT) whose two-sided edges
+    have not followed (149) yet take (149)'s edges at their tangents (one host batch a state) and,
+    where one moves, are evaluated afresh on the new codes (one span_values batch for all), their
+    multipliers the least-squares ones (166).  Returns (the starts moved, problems)."""
+    due = [t for t in live if not switched[t] and np.any(cd[t] >= TWO) and states[t].fnorm <= EDGE_AT
+           and states[t].rnorm <= EDGE_AT]
+    solved, moved = 0, []
+    for t in due:
+        switched[t] = True
+        c = cd[t].copy()
+        two = np.flatnonzero(c >= TWO)
+        _, rev = two_parts(c[two])
+        e, _, m = _edges(spec, states[t].phi, list(zip(two.tolist(), rev.tolist())))
+        solved += m
+        c[two[e > 0]] = TWO + (rev[e > 0].astype(np.int64) << 20) + e[e > 0]      # two_code, vectorised
+        if not np.array_equal(c, cd[t]):
+            moved.append((t, c))
+    if not moved:
+        return [], solved
+    who = [t for t, _ in moved]
+    vals, _, n = span_values(spec, be, np.array([states[t].phi for t in who]), eps, np.array([c for _, c in moved]),
+                             STENCIL9)
+    solved += n
+    out = []
+    for i, (t, c) in enumerate(moved):
+        st = KKT(spec, terms, states[t].phi, np.zeros(terms.m), [v[i] for v in vals], fi, eps)
+        if not math.isfinite(st.merit):
+            continue                    # the new edge's member is missing at the stencil: the old edge stays
+        try:
+            st = KKT(spec, terms, st.phi, st.multipliers(), [v[i] for v in vals], fi, eps)
+        except (RuntimeError, ValueError):
+            continue
+        if not math.isfinite(st.merit):
+            continue
+        st.its = states[t].its
+        states[t], cd[t] = st, c
+        out.append(t)
+    return out, solved
+
+
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
-             max_step: float = 0.2, trace: list | None = None, start=None):
+             max_step: float = 0.2, trace: list | None = None, start=None, follow: bool = False):
     """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
     P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
     members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
@@ -263,7 +305,8 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
 
     Every iteration is ONE batch: each live start's trials (phi, lam) + t (dphi, dlam), t in
     TRIALS, at the 13 stencil points of every span.  start: the starts' (values, codes) of
-    span_values at STENCIL9, where already solved (on the chosen members or on `codes`)."""
+    span_values at STENCIL9, where already solved (on the chosen members or on `codes`).  follow:
+    the two-sided edges follow (149) once during the solve, near its end (177)."""
     one = np.ndim(phi0) == 1
     phis = np.atleast_2d(np.asarray(phi0, float))
     T, K = phis.shape[0], spec.span_count
@@ -289,7 +332,13 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
         states.append(st)
     done = lambda st: st.fnorm <= FTIGHT * tol and st.rnorm <= GTOL  # noqa: E731  (jumps at rounding)
     live = [t for t in range(T) if math.isfinite(states[t].merit) and not done(states[t])]
+    switched = np.zeros(T, bool)
     for _ in range(max_iter):
+        if follow:
+            moved, n = _follow(spec, be, states, cd, live, switched, terms, fi, eps)
+            solved += n
+            for t in moved:
+                mus[t] = 1.0                  # the penalty afresh, as a solve from these codes would start
         steps = {}
         for t in live:
             st = states[t]
@@ -461,7 +510,8 @@ def _free_end(spec, be, starts, tol: float):
         codes, m = configurations(spec, st0)
         solved += m
         reuse = ([v[t:t + 1] for v in vals], code[t:t + 1]) if len(codes) == 1 else None   # the paper's alone
-        states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse)
+        states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse,
+                             follow=True)
         solved += n
         ok = [st for st in states if _converged(st, tol)]
         if ok:
