@@ -333,11 +333,13 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     done = lambda st: st.fnorm <= FTIGHT * tol and st.rnorm <= GTOL  # noqa: E731  (jumps at rounding)
     live = [t for t in range(T) if math.isfinite(states[t].merit) and not done(states[t])]
     switched = np.zeros(T, bool)
+    quad = np.zeros(T, bool)           # the last step was Newton's full one, cutting (165) by QUAD (178)
     for _ in range(max_iter):
         if follow:
             moved, n = _follow(spec, be, states, cd, live, switched, terms, fi, eps)
             solved += n
             for t in moved:
+                quad[t] = False
                 mus[t] = 1.0                  # the penalty afresh, as a solve from these codes would start
         steps = {}
         for t in live:
@@ -355,17 +357,35 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
             break
         who = list(steps)
         R = len(TRIALS)
-        trial = np.repeat(np.array([states[t].phi for t in who]), R, axis=0)
-        trial[:, fi] += np.concatenate([TRIALS[:, None] * steps[t][0][None] for t in who])
-        vals, _, n = span_values(spec, be, trial, eps, np.repeat(cd[who], R, axis=0), STENCIL9)
+
+        def trials(rows):               # the trial states (t, k): phi + TRIALS[k] dphi, one span_values batch
+            trial = np.array([states[t].phi for t, _ in rows])
+            trial[:, fi] += np.array([TRIALS[k] * steps[t][0] for t, k in rows])
+            vals, _, n = span_values(spec, be, trial, eps, cd[[t for t, _ in rows]], STENCIL9)
+            got = {(t, k): KKT(spec, terms, trial[i], states[t].lam + TRIALS[k] * steps[t][1], [v[i] for v in vals],
+                               fi, eps) for i, (t, k) in enumerate(rows)}
+            return got, n
+
+        # (178): in Newton's quadratic phase (the last step full, cutting (165) by QUAD) the full step alone;
+        # the other trials only where it does not cut (165) by QUAD again
+        got, n = trials([(t, k) for t in who for k in ((FULL,) if quad[t] else range(R))])
         solved += n
+        redo = [t for t in who if quad[t] and not got[(t, FULL)].merit < QUAD * states[t].merit]
+        if redo:
+            more, n = trials([(t, k) for t in redo for k in range(R) if k != FULL])
+            solved += n
+            got.update(more)
         live, soc = [], {}
-        for i, t in enumerate(who):
+        for t in who:
             st, (dx, dl, D) = states[t], steps[t]
-            cand = [KKT(spec, terms, trial[i * R + k], st.lam + TRIALS[k] * dl, [v[i * R + k] for v in vals], fi, eps)
-                    for k in range(R)]
+            if quad[t] and t not in redo:
+                _take(states, t, got[(t, FULL)], live, done, trace, mus[t], TRIALS[FULL])
+                quad[t] = True
+                continue
+            cand = [got[(t, k)] for k in range(R)]
             k = _choose(st, cand, TRIALS, mus[t], D)
             if k is not None and TRIALS[k] >= 1:
+                quad[t] = TRIALS[k] == 1 and cand[k].merit < QUAD * st.merit
                 _take(states, t, cand[k], live, done, trace, mus[t], TRIALS[k])
                 continue
             # (174): the full step's constraints are off by their curvature (Maratos): correct it by the
