@@ -116,6 +116,7 @@ class KKT:
             D = [np.where(np.isfinite(d), d, 0.0) for d in D]
         self.phi, self.lam, self.fi, self.P = phi, lam, fi, P
         X = D[0]
+        self.vals = vals                # the stencil values (164), for a change of two-sided edges (177)
         self.energy = float(np.sum(X[0]))
         t = terms
         Q = np.stack(D)[t.kind, :, t.span] * t.coef[:, None]        # (terms, 6): the terms' coef x derivatives
@@ -255,6 +256,30 @@ def _take(states, t, new, live, done, trace, mu, step):
         live.append(t)
 
 
+def _host_swap(spec, be, phis, vals, have, want, eps):
+    """The stencil values (164) of the tangents phis (T, P) on the codes want (T, K) from theirs on
+    the codes `have` (T, K, S), with a batch only for the rows that need one: a span whose code is
+    want's at every stencil point keeps its values, the others - where all of them are two-sided
+    (want >= TWO) - are solved on the host as span_values does; a row with another span changed
+    is solved afresh (span_values, one batch for all such rows).  (values, problems)."""
+    want = np.asarray(want, np.int64)
+    same = np.all(have == want[:, :, None], axis=2)
+    host = np.all(same | (want >= TWO), axis=1)
+    out, n = [v.copy() for v in vals], 0
+    if np.any(host):
+        h = np.flatnonzero(host)
+        got, _, n = span_values(spec, be, phis[h], eps, np.where(same[h], -1, want[h]), STENCIL9, host_only=True)
+        for v, g in zip(out, got):
+            v[h] = np.where(same[h][:, :, None], v[h], g)
+    if not np.all(host):
+        h = np.flatnonzero(~host)
+        got, _, m = span_values(spec, be, phis[h], eps, want[h], STENCIL9)
+        n += m
+        for v, g in zip(out, got):
+            v[h] = g
+    return out, n
+
+
 def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
     """(177): the live states near their solution (|F|, |r| <= EDGE_AT) whose two-sided edges
     have not followed (149) yet take (149)'s edges at their tangents (one host batch a state) and,
@@ -276,8 +301,10 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
     if not moved:
         return [], solved
     who = [t for t, _ in moved]
-    vals, _, n = span_values(spec, be, np.array([states[t].phi for t in who]), eps, np.array([c for _, c in moved]),
-                             STENCIL9)
+    phis, want = np.array([states[t].phi for t in who]), np.array([c for _, c in moved])
+    have = np.repeat(cd[who][:, :, None], len(STENCIL9), axis=2)
+    vals, n = _host_swap(spec, be, phis, [np.stack([states[t].vals[k] for t in who]) for k in range(5)], have, want,
+                         eps)
     solved += n
     out = []
     for i, (t, c) in enumerate(moved):
@@ -529,7 +556,11 @@ def _free_end(spec, be, starts, tol: float):
         st0 = probes[t]
         codes, m = configurations(spec, st0)
         solved += m
-        reuse = ([v[t:t + 1] for v in vals], code[t:t + 1]) if len(codes) == 1 else None   # the paper's alone
+        C = len(codes)               # their start values from the probe's, the two-sided spans' on the host (177)
+        got, n = _host_swap(spec, be, np.repeat(S[t][None], C, axis=0), [np.repeat(v[t:t + 1], C, axis=0) for v in vals],
+                            np.repeat(code[t:t + 1], C, axis=0), codes, EPS)
+        solved += n
+        reuse = (got, None)
         states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse,
                              follow=True)
         solved += n

@@ -152,10 +152,12 @@ def _two_sided(spec, span, a, b, want, near=None):
             np.where(f, u0, np.nan), np.where(f, u1, np.nan), np.where(f, ti, np.nan))
 
 
-def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.ndarray = STENCIL):
+def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.ndarray = STENCIL,
+                host_only: bool = False):
     """Every span of T sets of tangents (phis (T, P)) at its pair and the offsets eps x stencil
     (S, 2) of (start, end) tangent, one batch: ([excess, c0, c1, u0, u1] each (T, K, S), branch
-    codes (T, K, S), problems).  codes: as `probe`."""
+    codes (T, K, S), problems).  codes: as `probe`.  host_only (with codes): the two-sided spans
+    alone, no batch (the others' columns inf / 0 / nan, codes -1)."""
     T, K = len(phis), spec.span_count
     s0, s1 = spec.span_points()
     t0 = phis[:, s0][:, :, None] + eps * stencil[None, None, :, 0]
@@ -171,7 +173,7 @@ def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.
         u0, u1 = np.full(len(span), np.nan), np.full(len(span), np.nan)
         code = np.where(two, want, -1)
         pp = np.flatnonzero(~two)
-        if len(pp):
+        if len(pp) and not host_only:
             got = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span[pp], a[pp], b[pp], be, want[pp])
             ex[pp], c0[pp], c1[pp], code[pp], u0[pp], u1[pp] = got[0], got[1], got[2], got[4], got[5], got[6]
         S = len(stencil)
@@ -188,7 +190,7 @@ def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.
                 code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
     S = len(stencil)
     vals = [v.reshape(T, K, S) for v in (ex, c0, c1, u0, u1)]
-    return vals, code.reshape(T, K, S), len(span)
+    return vals, code.reshape(T, K, S), int(np.count_nonzero(two)) if host_only else len(span)
 
 
 def probe(spec, be, phis: np.ndarray, eps: float, ends: tuple, codes=None):
