@@ -117,6 +117,7 @@ class KKT:
         self.phi, self.lam, self.fi, self.P = phi, lam, fi, P
         X = D[0]
         self.vals = vals                # the stencil values (164), for a change of two-sided edges (177)
+        self.roots = None               # the two-sided centres' roots theta_I (K,), nan elsewhere (179)
         self.energy = float(np.sum(X[0]))
         t = terms
         Q = np.stack(D)[t.kind, :, t.span] * t.coef[:, None]        # (terms, 6): the terms' coef x derivatives
@@ -256,28 +257,40 @@ def _take(states, t, new, live, done, trace, mu, step):
         live.append(t)
 
 
-def _host_swap(spec, be, phis, vals, have, want, eps):
+def _near(states, who, K: int):
+    """The roots of the states `who` (one row each) to follow the trials' two-sided spans from (179)."""
+    return np.array([states[t].roots if states[t].roots is not None else np.full(K, np.nan) for t in who])
+
+
+def _host_swap(spec, be, phis, vals, have, want, eps, old_roots=None):
     """The stencil values (164) of the tangents phis (T, P) on the codes want (T, K) from theirs on
     the codes `have` (T, K, S), with a batch only for the rows that need one: a span whose code is
     want's at every stencil point keeps its values, the others - where all of them are two-sided
     (want >= TWO) - are solved on the host as span_values does; a row with another span changed
-    is solved afresh (span_values, one batch for all such rows).  (values, problems)."""
+    is solved afresh (span_values, one batch for all such rows).  (values, problems, the
+    two-sided centres' roots (T, K); old_roots: those on `have`, kept where the code is)."""
     want = np.asarray(want, np.int64)
     same = np.all(have == want[:, :, None], axis=2)
     host = np.all(same | (want >= TWO), axis=1)
     out, n = [v.copy() for v in vals], 0
+    roots = np.full(want.shape, np.nan) if old_roots is None else np.where(same, old_roots, np.nan)
     if np.any(host):
         h = np.flatnonzero(host)
-        got, _, n = span_values(spec, be, phis[h], eps, np.where(same[h], -1, want[h]), STENCIL9, host_only=True)
+        r = {}
+        got, _, n = span_values(spec, be, phis[h], eps, np.where(same[h], -1, want[h]), STENCIL9, host_only=True,
+                                roots=r)
         for v, g in zip(out, got):
             v[h] = np.where(same[h][:, :, None], v[h], g)
+        roots[h] = np.where(same[h], roots[h], r["theta_i"])
     if not np.all(host):
         h = np.flatnonzero(~host)
-        got, _, m = span_values(spec, be, phis[h], eps, want[h], STENCIL9)
+        r = {}
+        got, _, m = span_values(spec, be, phis[h], eps, want[h], STENCIL9, roots=r)
         n += m
         for v, g in zip(out, got):
             v[h] = g
-    return out, n
+        roots[h] = r["theta_i"]
+    return out, n, roots
 
 
 def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
@@ -303,8 +316,10 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
     who = [t for t, _ in moved]
     phis, want = np.array([states[t].phi for t in who]), np.array([c for _, c in moved])
     have = np.repeat(cd[who][:, :, None], len(STENCIL9), axis=2)
-    vals, n = _host_swap(spec, be, phis, [np.stack([states[t].vals[k] for t in who]) for k in range(5)], have, want,
-                         eps)
+    old = np.array([states[t].roots if states[t].roots is not None else np.full(spec.span_count, np.nan)
+                    for t in who])
+    vals, n, roots = _host_swap(spec, be, phis, [np.stack([states[t].vals[k] for t in who]) for k in range(5)], have,
+                                want, eps, old)
     solved += n
     out = []
     for i, (t, c) in enumerate(moved):
@@ -318,6 +333,7 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
         if not math.isfinite(st.merit):
             continue
         st.its = states[t].its
+        st.roots = roots[i]
         states[t], cd[t] = st, c
         out.append(t)
     return out, solved
@@ -343,9 +359,11 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     terms = Terms(spec)
     cd0 = None if codes is None else np.broadcast_to(np.asarray(codes, np.int64), (T, K)).copy()
     if start is not None and eps == EPS:       # the starts' stencil values, solved already (on their members)
-        (vals, code), solved = start, 0
+        (vals, code, roots), solved = start, 0
     else:
-        vals, code, solved = span_values(spec, be, phis, eps, cd0, STENCIL9)
+        r = {}
+        vals, code, solved = span_values(spec, be, phis, eps, cd0, STENCIL9, roots=r)
+        roots = r.get("theta_i")
     cd = code[:, :, 0].copy() if cd0 is None else cd0           # the start's branches
     states, mus = [], np.ones(T)
     for t in range(T):
@@ -356,6 +374,7 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
             except (RuntimeError, ValueError):
                 pass
         st.its = 0
+        st.roots = None if roots is None else roots[t]
         states.append(st)
     done = lambda st: st.fnorm <= FTIGHT * tol and st.rnorm <= GTOL  # noqa: E731  (jumps at rounding)
     live = [t for t in range(T) if math.isfinite(states[t].merit) and not done(states[t])]
@@ -388,9 +407,13 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
         def trials(rows):               # the trial states (t, k): phi + TRIALS[k] dphi, one span_values batch
             trial = np.array([states[t].phi for t, _ in rows])
             trial[:, fi] += np.array([TRIALS[k] * steps[t][0] for t, k in rows])
-            vals, _, n = span_values(spec, be, trial, eps, cd[[t for t, _ in rows]], STENCIL9)
+            r = {}
+            vals, _, n = span_values(spec, be, trial, eps, cd[[t for t, _ in rows]], STENCIL9,
+                                     near=_near(states, [t for t, _ in rows], K), roots=r)
             got = {(t, k): KKT(spec, terms, trial[i], states[t].lam + TRIALS[k] * steps[t][1], [v[i] for v in vals],
                                fi, eps) for i, (t, k) in enumerate(rows)}
+            for i, key in enumerate(rows):
+                got[key].roots = r["theta_i"][i] if "theta_i" in r else None
             return got, n
 
         # (178): in Newton's quadratic phase (the last step full, cutting (165) by QUAD) the full step alone;
@@ -428,7 +451,9 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
             rows = [(t, j, c) for t in who2 for j, c in soc[t][2]]
             trial = np.array([states[t].phi for t, _, _ in rows])
             trial[:, fi] += np.array([TRIALS[j] * steps[t][0] + c for t, j, c in rows])
-            vals, _, n = span_values(spec, be, trial, eps, cd[[t for t, _, _ in rows]], STENCIL9)
+            r = {}
+            vals, _, n = span_values(spec, be, trial, eps, cd[[t for t, _, _ in rows]], STENCIL9,
+                                     near=_near(states, [t for t, _, _ in rows], K), roots=r)
             solved += n
             for t in who2:
                 st, (dx, dl, D) = states[t], steps[t]
@@ -436,6 +461,8 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
                 mine = [i for i, (u, _, _) in enumerate(rows) if u == t]
                 more = [KKT(spec, terms, trial[i], st.lam + TRIALS[rows[i][1]] * dl, [v[i] for v in vals], fi, eps)
                         for i in mine]
+                for i, c in zip(mine, more):
+                    c.roots = r["theta_i"][i] if "theta_i" in r else None
                 ts = np.concatenate([TRIALS, [TRIALS[rows[i][1]] for i in mine]])
                 k2 = _choose(st, cand + more, ts, mus[t], D)
                 if k2 is not None:
@@ -557,10 +584,11 @@ def _free_end(spec, be, starts, tol: float):
         codes, m = configurations(spec, st0)
         solved += m
         C = len(codes)               # their start values from the probe's, the two-sided spans' on the host (177)
-        got, n = _host_swap(spec, be, np.repeat(S[t][None], C, axis=0), [np.repeat(v[t:t + 1], C, axis=0) for v in vals],
-                            np.repeat(code[t:t + 1], C, axis=0), codes, EPS)
+        got, n, roots = _host_swap(spec, be, np.repeat(S[t][None], C, axis=0),
+                                   [np.repeat(v[t:t + 1], C, axis=0) for v in vals], np.repeat(code[t:t + 1], C, axis=0),
+                                   codes, EPS)
         solved += n
-        reuse = (got, None)
+        reuse = (got, None, roots)
         states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse,
                              follow=True)
         solved += n

@@ -152,12 +152,30 @@ def _two_sided(spec, span, a, b, want, near=None):
             np.where(f, u0, np.nan), np.where(f, u1, np.nan), np.where(f, ti, np.nan))
 
 
+def _two_followed(spec, span, a, b, want, near, S: int):
+    """(179): groups of S flat problems (a two-sided centre and its stencil) on codes want, every
+    root followed by the secant from near (a root of the last iteration's state, one a problem):
+    (found, excess, c0, c1, u0, u1, theta_I) as _two_sided's columns, found False where the
+    caller must solve it as before (explorer.splines.twolocal.near_members with group = S)."""
+    from .twolocal import near_members
+    s0, s1 = spec.span_points()
+    P = spec.points
+    n, rev = two_parts(want)
+    m = near_members(P[s0[span], 0], P[s0[span], 1], a, P[s1[span], 0], P[s1[span], 1], b, spec.N[span], spec.alpha,
+                     n, rev, near, group=S)
+    f = m["found"]
+    return (f, np.where(f, np.maximum(m["excess"], 0.0), np.inf), np.where(f, m["c0"], 0.0), np.where(f, m["c1"], 0.0),
+            np.where(f, m["u0"], np.nan), np.where(f, m["u1"], np.nan), np.where(f, m["theta_i"], np.nan))
+
+
 def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.ndarray = STENCIL,
-                host_only: bool = False):
+                host_only: bool = False, near=None, roots: dict | None = None):
     """Every span of T sets of tangents (phis (T, P)) at its pair and the offsets eps x stencil
     (S, 2) of (start, end) tangent, one batch: ([excess, c0, c1, u0, u1] each (T, K, S), branch
     codes (T, K, S), problems).  codes: as `probe`.  host_only (with codes): the two-sided spans
-    alone, no batch (the others' columns inf / 0 / nan, codes -1)."""
+    alone, no batch (the others' columns inf / 0 / nan, codes -1).  near: (T, K) roots theta_I of
+    the two-sided spans at nearby tangents (nan: none), followed by the secant where they are
+    members_at's (179); roots: a dict, given, gets "theta_i" (T, K), the centres' roots."""
     T, K = len(phis), spec.span_count
     s0, s1 = spec.span_points()
     t0 = phis[:, s0][:, :, None] + eps * stencil[None, None, :, 0]
@@ -177,17 +195,35 @@ def span_values(spec, be, phis: np.ndarray, eps: float, codes=None, stencil: np.
             got = solve_coded(spec.points, s0, s1, spec.N, spec.alpha, span[pp], a[pp], b[pp], be, want[pp])
             ex[pp], c0[pp], c1[pp], code[pp], u0[pp], u1[pp] = got[0], got[1], got[2], got[4], got[5], got[6]
         S = len(stencil)
-        tt = np.flatnonzero(two & (np.arange(len(span)) % S == 0))      # the centres: in full
+        root = np.full(len(span) // S, np.nan)
+        rest = two.copy()                                               # the two-sided problems still to solve
+        if near is not None:                                            # (179): centre and stencil from near
+            guess = np.asarray(near, float).ravel()
+            gi = np.flatnonzero(two[::S])
+            gi = gi[np.isfinite(guess[gi])]
+            if len(gi):
+                idx = (gi[:, None] * S + np.arange(S)[None]).ravel()
+                f, e_, k0, k1, v0, v1, th = _two_followed(spec, span[idx], a[idx], b[idx], want[idx],
+                                                          np.repeat(guess[gi], S), S)
+                got = idx[f]
+                ex[got], c0[got], c1[got], u0[got], u1[got] = e_[f], k0[f], k1[f], v0[f], v1[f]
+                code[got] = want[got]
+                fc = f[::S]
+                root[gi[fc]] = th[::S][fc]
+                rest[got] = False
+                rest[idx[~np.repeat(fc, S)]] = True                    # a centre not followed: its group as before
+        tt = np.flatnonzero(rest & (np.arange(len(span)) % S == 0))     # the centres: in full
         if len(tt):
             ex[tt], c0[tt], c1[tt], u0[tt], u1[tt], ti = _two_sided(spec, span[tt], a[tt], b[tt], want[tt])
             code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
-            root = np.full(len(span) // S, np.nan)
             root[tt // S] = ti
-            tt = np.flatnonzero(two & (np.arange(len(span)) % S != 0))  # the stencil: from its centre's root (175)
-            if len(tt):
-                ex[tt], c0[tt], c1[tt], u0[tt], u1[tt], _ = _two_sided(spec, span[tt], a[tt], b[tt], want[tt],
-                                                                       near=root[tt // S])
-                code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
+        tt = np.flatnonzero(rest & (np.arange(len(span)) % S != 0))     # the stencil: from its centre's root (175)
+        if len(tt):
+            ex[tt], c0[tt], c1[tt], u0[tt], u1[tt], _ = _two_sided(spec, span[tt], a[tt], b[tt], want[tt],
+                                                                   near=root[tt // S])
+            code[tt] = np.where(np.isfinite(ex[tt]), want[tt], -1)
+        if roots is not None:
+            roots["theta_i"] = root.reshape(T, K)
     S = len(stencil)
     vals = [v.reshape(T, K, S) for v in (ex, c0, c1, u0, u1)]
     return vals, code.reshape(T, K, S), int(np.count_nonzero(two)) if host_only else len(span)

@@ -27,6 +27,7 @@ from ..theory import two_sided_batch as tsb
 from ..theory.two_sided import delta_star, offset_floor
 
 SECANT = 10                 # secant steps at most (175)
+FOLLOW = 5e-3               # a stencil point's root this close to its centre's: the centre's continuation (179)
 ROOT_TOL = 4e-16            # |step| / (1 + |theta|) at which the root is taken (two_sided_batch.TOL)
 FIRST = 1e-7                # the secant's second point, radians from the centre's root
 
@@ -53,10 +54,33 @@ def _secant(t0, t1, p, N: int, n, dbar, ti):
     return x1, done & np.isfinite(x1)
 
 
-def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i) -> dict:
+def _one_bracket(t0, t1, p, N: int, n, dbar, th):
+    """Whether the grid of members_at's bracketing (explorer.theory.two_sided_batch._roots: GRID
+    points of theta_I in [-pi/2, min(theta0, theta1, 0))) has exactly one sign change of (106) for
+    each pair, and th lies in that bracket (then members_at's member at n is the root th, (179))."""
+    hi = np.minimum(np.minimum(t0, t1), 0.0)
+    u = np.linspace(0.0, 1.0, tsb.GRID)[None, :]
+    top = hi - 1e-9 * (1 + np.abs(hi))
+    grid = -math.pi / 2 + u * (top + math.pi / 2)[:, None]
+    F = tsb._sums(t0[:, None], t1[:, None], p[:, None], N, n[:, None], dbar[:, None], grid)
+    with np.errstate(invalid="ignore"):
+        ok = np.isfinite(F[:, :-1]) & np.isfinite(F[:, 1:]) & (np.sign(F[:, :-1]) * np.sign(F[:, 1:]) < 0)
+    one = np.count_nonzero(ok, axis=1) == 1
+    g = np.argmax(ok, axis=1)
+    rows = np.arange(len(th))
+    return one & (th >= grid[rows, g]) & (th <= grid[rows, g + 1])
+
+
+def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: int = 0) -> dict:
     """The two-sided member of G1 problems (world frame, arrays, as
     explorer.pipeline.twosided.span_members) at edge n, its root of (106) followed from theta_i
-    (the solved member's at nearby tangents, chord frame): found, excess, c0, c1, u0, u1."""
+    (the solved member's at nearby tangents, chord frame): found, excess, c0, c1, u0, u1, theta_i.
+
+    group = S > 0: the problems come in groups of S, a centre and its stencil, theta_i a root at
+    the tangents of a nearby state (the last iteration's, (179)): a centre is found only where its
+    root is the one members_at would bracket (one sign change on its grid, th inside it), a
+    stencil point only where its centre is and its root lies within FOLLOW of the centre's (the
+    centre's continuation, as (175) follows it); the caller solves the others as before."""
     x0, y0, t0, x1, y1, t1, theta_i = (np.atleast_1d(np.asarray(v, np.float64)) for v in (x0, y0, t0, x1, y1, t1,
                                                                                           theta_i))
     P = len(x0)
@@ -69,7 +93,7 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i) -> dict:
     al = float(alpha)
     p = np.full(P, forms.p_of(al - 1.0))
     out = dict(found=np.zeros(P, bool), excess=np.full(P, np.nan), c0=np.zeros(P), c1=np.zeros(P),
-               u0=np.full(P, np.nan), u1=np.full(P, np.nan))
+               u0=np.full(P, np.nan), u1=np.full(P, np.nan), theta_i=np.full(P, np.nan))
     for Nv in np.unique(N):
         g = np.flatnonzero((N == Nv) & (ns >= 1) & (ns <= Nv - 1) & np.isfinite(theta_i))
         if not len(g):
@@ -86,7 +110,22 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i) -> dict:
             ue = (np.abs(Nv - ns[g] - 1) + m["delta_r"]) / (Nv - ns[g] + m["delta_r"])
         r = rev[g]
         out["found"][g] = ok & m["ok"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= forms.MIN_SEGMENT)
+        out["theta_i"][g] = th
         out["excess"][g] = m["excess"]
         out["c0"][g], out["c1"][g] = np.where(r, -ce, cs), np.where(r, -cs, ce)
         out["u0"][g], out["u1"][g] = np.where(r, ue, us), np.where(r, us, ue)
+    if group:                           # (179): the centres' roots members_at's, the stencils' their continuation
+        found, th = out["found"].reshape(-1, group), out["theta_i"].reshape(-1, group)
+        c = np.flatnonzero(found[:, 0])
+        cen = np.zeros(len(found), bool)
+        if len(c):
+            i = c * group
+            db = np.array([max(delta_star(al), float(offset_floor(p[0], int(v)))) for v in N[i]])
+            for Nv in np.unique(N[i]):
+                h = np.flatnonzero(N[i] == Nv)
+                cen[c[h]] = _one_bracket(fr.theta0[i[h]], fr.theta1[i[h]], p[i[h]], int(Nv), ns[i[h]], db[h],
+                                         th[c[h], 0])
+        with np.errstate(invalid="ignore"):
+            near = np.abs(th - th[:, :1]) <= FOLLOW
+        out["found"] = (found & near & cen[:, None]).ravel()
     return out
