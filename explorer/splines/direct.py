@@ -293,7 +293,7 @@ def _host_swap(spec, be, phis, vals, have, want, eps, old_roots=None):
     return out, n, roots
 
 
-def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
+def _follow(spec, be, states, cd, live, switched, terms, fi, eps, cache=None):
     """(177): the live states near their solution (|F|, |r| <= EDGE_AT) whose two-sided edges
     have not followed (149) yet take (149)'s edges at their tangents (one host batch a state) and,
     where one moves, are evaluated afresh on the new codes (one span_values batch for all), their
@@ -306,7 +306,7 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
         c = cd[t].copy()
         two = np.flatnonzero(c >= TWO)
         _, rev = two_parts(c[two])
-        e, _, m = _edges(spec, states[t].phi, list(zip(two.tolist(), rev.tolist())))
+        e, _, m = _edges(spec, states[t].phi, list(zip(two.tolist(), rev.tolist())), cache=cache)
         solved += m
         c[two[e > 0]] = TWO + (rev[e > 0].astype(np.int64) << 20) + e[e > 0]      # two_code, vectorised
         if not np.array_equal(c, cd[t]):
@@ -340,7 +340,8 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps):
 
 
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
-             max_step: float = 0.2, trace: list | None = None, start=None, follow: bool = False):
+             max_step: float = 0.2, trace: list | None = None, start=None, follow: bool = False,
+             edge_cache: dict | None = None):
     """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
     P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
     members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
@@ -382,7 +383,7 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     quad = np.zeros(T, bool)           # the last step was Newton's full one, cutting (165) by QUAD (178)
     for _ in range(max_iter):
         if follow:
-            moved, n = _follow(spec, be, states, cd, live, switched, terms, fi, eps)
+            moved, n = _follow(spec, be, states, cd, live, switched, terms, fi, eps, edge_cache)
             solved += n
             for t in moved:
                 quad[t] = False
@@ -479,12 +480,16 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
     return states, solved
 
 
-def _edges(spec, phi: np.ndarray, pairs: list, stencil: bool = False):
+def _edges(spec, phi: np.ndarray, pairs: list, stencil: bool = False, cache: dict | None = None):
     """(112)'s edge for each (span, reverse) of pairs at the tangents phi, every n = 1 .. N - 1 in
     one host batch (as g2.edge_choice without a window): (n or -1, the member's excess there
     (inf: none; with stencil also where the member is missing at one of the 13 stencil points
-    around phi)) per pair, and the problems solved."""
+    around phi)) per pair, and the problems solved.  cache: {(span, reverse): roots theta_I over
+    n} of an earlier call at nearby tangents, followed by the secant where they are members_at's
+    (179), and updated; the stencil's members are followed from the edge's root (175) and solved
+    in full where that does not converge."""
     from ..pipeline.twosided import span_members
+    from .twolocal import near_members
     if not pairs:
         return np.zeros(0, np.int64), np.zeros(0), 0
     s0, s1 = spec.span_points()
@@ -495,8 +500,32 @@ def _edges(spec, phi: np.ndarray, pairs: list, stencil: bool = False):
     row = np.repeat(np.arange(len(pairs)), cnt)
     n = 1 + np.arange(cnt.sum()) - np.repeat(np.cumsum(cnt) - cnt, cnt)
     jj = j[row]
-    m = span_members(P[s0[jj], 0], P[s0[jj], 1], phi[s0[jj]], P[s1[jj], 0], P[s1[jj], 1], phi[s1[jj]], spec.N[jj],
-                     spec.alpha, n, rev[row])
+    args = lambda i, da=0.0, db=0.0, nn=None: (P[s0[jj[i]], 0], P[s0[jj[i]], 1], phi[s0[jj[i]]] + da,  # noqa: E731
+                                                P[s1[jj[i]], 0], P[s1[jj[i]], 1], phi[s1[jj[i]]] + db, spec.N[jj[i]],
+                                                spec.alpha, n[i] if nn is None else nn, rev[row[i]])
+    every = np.arange(len(row))
+    m = {k: np.full(len(row), np.nan) for k in ("kappa_l", "kappa_r", "excess", "theta_i")}
+    m["found"] = np.zeros(len(row), bool)
+    todo = every
+    if cache is not None:
+        guess = np.full(len(row), np.nan)
+        for r_, q in enumerate(pairs):
+            if q in cache:
+                guess[row == r_] = cache[q]
+        g = np.flatnonzero(np.isfinite(guess))
+        if len(g):
+            f = near_members(*args(g), guess[g], group=1)
+            hit = g[f["found"]]
+            for k in m:
+                m[k][hit] = f[k][f["found"]]
+            todo = np.setdiff1d(every, hit)
+    if len(todo):
+        f = span_members(*args(todo))
+        for k in m:
+            m[k][todo] = f[k]
+    if cache is not None:
+        for r_, q in enumerate(pairs):
+            cache[q] = np.where(m["found"][row == r_], m["theta_i"][row == r_], np.nan)
     with np.errstate(all="ignore"):
         key = np.where(m["found"], np.abs(np.log(m["kappa_r"] / m["kappa_l"])), np.inf)
     key = np.where(np.isfinite(key), key, np.inf)
@@ -509,17 +538,22 @@ def _edges(spec, phi: np.ndarray, pairs: list, stencil: bool = False):
     if stencil:                         # a member the Lagrange solve can start from: one at all 13 points (164)
         g = np.flatnonzero(edge > 0)
         S = len(STENCIL9)
-        jj, rr = np.repeat(j[g], S), np.repeat(rev[g], S)
+        at = np.repeat(np.array([first[row[first] == x][0] for x in g], np.int64), S)      # the edge, S times
         da, db = np.tile(EPS * STENCIL9[:, 0], len(g)), np.tile(EPS * STENCIL9[:, 1], len(g))
-        m = span_members(P[s0[jj], 0], P[s0[jj], 1], phi[s0[jj]] + da, P[s1[jj], 0], P[s1[jj], 1], phi[s1[jj]] + db,
-                         spec.N[jj], spec.alpha, np.repeat(edge[g], S), rr)
-        solved += len(jj)
-        whole = np.all(m["found"].reshape(len(g), S), axis=1)
+        ok = np.zeros(len(at), bool)
+        if len(at):
+            f = near_members(*args(at, da, db, np.repeat(edge[g], S)), m["theta_i"][at])   # (175)
+            ok = f["found"].copy()
+            miss = np.flatnonzero(~ok)
+            if len(miss):
+                ok[miss] = span_members(*args(at[miss], da[miss], db[miss], np.repeat(edge[g], S)[miss]))["found"]
+        solved += len(at)
+        whole = np.all(ok.reshape(len(g), S), axis=1)
         excess[g[~whole]] = np.inf
     return edge, excess, solved
 
 
-def configurations(spec, st) -> tuple[np.ndarray, int]:
+def configurations(spec, st, cache: dict | None = None) -> tuple[np.ndarray, int]:
     """The branch codes to start the free-end solve from at a start state st (its paper members'
     codes, .codes / .c0 / .c1, at .phi), (172): the paper members themselves, and with two-sided
     S spans where the data inflect - every S span and every span without a member there, and at
@@ -543,7 +577,7 @@ def configurations(spec, st) -> tuple[np.ndarray, int]:
         if st.c1[into] * st.c0[out] < 0 and into not in spans and out not in spans:
             choices.append([(into, False), (out, True), (into, True), (out, False)])
     pairs = sorted({q for ch in choices for q in ch})
-    edge, excess, solved = _edges(spec, st.phi, pairs, stencil=True)
+    edge, excess, solved = _edges(spec, st.phi, pairs, stencil=True, cache=cache)
     at = {q: (int(e), float(x)) for q, e, x in zip(pairs, edge, excess)}
     choices = [[q for q in ch if math.isfinite(at[q][1])] for ch in choices]
     choices = [ch for ch in choices if ch]
@@ -581,7 +615,8 @@ def _free_end(spec, be, starts, tol: float):
         order = order[::-1]
     for t in order:
         st0 = probes[t]
-        codes, m = configurations(spec, st0)
+        cache = {}                       # the edges' roots (179), from one _edges call to the next
+        codes, m = configurations(spec, st0, cache)
         solved += m
         C = len(codes)               # their start values from the probe's, the two-sided spans' on the host (177)
         got, n, roots = _host_swap(spec, be, np.repeat(S[t][None], C, axis=0),
@@ -590,7 +625,7 @@ def _free_end(spec, be, starts, tol: float):
         solved += n
         reuse = (got, None, roots)
         states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse,
-                             follow=True)
+                             follow=True, edge_cache=cache)
         solved += n
         ok = [st for st in states if _converged(st, tol)]
         if ok:
@@ -604,7 +639,7 @@ def _free_end(spec, be, starts, tol: float):
         c = np.array(best.codes, np.int64)
         two = np.flatnonzero(c >= TWO)
         _, rev = two_parts(c[two])
-        e, _, m = _edges(spec, best.phi, list(zip(two.tolist(), rev.tolist())))   # one host batch
+        e, _, m = _edges(spec, best.phi, list(zip(two.tolist(), rev.tolist())), cache=cache)   # one host batch
         solved += m
         c[two[e > 0]] = TWO + (rev[e > 0].astype(np.int64) << 20) + e[e > 0]      # two_code, vectorised
         if np.array_equal(c, best.codes):

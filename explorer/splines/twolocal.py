@@ -93,7 +93,8 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: i
     al = float(alpha)
     p = np.full(P, forms.p_of(al - 1.0))
     out = dict(found=np.zeros(P, bool), excess=np.full(P, np.nan), c0=np.zeros(P), c1=np.zeros(P),
-               u0=np.full(P, np.nan), u1=np.full(P, np.nan), theta_i=np.full(P, np.nan))
+               u0=np.full(P, np.nan), u1=np.full(P, np.nan), theta_i=np.full(P, np.nan),
+               kappa_l=np.full(P, np.nan), kappa_r=np.full(P, np.nan))
     for Nv in np.unique(N):
         g = np.flatnonzero((N == Nv) & (ns >= 1) & (ns <= Nv - 1) & np.isfinite(theta_i))
         if not len(g):
@@ -110,7 +111,7 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: i
             ue = (np.abs(Nv - ns[g] - 1) + m["delta_r"]) / (Nv - ns[g] + m["delta_r"])
         r = rev[g]
         out["found"][g] = ok & m["ok"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= forms.MIN_SEGMENT)
-        out["theta_i"][g] = th
+        out["theta_i"][g], out["kappa_l"][g], out["kappa_r"][g] = th, m["kappa_l"], m["kappa_r"]
         out["excess"][g] = m["excess"]
         out["c0"][g], out["c1"][g] = np.where(r, -ce, cs), np.where(r, -cs, ce)
         out["u0"][g], out["u1"][g] = np.where(r, ue, us), np.where(r, us, ue)
