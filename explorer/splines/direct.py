@@ -247,6 +247,11 @@ def _choose(st, cand, ts, mu: float, D: float):
     return k if kk[k] < LOCAL * st.merit else None
 
 
+def _full_ok(st, new, mu: float, D: float) -> bool:
+    """(178): the full step alone is taken where it cuts (165) by QUAD or decreases the merit (169) enough."""
+    return new.merit < QUAD * st.merit or _merit(new, mu) <= _merit(st, mu) + ARMIJO * D
+
+
 def _take(states, t, new, live, done, trace, mu, step):
     new.its = states[t].its + 1
     if trace is not None:
@@ -421,7 +426,7 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
         # the other trials only where it does not cut (165) by QUAD again
         got, n = trials([(t, k) for t in who for k in ((FULL,) if quad[t] else range(R))])
         solved += n
-        redo = [t for t in who if quad[t] and not got[(t, FULL)].merit < QUAD * states[t].merit]
+        redo = [t for t in who if quad[t] and not _full_ok(states[t], got[(t, FULL)], mus[t], steps[t][2])]
         if redo:
             more, n = trials([(t, k) for t in redo for k in range(R) if k != FULL])
             solved += n
@@ -436,7 +441,7 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
             cand = [got[(t, k)] for k in range(R)]
             k = _choose(st, cand, TRIALS, mus[t], D)
             if k is not None and TRIALS[k] >= 1:
-                quad[t] = TRIALS[k] == 1 and cand[k].merit < QUAD * st.merit
+                quad[t] = TRIALS[k] == 1
                 _take(states, t, cand[k], live, done, trace, mus[t], TRIALS[k])
                 continue
             # (174): the full step's constraints are off by their curvature (Maratos): correct it by the
