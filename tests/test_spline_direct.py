@@ -156,6 +156,53 @@ def test_the_secant_roots_are_the_bracketed_ones():
             assert np.allclose(near[key][f], full[key][f], rtol=1e-12, atol=1e-14), key
 
 
+def test_the_followed_roots_are_members_ats():
+    """(179): at the wave's solution, span_values with the two-sided roots of a state 3e-3 rad away (its centres and
+    stencils followed by the secant, where the centre's root is the only one members_at brackets)
+    equals span_values without them (centres bracketed, stencils by (175)) to rounding, and
+    reports every centre followed; _edges from the roots of a call at such nearby tangents gives
+    the same edges and excesses as without them."""
+    import explorer.splines.g2 as g2
+    from explorer.splines.direct import _edges
+    spec, _ = explorer.splines.bench_case()
+    be = get_backend(FAST)
+    phi = solve(spec, be).tangents
+    pairs = [(4, False), (4, True), (3, False)]
+    edge, excess, _ = _edges(spec, phi, pairs, stencil=True)
+    codes = np.full((1, spec.span_count), -1, np.int64)
+    codes[0, 4] = g2.two_code(int(edge[0]), False)
+    at = {}
+    g2.span_values(spec, be, phi[None] + 3e-3, 1e-4, codes, STENCIL9, roots=at)     # a state nearby
+    assert np.isfinite(at["theta_i"][0, 4])
+    phis = phi[None] + np.array([[0.0], [2e-3]])
+    codes2 = np.repeat(codes, 2, axis=0)
+    seen = []
+    follow = g2._two_followed
+
+    def spy(*a):
+        out = follow(*a)
+        seen.append(out[0])
+        return out
+    g2._two_followed = spy
+    try:
+        here = {}
+        got, _, _ = g2.span_values(spec, be, phis, 1e-4, codes2, STENCIL9, near=np.repeat(at["theta_i"], 2, axis=0),
+                                   roots=here)
+    finally:
+        g2._two_followed = follow
+    want, _, _ = g2.span_values(spec, be, phis, 1e-4, codes2, STENCIL9)
+    assert len(seen) == 1 and np.all(seen[0][::len(STENCIL9)])              # both centres followed
+    for g, w in zip(got, want):
+        assert np.allclose(g, w, rtol=1e-12, atol=1e-13, equal_nan=True)
+    cache = {}
+    _edges(spec, phi + 3e-3, pairs, cache=cache)
+    assert any(np.any(np.isfinite(v)) for v in cache.values())
+    e2, x2, _ = _edges(spec, phi, pairs, stencil=True, cache=cache)
+    assert np.array_equal(e2, edge)
+    fin = np.isfinite(excess)
+    assert np.array_equal(np.isfinite(x2), fin) and np.allclose(x2[fin], excess[fin], rtol=1e-12)
+
+
 def test_the_cubic_start():
     """(171): the natural cubic spline's tangents: a straight row gives its direction, a row
     symmetric about the y axis mirrored tangents, a closed row the periodic spline's (a regular
