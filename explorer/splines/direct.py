@@ -18,6 +18,8 @@ where the second-order correction (174) applies), docs/spline.md (160)-(176):
     cubic spline's tangents (171) (the circle's first where they see no inflection), on the
     configurations (172) - the paper's members and two-sided S spans (145) where the data
     inflect - all at once; the converged one of least X (173), its edges then following (149).
+    The edges follow (149) once during the solve, near its end (177); after a full step the full
+    trial alone (178); the two-sided roots followed from the state's (179).
   * natural / clamped ends, and closed splines: the system (140)/(142)/(143) is square; it is
     explorer.splines.g2.stage from the circle tangents, then from the cubic's, then the solve
     above on (172)'s configurations (176).
