@@ -269,13 +269,29 @@ def _near(states, who, K: int):
     return np.array([states[t].roots if states[t].roots is not None else np.full(K, np.nan) for t in who])
 
 
-def _host_swap(spec, be, phis, vals, have, want, eps, old_roots=None):
+def _cached(cache, codes) -> np.ndarray | None:
+    """The roots of (106) that _edges' cache holds for the two-sided codes (T, K) (nan: none), to
+    follow at the same tangents (179)."""
+    if not cache:
+        return None
+    codes = np.atleast_2d(codes)
+    out = np.full(codes.shape, np.nan)
+    for t, j in zip(*np.nonzero(codes >= TWO)):
+        (n,), (rev,) = two_parts([codes[t, j]])
+        got = cache.get((int(j), bool(rev)))
+        if got is not None and 1 <= n <= len(got):
+            out[t, j] = got[n - 1]
+    return out
+
+
+def _host_swap(spec, be, phis, vals, have, want, eps, old_roots=None, near=None):
     """The stencil values (164) of the tangents phis (T, P) on the codes want (T, K) from theirs on
     the codes `have` (T, K, S), with a batch only for the rows that need one: a span whose code is
     want's at every stencil point keeps its values, the others - where all of them are two-sided
     (want >= TWO) - are solved on the host as span_values does; a row with another span changed
     is solved afresh (span_values, one batch for all such rows).  (values, problems, the
-    two-sided centres' roots (T, K); old_roots: those on `have`, kept where the code is)."""
+    two-sided centres' roots (T, K); old_roots: those on `have`, kept where the code is; near:
+    roots at these tangents to follow (179), from _edges' cache)."""
     want = np.asarray(want, np.int64)
     same = np.all(have == want[:, :, None], axis=2)
     host = np.all(same | (want >= TWO), axis=1)
@@ -285,7 +301,7 @@ def _host_swap(spec, be, phis, vals, have, want, eps, old_roots=None):
         h = np.flatnonzero(host)
         r = {}
         got, _, n = span_values(spec, be, phis[h], eps, np.where(same[h], -1, want[h]), STENCIL9, host_only=True,
-                                roots=r)
+                                roots=r, near=None if near is None else near[h])
         for v, g in zip(out, got):
             v[h] = np.where(same[h][:, :, None], v[h], g)
         roots[h] = np.where(same[h], roots[h], r["theta_i"])
@@ -326,7 +342,7 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps, cache=None):
     old = np.array([states[t].roots if states[t].roots is not None else np.full(spec.span_count, np.nan)
                     for t in who])
     vals, n, roots = _host_swap(spec, be, phis, [np.stack([states[t].vals[k] for t in who]) for k in range(5)], have,
-                                want, eps, old)
+                                want, eps, old, _cached(cache, want))
     solved += n
     out = []
     for i, (t, c) in enumerate(moved):
@@ -628,7 +644,7 @@ def _free_end(spec, be, starts, tol: float):
         C = len(codes)               # their start values from the probe's, the two-sided spans' on the host (177)
         got, n, roots = _host_swap(spec, be, np.repeat(S[t][None], C, axis=0),
                                    [np.repeat(v[t:t + 1], C, axis=0) for v in vals], np.repeat(code[t:t + 1], C, axis=0),
-                                   codes, EPS)
+                                   codes, EPS, near=_cached(cache, codes))
         solved += n
         reuse = (got, None, roots)
         states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse,
