@@ -32,9 +32,30 @@ ROOT_TOL = 4e-16            # |step| / (1 + |theta|) at which the root is taken 
 FIRST = 1e-7                # the secant's second point, radians from the centre's root
 
 
+def _g(t0, t1, p, N: int, n, dbar, x):
+    """(106), G = sum_k w_k sin(phi_k), for pairs (1-d arrays, p <= 0: the plain weights (97), (103)
+    with (104), (105)) at theta_I = x: two_sided_batch._sums' sum without its scale (M = 0 there)."""
+    k = np.arange(N + 1, dtype=float)[None, :]
+    nn = n.astype(float)[:, None]
+    kl, kr = (t0 - x) / n, (t1 - x) / (N - n)
+    with np.errstate(all="ignore"):
+        r = kr / kl
+        e = (1 + 1.0 / p) / 2
+        dl, dr = dbar * r ** e, dbar * r ** -e
+        j = k - nn
+        left = k <= nn
+        w = np.where(left, dl[:, None] - j, dr[:, None] + j) ** p[:, None]
+        w = np.where(left, w, (r ** (1 + p))[:, None] * w)
+        phi = np.where(left, t0[:, None] - k * kl[:, None], x[:, None] + j * kr[:, None])
+        return np.einsum("ij,ij->i", w, np.sin(phi))
+
+
 def _secant(t0, t1, p, N: int, n, dbar, ti):
     """(175) for the pairs (1-d arrays, one N) from the roots ti: (theta_I, converged)."""
-    g = lambda x, s: tsb._sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], x[:, None])[:, 0]  # noqa: E731
+    if np.all(p <= 0):
+        g = lambda x, s: _g(t0[s], t1[s], p[s], N, n[s], dbar[s], x)  # noqa: E731
+    else:
+        g = lambda x, s: tsb._sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], x[:, None])[:, 0]  # noqa: E731
     every = np.arange(len(ti))
     x0, x1 = ti.copy(), ti + FIRST
     f0, f1 = g(x0, every), g(x1, every)
