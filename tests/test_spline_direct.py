@@ -11,7 +11,6 @@ from explorer.io.scene import load_scene
 from explorer.model.splinespec import SplineSpec
 from explorer.splines import SearchOptions, solve
 from explorer.splines.direct import STENCIL9, _derivs, direct, lagrange
-from explorer.splines.g2 import probe
 from explorer.splines.search import start_tangents
 from kernels import available_backends, get_backend
 
@@ -77,17 +76,143 @@ def test_the_default_equals_the_grid_where_direct_converges():
 
 
 def test_where_direct_does_not_converge_the_grid_result_stands():
-    """A row whose free-end G2 state needs two-sided S spans (the sine row of issue 26 at N = 24,
-    free ends): the Lagrange step on the paper's members stops; the default call is then the
-    grid search + polish, bitwise, and says so."""
+    """A row whose free-end G2 state needs two-sided S spans where there are none (the sine row
+    of issue 26 at alpha = 0.5: no delta* (109), docs/two_sided_s.md): the Lagrange solve on the
+    paper's members does not converge; the default call is then the grid search + polish,
+    bitwise, and says so."""
     x = np.arange(10.0)
     pts = np.stack([x, 0.8 * np.sin(0.45 * x)], 1)
-    spec = SplineSpec.make(pts, alpha=-1.0, N=24)
+    spec = SplineSpec.make(pts, alpha=0.5, N=24)
     be = get_backend(FAST)
-    (st0,), _ = probe(spec, be, start_tangents(spec, "circle")[None], 1e-7, spec.ends)
-    st, its, _ = lagrange(spec, be, start_tangents(spec, "circle"), st0.codes, 1e-9, max_iter=8)
-    assert not (st.fnorm <= 1e-9)
-    d = solve(spec, be, SearchOptions(max_levels=8, first_levels=4, stage_levels=2))
-    g = solve(spec, be, SearchOptions(search="grid", max_levels=8, first_levels=4, stage_levels=2))
+    opt = dict(max_levels=8, first_levels=4, stage_levels=2)
+    d = solve(spec, be, SearchOptions(**opt))
+    g = solve(spec, be, SearchOptions(search="grid", **opt))
     assert "direct G2 not converged" in d.stop_reason
     assert np.array_equal(d.tangents, g.tangents) and d.energy == g.energy
+
+
+def test_the_wave_reaches_a_lower_G2_state_than_the_grid():
+    """The bench wave, free ends (docs/spline.md (171)-(176)): the default call converges
+    directly (one two-sided S span) to a G2 state whose J is below the grid search + polish's
+    (today's 124.24: three two-sided spans) - checked against that route here -; at it the
+    Lagrange residuals (161)/(162), evaluated afresh, vanish, the joints' jumps are at rounding,
+    and clamping either end tangent 2e-3 rad off it (the rest polished on the same branches)
+    raises X: a constrained minimum, not a saddle."""
+    from explorer.splines.g2 import TWO, polish
+    spec, _ = explorer.splines.bench_case()
+    be = get_backend(FAST)
+    d = solve(spec, be)
+    assert d.stop_reason.startswith("direct G2 (Lagrange"), d.stop_reason
+    assert d.max_relative_jump() <= 1e-12 and d.g2_residual <= 1e-9
+    g = solve(spec, be, SearchOptions(search="grid"))
+    assert g.max_relative_jump() <= 1e-9
+    assert d.energy < g.energy
+    phi, codes, res, solved, note, ok = direct(spec, be, start_tangents(spec, "circle"), 1e-9,
+                                               explorer.splines.tangents.cubic_tangents(spec.points))
+    assert ok and np.array_equal(phi, d.tangents)
+    assert np.count_nonzero(codes >= TWO) == 1
+    st, its, _ = lagrange(spec, be, phi, codes, 1e-9, max_iter=0)
+    assert st.fnorm <= 1e-12 and st.rnorm <= 1e-8
+    for end in (0, spec.point_count - 1):
+        for off in (-2e-3, 2e-3):
+            fixed = {0: float(phi[0]), spec.point_count - 1: float(phi[-1])}
+            fixed[end] += off
+            clamped = SplineSpec.make(spec.points, alpha=spec.alpha, N=spec.N, fixed=fixed, ends="clamped")
+            start = phi.copy()
+            start[end] += off
+            (q,), _ = polish(clamped, be, start[None], clamped.ends, codes=codes[None], tol=1e-12)
+            assert q.norm <= 1e-9
+            assert q.energy > st.energy
+
+
+def test_the_secant_roots_are_the_bracketed_ones():
+    """(175): the two-sided members at tangents 1e-7 .. 2e-4 rad from a solved one, their root of
+    (106) followed by the secant method from the solved root, equal span_members' (the bracketed
+    roots) to rounding, forward and reversed."""
+    from explorer.pipeline.twosided import span_members
+    from explorer.splines.twolocal import near_members
+    spec, _ = explorer.splines.bench_case()
+    from explorer.splines.g2 import edge_choice
+    from explorer.splines.tangents import cubic_tangents
+    P, j = spec.points, 4                               # span 4 of the wave: the data inflect
+    phi = cubic_tangents(P)
+    t0, t1 = phi[j], phi[j + 1]
+    d = np.array([0.0, 1e-7, -2e-4, 1e-4, 2e-4])
+    cases = [(n, rev) for rev in (True, False) for n in [edge_choice(spec, phi, j, rev)[0]] if n is not None]
+    assert cases
+    for n, rev in cases + [(cases[0][0] + 2, cases[0][1])]:
+        c = span_members([P[j, 0]], [P[j, 1]], [t0], [P[j + 1, 0]], [P[j + 1, 1]], [t1], 39, -1.0, [n], [rev])
+        assert c["found"][0]
+        k = len(d)
+        a, b = t0 + d, t1 - d[::-1]
+        full = span_members(np.full(k, P[j, 0]), np.full(k, P[j, 1]), a, np.full(k, P[j + 1, 0]), np.full(k, P[j + 1, 1]),
+                            b, 39, -1.0, np.full(k, n), np.full(k, rev))
+        near = near_members(np.full(k, P[j, 0]), np.full(k, P[j, 1]), a, np.full(k, P[j + 1, 0]),
+                            np.full(k, P[j + 1, 1]), b, 39, -1.0, np.full(k, n), np.full(k, rev),
+                            np.full(k, c["theta_i"][0]))
+        f = full["found"]
+        assert np.array_equal(near["found"], f) and np.count_nonzero(f) >= 3      # beside a branch's edge: both none
+        for key in ("excess", "c0", "c1", "u0", "u1"):
+            assert np.allclose(near[key][f], full[key][f], rtol=1e-12, atol=1e-14), key
+
+
+def test_the_followed_roots_are_members_ats():
+    """(179): at the wave's solution, span_values with the two-sided roots of a state 3e-3 rad away (its centres and
+    stencils followed by the secant, where the centre's root is the only one members_at brackets)
+    equals span_values without them (centres bracketed, stencils by (175)) to rounding, and
+    reports every centre followed; _edges from the roots of a call at such nearby tangents gives
+    the same edges and excesses as without them."""
+    import explorer.splines.g2 as g2
+    from explorer.splines.direct import _edges
+    spec, _ = explorer.splines.bench_case()
+    be = get_backend(FAST)
+    phi = solve(spec, be).tangents
+    pairs = [(4, False), (4, True), (3, False)]
+    edge, excess, _ = _edges(spec, phi, pairs, stencil=True)
+    codes = np.full((1, spec.span_count), -1, np.int64)
+    codes[0, 4] = g2.two_code(int(edge[0]), False)
+    at = {}
+    g2.span_values(spec, be, phi[None] + 3e-3, 1e-4, codes, STENCIL9, roots=at)     # a state nearby
+    assert np.isfinite(at["theta_i"][0, 4])
+    phis = phi[None] + np.array([[0.0], [2e-3]])
+    codes2 = np.repeat(codes, 2, axis=0)
+    seen = []
+    follow = g2._two_followed
+
+    def spy(*a):
+        out = follow(*a)
+        seen.append(out[0])
+        return out
+    g2._two_followed = spy
+    try:
+        here = {}
+        got, _, _ = g2.span_values(spec, be, phis, 1e-4, codes2, STENCIL9, near=np.repeat(at["theta_i"], 2, axis=0),
+                                   roots=here)
+    finally:
+        g2._two_followed = follow
+    want, _, _ = g2.span_values(spec, be, phis, 1e-4, codes2, STENCIL9)
+    assert len(seen) == 1 and np.all(seen[0][::len(STENCIL9)])              # both centres followed
+    for g, w in zip(got, want):
+        assert np.allclose(g, w, rtol=1e-12, atol=1e-13, equal_nan=True)
+    cache = {}
+    _edges(spec, phi + 3e-3, pairs, cache=cache)
+    assert any(np.any(np.isfinite(v)) for v in cache.values())
+    e2, x2, _ = _edges(spec, phi, pairs, stencil=True, cache=cache)
+    assert np.array_equal(e2, edge)
+    fin = np.isfinite(excess)
+    assert np.array_equal(np.isfinite(x2), fin) and np.allclose(x2[fin], excess[fin], rtol=1e-12)
+
+
+def test_the_cubic_start():
+    """(171): the natural cubic spline's tangents: a straight row gives its direction, a row
+    symmetric about the y axis mirrored tangents, a closed row the periodic spline's (a regular
+    polygon: the circle's tangents by symmetry)."""
+    from explorer.splines.tangents import cubic_tangents
+    line = np.stack([np.linspace(0, 3, 5), 0.5 * np.linspace(0, 3, 5)], 1)
+    assert np.allclose(cubic_tangents(line), np.arctan2(0.5, 1.0))
+    x = np.array([-2.0, -1.2, 0.0, 1.2, 2.0])
+    phi = cubic_tangents(np.stack([x, 0.3 * x * x], 1))
+    assert angle_diff(phi, -phi[::-1]) <= 1e-12
+    t = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    ring = np.stack([np.cos(t), np.sin(t)], 1)
+    assert angle_diff(cubic_tangents(ring, closed=True), t + np.pi / 2) <= 1e-12
