@@ -181,24 +181,58 @@ def _advance64(f, s: str) -> int:
     return pen
 
 
+@lru_cache(maxsize=16384)
+def _glyph_box(f, ch: str):
+    """(advance in 1/64 px, None or (rows, columns, values, first row, last row, first column,
+    last column)) of _glyph: its inked pixels and their extent."""
+    adv, g = _glyph(f, ch)
+    if g is None:
+        return adv, None
+    ys, xs, vs = g
+    return adv, (ys, xs, vs, int(ys.min()), int(ys.max()), int(xs.min()), int(xs.max()))
+
+
 def _compose(f, s: str, width: int, height: int) -> np.ndarray:
-    """What _coverage(f, s, width, height) gives, from the cached glyphs (see COMPOSABLE)."""
+    """What _coverage(f, s, width, height) gives, from the cached glyphs (see COMPOSABLE).
+    Where every glyph's inked columns lie right of all the glyphs' before it (most strings),
+    no pixel gets two glyphs and each takes its glyph's value (the blend onto 0): the pixels
+    are set at once; else overlapping pixels are blended in glyph order (_blend)."""
     out = np.zeros((height, width), np.uint8)
     ys, xs, vs, shift = [], [], [], []
     pen, prev = 0, None
+    disjoint, right = True, -1                 # the rightmost inked column so far
+    top, bottom, left = height, -1, width
     for ch in s:
         if prev is not None:
             pen += _kern(f, prev, ch)
-        adv, g = _glyph(f, ch)
+        adv, g = _glyph_box(f, ch)
         if g is not None:
+            x = ((pen + 32) & -64) >> 6
             ys.append(g[0])
             xs.append(g[1])
             vs.append(g[2])
-            shift.append(((pen + 32) & -64) >> 6)
+            shift.append(x)
+            if g[5] + x <= right:
+                disjoint = False
+            right = max(right, g[6] + x)
+            left = min(left, g[5] + x)
+            top = min(top, g[3])
+            bottom = max(bottom, g[4])
         pen += adv
         prev = ch
     if not ys:
         return out
+    if disjoint and left >= 0 and right < width and top >= 0 and bottom < height:
+        X = np.concatenate(xs) + np.repeat(np.asarray(shift, np.int64), [len(x) for x in xs])
+        out[np.concatenate(ys), X] = np.concatenate(vs)
+        return out
+    return _blend(out, ys, xs, vs, shift)
+
+
+def _blend(out, ys, xs, vs, shift) -> np.ndarray:
+    """The glyphs' pixels onto out (zeros), cut to it, each pixel blended over the glyphs before
+    it as Pillow does: t <- CLIP8(s + MULDIV255(t, 255 - s))."""
+    height, width = out.shape
     Y, V = np.concatenate(ys), np.concatenate(vs)
     X = np.concatenate(xs) + np.repeat(np.asarray(shift, np.int64), [len(x) for x in xs])
     inside = (X >= 0) & (X < width) & (Y >= 0) & (Y < height)
