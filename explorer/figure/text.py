@@ -175,91 +175,84 @@ def _kern(f, a: str, b: str) -> int:
 
 
 def _advance64(f, s: str) -> int:
-    pen = _glyph(f, s[0])[0]
-    for a, b in zip(s, s[1:]):
-        pen += _kern(f, a, b) + _glyph(f, b)[0]
+    """The pen after the string in 1/64 px: its glyphs' advances and its pairs' kernings."""
+    glyphs, kerns = _tables(f)
+    pen, prev = 0, None
+    for ch in s:
+        if prev is not None:
+            pair = prev + ch
+            k = kerns.get(pair)
+            if k is None:
+                k = kerns[pair] = _kern(f, prev, ch)
+            pen += k
+        e = glyphs.get(ch)
+        if e is None:
+            e = glyphs[ch] = _patch(f, ch)
+        pen += e[0]
+        prev = ch
     return pen
 
 
-@lru_cache(maxsize=16384)
-def _glyph_box(f, ch: str):
-    """(advance in 1/64 px, None or (rows, columns, values, first row, last row, first column,
-    last column)) of _glyph: its inked pixels and their extent."""
+@lru_cache(maxsize=64)
+def _tables(f) -> tuple[dict, dict]:
+    """This font's glyph patches and pair kernings, filled as strings need them: {character:
+    (advance in 1/64 px, None or (its inked pixels' bounding box as a dense uint8 patch, first
+    row, last row, first column, last column))}, {pair: kerning in 1/64 px}."""
+    return {}, {}
+
+
+def _patch(f, ch: str):
     adv, g = _glyph(f, ch)
     if g is None:
         return adv, None
     ys, xs, vs = g
-    return adv, (ys, xs, vs, int(ys.min()), int(ys.max()), int(xs.min()), int(xs.max()))
+    r0, r1, c0, c1 = int(ys.min()), int(ys.max()), int(xs.min()), int(xs.max())
+    patch = np.zeros((r1 - r0 + 1, c1 - c0 + 1), np.uint8)
+    patch[ys - r0, xs - c0] = vs
+    return adv, (patch, r0, r1, c0, c1)
 
 
 def _compose(f, s: str, width: int, height: int) -> np.ndarray:
-    """What _coverage(f, s, width, height) gives, from the cached glyphs (see COMPOSABLE).
-    Where every glyph's inked columns lie right of all the glyphs' before it (most strings),
-    no pixel gets two glyphs and each takes its glyph's value (the blend onto 0): the pixels
-    are set at once; else overlapping pixels are blended in glyph order (_blend)."""
+    """What _coverage(f, s, width, height) gives, from the cached glyphs (see COMPOSABLE): each
+    glyph's box (its inked pixels' bounding box, the rest 0) in the string's order, cut to the
+    bitmap.  A box whose columns lie right of every inked column before it (most glyphs) meets
+    no other glyph's pixels, and a glyph onto 0 gives its own value: it is copied in.  Else it
+    is blended over what is there as Pillow does where the glyph is inked (t <- CLIP8(s +
+    MULDIV255(t, 255 - s)) for s > 0; t is left where s = 0)."""
     out = np.zeros((height, width), np.uint8)
-    ys, xs, vs, shift = [], [], [], []
-    pen, prev = 0, None
-    disjoint, right = True, -1                 # the rightmost inked column so far
-    top, bottom, left = height, -1, width
+    glyphs, kerns = _tables(f)
+    pen, prev, right = 0, None, -1             # right: the rightmost column written so far
     for ch in s:
         if prev is not None:
-            pen += _kern(f, prev, ch)
-        adv, g = _glyph_box(f, ch)
+            pair = prev + ch
+            k = kerns.get(pair)
+            if k is None:
+                k = kerns[pair] = _kern(f, prev, ch)
+            pen += k
+        e = glyphs.get(ch)
+        if e is None:
+            e = glyphs[ch] = _patch(f, ch)
+        adv, g = e
         if g is not None:
             x = ((pen + 32) & -64) >> 6
-            ys.append(g[0])
-            xs.append(g[1])
-            vs.append(g[2])
-            shift.append(x)
-            if g[5] + x <= right:
-                disjoint = False
-            right = max(right, g[6] + x)
-            left = min(left, g[5] + x)
-            top = min(top, g[3])
-            bottom = max(bottom, g[4])
+            patch, r0, r1, c0, c1 = g
+            c0 += x
+            c1 += x
+            if c0 > right and c0 >= 0 and c1 < width and r0 >= 0 and r1 < height:
+                out[r0:r1 + 1, c0:c1 + 1] = patch
+                right = c1
+            else:
+                a0, a1, b0, b1 = max(r0, 0), min(r1, height - 1), max(c0, 0), min(c1, width - 1)
+                if a0 <= a1 and b0 <= b1:
+                    sv = patch[a0 - r0:a1 - r0 + 1, b0 - c0:b1 - c0 + 1]
+                    reg = out[a0:a1 + 1, b0:b1 + 1]
+                    t = reg.astype(np.int64)
+                    v = sv.astype(np.int64)
+                    tmp = t * (255 - v) + 128
+                    reg[...] = np.where(sv > 0, np.minimum(255, v + (((tmp >> 8) + tmp) >> 8)), t)
+                    right = max(right, b1)
         pen += adv
         prev = ch
-    if not ys:
-        return out
-    if disjoint and left >= 0 and right < width and top >= 0 and bottom < height:
-        X = np.concatenate(xs) + np.repeat(np.asarray(shift, np.int64), [len(x) for x in xs])
-        out[np.concatenate(ys), X] = np.concatenate(vs)
-        return out
-    return _blend(out, ys, xs, vs, shift)
-
-
-def _blend(out, ys, xs, vs, shift) -> np.ndarray:
-    """The glyphs' pixels onto out (zeros), cut to it, each pixel blended over the glyphs before
-    it as Pillow does: t <- CLIP8(s + MULDIV255(t, 255 - s))."""
-    height, width = out.shape
-    Y, V = np.concatenate(ys), np.concatenate(vs)
-    X = np.concatenate(xs) + np.repeat(np.asarray(shift, np.int64), [len(x) for x in xs])
-    inside = (X >= 0) & (X < width) & (Y >= 0) & (Y < height)
-    if not inside.all():
-        Y, X, V = Y[inside], X[inside], V[inside]
-    flat = Y * width + X
-    o = out.reshape(-1)
-    hits = np.bincount(flat, minlength=o.size)[flat]
-    once = hits == 1
-    o[flat[once]] = V[once]                  # onto 0: the blend gives the glyph's own value
-    if not once.all():                       # where glyphs overlap: blended in their order
-        many = ~once
-        fm, vm = flat[many], V[many].astype(np.int64)
-        order = np.argsort(fm, kind="stable")               # by pixel, glyph order kept
-        fm, vm = fm[order], vm[order]
-        starts = np.empty(len(fm), bool)
-        starts[0] = True
-        np.not_equal(fm[1:], fm[:-1], out=starts[1:])
-        first = np.flatnonzero(starts)
-        size = np.diff(first, append=len(fm))
-        t = vm[first]                                       # the first glyph onto 0: its value
-        for j in range(1, int(size.max())):
-            live = size > j
-            v = vm[first[live] + j]
-            tmp = t[live] * (255 - v) + 128
-            t[live] = np.minimum(255, v + (((tmp >> 8) + tmp) >> 8))
-        o[fm[first]] = t
     return out
 
 
