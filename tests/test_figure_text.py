@@ -64,3 +64,34 @@ def test_another_string_gives_other_pixels():
     assert not np.array_equal(a, T.bitmap("E = 600.01", 11, True))
     assert a.shape != T.bitmap("E = 600.01", 12).shape
     assert np.array_equal(a, _pillow("E = 600.01", 11, False)[1])
+
+
+@pytest.mark.parametrize("size,bold", [(9, False), (11, False), (12, True), (17, False)])
+def test_overlapping_and_cut_glyphs_blend_as_pillow(size, bold):
+    """_compose copies a glyph's box where it meets no glyph before it and blends it where it
+    does (kerned pairs, "(89)", "Ty", "AV", "//"), and cuts boxes to the bitmap: each case equal
+    to Pillow's coverage of the same bitmap, the narrower bitmaps too."""
+    f = T.font(size, bold)
+    asc, desc = f.getmetrics()
+    h = asc + desc + 2 * T.PAD
+    copied = blended = 0
+    for s in ("20 feasible \u00b7 coloured by energy (89)", "AVATAR Ty, P. Yo 'q' \"j\"", "a//b\u2192(1, 0) [x]",
+              "n = 171   \u03b4 = 137.5   E = 600.02", "j_y_Wq", "1 2 3 4", "W.Y,\u00b0 \u03b2\u03b4\u03b8 \u2502x\u2502"):
+        assert T._composable(f, s), s
+        w = -(-T._advance64(f, s) // 64)
+        for width in (w + 2 * T.PAD, w, max(1, w - 5), max(1, w // 2)):
+            assert np.array_equal(T._compose(f, s, width, h), T._coverage(f, s, width, h)), (s, width)
+        pens, right, overlap = 0, -1, False              # does a glyph meet the columns before it?
+        glyphs, _ = T._tables(f)
+        for i, ch in enumerate(s):
+            if i:
+                pens += T._kern(f, s[i - 1], ch)
+            adv, g = glyphs[ch]
+            if g is not None:
+                x = ((pens + 32) & -64) >> 6
+                overlap |= g[3] + x <= right
+                right = max(right, g[4] + x)
+            pens += adv
+        blended += overlap
+        copied += not overlap
+    assert copied and blended                # both ways were taken
