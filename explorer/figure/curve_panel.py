@@ -336,11 +336,16 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 px_all = view.to_px(stack)
                 keep = _keep_masks(px_all, simplify) if simplify > 0 and stack.shape[1] >= 4 else None
             pos = {i: k for k, i in enumerate(order)}
-            lines = [px_all[pos[i]][keep[pos[i]]] if keep is not None else px_all[pos[i]] for i in drawn]
-            if lines:                                               # one batch: the same rows as a polyline each
-                cols = np.concatenate([np.repeat([P.rgba(colors[i])], len(px) - 1, axis=0) for i, px in zip(drawn, lines)])
-                cv.segments(np.concatenate([px[:-1] for px in lines]), np.concatenate([px[1:] for px in lines]),
-                            st.thin, cols, CURVES)
+            if drawn:                      # one batch: the same rows as a polyline each, member after member
+                idx = np.array([pos[i] for i in drawn])
+                sel = keep[idx] if keep is not None else np.ones((len(idx), px_all.shape[1]), bool)
+                pts = px_all[idx][sel]                             # the kept vertices, in drawing order
+                count = sel.sum(axis=1)                             # >= 2: both ends are kept
+                last = np.cumsum(count) - 1
+                tail, head = np.ones(len(pts), bool), np.ones(len(pts), bool)
+                tail[last], head[last - count + 1] = False, False   # no segment across two members
+                cols = np.repeat(np.array([P.rgba(colors[i]) for i in drawn]), count - 1, axis=0)
+                cv.segments(pts[tail], pts[head], st.thin, cols, CURVES)
             info.members = [(i, px_all[pos[i]]) for i in order]
         else:
             for i in drawn:
