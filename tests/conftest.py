@@ -59,10 +59,50 @@ def pytest_configure(config):
     if getattr(config.option, "dist", "no") == "load":
         # pytest -n N: tests of one xdist_group run on one worker (test_wheel.py builds one wheel)
         config.option.dist = "loadgroup"
+    if getattr(config, "workerinput", {}).get("dlac_loadgroup"):
+        # an xdist worker read its loadgroup flag off the command line's --dist (load), not off
+        # the line above: without it set here the workers send no group names, and the tests of
+        # every xdist_group spread over every worker
+        config.option.loadgroup = True
     if config.getoption("--update-golden"):
         config.option.dlac_update = True
     if config.getoption("dlac_output") is None:
         config.option.dlac_output = str(FAILURES)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node):
+    """pytest-xdist, on the controller: tell each worker that the run is --dist loadgroup."""
+    node.workerinput["dlac_loadgroup"] = getattr(node.config.option, "dist", "no") == "loadgroup"
+
+
+# Module- and session-scoped fixtures that take seconds to build (the reference's answers, a
+# search): under pytest -n N the tests that use one form an xdist_group named after it, so that
+# it is built once a run instead of once a worker.  pytest-xdist sends groups out before the
+# single tests (--loadscope-reorder, its default), so a group never runs alone at the end.
+# Each was built on both workers before; its setup (2 workers, machine at load 5, 2026-12-25):
+SHARED_FIXTURES = {
+    "test_spline_g2.py::searched": "31.6 s + 28.9 s",
+    "test_gpu_paths.py::s_reference_all": "33.5 s + 12.6 s",
+    "test_gpu_paths.py::s_reference": "5.5 s + 2.7 s",
+    "test_scene_fuzz.py::fuzz_table": "10.9 s + 7.8 s",
+    "test_s_solve_vec.py::batch": "11.3 s + 6.7 s (the second worker waiting on the file lock)",
+    "test_kernels.py::reference_s": "3.2 s",
+}
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    if not getattr(config.option, "loadgroup", False):
+        return
+    for item in items:
+        if item.get_closest_marker("xdist_group") is not None:
+            continue
+        here = item.path.name
+        for name in getattr(item, "fixturenames", ()):
+            if f"{here}::{name}" in SHARED_FIXTURES:
+                item.add_marker(pytest.mark.xdist_group(f"{here}::{name}"))
+                break
 
 
 @pytest.fixture(scope="session")
