@@ -23,7 +23,10 @@ fi
 stamp=$(sha256sum pyproject.toml | cut -c1-16)
 if [ "$(cat .venv/.dlac-installed 2>/dev/null)" != "$stamp" ]; then
   echo "setup: installing dlac-explorer into .venv" >&2
-  .venv/bin/python -m pip install -q --upgrade pip
+  # pip itself only when older than the editable installs of pyproject.toml need (PEP 660, pip 21.3):
+  # the upgrade is 6 s of a fresh clone's set-up
+  .venv/bin/python -c 'import sys, pip; sys.exit(tuple(map(int, pip.__version__.split(".")[:2])) < (21, 3))' \
+    || .venv/bin/python -m pip install -q --upgrade pip
   .venv/bin/python -m pip install -q -e ".[test]"
   echo "$stamp" > .venv/.dlac-installed
 fi
