@@ -88,6 +88,7 @@ SHARED_FIXTURES = {
     "test_scene_fuzz.py::fuzz_table": "10.9 s + 7.8 s",
     "test_s_solve_vec.py::batch": "11.3 s + 6.7 s (the second worker waiting on the file lock)",
     "test_kernels.py::reference_s": "3.2 s",
+    "test_gpu_paths.py::s_hard_reference": "1.3 s, built for each of ~7 backends and devices before",
 }
 
 

@@ -165,8 +165,7 @@ def test_s_family_solve_all_and_empty(gpu_cl, s_problems, s_reference_all):
     assert o.choice.tolist() == [-1, -1] and len(o.problem) == 0 and o.solved.tolist() == [0, 0]
 
 
-@pytest.fixture(scope="module")
-def s_hard():
+def _hard_problems():
     """Problems beside the random ones, as s_family_solve takes them: far from the origin with
     short chords (the collapse check's origin), alpha near 1 (|p| up to 1e9: z out of the float
     range, roots flagged for the host's check), roots whose segments collapse, and empty
@@ -188,10 +187,27 @@ def s_hard():
     return t0, t1, N, p, np.ones(P), origin
 
 
-def test_s_family_solve_hard_cases(backend, s_hard):
+@pytest.fixture(scope="module")
+def s_hard():
+    """The hard problems (_hard_problems)."""
+    return _hard_problems()
+
+
+@pytest.fixture(scope="session")
+def s_hard_reference():
+    """The reference's families of s_hard, once a run (every backend and device compares with
+    them): all the problems, and those with |p| < 1e3 for float32 devices."""
+    hard = _hard_problems()
+    keep = np.flatnonzero(np.abs(hard[3]) < 1e3)
+    sub = tuple(np.asarray(v)[keep] for v in hard)
+    return (ref.s_family_solve(*hard[:5], origin=hard[5]), sub,
+            ref.s_family_solve(*sub[:5], origin=sub[5]))
+
+
+def test_s_family_solve_hard_cases(backend, s_hard, s_hard_reference):
     """Every backend's s_family_solve equals the reference row for row on the hard cases: n,
     slots, statuses, the collapse check, the choice; values within the float tolerances."""
-    r = ref.s_family_solve(*s_hard[:5], origin=s_hard[5])
+    r = s_hard_reference[0]
     assert np.any(r.check == 1) and np.any(r.check == 0)
     assert np.any(r.status == STATUS["ok"]) and np.any(r.choice < 0)
     q = len(r.choice) // 6
@@ -199,16 +215,15 @@ def test_s_family_solve_hard_cases(backend, s_hard):
     _check_family(r, backend.s_family_solve(*s_hard[:5], origin=s_hard[5]), False)
 
 
-def test_s_family_on_device_hard_cases(gpu_cl, s_hard):
+def test_s_family_on_device_hard_cases(gpu_cl, s_hard, s_hard_reference):
     """kernels/cl/s_family.cl on the hard cases (its q0, excess and check as the reference's)."""
     from kernels.opencl.s_shape import s_family_device
-    r = ref.s_family_solve(*s_hard[:5], origin=s_hard[5])
-    o = s_family_device(gpu_cl, *s_hard[:5], origin=s_hard[5])
     if gpu_cl.real == np.float32:                       # near alpha = 1 float32 differs: compare the rest
-        keep = np.flatnonzero(np.abs(s_hard[3]) < 1e3)
-        sub = tuple(np.asarray(v)[keep] for v in s_hard)
-        r = ref.s_family_solve(*sub[:5], origin=sub[5])
+        _, sub, r = s_hard_reference
         o = s_family_device(gpu_cl, *sub[:5], origin=sub[5])
+    else:
+        r = s_hard_reference[0]
+        o = s_family_device(gpu_cl, *s_hard[:5], origin=s_hard[5])
     _check_family(r, o, gpu_cl.real == np.float32)
 
 
