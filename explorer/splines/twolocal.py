@@ -32,28 +32,65 @@ ROOT_TOL = 4e-16            # |step| / (1 + |theta|) at which the root is taken 
 FIRST = 1e-7                # the secant's second point, radians from the centre's root
 
 
-def _g(t0, t1, p, N: int, n, dbar, x):
+class _Lean:
     """(106), G = sum_k w_k sin(phi_k), for pairs (1-d arrays, p <= 0: the plain weights (97), (103)
-    with (104), (105)) at theta_I = x: two_sided_batch._sums' sum without its scale (M = 0 there)."""
-    k = np.arange(N + 1, dtype=float)[None, :]
-    nn = n.astype(float)[:, None]
-    kl, kr = (t0 - x) / n, (t1 - x) / (N - n)
-    with np.errstate(all="ignore"):
-        r = kr / kl
-        e = (1 + 1.0 / p) / 2
-        dl, dr = dbar * r ** e, dbar * r ** -e
-        j = k - nn
-        left = k <= nn
-        w = np.where(left, dl[:, None] - j, dr[:, None] + j) ** p[:, None]
-        w = np.where(left, w, (r ** (1 + p))[:, None] * w)
-        phi = np.where(left, t0[:, None] - k * kl[:, None], x[:, None] + j * kr[:, None])
-        return np.einsum("ij,ij->i", w, np.sin(phi))
+    with (104), (105)) at theta_I = x ((J,) or (J, G)): two_sided_batch._sums' sum without its scale
+    (M = 0 there), the same operations element by element (so bitwise the same), with what does not
+    depend on x computed once; where the pairs share their edge n (a span's stencil) the terms left
+    and right of it are computed on their own columns instead of both everywhere."""
+
+    def __init__(self, t0, t1, p, N: int, n, dbar):
+        self.t0, self.t1, self.p, self.dbar, self.n = t0, t1, p, dbar, n
+        self.Nn = N - n
+        self.e = (1 + 1.0 / p) / 2
+        self.p1 = 1 + p
+        self.k = np.arange(N + 1, dtype=float)
+        self.one = int(n[0]) if len(n) and np.all(n == n[0]) else None
+        if self.one is None:
+            self.j = self.k[None, :] - n.astype(float)[:, None]
+            self.left = self.k[None, :] <= n.astype(float)[:, None]
+
+    def __call__(self, x, s=None):
+        pick = (lambda v: v) if s is None else (lambda v: v[s])  # noqa: E731
+        t0, t1, p, dbar, n, Nn, e, p1 = (pick(v) for v in (self.t0, self.t1, self.p, self.dbar, self.n, self.Nn,
+                                                             self.e, self.p1))
+        if np.ndim(x) == 2:
+            t0, t1, p, dbar, n, Nn, e, p1 = (v[:, None] for v in (t0, t1, p, dbar, n, Nn, e, p1))
+        k = self.k
+        with np.errstate(all="ignore"):
+            kl, kr = (t0 - x) / n, (t1 - x) / Nn
+            r = kr / kl
+            dl, dr = dbar * r ** e, dbar * r ** -e
+            P, X = p[..., None], x[..., None]
+            if self.one is not None:
+                c = self.one + 1
+                jl, jr = k[:c] - float(self.one), k[c:] - float(self.one)
+                w = np.empty(np.shape(x) + (len(k),))
+                phi = np.empty_like(w)
+                w[..., :c] = (dl[..., None] - jl) ** P
+                w[..., c:] = (r ** p1)[..., None] * (dr[..., None] + jr) ** P
+                phi[..., :c] = t0[..., None] - k[:c] * kl[..., None]
+                phi[..., c:] = X + jr * kr[..., None]
+            else:
+                j, left = pick(self.j), pick(self.left)
+                if np.ndim(x) == 2:
+                    j, left = j[:, None, :], left[:, None, :]
+                w = np.where(left, dl[..., None] - j, dr[..., None] + j) ** P
+                w = np.where(left, w, (r ** p1)[..., None] * w)
+                phi = np.where(left, t0[..., None] - k * kl[..., None], X + j * kr[..., None])
+            return np.einsum("...k,...k->...", w, np.sin(phi))
+
+
+def _g(t0, t1, p, N: int, n, dbar, x):
+    """(106)'s G of the pairs at x (p <= 0; _Lean)."""
+    return _Lean(t0, t1, p, N, n, dbar)(x)
 
 
 def _secant(t0, t1, p, N: int, n, dbar, ti):
     """(175) for the pairs (1-d arrays, one N) from the roots ti: (theta_I, converged)."""
     if np.all(p <= 0):
-        g = lambda x, s: _g(t0[s], t1[s], p[s], N, n[s], dbar[s], x)  # noqa: E731
+        lean = _Lean(t0, t1, p, N, n, dbar)
+        g = lambda x, s: lean(x, None if len(s) == len(t0) else s)  # noqa: E731
     else:
         g = lambda x, s: tsb._sums(t0[s, None], t1[s, None], p[s, None], N, n[s, None], dbar[s, None], x[:, None])[:, 0]  # noqa: E731
     every = np.arange(len(ti))
@@ -83,7 +120,10 @@ def _one_bracket(t0, t1, p, N: int, n, dbar, th):
     u = np.linspace(0.0, 1.0, tsb.GRID)[None, :]
     top = hi - 1e-9 * (1 + np.abs(hi))
     grid = -math.pi / 2 + u * (top + math.pi / 2)[:, None]
-    F = tsb._sums(t0[:, None], t1[:, None], p[:, None], N, n[:, None], dbar[:, None], grid)
+    if np.all(p <= 0):          # (106) in the lean form, bitwise _sums' (the signs are all that is used)
+        F = _Lean(t0, t1, p, N, n, dbar)(grid)
+    else:
+        F = tsb._sums(t0[:, None], t1[:, None], p[:, None], N, n[:, None], dbar[:, None], grid)
     with np.errstate(invalid="ignore"):
         ok = np.isfinite(F[:, :-1]) & np.isfinite(F[:, 1:]) & (np.sign(F[:, :-1]) * np.sign(F[:, 1:]) < 0)
     one = np.count_nonzero(ok, axis=1) == 1
