@@ -156,11 +156,13 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: i
     out = dict(found=np.zeros(P, bool), excess=np.full(P, np.nan), c0=np.zeros(P), c1=np.zeros(P),
                u0=np.full(P, np.nan), u1=np.full(P, np.nan), theta_i=np.full(P, np.nan),
                kappa_l=np.full(P, np.nan), kappa_r=np.full(P, np.nan))
-    for Nv in np.unique(N):
+    Ns = np.unique(N)
+    dbar = {int(v): max(delta_star(al), float(offset_floor(p[0], int(v)))) for v in Ns}     # (109) per N, once
+    for Nv in Ns:
         g = np.flatnonzero((N == Nv) & (ns >= 1) & (ns <= Nv - 1) & np.isfinite(theta_i))
         if not len(g):
             continue
-        db = np.full(len(g), max(delta_star(al), float(offset_floor(p[0], int(Nv)))))
+        db = np.full(len(g), dbar[int(Nv)])
         th, ok = _secant(fr.theta0[g], fr.theta1[g], p[g], int(Nv), ns[g], db, theta_i[g])
         m = tsb._members(fr.theta0[g], fr.theta1[g], p[g], int(Nv), ns[g], db, th)
         sg = np.where(fr.mirror[g], -1.0, 1.0)
@@ -182,7 +184,7 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: i
         cen = np.zeros(len(found), bool)
         if len(c):
             i = c * group
-            db = np.array([max(delta_star(al), float(offset_floor(p[0], int(v)))) for v in N[i]])
+            db = np.array([dbar[int(v)] for v in N[i]])
             for Nv in np.unique(N[i]):
                 h = np.flatnonzero(N[i] == Nv)
                 cen[c[h]] = _one_bracket(fr.theta0[i[h]], fr.theta1[i[h]], p[i[h]], int(Nv), ns[i[h]], db[h],
