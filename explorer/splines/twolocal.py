@@ -51,7 +51,7 @@ class _Lean:
             self.left = self.k[None, :] <= n.astype(float)[:, None]
 
     def __call__(self, x, s=None):
-        pick = (lambda v: v) if s is None else (lambda v: v[s])  # noqa: E731
+        pick = (lambda v: v) if s is None else (lambda v: v[s])
         t0, t1, p, dbar, n, Nn, e, p1 = (pick(v) for v in (self.t0, self.t1, self.p, self.dbar, self.n, self.Nn,
                                                              self.e, self.p1))
         if np.ndim(x) == 2:
