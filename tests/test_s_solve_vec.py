@@ -277,14 +277,15 @@ def zero_sines():
     s = np.sin(theta_i[:, None] + j * kappa[:, None])
     zero = ok & np.any((j <= J[:, None]) & (np.abs(s) < 4e-12), axis=1)
     args = (n[zero], N[pr][zero], theta_i[zero], kappa[zero], p[pr][zero], np.ones(int(zero.sum())), status[zero])
-    return args, ref.s_solve(*args)
+    fam = np.unique(pr[zero])[:120]                         # problems with such candidates (s_family.cl)
+    return args, ref.s_solve(*args), (theta0[fam], theta1[fam], N[fam], p[fam])
 
 
 def test_s_solve_design_grid_zero_sines(backend, zero_sines):
     """The candidates with a sine at 0 have the reference's roots on every backend; OpenCL CPU
     drivers solve them in the vector kernel (their largest S^- over the untrusted signs is 1,
     (190)), none by the scalar grid kernel."""
-    args, r = zero_sines
+    args, r, _ = zero_sines
     assert len(args[0]) > 200 and (args[2] == 0).sum() > 5 and (r[0] == 1).sum() > 50 and (r[0] == 0).sum() > 20
     assert np.all(largest_sign_changes(*args[:4], 4e-12) == 1)
     scalar_rows = []
@@ -299,3 +300,33 @@ def test_s_solve_design_grid_zero_sines(backend, zero_sines):
     assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
     for j in (1, 3, 4, 6):                                 # delta, z, energy (89), direct energy (87)
         close_with_nans(r[j], o[j], 1e-12, 0.0)
+
+
+def test_s_solve_scalar_zero_sines_no_grid(backend, zero_sines):
+    """The scalar fused kernels (OpenCL s_solve, Warp s_solve) take the candidates with a sine at
+    0 by the largest S^- over the untrusted signs (190) too: without a grid (grid = 0: a lane
+    that fell to the grid would find no root) their roots are the reference's, its grid of 384."""
+    if backend.name == "numpy":
+        pytest.skip("the reference keeps its grid there (the oracle)")
+    args, r, _ = zero_sines
+    o = backend._s_solve(*args, grid=0)
+    assert np.array_equal(r[0], o[0]) and np.array_equal(r[5], o[5])
+    for j in (1, 3, 4, 6):                                 # delta, z, energy (89), direct energy (87)
+        close_with_nans(r[j], o[j], 1e-12, 0.0)
+
+
+def test_s_family_zero_sines_no_grid(backend, zero_sines):
+    """OpenCL's per-problem s_family kernel (the GPU route) likewise: the families of problems with
+    zero-sine candidates, grid = 0, equal the reference's (grid 384)."""
+    if not backend.name.startswith("opencl"):
+        pytest.skip("s_family.cl is OpenCL's")
+    from kernels.opencl.s_shape import s_family_device
+    theta0, theta1, N, p = _[2] if (_ := zero_sines) else None
+    ell = np.ones(len(N))
+    r = ref.s_family_solve(theta0, theta1, N, p, ell)
+    o = s_family_device(backend, theta0, theta1, N, p, ell, grid=0)
+    assert len(r.delta) > 100
+    for f in ("choice", "problem", "n", "slot", "status"):
+        assert np.array_equal(getattr(r, f), getattr(o, f)), f
+    for f in ("delta", "z", "energy", "energy_direct"):
+        close_with_nans(getattr(r, f), getattr(o, f), 1e-12, 0.0)

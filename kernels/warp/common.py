@@ -231,6 +231,26 @@ def sign_changes(tab: wp.array(dtype=Any), base: int, count: int, sign_tol: Any)
 
 
 @wp.func
+def sign_changes_max(tab: wp.array(dtype=Any), base: int, count: int, sign_tol: Any):
+    """The largest S^- of tab[base:base+count] over the signs of its entries within sign_tol of
+    0, each of which may be positive or negative (docs/design_map.md (190); OpenCL dlac.h's
+    sign_changes_max): bp / bm the most changes so far ending on a positive / a negative entry."""
+    zero = sign_tol * type(sign_tol)(0.0)
+    bp = int(-1)
+    bm = int(-1)
+    for m in range(count):
+        v = tab[base + m]
+        wild = wp.abs(v) < sign_tol
+        np_ = wp.max(wp.max(bp, bm + 1), 0)
+        nm_ = wp.max(wp.max(bm, bp + 1), 0)
+        if wild or v > zero:
+            bp = np_
+        if wild or v < zero:
+            bm = nm_
+    return wp.max(wp.max(bp, bm), 0)
+
+
+@wp.func
 def derivatives(p: Any):
     """reference._derivatives: ceil(p) for p > 0, else 0."""
     m = int(0)

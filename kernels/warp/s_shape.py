@@ -8,7 +8,8 @@ import warp as wp
 
 from .common import (P_BIG, ST_NON_FINITE, ST_OK, ST_Z_NONPOSITIVE, add_zero_point, clear_brackets,  # noqa: F401
                      derivatives, ev_exp, ev_log, ev_sincos, ev_unit, expm1_, grid_point, insert_bracket, log1p_,
-                     logaddexp_, max_nan, partition_point, riccati_, root_bound, sign_, sign_changes, turn_reset)
+                     logaddexp_, max_nan, partition_point, riccati_, root_bound, sign_, sign_changes, sign_changes_max,
+                     turn_reset)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -904,7 +905,12 @@ def s_solve(n: wp.array(dtype=wp.int32), N: wp.array(dtype=wp.int32), theta_i: w
     f_lo = nan
     f_hi = nan
     cnt = int(-1)
-    if root_bound(sign_changes(sin_tab, tab, wp.max(nc, Nc - nc) + 1, sign_tol), pc) == 1:
+    jc = wp.max(nc, Nc - nc) + 1
+    bound = root_bound(sign_changes(sin_tab, tab, jc, sign_tol), pc)
+    if bound < 0:                                    # untrusted sines: the largest S^- over their signs (190)
+        if sign_changes_max(sin_tab, tab, jc, sign_tol) == 1:
+            bound = 1
+    if bound == 1:
         f_lo = s_f(wp.exp(t_lo), nc, Nc, pc, sin_tab, tab)
         f_hi = s_f(wp.exp(t_hi), nc, Nc, pc, sin_tab, tab)
         e = sign_(f_lo) * sign_(f_hi)

@@ -69,6 +69,22 @@ inline int sign_changes(TABSPACE const real *tab, int count, real sign_tol) {
     return unsure ? -1 : sc;
 }
 
+/* The largest S^- of tab[0:count] over the signs of its entries within sign_tol of 0, each of
+ * which may be positive or negative (docs/design_map.md (190); vec_math.h's count_sign_max on
+ * one lane): bp / bm the most sign changes of the sequence so far ending on a positive / a
+ * negative entry (-1: none yet).  It bounds S^- of the true signs, and so the roots. */
+inline int sign_changes_max(TABSPACE const real *tab, int count, real sign_tol) {
+    int bp = -1, bm = -1;
+    for (int m = 0; m < count; ++m) {
+        real v = tab[m];
+        int wild = fabs(v) < sign_tol;
+        int np_ = max(max(bp, bm + 1), 0), nm_ = max(max(bm, bp + 1), 0);
+        if (wild || v > R(0)) bp = np_;
+        if (wild || v < R(0)) bm = nm_;
+    }
+    return max(max(bp, bm), 0);
+}
+
 /* reference._derivatives: ceil(p) for p > 0, else 0 */
 inline int derivatives(real p) {
     return p > R(0) ? (int)ceil(p) : 0;

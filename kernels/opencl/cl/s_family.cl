@@ -108,7 +108,7 @@ __kernel void s_family(int P, __global const real *theta0, __global const real *
         }
         real t_lo, t_hi;
         s_tail(nc, Nq, ti, kc, pq, t_limit, &t_lo, &t_hi);
-        int cnt = s_scan(nc, Nq, pq, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, tol, maxiter, lo_c, hi_c);
+        int cnt = s_scan(nc, Nq, pq, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, tol, maxiter, lo_c, hi_c, 1);
         for (int r = 0; r < cnt; ++r) {
             real d = s_refine(lo_c[r], hi_c[r], nc, Nq, pq, sin_t, tol, maxiter);
             if (!isfinite(d)) continue;

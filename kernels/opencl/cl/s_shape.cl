@@ -290,12 +290,20 @@ inline int s_cascade(int nc, int Nc, real pc, real t_lo, real t_hi, int m, TABSP
     return cnt;
 }
 
-/* reference.s_bracket_roots for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count */
+/* reference.s_bracket_roots for one candidate: brackets into lo_c/hi_c[0:Rmax]; the count.
+ * wild: where a sine's sign is untrusted (sc < 0), the largest S^- over the untrusted signs
+ * (190) bounds the roots where it is 1 (the fused kernels; s_bracket_roots keeps the
+ * reference's grid there, wild = 0) */
 inline int s_scan(int nc, int Nc, real pc, real t_lo, real t_hi, TABSPACE const real *sin_t, int grid, int Rmax,
-                  real dip_tol, real sign_tol, real tol, int maxiter, __global real *lo_c, __global real *hi_c) {
+                  real dip_tol, real sign_tol, real tol, int maxiter, __global real *lo_c, __global real *hi_c,
+                  int wild) {
     int cnt = 0;
     int sc = sign_changes(sin_t, max(nc, Nc - nc) + 1, sign_tol);
     int bound = root_bound(sc, pc);
+    if (sc < 0 && wild) {
+        int scm = sign_changes_max(sin_t, max(nc, Nc - nc) + 1, sign_tol);
+        if (scm == 1) bound = 1;
+    }
     if (bound == 0) return 0;
     if (bound == 1) {                                               /* the signs at the two ends decide */
         real e = sign_(s_f(exp(t_lo), nc, Nc, pc, sin_t)) * sign_(s_f(exp(t_hi), nc, Nc, pc, sin_t));
@@ -335,7 +343,7 @@ __kernel void s_bracket_roots(__global const int *n, __global const int *N, __gl
                               __global int *count) {
     size_t c = get_global_id(0);
     count[c] = s_scan(n[c], N[c], p[c], t_lo[c], t_hi[c], sin_tab + c * J, grid, Rmax, dip_tol, sign_tol,
-                      tol, maxiter, lo + c * Rmax, hi + c * Rmax);
+                      tol, maxiter, lo + c * Rmax, hi + c * Rmax, 0);
 }
 
 __kernel void s_refine_roots(__global const int *n, __global const int *N, __global const real *p,
@@ -502,7 +510,7 @@ __kernel void s_solve(__global const int *n, __global const int *N, __global con
         status_out[row + r] = -1;
     }
     s_tail(nc, Nc, theta_i[c], kappa[c], pc, t_limit, &t_lo, &t_hi);
-    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, tol, maxiter, lo + row, hi + row);
+    int cnt = s_scan(nc, Nc, pc, t_lo, t_hi, sin_t, grid, Rmax, dip_tol, sign_tol, tol, maxiter, lo + row, hi + row, 1);
     count[c] = cnt;
     for (int r = 0; r < cnt; ++r) {
         real d = s_refine(lo[row + r], hi[row + r], nc, Nc, pc, sin_t, tol, maxiter);
