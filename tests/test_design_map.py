@@ -196,7 +196,7 @@ def _cells_via_gpu_paths():
     return [OpenCLBackend(names[0], dict(opencl_devices())[names[0]], False, as_gpu=True)]
 
 
-@pytest.mark.parametrize("backend", ["numpy", "opencl:pocl:0", "warp:cpu", "gpu-path", "warp-on-device"])
+@pytest.mark.parametrize("backend", ["numpy", "opencl:pocl:0", "warp:cpu", "gpu-path", "gpu-rows", "warp-on-device"])
 @pytest.mark.parametrize("alpha, N, start, end", [(-2 / 3, 16, (0.0, 0.0), (1.0, 0.0)), (1.7, 30, (1e10, 0.0), (1e10 + 1e-3, 0.0)),
                                                   (0.5, 7, (1e300, 0.0), (1.2e300, 0.0))])
 def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, start, end):
@@ -207,11 +207,12 @@ def test_the_cells_fetch_equals_the_batch_on_every_backend(backend, alpha, N, st
     from explorer.pipeline.design import cell_columns, map_cells, s_cells
     from explorer.pipeline.solve import solve_batch
     from kernels import available_backends, get_backend
-    if backend == "gpu-path":
+    if backend in ("gpu-path", "gpu-rows"):       # OpenCL GPUs' routes: DLAC_MAP_ROUTE=family / rows
         bes = _cells_via_gpu_paths()
         if not bes:
             pytest.skip("no OpenCL device")
         be = bes[0]
+        be.cells_on_device = backend == "gpu-rows"
     elif backend == "warp-on-device":                 # Warp's CUDA paths (c_cells, s_cells_of_rows) on its CPU
         if "warp:cpu" not in available_backends():
             pytest.skip("warp is not installed here")
@@ -345,3 +346,14 @@ def test_colour_ramps_channel_by_channel_are_the_broadcast_formula():
             want = stops[i] * (1 - f) + stops[i + 1] * f
             got = P._ramp(stops, t)
             assert got.shape == want.shape and np.array_equal(got, want)
+
+
+def test_map_route_from_the_environment():
+    """DLAC_MAP_ROUTE picks OpenCL GPUs' S route of the map (family by default); a bad value is an
+    InputError (one line, exit 2)."""
+    from kernels.errors import InputError
+    from kernels.opencl.backend import map_route
+    assert map_route({}) == "family" and map_route({"DLAC_MAP_ROUTE": " Rows "}) == "rows"
+    assert map_route({"DLAC_MAP_ROUTE": "family"}) == "family"
+    with pytest.raises(InputError, match="DLAC_MAP_ROUTE"):
+        map_route({"DLAC_MAP_ROUTE": "fast"})

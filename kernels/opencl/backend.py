@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import BackendError
+from ..errors import BackendError, InputError
 from .. import reference as ref
 from ..host import KernelBackend
 from ..notice import building
@@ -147,6 +147,19 @@ def _usable(device, source: str) -> bool:
     return source != "choose.cl" or "cl_khr_int64_extended_atomics" in device.extensions.split()
 
 
+MAP_ROUTES = ("family", "rows")
+
+
+def map_route(environ=os.environ) -> str:
+    """The design map's S route on OpenCL GPUs: DLAC_MAP_ROUTE = family (default: s_family.cl, a
+    work-item a problem) or rows (s_solve a work-item a candidate, then s_cells_of_rows on the
+    device, as Warp on CUDA); anything else: InputError."""
+    v = environ.get("DLAC_MAP_ROUTE", "family").strip().lower() or "family"
+    if v not in MAP_ROUTES:
+        raise InputError(f"DLAC_MAP_ROUTE={v!r}: expected one of {', '.join(MAP_ROUTES)}")
+    return v
+
+
 def build_verbose(environ=os.environ) -> bool:
     """Show the OpenCL build logs: DLAC_DEBUG or DLAC_VERBOSE set (`dlac -v` sets the latter)."""
     return bool(environ.get("DLAC_DEBUG") or environ.get("DLAC_VERBOSE"))
@@ -254,6 +267,10 @@ class OpenCLBackend(KernelBackend):
             self.slice_candidates, self.slice_segments = 1 << 18, 1 << 26
         self.family_on_device = self.gpu            # s_family_solve by kernels/opencl/cl/s_family.cl
         self.c_on_device = self.gpu                 # c_solve by KernelBackend._c_solve_device
+        # the design map's S cells on GPUs: "family" (s_family.cl, a work-item a problem) or
+        # "rows" (Warp's route: s_solve a work-item a candidate, s_cells_of_rows where the rows
+        # lie, KernelBackend._s_family_cells_rows); DLAC_MAP_ROUTE picks (docs/design_map.md)
+        self.cells_on_device = self.gpu and map_route() == "rows"
 
     # ---- primitives ------------------------------------------------------------------------
     def _put(self, a):
@@ -382,7 +399,7 @@ class OpenCLBackend(KernelBackend):
         """GPUs (family_on_device): s_family.cl's s_family and its summary s_family_cells on the
         device, P values a field copied back (kernels/opencl/s_shape.py); CPU drivers: the
         summary of the composition (KernelBackend)."""
-        if not self.family_on_device:
+        if not self.family_on_device or self.cells_on_device:      # CPU drivers, or the rows route
             return super().s_family_cells(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
                                           solve_all=solve_all)
         return s_family_device_cells(self, theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
