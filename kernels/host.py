@@ -93,15 +93,63 @@ class KernelBackend:
     def _scalar(self, v):
         return self.real(v)
 
+    # ---- inputs kept on the device between calls (the design map's frames) ----------------
+    KEEP_SLOTS = 64
+
+    def _keep(self, slot, host):
+        """A device copy of `host` kept under `slot` across calls: the kept one where `host`
+        equals the kept host copy exactly (dtype, shape, np.array_equal: never stale), else a
+        fresh upload, kept.  A map's frames change alpha only: its angles, N, n, ell, origin
+        stay on the device, only p (and C's brackets) go up again."""
+        host = np.ascontiguousarray(host)
+        kept = self.__dict__.setdefault("_kept", {})
+        k = kept.get(slot)
+        if k is not None and k[0].dtype == host.dtype and k[0].shape == host.shape and np.array_equal(k[0], host):
+            return k[1]
+        if len(kept) >= self.KEEP_SLOTS and slot not in kept:
+            kept.pop(next(iter(kept)))
+        dev = self._put(host)
+        kept[slot] = (host.copy(), dev)
+        return dev
+
+    def _kept_table(self, slot, make, *host):
+        """make()'s device arrays kept under `slot` while the host arrays it depends on equal the
+        kept copies exactly (as _keep): a map's angle tables, not launched again a frame."""
+        host = [np.ascontiguousarray(h) for h in host]
+        kept = self.__dict__.setdefault("_kept", {})
+        k = kept.get(slot)
+        if k is not None and len(k[0]) == len(host) and all(
+                a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b) for a, b in zip(k[0], host)):
+            return k[1]
+        out = make()
+        kept[slot] = ([h.copy() for h in host], out)
+        return out
+
+    def _put_many(self, *arrays):
+        """Device copies of several host arrays (a backend may pack them into one upload)."""
+        return [self._put(a) for a in arrays]
+
+    def _dev(self, a, slot=None):
+        """A kernel argument: a device array as it is, a host array put (kept under slot if any)."""
+        if not isinstance(a, np.ndarray):
+            return a
+        return self._put(a) if slot is None else self._keep(slot, a)
+
     # ---- angle tables ----------------------------------------------------------------------
-    def _s_table(self, n, N, theta_i, kappa):
-        """sin/cos(theta_I + j kappa), j = 0..J-1 per candidate, J = max(n, N - n) + 1."""
+    def _s_table(self, n, N, theta_i, kappa, keep=None):
+        """sin/cos(theta_I + j kappa), j = 0..J-1 per candidate, J = max(n, N - n) + 1 (keep: a
+        slot name, the tables kept on the device while n, N, theta_I, kappa are the same)."""
         J = int(np.max(np.maximum(n, N - n))) + 1
         C = len(n)
-        sin_t, cos_t = self._empty(C * J, self.real), self._empty(C * J, self.real)
-        self._launch("s_angle_table", C * J, [self._put(self._r(theta_i)), self._put(self._r(kappa)),
-                                              np.int32(J), sin_t, cos_t])
-        return sin_t, cos_t, J
+
+        def make():
+            sin_t, cos_t = self._empty(C * J, self.real), self._empty(C * J, self.real)
+            self._launch("s_angle_table", C * J, [self._put(self._r(theta_i)), self._put(self._r(kappa)),
+                                                  np.int32(J), sin_t, cos_t])
+            return sin_t, cos_t, J
+        if keep is None:
+            return make()
+        return self._kept_table(keep + ".s_table", make, self._i(n), self._i(N), self._r(theta_i), self._r(kappa))
 
     def _c_table(self, N, theta0, kappa):
         """sin/cos(theta0 - k kappa), k = 0..max N per problem."""
@@ -228,16 +276,20 @@ class KernelBackend:
         return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
                 rows(res91))
 
-    def _s_solve_launch(self, n, N, theta_i, kappa, p, ell, status, grid, R):
+    def _s_solve_launch(self, n, N, theta_i, kappa, p, ell, status, grid, R, keep=None):
         """The kernel s_solve on C >= 1 candidates: its outputs' device buffers (count (C,), then
-        delta, (80), z, energy, status, (87), (91), C * R each)."""
+        delta, (80), z, energy, status, (87), (91), C * R each).  keep: a slot name, the inputs
+        other than p kept on the device (_keep); p may be a device array already."""
         C = len(n)
-        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa)
+        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa, keep)
         lo, hi, delta, res80, z, energy, e_dir, res91 = self._outs(C * R, *(self.real,) * 8)   # the kernel fills them
         st = self._empty(C * R, np.int32)
         count = self._empty(C, np.int32)
-        self._launch("s_solve", C, [self._put(n), self._put(N), self._put(self._r(theta_i)), self._put(self._r(kappa)),
-                                    self._put(self._r(p)), self._put(self._r(ell)), self._put(self._i(status)),
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
+        pd = p if not isinstance(p, np.ndarray) else self._put(self._r(p))
+        self._launch("s_solve", C, [self._dev(self._i(n), k("n")), self._dev(self._i(N), k("N")),
+                                    self._dev(self._r(theta_i), k("theta_i")), self._dev(self._r(kappa), k("kappa")),
+                                    pd, self._dev(self._r(ell), k("ell")), self._dev(self._i(status), k("status")),
                                     sin_t, cos_t, np.int32(J), np.int32(grid), np.int32(R),
                                     self._scalar(T_LIMIT[self.real]), self._scalar(DIP_TOL[self.real]),
                                     self._scalar(SIGN_TOL[self.real]), self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
@@ -397,10 +449,13 @@ class KernelBackend:
         return self._c_cells(B, R, *rows, self._put(self._i(np.asarray(status).ravel())), self._put(self._i(N)),
                              ell, origin)
 
-    def _c_cells(self, B, R, s, beta, q0, energy, status, N, ell, origin):
-        """The kernel c_cells on device rows (B * R each) and N: the CCells on the host."""
+    def _c_cells(self, B, R, s, beta, q0, energy, status, N, ell, origin, keep=None):
+        """The kernel c_cells on device rows (B * R each) and N: the CCells on the host (keep: a
+        slot name, ell and origin kept on the device, _keep)."""
         cc = self._outs(B, np.int32, np.int32, np.int32, np.int32, self.real, self.real)
-        self._launch("c_cells", B, [s, beta, q0, energy, status, N, self._put(self._r(ell)), self._put(self._r(origin)),
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.c_cells_{name}")  # noqa: E731
+        self._launch("c_cells", B, [s, beta, q0, energy, status, N, self._dev(self._r(ell), k("ell")),
+                                    self._dev(self._r(origin), k("origin")),
                                     np.int32(R), self._scalar(ref.MIN_SEGMENT), self._scalar(ref.CLEAR_ULPS * ref.EPS)]
                      + cc)
         got = [self._get(h, B) for h in cc]
@@ -429,17 +484,23 @@ class KernelBackend:
         cuts = np.flatnonzero((np.diff(N[grid]) != 0) | (np.diff(a[grid]) != 0)) + 1
         for g in np.split(grid, cuts) if len(grid) else ():
             lo_h[g], hi_h[g], count_h[g] = self.c_bracket_roots(N[g], theta0[g], kappa[g], a[g], max_roots=R)
-        sin_t, cos_t, J = self._c_table(N, theta0, kappa)
-        Nd, ad = self._put(N), self._put(self._r(a))
-        lo, hi = self._put(lo_h.ravel()), self._put(hi_h.ravel())
+        keep = cells is not None                          # the design map: its angles, N, ell, origin kept
+        if keep:
+            sin_t, cos_t, J = self._kept_table("map.c_table", lambda: self._c_table(N, theta0, kappa), N,
+                                               self._r(theta0), self._r(kappa))
+            Nd = self._keep("map.c_N", N)
+        else:
+            sin_t, cos_t, J = self._c_table(N, theta0, kappa)
+            Nd = self._put(N)
+        ad, lo, hi = self._put_many(self._r(a), lo_h.ravel(), hi_h.ravel())    # what alpha changes: one upload
         s = self._empty(B * R, real)
         self._launch("c_refine_roots", B * R, [Nd, ad, sin_t, cos_t, np.int32(J), np.int32(R),
                                                self._scalar(REFINE_TOL[real]), np.int32(ref.REFINE_MAXITER), lo, hi, s])
         outs = self._outs(B * R, real, real, real, real, real, np.int32)
-        self._launch("c_evaluate_rows", B * R, [s, self._put(self._r(ell)), Nd, ad, cos_t, np.int32(J), np.int32(R)]
-                     + outs)
+        self._launch("c_evaluate_rows", B * R, [s, self._dev(self._r(ell), "map.c_ell" if keep else None), Nd, ad,
+                                                cos_t, np.int32(J), np.int32(R)] + outs)
         if cells is not None:                            # the design map's summary (reference.c_cells)
-            return self._c_cells(B, R, s, outs[0], outs[1], outs[2], outs[5], Nd, *cells)
+            return self._c_cells(B, R, s, outs[0], outs[1], outs[2], outs[5], Nd, *cells, keep="map")
         s_h = self._get(s, B * R).reshape(B, R)
         rows = [self._get(h, B * R).reshape(B, R) for h in outs]
         bi, ri = np.nonzero(np.isfinite(s_h))
@@ -509,11 +570,14 @@ class KernelBackend:
         rows = [self._put(self._r(v).ravel()) for v in (delta, z, energy)]
         return self._s_cells_of_rows(start, n, N, p, origin, *rows, self._put(self._i(np.asarray(status).ravel())), R)
 
-    def _s_cells_of_rows(self, start, n, N, p, origin, delta, z, energy, status, R):
+    def _s_cells_of_rows(self, start, n, N, p, origin, delta, z, energy, status, R, keep=None):
         P = len(start) - 1
         outs = self._outs(P, np.int32, np.int32, np.int32, np.int32, self.real, np.int32, self.real, self.real)
-        self._launch("s_cells_of_rows", P, [self._put(self._i(start)), self._put(self._i(n)), self._put(self._i(N)),
-                                            self._put(self._r(p)), self._put(self._r(origin)), delta, z, energy,
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
+        pd = p if not isinstance(p, np.ndarray) else self._put(self._r(p))
+        self._launch("s_cells_of_rows", P, [self._dev(self._i(start), k("start")), self._dev(self._i(n), k("n")),
+                                            self._dev(self._i(N), k("N")), pd,
+                                            self._dev(self._r(origin), k("origin")), delta, z, energy,
                                             status, np.int32(R), self._scalar(ref.MIN_SEGMENT),
                                             self._scalar(ref.CLEAR_ULPS * ref.EPS)] + outs)
         got = [self._get(h, P) for h in outs]
@@ -530,14 +594,17 @@ class KernelBackend:
         N = np.asarray(N, np.int64)
         P = len(N)
         origin = np.zeros(P) if origin is None else np.asarray(origin, np.float64)
-        n, kappa, theta_i, status, idx, pi = ref.s_family_candidates(theta0, theta1, N, solve_all)
+        cand = self._kept_table("map.candidates", lambda: ref.s_family_candidates(theta0, theta1, N, solve_all),
+                                theta0, theta1, N, np.array([bool(solve_all)]))    # the same (82) while only p changes
+        n, kappa, theta_i, status, idx, pi = cand
         if not len(idx):
             return ref.s_cells_of(self.s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=R,
                                                       solve_all=solve_all), P)
         nc, Nc = self._i(n[idx]), self._i(N[pi])
-        out = self._s_solve_launch(nc, Nc, theta_i[idx], kappa[idx], p[pi], ell[pi], status[idx], grid, R)
+        pd = self._put(self._r(p[pi]))                    # the one input of a map frame that changes (alpha)
+        out = self._s_solve_launch(nc, Nc, theta_i[idx], kappa[idx], pd, ell[pi], status[idx], grid, R, keep="map")
         start = np.searchsorted(pi, np.arange(P + 1))
-        rc = self._s_cells_of_rows(start, nc, Nc, p[pi], origin[pi], out[1], out[3], out[4], out[5], R)
+        rc = self._s_cells_of_rows(start, nc, Nc, pd, origin[pi], out[1], out[3], out[4], out[5], R, keep="map")
         solved = np.bincount(pi, minlength=P).astype(np.int64)
         has = rc.choice_c >= 0
         cn = np.where(has, n[idx][np.maximum(rc.choice_c, 0)], -1)

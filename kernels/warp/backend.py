@@ -119,6 +119,16 @@ class WarpBackend(KernelBackend):
         a = np.ascontiguousarray(a)
         return self.wp.array(a, dtype=self._wtype(a.dtype), device=self.device)
 
+    def _put_many(self, *arrays):
+        """One upload for arrays of one dtype (packed on the host, views of one device array):
+        a transfer, and its implicit wait, instead of one each."""
+        arrays = [np.ascontiguousarray(a) for a in arrays]
+        if len(arrays) < 2 or len({a.dtype for a in arrays}) != 1 or any(a.ndim != 1 for a in arrays):
+            return super()._put_many(*arrays)
+        whole = self._put(np.concatenate(arrays))
+        cuts = np.cumsum([0] + [len(a) for a in arrays])
+        return [whole[int(a):int(b)] for a, b in zip(cuts[:-1], cuts[1:])]
+
     def _empty(self, size, dtype):
         return self.wp.empty(max(int(size), 1), dtype=self._wtype(dtype), device=self.device)
 
