@@ -144,7 +144,9 @@ class KernelBackend:
 
         def make():
             sin_t, cos_t = self._empty(C * J, self.real), self._empty(C * J, self.real)
-            self._launch("s_angle_table", C * J, [self._put(self._r(theta_i)), self._put(self._r(kappa)),
+            self._launch("s_angle_table", C * J, [self._dev(self._r(theta_i) if isinstance(theta_i, np.ndarray)
+                                                            else theta_i),
+                                                  self._dev(self._r(kappa) if isinstance(kappa, np.ndarray) else kappa),
                                                   np.int32(J), sin_t, cos_t])
             return sin_t, cos_t, J
         if keep is None:
@@ -181,6 +183,19 @@ class KernelBackend:
 
     def _outs(self, size, *dtypes):
         return [self._empty(size, dt) for dt in dtypes]
+
+    def _outs_mixed(self, size, *dtypes):
+        """Device arrays of `size` each for the dtypes, and a plan for _get_mixed."""
+        return self._outs(size, *dtypes), None
+
+    def _get_mixed(self, outs, plan, size):
+        """The host copies of _outs_mixed's arrays (one copy back a dtype where the backend packs)."""
+        return [self._get(h, size) for h in outs]
+
+    def _outs_packed(self, size, dtype, k, fetch):
+        """k device arrays of `size` each; and one array holding the first `fetch` of them, one
+        after another, to copy back at once (None where the backend does not pack)."""
+        return self._outs(size, *(dtype,) * k), None
 
     # ---- S-shaped --------------------------------------------------------------------------
     def s_residual(self, delta, n, N, theta_i, kappa, p):
@@ -270,31 +285,46 @@ class KernelBackend:
             e = np.full((0, R), np.nan, self.real)
             return (np.zeros(0, np.int32), e, e.copy(), e.copy(), e.copy(), np.zeros((0, R), np.int32),
                     e.copy(), e.copy())
-        count, delta, res80, z, energy, st, e_dir, res91 = self._s_solve_launch(n, N, theta_i, kappa, p, ell, status,
-                                                                               grid, R)
+        count, delta, res80, z, energy, st, e_dir, res91, blk = self._s_solve_launch(
+            n, N, theta_i, kappa, p, ell, status, grid, R, block=True)
+        if blk is not None:                               # one copy back for the six real outputs
+            delta, res80, z, energy, e_dir, res91 = self._get(blk, 6 * C * R).reshape(6, C, R)
+            return self._get(count, C), delta, res80, z, energy, self._get(st, C * R).reshape(C, R), e_dir, res91
         rows = lambda h: self._get(h, C * R).reshape(C, R)  # noqa: E731
         return (self._get(count, C), rows(delta), rows(res80), rows(z), rows(energy), rows(st), rows(e_dir),
                 rows(res91))
 
-    def _s_solve_launch(self, n, N, theta_i, kappa, p, ell, status, grid, R, keep=None):
+    def _s_solve_launch(self, n, N, theta_i, kappa, p, ell, status, grid, R, keep=None, block=False):
         """The kernel s_solve on C >= 1 candidates: its outputs' device buffers (count (C,), then
         delta, (80), z, energy, status, (87), (91), C * R each).  keep: a slot name, the inputs
-        other than p kept on the device (_keep); p may be a device array already."""
+        other than p kept on the device (_keep); p may be a device array already.  The inputs go
+        up one upload a dtype (_put_many) and the six real outputs lie in one block where the
+        backend packs (_outs_packed); block: that block (or None) appended to the result."""
         C = len(n)
-        sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa, keep)
-        lo, hi, delta, res80, z, energy, e_dir, res91 = self._outs(C * R, *(self.real,) * 8)   # the kernel fills them
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
+        if keep is None:
+            reals = [self._r(theta_i), self._r(kappa), self._r(ell)] + ([self._r(p)] if isinstance(p, np.ndarray) else [])
+            ti_d, ka_d, ell_d, *pd = self._put_many(*reals)
+            pd = pd[0] if pd else p
+            n_d, N_d, st_d = self._put_many(self._i(n), self._i(N), self._i(status))
+            sin_t, cos_t, J = self._s_table(n, N, ti_d, ka_d)
+        else:
+            pd = p if not isinstance(p, np.ndarray) else self._put(self._r(p))
+            n_d, N_d, ti_d, ka_d = (self._dev(self._i(n), k("n")), self._dev(self._i(N), k("N")),
+                                    self._dev(self._r(theta_i), k("theta_i")), self._dev(self._r(kappa), k("kappa")))
+            ell_d, st_d = self._dev(self._r(ell), k("ell")), self._dev(self._i(status), k("status"))
+            sin_t, cos_t, J = self._s_table(n, N, theta_i, kappa, keep)
+        outs, blk = self._outs_packed(C * R, self.real, 8, 6)        # the kernel fills them; lo, hi scratch
+        delta, res80, z, energy, e_dir, res91, lo, hi = outs
         st = self._empty(C * R, np.int32)
         count = self._empty(C, np.int32)
-        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
-        pd = p if not isinstance(p, np.ndarray) else self._put(self._r(p))
-        self._launch("s_solve", C, [self._dev(self._i(n), k("n")), self._dev(self._i(N), k("N")),
-                                    self._dev(self._r(theta_i), k("theta_i")), self._dev(self._r(kappa), k("kappa")),
-                                    pd, self._dev(self._r(ell), k("ell")), self._dev(self._i(status), k("status")),
+        self._launch("s_solve", C, [n_d, N_d, ti_d, ka_d, pd, ell_d, st_d,
                                     sin_t, cos_t, np.int32(J), np.int32(grid), np.int32(R),
                                     self._scalar(T_LIMIT[self.real]), self._scalar(DIP_TOL[self.real]),
                                     self._scalar(SIGN_TOL[self.real]), self._scalar(REFINE_TOL[self.real]), np.int32(ref.REFINE_MAXITER),
                                     lo, hi, count, delta, res80, z, energy, st, e_dir, res91])
-        return count, delta, res80, z, energy, st, e_dir, res91
+        out = (count, delta, res80, z, energy, st, e_dir, res91)
+        return out + (blk,) if block else out
 
     def s_evaluate_resident(self, delta, n, N, theta_i, kappa, p, ell, status):
         """s_evaluate with its inputs put on the device once: returns run(fetch=False), which
@@ -452,13 +482,13 @@ class KernelBackend:
     def _c_cells(self, B, R, s, beta, q0, energy, status, N, ell, origin, keep=None):
         """The kernel c_cells on device rows (B * R each) and N: the CCells on the host (keep: a
         slot name, ell and origin kept on the device, _keep)."""
-        cc = self._outs(B, np.int32, np.int32, np.int32, np.int32, self.real, self.real)
+        cc, plan = self._outs_mixed(B, np.int32, np.int32, np.int32, np.int32, self.real, self.real)
         k = (lambda name: None) if keep is None else (lambda name: f"{keep}.c_cells_{name}")  # noqa: E731
         self._launch("c_cells", B, [s, beta, q0, energy, status, N, self._dev(self._r(ell), k("ell")),
                                     self._dev(self._r(origin), k("origin")),
                                     np.int32(R), self._scalar(ref.MIN_SEGMENT), self._scalar(ref.CLEAR_ULPS * ref.EPS)]
                      + cc)
-        got = [self._get(h, B) for h in cc]
+        got = self._get_mixed(cc, plan, B)
         return ref.CCells(*(g.astype(np.int64) for g in got[:3]), got[3].astype(np.int8),
                           *(np.asarray(g, np.float64) for g in got[4:]))
 
@@ -572,7 +602,8 @@ class KernelBackend:
 
     def _s_cells_of_rows(self, start, n, N, p, origin, delta, z, energy, status, R, keep=None):
         P = len(start) - 1
-        outs = self._outs(P, np.int32, np.int32, np.int32, np.int32, self.real, np.int32, self.real, self.real)
+        outs, plan = self._outs_mixed(P, np.int32, np.int32, np.int32, np.int32, self.real, np.int32, self.real,
+                                      self.real)
         k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
         pd = p if not isinstance(p, np.ndarray) else self._put(self._r(p))
         self._launch("s_cells_of_rows", P, [self._dev(self._i(start), k("start")), self._dev(self._i(n), k("n")),
@@ -580,7 +611,7 @@ class KernelBackend:
                                             self._dev(self._r(origin), k("origin")), delta, z, energy,
                                             status, np.int32(R), self._scalar(ref.MIN_SEGMENT),
                                             self._scalar(ref.CLEAR_ULPS * ref.EPS)] + outs)
-        got = [self._get(h, P) for h in outs]
+        got = self._get_mixed(outs, plan, P)
         return ref.SRowCells(*(g.astype(np.int64) for g in got[:4]), np.asarray(got[4], np.float64),
                              got[5].astype(np.int8), *(np.asarray(g, np.float64) for g in got[6:]))
 

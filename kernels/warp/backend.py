@@ -129,6 +129,36 @@ class WarpBackend(KernelBackend):
         cuts = np.cumsum([0] + [len(a) for a in arrays])
         return [whole[int(a):int(b)] for a, b in zip(cuts[:-1], cuts[1:])]
 
+    def _outs_mixed(self, size, *dtypes):
+        """Views of one device array a dtype; the plan: per dtype the block and its members."""
+        size = max(int(size), 1)
+        plan, outs = {}, [None] * len(dtypes)
+        for dt in dict.fromkeys(np.dtype(d) for d in dtypes):
+            idx = [i for i, d in enumerate(dtypes) if np.dtype(d) == dt]
+            whole = self._empty(len(idx) * size, dt)
+            plan[dt] = (whole, idx)
+            for k, i in enumerate(idx):
+                outs[i] = whole[k * size:(k + 1) * size]
+        return outs, plan
+
+    def _get_mixed(self, outs, plan, size):
+        """One copy back a dtype (its block), split on the host."""
+        if plan is None:
+            return super()._get_mixed(outs, plan, size)
+        got = [None] * len(outs)
+        size = int(size)
+        for whole, idx in plan.values():
+            h = self._get(whole, whole.shape[0]).reshape(len(idx), -1)
+            for k, i in enumerate(idx):
+                got[i] = h[k, :size].copy()
+        return got
+
+    def _outs_packed(self, size, dtype, k, fetch):
+        """k views of one device array, the first `fetch` of them one view to copy back at once."""
+        size = max(int(size), 1)
+        whole = self._empty(k * size, dtype)
+        return [whole[i * size:(i + 1) * size] for i in range(k)], whole[:fetch * size]
+
     def _empty(self, size, dtype):
         return self.wp.empty(max(int(size), 1), dtype=self._wtype(dtype), device=self.device)
 
