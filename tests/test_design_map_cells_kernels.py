@@ -182,3 +182,38 @@ def test_warp_s_family_cells_on_the_device_is_the_composed_summary(s_rows):
         assert len(got.roots.problem) == len(want.roots.problem)
         for name, a, b in zip(ref.SFamily._fields, want.roots, got.roots):
             assert np.array_equal(a, b, equal_nan=True), name
+
+
+def test_kept_device_inputs_are_never_stale():
+    """KernelBackend._keep hands back the kept device copy only where the host array equals the
+    kept one exactly, and a map solved after another (alpha changed, then an axis changed, then
+    back) with the inputs kept on the device equals the map of a backend that keeps nothing
+    (Warp's CUDA route on warp:cpu)."""
+    if "warp:cpu" not in available_backends():
+        pytest.skip("warp is not installed here")
+    from explorer.pipeline.design import design_cells
+    w = get_backend("warp:cpu")
+
+    def device_route():
+        dev = type(w).__new__(type(w))
+        dev.__dict__.update({k: v for k, v in w.__dict__.items() if k != "_kept"}, c_on_device=True,
+                            cells_on_device=True)
+        return dev
+    dev = device_route()
+    a = np.linspace(0.0, 1.0, 7)
+    d1 = dev._keep("t", a)
+    assert dev._keep("t", a.copy()) is d1
+    b = a.copy()
+    b[3] = np.nextafter(b[3], 2.0)                         # one ulp: a fresh upload
+    d2 = dev._keep("t", b)
+    assert d2 is not d1 and np.array_equal(d2.numpy(), b)
+    assert dev._keep("t", b.astype(np.float32)) is not d2  # another dtype: a fresh upload
+    ax0, ax1 = np.linspace(-170, 170, 13), np.linspace(-89, 89, 11)
+    ax1b = ax1.copy()
+    ax1b[4] += 1.0
+    for alpha, t1 in ((-2 / 3, ax1), (-0.5, ax1), (-0.5, ax1b), (1.7, ax1b), (-2 / 3, ax1)):
+        got = design_cells(ax0, t1, alpha, 16, (0.0, 0.0), (1.0, 0.0), backend=dev)
+        want = design_cells(ax0, t1, alpha, 16, (0.0, 0.0), (1.0, 0.0), backend=device_route())
+        for k in ("count", "energy", "excess", "n", "status"):
+            assert np.array_equal(getattr(got, k), getattr(want, k), equal_nan=True), (alpha, k)
+    assert len(dev._kept) > 5                                # the map's inputs were kept
