@@ -301,7 +301,7 @@ class KernelBackend:
         up one upload a dtype (_put_many) and the six real outputs lie in one block where the
         backend packs (_outs_packed); block: that block (or None) appended to the result."""
         C = len(n)
-        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")
         if keep is None:
             reals = [self._r(theta_i), self._r(kappa), self._r(ell)] + ([self._r(p)] if isinstance(p, np.ndarray) else [])
             ti_d, ka_d, ell_d, *pd = self._put_many(*reals)
@@ -483,7 +483,7 @@ class KernelBackend:
         """The kernel c_cells on device rows (B * R each) and N: the CCells on the host (keep: a
         slot name, ell and origin kept on the device, _keep)."""
         cc, plan = self._outs_mixed(B, np.int32, np.int32, np.int32, np.int32, self.real, self.real)
-        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.c_cells_{name}")  # noqa: E731
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.c_cells_{name}")
         self._launch("c_cells", B, [s, beta, q0, energy, status, N, self._dev(self._r(ell), k("ell")),
                                     self._dev(self._r(origin), k("origin")),
                                     np.int32(R), self._scalar(ref.MIN_SEGMENT), self._scalar(ref.CLEAR_ULPS * ref.EPS)]
@@ -604,7 +604,7 @@ class KernelBackend:
         P = len(start) - 1
         outs, plan = self._outs_mixed(P, np.int32, np.int32, np.int32, np.int32, self.real, np.int32, self.real,
                                       self.real)
-        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")  # noqa: E731
+        k = (lambda name: None) if keep is None else (lambda name: f"{keep}.{name}")
         pd = p if not isinstance(p, np.ndarray) else self._put(self._r(p))
         self._launch("s_cells_of_rows", P, [self._dev(self._i(start), k("start")), self._dev(self._i(n), k("n")),
                                             self._dev(self._i(N), k("N")), pd,
