@@ -25,8 +25,8 @@ from ..model.errors import InputError
 from ..model.problems import Problems
 from .batch import SHAPE_S
 from .candidates import c_inputs
-from .limits import Limits, c_grid_points, c_slice_curves, estimate_batch, fixed_slices, weighted_slices
-from .solve import (SHAPE_C, SLOTS, _choose, c_clear_of_collapse, collapsed_rows, is_spiral, s_host_checks, s_inputs,
+from .limits import Limits, estimate_batch, weighted_slices
+from .solve import (SHAPE_C, SLOTS, _choose, c_call_slices, c_clear_of_collapse, collapsed_rows, is_spiral, s_host_checks, s_inputs,
                     solve_batch, solve_c, solve_s)
 
 MAX_RESOLUTION = 1024          # cells an axis at most (1024 x 1024 problems)
@@ -160,22 +160,10 @@ def c_cells(curves, problems: Problems, frames, backend, limits: Limits = Limits
     solve.c_kernel_calls groups and slices c_solve (a curve's roots are the same whatever its
     call).  Returns (indices into curves, CCells) per call; the curves with check = 1 the
     caller solves again by solve_c, whose rows the host checks for collapse."""
-    if not len(curves):
-        return
-    key = np.lexsort((curves.a, curves.N))
-    change = np.diff(curves.N[key]) != 0
-    if not getattr(backend, "c_on_device", False):
-        change |= np.diff(curves.a[key]) != 0
-    for g in np.split(key, np.flatnonzero(change) + 1):
-        width = int(curves.N[g[0]]) + 1
-        M = np.max(c_grid_points(curves.N[g[0]], curves.a[g]))
-        count = int(c_slice_curves(curves.N[g[0]], M, backend, limits))
-        for sl in fixed_slices(len(g), width, count, limits.slice_segments_of(backend)):
-            idx = g[sl]
-            c = curves.take(idx)
-            pr = c.problem
-            origin = np.maximum(np.abs(frames.ox[pr]), np.abs(frames.oy[pr]))
-            yield idx, backend.c_solve_cells(c.N, c.theta0, c.kappa, c.a, c.ell, frames.ell[pr], origin)
+    for idx, c in c_call_slices(curves, backend, limits):
+        pr = c.problem
+        origin = np.maximum(np.abs(frames.ox[pr]), np.abs(frames.oy[pr]))
+        yield idx, backend.c_solve_cells(c.N, c.theta0, c.kappa, c.a, c.ell, frames.ell[pr], origin)
 
 
 def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict | None:

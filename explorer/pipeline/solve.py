@@ -135,6 +135,13 @@ def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
     (indices into curves, their CInputs, outputs).  A backend that solves on the device
     (c_on_device: GPUs) groups its grid's curves by (N, a) itself (KernelBackend._c_solve_device)
     and gets a group per N: calls of every a at once, enough work-items to fill the device."""
+    for idx, c in c_call_slices(curves, backend, limits):
+        yield idx, c, backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
+
+
+def c_call_slices(curves: CInputs, backend, limits: Limits = Limits()):
+    """The calls of c_kernel_calls (and of the design map's c_cells): (indices into curves, their
+    CInputs) per (N, a) group - per N on a backend with c_on_device - and slice."""
     if not len(curves):
         return
     key = np.lexsort((curves.a, curves.N))
@@ -147,8 +154,7 @@ def c_kernel_calls(curves: CInputs, backend, limits: Limits = Limits()):
         count = int(c_slice_curves(curves.N[g[0]], M, backend, limits))
         for sl in fixed_slices(len(g), width, count, limits.slice_segments_of(backend)):
             idx = g[sl]
-            c = curves.take(idx)
-            yield idx, c, backend.c_solve(c.N, c.theta0, c.kappa, c.a, c.ell)
+            yield idx, curves.take(idx)
 
 
 def solve_c(curves: CInputs, backend, limits: Limits = Limits(), tick=None):
