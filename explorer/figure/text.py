@@ -174,8 +174,10 @@ def _kern(f, a: str, b: str) -> int:
     return round(f.getlength(a + b) * 64) - _glyph(f, a)[0] - _glyph(f, b)[0]
 
 
-def _advance64(f, s: str) -> int:
-    """The pen after the string in 1/64 px: its glyphs' advances and its pairs' kernings."""
+def _pens(f, s: str):
+    """Each glyph of the string with the pen before it in 1/64 px (the advances and pair kernings
+    of the glyphs before it, as Pillow places them): (pen, (advance, patch or None)), then the
+    pen after the string as (pen, None)."""
     glyphs, kerns = _tables(f)
     pen, prev = 0, None
     for ch in s:
@@ -188,8 +190,17 @@ def _advance64(f, s: str) -> int:
         e = glyphs.get(ch)
         if e is None:
             e = glyphs[ch] = _patch(f, ch)
+        yield pen, e
         pen += e[0]
         prev = ch
+    yield pen, None
+
+
+def _advance64(f, s: str) -> int:
+    """The pen after the string in 1/64 px: its glyphs' advances and its pairs' kernings."""
+    pen = 0
+    for pen, _ in _pens(f, s):
+        pass
     return pen
 
 
@@ -220,19 +231,9 @@ def _compose(f, s: str, width: int, height: int) -> np.ndarray:
     is blended over what is there as Pillow does where the glyph is inked (t <- CLIP8(s +
     MULDIV255(t, 255 - s)) for s > 0; t is left where s = 0)."""
     out = np.zeros((height, width), np.uint8)
-    glyphs, kerns = _tables(f)
-    pen, prev, right = 0, None, -1             # right: the rightmost column written so far
-    for ch in s:
-        if prev is not None:
-            pair = prev + ch
-            k = kerns.get(pair)
-            if k is None:
-                k = kerns[pair] = _kern(f, prev, ch)
-            pen += k
-        e = glyphs.get(ch)
-        if e is None:
-            e = glyphs[ch] = _patch(f, ch)
-        adv, g = e
+    right = -1                                 # the rightmost column written so far
+    for pen, e in _pens(f, s):
+        g = None if e is None else e[1]
         if g is not None:
             x = ((pen + 32) & -64) >> 6
             patch, r0, r1, c0, c1 = g
@@ -251,8 +252,6 @@ def _compose(f, s: str, width: int, height: int) -> np.ndarray:
                     tmp = t * (255 - v) + 128
                     reg[...] = np.where(sv > 0, np.minimum(255, v + (((tmp >> 8) + tmp) >> 8)), t)
                     right = max(right, b1)
-        pen += adv
-        prev = ch
     return out
 
 
