@@ -53,6 +53,12 @@ def sign_count(N, theta0, kappa):
     return changes, unsure, c0, cN
 
 
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """a and b are the same array bit for bit: dtype, shape and bytes (np.array_equal would take
+    -0.0 for 0.0 and never match a NaN)."""
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
 class KernelBackend:
     """Base of the device backends; subclasses set name, device_name, fp64, real."""
 
@@ -104,7 +110,7 @@ class KernelBackend:
         host = np.ascontiguousarray(host)
         kept = self.__dict__.setdefault("_kept", {})
         k = kept.get(slot)
-        if k is not None and k[0].dtype == host.dtype and k[0].shape == host.shape and np.array_equal(k[0], host):
+        if k is not None and _same_bits(k[0], host):
             return k[1]
         if len(kept) >= self.KEEP_SLOTS and slot not in kept:
             kept.pop(next(iter(kept)))
@@ -118,8 +124,7 @@ class KernelBackend:
         host = [np.ascontiguousarray(h) for h in host]
         kept = self.__dict__.setdefault("_kept", {})
         k = kept.get(slot)
-        if k is not None and len(k[0]) == len(host) and all(
-                a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b) for a, b in zip(k[0], host)):
+        if k is not None and len(k[0]) == len(host) and all(_same_bits(a, b) for a, b in zip(k[0], host)):
             return k[1]
         out = make()
         kept[slot] = ([h.copy() for h in host], out)

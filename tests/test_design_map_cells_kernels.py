@@ -208,6 +208,13 @@ def test_kept_device_inputs_are_never_stale():
     d2 = dev._keep("t", b)
     assert d2 is not d1 and np.array_equal(d2.numpy(), b)
     assert dev._keep("t", b.astype(np.float32)) is not d2  # another dtype: a fresh upload
+    z = np.array([0.0, 1.0, np.nan])
+    dz = dev._keep("z", z)
+    assert dev._keep("z", z.copy()) is dz                   # the same bits, NaN included: kept
+    mz = z.copy()
+    mz[0] = -0.0                                            # equal under ==, other bits: a fresh upload
+    dm = dev._keep("z", mz)
+    assert dm is not dz and np.signbit(dm.numpy()[0])
     ax0, ax1 = np.linspace(-170, 170, 13), np.linspace(-89, 89, 11)
     ax1b = ax1.copy()
     ax1b[4] += 1.0
