@@ -186,14 +186,37 @@ SIMPLIFY_WINDOW = 8       # segments per window of the polyline simplification
 SIMPLIFY_MAX_PX = 24.0    # no simplified segment longer than this
 
 
+def _run_sums(a: np.ndarray, k: int, count: int) -> np.ndarray:
+    """a.reshape(M, -1, k)[:, :, :count].sum(axis=2) (count <= k) with the same bits, from k
+    strided views instead of numpy's reduction over a short axis (its set-up per output is most
+    of the time here): numpy sums fewer than 8 numbers one after another and 8 as the tree
+    ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7)) (its pairwise sum's 8 accumulators);
+    tests/test_figure_simplify.py checks both orders against numpy's own sum."""
+    v = a.reshape(a.shape[0], -1, k)
+    c = [v[:, :, i] for i in range(count)]
+    if count == 8:
+        return ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]))
+    out = c[0].copy()
+    for x in c[1:]:
+        out += x
+    return out
+
+
+def _wrap_pi(y: np.ndarray) -> np.ndarray:
+    """y % (2 pi) for y in [-2 pi, 4 pi), the same bits as numpy's remainder (fmod, then + 2 pi
+    where negative; y - 2 pi is exact on [2 pi, 4 pi), Sterbenz) without its division."""
+    c = 2 * np.pi
+    return np.where(y < 0, y + c, np.where(y >= c, y - c, y))
+
+
 def _keep_masks(px: np.ndarray, tol: float) -> np.ndarray:
     """(M, P) bool: the vertices simplify_polyline keeps of each polyline of px (M, P, 2)."""
     M, P = px.shape[:2]
     S = P - 1
     d = np.diff(px, axis=1)
     L = np.hypot(d[..., 0], d[..., 1])                                   # (M, S)
-    heading = np.arctan2(d[..., 1], d[..., 0])
-    phi = np.abs((np.diff(heading, axis=1) + np.pi) % (2 * np.pi) - np.pi)   # at vertices 1..S-1
+    heading = np.arctan2(d[..., 1], d[..., 0])                           # in [-pi, pi]
+    phi = np.abs(_wrap_pi(np.diff(heading, axis=1) + np.pi) - np.pi)     # at vertices 1..S-1
     W = SIMPLIFY_WINDOW
     nw = -(-S // W)
     Lp = np.zeros((M, nw * W))
@@ -202,10 +225,13 @@ def _keep_masks(px: np.ndarray, tol: float) -> np.ndarray:
     turn[:, :S - 1] = phi
     stride = np.ones((M, nw), np.int64)
     for k in (2, 4, 8):
-        Lk = Lp.reshape(M, -1, k).sum(axis=2)
-        Tk = turn.reshape(M, -1, k)[:, :, :-1].sum(axis=2)                # turning inside a run of k
+        Lk = _run_sums(Lp, k, k)
+        Tk = _run_sums(turn, k, k - 1)                                   # turning inside a run of k
         ok = (Lk * Tk / 4.0 <= tol) & (Lk <= SIMPLIFY_MAX_PX)            # deviation from the chord
-        ok_w = ok.reshape(M, nw, W // k).all(axis=2)
+        runs = ok.reshape(M, nw, W // k)
+        ok_w = runs[:, :, 0].copy()                                      # .all(axis=2), by views
+        for r in range(1, W // k):
+            ok_w &= runs[:, :, r]
         stride = np.where(ok_w, k, stride)
     j = np.arange(P)
     w = np.minimum(j // W, nw - 1)
