@@ -143,6 +143,16 @@ class Canvas:
             rows[:, 11] = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
         self._add(layer, "lines", rows)
 
+    def line_rows(self, rows9: np.ndarray, layer: int = CURVES):
+        """Solid segments given as rows (ax, ay, bx, by, half width, r, g, b, a): the rows that
+        segments() makes of them, one call for segments of several widths and colours."""
+        rows9 = np.asarray(rows9, float).reshape(-1, 9)
+        if len(rows9) == 0:
+            return
+        rows = np.zeros((len(rows9), 12))
+        rows[:, :9] = rows9
+        self._add(layer, "lines", rows)
+
     def polyline(self, pts, width: float, color, layer: int = CURVES, dash=None, closed: bool = False):
         pts = np.asarray(pts, float).reshape(-1, 2)
         pts = pts[np.all(np.isfinite(pts), axis=1)]

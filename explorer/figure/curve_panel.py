@@ -160,6 +160,7 @@ def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label, fs
     x0, y = box.x + st.px(8), box.y + st.px(5)
     cv.text(x0, y, header, fs, P.INK, "la", bold=True)
     sw = st.px(22)
+    swatches = []              # (ax, ay, bx, by, half width, r, g, b, a): one segments call for all
     for i, label, hl in rows:
         y += line
         cy = y + line * 0.42
@@ -167,13 +168,20 @@ def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label, fs
             if hl:   # the chosen member's swatch shows its Fig. 11 colours
                 xs = np.linspace(x0, x0 + sw, 4)
                 for (a, b), c in zip(zip(xs[:-1], xs[1:]), _swatch_colors(chosen_sol)):
-                    cv.segments([(a, cy)], [(b, cy)], st.bold * 0.8, c, TOP)
+                    swatches.append((a, cy, b, cy, 0.5 * (st.bold * 0.8), *_rgba4(c)))
             else:
-                cv.segments([(x0, cy)], [(x0 + sw, cy)], st.thin * 1.6, P.rgba(colors[i]), TOP)
+                swatches.append((x0, cy, x0 + sw, cy, 0.5 * (st.thin * 1.6), *P.rgba(colors[i])))
         cv.text(x0 + sw + st.px(6), y, label, fs, P.INK if i is not None else P.INK_SOFT, "la", bold=hl)
         if hl and chosen_label:
             w = cv.text_size(label, fs, True)[0]
             cv.text(x0 + sw + st.px(6) + w, y, "   " + chosen_label, fs, P.INK_SOFT, "la")
+    if swatches:         # the rows cv.segments would give each swatch, in the same order (TOP, no clip)
+        cv.line_rows(np.array(swatches), TOP)
+
+
+def _rgba4(c) -> tuple:
+    c = [float(v) for v in np.asarray(c, float)]
+    return tuple(c) if len(c) == 4 else (*c, 1.0)
 
 
 def _points_in(pts: np.ndarray, r: Rect) -> int:
