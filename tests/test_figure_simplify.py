@@ -63,3 +63,12 @@ def test_keep_masks_equal_numpys(seed):
         keep = C._keep_masks(px, tol)
         assert keep.any(axis=1).all()
         assert np.array_equal(keep, _keep_masks_numpy(px, tol))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 301, 302])
+def test_median_is_numpys(n):
+    rng = np.random.default_rng(n)
+    for _ in range(200):
+        x = rng.random(n) * rng.choice([1e-3, 1.0, 1e3])
+        assert C._median(x) == float(np.median(x))
+    assert np.isnan(C._median(np.array([1.0, np.nan, 2.0])))

@@ -179,6 +179,16 @@ def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label, fs
         cv.line_rows(np.array(swatches), TOP)
 
 
+def _median(x: np.ndarray) -> float:
+    """np.median of a 1-D array (the middle of a partition; of two, their mean (a + b) / 2 as
+    numpy's mean rounds it) without its general-axis set-up."""
+    n = len(x)
+    if n == 0 or np.isnan(x).any():
+        return float(np.median(x))
+    part = np.partition(x, [(n - 1) // 2, n // 2])
+    return float(part[n // 2]) if n % 2 else float((part[(n - 1) // 2] + part[n // 2]) / 2)
+
+
 def _rgba4(c) -> tuple:
     c = [float(v) for v in np.asarray(c, float)]
     return tuple(c) if len(c) == 4 else (*c, 1.0)
@@ -303,8 +313,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     chosen = family.solutions[highlight] if highlight is not None else None
 
     members = [family.solutions[i].vertices for i in order]
-    same = len({len(v) for v in members}) == 1 and all(np.all(np.isfinite(v)) for v in members)
-    stack = np.stack(members) if same else None                   # (M, N + 2, 2): one array op each
+    stack = np.stack(members) if len({len(v) for v in members}) == 1 else None   # (M, N + 2, 2)
+    same = stack is not None and bool(np.isfinite(stack).all())   # one array op each, not a loop
+    stack = stack if same else None
     world = [np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]), np.array([arrows[0][0], arrows[1][1]])]
     world += [stack.reshape(-1, 2)] if same else members
     world += [family.solutions[i].vertices for i in rejected]
@@ -395,7 +406,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 cv.polyline(tpx, max(1.0, st.px(1.4)), P.COMB_TIPS, CURVES)
             cv.segments(px[:-1], px[1:], st.bold, segment_colors(chosen), CHOSEN)
             seg = np.hypot(*(px[1:] - px[:-1]).T)
-            r = float(np.clip(0.3 * np.median(seg), 1.2, 0.9 * st.bold))
+            r = min(max(0.3 * _median(seg), 1.2), 0.9 * st.bold)     # np.clip's min(max(.))
             cv.dots(px[1:-1], r, P.VERTEX, (1, 1, 1, 1), min(r * 0.35, max(0.8, st.px(1.0))), MARKS)
         for tail, head in arrows:
             t, h = view.to_px(np.array([tail, head]))
