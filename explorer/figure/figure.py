@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -274,11 +275,11 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
     frame renders only the fields that changed) and key help, both wrapped to the width."""
     width = W - 2 * st.gap
     status = _wrap_fields(cv, options.status_line, st.small, width) if options.status_line else []
-    helps = _wrap_fields(cv, options.help_line, st.small, width) if options.help_line else []
+    helps = list(_help_lines(options.help_line, st.small, width)) if options.help_line else []
     h = st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
     y0 = H - h
-    cv.rect(0, y0, W, h, P.PANEL, BACK)
-    cv.rect(0, y0, W, 1, P.BORDER, BACK)
+    cv.fragment(("help bar", W, y0, h, P.PANEL, P.BORDER), lambda c: (c.rect(0, y0, W, h, P.PANEL, BACK),
+                                                                       c.rect(0, y0, W, 1, P.BORDER, BACK)))
     y = y0 + st.gap * 0.3
     for t in status:
         x = st.gap
@@ -288,10 +289,23 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
             cv.text(x, y, piece, st.small, P.INK, "la")
             x += cv.text_size(piece, st.small)[0]
         y += st.small * 1.5
+    if helps:       # the key help, recorded once per lines and place (Canvas.fragment)
+        y = cv.fragment(("help lines", tuple(helps), y, st.gap, st.small, P.INK_SOFT),
+                        lambda c: _draw_help_lines(c, helps, y, st))
+    return y0
+
+
+def _draw_help_lines(cv: Canvas, helps: list[str], y: float, st: Style) -> float:
     for t in helps:
         cv.text(st.gap, y, t, st.small, P.INK_SOFT, "la")
         y += st.small * 1.5
-    return y0
+    return y
+
+
+@lru_cache(maxsize=64)
+def _help_lines(text: str, size: int, width: float) -> tuple[str, ...]:
+    """_wrap_fields of the key help (the same every frame; widths are text.measure's alone)."""
+    return tuple(_wrap_fields(Canvas(1, 1), text, size, width))
 
 
 def figure_for_scene(scene, families, options: FigureOptions, size) -> tuple[Canvas, FigureInfo]:
