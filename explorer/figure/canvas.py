@@ -34,9 +34,11 @@ class Layer:
 
 
 def _color_rows(color, n: int) -> np.ndarray:
+    """RGBA rows to assign into an (n, .) slice: one colour stays one row (the assignment
+    broadcasts it), RGB gets alpha 1."""
     c = np.asarray(color, float)
     if c.ndim == 1:
-        c = np.broadcast_to(c, (n, 4))
+        return c if c.shape[0] == 4 else np.append(c, 1.0)
     if c.shape[1] == 3:
         c = np.concatenate([c, np.ones((n, 1))], axis=1)
     return c

@@ -78,8 +78,10 @@ class View:
 
     def to_px(self, pts) -> np.ndarray:
         p = np.asarray(pts, float)
-        return np.stack([self.px + (p[..., 0] - self.cx) * self.scale,
-                         self.py - (p[..., 1] - self.cy) * self.scale], axis=-1)
+        out = np.empty(p.shape[:-1] + (2,))            # np.stack's result, without its set-up
+        out[..., 0] = self.px + (p[..., 0] - self.cx) * self.scale
+        out[..., 1] = self.py - (p[..., 1] - self.cy) * self.scale
+        return out
 
     def to_world(self, x: float, y: float) -> tuple[float, float]:
         return (self.cx + (x - self.px) / self.scale, self.cy - (y - self.py) / self.scale)
