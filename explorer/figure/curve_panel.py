@@ -367,7 +367,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 view, legend = column, Rect(plot.right - lw - m, plot.y + (plot.h - lh) / 2, lw, lh)
     info = CurvePanel(plot, view)
     with cv.clipped(plot):
-        _draw_grid(cv, plot, view, st)
+        cv.fragment(("curve grid", plot, view, st.s, tuple(P.GRID)), lambda c: _draw_grid(c, plot, view, st))
         a, b = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
         cv.segments([a], [b], max(1.0, st.px(1.2)), P.CHORD, GRID, dash=(st.px(7), st.px(4)))
         for i in rejected:                                      # Fig. 10: kept, flagged, dashed
