@@ -389,7 +389,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 last = np.cumsum(count) - 1
                 tail, head = np.ones(len(pts), bool), np.ones(len(pts), bool)
                 tail[last], head[last - count + 1] = False, False   # no segment across two members
-                cols = np.repeat(np.array([P.rgba(colors[i]) for i in drawn]), count - 1, axis=0)
+                rgba = np.ones((len(drawn), 4))                    # P.rgba of each: its RGB, alpha 1
+                rgba[:, :3] = np.array([colors[i] for i in drawn])[:, :3]
+                cols = np.repeat(rgba, count - 1, axis=0)
                 cv.segments(pts[tail], pts[head], st.thin, cols, CURVES)
             info.members = [(i, px_all[pos[i]]) for i in order]
         else:
