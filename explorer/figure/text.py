@@ -212,6 +212,18 @@ def _patch(f, ch: str):
     return adv, (patch, r0, r1, c0, c1)
 
 
+def _blend_table() -> np.ndarray:
+    """[t, s]: Pillow's blend of glyph value s over t, CLIP8(s + MULDIV255(t, 255 - s)) for
+    s > 0 and t where s = 0, for every pair of bytes (one lookup a glyph instead of eight
+    array operations; the same formula, so the same bytes)."""
+    t, v = np.meshgrid(np.arange(256, dtype=np.int64), np.arange(256, dtype=np.int64), indexing="ij")
+    tmp = t * (255 - v) + 128
+    return np.where(v > 0, np.minimum(255, v + (((tmp >> 8) + tmp) >> 8)), t).astype(np.uint8)
+
+
+_BLEND = _blend_table()
+
+
 def _compose(f, s: str, width: int, height: int) -> np.ndarray:
     """What _coverage(f, s, width, height) gives, from the cached glyphs (see COMPOSABLE): each
     glyph's box (its inked pixels' bounding box, the rest 0) in the string's order, cut to the
@@ -246,10 +258,7 @@ def _compose(f, s: str, width: int, height: int) -> np.ndarray:
                 if a0 <= a1 and b0 <= b1:
                     sv = patch[a0 - r0:a1 - r0 + 1, b0 - c0:b1 - c0 + 1]
                     reg = out[a0:a1 + 1, b0:b1 + 1]
-                    t = reg.astype(np.int64)
-                    v = sv.astype(np.int64)
-                    tmp = t * (255 - v) + 128
-                    reg[...] = np.where(sv > 0, np.minimum(255, v + (((tmp >> 8) + tmp) >> 8)), t)
+                    reg[...] = _BLEND[reg, sv]
                     right = max(right, b1)
         pen += adv
         prev = ch
