@@ -72,3 +72,12 @@ def test_median_is_numpys(n):
         x = rng.random(n) * rng.choice([1e-3, 1.0, 1e3])
         assert C._median(x) == float(np.median(x))
     assert np.isnan(C._median(np.array([1.0, np.nan, 2.0])))
+
+
+def test_points_in_each_counts_as_points_in():
+    from explorer.figure.layout import Rect
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(0, 100, (5000, 2))
+    rects = [Rect(60, 5, 30, 20), Rect(5, 5, 30, 20), Rect(60, 70, 30, 20), Rect(5, 70, 30, 20), Rect(0, 0, 100, 100)]
+    assert C._points_in_each(pts, rects) == [C._points_in(pts, r) for r in rects]
+    assert C._points_in_each(pts[:0], rects) == [0] * 5

@@ -200,6 +200,24 @@ def _points_in(pts: np.ndarray, r: Rect) -> int:
     return int(np.sum((pts[:, 0] >= r.x) & (pts[:, 0] <= r.right) & (pts[:, 1] >= r.y) & (pts[:, 1] <= r.bottom)))
 
 
+def _points_in_each(pts: np.ndarray, rects: list) -> list[int]:
+    """[_points_in(pts, r) for r in rects], each column range and row range tested once (the
+    legend's four corners share two of each)."""
+    if len(pts) == 0:
+        return [0] * len(rects)
+    x, y = pts[:, 0], pts[:, 1]
+    xs, ys = {}, {}
+    out = []
+    for r in rects:
+        kx, ky = (r.x, r.right), (r.y, r.bottom)
+        if kx not in xs:
+            xs[kx] = (x >= r.x) & (x <= r.right)
+        if ky not in ys:
+            ys[ky] = (y >= r.y) & (y <= r.bottom)
+        out.append(int(np.count_nonzero(xs[kx] & ys[ky])))
+    return out
+
+
 SIMPLIFY_WINDOW = 8       # segments per window of the polyline simplification
 SIMPLIFY_MAX_PX = 24.0    # no simplified segment longer than this
 
@@ -354,7 +372,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
         m = st.px(4)
         corners = [Rect(plot.right - lw - m, plot.y + m, lw, lh), Rect(plot.x + m, plot.y + m, lw, lh),
                    Rect(plot.right - lw - m, plot.bottom - lh - m, lw, lh), Rect(plot.x + m, plot.bottom - lh - m, lw, lh)]
-        hits = [_points_in(pts, c) for c in corners]
+        hits = _points_in_each(pts, corners)
         legend = corners[int(np.argmin(hits))]
         if min(hits) > 0 and zoom == 1.0 and pan == (0.0, 0.0) and view_lock is None:
             # no free corner: a band above the curves or a column beside them, whichever
