@@ -34,9 +34,11 @@ class Layer:
 
 
 def _color_rows(color, n: int) -> np.ndarray:
+    """RGBA rows to assign into an (n, .) slice: one colour stays one row (the assignment
+    broadcasts it), RGB gets alpha 1."""
     c = np.asarray(color, float)
     if c.ndim == 1:
-        c = np.broadcast_to(c, (n, 4))
+        return c if c.shape[0] == 4 else np.append(c, 1.0)
     if c.shape[1] == 3:
         c = np.concatenate([c, np.ones((n, 1))], axis=1)
     return c
@@ -141,6 +143,16 @@ class Canvas:
             rows[:, 9], rows[:, 10] = period, on
             seg = np.hypot(*(b - a).T)
             rows[:, 11] = np.concatenate([[0.0], np.cumsum(seg)[:-1]])
+        self._add(layer, "lines", rows)
+
+    def line_rows(self, rows9: np.ndarray, layer: int = CURVES):
+        """Solid segments given as rows (ax, ay, bx, by, half width, r, g, b, a): the rows that
+        segments() makes of them, one call for segments of several widths and colours."""
+        rows9 = np.asarray(rows9, float).reshape(-1, 9)
+        if len(rows9) == 0:
+            return
+        rows = np.zeros((len(rows9), 12))
+        rows[:, :9] = rows9
         self._add(layer, "lines", rows)
 
     def polyline(self, pts, width: float, color, layer: int = CURVES, dash=None, closed: bool = False):

@@ -160,6 +160,7 @@ def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label, fs
     x0, y = box.x + st.px(8), box.y + st.px(5)
     cv.text(x0, y, header, fs, P.INK, "la", bold=True)
     sw = st.px(22)
+    swatches = []              # (ax, ay, bx, by, half width, r, g, b, a): one segments call for all
     for i, label, hl in rows:
         y += line
         cy = y + line * 0.42
@@ -167,13 +168,30 @@ def _draw_legend(cv, box: Rect, rows, colors, st, header, line, chosen_label, fs
             if hl:   # the chosen member's swatch shows its Fig. 11 colours
                 xs = np.linspace(x0, x0 + sw, 4)
                 for (a, b), c in zip(zip(xs[:-1], xs[1:]), _swatch_colors(chosen_sol)):
-                    cv.segments([(a, cy)], [(b, cy)], st.bold * 0.8, c, TOP)
+                    swatches.append((a, cy, b, cy, 0.5 * (st.bold * 0.8), *_rgba4(c)))
             else:
-                cv.segments([(x0, cy)], [(x0 + sw, cy)], st.thin * 1.6, P.rgba(colors[i]), TOP)
+                swatches.append((x0, cy, x0 + sw, cy, 0.5 * (st.thin * 1.6), *P.rgba(colors[i])))
         cv.text(x0 + sw + st.px(6), y, label, fs, P.INK if i is not None else P.INK_SOFT, "la", bold=hl)
         if hl and chosen_label:
             w = cv.text_size(label, fs, True)[0]
             cv.text(x0 + sw + st.px(6) + w, y, "   " + chosen_label, fs, P.INK_SOFT, "la")
+    if swatches:         # the rows cv.segments would give each swatch, in the same order (TOP, no clip)
+        cv.line_rows(np.array(swatches), TOP)
+
+
+def _median(x: np.ndarray) -> float:
+    """np.median of a 1-D array (the middle of a partition; of two, their mean (a + b) / 2 as
+    numpy's mean rounds it) without its general-axis set-up."""
+    n = len(x)
+    if n == 0 or np.isnan(x).any():
+        return float(np.median(x))
+    part = np.partition(x, [(n - 1) // 2, n // 2])
+    return float(part[n // 2]) if n % 2 else float((part[(n - 1) // 2] + part[n // 2]) / 2)
+
+
+def _rgba4(c) -> tuple:
+    c = [float(v) for v in np.asarray(c, float)]
+    return tuple(c) if len(c) == 4 else (*c, 1.0)
 
 
 def _points_in(pts: np.ndarray, r: Rect) -> int:
@@ -182,8 +200,49 @@ def _points_in(pts: np.ndarray, r: Rect) -> int:
     return int(np.sum((pts[:, 0] >= r.x) & (pts[:, 0] <= r.right) & (pts[:, 1] >= r.y) & (pts[:, 1] <= r.bottom)))
 
 
+def _points_in_each(pts: np.ndarray, rects: list) -> list[int]:
+    """[_points_in(pts, r) for r in rects], each column range and row range tested once (the
+    legend's four corners share two of each)."""
+    if len(pts) == 0:
+        return [0] * len(rects)
+    x, y = pts[:, 0], pts[:, 1]
+    xs, ys = {}, {}
+    out = []
+    for r in rects:
+        kx, ky = (r.x, r.right), (r.y, r.bottom)
+        if kx not in xs:
+            xs[kx] = (x >= r.x) & (x <= r.right)
+        if ky not in ys:
+            ys[ky] = (y >= r.y) & (y <= r.bottom)
+        out.append(int(np.count_nonzero(xs[kx] & ys[ky])))
+    return out
+
+
 SIMPLIFY_WINDOW = 8       # segments per window of the polyline simplification
 SIMPLIFY_MAX_PX = 24.0    # no simplified segment longer than this
+
+
+def _run_sums(a: np.ndarray, k: int, count: int) -> np.ndarray:
+    """a.reshape(M, -1, k)[:, :, :count].sum(axis=2) (count <= k) with the same bits, from k
+    strided views instead of numpy's reduction over a short axis (its set-up per output is most
+    of the time here): numpy sums fewer than 8 numbers one after another and 8 as the tree
+    ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7)) (its pairwise sum's 8 accumulators);
+    tests/test_figure_simplify.py checks both orders against numpy's own sum."""
+    v = a.reshape(a.shape[0], -1, k)
+    c = [v[:, :, i] for i in range(count)]
+    if count == 8:
+        return ((c[0] + c[1]) + (c[2] + c[3])) + ((c[4] + c[5]) + (c[6] + c[7]))
+    out = c[0].copy()
+    for x in c[1:]:
+        out += x
+    return out
+
+
+def _wrap_pi(y: np.ndarray) -> np.ndarray:
+    """y % (2 pi) for y in [-2 pi, 4 pi), the same bits as numpy's remainder (fmod, then + 2 pi
+    where negative; y - 2 pi is exact on [2 pi, 4 pi), Sterbenz) without its division."""
+    c = 2 * np.pi
+    return np.where(y < 0, y + c, np.where(y >= c, y - c, y))
 
 
 def _keep_masks(px: np.ndarray, tol: float) -> np.ndarray:
@@ -192,8 +251,8 @@ def _keep_masks(px: np.ndarray, tol: float) -> np.ndarray:
     S = P - 1
     d = np.diff(px, axis=1)
     L = np.hypot(d[..., 0], d[..., 1])                                   # (M, S)
-    heading = np.arctan2(d[..., 1], d[..., 0])
-    phi = np.abs((np.diff(heading, axis=1) + np.pi) % (2 * np.pi) - np.pi)   # at vertices 1..S-1
+    heading = np.arctan2(d[..., 1], d[..., 0])                           # in [-pi, pi]
+    phi = np.abs(_wrap_pi(np.diff(heading, axis=1) + np.pi) - np.pi)     # at vertices 1..S-1
     W = SIMPLIFY_WINDOW
     nw = -(-S // W)
     Lp = np.zeros((M, nw * W))
@@ -202,10 +261,13 @@ def _keep_masks(px: np.ndarray, tol: float) -> np.ndarray:
     turn[:, :S - 1] = phi
     stride = np.ones((M, nw), np.int64)
     for k in (2, 4, 8):
-        Lk = Lp.reshape(M, -1, k).sum(axis=2)
-        Tk = turn.reshape(M, -1, k)[:, :, :-1].sum(axis=2)                # turning inside a run of k
+        Lk = _run_sums(Lp, k, k)
+        Tk = _run_sums(turn, k, k - 1)                                   # turning inside a run of k
         ok = (Lk * Tk / 4.0 <= tol) & (Lk <= SIMPLIFY_MAX_PX)            # deviation from the chord
-        ok_w = ok.reshape(M, nw, W // k).all(axis=2)
+        runs = ok.reshape(M, nw, W // k)
+        ok_w = runs[:, :, 0].copy()                                      # .all(axis=2), by views
+        for r in range(1, W // k):
+            ok_w &= runs[:, :, r]
         stride = np.where(ok_w, k, stride)
     j = np.arange(P)
     w = np.minimum(j // W, nw - 1)
@@ -269,8 +331,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     chosen = family.solutions[highlight] if highlight is not None else None
 
     members = [family.solutions[i].vertices for i in order]
-    same = len({len(v) for v in members}) == 1 and all(np.all(np.isfinite(v)) for v in members)
-    stack = np.stack(members) if same else None                   # (M, N + 2, 2): one array op each
+    stack = np.stack(members) if len({len(v) for v in members}) == 1 else None   # (M, N + 2, 2)
+    same = stack is not None and bool(np.isfinite(stack).all())   # one array op each, not a loop
+    stack = stack if same else None
     world = [np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]), np.array([arrows[0][0], arrows[1][1]])]
     world += [stack.reshape(-1, 2)] if same else members
     world += [family.solutions[i].vertices for i in rejected]
@@ -309,7 +372,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
         m = st.px(4)
         corners = [Rect(plot.right - lw - m, plot.y + m, lw, lh), Rect(plot.x + m, plot.y + m, lw, lh),
                    Rect(plot.right - lw - m, plot.bottom - lh - m, lw, lh), Rect(plot.x + m, plot.bottom - lh - m, lw, lh)]
-        hits = [_points_in(pts, c) for c in corners]
+        hits = _points_in_each(pts, corners)
         legend = corners[int(np.argmin(hits))]
         if min(hits) > 0 and zoom == 1.0 and pan == (0.0, 0.0) and view_lock is None:
             # no free corner: a band above the curves or a column beside them, whichever
@@ -322,7 +385,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 view, legend = column, Rect(plot.right - lw - m, plot.y + (plot.h - lh) / 2, lw, lh)
     info = CurvePanel(plot, view)
     with cv.clipped(plot):
-        _draw_grid(cv, plot, view, st)
+        cv.fragment(("curve grid", plot, view, st.s, tuple(P.GRID)), lambda c: _draw_grid(c, plot, view, st))
         a, b = view.to_px(np.array([[pb.x0, pb.y0], [pb.x1, pb.y1]]))
         cv.segments([a], [b], max(1.0, st.px(1.2)), P.CHORD, GRID, dash=(st.px(7), st.px(4)))
         for i in rejected:                                      # Fig. 10: kept, flagged, dashed
@@ -344,7 +407,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 last = np.cumsum(count) - 1
                 tail, head = np.ones(len(pts), bool), np.ones(len(pts), bool)
                 tail[last], head[last - count + 1] = False, False   # no segment across two members
-                cols = np.repeat(np.array([P.rgba(colors[i]) for i in drawn]), count - 1, axis=0)
+                rgba = np.ones((len(drawn), 4))                    # P.rgba of each: its RGB, alpha 1
+                rgba[:, :3] = np.array([colors[i] for i in drawn])[:, :3]
+                cols = np.repeat(rgba, count - 1, axis=0)
                 cv.segments(pts[tail], pts[head], st.thin, cols, CURVES)
             info.members = [(i, px_all[pos[i]]) for i in order]
         else:
@@ -361,7 +426,7 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 cv.polyline(tpx, max(1.0, st.px(1.4)), P.COMB_TIPS, CURVES)
             cv.segments(px[:-1], px[1:], st.bold, segment_colors(chosen), CHOSEN)
             seg = np.hypot(*(px[1:] - px[:-1]).T)
-            r = float(np.clip(0.3 * np.median(seg), 1.2, 0.9 * st.bold))
+            r = min(max(0.3 * _median(seg), 1.2), 0.9 * st.bold)     # np.clip's min(max(.))
             cv.dots(px[1:-1], r, P.VERTEX, (1, 1, 1, 1), min(r * 0.35, max(0.8, st.px(1.0))), MARKS)
         for tail, head in arrows:
             t, h = view.to_px(np.array([tail, head]))
