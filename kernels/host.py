@@ -54,6 +54,22 @@ def sign_count(N, theta0, kappa):
 
 
 
+def s_cells_composed(be, idx, cells, theta0, theta1, N, p, ell, origin, grid, max_roots, solve_all) -> ref.SFamily:
+    """Problems idx of a map's batch through reference.s_family_compose on be's s_solve and
+    s_choose (those flagged for the host's checks, or beyond a device kernel's reach): their cells
+    written into `cells` (the first eight fields of reference.SCells, indexed by the batch's
+    problems) and their roots returned as a part of the batch's SFamily (choice -1 elsewhere)."""
+    fb = ref.s_family_compose(be.s_solve, be.s_choose, theta0[idx], theta1[idx], N[idx], p[idx], ell[idx],
+                              origin[idx], grid=grid, max_roots=max_roots, solve_all=solve_all)
+    sc = ref.s_cells_of(fb, len(idx))
+    for dst, v in zip(cells, sc[:8]):
+        dst[idx] = v
+    r = sc.roots
+    pc = np.full(len(cells[0]), -1, np.int64)
+    pc[idx] = r.choice
+    return ref.SFamily(pc, idx[np.asarray(r.problem, np.int64)], *r[2:14], cells[7])
+
+
 def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
     """a and b are the same array bit for bit: dtype, shape and bytes (np.array_equal would take
     -0.0 for 0.0 and never match a NaN)."""
@@ -650,15 +666,7 @@ class KernelBackend:
         flag = np.flatnonzero(rc.check != 0)
         parts = []
         if len(flag):                                     # their roots, for the host's checks
-            fb = ref.s_family_compose(self.s_solve, self.s_choose, theta0[flag], theta1[flag], N[flag], p[flag],
-                                      ell[flag], origin[flag], grid=grid, max_roots=R, solve_all=solve_all)
-            sc = ref.s_cells_of(fb, len(flag))
-            for dst, v in zip(cells, sc[:8]):
-                dst[flag] = v
-            r = sc.roots
-            pc = np.full(P, -1, np.int64)
-            pc[flag] = r.choice
-            parts.append(ref.SFamily(pc, flag[np.asarray(r.problem, np.int64)], *r[2:14], solved))
+            parts.append(s_cells_composed(self, flag, cells, theta0, theta1, N, p, ell, origin, grid, R, solve_all))
         return ref.SCells(*cells, ref.s_family_join(parts, solved, self.real))
 
     # ---- closed forms and host-side helpers, shared with the reference ---------------------

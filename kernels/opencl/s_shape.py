@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import reference as ref
-from ..host import DIP_TOL, REFINE_TOL, SIGN_TOL, T_LIMIT
+from ..host import DIP_TOL, REFINE_TOL, SIGN_TOL, T_LIMIT, s_cells_composed
 
 MAXITER = 60
 
@@ -228,14 +228,5 @@ def s_family_device_cells(be, theta0, theta1, N, p, ell, origin=None, grid=384, 
     rest = np.setdiff1d(np.arange(P), fused, assume_unique=True)
     fallback = np.sort(np.concatenate([rest] + over_all)).astype(np.int64)
     if len(fallback):
-        fb = ref.s_family_compose(be.s_solve, be.s_choose, theta0[fallback], theta1[fallback], N[fallback],
-                                  p[fallback], ell[fallback], origin[fallback], grid=grid, max_roots=R,
-                                  solve_all=solve_all)
-        sc = ref.s_cells_of(fb, len(fallback))
-        for dst, v in zip(cells, sc[:8]):
-            dst[fallback] = v
-        r = sc.roots
-        pc = np.full(P, -1, np.int64)
-        pc[fallback] = r.choice
-        parts.append(ref.SFamily(pc, fallback[np.asarray(r.problem, np.int64)], *r[2:14], cells[7]))
+        parts.append(s_cells_composed(be, fallback, cells, theta0, theta1, N, p, ell, origin, grid, R, solve_all))
     return ref.SCells(*cells, ref.s_family_join(parts, cells[7], real))
