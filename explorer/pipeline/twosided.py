@@ -24,7 +24,7 @@ from kernels.status import STATUS
 
 from ..model import forms
 from ..model.family import Rejected, Solution, z_value
-from ..model.problem import Frame, Frames, G1Problem, representable
+from ..model.problem import Frame, Frames, G1Problem, frames_of, representable
 from ..model.problems import Problems
 from ..theory import two_sided_batch
 from ..theory.inflecting import has_smooth_s, inflects
@@ -148,6 +148,39 @@ def solution(fr: Frame, pb: G1Problem, n: int, theta_i: float, dbar: float, stat
         )
 
 
+def solved_frames(x0, y0, t0, x1, y1, t1, N, n, reverse):
+    """The problems span_members solves (world-frame arrays, N, n and reverse broadcast to them):
+    (N, n, reverse, the chord frames of the solved problems, their edge).  reverse: from the end
+    point with the tangents turned by pi, at edge N - n."""
+    x0, y0, t0, x1, y1, t1 = (np.atleast_1d(np.asarray(v, np.float64)) for v in (x0, y0, t0, x1, y1, t1))
+    P = len(x0)
+    N = np.broadcast_to(np.asarray(N, np.int64), (P,))
+    n = np.broadcast_to(np.asarray(n, np.int64), (P,))
+    rev = np.broadcast_to(np.asarray(reverse, bool), (P,))
+    fr = frames_of(np.where(rev, x1, x0), np.where(rev, y1, y0), np.where(rev, t1 + math.pi, t0),
+                   np.where(rev, x0, x1), np.where(rev, y0, y1), np.where(rev, t0 + math.pi, t1))
+    return N, n, rev, fr, np.where(rev, N - n, n)
+
+
+def forward_ends(m, mirror, ell, N, ns, rev):
+    """The forward curve's end quantities of solved two-sided members m (two_sided_batch's
+    columns q0, qN, kappa_l, kappa_r, delta_l, delta_r; chord frames' mirror and ell; edge ns of
+    N): (both end curvatures finite, dict c0, c1 (Remark 5.1, world, counter-clockwise positive),
+    u0, u1 (docs/spline.md (141)), q0 (world)).  Reversed, the forward curve's first segment is
+    the solved one's last, each turn of opposite sign."""
+    sg = np.where(mirror, -1.0, 1.0)
+    with np.errstate(all="ignore"):
+        qs = m["q0"] * ell
+        qe = m["qN"] * ell
+        cs = -sg * 2.0 * np.tan(0.5 * m["kappa_l"]) / qs               # the solved curve's first segment
+        ce = sg * 2.0 * np.tan(0.5 * m["kappa_r"]) / qe                # and its last, (97)/(98)
+        us = (np.abs(ns - 1) + m["delta_l"]) / (ns + m["delta_l"])     # (q_1/q_0)^a on the left branch (97)
+        ue = (np.abs(N - ns - 1) + m["delta_r"]) / (N - ns + m["delta_r"])
+    return np.isfinite(cs) & np.isfinite(ce), dict(c0=np.where(rev, -ce, cs), c1=np.where(rev, -cs, ce),
+                                                   u0=np.where(rev, ue, us), u1=np.where(rev, us, ue),
+                                                   q0=np.where(rev, qe, qs))
+
+
 def span_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse) -> dict:
     """The two-sided member of G1 problems (world frame, arrays) at a given inflection edge n
     (segment n of the curve from (x0, y0) to (x1, y1), 1 <= n <= N - 1), for the spline's G2
@@ -159,30 +192,11 @@ def span_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse) -> dict:
     and last segment of the forward curve, world, counter-clockwise positive); u0, u1 (docs/
     spline.md (141): (q_1/q_0)^a, (q_(N-1)/q_N)^a of the forward curve); q0 (world); and the
     solved member's theta_i, kappa_l, kappa_r, delta_l, delta_r, z_l, z_r (unit chord), n_solved."""
-    x0, y0, t0, x1, y1, t1 = (np.atleast_1d(np.asarray(v, np.float64)) for v in (x0, y0, t0, x1, y1, t1))
-    P = len(x0)
-    N = np.broadcast_to(np.asarray(N, np.int64), (P,))
-    n = np.broadcast_to(np.asarray(n, np.int64), (P,))
-    rev = np.broadcast_to(np.asarray(reverse, bool), (P,))
-    from ..model.problem import frames_of
-    fr = frames_of(np.where(rev, x1, x0), np.where(rev, y1, y0), np.where(rev, t1 + math.pi, t0),
-                   np.where(rev, x0, x1), np.where(rev, y0, y1), np.where(rev, t0 + math.pi, t1))
-    ns = np.where(rev, N - n, n)
+    N, n, rev, fr, ns = solved_frames(x0, y0, t0, x1, y1, t1, N, n, reverse)
     m = two_sided_batch.members_at(fr.theta0, fr.theta1, N, alpha, ns)
-    sg = np.where(fr.mirror, -1.0, 1.0)
-    with np.errstate(all="ignore"):
-        qs = m["q0"] * fr.ell
-        qe = m["qN"] * fr.ell
-        cs = -sg * 2.0 * np.tan(0.5 * m["kappa_l"]) / qs               # the solved curve's first segment
-        ce = sg * 2.0 * np.tan(0.5 * m["kappa_r"]) / qe                # and its last, (97)/(98)
-        us = (np.abs(ns - 1) + m["delta_l"]) / (ns + m["delta_l"])     # (q_1/q_0)^a on the left branch (97)
-        ue = (np.abs(N - ns - 1) + m["delta_r"]) / (N - ns + m["delta_r"])
-    found = m["found"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= forms.MIN_SEGMENT)
-    # reversed: the forward curve's first segment is the solved one's last, each turn of opposite sign
-    out = dict(found=found, excess=m["excess"], energy=m["energy"],
-               c0=np.where(rev, -ce, cs), c1=np.where(rev, -cs, ce),
-               u0=np.where(rev, ue, us), u1=np.where(rev, us, ue),
-               q0=np.where(rev, qe, qs), n_solved=ns, reverse=rev.copy())
+    finite, ends = forward_ends(m, fr.mirror, fr.ell, N, ns, rev)
+    found = m["found"] & finite & (m["qmin"] >= forms.MIN_SEGMENT)
+    out = dict(found=found, excess=m["excess"], energy=m["energy"], **ends, n_solved=ns, reverse=rev.copy())
     for k in ("theta_i", "kappa_l", "kappa_r", "delta_l", "delta_r", "z_l", "z_r"):
         out[k] = m[k]
     return out

@@ -22,8 +22,8 @@ import math
 import numpy as np
 
 from ..model import forms
-from ..model.problem import frames_of
 from ..theory import two_sided_batch as tsb
+from ..pipeline.twosided import forward_ends, solved_frames
 from ..theory.two_sided import delta_star, offset_floor
 
 SECANT = 10                 # secant steps at most (175)
@@ -142,15 +142,9 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: i
     root is the one members_at would bracket (one sign change on its grid, th inside it), a
     stencil point only where its centre is and its root lies within FOLLOW of the centre's (the
     centre's continuation, as (175) follows it); the caller solves the others as before."""
-    x0, y0, t0, x1, y1, t1, theta_i = (np.atleast_1d(np.asarray(v, np.float64)) for v in (x0, y0, t0, x1, y1, t1,
-                                                                                          theta_i))
-    P = len(x0)
-    N = np.broadcast_to(np.asarray(N, np.int64), (P,))
-    n = np.broadcast_to(np.asarray(n, np.int64), (P,))
-    rev = np.broadcast_to(np.asarray(reverse, bool), (P,))
-    fr = frames_of(np.where(rev, x1, x0), np.where(rev, y1, y0), np.where(rev, t1 + math.pi, t0),
-                   np.where(rev, x0, x1), np.where(rev, y0, y1), np.where(rev, t0 + math.pi, t1))
-    ns = np.where(rev, N - n, n)
+    theta_i = np.atleast_1d(np.asarray(theta_i, np.float64))
+    N, n, rev, fr, ns = solved_frames(x0, y0, t0, x1, y1, t1, N, n, reverse)
+    P = len(N)
     al = float(alpha)
     p = np.full(P, forms.p_of(al - 1.0))
     out = dict(found=np.zeros(P, bool), excess=np.full(P, np.nan), c0=np.zeros(P), c1=np.zeros(P),
@@ -165,19 +159,12 @@ def near_members(x0, y0, t0, x1, y1, t1, N, alpha, n, reverse, theta_i, group: i
         db = np.full(len(g), dbar[int(Nv)])
         th, ok = _secant(fr.theta0[g], fr.theta1[g], p[g], int(Nv), ns[g], db, theta_i[g])
         m = tsb._members(fr.theta0[g], fr.theta1[g], p[g], int(Nv), ns[g], db, th)
-        sg = np.where(fr.mirror[g], -1.0, 1.0)
-        with np.errstate(all="ignore"):
-            qs, qe = m["q0"] * fr.ell[g], m["qN"] * fr.ell[g]
-            cs = -sg * 2.0 * np.tan(0.5 * m["kappa_l"]) / qs              # as span_members, (97)/(98)
-            ce = sg * 2.0 * np.tan(0.5 * m["kappa_r"]) / qe
-            us = (np.abs(ns[g] - 1) + m["delta_l"]) / (ns[g] + m["delta_l"])
-            ue = (np.abs(Nv - ns[g] - 1) + m["delta_r"]) / (Nv - ns[g] + m["delta_r"])
-        r = rev[g]
-        out["found"][g] = ok & m["ok"] & np.isfinite(cs) & np.isfinite(ce) & (m["qmin"] >= forms.MIN_SEGMENT)
+        finite, ends = forward_ends(m, fr.mirror[g], fr.ell[g], Nv, ns[g], rev[g])     # as span_members
+        out["found"][g] = ok & m["ok"] & finite & (m["qmin"] >= forms.MIN_SEGMENT)
         out["theta_i"][g], out["kappa_l"][g], out["kappa_r"][g] = th, m["kappa_l"], m["kappa_r"]
         out["excess"][g] = m["excess"]
-        out["c0"][g], out["c1"][g] = np.where(r, -ce, cs), np.where(r, -cs, ce)
-        out["u0"][g], out["u1"][g] = np.where(r, ue, us), np.where(r, us, ue)
+        for k in ("c0", "c1", "u0", "u1"):
+            out[k][g] = ends[k]
     if group:                           # (179): the centres' roots members_at's, the stencils' their continuation
         found, th = out["found"].reshape(-1, group), out["theta_i"].reshape(-1, group)
         c = np.flatnonzero(found[:, 0])
