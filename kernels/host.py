@@ -73,7 +73,8 @@ def s_cells_composed(be, idx, cells, theta0, theta1, N, p, ell, origin, grid, ma
 def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
     """a and b are the same array bit for bit: dtype, shape and bytes (np.array_equal would take
     -0.0 for 0.0 and never match a NaN)."""
-    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    return a.dtype == b.dtype and a.shape == b.shape and np.array_equal(
+        np.ascontiguousarray(a).reshape(-1).view(np.uint8), np.ascontiguousarray(b).reshape(-1).view(np.uint8))
 
 class KernelBackend:
     """Base of the device backends; subclasses set name, device_name, fp64, real."""
