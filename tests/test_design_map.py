@@ -357,3 +357,11 @@ def test_map_route_from_the_environment():
     assert map_route({"DLAC_MAP_ROUTE": "family"}) == "family"
     with pytest.raises(InputError, match="DLAC_MAP_ROUTE"):
         map_route({"DLAC_MAP_ROUTE": "fast"})
+    from kernels import available_backends
+    names = [b for b in available_backends() if b.startswith("opencl:")][:1]
+    if names:                                   # read on a CPU device too: never silently ignored
+        r = subprocess.run([sys.executable, "-m", "explorer", "solve", "--scene", "figure11", "--backend", names[0]],
+                           cwd=ROOT, env={**os.environ, "DLAC_MAP_ROUTE": "fast"}, capture_output=True, text=True,
+                           timeout=300)
+        assert r.returncode == 2 and r.stdout == "" and r.stderr.strip().count("\n") == 0, r.stderr
+        assert "DLAC_MAP_ROUTE='fast'" in r.stderr

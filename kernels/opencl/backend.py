@@ -270,7 +270,8 @@ class OpenCLBackend(KernelBackend):
         # the design map's S cells on GPUs: "family" (s_family.cl, a work-item a problem) or
         # "rows" (Warp's route: s_solve a work-item a candidate, s_cells_of_rows where the rows
         # lie, KernelBackend._s_family_cells_rows); DLAC_MAP_ROUTE picks (docs/design_map.md)
-        self.cells_on_device = self.gpu and map_route() == "rows"
+        route = map_route()                         # read on every device: a wrong value is never silent
+        self.cells_on_device = self.gpu and route == "rows"
 
     # ---- primitives ------------------------------------------------------------------------
     def _put(self, a):
