@@ -216,3 +216,22 @@ def test_the_cubic_start():
     t = np.linspace(0, 2 * np.pi, 8, endpoint=False)
     ring = np.stack([np.cos(t), np.sin(t)], 1)
     assert angle_diff(cubic_tangents(ring, closed=True), t + np.pi / 2) <= 1e-12
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (issue 30): on this random row the direct G2 state takes "
+                                       "two-sided S spans (J 45.7 free, 321 natural) where the grid search + polish "
+                                       "finds a lower G2 state (J 0.386 free, 87.6 natural), which 567a059's "
+                                       "default returned")
+@pytest.mark.parametrize("ends", ["free", "natural"])
+def test_a_random_row_reaches_the_grids_energy(ends):
+    """A random 6-point row (seed 30, the third): the default call's J is at most the grid search
+    + polish's (within 1e-3 relative), as the issue's acceptance asks on random point rows."""
+    rng = np.random.default_rng(30)
+    for _ in range(3):
+        x, y = np.cumsum(rng.uniform(0.6, 1.4, 6)), rng.uniform(-0.5, 0.5, 6)
+    spec = SplineSpec.make(np.stack([x, y], 1), alpha=-1.0, N=24, ends=ends)
+    be = get_backend(FAST)
+    d = solve(spec, be)
+    g = solve(spec, be, SearchOptions(search="grid"))
+    assert g.max_relative_jump() <= 1e-8
+    assert d.energy <= g.energy * (1 + 1e-3), (d.energy, g.energy, d.stop_reason)
