@@ -218,10 +218,10 @@ def test_the_cubic_start():
     assert angle_diff(cubic_tangents(ring, closed=True), t + np.pi / 2) <= 1e-12
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 30): on this random row the direct G2 state takes "
-                                       "two-sided S spans (J 45.7 free, 321 natural) where the grid search + polish "
-                                       "finds a lower G2 state (J 0.386 free, 87.6 natural), which 567a059's "
-                                       "default returned")
+
+@pytest.mark.xfail(strict=True, reason="known defect (issue 30): the direct solve converges to another G2 state "
+                                       "(J 45.7 free, 321 natural) than the grid search + polish's lower one "
+                                       "(J 0.386, 87.6), which 567a059's default returned")
 @pytest.mark.parametrize("ends", ["free", "natural"])
 def test_a_random_row_reaches_the_grids_energy(ends):
     """A random 6-point row (seed 30, the third): the default call's J is at most the grid search
