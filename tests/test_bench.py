@@ -44,7 +44,7 @@ def test_bench_quick_json(capsys):
         assert r["rows"] >= r["chosen"] > 0 and r["problems"] == 100
     for shape in "SC":                         # the same families on every backend
         assert len({(r["rows"], r["chosen"]) for r in timed if r["shape"] == shape}) == 1
-    assert {(r["backend"], r["search"]) for r in res["spline"]} == {(n, s) for n in names for s in ("direct", "grid", "fast")}
+    assert {(r["backend"], r["search"]) for r in res["spline"]} == {(n, s) for n in names for s in ("auto", "direct", "grid", "fast")}
     for r in res["spline"]:
         assert ("skipped" in r) != ("ms_per_spline" in r) and r["spans"] == 10 and r["M"] == 64
     viewer = res["viewer"]                     # a drag frame offscreen: auto and every backend

@@ -1,6 +1,8 @@
-"""search = "direct" (explorer.splines.direct, the default): the G2 equations solved from the
-circle tangents, the free ends by the Lagrange conditions (docs/spline.md (160)-(166)); where it
-does not converge, the grid search and the polish (the same result as search = "grid")."""
+"""search = "direct" (explorer.splines.direct): the G2 equations solved from the circle tangents,
+the free ends by the Lagrange conditions (docs/spline.md (160)-(166)); where it does not
+converge, the grid search and the polish (the same result as search = "grid").  search = "auto"
+(the default): the direct state, and where the spline inflects also the grid + polish's, the G2
+state of least J (181)."""
 from __future__ import annotations
 
 import numpy as np
@@ -66,7 +68,7 @@ def test_the_default_equals_the_grid_where_direct_converges():
             from explorer.splines import circle_tangents
             ct = circle_tangents(spec.points)
             kw = dict(ends="clamped", start_tangent=float(ct[0]), end_tangent=float(ct[-1]))
-        d = explorer.spline(spec.points, alpha=-1, N=int(spec.N[0]), backend=FAST, **kw)
+        d = explorer.spline(spec.points, alpha=-1, N=int(spec.N[0]), backend=FAST, search="direct", **kw)
         assert d.stop_reason.startswith("direct G2"), d.stop_reason
         g = explorer.spline(spec.points, alpha=-1, N=int(spec.N[0]), backend=FAST, search="grid", **kw)
         assert angle_diff(d.tangents, g.tangents) <= 1e-6
@@ -101,7 +103,7 @@ def test_the_wave_reaches_a_lower_G2_state_than_the_grid():
     from explorer.splines.g2 import TWO, polish
     spec, _ = explorer.splines.bench_case()
     be = get_backend(FAST)
-    d = solve(spec, be)
+    d = solve(spec, be, SearchOptions(search="direct"))
     assert d.stop_reason.startswith("direct G2 (Lagrange"), d.stop_reason
     assert d.max_relative_jump() <= 1e-12 and d.g2_residual <= 1e-9
     g = solve(spec, be, SearchOptions(search="grid"))
@@ -219,19 +221,43 @@ def test_the_cubic_start():
 
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 30): the direct solve converges to another G2 state "
-                                       "(J 45.7 free, 321 natural) than the grid search + polish's lower one "
-                                       "(J 0.386, 87.6), which 567a059's default returned")
-@pytest.mark.parametrize("ends", ["free", "natural"])
-def test_a_random_row_reaches_the_grids_energy(ends):
-    """A random 6-point row (seed 30, the third): the default call's J is at most the grid search
-    + polish's (within 1e-3 relative), as the issue's acceptance asks on random point rows."""
-    rng = np.random.default_rng(30)
-    for _ in range(3):
+def random_row(seed: int, k: int, ends: str) -> SplineSpec:
+    """The k-th 6-point row of a random generator (x steps 0.6 .. 1.4, y in +-0.5), N = 24."""
+    rng = np.random.default_rng(seed)
+    for _ in range(k + 1):
         x, y = np.cumsum(rng.uniform(0.6, 1.4, 6)), rng.uniform(-0.5, 0.5, 6)
-    spec = SplineSpec.make(np.stack([x, y], 1), alpha=-1.0, N=24, ends=ends)
+    return SplineSpec.make(np.stack([x, y], 1), alpha=-1.0, N=24, ends=ends)
+
+
+@pytest.mark.parametrize("seed,k,ends", [(30, 2, "free"), (30, 2, "natural")])
+def test_the_default_reaches_the_grids_energy_on_random_rows(seed, k, ends):
+    """A random row where the direct solve alone converges to another G2 state of the paper's
+    members far above the grid search + polish's (seed 30's third row: J 45.7 free / 321 natural
+    against 0.386 / 87.6; 7 of 30 such rows on warp:cpu, docs/spline.md (181)): the default
+    ("auto") returns a G2 state whose J is at most both, the grid's here, and says so."""
+    spec = random_row(seed, k, ends)
     be = get_backend(FAST)
-    d = solve(spec, be)
+    a = solve(spec, be)
+    d = solve(spec, be, SearchOptions(search="direct"))
     g = solve(spec, be, SearchOptions(search="grid"))
-    assert g.max_relative_jump() <= 1e-8
-    assert d.energy <= g.energy * (1 + 1e-3), (d.energy, g.energy, d.stop_reason)
+    assert g.g2_residual <= 1e-9 and g.max_relative_jump() <= 1e-8
+    assert g.energy < 0.5 * d.energy            # the case: the direct state alone is far above
+    assert a.energy <= min(d.energy, g.energy) * (1 + 1e-12), (a.energy, d.energy, g.energy)
+    assert a.max_relative_jump() <= 1e-8
+    assert a.problems_solved == d.problems_solved + g.problems_solved
+    assert "grid search + polish (the direct G2 state: J =" in a.stop_reason, a.stop_reason
+
+
+def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid_on_plain_rows():
+    """The bench wave inflects: the default runs both and keeps the direct state (J 48.4 against
+    the grid's 124.2), bit for bit the direct solve's; the spiral-like row (all C spans, no
+    joint's curvatures of opposite signs) runs the direct solve alone."""
+    be = get_backend(FAST)
+    spec, _ = explorer.splines.bench_case()
+    a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
+    assert np.array_equal(a.tangents, d.tangents) and a.energy == d.energy
+    assert a.problems_solved > d.problems_solved and "the grid search + polish: J = 124.2" in a.stop_reason
+    spec = scene("spiral-like row")
+    a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
+    assert np.array_equal(a.tangents, d.tangents) and a.problems_solved == d.problems_solved
+    assert "grid" not in a.stop_reason and all(s.shape == "C" for s in a.spans)

@@ -80,7 +80,7 @@ def test_stencil_gradient_against_differences_of_J():
 
 
 def test_bad_search_options(tmp_path, capsys):
-    with pytest.raises(InputError, match="search must be one of direct, fast, grid, newton"):
+    with pytest.raises(InputError, match="search must be one of auto, direct, fast, grid, newton"):
         explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="quick")
     with pytest.raises(InputError, match="eps must be in"):
         explorer.spline([[0, 0], [1, 0.3], [2, 0]], alpha=-1, N=9, search="newton", eps=0.5)

@@ -579,15 +579,17 @@ def _peer_us(bench, problems) -> float | None:
 
 def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
     """A 10-span dLAC spline (explorer.splines.bench_case: N = 39 a span, alpha = -1): the default
-    call (search "direct": the G2 equations from the circle tangents, the grid at M = 64 and the
-    polish where they do not converge; `fallback` says which ran), beside the M = 64 grid search
+    call (search "auto": the direct G2 solve, and where the spline inflects also the grid search +
+    polish, the G2 state of lower J; `taken` says whose), search "direct" alone (the G2 equations
+    from the cubic's tangents, the grid at M = 64 and the polish where they do not converge;
+    `fallback` says which ran), beside the M = 64 grid search
     with the G2 polish and "fast", per spline, on every backend, and the grid without the polish
     (g2 = False: the grid's own share); skipped where the S stage's rate (the s_solve rows, 3e4
     problems a spline) says it cannot fit the budget, and where no S stage was timed."""
     spec, base = spline_bench_case()
     rows = []
     for ((name, f32), be), (search, g2) in ((item, v) for item in objs.items()
-                                           for v in (("direct", True), ("grid", True), ("grid", False),
+                                           for v in (("auto", True), ("direct", True), ("grid", True), ("grid", False),
                                                      ("fast", True))):
         options = replace(base, search=search, g2=g2)
         per = rates.get((be.name, be.float_type, "S"))
@@ -604,6 +606,9 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
                        max_relative_jump=result.max_relative_jump())
             if search == "direct":
                 row.update(fallback="direct G2 not converged" in (result.stop_reason or ""))
+            if search == "auto":
+                row.update(taken="grid" if "the grid search + polish (the direct" in (result.stop_reason or "")
+                           else "direct")
         log(f"spline {be.name} {be.float_type} {search}{'' if g2 else ' (no G2)'}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
                                                                          f"{row['problems_solved']} problems"))
         rows.append(row)

@@ -37,29 +37,52 @@ __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_c
 
 
 def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
-    """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point)."""
+    """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point).
+
+    search "auto" (the default): the direct G2 solve, and where its spline inflects (an S span,
+    or a joint whose curvatures change sign) also the grid search + the G2 polish; of the two
+    the G2 state of least J (docs/spline.md (181)).  "direct": the direct solve alone (the grid
+    and the polish only where it does not converge)."""
     be = get_backend(backend) if isinstance(backend, str) else backend
-    if options.check().search == "direct" and options.g2:
-        from .direct import direct
-        from .search import start_tangents
-        phi0 = start_tangents(spec, options.start, initial)
-        phi_free = start_tangents(spec, "cubic") if initial is None else None     # (171)
-        try:
-            phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol, phi_free)
-        except DLACError:
-            ok, solved, note = False, 0, "direct G2: a span infeasible"
-        if ok:
-            res = evaluate(spec, phi, be, problems_solved=solved, codes=codes)
-            res.stop_reason, res.g2_residual = note, residual
-            return res
-        options = replace(options, search="grid")      # not converged: the grid search and the polish
-        fallback = solved
-    else:
-        fallback = None
-    phi, levels, solved, converged, reason = search(spec, be, options, initial)
-    if fallback is not None:
-        solved += fallback
-        reason = f"direct G2 not converged, the grid search instead: {reason}"
+    options = options.check()
+    if options.search in ("auto", "direct") and options.g2:
+        res, solved = _direct(spec, be, options, initial)
+        if res is None:                             # not converged: the grid search and the polish
+            res = _grid(spec, be, replace(options, search="grid"), initial, solved,
+                        "direct G2 not converged, the grid search instead: ")
+        elif options.search == "auto" and _inflects(res):
+            try:
+                rival = _grid(spec, be, replace(options, search="grid"), initial)
+            except DLACError as e:          # no chain of feasible paper members at the grid's candidates
+                res.stop_reason += f"; the grid search: {e}"
+            else:
+                res = _better(res, rival, options.g2_tol)
+        return res
+    return _grid(spec, be, replace(options, search="grid") if options.search == "auto" else options, initial)
+
+
+def _direct(spec: SplineSpec, be, options: SearchOptions, initial):
+    """The direct G2 solve (explorer.splines.direct): (its SplineResult or None where it does not
+    converge, the problems it solved)."""
+    from .direct import direct
+    from .search import start_tangents
+    phi0 = start_tangents(spec, options.start, initial)
+    phi_free = start_tangents(spec, "cubic") if initial is None else None     # (171)
+    try:
+        phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol, phi_free)
+    except DLACError:
+        return None, 0
+    if not ok:
+        return None, solved
+    res = evaluate(spec, phi, be, problems_solved=solved, codes=codes)
+    res.stop_reason, res.g2_residual = note, residual
+    return res, solved
+
+
+def _grid(spec: SplineSpec, be, options: SearchOptions, initial, solved: int = 0, prefix: str = "") -> SplineResult:
+    """The search of `options` (grid, fast or newton) and, with options.g2, the G2 polish."""
+    phi, levels, n, converged, reason = search(spec, be, options, initial)
+    solved += n
     codes, residual = None, None
     if options.g2:
         from .g2 import stage          # scipy.sparse: only where G2 is asked for
@@ -67,9 +90,34 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
         solved += n
         reason += note
     res = evaluate(spec, phi, be, problems_solved=solved, levels=levels, converged=converged, codes=codes)
-    res.stop_reason = reason
+    res.stop_reason = prefix + reason
     res.g2_residual = residual
     return res
+
+
+def _inflects(res: SplineResult) -> bool:
+    """A spline with an S span or a joint whose curvatures change sign (148): there the spans'
+    branches give the direct solve's state rivals it does not see (docs/spline.md (181))."""
+    if any(s.shape == "S" for s in res.spans):
+        return True
+    c0 = np.array([s.curvature_start for s in res.spans])
+    c1 = np.array([s.curvature_end for s in res.spans])
+    K = len(res.spans)
+    j = np.arange(K) if res.spec.closed else np.arange(1, K)
+    return bool(np.any(c1[(j - 1) % K] * c0[j % K] < 0))
+
+
+def _better(direct: SplineResult, grid: SplineResult, tol: float) -> SplineResult:
+    """(181): the grid search + polish's state where it is G2 (|F| <= tol) with a lower J than
+    the direct state's, else the direct state; the problems of both, the stop reason naming both."""
+    g2 = grid.g2_residual is not None and grid.g2_residual <= tol
+    take = grid if (g2 and grid.energy < direct.energy) else direct
+    other = direct if take is grid else grid
+    take.problems_solved = direct.problems_solved + grid.problems_solved
+    take.stop_reason = (f"{take.stop_reason}; J = {take.energy:.6g}, the {'direct G2 state' if take is direct else 'grid search + polish'}"
+                        f" (the {'grid search + polish' if take is direct else 'direct G2 state'}: J = {other.energy:.6g}"
+                        f"{'' if other is direct or g2 else ', not G2'})")
+    return take
 
 
 def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, fixed=None,

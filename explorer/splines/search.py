@@ -46,7 +46,7 @@ from .spans import CHORD_TOL, Pairs, solve_flat, solve_pairs
 from .tangents import ESTIMATES
 
 
-SEARCHES = ("direct", "fast", "grid", "newton")
+SEARCHES = ("auto", "direct", "fast", "grid", "newton")
 POLISHED = 1e-3            # a window this small (radians) is resolved by Newton on its model
 AHEAD = 2048               # the next level's samples go with a check where they are at most this many
                            # problems (a call's fixed cost, 3-10 ms on PoCL, is some 200-700 problems'
@@ -70,10 +70,12 @@ class SearchOptions:
     continuation: float | None = 100.0   # the first stage's weight, x 10 a stage up to w (None: w alone)
     stage_tol: float = 1e-4         # tol of the stages before the last
     restart: float = 0.05           # the window (radians) a later stage starts with
-    search: str = "direct"          # direct: the G2 equations from the start (explorer.splines.direct; the
-                                    # grid and the polish where they do not converge); fast: coarse-to-fine
-                                    # DP + Newton (explorer.splines.fast); grid: these levels; newton:
-                                    # Newton on J from the start (explorer.splines.newton)
+    search: str = "auto"            # auto: direct, and where its spline inflects also grid + the polish, the
+                                    # G2 state of least J (explorer.splines.solve); direct: the G2 equations
+                                    # from the start (explorer.splines.direct; the grid and the polish where
+                                    # they do not converge); fast: coarse-to-fine DP + Newton
+                                    # (explorer.splines.fast); grid: these levels; newton: Newton on J from
+                                    # the start (explorer.splines.newton)
     M_coarse: int = 9               # fast: candidates per point of the coarse round
     rounds: int = 3                 # fast: refining DP rounds
     M_refine: int = 5               # fast: candidates per point of a refining round
