@@ -245,7 +245,7 @@ def test_the_default_reaches_the_grids_energy_on_random_rows(seed, k, ends):
     assert a.energy <= min(d.energy, g.energy) * (1 + 1e-12), (a.energy, d.energy, g.energy)
     assert a.max_relative_jump() <= 1e-8
     assert a.problems_solved == d.problems_solved + g.problems_solved
-    assert "grid search + polish (the direct G2 state: J =" in a.stop_reason, a.stop_reason
+    assert "auto: the grid search + polish taken, J = " in a.stop_reason, a.stop_reason
 
 
 def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid_on_plain_rows():
@@ -256,7 +256,8 @@ def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid
     spec, _ = explorer.splines.bench_case()
     a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
     assert np.array_equal(a.tangents, d.tangents) and a.energy == d.energy
-    assert a.problems_solved > d.problems_solved and "the grid search + polish: J = 124.2" in a.stop_reason
+    assert a.problems_solved > d.problems_solved
+    assert "auto: the direct G2 state taken, J = 48.4349 (the grid search + polish: J = 124.237)" in a.stop_reason
     spec = scene("spiral-like row")
     a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
     assert np.array_equal(a.tangents, d.tangents) and a.problems_solved == d.problems_solved

@@ -607,7 +607,7 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
             if search == "direct":
                 row.update(fallback="direct G2 not converged" in (result.stop_reason or ""))
             if search == "auto":
-                row.update(taken="grid" if "the grid search + polish (the direct" in (result.stop_reason or "")
+                row.update(taken="grid" if "auto: the grid search + polish taken" in (result.stop_reason or "")
                            else "direct")
         log(f"spline {be.name} {be.float_type} {search}{'' if g2 else ' (no G2)'}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
                                                                          f"{row['problems_solved']} problems"))

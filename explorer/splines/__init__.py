@@ -114,9 +114,9 @@ def _better(direct: SplineResult, grid: SplineResult, tol: float) -> SplineResul
     take = grid if (g2 and grid.energy < direct.energy) else direct
     other = direct if take is grid else grid
     take.problems_solved = direct.problems_solved + grid.problems_solved
-    take.stop_reason = (f"{take.stop_reason}; J = {take.energy:.6g}, the {'direct G2 state' if take is direct else 'grid search + polish'}"
-                        f" (the {'grid search + polish' if take is direct else 'direct G2 state'}: J = {other.energy:.6g}"
-                        f"{'' if other is direct or g2 else ', not G2'})")
+    mine, theirs = ("the grid search + polish", "the direct G2 state")[::1 if take is grid else -1]
+    take.stop_reason = (f"{take.stop_reason}; auto: {mine} taken, J = {take.energy:.6g} "
+                        f"({theirs}: J = {other.energy:.6g}{'' if g2 else ', not G2'})")
     return take
 
 
