@@ -262,3 +262,28 @@ def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid
     a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
     assert np.array_equal(a.tangents, d.tangents) and a.problems_solved == d.problems_solved
     assert "grid" not in a.stop_reason and all(s.shape == "C" for s in a.spans)
+
+
+def test_the_grids_state_moves_to_the_least_X_along_its_G2_states():
+    """(182): on a random row where the grid search + polish's state is taken (seed 20's second,
+    free ends: J 75.62 against the direct state's 98.74), the Lagrange solve on its branches moves
+    it to the least X of the G2 states about it: J 75.196, lower than the polish left it, with the
+    Lagrange residuals (161)/(162), evaluated afresh, at rounding and the joints' jumps too."""
+    from explorer.splines.direct import refine
+    from explorer.splines.g2 import stage
+    from explorer.splines.search import search
+    spec = random_row(20, 1, "free")
+    be = get_backend(FAST)
+    a = solve(spec, be)
+    g = solve(spec, be, SearchOptions(search="grid"))
+    assert "then Lagrange (182)" in a.stop_reason and "auto: the grid search + polish taken" in a.stop_reason
+    assert a.energy < g.energy * (1 - 5e-3) and a.max_relative_jump() <= 1e-8
+    phi, *_ = search(spec, be, SearchOptions(search="grid"))
+    phi, codes, res, _, _ = stage(spec, be, phi, 1e-9)
+    assert np.array_equal(phi, g.tangents)
+    st, _ = refine(spec, be, phi, codes, 1e-9)
+    assert np.array_equal(st.phi, a.tangents)
+    again, its, _ = lagrange(spec, be, st.phi, st.codes, 1e-9, max_iter=0)
+    assert again.fnorm <= 1e-10 and again.rnorm <= 1e-6
+    square = random_row(20, 1, "natural")               # natural ends: no free end to move along
+    assert refine(square, be, phi, codes, 1e-9) == (None, 0)

@@ -52,11 +52,11 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
                         "direct G2 not converged, the grid search instead: ")
         elif options.search == "auto" and _inflects(res):
             try:
-                rival = _grid(spec, be, replace(options, search="grid"), initial)
+                rival, codes = _grid(spec, be, replace(options, search="grid"), initial, want_codes=True)
             except DLACError as e:          # no chain of feasible paper members at the grid's candidates
                 res.stop_reason += f"; the grid search: {e}"
             else:
-                res = _better(res, rival, options.g2_tol)
+                res = _better(res, _refined(spec, be, rival, codes, options.g2_tol), options.g2_tol)
         return res
     return _grid(spec, be, replace(options, search="grid") if options.search == "auto" else options, initial)
 
@@ -79,8 +79,10 @@ def _direct(spec: SplineSpec, be, options: SearchOptions, initial):
     return res, solved
 
 
-def _grid(spec: SplineSpec, be, options: SearchOptions, initial, solved: int = 0, prefix: str = "") -> SplineResult:
-    """The search of `options` (grid, fast or newton) and, with options.g2, the G2 polish."""
+def _grid(spec: SplineSpec, be, options: SearchOptions, initial, solved: int = 0, prefix: str = "",
+          want_codes: bool = False):
+    """The search of `options` (grid, fast or newton) and, with options.g2, the G2 polish: its
+    SplineResult (want_codes: and the polish's branch codes, None where it has none)."""
     phi, levels, n, converged, reason = search(spec, be, options, initial)
     solved += n
     codes, residual = None, None
@@ -92,7 +94,26 @@ def _grid(spec: SplineSpec, be, options: SearchOptions, initial, solved: int = 0
     res = evaluate(spec, phi, be, problems_solved=solved, levels=levels, converged=converged, codes=codes)
     res.stop_reason = prefix + reason
     res.g2_residual = residual
-    return res
+    return (res, codes) if want_codes else res
+
+
+def _refined(spec: SplineSpec, be, res: SplineResult, codes, tol: float) -> SplineResult:
+    """(182): the grid + polish's G2 state moved, on its branches, to the least X of the G2
+    states about it where a free end allows (explorer.splines.direct.refine) and that lowers J;
+    else as it is."""
+    if codes is None or res.g2_residual is None or not res.g2_residual <= tol:
+        return res
+    from .direct import refine
+    st, n = refine(spec, be, res.tangents, codes, tol)
+    res.problems_solved += n
+    if st is None:
+        return res
+    out = evaluate(spec, st.phi, be, problems_solved=res.problems_solved, levels=res.levels, codes=st.codes)
+    if not out.energy < res.energy:
+        return res
+    out.stop_reason = f"{res.stop_reason}; then Lagrange (182) on its branches, {st.its} iterations: J {res.energy:.6g} -> {out.energy:.6g}"
+    out.g2_residual = st.fnorm
+    return out
 
 
 def _inflects(res: SplineResult) -> bool:

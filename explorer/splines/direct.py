@@ -699,6 +699,20 @@ def _converged(st, tol: float) -> bool:
     return st.fnorm <= tol and st.rnorm <= max(GTOL, 1e-6)
 
 
+def refine(spec, be, phi: np.ndarray, codes, tol: float):
+    """(182): the Lagrange solve (161)-(163) from a G2 state (phi, its branch codes) on those
+    branches, where a free end leaves the G2 states a curve or surface: (the converged KKT state,
+    problems), or (None, problems) where it does not converge or lowers no X, or the system is
+    square (nothing to move along) or w / the inflection term are set (the free end is theirs,
+    as in `direct`)."""
+    free = np.ones(spec.point_count, bool)
+    free[list(spec.fixed)] = False
+    if np.count_nonzero(free) <= Terms(spec).m or spec.inflection or spec.weight != DEFAULT_WEIGHT:
+        return None, 0
+    st, _, solved = lagrange(spec, be, np.asarray(phi, float), np.asarray(codes, np.int64), tol)
+    return (st if _converged(st, tol) else None), solved
+
+
 def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None = None):
     """The G2 state from the start phi0 (a free end: from phi_free, the cubic spline's tangents,
     and then from phi0 where given): (tangents, codes, |F|, problems, note, converged)."""
