@@ -244,20 +244,22 @@ def test_the_default_reaches_the_grids_energy_on_random_rows(seed, k, ends):
     assert g.energy < 0.5 * d.energy            # the case: the direct state alone is far above
     assert a.energy <= min(d.energy, g.energy) * (1 + 1e-12), (a.energy, d.energy, g.energy)
     assert a.max_relative_jump() <= 1e-8
-    assert a.problems_solved == d.problems_solved + g.problems_solved
+    assert g.problems_solved < a.problems_solved <= d.problems_solved + g.problems_solved
+    if ends == "free":                          # (183): the direct solve's starts bounded by the grid's J
+        assert a.problems_solved < d.problems_solved + g.problems_solved
     assert "auto: the grid search + polish taken, J = " in a.stop_reason, a.stop_reason
 
 
 def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid_on_plain_rows():
     """The bench wave inflects: the default runs both and keeps the direct state (J 48.4 against
-    the grid's 124.2), bit for bit the direct solve's; the spiral-like row (all C spans, no
-    joint's curvatures of opposite signs) runs the direct solve alone."""
+    the grid's 124.24, 124.056 after (182)), bit for bit the direct solve's; the spiral-like row
+    (its polyline turns one way, all C spans) runs the direct solve alone."""
     be = get_backend(FAST)
     spec, _ = explorer.splines.bench_case()
     a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
     assert np.array_equal(a.tangents, d.tangents) and a.energy == d.energy
     assert a.problems_solved > d.problems_solved
-    assert "auto: the direct G2 state taken, J = 48.4349 (the grid search + polish: J = 124.237)" in a.stop_reason
+    assert "auto: the direct G2 state taken, J = 48.4349 (the grid search + polish: J = 124.056)" in a.stop_reason
     spec = scene("spiral-like row")
     a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
     assert np.array_equal(a.tangents, d.tangents) and a.problems_solved == d.problems_solved

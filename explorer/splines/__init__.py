@@ -20,6 +20,7 @@ kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec with
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -39,37 +40,74 @@ __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_c
 def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
     """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point).
 
-    search "auto" (the default): the direct G2 solve, and where its spline inflects (an S span,
-    or a joint whose curvatures change sign) also the grid search + the G2 polish; of the two
-    the G2 state of least J (docs/spline.md (181)).  "direct": the direct solve alone (the grid
-    and the polish only where it does not converge)."""
+    search "auto" (the default): where the data inflect (the polyline turns both ways, (183)) the
+    grid search + the G2 polish first, its state moved to the least X along its G2 states (182),
+    then the direct G2 solve with that X as a bound on its starts; elsewhere the direct solve,
+    and the grid after it where its spline inflects all the same; of the two the G2 state of
+    least J (docs/spline.md (181)-(183)).  "direct": the direct solve alone (the grid and the
+    polish only where it does not converge)."""
     be = get_backend(backend) if isinstance(backend, str) else backend
     options = options.check()
-    if options.search in ("auto", "direct") and options.g2:
-        res, solved = _direct(spec, be, options, initial)
-        if res is None:                             # not converged: the grid search and the polish
-            res = _grid(spec, be, replace(options, search="grid"), initial, solved,
-                        "direct G2 not converged, the grid search instead: ")
-        elif options.search == "auto" and _inflects(res):
-            try:
-                rival, codes = _grid(spec, be, replace(options, search="grid"), initial, want_codes=True)
-            except DLACError as e:          # no chain of feasible paper members at the grid's candidates
-                res.stop_reason += f"; the grid search: {e}"
-            else:
-                res = _better(res, _refined(spec, be, rival, codes, options.g2_tol), options.g2_tol)
-        return res
-    return _grid(spec, be, replace(options, search="grid") if options.search == "auto" else options, initial)
+    if not (options.search in ("auto", "direct") and options.g2):
+        return _grid(spec, be, replace(options, search="grid") if options.search == "auto" else options, initial)
+    auto, tol = options.search == "auto", options.g2_tol
+    rival, note = _rival(spec, be, options, initial) if auto and data_inflect(spec) else (None, "")
+    bound = rival.energy if rival is not None and _is_g2(rival, tol) else math.inf
+    res, solved = _direct(spec, be, options, initial, bound)
+    if res is None:                                 # not converged: the grid search and the polish
+        if rival is None:
+            return _grid(spec, be, replace(options, search="grid"), initial, solved,
+                         "direct G2 not converged, the grid search instead: ")
+        rival.problems_solved += solved
+        if bound < math.inf:
+            rival.stop_reason += (f"; auto: the grid search + polish taken, J = {rival.energy:.6g} (the direct G2 "
+                                  f"solve: no start converged, those far above this J stopped (183))")
+        else:
+            rival.stop_reason = f"direct G2 not converged, the grid search instead: {rival.stop_reason}"
+        return rival
+    if auto and rival is None and not note and _inflects(res):     # data that do not inflect, a spline that does
+        rival, note = _rival(spec, be, options, initial)
+    if rival is not None:
+        res = _better(res, rival, tol)
+    res.stop_reason += note
+    return res
 
 
-def _direct(spec: SplineSpec, be, options: SearchOptions, initial):
-    """The direct G2 solve (explorer.splines.direct): (its SplineResult or None where it does not
-    converge, the problems it solved)."""
+def data_inflect(spec: SplineSpec) -> bool:
+    """The polyline through the points turns both ways (the cross products of consecutive chords,
+    cyclic where closed, take both signs): (183)'s test, before any solve, of where the direct
+    state has rivals on other branches (181)."""
+    P = spec.points
+    if spec.closed:
+        P = np.vstack([P[-1:], P, P[:1]])
+    d = np.diff(P, axis=0)
+    c = d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0]
+    return bool(np.any(c > 0) and np.any(c < 0))
+
+
+def _rival(spec: SplineSpec, be, options: SearchOptions, initial):
+    """(181)/(182): the grid search + polish's state, moved along its G2 states; (None, why) where
+    the grid finds no feasible chain of paper members."""
+    try:
+        rival, codes = _grid(spec, be, replace(options, search="grid"), initial, want_codes=True)
+    except DLACError as e:
+        return None, f"; the grid search: {e}"
+    return _refined(spec, be, rival, codes, options.g2_tol), ""
+
+
+def _is_g2(res: SplineResult, tol: float) -> bool:
+    return res.g2_residual is not None and res.g2_residual <= tol
+
+
+def _direct(spec: SplineSpec, be, options: SearchOptions, initial, bound: float = math.inf):
+    """The direct G2 solve (explorer.splines.direct; bound (183)): (its SplineResult or None where
+    it does not converge, the problems it solved)."""
     from .direct import direct
     from .search import start_tangents
     phi0 = start_tangents(spec, options.start, initial)
     phi_free = start_tangents(spec, "cubic") if initial is None else None     # (171)
     try:
-        phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol, phi_free)
+        phi, codes, residual, solved, note, ok = direct(spec, be, phi0, options.g2_tol, phi_free, bound)
     except DLACError:
         return None, 0
     if not ok:
@@ -131,7 +169,7 @@ def _inflects(res: SplineResult) -> bool:
 def _better(direct: SplineResult, grid: SplineResult, tol: float) -> SplineResult:
     """(181): the grid search + polish's state where it is G2 (|F| <= tol) with a lower J than
     the direct state's, else the direct state; the problems of both, the stop reason naming both."""
-    g2 = grid.g2_residual is not None and grid.g2_residual <= tol
+    g2 = _is_g2(grid, tol)
     take = grid if (g2 and grid.energy < direct.energy) else direct
     other = direct if take is grid else grid
     take.problems_solved = direct.problems_solved + grid.problems_solved

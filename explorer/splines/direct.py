@@ -364,8 +364,10 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps, cache=None):
 
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
              max_step: float = 0.2, trace: list | None = None, start=None, follow: bool = False,
-             edge_cache: dict | None = None):
-    """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
+             edge_cache: dict | None = None, bound: float = math.inf):
+    """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (bound: the
+    X of a G2 state known already, which drops starts far above it as a converged one does (173),
+    (183); phi0 (T,
     P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
     members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
     start gives (its state, iterations, problems), as before.
@@ -491,8 +493,8 @@ def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS,
                 k2 = _choose(st, cand + more, ts, mus[t], D)
                 if k2 is not None:
                     _take(states, t, (cand + more)[k2], live, done, trace, mus[t], float(ts[k2]))
-        conv = [states[t].energy for t in range(T) if done(states[t])]
-        if conv:                       # a start converged: drop those whose X is far above it (173)
+        conv = [states[t].energy for t in range(T) if done(states[t])] + ([bound] if bound < math.inf else [])
+        if conv:                       # a start converged (or bound, (183)): drop those whose X is far above it (173)
             live = [t for t in live if not states[t].energy > DROP * min(conv) + 1.0]
         if not live:
             break
@@ -620,8 +622,8 @@ def configurations(spec, st, cache: dict | None = None) -> tuple[np.ndarray, int
     return np.array(out), solved
 
 
-def _free_end(spec, be, starts, tol: float):
-    """(160) at free ends (docs/spline.md (171)-(174)): from each start in turn (the cubic
+def _free_end(spec, be, starts, tol: float, bound: float = math.inf):
+    """(160) at free ends (docs/spline.md (171)-(174); bound: as in lagrange, (183)): from each start in turn (the cubic
     spline's tangents, then the circle's; the circle's first where its members are all C and no
     joint's curvatures change sign, (171)) until one converges, the Lagrange solve from every
     configuration at once; the converged state of least X, whose two-sided edges then follow
@@ -648,7 +650,7 @@ def _free_end(spec, be, starts, tol: float):
         solved += n
         reuse = (got, None, roots)
         states, n = lagrange(spec, be, np.repeat(st0.phi[None], len(codes), axis=0), codes, tol, start=reuse,
-                             follow=True, edge_cache=cache)
+                             follow=True, edge_cache=cache, bound=bound)
         solved += n
         ok = [st for st in states if _converged(st, tol)]
         if ok:
@@ -713,9 +715,11 @@ def refine(spec, be, phi: np.ndarray, codes, tol: float):
     return (st if _converged(st, tol) else None), solved
 
 
-def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None = None):
+def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None = None, bound: float = math.inf):
     """The G2 state from the start phi0 (a free end: from phi_free, the cubic spline's tangents,
-    and then from phi0 where given): (tangents, codes, |F|, problems, note, converged)."""
+    and then from phi0 where given): (tangents, codes, |F|, problems, note, converged).  bound:
+    the X of a G2 state known already (search "auto": the grid's, (183)); the Lagrange solve's
+    starts far above it stop as above a converged start (173)."""
     free = np.ones(spec.point_count, bool)
     free[list(spec.fixed)] = False
     m = Terms(spec).m
@@ -733,7 +737,7 @@ def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None =
             if st.norm < res:
                 phi, res = st.phi, st.norm
         if not (codes is not None and res <= tol):          # then (163) with (172)'s configurations (176)
-            st, n, why = _free_end(spec, be, [phi_free, phi0] if phi_free is not None else [phi0], tol)
+            st, n, why = _free_end(spec, be, [phi_free, phi0] if phi_free is not None else [phi0], tol, bound)
             solved += n
             if st is not None:
                 return st.phi, st.codes, st.fnorm, solved, f"direct G2 (square, Newton (163), {st.its} iterations, " \
@@ -743,7 +747,7 @@ def direct(spec, be, phi0: np.ndarray, tol: float, phi_free: np.ndarray | None =
         # the grid + polish's free end depends on w (167) and on the inflection term: theirs stands
         return phi0, None, math.inf, 0, "direct G2: a free end with w or the inflection term set", False
     starts = [phi0] if phi_free is None else [phi_free, phi0]
-    st, solved, why = _free_end(spec, be, starts, tol)
+    st, solved, why = _free_end(spec, be, starts, tol, bound)
     if st is None:
         return phi0, None, math.inf, solved, f"direct G2: {why}", False
     note = (f"direct G2 (Lagrange, {st.its} iterations, {why}): |F| = {st.fnorm:.2g}, "
