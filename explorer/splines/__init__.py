@@ -12,11 +12,12 @@ spans' excess energies plus w x the squared jumps of the discrete curvature (Rem
 joints (explorer.splines.search: search "grid"; "fast", explorer.splines.fast; "newton"), then
 the G2 polish drives the jumps, and a natural end's condition, to zero where the spans' branches
 allow it (explorer.splines.g2; end conditions spec.ends: free / clamped / natural,
-docs/spline.md (140)-(144)).  The default, search "direct" (explorer.splines.direct), solves
-for that G2 state from the cubic spline's or the circle's tangents (a free end: least energy,
-with two-sided S spans where the data inflect, (160)-(176)) and runs the grid and the polish
-only where it does not converge.  Layering: above explorer.pipeline (it imports pipeline, model,
-kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
+docs/spline.md (140)-(144)).  search "direct" (explorer.splines.direct) solves for that G2
+state from the cubic spline's or the circle's tangents (a free end: least energy, with two-sided
+S spans where the data inflect, (160)-(179)) and runs the grid and the polish only where it does
+not converge; the default, search "auto", runs it alone where the data do not inflect and, where
+they do, the grid + polish first, returning the G2 state of lower J ((181)-(183)).
+Layering: above explorer.pipeline (it imports pipeline, model, kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
 """
 from __future__ import annotations
 

@@ -37,8 +37,8 @@ def add_arguments(p):
                    help="solved candidates per point and level (7); 0: every DP candidate solved")
     p.add_argument("--tol", type=float, default=None, metavar="RAD", help="angle tolerance in radians (1e-6)")
     p.add_argument("--search", choices=("auto", "direct", "grid", "fast", "newton"), default=None,
-                   help="auto (default): direct, and where the spline inflects also grid + G2, the G2 state of "
-                        "least energy taken; direct: the G2 state solved directly from the cubic's / circle's "
+                   help="auto (default): direct, and where the data inflect also grid + G2 (first), the G2 state "
+                        "of least energy taken; direct: the G2 state solved directly from the cubic's / circle's "
                         "tangents, else grid + G2; "
                         "grid: coarse-to-fine levels with a DP; fast: a coarse DP, refining DP rounds and Newton; "
                         "newton: Newton on the tangents")
