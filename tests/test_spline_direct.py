@@ -75,6 +75,8 @@ def test_the_default_equals_the_grid_where_direct_converges():
         assert d.energy == pytest.approx(g.energy, rel=1e-6)
         assert d.max_relative_jump() <= max(g.max_relative_jump(), 1e-8)
         assert d.problems_solved < g.problems_solved
+        a = explorer.spline(spec.points, alpha=-1, N=int(spec.N[0]), backend=FAST, **kw)     # the default, auto
+        assert a.energy <= g.energy * (1 + 1e-12) and a.max_relative_jump() <= 1e-8
 
 
 def test_where_direct_does_not_converge_the_grid_result_stands():
