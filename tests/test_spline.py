@@ -353,3 +353,16 @@ def test_cli_spline_render(tmp_path):
     img = load_png(out)
     assert img.shape == (700, 640, 3) and img.std() > 10
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.png", "s.toml"]
+
+
+def test_an_open_rows_level_without_a_feasible_chain_shrinks_its_window():
+    """alpha = 2 on a sine row (7 points, N = 24): a level of the grid search whose DP finds no
+    chain of feasible spans shrinks its window and goes on (before, the open row's empty cut was
+    indexed as a closed spline's: IndexError); the default's state is at or below it, G2."""
+    x = np.arange(7.0)
+    pts = np.stack([x, 0.6 * np.sin(0.9 * x)], 1)
+    g = explorer.spline(pts, alpha=2.0, N=24, backend=FAST, search="grid")
+    assert any(not np.isfinite(lv.model_cost) for lv in g.levels)
+    assert g.max_relative_jump() <= 1e-8
+    a = explorer.spline(pts, alpha=2.0, N=24, backend=FAST)
+    assert a.energy <= g.energy * (1 + 1e-12) and a.max_relative_jump() <= 1e-8

@@ -295,7 +295,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             hold[list(cut)] = True
             xs = [np.zeros(1) if user[i] else (off[i:i + 1] if hold[i] else g) for i in range(P)]
             m, path = _dp(spec, lm, cut, xs, lam)
-            if not math.isfinite(m) and cut_fixed is None:
+            if not math.isfinite(m) and cut_fixed is None and cut:
                 # the held angles leave no feasible chain: hold the cut at its span's best pair
                 free_xs = [np.zeros(1) if user[i] else g for i in range(P)]
                 E = lm.tables(free_xs)[cut[0]][0]
