@@ -79,6 +79,23 @@ def test_s_family_on_device(gpu_cl, s_problems, s_reference, cap, slice_problems
     _check_family(r, o, gpu_cl.real == np.float32)
 
 
+def test_a_gpus_small_family_batch_is_composed(gpu_cl, s_problems, s_reference, monkeypatch):
+    """A GPU solves S families one work-item a problem from FAMILY_MIN problems on, fewer by the
+    composition of s_solve and s_choose (a work-item's serial time is the floor of the fused
+    kernel); both routes equal the reference, and each is the one taken (spied)."""
+    import kernels.opencl.backend as clb
+    assert gpu_cl.family_on_device
+    calls = []
+    real = clb.s_family_device
+    monkeypatch.setattr(clb, "s_family_device", lambda *a, **k: calls.append(len(a[1])) or real(*a, **k))
+    P = len(s_reference.choice)
+    for least, fused in ((P + 1, False), (P, True)):
+        monkeypatch.setattr(clb, "FAMILY_MIN", least)
+        calls.clear()
+        _check_family(s_reference, gpu_cl.s_family_solve(*s_problems), gpu_cl.real == np.float32)
+        assert calls == ([P] if fused else [])
+
+
 def test_s_family_solve_every_backend(backend, s_problems, s_reference):
     """Every backend's s_family_solve (GPUs: fused; else the composition) against the reference."""
     _check_family(s_reference, backend.s_family_solve(*s_problems), False)

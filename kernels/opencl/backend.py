@@ -37,6 +37,7 @@ HOST_POOL = 6             # host output arrays kept for reuse (_host_out): two c
 LIGHT_KERNELS = {"s_angle_table", "c_angle_table", "choose_min", "choose_index", "s_family_gather",
                  "s_family_cells", "s_cells_of_rows", "c_cells"}
 GPU_GROUP = 128           # work-items per work-group on GPUs (the launches split so that none is smaller)
+FAMILY_MIN = 2048         # problems from which a GPU solves S families one work-item a problem (s_family_solve)
 KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("nvidia", "nvidia"),
                    ("amd", "amd"), ("intel", "intel"), ("apple", "apple"), ("rusticl", "rusticl"),
                    ("clover", "clover"))
@@ -387,10 +388,13 @@ class OpenCLBackend(KernelBackend):
         return s_solve_vec(self, n, N, theta_i, kappa, p, ell, status, grid=grid, max_roots=max_roots)
 
     def s_family_solve(self, theta0, theta1, N, p, ell, origin=None, grid=384, max_roots=8, solve_all=False):
-        """GPUs (family_on_device): one work-item per problem (kernels/opencl/cl/s_family.cl,
-        kernels/opencl/s_shape.py); CPU drivers: the composition of s_solve and s_choose
-        (measured on PoCL, 2*10^4 problems: 0.29 s composed, 5.1 s one work-item a problem)."""
-        if not self.family_on_device:
+        """GPUs (family_on_device) from FAMILY_MIN problems: one work-item per problem
+        (kernels/opencl/cl/s_family.cl, kernels/opencl/s_shape.py); CPU drivers, and fewer problems
+        on a GPU: the composition of s_solve and s_choose (measured on PoCL, 2*10^4 problems: 0.29 s
+        composed, 5.1 s one work-item a problem; on an H200, N = 39: 256 problems 2.9 ms composed
+        against 12.4 ms one work-item a problem - a work-item's serial time is the floor -, 1 024
+        7.3 / 14.2 ms, 4 096 15.6 / 14.9 ms, 65 536 248 / 55 ms)."""
+        if not self.family_on_device or len(np.atleast_1d(theta0)) < FAMILY_MIN:
             return super().s_family_solve(theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
                                           solve_all=solve_all)
         return s_family_device(self, theta0, theta1, N, p, ell, origin, grid=grid, max_roots=max_roots,
