@@ -293,73 +293,126 @@ def _plan(lm: LevelModel, xs: list) -> dict:
     return dict(groups=groups, smooth=smooth, linear=linear)
 
 
-def _stacked_tables(lm: LevelModel, xs: list) -> list:
-    """LevelModel.tables on the interpolated model, every span at once (span_tables per span)."""
+def _cached_plan(lm: LevelModel, xs: list) -> dict:
     key = tuple(len(x) for x in xs)
     plan = lm._plans.get(key)
     if plan is None:
         plan = lm._plans[key] = _plan(lm, xs)
-    X = {k: np.stack([np.asarray(xs[i], float) for i in pts]) for k, (_, pts) in plan["groups"].items()}
+    return plan
+
+
+def _stacked_tables(lm: LevelModel, xs: list) -> list:
+    """LevelModel.tables on the interpolated model, every span at once (span_tables per span)."""
+    plan = _cached_plan(lm, xs)
+    X = {k: np.stack([np.asarray(xs[i], float) for i in pts])[None] for k, (_, pts) in plan["groups"].items()}
+    return [None if o is None else (o[0][0], o[1][0], o[2][0]) for o in _evaluate(lm, plan, X)]
+
+
+def point_tables(lm: LevelModel, Xs: np.ndarray) -> tuple:
+    """(cost, c0, c1), each (T, spans), of the model at T sets of offsets Xs (T, points), one
+    candidate a point: row t is tables([Xs[t, i:i+1] ...]) bit for bit (the trials are stacked
+    along the batch axes of the same products, each trial's arithmetic that of its own call)."""
+    Xs = np.asarray(Xs, float)
+    T, P = Xs.shape
+    if not lm.interpolated:
+        rows = [lm.tables([Xs[t, i:i + 1] for i in range(P)]) for t in range(T)]
+        return tuple(np.array([[tab[j][k][0, 0] for j in range(len(tab))] for tab in rows]).reshape(T, -1)
+                     for k in range(3))
+    plan = _cached_plan(lm, [np.zeros(1)] * P)
+    X = {k: Xs[:, pts][:, :, None] for k, (_, pts) in plan["groups"].items()}
+    out = _evaluate(lm, plan, X)
+    return tuple(np.stack([o[k][:, 0, 0] for o in out], axis=1) for k in range(3))
+
+
+def _evaluate(lm: LevelModel, plan: dict, X: dict) -> list:
+    """Every span's (cost, c0, c1), each (T, len(xa), len(xb)), at the candidates X: per point
+    group its candidates (T, points, candidates), T sets of them."""
     out = [None] * len(lm.spans)
+    T = next(iter(X.values())).shape[0]
     if plan["smooth"]:
-        poly = {k: _poly_stack(plan["groups"][k][0], X[k]) for k in X}
+        poly = {k: _poly_stack(plan["groups"][k][0], x.reshape(-1, x.shape[2])).reshape(x.shape + (-1,))
+                for k, x in X.items()}
         for task in plan["smooth"]:
-            _smooth_branches(lm, task, poly, X, out)
+            _smooth_branches(lm, task, poly, X, out, T)
     if plan["linear"]:
-        lin = {k: _linear_stack(plan["groups"][k][0], X[k]) for k in X}
+        lin = {k: _linear_stack(plan["groups"][k][0], x.reshape(-1, x.shape[2])).reshape(x.shape + (-1,))
+               for k, x in X.items()}
         for task in plan["linear"]:
             _linear_spans(lm, task, lin, out)
     return out
 
 
-def _smooth_branches(lm, task, poly, X, out):
-    """The branches of one task: every branch's tables, its spans' least-excess branch."""
-    sm, s = task["t"], task["s"]
-    La, Lb = poly[task["ka"]][task["ra"]], poly[task["kb"]][task["rb"]]
-    LbT = np.transpose(Lb, (0, 2, 1))
-    up = lambda T: La @ T[s] @ LbT  # noqa: E731
-    n, N, is_s = sm["n"][s], sm["N"][s], sm["is_s"][s]
+def _smooth_cache(lm, task) -> dict:
+    """What _smooth_branches takes of its task's branches (the same for every call of a level)."""
+    c = task.get("cache")
+    if c is None:
+        sm, s = task["t"], task["s"]
+        c = task["cache"] = {k: sm[k][s] for k in ("param", "l0", "l1", "li", "s0", "s1", "n", "N", "is_s")}
+        sb = task["sb"]
+        c["span_sb"], c["n_sb"], c["rank"] = sm["span"][s[sb]], c["n"][sb, 0, 0], sm["rank"][s]
+    return c
+
+
+def _smooth_branches(lm, task, poly, X, out, T):
+    """The branches of one task: every branch's tables, its spans' least-excess branch (T sets
+    of candidates, the first axis)."""
+    c = _smooth_cache(lm, task)
+    La, Lb = poly[task["ka"]][:, task["ra"]], poly[task["kb"]][:, task["rb"]]
+    LbT = np.swapaxes(Lb, -1, -2)
+    up = lambda M: La @ M @ LbT  # noqa: E731
+    n, N, is_s = c["n"], c["N"], c["is_s"]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        p = up(sm["param"])
-        k0 = sm["s0"][s] * np.exp(up(sm["l0"]))
-        k1 = sm["s1"][s] * np.exp(up(sm["l1"]))
+        p = up(c["param"])
+        k0 = c["s0"] * np.exp(up(c["l0"]))
+        k1 = c["s1"] * np.exp(up(c["l1"]))
         ex = np.where(is_s, forms.s_energy(np.exp(p), n, N), forms.c_energy(p, N)) - 2.0 * N
-        kin = np.where(is_s, np.exp(up(sm["li"])), 0.0)
+        kin = np.where(is_s, np.exp(up(c["li"])), 0.0)
     ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
     ex = np.where(ok, lm.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
     sb = task["sb"]
     if lm.valid is not None and len(sb):
-        xa, xb = X[task["ka"]][task["ra"][sb]], X[task["kb"]][task["rb"][sb]]
-        v = lm.valid(sm["span"][s[sb]], n[sb, 0, 0], xa, xb)
+        xa, xb = X[task["ka"]][:, task["ra"][sb]], X[task["kb"]][:, task["rb"][sb]]
+        v = lm.valid(np.tile(c["span_sb"], T), np.tile(c["n_sb"], T), xa.reshape(-1, xa.shape[2]),
+                     xb.reshape(-1, xb.shape[2]))
         if v is not None:
-            ex[sb] = np.where(~v, np.inf, ex[sb])
+            ex[:, sb] = np.where(~v.reshape((T, len(sb)) + v.shape[1:]), np.inf, ex[:, sb])
     k0, k1 = np.where(ok, k0, 0.0), np.where(ok, k1, 0.0)
     spans, first, counts = task["spans"], task["first"], task["counts"]
     if np.all(counts == 1):
         for t, j in zip(first, spans):
-            out[j] = (ex[t], k0[t], k1[t])
+            out[j] = (ex[:, t], k0[:, t], k1[:, t])
         return
-    pad = np.full((len(spans), int(counts.max())) + ex.shape[1:], np.inf)
-    pad[task["slot"], sm["rank"][s]] = ex
-    row = first[:, None, None] + np.argmin(pad, axis=1)      # (spans, xa, xb): a span's branches are
-    ia, ib = np.indices(ex.shape[1:])                         # consecutive in s
-    picked = [T[row, ia[None], ib[None]] for T in (ex, k0, k1)]
+    pad = np.full((T, len(spans), int(counts.max())) + ex.shape[2:], np.inf)
+    pad[:, task["slot"], c["rank"]] = ex
+    row = first[:, None, None] + np.argmin(pad, axis=2)      # (T, spans, xa, xb): a span's branches
+    it, _, ia, ib = np.indices(row.shape)                     # are consecutive in s
+    picked = [M[it, row, ia, ib] for M in (ex, k0, k1)]
     for t, j in enumerate(spans):
-        out[j] = (picked[0][t], picked[1][t], picked[2][t])
+        out[j] = (picked[0][:, t], picked[1][:, t], picked[2][:, t])
+
+
+def _linear_cache(task) -> dict:
+    c = task.get("cache")
+    if c is None:
+        li, s = task["t"], task["s"]
+        feasible = np.isfinite(li["excess"][s])
+        c = task["cache"] = {k: np.where(feasible, li[k][s], 0.0) for k in ("excess", "c0", "c1", "ci")}
+        c["infeasible"] = (~feasible).astype(float)
+    return c
 
 
 def _linear_spans(lm, task, lin, out):
-    """The piecewise-linear spans of one task (_linear_tables, all at once)."""
-    li, s = task["t"], task["s"]
-    La, Lb = lin[task["ka"]][task["ra"]], lin[task["kb"]][task["rb"]]
-    LbT = np.transpose(Lb, (0, 2, 1))
-    feasible = np.isfinite(li["excess"][s])
-    tabs = [La @ np.where(feasible, li[k][s], 0.0) @ LbT for k in ("excess", "c0", "c1", "ci")]
-    bad = (La > 0).astype(float) @ (~feasible).astype(float) @ np.transpose(Lb > 0, (0, 2, 1)).astype(float) > 0
+    """The piecewise-linear spans of one task (_linear_tables, all at once; T sets of candidates,
+    the first axis)."""
+    c = _linear_cache(task)
+    La, Lb = lin[task["ka"]][:, task["ra"]], lin[task["kb"]][:, task["rb"]]
+    LbT = np.swapaxes(Lb, -1, -2)
+    tabs = [La @ c[k] @ LbT for k in ("excess", "c0", "c1", "ci")]
+    bad = (La > 0).astype(float) @ c["infeasible"] @ np.swapaxes(Lb > 0, -1, -2).astype(float) > 0
     ex = np.where(bad, np.inf, np.maximum(tabs[0], 0.0))
     cost = lm.span_cost(ex, tabs[3])
     for t, j in enumerate(task["spans"]):
-        out[j] = (cost[t], tabs[1][t], tabs[2][t])
+        out[j] = (cost[:, t], tabs[1][:, t], tabs[2][:, t])
 
 
 def _linear_tables(pairs, j: int, La, Lb) -> tuple:

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .interp import point_tables
+
 EPS = 1e-4                  # stencil step, in units of the window
 
 
@@ -20,10 +22,13 @@ DENSE = 64                  # free points up to this: the LM system solved dense
 
 def model_values(lm, X: np.ndarray, hold: np.ndarray):
     """(excess, c0, c1) of every span at offsets X (one a point)."""
-    xs = [np.zeros(1) if hold[i] else X[i:i + 1] for i in range(len(X))]
-    t = lm.tables(xs)
-    return (np.array([e[0, 0] for e, _, _ in t]), np.array([c[0, 0] for _, c, _ in t]),
-            np.array([c[0, 0] for _, _, c in t]))
+    return tuple(v[0] for v in trial_values(lm, X[None], hold))
+
+
+def trial_values(lm, Xs: np.ndarray, hold: np.ndarray):
+    """model_values at each row of Xs (T, points), in one evaluation of the model: (T, spans) each."""
+    Xs = np.where(hold, 0.0, Xs)
+    return point_tables(lm, Xs)
 
 
 def _stencil(lm, X, hold):
@@ -31,7 +36,11 @@ def _stencil(lm, X, hold):
     end's single candidate repeated: its differences vanish exactly)."""
     xs = [np.zeros(1) if hold[i] else X[i] + EPS * np.array([-1.0, 0.0, 1.0]) for i in range(len(X))]
     t = lm.tables(xs)
-    return tuple(np.stack([np.broadcast_to(T[k], (3, 3)) for T in t]) for k in range(3))
+    out = tuple(np.empty((len(t), 3, 3)) for _ in range(3))
+    for j, T in enumerate(t):
+        for k in range(3):
+            out[k][j] = T[k]
+    return out
 
 
 def _d(T, ha: np.ndarray, hb: np.ndarray):
@@ -120,7 +129,8 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
         gf, Hf = g[free], _hessian(P, entries, free, len(free) <= DENSE)
         scale = np.maximum(np.abs(np.diag(Hf) if isinstance(Hf, np.ndarray) else Hf.diagonal()), 1e-300)
         moved = False
-        for _ in range(4):
+        mus, trials = [], []             # the four damping steps, tried in order: built at once,
+        for _ in range(4):               # the model evaluated at all of them in one call
             try:
                 dx = _solve(Hf, mu, scale, -gf)
             except np.linalg.LinAlgError:
@@ -128,14 +138,19 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
                 continue
             Xn = X.copy()
             Xn[free] = np.clip(X[free] + dx, -1.0, 1.0)
-            Jn = cost_of(*model_values(lm, Xn, hold))
+            mus.append(mu)
+            trials.append(Xn)
+            mu *= 10
+        if trials:
+            vals = trial_values(lm, np.stack(trials), hold)
+        for t, Xn in enumerate(trials):
+            Jn = cost_of(*(v[t] for v in vals))
             if Jn < J:
                 step = float(np.max(np.abs(Xn - X)))
                 X, J = Xn, Jn
-                mu = max(mu / 10, 1e-12)
+                mu = max(mus[t] / 10, 1e-12)
                 moved = True
                 break
-            mu *= 10
         if not moved or step <= xtol:
             break
     return X

@@ -171,14 +171,26 @@ def true_cost(spec: SplineSpec, cost: np.ndarray, c0: np.ndarray, c1: np.ndarray
     """J of per-span values and the joint jumps c0 - c1 (world).  cost: each span's excess
     energy, plus (where ci, the S members' curvature beside the inflection edge, is given and
     spec.inflection) the inflection term w (L 2 ci)^2; without ci, cost is the whole span cost."""
-    into, out = joint_spans(spec)
+    into, out, L = _geometry(spec)
     jumps = c0[out] - c1[into]
-    L = scale_of(spec)
     with np.errstate(invalid="ignore", over="ignore"):
         J = float(np.sum(cost) + spec.weight * np.sum((L * jumps) ** 2))
         if ci is not None and spec.inflection:
             J += float(spec.weight * np.sum((L * 2.0 * np.asarray(ci)) ** 2))
     return (J if math.isfinite(J) else math.inf), jumps
+
+
+_GEOMETRY = (None, None, None, None)
+
+
+def _geometry(spec: SplineSpec) -> tuple:
+    """joint_spans(spec) and scale_of(spec), kept for the last spec asked (true_cost runs some
+    hundred times a search on one spec)."""
+    global _GEOMETRY
+    got = _GEOMETRY
+    if got[0] is not spec:
+        got = _GEOMETRY = (spec, *joint_spans(spec), scale_of(spec))
+    return got[1:]
 
 
 def weights(w: float, start: float | None) -> list:
