@@ -286,11 +286,11 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
         g = grid if (level == 0 or not model_level) else fine
         nodes = [np.zeros(1) if user[i] else (sampled if model_level else g) for i in range(P)]
         edge = 1.0 - 1.5 * 2.0 / (len(g) - 1)
-        A = [wrap_angles(phi[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
-        B = [wrap_angles(phi[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
         if pending is not None and pending[0] == h and np.array_equal(pending[1], phi):
             pairs, sample_n = pending[2], 0             # counted with the check that solved them
         else:
+            W = windows(phi, h, nodes)
+            A, B = [W[i] for i in s0], [W[i] for i in s1]
             pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, be, branches=model_level)
             sample_n = pairs.solved
         pending = None
@@ -409,8 +409,9 @@ def check_and_sample(spec: SplineSpec, pick: np.ndarray, backend, ahead=None):
     s0, s1 = spec.span_points()
     K = spec.span_count
     h, nodes = ahead
-    A = [pick[s0[j]:s0[j] + 1] for j in range(K)] + [wrap_angles(pick[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
-    B = [pick[s1[j]:s1[j] + 1] for j in range(K)] + [wrap_angles(pick[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
+    W = windows(pick, h, nodes)
+    A = [pick[i:i + 1] for i in s0] + [W[i] for i in s0]
+    B = [pick[i:i + 1] for i in s1] + [W[i] for i in s1]
     both = solve_pairs(spec.points, np.concatenate([s0, s0]), np.concatenate([s1, s1]),
                        np.concatenate([spec.N, spec.N]), spec.alpha, A, B, backend, branches=True)
     J = true_cost(spec, *(np.array([t[0, 0] for t in tab[:K]]) for tab in (both.excess, both.c0, both.c1, both.ci)))[0]
@@ -418,6 +419,13 @@ def check_and_sample(spec: SplineSpec, pick: np.ndarray, backend, ahead=None):
     nxt = Pairs(*(tab[K:] for tab in (both.excess, both.c0, both.c1, both.branch, both.param, both.ci)),
                 both.solved - checked, None if both.branches is None else both.branches[K:])
     return J, both.solved, nxt
+
+
+def windows(phi: np.ndarray, h: float, nodes: list) -> list:
+    """Each point's candidates wrap_angles(phi[i] + h nodes[i]), in one call."""
+    lens = [len(x) for x in nodes]
+    flat = wrap_angles(np.repeat(phi, lens) + h * np.concatenate(nodes))
+    return np.split(flat, np.cumsum(lens)[:-1])
 
 
 def _sent(spec: SplineSpec, phi: np.ndarray) -> np.ndarray:

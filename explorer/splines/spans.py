@@ -77,12 +77,18 @@ class Branch:
 def pair_columns(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray,
                  A: list, B: list):
     """Columns of every (span, a, b) pair, spans in order, a slowest: (span, a, b, x0, y0, t0, x1, y1, t1, N)."""
-    sizes = np.array([len(a) * len(b) for a, b in zip(A, B)], np.int64)
+    la = np.array([len(a) for a in A], np.int64)
+    lb = np.array([len(b) for b in B], np.int64)
+    sizes = la * lb
     span = np.repeat(np.arange(len(A)), sizes)
-    ai = np.concatenate([np.repeat(np.arange(len(a)), len(b)) for a, b in zip(A, B)]) if len(A) else np.zeros(0, int)
-    bi = np.concatenate([np.tile(np.arange(len(b)), len(a)) for a, b in zip(A, B)]) if len(A) else np.zeros(0, int)
-    t0 = np.concatenate([np.repeat(np.asarray(a, float), len(b)) for a, b in zip(A, B)]) if len(A) else np.zeros(0)
-    t1 = np.concatenate([np.tile(np.asarray(b, float), len(a)) for a, b in zip(A, B)]) if len(A) else np.zeros(0)
+    if not len(A):
+        ai, bi, t0, t1 = np.zeros(0, int), np.zeros(0, int), np.zeros(0), np.zeros(0)
+    else:                                   # pair k of span j: a = k // len(b), b = k % len(b)
+        k = np.arange(len(span)) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+        width = lb[span]
+        ai, bi = k // width, k % width
+        t0 = np.concatenate([np.asarray(a, float).ravel() for a in A])[np.repeat(np.cumsum(la) - la, sizes) + ai]
+        t1 = np.concatenate([np.asarray(b, float).ravel() for b in B])[np.repeat(np.cumsum(lb) - lb, sizes) + bi]
     p0, p1 = points[span_start[span]], points[span_end[span]]
     return span, ai, bi, sizes, p0, p1, t0, t1, N[span]
 
