@@ -92,15 +92,15 @@ class LevelModel:
             if not bs:
                 self.lift.append(None)
                 continue
-            with np.errstate(divide="ignore"):
-                self.lift.append(dict(
-                    param=np.stack([b.param for b in bs]), l0=np.stack([np.log(np.abs(b.c0)) for b in bs]),
-                    l1=np.stack([np.log(np.abs(b.c1)) for b in bs]),
-                    li=np.stack([np.log(b.ci) if b.shape == SHAPE_S else np.zeros_like(b.ci) for b in bs]),
-                    s0=np.array([np.sign(b.c0.flat[0]) for b in bs])[:, None, None],
-                    s1=np.array([np.sign(b.c1.flat[0]) for b in bs])[:, None, None],
-                    is_s=np.array([b.shape == SHAPE_S for b in bs])[:, None, None],
-                    n=np.array([b.n for b in bs])[:, None, None]))
+            is_s = np.array([b.shape == SHAPE_S for b in bs])
+            c0, c1 = np.stack([b.c0 for b in bs]), np.stack([b.c1 for b in bs])
+            with np.errstate(divide="ignore", invalid="ignore"):      # (elementwise: as branch by branch)
+                li, l0, l1 = np.log(np.stack([b.ci for b in bs])), np.log(np.abs(c0)), np.log(np.abs(c1))
+            self.lift.append(dict(
+                param=np.stack([b.param for b in bs]), l0=l0, l1=l1,
+                li=np.where(is_s[:, None, None], li, 0.0),
+                s0=np.sign(c0[:, 0, 0])[:, None, None], s1=np.sign(c1[:, 0, 0])[:, None, None],
+                is_s=is_s[:, None, None], n=np.array([b.n for b in bs])[:, None, None]))
         self._stacks = _stack_spans(self) if interpolated else None
         self._plans = {}
 

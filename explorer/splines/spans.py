@@ -188,16 +188,18 @@ def _branches(batch, send, span, sizes, chosen_code):
     smooth = np.bincount(span[~mine], minlength=K) == 0
     out = [[] if smooth[j] else None for j in range(K)]
     e = np.maximum(e, 0.0)
-    for u in np.flatnonzero(full & smooth[ukey // nc]):
-        j = int(ukey[u] // nc)
-        idx = order[start[u]:start[u] + count[u]]
-        local = pair[idx] - first[j]
-        vals = []
-        for v in (e, k0, k1, pa, kin):
-            t = np.empty(sizes[j])
-            t[local] = v[idx]
-            vals.append(t)
-        out[j].append((int(codes[ukey[u] % nc]), vals))
+    take = np.flatnonzero(full & smooth[ukey // nc])
+    if not len(take):
+        return out
+    js, cnt = ukey[take] // nc, count[take]         # every taken branch's rows at once: its table
+    at0 = np.cumsum(cnt) - cnt                      # u fills big[at0[u]:at0[u] + count[u]]
+    idx = order[np.repeat(start[take] - at0, cnt) + np.arange(int(cnt.sum()))]
+    dest = np.repeat(at0 - first[js], cnt) + pair[idx]
+    big = np.empty((5, int(cnt.sum())))
+    for r, v in enumerate((e, k0, k1, pa, kin)):
+        big[r, dest] = v[idx]
+    for t, (j, u) in enumerate(zip(js.tolist(), take)):
+        out[j].append((int(codes[ukey[u] % nc]), list(big[:, at0[t]:at0[t] + cnt[t]])))
     return out
 
 
