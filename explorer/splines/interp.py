@@ -361,15 +361,20 @@ def _smooth_branches(lm, task, poly, X, out, T):
     LbT = np.swapaxes(Lb, -1, -2)
     up = lambda M: La @ M @ LbT  # noqa: E731
     n, N, is_s = c["n"], c["N"], c["is_s"]
+    sb = task["sb"]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         p = up(c["param"])
         k0 = c["s0"] * np.exp(up(c["l0"]))
         k1 = c["s1"] * np.exp(up(c["l1"]))
-        ex = np.where(is_s, forms.s_energy(np.exp(p), n, N), forms.c_energy(p, N)) - 2.0 * N
-        kin = np.where(is_s, np.exp(up(c["li"])), 0.0)
+        if len(sb) == len(is_s):               # S branches only / C only: the other closed form not taken
+            ex = forms.s_energy(np.exp(p), n, N) - 2.0 * N
+        elif not len(sb):
+            ex = forms.c_energy(p, N) - 2.0 * N
+        else:
+            ex = np.where(is_s, forms.s_energy(np.exp(p), n, N), forms.c_energy(p, N)) - 2.0 * N
+        kin = np.where(is_s, np.exp(up(c["li"])), 0.0) if len(sb) else np.zeros(p.shape)
     ok = np.isfinite(ex) & np.isfinite(k0) & np.isfinite(k1) & np.isfinite(kin)
     ex = np.where(ok, lm.span_cost(np.maximum(ex, 0.0), np.where(ok, kin, 0.0)), np.inf)
-    sb = task["sb"]
     if lm.valid is not None and len(sb):
         xa, xb = X[task["ka"]][:, task["ra"][sb]], X[task["kb"]][:, task["rb"][sb]]
         v = lm.valid(np.tile(c["span_sb"], T), np.tile(c["n_sb"], T), xa.reshape(-1, xa.shape[2]),

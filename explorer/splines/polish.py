@@ -88,18 +88,24 @@ def _solve(Hf, mu: float, scale: np.ndarray, rhs: np.ndarray):
 
 
 def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 6,
-           xtol: float = 1e-12) -> np.ndarray:
+           xtol: float = 1e-12, with_cost: bool = False):
     """Offsets near X0 where the model's J (cost_of(excess, c0, c1)) is least (X0 if no step
-    lowers it).  spans: (start, end) point per span; joints: (span in, span out, point) each.
+    lowers it); with_cost: (offsets, the model's J there: inf where it is not finite at X0).
+    spans: (start, end) point per span; joints: (span in, span out, point) each.
     g and H are assembled with scattered adds over all spans and joints at once (a point gets at
     most two span terms, so the sums are those of a loop over the spans, in any order)."""
+    X = _polished(lm, cost_of, spans, joints, X0, hold, lam, iters, xtol)
+    return X if with_cost else X[0]
+
+
+def _polished(lm, cost_of, spans, joints, X0, hold, lam, iters, xtol):
     X = X0.copy()
     J = cost_of(*model_values(lm, X, hold))
     if not np.isfinite(J):
-        return X0
+        return X0, J
     free = np.flatnonzero(~hold)
     if not len(free):
-        return X
+        return X, J
     sa = np.array([a for a, _ in spans], np.int64)
     sb = np.array([b for _, b in spans], np.int64)
     jp = np.array([p for p, _, _ in joints], np.int64)
@@ -153,4 +159,4 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
                 break
         if not moved or step <= xtol:
             break
-    return X
+    return X, J

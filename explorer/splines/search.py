@@ -41,7 +41,7 @@ from ..model.problem import frames_of, wrap_angles
 from ..model.splinespec import SplineSpec
 from . import dp
 from .interp import LevelModel, chebyshev_nodes, even_nodes
-from .polish import model_values, polish
+from .polish import polish
 from .spans import CHORD_TOL, Pairs, solve_flat, solve_pairs
 from .tangents import ESTIMATES
 
@@ -330,8 +330,9 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             h *= 0.25
             continue
         if model_level and opt.polish and any(lm.smooth(j) for j in range(K)):   # Newton on the model
-            off = polish(lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, off, user, lam)
-            model = min(model, true_cost(spec, *model_values(lm, off, user))[0])
+            off, at = polish(lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, off, user, lam,
+                             with_cost=True)              # at: the model's J at off (true_cost of model_values)
+            model = min(model, at)
         pick = np.where(user, phi, phi + h * off)
         move = np.abs(pick - phi)
         step = float(np.max(move[free], initial=0.0))
