@@ -243,10 +243,9 @@ def _linear_stack(nodes, X):
         return np.ones(X.shape + (1,))
     j = np.clip(np.searchsorted(nodes, X, side="right") - 1, 0, m - 2)
     t = np.clip((X - nodes[j]) / (nodes[j + 1] - nodes[j]), 0.0, 1.0)
-    L = np.zeros(X.shape + (m,))
-    g, i = np.indices(X.shape)
-    L[g, i, j] = 1.0 - t
-    L[g, i, j + 1] += t
+    col = np.arange(m)
+    L = np.where(col == j[..., None], (1.0 - t)[..., None], 0.0)     # linear_matrix's entries, by masks
+    L = np.where(col == j[..., None] + 1, L + t[..., None], L)
     L[np.abs(L) < 1e-15] = 0.0
     return L
 
@@ -290,7 +289,9 @@ def _plan(lm: LevelModel, xs: list) -> dict:
                         else:
                             task.update(spans=t["span"][s])
                         tasks.append(task)
-    return dict(groups=groups, smooth=smooth, linear=linear)
+    keys = {kind: [k for k in groups if any(k in (t["ka"], t["kb"]) for t in tasks)]
+            for kind, tasks in (("smooth", smooth), ("linear", linear))}      # the groups each kind reads
+    return dict(groups=groups, smooth=smooth, linear=linear, keys=keys)
 
 
 def _cached_plan(lm: LevelModel, xs: list) -> dict:
@@ -330,13 +331,13 @@ def _evaluate(lm: LevelModel, plan: dict, X: dict) -> list:
     out = [None] * len(lm.spans)
     T = next(iter(X.values())).shape[0]
     if plan["smooth"]:
-        poly = {k: _poly_stack(plan["groups"][k][0], x.reshape(-1, x.shape[2])).reshape(x.shape + (-1,))
-                for k, x in X.items()}
+        poly = {k: _poly_stack(plan["groups"][k][0], X[k].reshape(-1, X[k].shape[2])).reshape(X[k].shape + (-1,))
+                for k in plan["keys"]["smooth"]}
         for task in plan["smooth"]:
             _smooth_branches(lm, task, poly, X, out, T)
     if plan["linear"]:
-        lin = {k: _linear_stack(plan["groups"][k][0], x.reshape(-1, x.shape[2])).reshape(x.shape + (-1,))
-               for k, x in X.items()}
+        lin = {k: _linear_stack(plan["groups"][k][0], X[k].reshape(-1, X[k].shape[2])).reshape(X[k].shape + (-1,))
+               for k in plan["keys"]["linear"]}
         for task in plan["linear"]:
             _linear_spans(lm, task, lin, out)
     return out

@@ -34,7 +34,9 @@ def trial_values(lm, Xs: np.ndarray, hold: np.ndarray):
 def _stencil(lm, X, hold):
     """Every span's (E, C0, C1) on the 3 x 3 stencil around X, as (K, 3, 3) arrays (a held
     end's single candidate repeated: its differences vanish exactly)."""
-    xs = [np.zeros(1) if hold[i] else X[i] + EPS * np.array([-1.0, 0.0, 1.0]) for i in range(len(X))]
+    rows = X[:, None] + EPS * np.array([-1.0, 0.0, 1.0])
+    zero = np.zeros(1)
+    xs = [zero if hold[i] else rows[i] for i in range(len(X))]
     t = lm.tables(xs)
     out = tuple(np.empty((len(t), 3, 3)) for _ in range(3))
     for j, T in enumerate(t):

@@ -151,9 +151,9 @@ def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray
         ci[dst] = kin
         if branches:
             every = _branches(batch, send, span, sizes, branch)
-    cuts = np.cumsum(sizes)[:-1]
+    ends = np.cumsum(sizes).tolist()
     shapes = [(len(a), len(b)) for a, b in zip(A, B)]
-    split = lambda v: [x.reshape(s) for x, s in zip(np.split(v, cuts), shapes)]  # noqa: E731
+    split = lambda v: [v[e - n:e].reshape(s) for e, n, s in zip(ends, sizes.tolist(), shapes)]  # noqa: E731
     return Pairs(split(excess), split(c0), split(c1), split(branch), split(param), split(ci), len(send),
                  None if every is None else [
                      None if b is None else [Branch(k, *(v.reshape(sh) for v in vals)) for k, vals in b]
