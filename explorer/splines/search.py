@@ -273,21 +273,27 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
     into, out = joint_spans(spec)
     joints = list(zip(into, out, joint_points(spec)))
     zoom = max(opt.shrink, 4.0 / (len(grid) - 1))           # never below the DP grid's own resolution
-    J, solved = cost_at(spec, phi, be)
     last_move = np.where(user, 0.0, np.inf)
     levels, gains = [], []
     cut_fixed = _permanent_cut(spec, user)
     converged = not np.any(~user)
     free = ~user
     reason = "every tangent fixed" if converged else ""
-    pending = None                  # (h, phi, Pairs): this level's samples, solved with the last check
+    # pending: (h, phi, Pairs, problems not yet counted): a level's samples, solved with a check
+    if opt.interpolated and not converged:      # the start's J and level 0's samples: one batch
+        J, both, pairs = check_and_sample(spec, phi, be, (h, [np.zeros(1) if user[i] else sampled
+                                                              for i in range(P)]))
+        solved, pending = both - pairs.solved, (h, phi, pairs, pairs.solved)
+    else:
+        J, solved = cost_at(spec, phi, be)
+        pending = None
     for level in range(max_levels if not converged else 0):
         model_level = opt.interpolated                    # tables interpolated from samples
         g = grid if (level == 0 or not model_level) else fine
         nodes = [np.zeros(1) if user[i] else (sampled if model_level else g) for i in range(P)]
         edge = 1.0 - 1.5 * 2.0 / (len(g) - 1)
-        if pending is not None and pending[0] == h and np.array_equal(pending[1], phi):
-            pairs, sample_n = pending[2], 0             # counted with the check that solved them
+        if pending is not None and pending[0] == h and (pending[1] is phi or np.array_equal(pending[1], phi)):
+            pairs, sample_n = pending[2], pending[3]    # (0: counted with the check that solved them)
         else:
             W = windows(phi, h, nodes)
             A, B = [W[i] for i in s0], [W[i] for i in s1]
@@ -374,7 +380,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
         else:
             h *= 0.5
         if accepted and n and ahead_pairs is not None and h == h_next:
-            pending = (h, phi, ahead_pairs)
+            pending = (h, phi, ahead_pairs, 0)
         resolved = 2.0 * h / (len(g) - 1) <= tol or (model_level and opt.polish and h <= POLISHED)
         if resolved and np.all(last_move <= tol):
             converged, reason = True, f"no tangent moved more than tol = {tol:g}"
