@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .interp import point_tables
+
 EPS = 1e-4                  # stencil step, in units of the window
 
 
@@ -20,18 +22,27 @@ DENSE = 64                  # free points up to this: the LM system solved dense
 
 def model_values(lm, X: np.ndarray, hold: np.ndarray):
     """(excess, c0, c1) of every span at offsets X (one a point)."""
-    xs = [np.zeros(1) if hold[i] else X[i:i + 1] for i in range(len(X))]
-    t = lm.tables(xs)
-    return (np.array([e[0, 0] for e, _, _ in t]), np.array([c[0, 0] for _, c, _ in t]),
-            np.array([c[0, 0] for _, _, c in t]))
+    return tuple(v[0] for v in trial_values(lm, X[None], hold))
+
+
+def trial_values(lm, Xs: np.ndarray, hold: np.ndarray):
+    """model_values at each row of Xs (T, points), in one evaluation of the model: (T, spans) each."""
+    Xs = np.where(hold, 0.0, Xs)
+    return point_tables(lm, Xs)
 
 
 def _stencil(lm, X, hold):
     """Every span's (E, C0, C1) on the 3 x 3 stencil around X, as (K, 3, 3) arrays (a held
     end's single candidate repeated: its differences vanish exactly)."""
-    xs = [np.zeros(1) if hold[i] else X[i] + EPS * np.array([-1.0, 0.0, 1.0]) for i in range(len(X))]
+    rows = X[:, None] + EPS * np.array([-1.0, 0.0, 1.0])
+    zero = np.zeros(1)
+    xs = [zero if hold[i] else rows[i] for i in range(len(X))]
     t = lm.tables(xs)
-    return tuple(np.stack([np.broadcast_to(T[k], (3, 3)) for T in t]) for k in range(3))
+    out = tuple(np.empty((len(t), 3, 3)) for _ in range(3))
+    for j, T in enumerate(t):
+        for k in range(3):
+            out[k][j] = T[k]
+    return out
 
 
 def _d(T, ha: np.ndarray, hb: np.ndarray):
@@ -79,18 +90,24 @@ def _solve(Hf, mu: float, scale: np.ndarray, rhs: np.ndarray):
 
 
 def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: float, *, iters: int = 6,
-           xtol: float = 1e-12) -> np.ndarray:
+           xtol: float = 1e-12, with_cost: bool = False):
     """Offsets near X0 where the model's J (cost_of(excess, c0, c1)) is least (X0 if no step
-    lowers it).  spans: (start, end) point per span; joints: (span in, span out, point) each.
+    lowers it); with_cost: (offsets, the model's J there: inf where it is not finite at X0).
+    spans: (start, end) point per span; joints: (span in, span out, point) each.
     g and H are assembled with scattered adds over all spans and joints at once (a point gets at
     most two span terms, so the sums are those of a loop over the spans, in any order)."""
+    X = _polished(lm, cost_of, spans, joints, X0, hold, lam, iters, xtol)
+    return X if with_cost else X[0]
+
+
+def _polished(lm, cost_of, spans, joints, X0, hold, lam, iters, xtol):
     X = X0.copy()
     J = cost_of(*model_values(lm, X, hold))
     if not np.isfinite(J):
-        return X0
+        return X0, J
     free = np.flatnonzero(~hold)
     if not len(free):
-        return X
+        return X, J
     sa = np.array([a for a, _ in spans], np.int64)
     sb = np.array([b for _, b in spans], np.int64)
     jp = np.array([p for p, _, _ in joints], np.int64)
@@ -120,7 +137,8 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
         gf, Hf = g[free], _hessian(P, entries, free, len(free) <= DENSE)
         scale = np.maximum(np.abs(np.diag(Hf) if isinstance(Hf, np.ndarray) else Hf.diagonal()), 1e-300)
         moved = False
-        for _ in range(4):
+        mus, trials = [], []             # the four damping steps, tried in order: built at once,
+        for _ in range(4):               # the model evaluated at all of them in one call
             try:
                 dx = _solve(Hf, mu, scale, -gf)
             except np.linalg.LinAlgError:
@@ -128,14 +146,19 @@ def polish(lm, cost_of, spans, joints, X0: np.ndarray, hold: np.ndarray, lam: fl
                 continue
             Xn = X.copy()
             Xn[free] = np.clip(X[free] + dx, -1.0, 1.0)
-            Jn = cost_of(*model_values(lm, Xn, hold))
+            mus.append(mu)
+            trials.append(Xn)
+            mu *= 10
+        if trials:
+            vals = trial_values(lm, np.stack(trials), hold)
+        for t, Xn in enumerate(trials):
+            Jn = cost_of(*(v[t] for v in vals))
             if Jn < J:
                 step = float(np.max(np.abs(Xn - X)))
                 X, J = Xn, Jn
-                mu = max(mu / 10, 1e-12)
+                mu = max(mus[t] / 10, 1e-12)
                 moved = True
                 break
-            mu *= 10
         if not moved or step <= xtol:
             break
-    return X
+    return X, J

@@ -41,7 +41,7 @@ from ..model.problem import frames_of, wrap_angles
 from ..model.splinespec import SplineSpec
 from . import dp
 from .interp import LevelModel, chebyshev_nodes, even_nodes
-from .polish import model_values, polish
+from .polish import polish
 from .spans import CHORD_TOL, Pairs, solve_flat, solve_pairs
 from .tangents import ESTIMATES
 
@@ -171,14 +171,26 @@ def true_cost(spec: SplineSpec, cost: np.ndarray, c0: np.ndarray, c1: np.ndarray
     """J of per-span values and the joint jumps c0 - c1 (world).  cost: each span's excess
     energy, plus (where ci, the S members' curvature beside the inflection edge, is given and
     spec.inflection) the inflection term w (L 2 ci)^2; without ci, cost is the whole span cost."""
-    into, out = joint_spans(spec)
+    into, out, L = _geometry(spec)
     jumps = c0[out] - c1[into]
-    L = scale_of(spec)
     with np.errstate(invalid="ignore", over="ignore"):
         J = float(np.sum(cost) + spec.weight * np.sum((L * jumps) ** 2))
         if ci is not None and spec.inflection:
             J += float(spec.weight * np.sum((L * 2.0 * np.asarray(ci)) ** 2))
     return (J if math.isfinite(J) else math.inf), jumps
+
+
+_GEOMETRY = (None, None, None, None)
+
+
+def _geometry(spec: SplineSpec) -> tuple:
+    """joint_spans(spec) and scale_of(spec), kept for the last spec asked (true_cost runs some
+    hundred times a search on one spec)."""
+    global _GEOMETRY
+    got = _GEOMETRY
+    if got[0] is not spec:
+        got = _GEOMETRY = (spec, *joint_spans(spec), scale_of(spec))
+    return got[1:]
 
 
 def weights(w: float, start: float | None) -> list:
@@ -261,24 +273,30 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
     into, out = joint_spans(spec)
     joints = list(zip(into, out, joint_points(spec)))
     zoom = max(opt.shrink, 4.0 / (len(grid) - 1))           # never below the DP grid's own resolution
-    J, solved = cost_at(spec, phi, be)
     last_move = np.where(user, 0.0, np.inf)
     levels, gains = [], []
     cut_fixed = _permanent_cut(spec, user)
     converged = not np.any(~user)
     free = ~user
     reason = "every tangent fixed" if converged else ""
-    pending = None                  # (h, phi, Pairs): this level's samples, solved with the last check
+    # pending: (h, phi, Pairs, problems not yet counted): a level's samples, solved with a check
+    if opt.interpolated and not converged:      # the start's J and level 0's samples: one batch
+        J, both, pairs = check_and_sample(spec, phi, be, (h, [np.zeros(1) if user[i] else sampled
+                                                              for i in range(P)]))
+        solved, pending = both - pairs.solved, (h, phi, pairs, pairs.solved)
+    else:
+        J, solved = cost_at(spec, phi, be)
+        pending = None
     for level in range(max_levels if not converged else 0):
         model_level = opt.interpolated                    # tables interpolated from samples
         g = grid if (level == 0 or not model_level) else fine
         nodes = [np.zeros(1) if user[i] else (sampled if model_level else g) for i in range(P)]
         edge = 1.0 - 1.5 * 2.0 / (len(g) - 1)
-        A = [wrap_angles(phi[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
-        B = [wrap_angles(phi[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
-        if pending is not None and pending[0] == h and np.array_equal(pending[1], phi):
-            pairs, sample_n = pending[2], 0             # counted with the check that solved them
+        if pending is not None and pending[0] == h and (pending[1] is phi or np.array_equal(pending[1], phi)):
+            pairs, sample_n = pending[2], pending[3]    # (0: counted with the check that solved them)
         else:
+            W = windows(phi, h, nodes)
+            A, B = [W[i] for i in s0], [W[i] for i in s1]
             pairs = solve_pairs(spec.points, s0, s1, spec.N, spec.alpha, A, B, be, branches=model_level)
             sample_n = pairs.solved
         pending = None
@@ -318,8 +336,9 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
             h *= 0.25
             continue
         if model_level and opt.polish and any(lm.smooth(j) for j in range(K)):   # Newton on the model
-            off = polish(lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, off, user, lam)
-            model = min(model, true_cost(spec, *model_values(lm, off, user))[0])
+            off, at = polish(lm, lambda e, a, b: true_cost(spec, e, a, b)[0], lm.spans, joints, off, user, lam,
+                             with_cost=True)              # at: the model's J at off (true_cost of model_values)
+            model = min(model, at)
         pick = np.where(user, phi, phi + h * off)
         move = np.abs(pick - phi)
         step = float(np.max(move[free], initial=0.0))
@@ -361,7 +380,7 @@ def _stage(spec: SplineSpec, be, opt: SearchOptions, phi: np.ndarray, h: float, 
         else:
             h *= 0.5
         if accepted and n and ahead_pairs is not None and h == h_next:
-            pending = (h, phi, ahead_pairs)
+            pending = (h, phi, ahead_pairs, 0)
         resolved = 2.0 * h / (len(g) - 1) <= tol or (model_level and opt.polish and h <= POLISHED)
         if resolved and np.all(last_move <= tol):
             converged, reason = True, f"no tangent moved more than tol = {tol:g}"
@@ -397,8 +416,9 @@ def check_and_sample(spec: SplineSpec, pick: np.ndarray, backend, ahead=None):
     s0, s1 = spec.span_points()
     K = spec.span_count
     h, nodes = ahead
-    A = [pick[s0[j]:s0[j] + 1] for j in range(K)] + [wrap_angles(pick[s0[j]] + h * nodes[s0[j]]) for j in range(K)]
-    B = [pick[s1[j]:s1[j] + 1] for j in range(K)] + [wrap_angles(pick[s1[j]] + h * nodes[s1[j]]) for j in range(K)]
+    W = windows(pick, h, nodes)
+    A = [pick[i:i + 1] for i in s0] + [W[i] for i in s0]
+    B = [pick[i:i + 1] for i in s1] + [W[i] for i in s1]
     both = solve_pairs(spec.points, np.concatenate([s0, s0]), np.concatenate([s1, s1]),
                        np.concatenate([spec.N, spec.N]), spec.alpha, A, B, backend, branches=True)
     J = true_cost(spec, *(np.array([t[0, 0] for t in tab[:K]]) for tab in (both.excess, both.c0, both.c1, both.ci)))[0]
@@ -406,6 +426,13 @@ def check_and_sample(spec: SplineSpec, pick: np.ndarray, backend, ahead=None):
     nxt = Pairs(*(tab[K:] for tab in (both.excess, both.c0, both.c1, both.branch, both.param, both.ci)),
                 both.solved - checked, None if both.branches is None else both.branches[K:])
     return J, both.solved, nxt
+
+
+def windows(phi: np.ndarray, h: float, nodes: list) -> list:
+    """Each point's candidates wrap_angles(phi[i] + h nodes[i]), in one call."""
+    lens = [len(x) for x in nodes]
+    flat = wrap_angles(np.repeat(phi, lens) + h * np.concatenate(nodes))
+    return np.split(flat, np.cumsum(lens)[:-1])
 
 
 def _sent(spec: SplineSpec, phi: np.ndarray) -> np.ndarray:

@@ -77,12 +77,18 @@ class Branch:
 def pair_columns(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray, N: np.ndarray,
                  A: list, B: list):
     """Columns of every (span, a, b) pair, spans in order, a slowest: (span, a, b, x0, y0, t0, x1, y1, t1, N)."""
-    sizes = np.array([len(a) * len(b) for a, b in zip(A, B)], np.int64)
+    la = np.array([len(a) for a in A], np.int64)
+    lb = np.array([len(b) for b in B], np.int64)
+    sizes = la * lb
     span = np.repeat(np.arange(len(A)), sizes)
-    ai = np.concatenate([np.repeat(np.arange(len(a)), len(b)) for a, b in zip(A, B)]) if len(A) else np.zeros(0, int)
-    bi = np.concatenate([np.tile(np.arange(len(b)), len(a)) for a, b in zip(A, B)]) if len(A) else np.zeros(0, int)
-    t0 = np.concatenate([np.repeat(np.asarray(a, float), len(b)) for a, b in zip(A, B)]) if len(A) else np.zeros(0)
-    t1 = np.concatenate([np.tile(np.asarray(b, float), len(a)) for a, b in zip(A, B)]) if len(A) else np.zeros(0)
+    if not len(A):
+        ai, bi, t0, t1 = np.zeros(0, int), np.zeros(0, int), np.zeros(0), np.zeros(0)
+    else:                                   # pair k of span j: a = k // len(b), b = k % len(b)
+        k = np.arange(len(span)) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+        width = lb[span]
+        ai, bi = k // width, k % width
+        t0 = np.concatenate([np.asarray(a, float).ravel() for a in A])[np.repeat(np.cumsum(la) - la, sizes) + ai]
+        t1 = np.concatenate([np.asarray(b, float).ravel() for b in B])[np.repeat(np.cumsum(lb) - lb, sizes) + bi]
     p0, p1 = points[span_start[span]], points[span_end[span]]
     return span, ai, bi, sizes, p0, p1, t0, t1, N[span]
 
@@ -145,9 +151,9 @@ def solve_pairs(points: np.ndarray, span_start: np.ndarray, span_end: np.ndarray
         ci[dst] = kin
         if branches:
             every = _branches(batch, send, span, sizes, branch)
-    cuts = np.cumsum(sizes)[:-1]
+    ends = np.cumsum(sizes).tolist()
     shapes = [(len(a), len(b)) for a, b in zip(A, B)]
-    split = lambda v: [x.reshape(s) for x, s in zip(np.split(v, cuts), shapes)]  # noqa: E731
+    split = lambda v: [v[e - n:e].reshape(s) for e, n, s in zip(ends, sizes.tolist(), shapes)]  # noqa: E731
     return Pairs(split(excess), split(c0), split(c1), split(branch), split(param), split(ci), len(send),
                  None if every is None else [
                      None if b is None else [Branch(k, *(v.reshape(sh) for v in vals)) for k, vals in b]
@@ -182,16 +188,18 @@ def _branches(batch, send, span, sizes, chosen_code):
     smooth = np.bincount(span[~mine], minlength=K) == 0
     out = [[] if smooth[j] else None for j in range(K)]
     e = np.maximum(e, 0.0)
-    for u in np.flatnonzero(full & smooth[ukey // nc]):
-        j = int(ukey[u] // nc)
-        idx = order[start[u]:start[u] + count[u]]
-        local = pair[idx] - first[j]
-        vals = []
-        for v in (e, k0, k1, pa, kin):
-            t = np.empty(sizes[j])
-            t[local] = v[idx]
-            vals.append(t)
-        out[j].append((int(codes[ukey[u] % nc]), vals))
+    take = np.flatnonzero(full & smooth[ukey // nc])
+    if not len(take):
+        return out
+    js, cnt = ukey[take] // nc, count[take]         # every taken branch's rows at once: its table
+    at0 = np.cumsum(cnt) - cnt                      # u fills big[at0[u]:at0[u] + count[u]]
+    idx = order[np.repeat(start[take] - at0, cnt) + np.arange(int(cnt.sum()))]
+    dest = np.repeat(at0 - first[js], cnt) + pair[idx]
+    big = np.empty((5, int(cnt.sum())))
+    for r, v in enumerate((e, k0, k1, pa, kin)):
+        big[r, dest] = v[idx]
+    for t, (j, u) in enumerate(zip(js.tolist(), take)):
+        out[j].append((int(codes[ukey[u] % nc]), list(big[:, at0[t]:at0[t] + cnt[t]])))
     return out
 
 
