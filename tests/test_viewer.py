@@ -348,6 +348,16 @@ def test_frame_time_times_drag_frames(gl):
         frame_time("numpy", 24, 0, ctx=gl)
 
 
+def test_map_frame_time_on_auto_solves_the_map_where_dlac_view_does(gl):
+    """map_frame_time("auto") solves the map on kernels.auto_choice(), as `dlac view --backend
+    auto` does (it solved 256 x 256 on the numpy reference: 51 s a frame)."""
+    from explorer.viewer.interactive import map_frame_time
+    from kernels import auto_choice
+    stats = {}
+    t = map_frame_time("auto", 8, N=12, repeats=1, size=(640, 400), ctx=gl, stats=stats)
+    assert t.shape == (1,) and stats["backend"] == auto_choice()
+
+
 def test_auto_backend_is_the_fastest_of_the_candidates():
     from explorer.viewer.solver import FrameSolver, fastest_backend, race_candidates
     from kernels import auto_choice

@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from kernels import auto_choice
+
 from ..model.errors import InputError
 from ..model.problem import G1Problem
 from ..figure.curve_panel import TANGENT_LENGTH
@@ -128,7 +130,7 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
         raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
     state = ViewerState([pb], "numpy" if backend == "auto" else backend, map_resolution=resolution,
-                        map_backend=None if backend == "auto" else backend)
+                        map_backend=auto_choice() if backend == "auto" else backend)      # as `dlac view` does
     own = ctx is None
     ctx = create_context() if own else ctx
     painter = Painter(ctx)
