@@ -17,7 +17,8 @@ state from the cubic spline's or the circle's tangents (a free end: least energy
 S spans where the data inflect, (160)-(179)) and runs the grid and the polish only where it does
 not converge; the default, search "auto", runs it alone where the data do not inflect and, where
 they do, the grid + polish first, returning the G2 state of lower J ((181)-(183)).
-Layering: above explorer.pipeline (it imports pipeline, model, kernels); scenes parse [[spline]] into explorer.model.splinespec.SplineSpec without it.
+Layering: above explorer.pipeline (it imports pipeline, model, kernels); scenes parse [[spline]]
+into explorer.model.splinespec.SplineSpec without it.
 """
 from __future__ import annotations
 
@@ -52,10 +53,12 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
     if not (options.search in ("auto", "direct") and options.g2):
         return _grid(spec, be, replace(options, search="grid") if options.search == "auto" else options, initial)
     auto, tol = options.search == "auto", options.g2_tol
-    rival, note = _rival(spec, be, options, initial) if auto and data_inflect(spec) else (None, "")
+    rival, failed = _rival(spec, be, options, initial) if auto and data_inflect(spec) else (None, None)
     bound = rival.energy if rival is not None and _is_g2(rival, tol) else math.inf
     res, solved = _direct(spec, be, options, initial, bound)
     if res is None:                                 # not converged: the grid search and the polish
+        if failed is not None:                      # ... which found no feasible chain already
+            raise failed
         if rival is None:
             return _grid(spec, be, replace(options, search="grid"), initial, solved,
                          "direct G2 not converged, the grid search instead: ")
@@ -66,11 +69,12 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
         else:
             rival.stop_reason = f"direct G2 not converged, the grid search instead: {rival.stop_reason}"
         return rival
-    if auto and rival is None and not note and _inflects(res):     # data that do not inflect, a spline that does
-        rival, note = _rival(spec, be, options, initial)
+    if auto and rival is None and failed is None and _inflects(res):   # data that do not inflect, a spline that does
+        rival, failed = _rival(spec, be, options, initial)
     if rival is not None:
         res = _better(res, rival, tol)
-    res.stop_reason += note
+    if failed is not None:
+        res.stop_reason += f"; the grid search: {failed}"
     return res
 
 
@@ -87,13 +91,13 @@ def data_inflect(spec: SplineSpec) -> bool:
 
 
 def _rival(spec: SplineSpec, be, options: SearchOptions, initial):
-    """(181)/(182): the grid search + polish's state, moved along its G2 states; (None, why) where
-    the grid finds no feasible chain of paper members."""
+    """(181)/(182): (the grid search + polish's state moved along its G2 states, None), or (None,
+    the DLACError) where the grid finds no feasible chain of paper members."""
     try:
         rival, codes = _grid(spec, be, replace(options, search="grid"), initial, want_codes=True)
     except DLACError as e:
-        return None, f"; the grid search: {e}"
-    return _refined(spec, be, rival, codes, options.g2_tol), ""
+        return None, e
+    return _refined(spec, be, rival, codes, options.g2_tol), None
 
 
 def _is_g2(res: SplineResult, tol: float) -> bool:
