@@ -365,11 +365,10 @@ def _follow(spec, be, states, cd, live, switched, terms, fi, eps, cache=None):
 def lagrange(spec, be, phi0: np.ndarray, codes, tol: float, *, eps: float = EPS, max_iter: int = 40,
              max_step: float = 0.2, trace: list | None = None, start=None, follow: bool = False,
              edge_cache: dict | None = None, bound: float = math.inf):
-    """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (bound: the
-    X of a G2 state known already, which drops starts far above it as a converged one does (173),
-    (183); phi0 (T,
+    """SQP on the Lagrange conditions (161)-(163), (168)-(170), from T starts at once (phi0 (T,
     P) or (P,); codes (T, K) or (K,) each span's branch, None: those of the start's chosen
-    members): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
+    members; bound: the X of a G2 state known already, which drops the starts far above it as a
+    converged start does, (173), (183)): (final KKT states, one a start, each with .codes and .its; problems).  A (P,)
     start gives (its state, iterations, problems), as before.
 
     Every iteration is ONE batch: each live start's trials (phi, lam) + t (dphi, dlam), t in
