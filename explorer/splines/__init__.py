@@ -32,7 +32,7 @@ from kernels import get_backend
 from ..model.errors import DLACError, InputError
 from ..model.splinespec import DEFAULT_WEIGHT, SplineSpec
 from .result import SpanResult, SplineResult, evaluate
-from .search import SearchOptions, search
+from .search import SearchOptions, joint_spans, search
 from .tangents import bessel_tangents, circle_tangents
 
 __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_case", "bessel_tangents",
@@ -166,9 +166,8 @@ def _inflects(res: SplineResult) -> bool:
         return True
     c0 = np.array([s.curvature_start for s in res.spans])
     c1 = np.array([s.curvature_end for s in res.spans])
-    K = len(res.spans)
-    j = np.arange(K) if res.spec.closed else np.arange(1, K)
-    return bool(np.any(c1[(j - 1) % K] * c0[j % K] < 0))
+    into, out = joint_spans(res.spec)
+    return bool(np.any(c1[into] * c0[out] < 0))
 
 
 def _better(direct: SplineResult, grid: SplineResult, tol: float) -> SplineResult:

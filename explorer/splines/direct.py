@@ -39,6 +39,7 @@ from scipy.sparse.linalg import spsolve
 
 from ..model.splinespec import DEFAULT_WEIGHT
 from .g2 import TWO, polish, span_values, stage, two_code, two_parts
+from .search import joint_spans
 
 STENCIL9 = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1],
                      [2, 0], [-2, 0], [0, 2], [0, -2]], float)     # the 3 x 3 stencil and +-2 on the axes
@@ -691,9 +692,8 @@ def _plain(spec, st) -> bool:
     c = np.asarray(st.codes, np.int64)
     if np.any(c < 0) or np.any((c >> 40) == SHAPE_S) or not math.isfinite(st.energy):
         return False
-    K = spec.span_count
-    j = np.arange(spec.point_count) if spec.closed else np.arange(1, spec.point_count - 1)
-    return not np.any(st.c1[(j - 1) % K] * st.c0[j % K] < 0)
+    into, out = joint_spans(spec)
+    return not np.any(st.c1[into] * st.c0[out] < 0)
 
 
 def _converged(st, tol: float) -> bool:
