@@ -8,9 +8,11 @@ Backend ids (`dlac backends` lists those usable here):
     opencl:<platform>:<dev>  OpenCL: <platform> a short platform name (pocl, nvidia, amd,
                              intel, apple, ...), <dev> the device index in that platform,
                              e.g. opencl:pocl:0, opencl:nvidia:0 (`opencl:<platform>` = device 0)
-    auto                     the first usable of: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy
+    auto                     the first usable of: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy;
+                             for small batches in sequence (get_backend(..., batches="small"):
+                             splines, the viewer's one problem) OpenCL CPU first
 
-get_backend(name, float32=False) returns an object with every operation of kernels.reference
+get_backend(name, float32=False, batches="large") returns an object with every operation of kernels.reference
 as an attribute (numpy arrays in, numpy arrays out) and `name`, `device_name`, `fp64`,
 `float_type`.  Device operations: s_residual, s_tail_bounds, s_bracket_roots, s_refine_roots,
 s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate; one
@@ -34,8 +36,8 @@ of a backend name or operation.
 import importlib
 
 _LAZY = {"BackendError": "errors", "STATUS": "status", "STATUS_NAMES": "status",
-         **{name: "registry" for name in ("AUTO_ORDER", "FLOAT32_TOLERANCE", "BackendInfo", "NumpyBackend",
-                                          "auto_choice", "available_backends", "backend_infos", "get_backend")}}
+         **{name: "registry" for name in ("AUTO_ORDER", "AUTO_SMALL_ORDER", "FLOAT32_TOLERANCE", "BackendInfo",
+                                          "NumpyBackend", "auto_choice", "available_backends", "backend_infos", "get_backend")}}
 
 __all__ = sorted(_LAZY)
 

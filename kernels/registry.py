@@ -34,6 +34,11 @@ class NumpyBackend:
 FLOAT32_TOLERANCE = {"delta": 2e-3, "z": 2e-3, "energy": 1e-4}
 
 AUTO_ORDER = "CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy"
+# work that comes as small batches one after another, each waiting for the last (a spline's tangent
+# search: about 60 batches of 10^2 .. 10^4 problems; the viewer's one problem): a GPU's launch and
+# copy latency a batch outweighs its throughput there, so the host's OpenCL CPU device comes first
+AUTO_SMALL_ORDER = "OpenCL CPU > CUDA > OpenCL GPU > warp:cpu > numpy"
+BATCHES = ("large", "small")
 
 
 @dataclass(frozen=True)
@@ -115,19 +120,24 @@ def available_backends() -> list[str]:
     return [b.name for b in backend_infos()]
 
 
-def auto_choice(float32: bool = False) -> str:
-    """The backend `auto` takes here: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy.
+def auto_choice(float32: bool = False, batches: str = "large") -> str:
+    """The backend `auto` takes here: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy; with
+    batches="small" (many small batches in sequence: the spline search, the viewer's one problem)
+    the OpenCL CPU device first (AUTO_SMALL_ORDER).
 
     Each step looks only as far as it must: Warp is imported for CUDA only where a CUDA driver
     is present (cuda_driver_present), and for warp:cpu only where OpenCL has no usable device."""
+    if batches not in BATCHES:
+        raise BackendError(f"batches must be one of {', '.join(BATCHES)}, got {batches!r}")
+
     def first(infos, pred):
         return next((b.name for b in infos if pred(b) and (b.fp64 or float32)), None)
 
-    steps = ((lambda: _warp_infos() if cuda_driver_present() else [], lambda b: b.kind == "gpu"),
-             (_opencl_infos, lambda b: b.kind == "gpu"),
-             (_opencl_infos, lambda b: b.kind == "cpu"),
-             (_warp_infos, lambda b: b.name == "warp:cpu"))
-    for infos, pred in steps:
+    cuda = (lambda: _warp_infos() if cuda_driver_present() else [], lambda b: b.kind == "gpu")
+    gpu = (_opencl_infos, lambda b: b.kind == "gpu")
+    cpu = (_opencl_infos, lambda b: b.kind == "cpu")
+    steps = (cuda, gpu, cpu) if batches == "large" else (cpu, cuda, gpu)
+    for infos, pred in steps + ((_warp_infos, lambda b: b.name == "warp:cpu"),):
         name = first(infos(), pred)
         if name:
             return name
@@ -141,14 +151,16 @@ def _unknown(name: str, what: str = "unknown backend") -> BackendError:
 _cache: dict = {}
 
 
-def get_backend(name: str, float32: bool = False):
+def get_backend(name: str, float32: bool = False, batches: str = "large"):
     """The backend object for an id (see the module doc); made once per (id, float type).
 
     Args:
         name: a backend id: "numpy" (the float64 reference), "warp:cpu", "warp:cuda[:K]",
             "opencl:P:D" (platform P, device D; `dlac backends` lists those of this machine), or
-            "auto" (the fastest available for the float type).
+            "auto" (the fastest available for the float type and the batches).
         float32: the float32 kernels (Warp and OpenCL only) instead of float64.
+        batches: what "auto" is for: "large" batches (sweeps, maps) or "small" ones in sequence
+            (splines, the viewer's one problem; auto_choice).
 
     Returns:
         The backend (s_solve, c_solve, ... over columns; .name, .float_type), the same object
@@ -168,7 +180,7 @@ def get_backend(name: str, float32: bool = False):
         raise BackendError(f"backend must be a name, got {name!r}")
     name = name.strip()
     if name == "auto":
-        name = auto_choice(float32)
+        name = auto_choice(float32, batches)
     key = (name, bool(float32))
     if key not in _cache:
         _cache[key] = _make(name, bool(float32))

@@ -124,8 +124,57 @@ def test_backends_lists_everything(capsys):
     code, out, err = run(capsys, "backends", "--json")
     doc = json.loads(out)
     assert [b["name"] for b in doc["backends"]] == available_backends()
-    assert doc["auto"] in available_backends()
+    assert doc["auto"] in available_backends() and doc["auto_small_batches"] in available_backends()
     assert all(isinstance(b["fp64"], bool) for b in doc["backends"])
+
+
+def fake_machine(monkeypatch, *infos):
+    """kernels.registry seeing these OpenCL devices and no CUDA driver (no backend made)."""
+    import kernels.registry as reg
+    monkeypatch.setattr(reg, "_probes", {"cuda": False, "opencl": list(infos), "warp": []})
+    return reg
+
+
+def test_auto_for_small_batches_takes_the_hosts_opencl_cpu_device(monkeypatch):
+    """A GPU host with PoCL on its cores: sweeps and maps (large batches) go to the GPU, the
+    spline search and the viewer's one problem (small batches in sequence, each a launch and a
+    copy) to the CPU device; a float32-only device is no float64 choice."""
+    from kernels import BackendInfo
+    gpu = BackendInfo("opencl:nvidia:0", "GPU", "gpu", True, "opencl")
+    cpu = BackendInfo("opencl:pocl:0", "CPU", "cpu", True, "opencl")
+    reg = fake_machine(monkeypatch, gpu, cpu)
+    assert reg.auto_choice() == "opencl:nvidia:0" and reg.auto_choice(batches="small") == "opencl:pocl:0"
+    reg = fake_machine(monkeypatch, gpu, BackendInfo("opencl:pocl:0", "CPU", "cpu", False, "opencl"))
+    assert reg.auto_choice(batches="small") == "opencl:nvidia:0"
+    assert reg.auto_choice(True, batches="small") == "opencl:pocl:0"
+    reg = fake_machine(monkeypatch, gpu)                      # no CPU device: the GPU for both
+    assert reg.auto_choice(batches="small") == reg.auto_choice() == "opencl:nvidia:0"
+    with pytest.raises(BackendError, match="batches must be one of large, small"):
+        reg.auto_choice(batches="tiny")
+
+
+def test_the_spline_paths_ask_auto_for_small_batches(monkeypatch, capsys):
+    """`dlac spline --backend auto`, explorer.splines.solve("auto") and the viewer's race use the
+    small-batch choice (here faked as numpy beside a GPU-first large choice that would fail)."""
+    import kernels.registry as reg
+    from explorer import splines
+    from explorer.viewer.solver import race_candidates
+    asked = []
+    real = reg.auto_choice
+
+    def choice(float32=False, batches="large"):
+        asked.append(batches)
+        return "numpy" if batches == "small" else "opencl:nonesuch:0"
+    monkeypatch.setattr(reg, "auto_choice", choice)
+    spec = splines.SplineSpec.make(np.array([[0, 0], [1, 0.5], [2, 0.2]]), alpha=-1.0, N=8)
+    assert splines.solve(spec, "auto", splines.SearchOptions(search="direct")).backend == "numpy"
+    code, out, err = run(capsys, "spline", str(SCENE_DIR / "spline.toml"), "--backend", "auto", "--search", "direct")
+    assert code == 0 and "dlac: backend auto -> numpy" in err, err
+    monkeypatch.setattr(reg, "auto_choice", real)
+    import explorer.viewer.solver as vs
+    monkeypatch.setattr(vs, "auto_choice", choice)
+    assert race_candidates()[:2] == ["opencl:nonesuch:0", "numpy"]
+    assert asked.count("small") >= 3
 
 
 def test_solve_on_the_kernels(capsys, backend):

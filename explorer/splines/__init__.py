@@ -48,7 +48,7 @@ def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpti
     and the grid after it where its spline inflects all the same; of the two the G2 state of
     least J (docs/spline.md (181)-(183)).  "direct": the direct solve alone (the grid and the
     polish only where it does not converge)."""
-    be = get_backend(backend) if isinstance(backend, str) else backend
+    be = get_backend(backend, batches="small") if isinstance(backend, str) else backend
     options = options.check()
     if not (options.search in ("auto", "direct") and options.g2):
         return _grid(spec, be, replace(options, search="grid") if options.search == "auto" else options, initial)

@@ -167,7 +167,7 @@ def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: in
     codes: per span the branch (explorer.splines.spans.solve_coded's code) of its member instead,
     where it has an ok one, or a two-sided S member (explorer.splines.g2.two_code, docs/spline.md
     (145)): the G2 polish's."""
-    be = get_backend(backend) if isinstance(backend, str) else backend
+    be = get_backend(backend, batches="small") if isinstance(backend, str) else backend
     phi = np.asarray(tangents, np.float64)
     if phi.shape != (spec.point_count,):
         raise InputError(f"{spec.label()}: {len(phi)} tangents for {spec.point_count} points")

@@ -211,7 +211,7 @@ def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOpt
     starts from the last one's tangents, the stages before the last with a looser tolerance.
     initial: the start tangents (radians, one a point; default the estimate options.start)."""
     opt = options.check()
-    be = get_backend(backend) if isinstance(backend, str) else backend
+    be = get_backend(backend, batches="small") if isinstance(backend, str) else backend
     phi = start_tangents(spec, opt.start, initial)
     if opt.search == "fast":
         return _fast(spec, be, opt, phi)

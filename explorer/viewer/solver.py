@@ -1,7 +1,8 @@
 """The live viewer's solver: one problem at a time through the pipeline
 (explorer.pipeline.solve.solve_problems), on the fastest usable backend.  With "auto",
 FrameSolver times solves of a probe problem and of its neighbours (what a drag solves next)
-on kernels.auto_choice(), on Warp's CPU device and on the numpy reference, and keeps the
+on kernels.auto_choice() and its choice for small batches, on Warp's CPU device and on the
+numpy reference, and keeps the
 fastest on average (a backend that does not start is skipped).  The neighbours are solved
 cold, so that a backend that compiles code per batch size (an OpenCL driver may specialise a
 kernel for each launch size) pays for it in the race as it would in the drag."""
@@ -26,10 +27,11 @@ def _solve_on(backend: str, problem):
 
 
 def race_candidates() -> list[str]:
-    """The backends worth timing for one problem at a time: the automatic choice, Warp's CPU
+    """The backends worth timing for one problem at a time: the automatic choice, the one for
+    small batches (the host's OpenCL CPU device where a GPU is the automatic choice), Warp's CPU
     device (launches cheap for small batches) and the numpy reference, each once."""
     names = available_backends()
-    out = [auto_choice()] + (["warp:cpu"] if "warp:cpu" in names else []) + ["numpy"]
+    out = [auto_choice(), auto_choice(batches="small")] + (["warp:cpu"] if "warp:cpu" in names else []) + ["numpy"]
     return list(dict.fromkeys(out))
 
 

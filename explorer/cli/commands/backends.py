@@ -1,7 +1,8 @@
 """List the kernel backends and devices usable here (name, device, kind, float64 support).
 
 `auto` takes the first of: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy (with float64
-where asked for); the list marks it.
+where asked for); for small batches in sequence (`dlac spline`, the viewer's one problem) the
+OpenCL CPU device first.  The list marks both (* and +).
 """
 from __future__ import annotations
 
@@ -14,19 +15,20 @@ def add_arguments(p):
 
 
 def run(args):
-    from kernels import AUTO_ORDER, auto_choice, backend_infos
+    from kernels import AUTO_ORDER, AUTO_SMALL_ORDER, auto_choice, backend_infos
     infos = backend_infos()
-    auto = auto_choice()
+    auto, small = auto_choice(), auto_choice(batches="small")
     if args.json:
         json.dump({"backends": [dict(name=b.name, device=b.device_name, kind=b.kind, fp64=b.fp64, family=b.family)
-                                for b in infos], "auto": auto}, sys.stdout)
+                                for b in infos], "auto": auto, "auto_small_batches": small}, sys.stdout)
         sys.stdout.write("\n")
         return 0
     w = max(len(b.name) for b in infos)
     d = max(len(b.device_name) for b in infos)
     print(f"  {'backend':<{w}}  {'device':<{d}}  kind  float64")
     for b in infos:
-        mark = "*" if b.name == auto else " "
+        mark = ("*" if b.name == auto else " ") + ("+" if b.name == small else " ")
         print(f"{mark} {b.name:<{w}}  {b.device_name:<{d}}  {b.kind:<4}  {'yes' if b.fp64 else 'no'}")
-    print(f"* auto ({AUTO_ORDER})")
+    print(f"*  auto ({AUTO_ORDER})")
+    print(f" + auto for small batches in sequence: dlac spline, the viewer's one problem ({AUTO_SMALL_ORDER})")
     return 0

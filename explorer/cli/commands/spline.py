@@ -148,7 +148,7 @@ def _run(args):
     scene = load_scene(args)
     if not scene.splines:
         raise InputError(f"{args.scene}: the scene holds no [[spline]] table")
-    backend = get_backend(args.backend)
+    backend = get_backend(args.backend, batches="small")      # auto: the host's OpenCL CPU device first
     if args.backend.strip() == "auto" and not args.json:
         print(f"dlac: backend auto -> {backend.name} ({backend.device_name})", file=sys.stderr)
     results, baselines = [], []
