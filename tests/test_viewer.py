@@ -352,10 +352,12 @@ def test_map_frame_time_on_auto_solves_the_map_where_dlac_view_does(gl):
     """map_frame_time("auto") solves the map on kernels.auto_choice(), as `dlac view --backend
     auto` does (it solved 256 x 256 on the numpy reference: 51 s a frame)."""
     from explorer.viewer.interactive import map_frame_time
+    from explorer.viewer.solver import race_candidates
     from kernels import auto_choice
     stats = {}
     t = map_frame_time("auto", 8, N=12, repeats=1, size=(640, 400), ctx=gl, stats=stats)
     assert t.shape == (1,) and stats["backend"] == auto_choice()
+    assert stats["curve_backend"] in race_candidates()              # the curve panel's: raced, as dlac view's
 
 
 def test_auto_backend_is_the_fastest_of_the_candidates():
