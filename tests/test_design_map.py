@@ -365,3 +365,42 @@ def test_map_route_from_the_environment():
                            timeout=300)
         assert r.returncode == 2 and r.stdout == "" and r.stderr.strip().count("\n") == 0, r.stderr
         assert "DLAC_MAP_ROUTE='fast'" in r.stderr
+
+
+@pytest.mark.parametrize("alpha,N,ends", [(-2 / 3, 16, ((0.0, 0.0), (1.0, 0.0))), (0.4, 300, ((2.0, -1.0), (-3.0, 5.0))),
+                                          (3.0, 7, ((0.0, 0.0), (1e-3, 2e-3)))])
+def test_the_grids_estimate_by_cost_classes_is_the_whole_batchs(alpha, N, ends):
+    """design_cells checks its estimate on one problem of each cost class, weighted
+    (design.cost_classes): memory, work and the messages equal those of every problem; the
+    kept grid's problems at a new alpha are those built afresh (columns and frames)."""
+    from explorer.pipeline import design
+    from explorer.pipeline.limits import estimate_batch
+    from kernels import get_backend
+    ax = np.linspace(-90, 90, 41)
+    pb = grid_problems(ax, ax, alpha, N, *ends)
+    design._kept.clear()
+    fresh = grid_problems(ax, ax, alpha, N, *ends)
+    for k in ("x0", "y0", "theta0", "x1", "y1", "theta1", "alpha", "N", "a", "p"):
+        assert np.array_equal(getattr(pb, k), getattr(fresh, k)), k
+    for k in ("theta0", "theta1", "ell", "is_s", "mirror", "straight", "chord_angle"):
+        assert np.array_equal(getattr(pb.frames(), k), getattr(fresh.frames(), k)), k
+    rows, counts = design.cost_classes(pb)
+    assert counts.sum() == len(pb) and len(rows) < len(pb) / 10
+    for name in ("numpy", "opencl:pocl:0"):
+        try:
+            be = get_backend(name)
+        except Exception:  # noqa: BLE001 - PoCL not installed: numpy alone
+            continue
+        whole = estimate_batch(pb, pb.frames(), be, every_n=False, all_n=False)
+        sub = pb.take(rows)
+        part = estimate_batch(sub, sub.frames(), be, every_n=False, all_n=False, weights=counts)
+        assert part.memory == pytest.approx(whole.memory, rel=1e-12) and part.work == pytest.approx(whole.work, rel=1e-12)
+        assert (part.memory_what, part.work_what) == (whole.memory_what, whole.work_what)
+
+
+def test_a_kept_grid_checks_each_new_alpha():
+    from explorer.model.errors import InputError
+    ax = np.linspace(-60, 60, 5)
+    design_cells(ax, ax, -0.5, 12, backend="numpy")
+    with pytest.raises(InputError, match="problem 1: alpha must be a finite number, got nan"):
+        design_cells(ax, ax, float("nan"), 12, backend="numpy")

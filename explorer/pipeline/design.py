@@ -12,7 +12,7 @@ problem without a feasible member the status of its problem row (sweep.problem_r
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -55,14 +55,67 @@ def check_resolution(r, what: str = "--resolution") -> int:
     return int(r)
 
 
-def grid_problems(theta0_deg, theta1_deg, alpha: float, N: int, start=(0.0, 0.0), end=(1.0, 0.0)) -> Problems:
-    """The X x Y problems of the grid as columns, theta0 outer, theta1 inner (a scene's sweep
-    order); angles in degrees, as a scene with angles = "degrees" gives them."""
+KEPT_GRIDS = 2                 # grids whose alpha-free columns are kept (the live map's, _grid)
+KEPT_PROBLEMS = 1 << 18        # ... of at most this many problems each (512 x 512)
+_kept: dict = {}
+
+
+@dataclass
+class _Grid:
+    """A grid's problems at a placeholder alpha (0), checked, with their frames made; and, once
+    asked for, its cost classes (cost_classes)."""
+    problems: Problems
+    classes: tuple | None = None
+
+
+def _grid(theta0_deg, theta1_deg, N: int, start, end) -> _Grid:
+    """What alpha does not change of a grid's problems: made once for each of the last
+    KEPT_GRIDS grids (the live map's: an alpha key re-solves the same grid)."""
     t0 = np.radians(np.asarray(theta0_deg, np.float64))
     t1 = np.radians(np.asarray(theta1_deg, np.float64))
-    T0, T1 = np.meshgrid(t0, t1, indexing="ij")
-    return Problems.of(x0=float(start[0]), y0=float(start[1]), theta0=T0.ravel(), x1=float(end[0]),
-                       y1=float(end[1]), theta1=T1.ravel(), alpha=float(alpha), N=int(N))
+    ends = (float(start[0]), float(start[1]), float(end[0]), float(end[1]))
+    key = (t0.shape, t0.tobytes(), t1.shape, t1.tobytes(), int(N), ends)
+    g = _kept.pop(key, None)
+    if g is None:
+        T0, T1 = np.meshgrid(t0, t1, indexing="ij")
+        g = _Grid(Problems.of(x0=ends[0], y0=ends[1], theta0=T0.ravel(), x1=ends[2], y1=ends[3], theta1=T1.ravel(),
+                              alpha=0.0, N=int(N)))
+        g.problems.frames()
+    if len(g.problems) <= KEPT_PROBLEMS:
+        _kept[key] = g
+        while len(_kept) > KEPT_GRIDS:
+            _kept.pop(next(iter(_kept)))
+    return g
+
+
+def _at_alpha(base: Problems, alpha) -> Problems:
+    """The grid's problems with this alpha (checked as Problems.of checks it: one row), sharing
+    the base's columns and frames; a and p computed afresh."""
+    if len(base):
+        Problems.of(**{k: getattr(base, k)[:1] for k in ("x0", "y0", "theta0", "x1", "y1", "theta1")},
+                    alpha=alpha, N=base.N[:1])
+    out = replace(base, alpha=np.full(len(base), float(alpha)))
+    object.__setattr__(out, "_frames", base.frames())        # the frames do not depend on alpha
+    return out
+
+
+def grid_problems(theta0_deg, theta1_deg, alpha: float, N: int, start=(0.0, 0.0), end=(1.0, 0.0)) -> Problems:
+    """The X x Y problems of the grid as columns, theta0 outer, theta1 inner (a scene's sweep
+    order); angles in degrees, as a scene with angles = "degrees" gives them.  The columns alpha
+    does not change, their checks and the frames (Problems.frames) are kept for the last
+    KEPT_GRIDS grids (_grid)."""
+    return _at_alpha(_grid(theta0_deg, theta1_deg, N, start, end).problems, alpha)
+
+
+def cost_classes(problems: Problems) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, counts): one problem of each class of equal costs in limits.problem_costs and the
+    number of problems it stands for, for problems of one alpha, N and pair of ends (a grid):
+    there a problem's costs depend only on its shape class and, S, the candidates inside (85)."""
+    f = problems.frames()
+    inside = forms.lemma_count(f.theta0, f.theta1, problems.N)                       # (85)
+    code = np.where(f.straight, -1.0, np.where(f.is_s, inside, -2.0))
+    _, rows, counts = np.unique(code, return_index=True, return_counts=True)
+    return rows, counts
 
 
 def map_cells(batch, theta0_deg, theta1_deg, alpha: float, N: int, start, end) -> Cells:
@@ -96,9 +149,12 @@ def design_cells(theta0_deg, theta1_deg, alpha: float, N: int, start=(0.0, 0.0),
     tangents along the chord, get the status straight_segment) and return its cells
     (cell_columns: solve_batch's kernel stages and host checks, without the table it sorts
     for its callers; alpha = 1 through solve_batch itself)."""
-    problems = grid_problems(theta0_deg, theta1_deg, alpha, N, start, end)
+    g = _grid(theta0_deg, theta1_deg, N, start, end)
+    problems = _at_alpha(g.problems, alpha)
+    if g.classes is None:
+        g.classes = cost_classes(problems)
     X, Y = len(theta0_deg), len(theta1_deg)
-    cols = cell_columns(problems, backend, limits)
+    cols = cell_columns(problems, backend, limits, g.classes)
     if cols is None:                                     # alpha = 1: the log spiral's host rows
         batch = solve_batch(problems, backend, limits=limits, straight="skip")
         return map_cells(batch, theta0_deg, theta1_deg, alpha, N, start, end)
@@ -166,7 +222,7 @@ def c_cells(curves, problems: Problems, frames, backend, limits: Limits = Limits
         yield idx, backend.c_solve_cells(c.N, c.theta0, c.kappa, c.a, c.ell, frames.ell[pr], origin)
 
 
-def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict | None:
+def cell_columns(problems: Problems, backend, limits: Limits = Limits(), classes=None) -> dict | None:
     """A cell per problem (shape, count, energy, excess, n, status: map_cells of solve_batch's
     Batch, two_sided="never", straight="skip"), from the same stages: the estimate, the S
     problems' summaries (s_cells: backend.s_family_cells, with the roots of the problems the
@@ -178,12 +234,19 @@ def cell_columns(problems: Problems, backend, limits: Limits = Limits()) -> dict
     (problem, order) (each problem's rows are already in their order within its block, S or
     C, and the choice and the first row of a problem are taken per block), z into the world
     frame (it flags nothing).  None where a problem has alpha = 1 (solve_batch's log-spiral
-    rows): the caller solves the batch."""
+    rows): the caller solves the batch.  classes: cost_classes of a grid's problems (the estimate
+    then on one problem a class, weighted: the same Estimate, design_cells)."""
     be = backend if hasattr(backend, "s_solve") else get_backend(backend)
     frames = problems.frames()
     if np.any(is_spiral(problems.a) & ~frames.straight):
         return None
-    estimate_batch(problems, frames, be, every_n=False, all_n=False, families=False, limits=limits).check(limits)
+    if classes is None:
+        estimate_batch(problems, frames, be, every_n=False, all_n=False, families=False, limits=limits).check(limits)
+    else:                                                    # a grid: one problem a cost class (cost_classes)
+        rows, counts = classes
+        sub = problems.take(rows)
+        estimate_batch(sub, sub.frames(), be, every_n=False, all_n=False, families=False, limits=limits,
+                       weights=counts).check(limits)
     P = len(problems)
     s_rows = np.flatnonzero(frames.is_s & ~frames.straight)
     c_rows = np.flatnonzero(~frames.is_s & ~frames.straight)

@@ -206,10 +206,12 @@ class Estimate:
 
 
 def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, families: bool = False,
-                  grid_size: int = 0, limits: Limits = Limits()) -> dict:
+                  grid_size: int = 0, limits: Limits = Limits(), weights=None) -> dict:
     """Per problem, float arrays: resident bytes, the bytes of its kernel calls, work, and the
     sizes the messages name (N, M, members).  grid_size: delta values of the raw grid
-    (--candidates), 0 without it."""
+    (--candidates), 0 without it.  weights: how many problems of the batch each one stands for
+    (a design map's cost classes, explorer.pipeline.design), None: one each."""
+    w = 1.0 if weights is None else np.asarray(weights, float)
     N = problems.N.astype(float)
     a = np.asarray(problems.a, float)
     live = ~frames.straight
@@ -237,7 +239,7 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
         # the kernel calls: S slices padded to the batch's largest N (s_family_calls)
         width = float(np.max(np.where(is_s, N, 0.0), initial=0.0)) + 1.0
         cs = min(float(limits.slice_count(backend)), max(1.0, limits.slice_segments_of(backend) // width),
-                 max(1.0, float(np.sum(solved))))              # a slice holds at most the batch's candidates
+                 max(1.0, float(np.sum(solved * w))))          # a slice holds at most the batch's candidates
         # numpy: a few (C, 384) float64 grids live at once (measured: 161 MiB peak for a 10^5-problem
         # sweep, 100 MiB of it the process)
         s_call = cs * CANDIDATE_BYTES * 3 + (cs * (384 * 8 * 6 + width * 8 * 12) if holds_grid(backend)
@@ -245,7 +247,7 @@ def problem_costs(problems, frames, backend, *, every_n: bool, all_n: bool, fami
         if grid_size:                   # candidates_chunk: s_evaluate on (C, grid_size) points
             per_call = max(1.0, limits.slice_count(backend) * 384 // grid_size)
             s_call = max(s_call, per_call * grid_size * 8 * 10 + per_call * width * 16)
-        bc = np.minimum(c_slice_curves(N, M, backend, limits), max(1.0, float(np.sum(is_c))))
+        bc = np.minimum(c_slice_curves(N, M, backend, limits), max(1.0, float(np.sum(is_c * w))))
         c_call = bc * ((N + 1) * 8 * 12 + (N + 2) * 16 * 2)
         if holds_grid(backend):
             c_call = c_call + bc * M * (N + 1) * 8 * 5
@@ -277,12 +279,14 @@ def describe_work(costs: dict, i: int) -> str:
 
 
 def estimate_batch(problems, frames, backend, *, every_n: bool, all_n: bool, families: bool = False,
-                   limits: Limits = Limits()) -> Estimate:
+                   limits: Limits = Limits(), weights=None) -> Estimate:
     """The cost of explorer.pipeline.solve.solve_batch on these problems (families: the
     Solution objects of solve_problems too): every problem's resident columns at once plus the
-    largest kernel call."""
-    c = problem_costs(problems, frames, backend, every_n=every_n, all_n=all_n, families=families, limits=limits)
-    return _estimate(c, np.sum(c["resident"]), backend, len(problems))
+    largest kernel call.  weights: as problem_costs' (the problems stand for sum(weights))."""
+    c = problem_costs(problems, frames, backend, every_n=every_n, all_n=all_n, families=families, limits=limits,
+                      weights=weights)
+    w = np.ones(len(problems)) if weights is None else np.asarray(weights, float)
+    return _estimate(c, np.sum(c["resident"] * w), backend, int(np.sum(w)), weights=w)
 
 
 def estimate_chunks(problems, frames, backend, chunks, *, all_n: bool, grid_size: int = 0,
@@ -302,7 +306,7 @@ def estimate_chunks(problems, frames, backend, chunks, *, all_n: bool, grid_size
     return _estimate(c, float(flight[k]) if len(flight) else 0.0, backend, len(problems), per)
 
 
-def _estimate(c: dict, resident: float, backend, count: int, per=None) -> Estimate:
+def _estimate(c: dict, resident: float, backend, count: int, per=None, weights=None) -> Estimate:
     per = c["resident"] if per is None else per
     if not count:
         return Estimate(0.0, 0.0)
@@ -310,7 +314,7 @@ def _estimate(c: dict, resident: float, backend, count: int, per=None) -> Estima
     call = float(c["call"][j])
     with np.errstate(over="ignore", invalid="ignore"):
         memory = resident + call
-        work = float(np.sum(c["work"]))
+        work = float(np.sum(c["work"] if weights is None else c["work"] * weights))
     i = int(np.argmax(np.where(np.isfinite(per), per, np.inf)))
     what = (describe_memory(c, j, True, backend) if call >= resident else
             describe_memory(c, i, False, backend) + (f", {count} problems" if count > 1 else ""))
