@@ -39,7 +39,7 @@ __all__ = ["SearchOptions", "SpanResult", "SplineResult", "SplineSpec", "bench_c
            "circle_tangents", "evaluate", "solve", "spline"]
 
 
-def solve(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
+def solve(spec: SplineSpec, backend="auto", options: SearchOptions = SearchOptions(), initial=None) -> SplineResult:
     """The optimised spline of a SplineSpec (initial: start tangents, radians, one a point).
 
     search "auto" (the default): where the data inflect (the polyline turns both ways, (183)) the
@@ -185,7 +185,7 @@ def _better(direct: SplineResult, grid: SplineResult, tol: float) -> SplineResul
 
 def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, fixed=None,
            start_tangent=None, end_tangent=None, weight: float = DEFAULT_WEIGHT, name: str = "",
-           backend="numpy", initial=None, ends="free", **search_options) -> SplineResult:
+           backend="auto", initial=None, ends="free", **search_options) -> SplineResult:
     """A dLAC spline through `points`: one C- or S-shaped dLAC a span (minimum fairing energy, the
     end of Sec. 7.2), the tangents at the points found by the batched search and the G2 polish
     (docs/spline.md).  Angles in radians.
@@ -200,7 +200,8 @@ def spline(points, *, alpha: float, N=None, N_total=None, closed: bool = False, 
             first / last point (not also in `fixed`).
         weight: w of the joint term (the squared jumps of the discrete curvature, Remark 5.1).
         name: the spline's name (tables, pictures).
-        backend: a backend id (`dlac backends`) or a backend object.
+        backend: a backend id (`dlac backends`; "auto", the default: the fastest here for small
+            batches in sequence, the host's OpenCL CPU device first) or a backend object.
         initial: start tangents, one a point (default: the estimate of search option `start`).
         ends: "free" (least energy), "clamped" (start_tangent / end_tangent given) or "natural"
             (zero end curvature, alpha < 0), or a pair (start, end) of them.

@@ -161,7 +161,7 @@ class SplineResult:
         }
 
 
-def evaluate(spec: SplineSpec, tangents, backend="numpy", *, problems_solved: int = 0, levels=(),
+def evaluate(spec: SplineSpec, tangents, backend="auto", *, problems_solved: int = 0, levels=(),
              converged: bool = True, codes=None) -> SplineResult:
     """The spline at the given tangents: each span's chosen (minimum-energy) dLAC, one batch;
     codes: per span the branch (explorer.splines.spans.solve_coded's code) of its member instead,

@@ -203,7 +203,7 @@ def weights(w: float, start: float | None) -> list:
     return out + [w]
 
 
-def search(spec: SplineSpec, backend="numpy", options: SearchOptions = SearchOptions(), initial=None):
+def search(spec: SplineSpec, backend="auto", options: SearchOptions = SearchOptions(), initial=None):
     """The search; returns (tangents, levels, problems solved, converged, why it stopped).
 
     With a large weight w the joint term makes J a narrow valley whose basin a coarse first
