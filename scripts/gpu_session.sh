@@ -9,7 +9,8 @@
 #   BASE           an earlier tree (a folder) whose bench runs too (BASE_ARGS: its options)
 #   SKIP           words among: tests bench base render ncu ptx transfer
 #   BACKENDS       the bench's backends (default: the phase's one)
-# On a bare host the first phase installs .device/whl into /tmp/site, unpacks .device/gl and
+# On a bare host the first phase installs .device/whl into /tmp/site, unpacks .device/gl (and
+# PoCL, .device/pocl from scripts/pack_pocl.sh, where carried) and
 # keeps Warp's first half (.device/warpA, carried in that call) in /tmp/wp: a later call's tree
 # holds only what that call carries, so PHASE=warp (carrying .device/warpB) unpacks Warp from
 # both there.
@@ -20,6 +21,9 @@ if [ -d .device/whl ] && [ ! -d "$site/pyopencl" ]; then
   mkdir -p "$site" /tmp/wp
   python3 -m pip install -q --no-index --no-deps --no-compile --target "$site" .device/whl/*.whl
   for f in .device/gl/*.deb; do [ -e "$f" ] && dpkg -x "$f" /; done; ldconfig
+fi
+if [ -f .device/pocl/pocl.tar.xz ] && [ ! -d "$site/pocl_binary_distribution" ]; then    # scripts/pack_pocl.sh
+  mkdir -p "$site" && tar -xJf .device/pocl/pocl.tar.xz -C "$site"       # opencl:pocl:0 on the host's cores
 fi
 for f in .device/warpA/part.*; do [ -e "$f" ] && mkdir -p /tmp/wp && cp "$f" "/tmp/wp/A_$(basename "$f")"; done
 if [ ! -d "$site/warp" ] && ls /tmp/wp/A_part.* .device/warpB/part.* >/dev/null 2>&1; then
