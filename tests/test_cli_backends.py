@@ -153,7 +153,7 @@ def test_auto_for_small_batches_takes_the_hosts_opencl_cpu_device(monkeypatch):
         reg.auto_choice(batches="tiny")
 
 
-def test_the_spline_paths_ask_auto_for_small_batches(monkeypatch, capsys):
+def test_the_spline_paths_ask_auto_for_small_batches(monkeypatch, capsys, tmp_path):
     """`dlac spline --backend auto`, explorer.splines.solve("auto") and the viewer's race use the
     small-batch choice (here faked as numpy beside a GPU-first large choice that would fail)."""
     import kernels.registry as reg
@@ -168,7 +168,9 @@ def test_the_spline_paths_ask_auto_for_small_batches(monkeypatch, capsys):
     monkeypatch.setattr(reg, "auto_choice", choice)
     spec = splines.SplineSpec.make(np.array([[0, 0], [1, 0.5], [2, 0.2]]), alpha=-1.0, N=8)
     assert splines.solve(spec, "auto", splines.SearchOptions(search="direct")).backend == "numpy"
-    code, out, err = run(capsys, "spline", str(SCENE_DIR / "spline.toml"), "--backend", "auto", "--search", "direct")
+    scene = tmp_path / "row.toml"
+    scene.write_text('title = "a row"\n[[spline]]\npoints = [[0, 0], [1, 0.5], [2, 0.2]]\nalpha = -1\nN = 8\n')
+    code, out, err = run(capsys, "spline", str(scene), "--backend", "auto", "--search", "direct")
     assert code == 0 and "dlac: backend auto -> numpy" in err, err
     monkeypatch.setattr(reg, "auto_choice", real)
     import explorer.viewer.solver as vs
