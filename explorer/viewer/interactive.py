@@ -125,8 +125,8 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
     theta1 = 50 deg, alpha from -2/3, N; the map over -90..90 deg of each tangent.  A `stats`
     dict gets the map's backend ("backend") and the curve panel's ("curve_backend": on "auto" the
     fastest for one problem, FrameSolver), the map's solve seconds of each frame ("solve"), the
-    rest ("draw") and the seconds of one key back to the last alpha but one ("back": its map kept, not solved again).  Every
-    timed frame steps alpha up (a map not seen before)."""
+    rest ("draw") and the seconds of one key back to the last alpha but one ("back": its map
+    kept, not solved again).  Every timed frame steps alpha up (a map not seen before)."""
     if repeats < 1:
         raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
@@ -154,8 +154,9 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
         back = time.perf_counter() - t
         if stats is not None:
             solve = np.asarray(solves)
-            stats.update(backend=state.map_backend, curve_backend=state.backend, solve=solve, draw=out - solve, size=tuple(size),
-                         cells=int(state.design.count.size) if state.design is not None else 0, back=back)
+            stats.update(backend=state.map_backend, curve_backend=state.backend, solve=solve, draw=out - solve,
+                         size=tuple(size), cells=int(state.design.count.size) if state.design is not None else 0,
+                         back=back)
         return out
     finally:
         painter.release()
