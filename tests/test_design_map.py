@@ -377,9 +377,14 @@ def test_the_grids_estimate_by_cost_classes_is_the_whole_batchs(alpha, N, ends):
     from explorer.pipeline.limits import estimate_batch
     from kernels import get_backend
     ax = np.linspace(-90, 90, 41)
-    pb = grid_problems(ax, ax, alpha, N, *ends)
     design._kept.clear()
-    fresh = grid_problems(ax, ax, alpha, N, *ends)
+    grid_problems(ax, ax, alpha + 0.25, N, *ends)                  # the grid kept at another alpha
+    base = design._grid(ax, ax, N, *ends).problems
+    pb = grid_problems(ax, ax, alpha, N, *ends)                    # ... and taken at this one
+    assert pb.theta1 is base.theta1 and pb.frames() is base.frames() and len(design._kept) == 1
+    design._kept.clear()
+    fresh = grid_problems(ax, ax, alpha, N, *ends)                 # built afresh
+    assert fresh.theta1 is not base.theta1
     for k in ("x0", "y0", "theta0", "x1", "y1", "theta1", "alpha", "N", "a", "p"):
         assert np.array_equal(getattr(pb, k), getattr(fresh, k)), k
     for k in ("theta0", "theta1", "ell", "is_s", "mirror", "straight", "chord_angle"):
