@@ -31,7 +31,8 @@ def add_arguments(p):
     p.add_argument("--export", metavar="OUT.json|OUT.csv", help="write the splines as JSON or CSV polylines")
     p.add_argument("--render", metavar="OUT.png", help="draw the splines and their curvature (offscreen GL)")
     p.add_argument("--size", default="1600x1000", metavar="WxH", help="--render image size (default 1600x1000)")
-    p.add_argument("--backend", default="auto", help="kernel backend (see `dlac backends`; default auto)")
+    p.add_argument("--backend", default="auto", help="kernel backend (see `dlac backends`; default auto: for the "
+                   "search's small batches the host's OpenCL CPU device first)")
     p.add_argument("--M", type=int, default=None, metavar="M", help="DP candidates per point of the first level (64)")
     p.add_argument("--samples", type=int, default=None, metavar="S",
                    help="solved candidates per point and level (7); 0: every DP candidate solved")
