@@ -25,7 +25,7 @@ def run(args):
         return 0
     w = max(len(b.name) for b in infos)
     d = max(len(b.device_name) for b in infos)
-    print(f"  {'backend':<{w}}  {'device':<{d}}  kind  float64")
+    print(f"   {'backend':<{w}}  {'device':<{d}}  kind  float64")
     for b in infos:
         mark = ("*" if b.name == auto else " ") + ("+" if b.name == small else " ")
         print(f"{mark} {b.name:<{w}}  {b.device_name:<{d}}  {b.kind:<4}  {'yes' if b.fp64 else 'no'}")
