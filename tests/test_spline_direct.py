@@ -250,6 +250,7 @@ def test_the_default_reaches_the_grids_energy_on_random_rows(seed, k, ends):
     if ends == "free":                          # (183): the direct solve's starts bounded by the grid's J
         assert a.problems_solved < d.problems_solved + g.problems_solved
     assert "auto: the grid search + polish taken, J = " in a.stop_reason, a.stop_reason
+    assert a.route == "grid" and d.route == "direct"
 
 
 def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid_on_plain_rows():
@@ -262,6 +263,7 @@ def test_the_default_keeps_the_direct_state_where_it_is_lower_and_skips_the_grid
     assert np.array_equal(a.tangents, d.tangents) and a.energy == d.energy
     assert a.problems_solved > d.problems_solved
     assert "auto: the direct G2 state taken, J = 48.4349 (the grid search + polish: J = 124.056)" in a.stop_reason
+    assert a.route == d.route == "direct"
     spec = scene("spiral-like row")
     a, d = solve(spec, be), solve(spec, be, SearchOptions(search="direct"))
     assert np.array_equal(a.tangents, d.tangents) and a.problems_solved == d.problems_solved

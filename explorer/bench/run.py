@@ -605,10 +605,9 @@ def spline_rows(bench, objs, rates: dict, log) -> list[dict]:
                        energy=result.energy, max_jump=float(max(abs(j) for j in result.joint_curvature_jumps)),
                        max_relative_jump=result.max_relative_jump())
             if search == "direct":
-                row.update(fallback="direct G2 not converged" in (result.stop_reason or ""))
+                row.update(fallback=result.route == "grid")
             if search == "auto":
-                row.update(taken="grid" if "auto: the grid search + polish taken" in (result.stop_reason or "")
-                           else "direct")
+                row.update(taken=result.route)
         log(f"spline {be.name} {be.float_type} {search}{'' if g2 else ' (no G2)'}: " + (row.get("skipped") or f"{row['ms_per_spline']:.4g} ms/spline, "
                                                                          f"{row['problems_solved']} problems"))
         rows.append(row)

@@ -60,9 +60,12 @@ def solve(spec: SplineSpec, backend="auto", options: SearchOptions = SearchOptio
         if failed is not None:                      # ... which found no feasible chain already
             raise failed
         if rival is None:
-            return _grid(spec, be, replace(options, search="grid"), initial, solved,
-                         "direct G2 not converged, the grid search instead: ")
+            res = _grid(spec, be, replace(options, search="grid"), initial, solved,
+                        "direct G2 not converged, the grid search instead: ")
+            res.route = "grid"
+            return res
         rival.problems_solved += solved
+        rival.route = "grid"
         if bound < math.inf:
             rival.stop_reason += (f"; auto: the grid search + polish taken, J = {rival.energy:.6g} (the direct G2 "
                                   f"solve: no start converged, those far above this J stopped (183))")
@@ -71,6 +74,7 @@ def solve(spec: SplineSpec, backend="auto", options: SearchOptions = SearchOptio
         return rival
     if auto and rival is None and failed is None and _inflects(res):   # data that do not inflect, a spline that does
         rival, failed = _rival(spec, be, options, initial)
+    res.route = "direct"
     if rival is not None:
         res = _better(res, rival, tol)
     if failed is not None:
@@ -177,6 +181,7 @@ def _better(direct: SplineResult, grid: SplineResult, tol: float) -> SplineResul
     take = grid if (g2 and grid.energy < direct.energy) else direct
     other = direct if take is grid else grid
     take.problems_solved = direct.problems_solved + grid.problems_solved
+    take.route = "grid" if take is grid else "direct"
     mine, theirs = ("the grid search + polish", "the direct G2 state")[::1 if take is grid else -1]
     take.stop_reason = (f"{take.stop_reason}; auto: {mine} taken, J = {take.energy:.6g} "
                         f"({theirs}: J = {other.energy:.6g}{'' if g2 else ', not G2'})")

@@ -72,6 +72,7 @@ class SplineResult:
     stop_reason: str = ""
     inflection_term: float = 0.0    # w sum (L 2 ci)^2 over the S spans (spec.inflection)
     g2_residual: float | None = None    # |F| of the G2 polish (explorer.splines.g2), None: not run
+    route: str = ""                 # search auto / direct: whose state this is, "direct" or "grid" (+ polish)
     _batch: object = None
     _families: list | None = None
     _two_sided: dict = field(default_factory=dict)      # span -> its two-sided Solution (the G2 polish's)
