@@ -124,9 +124,14 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     delta = np.asarray(delta, float)
     if delta.size == 0:
         return delta.copy(), delta.copy(), delta.copy()
-    d = delta.reshape(len(n), -1)
-    n_, N_ = np.asarray(n)[:, None], np.asarray(N)[:, None]
-    ti, ka, p_ = (np.asarray(v, float)[:, None] for v in (theta_i, kappa, p))
+    # The rows in order of descending N: term k is added to the first rows (those with N >= k)
+    # alone, a slice, where the other rows' padding terms (k > N, sin = cos = 0) would add +0.0
+    # to them, which changes no bit of a sum that starts at +0.0; a batch of mixed N costs the
+    # sum of its N, not its max N times its rows.
+    order = np.argsort(-np.asarray(N, np.int64), kind="stable")
+    n_, N_ = np.asarray(n)[order][:, None], np.asarray(N)[order][:, None]
+    d = delta.reshape(len(n), -1)[order]
+    ti, ka, p_ = (np.asarray(v, float)[order][:, None] for v in (theta_i, kappa, p))
     J_ = np.maximum(n_, N_ - n_)
     log_rho = _log_rho(d, p_, J_)
     f = np.zeros_like(d)
@@ -135,21 +140,24 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     big = np.abs(p_) > P_BIG
     big = big if big.any() else None
     s2 = None if big is None else np.zeros_like(d)
+    live = np.searchsorted(-N_[:, 0], -np.arange(int(np.max(N)) + 1), side="right")     # the rows with N >= k
     for k in range(int(np.max(N)) + 1):
-        j = _term_index(k, n_)
-        active = k <= N_
-        w = np.exp(_s_log_w(j, d, p_, J_, log_rho, big))      # ((j + delta)/rho)^p
-        s = np.where(active, np.sin(ti + j * ka), 0.0)
-        c = np.where(active, np.cos(ti + j * ka), 0.0)
-        f += w * s
-        g += w * c
-        dfdt += (p_ * d / (j + d)) * w * s
+        r = slice(0, int(live[k]))
+        j = _term_index(k, n_[r])
+        dr, pr, Jr = d[r], p_[r], J_[r]
+        w = np.exp(_s_log_w(j, dr, pr, Jr, log_rho[r], None if big is None else big[r]))   # ((j + delta)/rho)^p
+        s = np.sin(ti[r] + j * ka[r])
+        f[r] += w * s
+        g[r] += w * np.cos(ti[r] + j * ka[r])
+        dfdt[r] += (pr * dr / (j + dr)) * w * s
         if s2 is not None:
-            jc = np.minimum(j, J_)
-            s2 += np.where(p_ < 0, -jc / (jc + d), d * (J_ - jc) / ((jc + d) * (J_ + d))) * w * s
+            jc = np.minimum(j, Jr)
+            s2[r] += np.where(pr < 0, -jc / (jc + dr), dr * (Jr - jc) / ((jc + dr) * (Jr + dr))) * w * s
     if s2 is not None:
         dfdt = np.where(big, p_ * s2, dfdt)
-    return f.reshape(delta.shape), g.reshape(delta.shape), dfdt.reshape(delta.shape)
+    back = np.empty_like(order)
+    back[order] = np.arange(len(order))
+    return tuple(v[back].reshape(delta.shape) for v in (f, g, dfdt))
 
 
 def s_energy(delta, n, N):
@@ -576,8 +584,7 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     a, b = lo.ravel().copy(), hi.ravel().copy()
     valid = np.isfinite(a) & np.isfinite(b)
     a, b = np.where(valid, a, 0.0), np.where(valid, b, 0.0)
-    fa, _, _ = s_residual(np.exp(a), *args)
-    fb, _, _ = s_residual(np.exp(b), *args)
+    fa, fb = _residual_on(valid, a, args)[0], _residual_on(valid, b, args)[0]
     side = np.zeros(len(a), np.int8)                  # which end moved last (Illinois)
     x = 0.5 * (a + b)
     dx = np.abs(b - a)                                # the last step and the one before it
@@ -588,7 +595,7 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
     for _ in range(REFINE_MAXITER):
         if done.all():
             break
-        f, _, dfdt = s_residual(np.exp(x), *args)
+        f, dfdt = _residual_on(~done, x, args)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             conv = big & ~done & (np.abs(f / dfdt) < REFINE_TOL * np.maximum(1.0, np.abs(x)))
         same = (np.sign(f) == np.sign(fa)) & ~done
@@ -605,6 +612,17 @@ def s_refine_roots(n, N, theta_i, kappa, p, lo, hi):
         x = np.where(done, x, xn)
         done |= (f == 0) | conv | (step < REFINE_TOL * np.maximum(1.0, np.abs(x))) | (np.abs(b - a) < REFINE_TOL)
     return np.where(valid, np.exp(x), np.nan).reshape(C, R)
+
+
+def _residual_on(lanes, t, args):
+    """(f, dfdt) of s_residual at delta = exp(t) on the lanes (a mask) alone, 0 and 1 on the
+    others (whose values the iteration does not read: done, or without a bracket).  A lane's
+    values do not depend on the lanes beside it, so they are those of the whole call."""
+    f, dfdt = np.zeros(len(t)), np.ones(len(t))
+    on = np.flatnonzero(lanes)
+    if len(on):
+        f[on], _, dfdt[on] = s_residual(np.exp(t[on]), *(v[on] for v in args))
+    return f, dfdt
 
 
 def _newton_falsi_bisect(x, f, df, a, b, fa, fb, limit):
