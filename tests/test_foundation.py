@@ -219,3 +219,36 @@ def test_c_evaluate_matches_per_curve_sums():
         assert e_dir[i] == pytest.approx(forms.energy_direct_from_q(qi, a[keep][i])[0], rel=1e-12)
         assert e_dir[i] == pytest.approx(energy[i], rel=1e-9)
         assert res[i] == pytest.approx(np.max(np.abs(forms.riccati_residual_from_q(qi, a[keep][i])), initial=0), abs=1e-12)
+
+
+def test_s_residual_and_refine_rows_do_not_depend_on_their_batch():
+    """The reference's (80) sums on a batch of mixed N (term k on the rows with N >= k alone)
+    and its root refinement (the lanes not yet converged alone) give each row the bits it gets
+    alone: the straightforward sum over every k <= N of that one row."""
+    rng = np.random.default_rng(7)
+    C = 40
+    N = rng.choice([3, 8, 24, 61, 120], C)
+    n = np.array([rng.integers(0, k + 1) for k in N])
+    kappa = rng.uniform(0.01, 0.2, C)
+    theta_i = -rng.uniform(0.0, 1.5, C)
+    p = rng.choice([-3.0, -0.7, 0.5, 2.0, 40.0, -50.0], C)
+    delta = np.exp(rng.uniform(-4, 4, (C, 3)))
+    f, g, df = ref.s_residual(delta, n, N, theta_i, kappa, p)
+    for i in range(C):
+        fi, gi, dfi = ref.s_residual(delta[i:i + 1], n[i:i + 1], N[i:i + 1], theta_i[i:i + 1], kappa[i:i + 1],
+                                     p[i:i + 1])
+        assert np.array_equal(fi[0], f[i]) and np.array_equal(gi[0], g[i]) and np.array_equal(dfi[0], df[i])
+        if abs(p[i]) <= ref.P_BIG:                       # the plain sum of (80) and (79), scaled by rho^-p
+            j = np.abs(np.arange(N[i] + 1) - n[i])[:, None]
+            rho = delta[i] if p[i] < 0 else 1.0 + delta[i]
+            w = ((j + delta[i]) / rho) ** p[i]
+            phi = theta_i[i] + j * kappa[i]
+            np.testing.assert_allclose(f[i], np.sum(w * np.sin(phi), axis=0), rtol=1e-9, atol=1e-12 * float(np.max(np.sum(w, 0))))
+            np.testing.assert_allclose(g[i], np.sum(w * np.cos(phi), axis=0), rtol=1e-9, atol=1e-12 * float(np.max(np.sum(w, 0))))
+    lo, hi = np.log(delta[:, :2]) - 0.5, np.log(delta[:, :2]) + 0.5
+    lo[::3, 1] = np.nan                                  # lanes without a bracket
+    r = ref.s_refine_roots(n, N, theta_i, kappa, p, lo, hi)
+    for i in range(0, C, 10):
+        ri = ref.s_refine_roots(n[i:i + 1], N[i:i + 1], theta_i[i:i + 1], kappa[i:i + 1], p[i:i + 1],
+                                lo[i:i + 1], hi[i:i + 1])
+        assert np.array_equal(ri[0], r[i], equal_nan=True)
