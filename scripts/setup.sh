@@ -27,7 +27,14 @@ if [ "$(cat .venv/.dlac-installed 2>/dev/null)" != "$stamp" ]; then
   # the upgrade is 6 s of a fresh clone's set-up
   .venv/bin/python -c 'import sys, pip; sys.exit(tuple(map(int, pip.__version__.split(".")[:2])) < (21, 3))' \
     || .venv/bin/python -m pip install -q --upgrade pip
-  .venv/bin/python -m pip install -q -e ".[test]"
+  # uv (PyPI) installs the same versions as pip in a third of the time (parallel downloads and
+  # unpacking, the bytecode compiled on every core: 23 s against 60 s on a fresh clone of 2 cores);
+  # pip where uv cannot be had or fails
+  if .venv/bin/python -m pip install -q uv 2>/dev/null \
+     && .venv/bin/uv pip install -q --python .venv/bin/python --compile-bytecode -e ".[test]"; then :
+  else
+    .venv/bin/python -m pip install -q -e ".[test]"
+  fi
   echo "$stamp" > .venv/.dlac-installed
 fi
 # the project's bytecode, once: with PYTHONDONTWRITEBYTECODE set (as in some CI and tool environments) every
