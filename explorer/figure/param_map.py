@@ -84,20 +84,20 @@ def s_map(family, highlight: int | None = None, rows: int = ROWS) -> MapData:
     deltas = [s.delta for s in family.solutions] + [r.delta for r in family.rejected if r.delta]
     lo, hi = _delta_range(deltas)
     t = np.linspace(lo, hi, rows)
+    computable = (kappa > 0) & (st != STATUS["n_equals_N_over_2"])
+    keep = _crop(computable, 2, 10)                      # the rows drawn: (80) summed on them alone
+    n, kappa, theta_i, st, computable = n[keep], kappa[keep], theta_i[keep], st[keep], computable[keep]
     delta = np.broadcast_to(10.0 ** t, (len(n), rows)).copy()
     with np.errstate(all="ignore"):
         f, g, _ = ref.s_residual(delta, n, np.full(len(n), N), theta_i, kappa, np.full(len(n), p))
         E = forms.s_energy(delta, n[:, None], N)
     names = np.array(ref.STATUS_NAMES, dtype=object)[st]
     status = np.broadcast_to(names[:, None], (len(n), rows)).astype(object)
-    computable = (kappa > 0) & (st != STATUS["n_equals_N_over_2"])
     status = np.where((status == "ok") & ~(g > 0), "z_nonpositive", status)
     value = np.where(computable[:, None] & np.isfinite(f), _excess(E, N), np.nan)
     chosen = family.solutions[highlight] if highlight is not None else family.chosen
     roots = [(s.n, math.log10(s.delta), s.status, s is chosen) for s in family.solutions]
     roots += [(r.n, math.log10(r.delta), r.status, False) for r in family.rejected if r.delta]
-    keep = _crop(computable, 2, 10)
-    n, f, value, status = n[keep], f[keep], value[keep], status[keep]
     return MapData(n.astype(float), t, f > 0, value, status, roots, "inflection edge n",
                    "\u03b4", "(n, \u03b4): sign of (80), energy (89)", "(80)",
                    band=family.n_range)
