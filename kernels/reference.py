@@ -62,6 +62,16 @@ def row_sum(x, axis=-1, keepdims=False):
     return last if keepdims else np.squeeze(last, axis=axis)
 
 
+def row_power(x, e):
+    """x ** e with x (B, K) and e (B, 1) (an exponent a row): the exponent spelled out to x's
+    shape, so that a batch of one row takes numpy's general power loop as a batch of many does.
+    With a broadcast exponent a one-row batch's loop sees a scalar exponent, and numpy then takes
+    sqrt, a square or a reciprocal for the exponents 0.5, 2 and -1 (1 ulp from pow): a row's bits
+    would depend on its batch's size."""
+    x = np.asarray(x, float)
+    return np.power(x, np.broadcast_to(np.asarray(e, float), x.shape).copy())
+
+
 # --------------------------------------------------------------------------------------------
 # S-shaped: candidates and constraints
 # --------------------------------------------------------------------------------------------
@@ -140,8 +150,10 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     big = np.abs(p_) > P_BIG
     big = big if big.any() else None
     s2 = None if big is None else np.zeros_like(d)
+    if d.size * (int(np.max(N)) + 1) <= SMALL_SUMS:
+        f, g, dfdt, s2 = _s_sums_at_once(d, n_, N_, ti, ka, p_, J_, log_rho, big)
     live = np.searchsorted(-N_[:, 0], -np.arange(int(np.max(N)) + 1), side="right")     # the rows with N >= k
-    for k in range(int(np.max(N)) + 1):
+    for k in range(int(np.max(N)) + 1 if d.size * (int(np.max(N)) + 1) > SMALL_SUMS else 0):
         r = slice(0, int(live[k]))
         j = _term_index(k, n_[r])
         dr, pr, Jr = d[r], p_[r], J_[r]
@@ -158,6 +170,33 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     back = np.empty_like(order)
     back[order] = np.arange(len(order))
     return tuple(v[back].reshape(delta.shape) for v in (f, g, dfdt))
+
+
+SMALL_SUMS = 0       # s_residual's terms (lanes x terms) summed in one pass at most
+
+
+def _s_sums_at_once(d, n_, N_, ti, ka, p_, J_, log_rho, big):
+    """s_residual's sums (f, g, dfdt, s2) with every term in one array (lanes, M, k), for few
+    lanes (a root refinement's last iterations: the loop over k would cost a dozen numpy calls a
+    term): the same operations on each term as the loop, the terms beyond a row's N set to +0.0,
+    the sums taken in k's order (np.add.accumulate), + 0.0 (the loop's start): the same bits."""
+    k = np.arange(int(np.max(N_)) + 1)[None, None, :]
+    act = k <= N_[:, :, None]
+    j = np.where(act, np.abs(k - n_[:, :, None]), 0)              # (a term past N: a finite stand-in)
+    dd, pp, JJ = d[:, :, None], p_[:, :, None], J_[:, :, None]
+    w = np.exp(_s_log_w(j, dd, pp, JJ, log_rho[:, :, None], None if big is None else big[:, :, None]))
+    phi = ti[:, :, None] + j * ka[:, :, None]
+    s = np.where(act, np.sin(phi), 0.0)
+    c = np.where(act, np.cos(phi), 0.0)
+    total = lambda t: np.add.accumulate(t, axis=2)[:, :, -1] + 0.0  # noqa: E731
+    ws = w * s
+    f, g = total(ws), total(w * c)
+    dfdt = total((pp * dd / (j + dd)) * w * s)
+    s2 = None
+    if big is not None:
+        jc = np.minimum(j, JJ)
+        s2 = total(np.where(pp < 0, -jc / (jc + dd), dd * (JJ - jc) / ((jc + dd) * (JJ + dd))) * w * s)
+    return f, g, dfdt, s2
 
 
 def s_energy(delta, n, N):
@@ -201,14 +240,14 @@ def s_tail_bounds(n, N, theta_i, kappa, p):
     t_lo = np.empty(C)
     neg = p < 0
     # p < 0: scaled f -> sin(theta_I); |f - L| <= delta^|p| * sum_{j>0} j^-|p|
-    H = row_sum(np.where(nz, jn ** -pa, 0.0), axis=1)
+    H = row_sum(np.where(nz, row_power(jn, -pa), 0.0), axis=1)
     L0 = np.abs(np.sin(theta_i))
     with np.errstate(divide="ignore", over="ignore"):           # |p| subnormal: inf, not certified
         t_a = (np.log(L0 / (2.0 * H))) / np.abs(p)
     # theta_I == 0 or p > 0: unscaled f -> f(0+) = sum_{j>0} j^p sin(phi_j);
     # |f(delta) - f(0+)| <= delta^p |sin theta_I| [p > 0] + delta * |p| * sum_j max(j, j+1)^(p-1)
-    F0 = np.abs(row_sum(np.where(nz, jn ** p[:, None] * sin_phi, 0.0), axis=1))
-    P1 = np.abs(p) * row_sum(np.where(nz, np.maximum(jn ** (p[:, None] - 1), (jn + 1) ** (p[:, None] - 1)), 0.0), axis=1)
+    F0 = np.abs(row_sum(np.where(nz, row_power(jn, p[:, None]) * sin_phi, 0.0), axis=1))
+    P1 = np.abs(p) * row_sum(np.where(nz, np.maximum(row_power(jn, p[:, None] - 1), row_power(jn + 1, p[:, None] - 1)), 0.0), axis=1)
     with np.errstate(divide="ignore", over="ignore"):
         t_b = np.minimum(0.0, np.log(F0 / (4.0 * P1)))
         t_c = np.where(neg, 0.0, np.log(F0 / 4.0) / np.where(neg, 1.0, p))  # delta^p <= F0/4
@@ -1289,7 +1328,7 @@ def c_evaluate(s, ell, N, theta0, kappa, a):
         status[~finite] = STATUS["non_finite"]
         status[~(q0 > 0)] = STATUS["q0_nonpositive"]
         # (87) with lambda from (92), and (53) at k = 1..N-1, on padded rows (as energy_direct_from_q)
-        Q = np.where(valid, q, 1.0) ** a[:, None]
+        Q = row_power(np.where(valid, q, 1.0), a[:, None])
         u_a = Q[:, 1:] / Q[:, :-1]
         rows = np.arange(B)
         Q0, QN = Q[:, 0], Q[rows, N]

@@ -221,10 +221,34 @@ def test_c_evaluate_matches_per_curve_sums():
         assert res[i] == pytest.approx(np.max(np.abs(forms.riccati_residual_from_q(qi, a[keep][i])), initial=0), abs=1e-12)
 
 
-def test_s_residual_and_refine_rows_do_not_depend_on_their_batch():
+def _mixed_s_batch(rng, C=40):
+    N = rng.choice([3, 8, 24, 61, 120], C)
+    n = np.array([rng.integers(0, k + 1) for k in N])
+    kappa = rng.uniform(0.01, 0.2, C)
+    theta_i = -rng.uniform(0.0, 1.5, C)
+    p = rng.choice([-3.0, -0.7, 0.5, 2.0, 40.0, -50.0], C)
+    delta = np.exp(rng.uniform(-4, 4, (C, 3)))
+    return delta, n, N, theta_i, kappa, p
+
+
+def test_s_residual_sums_at_once_and_term_by_term_give_the_same_bits(monkeypatch):
+    """(80)'s sums over every term in one array (few lanes) and term by term over the rows with
+    N >= k (many lanes) are the same operations in the same order: the same bits."""
+    args = _mixed_s_batch(np.random.default_rng(11), C=60)
+    monkeypatch.setattr(ref, "SMALL_SUMS", 1 << 40)
+    at_once = ref.s_residual(*args)
+    monkeypatch.setattr(ref, "SMALL_SUMS", 0)
+    by_term = ref.s_residual(*args)
+    for a, b in zip(at_once, by_term):
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+@pytest.mark.parametrize("small_sums", [0, 1 << 40], ids=["term-by-term", "at-once"])
+def test_s_residual_and_refine_rows_do_not_depend_on_their_batch(monkeypatch, small_sums):
     """The reference's (80) sums on a batch of mixed N (term k on the rows with N >= k alone)
     and its root refinement (the lanes not yet converged alone) give each row the bits it gets
     alone: the straightforward sum over every k <= N of that one row."""
+    monkeypatch.setattr(ref, "SMALL_SUMS", small_sums)
     rng = np.random.default_rng(7)
     C = 40
     N = rng.choice([3, 8, 24, 61, 120], C)
