@@ -37,7 +37,8 @@ import importlib
 
 _LAZY = {"BackendError": "errors", "STATUS": "status", "STATUS_NAMES": "status",
          **{name: "registry" for name in ("AUTO_ORDER", "AUTO_SMALL_ORDER", "FLOAT32_TOLERANCE", "BackendInfo",
-                                          "NumpyBackend", "auto_choice", "available_backends", "backend_infos", "get_backend")}}
+                                          "NumpyBackend", "auto_choice", "available_backends", "backend_infos", "backend_problem",
+                                          "get_backend")}}
 
 __all__ = sorted(_LAZY)
 

@@ -116,6 +116,20 @@ def backend_infos() -> list[BackendInfo]:
             + _warp_infos() + _opencl_infos())
 
 
+def backend_problem(name: str) -> str | None:
+    """Why a listed backend cannot run here, or None: for an OpenCL device, the first error line
+    of a trivial build where its compiler builds nothing (kernels/opencl/backend.py
+    compiler_problem); the others (numpy, Warp) None.  This builds on the device (a PoCL build
+    costs 0.05-1 s), so `dlac backends` and the test suite ask it, `auto` does not."""
+    if not name.startswith("opencl:"):
+        return None
+    from .opencl.backend import compiler_problem
+    device = dict(_devices("opencl")).get(name)
+    if device is None:
+        raise _unknown(name)
+    return compiler_problem(device)
+
+
 def available_backends() -> list[str]:
     return [b.name for b in backend_infos()]
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from kernels import available_backends, get_backend
+from kernels import available_backends, backend_problem, get_backend
 
 pytest_plugins = ["explorer.regress.pytest_plugin", "pytester"]
 collect_ignore = ["data"]                  # scenes of the plugin's own tests, not tests of this suite
@@ -21,15 +21,23 @@ GOLDEN = Path(__file__).resolve().parent / "golden"
 FAILURES = Path(__file__).resolve().parent / "_failures"
 
 
-def _backend_names() -> list[str]:
+def _backend_names() -> tuple[list[str], dict[str, str]]:
+    """(the backends the suite runs on, {a listed backend that cannot build a program here: why}):
+    a device whose OpenCL compiler fails a trivial build (a PyPI PoCL whose LLVM does not know this
+    CPU) is left out, named in the report's header, and tested for its one-line error instead."""
     names = available_backends()
     wanted = os.environ.get("DLAC_TEST_BACKENDS")
     if wanted:
         names = [n for n in names if n in {w.strip() for w in wanted.split(",")}]
-    return names
+    broken = {n: p for n in names if (p := backend_problem(n)) is not None}
+    return [n for n in names if n not in broken], broken
 
 
-BACKENDS = _backend_names()
+BACKENDS, BROKEN_BACKENDS = _backend_names()
+
+
+def pytest_report_header(config):
+    return [f"dlac: {n} left out: its device builds no program here ({p})" for n, p in BROKEN_BACKENDS.items()]
 DEVICE_BACKENDS = [n for n in BACKENDS if n != "numpy"]
 
 

@@ -1,5 +1,5 @@
 """Helpers shared by several test modules: a `dlac` process killed after its n-th durable part,
-and the distance of two polylines at their vertices."""
+the distance of two polylines at their vertices, and the backends whose devices build programs."""
 from __future__ import annotations
 
 import os
@@ -7,6 +7,13 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+
+def usable_backends() -> list[str]:
+    """The backends listed here whose devices build programs (kernels.backend_problem: an OpenCL
+    device whose compiler fails a trivial build is listed but runs nothing)."""
+    from kernels import available_backends, backend_problem
+    return [n for n in available_backends() if backend_problem(n) is None]
 
 
 def killed_after_parts(n: int) -> list[str]:

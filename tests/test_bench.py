@@ -4,16 +4,20 @@ from __future__ import annotations
 import json
 
 from explorer.cli import main
-from kernels import available_backends
+from kernels import available_backends, backend_problem
 
 
 def test_bench_quick_json(capsys):
     assert main(["bench", "--quick", "--json", "--quiet"]) == 0
     res = json.loads(capsys.readouterr().out)
-    names = {b["name"] for b in res["backends"]}
-    assert names == set(available_backends())
-    for b in res["backends"]:
-        assert b["float_type"] == "float64" and b["device"] and b["compile_s"] >= 0
+    assert {b["name"] for b in res["backends"]} == set(available_backends())
+    broken = {n for n in available_backends() if backend_problem(n) is not None}
+    for b in res["backends"]:                # a device that builds no program: an entry with the reason
+        if b["name"] in broken:
+            assert "builds no program here" in b["error"] and "device" not in b
+        else:
+            assert b["float_type"] == "float64" and b["device"] and b["compile_s"] >= 0
+    names = set(available_backends()) - broken
     for key, metric in (("throughput", "seg_per_s"), ("s_solve", "us_per_problem"), ("s_family", "us_per_problem"),
                         ("c_solve", "us_per_curve")):
         rows = res[key]

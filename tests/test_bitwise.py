@@ -22,7 +22,7 @@ import pytest
 from explorer.io.parquet import write_sweep
 from explorer.io.scene import load_scene
 from explorer.pipeline.limits import Limits
-from kernels import get_backend
+from kernels import backend_problem, get_backend
 from kernels.errors import BackendError
 from support import killed_after_parts
 
@@ -44,9 +44,12 @@ SMALL = {"numpy": ((4, 6), ((1 << 25, None), (10_000, None), (2_000, 37)))}
 
 def _backend(name):
     try:
-        return get_backend(name)
+        be = get_backend(name)
     except BackendError as e:
         pytest.skip(f"{name} not available: {e}")
+    if (problem := backend_problem(name)) is not None:
+        pytest.skip(f"{name}: its device builds no program here ({problem})")
+    return be
 
 
 def _columns(table: pa.Table) -> dict:

@@ -112,11 +112,11 @@ def test_solve_render_prints_the_png_path_and_writes_it(tmp_path):
 def test_normal_runs_leave_stderr_empty(tmp_path):
     """figure10 solved every n (it once warned from numpy on roots with z <= 0), the S family on
     each backend (OpenCL's build log once came as pyopencl's CompilerWarning)."""
-    from kernels import available_backends
+    from support import usable_backends
     r = dlac("solve", "--scene", "figure10", "--all-n", prelude="import warnings; warnings.simplefilter('error')")
     assert r.returncode == 0 and r.stderr == "", r.stderr
     one_each = {}                                            # one backend of each framework
-    for name in available_backends():
+    for name in usable_backends():
         one_each.setdefault(name.split(":")[0], name)
     for name in one_each.values():
         r = dlac("solve", "--scene", "figure11", "--backend", name, "--json")

@@ -15,6 +15,7 @@ from kernels import reference as ref
 from kernels.reference import STATUS
 
 from problems import close_with_nans, random_problems
+from support import usable_backends
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +79,7 @@ def test_c_cells_kernel_matches_its_reference(backend, rows):
 def _device_paths():
     """(id, make): the GPU paths of the device backends installed here, on their CPU drivers."""
     out = []
-    names = [b for b in available_backends() if b.startswith("opencl:pocl")][:1]
+    names = [b for b in usable_backends() if b.startswith("opencl:pocl")][:1]
     if names:
         def cl(name=names[0]):
             from kernels.opencl.backend import OpenCLBackend, opencl_devices
@@ -168,7 +169,9 @@ def test_s_cells_of_rows_kernel_matches_its_reference(backend, s_rows):
 
 def test_warp_s_family_cells_on_the_device_is_the_composed_summary(s_rows):
     """Warp's s_family_cells with cells_on_device (CUDA's path, run on warp:cpu): s_solve, the
-    kernel s_cells_of_rows and the flagged problems' roots equal the composition's summary."""
+    kernel s_cells_of_rows and the flagged problems' roots equal the composition's summary (q0_max
+    to 8 ulp: where numpy takes its own AVX-512 exp/log, they are not the C library's that Warp's
+    CPU kernels call)."""
     if "warp:cpu" not in available_backends():
         pytest.skip("warp is not installed here")
     w = get_backend("warp:cpu")
@@ -178,6 +181,9 @@ def test_warp_s_family_cells_on_the_device_is_the_composed_summary(s_rows):
         want = w.s_family_cells(*problems[:5], origin=problems[5])
         got = dev.s_family_cells(*problems[:5], origin=problems[5])
         for name, a, b in zip(ref.SCells._fields[:8], want[:8], got[:8]):
+            if name == "q0_max":       # (78) by Warp's exp/log in the kernel, by numpy's on the host
+                np.testing.assert_allclose(b, a, rtol=8 * np.finfo(float).eps, atol=0, err_msg=name)
+                continue
             assert np.array_equal(a, b, equal_nan=True), name
         assert len(got.roots.problem) == len(want.roots.problem)
         for name, a, b in zip(ref.SFamily._fields, want.roots, got.roots):

@@ -34,7 +34,8 @@ def test_newton_reaches_the_grid_optimum(name):
     assert fast.energy <= grid.energy * (1 + 1e-6)
     d = np.angle(np.exp(1j * (fast.tangents - grid.tangents)))
     assert np.max(np.abs(d)) < 1e-4
-    assert np.max(np.abs(fast.joint_curvature_jumps)) <= np.max(np.abs(grid.joint_curvature_jumps)) * (1 + 1e-3)
+    # no larger jumps, down to the float64 floor that both G2 polishes reach (~1e-15)
+    assert np.max(np.abs(fast.joint_curvature_jumps)) <= np.max(np.abs(grid.joint_curvature_jumps)) * (1 + 1e-3) + 1e-13
     assert fast.problems_solved < grid.problems_solved
 
 

@@ -138,9 +138,9 @@ def test_devices_are_found_once_per_process(monkeypatch):
 def test_opencl_programs_are_built_when_needed(monkeypatch):
     pytest.importorskip("pyopencl")
     import kernels.opencl.backend as ob
-    devices = [(bid, d) for bid, d in ob.opencl_devices() if ob.has_fp64(d)]
+    devices = [(bid, d) for bid, d in ob.opencl_devices() if ob.has_fp64(d) and ob.compiler_problem(d) is None]
     if not devices:
-        pytest.skip("no OpenCL float64 device")
+        pytest.skip("no OpenCL float64 device that builds programs")
     bid, dev = devices[0]
     monkeypatch.setattr(ob, "_programs", {})
     be = ob.OpenCLBackend(bid, dev)
@@ -152,6 +152,54 @@ def test_opencl_programs_are_built_when_needed(monkeypatch):
     programs = ob._build(dev, False)                                 # the index is every kernel of SOURCES
     kernels = {k.function_name: f for f, prg in programs.items() for k in prg.all_kernels()}
     assert kernels == be._kernels.index
+
+
+def test_a_device_that_builds_nothing_is_one_backend_error_and_a_broken_source_its_own(monkeypatch):
+    """A build that fails on a device whose compiler also fails the trivial probe is the device's
+    (BackendError naming it and the compiler's error); where the probe builds, the source's own
+    error comes through unchanged (a kernel bug is not blamed on the driver)."""
+    cl = pytest.importorskip("pyopencl")
+    import kernels.opencl.backend as ob
+    from kernels import BackendError
+    devices = [d for _, d in ob.opencl_devices() if ob.compiler_problem(d) is None]
+    if not devices:
+        pytest.skip("no OpenCL device that builds programs")
+    dev = devices[0]
+    inc, sources = ob._program_sources()
+    monkeypatch.setattr(ob, "_programs", {})
+    monkeypatch.setattr(ob, "_program_sources", lambda: (inc, {**sources, "s_shape.cl": "__kernel void broken( {"}))
+    with pytest.raises(cl.Error):
+        ob._build_program(dev, False, "s_shape.cl")
+    monkeypatch.setitem(ob._compiler_problems, dev.int_ptr, "unknown target CPU 'generic'")
+    with pytest.raises(BackendError, match=r"builds no program here \(unknown target CPU 'generic'\); choose another"):
+        ob._build_program(dev, False, "s_shape.cl")
+
+
+def test_the_probe_reports_a_compiler_error_line():
+    import kernels.opencl.backend as ob
+    log = "Build on <Device>:\n\nerror: unknown target CPU 'generic'\nDevice failed to build the program"
+    assert ob._first_error(log) == "unknown target CPU 'generic'"
+    assert ob._first_error("clBuildProgram failed") == "clBuildProgram failed"
+    assert ob._first_error("") == "the build failed"
+
+
+def test_a_listed_device_that_builds_nothing_gets_one_line_and_exit_2(tmp_path):
+    """Every listed device whose compiler fails the probe here (e.g. a PyPI PoCL whose LLVM does
+    not know this CPU): `dlac backends` says so, a sweep on it is one line and exit 2."""
+    from kernels import available_backends, backend_problem
+    broken = [n for n in available_backends() if backend_problem(n) is not None]
+    if not broken:
+        pytest.skip("every listed device builds programs here (the path is tested above with a stand-in)")
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    listing = subprocess.run([sys.executable, "-m", "explorer", "backends"], capture_output=True, text=True, env=env)
+    assert listing.returncode == 0
+    for name in broken:
+        line = next(ln for ln in listing.stdout.splitlines() if f" {name} " in ln)
+        assert f"no: {backend_problem(name)}" in line
+        r = subprocess.run([sys.executable, "-m", "explorer", "sweep", "figure11", "--backend", name, "-o",
+                            str(tmp_path / "x.parquet")], capture_output=True, text=True, env=env)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1 and "builds no program here" in r.stderr, r.stderr
+        assert not (tmp_path / "x.parquet").exists() and list(tmp_path.iterdir()) == []
 
 
 class Terminal(io.StringIO):

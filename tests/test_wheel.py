@@ -155,8 +155,8 @@ def test_render_builtin_scene_by_name(installed):
 
 
 def test_opencl_sources_found_in_the_wheel(installed):
-    from kernels import available_backends
-    cl = [b for b in available_backends() if b.startswith("opencl")]
+    from support import usable_backends
+    cl = [b for b in usable_backends() if b.startswith("opencl")]
     if not cl:
         pytest.skip("no OpenCL device here")
     res = run([installed["bin"] / "dlac", "solve", "--scene", "figure11", "--json", "--backend", cl[0]],

@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kernels import backend_infos, get_backend
+from kernels import BackendError, backend_infos, backend_problem, get_backend
 
 from ..io.parquet import sweep_scene
 from ..io.scene import load_scene
@@ -312,6 +312,9 @@ def _start_backends(backends: list[str] | None, floats, entries: list) -> dict:
     for name, f32 in runs:
         t = time.perf_counter()
         try:
+            problem = backend_problem(name) if name in infos else None
+            if problem is not None:
+                raise BackendError(f"its device builds no program here ({problem})")
             be = get_backend(name, float32=f32)
         except Exception as e:  # noqa: BLE001 - a backend that cannot start is reported, not fatal
             entries.append(dict(name=name, float_type="float32" if f32 else "float64", error=str(e)))

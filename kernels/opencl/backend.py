@@ -166,6 +166,34 @@ def build_verbose(environ=os.environ) -> bool:
     return bool(environ.get("DLAC_DEBUG") or environ.get("DLAC_VERBOSE"))
 
 
+PROBE_SOURCE = "__kernel void dlac_probe(__global int *x) { x[0] = 1; }"
+_compiler_problems: dict = {}  # cl.Device -> None or the first error line of its trivial build
+
+
+def compiler_problem(device) -> str | None:
+    """None where the device's OpenCL compiler builds a trivial kernel (PROBE_SOURCE); else the
+    first error line of its build log, e.g. "unknown target CPU 'generic'" from a PyPI PoCL whose
+    LLVM does not know this CPU (the platform lists a device that builds no program).  Once per
+    device and process: a failing build returns in a few ms, a passing one costs a PoCL build."""
+    key = device.int_ptr
+    if key not in _compiler_problems:
+        cl = load_opencl()
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", getattr(cl, "CompilerWarning", Warning))
+                cl.Program(_context(device)[0], PROBE_SOURCE).build(options=["-w"])
+            _compiler_problems[key] = None
+        except cl.Error as e:
+            _compiler_problems[key] = _first_error(str(e))
+    return _compiler_problems[key]
+
+
+def _first_error(log: str) -> str:
+    lines = [ln.strip() for ln in log.splitlines() if ln.strip()]
+    return next((ln.split("error:", 1)[1].strip() for ln in lines if "error:" in ln),
+                lines[0] if lines else "the build failed")
+
+
 def _build_program(device, float32: bool, source: str):
     """The program of one file of SOURCES for this device and float type, built once per process
     (across processes the binary is cached: by PyOpenCL, or by the driver where PyOpenCL leaves
@@ -184,9 +212,17 @@ def _build_program(device, float32: bool, source: str):
         verbose = build_verbose()
         opts = ["-I", inc] + (["-cl-single-precision-constant"] if float32 else ["-DDLAC_FP64"]) + opencl_defines()
         opts += [] if verbose else ["-w"]
-        with warnings.catch_warnings(), building(device.name.strip()):
-            warnings.simplefilter("ignore", getattr(cl, "CompilerWarning", Warning))
-            built[source] = cl.Program(ctx, sources[source]).build(options=opts)
+        try:
+            with warnings.catch_warnings(), building(device.name.strip()):
+                warnings.simplefilter("ignore", getattr(cl, "CompilerWarning", Warning))
+                built[source] = cl.Program(ctx, sources[source]).build(options=opts)
+        except cl.Error:
+            problem = compiler_problem(device)
+            if problem is None:
+                raise                   # the driver builds programs: the failure is this source's
+            raise BackendError(f"the OpenCL device {device.name.strip()!r} ({device.platform.name.strip()}) "
+                               f"builds no program here ({problem}); choose another backend "
+                               "(dlac backends lists them)") from None
         if verbose:
             log = built[source].get_build_info(device, cl.program_build_info.LOG).strip()
             if log:
