@@ -90,6 +90,15 @@ def bitmap(s: str, size: int, bold: bool = False, rotate: int = 0) -> np.ndarray
     return np.asarray(img, np.uint8)
 
 
+def clear_string_caches() -> None:
+    """Forget the measured and drawn strings (measure, bitmap), keeping the fonts and their glyph
+    and kerning tables: what a session's first drag finds, so that a timed drag after another
+    along the same path (`dlac bench`'s rows, one backend after another) draws its labels anew
+    instead of taking the earlier drag's bitmaps."""
+    measure.cache_clear()
+    bitmap.cache_clear()
+
+
 def _coverage(f, s: str, width: int, height: int) -> np.ndarray:
     """What ImageDraw.text((PAD, PAD), s, fill=255, anchor="la") draws into a black L image of
     width x height, without its per-call set-up (it is most of a short string's time in the

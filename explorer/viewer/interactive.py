@@ -25,6 +25,7 @@ from ..figure.figure import build_figure
 from ..figure.gl import create_context
 from ..figure.raster import Target
 from ..figure.renderer import Renderer
+from ..figure.text import clear_string_caches
 from .state import ViewerState
 
 class Painter:
@@ -87,6 +88,7 @@ def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280
         raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(60), 1.0, 0.0, math.radians(15), -2 / 3, int(N), f"N = {N}")
     state = ViewerState([pb], backend)
+    clear_string_caches()                   # a drag's labels are new strings, as in a session's first drag
     own = ctx is None
     ctx = create_context() if own else ctx
     painter = Painter(ctx)
@@ -135,6 +137,7 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
     own = ctx is None
     ctx = create_context() if own else ctx
     painter = Painter(ctx)
+    clear_string_caches()                   # the labels of each alpha drawn anew (see frame_time)
     try:
         state.key("m")
         state.key("1")                                   # alpha: the active parameter
