@@ -150,10 +150,12 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     big = np.abs(p_) > P_BIG
     big = big if big.any() else None
     s2 = None if big is None else np.zeros_like(d)
-    if d.size * (int(np.max(N)) + 1) <= SMALL_SUMS:
+    terms = int(np.max(N)) + 1
+    if d.size * terms <= SMALL_SUMS:            # few lanes: every term in one array
         f, g, dfdt, s2 = _s_sums_at_once(d, n_, N_, ti, ka, p_, J_, log_rho, big)
-    live = np.searchsorted(-N_[:, 0], -np.arange(int(np.max(N)) + 1), side="right")     # the rows with N >= k
-    for k in range(int(np.max(N)) + 1 if d.size * (int(np.max(N)) + 1) > SMALL_SUMS else 0):
+        terms = 0
+    live = np.searchsorted(-N_[:, 0], -np.arange(terms), side="right")     # the rows with N >= k
+    for k in range(terms):
         r = slice(0, int(live[k]))
         j = _term_index(k, n_[r])
         dr, pr, Jr = d[r], p_[r], J_[r]
@@ -172,7 +174,7 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     return tuple(v[back].reshape(delta.shape) for v in (f, g, dfdt))
 
 
-SMALL_SUMS = 0       # s_residual's terms (lanes x terms) summed in one pass at most
+SMALL_SUMS = 1 << 16       # s_residual's terms (lanes x terms) summed in one pass at most
 
 
 def _s_sums_at_once(d, n_, N_, ti, ka, p_, J_, log_rho, big):
