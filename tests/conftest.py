@@ -34,11 +34,11 @@ def _backend_names() -> tuple[list[str], dict[str, str]]:
 
 
 BACKENDS, BROKEN_BACKENDS = _backend_names()
+DEVICE_BACKENDS = [n for n in BACKENDS if n != "numpy"]
 
 
 def pytest_report_header(config):
     return [f"dlac: {n} left out: its device builds no program here ({p})" for n, p in BROKEN_BACKENDS.items()]
-DEVICE_BACKENDS = [n for n in BACKENDS if n != "numpy"]
 
 
 @pytest.fixture(params=BACKENDS, ids=BACKENDS, scope="session")

@@ -38,5 +38,6 @@ def run(args):
     print(f" + auto for small batches in sequence: dlac spline, the viewer's one problem ({AUTO_SMALL_ORDER})")
     for name in dict.fromkeys((auto, small)):
         if problems.get(name):
-            print(f"dlac: auto takes {name}, whose device builds no program here: name a backend (--backend)")
+            print(f"dlac: auto takes {name}, whose device builds no program here: name a backend (--backend)",
+                  file=sys.stderr)
     return 0
