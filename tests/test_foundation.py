@@ -249,14 +249,8 @@ def test_s_residual_and_refine_rows_do_not_depend_on_their_batch(monkeypatch, sm
     and its root refinement (the lanes not yet converged alone) give each row the bits it gets
     alone: the straightforward sum over every k <= N of that one row."""
     monkeypatch.setattr(ref, "SMALL_SUMS", small_sums)
-    rng = np.random.default_rng(7)
     C = 40
-    N = rng.choice([3, 8, 24, 61, 120], C)
-    n = np.array([rng.integers(0, k + 1) for k in N])
-    kappa = rng.uniform(0.01, 0.2, C)
-    theta_i = -rng.uniform(0.0, 1.5, C)
-    p = rng.choice([-3.0, -0.7, 0.5, 2.0, 40.0, -50.0], C)
-    delta = np.exp(rng.uniform(-4, 4, (C, 3)))
+    delta, n, N, theta_i, kappa, p = _mixed_s_batch(np.random.default_rng(7), C)
     f, g, df = ref.s_residual(delta, n, N, theta_i, kappa, p)
     for i in range(C):
         fi, gi, dfi = ref.s_residual(delta[i:i + 1], n[i:i + 1], N[i:i + 1], theta_i[i:i + 1], kappa[i:i + 1],
