@@ -635,7 +635,7 @@ def viewer_rows(bench, objs, log) -> list[dict]:
         for N in bench.cfg.get("viewer_N", (39, 300)):
             for name in names:
                 stats: dict = {}
-                frame_time(name, N, 3, ctx=ctx)                        # warm: kernels built, caches filled
+                frame_time(name, N, 3, ctx=ctx)                        # warm: kernels built, glyph tables filled
                 times = frame_time(name, N, repeats, ctx=ctx, stats=stats)
                 solve = np.asarray(stats.get("solve", []), float)
                 draw = np.asarray(stats.get("draw", []), float)
