@@ -97,6 +97,7 @@ def clear_string_caches() -> None:
     instead of taking the earlier drag's bitmaps."""
     measure.cache_clear()
     bitmap.cache_clear()
+    _pens.cache_clear()
 
 
 def _coverage(f, s: str, width: int, height: int) -> np.ndarray:
@@ -183,12 +184,14 @@ def _kern(f, a: str, b: str) -> int:
     return round(f.getlength(a + b) * 64) - _glyph(f, a)[0] - _glyph(f, b)[0]
 
 
-def _pens(f, s: str):
+@lru_cache(maxsize=1024)
+def _pens(f, s: str) -> tuple:
     """Each glyph of the string with the pen before it in 1/64 px (the advances and pair kernings
     of the glyphs before it, as Pillow places them): (pen, (advance, patch or None)), then the
-    pen after the string as (pen, None)."""
+    pen after the string as (pen, None).  Kept for the strings of the last frames: measure and
+    bitmap of a new string both walk it."""
     glyphs, kerns = _tables(f)
-    pen, prev = 0, None
+    pen, prev, out = 0, None, []
     for ch in s:
         if prev is not None:
             pair = prev + ch
@@ -199,18 +202,16 @@ def _pens(f, s: str):
         e = glyphs.get(ch)
         if e is None:
             e = glyphs[ch] = _patch(f, ch)
-        yield pen, e
+        out.append((pen, e))
         pen += e[0]
         prev = ch
-    yield pen, None
+    out.append((pen, None))
+    return tuple(out)
 
 
 def _advance64(f, s: str) -> int:
     """The pen after the string in 1/64 px: its glyphs' advances and its pairs' kernings."""
-    pen = 0
-    for pen, _ in _pens(f, s):
-        pass
-    return pen
+    return _pens(f, s)[-1][0]
 
 
 @lru_cache(maxsize=64)
