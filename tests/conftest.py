@@ -5,6 +5,7 @@ tests/golden/ through the project's own pytest plugin (explorer.regress.pytest_p
 --dlac-update, or --update-golden, re-renders them; failures go to tests/_failures/)."""
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -152,12 +153,9 @@ def _free_display() -> int:
     raise RuntimeError(f"no free X display number in :{first}..:{first + 7}")
 
 
-@pytest.fixture(scope="session")
-def xdisplay():
-    """An X display for glfw: $DISPLAY when set, else an Xvfb started here (and stopped after)."""
-    if os.environ.get("DISPLAY"):
-        yield os.environ["DISPLAY"]
-        return
+@contextlib.contextmanager
+def _xvfb():
+    """An Xvfb of its own (1280 x 800) on a free display, stopped afterwards: its name (":N")."""
     xvfb = shutil.which("Xvfb")
     if xvfb is None:
         pytest.skip("Xvfb is not installed (apt-get install xvfb) and DISPLAY is unset")
@@ -179,3 +177,26 @@ def xdisplay():
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
+
+
+@pytest.fixture(scope="session")
+def xdisplay():
+    """An X display for glfw: $DISPLAY when set, else an Xvfb started here (and stopped after)."""
+    if os.environ.get("DISPLAY"):
+        yield os.environ["DISPLAY"]
+        return
+    with _xvfb() as name:
+        yield name
+
+
+@pytest.fixture
+def private_xdisplay(xdisplay):
+    """An X display of this test's own, for a test that moves the pointer: the pointer is one per
+    display, and on a display shared by the workers another test's windows moved it between
+    this test's warp and its press (the X server reported it at the screen's centre).  Where
+    Xvfb is not installed, the shared display."""
+    if shutil.which("Xvfb") is None:
+        yield xdisplay
+        return
+    with _xvfb() as name:
+        yield name

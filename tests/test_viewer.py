@@ -147,14 +147,16 @@ def test_view_bad_script_key(tmp_path, capsys):
 
 
 
-def test_window_callbacks_drive_the_state(xdisplay, tmp_path):
+def test_window_callbacks_drive_the_state(private_xdisplay, tmp_path):
     """The real window's callbacks (keys, right-drag re-solves, wheel zooms, save), in a process
-    of their own: Mesa refuses a GLX context beside the suite's current EGL one."""
-    env = {**os.environ, "DISPLAY": xdisplay}
+    of their own (Mesa refuses a GLX context beside the suite's current EGL one), on a display of
+    its own (it moves the pointer)."""
+    env = {**os.environ, "DISPLAY": private_xdisplay}
     r = subprocess.run([sys.executable, str(ROOT / "tests" / "viewer_driver.py"), str(tmp_path)],
                        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["cursor_misses"] == [], "the X server did not report the pointer where it was put"
     assert out["after_key"] == pytest.approx(20.0)
     assert out["after_drag"] == pytest.approx(22.0) and out["solved_theta1"] == pytest.approx(22.0)
     assert out["zoom_ratio"] == pytest.approx(1.15 ** 2)

@@ -11,6 +11,23 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 
+def place(glfw, win, x: float, y: float, misses: list) -> None:
+    """Move the pointer to (x, y) and wait until the X server reports it there: the press
+    callbacks read glfw.get_cursor_pos, and under a loaded Xvfb a warp has been seen to report
+    another place for a moment (a right-drag from there took theta1 to 6.5 instead of 22).
+    misses: the places asked for that never showed within 5 s (the test reports them)."""
+    import time
+    t = time.monotonic()
+    while time.monotonic() - t < 5.0:
+        glfw.set_cursor_pos(win, x, y)
+        px, py = glfw.get_cursor_pos(win)
+        if abs(px - x) < 1.0 and abs(py - y) < 1.0:     # X keeps whole pixels
+            return
+        glfw.poll_events()
+        time.sleep(0.02)
+    misses.append([x, y, *glfw.get_cursor_pos(win)])
+
+
 def main(folder: str) -> None:
     import glfw
     from PIL import Image
@@ -20,7 +37,7 @@ def main(folder: str) -> None:
     scene = load_scene(ROOT / "scenes" / "figure11.toml")
     st = ViewerState(scene.problems, "numpy")
     v = Viewer(st, scene.title, (900, 600), folder)
-    out = {"gl_errors": [v.ctx.error]}
+    out = {"gl_errors": [v.ctx.error], "cursor_misses": []}
     try:
         v.draw()
         win = v.window
@@ -29,7 +46,7 @@ def main(folder: str) -> None:
         out["after_key"] = st.edit.theta1
         panel = v.info.curves[0]
         cx, cy = panel.rect.x + panel.rect.w / 2, panel.rect.y + panel.rect.h / 2
-        glfw.set_cursor_pos(win, cx, cy)
+        place(glfw, win, cx, cy, out["cursor_misses"])
         v._on_button(win, glfw.MOUSE_BUTTON_RIGHT, glfw.PRESS, 0)
         v._on_cursor(win, cx + 4 * DRAG_PX + 1, cy)                         # 4 more steps
         v._on_button(win, glfw.MOUSE_BUTTON_RIGHT, glfw.RELEASE, 0)
@@ -44,7 +61,7 @@ def main(folder: str) -> None:
         out["reset_zoom"], out["save_requested"] = st.zoom, st.save_requested
         v.draw()
         hx, hy = v.info.curves[0].handles["theta1"]                        # left-drag the end tangent
-        glfw.set_cursor_pos(win, hx, hy)
+        place(glfw, win, hx, hy, out["cursor_misses"])
         v._on_button(win, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
         before = st.edit.theta1
         v._on_cursor(win, hx, hy - 40)                                      # coalesced: applied per frame
