@@ -13,8 +13,9 @@ sys.path.insert(0, str(ROOT))
 
 def place(glfw, win, x: float, y: float, misses: list) -> None:
     """Move the pointer to (x, y) and wait until the X server reports it there: the press
-    callbacks read glfw.get_cursor_pos, and under a loaded Xvfb a warp has been seen to report
-    another place for a moment (a right-drag from there took theta1 to 6.5 instead of 22).
+    callbacks read glfw.get_cursor_pos, and on a display shared with other tests' windows the
+    pointer was seen elsewhere (the screen's centre) right after the warp, and a right-drag from
+    there took theta1 to 6.5 instead of 22 (the test now has a display of its own).
     misses: the places asked for that never showed within 5 s (the test reports them)."""
     import time
     t = time.monotonic()
