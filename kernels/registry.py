@@ -119,8 +119,9 @@ def backend_infos() -> list[BackendInfo]:
 def backend_problem(name: str) -> str | None:
     """Why a listed backend cannot run here, or None: for an OpenCL device, the first error line
     of a trivial build where its compiler builds nothing (kernels/opencl/backend.py
-    compiler_problem); the others (numpy, Warp) None.  This builds on the device (a PoCL build
-    costs 0.05-1 s), so `dlac backends` and the test suite ask it, `auto` does not."""
+    compiler_problem); the others (numpy, Warp) None.  This builds on the device once per
+    process (a PoCL build costs 0.05-1 s): `dlac backends`, `dlac bench` and the test suite ask
+    it; `auto` asks the answer kept across processes (_builds)."""
     if not name.startswith("opencl:"):
         return None
     from .opencl.backend import compiler_problem
@@ -128,6 +129,17 @@ def backend_problem(name: str) -> str | None:
     if device is None:
         raise _unknown(name)
     return compiler_problem(device)
+
+
+def _builds(b: BackendInfo) -> bool:
+    """auto's test of a candidate: an OpenCL CPU device whose compiler builds nothing (a PyPI
+    PoCL whose LLVM does not know this CPU) is passed over; its answer is remembered across
+    processes (kernels/opencl/backend.py remembered_problem).  Others are taken as they are."""
+    if b.family != "opencl" or b.kind != "cpu":
+        return True
+    from .opencl.backend import remembered_problem
+    device = dict(_devices("opencl")).get(b.name)
+    return device is None or remembered_problem(device) is None
 
 
 def available_backends() -> list[str]:
@@ -140,12 +152,13 @@ def auto_choice(float32: bool = False, batches: str = "large") -> str:
     the OpenCL CPU device first (AUTO_SMALL_ORDER).
 
     Each step looks only as far as it must: Warp is imported for CUDA only where a CUDA driver
-    is present (cuda_driver_present), and for warp:cpu only where OpenCL has no usable device."""
+    is present (cuda_driver_present), and for warp:cpu only where OpenCL has no usable device.
+    An OpenCL CPU device whose compiler builds nothing is passed over (_builds)."""
     if batches not in BATCHES:
         raise BackendError(f"batches must be one of {', '.join(BATCHES)}, got {batches!r}")
 
     def first(infos, pred):
-        return next((b.name for b in infos if pred(b) and (b.fp64 or float32)), None)
+        return next((b.name for b in infos if pred(b) and (b.fp64 or float32) and _builds(b)), None)
 
     cuda = (lambda: _warp_infos() if cuda_driver_present() else [], lambda b: b.kind == "gpu")
     gpu = (_opencl_infos, lambda b: b.kind == "gpu")

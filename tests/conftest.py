@@ -5,14 +5,22 @@ tests/golden/ through the project's own pytest plugin (explorer.regress.pytest_p
 --dlac-update, or --update-golden, re-renders them; failures go to tests/_failures/)."""
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import shutil
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
 import pytest
+
+# auto's answers on the OpenCL devices (kernels/opencl/backend.py probe_cache) kept for this run
+# alone, not in the user's cache folder; the suite's `dlac` processes inherit it
+if "DLAC_CACHE_DIR" not in os.environ:
+    os.environ["DLAC_CACHE_DIR"] = tempfile.mkdtemp(prefix="dlac-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["DLAC_CACHE_DIR"], True)
 
 from kernels import available_backends, backend_problem, get_backend
 

@@ -175,6 +175,54 @@ def test_a_device_that_builds_nothing_is_one_backend_error_and_a_broken_source_i
         ob._build_program(dev, False, "s_shape.cl")
 
 
+def test_auto_passes_over_an_opencl_cpu_device_that_builds_nothing(monkeypatch, tmp_path):
+    """auto skips an OpenCL CPU device whose compiler fails the probe, and keeps the answer in
+    the probe cache: a second process's auto (the in-process answers forgotten) reads it and
+    builds nothing."""
+    pytest.importorskip("pyopencl")
+    import kernels.opencl.backend as ob
+    import kernels.registry as reg
+    cpus = [b for b in reg._opencl_infos() if b.kind == "cpu" and b.fp64]
+    if not cpus:
+        pytest.skip("no OpenCL CPU device")
+    first = cpus[0].name
+    devices = dict(ob.opencl_devices())
+    monkeypatch.setenv("DLAC_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(ob, "_compiler_problems", {})
+    probed = []
+
+    def probe(device):
+        probed.append(device.int_ptr)
+        return "unknown target CPU 'generic'" if device.int_ptr == devices[first].int_ptr else None
+    monkeypatch.setattr(ob, "compiler_problem", probe)
+    chosen = reg.auto_choice(batches="small")
+    assert chosen != first
+    kept = json.loads((tmp_path / ob.PROBE_FILE).read_text())
+    assert kept[ob._device_key(devices[first])] == "unknown target CPU 'generic'"
+    monkeypatch.setattr(ob, "compiler_problem", lambda device: pytest.fail("probed again"))
+    assert reg.auto_choice(batches="small") == chosen
+    assert list(tmp_path.iterdir()) == [tmp_path / ob.PROBE_FILE]          # no temporary file left
+
+
+def test_the_probe_cache_is_only_not_used_where_it_cannot_be(monkeypatch, tmp_path):
+    """A cache file that is not JSON, or a folder that cannot be made, leaves the probe's answer
+    as it is (probed in the process)."""
+    pytest.importorskip("pyopencl")
+    import kernels.opencl.backend as ob
+    devices = ob.opencl_devices()
+    if not devices:
+        pytest.skip("no OpenCL device")
+    dev = devices[0][1]
+    monkeypatch.setattr(ob, "compiler_problem", lambda device: "stand-in")
+    (tmp_path / ob.PROBE_FILE).write_text("{not json")
+    assert ob.remembered_problem(dev, {"DLAC_CACHE_DIR": str(tmp_path)}) == "stand-in"
+    assert json.loads((tmp_path / ob.PROBE_FILE).read_text()) == {ob._device_key(dev): "stand-in"}
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    assert ob.remembered_problem(dev, {"DLAC_CACHE_DIR": str(blocked / "sub")}) == "stand-in"
+    assert ob.probe_cache({"XDG_CACHE_HOME": "/x"}) == Path("/x/dlac-explorer") / ob.PROBE_FILE
+
+
 def test_the_probe_reports_a_compiler_error_line():
     import kernels.opencl.backend as ob
     log = "Build on <Device>:\n\nerror: unknown target CPU 'generic'\nDevice failed to build the program"

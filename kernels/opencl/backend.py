@@ -17,10 +17,12 @@ says otherwise.
 from __future__ import annotations
 
 import importlib.resources
+import json
 import os
 import re
 import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -186,6 +188,56 @@ def compiler_problem(device) -> str | None:
         except cl.Error as e:
             _compiler_problems[key] = _first_error(str(e))
     return _compiler_problems[key]
+
+
+PROBE_FILE = "opencl-builds.json"
+
+
+def probe_cache(environ=os.environ) -> Path:
+    """The file that keeps compiler_problem's answers across processes: DLAC_CACHE_DIR, else
+    XDG_CACHE_HOME/dlac-explorer, else ~/.cache/dlac-explorer; PROBE_FILE in it."""
+    base = environ.get("DLAC_CACHE_DIR")
+    if not base:
+        base = os.path.join(environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+                            "dlac-explorer")
+    return Path(base) / PROBE_FILE
+
+
+def _device_key(device) -> str:
+    """What a device's answer depends on: its platform, the platform's and driver's versions and
+    the device (its name names the CPU for PoCL): a new driver or CPU is probed again."""
+    plat = device.platform
+    return " | ".join(v.strip() for v in (plat.name, plat.version, device.name, device.driver_version, device.version))
+
+
+def remembered_problem(device, environ=os.environ) -> str | None:
+    """compiler_problem, answered once per machine and driver: from probe_cache() where it holds
+    this device, else probed and written there (atomically: a temporary file renamed; a cache
+    that cannot be read or written is only not used).  `auto` asks it of the OpenCL CPU device
+    it would take, so that a device that builds nothing is passed over at the cost of a small
+    file's read (the probe's PoCL build, 0.05-1 s, once)."""
+    path, key = probe_cache(environ), _device_key(device)
+    try:
+        known = json.loads(path.read_text())
+        known = known if isinstance(known, dict) else {}
+    except (OSError, ValueError):
+        known = {}
+    if key in known and (known[key] is None or isinstance(known[key], str)):
+        _compiler_problems.setdefault(device.int_ptr, known[key])
+        return known[key]
+    problem = compiler_problem(device)
+    known[key] = problem
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text(json.dumps(known, indent=1, sort_keys=True))
+        os.replace(tmp, path)
+    except OSError:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
+    return problem
 
 
 def _first_error(log: str) -> str:

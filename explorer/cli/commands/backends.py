@@ -3,7 +3,7 @@ the device builds programs: an OpenCL device whose compiler fails a trivial buil
 the compiler's error, e.g. a PyPI PoCL whose LLVM does not know this CPU).
 
 `auto` takes the first of: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy (with float64
-where asked for); for small batches in sequence (`dlac spline`, the viewer's one problem) the
+where asked for, passing over an OpenCL CPU device that builds nothing); for small batches in sequence (`dlac spline`, the viewer's one problem) the
 OpenCL CPU device first.  The list marks both (* and +).
 """
 from __future__ import annotations
@@ -36,8 +36,4 @@ def run(args):
         print(f"{mark} {b.name:<{w}}  {b.device_name:<{d}}  {b.kind:<4}  {'yes' if b.fp64 else 'no':<7}  {builds}")
     print(f"*  auto ({AUTO_ORDER})")
     print(f" + auto for small batches in sequence: dlac spline, the viewer's one problem ({AUTO_SMALL_ORDER})")
-    for name in dict.fromkeys((auto, small)):
-        if problems.get(name):
-            print(f"dlac: auto takes {name}, whose device builds no program here: name a backend (--backend)",
-                  file=sys.stderr)
     return 0
