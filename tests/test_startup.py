@@ -213,6 +213,7 @@ def test_the_probe_cache_is_only_not_used_where_it_cannot_be(monkeypatch, tmp_pa
     if not devices:
         pytest.skip("no OpenCL device")
     dev = devices[0][1]
+    monkeypatch.setattr(ob, "_compiler_problems", {})
     monkeypatch.setattr(ob, "compiler_problem", lambda device: "stand-in")
     (tmp_path / ob.PROBE_FILE).write_text("{not json")
     assert ob.remembered_problem(dev, {"DLAC_CACHE_DIR": str(tmp_path)}) == "stand-in"

@@ -216,6 +216,8 @@ def remembered_problem(device, environ=os.environ) -> str | None:
     that cannot be read or written is only not used).  `auto` asks it of the OpenCL CPU device
     it would take, so that a device that builds nothing is passed over at the cost of a small
     file's read (the probe's PoCL build, 0.05-1 s, once)."""
+    if device.int_ptr in _compiler_problems:           # known in this process already
+        return _compiler_problems[device.int_ptr]
     path, key = probe_cache(environ), _device_key(device)
     try:
         known = json.loads(path.read_text())
