@@ -153,20 +153,20 @@ def s_residual(delta, n, N, theta_i, kappa, p):
     terms = int(np.max(N)) + 1
     if d.size * terms <= SMALL_SUMS:            # few lanes: every term in one array
         f, g, dfdt, s2 = _s_sums_at_once(d, n_, N_, ti, ka, p_, J_, log_rho, big)
-        terms = 0
-    live = np.searchsorted(-N_[:, 0], -np.arange(terms), side="right")     # the rows with N >= k
-    for k in range(terms):
-        r = slice(0, int(live[k]))
-        j = _term_index(k, n_[r])
-        dr, pr, Jr = d[r], p_[r], J_[r]
-        w = np.exp(_s_log_w(j, dr, pr, Jr, log_rho[r], None if big is None else big[r]))   # ((j + delta)/rho)^p
-        s = np.sin(ti[r] + j * ka[r])
-        f[r] += w * s
-        g[r] += w * np.cos(ti[r] + j * ka[r])
-        dfdt[r] += (pr * dr / (j + dr)) * w * s
-        if s2 is not None:
-            jc = np.minimum(j, Jr)
-            s2[r] += np.where(pr < 0, -jc / (jc + dr), dr * (Jr - jc) / ((jc + dr) * (Jr + dr))) * w * s
+    else:
+        live = np.searchsorted(-N_[:, 0], -np.arange(terms), side="right")     # the rows with N >= k
+        for k in range(terms):
+            r = slice(0, int(live[k]))
+            j = _term_index(k, n_[r])
+            dr, pr, Jr = d[r], p_[r], J_[r]
+            w = np.exp(_s_log_w(j, dr, pr, Jr, log_rho[r], None if big is None else big[r]))   # ((j + delta)/rho)^p
+            s = np.sin(ti[r] + j * ka[r])
+            f[r] += w * s
+            g[r] += w * np.cos(ti[r] + j * ka[r])
+            dfdt[r] += (pr * dr / (j + dr)) * w * s
+            if s2 is not None:
+                jc = np.minimum(j, Jr)
+                s2[r] += np.where(pr < 0, -jc / (jc + dr), dr * (Jr - jc) / ((jc + dr) * (Jr + dr))) * w * s
     if s2 is not None:
         dfdt = np.where(big, p_ * s2, dfdt)
     back = np.empty_like(order)
@@ -191,8 +191,7 @@ def _s_sums_at_once(d, n_, N_, ti, ka, p_, J_, log_rho, big):
     s = np.where(act, np.sin(phi), 0.0)
     c = np.where(act, np.cos(phi), 0.0)
     total = lambda t: np.add.accumulate(t, axis=2)[:, :, -1] + 0.0  # noqa: E731
-    ws = w * s
-    f, g = total(ws), total(w * c)
+    f, g = total(w * s), total(w * c)
     dfdt = total((pp * dd / (j + dd)) * w * s)
     s2 = None
     if big is not None:

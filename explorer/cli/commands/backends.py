@@ -3,8 +3,9 @@ the device builds programs: an OpenCL device whose compiler fails a trivial buil
 the compiler's error, e.g. a PyPI PoCL whose LLVM does not know this CPU).
 
 `auto` takes the first of: CUDA > OpenCL GPU > OpenCL CPU > warp:cpu > numpy (with float64
-where asked for, passing over an OpenCL CPU device that builds nothing); for small batches in sequence (`dlac spline`, the viewer's one problem) the
-OpenCL CPU device first.  The list marks both (* and +).
+where asked for, passing over an OpenCL CPU device that builds nothing); for small batches in
+sequence (`dlac spline`, the viewer's one problem) the OpenCL CPU device first.  The list marks
+both (* and +).
 """
 from __future__ import annotations
 
