@@ -76,12 +76,23 @@ class Canvas:
         else:
             _fragments.move_to_end(full)
         layers, strings, result = hit
+        self._append(layers, strings)
+        return result
+
+    def extend(self, other: "Canvas"):
+        """Add every primitive of other (a canvas of this size, drawn at the top level), after
+        this canvas's own in each layer's lists: as if drawn here."""
+        if (other.width, other.height) != (self.width, self.height):
+            raise ValueError(f"a {other.width} x {other.height} canvas added to one of {self.width} x {self.height}")
+        self._append({k: tuple(getattr(layer, kind) for kind in KINDS) for k, layer in other.layers.items()},
+                     other.strings)
+
+    def _append(self, layers: dict, strings):
         for k, lists in layers.items():
             dst = self.layer(k)
             for kind, items in zip(KINDS, lists):
                 getattr(dst, kind).extend(items)
         self.strings.extend(strings)
-        return result
 
     @contextlib.contextmanager
     def clipped(self, rect):

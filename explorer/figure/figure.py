@@ -4,7 +4,7 @@ and alpha maps; cards are laid out on the grid that gives them the most room."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
@@ -123,13 +123,62 @@ def fit_cards(n: int, max_panels: int, aspects: dict, area: Rect, gap: float, mi
     return shown, choose_grid([aspects[i] for i in shown] or [1.0], area, gap)
 
 
+@dataclass
+class Cards:
+    """The problem cards of a figure drawn ahead of the rest (prebuild_cards): their
+    primitives, info and what they were laid out from.  build_figure takes them where its own
+    layout and inputs are the same, so a figure built with them has the primitives, in the same
+    order, that it would have drawn itself."""
+    canvas: Canvas
+    info: FigureInfo
+    area: Rect
+    families: list
+    options: FigureOptions
+
+
+def _card_inputs(options: FigureOptions) -> FigureOptions:
+    """What the problem cards draw from: the options less the design map's and the status
+    line's (the band's and the help bar's alone)."""
+    return replace(options, design=None, design_mark=None, status_line="")
+
+
+def prebuild_cards(families: list, options: FigureOptions, size, *, band: bool) -> Cards:
+    """The problem cards of build_figure(title, families, options, size) drawn on their own,
+    with (band = True) or without a design-space band above them: the live viewer draws them
+    while its design map is solved (explorer.viewer.interactive.Painter), then build_figure
+    takes them where its layout turned out the same (Cards)."""
+    W, H = size
+    st = Style.for_size(W, H)
+    cv = Canvas(W, H, P.PAGE)
+    info = FigureInfo(size=(int(W), int(H)))
+    area = _card_area(cv, st, options, W, H, band, bool(families))
+    _draw_cards(cv, area, st, families, options, info)
+    return Cards(cv, info, area, list(families), _card_inputs(options))
+
+
+def _card_area(cv: Canvas, st: Style, options: FigureOptions, W, H, band: bool, families: bool) -> Rect:
+    """The room of the problem cards: below the title bar and the design-space band (band),
+    above the help bar."""
+    gap = st.gap
+    top = _title_height(st)
+    bottom = H - gap
+    if options.help_line or options.status_line:
+        bottom = H - _help_height(cv, st, options, W) - gap * 0.5
+    area = Rect(gap, top + gap * 0.6, W - 2 * gap, bottom - top - gap * 0.6)
+    if band:
+        band_h = area.h * (0.42 if families else 1.0)
+        area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
+    return area
+
+
 def build_figure(title: str, families: list, options: FigureOptions, size, *, sweep_axes=None,
-                 subtitle: str = "", curves=None, scene_families=None) -> tuple[Canvas, FigureInfo]:
+                 subtitle: str = "", curves=None, scene_families=None, cards: Cards | None = None) -> tuple[Canvas, FigureInfo]:
     """The figure: title bar, design-space band (--map of a sweep), one card per problem and,
     where `curves` (explorer.io.export Items of a scene's [[curve]] entries) are given, a card
     of those curves beside the problem cards.  scene_families: the families of the scene-level
     maps where they are not `families` (the live viewer shows one problem beside the design
-    space of the whole sweep)."""
+    space of the whole sweep).  cards: the problem cards drawn ahead (prebuild_cards), taken
+    where this figure lays its cards out in the same room from the same inputs."""
     W, H = size
     st = Style.for_size(W, H)
     cv = Canvas(W, H, P.PAGE)
@@ -160,6 +209,20 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
         draw_curves(cv, body.inset(st.px(8), 0, st.px(8), st.px(8)), curves, st)
         if not families:
             return cv, info
+    elif cards is not None and cards.area == area and len(cards.families) == len(families) and \
+            all(a is b for a, b in zip(cards.families, families)) and cards.options == _card_inputs(options):
+        cv.extend(cards.canvas)          # drawn ahead: the same primitives in the same order
+        info.cards += cards.info.cards
+        info.curves.update(cards.info.curves)
+        info.shown = cards.info.shown
+        return cv, info
+    _draw_cards(cv, area, st, families, options, info)
+    return cv, info
+
+
+def _draw_cards(cv: Canvas, area: Rect, st: Style, families: list, options: FigureOptions, info: FigureInfo):
+    """One card per shown problem, on the grid of fit_cards over area."""
+    gap = st.gap
     subs = sub_aspects(options)
     aspects = {i: curve_aspect(families[i]) + sum(subs) for i in range(len(families))}
     shown, (cols, rows) = fit_cards(len(families), options.max_panels, aspects, area, gap,
@@ -174,7 +237,6 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
         cell = Rect(area.x + shift + c * (cw + gap), area.y + r * (ch + gap), cw, ch)
         info.cards.append(("problem", cell))
         _problem_card(cv, cell, st, families[i], i, options, info)
-    return cv, info
 
 
 def _problem_card(cv, cell, st, fam, index, options: FigureOptions, info: FigureInfo):
@@ -204,9 +266,13 @@ def _subtitle(families, options) -> str:
             f"\u00b7 backend {options.backend}")
 
 
+def _title_height(st: Style) -> float:
+    return st.title * 1.35 + st.small * 1.9 + st.gap * 0.6
+
+
 def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int) -> float:
     g = st.gap
-    h = st.title * 1.35 + st.small * 1.9 + g * 0.6
+    h = _title_height(st)
     cv.rect(0, 0, W, h, P.PANEL, BACK)
     cv.rect(0, h - 1, W, 1, P.BORDER, BACK)
     box = cv.text(g, g * 0.55, title, st.title, P.INK, "la", bold=True)
@@ -270,12 +336,23 @@ def _wrap_fields(cv: Canvas, text: str, size: int, width: float) -> list[str]:
     return wrap(cv, text, size, width, STATUS_SEP)
 
 
-def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
-    """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
-    frame renders only the fields that changed) and key help, both wrapped to the width."""
+def _help_lines_of(cv: Canvas, st: Style, options: FigureOptions, W: int) -> tuple[list, list]:
+    """The status line's and the key help's lines, each wrapped to the width."""
     width = W - 2 * st.gap
     status = _wrap_fields(cv, options.status_line, st.small, width) if options.status_line else []
     helps = list(_help_lines(options.help_line, st.small, width)) if options.help_line else []
+    return status, helps
+
+
+def _help_height(cv: Canvas, st: Style, options: FigureOptions, W: int) -> float:
+    status, helps = _help_lines_of(cv, st, options, W)
+    return st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
+
+
+def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> float:
+    """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
+    frame renders only the fields that changed) and key help, both wrapped to the width."""
+    status, helps = _help_lines_of(cv, st, options, W)
     h = st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
     y0 = H - h
     cv.fragment(("help bar", W, y0, h, P.PANEL, P.BORDER), lambda c: (c.rect(0, y0, W, h, P.PANEL, BACK),

@@ -21,7 +21,7 @@ from kernels import auto_choice
 from ..model.errors import InputError
 from ..model.problem import G1Problem
 from ..figure.curve_panel import TANGENT_LENGTH
-from ..figure.figure import build_figure
+from ..figure.figure import build_figure, prebuild_cards
 from ..figure.gl import create_context
 from ..figure.raster import Target
 from ..figure.renderer import Renderer
@@ -43,9 +43,13 @@ class Painter:
             if self.target is not None:
                 self.target.release()
             self.target = Target(self.ctx, size[0], size[1], samples=self.samples)
+        cards = None
         if hasattr(state, "update_map"):
+            if state.start_map():                  # the map on the worker: its card drawn meanwhile
+                cards = prebuild_cards([state.family], state.options(), size, band=True)
             state.update_map()                     # the design map, where alpha, N or the ends changed
-        canvas, info = build_figure(title, [state.family], state.options(), size, sweep_axes=state.sweep_axes)
+        canvas, info = build_figure(title, [state.family], state.options(), size, sweep_axes=state.sweep_axes,
+                                    cards=cards)
         self.renderer.draw(canvas, self.target.msaa)
         return info
 
@@ -119,7 +123,7 @@ def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280
 
 
 def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, repeats: int = 3,
-                   size=(1280, 800), ctx=None, stats: dict | None = None) -> np.ndarray:
+                   size=(1280, 800), ctx=None, stats: dict | None = None, overlap: bool | None = None) -> np.ndarray:
     """Seconds from a changed alpha to the new design map on screen (offscreen), the live
     viewer's path: alpha steps by one key press (the one problem re-solved), the frame solves
     the resolution x resolution map again as one batch on `backend` (explorer.pipeline.design)
@@ -128,12 +132,16 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
     dict gets the map's backend ("backend") and the curve panel's ("curve_backend": on "auto" the
     fastest for one problem, FrameSolver), the map's solve seconds of each frame ("solve"), the
     rest ("draw") and the seconds of one key back to the last alpha but one ("back": its map
-    kept, not solved again).  Every timed frame steps alpha up (a map not seen before)."""
+    kept, not solved again).  Every timed frame steps alpha up (a map not seen before).
+    overlap: the map solved on a worker thread while the frame goes on (ViewerState.map_overlap;
+    None: where it is solved on a GPU); "solve" is then the worker's time, and "draw" the
+    frame's time beyond it ("overlap" in stats says which)."""
     if repeats < 1:
         raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
     state = ViewerState([pb], backend, map_resolution=resolution,       # as `dlac view` does: "auto" races
-                        map_backend=auto_choice() if backend == "auto" else backend)      # the one problem (FrameSolver)
+                        map_backend=auto_choice() if backend == "auto" else backend,      # the one problem (FrameSolver)
+                        map_overlap=overlap)
     own = ctx is None
     ctx = create_context() if own else ctx
     painter = Painter(ctx)
@@ -159,9 +167,10 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
             solve = np.asarray(solves)
             stats.update(backend=state.map_backend, curve_backend=state.backend, solve=solve, draw=out - solve,
                          size=tuple(size), cells=int(state.design.count.size) if state.design is not None else 0,
-                         back=back)
+                         back=back, overlap=state.map_overlap)
         return out
     finally:
+        state.close()
         painter.release()
         if own:
             ctx.release()

@@ -15,7 +15,9 @@ The design map (m): map_resolution x map_resolution problems over (theta0, theta
 edited alpha, N and ends (explorer.pipeline.design, one batch on map_backend), solved again
 whenever one of those changes (a drag of an end point or a right-drag of alpha or N: when it
 is let go); the mouse over a
-cell shows that problem's numbers (map_hover), a click loads it into the curve panel.
+cell shows that problem's numbers (map_hover), a click loads it into the curve panel.  Where
+the map is solved on a GPU (map_overlap) it is solved on a worker thread (MapJobs) while the
+frame goes on: the curve panel's solve on a CPU backend and the drawing of its card.
 """
 from __future__ import annotations
 
@@ -25,7 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kernels import auto_choice
+from kernels import auto_choice, backend_infos
 
 from ..model.errors import DLACError, InputError
 from ..model.problem import G1Problem
@@ -35,6 +37,7 @@ from ..figure.curve_panel import HANDLES, feasible
 from ..figure.design_map import DesignGrid, cell_index
 from ..figure.figure import FigureOptions
 from ..figure.layout import fmt, fmt_alpha
+from .mapjobs import MapJobs
 from .solver import FrameSolver
 
 PARAMS = ("alpha", "theta0", "theta1", "N")
@@ -92,9 +95,17 @@ def _wrap_deg(d: float) -> float:
     return (d + 180.0) % 360.0 - 180.0
 
 
+def backend_kind(name: str) -> str:
+    """"gpu" or "cpu" (`dlac backends`' kind column); "cpu" for a name it does not list."""
+    try:
+        return next((b.kind for b in backend_infos() if b.name == name), "cpu")
+    except Exception:  # noqa: BLE001 - a device that does not start: not a GPU to overlap with
+        return "cpu"
+
+
 class ViewerState:
     def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, sweep_axes=None,
-                 map_resolution=None, map_backend: str | None = None):
+                 map_resolution=None, map_backend: str | None = None, map_overlap: bool | None = None):
         self.problems, self.backend = problems, backend
         cols = as_problems(problems)
         self.map_backend = map_backend or (auto_choice() if backend == "auto" else backend)
@@ -106,6 +117,10 @@ class ViewerState:
         self._design_key = None
         self._maps: dict = {}                          # the last MAP_CACHE maps by map_key (undo, a key back)
         self.map_ms = 0.0                              # the last design map's solve
+        # the map on a worker thread while the frame goes on (MapJobs): by default where it is
+        # solved on a GPU (on a CPU its solve takes the cores the frame would use)
+        self.map_overlap = backend_kind(self.map_backend) == "gpu" if map_overlap is None else bool(map_overlap)
+        self._jobs = MapJobs(self._solve_map)
         self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
         self.map_seen: dict | None = None              # the last ones shown (the summary's)
         self.solver = None
@@ -155,7 +170,11 @@ class ViewerState:
                          math.radians(e.theta1), e.alpha, int(e.N), name)
 
     def resolve(self):
-        """Solve the edited problem on the backend; bad data keeps the last family, says why."""
+        """Solve the edited problem on the backend; bad data keeps the last family, says why.
+        Where the design map overlaps the frame and this solve runs on a CPU backend, the map
+        of the edited data starts first (start_map), so that the two solve side by side."""
+        if self.map_overlap and backend_kind(self.backend) == "cpu":
+            self.start_map()
         t = time.perf_counter()
         try:
             fam = self._solve(self.problem())
@@ -430,32 +449,66 @@ class ViewerState:
         e = self.edit
         return (e.alpha, int(e.N), tuple(e.start), tuple(e.end))
 
-    def update_map(self) -> bool:
-        """With the maps shown, solve the design map again where alpha, N or the ends changed
-        (not during a drag of an end point or of a parameter, whose frames must stay quick:
-        when it is let go).  Returns whether it did."""
+    def _map_due(self) -> bool:
+        """The maps are shown and the edited data's map is not the one shown, and no drag of an
+        end point or of a parameter is under way (its frames must stay quick: the map follows
+        when it is let go)."""
         g = self.gesture
         if not self.show_map or self._design_key == self.map_key():
             return False
-        if g is not None and (g.kind == "param" or g.kind == "handle" and g.handle in ("start", "end")):
+        return not (g is not None and (g.kind == "param" or g.kind == "handle" and g.handle in ("start", "end")))
+
+    def _solve_map(self, key) -> DesignGrid:
+        cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self.map_backend)
+        return DesignGrid.of(cells)
+
+    def start_map(self) -> bool:
+        """With map_overlap, start solving the edited data's design map on the worker thread
+        where update_map would solve it (a map kept from lately is not solved again); returns
+        whether a job for it is under way."""
+        if not self.map_overlap or not self._map_due():
             return False
         key = self.map_key()
+        if key in self._maps:
+            return False
+        self._jobs.start(key)
+        return True
+
+    def map_pending(self) -> bool:
+        """A job for the edited data's map is under way (start_map): update_map will wait for it."""
+        return self._map_due() and self._jobs.pending(self.map_key())
+
+    def update_map(self) -> bool:
+        """With the maps shown, solve the design map again where alpha, N or the ends changed
+        (not during a drag of an end point or of a parameter, whose frames must stay quick:
+        when it is let go): the job start_map began, waited for, else solved here.  Returns
+        whether it did.  map_ms: the map's solve (on the worker, its own time there)."""
+        if not self._map_due():
+            return False
+        key = self.map_key()
+        for k, g in self._jobs.done(other_than=key):                 # maps of data left behind: kept for a key back
+            self._maps.setdefault(k, g)
         t = time.perf_counter()
+        spent = None
         grid = self._maps.pop(key, None)              # a map of these data seen lately: as it was
         if grid is None:
             try:
-                cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self.map_backend)
+                job = self._jobs.take(key)
+                grid, spent = job if job is not None else (self._solve_map(key), None)
             except DLACError as e:
                 self.message = f"design map: {e}"
                 self.design, self._design_key = None, key
                 return False
-            grid = DesignGrid.of(cells)
         self._maps[key] = grid
         while len(self._maps) > MAP_CACHE:
             self._maps.pop(next(iter(self._maps)))
         self.design, self._design_key = grid, key
-        self.map_ms = 1e3 * (time.perf_counter() - t)
+        self.map_ms = 1e3 * (spent if spent is not None else time.perf_counter() - t)
         return True
+
+    def close(self) -> None:
+        """Stop the map's worker thread (after the job under way)."""
+        self._jobs.close()
 
     def open_cell(self, theta0: float, theta1: float) -> bool:
         """Load the problem of the design map's cell (theta0, theta1) degrees into the curve

@@ -290,6 +290,7 @@ class Viewer:
         return self.ctx.error
 
     def close(self):
+        self.state.close()
         self.painter.release()
         self.glfw.destroy_window(self.window)
         self.glfw.terminate()

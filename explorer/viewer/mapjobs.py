@@ -1,0 +1,65 @@
+"""The live design map solved on a worker thread while the frame goes on.
+
+On a GPU the map's solve (explorer.pipeline.design: 65 536 problems a frame) mostly waits on the
+device, and the host would idle through it.  With a job started as soon as alpha, N or an end
+changes, the frame's other work runs meanwhile: the curve panel's own solve where it runs on
+another device (ViewerState.resolve), and the drawing of the problem card
+(explorer.viewer.interactive.Painter, explorer.figure.figure.prebuild_cards).  One worker: the
+maps are solved one at a time, in order, on one backend object (the backends' buffers and
+pools are not shared between threads); a job not yet begun when a newer one is asked for is
+dropped, one under way finishes and its map is kept (a key back shows it at once).
+"""
+from __future__ import annotations
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+
+class MapJobs:
+    """Maps by key (ViewerState.map_key), solved by solve(key) on one worker thread."""
+
+    def __init__(self, solve):
+        self._solve = solve
+        self._pool: ThreadPoolExecutor | None = None
+        self._jobs: dict = {}                   # key -> Future of (grid, seconds)
+
+    def start(self, key) -> None:
+        """Solve the map of key on the worker (nothing where it is under way or queued); the
+        queued jobs of other keys that have not begun are dropped."""
+        if key in self._jobs:
+            return
+        for k in [k for k, f in self._jobs.items() if f.cancel()]:
+            del self._jobs[k]
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dlac-map")
+        self._jobs[key] = self._pool.submit(self._timed, key)
+
+    def _timed(self, key):
+        t = time.perf_counter()
+        grid = self._solve(key)
+        return grid, time.perf_counter() - t
+
+    def pending(self, key) -> bool:
+        return key in self._jobs
+
+    def take(self, key):
+        """(grid, seconds of its solve) of key's job, waited for; None where none was started.
+        The solve's own error (a DLACError) is raised here."""
+        job = self._jobs.pop(key, None)
+        return None if job is None else job.result()
+
+    def done(self, other_than) -> list:
+        """(key, grid) of the jobs of keys other than other_than finished by now, taken (their
+        errors dropped: those maps are solved again if they are asked for)."""
+        out = []
+        for k in [k for k, f in self._jobs.items() if k != other_than and f.done()]:
+            f = self._jobs.pop(k)
+            if not f.cancelled() and f.exception() is None:
+                out.append((k, f.result()[0]))
+        return out
+
+    def close(self) -> None:
+        """Wait for the job under way, drop the rest, stop the worker."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+        self._pool, self._jobs = None, {}

@@ -1,0 +1,169 @@
+"""The live design map solved on a worker thread while the frame goes on (explorer.viewer.mapjobs,
+ViewerState.map_overlap, figure.prebuild_cards): the same maps, the same canvas, the same pixels
+as the frame that solves the map first and draws after."""
+import math
+import threading
+
+import numpy as np
+import pytest
+
+import explorer.figure.figure as F
+from explorer.figure.canvas import KINDS
+from explorer.model.errors import InputError
+from explorer.model.problem import G1Problem
+from explorer.viewer.mapjobs import MapJobs
+from explorer.viewer.state import ViewerState
+
+SIZE = (1280, 800)
+
+
+def _state(overlap: bool) -> ViewerState:
+    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, 24, "design map")
+    st = ViewerState([pb], "numpy", map_resolution=12, map_backend="numpy", map_overlap=overlap)
+    st.key("m")
+    st.key("1")                                   # alpha: the active parameter
+    return st
+
+
+def _items(cv) -> list:
+    """Every primitive of a canvas, in the renderer's order, as comparable Python values."""
+    out = []
+    for k in sorted(cv.layers):
+        for kind in KINDS:
+            for clip, item in getattr(cv.layers[k], kind):
+                parts = item if isinstance(item, tuple) else (item,)
+                out.append((k, kind, clip, tuple(p.tobytes() if isinstance(p, np.ndarray) else p for p in parts)))
+    return out
+
+
+def test_prebuilt_cards_are_the_cards_build_figure_draws(monkeypatch):
+    st = _state(True)
+    try:
+        drawn = []
+        real = F._draw_cards
+        monkeypatch.setattr(F, "_draw_cards", lambda *a, **k: (drawn.append(1), real(*a, **k))[1])
+        for key in ("right", "right", "N", "up", "up"):
+            if key == "N":
+                st.key("4")                                        # N the active parameter
+                continue
+            st.key(key)
+            assert st.start_map() and st.map_pending()          # the map under way on the worker
+            cards = F.prebuild_cards([st.family], st.options(), SIZE, band=True)
+            assert st.update_map() and not st.map_pending()
+            before = len(drawn)
+            got, info = F.build_figure("t", [st.family], st.options(), SIZE, sweep_axes=st.sweep_axes, cards=cards)
+            assert len(drawn) == before                           # taken, not drawn again
+            want, info2 = F.build_figure("t", [st.family], st.options(), SIZE, sweep_axes=st.sweep_axes)
+            assert _items(got) == _items(want) and got.strings == want.strings
+            assert info.cards == info2.cards and info.shown == info2.shown
+            assert list(info.curves) == list(info2.curves) and len(info.maps) == len(info2.maps) == 2
+        st.key("down")                                             # a map seen lately: kept, not solved
+        assert not st.start_map() and not st.map_pending() and st.update_map()
+    finally:
+        st.close()
+
+
+def test_cards_laid_out_for_another_room_are_drawn_again(monkeypatch):
+    st = _state(False)
+    st.key("right")
+    st.update_map()
+    drawn = []
+    real = F._draw_cards
+    monkeypatch.setattr(F, "_draw_cards", lambda *a, **k: (drawn.append(1), real(*a, **k))[1])
+    no_band = F.prebuild_cards([st.family], st.options(), SIZE, band=False)          # the room without a band
+    got, _ = F.build_figure("t", [st.family], st.options(), SIZE, cards=no_band)
+    want, _ = F.build_figure("t", [st.family], st.options(), SIZE)
+    assert len(drawn) == 3 and _items(got) == _items(want)
+    other = F.prebuild_cards([st.family], F.replace(st.options(), comb=True), SIZE, band=True)    # other inputs
+    got, _ = F.build_figure("t", [st.family], st.options(), SIZE, cards=other)
+    assert len(drawn) == 5 and _items(got) == _items(want)
+
+
+def test_the_worker_solves_the_maps_the_frame_would():
+    a, b = _state(True), _state(False)
+    try:
+        for key in ("right", "right", "left", "left", "4", "up"):
+            for st in (a, b):
+                st.key(key)
+                st.update_map()
+            assert a.map_key() == b.map_key() and a.message == b.message == ""
+            assert np.array_equal(a.design.energy, b.design.energy, equal_nan=True)
+            for name in ("count", "status", "shape"):
+                assert np.array_equal(getattr(a.design, name), getattr(b.design, name)), name
+            assert a.map_ms > 0 and b.map_ms > 0
+    finally:
+        a.close()
+
+
+def test_a_map_the_worker_cannot_solve_says_why():
+    st = _state(True)
+
+    def fail(key):
+        raise InputError("no such map")
+    st._jobs = MapJobs(fail)
+    try:
+        st.key("right")
+        assert st.map_pending()
+        assert st.update_map() is False
+        assert st.message == "design map: no such map" and st.design is None
+    finally:
+        st.close()
+
+
+def test_map_jobs_drop_the_queued_and_keep_the_finished():
+    gate, begun = threading.Event(), []
+
+    def solve(key):
+        begun.append(key)
+        if key == "a":
+            assert gate.wait(10)
+        return f"map {key}"
+    jobs = MapJobs(solve)
+    try:
+        jobs.start("a")
+        while not begun:                                  # "a" under way on the worker
+            threading.Event().wait(0.001)
+        jobs.start("b")                                   # queued behind it
+        jobs.start("c")                                   # "b" has not begun: dropped
+        assert not jobs.pending("b") and jobs.pending("a") and jobs.pending("c")
+        gate.set()
+        grid, seconds = jobs.take("c")
+        assert grid == "map c" and seconds >= 0 and begun == ["a", "c"]
+        assert jobs.done(other_than="c") == [("a", "map a")] and not jobs.pending("a")
+        assert jobs.take("nothing") is None
+    finally:
+        jobs.close()
+
+
+def test_overlap_is_for_maps_on_a_gpu():
+    st = _state(None)                                    # numpy: the default keeps the map in the frame
+    assert st.map_overlap is False and st.start_map() is False
+    st.key("right")
+    assert st.update_map() and st.design is not None
+
+
+def test_painter_with_the_worker_draws_the_same_pixels(gl):
+    from explorer.viewer.interactive import Painter
+    a, b = _state(True), _state(False)
+    for st in (a, b):                                  # the same status line (it shows the solves' times)
+        st.status_line = lambda st=st: f"\u03b1 = {st.edit.alpha}"
+    pa, pb = Painter(gl), Painter(gl)
+    try:
+        for key in ("right", "right", "left"):
+            a.key(key)
+            b.key(key)
+            ia, ib = pa.paint(a, "t", (900, 560)), pb.paint(b, "t", (900, 560))
+            assert np.array_equal(pa.target.read(), pb.target.read())
+            assert ia.cards == ib.cards and len(ia.maps) == len(ib.maps) == 2
+    finally:
+        a.close()
+        pb.release()                                     # the last target made first (Target.release)
+        pa.release()
+
+
+@pytest.mark.parametrize("overlap", [False, True])
+def test_map_frame_time_says_whether_it_overlapped(gl, overlap):
+    from explorer.viewer.interactive import map_frame_time
+    stats = {}
+    t = map_frame_time("numpy", 12, repeats=2, size=(640, 400), ctx=gl, stats=stats, overlap=overlap)
+    assert t.shape == (2,) and stats["overlap"] is overlap and np.all(stats["solve"] > 0)
