@@ -679,9 +679,11 @@ def _design_map_rows(bench, objs, ctx, log, map_frame_time) -> list[dict]:
         row = dict(backend=be.name, device=getattr(be, "device_name", ""), resolution=res,
                    problems=res * res, frames=len(times), median_ms=1e3 * float(np.median(times)),
                    max_ms=1e3 * float(np.max(times)), solve_median_ms=1e3 * float(np.median(stats["solve"])),
-                   draw_median_ms=1e3 * float(np.median(stats["draw"])), back_ms=1e3 * float(stats["back"]))
+                   draw_median_ms=1e3 * float(np.median(stats["draw"])), back_ms=1e3 * float(stats["back"]),
+                   overlap=bool(stats["overlap"]))
         log(f"design map {be.name} {res}x{res}: {row['median_ms']:.4g} ms median (solve {row['solve_median_ms']:.4g}"
-            f" ms, draw {row['draw_median_ms']:.4g} ms; a key back, the map kept: {row['back_ms']:.4g} ms)")
+            f" ms, draw {row['draw_median_ms']:.4g} ms; a key back, the map kept: {row['back_ms']:.4g} ms"
+            f"{'; the map beside the frame' if row['overlap'] else ''})")
         rows.append(row)
     return rows
 
@@ -800,7 +802,9 @@ def format_text(res: dict) -> str:
                      f"design map {r['resolution']}x{r['resolution']} ({r['problems']} problems"
                      f"{', ' + r['device'] if r['device'] else ''}): {r['median_ms']:>7.4g} ms median "
                      f"(solve {r['solve_median_ms']:.4g} ms, draw {r['draw_median_ms']:.4g} ms"
-                     + (f"; a key back, the map kept: {r['back_ms']:.4g} ms)" if "back_ms" in r else ")")))
+                     + (f"; a key back, the map kept: {r['back_ms']:.4g} ms" if "back_ms" in r else "")
+                     + ("; the map solved beside the frame: solve is the worker's, draw the rest)" if r.get("overlap")
+                        else ")")))
     for r in res.get("viewer", []):
         lines.append(f"  {r['backend']:<16} " + (f"failed: {r['error']}" if "error" in r else
                      f"N={r['N']:<4} {r['median_ms']:>7.3g} ms median, {r['max_ms']:.3g} ms max "
