@@ -167,3 +167,31 @@ def test_map_frame_time_says_whether_it_overlapped(gl, overlap):
     stats = {}
     t = map_frame_time("numpy", 12, repeats=2, size=(640, 400), ctx=gl, stats=stats, overlap=overlap)
     assert t.shape == (2,) and stats["overlap"] is overlap and np.all(stats["solve"] > 0)
+
+
+def test_the_overlap_switch():
+    from explorer.viewer.mapjobs import apart, overlap_default
+    assert overlap_default("gpu", {}) is True and overlap_default("cpu", {}) is False
+    assert overlap_default("cpu", {"DLAC_MAP_OVERLAP": "1"}) is True
+    assert overlap_default("gpu", {"DLAC_MAP_OVERLAP": " 0 "}) is False
+    with pytest.raises(InputError, match="DLAC_MAP_OVERLAP='yes': expected 0 or 1"):
+        overlap_default("gpu", {"DLAC_MAP_OVERLAP": "yes"})
+    assert apart("opencl:pocl:0", "warp:cuda:0") and apart("numpy", "numpy") and apart("warp:cpu", "opencl:nvidia:0")
+    assert not apart("warp:cpu", "warp:cuda:0") and not apart("opencl:pocl:0", "opencl:nvidia:0")
+
+
+def test_the_curve_solve_waits_where_both_use_one_library(monkeypatch):
+    """warp:cpu for the curve panel beside a map on Warp: the map's job starts only once the
+    curve panel's problem is solved (Warp's runtime is not shared between two threads)."""
+    order = []
+    st = _state(True)
+    try:
+        st.backend, st.map_backend = "warp:cpu", "warp:cuda:0"
+        st._solve = lambda pb: (order.append(("curve", st._jobs.pending(st.map_key()))), st.family)[1]
+        st.key("right")
+        assert order == [("curve", False)] and not st.map_pending()
+        st.backend = "opencl:pocl:0"
+        st.key("right")
+        assert order[-1] == ("curve", True)                     # apart: the map under way first
+    finally:
+        st.close()

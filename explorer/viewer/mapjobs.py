@@ -11,8 +11,33 @@ dropped, one under way finishes and its map is kept (a key back shows it at once
 """
 from __future__ import annotations
 
+import os
 import time
 from concurrent.futures import ThreadPoolExecutor
+
+from ..model.errors import InputError
+
+OVERLAP_ON_GPU = True          # the default where the map backend is a GPU (overlap_default)
+
+
+def overlap_default(map_kind: str, environ=os.environ) -> bool:
+    """Whether the live map is solved beside the frame: DLAC_MAP_OVERLAP = 1 or 0 where set, else
+    OVERLAP_ON_GPU where the map backend is a GPU and never on a CPU (the map's solve takes the
+    cores the frame would use); another value: InputError."""
+    v = environ.get("DLAC_MAP_OVERLAP", "").strip()
+    if v in ("0", "1"):
+        return v == "1"
+    if v:
+        raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
+    return OVERLAP_ON_GPU and map_kind == "gpu"
+
+
+def apart(a: str, b: str) -> bool:
+    """Backends two threads may use at once: of different libraries (numpy, Warp, PyOpenCL), or
+    one of them the numpy reference.  Two of one library (Warp's CPU and CUDA devices, two OpenCL
+    drivers) share its runtime, whose module builds and caches are not made for two threads."""
+    fa, fb = a.split(":")[0], b.split(":")[0]
+    return fa != fb or fa == "numpy"
 
 
 class MapJobs:

@@ -37,7 +37,7 @@ from ..figure.curve_panel import HANDLES, feasible
 from ..figure.design_map import DesignGrid, cell_index
 from ..figure.figure import FigureOptions
 from ..figure.layout import fmt, fmt_alpha
-from .mapjobs import MapJobs
+from .mapjobs import MapJobs, apart, overlap_default
 from .solver import FrameSolver
 
 PARAMS = ("alpha", "theta0", "theta1", "N")
@@ -119,7 +119,7 @@ class ViewerState:
         self.map_ms = 0.0                              # the last design map's solve
         # the map on a worker thread while the frame goes on (MapJobs): by default where it is
         # solved on a GPU (on a CPU its solve takes the cores the frame would use)
-        self.map_overlap = backend_kind(self.map_backend) == "gpu" if map_overlap is None else bool(map_overlap)
+        self.map_overlap = overlap_default(backend_kind(self.map_backend)) if map_overlap is None else bool(map_overlap)
         self._jobs = MapJobs(self._solve_map)
         self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
         self.map_seen: dict | None = None              # the last ones shown (the summary's)
@@ -171,9 +171,10 @@ class ViewerState:
 
     def resolve(self):
         """Solve the edited problem on the backend; bad data keeps the last family, says why.
-        Where the design map overlaps the frame and this solve runs on a CPU backend, the map
-        of the edited data starts first (start_map), so that the two solve side by side."""
-        if self.map_overlap and backend_kind(self.backend) == "cpu":
+        Where the design map overlaps the frame and this solve runs on a CPU backend of another
+        library (mapjobs.apart), the map of the edited data starts first (start_map), so that
+        the two solve side by side."""
+        if self.map_overlap and backend_kind(self.backend) == "cpu" and apart(self.backend, self.map_backend):
             self.start_map()
         t = time.perf_counter()
         try:
