@@ -1,6 +1,6 @@
 """A Canvas collects 2-D primitives in pixel coordinates (origin top-left, y down), by layer.
 
-Within a layer the renderer draws fills, images, lines, dots, then text; layers in order.
+Within a layer the renderer draws fills, images, strips, lines, dots, then text; layers in order.
 Nothing here touches GL, so figures can be built and inspected without a context.
 """
 from __future__ import annotations
@@ -18,7 +18,7 @@ from . import text as T
 # layers
 BACK, MAP, GRID, CURVES, CHOSEN, MARKS, OVER, TOP = range(8)
 SOLID, HATCH = 0.0, 1.0
-KINDS = ("fills", "lines", "dots", "images", "texts")
+KINDS = ("fills", "lines", "dots", "images", "texts", "strips")
 FRAGMENTS = 512          # recorded fragments kept (least recently used dropped)
 _fragments: OrderedDict = OrderedDict()
 
@@ -31,6 +31,7 @@ class Layer:
     dots: list = field(default_factory=list)      # (D, 12): cx, cy, r, fill rgba, stroke rgba, sw
     images: list = field(default_factory=list)    # (x, y, w, h, rgba uint8 rows top-down, smooth)
     texts: list = field(default_factory=list)     # (x, y, bitmap, rgba, string)
+    strips: list = field(default_factory=list)    # (K, 8): x, y, hw, rgba, first (1 at a polyline's start)
 
 
 def _color_rows(color, n: int) -> np.ndarray:
@@ -173,6 +174,26 @@ class Canvas:
             pts = np.concatenate([pts, pts[:1]])
         if len(pts) >= 2:
             self.segments(pts[:-1], pts[1:], width, color, layer, dash)
+
+    def strips(self, pts, counts, width: float, colors, layer: int = CURVES):
+        """Solid polylines (pts (K, 2): counts[m] >= 2 points of polyline m after those before it,
+        colors (M, 3 or 4)), each drawn as one strip along it (mitred joins, ends cut square at
+        the end points; renderer.expand_strips): two vertices a point where segments() gives a
+        quad a segment, and no pixel covered twice by one polyline (the live viewer's thin
+        family members, hundreds of segments each)."""
+        pts = np.asarray(pts, float).reshape(-1, 2)
+        counts = np.asarray(counts, np.int64)
+        if len(counts) == 0:
+            return
+        if np.any(counts < 2) or counts.sum() != len(pts):
+            raise ValueError("strips: every polyline needs two points or more, and the counts must add up to the points")
+        rows = np.zeros((len(pts), 8))
+        rows[:, 0:2] = pts
+        rows[:, 2] = 0.5 * width
+        rows[:, 3:7] = np.repeat(_color_rows(colors, len(counts)).reshape(-1, 4), counts, axis=0) \
+            if np.ndim(colors) == 2 else _color_rows(colors, 1)
+        rows[np.cumsum(counts) - counts, 7] = 1.0
+        self._add(layer, "strips", rows)
 
     def arrow(self, tail, head, width: float, color, head_len: float, layer: int = MARKS):
         """A shaft and an open chevron head (round-capped strokes)."""

@@ -319,7 +319,9 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
     (the live viewer holds the view while a handle is dragged, even as the panels beside it
     change width; on a canvas of another size the point goes to the plot's centre); handles:
     draw the grab points of the ends and tangents ("" none active, else the active one);
-    simplify: pixels the thin members' polylines may deviate by (0: every segment)."""
+    simplify: pixels the thin members' polylines may deviate by (0: every segment); with it the
+    members are drawn as strips (Canvas.strips: two vertices a kept point instead of a quad a
+    segment, the live viewer's largest draw call at N = 300)."""
     pb = family.problem
     order = feasible(family)
     if highlight is None or highlight not in order:
@@ -404,13 +406,15 @@ def draw_curve_panel(cv: Canvas, rect: Rect, family, st: Style, *, highlight: in
                 sel = keep[idx] if keep is not None else np.ones((len(idx), px_all.shape[1]), bool)
                 pts = px_all[idx][sel]                             # the kept vertices, in drawing order
                 count = sel.sum(axis=1)                             # >= 2: both ends are kept
-                last = np.cumsum(count) - 1
-                tail, head = np.ones(len(pts), bool), np.ones(len(pts), bool)
-                tail[last], head[last - count + 1] = False, False   # no segment across two members
                 rgba = np.ones((len(drawn), 4))                    # P.rgba of each: its RGB, alpha 1
                 rgba[:, :3] = np.array([colors[i] for i in drawn])[:, :3]
-                cols = np.repeat(rgba, count - 1, axis=0)
-                cv.segments(pts[tail], pts[head], st.thin, cols, CURVES)
+                if keep is not None:       # the live viewer: a strip a member (Canvas.strips)
+                    cv.strips(pts, count, st.thin, rgba, CURVES)
+                else:
+                    last = np.cumsum(count) - 1
+                    tail, head = np.ones(len(pts), bool), np.ones(len(pts), bool)
+                    tail[last], head[last - count + 1] = False, False   # no segment across two members
+                    cv.segments(pts[tail], pts[head], st.thin, np.repeat(rgba, count - 1, axis=0), CURVES)
             info.members = [(i, px_all[pos[i]]) for i in order]
         else:
             for i in drawn:

@@ -82,6 +82,23 @@ void main() {                   // expand_lines' quad corner in_corner (end 0 / 
 """
 CORNERS = np.array([[0, 1], [0, -1], [1, 1], [1, 1], [0, -1], [1, -1]], np.float32)   # expand_lines' c0 c1 c2 c2 c1 c3
 
+STRIP_VS = _HEAD + """
+in vec2 in_pos; in float in_d; in float in_hw; in vec4 in_color;
+out float v_d; flat out float v_hw; flat out vec4 v_color;
+void main() { v_d = in_d; v_hw = in_hw; v_color = in_color; gl_Position = to_clip(in_pos); }
+"""
+STRIP_FS = """
+#version 330
+in float v_d; flat in float v_hw; flat in vec4 v_color; out vec4 f_color;
+void main() {                  // LINE_FS's coverage, the distance to the line across the strip
+    float hw = max(v_hw, 0.5);
+    float cov = clamp(hw + 0.5 - abs(v_d), 0.0, 1.0) * min(1.0, v_hw / 0.5);
+    if (cov <= 0.0) discard;
+    f_color = vec4(v_color.rgb, v_color.a * cov);
+}
+"""
+MITRE_LIMIT = 4.0   # a strip's mitre at most this many half widths long (a sharper turn is cut)
+
 DOT_VS = _HEAD + """
 in vec2 in_pos; in vec2 in_c; in float in_r; in vec4 in_fill; in vec4 in_stroke; in float in_sw;
 out vec2 v_pos; flat out vec2 v_c; flat out float v_r; flat out vec4 v_fill; flat out vec4 v_stroke; flat out float v_sw;
@@ -149,6 +166,46 @@ def expand_lines(rows: np.ndarray) -> np.ndarray:
     corners = np.stack([c0, c1, c2, c2, c1, c3], axis=1)           # (S, 6, 2)
     attrs = np.repeat(np.concatenate([rows[:, 0:9], rows[:, 9:12]], axis=1)[:, None, :], 6, axis=1)
     return np.concatenate([corners, attrs], axis=2).reshape(-1, 14)
+
+
+def expand_strips(rows: np.ndarray) -> np.ndarray:
+    """Canvas.strips rows (K, 8) -> (V, 8) vertices (x, y, d, hw, rgba) of one triangle strip:
+    at every point the two corners P +- o (o along the bisector of the normals of the segments
+    before and after it, of length e / cos(half the turn) up to MITRE_LIMIT e, e = max(hw, 0.5)
+    + MARGIN as a line's quad), d = +-e the signed distance across (what STRIP_FS shades);
+    polylines joined by two repeated vertices (triangles of no area)."""
+    K = len(rows)
+    P, hw = rows[:, 0:2], rows[:, 2]
+    first = rows[:, 7] > 0.5
+    last = np.r_[first[1:], True]
+    d = P[1:] - P[:-1]
+    L = np.hypot(d[:, 0], d[:, 1])
+    u = np.where((L > 0)[:, None], d / np.where(L > 0, L, 1.0)[:, None], np.array([[1.0, 0.0]]))
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)                     # (K - 1, 2): of segment i -> i + 1
+    n_next = np.empty((K, 2))
+    n_prev = np.empty((K, 2))
+    n_next[:-1], n_next[-1] = nrm, nrm[-1] if K > 1 else (0.0, 1.0)
+    n_prev[1:], n_prev[0] = nrm, n_next[0]
+    n_next[last] = n_prev[last]                                      # a polyline's last point: its last segment's
+    n_prev[first] = n_next[first]                                    # its first: its first segment's
+    m = n_prev + n_next
+    mL = np.hypot(m[:, 0], m[:, 1])
+    m = np.where((mL > 1e-12)[:, None], m / np.where(mL > 1e-12, mL, 1.0)[:, None], n_next)
+    cos = np.sum(m * n_next, axis=1)
+    e = np.maximum(hw, 0.5) + MARGIN
+    off = m * (e / np.maximum(cos, 1.0 / MITRE_LIMIT))[:, None]
+    v = np.empty((K, 2, 8))
+    v[:, 0, 0:2], v[:, 1, 0:2] = P + off, P - off
+    v[:, 0, 2], v[:, 1, 2] = e, -e
+    v[:, :, 3] = hw[:, None]
+    v[:, :, 4:8] = rows[:, None, 3:7]
+    v = v.reshape(-1, 8)
+    starts = np.flatnonzero(first)[1:]                               # joins: the point before's -o, this one's +o
+    if len(starts) == 0:
+        return v
+    out = np.insert(v, np.repeat(2 * starts, 2), np.stack([v[2 * starts - 1], v[2 * starts]], axis=1).reshape(-1, 8),
+                    axis=0)
+    return out
 
 
 def expand_dots(rows: np.ndarray) -> np.ndarray:
@@ -232,6 +289,7 @@ class Renderer:
         self.line_i = ctx.program(vertex_shader=LINE_INSTANCED_VS, fragment_shader=LINE_FS)
         self.corners = ctx.buffer(CORNERS.tobytes())
         self.dot = ctx.program(vertex_shader=DOT_VS, fragment_shader=DOT_FS)
+        self.strip = ctx.program(vertex_shader=STRIP_VS, fragment_shader=STRIP_FS)
         self.text = ctx.program(vertex_shader=TEX_VS, fragment_shader=TEXT_FS)
         self.img = ctx.program(vertex_shader=TEX_VS, fragment_shader=IMAGE_FS)
         self.cache = cache
@@ -245,7 +303,7 @@ class Renderer:
         self.uploads = 0                    # vertex buffers written (all draws)
 
     def release(self):
-        for p in (self.fill, self.line, self.line_i, self.dot, self.text, self.img, self.corners):
+        for p in (self.fill, self.line, self.line_i, self.dot, self.strip, self.text, self.img, self.corners):
             p.release()
         self._drop_cache()
         self._drop_pool()
@@ -319,6 +377,16 @@ class Renderer:
         self.line_i["u_margin"].value = MARGIN
         vao.render(vertices=len(CORNERS), instances=len(rows))
 
+    def _strips(self, rows: np.ndarray, size):
+        """Canvas.strips rows as one triangle strip (expand_strips)."""
+        import moderngl
+        if len(rows) == 0:
+            return
+        verts = expand_strips(rows)
+        vao = self._stream(self.strip, "2f 1f 1f 4f", ("in_pos", "in_d", "in_hw", "in_color"), verts)
+        self.strip["u_size"].value = size
+        vao.render(moderngl.TRIANGLE_STRIP, vertices=len(verts))
+
     def _calls(self, canvas: Canvas) -> list:
         """The canvas's draw calls in order: (key, run); equal keys draw equal pixels."""
         size = (float(canvas.width), float(canvas.height))
@@ -339,6 +407,10 @@ class Renderer:
                 ident = tuple((x, y, w, h, smooth, rgba.shape, hash(rgba.tobytes())) for x, y, w, h, rgba, smooth in items)
                 calls.append((key("images", k, clip, ident), lambda clip=clip, items=items: (
                     self._scissor(clip, H), [self._image(*it, size) for it in items])))
+            for clip, rows in _by_clip(layer.strips):
+                data = np.concatenate(rows)
+                calls.append((key("strips", k, clip, data=data), lambda clip=clip, data=data: (
+                    self._scissor(clip, H), self._strips(data, size))))
             for clip, rows in _by_clip(layer.lines):
                 data = np.concatenate(rows)
                 calls.append((key("lines", k, clip, data=data), lambda clip=clip, data=data: (
