@@ -177,7 +177,8 @@ def test_the_overlap_switch():
     with pytest.raises(InputError, match="DLAC_MAP_OVERLAP='yes': expected 0 or 1"):
         overlap_default("gpu", {"DLAC_MAP_OVERLAP": "yes"})
     assert apart("opencl:pocl:0", "warp:cuda:0") and apart("numpy", "numpy") and apart("warp:cpu", "opencl:nvidia:0")
-    assert not apart("warp:cpu", "warp:cuda:0") and not apart("opencl:pocl:0", "opencl:nvidia:0")
+    assert apart("opencl:pocl:0", "opencl:nvidia:0")
+    assert not apart("warp:cpu", "warp:cuda:0") and not apart("opencl:nvidia:0", "opencl:nvidia:0")
 
 
 def test_the_curve_solve_waits_where_both_use_one_library(monkeypatch):

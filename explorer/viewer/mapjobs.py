@@ -33,11 +33,12 @@ def overlap_default(map_kind: str, environ=os.environ) -> bool:
 
 
 def apart(a: str, b: str) -> bool:
-    """Backends two threads may use at once: of different libraries (numpy, Warp, PyOpenCL), or
-    one of them the numpy reference.  Two of one library (Warp's CPU and CUDA devices, two OpenCL
-    drivers) share its runtime, whose module builds and caches are not made for two threads."""
+    """Backends two threads may use at once: of different libraries (numpy, Warp, PyOpenCL), the
+    numpy reference, or two OpenCL devices (each backend its own context, queue and programs;
+    OpenCL's calls are thread-safe).  Not one backend twice, nor Warp's CPU and CUDA devices:
+    they share Warp's runtime, whose module builds and caches are not made for two threads."""
     fa, fb = a.split(":")[0], b.split(":")[0]
-    return fa != fb or fa == "numpy"
+    return fa != fb or fa == "numpy" or (fa == "opencl" and a != b)
 
 
 class MapJobs:
