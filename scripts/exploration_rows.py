@@ -2,7 +2,10 @@
 the design map 256 x 256 from a changed alpha to the map on screen, a drag frame at N = 300 and the
 11-point splines (the bench wave and a spiral), on each backend named.
 
-    xvfb-run -a python scripts/exploration_rows.py TAG BACKEND[,BACKEND...] [map,frame,spline]
+    xvfb-run -a python scripts/exploration_rows.py TAG BACKEND[,BACKEND...] [map,overlap,frame,spline]
+
+"overlap": the map with the map solved beside the frame off and on (ViewerState.map_overlap),
+alternating twice, in this process.
 
 Run two trees alternately (PYTHONPATH=tree_a, then tree_b, twice) to compare them in one session;
 BENCHMARKS.md's exploration sections were measured so."""
@@ -27,6 +30,11 @@ for name in backends:
         st = {}
         t = map_frame_time(name, 256, repeats=4, ctx=ctx, stats=st)
         print(f"{tag} map256 {name}: frames ms {ms(t)} solve {ms(st['solve'])}", flush=True)
+    if "overlap" in what:
+        for ov in (False, True, False, True):
+            st = {}
+            t = map_frame_time(name, 256, repeats=4, ctx=ctx, stats=st, overlap=ov)
+            print(f"{tag} map256 {name} overlap={ov}: frames ms {ms(t)} solve {ms(st['solve'])}", flush=True)
     if "frame" in what:
         st = {}
         t = frame_time(name, 300, repeats=15, ctx=ctx, stats=st)
