@@ -196,3 +196,23 @@ def test_the_curve_solve_waits_where_both_use_one_library(monkeypatch):
         assert order[-1] == ("curve", True)                     # apart: the map under way first
     finally:
         st.close()
+
+
+def test_the_worker_thread_solves_a_map_on_every_backend(backend):
+    """design_cells on the worker thread (as the live map solves on a GPU) gives the cells the
+    calling thread gives, while the calling thread solves the curve panel's problem on numpy."""
+    from explorer.pipeline.design import design_cells
+    from explorer.pipeline.solve import solve_problems
+    th = np.linspace(-80.0, 80.0, 10)
+    want = design_cells(th, th, -0.6, 24, backend=backend)
+    jobs = MapJobs(lambda key: design_cells(th, th, key, 24, backend=backend))
+    try:
+        jobs.start(-0.6)
+        fam = solve_problems([G1Problem(0, 0, math.radians(60), 1, 0, math.radians(20), -2 / 3, 39)])[0]
+        got, _ = jobs.take(-0.6)
+    finally:
+        jobs.close()
+    assert fam.chosen is not None
+    for name in ("count", "status", "shape", "n"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    assert np.array_equal(got.energy, want.energy, equal_nan=True)
