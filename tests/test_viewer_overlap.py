@@ -135,7 +135,8 @@ def test_map_jobs_drop_the_queued_and_keep_the_finished():
         jobs.close()
 
 
-def test_overlap_is_for_maps_on_a_gpu():
+def test_overlap_is_for_maps_on_a_gpu(monkeypatch):
+    monkeypatch.delenv("DLAC_MAP_OVERLAP", raising=False)
     st = _state(None)                                    # numpy: the default keeps the map in the frame
     assert st.map_overlap is False and st.start_map() is False
     st.key("right")
@@ -171,7 +172,9 @@ def test_map_frame_time_says_whether_it_overlapped(gl, overlap):
 
 def test_the_overlap_switch():
     from explorer.viewer.mapjobs import apart, overlap_default
-    assert overlap_default("gpu", {}) is True and overlap_default("cpu", {}) is False
+    assert overlap_default("gpu", {}, on_gpu=True) is True and overlap_default("cpu", {}, on_gpu=True) is False
+    assert overlap_default("gpu", {}) is False                           # off until measured on a GPU
+    assert overlap_default("gpu", {"DLAC_MAP_OVERLAP": "1"}) is True
     assert overlap_default("cpu", {"DLAC_MAP_OVERLAP": "1"}) is True
     assert overlap_default("gpu", {"DLAC_MAP_OVERLAP": " 0 "}) is False
     with pytest.raises(InputError, match="DLAC_MAP_OVERLAP='yes': expected 0 or 1"):

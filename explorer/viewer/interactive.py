@@ -134,8 +134,8 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
     rest ("draw") and the seconds of one key back to the last alpha but one ("back": its map
     kept, not solved again).  Every timed frame steps alpha up (a map not seen before).
     overlap: the map solved on a worker thread while the frame goes on (ViewerState.map_overlap;
-    None: where it is solved on a GPU); "solve" is then the worker's time, and "draw" the
-    frame's time beyond it ("overlap" in stats says which)."""
+    None: mapjobs.overlap_default); "solve" is then the worker's time, and "draw" the frame's
+    time beyond it ("overlap" in stats says which)."""
     if repeats < 1:
         raise InputError(f"repeats must be at least 1, got {repeats}")
     pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")

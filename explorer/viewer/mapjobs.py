@@ -17,19 +17,23 @@ from concurrent.futures import ThreadPoolExecutor
 
 from ..model.errors import InputError
 
-OVERLAP_ON_GPU = True          # the default where the map backend is a GPU (overlap_default)
+# The default where the map backend is a GPU (overlap_default): off until it is measured on one.
+# The mechanism is for GPUs (the map's solve there mostly waits on the device, and the waits let
+# the frame's thread run), but no GPU host has run it yet: DLAC_MAP_OVERLAP=1 turns it on, and
+# `scripts/exploration_rows.py TAG warp:cuda:0,opencl:nvidia:0 overlap` measures it.
+OVERLAP_ON_GPU = False
 
 
-def overlap_default(map_kind: str, environ=os.environ) -> bool:
+def overlap_default(map_kind: str, environ=os.environ, on_gpu: bool | None = None) -> bool:
     """Whether the live map is solved beside the frame: DLAC_MAP_OVERLAP = 1 or 0 where set, else
-    OVERLAP_ON_GPU where the map backend is a GPU and never on a CPU (the map's solve takes the
-    cores the frame would use); another value: InputError."""
+    on_gpu (default OVERLAP_ON_GPU) where the map backend is a GPU and never on a CPU (the map's
+    solve takes the cores the frame would use); another value: InputError."""
     v = environ.get("DLAC_MAP_OVERLAP", "").strip()
     if v in ("0", "1"):
         return v == "1"
     if v:
         raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
-    return OVERLAP_ON_GPU and map_kind == "gpu"
+    return (OVERLAP_ON_GPU if on_gpu is None else on_gpu) and map_kind == "gpu"
 
 
 def apart(a: str, b: str) -> bool:

@@ -15,9 +15,10 @@ The design map (m): map_resolution x map_resolution problems over (theta0, theta
 edited alpha, N and ends (explorer.pipeline.design, one batch on map_backend), solved again
 whenever one of those changes (a drag of an end point or a right-drag of alpha or N: when it
 is let go); the mouse over a
-cell shows that problem's numbers (map_hover), a click loads it into the curve panel.  Where
-the map is solved on a GPU (map_overlap) it is solved on a worker thread (MapJobs) while the
-frame goes on: the curve panel's solve on a CPU backend and the drawing of its card.
+cell shows that problem's numbers (map_hover), a click loads it into the curve panel.  With
+map_overlap (DLAC_MAP_OVERLAP=1; mapjobs.overlap_default) the map is solved on a worker thread
+(MapJobs) while the frame goes on: the curve panel's solve on a CPU backend and the drawing of
+its card.
 """
 from __future__ import annotations
 
@@ -117,8 +118,8 @@ class ViewerState:
         self._design_key = None
         self._maps: dict = {}                          # the last MAP_CACHE maps by map_key (undo, a key back)
         self.map_ms = 0.0                              # the last design map's solve
-        # the map on a worker thread while the frame goes on (MapJobs): by default where it is
-        # solved on a GPU (on a CPU its solve takes the cores the frame would use)
+        # the map on a worker thread while the frame goes on (MapJobs): mapjobs.overlap_default
+        # (DLAC_MAP_OVERLAP; never by default on a CPU, whose cores the map's solve takes)
         self.map_overlap = overlap_default(backend_kind(self.map_backend)) if map_overlap is None else bool(map_overlap)
         self._jobs = MapJobs(self._solve_map)
         self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
