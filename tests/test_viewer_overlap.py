@@ -171,14 +171,19 @@ def test_map_frame_time_says_whether_it_overlapped(gl, overlap):
 
 
 def test_the_overlap_switch():
-    from explorer.viewer.mapjobs import apart, overlap_default
-    assert overlap_default("gpu", {}, on_gpu=True) is True and overlap_default("cpu", {}, on_gpu=True) is False
-    assert overlap_default("gpu", {}) is False                           # off until measured on a GPU
-    assert overlap_default("gpu", {"DLAC_MAP_OVERLAP": "1"}) is True
-    assert overlap_default("cpu", {"DLAC_MAP_OVERLAP": "1"}) is True
-    assert overlap_default("gpu", {"DLAC_MAP_OVERLAP": " 0 "}) is False
+    from explorer.viewer.mapjobs import apart, backend_kind, overlap_default
+    kinds = {"g": "gpu", "c": "cpu"}.get
+    asked = []
+    kind = lambda name: (asked.append(name), kinds(name))[1]  # noqa: E731
+    assert overlap_default("g", {}, on_gpu=True, kind=kind) is True
+    assert overlap_default("c", {}, on_gpu=True, kind=kind) is False
+    assert overlap_default("g", {}, kind=kind) is False and asked == ["g", "c"]   # off until measured on a GPU: not asked
+    assert overlap_default("g", {"DLAC_MAP_OVERLAP": "1"}, kind=kind) is True
+    assert overlap_default("c", {"DLAC_MAP_OVERLAP": "1"}, kind=kind) is True
+    assert overlap_default("g", {"DLAC_MAP_OVERLAP": " 0 "}, on_gpu=True, kind=kind) is False
     with pytest.raises(InputError, match="DLAC_MAP_OVERLAP='yes': expected 0 or 1"):
-        overlap_default("gpu", {"DLAC_MAP_OVERLAP": "yes"})
+        overlap_default("g", {"DLAC_MAP_OVERLAP": "yes"}, kind=kind)
+    assert backend_kind("numpy") == "cpu" and backend_kind("no such backend") == "cpu"
     assert apart("opencl:pocl:0", "warp:cuda:0") and apart("numpy", "numpy") and apart("warp:cpu", "opencl:nvidia:0")
     assert apart("opencl:pocl:0", "opencl:nvidia:0")
     assert not apart("warp:cpu", "warp:cuda:0") and not apart("opencl:nvidia:0", "opencl:nvidia:0")

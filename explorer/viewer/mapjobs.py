@@ -24,16 +24,29 @@ from ..model.errors import InputError
 OVERLAP_ON_GPU = False
 
 
-def overlap_default(map_kind: str, environ=os.environ, on_gpu: bool | None = None) -> bool:
+def backend_kind(name: str) -> str:
+    """"gpu" or "cpu" (`dlac backends`' kind column); "cpu" for numpy and for a name it does not
+    list (asking imports Warp and PyOpenCL: the devices are found once a process)."""
+    if name == "numpy":
+        return "cpu"
+    from kernels import backend_infos
+    try:
+        return next((b.kind for b in backend_infos() if b.name == name), "cpu")
+    except Exception:  # noqa: BLE001 - a device that does not start: not a GPU to overlap with
+        return "cpu"
+
+
+def overlap_default(map_backend: str, environ=os.environ, on_gpu: bool | None = None, kind=backend_kind) -> bool:
     """Whether the live map is solved beside the frame: DLAC_MAP_OVERLAP = 1 or 0 where set, else
-    on_gpu (default OVERLAP_ON_GPU) where the map backend is a GPU and never on a CPU (the map's
-    solve takes the cores the frame would use); another value: InputError."""
+    on_gpu (default OVERLAP_ON_GPU) where the map backend is a GPU (kind(map_backend), asked only
+    then) and never on a CPU (the map's solve takes the cores the frame would use); another
+    value: InputError."""
     v = environ.get("DLAC_MAP_OVERLAP", "").strip()
     if v in ("0", "1"):
         return v == "1"
     if v:
         raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
-    return (OVERLAP_ON_GPU if on_gpu is None else on_gpu) and map_kind == "gpu"
+    return bool(OVERLAP_ON_GPU if on_gpu is None else on_gpu) and kind(map_backend) == "gpu"
 
 
 def apart(a: str, b: str) -> bool:

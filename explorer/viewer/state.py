@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kernels import auto_choice, backend_infos
+from kernels import auto_choice
 
 from ..model.errors import DLACError, InputError
 from ..model.problem import G1Problem
@@ -38,7 +38,7 @@ from ..figure.curve_panel import HANDLES, feasible
 from ..figure.design_map import DesignGrid, cell_index
 from ..figure.figure import FigureOptions
 from ..figure.layout import fmt, fmt_alpha
-from .mapjobs import MapJobs, apart, overlap_default
+from .mapjobs import MapJobs, apart, backend_kind, overlap_default
 from .solver import FrameSolver
 
 PARAMS = ("alpha", "theta0", "theta1", "N")
@@ -96,13 +96,6 @@ def _wrap_deg(d: float) -> float:
     return (d + 180.0) % 360.0 - 180.0
 
 
-def backend_kind(name: str) -> str:
-    """"gpu" or "cpu" (`dlac backends`' kind column); "cpu" for a name it does not list."""
-    try:
-        return next((b.kind for b in backend_infos() if b.name == name), "cpu")
-    except Exception:  # noqa: BLE001 - a device that does not start: not a GPU to overlap with
-        return "cpu"
-
 
 class ViewerState:
     def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, sweep_axes=None,
@@ -120,7 +113,7 @@ class ViewerState:
         self.map_ms = 0.0                              # the last design map's solve
         # the map on a worker thread while the frame goes on (MapJobs): mapjobs.overlap_default
         # (DLAC_MAP_OVERLAP; never by default on a CPU, whose cores the map's solve takes)
-        self.map_overlap = overlap_default(backend_kind(self.map_backend)) if map_overlap is None else bool(map_overlap)
+        self.map_overlap = overlap_default(self.map_backend) if map_overlap is None else bool(map_overlap)
         self._jobs = MapJobs(self._solve_map)
         self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
         self.map_seen: dict | None = None              # the last ones shown (the summary's)
