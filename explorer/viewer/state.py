@@ -96,7 +96,6 @@ def _wrap_deg(d: float) -> float:
     return (d + 180.0) % 360.0 - 180.0
 
 
-
 class ViewerState:
     def __init__(self, problems, backend: str = "numpy", index: int = 0, solve=None, sweep_axes=None,
                  map_resolution=None, map_backend: str | None = None, map_overlap: bool | None = None):
@@ -481,7 +480,7 @@ class ViewerState:
         if not self._map_due():
             return False
         key = self.map_key()
-        for k, g in self._jobs.done(other_than=key):                 # maps of data left behind: kept for a key back
+        for k, g in self._jobs.done(other_than=key):   # maps of data left behind: kept for a key back
             self._maps.setdefault(k, g)
         t = time.perf_counter()
         spent = None
