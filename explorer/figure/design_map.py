@@ -288,8 +288,11 @@ def _cells(cv, ax, ex, ey, g: DesignGrid, make_rgb, key: str):
             ii = np.clip(np.searchsorted(ex, xs) - 1, 0, len(ex) - 2)
             jj = np.clip(np.searchsorted(ey, ys) - 1, 0, len(ey) - 2)
             rgb = rgb[ii][:, jj]
-        if lut is None:
-            img = _rgba_u8(P.to_u8(np.transpose(rgb, (1, 0, 2))[::-1]))       # (Y, X), rows top-down
+        if lut is None:                  # (Y, X), rows top-down: the bytes made in the cells' own
+            u8 = P.to_u8(rgb)            # order (one pass over contiguous colours), then moved
+            img = np.empty((u8.shape[1], u8.shape[0], 4), np.uint8)
+            img[..., :3] = np.transpose(u8, (1, 0, 2))[::-1]
+            img[..., 3] = 255
         else:
             img = _rgba_u8(P.to_u8(lut))[np.transpose(rgb)[::-1]]
         g._images[key] = img
