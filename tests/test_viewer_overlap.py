@@ -3,6 +3,7 @@ ViewerState.map_overlap, figure.prebuild_cards): the same maps, the same canvas,
 as the frame that solves the map first and draws after."""
 import math
 import threading
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -74,7 +75,7 @@ def test_cards_laid_out_for_another_room_are_drawn_again(monkeypatch):
     got, _ = F.build_figure("t", [st.family], st.options(), SIZE, cards=no_band)
     want, _ = F.build_figure("t", [st.family], st.options(), SIZE)
     assert len(drawn) == 3 and _items(got) == _items(want)
-    other = F.prebuild_cards([st.family], F.replace(st.options(), comb=True), SIZE, band=True)    # other inputs
+    other = F.prebuild_cards([st.family], replace(st.options(), comb=True), SIZE, band=True)    # other inputs
     got, _ = F.build_figure("t", [st.family], st.options(), SIZE, cards=other)
     assert len(drawn) == 5 and _items(got) == _items(want)
 
