@@ -1,6 +1,7 @@
 """Canvas.strips (the live viewer's thin family members): one triangle strip a polyline,
 shaded as the line shader shades a segment."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -94,6 +95,5 @@ def test_the_live_viewer_draws_its_members_as_strips():
     rows = strips[0][1]
     members = int(rows[:, 7].sum())
     assert members == len([s for s in st.family.solutions if s.status == "ok"]) - 1   # the chosen one drawn bold
-    plain, _ = build_figure("t", [st.family], type(st.options())(**{**st.options().__dict__, "simplify": 0.0}),
-                            (1000, 640))
+    plain, _ = build_figure("t", [st.family], replace(st.options(), simplify=0.0), (1000, 640))
     assert plain.layer(CURVES).strips == []                             # renders (no simplify): segments
