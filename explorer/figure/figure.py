@@ -156,19 +156,28 @@ def prebuild_cards(families: list, options: FigureOptions, size, *, band: bool) 
     return Cards(cv, info, area, list(families), _card_inputs(options))
 
 
-def _card_area(cv: Canvas, st: Style, options: FigureOptions, W, H, band: bool, families: bool) -> Rect:
-    """The room of the problem cards: below the title bar and the design-space band (band),
-    above the help bar."""
+def _page_area(st: Style, W, H, help_top) -> Rect:
+    """The room between the title bar and the help bar (its top edge help_top; None: no help
+    bar): the design-space band and the cards."""
     gap = st.gap
     top = _title_height(st)
-    bottom = H - gap
-    if options.help_line or options.status_line:
-        bottom = H - _help_height(cv, st, options, W) - gap * 0.5
-    area = Rect(gap, top + gap * 0.6, W - 2 * gap, bottom - top - gap * 0.6)
-    if band:
-        band_h = area.h * (0.42 if families else 1.0)
-        area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
-    return area
+    bottom = H - gap if help_top is None else help_top - gap * 0.5
+    return Rect(gap, top + gap * 0.6, W - 2 * gap, bottom - top - gap * 0.6)
+
+
+def _split_band(area: Rect, st: Style, families: bool) -> tuple[Rect, Rect]:
+    """(the design-space band across the top of area, the room below it for the cards)."""
+    band_h = area.h * (0.42 if families else 1.0)
+    return (Rect(area.x, area.y, area.w, band_h),
+            Rect(area.x, area.y + band_h + st.gap, area.w, area.h - band_h - st.gap))
+
+
+def _card_area(cv: Canvas, st: Style, options: FigureOptions, W, H, band: bool, families: bool) -> Rect:
+    """The room of the problem cards: build_figure's, with (band) or without a design band."""
+    help_top = H - _help_height(st, *_help_lines_of(cv, st, options, W)) \
+        if options.help_line or options.status_line else None
+    area = _page_area(st, W, H, help_top)
+    return _split_band(area, st, families)[1] if band else area
 
 
 def build_figure(title: str, families: list, options: FigureOptions, size, *, sweep_axes=None,
@@ -184,23 +193,19 @@ def build_figure(title: str, families: list, options: FigureOptions, size, *, sw
     cv = Canvas(W, H, P.PAGE)
     info = FigureInfo(size=(int(W), int(H)))
     gap = st.gap
-    top = _title_bar(cv, st, title, subtitle or _subtitle(families, options), W)
-    bottom = H - gap
-    if options.help_line or options.status_line:
-        bottom = _help_bar(cv, st, options, W, H) - gap * 0.5
-    area = Rect(gap, top + gap * 0.6, W - 2 * gap, bottom - top - gap * 0.6)
+    _title_bar(cv, st, title, subtitle or _subtitle(families, options), W)
+    help_top = _help_bar(cv, st, options, W, H) if options.help_line or options.status_line else None
+    area = _page_area(st, W, H, help_top)
 
     scene_cards = []
     if options.map and (sweep_axes or options.design is not None):
         scene_cards = design_cards(families if scene_families is None else scene_families, sweep_axes or {},
                                    options.design)
     if scene_cards:                      # the designer's first read: a band across the top
-        band_h = area.h * (0.42 if families else 1.0)
-        band = Rect(area.x, area.y, area.w, band_h)
+        band, area = _split_band(area, st, bool(families))
         for (kind, payload, _), cell in zip(scene_cards, band.split_h([c[2] for c in scene_cards], gap)):
             info.cards.append((kind, cell))
             info.maps += draw_design_card(cv, cell, st, kind, payload, mark=options.design_mark)
-        area = Rect(area.x, area.y + band_h + gap, area.w, area.h - band_h - gap)
     if curves:                           # the scene's [[curve]] entries: a card of their own
         k = min(len(families), options.max_panels, 3)
         area, cell = area.split_h([k, 1], gap) if families else (None, area)
@@ -270,7 +275,8 @@ def _title_height(st: Style) -> float:
     return st.title * 1.35 + st.small * 1.9 + st.gap * 0.6
 
 
-def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int) -> float:
+def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int):
+    """The title bar, _title_height tall, with the colour key."""
     g = st.gap
     h = _title_height(st)
     cv.rect(0, 0, W, h, P.PANEL, BACK)
@@ -283,7 +289,6 @@ def _title_bar(cv: Canvas, st: Style, title: str, subtitle: str, W: int) -> floa
         _key(cv, st, W - g, g * 0.55 + st.title * 0.55, title_right)
     else:
         _key(cv, st, W - g, sub[1] + sub[3] / 2, sub_right)
-    return h
 
 
 KEY_FULL = [("inflection edge", "seg", P.INFLECTION), ("turning < 0", "seg", P.NEGATIVE),
@@ -344,8 +349,8 @@ def _help_lines_of(cv: Canvas, st: Style, options: FigureOptions, W: int) -> tup
     return status, helps
 
 
-def _help_height(cv: Canvas, st: Style, options: FigureOptions, W: int) -> float:
-    status, helps = _help_lines_of(cv, st, options, W)
+def _help_height(st: Style, status: list, helps: list) -> float:
+    """The help bar's height for these wrapped lines."""
     return st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
 
 
@@ -353,7 +358,7 @@ def _help_bar(cv: Canvas, st: Style, options: FigureOptions, W: int, H: int) -> 
     """The live viewer's status line (its " \u00b7 "-separated fields drawn one by one, so that a
     frame renders only the fields that changed) and key help, both wrapped to the width."""
     status, helps = _help_lines_of(cv, st, options, W)
-    h = st.small * 1.5 * (len(status) + len(helps)) + st.gap * 0.6
+    h = _help_height(st, status, helps)
     y0 = H - h
     cv.fragment(("help bar", W, y0, h, P.PANEL, P.BORDER), lambda c: (c.rect(0, y0, W, h, P.PANEL, BACK),
                                                                        c.rect(0, y0, W, 1, P.BORDER, BACK)))
