@@ -167,7 +167,8 @@ class ViewerState:
         Where the design map overlaps the frame and this solve runs on a CPU backend of another
         library (mapjobs.apart), the map of the edited data starts first (start_map), so that
         the two solve side by side."""
-        if self.map_overlap and backend_kind(self.backend) == "cpu" and apart(self.backend, self.map_backend):
+        if self.map_overlap and self._map_due() and apart(self.backend, self.map_backend) and \
+                backend_kind(self.backend) == "cpu":             # (asked only where a map is due)
             self.start_map()
         t = time.perf_counter()
         try:
