@@ -171,17 +171,20 @@ def test_map_frame_time_says_whether_it_overlapped(gl, overlap):
     assert t.shape == (2,) and stats["overlap"] is overlap and np.all(stats["solve"] > 0)
 
 
-def test_the_overlap_switch():
+def test_the_overlap_switch(monkeypatch):
+    from explorer.viewer import mapjobs
     from explorer.viewer.mapjobs import apart, backend_kind, overlap_default
     kinds = {"g": "gpu", "c": "cpu"}.get
     asked = []
     kind = lambda name: (asked.append(name), kinds(name))[1]  # noqa: E731
-    assert overlap_default("g", {}, on_gpu=True, kind=kind) is True
-    assert overlap_default("c", {}, on_gpu=True, kind=kind) is False
-    assert overlap_default("g", {}, kind=kind) is False and asked == ["g", "c"]   # off until measured on a GPU: not asked
+    assert overlap_default("g", {}, kind=kind) is False and asked == []      # off until measured on a GPU: not asked
+    monkeypatch.setattr(mapjobs, "OVERLAP_ON_GPU", True)
+    assert overlap_default("g", {}, kind=kind) is True
+    assert overlap_default("c", {}, kind=kind) is False and asked == ["g", "c"]
+    assert overlap_default("g", {"DLAC_MAP_OVERLAP": " 0 "}, kind=kind) is False
+    monkeypatch.setattr(mapjobs, "OVERLAP_ON_GPU", False)
     assert overlap_default("g", {"DLAC_MAP_OVERLAP": "1"}, kind=kind) is True
     assert overlap_default("c", {"DLAC_MAP_OVERLAP": "1"}, kind=kind) is True
-    assert overlap_default("g", {"DLAC_MAP_OVERLAP": " 0 "}, on_gpu=True, kind=kind) is False
     with pytest.raises(InputError, match="DLAC_MAP_OVERLAP='yes': expected 0 or 1"):
         overlap_default("g", {"DLAC_MAP_OVERLAP": "yes"}, kind=kind)
     assert backend_kind("numpy") == "cpu" and backend_kind("no such backend") == "cpu"

@@ -36,17 +36,16 @@ def backend_kind(name: str) -> str:
         return "cpu"
 
 
-def overlap_default(map_backend: str, environ=os.environ, on_gpu: bool | None = None, kind=backend_kind) -> bool:
+def overlap_default(map_backend: str, environ=os.environ, kind=backend_kind) -> bool:
     """Whether the live map is solved beside the frame: DLAC_MAP_OVERLAP = 1 or 0 where set, else
-    on_gpu (default OVERLAP_ON_GPU) where the map backend is a GPU (kind(map_backend), asked only
-    then) and never on a CPU (the map's solve takes the cores the frame would use); another
-    value: InputError."""
+    OVERLAP_ON_GPU where the map backend is a GPU (kind(map_backend), asked only then) and never
+    on a CPU (the map's solve takes the cores the frame would use); another value: InputError."""
     v = environ.get("DLAC_MAP_OVERLAP", "").strip()
     if v in ("0", "1"):
         return v == "1"
     if v:
         raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
-    return bool(OVERLAP_ON_GPU if on_gpu is None else on_gpu) and kind(map_backend) == "gpu"
+    return OVERLAP_ON_GPU and kind(map_backend) == "gpu"
 
 
 def apart(a: str, b: str) -> bool:
