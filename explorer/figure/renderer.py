@@ -184,7 +184,7 @@ def expand_strips(rows: np.ndarray) -> np.ndarray:
     nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)                     # (K - 1, 2): of segment i -> i + 1
     n_next = np.empty((K, 2))
     n_prev = np.empty((K, 2))
-    n_next[:-1], n_next[-1] = nrm, nrm[-1] if K > 1 else (0.0, 1.0)
+    n_next[:-1], n_next[-1] = nrm, nrm[-1]                             # K >= 2: Canvas.strips' polylines
     n_prev[1:], n_prev[0] = nrm, n_next[0]
     n_next[last] = n_prev[last]                                      # a polyline's last point: its last segment's
     n_prev[first] = n_next[first]                                    # its first: its first segment's
