@@ -2,8 +2,12 @@
 ViewerState.map_overlap, figure.prebuild_cards): the same maps, the same canvas, the same pixels
 as the frame that solves the map first and draws after."""
 import math
+import os
+import subprocess
+import sys
 import threading
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -228,3 +232,17 @@ def test_the_worker_thread_solves_a_map_on_every_backend(backend):
     for name in ("count", "status", "shape", "n"):
         assert np.array_equal(getattr(got, name), getattr(want, name)), name
     assert np.array_equal(got.energy, want.energy, equal_nan=True)
+
+
+def test_view_with_a_bad_overlap_switch_says_so(xdisplay, tmp_path):
+    """`dlac view` with DLAC_MAP_OVERLAP=yes: one line and exit 2, no screenshot (it was an
+    internal error: the window's close met no state)."""
+    shot = tmp_path / "v.png"
+    env = {**os.environ, "DISPLAY": xdisplay, "DLAC_MAP_OVERLAP": "yes"}
+    env.pop("WAYLAND_DISPLAY", None)
+    r = subprocess.run([sys.executable, "-m", "explorer", "view", "figure11", "--backend", "numpy", "--script", "m",
+                        "--screenshot", str(shot)], cwd=Path(__file__).resolve().parents[1], env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == "dlac: error: DLAC_MAP_OVERLAP='yes': expected 0 or 1"
+    assert not shot.exists()

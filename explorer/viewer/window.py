@@ -290,7 +290,8 @@ class Viewer:
         return self.ctx.error
 
     def close(self):
-        self.state.close()
+        if self.state is not None:          # None where the state could not be made (bad input)
+            self.state.close()
         self.painter.release()
         self.glfw.destroy_window(self.window)
         self.glfw.terminate()
