@@ -155,3 +155,45 @@ def test_kept_vertex_buffers_draw_what_fresh_ones_do(gl):
         t1.release()
         t2.release()
         kept.release()
+
+
+def test_the_first_frame_settles_the_heap_once(gl, monkeypatch):
+    """Painter's first paint settles the heap (interactive.settle_heap); its later paints do not."""
+    import math
+
+    from explorer.model.problem import G1Problem
+    from explorer.viewer import interactive as I
+    from explorer.viewer.state import ViewerState
+    calls = []
+    monkeypatch.setattr(I, "settle_heap", lambda: calls.append(1))
+    st = ViewerState([G1Problem(0.0, 0.0, math.radians(60), 1.0, 0.0, math.radians(15), -2 / 3, 24, "t")], "numpy")
+    p = I.Painter(gl)
+    try:
+        for _ in range(3):
+            p.paint(st, "t", (640, 400))
+    finally:
+        p.release()
+    assert calls == [1]
+
+
+def test_a_settled_heap_still_collects_what_is_left_later():
+    """settle_heap freezes what is alive once a process (a full collection no longer traverses
+    it); a cycle made afterwards is collected as before."""
+    import gc
+    import weakref
+
+    from explorer.viewer.interactive import settle_heap
+    settle_heap()
+    frozen = gc.get_freeze_count()
+    assert frozen > 0
+    settle_heap()
+    assert gc.get_freeze_count() == frozen
+
+    class Node:
+        pass
+    a = Node()
+    a.me = a
+    ref = weakref.ref(a)
+    del a
+    gc.collect()
+    assert ref() is None

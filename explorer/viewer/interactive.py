@@ -11,6 +11,7 @@ to the new 256 x 256 map on screen.
 """
 from __future__ import annotations
 
+import gc
 import math
 import time
 
@@ -28,14 +29,27 @@ from ..figure.renderer import Renderer
 from ..figure.text import clear_string_caches
 from .state import ViewerState
 
+def settle_heap() -> None:
+    """Once a process, after the viewer's first frame: collect the garbage, then gc.freeze()
+    what is alive (the modules, kernels, glyph tables and caches of the start-up: some 40 000
+    objects).  A full collection traverses every tracked object, 8-16 ms on the 2-core CPU, and
+    it would land in some frame of a drag; frozen objects are not traversed again, and what a
+    later frame leaves behind is collected as before."""
+    if gc.get_freeze_count() == 0:
+        gc.collect()
+        gc.freeze()
+
+
 class Painter:
     """Draws the viewer's figure into an offscreen target of the frame's size (no
-    multisampling: lines and dots are anti-aliased by their distance fields)."""
+    multisampling: lines and dots are anti-aliased by their distance fields).  Its first frame
+    settles the heap (settle_heap)."""
 
     def __init__(self, ctx, samples: int = 0):
         self.ctx, self.samples = ctx, samples
         self.renderer = Renderer(ctx, cache=True)
         self.target = None
+        self._painted = False
 
     def paint(self, state, title: str, size):
         """Build and draw the figure of the state; returns the FigureInfo (panels, maps)."""
@@ -51,6 +65,9 @@ class Painter:
         canvas, info = build_figure(title, [state.family], state.options(), size, sweep_axes=state.sweep_axes,
                                     cards=cards)
         self.renderer.draw(canvas, self.target.msaa)
+        if not self._painted:
+            self._painted = True
+            settle_heap()
         return info
 
     def release(self):
