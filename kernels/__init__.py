@@ -12,7 +12,8 @@ Backend ids (`dlac backends` lists those usable here):
                              for small batches in sequence (get_backend(..., batches="small"):
                              splines, the viewer's one problem) OpenCL CPU first
 
-get_backend(name, float32=False, batches="large") returns an object with every operation of kernels.reference
+own_backend(name) makes another object for an OpenCL device (its own context and queue: a
+second thread's).  get_backend(name, float32=False, batches="large") returns an object with every operation of kernels.reference
 as an attribute (numpy arrays in, numpy arrays out) and `name`, `device_name`, `fp64`,
 `float_type`.  Device operations: s_residual, s_tail_bounds, s_bracket_roots, s_refine_roots,
 s_evaluate, s_energy_direct, s_solve (all of these fused, one work-item per candidate; one
@@ -38,7 +39,7 @@ import importlib
 _LAZY = {"BackendError": "errors", "STATUS": "status", "STATUS_NAMES": "status",
          **{name: "registry" for name in ("AUTO_ORDER", "AUTO_SMALL_ORDER", "FLOAT32_TOLERANCE", "BackendInfo",
                                           "NumpyBackend", "auto_choice", "available_backends", "backend_infos", "backend_problem",
-                                          "get_backend")}}
+                                          "get_backend", "own_backend")}}
 
 __all__ = sorted(_LAZY)
 

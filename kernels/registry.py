@@ -214,7 +214,17 @@ def get_backend(name: str, float32: bool = False, batches: str = "large"):
     return _cache[key]
 
 
-def _make(name: str, float32: bool):
+def own_backend(name: str, float32: bool = False):
+    """A backend object of its own for the id, not get_backend's shared one: on OpenCL its own
+    context, queue and programs, so that a second thread may use it beside the first (the live
+    viewer's design map, explorer.viewer.state.ViewerState.live_map); numpy's reference holds
+    no state.  BackendError for Warp (two threads do not share its runtime) and "auto"."""
+    if not isinstance(name, str) or not (name.strip() == "numpy" or name.strip().startswith("opencl")):
+        raise BackendError(f"a backend of its own is made for numpy and OpenCL devices only, not {name!r}")
+    return _make(name.strip(), bool(float32), own=True)
+
+
+def _make(name: str, float32: bool, own: bool = False):
     if name == "numpy":
         if float32:
             raise BackendError("the numpy reference is float64 only; use a Warp or OpenCL backend for float32")
@@ -223,7 +233,7 @@ def _make(name: str, float32: bool):
     if family == "warp":
         return _make_warp(name, rest or "cpu", float32)
     if family == "opencl":
-        return _make_opencl(name, rest, float32)
+        return _make_opencl(name, rest, float32, own)
     raise _unknown(name)
 
 
@@ -254,7 +264,7 @@ def _require_pyopencl(name: str) -> None:
         raise missing("pyopencl", f"the {name} backend", BackendError) from None
 
 
-def _make_opencl(name: str, rest: str, float32: bool):
+def _make_opencl(name: str, rest: str, float32: bool, own: bool = False):
     _require_pyopencl(name)
     try:
         from .opencl.backend import OpenCLBackend
@@ -266,7 +276,7 @@ def _make_opencl(name: str, rest: str, float32: bool):
         if not devices:
             raise _unknown(name, "no OpenCL device for")
         bid, dev = devices[0]
-        return OpenCLBackend(bid, dev, float32)
+        return OpenCLBackend(bid, dev, float32, own=own)
     full = rest if rest.count(":") == 1 else f"{rest}:0"
     devices = _probes.get("opencl_devices")
     if devices is None:                 # a named device: only its platform's driver is started
@@ -278,7 +288,7 @@ def _make_opencl(name: str, rest: str, float32: bool):
         devices = _probes[key]
     for bid, dev in devices:
         if bid == f"opencl:{full}":
-            return OpenCLBackend(bid, dev, float32)
+            return OpenCLBackend(bid, dev, float32, own=own)
     raise _unknown(name, "no such device")
 
 

@@ -17,7 +17,7 @@ from explorer.figure.canvas import KINDS
 from explorer.model.errors import InputError
 from explorer.model.problem import G1Problem
 from explorer.viewer.mapjobs import MapJobs
-from explorer.viewer.state import ViewerState
+from explorer.viewer.state import STEP, ViewerState
 
 SIZE = (1280, 800)
 
@@ -246,3 +246,140 @@ def test_view_with_a_bad_overlap_switch_says_so(xdisplay, tmp_path):
     assert r.returncode == 2, r.stderr
     assert r.stderr.strip() == "dlac: error: DLAC_MAP_OVERLAP='yes': expected 0 or 1"
     assert not shot.exists()
+
+
+def _gated_state():
+    """A live-map state (ViewerState.live_map) whose map solve waits for the test's gate."""
+    st = _state(True)
+    gate, woken = threading.Event(), []
+    solve = st._solve_map
+    st._solve_map = lambda key: (gate.wait(10), solve(key))[1]
+    st._jobs._solve = st._solve_map
+    assert st.live_map(on_ready=lambda: woken.append(1))
+    return st, gate, woken
+
+
+def _first_map(st, gate):
+    """The first map of a gated live state, through the gate: started, solved, drawn."""
+    gate.set()
+    assert st.update_map() is False                      # not waited for: under way
+    assert _wait(lambda: st._jobs.ready(st.map_key())) and st.update_map()
+    assert st.design.alpha == st.edit.alpha
+    gate.clear()
+
+
+def _wait(cond, seconds=10.0):
+    import time
+    t = time.monotonic()
+    while not cond() and time.monotonic() - t < seconds:
+        time.sleep(0.005)
+    return cond()
+
+
+def test_live_map_frames_do_not_wait_for_the_map():
+    """live_map (the window's loop): a frame after a changed alpha keeps the map it has, says
+    that the new one is under way, and draws the new one once the worker has it (woken)."""
+    st, gate, woken = _gated_state()
+    try:
+        _first_map(st, gate)
+        before = st.design
+        st.key("right")
+        assert st.update_map() is False and st.design is before and st.map_behind()
+        assert "under way" in st.status_line() and not st.map_arrived()
+        gate.set()
+        assert _wait(st.map_arrived) and woken
+        assert st.update_map() and st.design.alpha == st.edit.alpha and not st.map_behind()
+        assert "under way" not in st.status_line()
+    finally:
+        gate.set()
+        st.close()
+
+
+def test_live_map_shows_the_latest_map_passed_on_the_way():
+    """Two alpha steps while the first step's map is solved: once that map is done the frame
+    shows it (not the one before it) while the second step's is still solved."""
+    st, gate, _ = _gated_state()
+    try:
+        _first_map(st, gate)
+        a0 = st.design.alpha
+        second = threading.Event()
+        solve = st._jobs._solve
+        a1 = round(a0 + STEP["alpha"], 10)
+        st._jobs._solve = lambda key: (second.wait(10) if key[0] != a1 else None, solve(key))[1]
+        st.key("right")
+        assert st.edit.alpha == a1
+        assert st.update_map() is False                  # the first step's job under way
+        st.key("right")
+        assert st.update_map() is False and st.design.alpha == a0
+        gate.set()                                       # the first step's map goes through
+        assert _wait(st.map_arrived)
+        assert st.update_map() is True and st.design.alpha == a1 and st.map_behind()
+        second.set()
+        assert _wait(st.map_arrived) and st.update_map() and st.design.alpha == st.edit.alpha
+    finally:
+        gate.set()
+        st.close()
+
+
+def test_a_click_on_an_older_map_opens_that_maps_problem():
+    """While the new map is solved the frame shows the older one; a click on one of its cells
+    loads the problem the hover showed: that map's alpha with the cell's tangents."""
+    st, gate, _ = _gated_state()
+    try:
+        _first_map(st, gate)
+        shown = st.design
+        st.key("right")
+        assert st.update_map() is False and st.design is shown
+        i, j = 3, 7
+        assert st.open_cell(float(shown.theta0[i]), float(shown.theta1[j]), shown)
+        e = st.edit
+        assert (e.alpha, e.theta0, e.theta1) == (shown.alpha, float(shown.theta0[i]), float(shown.theta1[j]))
+        assert st.family.problem.alpha == shown.alpha
+        st.undo()
+        assert st.edit.alpha != shown.alpha                # one undo step back to the alpha edited
+    finally:
+        gate.set()
+        st.close()
+
+
+def test_live_map_takes_a_backend_of_its_own_where_the_curve_panel_shares_it(monkeypatch):
+    """The curve panel and the map on one OpenCL device: the map gets an object of its own
+    (own context and queue, kernels.own_backend); on Warp (one runtime) live_map stays off."""
+    import kernels
+    st = _state(True)
+    try:
+        made = []
+        monkeypatch.setattr("explorer.viewer.state.own_backend", lambda name: (made.append(name), object())[1])
+        st.backend = st.map_backend = "opencl:pocl:0"
+        assert st.live_map() and made == ["opencl:pocl:0"] and st._apart() and st.map_wait is False
+        st2 = _state(True)
+        try:
+            st2.backend = st2.map_backend = "warp:cpu"
+            monkeypatch.setattr("explorer.viewer.state.own_backend", kernels.own_backend)
+            assert st2.live_map() is False and st2.map_wait is True
+        finally:
+            st2.close()
+    finally:
+        st.close()
+
+
+def test_own_backend_solves_the_map_of_the_shared_one(backend):
+    """kernels.own_backend: for numpy and OpenCL another object (OpenCL: its own context and
+    queue), whose design cells are the shared object's; Warp and auto are refused."""
+    from kernels import BackendError, own_backend
+    from explorer.pipeline.design import design_cells
+    if backend.name.startswith("warp"):
+        with pytest.raises(BackendError, match="numpy and OpenCL devices only"):
+            own_backend(backend.name)
+        return
+    mine = own_backend(backend.name)
+    assert mine is not backend and mine.name == backend.name
+    if backend.name.startswith("opencl"):
+        assert mine.ctx is not backend.ctx and mine.queue is not backend.queue
+    th = np.linspace(-80.0, 80.0, 9)
+    want, got = design_cells(th, th, -0.6, 24, backend=backend), design_cells(th, th, -0.6, 24, backend=mine)
+    for name in ("count", "status", "shape", "n"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    assert np.array_equal(got.energy, want.energy, equal_nan=True)
+    with pytest.raises(BackendError):
+        own_backend("auto")

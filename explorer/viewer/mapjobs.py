@@ -8,6 +8,11 @@ another device (ViewerState.resolve), and the drawing of the problem card
 maps are solved one at a time, in order, on one backend object (the backends' buffers and
 pools are not shared between threads); a job not yet begun when a newer one is asked for is
 dropped, one under way finishes and its map is kept (a key back shows it at once).
+
+The window's own loop goes one step further (ViewerState.live_map): its frames do not wait for
+the map at all.  A frame draws the map it has until the new one is ready, and the worker wakes
+the loop when it is (on_done), so a key held on alpha moves the curve panel at the frame's pace
+and the map follows at its own.
 """
 from __future__ import annotations
 
@@ -60,8 +65,10 @@ def apart(a: str, b: str) -> bool:
 class MapJobs:
     """Maps by key (ViewerState.map_key), solved by solve(key) on one worker thread."""
 
-    def __init__(self, solve):
-        self._solve = solve
+    def __init__(self, solve, on_done=None):
+        """solve(key) -> grid, on the worker; on_done(): called there once each job has finished,
+        solved, failed or dropped (the window's loop wakes on it)."""
+        self._solve, self._on_done = solve, on_done
         self._pool: ThreadPoolExecutor | None = None
         self._jobs: dict = {}                   # key -> Future of (grid, seconds)
 
@@ -74,7 +81,9 @@ class MapJobs:
             del self._jobs[k]
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="dlac-map")
-        self._jobs[key] = self._pool.submit(self._timed, key)
+        job = self._jobs[key] = self._pool.submit(self._timed, key)
+        if self._on_done is not None:           # after the job's result is set (ready() is then true)
+            job.add_done_callback(lambda _: self._on_done())
 
     def _timed(self, key):
         t = time.perf_counter()
@@ -84,11 +93,20 @@ class MapJobs:
     def pending(self, key) -> bool:
         return key in self._jobs
 
+    def ready(self, key) -> bool:
+        """key's job has finished (take gives its map, or its error, at once)."""
+        job = self._jobs.get(key)
+        return job is not None and job.done()
+
     def take(self, key):
         """(grid, seconds of its solve) of key's job, waited for; None where none was started.
         The solve's own error (a DLACError) is raised here."""
         job = self._jobs.pop(key, None)
         return None if job is None else job.result()
+
+    def finished(self) -> bool:
+        """Some job has finished and is not yet taken."""
+        return any(f.done() for f in self._jobs.values())
 
     def done(self, other_than) -> list:
         """(key, grid) of the jobs of keys other than other_than finished by now, taken (their

@@ -18,7 +18,8 @@ is let go); the mouse over a
 cell shows that problem's numbers (map_hover), a click loads it into the curve panel.  With
 map_overlap (DLAC_MAP_OVERLAP=1; mapjobs.overlap_default) the map is solved on a worker thread
 (MapJobs) while the frame goes on: the curve panel's solve on a CPU backend and the drawing of
-its card.
+its card.  The window's own loop takes live_map: the map always on the worker, and frames that
+do not wait for it (they draw the map they have until the new one is ready).
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from kernels import auto_choice
+from kernels import auto_choice, own_backend
 
 from ..model.errors import DLACError, InputError
 from ..model.problem import G1Problem
@@ -113,7 +114,10 @@ class ViewerState:
         # the map on a worker thread while the frame goes on (MapJobs): mapjobs.overlap_default
         # (DLAC_MAP_OVERLAP; never by default on a CPU, whose cores the map's solve takes)
         self.map_overlap = overlap_default(self.map_backend) if map_overlap is None else bool(map_overlap)
-        self._jobs = MapJobs(self._solve_map)
+        self.map_wait = True                           # a frame waits for its map (live_map: it does not)
+        self._map_be = None                            # the map's own backend object (live_map), else by name
+        self.on_map_ready = None                       # called on the worker when a map's job ends (live_map)
+        self._jobs = MapJobs(self._solve_map, on_done=self._map_done)
         self.map_hover: dict | None = None             # the numbers of the design cell under the mouse
         self.map_seen: dict | None = None              # the last ones shown (the summary's)
         self.solver = None
@@ -167,7 +171,7 @@ class ViewerState:
         Where the design map overlaps the frame and this solve runs on a CPU backend of another
         library (mapjobs.apart), the map of the edited data starts first (start_map), so that
         the two solve side by side."""
-        if self.map_overlap and self._map_due() and apart(self.backend, self.map_backend) and \
+        if self.map_overlap and self._map_due() and self._apart() and \
                 backend_kind(self.backend) == "cpu":             # (asked only where a map is due)
             self.start_map()
         t = time.perf_counter()
@@ -425,7 +429,7 @@ class ViewerState:
             if cell is not None:
                 grid, (i, j) = cell
                 self.map_hover = self.map_seen = grid.cell(i, j)
-                return self.open_cell(float(grid.theta0[i]), float(grid.theta1[j]))
+                return self.open_cell(float(grid.theta0[i]), float(grid.theta1[j]), grid)
             panel = info.curves.get(0)
             if panel is not None and panel.rect.contains(x, y):
                 self.pick_at(x, y, panel)
@@ -454,8 +458,33 @@ class ViewerState:
         return not (g is not None and (g.kind == "param" or g.kind == "handle" and g.handle in ("start", "end")))
 
     def _solve_map(self, key) -> DesignGrid:
-        cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self.map_backend)
+        cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self._map_be or self.map_backend)
         return DesignGrid.of(cells)
+
+    def _map_done(self) -> None:
+        cb = self.on_map_ready
+        if cb is not None:
+            cb()
+
+    def _apart(self) -> bool:
+        """The curve panel's solve and the map's may run at once (mapjobs.apart, or the map on a
+        backend object of its own)."""
+        return self._map_be is not None or apart(self.backend, self.map_backend)
+
+    def live_map(self, on_ready=None) -> bool:
+        """The window's loop: the map solved on the worker thread whenever it is due, and frames
+        that do not wait for it (update_map keeps the map shown until the new one is ready;
+        on_ready() is called on the worker when a job ends, to wake the loop).  Where the curve
+        panel's backend and the map's are one (the same OpenCL device), the map gets an object
+        of its own (kernels.own_backend: its own context and queue).  Returns whether it is on:
+        not where the two are Warp's (one runtime for both threads)."""
+        if not self._apart():
+            try:
+                self._map_be = own_backend(self.map_backend)
+            except DLACError:
+                return False
+        self.map_overlap, self.map_wait, self.on_map_ready = True, False, on_ready
+        return True
 
     def start_map(self) -> bool:
         """With map_overlap, start solving the edited data's design map on the worker thread
@@ -473,6 +502,16 @@ class ViewerState:
         """A job for the edited data's map is under way (start_map): update_map will wait for it."""
         return self._map_due() and self._jobs.pending(self.map_key())
 
+    def map_arrived(self) -> bool:
+        """live_map: a map has been solved on the worker that no frame has drawn yet (the
+        window's loop draws one on it)."""
+        return not self.map_wait and self._map_due() and self._jobs.finished()
+
+    def map_behind(self) -> bool:
+        """The map shown is not yet the edited data's: its job is under way and the frames do not
+        wait for it (live_map)."""
+        return not self.map_wait and self.map_pending() and not self._jobs.ready(self.map_key())
+
     def update_map(self) -> bool:
         """With the maps shown, solve the design map again where alpha, N or the ends changed
         (not during a drag of an end point or of a parameter, whose frames must stay quick:
@@ -481,8 +520,13 @@ class ViewerState:
         if not self._map_due():
             return False
         key = self.map_key()
-        for k, g in self._jobs.done(other_than=key):   # maps of data left behind: kept for a key back
+        done = self._jobs.done(other_than=key)
+        for k, g in done:                              # maps of data left behind: kept for a key back
             self._maps.setdefault(k, g)
+        if not self.map_wait and key not in self._maps:     # live_map: the map shown until this one is ready
+            self.start_map()
+            if not self._jobs.ready(key):
+                return self._show_newer(done)
         t = time.perf_counter()
         spent = None
         grid = self._maps.pop(key, None)              # a map of these data seen lately: as it was
@@ -501,15 +545,32 @@ class ViewerState:
         self.map_ms = 1e3 * (spent if spent is not None else time.perf_counter() - t)
         return True
 
+    def _show_newer(self, done: list) -> bool:
+        """live_map, the edited data's map not ready: the latest map finished since (of data
+        passed on the way, a key held down) in place of the one shown; whether there was one."""
+        if not done:
+            return False
+        self.design, self._design_key = done[-1][1], done[-1][0]
+        return True
+
     def close(self) -> None:
         """Stop the map's worker thread (after the job under way)."""
         self._jobs.close()
 
-    def open_cell(self, theta0: float, theta1: float) -> bool:
+    def open_cell(self, theta0: float, theta1: float, grid: DesignGrid | None = None) -> bool:
         """Load the problem of the design map's cell (theta0, theta1) degrees into the curve
         panel: the scene's problem with those data where it has one, else the edited problem
-        with these tangents (one undo step either way)."""
+        with these tangents (one undo step either way).  grid: the map clicked, whose alpha, N
+        and ends the problem takes where they are not the edited ones (live_map shows an older
+        map while the new one is solved: the click opens what the hover showed)."""
         e = self.edit
+        if grid is not None and (grid.alpha, int(grid.N), tuple(grid.ends[0]), tuple(grid.ends[1])) != \
+                (e.alpha, int(e.N), tuple(e.start), tuple(e.end)):
+            self.remember()
+            e.alpha, e.N, e.start, e.end = grid.alpha, int(grid.N), tuple(grid.ends[0]), tuple(grid.ends[1])
+            e.theta0, e.theta1 = theta0, theta1
+            self.pick = None
+            return self.resolve()
         if (e.theta0, e.theta1) == (theta0, theta1):
             return True
         cols = as_problems(self.problems)
@@ -546,6 +607,8 @@ class ViewerState:
         if self.show_map and self.design is not None:
             r = self.design.count.shape
             line += f" \u00b7 map {r[0]}\u00d7{r[1]} on {self.map_backend}: {self.map_ms:.0f} ms"
+            if self.map_behind():
+                line += f" (the map of \u03b1 = {fmt_alpha(self.edit.alpha)}, N = {self.edit.N} under way)"
             if self.map_hover is not None:
                 h = self.map_hover
                 i = int(np.argmin(np.abs(self.design.theta0 - h["theta0"])))

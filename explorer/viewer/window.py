@@ -267,8 +267,12 @@ class Viewer:
         if script:
             self.play(script)
             self.state.quit = self.state.quit and screenshot is None
+        if screenshot is None and not self.state.quit:      # by hand: frames never wait for the map
+            self.state.live_map(on_ready=glfw.post_empty_event)
         while not glfw.window_should_close(self.window) and not self.state.quit:
             self._apply_pending()
+            if self.state.map_arrived():
+                self.dirty = True
             if self.dirty or screenshot is not None:
                 self.frame(swap=False)
                 frame += 1

@@ -45,8 +45,8 @@ KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("
                    ("clover", "clover"))
 
 _cl = None
-_contexts: dict = {}       # cl.Device -> (Context, CommandQueue)
-_programs: dict = {}       # (cl.Device, float type) -> {file of SOURCES: Program}, each built when needed
+_contexts: dict = {}       # cl.Device -> (Context, CommandQueue): the device's shared pair
+_programs: dict = {}       # (cl.Context, float type) -> {file of SOURCES: Program}, each built when needed
 _sources: dict = {}        # file of SOURCES -> its text; None -> the include folder
 _kernel_files: dict = {}   # kernel name -> the file of SOURCES that defines it
 KERNEL_DECL = re.compile(r"__kernel\s+void\s+(\w+)\s*\(")
@@ -248,8 +248,9 @@ def _first_error(log: str) -> str:
                 lines[0] if lines else "the build failed")
 
 
-def _build_program(device, float32: bool, source: str):
-    """The program of one file of SOURCES for this device and float type, built once per process
+def _build_program(device, float32: bool, source: str, ctx=None):
+    """The program of one file of SOURCES for this device and float type in the context ctx
+    (None: the device's shared one, _context), built once per process and context
     (across processes the binary is cached: by PyOpenCL, or by the driver where PyOpenCL leaves
     it to the driver, as for PoCL and NVIDIA's; a build that takes long says so on a terminal,
     kernels/notice.py).
@@ -258,10 +259,11 @@ def _build_program(device, float32: bool, source: str):
     AVX-512) are not a user's concern: the build passes -w (the OpenCL option that inhibits
     warnings) and keeps pyopencl's CompilerWarning about a non-empty log to itself, unless
     build_verbose(), where the log goes to stderr."""
-    built = _programs.setdefault((device.int_ptr, float32), {})
+    if ctx is None:
+        ctx, _ = _context(device)
+    built = _programs.setdefault((ctx.int_ptr, float32), {})
     if source not in built:
         cl = load_opencl()
-        ctx, _ = _context(device)
         inc, sources = _program_sources()
         verbose = build_verbose()
         opts = ["-I", inc] + (["-cl-single-precision-constant"] if float32 else ["-DDLAC_FP64"]) + opencl_defines()
@@ -300,13 +302,13 @@ class _Kernels(dict):
     cache, 0.2-1.0 s compiled).  `name in kernels` says whether the device has the kernel
     (choose.cl only with cl_khr_int64_extended_atomics) and builds nothing."""
 
-    def __init__(self, device, float32: bool):
+    def __init__(self, device, float32: bool, ctx=None):
         super().__init__()
-        self.device, self.float32 = device, float32
+        self.device, self.float32, self.ctx = device, float32, ctx
         self.index = {k: f for k, f in _kernel_index().items() if _usable(device, f)}
 
     def __missing__(self, name):
-        program = _build_program(self.device, self.float32, self.index[name])
+        program = _build_program(self.device, self.float32, self.index[name], self.ctx)
         for k in program.all_kernels():
             self.setdefault(k.function_name, k)
         return dict.__getitem__(self, name)
@@ -315,8 +317,12 @@ class _Kernels(dict):
         return name in self.index
 
 
-def _context(device):
+def _context(device, own: bool = False):
+    """The device's (Context, CommandQueue): one shared pair a process, or (own) a new pair."""
     cl = load_opencl()
+    if own:
+        ctx = cl.Context([device])
+        return ctx, cl.CommandQueue(ctx)
     key = device.int_ptr
     if key not in _contexts:
         ctx = cl.Context([device])
@@ -332,9 +338,11 @@ class _Buf:
 
 
 class OpenCLBackend(KernelBackend):
-    def __init__(self, name: str, device, float32: bool = False, as_gpu: bool | None = None):
+    def __init__(self, name: str, device, float32: bool = False, as_gpu: bool | None = None, own: bool = False):
         """as_gpu: take the GPU paths (True) or the CPU drivers' (False) whatever the device is
-        (tests run the GPU paths on PoCL); None: by the device's type."""
+        (tests run the GPU paths on PoCL); None: by the device's type.  own: a context, queue
+        and programs of its own (kernels.own_backend: for a second thread), else the device's
+        shared ones."""
         cl = load_opencl()
         self.cl = cl
         self.name = name
@@ -348,8 +356,8 @@ class OpenCLBackend(KernelBackend):
         self.driver = (f"{device.platform.name.strip()} {device.platform.version.strip()}, "
                        f"driver {device.driver_version.strip()}")
         self.gpu = is_gpu(device) if as_gpu is None else bool(as_gpu)
-        self.ctx, self.queue = _context(device)
-        self._kernels = _Kernels(device, float32)       # each program built on first use
+        self.ctx, self.queue = _context(device, own)
+        self._kernels = _Kernels(device, float32, self.ctx)     # each program built on first use
         self._arg_types = {}       # kernel name -> the scalar types its arguments were set with
         self.notes = []
         if "choose_min" not in self._kernels:
