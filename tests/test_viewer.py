@@ -427,3 +427,24 @@ def test_status_fields_wrap_as_the_greedy_fit():
             assert got == greedy(text, 11, width)
             lines.add(len(got))
     assert {0, 1, 2} <= lines and max(lines) >= 4          # empty, whole, wrapped, one field a line
+
+
+def test_the_windows_own_loop_does_not_wait_for_the_map(private_xdisplay):
+    """Viewer.run by hand (no script, no screenshot) draws frames while a design map of 0.4 s is
+    solved: the first frame at once without a map, then with the first map, a changed alpha's
+    frame at once beside the older map ("under way"), and the new map when the worker has it
+    (the loop woken by it); a process of its own (tests/viewer_live_driver.py)."""
+    env = {**os.environ, "DISPLAY": private_xdisplay}
+    r = subprocess.run([sys.executable, str(ROOT / "tests" / "viewer_live_driver.py")],
+                       cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    frames = out["frames"]
+    assert out["rc"] == 0 and out["live"]
+    assert frames[0]["shown"] is None and frames[0]["ms"] < 400           # not waited for
+    behind = [f for f in frames if f["behind"]]
+    assert behind and all(f["status"] for f in behind)
+    assert all(f["ms"] < 400 for f in frames)                              # no frame waited for a map
+    last = frames[-1]
+    assert last["shown"] == last["edit"] != out["start"] and not last["behind"]
+    assert last["t"] < 19                                                  # woken, not timed out

@@ -195,6 +195,10 @@ def test_the_overlap_switch(monkeypatch):
     assert apart("opencl:pocl:0", "warp:cuda:0") and apart("numpy", "numpy") and apart("warp:cpu", "opencl:nvidia:0")
     assert apart("opencl:pocl:0", "opencl:nvidia:0")
     assert not apart("warp:cpu", "warp:cuda:0") and not apart("opencl:nvidia:0", "opencl:nvidia:0")
+    from explorer.viewer.mapjobs import live_default
+    assert live_default({}) and live_default({"DLAC_MAP_OVERLAP": "1"}) and not live_default({"DLAC_MAP_OVERLAP": " 0"})
+    with pytest.raises(InputError, match="DLAC_MAP_OVERLAP='on': expected 0 or 1"):
+        live_default({"DLAC_MAP_OVERLAP": "on"})
 
 
 def test_the_curve_solve_waits_where_both_use_one_library(monkeypatch):

@@ -53,6 +53,16 @@ def overlap_default(map_backend: str, environ=os.environ, kind=backend_kind) -> 
     return OVERLAP_ON_GPU and kind(map_backend) == "gpu"
 
 
+def live_default(environ=os.environ) -> bool:
+    """Whether the window's own loop solves the map beside frames that do not wait for it
+    (ViewerState.live_map): yes unless DLAC_MAP_OVERLAP = 0 (every frame then solves its map
+    first, as scripts and screenshots always do); another value: InputError, as overlap_default."""
+    v = environ.get("DLAC_MAP_OVERLAP", "").strip()
+    if v and v not in ("0", "1"):
+        raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
+    return v != "0"
+
+
 def apart(a: str, b: str) -> bool:
     """Backends two threads may use at once: of different libraries (numpy, Warp, PyOpenCL), the
     numpy reference, or two OpenCL devices (each backend its own context, queue and programs;

@@ -608,13 +608,18 @@ class ViewerState:
             r = self.design.count.shape
             line += f" \u00b7 map {r[0]}\u00d7{r[1]} on {self.map_backend}: {self.map_ms:.0f} ms"
             if self.map_behind():
-                line += f" (the map of \u03b1 = {fmt_alpha(self.edit.alpha)}, N = {self.edit.N} under way)"
+                line += f" ({self._map_under_way()})"
             if self.map_hover is not None:
                 h = self.map_hover
                 i = int(np.argmin(np.abs(self.design.theta0 - h["theta0"])))
                 j = int(np.argmin(np.abs(self.design.theta1 - h["theta1"])))
                 line += " \u00b7 " + self.design.cell_text(i, j)
+        elif self.show_map and self.map_behind():
+            line += f" \u00b7 {self._map_under_way()}"
         return line + (f" \u00b7 {self.message}" if self.message else "")
+
+    def _map_under_way(self) -> str:
+        return f"the map of \u03b1 = {fmt_alpha(self.edit.alpha)}, N = {self.edit.N} under way"
 
     def options(self) -> FigureOptions:
         e = self.edit

@@ -20,6 +20,7 @@ from ..io.atomic import write_bytes_atomic
 from ..model.errors import BackendError, DLACError, InputError
 from ..figure.gl import create_context
 from .interactive import Painter, drag_path
+from .mapjobs import live_default
 from ..figure.raster import encode_png
 from .solver import FrameSolver
 from .state import DRAG_PX, ViewerState  # noqa: F401 - DRAG_PX: the right-drag step, for drivers
@@ -267,7 +268,7 @@ class Viewer:
         if script:
             self.play(script)
             self.state.quit = self.state.quit and screenshot is None
-        if screenshot is None and not self.state.quit:      # by hand: frames never wait for the map
+        if screenshot is None and not self.state.quit and live_default():     # by hand: frames never wait for the map
             self.state.live_map(on_ready=glfw.post_empty_event)
         while not glfw.window_should_close(self.window) and not self.state.quit:
             self._apply_pending()
