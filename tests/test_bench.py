@@ -61,6 +61,11 @@ def test_bench_quick_json(capsys):
     for r in maps:
         assert r["problems"] == r["resolution"] ** 2 == (8 ** 2 if r["backend"] == "numpy" else 16 ** 2)
         assert 0 < r["solve_median_ms"] < r["median_ms"] and r["draw_median_ms"] > 0 and r["device"]
+    held = res["held"]                         # alpha held on: frames that wait for the map, and by hand
+    assert [r["live"] for r in held] in ([False, True], [False, False])    # by hand wherever live_map takes it
+    for r in held:
+        assert r["frames"] > 0 and 0 < r["frame_median_ms"] <= r["frame_max_ms"] and r["last_ms"] > 0
+        assert r["maps"] >= 1 and r["map_backend"] and r["curve_backend"]
     for r in res["c_solve"]:                   # the peer timed beside each timed C row
         if "us_per_curve" in r:
             assert r["peer_us_per_fit"] > 0

@@ -66,7 +66,7 @@ FULL = dict(N=(39, 300, 3000), points=(10**4, 10**5, 10**6, 10**7), s_problems=(
 QUICK = dict(N=(39, 300), points=(10**3, 10**4), s_problems=(10,), s_problems_gpu=(), s_family=(10,),
              s_family_gpu=(), c_curves=(3,), repeats=5, budget_s=0.5, peer_fits=50, e2e_s=(100,), e2e_s_gpu=(),
              e2e_c=(100,), e2e_repeats=3, e2e_peer_max=100, memory_problems=0, viewer_N=(39,), viewer_frames=5,
-             map_resolution=16, map_reference_resolution=8, map_frames=2)
+             map_resolution=16, map_reference_resolution=8, map_frames=2, held_seconds=0.3)
 # GPU hosts (dlac bench --gpu): sizes that fill a GPU; the numpy reference row at small sizes only
 # (the ratios then take numpy's largest measured size, as for skipped sizes)
 GPU = dict(N=(39, 300, 3000), points=(10**6, 10**7), s_problems=(10**5,), s_problems_gpu=(10**6,),
@@ -241,6 +241,7 @@ def run_bench(backends: list[str] | None = None, quick: bool = False, floats=("f
         out["viewer"] = viewer_rows(bench, objs, log=log)
     if "design_map" in workloads:
         out["design_map"] = design_map_rows(bench, objs, log=log)
+        out["held"] = held_rows(bench, log=log)
     for b in out["backends"]:
         b.pop("_first_done", None)
     out["peer"] = peer.rows()
@@ -257,7 +258,7 @@ def _header(cfg: dict, quick: bool, gpu: bool) -> dict:
                 host=dict(cpu=_cpu_name(), cores=os.cpu_count(), platform=platform.platform()),
                 versions=_versions(), settings={k: list(v) if isinstance(v, tuple) else v for k, v in cfg.items()},
                 points_per_candidate=POINTS_PER_CANDIDATE, backends=[], throughput=[], s_solve=[], s_family=[],
-                c_solve=[], peer=[], end_to_end=[], memory=[], spline=[], viewer=[], design_map=[],
+                c_solve=[], peer=[], end_to_end=[], memory=[], spline=[], viewer=[], design_map=[], held=[],
                 notes=_notes(cfg["repeats"]))
 
 
@@ -667,6 +668,41 @@ def design_map_rows(bench, objs, log) -> list[dict]:
         ctx.release()
 
 
+def held_rows(bench, log) -> list[dict]:
+    """alpha held on with the map shown (explorer.viewer.interactive.held_key_time, `auto` as
+    `dlac view` takes it): the frames that wait for their map (scripts, screenshots) and the
+    window's by hand (live_map), side by side in one process."""
+    seconds = bench.cfg.get("held_seconds", 2.0)
+    if not seconds:
+        return []
+    try:
+        from ..figure.gl import create_context
+        ctx = create_context()
+    except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
+        return [dict(backend="auto", error=f"no offscreen GL context: {type(e).__name__}: {e}")]
+    try:
+        return _held_rows(bench, ctx, log, seconds)
+    finally:
+        ctx.release()
+
+
+def _held_rows(bench, ctx, log, seconds) -> list[dict]:
+    from ..viewer.interactive import held_key_time
+    rows = []
+    for live in (False, True):
+        r = held_key_time("auto", live, bench.cfg.get("map_resolution", 256), seconds=seconds, ctx=ctx)
+        f = r["frames"]
+        row = dict(backend="auto", live=bool(r["live"]), map_backend=r["map_backend"],
+                   curve_backend=r["backend"], seconds=seconds, frames=len(f),
+                   frame_median_ms=1e3 * float(np.median(f)), frame_max_ms=1e3 * float(np.max(f)),
+                   maps=int(r["maps"]), last_ms=1e3 * float(r["last"]))
+        log(f"alpha held {seconds:g} s ({'by hand: frames that do not wait for the map' if row['live'] else 'frames that wait for their map'}): "
+            f"{row['frames']} frames, {row['frame_median_ms']:.3g} ms median, {row['maps']} maps; the last key's map "
+            f"{row['last_ms']:.3g} ms after it")
+        rows.append(row)
+    return rows
+
+
 def _design_map_rows(bench, objs, ctx, log, map_frame_time) -> list[dict]:
     rows = []
     R = bench.cfg.get("map_resolution", 256)
@@ -797,6 +833,12 @@ def format_text(res: dict) -> str:
                                 if "vs_peer" in r else "")))
     lines += ["", "viewer frame (a drag: re-solve + redraw offscreen, 1280 x 800; design map: a changed alpha "
               "to the new map on screen):"]
+    for r in res.get("held", []):
+        lines.append(f"  {r['backend']:<16} " + (f"alpha held: failed: {r['error']}" if "error" in r else
+                     f"alpha held {r['seconds']:g} s, map on {r['map_backend']}, "
+                     f"{'by hand (live_map)' if r['live'] else 'frames that wait'}: {r['frames']} frames, "
+                     f"{r['frame_median_ms']:.4g} ms median, {r['maps']} maps shown, the last key's map "
+                     f"{r['last_ms']:.4g} ms after it"))
     for r in res.get("design_map", []):
         lines.append(f"  {r['backend']:<16} " + (f"design map failed: {r['error']}" if "error" in r else
                      f"design map {r['resolution']}x{r['resolution']} ({r['problems']} problems"

@@ -191,3 +191,62 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
         painter.release()
         if own:
             ctx.release()
+
+
+def held_key_time(backend: str = "auto", live: bool = True, resolution: int = 256, N: int = 24,
+                  seconds: float = 2.0, period: float = 0.033, size=(1280, 800), ctx=None) -> dict:
+    """alpha held on with the design map shown (a key every `period` seconds for `seconds`, as a
+    key's auto-repeat sends them), the frames drawn as the window's own loop draws them: on a
+    key, and with live (ViewerState.live_map: frames that do not wait for the map) also when a
+    map is ready.  Offscreen, the problem of map_frame_time.  Returns {"frames": seconds of each
+    frame, "maps": the maps shown, "last": seconds from the last key to its map on screen (the
+    frame under way included), "backend", "map_backend", "live"}."""
+    if not (seconds > 0 and period > 0):
+        raise InputError(f"seconds and period must be positive, got {seconds}, {period}")
+    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
+    state = ViewerState([pb], backend, map_resolution=resolution,
+                        map_backend=auto_choice() if backend == "auto" else backend)
+    own = ctx is None
+    ctx = create_context() if own else ctx
+    painter = Painter(ctx)
+    clear_string_caches()
+
+    def frame():
+        painter.paint(state, "design map", size)
+        ctx.finish()
+
+    try:
+        state.key("m")
+        state.key("1")
+        frame()                                          # the first map, waited for
+        live = bool(live) and state.live_map()
+        times, maps = [], set()
+        t0 = nxt = time.perf_counter()
+        key_at = shown_at = t0
+        while time.perf_counter() - t0 < seconds:
+            now = time.perf_counter()
+            due = now >= nxt
+            if due:
+                state.key("right")
+                key_at, nxt = now, max(nxt + period, now)
+            if not (due or live and state.map_arrived()):
+                time.sleep(0.001)                        # the loop waits for an event (a key, a map)
+                continue
+            t = time.perf_counter()
+            frame()
+            shown_at = time.perf_counter()
+            times.append(shown_at - t)
+            maps.add(state.design.alpha if state.design is not None else None)
+        while state.design is None or state.design.alpha != state.edit.alpha:   # the last key's map
+            if live and state.map_behind():
+                time.sleep(0.001)
+                continue
+            frame()
+            shown_at = time.perf_counter()
+        return dict(frames=np.asarray(times), maps=len(maps - {None}), last=shown_at - key_at,
+                    backend=state.backend, map_backend=state.map_backend, live=live)
+    finally:
+        state.close()
+        painter.release()
+        if own:
+            ctx.release()
