@@ -220,6 +220,13 @@ def held_key_time(backend: str = "auto", live: bool = True, resolution: int = 25
         state.key("1")
         frame()                                          # the first map, waited for
         live = bool(live) and state.live_map()
+        if live:                                         # warm: the map's own backend builds its programs
+            state.key("right")
+            frame()
+            while state.map_behind() or state.design.alpha != state.edit.alpha:
+                time.sleep(0.001)
+                if state.map_arrived():
+                    frame()
         times, maps = [], set()
         t0 = nxt = time.perf_counter()
         key_at = shown_at = t0
