@@ -387,3 +387,28 @@ def test_own_backend_solves_the_map_of_the_shared_one(backend):
     assert np.array_equal(got.energy, want.energy, equal_nan=True)
     with pytest.raises(BackendError):
         own_backend("auto")
+
+
+def test_live_map_waits_a_while_for_a_map_that_is_quick():
+    """live_map: where the last map took at most MAP_WAIT_S the frame waits (that long at most)
+    and shows its own map; where it took longer the frame goes on at once."""
+    import time
+
+    from explorer.viewer import state as S
+    st = _state(True)
+    try:
+        st._solve_map = lambda key: (time.sleep(0.01), st._made.append(key), st.design)[1]
+        st._jobs._solve = st._solve_map
+        st._made = []
+        st.update_map()
+        assert st.live_map()
+        st.map_ms = 0.5 * 1e3 * S.MAP_WAIT_S                 # the last map was quick
+        st.key("right")
+        assert st.update_map() is True and st._design_key == st.map_key() and not st.map_behind()
+        st.map_ms = 3 * 1e3 * S.MAP_WAIT_S                   # a slow one: not waited for
+        st.key("right")
+        t = time.perf_counter()
+        assert st.update_map() is False and time.perf_counter() - t < S.MAP_WAIT_S and st.map_behind()
+        assert _wait(st.map_arrived) and st.update_map() and st._design_key == st.map_key()
+    finally:
+        st.close()

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import CancelledError, ThreadPoolExecutor
 
 from ..model.errors import InputError
 
@@ -102,6 +102,17 @@ class MapJobs:
 
     def pending(self, key) -> bool:
         return key in self._jobs
+
+    def wait(self, key, seconds: float) -> bool:
+        """Wait at most `seconds` for key's job; whether it has finished."""
+        job = self._jobs.get(key)
+        if job is None:
+            return False
+        try:
+            job.exception(timeout=seconds)
+        except (TimeoutError, CancelledError):
+            pass
+        return job.done()
 
     def ready(self, key) -> bool:
         """key's job has finished (take gives its map, or its error, at once)."""

@@ -64,6 +64,7 @@ SIMPLIFY_PX = 0.25       # the thin family members may deviate by this much (pix
 MAP_RESOLUTION = 256     # the design map's cells an axis
 MAP_CACHE = 8            # design maps kept (by alpha, N, ends): undo or a key back shows one at once
 NUMPY_MAP_RESOLUTION = 48   # on the numpy reference (256 x 256 problems take minutes there)
+MAP_WAIT_S = 0.05        # live_map: a frame waits this long for a map whose last one took no longer
 
 
 @dataclass
@@ -473,7 +474,9 @@ class ViewerState:
 
     def live_map(self, on_ready=None) -> bool:
         """The window's loop: the map solved on the worker thread whenever it is due, and frames
-        that do not wait for it (update_map keeps the map shown until the new one is ready;
+        that do not wait for it beyond MAP_WAIT_S, and that only where the last map took no
+        longer (a GPU's: the frame then shows its own map; update_map keeps the map shown until
+        the new one is ready;
         on_ready() is called on the worker when a job ends, to wake the loop).  Where the curve
         panel's backend and the map's are one (the same OpenCL device), the map gets an object
         of its own (kernels.own_backend: its own context and queue).  Returns whether it is on:
@@ -525,7 +528,8 @@ class ViewerState:
             self._maps.setdefault(k, g)
         if not self.map_wait and key not in self._maps:     # live_map: the map shown until this one is ready
             self.start_map()
-            if not self._jobs.ready(key):
+            quick = self.map_ms <= 1e3 * MAP_WAIT_S        # the last map was quick: this one is waited for, a while
+            if not (self._jobs.ready(key) or quick and self._jobs.wait(key, MAP_WAIT_S)):
                 return self._show_newer(done)
         t = time.perf_counter()
         spent = None
