@@ -385,6 +385,10 @@ def test_own_backend_solves_the_map_of_the_shared_one(backend):
     for name in ("count", "status", "shape", "n"):
         assert np.array_equal(getattr(got, name), getattr(want, name)), name
     assert np.array_equal(got.energy, want.energy, equal_nan=True)
+    if backend.name.startswith("opencl"):                # its programs go with it, not into the shared cache
+        import kernels.opencl.backend as ob
+        assert mine._kernels.programs and all(p.context == mine.ctx for p in mine._kernels.programs.values())
+        assert all(p.context != mine.ctx for built in ob._programs.values() for p in built.values())
     with pytest.raises(BackendError):
         own_backend("auto")
 

@@ -29,6 +29,7 @@ from ..figure.renderer import Renderer
 from ..figure.text import clear_string_caches
 from .state import ViewerState
 
+
 def settle_heap() -> None:
     """Once a process, after the viewer's first frame: collect the garbage, then gc.freeze()
     what is alive (the modules, kernels, glyph tables and caches of the start-up: some 40 000

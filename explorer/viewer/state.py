@@ -473,14 +473,14 @@ class ViewerState:
         return self._map_be is not None or apart(self.backend, self.map_backend)
 
     def live_map(self, on_ready=None) -> bool:
-        """The window's loop: the map solved on the worker thread whenever it is due, and frames
-        that do not wait for it beyond MAP_WAIT_S, and that only where the last map took no
-        longer (a GPU's: the frame then shows its own map; update_map keeps the map shown until
-        the new one is ready;
-        on_ready() is called on the worker when a job ends, to wake the loop).  Where the curve
-        panel's backend and the map's are one (the same OpenCL device), the map gets an object
-        of its own (kernels.own_backend: its own context and queue).  Returns whether it is on:
-        not where the two are Warp's (one runtime for both threads)."""
+        """The window's own loop: the map solved on the worker thread whenever it is due, and
+        frames that do not wait for it: update_map keeps the map shown until the new one is
+        ready (it waits MAP_WAIT_S at most, and only where the last map took no longer: a
+        GPU's map is then drawn in the frame of its key).  on_ready() is called on the worker
+        when a job ends, to wake the loop.  Where the curve panel's backend and the map's are
+        one (the same OpenCL device), the map gets an object of its own (kernels.own_backend:
+        its own context and queue).  Returns whether it is on: not where both are Warp's (one
+        runtime for the two threads)."""
         if not self._apart():
             try:
                 self._map_be = own_backend(self.map_backend)

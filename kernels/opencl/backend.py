@@ -46,7 +46,8 @@ KNOWN_PLATFORMS = (("portable computing language", "pocl"), ("pocl", "pocl"), ("
 
 _cl = None
 _contexts: dict = {}       # cl.Device -> (Context, CommandQueue): the device's shared pair
-_programs: dict = {}       # (cl.Context, float type) -> {file of SOURCES: Program}, each built when needed
+_programs: dict = {}       # (cl.Device, float type) -> {file of SOURCES: Program} of the shared context, each
+                           # built when needed (a context of its own keeps its programs: _Kernels.programs)
 _sources: dict = {}        # file of SOURCES -> its text; None -> the include folder
 _kernel_files: dict = {}   # kernel name -> the file of SOURCES that defines it
 KERNEL_DECL = re.compile(r"__kernel\s+void\s+(\w+)\s*\(")
@@ -248,9 +249,10 @@ def _first_error(log: str) -> str:
                 lines[0] if lines else "the build failed")
 
 
-def _build_program(device, float32: bool, source: str, ctx=None):
+def _build_program(device, float32: bool, source: str, ctx=None, built: dict | None = None):
     """The program of one file of SOURCES for this device and float type in the context ctx
-    (None: the device's shared one, _context), built once per process and context
+    (None: the device's shared one, _context), built once per process (ctx given: once per
+    `built`, its owner's own cache, so that a context of its own goes with its owner)
     (across processes the binary is cached: by PyOpenCL, or by the driver where PyOpenCL leaves
     it to the driver, as for PoCL and NVIDIA's; a build that takes long says so on a terminal,
     kernels/notice.py).
@@ -261,7 +263,9 @@ def _build_program(device, float32: bool, source: str, ctx=None):
     build_verbose(), where the log goes to stderr."""
     if ctx is None:
         ctx, _ = _context(device)
-    built = _programs.setdefault((ctx.int_ptr, float32), {})
+        built = _programs.setdefault((device.int_ptr, float32), {})
+    elif built is None:
+        built = {}
     if source not in built:
         cl = load_opencl()
         inc, sources = _program_sources()
@@ -303,12 +307,14 @@ class _Kernels(dict):
     (choose.cl only with cl_khr_int64_extended_atomics) and builds nothing."""
 
     def __init__(self, device, float32: bool, ctx=None):
+        """ctx: a context of its own (its programs kept here), None: the device's shared one."""
         super().__init__()
         self.device, self.float32, self.ctx = device, float32, ctx
+        self.programs = {} if ctx is not None else None
         self.index = {k: f for k, f in _kernel_index().items() if _usable(device, f)}
 
     def __missing__(self, name):
-        program = _build_program(self.device, self.float32, self.index[name], self.ctx)
+        program = _build_program(self.device, self.float32, self.index[name], self.ctx, self.programs)
         for k in program.all_kernels():
             self.setdefault(k.function_name, k)
         return dict.__getitem__(self, name)
@@ -357,7 +363,7 @@ class OpenCLBackend(KernelBackend):
                        f"driver {device.driver_version.strip()}")
         self.gpu = is_gpu(device) if as_gpu is None else bool(as_gpu)
         self.ctx, self.queue = _context(device, own)
-        self._kernels = _Kernels(device, float32, self.ctx)     # each program built on first use
+        self._kernels = _Kernels(device, float32, self.ctx if own else None)   # each program built on first use
         self._arg_types = {}       # kernel name -> the scalar types its arguments were set with
         self.notes = []
         if "choose_min" not in self._kernels:
