@@ -65,7 +65,8 @@ def test_bench_quick_json(capsys):
     assert [r["live"] for r in held] in ([False, True], [False, False])    # by hand wherever live_map takes it
     for r in held:
         assert r["frames"] > 0 and 0 < r["frame_median_ms"] <= r["frame_max_ms"] and r["last_ms"] > 0
-        assert r["maps"] >= 1 and r["map_backend"] and r["curve_backend"]
+        assert r["maps"] + r["previews"] >= 1 and r["map_backend"] and r["curve_backend"]
+        assert r["previews"] == 0 or r["live"]                              # previews only by hand
     for r in res["c_solve"]:                   # the peer timed beside each timed C row
         if "us_per_curve" in r:
             assert r["peer_us_per_fit"] > 0

@@ -406,13 +406,55 @@ def test_live_map_waits_a_while_for_a_map_that_is_quick():
         st._made = []
         st.update_map()
         assert st.live_map()
-        st.map_ms = 0.5 * 1e3 * S.MAP_WAIT_S                 # the last map was quick
+        st._full_ms = 0.5 * 1e3 * S.MAP_WAIT_S               # the last map was quick
         st.key("right")
         assert st.update_map() is True and st._design_key == st.map_key() and not st.map_behind()
-        st.map_ms = 3 * 1e3 * S.MAP_WAIT_S                   # a slow one: not waited for
+        st._full_ms = 3 * 1e3 * S.MAP_WAIT_S                 # a slow one: not waited for
         st.key("right")
         t = time.perf_counter()
         assert st.update_map() is False and time.perf_counter() - t < S.MAP_WAIT_S and st.map_behind()
         assert _wait(st.map_arrived) and st.update_map() and st._design_key == st.map_key()
+    finally:
+        st.close()
+
+
+class _Grid:
+    """What the state keeps of a map: its data and its cells' shape (a stand-in for DesignGrid)."""
+
+    def __init__(self, key, cells):
+        self.alpha, self.N, self.ends, self.key = key[0], key[1], (key[2], key[3]), key
+        self.count = np.zeros(cells)
+
+
+def test_live_map_shows_previews_while_the_edits_go_on(monkeypatch):
+    """live_map with full maps slower than MAP_WAIT_S: while alpha keeps changing each frame
+    starts and shows a PREVIEW_RESOLUTION map of the edited data; once the edits have paused
+    PREVIEW_QUIET_S the loop's tick (poll_map) starts the full map, which the next frame shows."""
+    import time
+
+    from explorer.viewer import state as S
+    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, 24, "design map")
+    st = ViewerState([pb], "numpy", map_resolution=80, map_backend="numpy", map_overlap=True)
+    try:
+        solved = []
+        st._jobs._solve = lambda key: (solved.append(key), _Grid(key, (64, 64) if key[-1] == "preview" else (80, 80)))[1]
+        assert st.live_map()
+        st.key("m")
+        st.key("1")
+        assert st.update_map() and st.design.count.shape == (80, 80)                  # quick at first: waited for
+        st._full_ms = 3 * 1e3 * S.MAP_WAIT_S                                          # the maps are slow here
+        for _ in range(3):                                                            # alpha held on
+            st.key("right")
+            assert _wait(lambda: st._jobs.ready(st.map_key() + ("preview",)))
+            assert st.update_map() and st.design.count.shape == (64, 64) and st.design.alpha == st.edit.alpha
+            assert st.map_behind() and not st._jobs.pending(st.map_key())             # no full map yet
+        st.poll_map()
+        assert not st._jobs.pending(st.map_key())                                     # not paused yet: no full map
+        time.sleep(S.PREVIEW_QUIET_S)
+        st.poll_map()                                                                 # the edits paused: the full map
+        assert st._jobs.pending(st.map_key())
+        assert _wait(lambda: st._jobs.ready(st.map_key())) and st.poll_map()
+        assert st.update_map() and st.design.count.shape == (80, 80) and not st.map_behind()
+        assert [k[-1] == "preview" for k in solved] == [False, True, True, True, False]
     finally:
         st.close()

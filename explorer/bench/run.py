@@ -695,9 +695,10 @@ def _held_rows(bench, ctx, log, seconds) -> list[dict]:
         row = dict(backend="auto", live=bool(r["live"]), map_backend=r["map_backend"],
                    curve_backend=r["backend"], seconds=seconds, frames=len(f),
                    frame_median_ms=1e3 * float(np.median(f)), frame_max_ms=1e3 * float(np.max(f)),
-                   maps=int(r["maps"]), last_ms=1e3 * float(r["last"]))
+                   maps=int(r["maps"]), previews=int(r["previews"]), last_ms=1e3 * float(r["last"]))
         log(f"alpha held {seconds:g} s ({'by hand: frames that do not wait for the map' if row['live'] else 'frames that wait for their map'}): "
-            f"{row['frames']} frames, {row['frame_median_ms']:.3g} ms median, {row['maps']} maps; the last key's map "
+            f"{row['frames']} frames, {row['frame_median_ms']:.3g} ms median, {row['maps']} maps, {row['previews']} previews; "
+            f"the last key's map "
             f"{row['last_ms']:.3g} ms after it")
         rows.append(row)
     return rows
@@ -837,7 +838,8 @@ def format_text(res: dict) -> str:
         lines.append(f"  {r['backend']:<16} " + (f"alpha held: failed: {r['error']}" if "error" in r else
                      f"alpha held {r['seconds']:g} s, map on {r['map_backend']}, "
                      f"{'by hand (live_map)' if r['live'] else 'frames that wait'}: {r['frames']} frames, "
-                     f"{r['frame_median_ms']:.4g} ms median, {r['maps']} maps shown, the last key's map "
+                     f"{r['frame_median_ms']:.4g} ms median, {r['maps']} maps and {r.get('previews', 0)} previews shown, "
+                     f"the last key's full map "
                      f"{r['last_ms']:.4g} ms after it"))
     for r in res.get("design_map", []):
         lines.append(f"  {r['backend']:<16} " + (f"design map failed: {r['error']}" if "error" in r else

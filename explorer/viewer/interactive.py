@@ -199,9 +199,10 @@ def held_key_time(backend: str = "auto", live: bool = True, resolution: int = 25
     """alpha held on with the design map shown (a key every `period` seconds for `seconds`, as a
     key's auto-repeat sends them), the frames drawn as the window's own loop draws them: on a
     key, and with live (ViewerState.live_map: frames that do not wait for the map) also when a
-    map is ready.  Offscreen, the problem of map_frame_time.  Returns {"frames": seconds of each
-    frame, "maps": the maps shown, "last": seconds from the last key to its map on screen (the
-    frame under way included), "backend", "map_backend", "live"}."""
+    map is ready (its previews meanwhile, ViewerState.PREVIEW_RESOLUTION).  Offscreen, the
+    problem of map_frame_time.  Returns {"frames": seconds of each frame, "maps": the full maps
+    shown, "previews": the previews shown, "last": seconds from the last key to its full map on
+    screen (the frame under way included), "backend", "map_backend", "live"}."""
     if not (seconds > 0 and period > 0):
         raise InputError(f"seconds and period must be positive, got {seconds}, {period}")
     pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
@@ -221,37 +222,44 @@ def held_key_time(backend: str = "auto", live: bool = True, resolution: int = 25
         state.key("1")
         frame()                                          # the first map, waited for
         live = bool(live) and state.live_map()
+        full = (len(state.map_axes[0]), len(state.map_axes[1]))
+
+        def settled():                                   # the edited data's full map on screen
+            d = state.design
+            return d is not None and d.alpha == state.edit.alpha and d.count.shape == full
+
+        def settle():
+            while not settled():
+                if state.poll_map() or not state.map_behind():
+                    frame()
+                else:
+                    time.sleep(0.001)
+            return time.perf_counter()
+
         if live:                                         # warm: the map's own backend builds its programs
             state.key("right")
             frame()
-            while state.map_behind() or state.design.alpha != state.edit.alpha:
-                time.sleep(0.001)
-                if state.map_arrived():
-                    frame()
-        times, maps = [], set()
+            settle()
+        times, maps, previews = [], set(), set()
         t0 = nxt = time.perf_counter()
-        key_at = shown_at = t0
+        key_at = t0
         while time.perf_counter() - t0 < seconds:
             now = time.perf_counter()
             due = now >= nxt
             if due:
                 state.key("right")
                 key_at, nxt = now, max(nxt + period, now)
-            if not (due or live and state.map_arrived()):
+            if not (due or live and state.poll_map()):
                 time.sleep(0.001)                        # the loop waits for an event (a key, a map)
                 continue
             t = time.perf_counter()
             frame()
-            shown_at = time.perf_counter()
-            times.append(shown_at - t)
-            maps.add(state.design.alpha if state.design is not None else None)
-        while state.design is None or state.design.alpha != state.edit.alpha:   # the last key's map
-            if live and state.map_behind():
-                time.sleep(0.001)
-                continue
-            frame()
-            shown_at = time.perf_counter()
-        return dict(frames=np.asarray(times), maps=len(maps - {None}), last=shown_at - key_at,
+            times.append(time.perf_counter() - t)
+            d = state.design
+            if d is not None:
+                (maps if d.count.shape == full else previews).add(d.alpha)
+        shown_at = settle()                              # the last key's full map
+        return dict(frames=np.asarray(times), maps=len(maps), previews=len(previews), last=shown_at - key_at,
                     backend=state.backend, map_backend=state.map_backend, live=live)
     finally:
         state.close()

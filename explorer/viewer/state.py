@@ -65,6 +65,8 @@ MAP_RESOLUTION = 256     # the design map's cells an axis
 MAP_CACHE = 8            # design maps kept (by alpha, N, ends): undo or a key back shows one at once
 NUMPY_MAP_RESOLUTION = 48   # on the numpy reference (256 x 256 problems take minutes there)
 MAP_WAIT_S = 0.05        # live_map: a frame waits this long for a map whose last one took no longer
+PREVIEW_RESOLUTION = 64  # live_map, maps slower than MAP_WAIT_S: the cells an axis of the map shown while
+PREVIEW_QUIET_S = 0.12   # the edits go on; the full map once they have paused this long
 
 
 @dataclass
@@ -108,6 +110,10 @@ class ViewerState:
             map_resolution = NUMPY_MAP_RESOLUTION if self.map_backend == "numpy" else MAP_RESOLUTION
         res = map_resolution if isinstance(map_resolution, tuple) else (map_resolution, map_resolution)
         self.map_axes = (grid_axes(cols, res[0])[0], grid_axes(cols, res[1])[1])   # degrees
+        pr = (min(res[0], PREVIEW_RESOLUTION), min(res[1], PREVIEW_RESOLUTION))
+        self._preview_axes = None if pr == tuple(res) else (grid_axes(cols, pr[0])[0], grid_axes(cols, pr[1])[1])
+        self._full_ms = 0.0                            # the last full map's solve (live_map: previews where slow)
+        self._edit_key, self._edit_t = None, 0.0       # the data of the last edit of the map's data, and when
         self.design: DesignGrid | None = None
         self._design_key = None
         self._maps: dict = {}                          # the last MAP_CACHE maps by map_key (undo, a key back)
@@ -174,7 +180,7 @@ class ViewerState:
         the two solve side by side."""
         if self.map_overlap and self._map_due() and self._apart() and \
                 backend_kind(self.backend) == "cpu":             # (asked only where a map is due)
-            self.start_map()
+            self.start_map()                                     # (live_map, the edits going on: its preview)
         t = time.perf_counter()
         try:
             fam = self._solve(self.problem())
@@ -459,8 +465,44 @@ class ViewerState:
         return not (g is not None and (g.kind == "param" or g.kind == "handle" and g.handle in ("start", "end")))
 
     def _solve_map(self, key) -> DesignGrid:
-        cells = design_cells(*self.map_axes, key[0], key[1], key[2], key[3], backend=self._map_be or self.map_backend)
+        """The map of a job's key: map_key(), or map_key() + ("preview",) (PREVIEW_RESOLUTION)."""
+        axes = self._preview_axes if key[-1] == "preview" else self.map_axes
+        cells = design_cells(*axes, key[0], key[1], key[2], key[3], backend=self._map_be or self.map_backend)
         return DesignGrid.of(cells)
+
+    def _previews(self) -> bool:
+        """live_map shows previews while the edits go on: its full maps take longer than
+        MAP_WAIT_S (the last one did) and a preview has fewer cells."""
+        return not self.map_wait and self._preview_axes is not None and self._full_ms > 1e3 * MAP_WAIT_S
+
+    def _job_key(self):
+        """The job a frame starts: the edited data's map, or its preview (live_map, while the
+        edits go on and the full map's job has not begun)."""
+        key = self.map_key()
+        if self._previews() and key not in self._maps and not self._jobs.pending(key) and not self._quiet(key):
+            return key + ("preview",)
+        return key
+
+    def _quiet(self, key) -> bool:
+        """The map's data have not changed for PREVIEW_QUIET_S (the edits have paused)."""
+        now = time.perf_counter()
+        if key != self._edit_key:
+            self._edit_key, self._edit_t = key, now
+        return now - self._edit_t >= PREVIEW_QUIET_S
+
+    def poll_map(self) -> bool:
+        """live_map, the window loop's tick: start the full map where the edits have paused
+        (PREVIEW_QUIET_S: the previews shown meanwhile); whether a finished map awaits a frame."""
+        if self.map_wait or not self._map_due():
+            return False
+        key = self.map_key()
+        if self._previews() and key not in self._maps and not self._jobs.pending(key) and self._quiet(key):
+            self.start_map(key)
+        return self._jobs.finished()
+
+    def map_settling(self) -> bool:
+        """live_map: the map shown is not yet the edited data's full map (the loop polls often)."""
+        return not self.map_wait and self._map_due()
 
     def _map_done(self) -> None:
         cb = self.on_map_ready
@@ -489,13 +531,14 @@ class ViewerState:
         self.map_overlap, self.map_wait, self.on_map_ready = True, False, on_ready
         return True
 
-    def start_map(self) -> bool:
+    def start_map(self, key=None) -> bool:
         """With map_overlap, start solving the edited data's design map on the worker thread
-        where update_map would solve it (a map kept from lately is not solved again); returns
-        whether a job for it is under way."""
+        where update_map would solve it (a map kept from lately is not solved again; key: a
+        job's key, map_key() + ("preview",) for its preview); returns whether a job for it is
+        under way."""
         if not self.map_overlap or not self._map_due():
             return False
-        key = self.map_key()
+        key = key or self._job_key()
         if key in self._maps:
             return False
         self._jobs.start(key)
@@ -511,9 +554,9 @@ class ViewerState:
         return not self.map_wait and self._map_due() and self._jobs.finished()
 
     def map_behind(self) -> bool:
-        """The map shown is not yet the edited data's: its job is under way and the frames do not
-        wait for it (live_map)."""
-        return not self.map_wait and self.map_pending() and not self._jobs.ready(self.map_key())
+        """The map shown is not yet the edited data's full map, nor ready to be (live_map: the
+        frames do not wait for it; its job under way, or a preview shown while the edits go on)."""
+        return not self.map_wait and self._map_due() and not self._jobs.ready(self.map_key())
 
     def update_map(self) -> bool:
         """With the maps shown, solve the design map again where alpha, N or the ends changed
@@ -527,8 +570,10 @@ class ViewerState:
         for k, g in done:                              # maps of data left behind: kept for a key back
             self._maps.setdefault(k, g)
         if not self.map_wait and key not in self._maps:     # live_map: the map shown until this one is ready
-            self.start_map()
-            quick = self.map_ms <= 1e3 * MAP_WAIT_S        # the last map was quick: this one is waited for, a while
+            if self._previews() and not self._jobs.pending(key) and not self._quiet(key):
+                return self._preview(key, done)            # the edits go on: a preview of these data
+            self.start_map(key)
+            quick = self._full_ms <= 1e3 * MAP_WAIT_S       # the last map was quick: this one is waited for, a while
             if not (self._jobs.ready(key) or quick and self._jobs.wait(key, MAP_WAIT_S)):
                 return self._show_newer(done)
         t = time.perf_counter()
@@ -547,6 +592,21 @@ class ViewerState:
             self._maps.pop(next(iter(self._maps)))
         self.design, self._design_key = grid, key
         self.map_ms = 1e3 * (spent if spent is not None else time.perf_counter() - t)
+        if spent is not None or self.map_wait:        # a solve's own time (not a map kept from lately)
+            self._full_ms = self.map_ms
+        return True
+
+    def _preview(self, key, done: list) -> bool:
+        """live_map while the edits go on: the preview of these data started (its job replaces
+        any queued one), shown where it is done; else the newest map finished since."""
+        pkey = key + ("preview",)
+        grid = self._maps.get(pkey)
+        if grid is None:
+            self.start_map(pkey)
+            return self._show_newer(done)
+        if self._design_key == pkey:
+            return False
+        self.design, self._design_key = grid, pkey
         return True
 
     def _show_newer(self, done: list) -> bool:

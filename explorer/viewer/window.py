@@ -272,7 +272,7 @@ class Viewer:
             self.state.live_map(on_ready=glfw.post_empty_event)
         while not glfw.window_should_close(self.window) and not self.state.quit:
             self._apply_pending()
-            if self.state.map_arrived():
+            if self.state.poll_map():                       # a map is ready (or the full one started)
                 self.dirty = True
             if self.dirty or screenshot is not None:
                 self.frame(swap=False)
@@ -287,8 +287,8 @@ class Viewer:
                 glfw.swap_buffers(self.window)
             if screenshot is not None:
                 glfw.poll_events()
-            else:
-                glfw.wait_events_timeout(0.1)
+            else:                                           # a map settling: its full one starts on a tick
+                glfw.wait_events_timeout(0.03 if self.state.map_settling() else 0.1)
         return 0
 
     def gl_error(self) -> str:
