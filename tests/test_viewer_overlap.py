@@ -456,5 +456,6 @@ def test_live_map_shows_previews_while_the_edits_go_on(monkeypatch):
         assert _wait(lambda: st._jobs.ready(st.map_key())) and st.poll_map()
         assert st.update_map() and st.design.count.shape == (80, 80) and not st.map_behind()
         assert [k[-1] == "preview" for k in solved] == [False, True, True, True, False]
+        assert len(st._maps) == 2 and all(k[-1] != "preview" for k in st._maps)    # the full maps kept, not the previews
     finally:
         st.close()

@@ -588,6 +588,8 @@ class ViewerState:
                 self.design, self._design_key = None, key
                 return False
         self._maps[key] = grid
+        for k in [k for k in self._maps if k[-1] == "preview"]:     # a full map shown: its previews are done with
+            del self._maps[k]
         while len(self._maps) > MAP_CACHE:
             self._maps.pop(next(iter(self._maps)))
         self.design, self._design_key = grid, key
