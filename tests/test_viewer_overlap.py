@@ -134,7 +134,8 @@ def test_map_jobs_drop_the_queued_and_keep_the_finished():
         gate.set()
         grid, seconds = jobs.take("c")
         assert grid == "map c" and seconds >= 0 and begun == ["a", "c"]
-        assert jobs.done(other_than="c") == [("a", "map a")] and not jobs.pending("a")
+        (k, grid_a, seconds_a), = jobs.done(other_than="c")
+        assert (k, grid_a) == ("a", "map a") and seconds_a > 0 and not jobs.pending("a")
         assert jobs.take("nothing") is None
     finally:
         jobs.close()
@@ -448,6 +449,7 @@ def test_live_map_shows_previews_while_the_edits_go_on(monkeypatch):
             assert _wait(lambda: st._jobs.ready(st.map_key() + ("preview",)))
             assert st.update_map() and st.design.count.shape == (64, 64) and st.design.alpha == st.edit.alpha
             assert st.map_behind() and not st._jobs.pending(st.map_key())             # no full map yet
+            assert st.map_ms == 1e3 * st._map_s[st._design_key]                       # the preview's own solve time
         st.poll_map()
         assert not st._jobs.pending(st.map_key())                                     # not paused yet: no full map
         time.sleep(S.PREVIEW_QUIET_S)

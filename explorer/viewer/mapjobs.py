@@ -130,13 +130,13 @@ class MapJobs:
         return any(f.done() for f in self._jobs.values())
 
     def done(self, other_than) -> list:
-        """(key, grid) of the jobs of keys other than other_than finished by now, taken (their
-        errors dropped: those maps are solved again if they are asked for)."""
+        """(key, grid, seconds of its solve) of the jobs of keys other than other_than finished
+        by now, taken (their errors dropped: those maps are solved again if they are asked for)."""
         out = []
         for k in [k for k, f in self._jobs.items() if k != other_than and f.done()]:
             f = self._jobs.pop(k)
             if not f.cancelled() and f.exception() is None:
-                out.append((k, f.result()[0]))
+                out.append((k, *f.result()))
         return out
 
     def close(self) -> None:

@@ -117,6 +117,7 @@ class ViewerState:
         self.design: DesignGrid | None = None
         self._design_key = None
         self._maps: dict = {}                          # the last MAP_CACHE maps by map_key (undo, a key back)
+        self._map_s: dict = {}                         # the worker's seconds of the maps it solved, by key
         self.map_ms = 0.0                              # the last design map's solve
         # the map on a worker thread while the frame goes on (MapJobs): mapjobs.overlap_default
         # (DLAC_MAP_OVERLAP; never by default on a CPU, whose cores the map's solve takes)
@@ -567,8 +568,9 @@ class ViewerState:
             return False
         key = self.map_key()
         done = self._jobs.done(other_than=key)
-        for k, g in done:                              # maps of data left behind: kept for a key back
+        for k, g, spent in done:                       # maps of data left behind: kept for a key back
             self._maps.setdefault(k, g)
+            self._map_s[k] = spent
         if not self.map_wait and key not in self._maps:     # live_map: the map shown until this one is ready
             if self._previews() and not self._jobs.pending(key) and not self._quiet(key):
                 return self._preview(key, done)            # the edits go on: a preview of these data
@@ -592,6 +594,7 @@ class ViewerState:
             del self._maps[k]
         while len(self._maps) > MAP_CACHE:
             self._maps.pop(next(iter(self._maps)))
+        self._map_s = {k: v for k, v in self._map_s.items() if k in self._maps}
         self.design, self._design_key = grid, key
         self.map_ms = 1e3 * (spent if spent is not None else time.perf_counter() - t)
         if spent is not None or self.map_wait:        # a solve's own time (not a map kept from lately)
@@ -608,7 +611,7 @@ class ViewerState:
             return self._show_newer(done)
         if self._design_key == pkey:
             return False
-        self.design, self._design_key = grid, pkey
+        self._show(pkey, grid)
         return True
 
     def _show_newer(self, done: list) -> bool:
@@ -616,8 +619,14 @@ class ViewerState:
         passed on the way, a key held down) in place of the one shown; whether there was one."""
         if not done:
             return False
-        self.design, self._design_key = done[-1][1], done[-1][0]
+        self._show(done[-1][0], done[-1][1])
         return True
+
+    def _show(self, key, grid) -> None:
+        """A map finished on the worker (of data passed on the way, or a preview) shown, with
+        its own solve's time."""
+        self.design, self._design_key = grid, key
+        self.map_ms = 1e3 * self._map_s.get(key, self.map_ms / 1e3)
 
     def close(self) -> None:
         """Stop the map's worker thread (after the job under way)."""
