@@ -19,7 +19,8 @@ cell shows that problem's numbers (map_hover), a click loads it into the curve p
 map_overlap (DLAC_MAP_OVERLAP=1; mapjobs.overlap_default) the map is solved on a worker thread
 (MapJobs) while the frame goes on: the curve panel's solve on a CPU backend and the drawing of
 its card.  The window's own loop takes live_map: the map always on the worker, and frames that
-do not wait for it (they draw the map they have until the new one is ready).
+do not wait for it (they draw the map they have until the new one is ready; where the full map
+is slow, a PREVIEW_RESOLUTION preview while the edits go on, the full map once they pause).
 """
 from __future__ import annotations
 
