@@ -199,7 +199,7 @@ def held_key_time(backend: str = "auto", live: bool = True, resolution: int = 25
     """alpha held on with the design map shown (a key every `period` seconds for `seconds`, as a
     key's auto-repeat sends them), the frames drawn as the window's own loop draws them: on a
     key, and with live (ViewerState.live_map: frames that do not wait for the map) also when a
-    map is ready (its previews meanwhile, ViewerState.PREVIEW_RESOLUTION).  Offscreen, the
+    map is ready (its previews meanwhile, state.PREVIEW_RESOLUTION).  Offscreen, the
     problem of map_frame_time.  Returns {"frames": seconds of each frame, "maps": the full maps
     shown, "previews": the previews shown, "last": seconds from the last key to its full map on
     screen (the frame under way included), "backend", "map_backend", "live"}."""
