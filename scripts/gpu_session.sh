@@ -7,7 +7,9 @@
 #   BENCH_ARGS     options of `dlac bench` (default: --gpu --both-floats --budget 6)
 #   TESTS          test files (default: the backend-agreement files)
 #   BASE           an earlier tree (a folder) whose bench runs too (BASE_ARGS: its options)
-#   SKIP           words among: tests bench base render ncu ptx transfer
+#   SKIP           words among: tests bench base explore render ncu ptx transfer
+#   (explore: issue 30's map, drag frame and the map beside the frame off and on, on the phase's
+#   backend: scripts/exploration_rows.py; the bench's design_map rows hold alpha held on as well)
 #   BACKENDS       the bench's backends (default: the phase's one)
 # On a bare host the first phase installs .device/whl into /tmp/site, unpacks .device/gl (and
 # PoCL, .device/pocl from scripts/pack_pocl.sh, where carried) and
@@ -80,6 +82,10 @@ if [ -n "${BASE:-}" ] && want base; then          # the same bench on an earlier
     --backends "$be" > "$tmp/d/bench_base_$phase.json" 2> "$tmp/d/bench_base_$phase.log")
   echo "bench base rc=$?"; cat "$tmp/d/bench_base_$phase.log"
   cp "$tmp/d/bench_base_$phase.json" "$out/"
+fi
+if want explore; then                              # the map beside the frame: OVERLAP_ON_GPU's measurement
+  step "exploration rows on $be"
+  timeout ${EXPLORE_LIMIT:-200} python3 scripts/exploration_rows.py "$phase" "$be" map,overlap,frame 2>&1 | grep -v Warning
 fi
 if [ "$phase" = opencl ] && want render; then
   step render
