@@ -45,22 +45,25 @@ def overlap_default(map_backend: str, environ=os.environ, kind=backend_kind) -> 
     """Whether the live map is solved beside the frame: DLAC_MAP_OVERLAP = 1 or 0 where set, else
     OVERLAP_ON_GPU where the map backend is a GPU (kind(map_backend), asked only then) and never
     on a CPU (the map's solve takes the cores the frame would use); another value: InputError."""
-    v = environ.get("DLAC_MAP_OVERLAP", "").strip()
-    if v in ("0", "1"):
-        return v == "1"
+    v = _switch(environ)
     if v:
-        raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
+        return v == "1"
     return OVERLAP_ON_GPU and kind(map_backend) == "gpu"
+
+
+def _switch(environ) -> str:
+    """DLAC_MAP_OVERLAP: "0", "1" or "" (not set); another value: InputError."""
+    v = environ.get("DLAC_MAP_OVERLAP", "").strip()
+    if v not in ("", "0", "1"):
+        raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
+    return v
 
 
 def live_default(environ=os.environ) -> bool:
     """Whether the window's own loop solves the map beside frames that do not wait for it
     (ViewerState.live_map): yes unless DLAC_MAP_OVERLAP = 0 (every frame then solves its map
     first, as scripts and screenshots always do); another value: InputError, as overlap_default."""
-    v = environ.get("DLAC_MAP_OVERLAP", "").strip()
-    if v and v not in ("0", "1"):
-        raise InputError(f"DLAC_MAP_OVERLAP={v!r}: expected 0 or 1")
-    return v != "0"
+    return _switch(environ) != "0"
 
 
 def apart(a: str, b: str) -> bool:

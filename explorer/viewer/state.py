@@ -477,13 +477,16 @@ class ViewerState:
         MAP_WAIT_S (the last one did) and a preview has fewer cells."""
         return not self.map_wait and self._preview_axes is not None and self._full_ms > 1e3 * MAP_WAIT_S
 
+    def _previewing(self, key) -> bool:
+        """live_map may show key's preview: previews are on (_previews), and key's full map is
+        neither kept nor under way."""
+        return self._previews() and key not in self._maps and not self._jobs.pending(key)
+
     def _job_key(self):
         """The job a frame starts: the edited data's map, or its preview (live_map, while the
         edits go on and the full map's job has not begun)."""
         key = self.map_key()
-        if self._previews() and key not in self._maps and not self._jobs.pending(key) and not self._quiet(key):
-            return key + ("preview",)
-        return key
+        return key + ("preview",) if self._previewing(key) and not self._quiet(key) else key
 
     def _quiet(self, key) -> bool:
         """The map's data have not changed for PREVIEW_QUIET_S (the edits have paused)."""
@@ -495,12 +498,11 @@ class ViewerState:
     def poll_map(self) -> bool:
         """live_map, the window loop's tick: start the full map where the edits have paused
         (PREVIEW_QUIET_S: the previews shown meanwhile); whether a finished map awaits a frame."""
-        if self.map_wait or not self._map_due():
-            return False
-        key = self.map_key()
-        if self._previews() and key not in self._maps and not self._jobs.pending(key) and self._quiet(key):
-            self.start_map(key)
-        return self._jobs.finished()
+        if not self.map_wait and self._map_due():
+            key = self.map_key()
+            if self._previewing(key) and self._quiet(key):
+                self.start_map(key)
+        return self.map_arrived()
 
     def map_settling(self) -> bool:
         """live_map: the map shown is not yet the edited data's full map (the loop polls often)."""
@@ -573,7 +575,7 @@ class ViewerState:
             self._maps.setdefault(k, g)
             self._map_s[k] = spent
         if not self.map_wait and key not in self._maps:     # live_map: the map shown until this one is ready
-            if self._previews() and not self._jobs.pending(key) and not self._quiet(key):
+            if self._previewing(key) and not self._quiet(key):
                 return self._preview(key, done)            # the edits go on: a preview of these data
             self.start_map(key)
             quick = self._full_ms <= 1e3 * MAP_WAIT_S       # the last map was quick: this one is waited for, a while
