@@ -623,32 +623,42 @@ def viewer_rows(bench, objs, log) -> list[dict]:
     moved, the family re-solved and the figure redrawn offscreen at 1280 x 800) for N = 39 and
     300, on every float64 backend of the run and on `auto` (what the viewer takes: the fastest
     of its probe)."""
-    rows = []
+    return _with_gl(lambda ctx, viewer: _viewer_rows(bench, objs, ctx, log, viewer.frame_time))
+
+
+def _with_gl(make_rows) -> list[dict]:
+    """make_rows(ctx, explorer.viewer.interactive) on an offscreen GL context made for it and
+    released after; where none can be made (or the viewer does not import), one row saying so."""
     try:
         from ..figure.gl import create_context
-        from ..viewer.interactive import frame_time
+        from ..viewer import interactive
         ctx = create_context()
     except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
         return [dict(backend="auto", error=f"no offscreen GL context: {type(e).__name__}: {e}")]
-    repeats = bench.cfg.get("viewer_frames", 30)
-    names = ["auto"] + [be.name for (name, f32), be in objs.items() if not f32]
     try:
-        for N in bench.cfg.get("viewer_N", (39, 300)):
-            for name in names:
-                stats: dict = {}
-                frame_time(name, N, 3, ctx=ctx)                        # warm: kernels built, glyph tables filled
-                times = frame_time(name, N, repeats, ctx=ctx, stats=stats)
-                solve = np.asarray(stats.get("solve", []), float)
-                draw = np.asarray(stats.get("draw", []), float)
-                row = dict(backend=name, used=stats.get("backend", name), N=N, frames=repeats,
-                           median_ms=1e3 * float(np.median(times)), max_ms=1e3 * float(np.max(times)),
-                           solve_median_ms=1e3 * float(np.median(solve)) if solve.size else None,
-                           draw_median_ms=1e3 * float(np.median(draw)) if draw.size else None)
-                log(f"viewer frame {name} ({row['used']}) N={N}: {row['median_ms']:.3g} ms median, "
-                    f"{row['max_ms']:.3g} ms max")
-                rows.append(row)
+        return make_rows(ctx, interactive)
     finally:
         ctx.release()
+
+
+def _viewer_rows(bench, objs, ctx, log, frame_time) -> list[dict]:
+    rows = []
+    repeats = bench.cfg.get("viewer_frames", 30)
+    names = ["auto"] + [be.name for (name, f32), be in objs.items() if not f32]
+    for N in bench.cfg.get("viewer_N", (39, 300)):
+        for name in names:
+            stats: dict = {}
+            frame_time(name, N, 3, ctx=ctx)                        # warm: kernels built, glyph tables filled
+            times = frame_time(name, N, repeats, ctx=ctx, stats=stats)
+            solve = np.asarray(stats.get("solve", []), float)
+            draw = np.asarray(stats.get("draw", []), float)
+            row = dict(backend=name, used=stats.get("backend", name), N=N, frames=repeats,
+                       median_ms=1e3 * float(np.median(times)), max_ms=1e3 * float(np.max(times)),
+                       solve_median_ms=1e3 * float(np.median(solve)) if solve.size else None,
+                       draw_median_ms=1e3 * float(np.median(draw)) if draw.size else None)
+            log(f"viewer frame {name} ({row['used']}) N={N}: {row['median_ms']:.3g} ms median, "
+                f"{row['max_ms']:.3g} ms max")
+            rows.append(row)
     return rows
 
 
@@ -656,16 +666,7 @@ def design_map_rows(bench, objs, log) -> list[dict]:
     """The live design map (explorer.viewer.interactive.map_frame_time): a changed alpha to the
     new map_resolution^2 map on screen (1280 x 800), on every float64 backend of the run; the
     numpy reference at map_reference_resolution^2 (65 536 problems take it minutes on a CPU)."""
-    try:
-        from ..figure.gl import create_context
-        from ..viewer.interactive import map_frame_time
-        ctx = create_context()
-    except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
-        return [dict(backend="auto", error=f"no offscreen GL context: {type(e).__name__}: {e}")]
-    try:
-        return _design_map_rows(bench, objs, ctx, log, map_frame_time)
-    finally:
-        ctx.release()
+    return _with_gl(lambda ctx, viewer: _design_map_rows(bench, objs, ctx, log, viewer.map_frame_time))
 
 
 def held_rows(bench, log) -> list[dict]:
@@ -675,19 +676,10 @@ def held_rows(bench, log) -> list[dict]:
     seconds = bench.cfg.get("held_seconds", 2.0)
     if not seconds:
         return []
-    try:
-        from ..figure.gl import create_context
-        ctx = create_context()
-    except Exception as e:  # noqa: BLE001 - no GL here: the rows say so
-        return [dict(backend="auto", error=f"no offscreen GL context: {type(e).__name__}: {e}")]
-    try:
-        return _held_rows(bench, ctx, log, seconds)
-    finally:
-        ctx.release()
+    return _with_gl(lambda ctx, viewer: _held_rows(bench, ctx, log, seconds, viewer.held_key_time))
 
 
-def _held_rows(bench, ctx, log, seconds) -> list[dict]:
-    from ..viewer.interactive import held_key_time
+def _held_rows(bench, ctx, log, seconds, held_key_time) -> list[dict]:
     rows = []
     for live in (False, True):
         r = held_key_time("auto", live, bench.cfg.get("map_resolution", 256), seconds=seconds, ctx=ctx)

@@ -140,6 +140,15 @@ def frame_time(backend: str = "auto", N: int = 39, repeats: int = 30, size=(1280
             ctx.release()
 
 
+def _map_state(backend: str, resolution: int, N: int, overlap: bool | None = None) -> ViewerState:
+    """The design map's timed problem (start (0, 0), end (1, 0), theta0 = 40 deg, theta1 = 50
+    deg, alpha -2/3, N) in a viewer state with its map on `backend` at resolution, as `dlac view`
+    makes it ("auto": the curve panel races the one problem, FrameSolver)."""
+    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
+    return ViewerState([pb], backend, map_resolution=resolution,
+                       map_backend=auto_choice() if backend == "auto" else backend, map_overlap=overlap)
+
+
 def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, repeats: int = 3,
                    size=(1280, 800), ctx=None, stats: dict | None = None, overlap: bool | None = None) -> np.ndarray:
     """Seconds from a changed alpha to the new design map on screen (offscreen), the live
@@ -156,10 +165,7 @@ def map_frame_time(backend: str = "auto", resolution: int = 256, N: int = 24, re
     time beyond it ("overlap" in stats says which)."""
     if repeats < 1:
         raise InputError(f"repeats must be at least 1, got {repeats}")
-    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
-    state = ViewerState([pb], backend, map_resolution=resolution,       # as `dlac view` does: "auto" races
-                        map_backend=auto_choice() if backend == "auto" else backend,      # the one problem (FrameSolver)
-                        map_overlap=overlap)
+    state = _map_state(backend, resolution, N, overlap)
     own = ctx is None
     ctx = create_context() if own else ctx
     painter = Painter(ctx)
@@ -205,9 +211,7 @@ def held_key_time(backend: str = "auto", live: bool = True, resolution: int = 25
     screen (the frame under way included), "backend", "map_backend", "live"}."""
     if not (seconds > 0 and period > 0):
         raise InputError(f"seconds and period must be positive, got {seconds}, {period}")
-    pb = G1Problem(0.0, 0.0, math.radians(40), 1.0, 0.0, math.radians(50), -2 / 3, int(N), "design map")
-    state = ViewerState([pb], backend, map_resolution=resolution,
-                        map_backend=auto_choice() if backend == "auto" else backend)
+    state = _map_state(backend, resolution, N)
     own = ctx is None
     ctx = create_context() if own else ctx
     painter = Painter(ctx)
